@@ -1,0 +1,72 @@
+cmake_minimum_required(VERSION 3.16)
+project(quadtrack VERSION 0.1.0 DESCRIPTION "Quadruped path tracking with potential functions"
+        LANGUAGES CXX)
+
+set(QUADTRACK_TOP_LEVEL OFF)
+if(CMAKE_SOURCE_DIR STREQUAL PROJECT_SOURCE_DIR)
+  set(QUADTRACK_TOP_LEVEL ON)
+endif()
+
+if(QUADTRACK_TOP_LEVEL AND NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+
+if(QUADTRACK_TOP_LEVEL)
+  option(QUADTRACK_BUILD_BENCH "Build the quadtrack-bench benchmarks" ON)
+  option(QUADTRACK_BUILD_EXAMPLES "Build the examples" ON)
+  option(QUADTRACK_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+  include(CTest)
+else()
+  set(QUADTRACK_BUILD_BENCH OFF)
+  set(QUADTRACK_BUILD_EXAMPLES OFF)
+  set(QUADTRACK_SANITIZE OFF)
+endif()
+
+if(QUADTRACK_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer
+                      -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+include(GNUInstallDirs)
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(yaml-cpp REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(CLI11 REQUIRED)
+
+# Headers live beside their sources in src/<concept>/ and are included as
+# <quadtrack/<concept>/x.hpp>: in the build tree through this link, once
+# installed from include/quadtrack/.
+file(MAKE_DIRECTORY ${PROJECT_BINARY_DIR}/include)
+file(CREATE_LINK ${PROJECT_SOURCE_DIR}/src ${PROJECT_BINARY_DIR}/include/quadtrack SYMBOLIC)
+
+add_subdirectory(src)
+
+if(QUADTRACK_TOP_LEVEL AND BUILD_TESTING)
+  add_subdirectory(tests)
+endif()
+if(QUADTRACK_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()
+if(QUADTRACK_BUILD_EXAMPLES)
+  add_subdirectory(examples)
+endif()
+
+# --- CMake package: find_package(quadtrack) ---------------------------------
+include(CMakePackageConfigHelpers)
+set(QUADTRACK_CMAKE_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/quadtrack)
+install(EXPORT quadtrackTargets NAMESPACE quadtrack:: DESTINATION ${QUADTRACK_CMAKE_DIR})
+configure_package_config_file(cmake/quadtrackConfig.cmake.in
+                              ${PROJECT_BINARY_DIR}/quadtrackConfig.cmake
+                              INSTALL_DESTINATION ${QUADTRACK_CMAKE_DIR})
+write_basic_package_version_file(${PROJECT_BINARY_DIR}/quadtrackConfigVersion.cmake
+                                 COMPATIBILITY SameMinorVersion)
+install(FILES ${PROJECT_BINARY_DIR}/quadtrackConfig.cmake
+              ${PROJECT_BINARY_DIR}/quadtrackConfigVersion.cmake
+        DESTINATION ${QUADTRACK_CMAKE_DIR})

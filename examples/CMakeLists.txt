@@ -1,0 +1,18 @@
+# Builds inside the quadtrack tree, or on its own against an installed
+# quadtrack: cmake -S examples -B build-examples -DCMAKE_PREFIX_PATH=<prefix>
+cmake_minimum_required(VERSION 3.16)
+project(quadtrack_examples LANGUAGES CXX)
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+
+if(NOT TARGET quadtrack::core)
+  find_package(quadtrack 0.1 REQUIRED)
+endif()
+
+# Plan and track in a few lines: the core only (Eigen).
+add_executable(plan_and_track plan_and_track.cpp)
+target_link_libraries(plan_and_track PRIVATE quadtrack::core)
+
+# The paper end to end, as `quadtrack run` does it.
+add_executable(paper_reproduction paper_reproduction.cpp)
+target_link_libraries(paper_reproduction PRIVATE quadtrack::app)

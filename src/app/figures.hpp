@@ -1,0 +1,32 @@
+#pragma once
+// Figures of the paper (Figs. 5-10) drawn by gnuplot from the CSV results.
+
+#include <string>
+#include <vector>
+
+#include "quadtrack/control/controller.hpp"
+#include "quadtrack/leg/leg.hpp"
+#include "quadtrack/plan/scenario.hpp"
+
+namespace quadtrack::app {
+
+struct FigureReport {
+  bool drawn = false;
+  std::vector<std::string> files;  // PNG paths written
+  std::string error;               // why not drawn (gnuplot missing or failed)
+};
+
+/// Writes `plot/field_grid.dat`, `plot/path_u.dat`, `plot/leg_pose.dat` and
+/// `plot/figures.gp` into `out_dir` and runs gnuplot on them, which also reads
+/// path.csv, steps.csv and leg_step.csv from `out_dir` (written before). PNGs appear only when gnuplot
+/// succeeds (each is drawn to a temporary name and renamed). Throws
+/// io::InputError when the folder cannot be written; a missing or failing
+/// gnuplot is reported in the result, not thrown.
+FigureReport drawFigures(const std::string& out_dir, const Scenario& scenario,
+                         const std::vector<Eigen::Vector2d>& path_W, const LegParams& leg,
+                         const TrackResult& step);
+
+/// The PNG names, in paper order.
+const std::vector<std::string>& figureNames();
+
+}  // namespace quadtrack::app

@@ -1,0 +1,194 @@
+// quadtrack run | plan | track: the core jobs.
+
+#include <cmath>
+#include <iomanip>
+#include <ostream>
+#include <sstream>
+
+#include "quadtrack/app/paper_job.hpp"
+#include "quadtrack/cli/cli.hpp"
+#include "quadtrack/common/param_error.hpp"
+#include "quadtrack/io/files.hpp"
+#include "quadtrack/io/results.hpp"
+
+namespace quadtrack::cli {
+
+namespace {
+
+std::string vec(const std::vector<double>& v) {
+  std::ostringstream s;
+  s << '[';
+  for (std::size_t i = 0; i < v.size(); ++i) s << (i ? ", " : "") << std::setprecision(6) << v[i];
+  return s.str() + ']';
+}
+
+void printPlan(std::ostream& out, const PlanResult& plan, std::size_t steps, double r) {
+  out << "plan:  " << statusName(plan.status) << " after " << plan.iterations
+      << " iterations; path " << std::setprecision(6) << plan.path_length_m
+      << " m; min clearance " << plan.min_clearance_m << " m; final ("
+      << plan.final_position_W.x() << ", " << plan.final_position_W.y() << "), "
+      << plan.final_distance_m << " m from the goal; " << steps << " crab steps of r = " << r
+      << " m\n";
+}
+
+void printTrack(std::ostream& out, const TrackResult& t, double beta, double r) {
+  out << "track: one step beta = " << beta << " rad, r = " << r << " m from home: ";
+  if (t.converged) {
+    out << "settled (|e| < 1 % of |e0|) at " << t.settle_time_s << " s";
+  } else {
+    out << "NOT settled within the simulated time";
+  }
+  out << "; final error " << t.final_error_m << " m; V monotone: " << (t.v_monotone ? "yes" : "NO")
+      << "; max joint speed " << t.max_joint_speed_rad_s << " rad/s"
+      << (t.damping_used ? "; damped near a singularity" : "")
+      << (t.joint_limit_hit ? "; hit a joint limit" : "")
+      << (t.speed_limit_hit ? "; speed-limited" : "") << "\n";
+}
+
+void requireFlag(const char* flag, double value, bool positive) {
+  if (positive) {
+    requirePositive(flag, value);
+  } else {
+    requireFinite(flag, value);
+  }
+}
+
+}  // namespace
+
+void registerCoreCommands(Registry& registry) {
+  CLI::App& app = registry.app;
+
+  // --- run -----------------------------------------------------------------
+  {
+    CLI::App* run = app.add_subcommand(
+        "run", "The paper end to end: plan, crab steps, one leg step, paper checks, figures");
+    struct RunOpts {
+      std::string scenario, leg, out = "results";
+      double beta = paper::kStepBeta_rad, r = paper::kStepR_m;
+      bool no_figures = false, json = false;
+    };
+    auto o = std::make_shared<RunOpts>();
+    run->add_option("--scenario", o->scenario, "Scenario YAML (default: the paper's, section V)");
+    run->add_option("--leg", o->leg, "Leg YAML (default: the paper's, Tables II/III, K = 5 I)");
+    run->add_option("--out", o->out, "Results folder")->capture_default_str();
+    run->add_option("--beta", o->beta, "Direction of the simulated leg step [rad]")
+        ->capture_default_str();
+    run->add_option("--r", o->r, "Length of the simulated leg step [m]")->capture_default_str();
+    run->add_flag("--no-figures", o->no_figures, "Skip the gnuplot figures");
+    run->add_flag("--json", o->json, "Print summary.json's content on stdout");
+    run->callback([&registry, o] {
+      registry.select([o](Streams& s) {
+        requireFlag("--beta", o->beta, false);
+        requireFlag("--r", o->r, true);
+        app::RunInputs inputs;
+        if (!o->scenario.empty()) {
+          inputs.scenario = io::loadScenario(o->scenario);
+          inputs.scenario_source = o->scenario;
+        }
+        if (!o->leg.empty()) {
+          inputs.leg = io::loadLegConfig(o->leg);
+          inputs.leg_source = o->leg;
+        }
+        inputs.step_beta_rad = o->beta;
+        inputs.step_r_m = o->r;
+        const app::RunOutcome outcome = app::computeRun(inputs);
+        const app::WrittenRun written = app::writeRun(inputs, outcome, o->out, !o->no_figures);
+        if (o->json) {
+          s.out << written.summary.dump(2) << "\n";
+        } else {
+          std::ostream& out = s.out;
+          out << "quadtrack run: scenario " << inputs.scenario_source << "; leg "
+              << inputs.leg_source << "\n";
+          printPlan(out, outcome.plan, outcome.steps.size(), inputs.scenario.step_r_m);
+          printTrack(out, outcome.track, inputs.step_beta_rad, inputs.step_r_m);
+          out << "paper vs its equations (values in SI units; computed from the equations):\n";
+          for (const paper::PaperCheck& c : outcome.checks) {
+            out << "  " << (c.agrees ? "agrees    " : "DISAGREES ") << c.id << ": " << c.what
+                << "\n      paper " << (c.paper.empty() ? "(no value)" : vec(c.paper))
+                << ", computed " << vec(c.computed) << " " << c.unit << "; " << c.note << "\n";
+          }
+          out << "results in " << o->out << "/:\n";
+          for (const std::string& f : written.files) out << "  " << f << "\n";
+        }
+        if (!o->no_figures && !written.figures.drawn) {
+          s.err << "quadtrack run: figures not drawn: " << written.figures.error << "\n";
+          return kExitFailure;
+        }
+        return kExitOk;
+      });
+    });
+  }
+
+  // --- plan ----------------------------------------------------------------
+  {
+    struct PlanOpts {
+      std::string scenario, out;
+      bool json = false;
+    };
+    auto o = std::make_shared<PlanOpts>();
+    CLI::App* cmd = app.add_subcommand("plan", "Gradient descent on the potential field, eq. (8)");
+    cmd->add_option("--scenario", o->scenario, "Scenario YAML")->required();
+    cmd->add_option("--out", o->out, "Folder for path.csv and steps.csv");
+    cmd->add_flag("--json", o->json, "Print one JSON object on stdout");
+    cmd->callback([&registry, o] {
+      registry.select([o](Streams& s) {
+        const Scenario scenario = io::loadScenario(o->scenario);
+        const PlanResult result = plan(makeField(scenario), scenario.planner, scenario.start_W);
+        const std::vector<CrabStep> steps = discretizePath(result.path_W, scenario.step_r_m);
+        if (!o->out.empty()) {
+          io::ensureDirectory(o->out);
+          io::writeFileAtomic(io::joinPath(o->out, "path.csv"), io::pathCsv(result.path_W));
+          io::writeFileAtomic(io::joinPath(o->out, "steps.csv"), io::stepsCsv(steps));
+        }
+        if (o->json) {
+          s.out << io::planJson(result, steps.size()).dump() << "\n";
+        } else {
+          printPlan(s.out, result, steps.size(), scenario.step_r_m);
+          if (!o->out.empty())
+            s.out << "wrote " << io::joinPath(o->out, "path.csv") << ", "
+                  << io::joinPath(o->out, "steps.csv") << "\n";
+        }
+        return kExitOk;
+      });
+    });
+  }
+
+  // --- track ---------------------------------------------------------------
+  {
+    struct TrackOpts {
+      std::string leg, out;
+      double beta = paper::kStepBeta_rad, r = paper::kStepR_m;
+      bool json = false;
+    };
+    auto o = std::make_shared<TrackOpts>();
+    CLI::App* cmd = app.add_subcommand(
+        "track", "One crab step of one leg from its home with the backstepping controller");
+    cmd->add_option("--leg", o->leg, "Leg YAML")->required();
+    cmd->add_option("--beta", o->beta, "Step direction [rad], from +y towards +x")
+        ->capture_default_str();
+    cmd->add_option("--r", o->r, "Step length [m]")->capture_default_str();
+    cmd->add_option("--out", o->out, "Folder for leg_step.csv");
+    cmd->add_flag("--json", o->json, "Print one JSON object on stdout");
+    cmd->callback([&registry, o] {
+      registry.select([o](Streams& s) {
+        requireFlag("--beta", o->beta, false);
+        requireFlag("--r", o->r, true);
+        const io::LegConfig config = io::loadLegConfig(o->leg);
+        const TrackResult result = simulateCrabStep(config.leg, config.controller, o->r, o->beta);
+        if (!o->out.empty()) {
+          io::ensureDirectory(o->out);
+          io::writeFileAtomic(io::joinPath(o->out, "leg_step.csv"), io::trackCsv(result));
+        }
+        if (o->json) {
+          s.out << io::trackJson(result).dump() << "\n";
+        } else {
+          printTrack(s.out, result, o->beta, o->r);
+          if (!o->out.empty()) s.out << "wrote " << io::joinPath(o->out, "leg_step.csv") << "\n";
+        }
+        return kExitOk;
+      });
+    });
+  }
+}
+
+}  // namespace quadtrack::cli

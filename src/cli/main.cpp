@@ -1,0 +1,7 @@
+#include <iostream>
+
+#include "quadtrack/cli/cli.hpp"
+
+int main(int argc, char** argv) {
+  return quadtrack::cli::runCli(argc, argv, std::cout, std::cerr);
+}

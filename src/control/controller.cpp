@@ -1,0 +1,225 @@
+#include "quadtrack/control/controller.hpp"
+
+#include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
+#include <Eigen/LU>
+#include <algorithm>
+#include <cmath>
+#include <string>
+
+#include "quadtrack/common/param_error.hpp"
+
+namespace quadtrack {
+
+namespace {
+// More samples than this would need gigabytes of trajectory; it is a typo in dt.
+constexpr double kMaxSamples = 1e7;
+}  // namespace
+
+const char* integratorName(Integrator integrator) {
+  return integrator == Integrator::kRk4 ? "rk4" : "euler";
+}
+
+std::string spdDefect(const Eigen::Matrix3d& K) {
+  if (!K.allFinite()) return "a matrix with NaN or inf entries";
+  const double scale = std::max(1.0, K.cwiseAbs().maxCoeff());
+  for (int i = 0; i < 3; ++i) {
+    for (int j = i + 1; j < 3; ++j) {
+      if (std::abs(K(i, j) - K(j, i)) > 1e-9 * scale) {
+        return "a non-symmetric matrix (K[" + std::to_string(i) + "][" + std::to_string(j) +
+               "] = " + formatNumber(K(i, j)) + ", K[" + std::to_string(j) + "][" +
+               std::to_string(i) + "] = " + formatNumber(K(j, i)) + ")";
+      }
+    }
+  }
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(K, Eigen::EigenvaluesOnly);
+  if (!(eig.eigenvalues()(0) > 0.0))
+    return "a matrix with smallest eigenvalue " + formatNumber(eig.eigenvalues()(0));
+  return "";
+}
+
+void validate(const ControllerParams& params) {
+  const std::string defect = spdDefect(params.K);
+  if (!defect.empty())
+    throw ParamError("controller.K", "a symmetric positive definite gain (3 positive numbers "
+                                     "or a 3x3 matrix)", defect);
+  requirePositive("controller.dt", params.dt_s);
+  requirePositive("controller.duration", params.duration_s);
+  if (params.duration_s < params.dt_s) {
+    throw ParamError("controller.duration",
+                     "a duration >= controller.dt = " + formatNumber(params.dt_s),
+                     formatNumber(params.duration_s));
+  }
+  if (params.duration_s / params.dt_s > kMaxSamples) {
+    throw ParamError("controller.dt", "at most 1e7 samples per step (duration / dt)",
+                     formatNumber(params.duration_s / params.dt_s) + " samples");
+  }
+  if (!(params.max_joint_speed_rad_s > 0.0) || std::isnan(params.max_joint_speed_rad_s))
+    throw ParamError("controller.max_joint_speed", "a number > 0 [rad/s]",
+                     formatNumber(params.max_joint_speed_rad_s));
+  requirePositive("controller.damping.sigma_threshold", params.damping.sigma_threshold_m);
+  requirePositive("controller.damping.lambda_max", params.damping.lambda_max_m);
+}
+
+ControlCommand controlLaw(const ControllerParams& params, const Eigen::Matrix3d& J_HF_q,
+                          double sigma_min, const Eigen::Vector3d& e_H,
+                          const Eigen::Vector3d& pdot_d_H) {
+  const Eigen::Vector3d v = pdot_d_H + params.K * e_H;  // eq. (16)'s bracket
+  ControlCommand cmd;
+  const double threshold = params.damping.sigma_threshold_m;
+  if (sigma_min >= threshold) {
+    // Well conditioned: eq. (16) exactly; the cofactor inverse is cheapest for 3x3.
+    cmd.qdot_rad_s = J_HF_q.inverse() * v;
+  } else {
+    const double ratio = sigma_min / threshold;
+    const double lambda2 =
+        (1.0 - ratio * ratio) * params.damping.lambda_max_m * params.damping.lambda_max_m;
+    cmd.lambda_m = std::sqrt(lambda2);
+    const Eigen::Matrix3d A = J_HF_q * J_HF_q.transpose() + lambda2 * Eigen::Matrix3d::Identity();
+    cmd.qdot_rad_s = J_HF_q.transpose() * A.llt().solve(v);
+  }
+  const double peak = cmd.qdot_rad_s.cwiseAbs().maxCoeff();
+  if (peak > params.max_joint_speed_rad_s) {
+    cmd.qdot_rad_s *= params.max_joint_speed_rad_s / peak;
+    cmd.speed_limited = true;
+  }
+  return cmd;
+}
+
+FootTrajectory fixedTarget(const Eigen::Vector3d& p_d_H) {
+  return [p_d_H](double) { return FootTarget{p_d_H, Eigen::Vector3d::Zero()}; };
+}
+
+Eigen::Vector3d crabStepTarget(const Eigen::Vector3d& p_e0_H, double r_m, double beta_rad) {
+  return p_e0_H + Eigen::Vector3d(r_m * std::sin(beta_rad), r_m * std::cos(beta_rad), 0.0);
+}
+
+double lyapunov(const Eigen::Matrix3d& K, const Eigen::Vector3d& e) {
+  return 0.5 * e.dot(K * e);
+}
+
+namespace {
+
+struct Evaluation {
+  LegKinematics kin;
+  FootTarget target;
+  Eigen::Vector3d e;
+  ControlCommand cmd;
+};
+
+Evaluation evaluate(const LegParams& leg, const ControllerParams& params,
+                    const FootTrajectory& trajectory, const Eigen::Vector3d& q, double t) {
+  Evaluation ev;
+  ev.kin = legKinematics(leg, q);
+  ev.target = trajectory(t);
+  ev.e = ev.target.p_d_H - ev.kin.p_HF;  // eq. (12)
+  ev.cmd = controlLaw(params, ev.kin.J_HF_q, ev.kin.sigmaMin(), ev.e, ev.target.pdot_d_H);
+  return ev;
+}
+
+bool clampToLimits(const LegParams& leg, Eigen::Vector3d* q) {
+  const Eigen::Vector3d clamped = q->cwiseMax(leg.q_min_rad).cwiseMin(leg.q_max_rad);
+  const bool hit = clamped != *q;
+  *q = clamped;
+  return hit;
+}
+
+}  // namespace
+
+TrackResult simulateStep(const LegParams& leg, const ControllerParams& params,
+                         const Eigen::Vector3d& q0_rad, const FootTrajectory& target) {
+  validate(leg);
+  validate(params);
+  for (int i = 0; i < 3; ++i) {
+    if (!std::isfinite(q0_rad(i)) || q0_rad(i) < leg.q_min_rad(i) || q0_rad(i) > leg.q_max_rad(i))
+      throw ParamError("initial joint angle q0[" + std::to_string(i) + "]",
+                       "a finite angle within the joint limits", formatNumber(q0_rad(i)));
+  }
+
+  const long steps = std::lround(params.duration_s / params.dt_s);
+  const double dt = params.dt_s;
+  TrackResult result;
+  result.samples.reserve(static_cast<std::size_t>(steps) + 1);
+  result.min_sigma_m = std::numeric_limits<double>::infinity();
+
+  Eigen::Vector3d q = q0_rad;
+  bool clamped = false;
+  for (long k = 0;; ++k) {
+    const double t = static_cast<double>(k) * dt;
+    const Evaluation ev = evaluate(leg, params, target, q, t);
+    TrackSample s;
+    s.t_s = t;
+    s.q_rad = q;
+    s.qdot_rad_s = ev.cmd.qdot_rad_s;
+    s.p_e_H = ev.kin.p_HF;
+    s.p_d_H = ev.target.p_d_H;
+    s.e_H = ev.e;
+    s.V = lyapunov(params.K, ev.e);
+    s.sigma_min_m = ev.kin.sigmaMin();
+    s.lambda_m = ev.cmd.lambda_m;
+    s.speed_limited = ev.cmd.speed_limited;
+    s.at_joint_limit = clamped;
+    result.samples.push_back(s);
+    if (k == steps) break;
+
+    if (params.integrator == Integrator::kEuler) {
+      q += dt * ev.cmd.qdot_rad_s;
+    } else {
+      const Eigen::Vector3d k1 = ev.cmd.qdot_rad_s;
+      const Eigen::Vector3d k2 =
+          evaluate(leg, params, target, q + 0.5 * dt * k1, t + 0.5 * dt).cmd.qdot_rad_s;
+      const Eigen::Vector3d k3 =
+          evaluate(leg, params, target, q + 0.5 * dt * k2, t + 0.5 * dt).cmd.qdot_rad_s;
+      const Eigen::Vector3d k4 =
+          evaluate(leg, params, target, q + dt * k3, t + dt).cmd.qdot_rad_s;
+      q += (dt / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
+    }
+    clamped = clampToLimits(leg, &q);
+  }
+
+  const std::vector<TrackSample>& samples = result.samples;
+  result.p_initial_H = samples.front().p_e_H;
+  result.p_desired_H = samples.back().p_d_H;
+  result.final_error_m = samples.back().e_H.norm();
+  const double e0 = samples.front().e_H.norm();
+  const double threshold = TrackResult::kSettleFraction * e0;
+  if (e0 == 0.0) {
+    result.settle_time_s = 0.0;
+  } else {
+    // The last sample at or above the threshold; settling is at the next one.
+    long last_above = -1;
+    for (long k = static_cast<long>(samples.size()) - 1; k >= 0; --k) {
+      if (samples[static_cast<std::size_t>(k)].e_H.norm() >= threshold) {
+        last_above = k;
+        break;
+      }
+    }
+    if (last_above + 1 < static_cast<long>(samples.size()))
+      result.settle_time_s = samples[static_cast<std::size_t>(last_above + 1)].t_s;
+  }
+  result.converged = !std::isnan(result.settle_time_s);
+
+  for (std::size_t k = 0; k < samples.size(); ++k) {
+    const TrackSample& s = samples[k];
+    result.max_joint_speed_rad_s =
+        std::max(result.max_joint_speed_rad_s, s.qdot_rad_s.cwiseAbs().maxCoeff());
+    result.min_sigma_m = std::min(result.min_sigma_m, s.sigma_min_m);
+    result.damping_used = result.damping_used || s.lambda_m > 0.0;
+    result.speed_limit_hit = result.speed_limit_hit || s.speed_limited;
+    result.joint_limit_hit = result.joint_limit_hit || s.at_joint_limit;
+    if (k > 0 && s.V > samples[k - 1].V && s.e_H.norm() > TrackResult::kMonotoneFloor_m)
+      result.v_monotone = false;
+  }
+  return result;
+}
+
+TrackResult simulateCrabStep(const LegParams& leg, const ControllerParams& params, double r_m,
+                             double beta_rad) {
+  validate(leg);
+  requireNonNegative("r", r_m);
+  requireFinite("beta", beta_rad);
+  const Eigen::Vector3d p_e0 = footPosition(leg, leg.home_rad);
+  return simulateStep(leg, params, leg.home_rad, fixedTarget(crabStepTarget(p_e0, r_m, beta_rad)));
+}
+
+}  // namespace quadtrack

@@ -1,0 +1,136 @@
+#include "quadtrack/field/potential_field.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <string>
+
+#include "quadtrack/common/param_error.hpp"
+
+namespace quadtrack {
+
+void validate(const FieldParams& params) {
+  requirePositive("planner.eta", params.eta);
+  requirePositive("planner.zeta", params.zeta);
+  requirePositive("planner.q_star", params.q_star_m);
+  requirePositive("planner.d_goal_star", params.d_goal_star_m);
+}
+
+PotentialField::PotentialField(const FieldParams& params, const Eigen::Vector2d& goal_W,
+                               std::vector<CircleObstacle> obstacles)
+    : params_(params), goal_W_(goal_W), obstacles_(std::move(obstacles)) {
+  validate(params_);
+  requireFinite("goal[0]", goal_W_.x());
+  requireFinite("goal[1]", goal_W_.y());
+  for (std::size_t i = 0; i < obstacles_.size(); ++i) {
+    const std::string key = "obstacles[" + std::to_string(i) + "]";
+    requireFinite(key + ".center[0]", obstacles_[i].center_W.x());
+    requireFinite(key + ".center[1]", obstacles_[i].center_W.y());
+    requireNonNegative(key + ".radius", obstacles_[i].radius_m);
+  }
+}
+
+namespace {
+
+// Eq. (6)/(7) and the Hessian: zeta*I inside d*_goal, the conic part's
+// d*zeta (I - n n^T)/|p - g| beyond.
+template <bool kWithHessian>
+void addAttractive(const FieldParams& fp, const Eigen::Vector2d& goal, const Eigen::Vector2d& p,
+                   double* value, Eigen::Vector2d* grad, Eigen::Matrix2d* hess) {
+  const Eigen::Vector2d diff = p - goal;
+  const double dist = diff.norm();
+  if (dist <= fp.d_goal_star_m) {
+    *value += 0.5 * fp.zeta * dist * dist;
+    *grad += fp.zeta * diff;
+    if constexpr (kWithHessian) *hess += fp.zeta * Eigen::Matrix2d::Identity();
+  } else {
+    const double k = fp.d_goal_star_m * fp.zeta;
+    *value += k * dist - 0.5 * fp.zeta * fp.d_goal_star_m * fp.d_goal_star_m;
+    const Eigen::Vector2d n = diff / dist;
+    *grad += k * n;
+    if constexpr (kWithHessian)
+      *hess += (k / dist) * (Eigen::Matrix2d::Identity() - n * n.transpose());
+  }
+}
+
+// Eq. (3)/(4) for one obstacle with f(d) = eta/2 (1/d - 1/Q*)^2:
+// grad = f'(d) n, Hessian = f''(d) n n^T + f'(d) (I - n n^T)/rho, with n = (p-c)/rho.
+// Returns false when p is inside the obstacle (d <= 0).
+// `min_distance` is lowered to d (the boundary distance) in every case.
+template <bool kWithHessian>
+bool addRepulsive(const FieldParams& fp, const CircleObstacle& obstacle, const Eigen::Vector2d& p,
+                  double* value, Eigen::Vector2d* grad, Eigen::Matrix2d* hess,
+                  double* min_distance) {
+  const Eigen::Vector2d diff = p - obstacle.center_W;
+  const double rho = diff.norm();
+  const double d = rho - obstacle.radius_m;
+  *min_distance = std::min(*min_distance, d);
+  if (!(d > 0.0)) return false;
+  if (d > fp.q_star_m) return true;
+  const double inv_d = 1.0 / d;
+  const double s = inv_d - 1.0 / fp.q_star_m;  // >= 0 within Q*
+  *value += 0.5 * fp.eta * s * s;
+  const double df = -fp.eta * s * inv_d * inv_d;  // eq. (4): eta (1/Q* - 1/d) / d^2
+  const Eigen::Vector2d n = diff / rho;
+  *grad += df * n;
+  if constexpr (kWithHessian) {
+    const double d2f = fp.eta * inv_d * inv_d * (inv_d * inv_d + 2.0 * s * inv_d);
+    const Eigen::Matrix2d nn = n * n.transpose();
+    *hess += d2f * nn + (df / rho) * (Eigen::Matrix2d::Identity() - nn);
+  }
+  return true;
+}
+
+}  // namespace
+
+FieldSample PotentialField::evaluate(const Eigen::Vector2d& p_W) const {
+  FieldSample sample;
+  double min_distance = std::numeric_limits<double>::infinity();
+  for (std::size_t i = 0; i < obstacles_.size(); ++i) {
+    if (!addRepulsive<true>(params_, obstacles_[i], p_W, &sample.value, &sample.gradient,
+                            &sample.hessian, &min_distance)) {
+      return FieldSample{false, static_cast<int>(i), 0.0, Eigen::Vector2d::Zero(),
+                         Eigen::Matrix2d::Zero()};
+    }
+  }
+  addAttractive<true>(params_, goal_W_, p_W, &sample.value, &sample.gradient, &sample.hessian);
+  return sample;
+}
+
+bool PotentialField::gradient(const Eigen::Vector2d& p_W, Eigen::Vector2d* gradient,
+                              double* clearance) const {
+  // The value is accumulated too: it costs one multiply-add per obstacle and
+  // keeps one code path for value, gradient and Hessian.
+  double value = 0.0;
+  double min_distance = std::numeric_limits<double>::infinity();
+  Eigen::Vector2d grad = Eigen::Vector2d::Zero();
+  bool outside = true;
+  for (const CircleObstacle& obstacle : obstacles_) {
+    if (!addRepulsive<false>(params_, obstacle, p_W, &value, &grad, nullptr, &min_distance)) {
+      outside = false;
+      break;
+    }
+  }
+  if (clearance != nullptr) *clearance = min_distance;
+  if (!outside) return false;
+  addAttractive<false>(params_, goal_W_, p_W, &value, &grad, nullptr);
+  *gradient = grad;
+  return true;
+}
+
+double PotentialField::clearance(const Eigen::Vector2d& p_W) const {
+  double best = std::numeric_limits<double>::infinity();
+  for (const CircleObstacle& obstacle : obstacles_)
+    best = std::min(best, (p_W - obstacle.center_W).norm() - obstacle.radius_m);
+  return best;
+}
+
+int PotentialField::obstacleContaining(const Eigen::Vector2d& p_W) const {
+  for (std::size_t i = 0; i < obstacles_.size(); ++i) {
+    if ((p_W - obstacles_[i].center_W).norm() - obstacles_[i].radius_m <= 0.0)
+      return static_cast<int>(i);
+  }
+  return -1;
+}
+
+}  // namespace quadtrack

@@ -1,0 +1,75 @@
+#pragma once
+// Attractive + FIRAS repulsive potential over the floor, eqs. (2)-(7).
+// Frame: W = floor (world) frame of the arena, metres.
+
+#include <Eigen/Core>
+#include <vector>
+
+namespace quadtrack {
+
+/// A circular obstacle on the floor. A radius of 0 is the paper's point obstacle.
+struct CircleObstacle {
+  Eigen::Vector2d center_W = Eigen::Vector2d::Zero();  // [m]
+  double radius_m = 0.0;                               // [m], >= 0
+};
+
+/// Gains of the potential, Table I defaults.
+struct FieldParams {
+  double eta = 0.1;            // repulsive gain, eq. (3) [N m] in the paper's "energy" reading
+  double zeta = 1.0;           // attractive gain, eq. (6) (the paper calls it "repulsive", a typo)
+  double q_star_m = 1.5;       // Q*: obstacles farther than this are ignored, eq. (3) [m]
+  double d_goal_star_m = 10.0; // d*_goal: quadratic/conic switch of eq. (6) [m]
+};
+
+/// Throws ParamError (keys "planner.eta", ...) unless every gain is finite and > 0.
+void validate(const FieldParams& params);
+
+/// U, its gradient and Hessian at one point.
+struct FieldSample {
+  /// False when p lies inside (or on the boundary of) an obstacle: there U is
+  /// +infinity by eq. (3); value, gradient and Hessian are then left at zero and
+  /// `obstacle` names the obstacle. Callers must check this flag.
+  bool valid = true;
+  int obstacle = -1;  // index of the containing obstacle when !valid
+  double value = 0.0;
+  Eigen::Vector2d gradient = Eigen::Vector2d::Zero();  // dU/dp_W
+  Eigen::Matrix2d hessian = Eigen::Matrix2d::Zero();   // d2U/dp_W2
+};
+
+/// The potential U(p) = U_att(p) + sum_i U_rep_i(p) of eqs. (2)-(7) for one goal
+/// and a set of circular obstacles. Distances d_i are to the obstacle boundary:
+/// d_i = |p - c_i| - R_i, grad d_i = (p - c_i)/|p - c_i|.
+class PotentialField {
+ public:
+  /// Throws ParamError for invalid gains, non-finite goal or obstacle data, or a negative radius.
+  PotentialField(const FieldParams& params, const Eigen::Vector2d& goal_W,
+                 std::vector<CircleObstacle> obstacles);
+
+  const FieldParams& params() const { return params_; }
+  const Eigen::Vector2d& goal() const { return goal_W_; }
+  const std::vector<CircleObstacle>& obstacles() const { return obstacles_; }
+
+  /// Value, gradient and Hessian (analytic). Never returns inf or NaN: see FieldSample::valid.
+  FieldSample evaluate(const Eigen::Vector2d& p_W) const;
+
+  /// Gradient only, without the Hessian (the planner's inner loop). Also gives
+  /// the clearance (as clearance()) when `clearance` is not null, from the same
+  /// distances. Returns false when p is inside an obstacle: `gradient` is then
+  /// untouched and `clearance` is <= 0.
+  bool gradient(const Eigen::Vector2d& p_W, Eigen::Vector2d* gradient,
+                double* clearance = nullptr) const;
+
+  /// Smallest distance from p to an obstacle boundary [m]: negative inside an
+  /// obstacle, +infinity when there are no obstacles.
+  double clearance(const Eigen::Vector2d& p_W) const;
+
+  /// Index of the obstacle containing p (boundary included), or -1.
+  int obstacleContaining(const Eigen::Vector2d& p_W) const;
+
+ private:
+  FieldParams params_;
+  Eigen::Vector2d goal_W_;
+  std::vector<CircleObstacle> obstacles_;
+};
+
+}  // namespace quadtrack

@@ -1,0 +1,247 @@
+#include "quadtrack/io/config.hpp"
+
+#include <yaml-cpp/yaml.h>
+
+#include <cmath>
+
+#include "quadtrack/io/yaml_reader.hpp"
+
+namespace quadtrack::io {
+
+namespace {
+
+// Rethrows a core validation error with the file, and the line of the key when found.
+[[noreturn]] void rethrowWithLine(const YamlNode& root, const ParamError& e) {
+  // Keys look like "planner.eta" or "obstacles[1].radius"; walk them to find a line.
+  YAML::Node node;
+  node.reset(root.raw());  // reset() rebinds; assignment would copy values into the tree
+  int line = root.line();
+  const std::string& key = e.key();
+  std::size_t pos = 0;
+  while (pos < key.size()) {
+    const std::size_t end = key.find_first_of(".[", pos);
+    const std::string part = key.substr(pos, end == std::string::npos ? std::string::npos : end - pos);
+    if (!part.empty()) {
+      const YAML::Node& current = node;
+      if (!current.IsMap() || !current[part]) break;
+      node.reset(current[part]);
+    }
+    if (end != std::string::npos && key[end] == '[') {
+      const std::size_t close = key.find(']', end);
+      if (close == std::string::npos || !node.IsSequence()) break;
+      const std::size_t index = std::stoul(key.substr(end + 1, close - end - 1));
+      if (index >= node.size()) break;
+      const YAML::Node& current = node;
+      node.reset(current[index]);
+      pos = close + 1;
+      if (pos < key.size() && key[pos] == '.') ++pos;
+    } else {
+      pos = end == std::string::npos ? key.size() : end + 1;
+    }
+    if (!node.Mark().is_null()) line = node.Mark().line + 1;
+  }
+  throw InputError(root.file(), e.key(), e.expected(), e.found(), line);
+}
+
+Scenario readScenario(const YamlNode& root) {
+  root.requireMap({"start", "goal", "obstacles", "planner", "steps"});
+  Scenario s;
+  s.start_W = root.child("start").asVector<2>();
+  s.goal_W = root.child("goal").asVector<2>();
+  const YamlNode obstacles = root.child("obstacles");
+  obstacles.requireSequence();
+  for (std::size_t i = 0; i < obstacles.size(); ++i) {
+    const YamlNode o = obstacles.at(i);
+    o.requireMap({"center", "radius"});
+    const double radius = o.child("radius").asDouble();
+    if (radius < 0.0) o.child("radius").fail("a radius >= 0 [m]");
+    s.obstacles.push_back(CircleObstacle{o.child("center").asVector<2>(), radius});
+  }
+  const YamlNode planner = root.child("planner");
+  planner.requireMap({"eta", "zeta", "q_star", "d_goal_star", "alpha", "epsilon",
+                      "max_iterations", "goal_tolerance", "max_step"});
+  s.field.eta = planner.child("eta").asPositiveDouble();
+  s.field.zeta = planner.child("zeta").asPositiveDouble();
+  s.field.q_star_m = planner.child("q_star").asPositiveDouble();
+  s.field.d_goal_star_m = planner.child("d_goal_star").asPositiveDouble();
+  s.planner.alpha = planner.child("alpha").asPositiveDouble();
+  s.planner.epsilon = planner.child("epsilon").asPositiveDouble();
+  const YamlNode max_it = planner.child("max_iterations");
+  const long iterations = max_it.asInteger();
+  if (iterations < 1 || iterations > 100000000) max_it.fail("an integer in [1, 1e8]");
+  s.planner.max_iterations = static_cast<int>(iterations);
+  s.planner.goal_tolerance_m = planner.child("goal_tolerance").asPositiveDouble();
+  s.planner.max_step_m = planner.child("max_step").asPositiveDouble();
+  const YamlNode steps = root.child("steps");
+  steps.requireMap({"r"});
+  s.step_r_m = steps.child("r").asPositiveDouble();
+  try {
+    validate(s);
+  } catch (const ParamError& e) {
+    rethrowWithLine(root, e);
+  }
+  return s;
+}
+
+Eigen::Matrix3d readGain(const YamlNode& node) {
+  node.requireSequence();
+  const bool matrix = node.size() == 3 && node.at(0).isSequence();
+  if (!matrix) {
+    if (node.size() != 3) node.fail("3 numbers (a diagonal gain) or a 3x3 matrix");
+    return node.asVector<3>().asDiagonal();
+  }
+  Eigen::Matrix3d K;
+  for (std::size_t i = 0; i < 3; ++i) K.row(static_cast<Eigen::Index>(i)) = node.at(i).asVector<3>();
+  return K;
+}
+
+LegConfig readLegConfig(const YamlNode& root) {
+  root.requireMap({"leg", "controller"});
+  LegConfig c;
+  const YamlNode leg = root.child("leg");
+  leg.requireMap({"a", "joint_limits", "home", "theta_offset"});
+  c.leg.a_m = leg.child("a").asVector<3>();
+  const YamlNode limits = leg.child("joint_limits");
+  limits.requireSequence(3);
+  for (std::size_t i = 0; i < 3; ++i) {
+    const Eigen::Vector2d lim = limits.at(i).asVector<2>();
+    c.leg.q_min_rad(static_cast<Eigen::Index>(i)) = lim(0);
+    c.leg.q_max_rad(static_cast<Eigen::Index>(i)) = lim(1);
+  }
+  c.leg.home_rad = leg.child("home").asVector<3>();
+  if (auto offset = leg.optionalChild("theta_offset")) c.leg.theta_offset_rad = offset->asVector<3>();
+
+  const YamlNode ctrl = root.child("controller");
+  ctrl.requireMap({"K", "dt", "duration", "integrator", "max_joint_speed", "damping"});
+  c.controller.K = readGain(ctrl.child("K"));
+  c.controller.dt_s = ctrl.child("dt").asPositiveDouble();
+  c.controller.duration_s = ctrl.child("duration").asPositiveDouble();
+  if (auto integrator = ctrl.optionalChild("integrator")) {
+    const std::string name = integrator->asString();
+    if (name == "rk4") {
+      c.controller.integrator = Integrator::kRk4;
+    } else if (name == "euler") {
+      c.controller.integrator = Integrator::kEuler;
+    } else {
+      integrator->fail("'rk4' or 'euler'");
+    }
+  }
+  if (auto speed = ctrl.optionalChild("max_joint_speed"))
+    c.controller.max_joint_speed_rad_s = speed->asPositiveDouble();
+  if (auto damping = ctrl.optionalChild("damping")) {
+    damping->requireMap({"sigma_threshold", "lambda_max"});
+    if (auto s = damping->optionalChild("sigma_threshold"))
+      c.controller.damping.sigma_threshold_m = s->asPositiveDouble();
+    if (auto l = damping->optionalChild("lambda_max"))
+      c.controller.damping.lambda_max_m = l->asPositiveDouble();
+  }
+  try {
+    validate(c.leg);
+    validate(c.controller);
+  } catch (const ParamError& e) {
+    rethrowWithLine(root, e);
+  }
+  return c;
+}
+
+YAML::Emitter& emitVector(YAML::Emitter& out, const double* data, int n) {
+  out << YAML::Flow << YAML::BeginSeq;
+  for (int i = 0; i < n; ++i) out << data[i];
+  return out << YAML::EndSeq;
+}
+
+}  // namespace
+
+Scenario parseScenario(const std::string& yaml_text, const std::string& source) {
+  return readScenario(YamlNode::parse(yaml_text, source));
+}
+
+Scenario loadScenario(const std::string& path) { return readScenario(YamlNode::loadFile(path)); }
+
+LegConfig parseLegConfig(const std::string& yaml_text, const std::string& source) {
+  return readLegConfig(YamlNode::parse(yaml_text, source));
+}
+
+LegConfig loadLegConfig(const std::string& path) {
+  return readLegConfig(YamlNode::loadFile(path));
+}
+
+std::string toYaml(const Scenario& s) {
+  YAML::Emitter out;
+  out.SetDoublePrecision(17);
+  out << YAML::BeginMap;
+  out << YAML::Key << "start" << YAML::Value;
+  emitVector(out, s.start_W.data(), 2);
+  out << YAML::Key << "goal" << YAML::Value;
+  emitVector(out, s.goal_W.data(), 2);
+  out << YAML::Key << "obstacles" << YAML::Value << YAML::BeginSeq;
+  for (const CircleObstacle& o : s.obstacles) {
+    out << YAML::Flow << YAML::BeginMap << YAML::Key << "center" << YAML::Value;
+    emitVector(out, o.center_W.data(), 2);
+    out << YAML::Key << "radius" << YAML::Value << o.radius_m << YAML::EndMap;
+  }
+  out << YAML::EndSeq;
+  out << YAML::Key << "planner" << YAML::Value << YAML::Flow << YAML::BeginMap;
+  out << YAML::Key << "eta" << YAML::Value << s.field.eta;
+  out << YAML::Key << "zeta" << YAML::Value << s.field.zeta;
+  out << YAML::Key << "q_star" << YAML::Value << s.field.q_star_m;
+  out << YAML::Key << "d_goal_star" << YAML::Value << s.field.d_goal_star_m;
+  out << YAML::Key << "alpha" << YAML::Value << s.planner.alpha;
+  out << YAML::Key << "epsilon" << YAML::Value << s.planner.epsilon;
+  out << YAML::Key << "max_iterations" << YAML::Value << s.planner.max_iterations;
+  out << YAML::Key << "goal_tolerance" << YAML::Value << s.planner.goal_tolerance_m;
+  out << YAML::Key << "max_step" << YAML::Value << s.planner.max_step_m;
+  out << YAML::EndMap;
+  out << YAML::Key << "steps" << YAML::Value << YAML::Flow << YAML::BeginMap << YAML::Key << "r"
+      << YAML::Value << s.step_r_m << YAML::EndMap;
+  out << YAML::EndMap;
+  return std::string(out.c_str()) + "\n";
+}
+
+std::string toYaml(const LegConfig& c) {
+  YAML::Emitter out;
+  out.SetDoublePrecision(17);
+  out << YAML::BeginMap;
+  out << YAML::Key << "leg" << YAML::Value << YAML::Flow << YAML::BeginMap;
+  out << YAML::Key << "a" << YAML::Value;
+  emitVector(out, c.leg.a_m.data(), 3);
+  out << YAML::Key << "joint_limits" << YAML::Value << YAML::BeginSeq;
+  for (int i = 0; i < 3; ++i) {
+    const double lim[2] = {c.leg.q_min_rad(i), c.leg.q_max_rad(i)};
+    emitVector(out, lim, 2);
+  }
+  out << YAML::EndSeq;
+  out << YAML::Key << "home" << YAML::Value;
+  emitVector(out, c.leg.home_rad.data(), 3);
+  out << YAML::Key << "theta_offset" << YAML::Value;
+  emitVector(out, c.leg.theta_offset_rad.data(), 3);
+  out << YAML::EndMap;
+
+  const ControllerParams& k = c.controller;
+  out << YAML::Key << "controller" << YAML::Value << YAML::BeginMap;
+  out << YAML::Key << "K" << YAML::Value;
+  const Eigen::Matrix3d Kd = Eigen::Matrix3d(k.K.diagonal().asDiagonal());
+  if (k.K == Kd) {
+    const Eigen::Vector3d diag = k.K.diagonal();
+    emitVector(out, diag.data(), 3);
+  } else {
+    out << YAML::BeginSeq;
+    for (int i = 0; i < 3; ++i) {
+      const Eigen::Vector3d row = k.K.row(i).transpose();
+      emitVector(out, row.data(), 3);
+    }
+    out << YAML::EndSeq;
+  }
+  out << YAML::Key << "dt" << YAML::Value << k.dt_s;
+  out << YAML::Key << "duration" << YAML::Value << k.duration_s;
+  out << YAML::Key << "integrator" << YAML::Value << integratorName(k.integrator);
+  if (std::isfinite(k.max_joint_speed_rad_s))
+    out << YAML::Key << "max_joint_speed" << YAML::Value << k.max_joint_speed_rad_s;
+  out << YAML::Key << "damping" << YAML::Value << YAML::Flow << YAML::BeginMap;
+  out << YAML::Key << "sigma_threshold" << YAML::Value << k.damping.sigma_threshold_m;
+  out << YAML::Key << "lambda_max" << YAML::Value << k.damping.lambda_max_m;
+  out << YAML::EndMap << YAML::EndMap << YAML::EndMap;
+  return std::string(out.c_str()) + "\n";
+}
+
+}  // namespace quadtrack::io

@@ -1,0 +1,30 @@
+#pragma once
+// Scenario and leg YAML files (README "File formats"), SI units. Unknown or
+// missing keys, wrong counts, NaN/inf and out-of-domain values are InputErrors.
+
+#include <string>
+
+#include "quadtrack/control/controller.hpp"
+#include "quadtrack/leg/leg.hpp"
+#include "quadtrack/plan/scenario.hpp"
+
+namespace quadtrack::io {
+
+/// The leg YAML's two sections.
+struct LegConfig {
+  LegParams leg;
+  ControllerParams controller;
+};
+
+Scenario loadScenario(const std::string& path);
+Scenario parseScenario(const std::string& yaml_text, const std::string& source);
+
+LegConfig loadLegConfig(const std::string& path);
+LegConfig parseLegConfig(const std::string& yaml_text, const std::string& source);
+
+/// Writes a file that load*() reads back to the same values (every double
+/// printed round-trip exact).
+std::string toYaml(const Scenario& scenario);
+std::string toYaml(const LegConfig& config);
+
+}  // namespace quadtrack::io

@@ -1,0 +1,117 @@
+#include "quadtrack/io/results.hpp"
+
+#include <cmath>
+#include <sstream>
+
+#include "quadtrack/io/files.hpp"
+
+namespace quadtrack::io {
+
+namespace {
+
+nlohmann::json finiteOrNull(double v) {
+  return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr);
+}
+
+template <typename Derived>
+nlohmann::json array(const Eigen::MatrixBase<Derived>& v) {
+  nlohmann::json out = nlohmann::json::array();
+  for (Eigen::Index i = 0; i < v.size(); ++i) out.push_back(finiteOrNull(v(i)));
+  return out;
+}
+
+}  // namespace
+
+nlohmann::json planJson(const PlanResult& plan, std::size_t step_count) {
+  nlohmann::json j;
+  j["status"] = statusName(plan.status);
+  j["iterations"] = plan.iterations;
+  j["path_length"] = plan.path_length_m;
+  j["min_clearance"] = finiteOrNull(plan.min_clearance_m);
+  j["final_position"] = array(plan.final_position_W);
+  j["final_distance"] = plan.final_distance_m;
+  j["steps"] = step_count;
+  j["final_gradient_norm"] = plan.final_gradient_norm;
+  j["collided_obstacle"] =
+      plan.collided_obstacle >= 0 ? nlohmann::json(plan.collided_obstacle) : nlohmann::json(nullptr);
+  j["critical_eigenvalues"] = std::isnan(plan.critical_eigenvalues(0))
+                                  ? nlohmann::json(nullptr)
+                                  : array(plan.critical_eigenvalues);
+  return j;
+}
+
+nlohmann::json trackJson(const TrackResult& track) {
+  nlohmann::json j;
+  j["p_initial"] = array(track.p_initial_H);
+  j["p_desired"] = array(track.p_desired_H);
+  j["converged"] = track.converged;
+  j["settle_time"] = finiteOrNull(track.settle_time_s);
+  j["final_error"] = track.final_error_m;
+  j["v_monotone"] = track.v_monotone;
+  j["max_joint_speed"] = track.max_joint_speed_rad_s;
+  j["initial_error"] = track.samples.empty() ? 0.0 : track.samples.front().e_H.norm();
+  j["min_sigma"] = finiteOrNull(track.min_sigma_m);
+  j["damping_used"] = track.damping_used;
+  j["speed_limit_hit"] = track.speed_limit_hit;
+  j["joint_limit_hit"] = track.joint_limit_hit;
+  j["samples"] = track.samples.size();
+  return j;
+}
+
+nlohmann::json paperChecksJson(const std::vector<paper::PaperCheck>& checks) {
+  nlohmann::json out = nlohmann::json::array();
+  for (const paper::PaperCheck& c : checks) {
+    nlohmann::json j;
+    j["id"] = c.id;
+    j["what"] = c.what;
+    nlohmann::json paper_values = nlohmann::json::array(), computed = nlohmann::json::array();
+    for (double v : c.paper) paper_values.push_back(finiteOrNull(v));
+    for (double v : c.computed) computed.push_back(finiteOrNull(v));
+    j["paper"] = paper_values;
+    j["computed"] = computed;
+    j["unit"] = c.unit;
+    j["agrees"] = c.agrees;
+    j["note"] = c.note;
+    out.push_back(j);
+  }
+  return out;
+}
+
+std::string pathCsv(const std::vector<Eigen::Vector2d>& path_W) {
+  std::string out = "x,y\n";
+  out.reserve(path_W.size() * 40 + 4);
+  for (const Eigen::Vector2d& p : path_W)
+    out += exactNumber(p.x()) + "," + exactNumber(p.y()) + "\n";
+  return out;
+}
+
+std::string stepsCsv(const std::vector<CrabStep>& steps) {
+  std::string out = "r,beta,x,y\n";
+  for (const CrabStep& s : steps) {
+    out += exactNumber(s.r_m) + "," + exactNumber(s.beta_rad) + "," + exactNumber(s.end_W.x()) +
+           "," + exactNumber(s.end_W.y()) + "\n";
+  }
+  return out;
+}
+
+std::string trackCsv(const TrackResult& track) {
+  std::ostringstream out;
+  out << "t,q1,q2,q3,qdot1,qdot2,qdot3,pe_x,pe_y,pe_z,pd_x,pd_y,pd_z,e_x,e_y,e_z,e_norm,V,"
+         "sigma_min,lambda\n";
+  const auto put = [&out](const Eigen::Vector3d& v) {
+    out << exactNumber(v(0)) << ',' << exactNumber(v(1)) << ',' << exactNumber(v(2)) << ',';
+  };
+  for (const TrackSample& s : track.samples) {
+    out << exactNumber(s.t_s) << ',';
+    put(s.q_rad);
+    put(s.qdot_rad_s);
+    put(s.p_e_H);
+    put(s.p_d_H);
+    put(s.e_H);
+    out << exactNumber(s.e_H.norm()) << ',' << exactNumber(s.V) << ','
+        << exactNumber(s.sigma_min_m) << ',' << exactNumber(s.lambda_m) << '\n';
+  }
+  return out.str();
+}
+
+}  // namespace quadtrack::io

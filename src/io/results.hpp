@@ -1,0 +1,32 @@
+#pragma once
+// JSON objects and CSV tables of the contract (README "CLI"), from core results.
+
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "quadtrack/control/controller.hpp"
+#include "quadtrack/gait/crab_steps.hpp"
+#include "quadtrack/paper/paper.hpp"
+#include "quadtrack/plan/planner.hpp"
+
+namespace quadtrack::io {
+
+/// {"status", "iterations", "path_length", "min_clearance", "final_position",
+///  "final_distance", "steps", ...}; +inf (no obstacles) becomes null.
+nlohmann::json planJson(const PlanResult& plan, std::size_t step_count);
+
+/// {"p_initial", "p_desired", "converged", "settle_time", "final_error",
+///  "v_monotone", "max_joint_speed", ...}; an undefined settle time is null.
+nlohmann::json trackJson(const TrackResult& track);
+
+nlohmann::json paperChecksJson(const std::vector<paper::PaperCheck>& checks);
+
+/// path.csv: x,y per iterate.
+std::string pathCsv(const std::vector<Eigen::Vector2d>& path_W);
+/// steps.csv: r,beta,x,y with x,y the body position after the step.
+std::string stepsCsv(const std::vector<CrabStep>& steps);
+/// leg_step.csv: t,q1..q3,qdot1..3,pe_x..z,pd_x..z,e_x..z,e_norm,V,sigma_min,lambda.
+std::string trackCsv(const TrackResult& track);
+
+}  // namespace quadtrack::io

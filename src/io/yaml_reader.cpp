@@ -1,0 +1,155 @@
+#include "quadtrack/io/yaml_reader.hpp"
+
+#include <cerrno>
+#include <cmath>
+#include <cstring>
+#include <fstream>
+#include <sstream>
+
+namespace quadtrack::io {
+
+namespace {
+
+std::string joinKeys(std::initializer_list<const char*> keys) {
+  std::string out;
+  for (const char* k : keys) {
+    if (!out.empty()) out += ", ";
+    out += k;
+  }
+  return out;
+}
+
+}  // namespace
+
+YamlNode::YamlNode(YAML::Node node, std::string key, std::shared_ptr<const std::string> file,
+                   int fallback_line)
+    : node_(std::move(node)), key_(std::move(key)), file_(std::move(file)),
+      fallback_line_(fallback_line) {}
+
+YamlNode YamlNode::loadFile(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(path, std::string("cannot read file: ") + std::strerror(errno));
+  std::ostringstream text;
+  text << in.rdbuf();
+  if (in.bad()) throw InputError(path, "cannot read file");
+  return parse(text.str(), path);
+}
+
+YamlNode YamlNode::parse(const std::string& text, const std::string& source) {
+  auto file = std::make_shared<const std::string>(source);
+  YAML::Node root;
+  try {
+    root = YAML::Load(text);
+  } catch (const YAML::Exception& e) {
+    throw InputError(source + ":" + std::to_string(e.mark.line + 1),
+                     "malformed YAML: " + e.msg);
+  }
+  if (!root || root.IsNull())
+    throw InputError(source, "expected a YAML mapping, found an empty document");
+  return YamlNode(root, "", file, 1);
+}
+
+int YamlNode::line() const {
+  if (node_ && !node_.Mark().is_null()) return node_.Mark().line + 1;
+  return fallback_line_;
+}
+
+std::string YamlNode::childKey(const std::string& name) const {
+  return key_.empty() ? name : key_ + "." + name;
+}
+
+void YamlNode::fail(const std::string& expected, const std::string& found) const {
+  throw InputError(*file_, key_.empty() ? "(document)" : key_, expected, found, line());
+}
+
+std::string YamlNode::describe() const {
+  if (!node_ || !node_.IsDefined()) return "nothing (the key is missing)";
+  if (node_.IsNull()) return "an empty value";
+  if (node_.IsScalar()) return "'" + node_.Scalar() + "'";
+  YAML::Emitter out;
+  out << YAML::Flow << node_;
+  std::string text = out.c_str();
+  if (text.size() > 60) text = text.substr(0, 57) + "...";
+  return text;
+}
+
+void YamlNode::requireMap(std::initializer_list<const char*> allowed) const {
+  if (!node_.IsMap()) fail("a mapping with keys {" + joinKeys(allowed) + "}");
+  for (const auto& item : node_) {
+    const std::string name = item.first.IsScalar() ? item.first.Scalar() : "?";
+    bool known = false;
+    for (const char* k : allowed) known = known || name == k;
+    if (!known) {
+      throw InputError(*file_, childKey(name), "one of the keys {" + joinKeys(allowed) + "}",
+                       "unknown key '" + name + "'", item.first.Mark().line + 1);
+    }
+  }
+}
+
+bool YamlNode::has(const char* name) const { return node_.IsMap() && node_[name]; }
+
+YamlNode YamlNode::child(const char* name) const {
+  if (!node_.IsMap()) fail("a mapping containing '" + std::string(name) + "'");
+  const YAML::Node c = node_[name];
+  YamlNode result(c, childKey(name), file_, line());
+  if (!c) result.fail("a value (the key is required)", "nothing (the key is missing)");
+  return result;
+}
+
+std::optional<YamlNode> YamlNode::optionalChild(const char* name) const {
+  if (!has(name)) return std::nullopt;
+  return child(name);
+}
+
+void YamlNode::requireSequence(long count) const {
+  if (!node_.IsSequence()) {
+    fail(count >= 0 ? "a list of " + std::to_string(count) + " items" : std::string("a list"));
+  }
+  if (count >= 0 && static_cast<long>(node_.size()) != count) {
+    fail("a list of " + std::to_string(count) + " items",
+         "a list of " + std::to_string(node_.size()) + " items " + describe());
+  }
+}
+
+std::size_t YamlNode::size() const { return node_.size(); }
+
+YamlNode YamlNode::at(std::size_t index) const {
+  requireSequence();
+  if (index >= node_.size()) fail("at least " + std::to_string(index + 1) + " items");
+  return YamlNode(node_[index], key_ + "[" + std::to_string(index) + "]", file_, line());
+}
+
+double YamlNode::asDouble() const {
+  if (!node_.IsScalar()) fail("a number");
+  double value = 0.0;
+  if (!YAML::convert<double>::decode(node_, value)) fail("a number");
+  if (!std::isfinite(value)) fail("a finite number");
+  return value;
+}
+
+double YamlNode::asPositiveDouble() const {
+  const double value = asDouble();
+  if (!(value > 0.0)) fail("a number > 0");
+  return value;
+}
+
+long YamlNode::asInteger() const {
+  if (!node_.IsScalar()) fail("an integer");
+  long value = 0;
+  if (!YAML::convert<long>::decode(node_, value)) fail("an integer");
+  return value;
+}
+
+bool YamlNode::asBool() const {
+  if (!node_.IsScalar()) fail("true or false");
+  bool value = false;
+  if (!YAML::convert<bool>::decode(node_, value)) fail("true or false");
+  return value;
+}
+
+std::string YamlNode::asString() const {
+  if (!node_.IsScalar()) fail("a string");
+  return node_.Scalar();
+}
+
+}  // namespace quadtrack::io

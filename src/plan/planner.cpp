@@ -1,0 +1,105 @@
+#include "quadtrack/plan/planner.hpp"
+
+#include <Eigen/Eigenvalues>
+#include <cmath>
+#include <limits>
+
+#include "quadtrack/common/param_error.hpp"
+
+namespace quadtrack {
+
+void validate(const PlannerParams& params) {
+  requirePositive("planner.alpha", params.alpha);
+  requirePositive("planner.epsilon", params.epsilon);
+  if (params.max_iterations < 1)
+    throw ParamError("planner.max_iterations", "an integer >= 1",
+                     std::to_string(params.max_iterations));
+  requirePositive("planner.goal_tolerance", params.goal_tolerance_m);
+  requirePositive("planner.max_step", params.max_step_m);
+}
+
+const char* statusName(PlanStatus status) {
+  switch (status) {
+    case PlanStatus::kReached: return "reached";
+    case PlanStatus::kLocalMinimum: return "local_minimum";
+    case PlanStatus::kSaddle: return "saddle";
+    case PlanStatus::kMaximum: return "maximum";
+    case PlanStatus::kCollision: return "collision";
+    case PlanStatus::kMaxIterations: return "max_iterations";
+  }
+  return "unknown";
+}
+
+PlanStatus classifyCriticalPoint(const Eigen::Matrix2d& hessian, Eigen::Vector2d* eigenvalues) {
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> solver(hessian,
+                                                              Eigen::EigenvaluesOnly);
+  const Eigen::Vector2d lambda = solver.eigenvalues();
+  if (eigenvalues != nullptr) *eigenvalues = lambda;
+  if (lambda(0) > 0.0) return PlanStatus::kLocalMinimum;
+  if (lambda(1) < 0.0) return PlanStatus::kMaximum;
+  return PlanStatus::kSaddle;
+}
+
+PlanResult plan(const PotentialField& field, const PlannerParams& params,
+                const Eigen::Vector2d& start_W) {
+  validate(params);
+  requireFinite("start[0]", start_W.x());
+  requireFinite("start[1]", start_W.y());
+
+  PlanResult result;
+  result.path_W.reserve(static_cast<std::size_t>(params.max_iterations) + 1);
+  result.path_W.push_back(start_W);
+
+  Eigen::Vector2d p = start_W;
+  Eigen::Vector2d grad;
+  double clearance = std::numeric_limits<double>::infinity();
+  bool outside = field.gradient(p, &grad, &clearance);
+  result.min_clearance_m = clearance;
+
+  const auto finish = [&](PlanStatus status, int iterations) {
+    result.status = status;
+    result.iterations = iterations;
+    result.final_position_W = p;
+    result.final_distance_m = (p - field.goal()).norm();
+    result.final_gradient_norm = outside ? grad.norm() : 0.0;
+    if (!outside) result.collided_obstacle = field.obstacleContaining(p);
+    // Give back the untouched part of the max_iterations reservation.
+    result.path_W.shrink_to_fit();
+  };
+
+  if (!outside) {
+    finish(PlanStatus::kCollision, 0);
+    return result;
+  }
+  for (int i = 0; i < params.max_iterations; ++i) {
+    if ((p - field.goal()).norm() <= params.goal_tolerance_m) {
+      finish(PlanStatus::kReached, i);
+      return result;
+    }
+    const double grad_norm = grad.norm();
+    if (grad_norm <= params.epsilon) {
+      const FieldSample sample = field.evaluate(p);
+      finish(classifyCriticalPoint(sample.hessian, &result.critical_eigenvalues), i);
+      return result;
+    }
+    double step_length = params.alpha * grad_norm;
+    double scale = params.alpha;
+    if (step_length > params.max_step_m) {
+      scale = params.max_step_m / grad_norm;
+      step_length = params.max_step_m;
+    }
+    p -= scale * grad;
+    result.path_W.push_back(p);
+    result.path_length_m += step_length;
+    outside = field.gradient(p, &grad, &clearance);
+    result.min_clearance_m = std::min(result.min_clearance_m, clearance);
+    if (!outside) {
+      finish(PlanStatus::kCollision, i + 1);
+      return result;
+    }
+  }
+  finish(PlanStatus::kMaxIterations, params.max_iterations);
+  return result;
+}
+
+}  // namespace quadtrack

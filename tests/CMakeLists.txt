@@ -1,0 +1,39 @@
+find_package(doctest REQUIRED)
+find_package(rapidcheck REQUIRED)
+include(${doctest_DIR}/doctest.cmake)
+
+add_library(quadtrack_test_support STATIC support/test_main.cpp)
+target_link_libraries(quadtrack_test_support PUBLIC doctest::doctest rapidcheck Eigen3::Eigen)
+target_include_directories(quadtrack_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_definitions(quadtrack_test_support PUBLIC
+  QUADTRACK_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
+  QUADTRACK_BINARY="$<TARGET_FILE:quadtrack>")
+
+# One test binary per library; one source file per concept. Every doctest
+# TEST_CASE becomes its own CTest test, so `ctest -j2` runs them in parallel.
+function(quadtrack_test_binary name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;LIBS" ${ARGN})
+  add_executable(${name} ${ARG_SOURCES})
+  target_compile_options(${name} PRIVATE ${QUADTRACK_WARNINGS})
+  target_link_libraries(${name} PRIVATE quadtrack_test_support ${ARG_LIBS})
+  # A fixed rapidcheck seed keeps CI reproducible; override RC_PARAMS to explore.
+  doctest_discover_tests(${name} TEST_PREFIX "${name}: "
+                         WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}
+                         PROPERTIES ENVIRONMENT "RC_PARAMS=seed=20261212 max_success=200")
+endfunction()
+
+set(QUADTRACK_WARNINGS -Wall -Wextra -Wpedantic)
+
+quadtrack_test_binary(core_tests
+  SOURCES field_test.cpp planner_test.cpp crab_steps_test.cpp leg_test.cpp
+          controller_test.cpp paper_test.cpp
+  LIBS quadtrack::core)
+
+quadtrack_test_binary(io_tests
+  SOURCES config_test.cpp files_test.cpp
+  LIBS quadtrack::io)
+
+quadtrack_test_binary(cli_tests
+  SOURCES cli_test.cpp
+  LIBS quadtrack_cli)
+add_dependencies(cli_tests quadtrack)

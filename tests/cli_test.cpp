@@ -1,0 +1,140 @@
+#include "quadtrack/cli/cli.hpp"
+
+#include <doctest/doctest.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <vector>
+
+using quadtrack::cli::runCli;
+namespace fs = std::filesystem;
+
+namespace {
+const std::string kData = QUADTRACK_TEST_DATA_DIR;
+
+struct Outcome {
+  int code;
+  std::string out, err;
+};
+
+Outcome cli(std::vector<std::string> args) {
+  args.insert(args.begin(), "quadtrack");
+  std::vector<const char*> argv;
+  for (const std::string& a : args) argv.push_back(a.c_str());
+  std::ostringstream out, err;
+  const int code = runCli(static_cast<int>(argv.size()), argv.data(), out, err);
+  return {code, out.str(), err.str()};
+}
+
+fs::path freshDir(const std::string& name) {
+  const fs::path dir = fs::temp_directory_path() / ("quadtrack_cli_test_" + name);
+  fs::remove_all(dir);
+  return dir;
+}
+
+bool oneLine(const std::string& s) {
+  return !s.empty() && s.find('\n') == s.size() - 1;
+}
+}  // namespace
+
+TEST_CASE("plan --json prints one JSON object with the contract's fields and writes the CSVs") {
+  const fs::path dir = freshDir("plan");
+  const Outcome o = cli({"plan", "--scenario", kData + "/scenario_ok.yaml", "--out", dir.string(), "--json"});
+  REQUIRE(o.code == 0);
+  const nlohmann::json j = nlohmann::json::parse(o.out);
+  CHECK(j["status"] == "reached");
+  CHECK(j["iterations"].get<int>() > 100);
+  CHECK(j["min_clearance"].get<double>() > 0.0);
+  CHECK(j["final_distance"].get<double>() <= 0.01);
+  CHECK(j["final_position"].size() == 2);
+  CHECK(j["steps"].get<int>() > 500);
+  CHECK(fs::exists(dir / "path.csv"));
+  std::ifstream steps(dir / "steps.csv");
+  std::string header;
+  std::getline(steps, header);
+  CHECK(header == "r,beta,x,y");
+}
+
+TEST_CASE("a plan that stalls is a result: exit 0 with its status") {
+  const Outcome o = cli({"plan", "--scenario", kData + "/scenario_saddle.yaml", "--json"});
+  CHECK(o.code == 0);
+  CHECK(nlohmann::json::parse(o.out)["status"] == "saddle");
+}
+
+TEST_CASE("track --json reports settle time, monotone V and peak joint speed") {
+  const Outcome o = cli({"track", "--leg", kData + "/leg_ok.yaml", "--beta", "0.5", "--r", "0.015", "--json"});
+  REQUIRE(o.code == 0);
+  const nlohmann::json j = nlohmann::json::parse(o.out);
+  CHECK(j["converged"] == true);
+  CHECK(j["v_monotone"] == true);
+  CHECK(j["settle_time"].get<double>() == doctest::Approx(std::log(100.0) / 5).epsilon(3e-3));
+  CHECK(j["max_joint_speed"].get<double>() > 0.0);
+  const double dx = j["p_desired"][0].get<double>() - j["p_initial"][0].get<double>();
+  CHECK(dx == doctest::Approx(0.015 * std::sin(0.5)));
+}
+
+TEST_CASE("bad input exits with code 2 and one line naming the file or flag") {
+  Outcome o = cli({"plan", "--scenario", "/no/such/S.yaml"});
+  CHECK(o.code == 2);
+  CHECK(oneLine(o.err));
+  CHECK(o.err.find("/no/such/S.yaml") != std::string::npos);
+  o = cli({"track", "--leg", kData + "/leg_ok.yaml", "--r", "-0.01"});
+  CHECK(o.code == 2);
+  CHECK(oneLine(o.err));
+  CHECK(o.err.find("--r") != std::string::npos);
+  o = cli({"track", "--leg", kData + "/leg_ok.yaml", "--beta", "nan"});
+  CHECK(o.code == 2);
+  o = cli({"plan", "--scenari", "x.yaml"});
+  CHECK(o.code == 2);
+  CHECK(oneLine(o.err));
+  o = cli({"fly"});
+  CHECK(o.code == 2);
+  o = cli({});
+  CHECK(o.code == 2);
+  o = cli({"run", "--scenario", kData + "/leg_ok.yaml", "--no-figures"});
+  CHECK(o.code == 2);
+  CHECK(o.err.find("unknown key 'leg'") != std::string::npos);
+}
+
+TEST_CASE("run --no-figures writes the CSVs and summary.json with plan and track") {
+  const fs::path dir = freshDir("run");
+  const Outcome o = cli({"run", "--out", dir.string(), "--no-figures"});
+  REQUIRE(o.code == 0);
+  for (const char* f : {"path.csv", "steps.csv", "leg_step.csv", "summary.json"})
+    CHECK(fs::exists(dir / f));
+  std::ifstream in(dir / "summary.json");
+  const nlohmann::json s = nlohmann::json::parse(in);
+  CHECK(s["plan"]["status"] == "reached");
+  CHECK(s["track"]["converged"] == true);
+  CHECK(s["track"]["settle_time"].get<double>() < 2.0);
+  CHECK(s["paper_checks"].size() >= 6);
+  CHECK(o.out.find("DISAGREES table3.p_e0") != std::string::npos);
+  CHECK(o.out.find("summary.json") != std::string::npos);
+}
+
+TEST_CASE("run into a path that is a file is bad input and leaves nothing behind") {
+  const fs::path dir = freshDir("runfile");
+  fs::create_directories(dir);
+  std::ofstream(dir / "occupied") << "x";
+  const Outcome o = cli({"run", "--out", (dir / "occupied").string(), "--no-figures"});
+  CHECK(o.code == 2);
+  CHECK(oneLine(o.err));
+}
+
+TEST_CASE("quadtrack run draws the six figures of the paper with gnuplot") {
+  const fs::path dir = freshDir("figures");
+  const std::string command = std::string(QUADTRACK_BINARY) + " run --out " + dir.string() +
+                              " > " + (fs::temp_directory_path() / "quadtrack_run.log").string();
+  REQUIRE(std::system(command.c_str()) == 0);
+  for (const char* f : {"fig5_path.png", "fig6_field.png", "fig7_steps.png", "fig8_foot_step.png",
+                        "fig9_joint_angles.png", "fig10_error.png"}) {
+    CHECK_MESSAGE(fs::exists(dir / f), f);
+    CHECK(fs::file_size(dir / f) > 10000);
+  }
+  std::ifstream in(dir / "summary.json");
+  const nlohmann::json s = nlohmann::json::parse(in);
+  CHECK(s["figures"]["drawn"] == true);
+}
