@@ -192,3 +192,18 @@ TEST_CASE("controller params are validated: SPD K, positive dt and duration") {
   CHECK_THROWS_WITH_AS(validate(p), doctest::Contains("controller.duration"), ParamError);
   CHECK(spdDefect(Matrix3d::Identity()).empty());
 }
+
+TEST_CASE("integrateStep is the simulation's one-step map") {
+  const LegParams leg = paper::leg();
+  ControllerParams params;
+  params.duration_s = 0.01;
+  const Vector3d p_d = crabStepTarget(footPosition(leg, leg.home_rad), 0.02, 0.4);
+  const TrackResult r = simulateStep(leg, params, leg.home_rad, fixedTarget(p_d));
+  Vector3d q = leg.home_rad;
+  for (std::size_t k = 1; k < r.samples.size(); ++k) {
+    bool clamped = true;
+    q = integrateStep(leg, params, q, r.samples[k - 1].t_s, fixedTarget(p_d), &clamped);
+    CHECK_FALSE(clamped);
+    CHECK((q - r.samples[k].q_rad).norm() == 0.0);
+  }
+}

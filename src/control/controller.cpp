@@ -124,7 +124,31 @@ bool clampToLimits(const LegParams& leg, Eigen::Vector3d* q) {
   return hit;
 }
 
+Eigen::Vector3d advance(const LegParams& leg, const ControllerParams& params,
+                        const FootTrajectory& target, const Eigen::Vector3d& q, double t,
+                        const Eigen::Vector3d& qdot_at_q) {
+  const double dt = params.dt_s;
+  if (params.integrator == Integrator::kEuler) return q + dt * qdot_at_q;
+  const Eigen::Vector3d& k1 = qdot_at_q;
+  const Eigen::Vector3d k2 =
+      evaluate(leg, params, target, q + 0.5 * dt * k1, t + 0.5 * dt).cmd.qdot_rad_s;
+  const Eigen::Vector3d k3 =
+      evaluate(leg, params, target, q + 0.5 * dt * k2, t + 0.5 * dt).cmd.qdot_rad_s;
+  const Eigen::Vector3d k4 = evaluate(leg, params, target, q + dt * k3, t + dt).cmd.qdot_rad_s;
+  return q + (dt / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
+}
+
 }  // namespace
+
+Eigen::Vector3d integrateStep(const LegParams& leg, const ControllerParams& params,
+                              const Eigen::Vector3d& q_rad, double t_s,
+                              const FootTrajectory& target, bool* clamped) {
+  const Eigen::Vector3d qdot = evaluate(leg, params, target, q_rad, t_s).cmd.qdot_rad_s;
+  Eigen::Vector3d next = advance(leg, params, target, q_rad, t_s, qdot);
+  const bool hit = clampToLimits(leg, &next);
+  if (clamped != nullptr) *clamped = hit;
+  return next;
+}
 
 TrackResult simulateStep(const LegParams& leg, const ControllerParams& params,
                          const Eigen::Vector3d& q0_rad, const FootTrajectory& target) {
@@ -162,18 +186,7 @@ TrackResult simulateStep(const LegParams& leg, const ControllerParams& params,
     result.samples.push_back(s);
     if (k == steps) break;
 
-    if (params.integrator == Integrator::kEuler) {
-      q += dt * ev.cmd.qdot_rad_s;
-    } else {
-      const Eigen::Vector3d k1 = ev.cmd.qdot_rad_s;
-      const Eigen::Vector3d k2 =
-          evaluate(leg, params, target, q + 0.5 * dt * k1, t + 0.5 * dt).cmd.qdot_rad_s;
-      const Eigen::Vector3d k3 =
-          evaluate(leg, params, target, q + 0.5 * dt * k2, t + 0.5 * dt).cmd.qdot_rad_s;
-      const Eigen::Vector3d k4 =
-          evaluate(leg, params, target, q + dt * k3, t + dt).cmd.qdot_rad_s;
-      q += (dt / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
-    }
+    q = advance(leg, params, target, q, t, ev.cmd.qdot_rad_s);
     clamped = clampToLimits(leg, &q);
   }
 

@@ -108,6 +108,14 @@ struct TrackResult {
   static constexpr double kSettleFraction = 0.01;
 };
 
+/// One fixed step (RK4 or Euler, dt) of the closed loop from q at time t: the
+/// discrete map e_k -> e_{k+1} that the controller as implemented is. Joints
+/// are clamped to the leg's limits afterwards; `clamped` (if given) says
+/// whether that happened. Does not validate (callers validate once).
+Eigen::Vector3d integrateStep(const LegParams& leg, const ControllerParams& params,
+                              const Eigen::Vector3d& q_rad, double t_s,
+                              const FootTrajectory& target, bool* clamped = nullptr);
+
 /// Simulates the closed loop q' = J^+(q) (pdot_d + K (p_d - p_e(q))) from q0 with
 /// fixed-step RK4 or Euler. Joints are clamped to the leg's limits after each
 /// step (at_joint_limit marks it); the paper's proof does not cover that case.
