@@ -8,6 +8,15 @@
 
 namespace quadtrack::cli {
 
+CLI::App* commandGroup(CLI::App& parent, const std::string& name, const std::string& description) {
+  for (CLI::App* sub : parent.get_subcommands({})) {
+    if (sub->get_name() == name) return sub;
+  }
+  CLI::App* group = parent.add_subcommand(name, description);
+  group->require_subcommand(1);
+  return group;
+}
+
 int runCli(int argc, const char* const* argv, std::ostream& out, std::ostream& err) {
   CLI::App app{"quadtrack: ceiling camera to joint commands for a crab-gait quadruped, after "
                "'Path Tracking Controller of Quadruped Robot for Obstacle Avoidance Using "

@@ -31,6 +31,11 @@ struct Registry {
   std::function<void(Action)> select;
 };
 
+/// The subcommand `name` of `parent`, created (requiring one subcommand of its
+/// own) on first use. For command groups that several capabilities extend,
+/// such as `calibrate camera` and `calibrate leg`.
+CLI::App* commandGroup(CLI::App& parent, const std::string& name, const std::string& description);
+
 void registerCoreCommands(Registry& registry);  // run, plan, track
 
 int runCli(int argc, const char* const* argv, std::ostream& out, std::ostream& err);
