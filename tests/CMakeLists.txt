@@ -29,6 +29,10 @@ quadtrack_test_binary(core_tests
           controller_test.cpp paper_test.cpp
   LIBS quadtrack::core)
 
+quadtrack_test_binary(alloc_tests
+  SOURCES alloc_test.cpp
+  LIBS quadtrack::core)
+
 quadtrack_test_binary(io_tests
   SOURCES config_test.cpp files_test.cpp
   LIBS quadtrack::io)

@@ -115,6 +115,17 @@ TEST_CASE("run --no-figures writes the CSVs and summary.json with plan and track
   CHECK(o.out.find("summary.json") != std::string::npos);
 }
 
+TEST_CASE("figures and summary left by an earlier run do not survive a run that draws none") {
+  const fs::path dir = freshDir("stale");
+  fs::create_directories(dir);
+  std::ofstream(dir / "fig5_path.png") << "old";
+  std::ofstream(dir / "summary.json") << "{}";
+  REQUIRE(cli({"run", "--out", dir.string(), "--no-figures"}).code == 0);
+  CHECK_FALSE(fs::exists(dir / "fig5_path.png"));
+  std::ifstream in(dir / "summary.json");
+  CHECK(nlohmann::json::parse(in)["figures"]["drawn"] == false);
+}
+
 TEST_CASE("run into a path that is a file is bad input and leaves nothing behind") {
   const fs::path dir = freshDir("runfile");
   fs::create_directories(dir);

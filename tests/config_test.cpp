@@ -116,6 +116,12 @@ TEST_CASE("bad scenario values name file, key, expectation and what was found") 
         "S.yaml:5: key 'planner.max_iterations': expected an integer, found '2.5'");
   CHECK(scenarioError("radius: 0.25", "radius: -1") ==
         "S.yaml:4: key 'obstacles[0].radius': expected a radius >= 0 [m], found '-1'");
+  CHECK(scenarioError("goal_tolerance: 0.01", "goal_tolerance: 0") ==
+        "S.yaml:5: key 'planner.goal_tolerance': expected a number > 0, found '0'");
+  CHECK(scenarioError("start: [0, 0]", "start: [0, .inf]") ==
+        "S.yaml:1: key 'start[1]': expected a finite number, found '.inf'");
+  CHECK(scenarioError("obstacles:\n  - {center: [1, 3], radius: 0.25}", "obstacles: {center: [1, 3]}") ==
+        "S.yaml:3: key 'obstacles': expected a list, found {center: [1, 3]}");
   CHECK(scenarioError("r: 0.02", "r: 0") ==
         "S.yaml:6: key 'steps.r': expected a number > 0, found '0'");
   CHECK(scenarioError("max_step: 0.05}", "max_step: 0.05, beta: 1}") ==

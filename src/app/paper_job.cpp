@@ -56,8 +56,10 @@ WrittenRun writeRun(const RunInputs& inputs, const RunOutcome& outcome,
     io::writeFileAtomic(path, content);
     written.files.push_back(path);
   };
-  // A summary.json left from an earlier run would vouch for this one's files.
+  // Files left from an earlier run would pass for this one's: summary.json
+  // (which vouches for the rest) and figures this run may fail to redraw.
   std::remove(io::joinPath(out_dir, "summary.json").c_str());
+  for (const std::string& name : figureNames()) std::remove(io::joinPath(out_dir, name).c_str());
   put("path.csv", io::pathCsv(outcome.plan.path_W));
   put("steps.csv", io::stepsCsv(outcome.steps));
   put("leg_step.csv", io::trackCsv(outcome.track));
