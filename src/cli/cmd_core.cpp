@@ -28,7 +28,12 @@ void printPlan(std::ostream& out, const PlanResult& plan, std::size_t steps, dou
       << " m; min clearance " << plan.min_clearance_m << " m; final ("
       << plan.final_position_W.x() << ", " << plan.final_position_W.y() << "), "
       << plan.final_distance_m << " m from the goal; " << steps << " crab steps of r = " << r
-      << " m\n";
+      << " m";
+  if (!std::isnan(plan.critical_eigenvalues(0)))
+    out << "; Hessian eigenvalues at the critical point " << plan.critical_eigenvalues(0) << ", "
+        << plan.critical_eigenvalues(1);
+  if (plan.collided_obstacle >= 0) out << "; entered obstacles[" << plan.collided_obstacle << "]";
+  out << "\n";
 }
 
 void printTrack(std::ostream& out, const TrackResult& t, double beta, double r) {

@@ -15,7 +15,7 @@ struct CircleObstacle {
 
 /// Gains of the potential, Table I defaults.
 struct FieldParams {
-  double eta = 0.1;            // repulsive gain, eq. (3) [N m] in the paper's "energy" reading
+  double eta = 0.1;            // repulsive gain of eq. (3)
   double zeta = 1.0;           // attractive gain, eq. (6) (the paper calls it "repulsive", a typo)
   double q_star_m = 1.5;       // Q*: obstacles farther than this are ignored, eq. (3) [m]
   double d_goal_star_m = 10.0; // d*_goal: quadratic/conic switch of eq. (6) [m]

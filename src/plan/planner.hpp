@@ -11,7 +11,7 @@
 namespace quadtrack {
 
 struct PlannerParams {
-  double alpha = 0.01;            // step gain of eq. (8) [m^2/J]: step = alpha grad U
+  double alpha = 0.01;            // step gain of eq. (8): step = alpha grad U
   double epsilon = 1.0e-3;        // critical-point threshold on |grad U|
   int max_iterations = 200000;    // descent steps before giving up
   double goal_tolerance_m = 0.01; // reached when |p - goal| <= this [m]
