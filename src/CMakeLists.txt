@@ -61,6 +61,8 @@ add_library(quadtrack_cli STATIC
 target_compile_options(quadtrack_cli PRIVATE ${QUADTRACK_WARNINGS})
 target_link_libraries(quadtrack_cli PUBLIC quadtrack_app CLI11::CLI11)
 
+add_subdirectory(vision)
+
 add_executable(quadtrack cli/main.cpp)
 target_compile_options(quadtrack PRIVATE ${QUADTRACK_WARNINGS})
 target_link_libraries(quadtrack PRIVATE quadtrack_cli)

@@ -48,7 +48,7 @@ nlohmann::json runSummary(const RunInputs& inputs, const RunOutcome& outcome,
 }
 
 WrittenRun writeRun(const RunInputs& inputs, const RunOutcome& outcome,
-                    const std::string& out_dir, bool draw_figures) {
+                    const std::string& out_dir, bool draw_figures, const RunExtras& extras) {
   io::ensureDirectory(out_dir);
   WrittenRun written;
   const auto put = [&](const std::string& name, const std::string& content) {
@@ -71,7 +71,9 @@ WrittenRun writeRun(const RunInputs& inputs, const RunOutcome& outcome,
   } else {
     written.figures.error = "not requested (--no-figures)";
   }
+  for (const auto& [name, content] : extras.files) put(name, content);
   written.summary = runSummary(inputs, outcome, &written.figures);
+  for (const auto& [key, section] : extras.summary.items()) written.summary[key] = section;
   put("summary.json", written.summary.dump(2) + "\n");
   return written;
 }

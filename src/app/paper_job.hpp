@@ -5,6 +5,7 @@
 
 #include <nlohmann/json.hpp>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "quadtrack/app/figures.hpp"
@@ -39,11 +40,19 @@ struct WrittenRun {
   nlohmann::json summary;
 };
 
-/// Writes path.csv, steps.csv, leg_step.csv, the figures (when `draw_figures`)
-/// and, last, summary.json into `out_dir`. Throws io::InputError when the folder
-/// cannot be written.
+/// What another capability adds to a run (e.g. `run --image`): files (name in
+/// the results folder, content) and top-level sections of summary.json.
+struct RunExtras {
+  std::vector<std::pair<std::string, std::string>> files;
+  nlohmann::json summary = nlohmann::json::object();
+};
+
+/// Writes path.csv, steps.csv, leg_step.csv, the figures (when `draw_figures`),
+/// the extra files and, last, summary.json into `out_dir`. Throws
+/// io::InputError when the folder cannot be written.
 WrittenRun writeRun(const RunInputs& inputs, const RunOutcome& outcome,
-                    const std::string& out_dir, bool draw_figures);
+                    const std::string& out_dir, bool draw_figures,
+                    const RunExtras& extras = {});
 
 /// The summary.json object: {"plan", "track", "paper_checks", "inputs", "figures"}.
 nlohmann::json runSummary(const RunInputs& inputs, const RunOutcome& outcome,

@@ -10,6 +10,7 @@
 #include "quadtrack/common/param_error.hpp"
 #include "quadtrack/io/files.hpp"
 #include "quadtrack/io/results.hpp"
+#include "quadtrack/vision/image_run.hpp"
 
 namespace quadtrack::cli {
 
@@ -68,7 +69,7 @@ void registerCoreCommands(Registry& registry) {
     CLI::App* run = app.add_subcommand(
         "run", "The paper end to end: plan, crab steps, one leg step, paper checks, figures");
     struct RunOpts {
-      std::string scenario, leg, out = "results";
+      std::string scenario, leg, out = "results", image, camera, palette;
       double beta = paper::kStepBeta_rad, r = paper::kStepR_m;
       bool no_figures = false, json = false;
     };
@@ -81,6 +82,15 @@ void registerCoreCommands(Registry& registry) {
     run->add_option("--r", o->r, "Length of the simulated leg step [m]")->capture_default_str();
     run->add_flag("--no-figures", o->no_figures, "Skip the gnuplot figures");
     run->add_flag("--json", o->json, "Print summary.json's content on stdout");
+    CLI::Option* image = run->add_option(
+        "--image", o->image,
+        "Ceiling-camera image: start, goal and obstacles from it (the scenario's planner and "
+        "steps settings are kept)");
+    CLI::Option* camera = run->add_option("--camera", o->camera, "Camera YAML of --image");
+    run->add_option("--palette", o->palette, "Palette YAML of --image (default: red obstacles, green goal, blue robot)")
+        ->needs(image);
+    image->needs(camera);
+    camera->needs(image);
     run->callback([&registry, o] {
       registry.select([o](Streams& s) {
         requireFlag("--beta", o->beta, false);
@@ -96,14 +106,34 @@ void registerCoreCommands(Registry& registry) {
         }
         inputs.step_beta_rad = o->beta;
         inputs.step_r_m = o->r;
+        std::optional<vision::ImageWorld> world;
+        if (!o->image.empty()) {
+          world = vision::loadImageWorld(o->image, o->camera, o->palette, inputs.scenario);
+          inputs.scenario = world->scenario;
+          inputs.scenario_source = "image " + o->image + " (camera " + o->camera + ", palette " +
+                                   world->palette_source + "; settings " +
+                                   inputs.scenario_source + ")";
+        }
         const app::RunOutcome outcome = app::computeRun(inputs);
-        const app::WrittenRun written = app::writeRun(inputs, outcome, o->out, !o->no_figures);
+        app::RunExtras extras;
+        if (world) {
+          extras.files = vision::imageRunFiles(*world, outcome.plan.path_W, outcome.steps);
+          extras.summary["vision"] = vision::imageRunSummary(*world);
+        }
+        const app::WrittenRun written =
+            app::writeRun(inputs, outcome, o->out, !o->no_figures, extras);
         if (o->json) {
           s.out << written.summary.dump(2) << "\n";
         } else {
           std::ostream& out = s.out;
           out << "quadtrack run: scenario " << inputs.scenario_source << "; leg "
               << inputs.leg_source << "\n";
+          if (world) {
+            out << "image: " << inputs.scenario.obstacles.size() << " obstacles, start (robot) ("
+                << inputs.scenario.start_W.x() << ", " << inputs.scenario.start_W.y()
+                << "), goal (" << inputs.scenario.goal_W.x() << ", " << inputs.scenario.goal_W.y()
+                << ") m on the floor\n";
+          }
           printPlan(out, outcome.plan, outcome.steps.size(), inputs.scenario.step_r_m);
           printTrack(out, outcome.track, inputs.step_beta_rad, inputs.step_r_m);
           out << "paper vs its equations (values in SI units; computed from the equations):\n";

@@ -10,39 +10,6 @@ namespace quadtrack::io {
 
 namespace {
 
-// Rethrows a core validation error with the file, and the line of the key when found.
-[[noreturn]] void rethrowWithLine(const YamlNode& root, const ParamError& e) {
-  // Keys look like "planner.eta" or "obstacles[1].radius"; walk them to find a line.
-  YAML::Node node;
-  node.reset(root.raw());  // reset() rebinds; assignment would copy values into the tree
-  int line = root.line();
-  const std::string& key = e.key();
-  std::size_t pos = 0;
-  while (pos < key.size()) {
-    const std::size_t end = key.find_first_of(".[", pos);
-    const std::string part = key.substr(pos, end == std::string::npos ? std::string::npos : end - pos);
-    if (!part.empty()) {
-      const YAML::Node& current = node;
-      if (!current.IsMap() || !current[part]) break;
-      node.reset(current[part]);
-    }
-    if (end != std::string::npos && key[end] == '[') {
-      const std::size_t close = key.find(']', end);
-      if (close == std::string::npos || !node.IsSequence()) break;
-      const std::size_t index = std::stoul(key.substr(end + 1, close - end - 1));
-      if (index >= node.size()) break;
-      const YAML::Node& current = node;
-      node.reset(current[index]);
-      pos = close + 1;
-      if (pos < key.size() && key[pos] == '.') ++pos;
-    } else {
-      pos = end == std::string::npos ? key.size() : end + 1;
-    }
-    if (!node.Mark().is_null()) line = node.Mark().line + 1;
-  }
-  throw InputError(root.file(), e.key(), e.expected(), e.found(), line);
-}
-
 Scenario readScenario(const YamlNode& root) {
   root.requireMap({"start", "goal", "obstacles", "planner", "steps"});
   Scenario s;

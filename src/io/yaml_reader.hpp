@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "quadtrack/common/param_error.hpp"
 #include "quadtrack/io/input_error.hpp"
 
 namespace quadtrack::io {
@@ -75,14 +76,17 @@ class YamlNode {
   int fallback_line_ = 0;  // the parent's line, for missing children
 };
 
+/// Rethrows a core ParamError as an InputError naming root's file and, when the
+/// key (YAML spelling, e.g. "planner.eta" or "obstacles[1].radius") is found
+/// in the document, its line.
+[[noreturn]] void rethrowWithLine(const YamlNode& root, const ParamError& e);
+
 /// Runs `fn`, turning a core ParamError (whose key uses the YAML spelling) into
 /// an InputError for `file`.
 template <typename Fn>
 auto withFile(const std::string& file, Fn&& fn) -> decltype(fn());
 
 }  // namespace quadtrack::io
-
-#include "quadtrack/common/param_error.hpp"
 
 namespace quadtrack::io {
 template <typename Fn>

@@ -1,0 +1,279 @@
+// quadtrack detect | calibrate camera | render: the ceiling camera (issue 3).
+
+#include <iomanip>
+#include <ostream>
+#include <regex>
+#include <sstream>
+
+#include "quadtrack/cli/cli.hpp"
+#include "quadtrack/common/param_error.hpp"
+#include "quadtrack/io/config.hpp"
+#include "quadtrack/io/files.hpp"
+#include "quadtrack/io/input_error.hpp"
+#include "quadtrack/io/yaml_reader.hpp"
+#include "quadtrack/vision/calibration.hpp"
+#include "quadtrack/vision/detect.hpp"
+#include "quadtrack/vision/image_io.hpp"
+#include "quadtrack/vision/image_run.hpp"
+#include "quadtrack/vision/overlay.hpp"
+#include "quadtrack/vision/render.hpp"
+#include "quadtrack/vision/vision_config.hpp"
+#include "quadtrack/vision/vision_json.hpp"
+
+namespace quadtrack::cli {
+
+namespace {
+
+using namespace quadtrack::vision;
+
+// "9x6" -> (9, 6); ParamError naming the flag otherwise.
+std::pair<int, int> parseSize(const char* flag, const std::string& text, const char* what) {
+  static const std::regex pattern(R"(^\s*(\d{1,6})\s*[xX]\s*(\d{1,6})\s*$)");
+  std::smatch m;
+  if (!std::regex_match(text, m, pattern)) {
+    throw ParamError(flag, std::string(what), "'" + text + "'");
+  }
+  return {std::stoi(m[1]), std::stoi(m[2])};
+}
+
+void printDetections(std::ostream& out, const std::string& image, const DetectionResult& r) {
+  out << "detect: " << r.objects.size() << " objects in " << image << " (" << r.width_px << "x"
+      << r.height_px << ")\n";
+  out << std::fixed;
+  for (const DetectedObject& o : r.objects) {
+    out << "  " << std::setw(8) << std::left << roleName(o.role) << std::right << " '" << o.name
+        << "': pixel (" << std::setprecision(2) << o.center_px.x() << ", " << o.center_px.y()
+        << ") r " << o.radius_px << " px, area " << o.area_px << " px2";
+    if (o.world) {
+      out << "; floor (" << std::setprecision(4) << o.world->center_W.x() << ", "
+          << o.world->center_W.y() << ") m r " << o.world->radius_m << " m";
+    }
+    if (o.partial) out << "; partial";
+    if (o.split) out << "; split from a touching one";
+    out << "\n";
+  }
+  out << std::defaultfloat;
+}
+
+void printCalibration(std::ostream& out, const CameraCalibration& c) {
+  const HomographyFitResult& f = c.fit;
+  out << "calibrate camera: " << c.points.size() << " points";
+  if (c.intrinsics_rms_px) {
+    out << " (first of " << c.views << " views; cv::calibrateCamera RMS "
+        << *c.intrinsics_rms_px << " px over all)";
+  }
+  out << "\n  Ceres fit" << (c.camera.lens ? " (with lens distortion)" : "") << ": RMS "
+      << f.rms_px << " px, worst " << f.max_px << " px over " << f.inliers << " inliers";
+  if (!f.outliers.empty()) out << "; " << f.outliers.size() << " outliers left out";
+  out << "\n  cv::findHomography on the same points: RMS " << c.opencv_rms_px << " px, worst "
+      << c.opencv_max_px << " px\n";
+  if (f.covariance_ok) {
+    out << "  residual sigma " << f.sigma_px << " px; floor position uncertainty (1 sigma, from H) "
+        << "up to " << f.floor_sigma_m << " m\n";
+  }
+  out << "  H_image_floor:";
+  for (int r = 0; r < 3; ++r) {
+    out << (r ? ", [" : " [[");
+    for (int k = 0; k < 3; ++k) out << (k ? ", " : "") << c.camera.H_image_floor(r, k);
+    out << "]";
+  }
+  out << "]\n";
+  if (c.camera.lens) {
+    out << "  distortion (k1, k2, p1, p2, k3):";
+    for (double k : c.camera.lens->coeffs) out << " " << k;
+    out << "\n";
+  }
+}
+
+std::vector<PointCorrespondence> readPointsCsv(const std::string& path) {
+  const io::NumericCsv csv = io::readNumericCsv(path, {"u", "v", "x", "y"});
+  std::vector<PointCorrespondence> points;
+  for (const std::vector<double>& row : csv.rows) {
+    points.push_back({Eigen::Vector2d(row[0], row[1]), Eigen::Vector2d(row[2], row[3])});
+  }
+  return points;
+}
+
+BoardView readBoardView(const std::string& path, const BoardSpec& board) {
+  const cv::Mat gray = readGrayImage(path);
+  const auto corners = findChessboard(gray, board);
+  if (!corners) {
+    throw io::InputError(path, "no chessboard of " + std::to_string(board.cols) + "x" +
+                                   std::to_string(board.rows) +
+                                   " inner corners found (--board COLSxROWS counts inner corners)");
+  }
+  return {gray.cols, gray.rows, *corners};
+}
+
+}  // namespace
+
+void registerVisionCommands(Registry& registry) {
+  CLI::App& app = registry.app;
+
+  // --- detect --------------------------------------------------------------
+  {
+    struct DetectOpts {
+      std::string image, camera, palette, overlay;
+      bool json = false;
+    };
+    auto o = std::make_shared<DetectOpts>();
+    CLI::App* cmd = app.add_subcommand(
+        "detect", "Colour recognition: the palette's obstacles, goal and robot in an image");
+    cmd->add_option("--image", o->image, "Camera image (PNG, JPEG, ...)")->required();
+    cmd->add_option("--camera", o->camera, "Camera YAML: adds each object's floor circle");
+    cmd->add_option("--palette", o->palette, "Palette YAML (default: red obstacles, green goal, blue robot)");
+    cmd->add_option("--overlay", o->overlay, "Write the image with what was found (PNG)");
+    cmd->add_flag("--json", o->json, "Print one JSON object on stdout");
+    cmd->callback([&registry, o] {
+      registry.select([o](Streams& s) {
+        const Palette palette = o->palette.empty() ? defaultPalette() : loadPalette(o->palette);
+        std::optional<CameraModel> camera;
+        if (!o->camera.empty()) camera = loadCamera(o->camera);
+        const cv::Mat image = readColorImage(o->image);
+        if (camera) checkImageSize(image, o->image, *camera, o->camera);
+        const DetectionResult result = detectObjects(image, palette, camera ? &*camera : nullptr);
+        if (!o->overlay.empty()) {
+          writeImage(o->overlay, drawDetections(image, result, camera ? &*camera : nullptr));
+        }
+        if (o->json) {
+          s.out << detectionJson(result).dump() << "\n";
+        } else {
+          printDetections(s.out, o->image, result);
+          if (!o->overlay.empty()) s.out << "wrote " << o->overlay << "\n";
+        }
+        return kExitOk;
+      });
+    });
+  }
+
+  // --- calibrate camera ----------------------------------------------------
+  {
+    struct CalibrateOpts {
+      std::string image, points, out, board = "9x6", image_size;
+      std::vector<std::string> images;
+      double square = 0.0;
+      bool distortion = false, json = false;
+    };
+    auto o = std::make_shared<CalibrateOpts>();
+    CLI::App* group = commandGroup(app, "calibrate", "Calibration: the camera, or a leg");
+    CLI::App* cmd = group->add_subcommand(
+        "camera", "The floor homography H_image_floor (Ceres), from a chessboard or correspondences");
+    CLI::Option* image = cmd->add_option("--image", o->image, "One image of the chessboard lying on the floor");
+    CLI::Option* images = cmd->add_option(
+        "--images", o->images,
+        "Several views of the chessboard (the first lying on the floor): intrinsics and distortion "
+        "by cv::calibrateCamera, the floor homography of the first");
+    CLI::Option* points = cmd->add_option("--points", o->points, "CSV of correspondences with header u,v,x,y (pixels, floor metres)");
+    image->excludes(images)->excludes(points);
+    images->excludes(points);
+    cmd->add_option("--board", o->board, "Inner corners, COLSxROWS")->capture_default_str();
+    CLI::Option* square = cmd->add_option("--square", o->square, "Square size of the chessboard [m]");
+    cmd->add_flag("--distortion", o->distortion,
+                  "Fit radial lens distortion (k1, k2) jointly with H from the single view");
+    cmd->add_option("--image-size", o->image_size, "WxH of the image the --points come from (needed for --out and --distortion)");
+    cmd->add_option("--out", o->out, "Write the camera YAML");
+    cmd->add_flag("--json", o->json, "Print one JSON object on stdout");
+    cmd->callback([&registry, o, square] {
+      registry.select([o, square](Streams& s) {
+        HomographyFitParams params;
+        params.fit_radial_distortion = o->distortion;
+        CameraCalibration c;
+        std::string source;
+        if (!o->points.empty()) {
+          int w = 0, h = 0;
+          if (!o->image_size.empty()) {
+            std::tie(w, h) = parseSize("--image-size", o->image_size, "WxH in pixels, e.g. 1280x960");
+            if (w < 1 || h < 1) throw ParamError("--image-size", "WxH, both >= 1", o->image_size);
+          } else if (!o->out.empty() || o->distortion) {
+            throw ParamError("--image-size",
+                             "WxH of the image (a camera file and the lens fit need it)", "nothing");
+          }
+          const std::vector<PointCorrespondence> pts = readPointsCsv(o->points);
+          c = io::withFile(o->points, [&] { return calibrateFromPoints(pts, w, h, params); });
+          source = "points";
+        } else {
+          if (o->image.empty() && o->images.empty()) {
+            throw ParamError("--image", "one of --image IMG, --images IMG..., --points CSV",
+                             "none of them");
+          }
+          BoardSpec board;
+          std::tie(board.cols, board.rows) =
+              parseSize("--board", o->board, "COLSxROWS inner corners, e.g. 9x6");
+          if (square->count() == 0) {
+            throw ParamError("--square", "the chessboard's square size in metres", "nothing");
+          }
+          board.square_m = o->square;
+          validate(board);
+          const std::vector<std::string> files =
+              o->images.empty() ? std::vector<std::string>{o->image} : o->images;
+          if (!o->images.empty() && files.size() < 2) {
+            throw ParamError("--images", "at least 2 views (use --image for one)", "1");
+          }
+          std::vector<BoardView> views;
+          for (const std::string& f : files) views.push_back(readBoardView(f, board));
+          c = calibrateFromViews(views, board, params);
+          source = o->images.empty() ? "image" : "images";
+        }
+        if (!o->out.empty()) io::writeFileAtomic(o->out, cameraYaml(c.camera));
+        if (o->json) {
+          s.out << calibrationJson(c, source).dump() << "\n";
+        } else {
+          printCalibration(s.out, c);
+          if (!o->out.empty()) s.out << "wrote " << o->out << "\n";
+        }
+        return kExitOk;
+      });
+    });
+  }
+
+  // --- render --------------------------------------------------------------
+  {
+    struct RenderOpts {
+      std::string scenario, camera, out, palette;
+      RenderParams params;
+      double marker_radius = 0.15;
+    };
+    auto o = std::make_shared<RenderOpts>();
+    CLI::App* cmd = app.add_subcommand(
+        "render", "A synthetic ceiling-camera image of a scenario (obstacles, goal and robot markers)");
+    cmd->add_option("--scenario", o->scenario, "Scenario YAML")->required();
+    cmd->add_option("--camera", o->camera, "Camera YAML")->required();
+    cmd->add_option("--out", o->out, "Image to write (.png, .jpg, ...)")->required();
+    cmd->add_option("--noise", o->params.noise_sigma, "Gaussian pixel noise, sigma in grey levels")
+        ->capture_default_str();
+    cmd->add_option("--seed", o->params.seed, "Seed of the noise")->capture_default_str();
+    cmd->add_option("--palette", o->palette, "Palette YAML: the colours (first class of each role)");
+    cmd->add_option("--blur", o->params.blur_px, "Lens blur, Gaussian sigma [px]")->capture_default_str();
+    cmd->add_option("--lighting", o->params.lighting,
+                    "Uneven light: the darkest corner gets 1 - this of the light, in [0, 0.9]")
+        ->capture_default_str();
+    cmd->add_option("--marker-radius", o->marker_radius, "Radius of the goal and robot markers [m]")
+        ->capture_default_str();
+    cmd->callback([&registry, o] {
+      registry.select([o](Streams& s) {
+        validate(o->params);
+        requirePositive("--marker-radius", o->marker_radius);
+        const Scenario scenario = io::loadScenario(o->scenario);
+        const CameraModel camera = loadCamera(o->camera);
+        const Palette palette = o->palette.empty() ? defaultPalette() : loadPalette(o->palette);
+        const std::vector<SceneDisc> discs = o->palette.empty()
+            ? scenarioDiscs(scenario, palette, o->marker_radius)
+            : io::withFile(o->palette, [&] { return scenarioDiscs(scenario, palette, o->marker_radius); });
+        writeImage(o->out, renderScene(camera, discs, o->params));
+        int outside = 0;
+        for (const SceneDisc& d : discs) {
+          const auto p = floorToPixel(camera, d.center_W);
+          if (!p || p->x() < 0 || p->y() < 0 || p->x() > camera.width_px - 1 || p->y() > camera.height_px - 1)
+            ++outside;
+        }
+        s.out << "render: wrote " << o->out << " (" << camera.width_px << "x" << camera.height_px
+              << "), " << discs.size() << " discs";
+        if (outside > 0) s.out << ", " << outside << " of them centred outside the image";
+        s.out << "\n";
+        return kExitOk;
+      });
+    });
+  }
+}
+
+}  // namespace quadtrack::cli

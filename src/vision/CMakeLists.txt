@@ -1,0 +1,31 @@
+# quadtrack::vision: the ceiling camera (issue 3). Colour recognition, the
+# floor homography (Ceres), camera calibration and a synthetic camera (OpenCV).
+# The core does not depend on it; the CLI does.
+find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs calib3d)
+find_package(Ceres 2 REQUIRED)
+
+quadtrack_library(vision SOURCES
+  camera.cpp
+  palette.cpp
+  vision_config.cpp
+  image_io.cpp
+  circle_fit.cpp
+  detect.cpp
+  homography.cpp
+  calibration.cpp
+  render.cpp
+  overlay.cpp
+  vision_json.cpp
+  image_run.cpp)
+# Public headers use cv::Mat (opencv_core) and the io layer; imgproc, codecs,
+# calib3d and Ceres stay inside.
+target_link_libraries(quadtrack_vision
+  PUBLIC quadtrack_io opencv_core
+  PRIVATE opencv_imgproc opencv_imgcodecs opencv_calib3d Ceres::ceres)
+install(DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/
+        DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/quadtrack/vision
+        FILES_MATCHING PATTERN "*.hpp")
+
+# quadtrack detect | calibrate camera | render, and run --image.
+target_sources(quadtrack_cli PRIVATE ${PROJECT_SOURCE_DIR}/src/cli/cmd_vision.cpp)
+target_link_libraries(quadtrack_cli PUBLIC quadtrack_vision)

@@ -1,0 +1,37 @@
+#pragma once
+// Robust circle through edge points: the algebraic (Kasa) fit as a start, then
+// Gauss-Newton on the geometric distances with Huber, then Tukey, weights, so
+// that a notch (a highlight at the rim, a shadowed side) does not bend it.
+// Works in any unit: pixels, or floor metres for edges mapped to the floor.
+
+#include <Eigen/Core>
+#include <vector>
+
+namespace quadtrack::vision {
+
+struct CircleFit {
+  bool ok = false;  // false for fewer than 3 points or points on a line
+  Eigen::Vector2d center = Eigen::Vector2d::Zero();
+  double radius = 0.0;
+  double rms = 0.0;       // of the inliers' distances to the circle
+  int inliers = 0;        // points with a non-zero final (Tukey) weight
+  double scale = 0.0;     // robust spread of the distances (1.4826 MAD, >= min_scale)
+};
+
+struct CircleFitParams {
+  double min_scale = 0.05;  // floor on the robust scale, in the points' unit (sub-pixel edges)
+  int huber_iterations = 4;
+  int tukey_iterations = 8;
+};
+
+/// The least-squares solution of x^2 + y^2 + D x + E y + F = 0 (Kasa).
+CircleFit algebraicCircleFit(const std::vector<Eigen::Vector2d>& points);
+
+CircleFit fitCircle(const std::vector<Eigen::Vector2d>& points, const CircleFitParams& params);
+
+/// Distances of the points to the circle (|p - c| - R) and their Jacobian with
+/// respect to (cx, cy, R), analytic; what fitCircle's Gauss-Newton steps use.
+void circleResiduals(const std::vector<Eigen::Vector2d>& points, const Eigen::Vector3d& circle,
+                     Eigen::VectorXd* residuals, Eigen::MatrixX3d* jacobian);
+
+}  // namespace quadtrack::vision

@@ -1,0 +1,561 @@
+#include "quadtrack/vision/detect.hpp"
+
+#include <Eigen/LU>
+#include <algorithm>
+#include <array>
+#include <climits>
+#include <cmath>
+#include <numeric>
+#include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
+#include <stdexcept>
+
+#include "quadtrack/common/param_error.hpp"
+#include "quadtrack/vision/circle_fit.hpp"
+
+namespace quadtrack::vision {
+
+namespace {
+
+constexpr int kPad = 3;                // ROI margin: the sub-pixel edge search looks 2 px out
+constexpr double kMinContrast = 12.0;  // chroma levels; below it an edge stays at the pixel crack
+constexpr double kEdgeScalePx = 0.05;  // floor on the circle fit's robust scale [px]
+// A blob is one circle when its edges fit one this well; otherwise a split is tried.
+constexpr double kGoodFitInliers = 0.9;
+constexpr double kGoodFitRmsPx = 0.6;
+constexpr double kGoodFitRmsRelative = 0.03;
+constexpr double kGoodFitAreaRelative = 0.1;
+// Two distance-transform peaks are one object unless the blob narrows between
+// them below this fraction of the smaller peak (a neck: touching objects).
+constexpr double kNeckRatio = 0.7;
+constexpr std::size_t kMaxPeaks = 64;
+
+using ClassBits = std::uint32_t;
+
+// Bit k set when class k admits the channel value (8-bit HSV_FULL, hue 0-255).
+struct ClassTables {
+  std::array<ClassBits, 256> hue{}, saturation{}, value{};
+};
+
+ClassTables classTables(const Palette& palette) {
+  ClassTables t;
+  for (std::size_t k = 0; k < palette.classes.size(); ++k) {
+    const ColorClass& c = palette.classes[k];
+    const ClassBits bit = ClassBits{1} << k;
+    for (int i = 0; i < 256; ++i) {
+      if (c.hueContains(i * 360.0 / 256.0)) t.hue[static_cast<std::size_t>(i)] |= bit;
+      if (i >= c.saturation[0] && i <= c.saturation[1])
+        t.saturation[static_cast<std::size_t>(i)] |= bit;
+      if (i >= c.value[0] && i <= c.value[1]) t.value[static_cast<std::size_t>(i)] |= bit;
+    }
+  }
+  return t;
+}
+
+// The foreground test on chroma C = max - min and value V = max of BGR, as a
+// table over V: a pixel is foreground when C >= table[V]. It admits every
+// pixel that some class may claim (OpenCV's S = round(255 C / V) >= s_min
+// implies C >= (s_min - 1/2) V / 255) and is looser by under one level.
+cv::Mat foregroundTable(const Palette& palette) {
+  double s_min = 255.0, v_min = 255.0;
+  for (const ColorClass& c : palette.classes) {
+    s_min = std::min(s_min, c.saturation[0]);
+    v_min = std::min(v_min, c.value[0]);
+  }
+  cv::Mat table(1, 256, CV_8U);
+  for (int v = 0; v < 256; ++v) {
+    // C <= V < 255 for every V below v_min, so 255 rejects them.
+    table.at<std::uint8_t>(v) = static_cast<std::uint8_t>(
+        v < v_min ? 255 : std::floor(std::max(0.0, s_min - 1.0) * v / 255.0));
+  }
+  return table;
+}
+
+struct Image {
+  const cv::Mat& bgr;
+  const cv::Mat& chroma;  // max - min of BGR, 8-bit
+  int width, height;
+  bool inside(int x, int y) const { return x >= 0 && y >= 0 && x < width && y < height; }
+  double chromaAt(int x, int y) const {
+    x = std::clamp(x, 0, width - 1);
+    y = std::clamp(y, 0, height - 1);
+    return chroma.at<std::uint8_t>(y, x);
+  }
+};
+
+// Where, along the line from blob pixel (x, y) through its outside neighbour
+// (x + dx, y + dy), the chroma crosses half-way between the blob's and the
+// floor's: a sub-pixel edge that does not depend on the class thresholds and
+// follows shading and uneven light. 0 is the blob pixel, 1 the neighbour;
+// 0.5 (the pixel crack) when the contrast is too low to tell.
+double edgeCrossing(const Image& im, int x, int y, int dx, int dy) {
+  std::array<double, 6> s;  // positions -2 ... 3
+  for (int k = -2; k <= 3; ++k) s[static_cast<std::size_t>(k + 2)] = im.chromaAt(x + k * dx, y + k * dy);
+  const double inner = std::max({s[0], s[1], s[2]});
+  const double outer = std::min({s[3], s[4], s[5]});
+  if (inner - outer < kMinContrast) return 0.5;
+  const double level = 0.5 * (inner + outer);
+  double best = 0.5, best_distance = INFINITY;
+  for (int i = 0; i < 5; ++i) {
+    const double a = s[static_cast<std::size_t>(i)], b = s[static_cast<std::size_t>(i + 1)];
+    if (a >= level && b < level) {
+      const double t = (i - 2) + (a - level) / (a - b);
+      if (std::abs(t - 0.5) < best_distance) {
+        best_distance = std::abs(t - 0.5);
+        best = t;
+      }
+    }
+  }
+  return best;
+}
+
+// The outline of `part` (ROI coordinates, offset `origin` in the image) where
+// it faces the floor: not where it meets the image border or a sibling part.
+std::vector<Eigen::Vector2d> floorFacingEdges(const Image& im, const cv::Mat& part,
+                                              const cv::Mat* siblings, cv::Point origin,
+                                              bool* partial) {
+  static constexpr int kDx[4] = {1, -1, 0, 0};
+  static constexpr int kDy[4] = {0, 0, 1, -1};
+  std::vector<Eigen::Vector2d> edges;
+  *partial = false;
+  for (int y = 0; y < part.rows; ++y) {
+    const std::uint8_t* row = part.ptr<std::uint8_t>(y);
+    for (int x = 0; x < part.cols; ++x) {
+      if (!row[x]) continue;
+      const int gx = x + origin.x, gy = y + origin.y;
+      if (gx == 0 || gy == 0 || gx == im.width - 1 || gy == im.height - 1) *partial = true;
+      for (int d = 0; d < 4; ++d) {
+        const int qx = x + kDx[d], qy = y + kDy[d];
+        if (!im.inside(gx + kDx[d], gy + kDy[d])) continue;
+        const bool in_roi = qx >= 0 && qy >= 0 && qx < part.cols && qy < part.rows;
+        if (in_roi && part.at<std::uint8_t>(qy, qx)) continue;
+        if (in_roi && siblings && siblings->at<std::uint8_t>(qy, qx)) continue;
+        const double t = edgeCrossing(im, gx, gy, kDx[d], kDy[d]);
+        edges.emplace_back(gx + t * kDx[d], gy + t * kDy[d]);
+      }
+    }
+  }
+  return edges;
+}
+
+// The region with its holes filled (highlights, a ring's inside).
+cv::Mat fillHoles(const cv::Mat& region) {
+  std::vector<std::vector<cv::Point>> outer;
+  cv::findContours(region, outer, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_SIMPLE);
+  cv::Mat filled = cv::Mat::zeros(region.size(), CV_8U);
+  cv::drawContours(filled, outer, -1, cv::Scalar(255), cv::FILLED);
+  return filled;
+}
+
+bool goodSingleCircle(const CircleFit& fit, std::size_t edges, int area_px, bool partial) {
+  if (!fit.ok) return false;
+  if (fit.inliers < kGoodFitInliers * static_cast<double>(edges)) return false;
+  if (fit.rms > std::max(kGoodFitRmsPx, kGoodFitRmsRelative * fit.radius)) return false;
+  if (partial) return true;  // a cut disc has less area than its circle
+  const double disc = M_PI * fit.radius * fit.radius;
+  return std::abs(area_px - disc) <= kGoodFitAreaRelative * disc;
+}
+
+struct Peak {
+  cv::Point at;
+  float radius;
+};
+
+int findRoot(std::vector<int>& parent, int i) {
+  while (parent[static_cast<std::size_t>(i)] != i) {
+    parent[static_cast<std::size_t>(i)] = parent[static_cast<std::size_t>(parent[static_cast<std::size_t>(i)])];
+    i = parent[static_cast<std::size_t>(i)];
+  }
+  return i;
+}
+
+// Touching objects of one colour: peaks of the distance transform (centres of
+// the largest inscribed discs), grouped unless a neck separates them; pixels go
+// to the group of the peak whose disc they are nearest to. Empty when the
+// blob has no neck or a part would be smaller than min_area (not reliable).
+std::vector<cv::Mat> splitAtNecks(const cv::Mat& part, int min_area) {
+  cv::Mat padded, dt, dilated;
+  cv::copyMakeBorder(part, padded, 1, 1, 1, 1, cv::BORDER_CONSTANT, cv::Scalar(0));
+  cv::distanceTransform(padded, dt, cv::DIST_L2, cv::DIST_MASK_PRECISE);
+  cv::dilate(dt, dilated, cv::Mat());
+  const float r_min = static_cast<float>(std::max(3.0, 0.5 * std::sqrt(min_area / M_PI)));
+  std::vector<Peak> candidates;
+  for (int y = 1; y < dt.rows - 1; ++y) {
+    for (int x = 1; x < dt.cols - 1; ++x) {
+      const float v = dt.at<float>(y, x);
+      if (v >= r_min && v >= dilated.at<float>(y, x)) candidates.push_back({{x, y}, v});
+    }
+  }
+  std::stable_sort(candidates.begin(), candidates.end(),
+                   [](const Peak& a, const Peak& b) { return a.radius > b.radius; });
+  std::vector<Peak> peaks;
+  for (const Peak& c : candidates) {
+    bool separate = true;
+    for (const Peak& p : peaks) {
+      if (cv::norm(c.at - p.at) <= std::max(c.radius, p.radius)) {
+        separate = false;
+        break;
+      }
+    }
+    if (separate) peaks.push_back(c);
+    if (peaks.size() == kMaxPeaks) break;
+  }
+  if (peaks.size() < 2) return {};
+  // Kruskal-like: links between neighbouring peaks, widest bottleneck first;
+  // a link joins two groups unless it is a neck for the smaller group's
+  // largest disc. A lesser peak inside a bridge thus joins one side, not both.
+  struct Link {
+    std::size_t a, b;
+    float narrowest;
+  };
+  std::vector<Link> links;
+  for (std::size_t a = 0; a < peaks.size(); ++a) {
+    for (std::size_t b = a + 1; b < peaks.size(); ++b) {
+      const cv::Point2d pa = peaks[a].at, pb = peaks[b].at;
+      const double distance = cv::norm(pa - pb);
+      if (distance > peaks[a].radius + peaks[b].radius + 2.0) continue;
+      float narrowest = INFINITY;
+      const int samples = static_cast<int>(std::ceil(distance)) + 1;
+      for (int k = 0; k <= samples; ++k) {
+        const cv::Point2d q = pa + (pb - pa) * (static_cast<double>(k) / samples);
+        narrowest = std::min(narrowest, dt.at<float>(cvRound(q.y), cvRound(q.x)));
+      }
+      links.push_back({a, b, narrowest});
+    }
+  }
+  std::stable_sort(links.begin(), links.end(),
+                   [](const Link& x, const Link& y) { return x.narrowest > y.narrowest; });
+  std::vector<int> parent(peaks.size());
+  std::iota(parent.begin(), parent.end(), 0);
+  std::vector<float> largest(peaks.size());  // per root: its group's largest disc
+  for (std::size_t i = 0; i < peaks.size(); ++i) largest[i] = peaks[i].radius;
+  for (const Link& l : links) {
+    const int ra = findRoot(parent, static_cast<int>(l.a));
+    const int rb = findRoot(parent, static_cast<int>(l.b));
+    if (ra == rb) continue;
+    const float smaller = std::min(largest[static_cast<std::size_t>(ra)], largest[static_cast<std::size_t>(rb)]);
+    if (l.narrowest < kNeckRatio * smaller) continue;
+    parent[static_cast<std::size_t>(ra)] = rb;
+    largest[static_cast<std::size_t>(rb)] =
+        std::max(largest[static_cast<std::size_t>(ra)], largest[static_cast<std::size_t>(rb)]);
+  }
+  std::vector<int> group(peaks.size());
+  for (std::size_t i = 0; i < peaks.size(); ++i) group[i] = findRoot(parent, static_cast<int>(i));
+  // Pixels go to the group of the peak whose disc they are nearest to; a group
+  // whose share is below min_area (a corner's spurious peak) gives its pixels
+  // to the others, until every group is large enough.
+  std::vector<char> alive(peaks.size(), 1);
+  while (true) {
+    std::vector<int> roots;
+    for (std::size_t i = 0; i < peaks.size(); ++i) {
+      if (alive[i] && std::find(roots.begin(), roots.end(), group[i]) == roots.end())
+        roots.push_back(group[i]);
+    }
+    if (roots.size() < 2) return {};
+    std::vector<cv::Mat> parts(roots.size());
+    for (cv::Mat& m : parts) m = cv::Mat::zeros(part.size(), CV_8U);
+    for (int y = 0; y < part.rows; ++y) {
+      for (int x = 0; x < part.cols; ++x) {
+        if (!part.at<std::uint8_t>(y, x)) continue;
+        const cv::Point2d q(x + 1, y + 1);  // in the padded frame of the peaks
+        double best = INFINITY;
+        int best_root = roots.front();
+        for (std::size_t i = 0; i < peaks.size(); ++i) {
+          if (!alive[i]) continue;
+          const double d = cv::norm(q - cv::Point2d(peaks[i].at)) - peaks[i].radius;
+          if (d < best) {
+            best = d;
+            best_root = group[i];
+          }
+        }
+        const auto index = std::find(roots.begin(), roots.end(), best_root) - roots.begin();
+        parts[static_cast<std::size_t>(index)].at<std::uint8_t>(y, x) = 255;
+      }
+    }
+    bool all_large = true;
+    for (std::size_t g = 0; g < roots.size(); ++g) {
+      if (cv::countNonZero(parts[g]) >= min_area) continue;
+      all_large = false;
+      for (std::size_t i = 0; i < peaks.size(); ++i) {
+        if (group[i] == roots[g]) alive[i] = 0;
+      }
+    }
+    if (all_large) return parts;
+  }
+}
+
+// Metres per pixel near `pixel` (square root of the Jacobian determinant of
+// the pixel -> floor map), for scaling pixel tolerances to the floor.
+double metresPerPixel(const CameraModel& camera, const Eigen::Vector2d& pixel) {
+  const auto f0 = pixelToFloor(camera, pixel);
+  const auto fu = pixelToFloor(camera, pixel + Eigen::Vector2d(1.0, 0.0));
+  const auto fv = pixelToFloor(camera, pixel + Eigen::Vector2d(0.0, 1.0));
+  if (!f0 || !fu || !fv) return 0.0;
+  Eigen::Matrix2d J;
+  J.col(0) = *fu - *f0;
+  J.col(1) = *fv - *f0;
+  return std::sqrt(std::abs(J.determinant()));
+}
+
+struct Median256 {
+  std::array<int, 256> count{};
+  int n = 0;
+  void add(int v) {
+    ++count[static_cast<std::size_t>(v)];
+    ++n;
+  }
+  double median() const {
+    int seen = 0;
+    for (int i = 0; i < 256; ++i) {
+      seen += count[static_cast<std::size_t>(i)];
+      if (2 * seen >= n) return i;
+    }
+    return 0.0;
+  }
+};
+
+// The centroid of a closed outline and the radius about it that holds the
+// outline (plus `pad`); the mean of the points when the outline has no area.
+struct Extent {
+  Eigen::Vector2d center = Eigen::Vector2d::Zero();
+  double radius = 0.0;
+};
+
+Extent outlineExtent(const std::vector<Eigen::Vector2d>& outline, double pad) {
+  Extent e;
+  if (outline.empty()) return e;
+  double area2 = 0.0;  // twice the signed area (shoelace)
+  Eigen::Vector2d moment = Eigen::Vector2d::Zero(), mean = Eigen::Vector2d::Zero();
+  for (std::size_t i = 0; i < outline.size(); ++i) {
+    const Eigen::Vector2d& a = outline[i];
+    const Eigen::Vector2d& b = outline[(i + 1) % outline.size()];
+    const double cross = a.x() * b.y() - b.x() * a.y();
+    area2 += cross;
+    moment += cross * (a + b);
+    mean += a;
+  }
+  e.center = std::abs(area2) > 1e-12 ? Eigen::Vector2d(moment / (3.0 * area2))
+                                     : Eigen::Vector2d(mean / static_cast<double>(outline.size()));
+  for (const Eigen::Vector2d& p : outline) e.radius = std::max(e.radius, (p - e.center).norm());
+  e.radius += pad;
+  return e;
+}
+
+class BlobMeasurer {
+ public:
+  BlobMeasurer(const Image& im, const Palette& palette, const CameraModel* camera)
+      : im_(im), palette_(palette), camera_(camera) {}
+
+  // Measures one filled region of class k, splitting it at necks when one
+  // circle does not explain it. `labels` holds 2 + class per ROI pixel and
+  // `hsv` the ROI's colours (for the colour statistics).
+  void measure(const cv::Mat& region, std::size_t k, const cv::Mat& labels, const cv::Mat& hsv,
+               cv::Point origin, std::vector<DetectedObject>* out) const {
+    DetectedObject whole = measurePart(region, nullptr, k, labels, hsv, origin);
+    if (!whole.circular) {
+      const std::vector<cv::Mat> parts = splitAtNecks(region, palette_.min_area_px);
+      if (!parts.empty()) {
+        for (std::size_t i = 0; i < parts.size(); ++i) {
+          cv::Mat siblings = cv::Mat::zeros(region.size(), CV_8U);
+          for (std::size_t j = 0; j < parts.size(); ++j) {
+            if (j != i) siblings |= parts[j];
+          }
+          out->push_back(measurePart(parts[i], &siblings, k, labels, hsv, origin));
+        }
+        return;
+      }
+    }
+    out->push_back(std::move(whole));
+  }
+
+ private:
+  DetectedObject measurePart(const cv::Mat& part, const cv::Mat* siblings, std::size_t k,
+                             const cv::Mat& labels, const cv::Mat& hsv, cv::Point origin) const {
+    const ColorClass& cls = palette_.classes[k];
+    DetectedObject o;
+    o.name = cls.name;
+    o.role = cls.role;
+    o.split = siblings != nullptr;
+    o.area_px = cv::countNonZero(part);
+
+    // Colour statistics over the part's classified pixels; hue as a circular mean.
+    Median256 sat, val;
+    double hue_x = 0.0, hue_y = 0.0;
+    const std::uint8_t label = static_cast<std::uint8_t>(2 + k);
+    for (int y = 0; y < part.rows; ++y) {
+      for (int x = 0; x < part.cols; ++x) {
+        if (!part.at<std::uint8_t>(y, x) || labels.at<std::uint8_t>(y, x) != label) continue;
+        const cv::Vec3b c = hsv.at<cv::Vec3b>(y, x);
+        const double angle = c[0] * 2.0 * M_PI / 256.0;
+        hue_x += std::cos(angle);
+        hue_y += std::sin(angle);
+        sat.add(c[1]);
+        val.add(c[2]);
+      }
+    }
+    o.hue_deg = std::fmod(std::atan2(hue_y, hue_x) * 180.0 / M_PI + 360.0, 360.0);
+    o.saturation = sat.median();
+    o.value = val.median();
+
+    const std::vector<Eigen::Vector2d> edges =
+        floorFacingEdges(im_, part, siblings, origin, &o.partial);
+    CircleFitParams params;
+    params.min_scale = kEdgeScalePx;
+    const CircleFit fit = fitCircle(edges, params);
+    o.edge_points = static_cast<int>(edges.size());
+    o.fit_rms_px = fit.ok ? fit.rms : 0.0;
+    // A cut or split disc has less area than its circle: only whole ones are checked.
+    o.circular = goodSingleCircle(fit, edges.size(), o.area_px, o.partial || o.split);
+    if (o.circular) {
+      o.center_px = fit.center;
+      o.radius_px = fit.radius;
+      if (camera_) o.world = worldCircle(edges, o);
+      return o;
+    }
+    // Not a disc: the circle about the blob's centroid that holds all of it,
+    // so that a planner that sees discs keeps clear of the whole blob.
+    std::vector<std::vector<cv::Point>> contours;
+    cv::findContours(part, contours, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_NONE, origin);
+    std::vector<Eigen::Vector2d> outline;
+    for (const auto& contour : contours) {
+      for (const cv::Point& p : contour) outline.emplace_back(p.x, p.y);
+    }
+    // The contour runs through boundary pixel centres, half a pixel inside.
+    const Extent pixel = outlineExtent(outline, 0.5);
+    o.center_px = pixel.center;
+    o.radius_px = pixel.radius;
+    if (camera_) {
+      const double m_per_px = metresPerPixel(*camera_, o.center_px);
+      std::vector<Eigen::Vector2d> floor;
+      for (const Eigen::Vector2d& p : outline) {
+        if (const auto f = pixelToFloor(*camera_, p)) floor.push_back(*f);
+      }
+      if (m_per_px > 0.0 && !floor.empty()) {
+        const Extent world = outlineExtent(floor, 0.5 * m_per_px);
+        o.world = DetectedObject::World{world.center, world.radius, 0.0};
+      }
+    }
+    return o;
+  }
+
+  // The circle through the edges mapped to the floor (exact under perspective).
+  std::optional<DetectedObject::World> worldCircle(const std::vector<Eigen::Vector2d>& edges,
+                                                   const DetectedObject& o) const {
+    const double m_per_px = metresPerPixel(*camera_, o.center_px);
+    if (!(m_per_px > 0.0)) return std::nullopt;
+    std::vector<Eigen::Vector2d> floor;
+    floor.reserve(edges.size());
+    for (const Eigen::Vector2d& e : edges) {
+      if (const auto p = pixelToFloor(*camera_, e)) floor.push_back(*p);
+    }
+    CircleFitParams params;
+    params.min_scale = kEdgeScalePx * m_per_px;
+    const CircleFit fit = fitCircle(floor, params);
+    if (!fit.ok) return std::nullopt;
+    return DetectedObject::World{fit.center, fit.radius, fit.rms};
+  }
+
+  const Image& im_;
+  const Palette& palette_;
+  const CameraModel* camera_;
+};
+
+}  // namespace
+
+DetectionResult detectObjects(const cv::Mat& bgr, const Palette& palette,
+                              const CameraModel* camera, DetectionWorkspace* workspace) {
+  validate(palette);
+  if (bgr.empty() || bgr.type() != CV_8UC3) {
+    throw std::invalid_argument("detectObjects: expected a non-empty 8-bit 3-channel BGR image");
+  }
+  if (camera) {
+    validate(*camera);
+    if (camera->width_px != bgr.cols || camera->height_px != bgr.rows) {
+      throw ParamError("camera.image_size",
+                       "the image's size [" + std::to_string(bgr.cols) + ", " +
+                           std::to_string(bgr.rows) + "]",
+                       "[" + std::to_string(camera->width_px) + ", " +
+                           std::to_string(camera->height_px) + "]");
+    }
+  }
+  DetectionWorkspace local;
+  DetectionWorkspace& ws = workspace ? *workspace : local;
+
+  // Coloured foreground over the whole image: the only full-size passes.
+  cv::split(bgr, ws.planes);
+  cv::max(ws.planes[0], ws.planes[1], ws.max);
+  cv::max(ws.max, ws.planes[2], ws.max);
+  cv::min(ws.planes[0], ws.planes[1], ws.min);
+  cv::min(ws.min, ws.planes[2], ws.min);
+  cv::subtract(ws.max, ws.min, ws.chroma);
+  cv::LUT(ws.max, foregroundTable(palette), ws.threshold);
+  cv::compare(ws.chroma, ws.threshold, ws.foreground, cv::CMP_GE);
+  std::vector<std::vector<cv::Point>> blobs;
+  cv::findContours(ws.foreground, blobs, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_SIMPLE);
+
+  const ClassTables tables = classTables(palette);
+  const Image im{bgr, ws.chroma, bgr.cols, bgr.rows};
+  const BlobMeasurer measurer(im, palette, camera);
+  const cv::Rect frame(0, 0, bgr.cols, bgr.rows);
+  const std::size_t classes = palette.classes.size();
+  std::vector<std::vector<DetectedObject>> found(classes);
+  cv::Mat hsv, blob, labels, region_labels, stats, centroids;
+  for (std::size_t b = 0; b < blobs.size(); ++b) {
+    const cv::Rect box = cv::boundingRect(blobs[b]);
+    if (box.area() < palette.min_area_px) continue;
+    const cv::Rect roi = cv::Rect(box.x - kPad, box.y - kPad, box.width + 2 * kPad,
+                                  box.height + 2 * kPad) & frame;
+    blob = cv::Mat::zeros(roi.size(), CV_8U);
+    cv::drawContours(blob, blobs, static_cast<int>(b), cv::Scalar(255), cv::FILLED, cv::LINE_8,
+                     cv::noArray(), INT_MAX, -roi.tl());
+    cv::cvtColor(bgr(roi), hsv, cv::COLOR_BGR2HSV_FULL);
+    labels = cv::Mat::zeros(roi.size(), CV_8U);
+    std::vector<int> count(classes, 0);
+    for (int y = 0; y < roi.height; ++y) {
+      const std::uint8_t* in = blob.ptr<std::uint8_t>(y);
+      const cv::Vec3b* c = hsv.ptr<cv::Vec3b>(y);
+      std::uint8_t* out = labels.ptr<std::uint8_t>(y);
+      for (int x = 0; x < roi.width; ++x) {
+        if (!in[x]) continue;
+        const ClassBits bits =
+            tables.hue[c[x][0]] & tables.saturation[c[x][1]] & tables.value[c[x][2]];
+        if (!bits) {
+          out[x] = 1;
+          continue;
+        }
+        const int k = __builtin_ctz(bits);  // classes do not overlap (validate)
+        out[x] = static_cast<std::uint8_t>(2 + k);
+        ++count[static_cast<std::size_t>(k)];
+      }
+    }
+    for (std::size_t k = 0; k < classes; ++k) {
+      if (count[k] == 0) continue;
+      const cv::Mat mask = labels == static_cast<int>(2 + k);
+      const int n = cv::connectedComponentsWithStats(mask, region_labels, stats, centroids, 8,
+                                                     CV_32S);
+      for (int r = 1; r < n; ++r) {
+        const cv::Rect rbox(stats.at<int>(r, cv::CC_STAT_LEFT), stats.at<int>(r, cv::CC_STAT_TOP),
+                            stats.at<int>(r, cv::CC_STAT_WIDTH),
+                            stats.at<int>(r, cv::CC_STAT_HEIGHT));
+        if (rbox.area() < palette.min_area_px) continue;
+        const cv::Mat region = fillHoles(region_labels == r);
+        if (cv::countNonZero(region) < palette.min_area_px) continue;
+        measurer.measure(region, k, labels, hsv, roi.tl(), &found[k]);
+      }
+    }
+  }
+
+  DetectionResult result;
+  result.width_px = bgr.cols;
+  result.height_px = bgr.rows;
+  for (std::vector<DetectedObject>& objects : found) {
+    std::stable_sort(objects.begin(), objects.end(),
+                     [](const DetectedObject& a, const DetectedObject& b) {
+                       return a.area_px > b.area_px;
+                     });
+    for (DetectedObject& o : objects) result.objects.push_back(std::move(o));
+  }
+  return result;
+}
+
+}  // namespace quadtrack::vision

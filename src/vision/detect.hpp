@@ -1,0 +1,72 @@
+#pragma once
+// Colour recognition of the ceiling-camera image (paper II.A): coloured blobs,
+// split by colour (and, where a narrow neck shows it, into touching objects of
+// the same colour), classified by the palette, each fitted with a circle in
+// pixels and, with a camera, on the floor.
+//
+// How (README "quadtrack detect"): a coloured-foreground mask from chroma and
+// value (one pass of SIMD OpenCV primitives), its outer contours, then per blob
+// only: HSV, per-pixel classes, holes filled (highlights), sub-pixel edges at
+// half the local chroma contrast, and a robust circle through the edges that
+// face the floor (edges against the image border or a split line are left out,
+// so a partial or split blob still gets its true circle). Floor circles are fitted
+// to the edges mapped to the floor, which is exact under perspective.
+
+#include <Eigen/Core>
+#include <opencv2/core/mat.hpp>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "quadtrack/vision/camera.hpp"
+#include "quadtrack/vision/palette.hpp"
+
+namespace quadtrack::vision {
+
+struct DetectedObject {
+  std::string name;  // the palette class
+  Role role = Role::kObstacle;
+  bool partial = false;  // cut by the image border
+  bool split = false;    // separated from a touching object of the same colour
+  // Its floor-facing edges fit one circle (and, when whole, its area is the
+  // circle's). When not, centre and radius are the blob's centroid and the
+  // circle about it that holds the whole blob.
+  bool circular = true;
+
+  Eigen::Vector2d center_px = Eigen::Vector2d::Zero();
+  double radius_px = 0.0;
+  int area_px = 0;         // pixels, holes filled
+  double fit_rms_px = 0.0; // of the edge points about their best circle
+  int edge_points = 0;     // edges facing the floor that the circle went through
+
+  // Median colour of the blob's classified pixels.
+  double hue_deg = 0.0, saturation = 0.0, value = 0.0;
+
+  struct World {
+    Eigen::Vector2d center_W = Eigen::Vector2d::Zero();  // [m]
+    double radius_m = 0.0;
+    double fit_rms_m = 0.0;
+  };
+  std::optional<World> world;  // with a camera (empty where the blob does not see the floor)
+};
+
+struct DetectionResult {
+  int width_px = 0, height_px = 0;
+  std::vector<DetectedObject> objects;  // palette order, then largest first
+};
+
+/// Scratch images reused between calls (one per thread), so that detecting in
+/// a video stream does not allocate full-size images each frame.
+struct DetectionWorkspace {
+  cv::Mat planes[3], max, min, chroma, threshold, foreground;
+};
+
+/// Detects the palette's objects in an 8-bit BGR image. With a camera, the image
+/// must have the camera's size (ParamError "camera.image_size" otherwise) and
+/// each object gets its floor circle. Throws ParamError for an invalid palette
+/// or camera and std::invalid_argument for an image that is not 8-bit BGR.
+DetectionResult detectObjects(const cv::Mat& bgr, const Palette& palette,
+                              const CameraModel* camera = nullptr,
+                              DetectionWorkspace* workspace = nullptr);
+
+}  // namespace quadtrack::vision

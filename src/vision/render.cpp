@@ -1,0 +1,197 @@
+#include "quadtrack/vision/render.hpp"
+
+#include <Eigen/Geometry>
+#include <Eigen/LU>
+#include <algorithm>
+#include <cmath>
+#include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "quadtrack/common/param_error.hpp"
+
+namespace quadtrack::vision {
+
+namespace {
+
+constexpr double kMaxLighting = 0.9;
+constexpr double kFullEffectsLighting = 0.3;  // lighting at which shading and highlight are full
+constexpr double kShading = 0.15;             // value drop across a disc, away from the light
+constexpr double kHighlight = 0.5;            // peak blend towards white
+constexpr double kHighlightOffset = 0.35;     // of the radius, towards the light
+constexpr double kHighlightSigma = 0.22;      // of the radius
+constexpr int kRimSamples = 72;
+constexpr int kBoxMargin = 3;  // px around a disc's projected rim
+
+const Eigen::Vector2d kLightDirection_W = Eigen::Vector2d(-1.0, 1.0).normalized();
+
+// Floor point of every pixel centre; false where the pixel does not see the floor.
+struct FloorMap {
+  cv::Mat xy;     // CV_64FC2
+  cv::Mat valid;  // CV_8U
+};
+
+FloorMap floorMap(const CameraModel& camera) {
+  FloorMap m{cv::Mat(camera.height_px, camera.width_px, CV_64FC2),
+             cv::Mat(camera.height_px, camera.width_px, CV_8U)};
+  const Eigen::Matrix3d H_inv = camera.H_image_floor.inverse();
+  for (int v = 0; v < camera.height_px; ++v) {
+    cv::Vec2d* xy = m.xy.ptr<cv::Vec2d>(v);
+    std::uint8_t* ok = m.valid.ptr<std::uint8_t>(v);
+    for (int u = 0; u < camera.width_px; ++u) {
+      std::optional<Eigen::Vector2d> p;
+      if (camera.lens) {
+        p = pixelToFloor(camera, Eigen::Vector2d(u, v));
+      } else {
+        const Eigen::Vector3d f = H_inv * Eigen::Vector3d(u, v, 1.0);
+        if (f.z() > 0.0) p = f.hnormalized();
+      }
+      ok[u] = p.has_value();
+      xy[u] = p ? cv::Vec2d(p->x(), p->y()) : cv::Vec2d(0.0, 0.0);
+    }
+  }
+  return m;
+}
+
+// The pixel box that a disc can cover, or an empty rectangle.
+cv::Rect discBox(const CameraModel& camera, const SceneDisc& disc) {
+  const cv::Rect frame(0, 0, camera.width_px, camera.height_px);
+  double u0 = INFINITY, v0 = INFINITY, u1 = -INFINITY, v1 = -INFINITY;
+  for (int k = 0; k < kRimSamples; ++k) {
+    const double a = 2.0 * M_PI * k / kRimSamples;
+    const auto p = floorToPixel(camera, disc.center_W + disc.radius_m * Eigen::Vector2d(std::cos(a), std::sin(a)));
+    if (!p) return frame;  // part of it behind the camera: search everywhere
+    u0 = std::min(u0, p->x());
+    v0 = std::min(v0, p->y());
+    u1 = std::max(u1, p->x());
+    v1 = std::max(v1, p->y());
+  }
+  // The rim's chords bulge by under a pixel between samples for any disc that fits in an image.
+  const cv::Rect box(static_cast<int>(std::floor(u0)) - kBoxMargin,
+                     static_cast<int>(std::floor(v0)) - kBoxMargin,
+                     static_cast<int>(std::ceil(u1 - u0)) + 2 * kBoxMargin + 1,
+                     static_cast<int>(std::ceil(v1 - v0)) + 2 * kBoxMargin + 1);
+  return box & frame;
+}
+
+// d(floor)/d(pixel) by differences of neighbouring pixel centres.
+Eigen::Matrix2d pixelJacobian(const FloorMap& m, int u, int v) {
+  const int u1 = u + 1 < m.xy.cols ? u + 1 : u - 1;
+  const int v1 = v + 1 < m.xy.rows ? v + 1 : v - 1;
+  const cv::Vec2d p = m.xy.at<cv::Vec2d>(v, u);
+  const cv::Vec2d pu = (m.xy.at<cv::Vec2d>(v, u1) - p) * (u1 > u ? 1.0 : -1.0);
+  const cv::Vec2d pv = (m.xy.at<cv::Vec2d>(v1, u) - p) * (v1 > v ? 1.0 : -1.0);
+  Eigen::Matrix2d J;
+  J << pu[0], pv[0], pu[1], pv[1];
+  return J;
+}
+
+}  // namespace
+
+void validate(const RenderParams& params) {
+  requireNonNegative("--noise", params.noise_sigma);
+  requireNonNegative("--blur", params.blur_px);
+  if (!(params.lighting >= 0.0 && params.lighting <= kMaxLighting)) {
+    throw ParamError("--lighting", "a number in [0, 0.9]", formatNumber(params.lighting));
+  }
+}
+
+Bgr classColor(const ColorClass& c) {
+  const float s = static_cast<float>((c.saturation[0] + 0.8 * (c.saturation[1] - c.saturation[0])) / 255.0);
+  const float v = static_cast<float>((c.value[0] + 0.92 * (c.value[1] - c.value[0])) / 255.0);
+  cv::Mat hsv(1, 1, CV_32FC3, cv::Scalar(c.hueCenter(), s, v)), bgr;
+  cv::cvtColor(hsv, bgr, cv::COLOR_HSV2BGR);
+  const cv::Vec3f f = bgr.at<cv::Vec3f>(0, 0);
+  return {cv::saturate_cast<std::uint8_t>(255.0f * f[0]), cv::saturate_cast<std::uint8_t>(255.0f * f[1]),
+          cv::saturate_cast<std::uint8_t>(255.0f * f[2])};
+}
+
+std::vector<SceneDisc> scenarioDiscs(const Scenario& scenario, const Palette& palette,
+                                     double marker_radius_m) {
+  requirePositive("--marker-radius", marker_radius_m);
+  const auto first = [&](Role role) -> const ColorClass& {
+    for (const ColorClass& c : palette.classes) {
+      if (c.role == role) return c;
+    }
+    throw ParamError("palette", std::string("a class with role '") + roleName(role) + "'",
+                     "none");
+  };
+  const Bgr obstacle = classColor(first(Role::kObstacle));
+  const Bgr goal = classColor(first(Role::kGoal));
+  const Bgr robot = classColor(first(Role::kRobot));
+  std::vector<SceneDisc> discs;
+  for (const CircleObstacle& o : scenario.obstacles) {
+    discs.push_back({o.center_W, o.radius_m > 0.0 ? o.radius_m : marker_radius_m, obstacle});
+  }
+  discs.push_back({scenario.goal_W, marker_radius_m, goal});
+  discs.push_back({scenario.start_W, marker_radius_m, robot});
+  return discs;
+}
+
+cv::Mat renderScene(const CameraModel& camera, const std::vector<SceneDisc>& discs,
+                    const RenderParams& params) {
+  validate(camera);
+  validate(params);
+  const FloorMap map = floorMap(camera);
+  cv::Mat image(camera.height_px, camera.width_px, CV_32FC3,
+                cv::Scalar(params.floor_color[0], params.floor_color[1], params.floor_color[2]));
+  const double effects = std::min(1.0, params.lighting / kFullEffectsLighting);
+
+  for (const SceneDisc& disc : discs) {
+    const cv::Rect box = discBox(camera, disc);
+    const Eigen::Vector2d spot_W = disc.center_W + kHighlightOffset * disc.radius_m * kLightDirection_W;
+    for (int v = box.y; v < box.y + box.height; ++v) {
+      for (int u = box.x; u < box.x + box.width; ++u) {
+        if (!map.valid.at<std::uint8_t>(v, u)) continue;
+        const cv::Vec2d xy = map.xy.at<cv::Vec2d>(v, u);
+        const Eigen::Vector2d p(xy[0], xy[1]);
+        const Eigen::Vector2d d = p - disc.center_W;
+        const double rho = d.norm();
+        // Signed distance to the rim in pixels: metres over the metres per
+        // pixel along the rim's normal.
+        const Eigen::Vector2d normal = rho > 0.0 ? Eigen::Vector2d(d / rho) : Eigen::Vector2d::UnitX();
+        const double m_per_px = (pixelJacobian(map, u, v).transpose() * normal).norm();
+        if (!(m_per_px > 0.0)) continue;
+        const double coverage = std::clamp(0.5 - (rho - disc.radius_m) / m_per_px, 0.0, 1.0);
+        if (coverage <= 0.0) continue;
+        const double shade = 1.0 - kShading * effects * 0.5 * (1.0 - d.dot(kLightDirection_W) / disc.radius_m);
+        const double glint = kHighlight * effects *
+                             std::exp(-(p - spot_W).squaredNorm() /
+                                      (2.0 * std::pow(kHighlightSigma * disc.radius_m, 2)));
+        cv::Vec3f& px = image.at<cv::Vec3f>(v, u);
+        for (int c = 0; c < 3; ++c) {
+          const double surface = (1.0 - glint) * shade * disc.color[static_cast<std::size_t>(c)] + glint * 255.0;
+          px[c] = static_cast<float>((1.0 - coverage) * px[c] + coverage * surface);
+        }
+      }
+    }
+  }
+
+  // Light falls off towards the corners and towards the -u side of the image.
+  const double cx = 0.5 * (camera.width_px - 1), cy = 0.5 * (camera.height_px - 1);
+  const double half_diagonal = std::hypot(cx, cy);
+  for (int v = 0; v < camera.height_px; ++v) {
+    cv::Vec3f* row = image.ptr<cv::Vec3f>(v);
+    const std::uint8_t* ok = map.valid.ptr<std::uint8_t>(v);
+    for (int u = 0; u < camera.width_px; ++u) {
+      if (!ok[u]) {
+        row[u] = cv::Vec3f(0.0f, 0.0f, 0.0f);
+        continue;
+      }
+      const double rho2 = (std::pow(u - cx, 2) + std::pow(v - cy, 2)) / (half_diagonal * half_diagonal);
+      const double side = 0.5 * (1.0 - (u - cx) / std::max(cx, 1.0));
+      row[u] *= static_cast<float>(1.0 - params.lighting * (0.6 * rho2 + 0.4 * side));
+    }
+  }
+  if (params.blur_px > 0.0) cv::GaussianBlur(image, image, cv::Size(0, 0), params.blur_px);
+  if (params.noise_sigma > 0.0) {
+    cv::Mat noise(image.size(), CV_32FC3);
+    cv::RNG rng(params.seed);
+    rng.fill(noise, cv::RNG::NORMAL, 0.0, params.noise_sigma);
+    image += noise;
+  }
+  cv::Mat out;
+  image.convertTo(out, CV_8UC3);  // rounds and saturates
+  return out;
+}
+
+}  // namespace quadtrack::vision
