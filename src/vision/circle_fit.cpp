@@ -9,41 +9,20 @@ namespace quadtrack::vision {
 
 namespace {
 
-double median(std::vector<double> v) {
-  const auto mid = v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2);
-  std::nth_element(v.begin(), mid, v.end());
-  return *mid;
-}
-
 // Robust scale of the residuals: 1.4826 MAD about zero (the circle is the model).
-double robustScale(const Eigen::VectorXd& r, double min_scale) {
-  std::vector<double> a(static_cast<std::size_t>(r.size()));
-  for (Eigen::Index i = 0; i < r.size(); ++i) a[static_cast<std::size_t>(i)] = std::abs(r(i));
-  return std::max(min_scale, 1.4826 * median(std::move(a)));
+// `scratch` is reused to keep the fit free of allocations per iteration.
+double robustScale(const std::vector<double>& r, double min_scale, std::vector<double>* scratch) {
+  scratch->resize(r.size());
+  for (std::size_t i = 0; i < r.size(); ++i) (*scratch)[i] = std::abs(r[i]);
+  const auto mid = scratch->begin() + static_cast<std::ptrdiff_t>(scratch->size() / 2);
+  std::nth_element(scratch->begin(), mid, scratch->end());
+  return std::max(min_scale, 1.4826 * *mid);
 }
 
 constexpr double kHuberK = 1.345;  // 95 % efficiency at the normal distribution
 constexpr double kTukeyC = 4.685;  // likewise, for the biweight
 
 }  // namespace
-
-void circleResiduals(const std::vector<Eigen::Vector2d>& points, const Eigen::Vector3d& circle,
-                     Eigen::VectorXd* residuals, Eigen::MatrixX3d* jacobian) {
-  const Eigen::Index n = static_cast<Eigen::Index>(points.size());
-  residuals->resize(n);
-  if (jacobian) jacobian->resize(n, 3);
-  const Eigen::Vector2d c = circle.head<2>();
-  for (Eigen::Index i = 0; i < n; ++i) {
-    const Eigen::Vector2d d = points[static_cast<std::size_t>(i)] - c;
-    const double rho = d.norm();
-    (*residuals)(i) = rho - circle.z();
-    if (jacobian) {
-      // At the centre itself the direction is undefined; any unit vector will do.
-      const Eigen::Vector2d u = rho > 0.0 ? Eigen::Vector2d(d / rho) : Eigen::Vector2d::UnitX();
-      jacobian->row(i) << -u.x(), -u.y(), -1.0;
-    }
-  }
-}
 
 CircleFit algebraicCircleFit(const std::vector<Eigen::Vector2d>& points) {
   CircleFit fit;
@@ -80,40 +59,55 @@ CircleFit fitCircle(const std::vector<Eigen::Vector2d>& points, const CircleFitP
   CircleFit fit = algebraicCircleFit(points);
   if (!fit.ok) return fit;
   Eigen::Vector3d x(fit.center.x(), fit.center.y(), fit.radius);
-  Eigen::VectorXd r;
-  Eigen::MatrixX3d J;
-  Eigen::VectorXd w(static_cast<Eigen::Index>(points.size()));
-  double scale = params.min_scale;
-  const int total = params.huber_iterations + params.tukey_iterations;
-  for (int it = 0; it < total; ++it) {
-    circleResiduals(points, x, &r, &J);
-    scale = robustScale(r, params.min_scale);
-    const bool huber = it < params.huber_iterations;
-    for (Eigen::Index i = 0; i < r.size(); ++i) {
-      const double a = std::abs(r(i)) / scale;
+  const std::size_t n = points.size();
+  std::vector<double> r(n), scratch;
+  for (std::size_t i = 0; i < n; ++i) r[i] = circleResidual(points[i], x);
+  // One weighted Gauss-Newton step; returns false when it cannot be taken.
+  const auto step = [&](bool huber, double scale, double* length) {
+    Eigen::Matrix3d JtWJ = Eigen::Matrix3d::Zero();
+    Eigen::Vector3d JtWr = Eigen::Vector3d::Zero();
+    for (std::size_t i = 0; i < n; ++i) {
+      const double a = std::abs(r[i]) / scale;
+      double w;
       if (huber) {
-        w(i) = a <= kHuberK ? 1.0 : kHuberK / a;
+        w = a <= kHuberK ? 1.0 : kHuberK / a;
       } else {
         const double t = a / kTukeyC;
-        w(i) = t < 1.0 ? (1.0 - t * t) * (1.0 - t * t) : 0.0;
+        w = t < 1.0 ? (1.0 - t * t) * (1.0 - t * t) : 0.0;
       }
+      if (w == 0.0) continue;
+      Eigen::Vector3d g;
+      circleResidual(points[i], x, &g);
+      JtWJ.noalias() += w * g * g.transpose();
+      JtWr += w * r[i] * g;
     }
-    const Eigen::Matrix3d JtWJ = J.transpose() * w.asDiagonal() * J;
-    const Eigen::Vector3d JtWr = J.transpose() * w.asDiagonal() * r;
     const Eigen::LDLT<Eigen::Matrix3d> ldlt(JtWJ);
-    if (ldlt.info() != Eigen::Success || !ldlt.isPositive()) break;
-    const Eigen::Vector3d step = ldlt.solve(-JtWr);
-    if (!step.allFinite()) break;
-    x += step;
-    if (step.norm() < 1e-10 * std::max(1.0, x.z())) break;
+    if (ldlt.info() != Eigen::Success || !ldlt.isPositive()) return false;
+    const Eigen::Vector3d dx = ldlt.solve(-JtWr);
+    if (!dx.allFinite()) return false;
+    x += dx;
+    for (std::size_t i = 0; i < n; ++i) r[i] = circleResidual(points[i], x);
+    *length = dx.norm();
+    return true;
+  };
+  const auto converged = [&](double length) { return length < 1e-9 * std::max(1.0, x.z()); };
+  double length = 0.0;
+  // Huber from the algebraic start (convex, so it cannot be lured by the
+  // outliers), re-estimating the scale as the circle moves; then Tukey at the
+  // final Huber scale, which rejects the outliers outright.
+  for (int it = 0; it < params.huber_iterations; ++it) {
+    if (!step(true, robustScale(r, params.min_scale, &scratch), &length) || converged(length)) break;
   }
-  circleResiduals(points, x, &r, nullptr);
-  scale = robustScale(r, params.min_scale);
+  const double tukey_scale = robustScale(r, params.min_scale, &scratch);
+  for (int it = 0; it < params.tukey_iterations; ++it) {
+    if (!step(false, tukey_scale, &length) || converged(length)) break;
+  }
+  const double scale = robustScale(r, params.min_scale, &scratch);
   double sum = 0.0;
   int inliers = 0;
-  for (Eigen::Index i = 0; i < r.size(); ++i) {
-    if (std::abs(r(i)) < kTukeyC * scale) {
-      sum += r(i) * r(i);
+  for (std::size_t i = 0; i < n; ++i) {
+    if (std::abs(r[i]) < kTukeyC * scale) {
+      sum += r[i] * r[i];
       ++inliers;
     }
   }

@@ -29,9 +29,19 @@ CircleFit algebraicCircleFit(const std::vector<Eigen::Vector2d>& points);
 
 CircleFit fitCircle(const std::vector<Eigen::Vector2d>& points, const CircleFitParams& params);
 
-/// Distances of the points to the circle (|p - c| - R) and their Jacobian with
-/// respect to (cx, cy, R), analytic; what fitCircle's Gauss-Newton steps use.
-void circleResiduals(const std::vector<Eigen::Vector2d>& points, const Eigen::Vector3d& circle,
-                     Eigen::VectorXd* residuals, Eigen::MatrixX3d* jacobian);
+/// Distance of a point to the circle (cx, cy, R), |p - c| - R, and (when asked)
+/// its gradient with respect to (cx, cy, R), analytic; what fitCircle's
+/// Gauss-Newton steps use.
+inline double circleResidual(const Eigen::Vector2d& point, const Eigen::Vector3d& circle,
+                             Eigen::Vector3d* gradient = nullptr) {
+  const Eigen::Vector2d d = point - circle.head<2>();
+  const double rho = d.norm();
+  if (gradient) {
+    // At the centre itself the direction is undefined; any unit vector will do.
+    const Eigen::Vector2d u = rho > 0.0 ? Eigen::Vector2d(d / rho) : Eigen::Vector2d::UnitX();
+    *gradient << -u.x(), -u.y(), -1.0;
+  }
+  return rho - circle.z();
+}
 
 }  // namespace quadtrack::vision

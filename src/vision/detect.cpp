@@ -147,13 +147,17 @@ cv::Mat fillHoles(const cv::Mat& region) {
   return filled;
 }
 
-bool goodSingleCircle(const CircleFit& fit, std::size_t edges, int area_px, bool partial) {
+// Whether edges fit one circle well: most of them inliers, a small spread, and
+// (for a whole blob) an area close to the circle's. Units are the fit's:
+// `unit` is one pixel in them, `area` the blob's area in them squared.
+bool goodSingleCircle(const CircleFit& fit, std::size_t edges, double area, bool whole,
+                      double unit) {
   if (!fit.ok) return false;
   if (fit.inliers < kGoodFitInliers * static_cast<double>(edges)) return false;
-  if (fit.rms > std::max(kGoodFitRmsPx, kGoodFitRmsRelative * fit.radius)) return false;
-  if (partial) return true;  // a cut disc has less area than its circle
+  if (fit.rms > std::max(kGoodFitRmsPx * unit, kGoodFitRmsRelative * fit.radius)) return false;
+  if (!whole) return true;
   const double disc = M_PI * fit.radius * fit.radius;
-  return std::abs(area_px - disc) <= kGoodFitAreaRelative * disc;
+  return std::abs(area - disc) <= kGoodFitAreaRelative * disc;
 }
 
 struct Peak {
@@ -297,7 +301,8 @@ double metresPerPixel(const CameraModel& camera, const Eigen::Vector2d& pixel) {
   return std::sqrt(std::abs(J.determinant()));
 }
 
-struct Median256 {
+// Counts of 8-bit values: median, and for hue (256 steps around the circle) the circular mean.
+struct Histogram256 {
   std::array<int, 256> count{};
   int n = 0;
   void add(int v) {
@@ -311,6 +316,17 @@ struct Median256 {
       if (2 * seen >= n) return i;
     }
     return 0.0;
+  }
+  double circularMean() const {
+    double x = 0.0, y = 0.0;
+    for (int i = 0; i < 256; ++i) {
+      if (!count[static_cast<std::size_t>(i)]) continue;
+      const double a = i * 2.0 * M_PI / 256.0;
+      x += count[static_cast<std::size_t>(i)] * std::cos(a);
+      y += count[static_cast<std::size_t>(i)] * std::sin(a);
+    }
+    const double turns = std::atan2(y, x) / (2.0 * M_PI);
+    return 256.0 * (turns < 0.0 ? turns + 1.0 : turns);
   }
 };
 
@@ -378,38 +394,50 @@ class BlobMeasurer {
     o.split = siblings != nullptr;
     o.area_px = cv::countNonZero(part);
 
-    // Colour statistics over the part's classified pixels; hue as a circular mean.
-    Median256 sat, val;
-    double hue_x = 0.0, hue_y = 0.0;
+    // Colour statistics over the part's classified pixels: median saturation
+    // and value, circular mean hue.
+    Histogram256 hue, sat, val;
     const std::uint8_t label = static_cast<std::uint8_t>(2 + k);
     for (int y = 0; y < part.rows; ++y) {
       for (int x = 0; x < part.cols; ++x) {
         if (!part.at<std::uint8_t>(y, x) || labels.at<std::uint8_t>(y, x) != label) continue;
         const cv::Vec3b c = hsv.at<cv::Vec3b>(y, x);
-        const double angle = c[0] * 2.0 * M_PI / 256.0;
-        hue_x += std::cos(angle);
-        hue_y += std::sin(angle);
+        hue.add(c[0]);
         sat.add(c[1]);
         val.add(c[2]);
       }
     }
-    o.hue_deg = std::fmod(std::atan2(hue_y, hue_x) * 180.0 / M_PI + 360.0, 360.0);
+    o.hue_deg = hue.circularMean() * 360.0 / 256.0;
     o.saturation = sat.median();
     o.value = val.median();
 
     const std::vector<Eigen::Vector2d> edges =
         floorFacingEdges(im_, part, siblings, origin, &o.partial);
+    o.edge_points = static_cast<int>(edges.size());
     CircleFitParams params;
     params.min_scale = kEdgeScalePx;
     const CircleFit fit = fitCircle(edges, params);
-    o.edge_points = static_cast<int>(edges.size());
     o.fit_rms_px = fit.ok ? fit.rms : 0.0;
     // A cut or split disc has less area than its circle: only whole ones are checked.
-    o.circular = goodSingleCircle(fit, edges.size(), o.area_px, o.partial || o.split);
+    const bool whole = !o.partial && !o.split;
+    // With a camera, roundness is judged on the floor: a tilted view makes discs ellipses.
+    std::optional<CircleFit> floor_circle;  // in metres
+    if (camera_ && fit.ok) floor_circle = floorCircle(edges, fit.center);
+    if (camera_) {
+      const double m_per_px = fit.ok ? metresPerPixel(*camera_, fit.center) : 0.0;
+      o.circular = floor_circle &&
+                   goodSingleCircle(*floor_circle, edges.size(),
+                                    o.area_px * m_per_px * m_per_px, whole, m_per_px);
+    } else {
+      o.circular = goodSingleCircle(fit, edges.size(), o.area_px, whole, 1.0);
+    }
     if (o.circular) {
       o.center_px = fit.center;
       o.radius_px = fit.radius;
-      if (camera_) o.world = worldCircle(edges, o);
+      if (floor_circle) {
+        o.world = DetectedObject::World{floor_circle->center, floor_circle->radius,
+                                        floor_circle->rms};
+      }
       return o;
     }
     // Not a disc: the circle about the blob's centroid that holds all of it,
@@ -438,21 +466,22 @@ class BlobMeasurer {
     return o;
   }
 
-  // The circle through the edges mapped to the floor (exact under perspective).
-  std::optional<DetectedObject::World> worldCircle(const std::vector<Eigen::Vector2d>& edges,
-                                                   const DetectedObject& o) const {
-    const double m_per_px = metresPerPixel(*camera_, o.center_px);
+  // The circle through the edges mapped to the floor (exact under perspective), in metres.
+  std::optional<CircleFit> floorCircle(const std::vector<Eigen::Vector2d>& edges,
+                                       const Eigen::Vector2d& near_px) const {
+    const double m_per_px = metresPerPixel(*camera_, near_px);
     if (!(m_per_px > 0.0)) return std::nullopt;
     std::vector<Eigen::Vector2d> floor;
     floor.reserve(edges.size());
     for (const Eigen::Vector2d& e : edges) {
       if (const auto p = pixelToFloor(*camera_, e)) floor.push_back(*p);
     }
+    if (floor.size() != edges.size()) return std::nullopt;  // part of it off the floor
     CircleFitParams params;
     params.min_scale = kEdgeScalePx * m_per_px;
     const CircleFit fit = fitCircle(floor, params);
     if (!fit.ok) return std::nullopt;
-    return DetectedObject::World{fit.center, fit.radius, fit.rms};
+    return fit;
   }
 
   const Image& im_;
