@@ -41,3 +41,9 @@ quadtrack_test_binary(cli_tests
   SOURCES cli_test.cpp
   LIBS quadtrack_cli)
 add_dependencies(cli_tests quadtrack)
+
+quadtrack_test_binary(vision_tests
+  SOURCES vision_camera_test.cpp vision_palette_test.cpp vision_circle_fit_test.cpp
+          vision_detect_test.cpp vision_homography_test.cpp vision_render_test.cpp
+          vision_cli_test.cpp
+  LIBS quadtrack::vision quadtrack_cli opencv_imgproc opencv_imgcodecs opencv_calib3d)

@@ -1,4 +1,5 @@
 #include "quadtrack/cli/cli.hpp"
+#include "support/cli_runner.hpp"
 
 #include <doctest/doctest.h>
 
@@ -9,40 +10,21 @@
 #include <sstream>
 #include <vector>
 
-using quadtrack::cli::runCli;
 namespace fs = std::filesystem;
+using quadtrack::test::freshDir;
+using quadtrack::test::oneLine;
 
 namespace {
 const std::string kData = QUADTRACK_TEST_DATA_DIR;
 
-struct Outcome {
-  int code;
-  std::string out, err;
-};
-
-Outcome cli(std::vector<std::string> args) {
-  args.insert(args.begin(), "quadtrack");
-  std::vector<const char*> argv;
-  for (const std::string& a : args) argv.push_back(a.c_str());
-  std::ostringstream out, err;
-  const int code = runCli(static_cast<int>(argv.size()), argv.data(), out, err);
-  return {code, out.str(), err.str()};
-}
-
-fs::path freshDir(const std::string& name) {
-  const fs::path dir = fs::temp_directory_path() / ("quadtrack_cli_test_" + name);
-  fs::remove_all(dir);
-  return dir;
-}
-
-bool oneLine(const std::string& s) {
-  return !s.empty() && s.find('\n') == s.size() - 1;
+quadtrack::test::CliOutcome cli(std::vector<std::string> args) {
+  return quadtrack::test::runQuadtrack(std::move(args));
 }
 }  // namespace
 
 TEST_CASE("plan --json prints one JSON object with the contract's fields and writes the CSVs") {
   const fs::path dir = freshDir("plan");
-  const Outcome o = cli({"plan", "--scenario", kData + "/scenario_ok.yaml", "--out", dir.string(), "--json"});
+  const auto o = cli({"plan", "--scenario", kData + "/scenario_ok.yaml", "--out", dir.string(), "--json"});
   REQUIRE(o.code == 0);
   const nlohmann::json j = nlohmann::json::parse(o.out);
   CHECK(j["status"] == "reached");
@@ -59,13 +41,13 @@ TEST_CASE("plan --json prints one JSON object with the contract's fields and wri
 }
 
 TEST_CASE("a plan that stalls is a result: exit 0 with its status") {
-  const Outcome o = cli({"plan", "--scenario", kData + "/scenario_saddle.yaml", "--json"});
+  const auto o = cli({"plan", "--scenario", kData + "/scenario_saddle.yaml", "--json"});
   CHECK(o.code == 0);
   CHECK(nlohmann::json::parse(o.out)["status"] == "saddle");
 }
 
 TEST_CASE("track --json reports settle time, monotone V and peak joint speed") {
-  const Outcome o = cli({"track", "--leg", kData + "/leg_ok.yaml", "--beta", "0.5", "--r", "0.015", "--json"});
+  const auto o = cli({"track", "--leg", kData + "/leg_ok.yaml", "--beta", "0.5", "--r", "0.015", "--json"});
   REQUIRE(o.code == 0);
   const nlohmann::json j = nlohmann::json::parse(o.out);
   CHECK(j["converged"] == true);
@@ -77,7 +59,7 @@ TEST_CASE("track --json reports settle time, monotone V and peak joint speed") {
 }
 
 TEST_CASE("bad input exits with code 2 and one line naming the file or flag") {
-  Outcome o = cli({"plan", "--scenario", "/no/such/S.yaml"});
+  auto o = cli({"plan", "--scenario", "/no/such/S.yaml"});
   CHECK(o.code == 2);
   CHECK(oneLine(o.err));
   CHECK(o.err.find("/no/such/S.yaml") != std::string::npos);
@@ -101,7 +83,7 @@ TEST_CASE("bad input exits with code 2 and one line naming the file or flag") {
 
 TEST_CASE("run --no-figures writes the CSVs and summary.json with plan and track") {
   const fs::path dir = freshDir("run");
-  const Outcome o = cli({"run", "--out", dir.string(), "--no-figures"});
+  const auto o = cli({"run", "--out", dir.string(), "--no-figures"});
   REQUIRE(o.code == 0);
   for (const char* f : {"path.csv", "steps.csv", "leg_step.csv", "summary.json"})
     CHECK(fs::exists(dir / f));
@@ -130,7 +112,7 @@ TEST_CASE("run into a path that is a file is bad input and leaves nothing behind
   const fs::path dir = freshDir("runfile");
   fs::create_directories(dir);
   std::ofstream(dir / "occupied") << "x";
-  const Outcome o = cli({"run", "--out", (dir / "occupied").string(), "--no-figures"});
+  const auto o = cli({"run", "--out", (dir / "occupied").string(), "--no-figures"});
   CHECK(o.code == 2);
   CHECK(oneLine(o.err));
 }

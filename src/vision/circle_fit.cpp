@@ -4,6 +4,7 @@
 #include <Eigen/QR>
 #include <algorithm>
 #include <cmath>
+#include <optional>
 
 namespace quadtrack::vision {
 
@@ -55,14 +56,18 @@ CircleFit algebraicCircleFit(const std::vector<Eigen::Vector2d>& points) {
   return fit;
 }
 
-CircleFit fitCircle(const std::vector<Eigen::Vector2d>& points, const CircleFitParams& params) {
-  CircleFit fit = algebraicCircleFit(points);
-  if (!fit.ok) return fit;
-  Eigen::Vector3d x(fit.center.x(), fit.center.y(), fit.radius);
+namespace {
+
+// Huber from `start` (convex, so it cannot be lured by the outliers), then
+// Tukey, which rejects them outright; the scale is re-estimated as the circle
+// moves, so it shrinks to the inliers' spread.
+CircleFit refine(const std::vector<Eigen::Vector2d>& points, const Eigen::Vector3d& start,
+                 const CircleFitParams& params) {
+  Eigen::Vector3d x = start;
   const std::size_t n = points.size();
   std::vector<double> r(n), scratch;
   for (std::size_t i = 0; i < n; ++i) r[i] = circleResidual(points[i], x);
-  // One weighted Gauss-Newton step; returns false when it cannot be taken.
+  // One weighted Gauss-Newton step; false when it cannot be taken.
   const auto step = [&](bool huber, double scale, double* length) {
     Eigen::Matrix3d JtWJ = Eigen::Matrix3d::Zero();
     Eigen::Vector3d JtWr = Eigen::Vector3d::Zero();
@@ -92,16 +97,13 @@ CircleFit fitCircle(const std::vector<Eigen::Vector2d>& points, const CircleFitP
   };
   const auto converged = [&](double length) { return length < 1e-9 * std::max(1.0, x.z()); };
   double length = 0.0;
-  // Huber from the algebraic start (convex, so it cannot be lured by the
-  // outliers), re-estimating the scale as the circle moves; then Tukey at the
-  // final Huber scale, which rejects the outliers outright.
   for (int it = 0; it < params.huber_iterations; ++it) {
     if (!step(true, robustScale(r, params.min_scale, &scratch), &length) || converged(length)) break;
   }
-  const double tukey_scale = robustScale(r, params.min_scale, &scratch);
   for (int it = 0; it < params.tukey_iterations; ++it) {
-    if (!step(false, tukey_scale, &length) || converged(length)) break;
+    if (!step(false, robustScale(r, params.min_scale, &scratch), &length) || converged(length)) break;
   }
+  CircleFit fit;
   const double scale = robustScale(r, params.min_scale, &scratch);
   double sum = 0.0;
   int inliers = 0;
@@ -118,6 +120,67 @@ CircleFit fitCircle(const std::vector<Eigen::Vector2d>& points, const CircleFitP
   fit.inliers = inliers;
   fit.rms = inliers > 0 ? std::sqrt(sum / inliers) : 0.0;
   return fit;
+}
+
+double medianDistance(const std::vector<Eigen::Vector2d>& points, const Eigen::Vector3d& circle,
+                      std::vector<double>* scratch) {
+  scratch->resize(points.size());
+  for (std::size_t i = 0; i < points.size(); ++i) (*scratch)[i] = std::abs(circleResidual(points[i], circle));
+  const auto mid = scratch->begin() + static_cast<std::ptrdiff_t>(scratch->size() / 2);
+  std::nth_element(scratch->begin(), mid, scratch->end());
+  return *mid;
+}
+
+Eigen::Vector3d asVector(const CircleFit& f) { return {f.center.x(), f.center.y(), f.radius}; }
+
+constexpr int kSectors = 8;           // of the restarts, around the circle
+constexpr int kSectorsLeftOut = 3;    // a notch of up to 3/8 of the rim is left out by one of them
+constexpr double kRestartRms = 10.0;  // restarts when the rms exceeds this many min_scale
+
+}  // namespace
+
+CircleFit fitCircle(const std::vector<Eigen::Vector2d>& points, const CircleFitParams& params) {
+  const CircleFit algebraic = algebraicCircleFit(points);
+  if (!algebraic.ok) return algebraic;
+  CircleFit best = refine(points, asVector(algebraic), params);
+  if (best.ok && best.rms <= kRestartRms * params.min_scale) return best;
+  // Many points off the circle (a notch in the rim: a highlight or a shadow
+  // at the edge) can hold the robust fit at a compromise. Restart from the
+  // circles through all but 3 of 8 sectors around it and keep the least
+  // median distance (LMedS).
+  std::vector<int> sector(points.size());
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    const Eigen::Vector2d d = points[i] - algebraic.center;
+    const double turns = std::atan2(d.y(), d.x()) / (2.0 * M_PI) + 0.5;  // [0, 1]
+    sector[i] = std::min(kSectors - 1, static_cast<int>(turns * kSectors));
+  }
+  std::vector<double> scratch;
+  double best_median = best.ok ? medianDistance(points, asVector(best), &scratch) : INFINITY;
+  std::optional<CircleFit> start;
+  double start_median = best_median;
+  std::vector<Eigen::Vector2d> subset;
+  for (int a = 0; a < kSectors; ++a) {
+    for (int b = a + 1; b < kSectors; ++b) {
+      for (int c = b + 1; c < kSectors; ++c) {
+        static_assert(kSectorsLeftOut == 3, "the loops leave out three sectors");
+        subset.clear();
+        for (std::size_t i = 0; i < points.size(); ++i) {
+          if (sector[i] != a && sector[i] != b && sector[i] != c) subset.push_back(points[i]);
+        }
+        const CircleFit candidate = algebraicCircleFit(subset);
+        if (!candidate.ok) continue;
+        const double m = medianDistance(points, asVector(candidate), &scratch);
+        if (m < start_median) {
+          start_median = m;
+          start = candidate;
+        }
+      }
+    }
+  }
+  if (!start) return best;
+  const CircleFit restarted = refine(points, asVector(*start), params);
+  if (restarted.ok && medianDistance(points, asVector(restarted), &scratch) < best_median) return restarted;
+  return best;
 }
 
 }  // namespace quadtrack::vision

@@ -21,7 +21,7 @@ constexpr int kPad = 3;                // ROI margin: the sub-pixel edge search 
 constexpr double kMinContrast = 12.0;  // chroma levels; below it an edge stays at the pixel crack
 constexpr double kEdgeScalePx = 0.05;  // floor on the circle fit's robust scale [px]
 // A blob is one circle when its edges fit one this well; otherwise a split is tried.
-constexpr double kGoodFitInliers = 0.9;
+constexpr double kGoodFitInliers = 0.7;  // a notch of up to 30 % of the rim is tolerated
 constexpr double kGoodFitRmsPx = 0.6;
 constexpr double kGoodFitRmsRelative = 0.03;
 constexpr double kGoodFitAreaRelative = 0.1;

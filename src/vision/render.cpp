@@ -166,7 +166,7 @@ cv::Mat renderScene(const CameraModel& camera, const std::vector<SceneDisc>& dis
     }
   }
 
-  // Light falls off towards the corners and towards the -u side of the image.
+  // Light falls off towards the corners, more on the -u side of the image.
   const double cx = 0.5 * (camera.width_px - 1), cy = 0.5 * (camera.height_px - 1);
   const double half_diagonal = std::hypot(cx, cy);
   for (int v = 0; v < camera.height_px; ++v) {
@@ -178,8 +178,8 @@ cv::Mat renderScene(const CameraModel& camera, const std::vector<SceneDisc>& dis
         continue;
       }
       const double rho2 = (std::pow(u - cx, 2) + std::pow(v - cy, 2)) / (half_diagonal * half_diagonal);
-      const double side = 0.5 * (1.0 - (u - cx) / std::max(cx, 1.0));
-      row[u] *= static_cast<float>(1.0 - params.lighting * (0.6 * rho2 + 0.4 * side));
+      const double side = 0.5 * (1.0 - (u - cx) / std::max(cx, 1.0));  // 1 at u = 0
+      row[u] *= static_cast<float>(1.0 - params.lighting * rho2 * (0.6 + 0.4 * side));
     }
   }
   if (params.blur_px > 0.0) cv::GaussianBlur(image, image, cv::Size(0, 0), params.blur_px);

@@ -1,0 +1,114 @@
+#include "quadtrack/vision/palette.hpp"
+
+#include <doctest/doctest.h>
+
+#include <functional>
+
+#include "quadtrack/vision/vision_config.hpp"
+
+using namespace quadtrack::vision;
+
+namespace {
+
+std::string whatOf(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const std::exception& e) {
+    return e.what();
+  }
+  return "";
+}
+
+std::string bad(const std::string& yaml) {
+  return whatOf([&] { parsePalette(yaml, "P.yaml"); });
+}
+
+const char* kIssuePalette = R"(palette:
+  - {name: red, role: obstacle, hue: [344, 8], saturation: [150, 255], value: [120, 255]}
+  - {name: green, role: goal, hue: [100, 170], saturation: [120, 255], value: [80, 255]}
+  - {name: blue, role: robot, hue: [190, 250], saturation: [120, 255], value: [80, 255]}
+detection: {min_area_px: 150}
+)";
+
+}  // namespace
+
+TEST_CASE("the issue's palette file is the built-in default") {
+  const Palette file = parsePalette(kIssuePalette, "P.yaml");
+  const Palette builtin = defaultPalette();
+  REQUIRE(file.classes.size() == builtin.classes.size());
+  for (std::size_t i = 0; i < file.classes.size(); ++i) {
+    CHECK(file.classes[i].name == builtin.classes[i].name);
+    CHECK(file.classes[i].role == builtin.classes[i].role);
+    for (int k = 0; k < 2; ++k) {
+      CHECK(file.classes[i].hue_deg[k] == builtin.classes[i].hue_deg[k]);
+      CHECK(file.classes[i].saturation[k] == builtin.classes[i].saturation[k]);
+      CHECK(file.classes[i].value[k] == builtin.classes[i].value[k]);
+    }
+  }
+  CHECK(file.min_area_px == builtin.min_area_px);
+}
+
+TEST_CASE("a hue range wraps through 0 when its first value is larger") {
+  const ColorClass red = defaultPalette().classes[0];
+  CHECK(red.hueContains(350.0));
+  CHECK(red.hueContains(0.0));
+  CHECK(red.hueContains(8.0));
+  CHECK_FALSE(red.hueContains(20.0));
+  CHECK_FALSE(red.hueContains(300.0));
+  CHECK(red.hueCenter() == doctest::Approx(356.0));
+  const ColorClass green = defaultPalette().classes[1];
+  CHECK(green.hueContains(120.0));
+  CHECK_FALSE(green.hueContains(90.0));
+  CHECK(green.hueCenter() == doctest::Approx(135.0));
+}
+
+TEST_CASE("the detection section is optional; its minimum area defaults to 150 px") {
+  const Palette p = parsePalette("palette:\n  - {name: lime, role: goal, hue: [60, 100], "
+                                 "saturation: [100, 255], value: [80, 255]}\n",
+                                 "P.yaml");
+  CHECK(p.min_area_px == 150);
+  CHECK(p.classes.size() == 1);
+}
+
+TEST_CASE("bad palettes name the file, the line and the key") {
+  const std::string head = "palette:\n";
+  const std::string ok_green =
+      "  - {name: green, role: goal, hue: [100, 170], saturation: [120, 255], value: [80, 255]}\n";
+  CHECK(bad(head + ok_green).empty());
+  CHECK(bad(head + "  - {name: g, role: goal, hue: [100, 100], saturation: [120, 255], value: [80, 255]}\n")
+            .find("P.yaml:2: key 'palette[0].hue': expected a hue range of non-zero width") !=
+        std::string::npos);
+  CHECK(bad(head + "  - {name: g, role: goal, hue: [100, 170], saturation: [200, 120], value: [80, 255]}\n")
+            .find("key 'palette[0].saturation': expected [min, max] with min < max, found the "
+                  "inverted range [200, 120]") != std::string::npos);
+  CHECK(bad(head + "  - {name: g, role: goal, hue: [100, 170], saturation: [120, 255], value: [90, 90]}\n")
+            .find("found the empty range [90, 90]") != std::string::npos);
+  CHECK(bad(head + "  - {name: g, role: wall, hue: [100, 170], saturation: [120, 255], value: [80, 255]}\n")
+            .find("key 'palette[0].role': expected one of 'obstacle', 'goal', 'robot'") !=
+        std::string::npos);
+  CHECK(bad(head + "  - {name: g, role: goal, hue: [100, 400], saturation: [120, 255], value: [80, 255]}\n")
+            .find("within [0, 360]") != std::string::npos);
+  CHECK(bad(head + "  - {name: g, role: goal, hue: [100, 170], saturation: [120, 256], value: [80, 255]}\n")
+            .find("within [0, 255]") != std::string::npos);
+  CHECK(bad(head + ok_green + ok_green).find("key 'palette[1].name'") != std::string::npos);
+  CHECK(bad(head + ok_green +
+            "  - {name: teal, role: goal, hue: [160, 190], saturation: [100, 255], value: [80, 255]}\n")
+            .find("P.yaml:3: key 'palette[1].hue': expected colours that no other class claims") !=
+        std::string::npos);
+  CHECK(bad("palette: []\n").find("key 'palette'") != std::string::npos);
+  CHECK(bad(head + ok_green + "detection: {min_area_px: 0}\n")
+            .find("key 'detection.min_area_px'") != std::string::npos);
+  CHECK(bad(head + ok_green + "detection: {min_area: 10}\n").find("unknown key 'min_area'") !=
+        std::string::npos);
+  CHECK(bad(head + "  - {name: g, role: goal, hue: [100, 170], value: [80, 255]}\n")
+            .find("key 'palette[0].saturation'") != std::string::npos);
+}
+
+TEST_CASE("classes that share a hue but not their saturation or value ranges are allowed") {
+  // Brown is dark orange: same hue, told apart by value.
+  const std::string yaml =
+      "palette:\n"
+      "  - {name: orange, role: obstacle, hue: [15, 40], saturation: [150, 255], value: [160, 255]}\n"
+      "  - {name: brown, role: obstacle, hue: [15, 40], saturation: [150, 255], value: [60, 150]}\n";
+  CHECK(bad(yaml).empty());
+}
