@@ -143,7 +143,7 @@ CircleFit fitCircle(const std::vector<Eigen::Vector2d>& points, const CircleFitP
   const CircleFit algebraic = algebraicCircleFit(points);
   if (!algebraic.ok) return algebraic;
   CircleFit best = refine(points, asVector(algebraic), params);
-  if (best.ok && best.rms <= kRestartRms * params.min_scale) return best;
+  if (!params.restarts || (best.ok && best.rms <= kRestartRms * params.min_scale)) return best;
   // Many points off the circle (a notch in the rim: a highlight or a shadow
   // at the edge) can hold the robust fit at a compromise. Restart from the
   // circles through all but 3 of 8 sectors around it and keep the least

@@ -1,7 +1,8 @@
 #pragma once
 // Robust circle through edge points: the algebraic (Kasa) fit as a start, then
-// Gauss-Newton on the geometric distances with Huber, then Tukey, weights, so
-// that a notch (a highlight at the rim, a shadowed side) does not bend it.
+// Gauss-Newton on the geometric distances with Huber, then Tukey, weights, and
+// restarts that leave parts of the rim out, so that a notch (a highlight at
+// the rim, a shadowed side) does not bend it.
 // Works in any unit: pixels, or floor metres for edges mapped to the floor.
 
 #include <Eigen/Core>
@@ -22,6 +23,10 @@ struct CircleFitParams {
   double min_scale = 0.05;  // floor on the robust scale, in the points' unit (sub-pixel edges)
   int huber_iterations = 4;
   int tukey_iterations = 8;
+  // When the robust fit leaves the points spread (rms > 10 min_scale), restart
+  // it from circles through all but 3 of 8 sectors (least median distance),
+  // which frees it from a notch in the rim. Costs 56 algebraic fits.
+  bool restarts = true;
 };
 
 /// The least-squares solution of x^2 + y^2 + D x + E y + F = 0 (Kasa).

@@ -416,6 +416,9 @@ class BlobMeasurer {
     o.edge_points = static_cast<int>(edges.size());
     CircleFitParams params;
     params.min_scale = kEdgeScalePx;
+    // With a camera the floor circle is the one that must be right; in pixels a
+    // tilted view's disc is an ellipse, which would only set off the restarts.
+    params.restarts = camera_ == nullptr;
     const CircleFit fit = fitCircle(edges, params);
     o.fit_rms_px = fit.ok ? fit.rms : 0.0;
     // A cut or split disc has less area than its circle: only whole ones are checked.

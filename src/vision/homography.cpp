@@ -6,7 +6,6 @@
 #include <Eigen/Geometry>
 #include <Eigen/Eigenvalues>
 #include <Eigen/LU>
-#include <Eigen/SVD>
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
@@ -33,7 +32,7 @@ namespace {
 constexpr int kHomographyParameters = 8;  // H_n with H_n(2, 2) = 1
 constexpr int kRadialParameters = 2;      // k1, k2
 constexpr double kCollinearRelative = 1e-9;
-constexpr double kRankRelative = 1e-8;
+constexpr double kRankRelative = 1e-6;  // smallest relative singular value but one
 
 Normalization normalizationOf(const std::vector<Eigen::Vector2d>& points) {
   Normalization n;
@@ -71,18 +70,24 @@ bool collinear(const std::vector<Eigen::Vector2d>& points) {
   return !(eig(1) > 0.0) || eig(0) <= kCollinearRelative * eig(1);
 }
 
-// The DLT system in normalised coordinates; its null vector is H_n row-major.
-Eigen::Matrix<double, Eigen::Dynamic, 9> dltMatrix(const std::vector<Eigen::Vector2d>& floor_n,
-                                                   const std::vector<Eigen::Vector2d>& pixel_n) {
-  const Eigen::Index n = static_cast<Eigen::Index>(floor_n.size());
-  Eigen::Matrix<double, Eigen::Dynamic, 9> A(2 * n, 9);
-  for (Eigen::Index i = 0; i < n; ++i) {
-    const double x = floor_n[static_cast<std::size_t>(i)].x(), y = floor_n[static_cast<std::size_t>(i)].y();
-    const double u = pixel_n[static_cast<std::size_t>(i)].x(), v = pixel_n[static_cast<std::size_t>(i)].y();
-    A.row(2 * i) << -x, -y, -1.0, 0.0, 0.0, 0.0, u * x, u * y, u;
-    A.row(2 * i + 1) << 0.0, 0.0, 0.0, -x, -y, -1.0, v * x, v * y, v;
+using Matrix9d = Eigen::Matrix<double, 9, 9>;
+
+// The DLT system A h = 0 in normalised coordinates as its normal matrix AᵀA:
+// the eigenvector of the smallest eigenvalue is H_n row-major, and the
+// eigenvalues are A's squared singular values (which tell a degenerate set).
+// Hartley's normalisation keeps AᵀA well conditioned for this.
+Eigen::SelfAdjointEigenSolver<Matrix9d> dltSystem(const std::vector<Eigen::Vector2d>& floor_n,
+                                                  const std::vector<Eigen::Vector2d>& pixel_n) {
+  Matrix9d AtA = Matrix9d::Zero();
+  for (std::size_t i = 0; i < floor_n.size(); ++i) {
+    const double x = floor_n[i].x(), y = floor_n[i].y();
+    const double u = pixel_n[i].x(), v = pixel_n[i].y();
+    Eigen::Matrix<double, 9, 1> a, b;
+    a << -x, -y, -1.0, 0.0, 0.0, 0.0, u * x, u * y, u;
+    b << 0.0, 0.0, 0.0, -x, -y, -1.0, v * x, v * y, v;
+    AtA.noalias() += a * a.transpose() + b * b.transpose();
   }
-  return A;
+  return Eigen::SelfAdjointEigenSolver<Matrix9d>(AtA);
 }
 
 std::vector<Eigen::Vector2d> applied(const Normalization& n, const std::vector<Eigen::Vector2d>& v) {
@@ -95,9 +100,7 @@ std::vector<Eigen::Vector2d> applied(const Normalization& n, const std::vector<E
 // H_n (H_n(2, 2) = 1) from the DLT of normalised points.
 Eigen::Matrix3d linearNormalized(const std::vector<Eigen::Vector2d>& floor_n,
                                  const std::vector<Eigen::Vector2d>& pixel_n) {
-  const Eigen::JacobiSVD<Eigen::Matrix<double, Eigen::Dynamic, 9>> svd(
-      dltMatrix(floor_n, pixel_n), Eigen::ComputeFullV);
-  const Eigen::Matrix<double, 9, 1> h = svd.matrixV().col(8);
+  const Eigen::Matrix<double, 9, 1> h = dltSystem(floor_n, pixel_n).eigenvectors().col(0);
   Eigen::Matrix3d H;
   H << h(0), h(1), h(2), h(3), h(4), h(5), h(6), h(7), h(8);
   if (std::abs(H(2, 2)) < 1e-12 * H.norm()) {
@@ -165,11 +168,11 @@ void checkCorrespondences(const std::vector<PointCorrespondence>& points) {
   }
   const Normalization fn = normalizationOf(floorsOf(points));
   const Normalization pn = normalizationOf(pixelsOf(points));
-  const Eigen::JacobiSVD<Eigen::Matrix<double, Eigen::Dynamic, 9>> svd(
-      dltMatrix(applied(fn, floorsOf(points)), applied(pn, pixelsOf(points))));
-  const auto& s = svd.singularValues();
-  // A unique homography needs a one-dimensional null space: rank 8.
-  if (s.size() < 8 || s(7) <= kRankRelative * s(0)) {
+  const Eigen::Matrix<double, 9, 1> eig =
+      dltSystem(applied(fn, floorsOf(points)), applied(pn, pixelsOf(points))).eigenvalues();
+  // A unique homography needs a one-dimensional null space: A of rank 8, so
+  // its second smallest singular value well above zero.
+  if (!(eig(1) > kRankRelative * kRankRelative * eig(8))) {
     throw ParamError("points",
                      "correspondences that fix a single homography (no 3 of 4 points on a line)",
                      "a degenerate set of " + std::to_string(points.size()) + " points");
@@ -295,7 +298,7 @@ HomographyFitResult fitFloorHomography(const FloorCalibrationData& data,
                          std::to_string(points.size()) + " points off by more than " +
                          formatNumber(threshold) + " px");
   }
-  checkCorrespondences(inlier_points);
+  if (!result.outliers.empty()) checkCorrespondences(inlier_points);
 
   // Least squares on the inliers, unless the Huber fit already is that (every
   // residual in its quadratic zone and no outlier).
