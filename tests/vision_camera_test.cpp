@@ -3,6 +3,7 @@
 #include <doctest/doctest.h>
 
 #include <Eigen/LU>
+#include <string>
 
 #include "quadtrack/io/input_error.hpp"
 #include "quadtrack/vision/vision_config.hpp"
@@ -25,15 +26,6 @@ LensDistortion sampleLens() {
   lens.K << 534.0, 0.0, 338.8, 0.0, 534.2, 234.5, 0.0, 0.0, 1.0;
   lens.coeffs = {-0.2955, 0.1507, 0.0014, -0.0005, -0.0874};
   return lens;
-}
-
-std::string whatOf(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const std::exception& e) {
-    return e.what();
-  }
-  return "";
 }
 
 }  // namespace
@@ -151,28 +143,21 @@ TEST_CASE("the issue's example camera file reads as given") {
 }
 
 TEST_CASE("bad camera files name the file, the line and the key") {
-  const auto bad = [](const std::string& yaml) {
-    return whatOf([&] { parseCamera(yaml, "C.yaml"); });
+  const auto bad = [](const std::string& yaml, const char* message) {
+    CHECK_THROWS_WITH_AS(parseCamera(yaml, "C.yaml"), doctest::Contains(message), io::InputError);
   };
+  const std::string head = "camera:\n  image_size: [1280, 960]\n  ";
   const std::string H = "H_image_floor: [[100, 0, 50], [0, -100, 900], [0, 0, 1]]";
-  CHECK(bad("camera:\n  image_size: [1280, 960]\n  " + H + "\n").empty());
-  CHECK(bad("camera:\n  image_size: [1280, 0]\n  " + H + "\n").find("C.yaml:2: key 'camera.image_size'") !=
-        std::string::npos);
-  CHECK(bad("camera:\n  image_size: [1280, 960]\n  H_image_floor: [[1, 2, 3], [2, 4, 6], [0, 0, 1]]\n")
-            .find("C.yaml:3: key 'camera.H_image_floor': expected an invertible 3x3 matrix") !=
-        std::string::npos);
-  CHECK(bad("camera:\n  image_size: [1280, 960]\n  H_image_floor: [[1, 0], [0, 1]]\n")
-            .find("key 'camera.H_image_floor'") != std::string::npos);
-  CHECK(bad("camera:\n  image_size: [1280, 960]\n  " + H + "\n  distortion: [-0.1, 0.01]\n")
-            .find("key 'camera.K'") != std::string::npos);
-  CHECK(bad("camera:\n  image_size: [1280, 960]\n  " + H +
-            "\n  K: [[500, 0, 640], [0, 500, 480], [0, 0, 1]]\n  distortion: [-0.1, 0.01, 0]\n")
-            .find("key 'camera.distortion'") != std::string::npos);
-  CHECK(bad("camera:\n  image_size: [1280, 960]\n  " + H +
-            "\n  K: [[500, 1, 640], [0, 500, 480], [0, 0, 1]]\n  distortion: [-0.1, 0.01]\n")
-            .find("C.yaml:4: key 'camera.K'") != std::string::npos);
-  CHECK(bad("camera:\n  image_size: [1280, 960]\n  " + H + "\n  focal: 3\n")
-            .find("unknown key 'focal'") != std::string::npos);
-  CHECK(bad("camera:\n  image_size: [1280, 960]\n  H_image_floor: [[.nan, 0, 50], [0, -100, 900], [0, 0, 1]]\n")
-            .find("finite") != std::string::npos);
+  const std::string K = "\n  K: [[500, 0, 640], [0, 500, 480], [0, 0, 1]]";
+  CHECK_NOTHROW(parseCamera(head + H + "\n", "C.yaml"));
+  bad("camera:\n  image_size: [1280, 0]\n  " + H + "\n", "C.yaml:2: key 'camera.image_size'");
+  bad(head + "H_image_floor: [[1, 2, 3], [2, 4, 6], [0, 0, 1]]\n",
+      "C.yaml:3: key 'camera.H_image_floor': expected an invertible 3x3 matrix");
+  bad(head + "H_image_floor: [[1, 0], [0, 1]]\n", "key 'camera.H_image_floor'");
+  bad(head + "H_image_floor: [[.nan, 0, 50], [0, -100, 900], [0, 0, 1]]\n", "finite");
+  bad(head + H + "\n  distortion: [-0.1, 0.01]\n", "key 'camera.K'");
+  bad(head + H + K + "\n  distortion: [-0.1, 0.01, 0]\n", "key 'camera.distortion'");
+  bad(head + H + "\n  K: [[500, 1, 640], [0, 500, 480], [0, 0, 1]]\n  distortion: [-0.1, 0.01]\n",
+      "C.yaml:4: key 'camera.K'");
+  bad(head + H + "\n  focal: 3\n", "unknown key 'focal'");
 }

@@ -2,7 +2,9 @@
 
 #include <doctest/doctest.h>
 
-#include <functional>
+#include <string>
+
+#include "quadtrack/io/input_error.hpp"
 
 #include "quadtrack/vision/vision_config.hpp"
 
@@ -10,17 +12,8 @@ using namespace quadtrack::vision;
 
 namespace {
 
-std::string whatOf(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const std::exception& e) {
-    return e.what();
-  }
-  return "";
-}
-
-std::string bad(const std::string& yaml) {
-  return whatOf([&] { parsePalette(yaml, "P.yaml"); });
+void bad(const std::string& yaml, const char* message) {
+  CHECK_THROWS_WITH_AS(parsePalette(yaml, "P.yaml"), doctest::Contains(message), quadtrack::io::InputError);
 }
 
 const char* kIssuePalette = R"(palette:
@@ -74,34 +67,29 @@ TEST_CASE("bad palettes name the file, the line and the key") {
   const std::string head = "palette:\n";
   const std::string ok_green =
       "  - {name: green, role: goal, hue: [100, 170], saturation: [120, 255], value: [80, 255]}\n";
-  CHECK(bad(head + ok_green).empty());
-  CHECK(bad(head + "  - {name: g, role: goal, hue: [100, 100], saturation: [120, 255], value: [80, 255]}\n")
-            .find("P.yaml:2: key 'palette[0].hue': expected a hue range of non-zero width") !=
-        std::string::npos);
-  CHECK(bad(head + "  - {name: g, role: goal, hue: [100, 170], saturation: [200, 120], value: [80, 255]}\n")
-            .find("key 'palette[0].saturation': expected [min, max] with min < max, found the "
-                  "inverted range [200, 120]") != std::string::npos);
-  CHECK(bad(head + "  - {name: g, role: goal, hue: [100, 170], saturation: [120, 255], value: [90, 90]}\n")
-            .find("found the empty range [90, 90]") != std::string::npos);
-  CHECK(bad(head + "  - {name: g, role: wall, hue: [100, 170], saturation: [120, 255], value: [80, 255]}\n")
-            .find("key 'palette[0].role': expected one of 'obstacle', 'goal', 'robot'") !=
-        std::string::npos);
-  CHECK(bad(head + "  - {name: g, role: goal, hue: [100, 400], saturation: [120, 255], value: [80, 255]}\n")
-            .find("within [0, 360]") != std::string::npos);
-  CHECK(bad(head + "  - {name: g, role: goal, hue: [100, 170], saturation: [120, 256], value: [80, 255]}\n")
-            .find("within [0, 255]") != std::string::npos);
-  CHECK(bad(head + ok_green + ok_green).find("key 'palette[1].name'") != std::string::npos);
-  CHECK(bad(head + ok_green +
-            "  - {name: teal, role: goal, hue: [160, 190], saturation: [100, 255], value: [80, 255]}\n")
-            .find("P.yaml:3: key 'palette[1].hue': expected colours that no other class claims") !=
-        std::string::npos);
-  CHECK(bad("palette: []\n").find("key 'palette'") != std::string::npos);
-  CHECK(bad(head + ok_green + "detection: {min_area_px: 0}\n")
-            .find("key 'detection.min_area_px'") != std::string::npos);
-  CHECK(bad(head + ok_green + "detection: {min_area: 10}\n").find("unknown key 'min_area'") !=
-        std::string::npos);
-  CHECK(bad(head + "  - {name: g, role: goal, hue: [100, 170], value: [80, 255]}\n")
-            .find("key 'palette[0].saturation'") != std::string::npos);
+  const auto item = [&](const std::string& body) { return head + "  - {" + body + "}\n"; };
+  CHECK_NOTHROW(parsePalette(head + ok_green, "P.yaml"));
+  bad(item("name: g, role: goal, hue: [100, 100], saturation: [120, 255], value: [80, 255]"),
+      "P.yaml:2: key 'palette[0].hue': expected a hue range of non-zero width");
+  bad(item("name: g, role: goal, hue: [100, 170], saturation: [200, 120], value: [80, 255]"),
+      "key 'palette[0].saturation': expected [min, max] with min < max, found the inverted range "
+      "[200, 120]");
+  bad(item("name: g, role: goal, hue: [100, 170], saturation: [120, 255], value: [90, 90]"),
+      "found the empty range [90, 90]");
+  bad(item("name: g, role: wall, hue: [100, 170], saturation: [120, 255], value: [80, 255]"),
+      "key 'palette[0].role': expected one of 'obstacle', 'goal', 'robot'");
+  bad(item("name: g, role: goal, hue: [100, 400], saturation: [120, 255], value: [80, 255]"),
+      "within [0, 360]");
+  bad(item("name: g, role: goal, hue: [100, 170], saturation: [120, 256], value: [80, 255]"),
+      "within [0, 255]");
+  bad(item("name: g, role: goal, hue: [100, 170], value: [80, 255]"), "key 'palette[0].saturation'");
+  bad(head + ok_green + ok_green, "key 'palette[1].name'");
+  bad(head + ok_green +
+          "  - {name: teal, role: goal, hue: [160, 190], saturation: [100, 255], value: [80, 255]}\n",
+      "P.yaml:3: key 'palette[1].hue': expected colours that no other class claims");
+  bad("palette: []\n", "key 'palette'");
+  bad(head + ok_green + "detection: {min_area_px: 0}\n", "key 'detection.min_area_px'");
+  bad(head + ok_green + "detection: {min_area: 10}\n", "unknown key 'min_area'");
 }
 
 TEST_CASE("classes that share a hue but not their saturation or value ranges are allowed") {
@@ -110,5 +98,5 @@ TEST_CASE("classes that share a hue but not their saturation or value ranges are
       "palette:\n"
       "  - {name: orange, role: obstacle, hue: [15, 40], saturation: [150, 255], value: [160, 255]}\n"
       "  - {name: brown, role: obstacle, hue: [15, 40], saturation: [150, 255], value: [60, 150]}\n";
-  CHECK(bad(yaml).empty());
+  CHECK_NOTHROW(parsePalette(yaml, "P.yaml"));
 }

@@ -25,10 +25,11 @@ constexpr double kGoodFitInliers = 0.7;  // a notch of up to 30 % of the rim is 
 constexpr double kGoodFitRmsPx = 0.6;
 constexpr double kGoodFitRmsRelative = 0.03;
 constexpr double kGoodFitAreaRelative = 0.1;
-// Two distance-transform peaks are one object unless the blob narrows between
-// them below this fraction of the smaller peak (a neck: touching objects).
+// Two groups of distance-transform peaks are one object unless the blob
+// narrows between them below this fraction of the smaller group's largest
+// inscribed radius (a neck: touching objects).
 constexpr double kNeckRatio = 0.7;
-constexpr std::size_t kMaxPeaks = 64;
+constexpr std::size_t kMaxPeaks = 64;  // inscribed discs considered per blob
 
 using ClassBits = std::uint32_t;
 
@@ -72,7 +73,6 @@ cv::Mat foregroundTable(const Palette& palette) {
 }
 
 struct Image {
-  const cv::Mat& bgr;
   const cv::Mat& chroma;  // max - min of BGR, 8-bit
   int width, height;
   bool inside(int x, int y) const { return x >= 0 && y >= 0 && x < width && y < height; }
@@ -161,28 +161,15 @@ bool goodSingleCircle(const CircleFit& fit, std::size_t edges, double area, bool
 }
 
 struct Peak {
-  cv::Point at;
-  float radius;
+  cv::Point at;  // in the distance transform's frame
+  float radius;  // of the largest disc inscribed there
 };
 
-int findRoot(std::vector<int>& parent, int i) {
-  while (parent[static_cast<std::size_t>(i)] != i) {
-    parent[static_cast<std::size_t>(i)] = parent[static_cast<std::size_t>(parent[static_cast<std::size_t>(i)])];
-    i = parent[static_cast<std::size_t>(i)];
-  }
-  return i;
-}
-
-// Touching objects of one colour: peaks of the distance transform (centres of
-// the largest inscribed discs), grouped unless a neck separates them; pixels go
-// to the group of the peak whose disc they are nearest to. Empty when the
-// blob has no neck or a part would be smaller than min_area (not reliable).
-std::vector<cv::Mat> splitAtNecks(const cv::Mat& part, int min_area) {
-  cv::Mat padded, dt, dilated;
-  cv::copyMakeBorder(part, padded, 1, 1, 1, 1, cv::BORDER_CONSTANT, cv::Scalar(0));
-  cv::distanceTransform(padded, dt, cv::DIST_L2, cv::DIST_MASK_PRECISE);
+// Local maxima of the distance transform of at least r_min, largest first,
+// none inside another's disc.
+std::vector<Peak> inscribedPeaks(const cv::Mat& dt, float r_min) {
+  cv::Mat dilated;
   cv::dilate(dt, dilated, cv::Mat());
-  const float r_min = static_cast<float>(std::max(3.0, 0.5 * std::sqrt(min_area / M_PI)));
   std::vector<Peak> candidates;
   for (int y = 1; y < dt.rows - 1; ++y) {
     for (int x = 1; x < dt.cols - 1; ++x) {
@@ -194,30 +181,35 @@ std::vector<cv::Mat> splitAtNecks(const cv::Mat& part, int min_area) {
                    [](const Peak& a, const Peak& b) { return a.radius > b.radius; });
   std::vector<Peak> peaks;
   for (const Peak& c : candidates) {
-    bool separate = true;
-    for (const Peak& p : peaks) {
-      if (cv::norm(c.at - p.at) <= std::max(c.radius, p.radius)) {
-        separate = false;
-        break;
-      }
-    }
-    if (separate) peaks.push_back(c);
+    const bool inside = std::any_of(peaks.begin(), peaks.end(), [&](const Peak& p) {
+      return cv::norm(c.at - p.at) <= std::max(c.radius, p.radius);
+    });
+    if (!inside) peaks.push_back(c);
     if (peaks.size() == kMaxPeaks) break;
   }
-  if (peaks.size() < 2) return {};
-  // Kruskal-like: links between neighbouring peaks, widest bottleneck first;
-  // a link joins two groups unless it is a neck for the smaller group's
-  // largest disc. A lesser peak inside a bridge thus joins one side, not both.
+  return peaks;
+}
+
+std::size_t findRoot(std::vector<std::size_t>& parent, std::size_t i) {
+  while (parent[i] != i) i = parent[i] = parent[parent[i]];
+  return i;
+}
+
+// The group (a representative peak index) of each peak. Kruskal-like: links
+// between neighbouring peaks, widest bottleneck first; a link joins two
+// groups unless it is a neck for the smaller group's largest disc, so a
+// lesser peak inside a bridge joins one side, not both.
+std::vector<std::size_t> groupPeaks(const std::vector<Peak>& peaks, const cv::Mat& dt) {
   struct Link {
     std::size_t a, b;
-    float narrowest;
+    float narrowest;  // smallest distance-transform value along the segment
   };
   std::vector<Link> links;
   for (std::size_t a = 0; a < peaks.size(); ++a) {
     for (std::size_t b = a + 1; b < peaks.size(); ++b) {
       const cv::Point2d pa = peaks[a].at, pb = peaks[b].at;
       const double distance = cv::norm(pa - pb);
-      if (distance > peaks[a].radius + peaks[b].radius + 2.0) continue;
+      if (distance > peaks[a].radius + peaks[b].radius + 2.0) continue;  // discs apart
       float narrowest = INFINITY;
       const int samples = static_cast<int>(std::ceil(distance)) + 1;
       for (int k = 0; k <= samples; ++k) {
@@ -229,59 +221,67 @@ std::vector<cv::Mat> splitAtNecks(const cv::Mat& part, int min_area) {
   }
   std::stable_sort(links.begin(), links.end(),
                    [](const Link& x, const Link& y) { return x.narrowest > y.narrowest; });
-  std::vector<int> parent(peaks.size());
-  std::iota(parent.begin(), parent.end(), 0);
+  std::vector<std::size_t> parent(peaks.size());
+  std::iota(parent.begin(), parent.end(), std::size_t{0});
   std::vector<float> largest(peaks.size());  // per root: its group's largest disc
   for (std::size_t i = 0; i < peaks.size(); ++i) largest[i] = peaks[i].radius;
   for (const Link& l : links) {
-    const int ra = findRoot(parent, static_cast<int>(l.a));
-    const int rb = findRoot(parent, static_cast<int>(l.b));
-    if (ra == rb) continue;
-    const float smaller = std::min(largest[static_cast<std::size_t>(ra)], largest[static_cast<std::size_t>(rb)]);
-    if (l.narrowest < kNeckRatio * smaller) continue;
-    parent[static_cast<std::size_t>(ra)] = rb;
-    largest[static_cast<std::size_t>(rb)] =
-        std::max(largest[static_cast<std::size_t>(ra)], largest[static_cast<std::size_t>(rb)]);
+    const std::size_t ra = findRoot(parent, l.a), rb = findRoot(parent, l.b);
+    if (ra == rb || l.narrowest < kNeckRatio * std::min(largest[ra], largest[rb])) continue;
+    parent[ra] = rb;
+    largest[rb] = std::max(largest[ra], largest[rb]);
   }
-  std::vector<int> group(peaks.size());
-  for (std::size_t i = 0; i < peaks.size(); ++i) group[i] = findRoot(parent, static_cast<int>(i));
-  // Pixels go to the group of the peak whose disc they are nearest to; a group
-  // whose share is below min_area (a corner's spurious peak) gives its pixels
-  // to the others, until every group is large enough.
+  std::vector<std::size_t> group(peaks.size());
+  for (std::size_t i = 0; i < peaks.size(); ++i) group[i] = findRoot(parent, i);
+  return group;
+}
+
+// Touching objects of one colour: peaks of the distance transform grouped
+// unless a neck separates them (groupPeaks); each pixel goes to the group of
+// the peak whose disc it is nearest to, and a group whose share is below
+// min_area (a corner's spurious peak) gives its pixels to the others. Empty
+// when fewer than two groups remain: the blob has no reliable split.
+std::vector<cv::Mat> splitAtNecks(const cv::Mat& part, int min_area) {
+  cv::Mat padded, dt;
+  cv::copyMakeBorder(part, padded, 1, 1, 1, 1, cv::BORDER_CONSTANT, cv::Scalar(0));
+  cv::distanceTransform(padded, dt, cv::DIST_L2, cv::DIST_MASK_PRECISE);
+  const float r_min = static_cast<float>(std::max(3.0, 0.5 * std::sqrt(min_area / M_PI)));
+  const std::vector<Peak> peaks = inscribedPeaks(dt, r_min);
+  if (peaks.size() < 2) return {};
+  const std::vector<std::size_t> group = groupPeaks(peaks, dt);
   std::vector<char> alive(peaks.size(), 1);
   while (true) {
-    std::vector<int> roots;
+    std::vector<std::size_t> groups;
     for (std::size_t i = 0; i < peaks.size(); ++i) {
-      if (alive[i] && std::find(roots.begin(), roots.end(), group[i]) == roots.end())
-        roots.push_back(group[i]);
+      if (alive[i] && std::find(groups.begin(), groups.end(), group[i]) == groups.end())
+        groups.push_back(group[i]);
     }
-    if (roots.size() < 2) return {};
-    std::vector<cv::Mat> parts(roots.size());
+    if (groups.size() < 2) return {};
+    std::vector<cv::Mat> parts(groups.size());
     for (cv::Mat& m : parts) m = cv::Mat::zeros(part.size(), CV_8U);
     for (int y = 0; y < part.rows; ++y) {
       for (int x = 0; x < part.cols; ++x) {
         if (!part.at<std::uint8_t>(y, x)) continue;
         const cv::Point2d q(x + 1, y + 1);  // in the padded frame of the peaks
         double best = INFINITY;
-        int best_root = roots.front();
+        std::size_t best_group = groups.front();
         for (std::size_t i = 0; i < peaks.size(); ++i) {
-          if (!alive[i]) continue;
           const double d = cv::norm(q - cv::Point2d(peaks[i].at)) - peaks[i].radius;
-          if (d < best) {
+          if (alive[i] && d < best) {
             best = d;
-            best_root = group[i];
+            best_group = group[i];
           }
         }
-        const auto index = std::find(roots.begin(), roots.end(), best_root) - roots.begin();
+        const auto index = std::find(groups.begin(), groups.end(), best_group) - groups.begin();
         parts[static_cast<std::size_t>(index)].at<std::uint8_t>(y, x) = 255;
       }
     }
     bool all_large = true;
-    for (std::size_t g = 0; g < roots.size(); ++g) {
+    for (std::size_t g = 0; g < groups.size(); ++g) {
       if (cv::countNonZero(parts[g]) >= min_area) continue;
       all_large = false;
       for (std::size_t i = 0; i < peaks.size(); ++i) {
-        if (group[i] == roots[g]) alive[i] = 0;
+        if (group[i] == groups[g]) alive[i] = 0;
       }
     }
     if (all_large) return parts;
@@ -526,7 +526,7 @@ DetectionResult detectObjects(const cv::Mat& bgr, const Palette& palette,
   cv::findContours(ws.foreground, blobs, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_SIMPLE);
 
   const ClassTables tables = classTables(palette);
-  const Image im{bgr, ws.chroma, bgr.cols, bgr.rows};
+  const Image im{ws.chroma, bgr.cols, bgr.rows};
   const BlobMeasurer measurer(im, palette, camera);
   const cv::Rect frame(0, 0, bgr.cols, bgr.rows);
   const std::size_t classes = palette.classes.size();
