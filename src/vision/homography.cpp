@@ -136,6 +136,8 @@ double median(std::vector<double> v) {
 }
 
 ceres::Solver::Options solverOptions(const HomographyFitParams& params) {
+  // Tight tolerances: the fit must reach the least-squares optimum that
+  // cv::findHomography's Levenberg-Marquardt approaches.
   ceres::Solver::Options options;
   options.linear_solver_type = ceres::DENSE_QR;
   options.max_num_iterations = params.max_iterations;
@@ -200,6 +202,176 @@ std::vector<double> reprojectionErrors(const CameraModel& camera,
   return e;
 }
 
+namespace {
+
+// The single-view lens model: k1, k2 about the image centre, f = half the diagonal.
+LensDistortion radialLens(int width_px, int height_px) {
+  LensDistortion lens;
+  const double f = 0.5 * std::hypot(width_px, height_px);
+  lens.K << f, 0.0, 0.5 * (width_px - 1), 0.0, f, 0.5 * (height_px - 1), 0.0, 0.0, 1.0;
+  return lens;
+}
+
+// One fit's Ceres problem: H_n's parameters (and the lens terms), a residual
+// block per point, and the loss they share (Huber, then none).
+class FitProblem {
+ public:
+  FitProblem(const FloorCalibrationData& data, const HomographyFitParams& params)
+      : data_(data), params_(params),
+        loss_(new ceres::HuberLoss(params.loss_scale_px), ceres::TAKE_OWNERSHIP),
+        problem_(problemOptions()) {
+    const std::vector<PointCorrespondence>& points = data.points;
+    lens_ = data.fixed_lens;
+    if (params.fit_radial_distortion) lens_ = radialLens(data.width_px, data.height_px);
+    if (lens_) coeffs_ = lens_->coeffs;
+    // Linear start on ideal pixels (the observed ones undistorted by a fixed lens).
+    std::vector<Eigen::Vector2d> ideal = pixelsOf(points);
+    if (data.fixed_lens) {
+      CameraModel lens_only;
+      lens_only.lens = data.fixed_lens;
+      for (std::size_t i = 0; i < points.size(); ++i) {
+        const auto u = undistortPixel(lens_only, points[i].pixel);
+        if (!u) {
+          throw ParamError("points[" + std::to_string(i) + "]",
+                           "a pixel inside the lens model's valid region", "a pixel beyond its fold");
+        }
+        ideal[i] = *u;
+      }
+    }
+    floor_norm_ = normalizationOf(floorsOf(points));
+    image_norm_ = normalizationOf(ideal);
+    const std::vector<Eigen::Vector2d> floor_n = applied(floor_norm_, floorsOf(points));
+    const Eigen::Matrix3d Hn = linearNormalized(floor_n, applied(image_norm_, ideal));
+    for (int i = 0; i < kHomographyParameters; ++i) h_[i] = Hn(i / 3, i % 3);
+
+    blocks_.reserve(points.size());
+    for (std::size_t i = 0; i < points.size(); ++i) {
+      if (lens_) {
+        blocks_.push_back(problem_.AddResidualBlock(
+            DistortedFloorReprojectionError::Create(points[i].pixel, floor_n[i], image_norm_, lens_->K),
+            &loss_, h_, coeffs_.data()));
+      } else {
+        blocks_.push_back(problem_.AddResidualBlock(
+            FloorReprojectionError::Create(points[i].pixel, floor_n[i], image_norm_), &loss_, h_));
+      }
+    }
+    if (data.fixed_lens) problem_.SetParameterBlockConstant(coeffs_.data());
+    if (params.fit_radial_distortion) {
+      problem_.SetManifold(coeffs_.data(), new ceres::SubsetManifold(5, {2, 3, 4}));
+    }
+  }
+
+  void solve(HomographyFitResult* result) {
+    ceres::Solver::Summary summary;
+    ceres::Solve(solverOptions(params_), &problem_, &summary);
+    result->iterations += static_cast<int>(summary.iterations.size());
+    result->termination = ceres::TerminationTypeToString(summary.termination_type);
+    if (!summary.IsSolutionUsable()) {
+      throw std::runtime_error("the homography fit did not converge to a usable solution: " +
+                               summary.message);
+    }
+    result->usable = true;
+  }
+
+  // From here on plain least squares, without the outliers' residuals.
+  void leastSquaresWithout(const std::vector<int>& outliers) {
+    loss_.Reset(nullptr, ceres::TAKE_OWNERSHIP);
+    for (int i : outliers) problem_.RemoveResidualBlock(blocks_[static_cast<std::size_t>(i)]);
+  }
+
+  CameraModel camera() const {
+    CameraModel c;
+    c.width_px = data_.width_px;
+    c.height_px = data_.height_px;
+    c.H_image_floor = denormalized(h_, image_norm_, floor_norm_);
+    if (lens_) {
+      c.lens = *lens_;
+      c.lens->coeffs = coeffs_;
+    }
+    return c;
+  }
+
+  // H's and the radial terms' uncertainty (sigma_px^2 times Ceres' covariance),
+  // propagated to H's entries and to the floor positions of `points` through
+  // automatic differentiation of the same maps. False when Ceres cannot invert.
+  bool addUncertainty(const std::vector<PointCorrespondence>& points, HomographyFitResult* result) {
+    ceres::Covariance::Options options;
+    options.algorithm_type = ceres::DENSE_SVD;
+    options.num_threads = 1;
+    ceres::Covariance covariance(options);
+    std::vector<std::pair<const double*, const double*>> wanted = {{h_, h_}};
+    if (params_.fit_radial_distortion) wanted.emplace_back(coeffs_.data(), coeffs_.data());
+    if (!covariance.Compute(wanted, &problem_)) return false;
+    const double variance = result->sigma_px * result->sigma_px;
+    Eigen::Matrix<double, 8, 8, Eigen::RowMajor> cov_h;
+    covariance.GetCovarianceBlock(h_, h_, cov_h.data());
+    cov_h *= variance;
+    if (params_.fit_radial_distortion) {
+      Eigen::Matrix<double, 2, 2, Eigen::RowMajor> cov_k;
+      covariance.GetCovarianceBlockInTangentSpace(coeffs_.data(), coeffs_.data(), cov_k.data());
+      result->radial_stddev = (cov_k.diagonal() * variance).cwiseSqrt();
+    }
+    using Jet = ceres::Jet<double, kHomographyParameters>;
+    Jet hj[kHomographyParameters];
+    for (int i = 0; i < kHomographyParameters; ++i) hj[i] = Jet(h_[i], i);
+    const Eigen::Matrix<Jet, 3, 3> Hj = denormalized(hj, image_norm_, floor_norm_);
+    for (int row = 0; row < 3; ++row) {
+      for (int col = 0; col < 3; ++col) {
+        const Eigen::Matrix<double, 8, 1> g = Hj(row, col).v;
+        result->H_stddev(row, col) = std::sqrt(std::max(0.0, g.dot(cov_h * g)));
+      }
+    }
+    const Eigen::Matrix<Jet, 3, 3> Hj_inv = Hj.inverse();
+    const CameraModel fitted = camera();
+    for (const PointCorrespondence& p : points) {
+      const auto u = undistortPixel(fitted, p.pixel);
+      if (!u) continue;
+      const Eigen::Matrix<Jet, 3, 1> f = Hj_inv * u->homogeneous().cast<Jet>();
+      Eigen::Matrix<double, 2, 8> J;
+      J.row(0) = (f.x() / f.z()).v.transpose();
+      J.row(1) = (f.y() / f.z()).v.transpose();
+      const double largest =
+          Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d>(J * cov_h * J.transpose()).eigenvalues()(1);
+      result->floor_sigma_m = std::max(result->floor_sigma_m, std::sqrt(std::max(0.0, largest)));
+    }
+    result->covariance_ok = true;
+    return true;
+  }
+
+ private:
+  static ceres::Problem::Options problemOptions() {
+    ceres::Problem::Options o;
+    o.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;  // loss_ is a member
+    return o;
+  }
+
+  const FloorCalibrationData& data_;
+  const HomographyFitParams& params_;
+  std::optional<LensDistortion> lens_;
+  Normalization floor_norm_, image_norm_;
+  double h_[kHomographyParameters] = {};
+  std::array<double, 5> coeffs_{};
+  ceres::LossFunctionWrapper loss_;
+  ceres::Problem problem_;
+  std::vector<ceres::ResidualBlockId> blocks_;
+};
+
+// Points whose residual exceeds max(outlier_min_px, outlier_rms_factor x the
+// robust RMS).
+std::vector<int> findOutliers(const std::vector<double>& residuals, const HomographyFitParams& params,
+                              double* threshold) {
+  // The median of |r| for 2-D Gaussian errors is sqrt(ln 2) times their RMS.
+  const double robust_rms = median(residuals) / std::sqrt(std::log(2.0));
+  *threshold = std::max(params.outlier_min_px, params.outlier_rms_factor * robust_rms);
+  std::vector<int> outliers;
+  for (std::size_t i = 0; i < residuals.size(); ++i) {
+    if (residuals[i] > *threshold) outliers.push_back(static_cast<int>(i));
+  }
+  return outliers;
+}
+
+}  // namespace
+
 HomographyFitResult fitFloorHomography(const FloorCalibrationData& data,
                                        const HomographyFitParams& params) {
   const std::vector<PointCorrespondence>& points = data.points;
@@ -211,86 +383,18 @@ HomographyFitResult fitFloorHomography(const FloorCalibrationData& data,
     throw ParamError("image_size", "the image size (the lens fit is centred on the image)",
                      "none");
   }
-
-  std::optional<LensDistortion> lens = data.fixed_lens;
-  if (params.fit_radial_distortion) {
-    LensDistortion radial;
-    const double f = 0.5 * std::hypot(data.width_px, data.height_px);
-    radial.K << f, 0.0, 0.5 * (data.width_px - 1), 0.0, f, 0.5 * (data.height_px - 1), 0.0, 0.0, 1.0;
-    lens = radial;
-  }
-
-  // Linear start on ideal pixels (the observed ones undistorted by a fixed lens).
-  CameraModel lens_only;
-  lens_only.lens = data.fixed_lens;
-  std::vector<Eigen::Vector2d> ideal = pixelsOf(points);
-  if (data.fixed_lens) {
-    for (std::size_t i = 0; i < points.size(); ++i) {
-      const auto u = undistortPixel(lens_only, points[i].pixel);
-      if (!u) {
-        throw ParamError("points[" + std::to_string(i) + "]",
-                         "a pixel inside the lens model's valid region", "a pixel beyond its fold");
-      }
-      ideal[i] = *u;
-    }
-  }
-  const Normalization floor_norm = normalizationOf(floorsOf(points));
-  const Normalization image_norm = normalizationOf(ideal);
-  const std::vector<Eigen::Vector2d> floor_n = applied(floor_norm, floorsOf(points));
-  const Eigen::Matrix3d Hn = linearNormalized(floor_n, applied(image_norm, ideal));
-  double h[kHomographyParameters] = {Hn(0, 0), Hn(0, 1), Hn(0, 2), Hn(1, 0),
-                                     Hn(1, 1), Hn(1, 2), Hn(2, 0), Hn(2, 1)};
-  std::array<double, 5> coeffs = lens ? lens->coeffs : std::array<double, 5>{};
-
-  ceres::LossFunctionWrapper loss(new ceres::HuberLoss(params.loss_scale_px), ceres::TAKE_OWNERSHIP);
-  ceres::Problem::Options problem_options;
-  problem_options.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
-  ceres::Problem problem(problem_options);
-  std::vector<ceres::ResidualBlockId> blocks;
-  blocks.reserve(points.size());
-  for (std::size_t i = 0; i < points.size(); ++i) {
-    if (lens) {
-      blocks.push_back(problem.AddResidualBlock(
-          DistortedFloorReprojectionError::Create(points[i].pixel, floor_n[i], image_norm, lens->K),
-          &loss, h, coeffs.data()));
-    } else {
-      blocks.push_back(problem.AddResidualBlock(
-          FloorReprojectionError::Create(points[i].pixel, floor_n[i], image_norm), &loss, h));
-    }
-  }
-  if (data.fixed_lens) problem.SetParameterBlockConstant(coeffs.data());
-  if (params.fit_radial_distortion) {
-    problem.SetManifold(coeffs.data(), new ceres::SubsetManifold(5, {2, 3, 4}));
-  }
-
+  FitProblem problem(data, params);
   HomographyFitResult result;
-  const ceres::Solver::Options options = solverOptions(params);
-  ceres::Solver::Summary summary;
-  ceres::Solve(options, &problem, &summary);
-  result.iterations = static_cast<int>(summary.iterations.size());
-  result.usable = summary.IsSolutionUsable();
+  problem.solve(&result);
 
-  const auto currentCamera = [&]() {
-    CameraModel c;
-    c.width_px = data.width_px;
-    c.height_px = data.height_px;
-    c.H_image_floor = denormalized(h, image_norm, floor_norm);
-    if (lens) {
-      c.lens = *lens;
-      c.lens->coeffs = coeffs;
-    }
-    return c;
-  };
-  std::vector<double> r = reprojectionErrors(currentCamera(), points);
-  const double robust_rms = median(r) / std::sqrt(std::log(2.0));
-  const double threshold = std::max(params.outlier_min_px, params.outlier_rms_factor * robust_rms);
+  const std::vector<double> robust = reprojectionErrors(problem.camera(), points);
+  double threshold = 0.0;
+  result.outliers = findOutliers(robust, params, &threshold);
+  std::vector<char> outlier(points.size(), 0);
+  for (int i : result.outliers) outlier[static_cast<std::size_t>(i)] = 1;
   std::vector<PointCorrespondence> inlier_points;
   for (std::size_t i = 0; i < points.size(); ++i) {
-    if (r[i] > threshold) {
-      result.outliers.push_back(static_cast<int>(i));
-    } else {
-      inlier_points.push_back(points[i]);
-    }
+    if (!outlier[i]) inlier_points.push_back(points[i]);
   }
   if (2 * inlier_points.size() < points.size()) {
     throw ParamError("points", "mostly consistent correspondences (at most half outliers)",
@@ -299,32 +403,20 @@ HomographyFitResult fitFloorHomography(const FloorCalibrationData& data,
                          formatNumber(threshold) + " px");
   }
   if (!result.outliers.empty()) checkCorrespondences(inlier_points);
-
   // Least squares on the inliers, unless the Huber fit already is that (every
   // residual in its quadratic zone and no outlier).
-  const double largest = *std::max_element(r.begin(), r.end());
-  if (!result.outliers.empty() || largest > params.loss_scale_px) {
-    loss.Reset(nullptr, ceres::TAKE_OWNERSHIP);
-    for (int i : result.outliers) problem.RemoveResidualBlock(blocks[static_cast<std::size_t>(i)]);
-    ceres::Solve(options, &problem, &summary);
-    result.iterations += static_cast<int>(summary.iterations.size());
-    result.usable = result.usable && summary.IsSolutionUsable();
-  }
-  result.termination = ceres::TerminationTypeToString(summary.termination_type);
-  if (!result.usable) {
-    throw std::runtime_error("the homography fit did not converge to a usable solution: " +
-                             summary.message);
+  if (!result.outliers.empty() || *std::max_element(robust.begin(), robust.end()) > params.loss_scale_px) {
+    problem.leastSquaresWithout(result.outliers);
+    problem.solve(&result);
   }
 
-  const CameraModel fitted = currentCamera();
+  const CameraModel fitted = problem.camera();
   result.H_image_floor = fitted.H_image_floor;
   result.lens = fitted.lens;
   result.residuals_px = reprojectionErrors(fitted, points);
   double sum = 0.0;
   for (std::size_t i = 0; i < points.size(); ++i) {
-    if (std::find(result.outliers.begin(), result.outliers.end(), static_cast<int>(i)) !=
-        result.outliers.end())
-      continue;
+    if (outlier[i]) continue;
     sum += result.residuals_px[i] * result.residuals_px[i];
     result.max_px = std::max(result.max_px, result.residuals_px[i]);
     ++result.inliers;
@@ -333,48 +425,9 @@ HomographyFitResult fitFloorHomography(const FloorCalibrationData& data,
 
   const int parameters = kHomographyParameters + (params.fit_radial_distortion ? kRadialParameters : 0);
   const int dof = 2 * result.inliers - parameters;
-  if (!params.compute_covariance || dof <= 0) return result;
-  result.sigma_px = std::sqrt(sum / dof);
-  ceres::Covariance::Options covariance_options;
-  covariance_options.algorithm_type = ceres::DENSE_SVD;
-  covariance_options.num_threads = 1;
-  ceres::Covariance covariance(covariance_options);
-  std::vector<std::pair<const double*, const double*>> wanted = {{h, h}};
-  if (params.fit_radial_distortion) wanted.emplace_back(coeffs.data(), coeffs.data());
-  if (!covariance.Compute(wanted, &problem)) return result;
-  Eigen::Matrix<double, 8, 8, Eigen::RowMajor> cov_h;
-  covariance.GetCovarianceBlock(h, h, cov_h.data());
-  cov_h *= result.sigma_px * result.sigma_px;
-  if (params.fit_radial_distortion) {
-    Eigen::Matrix<double, 2, 2, Eigen::RowMajor> cov_k;
-    covariance.GetCovarianceBlockInTangentSpace(coeffs.data(), coeffs.data(), cov_k.data());
-    result.radial_stddev = (cov_k.diagonal() * result.sigma_px * result.sigma_px).cwiseSqrt();
-  }
-  result.covariance_ok = true;
-
-  // Propagated through automatic differentiation of the same maps.
-  using Jet = ceres::Jet<double, kHomographyParameters>;
-  Jet hj[kHomographyParameters];
-  for (int i = 0; i < kHomographyParameters; ++i) hj[i] = Jet(h[i], i);
-  const Eigen::Matrix<Jet, 3, 3> Hj = denormalized(hj, image_norm, floor_norm);
-  for (int row = 0; row < 3; ++row) {
-    for (int col = 0; col < 3; ++col) {
-      const Eigen::Matrix<double, 8, 1> g = Hj(row, col).v;
-      result.H_stddev(row, col) = std::sqrt(std::max(0.0, g.dot(cov_h * g)));
-    }
-  }
-  const Eigen::Matrix<Jet, 3, 3> Hj_inv = Hj.inverse();
-  for (const PointCorrespondence& p : inlier_points) {
-    const auto u = undistortPixel(fitted, p.pixel);
-    if (!u) continue;
-    const Eigen::Matrix<Jet, 3, 1> f = Hj_inv * u->homogeneous().cast<Jet>();
-    Eigen::Matrix<double, 2, 8> J;
-    J.row(0) = (f.x() / f.z()).v.transpose();
-    J.row(1) = (f.y() / f.z()).v.transpose();
-    const Eigen::Matrix2d cov_floor = J * cov_h * J.transpose();
-    const double largest_eig =
-        Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d>(cov_floor).eigenvalues()(1);
-    result.floor_sigma_m = std::max(result.floor_sigma_m, std::sqrt(std::max(0.0, largest_eig)));
+  if (params.compute_covariance && dof > 0) {
+    result.sigma_px = std::sqrt(sum / dof);
+    problem.addUncertainty(inlier_points, &result);
   }
   return result;
 }
