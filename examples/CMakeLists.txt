@@ -16,3 +16,7 @@ target_link_libraries(plan_and_track PRIVATE quadtrack::core)
 # The paper end to end, as `quadtrack run` does it.
 add_executable(paper_reproduction paper_reproduction.cpp)
 target_link_libraries(paper_reproduction PRIVATE quadtrack::app)
+
+# From a ceiling-camera image to a plan (OpenCV, through quadtrack::vision).
+add_executable(image_to_plan image_to_plan.cpp)
+target_link_libraries(image_to_plan PRIVATE quadtrack::vision)

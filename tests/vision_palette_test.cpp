@@ -25,7 +25,10 @@ detection: {min_area_px: 150}
 
 }  // namespace
 
-TEST_CASE("the issue's palette file is the built-in default") {
+TEST_CASE("the issue's palette file, and examples/config/palette.yaml, are the built-in default") {
+  const Palette example = loadPalette(std::string(QUADTRACK_TEST_DATA_DIR) + "/../../examples/config/palette.yaml");
+  CHECK(example.classes.size() == 3);
+  CHECK(example.classes[0].hue_deg[0] == 344.0);
   const Palette file = parsePalette(kIssuePalette, "P.yaml");
   const Palette builtin = defaultPalette();
   REQUIRE(file.classes.size() == builtin.classes.size());

@@ -166,11 +166,16 @@ void registerVisionCommands(Registry& registry) {
     CLI::Option* points = cmd->add_option("--points", o->points, "CSV of correspondences with header u,v,x,y (pixels, floor metres)");
     image->excludes(images)->excludes(points);
     images->excludes(points);
-    cmd->add_option("--board", o->board, "Inner corners, COLSxROWS")->capture_default_str();
-    CLI::Option* square = cmd->add_option("--square", o->square, "Square size of the chessboard [m]");
+    cmd->add_option("--board", o->board, "Inner corners, COLSxROWS")
+        ->capture_default_str()
+        ->excludes(points);
+    CLI::Option* square =
+        cmd->add_option("--square", o->square, "Square size of the chessboard [m]")->excludes(points);
     cmd->add_flag("--distortion", o->distortion,
                   "Fit radial lens distortion (k1, k2) jointly with H from the single view");
-    cmd->add_option("--image-size", o->image_size, "WxH of the image the --points come from (needed for --out and --distortion)");
+    cmd->add_option("--image-size", o->image_size,
+                    "WxH of the image the --points come from (needed for --out and --distortion)")
+        ->needs(points);
     cmd->add_option("--out", o->out, "Write the camera YAML");
     cmd->add_flag("--json", o->json, "Print one JSON object on stdout");
     cmd->callback([&registry, o, square] {
