@@ -1,14 +1,21 @@
 #include "quadtrack/vision/circle_fit.hpp"
 
 #include <Eigen/Cholesky>
-#include <Eigen/QR>
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <optional>
 
 namespace quadtrack::vision {
 
 namespace {
+
+constexpr double kHuberK = 1.345;  // 95 % efficiency at the normal distribution
+constexpr double kTukeyC = 4.685;  // likewise, for the biweight
+constexpr double kConverged = 1e-7;  // step, relative to max(1, radius)
+
+constexpr int kSectors = 8;           // of the restarts, around the circle
+constexpr double kRestartRms = 10.0;  // restarts when the rms exceeds this many min_scale
 
 // Robust scale of the residuals: 1.4826 MAD about zero (the circle is the model).
 // `scratch` is reused to keep the fit free of allocations per iteration.
@@ -20,43 +27,73 @@ double robustScale(const std::vector<double>& r, double min_scale, std::vector<d
   return std::max(min_scale, 1.4826 * *mid);
 }
 
-constexpr double kHuberK = 1.345;  // 95 % efficiency at the normal distribution
-constexpr double kTukeyC = 4.685;  // likewise, for the biweight
+double medianDistance(const std::vector<Eigen::Vector2d>& points, const Eigen::Vector3d& circle,
+                      std::vector<double>* scratch) {
+  std::vector<double> r(points.size());
+  for (std::size_t i = 0; i < points.size(); ++i) r[i] = circleResidual(points[i], circle);
+  return robustScale(r, 0.0, scratch) / 1.4826;
+}
 
-}  // namespace
+// The sums of Kasa's least squares, q = (x, y, 1) . (D, E, F) = -(x^2 + y^2) = b,
+// in coordinates centred and scaled for conditioning (pixels are ~1e3):
+// they add over points, so fits of unions of point sets are sums of sums.
+struct KasaSums {
+  Eigen::Matrix3d QtQ = Eigen::Matrix3d::Zero();
+  Eigen::Vector3d Qtb = Eigen::Vector3d::Zero();
+  double btb = 0.0;
+  int n = 0;
 
-CircleFit algebraicCircleFit(const std::vector<Eigen::Vector2d>& points) {
-  CircleFit fit;
-  const Eigen::Index n = static_cast<Eigen::Index>(points.size());
-  if (n < 3) return fit;
-  // Centred and scaled for conditioning (pixel coordinates are ~1e3).
-  Eigen::Vector2d mean = Eigen::Vector2d::Zero();
-  for (const Eigen::Vector2d& p : points) mean += p;
-  mean /= static_cast<double>(n);
-  double spread = 0.0;
-  for (const Eigen::Vector2d& p : points) spread += (p - mean).norm();
-  spread /= static_cast<double>(n);
-  if (!(spread > 0.0)) return fit;
-  Eigen::MatrixX3d A(n, 3);
-  Eigen::VectorXd b(n);
-  for (Eigen::Index i = 0; i < n; ++i) {
-    const Eigen::Vector2d q = (points[static_cast<std::size_t>(i)] - mean) / spread;
-    A.row(i) << q.x(), q.y(), 1.0;
-    b(i) = -q.squaredNorm();
+  void add(const Eigen::Vector2d& q) {
+    const Eigen::Vector3d row(q.x(), q.y(), 1.0);
+    const double b = -q.squaredNorm();
+    QtQ.noalias() += row * row.transpose();
+    Qtb += b * row;
+    btb += b * b;
+    ++n;
   }
-  const Eigen::ColPivHouseholderQR<Eigen::MatrixX3d> qr(A);
-  if (qr.rank() < 3) return fit;
-  const Eigen::Vector3d def = qr.solve(b);
+  KasaSums operator-(const KasaSums& o) const {
+    return {QtQ - o.QtQ, Qtb - o.Qtb, btb - o.btb, n - o.n};
+  }
+};
+
+struct Frame {
+  Eigen::Vector2d mean = Eigen::Vector2d::Zero();
+  double spread = 0.0;  // mean distance to the mean
+};
+
+Frame frameOf(const std::vector<Eigen::Vector2d>& points) {
+  Frame f;
+  for (const Eigen::Vector2d& p : points) f.mean += p;
+  f.mean /= static_cast<double>(points.size());
+  for (const Eigen::Vector2d& p : points) f.spread += (p - f.mean).norm();
+  f.spread /= static_cast<double>(points.size());
+  return f;
+}
+
+// The circle of the sums (in the original coordinates) and the RMS of the
+// algebraic residual; not ok when the points are too few or on a line.
+CircleFit solveKasa(const KasaSums& s, const Frame& frame, double* rms_algebraic = nullptr) {
+  CircleFit fit;
+  if (s.n < 3) return fit;
+  const Eigen::LDLT<Eigen::Matrix3d> ldlt(s.QtQ);
+  if (ldlt.info() != Eigen::Success || !ldlt.isPositive()) return fit;
+  // Points on a line make QtQ singular: its smallest eigenvalue vanishes.
+  if (!(std::abs(ldlt.vectorD().minCoeff()) > 1e-10 * std::abs(ldlt.vectorD().maxCoeff()))) return fit;
+  const Eigen::Vector3d def = ldlt.solve(s.Qtb);
   const Eigen::Vector2d centre_q = -0.5 * def.head<2>();
   const double r2 = centre_q.squaredNorm() - def.z();
   if (!(r2 > 0.0) || !std::isfinite(r2)) return fit;
   fit.ok = true;
-  fit.center = mean + spread * centre_q;
-  fit.radius = spread * std::sqrt(r2);
+  fit.center = frame.mean + frame.spread * centre_q;
+  fit.radius = frame.spread * std::sqrt(r2);
+  if (rms_algebraic) {
+    const double sse = def.dot(s.QtQ * def) - 2.0 * def.dot(s.Qtb) + s.btb;
+    *rms_algebraic = std::sqrt(std::max(0.0, sse) / s.n);
+  }
   return fit;
 }
 
-namespace {
+Eigen::Vector3d asVector(const CircleFit& f) { return {f.center.x(), f.center.y(), f.radius}; }
 
 // Huber from `start` (convex, so it cannot be lured by the outliers), then
 // Tukey, which rejects them outright; the scale is re-estimated as the circle
@@ -67,8 +104,9 @@ CircleFit refine(const std::vector<Eigen::Vector2d>& points, const Eigen::Vector
   const std::size_t n = points.size();
   std::vector<double> r(n), scratch;
   for (std::size_t i = 0; i < n; ++i) r[i] = circleResidual(points[i], x);
-  // One weighted Gauss-Newton step; false when it cannot be taken.
-  const auto step = [&](bool huber, double scale, double* length) {
+  // One weighted Gauss-Newton step; false when it cannot be taken or has converged.
+  const auto step = [&](bool huber) {
+    const double scale = robustScale(r, params.min_scale, &scratch);
     Eigen::Matrix3d JtWJ = Eigen::Matrix3d::Zero();
     Eigen::Vector3d JtWr = Eigen::Vector3d::Zero();
     for (std::size_t i = 0; i < n; ++i) {
@@ -92,16 +130,11 @@ CircleFit refine(const std::vector<Eigen::Vector2d>& points, const Eigen::Vector
     if (!dx.allFinite()) return false;
     x += dx;
     for (std::size_t i = 0; i < n; ++i) r[i] = circleResidual(points[i], x);
-    *length = dx.norm();
-    return true;
+    return dx.norm() >= kConverged * std::max(1.0, x.z());
   };
-  const auto converged = [&](double length) { return length < 1e-9 * std::max(1.0, x.z()); };
-  double length = 0.0;
-  for (int it = 0; it < params.huber_iterations; ++it) {
-    if (!step(true, robustScale(r, params.min_scale, &scratch), &length) || converged(length)) break;
+  for (int it = 0; it < params.huber_iterations && step(true); ++it) {
   }
-  for (int it = 0; it < params.tukey_iterations; ++it) {
-    if (!step(false, robustScale(r, params.min_scale, &scratch), &length) || converged(length)) break;
+  for (int it = 0; it < params.tukey_iterations && step(false); ++it) {
   }
   CircleFit fit;
   const double scale = robustScale(r, params.min_scale, &scratch);
@@ -122,56 +155,49 @@ CircleFit refine(const std::vector<Eigen::Vector2d>& points, const Eigen::Vector
   return fit;
 }
 
-double medianDistance(const std::vector<Eigen::Vector2d>& points, const Eigen::Vector3d& circle,
-                      std::vector<double>* scratch) {
-  scratch->resize(points.size());
-  for (std::size_t i = 0; i < points.size(); ++i) (*scratch)[i] = std::abs(circleResidual(points[i], circle));
-  const auto mid = scratch->begin() + static_cast<std::ptrdiff_t>(scratch->size() / 2);
-  std::nth_element(scratch->begin(), mid, scratch->end());
-  return *mid;
-}
-
-Eigen::Vector3d asVector(const CircleFit& f) { return {f.center.x(), f.center.y(), f.radius}; }
-
-constexpr int kSectors = 8;           // of the restarts, around the circle
-constexpr int kSectorsLeftOut = 3;    // a notch of up to 3/8 of the rim is left out by one of them
-constexpr double kRestartRms = 10.0;  // restarts when the rms exceeds this many min_scale
-
 }  // namespace
 
+CircleFit algebraicCircleFit(const std::vector<Eigen::Vector2d>& points) {
+  if (points.size() < 3) return {};
+  const Frame frame = frameOf(points);
+  if (!(frame.spread > 0.0)) return {};
+  KasaSums sums;
+  for (const Eigen::Vector2d& p : points) sums.add((p - frame.mean) / frame.spread);
+  return solveKasa(sums, frame);
+}
+
 CircleFit fitCircle(const std::vector<Eigen::Vector2d>& points, const CircleFitParams& params) {
-  const CircleFit algebraic = algebraicCircleFit(points);
+  if (points.size() < 3) return {};
+  const Frame frame = frameOf(points);
+  if (!(frame.spread > 0.0)) return {};
+  KasaSums total;
+  std::array<KasaSums, kSectors> sector;
+  for (const Eigen::Vector2d& p : points) {
+    const Eigen::Vector2d q = (p - frame.mean) / frame.spread;
+    total.add(q);
+    const double turns = std::atan2(q.y(), q.x()) / (2.0 * M_PI) + 0.5;  // [0, 1]
+    sector[static_cast<std::size_t>(std::min(kSectors - 1, static_cast<int>(turns * kSectors)))].add(q);
+  }
+  const CircleFit algebraic = solveKasa(total, frame);
   if (!algebraic.ok) return algebraic;
-  CircleFit best = refine(points, asVector(algebraic), params);
+  const CircleFit best = refine(points, asVector(algebraic), params);
   if (!params.restarts || (best.ok && best.rms <= kRestartRms * params.min_scale)) return best;
   // Many points off the circle (a notch in the rim: a highlight or a shadow
   // at the edge) can hold the robust fit at a compromise. Restart from the
-  // circles through all but 3 of 8 sectors around it and keep the least
-  // median distance (LMedS).
-  std::vector<int> sector(points.size());
-  for (std::size_t i = 0; i < points.size(); ++i) {
-    const Eigen::Vector2d d = points[i] - algebraic.center;
-    const double turns = std::atan2(d.y(), d.x()) / (2.0 * M_PI) + 0.5;  // [0, 1]
-    sector[i] = std::min(kSectors - 1, static_cast<int>(turns * kSectors));
-  }
-  std::vector<double> scratch;
-  double best_median = best.ok ? medianDistance(points, asVector(best), &scratch) : INFINITY;
+  // algebraic circle of all but 3 of the 8 sectors around the points that
+  // fits its own points best (the one without the notch), and keep it if it
+  // has the smaller median distance over all points (LMedS).
   std::optional<CircleFit> start;
-  double start_median = best_median;
-  std::vector<Eigen::Vector2d> subset;
+  double start_rms = INFINITY;
   for (int a = 0; a < kSectors; ++a) {
     for (int b = a + 1; b < kSectors; ++b) {
       for (int c = b + 1; c < kSectors; ++c) {
-        static_assert(kSectorsLeftOut == 3, "the loops leave out three sectors");
-        subset.clear();
-        for (std::size_t i = 0; i < points.size(); ++i) {
-          if (sector[i] != a && sector[i] != b && sector[i] != c) subset.push_back(points[i]);
-        }
-        const CircleFit candidate = algebraicCircleFit(subset);
-        if (!candidate.ok) continue;
-        const double m = medianDistance(points, asVector(candidate), &scratch);
-        if (m < start_median) {
-          start_median = m;
+        const KasaSums kept = total - sector[static_cast<std::size_t>(a)] -
+                              sector[static_cast<std::size_t>(b)] - sector[static_cast<std::size_t>(c)];
+        double rms = INFINITY;
+        const CircleFit candidate = solveKasa(kept, frame, &rms);
+        if (candidate.ok && rms < start_rms) {
+          start_rms = rms;
           start = candidate;
         }
       }
@@ -179,7 +205,11 @@ CircleFit fitCircle(const std::vector<Eigen::Vector2d>& points, const CircleFitP
   }
   if (!start) return best;
   const CircleFit restarted = refine(points, asVector(*start), params);
-  if (restarted.ok && medianDistance(points, asVector(restarted), &scratch) < best_median) return restarted;
+  std::vector<double> scratch;
+  if (restarted.ok && (!best.ok || medianDistance(points, asVector(restarted), &scratch) <
+                                       medianDistance(points, asVector(best), &scratch))) {
+    return restarted;
+  }
   return best;
 }
 

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <numeric>
 #include <opencv2/core.hpp>
+#include <opencv2/core/hal/intrin.hpp>
 #include <opencv2/imgproc.hpp>
 #include <stdexcept>
 
@@ -53,33 +54,58 @@ ClassTables classTables(const Palette& palette) {
   return t;
 }
 
-// The foreground test on chroma C = max - min and value V = max of BGR, as a
-// table over V: a pixel is foreground when C >= table[V]. It admits every
-// pixel that some class may claim (OpenCV's S = round(255 C / V) >= s_min
-// implies C >= (s_min - 1/2) V / 255) and is looser by under one level.
-cv::Mat foregroundTable(const Palette& palette) {
+// The coloured foreground: every pixel that some class may claim. With
+// chroma C = max - min and value V = max of B, G, R, OpenCV's 8-bit saturation
+// is S = round(255 C / V), so S >= s_min implies 255 (C + 1) > k V with
+// k = floor(s_min - 1), hence C + 1 > k V / 256 and C >= floor(k V / 256):
+// that test, with V >= v_min, admits all such pixels and a sliver more. One
+// pass of OpenCV's universal intrinsics, the only work on the whole image.
+void foregroundMask(const cv::Mat& bgr, const Palette& palette, cv::Mat* mask) {
   double s_min = 255.0, v_min = 255.0;
   for (const ColorClass& c : palette.classes) {
     s_min = std::min(s_min, c.saturation[0]);
     v_min = std::min(v_min, c.value[0]);
   }
-  cv::Mat table(1, 256, CV_8U);
-  for (int v = 0; v < 256; ++v) {
-    // C <= V < 255 for every V below v_min, so 255 rejects them.
-    table.at<std::uint8_t>(v) = static_cast<std::uint8_t>(
-        v < v_min ? 255 : std::floor(std::max(0.0, s_min - 1.0) * v / 255.0));
+  const int k = static_cast<int>(std::floor(std::max(0.0, s_min - 1.0)));  // <= 254
+  const int v_lo = static_cast<int>(std::ceil(v_min));
+  mask->create(bgr.size(), CV_8U);
+  for (int y = 0; y < bgr.rows; ++y) {
+    const std::uint8_t* p = bgr.ptr<std::uint8_t>(y);
+    std::uint8_t* out = mask->ptr<std::uint8_t>(y);
+    int x = 0;
+#if CV_SIMD
+    const cv::v_uint16 vk = cv::vx_setall_u16(static_cast<std::uint16_t>(k));
+    const cv::v_uint16 vlo = cv::vx_setall_u16(static_cast<std::uint16_t>(v_lo));
+    for (; x + cv::v_uint8::nlanes <= bgr.cols; x += cv::v_uint8::nlanes) {
+      cv::v_uint8 b, g, r;
+      cv::v_load_deinterleave(p + 3 * x, b, g, r);
+      const cv::v_uint8 v = cv::v_max(cv::v_max(b, g), r);
+      const cv::v_uint8 c = v - cv::v_min(cv::v_min(b, g), r);
+      cv::v_uint16 v0, v1, c0, c1;
+      cv::v_expand(v, v0, v1);
+      cv::v_expand(c, c0, c1);
+      // k V <= 254 * 255 fits in 16 bits.
+      const cv::v_uint16 m0 = (c0 >= (cv::v_mul_wrap(vk, v0) >> 8)) & (v0 >= vlo);
+      const cv::v_uint16 m1 = (c1 >= (cv::v_mul_wrap(vk, v1) >> 8)) & (v1 >= vlo);
+      cv::v_store(out + x, cv::v_pack_b(m0, m1));
+    }
+#endif
+    for (; x < bgr.cols; ++x) {
+      const int b = p[3 * x], g = p[3 * x + 1], r = p[3 * x + 2];
+      const int v = std::max({b, g, r}), c = v - std::min({b, g, r});
+      out[x] = c >= (k * v) >> 8 && v >= v_lo ? 255 : 0;
+    }
   }
-  return table;
 }
 
 struct Image {
-  const cv::Mat& chroma;  // max - min of BGR, 8-bit
+  const cv::Mat& bgr;
   int width, height;
   bool inside(int x, int y) const { return x >= 0 && y >= 0 && x < width && y < height; }
+  // max - min of B, G, R at the nearest pixel inside the image.
   double chromaAt(int x, int y) const {
-    x = std::clamp(x, 0, width - 1);
-    y = std::clamp(y, 0, height - 1);
-    return chroma.at<std::uint8_t>(y, x);
+    const cv::Vec3b& c = bgr.at<cv::Vec3b>(std::clamp(y, 0, height - 1), std::clamp(x, 0, width - 1));
+    return std::max({c[0], c[1], c[2]}) - std::min({c[0], c[1], c[2]});
   }
 };
 
@@ -513,20 +539,12 @@ DetectionResult detectObjects(const cv::Mat& bgr, const Palette& palette,
   DetectionWorkspace local;
   DetectionWorkspace& ws = workspace ? *workspace : local;
 
-  // Coloured foreground over the whole image: the only full-size passes.
-  cv::split(bgr, ws.planes);
-  cv::max(ws.planes[0], ws.planes[1], ws.max);
-  cv::max(ws.max, ws.planes[2], ws.max);
-  cv::min(ws.planes[0], ws.planes[1], ws.min);
-  cv::min(ws.min, ws.planes[2], ws.min);
-  cv::subtract(ws.max, ws.min, ws.chroma);
-  cv::LUT(ws.max, foregroundTable(palette), ws.threshold);
-  cv::compare(ws.chroma, ws.threshold, ws.foreground, cv::CMP_GE);
+  foregroundMask(bgr, palette, &ws.foreground);
   std::vector<std::vector<cv::Point>> blobs;
   cv::findContours(ws.foreground, blobs, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_SIMPLE);
 
   const ClassTables tables = classTables(palette);
-  const Image im{ws.chroma, bgr.cols, bgr.rows};
+  const Image im{bgr, bgr.cols, bgr.rows};
   const BlobMeasurer measurer(im, palette, camera);
   const cv::Rect frame(0, 0, bgr.cols, bgr.rows);
   const std::size_t classes = palette.classes.size();

@@ -5,7 +5,7 @@
 // pixels and, with a camera, on the floor.
 //
 // How (README "quadtrack detect"): a coloured-foreground mask from chroma and
-// value (one pass of SIMD OpenCV primitives), its outer contours, then per blob
+// value (one SIMD pass), its outer contours, then per blob
 // only: HSV, per-pixel classes, holes filled (highlights), sub-pixel edges at
 // half the local chroma contrast, and a robust circle through the edges that
 // face the floor (edges against the image border or a split line are left out,
@@ -55,10 +55,10 @@ struct DetectionResult {
   std::vector<DetectedObject> objects;  // palette order, then largest first
 };
 
-/// Scratch images reused between calls (one per thread), so that detecting in
-/// a video stream does not allocate full-size images each frame.
+/// Scratch reused between calls (one per thread), so that detecting in a video
+/// stream does not allocate a full-size image each frame.
 struct DetectionWorkspace {
-  cv::Mat planes[3], max, min, chroma, threshold, foreground;
+  cv::Mat foreground;
 };
 
 /// Detects the palette's objects in an 8-bit BGR image. With a camera, the image
