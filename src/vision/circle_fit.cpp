@@ -95,9 +95,9 @@ CircleFit solveKasa(const KasaSums& s, const Frame& frame, double* rms_algebraic
 
 Eigen::Vector3d asVector(const CircleFit& f) { return {f.center.x(), f.center.y(), f.radius}; }
 
-// Huber from `start` (convex, so it cannot be lured by the outliers), then
-// Tukey, which rejects them outright; the scale is re-estimated as the circle
-// moves, so it shrinks to the inliers' spread.
+// Huber from `start` (convex, so it cannot be lured by the outliers), with the
+// scale re-estimated as the circle moves, then Tukey at the final Huber
+// scale, which rejects the outliers outright.
 CircleFit refine(const std::vector<Eigen::Vector2d>& points, const Eigen::Vector3d& start,
                  const CircleFitParams& params) {
   Eigen::Vector3d x = start;
@@ -105,8 +105,7 @@ CircleFit refine(const std::vector<Eigen::Vector2d>& points, const Eigen::Vector
   std::vector<double> r(n), scratch;
   for (std::size_t i = 0; i < n; ++i) r[i] = circleResidual(points[i], x);
   // One weighted Gauss-Newton step; false when it cannot be taken or has converged.
-  const auto step = [&](bool huber) {
-    const double scale = robustScale(r, params.min_scale, &scratch);
+  const auto step = [&](bool huber, double scale) {
     Eigen::Matrix3d JtWJ = Eigen::Matrix3d::Zero();
     Eigen::Vector3d JtWr = Eigen::Vector3d::Zero();
     for (std::size_t i = 0; i < n; ++i) {
@@ -132,9 +131,12 @@ CircleFit refine(const std::vector<Eigen::Vector2d>& points, const Eigen::Vector
     for (std::size_t i = 0; i < n; ++i) r[i] = circleResidual(points[i], x);
     return dx.norm() >= kConverged * std::max(1.0, x.z());
   };
-  for (int it = 0; it < params.huber_iterations && step(true); ++it) {
+  for (int it = 0; it < params.huber_iterations; ++it) {
+    if (!step(true, robustScale(r, params.min_scale, &scratch))) break;
   }
-  for (int it = 0; it < params.tukey_iterations && step(false); ++it) {
+  const double tukey_scale = robustScale(r, params.min_scale, &scratch);
+  for (int it = 0; it < params.tukey_iterations; ++it) {
+    if (!step(false, tukey_scale)) break;
   }
   CircleFit fit;
   const double scale = robustScale(r, params.min_scale, &scratch);
@@ -171,13 +173,7 @@ CircleFit fitCircle(const std::vector<Eigen::Vector2d>& points, const CircleFitP
   const Frame frame = frameOf(points);
   if (!(frame.spread > 0.0)) return {};
   KasaSums total;
-  std::array<KasaSums, kSectors> sector;
-  for (const Eigen::Vector2d& p : points) {
-    const Eigen::Vector2d q = (p - frame.mean) / frame.spread;
-    total.add(q);
-    const double turns = std::atan2(q.y(), q.x()) / (2.0 * M_PI) + 0.5;  // [0, 1]
-    sector[static_cast<std::size_t>(std::min(kSectors - 1, static_cast<int>(turns * kSectors)))].add(q);
-  }
+  for (const Eigen::Vector2d& p : points) total.add((p - frame.mean) / frame.spread);
   const CircleFit algebraic = solveKasa(total, frame);
   if (!algebraic.ok) return algebraic;
   const CircleFit best = refine(points, asVector(algebraic), params);
@@ -187,6 +183,12 @@ CircleFit fitCircle(const std::vector<Eigen::Vector2d>& points, const CircleFitP
   // algebraic circle of all but 3 of the 8 sectors around the points that
   // fits its own points best (the one without the notch), and keep it if it
   // has the smaller median distance over all points (LMedS).
+  std::array<KasaSums, kSectors> sector;
+  for (const Eigen::Vector2d& p : points) {
+    const Eigen::Vector2d q = (p - frame.mean) / frame.spread;
+    const double turns = std::atan2(q.y(), q.x()) / (2.0 * M_PI) + 0.5;  // [0, 1]
+    sector[static_cast<std::size_t>(std::min(kSectors - 1, static_cast<int>(turns * kSectors)))].add(q);
+  }
   std::optional<CircleFit> start;
   double start_rms = INFINITY;
   for (int a = 0; a < kSectors; ++a) {
