@@ -115,7 +115,7 @@ TEST_CASE("a scenario becomes obstacle discs, then the goal and robot markers") 
   CHECK_THROWS_AS(scenarioDiscs(s, palette, 0.0), ParamError);
 }
 
-TEST_CASE("render parameters out of their domain are refused") {
+TEST_CASE("render parameters and discs out of their domain are refused") {
   RenderParams p;
   p.noise_sigma = -1.0;
   CHECK_THROWS_AS(renderScene(kDown, {}, p), ParamError);
@@ -125,4 +125,5 @@ TEST_CASE("render parameters out of their domain are refused") {
   p = RenderParams{};
   p.blur_px = NAN;
   CHECK_THROWS_AS(renderScene(kDown, {}, p), ParamError);
+  CHECK_THROWS_AS(renderScene(kDown, {{{5.0, 5.0}, 0.0, Bgr{0, 0, 255}}}, flat()), ParamError);
 }

@@ -3,7 +3,6 @@
 #include <iomanip>
 #include <ostream>
 #include <regex>
-#include <sstream>
 
 #include "quadtrack/cli/cli.hpp"
 #include "quadtrack/common/param_error.hpp"
@@ -50,6 +49,7 @@ void printDetections(std::ostream& out, const std::string& image, const Detectio
     }
     if (o.partial) out << "; partial";
     if (o.split) out << "; split from a touching one";
+    if (!o.circular) out << "; not a disc (the circle holds it)";
     out << "\n";
   }
   out << std::defaultfloat;

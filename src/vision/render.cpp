@@ -131,6 +131,10 @@ cv::Mat renderScene(const CameraModel& camera, const std::vector<SceneDisc>& dis
                     const RenderParams& params) {
   validate(camera);
   validate(params);
+  for (std::size_t i = 0; i < discs.size(); ++i) {
+    requirePositive("discs[" + std::to_string(i) + "].radius", discs[i].radius_m);
+    requireFinite("discs[" + std::to_string(i) + "].center", discs[i].center_W.norm());
+  }
   const FloorMap map = floorMap(camera);
   cv::Mat image(camera.height_px, camera.width_px, CV_32FC3,
                 cv::Scalar(params.floor_color[0], params.floor_color[1], params.floor_color[2]));

@@ -58,7 +58,8 @@ std::vector<SceneDisc> scenarioDiscs(const Scenario& scenario, const Palette& pa
                                      double marker_radius_m);
 
 /// An 8-bit BGR image of camera.width_px x camera.height_px; later discs are
-/// drawn over earlier ones; pixels that do not see the floor are black.
+/// drawn over earlier ones; pixels that do not see the floor are black. Throws
+/// ParamError for an invalid camera, parameters, or disc ("discs[i].radius").
 cv::Mat renderScene(const CameraModel& camera, const std::vector<SceneDisc>& discs,
                     const RenderParams& params);
 
