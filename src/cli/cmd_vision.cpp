@@ -2,7 +2,6 @@
 
 #include <iomanip>
 #include <ostream>
-#include <regex>
 
 #include "quadtrack/cli/cli.hpp"
 #include "quadtrack/common/param_error.hpp"
@@ -27,12 +26,16 @@ using namespace quadtrack::vision;
 
 // "9x6" -> (9, 6); ParamError naming the flag otherwise.
 std::pair<int, int> parseSize(const char* flag, const std::string& text, const char* what) {
-  static const std::regex pattern(R"(^\s*(\d{1,6})\s*[xX]\s*(\d{1,6})\s*$)");
-  std::smatch m;
-  if (!std::regex_match(text, m, pattern)) {
-    throw ParamError(flag, std::string(what), "'" + text + "'");
-  }
-  return {std::stoi(m[1]), std::stoi(m[2])};
+  const auto number = [](const std::string& digits) {
+    const bool ok = !digits.empty() && digits.size() <= 6 &&
+                    digits.find_first_not_of("0123456789") == std::string::npos;
+    return ok ? std::stoi(digits) : -1;
+  };
+  const std::size_t x = text.find_first_of("xX");
+  const int a = x == std::string::npos ? -1 : number(text.substr(0, x));
+  const int b = x == std::string::npos ? -1 : number(text.substr(x + 1));
+  if (a < 0 || b < 0) throw ParamError(flag, what, "'" + text + "'");
+  return {a, b};
 }
 
 void printDetections(std::ostream& out, const std::string& image, const DetectionResult& r) {
