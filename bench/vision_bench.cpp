@@ -30,7 +30,8 @@ CameraModel arenaCamera() {
   K << 700.0, 0.0, 639.5, 0.0, 700.0, 359.5, 0.0, 0.0, 1.0;
   // Camera looking down (z_C = -z_W), then tilted about its x axis.
   const Eigen::Matrix3d down = Eigen::Vector3d(1.0, -1.0, -1.0).asDiagonal();
-  const Eigen::Matrix3d R_CW = Eigen::AngleAxisd(0.17, Eigen::Vector3d::UnitX()).toRotationMatrix() * down;
+  const Eigen::Matrix3d R_CW =
+      Eigen::AngleAxisd(0.17, Eigen::Vector3d::UnitX()).toRotationMatrix() * down;
   c.H_image_floor = floorHomography(K, R_CW, Eigen::Vector3d(5.0, 3.55, 6.0));
   return c;
 }

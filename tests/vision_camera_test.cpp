@@ -33,7 +33,7 @@ LensDistortion sampleLens() {
 TEST_CASE("the distortion Jacobian matches central differences") {
   const LensDistortion lens = sampleLens();
   for (const Eigen::Vector2d& xy : {Eigen::Vector2d(0.1, -0.2), Eigen::Vector2d(-0.5, 0.4),
-                                   Eigen::Vector2d(0.0, 0.0), Eigen::Vector2d(0.6, 0.45)}) {
+                                    Eigen::Vector2d(0.0, 0.0), Eigen::Vector2d(0.6, 0.45)}) {
     const auto f = [&](const Eigen::Vector2d& p) {
       Eigen::Vector2d d;
       distortNormalized(lens.coeffs.data(), p.x(), p.y(), &d.x(), &d.y());
@@ -64,7 +64,8 @@ TEST_CASE("beyond the fold of the lens model there is no inverse") {
   camera.lens->coeffs = {-0.5, 0.0, 0.0, 0.0, 0.0};  // r (1 - 0.5 r^2) peaks at r = 0.816
   // The largest distorted radius is 0.544 (normalised): 0.6 has no preimage.
   const Eigen::Matrix3d& K = camera.lens->K;
-  CHECK_FALSE(undistortPixel(camera, Eigen::Vector2d(K(0, 2) + 0.6 * K(0, 0), K(1, 2))).has_value());
+  CHECK_FALSE(
+      undistortPixel(camera, Eigen::Vector2d(K(0, 2) + 0.6 * K(0, 0), K(1, 2))).has_value());
   CHECK(undistortPixel(camera, Eigen::Vector2d(K(0, 2) + 0.5 * K(0, 0), K(1, 2))).has_value());
 }
 
@@ -92,15 +93,17 @@ TEST_CASE("floor to pixel and back is the identity for random tilted cameras wit
 TEST_CASE("the pinhole floor homography projects floor points as the camera does") {
   test::PinholeSetup setup;
   const CameraModel camera = test::ceilingCamera(1280, 960, 1000.0, 8.0, 0.3, 0.7, &setup);
-  for (const Eigen::Vector2d& p : {Eigen::Vector2d(5.0, 5.0), Eigen::Vector2d(2.0, 7.5),
-                                  Eigen::Vector2d(8.0, 1.0)}) {
-    const Eigen::Vector3d x_C = setup.R_CW * (Eigen::Vector3d(p.x(), p.y(), 0.0) - setup.p_W_camera);
+  for (const Eigen::Vector2d& p :
+       {Eigen::Vector2d(5.0, 5.0), Eigen::Vector2d(2.0, 7.5), Eigen::Vector2d(8.0, 1.0)}) {
+    const Eigen::Vector3d x_C =
+        setup.R_CW * (Eigen::Vector3d(p.x(), p.y(), 0.0) - setup.p_W_camera);
     REQUIRE(x_C.z() > 0.0);
     const Eigen::Vector2d expected = (setup.K * x_C).hnormalized();
     CHECK((*floorToPixel(camera, p) - expected).norm() < 1e-9);
   }
   // The arena's centre is where the camera looks: the image centre.
-  CHECK((*floorToPixel(camera, Eigen::Vector2d(5.0, 5.0)) - Eigen::Vector2d(639.5, 479.5)).norm() < 1e-9);
+  CHECK((*floorToPixel(camera, Eigen::Vector2d(5.0, 5.0)) - Eigen::Vector2d(639.5, 479.5)).norm() <
+        1e-9);
 }
 
 TEST_CASE("a homography is normalised to H22 = 1 with the floor in front of the camera") {

@@ -20,7 +20,8 @@ std::vector<Eigen::Vector2d> arc(const Eigen::Vector2d& c, double r, double from
   std::vector<Eigen::Vector2d> pts;
   for (int k = 0; k < n; ++k) {
     const double a = from + (to - from) * k / n;
-    pts.push_back(c + r * Eigen::Vector2d(std::cos(a), std::sin(a)) + Eigen::Vector2d(e(rng), e(rng)));
+    pts.push_back(c + r * Eigen::Vector2d(std::cos(a), std::sin(a)) +
+                  Eigen::Vector2d(e(rng), e(rng)));
   }
   return pts;
 }
@@ -29,7 +30,8 @@ std::vector<Eigen::Vector2d> arc(const Eigen::Vector2d& c, double r, double from
 
 TEST_CASE("the residual's gradient matches central differences") {
   const Eigen::Vector2d p(3.0, -1.0);
-  for (const Eigen::Vector3d& circle : {Eigen::Vector3d(0.5, 0.2, 2.0), Eigen::Vector3d(-4.0, 3.0, 1.0)}) {
+  for (const Eigen::Vector3d& circle :
+       {Eigen::Vector3d(0.5, 0.2, 2.0), Eigen::Vector3d(-4.0, 3.0, 1.0)}) {
     Eigen::Vector3d g;
     circleResidual(p, circle, &g);
     const auto f = [&](const Eigen::Vector3d& c) { return circleResidual(p, c); };
@@ -39,7 +41,8 @@ TEST_CASE("the residual's gradient matches central differences") {
 
 TEST_CASE("exact points on a circle give it back exactly, from the algebraic fit on") {
   test::checkProperty("fit(circle points) = circle", [] {
-    const Eigen::Vector2d c(*rc::gen::inRange(-1000, 1000) * 0.5, *rc::gen::inRange(-1000, 1000) * 0.5);
+    const Eigen::Vector2d c(*rc::gen::inRange(-1000, 1000) * 0.5,
+                            *rc::gen::inRange(-1000, 1000) * 0.5);
     const double r = *rc::gen::inRange(5, 500) * 1.0;
     std::mt19937 rng(1);
     const auto pts = arc(c, r, 0.0, 2.0 * M_PI, 64, 0.0, rng);

@@ -23,8 +23,10 @@ namespace fs = std::filesystem;
 
 namespace {
 
-const std::string kCamera = std::string(QUADTRACK_TEST_DATA_DIR) + "/../../examples/config/ceiling_camera.yaml";
-const std::string kScenario = std::string(QUADTRACK_TEST_DATA_DIR) + "/../../examples/config/paper_scenario.yaml";
+const std::string kCamera =
+    std::string(QUADTRACK_TEST_DATA_DIR) + "/../../examples/config/ceiling_camera.yaml";
+const std::string kScenario =
+    std::string(QUADTRACK_TEST_DATA_DIR) + "/../../examples/config/paper_scenario.yaml";
 const std::string kBoard = test::kVisionData + "/left01.jpg";
 
 std::string write(const fs::path& path, const std::string& content) {
@@ -39,8 +41,8 @@ const std::string& paperArena() {
     const fs::path dir = freshDir("vision_arena");
     const std::string out = (dir / "arena.png").string();
     fs::create_directories(dir);
-    const auto o = runQuadtrack({"render", "--scenario", kScenario, "--camera", kCamera, "--out", out,
-                                 "--noise", "2", "--seed", "1"});
+    const auto o = runQuadtrack({"render", "--scenario", kScenario, "--camera", kCamera, "--out",
+                                 out, "--noise", "2", "--seed", "1"});
     REQUIRE(o.code == 0);
     return out;
   }();
@@ -66,7 +68,8 @@ void checkBadInput(const test::CliOutcome& o, const std::string& names) {
 
 }  // namespace
 
-TEST_CASE("render then detect --json: the contract's fields, and the paper's world back within 1 cm") {
+TEST_CASE(
+    "render then detect --json: the contract's fields, and the paper's world back within 1 cm") {
   const auto o = runQuadtrack({"detect", "--image", paperArena(), "--camera", kCamera, "--json"});
   REQUIRE(o.code == 0);
   const nlohmann::json j = nlohmann::json::parse(o.out);
@@ -80,11 +83,13 @@ TEST_CASE("render then detect --json: the contract's fields, and the paper's wor
     CHECK(obj["pixel"]["center"].size() == 2);
     CHECK(obj["pixel"]["radius"].get<double>() > 5.0);
     CHECK(obj["pixel"]["area"].get<int>() > 150);
-    const Eigen::Vector2d c(obj["world"]["center"][0].get<double>(), obj["world"]["center"][1].get<double>());
+    const Eigen::Vector2d c(obj["world"]["center"][0].get<double>(),
+                            obj["world"]["center"][1].get<double>());
     const double r = obj["world"]["radius"].get<double>();
     if (obj["role"] == "obstacle") {
       double nearest = INFINITY;
-      for (const CircleObstacle& ob : s.obstacles) nearest = std::min(nearest, (ob.center_W - c).norm());
+      for (const CircleObstacle& ob : s.obstacles)
+        nearest = std::min(nearest, (ob.center_W - c).norm());
       CHECK(nearest < 0.01);
       CHECK(std::abs(r - 0.25) < 0.01);
     } else {
@@ -102,7 +107,8 @@ TEST_CASE("detect --overlay writes a picture of the image's size") {
   const fs::path dir = freshDir("vision_overlay");
   fs::create_directories(dir);
   const std::string overlay = (dir / "overlay.png").string();
-  const auto o = runQuadtrack({"detect", "--image", test::kVisionData + "/detect_blob.png", "--overlay", overlay});
+  const auto o = runQuadtrack(
+      {"detect", "--image", test::kVisionData + "/detect_blob.png", "--overlay", overlay});
   REQUIRE(o.code == 0);
   CHECK(o.out.find("goal     'green'") != std::string::npos);
   const cv::Mat picture = cv::imread(overlay);
@@ -114,8 +120,8 @@ TEST_CASE("calibrate camera --image: the fit, its OpenCV comparison and a camera
   const fs::path dir = freshDir("vision_calibrate");
   fs::create_directories(dir);
   const std::string out = (dir / "camera.yaml").string();
-  const auto o = runQuadtrack({"calibrate", "camera", "--image", kBoard, "--board", "9x6", "--square",
-                               "0.025", "--distortion", "--out", out, "--json"});
+  const auto o = runQuadtrack({"calibrate", "camera", "--image", kBoard, "--board", "9x6",
+                               "--square", "0.025", "--distortion", "--out", out, "--json"});
   REQUIRE(o.code == 0);
   const nlohmann::json j = nlohmann::json::parse(o.out);
   CHECK(j["points"] == 54);
@@ -137,8 +143,10 @@ TEST_CASE("calibrate camera --image: the fit, its OpenCV comparison and a camera
 }
 
 TEST_CASE("calibrate camera --images: K and distortion from all views") {
-  std::vector<std::string> args = {"calibrate", "camera", "--square", "0.025", "--json", "--images"};
-  for (int k = 1; k <= 6; ++k) args.push_back(test::kVisionData + "/left0" + std::to_string(k) + ".jpg");
+  std::vector<std::string> args = {"calibrate", "camera", "--square",
+                                   "0.025",     "--json", "--images"};
+  for (int k = 1; k <= 6; ++k)
+    args.push_back(test::kVisionData + "/left0" + std::to_string(k) + ".jpg");
   const auto o = runQuadtrack(args);
   REQUIRE(o.code == 0);
   const nlohmann::json j = nlohmann::json::parse(o.out);
@@ -165,24 +173,26 @@ TEST_CASE("calibrate camera --points: correspondences from a CSV, with outliers 
   const fs::path dir = freshDir("vision_points");
   const std::string points = write(dir / "points.csv", csv);
   const std::string out = (dir / "camera.yaml").string();
-  const auto o = runQuadtrack({"calibrate", "camera", "--points", points, "--image-size", "1280x960",
-                               "--out", out, "--json"});
+  const auto o = runQuadtrack({"calibrate", "camera", "--points", points, "--image-size",
+                               "1280x960", "--out", out, "--json"});
   REQUIRE(o.code == 0);
   const nlohmann::json j = nlohmann::json::parse(o.out);
   CHECK(j["points"] == 25);
   CHECK(j["outliers"] == nlohmann::json::array({7}));
   CHECK(j["rms_px"].get<double>() < 0.01);  // the CSV's 6 decimals
   const vision::CameraModel camera = vision::loadCamera(out);
-  CHECK((*vision::floorToPixel(camera, {3.0, 4.0}) - *vision::floorToPixel(truth, {3.0, 4.0})).norm() < 0.01);
+  CHECK((*vision::floorToPixel(camera, {3.0, 4.0}) - *vision::floorToPixel(truth, {3.0, 4.0}))
+            .norm() < 0.01);
 }
 
 TEST_CASE("run --image: detect, floor world, plan, step, track, and the pictures") {
   const fs::path dir = freshDir("vision_run");
-  const auto o = runQuadtrack({"run", "--image", paperArena(), "--camera", kCamera, "--out", dir.string(),
-                               "--no-figures"});
+  const auto o = runQuadtrack(
+      {"run", "--image", paperArena(), "--camera", kCamera, "--out", dir.string(), "--no-figures"});
   REQUIRE(o.code == 0);
-  for (const char* f : {"overlay.png", "plan_overlay.png", "detections.json", "detected_scenario.yaml",
-                        "path.csv", "steps.csv", "leg_step.csv", "summary.json"}) {
+  for (const char* f :
+       {"overlay.png", "plan_overlay.png", "detections.json", "detected_scenario.yaml", "path.csv",
+        "steps.csv", "leg_step.csv", "summary.json"}) {
     CHECK_MESSAGE(fs::exists(dir / f), f);
   }
   std::ifstream in(dir / "summary.json");
@@ -200,21 +210,27 @@ TEST_CASE("run --image: detect, floor world, plan, step, track, and the pictures
 
 TEST_CASE("run --image without a goal, without a robot, or with two goals is bad input") {
   const vision::Palette palette = vision::defaultPalette();
-  const vision::Bgr red = vision::classColor(palette.classes[0]), green = vision::classColor(palette.classes[1]),
+  const vision::Bgr red = vision::classColor(palette.classes[0]),
+                    green = vision::classColor(palette.classes[1]),
                     blue = vision::classColor(palette.classes[2]);
   const auto run = [&](const std::string& image) {
     return runQuadtrack({"run", "--image", image, "--camera", kCamera, "--out",
                          freshDir("vision_run_bad").string(), "--no-figures"});
   };
-  const std::string no_goal = renderDiscs("no_goal", {{{3, 3}, 0.3, red}, {{0.5, 0.5}, 0.15, blue}});
-  checkBadInput(run(no_goal), no_goal + ": key 'goal': expected exactly one object of role 'goal' in the image, found none");
+  const std::string no_goal =
+      renderDiscs("no_goal", {{{3, 3}, 0.3, red}, {{0.5, 0.5}, 0.15, blue}});
+  checkBadInput(
+      run(no_goal),
+      no_goal +
+          ": key 'goal': expected exactly one object of role 'goal' in the image, found none");
   const std::string no_robot = renderDiscs("no_robot", {{{3, 3}, 0.3, red}, {{8, 8}, 0.15, green}});
   checkBadInput(run(no_robot), "key 'robot'");
-  const std::string two_goals =
-      renderDiscs("two_goals", {{{8, 8}, 0.15, green}, {{6, 8}, 0.15, green}, {{0.5, 0.5}, 0.15, blue}});
+  const std::string two_goals = renderDiscs(
+      "two_goals", {{{8, 8}, 0.15, green}, {{6, 8}, 0.15, green}, {{0.5, 0.5}, 0.15, blue}});
   checkBadInput(run(two_goals), "found 2: 'green' at pixel");
   // A robot inside an obstacle: no plan from there.
-  const std::string inside = renderDiscs("inside", {{{3, 3}, 0.5, red}, {{8, 8}, 0.15, green}, {{3.2, 3}, 0.15, blue}});
+  const std::string inside =
+      renderDiscs("inside", {{{3, 3}, 0.5, red}, {{8, 8}, 0.15, green}, {{3.2, 3}, 0.15, blue}});
   checkBadInput(run(inside), "key 'start'");
   // For detect alone, missing roles are not errors.
   CHECK(runQuadtrack({"detect", "--image", no_goal, "--camera", kCamera}).code == 0);
@@ -224,13 +240,16 @@ TEST_CASE("unreadable, empty and wrong-sized images are bad input naming the fil
   const fs::path dir = freshDir("vision_bad_images");
   const std::string empty = write(dir / "empty.png", "");
   const std::string text = write(dir / "text.png", "not an image\n");
-  checkBadInput(runQuadtrack({"detect", "--image", (dir / "missing.png").string()}), "missing.png: cannot read image");
-  checkBadInput(runQuadtrack({"detect", "--image", empty}), "empty.png: cannot read image: the file is empty");
+  checkBadInput(runQuadtrack({"detect", "--image", (dir / "missing.png").string()}),
+                "missing.png: cannot read image");
+  checkBadInput(runQuadtrack({"detect", "--image", empty}),
+                "empty.png: cannot read image: the file is empty");
   checkBadInput(runQuadtrack({"detect", "--image", text}), "text.png: cannot decode image");
   checkBadInput(runQuadtrack({"detect", "--image", kBoard, "--camera", kCamera}),
-                "ceiling_camera.yaml: key 'camera.image_size': expected the size of " + kBoard + ", [640, 480], found [1280, 960]");
-  checkBadInput(runQuadtrack({"run", "--image", kBoard, "--camera", kCamera, "--no-figures", "--out",
-                              (dir / "run").string()}),
+                "ceiling_camera.yaml: key 'camera.image_size': expected the size of " + kBoard +
+                    ", [640, 480], found [1280, 960]");
+  checkBadInput(runQuadtrack({"run", "--image", kBoard, "--camera", kCamera, "--no-figures",
+                              "--out", (dir / "run").string()}),
                 "key 'camera.image_size'");
   checkBadInput(runQuadtrack({"render", "--scenario", kScenario, "--camera", kCamera, "--out",
                               (dir / "arena.tiff2").string()}),
@@ -243,21 +262,33 @@ TEST_CASE("calibration bad input: no board, too few or collinear points, missing
   checkBadInput(runQuadtrack({"calibrate", "camera", "--image", blob, "--square", "0.025"}),
                 blob + ": no chessboard of 9x6 inner corners found");
   checkBadInput(runQuadtrack({"calibrate", "camera", "--image", kBoard}), "key '--square'");
-  checkBadInput(runQuadtrack({"calibrate", "camera", "--image", kBoard, "--square", "-1"}), "key '--square'");
-  checkBadInput(runQuadtrack({"calibrate", "camera", "--image", kBoard, "--square", "0.025", "--board", "9by6"}),
+  checkBadInput(runQuadtrack({"calibrate", "camera", "--image", kBoard, "--square", "-1"}),
+                "key '--square'");
+  checkBadInput(runQuadtrack({"calibrate", "camera", "--image", kBoard, "--square", "0.025",
+                              "--board", "9by6"}),
                 "key '--board'");
-  checkBadInput(runQuadtrack({"calibrate", "camera", "--images", kBoard, "--square", "0.025"}), "key '--images'");
-  checkBadInput(runQuadtrack({"calibrate", "camera", "--square", "0.025"}), "one of --image IMG, --images IMG..., --points CSV");
-  const std::string three = write(dir / "three.csv", "u,v,x,y\n10,10,0,0\n100,10,1,0\n10,100,0,1\n");
+  checkBadInput(runQuadtrack({"calibrate", "camera", "--images", kBoard, "--square", "0.025"}),
+                "key '--images'");
+  checkBadInput(runQuadtrack({"calibrate", "camera", "--square", "0.025"}),
+                "one of --image IMG, --images IMG..., --points CSV");
+  const std::string three =
+      write(dir / "three.csv", "u,v,x,y\n10,10,0,0\n100,10,1,0\n10,100,0,1\n");
   checkBadInput(runQuadtrack({"calibrate", "camera", "--points", three}),
                 "three.csv: key 'points': expected at least 4 correspondences, found 3");
-  const std::string line = write(dir / "line.csv", "u,v,x,y\n10,10,0,0\n20,12,1,0\n30,14,2,0\n40,16,3,0\n50,18,4,0\n");
-  checkBadInput(runQuadtrack({"calibrate", "camera", "--points", line}), "line.csv: key 'points': expected floor points (x, y) that are not all on one line");
-  const std::string corner = write(dir / "corner.csv", "u,v,x,y\n10,10,0,0\n20,10,1,0\n30,10,2,0\n10,40,0,3\n");
-  checkBadInput(runQuadtrack({"calibrate", "camera", "--points", corner}), "fix a single homography");
-  const std::string square = write(dir / "square.csv", "u,v,x,y\n10,10,0,0\n110,10,1,0\n110,110,1,1\n10,110,0,1\n");
-  checkBadInput(runQuadtrack({"calibrate", "camera", "--points", square, "--out", (dir / "c.yaml").string()}),
-                "key '--image-size'");
+  const std::string line =
+      write(dir / "line.csv", "u,v,x,y\n10,10,0,0\n20,12,1,0\n30,14,2,0\n40,16,3,0\n50,18,4,0\n");
+  checkBadInput(
+      runQuadtrack({"calibrate", "camera", "--points", line}),
+      "line.csv: key 'points': expected floor points (x, y) that are not all on one line");
+  const std::string corner =
+      write(dir / "corner.csv", "u,v,x,y\n10,10,0,0\n20,10,1,0\n30,10,2,0\n10,40,0,3\n");
+  checkBadInput(runQuadtrack({"calibrate", "camera", "--points", corner}),
+                "fix a single homography");
+  const std::string square =
+      write(dir / "square.csv", "u,v,x,y\n10,10,0,0\n110,10,1,0\n110,110,1,1\n10,110,0,1\n");
+  checkBadInput(
+      runQuadtrack({"calibrate", "camera", "--points", square, "--out", (dir / "c.yaml").string()}),
+      "key '--image-size'");
   CHECK_FALSE(fs::exists(dir / "c.yaml"));
   const std::string nan = write(dir / "nan.csv", "u,v,x,y\n10,10,0,0\nnan,10,1,0\n");
   checkBadInput(runQuadtrack({"calibrate", "camera", "--points", nan}), "nan.csv:3");
@@ -268,19 +299,24 @@ TEST_CASE("calibration bad input: no board, too few or collinear points, missing
 TEST_CASE("palette, render and run flags out of their domain are bad input") {
   const fs::path dir = freshDir("vision_bad_flags");
   const std::string empty_range = write(dir / "empty.yaml",
-                                        "palette:\n  - {name: g, role: goal, hue: [120, 120], saturation: [120, 255], value: [80, 255]}\n");
+                                        "palette:\n  - {name: g, role: goal, hue: [120, 120], "
+                                        "saturation: [120, 255], value: [80, 255]}\n");
   checkBadInput(runQuadtrack({"detect", "--image", kBoard, "--palette", empty_range}),
                 "empty.yaml:2: key 'palette[0].hue'");
   const std::string inverted = write(dir / "inverted.yaml",
-                                     "palette:\n  - {name: g, role: goal, hue: [100, 170], saturation: [255, 120], value: [80, 255]}\n");
+                                     "palette:\n  - {name: g, role: goal, hue: [100, 170], "
+                                     "saturation: [255, 120], value: [80, 255]}\n");
   checkBadInput(runQuadtrack({"detect", "--image", kBoard, "--palette", inverted}),
                 "inverted.yaml:2: key 'palette[0].saturation'");
   const std::string out = (dir / "x.png").string();
-  checkBadInput(runQuadtrack({"render", "--scenario", kScenario, "--camera", kCamera, "--out", out, "--lighting", "2"}),
+  checkBadInput(runQuadtrack({"render", "--scenario", kScenario, "--camera", kCamera, "--out", out,
+                              "--lighting", "2"}),
                 "key '--lighting'");
-  checkBadInput(runQuadtrack({"render", "--scenario", kScenario, "--camera", kCamera, "--out", out, "--noise", "-2"}),
+  checkBadInput(runQuadtrack({"render", "--scenario", kScenario, "--camera", kCamera, "--out", out,
+                              "--noise", "-2"}),
                 "key '--noise'");
-  checkBadInput(runQuadtrack({"render", "--scenario", kScenario, "--camera", kCamera, "--out", out, "--marker-radius", "0"}),
+  checkBadInput(runQuadtrack({"render", "--scenario", kScenario, "--camera", kCamera, "--out", out,
+                              "--marker-radius", "0"}),
                 "key '--marker-radius'");
   CHECK_FALSE(fs::exists(out));
   CHECK(runQuadtrack({"run", "--palette", inverted, "--no-figures"}).code == 2);

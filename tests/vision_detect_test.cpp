@@ -39,7 +39,9 @@ void checkRoundTrip(const std::vector<SceneDisc>& discs, const DetectionResult& 
                     double tolerance_m) {
   CHECK(found.objects.size() == discs.size());
   for (const SceneDisc& d : discs) {
-    const Role role = d.color == kRed ? Role::kObstacle : d.color == kGreen ? Role::kGoal : Role::kRobot;
+    const Role role = d.color == kRed     ? Role::kObstacle
+                      : d.color == kGreen ? Role::kGoal
+                                          : Role::kRobot;
     const DetectedObject* best = nullptr;
     double best_distance = INFINITY;
     for (const DetectedObject& o : found.objects) {
@@ -50,10 +52,11 @@ void checkRoundTrip(const std::vector<SceneDisc>& discs, const DetectionResult& 
         best = &o;
       }
     }
-    REQUIRE_MESSAGE(best != nullptr, "no " << roleName(role) << " found at " << d.center_W.transpose());
-    CHECK_MESSAGE(best_distance < tolerance_m,
-                  roleName(role) << " at " << d.center_W.transpose() << " found "
-                                 << best->world->center_W.transpose());
+    REQUIRE_MESSAGE(best != nullptr,
+                    "no " << roleName(role) << " found at " << d.center_W.transpose());
+    CHECK_MESSAGE(best_distance < tolerance_m, roleName(role)
+                                                   << " at " << d.center_W.transpose() << " found "
+                                                   << best->world->center_W.transpose());
     CHECK_MESSAGE(std::abs(best->world->radius_m - d.radius_m) < tolerance_m,
                   "radius " << d.radius_m << " found " << best->world->radius_m);
     CHECK(best->circular);
@@ -78,7 +81,8 @@ const DetectedObject* nearestPixel(const DetectionResult& r, const Eigen::Vector
 
 }  // namespace
 
-TEST_CASE("rendered random worlds are detected back within 1 cm through tilted cameras at sigma 2") {
+TEST_CASE(
+    "rendered random worlds are detected back within 1 cm through tilted cameras at sigma 2") {
   for (int world = 0; world < kRandomWorlds; ++world) {
     CAPTURE(world);
     std::mt19937 rng(1000 + world);
@@ -98,12 +102,14 @@ TEST_CASE("through a wide-angle lens the floor circles are still found within 1 
     CAPTURE(world);
     std::mt19937 rng(2000 + world);
     test::PinholeSetup setup;
-    CameraModel camera = test::ceilingCamera(1280, 960, 900.0, 7.5, 0.3 * world, 0.5 + world, &setup);
+    CameraModel camera =
+        test::ceilingCamera(1280, 960, 900.0, 7.5, 0.3 * world, 0.5 + world, &setup);
     LensDistortion lens;
     lens.K = setup.K;
     lens.coeffs = {-0.25, 0.06, 0.0005, -0.0005, 0.0};
     camera.lens = lens;
-    const std::vector<SceneDisc> discs = test::randomDiscs(rng, camera, worldColors(rng), 0.15, 0.4);
+    const std::vector<SceneDisc> discs =
+        test::randomDiscs(rng, camera, worldColors(rng), 0.15, 0.4);
     const cv::Mat image = renderScene(camera, discs, noisy(static_cast<std::uint64_t>(world)));
     checkRoundTrip(discs, detectObjects(image, kPalette, &camera), kRoundTripM);
   }
@@ -129,9 +135,8 @@ TEST_CASE("a red disc touching an orange and a brown one is found alone and whol
   const CameraModel camera = test::ceilingCamera(1280, 960, 1000.0, 8.0, 0.2, 0.3);
   const Bgr orange{30, 120, 235}, brown{25, 70, 125};  // hue ~26 deg; brown is dark orange
   const double r = 0.3;
-  const std::vector<SceneDisc> discs = {{{5.0, 5.0}, r, kRed},
-                                        {{5.0 + 2 * r, 5.0}, r, orange},
-                                        {{5.0, 5.0 - 2 * r}, r, brown}};
+  const std::vector<SceneDisc> discs = {
+      {{5.0, 5.0}, r, kRed}, {{5.0 + 2 * r, 5.0}, r, orange}, {{5.0, 5.0 - 2 * r}, r, brown}};
   const cv::Mat image = renderScene(camera, discs, noisy(4));
   const DetectionResult r_default = detectObjects(image, kPalette, &camera);
   REQUIRE(r_default.objects.size() == 1);
@@ -205,9 +210,10 @@ TEST_CASE("the highlight on a disc is filled: its area is the whole disc's") {
   // The highlight's centre is not red by the palette (too pale)...
   cv::Mat hsv;
   cv::cvtColor(image, hsv, cv::COLOR_BGR2HSV_FULL);
-  const Eigen::Vector2d spot = *floorToPixel(camera, Eigen::Vector2d(5.0, 5.0) +
-                                                         0.35 * 0.4 * Eigen::Vector2d(-1.0, 1.0).normalized());
-  CHECK(hsv.at<cv::Vec3b>(cvRound(spot.y()), cvRound(spot.x()))[1] < kPalette.classes[0].saturation[0]);
+  const Eigen::Vector2d spot = *floorToPixel(
+      camera, Eigen::Vector2d(5.0, 5.0) + 0.35 * 0.4 * Eigen::Vector2d(-1.0, 1.0).normalized());
+  CHECK(hsv.at<cv::Vec3b>(cvRound(spot.y()), cvRound(spot.x()))[1] <
+        kPalette.classes[0].saturation[0]);
   // ...yet the disc is found whole.
   const DetectionResult r = detectObjects(image, kPalette, &camera);
   REQUIRE(r.objects.size() == 1);
@@ -220,7 +226,8 @@ TEST_CASE("OpenCV's detect_blob.png: shapes, a ring, touching blobs and colour g
   const cv::Mat image = readColorImage(test::kVisionData + "/detect_blob.png");
   const DetectionResult r = detectObjects(image, kPalette);
   const auto count = [&](Role role) {
-    return std::count_if(r.objects.begin(), r.objects.end(), [&](const DetectedObject& o) { return o.role == role; });
+    return std::count_if(r.objects.begin(), r.objects.end(),
+                         [&](const DetectedObject& o) { return o.role == role; });
   };
   // Blue: the square and the ellipse; red: the top of the red-to-black bar
   // (its dark end is below the red class's value range).

@@ -20,7 +20,7 @@ namespace {
 constexpr double kNoisePx = 0.5;
 constexpr int kMonteCarloTrials = 120;
 constexpr double kCovarianceAgreement = 0.25;  // predicted vs empirical standard deviation
-const BoardSpec kSampleBoard{9, 6, 0.025};      // OpenCV's left*.jpg
+const BoardSpec kSampleBoard{9, 6, 0.025};     // OpenCV's left*.jpg
 
 // 9 x 6 floor points seen across the image (from 5 % to 95 % of it) and
 // their pixels, with noise.
@@ -144,10 +144,10 @@ TEST_CASE("the covariance predicts the spread of H over repeated noisy fits") {
     predicted += fit.H_stddev / kMonteCarloTrials;
   }
   const Eigen::Matrix3d mean = sum / kMonteCarloTrials;
-  const Eigen::Matrix3d empirical =
-      ((sum2 / kMonteCarloTrials - mean.cwiseProduct(mean)) * kMonteCarloTrials / (kMonteCarloTrials - 1))
-          .cwiseMax(0.0)
-          .cwiseSqrt();
+  const Eigen::Matrix3d empirical = ((sum2 / kMonteCarloTrials - mean.cwiseProduct(mean)) *
+                                     kMonteCarloTrials / (kMonteCarloTrials - 1))
+                                        .cwiseMax(0.0)
+                                        .cwiseSqrt();
   for (int r = 0; r < 3; ++r) {
     for (int c = 0; c < 3; ++c) {
       if (r == 2 && c == 2) continue;  // fixed by the scale
@@ -167,10 +167,12 @@ TEST_CASE("a lens held fixed: the fit goes through it and recovers H") {
   camera.lens = lens;
   std::mt19937 rng(14);
   const std::vector<PointCorrespondence> exact = gridPoints(camera, 0.0, rng);
-  const HomographyFitResult fit = fitFloorHomography({gridPoints(camera, 0.2, rng), 1280, 960, lens});
+  const HomographyFitResult fit =
+      fitFloorHomography({gridPoints(camera, 0.2, rng), 1280, 960, lens});
   CHECK(rmsAgainst(cameraOf(fit), exact) < 0.2);
   // Ignoring the lens costs pixels.
-  const HomographyFitResult plain = fitFloorHomography({gridPoints(camera, 0.2, rng), 1280, 960, std::nullopt});
+  const HomographyFitResult plain =
+      fitFloorHomography({gridPoints(camera, 0.2, rng), 1280, 960, std::nullopt});
   CHECK(plain.rms_px > 5.0 * fit.rms_px);
 }
 
@@ -185,7 +187,8 @@ TEST_CASE("the single-view radial fit recovers k1 and k2 within their uncertaint
   std::mt19937 rng(15);
   HomographyFitParams params;
   params.fit_radial_distortion = true;
-  const HomographyFitResult fit = fitFloorHomography({gridPoints(camera, 0.3, rng), 1280, 960, std::nullopt}, params);
+  const HomographyFitResult fit =
+      fitFloorHomography({gridPoints(camera, 0.3, rng), 1280, 960, std::nullopt}, params);
   REQUIRE(fit.lens.has_value());
   REQUIRE(fit.covariance_ok);
   CHECK(fit.lens->K.isApprox(lens.K));
@@ -208,14 +211,19 @@ TEST_CASE("degenerate correspondences are bad input") {
     }
     return std::string();
   };
-  CHECK(message({at(0, 0), at(1, 0), at(0, 1)}).find("at least 4 correspondences, found 3") != std::string::npos);
-  CHECK(message({at(0, 0), at(1, 1), at(2, 2), at(3, 3), at(4, 4)}).find("not all on one line") != std::string::npos);
-  CHECK(message({at(0, 0), at(1, 0), at(2, 0), at(1, 3)}).find("fix a single homography") != std::string::npos);
+  CHECK(message({at(0, 0), at(1, 0), at(0, 1)}).find("at least 4 correspondences, found 3") !=
+        std::string::npos);
+  CHECK(message({at(0, 0), at(1, 1), at(2, 2), at(3, 3), at(4, 4)}).find("not all on one line") !=
+        std::string::npos);
+  CHECK(message({at(0, 0), at(1, 0), at(2, 0), at(1, 3)}).find("fix a single homography") !=
+        std::string::npos);
   CHECK(message({at(0, 0), at(1, 0), at(1, 1), at(0, 1)}).empty());
   std::vector<PointCorrespondence> nan = {at(0, 0), at(1, 0), at(1, 1), at(0, 1)};
   nan[2].pixel.x() = NAN;
   CHECK(message(nan).find("points[2]") != std::string::npos);
-  CHECK_THROWS_AS(fitFloorHomography({{at(0, 0), at(1, 0), at(2, 0), at(3, 0)}, 0, 0, std::nullopt}), ParamError);
+  CHECK_THROWS_AS(
+      fitFloorHomography({{at(0, 0), at(1, 0), at(2, 0), at(3, 0)}, 0, 0, std::nullopt}),
+      ParamError);
 }
 
 TEST_CASE("the real chessboards: the Ceres fit is never worse than cv::findHomography") {
@@ -266,7 +274,8 @@ TEST_CASE("several views: OpenCV's intrinsics, then the floor homography of the 
 }
 
 TEST_CASE("a blank image has no chessboard") {
-  CHECK_FALSE(findChessboard(cv::Mat(480, 640, CV_8UC1, cv::Scalar(200)), kSampleBoard).has_value());
+  CHECK_FALSE(
+      findChessboard(cv::Mat(480, 640, CV_8UC1, cv::Scalar(200)), kSampleBoard).has_value());
   const cv::Mat blob = readGrayImage(test::kVisionData + "/detect_blob.png");
   CHECK_FALSE(findChessboard(blob, kSampleBoard).has_value());
 }

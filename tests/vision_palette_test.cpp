@@ -13,7 +13,8 @@ using namespace quadtrack::vision;
 namespace {
 
 void bad(const std::string& yaml, const char* message) {
-  CHECK_THROWS_WITH_AS(parsePalette(yaml, "P.yaml"), doctest::Contains(message), quadtrack::io::InputError);
+  CHECK_THROWS_WITH_AS(parsePalette(yaml, "P.yaml"), doctest::Contains(message),
+                       quadtrack::io::InputError);
 }
 
 const char* kIssuePalette = R"(palette:
@@ -26,7 +27,8 @@ detection: {min_area_px: 150}
 }  // namespace
 
 TEST_CASE("the issue's palette file, and examples/config/palette.yaml, are the built-in default") {
-  const Palette example = loadPalette(std::string(QUADTRACK_TEST_DATA_DIR) + "/../../examples/config/palette.yaml");
+  const Palette example =
+      loadPalette(std::string(QUADTRACK_TEST_DATA_DIR) + "/../../examples/config/palette.yaml");
   CHECK(example.classes.size() == 3);
   CHECK(example.classes[0].hue_deg[0] == 344.0);
   const Palette file = parsePalette(kIssuePalette, "P.yaml");
@@ -59,9 +61,10 @@ TEST_CASE("a hue range wraps through 0 when its first value is larger") {
 }
 
 TEST_CASE("the detection section is optional; its minimum area defaults to 150 px") {
-  const Palette p = parsePalette("palette:\n  - {name: lime, role: goal, hue: [60, 100], "
-                                 "saturation: [100, 255], value: [80, 255]}\n",
-                                 "P.yaml");
+  const Palette p = parsePalette(
+      "palette:\n  - {name: lime, role: goal, hue: [60, 100], "
+      "saturation: [100, 255], value: [80, 255]}\n",
+      "P.yaml");
   CHECK(p.min_area_px == 150);
   CHECK(p.classes.size() == 1);
 }
@@ -85,10 +88,12 @@ TEST_CASE("bad palettes name the file, the line and the key") {
       "within [0, 360]");
   bad(item("name: g, role: goal, hue: [100, 170], saturation: [120, 256], value: [80, 255]"),
       "within [0, 255]");
-  bad(item("name: g, role: goal, hue: [100, 170], value: [80, 255]"), "key 'palette[0].saturation'");
+  bad(item("name: g, role: goal, hue: [100, 170], value: [80, 255]"),
+      "key 'palette[0].saturation'");
   bad(head + ok_green + ok_green, "key 'palette[1].name'");
   bad(head + ok_green +
-          "  - {name: teal, role: goal, hue: [160, 190], saturation: [100, 255], value: [80, 255]}\n",
+          "  - {name: teal, role: goal, hue: [160, 190], saturation: [100, 255], value: [80, "
+          "255]}\n",
       "P.yaml:3: key 'palette[1].hue': expected colours that no other class claims");
   bad("palette: []\n", "key 'palette'");
   bad(head + ok_green + "detection: {min_area_px: 0}\n", "key 'detection.min_area_px'");
@@ -99,7 +104,9 @@ TEST_CASE("classes that share a hue but not their saturation or value ranges are
   // Brown is dark orange: same hue, told apart by value.
   const std::string yaml =
       "palette:\n"
-      "  - {name: orange, role: obstacle, hue: [15, 40], saturation: [150, 255], value: [160, 255]}\n"
-      "  - {name: brown, role: obstacle, hue: [15, 40], saturation: [150, 255], value: [60, 150]}\n";
+      "  - {name: orange, role: obstacle, hue: [15, 40], saturation: [150, 255], value: [160, "
+      "255]}\n"
+      "  - {name: brown, role: obstacle, hue: [15, 40], saturation: [150, 255], value: [60, "
+      "150]}\n";
   CHECK_NOTHROW(parsePalette(yaml, "P.yaml"));
 }

@@ -87,7 +87,8 @@ void registerCoreCommands(Registry& registry) {
         "Ceiling-camera image: start, goal and obstacles from it (the scenario's planner and "
         "steps settings are kept)");
     CLI::Option* camera = run->add_option("--camera", o->camera, "Camera YAML of --image");
-    run->add_option("--palette", o->palette, "Palette YAML of --image (default: red obstacles, green goal, blue robot)")
+    run->add_option("--palette", o->palette,
+                    "Palette YAML of --image (default: red obstacles, green goal, blue robot)")
         ->needs(image);
     image->needs(camera);
     camera->needs(image);
@@ -110,9 +111,8 @@ void registerCoreCommands(Registry& registry) {
         if (!o->image.empty()) {
           world = vision::loadImageWorld(o->image, o->camera, o->palette, inputs.scenario);
           inputs.scenario = world->scenario;
-          inputs.scenario_source = "image " + o->image + " (camera " + o->camera + ", palette " +
-                                   world->palette_source + "; settings " +
-                                   inputs.scenario_source + ")";
+          inputs.scenario_source =
+              vision::worldSource(*world) + "; settings " + inputs.scenario_source;
         }
         const app::RunOutcome outcome = app::computeRun(inputs);
         app::RunExtras extras;
@@ -128,12 +128,7 @@ void registerCoreCommands(Registry& registry) {
           std::ostream& out = s.out;
           out << "quadtrack run: scenario " << inputs.scenario_source << "; leg "
               << inputs.leg_source << "\n";
-          if (world) {
-            out << "image: " << inputs.scenario.obstacles.size() << " obstacles, start (robot) ("
-                << inputs.scenario.start_W.x() << ", " << inputs.scenario.start_W.y()
-                << "), goal (" << inputs.scenario.goal_W.x() << ", " << inputs.scenario.goal_W.y()
-                << ") m on the floor\n";
-          }
+          if (world) out << vision::worldLine(*world) << "\n";
           printPlan(out, outcome.plan, outcome.steps.size(), inputs.scenario.step_r_m);
           printTrack(out, outcome.track, inputs.step_beta_rad, inputs.step_r_m);
           out << "paper vs its equations (values in SI units; computed from the equations):\n";

@@ -62,11 +62,11 @@ void printCalibration(std::ostream& out, const CameraCalibration& c) {
   const HomographyFitResult& f = c.fit;
   out << "calibrate camera: " << c.points.size() << " points";
   if (c.intrinsics_rms_px) {
-    out << " (first of " << c.views << " views; cv::calibrateCamera RMS "
-        << *c.intrinsics_rms_px << " px over all)";
+    out << " (first of " << c.views << " views; cv::calibrateCamera RMS " << *c.intrinsics_rms_px
+        << " px over all)";
   }
-  out << "\n  Ceres fit" << (c.camera.lens ? " (with lens distortion)" : "") << ": RMS "
-      << f.rms_px << " px, worst " << f.max_px << " px over " << f.inliers << " inliers";
+  out << "\n  Ceres fit" << (c.camera.lens ? " (with lens distortion)" : "") << ": RMS " << f.rms_px
+      << " px, worst " << f.max_px << " px over " << f.inliers << " inliers";
   if (!f.outliers.empty()) out << "; " << f.outliers.size() << " outliers left out";
   out << "\n  cv::findHomography on the same points: RMS " << c.opencv_rms_px << " px, worst "
       << c.opencv_max_px << " px\n";
@@ -124,7 +124,8 @@ void registerVisionCommands(Registry& registry) {
         "detect", "Colour recognition: the palette's obstacles, goal and robot in an image");
     cmd->add_option("--image", o->image, "Camera image (PNG, JPEG, ...)")->required();
     cmd->add_option("--camera", o->camera, "Camera YAML: adds each object's floor circle");
-    cmd->add_option("--palette", o->palette, "Palette YAML (default: red obstacles, green goal, blue robot)");
+    cmd->add_option("--palette", o->palette,
+                    "Palette YAML (default: red obstacles, green goal, blue robot)");
     cmd->add_option("--overlay", o->overlay, "Write the image with what was found (PNG)");
     cmd->add_flag("--json", o->json, "Print one JSON object on stdout");
     cmd->callback([&registry, o] {
@@ -160,20 +161,24 @@ void registerVisionCommands(Registry& registry) {
     auto o = std::make_shared<CalibrateOpts>();
     CLI::App* group = commandGroup(app, "calibrate", "Calibration: the camera, or a leg");
     CLI::App* cmd = group->add_subcommand(
-        "camera", "The floor homography H_image_floor (Ceres), from a chessboard or correspondences");
-    CLI::Option* image = cmd->add_option("--image", o->image, "One image of the chessboard lying on the floor");
+        "camera",
+        "The floor homography H_image_floor (Ceres), from a chessboard or correspondences");
+    CLI::Option* image =
+        cmd->add_option("--image", o->image, "One image of the chessboard lying on the floor");
     CLI::Option* images = cmd->add_option(
         "--images", o->images,
         "Several views of the chessboard (the first lying on the floor): intrinsics and distortion "
         "by cv::calibrateCamera, the floor homography of the first");
-    CLI::Option* points = cmd->add_option("--points", o->points, "CSV of correspondences with header u,v,x,y (pixels, floor metres)");
+    CLI::Option* points = cmd->add_option(
+        "--points", o->points, "CSV of correspondences with header u,v,x,y (pixels, floor metres)");
     image->excludes(images)->excludes(points);
     images->excludes(points);
     cmd->add_option("--board", o->board, "Inner corners, COLSxROWS")
         ->capture_default_str()
         ->excludes(points);
     CLI::Option* square =
-        cmd->add_option("--square", o->square, "Square size of the chessboard [m]")->excludes(points);
+        cmd->add_option("--square", o->square, "Square size of the chessboard [m]")
+            ->excludes(points);
     cmd->add_flag("--distortion", o->distortion,
                   "Fit radial lens distortion (k1, k2) jointly with H from the single view");
     cmd->add_option("--image-size", o->image_size,
@@ -190,11 +195,13 @@ void registerVisionCommands(Registry& registry) {
         if (!o->points.empty()) {
           int w = 0, h = 0;
           if (!o->image_size.empty()) {
-            std::tie(w, h) = parseSize("--image-size", o->image_size, "WxH in pixels, e.g. 1280x960");
+            std::tie(w, h) =
+                parseSize("--image-size", o->image_size, "WxH in pixels, e.g. 1280x960");
             if (w < 1 || h < 1) throw ParamError("--image-size", "WxH, both >= 1", o->image_size);
           } else if (!o->out.empty() || o->distortion) {
             throw ParamError("--image-size",
-                             "WxH of the image (a camera file and the lens fit need it)", "nothing");
+                             "WxH of the image (a camera file and the lens fit need it)",
+                             "nothing");
           }
           const std::vector<PointCorrespondence> pts = readPointsCsv(o->points);
           c = io::withFile(o->points, [&] { return calibrateFromPoints(pts, w, h, params); });
@@ -243,15 +250,18 @@ void registerVisionCommands(Registry& registry) {
     };
     auto o = std::make_shared<RenderOpts>();
     CLI::App* cmd = app.add_subcommand(
-        "render", "A synthetic ceiling-camera image of a scenario (obstacles, goal and robot markers)");
+        "render",
+        "A synthetic ceiling-camera image of a scenario (obstacles, goal and robot markers)");
     cmd->add_option("--scenario", o->scenario, "Scenario YAML")->required();
     cmd->add_option("--camera", o->camera, "Camera YAML")->required();
     cmd->add_option("--out", o->out, "Image to write (.png, .jpg, ...)")->required();
     cmd->add_option("--noise", o->params.noise_sigma, "Gaussian pixel noise, sigma in grey levels")
         ->capture_default_str();
     cmd->add_option("--seed", o->params.seed, "Seed of the noise")->capture_default_str();
-    cmd->add_option("--palette", o->palette, "Palette YAML: the colours (first class of each role)");
-    cmd->add_option("--blur", o->params.blur_px, "Lens blur, Gaussian sigma [px]")->capture_default_str();
+    cmd->add_option("--palette", o->palette,
+                    "Palette YAML: the colours (first class of each role)");
+    cmd->add_option("--blur", o->params.blur_px, "Lens blur, Gaussian sigma [px]")
+        ->capture_default_str();
     cmd->add_option("--lighting", o->params.lighting,
                     "Uneven light: the darkest corner gets 1 - this of the light, in [0, 0.9]")
         ->capture_default_str();
@@ -264,14 +274,17 @@ void registerVisionCommands(Registry& registry) {
         const Scenario scenario = io::loadScenario(o->scenario);
         const CameraModel camera = loadCamera(o->camera);
         const Palette palette = o->palette.empty() ? defaultPalette() : loadPalette(o->palette);
-        const std::vector<SceneDisc> discs = o->palette.empty()
-            ? scenarioDiscs(scenario, palette, o->marker_radius)
-            : io::withFile(o->palette, [&] { return scenarioDiscs(scenario, palette, o->marker_radius); });
+        const std::vector<SceneDisc> discs =
+            o->palette.empty() ? scenarioDiscs(scenario, palette, o->marker_radius)
+                               : io::withFile(o->palette, [&] {
+                                   return scenarioDiscs(scenario, palette, o->marker_radius);
+                                 });
         writeImage(o->out, renderScene(camera, discs, o->params));
         int outside = 0;
         for (const SceneDisc& d : discs) {
           const auto p = floorToPixel(camera, d.center_W);
-          if (!p || p->x() < 0 || p->y() < 0 || p->x() > camera.width_px - 1 || p->y() > camera.height_px - 1)
+          if (!p || p->x() < 0 || p->y() < 0 || p->x() > camera.width_px - 1 ||
+              p->y() > camera.height_px - 1)
             ++outside;
         }
         s.out << "render: wrote " << o->out << " (" << camera.width_px << "x" << camera.height_px

@@ -91,8 +91,8 @@ std::optional<std::vector<Eigen::Vector2d>> findChessboard(const cv::Mat& gray,
       spacing = std::min(spacing, static_cast<double>(cv::norm(corners[k + 1] - corners[k])));
     }
   }
-  const int half = std::clamp(static_cast<int>(kSubPixWindowPerSquare * spacing), 2,
-                              kMaxSubPixHalfWindow);
+  const int half =
+      std::clamp(static_cast<int>(kSubPixWindowPerSquare * spacing), 2, kMaxSubPixHalfWindow);
   cv::cornerSubPix(gray, corners, cv::Size(half, half), cv::Size(-1, -1),
                    cv::TermCriteria(cv::TermCriteria::EPS + cv::TermCriteria::COUNT, 50, 1e-4));
   std::vector<Eigen::Vector2d> out;
@@ -134,8 +134,9 @@ CameraCalibration calibrateFromViews(const std::vector<BoardView>& views, const 
   std::vector<std::vector<cv::Point2f>> image_points;
   for (std::size_t v = 0; v < views.size(); ++v) {
     if (views[v].width_px != floor_view.width_px || views[v].height_px != floor_view.height_px) {
-      throw ParamError("--images", "views of one size, " + std::to_string(floor_view.width_px) +
-                                       "x" + std::to_string(floor_view.height_px),
+      throw ParamError("--images",
+                       "views of one size, " + std::to_string(floor_view.width_px) + "x" +
+                           std::to_string(floor_view.height_px),
                        "view " + std::to_string(v + 1) + " of " +
                            std::to_string(views[v].width_px) + "x" +
                            std::to_string(views[v].height_px));

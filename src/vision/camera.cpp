@@ -51,9 +51,9 @@ Eigen::Matrix3d normalizedHomography(const Eigen::Matrix3d& H, int width_px, int
 
 void validate(const CameraModel& camera) {
   if (camera.width_px <= 0 || camera.height_px <= 0) {
-    throw ParamError("camera.image_size", "[width, height] in pixels, both > 0",
-                     "[" + std::to_string(camera.width_px) + ", " +
-                         std::to_string(camera.height_px) + "]");
+    throw ParamError(
+        "camera.image_size", "[width, height] in pixels, both > 0",
+        "[" + std::to_string(camera.width_px) + ", " + std::to_string(camera.height_px) + "]");
   }
   normalizedHomography(camera.H_image_floor, camera.width_px, camera.height_px);
   if (camera.lens) {

@@ -17,7 +17,7 @@ namespace quadtrack::vision {
 /// OpenCV's radial-tangential lens model.
 struct LensDistortion {
   Eigen::Matrix3d K = Eigen::Matrix3d::Identity();  // [[fx, 0, cx], [0, fy, cy], [0, 0, 1]], px
-  std::array<double, 5> coeffs{};                    // k1, k2, p1, p2, k3 (OpenCV order)
+  std::array<double, 5> coeffs{};                   // k1, k2, p1, p2, k3 (OpenCV order)
 };
 
 struct CameraModel {

@@ -10,8 +10,8 @@ namespace quadtrack::vision {
 
 namespace {
 
-constexpr double kHuberK = 1.345;  // 95 % efficiency at the normal distribution
-constexpr double kTukeyC = 4.685;  // likewise, for the biweight
+constexpr double kHuberK = 1.345;    // 95 % efficiency at the normal distribution
+constexpr double kTukeyC = 4.685;    // likewise, for the biweight
 constexpr double kConverged = 1e-7;  // step, relative to max(1, radius)
 
 constexpr int kSectors = 8;           // of the restarts, around the circle
@@ -78,7 +78,8 @@ CircleFit solveKasa(const KasaSums& s, const Frame& frame, double* rms_algebraic
   const Eigen::LDLT<Eigen::Matrix3d> ldlt(s.QtQ);
   if (ldlt.info() != Eigen::Success || !ldlt.isPositive()) return fit;
   // Points on a line make QtQ singular: its smallest eigenvalue vanishes.
-  if (!(std::abs(ldlt.vectorD().minCoeff()) > 1e-10 * std::abs(ldlt.vectorD().maxCoeff()))) return fit;
+  if (!(std::abs(ldlt.vectorD().minCoeff()) > 1e-10 * std::abs(ldlt.vectorD().maxCoeff())))
+    return fit;
   const Eigen::Vector3d def = ldlt.solve(s.Qtb);
   const Eigen::Vector2d centre_q = -0.5 * def.head<2>();
   const double r2 = centre_q.squaredNorm() - def.z();
@@ -187,7 +188,8 @@ CircleFit fitCircle(const std::vector<Eigen::Vector2d>& points, const CircleFitP
   for (const Eigen::Vector2d& p : points) {
     const Eigen::Vector2d q = (p - frame.mean) / frame.spread;
     const double turns = std::atan2(q.y(), q.x()) / (2.0 * M_PI) + 0.5;  // [0, 1]
-    sector[static_cast<std::size_t>(std::min(kSectors - 1, static_cast<int>(turns * kSectors)))].add(q);
+    sector[static_cast<std::size_t>(std::min(kSectors - 1, static_cast<int>(turns * kSectors)))]
+        .add(q);
   }
   std::optional<CircleFit> start;
   double start_rms = INFINITY;
@@ -195,7 +197,8 @@ CircleFit fitCircle(const std::vector<Eigen::Vector2d>& points, const CircleFitP
     for (int b = a + 1; b < kSectors; ++b) {
       for (int c = b + 1; c < kSectors; ++c) {
         const KasaSums kept = total - sector[static_cast<std::size_t>(a)] -
-                              sector[static_cast<std::size_t>(b)] - sector[static_cast<std::size_t>(c)];
+                              sector[static_cast<std::size_t>(b)] -
+                              sector[static_cast<std::size_t>(c)];
         double rms = INFINITY;
         const CircleFit candidate = solveKasa(kept, frame, &rms);
         if (candidate.ok && rms < start_rms) {

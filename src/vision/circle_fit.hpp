@@ -14,9 +14,9 @@ struct CircleFit {
   bool ok = false;  // false for fewer than 3 points or points on a line
   Eigen::Vector2d center = Eigen::Vector2d::Zero();
   double radius = 0.0;
-  double rms = 0.0;       // of the inliers' distances to the circle
-  int inliers = 0;        // points with a non-zero final (Tukey) weight
-  double scale = 0.0;     // robust spread of the distances (1.4826 MAD, >= min_scale)
+  double rms = 0.0;    // of the inliers' distances to the circle
+  int inliers = 0;     // points with a non-zero final (Tukey) weight
+  double scale = 0.0;  // robust spread of the distances (1.4826 MAD, >= min_scale)
 };
 
 struct CircleFitParams {

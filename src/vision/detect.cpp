@@ -104,7 +104,8 @@ struct Image {
   bool inside(int x, int y) const { return x >= 0 && y >= 0 && x < width && y < height; }
   // max - min of B, G, R at the nearest pixel inside the image.
   double chromaAt(int x, int y) const {
-    const cv::Vec3b& c = bgr.at<cv::Vec3b>(std::clamp(y, 0, height - 1), std::clamp(x, 0, width - 1));
+    const cv::Vec3b& c =
+        bgr.at<cv::Vec3b>(std::clamp(y, 0, height - 1), std::clamp(x, 0, width - 1));
     return std::max({c[0], c[1], c[2]}) - std::min({c[0], c[1], c[2]});
   }
 };
@@ -116,7 +117,8 @@ struct Image {
 // 0.5 (the pixel crack) when the contrast is too low to tell.
 double edgeCrossing(const Image& im, int x, int y, int dx, int dy) {
   std::array<double, 6> s;  // positions -2 ... 3
-  for (int k = -2; k <= 3; ++k) s[static_cast<std::size_t>(k + 2)] = im.chromaAt(x + k * dx, y + k * dy);
+  for (int k = -2; k <= 3; ++k)
+    s[static_cast<std::size_t>(k + 2)] = im.chromaAt(x + k * dx, y + k * dy);
   const double inner = std::max({s[0], s[1], s[2]});
   const double outer = std::min({s[3], s[4], s[5]});
   if (inner - outer < kMinContrast) return 0.5;
@@ -454,9 +456,9 @@ class BlobMeasurer {
     if (camera_ && fit.ok) floor_circle = floorCircle(edges, fit.center);
     if (camera_) {
       const double m_per_px = fit.ok ? metresPerPixel(*camera_, fit.center) : 0.0;
-      o.circular = floor_circle &&
-                   goodSingleCircle(*floor_circle, edges.size(),
-                                    o.area_px * m_per_px * m_per_px, whole, m_per_px);
+      o.circular =
+          floor_circle && goodSingleCircle(*floor_circle, edges.size(),
+                                           o.area_px * m_per_px * m_per_px, whole, m_per_px);
     } else {
       o.circular = goodSingleCircle(fit, edges.size(), o.area_px, whole, 1.0);
     }
@@ -464,8 +466,8 @@ class BlobMeasurer {
       o.center_px = fit.center;
       o.radius_px = fit.radius;
       if (floor_circle) {
-        o.world = DetectedObject::World{floor_circle->center, floor_circle->radius,
-                                        floor_circle->rms};
+        o.world =
+            DetectedObject::World{floor_circle->center, floor_circle->radius, floor_circle->rms};
       }
       return o;
     }
@@ -520,8 +522,8 @@ class BlobMeasurer {
 
 }  // namespace
 
-DetectionResult detectObjects(const cv::Mat& bgr, const Palette& palette,
-                              const CameraModel* camera, DetectionWorkspace* workspace) {
+DetectionResult detectObjects(const cv::Mat& bgr, const Palette& palette, const CameraModel* camera,
+                              DetectionWorkspace* workspace) {
   validate(palette);
   if (bgr.empty() || bgr.type() != CV_8UC3) {
     throw std::invalid_argument("detectObjects: expected a non-empty 8-bit 3-channel BGR image");
@@ -529,11 +531,10 @@ DetectionResult detectObjects(const cv::Mat& bgr, const Palette& palette,
   if (camera) {
     validate(*camera);
     if (camera->width_px != bgr.cols || camera->height_px != bgr.rows) {
-      throw ParamError("camera.image_size",
-                       "the image's size [" + std::to_string(bgr.cols) + ", " +
-                           std::to_string(bgr.rows) + "]",
-                       "[" + std::to_string(camera->width_px) + ", " +
-                           std::to_string(camera->height_px) + "]");
+      throw ParamError(
+          "camera.image_size",
+          "the image's size [" + std::to_string(bgr.cols) + ", " + std::to_string(bgr.rows) + "]",
+          "[" + std::to_string(camera->width_px) + ", " + std::to_string(camera->height_px) + "]");
     }
   }
   DetectionWorkspace local;
@@ -553,8 +554,8 @@ DetectionResult detectObjects(const cv::Mat& bgr, const Palette& palette,
   for (std::size_t b = 0; b < blobs.size(); ++b) {
     const cv::Rect box = cv::boundingRect(blobs[b]);
     if (box.area() < palette.min_area_px) continue;
-    const cv::Rect roi = cv::Rect(box.x - kPad, box.y - kPad, box.width + 2 * kPad,
-                                  box.height + 2 * kPad) & frame;
+    const cv::Rect roi =
+        cv::Rect(box.x - kPad, box.y - kPad, box.width + 2 * kPad, box.height + 2 * kPad) & frame;
     blob = cv::Mat::zeros(roi.size(), CV_8U);
     cv::drawContours(blob, blobs, static_cast<int>(b), cv::Scalar(255), cv::FILLED, cv::LINE_8,
                      cv::noArray(), INT_MAX, -roi.tl());
@@ -581,8 +582,8 @@ DetectionResult detectObjects(const cv::Mat& bgr, const Palette& palette,
     for (std::size_t k = 0; k < classes; ++k) {
       if (count[k] == 0) continue;
       const cv::Mat mask = labels == static_cast<int>(2 + k);
-      const int n = cv::connectedComponentsWithStats(mask, region_labels, stats, centroids, 8,
-                                                     CV_32S);
+      const int n =
+          cv::connectedComponentsWithStats(mask, region_labels, stats, centroids, 8, CV_32S);
       for (int r = 1; r < n; ++r) {
         const cv::Rect rbox(stats.at<int>(r, cv::CC_STAT_LEFT), stats.at<int>(r, cv::CC_STAT_TOP),
                             stats.at<int>(r, cv::CC_STAT_WIDTH),
@@ -599,10 +600,9 @@ DetectionResult detectObjects(const cv::Mat& bgr, const Palette& palette,
   result.width_px = bgr.cols;
   result.height_px = bgr.rows;
   for (std::vector<DetectedObject>& objects : found) {
-    std::stable_sort(objects.begin(), objects.end(),
-                     [](const DetectedObject& a, const DetectedObject& b) {
-                       return a.area_px > b.area_px;
-                     });
+    std::stable_sort(
+        objects.begin(), objects.end(),
+        [](const DetectedObject& a, const DetectedObject& b) { return a.area_px > b.area_px; });
     for (DetectedObject& o : objects) result.objects.push_back(std::move(o));
   }
   return result;

@@ -35,9 +35,9 @@ struct DetectedObject {
 
   Eigen::Vector2d center_px = Eigen::Vector2d::Zero();
   double radius_px = 0.0;
-  int area_px = 0;         // pixels, holes filled
-  double fit_rms_px = 0.0; // of the edge points about their best circle
-  int edge_points = 0;     // edges facing the floor that the circle went through
+  int area_px = 0;          // pixels, holes filled
+  double fit_rms_px = 0.0;  // of the edge points about their best circle
+  int edge_points = 0;      // edges facing the floor that the circle went through
 
   // Median colour of the blob's classified pixels.
   double hue_deg = 0.0, saturation = 0.0, value = 0.0;

@@ -90,7 +90,8 @@ Eigen::SelfAdjointEigenSolver<Matrix9d> dltSystem(const std::vector<Eigen::Vecto
   return Eigen::SelfAdjointEigenSolver<Matrix9d>(AtA);
 }
 
-std::vector<Eigen::Vector2d> applied(const Normalization& n, const std::vector<Eigen::Vector2d>& v) {
+std::vector<Eigen::Vector2d> applied(const Normalization& n,
+                                     const std::vector<Eigen::Vector2d>& v) {
   std::vector<Eigen::Vector2d> out;
   out.reserve(v.size());
   for (const Eigen::Vector2d& p : v) out.push_back(n.apply(p));
@@ -124,8 +125,8 @@ template <typename T>
 Eigen::Matrix<T, 3, 3> denormalized(const T* h, const Normalization& image,
                                     const Normalization& floor) {
   using std::abs;
-  const Eigen::Matrix<T, 3, 3> H = image.inverseMatrix().cast<T>() * normalizedMatrix(h) *
-                                   floor.matrix().cast<T>();
+  const Eigen::Matrix<T, 3, 3> H =
+      image.inverseMatrix().cast<T>() * normalizedMatrix(h) * floor.matrix().cast<T>();
   return H / abs(H(2, 2));
 }
 
@@ -217,7 +218,8 @@ LensDistortion radialLens(int width_px, int height_px) {
 class FitProblem {
  public:
   FitProblem(const FloorCalibrationData& data, const HomographyFitParams& params)
-      : data_(data), params_(params),
+      : data_(data),
+        params_(params),
         loss_(new ceres::HuberLoss(params.loss_scale_px), ceres::TAKE_OWNERSHIP),
         problem_(problemOptions()) {
     const std::vector<PointCorrespondence>& points = data.points;
@@ -233,7 +235,8 @@ class FitProblem {
         const auto u = undistortPixel(lens_only, points[i].pixel);
         if (!u) {
           throw ParamError("points[" + std::to_string(i) + "]",
-                           "a pixel inside the lens model's valid region", "a pixel beyond its fold");
+                           "a pixel inside the lens model's valid region",
+                           "a pixel beyond its fold");
         }
         ideal[i] = *u;
       }
@@ -247,9 +250,10 @@ class FitProblem {
     blocks_.reserve(points.size());
     for (std::size_t i = 0; i < points.size(); ++i) {
       if (lens_) {
-        blocks_.push_back(problem_.AddResidualBlock(
-            DistortedFloorReprojectionError::Create(points[i].pixel, floor_n[i], image_norm_, lens_->K),
-            &loss_, h_, coeffs_.data()));
+        blocks_.push_back(
+            problem_.AddResidualBlock(DistortedFloorReprojectionError::Create(
+                                          points[i].pixel, floor_n[i], image_norm_, lens_->K),
+                                      &loss_, h_, coeffs_.data()));
       } else {
         blocks_.push_back(problem_.AddResidualBlock(
             FloorReprojectionError::Create(points[i].pixel, floor_n[i], image_norm_), &loss_, h_));
@@ -331,7 +335,8 @@ class FitProblem {
       J.row(0) = (f.x() / f.z()).v.transpose();
       J.row(1) = (f.y() / f.z()).v.transpose();
       const double largest =
-          Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d>(J * cov_h * J.transpose()).eigenvalues()(1);
+          Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d>(J * cov_h * J.transpose())
+              .eigenvalues()(1);
       result->floor_sigma_m = std::max(result->floor_sigma_m, std::sqrt(std::max(0.0, largest)));
     }
     result->covariance_ok = true;
@@ -358,8 +363,8 @@ class FitProblem {
 
 // Points whose residual exceeds max(outlier_min_px, outlier_rms_factor x the
 // robust RMS).
-std::vector<int> findOutliers(const std::vector<double>& residuals, const HomographyFitParams& params,
-                              double* threshold) {
+std::vector<int> findOutliers(const std::vector<double>& residuals,
+                              const HomographyFitParams& params, double* threshold) {
   // The median of |r| for 2-D Gaussian errors is sqrt(ln 2) times their RMS.
   const double robust_rms = median(residuals) / std::sqrt(std::log(2.0));
   *threshold = std::max(params.outlier_min_px, params.outlier_rms_factor * robust_rms);
@@ -377,11 +382,11 @@ HomographyFitResult fitFloorHomography(const FloorCalibrationData& data,
   const std::vector<PointCorrespondence>& points = data.points;
   checkCorrespondences(points);
   if (params.fit_radial_distortion && data.fixed_lens) {
-    throw std::invalid_argument("fitFloorHomography: a radial fit and a fixed lens exclude each other");
+    throw std::invalid_argument(
+        "fitFloorHomography: a radial fit and a fixed lens exclude each other");
   }
   if (params.fit_radial_distortion && (data.width_px <= 0 || data.height_px <= 0)) {
-    throw ParamError("image_size", "the image size (the lens fit is centred on the image)",
-                     "none");
+    throw ParamError("image_size", "the image size (the lens fit is centred on the image)", "none");
   }
   FitProblem problem(data, params);
   HomographyFitResult result;
@@ -405,7 +410,8 @@ HomographyFitResult fitFloorHomography(const FloorCalibrationData& data,
   if (!result.outliers.empty()) checkCorrespondences(inlier_points);
   // Least squares on the inliers, unless the Huber fit already is that (every
   // residual in its quadratic zone and no outlier).
-  if (!result.outliers.empty() || *std::max_element(robust.begin(), robust.end()) > params.loss_scale_px) {
+  if (!result.outliers.empty() ||
+      *std::max_element(robust.begin(), robust.end()) > params.loss_scale_px) {
     problem.leastSquaresWithout(result.outliers);
     problem.solve(&result);
   }
@@ -423,7 +429,8 @@ HomographyFitResult fitFloorHomography(const FloorCalibrationData& data,
   }
   result.rms_px = std::sqrt(sum / result.inliers);
 
-  const int parameters = kHomographyParameters + (params.fit_radial_distortion ? kRadialParameters : 0);
+  const int parameters =
+      kHomographyParameters + (params.fit_radial_distortion ? kRadialParameters : 0);
   const int dof = 2 * result.inliers - parameters;
   if (params.compute_covariance && dof > 0) {
     result.sigma_px = std::sqrt(sum / dof);

@@ -23,12 +23,12 @@ struct PointCorrespondence {
 
 struct FloorCalibrationData {
   std::vector<PointCorrespondence> points;
-  int width_px = 0, height_px = 0;  // the image's; needed for the radial lens fit
+  int width_px = 0, height_px = 0;           // the image's; needed for the radial lens fit
   std::optional<LensDistortion> fixed_lens;  // held constant when given
 };
 
 struct HomographyFitParams {
-  double loss_scale_px = 2.0;       // Huber: quadratic below, linear above
+  double loss_scale_px = 2.0;  // Huber: quadratic below, linear above
   // A point is an outlier when its residual after the robust fit exceeds
   // max(outlier_min_px, outlier_rms_factor * robust RMS), robust RMS =
   // median residual / sqrt(ln 2) (the RMS of 2-D Gaussian errors).
@@ -49,21 +49,21 @@ struct HomographyFitResult {
   std::vector<double> residuals_px;    // |predicted - observed| per point, outliers included
   std::vector<int> outliers;           // indices into the points
   int inliers = 0;
-  double rms_px = 0.0, max_px = 0.0;   // over the inliers
+  double rms_px = 0.0, max_px = 0.0;  // over the inliers
 
   // Uncertainty (from ceres::Covariance, scaled by sigma_px^2 =
   // sum of squared residuals / (2 inliers - parameters)).
   bool covariance_ok = false;
   double sigma_px = 0.0;
-  Eigen::Matrix3d H_stddev = Eigen::Matrix3d::Zero();  // of H's entries (H(2, 2) is exact)
+  Eigen::Matrix3d H_stddev = Eigen::Matrix3d::Zero();       // of H's entries (H(2, 2) is exact)
   Eigen::Vector2d radial_stddev = Eigen::Vector2d::Zero();  // of k1, k2 when fitted
   // Largest 1-sigma floor position error over the inlier points caused by H's
   // uncertainty (lens terms held at their estimate) [m].
   double floor_sigma_m = 0.0;
 
-  int iterations = 0;           // Ceres iterations, both stages
-  std::string termination;      // Ceres' termination of the last stage
-  bool usable = false;          // Summary::IsSolutionUsable() of every stage
+  int iterations = 0;       // Ceres iterations, both stages
+  std::string termination;  // Ceres' termination of the last stage
+  bool usable = false;      // Summary::IsSolutionUsable() of every stage
 };
 
 /// Throws ParamError (key "points") for fewer than 4 correspondences, floor or

@@ -48,9 +48,10 @@ void writeImage(const std::string& path, const cv::Mat& image) {
     ok = false;
   }
   if (!ok) {
-    throw io::InputError(path, "cannot write image: expected a file name ending in an image "
-                               "format OpenCV writes (.png, .jpg, .bmp, ...), found '" +
-                                   ext + "'");
+    throw io::InputError(path,
+                         "cannot write image: expected a file name ending in an image "
+                         "format OpenCV writes (.png, .jpg, .bmp, ...), found '" +
+                             ext + "'");
   }
   io::writeFileAtomic(path, std::string(bytes.begin(), bytes.end()));
 }

@@ -50,14 +50,14 @@ std::string encodePng(const cv::Mat& image) {
 
 }  // namespace
 
-void checkImageSize(const cv::Mat& image, const std::string& image_path,
-                    const CameraModel& camera, const std::string& camera_path) {
+void checkImageSize(const cv::Mat& image, const std::string& image_path, const CameraModel& camera,
+                    const std::string& camera_path) {
   if (image.cols == camera.width_px && image.rows == camera.height_px) return;
-  throw io::InputError(camera_path, "camera.image_size",
-                       "the size of " + image_path + ", [" + std::to_string(image.cols) + ", " +
-                           std::to_string(image.rows) + "]",
-                       "[" + std::to_string(camera.width_px) + ", " +
-                           std::to_string(camera.height_px) + "]");
+  throw io::InputError(
+      camera_path, "camera.image_size",
+      "the size of " + image_path + ", [" + std::to_string(image.cols) + ", " +
+          std::to_string(image.rows) + "]",
+      "[" + std::to_string(camera.width_px) + ", " + std::to_string(camera.height_px) + "]");
 }
 
 Scenario scenarioFromDetections(const DetectionResult& detections, Scenario base) {
@@ -90,6 +90,19 @@ ImageWorld loadImageWorld(const std::string& image_path, const std::string& came
   w.detections = detectObjects(w.image, w.palette, &w.camera);
   w.scenario = io::withFile(image_path, [&] { return scenarioFromDetections(w.detections, base); });
   return w;
+}
+
+std::string worldSource(const ImageWorld& world) {
+  return "image " + world.image_path + " (camera " + world.camera_path + ", palette " +
+         world.palette_source + ")";
+}
+
+std::string worldLine(const ImageWorld& world) {
+  const Scenario& s = world.scenario;
+  std::ostringstream out;
+  out << "image: " << s.obstacles.size() << " obstacles, start (robot) (" << s.start_W.x() << ", "
+      << s.start_W.y() << "), goal (" << s.goal_W.x() << ", " << s.goal_W.y() << ") m on the floor";
+  return out.str();
 }
 
 std::vector<std::pair<std::string, std::string>> imageRunFiles(

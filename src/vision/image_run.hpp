@@ -20,8 +20,8 @@ namespace quadtrack::vision {
 
 /// Throws io::InputError (the camera file, key "camera.image_size") unless
 /// the image has the camera's size.
-void checkImageSize(const cv::Mat& image, const std::string& image_path,
-                    const CameraModel& camera, const std::string& camera_path);
+void checkImageSize(const cv::Mat& image, const std::string& image_path, const CameraModel& camera,
+                    const std::string& camera_path);
 
 /// `base` with start, goal and obstacles replaced by the detections (which
 /// need floor circles). Throws ParamError ("goal", "robot") unless there is
@@ -42,6 +42,11 @@ struct ImageWorld {
 /// detects, and builds the scenario; input errors name the file they concern.
 ImageWorld loadImageWorld(const std::string& image_path, const std::string& camera_path,
                           const std::string& palette_path, const Scenario& base);
+
+/// "image IMG (camera C.yaml, palette P)": where the world came from.
+std::string worldSource(const ImageWorld& world);
+/// "image: N obstacles, start (robot) (x, y), goal (x, y) m on the floor".
+std::string worldLine(const ImageWorld& world);
 
 /// (name, content) of overlay.png (the detections), plan_overlay.png (the path
 /// and crab steps projected into the image), detections.json and

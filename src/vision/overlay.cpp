@@ -71,8 +71,8 @@ cv::Mat drawDetections(const cv::Mat& bgr, const DetectionResult& result,
     std::ostringstream text;
     text << std::fixed << std::setprecision(1) << o.name << " r=" << o.radius_px << "px";
     if (o.world) {
-      text << std::setprecision(2) << " (" << o.world->center_W.x() << ", "
-           << o.world->center_W.y() << ") m r=" << o.world->radius_m << " m";
+      text << std::setprecision(2) << " (" << o.world->center_W.x() << ", " << o.world->center_W.y()
+           << ") m r=" << o.world->radius_m << " m";
     }
     if (o.partial) text << " partial";
     if (o.split) text << " split";
@@ -95,8 +95,8 @@ cv::Mat drawPlan(const cv::Mat& bgr, const DetectionResult& result, const Camera
   if (line.size() >= 2) {
     cv::polylines(out, std::vector<std::vector<cv::Point>>{line}, false, cv::Scalar(0, 0, 0), 4,
                   cv::LINE_AA, kShift);
-    cv::polylines(out, std::vector<std::vector<cv::Point>>{line}, false, cv::Scalar(0, 165, 255),
-                  2, cv::LINE_AA, kShift);
+    cv::polylines(out, std::vector<std::vector<cv::Point>>{line}, false, cv::Scalar(0, 165, 255), 2,
+                  cv::LINE_AA, kShift);
   }
   for (const Eigen::Vector2d& p : step_ends_W) {
     if (const auto px = floorToPixel(camera, p)) {

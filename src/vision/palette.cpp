@@ -50,8 +50,8 @@ bool ColorClass::hueContains(double hue) const {
 }
 
 double ColorClass::hueCenter() const {
-  const double width = hue_deg[0] <= hue_deg[1] ? hue_deg[1] - hue_deg[0]
-                                                : 360.0 - hue_deg[0] + hue_deg[1];
+  const double width =
+      hue_deg[0] <= hue_deg[1] ? hue_deg[1] - hue_deg[0] : 360.0 - hue_deg[0] + hue_deg[1];
   return std::fmod(hue_deg[0] + 0.5 * width, 360.0);
 }
 
@@ -106,20 +106,21 @@ void validate(const Palette& palette) {
         }
       }
       if (!(ch.range[0] < ch.range[1])) {
-        throw ParamError(key + "." + ch.name, "[min, max] with min < max",
-                         std::string(ch.range[0] == ch.range[1] ? "the empty range "
-                                                                : "the inverted range ") +
-                             rangeText(ch.range));
+        throw ParamError(
+            key + "." + ch.name, "[min, max] with min < max",
+            std::string(ch.range[0] == ch.range[1] ? "the empty range " : "the inverted range ") +
+                rangeText(ch.range));
       }
     }
     for (std::size_t j = 0; j < i; ++j) {
       const ColorClass& o = palette.classes[j];
-      if (hueOverlaps(c, o) && overlaps(c.saturation[0], c.saturation[1], o.saturation[0],
-                                        o.saturation[1]) &&
+      if (hueOverlaps(c, o) &&
+          overlaps(c.saturation[0], c.saturation[1], o.saturation[0], o.saturation[1]) &&
           overlaps(c.value[0], c.value[1], o.value[0], o.value[1])) {
         throw ParamError(key + ".hue",
                          "colours that no other class claims (hue, saturation and value ranges "
-                         "overlap palette[" + std::to_string(j) + "] '" + o.name + "')",
+                         "overlap palette[" +
+                             std::to_string(j) + "] '" + o.name + "')",
                          rangeText(c.hue_deg));
       }
     }

@@ -36,8 +36,8 @@ struct Palette {
 Palette defaultPalette();
 
 /// Throws ParamError (keys "palette[i].hue", ..., "detection.min_area_px") for an
-/// empty palette or one of more than kMaxColorClasses, empty or duplicate names, values outside their ranges, a hue
-/// range of zero width, an empty or inverted saturation/value range, two
+/// empty palette or one of more than kMaxColorClasses, empty or duplicate names, values outside
+/// their ranges, a hue range of zero width, an empty or inverted saturation/value range, two
 /// classes that claim the same colours, or a minimum area < 1.
 void validate(const Palette& palette);
 

@@ -58,7 +58,8 @@ cv::Rect discBox(const CameraModel& camera, const SceneDisc& disc) {
   double u0 = INFINITY, v0 = INFINITY, u1 = -INFINITY, v1 = -INFINITY;
   for (int k = 0; k < kRimSamples; ++k) {
     const double a = 2.0 * M_PI * k / kRimSamples;
-    const auto p = floorToPixel(camera, disc.center_W + disc.radius_m * Eigen::Vector2d(std::cos(a), std::sin(a)));
+    const auto p = floorToPixel(
+        camera, disc.center_W + disc.radius_m * Eigen::Vector2d(std::cos(a), std::sin(a)));
     if (!p) return frame;  // part of it behind the camera: search everywhere
     u0 = std::min(u0, p->x());
     v0 = std::min(v0, p->y());
@@ -96,12 +97,14 @@ void validate(const RenderParams& params) {
 }
 
 Bgr classColor(const ColorClass& c) {
-  const float s = static_cast<float>((c.saturation[0] + 0.8 * (c.saturation[1] - c.saturation[0])) / 255.0);
+  const float s =
+      static_cast<float>((c.saturation[0] + 0.8 * (c.saturation[1] - c.saturation[0])) / 255.0);
   const float v = static_cast<float>((c.value[0] + 0.92 * (c.value[1] - c.value[0])) / 255.0);
   cv::Mat hsv(1, 1, CV_32FC3, cv::Scalar(c.hueCenter(), s, v)), bgr;
   cv::cvtColor(hsv, bgr, cv::COLOR_HSV2BGR);
   const cv::Vec3f f = bgr.at<cv::Vec3f>(0, 0);
-  return {cv::saturate_cast<std::uint8_t>(255.0f * f[0]), cv::saturate_cast<std::uint8_t>(255.0f * f[1]),
+  return {cv::saturate_cast<std::uint8_t>(255.0f * f[0]),
+          cv::saturate_cast<std::uint8_t>(255.0f * f[1]),
           cv::saturate_cast<std::uint8_t>(255.0f * f[2])};
 }
 
@@ -112,8 +115,7 @@ std::vector<SceneDisc> scenarioDiscs(const Scenario& scenario, const Palette& pa
     for (const ColorClass& c : palette.classes) {
       if (c.role == role) return c;
     }
-    throw ParamError("palette", std::string("a class with role '") + roleName(role) + "'",
-                     "none");
+    throw ParamError("palette", std::string("a class with role '") + roleName(role) + "'", "none");
   };
   const Bgr obstacle = classColor(first(Role::kObstacle));
   const Bgr goal = classColor(first(Role::kGoal));
@@ -142,7 +144,8 @@ cv::Mat renderScene(const CameraModel& camera, const std::vector<SceneDisc>& dis
 
   for (const SceneDisc& disc : discs) {
     const cv::Rect box = discBox(camera, disc);
-    const Eigen::Vector2d spot_W = disc.center_W + kHighlightOffset * disc.radius_m * kLightDirection_W;
+    const Eigen::Vector2d spot_W =
+        disc.center_W + kHighlightOffset * disc.radius_m * kLightDirection_W;
     for (int v = box.y; v < box.y + box.height; ++v) {
       for (int u = box.x; u < box.x + box.width; ++u) {
         if (!map.valid.at<std::uint8_t>(v, u)) continue;
@@ -152,18 +155,21 @@ cv::Mat renderScene(const CameraModel& camera, const std::vector<SceneDisc>& dis
         const double rho = d.norm();
         // Signed distance to the rim in pixels: metres over the metres per
         // pixel along the rim's normal.
-        const Eigen::Vector2d normal = rho > 0.0 ? Eigen::Vector2d(d / rho) : Eigen::Vector2d::UnitX();
+        const Eigen::Vector2d normal =
+            rho > 0.0 ? Eigen::Vector2d(d / rho) : Eigen::Vector2d::UnitX();
         const double m_per_px = (pixelJacobian(map, u, v).transpose() * normal).norm();
         if (!(m_per_px > 0.0)) continue;
         const double coverage = std::clamp(0.5 - (rho - disc.radius_m) / m_per_px, 0.0, 1.0);
         if (coverage <= 0.0) continue;
-        const double shade = 1.0 - kShading * effects * 0.5 * (1.0 - d.dot(kLightDirection_W) / disc.radius_m);
+        const double shade =
+            1.0 - kShading * effects * 0.5 * (1.0 - d.dot(kLightDirection_W) / disc.radius_m);
         const double glint = kHighlight * effects *
                              std::exp(-(p - spot_W).squaredNorm() /
                                       (2.0 * std::pow(kHighlightSigma * disc.radius_m, 2)));
         cv::Vec3f& px = image.at<cv::Vec3f>(v, u);
         for (int c = 0; c < 3; ++c) {
-          const double surface = (1.0 - glint) * shade * disc.color[static_cast<std::size_t>(c)] + glint * 255.0;
+          const double surface =
+              (1.0 - glint) * shade * disc.color[static_cast<std::size_t>(c)] + glint * 255.0;
           px[c] = static_cast<float>((1.0 - coverage) * px[c] + coverage * surface);
         }
       }
@@ -181,7 +187,8 @@ cv::Mat renderScene(const CameraModel& camera, const std::vector<SceneDisc>& dis
         row[u] = cv::Vec3f(0.0f, 0.0f, 0.0f);
         continue;
       }
-      const double rho2 = (std::pow(u - cx, 2) + std::pow(v - cy, 2)) / (half_diagonal * half_diagonal);
+      const double rho2 =
+          (std::pow(u - cx, 2) + std::pow(v - cy, 2)) / (half_diagonal * half_diagonal);
       const double side = 0.5 * (1.0 - (u - cx) / std::max(cx, 1.0));  // 1 at u = 0
       row[u] *= static_cast<float>(1.0 - params.lighting * rho2 * (0.6 + 0.4 * side));
     }

@@ -25,7 +25,8 @@ CameraModel readCamera(const io::YamlNode& root) {
   const io::YamlNode size = cam.child("image_size");
   size.requireSequence(2);
   const long w = size.at(0).asInteger(), h = size.at(1).asInteger();
-  if (w < 1 || h < 1 || w > 100000 || h > 100000) size.fail("[width, height] in pixels, each in [1, 100000]");
+  if (w < 1 || h < 1 || w > 100000 || h > 100000)
+    size.fail("[width, height] in pixels, each in [1, 100000]");
   c.width_px = static_cast<int>(w);
   c.height_px = static_cast<int>(h);
   c.H_image_floor = readMatrix3(cam.child("H_image_floor"));
@@ -40,7 +41,8 @@ CameraModel readCamera(const io::YamlNode& root) {
     lens.K = readMatrix3(*K);
     distortion->requireSequence();
     const std::size_t n = distortion->size();
-    if (n != 2 && n != 4 && n != 5) distortion->fail("[k1, k2], [k1, k2, p1, p2] or [k1, k2, p1, p2, k3]");
+    if (n != 2 && n != 4 && n != 5)
+      distortion->fail("[k1, k2], [k1, k2, p1, p2] or [k1, k2, p1, p2, k3]");
     for (std::size_t i = 0; i < n; ++i) lens.coeffs[i] = distortion->at(i).asDouble();
     c.lens = lens;
   }

@@ -12,7 +12,9 @@ nlohmann::json matrixJson(const Eigen::Matrix3d& M) {
   return rows;
 }
 
-nlohmann::json numberOrNull(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(); }
+nlohmann::json numberOrNull(double v) {
+  return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json();
+}
 
 }  // namespace
 
@@ -59,10 +61,10 @@ nlohmann::json calibrationJson(const CameraCalibration& c, const std::string& so
       {"H_stddev", f.covariance_ok ? matrixJson(f.H_stddev) : nlohmann::json()},
       {"sigma_px", f.covariance_ok ? nlohmann::json(f.sigma_px) : nlohmann::json()},
       {"floor_sigma_m", f.covariance_ok ? nlohmann::json(f.floor_sigma_m) : nlohmann::json()},
-      {"image_size", c.camera.width_px > 0
-                         ? nlohmann::json({c.camera.width_px, c.camera.height_px})
-                         : nlohmann::json()},
-      {"ceres", {{"iterations", f.iterations}, {"termination", f.termination}, {"usable", f.usable}}},
+      {"image_size", c.camera.width_px > 0 ? nlohmann::json({c.camera.width_px, c.camera.height_px})
+                                           : nlohmann::json()},
+      {"ceres",
+       {{"iterations", f.iterations}, {"termination", f.termination}, {"usable", f.usable}}},
   };
   if (c.camera.lens) {
     j["K"] = matrixJson(c.camera.lens->K);

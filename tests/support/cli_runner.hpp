@@ -26,7 +26,8 @@ inline CliOutcome runQuadtrack(std::vector<std::string> args) {
 
 /// An empty folder under the system's temporary folder.
 inline std::filesystem::path freshDir(const std::string& name) {
-  const std::filesystem::path dir = std::filesystem::temp_directory_path() / ("quadtrack_cli_test_" + name);
+  const std::filesystem::path dir =
+      std::filesystem::temp_directory_path() / ("quadtrack_cli_test_" + name);
   std::filesystem::remove_all(dir);
   return dir;
 }

@@ -50,7 +50,8 @@ inline vision::CameraModel ceilingCamera(int width, int height, double f_px, dou
   vision::CameraModel c;
   c.width_px = width;
   c.height_px = height;
-  c.H_image_floor = vision::normalizedHomography(vision::floorHomography(K, R_CW, p), width, height);
+  c.H_image_floor =
+      vision::normalizedHomography(vision::floorHomography(K, R_CW, p), width, height);
   if (setup) *setup = {K, R_CW, p};
   return c;
 }
@@ -79,10 +80,12 @@ inline std::vector<vision::SceneDisc> randomDiscs(std::mt19937& rng,
       if (!c) continue;
       const double r = radius(rng);
       bool ok = true;
-      for (const vision::SceneDisc& d : discs) ok = ok && (d.center_W - *c).norm() > d.radius_m + r + 0.1;
+      for (const vision::SceneDisc& d : discs)
+        ok = ok && (d.center_W - *c).norm() > d.radius_m + r + 0.1;
       for (int k = 0; k < 16 && ok; ++k) {
         const double a = 2.0 * M_PI * k / 16;
-        const auto p = vision::floorToPixel(camera, *c + r * Eigen::Vector2d(std::cos(a), std::sin(a)));
+        const auto p =
+            vision::floorToPixel(camera, *c + r * Eigen::Vector2d(std::cos(a), std::sin(a)));
         ok = p && p->x() > 5 && p->y() > 5 && p->x() < camera.width_px - 6 &&
              p->y() < camera.height_px - 6;
       }
