@@ -32,6 +32,7 @@ quadtrack_library(core SOURCES
   plan/scenario.cpp
   gait/crab_steps.cpp
   leg/leg.cpp
+  leg/robot.cpp
   control/controller.cpp
   paper/paper.cpp)
 target_link_libraries(quadtrack_core PUBLIC Eigen3::Eigen)
@@ -49,6 +50,7 @@ quadtrack_install_headers(io)
 
 # Jobs that write results folders and figures (what the CLI and examples call).
 quadtrack_library(app SOURCES
+  app/gnuplot.cpp
   app/figures.cpp
   app/paper_job.cpp)
 target_link_libraries(quadtrack_app PUBLIC quadtrack_io)

@@ -1,23 +1,12 @@
 #include "quadtrack/app/figures.hpp"
 
-#include <spawn.h>
-#include <sys/wait.h>
-#include <unistd.h>
-
 #include <algorithm>
-#include <cerrno>
 #include <cmath>
-#include <cstring>
-#include <fcntl.h>
-#include <cstdio>
 #include <filesystem>
-#include <fstream>
 #include <limits>
 #include <sstream>
 
 #include "quadtrack/io/files.hpp"
-
-extern char** environ;
 
 namespace quadtrack::app {
 
@@ -26,13 +15,6 @@ namespace fs = std::filesystem;
 namespace {
 
 constexpr int kGridSize = 141;  // samples per axis of the field grid
-
-// gnuplot single-quoted string: a quote is written twice.
-std::string quoted(const std::string& s) {
-  std::string out = "'";
-  for (char c : s) out += (c == '\'') ? std::string("''") : std::string(1, c);
-  return out + "'";
-}
 
 struct Bounds {
   double x0, x1, y0, y1;
@@ -152,9 +134,9 @@ const char* kWorldKey =
 
 std::string script(const std::string& dir, const Scenario& s, const Bounds& b, double cap,
                    const Eigen::Vector4d& cube) {
-  const auto in = [&dir](const std::string& name) { return quoted(io::joinPath(dir, name)); };
+  const auto in = [&dir](const std::string& name) { return gnuplotQuoted(io::joinPath(dir, name)); };
   const auto out_png = [&dir](const std::string& name) {
-    return quoted(io::joinPath(dir, name + ".partial"));
+    return gnuplotPartialOutput(dir, name);
   };
   std::ostringstream g;
   g << "# quadtrack figures (Figs. 5-10 of the paper); regenerate with: gnuplot figures.gp\n"
@@ -239,37 +221,6 @@ std::string script(const std::string& dir, const Scenario& s, const Bounds& b, d
   return g.str();
 }
 
-// Runs `gnuplot script` with stderr to `log`; returns an error text or "".
-std::string runGnuplot(const std::string& script_path, const std::string& log_path) {
-  posix_spawn_file_actions_t actions;
-  posix_spawn_file_actions_init(&actions);
-  posix_spawn_file_actions_addopen(&actions, STDOUT_FILENO, log_path.c_str(),
-                                   O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  posix_spawn_file_actions_adddup2(&actions, STDOUT_FILENO, STDERR_FILENO);
-  std::string prog = "gnuplot";
-  std::string arg = script_path;
-  char* argv[] = {prog.data(), arg.data(), nullptr};
-  pid_t pid = 0;
-  const int rc = posix_spawnp(&pid, "gnuplot", &actions, nullptr, argv, environ);
-  posix_spawn_file_actions_destroy(&actions);
-  if (rc != 0)
-    return "gnuplot could not be started (" + std::string(std::strerror(rc)) +
-           "); install it with: apt-get install gnuplot-nox";
-  int status = 0;
-  while (waitpid(pid, &status, 0) < 0) {
-    if (errno != EINTR) return "waiting for gnuplot failed";
-  }
-  if (WIFEXITED(status) && WEXITSTATUS(status) == 127)
-    return "gnuplot not found on PATH; install it with: apt-get install gnuplot-nox";
-  if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) {
-    std::ifstream log(log_path);
-    std::string first;
-    std::getline(log, first);
-    return "gnuplot failed (see " + log_path + ")" + (first.empty() ? "" : ": " + first);
-  }
-  return "";
-}
-
 }  // namespace
 
 const std::vector<std::string>& figureNames() {
@@ -292,32 +243,8 @@ FigureReport drawFigures(const std::string& out_dir, const Scenario& scenario,
   io::writeFileAtomic(io::joinPath(plot_dir, "path_u.dat"), pathWithPotential(field, path_W, cap));
   Eigen::Vector4d cube;
   io::writeFileAtomic(io::joinPath(plot_dir, "leg_pose.dat"), legPoses(leg, step, &cube));
-  const std::string script_path = io::joinPath(plot_dir, "figures.gp");
-  io::writeFileAtomic(script_path, script(dir, scenario, bounds, cap, cube));
-
-  FigureReport report;
-  for (const std::string& name : figureNames()) fs::remove(io::joinPath(dir, name + ".partial"));
-  report.error = runGnuplot(script_path, io::joinPath(plot_dir, "gnuplot.log"));
-  if (report.error.empty()) {
-    for (const std::string& name : figureNames()) {
-      const std::string partial = io::joinPath(dir, name + ".partial");
-      std::error_code ec;
-      if (!fs::exists(partial, ec) || fs::file_size(partial, ec) == 0) {
-        report.error = "gnuplot did not write " + name;
-        break;
-      }
-    }
-  }
-  if (!report.error.empty()) {
-    for (const std::string& name : figureNames()) fs::remove(io::joinPath(dir, name + ".partial"));
-    return report;
-  }
-  for (const std::string& name : figureNames()) {
-    fs::rename(io::joinPath(dir, name + ".partial"), io::joinPath(dir, name));
-    report.files.push_back(io::joinPath(out_dir, name));
-  }
-  report.drawn = true;
-  return report;
+  return runGnuplotScript(dir, out_dir, io::joinPath(plot_dir, "figures.gp"),
+                          script(dir, scenario, bounds, cap, cube), figureNames());
 }
 
 }  // namespace quadtrack::app

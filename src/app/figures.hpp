@@ -4,17 +4,12 @@
 #include <string>
 #include <vector>
 
+#include "quadtrack/app/gnuplot.hpp"
 #include "quadtrack/control/controller.hpp"
 #include "quadtrack/leg/leg.hpp"
 #include "quadtrack/plan/scenario.hpp"
 
 namespace quadtrack::app {
-
-struct FigureReport {
-  bool drawn = false;
-  std::vector<std::string> files;  // PNG paths written
-  std::string error;               // why not drawn (gnuplot missing or failed)
-};
 
 /// Writes `plot/field_grid.dat`, `plot/path_u.dat`, `plot/leg_pose.dat` and
 /// `plot/figures.gp` into `out_dir` and runs gnuplot on them, which also reads

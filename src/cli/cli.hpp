@@ -36,7 +36,8 @@ struct Registry {
 /// such as `calibrate camera` and `calibrate leg`.
 CLI::App* commandGroup(CLI::App& parent, const std::string& name, const std::string& description);
 
-void registerCoreCommands(Registry& registry);  // run, plan, track
+void registerCoreCommands(Registry& registry);    // run, plan, track
+void registerVerifyCommands(Registry& registry);  // reach, verify lyapunov|descent (verify/)
 
 int runCli(int argc, const char* const* argv, std::ostream& out, std::ostream& err);
 

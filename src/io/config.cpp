@@ -95,21 +95,27 @@ Eigen::Matrix3d readGain(const YamlNode& node) {
   return K;
 }
 
-LegConfig readLegConfig(const YamlNode& root) {
-  root.requireMap({"leg", "controller"});
-  LegConfig c;
-  const YamlNode leg = root.child("leg");
+// The `leg` section, shared by the leg and robot files (not yet validated).
+LegParams readLeg(const YamlNode& leg) {
   leg.requireMap({"a", "joint_limits", "home", "theta_offset"});
-  c.leg.a_m = leg.child("a").asVector<3>();
+  LegParams p;
+  p.a_m = leg.child("a").asVector<3>();
   const YamlNode limits = leg.child("joint_limits");
   limits.requireSequence(3);
   for (std::size_t i = 0; i < 3; ++i) {
     const Eigen::Vector2d lim = limits.at(i).asVector<2>();
-    c.leg.q_min_rad(static_cast<Eigen::Index>(i)) = lim(0);
-    c.leg.q_max_rad(static_cast<Eigen::Index>(i)) = lim(1);
+    p.q_min_rad(static_cast<Eigen::Index>(i)) = lim(0);
+    p.q_max_rad(static_cast<Eigen::Index>(i)) = lim(1);
   }
-  c.leg.home_rad = leg.child("home").asVector<3>();
-  if (auto offset = leg.optionalChild("theta_offset")) c.leg.theta_offset_rad = offset->asVector<3>();
+  p.home_rad = leg.child("home").asVector<3>();
+  if (auto offset = leg.optionalChild("theta_offset")) p.theta_offset_rad = offset->asVector<3>();
+  return p;
+}
+
+LegConfig readLegConfig(const YamlNode& root) {
+  root.requireMap({"leg", "controller"});
+  LegConfig c;
+  c.leg = readLeg(root.child("leg"));
 
   const YamlNode ctrl = root.child("controller");
   ctrl.requireMap({"K", "dt", "duration", "integrator", "max_joint_speed", "damping"});
@@ -144,6 +150,27 @@ LegConfig readLegConfig(const YamlNode& root) {
   return c;
 }
 
+RobotParams readRobot(const YamlNode& root) {
+  root.requireMap({"leg", "hips"});
+  const LegParams leg = readLeg(root.child("leg"));
+  const YamlNode hips = root.child("hips");
+  hips.requireSequence();
+  RobotParams robot;
+  for (std::size_t i = 0; i < hips.size(); ++i) {
+    const YamlNode hip = hips.at(i);
+    hip.requireMap({"name", "position", "yaw"});
+    robot.legs.push_back(
+        RobotLeg{hip.child("name").asString(), hip.child("position").asVector<3>(),
+                 hip.child("yaw").asDouble(), leg});
+  }
+  try {
+    validate(robot);
+  } catch (const ParamError& e) {
+    rethrowWithLine(root, e);
+  }
+  return robot;
+}
+
 YAML::Emitter& emitVector(YAML::Emitter& out, const double* data, int n) {
   out << YAML::Flow << YAML::BeginSeq;
   for (int i = 0; i < n; ++i) out << data[i];
@@ -164,6 +191,14 @@ LegConfig parseLegConfig(const std::string& yaml_text, const std::string& source
 
 LegConfig loadLegConfig(const std::string& path) {
   return readLegConfig(YamlNode::loadFile(path));
+}
+
+RobotParams parseRobotConfig(const std::string& yaml_text, const std::string& source) {
+  return readRobot(YamlNode::parse(yaml_text, source));
+}
+
+RobotParams loadRobotConfig(const std::string& path) {
+  return readRobot(YamlNode::loadFile(path));
 }
 
 std::string toYaml(const Scenario& s) {

@@ -6,6 +6,7 @@
 
 #include "quadtrack/control/controller.hpp"
 #include "quadtrack/leg/leg.hpp"
+#include "quadtrack/leg/robot.hpp"
 #include "quadtrack/plan/scenario.hpp"
 
 namespace quadtrack::io {
@@ -21,6 +22,11 @@ Scenario parseScenario(const std::string& yaml_text, const std::string& source);
 
 LegConfig loadLegConfig(const std::string& path);
 LegConfig parseLegConfig(const std::string& yaml_text, const std::string& source);
+
+/// The robot YAML (README "File formats"): one `leg` section shared by all
+/// hips, and `hips`, each {name, position [m] in the body frame, yaw [rad]}.
+RobotParams loadRobotConfig(const std::string& path);
+RobotParams parseRobotConfig(const std::string& yaml_text, const std::string& source);
 
 /// Writes a file that load*() reads back to the same values (every double
 /// printed round-trip exact).

@@ -7,20 +7,9 @@
 
 namespace quadtrack::io {
 
-namespace {
-
 nlohmann::json finiteOrNull(double v) {
   return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr);
 }
-
-template <typename Derived>
-nlohmann::json array(const Eigen::MatrixBase<Derived>& v) {
-  nlohmann::json out = nlohmann::json::array();
-  for (Eigen::Index i = 0; i < v.size(); ++i) out.push_back(finiteOrNull(v(i)));
-  return out;
-}
-
-}  // namespace
 
 nlohmann::json planJson(const PlanResult& plan, std::size_t step_count) {
   nlohmann::json j;
@@ -28,7 +17,7 @@ nlohmann::json planJson(const PlanResult& plan, std::size_t step_count) {
   j["iterations"] = plan.iterations;
   j["path_length"] = plan.path_length_m;
   j["min_clearance"] = finiteOrNull(plan.min_clearance_m);
-  j["final_position"] = array(plan.final_position_W);
+  j["final_position"] = jsonArray(plan.final_position_W);
   j["final_distance"] = plan.final_distance_m;
   j["steps"] = step_count;
   j["final_gradient_norm"] = plan.final_gradient_norm;
@@ -36,14 +25,14 @@ nlohmann::json planJson(const PlanResult& plan, std::size_t step_count) {
       plan.collided_obstacle >= 0 ? nlohmann::json(plan.collided_obstacle) : nlohmann::json(nullptr);
   j["critical_eigenvalues"] = std::isnan(plan.critical_eigenvalues(0))
                                   ? nlohmann::json(nullptr)
-                                  : array(plan.critical_eigenvalues);
+                                  : jsonArray(plan.critical_eigenvalues);
   return j;
 }
 
 nlohmann::json trackJson(const TrackResult& track) {
   nlohmann::json j;
-  j["p_initial"] = array(track.p_initial_H);
-  j["p_desired"] = array(track.p_desired_H);
+  j["p_initial"] = jsonArray(track.p_initial_H);
+  j["p_desired"] = jsonArray(track.p_desired_H);
   j["converged"] = track.converged;
   j["settle_time"] = finiteOrNull(track.settle_time_s);
   j["final_error"] = track.final_error_m;

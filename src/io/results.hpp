@@ -12,6 +12,17 @@
 
 namespace quadtrack::io {
 
+/// A number, or null for NaN and inf (JSON has neither).
+nlohmann::json finiteOrNull(double v);
+
+/// An Eigen vector as a JSON array (NaN and inf as null).
+template <typename Derived>
+nlohmann::json jsonArray(const Eigen::MatrixBase<Derived>& v) {
+  nlohmann::json out = nlohmann::json::array();
+  for (Eigen::Index i = 0; i < v.size(); ++i) out.push_back(finiteOrNull(v(i)));
+  return out;
+}
+
 /// {"status", "iterations", "path_length", "min_clearance", "final_position",
 ///  "final_distance", "steps", ...}; +inf (no obstacles) becomes null.
 nlohmann::json planJson(const PlanResult& plan, std::size_t step_count);

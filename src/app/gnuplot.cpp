@@ -1,0 +1,98 @@
+#include "quadtrack/app/gnuplot.hpp"
+
+#include <fcntl.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+
+#include "quadtrack/io/files.hpp"
+
+extern char** environ;
+
+namespace quadtrack::app {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+// Runs `gnuplot script` with stdout and stderr to `log`; returns an error text or "".
+std::string runGnuplot(const std::string& script_path, const std::string& log_path) {
+  posix_spawn_file_actions_t actions;
+  posix_spawn_file_actions_init(&actions);
+  posix_spawn_file_actions_addopen(&actions, STDOUT_FILENO, log_path.c_str(),
+                                   O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  posix_spawn_file_actions_adddup2(&actions, STDOUT_FILENO, STDERR_FILENO);
+  std::string prog = "gnuplot";
+  std::string arg = script_path;
+  char* argv[] = {prog.data(), arg.data(), nullptr};
+  pid_t pid = 0;
+  const int rc = posix_spawnp(&pid, "gnuplot", &actions, nullptr, argv, environ);
+  posix_spawn_file_actions_destroy(&actions);
+  if (rc != 0)
+    return "gnuplot could not be started (" + std::string(std::strerror(rc)) +
+           "); install it with: apt-get install gnuplot-nox";
+  int status = 0;
+  while (waitpid(pid, &status, 0) < 0) {
+    if (errno != EINTR) return "waiting for gnuplot failed";
+  }
+  if (WIFEXITED(status) && WEXITSTATUS(status) == 127)
+    return "gnuplot not found on PATH; install it with: apt-get install gnuplot-nox";
+  if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) {
+    std::ifstream log(log_path);
+    std::string first;
+    std::getline(log, first);
+    return "gnuplot failed (see " + log_path + ")" + (first.empty() ? "" : ": " + first);
+  }
+  return "";
+}
+
+std::string partialPath(const std::string& dir, const std::string& name) {
+  return io::joinPath(dir, name + ".partial");
+}
+
+}  // namespace
+
+std::string gnuplotQuoted(const std::string& s) {
+  std::string out = "'";
+  for (char c : s) out += (c == '\'') ? std::string("''") : std::string(1, c);
+  return out + "'";
+}
+
+std::string gnuplotPartialOutput(const std::string& dir, const std::string& name) {
+  return gnuplotQuoted(partialPath(dir, name));
+}
+
+FigureReport runGnuplotScript(const std::string& dir, const std::string& display_dir,
+                              const std::string& script_path, const std::string& script,
+                              const std::vector<std::string>& names) {
+  io::writeFileAtomic(script_path, script);
+  FigureReport report;
+  for (const std::string& name : names) fs::remove(partialPath(dir, name));
+  report.error = runGnuplot(script_path, script_path + ".log");
+  if (report.error.empty()) {
+    for (const std::string& name : names) {
+      std::error_code ec;
+      if (!fs::exists(partialPath(dir, name), ec) || fs::file_size(partialPath(dir, name), ec) == 0) {
+        report.error = "gnuplot did not write " + name;
+        break;
+      }
+    }
+  }
+  if (!report.error.empty()) {
+    for (const std::string& name : names) fs::remove(partialPath(dir, name));
+    return report;
+  }
+  for (const std::string& name : names) {
+    fs::rename(partialPath(dir, name), io::joinPath(dir, name));
+    report.files.push_back(io::joinPath(display_dir, name));
+  }
+  report.drawn = true;
+  return report;
+}
+
+}  // namespace quadtrack::app

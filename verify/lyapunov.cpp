@@ -1,0 +1,412 @@
+#include "quadtrack/verify/lyapunov.hpp"
+
+#include <nlopt.hpp>
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <exception>
+#include <limits>
+#include <mutex>
+#include <random>
+#include <thread>
+#include <vector>
+
+#include "quadtrack/common/param_error.hpp"
+
+namespace quadtrack::verify {
+
+namespace {
+
+constexpr long kChunkSize = 8192;          // samples per work unit (and RNG stream)
+constexpr int kMaxRejections = 100000;     // draws per sample for the sigma_min region
+constexpr double kInitialStepFraction = 0.05;  // COBYLA's first step, of each range
+
+// SplitMix64: independent seeds for the streams of one user seed.
+std::uint64_t mixSeed(std::uint64_t seed, std::uint64_t stream) {
+  std::uint64_t z = seed + 0x9e3779b97f4a7c15ULL * (stream + 1);
+  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
+  z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
+  return z ^ (z >> 31);
+}
+
+int threadCount(const LyapunovSearch& search) {
+  if (search.threads > 0) return search.threads;
+  return std::max(1u, std::thread::hardware_concurrency());
+}
+
+// Runs work(i) for i = 0 .. count-1 on `threads` threads; rethrows the first
+// exception.
+template <typename Work>
+void parallelFor(long count, int threads, Work&& work) {
+  std::atomic<long> next{0};
+  std::exception_ptr error;
+  std::mutex error_mutex;
+  const auto run = [&] {
+    for (long i = next++; i < count; i = next++) {
+      try {
+        work(i);
+      } catch (...) {
+        const std::lock_guard<std::mutex> lock(error_mutex);
+        if (!error) error = std::current_exception();
+        next = count;
+      }
+    }
+  };
+  std::vector<std::thread> pool;
+  for (int t = 1; t < threads; ++t) pool.emplace_back(run);
+  run();
+  for (std::thread& t : pool) t.join();
+  if (error) std::rethrow_exception(error);
+}
+
+bool inRegion(const LyapunovRegion& region, const LyapunovState& s) {
+  return !(region.exclude_clamped && s.clamped);
+}
+
+// A state of the region from a random stream.
+class RegionSampler {
+ public:
+  RegionSampler(const LegParams& leg, const LyapunovRegion& region, std::uint64_t seed)
+      : leg_(leg), region_(region), rng_(seed) {}
+
+  void draw(Eigen::Vector3d* q, Eigen::Vector3d* p_d) {
+    std::uniform_real_distribution<double> unit(0.0, 1.0);
+    double best_sigma = 0.0;
+    for (int attempt = 0;; ++attempt) {
+      for (int i = 0; i < 3; ++i)
+        (*q)(i) = leg_.q_min_rad(i) + unit(rng_) * (leg_.q_max_rad(i) - leg_.q_min_rad(i));
+      if (region_.sigma_min_m <= 0.0) break;
+      const double sigma = legKinematics(leg_, *q).sigmaMin();
+      if (sigma >= region_.sigma_min_m) break;
+      best_sigma = std::max(best_sigma, sigma);
+      if (attempt == kMaxRejections)
+        throw ParamError("--sigma-min",
+                         "a value that joint configurations within the limits reach (the "
+                         "largest sigma_min in " + std::to_string(kMaxRejections) +
+                             " random ones is " + formatNumber(best_sigma) + " m/rad)",
+                         formatNumber(region_.sigma_min_m));
+    }
+    // Uniform in the ball, away from e = 0.
+    std::normal_distribution<double> normal;
+    Eigen::Vector3d u(normal(rng_), normal(rng_), normal(rng_));
+    while (u.norm() == 0.0) u = Eigen::Vector3d(normal(rng_), normal(rng_), normal(rng_));
+    const double rho = std::max(LyapunovRegion::kMinErrorFraction,
+                                std::cbrt(unit(rng_))) * region_.radius_m;
+    *p_d = footPosition(leg_, *q) + rho * u.normalized();
+  }
+
+  std::mt19937_64& rng() { return rng_; }
+
+ private:
+  const LegParams& leg_;
+  const LyapunovRegion& region_;
+  std::mt19937_64 rng_;
+};
+
+struct Candidate {
+  double ratio;
+  long index;
+  Eigen::Vector3d q, p_d;
+};
+
+bool better(const Candidate& a, const Candidate& b) {
+  return a.ratio != b.ratio ? a.ratio > b.ratio : a.index < b.index;
+}
+
+// What one chunk of samples found.
+struct ChunkResult {
+  long excluded = 0;
+  long violations = 0;
+  std::array<long, kCauseCount> by_cause{};
+  double continuous_worst_rate = -std::numeric_limits<double>::infinity();
+  std::vector<Candidate> top;  // the best, at most `keep`, best first
+};
+
+void keepTop(std::vector<Candidate>* top, const Candidate& c, std::size_t keep) {
+  if (keep == 0) return;
+  if (top->size() == keep && !better(c, top->back())) return;
+  top->insert(std::upper_bound(top->begin(), top->end(), c, better), c);
+  if (top->size() > keep) top->pop_back();
+}
+
+// ---------------------------------------------------------------------------
+// Optimisation: maximise the ratio over x = (q, v), v in [-1, 1]^3 mapped into
+// the error ball (v / max(1, |v|), at least kMinErrorFraction of the radius).
+struct Objective {
+  const LegParams& leg;
+  const ControllerParams& params;
+  const LyapunovRegion& region;
+  std::optional<LyapunovState> best;
+
+  Eigen::Vector3d target(const double* x) const {
+    Eigen::Vector3d v(x[3], x[4], x[5]);
+    const double n = v.norm();
+    const double rho_min = LyapunovRegion::kMinErrorFraction;
+    if (n < rho_min) v = n > 0.0 ? Eigen::Vector3d(rho_min * v / n) : Eigen::Vector3d(rho_min, 0, 0);
+    if (n > 1.0) v /= n;
+    return footPosition(leg, Eigen::Vector3d(x[0], x[1], x[2])) + region.radius_m * v;
+  }
+
+  double operator()(const double* x) {
+    const LyapunovState s = evaluateState(leg, params, Eigen::Vector3d(x[0], x[1], x[2]), target(x));
+    const bool feasible = inRegion(region, s) &&
+                          (region.sigma_min_m <= 0.0 || s.sigma_min_m >= region.sigma_min_m);
+    if (!feasible) return region.exclude_clamped && s.clamped ? -1.0 : s.ratio;
+    if (!best || s.ratio > best->ratio) best = s;
+    return s.ratio;
+  }
+};
+
+double objectiveCallback(unsigned, const double* x, double*, void* data) {
+  return (*static_cast<Objective*>(data))(x);
+}
+
+// sigma_min(J(q)) >= S as S - sigma_min <= 0 (NLopt's form), relative to S.
+double sigmaCallback(unsigned, const double* x, double*, void* data) {
+  const Objective& o = *static_cast<const Objective*>(data);
+  const double sigma = legKinematics(o.leg, Eigen::Vector3d(x[0], x[1], x[2])).sigmaMin();
+  return (o.region.sigma_min_m - sigma) / o.region.sigma_min_m;
+}
+
+// One local search; returns the best feasible state it evaluated (if any).
+std::optional<LyapunovState> localSearch(const LegParams& leg, const ControllerParams& params,
+                                         const LyapunovRegion& region, int max_evaluations,
+                                         const Eigen::Vector3d& q0, const Eigen::Vector3d& p_d0,
+                                         bool* failed) {
+  Objective objective{leg, params, region, std::nullopt};
+  nlopt::opt opt(nlopt::LN_COBYLA, 6);
+  std::vector<double> lower(6, -1.0), upper(6, 1.0), step(6, kInitialStepFraction * 2.0);
+  for (int i = 0; i < 3; ++i) {
+    lower[i] = leg.q_min_rad(i);
+    upper[i] = leg.q_max_rad(i);
+    step[i] = kInitialStepFraction * (upper[i] - lower[i]);
+  }
+  opt.set_lower_bounds(lower);
+  opt.set_upper_bounds(upper);
+  opt.set_initial_step(step);
+  opt.set_max_objective(objectiveCallback, &objective);
+  if (region.sigma_min_m > 0.0) opt.add_inequality_constraint(sigmaCallback, &objective, 0.0);
+  opt.set_maxeval(max_evaluations);
+  opt.set_xtol_rel(1e-10);
+  const Eigen::Vector3d v = (p_d0 - footPosition(leg, q0)) / region.radius_m;
+  std::vector<double> x = {q0(0), q0(1), q0(2), v(0), v(1), v(2)};
+  for (int i = 0; i < 6; ++i) x[i] = std::clamp(x[i], lower[i], upper[i]);
+  double value = 0.0;
+  *failed = false;
+  try {
+    opt.optimize(x, value);
+  } catch (const std::exception&) {
+    *failed = true;  // roundoff or similar: the states evaluated so far still count
+  }
+  if (objective.best) objective.best->found_by = "optimisation";
+  return objective.best;
+}
+
+}  // namespace
+
+const char* causeName(DecreaseCause cause) {
+  switch (cause) {
+    case DecreaseCause::kJointLimit: return "joint_limit";
+    case DecreaseCause::kSingularJacobian: return "singular_jacobian";
+    case DecreaseCause::kSpeedLimit: return "speed_limit";
+    case DecreaseCause::kIntegration: return "integration";
+  }
+  return "unknown";
+}
+
+void validate(const LyapunovRegion& region) {
+  requirePositive("--radius", region.radius_m);
+  requireNonNegative("--sigma-min", region.sigma_min_m);
+}
+
+void validate(const LyapunovSearch& search) {
+  if (search.samples < 1)
+    throw ParamError("--samples", "an integer >= 1", std::to_string(search.samples));
+  if (search.starts < 0)
+    throw ParamError("--starts", "an integer >= 0", std::to_string(search.starts));
+  if (search.threads < 0)
+    throw ParamError("--threads", "an integer >= 0 (0: one per hardware thread)",
+                     std::to_string(search.threads));
+  if (search.max_evaluations < 1)
+    throw ParamError("max_evaluations", "an integer >= 1", std::to_string(search.max_evaluations));
+}
+
+LyapunovState evaluateState(const LegParams& leg, const ControllerParams& params,
+                            const Eigen::Vector3d& q_rad, const Eigen::Vector3d& p_d_H) {
+  LyapunovState s;
+  s.q_rad = q_rad;
+  s.p_d_H = p_d_H;
+  const LegKinematics kin = legKinematics(leg, q_rad);
+  s.e_H = p_d_H - kin.p_HF;
+  s.V_before = lyapunov(params.K, s.e_H);
+  const ControlCommand cmd =
+      controlLaw(params, kin.J_HF_q, kin.sigmaMin(), s.e_H, Eigen::Vector3d::Zero());
+  s.vdot = s.e_H.dot(params.K * (-kin.J_HF_q * cmd.qdot_rad_s));  // eq. (15), pdot_d = 0
+  s.q_next_rad = integrateStep(leg, params, q_rad, 0.0, fixedTarget(p_d_H), &s.clamped);
+  s.e_next_H = p_d_H - footPosition(leg, s.q_next_rad);
+  s.V_after = lyapunov(params.K, s.e_next_H);
+  s.ratio = s.V_after / s.V_before;
+  s.sigma_min_m = kin.sigmaMin();
+  s.lambda_m = cmd.lambda_m;
+  s.speed_limited = cmd.speed_limited;
+  if (s.clamped) {
+    s.cause = DecreaseCause::kJointLimit;
+  } else if (kin.sigmaMin() < params.damping.sigma_threshold_m) {
+    s.cause = DecreaseCause::kSingularJacobian;
+  } else if (cmd.speed_limited) {
+    s.cause = DecreaseCause::kSpeedLimit;
+  } else {
+    s.cause = DecreaseCause::kIntegration;
+  }
+  return s;
+}
+
+LyapunovReport verifyLyapunov(const LegParams& leg, const ControllerParams& params,
+                              const LyapunovRegion& region, const LyapunovSearch& search) {
+  validate(leg);
+  {
+    // One step is checked: the simulated duration does not matter.
+    ControllerParams one_step = params;
+    one_step.duration_s = std::max(params.duration_s, params.dt_s);
+    validate(one_step);
+  }
+  validate(region);
+  validate(search);
+  const int threads = threadCount(search);
+  const std::size_t from_samples = static_cast<std::size_t>(search.starts + 1) / 2;
+
+  // --- sampling -------------------------------------------------------------
+  const long chunks = (search.samples + kChunkSize - 1) / kChunkSize;
+  std::vector<ChunkResult> results(static_cast<std::size_t>(chunks));
+  parallelFor(chunks, threads, [&](long c) {
+    RegionSampler sampler(leg, region, mixSeed(search.seed, static_cast<std::uint64_t>(c)));
+    ChunkResult& r = results[static_cast<std::size_t>(c)];
+    const long end = std::min(search.samples, (c + 1) * kChunkSize);
+    const std::size_t keep = std::max<std::size_t>(from_samples, 1);
+    for (long i = c * kChunkSize; i < end; ++i) {
+      Eigen::Vector3d q, p_d;
+      sampler.draw(&q, &p_d);
+      const LyapunovState s = evaluateState(leg, params, q, p_d);
+      if (!inRegion(region, s)) {
+        ++r.excluded;
+        continue;
+      }
+      r.continuous_worst_rate = std::max(r.continuous_worst_rate, s.vdot / s.V_before);
+      if (s.ratio >= 1.0) {
+        ++r.violations;
+        ++r.by_cause[static_cast<std::size_t>(s.cause)];
+      }
+      keepTop(&r.top, Candidate{s.ratio, i, q, p_d}, keep);
+    }
+  });
+
+  LyapunovReport report;
+  report.samples = search.samples;
+  report.starts = search.starts;
+  report.continuous_worst_rate = -std::numeric_limits<double>::infinity();
+  std::vector<Candidate> top;
+  for (const ChunkResult& r : results) {
+    report.excluded += r.excluded;
+    report.sampling_violations += r.violations;
+    for (int k = 0; k < kCauseCount; ++k)
+      report.violations_by_cause[static_cast<std::size_t>(k)] += r.by_cause[static_cast<std::size_t>(k)];
+    report.continuous_worst_rate = std::max(report.continuous_worst_rate, r.continuous_worst_rate);
+    for (const Candidate& c : r.top) keepTop(&top, c, std::max<std::size_t>(from_samples, 1));
+  }
+  if (!top.empty()) {
+    LyapunovState s = evaluateState(leg, params, top.front().q, top.front().p_d);
+    s.found_by = "sampling";
+    report.sampling_worst_ratio = s.ratio;
+    report.worst = s;
+    report.worst_ratio = s.ratio;
+  }
+
+  // --- optimisation ---------------------------------------------------------
+  std::vector<std::optional<LyapunovState>> found(static_cast<std::size_t>(search.starts));
+  std::vector<char> failed(static_cast<std::size_t>(search.starts), 0);
+  parallelFor(search.starts, threads, [&](long k) {
+    Eigen::Vector3d q0, p_d0;
+    if (static_cast<std::size_t>(k) < std::min(from_samples, top.size())) {
+      q0 = top[static_cast<std::size_t>(k)].q;
+      p_d0 = top[static_cast<std::size_t>(k)].p_d;
+    } else {
+      RegionSampler sampler(leg, region, mixSeed(~search.seed, static_cast<std::uint64_t>(k)));
+      sampler.draw(&q0, &p_d0);
+    }
+    bool start_failed = false;
+    found[static_cast<std::size_t>(k)] =
+        localSearch(leg, params, region, search.max_evaluations, q0, p_d0, &start_failed);
+    failed[static_cast<std::size_t>(k)] = start_failed ? 1 : 0;
+  });
+  for (int k = 0; k < search.starts; ++k) {
+    report.optimisation_failures += failed[static_cast<std::size_t>(k)];
+    const std::optional<LyapunovState>& s = found[static_cast<std::size_t>(k)];
+    if (!s) continue;
+    report.optimisation_worst_ratio = std::max(report.optimisation_worst_ratio, s->ratio);
+    if (!report.worst || s->ratio > report.worst->ratio) {
+      report.worst = s;
+      report.worst_ratio = s->ratio;
+    }
+  }
+  report.holds = report.sampling_violations == 0 && report.optimisation_worst_ratio < 1.0;
+  return report;
+}
+
+MaxDtResult findMaxDt(const LegParams& leg, const ControllerParams& params,
+                      const LyapunovRegion& region, const LyapunovSearch& search) {
+  MaxDtResult result;
+  result.violated_dt_s = std::numeric_limits<double>::quiet_NaN();
+  ControllerParams at = params;
+  const auto holdsAt = [&](double dt) {
+    at.dt_s = dt;
+    const LyapunovReport r = verifyLyapunov(leg, at, region, search);
+    ++result.runs;
+    if (!r.holds && (std::isnan(result.violated_dt_s) || dt < result.violated_dt_s)) {
+      result.violated_dt_s = dt;
+      result.violation = r.worst;
+    }
+    return r.holds;
+  };
+  double good = 0.0, bad = 0.0;
+  if (holdsAt(params.dt_s)) {
+    good = params.dt_s;
+    for (int k = 0; k < MaxDtResult::kMaxDoublings; ++k) {
+      if (!holdsAt(2.0 * good)) {
+        bad = 2.0 * good;
+        break;
+      }
+      good *= 2.0;
+    }
+    if (bad == 0.0) {
+      result.max_dt_s = good;
+      result.note = "decrease held at every dt tried, up to " + formatNumber(good) + " s";
+      return result;
+    }
+  } else {
+    bad = params.dt_s;
+    for (int k = 0; k < MaxDtResult::kMaxHalvings; ++k) {
+      if (holdsAt(0.5 * bad)) {
+        good = 0.5 * bad;
+        break;
+      }
+      bad *= 0.5;
+    }
+    if (good == 0.0) {
+      result.note = "violated at every dt tried, down to " + formatNumber(bad) +
+                    " s: the violation does not come from the integration step (cause: " +
+                    (result.violation ? causeName(result.violation->cause) : "unknown") + ")";
+      return result;
+    }
+  }
+  while (bad / good - 1.0 > MaxDtResult::kRelativePrecision) {
+    const double mid = 0.5 * (good + bad);
+    (holdsAt(mid) ? good : bad) = mid;
+  }
+  result.max_dt_s = good;
+  result.note = "bisection between " + formatNumber(good) + " s (held) and " + formatNumber(bad) +
+                " s (violated)";
+  return result;
+}
+
+}  // namespace quadtrack::verify

@@ -1,0 +1,128 @@
+#pragma once
+// Lyapunov-decrease verification of the controller as implemented (issue 5,
+// part 2). One controller step -- damped pseudo-inverse, joint-speed limit,
+// the integrator and dt of ControllerParams, joints clamped to their limits --
+// is the discrete map q_k -> q_{k+1} = integrateStep(...) (controller.hpp),
+// and with it e_k -> e_{k+1}. The check is V(e_{k+1}) < V(e_k), V = 1/2 e^T K e
+// (eq. 14), over a region of states (q, p_d) with the target fixed during the
+// step (pdot_d = 0) as in Fig. 10.
+//
+// Two methods, reported together: a large seeded sample of the region, and a
+// multi-start local maximisation of V(e_{k+1}) / V(e_k) over the region (NLopt
+// COBYLA: derivative-free, because the map has kinks where the damping, the
+// speed limit or a joint clamp switches on) from the worst samples and from
+// random states. Neither is a proof: "holds" means that neither found a state
+// where V did not decrease.
+
+#include <Eigen/Core>
+#include <array>
+#include <cstdint>
+#include <optional>
+#include <string>
+
+#include "quadtrack/control/controller.hpp"
+#include "quadtrack/leg/leg.hpp"
+
+namespace quadtrack::verify {
+
+/// States (q, p_d): q within the joint limits with sigma_min(J(q)) >= sigma_min_m,
+/// p_d with kMinErrorFraction radius_m <= |p_d - FK(q)| <= radius_m.
+struct LyapunovRegion {
+  double radius_m = 0.02;
+  double sigma_min_m = 0.0;
+  /// Leave the states whose step clamps a joint at its limit out of the verdict
+  /// (they are counted in LyapunovReport::excluded).
+  bool exclude_clamped = false;
+
+  /// Errors smaller than this fraction of the radius are left out: V = 0 at e = 0.
+  static constexpr double kMinErrorFraction = 1e-4;
+};
+
+struct LyapunovSearch {
+  long samples = 100000;
+  int starts = 32;             // optimisation starts (half from the worst samples)
+  std::uint64_t seed = 1;
+  int threads = 0;             // 0: one per hardware thread
+  int max_evaluations = 2000;  // per optimisation start
+};
+
+/// Throws ParamError ("--radius", "--sigma-min", "--samples", "--starts",
+/// "--threads") for out-of-range values.
+void validate(const LyapunovRegion& region);
+void validate(const LyapunovSearch& search);
+
+/// What the paper's proof does not cover at a state, in this order: a joint
+/// clamped at its limit, a singular (damped) Jacobian, the joint-speed limit;
+/// otherwise the discrete step itself.
+enum class DecreaseCause { kJointLimit, kSingularJacobian, kSpeedLimit, kIntegration };
+constexpr int kCauseCount = 4;
+/// "joint_limit", "singular_jacobian", "speed_limit", "integration".
+const char* causeName(DecreaseCause cause);
+
+struct LyapunovState {
+  Eigen::Vector3d q_rad = Eigen::Vector3d::Zero();
+  Eigen::Vector3d p_d_H = Eigen::Vector3d::Zero();
+  Eigen::Vector3d e_H = Eigen::Vector3d::Zero();       // p_d - FK(q)
+  Eigen::Vector3d q_next_rad = Eigen::Vector3d::Zero();
+  Eigen::Vector3d e_next_H = Eigen::Vector3d::Zero();
+  double V_before = 0.0;
+  double V_after = 0.0;
+  double ratio = 0.0;          // V_after / V_before
+  double vdot = 0.0;           // continuous law's dV/dt at the state (no clamp) [1/s * V]
+  double sigma_min_m = 0.0;    // sigma_min(J(q))
+  double lambda_m = 0.0;       // damping at q
+  bool clamped = false;        // the step clamped a joint
+  bool speed_limited = false;  // the command at q was scaled to the speed limit
+  DecreaseCause cause = DecreaseCause::kIntegration;
+  std::string found_by;        // "sampling" or "optimisation"
+};
+
+/// The step from (q, p_d) with the controller as implemented, with the
+/// quantities above. Does not validate.
+LyapunovState evaluateState(const LegParams& leg, const ControllerParams& params,
+                            const Eigen::Vector3d& q_rad, const Eigen::Vector3d& p_d_H);
+
+struct LyapunovReport {
+  bool holds = true;                   // no state with V_after >= V_before found
+  double worst_ratio = 0.0;            // largest V_after / V_before found (both methods)
+  std::optional<LyapunovState> worst;  // the state of worst_ratio
+  long samples = 0;
+  int starts = 0;
+  long excluded = 0;                   // sampled states left out (exclude_clamped)
+
+  double sampling_worst_ratio = 0.0;
+  long sampling_violations = 0;        // sampled states with V_after >= V_before
+  std::array<long, kCauseCount> violations_by_cause{};  // of those, by DecreaseCause
+  /// Largest dV/dt / V over the samples [1/s] for the continuous law
+  /// qdot = J^+ K e (no clamp): negative when it decreased V at every sample.
+  double continuous_worst_rate = 0.0;
+
+  double optimisation_worst_ratio = 0.0;
+  int optimisation_failures = 0;       // starts where NLopt stopped with an error
+};
+
+/// Throws ParamError for invalid leg, controller, region or search, and
+/// ("--sigma-min") when no joint configuration within the limits reaches the
+/// required sigma_min.
+LyapunovReport verifyLyapunov(const LegParams& leg, const ControllerParams& params,
+                              const LyapunovRegion& region, const LyapunovSearch& search);
+
+/// The largest dt for which verifyLyapunov found decrease: doubling or halving
+/// from params.dt_s, then bisection to kRelativePrecision. The bisection
+/// assumes that a violation at dt persists at larger dt; it is not a proof.
+struct MaxDtResult {
+  std::optional<double> max_dt_s;  // none: violated at every dt tried
+  double violated_dt_s = 0.0;      // smallest dt found violated (NaN: none)
+  std::optional<LyapunovState> violation;  // the worst state at violated_dt_s
+  int runs = 0;                    // verifyLyapunov calls
+  std::string note;
+
+  static constexpr double kRelativePrecision = 1e-3;
+  static constexpr int kMaxDoublings = 40;
+  static constexpr int kMaxHalvings = 30;
+};
+
+MaxDtResult findMaxDt(const LegParams& leg, const ControllerParams& params,
+                      const LyapunovRegion& region, const LyapunovSearch& search);
+
+}  // namespace quadtrack::verify
