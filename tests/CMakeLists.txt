@@ -30,10 +30,20 @@ quadtrack_test_binary(core_tests
   LIBS quadtrack::core)
 
 quadtrack_test_binary(io_tests
-  SOURCES config_test.cpp files_test.cpp
+  SOURCES config_test.cpp files_test.cpp robot_config_test.cpp
   LIBS quadtrack::io)
 
 quadtrack_test_binary(cli_tests
   SOURCES cli_test.cpp
   LIBS quadtrack_cli)
 add_dependencies(cli_tests quadtrack)
+
+quadtrack_test_binary(verify_tests
+  SOURCES verify/leg_derivatives_test.cpp verify/reach_test.cpp verify/lyapunov_test.cpp
+          verify/descent_test.cpp
+  LIBS quadtrack::verify)
+
+quadtrack_test_binary(verify_cli_tests
+  SOURCES verify/verify_cli_test.cpp
+  LIBS quadtrack_cli)
+add_dependencies(verify_cli_tests quadtrack)

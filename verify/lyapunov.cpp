@@ -2,6 +2,8 @@
 
 #include <nlopt.hpp>
 
+#include <Eigen/SVD>
+
 #include <algorithm>
 #include <atomic>
 #include <cmath>
@@ -203,6 +205,45 @@ std::optional<LyapunovState> localSearch(const LegParams& leg, const ControllerP
   return objective.best;
 }
 
+// States where the paper's argument does not apply, probed on purpose: each
+// joint at each of its limits with the error along that joint's column of J
+// (the motion the clamp blocks), and the elbow stretched or folded (sin theta3
+// = 0) with the error along J's left singular vector of sigma_min = 0 (which the
+// damped law cannot move). Only states of the region are kept.
+std::vector<Candidate> probeStates(const LegParams& leg, const LyapunovRegion& region,
+                                   std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> unit(0.25, 0.75);  // away from the other limits
+  const double rho = 0.5 * region.radius_m;
+  const auto interior = [&] {
+    Eigen::Vector3d q;
+    for (int i = 0; i < 3; ++i)
+      q(i) = leg.q_min_rad(i) + unit(rng) * (leg.q_max_rad(i) - leg.q_min_rad(i));
+    return q;
+  };
+  std::vector<Candidate> probes;
+  const auto add = [&](const Eigen::Vector3d& q, const Eigen::Vector3d& e) {
+    if (region.sigma_min_m > 0.0 && legKinematics(leg, q).sigmaMin() < region.sigma_min_m) return;
+    probes.push_back(Candidate{0.0, static_cast<long>(probes.size()), q, footPosition(leg, q) + e});
+  };
+  for (int i = 0; i < 3; ++i) {
+    for (int side = 0; side < 2; ++side) {
+      Eigen::Vector3d q = interior();
+      q(i) = side == 0 ? leg.q_min_rad(i) : leg.q_max_rad(i);
+      const Eigen::Vector3d column = footJacobian(leg, q).col(i);
+      if (column.norm() > 0.0) add(q, (side == 0 ? -rho : rho) * column.normalized());
+    }
+  }
+  for (double theta3 : {0.0, M_PI, -M_PI}) {
+    Eigen::Vector3d q = interior();
+    q(2) = theta3 - leg.theta_offset_rad(2);
+    if (q(2) < leg.q_min_rad(2) || q(2) > leg.q_max_rad(2)) continue;
+    const Eigen::JacobiSVD<Eigen::Matrix3d> svd(footJacobian(leg, q), Eigen::ComputeFullU);
+    add(q, rho * svd.matrixU().col(2));
+  }
+  return probes;
+}
+
 }  // namespace
 
 const char* causeName(DecreaseCause cause) {
@@ -268,7 +309,7 @@ LyapunovReport verifyLyapunov(const LegParams& leg, const ControllerParams& para
   {
     // One step is checked: the simulated duration does not matter.
     ControllerParams one_step = params;
-    one_step.duration_s = std::max(params.duration_s, params.dt_s);
+    one_step.duration_s = params.dt_s;
     validate(one_step);
   }
   validate(region);
@@ -322,12 +363,30 @@ LyapunovReport verifyLyapunov(const LegParams& leg, const ControllerParams& para
     report.worst_ratio = s.ratio;
   }
 
-  // --- optimisation ---------------------------------------------------------
-  std::vector<std::optional<LyapunovState>> found(static_cast<std::size_t>(search.starts));
-  std::vector<char> failed(static_cast<std::size_t>(search.starts), 0);
-  parallelFor(search.starts, threads, [&](long k) {
+  // --- probes -------------------------------------------------------------
+  const std::vector<Candidate> probes = probeStates(leg, region, mixSeed(search.seed, ~0ULL));
+  report.probes = static_cast<int>(probes.size());
+  for (const Candidate& c : probes) {
+    LyapunovState s = evaluateState(leg, params, c.q, c.p_d);
+    if (!inRegion(region, s)) continue;
+    s.found_by = "probe";
+    report.probe_worst_ratio = std::max(report.probe_worst_ratio, s.ratio);
+    if (!report.worst || s.ratio > report.worst->ratio) {
+      report.worst = s;
+      report.worst_ratio = s.ratio;
+    }
+  }
+
+  // --- optimisation: from the worst samples, random states and the probes ----
+  const long tasks = search.starts + static_cast<long>(probes.size());
+  std::vector<std::optional<LyapunovState>> found(static_cast<std::size_t>(tasks));
+  std::vector<char> failed(static_cast<std::size_t>(tasks), 0);
+  parallelFor(tasks, threads, [&](long k) {
     Eigen::Vector3d q0, p_d0;
-    if (static_cast<std::size_t>(k) < std::min(from_samples, top.size())) {
+    if (k >= search.starts) {
+      q0 = probes[static_cast<std::size_t>(k - search.starts)].q;
+      p_d0 = probes[static_cast<std::size_t>(k - search.starts)].p_d;
+    } else if (static_cast<std::size_t>(k) < std::min(from_samples, top.size())) {
       q0 = top[static_cast<std::size_t>(k)].q;
       p_d0 = top[static_cast<std::size_t>(k)].p_d;
     } else {
@@ -339,7 +398,7 @@ LyapunovReport verifyLyapunov(const LegParams& leg, const ControllerParams& para
         localSearch(leg, params, region, search.max_evaluations, q0, p_d0, &start_failed);
     failed[static_cast<std::size_t>(k)] = start_failed ? 1 : 0;
   });
-  for (int k = 0; k < search.starts; ++k) {
+  for (long k = 0; k < tasks; ++k) {
     report.optimisation_failures += failed[static_cast<std::size_t>(k)];
     const std::optional<LyapunovState>& s = found[static_cast<std::size_t>(k)];
     if (!s) continue;
@@ -349,7 +408,8 @@ LyapunovReport verifyLyapunov(const LegParams& leg, const ControllerParams& para
       report.worst_ratio = s->ratio;
     }
   }
-  report.holds = report.sampling_violations == 0 && report.optimisation_worst_ratio < 1.0;
+  report.holds = report.sampling_violations == 0 && report.probe_worst_ratio < 1.0 &&
+                 report.optimisation_worst_ratio < 1.0;
   return report;
 }
 

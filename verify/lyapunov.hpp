@@ -10,9 +10,11 @@
 // Two methods, reported together: a large seeded sample of the region, and a
 // multi-start local maximisation of V(e_{k+1}) / V(e_k) over the region (NLopt
 // COBYLA: derivative-free, because the map has kinks where the damping, the
-// speed limit or a joint clamp switches on) from the worst samples and from
-// random states. Neither is a proof: "holds" means that neither found a state
-// where V did not decrease.
+// speed limit or a joint clamp switches on) from the worst samples, from
+// random states, and from probes placed where the paper's proof does not hold
+// (joints at their limits, the singular stretched or folded elbow), which a
+// uniform sample almost never hits. Neither is a proof: "holds" means that no
+// state was found where V did not decrease.
 
 #include <Eigen/Core>
 #include <array>
@@ -74,7 +76,7 @@ struct LyapunovState {
   bool clamped = false;        // the step clamped a joint
   bool speed_limited = false;  // the command at q was scaled to the speed limit
   DecreaseCause cause = DecreaseCause::kIntegration;
-  std::string found_by;        // "sampling" or "optimisation"
+  std::string found_by;        // "sampling", "probe" or "optimisation"
 };
 
 /// The step from (q, p_d) with the controller as implemented, with the
@@ -97,8 +99,10 @@ struct LyapunovReport {
   /// qdot = J^+ K e (no clamp): negative when it decreased V at every sample.
   double continuous_worst_rate = 0.0;
 
+  int probes = 0;                      // probe states (also optimisation starts)
+  double probe_worst_ratio = 0.0;
   double optimisation_worst_ratio = 0.0;
-  int optimisation_failures = 0;       // starts where NLopt stopped with an error
+  int optimisation_failures = 0;       // local searches where NLopt stopped with an error
 };
 
 /// Throws ParamError for invalid leg, controller, region or search, and

@@ -125,6 +125,33 @@ SolveSummary solveDirection(IpoptSession& session, SegmentProblem& problem,
   return summary;
 }
 
+// The fallback for a cold start that failed (near the first joint's axis the
+// feasible set is thin): raise the bound on r in stages, each solve starting
+// from the previous one, until the bound no longer binds.
+SolveSummary solveByContinuation(IpoptSession& session, SegmentProblem& problem,
+                                 IpoptIterate* solution) {
+  constexpr double kFirstBoundFraction = 0.05;
+  const double r_upper = problem.r_upper_m;
+  SolveSummary summary;
+  int iterations = 0;
+  IpoptIterate start;
+  for (double bound = kFirstBoundFraction * r_upper;; bound = std::min(2.0 * bound, r_upper)) {
+    problem.r_upper_m = bound;
+    IpoptIterate primal;
+    primal.x = start.x;  // the bound's multiplier changes with it: primal start only
+    if (!primal.empty()) primal.x[0] = std::min(primal.x[0], bound);
+    summary = solveDirection(session, problem, primal, solution);
+    iterations += summary.iterations;
+    if (!summary.usable) break;
+    start = *solution;
+    const bool bound_binds = solution->x[0] > bound * (1.0 - 1e-9);
+    if (!bound_binds || bound == r_upper) break;
+  }
+  problem.r_upper_m = r_upper;
+  summary.iterations = iterations;
+  return summary;
+}
+
 }  // namespace
 
 std::vector<DirectionReach> reachInDirections(const LegParams& leg, const ReachParams& params,
@@ -166,6 +193,11 @@ std::vector<DirectionReach> reachInDirections(const LegParams& leg, const ReachP
       d.solve = solveDirection(session, problem, IpoptIterate{}, &solution);
       d.solve.iterations += warm_iterations;
       d.warm_started = false;
+    }
+    if (!d.solve.usable) {
+      const int failed_iterations = d.solve.iterations;
+      d.solve = solveByContinuation(session, problem, &solution);
+      d.solve.iterations += failed_iterations;
     }
     d.r_max_m = d.solve.usable ? solution.x[0] : kNaN;
     previous = d.solve.usable ? solution : IpoptIterate{};

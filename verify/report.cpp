@@ -150,7 +150,9 @@ json lyapunovJson(const LyapunovReport& r, const std::optional<MaxDtResult>& max
                    {"continuous_worst_rate", finiteOrNull(r.continuous_worst_rate)}};
   j["optimisation"] = {{"method", "nlopt_cobyla"},
                        {"worst_ratio", r.optimisation_worst_ratio},
-                       {"failures", r.optimisation_failures}};
+                       {"failures", r.optimisation_failures},
+                       {"probes", r.probes},
+                       {"probe_worst_ratio", r.probe_worst_ratio}};
   j["region"] = {{"radius", region.radius_m},
                  {"sigma_min", region.sigma_min_m},
                  {"exclude_clamped", region.exclude_clamped}};

@@ -1,0 +1,190 @@
+#include <doctest/doctest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <vector>
+
+#include "quadtrack/cli/cli.hpp"
+
+using quadtrack::cli::runCli;
+namespace fs = std::filesystem;
+
+namespace {
+const std::string kData = QUADTRACK_TEST_DATA_DIR;
+const std::string kLeg = kData + "/leg_ok.yaml";
+const std::string kRobot = kData + "/verify/robot.yaml";
+
+struct Outcome {
+  int code;
+  std::string out, err;
+};
+
+Outcome cli(std::vector<std::string> args) {
+  args.insert(args.begin(), "quadtrack");
+  std::vector<const char*> argv;
+  for (const std::string& a : args) argv.push_back(a.c_str());
+  std::ostringstream out, err;
+  const int code = runCli(static_cast<int>(argv.size()), argv.data(), out, err);
+  return {code, out.str(), err.str()};
+}
+
+fs::path freshDir(const std::string& name) {
+  const fs::path dir = fs::temp_directory_path() / ("quadtrack_verify_cli_test_" + name);
+  fs::remove_all(dir);
+  return dir;
+}
+
+bool oneLine(const std::string& s) { return !s.empty() && s.find('\n') == s.size() - 1; }
+
+// Bad input: exit 2 and one line on stderr containing `what`.
+void checkBadInput(const std::vector<std::string>& args, const std::string& what) {
+  const Outcome o = cli(args);
+  CHECK_MESSAGE(o.code == 2, o.err);
+  CHECK_MESSAGE(oneLine(o.err), o.err);
+  CHECK_MESSAGE(o.err.find(what) != std::string::npos, o.err);
+}
+}  // namespace
+
+TEST_CASE("reach --json prints the envelope contract and --out writes CSV, JSON and the polar plot") {
+  const fs::path dir = freshDir("envelope");
+  const Outcome o = cli({"reach", "--leg", kLeg, "--directions", "12", "--out", dir.string(), "--json"});
+  REQUIRE_MESSAGE(o.code == 0, o.err);
+  const nlohmann::json j = nlohmann::json::parse(o.out);
+  REQUIRE(j["envelope"].size() == 12);
+  CHECK(j["envelope"][0]["beta"].get<double>() == 0.0);
+  CHECK(j["envelope"][3]["r_max"].get<double>() > 0.05);
+  CHECK(j["envelope"][3]["status"] == "Solve_Succeeded");
+  CHECK(j["min_r_max"].get<double>() == doctest::Approx(0.0624264).epsilon(1e-4));
+  CHECK(j["argmin_beta"].get<double>() == doctest::Approx(3 * M_PI / 2));
+  CHECK(j["solver"]["iterations"].get<int>() > 0);
+  CHECK(j["solver"]["failures"] == 0);
+  for (const char* f : {"reach.csv", "reach.json", "reach_envelope.png", "plot/reach_envelope.gp"})
+    CHECK_MESSAGE(fs::exists(dir / f), f);
+  CHECK(fs::file_size(dir / "reach_envelope.png") > 10000);
+  std::ifstream csv(dir / "reach.csv");
+  std::string header;
+  std::getline(csv, header);
+  CHECK(header == "beta,r_max,leg,iterations,warm_start,status");
+  std::ifstream saved(dir / "reach.json");
+  CHECK(nlohmann::json::parse(saved) == j);
+}
+
+TEST_CASE("reach --point says whether a point is reachable and gives the nearest reachable one") {
+  Outcome o = cli({"reach", "--leg", kLeg, "--point", "0.1,0.02,0.05", "--json"});
+  REQUIRE_MESSAGE(o.code == 0, o.err);
+  nlohmann::json j = nlohmann::json::parse(o.out);
+  CHECK(j["reachable"] == true);
+  CHECK(j["q"].size() == 3);
+  CHECK(j["distance"].get<double>() < 1e-7);
+  o = cli({"reach", "--leg", kLeg, "--point", "0.5,0,0", "--json"});
+  REQUIRE(o.code == 0);
+  j = nlohmann::json::parse(o.out);
+  CHECK(j["reachable"] == false);
+  CHECK_FALSE(j.contains("q"));
+  CHECK(j["nearest"][0].get<double>() == doctest::Approx(0.18).epsilon(1e-6));
+  CHECK(j["distance"].get<double>() == doctest::Approx(0.32).epsilon(1e-6));
+}
+
+TEST_CASE("reach --check reports steps beyond the envelope and exits 0 either way") {
+  const fs::path dir = freshDir("check");
+  const Outcome o = cli({"reach", "--leg", kLeg, "--check", kData + "/verify/steps_mixed.csv",
+                         "--directions", "8", "--out", dir.string(), "--json"});
+  REQUIRE_MESSAGE(o.code == 0, o.err);
+  const nlohmann::json j = nlohmann::json::parse(o.out);
+  CHECK(j["steps"] == 3);
+  CHECK(j["violations"] == 1);
+  CHECK(j["worst"]["index"] == 1);
+  CHECK(j["worst"]["line"] == 3);
+  CHECK(j["worst"]["margin"].get<double>() < 0.0);
+  CHECK(j["worst"]["r"].get<double>() == doctest::Approx(0.2));
+  CHECK(fs::exists(dir / "check.csv"));
+  CHECK(fs::exists(dir / "reach_envelope.png"));
+}
+
+TEST_CASE("reach --robot takes each leg in its hip frame; the envelope names the limiting leg") {
+  const Outcome o = cli({"reach", "--robot", kRobot, "--directions", "8", "--json"});
+  REQUIRE_MESSAGE(o.code == 0, o.err);
+  const nlohmann::json j = nlohmann::json::parse(o.out);
+  REQUIRE(j["legs"].size() == 4);
+  CHECK(j["legs"][0]["name"] == "front_left");
+  CHECK(j["envelope"][0].contains("leg"));
+  double min_over_legs = 1.0;
+  for (const auto& leg : j["legs"]) min_over_legs = std::min(min_over_legs, leg["min_r_max"].get<double>());
+  CHECK(j["min_r_max"].get<double>() == doctest::Approx(min_over_legs));
+}
+
+TEST_CASE("verify lyapunov --json reports the verdict, the counterexample and the checked states") {
+  Outcome o = cli({"verify", "lyapunov", "--leg", kLeg, "--samples", "2000", "--starts", "4", "--json"});
+  REQUIRE_MESSAGE(o.code == 0, o.err);
+  nlohmann::json j = nlohmann::json::parse(o.out);
+  CHECK(j["verdict"] == "violated");  // at the joint limits
+  CHECK(j["counterexample"]["cause"] == "joint_limit");
+  CHECK(j["counterexample"]["V_after"].get<double>() >= j["counterexample"]["V_before"].get<double>());
+  for (const char* k : {"q", "target", "e", "V_before", "V_after"}) CHECK(j["counterexample"].contains(k));
+  CHECK(j["checked"]["samples"] == 2000);
+  CHECK(j["checked"]["starts"] == 4);
+  CHECK(j["max_dt"].is_null());
+  CHECK(j["worst_decrease_ratio"].get<double>() >= 1.0);
+
+  o = cli({"verify", "lyapunov", "--leg", kLeg, "--samples", "2000", "--starts", "4", "--sigma-min",
+           "0.01", "--exclude-clamped", "--json"});
+  REQUIRE(o.code == 0);
+  j = nlohmann::json::parse(o.out);
+  CHECK(j["verdict"] == "holds");
+  CHECK(j["counterexample"].is_null());
+  CHECK(j["worst_decrease_ratio"].get<double>() < 1.0);
+}
+
+TEST_CASE("verify lyapunov --find-max-dt gives the largest dt for which V decreased") {
+  const Outcome o = cli({"verify", "lyapunov", "--leg", kData + "/verify/leg_euler.yaml", "--samples",
+                         "500", "--starts", "4", "--sigma-min", "0.01", "--exclude-clamped",
+                         "--find-max-dt", "--json"});
+  REQUIRE_MESSAGE(o.code == 0, o.err);
+  const nlohmann::json j = nlohmann::json::parse(o.out);
+  CHECK(j["verdict"] == "holds");
+  CHECK(j["max_dt"].get<double>() > 0.001);
+  CHECK(j["max_dt"].get<double>() < 0.4);  // below the linear bound 2 / k of explicit Euler
+  CHECK(j["max_dt_search"]["violation"]["cause"] == "integration");
+}
+
+TEST_CASE("verify descent --json reports that U decreases and the alpha bound") {
+  const Outcome o = cli({"verify", "descent", "--scenario", kData + "/scenario_ok.yaml", "--json"});
+  REQUIRE_MESSAGE(o.code == 0, o.err);
+  const nlohmann::json j = nlohmann::json::parse(o.out);
+  CHECK(j["decreasing"] == true);
+  CHECK(j["violations"] == 0);
+  CHECK(j["first_violation"].is_null());
+  CHECK(j["alpha_max"].get<double>() > j["alpha"].get<double>());
+  CHECK(j["alpha_max_unshortened"].get<double>() > 0.0);
+}
+
+TEST_CASE("bad input to reach and verify exits 2 with one line naming the file, key or flag") {
+  checkBadInput({"reach", "--leg", kData + "/verify/leg_home_outside.yaml"}, "leg.home[1]");
+  checkBadInput({"reach", "--leg", kData + "/verify/leg_limits_reversed.yaml"},
+                "leg.joint_limits[1]");
+  checkBadInput({"verify", "lyapunov", "--leg", kData + "/verify/leg_non_spd.yaml"}, "controller.K");
+  checkBadInput({"reach", "--leg", kLeg, "--directions", "0"}, "--directions");
+  checkBadInput({"reach", "--leg", kLeg, "--point", "1,2"}, "--point");
+  checkBadInput({"reach", "--leg", kLeg, "--point", "1,2,x"}, "--point");
+  checkBadInput({"reach", "--leg", kLeg, "--point", "1,2,3,4"}, "--point");
+  checkBadInput({"reach", "--leg", kLeg, "--check", kData + "/verify/steps_bad_number.csv"},
+                "steps_bad_number.csv:3: key 'beta'");
+  checkBadInput({"reach", "--leg", kLeg, "--check", kData + "/verify/steps_negative_r.csv"},
+                "steps_negative_r.csv:3: key 'r'");
+  checkBadInput({"reach", "--leg", kLeg, "--check", kData + "/verify/steps_short_row.csv"},
+                "steps_short_row.csv:3");
+  checkBadInput({"reach", "--leg", kLeg, "--check", "/no/such/steps.csv"}, "/no/such/steps.csv");
+  checkBadInput({"reach", "--leg", kLeg, "--sigma-min", "0.05"}, "--sigma-min");
+  checkBadInput({"reach", "--leg", kLeg, "--sigma-min", "-1"}, "--sigma-min");
+  checkBadInput({"reach"}, "--leg");
+  checkBadInput({"reach", "--leg", kLeg, "--robot", kRobot}, "excludes");
+  checkBadInput({"reach", "--robot", kRobot, "--point", "0.1,0,0"}, "--point");
+  checkBadInput({"reach", "--robot", kLeg}, "unknown key 'controller'");
+  checkBadInput({"verify", "lyapunov", "--leg", kLeg, "--samples", "0"}, "--samples");
+  checkBadInput({"verify", "lyapunov", "--leg", kLeg, "--dt", "-0.001"}, "--dt");
+  checkBadInput({"verify", "lyapunov", "--leg", kLeg, "--radius", "nan"}, "--radius");
+  checkBadInput({"verify", "descent", "--scenario", "/no/such/S.yaml"}, "/no/such/S.yaml");
+  checkBadInput({"verify"}, "subcommand is required");
+}
