@@ -39,7 +39,7 @@ TEST_CASE("a path of exactly n r gives n steps and no zero-length remainder") {
   for (const CrabStep& s : steps) CHECK(s.r_m == doctest::Approx(0.05));
 }
 
-TEST_CASE("empty, single-point and zero-length paths give no steps; r must be positive") {
+TEST_CASE("empty, single-point and zero-length paths give no steps, and r must be positive") {
   CHECK(discretizePath({}, 0.02).empty());
   CHECK(discretizePath({Vector2d(1, 1)}, 0.02).empty());
   CHECK(discretizePath({Vector2d(1, 1), Vector2d(1, 1)}, 0.02).empty());

@@ -84,7 +84,7 @@ TEST_CASE("steps.csv written by the results layer reads back exactly") {
   CHECK(back.rows[0][3] == steps[0].end_W.y());
 }
 
-TEST_CASE("plan JSON carries the contract's fields; infinity becomes null") {
+TEST_CASE("plan JSON carries the contract's fields and infinity becomes null") {
   PlanResult r;
   r.status = PlanStatus::kSaddle;
   r.min_clearance_m = std::numeric_limits<double>::infinity();

@@ -54,7 +54,7 @@ TEST_CASE("an alpha above 2 / zeta makes U increase along the iterates, and the 
   CHECK(r.alpha_max == doctest::Approx(2.0).epsilon(kAlphaTol));
 }
 
-TEST_CASE("the paper's plan decreases U at every iterate; obstacles bound the unshortened alpha") {
+TEST_CASE("the paper's plan decreases U at every iterate, and obstacles bound the unshortened alpha") {
   const DescentReport r = verifyDescent(paper::scenario());
   CHECK(r.plan.reached());
   CHECK(r.violations == 0);

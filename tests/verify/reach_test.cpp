@@ -90,7 +90,7 @@ TEST_CASE("the paper leg's envelope: towards -x the step ends where theta1 reach
   }
 }
 
-TEST_CASE("warm and cold starts give the same envelope; warm needs fewer iterations") {
+TEST_CASE("warm and cold starts give the same envelope and warm needs fewer iterations") {
   const LegParams leg = paper::leg();
   ReachParams warm;
   warm.directions = 24;
@@ -176,7 +176,7 @@ TEST_CASE("with sigma_min the nearest point keeps away from the singular stretch
   CHECK(nearestReachable(leg, stretched).reachable);
 }
 
-TEST_CASE("planned steps are checked at their own direction; the worst is the largest overshoot") {
+TEST_CASE("planned steps are checked at their own direction and the worst is the largest overshoot") {
   const LegParams leg = paper::leg();
   const RobotParams robot = singleLegRobot(leg);
   ReachParams params;

@@ -103,7 +103,7 @@ TEST_CASE("reach --check reports steps beyond the envelope and exits 0 either wa
   CHECK(fs::exists(dir / "reach_envelope.png"));
 }
 
-TEST_CASE("reach --robot takes each leg in its hip frame; the envelope names the limiting leg") {
+TEST_CASE("reach --robot takes each leg in its hip frame and the envelope names the limiting leg") {
   const Outcome o = cli({"reach", "--robot", kRobot, "--directions", "8", "--json"});
   REQUIRE_MESSAGE(o.code == 0, o.err);
   const nlohmann::json j = nlohmann::json::parse(o.out);
