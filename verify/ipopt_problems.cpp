@@ -375,6 +375,50 @@ class NearestTnlp : public Ipopt::TNLP {
   Eigen::Vector3d* q_out_;
 };
 
+// A feasible point for a cold start: a short r and each q_j the IK solution
+// on home's branch (home where there is none).
+IpoptIterate coldStart(const SegmentProblem& problem) {
+  // Short enough that the IK of every sample exists near home.
+  constexpr double kColdStartFraction = 1e-3;
+  const double r0 = kColdStartFraction * problem.r_upper_m;
+  IpoptIterate start;
+  start.x.assign(1 + 3 * problem.points(), 0.0);
+  start.x[0] = r0;
+  for (int j = 0; j < problem.points(); ++j) {
+    const Eigen::Vector3d p =
+        problem.p0_H + problem.fractions[static_cast<std::size_t>(j)] * r0 * problem.direction_H;
+    Eigen::Vector3d q = problem.leg.home_rad;
+    for (const IkSolution& s : inverseKinematics(problem.leg, p, &problem.leg.home_rad)) {
+      if (s.within_limits && onBranch(s, problem.branch)) {
+        q = s.q_rad;
+        break;
+      }
+    }
+    for (int k = 0; k < 3; ++k) start.x[1 + 3 * j + k] = q(k);
+  }
+  return start;
+}
+
+// Largest violation of the segment problem's constraints at x (FK residual
+// [m], joint bounds [rad], branch and sigma constraints).
+double segmentViolation(const SegmentProblem& problem, const std::vector<double>& x) {
+  double worst = std::max({0.0, -x[0], x[0] - problem.r_upper_m});
+  const Eigen::Vector3d lower = sigmaConstraintLower(problem.leg, problem.sigma_min_m);
+  for (int j = 0; j < problem.points(); ++j) {
+    const Eigen::Vector3d q = jointsAt(x.data(), 1 + 3 * j);
+    const double s = problem.fractions[static_cast<std::size_t>(j)];
+    const Eigen::Vector3d target = problem.p0_H + s * x[0] * problem.direction_H;
+    worst = std::max(worst, (footPosition(problem.leg, q) - target).cwiseAbs().maxCoeff());
+    worst = std::max(worst, (problem.leg.q_min_rad - q).maxCoeff());
+    worst = std::max(worst, (q - problem.leg.q_max_rad).maxCoeff());
+    worst = std::max(worst, -branchConstraints(problem.leg, q, problem.branch).value.minCoeff());
+    if (problem.sigma_min_m > 0.0)
+      worst = std::max(worst, (lower - sigmaConstraints(problem.leg, q, problem.sigma_min_m).value)
+                                  .maxCoeff());
+  }
+  return worst;
+}
+
 }  // namespace
 
 struct IpoptSession::Impl {
@@ -420,28 +464,6 @@ std::vector<double> uniformFractions(int segment_samples) {
   return s;
 }
 
-IpoptIterate coldStart(const SegmentProblem& problem) {
-  // Short enough that the IK of every sample exists near home.
-  constexpr double kColdStartFraction = 1e-3;
-  const double r0 = kColdStartFraction * problem.r_upper_m;
-  IpoptIterate start;
-  start.x.assign(1 + 3 * problem.points(), 0.0);
-  start.x[0] = r0;
-  for (int j = 0; j < problem.points(); ++j) {
-    const Eigen::Vector3d p =
-        problem.p0_H + problem.fractions[static_cast<std::size_t>(j)] * r0 * problem.direction_H;
-    Eigen::Vector3d q = problem.leg.home_rad;
-    for (const IkSolution& s : inverseKinematics(problem.leg, p, &problem.leg.home_rad)) {
-      if (s.within_limits && onBranch(s, problem.branch)) {
-        q = s.q_rad;
-        break;
-      }
-    }
-    for (int k = 0; k < 3; ++k) start.x[1 + 3 * j + k] = q(k);
-  }
-  return start;
-}
-
 IpoptIterate resampled(const SegmentProblem& from, const IpoptIterate& solution,
                        const SegmentProblem& to) {
   IpoptIterate start;
@@ -460,24 +482,6 @@ IpoptIterate resampled(const SegmentProblem& from, const IpoptIterate& solution,
     }
   }
   return start;
-}
-
-double segmentViolation(const SegmentProblem& problem, const std::vector<double>& x) {
-  double worst = std::max({0.0, -x[0], x[0] - problem.r_upper_m});
-  const Eigen::Vector3d lower = sigmaConstraintLower(problem.leg, problem.sigma_min_m);
-  for (int j = 0; j < problem.points(); ++j) {
-    const Eigen::Vector3d q = jointsAt(x.data(), 1 + 3 * j);
-    const double s = problem.fractions[static_cast<std::size_t>(j)];
-    const Eigen::Vector3d target = problem.p0_H + s * x[0] * problem.direction_H;
-    worst = std::max(worst, (footPosition(problem.leg, q) - target).cwiseAbs().maxCoeff());
-    worst = std::max(worst, (problem.leg.q_min_rad - q).maxCoeff());
-    worst = std::max(worst, (q - problem.leg.q_max_rad).maxCoeff());
-    worst = std::max(worst, -branchConstraints(problem.leg, q, problem.branch).value.minCoeff());
-    if (problem.sigma_min_m > 0.0)
-      worst = std::max(worst, (lower - sigmaConstraints(problem.leg, q, problem.sigma_min_m).value)
-                                  .maxCoeff());
-  }
-  return worst;
 }
 
 SolveSummary IpoptSession::solve(const SegmentProblem& problem, const IpoptIterate& start,

@@ -54,7 +54,9 @@ class IpoptSession {
   IpoptSession& operator=(const IpoptSession&) = delete;
 
   /// Starts from `start` (primal and, when present, dual: Ipopt's warm start)
-  /// or, when it is empty, from coldStart(problem). `solution`
+  /// or, when it is empty, from a feasible point: a short r and each q_j the
+  /// IK solution on home's branch. The solution passes a check of every
+  /// constraint (to 1e-7) before it is called usable. `solution`
   /// receives the final iterate whatever the status.
   SolveSummary solve(const SegmentProblem& problem, const IpoptIterate& start,
                      IpoptIterate* solution);
@@ -67,17 +69,9 @@ class IpoptSession {
   std::unique_ptr<Impl> impl_;
 };
 
-/// A feasible point for a cold start: a short r and each q_j the IK solution
-/// on home's branch (home where there is none).
-IpoptIterate coldStart(const SegmentProblem& problem);
-
 /// A primal start for `to` from a solution of `from` (same r, q interpolated
 /// linearly in s between from's samples).
 IpoptIterate resampled(const SegmentProblem& from, const IpoptIterate& solution,
                        const SegmentProblem& to);
-
-/// Largest violation of the segment problem's constraints at x (FK residual
-/// [m], joint bounds [rad], sigma constraints), for the post-solve check.
-double segmentViolation(const SegmentProblem& problem, const std::vector<double>& x);
 
 }  // namespace quadtrack::verify

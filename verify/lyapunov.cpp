@@ -98,8 +98,6 @@ class RegionSampler {
     *p_d = footPosition(leg_, *q) + rho * u.normalized();
   }
 
-  std::mt19937_64& rng() { return rng_; }
-
  private:
   const LegParams& leg_;
   const LyapunovRegion& region_;

@@ -16,6 +16,7 @@ namespace {
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 // Joint-box grid of the nearest-point starts: fractions of each joint's range.
 constexpr double kGridFractions[3] = {1.0 / 6.0, 0.5, 5.0 / 6.0};
+constexpr int kNearestMaxIterations = 200;  // Ipopt iterations per nearest-point start
 // Directions closer than this share one solve in checkSteps [rad].
 constexpr double kSameDirection_rad = 1e-12;
 
@@ -291,7 +292,7 @@ NearestPoint nearestReachable(const LegParams& leg, const Eigen::Vector3d& p_H,
       }
 
   NearestProblem problem{leg, p_H, sigma_min_m};
-  IpoptSession session(200);
+  IpoptSession session(kNearestMaxIterations);
   NearestPoint best;
   best.distance_m = std::numeric_limits<double>::infinity();
   std::string last_status;
