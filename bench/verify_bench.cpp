@@ -62,8 +62,8 @@ void BM_VerifyLyapunov_1e6(benchmark::State& state) {
     report = verifyLyapunov(leg, params, LyapunovRegion{}, search);
     benchmark::DoNotOptimize(report.worst_ratio);
   }
-  state.counters["samples_per_second"] =
-      benchmark::Counter(static_cast<double>(search.samples), benchmark::Counter::kIsIterationInvariantRate);
+  state.counters["samples_per_second"] = benchmark::Counter(
+      static_cast<double>(search.samples), benchmark::Counter::kIsIterationInvariantRate);
 }
 BENCHMARK(BM_VerifyLyapunov_1e6)->Arg(2)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime();
 

@@ -101,8 +101,8 @@ void registerVerifyCommands(Registry& registry) {
         ->capture_default_str();
     cmd->add_flag("--no-warm-start", o->cold, "Start every direction cold");
     CLI::Option* point = cmd->add_option("--point", o->point, "x,y,z: nearest reachable point [m]");
-    CLI::Option* check =
-        cmd->add_option("--check", o->check, "steps.csv of `quadtrack plan --out`: check each step");
+    CLI::Option* check = cmd->add_option("--check", o->check,
+                                         "steps.csv of `quadtrack plan --out`: check each step");
     point->excludes(check);
     cmd->add_option("--out", o->out, "Folder for reach.csv, check.csv, reach.json, the figure");
     cmd->add_flag("--no-figures", o->no_figures, "Skip the gnuplot figure");
@@ -115,8 +115,8 @@ void registerVerifyCommands(Registry& registry) {
                            "neither");
         verify::validate(o->params);
         const bool is_robot = !o->robot.empty();
-        const RobotParams robot =
-            is_robot ? io::loadRobotConfig(o->robot) : singleLegRobot(io::loadLegConfig(o->leg).leg);
+        const RobotParams robot = is_robot ? io::loadRobotConfig(o->robot)
+                                           : singleLegRobot(io::loadLegConfig(o->leg).leg);
         if (!o->out.empty()) io::ensureDirectory(o->out);
         json result;
         int code = kExitOk;
@@ -149,13 +149,14 @@ void registerVerifyCommands(Registry& registry) {
             result = verify::envelopeJson(envelope, per_leg, robot, o->params);
           }
           if (!o->out.empty()) {
-            io::writeFileAtomic(io::joinPath(o->out, "reach.csv"), verify::envelopeCsv(envelope, robot));
+            io::writeFileAtomic(io::joinPath(o->out, "reach.csv"),
+                                verify::envelopeCsv(envelope, robot));
             if (checked)
               io::writeFileAtomic(io::joinPath(o->out, "check.csv"),
                                   verify::stepCheckCsv(*checked, steps.lines, robot));
             if (!o->no_figures) {
-              const app::FigureReport fig = verify::drawEnvelope(
-                  o->out, envelope, per_leg, robot, checked ? &*checked : nullptr);
+              const app::FigureReport fig = verify::drawEnvelope(o->out, envelope, per_leg, robot,
+                                                                 checked ? &*checked : nullptr);
               if (!fig.drawn) {
                 s.err << "quadtrack reach: figure not drawn: " << fig.error << "\n";
                 code = kExitFailure;
@@ -164,10 +165,12 @@ void registerVerifyCommands(Registry& registry) {
           }
           if (!o->json) {
             s.out << "reach: " << envelope.directions.size() << " directions"
-                  << (is_robot ? " (minimum over " + std::to_string(robot.legs.size()) + " legs)" : "")
-                  << ", min r_max " << envelope.min_r_max_m << " m at beta = "
-                  << envelope.argmin_beta_rad << " rad; Ipopt " << envelope.iterations
-                  << " iterations, " << envelope.failures << " failed directions\n";
+                  << (is_robot ? " (minimum over " + std::to_string(robot.legs.size()) + " legs)"
+                               : "")
+                  << ", min r_max " << envelope.min_r_max_m
+                  << " m at beta = " << envelope.argmin_beta_rad << " rad; Ipopt "
+                  << envelope.iterations << " iterations, " << envelope.failures
+                  << " failed directions\n";
             for (const verify::DirectionReach& d : envelope.directions) {
               if (!d.solve.usable)
                 s.out << "  beta = " << d.beta_rad << " rad: " << d.solve.status << "\n";
@@ -176,7 +179,8 @@ void registerVerifyCommands(Registry& registry) {
               s.out << "check: " << checked->steps.size() << " steps, " << checked->violations
                     << " beyond r_max";
               if (checked->worst >= 0) {
-                const verify::StepCheck& w = checked->steps[static_cast<std::size_t>(checked->worst)];
+                const verify::StepCheck& w =
+                    checked->steps[static_cast<std::size_t>(checked->worst)];
                 s.out << "; worst: step " << checked->worst << " (line "
                       << steps.lines[static_cast<std::size_t>(checked->worst)] << ") r = " << w.r_m
                       << " m, beta = " << w.beta_rad << " rad, r_max = " << w.r_max_m
@@ -196,8 +200,9 @@ void registerVerifyCommands(Registry& registry) {
     });
   }
 
-  CLI::App* group = commandGroup(app, "verify", "Check the paper's stability claims on the "
-                                                "implementation (Lyapunov decrease, descent)");
+  CLI::App* group = commandGroup(app, "verify",
+                                 "Check the paper's stability claims on the "
+                                 "implementation (Lyapunov decrease, descent)");
   // --- verify lyapunov -----------------------------------------------------
   {
     struct LyapunovOpts {
@@ -239,29 +244,32 @@ void registerVerifyCommands(Registry& registry) {
         if (o->find_max_dt)
           max_dt = verify::findMaxDt(config.leg, config.controller, o->region, o->search);
         if (o->json) {
-          s.out << verify::lyapunovJson(report, max_dt, config.controller, o->region).dump() << "\n";
+          s.out << verify::lyapunovJson(report, max_dt, config.controller, o->region).dump()
+                << "\n";
           return kExitOk;
         }
-        s.out << "verify lyapunov: " << (report.holds ? "holds" : "VIOLATED") << " at dt = "
-              << config.controller.dt_s << " s (" << integratorName(config.controller.integrator)
-              << "): worst V(e_k+1)/V(e_k) = " << report.worst_ratio << " over "
-              << report.samples << " samples and " << report.starts << " optimisation starts";
+        s.out << "verify lyapunov: " << (report.holds ? "holds" : "VIOLATED")
+              << " at dt = " << config.controller.dt_s << " s ("
+              << integratorName(config.controller.integrator)
+              << "): worst V(e_k+1)/V(e_k) = " << report.worst_ratio << " over " << report.samples
+              << " samples and " << report.starts << " optimisation starts";
         if (report.excluded > 0) s.out << " (" << report.excluded << " clamped samples left out)";
         s.out << "\n  sampling: " << report.sampling_violations << " violations (";
         for (int k = 0; k < verify::kCauseCount; ++k)
           s.out << (k ? ", " : "") << verify::causeName(static_cast<verify::DecreaseCause>(k))
                 << " " << report.violations_by_cause[static_cast<std::size_t>(k)];
-        s.out << "); continuous law: worst dV/dt / V = " << report.continuous_worst_rate << " 1/s\n";
+        s.out << "); continuous law: worst dV/dt / V = " << report.continuous_worst_rate
+              << " 1/s\n";
         if (!report.holds && report.worst) {
           const verify::LyapunovState& c = *report.worst;
           s.out << "  counterexample (" << c.found_by << ", cause " << verify::causeName(c.cause)
-                << "): q = " << vec(c.q_rad) << ", target " << vec(c.p_d_H) << ", e = "
-                << vec(c.e_H) << ", V " << c.V_before << " -> " << c.V_after << "\n";
+                << "): q = " << vec(c.q_rad) << ", target " << vec(c.p_d_H)
+                << ", e = " << vec(c.e_H) << ", V " << c.V_before << " -> " << c.V_after << "\n";
         }
         if (max_dt) {
           s.out << "  max dt: "
-                << (max_dt->max_dt_s ? std::to_string(*max_dt->max_dt_s) + " s" : "none")
-                << " (" << max_dt->note << ", " << max_dt->runs << " runs)\n";
+                << (max_dt->max_dt_s ? std::to_string(*max_dt->max_dt_s) + " s" : "none") << " ("
+                << max_dt->note << ", " << max_dt->runs << " runs)\n";
         }
         return kExitOk;
       });
@@ -289,13 +297,15 @@ void registerVerifyCommands(Registry& registry) {
         }
         s.out << "verify descent: " << r.plan.iterations << " iterations ("
               << statusName(r.plan.status) << "), U "
-              << (r.violations == 0 ? "decreased at every step"
-                                    : "did NOT decrease at " + std::to_string(r.violations) +
-                                          " steps (first at iteration " +
-                                          std::to_string(r.first_violation) + ")")
-              << "\n  alpha = " << scenario.planner.alpha << "; every iterate still descends for alpha up to "
-              << (std::isfinite(r.alpha_max) ? std::to_string(r.alpha_max)
-                                             : std::string("any value (steps shortened to max_step)"))
+              << (r.violations == 0
+                      ? "decreased at every step"
+                      : "did NOT decrease at " + std::to_string(r.violations) +
+                            " steps (first at iteration " + std::to_string(r.first_violation) + ")")
+              << "\n  alpha = " << scenario.planner.alpha
+              << "; every iterate still descends for alpha up to "
+              << (std::isfinite(r.alpha_max)
+                      ? std::to_string(r.alpha_max)
+                      : std::string("any value (steps shortened to max_step)"))
               << "; without the max_step shortening up to " << r.alpha_max_unshortened << "\n";
         return kExitOk;
       });

@@ -12,8 +12,8 @@ namespace quadtrack::verify {
 
 struct DescentReport {
   PlanResult plan;
-  int violations = 0;       // steps with U(p_{i+1}) >= U(p_i) (a step into an obstacle counts)
-  int first_violation = -1; // i of the first such step
+  int violations = 0;        // steps with U(p_{i+1}) >= U(p_i) (a step into an obstacle counts)
+  int first_violation = -1;  // i of the first such step
   double first_U_before = 0.0, first_U_after = 0.0;  // U at it (after: +inf in an obstacle)
   double max_increase = 0.0;  // largest U(p_{i+1}) - U(p_i) (<= 0 when U decreased everywhere)
 

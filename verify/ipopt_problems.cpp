@@ -3,7 +3,6 @@
 #include <IpIpoptApplication.hpp>
 #include <IpSolveStatistics.hpp>
 #include <IpTNLP.hpp>
-
 #include <algorithm>
 #include <cmath>
 #include <sstream>
@@ -93,8 +92,7 @@ class SegmentTnlp : public Ipopt::TNLP {
     return true;
   }
 
-  bool get_bounds_info(Index, Number* x_l, Number* x_u, Index, Number* g_l,
-                       Number* g_u) override {
+  bool get_bounds_info(Index, Number* x_l, Number* x_u, Index, Number* g_l, Number* g_u) override {
     x_l[0] = 0.0;
     x_u[0] = p_.r_upper_m;
     const Eigen::Vector3d sigma_lower = sigmaConstraintLower(p_.leg, p_.sigma_min_m);
@@ -234,8 +232,8 @@ class SegmentTnlp : public Ipopt::TNLP {
       }
       const Eigen::Vector3d q = jointsAt(x, qIndex(j));
       const std::array<Eigen::Matrix3d, 3> H = footHessians(p_.leg, q);
-      Eigen::Matrix3d block = lambda[3 * j] * H[0] + lambda[3 * j + 1] * H[1] +
-                              lambda[3 * j + 2] * H[2];
+      Eigen::Matrix3d block =
+          lambda[3 * j] * H[0] + lambda[3 * j + 1] * H[1] + lambda[3 * j + 2] * H[2];
       const BranchConstraints b = branchConstraints(p_.leg, q, p_.branch);
       for (int i = 0; i < 2; ++i) block += lambda[branchRow(j) + i] * b.hessian[i];
       if (withSigma()) {
@@ -341,8 +339,8 @@ class NearestTnlp : public Ipopt::TNLP {
     return true;
   }
 
-  bool eval_h(Index, const Number* x, bool, Number obj_factor, Index m, const Number* lambda,
-              bool, Index, Index* iRow, Index* jCol, Number* values) override {
+  bool eval_h(Index, const Number* x, bool, Number obj_factor, Index m, const Number* lambda, bool,
+              Index, Index* iRow, Index* jCol, Number* values) override {
     if (values == nullptr) {
       std::copy(kLowerRow, kLowerRow + 6, iRow);
       std::copy(kLowerCol, kLowerCol + 6, jCol);
@@ -363,9 +361,9 @@ class NearestTnlp : public Ipopt::TNLP {
     return true;
   }
 
-  void finalize_solution(Ipopt::SolverReturn, Index, const Number* x, const Number*,
-                         const Number*, Index, const Number*, const Number*, Number,
-                         const Ipopt::IpoptData*, Ipopt::IpoptCalculatedQuantities*) override {
+  void finalize_solution(Ipopt::SolverReturn, Index, const Number* x, const Number*, const Number*,
+                         Index, const Number*, const Number*, Number, const Ipopt::IpoptData*,
+                         Ipopt::IpoptCalculatedQuantities*) override {
     *q_out_ = jointsAt(x, 0);
   }
 
@@ -413,8 +411,8 @@ double segmentViolation(const SegmentProblem& problem, const std::vector<double>
     worst = std::max(worst, (q - problem.leg.q_max_rad).maxCoeff());
     worst = std::max(worst, -branchConstraints(problem.leg, q, problem.branch).value.minCoeff());
     if (problem.sigma_min_m > 0.0)
-      worst = std::max(worst, (lower - sigmaConstraints(problem.leg, q, problem.sigma_min_m).value)
-                                  .maxCoeff());
+      worst = std::max(
+          worst, (lower - sigmaConstraints(problem.leg, q, problem.sigma_min_m).value).maxCoeff());
   }
   return worst;
 }
@@ -472,13 +470,13 @@ IpoptIterate resampled(const SegmentProblem& from, const IpoptIterate& solution,
   const std::vector<double>& f = from.fractions;
   for (int j = 0; j < to.points(); ++j) {
     const double s = to.fractions[static_cast<std::size_t>(j)];
-    const std::size_t hi = static_cast<std::size_t>(
-        std::clamp<long>(std::upper_bound(f.begin(), f.end(), s) - f.begin(), 1,
-                         static_cast<long>(f.size()) - 1));
+    const std::size_t hi = static_cast<std::size_t>(std::clamp<long>(
+        std::upper_bound(f.begin(), f.end(), s) - f.begin(), 1, static_cast<long>(f.size()) - 1));
     const std::size_t lo = hi - 1;
     const double w = f[hi] > f[lo] ? std::clamp((s - f[lo]) / (f[hi] - f[lo]), 0.0, 1.0) : 0.0;
     for (int k = 0; k < 3; ++k) {
-      start.x[1 + 3 * j + k] = (1.0 - w) * solution.x[1 + 3 * lo + k] + w * solution.x[1 + 3 * hi + k];
+      start.x[1 + 3 * j + k] =
+          (1.0 - w) * solution.x[1 + 3 * lo + k] + w * solution.x[1 + 3 * hi + k];
     }
   }
   return start;

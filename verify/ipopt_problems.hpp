@@ -27,7 +27,7 @@ struct SegmentProblem {
   IkBranch branch;
   Eigen::Vector3d p0_H = Eigen::Vector3d::Zero();
   Eigen::Vector3d direction_H = Eigen::Vector3d::UnitY();  // unit
-  std::vector<double> fractions;  // s_j, ascending, from 0 to 1
+  std::vector<double> fractions;                           // s_j, ascending, from 0 to 1
   double sigma_min_m = 0.0;
   double r_upper_m = 1.0;
 

@@ -113,7 +113,8 @@ IkBranch branchOf(const LegParams& leg, const Eigen::Vector3d& q_rad) {
 }
 
 bool onBranch(const IkSolution& solution, const IkBranch& branch) {
-  const bool reach_ok = branch.reach_sign == 0.0 || solution.reach_flipped == (branch.reach_sign < 0.0);
+  const bool reach_ok =
+      branch.reach_sign == 0.0 || solution.reach_flipped == (branch.reach_sign < 0.0);
   const bool elbow_ok =
       branch.elbow_sign == 0.0 || solution.theta3_negative == (branch.elbow_sign < 0.0);
   return reach_ok && elbow_ok;

@@ -1,15 +1,13 @@
 #include "quadtrack/verify/lyapunov.hpp"
 
-#include <nlopt.hpp>
-
 #include <Eigen/SVD>
-
 #include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <exception>
 #include <limits>
 #include <mutex>
+#include <nlopt.hpp>
 #include <random>
 #include <thread>
 #include <vector>
@@ -20,8 +18,8 @@ namespace quadtrack::verify {
 
 namespace {
 
-constexpr long kChunkSize = 8192;          // samples per work unit (and RNG stream)
-constexpr int kMaxRejections = 100000;     // draws per sample for the sigma_min region
+constexpr long kChunkSize = 8192;              // samples per work unit (and RNG stream)
+constexpr int kMaxRejections = 100000;         // draws per sample for the sigma_min region
 constexpr double kInitialStepFraction = 0.05;  // COBYLA's first step, of each range
 
 // SplitMix64: independent seeds for the streams of one user seed.
@@ -85,16 +83,17 @@ class RegionSampler {
       if (attempt == kMaxRejections)
         throw ParamError("--sigma-min",
                          "a value that joint configurations within the limits reach (the "
-                         "largest sigma_min in " + std::to_string(kMaxRejections) +
-                             " random ones is " + formatNumber(best_sigma) + " m/rad)",
+                         "largest sigma_min in " +
+                             std::to_string(kMaxRejections) + " random ones is " +
+                             formatNumber(best_sigma) + " m/rad)",
                          formatNumber(region_.sigma_min_m));
     }
     // Uniform in the ball, away from e = 0.
     std::normal_distribution<double> normal;
     Eigen::Vector3d u(normal(rng_), normal(rng_), normal(rng_));
     while (u.norm() == 0.0) u = Eigen::Vector3d(normal(rng_), normal(rng_), normal(rng_));
-    const double rho = std::max(LyapunovRegion::kMinErrorFraction,
-                                std::cbrt(unit(rng_))) * region_.radius_m;
+    const double rho =
+        std::max(LyapunovRegion::kMinErrorFraction, std::cbrt(unit(rng_))) * region_.radius_m;
     *p_d = footPosition(leg_, *q) + rho * u.normalized();
   }
 
@@ -143,15 +142,17 @@ struct Objective {
     Eigen::Vector3d v(x[3], x[4], x[5]);
     const double n = v.norm();
     const double rho_min = LyapunovRegion::kMinErrorFraction;
-    if (n < rho_min) v = n > 0.0 ? Eigen::Vector3d(rho_min * v / n) : Eigen::Vector3d(rho_min, 0, 0);
+    if (n < rho_min)
+      v = n > 0.0 ? Eigen::Vector3d(rho_min * v / n) : Eigen::Vector3d(rho_min, 0, 0);
     if (n > 1.0) v /= n;
     return footPosition(leg, Eigen::Vector3d(x[0], x[1], x[2])) + region.radius_m * v;
   }
 
   double operator()(const double* x) {
-    const LyapunovState s = evaluateState(leg, params, Eigen::Vector3d(x[0], x[1], x[2]), target(x));
-    const bool feasible = inRegion(region, s) &&
-                          (region.sigma_min_m <= 0.0 || s.sigma_min_m >= region.sigma_min_m);
+    const LyapunovState s =
+        evaluateState(leg, params, Eigen::Vector3d(x[0], x[1], x[2]), target(x));
+    const bool feasible =
+        inRegion(region, s) && (region.sigma_min_m <= 0.0 || s.sigma_min_m >= region.sigma_min_m);
     if (!feasible) return region.exclude_clamped && s.clamped ? -1.0 : s.ratio;
     if (!best || s.ratio > best->ratio) best = s;
     return s.ratio;
@@ -349,7 +350,8 @@ LyapunovReport verifyLyapunov(const LegParams& leg, const ControllerParams& para
     report.excluded += r.excluded;
     report.sampling_violations += r.violations;
     for (int k = 0; k < kCauseCount; ++k)
-      report.violations_by_cause[static_cast<std::size_t>(k)] += r.by_cause[static_cast<std::size_t>(k)];
+      report.violations_by_cause[static_cast<std::size_t>(k)] +=
+          r.by_cause[static_cast<std::size_t>(k)];
     report.continuous_worst_rate = std::max(report.continuous_worst_rate, r.continuous_worst_rate);
     for (const Candidate& c : r.top) keepTop(&top, c, std::max<std::size_t>(from_samples, 1));
   }

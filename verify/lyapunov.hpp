@@ -42,7 +42,7 @@ struct LyapunovRegion {
 
 struct LyapunovSearch {
   long samples = 100000;
-  int starts = 32;             // optimisation starts (half from the worst samples)
+  int starts = 32;  // optimisation starts (half from the worst samples)
   std::uint64_t seed = 1;
   int threads = 0;             // 0: one per hardware thread
   int max_evaluations = 2000;  // per optimisation start
@@ -64,7 +64,7 @@ const char* causeName(DecreaseCause cause);
 struct LyapunovState {
   Eigen::Vector3d q_rad = Eigen::Vector3d::Zero();
   Eigen::Vector3d p_d_H = Eigen::Vector3d::Zero();
-  Eigen::Vector3d e_H = Eigen::Vector3d::Zero();       // p_d - FK(q)
+  Eigen::Vector3d e_H = Eigen::Vector3d::Zero();  // p_d - FK(q)
   Eigen::Vector3d q_next_rad = Eigen::Vector3d::Zero();
   Eigen::Vector3d e_next_H = Eigen::Vector3d::Zero();
   double V_before = 0.0;
@@ -76,7 +76,7 @@ struct LyapunovState {
   bool clamped = false;        // the step clamped a joint
   bool speed_limited = false;  // the command at q was scaled to the speed limit
   DecreaseCause cause = DecreaseCause::kIntegration;
-  std::string found_by;        // "sampling", "probe" or "optimisation"
+  std::string found_by;  // "sampling", "probe" or "optimisation"
 };
 
 /// The step from (q, p_d) with the controller as implemented, with the
@@ -90,19 +90,19 @@ struct LyapunovReport {
   std::optional<LyapunovState> worst;  // the state of worst_ratio
   long samples = 0;
   int starts = 0;
-  long excluded = 0;                   // sampled states left out (exclude_clamped)
+  long excluded = 0;  // sampled states left out (exclude_clamped)
 
   double sampling_worst_ratio = 0.0;
-  long sampling_violations = 0;        // sampled states with V_after >= V_before
+  long sampling_violations = 0;                         // sampled states with V_after >= V_before
   std::array<long, kCauseCount> violations_by_cause{};  // of those, by DecreaseCause
   /// Largest dV/dt / V over the samples [1/s] for the continuous law
   /// qdot = J^+ K e (no clamp): negative when it decreased V at every sample.
   double continuous_worst_rate = 0.0;
 
-  int probes = 0;                      // probe states (also optimisation starts)
+  int probes = 0;  // probe states (also optimisation starts)
   double probe_worst_ratio = 0.0;
   double optimisation_worst_ratio = 0.0;
-  int optimisation_failures = 0;       // local searches where NLopt stopped with an error
+  int optimisation_failures = 0;  // local searches where NLopt stopped with an error
 };
 
 /// Throws ParamError for invalid leg, controller, region or search, and
@@ -115,10 +115,10 @@ LyapunovReport verifyLyapunov(const LegParams& leg, const ControllerParams& para
 /// from params.dt_s, then bisection to kRelativePrecision. The bisection
 /// assumes that a violation at dt persists at larger dt; it is not a proof.
 struct MaxDtResult {
-  std::optional<double> max_dt_s;  // none: violated at every dt tried
-  double violated_dt_s = 0.0;      // smallest dt found violated (NaN: none)
+  std::optional<double> max_dt_s;          // none: violated at every dt tried
+  double violated_dt_s = 0.0;              // smallest dt found violated (NaN: none)
   std::optional<LyapunovState> violation;  // the worst state at violated_dt_s
-  int runs = 0;                    // verifyLyapunov calls
+  int runs = 0;                            // verifyLyapunov calls
   std::string note;
 
   static constexpr double kRelativePrecision = 1e-3;

@@ -62,8 +62,7 @@ void validate(const ReachParams& params) {
     throw ParamError("max_iterations", "an integer >= 1", std::to_string(params.max_iterations));
 }
 
-bool reachableOnHomeBranch(const LegParams& leg, const Eigen::Vector3d& p_HF,
-                           double sigma_min_m) {
+bool reachableOnHomeBranch(const LegParams& leg, const Eigen::Vector3d& p_HF, double sigma_min_m) {
   const IkBranch branch = branchOf(leg, leg.home_rad);
   for (const IkSolution& s : inverseKinematics(leg, p_HF)) {
     if (!s.within_limits || !onBranch(s, branch)) continue;
@@ -186,8 +185,8 @@ std::vector<DirectionReach> reachInDirections(const LegParams& leg, const ReachP
     DirectionReach d;
     d.beta_rad = beta;
     d.warm_started = params.warm_start && !previous.empty();
-    d.solve = solveDirection(session, problem, d.warm_started ? previous : IpoptIterate{},
-                             &solution);
+    d.solve =
+        solveDirection(session, problem, d.warm_started ? previous : IpoptIterate{}, &solution);
     if (!d.solve.usable && d.warm_started) {
       // A warm start can lead Ipopt astray where the envelope jumps; try cold.
       const int warm_iterations = d.solve.iterations;

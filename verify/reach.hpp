@@ -41,7 +41,7 @@ void validate(const ReachParams& params);
 
 /// One Ipopt solve.
 struct SolveSummary {
-  std::string status;   // Ipopt's return status name, e.g. "Solve_Succeeded"
+  std::string status;  // Ipopt's return status name, e.g. "Solve_Succeeded"
   int iterations = 0;
   bool usable = false;  // succeeded (or acceptable) and the solution passed its check
 };
@@ -51,7 +51,7 @@ struct DirectionReach {
   double r_max_m = 0.0;   // NaN when the solve failed
   SolveSummary solve;
   bool warm_started = false;
-  int leg = 0;            // for a robot: the index of the leg that limits this direction
+  int leg = 0;  // for a robot: the index of the leg that limits this direction
 };
 
 struct ReachEnvelope {
@@ -82,20 +82,19 @@ ReachEnvelope reachEnvelope(const LegParams& leg, const ReachParams& params);
 
 /// Whether the analytic IK solution of p_HF on home's branch is within the
 /// joint limits and has sigma_min(J) >= sigma_min_m.
-bool reachableOnHomeBranch(const LegParams& leg, const Eigen::Vector3d& p_HF,
-                           double sigma_min_m);
+bool reachableOnHomeBranch(const LegParams& leg, const Eigen::Vector3d& p_HF, double sigma_min_m);
 
 /// Brute-force reference for r_max(beta): march from p_0 in steps of step_m,
 /// checking each point with reachableOnHomeBranch, and bisect the first
 /// failing step down to tolerance_m. Misses a gap narrower than step_m.
-double marchReach(const LegParams& leg, double beta_rad, double sigma_min_m,
-                  double step_m = 1e-4, double tolerance_m = 1e-8);
+double marchReach(const LegParams& leg, double beta_rad, double sigma_min_m, double step_m = 1e-4,
+                  double tolerance_m = 1e-8);
 
 /// The nearest reachable point to a target, by Ipopt: minimise |FK(q) - p|^2
 /// over q within the limits (and sigma_min(J) >= sigma_min_m) from several
 /// starts (IK branches, home, a grid over the joint box).
 struct NearestPoint {
-  bool reachable = false;  // distance <= kReachableTolerance_m
+  bool reachable = false;                               // distance <= kReachableTolerance_m
   Eigen::Vector3d q_rad = Eigen::Vector3d::Zero();      // the nearest point's joints
   Eigen::Vector3d nearest_H = Eigen::Vector3d::Zero();  // FK(q) [m]
   double distance_m = 0.0;
@@ -114,12 +113,12 @@ NearestPoint nearestReachable(const LegParams& leg, const Eigen::Vector3d& p_H,
 /// A planned crab step checked against a robot's envelope at its own direction.
 struct StepCheck {
   double r_m = 0.0;
-  double beta_rad = 0.0;    // body frame
-  double r_max_m = 0.0;     // NaN when a solve failed
-  double margin_m = 0.0;    // r_max - r (NaN when failed)
-  bool violation = false;   // r > r_max, or the solve failed
-  int leg = 0;              // the limiting leg
-  std::string status;       // the limiting solve's status
+  double beta_rad = 0.0;   // body frame
+  double r_max_m = 0.0;    // NaN when a solve failed
+  double margin_m = 0.0;   // r_max - r (NaN when failed)
+  bool violation = false;  // r > r_max, or the solve failed
+  int leg = 0;             // the limiting leg
+  std::string status;      // the limiting solve's status
 };
 
 struct StepCheckResult {

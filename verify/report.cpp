@@ -11,9 +11,9 @@ namespace quadtrack::verify {
 
 namespace {
 
-using nlohmann::json;
 using io::finiteOrNull;
 using io::jsonArray;
+using nlohmann::json;
 
 json directionJson(const DirectionReach& d, const RobotParams& robot) {
   json j;
@@ -100,7 +100,9 @@ json nearestJson(const NearestPoint& p) {
   j["nearest"] = jsonArray(p.nearest_H);
   j["distance"] = p.distance_m;
   j["sigma_min"] = p.sigma_min_m;
-  j["solver"] = {{"name", "ipopt"}, {"starts", p.starts}, {"failures", p.failures},
+  j["solver"] = {{"name", "ipopt"},
+                 {"starts", p.starts},
+                 {"failures", p.failures},
                  {"iterations", p.iterations}};
   return j;
 }
@@ -142,7 +144,8 @@ json lyapunovJson(const LyapunovReport& r, const std::optional<MaxDtResult>& max
   j["worst_state"] = r.worst ? stateJson(*r.worst) : json(nullptr);
   json by_cause;
   for (int k = 0; k < kCauseCount; ++k)
-    by_cause[causeName(static_cast<DecreaseCause>(k))] = r.violations_by_cause[static_cast<std::size_t>(k)];
+    by_cause[causeName(static_cast<DecreaseCause>(k))] =
+        r.violations_by_cause[static_cast<std::size_t>(k)];
   j["sampling"] = {{"worst_ratio", r.sampling_worst_ratio},
                    {"violations", r.sampling_violations},
                    {"violations_by_cause", by_cause},
@@ -190,10 +193,12 @@ json descentJson(const DescentReport& r, const Scenario& scenario) {
   j["max_step"] = scenario.planner.max_step_m;
   const auto index = [](int i) { return i >= 0 ? json(i) : json(nullptr); };
   j["alpha_max"] = finiteOrNull(r.alpha_max);
-  j["alpha_max_iteration"] = std::isfinite(r.alpha_max) ? index(r.alpha_max_iteration) : json(nullptr);
+  j["alpha_max_iteration"] =
+      std::isfinite(r.alpha_max) ? index(r.alpha_max_iteration) : json(nullptr);
   j["alpha_max_unshortened"] = finiteOrNull(r.alpha_max_unshortened);
-  j["alpha_max_unshortened_iteration"] =
-      std::isfinite(r.alpha_max_unshortened) ? index(r.alpha_max_unshortened_iteration) : json(nullptr);
+  j["alpha_max_unshortened_iteration"] = std::isfinite(r.alpha_max_unshortened)
+                                             ? index(r.alpha_max_unshortened_iteration)
+                                             : json(nullptr);
   return j;
 }
 

@@ -18,8 +18,9 @@ namespace quadtrack::verify {
 /// {"envelope": [{"beta", "r_max", "status", "iterations", "warm_start"
 /// [, "leg"]}], "min_r_max", "argmin_beta", "solver": {...}, "sigma_min"
 /// [, "legs": [...]]}; "leg"/"legs" only for a robot of several legs.
-nlohmann::json envelopeJson(const ReachEnvelope& envelope, const std::vector<ReachEnvelope>& per_leg,
-                            const RobotParams& robot, const ReachParams& params);
+nlohmann::json envelopeJson(const ReachEnvelope& envelope,
+                            const std::vector<ReachEnvelope>& per_leg, const RobotParams& robot,
+                            const ReachParams& params);
 
 /// {"reachable", "q" (when reachable), "q_nearest", "nearest", "distance", "sigma_min", "solver"}.
 nlohmann::json nearestJson(const NearestPoint& point);

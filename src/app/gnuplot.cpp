@@ -77,7 +77,8 @@ FigureReport runGnuplotScript(const std::string& dir, const std::string& display
   if (report.error.empty()) {
     for (const std::string& name : names) {
       std::error_code ec;
-      if (!fs::exists(partialPath(dir, name), ec) || fs::file_size(partialPath(dir, name), ec) == 0) {
+      if (!fs::exists(partialPath(dir, name), ec) ||
+          fs::file_size(partialPath(dir, name), ec) == 0) {
         report.error = "gnuplot did not write " + name;
         break;
       }

@@ -36,7 +36,8 @@ double hipDirection(const RobotLeg& leg, double beta_B_rad) {
 
 Eigen::Vector3d hipToBody(const RobotLeg& leg, const Eigen::Vector3d& p_H) {
   const double c = std::cos(leg.yaw_rad), s = std::sin(leg.yaw_rad);
-  return leg.p_BH_m + Eigen::Vector3d(c * p_H.x() - s * p_H.y(), s * p_H.x() + c * p_H.y(), p_H.z());
+  return leg.p_BH_m +
+         Eigen::Vector3d(c * p_H.x() - s * p_H.y(), s * p_H.x() + c * p_H.y(), p_H.z());
 }
 
 }  // namespace quadtrack
