@@ -34,7 +34,7 @@ quadtrack_test_binary(alloc_tests
   LIBS quadtrack::core)
 
 quadtrack_test_binary(io_tests
-  SOURCES config_test.cpp files_test.cpp
+  SOURCES config_test.cpp files_test.cpp robot_config_test.cpp
   LIBS quadtrack::io)
 
 quadtrack_test_binary(cli_tests
@@ -47,3 +47,13 @@ quadtrack_test_binary(vision_tests
           vision_detect_test.cpp vision_homography_test.cpp vision_render_test.cpp
           vision_cli_test.cpp
   LIBS quadtrack::vision quadtrack_cli opencv_imgproc opencv_imgcodecs opencv_calib3d)
+
+quadtrack_test_binary(verify_tests
+  SOURCES verify/leg_derivatives_test.cpp verify/reach_test.cpp verify/lyapunov_test.cpp
+          verify/descent_test.cpp
+  LIBS quadtrack::verify)
+
+quadtrack_test_binary(verify_cli_tests
+  SOURCES verify/verify_cli_test.cpp
+  LIBS quadtrack_cli)
+add_dependencies(verify_cli_tests quadtrack)

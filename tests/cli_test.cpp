@@ -1,6 +1,3 @@
-#include "quadtrack/cli/cli.hpp"
-#include "support/cli_runner.hpp"
-
 #include <doctest/doctest.h>
 
 #include <cstdlib>
@@ -10,21 +7,21 @@
 #include <sstream>
 #include <vector>
 
-namespace fs = std::filesystem;
+#include "support/cli_runner.hpp"
+
+using quadtrack::test::cli;
 using quadtrack::test::freshDir;
 using quadtrack::test::oneLine;
+using Outcome = quadtrack::test::CliOutcome;
+namespace fs = std::filesystem;
 
 namespace {
 const std::string kData = QUADTRACK_TEST_DATA_DIR;
-
-quadtrack::test::CliOutcome cli(std::vector<std::string> args) {
-  return quadtrack::test::runQuadtrack(std::move(args));
-}
 }  // namespace
 
 TEST_CASE("plan --json prints one JSON object with the contract's fields and writes the CSVs") {
   const fs::path dir = freshDir("plan");
-  const auto o = cli({"plan", "--scenario", kData + "/scenario_ok.yaml", "--out", dir.string(), "--json"});
+  const Outcome o = cli({"plan", "--scenario", kData + "/scenario_ok.yaml", "--out", dir.string(), "--json"});
   REQUIRE(o.code == 0);
   const nlohmann::json j = nlohmann::json::parse(o.out);
   CHECK(j["status"] == "reached");
@@ -41,13 +38,13 @@ TEST_CASE("plan --json prints one JSON object with the contract's fields and wri
 }
 
 TEST_CASE("a plan that stalls is a result: exit 0 with its status") {
-  const auto o = cli({"plan", "--scenario", kData + "/scenario_saddle.yaml", "--json"});
+  const Outcome o = cli({"plan", "--scenario", kData + "/scenario_saddle.yaml", "--json"});
   CHECK(o.code == 0);
   CHECK(nlohmann::json::parse(o.out)["status"] == "saddle");
 }
 
 TEST_CASE("track --json reports settle time, monotone V and peak joint speed") {
-  const auto o = cli({"track", "--leg", kData + "/leg_ok.yaml", "--beta", "0.5", "--r", "0.015", "--json"});
+  const Outcome o = cli({"track", "--leg", kData + "/leg_ok.yaml", "--beta", "0.5", "--r", "0.015", "--json"});
   REQUIRE(o.code == 0);
   const nlohmann::json j = nlohmann::json::parse(o.out);
   CHECK(j["converged"] == true);
@@ -59,7 +56,7 @@ TEST_CASE("track --json reports settle time, monotone V and peak joint speed") {
 }
 
 TEST_CASE("bad input exits with code 2 and one line naming the file or flag") {
-  auto o = cli({"plan", "--scenario", "/no/such/S.yaml"});
+  Outcome o = cli({"plan", "--scenario", "/no/such/S.yaml"});
   CHECK(o.code == 2);
   CHECK(oneLine(o.err));
   CHECK(o.err.find("/no/such/S.yaml") != std::string::npos);
@@ -83,7 +80,7 @@ TEST_CASE("bad input exits with code 2 and one line naming the file or flag") {
 
 TEST_CASE("run --no-figures writes the CSVs and summary.json with plan and track") {
   const fs::path dir = freshDir("run");
-  const auto o = cli({"run", "--out", dir.string(), "--no-figures"});
+  const Outcome o = cli({"run", "--out", dir.string(), "--no-figures"});
   REQUIRE(o.code == 0);
   for (const char* f : {"path.csv", "steps.csv", "leg_step.csv", "summary.json"})
     CHECK(fs::exists(dir / f));
@@ -112,7 +109,7 @@ TEST_CASE("run into a path that is a file is bad input and leaves nothing behind
   const fs::path dir = freshDir("runfile");
   fs::create_directories(dir);
   std::ofstream(dir / "occupied") << "x";
-  const auto o = cli({"run", "--out", (dir / "occupied").string(), "--no-figures"});
+  const Outcome o = cli({"run", "--out", (dir / "occupied").string(), "--no-figures"});
   CHECK(o.code == 2);
   CHECK(oneLine(o.err));
 }

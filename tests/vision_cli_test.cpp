@@ -18,7 +18,6 @@
 using namespace quadtrack;
 using quadtrack::test::freshDir;
 using quadtrack::test::oneLine;
-using quadtrack::test::runQuadtrack;
 namespace fs = std::filesystem;
 
 namespace {
@@ -41,8 +40,8 @@ const std::string& paperArena() {
     const fs::path dir = freshDir("vision_arena");
     const std::string out = (dir / "arena.png").string();
     fs::create_directories(dir);
-    const auto o = runQuadtrack({"render", "--scenario", kScenario, "--camera", kCamera, "--out",
-                                 out, "--noise", "2", "--seed", "1"});
+    const auto o = test::cli({"render", "--scenario", kScenario, "--camera", kCamera, "--out", out,
+                              "--noise", "2", "--seed", "1"});
     REQUIRE(o.code == 0);
     return out;
   }();
@@ -70,7 +69,7 @@ void checkBadInput(const test::CliOutcome& o, const std::string& names) {
 
 TEST_CASE(
     "render then detect --json: the contract's fields, and the paper's world back within 1 cm") {
-  const auto o = runQuadtrack({"detect", "--image", paperArena(), "--camera", kCamera, "--json"});
+  const auto o = test::cli({"detect", "--image", paperArena(), "--camera", kCamera, "--json"});
   REQUIRE(o.code == 0);
   const nlohmann::json j = nlohmann::json::parse(o.out);
   CHECK(j["image"]["width"] == 1280);
@@ -98,7 +97,7 @@ TEST_CASE(
     }
   }
   // Without a camera there are no floor coordinates.
-  const auto pixels_only = runQuadtrack({"detect", "--image", paperArena(), "--json"});
+  const auto pixels_only = test::cli({"detect", "--image", paperArena(), "--json"});
   REQUIRE(pixels_only.code == 0);
   CHECK_FALSE(nlohmann::json::parse(pixels_only.out)["objects"][0].contains("world"));
 }
@@ -107,7 +106,7 @@ TEST_CASE("detect --overlay writes a picture of the image's size") {
   const fs::path dir = freshDir("vision_overlay");
   fs::create_directories(dir);
   const std::string overlay = (dir / "overlay.png").string();
-  const auto o = runQuadtrack(
+  const auto o = test::cli(
       {"detect", "--image", test::kVisionData + "/detect_blob.png", "--overlay", overlay});
   REQUIRE(o.code == 0);
   CHECK(o.out.find("goal     'green'") != std::string::npos);
@@ -120,8 +119,8 @@ TEST_CASE("calibrate camera --image: the fit, its OpenCV comparison and a camera
   const fs::path dir = freshDir("vision_calibrate");
   fs::create_directories(dir);
   const std::string out = (dir / "camera.yaml").string();
-  const auto o = runQuadtrack({"calibrate", "camera", "--image", kBoard, "--board", "9x6",
-                               "--square", "0.025", "--distortion", "--out", out, "--json"});
+  const auto o = test::cli({"calibrate", "camera", "--image", kBoard, "--board", "9x6", "--square",
+                            "0.025", "--distortion", "--out", out, "--json"});
   REQUIRE(o.code == 0);
   const nlohmann::json j = nlohmann::json::parse(o.out);
   CHECK(j["points"] == 54);
@@ -137,7 +136,7 @@ TEST_CASE("calibrate camera --image: the fit, its OpenCV comparison and a camera
   CHECK(camera.lens->coeffs[0] == j["distortion"][0].get<double>());
   CHECK(camera.H_image_floor(0, 1) == j["H_image_floor"][0][1].get<double>());
 
-  const auto text = runQuadtrack({"calibrate", "camera", "--image", kBoard, "--square", "0.025"});
+  const auto text = test::cli({"calibrate", "camera", "--image", kBoard, "--square", "0.025"});
   REQUIRE(text.code == 0);
   CHECK(text.out.find("cv::findHomography on the same points") != std::string::npos);
 }
@@ -147,7 +146,7 @@ TEST_CASE("calibrate camera --images: K and distortion from all views") {
                                    "0.025",     "--json", "--images"};
   for (int k = 1; k <= 6; ++k)
     args.push_back(test::kVisionData + "/left0" + std::to_string(k) + ".jpg");
-  const auto o = runQuadtrack(args);
+  const auto o = test::cli(args);
   REQUIRE(o.code == 0);
   const nlohmann::json j = nlohmann::json::parse(o.out);
   CHECK(j["K"].size() == 3);
@@ -173,8 +172,8 @@ TEST_CASE("calibrate camera --points: correspondences from a CSV, with outliers 
   const fs::path dir = freshDir("vision_points");
   const std::string points = write(dir / "points.csv", csv);
   const std::string out = (dir / "camera.yaml").string();
-  const auto o = runQuadtrack({"calibrate", "camera", "--points", points, "--image-size",
-                               "1280x960", "--out", out, "--json"});
+  const auto o = test::cli({"calibrate", "camera", "--points", points, "--image-size", "1280x960",
+                            "--out", out, "--json"});
   REQUIRE(o.code == 0);
   const nlohmann::json j = nlohmann::json::parse(o.out);
   CHECK(j["points"] == 25);
@@ -187,7 +186,7 @@ TEST_CASE("calibrate camera --points: correspondences from a CSV, with outliers 
 
 TEST_CASE("run --image: detect, floor world, plan, step, track, and the pictures") {
   const fs::path dir = freshDir("vision_run");
-  const auto o = runQuadtrack(
+  const auto o = test::cli(
       {"run", "--image", paperArena(), "--camera", kCamera, "--out", dir.string(), "--no-figures"});
   REQUIRE(o.code == 0);
   for (const char* f :
@@ -214,8 +213,8 @@ TEST_CASE("run --image without a goal, without a robot, or with two goals is bad
                     green = vision::classColor(palette.classes[1]),
                     blue = vision::classColor(palette.classes[2]);
   const auto run = [&](const std::string& image) {
-    return runQuadtrack({"run", "--image", image, "--camera", kCamera, "--out",
-                         freshDir("vision_run_bad").string(), "--no-figures"});
+    return test::cli({"run", "--image", image, "--camera", kCamera, "--out",
+                      freshDir("vision_run_bad").string(), "--no-figures"});
   };
   const std::string no_goal =
       renderDiscs("no_goal", {{{3, 3}, 0.3, red}, {{0.5, 0.5}, 0.15, blue}});
@@ -233,67 +232,66 @@ TEST_CASE("run --image without a goal, without a robot, or with two goals is bad
       renderDiscs("inside", {{{3, 3}, 0.5, red}, {{8, 8}, 0.15, green}, {{3.2, 3}, 0.15, blue}});
   checkBadInput(run(inside), "key 'start'");
   // For detect alone, missing roles are not errors.
-  CHECK(runQuadtrack({"detect", "--image", no_goal, "--camera", kCamera}).code == 0);
+  CHECK(test::cli({"detect", "--image", no_goal, "--camera", kCamera}).code == 0);
 }
 
 TEST_CASE("unreadable, empty and wrong-sized images are bad input naming the file") {
   const fs::path dir = freshDir("vision_bad_images");
   const std::string empty = write(dir / "empty.png", "");
   const std::string text = write(dir / "text.png", "not an image\n");
-  checkBadInput(runQuadtrack({"detect", "--image", (dir / "missing.png").string()}),
+  checkBadInput(test::cli({"detect", "--image", (dir / "missing.png").string()}),
                 "missing.png: cannot read image");
-  checkBadInput(runQuadtrack({"detect", "--image", empty}),
+  checkBadInput(test::cli({"detect", "--image", empty}),
                 "empty.png: cannot read image: the file is empty");
-  checkBadInput(runQuadtrack({"detect", "--image", text}), "text.png: cannot decode image");
-  checkBadInput(runQuadtrack({"detect", "--image", kBoard, "--camera", kCamera}),
+  checkBadInput(test::cli({"detect", "--image", text}), "text.png: cannot decode image");
+  checkBadInput(test::cli({"detect", "--image", kBoard, "--camera", kCamera}),
                 "ceiling_camera.yaml: key 'camera.image_size': expected the size of " + kBoard +
                     ", [640, 480], found [1280, 960]");
-  checkBadInput(runQuadtrack({"run", "--image", kBoard, "--camera", kCamera, "--no-figures",
-                              "--out", (dir / "run").string()}),
+  checkBadInput(test::cli({"run", "--image", kBoard, "--camera", kCamera, "--no-figures", "--out",
+                           (dir / "run").string()}),
                 "key 'camera.image_size'");
-  checkBadInput(runQuadtrack({"render", "--scenario", kScenario, "--camera", kCamera, "--out",
-                              (dir / "arena.tiff2").string()}),
+  checkBadInput(test::cli({"render", "--scenario", kScenario, "--camera", kCamera, "--out",
+                           (dir / "arena.tiff2").string()}),
                 "arena.tiff2: cannot write image");
 }
 
 TEST_CASE("calibration bad input: no board, too few or collinear points, missing flags") {
   const fs::path dir = freshDir("vision_bad_calibration");
   const std::string blob = test::kVisionData + "/detect_blob.png";
-  checkBadInput(runQuadtrack({"calibrate", "camera", "--image", blob, "--square", "0.025"}),
+  checkBadInput(test::cli({"calibrate", "camera", "--image", blob, "--square", "0.025"}),
                 blob + ": no chessboard of 9x6 inner corners found");
-  checkBadInput(runQuadtrack({"calibrate", "camera", "--image", kBoard}), "key '--square'");
-  checkBadInput(runQuadtrack({"calibrate", "camera", "--image", kBoard, "--square", "-1"}),
+  checkBadInput(test::cli({"calibrate", "camera", "--image", kBoard}), "key '--square'");
+  checkBadInput(test::cli({"calibrate", "camera", "--image", kBoard, "--square", "-1"}),
                 "key '--square'");
-  checkBadInput(runQuadtrack({"calibrate", "camera", "--image", kBoard, "--square", "0.025",
-                              "--board", "9by6"}),
-                "key '--board'");
-  checkBadInput(runQuadtrack({"calibrate", "camera", "--images", kBoard, "--square", "0.025"}),
+  checkBadInput(
+      test::cli({"calibrate", "camera", "--image", kBoard, "--square", "0.025", "--board", "9by6"}),
+      "key '--board'");
+  checkBadInput(test::cli({"calibrate", "camera", "--images", kBoard, "--square", "0.025"}),
                 "key '--images'");
-  checkBadInput(runQuadtrack({"calibrate", "camera", "--square", "0.025"}),
+  checkBadInput(test::cli({"calibrate", "camera", "--square", "0.025"}),
                 "one of --image IMG, --images IMG..., --points CSV");
   const std::string three =
       write(dir / "three.csv", "u,v,x,y\n10,10,0,0\n100,10,1,0\n10,100,0,1\n");
-  checkBadInput(runQuadtrack({"calibrate", "camera", "--points", three}),
+  checkBadInput(test::cli({"calibrate", "camera", "--points", three}),
                 "three.csv: key 'points': expected at least 4 correspondences, found 3");
   const std::string line =
       write(dir / "line.csv", "u,v,x,y\n10,10,0,0\n20,12,1,0\n30,14,2,0\n40,16,3,0\n50,18,4,0\n");
   checkBadInput(
-      runQuadtrack({"calibrate", "camera", "--points", line}),
+      test::cli({"calibrate", "camera", "--points", line}),
       "line.csv: key 'points': expected floor points (x, y) that are not all on one line");
   const std::string corner =
       write(dir / "corner.csv", "u,v,x,y\n10,10,0,0\n20,10,1,0\n30,10,2,0\n10,40,0,3\n");
-  checkBadInput(runQuadtrack({"calibrate", "camera", "--points", corner}),
-                "fix a single homography");
+  checkBadInput(test::cli({"calibrate", "camera", "--points", corner}), "fix a single homography");
   const std::string square =
       write(dir / "square.csv", "u,v,x,y\n10,10,0,0\n110,10,1,0\n110,110,1,1\n10,110,0,1\n");
   checkBadInput(
-      runQuadtrack({"calibrate", "camera", "--points", square, "--out", (dir / "c.yaml").string()}),
+      test::cli({"calibrate", "camera", "--points", square, "--out", (dir / "c.yaml").string()}),
       "key '--image-size'");
   CHECK_FALSE(fs::exists(dir / "c.yaml"));
   const std::string nan = write(dir / "nan.csv", "u,v,x,y\n10,10,0,0\nnan,10,1,0\n");
-  checkBadInput(runQuadtrack({"calibrate", "camera", "--points", nan}), "nan.csv:3");
-  CHECK(runQuadtrack({"calibrate", "camera", "--points", square, "--image", kBoard}).code == 2);
-  CHECK(runQuadtrack({"calibrate"}).code == 2);
+  checkBadInput(test::cli({"calibrate", "camera", "--points", nan}), "nan.csv:3");
+  CHECK(test::cli({"calibrate", "camera", "--points", square, "--image", kBoard}).code == 2);
+  CHECK(test::cli({"calibrate"}).code == 2);
 }
 
 TEST_CASE("palette, render and run flags out of their domain are bad input") {
@@ -301,24 +299,24 @@ TEST_CASE("palette, render and run flags out of their domain are bad input") {
   const std::string empty_range = write(dir / "empty.yaml",
                                         "palette:\n  - {name: g, role: goal, hue: [120, 120], "
                                         "saturation: [120, 255], value: [80, 255]}\n");
-  checkBadInput(runQuadtrack({"detect", "--image", kBoard, "--palette", empty_range}),
+  checkBadInput(test::cli({"detect", "--image", kBoard, "--palette", empty_range}),
                 "empty.yaml:2: key 'palette[0].hue'");
   const std::string inverted = write(dir / "inverted.yaml",
                                      "palette:\n  - {name: g, role: goal, hue: [100, 170], "
                                      "saturation: [255, 120], value: [80, 255]}\n");
-  checkBadInput(runQuadtrack({"detect", "--image", kBoard, "--palette", inverted}),
+  checkBadInput(test::cli({"detect", "--image", kBoard, "--palette", inverted}),
                 "inverted.yaml:2: key 'palette[0].saturation'");
   const std::string out = (dir / "x.png").string();
-  checkBadInput(runQuadtrack({"render", "--scenario", kScenario, "--camera", kCamera, "--out", out,
-                              "--lighting", "2"}),
+  checkBadInput(test::cli({"render", "--scenario", kScenario, "--camera", kCamera, "--out", out,
+                           "--lighting", "2"}),
                 "key '--lighting'");
-  checkBadInput(runQuadtrack({"render", "--scenario", kScenario, "--camera", kCamera, "--out", out,
-                              "--noise", "-2"}),
+  checkBadInput(test::cli({"render", "--scenario", kScenario, "--camera", kCamera, "--out", out,
+                           "--noise", "-2"}),
                 "key '--noise'");
-  checkBadInput(runQuadtrack({"render", "--scenario", kScenario, "--camera", kCamera, "--out", out,
-                              "--marker-radius", "0"}),
+  checkBadInput(test::cli({"render", "--scenario", kScenario, "--camera", kCamera, "--out", out,
+                           "--marker-radius", "0"}),
                 "key '--marker-radius'");
   CHECK_FALSE(fs::exists(out));
-  CHECK(runQuadtrack({"run", "--palette", inverted, "--no-figures"}).code == 2);
-  CHECK(runQuadtrack({"run", "--image", kBoard, "--no-figures"}).code == 2);  // needs --camera
+  CHECK(test::cli({"run", "--palette", inverted, "--no-figures"}).code == 2);
+  CHECK(test::cli({"run", "--image", kBoard, "--no-figures"}).code == 2);  // needs --camera
 }

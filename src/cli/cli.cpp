@@ -29,6 +29,7 @@ int runCli(int argc, const char* const* argv, std::ostream& out, std::ostream& e
   Registry registry{app, [&chosen](Action action) { chosen = std::move(action); }};
   registerCoreCommands(registry);
   registerVisionCommands(registry);
+  registerVerifyCommands(registry);
 
   Streams streams{out, err};
   try {

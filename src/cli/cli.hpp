@@ -38,6 +38,7 @@ CLI::App* commandGroup(CLI::App& parent, const std::string& name, const std::str
 
 void registerCoreCommands(Registry& registry);    // run, plan, track
 void registerVisionCommands(Registry& registry);  // detect, calibrate camera, render
+void registerVerifyCommands(Registry& registry);  // reach, verify lyapunov|descent (verify/)
 
 int runCli(int argc, const char* const* argv, std::ostream& out, std::ostream& err);
 

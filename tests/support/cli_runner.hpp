@@ -1,5 +1,5 @@
 #pragma once
-// Runs the quadtrack command line in-process for the CLI tests.
+// Runs the `quadtrack` command line in-process for the CLI tests.
 
 #include <filesystem>
 #include <sstream>
@@ -15,7 +15,8 @@ struct CliOutcome {
   std::string out, err;
 };
 
-inline CliOutcome runQuadtrack(std::vector<std::string> args) {
+/// `quadtrack args...`, with stdout and stderr captured.
+inline CliOutcome cli(std::vector<std::string> args) {
   args.insert(args.begin(), "quadtrack");
   std::vector<const char*> argv;
   for (const std::string& a : args) argv.push_back(a.c_str());
@@ -24,7 +25,7 @@ inline CliOutcome runQuadtrack(std::vector<std::string> args) {
   return {code, out.str(), err.str()};
 }
 
-/// An empty folder under the system's temporary folder.
+/// An empty temporary folder path (removed if it existed), unique per `name`.
 inline std::filesystem::path freshDir(const std::string& name) {
   const std::filesystem::path dir =
       std::filesystem::temp_directory_path() / ("quadtrack_cli_test_" + name);
@@ -32,7 +33,7 @@ inline std::filesystem::path freshDir(const std::string& name) {
   return dir;
 }
 
-/// Exactly one line, ending in a newline.
+/// Exactly one line (the CLI's error contract).
 inline bool oneLine(const std::string& s) { return !s.empty() && s.find('\n') == s.size() - 1; }
 
 }  // namespace quadtrack::test
