@@ -42,6 +42,12 @@ quadtrack_test_binary(cli_tests
   LIBS quadtrack_cli)
 add_dependencies(cli_tests quadtrack)
 
+quadtrack_test_binary(vision_tests
+  SOURCES vision_camera_test.cpp vision_palette_test.cpp vision_circle_fit_test.cpp
+          vision_detect_test.cpp vision_homography_test.cpp vision_render_test.cpp
+          vision_cli_test.cpp
+  LIBS quadtrack::vision quadtrack_cli opencv_imgproc opencv_imgcodecs opencv_calib3d)
+
 quadtrack_test_binary(verify_tests
   SOURCES verify/leg_derivatives_test.cpp verify/reach_test.cpp verify/lyapunov_test.cpp
           verify/descent_test.cpp
