@@ -94,13 +94,14 @@ TEST_CASE("run --no-figures writes the CSVs and summary.json with plan and track
   CHECK(o.out.find("summary.json") != std::string::npos);
 }
 
-TEST_CASE("figures and summary left by an earlier run do not survive a run that draws none") {
+TEST_CASE("figures, camera files and summary left by an earlier run do not survive a run that writes none") {
   const fs::path dir = freshDir("stale");
   fs::create_directories(dir);
-  std::ofstream(dir / "fig5_path.png") << "old";
-  std::ofstream(dir / "summary.json") << "{}";
+  for (const char* old : {"fig5_path.png", "summary.json", "overlay.png", "detections.json"})
+    std::ofstream(dir / old) << "{}";
   REQUIRE(cli({"run", "--out", dir.string(), "--no-figures"}).code == 0);
-  CHECK_FALSE(fs::exists(dir / "fig5_path.png"));
+  for (const char* old : {"fig5_path.png", "overlay.png", "detections.json"})
+    CHECK_FALSE_MESSAGE(fs::exists(dir / old), old);
   std::ifstream in(dir / "summary.json");
   CHECK(nlohmann::json::parse(in)["figures"]["drawn"] == false);
 }

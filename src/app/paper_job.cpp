@@ -60,6 +60,8 @@ WrittenRun writeRun(const RunInputs& inputs, const RunOutcome& outcome,
   // (which vouches for the rest) and figures this run may fail to redraw.
   std::remove(io::joinPath(out_dir, "summary.json").c_str());
   for (const std::string& name : figureNames()) std::remove(io::joinPath(out_dir, name).c_str());
+  for (const std::string& name : extras.stale_names)
+    std::remove(io::joinPath(out_dir, name).c_str());
   put("path.csv", io::pathCsv(outcome.plan.path_W));
   put("steps.csv", io::stepsCsv(outcome.steps));
   put("leg_step.csv", io::trackCsv(outcome.track));

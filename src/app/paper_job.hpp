@@ -45,6 +45,9 @@ struct WrittenRun {
 struct RunExtras {
   std::vector<std::pair<std::string, std::string>> files;
   nlohmann::json summary = nlohmann::json::object();
+  /// Names an earlier run of another kind may have left that this one must not
+  /// appear to have written (removed before anything is written).
+  std::vector<std::string> stale_names;
 };
 
 /// Writes path.csv, steps.csv, leg_step.csv, the figures (when `draw_figures`),

@@ -116,6 +116,7 @@ void registerCoreCommands(Registry& registry) {
         }
         const app::RunOutcome outcome = app::computeRun(inputs);
         app::RunExtras extras;
+        extras.stale_names = vision::imageRunFileNames();
         if (world) {
           extras.files = vision::imageRunFiles(*world, outcome.plan.path_W, outcome.steps);
           extras.summary["vision"] = vision::imageRunSummary(*world);

@@ -117,13 +117,19 @@ std::vector<std::pair<std::string, std::string>> imageRunFiles(
       last_px = *px;
     }
   }
+  const std::vector<std::string>& names = imageRunFileNames();
   return {
-      {"overlay.png", encodePng(drawDetections(world.image, world.detections, &world.camera))},
-      {"plan_overlay.png",
-       encodePng(drawPlan(world.image, world.detections, world.camera, path_W, dots))},
-      {"detections.json", detectionJson(world.detections).dump(2) + "\n"},
-      {"detected_scenario.yaml", io::toYaml(world.scenario)},
+      {names[0], encodePng(drawDetections(world.image, world.detections, &world.camera))},
+      {names[1], encodePng(drawPlan(world.image, world.detections, world.camera, path_W, dots))},
+      {names[2], detectionJson(world.detections).dump(2) + "\n"},
+      {names[3], io::toYaml(world.scenario)},
   };
+}
+
+const std::vector<std::string>& imageRunFileNames() {
+  static const std::vector<std::string> names = {"overlay.png", "plan_overlay.png",
+                                                 "detections.json", "detected_scenario.yaml"};
+  return names;
 }
 
 nlohmann::json imageRunSummary(const ImageWorld& world) {

@@ -48,6 +48,9 @@ std::string worldSource(const ImageWorld& world);
 /// "image: N obstacles, start (robot) (x, y), goal (x, y) m on the floor".
 std::string worldLine(const ImageWorld& world);
 
+/// The names imageRunFiles writes, in its order.
+const std::vector<std::string>& imageRunFileNames();
+
 /// (name, content) of overlay.png (the detections), plan_overlay.png (the path
 /// and crab steps projected into the image), detections.json and
 /// detected_scenario.yaml (the world, for `quadtrack run --scenario`).
