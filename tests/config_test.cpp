@@ -173,3 +173,28 @@ TEST_CASE("a full 3x3 SPD K and the optional controller keys are read") {
   CHECK(c.controller.damping.lambda_max_m == 0.01);
   CHECK(c.controller.damping.sigma_threshold_m == DampingParams{}.sigma_threshold_m);
 }
+
+TEST_CASE("a planner file is the scenario's planner section alone: read as in a scenario, written back exactly") {
+  const io::PlannerConfig c = io::parsePlannerConfig(
+      "planner: {eta: 0.02, zeta: 3.5, q_star: 0.7, d_goal_star: 10.0, alpha: 0.01, epsilon: 1.0e-3, "
+      "max_iterations: 20000, goal_tolerance: 0.01, max_step: 0.05}\n",
+      "P.yaml");
+  CHECK(c.field.eta == 0.02);
+  CHECK(c.field.q_star_m == 0.7);
+  CHECK(c.planner.max_iterations == 20000);
+  const io::PlannerConfig back = io::parsePlannerConfig(io::toYaml(c), "back.yaml");
+  CHECK(back.field.zeta == c.field.zeta);
+  CHECK(back.planner.max_step_m == c.planner.max_step_m);
+  // The same section in a scenario file reads to the same values.
+  const Scenario s = io::parseScenario(replaced(kScenario, "planner: {eta: 0.1, zeta: 1.0, q_star: 1.5",
+                                                "planner: {eta: 0.02, zeta: 3.5, q_star: 0.7"),
+                                       "S.yaml");
+  CHECK(s.field.eta == c.field.eta);
+  const std::string section = io::toYaml(io::PlannerConfig{s.field, s.planner});
+  CHECK(io::toYaml(s).find(section) != std::string::npos);  // one writer for both
+
+  CHECK_THROWS_WITH_AS(io::parsePlannerConfig(kScenario, "S.yaml"), doctest::Contains("unknown key 'start'"),
+                       InputError);
+  CHECK_THROWS_WITH_AS(io::parsePlannerConfig("planner: {eta: -1}\n", "P.yaml"),
+                       doctest::Contains("P.yaml:1: key 'planner.eta'"), InputError);
+}

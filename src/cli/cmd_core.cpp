@@ -58,6 +58,12 @@ void requireFlag(const char* flag, double value, bool positive) {
   }
 }
 
+// A planner file replaces the scenario's gains and descent settings.
+void usePlanner(const io::PlannerConfig& config, Scenario* scenario) {
+  scenario->field = config.field;
+  scenario->planner = config.planner;
+}
+
 }  // namespace
 
 void registerCoreCommands(Registry& registry) {
@@ -68,12 +74,15 @@ void registerCoreCommands(Registry& registry) {
     CLI::App* run = app.add_subcommand(
         "run", "The paper end to end: plan, crab steps, one leg step, paper checks, figures");
     struct RunOpts {
-      std::string scenario, leg, out = "results";
+      std::string scenario, planner, leg, out = "results";
       double beta = paper::kStepBeta_rad, r = paper::kStepR_m;
       bool no_figures = false, json = false;
     };
     auto o = std::make_shared<RunOpts>();
     run->add_option("--scenario", o->scenario, "Scenario YAML (default: the paper's, section V)");
+    run->add_option("--planner", o->planner,
+                    "Planner YAML (a 'planner' section, e.g. from tune planner) replacing the "
+                    "scenario's");
     run->add_option("--leg", o->leg, "Leg YAML (default: the paper's, Tables II/III, K = 5 I)");
     run->add_option("--out", o->out, "Results folder")->capture_default_str();
     run->add_option("--beta", o->beta, "Direction of the simulated leg step [rad]")
@@ -89,6 +98,10 @@ void registerCoreCommands(Registry& registry) {
         if (!o->scenario.empty()) {
           inputs.scenario = io::loadScenario(o->scenario);
           inputs.scenario_source = o->scenario;
+        }
+        if (!o->planner.empty()) {
+          usePlanner(io::loadPlannerConfig(o->planner), &inputs.scenario);
+          inputs.scenario_source += ", planner from " + o->planner;
         }
         if (!o->leg.empty()) {
           inputs.leg = io::loadLegConfig(o->leg);
@@ -127,17 +140,21 @@ void registerCoreCommands(Registry& registry) {
   // --- plan ----------------------------------------------------------------
   {
     struct PlanOpts {
-      std::string scenario, out;
+      std::string scenario, planner, out;
       bool json = false;
     };
     auto o = std::make_shared<PlanOpts>();
     CLI::App* cmd = app.add_subcommand("plan", "Gradient descent on the potential field, eq. (8)");
     cmd->add_option("--scenario", o->scenario, "Scenario YAML")->required();
+    cmd->add_option("--planner", o->planner,
+                    "Planner YAML (a 'planner' section, e.g. from tune planner) replacing the "
+                    "scenario's");
     cmd->add_option("--out", o->out, "Folder for path.csv and steps.csv");
     cmd->add_flag("--json", o->json, "Print one JSON object on stdout");
     cmd->callback([&registry, o] {
       registry.select([o](Streams& s) {
-        const Scenario scenario = io::loadScenario(o->scenario);
+        Scenario scenario = io::loadScenario(o->scenario);
+        if (!o->planner.empty()) usePlanner(io::loadPlannerConfig(o->planner), &scenario);
         const PlanResult result = plan(makeField(scenario), scenario.planner, scenario.start_W);
         const std::vector<CrabStep> steps = discretizePath(result.path_W, scenario.step_r_m);
         if (!o->out.empty()) {

@@ -43,6 +43,23 @@ namespace {
   throw InputError(root.file(), e.key(), e.expected(), e.found(), line);
 }
 
+void readPlannerSection(const YamlNode& planner, FieldParams* field, PlannerParams* params) {
+  planner.requireMap({"eta", "zeta", "q_star", "d_goal_star", "alpha", "epsilon",
+                      "max_iterations", "goal_tolerance", "max_step"});
+  field->eta = planner.child("eta").asPositiveDouble();
+  field->zeta = planner.child("zeta").asPositiveDouble();
+  field->q_star_m = planner.child("q_star").asPositiveDouble();
+  field->d_goal_star_m = planner.child("d_goal_star").asPositiveDouble();
+  params->alpha = planner.child("alpha").asPositiveDouble();
+  params->epsilon = planner.child("epsilon").asPositiveDouble();
+  const YamlNode max_it = planner.child("max_iterations");
+  const long iterations = max_it.asInteger();
+  if (iterations < 1 || iterations > 100000000) max_it.fail("an integer in [1, 1e8]");
+  params->max_iterations = static_cast<int>(iterations);
+  params->goal_tolerance_m = planner.child("goal_tolerance").asPositiveDouble();
+  params->max_step_m = planner.child("max_step").asPositiveDouble();
+}
+
 Scenario readScenario(const YamlNode& root) {
   root.requireMap({"start", "goal", "obstacles", "planner", "steps"});
   Scenario s;
@@ -57,21 +74,7 @@ Scenario readScenario(const YamlNode& root) {
     if (radius < 0.0) o.child("radius").fail("a radius >= 0 [m]");
     s.obstacles.push_back(CircleObstacle{o.child("center").asVector<2>(), radius});
   }
-  const YamlNode planner = root.child("planner");
-  planner.requireMap({"eta", "zeta", "q_star", "d_goal_star", "alpha", "epsilon",
-                      "max_iterations", "goal_tolerance", "max_step"});
-  s.field.eta = planner.child("eta").asPositiveDouble();
-  s.field.zeta = planner.child("zeta").asPositiveDouble();
-  s.field.q_star_m = planner.child("q_star").asPositiveDouble();
-  s.field.d_goal_star_m = planner.child("d_goal_star").asPositiveDouble();
-  s.planner.alpha = planner.child("alpha").asPositiveDouble();
-  s.planner.epsilon = planner.child("epsilon").asPositiveDouble();
-  const YamlNode max_it = planner.child("max_iterations");
-  const long iterations = max_it.asInteger();
-  if (iterations < 1 || iterations > 100000000) max_it.fail("an integer in [1, 1e8]");
-  s.planner.max_iterations = static_cast<int>(iterations);
-  s.planner.goal_tolerance_m = planner.child("goal_tolerance").asPositiveDouble();
-  s.planner.max_step_m = planner.child("max_step").asPositiveDouble();
+  readPlannerSection(root.child("planner"), &s.field, &s.planner);
   const YamlNode steps = root.child("steps");
   steps.requireMap({"r"});
   s.step_r_m = steps.child("r").asPositiveDouble();
@@ -150,7 +153,51 @@ YAML::Emitter& emitVector(YAML::Emitter& out, const double* data, int n) {
   return out << YAML::EndSeq;
 }
 
+void emitPlanner(YAML::Emitter& out, const FieldParams& field, const PlannerParams& planner) {
+  out << YAML::Key << "planner" << YAML::Value << YAML::Flow << YAML::BeginMap;
+  out << YAML::Key << "eta" << YAML::Value << field.eta;
+  out << YAML::Key << "zeta" << YAML::Value << field.zeta;
+  out << YAML::Key << "q_star" << YAML::Value << field.q_star_m;
+  out << YAML::Key << "d_goal_star" << YAML::Value << field.d_goal_star_m;
+  out << YAML::Key << "alpha" << YAML::Value << planner.alpha;
+  out << YAML::Key << "epsilon" << YAML::Value << planner.epsilon;
+  out << YAML::Key << "max_iterations" << YAML::Value << planner.max_iterations;
+  out << YAML::Key << "goal_tolerance" << YAML::Value << planner.goal_tolerance_m;
+  out << YAML::Key << "max_step" << YAML::Value << planner.max_step_m;
+  out << YAML::EndMap;
+}
+
+PlannerConfig readPlannerConfig(const YamlNode& root) {
+  root.requireMap({"planner"});
+  PlannerConfig c;
+  readPlannerSection(root.child("planner"), &c.field, &c.planner);
+  try {
+    validate(c.field);
+    validate(c.planner);
+  } catch (const ParamError& e) {
+    rethrowWithLine(root, e);
+  }
+  return c;
+}
+
 }  // namespace
+
+PlannerConfig parsePlannerConfig(const std::string& yaml_text, const std::string& source) {
+  return readPlannerConfig(YamlNode::parse(yaml_text, source));
+}
+
+PlannerConfig loadPlannerConfig(const std::string& path) {
+  return readPlannerConfig(YamlNode::loadFile(path));
+}
+
+std::string toYaml(const PlannerConfig& c) {
+  YAML::Emitter out;
+  out.SetDoublePrecision(17);
+  out << YAML::BeginMap;
+  emitPlanner(out, c.field, c.planner);
+  out << YAML::EndMap;
+  return std::string(out.c_str()) + "\n";
+}
 
 Scenario parseScenario(const std::string& yaml_text, const std::string& source) {
   return readScenario(YamlNode::parse(yaml_text, source));
@@ -181,17 +228,7 @@ std::string toYaml(const Scenario& s) {
     out << YAML::Key << "radius" << YAML::Value << o.radius_m << YAML::EndMap;
   }
   out << YAML::EndSeq;
-  out << YAML::Key << "planner" << YAML::Value << YAML::Flow << YAML::BeginMap;
-  out << YAML::Key << "eta" << YAML::Value << s.field.eta;
-  out << YAML::Key << "zeta" << YAML::Value << s.field.zeta;
-  out << YAML::Key << "q_star" << YAML::Value << s.field.q_star_m;
-  out << YAML::Key << "d_goal_star" << YAML::Value << s.field.d_goal_star_m;
-  out << YAML::Key << "alpha" << YAML::Value << s.planner.alpha;
-  out << YAML::Key << "epsilon" << YAML::Value << s.planner.epsilon;
-  out << YAML::Key << "max_iterations" << YAML::Value << s.planner.max_iterations;
-  out << YAML::Key << "goal_tolerance" << YAML::Value << s.planner.goal_tolerance_m;
-  out << YAML::Key << "max_step" << YAML::Value << s.planner.max_step_m;
-  out << YAML::EndMap;
+  emitPlanner(out, s.field, s.planner);
   out << YAML::Key << "steps" << YAML::Value << YAML::Flow << YAML::BeginMap << YAML::Key << "r"
       << YAML::Value << s.step_r_m << YAML::EndMap;
   out << YAML::EndMap;

@@ -16,15 +16,27 @@ struct LegConfig {
   ControllerParams controller;
 };
 
+/// The planner section of a scenario YAML on its own (`planner: {eta, zeta,
+/// q_star, d_goal_star, alpha, epsilon, max_iterations, goal_tolerance,
+/// max_step}`), as `tune planner --out` writes it and `plan --planner` reads it.
+struct PlannerConfig {
+  FieldParams field;
+  PlannerParams planner;
+};
+
 Scenario loadScenario(const std::string& path);
 Scenario parseScenario(const std::string& yaml_text, const std::string& source);
 
 LegConfig loadLegConfig(const std::string& path);
 LegConfig parseLegConfig(const std::string& yaml_text, const std::string& source);
 
+PlannerConfig loadPlannerConfig(const std::string& path);
+PlannerConfig parsePlannerConfig(const std::string& yaml_text, const std::string& source);
+
 /// Writes a file that load*() reads back to the same values (every double
 /// printed round-trip exact).
 std::string toYaml(const Scenario& scenario);
 std::string toYaml(const LegConfig& config);
+std::string toYaml(const PlannerConfig& config);
 
 }  // namespace quadtrack::io

@@ -7,11 +7,11 @@
 
 namespace quadtrack::io {
 
-namespace {
-
 nlohmann::json finiteOrNull(double v) {
   return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr);
 }
+
+namespace {
 
 template <typename Derived>
 nlohmann::json array(const Eigen::MatrixBase<Derived>& v) {

@@ -12,6 +12,9 @@
 
 namespace quadtrack::io {
 
+/// A number, or null when it is NaN or infinite (JSON has neither).
+nlohmann::json finiteOrNull(double v);
+
 /// {"status", "iterations", "path_length", "min_clearance", "final_position",
 ///  "final_distance", "steps", ...}; +inf (no obstacles) becomes null.
 nlohmann::json planJson(const PlanResult& plan, std::size_t step_count);
