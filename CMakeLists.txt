@@ -47,6 +47,7 @@ file(MAKE_DIRECTORY ${PROJECT_BINARY_DIR}/include)
 file(CREATE_LINK ${PROJECT_SOURCE_DIR}/src ${PROJECT_BINARY_DIR}/include/quadtrack SYMBOLIC)
 
 add_subdirectory(src)
+add_subdirectory(tune)
 
 if(QUADTRACK_TOP_LEVEL AND BUILD_TESTING)
   add_subdirectory(tests)

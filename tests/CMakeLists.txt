@@ -37,7 +37,14 @@ quadtrack_test_binary(io_tests
   SOURCES config_test.cpp files_test.cpp
   LIBS quadtrack::io)
 
+# quadtrack::tune; the residual test evaluates Ceres cost functions itself.
+find_package(Ceres 2.1 REQUIRED)
+quadtrack_test_binary(tune_tests
+  SOURCES leg_calibration_test.cpp measurements_test.cpp checkpoint_test.cpp optimizer_test.cpp
+          scenario_generator_test.cpp planner_tuning_test.cpp controller_tuning_test.cpp
+  LIBS quadtrack::tune Ceres::ceres)
+
 quadtrack_test_binary(cli_tests
-  SOURCES cli_test.cpp
+  SOURCES cli_test.cpp tune_cli_test.cpp
   LIBS quadtrack_cli)
 add_dependencies(cli_tests quadtrack)

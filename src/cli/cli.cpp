@@ -28,6 +28,7 @@ int runCli(int argc, const char* const* argv, std::ostream& out, std::ostream& e
   std::optional<Action> chosen;
   Registry registry{app, [&chosen](Action action) { chosen = std::move(action); }};
   registerCoreCommands(registry);
+  registerTuneCommands(registry);
 
   Streams streams{out, err};
   try {

@@ -37,6 +37,8 @@ struct Registry {
 CLI::App* commandGroup(CLI::App& parent, const std::string& name, const std::string& description);
 
 void registerCoreCommands(Registry& registry);  // run, plan, track
+/// calibrate leg, simulate measurements, scenarios generate, tune planner, tune controller
+void registerTuneCommands(Registry& registry);
 
 int runCli(int argc, const char* const* argv, std::ostream& out, std::ostream& err);
 

@@ -1,0 +1,610 @@
+// quadtrack calibrate leg | simulate measurements | scenarios generate |
+// tune planner | tune controller: the offline fitting tools of quadtrack::tune.
+
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <iomanip>
+#include <iostream>
+#include <memory>
+#include <ostream>
+#include <sstream>
+
+#include "quadtrack/cli/cli.hpp"
+#include "quadtrack/common/param_error.hpp"
+#include "quadtrack/io/config.hpp"
+#include "quadtrack/io/files.hpp"
+#include "quadtrack/io/results.hpp"
+#include "quadtrack/io/yaml_reader.hpp"
+#include "quadtrack/tune/checkpoint.hpp"
+#include "quadtrack/tune/controller_tuning.hpp"
+#include "quadtrack/tune/leg_calibration.hpp"
+#include "quadtrack/tune/measurements.hpp"
+#include "quadtrack/tune/planner_tuning.hpp"
+#include "quadtrack/tune/scenario_generator.hpp"
+
+namespace quadtrack::cli {
+
+namespace {
+
+using nlohmann::json;
+using io::finiteOrNull;
+
+std::string num(double v, int precision = 6) {
+  std::ostringstream s;
+  s << std::setprecision(precision) << v;
+  return s.str();
+}
+
+json numbers(const double* v, int n) {
+  json out = json::array();
+  for (int i = 0; i < n; ++i) out.push_back(finiteOrNull(v[i]));
+  return out;
+}
+
+json matrixJson(const Eigen::Matrix3d& K) {
+  json out = json::array();
+  for (int i = 0; i < 3; ++i) {
+    const Eigen::Vector3d row = K.row(i).transpose();
+    out.push_back(numbers(row.data(), 3));
+  }
+  return out;
+}
+
+// "MIN:MAX" of a flag.
+std::pair<double, double> parseRange(const std::string& flag, const std::string& text) {
+  const std::size_t colon = text.find(':');
+  const auto number = [&](const std::string& part, double* out) {
+    char* end = nullptr;
+    *out = std::strtod(part.c_str(), &end);
+    return !part.empty() && end == part.c_str() + part.size() && std::isfinite(*out);
+  };
+  double lo = 0.0, hi = 0.0;
+  if (colon == std::string::npos || !number(text.substr(0, colon), &lo) ||
+      !number(text.substr(colon + 1), &hi))
+    throw ParamError(flag, "MIN:MAX (two numbers)", "'" + text + "'");
+  return {lo, hi};
+}
+
+std::string duration(double s) {
+  if (s < 60.0) return num(std::ceil(s), 3) + " s";
+  const long total = std::lround(s);
+  return std::to_string(total / 60) + " min " + std::to_string(total % 60) + " s";
+}
+
+// The progress line of a tuning job on stderr: rewritten in place on a
+// terminal, otherwise a line at most every kInterval (and the last one).
+class ProgressLine {
+ public:
+  ProgressLine(std::ostream& err, std::string label, std::function<std::string(const tune::Evaluation&, bool)> best)
+      : err_(err), label_(std::move(label)), best_(std::move(best)),
+        tty_(&err == &std::cerr && ::isatty(STDERR_FILENO)) {}
+
+  void operator()(const tune::OptimizationProgress& p) {
+    const auto now = std::chrono::steady_clock::now();
+    const bool last = p.evaluations >= p.max_evaluations;
+    if (!last && printed_ && now - last_print_ < kInterval) return;
+    last_print_ = now;
+    printed_ = true;
+    err_ << (tty_ ? "\r" : "") << describe(p) << (tty_ ? "\033[K" : "\n") << std::flush;
+  }
+
+  // Ends the in-place line (and prints the final state of a job that stopped early).
+  void finish(const tune::OptimizationProgress* final_state) {
+    if (final_state && final_state->evaluations < final_state->max_evaluations) {
+      err_ << (tty_ ? "\r" : "") << describe(*final_state) << (tty_ ? "\033[K" : "") << "\n";
+    } else if (tty_ && printed_) {
+      err_ << "\n";
+    }
+  }
+
+ private:
+  std::string describe(const tune::OptimizationProgress& p) const {
+    std::string line = label_ + ": " + std::to_string(p.evaluations) + "/" +
+                       std::to_string(p.max_evaluations) + " evaluations";
+    if (p.replayed > 0) line += " (" + std::to_string(p.replayed) + " from the checkpoint)";
+    if (p.have_best) line += ", best " + best_(p.best, p.best_feasible);
+    if (p.evaluations < p.max_evaluations) line += ", about " + duration(p.remaining_s) + " left";
+    return line;
+  }
+
+  static constexpr std::chrono::milliseconds kInterval{500};
+  std::ostream& err_;
+  std::string label_;
+  std::function<std::string(const tune::Evaluation&, bool)> best_;
+  bool tty_;
+  bool printed_ = false;
+  std::chrono::steady_clock::time_point last_print_;
+};
+
+std::unique_ptr<tune::EvaluationJournal> openCheckpoint(const std::string& path,
+                                                        const std::string& job, Streams& s,
+                                                        const char* label) {
+  if (path.empty()) return nullptr;
+  auto journal = std::make_unique<tune::EvaluationJournal>(path, job);
+  if (journal->loaded() > 0)
+    s.err << label << ": resuming from " << path << " (" << journal->loaded()
+          << " evaluations recorded)\n";
+  return journal;
+}
+
+// --- calibrate leg -----------------------------------------------------------
+
+json calibrationJson(const tune::CalibrationResult& r, const std::vector<int>& lines) {
+  json j;
+  j["a"] = numbers(r.estimate.data(), 3);
+  j["theta_offset"] = numbers(r.estimate.data() + 3, 3);
+  j["std"] = {{"a", numbers(r.std_dev.data(), 3)}, {"theta_offset", numbers(r.std_dev.data() + 3, 3)}};
+  j["rms"] = r.rms_m;
+  j["outliers"] = r.outliers;
+  j["warnings"] = r.warnings;
+  json names = json::array(), correlation = json::array(), determined = json::array();
+  for (int i = 0; i < tune::kLegParameterCount; ++i) {
+    names.push_back(tune::legParameterName(i));
+    determined.push_back(r.determined[static_cast<std::size_t>(i)]);
+    const Eigen::Matrix<double, 6, 1> row = r.correlation.row(i).transpose();
+    correlation.push_back(numbers(row.data(), 6));
+  }
+  j["parameters"] = names;
+  j["determined"] = determined;
+  j["correlation"] = correlation;
+  json outlier_lines = json::array();
+  for (int i : r.outliers) outlier_lines.push_back(lines[static_cast<std::size_t>(i)]);
+  j["outlier_lines"] = outlier_lines;
+  j["noise_sigma"] = finiteOrNull(r.noise_sigma_m);
+  j["outlier_threshold"] = r.outlier_threshold_m;
+  j["measurements"] = r.measurements;
+  j["inliers"] = r.inliers();
+  j["iterations"] = r.iterations;
+  j["converged"] = r.converged;
+  j["termination"] = r.termination;
+  return j;
+}
+
+void printCalibration(std::ostream& out, const tune::CalibrationResult& r,
+                      const LegParams& init, const std::vector<int>& lines) {
+  out << "calibrate leg: " << r.measurements << " measurements, " << r.inliers() << " inliers, "
+      << r.outliers.size() << " outliers (residual > " << num(r.outlier_threshold_m * 1e3, 4)
+      << " mm); RMS residual " << num(r.rms_m * 1e3, 4) << " mm, noise " << num(r.noise_sigma_m * 1e3, 4)
+      << " mm per axis; Ceres " << r.termination << " after " << r.iterations << " iterations\n";
+  const Eigen::Matrix<double, 6, 1> start =
+      (Eigen::Matrix<double, 6, 1>() << init.a_m, init.theta_offset_rad).finished();
+  for (int i = 0; i < tune::kLegParameterCount; ++i) {
+    const char* unit = i < 3 ? " m" : " rad";
+    out << "  " << std::left << std::setw(7) << tune::legParameterName(i) << std::right
+        << std::setw(14) << num(r.estimate(i), 8) << unit;
+    if (r.determined[static_cast<std::size_t>(i)]) {
+      out << "  std " << num(r.std_dev(i), 3) << unit;
+    } else {
+      out << "  not determined (held)";
+    }
+    out << "  (start " << num(start(i)) << ")\n";
+  }
+  std::string strong;
+  for (int i = 0; i < tune::kLegParameterCount; ++i) {
+    for (int j = i + 1; j < tune::kLegParameterCount; ++j) {
+      if (std::abs(r.correlation(i, j)) >= 0.5)
+        strong += std::string(strong.empty() ? "" : ", ") + tune::legParameterName(i) + "/" +
+                  tune::legParameterName(j) + " " + num(r.correlation(i, j), 3);
+    }
+  }
+  out << "  correlations |rho| >= 0.5: " << (strong.empty() ? "none" : strong) << "\n";
+  if (!r.outliers.empty()) {
+    out << "  outliers (data row: file line):";
+    for (int i : r.outliers) out << " " << i << ":" << lines[static_cast<std::size_t>(i)];
+    out << "\n";
+  }
+}
+
+void registerCalibrateLeg(Registry& registry) {
+  struct Opts {
+    std::string measurements, init, out, loss = "huber";
+    double loss_scale = tune::CalibrationOptions{}.loss_scale_m;
+    double outlier_threshold = 0.0;
+    bool json = false;
+  };
+  auto o = std::make_shared<Opts>();
+  CLI::App* group = commandGroup(registry.app, "calibrate", "Calibration from measurements");
+  CLI::App* cmd = group->add_subcommand(
+      "leg", "Fit link lengths a1..a3 and joint offsets delta1..delta3 (eq. 9) with Ceres");
+  cmd->add_option("--measurements", o->measurements,
+                  "CSV q1,q2,q3,x,y,z: joint readings [rad], foot position in the hip frame [m]")
+      ->required();
+  cmd->add_option("--init", o->init, "Leg YAML to start from (limits, home, controller are kept)")
+      ->required();
+  cmd->add_option("--out", o->out, "Write the calibrated leg YAML");
+  cmd->add_option("--loss", o->loss, "Robust loss of the first pass: huber, cauchy or none")
+      ->capture_default_str();
+  cmd->add_option("--loss-scale", o->loss_scale,
+                  "Residual length where the robust loss departs from least squares [m]")
+      ->capture_default_str();
+  cmd->add_option("--outlier-threshold", o->outlier_threshold,
+                  "Residual length above which a measurement is an outlier [m] (default: 5.09 "
+                  "sigma of the robust noise estimate)");
+  cmd->add_flag("--json", o->json, "Print one JSON object on stdout");
+  cmd->callback([&registry, o] {
+    registry.select([o](Streams& s) {
+      tune::CalibrationOptions options;
+      options.loss = tune::lossFromName(o->loss);
+      options.loss_scale_m = o->loss_scale;
+      options.outlier_threshold_m = o->outlier_threshold;
+      tune::validate(options);
+      const io::LegConfig init = io::loadLegConfig(o->init);
+      std::vector<int> lines;
+      const std::vector<tune::LegMeasurement> data = tune::loadMeasurementsCsv(o->measurements, &lines);
+      const tune::CalibrationResult r = io::withFile(
+          o->measurements, [&] { return tune::calibrateLeg(data, init.leg, options); });
+      if (o->json) {
+        s.out << calibrationJson(r, lines).dump() << "\n";
+      } else {
+        printCalibration(s.out, r, init.leg, lines);
+      }
+      for (const std::string& w : r.warnings) s.err << "calibrate leg: warning: " << w << "\n";
+      if (!o->out.empty()) {
+        if (!r.usable) {
+          s.err << "calibrate leg: no usable fit (" << r.termination << "): " << o->out
+                << " not written\n";
+          return kExitFailure;
+        }
+        io::writeFileAtomic(o->out, io::toYaml(io::LegConfig{r.leg, init.controller}));
+        if (!o->json) s.out << "wrote " << o->out << "\n";
+      }
+      return kExitOk;
+    });
+  });
+}
+
+// --- simulate measurements ---------------------------------------------------
+
+void registerSimulateMeasurements(Registry& registry) {
+  struct Opts {
+    std::string leg, out;
+    tune::MeasurementSimParams sim;
+    bool json = false;
+  };
+  auto o = std::make_shared<Opts>();
+  CLI::App* group = commandGroup(registry.app, "simulate", "Synthetic data from known models");
+  CLI::App* cmd = group->add_subcommand(
+      "measurements", "Calibration data from a known leg: random readings, FK, noise, outliers");
+  cmd->add_option("--leg", o->leg, "Leg YAML (the truth)")->required();
+  cmd->add_option("--count", o->sim.count, "Number of measurements")->capture_default_str();
+  cmd->add_option("--noise", o->sim.noise_m, "Per-axis Gaussian noise of the positions [m]")
+      ->capture_default_str();
+  cmd->add_option("--outliers", o->sim.outlier_fraction,
+                  "Share of rows given a gross error (1 to 5 cm) [0, 1)")
+      ->capture_default_str();
+  cmd->add_option("--seed", o->sim.seed, "Random seed")->capture_default_str();
+  cmd->add_option("--out", o->out, "CSV file to write (q1,q2,q3,x,y,z)")->required();
+  cmd->add_flag("--json", o->json, "Print one JSON object on stdout");
+  cmd->callback([&registry, o] {
+    registry.select([o](Streams& s) {
+      tune::validate(o->sim);
+      const io::LegConfig leg = io::loadLegConfig(o->leg);
+      const tune::SimulatedMeasurements sim = tune::simulateMeasurements(leg.leg, o->sim);
+      io::writeFileAtomic(o->out, tune::measurementsCsv(sim.measurements));
+      if (o->json) {
+        s.out << json{{"file", o->out},
+                      {"count", sim.measurements.size()},
+                      {"noise", o->sim.noise_m},
+                      {"seed", o->sim.seed},
+                      {"outliers", sim.outliers}}
+                     .dump()
+              << "\n";
+      } else {
+        s.out << "wrote " << o->out << ": " << sim.measurements.size() << " measurements of "
+              << o->leg << " (noise " << o->sim.noise_m << " m per axis, " << sim.outliers.size()
+              << " outliers, seed " << o->sim.seed << ")\n";
+      }
+      return kExitOk;
+    });
+  });
+}
+
+// --- scenarios generate ------------------------------------------------------
+
+void registerScenariosGenerate(Registry& registry) {
+  struct Opts {
+    std::string out, obstacles = "3:8";
+    tune::ScenarioGenParams gen;
+    bool json = false;
+  };
+  auto o = std::make_shared<Opts>();
+  CLI::App* group = commandGroup(registry.app, "scenarios", "Sets of worlds");
+  CLI::App* cmd = group->add_subcommand(
+      "generate", "Random solvable 10 m x 10 m worlds, some obstacles across the start-goal line");
+  cmd->add_option("--count", o->gen.count, "Number of worlds")->required();
+  cmd->add_option("--seed", o->gen.seed, "Random seed")->capture_default_str();
+  cmd->add_option("--obstacles", o->obstacles, "MIN:MAX obstacles per world")->capture_default_str();
+  cmd->add_option("--clearance", o->gen.clearance_m,
+                  "Every world has a path keeping this from obstacles [m]")
+      ->capture_default_str();
+  cmd->add_option("--out", o->out, "Folder for world_NNNN.yaml")->required();
+  cmd->add_flag("--json", o->json, "Print one JSON object on stdout");
+  cmd->callback([&registry, o] {
+    registry.select([o](Streams& s) {
+      const auto [lo, hi] = parseRange("--obstacles", o->obstacles);
+      if (lo != std::floor(lo) || hi != std::floor(hi))
+        throw ParamError("--obstacles", "MIN:MAX as two integers", "'" + o->obstacles + "'");
+      o->gen.min_obstacles = static_cast<int>(lo);
+      o->gen.max_obstacles = static_cast<int>(hi);
+      tune::validate(o->gen);
+      const std::vector<Scenario> worlds = tune::generateScenarios(o->gen);
+      io::ensureDirectory(o->out);
+      json list = json::array();
+      for (std::size_t i = 0; i < worlds.size(); ++i) {
+        char name[32];
+        std::snprintf(name, sizeof name, "world_%04zu.yaml", i);
+        const std::string file = io::joinPath(o->out, name);
+        io::writeFileAtomic(file, io::toYaml(worlds[i]));
+        list.push_back({{"file", file},
+                        {"obstacles", worlds[i].obstacles.size()},
+                        {"across_line", tune::obstaclesAcrossLine(worlds[i])},
+                        {"start", numbers(worlds[i].start_W.data(), 2)},
+                        {"goal", numbers(worlds[i].goal_W.data(), 2)}});
+      }
+      if (o->json) {
+        s.out << json{{"count", worlds.size()}, {"seed", o->gen.seed}, {"worlds", list}}.dump() << "\n";
+      } else {
+        s.out << "wrote " << worlds.size() << " worlds to " << o->out << "/ (obstacles "
+              << o->obstacles << ", seed " << o->gen.seed << ", a path with clearance "
+              << o->gen.clearance_m << " m in each)\n";
+      }
+      return kExitOk;
+    });
+  });
+}
+
+// --- tune planner ------------------------------------------------------------
+
+json statsJson(const tune::WorldSetStats& st) {
+  return {{"worlds", st.worlds},
+          {"successes", st.successes},
+          {"success_rate", st.worlds > 0 ? json(st.successRate()) : json(nullptr)},
+          {"failures", st.failures},
+          {"mean_clearance", finiteOrNull(st.mean_clearance_m)},
+          {"worst_clearance", finiteOrNull(st.worst_clearance_m)},
+          {"length_ratio", finiteOrNull(st.mean_length_ratio)},
+          {"worst_length_ratio", finiteOrNull(st.worst_length_ratio)},
+          {"objective", st.objective}};
+}
+
+void printPlannerTable(std::ostream& out, const tune::PlannerTuningResult& r) {
+  const tune::WorldSetStats* cols[4] = {&r.before, &r.after, &r.holdout_before, &r.holdout_after};
+  const auto cell = [](double v, int precision) { return std::isfinite(v) ? num(v, precision) : std::string("-"); };
+  const auto row = [&](const std::string& label, const std::function<std::string(const tune::WorldSetStats&)>& f) {
+    out << "  " << std::left << std::setw(22) << label << std::right;
+    for (int c = 0; c < 4; ++c) out << std::setw(c == 2 ? 14 : 11) << f(*cols[c]);
+    out << "\n";
+  };
+  out << "  " << std::left << std::setw(22) << "" << std::right << std::setw(22)
+      << ("tuning (" + std::to_string(r.before.worlds) + " worlds)") << std::setw(25)
+      << ("held out (" + std::to_string(r.holdout_before.worlds) + " worlds)") << "\n";
+  row("", [&](const tune::WorldSetStats& st) { return &st == &r.before || &st == &r.holdout_before ? "Table I" : "tuned"; });
+  row("success rate", [&](const tune::WorldSetStats& st) { return st.worlds > 0 ? num(st.successRate(), 3) : "-"; });
+  for (const auto& [status, count] : r.before.failures) {
+    (void)count;
+    row("  " + status, [&, key = status](const tune::WorldSetStats& st) { return std::to_string(st.failures.at(key)); });
+  }
+  row("mean clearance [m]", [&](const tune::WorldSetStats& st) { return cell(st.mean_clearance_m, 4); });
+  row("worst clearance [m]", [&](const tune::WorldSetStats& st) { return cell(st.worst_clearance_m, 4); });
+  row("length ratio (mean)", [&](const tune::WorldSetStats& st) { return cell(st.mean_length_ratio, 5); });
+  row("length ratio (worst)", [&](const tune::WorldSetStats& st) { return cell(st.worst_length_ratio, 5); });
+}
+
+void registerTunePlanner(Registry& registry) {
+  struct Opts {
+    std::vector<std::string> scenarios;
+    std::string algorithm = "GN_DIRECT_L+LN_SBPLX", checkpoint, out, eta, zeta, q_star;
+    tune::PlannerTuningParams params;
+    bool json = false;
+  };
+  auto o = std::make_shared<Opts>();
+  CLI::App* group = commandGroup(registry.app, "tune", "Gain tuning with NLopt over simulations");
+  CLI::App* cmd = group->add_subcommand(
+      "planner", "Tune eta, zeta, Q* for success rate, then path length, over a set of worlds");
+  cmd->add_option("--scenarios", o->scenarios, "Scenario folders (every *.yaml) and files")
+      ->required()
+      ->expected(1, -1);
+  cmd->add_option("--min-clearance", o->params.min_clearance_m,
+                  "A successful plan keeps at least this from every obstacle [m]")
+      ->required();
+  cmd->add_option("--max-evals", o->params.max_evaluations, "Objective evaluations")->capture_default_str();
+  cmd->add_option("--algorithm", o->algorithm, "NLopt GLOBAL+LOCAL, GLOBAL or LOCAL")->capture_default_str();
+  cmd->add_option("--jobs", o->params.jobs, "Threads planning worlds in parallel")->capture_default_str();
+  cmd->add_option("--seed", o->params.seed, "Seed of the held-out split and of NLopt")->capture_default_str();
+  cmd->add_option("--holdout", o->params.holdout_fraction, "Share of the worlds held out [0, 1)")
+      ->capture_default_str();
+  cmd->add_option("--eta", o->eta, "Bounds MIN:MAX of eta (default 0.001:10)");
+  cmd->add_option("--zeta", o->zeta, "Bounds MIN:MAX of zeta (default 0.05:50)");
+  cmd->add_option("--q-star", o->q_star, "Bounds MIN:MAX of Q* [m] (default 0.2:5)");
+  cmd->add_option("--checkpoint", o->checkpoint,
+                  "Journal of evaluations: a killed job started again resumes from it");
+  cmd->add_option("--out", o->out, "Write the tuned planner section (YAML)");
+  cmd->add_flag("--json", o->json, "Print one JSON object on stdout");
+  cmd->callback([&registry, o] {
+    registry.select([o](Streams& s) {
+      tune::PlannerTuningParams p = o->params;
+      const auto range = [](const std::string& flag, const std::string& text, tune::GainRange* r) {
+        if (text.empty()) return;
+        const auto [lo, hi] = parseRange(flag, text);
+        *r = {lo, hi};
+      };
+      range("--eta", o->eta, &p.eta);
+      range("--zeta", o->zeta, &p.zeta);
+      range("--q-star", o->q_star, &p.q_star_m);
+      p.algorithm = tune::parseOptimizerSpec(o->algorithm, tune::ProblemKind::kBounds);
+      tune::validate(p);
+      const std::vector<tune::TuningWorld> worlds = tune::loadTuningWorlds(o->scenarios);
+      const auto journal = openCheckpoint(o->checkpoint, tune::plannerTuningJob(worlds, p), s, "tune planner");
+      const int n_training = static_cast<int>(
+          tune::splitWorlds(static_cast<int>(worlds.size()), p.holdout_fraction, p.seed).training.size());
+      ProgressLine line(s.err, "tune planner", [n_training](const tune::Evaluation& e, bool) {
+        return tune::describeObjective(e.objective, n_training);
+      });
+      tune::OptimizationProgress last;
+      const tune::PlannerTuningResult r = tune::tunePlanner(
+          worlds, p, journal.get(), [&](const tune::OptimizationProgress& pr) {
+            last = pr;
+            line(pr);
+          });
+      line.finish(&last);
+      const std::string yaml = io::toYaml(r.planner);
+      if (!o->out.empty()) io::writeFileAtomic(o->out, yaml);
+      if (o->json) {
+        json stages = r.stages;
+        s.out << json{{"params", {{"eta", r.tuned.eta}, {"zeta", r.tuned.zeta}, {"q_star", r.tuned.q_star_m}}},
+                      {"before", statsJson(r.before)},
+                      {"after", statsJson(r.after)},
+                      {"holdout", {{"before", statsJson(r.holdout_before)}, {"after", statsJson(r.holdout_after)}}},
+                      {"evaluations", r.evaluations},
+                      {"min_clearance", p.min_clearance_m},
+                      {"algorithm", p.algorithm.name()},
+                      {"stages", stages},
+                      {"worlds", {{"training", r.training}, {"holdout", r.holdout}}},
+                      {"warnings", r.warnings}}
+                         .dump()
+                  << "\n";
+      } else {
+        s.out << "tune planner: " << r.evaluations << " evaluations with " << p.algorithm.name()
+              << " (";
+        for (std::size_t i = 0; i < r.stages.size(); ++i) s.out << (i ? "; " : "") << r.stages[i];
+        s.out << "); success = reached with clearance >= " << p.min_clearance_m << " m\n";
+        s.out << "  tuned: eta " << num(r.tuned.eta) << ", zeta " << num(r.tuned.zeta) << ", Q* "
+              << num(r.tuned.q_star_m) << " m (Table I: 0.1, 1, 1.5 m)\n";
+        printPlannerTable(s.out, r);
+        s.out << yaml;
+        if (!o->out.empty()) s.out << "wrote " << o->out << "\n";
+      }
+      for (const std::string& w : r.warnings) s.err << "tune planner: warning: " << w << "\n";
+      return kExitOk;
+    });
+  });
+}
+
+// --- tune controller ---------------------------------------------------------
+
+json gainJson(const tune::GainEvaluation& ev) {
+  json dirs = json::array();
+  for (const tune::DirectionOutcome& d : ev.directions) {
+    dirs.push_back({{"beta", d.beta_rad},
+                    {"converged", d.converged},
+                    {"settle_time", finiteOrNull(d.settle_time_s)},
+                    {"peak_joint_speed", d.peak_joint_speed_rad_s}});
+  }
+  return {{"K", matrixJson(ev.K)},
+          {"worst_settle_time", finiteOrNull(ev.worst_settle_time_s)},
+          {"peak_joint_speed", ev.peak_joint_speed_rad_s},
+          {"feasible", ev.feasible},
+          {"directions", dirs}};
+}
+
+void printGain(std::ostream& out, const char* label, const tune::GainEvaluation& ev) {
+  out << "  " << label << ": K = [";
+  for (int i = 0; i < 3; ++i) {
+    out << (i ? "; " : "");
+    for (int j = 0; j < 3; ++j) out << (j ? " " : "") << num(ev.K(i, j), 5);
+  }
+  out << "] 1/s; worst settle time "
+      << (std::isnan(ev.worst_settle_time_s) ? std::string("never (a step does not settle)")
+                                             : num(ev.worst_settle_time_s, 4) + " s")
+      << "; peak joint speed " << num(ev.peak_joint_speed_rad_s, 4) << " rad/s"
+      << (ev.feasible ? "" : " (over the limit)") << "\n";
+}
+
+void registerTuneController(Registry& registry) {
+  struct Opts {
+    std::string leg, out, checkpoint, form = "diagonal", algorithm = "LN_COBYLA", bounds = "0.1:1000";
+    tune::ControllerTuningParams params;
+    bool json = false;
+  };
+  auto o = std::make_shared<Opts>();
+  CLI::App* group = commandGroup(registry.app, "tune", "Gain tuning with NLopt over simulations");
+  CLI::App* cmd = group->add_subcommand(
+      "controller", "Tune K for the worst settle time over N step directions under a joint-speed limit");
+  cmd->add_option("--leg", o->leg, "Leg YAML (its K is the starting point)")->required();
+  cmd->add_option("--max-joint-speed", o->params.max_joint_speed_rad_s,
+                  "No |qdot_i| above this in any direction [rad/s]")
+      ->required();
+  cmd->add_option("--directions", o->params.directions, "Step directions beta = 2 pi k / N")
+      ->capture_default_str();
+  cmd->add_option("--r", o->params.step_r_m, "Step length [m]")->capture_default_str();
+  cmd->add_option("--form", o->form, "diagonal, or full (SPD through a Cholesky factor)")
+      ->capture_default_str();
+  cmd->add_option("--gain-bounds", o->bounds,
+                  "MIN:MAX of the diagonal gains, or of the squared Cholesky diagonal [1/s]")
+      ->capture_default_str();
+  cmd->add_option("--max-evals", o->params.max_evaluations, "Objective evaluations")->capture_default_str();
+  cmd->add_option("--algorithm", o->algorithm, "NLopt GLOBAL+LOCAL, GLOBAL or LOCAL (constrained)")
+      ->capture_default_str();
+  cmd->add_option("--seed", o->params.seed, "Seed of NLopt's random algorithms")->capture_default_str();
+  cmd->add_option("--jobs", o->params.jobs, "Threads simulating directions in parallel")->capture_default_str();
+  cmd->add_option("--checkpoint", o->checkpoint,
+                  "Journal of evaluations: a killed job started again resumes from it");
+  cmd->add_option("--out", o->out, "Write the leg YAML with the tuned K and the speed limit");
+  cmd->add_flag("--json", o->json, "Print one JSON object on stdout");
+  cmd->callback([&registry, o] {
+    registry.select([o](Streams& s) {
+      tune::ControllerTuningParams p = o->params;
+      p.form = tune::gainFormFromName(o->form);
+      std::tie(p.k_min, p.k_max) = parseRange("--gain-bounds", o->bounds);
+      if (!(p.k_min > 0.0 && p.k_min < p.k_max))
+        throw ParamError("--gain-bounds", "MIN:MAX with 0 < MIN < MAX", "'" + o->bounds + "'");
+      p.algorithm = tune::parseOptimizerSpec(o->algorithm, tune::ProblemKind::kConstrained);
+      tune::validate(p);
+      const io::LegConfig config = io::loadLegConfig(o->leg);
+      const auto journal = openCheckpoint(o->checkpoint, tune::controllerTuningJob(config, p), s, "tune controller");
+      ProgressLine line(s.err, "tune controller", [](const tune::Evaluation& e, bool feasible) {
+        return "worst settle time " + num(e.objective, 4) + " s" + (feasible ? "" : " (over the speed limit)");
+      });
+      tune::OptimizationProgress last;
+      const tune::ControllerTuningResult r =
+          tune::tuneController(config, p, journal.get(), [&](const tune::OptimizationProgress& pr) {
+            last = pr;
+            line(pr);
+          });
+      line.finish(&last);
+      if (!o->out.empty()) io::writeFileAtomic(o->out, io::toYaml(r.tuned));
+      if (o->json) {
+        json j = gainJson(r.after);
+        j["form"] = tune::gainFormName(p.form);
+        j["max_joint_speed"] = p.max_joint_speed_rad_s;
+        j["evaluations"] = r.evaluations;
+        j["algorithm"] = p.algorithm.name();
+        j["stages"] = r.stages;
+        j["before"] = gainJson(r.before);
+        j["warnings"] = r.warnings;
+        s.out << j.dump() << "\n";
+      } else {
+        s.out << "tune controller: " << r.evaluations << " evaluations with " << p.algorithm.name()
+              << ", " << tune::gainFormName(p.form) << " K, " << p.directions
+              << " directions, r = " << p.step_r_m << " m, joint-speed limit "
+              << p.max_joint_speed_rad_s << " rad/s\n";
+        printGain(s.out, "leg file", r.before);
+        printGain(s.out, "tuned   ", r.after);
+        s.out << "  beta [rad]  settle [s]  peak joint speed [rad/s]\n";
+        for (const tune::DirectionOutcome& d : r.after.directions) {
+          s.out << "  " << std::setw(10) << num(d.beta_rad, 4) << "  " << std::setw(10)
+                << (d.converged ? num(d.settle_time_s, 4) : std::string("never")) << "  "
+                << std::setw(10) << num(d.peak_joint_speed_rad_s, 4) << "\n";
+        }
+        if (!o->out.empty()) s.out << "wrote " << o->out << "\n";
+      }
+      for (const std::string& w : r.warnings) s.err << "tune controller: warning: " << w << "\n";
+      return kExitOk;
+    });
+  });
+}
+
+}  // namespace
+
+void registerTuneCommands(Registry& registry) {
+  registerCalibrateLeg(registry);
+  registerSimulateMeasurements(registry);
+  registerScenariosGenerate(registry);
+  registerTunePlanner(registry);
+  registerTuneController(registry);
+}
+
+}  // namespace quadtrack::cli

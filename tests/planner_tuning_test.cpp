@@ -1,0 +1,193 @@
+#include "quadtrack/tune/planner_tuning.hpp"
+
+#include <doctest/doctest.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include "quadtrack/common/param_error.hpp"
+#include "quadtrack/io/files.hpp"
+#include "quadtrack/io/input_error.hpp"
+#include "quadtrack/tune/scenario_generator.hpp"
+#include "support/rc_doctest.hpp"
+
+using namespace quadtrack;
+using namespace quadtrack::tune;
+namespace fs = std::filesystem;
+
+namespace {
+
+std::vector<TuningWorld> generatedWorlds(int count, std::uint64_t seed) {
+  ScenarioGenParams gen;
+  gen.count = count;
+  gen.seed = seed;
+  std::vector<TuningWorld> worlds;
+  int i = 0;
+  for (const Scenario& s : generateScenarios(gen)) worlds.push_back({"world " + std::to_string(i++), s});
+  return worlds;
+}
+
+std::vector<const Scenario*> pointers(const std::vector<TuningWorld>& worlds) {
+  std::vector<const Scenario*> out;
+  for (const TuningWorld& w : worlds) out.push_back(&w.scenario);
+  return out;
+}
+
+fs::path freshDir(const std::string& name) {
+  const fs::path dir = fs::temp_directory_path() / ("quadtrack_planner_tuning_" + name);
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  return dir;
+}
+
+}  // namespace
+
+TEST_CASE("tuning on generated worlds beats Table I on the held-out worlds it never saw") {
+  const std::vector<TuningWorld> worlds = generatedWorlds(40, 1);
+  PlannerTuningParams p;
+  p.min_clearance_m = 0.1;
+  p.max_evaluations = 100;
+  const PlannerTuningResult r = tunePlanner(worlds, p, nullptr);
+  REQUIRE(r.holdout.size() == 10);
+  REQUIRE(r.training.size() == 30);
+  for (const std::string& h : r.holdout)
+    CHECK(std::find(r.training.begin(), r.training.end(), h) == r.training.end());
+  CHECK(r.evaluations <= 100);
+  CHECK(r.after.objective <= r.before.objective);
+  CHECK(r.holdout_after.objective < r.holdout_before.objective);
+  CHECK(r.holdout_after.successes >= r.holdout_before.successes);
+  CHECK(r.warnings.empty());
+  // The tuned planner section carries the tuned gains and the worlds' other settings.
+  CHECK(r.planner.field.eta == r.tuned.eta);
+  CHECK(r.planner.field.q_star_m == r.tuned.q_star_m);
+  CHECK(r.planner.planner.max_iterations == worlds[0].scenario.planner.max_iterations);
+  // "after" is what the tuned gains give, recomputed.
+  const std::vector<const Scenario*> all = pointers(worlds);
+  std::vector<const Scenario*> training;
+  for (int i : splitWorlds(40, p.holdout_fraction, p.seed).training) training.push_back(all[static_cast<std::size_t>(i)]);
+  CHECK(summarize(planWorlds(training, r.tuned, 0.1, 1)).objective == r.after.objective);
+}
+
+TEST_CASE("planning in two threads gives exactly the outcomes of one") {
+  const std::vector<TuningWorld> worlds = generatedWorlds(12, 3);
+  const PlannerGains gains{0.05, 2.0, 1.0};
+  const std::vector<PlanOutcome> one = planWorlds(pointers(worlds), gains, 0.1, 1);
+  const std::vector<PlanOutcome> two = planWorlds(pointers(worlds), gains, 0.1, 2);
+  REQUIRE(one.size() == 12);
+  for (std::size_t i = 0; i < one.size(); ++i) {
+    CHECK(one[i].status == two[i].status);
+    CHECK(one[i].min_clearance_m == two[i].min_clearance_m);
+    CHECK(one[i].length_ratio == two[i].length_ratio);
+  }
+}
+
+TEST_CASE("the objective orders success rate first, then length ratio") {
+  test::checkProperty("one more success beats any length ratio", [] {
+    const int n = *rc::gen::inRange(2, 30);
+    const int successes = *rc::gen::inRange(0, n);
+    const auto set = [n](int k, double ratio) {
+      std::vector<PlanOutcome> outcomes(static_cast<std::size_t>(n));
+      for (int i = 0; i < k; ++i) {
+        outcomes[static_cast<std::size_t>(i)].success = true;
+        outcomes[static_cast<std::size_t>(i)].status = PlanStatus::kReached;
+        outcomes[static_cast<std::size_t>(i)].length_ratio = ratio;
+      }
+      return summarize(outcomes);
+    };
+    const double long_ratio = 1.0 + *rc::gen::inRange(0, 100000) / 10.0;
+    const double short_ratio = 1.0 + *rc::gen::inRange(0, 1000) / 1000.0;
+    if (successes < n) RC_ASSERT(set(successes + 1, long_ratio).objective < set(successes, short_ratio).objective);
+    if (successes > 0 && short_ratio < long_ratio)
+      RC_ASSERT(set(successes, short_ratio).objective < set(successes, long_ratio).objective);
+  });
+  std::vector<PlanOutcome> outcomes(3);
+  outcomes[0] = {PlanStatus::kReached, true, false, 0.3, 1.2};
+  outcomes[1] = {PlanStatus::kReached, false, true, 0.05, 1.1};
+  outcomes[2] = {PlanStatus::kLocalMinimum, false, false, 0.2, 0.7};
+  const WorldSetStats s = summarize(outcomes);
+  CHECK(s.successes == 1);
+  CHECK(s.failures.at("too_close") == 1);
+  CHECK(s.failures.at("local_minimum") == 1);
+  CHECK(s.failures.at("collision") == 0);
+  CHECK(s.worst_clearance_m == 0.05);
+  CHECK(s.mean_clearance_m == doctest::Approx(0.55 / 3));
+  CHECK(s.mean_length_ratio == 1.2);
+  CHECK(s.objective == doctest::Approx(2.0 + (1.0 - 1.0 / 1.2)));
+  CHECK(describeObjective(s.objective, 3) == "1/3 succeed, length ratio 1.2");
+}
+
+TEST_CASE("the held-out split is seeded, disjoint and never takes every world") {
+  test::checkProperty("split", [] {
+    const int n = *rc::gen::inRange(1, 200);
+    const double fraction = *rc::gen::inRange(0, 99) / 100.0;
+    const std::uint64_t seed = *rc::gen::arbitrary<std::uint32_t>();
+    const WorldSplit s = splitWorlds(n, fraction, seed);
+    RC_ASSERT(static_cast<int>(s.training.size() + s.holdout.size()) == n);
+    RC_ASSERT(!s.training.empty());
+    if (fraction > 0.0 && n >= 2) RC_ASSERT(!s.holdout.empty());
+    std::vector<int> all = s.training;
+    all.insert(all.end(), s.holdout.begin(), s.holdout.end());
+    std::sort(all.begin(), all.end());
+    RC_ASSERT(std::adjacent_find(all.begin(), all.end()) == all.end());
+    RC_ASSERT(splitWorlds(n, fraction, seed).holdout == s.holdout);
+  });
+}
+
+TEST_CASE("with nothing better inside the bounds, Table I is kept and the result says so") {
+  PlannerTuningParams p;
+  p.min_clearance_m = 0.1;
+  p.max_evaluations = 5;
+  p.eta = {5.0, 10.0};   // a repulsion this strong stalls the plans
+  p.q_star_m = {4.0, 5.0};
+  const PlannerTuningResult r = tunePlanner(generatedWorlds(8, 2), p, nullptr);
+  REQUIRE(r.warnings.size() == 1);
+  CHECK(r.warnings[0].find("Table I's gains are kept") != std::string::npos);
+  CHECK(r.tuned.eta == 0.1);
+  CHECK(r.after.objective == r.before.objective);
+}
+
+TEST_CASE("loading worlds: folders give their *.yaml sorted, broken or empty inputs are errors naming the file") {
+  const fs::path dir = freshDir("load");
+  const std::vector<TuningWorld> worlds = generatedWorlds(3, 5);
+  for (int i = 2; i >= 0; --i)
+    io::writeFileAtomic((dir / ("w" + std::to_string(i) + ".yaml")).string(), io::toYaml(worlds[static_cast<std::size_t>(i)].scenario));
+  std::ofstream(dir / "notes.txt") << "not a world";
+  const std::vector<TuningWorld> loaded = loadTuningWorlds({dir.string()});
+  REQUIRE(loaded.size() == 3);
+  CHECK(loaded[0].name == (dir / "w0.yaml").string());
+  CHECK(loaded[2].scenario.start_W == worlds[2].scenario.start_W);
+
+  const fs::path empty = freshDir("empty");
+  CHECK_THROWS_WITH_AS(loadTuningWorlds({empty.string()}),
+                       doctest::Contains("expected scenario files (*.yaml) in this folder, found none"),
+                       io::InputError);
+  std::ofstream(dir / "w3.yaml") << "start: [0, 0]\ngoal: [1, 1]\n";
+  CHECK_THROWS_WITH_AS(loadTuningWorlds({dir.string()}), doctest::Contains("w3.yaml"), io::InputError);
+  fs::remove(dir / "w3.yaml");
+
+  Scenario other = worlds[0].scenario;
+  other.planner.alpha = 0.02;
+  io::writeFileAtomic((dir / "w4.yaml").string(), io::toYaml(other));
+  CHECK_THROWS_WITH_AS(loadTuningWorlds({dir.string()}),
+                       doctest::Contains("w4.yaml: key 'planner.alpha': expected the same value as in"),
+                       io::InputError);
+}
+
+TEST_CASE("invalid tuning settings are ParamErrors naming the flag") {
+  PlannerTuningParams p;
+  p.eta = {1.0, 1.0};
+  CHECK_THROWS_WITH_AS(validate(p), doctest::Contains("--eta"), ParamError);
+  p = {};
+  p.q_star_m = {2.0, 1.0};
+  CHECK_THROWS_WITH_AS(validate(p), doctest::Contains("--q-star"), ParamError);
+  p = {};
+  p.min_clearance_m = -0.1;
+  CHECK_THROWS_WITH_AS(validate(p), doctest::Contains("--min-clearance"), ParamError);
+  p = {};
+  p.jobs = 0;
+  CHECK_THROWS_WITH_AS(validate(p), doctest::Contains("--jobs"), ParamError);
+  p = {};
+  p.holdout_fraction = 1.0;
+  CHECK_THROWS_WITH_AS(validate(p), doctest::Contains("--holdout"), ParamError);
+  CHECK_THROWS_AS(tunePlanner({}, PlannerTuningParams{}, nullptr), ParamError);
+}

@@ -1,0 +1,47 @@
+# quadtrack::tune: offline fitting (Ceres leg calibration, NLopt gain tuning).
+# The core does not depend on it.
+set(QUADTRACK_WARNINGS -Wall -Wextra -Wpedantic)
+
+find_package(Ceres 2.1 REQUIRED)
+# Debian ships two NLoptConfig.cmake, cmake/nlopt (C library) and cmake/nlopt_cxx
+# (the full library with the C++ algorithms, NLopt::nlopt_cxx); descending
+# natural order makes find_package pick nlopt_cxx.
+set(CMAKE_FIND_PACKAGE_SORT_ORDER NATURAL)
+set(CMAKE_FIND_PACKAGE_SORT_DIRECTION DEC)
+find_package(NLopt 2.7 REQUIRED)
+unset(CMAKE_FIND_PACKAGE_SORT_ORDER)
+unset(CMAKE_FIND_PACKAGE_SORT_DIRECTION)
+if(NOT TARGET NLopt::nlopt_cxx)
+  message(FATAL_ERROR "quadtrack::tune needs NLopt's C++ library (Debian: libnlopt-cxx-dev)")
+endif()
+find_package(OpenMP REQUIRED)
+
+# Headers are included as <quadtrack/tune/x.hpp>, as the core's are: in the
+# build tree through a link of their own (the one for src/ cannot hold it),
+# once installed from include/quadtrack/tune/.
+file(MAKE_DIRECTORY ${PROJECT_BINARY_DIR}/include-tune/quadtrack)
+file(CREATE_LINK ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_BINARY_DIR}/include-tune/quadtrack/tune
+     SYMBOLIC)
+
+quadtrack_library(tune SOURCES
+  leg_calibration.cpp
+  measurements.cpp
+  scenario_generator.cpp
+  optimizer.cpp
+  checkpoint.cpp
+  planner_tuning.cpp
+  controller_tuning.cpp)
+target_include_directories(quadtrack_tune PUBLIC
+  $<BUILD_INTERFACE:${PROJECT_BINARY_DIR}/include-tune>)
+# Ceres and NLopt stay out of the public headers.
+target_link_libraries(quadtrack_tune
+  PUBLIC quadtrack_io
+  PRIVATE Ceres::ceres NLopt::nlopt_cxx OpenMP::OpenMP_CXX)
+install(DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/
+        DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/quadtrack/tune
+        FILES_MATCHING PATTERN "*.hpp")
+
+# The CLI's commands of this capability: calibrate leg, simulate measurements,
+# scenarios generate, tune planner, tune controller.
+target_sources(quadtrack_cli PRIVATE ${PROJECT_SOURCE_DIR}/src/cli/cmd_tune.cpp)
+target_link_libraries(quadtrack_cli PUBLIC quadtrack_tune)

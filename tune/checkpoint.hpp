@@ -1,0 +1,51 @@
+#pragma once
+// The checkpoint of a tuning job: a journal of every evaluation (point and
+// values, printed exactly as hex floats), appended as it is computed. The
+// objective is deterministic and so are the seeded optimizers, so a job killed
+// (even with SIGKILL) and started again with the same arguments runs the same
+// optimization: evaluations already in the journal are replayed instead of
+// recomputed, and the job ends with the result of an uninterrupted run.
+//
+// Each record is one write() of one line: a kill leaves at most a torn last
+// line, which is dropped on reopening. Records are not fsync'ed: the journal
+// survives the process, not a power cut.
+
+#include <cstdint>
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace quadtrack::tune {
+
+class EvaluationJournal {
+ public:
+  /// Opens the journal at `path`, creating it, for the job described by
+  /// `job` (every argument and input that changes the result). Throws
+  /// io::InputError when the file belongs to another job, is not a checkpoint,
+  /// or cannot be written.
+  EvaluationJournal(const std::string& path, const std::string& job);
+  ~EvaluationJournal();
+  EvaluationJournal(const EvaluationJournal&) = delete;
+  EvaluationJournal& operator=(const EvaluationJournal&) = delete;
+
+  /// The values recorded for exactly this point, if any.
+  std::optional<std::vector<double>> find(const std::vector<double>& x) const;
+  /// Appends a record (and remembers it).
+  void record(const std::vector<double>& x, const std::vector<double>& values);
+
+  /// Records read from the file when it was opened.
+  std::size_t loaded() const { return loaded_; }
+  const std::string& path() const { return path_; }
+
+  /// FNV-1a 64 of a job description, as written in the header.
+  static std::uint64_t fingerprint(const std::string& job);
+
+ private:
+  std::string path_;
+  int fd_ = -1;
+  std::size_t loaded_ = 0;
+  std::map<std::vector<double>, std::vector<double>> records_;
+};
+
+}  // namespace quadtrack::tune

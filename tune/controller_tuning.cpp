@@ -1,0 +1,188 @@
+#include "quadtrack/tune/controller_tuning.hpp"
+
+#include <Eigen/Cholesky>
+#include <algorithm>
+#include <cmath>
+#include <exception>
+#include <limits>
+
+#include "quadtrack/common/param_error.hpp"
+#include "quadtrack/control/controller.hpp"
+#include "quadtrack/io/files.hpp"
+
+namespace quadtrack::tune {
+
+namespace {
+
+constexpr double kStartSpeedShare = 0.9;  // the start's peak speed, fraction of the limit
+
+// Settle cost of one step: the 1 % crossing interpolated between samples.
+double settleCost(const TrackResult& t, double dt_s, double duration_s) {
+  const std::vector<TrackSample>& s = t.samples;
+  const double e0 = s.front().e_H.norm();
+  if (e0 == 0.0) return 0.0;
+  const double threshold = TrackResult::kSettleFraction * e0;
+  std::size_t last_above = 0;
+  for (std::size_t k = s.size(); k-- > 0;) {
+    if (s[k].e_H.norm() >= threshold) {
+      last_above = k;
+      break;
+    }
+  }
+  if (last_above + 1 >= s.size()) {
+    return duration_s * (1.0 + std::log(s.back().e_H.norm() / threshold));
+  }
+  const double above = s[last_above].e_H.norm(), below = s[last_above + 1].e_H.norm();
+  return s[last_above].t_s + (above - threshold) / (above - below) * dt_s;
+}
+
+Eigen::Matrix3d gainAt(const std::vector<double>& x, GainForm form) {
+  if (form == GainForm::kDiagonal)
+    return Eigen::Vector3d(std::exp(x[0]), std::exp(x[1]), std::exp(x[2])).asDiagonal();
+  Eigen::Matrix3d L = Eigen::Matrix3d::Zero();
+  L(0, 0) = std::exp(x[0]);
+  L(1, 0) = x[1];
+  L(1, 1) = std::exp(x[2]);
+  L(2, 0) = x[3];
+  L(2, 1) = x[4];
+  L(2, 2) = std::exp(x[5]);
+  return L * L.transpose();
+}
+
+std::vector<double> coordinatesOf(const Eigen::Matrix3d& K, GainForm form) {
+  if (form == GainForm::kDiagonal)
+    return {std::log(K(0, 0)), std::log(K(1, 1)), std::log(K(2, 2))};
+  const Eigen::Matrix3d L = K.llt().matrixL();
+  return {std::log(L(0, 0)), L(1, 0), std::log(L(1, 1)), L(2, 0), L(2, 1), std::log(L(2, 2))};
+}
+
+}  // namespace
+
+const char* gainFormName(GainForm form) { return form == GainForm::kDiagonal ? "diagonal" : "full"; }
+
+GainForm gainFormFromName(const std::string& name) {
+  if (name == "diagonal") return GainForm::kDiagonal;
+  if (name == "full") return GainForm::kFull;
+  throw ParamError("--form", "'diagonal' or 'full'", "'" + name + "'");
+}
+
+void validate(const ControllerTuningParams& p) {
+  requirePositive("--max-joint-speed", p.max_joint_speed_rad_s);
+  if (p.directions < 1 || p.directions > 3600)
+    throw ParamError("--directions", "an integer in [1, 3600]", std::to_string(p.directions));
+  requirePositive("--r", p.step_r_m);
+  requirePositive("--k-min", p.k_min);
+  if (!(p.k_max > p.k_min) || !std::isfinite(p.k_max))
+    throw ParamError("--k-max", "a gain > --k-min = " + formatNumber(p.k_min), formatNumber(p.k_max));
+  if (p.max_evaluations < 1 || p.max_evaluations > 1000000)
+    throw ParamError("--max-evals", "an integer in [1, 1e6]", std::to_string(p.max_evaluations));
+  if (p.jobs < 1 || p.jobs > 256)
+    throw ParamError("--jobs", "an integer in [1, 256]", std::to_string(p.jobs));
+}
+
+GainEvaluation evaluateGain(const io::LegConfig& config, const Eigen::Matrix3d& K,
+                            const ControllerTuningParams& p) {
+  ControllerParams c = config.controller;
+  c.K = K;
+  c.max_joint_speed_rad_s = std::numeric_limits<double>::infinity();
+  validate(c);
+  GainEvaluation ev;
+  ev.K = K;
+  const int n = p.directions;
+  ev.directions.resize(static_cast<std::size_t>(n));
+  std::vector<double> costs(static_cast<std::size_t>(n));
+  std::exception_ptr error;
+#pragma omp parallel for schedule(dynamic, 1) num_threads(p.jobs)
+  for (int k = 0; k < n; ++k) {
+    try {
+      const double beta = 2.0 * M_PI * k / n;
+      const TrackResult t = simulateCrabStep(config.leg, c, p.step_r_m, beta);
+      DirectionOutcome& d = ev.directions[static_cast<std::size_t>(k)];
+      d.beta_rad = beta;
+      d.converged = t.converged;
+      d.settle_time_s = t.settle_time_s;
+      d.peak_joint_speed_rad_s = t.max_joint_speed_rad_s;
+      costs[static_cast<std::size_t>(k)] = settleCost(t, c.dt_s, c.duration_s);
+    } catch (...) {
+#pragma omp critical(quadtrack_controller_error)
+      if (!error) error = std::current_exception();
+    }
+  }
+  if (error) std::rethrow_exception(error);
+  ev.objective = *std::max_element(costs.begin(), costs.end());
+  bool all_settled = true;
+  for (const DirectionOutcome& d : ev.directions) {
+    ev.peak_joint_speed_rad_s = std::max(ev.peak_joint_speed_rad_s, d.peak_joint_speed_rad_s);
+    ev.worst_settle_time_s = std::max(ev.worst_settle_time_s, d.settle_time_s);
+    all_settled = all_settled && d.converged;
+  }
+  if (!all_settled) ev.worst_settle_time_s = std::numeric_limits<double>::quiet_NaN();
+  ev.feasible = ev.peak_joint_speed_rad_s <= p.max_joint_speed_rad_s;
+  return ev;
+}
+
+std::string controllerTuningJob(const io::LegConfig& config, const ControllerTuningParams& p) {
+  return "tune controller\n" + io::toYaml(config) + "max_joint_speed " +
+         io::exactNumber(p.max_joint_speed_rad_s) + "\ndirections " + std::to_string(p.directions) +
+         "\nr " + io::exactNumber(p.step_r_m) + "\nform " + gainFormName(p.form) + "\nk " +
+         io::exactNumber(p.k_min) + " " + io::exactNumber(p.k_max) + "\nmax_evals " +
+         std::to_string(p.max_evaluations) + "\nalgorithm " + p.algorithm.name() + "\nseed " +
+         std::to_string(p.seed) + "\n";
+}
+
+ControllerTuningResult tuneController(const io::LegConfig& config,
+                                      const ControllerTuningParams& p, EvaluationJournal* journal,
+                                      const ProgressCallback& progress) {
+  validate(p);
+  validate(config.leg);
+  validate(config.controller);
+  ControllerTuningResult r;
+  r.before = evaluateGain(config, config.controller.K, p);
+
+  const GainEvaluation slowest = evaluateGain(config, p.k_min * Eigen::Matrix3d::Identity(), p);
+  if (!slowest.feasible) {
+    throw ParamError("--max-joint-speed",
+                     "a limit that K = k_min I meets (its peak joint speed is " +
+                         formatNumber(slowest.peak_joint_speed_rad_s) + " rad/s)",
+                     formatNumber(p.max_joint_speed_rad_s));
+  }
+
+  OptimizationProblem problem;
+  const double log_min = std::log(p.k_min), log_max = std::log(p.k_max);
+  if (p.form == GainForm::kDiagonal) {
+    problem.lower.assign(3, log_min);
+    problem.upper.assign(3, log_max);
+  } else {
+    // Cholesky diagonal l_ii = exp(x) in [sqrt(k_min), sqrt(k_max)], off-diagonals bounded alike.
+    const double off = std::sqrt(p.k_max);
+    problem.lower = {0.5 * log_min, -off, 0.5 * log_min, -off, -off, 0.5 * log_min};
+    problem.upper = {0.5 * log_max, off, 0.5 * log_max, off, off, 0.5 * log_max};
+  }
+  const double scale = r.before.peak_joint_speed_rad_s > 0.0
+                           ? kStartSpeedShare * p.max_joint_speed_rad_s / r.before.peak_joint_speed_rad_s
+                           : 1.0;
+  problem.start = coordinatesOf(scale * config.controller.K, p.form);
+  problem.kind = ProblemKind::kConstrained;
+  problem.spec = p.algorithm;
+  problem.max_evaluations = p.max_evaluations;
+  problem.seed = p.seed;
+  problem.evaluate = [&](const std::vector<double>& x) {
+    const GainEvaluation ev = evaluateGain(config, gainAt(x, p.form), p);
+    return Evaluation{ev.objective, ev.peak_joint_speed_rad_s / p.max_joint_speed_rad_s - 1.0};
+  };
+  const OptimizationResult opt = minimize(problem, journal, progress);
+  r.evaluations = opt.evaluations;
+  r.replayed = opt.replayed;
+  r.stages = opt.stages;
+  r.after = evaluateGain(config, gainAt(opt.x, p.form), p);
+  if (!r.after.feasible)
+    r.warnings.push_back("no evaluated gain met the joint-speed limit: the least violating one is reported");
+  if (std::isnan(r.after.worst_settle_time_s))
+    r.warnings.push_back("some steps do not settle within controller.duration with the tuned gain");
+  r.tuned = config;
+  r.tuned.controller.K = r.after.K;
+  r.tuned.controller.max_joint_speed_rad_s = p.max_joint_speed_rad_s;
+  return r;
+}
+
+}  // namespace quadtrack::tune

@@ -1,0 +1,281 @@
+#include "quadtrack/tune/planner_tuning.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <exception>
+#include <filesystem>
+#include <limits>
+#include <numeric>
+#include <random>
+#include <sstream>
+
+#include "quadtrack/common/param_error.hpp"
+#include "quadtrack/io/files.hpp"
+#include "quadtrack/io/input_error.hpp"
+#include "quadtrack/paper/paper.hpp"
+
+namespace quadtrack::tune {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+constexpr int kMaxJobs = 256;
+
+void requireRange(const char* flag, const GainRange& r) {
+  if (!(std::isfinite(r.min) && std::isfinite(r.max) && r.min > 0.0 && r.min < r.max))
+    throw ParamError(flag, "MIN:MAX with 0 < MIN < MAX", formatNumber(r.min) + ":" + formatNumber(r.max));
+}
+
+PlanOutcome planOne(const Scenario& world, const PlannerGains& gains, double min_clearance_m) {
+  FieldParams field = world.field;
+  field.eta = gains.eta;
+  field.zeta = gains.zeta;
+  field.q_star_m = gains.q_star_m;
+  const PlanResult r =
+      plan(PotentialField(field, world.goal_W, world.obstacles), world.planner, world.start_W);
+  PlanOutcome o;
+  o.status = r.status;
+  o.min_clearance_m = r.min_clearance_m;
+  o.length_ratio = r.path_length_m / (world.goal_W - world.start_W).norm();
+  o.success = r.reached() && r.min_clearance_m >= min_clearance_m;
+  o.too_close = r.reached() && !o.success;
+  return o;
+}
+
+std::string num(double v) {
+  std::ostringstream s;
+  s.precision(4);
+  s << v;
+  return s.str();
+}
+
+std::vector<const Scenario*> pick(const std::vector<TuningWorld>& worlds, const std::vector<int>& idx) {
+  std::vector<const Scenario*> out;
+  for (int i : idx) out.push_back(&worlds[static_cast<std::size_t>(i)].scenario);
+  return out;
+}
+
+std::vector<std::string> names(const std::vector<TuningWorld>& worlds, const std::vector<int>& idx) {
+  std::vector<std::string> out;
+  for (int i : idx) out.push_back(worlds[static_cast<std::size_t>(i)].name);
+  return out;
+}
+
+}  // namespace
+
+PlannerGains tableIGains() {
+  const FieldParams table = paper::scenario().field;
+  return {table.eta, table.zeta, table.q_star_m};
+}
+
+void validate(const PlannerTuningParams& p) {
+  requireNonNegative("--min-clearance", p.min_clearance_m);
+  requireRange("--eta", p.eta);
+  requireRange("--zeta", p.zeta);
+  requireRange("--q-star", p.q_star_m);
+  if (p.max_evaluations < 1 || p.max_evaluations > 1000000)
+    throw ParamError("--max-evals", "an integer in [1, 1e6]", std::to_string(p.max_evaluations));
+  if (!(p.holdout_fraction >= 0.0 && p.holdout_fraction < 1.0))
+    throw ParamError("--holdout", "a fraction in [0, 1)", formatNumber(p.holdout_fraction));
+  if (p.jobs < 1 || p.jobs > kMaxJobs)
+    throw ParamError("--jobs", "an integer in [1, 256]", std::to_string(p.jobs));
+}
+
+std::vector<PlanOutcome> planWorlds(const std::vector<const Scenario*>& worlds,
+                                    const PlannerGains& gains, double min_clearance_m, int jobs) {
+  const long n = static_cast<long>(worlds.size());
+  std::vector<PlanOutcome> out(worlds.size());
+  std::exception_ptr error;
+  // Dynamic scheduling: plan times differ by orders of magnitude between a
+  // world reached in a few hundred steps and one that runs out of iterations.
+#pragma omp parallel for schedule(dynamic, 1) num_threads(jobs)
+  for (long i = 0; i < n; ++i) {
+    try {
+      out[static_cast<std::size_t>(i)] = planOne(*worlds[static_cast<std::size_t>(i)], gains, min_clearance_m);
+    } catch (...) {
+#pragma omp critical(quadtrack_plan_worlds_error)
+      if (!error) error = std::current_exception();
+    }
+  }
+  if (error) std::rethrow_exception(error);
+  return out;
+}
+
+WorldSetStats summarize(const std::vector<PlanOutcome>& outcomes) {
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  WorldSetStats s;
+  s.worlds = static_cast<int>(outcomes.size());
+  for (PlanStatus st : {PlanStatus::kCollision, PlanStatus::kLocalMinimum, PlanStatus::kSaddle,
+                        PlanStatus::kMaximum, PlanStatus::kMaxIterations})
+    s.failures[statusName(st)] = 0;
+  s.failures["too_close"] = 0;
+  double clearance_sum = 0.0, ratio_sum = 0.0;
+  int with_obstacles = 0;
+  s.worst_clearance_m = std::numeric_limits<double>::infinity();
+  s.worst_length_ratio = 0.0;
+  for (const PlanOutcome& o : outcomes) {
+    if (std::isfinite(o.min_clearance_m)) {
+      clearance_sum += o.min_clearance_m;
+      s.worst_clearance_m = std::min(s.worst_clearance_m, o.min_clearance_m);
+      ++with_obstacles;
+    }
+    if (o.success) {
+      ++s.successes;
+      ratio_sum += o.length_ratio;
+      s.worst_length_ratio = std::max(s.worst_length_ratio, o.length_ratio);
+    } else if (o.too_close) {
+      ++s.failures["too_close"];
+    } else {
+      ++s.failures[statusName(o.status)];
+    }
+  }
+  s.mean_clearance_m = with_obstacles > 0 ? clearance_sum / with_obstacles : nan;
+  if (with_obstacles == 0) s.worst_clearance_m = nan;
+  const int failures = s.worlds - s.successes;
+  if (s.successes > 0) {
+    s.mean_length_ratio = ratio_sum / s.successes;
+    s.objective = failures + (1.0 - 1.0 / std::max(1.0, s.mean_length_ratio));
+  } else {
+    s.mean_length_ratio = nan;
+    s.worst_length_ratio = nan;
+    s.objective = failures + 1.0;
+  }
+  return s;
+}
+
+std::string describeObjective(double objective, int worlds) {
+  const double failures = std::floor(objective);
+  const double fraction = objective - failures;
+  const int successes = worlds - static_cast<int>(failures);
+  std::string text = std::to_string(std::max(0, successes)) + "/" + std::to_string(worlds) + " succeed";
+  if (successes > 0 && fraction < 1.0) text += ", length ratio " + num(1.0 / (1.0 - fraction));
+  return text;
+}
+
+WorldSplit splitWorlds(int count, double holdout_fraction, std::uint64_t seed) {
+  int held = static_cast<int>(std::lround(holdout_fraction * count));
+  if (holdout_fraction > 0.0 && count >= 2) held = std::max(held, 1);
+  held = std::min(held, count - 1);
+  std::vector<int> order(static_cast<std::size_t>(count));
+  std::iota(order.begin(), order.end(), 0);
+  std::mt19937_64 rng(seed);
+  std::shuffle(order.begin(), order.end(), rng);
+  WorldSplit split;
+  split.holdout.assign(order.begin(), order.begin() + std::max(0, held));
+  split.training.assign(order.begin() + std::max(0, held), order.end());
+  std::sort(split.holdout.begin(), split.holdout.end());
+  std::sort(split.training.begin(), split.training.end());
+  return split;
+}
+
+std::string plannerTuningJob(const std::vector<TuningWorld>& worlds, const PlannerTuningParams& p) {
+  std::string job = "tune planner\n";
+  for (const TuningWorld& w : worlds) job += w.name + "\n" + io::toYaml(w.scenario);
+  job += "min_clearance " + io::exactNumber(p.min_clearance_m) + "\neta " + io::exactNumber(p.eta.min) +
+         " " + io::exactNumber(p.eta.max) + "\nzeta " + io::exactNumber(p.zeta.min) + " " +
+         io::exactNumber(p.zeta.max) + "\nq_star " + io::exactNumber(p.q_star_m.min) + " " +
+         io::exactNumber(p.q_star_m.max) + "\nmax_evals " + std::to_string(p.max_evaluations) +
+         "\nalgorithm " + p.algorithm.name() + "\nholdout " + io::exactNumber(p.holdout_fraction) +
+         "\nseed " + std::to_string(p.seed) + "\n";
+  return job;
+}
+
+PlannerTuningResult tunePlanner(const std::vector<TuningWorld>& worlds,
+                                const PlannerTuningParams& p, EvaluationJournal* journal,
+                                const ProgressCallback& progress) {
+  validate(p);
+  if (worlds.empty()) throw ParamError("--scenarios", "at least one world", "none");
+  const WorldSplit split = splitWorlds(static_cast<int>(worlds.size()), p.holdout_fraction, p.seed);
+  const std::vector<const Scenario*> training = pick(worlds, split.training);
+  const std::vector<const Scenario*> holdout = pick(worlds, split.holdout);
+
+  const auto gainsAt = [](const std::vector<double>& x) {
+    return PlannerGains{std::exp(x[0]), std::exp(x[1]), std::exp(x[2])};
+  };
+  const PlannerGains table = tableIGains();
+  OptimizationProblem problem;
+  problem.lower = {std::log(p.eta.min), std::log(p.zeta.min), std::log(p.q_star_m.min)};
+  problem.upper = {std::log(p.eta.max), std::log(p.zeta.max), std::log(p.q_star_m.max)};
+  problem.start = {std::log(table.eta), std::log(table.zeta), std::log(table.q_star_m)};
+  problem.kind = ProblemKind::kBounds;
+  problem.spec = p.algorithm;
+  problem.max_evaluations = p.max_evaluations;
+  problem.seed = p.seed;
+  problem.evaluate = [&](const std::vector<double>& x) {
+    return Evaluation{summarize(planWorlds(training, gainsAt(x), p.min_clearance_m, p.jobs)).objective, 0.0};
+  };
+  const OptimizationResult opt = minimize(problem, journal, progress);
+
+  PlannerTuningResult r;
+  r.evaluations = opt.evaluations;
+  r.replayed = opt.replayed;
+  r.stages = opt.stages;
+  r.training = names(worlds, split.training);
+  r.holdout = names(worlds, split.holdout);
+  r.tuned = gainsAt(opt.x);
+  r.before = summarize(planWorlds(training, table, p.min_clearance_m, p.jobs));
+  r.after = summarize(planWorlds(training, r.tuned, p.min_clearance_m, p.jobs));
+  if (r.before.objective < r.after.objective) {
+    r.warnings.push_back("the tuner found nothing better than Table I on the tuning worlds "
+                         "within its budget: Table I's gains are kept");
+    r.tuned = table;
+    r.after = r.before;
+  }
+  r.holdout_before = summarize(planWorlds(holdout, table, p.min_clearance_m, p.jobs));
+  r.holdout_after = summarize(planWorlds(holdout, r.tuned, p.min_clearance_m, p.jobs));
+  if (holdout.empty())
+    r.warnings.push_back("no world held out (one world, or --holdout 0): the table shows only "
+                         "the tuning worlds");
+  r.planner.field = worlds.front().scenario.field;
+  r.planner.planner = worlds.front().scenario.planner;
+  r.planner.field.eta = r.tuned.eta;
+  r.planner.field.zeta = r.tuned.zeta;
+  r.planner.field.q_star_m = r.tuned.q_star_m;
+  return r;
+}
+
+std::vector<TuningWorld> loadTuningWorlds(const std::vector<std::string>& paths) {
+  std::vector<TuningWorld> worlds;
+  for (const std::string& path : paths) {
+    std::error_code ec;
+    if (fs::is_directory(path, ec)) {
+      std::vector<std::string> files;
+      for (const fs::directory_entry& e : fs::directory_iterator(path, ec)) {
+        const std::string ext = e.path().extension().string();
+        if (e.is_regular_file() && (ext == ".yaml" || ext == ".yml")) files.push_back(e.path().string());
+      }
+      if (ec) throw io::InputError(path, "cannot read folder: " + ec.message());
+      if (files.empty())
+        throw io::InputError(path, "expected scenario files (*.yaml) in this folder, found none");
+      std::sort(files.begin(), files.end());
+      for (const std::string& f : files) worlds.push_back({f, io::loadScenario(f)});
+    } else {
+      worlds.push_back({path, io::loadScenario(path)});
+    }
+  }
+  if (worlds.empty()) throw io::InputError("--scenarios", "expected scenario files or folders, found none");
+
+  const TuningWorld& first = worlds.front();
+  const auto same = [&](const TuningWorld& w, const char* key, double mine, double theirs) {
+    if (mine != theirs) {
+      throw io::InputError(w.name, key,
+                           "the same value as in " + first.name + " (" + formatNumber(theirs) +
+                               "): tune planner finds one planner section for all worlds",
+                           formatNumber(mine));
+    }
+  };
+  for (const TuningWorld& w : worlds) {
+    const Scenario& s = w.scenario;
+    const Scenario& f = first.scenario;
+    same(w, "planner.d_goal_star", s.field.d_goal_star_m, f.field.d_goal_star_m);
+    same(w, "planner.alpha", s.planner.alpha, f.planner.alpha);
+    same(w, "planner.epsilon", s.planner.epsilon, f.planner.epsilon);
+    same(w, "planner.max_iterations", s.planner.max_iterations, f.planner.max_iterations);
+    same(w, "planner.goal_tolerance", s.planner.goal_tolerance_m, f.planner.goal_tolerance_m);
+    same(w, "planner.max_step", s.planner.max_step_m, f.planner.max_step_m);
+  }
+  return worlds;
+}
+
+}  // namespace quadtrack::tune

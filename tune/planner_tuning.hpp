@@ -1,0 +1,129 @@
+#pragma once
+// Planner gain tuning (`tune planner`): eta, zeta and Q* of eqs. (3)/(6) over a
+// set of worlds. A plan succeeds when it reaches the goal and no iterate comes
+// closer than a clearance to an obstacle; the tuner maximises the success rate,
+// then minimises the mean path length over straight-line length, with NLopt's
+// derivative-free algorithms on log-scaled gains. A seeded part of the worlds
+// is held out: the tuner never sees it, and the before/after table reports it.
+
+#include <cstdint>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "quadtrack/io/config.hpp"
+#include "quadtrack/plan/scenario.hpp"
+#include "quadtrack/tune/optimizer.hpp"
+
+namespace quadtrack::tune {
+
+struct TuningWorld {
+  std::string name;  // where it came from (file path)
+  Scenario scenario;
+};
+
+/// The tuned gains.
+struct PlannerGains {
+  double eta = 0.1;     // repulsive gain, eq. (3)
+  double zeta = 1.0;    // attractive gain, eq. (6)
+  double q_star_m = 1.5;  // obstacle influence distance Q* [m]
+};
+/// Table I: eta = 0.1, zeta = 1, Q* = 1.5 m.
+PlannerGains tableIGains();
+
+struct GainRange {
+  double min = 0.0;
+  double max = 0.0;
+};
+
+struct PlannerTuningParams {
+  double min_clearance_m = 0.0;  // required clearance of a successful plan [m], >= 0
+  GainRange eta{1e-3, 10.0};      // searched in log scale
+  GainRange zeta{0.05, 50.0};
+  GainRange q_star_m{0.2, 5.0};   // [m]
+  int max_evaluations = 200;      // objective evaluations (each plans every tuning world)
+  OptimizerSpec algorithm{"GN_DIRECT_L", "LN_SBPLX"};
+  double holdout_fraction = 0.25;  // share of the worlds held out, [0, 1)
+  std::uint64_t seed = 1;          // split and NLopt's random algorithms
+  int jobs = 1;                    // threads planning worlds in parallel
+};
+
+/// Throws ParamError ("--min-clearance", "--eta", "--zeta", "--q-star",
+/// "--max-evals", "--holdout", "--jobs") for values out of range, min >= max.
+void validate(const PlannerTuningParams& params);
+
+/// One world planned with some gains.
+struct PlanOutcome {
+  PlanStatus status = PlanStatus::kMaxIterations;
+  bool success = false;   // reached and min_clearance >= the required clearance
+  bool too_close = false; // reached, but closer than the required clearance
+  double min_clearance_m = 0.0;  // over the iterates, as `plan` reports (+inf without obstacles)
+  double length_ratio = 0.0;     // path length / straight start-goal distance
+};
+
+/// Plans every world with `gains` (each world's other settings kept) in `jobs`
+/// threads; the outcomes are in the worlds' order whatever the thread count.
+std::vector<PlanOutcome> planWorlds(const std::vector<const Scenario*>& worlds,
+                                    const PlannerGains& gains, double min_clearance_m, int jobs);
+
+/// Success rate, failures by status, clearance and length ratio of a set of plans.
+struct WorldSetStats {
+  int worlds = 0;
+  int successes = 0;
+  /// "collision", "local_minimum", "saddle", "maximum", "max_iterations" (the
+  /// plan's status) and "too_close" (reached, but under the clearance); every key present.
+  std::map<std::string, int> failures;
+  double mean_clearance_m = 0.0;   // over plans in worlds with obstacles; NaN if none
+  double worst_clearance_m = 0.0;  // smallest; NaN if none
+  double mean_length_ratio = 0.0;  // over successes; NaN if none
+  double worst_length_ratio = 0.0; // largest over successes; NaN if none
+  /// What the tuner minimises: failures + (1 - 1 / mean_length_ratio), or
+  /// failures + 1 without a success. The fraction is below 1, so one more
+  /// success always beats any length ratio (lexicographic order).
+  double objective = 0.0;
+
+  double successRate() const { return worlds > 0 ? static_cast<double>(successes) / worlds : 0.0; }
+};
+WorldSetStats summarize(const std::vector<PlanOutcome>& outcomes);
+
+/// "18/20 succeed, length ratio 1.083" from an objective value over `worlds` worlds.
+std::string describeObjective(double objective, int worlds);
+
+/// Which worlds are held out: round(fraction * n) of them (at least one when
+/// fraction > 0 and n >= 2, never all), drawn with the seed; both lists ascending.
+struct WorldSplit {
+  std::vector<int> training;
+  std::vector<int> holdout;
+};
+WorldSplit splitWorlds(int count, double holdout_fraction, std::uint64_t seed);
+
+struct PlannerTuningResult {
+  PlannerGains tuned;
+  io::PlannerConfig planner;  // the worlds' planner section with the tuned gains
+  WorldSetStats before, after;                  // tuning worlds: Table I, tuned
+  WorldSetStats holdout_before, holdout_after;  // held-out worlds
+  std::vector<std::string> training, holdout;   // world names
+  int evaluations = 0;
+  int replayed = 0;  // evaluations taken from the checkpoint
+  std::vector<std::string> stages;  // NLopt stages and how they ended
+  std::vector<std::string> warnings;
+};
+
+/// Everything that changes the result (worlds as parsed, parameters except
+/// `jobs`), for the checkpoint's fingerprint.
+std::string plannerTuningJob(const std::vector<TuningWorld>& worlds,
+                             const PlannerTuningParams& params);
+
+/// Tunes on the training part. `journal` (may be null) replays and records
+/// evaluations. Throws ParamError for invalid params or no worlds.
+PlannerTuningResult tunePlanner(const std::vector<TuningWorld>& worlds,
+                                const PlannerTuningParams& params, EvaluationJournal* journal,
+                                const ProgressCallback& progress = nullptr);
+
+/// Worlds from folders (every *.yaml / *.yml in it, sorted by name) and files.
+/// Throws io::InputError naming the file: unreadable or broken scenario, a
+/// folder without scenarios, or planner settings other than eta, zeta and Q*
+/// that differ from the first world's (the tuner finds one planner section).
+std::vector<TuningWorld> loadTuningWorlds(const std::vector<std::string>& paths);
+
+}  // namespace quadtrack::tune

@@ -1,0 +1,166 @@
+#include "quadtrack/tune/scenario_generator.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <deque>
+#include <random>
+#include <stdexcept>
+#include <string>
+
+#include "quadtrack/common/param_error.hpp"
+#include "quadtrack/paper/paper.hpp"
+
+namespace quadtrack::tune {
+
+namespace {
+constexpr int kWorldAttempts = 200;
+constexpr int kObstacleAttempts = 200;
+constexpr double kAcrossFraction = 1.0 / 3.0;  // share of obstacles placed across the line
+constexpr double kAcrossOffset = 0.7;          // lateral offset, fraction of the radius
+
+double clearanceTo(const std::vector<CircleObstacle>& obstacles, const Eigen::Vector2d& p) {
+  double c = std::numeric_limits<double>::infinity();
+  for (const CircleObstacle& o : obstacles) c = std::min(c, (p - o.center_W).norm() - o.radius_m);
+  return c;
+}
+}  // namespace
+
+Scenario ScenarioGenParams::defaultBase() {
+  Scenario s = paper::scenario();
+  s.obstacles.clear();
+  s.planner.max_iterations = 20000;
+  return s;
+}
+
+void validate(const ScenarioGenParams& p) {
+  if (p.count < 1 || p.count > 100000)
+    throw ParamError("--count", "an integer in [1, 100000]", std::to_string(p.count));
+  if (p.min_obstacles < 0 || p.max_obstacles > 200 || p.min_obstacles > p.max_obstacles)
+    throw ParamError("--obstacles", "MIN:MAX with 0 <= MIN <= MAX <= 200",
+                     std::to_string(p.min_obstacles) + ":" + std::to_string(p.max_obstacles));
+  requirePositive("arena", p.arena_m);
+  requirePositive("min_radius", p.min_radius_m);
+  if (!(p.max_radius_m >= p.min_radius_m) || !std::isfinite(p.max_radius_m))
+    throw ParamError("max_radius", "a radius >= min_radius", formatNumber(p.max_radius_m));
+  requirePositive("--clearance", p.clearance_m);
+  requirePositive("min_start_goal", p.min_start_goal_m);
+  if (p.min_start_goal_m > 0.9 * p.arena_m)
+    throw ParamError("min_start_goal", "at most 0.9 arena", formatNumber(p.min_start_goal_m));
+  validate(p.base);
+}
+
+int obstaclesAcrossLine(const Scenario& s) {
+  const Eigen::Vector2d d = s.goal_W - s.start_W;
+  int n = 0;
+  for (const CircleObstacle& o : s.obstacles) {
+    const double t = std::clamp((o.center_W - s.start_W).dot(d) / d.squaredNorm(), 0.0, 1.0);
+    if ((s.start_W + t * d - o.center_W).norm() < o.radius_m) ++n;
+  }
+  return n;
+}
+
+bool hasClearPath(const Scenario& s, double arena_m, double clearance_m, double cell_m) {
+  const int cells = static_cast<int>(std::ceil(arena_m / cell_m)) + 1;
+  const auto toCell = [&](double v) {
+    return std::clamp(static_cast<int>(std::lround(v / cell_m)), 0, cells - 1);
+  };
+  const auto index = [&](const Eigen::Vector2d& p) {
+    return std::pair<int, int>(toCell(p.x()), toCell(p.y()));
+  };
+  // Cells whose centre is closer than the clearance to an obstacle, each disc
+  // rasterised over its bounding box only.
+  std::vector<char> free(static_cast<std::size_t>(cells * cells), 1);
+  for (const CircleObstacle& o : s.obstacles) {
+    const double reach = o.radius_m + clearance_m;
+    for (int i = toCell(o.center_W.x() - reach); i <= toCell(o.center_W.x() + reach); ++i) {
+      for (int j = toCell(o.center_W.y() - reach); j <= toCell(o.center_W.y() + reach); ++j) {
+        if ((Eigen::Vector2d(i * cell_m, j * cell_m) - o.center_W).norm() - o.radius_m < clearance_m)
+          free[static_cast<std::size_t>(i * cells + j)] = 0;
+      }
+    }
+  }
+  const auto [si, sj] = index(s.start_W);
+  const auto [gi, gj] = index(s.goal_W);
+  if (!free[static_cast<std::size_t>(si * cells + sj)] || !free[static_cast<std::size_t>(gi * cells + gj)])
+    return false;
+  std::vector<char> seen(free.size(), 0);
+  std::deque<std::pair<int, int>> queue{{si, sj}};
+  seen[static_cast<std::size_t>(si * cells + sj)] = 1;
+  while (!queue.empty()) {
+    const auto [i, j] = queue.front();
+    queue.pop_front();
+    if (i == gi && j == gj) return true;
+    for (int di = -1; di <= 1; ++di) {
+      for (int dj = -1; dj <= 1; ++dj) {
+        const int ni = i + di, nj = j + dj;
+        if (ni < 0 || nj < 0 || ni >= cells || nj >= cells) continue;
+        const std::size_t k = static_cast<std::size_t>(ni * cells + nj);
+        if (free[k] && !seen[k]) {
+          seen[k] = 1;
+          queue.emplace_back(ni, nj);
+        }
+      }
+    }
+  }
+  return false;
+}
+
+Scenario generateScenario(const ScenarioGenParams& p, int index) {
+  validate(p);
+  std::seed_seq seq{static_cast<std::uint32_t>(p.seed), static_cast<std::uint32_t>(p.seed >> 32),
+                    static_cast<std::uint32_t>(index)};
+  std::mt19937_64 rng(seq);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  const auto uniform = [&](double lo, double hi) { return lo + unit(rng) * (hi - lo); };
+  const double margin = 2.0 * p.clearance_m;  // start and goal keep this from obstacles and walls
+  const double start_goal_clear = 2.0 * p.clearance_m;
+
+  for (int attempt = 0; attempt < kWorldAttempts; ++attempt) {
+    Scenario s = p.base;
+    s.obstacles.clear();
+    do {
+      s.start_W = Eigen::Vector2d(uniform(margin, p.arena_m - margin), uniform(margin, p.arena_m - margin));
+      s.goal_W = Eigen::Vector2d(uniform(margin, p.arena_m - margin), uniform(margin, p.arena_m - margin));
+    } while ((s.goal_W - s.start_W).norm() < p.min_start_goal_m);
+    const Eigen::Vector2d line = s.goal_W - s.start_W;
+    const Eigen::Vector2d normal = Eigen::Vector2d(-line.y(), line.x()).normalized();
+    const int n = p.min_obstacles +
+                  static_cast<int>(rng() % static_cast<std::uint64_t>(p.max_obstacles - p.min_obstacles + 1));
+    const int across = n == 0 ? 0 : std::max(1, static_cast<int>(std::lround(kAcrossFraction * n)));
+    bool placed_all = true;
+    for (int k = 0; k < n && placed_all; ++k) {
+      bool placed = false;
+      for (int tries = 0; tries < kObstacleAttempts && !placed; ++tries) {
+        CircleObstacle o;
+        o.radius_m = uniform(p.min_radius_m, p.max_radius_m);
+        if (k < across) {
+          // Across the line: the segment passes through the disc, off its centre
+          // so the detour side does not hinge on rounding.
+          o.center_W = s.start_W + uniform(0.25, 0.75) * line +
+                       uniform(-kAcrossOffset, kAcrossOffset) * o.radius_m * normal;
+        } else {
+          o.center_W = Eigen::Vector2d(uniform(0.0, p.arena_m), uniform(0.0, p.arena_m));
+        }
+        const std::vector<CircleObstacle> one{o};
+        placed = clearanceTo(one, s.start_W) >= start_goal_clear &&
+                 clearanceTo(one, s.goal_W) >= start_goal_clear;
+        if (placed) s.obstacles.push_back(o);
+      }
+      placed_all = placed;
+    }
+    if (placed_all && hasClearPath(s, p.arena_m, p.clearance_m)) return s;
+  }
+  throw std::runtime_error("no solvable world found for world " + std::to_string(index) +
+                           " after " + std::to_string(kWorldAttempts) +
+                           " attempts: use fewer obstacles or a smaller --clearance");
+}
+
+std::vector<Scenario> generateScenarios(const ScenarioGenParams& p) {
+  validate(p);
+  std::vector<Scenario> worlds;
+  worlds.reserve(static_cast<std::size_t>(p.count));
+  for (int i = 0; i < p.count; ++i) worlds.push_back(generateScenario(p, i));
+  return worlds;
+}
+
+}  // namespace quadtrack::tune

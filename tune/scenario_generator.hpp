@@ -1,0 +1,55 @@
+#pragma once
+// Random solvable worlds for planner tuning (`scenarios generate`): a square
+// arena, start and goal well apart, circular obstacles of which some lie across
+// the straight start-goal line, start and goal clear of every obstacle, and a
+// path that keeps a clearance from every obstacle inside the arena.
+
+#include <cstdint>
+#include <vector>
+
+#include "quadtrack/plan/scenario.hpp"
+
+namespace quadtrack::tune {
+
+struct ScenarioGenParams {
+  int count = 20;
+  std::uint64_t seed = 1;
+  int min_obstacles = 3;
+  int max_obstacles = 8;
+  double arena_m = 10.0;          // the world is [0, arena] x [0, arena] [m]
+  double min_radius_m = 0.2;      // obstacle radii, uniform in [min, max] [m]
+  double max_radius_m = 0.6;
+  /// Every world has a path inside the arena that keeps this distance from all
+  /// obstacles; start and goal keep twice as much [m].
+  double clearance_m = 0.25;
+  double min_start_goal_m = 5.0;  // distance between start and goal [m]
+  /// Planner, field and step settings of every world (Table I gains).
+  Scenario base = defaultBase();
+
+  /// Table I and the core's planner defaults, with max_iterations 20000: a
+  /// plan that reaches its goal in such a world takes about a thousand
+  /// iterations, and a stalled one should not cost two hundred thousand.
+  static Scenario defaultBase();
+};
+
+/// Throws ParamError ("--count", "--obstacles", "--clearance", ...).
+void validate(const ScenarioGenParams& params);
+
+/// World `index` of the set: drawn from (seed, index) alone, so a larger count
+/// extends a smaller one. Throws std::runtime_error when no solvable world is
+/// found (too many or too large obstacles for the arena).
+Scenario generateScenario(const ScenarioGenParams& params, int index);
+
+/// Worlds 0 .. count-1.
+std::vector<Scenario> generateScenarios(const ScenarioGenParams& params);
+
+/// Number of obstacles that the straight start-goal segment passes through.
+int obstaclesAcrossLine(const Scenario& scenario);
+
+/// True when start and goal are joined by a path inside [0, arena]^2 that keeps
+/// at least `clearance_m` from every obstacle (8-connected search on a grid of
+/// `cell_m` cells).
+bool hasClearPath(const Scenario& scenario, double arena_m, double clearance_m,
+                  double cell_m = 0.05);
+
+}  // namespace quadtrack::tune
