@@ -16,3 +16,7 @@ target_link_libraries(plan_and_track PRIVATE quadtrack::core)
 # The paper end to end, as `quadtrack run` does it.
 add_executable(paper_reproduction paper_reproduction.cpp)
 target_link_libraries(paper_reproduction PRIVATE quadtrack::app)
+
+# Leg calibration with Ceres: quadtrack::tune.
+add_executable(calibrate_leg calibrate_leg.cpp)
+target_link_libraries(calibrate_leg PRIVATE quadtrack::tune)

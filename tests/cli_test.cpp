@@ -1,5 +1,3 @@
-#include "quadtrack/cli/cli.hpp"
-
 #include <doctest/doctest.h>
 
 #include <cstdlib>
@@ -9,34 +7,20 @@
 #include <sstream>
 #include <vector>
 
-using quadtrack::cli::runCli;
+#include "support/cli_run.hpp"
+
+using quadtrack::test::cli;
+using quadtrack::test::oneLine;
+using Outcome = quadtrack::test::CliOutcome;
 namespace fs = std::filesystem;
 
 namespace {
 const std::string kData = QUADTRACK_TEST_DATA_DIR;
 
-struct Outcome {
-  int code;
-  std::string out, err;
-};
-
-Outcome cli(std::vector<std::string> args) {
-  args.insert(args.begin(), "quadtrack");
-  std::vector<const char*> argv;
-  for (const std::string& a : args) argv.push_back(a.c_str());
-  std::ostringstream out, err;
-  const int code = runCli(static_cast<int>(argv.size()), argv.data(), out, err);
-  return {code, out.str(), err.str()};
-}
-
 fs::path freshDir(const std::string& name) {
   const fs::path dir = fs::temp_directory_path() / ("quadtrack_cli_test_" + name);
   fs::remove_all(dir);
   return dir;
-}
-
-bool oneLine(const std::string& s) {
-  return !s.empty() && s.find('\n') == s.size() - 1;
 }
 }  // namespace
 

@@ -87,6 +87,6 @@ TEST_CASE("a joint-speed limit that even the smallest gain exceeds is a ParamErr
   CHECK_THROWS_WITH_AS(validate(p), doctest::Contains("--directions"), ParamError);
   p = params(GainForm::kDiagonal);
   p.k_max = p.k_min;
-  CHECK_THROWS_WITH_AS(validate(p), doctest::Contains("--k-max"), ParamError);
+  CHECK_THROWS_WITH_AS(validate(p), doctest::Contains("--gain-bounds"), ParamError);
   CHECK_THROWS_AS(gainFormFromName("dense"), ParamError);
 }

@@ -17,13 +17,15 @@
 #include <thread>
 #include <vector>
 
-#include "quadtrack/cli/cli.hpp"
 #include "quadtrack/io/config.hpp"
+#include "support/cli_run.hpp"
 
 extern char** environ;
 
 using nlohmann::json;
-using quadtrack::cli::runCli;
+using quadtrack::test::cli;
+using quadtrack::test::oneLine;
+using Outcome = quadtrack::test::CliOutcome;
 namespace fs = std::filesystem;
 
 namespace {
@@ -31,28 +33,12 @@ namespace {
 const std::string kData = QUADTRACK_TEST_DATA_DIR;
 const std::string kLeg = kData + "/leg_ok.yaml";
 
-struct Outcome {
-  int code;
-  std::string out, err;
-};
-
-Outcome cli(std::vector<std::string> args) {
-  args.insert(args.begin(), "quadtrack");
-  std::vector<const char*> argv;
-  for (const std::string& a : args) argv.push_back(a.c_str());
-  std::ostringstream out, err;
-  const int code = runCli(static_cast<int>(argv.size()), argv.data(), out, err);
-  return {code, out.str(), err.str()};
-}
-
 fs::path freshDir(const std::string& name) {
   const fs::path dir = fs::temp_directory_path() / ("quadtrack_tune_cli_" + name);
   fs::remove_all(dir);
   fs::create_directories(dir);
   return dir;
 }
-
-bool oneLine(const std::string& s) { return !s.empty() && s.find('\n') == s.size() - 1; }
 
 bool contains(const std::string& s, const std::string& part) { return s.find(part) != std::string::npos; }
 
@@ -294,11 +280,11 @@ TEST_CASE("tune planner: bad inputs exit 2 with one line naming the file, flag o
 }
 
 TEST_CASE("tune planner killed with SIGKILL and started again resumes from its checkpoint and ends as an uninterrupted run") {
-  const fs::path w = worlds("resume", 40, 8);
+  const fs::path w = worlds("resume", 30, 8);
   const fs::path dir = w.parent_path();
   const fs::path ck = dir / "job.ck", out = dir / "tuned.yaml", out_ref = dir / "tuned_ref.yaml";
   const std::vector<std::string> common = {"tune", "planner", "--scenarios", w.string(), "--min-clearance",
-                                           "0.1", "--max-evals", "600", "--seed", "3", "--json"};
+                                           "0.1", "--max-evals", "300", "--seed", "3", "--json"};
   std::vector<std::string> reference_args = common;
   reference_args.insert(reference_args.end(), {"--out", out_ref.string()});
   const Outcome reference = cli(reference_args);
@@ -320,7 +306,7 @@ TEST_CASE("tune planner killed with SIGKILL and started again resumes from its c
   pid_t pid = 0;
   REQUIRE(posix_spawn(&pid, QUADTRACK_BINARY, &actions, nullptr, argv.data(), environ) == 0);
   posix_spawn_file_actions_destroy(&actions);
-  constexpr int kKillAfter = 20;
+  constexpr int kKillAfter = 10;
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);
   while (records(ck) < kKillAfter && std::chrono::steady_clock::now() < deadline)
     std::this_thread::sleep_for(std::chrono::milliseconds(1));

@@ -71,9 +71,9 @@ void validate(const ControllerTuningParams& p) {
   if (p.directions < 1 || p.directions > 3600)
     throw ParamError("--directions", "an integer in [1, 3600]", std::to_string(p.directions));
   requirePositive("--r", p.step_r_m);
-  requirePositive("--k-min", p.k_min);
-  if (!(p.k_max > p.k_min) || !std::isfinite(p.k_max))
-    throw ParamError("--k-max", "a gain > --k-min = " + formatNumber(p.k_min), formatNumber(p.k_max));
+  if (!(p.k_min > 0.0 && p.k_min < p.k_max && std::isfinite(p.k_max)))
+    throw ParamError("--gain-bounds", "MIN:MAX with 0 < MIN < MAX",
+                     formatNumber(p.k_min) + ":" + formatNumber(p.k_max));
   if (p.max_evaluations < 1 || p.max_evaluations > 1000000)
     throw ParamError("--max-evals", "an integer in [1, 1e6]", std::to_string(p.max_evaluations));
   if (p.jobs < 1 || p.jobs > 256)

@@ -26,16 +26,16 @@ struct ControllerTuningParams {
   int directions = 8;                  // beta = 2 pi k / N, k = 0 .. N-1
   double step_r_m = 0.02;              // crab step length r [m] (Table II)
   GainForm form = GainForm::kDiagonal;
-  double k_min = 0.1;    // bounds on the eigenvalues' scale [1/s]: diagonal entries, or
-  double k_max = 1000.0; // the Cholesky diagonal squared
+  double k_min = 0.1;    // gain bounds [1/s]: of the diagonal entries, or of the
+  double k_max = 1000.0; // Cholesky diagonal squared (--gain-bounds MIN:MAX)
   int max_evaluations = 300;
   OptimizerSpec algorithm{"", "LN_COBYLA"};
   std::uint64_t seed = 1;
   int jobs = 1;  // threads simulating directions in parallel
 };
 
-/// Throws ParamError ("--max-joint-speed", "--directions", "--r", "--k-min",
-/// "--k-max", "--max-evals", "--jobs").
+/// Throws ParamError ("--max-joint-speed", "--directions", "--r",
+/// "--gain-bounds", "--max-evals", "--jobs").
 void validate(const ControllerTuningParams& params);
 
 struct DirectionOutcome {

@@ -396,11 +396,14 @@ void printPlannerTable(std::ostream& out, const tune::PlannerTuningResult& r) {
 void registerTunePlanner(Registry& registry) {
   struct Opts {
     std::vector<std::string> scenarios;
-    std::string algorithm = "GN_DIRECT_L+LN_SBPLX", checkpoint, out, eta, zeta, q_star;
     tune::PlannerTuningParams params;
+    std::string algorithm = params.algorithm.name(), checkpoint, out, eta, zeta, q_star;
     bool json = false;
   };
   auto o = std::make_shared<Opts>();
+  const auto range = [](const tune::GainRange& r) {
+    return " (default " + num(r.min) + ":" + num(r.max) + ")";
+  };
   CLI::App* group = commandGroup(registry.app, "tune", "Gain tuning with NLopt over simulations");
   CLI::App* cmd = group->add_subcommand(
       "planner", "Tune eta, zeta, Q* for success rate, then path length, over a set of worlds");
@@ -416,9 +419,9 @@ void registerTunePlanner(Registry& registry) {
   cmd->add_option("--seed", o->params.seed, "Seed of the held-out split and of NLopt")->capture_default_str();
   cmd->add_option("--holdout", o->params.holdout_fraction, "Share of the worlds held out [0, 1)")
       ->capture_default_str();
-  cmd->add_option("--eta", o->eta, "Bounds MIN:MAX of eta (default 0.001:10)");
-  cmd->add_option("--zeta", o->zeta, "Bounds MIN:MAX of zeta (default 0.05:50)");
-  cmd->add_option("--q-star", o->q_star, "Bounds MIN:MAX of Q* [m] (default 0.2:5)");
+  cmd->add_option("--eta", o->eta, "Bounds MIN:MAX of eta" + range(o->params.eta));
+  cmd->add_option("--zeta", o->zeta, "Bounds MIN:MAX of zeta" + range(o->params.zeta));
+  cmd->add_option("--q-star", o->q_star, "Bounds MIN:MAX of Q* [m]" + range(o->params.q_star_m));
   cmd->add_option("--checkpoint", o->checkpoint,
                   "Journal of evaluations: a killed job started again resumes from it");
   cmd->add_option("--out", o->out, "Write the tuned planner section (YAML)");
@@ -426,14 +429,14 @@ void registerTunePlanner(Registry& registry) {
   cmd->callback([&registry, o] {
     registry.select([o](Streams& s) {
       tune::PlannerTuningParams p = o->params;
-      const auto range = [](const std::string& flag, const std::string& text, tune::GainRange* r) {
+      const auto readBounds = [](const std::string& flag, const std::string& text, tune::GainRange* r) {
         if (text.empty()) return;
         const auto [lo, hi] = parseRange(flag, text);
         *r = {lo, hi};
       };
-      range("--eta", o->eta, &p.eta);
-      range("--zeta", o->zeta, &p.zeta);
-      range("--q-star", o->q_star, &p.q_star_m);
+      readBounds("--eta", o->eta, &p.eta);
+      readBounds("--zeta", o->zeta, &p.zeta);
+      readBounds("--q-star", o->q_star, &p.q_star_m);
       p.algorithm = tune::parseOptimizerSpec(o->algorithm, tune::ProblemKind::kBounds);
       tune::validate(p);
       const std::vector<tune::TuningWorld> worlds = tune::loadTuningWorlds(o->scenarios);
@@ -515,8 +518,10 @@ void printGain(std::ostream& out, const char* label, const tune::GainEvaluation&
 
 void registerTuneController(Registry& registry) {
   struct Opts {
-    std::string leg, out, checkpoint, form = "diagonal", algorithm = "LN_COBYLA", bounds = "0.1:1000";
     tune::ControllerTuningParams params;
+    std::string leg, out, checkpoint, form = tune::gainFormName(params.form),
+                                      algorithm = params.algorithm.name(),
+                                      bounds = num(params.k_min) + ":" + num(params.k_max);
     bool json = false;
   };
   auto o = std::make_shared<Opts>();
@@ -549,8 +554,6 @@ void registerTuneController(Registry& registry) {
       tune::ControllerTuningParams p = o->params;
       p.form = tune::gainFormFromName(o->form);
       std::tie(p.k_min, p.k_max) = parseRange("--gain-bounds", o->bounds);
-      if (!(p.k_min > 0.0 && p.k_min < p.k_max))
-        throw ParamError("--gain-bounds", "MIN:MAX with 0 < MIN < MAX", "'" + o->bounds + "'");
       p.algorithm = tune::parseOptimizerSpec(o->algorithm, tune::ProblemKind::kConstrained);
       tune::validate(p);
       const io::LegConfig config = io::loadLegConfig(o->leg);
