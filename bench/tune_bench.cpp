@@ -68,6 +68,11 @@ void BM_PlanEval(benchmark::State& state) {
       static_cast<double>(state.iterations() * static_cast<std::int64_t>(pointers.size())),
       benchmark::Counter::kIsRate);
 }
-BENCHMARK(BM_PlanEval)->ArgName("threads")->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_PlanEval)
+    ->ArgName("threads")
+    ->Arg(1)
+    ->Arg(2)
+    ->UseRealTime()
+    ->Unit(benchmark::kMillisecond);
 
 }  // namespace

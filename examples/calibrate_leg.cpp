@@ -15,7 +15,8 @@ int main() {
   const quadtrack::tune::CalibrationResult fit =
       quadtrack::tune::calibrateLeg(data.measurements, quadtrack::LegParams{});
   for (int i = 0; i < quadtrack::tune::kLegParameterCount; ++i)
-    std::printf("%-6s %+.6f +- %.6f\n", quadtrack::tune::legParameterName(i), fit.estimate(i), fit.std_dev(i));
+    std::printf("%-6s %+.6f +- %.6f\n", quadtrack::tune::legParameterName(i), fit.estimate(i),
+                fit.std_dev(i));
   std::printf("%zu outliers, RMS residual %.3f mm\n", fit.outliers.size(), fit.rms_m * 1e3);
   return fit.usable ? 0 : 1;
 }

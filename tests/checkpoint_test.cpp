@@ -68,6 +68,7 @@ TEST_CASE("a checkpoint of another job, another file or a corrupt record is an i
                        doctest::Contains("expected a quadtrack tune checkpoint"), InputError);
   { EvaluationJournal j(f.string(), "job A"); }
   std::ofstream(f, std::ios::app) << "x 0x1p+1 = zz\n";
-  CHECK_THROWS_WITH_AS(EvaluationJournal(f.string(), "job A"), doctest::Contains("line 3"), InputError);
+  CHECK_THROWS_WITH_AS(EvaluationJournal(f.string(), "job A"), doctest::Contains("line 3"),
+                       InputError);
   CHECK_THROWS_AS(EvaluationJournal("/no/such/dir/ck", "job"), InputError);
 }

@@ -31,7 +31,8 @@ ControllerTuningParams params(GainForm form) {
 // and the best scalar gain under the limit is k* = limit / peak(I), settling
 // (1 %) at ln(100) / k*.
 double bestScalarSettle(const io::LegConfig& c, const ControllerTuningParams& p) {
-  const double peak_per_gain = evaluateGain(c, Eigen::Matrix3d::Identity(), p).peak_joint_speed_rad_s;
+  const double peak_per_gain =
+      evaluateGain(c, Eigen::Matrix3d::Identity(), p).peak_joint_speed_rad_s;
   return std::log(100.0) / (p.max_joint_speed_rad_s / peak_per_gain);
 }
 
@@ -42,15 +43,19 @@ TEST_CASE("peak joint speed scales with a scalar gain and the settle time is ln(
   const ControllerTuningParams p = params(GainForm::kDiagonal);
   const GainEvaluation one = evaluateGain(c, Eigen::Matrix3d::Identity() * 2.0, p);
   const GainEvaluation four = evaluateGain(c, Eigen::Matrix3d::Identity() * 8.0, p);
-  CHECK(four.peak_joint_speed_rad_s == doctest::Approx(4.0 * one.peak_joint_speed_rad_s).epsilon(1e-3));
+  CHECK(four.peak_joint_speed_rad_s ==
+        doctest::Approx(4.0 * one.peak_joint_speed_rad_s).epsilon(1e-3));
   CHECK(four.worst_settle_time_s == doctest::Approx(std::log(100.0) / 8.0).epsilon(2e-3));
   REQUIRE(four.directions.size() == 4);
   CHECK(four.directions[1].beta_rad == doctest::Approx(M_PI / 2));
-  CHECK(four.objective <= four.worst_settle_time_s);  // interpolated crossing: before the next sample
+  CHECK(four.objective <=
+        four.worst_settle_time_s);  // interpolated crossing: before the next sample
   CHECK(four.objective > four.worst_settle_time_s - c.controller.dt_s);
 }
 
-TEST_CASE("a tuned diagonal K meets the joint-speed limit and settles no later than the best scalar gain") {
+TEST_CASE(
+    "a tuned diagonal K meets the joint-speed limit and settles no later than the best scalar "
+    "gain") {
   const io::LegConfig c = paperLeg();
   const ControllerTuningParams p = params(GainForm::kDiagonal);
   const ControllerTuningResult r = tuneController(c, p, nullptr);
@@ -76,12 +81,14 @@ TEST_CASE("a tuned full K is symmetric positive definite and meets the limit") {
   CHECK(r.after.worst_settle_time_s <= bestScalarSettle(c, p) * 1.02);
 }
 
-TEST_CASE("a joint-speed limit that even the smallest gain exceeds is a ParamError naming the flag") {
+TEST_CASE(
+    "a joint-speed limit that even the smallest gain exceeds is a ParamError naming the flag") {
   ControllerTuningParams p = params(GainForm::kDiagonal);
   p.max_joint_speed_rad_s = 0.01;
-  CHECK_THROWS_WITH_AS(tuneController(paperLeg(), p, nullptr),
-                       doctest::Contains("key '--max-joint-speed': expected a limit that K = k_min I meets"),
-                       ParamError);
+  CHECK_THROWS_WITH_AS(
+      tuneController(paperLeg(), p, nullptr),
+      doctest::Contains("key '--max-joint-speed': expected a limit that K = k_min I meets"),
+      ParamError);
   p = params(GainForm::kDiagonal);
   p.directions = 0;
   CHECK_THROWS_WITH_AS(validate(p), doctest::Contains("--directions"), ParamError);

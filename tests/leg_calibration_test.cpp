@@ -40,12 +40,14 @@ SimulatedMeasurements issueData(std::uint64_t seed) {
   return simulateMeasurements(trueLeg(), sim);
 }
 
-constexpr double kLengthTolerance_m = 1e-4;  // the issue: 0.1 mm
+constexpr double kLengthTolerance_m = 1e-4;    // the issue: 0.1 mm
 constexpr double kOffsetTolerance_rad = 2e-3;  // the issue: 2 mrad
 
 }  // namespace
 
-TEST_CASE("calibration recovers a known leg within 0.1 mm and 2 mrad from 300 samples at 0.3 mm noise with 5 % outliers") {
+TEST_CASE(
+    "calibration recovers a known leg within 0.1 mm and 2 mrad from 300 samples at 0.3 mm noise "
+    "with 5 % outliers") {
   for (std::uint64_t seed : {1u, 2u, 3u}) {
     const SimulatedMeasurements data = issueData(seed);
     const CalibrationResult r = calibrateLeg(data.measurements, paper::leg());
@@ -69,14 +71,16 @@ TEST_CASE("the measurements flagged as outliers are exactly those given gross er
   CHECK(r.outlier_threshold_m < MeasurementSimParams::kOutlierMin_m);
 }
 
-TEST_CASE("reported standard deviations and correlations agree with the errors over repeated seeds") {
+TEST_CASE(
+    "reported standard deviations and correlations agree with the errors over repeated seeds") {
   // Over seeds, e^T C^-1 e is chi-square with 6 dof (mean 6) when the covariance
   // C is right, and each (e_i / std_i)^2 has mean 1.
   constexpr int kSeeds = 40;
   double mahalanobis = 0.0;
   Vector6d z2 = Vector6d::Zero();
   for (int seed = 100; seed < 100 + kSeeds; ++seed) {
-    const CalibrationResult r = calibrateLeg(issueData(static_cast<std::uint64_t>(seed)).measurements, paper::leg());
+    const CalibrationResult r =
+        calibrateLeg(issueData(static_cast<std::uint64_t>(seed)).measurements, paper::leg());
     const Vector6d e = r.estimate - parameters(trueLeg());
     const Eigen::Matrix<double, 6, 6> C =
         r.std_dev.asDiagonal() * r.correlation * r.std_dev.asDiagonal();
@@ -93,10 +97,13 @@ TEST_CASE("reported standard deviations and correlations agree with the errors o
   }
 }
 
-TEST_CASE("residual derivatives from Create() and CreateNumeric() match central differences of the functor") {
+TEST_CASE(
+    "residual derivatives from Create() and CreateNumeric() match central differences of the "
+    "functor") {
   const LegParams leg = trueLeg();
   const Eigen::Vector3d q(0.3, 0.6, -1.9);
-  const Eigen::Vector3d p_measured = footPositionDh<double>(leg.a_m, q) + Eigen::Vector3d(1e-3, -2e-3, 5e-4);
+  const Eigen::Vector3d p_measured =
+      footPositionDh<double>(leg.a_m, q) + Eigen::Vector3d(1e-3, -2e-3, 5e-4);
   const Vector6d x = (Vector6d() << 0.02, 0.06, 0.1, 0.01, -0.02, 0.03).finished();
   const FootResidual functor(q, p_measured);
   const auto residual = [&](const Vector6d& v) {
@@ -125,13 +132,16 @@ TEST_CASE("noise-free data give the true leg to round-off and no outliers") {
   MeasurementSimParams sim;
   sim.count = 50;
   sim.noise_m = 0.0;
-  const CalibrationResult r = calibrateLeg(simulateMeasurements(trueLeg(), sim).measurements, paper::leg());
+  const CalibrationResult r =
+      calibrateLeg(simulateMeasurements(trueLeg(), sim).measurements, paper::leg());
   CHECK(r.outliers.empty());
   CHECK((r.estimate - parameters(trueLeg())).cwiseAbs().maxCoeff() < 1e-9);
   CHECK(r.rms_m < 1e-9);
 }
 
-TEST_CASE("a joint whose readings are all equal: the combination it hides is warned about, held at the start, and has no std") {
+TEST_CASE(
+    "a joint whose readings are all equal: the combination it hides is warned about, held at the "
+    "start, and has no std") {
   SimulatedMeasurements data = issueData(5);
   for (LegMeasurement& m : data.measurements) {
     m.q_rad(2) = -1.0;  // joint 3 never moves
@@ -163,10 +173,12 @@ TEST_CASE("too few or non-finite measurements are errors naming the measurements
   const SimulatedMeasurements data = issueData(1);
   std::vector<LegMeasurement> five(data.measurements.begin(), data.measurements.begin() + 5);
   CHECK_THROWS_WITH_AS(calibrateLeg(five, paper::leg()),
-                       doctest::Contains("key 'measurements': expected at least 6 rows"), ParamError);
+                       doctest::Contains("key 'measurements': expected at least 6 rows"),
+                       ParamError);
   std::vector<LegMeasurement> bad(data.measurements.begin(), data.measurements.begin() + 10);
   bad[4].p_HF_m.x() = std::nan("");
-  CHECK_THROWS_WITH_AS(calibrateLeg(bad, paper::leg()), doctest::Contains("measurements[4]"), ParamError);
+  CHECK_THROWS_WITH_AS(calibrateLeg(bad, paper::leg()), doctest::Contains("measurements[4]"),
+                       ParamError);
   CalibrationOptions options;
   options.loss_scale_m = -1.0;
   CHECK_THROWS_WITH_AS(calibrateLeg(data.measurements, paper::leg(), options),

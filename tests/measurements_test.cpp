@@ -14,7 +14,9 @@ using namespace quadtrack;
 using namespace quadtrack::tune;
 namespace fs = std::filesystem;
 
-TEST_CASE("simulated measurements lie on eq. (9) at reading + offset within the noise, readings within the limits") {
+TEST_CASE(
+    "simulated measurements lie on eq. (9) at reading + offset within the noise, readings within "
+    "the limits") {
   LegParams leg = paper::leg();
   leg.theta_offset_rad = Eigen::Vector3d(0.1, -0.2, 0.05);
   MeasurementSimParams sim;
@@ -32,7 +34,9 @@ TEST_CASE("simulated measurements lie on eq. (9) at reading + offset within the 
   CHECK(std::sqrt(sum2 / (3 * 2000)) == doctest::Approx(1e-3).epsilon(0.05));
 }
 
-TEST_CASE("the requested share of rows gets a gross error of 1 to 5 cm, the same rows for the same seed") {
+TEST_CASE(
+    "the requested share of rows gets a gross error of 1 to 5 cm, the same rows for the same "
+    "seed") {
   MeasurementSimParams sim;
   sim.count = 200;
   sim.noise_m = 0.0;
@@ -44,8 +48,10 @@ TEST_CASE("the requested share of rows gets a gross error of 1 to 5 cm, the same
   CHECK(a.outliers == b.outliers);
   CHECK(std::is_sorted(a.outliers.begin(), a.outliers.end()));
   for (std::size_t i = 0; i < a.measurements.size(); ++i) {
-    const double error = (a.measurements[i].p_HF_m - footPosition(paper::leg(), a.measurements[i].q_rad)).norm();
-    const bool outlier = std::find(a.outliers.begin(), a.outliers.end(), static_cast<int>(i)) != a.outliers.end();
+    const double error =
+        (a.measurements[i].p_HF_m - footPosition(paper::leg(), a.measurements[i].q_rad)).norm();
+    const bool outlier =
+        std::find(a.outliers.begin(), a.outliers.end(), static_cast<int>(i)) != a.outliers.end();
     if (outlier) {
       CHECK(error >= MeasurementSimParams::kOutlierMin_m - 1e-12);
       CHECK(error <= MeasurementSimParams::kOutlierMax_m + 1e-12);

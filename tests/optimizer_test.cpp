@@ -39,7 +39,8 @@ OptimizationProblem bumpyProblem(const std::string& algorithm) {
 }  // namespace
 
 TEST_CASE("global then local stages find the global minimum of a function with many local minima") {
-  for (const char* algorithm : {"GN_DIRECT_L+LN_SBPLX", "gn_crs2_lm+ln_bobyqa", "GN_ISRES+LN_NELDERMEAD"}) {
+  for (const char* algorithm :
+       {"GN_DIRECT_L+LN_SBPLX", "gn_crs2_lm+ln_bobyqa", "GN_ISRES+LN_NELDERMEAD"}) {
     CAPTURE(algorithm);
     const OptimizationResult r = minimize(bumpyProblem(algorithm), nullptr);
     CHECK(r.feasible);
@@ -101,8 +102,8 @@ TEST_CASE("a run resumed from its journal replays the recorded evaluations and e
   EvaluationJournal journal(f.string(), "bumpy");
   CHECK(journal.loaded() == 57);
   int last_progress = 0;
-  const OptimizationResult resumed =
-      minimize(p, &journal, [&](const OptimizationProgress& pr) { last_progress = pr.evaluations; });
+  const OptimizationResult resumed = minimize(
+      p, &journal, [&](const OptimizationProgress& pr) { last_progress = pr.evaluations; });
   // Recorded points are replayed whenever asked for again, so a point the run
   // revisits later also counts.
   CHECK(resumed.replayed >= 57);

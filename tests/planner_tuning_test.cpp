@@ -23,7 +23,8 @@ std::vector<TuningWorld> generatedWorlds(int count, std::uint64_t seed) {
   gen.seed = seed;
   std::vector<TuningWorld> worlds;
   int i = 0;
-  for (const Scenario& s : generateScenarios(gen)) worlds.push_back({"world " + std::to_string(i++), s});
+  for (const Scenario& s : generateScenarios(gen))
+    worlds.push_back({"world " + std::to_string(i++), s});
   return worlds;
 }
 
@@ -64,7 +65,8 @@ TEST_CASE("tuning on generated worlds beats Table I on the held-out worlds it ne
   // "after" is what the tuned gains give, recomputed.
   const std::vector<const Scenario*> all = pointers(worlds);
   std::vector<const Scenario*> training;
-  for (int i : splitWorlds(40, p.holdout_fraction, p.seed).training) training.push_back(all[static_cast<std::size_t>(i)]);
+  for (int i : splitWorlds(40, p.holdout_fraction, p.seed).training)
+    training.push_back(all[static_cast<std::size_t>(i)]);
   CHECK(summarize(planWorlds(training, r.tuned, 0.1, 1)).objective == r.after.objective);
 }
 
@@ -96,7 +98,8 @@ TEST_CASE("the objective orders success rate first, then length ratio") {
     };
     const double long_ratio = 1.0 + *rc::gen::inRange(0, 100000) / 10.0;
     const double short_ratio = 1.0 + *rc::gen::inRange(0, 1000) / 1000.0;
-    if (successes < n) RC_ASSERT(set(successes + 1, long_ratio).objective < set(successes, short_ratio).objective);
+    if (successes < n)
+      RC_ASSERT(set(successes + 1, long_ratio).objective < set(successes, short_ratio).objective);
     if (successes > 0 && short_ratio < long_ratio)
       RC_ASSERT(set(successes, short_ratio).objective < set(successes, long_ratio).objective);
   });
@@ -137,7 +140,7 @@ TEST_CASE("with nothing better inside the bounds, Table I is kept and the result
   PlannerTuningParams p;
   p.min_clearance_m = 0.1;
   p.max_evaluations = 5;
-  p.eta = {5.0, 10.0};   // a repulsion this strong stalls the plans
+  p.eta = {5.0, 10.0};  // a repulsion this strong stalls the plans
   p.q_star_m = {4.0, 5.0};
   const PlannerTuningResult r = tunePlanner(generatedWorlds(8, 2), p, nullptr);
   REQUIRE(r.warnings.size() == 1);
@@ -146,11 +149,14 @@ TEST_CASE("with nothing better inside the bounds, Table I is kept and the result
   CHECK(r.after.objective == r.before.objective);
 }
 
-TEST_CASE("loading worlds: folders give their *.yaml sorted, broken or empty inputs are errors naming the file") {
+TEST_CASE(
+    "loading worlds: folders give their *.yaml sorted, broken or empty inputs are errors naming "
+    "the file") {
   const fs::path dir = freshDir("load");
   const std::vector<TuningWorld> worlds = generatedWorlds(3, 5);
   for (int i = 2; i >= 0; --i)
-    io::writeFileAtomic((dir / ("w" + std::to_string(i) + ".yaml")).string(), io::toYaml(worlds[static_cast<std::size_t>(i)].scenario));
+    io::writeFileAtomic((dir / ("w" + std::to_string(i) + ".yaml")).string(),
+                        io::toYaml(worlds[static_cast<std::size_t>(i)].scenario));
   std::ofstream(dir / "notes.txt") << "not a world";
   const std::vector<TuningWorld> loaded = loadTuningWorlds({dir.string()});
   REQUIRE(loaded.size() == 3);
@@ -158,19 +164,22 @@ TEST_CASE("loading worlds: folders give their *.yaml sorted, broken or empty inp
   CHECK(loaded[2].scenario.start_W == worlds[2].scenario.start_W);
 
   const fs::path empty = freshDir("empty");
-  CHECK_THROWS_WITH_AS(loadTuningWorlds({empty.string()}),
-                       doctest::Contains("expected scenario files (*.yaml) in this folder, found none"),
-                       io::InputError);
+  CHECK_THROWS_WITH_AS(
+      loadTuningWorlds({empty.string()}),
+      doctest::Contains("expected scenario files (*.yaml) in this folder, found none"),
+      io::InputError);
   std::ofstream(dir / "w3.yaml") << "start: [0, 0]\ngoal: [1, 1]\n";
-  CHECK_THROWS_WITH_AS(loadTuningWorlds({dir.string()}), doctest::Contains("w3.yaml"), io::InputError);
+  CHECK_THROWS_WITH_AS(loadTuningWorlds({dir.string()}), doctest::Contains("w3.yaml"),
+                       io::InputError);
   fs::remove(dir / "w3.yaml");
 
   Scenario other = worlds[0].scenario;
   other.planner.alpha = 0.02;
   io::writeFileAtomic((dir / "w4.yaml").string(), io::toYaml(other));
-  CHECK_THROWS_WITH_AS(loadTuningWorlds({dir.string()}),
-                       doctest::Contains("w4.yaml: key 'planner.alpha': expected the same value as in"),
-                       io::InputError);
+  CHECK_THROWS_WITH_AS(
+      loadTuningWorlds({dir.string()}),
+      doctest::Contains("w4.yaml: key 'planner.alpha': expected the same value as in"),
+      io::InputError);
 }
 
 TEST_CASE("invalid tuning settings are ParamErrors naming the flag") {

@@ -9,12 +9,12 @@ using namespace quadtrack;
 using namespace quadtrack::tune;
 
 namespace {
-double clearance(const Scenario& s, const Eigen::Vector2d& p) {
-  return makeField(s).clearance(p);
-}
+double clearance(const Scenario& s, const Eigen::Vector2d& p) { return makeField(s).clearance(p); }
 }  // namespace
 
-TEST_CASE("every generated world is valid, solvable at its clearance, with start and goal clear and an obstacle across the line") {
+TEST_CASE(
+    "every generated world is valid, solvable at its clearance, with start and goal clear and an "
+    "obstacle across the line") {
   test::checkProperty("generated worlds", [] {
     ScenarioGenParams p;
     p.count = 1;
@@ -79,5 +79,6 @@ TEST_CASE("impossible generation settings are ParamErrors naming the flag") {
   p = {};
   p.min_obstacles = p.max_obstacles = 60;
   p.min_radius_m = p.max_radius_m = 1.5;
-  CHECK_THROWS_WITH_AS(generateScenario(p, 0), doctest::Contains("no solvable world"), std::runtime_error);
+  CHECK_THROWS_WITH_AS(generateScenario(p, 0), doctest::Contains("no solvable world"),
+                       std::runtime_error);
 }

@@ -1,13 +1,12 @@
 // The command-line contract of calibrate leg, simulate measurements, scenarios
 // generate, tune planner and tune controller (issue 4), bad input included.
 
+#include <doctest/doctest.h>
 #include <fcntl.h>
 #include <signal.h>
 #include <spawn.h>
 #include <sys/wait.h>
 #include <unistd.h>
-
-#include <doctest/doctest.h>
 
 #include <chrono>
 #include <filesystem>
@@ -40,7 +39,9 @@ fs::path freshDir(const std::string& name) {
   return dir;
 }
 
-bool contains(const std::string& s, const std::string& part) { return s.find(part) != std::string::npos; }
+bool contains(const std::string& s, const std::string& part) {
+  return s.find(part) != std::string::npos;
+}
 
 std::string read(const fs::path& f) {
   std::ifstream in(f);
@@ -70,7 +71,9 @@ int records(const fs::path& checkpoint) {
 
 }  // namespace
 
-TEST_CASE("simulate measurements then calibrate leg: the JSON contract, the outliers and a leg YAML that loads") {
+TEST_CASE(
+    "simulate measurements then calibrate leg: the JSON contract, the outliers and a leg YAML that "
+    "loads") {
   const fs::path dir = freshDir("calibrate");
   const std::string csv = (dir / "m.csv").string(), out = (dir / "cal.yaml").string();
   Outcome o = cli({"simulate", "measurements", "--leg", kLeg, "--count", "300", "--noise", "0.0003",
@@ -83,7 +86,8 @@ TEST_CASE("simulate measurements then calibrate leg: the JSON contract, the outl
   o = cli({"calibrate", "leg", "--measurements", csv, "--init", kLeg, "--out", out, "--json"});
   REQUIRE(o.code == 0);
   const json j = json::parse(o.out);
-  for (const char* key : {"a", "theta_offset", "std", "rms", "outliers", "warnings"}) CHECK_MESSAGE(j.contains(key), key);
+  for (const char* key : {"a", "theta_offset", "std", "rms", "outliers", "warnings"})
+    CHECK_MESSAGE(j.contains(key), key);
   CHECK(j["a"].size() == 3);
   CHECK(j["theta_offset"].size() == 3);
   CHECK(j["std"]["a"].size() == 3);
@@ -92,7 +96,8 @@ TEST_CASE("simulate measurements then calibrate leg: the JSON contract, the outl
   CHECK(j["warnings"].empty());
   CHECK(j["rms"].get<double>() == doctest::Approx(0.0003 * std::sqrt(3.0)).epsilon(0.15));
   for (int i = 0; i < 3; ++i) {
-    CHECK(std::abs(j["a"][i].get<double>() - std::vector<double>{0.02, 0.06, 0.10}[static_cast<std::size_t>(i)]) < 1e-4);
+    CHECK(std::abs(j["a"][i].get<double>() -
+                   std::vector<double>{0.02, 0.06, 0.10}[static_cast<std::size_t>(i)]) < 1e-4);
     CHECK(j["std"]["a"][i].get<double>() > 0.0);
   }
   const quadtrack::io::LegConfig cal = quadtrack::io::loadLegConfig(out);
@@ -106,7 +111,9 @@ TEST_CASE("simulate measurements then calibrate leg: the JSON contract, the outl
   CHECK(contains(o.out, "delta3"));
 }
 
-TEST_CASE("calibrate leg: data that cannot determine a parameter give a warning and null std, not a number") {
+TEST_CASE(
+    "calibrate leg: data that cannot determine a parameter give a warning and null std, not a "
+    "number") {
   const fs::path dir = freshDir("degenerate");
   std::string text = "q1,q2,q3,x,y,z\n";
   // Joint 3 never moves; positions from eq. (9) of the paper leg.
@@ -115,12 +122,13 @@ TEST_CASE("calibrate leg: data that cannot determine a parameter give a warning 
     const double reach = 0.02 + 0.10 * std::cos(q2 + q3) + 0.06 * std::cos(q2);
     std::ostringstream row;
     row.precision(17);
-    row << q1 << "," << q2 << "," << q3 << "," << std::cos(q1) * reach << "," << std::sin(q1) * reach << ","
-        << -0.10 * std::sin(q2 + q3) - 0.06 * std::sin(q2) << "\n";
+    row << q1 << "," << q2 << "," << q3 << "," << std::cos(q1) * reach << ","
+        << std::sin(q1) * reach << "," << -0.10 * std::sin(q2 + q3) - 0.06 * std::sin(q2) << "\n";
     text += row.str();
   }
   write(dir / "m.csv", text);
-  const Outcome o = cli({"calibrate", "leg", "--measurements", (dir / "m.csv").string(), "--init", kLeg, "--json"});
+  const Outcome o = cli(
+      {"calibrate", "leg", "--measurements", (dir / "m.csv").string(), "--init", kLeg, "--json"});
   REQUIRE(o.code == 0);
   const json j = json::parse(o.out);
   REQUIRE(j["warnings"].size() >= 2);
@@ -141,8 +149,8 @@ TEST_CASE("calibrate leg: bad measurement files exit 2 with one line naming the 
   write(dir / "five.csv", five);
   write(dir / "header.csv", "q1,q2,q3,x,y\n0,0,0,0,0\n");
   const auto run = [&](const std::string& file) {
-    return cli({"calibrate", "leg", "--measurements", (dir / file).string(), "--init", kLeg, "--out",
-                (dir / "never.yaml").string()});
+    return cli({"calibrate", "leg", "--measurements", (dir / file).string(), "--init", kLeg,
+                "--out", (dir / "never.yaml").string()});
   };
   Outcome o = run("empty.csv");
   CHECK(o.code == 2);
@@ -165,13 +173,16 @@ TEST_CASE("calibrate leg: bad measurement files exit 2 with one line naming the 
   CHECK(contains(o.err, "header"));
   CHECK(!fs::exists(dir / "never.yaml"));
 
-  o = cli({"calibrate", "leg", "--measurements", (dir / "five.csv").string(), "--init", kLeg, "--loss", "l1"});
+  o = cli({"calibrate", "leg", "--measurements", (dir / "five.csv").string(), "--init", kLeg,
+           "--loss", "l1"});
   CHECK(o.code == 2);
   CHECK(contains(o.err, "huber, cauchy, none"));
-  o = cli({"calibrate", "leg", "--measurements", (dir / "five.csv").string(), "--init", "/no/leg.yaml"});
+  o = cli({"calibrate", "leg", "--measurements", (dir / "five.csv").string(), "--init",
+           "/no/leg.yaml"});
   CHECK(o.code == 2);
   CHECK(contains(o.err, "/no/leg.yaml"));
-  o = cli({"simulate", "measurements", "--leg", kLeg, "--outliers", "1.5", "--out", (dir / "x.csv").string()});
+  o = cli({"simulate", "measurements", "--leg", kLeg, "--outliers", "1.5", "--out",
+           (dir / "x.csv").string()});
   CHECK(o.code == 2);
   CHECK(oneLine(o.err));
   CHECK(contains(o.err, "--outliers"));
@@ -179,8 +190,8 @@ TEST_CASE("calibrate leg: bad measurement files exit 2 with one line naming the 
 
 TEST_CASE("scenarios generate writes loadable worlds in the core's scenario format") {
   const fs::path dir = freshDir("generate");
-  Outcome o = cli({"scenarios", "generate", "--count", "4", "--seed", "3", "--obstacles", "2:5", "--out",
-                   (dir / "w").string(), "--json"});
+  Outcome o = cli({"scenarios", "generate", "--count", "4", "--seed", "3", "--obstacles", "2:5",
+                   "--out", (dir / "w").string(), "--json"});
   REQUIRE(o.code == 0);
   const json j = json::parse(o.out);
   REQUIRE(j["worlds"].size() == 4);
@@ -194,23 +205,28 @@ TEST_CASE("scenarios generate writes loadable worlds in the core's scenario form
     CHECK(quadtrack::io::toYaml(quadtrack::io::loadScenario(file)) == read(file));
   }
   for (const char* bad : {"5:2", "3", "a:b", "1.5:3"}) {
-    o = cli({"scenarios", "generate", "--count", "2", "--obstacles", bad, "--out", (dir / "x").string()});
+    o = cli({"scenarios", "generate", "--count", "2", "--obstacles", bad, "--out",
+             (dir / "x").string()});
     CHECK(o.code == 2);
     CHECK(oneLine(o.err));
     CHECK(contains(o.err, "--obstacles"));
   }
 }
 
-TEST_CASE("tune planner --json: the contract's fields, and a tuned planner section that plan --planner loads") {
+TEST_CASE(
+    "tune planner --json: the contract's fields, and a tuned planner section that plan --planner "
+    "loads") {
   const fs::path w = worlds("planner", 12, 4);
   const fs::path out = w.parent_path() / "tuned.yaml";
-  const Outcome o = cli({"tune", "planner", "--scenarios", w.string(), "--min-clearance", "0.1", "--max-evals",
-                         "30", "--jobs", "2", "--out", out.string(), "--json"});
+  const Outcome o = cli({"tune", "planner", "--scenarios", w.string(), "--min-clearance", "0.1",
+                         "--max-evals", "30", "--jobs", "2", "--out", out.string(), "--json"});
   REQUIRE(o.code == 0);
   const json j = json::parse(o.out);
   for (const char* key : {"eta", "zeta", "q_star"}) CHECK(j["params"][key].get<double>() > 0.0);
-  for (const json* s : {&j["before"], &j["after"], &j["holdout"]["before"], &j["holdout"]["after"]}) {
-    for (const char* key : {"success_rate", "failures", "mean_clearance", "worst_clearance", "length_ratio"})
+  for (const json* s :
+       {&j["before"], &j["after"], &j["holdout"]["before"], &j["holdout"]["after"]}) {
+    for (const char* key :
+         {"success_rate", "failures", "mean_clearance", "worst_clearance", "length_ratio"})
       CHECK_MESSAGE(s->contains(key), key);
     CHECK((*s)["failures"].contains("local_minimum"));
     CHECK((*s)["failures"].contains("too_close"));
@@ -224,10 +240,13 @@ TEST_CASE("tune planner --json: the contract's fields, and a tuned planner secti
 
   const quadtrack::io::PlannerConfig tuned = quadtrack::io::loadPlannerConfig(out.string());
   CHECK(tuned.field.eta == j["params"]["eta"].get<double>());
+  CHECK(j["planner"]["q_star"] == j["params"]["q_star"]);
+  CHECK(j["planner"]["max_iterations"].get<int>() == tuned.planner.max_iterations);
   const std::string world = (w / "world_0000.yaml").string();
   const Outcome plan = cli({"plan", "--scenario", world, "--planner", out.string(), "--json"});
   CHECK(plan.code == 0);
-  CHECK(cli({"plan", "--scenario", world, "--planner", world}).code == 2);  // a scenario is not a planner file
+  CHECK(cli({"plan", "--scenario", world, "--planner", world}).code ==
+        2);  // a scenario is not a planner file
 
   const Outcome human = cli({"tune", "planner", "--scenarios", w.string(), "--min-clearance", "0.1",
                              "--max-evals", "10"});
@@ -243,7 +262,8 @@ TEST_CASE("tune planner: bad inputs exit 2 with one line naming the file, flag o
   Outcome o = cli({"tune", "planner", "--scenarios", empty.string(), "--min-clearance", "0.1"});
   CHECK(o.code == 2);
   CHECK(oneLine(o.err));
-  CHECK(contains(o.err, empty.string() + ": expected scenario files (*.yaml) in this folder, found none"));
+  CHECK(contains(o.err,
+                 empty.string() + ": expected scenario files (*.yaml) in this folder, found none"));
 
   write(w / "world_0003.yaml", "start: [0, 0]\ngoal: [1, 1]\nobstacles: []\nplanner: {eta: nan}\n");
   o = cli({"tune", "planner", "--scenarios", w.string(), "--min-clearance", "0.1"});
@@ -255,10 +275,12 @@ TEST_CASE("tune planner: bad inputs exit 2 with one line naming the file, flag o
   o = cli({"tune", "planner", "--scenarios", w.string(), "--min-clearance", "0.1", "--eta", "2:1"});
   CHECK(o.code == 2);
   CHECK(contains(o.err, "key '--eta': expected MIN:MAX with 0 < MIN < MAX, found 2:1"));
-  o = cli({"tune", "planner", "--scenarios", w.string(), "--min-clearance", "0.1", "--q-star", "1:1"});
+  o = cli(
+      {"tune", "planner", "--scenarios", w.string(), "--min-clearance", "0.1", "--q-star", "1:1"});
   CHECK(o.code == 2);
   CHECK(contains(o.err, "--q-star"));
-  o = cli({"tune", "planner", "--scenarios", w.string(), "--min-clearance", "0.1", "--algorithm", "GN_FOO"});
+  o = cli({"tune", "planner", "--scenarios", w.string(), "--min-clearance", "0.1", "--algorithm",
+           "GN_FOO"});
   CHECK(o.code == 2);
   CHECK(oneLine(o.err));
   CHECK(contains(o.err, "GN_DIRECT_L"));
@@ -270,21 +292,25 @@ TEST_CASE("tune planner: bad inputs exit 2 with one line naming the file, flag o
   CHECK(o.code == 2);
 
   const fs::path ck = w.parent_path() / "ck";
-  CHECK(cli({"tune", "planner", "--scenarios", w.string(), "--min-clearance", "0.1", "--max-evals", "3",
-             "--checkpoint", ck.string()}).code == 0);
-  o = cli({"tune", "planner", "--scenarios", w.string(), "--min-clearance", "0.2", "--max-evals", "3",
-           "--checkpoint", ck.string()});
+  CHECK(cli({"tune", "planner", "--scenarios", w.string(), "--min-clearance", "0.1", "--max-evals",
+             "3", "--checkpoint", ck.string()})
+            .code == 0);
+  o = cli({"tune", "planner", "--scenarios", w.string(), "--min-clearance", "0.2", "--max-evals",
+           "3", "--checkpoint", ck.string()});
   CHECK(o.code == 2);
   CHECK(oneLine(o.err));
   CHECK(contains(o.err, "checkpoint of a different job"));
 }
 
-TEST_CASE("tune planner killed with SIGKILL and started again resumes from its checkpoint and ends as an uninterrupted run") {
+TEST_CASE(
+    "tune planner killed with SIGKILL and started again resumes from its checkpoint and ends as an "
+    "uninterrupted run") {
   const fs::path w = worlds("resume", 30, 8);
   const fs::path dir = w.parent_path();
   const fs::path ck = dir / "job.ck", out = dir / "tuned.yaml", out_ref = dir / "tuned_ref.yaml";
-  const std::vector<std::string> common = {"tune", "planner", "--scenarios", w.string(), "--min-clearance",
-                                           "0.1", "--max-evals", "300", "--seed", "3", "--json"};
+  const std::vector<std::string> common = {
+      "tune",        "planner", "--scenarios", w.string(), "--min-clearance", "0.1",
+      "--max-evals", "300",     "--seed",      "3",        "--json"};
   std::vector<std::string> reference_args = common;
   reference_args.insert(reference_args.end(), {"--out", out_ref.string()});
   const Outcome reference = cli(reference_args);
@@ -326,11 +352,13 @@ TEST_CASE("tune planner killed with SIGKILL and started again resumes from its c
   CHECK(read(out) == read(out_ref));
 }
 
-TEST_CASE("tune controller --json: K, settle times and peak joint speeds per direction, and a leg YAML that loads") {
+TEST_CASE(
+    "tune controller --json: K, settle times and peak joint speeds per direction, and a leg YAML "
+    "that loads") {
   const fs::path dir = freshDir("controller");
   const fs::path out = dir / "tuned_leg.yaml";
-  const Outcome o = cli({"tune", "controller", "--leg", kLeg, "--max-joint-speed", "3", "--directions", "4",
-                         "--out", out.string(), "--json"});
+  const Outcome o = cli({"tune", "controller", "--leg", kLeg, "--max-joint-speed", "3",
+                         "--directions", "4", "--out", out.string(), "--json"});
   REQUIRE(o.code == 0);
   const json j = json::parse(o.out);
   REQUIRE(j["K"].size() == 3);
@@ -351,9 +379,12 @@ TEST_CASE("tune controller --json: K, settle times and peak joint speeds per dir
   CHECK(json::parse(track.out)["speed_limit_hit"] == false);
 
   for (const std::vector<std::string>& bad :
-       {std::vector<std::string>{"--max-joint-speed", "0"}, {"--max-joint-speed", "3", "--form", "dense"},
-        {"--max-joint-speed", "3", "--algorithm", "GN_DIRECT_L"}, {"--max-joint-speed", "3", "--directions", "0"},
-        {"--max-joint-speed", "3", "--gain-bounds", "5:1"}, {"--max-joint-speed", "0.001"}}) {
+       {std::vector<std::string>{"--max-joint-speed", "0"},
+        {"--max-joint-speed", "3", "--form", "dense"},
+        {"--max-joint-speed", "3", "--algorithm", "GN_DIRECT_L"},
+        {"--max-joint-speed", "3", "--directions", "0"},
+        {"--max-joint-speed", "3", "--gain-bounds", "5:1"},
+        {"--max-joint-speed", "0.001"}}) {
     std::vector<std::string> args = {"tune", "controller", "--leg", kLeg};
     args.insert(args.end(), bad.begin(), bad.end());
     const Outcome b = cli(args);

@@ -69,11 +69,13 @@ EvaluationJournal::EvaluationJournal(const std::string& path, const std::string&
   std::size_t keep = 0;  // bytes of the file that are whole records
   if (!content.empty()) {
     if (content.compare(0, std::strlen(kMagic), kMagic) != 0)
-      throw io::InputError(path, "expected a quadtrack tune checkpoint, found another file "
-                                 "(choose another --checkpoint file)");
+      throw io::InputError(path,
+                           "expected a quadtrack tune checkpoint, found another file "
+                           "(choose another --checkpoint file)");
     if (content.compare(0, expected.size(), expected) != 0)
-      throw io::InputError(path, "checkpoint of a different job (other arguments or input "
-                                 "files): delete it or choose another --checkpoint file");
+      throw io::InputError(path,
+                           "checkpoint of a different job (other arguments or input "
+                           "files): delete it or choose another --checkpoint file");
     keep = expected.size();
     int line_no = 2;
     while (keep < content.size()) {
@@ -96,7 +98,8 @@ EvaluationJournal::EvaluationJournal(const std::string& path, const std::string&
     loaded_ = records_.size();
   }
   fd_ = ::open(path.c_str(), O_WRONLY | O_CREAT, 0644);
-  if (fd_ < 0) throw io::InputError(path, std::string("cannot write checkpoint: ") + std::strerror(errno));
+  if (fd_ < 0)
+    throw io::InputError(path, std::string("cannot write checkpoint: ") + std::strerror(errno));
   if (content.empty()) {
     keep = 0;
     if (::ftruncate(fd_, 0) != 0 ||

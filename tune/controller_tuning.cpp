@@ -50,15 +50,16 @@ Eigen::Matrix3d gainAt(const std::vector<double>& x, GainForm form) {
 }
 
 std::vector<double> coordinatesOf(const Eigen::Matrix3d& K, GainForm form) {
-  if (form == GainForm::kDiagonal)
-    return {std::log(K(0, 0)), std::log(K(1, 1)), std::log(K(2, 2))};
+  if (form == GainForm::kDiagonal) return {std::log(K(0, 0)), std::log(K(1, 1)), std::log(K(2, 2))};
   const Eigen::Matrix3d L = K.llt().matrixL();
   return {std::log(L(0, 0)), L(1, 0), std::log(L(1, 1)), L(2, 0), L(2, 1), std::log(L(2, 2))};
 }
 
 }  // namespace
 
-const char* gainFormName(GainForm form) { return form == GainForm::kDiagonal ? "diagonal" : "full"; }
+const char* gainFormName(GainForm form) {
+  return form == GainForm::kDiagonal ? "diagonal" : "full";
+}
 
 GainForm gainFormFromName(const std::string& name) {
   if (name == "diagonal") return GainForm::kDiagonal;
@@ -130,8 +131,8 @@ std::string controllerTuningJob(const io::LegConfig& config, const ControllerTun
          std::to_string(p.seed) + "\n";
 }
 
-ControllerTuningResult tuneController(const io::LegConfig& config,
-                                      const ControllerTuningParams& p, EvaluationJournal* journal,
+ControllerTuningResult tuneController(const io::LegConfig& config, const ControllerTuningParams& p,
+                                      EvaluationJournal* journal,
                                       const ProgressCallback& progress) {
   validate(p);
   validate(config.leg);
@@ -158,9 +159,10 @@ ControllerTuningResult tuneController(const io::LegConfig& config,
     problem.lower = {0.5 * log_min, -off, 0.5 * log_min, -off, -off, 0.5 * log_min};
     problem.upper = {0.5 * log_max, off, 0.5 * log_max, off, off, 0.5 * log_max};
   }
-  const double scale = r.before.peak_joint_speed_rad_s > 0.0
-                           ? kStartSpeedShare * p.max_joint_speed_rad_s / r.before.peak_joint_speed_rad_s
-                           : 1.0;
+  const double scale =
+      r.before.peak_joint_speed_rad_s > 0.0
+          ? kStartSpeedShare * p.max_joint_speed_rad_s / r.before.peak_joint_speed_rad_s
+          : 1.0;
   problem.start = coordinatesOf(scale * config.controller.K, p.form);
   problem.kind = ProblemKind::kConstrained;
   problem.spec = p.algorithm;
@@ -176,7 +178,8 @@ ControllerTuningResult tuneController(const io::LegConfig& config,
   r.stages = opt.stages;
   r.after = evaluateGain(config, gainAt(opt.x, p.form), p);
   if (!r.after.feasible)
-    r.warnings.push_back("no evaluated gain met the joint-speed limit: the least violating one is reported");
+    r.warnings.push_back(
+        "no evaluated gain met the joint-speed limit: the least violating one is reported");
   if (std::isnan(r.after.worst_settle_time_s))
     r.warnings.push_back("some steps do not settle within controller.duration with the tuned gain");
   r.tuned = config;

@@ -26,8 +26,8 @@ struct ControllerTuningParams {
   int directions = 8;                  // beta = 2 pi k / N, k = 0 .. N-1
   double step_r_m = 0.02;              // crab step length r [m] (Table II)
   GainForm form = GainForm::kDiagonal;
-  double k_min = 0.1;    // gain bounds [1/s]: of the diagonal entries, or of the
-  double k_max = 1000.0; // Cholesky diagonal squared (--gain-bounds MIN:MAX)
+  double k_min = 0.1;     // gain bounds [1/s]: of the diagonal entries, or of the
+  double k_max = 1000.0;  // Cholesky diagonal squared (--gain-bounds MIN:MAX)
   int max_evaluations = 300;
   OptimizerSpec algorithm{"", "LN_COBYLA"};
   std::uint64_t seed = 1;
@@ -41,7 +41,8 @@ void validate(const ControllerTuningParams& params);
 struct DirectionOutcome {
   double beta_rad = 0.0;
   bool converged = false;
-  double settle_time_s = 0.0;  // as `track` reports it (first sample after which |e| < 1 % |e0|); NaN if not
+  double settle_time_s =
+      0.0;  // as `track` reports it (first sample after which |e| < 1 % |e0|); NaN if not
   double peak_joint_speed_rad_s = 0.0;
 };
 
@@ -50,7 +51,7 @@ struct GainEvaluation {
   std::vector<DirectionOutcome> directions;
   double worst_settle_time_s = 0.0;  // NaN when some direction does not settle
   double peak_joint_speed_rad_s = 0.0;
-  bool feasible = false;             // peak <= the limit
+  bool feasible = false;  // peak <= the limit
   /// What the tuner minimises: the worst settle time with the 1 % crossing
   /// interpolated between samples (so it changes continuously with K); a step
   /// that does not settle costs duration (1 + ln(|e_end| / (1 % |e0|))).

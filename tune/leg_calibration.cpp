@@ -31,9 +31,12 @@ ceres::CostFunction* FootResidual::CreateNumeric(const Eigen::Vector3d& q_rad,
 
 const char* lossName(RobustLoss loss) {
   switch (loss) {
-    case RobustLoss::kHuber: return "huber";
-    case RobustLoss::kCauchy: return "cauchy";
-    case RobustLoss::kNone: return "none";
+    case RobustLoss::kHuber:
+      return "huber";
+    case RobustLoss::kCauchy:
+      return "cauchy";
+    case RobustLoss::kNone:
+      return "none";
   }
   return "none";
 }
@@ -70,7 +73,7 @@ constexpr double kRankTolerance = 1e-6;
 constexpr double kParticipation = 0.1;
 constexpr double kEqualReadings_rad = 1e-9;
 constexpr int kFewInliers = 20;
-constexpr double kManyOutliers = 0.25;    // share of the data
+constexpr double kManyOutliers = 0.25;  // share of the data
 constexpr int kMaxOutlierRounds = 4;
 constexpr double kPoorRelativeStd = 0.1;  // std(a_i) / a_i
 constexpr double kPoorOffsetStd_rad = 0.05;
@@ -89,8 +92,8 @@ double residualLength(const LegMeasurement& m, const Vector6d& x) {
 }
 
 // The stacked 3n x 6 Jacobian d r / d x over `rows`, by dual numbers.
-Eigen::MatrixXd stackedJacobian(const std::vector<LegMeasurement>& ms,
-                                const std::vector<int>& rows, const Vector6d& x) {
+Eigen::MatrixXd stackedJacobian(const std::vector<LegMeasurement>& ms, const std::vector<int>& rows,
+                                const Vector6d& x) {
   using Jet = ceres::Jet<double, kLegParameterCount>;
   Jet leg[kLegParameterCount];
   for (int i = 0; i < kLegParameterCount; ++i) leg[i] = Jet(x(i), i);
@@ -173,19 +176,24 @@ std::string describeFixing(const Fixing& f, const Vector6d& start, const std::st
     names += legParameterName(f.involved[i]);
   }
   const bool length = f.parameter < 3;
-  std::string what = f.involved.size() == 1
-                         ? names + " is not determined by these measurements (it moves no foot position)"
-                         : names + " cannot be told apart by these measurements (changing them "
-                                   "together in one combination moves no foot position)";
+  std::string what =
+      f.involved.size() == 1
+          ? names + " is not determined by these measurements (it moves no foot position)"
+          : names +
+                " cannot be told apart by these measurements (changing them "
+                "together in one combination moves no foot position)";
   return what + ": " + legParameterName(f.parameter) + " held at its starting value " +
          num(start(f.parameter)) + (length ? " m" : " rad") + ", no standard deviation" + hint;
 }
 
 std::unique_ptr<ceres::LossFunction> makeLoss(const CalibrationOptions& options) {
   switch (options.loss) {
-    case RobustLoss::kHuber: return std::make_unique<ceres::HuberLoss>(options.loss_scale_m);
-    case RobustLoss::kCauchy: return std::make_unique<ceres::CauchyLoss>(options.loss_scale_m);
-    case RobustLoss::kNone: return nullptr;
+    case RobustLoss::kHuber:
+      return std::make_unique<ceres::HuberLoss>(options.loss_scale_m);
+    case RobustLoss::kCauchy:
+      return std::make_unique<ceres::CauchyLoss>(options.loss_scale_m);
+    case RobustLoss::kNone:
+      return nullptr;
   }
   return nullptr;
 }
@@ -298,12 +306,11 @@ CalibrationResult calibrateLeg(const std::vector<LegMeasurement>& ms, const LegP
   for (int round = 0;; ++round) {
     for (int i = 0; i < n; ++i)
       lengths[static_cast<std::size_t>(i)] = residualLength(ms[static_cast<std::size_t>(i)], x);
-    const double threshold =
-        options.outlier_threshold_m > 0.0
-            ? options.outlier_threshold_m
-            : std::max(CalibrationOptions::kOutlierSigmas * median(lengths) /
-                           CalibrationOptions::kChi3Median,
-                       CalibrationOptions::kMinOutlierThreshold_m);
+    const double threshold = options.outlier_threshold_m > 0.0
+                                 ? options.outlier_threshold_m
+                                 : std::max(CalibrationOptions::kOutlierSigmas * median(lengths) /
+                                                CalibrationOptions::kChi3Median,
+                                            CalibrationOptions::kMinOutlierThreshold_m);
     std::vector<int> flagged, kept;
     for (int i = 0; i < n; ++i)
       (lengths[static_cast<std::size_t>(i)] > threshold ? flagged : kept).push_back(i);
@@ -346,7 +353,8 @@ CalibrationResult calibrateLeg(const std::vector<LegMeasurement>& ms, const LegP
   // Covariance of the least-squares pass, (J^T J)^-1 scaled by the residual variance.
   result.std_dev.setConstant(nan);
   result.correlation.setConstant(nan);
-  for (int i = 0; i < kLegParameterCount; ++i) result.determined[static_cast<std::size_t>(i)] = free[static_cast<std::size_t>(i)];
+  for (int i = 0; i < kLegParameterCount; ++i)
+    result.determined[static_cast<std::size_t>(i)] = free[static_cast<std::size_t>(i)];
   if (n_free > 0 && dof > 0) {
     ceres::Covariance::Options co;
     co.algorithm_type = ceres::DENSE_SVD;
@@ -378,7 +386,8 @@ CalibrationResult calibrateLeg(const std::vector<LegMeasurement>& ms, const LegP
     const double sd = result.std_dev(i);
     if (std::isnan(sd)) continue;
     const bool length = i < 3;
-    if ((length && sd > kPoorRelativeStd * std::abs(x(i))) || (!length && sd > kPoorOffsetStd_rad)) {
+    if ((length && sd > kPoorRelativeStd * std::abs(x(i))) ||
+        (!length && sd > kPoorOffsetStd_rad)) {
       result.warnings.push_back(std::string(legParameterName(i)) +
                                 " is poorly determined by these measurements (std " + num(sd) +
                                 (length ? " m" : " rad") + "): vary the joints over a wider range");

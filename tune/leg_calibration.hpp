@@ -67,16 +67,16 @@ struct CalibrationResult {
   Eigen::Matrix<double, 6, 1> std_dev = Eigen::Matrix<double, 6, 1>::Zero();
   /// Correlation coefficients; NaN in rows and columns of undetermined parameters.
   Eigen::Matrix<double, 6, 6> correlation = Eigen::Matrix<double, 6, 6>::Zero();
-  double rms_m = 0.0;          // RMS of the inliers' residual lengths |p_measured - FK|
-  double noise_sigma_m = 0.0;  // per-axis noise estimated from the inliers' residuals
+  double rms_m = 0.0;                // RMS of the inliers' residual lengths |p_measured - FK|
+  double noise_sigma_m = 0.0;        // per-axis noise estimated from the inliers' residuals
   double outlier_threshold_m = 0.0;  // the threshold used
-  std::vector<int> outliers;   // indices into the measurements, ascending
+  std::vector<int> outliers;         // indices into the measurements, ascending
   std::vector<std::string> warnings;
   int measurements = 0;
-  int iterations = 0;          // Ceres iterations over all passes
-  bool converged = false;      // every pass ended in Ceres' CONVERGENCE
-  bool usable = false;         // Ceres' IsSolutionUsable() for the last pass
-  std::string termination;     // Ceres' message for the last pass
+  int iterations = 0;       // Ceres iterations over all passes
+  bool converged = false;   // every pass ended in Ceres' CONVERGENCE
+  bool usable = false;      // Ceres' IsSolutionUsable() for the last pass
+  std::string termination;  // Ceres' message for the last pass
 
   int inliers() const { return measurements - static_cast<int>(outliers.size()); }
 };

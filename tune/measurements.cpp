@@ -48,9 +48,9 @@ SimulatedMeasurements simulateMeasurements(const LegParams& leg,
     do {
       direction = Eigen::Vector3d(noise(rng), noise(rng), noise(rng));
     } while (direction.norm() < 1e-6);
-    const double length = MeasurementSimParams::kOutlierMin_m +
-                          unit(rng) * (MeasurementSimParams::kOutlierMax_m -
-                                       MeasurementSimParams::kOutlierMin_m);
+    const double length =
+        MeasurementSimParams::kOutlierMin_m +
+        unit(rng) * (MeasurementSimParams::kOutlierMax_m - MeasurementSimParams::kOutlierMin_m);
     out.measurements[static_cast<std::size_t>(r)].p_HF_m += length * direction.normalized();
   }
   return out;

@@ -13,9 +13,9 @@
 namespace quadtrack::tune {
 
 struct MeasurementSimParams {
-  int count = 300;                 // rows
-  double noise_m = 3e-4;           // per-axis Gaussian noise of the measured position [m]
-  double outlier_fraction = 0.0;   // share of rows given a gross error, [0, 1)
+  int count = 300;                // rows
+  double noise_m = 3e-4;          // per-axis Gaussian noise of the measured position [m]
+  double outlier_fraction = 0.0;  // share of rows given a gross error, [0, 1)
   std::uint64_t seed = 1;
 
   /// Gross errors (a swapped marker, a stale frame) displace the measured
@@ -35,7 +35,8 @@ struct SimulatedMeasurements {
 /// Joint readings uniform within the leg's limits; positions from eq. (9) at
 /// reading + theta_offset, plus noise; round(fraction * count) rows, chosen at
 /// random, get a gross error. The same seed gives the same data.
-SimulatedMeasurements simulateMeasurements(const LegParams& leg, const MeasurementSimParams& params);
+SimulatedMeasurements simulateMeasurements(const LegParams& leg,
+                                           const MeasurementSimParams& params);
 
 /// The CSV columns, in order.
 const std::vector<std::string>& measurementColumns();

@@ -1,12 +1,11 @@
 #include "quadtrack/tune/optimizer.hpp"
 
-#include <nlopt.hpp>
-
 #include <algorithm>
 #include <cctype>
 #include <chrono>
 #include <cmath>
 #include <exception>
+#include <nlopt.hpp>
 
 #include "quadtrack/common/param_error.hpp"
 #include "quadtrack/tune/checkpoint.hpp"
@@ -52,8 +51,7 @@ class Runner {
     return static_cast<Runner*>(data)->call(n, x).constraint;
   }
 
-  void runStage(const std::string& name, int budget, const std::vector<double>& x0,
-                bool local) {
+  void runStage(const std::string& name, int budget, const std::vector<double>& x0, bool local) {
     const unsigned n = static_cast<unsigned>(p_.lower.size());
     nlopt::opt opt(algorithmFromName(name), n);
     opt.set_lower_bounds(p_.lower);
@@ -129,11 +127,12 @@ class Runner {
       ++computed_;
       if (journal_) journal_->record(x, {e.objective, e.constraint});
     }
-    const bool feasible = p_.kind == ProblemKind::kBounds || e.constraint <= p_.constraint_tolerance;
+    const bool feasible =
+        p_.kind == ProblemKind::kBounds || e.constraint <= p_.constraint_tolerance;
     const bool better =
         !have_best_ || (feasible && !result_.feasible) ||
-        (feasible == result_.feasible &&
-         (feasible ? e.objective < result_.best.objective : e.constraint < result_.best.constraint));
+        (feasible == result_.feasible && (feasible ? e.objective < result_.best.objective
+                                                   : e.constraint < result_.best.constraint));
     if (better) {
       have_best_ = true;
       result_.x = x;
@@ -214,9 +213,10 @@ OptimizerSpec parseOptimizerSpec(const std::string& text, ProblemKind kind,
     for (const std::string& g : globals) list += (list.empty() ? "" : ", ") + g;
     std::string llist;
     for (const std::string& l : locals) llist += (llist.empty() ? "" : ", ") + l;
-    throw ParamError(flag, "GLOBAL+LOCAL, GLOBAL or LOCAL with GLOBAL one of " + list +
-                               " and LOCAL one of " + llist,
-                     "'" + text + "'");
+    throw ParamError(
+        flag,
+        "GLOBAL+LOCAL, GLOBAL or LOCAL with GLOBAL one of " + list + " and LOCAL one of " + llist,
+        "'" + text + "'");
   }
   return spec;
 }
@@ -239,15 +239,17 @@ OptimizationResult minimize(const OptimizationProblem& p, EvaluationJournal* jou
   for (std::size_t i = 0; i < n; ++i) start[i] = std::clamp(start[i], p.lower[i], p.upper[i]);
   int global_budget = 0;
   if (!p.spec.global.empty()) {
-    global_budget = p.spec.local.empty()
-                        ? p.max_evaluations
-                        : std::max(1, static_cast<int>(std::lround(p.global_share * p.max_evaluations)));
+    global_budget =
+        p.spec.local.empty()
+            ? p.max_evaluations
+            : std::max(1, static_cast<int>(std::lround(p.global_share * p.max_evaluations)));
     runner.runStage(p.spec.global, global_budget, start, false);
   }
   if (!p.spec.local.empty()) {
     const int used = runner.finish().evaluations;
     const int budget = p.max_evaluations - used;
-    if (budget > 0) runner.runStage(p.spec.local, budget, runner.haveBest() ? runner.bestX() : start, true);
+    if (budget > 0)
+      runner.runStage(p.spec.local, budget, runner.haveBest() ? runner.bestX() : start, true);
   }
   return runner.finish();
 }

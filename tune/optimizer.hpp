@@ -50,27 +50,27 @@ struct OptimizationProblem {
   std::function<Evaluation(const std::vector<double>&)> evaluate;
   ProblemKind kind = ProblemKind::kBounds;
   OptimizerSpec spec;
-  int max_evaluations = 200;   // over both stages
-  double global_share = 0.7;   // of the budget, when there are two stages
+  int max_evaluations = 200;     // over both stages
+  double global_share = 0.7;     // of the budget, when there are two stages
   double local_xtol_rel = 1e-4;  // local stage stops when steps are this small (relative)
-  std::uint64_t seed = 1;      // NLopt's random algorithms (CRS2, ISRES, ...)
+  std::uint64_t seed = 1;        // NLopt's random algorithms (CRS2, ISRES, ...)
   double constraint_tolerance = 0.0;
 };
 
 struct OptimizationProgress {
   int evaluations = 0;
   int max_evaluations = 0;
-  int replayed = 0;           // taken from the checkpoint
+  int replayed = 0;  // taken from the checkpoint
   bool have_best = false;
   Evaluation best;
   bool best_feasible = false;
   double elapsed_s = 0.0;
-  double remaining_s = 0.0;   // estimate from the evaluations computed so far
+  double remaining_s = 0.0;  // estimate from the evaluations computed so far
 };
 using ProgressCallback = std::function<void(const OptimizationProgress&)>;
 
 struct OptimizationResult {
-  std::vector<double> x;     // best point: feasible first, then lowest objective
+  std::vector<double> x;  // best point: feasible first, then lowest objective
   Evaluation best;
   bool feasible = false;
   int evaluations = 0;

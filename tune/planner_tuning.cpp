@@ -24,7 +24,8 @@ constexpr int kMaxJobs = 256;
 
 void requireRange(const char* flag, const GainRange& r) {
   if (!(std::isfinite(r.min) && std::isfinite(r.max) && r.min > 0.0 && r.min < r.max))
-    throw ParamError(flag, "MIN:MAX with 0 < MIN < MAX", formatNumber(r.min) + ":" + formatNumber(r.max));
+    throw ParamError(flag, "MIN:MAX with 0 < MIN < MAX",
+                     formatNumber(r.min) + ":" + formatNumber(r.max));
 }
 
 PlanOutcome planOne(const Scenario& world, const PlannerGains& gains, double min_clearance_m) {
@@ -50,13 +51,15 @@ std::string num(double v) {
   return s.str();
 }
 
-std::vector<const Scenario*> pick(const std::vector<TuningWorld>& worlds, const std::vector<int>& idx) {
+std::vector<const Scenario*> pick(const std::vector<TuningWorld>& worlds,
+                                  const std::vector<int>& idx) {
   std::vector<const Scenario*> out;
   for (int i : idx) out.push_back(&worlds[static_cast<std::size_t>(i)].scenario);
   return out;
 }
 
-std::vector<std::string> names(const std::vector<TuningWorld>& worlds, const std::vector<int>& idx) {
+std::vector<std::string> names(const std::vector<TuningWorld>& worlds,
+                               const std::vector<int>& idx) {
   std::vector<std::string> out;
   for (int i : idx) out.push_back(worlds[static_cast<std::size_t>(i)].name);
   return out;
@@ -92,7 +95,8 @@ std::vector<PlanOutcome> planWorlds(const std::vector<const Scenario*>& worlds,
 #pragma omp parallel for schedule(dynamic, 1) num_threads(jobs)
   for (long i = 0; i < n; ++i) {
     try {
-      out[static_cast<std::size_t>(i)] = planOne(*worlds[static_cast<std::size_t>(i)], gains, min_clearance_m);
+      out[static_cast<std::size_t>(i)] =
+          planOne(*worlds[static_cast<std::size_t>(i)], gains, min_clearance_m);
     } catch (...) {
 #pragma omp critical(quadtrack_plan_worlds_error)
       if (!error) error = std::current_exception();
@@ -148,7 +152,8 @@ std::string describeObjective(double objective, int worlds) {
   const double failures = std::floor(objective);
   const double fraction = objective - failures;
   const int successes = worlds - static_cast<int>(failures);
-  std::string text = std::to_string(std::max(0, successes)) + "/" + std::to_string(worlds) + " succeed";
+  std::string text =
+      std::to_string(std::max(0, successes)) + "/" + std::to_string(worlds) + " succeed";
   if (successes > 0 && fraction < 1.0) text += ", length ratio " + num(1.0 / (1.0 - fraction));
   return text;
 }
@@ -172,12 +177,12 @@ WorldSplit splitWorlds(int count, double holdout_fraction, std::uint64_t seed) {
 std::string plannerTuningJob(const std::vector<TuningWorld>& worlds, const PlannerTuningParams& p) {
   std::string job = "tune planner\n";
   for (const TuningWorld& w : worlds) job += w.name + "\n" + io::toYaml(w.scenario);
-  job += "min_clearance " + io::exactNumber(p.min_clearance_m) + "\neta " + io::exactNumber(p.eta.min) +
-         " " + io::exactNumber(p.eta.max) + "\nzeta " + io::exactNumber(p.zeta.min) + " " +
-         io::exactNumber(p.zeta.max) + "\nq_star " + io::exactNumber(p.q_star_m.min) + " " +
-         io::exactNumber(p.q_star_m.max) + "\nmax_evals " + std::to_string(p.max_evaluations) +
-         "\nalgorithm " + p.algorithm.name() + "\nholdout " + io::exactNumber(p.holdout_fraction) +
-         "\nseed " + std::to_string(p.seed) + "\n";
+  job += "min_clearance " + io::exactNumber(p.min_clearance_m) + "\neta " +
+         io::exactNumber(p.eta.min) + " " + io::exactNumber(p.eta.max) + "\nzeta " +
+         io::exactNumber(p.zeta.min) + " " + io::exactNumber(p.zeta.max) + "\nq_star " +
+         io::exactNumber(p.q_star_m.min) + " " + io::exactNumber(p.q_star_m.max) + "\nmax_evals " +
+         std::to_string(p.max_evaluations) + "\nalgorithm " + p.algorithm.name() + "\nholdout " +
+         io::exactNumber(p.holdout_fraction) + "\nseed " + std::to_string(p.seed) + "\n";
   return job;
 }
 
@@ -203,7 +208,8 @@ PlannerTuningResult tunePlanner(const std::vector<TuningWorld>& worlds,
   problem.max_evaluations = p.max_evaluations;
   problem.seed = p.seed;
   problem.evaluate = [&](const std::vector<double>& x) {
-    return Evaluation{summarize(planWorlds(training, gainsAt(x), p.min_clearance_m, p.jobs)).objective, 0.0};
+    return Evaluation{
+        summarize(planWorlds(training, gainsAt(x), p.min_clearance_m, p.jobs)).objective, 0.0};
   };
   const OptimizationResult opt = minimize(problem, journal, progress);
 
@@ -217,16 +223,18 @@ PlannerTuningResult tunePlanner(const std::vector<TuningWorld>& worlds,
   r.before = summarize(planWorlds(training, table, p.min_clearance_m, p.jobs));
   r.after = summarize(planWorlds(training, r.tuned, p.min_clearance_m, p.jobs));
   if (r.before.objective < r.after.objective) {
-    r.warnings.push_back("the tuner found nothing better than Table I on the tuning worlds "
-                         "within its budget: Table I's gains are kept");
+    r.warnings.push_back(
+        "the tuner found nothing better than Table I on the tuning worlds "
+        "within its budget: Table I's gains are kept");
     r.tuned = table;
     r.after = r.before;
   }
   r.holdout_before = summarize(planWorlds(holdout, table, p.min_clearance_m, p.jobs));
   r.holdout_after = summarize(planWorlds(holdout, r.tuned, p.min_clearance_m, p.jobs));
   if (holdout.empty())
-    r.warnings.push_back("no world held out (one world, or --holdout 0): the table shows only "
-                         "the tuning worlds");
+    r.warnings.push_back(
+        "no world held out (one world, or --holdout 0): the table shows only "
+        "the tuning worlds");
   r.planner.field = worlds.front().scenario.field;
   r.planner.planner = worlds.front().scenario.planner;
   r.planner.field.eta = r.tuned.eta;
@@ -243,7 +251,8 @@ std::vector<TuningWorld> loadTuningWorlds(const std::vector<std::string>& paths)
       std::vector<std::string> files;
       for (const fs::directory_entry& e : fs::directory_iterator(path, ec)) {
         const std::string ext = e.path().extension().string();
-        if (e.is_regular_file() && (ext == ".yaml" || ext == ".yml")) files.push_back(e.path().string());
+        if (e.is_regular_file() && (ext == ".yaml" || ext == ".yml"))
+          files.push_back(e.path().string());
       }
       if (ec) throw io::InputError(path, "cannot read folder: " + ec.message());
       if (files.empty())
@@ -254,7 +263,8 @@ std::vector<TuningWorld> loadTuningWorlds(const std::vector<std::string>& paths)
       worlds.push_back({path, io::loadScenario(path)});
     }
   }
-  if (worlds.empty()) throw io::InputError("--scenarios", "expected scenario files or folders, found none");
+  if (worlds.empty())
+    throw io::InputError("--scenarios", "expected scenario files or folders, found none");
 
   const TuningWorld& first = worlds.front();
   const auto same = [&](const TuningWorld& w, const char* key, double mine, double theirs) {

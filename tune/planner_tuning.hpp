@@ -24,8 +24,8 @@ struct TuningWorld {
 
 /// The tuned gains.
 struct PlannerGains {
-  double eta = 0.1;     // repulsive gain, eq. (3)
-  double zeta = 1.0;    // attractive gain, eq. (6)
+  double eta = 0.1;       // repulsive gain, eq. (3)
+  double zeta = 1.0;      // attractive gain, eq. (6)
   double q_star_m = 1.5;  // obstacle influence distance Q* [m]
 };
 /// Table I: eta = 0.1, zeta = 1, Q* = 1.5 m.
@@ -38,10 +38,10 @@ struct GainRange {
 
 struct PlannerTuningParams {
   double min_clearance_m = 0.0;  // required clearance of a successful plan [m], >= 0
-  GainRange eta{1e-3, 10.0};      // searched in log scale
+  GainRange eta{1e-3, 10.0};     // searched in log scale
   GainRange zeta{0.05, 50.0};
-  GainRange q_star_m{0.2, 5.0};   // [m]
-  int max_evaluations = 200;      // objective evaluations (each plans every tuning world)
+  GainRange q_star_m{0.2, 5.0};  // [m]
+  int max_evaluations = 200;     // objective evaluations (each plans every tuning world)
   OptimizerSpec algorithm{"GN_DIRECT_L", "LN_SBPLX"};
   double holdout_fraction = 0.25;  // share of the worlds held out, [0, 1)
   std::uint64_t seed = 1;          // split and NLopt's random algorithms
@@ -55,8 +55,8 @@ void validate(const PlannerTuningParams& params);
 /// One world planned with some gains.
 struct PlanOutcome {
   PlanStatus status = PlanStatus::kMaxIterations;
-  bool success = false;   // reached and min_clearance >= the required clearance
-  bool too_close = false; // reached, but closer than the required clearance
+  bool success = false;          // reached and min_clearance >= the required clearance
+  bool too_close = false;        // reached, but closer than the required clearance
   double min_clearance_m = 0.0;  // over the iterates, as `plan` reports (+inf without obstacles)
   double length_ratio = 0.0;     // path length / straight start-goal distance
 };
@@ -73,10 +73,10 @@ struct WorldSetStats {
   /// "collision", "local_minimum", "saddle", "maximum", "max_iterations" (the
   /// plan's status) and "too_close" (reached, but under the clearance); every key present.
   std::map<std::string, int> failures;
-  double mean_clearance_m = 0.0;   // over plans in worlds with obstacles; NaN if none
-  double worst_clearance_m = 0.0;  // smallest; NaN if none
-  double mean_length_ratio = 0.0;  // over successes; NaN if none
-  double worst_length_ratio = 0.0; // largest over successes; NaN if none
+  double mean_clearance_m = 0.0;    // over plans in worlds with obstacles; NaN if none
+  double worst_clearance_m = 0.0;   // smallest; NaN if none
+  double mean_length_ratio = 0.0;   // over successes; NaN if none
+  double worst_length_ratio = 0.0;  // largest over successes; NaN if none
   /// What the tuner minimises: failures + (1 - 1 / mean_length_ratio), or
   /// failures + 1 without a success. The fraction is below 1, so one more
   /// success always beats any length ratio (lexicographic order).
@@ -99,12 +99,12 @@ WorldSplit splitWorlds(int count, double holdout_fraction, std::uint64_t seed);
 
 struct PlannerTuningResult {
   PlannerGains tuned;
-  io::PlannerConfig planner;  // the worlds' planner section with the tuned gains
+  io::PlannerConfig planner;                    // the worlds' planner section with the tuned gains
   WorldSetStats before, after;                  // tuning worlds: Table I, tuned
   WorldSetStats holdout_before, holdout_after;  // held-out worlds
   std::vector<std::string> training, holdout;   // world names
   int evaluations = 0;
-  int replayed = 0;  // evaluations taken from the checkpoint
+  int replayed = 0;                 // evaluations taken from the checkpoint
   std::vector<std::string> stages;  // NLopt stages and how they ended
   std::vector<std::string> warnings;
 };

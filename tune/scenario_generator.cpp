@@ -74,14 +74,16 @@ bool hasClearPath(const Scenario& s, double arena_m, double clearance_m, double 
     const double reach = o.radius_m + clearance_m;
     for (int i = toCell(o.center_W.x() - reach); i <= toCell(o.center_W.x() + reach); ++i) {
       for (int j = toCell(o.center_W.y() - reach); j <= toCell(o.center_W.y() + reach); ++j) {
-        if ((Eigen::Vector2d(i * cell_m, j * cell_m) - o.center_W).norm() - o.radius_m < clearance_m)
+        if ((Eigen::Vector2d(i * cell_m, j * cell_m) - o.center_W).norm() - o.radius_m <
+            clearance_m)
           free[static_cast<std::size_t>(i * cells + j)] = 0;
       }
     }
   }
   const auto [si, sj] = index(s.start_W);
   const auto [gi, gj] = index(s.goal_W);
-  if (!free[static_cast<std::size_t>(si * cells + sj)] || !free[static_cast<std::size_t>(gi * cells + gj)])
+  if (!free[static_cast<std::size_t>(si * cells + sj)] ||
+      !free[static_cast<std::size_t>(gi * cells + gj)])
     return false;
   std::vector<char> seen(free.size(), 0);
   std::deque<std::pair<int, int>> queue{{si, sj}};
@@ -119,13 +121,16 @@ Scenario generateScenario(const ScenarioGenParams& p, int index) {
     Scenario s = p.base;
     s.obstacles.clear();
     do {
-      s.start_W = Eigen::Vector2d(uniform(margin, p.arena_m - margin), uniform(margin, p.arena_m - margin));
-      s.goal_W = Eigen::Vector2d(uniform(margin, p.arena_m - margin), uniform(margin, p.arena_m - margin));
+      s.start_W =
+          Eigen::Vector2d(uniform(margin, p.arena_m - margin), uniform(margin, p.arena_m - margin));
+      s.goal_W =
+          Eigen::Vector2d(uniform(margin, p.arena_m - margin), uniform(margin, p.arena_m - margin));
     } while ((s.goal_W - s.start_W).norm() < p.min_start_goal_m);
     const Eigen::Vector2d line = s.goal_W - s.start_W;
     const Eigen::Vector2d normal = Eigen::Vector2d(-line.y(), line.x()).normalized();
-    const int n = p.min_obstacles +
-                  static_cast<int>(rng() % static_cast<std::uint64_t>(p.max_obstacles - p.min_obstacles + 1));
+    const int n =
+        p.min_obstacles +
+        static_cast<int>(rng() % static_cast<std::uint64_t>(p.max_obstacles - p.min_obstacles + 1));
     const int across = n == 0 ? 0 : std::max(1, static_cast<int>(std::lround(kAcrossFraction * n)));
     bool placed_all = true;
     for (int k = 0; k < n && placed_all; ++k) {

@@ -16,8 +16,8 @@ struct ScenarioGenParams {
   std::uint64_t seed = 1;
   int min_obstacles = 3;
   int max_obstacles = 8;
-  double arena_m = 10.0;          // the world is [0, arena] x [0, arena] [m]
-  double min_radius_m = 0.2;      // obstacle radii, uniform in [min, max] [m]
+  double arena_m = 10.0;      // the world is [0, arena] x [0, arena] [m]
+  double min_radius_m = 0.2;  // obstacle radii, uniform in [min, max] [m]
   double max_radius_m = 0.6;
   /// Every world has a path inside the arena that keeps this distance from all
   /// obstacles; start and goal keep twice as much [m].

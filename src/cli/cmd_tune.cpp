@@ -29,8 +29,8 @@ namespace quadtrack::cli {
 
 namespace {
 
-using nlohmann::json;
 using io::finiteOrNull;
+using nlohmann::json;
 
 std::string num(double v, int precision = 6) {
   std::ostringstream s;
@@ -78,8 +78,11 @@ std::string duration(double s) {
 // terminal, otherwise a line at most every kInterval (and the last one).
 class ProgressLine {
  public:
-  ProgressLine(std::ostream& err, std::string label, std::function<std::string(const tune::Evaluation&, bool)> best)
-      : err_(err), label_(std::move(label)), best_(std::move(best)),
+  ProgressLine(std::ostream& err, std::string label,
+               std::function<std::string(const tune::Evaluation&, bool)> best)
+      : err_(err),
+        label_(std::move(label)),
+        best_(std::move(best)),
         tty_(&err == &std::cerr && ::isatty(STDERR_FILENO)) {}
 
   void operator()(const tune::OptimizationProgress& p) {
@@ -88,25 +91,27 @@ class ProgressLine {
     if (!last && printed_ && now - last_print_ < kInterval) return;
     last_print_ = now;
     printed_ = true;
-    err_ << (tty_ ? "\r" : "") << describe(p) << (tty_ ? "\033[K" : "\n") << std::flush;
+    err_ << (tty_ ? "\r" : "") << describe(p, last) << (tty_ ? "\033[K" : "\n") << std::flush;
   }
 
-  // Ends the in-place line (and prints the final state of a job that stopped early).
-  void finish(const tune::OptimizationProgress* final_state) {
-    if (final_state && final_state->evaluations < final_state->max_evaluations) {
-      err_ << (tty_ ? "\r" : "") << describe(*final_state) << (tty_ ? "\033[K" : "") << "\n";
+  // The final state of a job that stopped before its budget (the optimizer
+  // converged); ends the in-place line.
+  void finish(const tune::OptimizationProgress& final_state) {
+    if (final_state.evaluations < final_state.max_evaluations) {
+      err_ << (tty_ ? "\r" : "") << describe(final_state, true) << (tty_ ? "\033[K" : "") << "\n";
     } else if (tty_ && printed_) {
       err_ << "\n";
     }
   }
 
  private:
-  std::string describe(const tune::OptimizationProgress& p) const {
+  std::string describe(const tune::OptimizationProgress& p, bool done) const {
     std::string line = label_ + ": " + std::to_string(p.evaluations) + "/" +
                        std::to_string(p.max_evaluations) + " evaluations";
     if (p.replayed > 0) line += " (" + std::to_string(p.replayed) + " from the checkpoint)";
     if (p.have_best) line += ", best " + best_(p.best, p.best_feasible);
-    if (p.evaluations < p.max_evaluations) line += ", about " + duration(p.remaining_s) + " left";
+    line += done ? ", done in " + duration(p.elapsed_s)
+                 : ", about " + duration(p.remaining_s) + " left";
     return line;
   }
 
@@ -136,7 +141,8 @@ json calibrationJson(const tune::CalibrationResult& r, const std::vector<int>& l
   json j;
   j["a"] = numbers(r.estimate.data(), 3);
   j["theta_offset"] = numbers(r.estimate.data() + 3, 3);
-  j["std"] = {{"a", numbers(r.std_dev.data(), 3)}, {"theta_offset", numbers(r.std_dev.data() + 3, 3)}};
+  j["std"] = {{"a", numbers(r.std_dev.data(), 3)},
+              {"theta_offset", numbers(r.std_dev.data() + 3, 3)}};
   j["rms"] = r.rms_m;
   j["outliers"] = r.outliers;
   j["warnings"] = r.warnings;
@@ -163,12 +169,13 @@ json calibrationJson(const tune::CalibrationResult& r, const std::vector<int>& l
   return j;
 }
 
-void printCalibration(std::ostream& out, const tune::CalibrationResult& r,
-                      const LegParams& init, const std::vector<int>& lines) {
+void printCalibration(std::ostream& out, const tune::CalibrationResult& r, const LegParams& init,
+                      const std::vector<int>& lines) {
   out << "calibrate leg: " << r.measurements << " measurements, " << r.inliers() << " inliers, "
       << r.outliers.size() << " outliers (residual > " << num(r.outlier_threshold_m * 1e3, 4)
-      << " mm); RMS residual " << num(r.rms_m * 1e3, 4) << " mm, noise " << num(r.noise_sigma_m * 1e3, 4)
-      << " mm per axis; Ceres " << r.termination << " after " << r.iterations << " iterations\n";
+      << " mm); RMS residual " << num(r.rms_m * 1e3, 4) << " mm, noise "
+      << num(r.noise_sigma_m * 1e3, 4) << " mm per axis; Ceres " << r.termination << " after "
+      << r.iterations << " iterations\n";
   const Eigen::Matrix<double, 6, 1> start =
       (Eigen::Matrix<double, 6, 1>() << init.a_m, init.theta_offset_rad).finished();
   for (int i = 0; i < tune::kLegParameterCount; ++i) {
@@ -233,7 +240,8 @@ void registerCalibrateLeg(Registry& registry) {
       tune::validate(options);
       const io::LegConfig init = io::loadLegConfig(o->init);
       std::vector<int> lines;
-      const std::vector<tune::LegMeasurement> data = tune::loadMeasurementsCsv(o->measurements, &lines);
+      const std::vector<tune::LegMeasurement> data =
+          tune::loadMeasurementsCsv(o->measurements, &lines);
       const tune::CalibrationResult r = io::withFile(
           o->measurements, [&] { return tune::calibrateLeg(data, init.leg, options); });
       if (o->json) {
@@ -316,7 +324,8 @@ void registerScenariosGenerate(Registry& registry) {
       "generate", "Random solvable 10 m x 10 m worlds, some obstacles across the start-goal line");
   cmd->add_option("--count", o->gen.count, "Number of worlds")->required();
   cmd->add_option("--seed", o->gen.seed, "Random seed")->capture_default_str();
-  cmd->add_option("--obstacles", o->obstacles, "MIN:MAX obstacles per world")->capture_default_str();
+  cmd->add_option("--obstacles", o->obstacles, "MIN:MAX obstacles per world")
+      ->capture_default_str();
   cmd->add_option("--clearance", o->gen.clearance_m,
                   "Every world has a path keeping this from obstacles [m]")
       ->capture_default_str();
@@ -345,7 +354,8 @@ void registerScenariosGenerate(Registry& registry) {
                         {"goal", numbers(worlds[i].goal_W.data(), 2)}});
       }
       if (o->json) {
-        s.out << json{{"count", worlds.size()}, {"seed", o->gen.seed}, {"worlds", list}}.dump() << "\n";
+        s.out << json{{"count", worlds.size()}, {"seed", o->gen.seed}, {"worlds", list}}.dump()
+              << "\n";
       } else {
         s.out << "wrote " << worlds.size() << " worlds to " << o->out << "/ (obstacles "
               << o->obstacles << ", seed " << o->gen.seed << ", a path with clearance "
@@ -370,10 +380,26 @@ json statsJson(const tune::WorldSetStats& st) {
           {"objective", st.objective}};
 }
 
+// The tuned planner section, as the YAML file holds it.
+json plannerJson(const io::PlannerConfig& c) {
+  return {{"eta", c.field.eta},
+          {"zeta", c.field.zeta},
+          {"q_star", c.field.q_star_m},
+          {"d_goal_star", c.field.d_goal_star_m},
+          {"alpha", c.planner.alpha},
+          {"epsilon", c.planner.epsilon},
+          {"max_iterations", c.planner.max_iterations},
+          {"goal_tolerance", c.planner.goal_tolerance_m},
+          {"max_step", c.planner.max_step_m}};
+}
+
 void printPlannerTable(std::ostream& out, const tune::PlannerTuningResult& r) {
   const tune::WorldSetStats* cols[4] = {&r.before, &r.after, &r.holdout_before, &r.holdout_after};
-  const auto cell = [](double v, int precision) { return std::isfinite(v) ? num(v, precision) : std::string("-"); };
-  const auto row = [&](const std::string& label, const std::function<std::string(const tune::WorldSetStats&)>& f) {
+  const auto cell = [](double v, int precision) {
+    return std::isfinite(v) ? num(v, precision) : std::string("-");
+  };
+  const auto row = [&](const std::string& label,
+                       const std::function<std::string(const tune::WorldSetStats&)>& f) {
     out << "  " << std::left << std::setw(22) << label << std::right;
     for (int c = 0; c < 4; ++c) out << std::setw(c == 2 ? 14 : 11) << f(*cols[c]);
     out << "\n";
@@ -381,16 +407,26 @@ void printPlannerTable(std::ostream& out, const tune::PlannerTuningResult& r) {
   out << "  " << std::left << std::setw(22) << "" << std::right << std::setw(22)
       << ("tuning (" + std::to_string(r.before.worlds) + " worlds)") << std::setw(25)
       << ("held out (" + std::to_string(r.holdout_before.worlds) + " worlds)") << "\n";
-  row("", [&](const tune::WorldSetStats& st) { return &st == &r.before || &st == &r.holdout_before ? "Table I" : "tuned"; });
-  row("success rate", [&](const tune::WorldSetStats& st) { return st.worlds > 0 ? num(st.successRate(), 3) : "-"; });
+  row("", [&](const tune::WorldSetStats& st) {
+    return &st == &r.before || &st == &r.holdout_before ? "Table I" : "tuned";
+  });
+  row("success rate", [&](const tune::WorldSetStats& st) {
+    return st.worlds > 0 ? num(st.successRate(), 3) : "-";
+  });
   for (const auto& [status, count] : r.before.failures) {
     (void)count;
-    row("  " + status, [&, key = status](const tune::WorldSetStats& st) { return std::to_string(st.failures.at(key)); });
+    row("  " + status, [&, key = status](const tune::WorldSetStats& st) {
+      return std::to_string(st.failures.at(key));
+    });
   }
-  row("mean clearance [m]", [&](const tune::WorldSetStats& st) { return cell(st.mean_clearance_m, 4); });
-  row("worst clearance [m]", [&](const tune::WorldSetStats& st) { return cell(st.worst_clearance_m, 4); });
-  row("length ratio (mean)", [&](const tune::WorldSetStats& st) { return cell(st.mean_length_ratio, 5); });
-  row("length ratio (worst)", [&](const tune::WorldSetStats& st) { return cell(st.worst_length_ratio, 5); });
+  row("mean clearance [m]",
+      [&](const tune::WorldSetStats& st) { return cell(st.mean_clearance_m, 4); });
+  row("worst clearance [m]",
+      [&](const tune::WorldSetStats& st) { return cell(st.worst_clearance_m, 4); });
+  row("length ratio (mean)",
+      [&](const tune::WorldSetStats& st) { return cell(st.mean_length_ratio, 5); });
+  row("length ratio (worst)",
+      [&](const tune::WorldSetStats& st) { return cell(st.worst_length_ratio, 5); });
 }
 
 void registerTunePlanner(Registry& registry) {
@@ -413,10 +449,14 @@ void registerTunePlanner(Registry& registry) {
   cmd->add_option("--min-clearance", o->params.min_clearance_m,
                   "A successful plan keeps at least this from every obstacle [m]")
       ->required();
-  cmd->add_option("--max-evals", o->params.max_evaluations, "Objective evaluations")->capture_default_str();
-  cmd->add_option("--algorithm", o->algorithm, "NLopt GLOBAL+LOCAL, GLOBAL or LOCAL")->capture_default_str();
-  cmd->add_option("--jobs", o->params.jobs, "Threads planning worlds in parallel")->capture_default_str();
-  cmd->add_option("--seed", o->params.seed, "Seed of the held-out split and of NLopt")->capture_default_str();
+  cmd->add_option("--max-evals", o->params.max_evaluations, "Objective evaluations")
+      ->capture_default_str();
+  cmd->add_option("--algorithm", o->algorithm, "NLopt GLOBAL+LOCAL, GLOBAL or LOCAL")
+      ->capture_default_str();
+  cmd->add_option("--jobs", o->params.jobs, "Threads planning worlds in parallel")
+      ->capture_default_str();
+  cmd->add_option("--seed", o->params.seed, "Seed of the held-out split and of NLopt")
+      ->capture_default_str();
   cmd->add_option("--holdout", o->params.holdout_fraction, "Share of the worlds held out [0, 1)")
       ->capture_default_str();
   cmd->add_option("--eta", o->eta, "Bounds MIN:MAX of eta" + range(o->params.eta));
@@ -429,7 +469,8 @@ void registerTunePlanner(Registry& registry) {
   cmd->callback([&registry, o] {
     registry.select([o](Streams& s) {
       tune::PlannerTuningParams p = o->params;
-      const auto readBounds = [](const std::string& flag, const std::string& text, tune::GainRange* r) {
+      const auto readBounds = [](const std::string& flag, const std::string& text,
+                                 tune::GainRange* r) {
         if (text.empty()) return;
         const auto [lo, hi] = parseRange(flag, text);
         *r = {lo, hi};
@@ -440,35 +481,42 @@ void registerTunePlanner(Registry& registry) {
       p.algorithm = tune::parseOptimizerSpec(o->algorithm, tune::ProblemKind::kBounds);
       tune::validate(p);
       const std::vector<tune::TuningWorld> worlds = tune::loadTuningWorlds(o->scenarios);
-      const auto journal = openCheckpoint(o->checkpoint, tune::plannerTuningJob(worlds, p), s, "tune planner");
+      const auto journal =
+          openCheckpoint(o->checkpoint, tune::plannerTuningJob(worlds, p), s, "tune planner");
       const int n_training = static_cast<int>(
-          tune::splitWorlds(static_cast<int>(worlds.size()), p.holdout_fraction, p.seed).training.size());
+          tune::splitWorlds(static_cast<int>(worlds.size()), p.holdout_fraction, p.seed)
+              .training.size());
       ProgressLine line(s.err, "tune planner", [n_training](const tune::Evaluation& e, bool) {
         return tune::describeObjective(e.objective, n_training);
       });
       tune::OptimizationProgress last;
-      const tune::PlannerTuningResult r = tune::tunePlanner(
-          worlds, p, journal.get(), [&](const tune::OptimizationProgress& pr) {
+      const tune::PlannerTuningResult r =
+          tune::tunePlanner(worlds, p, journal.get(), [&](const tune::OptimizationProgress& pr) {
             last = pr;
             line(pr);
           });
-      line.finish(&last);
+      line.finish(last);
       const std::string yaml = io::toYaml(r.planner);
       if (!o->out.empty()) io::writeFileAtomic(o->out, yaml);
       if (o->json) {
         json stages = r.stages;
-        s.out << json{{"params", {{"eta", r.tuned.eta}, {"zeta", r.tuned.zeta}, {"q_star", r.tuned.q_star_m}}},
-                      {"before", statsJson(r.before)},
-                      {"after", statsJson(r.after)},
-                      {"holdout", {{"before", statsJson(r.holdout_before)}, {"after", statsJson(r.holdout_after)}}},
-                      {"evaluations", r.evaluations},
-                      {"min_clearance", p.min_clearance_m},
-                      {"algorithm", p.algorithm.name()},
-                      {"stages", stages},
-                      {"worlds", {{"training", r.training}, {"holdout", r.holdout}}},
-                      {"warnings", r.warnings}}
-                         .dump()
-                  << "\n";
+        s.out
+            << json{{"params",
+                     {{"eta", r.tuned.eta}, {"zeta", r.tuned.zeta}, {"q_star", r.tuned.q_star_m}}},
+                    {"before", statsJson(r.before)},
+                    {"after", statsJson(r.after)},
+                    {"holdout",
+                     {{"before", statsJson(r.holdout_before)},
+                      {"after", statsJson(r.holdout_after)}}},
+                    {"evaluations", r.evaluations},
+                    {"planner", plannerJson(r.planner)},
+                    {"min_clearance", p.min_clearance_m},
+                    {"algorithm", p.algorithm.name()},
+                    {"stages", stages},
+                    {"worlds", {{"training", r.training}, {"holdout", r.holdout}}},
+                    {"warnings", r.warnings}}
+                   .dump()
+            << "\n";
       } else {
         s.out << "tune planner: " << r.evaluations << " evaluations with " << p.algorithm.name()
               << " (";
@@ -527,7 +575,8 @@ void registerTuneController(Registry& registry) {
   auto o = std::make_shared<Opts>();
   CLI::App* group = commandGroup(registry.app, "tune", "Gain tuning with NLopt over simulations");
   CLI::App* cmd = group->add_subcommand(
-      "controller", "Tune K for the worst settle time over N step directions under a joint-speed limit");
+      "controller",
+      "Tune K for the worst settle time over N step directions under a joint-speed limit");
   cmd->add_option("--leg", o->leg, "Leg YAML (its K is the starting point)")->required();
   cmd->add_option("--max-joint-speed", o->params.max_joint_speed_rad_s,
                   "No |qdot_i| above this in any direction [rad/s]")
@@ -540,11 +589,14 @@ void registerTuneController(Registry& registry) {
   cmd->add_option("--gain-bounds", o->bounds,
                   "MIN:MAX of the diagonal gains, or of the squared Cholesky diagonal [1/s]")
       ->capture_default_str();
-  cmd->add_option("--max-evals", o->params.max_evaluations, "Objective evaluations")->capture_default_str();
+  cmd->add_option("--max-evals", o->params.max_evaluations, "Objective evaluations")
+      ->capture_default_str();
   cmd->add_option("--algorithm", o->algorithm, "NLopt GLOBAL+LOCAL, GLOBAL or LOCAL (constrained)")
       ->capture_default_str();
-  cmd->add_option("--seed", o->params.seed, "Seed of NLopt's random algorithms")->capture_default_str();
-  cmd->add_option("--jobs", o->params.jobs, "Threads simulating directions in parallel")->capture_default_str();
+  cmd->add_option("--seed", o->params.seed, "Seed of NLopt's random algorithms")
+      ->capture_default_str();
+  cmd->add_option("--jobs", o->params.jobs, "Threads simulating directions in parallel")
+      ->capture_default_str();
   cmd->add_option("--checkpoint", o->checkpoint,
                   "Journal of evaluations: a killed job started again resumes from it");
   cmd->add_option("--out", o->out, "Write the leg YAML with the tuned K and the speed limit");
@@ -557,9 +609,11 @@ void registerTuneController(Registry& registry) {
       p.algorithm = tune::parseOptimizerSpec(o->algorithm, tune::ProblemKind::kConstrained);
       tune::validate(p);
       const io::LegConfig config = io::loadLegConfig(o->leg);
-      const auto journal = openCheckpoint(o->checkpoint, tune::controllerTuningJob(config, p), s, "tune controller");
+      const auto journal =
+          openCheckpoint(o->checkpoint, tune::controllerTuningJob(config, p), s, "tune controller");
       ProgressLine line(s.err, "tune controller", [](const tune::Evaluation& e, bool feasible) {
-        return "worst settle time " + num(e.objective, 4) + " s" + (feasible ? "" : " (over the speed limit)");
+        return "worst settle time " + num(e.objective, 4) + " s" +
+               (feasible ? "" : " (over the speed limit)");
       });
       tune::OptimizationProgress last;
       const tune::ControllerTuningResult r =
@@ -567,7 +621,7 @@ void registerTuneController(Registry& registry) {
             last = pr;
             line(pr);
           });
-      line.finish(&last);
+      line.finish(last);
       if (!o->out.empty()) io::writeFileAtomic(o->out, io::toYaml(r.tuned));
       if (o->json) {
         json j = gainJson(r.after);
