@@ -204,6 +204,11 @@ TEST_CASE("scenarios generate writes loadable worlds in the core's scenario form
     CHECK(cli({"plan", "--scenario", file, "--json"}).code == 0);
     CHECK(quadtrack::io::toYaml(quadtrack::io::loadScenario(file)) == read(file));
   }
+  // A smaller set written over a larger one leaves only its own worlds.
+  o = cli({"scenarios", "generate", "--count", "2", "--seed", "3", "--out", (dir / "w").string()});
+  REQUIRE(o.code == 0);
+  CHECK(fs::exists(dir / "w" / "world_0001.yaml"));
+  CHECK(!fs::exists(dir / "w" / "world_0002.yaml"));
   for (const char* bad : {"5:2", "3", "a:b", "1.5:3"}) {
     o = cli({"scenarios", "generate", "--count", "2", "--obstacles", bad, "--out",
              (dir / "x").string()});
@@ -357,10 +362,18 @@ TEST_CASE(
     "that loads") {
   const fs::path dir = freshDir("controller");
   const fs::path out = dir / "tuned_leg.yaml";
-  const Outcome o = cli({"tune", "controller", "--leg", kLeg, "--max-joint-speed", "3",
-                         "--directions", "4", "--out", out.string(), "--json"});
+  std::vector<std::string> args = {"tune", "controller", "--leg", kLeg, "--max-joint-speed", "3"};
+  args.insert(args.end(), {"--directions", "4", "--out", out.string(), "--checkpoint",
+                           (dir / "ck").string(), "--json"});
+  const Outcome o = cli(args);
   REQUIRE(o.code == 0);
   const json j = json::parse(o.out);
+  // Run again: every evaluation comes from the checkpoint, the result is the same.
+  const Outcome again = cli(args);
+  REQUIRE(again.code == 0);
+  CHECK(contains(again.err, "resuming from"));
+  CHECK(contains(again.err, "from the checkpoint"));
+  CHECK(json::parse(again.out) == j);
   REQUIRE(j["K"].size() == 3);
   CHECK(j["K"][0].size() == 3);
   REQUIRE(j["directions"].size() == 4);

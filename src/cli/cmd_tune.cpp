@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <iomanip>
 #include <iostream>
 #include <memory>
@@ -341,6 +342,14 @@ void registerScenariosGenerate(Registry& registry) {
       tune::validate(o->gen);
       const std::vector<Scenario> worlds = tune::generateScenarios(o->gen);
       io::ensureDirectory(o->out);
+      // Worlds of an earlier, larger set would join this one in `tune planner --scenarios DIR`.
+      std::error_code ec;
+      for (const std::filesystem::directory_entry& e :
+           std::filesystem::directory_iterator(o->out, ec)) {
+        const std::string name = e.path().filename().string();
+        if (e.is_regular_file() && name.rfind("world_", 0) == 0 && e.path().extension() == ".yaml")
+          std::filesystem::remove(e.path(), ec);
+      }
       json list = json::array();
       for (std::size_t i = 0; i < worlds.size(); ++i) {
         char name[32];
