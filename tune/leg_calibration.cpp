@@ -247,6 +247,77 @@ double median(std::vector<double> v) {
   return 0.5 * (upper + *std::max_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(mid)));
 }
 
+// The given threshold, or kOutlierSigmas times the per-axis noise estimated
+// robustly from the median residual length.
+double outlierThreshold(const std::vector<double>& lengths, const CalibrationOptions& options) {
+  if (options.outlier_threshold_m > 0.0) return options.outlier_threshold_m;
+  return std::max(
+      CalibrationOptions::kOutlierSigmas * median(lengths) / CalibrationOptions::kChi3Median,
+      CalibrationOptions::kMinOutlierThreshold_m);
+}
+
+// Standard deviations and correlations of the free parameters from the
+// least-squares problem's covariance, (J^T J)^-1 scaled by the residual variance.
+bool fillCovariance(ceres::Problem* problem, const double* x, const Free& free, double variance,
+                    CalibrationResult* result) {
+  ceres::Covariance::Options co;
+  co.algorithm_type = ceres::DENSE_SVD;
+  co.num_threads = 1;
+  ceres::Covariance covariance(co);
+  Eigen::Matrix<double, 6, 6, Eigen::RowMajor> cov;
+  const std::vector<std::pair<const double*, const double*>> blocks = {{x, x}};
+  if (!covariance.Compute(blocks, problem) || !covariance.GetCovarianceBlock(x, x, cov.data()))
+    return false;
+  cov *= variance;
+  for (int i = 0; i < kLegParameterCount; ++i) {
+    if (!free[static_cast<std::size_t>(i)]) continue;
+    result->std_dev(i) = std::sqrt(cov(i, i));
+    for (int j = 0; j < kLegParameterCount; ++j) {
+      if (free[static_cast<std::size_t>(j)])
+        result->correlation(i, j) = cov(i, j) / std::sqrt(cov(i, i) * cov(j, j));
+    }
+  }
+  return true;
+}
+
+// Warnings about what the numbers cannot show: poorly determined parameters,
+// few inliers, many outliers, no convergence, a mirrored leg.
+void addQualityWarnings(const Vector6d& x, CalibrationResult* r) {
+  for (int i = 0; i < kLegParameterCount; ++i) {
+    const double sd = r->std_dev(i);
+    if (std::isnan(sd)) continue;
+    const bool length = i < 3;
+    if ((length && sd > kPoorRelativeStd * std::abs(x(i))) ||
+        (!length && sd > kPoorOffsetStd_rad)) {
+      r->warnings.push_back(std::string(legParameterName(i)) +
+                            " is poorly determined by these measurements (std " + num(sd) +
+                            (length ? " m" : " rad") + "): vary the joints over a wider range");
+    }
+  }
+  if (r->inliers() < kFewInliers) {
+    r->warnings.push_back("only " + std::to_string(r->inliers()) +
+                          " inlier measurements: too few for reliable standard deviations "
+                          "and outlier flags");
+  }
+  if (static_cast<double>(r->outliers.size()) > kManyOutliers * r->measurements) {
+    r->warnings.push_back(std::to_string(r->outliers.size()) + " of " +
+                          std::to_string(r->measurements) +
+                          " measurements are outliers: check the data and --init");
+  }
+  if (!r->converged) {
+    r->warnings.push_back("Ceres did not converge (" + r->termination +
+                          "): the fit may be inaccurate");
+  }
+  for (int i = 0; i < 3; ++i) {
+    if (!(x(i) > 0.0)) {
+      r->usable = false;
+      r->warnings.push_back(std::string("the fitted ") + legParameterName(i) + " = " + num(x(i)) +
+                            " m is not a link length (the fit reached a mirrored leg): "
+                            "start from a closer --init");
+    }
+  }
+}
+
 }  // namespace
 
 CalibrationResult calibrateLeg(const std::vector<LegMeasurement>& ms, const LegParams& init,
@@ -306,11 +377,7 @@ CalibrationResult calibrateLeg(const std::vector<LegMeasurement>& ms, const LegP
   for (int round = 0;; ++round) {
     for (int i = 0; i < n; ++i)
       lengths[static_cast<std::size_t>(i)] = residualLength(ms[static_cast<std::size_t>(i)], x);
-    const double threshold = options.outlier_threshold_m > 0.0
-                                 ? options.outlier_threshold_m
-                                 : std::max(CalibrationOptions::kOutlierSigmas * median(lengths) /
-                                                CalibrationOptions::kChi3Median,
-                                            CalibrationOptions::kMinOutlierThreshold_m);
+    const double threshold = outlierThreshold(lengths, options);
     std::vector<int> flagged, kept;
     for (int i = 0; i < n; ++i)
       (lengths[static_cast<std::size_t>(i)] > threshold ? flagged : kept).push_back(i);
@@ -345,78 +412,22 @@ CalibrationResult calibrateLeg(const std::vector<LegMeasurement>& ms, const LegP
   }
   int n_free = 0;
   for (bool f : free) n_free += f ? 1 : 0;
-  const int dof = 3 * static_cast<int>(inliers.size()) - n_free;
+  const int dof = 3 * static_cast<int>(inliers.size()) - n_free;  // > 0: at least 6 inliers
   result.rms_m = std::sqrt(ssr / static_cast<double>(inliers.size()));
-  const double nan = std::numeric_limits<double>::quiet_NaN();
-  result.noise_sigma_m = dof > 0 ? std::sqrt(ssr / dof) : nan;
+  result.noise_sigma_m = std::sqrt(ssr / dof);
 
-  // Covariance of the least-squares pass, (J^T J)^-1 scaled by the residual variance.
-  result.std_dev.setConstant(nan);
-  result.correlation.setConstant(nan);
+  result.std_dev.setConstant(std::numeric_limits<double>::quiet_NaN());
+  result.correlation.setConstant(std::numeric_limits<double>::quiet_NaN());
   for (int i = 0; i < kLegParameterCount; ++i)
     result.determined[static_cast<std::size_t>(i)] = free[static_cast<std::size_t>(i)];
-  if (n_free > 0 && dof > 0) {
-    ceres::Covariance::Options co;
-    co.algorithm_type = ceres::DENSE_SVD;
-    co.num_threads = 1;
-    ceres::Covariance covariance(co);
-    Eigen::Matrix<double, 6, 6, Eigen::RowMajor> cov;
-    const std::vector<std::pair<const double*, const double*>> blocks = {{x.data(), x.data()}};
-    if (covariance.Compute(blocks, problem.get()) &&
-        covariance.GetCovarianceBlock(x.data(), x.data(), cov.data())) {
-      cov *= ssr / dof;
-      for (int i = 0; i < kLegParameterCount; ++i) {
-        if (!free[static_cast<std::size_t>(i)]) continue;
-        result.std_dev(i) = std::sqrt(cov(i, i));
-        for (int j = 0; j < kLegParameterCount; ++j) {
-          if (free[static_cast<std::size_t>(j)])
-            result.correlation(i, j) = cov(i, j) / std::sqrt(cov(i, i) * cov(j, j));
-        }
-      }
-    } else {
-      result.warnings.push_back(
-          "the covariance could not be computed (the fit is nearly singular): no standard "
-          "deviations; vary every joint over a wider range");
-    }
-  } else if (dof <= 0) {
-    result.warnings.push_back("no redundant measurements: no standard deviations");
+  if (n_free > 0 && !fillCovariance(problem.get(), x.data(), free, ssr / dof, &result)) {
+    result.warnings.push_back(
+        "the covariance could not be computed (the fit is nearly singular): no standard "
+        "deviations; vary every joint over a wider range");
   }
-
-  for (int i = 0; i < kLegParameterCount; ++i) {
-    const double sd = result.std_dev(i);
-    if (std::isnan(sd)) continue;
-    const bool length = i < 3;
-    if ((length && sd > kPoorRelativeStd * std::abs(x(i))) ||
-        (!length && sd > kPoorOffsetStd_rad)) {
-      result.warnings.push_back(std::string(legParameterName(i)) +
-                                " is poorly determined by these measurements (std " + num(sd) +
-                                (length ? " m" : " rad") + "): vary the joints over a wider range");
-    }
-  }
-  if (static_cast<int>(inliers.size()) < kFewInliers) {
-    result.warnings.push_back("only " + std::to_string(inliers.size()) +
-                              " inlier measurements: too few for reliable standard deviations "
-                              "and outlier flags");
-  }
-  if (static_cast<double>(outliers.size()) > kManyOutliers * n) {
-    result.warnings.push_back(std::to_string(outliers.size()) + " of " + std::to_string(n) +
-                              " measurements are outliers: check the data and --init");
-  }
-  if (!converged) {
-    result.warnings.push_back("Ceres did not converge (" + result.termination +
-                              "): the fit may be inaccurate");
-  }
+  addQualityWarnings(x, &result);
 
   for (int i = 3; i < kLegParameterCount; ++i) x(i) = std::remainder(x(i), 2.0 * M_PI);
-  for (int i = 0; i < 3; ++i) {
-    if (!(x(i) > 0.0)) {
-      result.usable = false;
-      result.warnings.push_back(std::string("the fitted ") + legParameterName(i) + " = " +
-                                num(x(i)) +
-                                " m is not a link length (the fit reached a mirrored leg): "
-                                "start from a closer --init");
-    }
-  }
   result.estimate = x;
   result.leg = init;
   result.leg.a_m = x.head<3>();
