@@ -42,6 +42,7 @@ find_package(Ceres 2.1 REQUIRED)
 quadtrack_test_binary(tune_tests
   SOURCES leg_calibration_test.cpp measurements_test.cpp checkpoint_test.cpp optimizer_test.cpp
           scenario_generator_test.cpp planner_tuning_test.cpp controller_tuning_test.cpp
+          parallel_test.cpp
   LIBS quadtrack::tune Ceres::ceres)
 
 quadtrack_test_binary(cli_tests

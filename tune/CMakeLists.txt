@@ -14,7 +14,7 @@ unset(CMAKE_FIND_PACKAGE_SORT_DIRECTION)
 if(NOT TARGET NLopt::nlopt_cxx)
   message(FATAL_ERROR "quadtrack::tune needs NLopt's C++ library (Debian: libnlopt-cxx-dev)")
 endif()
-find_package(OpenMP REQUIRED)
+find_package(Threads REQUIRED)
 
 # Headers are included as <quadtrack/tune/x.hpp>, as the core's are: in the
 # build tree through a link of their own (the one for src/ cannot hold it),
@@ -29,6 +29,7 @@ quadtrack_library(tune SOURCES
   scenario_generator.cpp
   optimizer.cpp
   checkpoint.cpp
+  parallel.cpp
   planner_tuning.cpp
   controller_tuning.cpp)
 target_include_directories(quadtrack_tune PUBLIC
@@ -36,7 +37,7 @@ target_include_directories(quadtrack_tune PUBLIC
 # Ceres and NLopt stay out of the public headers.
 target_link_libraries(quadtrack_tune
   PUBLIC quadtrack_io
-  PRIVATE Ceres::ceres NLopt::nlopt_cxx OpenMP::OpenMP_CXX)
+  PRIVATE Ceres::ceres NLopt::nlopt_cxx Threads::Threads)
 install(DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/
         DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/quadtrack/tune
         FILES_MATCHING PATTERN "*.hpp")

@@ -3,12 +3,12 @@
 #include <Eigen/Cholesky>
 #include <algorithm>
 #include <cmath>
-#include <exception>
 #include <limits>
 
 #include "quadtrack/common/param_error.hpp"
 #include "quadtrack/control/controller.hpp"
 #include "quadtrack/io/files.hpp"
+#include "quadtrack/tune/parallel.hpp"
 
 namespace quadtrack::tune {
 
@@ -92,24 +92,16 @@ GainEvaluation evaluateGain(const io::LegConfig& config, const Eigen::Matrix3d& 
   const int n = p.directions;
   ev.directions.resize(static_cast<std::size_t>(n));
   std::vector<double> costs(static_cast<std::size_t>(n));
-  std::exception_ptr error;
-#pragma omp parallel for schedule(dynamic, 1) num_threads(p.jobs)
-  for (int k = 0; k < n; ++k) {
-    try {
-      const double beta = 2.0 * M_PI * k / n;
-      const TrackResult t = simulateCrabStep(config.leg, c, p.step_r_m, beta);
-      DirectionOutcome& d = ev.directions[static_cast<std::size_t>(k)];
-      d.beta_rad = beta;
-      d.converged = t.converged;
-      d.settle_time_s = t.settle_time_s;
-      d.peak_joint_speed_rad_s = t.max_joint_speed_rad_s;
-      costs[static_cast<std::size_t>(k)] = settleCost(t, c.dt_s, c.duration_s);
-    } catch (...) {
-#pragma omp critical(quadtrack_controller_error)
-      if (!error) error = std::current_exception();
-    }
-  }
-  if (error) std::rethrow_exception(error);
+  parallelFor(n, p.jobs, [&](int k) {
+    const double beta = 2.0 * M_PI * k / n;
+    const TrackResult t = simulateCrabStep(config.leg, c, p.step_r_m, beta);
+    DirectionOutcome& d = ev.directions[static_cast<std::size_t>(k)];
+    d.beta_rad = beta;
+    d.converged = t.converged;
+    d.settle_time_s = t.settle_time_s;
+    d.peak_joint_speed_rad_s = t.max_joint_speed_rad_s;
+    costs[static_cast<std::size_t>(k)] = settleCost(t, c.dt_s, c.duration_s);
+  });
   ev.objective = *std::max_element(costs.begin(), costs.end());
   bool all_settled = true;
   for (const DirectionOutcome& d : ev.directions) {

@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <exception>
 #include <filesystem>
 #include <limits>
 #include <numeric>
@@ -13,6 +12,7 @@
 #include "quadtrack/io/files.hpp"
 #include "quadtrack/io/input_error.hpp"
 #include "quadtrack/paper/paper.hpp"
+#include "quadtrack/tune/parallel.hpp"
 
 namespace quadtrack::tune {
 
@@ -87,22 +87,11 @@ void validate(const PlannerTuningParams& p) {
 
 std::vector<PlanOutcome> planWorlds(const std::vector<const Scenario*>& worlds,
                                     const PlannerGains& gains, double min_clearance_m, int jobs) {
-  const long n = static_cast<long>(worlds.size());
   std::vector<PlanOutcome> out(worlds.size());
-  std::exception_ptr error;
-  // Dynamic scheduling: plan times differ by orders of magnitude between a
-  // world reached in a few hundred steps and one that runs out of iterations.
-#pragma omp parallel for schedule(dynamic, 1) num_threads(jobs)
-  for (long i = 0; i < n; ++i) {
-    try {
-      out[static_cast<std::size_t>(i)] =
-          planOne(*worlds[static_cast<std::size_t>(i)], gains, min_clearance_m);
-    } catch (...) {
-#pragma omp critical(quadtrack_plan_worlds_error)
-      if (!error) error = std::current_exception();
-    }
-  }
-  if (error) std::rethrow_exception(error);
+  parallelFor(static_cast<int>(worlds.size()), jobs, [&](int i) {
+    out[static_cast<std::size_t>(i)] =
+        planOne(*worlds[static_cast<std::size_t>(i)], gains, min_clearance_m);
+  });
   return out;
 }
 

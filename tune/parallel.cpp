@@ -1,0 +1,122 @@
+#include "quadtrack/tune/parallel.hpp"
+
+#include <algorithm>
+#include <atomic>
+#include <condition_variable>
+#include <exception>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <thread>
+#include <vector>
+
+namespace quadtrack::tune {
+
+namespace {
+
+// One parallelFor call. Workers hold it by shared_ptr: one that wakes after the
+// call returned finds every index taken and touches nothing else.
+struct Loop {
+  const std::function<void(int)>* body = nullptr;
+  int n = 0;
+  std::atomic<int> next{0};
+  std::atomic<int> done{0};
+  std::mutex error_mutex;
+  std::exception_ptr error;
+};
+
+class WorkerPool {
+ public:
+  explicit WorkerPool(int workers) {
+    for (int t = 0; t < workers; ++t) threads_.emplace_back([this] { serve(); });
+  }
+
+  ~WorkerPool() {
+    {
+      const std::lock_guard<std::mutex> lock(mutex_);
+      stop_ = true;
+    }
+    wake_.notify_all();
+    for (std::thread& t : threads_) t.join();
+  }
+
+  void run(int n, const std::function<void(int)>& body) {
+    const std::lock_guard<std::mutex> one_at_a_time(run_mutex_);
+    auto loop = std::make_shared<Loop>();
+    loop->body = &body;
+    loop->n = n;
+    {
+      const std::lock_guard<std::mutex> lock(mutex_);
+      loop_ = loop;
+      ++generation_;
+    }
+    wake_.notify_all();
+    work(*loop);
+    std::unique_lock<std::mutex> lock(mutex_);
+    finished_.wait(lock, [&] { return loop->done.load() == n; });
+    loop_.reset();
+    lock.unlock();
+    if (loop->error) std::rethrow_exception(loop->error);
+  }
+
+ private:
+  void serve() {
+    std::uint64_t seen = 0;
+    for (;;) {
+      std::shared_ptr<Loop> loop;
+      {
+        std::unique_lock<std::mutex> lock(mutex_);
+        wake_.wait(lock, [&] { return stop_ || generation_ != seen; });
+        if (stop_) return;
+        seen = generation_;
+        loop = loop_;
+      }
+      if (loop) work(*loop);
+    }
+  }
+
+  void work(Loop& loop) {
+    for (int i = loop.next.fetch_add(1); i < loop.n; i = loop.next.fetch_add(1)) {
+      try {
+        (*loop.body)(i);
+      } catch (...) {
+        const std::lock_guard<std::mutex> lock(loop.error_mutex);
+        if (!loop.error) loop.error = std::current_exception();
+      }
+      if (loop.done.fetch_add(1) + 1 == loop.n) {
+        const std::lock_guard<std::mutex> lock(mutex_);  // the caller may be about to wait
+        finished_.notify_all();
+      }
+    }
+  }
+
+  std::vector<std::thread> threads_;
+  std::mutex run_mutex_;
+  std::mutex mutex_;
+  std::condition_variable wake_, finished_;
+  std::shared_ptr<Loop> loop_;
+  std::uint64_t generation_ = 0;
+  bool stop_ = false;
+};
+
+WorkerPool& poolFor(int jobs) {
+  static std::mutex mutex;
+  static std::map<int, std::unique_ptr<WorkerPool>> pools;
+  const std::lock_guard<std::mutex> lock(mutex);
+  std::unique_ptr<WorkerPool>& pool = pools[jobs];
+  if (!pool) pool = std::make_unique<WorkerPool>(jobs - 1);
+  return *pool;
+}
+
+}  // namespace
+
+void parallelFor(int n, int jobs, const std::function<void(int)>& body) {
+  if (n <= 0) return;
+  if (std::min(jobs, n) <= 1) {
+    for (int i = 0; i < n; ++i) body(i);
+    return;
+  }
+  poolFor(jobs).run(n, body);
+}
+
+}  // namespace quadtrack::tune
