@@ -4,6 +4,7 @@
 #include <doctest/doctest.h>
 
 #include <Eigen/LU>
+#include <algorithm>
 #include <memory>
 
 #include "quadtrack/common/param_error.hpp"
@@ -167,6 +168,24 @@ TEST_CASE(
   // What the data do determine is still right: a1 and delta1.
   CHECK(std::abs(r.estimate(0) - trueLeg().a_m(0)) < 1e-9);
   CHECK(std::abs(r.estimate(3) - trueLeg().theta_offset_rad(0)) < 1e-9);
+}
+
+TEST_CASE("with joint 2 fixed one parameter is undetermined, with joint 1 fixed none") {
+  // Joint 2 fixed: the foot circles about a2 e^{i theta2} in the leg plane, whose
+  // two coordinates cannot give a1, a2 and delta2. Joint 1 fixed: its offset still
+  // shows in the bearing atan2(y, x) of every foot position.
+  for (int joint : {0, 1}) {
+    SimulatedMeasurements data = issueData(6);
+    for (LegMeasurement& m : data.measurements) {
+      m.q_rad(joint) = 0.4;
+      m.p_HF_m = footPositionDh<double>(trueLeg().a_m, m.q_rad + trueLeg().theta_offset_rad);
+    }
+    const CalibrationResult r = calibrateLeg(data.measurements, paper::leg());
+    const int held = static_cast<int>(std::count(r.determined.begin(), r.determined.end(), false));
+    CAPTURE(joint);
+    CHECK(held == joint);
+    if (joint == 0) CHECK((r.estimate - parameters(trueLeg())).cwiseAbs().maxCoeff() < 1e-9);
+  }
 }
 
 TEST_CASE("too few or non-finite measurements are errors naming the measurements") {
