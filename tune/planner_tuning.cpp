@@ -38,7 +38,8 @@ PlanOutcome planOne(const Scenario& world, const PlannerGains& gains, double min
   PlanOutcome o;
   o.status = r.status;
   o.min_clearance_m = r.min_clearance_m;
-  o.length_ratio = r.path_length_m / (world.goal_W - world.start_W).norm();
+  const double straight_m = (world.goal_W - world.start_W).norm();
+  o.length_ratio = straight_m > 0.0 ? r.path_length_m / straight_m : 1.0;
   o.success = r.reached() && r.min_clearance_m >= min_clearance_m;
   o.too_close = r.reached() && !o.success;
   return o;
@@ -82,7 +83,8 @@ void validate(const PlannerTuningParams& p) {
   if (!(p.holdout_fraction >= 0.0 && p.holdout_fraction < 1.0))
     throw ParamError("--holdout", "a fraction in [0, 1)", formatNumber(p.holdout_fraction));
   if (p.jobs < 1 || p.jobs > kMaxJobs)
-    throw ParamError("--jobs", "an integer in [1, 256]", std::to_string(p.jobs));
+    throw ParamError("--jobs", "an integer in [1, " + std::to_string(kMaxJobs) + "]",
+                     std::to_string(p.jobs));
 }
 
 std::vector<PlanOutcome> planWorlds(const std::vector<const Scenario*>& worlds,

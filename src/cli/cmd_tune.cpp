@@ -208,7 +208,7 @@ void printCalibration(std::ostream& out, const tune::CalibrationResult& r, const
 
 void registerCalibrateLeg(Registry& registry) {
   struct Opts {
-    std::string measurements, init, out, loss = "huber";
+    std::string measurements, init, out, loss = tune::lossName(tune::CalibrationOptions{}.loss);
     double loss_scale = tune::CalibrationOptions{}.loss_scale_m;
     double outlier_threshold = 0.0;
     bool json = false;
