@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <chrono>
 #include <condition_variable>
 #include <exception>
 #include <map>
@@ -13,6 +14,22 @@
 namespace quadtrack::tune {
 
 namespace {
+
+// Waiting threads poll this long (yielding the CPU between polls) before they
+// block: one tuning evaluation follows another within microseconds, and a
+// blocked thread takes tens of microseconds to wake on this virtual machine,
+// a few percent of a one-millisecond evaluation each way.
+constexpr std::chrono::microseconds kPoll{200};
+
+template <typename Ready>
+bool pollFor(const Ready& ready) {
+  const auto until = std::chrono::steady_clock::now() + kPoll;
+  while (!ready()) {
+    if (std::chrono::steady_clock::now() > until) return false;
+    std::this_thread::yield();
+  }
+  return true;
+}
 
 // One parallelFor call. Workers hold it by shared_ptr: one that wakes after the
 // call returned finds every index taken and touches nothing else.
@@ -52,10 +69,11 @@ class WorkerPool {
     }
     wake_.notify_all();
     work(*loop);
-    std::unique_lock<std::mutex> lock(mutex_);
-    finished_.wait(lock, [&] { return loop->done.load() == n; });
-    loop_.reset();
-    lock.unlock();
+    const auto finished = [&] { return loop->done.load() == n; };
+    if (!pollFor(finished)) {
+      std::unique_lock<std::mutex> lock(mutex_);
+      finished_.wait(lock, finished);
+    }
     if (loop->error) std::rethrow_exception(loop->error);
   }
 
@@ -63,10 +81,12 @@ class WorkerPool {
   void serve() {
     std::uint64_t seen = 0;
     for (;;) {
+      const auto woken = [&] { return stop_.load() || generation_.load() != seen; };
+      pollFor(woken);
       std::shared_ptr<Loop> loop;
       {
         std::unique_lock<std::mutex> lock(mutex_);
-        wake_.wait(lock, [&] { return stop_ || generation_ != seen; });
+        wake_.wait(lock, woken);
         if (stop_) return;
         seen = generation_;
         loop = loop_;
@@ -94,9 +114,9 @@ class WorkerPool {
   std::mutex run_mutex_;
   std::mutex mutex_;
   std::condition_variable wake_, finished_;
-  std::shared_ptr<Loop> loop_;
-  std::uint64_t generation_ = 0;
-  bool stop_ = false;
+  std::shared_ptr<Loop> loop_;                // the current call; guarded by mutex_
+  std::atomic<std::uint64_t> generation_{0};  // calls so far; changed under mutex_
+  std::atomic<bool> stop_{false};
 };
 
 WorkerPool& poolFor(int jobs) {

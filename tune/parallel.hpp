@@ -10,12 +10,12 @@ namespace quadtrack::tune {
 /// Runs body(i) for i in [0, n) on up to `jobs` threads, the caller's among
 /// them, handing out indices one at a time (plan times differ by orders of
 /// magnitude between worlds). The worker threads are kept for later calls with
-/// the same `jobs` and block, rather than spin, while they wait: on a machine
-/// busy with other work, spinning waiters (OpenMP's default) made two threads
-/// several times slower than one. The caller returns as soon as every index is
-/// done, without waiting for idle workers to wake. The first exception a body
-/// throws is rethrown once every index is done. Calls from several threads are
-/// served one at a time; `body` must not call parallelFor itself.
+/// the same `jobs`; while they wait they poll briefly, yielding the CPU, and
+/// then block, rather than spin: on a machine busy with other work, spinning
+/// waiters (OpenMP's default) made two threads several times slower than one. The caller returns as
+/// soon as every index is done, without waiting for idle workers to wake. The first exception a
+/// body throws is rethrown once every index is done. Calls from several threads are served one at a
+/// time; `body` must not call parallelFor itself.
 void parallelFor(int n, int jobs, const std::function<void(int)>& body);
 
 }  // namespace quadtrack::tune
