@@ -79,8 +79,10 @@ std::string duration(double s) {
 // terminal, otherwise a line at most every kInterval (and the last one).
 class ProgressLine {
  public:
-  ProgressLine(std::ostream& err, std::string label,
-               std::function<std::string(const tune::Evaluation&, bool)> best)
+  /// The best evaluation so far (and whether it is feasible) in words.
+  using Describe = std::function<std::string(const tune::Evaluation&, bool)>;
+
+  ProgressLine(std::ostream& err, std::string label, Describe best)
       : err_(err),
         label_(std::move(label)),
         best_(std::move(best)),
@@ -119,21 +121,47 @@ class ProgressLine {
   static constexpr std::chrono::milliseconds kInterval{500};
   std::ostream& err_;
   std::string label_;
-  std::function<std::string(const tune::Evaluation&, bool)> best_;
+  Describe best_;
   bool tty_;
   bool printed_ = false;
   std::chrono::steady_clock::time_point last_print_;
 };
 
-std::unique_ptr<tune::EvaluationJournal> openCheckpoint(const std::string& path,
-                                                        const std::string& job, Streams& s,
-                                                        const char* label) {
-  if (path.empty()) return nullptr;
-  auto journal = std::make_unique<tune::EvaluationJournal>(path, job);
-  if (journal->loaded() > 0)
-    s.err << label << ": resuming from " << path << " (" << journal->loaded()
-          << " evaluations recorded)\n";
-  return journal;
+// Runs a tuning job `run(journal, progress)` with its checkpoint (when a path
+// is given) and its progress line.
+template <typename Run>
+auto runTuningJob(Streams& s, const std::string& label, const std::string& checkpoint,
+                  const std::string& job, ProgressLine::Describe describe, const Run& run) {
+  std::unique_ptr<tune::EvaluationJournal> journal;
+  if (!checkpoint.empty()) {
+    journal = std::make_unique<tune::EvaluationJournal>(checkpoint, job);
+    if (journal->loaded() > 0)
+      s.err << label << ": resuming from " << checkpoint << " (" << journal->loaded()
+            << " evaluations recorded)\n";
+  }
+  ProgressLine line(s.err, label, std::move(describe));
+  tune::OptimizationProgress last;
+  auto result = run(journal.get(), [&](const tune::OptimizationProgress& p) {
+    last = p;
+    line(p);
+  });
+  line.finish(last);
+  return result;
+}
+
+// The flags every tuning job has.
+struct JobFlags {
+  std::string algorithm, checkpoint;
+};
+void addJobOptions(CLI::App* cmd, int* max_evaluations, JobFlags* flags, std::uint64_t* seed,
+                   int* jobs, const std::string& algorithm_help, const std::string& seed_help,
+                   const std::string& jobs_help) {
+  cmd->add_option("--max-evals", *max_evaluations, "Objective evaluations")->capture_default_str();
+  cmd->add_option("--algorithm", flags->algorithm, algorithm_help)->capture_default_str();
+  cmd->add_option("--seed", *seed, seed_help)->capture_default_str();
+  cmd->add_option("--jobs", *jobs, jobs_help)->capture_default_str();
+  cmd->add_option("--checkpoint", flags->checkpoint,
+                  "Journal of evaluations: a killed job started again resumes from it");
 }
 
 // --- calibrate leg -----------------------------------------------------------
@@ -442,7 +470,8 @@ void registerTunePlanner(Registry& registry) {
   struct Opts {
     std::vector<std::string> scenarios;
     tune::PlannerTuningParams params;
-    std::string algorithm = params.algorithm.name(), checkpoint, out, eta, zeta, q_star;
+    JobFlags job{params.algorithm.name(), ""};
+    std::string out, eta, zeta, q_star;
     bool json = false;
   };
   auto o = std::make_shared<Opts>();
@@ -458,21 +487,14 @@ void registerTunePlanner(Registry& registry) {
   cmd->add_option("--min-clearance", o->params.min_clearance_m,
                   "A successful plan keeps at least this from every obstacle [m]")
       ->required();
-  cmd->add_option("--max-evals", o->params.max_evaluations, "Objective evaluations")
-      ->capture_default_str();
-  cmd->add_option("--algorithm", o->algorithm, "NLopt GLOBAL+LOCAL, GLOBAL or LOCAL")
-      ->capture_default_str();
-  cmd->add_option("--jobs", o->params.jobs, "Threads planning worlds in parallel")
-      ->capture_default_str();
-  cmd->add_option("--seed", o->params.seed, "Seed of the held-out split and of NLopt")
-      ->capture_default_str();
+  addJobOptions(cmd, &o->params.max_evaluations, &o->job, &o->params.seed, &o->params.jobs,
+                "NLopt GLOBAL+LOCAL, GLOBAL or LOCAL", "Seed of the held-out split and of NLopt",
+                "Threads planning worlds in parallel");
   cmd->add_option("--holdout", o->params.holdout_fraction, "Share of the worlds held out [0, 1)")
       ->capture_default_str();
   cmd->add_option("--eta", o->eta, "Bounds MIN:MAX of eta" + range(o->params.eta));
   cmd->add_option("--zeta", o->zeta, "Bounds MIN:MAX of zeta" + range(o->params.zeta));
   cmd->add_option("--q-star", o->q_star, "Bounds MIN:MAX of Q* [m]" + range(o->params.q_star_m));
-  cmd->add_option("--checkpoint", o->checkpoint,
-                  "Journal of evaluations: a killed job started again resumes from it");
   cmd->add_option("--out", o->out, "Write the tuned planner section (YAML)");
   cmd->add_flag("--json", o->json, "Print one JSON object on stdout");
   cmd->callback([&registry, o] {
@@ -487,24 +509,20 @@ void registerTunePlanner(Registry& registry) {
       readBounds("--eta", o->eta, &p.eta);
       readBounds("--zeta", o->zeta, &p.zeta);
       readBounds("--q-star", o->q_star, &p.q_star_m);
-      p.algorithm = tune::parseOptimizerSpec(o->algorithm, tune::ProblemKind::kBounds);
+      p.algorithm = tune::parseOptimizerSpec(o->job.algorithm, tune::ProblemKind::kBounds);
       tune::validate(p);
       const std::vector<tune::TuningWorld> worlds = tune::loadTuningWorlds(o->scenarios);
-      const auto journal =
-          openCheckpoint(o->checkpoint, tune::plannerTuningJob(worlds, p), s, "tune planner");
       const int n_training = static_cast<int>(
           tune::splitWorlds(static_cast<int>(worlds.size()), p.holdout_fraction, p.seed)
               .training.size());
-      ProgressLine line(s.err, "tune planner", [n_training](const tune::Evaluation& e, bool) {
-        return tune::describeObjective(e.objective, n_training);
-      });
-      tune::OptimizationProgress last;
-      const tune::PlannerTuningResult r =
-          tune::tunePlanner(worlds, p, journal.get(), [&](const tune::OptimizationProgress& pr) {
-            last = pr;
-            line(pr);
+      const tune::PlannerTuningResult r = runTuningJob(
+          s, "tune planner", o->job.checkpoint, tune::plannerTuningJob(worlds, p),
+          [n_training](const tune::Evaluation& e, bool) {
+            return tune::describeObjective(e.objective, n_training);
+          },
+          [&](tune::EvaluationJournal* journal, const tune::ProgressCallback& progress) {
+            return tune::tunePlanner(worlds, p, journal, progress);
           });
-      line.finish(last);
       const std::string yaml = io::toYaml(r.planner);
       if (!o->out.empty()) io::writeFileAtomic(o->out, yaml);
       if (o->json) {
@@ -576,9 +594,9 @@ void printGain(std::ostream& out, const char* label, const tune::GainEvaluation&
 void registerTuneController(Registry& registry) {
   struct Opts {
     tune::ControllerTuningParams params;
-    std::string leg, out, checkpoint, form = tune::gainFormName(params.form),
-                                      algorithm = params.algorithm.name(),
-                                      bounds = num(params.k_min) + ":" + num(params.k_max);
+    JobFlags job{params.algorithm.name(), ""};
+    std::string leg, out, form = tune::gainFormName(params.form),
+                          bounds = num(params.k_min) + ":" + num(params.k_max);
     bool json = false;
   };
   auto o = std::make_shared<Opts>();
@@ -598,16 +616,9 @@ void registerTuneController(Registry& registry) {
   cmd->add_option("--gain-bounds", o->bounds,
                   "MIN:MAX of the diagonal gains, or of the squared Cholesky diagonal [1/s]")
       ->capture_default_str();
-  cmd->add_option("--max-evals", o->params.max_evaluations, "Objective evaluations")
-      ->capture_default_str();
-  cmd->add_option("--algorithm", o->algorithm, "NLopt GLOBAL+LOCAL, GLOBAL or LOCAL (constrained)")
-      ->capture_default_str();
-  cmd->add_option("--seed", o->params.seed, "Seed of NLopt's random algorithms")
-      ->capture_default_str();
-  cmd->add_option("--jobs", o->params.jobs, "Threads simulating directions in parallel")
-      ->capture_default_str();
-  cmd->add_option("--checkpoint", o->checkpoint,
-                  "Journal of evaluations: a killed job started again resumes from it");
+  addJobOptions(cmd, &o->params.max_evaluations, &o->job, &o->params.seed, &o->params.jobs,
+                "NLopt GLOBAL+LOCAL, GLOBAL or LOCAL (constrained)",
+                "Seed of NLopt's random algorithms", "Threads simulating directions in parallel");
   cmd->add_option("--out", o->out, "Write the leg YAML with the tuned K and the speed limit");
   cmd->add_flag("--json", o->json, "Print one JSON object on stdout");
   cmd->callback([&registry, o] {
@@ -615,22 +626,18 @@ void registerTuneController(Registry& registry) {
       tune::ControllerTuningParams p = o->params;
       p.form = tune::gainFormFromName(o->form);
       std::tie(p.k_min, p.k_max) = parseRange("--gain-bounds", o->bounds);
-      p.algorithm = tune::parseOptimizerSpec(o->algorithm, tune::ProblemKind::kConstrained);
+      p.algorithm = tune::parseOptimizerSpec(o->job.algorithm, tune::ProblemKind::kConstrained);
       tune::validate(p);
       const io::LegConfig config = io::loadLegConfig(o->leg);
-      const auto journal =
-          openCheckpoint(o->checkpoint, tune::controllerTuningJob(config, p), s, "tune controller");
-      ProgressLine line(s.err, "tune controller", [](const tune::Evaluation& e, bool feasible) {
-        return "worst settle time " + num(e.objective, 4) + " s" +
-               (feasible ? "" : " (over the speed limit)");
-      });
-      tune::OptimizationProgress last;
-      const tune::ControllerTuningResult r =
-          tune::tuneController(config, p, journal.get(), [&](const tune::OptimizationProgress& pr) {
-            last = pr;
-            line(pr);
+      const tune::ControllerTuningResult r = runTuningJob(
+          s, "tune controller", o->job.checkpoint, tune::controllerTuningJob(config, p),
+          [](const tune::Evaluation& e, bool feasible) {
+            return "worst settle time " + num(e.objective, 4) + " s" +
+                   (feasible ? "" : " (over the speed limit)");
+          },
+          [&](tune::EvaluationJournal* journal, const tune::ProgressCallback& progress) {
+            return tune::tuneController(config, p, journal, progress);
           });
-      line.finish(last);
       if (!o->out.empty()) io::writeFileAtomic(o->out, io::toYaml(r.tuned));
       if (o->json) {
         json j = gainJson(r.after);
