@@ -6,9 +6,11 @@ find_package(orocos_kdl REQUIRED)
 add_executable(quadtrack-bench
   bench_main.cpp
   core_bench.cpp
+  verify_bench.cpp
   tune_bench.cpp)
 target_compile_options(quadtrack-bench PRIVATE -Wall -Wextra)
 target_include_directories(quadtrack-bench PRIVATE ${orocos_kdl_INCLUDE_DIRS})
-target_link_libraries(quadtrack-bench PRIVATE quadtrack::core quadtrack::tune benchmark::benchmark
+target_link_libraries(quadtrack-bench PRIVATE quadtrack::core quadtrack::verify quadtrack::tune
+                      benchmark::benchmark
                       ${orocos_kdl_LIBRARIES})
 set_target_properties(quadtrack-bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})

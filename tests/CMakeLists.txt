@@ -34,18 +34,33 @@ quadtrack_test_binary(alloc_tests
   LIBS quadtrack::core)
 
 quadtrack_test_binary(io_tests
-  SOURCES config_test.cpp files_test.cpp
+  SOURCES config_test.cpp files_test.cpp robot_config_test.cpp
   LIBS quadtrack::io)
+
+quadtrack_test_binary(cli_tests
+  SOURCES cli_test.cpp
+  LIBS quadtrack_cli)
+add_dependencies(cli_tests quadtrack)
+
+quadtrack_test_binary(verify_tests
+  SOURCES verify/leg_derivatives_test.cpp verify/reach_test.cpp verify/lyapunov_test.cpp
+          verify/descent_test.cpp
+  LIBS quadtrack::verify)
+
+quadtrack_test_binary(verify_cli_tests
+  SOURCES verify/verify_cli_test.cpp
+  LIBS quadtrack_cli)
+add_dependencies(verify_cli_tests quadtrack)
 
 # quadtrack::tune; the residual test evaluates Ceres cost functions itself.
 find_package(Ceres 2.1 REQUIRED)
 quadtrack_test_binary(tune_tests
-  SOURCES leg_calibration_test.cpp measurements_test.cpp checkpoint_test.cpp optimizer_test.cpp
-          scenario_generator_test.cpp planner_tuning_test.cpp controller_tuning_test.cpp
-          parallel_test.cpp
+  SOURCES tune/leg_calibration_test.cpp tune/measurements_test.cpp tune/checkpoint_test.cpp
+          tune/optimizer_test.cpp tune/scenario_generator_test.cpp tune/planner_tuning_test.cpp
+          tune/controller_tuning_test.cpp tune/parallel_test.cpp
   LIBS quadtrack::tune Ceres::ceres)
 
-quadtrack_test_binary(cli_tests
-  SOURCES cli_test.cpp tune_cli_test.cpp
+quadtrack_test_binary(tune_cli_tests
+  SOURCES tune/tune_cli_test.cpp
   LIBS quadtrack_cli)
-add_dependencies(cli_tests quadtrack)
+add_dependencies(tune_cli_tests quadtrack)

@@ -7,21 +7,16 @@
 #include <sstream>
 #include <vector>
 
-#include "support/cli_run.hpp"
+#include "support/cli_runner.hpp"
 
 using quadtrack::test::cli;
+using quadtrack::test::freshDir;
 using quadtrack::test::oneLine;
 using Outcome = quadtrack::test::CliOutcome;
 namespace fs = std::filesystem;
 
 namespace {
 const std::string kData = QUADTRACK_TEST_DATA_DIR;
-
-fs::path freshDir(const std::string& name) {
-  const fs::path dir = fs::temp_directory_path() / ("quadtrack_cli_test_" + name);
-  fs::remove_all(dir);
-  return dir;
-}
 }  // namespace
 
 TEST_CASE("plan --json prints one JSON object with the contract's fields and writes the CSVs") {

@@ -36,8 +36,9 @@ struct Registry {
 /// such as `calibrate camera` and `calibrate leg`.
 CLI::App* commandGroup(CLI::App& parent, const std::string& name, const std::string& description);
 
-void registerCoreCommands(Registry& registry);  // run, plan, track
-/// calibrate leg, simulate measurements, scenarios generate, tune planner, tune controller
+void registerCoreCommands(Registry& registry);    // run, plan, track
+void registerVerifyCommands(Registry& registry);  // reach, verify lyapunov|descent (verify/)
+/// calibrate leg, simulate measurements, scenarios generate, tune planner, tune controller (tune/)
 void registerTuneCommands(Registry& registry);
 
 int runCli(int argc, const char* const* argv, std::ostream& out, std::ostream& err);

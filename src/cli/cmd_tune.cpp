@@ -39,18 +39,11 @@ std::string num(double v, int precision = 6) {
   return s.str();
 }
 
-json numbers(const double* v, int n) {
+// Rows of a matrix as arrays (NaN and inf as null).
+template <typename Derived>
+json rowsJson(const Eigen::MatrixBase<Derived>& m) {
   json out = json::array();
-  for (int i = 0; i < n; ++i) out.push_back(finiteOrNull(v[i]));
-  return out;
-}
-
-json matrixJson(const Eigen::Matrix3d& K) {
-  json out = json::array();
-  for (int i = 0; i < 3; ++i) {
-    const Eigen::Vector3d row = K.row(i).transpose();
-    out.push_back(numbers(row.data(), 3));
-  }
+  for (Eigen::Index i = 0; i < m.rows(); ++i) out.push_back(io::jsonArray(m.row(i)));
   return out;
 }
 
@@ -168,23 +161,21 @@ void addJobOptions(CLI::App* cmd, int* max_evaluations, JobFlags* flags, std::ui
 
 json calibrationJson(const tune::CalibrationResult& r, const std::vector<int>& lines) {
   json j;
-  j["a"] = numbers(r.estimate.data(), 3);
-  j["theta_offset"] = numbers(r.estimate.data() + 3, 3);
-  j["std"] = {{"a", numbers(r.std_dev.data(), 3)},
-              {"theta_offset", numbers(r.std_dev.data() + 3, 3)}};
+  j["a"] = io::jsonArray(r.estimate.head<3>());
+  j["theta_offset"] = io::jsonArray(r.estimate.tail<3>());
+  j["std"] = {{"a", io::jsonArray(r.std_dev.head<3>())},
+              {"theta_offset", io::jsonArray(r.std_dev.tail<3>())}};
   j["rms"] = r.rms_m;
   j["outliers"] = r.outliers;
   j["warnings"] = r.warnings;
-  json names = json::array(), correlation = json::array(), determined = json::array();
+  json names = json::array(), determined = json::array();
   for (int i = 0; i < tune::kLegParameterCount; ++i) {
     names.push_back(tune::legParameterName(i));
     determined.push_back(r.determined[static_cast<std::size_t>(i)]);
-    const Eigen::Matrix<double, 6, 1> row = r.correlation.row(i).transpose();
-    correlation.push_back(numbers(row.data(), 6));
   }
   j["parameters"] = names;
   j["determined"] = determined;
-  j["correlation"] = correlation;
+  j["correlation"] = rowsJson(r.correlation);
   json outlier_lines = json::array();
   for (int i : r.outliers) outlier_lines.push_back(lines[static_cast<std::size_t>(i)]);
   j["outlier_lines"] = outlier_lines;
@@ -387,8 +378,8 @@ void registerScenariosGenerate(Registry& registry) {
         list.push_back({{"file", file},
                         {"obstacles", worlds[i].obstacles.size()},
                         {"across_line", tune::obstaclesAcrossLine(worlds[i])},
-                        {"start", numbers(worlds[i].start_W.data(), 2)},
-                        {"goal", numbers(worlds[i].goal_W.data(), 2)}});
+                        {"start", io::jsonArray(worlds[i].start_W)},
+                        {"goal", io::jsonArray(worlds[i].goal_W)}});
       }
       if (o->json) {
         s.out << json{{"count", worlds.size()}, {"seed", o->gen.seed}, {"worlds", list}}.dump()
@@ -571,7 +562,7 @@ json gainJson(const tune::GainEvaluation& ev) {
                     {"settle_time", finiteOrNull(d.settle_time_s)},
                     {"peak_joint_speed", d.peak_joint_speed_rad_s}});
   }
-  return {{"K", matrixJson(ev.K)},
+  return {{"K", rowsJson(ev.K)},
           {"worst_settle_time", finiteOrNull(ev.worst_settle_time_s)},
           {"peak_joint_speed", ev.peak_joint_speed_rad_s},
           {"feasible", ev.feasible},

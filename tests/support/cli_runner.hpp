@@ -1,6 +1,7 @@
 #pragma once
-// Runs the quadtrack command line in-process and captures what it prints.
+// Runs the `quadtrack` command line in-process for the CLI tests.
 
+#include <filesystem>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -14,7 +15,7 @@ struct CliOutcome {
   std::string out, err;
 };
 
-/// `quadtrack <args...>`.
+/// `quadtrack args...`, with stdout and stderr captured.
 inline CliOutcome cli(std::vector<std::string> args) {
   args.insert(args.begin(), "quadtrack");
   std::vector<const char*> argv;
@@ -24,7 +25,15 @@ inline CliOutcome cli(std::vector<std::string> args) {
   return {code, out.str(), err.str()};
 }
 
-/// Exactly one line (what bad input must print on stderr).
+/// An empty temporary folder path (removed if it existed), unique per `name`.
+inline std::filesystem::path freshDir(const std::string& name) {
+  const std::filesystem::path dir =
+      std::filesystem::temp_directory_path() / ("quadtrack_cli_test_" + name);
+  std::filesystem::remove_all(dir);
+  return dir;
+}
+
+/// Exactly one line (the CLI's error contract).
 inline bool oneLine(const std::string& s) { return !s.empty() && s.find('\n') == s.size() - 1; }
 
 }  // namespace quadtrack::test

@@ -17,7 +17,7 @@
 #include <vector>
 
 #include "quadtrack/io/config.hpp"
-#include "support/cli_run.hpp"
+#include "support/cli_runner.hpp"
 
 extern char** environ;
 
@@ -32,9 +32,9 @@ namespace {
 const std::string kData = QUADTRACK_TEST_DATA_DIR;
 const std::string kLeg = kData + "/leg_ok.yaml";
 
+// An empty folder of these tests (the names do not meet the other CLI tests').
 fs::path freshDir(const std::string& name) {
-  const fs::path dir = fs::temp_directory_path() / ("quadtrack_tune_cli_" + name);
-  fs::remove_all(dir);
+  const fs::path dir = quadtrack::test::freshDir("tune_" + name);
   fs::create_directories(dir);
   return dir;
 }
