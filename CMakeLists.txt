@@ -48,6 +48,7 @@ file(CREATE_LINK ${PROJECT_SOURCE_DIR}/src ${PROJECT_BINARY_DIR}/include/quadtra
 
 add_subdirectory(src)
 add_subdirectory(verify)
+add_subdirectory(tune)
 
 if(QUADTRACK_TOP_LEVEL AND BUILD_TESTING)
   add_subdirectory(tests)

@@ -20,3 +20,7 @@ target_link_libraries(paper_reproduction PRIVATE quadtrack::app)
 # From a ceiling-camera image to a plan (OpenCV, through quadtrack::vision).
 add_executable(image_to_plan image_to_plan.cpp)
 target_link_libraries(image_to_plan PRIVATE quadtrack::vision)
+
+# Leg calibration with Ceres: quadtrack::tune.
+add_executable(calibrate_leg calibrate_leg.cpp)
+target_link_libraries(calibrate_leg PRIVATE quadtrack::tune)

@@ -57,3 +57,16 @@ quadtrack_test_binary(verify_cli_tests
   SOURCES verify/verify_cli_test.cpp
   LIBS quadtrack_cli)
 add_dependencies(verify_cli_tests quadtrack)
+
+# quadtrack::tune; the residual test evaluates Ceres cost functions itself.
+find_package(Ceres 2.1 REQUIRED)
+quadtrack_test_binary(tune_tests
+  SOURCES tune/leg_calibration_test.cpp tune/measurements_test.cpp tune/checkpoint_test.cpp
+          tune/optimizer_test.cpp tune/scenario_generator_test.cpp tune/planner_tuning_test.cpp
+          tune/controller_tuning_test.cpp tune/parallel_test.cpp
+  LIBS quadtrack::tune Ceres::ceres)
+
+quadtrack_test_binary(tune_cli_tests
+  SOURCES tune/tune_cli_test.cpp
+  LIBS quadtrack_cli)
+add_dependencies(tune_cli_tests quadtrack)

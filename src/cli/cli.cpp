@@ -30,6 +30,7 @@ int runCli(int argc, const char* const* argv, std::ostream& out, std::ostream& e
   registerCoreCommands(registry);
   registerVisionCommands(registry);
   registerVerifyCommands(registry);
+  registerTuneCommands(registry);
 
   Streams streams{out, err};
   try {

@@ -39,6 +39,8 @@ CLI::App* commandGroup(CLI::App& parent, const std::string& name, const std::str
 void registerCoreCommands(Registry& registry);    // run, plan, track
 void registerVisionCommands(Registry& registry);  // detect, calibrate camera, render
 void registerVerifyCommands(Registry& registry);  // reach, verify lyapunov|descent (verify/)
+/// calibrate leg, simulate measurements, scenarios generate, tune planner, tune controller (tune/)
+void registerTuneCommands(Registry& registry);
 
 int runCli(int argc, const char* const* argv, std::ostream& out, std::ostream& err);
 

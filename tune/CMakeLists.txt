@@ -1,0 +1,40 @@
+# quadtrack::tune: offline fitting (Ceres leg calibration, NLopt gain tuning).
+# The core does not depend on it.
+set(QUADTRACK_WARNINGS -Wall -Wextra -Wpedantic)
+
+find_package(Ceres 2.1 REQUIRED)
+# NLopt's C library with its C++ header nlopt.hpp (Debian: libnlopt-dev,
+# libnlopt-cxx-dev), the same target as quadtrack::verify's.
+find_package(NLopt 2.7 REQUIRED)
+find_package(Threads REQUIRED)
+
+# Headers are included as <quadtrack/tune/x.hpp>, as the core's are: in the
+# build tree through a link of their own (the one for src/ cannot hold it),
+# once installed from include/quadtrack/tune/.
+file(MAKE_DIRECTORY ${PROJECT_BINARY_DIR}/tune-include/quadtrack)
+file(CREATE_LINK ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_BINARY_DIR}/tune-include/quadtrack/tune
+     SYMBOLIC)
+
+quadtrack_library(tune SOURCES
+  leg_calibration.cpp
+  measurements.cpp
+  scenario_generator.cpp
+  optimizer.cpp
+  checkpoint.cpp
+  parallel.cpp
+  planner_tuning.cpp
+  controller_tuning.cpp)
+target_include_directories(quadtrack_tune PUBLIC
+  $<BUILD_INTERFACE:${PROJECT_BINARY_DIR}/tune-include>)
+# Ceres and NLopt stay out of the public headers.
+target_link_libraries(quadtrack_tune
+  PUBLIC quadtrack_io
+  PRIVATE Ceres::ceres NLopt::nlopt Threads::Threads)
+install(DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/
+        DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/quadtrack/tune
+        FILES_MATCHING PATTERN "*.hpp")
+
+# The CLI's commands of this capability: calibrate leg, simulate measurements,
+# scenarios generate, tune planner, tune controller.
+target_sources(quadtrack_cli PRIVATE ${PROJECT_SOURCE_DIR}/src/cli/cmd_tune.cpp)
+target_link_libraries(quadtrack_cli PUBLIC quadtrack_tune)
