@@ -39,6 +39,7 @@ find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(yaml-cpp REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(CLI11 REQUIRED)
+find_package(Threads REQUIRED)
 
 # Headers live beside their sources in src/<concept>/ and are included as
 # <quadtrack/<concept>/x.hpp>: in the build tree through this link, once

@@ -27,6 +27,7 @@ endfunction()
 # The closed-form core: Eigen only (STYLE.md §1).
 quadtrack_library(core SOURCES
   common/param_error.cpp
+  common/parallel.cpp
   field/potential_field.cpp
   plan/planner.cpp
   plan/scenario.cpp
@@ -35,7 +36,8 @@ quadtrack_library(core SOURCES
   leg/robot.cpp
   control/controller.cpp
   paper/paper.cpp)
-target_link_libraries(quadtrack_core PUBLIC Eigen3::Eigen)
+# std::thread for parallelFor; otherwise Eigen only.
+target_link_libraries(quadtrack_core PUBLIC Eigen3::Eigen Threads::Threads)
 quadtrack_install_headers(common field plan gait leg control paper)
 
 # Files: YAML descriptions, JSON/CSV results.

@@ -26,7 +26,7 @@ set(QUADTRACK_WARNINGS -Wall -Wextra -Wpedantic)
 
 quadtrack_test_binary(core_tests
   SOURCES field_test.cpp planner_test.cpp crab_steps_test.cpp leg_test.cpp
-          controller_test.cpp paper_test.cpp
+          controller_test.cpp paper_test.cpp parallel_test.cpp
   LIBS quadtrack::core)
 
 quadtrack_test_binary(alloc_tests
@@ -63,7 +63,7 @@ find_package(Ceres 2.1 REQUIRED)
 quadtrack_test_binary(tune_tests
   SOURCES tune/leg_calibration_test.cpp tune/measurements_test.cpp tune/checkpoint_test.cpp
           tune/optimizer_test.cpp tune/scenario_generator_test.cpp tune/planner_tuning_test.cpp
-          tune/controller_tuning_test.cpp tune/parallel_test.cpp
+          tune/controller_tuning_test.cpp
   LIBS quadtrack::tune Ceres::ceres)
 
 quadtrack_test_binary(tune_cli_tests

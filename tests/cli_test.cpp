@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "support/cli_runner.hpp"
+#include "support/scratch.hpp"
 
 using quadtrack::test::cli;
 using quadtrack::test::freshDir;
@@ -118,7 +119,7 @@ TEST_CASE("run into a path that is a file is bad input and leaves nothing behind
 TEST_CASE("quadtrack run draws the six figures of the paper with gnuplot") {
   const fs::path dir = freshDir("figures");
   const std::string command = std::string(QUADTRACK_BINARY) + " run --out " + dir.string() +
-                              " > " + (fs::temp_directory_path() / "quadtrack_run.log").string();
+                              " > " + quadtrack::test::scratchPath("run.log").string();
   REQUIRE(std::system(command.c_str()) == 0);
   for (const char* f : {"fig5_path.png", "fig6_field.png", "fig7_steps.png", "fig8_foot_step.png",
                         "fig9_joint_angles.png", "fig10_error.png"}) {

@@ -8,13 +8,14 @@
 #include "quadtrack/io/input_error.hpp"
 #include "quadtrack/io/results.hpp"
 #include "quadtrack/paper/paper.hpp"
+#include "support/scratch.hpp"
 
 using namespace quadtrack;
 namespace fs = std::filesystem;
 
 namespace {
 fs::path freshDir(const std::string& name) {
-  const fs::path dir = fs::temp_directory_path() / ("quadtrack_files_test_" + name);
+  const fs::path dir = quadtrack::test::scratchPath("files_test_" + name);
   fs::remove_all(dir);
   fs::create_directories(dir);
   return dir;

@@ -6,7 +6,6 @@ find_package(Ceres 2.1 REQUIRED)
 # NLopt's C library with its C++ header nlopt.hpp (Debian: libnlopt-dev,
 # libnlopt-cxx-dev), the same target as quadtrack::verify's.
 find_package(NLopt 2.7 REQUIRED)
-find_package(Threads REQUIRED)
 
 # Headers are included as <quadtrack/tune/x.hpp>, as the core's are: in the
 # build tree through a link of their own (the one for src/ cannot hold it),
@@ -21,7 +20,6 @@ quadtrack_library(tune SOURCES
   scenario_generator.cpp
   optimizer.cpp
   checkpoint.cpp
-  parallel.cpp
   planner_tuning.cpp
   controller_tuning.cpp)
 target_include_directories(quadtrack_tune PUBLIC

@@ -8,7 +8,7 @@
 #include "quadtrack/common/param_error.hpp"
 #include "quadtrack/control/controller.hpp"
 #include "quadtrack/io/files.hpp"
-#include "quadtrack/tune/parallel.hpp"
+#include "quadtrack/common/parallel.hpp"
 
 namespace quadtrack::tune {
 

@@ -12,7 +12,7 @@
 #include "quadtrack/io/files.hpp"
 #include "quadtrack/io/input_error.hpp"
 #include "quadtrack/paper/paper.hpp"
-#include "quadtrack/tune/parallel.hpp"
+#include "quadtrack/common/parallel.hpp"
 
 namespace quadtrack::tune {
 

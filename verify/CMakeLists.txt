@@ -4,7 +4,6 @@
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(IPOPT REQUIRED IMPORTED_TARGET ipopt)
 find_package(NLopt REQUIRED)
-find_package(Threads REQUIRED)
 
 # Headers are included as <quadtrack/verify/x.hpp>, like the core's: in the
 # build tree through a link of their own (the src link cannot hold a second

@@ -2,16 +2,15 @@
 
 #include <Eigen/SVD>
 #include <algorithm>
-#include <atomic>
 #include <cmath>
 #include <exception>
 #include <limits>
-#include <mutex>
 #include <nlopt.hpp>
 #include <random>
 #include <thread>
 #include <vector>
 
+#include "quadtrack/common/parallel.hpp"
 #include "quadtrack/common/param_error.hpp"
 
 namespace quadtrack::verify {
@@ -33,31 +32,6 @@ std::uint64_t mixSeed(std::uint64_t seed, std::uint64_t stream) {
 int threadCount(const LyapunovSearch& search) {
   if (search.threads > 0) return search.threads;
   return std::max(1u, std::thread::hardware_concurrency());
-}
-
-// Runs work(i) for i = 0 .. count-1 on `threads` threads; rethrows the first
-// exception.
-template <typename Work>
-void parallelFor(long count, int threads, Work&& work) {
-  std::atomic<long> next{0};
-  std::exception_ptr error;
-  std::mutex error_mutex;
-  const auto run = [&] {
-    for (long i = next++; i < count; i = next++) {
-      try {
-        work(i);
-      } catch (...) {
-        const std::lock_guard<std::mutex> lock(error_mutex);
-        if (!error) error = std::current_exception();
-        next = count;
-      }
-    }
-  };
-  std::vector<std::thread> pool;
-  for (int t = 1; t < threads; ++t) pool.emplace_back(run);
-  run();
-  for (std::thread& t : pool) t.join();
-  if (error) std::rethrow_exception(error);
 }
 
 bool inRegion(const LyapunovRegion& region, const LyapunovState& s) {
@@ -319,7 +293,8 @@ LyapunovReport verifyLyapunov(const LegParams& leg, const ControllerParams& para
   // --- sampling -------------------------------------------------------------
   const long chunks = (search.samples + kChunkSize - 1) / kChunkSize;
   std::vector<ChunkResult> results(static_cast<std::size_t>(chunks));
-  parallelFor(chunks, threads, [&](long c) {
+  parallelFor(static_cast<int>(chunks), threads, [&](int chunk) {
+    const long c = chunk;
     RegionSampler sampler(leg, region, mixSeed(search.seed, static_cast<std::uint64_t>(c)));
     ChunkResult& r = results[static_cast<std::size_t>(c)];
     const long end = std::min(search.samples, (c + 1) * kChunkSize);
@@ -381,7 +356,8 @@ LyapunovReport verifyLyapunov(const LegParams& leg, const ControllerParams& para
   const long tasks = search.starts + static_cast<long>(probes.size());
   std::vector<std::optional<LyapunovState>> found(static_cast<std::size_t>(tasks));
   std::vector<char> failed(static_cast<std::size_t>(tasks), 0);
-  parallelFor(tasks, threads, [&](long k) {
+  parallelFor(static_cast<int>(tasks), threads, [&](int task) {
+    const long k = task;
     Eigen::Vector3d q0, p_d0;
     if (k >= search.starts) {
       q0 = probes[static_cast<std::size_t>(k - search.starts)].q;

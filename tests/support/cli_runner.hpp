@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "quadtrack/cli/cli.hpp"
+#include "support/scratch.hpp"
 
 namespace quadtrack::test {
 
@@ -27,8 +28,7 @@ inline CliOutcome cli(std::vector<std::string> args) {
 
 /// An empty temporary folder path (removed if it existed), unique per `name`.
 inline std::filesystem::path freshDir(const std::string& name) {
-  const std::filesystem::path dir =
-      std::filesystem::temp_directory_path() / ("quadtrack_cli_test_" + name);
+  const std::filesystem::path dir = scratchPath("cli_test_" + name);
   std::filesystem::remove_all(dir);
   return dir;
 }

@@ -7,6 +7,7 @@
 #include <fstream>
 
 #include "quadtrack/io/input_error.hpp"
+#include "support/scratch.hpp"
 
 using quadtrack::io::InputError;
 using quadtrack::tune::EvaluationJournal;
@@ -14,7 +15,7 @@ namespace fs = std::filesystem;
 
 namespace {
 fs::path freshFile(const std::string& name) {
-  const fs::path f = fs::temp_directory_path() / ("quadtrack_checkpoint_test_" + name);
+  const fs::path f = quadtrack::test::scratchPath("checkpoint_test_" + name);
   fs::remove(f);
   return f;
 }

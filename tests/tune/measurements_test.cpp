@@ -9,6 +9,7 @@
 #include "quadtrack/io/files.hpp"
 #include "quadtrack/io/input_error.hpp"
 #include "quadtrack/paper/paper.hpp"
+#include "support/scratch.hpp"
 
 using namespace quadtrack;
 using namespace quadtrack::tune;
@@ -68,7 +69,7 @@ TEST_CASE("the measurement CSV reads back exactly, with file lines") {
   MeasurementSimParams sim;
   sim.count = 7;
   const SimulatedMeasurements data = simulateMeasurements(paper::leg(), sim);
-  const fs::path file = fs::temp_directory_path() / "quadtrack_measurements_roundtrip.csv";
+  const fs::path file = quadtrack::test::scratchPath("measurements_roundtrip.csv");
   io::writeFileAtomic(file.string(), measurementsCsv(data.measurements));
   std::vector<int> lines;
   const std::vector<LegMeasurement> back = loadMeasurementsCsv(file.string(), &lines);

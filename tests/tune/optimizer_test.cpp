@@ -7,6 +7,7 @@
 
 #include "quadtrack/common/param_error.hpp"
 #include "quadtrack/tune/checkpoint.hpp"
+#include "support/scratch.hpp"
 
 using namespace quadtrack;
 using namespace quadtrack::tune;
@@ -79,7 +80,7 @@ TEST_CASE("the same seed gives the same run; the constrained solver respects c(x
 }
 
 TEST_CASE("a run resumed from its journal replays the recorded evaluations and ends the same") {
-  const fs::path f = fs::temp_directory_path() / "quadtrack_optimizer_journal";
+  const fs::path f = quadtrack::test::scratchPath("optimizer_journal");
   fs::remove(f);
   const OptimizationResult plain = minimize(bumpyProblem("GN_DIRECT_L+LN_SBPLX"), nullptr);
   // An interrupted run: the evaluator fails after 57 evaluations.

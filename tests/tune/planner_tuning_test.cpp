@@ -10,6 +10,7 @@
 #include "quadtrack/io/input_error.hpp"
 #include "quadtrack/tune/scenario_generator.hpp"
 #include "support/rc_doctest.hpp"
+#include "support/scratch.hpp"
 
 using namespace quadtrack;
 using namespace quadtrack::tune;
@@ -35,7 +36,7 @@ std::vector<const Scenario*> pointers(const std::vector<TuningWorld>& worlds) {
 }
 
 fs::path freshDir(const std::string& name) {
-  const fs::path dir = fs::temp_directory_path() / ("quadtrack_planner_tuning_" + name);
+  const fs::path dir = quadtrack::test::scratchPath("planner_tuning_" + name);
   fs::remove_all(dir);
   fs::create_directories(dir);
   return dir;

@@ -1,11 +1,10 @@
 #pragma once
-// Parallel loops of the tuners: one evaluation plans many worlds (or simulates
-// many step directions), each independent of the others, and a tuning job runs
-// hundreds of evaluations.
+// Parallel loops over independent items: the tuners' worlds and step
+// directions, the Lyapunov verifier's sample chunks and local searches.
 
 #include <functional>
 
-namespace quadtrack::tune {
+namespace quadtrack {
 
 /// Runs body(i) for i in [0, n) on up to `jobs` threads, the caller's among
 /// them, handing out indices one at a time (plan times differ by orders of
@@ -18,4 +17,4 @@ namespace quadtrack::tune {
 /// time; `body` must not call parallelFor itself.
 void parallelFor(int n, int jobs, const std::function<void(int)>& body);
 
-}  // namespace quadtrack::tune
+}  // namespace quadtrack

@@ -1,4 +1,4 @@
-#include "quadtrack/tune/parallel.hpp"
+#include "quadtrack/common/parallel.hpp"
 
 #include <doctest/doctest.h>
 
@@ -8,7 +8,7 @@
 #include <thread>
 #include <vector>
 
-using quadtrack::tune::parallelFor;
+using quadtrack::parallelFor;
 
 TEST_CASE("parallelFor runs every index exactly once, whatever the thread count, call after call") {
   for (int jobs : {1, 2, 3, 8}) {

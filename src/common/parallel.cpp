@@ -1,4 +1,4 @@
-#include "quadtrack/tune/parallel.hpp"
+#include "quadtrack/common/parallel.hpp"
 
 #include <algorithm>
 #include <atomic>
@@ -11,7 +11,7 @@
 #include <thread>
 #include <vector>
 
-namespace quadtrack::tune {
+namespace quadtrack {
 
 namespace {
 
@@ -139,4 +139,4 @@ void parallelFor(int n, int jobs, const std::function<void(int)>& body) {
   poolFor(jobs).run(n, body);
 }
 
-}  // namespace quadtrack::tune
+}  // namespace quadtrack
