@@ -26,5 +26,6 @@ install(FILES leg_derivatives.hpp reach.hpp lyapunov.hpp descent.hpp
         DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/quadtrack/verify)
 
 # `quadtrack reach` and `quadtrack verify ...`.
-target_sources(quadtrack_cli PRIVATE cmd_verify.cpp report.cpp)
+target_sources(quadtrack_cli PRIVATE ${PROJECT_SOURCE_DIR}/src/cli/cmd_verify.cpp
+                                     ${PROJECT_SOURCE_DIR}/src/cli/verify_report.cpp)
 target_link_libraries(quadtrack_cli PUBLIC quadtrack_verify)

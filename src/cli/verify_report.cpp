@@ -1,4 +1,4 @@
-#include "quadtrack/verify/report.hpp"
+#include "quadtrack/cli/verify_report.hpp"
 
 #include <cmath>
 #include <filesystem>

@@ -13,7 +13,7 @@
 #include "quadtrack/io/files.hpp"
 #include "quadtrack/io/input_error.hpp"
 #include "quadtrack/io/results.hpp"
-#include "quadtrack/verify/report.hpp"
+#include "quadtrack/cli/verify_report.hpp"
 
 namespace quadtrack::cli {
 
