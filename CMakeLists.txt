@@ -35,6 +35,9 @@ endif()
 
 include(GNUInstallDirs)
 
+# Every quadtrack target compiles with these.
+set(QUADTRACK_WARNINGS -Wall -Wextra -Wpedantic)
+
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(yaml-cpp REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
@@ -46,6 +49,9 @@ find_package(Threads REQUIRED)
 # installed from include/quadtrack/.
 file(MAKE_DIRECTORY ${PROJECT_BINARY_DIR}/include)
 file(CREATE_LINK ${PROJECT_SOURCE_DIR}/src ${PROJECT_BINARY_DIR}/include/quadtrack SYMBOLIC)
+
+# Where the package's CMake files go (each library target exports its own).
+set(QUADTRACK_CMAKE_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/quadtrack)
 
 add_subdirectory(src)
 add_subdirectory(verify)
@@ -63,8 +69,6 @@ endif()
 
 # --- CMake package: find_package(quadtrack) ---------------------------------
 include(CMakePackageConfigHelpers)
-set(QUADTRACK_CMAKE_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/quadtrack)
-install(EXPORT quadtrackTargets NAMESPACE quadtrack:: DESTINATION ${QUADTRACK_CMAKE_DIR})
 configure_package_config_file(cmake/quadtrackConfig.cmake.in
                               ${PROJECT_BINARY_DIR}/quadtrackConfig.cmake
                               INSTALL_DESTINATION ${QUADTRACK_CMAKE_DIR})

@@ -5,13 +5,24 @@ project(quadtrack_examples LANGUAGES CXX)
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 
+# QUADTRACK_EXAMPLES_CORE_ONLY builds plan_and_track alone, asking the
+# installed package for its core component only (which needs Eigen only).
+option(QUADTRACK_EXAMPLES_CORE_ONLY "Only the example that needs quadtrack::core" OFF)
+
 if(NOT TARGET quadtrack::core)
-  find_package(quadtrack 0.1 REQUIRED)
+  if(QUADTRACK_EXAMPLES_CORE_ONLY)
+    find_package(quadtrack 0.1 REQUIRED COMPONENTS core)
+  else()
+    find_package(quadtrack 0.1 REQUIRED COMPONENTS core app vision tune)
+  endif()
 endif()
 
 # Plan and track in a few lines: the core only (Eigen).
 add_executable(plan_and_track plan_and_track.cpp)
 target_link_libraries(plan_and_track PRIVATE quadtrack::core)
+if(QUADTRACK_EXAMPLES_CORE_ONLY)
+  return()
+endif()
 
 # The paper end to end, as `quadtrack run` does it.
 add_executable(paper_reproduction paper_reproduction.cpp)

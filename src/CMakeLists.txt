@@ -1,6 +1,6 @@
-set(QUADTRACK_WARNINGS -Wall -Wextra -Wpedantic)
-
-# Adds a quadtrack library target `quadtrack_<name>` with alias quadtrack::<name>.
+# Adds a quadtrack library target `quadtrack_<name>` with alias quadtrack::<name>,
+# installed as the package component <name> (its own export set, so that
+# find_package(quadtrack COMPONENTS core) needs nothing but Eigen).
 function(quadtrack_library name)
   cmake_parse_arguments(ARG "" "" "SOURCES" ${ARGN})
   add_library(quadtrack_${name} ${ARG_SOURCES})
@@ -10,9 +10,11 @@ function(quadtrack_library name)
   target_include_directories(quadtrack_${name} PUBLIC
     $<BUILD_INTERFACE:${PROJECT_BINARY_DIR}/include>
     $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-  install(TARGETS quadtrack_${name} EXPORT quadtrackTargets
+  install(TARGETS quadtrack_${name} EXPORT quadtrack_${name}Targets
           ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
           LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
+  install(EXPORT quadtrack_${name}Targets NAMESPACE quadtrack::
+          DESTINATION ${QUADTRACK_CMAKE_DIR})
 endfunction()
 
 # Installs the headers of the given src/ folders under include/quadtrack/.
@@ -27,7 +29,6 @@ endfunction()
 # The closed-form core: Eigen only (STYLE.md §1).
 quadtrack_library(core SOURCES
   common/param_error.cpp
-  common/parallel.cpp
   field/potential_field.cpp
   plan/planner.cpp
   plan/scenario.cpp
@@ -36,8 +37,11 @@ quadtrack_library(core SOURCES
   leg/robot.cpp
   control/controller.cpp
   paper/paper.cpp)
-# std::thread for parallelFor; otherwise Eigen only.
-target_link_libraries(quadtrack_core PUBLIC Eigen3::Eigen Threads::Threads)
+target_link_libraries(quadtrack_core PUBLIC Eigen3::Eigen)
+
+# Parallel loops (a worker pool) for the tuners and verifiers; the core has none.
+quadtrack_library(parallel SOURCES common/parallel.cpp)
+target_link_libraries(quadtrack_parallel PUBLIC Threads::Threads)
 quadtrack_install_headers(common field plan gait leg control paper)
 
 # Files: YAML descriptions, JSON/CSV results.

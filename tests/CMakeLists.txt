@@ -22,12 +22,11 @@ function(quadtrack_test_binary name)
                          PROPERTIES ENVIRONMENT "RC_PARAMS=seed=20261212 max_success=200")
 endfunction()
 
-set(QUADTRACK_WARNINGS -Wall -Wextra -Wpedantic)
 
 quadtrack_test_binary(core_tests
   SOURCES field_test.cpp planner_test.cpp crab_steps_test.cpp leg_test.cpp
           controller_test.cpp paper_test.cpp parallel_test.cpp
-  LIBS quadtrack::core)
+  LIBS quadtrack::core quadtrack::parallel)
 
 quadtrack_test_binary(alloc_tests
   SOURCES alloc_test.cpp

@@ -72,6 +72,11 @@ TEST_CASE("bad input exits with code 2 and one line naming the file or flag") {
   CHECK(oneLine(o.err));
   o = cli({"fly"});
   CHECK(o.code == 2);
+  CHECK(o.err.find("quadtrack: expected a command (run, plan, track") == 0);
+  CHECK(o.err.find("found 'fly'") != std::string::npos);
+  o = cli({"track", "--leg", kData + "/leg_ok.yaml", "--r", "abc"});
+  CHECK(o.code == 2);
+  CHECK(o.err == "quadtrack track: option '--r': expected a number, found 'abc' (see --help)\n");
   o = cli({});
   CHECK(o.code == 2);
   o = cli({"run", "--scenario", kData + "/leg_ok.yaml", "--no-figures"});

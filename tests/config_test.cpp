@@ -98,6 +98,8 @@ TEST_CASE("malformed YAML names the file and line") {
 }
 
 TEST_CASE("bad scenario values name file, key, expectation and what was found") {
+  CHECK(scenarioError("goal: [8, 8]", "goal: [8, 8]\ngoal: [7, 7]") ==
+        "S.yaml:3: key 'goal': expected each key given once, found 'goal' again");
   CHECK(scenarioError("goal: [8, 8]", "goal: [8, 8]\ngaol: [1, 1]") ==
         "S.yaml:3: key 'gaol': expected one of the keys {start, goal, obstacles, planner, steps}, "
         "found unknown key 'gaol'");
@@ -128,6 +130,16 @@ TEST_CASE("bad scenario values name file, key, expectation and what was found") 
         "S.yaml:5: key 'planner.beta': expected one of the keys {eta, zeta, q_star, "
         "d_goal_star, alpha, epsilon, max_iterations, goal_tolerance, max_step}, found unknown "
         "key 'beta'");
+}
+
+TEST_CASE("a goal tolerance the descent cannot reach is bad input") {
+  CHECK(scenarioError("zeta: 1.0", "zeta: 0.05") ==
+        "S.yaml:5: key 'planner.goal_tolerance': expected a tolerance > planner.epsilon / "
+        "planner.zeta = 0.02 m (nearer the goal |grad U| = zeta d is below epsilon and the "
+        "descent stops short of it), found 0.01");
+  CHECK(scenarioError("max_iterations: 200000", "max_iterations: 20000000") ==
+        "S.yaml:5: key 'planner.max_iterations': expected an integer in [1, 10000000], found "
+        "'20000000'");
 }
 
 TEST_CASE("a start or goal inside an obstacle is bad input") {

@@ -174,6 +174,27 @@ TEST_CASE("invalid planner params are rejected with their key") {
                        doctest::Contains("planner.max_iterations"), ParamError);
 }
 
+TEST_CASE("a goal tolerance below epsilon/zeta is rejected: the descent would stop short of the goal") {
+  Scenario s = paper::scenario();
+  s.field.zeta = 0.05;  // epsilon / zeta = 0.02 m > 0.01 m
+  // What the rule does with it: the goal's own bowl passes for a local minimum.
+  const PlanResult r = plan(makeField(s), s.planner, s.start_W);
+  CHECK(r.status == PlanStatus::kLocalMinimum);
+  CHECK(r.final_distance_m == doctest::Approx(0.02).epsilon(0.05));
+  CHECK_THROWS_WITH_AS(validate(s), doctest::Contains("planner.goal_tolerance"), ParamError);
+  CHECK(goalToleranceFloor(s.field, s.planner) == doctest::Approx(0.02));
+  s.planner.goal_tolerance_m = 0.03;
+  CHECK_NOTHROW(validate(s));
+  CHECK(plan(makeField(s), s.planner, s.start_W).status == PlanStatus::kReached);
+}
+
+TEST_CASE("the iteration budget is bounded so that the path reservation stays sane") {
+  Scenario s = paper::scenario();
+  s.planner.max_iterations = static_cast<int>(kMaxPlannerIterations) + 1;
+  CHECK_THROWS_WITH_AS(plan(makeField(s), s.planner, s.start_W),
+                       doctest::Contains("planner.max_iterations"), ParamError);
+}
+
 TEST_CASE("a scenario with start or goal inside an obstacle is invalid") {
   Scenario s = paper::scenario();
   s.goal_W = Vector2d(5.1, 7.0);

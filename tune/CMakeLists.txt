@@ -1,6 +1,5 @@
 # quadtrack::tune: offline fitting (Ceres leg calibration, NLopt gain tuning).
 # The core does not depend on it.
-set(QUADTRACK_WARNINGS -Wall -Wextra -Wpedantic)
 
 find_package(Ceres 2.1 REQUIRED)
 # NLopt's C library with its C++ header nlopt.hpp (Debian: libnlopt-dev,
@@ -27,7 +26,7 @@ target_include_directories(quadtrack_tune PUBLIC
 # Ceres and NLopt stay out of the public headers.
 target_link_libraries(quadtrack_tune
   PUBLIC quadtrack_io
-  PRIVATE Ceres::ceres NLopt::nlopt Threads::Threads)
+  PRIVATE Ceres::ceres NLopt::nlopt quadtrack_parallel)
 install(DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/
         DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/quadtrack/tune
         FILES_MATCHING PATTERN "*.hpp")

@@ -182,6 +182,16 @@ PlannerTuningResult tunePlanner(const std::vector<TuningWorld>& worlds,
                                 const ProgressCallback& progress) {
   validate(p);
   if (worlds.empty()) throw ParamError("--scenarios", "at least one world", "none");
+  // The worlds share epsilon and goal_tolerance (loadTuningWorlds checks it).
+  const PlannerParams& descent = worlds.front().scenario.planner;
+  const double zeta_floor = descent.epsilon / descent.goal_tolerance_m;
+  if (!(p.zeta.min > zeta_floor)) {
+    throw ParamError("--zeta",
+                     "MIN > planner.epsilon / planner.goal_tolerance = " +
+                         formatNumber(zeta_floor) +
+                         " of the worlds (with a smaller zeta a plan stops short of the goal)",
+                     formatNumber(p.zeta.min) + ":" + formatNumber(p.zeta.max));
+  }
   const WorldSplit split = splitWorlds(static_cast<int>(worlds.size()), p.holdout_fraction, p.seed);
   const std::vector<const Scenario*> training = pick(worlds, split.training);
   const std::vector<const Scenario*> holdout = pick(worlds, split.holdout);

@@ -39,7 +39,9 @@ struct GainRange {
 struct PlannerTuningParams {
   double min_clearance_m = 0.0;  // required clearance of a successful plan [m], >= 0
   GainRange eta{1e-3, 10.0};     // searched in log scale
-  GainRange zeta{0.05, 50.0};
+  /// Its MIN must exceed the worlds' epsilon / goal_tolerance (0.1 for the
+  /// default planner section): below it a plan stops short of the goal.
+  GainRange zeta{0.2, 50.0};
   GainRange q_star_m{0.2, 5.0};  // [m]
   int max_evaluations = 200;     // objective evaluations (each plans every tuning world)
   OptimizerSpec algorithm{"GN_DIRECT_L", "LN_SBPLX"};

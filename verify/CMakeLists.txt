@@ -21,7 +21,7 @@ quadtrack_library(verify SOURCES
 target_include_directories(quadtrack_verify PUBLIC
   $<BUILD_INTERFACE:${PROJECT_BINARY_DIR}/verify-include>)
 target_link_libraries(quadtrack_verify PUBLIC quadtrack_core
-                      PRIVATE PkgConfig::IPOPT NLopt::nlopt Threads::Threads)
+                      PRIVATE PkgConfig::IPOPT NLopt::nlopt quadtrack_parallel)
 install(FILES leg_derivatives.hpp reach.hpp lyapunov.hpp descent.hpp
         DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/quadtrack/verify)
 

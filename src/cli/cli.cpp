@@ -17,6 +17,47 @@ CLI::App* commandGroup(CLI::App& parent, const std::string& name, const std::str
   return group;
 }
 
+namespace {
+
+// The deepest subcommand the parser entered.
+const CLI::App* deepestParsed(const CLI::App& app) {
+  for (const CLI::App* sub : app.get_subcommands()) return deepestParsed(*sub);
+  return &app;
+}
+
+// CLI11's message, made to name what was expected and what was found where it
+// does not already.
+std::string parseErrorLine(const CLI::App& app, const CLI::ParseError& e) {
+  const CLI::App* where = deepestParsed(app);
+  std::string command;
+  for (const CLI::App* a = where; a != nullptr && a != &app; a = a->get_parent())
+    command = " " + a->get_name() + command;
+  command = "quadtrack" + command;
+  // A word where a command was required: an unknown command.
+  const std::vector<std::string> rest = where->remaining();
+  if (!rest.empty() && !where->get_subcommands({}).empty() && where->get_subcommands().empty()) {
+    std::string known;
+    for (const CLI::App* sub : where->get_subcommands({}))
+      known += (known.empty() ? "" : ", ") + sub->get_name();
+    return command + ": expected a command (" + known + "), found '" + rest.front() + "'";
+  }
+  std::string message = e.what();
+  // "Could not convert: --r = abc"
+  const std::string conversion = "Could not convert: ";
+  const std::size_t eq = message.find(" = ");
+  if (dynamic_cast<const CLI::ConversionError*>(&e) != nullptr &&
+      message.rfind(conversion, 0) == 0 && eq != std::string::npos) {
+    return command + ": option '" + message.substr(conversion.size(), eq - conversion.size()) +
+           "': expected a number, found '" + message.substr(eq + 3) + "'";
+  }
+  for (char& c : message) {
+    if (c == '\n') c = ' ';
+  }
+  return command + ": " + message;
+}
+
+}  // namespace
+
 int runCli(int argc, const char* const* argv, std::ostream& out, std::ostream& err) {
   CLI::App app{"quadtrack: ceiling camera to joint commands for a crab-gait quadruped, after "
                "'Path Tracking Controller of Quadruped Robot for Obstacle Avoidance Using "
@@ -46,11 +87,7 @@ int runCli(int argc, const char* const* argv, std::ostream& out, std::ostream& e
     return kExitOk;
   } catch (const CLI::ParseError& e) {
     // One line; the usage is one --help away.
-    std::string message = e.what();
-    for (char& c : message) {
-      if (c == '\n') c = ' ';
-    }
-    err << "quadtrack: " << message << " (see quadtrack --help)\n";
+    err << parseErrorLine(app, e) << " (see --help)\n";
     return kExitBadInput;
   }
   if (!chosen) {
@@ -65,6 +102,9 @@ int runCli(int argc, const char* const* argv, std::ostream& out, std::ostream& e
   } catch (const ParamError& e) {
     err << "quadtrack: " << e.what() << "\n";
     return kExitBadInput;
+  } catch (const std::bad_alloc&) {
+    err << "quadtrack: error: out of memory\n";
+    return kExitFailure;
   } catch (const std::exception& e) {
     err << "quadtrack: error: " << e.what() << "\n";
     return kExitFailure;

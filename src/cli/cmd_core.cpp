@@ -26,7 +26,13 @@ std::string vec(const std::vector<double>& v) {
 void printPlan(std::ostream& out, const PlanResult& plan, std::size_t steps, double r) {
   out << "plan:  " << statusName(plan.status) << " after " << plan.iterations
       << " iterations; path " << std::setprecision(6) << plan.path_length_m
-      << " m; min clearance " << plan.min_clearance_m << " m; final ("
+      << " m; min clearance ";
+  if (std::isinf(plan.min_clearance_m)) {
+    out << "none (no obstacles)";
+  } else {
+    out << plan.min_clearance_m << " m";
+  }
+  out << "; final ("
       << plan.final_position_W.x() << ", " << plan.final_position_W.y() << "), "
       << plan.final_distance_m << " m from the goal; " << steps << " crab steps of r = " << r
       << " m";

@@ -264,20 +264,20 @@ void registerCalibrateLeg(Registry& registry) {
           tune::loadMeasurementsCsv(o->measurements, &lines);
       const tune::CalibrationResult r = io::withFile(
           o->measurements, [&] { return tune::calibrateLeg(data, init.leg, options); });
+      // The file first: an unwritable --out is bad input, reported before any result.
+      const bool write = !o->out.empty() && r.usable;
+      if (write) io::writeFileAtomic(o->out, io::toYaml(io::LegConfig{r.leg, init.controller}));
       if (o->json) {
         s.out << calibrationJson(r, lines).dump() << "\n";
       } else {
         printCalibration(s.out, r, init.leg, lines);
+        if (write) s.out << "wrote " << o->out << "\n";
       }
       for (const std::string& w : r.warnings) s.err << "calibrate leg: warning: " << w << "\n";
-      if (!o->out.empty()) {
-        if (!r.usable) {
-          s.err << "calibrate leg: no usable fit (" << r.termination << "): " << o->out
-                << " not written\n";
-          return kExitFailure;
-        }
-        io::writeFileAtomic(o->out, io::toYaml(io::LegConfig{r.leg, init.controller}));
-        if (!o->json) s.out << "wrote " << o->out << "\n";
+      if (!o->out.empty() && !r.usable) {
+        s.err << "calibrate leg: no usable fit (" << r.termination << "): " << o->out
+              << " not written\n";
+        return kExitFailure;
       }
       return kExitOk;
     });

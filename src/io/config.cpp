@@ -21,7 +21,8 @@ void readPlannerSection(const YamlNode& planner, FieldParams* field, PlannerPara
   params->epsilon = planner.child("epsilon").asPositiveDouble();
   const YamlNode max_it = planner.child("max_iterations");
   const long iterations = max_it.asInteger();
-  if (iterations < 1 || iterations > 100000000) max_it.fail("an integer in [1, 1e8]");
+  if (iterations < 1 || iterations > kMaxPlannerIterations)
+    max_it.fail("an integer in [1, " + std::to_string(kMaxPlannerIterations) + "]");
   params->max_iterations = static_cast<int>(iterations);
   params->goal_tolerance_m = planner.child("goal_tolerance").asPositiveDouble();
   params->max_step_m = planner.child("max_step").asPositiveDouble();
@@ -168,6 +169,7 @@ PlannerConfig readPlannerConfig(const YamlNode& root) {
   try {
     validate(c.field);
     validate(c.planner);
+    validateGoalTolerance(c.field, c.planner);
   } catch (const ParamError& e) {
     rethrowWithLine(root, e);
   }

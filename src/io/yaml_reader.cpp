@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstring>
 #include <fstream>
+#include <set>
 #include <sstream>
 
 namespace quadtrack::io {
@@ -75,6 +76,7 @@ std::string YamlNode::describe() const {
 
 void YamlNode::requireMap(std::initializer_list<const char*> allowed) const {
   if (!node_.IsMap()) fail("a mapping with keys {" + joinKeys(allowed) + "}");
+  std::set<std::string> seen;
   for (const auto& item : node_) {
     const std::string name = item.first.IsScalar() ? item.first.Scalar() : "?";
     bool known = false;
@@ -82,6 +84,12 @@ void YamlNode::requireMap(std::initializer_list<const char*> allowed) const {
     if (!known) {
       throw InputError(*file_, childKey(name), "one of the keys {" + joinKeys(allowed) + "}",
                        "unknown key '" + name + "'", item.first.Mark().line + 1);
+    }
+    // yaml-cpp keeps the first of repeated keys; a repeat is a typo or a merge
+    // accident, never a setting to drop silently.
+    if (!seen.insert(name).second) {
+      throw InputError(*file_, childKey(name), "each key given once",
+                       "'" + name + "' again", item.first.Mark().line + 1);
     }
   }
 }
@@ -137,13 +145,6 @@ long YamlNode::asInteger() const {
   if (!node_.IsScalar()) fail("an integer");
   long value = 0;
   if (!YAML::convert<long>::decode(node_, value)) fail("an integer");
-  return value;
-}
-
-bool YamlNode::asBool() const {
-  if (!node_.IsScalar()) fail("true or false");
-  bool value = false;
-  if (!YAML::convert<bool>::decode(node_, value)) fail("true or false");
   return value;
 }
 

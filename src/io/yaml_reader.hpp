@@ -30,7 +30,6 @@ class YamlNode {
   int line() const;  // 1-based, 0 when unknown
   const YAML::Node& raw() const { return node_; }
 
-  bool isMap() const { return node_.IsMap(); }
   bool isSequence() const { return node_.IsSequence(); }
 
   /// Requires a mapping whose keys are all in `allowed`.
@@ -48,7 +47,6 @@ class YamlNode {
   double asDouble() const;          // finite
   double asPositiveDouble() const;  // finite, > 0
   long asInteger() const;
-  bool asBool() const;
   std::string asString() const;
   /// Exactly N finite numbers.
   template <int N>

@@ -98,7 +98,7 @@ std::vector<PaperCheck> checkPaper(const Scenario& world, const LegParams& leg_u
   checks.push_back({"eq8.loop_condition",
                     "eq. (8) 'while |grad U(p_i)| < epsilon' at p_0 = start: |grad U(p_0)| vs "
                     "epsilon",
-                    {world.planner.epsilon}, {grad0}, "J/m",
+                    {world.planner.epsilon}, {grad0}, "(units of U)/m",
                     grad0 < world.planner.epsilon,
                     "as printed the loop body never runs (|grad U(p_0)| > epsilon), and if it "
                     "ran it would stop only away from critical points; quadtrack descends while "

@@ -11,8 +11,9 @@ namespace quadtrack {
 void validate(const PlannerParams& params) {
   requirePositive("planner.alpha", params.alpha);
   requirePositive("planner.epsilon", params.epsilon);
-  if (params.max_iterations < 1)
-    throw ParamError("planner.max_iterations", "an integer >= 1",
+  if (params.max_iterations < 1 || params.max_iterations > kMaxPlannerIterations)
+    throw ParamError("planner.max_iterations",
+                     "an integer in [1, " + std::to_string(kMaxPlannerIterations) + "]",
                      std::to_string(params.max_iterations));
   requirePositive("planner.goal_tolerance", params.goal_tolerance_m);
   requirePositive("planner.max_step", params.max_step_m);

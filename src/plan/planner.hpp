@@ -18,7 +18,12 @@ struct PlannerParams {
   double max_step_m = 0.05;       // steps longer than this are shortened to it [m]
 };
 
-/// Throws ParamError (keys "planner.alpha", ...) for non-positive or non-finite values.
+/// The path buffer is reserved up front (16 bytes an iteration), so the
+/// iteration budget is bounded: 1e7 iterations reserve 160 MB.
+constexpr long kMaxPlannerIterations = 10000000;
+
+/// Throws ParamError (keys "planner.alpha", ...) for non-positive or non-finite
+/// values and max_iterations outside [1, kMaxPlannerIterations].
 void validate(const PlannerParams& params);
 
 enum class PlanStatus { kReached, kLocalMinimum, kSaddle, kMaximum, kCollision, kMaxIterations };

@@ -27,12 +27,28 @@ PotentialField makeField(const Scenario& scenario) {
   return PotentialField(scenario.field, scenario.goal_W, scenario.obstacles);
 }
 
+double goalToleranceFloor(const FieldParams& field, const PlannerParams& planner) {
+  return planner.epsilon / field.zeta;
+}
+
+void validateGoalTolerance(const FieldParams& field, const PlannerParams& planner) {
+  const double floor_m = goalToleranceFloor(field, planner);
+  if (!(planner.goal_tolerance_m > floor_m)) {
+    throw ParamError("planner.goal_tolerance",
+                     "a tolerance > planner.epsilon / planner.zeta = " + formatNumber(floor_m) +
+                         " m (nearer the goal |grad U| = zeta d is below epsilon and the descent "
+                         "stops short of it)",
+                     formatNumber(planner.goal_tolerance_m));
+  }
+}
+
 void validate(const Scenario& scenario) {
   requireFinite("start[0]", scenario.start_W.x());
   requireFinite("start[1]", scenario.start_W.y());
   validate(scenario.planner);
   requirePositive("steps.r", scenario.step_r_m);
   const PotentialField field = makeField(scenario);  // validates gains, goal, obstacles
+  validateGoalTolerance(scenario.field, scenario.planner);
   requireOutside(field, "start", scenario.start_W);
   requireOutside(field, "goal", scenario.goal_W);
 }

@@ -19,9 +19,19 @@ struct Scenario {
   double step_r_m = 0.02;  // crab step length r of IV.A [m]
 };
 
-/// Throws ParamError (YAML key spelling) for invalid values, and for a start or
-/// goal inside (or on) an obstacle.
+/// Throws ParamError (YAML key spelling) for invalid values, for a start or
+/// goal inside (or on) an obstacle, and for goal_tolerance <= epsilon / zeta
+/// (see goalToleranceFloor).
 void validate(const Scenario& scenario);
+
+/// Near the goal |grad U| = zeta |p - goal| (eq. 7), so the descent meets its
+/// critical-point test at |p - goal| = epsilon / zeta: a goal tolerance at or
+/// below that is never reached, and the run ends as a "local_minimum" at the
+/// goal's own bowl. Returns epsilon / zeta [m].
+double goalToleranceFloor(const FieldParams& field, const PlannerParams& planner);
+
+/// Throws ParamError ("planner.goal_tolerance") unless goal_tolerance > goalToleranceFloor.
+void validateGoalTolerance(const FieldParams& field, const PlannerParams& planner);
 
 /// The scenario's potential field.
 PotentialField makeField(const Scenario& scenario);
