@@ -31,6 +31,12 @@ if(QUADTRACK_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer
                       -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
+  # Under ASan, Eigen switches to its own aligned allocator (it does not trust
+  # ASan's malloc alignment), while Debian's prebuilt static Ceres, not
+  # instrumented, uses plain malloc: the linker then mixes both for the same
+  # Eigen template (one side allocates, the other frees), a heap error that is
+  # not ours. ASan's malloc is 16-byte aligned on x86-64, so keep plain malloc.
+  add_compile_definitions(EIGEN_MALLOC_ALREADY_ALIGNED=1)
 endif()
 
 include(GNUInstallDirs)
