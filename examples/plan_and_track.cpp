@@ -10,6 +10,7 @@ int main() {
   const quadtrack::PlanResult path =
       quadtrack::plan(quadtrack::makeField(world), world.planner, world.start_W);
   const auto steps = quadtrack::discretizePath(path.path_W, world.step_r_m);
+  if (steps.empty()) return 1;  // the plan did not move (start at a critical point)
 
   const quadtrack::LegParams leg;            // the paper's leg, Tables II/III
   const quadtrack::ControllerParams control;  // K = 5 I, RK4 at 1 ms

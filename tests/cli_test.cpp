@@ -103,10 +103,13 @@ TEST_CASE("run --no-figures writes the CSVs and summary.json with plan and track
 TEST_CASE("figures, camera files and summary left by an earlier run do not survive a run that writes none") {
   const fs::path dir = freshDir("stale");
   fs::create_directories(dir);
-  for (const char* old : {"fig5_path.png", "summary.json", "overlay.png", "detections.json"})
+  fs::create_directories(dir / "plot");
+  for (const char* old : {"fig5_path.png", "summary.json", "overlay.png", "detections.json",
+                          "plot/field_grid.dat", "plot/figures.gp"})
     std::ofstream(dir / old) << "{}";
   REQUIRE(cli({"run", "--out", dir.string(), "--no-figures"}).code == 0);
-  for (const char* old : {"fig5_path.png", "overlay.png", "detections.json"})
+  for (const char* old : {"fig5_path.png", "overlay.png", "detections.json", "plot/field_grid.dat",
+                          "plot/figures.gp"})
     CHECK_FALSE_MESSAGE(fs::exists(dir / old), old);
   std::ifstream in(dir / "summary.json");
   CHECK(nlohmann::json::parse(in)["figures"]["drawn"] == false);
@@ -134,4 +137,31 @@ TEST_CASE("quadtrack run draws the six figures of the paper with gnuplot") {
   std::ifstream in(dir / "summary.json");
   const nlohmann::json s = nlohmann::json::parse(in);
   CHECK(s["figures"]["drawn"] == true);
+
+  // The kept script redraws the figures by hand, from anywhere, after the
+  // results folder has moved, under their final names.
+  const fs::path moved = freshDir("figures_moved");
+  fs::rename(dir, moved);
+  fs::remove(moved / "fig5_path.png");
+  const std::string redraw = "cd / && gnuplot " + (moved / "plot" / "figures.gp").string();
+  REQUIRE(std::system(redraw.c_str()) == 0);
+  CHECK(fs::file_size(moved / "fig5_path.png") > 10000);
+  for (const auto& entry : fs::directory_iterator(moved))
+    CHECK_MESSAGE(entry.path().extension() != ".partial", entry.path().string());
+}
+
+TEST_CASE("plan and track into a results folder remove the summary and figures that vouched for the old CSVs") {
+  const fs::path dir = freshDir("stale_plan");
+  fs::create_directories(dir / "plot");
+  for (const char* old : {"summary.json", "fig5_path.png", "plot/field_grid.dat", "steps.csv"})
+    std::ofstream(dir / old) << "{}";
+  REQUIRE(cli({"track", "--leg", kData + "/leg_ok.yaml", "--out", dir.string()}).code == 0);
+  for (const char* old : {"summary.json", "fig5_path.png", "plot/field_grid.dat"})
+    CHECK_FALSE_MESSAGE(fs::exists(dir / old), old);
+  CHECK(fs::exists(dir / "leg_step.csv"));
+  CHECK(fs::exists(dir / "steps.csv"));  // not the track's business
+  std::ofstream(dir / "summary.json") << "{}";
+  REQUIRE(cli({"plan", "--scenario", kData + "/scenario_ok.yaml", "--out", dir.string()}).code == 0);
+  CHECK_FALSE(fs::exists(dir / "summary.json"));
+  CHECK(fs::file_size(dir / "steps.csv") > 2);
 }

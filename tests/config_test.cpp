@@ -126,6 +126,8 @@ TEST_CASE("bad scenario values name file, key, expectation and what was found") 
         "S.yaml:3: key 'obstacles': expected a list, found {center: [1, 3]}");
   CHECK(scenarioError("r: 0.02", "r: 0") ==
         "S.yaml:6: key 'steps.r': expected a number > 0, found '0'");
+  CHECK(scenarioError("r: 0.02", "r: 1e-300") ==
+        "S.yaml:6: key 'steps.r': expected a step length >= 0.0001 m, found 1e-300");
   CHECK(scenarioError("max_step: 0.05}", "max_step: 0.05, beta: 1}") ==
         "S.yaml:5: key 'planner.beta': expected one of the keys {eta, zeta, q_star, "
         "d_goal_star, alpha, epsilon, max_iterations, goal_tolerance, max_step}, found unknown "
@@ -137,6 +139,10 @@ TEST_CASE("a goal tolerance the descent cannot reach is bad input") {
         "S.yaml:5: key 'planner.goal_tolerance': expected a tolerance > planner.epsilon / "
         "planner.zeta = 0.02 m (nearer the goal |grad U| = zeta d is below epsilon and the "
         "descent stops short of it), found 0.01");
+  CHECK(scenarioError("d_goal_star: 10.0", "d_goal_star: 0.0005") ==
+        "S.yaml:5: key 'planner.d_goal_star': expected a distance > planner.epsilon / "
+        "planner.zeta = 0.001 m (beyond it |grad U| = zeta d_goal_star, which must exceed "
+        "epsilon), found 0.0005");
   CHECK(scenarioError("max_iterations: 200000", "max_iterations: 20000000") ==
         "S.yaml:5: key 'planner.max_iterations': expected an integer in [1, 10000000], found "
         "'20000000'");

@@ -193,6 +193,30 @@ TEST_CASE("controller params are validated: SPD K, positive dt and duration") {
   CHECK(spdDefect(Matrix3d::Identity()).empty());
 }
 
+TEST_CASE("a duration that is not a whole number of dt is simulated exactly, with a shorter last step") {
+  const LegParams leg = paper::leg();
+  ControllerParams params;
+  params.dt_s = 0.4;
+  params.duration_s = 1.0;
+  const TrackResult r = simulateCrabStep(leg, params, 0.02, 0.4);
+  REQUIRE(r.samples.size() == 4);
+  CHECK(r.samples[2].t_s == doctest::Approx(0.8));
+  CHECK(r.samples.back().t_s == 1.0);
+  params.dt_s = 0.001;
+  params.duration_s = 3.0;  // 3000 dt up to rounding: no extra sliver of a step
+  CHECK(simulateCrabStep(leg, params, 0.02, 0.4).samples.size() == 3001);
+}
+
+TEST_CASE("a tiny damping at an exactly singular pose still gives a finite joint speed") {
+  const LegParams leg = paper::leg();
+  ControllerParams params;
+  params.damping.lambda_max_m = 1e-200;  // lambda^2 underflows: J J^T + lambda^2 I is singular
+  const LegKinematics k = legKinematics(leg, Vector3d(0.0, 0.3, 0.0));
+  const ControlCommand cmd =
+      controlLaw(params, k.J_HF_q, 0.0, Vector3d(0.0, 0.0, 0.01), Vector3d::Zero());
+  CHECK(cmd.qdot_rad_s.allFinite());
+}
+
 TEST_CASE("integrateStep is the simulation's one-step map") {
   const LegParams leg = paper::leg();
   ControllerParams params;

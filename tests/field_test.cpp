@@ -122,6 +122,32 @@ TEST_CASE("inside or on an obstacle the field says so instead of returning inf o
   CHECK(field.evaluate(Vector2d(1.2501, 3)).valid);
 }
 
+TEST_CASE("a point obstacle approached to a nanometre is contact, not an overflow to inf or NaN") {
+  // At the origin, so that the distances are exact.
+  const PotentialField field(FieldParams{}, Vector2d(8, 8), {{Vector2d(0, 0), 0.0}});
+  for (const double d : {1e-300, 1e-100, 1e-10, 1e-9}) {
+    const FieldSample s = field.evaluate(Vector2d(d, 0));
+    CHECK_FALSE(s.valid);
+    CHECK(field.obstacleContaining(Vector2d(d, 0)) == 0);
+  }
+  const FieldSample near = field.evaluate(Vector2d(1e-8, 0));
+  CHECK(near.valid);
+  CHECK(std::isfinite(near.value));
+  CHECK(near.gradient.allFinite());
+  CHECK(near.hessian.allFinite());
+}
+
+TEST_CASE("the clearance of a point inside one obstacle is the deepest over all of them") {
+  // Two overlapping discs: inside the first, deeper inside the second.
+  const PotentialField field(FieldParams{}, Vector2d(8, 8),
+                             {{Vector2d(0, 0), 0.5}, {Vector2d(0.4, 0), 1.0}});
+  Vector2d g;
+  double clearance = 0.0;
+  CHECK_FALSE(field.gradient(Vector2d(0.3, 0), &g, &clearance));
+  CHECK(clearance == doctest::Approx(field.clearance(Vector2d(0.3, 0))));
+  CHECK(clearance == doctest::Approx(-0.9));
+}
+
 TEST_CASE("clearance is the distance to the nearest obstacle boundary") {
   const PotentialField field = paperLikeField();
   CHECK(field.clearance(Vector2d(1, 4)) == doctest::Approx(0.75));

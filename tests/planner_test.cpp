@@ -132,6 +132,9 @@ TEST_CASE("critical points are classified by the Hessian's eigenvalues") {
   CHECK(classifyCriticalPoint(rotated, &ev) == PlanStatus::kSaddle);
   // Degenerate: second order cannot tell, reported as a saddle.
   CHECK(classifyCriticalPoint(Eigen::Vector2d(0, 1).asDiagonal(), &ev) == PlanStatus::kSaddle);
+  // A zero eigenvalue carrying rounding noise of either sign is still zero.
+  CHECK(classifyCriticalPoint(Eigen::Vector2d(1e-17, 1).asDiagonal(), &ev) == PlanStatus::kSaddle);
+  CHECK(classifyCriticalPoint(Eigen::Vector2d(-1, -1e-17).asDiagonal(), &ev) == PlanStatus::kSaddle);
 }
 
 TEST_CASE("U decreases along the planner iterates for small alpha") {

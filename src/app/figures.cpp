@@ -132,14 +132,11 @@ const char* kWorldKey =
     "keyentry with points pt 7 ps 2 lc rgb 'blue' title 'start', "
     "keyentry with points pt 5 ps 2 lc rgb '#00a000' title 'goal'";
 
-std::string script(const std::string& dir, const Scenario& s, const Bounds& b, double cap,
-                   const Eigen::Vector4d& cube) {
-  const auto in = [&dir](const std::string& name) { return gnuplotQuoted(io::joinPath(dir, name)); };
-  const auto out_png = [&dir](const std::string& name) {
-    return gnuplotPartialOutput(dir, name);
-  };
+std::string script(const Scenario& s, const Bounds& b, double cap, const Eigen::Vector4d& cube) {
+  const auto in = [](const std::string& name) { return gnuplotPath(name); };
+  const auto out_png = [](const std::string& name) { return gnuplotOutput(name); };
   std::ostringstream g;
-  g << "# quadtrack figures (Figs. 5-10 of the paper); regenerate with: gnuplot figures.gp\n"
+  g << "# quadtrack figures (Figs. 5-10 of the paper); redraw with: gnuplot <results>/plot/figures.gp\n"
     << "set terminal pngcairo size 1000,800 enhanced font 'DejaVu Sans,11'\n"
     << "grid = " << in("plot/field_grid.dat") << "\n"
     << "upath = " << in("plot/path_u.dat") << "\n"
@@ -230,6 +227,13 @@ const std::vector<std::string>& figureNames() {
   return names;
 }
 
+const std::vector<std::string>& figureDataNames() {
+  static const std::vector<std::string> names = {
+      "plot/field_grid.dat", "plot/path_u.dat",  "plot/leg_pose.dat",
+      "plot/contours.dat",   "plot/figures.gp", "plot/figures.gp.log"};
+  return names;
+}
+
 FigureReport drawFigures(const std::string& out_dir, const Scenario& scenario,
                          const std::vector<Eigen::Vector2d>& path_W, const LegParams& leg,
                          const TrackResult& step) {
@@ -243,8 +247,8 @@ FigureReport drawFigures(const std::string& out_dir, const Scenario& scenario,
   io::writeFileAtomic(io::joinPath(plot_dir, "path_u.dat"), pathWithPotential(field, path_W, cap));
   Eigen::Vector4d cube;
   io::writeFileAtomic(io::joinPath(plot_dir, "leg_pose.dat"), legPoses(leg, step, &cube));
-  return runGnuplotScript(dir, out_dir, io::joinPath(plot_dir, "figures.gp"),
-                          script(dir, scenario, bounds, cap, cube), figureNames());
+  return runGnuplotScript(dir, out_dir, "figures.gp", script(scenario, bounds, cap, cube),
+                          figureNames());
 }
 
 }  // namespace quadtrack::app

@@ -13,8 +13,9 @@ namespace quadtrack::app {
 
 /// Writes `plot/field_grid.dat`, `plot/path_u.dat`, `plot/leg_pose.dat` and
 /// `plot/figures.gp` into `out_dir` and runs gnuplot on them, which also reads
-/// path.csv, steps.csv and leg_step.csv from `out_dir` (written before). PNGs appear only when gnuplot
-/// succeeds (each is drawn to a temporary name and renamed). Throws
+/// path.csv, steps.csv and leg_step.csv from `out_dir` (written before). PNGs
+/// appear only when gnuplot succeeds (each is drawn to a temporary name and
+/// renamed). Throws
 /// io::InputError when the folder cannot be written; a missing or failing
 /// gnuplot is reported in the result, not thrown.
 FigureReport drawFigures(const std::string& out_dir, const Scenario& scenario,
@@ -23,5 +24,8 @@ FigureReport drawFigures(const std::string& out_dir, const Scenario& scenario,
 
 /// The PNG names, in paper order.
 const std::vector<std::string>& figureNames();
+
+/// The files under plot/ that drawFigures writes (relative to `out_dir`).
+const std::vector<std::string>& figureDataNames();
 
 }  // namespace quadtrack::app

@@ -27,9 +27,9 @@ std::string runGnuplot(const std::string& script_path, const std::string& log_pa
   posix_spawn_file_actions_addopen(&actions, STDOUT_FILENO, log_path.c_str(),
                                    O_WRONLY | O_CREAT | O_TRUNC, 0644);
   posix_spawn_file_actions_adddup2(&actions, STDOUT_FILENO, STDERR_FILENO);
-  std::string prog = "gnuplot";
+  std::string prog = "gnuplot", e = "-e", suffix = "sfx = '.partial'";
   std::string arg = script_path;
-  char* argv[] = {prog.data(), arg.data(), nullptr};
+  char* argv[] = {prog.data(), e.data(), suffix.data(), arg.data(), nullptr};
   pid_t pid = 0;
   const int rc = posix_spawnp(&pid, "gnuplot", &actions, nullptr, argv, environ);
   posix_spawn_file_actions_destroy(&actions);
@@ -63,14 +63,32 @@ std::string gnuplotQuoted(const std::string& s) {
   return out + "'";
 }
 
-std::string gnuplotPartialOutput(const std::string& dir, const std::string& name) {
-  return gnuplotQuoted(partialPath(dir, name));
+std::string gnuplotPreamble() {
+  // ARG0 is the script's path; `dir` is the folder above the script's folder.
+  return "# dir: the results folder (by default the parent of this script's folder);\n"
+         "# sfx: appended to every figure's name (quadtrack draws to .partial, then renames).\n"
+         "if (!exists(\"dir\")) {\n"
+         "  i = strlen(ARG0); while (i > 0 && ARG0[i:i] ne '/') { i = i - 1 }\n"
+         "  dir = (i > 1 ? ARG0[1:i-1] : (i == 1 ? '' : '.')) . '/..'\n"
+         "}\n"
+         "if (!exists(\"sfx\")) sfx = ''\n";
+}
+
+std::string gnuplotPath(const std::string& name) {
+  return "(dir . " + gnuplotQuoted("/" + name) + ")";
+}
+
+std::string gnuplotOutput(const std::string& name) {
+  return "(dir . " + gnuplotQuoted("/" + name) + " . sfx)";
 }
 
 FigureReport runGnuplotScript(const std::string& dir, const std::string& display_dir,
-                              const std::string& script_path, const std::string& script,
+                              const std::string& script_name, const std::string& script,
                               const std::vector<std::string>& names) {
-  io::writeFileAtomic(script_path, script);
+  const std::string plot_dir = io::joinPath(dir, "plot");
+  io::ensureDirectory(plot_dir);
+  const std::string script_path = io::joinPath(plot_dir, script_name);
+  io::writeFileAtomic(script_path, gnuplotPreamble() + script);
   FigureReport report;
   for (const std::string& name : names) fs::remove(partialPath(dir, name));
   report.error = runGnuplot(script_path, script_path + ".log");

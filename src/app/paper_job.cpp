@@ -47,6 +47,14 @@ nlohmann::json runSummary(const RunInputs& inputs, const RunOutcome& outcome,
   return summary;
 }
 
+void removeRunOutputs(const std::string& out_dir, const std::vector<std::string>& extra_names) {
+  std::vector<std::string> names = {"summary.json"};
+  for (const std::string& name : figureNames()) names.push_back(name);
+  for (const std::string& name : figureDataNames()) names.push_back(name);
+  names.insert(names.end(), extra_names.begin(), extra_names.end());
+  for (const std::string& name : names) std::remove(io::joinPath(out_dir, name).c_str());
+}
+
 WrittenRun writeRun(const RunInputs& inputs, const RunOutcome& outcome,
                     const std::string& out_dir, bool draw_figures, const RunExtras& extras) {
   io::ensureDirectory(out_dir);
@@ -56,12 +64,7 @@ WrittenRun writeRun(const RunInputs& inputs, const RunOutcome& outcome,
     io::writeFileAtomic(path, content);
     written.files.push_back(path);
   };
-  // Files left from an earlier run would pass for this one's: summary.json
-  // (which vouches for the rest) and figures this run may fail to redraw.
-  std::remove(io::joinPath(out_dir, "summary.json").c_str());
-  for (const std::string& name : figureNames()) std::remove(io::joinPath(out_dir, name).c_str());
-  for (const std::string& name : extras.stale_names)
-    std::remove(io::joinPath(out_dir, name).c_str());
+  removeRunOutputs(out_dir, extras.stale_names);
   put("path.csv", io::pathCsv(outcome.plan.path_W));
   put("steps.csv", io::stepsCsv(outcome.steps));
   put("leg_step.csv", io::trackCsv(outcome.track));

@@ -57,6 +57,13 @@ WrittenRun writeRun(const RunInputs& inputs, const RunOutcome& outcome,
                     const std::string& out_dir, bool draw_figures,
                     const RunExtras& extras = {});
 
+/// Removes from `out_dir` what a run writes that vouches for, or is drawn
+/// from, the CSVs: summary.json, the figures and their plot/ data, plus
+/// `extra_names`. Called before any CSV of a run, a plan or a track is
+/// written, so that an earlier run's summary or figures never sit beside new
+/// data as if they belonged to it.
+void removeRunOutputs(const std::string& out_dir, const std::vector<std::string>& extra_names = {});
+
 /// The summary.json object: {"plan", "track", "paper_checks", "inputs", "figures"}.
 nlohmann::json runSummary(const RunInputs& inputs, const RunOutcome& outcome,
                           const FigureReport* figures);

@@ -191,6 +191,7 @@ void registerCoreCommands(Registry& registry) {
         const std::vector<CrabStep> steps = discretizePath(result.path_W, scenario.step_r_m);
         if (!o->out.empty()) {
           io::ensureDirectory(o->out);
+          app::removeRunOutputs(o->out, {"steps.csv"});  // so a failed write leaves no mixed pair
           io::writeFileAtomic(io::joinPath(o->out, "path.csv"), io::pathCsv(result.path_W));
           io::writeFileAtomic(io::joinPath(o->out, "steps.csv"), io::stepsCsv(steps));
         }
@@ -231,6 +232,7 @@ void registerCoreCommands(Registry& registry) {
         const TrackResult result = simulateCrabStep(config.leg, config.controller, o->r, o->beta);
         if (!o->out.empty()) {
           io::ensureDirectory(o->out);
+          app::removeRunOutputs(o->out);
           io::writeFileAtomic(io::joinPath(o->out, "leg_step.csv"), io::trackCsv(result));
         }
         if (o->json) {

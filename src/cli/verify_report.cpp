@@ -278,8 +278,8 @@ app::FigureReport drawEnvelope(const std::string& out_dir, const ReachEnvelope& 
   std::ostringstream g;
   g << "# quadtrack reach: r_max(beta) in the hip frame (beta from +y towards +x, eq. 11)\n"
     << "set terminal pngcairo size 900,900 enhanced font 'DejaVu Sans,11'\n"
-    << "set output " << app::gnuplotPartialOutput(dir, envelopeFigureName()) << "\n"
-    << "dat = " << app::gnuplotQuoted(data_path) << "\n"
+    << "set output " << app::gnuplotOutput(envelopeFigureName()) << "\n"
+    << "dat = " << app::gnuplotPath("plot/reach_envelope.dat") << "\n"
     << "set polar; set angles radians; set theta top clockwise\n"
     << "set size square; unset border; set grid r polar 0.5235987756 lt 1 lw 0.5 lc rgb '#b0b0b0'\n"
     << "unset xtics; unset ytics; set ttics 0,30 format '%g°'\n"
@@ -303,7 +303,7 @@ app::FigureReport drawEnvelope(const std::string& out_dir, const ReachEnvelope& 
       << " using 1:2 with points pt 7 ps 0.9 lc rgb 'red' title 'planned steps beyond r_{max}'";
   }
   g << "\nset output\n";
-  return app::runGnuplotScript(dir, out_dir, io::joinPath(plot_dir, "reach_envelope.gp"), g.str(),
+  return app::runGnuplotScript(dir, out_dir, "reach_envelope.gp", g.str(),
                                {envelopeFigureName()});
 }
 

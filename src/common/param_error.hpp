@@ -29,7 +29,8 @@ class ParamError : public std::invalid_argument {
   std::string found_;
 };
 
-/// Formats a double for an error message with enough digits to be unambiguous.
+/// Formats a double for an error message: the shortest text that reads back as
+/// the same double, so two different numbers never print alike.
 std::string formatNumber(double value);
 
 // Keys are string_views so that checks on the hot path allocate nothing.

@@ -3,6 +3,7 @@
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
 #include <Eigen/LU>
+#include <Eigen/SVD>
 #include <algorithm>
 #include <cmath>
 #include <string>
@@ -12,8 +13,9 @@
 namespace quadtrack {
 
 namespace {
-// More samples than this would need gigabytes of trajectory; it is a typo in dt.
-constexpr double kMaxSamples = 1e7;
+// A step of 1e6 samples already holds 160 MB of trajectory (and its CSV half a
+// gigabyte); more is a typo in dt, not a simulation anyone wants.
+constexpr double kMaxSamples = 1e6;
 }  // namespace
 
 const char* integratorName(Integrator integrator) {
@@ -51,7 +53,7 @@ void validate(const ControllerParams& params) {
                      formatNumber(params.duration_s));
   }
   if (params.duration_s / params.dt_s > kMaxSamples) {
-    throw ParamError("controller.dt", "at most 1e7 samples per step (duration / dt)",
+    throw ParamError("controller.dt", "at most 1e6 samples per step (duration / dt)",
                      formatNumber(params.duration_s / params.dt_s) + " samples");
   }
   if (!(params.max_joint_speed_rad_s > 0.0) || std::isnan(params.max_joint_speed_rad_s))
@@ -76,7 +78,22 @@ ControlCommand controlLaw(const ControllerParams& params, const Eigen::Matrix3d&
         (1.0 - ratio * ratio) * params.damping.lambda_max_m * params.damping.lambda_max_m;
     cmd.lambda_m = std::sqrt(lambda2);
     const Eigen::Matrix3d A = J_HF_q * J_HF_q.transpose() + lambda2 * Eigen::Matrix3d::Identity();
-    cmd.qdot_rad_s = J_HF_q.transpose() * A.llt().solve(v);
+    const Eigen::LLT<Eigen::Matrix3d> llt(A);
+    cmd.qdot_rad_s = J_HF_q.transpose() * llt.solve(v);
+    if (llt.info() != Eigen::Success || !cmd.qdot_rad_s.allFinite()) {
+      // lambda too small for a numerically singular J J^T (a tiny lambda_max at
+      // a stretched or folded leg): the same damped inverse through the SVD,
+      // sum_i sigma_i / (sigma_i^2 + lambda^2) v_i u_i^T, which is finite
+      // (and zero along a direction with sigma_i = 0).
+      const Eigen::JacobiSVD<Eigen::Matrix3d> svd(J_HF_q, Eigen::ComputeFullU | Eigen::ComputeFullV);
+      const Eigen::Vector3d sigma = svd.singularValues();
+      Eigen::Vector3d gain;
+      for (int i = 0; i < 3; ++i) {
+        const double den = sigma(i) * sigma(i) + lambda2;
+        gain(i) = den > 0.0 ? sigma(i) / den : 0.0;
+      }
+      cmd.qdot_rad_s = svd.matrixV() * gain.asDiagonal() * svd.matrixU().transpose() * v;
+    }
   }
   const double peak = cmd.qdot_rad_s.cwiseAbs().maxCoeff();
   if (peak > params.max_joint_speed_rad_s) {
@@ -124,10 +141,10 @@ bool clampToLimits(const LegParams& leg, Eigen::Vector3d* q) {
   return hit;
 }
 
+// One integrator step of length dt (params.dt_s except for a shorter last step).
 Eigen::Vector3d advance(const LegParams& leg, const ControllerParams& params,
                         const FootTrajectory& target, const Eigen::Vector3d& q, double t,
-                        const Eigen::Vector3d& qdot_at_q) {
-  const double dt = params.dt_s;
+                        const Eigen::Vector3d& qdot_at_q, double dt) {
   if (params.integrator == Integrator::kEuler) return q + dt * qdot_at_q;
   const Eigen::Vector3d& k1 = qdot_at_q;
   const Eigen::Vector3d k2 =
@@ -144,7 +161,7 @@ Eigen::Vector3d integrateStep(const LegParams& leg, const ControllerParams& para
                               const Eigen::Vector3d& q_rad, double t_s,
                               const FootTrajectory& target, bool* clamped) {
   const Eigen::Vector3d qdot = evaluate(leg, params, target, q_rad, t_s).cmd.qdot_rad_s;
-  Eigen::Vector3d next = advance(leg, params, target, q_rad, t_s, qdot);
+  Eigen::Vector3d next = advance(leg, params, target, q_rad, t_s, qdot, params.dt_s);
   const bool hit = clampToLimits(leg, &next);
   if (clamped != nullptr) *clamped = hit;
   return next;
@@ -160,8 +177,15 @@ TrackResult simulateStep(const LegParams& leg, const ControllerParams& params,
                        "a finite angle within the joint limits", formatNumber(q0_rad(i)));
   }
 
-  const long steps = std::lround(params.duration_s / params.dt_s);
+  // t_k = k dt up to the duration; when the duration is not a whole number of
+  // dt the last step is shorter, so that exactly `duration` is simulated.
   const double dt = params.dt_s;
+  const double whole = std::round(params.duration_s / dt);
+  const bool exact = std::abs(whole * dt - params.duration_s) <= 1e-9 * params.duration_s;
+  const long steps = static_cast<long>(exact ? whole : std::ceil(params.duration_s / dt));
+  const auto time_at = [&](long k) {
+    return !exact && k == steps ? params.duration_s : static_cast<double>(k) * dt;
+  };
   TrackResult result;
   result.samples.reserve(static_cast<std::size_t>(steps) + 1);
   result.min_sigma_m = std::numeric_limits<double>::infinity();
@@ -169,7 +193,7 @@ TrackResult simulateStep(const LegParams& leg, const ControllerParams& params,
   Eigen::Vector3d q = q0_rad;
   bool clamped = false;
   for (long k = 0;; ++k) {
-    const double t = static_cast<double>(k) * dt;
+    const double t = time_at(k);
     const Evaluation ev = evaluate(leg, params, target, q, t);
     TrackSample s;
     s.t_s = t;
@@ -186,7 +210,8 @@ TrackResult simulateStep(const LegParams& leg, const ControllerParams& params,
     result.samples.push_back(s);
     if (k == steps) break;
 
-    q = advance(leg, params, target, q, t, ev.cmd.qdot_rad_s);
+    q = advance(leg, params, target, q, t, ev.cmd.qdot_rad_s,
+                !exact && k + 1 == steps ? params.duration_s - t : dt);
     clamped = clampToLimits(leg, &q);
   }
 

@@ -88,7 +88,8 @@ struct TrackSample {
 };
 
 struct TrackResult {
-  std::vector<TrackSample> samples;  // t = 0, dt, ..., duration
+  std::vector<TrackSample> samples;  // t = 0, dt, 2 dt, ..., duration (the last step shorter
+                                     // when duration is not a whole number of dt)
   Eigen::Vector3d p_initial_H = Eigen::Vector3d::Zero();
   Eigen::Vector3d p_desired_H = Eigen::Vector3d::Zero();  // target at the end
   /// First sample time after which |e| stays below 1 % of |e_0| (NaN if never).

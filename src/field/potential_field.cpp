@@ -55,7 +55,7 @@ void addAttractive(const FieldParams& fp, const Eigen::Vector2d& goal, const Eig
 
 // Eq. (3)/(4) for one obstacle with f(d) = eta/2 (1/d - 1/Q*)^2:
 // grad = f'(d) n, Hessian = f''(d) n n^T + f'(d) (I - n n^T)/rho, with n = (p-c)/rho.
-// Returns false when p is inside the obstacle (d <= 0).
+// Returns false when p is inside the obstacle or touches it (d <= kContactDistance_m).
 // `min_distance` is lowered to d (the boundary distance) in every case.
 template <bool kWithHessian>
 bool addRepulsive(const FieldParams& fp, const CircleObstacle& obstacle, const Eigen::Vector2d& p,
@@ -65,7 +65,7 @@ bool addRepulsive(const FieldParams& fp, const CircleObstacle& obstacle, const E
   const double rho = diff.norm();
   const double d = rho - obstacle.radius_m;
   *min_distance = std::min(*min_distance, d);
-  if (!(d > 0.0)) return false;
+  if (!(d > kContactDistance_m)) return false;
   if (d > fp.q_star_m) return true;
   const double inv_d = 1.0 / d;
   const double s = inv_d - 1.0 / fp.q_star_m;  // >= 0 within Q*
@@ -106,10 +106,9 @@ bool PotentialField::gradient(const Eigen::Vector2d& p_W, Eigen::Vector2d* gradi
   Eigen::Vector2d grad = Eigen::Vector2d::Zero();
   bool outside = true;
   for (const CircleObstacle& obstacle : obstacles_) {
-    if (!addRepulsive<false>(params_, obstacle, p_W, &value, &grad, nullptr, &min_distance)) {
+    // After a contact, the remaining obstacles still lower min_distance.
+    if (!addRepulsive<false>(params_, obstacle, p_W, &value, &grad, nullptr, &min_distance))
       outside = false;
-      break;
-    }
   }
   if (clearance != nullptr) *clearance = min_distance;
   if (!outside) return false;
@@ -127,7 +126,7 @@ double PotentialField::clearance(const Eigen::Vector2d& p_W) const {
 
 int PotentialField::obstacleContaining(const Eigen::Vector2d& p_W) const {
   for (std::size_t i = 0; i < obstacles_.size(); ++i) {
-    if ((p_W - obstacles_[i].center_W).norm() - obstacles_[i].radius_m <= 0.0)
+    if (!((p_W - obstacles_[i].center_W).norm() - obstacles_[i].radius_m > kContactDistance_m))
       return static_cast<int>(i);
   }
   return -1;

@@ -21,13 +21,18 @@ struct FieldParams {
   double d_goal_star_m = 10.0; // d*_goal: quadratic/conic switch of eq. (6) [m]
 };
 
+/// Closer than this to an obstacle boundary counts as touching it: FIRAS grows
+/// as 1/d^4 in its Hessian, which would overflow to inf near d = 1e-77 m, and no
+/// robot is placed to a nanometre.
+constexpr double kContactDistance_m = 1e-9;
+
 /// Throws ParamError (keys "planner.eta", ...) unless every gain is finite and > 0.
 void validate(const FieldParams& params);
 
 /// U, its gradient and Hessian at one point.
 struct FieldSample {
-  /// False when p lies inside (or on the boundary of) an obstacle: there U is
-  /// +infinity by eq. (3); value, gradient and Hessian are then left at zero and
+  /// False when p lies inside, on or within kContactDistance_m of the boundary
+  /// of an obstacle: there U is +infinity by eq. (3) (or beyond doubles); value, gradient and Hessian are then left at zero and
   /// `obstacle` names the obstacle. Callers must check this flag.
   bool valid = true;
   int obstacle = -1;  // index of the containing obstacle when !valid
@@ -63,7 +68,8 @@ class PotentialField {
   /// obstacle, +infinity when there are no obstacles.
   double clearance(const Eigen::Vector2d& p_W) const;
 
-  /// Index of the obstacle containing p (boundary included), or -1.
+  /// Index of the obstacle containing p (boundary and kContactDistance_m
+  /// included, as FieldSample::valid), or -1.
   int obstacleContaining(const Eigen::Vector2d& p_W) const;
 
  private:

@@ -35,6 +35,11 @@ std::vector<CrabStep> discretizePath(const std::vector<Eigen::Vector2d>& path_W,
   double total = 0.0;
   for (std::size_t i = 1; i < path_W.size(); ++i) total += (path_W[i] - path_W[i - 1]).norm();
   if (total <= kMinLastStep_m) return steps;
+  if (total / r_m > kMaxCrabSteps) {
+    throw ParamError("steps.r", "at most 1e7 crab steps along the path (" + formatNumber(total) +
+                                    " m long)",
+                     "r = " + formatNumber(r_m) + " m, " + formatNumber(total / r_m) + " steps");
+  }
   steps.reserve(static_cast<std::size_t>(total / r_m) + 2);
 
   // Walk the polyline once; targets are j*r (not accumulated) so that rounding

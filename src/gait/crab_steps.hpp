@@ -15,6 +15,13 @@ struct CrabStep {
   Eigen::Vector2d end_W = Eigen::Vector2d::Zero();    // body position after the step [m]
 };
 
+/// The shortest step length a scenario may ask for (0.1 mm, below any leg's
+/// accuracy; shorter is a unit slip, e.g. centimetres read as metres / 1e4).
+constexpr double kMinStepLength_m = 1e-4;
+
+/// The most steps one discretization may produce (a 1 km path at 0.1 mm).
+constexpr double kMaxCrabSteps = 1e7;
+
 /// Step displacement of eq. (11) in the floor plane: r [sin beta, cos beta].
 Eigen::Vector2d stepDisplacement(double r_m, double beta_rad);
 
@@ -24,7 +31,7 @@ Eigen::Vector2d stepDisplacement(double r_m, double beta_rad);
 /// the remainder (never dropped; one shorter than 1e-12 m is merged away).
 /// Steps chain exactly: step k ends where step k+1 starts, the first starts at
 /// path_W.front() and the last ends at path_W.back(). Throws ParamError for
-/// r <= 0 or a non-finite point. An empty or zero-length path gives no steps.
+/// r <= 0, a non-finite point or more than kMaxCrabSteps steps. An empty or zero-length path gives no steps.
 std::vector<CrabStep> discretizePath(const std::vector<Eigen::Vector2d>& path_W, double r_m);
 
 }  // namespace quadtrack

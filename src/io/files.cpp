@@ -51,12 +51,29 @@ void writeFileAtomic(const std::string& path, const std::string& content) {
     data += n;
     left -= static_cast<std::size_t>(n);
   }
-  if (::fsync(fd) != 0 || ::close(fd) != 0) {
-    const std::string reason = std::strerror(errno);
+  const int sync_rc = ::fsync(fd);
+  const int sync_errno = errno;
+  const int close_rc = ::close(fd);  // always closed, whatever fsync said
+  if (sync_rc != 0 || close_rc != 0) {
+    const std::string reason = std::strerror(sync_rc != 0 ? sync_errno : errno);
     ::unlink(tmpl.c_str());
     throw InputError(path, "cannot write file: " + reason);
   }
-  ::chmod(tmpl.c_str(), 0644);
+  // mkstemp makes 0600; give the file the mode an ordinary open() would have
+  // (0666 less the umask), or keep the mode of the file it replaces.
+  struct stat existing {};
+  if (::stat(path.c_str(), &existing) == 0) {
+    ::chmod(tmpl.c_str(), existing.st_mode & 07777);
+  } else {
+    // umask can only be read by setting it: done once (thread-safe static),
+    // on the first file written.
+    static const mode_t mask = [] {
+      const mode_t m = ::umask(0);
+      ::umask(m);
+      return m;
+    }();
+    ::chmod(tmpl.c_str(), 0666 & ~mask);
+  }
   if (std::rename(tmpl.c_str(), path.c_str()) != 0) {
     const std::string reason = std::strerror(errno);
     ::unlink(tmpl.c_str());

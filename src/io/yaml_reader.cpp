@@ -55,6 +55,24 @@ int YamlNode::line() const {
   return fallback_line_;
 }
 
+namespace {
+
+// Found values are quoted in one-line messages: control characters (a block
+// scalar's newlines) are escaped and long values cut.
+std::string printable(const std::string& text) {
+  std::string out;
+  for (const char c : text) {
+    if (c == '\n') out += "\\n";
+    else if (c == '\t') out += "\\t";
+    else if (static_cast<unsigned char>(c) < 0x20 || c == 0x7f) out += '?';
+    else out += c;
+    if (out.size() > 60) return out.substr(0, 57) + "...";
+  }
+  return out;
+}
+
+}  // namespace
+
 std::string YamlNode::childKey(const std::string& name) const {
   return key_.empty() ? name : key_ + "." + name;
 }
@@ -66,12 +84,10 @@ void YamlNode::fail(const std::string& expected, const std::string& found) const
 std::string YamlNode::describe() const {
   if (!node_ || !node_.IsDefined()) return "nothing (the key is missing)";
   if (node_.IsNull()) return "an empty value";
-  if (node_.IsScalar()) return "'" + node_.Scalar() + "'";
+  if (node_.IsScalar()) return "'" + printable(node_.Scalar()) + "'";
   YAML::Emitter out;
   out << YAML::Flow << node_;
-  std::string text = out.c_str();
-  if (text.size() > 60) text = text.substr(0, 57) + "...";
-  return text;
+  return printable(out.c_str());
 }
 
 void YamlNode::requireMap(std::initializer_list<const char*> allowed) const {

@@ -36,8 +36,11 @@ PlanStatus classifyCriticalPoint(const Eigen::Matrix2d& hessian, Eigen::Vector2d
                                                               Eigen::EigenvaluesOnly);
   const Eigen::Vector2d lambda = solver.eigenvalues();
   if (eigenvalues != nullptr) *eigenvalues = lambda;
-  if (lambda(0) > 0.0) return PlanStatus::kLocalMinimum;
-  if (lambda(1) < 0.0) return PlanStatus::kMaximum;
+  // An eigenvalue within rounding of zero (e.g. the conic Hessian's
+  // (k / rho)(I - n n^T) along n) counts as zero, not as its noisy sign.
+  const double zero = 1e-9 * lambda.cwiseAbs().maxCoeff();
+  if (lambda(0) > zero) return PlanStatus::kLocalMinimum;
+  if (lambda(1) < -zero) return PlanStatus::kMaximum;
   return PlanStatus::kSaddle;
 }
 

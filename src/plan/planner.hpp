@@ -34,7 +34,8 @@ const char* statusName(PlanStatus status);
 
 /// Type of a critical point from the Hessian's eigenvalues (ascending).
 /// Both > 0: local minimum; both < 0: maximum; otherwise (mixed signs, or a zero
-/// eigenvalue, where second order cannot decide) saddle.
+/// eigenvalue, where second order cannot decide) saddle. |lambda| <= 1e-9 max|lambda|
+/// counts as zero.
 PlanStatus classifyCriticalPoint(const Eigen::Matrix2d& hessian, Eigen::Vector2d* eigenvalues);
 
 struct PlanResult {

@@ -3,6 +3,7 @@
 #include <string>
 
 #include "quadtrack/common/param_error.hpp"
+#include "quadtrack/gait/crab_steps.hpp"
 
 namespace quadtrack {
 
@@ -40,6 +41,12 @@ void validateGoalTolerance(const FieldParams& field, const PlannerParams& planne
                          "stops short of it)",
                      formatNumber(planner.goal_tolerance_m));
   }
+  if (!(field.zeta * field.d_goal_star_m > planner.epsilon)) {
+    throw ParamError("planner.d_goal_star",
+                     "a distance > planner.epsilon / planner.zeta = " + formatNumber(floor_m) +
+                         " m (beyond it |grad U| = zeta d_goal_star, which must exceed epsilon)",
+                     formatNumber(field.d_goal_star_m));
+  }
 }
 
 void validate(const Scenario& scenario) {
@@ -47,6 +54,8 @@ void validate(const Scenario& scenario) {
   requireFinite("start[1]", scenario.start_W.y());
   validate(scenario.planner);
   requirePositive("steps.r", scenario.step_r_m);
+  if (scenario.step_r_m < kMinStepLength_m)
+    throw ParamError("steps.r", "a step length >= 0.0001 m", formatNumber(scenario.step_r_m));
   const PotentialField field = makeField(scenario);  // validates gains, goal, obstacles
   validateGoalTolerance(scenario.field, scenario.planner);
   requireOutside(field, "start", scenario.start_W);

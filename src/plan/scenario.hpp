@@ -30,7 +30,10 @@ void validate(const Scenario& scenario);
 /// goal's own bowl. Returns epsilon / zeta [m].
 double goalToleranceFloor(const FieldParams& field, const PlannerParams& planner);
 
-/// Throws ParamError ("planner.goal_tolerance") unless goal_tolerance > goalToleranceFloor.
+/// Throws ParamError ("planner.goal_tolerance") unless goal_tolerance >
+/// goalToleranceFloor, and ("planner.d_goal_star") unless zeta d*_goal >
+/// epsilon: beyond d*_goal |grad U_att| = zeta d*_goal (eq. 7), so at or below
+/// epsilon every start away from obstacles would stop at once as a "critical point".
 void validateGoalTolerance(const FieldParams& field, const PlannerParams& planner);
 
 /// The scenario's potential field.
