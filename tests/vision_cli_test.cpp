@@ -268,6 +268,9 @@ TEST_CASE("calibration bad input: no board, too few or collinear points, missing
       "key '--board'");
   checkBadInput(test::cli({"calibrate", "camera", "--images", kBoard, "--square", "0.025"}),
                 "key '--images'");
+  checkBadInput(test::cli({"calibrate", "camera", "--images", kBoard, kBoard, "--square", "0.025",
+                           "--distortion"}),
+                "key '--distortion'");
   checkBadInput(test::cli({"calibrate", "camera", "--square", "0.025"}),
                 "one of --image IMG, --images IMG..., --points CSV");
   const std::string three =

@@ -279,3 +279,27 @@ TEST_CASE("a blank image has no chessboard") {
   const cv::Mat blob = readGrayImage(test::kVisionData + "/detect_blob.png");
   CHECK_FALSE(findChessboard(blob, kSampleBoard).has_value());
 }
+
+TEST_CASE("a view whose image centre looks above the horizon is refused, not saved as a camera that sees no floor") {
+  // H maps floor (x, y) to (x, y) / (1 + 0.004 y): the horizon is the image
+  // row v = 250, and the board (v < 200) lies on the other side of it from
+  // the centre of the 1000 x 1000 image (v = 500).
+  Eigen::Matrix3d H = Eigen::Matrix3d::Identity();
+  H(2, 1) = 0.004;
+  std::vector<PointCorrespondence> points;
+  for (int i = 0; i < 6; ++i) {
+    for (int j = 0; j < 9; ++j) {
+      const Eigen::Vector2d floor(100.0 + 40.0 * j, 20.0 * i);
+      points.push_back({(H * floor.homogeneous()).hnormalized(), floor});
+    }
+  }
+  CHECK_THROWS_WITH_AS(calibrateFromPoints(points, 1000, 1000, {}),
+                       doctest::Contains("a view whose image centre sees the floor"), ParamError);
+  // The same board seen with the horizon above the image is a camera.
+  H(2, 1) = -0.0005;
+  for (PointCorrespondence& p : points) p.pixel = (H * p.p_W.homogeneous()).hnormalized();
+  const CameraCalibration c = calibrateFromPoints(points, 1000, 1000, {});
+  const auto pixel = floorToPixel(c.camera, points[7].p_W);
+  REQUIRE(pixel.has_value());
+  CHECK((*pixel - points[7].pixel).norm() < 1e-6);
+}

@@ -36,6 +36,8 @@ class EvaluationJournal {
 
   /// Records read from the file when it was opened.
   std::size_t loaded() const { return loaded_; }
+  /// Records held: loaded plus appended by this run.
+  std::size_t size() const { return records_.size(); }
   const std::string& path() const { return path_; }
 
   /// FNV-1a 64 of a job description, as written in the header.

@@ -46,6 +46,19 @@ void validate(const ScenarioGenParams& p) {
   requirePositive("min_start_goal", p.min_start_goal_m);
   if (p.min_start_goal_m > 0.9 * p.arena_m)
     throw ParamError("min_start_goal", "at most 0.9 arena", formatNumber(p.min_start_goal_m));
+  // Start and goal are drawn in the square [2c, arena - 2c]^2 until they are
+  // min_start_goal apart; its diagonal must leave room for that (with some
+  // slack, or the draw takes forever).
+  const double diagonal = (p.arena_m - 4.0 * p.clearance_m) * std::sqrt(2.0);
+  if (!(diagonal >= 1.25 * p.min_start_goal_m)) {
+    throw ParamError("--clearance",
+                     "a clearance <= " +
+                         formatNumber((p.arena_m - 1.25 * p.min_start_goal_m / std::sqrt(2.0)) / 4.0) +
+                         " m (start and goal keep 2 clearance from the walls and must be " +
+                         formatNumber(p.min_start_goal_m) + " m apart in a " +
+                         formatNumber(p.arena_m) + " m arena)",
+                     formatNumber(p.clearance_m));
+  }
   validate(p.base);
 }
 
@@ -155,9 +168,12 @@ Scenario generateScenario(const ScenarioGenParams& p, int index) {
     }
     if (placed_all && hasClearPath(s, p.arena_m, p.clearance_m)) return s;
   }
-  throw std::runtime_error("no solvable world found for world " + std::to_string(index) +
-                           " after " + std::to_string(kWorldAttempts) +
-                           " attempts: use fewer obstacles or a smaller --clearance");
+  throw ParamError("--obstacles", "settings that admit a solvable world (fewer obstacles or a "
+                                  "smaller --clearance)",
+                   "none for world " + std::to_string(index) + " in " +
+                       std::to_string(kWorldAttempts) + " attempts with --obstacles " +
+                       std::to_string(p.min_obstacles) + ":" + std::to_string(p.max_obstacles) +
+                       " and --clearance " + formatNumber(p.clearance_m));
 }
 
 std::vector<Scenario> generateScenarios(const ScenarioGenParams& p) {

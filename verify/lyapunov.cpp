@@ -235,12 +235,14 @@ void validate(const LyapunovRegion& region) {
 }
 
 void validate(const LyapunovSearch& search) {
-  if (search.samples < 1)
-    throw ParamError("--samples", "an integer >= 1", std::to_string(search.samples));
-  if (search.starts < 0)
-    throw ParamError("--starts", "an integer >= 0", std::to_string(search.starts));
-  if (search.threads < 0)
-    throw ParamError("--threads", "an integer >= 0 (0: one per hardware thread)",
+  // Upper bounds: beyond them a typo asks for hours of work or a thread
+  // count the system refuses, not a result.
+  if (search.samples < 1 || search.samples > 1000000000L)
+    throw ParamError("--samples", "an integer in [1, 1e9]", std::to_string(search.samples));
+  if (search.starts < 0 || search.starts > 100000)
+    throw ParamError("--starts", "an integer in [0, 100000]", std::to_string(search.starts));
+  if (search.threads < 0 || search.threads > 256)
+    throw ParamError("--threads", "an integer in [0, 256] (0: one per hardware thread)",
                      std::to_string(search.threads));
   if (search.max_evaluations < 1)
     throw ParamError("max_evaluations", "an integer >= 1", std::to_string(search.max_evaluations));
@@ -383,6 +385,14 @@ LyapunovReport verifyLyapunov(const LegParams& leg, const ControllerParams& para
       report.worst = s;
       report.worst_ratio = s->ratio;
     }
+  }
+  if (!report.worst) {
+    // Nothing was checked: "holds" would be vacuous.
+    throw ParamError("--exclude-clamped",
+                     "a region in which some state's step stays off the joint limits",
+                     "all " + std::to_string(report.excluded) + " sampled states, every probe "
+                     "and every optimisation start hit a limit at dt = " +
+                         formatNumber(params.dt_s) + " s");
   }
   report.holds = report.sampling_violations == 0 && report.probe_worst_ratio < 1.0 &&
                  report.optimisation_worst_ratio < 1.0;

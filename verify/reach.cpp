@@ -52,10 +52,10 @@ void summarize(ReachEnvelope* env) {
 }  // namespace
 
 void validate(const ReachParams& params) {
-  if (params.directions < 1)
-    throw ParamError("--directions", "an integer >= 1", std::to_string(params.directions));
-  if (params.segment_samples < 1)
-    throw ParamError("--segment-samples", "an integer >= 1",
+  if (params.directions < 1 || params.directions > 100000)
+    throw ParamError("--directions", "an integer in [1, 100000]", std::to_string(params.directions));
+  if (params.segment_samples < 1 || params.segment_samples > 1000)
+    throw ParamError("--segment-samples", "an integer in [1, 1000]",
                      std::to_string(params.segment_samples));
   requireNonNegative("--sigma-min", params.sigma_min_m);
   if (params.max_iterations < 1)
@@ -305,7 +305,8 @@ NearestPoint nearestReachable(const LegParams& leg, const Eigen::Vector3d& p_H,
       ++best.failures;
       continue;
     }
-    // Ipopt may relax bounds by ~1e-8: report joints exactly within the limits.
+    // The session solves with bound_relax_factor = 0; the clamp only guards
+    // against round-off, so that the joints reported lie within the limits.
     q = q.cwiseMax(leg.q_min_rad).cwiseMin(leg.q_max_rad);
     const LegKinematics kin = legKinematics(leg, q);
     if (sigma_min_m > 0.0 && kin.sigmaMin() < sigma_min_m * (1.0 - 1e-9)) {

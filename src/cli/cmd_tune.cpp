@@ -126,7 +126,9 @@ template <typename Run>
 auto runTuningJob(Streams& s, const std::string& label, const std::string& checkpoint,
                   const std::string& job, ProgressLine::Describe describe, const Run& run) {
   std::unique_ptr<tune::EvaluationJournal> journal;
+  bool created = false;
   if (!checkpoint.empty()) {
+    created = !std::filesystem::exists(checkpoint);
     journal = std::make_unique<tune::EvaluationJournal>(checkpoint, job);
     if (journal->loaded() > 0)
       s.err << label << ": resuming from " << checkpoint << " (" << journal->loaded()
@@ -134,12 +136,22 @@ auto runTuningJob(Streams& s, const std::string& label, const std::string& check
   }
   ProgressLine line(s.err, label, std::move(describe));
   tune::OptimizationProgress last;
-  auto result = run(journal.get(), [&](const tune::OptimizationProgress& p) {
-    last = p;
-    line(p);
-  });
-  line.finish(last);
-  return result;
+  try {
+    auto result = run(journal.get(), [&](const tune::OptimizationProgress& p) {
+      last = p;
+      line(p);
+    });
+    line.finish(last);
+    return result;
+  } catch (...) {
+    // A job refused before its first evaluation (bad input found by the
+    // tuner) leaves no checkpoint that would refuse the corrected rerun.
+    if (created && journal->size() == 0) {
+      journal.reset();
+      std::filesystem::remove(checkpoint);
+    }
+    throw;
+  }
 }
 
 // The flags every tuning job has.

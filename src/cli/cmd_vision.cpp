@@ -224,9 +224,16 @@ void registerVisionCommands(Registry& registry) {
           if (!o->images.empty() && files.size() < 2) {
             throw ParamError("--images", "at least 2 views (use --image for one)", "1");
           }
+          if (!o->images.empty() && o->distortion) {
+            throw ParamError("--distortion",
+                             "no --distortion with --images (the lens is calibrated across the "
+                             "views by cv::calibrateCamera)",
+                             "both");
+          }
           std::vector<BoardView> views;
           for (const std::string& f : files) views.push_back(readBoardView(f, board));
-          c = calibrateFromViews(views, board, params);
+          // Failures of the fit are the floor view's (the first image).
+          c = io::withFile(files.front(), [&] { return calibrateFromViews(views, board, params); });
           source = o->images.empty() ? "image" : "images";
         }
         if (!o->out.empty()) io::writeFileAtomic(o->out, cameraYaml(c.camera));

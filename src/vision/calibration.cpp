@@ -60,6 +60,22 @@ CameraCalibration fromFit(const std::vector<PointCorrespondence>& points, int wi
                                ? normalizedHomography(fit.H_image_floor, width_px, height_px)
                                : fit.H_image_floor;
   c.camera.lens = fit.lens;
+  // The camera file fixes H's sign by the floor at the image centre; a view
+  // whose centre looks above the horizon would put the board itself behind
+  // the camera under that rule, and the file would see no floor at all.
+  int behind = 0;
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    const bool outlier = std::find(fit.outliers.begin(), fit.outliers.end(),
+                                   static_cast<int>(i)) != fit.outliers.end();
+    if (!outlier && !((c.camera.H_image_floor * points[i].p_W.homogeneous()).z() > 0.0)) ++behind;
+  }
+  if (behind > 0) {
+    throw ParamError("H_image_floor",
+                     "a view whose image centre sees the floor (the camera file's convention)",
+                     std::to_string(behind) + " of " + std::to_string(points.size()) +
+                         " calibration points on the far side of the horizon from the image "
+                         "centre");
+  }
   compareWithOpenCv(&c);
   return c;
 }

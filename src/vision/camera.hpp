@@ -29,7 +29,8 @@ struct CameraModel {
 
 /// Throws ParamError (keys "camera.image_size", "camera.H_image_floor",
 /// "camera.K", "camera.distortion") for a non-positive size, a non-finite or
-/// singular H, an image centre that does not see the floor, or a K that is not
+/// singular H, an H whose horizon passes through the image centre (so the
+/// sign rule of normalizedHomography has nothing to go by), or a K that is not
 /// [[fx, 0, cx], [0, fy, cy], [0, 0, 1]] with fx, fy > 0.
 void validate(const CameraModel& camera);
 

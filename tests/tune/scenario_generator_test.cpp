@@ -79,6 +79,11 @@ TEST_CASE("impossible generation settings are ParamErrors naming the flag") {
   p = {};
   p.min_obstacles = p.max_obstacles = 60;
   p.min_radius_m = p.max_radius_m = 1.5;
-  CHECK_THROWS_WITH_AS(generateScenario(p, 0), doctest::Contains("no solvable world"),
-                       std::runtime_error);
+  CHECK_THROWS_WITH_AS(generateScenario(p, 0), doctest::Contains("admit a solvable world"),
+                       ParamError);
+  // Start and goal could not be 5 m apart inside the walls' margin: refused at
+  // once instead of drawing forever.
+  p = {};
+  p.clearance_m = 1.7;
+  CHECK_THROWS_WITH_AS(validate(p), doctest::Contains("--clearance"), ParamError);
 }

@@ -305,6 +305,15 @@ TEST_CASE("tune planner: bad inputs exit 2 with one line naming the file, flag o
   CHECK(o.code == 2);
   CHECK(oneLine(o.err));
   CHECK(contains(o.err, "checkpoint of a different job"));
+
+  // Refused by the tuner itself (a zeta range the worlds' descent cannot use):
+  // no checkpoint is left to refuse the corrected rerun.
+  const fs::path ck2 = w.parent_path() / "ck2";
+  o = cli({"tune", "planner", "--scenarios", w.string(), "--min-clearance", "0.1", "--zeta",
+           "0.01:1", "--checkpoint", ck2.string()});
+  CHECK(o.code == 2);
+  CHECK(contains(o.err, "--zeta"));
+  CHECK_FALSE(fs::exists(ck2));
 }
 
 TEST_CASE(

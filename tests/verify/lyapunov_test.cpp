@@ -220,6 +220,14 @@ TEST_CASE("bad verifier inputs name their key") {
   region.sigma_min_m = 1.0;  // no configuration reaches it
   CHECK_THROWS_WITH(verifyLyapunov(leg, params, region, smallSearch()),
                     doctest::Contains("--sigma-min"));
+  // A step so long that every state clamps a joint: with --exclude-clamped
+  // nothing is left to check, which is not a "holds".
+  ControllerParams huge_dt = params;
+  huge_dt.dt_s = 1e6;
+  region = LyapunovRegion{};
+  region.exclude_clamped = true;
+  CHECK_THROWS_WITH(verifyLyapunov(leg, huge_dt, region, smallSearch()),
+                    doctest::Contains("--exclude-clamped"));
   params.K(0, 0) = -1.0;
   CHECK_THROWS_WITH(verifyLyapunov(leg, params, {}, smallSearch()), doctest::Contains("controller.K"));
 }
