@@ -51,10 +51,10 @@ void validate(const ScenarioGenParams& p) {
   // slack, or the draw takes forever).
   const double diagonal = (p.arena_m - 4.0 * p.clearance_m) * std::sqrt(2.0);
   if (!(diagonal >= 1.25 * p.min_start_goal_m)) {
+    const double largest = (p.arena_m - 1.25 * p.min_start_goal_m / std::sqrt(2.0)) / 4.0;
     throw ParamError("--clearance",
-                     "a clearance <= " +
-                         formatNumber((p.arena_m - 1.25 * p.min_start_goal_m / std::sqrt(2.0)) / 4.0) +
-                         " m (start and goal keep 2 clearance from the walls and must be " +
+                     "a clearance <= " + formatNumber(largest) +
+                         " m (start and goal keep twice the clearance from the walls and must be " +
                          formatNumber(p.min_start_goal_m) + " m apart in a " +
                          formatNumber(p.arena_m) + " m arena)",
                      formatNumber(p.clearance_m));

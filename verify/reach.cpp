@@ -53,7 +53,8 @@ void summarize(ReachEnvelope* env) {
 
 void validate(const ReachParams& params) {
   if (params.directions < 1 || params.directions > 100000)
-    throw ParamError("--directions", "an integer in [1, 100000]", std::to_string(params.directions));
+    throw ParamError("--directions", "an integer in [1, 100000]",
+                     std::to_string(params.directions));
   if (params.segment_samples < 1 || params.segment_samples > 1000)
     throw ParamError("--segment-samples", "an integer in [1, 1000]",
                      std::to_string(params.segment_samples));

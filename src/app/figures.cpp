@@ -136,7 +136,8 @@ std::string script(const Scenario& s, const Bounds& b, double cap, const Eigen::
   const auto in = [](const std::string& name) { return gnuplotPath(name); };
   const auto out_png = [](const std::string& name) { return gnuplotOutput(name); };
   std::ostringstream g;
-  g << "# quadtrack figures (Figs. 5-10 of the paper); redraw with: gnuplot <results>/plot/figures.gp\n"
+  g << "# quadtrack figures (Figs. 5-10 of the paper);\n"
+    << "# redraw with: gnuplot <results>/plot/figures.gp\n"
     << "set terminal pngcairo size 1000,800 enhanced font 'DejaVu Sans,11'\n"
     << "grid = " << in("plot/field_grid.dat") << "\n"
     << "upath = " << in("plot/path_u.dat") << "\n"

@@ -13,8 +13,9 @@ std::string formatNumber(double value) {
   // never print alike (a bound and the value that just misses it).
   // At least the integer digits, so that 200 prints as 200, not 2e+02.
   const double magnitude = std::abs(value);
-  const int first =
-      magnitude >= 1.0 && magnitude < 1e15 ? static_cast<int>(std::floor(std::log10(magnitude))) + 1 : 1;
+  const int first = magnitude >= 1.0 && magnitude < 1e15
+                        ? static_cast<int>(std::floor(std::log10(magnitude))) + 1
+                        : 1;
   char buffer[32];
   for (int digits = first; digits < 17; ++digits) {
     std::snprintf(buffer, sizeof buffer, "%.*g", digits, value);

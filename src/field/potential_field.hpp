@@ -32,8 +32,9 @@ void validate(const FieldParams& params);
 /// U, its gradient and Hessian at one point.
 struct FieldSample {
   /// False when p lies inside, on or within kContactDistance_m of the boundary
-  /// of an obstacle: there U is +infinity by eq. (3) (or beyond doubles); value, gradient and Hessian are then left at zero and
-  /// `obstacle` names the obstacle. Callers must check this flag.
+  /// of an obstacle: there U is +infinity by eq. (3) (or beyond doubles);
+  /// value, gradient and Hessian are then left at zero and `obstacle` names
+  /// the obstacle. Callers must check this flag.
   bool valid = true;
   int obstacle = -1;  // index of the containing obstacle when !valid
   double value = 0.0;

@@ -31,7 +31,8 @@ Eigen::Vector2d stepDisplacement(double r_m, double beta_rad);
 /// the remainder (never dropped; one shorter than 1e-12 m is merged away).
 /// Steps chain exactly: step k ends where step k+1 starts, the first starts at
 /// path_W.front() and the last ends at path_W.back(). Throws ParamError for
-/// r <= 0, a non-finite point or more than kMaxCrabSteps steps. An empty or zero-length path gives no steps.
+/// r <= 0, a non-finite point or more than kMaxCrabSteps steps. An empty or
+/// zero-length path gives no steps.
 std::vector<CrabStep> discretizePath(const std::vector<Eigen::Vector2d>& path_W, double r_m);
 
 }  // namespace quadtrack
