@@ -84,6 +84,42 @@ TEST_CASE("bad input exits with code 2 and one line naming the file or flag") {
   CHECK(o.err.find("unknown key 'leg'") != std::string::npos);
 }
 
+TEST_CASE("values the option parser would let through are bad input naming the flag") {
+  Outcome o = cli({"plan", "--scenario", kData + "/scenario_ok.yaml", "--out", ""});
+  CHECK(o.code == 2);
+  CHECK(o.err == "quadtrack plan: option '--out': expected a path or text, found '' (see --help)\n");
+  o = cli({"scenarios", "generate", "--count", "1", "--seed", "-1", "--out", "w"});
+  CHECK(o.code == 2);
+  CHECK(o.err.find("option '--seed': expected an integer >= 0, found '-1'") != std::string::npos);
+  o = cli({"scenarios", "generate", "--count", "1.5", "--out", "w"});
+  CHECK(o.code == 2);
+  CHECK(o.err.find("option '--count': expected an integer, found '1.5'") != std::string::npos);
+}
+
+TEST_CASE("a folder or a binary file given as YAML is named for what it is, on one printable line") {
+  Outcome o = cli({"plan", "--scenario", kData});
+  CHECK(o.code == 2);
+  CHECK(o.err == kData + ": expected a YAML file, found a folder\n");
+  const fs::path dir = freshDir("binary_yaml");
+  fs::create_directories(dir);
+  std::ofstream(dir / "S.yaml", std::ios::binary) << "a: \"\\\x10\"\n";
+  o = cli({"plan", "--scenario", (dir / "S.yaml").string()});
+  CHECK(o.code == 2);
+  CHECK(oneLine(o.err));
+  CHECK(o.err.find("malformed YAML") != std::string::npos);
+  for (const char c : o.err) CHECK((static_cast<unsigned char>(c) >= 0x20 || c == '\n'));
+}
+
+TEST_CASE("track says when its target is beyond the leg's reach") {
+  Outcome o = cli({"track", "--leg", kData + "/leg_ok.yaml", "--r", "5", "--json"});
+  CHECK(o.code == 0);
+  CHECK(nlohmann::json::parse(o.out)["target_reachable"] == false);
+  CHECK(o.err.find("beyond the leg's reach") != std::string::npos);
+  o = cli({"track", "--leg", kData + "/leg_ok.yaml", "--json"});
+  CHECK(nlohmann::json::parse(o.out)["target_reachable"] == true);
+  CHECK(o.err.empty());
+}
+
 TEST_CASE("run --no-figures writes the CSVs and summary.json with plan and track") {
   const fs::path dir = freshDir("run");
   const Outcome o = cli({"run", "--out", dir.string(), "--no-figures"});

@@ -150,8 +150,13 @@ TEST_CASE("a goal tolerance the descent cannot reach is bad input") {
 
 TEST_CASE("a start or goal inside an obstacle is bad input") {
   CHECK(scenarioError("goal: [8, 8]", "goal: [1.1, 3]") ==
-        "S.yaml:2: key 'goal': expected a point outside every obstacle, found [1.1, 3], inside "
+        "S.yaml:2: key 'goal': expected a point outside every obstacle (by more than 1 nm), found "
+        "[1.1, 3], inside "
         "obstacles[0]");
+  // Outside, but closer than the contact distance of the field.
+  CHECK(scenarioError("goal: [8, 8]", "goal: [1.2500000001, 3]") ==
+        "S.yaml:2: key 'goal': expected a point outside every obstacle (by more than 1 nm), found "
+        "[1.2500000001, 3], within 1 nm of obstacles[0]");
 }
 
 TEST_CASE("bad leg values name file, key, expectation and what was found") {

@@ -129,6 +129,17 @@ ControllerTuningResult tuneController(const io::LegConfig& config, const Control
   validate(p);
   validate(config.leg);
   validate(config.controller);
+  // A step the leg cannot reach is no question of gains: say so before the
+  // speed limit check would blame the limit for it.
+  const Eigen::Vector3d p_e0 = footPosition(config.leg, config.leg.home_rad);
+  for (int k = 0; k < p.directions; ++k) {
+    const double beta = 2.0 * M_PI * k / p.directions;
+    if (!reachableWithinLimits(config.leg, crabStepTarget(p_e0, p.step_r_m, beta))) {
+      throw ParamError("--r", "a step length the leg reaches from its home in every direction",
+                       formatNumber(p.step_r_m) + " m, beyond reach (no joint solution within "
+                       "the limits) at beta = " + formatNumber(beta) + " rad");
+    }
+  }
   ControllerTuningResult r;
   r.before = evaluateGain(config, config.controller.K, p);
 

@@ -1,6 +1,7 @@
 #include "quadtrack/app/paper_job.hpp"
 
 #include <cstdio>
+#include <filesystem>
 
 #include "quadtrack/io/files.hpp"
 #include "quadtrack/io/results.hpp"
@@ -53,6 +54,8 @@ void removeRunOutputs(const std::string& out_dir, const std::vector<std::string>
   for (const std::string& name : figureDataNames()) names.push_back(name);
   names.insert(names.end(), extra_names.begin(), extra_names.end());
   for (const std::string& name : names) std::remove(io::joinPath(out_dir, name).c_str());
+  std::error_code ec;
+  std::filesystem::remove(io::joinPath(out_dir, "plot"), ec);  // only when left empty
 }
 
 WrittenRun writeRun(const RunInputs& inputs, const RunOutcome& outcome,

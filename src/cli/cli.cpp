@@ -47,13 +47,42 @@ std::string parseErrorLine(const CLI::App& app, const CLI::ParseError& e) {
   const std::size_t eq = message.find(" = ");
   if (dynamic_cast<const CLI::ConversionError*>(&e) != nullptr &&
       message.rfind(conversion, 0) == 0 && eq != std::string::npos) {
-    return command + ": option '" + message.substr(conversion.size(), eq - conversion.size()) +
-           "': expected a number, found '" + message.substr(eq + 3) + "'";
+    const std::string name = message.substr(conversion.size(), eq - conversion.size());
+    const CLI::Option* option = where->get_option_no_throw(name);
+    const std::string type = option != nullptr ? option->get_type_name() : "";
+    const char* expected = type == "UINT"  ? "an integer >= 0"
+                           : type == "INT" ? "an integer"
+                                           : "a number";
+    return command + ": option '" + name + "': expected " + expected + ", found '" +
+           message.substr(eq + 3) + "'";
   }
   for (char& c : message) {
     if (c == '\n') c = ' ';
   }
   return command + ": " + message;
+}
+
+// What CLI11 lets through: an empty text value (`--out ""`, which would
+// silently write nothing or fail later without naming the flag) and a negative
+// number for an unsigned option (which it wraps around). Returns the error
+// line, or "".
+std::string givenValueError(const CLI::App& app, const std::string& command) {
+  for (const CLI::Option* option : app.get_options()) {
+    if (option->count() == 0 || option->get_type_size_max() == 0) continue;  // absent, or a flag
+    const std::string type = option->get_type_name();
+    for (const std::string& value : option->results()) {
+      if (type == "TEXT" && value.empty())
+        return command + ": option '" + option->get_name() + "': expected a path or text, found ''";
+      if (type == "UINT" && value.find('-') != std::string::npos)
+        return command + ": option '" + option->get_name() + "': expected an integer >= 0, found '" +
+               value + "'";
+    }
+  }
+  for (const CLI::App* sub : app.get_subcommands()) {
+    const std::string line = givenValueError(*sub, command + " " + sub->get_name());
+    if (!line.empty()) return line;
+  }
+  return "";
 }
 
 }  // namespace
@@ -92,6 +121,10 @@ int runCli(int argc, const char* const* argv, std::ostream& out, std::ostream& e
   }
   if (!chosen) {
     err << "quadtrack: no command given (see quadtrack --help)\n";
+    return kExitBadInput;
+  }
+  if (const std::string bad = givenValueError(app, "quadtrack"); !bad.empty()) {
+    err << bad << " (see --help)\n";
     return kExitBadInput;
   }
   try {

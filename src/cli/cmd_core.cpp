@@ -235,8 +235,16 @@ void registerCoreCommands(Registry& registry) {
           app::removeRunOutputs(o->out);
           io::writeFileAtomic(io::joinPath(o->out, "leg_step.csv"), io::trackCsv(result));
         }
+        // The controller runs whatever the target; a target the leg cannot
+        // reach is worth saying before anyone reads the trajectory.
+        const bool reachable = reachableWithinLimits(config.leg, result.p_desired_H);
+        if (!reachable)
+          s.err << "track: warning: the target is beyond the leg's reach (no joint solution within "
+                   "the limits; see quadtrack reach)\n";
         if (o->json) {
-          s.out << io::trackJson(result).dump() << "\n";
+          nlohmann::json j = io::trackJson(result);
+          j["target_reachable"] = reachable;
+          s.out << j.dump() << "\n";
         } else {
           printTrack(s.out, result, o->beta, o->r);
           if (!o->out.empty()) s.out << "wrote " << io::joinPath(o->out, "leg_step.csv") << "\n";

@@ -154,6 +154,17 @@ auto runTuningJob(Streams& s, const std::string& label, const std::string& check
   }
 }
 
+// "--algorithm"'s help: `what`, then the valid names.
+std::string algorithmHelp(const std::string& what, tune::ProblemKind kind) {
+  const auto join = [](const std::vector<std::string>& names) {
+    std::string out;
+    for (const std::string& n : names) out += (out.empty() ? "" : ", ") + n;
+    return out;
+  };
+  return what + "; GLOBAL: " + join(tune::globalAlgorithms(kind)) +
+         "; LOCAL: " + join(tune::localAlgorithms(kind));
+}
+
 // The flags every tuning job has.
 struct JobFlags {
   std::string algorithm, checkpoint;
@@ -270,6 +281,7 @@ void registerCalibrateLeg(Registry& registry) {
       options.loss_scale_m = o->loss_scale;
       options.outlier_threshold_m = o->outlier_threshold;
       tune::validate(options);
+      if (!o->out.empty()) io::requireWritableFile(o->out);
       const io::LegConfig init = io::loadLegConfig(o->init);
       std::vector<int> lines;
       const std::vector<tune::LegMeasurement> data =
@@ -491,7 +503,8 @@ void registerTunePlanner(Registry& registry) {
                   "A successful plan keeps at least this from every obstacle [m]")
       ->required();
   addJobOptions(cmd, &o->params.max_evaluations, &o->job, &o->params.seed, &o->params.jobs,
-                "NLopt GLOBAL+LOCAL, GLOBAL or LOCAL", "Seed of the held-out split and of NLopt",
+                algorithmHelp("NLopt GLOBAL+LOCAL, GLOBAL or LOCAL", tune::ProblemKind::kBounds),
+                "Seed of the held-out split and of NLopt",
                 "Threads planning worlds in parallel");
   cmd->add_option("--holdout", o->params.holdout_fraction, "Share of the worlds held out [0, 1)")
       ->capture_default_str();
@@ -514,6 +527,7 @@ void registerTunePlanner(Registry& registry) {
       readBounds("--q-star", o->q_star, &p.q_star_m);
       p.algorithm = tune::parseOptimizerSpec(o->job.algorithm, tune::ProblemKind::kBounds);
       tune::validate(p);
+      if (!o->out.empty()) io::requireWritableFile(o->out);
       const std::vector<tune::TuningWorld> worlds = tune::loadTuningWorlds(o->scenarios);
       const int n_training = static_cast<int>(
           tune::splitWorlds(static_cast<int>(worlds.size()), p.holdout_fraction, p.seed)
@@ -620,7 +634,8 @@ void registerTuneController(Registry& registry) {
                   "MIN:MAX of the diagonal gains, or of the squared Cholesky diagonal [1/s]")
       ->capture_default_str();
   addJobOptions(cmd, &o->params.max_evaluations, &o->job, &o->params.seed, &o->params.jobs,
-                "NLopt GLOBAL+LOCAL, GLOBAL or LOCAL (constrained)",
+                algorithmHelp("NLopt GLOBAL+LOCAL, GLOBAL or LOCAL (constrained)",
+                              tune::ProblemKind::kConstrained),
                 "Seed of NLopt's random algorithms", "Threads simulating directions in parallel");
   cmd->add_option("--out", o->out, "Write the leg YAML with the tuned K and the speed limit");
   cmd->add_flag("--json", o->json, "Print one JSON object on stdout");
@@ -631,6 +646,7 @@ void registerTuneController(Registry& registry) {
       std::tie(p.k_min, p.k_max) = parseRange("--gain-bounds", o->bounds);
       p.algorithm = tune::parseOptimizerSpec(o->job.algorithm, tune::ProblemKind::kConstrained);
       tune::validate(p);
+      if (!o->out.empty()) io::requireWritableFile(o->out);
       const io::LegConfig config = io::loadLegConfig(o->leg);
       const tune::ControllerTuningResult r = runTuningJob(
           s, "tune controller", o->job.checkpoint, tune::controllerTuningJob(config, p),

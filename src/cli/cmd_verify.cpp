@@ -268,7 +268,7 @@ void registerVerifyCommands(Registry& registry) {
         }
         if (max_dt) {
           s.out << "  max dt: "
-                << (max_dt->max_dt_s ? std::to_string(*max_dt->max_dt_s) + " s" : "none") << " ("
+                << (max_dt->max_dt_s ? formatNumber(*max_dt->max_dt_s) + " s" : "none") << " ("
                 << max_dt->note << ", " << max_dt->runs << " runs)\n";
         }
         return kExitOk;
@@ -304,7 +304,7 @@ void registerVerifyCommands(Registry& registry) {
               << "\n  alpha = " << scenario.planner.alpha
               << "; every iterate still descends for alpha up to "
               << (std::isfinite(r.alpha_max)
-                      ? std::to_string(r.alpha_max)
+                      ? formatNumber(r.alpha_max)
                       : std::string("any value (steps shortened to max_step)"))
               << "; without the max_step shortening up to " << r.alpha_max_unshortened << "\n";
         return kExitOk;

@@ -9,19 +9,20 @@ namespace quadtrack {
 std::string formatNumber(double value) {
   if (std::isnan(value)) return "NaN";
   if (std::isinf(value)) return value > 0 ? "inf" : "-inf";
-  // Shortest text that reads back as the same double: two numbers that differ
-  // never print alike (a bound and the value that just misses it).
+  // The shortest text (up to 15 significant digits) that reads back as the
+  // same double: a bound and a value that misses it by more than rounding
+  // never print alike, and a computed 0.08512499999999999 prints as 0.085125.
   // At least the integer digits, so that 200 prints as 200, not 2e+02.
   const double magnitude = std::abs(value);
   const int first = magnitude >= 1.0 && magnitude < 1e15
                         ? static_cast<int>(std::floor(std::log10(magnitude))) + 1
                         : 1;
   char buffer[32];
-  for (int digits = first; digits < 17; ++digits) {
+  for (int digits = first; digits < 15; ++digits) {
     std::snprintf(buffer, sizeof buffer, "%.*g", digits, value);
     if (std::strtod(buffer, nullptr) == value) return buffer;
   }
-  std::snprintf(buffer, sizeof buffer, "%.17g", value);
+  std::snprintf(buffer, sizeof buffer, "%.15g", value);
   return buffer;
 }
 

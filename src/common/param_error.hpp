@@ -29,8 +29,8 @@ class ParamError : public std::invalid_argument {
   std::string found_;
 };
 
-/// Formats a double for an error message: the shortest text that reads back as
-/// the same double, so two different numbers never print alike.
+/// Formats a double for a message: the shortest text of up to 15 significant
+/// digits that reads back as the same double (else those 15 digits).
 std::string formatNumber(double value);
 
 // Keys are string_views so that checks on the hot path allocate nothing.

@@ -31,6 +31,19 @@ std::string joinPath(const std::string& dir, const std::string& name) {
   return (fs::path(dir) / name).string();
 }
 
+void requireWritableFile(const std::string& path) {
+  const fs::path target(path);
+  const fs::path folder = target.has_parent_path() ? target.parent_path() : fs::path(".");
+  std::error_code ec;
+  if (fs::is_directory(target, ec)) throw InputError(path, "cannot write file: it is a folder");
+  if (!fs::is_directory(folder, ec)) {
+    throw InputError(path, "cannot write file: " + folder.string() +
+                               (fs::exists(folder, ec) ? " is not a folder" : " does not exist"));
+  }
+  if (::access(folder.c_str(), W_OK) != 0)
+    throw InputError(path, "cannot write file: " + std::string(std::strerror(errno)));
+}
+
 void writeFileAtomic(const std::string& path, const std::string& content) {
   const fs::path target(path);
   const fs::path folder = target.has_parent_path() ? target.parent_path() : fs::path(".");

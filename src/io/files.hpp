@@ -19,6 +19,11 @@ void writeFileAtomic(const std::string& path, const std::string& content);
 /// `dir/name`, or `name` when dir is empty.
 std::string joinPath(const std::string& dir, const std::string& name);
 
+/// Throws InputError (naming `path`) unless a file could be written there now:
+/// its folder exists and `path` is not a folder. For jobs that run long, so
+/// that a typo in --out is found before the work, not after it.
+void requireWritableFile(const std::string& path);
+
 /// A CSV file of numbers with a header row, as read by readNumericCsv.
 struct NumericCsv {
   std::vector<std::string> columns;

@@ -3,6 +3,7 @@
 #include <cerrno>
 #include <cmath>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <set>
 #include <sstream>
@@ -20,43 +21,6 @@ std::string joinKeys(std::initializer_list<const char*> keys) {
   return out;
 }
 
-}  // namespace
-
-YamlNode::YamlNode(YAML::Node node, std::string key, std::shared_ptr<const std::string> file,
-                   int fallback_line)
-    : node_(std::move(node)), key_(std::move(key)), file_(std::move(file)),
-      fallback_line_(fallback_line) {}
-
-YamlNode YamlNode::loadFile(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(path, std::string("cannot read file: ") + std::strerror(errno));
-  std::ostringstream text;
-  text << in.rdbuf();
-  if (in.bad()) throw InputError(path, "cannot read file");
-  return parse(text.str(), path);
-}
-
-YamlNode YamlNode::parse(const std::string& text, const std::string& source) {
-  auto file = std::make_shared<const std::string>(source);
-  YAML::Node root;
-  try {
-    root = YAML::Load(text);
-  } catch (const YAML::Exception& e) {
-    throw InputError(source + ":" + std::to_string(e.mark.line + 1),
-                     "malformed YAML: " + e.msg);
-  }
-  if (!root || root.IsNull())
-    throw InputError(source, "expected a YAML mapping, found an empty document");
-  return YamlNode(root, "", file, 1);
-}
-
-int YamlNode::line() const {
-  if (node_ && !node_.Mark().is_null()) return node_.Mark().line + 1;
-  return fallback_line_;
-}
-
-namespace {
-
 // Found values are quoted in one-line messages: control characters (a block
 // scalar's newlines) are escaped and long values cut.
 std::string printable(const std::string& text) {
@@ -72,6 +36,43 @@ std::string printable(const std::string& text) {
 }
 
 }  // namespace
+
+YamlNode::YamlNode(YAML::Node node, std::string key, std::shared_ptr<const std::string> file,
+                   int fallback_line)
+    : node_(std::move(node)), key_(std::move(key)), file_(std::move(file)),
+      fallback_line_(fallback_line) {}
+
+YamlNode YamlNode::loadFile(const std::string& path) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec))
+    throw InputError(path, "expected a YAML file, found a folder");
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(path, std::string("cannot read file: ") + std::strerror(errno));
+  std::ostringstream text;
+  text << in.rdbuf();
+  if (in.bad()) throw InputError(path, "cannot read file");
+  return parse(text.str(), path);
+}
+
+YamlNode YamlNode::parse(const std::string& text, const std::string& source) {
+  auto file = std::make_shared<const std::string>(source);
+  YAML::Node root;
+  try {
+    root = YAML::Load(text);
+  } catch (const YAML::Exception& e) {
+    throw InputError(source + ":" + std::to_string(e.mark.line + 1),
+                     "malformed YAML: " + printable(e.msg));
+  }
+  if (!root || root.IsNull())
+    throw InputError(source, "expected a YAML mapping, found an empty document");
+  return YamlNode(root, "", file, 1);
+}
+
+int YamlNode::line() const {
+  if (node_ && !node_.Mark().is_null()) return node_.Mark().line + 1;
+  return fallback_line_;
+}
+
 
 std::string YamlNode::childKey(const std::string& name) const {
   return key_.empty() ? name : key_ + "." + name;

@@ -116,6 +116,11 @@ bool withinLimits(const LegParams& leg, const Eigen::Vector3d& q_rad) {
          (q_rad.array() <= leg.q_max_rad.array()).all();
 }
 
+bool reachableWithinLimits(const LegParams& leg, const Eigen::Vector3d& p_HF) {
+  const std::vector<IkSolution> solutions = inverseKinematics(leg, p_HF);
+  return !solutions.empty() && solutions.front().within_limits;  // within limits come first
+}
+
 std::vector<IkSolution> inverseKinematics(const LegParams& leg, const Eigen::Vector3d& p_HF,
                                           const Eigen::Vector3d* q_hint) {
   std::vector<IkSolution> solutions;

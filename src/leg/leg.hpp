@@ -84,6 +84,9 @@ struct IkSolution {
 std::vector<IkSolution> inverseKinematics(const LegParams& leg, const Eigen::Vector3d& p_HF,
                                           const Eigen::Vector3d* q_hint = nullptr);
 
+/// True when some IK branch reaches p_HF with every joint within its limits.
+bool reachableWithinLimits(const LegParams& leg, const Eigen::Vector3d& p_HF);
+
 /// Denavit-Hartenberg row (standard convention: Rz(theta) Tz(d) Tx(a) Rx(alpha)).
 struct DhRow {
   double d_m = 0.0;

@@ -7,6 +7,7 @@ namespace quadtrack::paper {
 
 namespace {
 constexpr double kCm = 0.01;
+constexpr double kCmPerM = 100.0;  // dividing keeps the tables' decimals (2.829 cm -> 0.02829 m)
 // Table III prints three decimals in cm: agreement means within 1.5 of the last digit.
 constexpr double kTableTolerance_m = 1.5e-3 * kCm;
 
@@ -32,7 +33,7 @@ Scenario scenario() {
 
 LegParams leg() {
   LegParams l;
-  l.a_m = Eigen::Vector3d(2.0, 6.0, 10.0) * kCm;
+  l.a_m = Eigen::Vector3d(2.0, 6.0, 10.0) / kCmPerM;
   l.home_rad = Eigen::Vector3d(0.0, M_PI / 4, -3.0 * M_PI / 4);
   return l;
 }
@@ -45,7 +46,7 @@ std::vector<PaperCheck> checkPaper(const Scenario& world, const LegParams& leg_u
   const LegParams table_leg = leg();
 
   // Table III, initial foot position, against eq. (9) at Table III's angles.
-  const Eigen::Vector3d p_e0_table = Eigen::Vector3d(3.121, 0.0, -2.829) * kCm;
+  const Eigen::Vector3d p_e0_table = Eigen::Vector3d(3.121, 0.0, -2.829) / kCmPerM;
   const Eigen::Vector3d p_e0 = footPosition(table_leg, table_leg.home_rad);
   checks.push_back({"table3.p_e0",
                     "Table III (x_e0, y_e0, z_e0) vs eq. (9) at Table III's (theta1, theta2, "
@@ -55,7 +56,7 @@ std::vector<PaperCheck> checkPaper(const Scenario& world, const LegParams& leg_u
                     "5.757 cm; the table's values do not follow from its own angles"});
 
   // Table III, desired point, against eq. (11) from eq. (9)'s p_e0.
-  const Eigen::Vector3d p_d_table = Eigen::Vector3d(4.535, 1.414, -2.829) * kCm;
+  const Eigen::Vector3d p_d_table = Eigen::Vector3d(4.535, 1.414, -2.829) / kCmPerM;
   const Eigen::Vector3d p_d = crabStepTarget(p_e0, kStepR_m, kStepBeta_rad);
   checks.push_back({"table3.p_d", "Table III (x_d, y_d, z_d) vs eq. (11) from eq. (9)'s p_e0",
                     toStd(p_d_table), toStd(p_d), "m", close(p_d_table, p_d, kTableTolerance_m),
@@ -69,7 +70,7 @@ std::vector<PaperCheck> checkPaper(const Scenario& world, const LegParams& leg_u
                     "the table is consistent with eq. (11) given its own p_e0"});
 
   // Table III, initial error, against eq. (12).
-  const Eigen::Vector3d e_table = Eigen::Vector3d(1.414, 1.414, 0.0) * kCm;
+  const Eigen::Vector3d e_table = Eigen::Vector3d(1.414, 1.414, 0.0) / kCmPerM;
   const Eigen::Vector3d e0 = p_d - p_e0;
   checks.push_back({"table3.e", "Table III (e_x, e_y, e_z) vs eq. (12) e = p_d - p_e",
                     toStd(e_table), toStd(e0), "m", close(e_table, e0, kTableTolerance_m),

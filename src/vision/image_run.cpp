@@ -100,7 +100,8 @@ std::string worldSource(const ImageWorld& world) {
 std::string worldLine(const ImageWorld& world) {
   const Scenario& s = world.scenario;
   std::ostringstream out;
-  out << "image: " << s.obstacles.size() << " obstacles, start (robot) (" << s.start_W.x() << ", "
+  out << "image: " << s.obstacles.size() << (s.obstacles.size() == 1 ? " obstacle" : " obstacles")
+      << ", start (robot) (" << s.start_W.x() << ", "
       << s.start_W.y() << "), goal (" << s.goal_W.x() << ", " << s.goal_W.y() << ") m on the floor";
   return out.str();
 }

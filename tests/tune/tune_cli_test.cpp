@@ -306,6 +306,14 @@ TEST_CASE("tune planner: bad inputs exit 2 with one line naming the file, flag o
   CHECK(oneLine(o.err));
   CHECK(contains(o.err, "checkpoint of a different job"));
 
+  // An --out that cannot be written is found before the job, not after it.
+  o = cli({"tune", "planner", "--scenarios", w.string(), "--min-clearance", "0.1", "--out",
+           (w / "world_0000.yaml" / "t.yaml").string()});
+  CHECK(o.code == 2);
+  CHECK(oneLine(o.err));
+  CHECK(contains(o.err, "world_0000.yaml is not a folder"));
+  CHECK(o.out.empty());
+
   // Refused by the tuner itself (a zeta range the worlds' descent cannot use):
   // no checkpoint is left to refuse the corrected rerun.
   const fs::path ck2 = w.parent_path() / "ck2";
@@ -414,4 +422,8 @@ TEST_CASE(
     CHECK(b.code == 2);
     CHECK(oneLine(b.err));
   }
+  // A step beyond the leg's reach is blamed on the step, not on the speed limit.
+  const Outcome far = cli({"tune", "controller", "--leg", kLeg, "--max-joint-speed", "3", "--r", "1"});
+  CHECK(far.code == 2);
+  CHECK(contains(far.err, "key '--r': expected a step length the leg reaches"));
 }
