@@ -63,6 +63,13 @@ StepsFile readSteps(const std::string& path) {
   return steps;
 }
 
+// A number as the rest of the human output prints it (6 significant digits).
+std::string sixDigits(double value) {
+  std::ostringstream s;
+  s << value;
+  return s.str();
+}
+
 std::string vec(const Eigen::Vector3d& v) {
   std::ostringstream s;
   s << std::setprecision(6) << '[' << v(0) << ", " << v(1) << ", " << v(2) << ']';
@@ -304,7 +311,7 @@ void registerVerifyCommands(Registry& registry) {
               << "\n  alpha = " << scenario.planner.alpha
               << "; every iterate still descends for alpha up to "
               << (std::isfinite(r.alpha_max)
-                      ? formatNumber(r.alpha_max)
+                      ? sixDigits(r.alpha_max)
                       : std::string("any value (steps shortened to max_step)"))
               << "; without the max_step shortening up to " << r.alpha_max_unshortened << "\n";
         return kExitOk;
