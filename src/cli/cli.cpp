@@ -71,11 +71,10 @@ std::string givenValueError(const CLI::App& app, const std::string& command) {
     if (option->count() == 0 || option->get_type_size_max() == 0) continue;  // absent, or a flag
     const std::string type = option->get_type_name();
     for (const std::string& value : option->results()) {
-      if (type == "TEXT" && value.empty())
-        return command + ": option '" + option->get_name() + "': expected a path or text, found ''";
+      const std::string flag = command + ": option '" + option->get_name() + "': expected ";
+      if (type == "TEXT" && value.empty()) return flag + "a path or text, found ''";
       if (type == "UINT" && value.find('-') != std::string::npos)
-        return command + ": option '" + option->get_name() + "': expected an integer >= 0, found '" +
-               value + "'";
+        return flag + "an integer >= 0, found '" + value + "'";
     }
   }
   for (const CLI::App* sub : app.get_subcommands()) {

@@ -178,7 +178,7 @@ void registerVisionCommands(Registry& registry) {
         ->excludes(points);
     CLI::Option* square =
         cmd->add_option("--square", o->square,
-                                  "Square size of the chessboard [m] (required with --image/--images)")
+                        "Square size of the chessboard [m] (required with --image/--images)")
             ->excludes(points);
     cmd->add_flag("--distortion", o->distortion,
                   "Fit radial lens distortion (k1, k2) jointly with H from the single view");
