@@ -17,6 +17,19 @@ function(quadtrack_library name)
           DESTINATION ${QUADTRACK_CMAKE_DIR})
 endfunction()
 
+# For a library whose sources sit in a top-level folder (tune/, verify/): its
+# headers are included as <quadtrack/<name>/x.hpp>, as the core's are, in the
+# build tree through a link of its own (the link for src/ cannot hold a second
+# top-level folder). Installing them stays with the caller, which knows which
+# headers are public.
+function(quadtrack_folder_headers name)
+  file(MAKE_DIRECTORY ${PROJECT_BINARY_DIR}/${name}-include/quadtrack)
+  file(CREATE_LINK ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_BINARY_DIR}/${name}-include/quadtrack/${name}
+       SYMBOLIC)
+  target_include_directories(quadtrack_${name} PUBLIC
+    $<BUILD_INTERFACE:${PROJECT_BINARY_DIR}/${name}-include>)
+endfunction()
+
 # Installs the headers of the given src/ folders under include/quadtrack/.
 function(quadtrack_install_headers)
   foreach(dir ${ARGN})

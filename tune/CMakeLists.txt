@@ -6,13 +6,6 @@ find_package(Ceres 2.1 REQUIRED)
 # libnlopt-cxx-dev), the same target as quadtrack::verify's.
 find_package(NLopt 2.7 REQUIRED)
 
-# Headers are included as <quadtrack/tune/x.hpp>, as the core's are: in the
-# build tree through a link of their own (the one for src/ cannot hold it),
-# once installed from include/quadtrack/tune/.
-file(MAKE_DIRECTORY ${PROJECT_BINARY_DIR}/tune-include/quadtrack)
-file(CREATE_LINK ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_BINARY_DIR}/tune-include/quadtrack/tune
-     SYMBOLIC)
-
 quadtrack_library(tune SOURCES
   leg_calibration.cpp
   measurements.cpp
@@ -21,8 +14,8 @@ quadtrack_library(tune SOURCES
   checkpoint.cpp
   planner_tuning.cpp
   controller_tuning.cpp)
-target_include_directories(quadtrack_tune PUBLIC
-  $<BUILD_INTERFACE:${PROJECT_BINARY_DIR}/tune-include>)
+# Headers as <quadtrack/tune/x.hpp>, in the build tree too.
+quadtrack_folder_headers(tune)
 # Ceres and NLopt stay out of the public headers.
 target_link_libraries(quadtrack_tune
   PUBLIC quadtrack_io
