@@ -21,7 +21,13 @@ if(QUADTRACK_TOP_LEVEL)
   option(QUADTRACK_BUILD_EXAMPLES "Build the examples" ON)
   option(QUADTRACK_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
   include(CTest)
-else()
+endif()
+# The optional components (the core, io, app and the CLI are always built);
+# the CLI registers the commands of those that are on.
+option(QUADTRACK_WITH_VISION "Build quadtrack::vision (OpenCV, Ceres): detect, render, calibrate camera" ON)
+option(QUADTRACK_WITH_TUNE "Build quadtrack::tune (Ceres, NLopt): calibrate leg, tune" ON)
+option(QUADTRACK_WITH_VERIFY "Build quadtrack::verify (Ipopt, NLopt): reach, verify" ON)
+if(NOT QUADTRACK_TOP_LEVEL)
   set(QUADTRACK_BUILD_BENCH OFF)
   set(QUADTRACK_BUILD_EXAMPLES OFF)
   set(QUADTRACK_SANITIZE OFF)
@@ -50,18 +56,25 @@ find_package(nlohmann_json 3 REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(Threads REQUIRED)
 
-# Headers live beside their sources in src/<concept>/ and are included as
-# <quadtrack/<concept>/x.hpp>: in the build tree through this link, once
-# installed from include/quadtrack/.
-file(MAKE_DIRECTORY ${PROJECT_BINARY_DIR}/include)
-file(CREATE_LINK ${PROJECT_SOURCE_DIR}/src ${PROJECT_BINARY_DIR}/include/quadtrack SYMBOLIC)
+# Public headers: include/quadtrack/<component>/x.hpp, included as
+# "quadtrack/<component>/x.hpp". Private headers sit beside their sources and
+# are included by their repository path ("verify/ipopt_problems.hpp").
+# docs/architecture.md has the layers; cmake/check_layers.py enforces them.
 
 # Where the package's CMake files go (each library target exports its own).
 set(QUADTRACK_CMAKE_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/quadtrack)
 
 add_subdirectory(src)
-add_subdirectory(verify)
-add_subdirectory(tune)
+if(QUADTRACK_WITH_VISION)
+  add_subdirectory(src/vision)
+endif()
+if(QUADTRACK_WITH_VERIFY)
+  add_subdirectory(verify)
+endif()
+if(QUADTRACK_WITH_TUNE)
+  add_subdirectory(tune)
+endif()
+add_subdirectory(src/cli)
 
 if(QUADTRACK_TOP_LEVEL AND BUILD_TESTING)
   add_subdirectory(tests)

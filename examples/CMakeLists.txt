@@ -29,9 +29,13 @@ add_executable(paper_reproduction paper_reproduction.cpp)
 target_link_libraries(paper_reproduction PRIVATE quadtrack::app)
 
 # From a ceiling-camera image to a plan (OpenCV, through quadtrack::vision).
-add_executable(image_to_plan image_to_plan.cpp)
-target_link_libraries(image_to_plan PRIVATE quadtrack::vision)
+if(TARGET quadtrack::vision)
+  add_executable(image_to_plan image_to_plan.cpp)
+  target_link_libraries(image_to_plan PRIVATE quadtrack::vision)
+endif()
 
 # Leg calibration with Ceres: quadtrack::tune.
-add_executable(calibrate_leg calibrate_leg.cpp)
-target_link_libraries(calibrate_leg PRIVATE quadtrack::tune)
+if(TARGET quadtrack::tune)
+  add_executable(calibrate_leg calibrate_leg.cpp)
+  target_link_libraries(calibrate_leg PRIVATE quadtrack::tune)
+endif()

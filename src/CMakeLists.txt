@@ -1,61 +1,59 @@
 # Adds a quadtrack library target `quadtrack_<name>` with alias quadtrack::<name>,
 # installed as the package component <name> (its own export set, so that
-# find_package(quadtrack COMPONENTS core) needs nothing but Eigen).
+# find_package(quadtrack COMPONENTS core) needs nothing but Eigen). Its public
+# headers are include/quadtrack/<name>/ unless HEADERS names other folders of
+# include/quadtrack/; private headers are included by repository path.
 function(quadtrack_library name)
-  cmake_parse_arguments(ARG "" "" "SOURCES" ${ARGN})
+  cmake_parse_arguments(ARG "" "" "SOURCES;HEADERS" ${ARGN})
   add_library(quadtrack_${name} ${ARG_SOURCES})
   add_library(quadtrack::${name} ALIAS quadtrack_${name})
   set_target_properties(quadtrack_${name} PROPERTIES EXPORT_NAME ${name})
   target_compile_options(quadtrack_${name} PRIVATE ${QUADTRACK_WARNINGS})
-  target_include_directories(quadtrack_${name} PUBLIC
-    $<BUILD_INTERFACE:${PROJECT_BINARY_DIR}/include>
-    $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+  target_include_directories(quadtrack_${name}
+    PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
+           $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
+    PRIVATE ${PROJECT_SOURCE_DIR})
   install(TARGETS quadtrack_${name} EXPORT quadtrack_${name}Targets
           ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
           LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
   install(EXPORT quadtrack_${name}Targets NAMESPACE quadtrack::
           DESTINATION ${QUADTRACK_CMAKE_DIR})
-endfunction()
-
-# For a library whose sources sit in a top-level folder (tune/, verify/): its
-# headers are included as <quadtrack/<name>/x.hpp>, as the core's are, in the
-# build tree through a link of its own (the link for src/ cannot hold a second
-# top-level folder). Installing them stays with the caller, which knows which
-# headers are public.
-function(quadtrack_folder_headers name)
-  file(MAKE_DIRECTORY ${PROJECT_BINARY_DIR}/${name}-include/quadtrack)
-  file(CREATE_LINK ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_BINARY_DIR}/${name}-include/quadtrack/${name}
-       SYMBOLIC)
-  target_include_directories(quadtrack_${name} PUBLIC
-    $<BUILD_INTERFACE:${PROJECT_BINARY_DIR}/${name}-include>)
-endfunction()
-
-# Installs the headers of the given src/ folders under include/quadtrack/.
-function(quadtrack_install_headers)
-  foreach(dir ${ARGN})
-    install(DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/${dir}
-            DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/quadtrack
-            FILES_MATCHING PATTERN "*.hpp")
+  if(NOT ARG_HEADERS)
+    set(ARG_HEADERS ${name})
+  endif()
+  foreach(dir ${ARG_HEADERS})
+    install(DIRECTORY ${PROJECT_SOURCE_DIR}/include/quadtrack/${dir}
+            DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/quadtrack)
   endforeach()
 endfunction()
 
 # The closed-form core: Eigen only (STYLE.md §1).
-quadtrack_library(core SOURCES
-  common/param_error.cpp
-  field/potential_field.cpp
-  plan/planner.cpp
-  plan/scenario.cpp
-  gait/crab_steps.cpp
-  leg/leg.cpp
-  leg/robot.cpp
-  control/controller.cpp
-  paper/paper.cpp)
+quadtrack_library(core
+  SOURCES
+    common/param_error.cpp
+    field/potential_field.cpp
+    plan/planner.cpp
+    plan/scenario.cpp
+    gait/crab_steps.cpp
+    leg/leg.cpp
+    leg/robot.cpp
+    control/controller.cpp
+    paper/paper.cpp
+  HEADERS common field plan gait leg control paper)
 target_link_libraries(quadtrack_core PUBLIC Eigen3::Eigen)
 
 # Parallel loops (a worker pool) for the tuners and verifiers; the core has none.
-quadtrack_library(parallel SOURCES common/parallel.cpp)
+# Its header is include/quadtrack/common/parallel.hpp, installed with the core's.
+add_library(quadtrack_parallel common/parallel.cpp)
+add_library(quadtrack::parallel ALIAS quadtrack_parallel)
+set_target_properties(quadtrack_parallel PROPERTIES EXPORT_NAME parallel)
+target_compile_options(quadtrack_parallel PRIVATE ${QUADTRACK_WARNINGS})
+target_include_directories(quadtrack_parallel PUBLIC
+  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(quadtrack_parallel PUBLIC Threads::Threads)
-quadtrack_install_headers(common field plan gait leg control paper)
+install(TARGETS quadtrack_parallel EXPORT quadtrack_parallelTargets
+        ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(EXPORT quadtrack_parallelTargets NAMESPACE quadtrack:: DESTINATION ${QUADTRACK_CMAKE_DIR})
 
 # Files: YAML descriptions, JSON/CSV results.
 quadtrack_library(io SOURCES
@@ -65,7 +63,6 @@ quadtrack_library(io SOURCES
   io/files.cpp
   io/results.cpp)
 target_link_libraries(quadtrack_io PUBLIC quadtrack_core yaml-cpp nlohmann_json::nlohmann_json)
-quadtrack_install_headers(io)
 
 # Jobs that write results folders and figures (what the CLI and examples call).
 quadtrack_library(app SOURCES
@@ -73,19 +70,3 @@ quadtrack_library(app SOURCES
   app/figures.cpp
   app/paper_job.cpp)
 target_link_libraries(quadtrack_app PUBLIC quadtrack_io)
-quadtrack_install_headers(app)
-
-# The command line: a library (tested in-process) and the `quadtrack` binary.
-add_library(quadtrack_cli STATIC
-  cli/cli.cpp
-  cli/cmd_core.cpp)
-target_compile_options(quadtrack_cli PRIVATE ${QUADTRACK_WARNINGS})
-target_link_libraries(quadtrack_cli PUBLIC quadtrack_app CLI11::CLI11)
-
-add_subdirectory(vision)
-
-add_executable(quadtrack cli/main.cpp)
-target_compile_options(quadtrack PRIVATE ${QUADTRACK_WARNINGS})
-target_link_libraries(quadtrack PRIVATE quadtrack_cli)
-set_target_properties(quadtrack PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
-install(TARGETS quadtrack RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

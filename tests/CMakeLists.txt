@@ -4,7 +4,8 @@ include(${doctest_DIR}/doctest.cmake)
 
 add_library(quadtrack_test_support STATIC support/test_main.cpp)
 target_link_libraries(quadtrack_test_support PUBLIC doctest::doctest rapidcheck Eigen3::Eigen)
-target_include_directories(quadtrack_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+# Test helpers as "support/x.hpp"; private headers of the libraries by repository path.
+target_include_directories(quadtrack_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR})
 target_compile_definitions(quadtrack_test_support PUBLIC
   QUADTRACK_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
   QUADTRACK_BINARY="$<TARGET_FILE:quadtrack>")
@@ -24,48 +25,66 @@ endfunction()
 
 
 quadtrack_test_binary(core_tests
-  SOURCES field_test.cpp planner_test.cpp crab_steps_test.cpp leg_test.cpp
-          controller_test.cpp paper_test.cpp parallel_test.cpp
+  SOURCES core/field_test.cpp core/planner_test.cpp core/crab_steps_test.cpp core/leg_test.cpp
+          core/controller_test.cpp core/paper_test.cpp core/parallel_test.cpp
   LIBS quadtrack::core quadtrack::parallel)
 
 quadtrack_test_binary(alloc_tests
-  SOURCES alloc_test.cpp
+  SOURCES core/alloc_test.cpp
   LIBS quadtrack::core)
 
 quadtrack_test_binary(io_tests
-  SOURCES config_test.cpp files_test.cpp robot_config_test.cpp
+  SOURCES io/config_test.cpp io/files_test.cpp io/robot_config_test.cpp
   LIBS quadtrack::io)
 
 quadtrack_test_binary(cli_tests
-  SOURCES cli_test.cpp
+  SOURCES cli/cli_test.cpp
   LIBS quadtrack_cli)
 add_dependencies(cli_tests quadtrack)
 
-quadtrack_test_binary(vision_tests
-  SOURCES vision_camera_test.cpp vision_palette_test.cpp vision_circle_fit_test.cpp
-          vision_detect_test.cpp vision_homography_test.cpp vision_render_test.cpp
-          vision_cli_test.cpp
-  LIBS quadtrack::vision quadtrack_cli opencv_imgproc opencv_imgcodecs opencv_calib3d)
+if(QUADTRACK_WITH_VISION)
+  quadtrack_test_binary(vision_tests
+    SOURCES vision/camera_test.cpp vision/palette_test.cpp vision/circle_fit_test.cpp
+            vision/detect_test.cpp vision/homography_test.cpp vision/render_test.cpp
+            vision/cli_test.cpp
+    LIBS quadtrack::vision quadtrack_cli opencv_imgproc opencv_imgcodecs opencv_calib3d)
+endif()
 
-quadtrack_test_binary(verify_tests
-  SOURCES verify/leg_derivatives_test.cpp verify/reach_test.cpp verify/lyapunov_test.cpp
-          verify/descent_test.cpp
-  LIBS quadtrack::verify)
+if(QUADTRACK_WITH_VERIFY)
+  quadtrack_test_binary(verify_tests
+    SOURCES verify/leg_derivatives_test.cpp verify/reach_test.cpp verify/lyapunov_test.cpp
+            verify/descent_test.cpp
+    LIBS quadtrack::verify)
 
-quadtrack_test_binary(verify_cli_tests
-  SOURCES verify/verify_cli_test.cpp
-  LIBS quadtrack_cli)
-add_dependencies(verify_cli_tests quadtrack)
+  quadtrack_test_binary(verify_cli_tests
+    SOURCES verify/verify_cli_test.cpp
+    LIBS quadtrack_cli)
+  add_dependencies(verify_cli_tests quadtrack)
+endif()
 
-# quadtrack::tune; the residual test evaluates Ceres cost functions itself.
-find_package(Ceres 2.1 REQUIRED)
-quadtrack_test_binary(tune_tests
-  SOURCES tune/leg_calibration_test.cpp tune/measurements_test.cpp tune/checkpoint_test.cpp
-          tune/optimizer_test.cpp tune/scenario_generator_test.cpp tune/planner_tuning_test.cpp
-          tune/controller_tuning_test.cpp
-  LIBS quadtrack::tune Ceres::ceres)
+if(QUADTRACK_WITH_TUNE)
+  # quadtrack::tune; the residual test evaluates Ceres cost functions itself.
+  find_package(Ceres 2.1 REQUIRED)
+  quadtrack_test_binary(tune_tests
+    SOURCES tune/leg_calibration_test.cpp tune/measurements_test.cpp tune/checkpoint_test.cpp
+            tune/optimizer_test.cpp tune/scenario_generator_test.cpp tune/planner_tuning_test.cpp
+            tune/controller_tuning_test.cpp
+    LIBS quadtrack::tune Ceres::ceres)
 
-quadtrack_test_binary(tune_cli_tests
-  SOURCES tune/tune_cli_test.cpp
-  LIBS quadtrack_cli)
-add_dependencies(tune_cli_tests quadtrack)
+  quadtrack_test_binary(tune_cli_tests
+    SOURCES tune/tune_cli_test.cpp
+    LIBS quadtrack_cli)
+  add_dependencies(tune_cli_tests quadtrack)
+endif()
+
+# The layer check (cmake/check_layers.py) on the tree, and on a tree with
+# planted violations that it must catch.
+find_package(Python3 REQUIRED COMPONENTS Interpreter)
+add_test(NAME layers_every_include_line_respects_the_layers
+         COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/cmake/check_layers.py ${PROJECT_SOURCE_DIR})
+add_test(NAME layers_planted_violations_are_caught
+         COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/cmake/check_layers.py
+                 ${CMAKE_CURRENT_SOURCE_DIR}/data/layers/planted
+                 --expect-violation "core may not use cli"
+                 --expect-violation "core may not include <opencv2/core.hpp>"
+                 --expect-violation "public headers may not include <nlopt.hpp>")

@@ -14,17 +14,7 @@ quadtrack_library(tune SOURCES
   checkpoint.cpp
   planner_tuning.cpp
   controller_tuning.cpp)
-# Headers as <quadtrack/tune/x.hpp>, in the build tree too.
-quadtrack_folder_headers(tune)
 # Ceres and NLopt stay out of the public headers.
 target_link_libraries(quadtrack_tune
   PUBLIC quadtrack_io
   PRIVATE Ceres::ceres NLopt::nlopt quadtrack_parallel)
-install(DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/
-        DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/quadtrack/tune
-        FILES_MATCHING PATTERN "*.hpp")
-
-# The CLI's commands of this capability: calibrate leg, simulate measurements,
-# scenarios generate, tune planner, tune controller.
-target_sources(quadtrack_cli PRIVATE ${PROJECT_SOURCE_DIR}/src/cli/cmd_tune.cpp)
-target_link_libraries(quadtrack_cli PUBLIC quadtrack_tune)

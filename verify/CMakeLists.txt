@@ -11,14 +11,5 @@ quadtrack_library(verify SOURCES
   reach.cpp
   lyapunov.cpp
   descent.cpp)
-# Headers as <quadtrack/verify/x.hpp>, in the build tree too.
-quadtrack_folder_headers(verify)
 target_link_libraries(quadtrack_verify PUBLIC quadtrack_core
                       PRIVATE PkgConfig::IPOPT NLopt::nlopt quadtrack_parallel)
-install(FILES leg_derivatives.hpp reach.hpp lyapunov.hpp descent.hpp
-        DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/quadtrack/verify)
-
-# `quadtrack reach` and `quadtrack verify ...`.
-target_sources(quadtrack_cli PRIVATE ${PROJECT_SOURCE_DIR}/src/cli/cmd_verify.cpp
-                                     ${PROJECT_SOURCE_DIR}/src/cli/verify_report.cpp)
-target_link_libraries(quadtrack_cli PUBLIC quadtrack_verify)

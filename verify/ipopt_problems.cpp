@@ -1,4 +1,4 @@
-#include "quadtrack/verify/ipopt_problems.hpp"
+#include "verify/ipopt_problems.hpp"
 
 #include <IpIpoptApplication.hpp>
 #include <IpSolveStatistics.hpp>

@@ -7,7 +7,7 @@
 #include <stdexcept>
 
 #include "quadtrack/common/param_error.hpp"
-#include "quadtrack/verify/ipopt_problems.hpp"
+#include "verify/ipopt_problems.hpp"
 
 namespace quadtrack::verify {
 

@@ -1,4 +1,4 @@
-#include "quadtrack/cli/cli.hpp"
+#include "src/cli/cli.hpp"
 
 #include <iostream>
 #include <optional>
@@ -95,11 +95,17 @@ int runCli(int argc, const char* const* argv, std::ostream& out, std::ostream& e
   app.set_version_flag("--version", "quadtrack 0.1.0");
 
   std::optional<Action> chosen;
-  Registry registry{app, [&chosen](Action action) { chosen = std::move(action); }};
+  Registry registry{app, [&chosen](Action action) { chosen = std::move(action); }, {}};
   registerCoreCommands(registry);
+#ifdef QUADTRACK_WITH_VISION
   registerVisionCommands(registry);
+#endif
+#ifdef QUADTRACK_WITH_VERIFY
   registerVerifyCommands(registry);
+#endif
+#ifdef QUADTRACK_WITH_TUNE
   registerTuneCommands(registry);
+#endif
 
   Streams streams{out, err};
   try {

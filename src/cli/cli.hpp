@@ -6,7 +6,15 @@
 #include <CLI/CLI.hpp>
 #include <functional>
 #include <iosfwd>
+#include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
+#include <utility>
+#include <vector>
+
+#include "quadtrack/gait/crab_steps.hpp"
+#include "quadtrack/plan/planner.hpp"
+#include "quadtrack/plan/scenario.hpp"
 
 namespace quadtrack::cli {
 
@@ -24,11 +32,34 @@ struct Streams {
 /// A subcommand's action, run after parsing succeeded.
 using Action = std::function<int(Streams&)>;
 
+/// A world that an optional component gives `quadtrack run` in place of the
+/// scenario's (vision: `run --image`), with what it adds to the results.
+struct RunWorld {
+  Scenario scenario;      ///< the world, with the scenario file's settings kept
+  std::string source;     ///< replaces the scenario's source in messages and the summary
+  std::string line;       ///< printed after run's first line
+  std::string summary_key;
+  nlohmann::json summary; ///< summary.json[summary_key]
+  /// Extra files (name, content) of the run, from its plan and steps.
+  std::function<std::vector<std::pair<std::string, std::string>>(
+      const std::vector<Eigen::Vector2d>& path_W, const std::vector<CrabStep>& steps)>
+      files;
+};
+
+/// How an optional component extends `run`: it adds its options to the `run`
+/// subcommand and returns a world when they were given.
+struct RunExtension {
+  std::function<std::optional<RunWorld>(const Scenario& settings)> world;
+  /// Every file name the extension can write (removed by a run that does not).
+  std::vector<std::string> file_names;
+};
+
 /// Each capability registers its subcommands; `select` is how a subcommand
 /// says it was chosen (call it from the subcommand's callback).
 struct Registry {
   CLI::App& app;
   std::function<void(Action)> select;
+  std::vector<RunExtension> run_extensions;
 };
 
 /// The subcommand `name` of `parent`, created (requiring one subcommand of its
@@ -37,7 +68,8 @@ struct Registry {
 CLI::App* commandGroup(CLI::App& parent, const std::string& name, const std::string& description);
 
 void registerCoreCommands(Registry& registry);    // run, plan, track
-void registerVisionCommands(Registry& registry);  // detect, calibrate camera, render
+/// detect, calibrate camera, render, and run --image (after the core's)
+void registerVisionCommands(Registry& registry);
 void registerVerifyCommands(Registry& registry);  // reach, verify lyapunov|descent (verify/)
 /// calibrate leg, simulate measurements, scenarios generate, tune planner, tune controller (tune/)
 void registerTuneCommands(Registry& registry);

@@ -6,11 +6,10 @@
 #include <sstream>
 
 #include "quadtrack/app/paper_job.hpp"
-#include "quadtrack/cli/cli.hpp"
+#include "src/cli/cli.hpp"
 #include "quadtrack/common/param_error.hpp"
 #include "quadtrack/io/files.hpp"
 #include "quadtrack/io/results.hpp"
-#include "quadtrack/vision/image_run.hpp"
 
 namespace quadtrack::cli {
 
@@ -81,7 +80,7 @@ void registerCoreCommands(Registry& registry) {
     CLI::App* run = app.add_subcommand(
         "run", "The paper end to end: plan, crab steps, one leg step, paper checks, figures");
     struct RunOpts {
-      std::string scenario, planner, leg, out = "results", image, camera, palette;
+      std::string scenario, planner, leg, out = "results";
       double beta = paper::kStepBeta_rad, r = paper::kStepR_m;
       bool no_figures = false, json = false;
     };
@@ -97,18 +96,8 @@ void registerCoreCommands(Registry& registry) {
     run->add_option("--r", o->r, "Length of the simulated leg step [m]")->capture_default_str();
     run->add_flag("--no-figures", o->no_figures, "Skip the gnuplot figures");
     run->add_flag("--json", o->json, "Print summary.json's content on stdout");
-    CLI::Option* image = run->add_option(
-        "--image", o->image,
-        "Ceiling-camera image: start, goal and obstacles from it (the scenario's planner and "
-        "steps settings are kept)");
-    CLI::Option* camera = run->add_option("--camera", o->camera, "Camera YAML of --image");
-    run->add_option("--palette", o->palette,
-                    "Palette YAML of --image (default: red obstacles, green goal, blue robot)")
-        ->needs(image);
-    image->needs(camera);
-    camera->needs(image);
     run->callback([&registry, o] {
-      registry.select([o](Streams& s) {
+      registry.select([&registry, o](Streams& s) {
         requireFlag("--beta", o->beta, false);
         requireFlag("--r", o->r, true);
         app::RunInputs inputs;
@@ -126,19 +115,21 @@ void registerCoreCommands(Registry& registry) {
         }
         inputs.step_beta_rad = o->beta;
         inputs.step_r_m = o->r;
-        std::optional<vision::ImageWorld> world;
-        if (!o->image.empty()) {
-          world = vision::loadImageWorld(o->image, o->camera, o->palette, inputs.scenario);
+        std::optional<RunWorld> world;
+        app::RunExtras extras;
+        for (const RunExtension& extension : registry.run_extensions) {
+          extras.stale_names.insert(extras.stale_names.end(), extension.file_names.begin(),
+                                    extension.file_names.end());
+          if (!world) world = extension.world(inputs.scenario);
+        }
+        if (world) {
           inputs.scenario = world->scenario;
-          inputs.scenario_source =
-              vision::worldSource(*world) + "; settings " + inputs.scenario_source;
+          inputs.scenario_source = world->source + "; settings " + inputs.scenario_source;
         }
         const app::RunOutcome outcome = app::computeRun(inputs);
-        app::RunExtras extras;
-        extras.stale_names = vision::imageRunFileNames();
         if (world) {
-          extras.files = vision::imageRunFiles(*world, outcome.plan.path_W, outcome.steps);
-          extras.summary["vision"] = vision::imageRunSummary(*world);
+          extras.files = world->files(outcome.plan.path_W, outcome.steps);
+          extras.summary[world->summary_key] = world->summary;
         }
         const app::WrittenRun written =
             app::writeRun(inputs, outcome, o->out, !o->no_figures, extras);
@@ -148,7 +139,7 @@ void registerCoreCommands(Registry& registry) {
           std::ostream& out = s.out;
           out << "quadtrack run: scenario " << inputs.scenario_source << "; leg "
               << inputs.leg_source << "\n";
-          if (world) out << vision::worldLine(*world) << "\n";
+          if (world) out << world->line << "\n";
           printPlan(out, outcome.plan, outcome.steps.size(), inputs.scenario.step_r_m);
           printTrack(out, outcome.track, inputs.step_beta_rad, inputs.step_r_m);
           out << "paper vs its equations (values in SI units; computed from the equations):\n";

@@ -13,7 +13,7 @@
 #include <ostream>
 #include <sstream>
 
-#include "quadtrack/cli/cli.hpp"
+#include "src/cli/cli.hpp"
 #include "quadtrack/common/param_error.hpp"
 #include "quadtrack/io/config.hpp"
 #include "quadtrack/io/files.hpp"

@@ -7,13 +7,13 @@
 #include <ostream>
 #include <sstream>
 
-#include "quadtrack/cli/cli.hpp"
+#include "src/cli/cli.hpp"
 #include "quadtrack/common/param_error.hpp"
 #include "quadtrack/io/config.hpp"
 #include "quadtrack/io/files.hpp"
 #include "quadtrack/io/input_error.hpp"
 #include "quadtrack/io/results.hpp"
-#include "quadtrack/cli/verify_report.hpp"
+#include "src/cli/verify_report.hpp"
 
 namespace quadtrack::cli {
 

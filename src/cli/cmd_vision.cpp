@@ -3,7 +3,7 @@
 #include <iomanip>
 #include <ostream>
 
-#include "quadtrack/cli/cli.hpp"
+#include "src/cli/cli.hpp"
 #include "quadtrack/common/param_error.hpp"
 #include "quadtrack/io/config.hpp"
 #include "quadtrack/io/files.hpp"
@@ -112,6 +112,46 @@ BoardView readBoardView(const std::string& path, const BoardSpec& board) {
 
 void registerVisionCommands(Registry& registry) {
   CLI::App& app = registry.app;
+
+  // --- run --image: the world from a ceiling-camera image ------------------
+  CLI::App* run = nullptr;
+  for (CLI::App* sub : app.get_subcommands({}))
+    if (sub->get_name() == "run") run = sub;
+  if (run != nullptr) {
+    struct ImageOpts {
+      std::string image, camera, palette;
+    };
+    auto o = std::make_shared<ImageOpts>();
+    CLI::Option* image = run->add_option(
+        "--image", o->image,
+        "Ceiling-camera image: start, goal and obstacles from it (the scenario's planner and "
+        "steps settings are kept)");
+    CLI::Option* camera = run->add_option("--camera", o->camera, "Camera YAML of --image");
+    run->add_option("--palette", o->palette,
+                    "Palette YAML of --image (default: red obstacles, green goal, blue robot)")
+        ->needs(image);
+    image->needs(camera);
+    camera->needs(image);
+    RunExtension extension;
+    extension.file_names = imageRunFileNames();
+    extension.world = [o](const Scenario& settings) -> std::optional<RunWorld> {
+      if (o->image.empty()) return std::nullopt;
+      auto world = std::make_shared<ImageWorld>(
+          loadImageWorld(o->image, o->camera, o->palette, settings));
+      RunWorld run_world;
+      run_world.scenario = world->scenario;
+      run_world.source = worldSource(*world);
+      run_world.line = worldLine(*world);
+      run_world.summary_key = "vision";
+      run_world.summary = imageRunSummary(*world);
+      run_world.files = [world](const std::vector<Eigen::Vector2d>& path_W,
+                                const std::vector<CrabStep>& steps) {
+        return imageRunFiles(*world, path_W, steps);
+      };
+      return run_world;
+    };
+    registry.run_extensions.push_back(std::move(extension));
+  }
 
   // --- detect --------------------------------------------------------------
   {

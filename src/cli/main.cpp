@@ -1,6 +1,6 @@
 #include <iostream>
 
-#include "quadtrack/cli/cli.hpp"
+#include "src/cli/cli.hpp"
 
 int main(int argc, char** argv) {
   return quadtrack::cli::runCli(argc, argv, std::cout, std::cerr);

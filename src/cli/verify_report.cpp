@@ -1,4 +1,4 @@
-#include "quadtrack/cli/verify_report.hpp"
+#include "src/cli/verify_report.hpp"
 
 #include <cmath>
 #include <filesystem>

@@ -3,7 +3,7 @@
 #include <string>
 
 #include "quadtrack/common/param_error.hpp"
-#include "quadtrack/gait/crab_steps.hpp"
+#include "quadtrack/common/bounds.hpp"
 
 namespace quadtrack {
 

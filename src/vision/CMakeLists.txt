@@ -22,11 +22,3 @@ quadtrack_library(vision SOURCES
 target_link_libraries(quadtrack_vision
   PUBLIC quadtrack_io opencv_core
   PRIVATE opencv_imgproc opencv_imgcodecs opencv_calib3d Ceres::ceres)
-# homography_cost.hpp (the Ceres residual) is internal: Ceres stays inside.
-install(DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/
-        DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/quadtrack/vision
-        FILES_MATCHING PATTERN "*.hpp" PATTERN "homography_cost.hpp" EXCLUDE)
-
-# quadtrack detect | calibrate camera | render, and run --image.
-target_sources(quadtrack_cli PRIVATE ${PROJECT_SOURCE_DIR}/src/cli/cmd_vision.cpp)
-target_link_libraries(quadtrack_cli PUBLIC quadtrack_vision)

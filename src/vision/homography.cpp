@@ -11,7 +11,7 @@
 #include <stdexcept>
 
 #include "quadtrack/common/param_error.hpp"
-#include "quadtrack/vision/homography_cost.hpp"
+#include "src/vision/homography_cost.hpp"
 
 namespace quadtrack::vision {
 

@@ -6,7 +6,7 @@
 #include <string>
 #include <vector>
 
-#include "quadtrack/cli/cli.hpp"
+#include "src/cli/cli.hpp"
 #include "support/scratch.hpp"
 
 namespace quadtrack::test {

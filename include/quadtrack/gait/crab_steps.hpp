@@ -4,6 +4,8 @@
 #include <Eigen/Core>
 #include <vector>
 
+#include "quadtrack/common/bounds.hpp"
+
 namespace quadtrack {
 
 /// One crab step of the body: displacement r [sin beta, cos beta] in the floor
@@ -15,9 +17,6 @@ struct CrabStep {
   Eigen::Vector2d end_W = Eigen::Vector2d::Zero();    // body position after the step [m]
 };
 
-/// The shortest step length a scenario may ask for (0.1 mm, below any leg's
-/// accuracy; shorter is a unit slip, e.g. centimetres read as metres / 1e4).
-constexpr double kMinStepLength_m = 1e-4;
 
 /// The most steps one discretization may produce (a 1 km path at 0.1 mm).
 constexpr double kMaxCrabSteps = 1e7;

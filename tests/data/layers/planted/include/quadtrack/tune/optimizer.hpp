@@ -1,0 +1,3 @@
+#pragma once
+// Planted: NLopt must stay out of tune's public headers.
+#include <nlopt.hpp>
