@@ -88,3 +88,23 @@ add_test(NAME layers_planted_violations_are_caught
                  --expect-violation "core may not use cli"
                  --expect-violation "core may not include <opencv2/core.hpp>"
                  --expect-violation "public headers may not include <nlopt.hpp>")
+
+# The docs: every `$ quadtrack ...` example of README.md and docs/ run and its
+# output compared with the page (cmake/check_docs_examples.py), and the checker
+# itself on a page that matches and on one whose examples went stale. Debian's
+# python3 (python3-yaml, python3-jsonschema), not whichever python3 is first on PATH.
+find_program(QUADTRACK_DOCS_PYTHON NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
+if(NOT QUADTRACK_DOCS_PYTHON)
+  set(QUADTRACK_DOCS_PYTHON ${Python3_EXECUTABLE})
+endif()
+set(QUADTRACK_DOCS_CHECK ${QUADTRACK_DOCS_PYTHON} ${PROJECT_SOURCE_DIR}/cmake/check_docs_examples.py
+    --bin $<TARGET_FILE_DIR:quadtrack> --root ${PROJECT_SOURCE_DIR})
+add_test(NAME docs_every_example_matches_its_page COMMAND ${QUADTRACK_DOCS_CHECK})
+add_test(NAME docs_checker_accepts_examples_that_match
+         COMMAND ${QUADTRACK_DOCS_CHECK} ${CMAKE_CURRENT_SOURCE_DIR}/data/docs/fresh.md)
+add_test(NAME docs_checker_fails_on_stale_examples
+         COMMAND ${QUADTRACK_DOCS_CHECK} ${CMAKE_CURRENT_SOURCE_DIR}/data/docs/stale.md
+                 --expect-mismatch "stale.md:6: '$ quadtrack plan"
+                 --expect-mismatch "stale.md:13: '$ quadtrack plan"
+                 --expect-mismatch "stale.md:21: '$ quadtrack track"
+                 --expect-mismatch "stale.md:28: '$ quadtrack plan --scenario examples/config/no_such_scenario.yaml' exited 2")

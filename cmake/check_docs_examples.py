@@ -1,0 +1,269 @@
+#!/usr/bin/python3
+"""Runs every command example of the docs and compares its output with the page.
+
+An example is a fenced block whose info string is `console`:
+
+    ```console
+    $ quadtrack plan --scenario examples/config/paper_scenario.yaml
+    plan: reached after 753 iterations; ...
+    …
+    ```
+
+Each line starting with `$ ` is a command; the lines after it, up to the next
+command or the end of the block, are its expected output. A command must start
+with `quadtrack`; it is run by /bin/sh (so `2>&1` or `; echo "exit $?"` work
+as a reader would expect) with the built binary first on PATH, from a scratch
+folder that holds a link to every top-level entry of the repository: paths are
+repository paths, and the files a command writes land in the scratch folder,
+which the later commands of the same block share. The shell line must exit 0.
+
+Only stdout is compared (add `2>&1` to show stderr). Lines are compared after
+removing trailing blanks; an expected line that is just `…` matches any number
+of output lines (none included), and an expected line that ends with `…`
+matches one line that starts with the text before it.
+
+A block whose first command names a command the binary does not have (an
+optional component switched off) is skipped, and said so.
+
+Usage: check_docs_examples.py --bin DIR [--root ROOT] [--jobs N] [FILE.md ...]
+       [--expect-mismatch TEXT]...
+Without FILEs, README.md and every docs/**/*.md of ROOT (default: the
+repository this file is in). Exit 0 when every example matches, 1 with a report
+naming the page, line, command, expected and found lines. With
+--expect-mismatch (the test of this checker itself), exit 0 exactly when some
+example does not match and every TEXT is found in the report.
+"""
+
+import argparse
+import concurrent.futures
+import os
+import re
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+
+ELLIPSIS = "\u2026"
+TIMEOUT_S = 120
+
+
+class Command:
+    def __init__(self, page, line, text):
+        self.page = page
+        self.line = line
+        self.text = text
+        self.expected = []
+
+
+class Block:
+    def __init__(self, page, line):
+        self.page = page
+        self.line = line
+        self.commands = []
+
+
+def extract_blocks(path, root):
+    """The console blocks of one Markdown page."""
+    rel = os.path.relpath(path, root)
+    blocks = []
+    block = None
+    fence = None
+    with open(path, encoding="utf-8") as f:
+        for number, raw in enumerate(f, start=1):
+            line = raw.rstrip("\n")
+            stripped = line.strip()
+            if block is None and fence is None:
+                m = re.match(r"^(\s*)(```+|~~~+)\s*(\S*)", line)
+                if m:
+                    fence = (m.group(2), len(m.group(1)))
+                    if m.group(3) == "console":
+                        block = Block(rel, number)
+                continue
+            if stripped.startswith(fence[0]) and stripped.strip(fence[0][0]) == "":
+                if block is not None and block.commands:
+                    blocks.append(block)
+                elif block is not None:
+                    raise SystemExit(f"{rel}:{block.line}: a console block without a '$ ' line")
+                block, fence = None, None
+                continue
+            if block is None:
+                continue
+            text = line[fence[1]:] if line[:fence[1]].strip() == "" else line
+            if text.startswith("$ "):
+                command = Command(rel, number, text[2:].strip())
+                if not command.text.startswith("quadtrack ") and command.text != "quadtrack":
+                    raise SystemExit(f"{rel}:{number}: a console example must run quadtrack, "
+                                     f"found '$ {command.text}'")
+                block.commands.append(command)
+            elif not block.commands:
+                raise SystemExit(f"{rel}:{number}: output before the first '$ ' line of the block")
+            else:
+                block.commands[-1].expected.append(text)
+    if fence is not None:
+        raise SystemExit(f"{path}: unterminated code block")
+    return blocks
+
+
+def matches(expected, found):
+    """Whether the found lines match the expected ones (with … cuts)."""
+    expected = [e.rstrip() for e in expected]
+    found = [f.rstrip() for f in found]
+    # Trailing empty expected lines are layout, not output.
+    while expected and expected[-1] == "":
+        expected.pop()
+    while found and found[-1] == "":
+        found.pop()
+    memo = {}
+
+    def match(i, j):
+        key = (i, j)
+        if key in memo:
+            return memo[key]
+        if i == len(expected):
+            result = j == len(found)
+        elif expected[i].strip() == ELLIPSIS:
+            result = any(match(i + 1, k) for k in range(j, len(found) + 1))
+        elif j == len(found):
+            result = False
+        elif expected[i].endswith(ELLIPSIS):
+            result = found[j].startswith(expected[i][:-1].rstrip()) and match(i + 1, j + 1)
+        else:
+            result = expected[i] == found[j] and match(i + 1, j + 1)
+        memo[key] = result
+        return result
+
+    return match(0, 0)
+
+
+def registered_commands(binary_dir):
+    """The top-level commands of the built binary, from its --help."""
+    out = subprocess.run([os.path.join(binary_dir, "quadtrack"), "--help"], capture_output=True,
+                         text=True, check=True).stdout
+    commands = set()
+    in_list = False
+    for line in out.splitlines():
+        if line.startswith("Subcommands:"):
+            in_list = True
+        elif in_list and line.startswith("  "):
+            commands.add(line.split()[0])
+        elif in_list and line.strip():
+            in_list = False
+    return commands
+
+
+def scratch_folder(root):
+    folder = tempfile.mkdtemp(prefix="quadtrack-docs-")
+    for entry in os.listdir(root):
+        if entry.startswith(".") or entry.startswith("build"):
+            continue
+        os.symlink(os.path.join(root, entry), os.path.join(folder, entry))
+    return folder
+
+
+def run_block(block, root, env):
+    """Runs the block's commands in order; returns a list of failure reports."""
+    folder = scratch_folder(root)
+    failures = []
+    try:
+        for command in block.commands:
+            start = time.monotonic()
+            try:
+                done = subprocess.run(["/bin/sh", "-c", command.text], cwd=folder, env=env,
+                                      stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                                      text=True, timeout=TIMEOUT_S)
+            except subprocess.TimeoutExpired:
+                failures.append(f"{command.page}:{command.line}: '$ {command.text}' did not "
+                                f"finish within {TIMEOUT_S} s")
+                break
+            seconds = time.monotonic() - start
+            found = done.stdout.splitlines()
+            where = f"{command.page}:{command.line}: '$ {command.text}'"
+            if done.returncode != 0:
+                failures.append(f"{where} exited {done.returncode} (examples must exit 0; "
+                                f"show a failure with '2>&1; echo \"exit $?\"')\n"
+                                + indent("stdout", found) + indent("stderr", done.stderr.splitlines()))
+                break
+            if not matches(command.expected, found):
+                failures.append(f"{where}: the output differs from the page\n"
+                                + indent("expected (page)", command.expected)
+                                + indent("found", found))
+                break
+            print(f"ok {command.page}:{command.line} ({seconds:.2f} s) $ {command.text}",
+                  flush=True)
+    finally:
+        shutil.rmtree(folder, ignore_errors=True)
+    return failures
+
+
+def indent(title, lines):
+    return f"  {title}:\n" + "".join(f"    | {line}\n" for line in lines)
+
+
+def pages(root):
+    found = []
+    readme = os.path.join(root, "README.md")
+    if os.path.isfile(readme):
+        found.append(readme)
+    for folder, dirs, files in os.walk(os.path.join(root, "docs")):
+        dirs.sort()
+        found.extend(os.path.join(folder, f) for f in sorted(files) if f.endswith(".md"))
+    return found
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--bin", required=True, help="folder of the built quadtrack binary")
+    parser.add_argument("--root", default=os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+    parser.add_argument("--jobs", type=int, default=2)
+    parser.add_argument("--expect-mismatch", action="append", default=[])
+    parser.add_argument("files", nargs="*")
+    args = parser.parse_args()
+
+    root = os.path.abspath(args.root)
+    binary_dir = os.path.abspath(args.bin)
+    files = [os.path.abspath(f) for f in args.files] or pages(root)
+    blocks = [b for f in files for b in extract_blocks(f, root)]
+    available = registered_commands(binary_dir)
+    env = dict(os.environ)
+    env["PATH"] = binary_dir + os.pathsep + env.get("PATH", "")
+    env.pop("RC_PARAMS", None)
+
+    runnable = []
+    for block in blocks:
+        words = block.commands[0].text.split()
+        if len(words) > 1 and not words[1].startswith("-") and words[1] not in available:
+            print(f"skipped {block.page}:{block.line}: this build has no '{words[1]}' command")
+        else:
+            runnable.append(block)
+
+    failures = []
+    with concurrent.futures.ThreadPoolExecutor(max_workers=max(1, args.jobs)) as pool:
+        for result in pool.map(lambda b: run_block(b, root, env), runnable):
+            failures.extend(result)
+    report = "".join(f + ("\n" if not f.endswith("\n") else "") for f in failures)
+    commands = sum(len(b.commands) for b in runnable)
+
+    if args.expect_mismatch:
+        sys.stdout.write(report)
+        missing = [t for t in args.expect_mismatch if t not in report]
+        if not failures:
+            print("expected a stale example to fail, but every example matched", file=sys.stderr)
+            return 1
+        if missing:
+            for t in missing:
+                print(f"expected the report to contain '{t}'", file=sys.stderr)
+            return 1
+        print(f"the stale examples were caught ({len(failures)} failures)")
+        return 0
+    if failures:
+        sys.stderr.write(report)
+        print(f"{len(failures)} of {len(runnable)} example blocks do not match their page",
+              file=sys.stderr)
+        return 1
+    print(f"{commands} commands in {len(runnable)} example blocks of {len(files)} pages match")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
