@@ -1,5 +1,6 @@
 #include "quadtrack/paper/paper.hpp"
 
+#include <Eigen/LU>
 #include <Eigen/SVD>
 #include <cmath>
 
@@ -105,15 +106,24 @@ std::vector<PaperCheck> checkPaper(const Scenario& world, const LegParams& leg_u
                     "ran it would stop only away from critical points; quadtrack descends while "
                     "|grad U| > epsilon"});
 
-  // Eq. (18): (J'J)^-1 J' needs J'J invertible, so it does not extend eq. (16) to singular J.
-  const Eigen::Vector3d q_singular(0.0, 0.0, 0.0);  // leg stretched: theta3 = 0
-  const Eigen::JacobiSVD<Eigen::Matrix3d> svd(footJacobian(table_leg, q_singular));
+  // Eq. (18) offers J+ = (J'J)^-1 J' "in the case of singular J". At a pose
+  // where J is singular (the stretched leg, theta3 = 0), does (J'J)^-1 exist?
+  const Eigen::Vector3d q_singular(0.0, 0.0, 0.0);
+  const Eigen::Matrix3d J_singular = footJacobian(table_leg, q_singular);
+  const double sigma_min = Eigen::JacobiSVD<Eigen::Matrix3d>(J_singular).singularValues()(2);
+  const Eigen::FullPivLU<Eigen::Matrix3d> JtJ(J_singular.transpose() * J_singular);
+  const bool jtj_invertible = JtJ.isInvertible();
   checks.push_back({"eq18.pseudo_inverse",
-                    "eq. (18) J+ = (J'J)^-1 J' at the stretched pose q = 0: smallest singular "
-                    "value of J",
-                    {}, {svd.singularValues()(2)}, "m/rad", false,
-                    "J'J is singular exactly where eq. (18) is meant to help; quadtrack uses "
-                    "damped least squares J'(JJ' + lambda^2 I)^-1 switched on by sigma_min"});
+                    "eq. (18) J+ = (J'J)^-1 J' for singular J, at the stretched pose q = 0: "
+                    "smallest singular value of J and the rank of J'J",
+                    {}, {sigma_min, static_cast<double>(JtJ.rank())}, "m/rad, rank",
+                    jtj_invertible,
+                    jtj_invertible
+                        ? "J'J is invertible at this pose, so eq. (18) is defined there"
+                        : "J'J has rank " + std::to_string(JtJ.rank()) +
+                              " < 3 where J is singular: (J'J)^-1 does not exist exactly where "
+                              "eq. (18) is meant to help; quadtrack uses damped least squares "
+                              "J'(JJ' + lambda^2 I)^-1 switched on by sigma_min"});
 
   // Fig. 10: the error converges within 2 s.
   checks.push_back({"fig10.settle_time",

@@ -62,6 +62,15 @@ TEST_CASE("eq (8) as printed would never start descending") {
   CHECK(c.computed[0] == doctest::Approx(10.0));  // d*_goal zeta in the conic region
 }
 
+TEST_CASE("eq (18)'s (J'J)^-1 does not exist where J is singular, and the verdict follows from it") {
+  const paper::PaperCheck& c = find(paperChecks(), "eq18.pseudo_inverse");
+  REQUIRE(c.computed.size() == 2);
+  CHECK(c.computed[0] < 1e-12);  // the stretched leg: J is singular
+  CHECK(c.computed[1] < 3.0);    // and so is J'J
+  CHECK(c.agrees == (c.computed[1] == 3.0));
+  CHECK_FALSE(c.agrees);
+}
+
 TEST_CASE("the Fig. 10 step settles within the paper's 2 s") {
   CHECK(find(paperChecks(), "fig10.settle_time").agrees);
 }
