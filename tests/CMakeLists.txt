@@ -41,6 +41,12 @@ quadtrack_test_binary(cli_tests
   SOURCES cli/cli_test.cpp
   LIBS quadtrack_cli)
 add_dependencies(cli_tests quadtrack)
+# The core commands' tests check the optional components' extensions where built.
+foreach(component VISION TUNE VERIFY)
+  if(QUADTRACK_WITH_${component})
+    target_compile_definitions(cli_tests PRIVATE QUADTRACK_WITH_${component}=1)
+  endif()
+endforeach()
 
 if(QUADTRACK_WITH_VISION)
   quadtrack_test_binary(vision_tests

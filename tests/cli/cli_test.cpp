@@ -88,12 +88,14 @@ TEST_CASE("values the option parser would let through are bad input naming the f
   Outcome o = cli({"plan", "--scenario", kData + "/scenario_ok.yaml", "--out", ""});
   CHECK(o.code == 2);
   CHECK(o.err == "quadtrack plan: option '--out': expected a path or text, found '' (see --help)\n");
+#ifdef QUADTRACK_WITH_TUNE  // the integer options are tune's
   o = cli({"scenarios", "generate", "--count", "1", "--seed", "-1", "--out", "w"});
   CHECK(o.code == 2);
   CHECK(o.err.find("option '--seed': expected an integer >= 0, found '-1'") != std::string::npos);
   o = cli({"scenarios", "generate", "--count", "1.5", "--out", "w"});
   CHECK(o.code == 2);
   CHECK(o.err.find("option '--count': expected an integer, found '1.5'") != std::string::npos);
+#endif
 }
 
 TEST_CASE("a folder or a binary file given as YAML is named for what it is, on one printable line") {
@@ -140,13 +142,14 @@ TEST_CASE("figures, camera files and summary left by an earlier run do not survi
   const fs::path dir = freshDir("stale");
   fs::create_directories(dir);
   fs::create_directories(dir / "plot");
-  for (const char* old : {"fig5_path.png", "summary.json", "overlay.png", "detections.json",
-                          "plot/field_grid.dat", "plot/figures.gp"})
-    std::ofstream(dir / old) << "{}";
+  std::vector<std::string> stale = {"fig5_path.png", "plot/field_grid.dat", "plot/figures.gp"};
+#ifdef QUADTRACK_WITH_VISION  // the camera files are vision's extension of run
+  stale.insert(stale.end(), {"overlay.png", "detections.json"});
+#endif
+  for (const std::string& old : stale) std::ofstream(dir / old) << "{}";
+  std::ofstream(dir / "summary.json") << "{}";
   REQUIRE(cli({"run", "--out", dir.string(), "--no-figures"}).code == 0);
-  for (const char* old : {"fig5_path.png", "overlay.png", "detections.json", "plot/field_grid.dat",
-                          "plot/figures.gp"})
-    CHECK_FALSE_MESSAGE(fs::exists(dir / old), old);
+  for (const std::string& old : stale) CHECK_FALSE_MESSAGE(fs::exists(dir / old), old);
   std::ifstream in(dir / "summary.json");
   CHECK(nlohmann::json::parse(in)["figures"]["drawn"] == false);
 }
