@@ -25,6 +25,10 @@ matches one line that starts with the text before it.
 A block whose first command names a command the binary does not have (an
 optional component switched off) is skipped, and said so.
 
+The pages' links are checked too: a relative link must name a file or folder
+of the repository (and, with #anchor, a heading of that page), and no page may
+point outside the repository.
+
 Usage: check_docs_examples.py --bin DIR [--root ROOT] [--jobs N] [FILE.md ...]
        [--expect-mismatch TEXT]...
 Without FILEs, README.md and every docs/**/*.md of ROOT (default: the
@@ -211,6 +215,65 @@ def pages(root):
     return found
 
 
+def slug(heading):
+    """GitHub's anchor of a heading."""
+    text = re.sub(r"\[([^\]]*)\]\([^)]*\)", r"\1", heading.strip().lower())
+    return re.sub(r"[^\w\- ]", "", text).replace(" ", "-")
+
+
+def anchors(path):
+    found = set()
+    counts = {}
+    in_code = False
+    with open(path, encoding="utf-8") as f:
+        for line in f:
+            if re.match(r"^\s*(```|~~~)", line):
+                in_code = not in_code
+                continue
+            m = None if in_code else re.match(r"^#{1,6}\s+(.*?)\s*#*\s*$", line)
+            if m:
+                base = slug(m.group(1))
+                n = counts.get(base, 0)
+                counts[base] = n + 1
+                found.add(base if n == 0 else f"{base}-{n}")
+    return found
+
+
+def check_links(path, root):
+    """Problems with the page's links: missing targets, anchors, the outside."""
+    rel = os.path.relpath(path, root)
+    problems = []
+    in_code = False
+    with open(path, encoding="utf-8") as f:
+        lines = f.read().split("\n")
+    for number, line in enumerate(lines, start=1):
+        if re.match(r"^\s*(```|~~~)", line):
+            in_code = not in_code
+            continue
+        if in_code:
+            continue
+        if "../shared" in line or "/work/shared" in line:
+            problems.append(f"{rel}:{number}: points outside the repository (the paper is "
+                            f"described in docs/paper.md)")
+        prose = re.sub(r"`[^`]*`", "", line)
+        for target in re.findall(r"\]\(([^)\s]+)(?:\s+\"[^\"]*\")?\)", prose):
+            if re.match(r"^[a-z][a-z0-9+.-]*:", target):
+                continue  # http:, https:, mailto:
+            file_part, _, anchor = target.partition("#")
+            target_path = os.path.normpath(os.path.join(os.path.dirname(path), file_part)) \
+                if file_part else path
+            if not (target_path == root or target_path.startswith(root + os.sep)):
+                problems.append(f"{rel}:{number}: link '{target}' leaves the repository")
+                continue
+            if not os.path.exists(target_path):
+                problems.append(f"{rel}:{number}: link '{target}' names no file of the repository")
+                continue
+            if anchor and target_path.endswith(".md") and anchor not in anchors(target_path):
+                problems.append(f"{rel}:{number}: link '{target}': no heading with the anchor "
+                                f"'#{anchor}' in {os.path.relpath(target_path, root)}")
+    return problems
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--bin", required=True, help="folder of the built quadtrack binary")
@@ -224,6 +287,7 @@ def main():
     binary_dir = os.path.abspath(args.bin)
     files = [os.path.abspath(f) for f in args.files] or pages(root)
     blocks = [b for f in files for b in extract_blocks(f, root)]
+    link_problems = [p for f in files for p in check_links(f, root)]
     available = registered_commands(binary_dir)
     env = dict(os.environ)
     env["PATH"] = binary_dir + os.pathsep + env.get("PATH", "")
@@ -241,6 +305,7 @@ def main():
     with concurrent.futures.ThreadPoolExecutor(max_workers=max(1, args.jobs)) as pool:
         for result in pool.map(lambda b: run_block(b, root, env), runnable):
             failures.extend(result)
+    failures = link_problems + failures
     report = "".join(f + ("\n" if not f.endswith("\n") else "") for f in failures)
     commands = sum(len(b.commands) for b in runnable)
 
@@ -258,10 +323,11 @@ def main():
         return 0
     if failures:
         sys.stderr.write(report)
-        print(f"{len(failures)} of {len(runnable)} example blocks do not match their page",
-              file=sys.stderr)
+        print(f"{len(link_problems)} broken links; {len(failures) - len(link_problems)} of "
+              f"{len(runnable)} example blocks do not match their page", file=sys.stderr)
         return 1
-    print(f"{commands} commands in {len(runnable)} example blocks of {len(files)} pages match")
+    print(f"{commands} commands in {len(runnable)} example blocks of {len(files)} pages match; "
+          f"their links resolve")
     return 0
 
 
