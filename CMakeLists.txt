@@ -86,6 +86,18 @@ if(QUADTRACK_BUILD_EXAMPLES)
   add_subdirectory(examples)
 endif()
 
+# Man pages from --help (help2man): `cmake --build build --target man` writes
+# build/man/quadtrack*.1, one per command the binary was built with.
+find_program(QUADTRACK_HELP2MAN help2man)
+if(QUADTRACK_TOP_LEVEL AND QUADTRACK_HELP2MAN)
+  find_package(Python3 REQUIRED COMPONENTS Interpreter)
+  add_custom_target(man
+    COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/cmake/make_man.py $<TARGET_FILE:quadtrack>
+            ${PROJECT_BINARY_DIR}/man ${QUADTRACK_HELP2MAN}
+    DEPENDS quadtrack
+    COMMENT "Man pages from quadtrack --help")
+endif()
+
 # --- CMake package: find_package(quadtrack) ---------------------------------
 include(CMakePackageConfigHelpers)
 configure_package_config_file(cmake/quadtrackConfig.cmake.in

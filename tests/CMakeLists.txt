@@ -114,3 +114,12 @@ add_test(NAME docs_checker_fails_on_stale_examples
                  --expect-mismatch "stale.md:13: '$ quadtrack plan"
                  --expect-mismatch "stale.md:21: '$ quadtrack track"
                  --expect-mismatch "stale.md:28: '$ quadtrack plan --scenario examples/config/no_such_scenario.yaml' exited 2")
+# Real --json outputs and written files of every command family, and the
+# example YAML inputs, against docs/schemas/ (cmake/check_schemas.py); the
+# layer diagram of docs/architecture.md against cmake/check_layers.py's LAYERS.
+add_test(NAME docs_schemas_every_output_and_input_validates
+         COMMAND ${QUADTRACK_DOCS_PYTHON} ${PROJECT_SOURCE_DIR}/cmake/check_schemas.py
+                 --bin $<TARGET_FILE_DIR:quadtrack> --root ${PROJECT_SOURCE_DIR})
+add_test(NAME docs_architecture_shows_the_layers
+         COMMAND ${QUADTRACK_DOCS_PYTHON} ${PROJECT_SOURCE_DIR}/cmake/check_docs_layers.py
+                 ${PROJECT_SOURCE_DIR})

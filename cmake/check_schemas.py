@@ -1,0 +1,262 @@
+#!/usr/bin/python3
+"""Validates real outputs and the example inputs against docs/schemas/.
+
+Runs quadtrack commands with --json (small budgets), validates each stdout
+object, and the JSON and YAML files the commands write, against the schema of
+docs/schemas/ named in COMMANDS; validates every YAML file of examples/config/
+and tests/data/ (the schema chosen by its top-level keys); checks that every
+schema is a valid draft 2020-12 schema and is used at least once; and, so that
+a schema cannot be looser than the format, that every validated output fails
+once an unknown key is added to it.
+
+Commands of a component the binary was built without are skipped, and said so.
+Needs Debian's python3-jsonschema and python3-yaml (run it with /usr/bin/python3).
+
+Usage: check_schemas.py --bin DIR [--root ROOT]
+Exit 0 when everything validates, 1 with one line per problem.
+"""
+
+import argparse
+import glob
+import json
+import os
+import re
+import shutil
+import subprocess
+import sys
+import tempfile
+
+import jsonschema
+import yaml
+
+# (command, schema of its stdout, {file it writes: schema}); run in order in
+# one scratch folder, so later commands use the files of earlier ones.
+COMMANDS = [
+    ("quadtrack plan --scenario examples/config/paper_scenario.yaml --out p --json", "plan", {}),
+    ("quadtrack plan --scenario tests/data/scenario_saddle.yaml --json", "plan", {}),
+    ("quadtrack track --leg examples/config/paper_leg.yaml --json", "track", {}),
+    ("quadtrack track --leg tests/data/verify/leg_euler.yaml --r 0.2 --json", "track", {}),
+    ("quadtrack run --no-figures --out r --json", "run", {"r/summary.json": "run"}),
+    ("quadtrack render --scenario examples/config/paper_scenario.yaml"
+     " --camera examples/config/ceiling_camera.yaml --out arena.png --noise 2 --seed 1", None, {}),
+    ("quadtrack detect --image arena.png --camera examples/config/ceiling_camera.yaml --json",
+     "detect", {}),
+    ("quadtrack detect --image arena.png --palette examples/config/palette.yaml --json", "detect", {}),
+    ("quadtrack run --image arena.png --camera examples/config/ceiling_camera.yaml --no-figures"
+     " --out ri --json", "run",
+     {"ri/summary.json": "run", "ri/detections.json": "detect",
+      "ri/detected_scenario.yaml": "scenario"}),
+    ("quadtrack calibrate camera --image tests/data/vision/left01.jpg --square 0.025 --json",
+     "calibrate-camera", {}),
+    ("quadtrack calibrate camera --image tests/data/vision/left01.jpg --square 0.025 --distortion"
+     " --out camera.yaml --json", "calibrate-camera", {"camera.yaml": "camera"}),
+    ("quadtrack calibrate camera --images tests/data/vision/left01.jpg tests/data/vision/left02.jpg"
+     " tests/data/vision/left03.jpg --square 0.025 --out camera3.yaml --json", "calibrate-camera",
+     {"camera3.yaml": "camera"}),
+    ("quadtrack reach --leg examples/config/paper_leg.yaml --directions 8 --out reach --no-figures"
+     " --json", "reach", {"reach/reach.json": "reach"}),
+    ("quadtrack reach --robot examples/config/robot.yaml --directions 4 --json", "reach", {}),
+    ("quadtrack reach --leg examples/config/paper_leg.yaml --point 0.1,0,0 --json", "reach-point",
+     {}),
+    ("quadtrack reach --leg examples/config/paper_leg.yaml --point 0.06,0.01,0.05 --json",
+     "reach-point", {}),
+    ("quadtrack reach --leg examples/config/paper_leg.yaml --check steps20.csv --json",
+     "reach-check", {}),
+    ("quadtrack verify lyapunov --leg examples/config/paper_leg.yaml --samples 2000 --starts 4"
+     " --json", "verify-lyapunov", {}),
+    ("quadtrack verify lyapunov --leg examples/config/paper_leg.yaml --samples 2000 --starts 4"
+     " --exclude-clamped --sigma-min 0.01 --find-max-dt --json", "verify-lyapunov", {}),
+    ("quadtrack verify descent --scenario examples/config/paper_scenario.yaml --json",
+     "verify-descent", {}),
+    ("quadtrack simulate measurements --leg examples/config/leg_as_built.yaml --outliers 0.05"
+     " --seed 4 --out t.csv --json", "simulate-measurements", {}),
+    ("quadtrack calibrate leg --measurements t.csv --init tests/data/leg_ok.yaml --out cal.yaml"
+     " --json", "calibrate-leg", {"cal.yaml": "leg"}),
+    ("quadtrack scenarios generate --count 6 --seed 1 --out w --json", "scenarios-generate",
+     {"w/world_0000.yaml": "scenario", "w/world_0005.yaml": "scenario"}),
+    ("quadtrack tune planner --scenarios w --min-clearance 0.1 --max-evals 20 --out tuned.yaml"
+     " --json", "tune-planner", {"tuned.yaml": "planner"}),
+    ("quadtrack tune controller --leg tests/data/leg_ok.yaml --max-joint-speed 3 --max-evals 10"
+     " --directions 2 --out tuned_leg.yaml --json", "tune-controller", {"tuned_leg.yaml": "leg"}),
+]
+
+# Example inputs: schema by the file's top-level keys.
+INPUT_FOLDERS = ["examples/config", "tests/data"]
+EXCLUDED = ["tests/data/layers"]
+
+
+def input_schema(document):
+    keys = set(document) if isinstance(document, dict) else set()
+    if "start" in keys:
+        return "scenario"
+    if "hips" in keys:
+        return "robot"
+    if "leg" in keys:
+        return "leg"
+    if "camera" in keys:
+        return "camera"
+    if "palette" in keys:
+        return "palette"
+    if keys == {"planner"}:
+        return "planner"
+    return None
+
+
+class Loader(yaml.SafeLoader):
+    """YAML 1.2 numbers: yaml-cpp reads 1e-3 as a number, YAML 1.1 as a string."""
+
+
+Loader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(r"^[-+]?(\.[0-9]+|[0-9]+(\.[0-9]*)?)([eE][-+]?[0-9]+)?$|^[-+]?\.(inf|Inf|INF)$|"
+               r"^\.(nan|NaN|NAN)$"),
+    list("-+0123456789."))
+
+
+def load_yaml(path):
+    with open(path, encoding="utf-8") as f:
+        return yaml.load(f, Loader=Loader)
+
+
+class Schemas:
+    def __init__(self, folder):
+        self.folder = folder
+        self.schemas = {}
+        self.used = set()
+        for path in sorted(glob.glob(os.path.join(folder, "*.schema.json"))):
+            name = os.path.basename(path)[:-len(".schema.json")]
+            with open(path, encoding="utf-8") as f:
+                self.schemas[name] = json.load(f)
+        self.store = {f"file://{os.path.join(folder, n)}.schema.json": s
+                      for n, s in self.schemas.items()}
+
+    def check_all(self):
+        problems = []
+        for name, schema in self.schemas.items():
+            try:
+                jsonschema.Draft202012Validator.check_schema(schema)
+            except jsonschema.SchemaError as e:
+                problems.append(f"docs/schemas/{name}.schema.json: not a valid schema: {e.message}")
+        return problems
+
+    def errors(self, name, document):
+        if name not in self.schemas:
+            return [f"no schema docs/schemas/{name}.schema.json"]
+        self.used.add(name)
+        base = f"file://{os.path.join(self.folder, name)}.schema.json"
+        resolver = jsonschema.RefResolver(base, self.schemas[name], store=self.store)
+        validator = jsonschema.Draft202012Validator(self.schemas[name], resolver=resolver)
+        return [f"{'/'.join(str(p) for p in e.absolute_path) or '(top)'}: {e.message}"
+                for e in sorted(validator.iter_errors(document), key=lambda e: list(e.path))]
+
+
+def registered_commands(binary_dir):
+    out = subprocess.run([os.path.join(binary_dir, "quadtrack"), "--help"], capture_output=True,
+                         text=True, check=True).stdout
+    commands, in_list = set(), False
+    for line in out.splitlines():
+        if line.startswith("Subcommands:"):
+            in_list = True
+        elif in_list and line.startswith("  "):
+            commands.add(line.split()[0])
+        elif in_list and line.strip():
+            in_list = False
+    return commands
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--bin", required=True)
+    parser.add_argument("--root", default=os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+    args = parser.parse_args()
+    root = os.path.abspath(args.root)
+    binary_dir = os.path.abspath(args.bin)
+    schemas = Schemas(os.path.join(root, "docs", "schemas"))
+    problems = schemas.check_all()
+    checked = 0
+
+    def validate(what, name, document, strict=True):
+        nonlocal checked
+        checked += 1
+        for error in schemas.errors(name, document):
+            problems.append(f"{what}: against {name}.schema.json: {error}")
+        if strict and isinstance(document, dict):
+            widened = dict(document, unknown_key_of_the_check=0)
+            if not schemas.errors(name, widened):
+                problems.append(f"{what}: {name}.schema.json accepts an unknown key")
+
+    # The example inputs.
+    for folder in INPUT_FOLDERS:
+        for path in sorted(glob.glob(os.path.join(root, folder, "**", "*.yaml"), recursive=True)):
+            rel = os.path.relpath(path, root)
+            if any(rel.startswith(e + "/") for e in EXCLUDED):
+                continue
+            document = load_yaml(path)
+            name = input_schema(document)
+            if name is None:
+                problems.append(f"{rel}: no schema for a YAML file with keys {sorted(document)}")
+                continue
+            validate(rel, name, document)
+
+    # Real outputs.
+    available = registered_commands(binary_dir)
+    env = dict(os.environ)
+    env["PATH"] = binary_dir + os.pathsep + env.get("PATH", "")
+    scratch = tempfile.mkdtemp(prefix="quadtrack-schemas-")
+    try:
+        for entry in os.listdir(root):
+            if not entry.startswith(".") and not entry.startswith("build"):
+                os.symlink(os.path.join(root, entry), os.path.join(scratch, entry))
+        skipped = set()
+        for command, name, files in COMMANDS:
+            word = command.split()[1]
+            if word not in available:
+                skipped.add(word)
+                continue
+            if "steps20.csv" in command:
+                with open(os.path.join(scratch, "p", "steps.csv"), encoding="utf-8") as f:
+                    head = f.readlines()[:21]
+                with open(os.path.join(scratch, "steps20.csv"), "w", encoding="utf-8") as f:
+                    f.writelines(head)
+            done = subprocess.run(command.split(), cwd=scratch, env=env, capture_output=True,
+                                  text=True, timeout=300)
+            if done.returncode != 0:
+                problems.append(f"'{command}' exited {done.returncode}: {done.stderr.strip()}")
+                continue
+            if name is not None:
+                try:
+                    document = json.loads(done.stdout)
+                except json.JSONDecodeError as e:
+                    problems.append(f"'{command}': stdout is not one JSON object: {e}")
+                    continue
+                validate(f"'{command}'", name, document)
+            for file, file_schema in files.items():
+                path = os.path.join(scratch, file)
+                if not os.path.isfile(path):
+                    problems.append(f"'{command}' did not write {file}")
+                    continue
+                if file.endswith(".json"):
+                    with open(path, encoding="utf-8") as f:
+                        document = json.load(f)
+                else:
+                    document = load_yaml(path)
+                validate(f"{file} of '{command}'", file_schema, document)
+            print(f"ok {command}", flush=True)
+        for word in sorted(skipped):
+            print(f"skipped the '{word}' commands: this build has no '{word}' command")
+    finally:
+        shutil.rmtree(scratch, ignore_errors=True)
+
+    if not skipped:
+        for name in sorted(set(schemas.schemas) - schemas.used):
+            problems.append(f"docs/schemas/{name}.schema.json validates nothing: add its command "
+                            f"or file to cmake/check_schemas.py")
+    if problems:
+        print("\n".join(problems), file=sys.stderr)
+        return 1
+    print(f"{checked} documents validate against {len(schemas.used)} schemas of docs/schemas/")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
