@@ -22,8 +22,8 @@ removing trailing blanks; an expected line that is just `…` matches any number
 of output lines (none included), and an expected line that ends with `…`
 matches one line that starts with the text before it.
 
-A block whose first command names a command the binary does not have (an
-optional component switched off) is skipped, and said so.
+A block with a command the binary does not have (an optional component
+switched off) is skipped, and said so.
 
 The pages' links are checked too: a relative link must name a file or folder
 of the repository (and, with #anchor, a heading of that page), and no page may
@@ -140,20 +140,41 @@ def matches(expected, found):
     return match(0, 0)
 
 
-def registered_commands(binary_dir):
-    """The top-level commands of the built binary, from its --help."""
-    out = subprocess.run([os.path.join(binary_dir, "quadtrack"), "--help"], capture_output=True,
-                         text=True, check=True).stdout
-    commands = set()
-    in_list = False
+def registered_commands(binary_dir, words=()):
+    """Every command path of the built binary (("calibrate", "camera"), ...), from --help."""
+    out = subprocess.run([os.path.join(binary_dir, "quadtrack"), *words, "--help"],
+                         capture_output=True, text=True, check=True).stdout
+    found, in_list = set(), False
     for line in out.splitlines():
         if line.startswith("Subcommands:"):
             in_list = True
-        elif in_list and line.startswith("  "):
-            commands.add(line.split()[0])
+        elif in_list and line.startswith("  ") and line.split():
+            path = (*words, line.split()[0])
+            found.add(path)
+            found |= registered_commands(binary_dir, path)
         elif in_list and line.strip():
             in_list = False
-    return commands
+    return found
+
+
+def missing_command(command_line, available):
+    """The command a `quadtrack ...` line names that this build does not have, or None."""
+    words = []
+    for word in command_line.split()[1:]:
+        if word.startswith("-") or not re.match(r"^[a-z]+$", word):
+            break
+        words.append(word)
+    for n in range(1, len(words) + 1):
+        path = tuple(words[:n])
+        if path in available:
+            continue
+        # A word after a full command is an argument; after a group, an unknown command.
+        if n > 1 and not any(p[:n - 1] == path[:-1] and len(p) == n for p in available):
+            return None
+        return " ".join(path)
+    if "--image" in command_line.split() and ("detect",) not in available:
+        return "run --image"
+    return None
 
 
 def scratch_folder(root):
@@ -295,9 +316,9 @@ def main():
 
     runnable = []
     for block in blocks:
-        words = block.commands[0].text.split()
-        if len(words) > 1 and not words[1].startswith("-") and words[1] not in available:
-            print(f"skipped {block.page}:{block.line}: this build has no '{words[1]}' command")
+        missing = [m for m in (missing_command(c.text, available) for c in block.commands) if m]
+        if missing:
+            print(f"skipped {block.page}:{block.line}: this build has no '{missing[0]}' command")
         else:
             runnable.append(block)
 

@@ -150,18 +150,41 @@ class Schemas:
                 for e in sorted(validator.iter_errors(document), key=lambda e: list(e.path))]
 
 
-def registered_commands(binary_dir):
-    out = subprocess.run([os.path.join(binary_dir, "quadtrack"), "--help"], capture_output=True,
-                         text=True, check=True).stdout
-    commands, in_list = set(), False
+def registered_commands(binary_dir, words=()):
+    """Every command path of the built binary (("calibrate", "camera"), ...), from --help."""
+    out = subprocess.run([os.path.join(binary_dir, "quadtrack"), *words, "--help"],
+                         capture_output=True, text=True, check=True).stdout
+    found, in_list = set(), False
     for line in out.splitlines():
         if line.startswith("Subcommands:"):
             in_list = True
-        elif in_list and line.startswith("  "):
-            commands.add(line.split()[0])
+        elif in_list and line.startswith("  ") and line.split():
+            path = (*words, line.split()[0])
+            found.add(path)
+            found |= registered_commands(binary_dir, path)
         elif in_list and line.strip():
             in_list = False
-    return commands
+    return found
+
+
+def missing_command(command_line, available):
+    """The command a `quadtrack ...` line names that this build does not have, or None."""
+    words = []
+    for word in command_line.split()[1:]:
+        if word.startswith("-") or not re.match(r"^[a-z]+$", word):
+            break
+        words.append(word)
+    for n in range(1, len(words) + 1):
+        path = tuple(words[:n])
+        if path in available:
+            continue
+        # A word after a full command is an argument; after a group, an unknown command.
+        if n > 1 and not any(p[:n - 1] == path[:-1] and len(p) == n for p in available):
+            return None
+        return " ".join(path)
+    if "--image" in command_line.split() and ("detect",) not in available:
+        return "run --image"
+    return None
 
 
 def main():
@@ -209,9 +232,9 @@ def main():
                 os.symlink(os.path.join(root, entry), os.path.join(scratch, entry))
         skipped = set()
         for command, name, files in COMMANDS:
-            word = command.split()[1]
-            if word not in available:
-                skipped.add(word)
+            missing = missing_command(command, available)
+            if missing:
+                skipped.add(missing)
                 continue
             if "steps20.csv" in command:
                 with open(os.path.join(scratch, "p", "steps.csv"), encoding="utf-8") as f:
@@ -242,8 +265,8 @@ def main():
                     document = load_yaml(path)
                 validate(f"{file} of '{command}'", file_schema, document)
             print(f"ok {command}", flush=True)
-        for word in sorted(skipped):
-            print(f"skipped the '{word}' commands: this build has no '{word}' command")
+        for missing in sorted(skipped):
+            print(f"skipped the '{missing}' commands: this build has no '{missing}' command")
     finally:
         shutil.rmtree(scratch, ignore_errors=True)
 
