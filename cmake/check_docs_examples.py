@@ -26,8 +26,9 @@ A block with a command the binary does not have (an optional component
 switched off) is skipped, and said so.
 
 The pages' links are checked too: a relative link must name a file or folder
-of the repository (and, with #anchor, a heading of that page), and no page may
-point outside the repository.
+of the repository (and, with #anchor, a heading of that page); and no file of
+the repository may point at the material outside it that the project was made
+from (the docs describe it in the project's own words).
 
 Usage: check_docs_examples.py --bin DIR [--root ROOT] [--jobs N] [FILE.md ...]
        [--expect-mismatch TEXT]...
@@ -273,9 +274,6 @@ def check_links(path, root):
             continue
         if in_code:
             continue
-        if "../shared" in line or "/work/shared" in line:
-            problems.append(f"{rel}:{number}: points outside the repository (the paper is "
-                            f"described in docs/paper.md)")
         prose = re.sub(r"`[^`]*`", "", line)
         for target in re.findall(r"\]\(([^)\s]+)(?:\s+\"[^\"]*\")?\)", prose):
             if re.match(r"^[a-z][a-z0-9+.-]*:", target):
@@ -295,6 +293,30 @@ def check_links(path, root):
     return problems
 
 
+# The project's source material lives outside the repository; nothing in the
+# repository may point there (split so that this file does not match itself).
+OUTSIDE = ("../" + "shared", "/work/" + "shared")
+
+
+def outside_references(root):
+    """Lines of any text file of the repository that point at the outside material."""
+    problems = []
+    for folder, dirs, files in os.walk(root):
+        dirs[:] = sorted(d for d in dirs if not d.startswith(".") and not d.startswith("build"))
+        for name in sorted(files):
+            path = os.path.join(folder, name)
+            try:
+                with open(path, encoding="utf-8") as f:
+                    lines = f.read().split("\n")
+            except (UnicodeDecodeError, OSError):
+                continue
+            for number, line in enumerate(lines, start=1):
+                if any(o in line for o in OUTSIDE):
+                    problems.append(f"{os.path.relpath(path, root)}:{number}: points outside the "
+                                    f"repository ('{line.strip()[:80]}')")
+    return problems
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--bin", required=True, help="folder of the built quadtrack binary")
@@ -309,6 +331,8 @@ def main():
     files = [os.path.abspath(f) for f in args.files] or pages(root)
     blocks = [b for f in files for b in extract_blocks(f, root)]
     link_problems = [p for f in files for p in check_links(f, root)]
+    if not args.files:
+        link_problems += outside_references(root)
     available = registered_commands(binary_dir)
     env = dict(os.environ)
     env["PATH"] = binary_dir + os.pathsep + env.get("PATH", "")
