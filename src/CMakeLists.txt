@@ -37,9 +37,15 @@ quadtrack_library(core
     gait/crab_steps.cpp
     leg/leg.cpp
     leg/robot.cpp
+    leg/step_reach.cpp
     control/controller.cpp
     paper/paper.cpp
-  HEADERS common field plan gait leg control paper)
+    walk/stability.cpp
+    walk/swing.cpp
+    walk/gait_schedule.cpp
+    walk/walk.cpp
+    walk/default_robot.cpp
+  HEADERS common field plan gait leg control paper walk)
 target_link_libraries(quadtrack_core PUBLIC Eigen3::Eigen)
 
 # Parallel loops (a worker pool) for the tuners and verifiers; the core has none.

@@ -106,20 +106,6 @@ Eigen::Vector3d sigmaConstraintLower(const LegParams& leg, double sigma_min_m) {
   return Eigen::Vector3d(S2, -S2 * S2, 2.0 * S2).cwiseProduct(constraintScale(leg));
 }
 
-IkBranch branchOf(const LegParams& leg, const Eigen::Vector3d& q_rad) {
-  const Eigen::Vector3d theta = q_rad + leg.theta_offset_rad;
-  const auto sign = [](double v) { return v > 0.0 ? 1.0 : (v < 0.0 ? -1.0 : 0.0); };
-  return IkBranch{sign(planar(leg, theta).R), sign(std::sin(theta(2)))};
-}
-
-bool onBranch(const IkSolution& solution, const IkBranch& branch) {
-  const bool reach_ok =
-      branch.reach_sign == 0.0 || solution.reach_flipped == (branch.reach_sign < 0.0);
-  const bool elbow_ok =
-      branch.elbow_sign == 0.0 || solution.theta3_negative == (branch.elbow_sign < 0.0);
-  return reach_ok && elbow_ok;
-}
-
 BranchConstraints branchConstraints(const LegParams& leg, const Eigen::Vector3d& q_rad,
                                     const IkBranch& branch) {
   const Eigen::Vector3d theta = q_rad + leg.theta_offset_rad;

@@ -7,6 +7,7 @@
 #include <stdexcept>
 
 #include "quadtrack/common/param_error.hpp"
+#include "quadtrack/gait/crab_steps.hpp"
 #include "verify/ipopt_problems.hpp"
 
 namespace quadtrack::verify {
@@ -20,9 +21,7 @@ constexpr int kNearestMaxIterations = 200;  // Ipopt iterations per nearest-poin
 // Directions closer than this share one solve in checkSteps [rad].
 constexpr double kSameDirection_rad = 1e-12;
 
-Eigen::Vector3d stepDirection(double beta_rad) {
-  return Eigen::Vector3d(std::sin(beta_rad), std::cos(beta_rad), 0.0);
-}
+Eigen::Vector3d stepDirection(double beta_rad) { return crabStepOffset(1.0, beta_rad); }
 
 // Any point of the segment lies within |p_0| + (a1 + a2 + a3) of p_0: beyond
 // that it is outside the ball that the foot can reach around the hip.
@@ -61,15 +60,6 @@ void validate(const ReachParams& params) {
   requireNonNegative("--sigma-min", params.sigma_min_m);
   if (params.max_iterations < 1)
     throw ParamError("max_iterations", "an integer >= 1", std::to_string(params.max_iterations));
-}
-
-bool reachableOnHomeBranch(const LegParams& leg, const Eigen::Vector3d& p_HF, double sigma_min_m) {
-  const IkBranch branch = branchOf(leg, leg.home_rad);
-  for (const IkSolution& s : inverseKinematics(leg, p_HF)) {
-    if (!s.within_limits || !onBranch(s, branch)) continue;
-    if (sigma_min_m <= 0.0 || legKinematics(leg, s.q_rad).sigmaMin() >= sigma_min_m) return true;
-  }
-  return false;
 }
 
 namespace {
@@ -247,31 +237,6 @@ ReachEnvelope reachEnvelope(const RobotParams& robot, const ReachParams& params,
 
 ReachEnvelope reachEnvelope(const LegParams& leg, const ReachParams& params) {
   return reachEnvelope(singleLegRobot(leg), params);
-}
-
-double marchReach(const LegParams& leg, double beta_rad, double sigma_min_m, double step_m,
-                  double tolerance_m) {
-  validate(leg);
-  requirePositive("step", step_m);
-  requirePositive("tolerance", tolerance_m);
-  const Eigen::Vector3d p0 = footPosition(leg, leg.home_rad);
-  const Eigen::Vector3d d = stepDirection(beta_rad);
-  const double upper = segmentUpperBound(leg, p0);
-  if (!reachableOnHomeBranch(leg, p0, sigma_min_m)) return 0.0;
-  double ok = 0.0;
-  while (ok < upper) {
-    const double next = std::min(ok + step_m, upper);
-    if (!reachableOnHomeBranch(leg, p0 + next * d, sigma_min_m)) {
-      double bad = next;
-      while (bad - ok > tolerance_m) {
-        const double mid = 0.5 * (ok + bad);
-        (reachableOnHomeBranch(leg, p0 + mid * d, sigma_min_m) ? ok : bad) = mid;
-      }
-      return ok;
-    }
-    ok = next;
-  }
-  return ok;
 }
 
 NearestPoint nearestReachable(const LegParams& leg, const Eigen::Vector3d& p_H,

@@ -107,9 +107,6 @@ FootTrajectory fixedTarget(const Eigen::Vector3d& p_d_H) {
   return [p_d_H](double) { return FootTarget{p_d_H, Eigen::Vector3d::Zero()}; };
 }
 
-Eigen::Vector3d crabStepTarget(const Eigen::Vector3d& p_e0_H, double r_m, double beta_rad) {
-  return p_e0_H + Eigen::Vector3d(r_m * std::sin(beta_rad), r_m * std::cos(beta_rad), 0.0);
-}
 
 double lyapunov(const Eigen::Matrix3d& K, const Eigen::Vector3d& e) {
   return 0.5 * e.dot(K * e);

@@ -7,8 +7,16 @@
 
 namespace quadtrack {
 
+Eigen::Vector3d crabStepOffset(double r_m, double beta_rad) {
+  return Eigen::Vector3d(r_m * std::sin(beta_rad), r_m * std::cos(beta_rad), 0.0);
+}
+
+Eigen::Vector3d crabStepTarget(const Eigen::Vector3d& p_e0, double r_m, double beta_rad) {
+  return p_e0 + crabStepOffset(r_m, beta_rad);
+}
+
 Eigen::Vector2d stepDisplacement(double r_m, double beta_rad) {
-  return r_m * Eigen::Vector2d(std::sin(beta_rad), std::cos(beta_rad));
+  return crabStepOffset(r_m, beta_rad).head<2>();
 }
 
 namespace {

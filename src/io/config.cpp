@@ -3,6 +3,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include <cmath>
+#include <optional>
 
 #include "quadtrack/io/yaml_reader.hpp"
 
@@ -83,35 +84,46 @@ LegParams readLeg(const YamlNode& leg) {
   return p;
 }
 
-LegConfig readLegConfig(const YamlNode& root) {
-  root.requireMap({"leg", "controller"});
-  LegConfig c;
-  c.leg = readLeg(root.child("leg"));
-
-  const YamlNode ctrl = root.child("controller");
-  ctrl.requireMap({"K", "dt", "duration", "integrator", "max_joint_speed", "damping"});
-  c.controller.K = readGain(ctrl.child("K"));
-  c.controller.dt_s = ctrl.child("dt").asPositiveDouble();
-  c.controller.duration_s = ctrl.child("duration").asPositiveDouble();
+// A `controller` section (not yet validated); the robot file's has no duration.
+ControllerParams readController(const YamlNode& ctrl, bool with_duration) {
+  ControllerParams params;
+  if (with_duration) {
+    ctrl.requireMap({"K", "dt", "duration", "integrator", "max_joint_speed", "damping"});
+    params.duration_s = ctrl.child("duration").asPositiveDouble();
+  } else {
+    ctrl.requireMap({"K", "dt", "integrator", "max_joint_speed", "damping"});
+  }
+  params.K = readGain(ctrl.child("K"));
+  params.dt_s = ctrl.child("dt").asPositiveDouble();
+  if (!with_duration) params.duration_s = params.dt_s;
   if (auto integrator = ctrl.optionalChild("integrator")) {
     const std::string name = integrator->asString();
     if (name == "rk4") {
-      c.controller.integrator = Integrator::kRk4;
+      params.integrator = Integrator::kRk4;
     } else if (name == "euler") {
-      c.controller.integrator = Integrator::kEuler;
+      params.integrator = Integrator::kEuler;
     } else {
       integrator->fail("'rk4' or 'euler'");
     }
   }
   if (auto speed = ctrl.optionalChild("max_joint_speed"))
-    c.controller.max_joint_speed_rad_s = speed->asPositiveDouble();
+    params.max_joint_speed_rad_s = speed->asPositiveDouble();
   if (auto damping = ctrl.optionalChild("damping")) {
     damping->requireMap({"sigma_threshold", "lambda_max"});
     if (auto s = damping->optionalChild("sigma_threshold"))
-      c.controller.damping.sigma_threshold_m = s->asPositiveDouble();
+      params.damping.sigma_threshold_m = s->asPositiveDouble();
     if (auto l = damping->optionalChild("lambda_max"))
-      c.controller.damping.lambda_max_m = l->asPositiveDouble();
+      params.damping.lambda_max_m = l->asPositiveDouble();
   }
+  return params;
+}
+
+LegConfig readLegConfig(const YamlNode& root) {
+  root.requireMap({"leg", "controller"});
+  LegConfig c;
+  c.leg = readLeg(root.child("leg"));
+
+  c.controller = readController(root.child("controller"), true);
   try {
     validate(c.leg);
     validate(c.controller);
@@ -121,25 +133,91 @@ LegConfig readLegConfig(const YamlNode& root) {
   return c;
 }
 
-RobotParams readRobot(const YamlNode& root) {
-  root.requireMap({"leg", "hips"});
-  const LegParams leg = readLeg(root.child("leg"));
+bool readBool(const YamlNode& node) {
+  const std::string text = node.asString();
+  if (text == "true") return true;
+  if (text == "false") return false;
+  node.fail("true or false");
+}
+
+BodyParams readBody(const YamlNode& body) {
+  body.requireMap({"mass", "com", "size", "standing_height"});
+  BodyParams b;
+  b.mass_kg = body.child("mass").asDouble();
+  b.com_B_m = body.child("com").asVector<3>();
+  b.size_m = body.child("size").asVector<3>();
+  if (auto h = body.optionalChild("standing_height")) b.standing_height_m = h->asDouble();
+  return b;
+}
+
+GaitParams readGait(const YamlNode& gait) {
+  gait.requireMap({"order", "duty_factor", "swing_height", "cycle_time", "sway", "min_margin"});
+  GaitParams g;
+  const YamlNode order = gait.child("order");
+  if (order.isSequence()) {
+    for (std::size_t i = 0; i < order.size(); ++i) g.order.push_back(order.at(i).asString());
+    if (g.order.empty()) order.fail("'auto' or the four hip names in swing order");
+  } else if (order.asString() != "auto") {
+    order.fail("'auto' or the four hip names in swing order");
+  }
+  g.duty_factor = gait.child("duty_factor").asDouble();
+  g.swing_height_m = gait.child("swing_height").asDouble();
+  g.cycle_time_s = gait.child("cycle_time").asDouble();
+  g.sway = readBool(gait.child("sway"));
+  g.min_margin_m = gait.child("min_margin").asDouble();
+  return g;
+}
+
+// hips (with their legs) and body; gait and controller when `walk`.
+RobotDescription readRobotDescription(const YamlNode& root, bool walk, bool allow_unstable) {
+  root.requireMap({"leg", "hips", "body", "gait", "controller"});
+  std::optional<LegParams> shared;
+  if (auto leg = root.optionalChild("leg")) shared = readLeg(*leg);
   const YamlNode hips = root.child("hips");
   hips.requireSequence();
-  RobotParams robot;
+  RobotDescription d;
   for (std::size_t i = 0; i < hips.size(); ++i) {
     const YamlNode hip = hips.at(i);
-    hip.requireMap({"name", "position", "yaw"});
-    robot.legs.push_back(
-        RobotLeg{hip.child("name").asString(), hip.child("position").asVector<3>(),
-                 hip.child("yaw").asDouble(), leg});
+    hip.requireMap({"name", "position", "yaw", "mounting", "leg"});
+    RobotLeg leg{hip.child("name").asString(), hip.child("position").asVector<3>(),
+                 hip.child("yaw").asDouble(), LegParams{}, HipMounting::kZUp};
+    if (auto own = hip.optionalChild("leg")) {
+      leg.leg = readLeg(*own);
+    } else if (shared) {
+      leg.leg = *shared;
+    } else {
+      hip.fail("a 'leg' of its own, or a top-level 'leg' shared by all hips", "neither");
+    }
+    if (auto mounting = hip.optionalChild("mounting")) {
+      const std::string m = mounting->asString();
+      if (m == "z_down") {
+        leg.mounting = HipMounting::kZDown;
+      } else if (m != "z_up") {
+        mounting->fail("'z_up' or 'z_down'");
+      }
+    }
+    d.robot.legs.push_back(leg);
+  }
+  if (walk) {
+    d.robot.body = readBody(root.child("body"));
+    d.gait = readGait(root.child("gait"));
+    d.controller = readController(root.child("controller"), false);
+  } else {
+    if (auto body = root.optionalChild("body")) d.robot.body = readBody(*body);
+    if (auto gait = root.optionalChild("gait")) d.gait = readGait(*gait);
+    if (auto ctrl = root.optionalChild("controller")) d.controller = readController(*ctrl, false);
   }
   try {
-    validate(robot);
+    validate(d.robot);
+    if (walk) validate(d, allow_unstable);
   } catch (const ParamError& e) {
     rethrowWithLine(root, e);
   }
-  return robot;
+  return d;
+}
+
+RobotParams readRobot(const YamlNode& root) {
+  return readRobotDescription(root, false, false).robot;
 }
 
 YAML::Emitter& emitVector(YAML::Emitter& out, const double* data, int n) {
@@ -215,6 +293,15 @@ RobotParams parseRobotConfig(const std::string& yaml_text, const std::string& so
 
 RobotParams loadRobotConfig(const std::string& path) {
   return readRobot(YamlNode::loadFile(path));
+}
+
+RobotDescription parseWalkingRobot(const std::string& yaml_text, const std::string& source,
+                                   bool allow_unstable) {
+  return readRobotDescription(YamlNode::parse(yaml_text, source), true, allow_unstable);
+}
+
+RobotDescription loadWalkingRobot(const std::string& path, bool allow_unstable) {
+  return readRobotDescription(YamlNode::loadFile(path), true, allow_unstable);
 }
 
 std::string toYaml(const Scenario& s) {

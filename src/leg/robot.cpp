@@ -1,5 +1,6 @@
 #include "quadtrack/leg/robot.hpp"
 
+#include <Eigen/Geometry>
 #include <cmath>
 #include <set>
 
@@ -7,12 +8,26 @@
 
 namespace quadtrack {
 
+namespace {
+
+std::string hipKey(std::size_t i) { return "hips[" + std::to_string(i) + "]"; }
+
+std::string formatPoint(const Eigen::Vector3d& p) {
+  return "(" + formatNumber(p.x()) + ", " + formatNumber(p.y()) + ", " + formatNumber(p.z()) + ")";
+}
+
+}  // namespace
+
+const char* mountingName(HipMounting mounting) {
+  return mounting == HipMounting::kZDown ? "z_down" : "z_up";
+}
+
 void validate(const RobotParams& robot) {
   if (robot.legs.empty()) throw ParamError("hips", "at least one hip", "none");
   std::set<std::string> names;
   for (std::size_t i = 0; i < robot.legs.size(); ++i) {
     const RobotLeg& leg = robot.legs[i];
-    const std::string key = "hips[" + std::to_string(i) + "]";
+    const std::string key = hipKey(i);
     if (leg.name.empty()) throw ParamError(key + ".name", "a non-empty name", "''");
     if (!names.insert(leg.name).second)
       throw ParamError(key + ".name", "a name used by no other hip", "'" + leg.name + "' again");
@@ -21,23 +36,108 @@ void validate(const RobotParams& robot) {
     requireFinite(key + ".yaw", leg.yaw_rad);
     validate(leg.leg);
   }
+  const BodyParams& body = robot.body;
+  requirePositive("body.mass", body.mass_kg);
+  for (int k = 0; k < 3; ++k) {
+    requireFinite("body.com[" + std::to_string(k) + "]", body.com_B_m(k));
+    requirePositive("body.size[" + std::to_string(k) + "]", body.size_m(k));
+  }
+  if (!std::isnan(body.standing_height_m)) requirePositive("body.standing_height", body.standing_height_m);
 }
 
 RobotParams singleLegRobot(const LegParams& leg, const std::string& name) {
   RobotParams robot;
-  robot.legs.push_back(RobotLeg{name, Eigen::Vector3d::Zero(), 0.0, leg});
+  robot.legs.push_back(RobotLeg{name, Eigen::Vector3d::Zero(), 0.0, leg, HipMounting::kZUp});
   return robot;
 }
 
+Eigen::Matrix3d hipRotation(const RobotLeg& leg) {
+  Eigen::Matrix3d R = Eigen::AngleAxisd(leg.yaw_rad, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  if (leg.mounting == HipMounting::kZDown) R = R * Eigen::Vector3d(1.0, -1.0, -1.0).asDiagonal();
+  return R;
+}
+
 double hipDirection(const RobotLeg& leg, double beta_B_rad) {
-  // d_B = [sin beta, cos beta]; d_H = Rz(yaw)^T d_B = [sin(beta + yaw), cos(beta + yaw)].
-  return beta_B_rad + leg.yaw_rad;
+  // d_B = [sin beta, cos beta]; Rz(yaw)^T d_B = [sin(beta + yaw), cos(beta + yaw)];
+  // Rx(pi) flips its y: [sin b', -cos b'] = [sin(pi - b'), cos(pi - b')].
+  const double b = beta_B_rad + leg.yaw_rad;
+  return leg.mounting == HipMounting::kZDown ? M_PI - b : b;
 }
 
 Eigen::Vector3d hipToBody(const RobotLeg& leg, const Eigen::Vector3d& p_H) {
-  const double c = std::cos(leg.yaw_rad), s = std::sin(leg.yaw_rad);
-  return leg.p_BH_m +
-         Eigen::Vector3d(c * p_H.x() - s * p_H.y(), s * p_H.x() + c * p_H.y(), p_H.z());
+  return leg.p_BH_m + hipRotation(leg) * p_H;
+}
+
+Eigen::Vector3d bodyToHip(const RobotLeg& leg, const Eigen::Vector3d& p_B) {
+  return hipRotation(leg).transpose() * (p_B - leg.p_BH_m);
+}
+
+Eigen::Vector3d homeFootInBody(const RobotLeg& leg) {
+  return hipToBody(leg, footPosition(leg.leg, leg.leg.home_rad));
+}
+
+double standingBodyHeight(const RobotParams& robot) {
+  double sum = 0.0;
+  for (const RobotLeg& leg : robot.legs) sum += homeFootInBody(leg).z();
+  return -sum / static_cast<double>(robot.legs.size());
+}
+
+void validateStance(const RobotParams& robot) {
+  validate(robot);
+  const std::size_t n = robot.legs.size();
+  std::vector<Eigen::Vector3d> feet;
+  for (std::size_t i = 0; i < n; ++i) {
+    const RobotLeg& leg = robot.legs[i];
+    const Eigen::Vector3d foot = homeFootInBody(leg);
+    const double depth = leg.p_BH_m.z() - foot.z();
+    if (depth < kMinFootDepth_m) {
+      throw ParamError(hipKey(i) + ".mounting",
+                       "a mounting and leg.home that put the foot below the hip (at least " +
+                           formatNumber(kMinFootDepth_m) + " m)",
+                       std::string(mountingName(leg.mounting)) + ": the home foot " +
+                           formatNumber(std::abs(depth)) + " m " + (depth < 0 ? "above" : "below") +
+                           " the hip" +
+                           (leg.mounting == HipMounting::kZUp ? " (try mounting: z_down)" : ""));
+    }
+    feet.push_back(foot);
+  }
+  for (std::size_t i = 1; i < n; ++i) {
+    if (std::abs(feet[i].z() - feet[0].z()) > kFloorTolerance_m) {
+      throw ParamError(hipKey(i) + ".position",
+                       "home feet on one floor plane (within " + formatNumber(kFloorTolerance_m) +
+                           " m; " + robot.legs[0].name + "'s foot at z = " +
+                           formatNumber(feet[0].z()) + " m in B)",
+                       robot.legs[i].name + "'s foot at z = " + formatNumber(feet[i].z()) + " m");
+    }
+  }
+  for (std::size_t i = 0; i < n; ++i) {
+    for (std::size_t j = 0; j < i; ++j) {
+      const double hips = (robot.legs[i].p_BH_m - robot.legs[j].p_BH_m).norm();
+      const double foot = (feet[i] - feet[j]).norm();
+      if (hips < kMinSeparation_m || foot < kMinSeparation_m) {
+        const bool hip_overlap = hips < kMinSeparation_m;
+        throw ParamError(
+            hipKey(i) + ".position",
+            std::string(hip_overlap ? "hips" : "home feet") + " at least " +
+                formatNumber(kMinSeparation_m) + " m apart",
+            robot.legs[i].name + " and " + robot.legs[j].name + (hip_overlap ? " hips" : " feet") +
+                " at " + formatPoint(hip_overlap ? robot.legs[i].p_BH_m : feet[i]) + " and " +
+                formatPoint(hip_overlap ? robot.legs[j].p_BH_m : feet[j]) + ", " +
+                formatNumber(hip_overlap ? hips : foot) + " m apart");
+      }
+    }
+  }
+  if (!std::isnan(robot.body.standing_height_m)) {
+    for (std::size_t i = 0; i < n; ++i) {
+      const double height = robot.legs[i].p_BH_m.z() - feet[0].z();
+      if (std::abs(height - robot.body.standing_height_m) > kFloorTolerance_m) {
+        throw ParamError("body.standing_height",
+                         "the hips' height above the home feet (" + robot.legs[i].name + ": " +
+                             formatNumber(height) + " m)",
+                         formatNumber(robot.body.standing_height_m) + " m");
+      }
+    }
+  }
 }
 
 }  // namespace quadtrack

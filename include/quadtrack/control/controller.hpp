@@ -10,6 +10,7 @@
 #include <limits>
 #include <vector>
 
+#include "quadtrack/gait/crab_steps.hpp"  // crabStepTarget, eq. (11)
 #include "quadtrack/leg/leg.hpp"
 
 namespace quadtrack {
@@ -66,9 +67,6 @@ using FootTrajectory = std::function<FootTarget(double t_s)>;
 
 /// A target held fixed during the step (pdot_d = 0), as in Fig. 10.
 FootTrajectory fixedTarget(const Eigen::Vector3d& p_d_H);
-
-/// Eq. (11): p_d = p_e0 + [r sin beta, r cos beta, 0].
-Eigen::Vector3d crabStepTarget(const Eigen::Vector3d& p_e0_H, double r_m, double beta_rad);
 
 /// V = 1/2 e^T K e, eq. (14).
 double lyapunov(const Eigen::Matrix3d& K, const Eigen::Vector3d& e);

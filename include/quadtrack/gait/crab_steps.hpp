@@ -21,7 +21,16 @@ struct CrabStep {
 /// The most steps one discretization may produce (a 1 km path at 0.1 mm).
 constexpr double kMaxCrabSteps = 1e7;
 
-/// Step displacement of eq. (11) in the floor plane: r [sin beta, cos beta].
+/// Eq. (11)'s p_r = [r sin beta, r cos beta, 0]: a crab step of length r in
+/// direction beta (from +y towards +x).
+Eigen::Vector3d crabStepOffset(double r_m, double beta_rad);
+
+/// Eq. (11): p_d = p_e0 + p_r. The one place the equation is written: the
+/// single-leg step (controller), the path's steps, verify's reach segments and
+/// the walk's footholds all call it.
+Eigen::Vector3d crabStepTarget(const Eigen::Vector3d& p_e0, double r_m, double beta_rad);
+
+/// Step displacement of eq. (11) in the floor plane: the first two components of p_r.
 Eigen::Vector2d stepDisplacement(double r_m, double beta_rad);
 
 /// Resamples the polyline `path_W` at arc lengths r, 2r, ... and its end; each

@@ -8,6 +8,7 @@
 #include "quadtrack/leg/leg.hpp"
 #include "quadtrack/leg/robot.hpp"
 #include "quadtrack/plan/scenario.hpp"
+#include "quadtrack/walk/walk.hpp"
 
 namespace quadtrack::io {
 
@@ -31,10 +32,19 @@ Scenario parseScenario(const std::string& yaml_text, const std::string& source);
 LegConfig loadLegConfig(const std::string& path);
 LegConfig parseLegConfig(const std::string& yaml_text, const std::string& source);
 
-/// The robot YAML (README "File formats"): one `leg` section shared by all
-/// hips, and `hips`, each {name, position [m] in the body frame, yaw [rad]}.
+/// The robot YAML (docs/commands/walk.md): `hips`, each {name, position [m]
+/// in the body frame, yaw [rad], mounting (z_up, the default, or z_down),
+/// leg (optional, else the top-level `leg` shared by all hips)}, and the
+/// optional `body`, `gait` and `controller` sections that `walk` needs
+/// (read and checked here when present).
 RobotParams loadRobotConfig(const std::string& path);
 RobotParams parseRobotConfig(const std::string& yaml_text, const std::string& source);
+
+/// The robot YAML for `walk`: body, gait and controller are required, and the
+/// robot must stand and walk: validate(RobotDescription, allow_unstable).
+RobotDescription loadWalkingRobot(const std::string& path, bool allow_unstable = false);
+RobotDescription parseWalkingRobot(const std::string& yaml_text, const std::string& source,
+                                   bool allow_unstable = false);
 
 PlannerConfig loadPlannerConfig(const std::string& path);
 PlannerConfig parsePlannerConfig(const std::string& yaml_text, const std::string& source);

@@ -1,9 +1,15 @@
 #pragma once
-// A robot: legs mounted at hips on the body. Frame B: the body, x forward,
-// z up, metres. Each leg's hip frame H has its origin at p_BH and is turned
-// by `yaw` about B's z axis; the leg's own kinematics (leg.hpp) are in H.
+// A robot: legs mounted at hips on a body. Frame B: the body, x forward, y
+// left, z up, metres. Each leg's hip frame H is the DH frame 0 of its leg
+// (leg.hpp, eq. 9), with its origin at p_BH and its orientation
+//   R_BH = Rz(yaw) * M,  M = I (mounting z_up) or Rx(pi) (mounting z_down).
+// z_down mounts the DH frame upside down (y and z flipped), which is how the
+// paper's leg stands: eq. (9) at Table III's home puts the foot 5.8 cm *above*
+// the DH origin, so a robot standing on its feet carries its legs with the DH
+// z axis pointing at the floor.
 
 #include <Eigen/Core>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -11,30 +17,71 @@
 
 namespace quadtrack {
 
+enum class HipMounting { kZUp, kZDown };
+const char* mountingName(HipMounting mounting);  // "z_up", "z_down"
+
 struct RobotLeg {
   std::string name;                                  // unique, e.g. "front_left"
   Eigen::Vector3d p_BH_m = Eigen::Vector3d::Zero();  // hip origin in the body frame [m]
   double yaw_rad = 0.0;                              // hip frame turned about body z [rad]
   LegParams leg;
+  HipMounting mounting = HipMounting::kZUp;          // see the top of this file
+};
+
+/// What the body is, for stance, stability and drawings (and the physics).
+struct BodyParams {
+  double mass_kg = 1.5;                                 // > 0 [kg]
+  Eigen::Vector3d com_B_m = Eigen::Vector3d::Zero();    // centre of mass in B [m]
+  Eigen::Vector3d size_m = Eigen::Vector3d(0.26, 0.26, 0.04);  // box x, y, z extents [m]
+  /// Height of the hips above the floor when standing at home [m]. NaN: not
+  /// stated (the home defines it); when stated it must agree with the home.
+  double standing_height_m = std::numeric_limits<double>::quiet_NaN();
 };
 
 struct RobotParams {
   std::vector<RobotLeg> legs;
+  BodyParams body;
 };
 
 /// Throws ParamError (keys "hips", "hips[i].name", "hips[i].position",
-/// "hips[i].yaw", and the leg's own keys "leg.a[0]", ...) for no
-/// legs, an empty or repeated name, non-finite numbers or an invalid leg.
+/// "hips[i].yaw", "body.mass", "body.com", "body.size", "body.standing_height",
+/// and the leg's own keys "leg.a[0]", ...) for no legs, an empty or repeated
+/// name, non-finite numbers, a non-positive mass or size, or an invalid leg.
+/// Standing geometry (feet below the hips, on one plane) is checked by
+/// validateStance, which only a walking robot needs.
 void validate(const RobotParams& robot);
 
 /// One leg at the body origin with yaw 0 (the hip frame is the body frame).
 RobotParams singleLegRobot(const LegParams& leg, const std::string& name = "leg");
 
+/// R_BH of the top of this file.
+Eigen::Matrix3d hipRotation(const RobotLeg& leg);
+
 /// A crab-step direction beta (from +y towards +x, eq. 11) of the body, in a
-/// hip frame: the same displacement seen from a frame turned by yaw.
+/// hip frame: the same horizontal displacement seen from H. beta + yaw for
+/// z_up; pi - (beta + yaw) for z_down (its y axis is flipped).
 double hipDirection(const RobotLeg& leg, double beta_B_rad);
 
-/// A point of a leg's hip frame in the body frame.
+/// A point of a leg's hip frame in the body frame, and back.
 Eigen::Vector3d hipToBody(const RobotLeg& leg, const Eigen::Vector3d& p_H);
+Eigen::Vector3d bodyToHip(const RobotLeg& leg, const Eigen::Vector3d& p_B);
+
+/// Foot of leg i at its home joint readings, in the body frame [m].
+Eigen::Vector3d homeFootInBody(const RobotLeg& leg);
+
+/// Throws ParamError unless the robot can stand at home: every home foot at
+/// least kMinFootDepth_m below its hip ("hips[i].mounting"/"leg.home"), all
+/// home feet on one horizontal plane within kFloorTolerance_m, no two hips
+/// or feet closer than kMinSeparation_m ("hips[i].position"), and, when
+/// stated, body.standing_height equal to the hips' height above that plane
+/// within kFloorTolerance_m.
+void validateStance(const RobotParams& robot);
+constexpr double kMinFootDepth_m = 1e-3;
+constexpr double kFloorTolerance_m = 1e-6;
+constexpr double kMinSeparation_m = 1e-3;
+
+/// Height of the body origin above the floor when every foot stands at home
+/// (the floor is the plane of the home feet) [m].
+double standingBodyHeight(const RobotParams& robot);
 
 }  // namespace quadtrack

@@ -6,6 +6,7 @@
 #include <array>
 
 #include "quadtrack/leg/leg.hpp"
+#include "quadtrack/leg/step_reach.hpp"
 
 namespace quadtrack::verify {
 
@@ -35,20 +36,10 @@ SigmaConstraints sigmaConstraints(const LegParams& leg, const Eigen::Vector3d& q
 /// The lower bounds of c_0, c_1, c_2 for a required sigma_min S [m/rad].
 Eigen::Vector3d sigmaConstraintLower(const LegParams& leg, double sigma_min_m);
 
-/// The analytic IK branch a configuration is on (IkSolution's labels): the sign
-/// of the reach R = a1 + a2 c2 + a3 c23 (the foot in front of the first joint's
-/// axis, or behind it with theta1 turned by pi) and of sin(theta3) (the
-/// elbow). Each is +1, -1, or 0 on the boundary between branches, where the
-/// leg is singular.
-struct IkBranch {
-  double reach_sign = 1.0;
-  double elbow_sign = -1.0;
-};
-
-IkBranch branchOf(const LegParams& leg, const Eigen::Vector3d& q_rad);
-
-/// Whether an IK solution lies on `branch` (a 0 sign accepts either side).
-bool onBranch(const IkSolution& solution, const IkBranch& branch);
+/// IK branches (quadtrack/leg/step_reach.hpp).
+using quadtrack::branchOf;
+using quadtrack::IkBranch;
+using quadtrack::onBranch;
 
 /// Staying on a branch as two smooth inequalities, each >= 0:
 ///   b_0 = reach_sign R(q),  b_1 = elbow_sign sin(theta3).

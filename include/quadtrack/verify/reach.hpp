@@ -23,6 +23,7 @@
 
 #include "quadtrack/leg/leg.hpp"
 #include "quadtrack/leg/robot.hpp"
+#include "quadtrack/leg/step_reach.hpp"
 
 namespace quadtrack::verify {
 
@@ -80,15 +81,11 @@ ReachEnvelope reachEnvelope(const RobotParams& robot, const ReachParams& params,
 /// One leg in its hip frame (a robot of one leg with yaw 0).
 ReachEnvelope reachEnvelope(const LegParams& leg, const ReachParams& params);
 
-/// Whether the analytic IK solution of p_HF on home's branch is within the
-/// joint limits and has sigma_min(J) >= sigma_min_m.
-bool reachableOnHomeBranch(const LegParams& leg, const Eigen::Vector3d& p_HF, double sigma_min_m);
-
-/// Brute-force reference for r_max(beta): march from p_0 in steps of step_m,
-/// checking each point with reachableOnHomeBranch, and bisect the first
-/// failing step down to tolerance_m. Misses a gap narrower than step_m.
-double marchReach(const LegParams& leg, double beta_rad, double sigma_min_m, double step_m = 1e-4,
-                  double tolerance_m = 1e-8);
+/// The analytic reach predicate and the brute-force reference r_max(beta)
+/// live in the core (quadtrack/leg/step_reach.hpp) so that the walk checks
+/// its feet with the same code.
+using quadtrack::marchReach;
+using quadtrack::reachableOnHomeBranch;
 
 /// The nearest reachable point to a target, by Ipopt: minimise |FK(q) - p|^2
 /// over q within the limits (and sigma_min(J) >= sigma_min_m) from several

@@ -1,0 +1,302 @@
+#pragma once
+// The whole robot walks (issue 9): a four-leg crab (wave) gait of section IV.B
+// along the planned path, the body's orientation constant (R_WB = I: the body
+// axes are the floor frame W's, x east, y north, z up; beta is measured from +y
+// towards +x as in eq. 11), statically stable, every leg tracked by the
+// backstepping controller qdot = J^+ (pdot_d + K e) of eq. (18) with the
+// feed-forward pdot_d.
+//
+// Timing. One gait cycle of length T per crab step of the path (length r,
+// direction beta). The cycle has four slots of T/4; in slot j leg order[j]
+// swings during the last T_sw = (1 - duty) T of the slot, the first
+// T_shift = T/4 - T_sw has all four feet down. duty < 3/4 overlaps the swings
+// (two feet up: no support polygon, statically unstable).
+//
+// Body. Without sway the CoM moves along the crab steps at r per cycle
+// (continuous wave gait). With sway (a discontinuous gait, the paper's
+// reference [4]) the CoM moves only in the four-foot phases: in the shift
+// phase of slot j it goes, on a quintic (rest to rest), to the point of the
+// next support triangle closest to its place on the path that keeps a margin
+// of min_margin + kSwayMarginSlack_m, and stands still while the leg swings.
+//
+// Footholds. A leg lands where its foot will be at home under the body's path
+// position at mid-stance (half a duty cycle after touch-down); successive
+// footholds of a leg are eq. (11), p_d = p_e0 + p_r, with p_r the body's crab
+// step between the two mid-stance times. A stance foot stays where it landed.
+// After the last crab step a final cycle brings every foot home under the
+// goal (a leg already there does not lift) and, with sway, the body back to
+// the path's end.
+//
+// The library is the whole walk: planGait (the kinematic schedule), checkReach
+// (every foot target inside its leg's joint limits on its home IK branch),
+// Walker (one control sample at a time, for a physics engine), simulateWalk
+// (all of it, recorded).
+
+#include <Eigen/Core>
+#include <array>
+#include <limits>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "quadtrack/control/controller.hpp"
+#include "quadtrack/gait/crab_steps.hpp"
+#include "quadtrack/leg/robot.hpp"
+
+namespace quadtrack {
+
+/// The crab gait needs four legs.
+constexpr int kWalkLegs = 4;
+
+struct GaitParams {
+  /// Leg names in swing order; empty = auto (chooseLegOrder).
+  std::vector<std::string> order;
+  double duty_factor = 0.85;   // fraction of a cycle each foot is down, in (0, 1)
+  double swing_height_m = 0.02;  // apex of the swing above the floor [m], > 0
+  double cycle_time_s = 1.0;   // one cycle: every leg swings once [s], > 0
+  bool sway = true;            // shift the CoM into the next support triangle
+  double min_margin_m = 0.02;  // required static stability margin [m], >= 0
+};
+
+/// A walking robot: what `quadtrack walk --robot R.yaml` reads.
+struct RobotDescription {
+  RobotParams robot;
+  GaitParams gait;
+  ControllerParams controller;  // one for every leg; duration is not used
+};
+
+/// Sway aims this far above min_margin so that tracking errors and round-off
+/// do not take the margin below it [m].
+constexpr double kSwayMarginSlack_m = 0.002;
+/// A foothold that moves less than this does not need a swing [m].
+constexpr double kNoSwing_m = 1e-9;
+
+/// Throws ParamError ("gait.order", "gait.duty_factor", "gait.swing_height",
+/// "gait.cycle_time", "gait.min_margin", "hips") for a robot without exactly
+/// four legs, an order that is not a permutation of the hip names, a duty
+/// factor outside (0, 1) or below 3/4 unless `allow_unstable` (a statically
+/// unstable crab gait), sway with duty = 3/4 (no four-foot phase to shift
+/// in), a non-positive swing height or cycle time, a negative min margin;
+/// then validate(robot), validateStance(robot) and validate(controller)
+/// (duration aside); and ("gait.swing_height") a swing apex above home that
+/// some leg cannot reach.
+void validate(const RobotDescription& description, bool allow_unstable = false);
+
+/// What to walk: the crab steps of a planned path (discretizePath) and the goal.
+struct WalkPlan {
+  std::vector<CrabStep> steps;
+  Eigen::Vector2d goal_W = Eigen::Vector2d::Zero();
+  double goal_tolerance_m = 0.02;  // `reached` when the CoM ends this close [m]
+};
+
+/// One foothold of one leg.
+struct Foothold {
+  int leg = 0;
+  Eigen::Vector3d p_W = Eigen::Vector3d::Zero();  // on the floor (z = 0) [m]
+  double t_land_s = 0.0;  // touch-down (0 for the start)
+  double t_lift_s = std::numeric_limits<double>::infinity();  // next lift-off (inf: never)
+  double r_m = 0.0;       // eq. (11): |p_r| from the previous foothold
+  double beta_rad = 0.0;  // its direction in W
+};
+
+/// A piece of the CoM's floor path: from c0 at t0 to c1 at t1, linear or on
+/// the quintic smoothStep (rest to rest).
+struct BodySegment {
+  double t0_s = 0.0, t1_s = 0.0;
+  Eigen::Vector2d c0_W = Eigen::Vector2d::Zero(), c1_W = Eigen::Vector2d::Zero();
+  bool smooth = false;
+};
+
+/// The kinematic walk, fixed before any leg moves.
+struct GaitSchedule {
+  std::array<int, kWalkLegs> order{};  // leg indices in swing order
+  bool order_chosen = false;           // auto: chosen by chooseLegOrder
+  GaitParams gait;                     // as given (order as names, filled in when auto)
+  double swing_s = 0.0;                // T_sw
+  double shift_s = 0.0;                // T_shift
+  double duration_s = 0.0;
+  int cycles = 0;                      // including the final one
+  int steps = 0;                       // crab steps of the plan
+  double lead_s = 0.0;                 // before cycle 0 (duty < 3/4: the first swing's start)
+  double body_height_m = 0.0;          // body origin above the floor
+  Eigen::Vector3d com_B_m = Eigen::Vector3d::Zero();
+  std::vector<BodySegment> body;       // CoM floor path, consecutive in time
+  std::array<std::vector<Foothold>, kWalkLegs> footholds;  // per leg, in time
+  std::array<Eigen::Vector3d, kWalkLegs> home_B{};         // home feet in B
+};
+
+/// The state the schedule asks for at one time.
+struct FootState {
+  Eigen::Vector3d p_W = Eigen::Vector3d::Zero();  // [m]
+  Eigen::Vector3d v_W = Eigen::Vector3d::Zero();  // [m/s]
+  bool stance = true;
+  int foothold = 0;  // index into schedule.footholds[leg]: the last one landed on
+};
+struct GaitState {
+  double t_s = 0.0;
+  Eigen::Vector3d p_WB = Eigen::Vector3d::Zero();  // body origin [m]
+  Eigen::Vector3d v_WB = Eigen::Vector3d::Zero();  // [m/s]
+  Eigen::Vector3d com_W = Eigen::Vector3d::Zero();
+  std::array<FootState, kWalkLegs> feet{};
+  int swing_leg = -1;  // the leg in the air (-1: none; the first if two)
+  int cycle = 0;
+};
+
+/// The schedule of the walk. Throws ParamError for an invalid description
+/// (validate) or plan (a non-finite step). An empty plan gives a schedule of
+/// duration 0 (the robot stands).
+GaitSchedule planGait(const RobotDescription& description, const WalkPlan& plan,
+                      bool allow_unstable = false);
+
+/// The schedule at time t (clamped to [0, duration]).
+GaitState evaluate(const GaitSchedule& schedule, double t_s);
+
+/// auto order: of the six cyclic swing orders (leg 0 first), the one whose
+/// gait, walked kOrderTrialCycles crab steps of r_m straight in `beta_rad`
+/// with the gait's settings, has the largest minimum planned margin; ties
+/// (within 1e-9 m) go to the one whose CoM travels least, then to the first.
+/// planGait calls it with the direction of the whole plan (its start to its end).
+std::array<int, kWalkLegs> chooseLegOrder(const RobotDescription& description, double beta_rad,
+                                          double r_m);
+constexpr int kOrderTrialCycles = 4;
+
+/// The static stability margin the schedule plans at one state (its feet on
+/// the floor, its CoM).
+double plannedMargin(const GaitState& state);
+
+/// A foot target outside a leg's joint limits or home IK branch.
+struct ReachViolation {
+  int leg = 0;
+  std::string leg_name;
+  double t_s = 0.0;
+  Eigen::Vector3d p_H = Eigen::Vector3d::Zero();  // the target, hip frame [m]
+  double beta_H_rad = 0.0;  // its horizontal direction from home, hip frame
+  double r_m = 0.0;         // its horizontal distance from home [m]
+  double r_max_m = 0.0;     // the leg's straight-step reach in that direction
+  bool swing = false;       // during a swing (else stance)
+};
+
+/// Every foot target at the control rate's multiple `interval_s` (and every
+/// lift-off, apex and touch-down) on its leg's home IK branch within the
+/// joint limits (reachableOnHomeBranch: the reach code verify's envelope is
+/// checked against). The first violation, or none.
+std::optional<ReachViolation> checkReach(const RobotDescription& description,
+                                         const GaitSchedule& schedule, double interval_s);
+
+/// One leg at one control sample.
+struct LegSample {
+  Eigen::Vector3d p_d_W = Eigen::Vector3d::Zero();     // target foot [m]
+  Eigen::Vector3d pdot_d_W = Eigen::Vector3d::Zero();  // [m/s]
+  Eigen::Vector3d p_d_H = Eigen::Vector3d::Zero();     // target in the hip frame
+  Eigen::Vector3d pdot_d_H = Eigen::Vector3d::Zero();
+  Eigen::Vector3d p_W = Eigen::Vector3d::Zero();       // actual foot, FK(q)
+  Eigen::Vector3d p_H = Eigen::Vector3d::Zero();
+  Eigen::Vector3d e_H = Eigen::Vector3d::Zero();       // p_d_H - p_H, eq. (12)
+  Eigen::Vector3d q_rad = Eigen::Vector3d::Zero();
+  Eigen::Vector3d qdot_rad_s = Eigen::Vector3d::Zero();  // the command at q(t)
+  bool stance = true;
+  bool at_joint_limit = false;  // a joint was clamped reaching this sample
+};
+
+struct WalkSample {
+  double t_s = 0.0;
+  Eigen::Vector3d p_WB = Eigen::Vector3d::Zero();  // body origin [m] (R_WB = I)
+  Eigen::Vector3d v_WB = Eigen::Vector3d::Zero();
+  Eigen::Vector3d com_W = Eigen::Vector3d::Zero();
+  std::array<LegSample, kWalkLegs> legs{};
+  double margin_m = 0.0;  // static stability margin of the actual stance feet
+  int swing_leg = -1;
+  int cycle = 0;
+};
+
+struct WalkOptions {
+  bool feed_forward = true;        // pdot_d in eq. (18); false: qdot = J^+ K e
+  double record_interval_s = 0.02; // WalkResult::samples every this long (a multiple of dt)
+  double reach_check_interval_s = 0.005;  // checkReach's sampling
+  bool allow_unstable = false;     // accept duty < 3/4 (for analysis)
+};
+
+/// The closed loop one control sample at a time: the schedule's targets in each
+/// hip frame, tracked by eq. (18) integrated as the controller's integrator
+/// does (integrateStep). A physics engine can instead read targets() and call
+/// command() with its measured joint readings.
+class Walker {
+ public:
+  /// Starts at t = 0 with every leg at home. Throws ParamError for an invalid
+  /// description.
+  Walker(const RobotDescription& description, const GaitSchedule& schedule,
+         const WalkOptions& options = {});
+
+  const WalkSample& sample() const { return sample_; }
+  double time() const { return sample_.t_s; }
+  bool finished() const;
+  /// Advances one dt (the last step shorter at the end) and fills sample().
+  void step();
+
+  /// The schedule's targets at t, each foot also in its hip frame.
+  struct Targets {
+    GaitState gait;
+    std::array<FootTarget, kWalkLegs> feet_H{};
+  };
+  Targets targets(double t_s) const;
+  /// Eq. (18) for leg `leg` at time t with measured joint readings q.
+  ControlCommand command(int leg, double t_s, const Eigen::Vector3d& q_rad) const;
+
+  const RobotDescription& description() const { return description_; }
+  const GaitSchedule& schedule() const { return schedule_; }
+
+ private:
+  void fillSample();
+  FootTarget footTarget(int leg, double t_s) const;
+
+  RobotDescription description_;
+  GaitSchedule schedule_;
+  WalkOptions options_;
+  std::array<Eigen::Vector3d, kWalkLegs> q_{};
+  std::array<Eigen::Matrix3d, kWalkLegs> R_HB_{};
+  std::array<bool, kWalkLegs> clamped_{};
+  long step_index_ = 0;
+  WalkSample sample_;
+};
+
+enum class WalkStatus {
+  kCompleted,    // walked the whole schedule (stable or not: see `stable`)
+  kBeyondReach,  // checkReach failed: nothing walked
+};
+const char* walkStatusName(WalkStatus status);
+
+struct UnstableEvent {
+  double t_s = 0.0;
+  int leg = -1;  // the leg in the air (-1: four feet down)
+  double margin_m = 0.0;
+};
+
+struct WalkResult {
+  WalkStatus status = WalkStatus::kCompleted;
+  std::optional<ReachViolation> beyond_reach;
+  GaitSchedule schedule;
+  std::vector<WalkSample> samples;  // every record_interval, the first and the last
+  bool reached = false;  // completed with the CoM within goal_tolerance of the goal
+  bool stable = false;   // margin >= gait.min_margin at every control sample
+  int steps = 0;
+  int cycles = 0;
+  double duration_s = 0.0;
+  double final_distance_m = 0.0;  // CoM to the goal at the end
+  double min_stability_margin_m = std::numeric_limits<double>::infinity();
+  double min_margin_time_s = 0.0;
+  std::optional<UnstableEvent> first_unstable;
+  double max_tracking_error_m = 0.0;    // max |e| over legs and control samples
+  std::array<double, kWalkLegs> max_tracking_error_per_leg_m{};
+  double max_joint_speed_rad_s = 0.0;   // max |qdot_i|
+  int joint_limit_hits = 0;             // control samples where some joint was clamped
+  double body_path_length_m = 0.0;      // length of the CoM's floor path
+  long control_samples = 0;
+};
+
+/// planGait, checkReach, then the Walker to the end, recorded. Throws
+/// ParamError for invalid inputs; a step beyond reach and an unstable walk
+/// are results.
+WalkResult simulateWalk(const RobotDescription& description, const WalkPlan& plan,
+                        const WalkOptions& options = {});
+
+}  // namespace quadtrack

@@ -1,0 +1,381 @@
+// planGait, evaluate, chooseLegOrder and the description's checks.
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <set>
+
+#include "quadtrack/common/param_error.hpp"
+#include "quadtrack/leg/step_reach.hpp"
+#include "quadtrack/walk/stability.hpp"
+#include "quadtrack/walk/swing.hpp"
+#include "quadtrack/walk/walk.hpp"
+
+namespace quadtrack {
+
+namespace {
+
+constexpr double kMinDuty = 0.75;  // below it two feet are in the air at once
+// Samples per cycle of the order trials' margin.
+constexpr int kTrialSamplesPerCycle = 400;
+constexpr double kOrderTie_m = 1e-9;
+
+// The crab steps as the polyline of the CoM's path positions P_0 .. P_N.
+std::vector<Eigen::Vector2d> pathPoints(const WalkPlan& plan) {
+  std::vector<Eigen::Vector2d> points;
+  if (plan.steps.empty()) return points;
+  points.push_back(plan.steps.front().start_W);
+  for (const CrabStep& s : plan.steps) points.push_back(s.end_W);
+  return points;
+}
+
+// The CoM's place on the path at time t, at r per cycle (the continuous gait,
+// and where the footholds are aimed for both).
+Eigen::Vector2d nominal(const std::vector<Eigen::Vector2d>& P, double lead, double T, double t) {
+  const int n = static_cast<int>(P.size()) - 1;
+  const double u = (t - lead) / T;
+  if (u <= 0.0) return P.front();
+  if (u >= n) return P.back();
+  const int k = std::min(static_cast<int>(u), n - 1);
+  return P[k] + (u - k) * (P[k + 1] - P[k]);
+}
+
+// Nearest point of triangle abc to p (p itself when inside).
+Eigen::Vector2d projectToTriangle(const Eigen::Vector2d& a, const Eigen::Vector2d& b,
+                                  const Eigen::Vector2d& c, const Eigen::Vector2d& p) {
+  const std::vector<Eigen::Vector2d> hull = supportPolygon({a, b, c});
+  if (hull.size() == 3 && stabilityMargin(hull, p) >= 0.0) return p;
+  Eigen::Vector2d best = hull.front();
+  double best_d = std::numeric_limits<double>::infinity();
+  for (std::size_t i = 0; i < hull.size(); ++i) {
+    const Eigen::Vector2d& u = hull[i];
+    const Eigen::Vector2d& v = hull[(i + 1) % hull.size()];
+    const Eigen::Vector2d uv = v - u;
+    const double len2 = uv.squaredNorm();
+    const double t = len2 > 0.0 ? std::clamp((p - u).dot(uv) / len2, 0.0, 1.0) : 0.0;
+    const Eigen::Vector2d q = u + t * uv;
+    if ((q - p).norm() < best_d) {
+      best_d = (q - p).norm();
+      best = q;
+    }
+  }
+  return best;
+}
+
+// The point closest to p of the triangle's points with a margin of at least m
+// (the triangle shrunk by m, homothetic about its incentre), or the incentre
+// when no point has that margin.
+Eigen::Vector2d swayTarget(const std::array<Eigen::Vector2d, 3>& tri, const Eigen::Vector2d& p,
+                           double m) {
+  const double la = (tri[1] - tri[2]).norm(), lb = (tri[2] - tri[0]).norm(),
+               lc = (tri[0] - tri[1]).norm();
+  const double perimeter = la + lb + lc;
+  if (perimeter <= 0.0) return tri[0];
+  const Eigen::Vector2d incentre = (la * tri[0] + lb * tri[1] + lc * tri[2]) / perimeter;
+  const Eigen::Vector2d e1 = tri[1] - tri[0], e2 = tri[2] - tri[0];
+  const double area = 0.5 * std::abs(e1.x() * e2.y() - e1.y() * e2.x());
+  const double inradius = 2.0 * area / perimeter;
+  if (inradius <= m) return incentre;
+  const double k = (inradius - m) / inradius;
+  const auto shrink = [&](const Eigen::Vector2d& v) { return incentre + k * (v - incentre); };
+  return projectToTriangle(shrink(tri[0]), shrink(tri[1]), shrink(tri[2]), p);
+}
+
+std::array<int, kWalkLegs> resolveOrder(const RobotDescription& d) {
+  std::array<int, kWalkLegs> order{};
+  for (int j = 0; j < kWalkLegs; ++j) {
+    for (int i = 0; i < kWalkLegs; ++i) {
+      if (d.robot.legs[i].name == d.gait.order[j]) order[j] = i;
+    }
+  }
+  return order;
+}
+
+GaitSchedule planWithOrder(const RobotDescription& d, const WalkPlan& plan,
+                           const std::array<int, kWalkLegs>& order) {
+  const GaitParams& g = d.gait;
+  GaitSchedule s;
+  s.order = order;
+  s.gait = g;
+  s.gait.order.clear();
+  for (int i : order) s.gait.order.push_back(d.robot.legs[i].name);
+  const double T = g.cycle_time_s;
+  const double slot = T / kWalkLegs;
+  s.swing_s = (1.0 - g.duty_factor) * T;
+  s.shift_s = slot - s.swing_s;
+  s.lead_s = std::max(0.0, -s.shift_s);
+  s.body_height_m = standingBodyHeight(d.robot);
+  s.com_B_m = d.robot.body.com_B_m;
+  s.steps = static_cast<int>(plan.steps.size());
+  for (int i = 0; i < kWalkLegs; ++i) s.home_B[i] = homeFootInBody(d.robot.legs[i]);
+
+  std::vector<Eigen::Vector2d> P = pathPoints(plan);
+  if (P.empty()) P.push_back(plan.goal_W);  // no crab steps: the robot stands at the goal
+  const int n = static_cast<int>(P.size()) - 1;
+  // Foot i stands at P + offset_i when the CoM is at P.
+  std::array<Eigen::Vector2d, kWalkLegs> offset{};
+  for (int i = 0; i < kWalkLegs; ++i)
+    offset[i] = s.home_B[i].head<2>() - s.com_B_m.head<2>();
+  const auto onFloor = [](const Eigen::Vector2d& xy) { return Eigen::Vector3d(xy.x(), xy.y(), 0.0); };
+  for (int i = 0; i < kWalkLegs; ++i) {
+    Foothold f;
+    f.leg = i;
+    f.p_W = onFloor(P.front() + offset[i]);
+    s.footholds[i].push_back(f);
+  }
+  if (n == 0) {
+    s.body.push_back(BodySegment{0.0, 0.0, P.front(), P.front(), false});
+    return s;
+  }
+
+  // Swings, cycle by cycle; the final cycle (k = n) brings the feet home.
+  struct Slot {
+    double t0, t1;   // the slot
+    int leg;         // order[j]
+    bool swings;
+  };
+  std::vector<Slot> slots;
+  for (int k = 0; k <= n; ++k) {
+    for (int j = 0; j < kWalkLegs; ++j) {
+      const int leg = order[j];
+      const double t_land = s.lead_s + k * T + (j + 1) * slot;
+      const double t_mid = t_land + 0.5 * g.duty_factor * T;
+      const Eigen::Vector2d aim = nominal(P, s.lead_s, T, t_mid) + offset[leg];
+      Foothold& last = s.footholds[leg].back();
+      const Eigen::Vector2d p_r = aim - last.p_W.head<2>();
+      const bool swings = p_r.norm() >= kNoSwing_m;
+      slots.push_back(Slot{t_land - slot, t_land, leg, swings});
+      if (!swings) continue;
+      Foothold f;
+      f.leg = leg;
+      f.t_land_s = t_land;
+      f.r_m = p_r.norm();
+      f.beta_rad = std::atan2(p_r.x(), p_r.y());
+      f.p_W = crabStepTarget(last.p_W, f.r_m, f.beta_rad);  // eq. (11)
+      last.t_lift_s = t_land - s.swing_s;
+      s.footholds[leg].push_back(f);
+    }
+  }
+  // The walk ends with the last swing (slots after it are dropped).
+  std::size_t used = slots.size();
+  while (used > 0 && !slots[used - 1].swings) --used;
+  slots.resize(used);
+  const double last_land = used > 0 ? slots.back().t1 : s.lead_s + n * T;
+  s.cycles = used > 0 ? static_cast<int>((used + kWalkLegs - 1) / kWalkLegs) : n;
+
+  if (!g.sway) {
+    if (s.lead_s > 0.0) s.body.push_back(BodySegment{0.0, s.lead_s, P[0], P[0], false});
+    for (int k = 0; k < n; ++k)
+      s.body.push_back(
+          BodySegment{s.lead_s + k * T, s.lead_s + (k + 1) * T, P[k], P[k + 1], false});
+    s.duration_s = std::max(last_land, s.lead_s + n * T);
+    if (s.duration_s > s.body.back().t1_s)
+      s.body.push_back(BodySegment{s.body.back().t1_s, s.duration_s, P[n], P[n], false});
+    return s;
+  }
+
+  // Sway: in slot (k, j) the CoM shifts (all four feet down) to the target of
+  // the triangle that carries the robot while order[j] swings, then stands.
+  const double m = g.min_margin_m + kSwayMarginSlack_m;
+  std::array<std::size_t, kWalkLegs> landed{};  // footholds[i][landed[i]] is down
+  Eigen::Vector2d c = P[0];
+  for (const Slot& sl : slots) {
+    const Eigen::Vector2d aim = nominal(P, s.lead_s, T, sl.t1);
+    Eigen::Vector2d target = aim;
+    if (sl.swings) {
+      std::array<Eigen::Vector2d, 3> tri;
+      int v = 0;
+      for (int i = 0; i < kWalkLegs; ++i) {
+        if (i != sl.leg) tri[v++] = s.footholds[i][landed[i]].p_W.head<2>();
+      }
+      target = swayTarget(tri, aim, m);
+    }
+    s.body.push_back(BodySegment{sl.t0, sl.t0 + s.shift_s, c, target, true});
+    s.body.push_back(BodySegment{sl.t0 + s.shift_s, sl.t1, target, target, false});
+    c = target;
+    if (sl.swings) ++landed[sl.leg];
+  }
+  const double t_end = s.body.back().t1_s;
+  s.body.push_back(BodySegment{t_end, t_end + s.shift_s, c, P[n], true});
+  s.duration_s = t_end + s.shift_s;
+  return s;
+}
+
+}  // namespace
+
+void validate(const RobotDescription& d, bool allow_unstable) {
+  const int n = static_cast<int>(d.robot.legs.size());
+  if (n != kWalkLegs)
+    throw ParamError("hips", "four hips (the crab gait is a wave of four legs)",
+                     std::to_string(n));
+  validateStance(d.robot);
+  ControllerParams controller = d.controller;
+  controller.duration_s = std::max(controller.duration_s, controller.dt_s);  // not used
+  validate(controller);
+
+  const GaitParams& g = d.gait;
+  if (!g.order.empty()) {
+    std::set<std::string> seen;
+    std::string names;
+    for (const RobotLeg& leg : d.robot.legs) names += (names.empty() ? "" : ", ") + leg.name;
+    if (g.order.size() != kWalkLegs)
+      throw ParamError("gait.order", "'auto' or the four hip names (" + names + ") in swing order",
+                       std::to_string(g.order.size()) + " names");
+    for (const std::string& name : g.order) {
+      const bool known = std::any_of(d.robot.legs.begin(), d.robot.legs.end(),
+                                     [&](const RobotLeg& leg) { return leg.name == name; });
+      if (!known)
+        throw ParamError("gait.order", "hip names (" + names + ")", "'" + name + "'");
+      if (!seen.insert(name).second)
+        throw ParamError("gait.order", "each hip once", "'" + name + "' twice");
+    }
+  }
+  const double duty = g.duty_factor;
+  if (!(duty > 0.0 && duty < 1.0))
+    throw ParamError("gait.duty_factor", "a fraction in (0, 1)", formatNumber(duty));
+  if (duty < kMinDuty && !allow_unstable)
+    throw ParamError("gait.duty_factor",
+                     "a duty factor >= 0.75 (below it two feet are in the air at once: a "
+                     "statically unstable crab gait; --allow-unstable walks it for analysis)",
+                     formatNumber(duty));
+  if (g.sway && duty <= kMinDuty)
+    throw ParamError("gait.sway",
+                     "sway: false with a duty factor <= 0.75 (sway shifts the body while all four "
+                     "feet are down, and then they never are)",
+                     "sway: true with duty_factor " + formatNumber(duty));
+  requirePositive("gait.swing_height", g.swing_height_m);
+  requirePositive("gait.cycle_time", g.cycle_time_s);
+  requireNonNegative("gait.min_margin", g.min_margin_m);
+  for (const RobotLeg& leg : d.robot.legs) {
+    const Eigen::Vector3d apex_B = homeFootInBody(leg) + Eigen::Vector3d(0.0, 0.0, g.swing_height_m);
+    if (!reachableOnHomeBranch(leg.leg, bodyToHip(leg, apex_B))) {
+      double h = 0.0;  // the highest apex this leg reaches, to 0.1 mm
+      while (h < g.swing_height_m &&
+             reachableOnHomeBranch(leg.leg, bodyToHip(leg, homeFootInBody(leg) +
+                                                                Eigen::Vector3d(0, 0, h + 1e-4))))
+        h += 1e-4;
+      throw ParamError("gait.swing_height",
+                       "a swing apex every leg reaches above its home foot (" + leg.name +
+                           " reaches " + formatNumber(h) + " m)",
+                       formatNumber(g.swing_height_m) + " m");
+    }
+  }
+}
+
+GaitSchedule planGait(const RobotDescription& d, const WalkPlan& plan, bool allow_unstable) {
+  validate(d, allow_unstable);
+  for (std::size_t k = 0; k < plan.steps.size(); ++k) {
+    const CrabStep& st = plan.steps[k];
+    if (!st.start_W.allFinite() || !st.end_W.allFinite() || !std::isfinite(st.r_m))
+      throw ParamError("steps[" + std::to_string(k) + "]", "finite coordinates", "NaN or inf");
+  }
+  requireNonNegative("goal_tolerance", plan.goal_tolerance_m);
+  for (int k = 0; k < 2; ++k) requireFinite("goal", plan.goal_W(k));
+  if (!d.gait.order.empty()) return planWithOrder(d, plan, resolveOrder(d));
+  double beta = 0.0, r = 0.0;
+  if (!plan.steps.empty()) {
+    const Eigen::Vector2d net = plan.steps.back().end_W - plan.steps.front().start_W;
+    beta = std::atan2(net.x(), net.y());
+    r = plan.steps.front().r_m;
+  }
+  GaitSchedule s = planWithOrder(d, plan, chooseLegOrder(d, beta, r > 0.0 ? r : 0.02));
+  s.order_chosen = true;
+  return s;
+}
+
+std::array<int, kWalkLegs> chooseLegOrder(const RobotDescription& d, double beta_rad, double r_m) {
+  requireFinite("beta", beta_rad);
+  requirePositive("steps.r", r_m);
+  WalkPlan trial;
+  Eigen::Vector2d p = Eigen::Vector2d::Zero();
+  for (int k = 0; k < kOrderTrialCycles; ++k) {
+    const Eigen::Vector2d q = p + stepDisplacement(r_m, beta_rad);
+    trial.steps.push_back(CrabStep{r_m, beta_rad, p, q});
+    p = q;
+  }
+  trial.goal_W = p;
+  std::array<int, kWalkLegs> best{0, 1, 2, 3};
+  double best_margin = -std::numeric_limits<double>::infinity();
+  double best_travel = std::numeric_limits<double>::infinity();
+  std::array<int, 3> rest{1, 2, 3};
+  do {
+    const std::array<int, kWalkLegs> order{0, rest[0], rest[1], rest[2]};
+    const GaitSchedule s = planWithOrder(d, trial, order);
+    double margin = std::numeric_limits<double>::infinity(), travel = 0.0;
+    const int samples = kTrialSamplesPerCycle * std::max(1, s.cycles);
+    Eigen::Vector2d last = evaluate(s, 0.0).com_W.head<2>();
+    for (int k = 0; k <= samples; ++k) {
+      const GaitState g = evaluate(s, s.duration_s * k / samples);
+      margin = std::min(margin, plannedMargin(g));
+      travel += (g.com_W.head<2>() - last).norm();
+      last = g.com_W.head<2>();
+    }
+    const bool better = margin > best_margin + kOrderTie_m ||
+                        (margin > best_margin - kOrderTie_m && travel < best_travel - kOrderTie_m);
+    if (better) {
+      best = order;
+      best_margin = margin;
+      best_travel = travel;
+    }
+  } while (std::next_permutation(rest.begin(), rest.end()));
+  return best;
+}
+
+GaitState evaluate(const GaitSchedule& s, double t_s) {
+  const double t = std::clamp(t_s, 0.0, s.duration_s);
+  GaitState g;
+  g.t_s = t;
+  // The body segment holding t: the last one starting at or before it.
+  auto seg = std::upper_bound(s.body.begin(), s.body.end(), t,
+                              [](double v, const BodySegment& b) { return v < b.t0_s; });
+  if (seg != s.body.begin()) --seg;
+  Eigen::Vector2d c = seg->c0_W, v = Eigen::Vector2d::Zero();
+  const double len = seg->t1_s - seg->t0_s;
+  if (len > 0.0) {
+    const double u = std::clamp((t - seg->t0_s) / len, 0.0, 1.0);
+    if (seg->smooth) {
+      c = seg->c0_W + smoothStep(u) * (seg->c1_W - seg->c0_W);
+      v = smoothStepDerivative(u) / len * (seg->c1_W - seg->c0_W);
+    } else {
+      c = seg->c0_W + u * (seg->c1_W - seg->c0_W);
+      v = (seg->c1_W - seg->c0_W) / len;
+    }
+  }
+  g.com_W = Eigen::Vector3d(c.x(), c.y(), s.body_height_m + s.com_B_m.z());
+  g.p_WB = g.com_W - s.com_B_m;
+  g.v_WB = Eigen::Vector3d(v.x(), v.y(), 0.0);
+  const double T = s.gait.cycle_time_s;
+  g.cycle = std::max(0, static_cast<int>(std::floor((t - s.lead_s) / T)));
+  for (int i = 0; i < kWalkLegs; ++i) {
+    const std::vector<Foothold>& f = s.footholds[i];
+    auto it = std::upper_bound(f.begin(), f.end(), t,
+                               [](double v, const Foothold& h) { return v < h.t_land_s; });
+    const std::size_t idx = it == f.begin() ? 0 : static_cast<std::size_t>(it - f.begin()) - 1;
+    FootState& foot = g.feet[i];
+    foot.foothold = static_cast<int>(idx);
+    if (t > f[idx].t_lift_s && idx + 1 < f.size()) {
+      const SwingPoint p =
+          swingPoint(f[idx].p_W, f[idx + 1].p_W, s.gait.swing_height_m, s.swing_s,
+                     t - f[idx].t_lift_s);
+      foot.p_W = p.p_W;
+      foot.v_W = p.v_W;
+      foot.stance = false;
+      if (g.swing_leg < 0) g.swing_leg = i;
+    } else {
+      foot.p_W = f[idx].p_W;
+      foot.v_W.setZero();
+      foot.stance = true;
+    }
+  }
+  return g;
+}
+
+double plannedMargin(const GaitState& g) {
+  std::vector<Eigen::Vector2d> feet;
+  for (const FootState& f : g.feet) {
+    if (f.stance) feet.push_back(f.p_W.head<2>());
+  }
+  return stabilityMargin(feet, g.com_W.head<2>(), false);
+}
+
+}  // namespace quadtrack
