@@ -1,9 +1,9 @@
 // quadtrack detect | calibrate camera | render: the ceiling camera (issue 3).
 
+#include <cmath>
 #include <iomanip>
 #include <ostream>
 
-#include "src/cli/cli.hpp"
 #include "quadtrack/common/param_error.hpp"
 #include "quadtrack/io/config.hpp"
 #include "quadtrack/io/files.hpp"
@@ -17,6 +17,7 @@
 #include "quadtrack/vision/render.hpp"
 #include "quadtrack/vision/vision_config.hpp"
 #include "quadtrack/vision/vision_json.hpp"
+#include "src/cli/cli.hpp"
 
 namespace quadtrack::cli {
 
@@ -54,6 +55,18 @@ void printDetections(std::ostream& out, const std::string& image, const Detectio
     if (o.split) out << "; split from a touching one";
     if (!o.circular) out << "; not a disc (the circle holds it)";
     out << "\n";
+  }
+  const RobotPose& p = r.robot;
+  if (p.found()) {
+    const bool m = p.on_floor;
+    out << "  robot pose (" << markerKindName(p.marker) << "): " << std::setprecision(m ? 4 : 2)
+        << (m ? "floor (" : "pixel (") << p.position.x() << ", " << p.position.y()
+        << (m ? ") m" : ") px") << " +- " << std::setprecision(m ? 5 : 3) << p.position_std
+        << ", heading " << std::setprecision(2) << p.heading_rad * 180.0 / M_PI << " deg +- "
+        << std::setprecision(3) << p.heading_std_rad * 180.0 / M_PI
+        << (m ? " (from floor +x)" : " (image angle)") << "\n";
+  } else {
+    out << "  robot pose: none (" << p.message << ")\n";
   }
   out << std::defaultfloat;
 }
@@ -128,7 +141,8 @@ void registerVisionCommands(Registry& registry) {
         "steps settings are kept)");
     CLI::Option* camera = run->add_option("--camera", o->camera, "Camera YAML of --image");
     run->add_option("--palette", o->palette,
-                    "Palette YAML of --image (default: red obstacles, green goal, blue robot)")
+                    "Palette YAML of --image (default: red obstacles, green goal, blue robot, "
+                    "yellow heading disc)")
         ->needs(image);
     image->needs(camera);
     camera->needs(image);
@@ -164,8 +178,9 @@ void registerVisionCommands(Registry& registry) {
         "detect", "Colour recognition: the palette's obstacles, goal and robot in an image");
     cmd->add_option("--image", o->image, "Camera image (PNG, JPEG, ...)")->required();
     cmd->add_option("--camera", o->camera, "Camera YAML: adds each object's floor circle");
-    cmd->add_option("--palette", o->palette,
-                    "Palette YAML (default: red obstacles, green goal, blue robot)");
+    cmd->add_option(
+        "--palette", o->palette,
+        "Palette YAML (default: red obstacles, green goal, blue robot, yellow heading disc)");
     cmd->add_option("--overlay", o->overlay, "Write the image with what was found (PNG)");
     cmd->add_flag("--json", o->json, "Print one JSON object on stdout");
     cmd->callback([&registry, o] {
@@ -176,6 +191,9 @@ void registerVisionCommands(Registry& registry) {
         const cv::Mat image = readColorImage(o->image);
         if (camera) checkImageSize(image, o->image, *camera, o->camera);
         const DetectionResult result = detectObjects(image, palette, camera ? &*camera : nullptr);
+        if (result.robot.status == RobotPose::Status::kAmbiguous) {
+          throw io::InputError(o->image, "robot", "one robot marker in view", result.robot.message);
+        }
         if (!o->overlay.empty()) {
           writeImage(o->overlay, drawDetections(image, result, camera ? &*camera : nullptr));
         }
@@ -294,7 +312,7 @@ void registerVisionCommands(Registry& registry) {
     struct RenderOpts {
       std::string scenario, camera, out, palette;
       RenderParams params;
-      double marker_radius = 0.15;
+      double marker_radius = 0.15, robot_heading = 0.0;
     };
     auto o = std::make_shared<RenderOpts>();
     CLI::App* cmd = app.add_subcommand(
@@ -313,30 +331,38 @@ void registerVisionCommands(Registry& registry) {
     cmd->add_option("--lighting", o->params.lighting,
                     "Uneven light: the darkest corner gets 1 - this of the light, in [0, 0.9]")
         ->capture_default_str();
-    cmd->add_option("--marker-radius", o->marker_radius, "Radius of the goal and robot markers [m]")
+    cmd->add_option("--marker-radius", o->marker_radius,
+                    "Radius of the goal and robot discs [m] (the heading disc has half of it)")
+        ->capture_default_str();
+    cmd->add_option("--robot-heading", o->robot_heading,
+                    "Heading of the robot's marker [rad], its body +x from the floor's +x")
         ->capture_default_str();
     cmd->callback([&registry, o] {
       registry.select([o](Streams& s) {
         validate(o->params);
         requirePositive("--marker-radius", o->marker_radius);
+        requireFinite("--robot-heading", o->robot_heading);
         const Scenario scenario = io::loadScenario(o->scenario);
         const CameraModel camera = loadCamera(o->camera);
         const Palette palette = o->palette.empty() ? defaultPalette() : loadPalette(o->palette);
-        const std::vector<SceneDisc> discs =
-            o->palette.empty() ? scenarioDiscs(scenario, palette, o->marker_radius)
-                               : io::withFile(o->palette, [&] {
-                                   return scenarioDiscs(scenario, palette, o->marker_radius);
-                                 });
-        writeImage(o->out, renderScene(camera, discs, o->params));
+        const auto scene_of = [&] {
+          return scenarioScene(scenario, palette, o->marker_radius, o->robot_heading);
+        };
+        const Scene scene = o->palette.empty() ? scene_of() : io::withFile(o->palette, scene_of);
+        writeImage(o->out, renderScene(camera, scene, o->params));
         int outside = 0;
-        for (const SceneDisc& d : discs) {
-          const auto p = floorToPixel(camera, d.center_W);
+        std::vector<Eigen::Vector2d> centres;
+        for (const SceneDisc& d : scene.discs) centres.push_back(d.center_W);
+        for (const SceneAruco& a : scene.arucos) centres.push_back(a.center_W);
+        for (const Eigen::Vector2d& c : centres) {
+          const auto p = floorToPixel(camera, c);
           if (!p || p->x() < 0 || p->y() < 0 || p->x() > camera.width_px - 1 ||
               p->y() > camera.height_px - 1)
             ++outside;
         }
         s.out << "render: wrote " << o->out << " (" << camera.width_px << "x" << camera.height_px
-              << "), " << discs.size() << " discs";
+              << "), " << scene.discs.size() << " discs";
+        if (!scene.arucos.empty()) s.out << " and " << scene.arucos.size() << " ArUco marker";
         if (outside > 0) s.out << ", " << outside << " of them centred outside the image";
         s.out << "\n";
         return kExitOk;

@@ -1,7 +1,7 @@
 # quadtrack::vision: the ceiling camera (issue 3). Colour recognition, the
 # floor homography (Ceres), camera calibration and a synthetic camera (OpenCV).
 # The core does not depend on it; the CLI does.
-find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs calib3d)
+find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs calib3d aruco)
 find_package(Ceres 2 REQUIRED)
 
 quadtrack_library(vision SOURCES
@@ -11,6 +11,7 @@ quadtrack_library(vision SOURCES
   image_io.cpp
   circle_fit.cpp
   detect.cpp
+  robot_pose.cpp
   homography.cpp
   calibration.cpp
   render.cpp
@@ -18,7 +19,7 @@ quadtrack_library(vision SOURCES
   vision_json.cpp
   image_run.cpp)
 # Public headers use cv::Mat (opencv_core) and the io layer; imgproc, codecs,
-# calib3d and Ceres stay inside.
+# calib3d, aruco and Ceres stay inside.
 target_link_libraries(quadtrack_vision
   PUBLIC quadtrack_io opencv_core
-  PRIVATE opencv_imgproc opencv_imgcodecs opencv_calib3d Ceres::ceres)
+  PRIVATE opencv_imgproc opencv_imgcodecs opencv_calib3d opencv_aruco Ceres::ceres)

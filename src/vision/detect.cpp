@@ -605,6 +605,7 @@ DetectionResult detectObjects(const cv::Mat& bgr, const Palette& palette, const 
         [](const DetectedObject& a, const DetectedObject& b) { return a.area_px > b.area_px; });
     for (DetectedObject& o : objects) result.objects.push_back(std::move(o));
   }
+  result.robot = estimateRobotPose(bgr, result, palette, camera);
   return result;
 }
 

@@ -67,7 +67,14 @@ Scenario scenarioFromDetections(const DetectionResult& detections, Scenario base
                        pixelText(detections.objects[i]) + ", which does not see the floor");
     }
   }
-  base.start_W = onlyOne(detections, Role::kRobot).world->center_W;
+  if (detections.robot.status == RobotPose::Status::kAmbiguous) {
+    throw ParamError("robot", "one robot marker in the image", detections.robot.message);
+  }
+  if (detections.robot.found() && detections.robot.on_floor) {
+    base.start_W = detections.robot.position;
+  } else {
+    base.start_W = onlyOne(detections, Role::kRobot).world->center_W;
+  }
   base.goal_W = onlyOne(detections, Role::kGoal).world->center_W;
   base.obstacles.clear();
   for (const DetectedObject& o : detections.objects) {

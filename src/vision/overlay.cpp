@@ -1,6 +1,7 @@
 #include "quadtrack/vision/overlay.hpp"
 
 #include <cmath>
+#include <optional>
 #include <iomanip>
 #include <opencv2/imgproc.hpp>
 #include <sstream>
@@ -25,6 +26,8 @@ cv::Scalar roleColor(Role role) {
       return {255, 0, 255};
     case Role::kRobot:
       return {255, 255, 0};
+    case Role::kHeading:
+      return {255, 255, 0};
   }
   return {255, 255, 255};
 }
@@ -47,6 +50,22 @@ std::vector<cv::Point> projectedCircle(const CameraModel& camera, const Eigen::V
     poly.push_back(fixedPoint(*p));
   }
   return poly;
+}
+
+// An arrow from the robot's centre along its heading, 0.4 m long on the floor
+// (40 px without a camera).
+void drawRobotPose(cv::Mat& out, const RobotPose& pose, const CameraModel* camera) {
+  if (!pose.found()) return;
+  const Eigen::Vector2d ahead(std::cos(pose.heading_rad), std::sin(pose.heading_rad));
+  std::optional<Eigen::Vector2d> from = pose.position, to = pose.position + 40.0 * ahead;
+  if (pose.on_floor && camera) {
+    from = floorToPixel(*camera, pose.position);
+    to = floorToPixel(*camera, pose.position + 0.4 * ahead);
+  }
+  if (!from || !to) return;
+  const cv::Point a = fixedPoint(*from), b = fixedPoint(*to);
+  cv::arrowedLine(out, a, b, cv::Scalar(0, 0, 0), 4, cv::LINE_AA, kShift, 0.2);
+  cv::arrowedLine(out, a, b, roleColor(Role::kRobot), 2, cv::LINE_AA, kShift, 0.2);
 }
 
 }  // namespace
@@ -81,6 +100,7 @@ cv::Mat drawDetections(const cv::Mat& bgr, const DetectionResult& result,
                     cvRound(o.center_px.y() - o.radius_px * 0.7)),
           color);
   }
+  drawRobotPose(out, result.robot, camera);
   return out;
 }
 

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <opencv2/aruco/dictionary.hpp>
 
 #include "quadtrack/common/param_error.hpp"
 
@@ -17,6 +18,11 @@ std::string rangeText(const double (&r)[2]) {
 std::vector<std::pair<double, double>> hueIntervals(const ColorClass& c) {
   if (c.hue_deg[0] <= c.hue_deg[1]) return {{c.hue_deg[0], c.hue_deg[1]}};
   return {{c.hue_deg[0], 360.0}, {0.0, c.hue_deg[1]}};
+}
+
+// Marker count of predefined dictionary `index` (cv::aruco::Dictionary::bytesList rows).
+int arucoDictionarySize(int index) {
+  return cv::aruco::getPredefinedDictionary(index)->bytesList.rows;
 }
 
 bool overlaps(double a0, double a1, double b0, double b1) { return a0 <= b1 && b0 <= a1; }
@@ -40,8 +46,26 @@ const char* roleName(Role role) {
       return "goal";
     case Role::kRobot:
       return "robot";
+    case Role::kHeading:
+      return "heading";
   }
   return "?";
+}
+
+const char* markerKindName(MarkerKind kind) {
+  return kind == MarkerKind::kAruco ? "aruco" : "discs";
+}
+
+const std::vector<std::string>& arucoDictionaryNames() {
+  // cv::aruco::PREDEFINED_DICTIONARY_NAME, OpenCV 4.6, in its order.
+  static const std::vector<std::string> names = {
+      "DICT_4X4_50",         "DICT_4X4_100",       "DICT_4X4_250",        "DICT_4X4_1000",
+      "DICT_5X5_50",         "DICT_5X5_100",       "DICT_5X5_250",        "DICT_5X5_1000",
+      "DICT_6X6_50",         "DICT_6X6_100",       "DICT_6X6_250",        "DICT_6X6_1000",
+      "DICT_7X7_50",         "DICT_7X7_100",       "DICT_7X7_250",        "DICT_7X7_1000",
+      "DICT_ARUCO_ORIGINAL", "DICT_APRILTAG_16h5", "DICT_APRILTAG_25h9",  "DICT_APRILTAG_36h10",
+      "DICT_APRILTAG_36h11"};
+  return names;
 }
 
 bool ColorClass::hueContains(double hue) const {
@@ -60,7 +84,8 @@ Palette defaultPalette() {
   ColorClass red{"red", Role::kObstacle, {344, 8}, {150, 255}, {120, 255}};
   ColorClass green{"green", Role::kGoal, {100, 170}, {120, 255}, {80, 255}};
   ColorClass blue{"blue", Role::kRobot, {190, 250}, {120, 255}, {80, 255}};
-  p.classes = {red, green, blue};
+  ColorClass yellow{"yellow", Role::kHeading, {45, 68}, {120, 255}, {120, 255}};
+  p.classes = {red, green, blue, yellow};
   p.min_area_px = 150;
   return p;
 }
@@ -124,6 +149,37 @@ void validate(const Palette& palette) {
                          rangeText(c.hue_deg));
       }
     }
+  }
+  const auto has = [&](Role role) {
+    return std::any_of(palette.classes.begin(), palette.classes.end(),
+                       [&](const ColorClass& c) { return c.role == role; });
+  };
+  if (has(Role::kHeading) && !has(Role::kRobot)) {
+    throw ParamError("palette",
+                     "a class of role 'robot' beside the 'heading' class (the heading disc marks "
+                     "the robot's front)",
+                     "a heading class and no robot class");
+  }
+  const RobotMarker& m = palette.robot_marker;
+  if (m.kind == MarkerKind::kDiscs) {
+    requirePositive("robot_marker.heading_offset_m", m.heading_offset_m);
+  } else {
+    const std::vector<std::string>& names = arucoDictionaryNames();
+    const auto it = std::find(names.begin(), names.end(), m.aruco_dictionary);
+    if (it == names.end()) {
+      std::string list;
+      for (const std::string& n : names) list += (list.empty() ? "" : ", ") + n;
+      throw ParamError("robot_marker.dictionary", "one of OpenCV's ArUco dictionaries: " + list,
+                       "'" + m.aruco_dictionary + "'");
+    }
+    const int size = arucoDictionarySize(static_cast<int>(it - names.begin()));
+    if (m.aruco_id < 0 || m.aruco_id >= size) {
+      throw ParamError("robot_marker.id",
+                       "a marker id of " + m.aruco_dictionary + " in [0, " +
+                           std::to_string(size - 1) + "]",
+                       std::to_string(m.aruco_id));
+    }
+    requirePositive("robot_marker.side_m", m.aruco_side_m);
   }
   if (palette.min_area_px < 1) {
     throw ParamError("detection.min_area_px", "an integer >= 1",

@@ -4,6 +4,7 @@
 #include <Eigen/LU>
 #include <algorithm>
 #include <cmath>
+#include <opencv2/aruco/dictionary.hpp>
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -21,6 +22,8 @@ constexpr double kHighlightOffset = 0.35;     // of the radius, towards the ligh
 constexpr double kHighlightSigma = 0.22;      // of the radius
 constexpr int kRimSamples = 72;
 constexpr int kBoxMargin = 3;  // px around a disc's projected rim
+constexpr double kMarkerGap_m = 0.02;  // between the robot's disc and its heading disc
+constexpr double kArucoWhite = 235.0, kArucoBlack = 25.0;  // grey levels of the printed marker
 
 const Eigen::Vector2d kLightDirection_W = Eigen::Vector2d(-1.0, 1.0).normalized();
 
@@ -86,6 +89,75 @@ Eigen::Matrix2d pixelJacobian(const FloorMap& m, int u, int v) {
   return J;
 }
 
+const ColorClass& firstOfRole(const Palette& palette, Role role) {
+  for (const ColorClass& c : palette.classes) {
+    if (c.role == role) return c;
+  }
+  throw ParamError("palette", std::string("a class with role '") + roleName(role) + "'", "none");
+}
+
+// The marker's cells, one pixel each (255 white, 0 black), black border included.
+cv::Mat arucoBitmap(const SceneAruco& a, const std::string& key) {
+  requirePositive(key + ".side", a.side_m);
+  requireFinite(key + ".center", a.center_W.norm());
+  requireFinite(key + ".heading", a.heading_rad);
+  const std::vector<std::string>& names = arucoDictionaryNames();
+  const auto it = std::find(names.begin(), names.end(), a.dictionary);
+  if (it == names.end()) {
+    throw ParamError(key + ".dictionary", "one of OpenCV's ArUco dictionaries",
+                     "'" + a.dictionary + "'");
+  }
+  const cv::Ptr<cv::aruco::Dictionary> dictionary =
+      cv::aruco::getPredefinedDictionary(static_cast<int>(it - names.begin()));
+  if (a.id < 0 || a.id >= dictionary->bytesList.rows) {
+    throw ParamError(key + ".id", "an id of " + a.dictionary, std::to_string(a.id));
+  }
+  cv::Mat bitmap;
+  dictionary->drawMarker(a.id, dictionary->markerSize + 2, bitmap, 1);
+  return bitmap;
+}
+
+// The marker with its white margin, anti-aliased by 4 x 4 samples per pixel
+// (each mapped to the floor through the local pixel -> floor Jacobian).
+void drawAruco(const CameraModel& camera, const FloorMap& map, const SceneAruco& a,
+               const cv::Mat& bitmap, cv::Mat* image) {
+  constexpr int kSamples = 4;
+  const int cells = bitmap.cols;
+  const double cell_m = a.side_m / cells;
+  const double half = 0.5 * a.side_m, half_margin = half + cell_m;
+  const cv::Rect box = discBox(camera, {a.center_W, std::sqrt(2.0) * half_margin, Bgr{}});
+  const Eigen::Matrix2d R_BW = Eigen::Rotation2D<double>(-a.heading_rad).toRotationMatrix();
+  for (int v = box.y; v < box.y + box.height; ++v) {
+    for (int u = box.x; u < box.x + box.width; ++u) {
+      if (!map.valid.at<std::uint8_t>(v, u)) continue;
+      const cv::Vec2d xy = map.xy.at<cv::Vec2d>(v, u);
+      const Eigen::Matrix2d J = pixelJacobian(map, u, v);
+      double covered = 0.0, shade = 0.0;
+      for (int i = 0; i < kSamples; ++i) {
+        for (int j = 0; j < kSamples; ++j) {
+          const Eigen::Vector2d d((i + 0.5) / kSamples - 0.5, (j + 0.5) / kSamples - 0.5);
+          const Eigen::Vector2d b = R_BW * (Eigen::Vector2d(xy[0], xy[1]) + J * d - a.center_W);
+          if (std::abs(b.x()) >= half_margin || std::abs(b.y()) >= half_margin) continue;
+          covered += 1.0;
+          if (std::abs(b.x()) >= half || std::abs(b.y()) >= half) {
+            shade += kArucoWhite;
+            continue;
+          }
+          const int col = std::clamp(static_cast<int>((b.x() + half) / cell_m), 0, cells - 1);
+          const int row = std::clamp(static_cast<int>((half - b.y()) / cell_m), 0, cells - 1);
+          shade += bitmap.at<std::uint8_t>(row, col) ? kArucoWhite : kArucoBlack;
+        }
+      }
+      if (covered == 0.0) continue;
+      const double n = kSamples * kSamples;
+      cv::Vec3f& px = image->at<cv::Vec3f>(v, u);
+      for (int c = 0; c < 3; ++c) {
+        px[c] = static_cast<float>((1.0 - covered / n) * px[c] + shade / n);
+      }
+    }
+  }
+}
+
 }  // namespace
 
 void validate(const RenderParams& params) {
@@ -108,34 +180,73 @@ Bgr classColor(const ColorClass& c) {
           cv::saturate_cast<std::uint8_t>(255.0f * f[2])};
 }
 
-std::vector<SceneDisc> scenarioDiscs(const Scenario& scenario, const Palette& palette,
-                                     double marker_radius_m) {
-  requirePositive("--marker-radius", marker_radius_m);
-  const auto first = [&](Role role) -> const ColorClass& {
-    for (const ColorClass& c : palette.classes) {
-      if (c.role == role) return c;
-    }
-    throw ParamError("palette", std::string("a class with role '") + roleName(role) + "'", "none");
-  };
-  const Bgr obstacle = classColor(first(Role::kObstacle));
-  const Bgr goal = classColor(first(Role::kGoal));
-  const Bgr robot = classColor(first(Role::kRobot));
-  std::vector<SceneDisc> discs;
-  for (const CircleObstacle& o : scenario.obstacles) {
-    discs.push_back({o.center_W, o.radius_m > 0.0 ? o.radius_m : marker_radius_m, obstacle});
+Scene robotMarkerScene(const Eigen::Vector2d& p_W, double heading_rad, const Palette& palette,
+                       double marker_radius_m) {
+  validate(palette);
+  requireFinite("robot.heading", heading_rad);
+  requireFinite("robot.position", p_W.norm());
+  const RobotMarker& m = palette.robot_marker;
+  Scene scene;
+  const Eigen::Vector2d ahead(std::cos(heading_rad), std::sin(heading_rad));
+  if (m.kind == MarkerKind::kAruco) {
+    scene.arucos.push_back({p_W, heading_rad, m.aruco_side_m, m.aruco_dictionary, m.aruco_id});
+    return scene;
   }
-  discs.push_back({scenario.goal_W, marker_radius_m, goal});
-  discs.push_back({scenario.start_W, marker_radius_m, robot});
-  return discs;
+  requirePositive("--marker-radius", marker_radius_m);
+  scene.discs.push_back({p_W, marker_radius_m, classColor(firstOfRole(palette, Role::kRobot))});
+  const ColorClass* heading = nullptr;
+  for (const ColorClass& c : palette.classes) {
+    if (!heading && c.role == Role::kHeading) heading = &c;
+  }
+  if (heading) {
+    const double clear = 1.5 * marker_radius_m + kMarkerGap_m;
+    if (m.heading_offset_m < clear) {
+      throw ParamError("--marker-radius",
+                       "a radius whose heading disc (half of it, robot_marker.heading_offset_m = " +
+                           formatNumber(m.heading_offset_m) +
+                           " m ahead) stays 2 cm clear of the robot's: at most " +
+                           formatNumber((m.heading_offset_m - kMarkerGap_m) / 1.5),
+                       formatNumber(marker_radius_m));
+    }
+    scene.discs.push_back(
+        {p_W + m.heading_offset_m * ahead, 0.5 * marker_radius_m, classColor(*heading)});
+  }
+  return scene;
+}
+
+Scene scenarioScene(const Scenario& scenario, const Palette& palette, double marker_radius_m,
+                    double robot_heading_rad) {
+  requirePositive("--marker-radius", marker_radius_m);
+  const Bgr obstacle = classColor(firstOfRole(palette, Role::kObstacle));
+  const Bgr goal = classColor(firstOfRole(palette, Role::kGoal));
+  Scene scene;
+  for (const CircleObstacle& o : scenario.obstacles) {
+    scene.discs.push_back({o.center_W, o.radius_m > 0.0 ? o.radius_m : marker_radius_m, obstacle});
+  }
+  scene.discs.push_back({scenario.goal_W, marker_radius_m, goal});
+  const Scene robot =
+      robotMarkerScene(scenario.start_W, robot_heading_rad, palette, marker_radius_m);
+  scene.discs.insert(scene.discs.end(), robot.discs.begin(), robot.discs.end());
+  scene.arucos = robot.arucos;
+  return scene;
 }
 
 cv::Mat renderScene(const CameraModel& camera, const std::vector<SceneDisc>& discs,
                     const RenderParams& params) {
+  return renderScene(camera, Scene{discs, {}}, params);
+}
+
+cv::Mat renderScene(const CameraModel& camera, const Scene& scene, const RenderParams& params) {
   validate(camera);
   validate(params);
+  const std::vector<SceneDisc>& discs = scene.discs;
   for (std::size_t i = 0; i < discs.size(); ++i) {
     requirePositive("discs[" + std::to_string(i) + "].radius", discs[i].radius_m);
     requireFinite("discs[" + std::to_string(i) + "].center", discs[i].center_W.norm());
+  }
+  std::vector<cv::Mat> bitmaps;
+  for (std::size_t i = 0; i < scene.arucos.size(); ++i) {
+    bitmaps.push_back(arucoBitmap(scene.arucos[i], "arucos[" + std::to_string(i) + "]"));
   }
   const FloorMap map = floorMap(camera);
   cv::Mat image(camera.height_px, camera.width_px, CV_32FC3,
@@ -174,6 +285,10 @@ cv::Mat renderScene(const CameraModel& camera, const std::vector<SceneDisc>& dis
         }
       }
     }
+  }
+
+  for (std::size_t i = 0; i < scene.arucos.size(); ++i) {
+    drawAruco(camera, map, scene.arucos[i], bitmaps[i], &image);
   }
 
   // Light falls off towards the corners, more on the -u side of the image.

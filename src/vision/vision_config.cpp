@@ -69,10 +69,10 @@ YAML::Emitter& emitMatrix(YAML::Emitter& out, const Eigen::Matrix3d& M) {
 
 Role readRole(const io::YamlNode& node) {
   const std::string name = node.asString();
-  for (Role r : {Role::kObstacle, Role::kGoal, Role::kRobot}) {
+  for (Role r : {Role::kObstacle, Role::kGoal, Role::kRobot, Role::kHeading}) {
     if (name == roleName(r)) return r;
   }
-  node.fail("one of 'obstacle', 'goal', 'robot'");
+  node.fail("one of 'obstacle', 'goal', 'robot', 'heading'");
 }
 
 void readRange(const io::YamlNode& node, double (&range)[2]) {
@@ -81,8 +81,30 @@ void readRange(const io::YamlNode& node, double (&range)[2]) {
   range[1] = v(1);
 }
 
+RobotMarker readRobotMarker(const io::YamlNode& node) {
+  RobotMarker m;
+  const std::string kind = node.child("type").asString();
+  if (kind == markerKindName(MarkerKind::kDiscs)) {
+    node.requireMap({"type", "heading_offset_m"});
+    if (const auto offset = node.optionalChild("heading_offset_m")) {
+      m.heading_offset_m = offset->asDouble();
+    }
+  } else if (kind == markerKindName(MarkerKind::kAruco)) {
+    m.kind = MarkerKind::kAruco;
+    node.requireMap({"type", "dictionary", "id", "side_m"});
+    m.aruco_dictionary = node.child("dictionary").asString();
+    const long id = node.child("id").asInteger();
+    if (id < 0 || id > 100000) node.child("id").fail("a marker id >= 0");
+    m.aruco_id = static_cast<int>(id);
+    m.aruco_side_m = node.child("side_m").asDouble();
+  } else {
+    node.child("type").fail("'discs' or 'aruco'");
+  }
+  return m;
+}
+
 Palette readPalette(const io::YamlNode& root) {
-  root.requireMap({"palette", "detection"});
+  root.requireMap({"palette", "detection", "robot_marker"});
   Palette p;
   const io::YamlNode list = root.child("palette");
   list.requireSequence();
@@ -103,6 +125,9 @@ Palette readPalette(const io::YamlNode& root) {
     const long a = area.asInteger();
     if (a < 1 || a > 100000000) area.fail("an integer in [1, 1e8]");
     p.min_area_px = static_cast<int>(a);
+  }
+  if (const auto marker = root.optionalChild("robot_marker")) {
+    p.robot_marker = readRobotMarker(*marker);
   }
   try {
     validate(p);

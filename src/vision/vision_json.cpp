@@ -43,7 +43,18 @@ nlohmann::json detectionJson(const DetectionResult& result) {
     objects.push_back(std::move(j));
   }
   return {{"image", {{"width", result.width_px}, {"height", result.height_px}}},
-          {"objects", std::move(objects)}};
+          {"objects", std::move(objects)},
+          {"robot", robotPoseJson(result.robot)}};
+}
+
+nlohmann::json robotPoseJson(const RobotPose& pose) {
+  if (!pose.found()) return nullptr;
+  return {{"position", {pose.position.x(), pose.position.y()}},
+          {"heading", pose.heading_rad},
+          {"position_std", pose.position_std},
+          {"heading_std", pose.heading_std_rad},
+          {"marker", markerKindName(pose.marker)},
+          {"frame", pose.on_floor ? "floor" : "image"}};
 }
 
 nlohmann::json calibrationJson(const CameraCalibration& c, const std::string& source) {

@@ -75,7 +75,7 @@ TEST_CASE(
   CHECK(j["image"]["width"] == 1280);
   CHECK(j["image"]["height"] == 960);
   const Scenario s = io::loadScenario(kScenario);
-  REQUIRE(j["objects"].size() == s.obstacles.size() + 2);
+  REQUIRE(j["objects"].size() == s.obstacles.size() + 3);
   for (const nlohmann::json& obj : j["objects"]) {
     for (const char* key : {"name", "role", "partial"}) CHECK(obj.contains(key));
     CHECK(obj["partial"] == false);
@@ -91,11 +91,25 @@ TEST_CASE(
         nearest = std::min(nearest, (ob.center_W - c).norm());
       CHECK(nearest < 0.01);
       CHECK(std::abs(r - 0.25) < 0.01);
+    } else if (obj["role"] == "heading") {
+      CHECK((s.start_W + Eigen::Vector2d(0.3, 0.0) - c).norm() < 0.01);
+      CHECK(std::abs(r - 0.075) < 0.01);
     } else {
       CHECK(((obj["role"] == "goal" ? s.goal_W : s.start_W) - c).norm() < 0.01);
       CHECK(std::abs(r - 0.15) < 0.01);
     }
   }
+  // The robot's pose from its two discs (rendered at heading 0).
+  const nlohmann::json& robot = j["robot"];
+  REQUIRE(robot.is_object());
+  CHECK(robot["marker"] == "discs");
+  CHECK(robot["frame"] == "floor");
+  const Eigen::Vector2d p(robot["position"][0].get<double>(), robot["position"][1].get<double>());
+  CHECK((p - s.start_W).norm() < 0.003);
+  CHECK(std::abs(robot["heading"].get<double>()) < 0.5 * M_PI / 180.0);
+  CHECK(robot["position_std"].get<double>() > 0.0);
+  CHECK(robot["position_std"].get<double>() < 0.003);
+  CHECK(robot["heading_std"].get<double>() > 0.0);
   // Without a camera there are no floor coordinates.
   const auto pixels_only = test::cli({"detect", "--image", paperArena(), "--json"});
   REQUIRE(pixels_only.code == 0);
@@ -197,7 +211,8 @@ TEST_CASE("run --image: detect, floor world, plan, step, track, and the pictures
   std::ifstream in(dir / "summary.json");
   const nlohmann::json s = nlohmann::json::parse(in);
   CHECK(s["plan"]["status"] == "reached");
-  CHECK(s["vision"]["detections"]["objects"].size() == 5);
+  CHECK(s["vision"]["detections"]["objects"].size() == 6);
+  CHECK(s["vision"]["detections"]["robot"]["marker"] == "discs");
   const Scenario truth = io::loadScenario(kScenario);
   const Scenario seen = io::loadScenario((dir / "detected_scenario.yaml").string());
   CHECK((seen.start_W - truth.start_W).norm() < 0.01);
@@ -205,6 +220,101 @@ TEST_CASE("run --image: detect, floor world, plan, step, track, and the pictures
   CHECK(seen.obstacles.size() == 3);
   CHECK(seen.planner.max_step_m == truth.planner.max_step_m);
   CHECK(o.out.find("image: 3 obstacles") != std::string::npos);
+}
+
+TEST_CASE("render --robot-heading then detect: the pose of both markers, in metres and pixels") {
+  const fs::path dir = freshDir("vision_pose");
+  fs::create_directories(dir);
+  const Scenario s = io::loadScenario(kScenario);
+  const std::string aruco = write(dir / "aruco.yaml", R"(palette:
+  - {name: red, role: obstacle, hue: [344, 8], saturation: [150, 255], value: [120, 255]}
+  - {name: green, role: goal, hue: [100, 170], saturation: [120, 255], value: [80, 255]}
+robot_marker: {type: aruco, dictionary: DICT_4X4_50, id: 3, side_m: 0.3}
+)");
+  for (const std::string& palette : {std::string(), aruco}) {
+    for (const double heading : {2.0, -2.5}) {
+      CAPTURE(palette);
+      CAPTURE(heading);
+      const std::string image = (dir / "pose.png").string();
+      std::vector<std::string> args = {"render",
+                                       "--scenario",
+                                       kScenario,
+                                       "--camera",
+                                       kCamera,
+                                       "--out",
+                                       image,
+                                       "--noise",
+                                       "2",
+                                       "--robot-heading",
+                                       std::to_string(heading)};
+      if (!palette.empty()) args.insert(args.end(), {"--palette", palette});
+      REQUIRE(test::cli(args).code == 0);
+      std::vector<std::string> detect = {"detect", "--image", image, "--camera", kCamera, "--json"};
+      if (!palette.empty()) detect.insert(detect.end(), {"--palette", palette});
+      const auto o = test::cli(detect);
+      REQUIRE(o.code == 0);
+      const nlohmann::json robot = nlohmann::json::parse(o.out)["robot"];
+      REQUIRE(robot.is_object());
+      CHECK(robot["marker"] == (palette.empty() ? "discs" : "aruco"));
+      const Eigen::Vector2d p(robot["position"][0].get<double>(),
+                              robot["position"][1].get<double>());
+      CHECK((p - s.start_W).norm() < 0.003);
+      CHECK(std::abs(std::remainder(robot["heading"].get<double>() - heading, 2 * M_PI)) <
+            0.5 * M_PI / 180.0);
+      // Without a camera: the pixel and the image angle.
+      detect.erase(detect.begin() + 3, detect.begin() + 5);
+      const auto px = test::cli(detect);
+      REQUIRE(px.code == 0);
+      const nlohmann::json image_robot = nlohmann::json::parse(px.out)["robot"];
+      REQUIRE(image_robot.is_object());
+      CHECK(image_robot["frame"] == "image");
+      const Eigen::Vector2d start_px =
+          *vision::floorToPixel(vision::loadCamera(kCamera), s.start_W);
+      CHECK((Eigen::Vector2d(image_robot["position"][0].get<double>(),
+                             image_robot["position"][1].get<double>()) -
+             start_px)
+                .norm() < 1.0);
+    }
+  }
+  // The text output names the pose.
+  const auto text = test::cli({"detect", "--image", paperArena(), "--camera", kCamera});
+  CHECK(text.out.find("robot pose (discs): floor (") != std::string::npos);
+  // Bad input: a dictionary OpenCV does not have, a marker side <= 0.
+  const std::string bad_dict = write(dir / "bad_dict.yaml", R"(palette:
+  - {name: red, role: obstacle, hue: [344, 8], saturation: [150, 255], value: [120, 255]}
+robot_marker: {type: aruco, dictionary: DICT_3X3_10, id: 0, side_m: 0.2}
+)");
+  checkBadInput(test::cli({"detect", "--image", paperArena(), "--palette", bad_dict}),
+                "bad_dict.yaml:3: key 'robot_marker.dictionary': expected one of OpenCV's ArUco "
+                "dictionaries: DICT_4X4_50, ");
+  const std::string bad_side = write(dir / "bad_side.yaml", R"(palette:
+  - {name: red, role: obstacle, hue: [344, 8], saturation: [150, 255], value: [120, 255]}
+robot_marker: {type: aruco, dictionary: DICT_4X4_50, id: 0, side_m: 0}
+)");
+  checkBadInput(test::cli({"detect", "--image", paperArena(), "--palette", bad_side}),
+                "key 'robot_marker.side_m'");
+  checkBadInput(test::cli({"render", "--scenario", kScenario, "--camera", kCamera, "--out",
+                           (dir / "x.png").string(), "--robot-heading", "nan"}),
+                "--robot-heading");
+}
+
+TEST_CASE("two robots in view are bad input naming both") {
+  const vision::Palette palette = vision::defaultPalette();
+  const vision::Bgr green = vision::classColor(palette.classes[1]),
+                    blue = vision::classColor(palette.classes[2]),
+                    yellow = vision::classColor(palette.classes[3]);
+  const std::string two = renderDiscs("two_robots", {{{8, 8}, 0.15, green},
+                                                     {{2, 2}, 0.15, blue},
+                                                     {{2.3, 2}, 0.075, yellow},
+                                                     {{5, 2}, 0.15, blue},
+                                                     {{5, 2.3}, 0.075, yellow}});
+  checkBadInput(test::cli({"detect", "--image", two, "--camera", kCamera}),
+                two +
+                    ": key 'robot': expected one robot marker in view, found 2 robot markers "
+                    "(discs 'blue' + 'yellow' at (");
+  checkBadInput(test::cli({"run", "--image", two, "--camera", kCamera, "--out",
+                           freshDir("vision_two_robots_run").string(), "--no-figures"}),
+                "key 'robot': expected one robot marker in the image, found 2 robot markers");
 }
 
 TEST_CASE("run --image without a goal, without a robot, or with two goals is bad input") {

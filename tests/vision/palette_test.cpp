@@ -21,7 +21,9 @@ const char* kIssuePalette = R"(palette:
   - {name: red, role: obstacle, hue: [344, 8], saturation: [150, 255], value: [120, 255]}
   - {name: green, role: goal, hue: [100, 170], saturation: [120, 255], value: [80, 255]}
   - {name: blue, role: robot, hue: [190, 250], saturation: [120, 255], value: [80, 255]}
+  - {name: yellow, role: heading, hue: [45, 68], saturation: [120, 255], value: [120, 255]}
 detection: {min_area_px: 150}
+robot_marker: {type: discs, heading_offset_m: 0.3}
 )";
 
 }  // namespace
@@ -29,7 +31,9 @@ detection: {min_area_px: 150}
 TEST_CASE("the issue's palette file, and examples/config/palette.yaml, are the built-in default") {
   const Palette example =
       loadPalette(std::string(QUADTRACK_TEST_DATA_DIR) + "/../../examples/config/palette.yaml");
-  CHECK(example.classes.size() == 3);
+  CHECK(example.classes.size() == 4);
+  CHECK(example.robot_marker.kind == MarkerKind::kDiscs);
+  CHECK(example.robot_marker.heading_offset_m == 0.3);
   CHECK(example.classes[0].hue_deg[0] == 344.0);
   const Palette file = parsePalette(kIssuePalette, "P.yaml");
   const Palette builtin = defaultPalette();
@@ -44,6 +48,39 @@ TEST_CASE("the issue's palette file, and examples/config/palette.yaml, are the b
     }
   }
   CHECK(file.min_area_px == builtin.min_area_px);
+  CHECK(file.robot_marker.heading_offset_m == builtin.robot_marker.heading_offset_m);
+}
+
+TEST_CASE("robot marker: discs or an ArUco marker, and its bad input named") {
+  const std::string classes = R"(palette:
+  - {name: blue, role: robot, hue: [190, 250], saturation: [120, 255], value: [80, 255]}
+)";
+  const Palette aruco = parsePalette(
+      classes + "robot_marker: {type: aruco, dictionary: DICT_5X5_100, id: 7, side_m: 0.25}\n",
+      "P.yaml");
+  CHECK(aruco.robot_marker.kind == MarkerKind::kAruco);
+  CHECK(aruco.robot_marker.aruco_dictionary == "DICT_5X5_100");
+  CHECK(aruco.robot_marker.aruco_id == 7);
+  CHECK(aruco.robot_marker.aruco_side_m == 0.25);
+  bad(classes + "robot_marker: {type: aruco, dictionary: DICT_9X9_50, id: 0, side_m: 0.2}\n",
+      "P.yaml:3: key 'robot_marker.dictionary': expected one of OpenCV's ArUco dictionaries: "
+      "DICT_4X4_50, DICT_4X4_100");
+  bad(classes + "robot_marker: {type: aruco, dictionary: DICT_4X4_50, id: 50, side_m: 0.2}\n",
+      "key 'robot_marker.id': expected a marker id of DICT_4X4_50 in [0, 49], found 50");
+  bad(classes + "robot_marker: {type: aruco, dictionary: DICT_4X4_50, id: 0, side_m: 0}\n",
+      "key 'robot_marker.side_m'");
+  bad(classes + "robot_marker: {type: aruco, dictionary: DICT_4X4_50, id: 0, side_m: -0.1}\n",
+      "key 'robot_marker.side_m'");
+  bad(classes + "robot_marker: {type: aruco, dictionary: DICT_4X4_50, side_m: 0.2}\n", "id");
+  bad(classes + "robot_marker: {type: discs, heading_offset_m: 0}\n",
+      "key 'robot_marker.heading_offset_m'");
+  bad(classes + "robot_marker: {type: discs, side_m: 0.2}\n", "side_m");
+  bad(classes + "robot_marker: {type: square}\n", "'discs' or 'aruco'");
+  // A heading disc needs a robot disc to be ahead of.
+  bad(R"(palette:
+  - {name: yellow, role: heading, hue: [45, 68], saturation: [120, 255], value: [120, 255]}
+)",
+      "key 'palette': expected a class of role 'robot' beside the 'heading' class");
 }
 
 TEST_CASE("a hue range wraps through 0 when its first value is larger") {

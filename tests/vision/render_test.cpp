@@ -53,19 +53,19 @@ TEST_CASE("noise has the asked standard deviation and the seed makes it repeatab
   RenderParams p = flat();
   p.noise_sigma = 2.0;
   p.seed = 42;
-  const cv::Mat a = renderScene(kDown, {}, p), b = renderScene(kDown, {}, p);
+  const cv::Mat a = renderScene(kDown, Scene{}, p), b = renderScene(kDown, Scene{}, p);
   CHECK(cv::norm(a, b, cv::NORM_INF) == 0.0);
   cv::Scalar mean, stddev;
   cv::meanStdDev(a, mean, stddev);
   for (int c = 0; c < 3; ++c) CHECK(stddev[c] == doctest::Approx(2.0).epsilon(0.05));
   p.seed = 43;
-  CHECK(cv::norm(a, renderScene(kDown, {}, p), cv::NORM_INF) > 0.0);
+  CHECK(cv::norm(a, renderScene(kDown, Scene{}, p), cv::NORM_INF) > 0.0);
 }
 
 TEST_CASE("uneven light darkens the corners by the asked fraction") {
   RenderParams p = flat();
   p.lighting = 0.3;
-  const cv::Mat image = renderScene(kDown, {}, p);
+  const cv::Mat image = renderScene(kDown, Scene{}, p);
   const double centre = image.at<cv::Vec3b>(240, 320)[2];
   const double darkest = image.at<cv::Vec3b>(0, 0)[2];
   CHECK(centre == doctest::Approx(186.0).epsilon(0.01));
@@ -75,7 +75,7 @@ TEST_CASE("uneven light darkens the corners by the asked fraction") {
 TEST_CASE("pixels that do not see the floor are black") {
   // Tilted 80 degrees: the top of the image is above the horizon.
   const CameraModel camera = test::ceilingCamera(640, 480, 400.0, 1.0, 1.4, 0.0);
-  const cv::Mat image = renderScene(camera, {}, flat());
+  const cv::Mat image = renderScene(camera, Scene{}, flat());
   CHECK(image.at<cv::Vec3b>(0, 320) == cv::Vec3b(0, 0, 0));
   CHECK(image.at<cv::Vec3b>(470, 320) == cv::Vec3b(176, 182, 186));
 }
@@ -100,8 +100,8 @@ TEST_CASE("a scenario becomes obstacle discs, then the goal and robot markers") 
   const Palette palette = defaultPalette();
   Scenario s = paper::scenario();
   s.obstacles.push_back({{2.0, 2.0}, 0.0});  // a point obstacle
-  const std::vector<SceneDisc> discs = scenarioDiscs(s, palette, 0.15);
-  REQUIRE(discs.size() == s.obstacles.size() + 2);
+  const std::vector<SceneDisc> discs = scenarioScene(s, palette, 0.15, M_PI / 2).discs;
+  REQUIRE(discs.size() == s.obstacles.size() + 3);
   CHECK(discs[0].radius_m == 0.25);
   CHECK(discs[3].radius_m == 0.15);  // seen at the marker size
   CHECK(discs[3].color == classColor(palette.classes[0]));
@@ -109,21 +109,35 @@ TEST_CASE("a scenario becomes obstacle discs, then the goal and robot markers") 
   CHECK(discs[4].color == classColor(palette.classes[1]));
   CHECK(discs[5].center_W == s.start_W);
   CHECK(discs[5].color == classColor(palette.classes[2]));
-  Palette no_robot = palette;
-  no_robot.classes.pop_back();
-  CHECK_THROWS_AS(scenarioDiscs(s, no_robot, 0.15), ParamError);
-  CHECK_THROWS_AS(scenarioDiscs(s, palette, 0.0), ParamError);
+  // The heading disc: half the radius, heading_offset_m ahead along the heading (+y here).
+  CHECK(discs[6].radius_m == 0.075);
+  CHECK((discs[6].center_W - (s.start_W + Eigen::Vector2d(0.0, 0.3))).norm() < 1e-12);
+  CHECK(discs[6].color == classColor(palette.classes[3]));
+  Palette no_goal = palette;
+  no_goal.classes.erase(no_goal.classes.begin() + 1);
+  CHECK_THROWS_AS(scenarioScene(s, no_goal, 0.15), ParamError);
+  CHECK_THROWS_AS(scenarioScene(s, palette, 0.0), ParamError);
+  // A heading disc that would touch the robot's is refused.
+  CHECK_THROWS_AS(scenarioScene(s, palette, 0.2), ParamError);
+  // With the ArUco marker, the robot is the marker square.
+  Palette aruco = palette;
+  aruco.robot_marker.kind = MarkerKind::kAruco;
+  const Scene scene = scenarioScene(s, aruco, 0.15, 1.0);
+  CHECK(scene.discs.size() == s.obstacles.size() + 1);
+  REQUIRE(scene.arucos.size() == 1);
+  CHECK(scene.arucos[0].center_W == s.start_W);
+  CHECK(scene.arucos[0].heading_rad == 1.0);
 }
 
 TEST_CASE("render parameters and discs out of their domain are refused") {
   RenderParams p;
   p.noise_sigma = -1.0;
-  CHECK_THROWS_AS(renderScene(kDown, {}, p), ParamError);
+  CHECK_THROWS_AS(renderScene(kDown, Scene{}, p), ParamError);
   p = RenderParams{};
   p.lighting = 0.95;
-  CHECK_THROWS_AS(renderScene(kDown, {}, p), ParamError);
+  CHECK_THROWS_AS(renderScene(kDown, Scene{}, p), ParamError);
   p = RenderParams{};
   p.blur_px = NAN;
-  CHECK_THROWS_AS(renderScene(kDown, {}, p), ParamError);
+  CHECK_THROWS_AS(renderScene(kDown, Scene{}, p), ParamError);
   CHECK_THROWS_AS(renderScene(kDown, {{{5.0, 5.0}, 0.0, Bgr{0, 0, 255}}}, flat()), ParamError);
 }

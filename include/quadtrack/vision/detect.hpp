@@ -20,6 +20,7 @@
 
 #include "quadtrack/vision/camera.hpp"
 #include "quadtrack/vision/palette.hpp"
+#include "quadtrack/vision/robot_pose.hpp"
 
 namespace quadtrack::vision {
 
@@ -53,6 +54,7 @@ struct DetectedObject {
 struct DetectionResult {
   int width_px = 0, height_px = 0;
   std::vector<DetectedObject> objects;  // palette order, then largest first
+  RobotPose robot;                      // from the palette's robot marker (estimateRobotPose)
 };
 
 /// Scratch reused between calls (one per thread), so that detecting in a video

@@ -12,6 +12,7 @@
 #include <Eigen/Core>
 #include <array>
 #include <cstdint>
+#include <string>
 #include <opencv2/core/mat.hpp>
 #include <vector>
 
@@ -27,6 +28,22 @@ struct SceneDisc {
   Eigen::Vector2d center_W = Eigen::Vector2d::Zero();  // [m]
   double radius_m = 0.1;
   Bgr color{0, 0, 255};
+};
+
+/// An ArUco marker lying on the floor (on a white square one cell wider each
+/// side), its image's columns along its +x at heading_rad from W's +x.
+struct SceneAruco {
+  Eigen::Vector2d center_W = Eigen::Vector2d::Zero();  // [m]
+  double heading_rad = 0.0;
+  double side_m = 0.2;  // of the black square
+  std::string dictionary = "DICT_4X4_50";
+  int id = 0;
+};
+
+/// What the camera sees: discs (later over earlier), then ArUco markers.
+struct Scene {
+  std::vector<SceneDisc> discs;
+  std::vector<SceneAruco> arucos;
 };
 
 struct RenderParams {
@@ -49,18 +66,29 @@ void validate(const RenderParams& params);
 /// them inside).
 Bgr classColor(const ColorClass& color_class);
 
+/// The robot's marker at body pose (p_W, heading_rad) as the palette's
+/// robot_marker says: discs, a robot-class disc of marker_radius_m and, when
+/// the palette has a heading class, a heading disc of half that radius
+/// heading_offset_m ahead; or the ArUco marker. Throws ParamError ("palette")
+/// without a robot class for discs, ("--marker-radius") when the heading disc
+/// would touch the robot's (offset < 1.5 radius + 2 cm), and validate(Palette)'s errors.
+Scene robotMarkerScene(const Eigen::Vector2d& p_W, double heading_rad, const Palette& palette,
+                       double marker_radius_m);
+
 /// The scenario's obstacles in the first obstacle class's colour (a radius-0
 /// point obstacle as a disc of marker_radius_m: a camera cannot see a point),
-/// then the goal and the robot (at the start) as markers of marker_radius_m in
-/// the first goal and robot classes' colours. Throws ParamError ("palette")
-/// when the palette lacks one of the three roles.
-std::vector<SceneDisc> scenarioDiscs(const Scenario& scenario, const Palette& palette,
-                                     double marker_radius_m);
+/// then the goal marker of marker_radius_m in the first goal class's colour,
+/// then the robot's marker at the start (robotMarkerScene). Throws ParamError
+/// ("palette") when the palette lacks a role it needs.
+Scene scenarioScene(const Scenario& scenario, const Palette& palette, double marker_radius_m,
+                    double robot_heading_rad = 0.0);
 
 /// An 8-bit BGR image of camera.width_px x camera.height_px; later discs are
 /// drawn over earlier ones; pixels that do not see the floor are black. Throws
 /// ParamError for an invalid camera, parameters, or disc ("discs[i].radius").
 cv::Mat renderScene(const CameraModel& camera, const std::vector<SceneDisc>& discs,
                     const RenderParams& params);
+/// The same with ArUco markers (ParamError "arucos[i].side", ".dictionary", ".id").
+cv::Mat renderScene(const CameraModel& camera, const Scene& scene, const RenderParams& params);
 
 }  // namespace quadtrack::vision

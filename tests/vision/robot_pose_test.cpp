@@ -1,0 +1,106 @@
+#include "quadtrack/vision/robot_pose.hpp"
+
+#include <doctest/doctest.h>
+
+#include <cmath>
+#include <random>
+
+#include "quadtrack/common/param_error.hpp"
+#include "quadtrack/vision/detect.hpp"
+#include "quadtrack/vision/render.hpp"
+#include "support/vision_fixtures.hpp"
+
+using namespace quadtrack;
+using namespace quadtrack::vision;
+
+namespace {
+
+// The pose tolerances at 2 grey levels of noise under strong shading.
+constexpr double kPositionToleranceM = 0.003;
+constexpr double kHeadingToleranceRad = 0.5 * M_PI / 180.0;
+constexpr int kHeadings = 16;  // every 22.5 degrees of the turn
+constexpr double kMarkerRadiusM = 0.15;
+
+RenderParams shaded(std::uint64_t seed) {
+  RenderParams p;
+  p.noise_sigma = 2.0;
+  p.seed = seed;
+  p.lighting = 0.6;
+  return p;
+}
+
+Palette arucoPalette() {
+  Palette p = defaultPalette();
+  p.robot_marker.kind = MarkerKind::kAruco;
+  p.robot_marker.aruco_dictionary = "DICT_4X4_50";
+  p.robot_marker.aruco_id = 7;
+  p.robot_marker.aruco_side_m = 0.3;
+  return p;
+}
+
+double angleError(double a, double b) { return std::abs(std::remainder(a - b, 2.0 * M_PI)); }
+
+struct Worst {
+  double position = 0.0, heading = 0.0;
+  double position_z = 0.0, heading_z = 0.0;  // error over the reported sigma
+};
+
+// The robot at a random pose seen by random tilted cameras, at kHeadings headings.
+Worst poseErrors(const Palette& palette, std::uint32_t seed, bool lens) {
+  std::mt19937 rng(seed);
+  Worst worst;
+  for (int k = 0; k < kHeadings; ++k) {
+    CAPTURE(k);
+    CameraModel camera = test::randomCeilingCamera(rng);
+    if (lens) {
+      test::PinholeSetup setup;
+      camera = test::ceilingCamera(1280, 960, 900.0, 7.5, 0.3, 0.5 + k, &setup);
+      LensDistortion l;
+      l.K = setup.K;
+      l.coeffs = {-0.25, 0.06, 0.0005, -0.0005, 0.0};
+      camera.lens = l;
+    }
+    std::uniform_real_distribution<double> u(300.0, 980.0), v(250.0, 710.0);
+    const Eigen::Vector2d p_W = *pixelToFloor(camera, Eigen::Vector2d(u(rng), v(rng)));
+    const double heading = 2.0 * M_PI * k / kHeadings;
+    Scene scene = robotMarkerScene(p_W, heading, palette, kMarkerRadiusM);
+    scene.discs.insert(scene.discs.begin(),
+                       {p_W + Eigen::Vector2d(0.9, -0.7), 0.3, classColor(palette.classes[0])});
+    const cv::Mat image = renderScene(camera, scene, shaded(static_cast<std::uint64_t>(k)));
+    const DetectionResult r = detectObjects(image, palette, &camera);
+    REQUIRE_MESSAGE(r.robot.found(), r.robot.message);
+    CHECK(r.robot.on_floor);
+    const double e_p = (r.robot.position - p_W).norm();
+    const double e_h = angleError(r.robot.heading_rad, heading);
+    worst.position = std::max(worst.position, e_p);
+    worst.heading = std::max(worst.heading, e_h);
+    worst.position_z = std::max(worst.position_z, e_p / (std::sqrt(2.0) * r.robot.position_std));
+    worst.heading_z = std::max(worst.heading_z, e_h / r.robot.heading_std_rad);
+  }
+  MESSAGE("worst position error " << worst.position * 1e3 << " mm, heading "
+                                  << worst.heading * 180.0 / M_PI << " deg, z " << worst.position_z
+                                  << " / " << worst.heading_z);
+  return worst;
+}
+
+}  // namespace
+
+TEST_CASE("the two-disc marker gives the pose within 3 mm and 0.5 deg over the whole turn") {
+  const Worst w = poseErrors(defaultPalette(), 11, false);
+  CHECK(w.position < kPositionToleranceM);
+  CHECK(w.heading < kHeadingToleranceRad);
+}
+
+TEST_CASE("the ArUco marker gives the pose within 3 mm and 0.5 deg over the whole turn") {
+  const Worst w = poseErrors(arucoPalette(), 12, false);
+  CHECK(w.position < kPositionToleranceM);
+  CHECK(w.heading < kHeadingToleranceRad);
+}
+
+TEST_CASE("through a wide-angle lens both markers keep their tolerances") {
+  for (const Palette& palette : {defaultPalette(), arucoPalette()}) {
+    const Worst w = poseErrors(palette, 13, true);
+    CHECK(w.position < kPositionToleranceM);
+    CHECK(w.heading < kHeadingToleranceRad);
+  }
+}
