@@ -5,7 +5,8 @@ Runs quadtrack commands with --json (small budgets), validates each stdout
 object, and the JSON and YAML files the commands write, against the schema of
 docs/schemas/ named in COMMANDS; validates every YAML file of examples/config/
 and tests/data/ (the schema chosen by its top-level keys); checks that every
-schema is a valid draft 2020-12 schema and is used at least once; and, so that
+schema is a valid draft 2020-12 schema and is used at least once, and that every
+command with --json has its output validated here; and, so that
 a schema cannot be looser than the format, that every validated output fails
 once an unknown key is added to it.
 
@@ -270,6 +271,18 @@ def main():
     finally:
         shutil.rmtree(scratch, ignore_errors=True)
 
+    # Every command that prints --json has its output validated here.
+    for path in sorted(available):
+        if any(len(p) > len(path) and p[:len(path)] == path for p in available):
+            continue  # a group
+        usage = subprocess.run([os.path.join(binary_dir, "quadtrack"), *path, "--help"],
+                               capture_output=True, text=True).stdout
+        if "--json" not in usage:
+            continue
+        if not any(c.split()[1:1 + len(path)] == list(path) and "--json" in c.split()
+                   for c, _, _ in COMMANDS):
+            problems.append(f"'quadtrack {' '.join(path)}' has --json but no schema: add one to "
+                            f"docs/schemas/ and its command to COMMANDS in cmake/check_schemas.py")
     if not skipped:
         for name in sorted(set(schemas.schemas) - schemas.used):
             problems.append(f"docs/schemas/{name}.schema.json validates nothing: add its command "
