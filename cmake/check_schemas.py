@@ -14,7 +14,11 @@ Commands of a component the binary was built without are skipped, and said so.
 Needs Debian's python3-jsonschema and python3-yaml (run it with /usr/bin/python3).
 
 Usage: check_schemas.py --bin DIR [--root ROOT]
-Exit 0 when everything validates, 1 with one line per problem.
+       check_schemas.py --bin DIR --only NAME --schema NAME=FILE --expect-problem TEXT...
+Exit 0 when everything validates, 1 with one line per problem. The second form
+is the test of this check itself: it validates only what uses schema NAME,
+with FILE in place of docs/schemas/NAME.schema.json (a schema gone stale), and
+exits 0 exactly when there are problems and every TEXT is found among them.
 """
 
 import argparse
@@ -192,10 +196,19 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--bin", required=True)
     parser.add_argument("--root", default=os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+    parser.add_argument("--only", help="validate only what uses this schema")
+    parser.add_argument("--schema", action="append", default=[], help="NAME=FILE replacing a schema")
+    parser.add_argument("--expect-problem", action="append", default=[])
     args = parser.parse_args()
     root = os.path.abspath(args.root)
     binary_dir = os.path.abspath(args.bin)
     schemas = Schemas(os.path.join(root, "docs", "schemas"))
+    for override in args.schema:
+        name, _, path = override.partition("=")
+        with open(path, encoding="utf-8") as f:
+            schemas.schemas[name] = json.load(f)
+        schemas.store[f"file://{os.path.join(schemas.folder, name)}.schema.json"] = \
+            schemas.schemas[name]
     problems = schemas.check_all()
     checked = 0
 
@@ -210,7 +223,7 @@ def main():
                 problems.append(f"{what}: {name}.schema.json accepts an unknown key")
 
     # The example inputs.
-    for folder in INPUT_FOLDERS:
+    for folder in INPUT_FOLDERS if not args.only else []:
         for path in sorted(glob.glob(os.path.join(root, folder, "**", "*.yaml"), recursive=True)):
             rel = os.path.relpath(path, root)
             if any(rel.startswith(e + "/") for e in EXCLUDED):
@@ -233,6 +246,8 @@ def main():
                 os.symlink(os.path.join(root, entry), os.path.join(scratch, entry))
         skipped = set()
         for command, name, files in COMMANDS:
+            if args.only and args.only != name and args.only not in files.values():
+                continue
             missing = missing_command(command, available)
             if missing:
                 skipped.add(missing)
@@ -272,7 +287,7 @@ def main():
         shutil.rmtree(scratch, ignore_errors=True)
 
     # Every command that prints --json has its output validated here.
-    for path in sorted(available):
+    for path in sorted(available) if not args.only else []:
         if any(len(p) > len(path) and p[:len(path)] == path for p in available):
             continue  # a group
         usage = subprocess.run([os.path.join(binary_dir, "quadtrack"), *path, "--help"],
@@ -283,7 +298,15 @@ def main():
                    for c, _, _ in COMMANDS):
             problems.append(f"'quadtrack {' '.join(path)}' has --json but no schema: add one to "
                             f"docs/schemas/ and its command to COMMANDS in cmake/check_schemas.py")
-    if not skipped:
+    if args.expect_problem:
+        sys.stdout.write("".join(p + "\n" for p in problems))
+        missing = [t for t in args.expect_problem if not any(t in p for p in problems)]
+        for t in missing:
+            print(f"expected a problem containing '{t}'", file=sys.stderr)
+        if not problems:
+            print("expected the stale schema to fail, but everything validated", file=sys.stderr)
+        return 1 if missing or not problems else 0
+    if not skipped and not args.only:
         for name in sorted(set(schemas.schemas) - schemas.used):
             problems.append(f"docs/schemas/{name}.schema.json validates nothing: add its command "
                             f"or file to cmake/check_schemas.py")

@@ -124,3 +124,10 @@ add_test(NAME docs_schemas_every_output_and_input_validates
 add_test(NAME docs_architecture_shows_the_layers
          COMMAND ${QUADTRACK_DOCS_PYTHON} ${PROJECT_SOURCE_DIR}/cmake/check_docs_layers.py
                  ${PROJECT_SOURCE_DIR})
+add_test(NAME docs_schemas_check_fails_on_a_stale_schema
+         COMMAND ${QUADTRACK_DOCS_PYTHON} ${PROJECT_SOURCE_DIR}/cmake/check_schemas.py
+                 --bin $<TARGET_FILE_DIR:quadtrack> --root ${PROJECT_SOURCE_DIR} --only plan
+                 --schema plan=${CMAKE_CURRENT_SOURCE_DIR}/data/docs/stale_plan.schema.json
+                 --expect-problem "against plan.schema.json: (top): 'step_count' is a required property"
+                 --expect-problem "against plan.schema.json: (top): Additional properties are not allowed ('steps' was unexpected)"
+                 --expect-problem "against plan.schema.json: iterations: 753 is not of type 'string'")
