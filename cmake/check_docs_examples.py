@@ -26,7 +26,8 @@ A block with a command the binary does not have (an optional component
 switched off) is skipped, and said so.
 
 The pages' links are checked too: a relative link must name a file or folder
-of the repository (and, with #anchor, a heading of that page); and no file of
+of the repository (and, with #anchor, a heading of that page), a file named
+in backquotes by its repository path (`src/plan/planner.cpp`) must exist; and no file of
 the repository may point at the material outside it that the project was made
 from (the docs describe it in the project's own words).
 
@@ -274,6 +275,11 @@ def check_links(path, root):
             continue
         if in_code:
             continue
+        for named in re.findall(r"`((?:src|include|tests|examples|cmake|bench|tune|verify|docs|"
+                                r"\.ci)/[^`\s*<>{}…]*\.[A-Za-z0-9]+)(?::[0-9]+)?`", line):
+            if not os.path.isfile(os.path.join(root, named)):
+                problems.append(f"{rel}:{number}: names the file '{named}', which is not in the "
+                                f"repository")
         prose = re.sub(r"`[^`]*`", "", line)
         for target in re.findall(r"\]\(([^)\s]+)(?:\s+\"[^\"]*\")?\)", prose):
             if re.match(r"^[a-z][a-z0-9+.-]*:", target):
