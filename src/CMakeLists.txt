@@ -67,12 +67,14 @@ quadtrack_library(io SOURCES
   io/yaml_reader.cpp
   io/config.cpp
   io/files.cpp
-  io/results.cpp)
+  io/results.cpp
+  io/walk_results.cpp)
 target_link_libraries(quadtrack_io PUBLIC quadtrack_core yaml-cpp nlohmann_json::nlohmann_json)
 
 # Jobs that write results folders and figures (what the CLI and examples call).
 quadtrack_library(app SOURCES
   app/gnuplot.cpp
   app/figures.cpp
-  app/paper_job.cpp)
+  app/paper_job.cpp
+  app/walk_job.cpp)
 target_link_libraries(quadtrack_app PUBLIC quadtrack_io)

@@ -1,13 +1,13 @@
 # The command line: a library (tested in-process) and the `quadtrack` binary.
 # Each component's commands are one file here, registered by cli.cpp when the
 # component is built (QUADTRACK_WITH_<COMPONENT>).
-add_library(quadtrack_cli STATIC cli.cpp cmd_core.cpp)
+add_library(quadtrack_cli STATIC cli.cpp cmd_core.cpp cmd_walk.cpp)
 target_compile_options(quadtrack_cli PRIVATE ${QUADTRACK_WARNINGS})
 target_include_directories(quadtrack_cli PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(quadtrack_cli PUBLIC quadtrack_app CLI11::CLI11)
 
 if(QUADTRACK_WITH_VISION)
-  target_sources(quadtrack_cli PRIVATE cmd_vision.cpp)
+  target_sources(quadtrack_cli PRIVATE cmd_vision.cpp walk_video.cpp)
   target_link_libraries(quadtrack_cli PUBLIC quadtrack_vision)
   target_compile_definitions(quadtrack_cli PRIVATE QUADTRACK_WITH_VISION=1)
 endif()

@@ -12,6 +12,7 @@
 #include <utility>
 #include <vector>
 
+#include "quadtrack/app/walk_job.hpp"
 #include "quadtrack/gait/crab_steps.hpp"
 #include "quadtrack/plan/planner.hpp"
 #include "quadtrack/plan/scenario.hpp"
@@ -60,6 +61,9 @@ struct Registry {
   CLI::App& app;
   std::function<void(Action)> select;
   std::vector<RunExtension> run_extensions;
+  /// `walk`'s animation, from a capability that can encode video (vision);
+  /// empty when none is built.
+  app::WalkAnimator walk_animator;
 };
 
 /// The subcommand `name` of `parent`, created (requiring one subcommand of its
@@ -68,8 +72,11 @@ struct Registry {
 CLI::App* commandGroup(CLI::App& parent, const std::string& name, const std::string& description);
 
 void registerCoreCommands(Registry& registry);    // run, plan, track
+void registerWalkCommands(Registry& registry);    // walk (src/cli/cmd_walk.cpp)
 /// detect, calibrate camera, render, and run --image (after the core's)
 void registerVisionCommands(Registry& registry);
+/// walk's animation (src/cli/walk_video.cpp, with vision)
+void registerWalkVideo(Registry& registry);
 void registerVerifyCommands(Registry& registry);  // reach, verify lyapunov|descent (verify/)
 /// calibrate leg, simulate measurements, scenarios generate, tune planner, tune controller (tune/)
 void registerTuneCommands(Registry& registry);

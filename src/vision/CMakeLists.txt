@@ -1,7 +1,7 @@
 # quadtrack::vision: the ceiling camera (issue 3). Colour recognition, the
 # floor homography (Ceres), camera calibration and a synthetic camera (OpenCV).
 # The core does not depend on it; the CLI does.
-find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs calib3d)
+find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs calib3d videoio)
 find_package(Ceres 2 REQUIRED)
 
 quadtrack_library(vision SOURCES
@@ -16,9 +16,10 @@ quadtrack_library(vision SOURCES
   render.cpp
   overlay.cpp
   vision_json.cpp
-  image_run.cpp)
+  image_run.cpp
+  walk_animation.cpp)
 # Public headers use cv::Mat (opencv_core) and the io layer; imgproc, codecs,
 # calib3d and Ceres stay inside.
 target_link_libraries(quadtrack_vision
   PUBLIC quadtrack_io opencv_core
-  PRIVATE opencv_imgproc opencv_imgcodecs opencv_calib3d Ceres::ceres)
+  PRIVATE opencv_imgproc opencv_imgcodecs opencv_calib3d opencv_videoio Ceres::ceres)

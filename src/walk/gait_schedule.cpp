@@ -321,10 +321,8 @@ std::array<int, kWalkLegs> chooseLegOrder(const RobotDescription& d, double beta
   return best;
 }
 
-GaitState evaluate(const GaitSchedule& s, double t_s) {
+BodyState evaluateBody(const GaitSchedule& s, double t_s) {
   const double t = std::clamp(t_s, 0.0, s.duration_s);
-  GaitState g;
-  g.t_s = t;
   // The body segment holding t: the last one starting at or before it.
   auto seg = std::upper_bound(s.body.begin(), s.body.end(), t,
                               [](double v, const BodySegment& b) { return v < b.t0_s; });
@@ -341,31 +339,45 @@ GaitState evaluate(const GaitSchedule& s, double t_s) {
       v = (seg->c1_W - seg->c0_W) / len;
     }
   }
-  g.com_W = Eigen::Vector3d(c.x(), c.y(), s.body_height_m + s.com_B_m.z());
-  g.p_WB = g.com_W - s.com_B_m;
-  g.v_WB = Eigen::Vector3d(v.x(), v.y(), 0.0);
-  const double T = s.gait.cycle_time_s;
-  g.cycle = std::max(0, static_cast<int>(std::floor((t - s.lead_s) / T)));
+  BodyState b;
+  b.com_W = Eigen::Vector3d(c.x(), c.y(), s.body_height_m + s.com_B_m.z());
+  b.p_WB = b.com_W - s.com_B_m;
+  b.v_WB = Eigen::Vector3d(v.x(), v.y(), 0.0);
+  return b;
+}
+
+FootState evaluateFoot(const GaitSchedule& s, int leg, double t_s) {
+  const double t = std::clamp(t_s, 0.0, s.duration_s);
+  const std::vector<Foothold>& f = s.footholds[leg];
+  auto it = std::upper_bound(f.begin(), f.end(), t,
+                             [](double v, const Foothold& h) { return v < h.t_land_s; });
+  const std::size_t idx = it == f.begin() ? 0 : static_cast<std::size_t>(it - f.begin()) - 1;
+  FootState foot;
+  foot.foothold = static_cast<int>(idx);
+  if (t > f[idx].t_lift_s && idx + 1 < f.size()) {
+    const SwingPoint p = swingPoint(f[idx].p_W, f[idx + 1].p_W, s.gait.swing_height_m, s.swing_s,
+                                    t - f[idx].t_lift_s);
+    foot.p_W = p.p_W;
+    foot.v_W = p.v_W;
+    foot.stance = false;
+  } else {
+    foot.p_W = f[idx].p_W;
+    foot.stance = true;
+  }
+  return foot;
+}
+
+GaitState evaluate(const GaitSchedule& s, double t_s) {
+  GaitState g;
+  g.t_s = std::clamp(t_s, 0.0, s.duration_s);
+  const BodyState b = evaluateBody(s, g.t_s);
+  g.p_WB = b.p_WB;
+  g.v_WB = b.v_WB;
+  g.com_W = b.com_W;
+  g.cycle = std::max(0, static_cast<int>(std::floor((g.t_s - s.lead_s) / s.gait.cycle_time_s)));
   for (int i = 0; i < kWalkLegs; ++i) {
-    const std::vector<Foothold>& f = s.footholds[i];
-    auto it = std::upper_bound(f.begin(), f.end(), t,
-                               [](double v, const Foothold& h) { return v < h.t_land_s; });
-    const std::size_t idx = it == f.begin() ? 0 : static_cast<std::size_t>(it - f.begin()) - 1;
-    FootState& foot = g.feet[i];
-    foot.foothold = static_cast<int>(idx);
-    if (t > f[idx].t_lift_s && idx + 1 < f.size()) {
-      const SwingPoint p =
-          swingPoint(f[idx].p_W, f[idx + 1].p_W, s.gait.swing_height_m, s.swing_s,
-                     t - f[idx].t_lift_s);
-      foot.p_W = p.p_W;
-      foot.v_W = p.v_W;
-      foot.stance = false;
-      if (g.swing_leg < 0) g.swing_leg = i;
-    } else {
-      foot.p_W = f[idx].p_W;
-      foot.v_W.setZero();
-      foot.stance = true;
-    }
+    g.feet[i] = evaluateFoot(s, i, g.t_s);
+    if (!g.feet[i].stance && g.swing_leg < 0) g.swing_leg = i;
   }
   return g;
 }

@@ -26,10 +26,6 @@ FootTarget hipTarget(const RobotLeg& leg, const Eigen::Matrix3d& R_HB, const Gai
   return target;
 }
 
-// The schedule's state of one foot (and the body) only: what the controller
-// evaluates several times per sample.
-GaitState footState(const GaitSchedule& s, double t) { return evaluate(s, t); }
-
 }  // namespace
 
 const char* walkStatusName(WalkStatus status) {
@@ -56,8 +52,14 @@ Walker::Walker(const RobotDescription& description, const GaitSchedule& schedule
 bool Walker::finished() const { return sample_.t_s >= schedule_.duration_s - kTimeEps_s; }
 
 FootTarget Walker::footTarget(int leg, double t_s) const {
-  return hipTarget(description_.robot.legs[leg], R_HB_[leg], footState(schedule_, t_s), leg,
-                   options_.feed_forward);
+  // One foot and the body only: the controller asks several times per sample.
+  const BodyState b = evaluateBody(schedule_, t_s);
+  const FootState f = evaluateFoot(schedule_, leg, t_s);
+  const RobotLeg& l = description_.robot.legs[leg];
+  FootTarget target;
+  target.p_d_H = R_HB_[leg] * (f.p_W - b.p_WB - l.p_BH_m);
+  if (options_.feed_forward) target.pdot_d_H = R_HB_[leg] * (f.v_W - b.v_WB);
+  return target;
 }
 
 Walker::Targets Walker::targets(double t_s) const {

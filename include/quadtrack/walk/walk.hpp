@@ -151,6 +151,15 @@ GaitSchedule planGait(const RobotDescription& description, const WalkPlan& plan,
 /// The schedule at time t (clamped to [0, duration]).
 GaitState evaluate(const GaitSchedule& schedule, double t_s);
 
+/// Parts of evaluate(): the body alone, one foot alone.
+struct BodyState {
+  Eigen::Vector3d p_WB = Eigen::Vector3d::Zero();
+  Eigen::Vector3d v_WB = Eigen::Vector3d::Zero();
+  Eigen::Vector3d com_W = Eigen::Vector3d::Zero();
+};
+BodyState evaluateBody(const GaitSchedule& schedule, double t_s);
+FootState evaluateFoot(const GaitSchedule& schedule, int leg, double t_s);
+
 /// auto order: of the six cyclic swing orders (leg 0 first), the one whose
 /// gait, walked kOrderTrialCycles crab steps of r_m straight in `beta_rad`
 /// with the gait's settings, has the largest minimum planned margin; ties

@@ -1,0 +1,77 @@
+#pragma once
+// The `quadtrack walk` job: plan the scenario, walk the robot along it
+// (simulateWalk), and write the results folder: body.csv, feet.csv,
+// joints.csv, footholds.csv, the figures, the animation (when a capability
+// that can encode video provides one) and, last, summary.json.
+
+#include <functional>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "quadtrack/app/gnuplot.hpp"
+#include "quadtrack/paper/paper.hpp"
+#include "quadtrack/plan/planner.hpp"
+#include "quadtrack/walk/default_robot.hpp"
+
+namespace quadtrack::app {
+
+struct WalkInputs {
+  Scenario scenario = paper::scenario();
+  RobotDescription robot = defaultRobot();
+  WalkOptions options;
+  std::string scenario_source = "built-in: paper section V";
+  std::string robot_source = "built-in: default robot (Tables II/III leg, X layout)";
+};
+
+struct WalkOutcome {
+  PlanResult plan;
+  std::vector<CrabStep> steps;
+  WalkPlan walk_plan;
+  WalkResult walk;
+};
+
+/// Plans, discretizes (the scenario's steps.r) and walks. Throws ParamError
+/// for invalid inputs; a step beyond reach is walk.status.
+WalkOutcome computeWalk(const WalkInputs& inputs);
+
+/// An animation file and how it went.
+struct AnimationReport {
+  bool written = false;
+  std::string file;   // the path written
+  std::string error;  // why not
+  int frames = 0;
+  double seconds = 0.0;  // playing time
+};
+/// Writes the animation of a walk to a path (the extension says the format).
+using WalkAnimator =
+    std::function<AnimationReport(const std::string& path, const WalkInputs&, const WalkOutcome&)>;
+
+struct WrittenWalk {
+  std::vector<std::string> files;  // every file written, summary.json last
+  FigureReport figures;
+  AnimationReport animation;
+  nlohmann::json summary;
+};
+
+/// The figure names, and every other file a walk writes (so that a new walk
+/// removes what an earlier one left).
+const std::vector<std::string>& walkFigureNames();
+const std::vector<std::string>& walkFileNames();
+constexpr const char* kWalkAnimationName = "walk.mp4";
+
+/// Writes the folder. `animator` may be empty (no video capability built):
+/// the summary says so. Throws io::InputError when the folder cannot be written.
+WrittenWalk writeWalk(const WalkInputs& inputs, const WalkOutcome& outcome,
+                      const std::string& out_dir, bool draw_figures,
+                      const WalkAnimator& animator);
+
+/// {"walk", "plan", "inputs", "figures", "animation"}.
+nlohmann::json walkSummary(const WalkInputs& inputs, const WalkOutcome& outcome,
+                           const FigureReport* figures, const AnimationReport* animation);
+
+/// Support polygons (floor, counter-clockwise) of the planned stance at each
+/// leg lift, in time order.
+std::vector<std::vector<Eigen::Vector2d>> liftPolygons(const GaitSchedule& schedule);
+
+}  // namespace quadtrack::app

@@ -1,0 +1,226 @@
+#include "quadtrack/app/walk_job.hpp"
+
+#include <algorithm>
+#include <cstdio>
+#include <filesystem>
+#include <sstream>
+
+#include "quadtrack/io/files.hpp"
+#include "quadtrack/io/results.hpp"
+#include "quadtrack/io/walk_results.hpp"
+#include "quadtrack/walk/stability.hpp"
+
+namespace quadtrack::app {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+// Each leg's error column of feet.csv: t, then 13 columns per leg, the last.
+int errorColumn(int leg) { return 1 + 13 * (leg + 1); }
+
+std::string polygonsDat(const std::vector<std::vector<Eigen::Vector2d>>& polygons) {
+  std::ostringstream out;
+  out << "# x y: support polygon (closed) at each leg lift, blank-line separated\n";
+  for (const std::vector<Eigen::Vector2d>& p : polygons) {
+    for (const Eigen::Vector2d& v : p) out << v.x() << ' ' << v.y() << '\n';
+    if (!p.empty()) out << p.front().x() << ' ' << p.front().y() << '\n';
+    out << '\n';
+  }
+  return out.str();
+}
+
+std::string pathDat(const std::vector<Eigen::Vector2d>& path) {
+  std::ostringstream out;
+  out << "# x y: planned path\n";
+  out.precision(10);
+  for (const Eigen::Vector2d& p : path) out << p.x() << ' ' << p.y() << '\n';
+  return out.str();
+}
+
+std::string footholdsDat(const GaitSchedule& s) {
+  std::ostringstream out;
+  out << "# x y: every foothold of every leg\n";
+  out.precision(10);
+  for (const std::vector<Foothold>& fs : s.footholds)
+    for (const Foothold& f : fs) out << f.p_W.x() << ' ' << f.p_W.y() << '\n';
+  return out.str();
+}
+
+std::string comDat(const WalkResult& w) {
+  std::ostringstream out;
+  out << "# x y: the CoM's floor path (recorded samples)\n";
+  out.precision(10);
+  for (const WalkSample& s : w.samples) out << s.com_W.x() << ' ' << s.com_W.y() << '\n';
+  return out.str();
+}
+
+std::string script(const WalkInputs& in, const WalkOutcome& o) {
+  const auto file = [](const std::string& name) { return gnuplotPath(name); };
+  const auto png = [](const std::string& name) { return gnuplotOutput(name); };
+  const RobotDescription& r = in.robot;
+  std::ostringstream g;
+  g << "# quadtrack walk figures; redraw with: gnuplot <results>/plot/walk.gp\n"
+    << "set terminal pngcairo size 1000,800 enhanced font 'DejaVu Sans,11'\n"
+    << "set key outside right top box opaque; set grid\n"
+    << "set output " << png("walk_top_view.png") << "\n"
+    << "set title 'walk: path, footholds and the support polygon at each leg lift (top view)'\n"
+    << "set xlabel 'x [m]'; set ylabel 'y [m]'; set size ratio -1\n";
+  int id = 1;
+  for (const CircleObstacle& ob : in.scenario.obstacles)
+    g << "set object " << id++ << " circle at " << ob.center_W.x() << "," << ob.center_W.y()
+      << " size " << std::max(ob.radius_m, 0.03) << " fc rgb 'black' fs solid 1.0 front\n";
+  g << "set datafile separator whitespace\n"
+    << "plot " << file("plot/walk_support.dat")
+    << " using 1:2 with lines lw 0.5 lc rgb '#90c0ff' title 'support polygons at lifts', "
+    << file("plot/walk_path.dat") << " using 1:2 with lines lw 1 dt 2 lc rgb '#808080' title 'planned path', "
+    << file("plot/walk_footholds.dat")
+    << " using 1:2 with points pt 7 ps 0.3 lc rgb '#c00000' title 'footholds', "
+    << file("plot/walk_com.dat") << " using 1:2 with lines lw 1.5 lc rgb 'black' title 'CoM'\n"
+    << "set output; unset object; set size noratio; set datafile separator ','\n"
+    << "set output " << png("walk_margin.png") << "\n"
+    << "set title 'static stability margin (McGhee-Frank): signed distance of the CoM to the support polygon'\n"
+    << "set xlabel 't [s]'; set ylabel 'margin [m]'\n"
+    << "plot " << file("body.csv") << " using 1:7 every ::1 with lines lw 1 title 'margin', "
+    << r.gait.min_margin_m << " with lines dt 2 lc rgb 'red' title 'gait.min\\_margin', "
+    << "0 with lines lc rgb 'black' notitle\n"
+    << "set output\n"
+    << "set output " << png("walk_tracking_error.png") << "\n"
+    << "set title 'tracking error |e| = |p_d - p_e| per leg (eq. 12)'\n"
+    << "set ylabel '|e| [m]'; set logscale y; set format y '%.0e'\n"
+    << "plot ";
+  for (int i = 0; i < kWalkLegs; ++i)
+    g << (i ? ", " : "") << file("feet.csv") << " using 1:" << errorColumn(i)
+      << " every ::1 with lines lw 1 title '" << r.robot.legs[i].name << "'";
+  g << "\nset output; unset logscale y; set format y '%g'\n"
+    << "set output " << png("walk_joints.png") << "\n"
+    << "set title 'joint angles of " << r.robot.legs[0].name << "'\n"
+    << "set ylabel 'angle [rad]'\n"
+    << "plot for [i=2:4] " << file("joints.csv")
+    << " using 1:i every ::1 with lines lw 1.5 title sprintf('q_%d', i-1)\n"
+    << "set output\n";
+  (void)o;
+  return g.str();
+}
+
+}  // namespace
+
+WalkOutcome computeWalk(const WalkInputs& inputs) {
+  WalkOutcome o;
+  validate(inputs.scenario);
+  o.plan = plan(makeField(inputs.scenario), inputs.scenario.planner, inputs.scenario.start_W);
+  o.steps = discretizePath(o.plan.path_W, inputs.scenario.step_r_m);
+  o.walk_plan = WalkPlan{o.steps, inputs.scenario.goal_W, inputs.scenario.planner.goal_tolerance_m};
+  o.walk = simulateWalk(inputs.robot, o.walk_plan, inputs.options);
+  return o;
+}
+
+std::vector<std::vector<Eigen::Vector2d>> liftPolygons(const GaitSchedule& s) {
+  std::vector<double> lifts;
+  for (const std::vector<Foothold>& fs : s.footholds)
+    for (const Foothold& f : fs)
+      if (std::isfinite(f.t_lift_s)) lifts.push_back(f.t_lift_s);
+  std::sort(lifts.begin(), lifts.end());
+  std::vector<std::vector<Eigen::Vector2d>> polygons;
+  for (double t : lifts) {
+    const GaitState g = evaluate(s, t + 1e-9);
+    std::vector<Eigen::Vector2d> feet;
+    for (const FootState& f : g.feet)
+      if (f.stance) feet.push_back(f.p_W.head<2>());
+    polygons.push_back(supportPolygon(feet));
+  }
+  return polygons;
+}
+
+const std::vector<std::string>& walkFigureNames() {
+  static const std::vector<std::string> names = {"walk_top_view.png", "walk_margin.png",
+                                                 "walk_tracking_error.png", "walk_joints.png"};
+  return names;
+}
+
+const std::vector<std::string>& walkFileNames() {
+  static const std::vector<std::string> names = {
+      "summary.json",         "body.csv",          "feet.csv",
+      "joints.csv",           "footholds.csv",     kWalkAnimationName,
+      "plot/walk_path.dat",   "plot/walk_support.dat", "plot/walk_footholds.dat",
+      "plot/walk_com.dat",    "plot/walk.gp",      "plot/walk.gp.log"};
+  return names;
+}
+
+nlohmann::json walkSummary(const WalkInputs& inputs, const WalkOutcome& o,
+                           const FigureReport* figures, const AnimationReport* animation) {
+  nlohmann::json s;
+  s["walk"] = io::walkJson(inputs.robot, o.walk);
+  s["plan"] = io::planJson(o.plan, o.steps.size());
+  s["inputs"] = {{"scenario", inputs.scenario_source},
+                 {"robot", inputs.robot_source},
+                 {"feed_forward", inputs.options.feed_forward},
+                 {"allow_unstable", inputs.options.allow_unstable},
+                 {"control_dt", inputs.robot.controller.dt_s},
+                 {"record_interval", inputs.options.record_interval_s},
+                 {"min_margin", inputs.robot.gait.min_margin_m},
+                 {"goal", {inputs.scenario.goal_W.x(), inputs.scenario.goal_W.y()}}};
+  if (figures != nullptr) {
+    s["figures"] = {{"drawn", figures->drawn},
+                    {"files", figures->files},
+                    {"error", figures->error.empty() ? nlohmann::json(nullptr)
+                                                     : nlohmann::json(figures->error)}};
+  }
+  if (animation != nullptr) {
+    s["animation"] = {{"written", animation->written},
+                      {"file", animation->written ? nlohmann::json(animation->file)
+                                                  : nlohmann::json(nullptr)},
+                      {"frames", animation->frames},
+                      {"seconds", animation->seconds},
+                      {"error", animation->error.empty() ? nlohmann::json(nullptr)
+                                                         : nlohmann::json(animation->error)}};
+  }
+  return s;
+}
+
+WrittenWalk writeWalk(const WalkInputs& inputs, const WalkOutcome& o, const std::string& out_dir,
+                      bool draw_figures, const WalkAnimator& animator) {
+  io::ensureDirectory(out_dir);
+  for (const std::string& name : walkFileNames()) std::remove(io::joinPath(out_dir, name).c_str());
+  for (const std::string& name : walkFigureNames())
+    std::remove(io::joinPath(out_dir, name).c_str());
+  WrittenWalk written;
+  const auto put = [&](const std::string& name, const std::string& content) {
+    const std::string path = io::joinPath(out_dir, name);
+    io::writeFileAtomic(path, content);
+    written.files.push_back(path);
+  };
+  const RobotDescription& r = inputs.robot;
+  put("body.csv", io::bodyCsv(r, o.walk));
+  put("feet.csv", io::feetCsv(r, o.walk));
+  put("joints.csv", io::jointsCsv(r, o.walk));
+  put("footholds.csv", io::footholdsCsv(r, o.walk));
+  if (draw_figures) {
+    const std::string dir = fs::absolute(out_dir).lexically_normal().string();
+    io::ensureDirectory(io::joinPath(dir, "plot"));
+    io::writeFileAtomic(io::joinPath(dir, "plot/walk_path.dat"), pathDat(o.plan.path_W));
+    io::writeFileAtomic(io::joinPath(dir, "plot/walk_support.dat"),
+                        polygonsDat(liftPolygons(o.walk.schedule)));
+    io::writeFileAtomic(io::joinPath(dir, "plot/walk_footholds.dat"),
+                        footholdsDat(o.walk.schedule));
+    io::writeFileAtomic(io::joinPath(dir, "plot/walk_com.dat"), comDat(o.walk));
+    written.figures =
+        runGnuplotScript(dir, out_dir, "walk.gp", script(inputs, o), walkFigureNames());
+    written.files.insert(written.files.end(), written.figures.files.begin(),
+                         written.figures.files.end());
+    if (animator) {
+      written.animation = animator(io::joinPath(out_dir, kWalkAnimationName), inputs, o);
+      if (written.animation.written) written.files.push_back(written.animation.file);
+    } else {
+      written.animation.error = "not built (the animation needs QUADTRACK_WITH_VISION: OpenCV)";
+    }
+  } else {
+    written.figures.error = "not requested (--no-figures)";
+    written.animation.error = "not requested (--no-figures)";
+  }
+  written.summary = walkSummary(inputs, o, &written.figures, &written.animation);
+  put("summary.json", written.summary.dump(2) + "\n");
+  return written;
+}
+
+}  // namespace quadtrack::app

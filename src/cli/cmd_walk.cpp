@@ -1,0 +1,126 @@
+// quadtrack walk: the whole robot walks the planned path (issue 9).
+
+#include <iomanip>
+#include <memory>
+#include <ostream>
+#include <sstream>
+
+#include "quadtrack/app/walk_job.hpp"
+#include "quadtrack/common/param_error.hpp"
+#include "quadtrack/io/config.hpp"
+#include "quadtrack/io/walk_results.hpp"
+#include "src/cli/cli.hpp"
+
+namespace quadtrack::cli {
+
+namespace {
+
+std::string joined(const std::vector<std::string>& names) {
+  std::string s;
+  for (const std::string& n : names) s += (s.empty() ? "" : ", ") + n;
+  return s;
+}
+
+// One line: which leg, when, where and how far it can go.
+std::string beyondReachLine(const app::WalkInputs& in, const ReachViolation& v) {
+  std::ostringstream s;
+  s << std::setprecision(6) << "quadtrack walk: " << in.robot_source << ": leg " << v.leg_name
+    << " cannot follow its foot target at t = " << v.t_s << " s ("
+    << (v.swing ? "swing" : "stance") << "): beta = " << v.beta_H_rad
+    << " rad in its hip frame, r = " << v.r_m << " m from home, r_max = " << v.r_max_m
+    << " m (joint limits and home IK branch; see quadtrack reach --robot)";
+  return s.str();
+}
+
+void printWalk(std::ostream& out, const app::WalkInputs& in, const app::WalkOutcome& o) {
+  const WalkResult& w = o.walk;
+  const GaitParams& g = w.schedule.gait;
+  out << std::setprecision(6);
+  out << "quadtrack walk: scenario " << in.scenario_source << "; robot " << in.robot_source
+      << "\n";
+  out << "plan:  " << statusName(o.plan.status) << " after " << o.plan.iterations
+      << " iterations; path " << o.plan.path_length_m << " m; " << o.steps.size()
+      << " crab steps of r = " << in.scenario.step_r_m << " m\n";
+  out << "gait:  order " << joined(g.order) << (w.schedule.order_chosen ? " (auto)" : "")
+      << "; duty factor " << g.duty_factor << "; cycle " << g.cycle_time_s << " s; swing height "
+      << g.swing_height_m << " m; sway " << (g.sway ? "on" : "off") << "; pdot_d feed-forward "
+      << (in.options.feed_forward ? "on" : "off") << "\n";
+  out << "walk:  " << (w.reached ? "reached" : "did NOT reach") << " the goal: CoM "
+      << w.final_distance_m << " m from it after " << w.steps << " crab steps in " << w.cycles
+      << " cycles (" << w.duration_s << " s, CoM path " << w.body_path_length_m << " m)\n";
+  out << "       " << (w.stable ? "stable" : "NOT stable") << ": min margin "
+      << w.min_stability_margin_m << " m at t = " << w.min_margin_time_s
+      << " s (gait.min_margin " << in.robot.gait.min_margin_m << " m)";
+  if (w.first_unstable) {
+    const UnstableEvent& u = *w.first_unstable;
+    out << "; first below it at t = " << u.t_s << " s, margin " << u.margin_m << " m, "
+        << (u.leg >= 0 ? in.robot.robot.legs[u.leg].name + " in the air"
+                       : std::string("four feet down"));
+  }
+  out << "\n       max tracking error " << w.max_tracking_error_m << " m; max joint speed "
+      << w.max_joint_speed_rad_s << " rad/s; joint-limit hits " << w.joint_limit_hits << "\n";
+}
+
+}  // namespace
+
+void registerWalkCommands(Registry& registry) {
+  struct WalkOpts {
+    std::string scenario, robot, out = "results_walk";
+    bool no_figures = false, allow_unstable = false, json = false, no_feed_forward = false;
+  };
+  auto o = std::make_shared<WalkOpts>();
+  CLI::App* cmd = registry.app.add_subcommand(
+      "walk", "The whole robot walks the planned path: four-leg crab gait, static stability, "
+              "every leg tracked by the backstepping controller");
+  cmd->add_option("--scenario", o->scenario, "Scenario YAML (default: the paper's, section V)");
+  cmd->add_option("--robot", o->robot,
+                  "Robot YAML with body, hips, leg, gait and controller (default: the built-in "
+                  "robot, examples/config/robot.yaml)");
+  cmd->add_option("--out", o->out, "Results folder")->capture_default_str();
+  cmd->add_flag("--no-figures", o->no_figures, "Skip the figures and the animation");
+  cmd->add_flag("--allow-unstable", o->allow_unstable,
+                "Walk a duty factor below 0.75 (statically unstable) for analysis");
+  cmd->add_flag("--no-feed-forward", o->no_feed_forward,
+                "Track without pdot_d (qdot = J^+ K e), for comparison");
+  cmd->add_flag("--json", o->json, "Print summary.json's \"walk\" object on stdout");
+  cmd->callback([&registry, o] {
+    registry.select([&registry, o](Streams& s) {
+      app::WalkInputs in;
+      if (!o->scenario.empty()) {
+        in.scenario = io::loadScenario(o->scenario);
+        in.scenario_source = o->scenario;
+      }
+      if (!o->robot.empty()) {
+        in.robot = io::loadWalkingRobot(o->robot, o->allow_unstable);
+        in.robot_source = o->robot;
+      }
+      in.options.allow_unstable = o->allow_unstable;
+      in.options.feed_forward = !o->no_feed_forward;
+      const app::WalkOutcome outcome = app::computeWalk(in);
+      if (outcome.walk.beyond_reach) {
+        s.err << beyondReachLine(in, *outcome.walk.beyond_reach) << "\n";
+        return kExitBadInput;
+      }
+      const app::WrittenWalk written =
+          app::writeWalk(in, outcome, o->out, !o->no_figures, registry.walk_animator);
+      if (o->json) {
+        s.out << written.summary["walk"].dump(2) << "\n";
+      } else {
+        printWalk(s.out, in, outcome);
+        s.out << "results in " << o->out << "/:\n";
+        for (const std::string& f : written.files) s.out << "  " << f << "\n";
+      }
+      if (!o->no_figures && !written.figures.drawn) {
+        s.err << "quadtrack walk: figures not drawn: " << written.figures.error << "\n";
+        return kExitFailure;
+      }
+      if (!o->no_figures && registry.walk_animator && !written.animation.written) {
+        s.err << "quadtrack walk: animation not written: " << written.animation.error << "\n";
+        return kExitFailure;
+      }
+      return kExitOk;
+    });
+  });
+}
+
+}  // namespace quadtrack::cli

@@ -1,0 +1,144 @@
+#include "quadtrack/io/walk_results.hpp"
+
+#include <cmath>
+#include <cstdio>
+
+#include "quadtrack/io/results.hpp"
+
+namespace quadtrack::io {
+
+namespace {
+
+// CSV numbers: 10 significant digits (0.1 nm at metres) keep the tables small.
+void put(std::string& out, double v) {
+  char buffer[32];
+  std::snprintf(buffer, sizeof buffer, ",%.10g", v);
+  out += buffer;
+}
+
+void put(std::string& out, const Eigen::Vector3d& v) {
+  for (int k = 0; k < 3; ++k) put(out, v(k));
+}
+
+void startRow(std::string& out, double t) {
+  char buffer[32];
+  std::snprintf(buffer, sizeof buffer, "%.10g", t);
+  out += buffer;
+}
+
+}  // namespace
+
+nlohmann::json walkJson(const RobotDescription& robot, const WalkResult& w) {
+  nlohmann::json j;
+  j["reached"] = w.reached;
+  j["stable"] = w.stable;
+  j["steps"] = w.steps;
+  j["cycles"] = w.cycles;
+  j["duration"] = w.duration_s;
+  j["final_distance"] = w.final_distance_m;
+  j["min_stability_margin"] = finiteOrNull(w.min_stability_margin_m);
+  j["min_margin_time"] = w.min_margin_time_s;
+  if (w.first_unstable) {
+    const UnstableEvent& u = *w.first_unstable;
+    j["first_unstable"] = {
+        {"t", u.t_s},
+        {"leg", u.leg >= 0 ? nlohmann::json(robot.robot.legs[u.leg].name) : nlohmann::json()},
+        {"margin", finiteOrNull(u.margin_m)}};
+  } else {
+    j["first_unstable"] = nullptr;
+  }
+  j["max_tracking_error"] = w.max_tracking_error_m;
+  j["max_joint_speed"] = w.max_joint_speed_rad_s;
+  j["joint_limit_hits"] = w.joint_limit_hits;
+  j["body_path_length"] = w.body_path_length_m;
+  const GaitParams& g = w.schedule.gait;
+  j["gait"] = {{"order", g.order},
+               {"duty_factor", g.duty_factor},
+               {"cycle_time", g.cycle_time_s},
+               {"swing_height", g.swing_height_m},
+               {"sway", g.sway}};
+  return j;
+}
+
+std::string bodyCsv(const RobotDescription& robot, const WalkResult& w) {
+  std::string out = "t,com_x,com_y,com_z,stance,stance_count,margin\n";
+  out.reserve(w.samples.size() * 90);
+  for (const WalkSample& s : w.samples) {
+    startRow(out, s.t_s);
+    put(out, s.com_W);
+    std::string stance;
+    int count = 0;
+    for (int i = 0; i < kWalkLegs; ++i) {
+      if (!s.legs[i].stance) continue;
+      stance += (count++ ? "+" : "") + robot.robot.legs[i].name;
+    }
+    out += "," + stance + "," + std::to_string(count);
+    put(out, s.margin_m);
+    out += '\n';
+  }
+  return out;
+}
+
+std::string feetCsv(const RobotDescription& robot, const WalkResult& w) {
+  std::string out = "t";
+  for (const RobotLeg& leg : robot.robot.legs) {
+    for (const char* what : {"target_W", "actual_W", "target_H", "actual_H"})
+      for (const char* axis : {"x", "y", "z"}) out += "," + leg.name + "_" + what + "_" + axis;
+    out += "," + leg.name + "_error";
+  }
+  out += '\n';
+  out.reserve(out.size() + w.samples.size() * 4 * 13 * 16);
+  for (const WalkSample& s : w.samples) {
+    startRow(out, s.t_s);
+    for (const LegSample& l : s.legs) {
+      put(out, l.p_d_W);
+      put(out, l.p_W);
+      put(out, l.p_d_H);
+      put(out, l.p_H);
+      put(out, l.e_H.norm());
+    }
+    out += '\n';
+  }
+  return out;
+}
+
+std::string jointsCsv(const RobotDescription& robot, const WalkResult& w) {
+  std::string out = "t";
+  for (const RobotLeg& leg : robot.robot.legs)
+    for (const char* what : {"q1", "q2", "q3", "qdot1", "qdot2", "qdot3"})
+      out += "," + leg.name + "_" + what;
+  out += '\n';
+  for (const WalkSample& s : w.samples) {
+    startRow(out, s.t_s);
+    for (const LegSample& l : s.legs) {
+      put(out, l.q_rad);
+      put(out, l.qdot_rad_s);
+    }
+    out += '\n';
+  }
+  return out;
+}
+
+std::string footholdsCsv(const RobotDescription& robot, const WalkResult& w) {
+  std::string out = "leg,index,t_land,t_lift,x,y,z,r,beta\n";
+  for (int i = 0; i < kWalkLegs; ++i) {
+    const std::vector<Foothold>& fs = w.schedule.footholds[i];
+    for (std::size_t k = 0; k < fs.size(); ++k) {
+      const Foothold& f = fs[k];
+      out += robot.robot.legs[i].name + "," + std::to_string(k);
+      put(out, f.t_land_s);
+      if (std::isfinite(f.t_lift_s)) {
+        put(out, f.t_lift_s);
+      } else {
+        out += ",";
+      }
+      put(out, f.p_W);
+      put(out, f.r_m);
+      put(out, f.beta_rad);
+      out += '\n';
+    }
+  }
+  return out;
+}
+
+}  // namespace quadtrack::io
