@@ -88,3 +88,15 @@ add_test(NAME layers_planted_violations_are_caught
                  --expect-violation "core may not use cli"
                  --expect-violation "core may not include <opencv2/core.hpp>"
                  --expect-violation "public headers may not include <nlopt.hpp>")
+
+# The whole robot walks (issue 9): the core walk library and the robot file.
+quadtrack_test_binary(walk_tests
+  SOURCES walk/stability_test.cpp walk/swing_test.cpp walk/walk_test.cpp walk/robot_file_test.cpp
+  LIBS quadtrack::io)
+target_compile_definitions(walk_tests PRIVATE QUADTRACK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+quadtrack_test_binary(walk_cli_tests
+  SOURCES walk/walk_cli_test.cpp
+  LIBS quadtrack_cli)
+add_dependencies(walk_cli_tests quadtrack)
+target_compile_definitions(walk_cli_tests PRIVATE QUADTRACK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -1,0 +1,209 @@
+#include <doctest/doctest.h>
+
+#include <cmath>
+
+#include "quadtrack/common/param_error.hpp"
+#include "quadtrack/paper/paper.hpp"
+#include "quadtrack/plan/planner.hpp"
+#include "quadtrack/walk/default_robot.hpp"
+#include "quadtrack/walk/stability.hpp"
+
+using namespace quadtrack;
+
+namespace {
+
+constexpr double kGoalWithin_m = 0.02;         // the "within 2 cm"
+constexpr double kStanceFixed_m = 1e-4;        // stance feet fixed in W within 0.1 mm
+constexpr double kTrackingBound_m = 1e-6;      // with pdot_d at 1 kHz, RK4
+
+WalkPlan paperPlan() {
+  const Scenario s = paper::scenario();
+  const PlanResult p = plan(makeField(s), s.planner, s.start_W);
+  return WalkPlan{discretizePath(p.path_W, s.step_r_m), s.goal_W, s.planner.goal_tolerance_m};
+}
+
+// A straight walk of n crab steps of r in direction beta from the origin.
+WalkPlan straightPlan(int n, double r, double beta) {
+  WalkPlan plan;
+  Eigen::Vector2d p = Eigen::Vector2d::Zero();
+  for (int k = 0; k < n; ++k) {
+    const Eigen::Vector2d q = p + stepDisplacement(r, beta);
+    plan.steps.push_back(CrabStep{r, beta, p, q});
+    p = q;
+  }
+  plan.goal_W = p;
+  return plan;
+}
+
+const WalkResult& paperWalk() {
+  static const WalkResult walk = simulateWalk(defaultRobot(), paperPlan());
+  return walk;
+}
+
+// Largest distance of an actual stance foot from the foothold it stands on.
+double stanceDrift(const WalkResult& w) {
+  double drift = 0.0;
+  for (const WalkSample& s : w.samples) {
+    const GaitState g = evaluate(w.schedule, s.t_s);
+    for (int i = 0; i < kWalkLegs; ++i) {
+      if (!s.legs[i].stance) continue;
+      const Foothold& f = w.schedule.footholds[i][g.feet[i].foothold];
+      drift = std::max(drift, (s.legs[i].p_W - f.p_W).norm());
+    }
+  }
+  return drift;
+}
+
+}  // namespace
+
+TEST_CASE("the paper walk reaches (8, 8) with a margin above the minimum at every sample") {
+  const WalkResult& w = paperWalk();
+  REQUIRE(w.status == WalkStatus::kCompleted);
+  CHECK(w.reached);
+  CHECK(w.stable);
+  CHECK(w.final_distance_m <= kGoalWithin_m);
+  CHECK((w.samples.back().com_W.head<2>() - Eigen::Vector2d(8, 8)).norm() <= kGoalWithin_m);
+  CHECK(w.min_stability_margin_m >= defaultRobot().gait.min_margin_m);
+  CHECK(w.min_stability_margin_m > 0.0);
+  for (const WalkSample& s : w.samples) REQUIRE(s.margin_m > 0.0);
+  CHECK(w.max_tracking_error_m <= kTrackingBound_m);
+  CHECK(w.joint_limit_hits == 0);
+  CHECK(w.steps == static_cast<int>(paperPlan().steps.size()));
+  CHECK(w.cycles >= w.steps);
+  CHECK(w.control_samples == std::lround(w.duration_s / 1e-3) + 1);
+}
+
+TEST_CASE("stance feet stay where they landed in the world within 0.1 mm") {
+  CHECK(stanceDrift(paperWalk()) <= kStanceFixed_m);
+}
+
+TEST_CASE("footholds follow eq. (11): each is the last plus the body's crab step") {
+  const WalkResult& w = paperWalk();
+  for (const std::vector<Foothold>& fs : w.schedule.footholds) {
+    REQUIRE(fs.size() >= 2);
+    for (std::size_t k = 1; k < fs.size(); ++k) {
+      CHECK((fs[k].p_W - crabStepTarget(fs[k - 1].p_W, fs[k].r_m, fs[k].beta_rad)).norm() < 1e-15);
+      CHECK(fs[k].p_W.z() == 0.0);
+      // One crab step (the body's travel in a cycle), except the first from the
+      // standing start: up to (1 + duty / 2) steps ahead.
+      CHECK(fs[k].r_m <= (k == 1 ? 1.0 + 0.85 / 2 : 1.0) * 0.02 + 1e-9);
+    }
+  }
+  // The walk ends with every foot home under the goal.
+  const RobotDescription d = defaultRobot();
+  for (int i = 0; i < kWalkLegs; ++i) {
+    const Eigen::Vector3d home_W = w.samples.back().p_WB + homeFootInBody(d.robot.legs[i]);
+    CHECK((w.schedule.footholds[i].back().p_W - home_W).norm() < 1e-9);
+  }
+}
+
+TEST_CASE("with the feed-forward pdot_d the tracking error is smaller than without") {
+  WalkOptions without;
+  without.feed_forward = false;
+  const WalkResult& with_ff = paperWalk();
+  const WalkResult no_ff = simulateWalk(defaultRobot(), paperPlan(), without);
+  MESSAGE("max tracking error: with pdot_d " << with_ff.max_tracking_error_m << " m, without "
+                                             << no_ff.max_tracking_error_m << " m");
+  CHECK(with_ff.max_tracking_error_m * 1000.0 < no_ff.max_tracking_error_m);
+  // Without pdot_d the lag is about |pdot_d| / K: millimetres to centimetres.
+  CHECK(no_ff.max_tracking_error_m > 1e-3);
+  // Stance feet slip when the error is large.
+  CHECK(stanceDrift(no_ff) > kStanceFixed_m);
+}
+
+TEST_CASE("sway raises the minimum margin") {
+  RobotDescription d = defaultRobot();
+  d.gait.order = {"front_left", "rear_right", "front_right", "rear_left"};
+  const WalkPlan plan = straightPlan(8, 0.02, M_PI / 4);
+  const WalkResult sway = simulateWalk(d, plan);
+  d.gait.sway = false;
+  const WalkResult no_sway = simulateWalk(d, plan);
+  MESSAGE("min margin: sway " << sway.min_stability_margin_m << " m, no sway "
+                              << no_sway.min_stability_margin_m << " m");
+  CHECK(sway.min_stability_margin_m >= d.gait.min_margin_m);
+  CHECK(sway.min_stability_margin_m > no_sway.min_stability_margin_m + 0.01);
+  CHECK(sway.stable);
+  CHECK_FALSE(no_sway.stable);  // below gait.min_margin
+  REQUIRE(no_sway.first_unstable);
+  CHECK(no_sway.first_unstable->margin_m < d.gait.min_margin_m);
+}
+
+TEST_CASE("a duty factor of 0.5 walks only when allowed, and reports a negative margin") {
+  RobotDescription d = defaultRobot();
+  d.gait.duty_factor = 0.5;
+  d.gait.sway = false;
+  const WalkPlan plan = straightPlan(4, 0.02, 0.0);
+  CHECK_THROWS_WITH_AS(simulateWalk(d, plan),
+                       doctest::Contains("key 'gait.duty_factor': expected a duty factor >= 0.75"),
+                       ParamError);
+  WalkOptions allow;
+  allow.allow_unstable = true;
+  const WalkResult w = simulateWalk(d, plan, allow);
+  CHECK_FALSE(w.stable);
+  CHECK(w.min_stability_margin_m < 0.0);
+  REQUIRE(w.first_unstable);
+  CHECK(w.first_unstable->margin_m < d.gait.min_margin_m);
+}
+
+TEST_CASE("a crab step beyond a leg's reach is a result naming leg, direction, r and r_max") {
+  // 20 cm crab steps: the stance feet sweep beyond the leg's envelope (r_max
+  // is 6.2 cm towards the hip).
+  const WalkResult w = simulateWalk(defaultRobot(), straightPlan(3, 0.20, 0.3));
+  REQUIRE(w.status == WalkStatus::kBeyondReach);
+  REQUIRE(w.beyond_reach);
+  const ReachViolation& v = *w.beyond_reach;
+  CHECK_FALSE(v.leg_name.empty());
+  CHECK(v.r_m > v.r_max_m);
+  CHECK(v.r_max_m > 0.0);
+  CHECK_FALSE(w.stable);
+  CHECK(w.samples.empty());
+}
+
+TEST_CASE("the Walker steps one sample at a time to the same walk, and command() is eq. (18)") {
+  const RobotDescription d = defaultRobot();
+  const WalkPlan plan = straightPlan(3, 0.02, 1.0);
+  WalkOptions options;
+  options.record_interval_s = 1e-3;
+  const WalkResult w = simulateWalk(d, plan, options);
+  Walker walker(d, w.schedule, options);
+  std::size_t k = 0;
+  while (!walker.finished()) {
+    walker.step();
+    ++k;
+    REQUIRE(k < w.samples.size());
+    for (int i = 0; i < kWalkLegs; ++i) {
+      const LegSample& a = walker.sample().legs[i];
+      REQUIRE((a.q_rad - w.samples[k].legs[i].q_rad).norm() == 0.0);
+      const ControlCommand c = walker.command(i, walker.time(), a.q_rad);
+      REQUIRE((c.qdot_rad_s - a.qdot_rad_s).norm() < 1e-12);
+    }
+  }
+  CHECK(k + 1 == w.samples.size());
+  // A stance foot's target moves in its hip frame opposite to the body.
+  const Walker::Targets t = walker.targets(0.5);
+  for (int i = 0; i < kWalkLegs; ++i) {
+    if (!t.gait.feet[i].stance) continue;
+    const Eigen::Vector3d v_B = hipRotation(d.robot.legs[i]) * t.feet_H[i].pdot_d_H;
+    CHECK((v_B + t.gait.v_WB).norm() < 1e-12);
+  }
+}
+
+TEST_CASE("auto order picks, for the walking direction, the order with the largest margin") {
+  RobotDescription d = defaultRobot();
+  d.gait.sway = false;
+  const std::array<int, kWalkLegs> order = chooseLegOrder(d, 0.0, 0.02);
+  double best = -1.0;
+  std::array<int, 3> rest{1, 2, 3};
+  const WalkPlan plan = straightPlan(kOrderTrialCycles, 0.02, 0.0);
+  double chosen = 0.0;
+  do {
+    d.gait.order.clear();
+    for (int i : {0, rest[0], rest[1], rest[2]}) d.gait.order.push_back(d.robot.legs[i].name);
+    const GaitSchedule s = planGait(d, plan);
+    double m = 1.0;
+    for (int k = 0; k <= 4000; ++k) m = std::min(m, plannedMargin(evaluate(s, s.duration_s * k / 4000)));
+    best = std::max(best, m);
+    if (s.order == order) chosen = m;
+  } while (std::next_permutation(rest.begin(), rest.end()));
+  CHECK(chosen >= best - 1e-4);  // the trial samples 400 per cycle, this 1000
+}
