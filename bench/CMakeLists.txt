@@ -3,7 +3,7 @@ find_package(orocos_kdl REQUIRED)
 
 # One binary, quadtrack-bench, one source file per capability; peers (KDL, ...)
 # run in the same binary so that comparisons share the machine's state.
-add_executable(quadtrack-bench bench_main.cpp core_bench.cpp)
+add_executable(quadtrack-bench bench_main.cpp core_bench.cpp walk_bench.cpp)
 target_compile_options(quadtrack-bench PRIVATE -Wall -Wextra)
 target_include_directories(quadtrack-bench PRIVATE ${orocos_kdl_INCLUDE_DIRS})
 target_link_libraries(quadtrack-bench PRIVATE quadtrack::core benchmark::benchmark

@@ -56,6 +56,8 @@ COMMANDS = [
     ("quadtrack reach --leg examples/config/paper_leg.yaml --directions 8 --out reach --no-figures"
      " --json", "reach", {"reach/reach.json": "reach"}),
     ("quadtrack reach --robot examples/config/robot.yaml --directions 4 --json", "reach", {}),
+    ("quadtrack walk --scenario examples/config/short_walk.yaml --no-figures --out wk --json",
+     "walk", {}),
     ("quadtrack reach --leg examples/config/paper_leg.yaml --point 0.1,0,0 --json", "reach-point",
      {}),
     ("quadtrack reach --leg examples/config/paper_leg.yaml --point 0.06,0.01,0.05 --json",

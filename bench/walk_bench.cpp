@@ -1,0 +1,78 @@
+// The whole robot walks (issue 9): the paper walk, four legs at 1 kHz,
+// against the same closed loops run leg by leg through the single-leg
+// tracker's integrateStep (no stance bookkeeping, no margin, no recording).
+
+#include <benchmark/benchmark.h>
+
+#include "quadtrack/paper/paper.hpp"
+#include "quadtrack/plan/planner.hpp"
+#include "quadtrack/walk/default_robot.hpp"
+
+namespace {
+
+using namespace quadtrack;
+
+WalkPlan paperPlan() {
+  const Scenario s = paper::scenario();
+  const PlanResult p = plan(makeField(s), s.planner, s.start_W);
+  return WalkPlan{discretizePath(p.path_W, s.step_r_m), s.goal_W, s.planner.goal_tolerance_m};
+}
+
+// Counters: the walk's simulated seconds per wall second (x_real_time) and the
+// wall time of one control sample of all four legs (s_per_sample).
+void setCounters(benchmark::State& state, double duration_s, double samples) {
+  const double n = static_cast<double>(state.iterations());
+  state.counters["x_real_time"] = benchmark::Counter(duration_s * n, benchmark::Counter::kIsRate);
+  state.counters["s_per_sample"] = benchmark::Counter(
+      samples * n, benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+}
+
+void BM_Walk_paper(benchmark::State& state) {
+  const RobotDescription robot = defaultRobot();
+  const WalkPlan plan = paperPlan();
+  WalkResult r;
+  for (auto _ : state) {
+    r = simulateWalk(robot, plan);
+    benchmark::DoNotOptimize(r.samples.data());
+  }
+  if (!r.reached || !r.stable) state.SkipWithError("the paper walk did not reach the goal stably");
+  setCounters(state, r.duration_s, static_cast<double>(r.control_samples));
+  state.counters["max_tracking_error_m"] = r.max_tracking_error_m;
+}
+BENCHMARK(BM_Walk_paper)->Unit(benchmark::kMillisecond)->Iterations(3);
+
+// Peer: planGait, then every leg through integrateStep with the schedule's
+// hip-frame target, the loop the single-leg tracker (simulateStep) runs.
+void BM_Walk_paper_legByLegTracker(benchmark::State& state) {
+  const RobotDescription robot = defaultRobot();
+  const WalkPlan plan = paperPlan();
+  double duration = 0.0, samples = 0.0;
+  for (auto _ : state) {
+    const GaitSchedule s = planGait(robot, plan);
+    duration = s.duration_s;
+    const double dt = robot.controller.dt_s;
+    const long n = static_cast<long>(std::ceil(s.duration_s / dt - 1e-9));
+    for (int i = 0; i < kWalkLegs; ++i) {
+      const RobotLeg& leg = robot.robot.legs[i];
+      const Eigen::Matrix3d R_HB = hipRotation(leg).transpose();
+      const FootTrajectory target = [&](double t) {
+        const BodyState b = evaluateBody(s, t);
+        const FootState f = evaluateFoot(s, i, t);
+        return FootTarget{R_HB * (f.p_W - b.p_WB - leg.p_BH_m), R_HB * (f.v_W - b.v_WB)};
+      };
+      Eigen::Vector3d q = leg.leg.home_rad;
+      ControllerParams params = robot.controller;
+      for (long k = 0; k < n; ++k) {
+        const double t = k * dt;
+        params.dt_s = std::min((k + 1) * dt, s.duration_s) - t;
+        q = integrateStep(leg.leg, params, q, t, target);
+      }
+      benchmark::DoNotOptimize(q.data());
+    }
+    samples = static_cast<double>(n + 1);
+  }
+  setCounters(state, duration, samples);
+}
+BENCHMARK(BM_Walk_paper_legByLegTracker)->Unit(benchmark::kMillisecond)->Iterations(3);
+
+}  // namespace
