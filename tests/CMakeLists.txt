@@ -131,3 +131,15 @@ add_test(NAME docs_schemas_check_fails_on_a_stale_schema
                  --expect-problem "against plan.schema.json: (top): 'step_count' is a required property"
                  --expect-problem "against plan.schema.json: (top): Additional properties are not allowed ('steps' was unexpected)"
                  --expect-problem "against plan.schema.json: iterations: 753 is not of type 'string'")
+
+# The whole robot walks (issue 9): the core walk library and the robot file.
+quadtrack_test_binary(walk_tests
+  SOURCES walk/stability_test.cpp walk/swing_test.cpp walk/walk_test.cpp walk/robot_file_test.cpp
+  LIBS quadtrack::io)
+target_compile_definitions(walk_tests PRIVATE QUADTRACK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+quadtrack_test_binary(walk_cli_tests
+  SOURCES walk/walk_cli_test.cpp
+  LIBS quadtrack_cli)
+add_dependencies(walk_cli_tests quadtrack)
+target_compile_definitions(walk_cli_tests PRIVATE QUADTRACK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
