@@ -332,7 +332,7 @@ void registerVisionCommands(Registry& registry) {
                     "Uneven light: the darkest corner gets 1 - this of the light, in [0, 0.9]")
         ->capture_default_str();
     cmd->add_option("--marker-radius", o->marker_radius,
-                    "Radius of the goal and robot discs [m] (the heading disc has half of it)")
+                    "Radius of the goal and robot discs [m] (the heading disc has 0.7 of it)")
         ->capture_default_str();
     cmd->add_option("--robot-heading", o->robot_heading,
                     "Heading of the robot's marker [rad], its body +x from the floor's +x")

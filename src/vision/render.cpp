@@ -23,6 +23,7 @@ constexpr double kHighlightSigma = 0.22;      // of the radius
 constexpr int kRimSamples = 72;
 constexpr int kBoxMargin = 3;  // px around a disc's projected rim
 constexpr double kMarkerGap_m = 0.02;  // between the robot's disc and its heading disc
+constexpr double kHeadingDiscScale = 0.7;  // heading disc radius / robot disc radius
 constexpr double kArucoWhite = 235.0, kArucoBlack = 25.0;  // grey levels of the printed marker
 
 const Eigen::Vector2d kLightDirection_W = Eigen::Vector2d(-1.0, 1.0).normalized();
@@ -199,17 +200,18 @@ Scene robotMarkerScene(const Eigen::Vector2d& p_W, double heading_rad, const Pal
     if (!heading && c.role == Role::kHeading) heading = &c;
   }
   if (heading) {
-    const double clear = 1.5 * marker_radius_m + kMarkerGap_m;
+    const double clear = (1.0 + kHeadingDiscScale) * marker_radius_m + kMarkerGap_m;
     if (m.heading_offset_m < clear) {
       throw ParamError("--marker-radius",
-                       "a radius whose heading disc (half of it, robot_marker.heading_offset_m = " +
+                       "a radius whose heading disc (" + formatNumber(kHeadingDiscScale) +
+                           " of it, robot_marker.heading_offset_m = " +
                            formatNumber(m.heading_offset_m) +
                            " m ahead) stays 2 cm clear of the robot's: at most " +
-                           formatNumber((m.heading_offset_m - kMarkerGap_m) / 1.5),
+                           formatNumber((m.heading_offset_m - kMarkerGap_m) / (1.0 + kHeadingDiscScale)),
                        formatNumber(marker_radius_m));
     }
     scene.discs.push_back(
-        {p_W + m.heading_offset_m * ahead, 0.5 * marker_radius_m, classColor(*heading)});
+        {p_W + m.heading_offset_m * ahead, kHeadingDiscScale * marker_radius_m, classColor(*heading)});
   }
   return scene;
 }

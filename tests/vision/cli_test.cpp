@@ -93,7 +93,7 @@ TEST_CASE(
       CHECK(std::abs(r - 0.25) < 0.01);
     } else if (obj["role"] == "heading") {
       CHECK((s.start_W + Eigen::Vector2d(0.3, 0.0) - c).norm() < 0.01);
-      CHECK(std::abs(r - 0.075) < 0.01);
+      CHECK(std::abs(r - 0.105) < 0.01);
     } else {
       CHECK(((obj["role"] == "goal" ? s.goal_W : s.start_W) - c).norm() < 0.01);
       CHECK(std::abs(r - 0.15) < 0.01);
@@ -305,9 +305,9 @@ TEST_CASE("two robots in view are bad input naming both") {
                     yellow = vision::classColor(palette.classes[3]);
   const std::string two = renderDiscs("two_robots", {{{8, 8}, 0.15, green},
                                                      {{2, 2}, 0.15, blue},
-                                                     {{2.3, 2}, 0.075, yellow},
+                                                     {{2.3, 2}, 0.1, yellow},
                                                      {{5, 2}, 0.15, blue},
-                                                     {{5, 2.3}, 0.075, yellow}});
+                                                     {{5, 2.3}, 0.1, yellow}});
   checkBadInput(test::cli({"detect", "--image", two, "--camera", kCamera}),
                 two +
                     ": key 'robot': expected one robot marker in view, found 2 robot markers "

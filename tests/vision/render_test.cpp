@@ -109,8 +109,8 @@ TEST_CASE("a scenario becomes obstacle discs, then the goal and robot markers") 
   CHECK(discs[4].color == classColor(palette.classes[1]));
   CHECK(discs[5].center_W == s.start_W);
   CHECK(discs[5].color == classColor(palette.classes[2]));
-  // The heading disc: half the radius, heading_offset_m ahead along the heading (+y here).
-  CHECK(discs[6].radius_m == 0.075);
+  // The heading disc: 0.7 of the radius, heading_offset_m ahead along the heading (+y here).
+  CHECK(discs[6].radius_m == doctest::Approx(0.105));
   CHECK((discs[6].center_W - (s.start_W + Eigen::Vector2d(0.0, 0.3))).norm() < 1e-12);
   CHECK(discs[6].color == classColor(palette.classes[3]));
   Palette no_goal = palette;

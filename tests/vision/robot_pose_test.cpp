@@ -20,6 +20,9 @@ constexpr double kPositionToleranceM = 0.003;
 constexpr double kHeadingToleranceRad = 0.5 * M_PI / 180.0;
 constexpr int kHeadings = 16;  // every 22.5 degrees of the turn
 constexpr double kMarkerRadiusM = 0.15;
+// The reported standard deviations are honest: the worst error of the turn is
+// within this many of them.
+constexpr double kMaxErrorSigmas = 5.0;
 
 RenderParams shaded(std::uint64_t seed) {
   RenderParams p;
@@ -89,12 +92,16 @@ TEST_CASE("the two-disc marker gives the pose within 3 mm and 0.5 deg over the w
   const Worst w = poseErrors(defaultPalette(), 11, false);
   CHECK(w.position < kPositionToleranceM);
   CHECK(w.heading < kHeadingToleranceRad);
+  CHECK(w.position_z < kMaxErrorSigmas);
+  CHECK(w.heading_z < kMaxErrorSigmas);
 }
 
 TEST_CASE("the ArUco marker gives the pose within 3 mm and 0.5 deg over the whole turn") {
   const Worst w = poseErrors(arucoPalette(), 12, false);
   CHECK(w.position < kPositionToleranceM);
   CHECK(w.heading < kHeadingToleranceRad);
+  CHECK(w.position_z < kMaxErrorSigmas);
+  CHECK(w.heading_z < kMaxErrorSigmas);
 }
 
 TEST_CASE("through a wide-angle lens both markers keep their tolerances") {
@@ -102,5 +109,51 @@ TEST_CASE("through a wide-angle lens both markers keep their tolerances") {
     const Worst w = poseErrors(palette, 13, true);
     CHECK(w.position < kPositionToleranceM);
     CHECK(w.heading < kHeadingToleranceRad);
+    CHECK(w.position_z < kMaxErrorSigmas);
+    CHECK(w.heading_z < kMaxErrorSigmas);
   }
+}
+
+TEST_CASE(
+    "a robot disc without its heading disc, or no marker at all, gives no pose and says why") {
+  const CameraModel camera = test::ceilingCamera(1280, 960, 1000.0, 8.0, 0.0, 0.0);
+  const Palette palette = defaultPalette();
+  const Bgr blue = classColor(palette.classes[2]);
+  const DetectionResult alone =
+      detectObjects(renderScene(camera, {{{5.0, 5.0}, 0.15, blue}}, shaded(1)), palette, &camera);
+  CHECK(alone.robot.status == RobotPose::Status::kNotInView);
+  CHECK(alone.robot.message.find("no heading disc 0.3 m") != std::string::npos);
+  const DetectionResult none =
+      detectObjects(renderScene(camera, std::vector<SceneDisc>{}, shaded(1)), palette, &camera);
+  CHECK(none.robot.message == "no robot disc in view");
+  const DetectionResult no_aruco = detectObjects(
+      renderScene(camera, std::vector<SceneDisc>{}, shaded(1)), arucoPalette(), &camera);
+  CHECK(no_aruco.robot.message == "no ArUco marker DICT_4X4_50 id 7 in view");
+  // Another id of the same dictionary is not the robot.
+  Scene other = robotMarkerScene({5.0, 5.0}, 0.3, arucoPalette(), kMarkerRadiusM);
+  other.arucos[0].id = 8;
+  CHECK_FALSE(
+      detectObjects(renderScene(camera, other, shaded(2)), arucoPalette(), &camera).robot.found());
+  // Two markers with the robot's id: ambiguous, both named.
+  Scene two = robotMarkerScene({4.0, 5.0}, 0.3, arucoPalette(), kMarkerRadiusM);
+  two.arucos.push_back(two.arucos[0]);
+  two.arucos[1].center_W = {6.0, 5.0};
+  const RobotPose ambiguous =
+      detectObjects(renderScene(camera, two, shaded(3)), arucoPalette(), &camera).robot;
+  CHECK(ambiguous.status == RobotPose::Status::kAmbiguous);
+  CHECK(ambiguous.message.find("2 robot markers (ArUco DICT_4X4_50 id 7 at (") == 0);
+}
+
+TEST_CASE("render refuses an ArUco marker OpenCV does not have") {
+  const CameraModel camera = test::ceilingCamera(640, 480, 500.0, 8.0, 0.0, 0.0);
+  Scene scene;
+  scene.arucos.push_back({{5.0, 5.0}, 0.0, 0.2, "DICT_3X3_9", 0});
+  CHECK_THROWS_WITH_AS(renderScene(camera, scene, shaded(0)),
+                       doctest::Contains("arucos[0].dictionary"), ParamError);
+  scene.arucos[0] = {{5.0, 5.0}, 0.0, 0.2, "DICT_4X4_50", 50};
+  CHECK_THROWS_WITH_AS(renderScene(camera, scene, shaded(0)), doctest::Contains("arucos[0].id"),
+                       ParamError);
+  scene.arucos[0] = {{5.0, 5.0}, 0.0, -0.2, "DICT_4X4_50", 0};
+  CHECK_THROWS_WITH_AS(renderScene(camera, scene, shaded(0)), doctest::Contains("arucos[0].side"),
+                       ParamError);
 }

@@ -68,10 +68,10 @@ Bgr classColor(const ColorClass& color_class);
 
 /// The robot's marker at body pose (p_W, heading_rad) as the palette's
 /// robot_marker says: discs, a robot-class disc of marker_radius_m and, when
-/// the palette has a heading class, a heading disc of half that radius
+/// the palette has a heading class, a heading disc of 0.7 that radius
 /// heading_offset_m ahead; or the ArUco marker. Throws ParamError ("palette")
 /// without a robot class for discs, ("--marker-radius") when the heading disc
-/// would touch the robot's (offset < 1.5 radius + 2 cm), and validate(Palette)'s errors.
+/// would touch the robot's (offset < 1.7 radius + 2 cm), and validate(Palette)'s errors.
 Scene robotMarkerScene(const Eigen::Vector2d& p_W, double heading_rad, const Palette& palette,
                        double marker_radius_m);
 
