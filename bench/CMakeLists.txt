@@ -10,7 +10,7 @@ target_link_libraries(quadtrack-bench PRIVATE quadtrack::core benchmark::benchma
                       ${orocos_kdl_LIBRARIES})
 if(QUADTRACK_WITH_VISION)
   target_sources(quadtrack-bench PRIVATE vision_bench.cpp)
-  target_link_libraries(quadtrack-bench PRIVATE quadtrack::vision opencv_imgproc opencv_calib3d)
+  target_link_libraries(quadtrack-bench PRIVATE quadtrack::vision opencv_imgproc opencv_calib3d opencv_aruco)
 endif()
 if(QUADTRACK_WITH_VERIFY)
   target_sources(quadtrack-bench PRIVATE verify_bench.cpp)

@@ -1,11 +1,18 @@
-// Vision benchmarks (issue 3), each beside its OpenCV peer in the same run:
-// full detection against the bare cvtColor + inRange + connectedComponents
-// chain on the same 1280x720 image, and the Ceres floor homography against
-// cv::findHomography (method 0) on the same 54 points. One thread each.
+// Vision benchmarks, each beside an OpenCV peer doing the same job in the same
+// run, one thread each:
+//  - detection of the arena (10 obstacles, goal, robot with its two-disc pose
+//    marker) against the same job by the plain OpenCV chain run per class:
+//    cvtColor to HSV, inRange per class, findContours, and a circle per blob
+//    (minEnclosingCircle, fitEllipse), every class and blob, floor centres
+//    through H for every blob;
+//  - the ArUco pose path against cv::aruco::detectMarkers alone;
+//  - the Ceres floor homography against cv::findHomography (method 0) on the
+//    same 54 synthetic board corners.
 
 #include <benchmark/benchmark.h>
 
 #include <Eigen/Geometry>
+#include <opencv2/aruco.hpp>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
@@ -36,65 +43,129 @@ CameraModel arenaCamera() {
   return c;
 }
 
+// The arena with the robot's marker of `palette` at (0.8, 0.6), heading 0.5 rad.
 struct Arena {
   CameraModel camera = arenaCamera();
-  Palette palette = defaultPalette();
+  Palette palette;
   cv::Mat image;
-  Arena() {
-    std::vector<SceneDisc> discs;
+  explicit Arena(const Palette& p) : palette(p) {
+    Scene scene = robotMarkerScene({0.8, 0.6}, 0.5, palette, 0.15);
     const Bgr red = classColor(palette.classes[0]);
     const double xs[] = {1.5, 3.0, 4.5, 6.0, 7.5, 2.2, 3.8, 5.4, 7.0, 8.6};
-    for (int i = 0; i < 10; ++i) discs.push_back({{xs[i], i < 5 ? 1.4 : 3.8}, 0.25, red});
-    discs.push_back({{9.0, 4.2}, 0.15, classColor(palette.classes[1])});
-    discs.push_back({{0.8, 0.6}, 0.15, classColor(palette.classes[2])});
+    for (int i = 0; i < 10; ++i) scene.discs.push_back({{xs[i], i < 5 ? 1.4 : 3.8}, 0.25, red});
+    scene.discs.push_back({{9.0, 4.2}, 0.15, classColor(palette.classes[1])});
     RenderParams params;
     params.noise_sigma = 2.0;
     params.seed = 7;
-    image = renderScene(camera, discs, params);
+    image = renderScene(camera, scene, params);
   }
 };
 
-const Arena& arena() {
-  static const Arena a;
+Palette arucoPalette() {
+  Palette p = defaultPalette();
+  p.robot_marker.kind = MarkerKind::kAruco;
+  p.robot_marker.aruco_side_m = 0.3;
+  return p;
+}
+
+const Arena& discArena() {
+  static const Arena a(defaultPalette());
   return a;
 }
 
-void BM_Detect_720p(benchmark::State& state) {
+const Arena& arucoArena() {
+  static const Arena a(arucoPalette());
+  return a;
+}
+
+void detectBench(benchmark::State& state, const Arena& a) {
   cv::setNumThreads(1);
-  const Arena& a = arena();
   DetectionWorkspace workspace;
   std::size_t found = 0;
+  bool pose = false;
   for (auto _ : state) {
     const DetectionResult r = detectObjects(a.image, a.palette, &a.camera, &workspace);
     found = r.objects.size();
+    pose = r.robot.found();
     benchmark::DoNotOptimize(found);
   }
   state.counters["objects"] = static_cast<double>(found);
+  state.counters["pose"] = pose;
 }
+
+// Classes, blobs, sub-pixel circle fits on the floor, and the pose from the two discs.
+void BM_Detect_720p(benchmark::State& state) { detectBench(state, discArena()); }
 BENCHMARK(BM_Detect_720p)->Unit(benchmark::kMillisecond);
 
-// The bare chain for one colour class (the obstacles'): what a minimal
-// detector does, without classification, fits or floor coordinates.
-void BM_Detect_opencv_chain(benchmark::State& state) {
+// The same job by the plain OpenCV chain: per class, cvtColor + inRange (red
+// wraps through hue 0: two ranges; OpenCV's 8-bit hue is degrees / 2),
+// findContours, and per blob of the minimum area minEnclosingCircle and
+// fitEllipse, its centre mapped to the floor through H. No sub-pixel edges,
+// no split of touching blobs, no robust fit: a lower bound for the same work.
+void BM_Detect_720p_opencv_per_class(benchmark::State& state) {
   cv::setNumThreads(1);
-  const Arena& a = arena();
-  const ColorClass& red = a.palette.classes[0];
-  cv::Mat hsv, mask, low, high, labels, stats, centroids;
-  int found = 0;
+  const Arena& a = discArena();
+  cv::Mat hsv, mask, part;
+  std::vector<std::vector<cv::Point>> contours;
+  std::size_t found = 0;
   for (auto _ : state) {
     cv::cvtColor(a.image, hsv, cv::COLOR_BGR2HSV);
-    // Red wraps through hue 0: two ranges (OpenCV's 8-bit hue is degrees / 2).
-    cv::inRange(hsv, cv::Scalar(red.hue_deg[0] / 2, red.saturation[0], red.value[0]),
-                cv::Scalar(180, red.saturation[1], red.value[1]), low);
-    cv::inRange(hsv, cv::Scalar(0, red.saturation[0], red.value[0]),
-                cv::Scalar(red.hue_deg[1] / 2, red.saturation[1], red.value[1]), high);
-    cv::bitwise_or(low, high, mask);
-    found = cv::connectedComponentsWithStats(mask, labels, stats, centroids, 8, CV_32S) - 1;
-    benchmark::DoNotOptimize(found);
+    found = 0;
+    for (const ColorClass& c : a.palette.classes) {
+      const cv::Scalar lo_sv(c.saturation[0], c.value[0]), hi_sv(c.saturation[1], c.value[1]);
+      if (c.hue_deg[0] <= c.hue_deg[1]) {
+        cv::inRange(hsv, cv::Scalar(c.hue_deg[0] / 2, lo_sv[0], lo_sv[1]),
+                    cv::Scalar(c.hue_deg[1] / 2, hi_sv[0], hi_sv[1]), mask);
+      } else {
+        cv::inRange(hsv, cv::Scalar(c.hue_deg[0] / 2, lo_sv[0], lo_sv[1]),
+                    cv::Scalar(180, hi_sv[0], hi_sv[1]), mask);
+        cv::inRange(hsv, cv::Scalar(0, lo_sv[0], lo_sv[1]),
+                    cv::Scalar(c.hue_deg[1] / 2, hi_sv[0], hi_sv[1]), part);
+        mask |= part;
+      }
+      cv::findContours(mask, contours, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_NONE);
+      for (const std::vector<cv::Point>& contour : contours) {
+        if (cv::contourArea(contour) < a.palette.min_area_px || contour.size() < 5) continue;
+        cv::Point2f centre;
+        float radius = 0.0f;
+        cv::minEnclosingCircle(contour, centre, radius);
+        const cv::RotatedRect ellipse = cv::fitEllipse(contour);
+        const auto floor = pixelToFloor(
+            a.camera, Eigen::Vector2d(ellipse.center.x, ellipse.center.y));
+        benchmark::DoNotOptimize(floor);
+        benchmark::DoNotOptimize(radius);
+        ++found;
+      }
+    }
   }
-  state.counters["objects"] = found;
+  state.counters["objects"] = static_cast<double>(found);
 }
-BENCHMARK(BM_Detect_opencv_chain)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Detect_720p_opencv_per_class)->Unit(benchmark::kMillisecond);
+
+// With an ArUco marker (DICT_4X4_50, 0.3 m) instead of the two discs.
+void BM_Detect_720p_aruco(benchmark::State& state) { detectBench(state, arucoArena()); }
+BENCHMARK(BM_Detect_720p_aruco)->Unit(benchmark::kMillisecond);
+
+// The ArUco path's peer: cv::aruco::detectMarkers alone on the same image
+// (grey conversion included, corners sub-pixel refined as ours are).
+void BM_Aruco_detectMarkers(benchmark::State& state) {
+  cv::setNumThreads(1);
+  const Arena& a = arucoArena();
+  const cv::Ptr<cv::aruco::Dictionary> dictionary =
+      cv::aruco::getPredefinedDictionary(cv::aruco::DICT_4X4_50);
+  cv::Ptr<cv::aruco::DetectorParameters> params = cv::aruco::DetectorParameters::create();
+  params->cornerRefinementMethod = cv::aruco::CORNER_REFINE_SUBPIX;
+  cv::Mat grey;
+  std::vector<std::vector<cv::Point2f>> corners;
+  std::vector<int> ids;
+  for (auto _ : state) {
+    cv::cvtColor(a.image, grey, cv::COLOR_BGR2GRAY);
+    cv::aruco::detectMarkers(grey, dictionary, corners, ids, params);
+    benchmark::DoNotOptimize(ids.data());
+  }
+  state.counters["markers"] = static_cast<double>(ids.size());
+}
+BENCHMARK(BM_Aruco_detectMarkers)->Unit(benchmark::kMillisecond);
 
 // A 9x6 board (25 mm) seen by the arena camera with 0.3 px corner noise.
 std::vector<PointCorrespondence> boardPoints() {
@@ -123,7 +194,8 @@ void BM_Homography_ceres(benchmark::State& state) {
     const HomographyFitResult fit = fitFloorHomography(data, params);
     benchmark::DoNotOptimize(fit.rms_px);
   }
-  state.SetLabel(params.compute_covariance ? "with covariance" : "fit only");
+  state.SetLabel(params.compute_covariance ? "54 synthetic board corners, with covariance"
+                                           : "54 synthetic board corners, fit only");
 }
 BENCHMARK(BM_Homography_ceres)->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
 
@@ -138,6 +210,7 @@ void BM_Homography_opencv(benchmark::State& state) {
     cv::Mat H = cv::findHomography(floor, pixel, 0);
     benchmark::DoNotOptimize(H.data);
   }
+  state.SetLabel("54 synthetic board corners");
 }
 BENCHMARK(BM_Homography_opencv)->Unit(benchmark::kMicrosecond);
 
