@@ -1,6 +1,8 @@
 #include "quadtrack/tune/checkpoint.hpp"
 
 #include <fcntl.h>
+#include <sys/file.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <cerrno>
@@ -8,9 +10,9 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
-#include <fstream>
 #include <sstream>
 
+#include "quadtrack/io/files.hpp"
 #include "quadtrack/io/input_error.hpp"
 
 namespace quadtrack::tune {
@@ -43,6 +45,13 @@ bool parseNumbers(std::istringstream& in, std::vector<double>* out) {
   return true;
 }
 
+// A found record quoted in a one-line message.
+std::string printable(const std::string& text) {
+  std::string out;
+  for (const char c : text) out += (static_cast<unsigned char>(c) < 0x20 || c == 0x7f) ? '?' : c;
+  return out;
+}
+
 }  // namespace
 
 std::uint64_t EvaluationJournal::fingerprint(const std::string& job) {
@@ -54,18 +63,80 @@ std::uint64_t EvaluationJournal::fingerprint(const std::string& job) {
   return h;
 }
 
+namespace {
+
+// The pid of the process holding the journal's lock, or 0 when unknown.
+long lockHolder(int fd) {
+  struct flock query {};
+  query.l_type = F_WRLCK;
+  query.l_whence = SEEK_SET;
+  if (::fcntl(fd, F_GETLK, &query) == 0 && query.l_type != F_UNLCK) return query.l_pid;
+  return ::getpid();  // POSIX locks of this process never conflict with it: ours
+}
+
+// Opens, locks and reads the journal at `path`: a regular file (created when
+// missing) that no other job has open. Returns the fd; `content` gets the file.
+int openLocked(const std::string& path, std::string* content) {
+  // O_NONBLOCK: a FIFO at the path is refused instead of blocking the open.
+  const int fd = ::open(path.c_str(), O_RDWR | O_CREAT | O_NONBLOCK | O_CLOEXEC, 0666);
+  if (fd < 0)
+    throw io::InputError(path, std::string("cannot write checkpoint: ") + std::strerror(errno));
+  const auto fail = [fd, &path](const std::string& message) {
+    ::close(fd);
+    throw io::InputError(path, message);
+  };
+  struct stat st {};
+  if (::fstat(fd, &st) != 0 || !S_ISREG(st.st_mode))
+    fail("expected a quadtrack tune checkpoint (a regular file), found another kind of file");
+  // flock excludes every other open of the file (another job, or this process
+  // opening it twice); the POSIX lock beside it only lets a refused job name
+  // the holder's pid (F_GETLK), which flock cannot tell.
+  if (::flock(fd, LOCK_EX | LOCK_NB) != 0) {
+    if (errno != EWOULDBLOCK) fail(std::string("cannot lock checkpoint: ") + std::strerror(errno));
+    const long holder = lockHolder(fd);
+    fail("in use by another tune job (pid " + std::to_string(holder) +
+         "): wait for it to end or choose another --checkpoint file");
+  }
+  struct flock mine {};
+  mine.l_type = F_WRLCK;
+  mine.l_whence = SEEK_SET;
+  ::fcntl(fd, F_SETLK, &mine);
+  if (static_cast<std::size_t>(st.st_size) > io::kMaxInputFileBytes)
+    fail("expected a checkpoint of at most 64 MiB, found " + std::to_string(st.st_size) +
+         " bytes (delete it to start afresh)");
+  char buffer[1 << 16];
+  for (;;) {
+    const ssize_t n = ::read(fd, buffer, sizeof buffer);
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      fail(std::string("cannot read checkpoint: ") + std::strerror(errno));
+    }
+    if (n == 0) break;
+    content->append(buffer, static_cast<std::size_t>(n));
+    if (content->size() > io::kMaxInputFileBytes)
+      fail("expected a checkpoint of at most 64 MiB (delete it to start afresh)");
+  }
+  return fd;
+}
+
+}  // namespace
+
 EvaluationJournal::EvaluationJournal(const std::string& path, const std::string& job)
     : path_(path) {
   const std::string expected = header(job);
   std::string content;
-  {
-    std::ifstream in(path, std::ios::binary);
-    if (in) {
-      std::ostringstream s;
-      s << in.rdbuf();
-      content = s.str();
-    }
+  fd_ = openLocked(path, &content);
+  try {
+    load(content, expected);
+  } catch (...) {
+    ::close(fd_);
+    fd_ = -1;
+    throw;
   }
+}
+
+void EvaluationJournal::load(const std::string& content, const std::string& expected) {
+  const std::string& path = path_;
   std::size_t keep = 0;  // bytes of the file that are whole records
   if (!content.empty()) {
     if (content.compare(0, std::strlen(kMagic), kMagic) != 0)
@@ -89,7 +160,7 @@ EvaluationJournal::EvaluationJournal(const std::string& path, const std::string&
           x.empty() || values.empty()) {
         throw io::InputError(path, "line " + std::to_string(line_no) +
                                        ": expected an evaluation record 'x ... = ...', found '" +
-                                       content.substr(keep, std::min<std::size_t>(end - keep, 60)) +
+                                       printable(content.substr(keep, std::min<std::size_t>(end - keep, 60))) +
                                        "' (delete the checkpoint to start afresh)");
       }
       records_[x] = values;
@@ -97,21 +168,12 @@ EvaluationJournal::EvaluationJournal(const std::string& path, const std::string&
     }
     loaded_ = records_.size();
   }
-  fd_ = ::open(path.c_str(), O_WRONLY | O_CREAT, 0644);
-  if (fd_ < 0)
-    throw io::InputError(path, std::string("cannot write checkpoint: ") + std::strerror(errno));
   if (content.empty()) {
-    keep = 0;
-    if (::ftruncate(fd_, 0) != 0 ||
-        ::write(fd_, expected.data(), expected.size()) != static_cast<ssize_t>(expected.size())) {
-      const std::string reason = std::strerror(errno);
-      ::close(fd_);
-      throw io::InputError(path, "cannot write checkpoint: " + reason);
-    }
+    if (::ftruncate(fd_, 0) != 0 || ::lseek(fd_, 0, SEEK_SET) != 0 ||
+        ::write(fd_, expected.data(), expected.size()) != static_cast<ssize_t>(expected.size()))
+      throw io::InputError(path, std::string("cannot write checkpoint: ") + std::strerror(errno));
   } else if (::ftruncate(fd_, static_cast<off_t>(keep)) != 0) {
-    const std::string reason = std::strerror(errno);
-    ::close(fd_);
-    throw io::InputError(path, "cannot write checkpoint: " + reason);
+    throw io::InputError(path, std::string("cannot write checkpoint: ") + std::strerror(errno));
   }
   ::lseek(fd_, 0, SEEK_END);
 }

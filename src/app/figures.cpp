@@ -237,7 +237,7 @@ const std::vector<std::string>& figureDataNames() {
 
 FigureReport drawFigures(const std::string& out_dir, const Scenario& scenario,
                          const std::vector<Eigen::Vector2d>& path_W, const LegParams& leg,
-                         const TrackResult& step) {
+                         const TrackResult& step, const std::string& display_dir) {
   const std::string dir = fs::absolute(out_dir).lexically_normal().string();
   const std::string plot_dir = io::joinPath(dir, "plot");
   io::ensureDirectory(plot_dir);
@@ -248,7 +248,7 @@ FigureReport drawFigures(const std::string& out_dir, const Scenario& scenario,
   io::writeFileAtomic(io::joinPath(plot_dir, "path_u.dat"), pathWithPotential(field, path_W, cap));
   Eigen::Vector4d cube;
   io::writeFileAtomic(io::joinPath(plot_dir, "leg_pose.dat"), legPoses(leg, step, &cube));
-  return runGnuplotScript(dir, out_dir, "figures.gp", script(scenario, bounds, cap, cube),
+  return runGnuplotScript(dir, display_dir.empty() ? out_dir : display_dir, "figures.gp", script(scenario, bounds, cap, cube),
                           figureNames());
 }
 

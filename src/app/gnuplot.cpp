@@ -21,7 +21,8 @@ namespace fs = std::filesystem;
 namespace {
 
 // Runs `gnuplot script` with stdout and stderr to `log`; returns an error text or "".
-std::string runGnuplot(const std::string& script_path, const std::string& log_path) {
+std::string runGnuplot(const std::string& script_path, const std::string& log_path,
+                       const std::string& shown_log_path) {
   posix_spawn_file_actions_t actions;
   posix_spawn_file_actions_init(&actions);
   posix_spawn_file_actions_addopen(&actions, STDOUT_FILENO, log_path.c_str(),
@@ -46,7 +47,7 @@ std::string runGnuplot(const std::string& script_path, const std::string& log_pa
     std::ifstream log(log_path);
     std::string first;
     std::getline(log, first);
-    return "gnuplot failed (see " + log_path + ")" + (first.empty() ? "" : ": " + first);
+    return "gnuplot failed (see " + shown_log_path + ")" + (first.empty() ? "" : ": " + first);
   }
   return "";
 }
@@ -91,7 +92,8 @@ FigureReport runGnuplotScript(const std::string& dir, const std::string& display
   io::writeFileAtomic(script_path, gnuplotPreamble() + script);
   FigureReport report;
   for (const std::string& name : names) fs::remove(partialPath(dir, name));
-  report.error = runGnuplot(script_path, script_path + ".log");
+  report.error = runGnuplot(script_path, script_path + ".log",
+                            io::joinPath(io::joinPath(display_dir, "plot"), script_name + ".log"));
   if (report.error.empty()) {
     for (const std::string& name : names) {
       std::error_code ec;

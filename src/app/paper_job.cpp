@@ -1,7 +1,5 @@
 #include "quadtrack/app/paper_job.hpp"
 
-#include <cstdio>
-#include <filesystem>
 
 #include "quadtrack/io/files.hpp"
 #include "quadtrack/io/results.hpp"
@@ -48,32 +46,20 @@ nlohmann::json runSummary(const RunInputs& inputs, const RunOutcome& outcome,
   return summary;
 }
 
-void removeRunOutputs(const std::string& out_dir, const std::vector<std::string>& extra_names) {
-  std::vector<std::string> names = {"summary.json"};
-  for (const std::string& name : figureNames()) names.push_back(name);
-  for (const std::string& name : figureDataNames()) names.push_back(name);
-  names.insert(names.end(), extra_names.begin(), extra_names.end());
-  for (const std::string& name : names) std::remove(io::joinPath(out_dir, name).c_str());
-  std::error_code ec;
-  std::filesystem::remove(io::joinPath(out_dir, "plot"), ec);  // only when left empty
-}
-
 WrittenRun writeRun(const RunInputs& inputs, const RunOutcome& outcome,
                     const std::string& out_dir, bool draw_figures, const RunExtras& extras) {
-  io::ensureDirectory(out_dir);
+  io::ResultFolder folder(out_dir, kRunCommand);
   WrittenRun written;
   const auto put = [&](const std::string& name, const std::string& content) {
-    const std::string path = io::joinPath(out_dir, name);
-    io::writeFileAtomic(path, content);
-    written.files.push_back(path);
+    io::writeFileAtomic(folder.file(name), content);
+    written.files.push_back(folder.finalFile(name));
   };
-  removeRunOutputs(out_dir, extras.stale_names);
   put("path.csv", io::pathCsv(outcome.plan.path_W));
   put("steps.csv", io::stepsCsv(outcome.steps));
   put("leg_step.csv", io::trackCsv(outcome.track));
   if (draw_figures) {
-    written.figures = drawFigures(out_dir, inputs.scenario, outcome.plan.path_W, inputs.leg.leg,
-                                   outcome.track);
+    written.figures = drawFigures(folder.dir(), inputs.scenario, outcome.plan.path_W,
+                                  inputs.leg.leg, outcome.track, out_dir);
     written.files.insert(written.files.end(), written.figures.files.begin(),
                          written.figures.files.end());
   } else {
@@ -83,6 +69,7 @@ WrittenRun writeRun(const RunInputs& inputs, const RunOutcome& outcome,
   written.summary = runSummary(inputs, outcome, &written.figures);
   for (const auto& [key, section] : extras.summary.items()) written.summary[key] = section;
   put("summary.json", written.summary.dump(2) + "\n");
+  folder.commit();
   return written;
 }
 

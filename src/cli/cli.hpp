@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "quadtrack/gait/crab_steps.hpp"
+#include "quadtrack/io/files.hpp"
 #include "quadtrack/plan/planner.hpp"
 #include "quadtrack/plan/scenario.hpp"
 
@@ -50,8 +51,8 @@ struct RunWorld {
 /// subcommand and returns a world when they were given.
 struct RunExtension {
   std::function<std::optional<RunWorld>(const Scenario& settings)> world;
-  /// Every file name the extension can write (removed by a run that does not).
-  std::vector<std::string> file_names;
+  /// The input files of the extension's options (checked apart from --out).
+  std::function<std::vector<io::PathArg>()> inputs;
 };
 
 /// Each capability registers its subcommands; `select` is how a subcommand

@@ -64,6 +64,10 @@ void requireFlag(const char* flag, double value, bool positive) {
   }
 }
 
+// The commands whose results folders plan and track write (io::ResultFolder).
+constexpr const char* kPlanCommand = "quadtrack plan";
+constexpr const char* kTrackCommand = "quadtrack track";
+
 // A planner file replaces the scenario's gains and descent settings.
 void usePlanner(const io::PlannerConfig& config, Scenario* scenario) {
   scenario->field = config.field;
@@ -115,11 +119,17 @@ void registerCoreCommands(Registry& registry) {
         }
         inputs.step_beta_rad = o->beta;
         inputs.step_r_m = o->r;
+        std::vector<io::PathArg> input_paths = {
+            {"--scenario", o->scenario}, {"--planner", o->planner}, {"--leg", o->leg}};
+        for (const RunExtension& extension : registry.run_extensions) {
+          if (!extension.inputs) continue;
+          for (io::PathArg& a : extension.inputs()) input_paths.push_back(std::move(a));
+        }
+        io::requireOutputFolder(o->out, app::kRunCommand);
+        io::requireApart(input_paths, {{"--out", o->out}});
         std::optional<RunWorld> world;
         app::RunExtras extras;
         for (const RunExtension& extension : registry.run_extensions) {
-          extras.stale_names.insert(extras.stale_names.end(), extension.file_names.begin(),
-                                    extension.file_names.end());
           if (!world) world = extension.world(inputs.scenario);
         }
         if (world) {
@@ -178,13 +188,18 @@ void registerCoreCommands(Registry& registry) {
       registry.select([o](Streams& s) {
         Scenario scenario = io::loadScenario(o->scenario);
         if (!o->planner.empty()) usePlanner(io::loadPlannerConfig(o->planner), &scenario);
+        if (!o->out.empty()) {
+          io::requireOutputFolder(o->out, kPlanCommand);
+          io::requireApart({{"--scenario", o->scenario}, {"--planner", o->planner}},
+                           {{"--out", o->out}});
+        }
         const PlanResult result = plan(makeField(scenario), scenario.planner, scenario.start_W);
         const std::vector<CrabStep> steps = discretizePath(result.path_W, scenario.step_r_m);
         if (!o->out.empty()) {
-          io::ensureDirectory(o->out);
-          app::removeRunOutputs(o->out, {"steps.csv"});  // so a failed write leaves no mixed pair
-          io::writeFileAtomic(io::joinPath(o->out, "path.csv"), io::pathCsv(result.path_W));
-          io::writeFileAtomic(io::joinPath(o->out, "steps.csv"), io::stepsCsv(steps));
+          io::ResultFolder folder(o->out, kPlanCommand);
+          io::writeFileAtomic(folder.file("path.csv"), io::pathCsv(result.path_W));
+          io::writeFileAtomic(folder.file("steps.csv"), io::stepsCsv(steps));
+          folder.commit();
         }
         if (o->json) {
           s.out << io::planJson(result, steps.size()).dump() << "\n";
@@ -220,11 +235,15 @@ void registerCoreCommands(Registry& registry) {
         requireFlag("--beta", o->beta, false);
         requireFlag("--r", o->r, true);
         const io::LegConfig config = io::loadLegConfig(o->leg);
+        if (!o->out.empty()) {
+          io::requireOutputFolder(o->out, kTrackCommand);
+          io::requireApart({{"--leg", o->leg}}, {{"--out", o->out}});
+        }
         const TrackResult result = simulateCrabStep(config.leg, config.controller, o->r, o->beta);
         if (!o->out.empty()) {
-          io::ensureDirectory(o->out);
-          app::removeRunOutputs(o->out);
-          io::writeFileAtomic(io::joinPath(o->out, "leg_step.csv"), io::trackCsv(result));
+          io::ResultFolder folder(o->out, kTrackCommand);
+          io::writeFileAtomic(folder.file("leg_step.csv"), io::trackCsv(result));
+          folder.commit();
         }
         // The controller runs whatever the target; a target the leg cannot
         // reach is worth saying before anyone reads the trajectory.

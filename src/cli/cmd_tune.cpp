@@ -282,6 +282,8 @@ void registerCalibrateLeg(Registry& registry) {
       options.outlier_threshold_m = o->outlier_threshold;
       tune::validate(options);
       if (!o->out.empty()) io::requireWritableFile(o->out);
+      io::requireApart({{"--measurements", o->measurements}, {"--init", o->init}},
+                       {{"--out", o->out}});
       const io::LegConfig init = io::loadLegConfig(o->init);
       std::vector<int> lines;
       const std::vector<tune::LegMeasurement> data =
@@ -333,6 +335,8 @@ void registerSimulateMeasurements(Registry& registry) {
   cmd->callback([&registry, o] {
     registry.select([o](Streams& s) {
       tune::validate(o->sim);
+      io::requireWritableFile(o->out);
+      io::requireApart({{"--leg", o->leg}}, {{"--out", o->out}});
       const io::LegConfig leg = io::loadLegConfig(o->leg);
       const tune::SimulatedMeasurements sim = tune::simulateMeasurements(leg.leg, o->sim);
       io::writeFileAtomic(o->out, tune::measurementsCsv(sim.measurements));
@@ -355,6 +359,9 @@ void registerSimulateMeasurements(Registry& registry) {
 }
 
 // --- scenarios generate ------------------------------------------------------
+
+// The command whose results folder scenarios generate writes (io::ResultFolder).
+constexpr const char* kScenariosCommand = "quadtrack scenarios generate";
 
 void registerScenariosGenerate(Registry& registry) {
   struct Opts {
@@ -383,28 +390,24 @@ void registerScenariosGenerate(Registry& registry) {
       o->gen.min_obstacles = static_cast<int>(lo);
       o->gen.max_obstacles = static_cast<int>(hi);
       tune::validate(o->gen);
+      io::requireOutputFolder(o->out, kScenariosCommand);
       const std::vector<Scenario> worlds = tune::generateScenarios(o->gen);
-      io::ensureDirectory(o->out);
-      // Worlds of an earlier, larger set would join this one in `tune planner --scenarios DIR`.
-      std::error_code ec;
-      for (const std::filesystem::directory_entry& e :
-           std::filesystem::directory_iterator(o->out, ec)) {
-        const std::string name = e.path().filename().string();
-        if (e.is_regular_file() && name.rfind("world_", 0) == 0 && e.path().extension() == ".yaml")
-          std::filesystem::remove(e.path(), ec);
-      }
+      // The folder is replaced whole: worlds of an earlier, larger set do not
+      // join this one in `tune planner --scenarios DIR`.
+      io::ResultFolder folder(o->out, kScenariosCommand);
       json list = json::array();
       for (std::size_t i = 0; i < worlds.size(); ++i) {
         char name[32];
         std::snprintf(name, sizeof name, "world_%04zu.yaml", i);
-        const std::string file = io::joinPath(o->out, name);
-        io::writeFileAtomic(file, io::toYaml(worlds[i]));
+        const std::string file = folder.finalFile(name);
+        io::writeFileAtomic(folder.file(name), io::toYaml(worlds[i]));
         list.push_back({{"file", file},
                         {"obstacles", worlds[i].obstacles.size()},
                         {"across_line", tune::obstaclesAcrossLine(worlds[i])},
                         {"start", io::jsonArray(worlds[i].start_W)},
                         {"goal", io::jsonArray(worlds[i].goal_W)}});
       }
+      folder.commit();
       if (o->json) {
         s.out << json{{"count", worlds.size()}, {"seed", o->gen.seed}, {"worlds", list}}.dump()
               << "\n";
@@ -528,6 +531,12 @@ void registerTunePlanner(Registry& registry) {
       p.algorithm = tune::parseOptimizerSpec(o->job.algorithm, tune::ProblemKind::kBounds);
       tune::validate(p);
       if (!o->out.empty()) io::requireWritableFile(o->out);
+      if (!o->job.checkpoint.empty()) io::requireWritableFile(o->job.checkpoint);
+      {
+        std::vector<io::PathArg> inputs;
+        for (const std::string& path : o->scenarios) inputs.push_back({"--scenarios", path});
+        io::requireApart(inputs, {{"--out", o->out}, {"--checkpoint", o->job.checkpoint}});
+      }
       const std::vector<tune::TuningWorld> worlds = tune::loadTuningWorlds(o->scenarios);
       const int n_training = static_cast<int>(
           tune::splitWorlds(static_cast<int>(worlds.size()), p.holdout_fraction, p.seed)
@@ -647,6 +656,9 @@ void registerTuneController(Registry& registry) {
       p.algorithm = tune::parseOptimizerSpec(o->job.algorithm, tune::ProblemKind::kConstrained);
       tune::validate(p);
       if (!o->out.empty()) io::requireWritableFile(o->out);
+      if (!o->job.checkpoint.empty()) io::requireWritableFile(o->job.checkpoint);
+      io::requireApart({{"--leg", o->leg}},
+                       {{"--out", o->out}, {"--checkpoint", o->job.checkpoint}});
       const io::LegConfig config = io::loadLegConfig(o->leg);
       const tune::ControllerTuningResult r = runTuningJob(
           s, "tune controller", o->job.checkpoint, tune::controllerTuningJob(config, p),

@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "src/cli/cli.hpp"
+#include "quadtrack/common/bounds.hpp"
 #include "quadtrack/common/param_error.hpp"
 #include "quadtrack/io/config.hpp"
 #include "quadtrack/io/files.hpp"
@@ -40,6 +41,9 @@ Eigen::Vector3d parsePoint(const std::string& text) {
     p(i) = std::strtod(begin, &end);
     if (end == begin || *end != '\0' || !std::isfinite(p(i)) || errno == ERANGE)
       throw ParamError("--point", expected, "'" + text + "'");
+    if (std::abs(p(i)) > kMaxCoordinate_m)
+      throw ParamError("--point", "x,y,z each within +-10000 m (docs/formats.md, Limits)",
+                       "'" + text + "'");
   }
   return p;
 }
@@ -55,8 +59,9 @@ StepsFile readSteps(const std::string& path) {
   StepsFile steps;
   for (std::size_t i = 0; i < csv.rows.size(); ++i) {
     const double r = csv.rows[i][0];
-    if (r < 0.0)
-      throw io::InputError(path, "r", "a step length >= 0 [m]", formatNumber(r), csv.lines[i]);
+    if (r < 0.0 || r > kMaxLength_m)
+      throw io::InputError(path, "r", "a step length in [0, 1000] m", formatNumber(r),
+                           csv.lines[i]);
     steps.r_beta.emplace_back(r, csv.rows[i][1]);
     steps.lines.push_back(csv.lines[i]);
   }
@@ -79,6 +84,9 @@ std::string vec(const Eigen::Vector3d& v) {
 void writeJsonFile(const std::string& dir, const std::string& name, const json& j) {
   io::writeFileAtomic(io::joinPath(dir, name), j.dump(2) + "\n");
 }
+
+// The command whose results folder reach writes (io::ResultFolder).
+constexpr const char* kReachCommand = "quadtrack reach";
 
 }  // namespace
 
@@ -124,7 +132,13 @@ void registerVerifyCommands(Registry& registry) {
         const bool is_robot = !o->robot.empty();
         const RobotParams robot = is_robot ? io::loadRobotConfig(o->robot)
                                            : singleLegRobot(io::loadLegConfig(o->leg).leg);
-        if (!o->out.empty()) io::ensureDirectory(o->out);
+        if (!o->out.empty()) {
+          io::requireOutputFolder(o->out, kReachCommand);
+          io::requireApart({{"--leg", o->leg}, {"--robot", o->robot}, {"--check", o->check}},
+                           {{"--out", o->out}});
+        }
+        std::optional<io::ResultFolder> folder;
+        if (!o->out.empty()) folder.emplace(o->out, kReachCommand);
         json result;
         int code = kExitOk;
 
@@ -156,14 +170,14 @@ void registerVerifyCommands(Registry& registry) {
             result = verify::envelopeJson(envelope, per_leg, robot, o->params);
           }
           if (!o->out.empty()) {
-            io::writeFileAtomic(io::joinPath(o->out, "reach.csv"),
-                                verify::envelopeCsv(envelope, robot));
+            io::writeFileAtomic(folder->file("reach.csv"), verify::envelopeCsv(envelope, robot));
             if (checked)
-              io::writeFileAtomic(io::joinPath(o->out, "check.csv"),
+              io::writeFileAtomic(folder->file("check.csv"),
                                   verify::stepCheckCsv(*checked, steps.lines, robot));
             if (!o->no_figures) {
-              const app::FigureReport fig = verify::drawEnvelope(o->out, envelope, per_leg, robot,
-                                                                 checked ? &*checked : nullptr);
+              const app::FigureReport fig =
+                  verify::drawEnvelope(folder->dir(), envelope, per_leg, robot,
+                                       checked ? &*checked : nullptr, o->out);
               if (!fig.drawn) {
                 s.err << "quadtrack reach: figure not drawn: " << fig.error << "\n";
                 code = kExitFailure;
@@ -198,7 +212,8 @@ void registerVerifyCommands(Registry& registry) {
           }
         }
         if (!o->out.empty()) {
-          writeJsonFile(o->out, "reach.json", result);
+          writeJsonFile(folder->dir(), "reach.json", result);
+          folder->commit();
           if (!o->json) s.out << "wrote " << o->out << "/\n";
         }
         if (o->json) s.out << result.dump() << "\n";

@@ -4,6 +4,7 @@
 #include <ostream>
 
 #include "src/cli/cli.hpp"
+#include "quadtrack/common/bounds.hpp"
 #include "quadtrack/common/param_error.hpp"
 #include "quadtrack/io/config.hpp"
 #include "quadtrack/io/files.hpp"
@@ -91,7 +92,18 @@ void printCalibration(std::ostream& out, const CameraCalibration& c) {
 std::vector<PointCorrespondence> readPointsCsv(const std::string& path) {
   const io::NumericCsv csv = io::readNumericCsv(path, {"u", "v", "x", "y"});
   std::vector<PointCorrespondence> points;
-  for (const std::vector<double>& row : csv.rows) {
+  for (std::size_t i = 0; i < csv.rows.size(); ++i) {
+    const std::vector<double>& row = csv.rows[i];
+    for (int c = 0; c < 2; ++c) {
+      if (std::abs(row[static_cast<std::size_t>(c)]) > kMaxPixelCoordinate_px)
+        throw io::InputError(path, csv.columns[static_cast<std::size_t>(c)],
+                             "a pixel coordinate within +-1000000 px",
+                             formatNumber(row[static_cast<std::size_t>(c)]), csv.lines[i]);
+      if (std::abs(row[static_cast<std::size_t>(c + 2)]) > kMaxCoordinate_m)
+        throw io::InputError(path, csv.columns[static_cast<std::size_t>(c + 2)],
+                             "a floor coordinate within +-10000 m",
+                             formatNumber(row[static_cast<std::size_t>(c + 2)]), csv.lines[i]);
+    }
     points.push_back({Eigen::Vector2d(row[0], row[1]), Eigen::Vector2d(row[2], row[3])});
   }
   return points;
@@ -133,7 +145,9 @@ void registerVisionCommands(Registry& registry) {
     image->needs(camera);
     camera->needs(image);
     RunExtension extension;
-    extension.file_names = imageRunFileNames();
+    extension.inputs = [o]() -> std::vector<io::PathArg> {
+      return {{"--image", o->image}, {"--camera", o->camera}, {"--palette", o->palette}};
+    };
     extension.world = [o](const Scenario& settings) -> std::optional<RunWorld> {
       if (o->image.empty()) return std::nullopt;
       auto world = std::make_shared<ImageWorld>(
@@ -170,6 +184,12 @@ void registerVisionCommands(Registry& registry) {
     cmd->add_flag("--json", o->json, "Print one JSON object on stdout");
     cmd->callback([&registry, o] {
       registry.select([o](Streams& s) {
+        if (!o->overlay.empty()) {
+          io::requireWritableFile(o->overlay);
+          io::requireApart({{"--image", o->image}, {"--camera", o->camera},
+                            {"--palette", o->palette}},
+                           {{"--overlay", o->overlay}});
+        }
         const Palette palette = o->palette.empty() ? defaultPalette() : loadPalette(o->palette);
         std::optional<CameraModel> camera;
         if (!o->camera.empty()) camera = loadCamera(o->camera);
@@ -229,6 +249,12 @@ void registerVisionCommands(Registry& registry) {
     cmd->add_flag("--json", o->json, "Print one JSON object on stdout");
     cmd->callback([&registry, o, square] {
       registry.select([o, square](Streams& s) {
+        if (!o->out.empty()) {
+          io::requireWritableFile(o->out);
+          std::vector<io::PathArg> inputs = {{"--image", o->image}, {"--points", o->points}};
+          for (const std::string& f : o->images) inputs.push_back({"--images", f});
+          io::requireApart(inputs, {{"--out", o->out}});
+        }
         HomographyFitParams params;
         params.fit_radial_distortion = o->distortion;
         CameraCalibration c;
@@ -319,6 +345,10 @@ void registerVisionCommands(Registry& registry) {
       registry.select([o](Streams& s) {
         validate(o->params);
         requirePositive("--marker-radius", o->marker_radius);
+        io::requireWritableFile(o->out);
+        io::requireApart({{"--scenario", o->scenario}, {"--camera", o->camera},
+                          {"--palette", o->palette}},
+                         {{"--out", o->out}});
         const Scenario scenario = io::loadScenario(o->scenario);
         const CameraModel camera = loadCamera(o->camera);
         const Palette palette = o->palette.empty() ? defaultPalette() : loadPalette(o->palette);

@@ -233,7 +233,7 @@ const char* envelopeFigureName() { return "reach_envelope.png"; }
 
 app::FigureReport drawEnvelope(const std::string& out_dir, const ReachEnvelope& envelope,
                                const std::vector<ReachEnvelope>& per_leg, const RobotParams& robot,
-                               const StepCheckResult* check) {
+                               const StepCheckResult* check, const std::string& display_dir) {
   namespace fs = std::filesystem;
   const std::string dir = fs::absolute(out_dir).lexically_normal().string();
   const std::string plot_dir = io::joinPath(dir, "plot");
@@ -303,7 +303,7 @@ app::FigureReport drawEnvelope(const std::string& out_dir, const ReachEnvelope& 
       << " using 1:2 with points pt 7 ps 0.9 lc rgb 'red' title 'planned steps beyond r_{max}'";
   }
   g << "\nset output\n";
-  return app::runGnuplotScript(dir, out_dir, "reach_envelope.gp", g.str(),
+  return app::runGnuplotScript(dir, display_dir, "reach_envelope.gp", g.str(),
                                {envelopeFigureName()});
 }
 

@@ -1,5 +1,7 @@
 #include "quadtrack/common/param_error.hpp"
 
+#include "quadtrack/common/bounds.hpp"
+
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -28,6 +30,18 @@ std::string formatNumber(double value) {
 
 void requireFinite(std::string_view key, double value) {
   if (!std::isfinite(value)) throw ParamError(std::string(key), "a finite number", formatNumber(value));
+}
+
+void requireCoordinate(std::string_view key, double value) {
+  if (!std::isfinite(value) || std::abs(value) > kMaxCoordinate_m)
+    throw ParamError(std::string(key), "a coordinate within +-10000 m (docs/formats.md, Limits)",
+                     formatNumber(value));
+}
+
+void requireLength(std::string_view key, double value) {
+  if (!std::isfinite(value) || value < 0.0 || value > kMaxLength_m)
+    throw ParamError(std::string(key), "a length in [0, 1000] m (docs/formats.md, Limits)",
+                     formatNumber(value));
 }
 
 void requirePositive(std::string_view key, double value) {

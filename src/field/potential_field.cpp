@@ -5,6 +5,7 @@
 #include <limits>
 #include <string>
 
+#include "quadtrack/common/bounds.hpp"
 #include "quadtrack/common/param_error.hpp"
 
 namespace quadtrack {
@@ -20,13 +21,16 @@ PotentialField::PotentialField(const FieldParams& params, const Eigen::Vector2d&
                                std::vector<CircleObstacle> obstacles)
     : params_(params), goal_W_(goal_W), obstacles_(std::move(obstacles)) {
   validate(params_);
-  requireFinite("goal[0]", goal_W_.x());
-  requireFinite("goal[1]", goal_W_.y());
+  requireCoordinate("goal[0]", goal_W_.x());
+  requireCoordinate("goal[1]", goal_W_.y());
+  if (obstacles_.size() > kMaxObstacles)
+    throw ParamError("obstacles", "at most 10000 obstacles (docs/formats.md, Limits)",
+                     std::to_string(obstacles_.size()));
   for (std::size_t i = 0; i < obstacles_.size(); ++i) {
     const std::string key = "obstacles[" + std::to_string(i) + "]";
-    requireFinite(key + ".center[0]", obstacles_[i].center_W.x());
-    requireFinite(key + ".center[1]", obstacles_[i].center_W.y());
-    requireNonNegative(key + ".radius", obstacles_[i].radius_m);
+    requireCoordinate(key + ".center[0]", obstacles_[i].center_W.x());
+    requireCoordinate(key + ".center[1]", obstacles_[i].center_W.y());
+    requireLength(key + ".radius", obstacles_[i].radius_m);
   }
 }
 

@@ -8,6 +8,8 @@
 #include <set>
 #include <sstream>
 
+#include "quadtrack/io/files.hpp"
+
 namespace quadtrack::io {
 
 namespace {
@@ -43,15 +45,7 @@ YamlNode::YamlNode(YAML::Node node, std::string key, std::shared_ptr<const std::
       fallback_line_(fallback_line) {}
 
 YamlNode YamlNode::loadFile(const std::string& path) {
-  std::error_code ec;
-  if (std::filesystem::is_directory(path, ec))
-    throw InputError(path, "expected a YAML file, found a folder");
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(path, std::string("cannot read file: ") + std::strerror(errno));
-  std::ostringstream text;
-  text << in.rdbuf();
-  if (in.bad()) throw InputError(path, "cannot read file");
-  return parse(text.str(), path);
+  return parse(readInputFile(path, "a YAML file"), path);
 }
 
 YamlNode YamlNode::parse(const std::string& text, const std::string& source) {

@@ -4,6 +4,7 @@
 #include <limits>
 #include <string>
 
+#include "quadtrack/common/bounds.hpp"
 #include "quadtrack/common/param_error.hpp"
 
 namespace quadtrack {
@@ -41,6 +42,7 @@ double intoLimits(double angle, double lo, double hi, double hint) {
 void validate(const LegParams& leg) {
   for (int i = 0; i < 3; ++i) {
     requirePositive(indexed("leg.a", i), leg.a_m(i));
+    requireLength(indexed("leg.a", i), leg.a_m(i));
     requireFinite(indexed("leg.joint_limits", i) + "[0]", leg.q_min_rad(i));
     requireFinite(indexed("leg.joint_limits", i) + "[1]", leg.q_max_rad(i));
     if (!(leg.q_min_rad(i) < leg.q_max_rad(i))) {

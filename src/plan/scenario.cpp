@@ -54,10 +54,11 @@ void validateGoalTolerance(const FieldParams& field, const PlannerParams& planne
 }
 
 void validate(const Scenario& scenario) {
-  requireFinite("start[0]", scenario.start_W.x());
-  requireFinite("start[1]", scenario.start_W.y());
+  requireCoordinate("start[0]", scenario.start_W.x());
+  requireCoordinate("start[1]", scenario.start_W.y());
   validate(scenario.planner);
   requirePositive("steps.r", scenario.step_r_m);
+  requireLength("steps.r", scenario.step_r_m);
   if (scenario.step_r_m < kMinStepLength_m)
     throw ParamError("steps.r", "a step length >= 0.0001 m", formatNumber(scenario.step_r_m));
   const PotentialField field = makeField(scenario);  // validates gains, goal, obstacles

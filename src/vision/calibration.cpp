@@ -83,8 +83,9 @@ CameraCalibration fromFit(const std::vector<PointCorrespondence>& points, int wi
 }  // namespace
 
 void validate(const BoardSpec& board) {
-  if (board.cols < 2 || board.rows < 2) {
-    throw ParamError("--board", "COLSxROWS inner corners, each >= 2",
+  // OpenCV's detector needs 3 corners a side; 100 is beyond any printed board.
+  if (board.cols < 3 || board.rows < 3 || board.cols > 100 || board.rows > 100) {
+    throw ParamError("--board", "COLSxROWS inner corners, each in [3, 100]",
                      std::to_string(board.cols) + "x" + std::to_string(board.rows));
   }
   requirePositive("--square", board.square_m);
@@ -94,9 +95,14 @@ std::optional<std::vector<Eigen::Vector2d>> findChessboard(const cv::Mat& gray,
                                                            const BoardSpec& board) {
   std::vector<cv::Point2f> corners;
   const cv::Size pattern(board.cols, board.rows);
-  const bool found = cv::findChessboardCorners(
-      gray, pattern, corners,
-      cv::CALIB_CB_ADAPTIVE_THRESH | cv::CALIB_CB_NORMALIZE_IMAGE | cv::CALIB_CB_FAST_CHECK);
+  bool found = false;
+  try {
+    found = cv::findChessboardCorners(
+        gray, pattern, corners,
+        cv::CALIB_CB_ADAPTIVE_THRESH | cv::CALIB_CB_NORMALIZE_IMAGE | cv::CALIB_CB_FAST_CHECK);
+  } catch (const cv::Exception&) {
+    return std::nullopt;  // an image the detector cannot take has no board it finds
+  }
   if (!found || corners.size() != static_cast<std::size_t>(board.cols * board.rows)) {
     return std::nullopt;
   }

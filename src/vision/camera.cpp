@@ -1,5 +1,7 @@
 #include "quadtrack/vision/camera.hpp"
 
+#include "quadtrack/vision/image_io.hpp"
+
 #include <Eigen/Geometry>
 #include <Eigen/LU>
 #include <cmath>
@@ -50,9 +52,10 @@ Eigen::Matrix3d normalizedHomography(const Eigen::Matrix3d& H, int width_px, int
 }
 
 void validate(const CameraModel& camera) {
-  if (camera.width_px <= 0 || camera.height_px <= 0) {
+  if (camera.width_px <= 0 || camera.height_px <= 0 ||
+      static_cast<std::int64_t>(camera.width_px) * camera.height_px > kMaxImagePixels) {
     throw ParamError(
-        "camera.image_size", "[width, height] in pixels, both > 0",
+        "camera.image_size", "[width, height] in pixels, both > 0, at most 25 megapixels in all",
         "[" + std::to_string(camera.width_px) + ", " + std::to_string(camera.height_px) + "]");
   }
   normalizedHomography(camera.H_image_floor, camera.width_px, camera.height_px);

@@ -1,8 +1,15 @@
 #include "quadtrack/vision/image_io.hpp"
 
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <cctype>
+#include <cstdio>
+#include <cstdlib>
 #include <filesystem>
+#include <iostream>
+#include <mutex>
 #include <opencv2/imgcodecs.hpp>
-#include <system_error>
 #include <vector>
 
 #include "quadtrack/io/files.hpp"
@@ -12,31 +19,193 @@ namespace quadtrack::vision {
 
 namespace {
 
-cv::Mat readImage(const std::string& path, int flags) {
-  std::error_code ec;
-  if (!std::filesystem::is_regular_file(path, ec)) {
-    throw io::InputError(path, "cannot read image: no such file");
+std::uint32_t be16(const std::string& b, std::size_t i) {
+  return (static_cast<std::uint32_t>(static_cast<unsigned char>(b[i])) << 8) |
+         static_cast<unsigned char>(b[i + 1]);
+}
+std::uint32_t be32(const std::string& b, std::size_t i) { return (be16(b, i) << 16) | be16(b, i + 2); }
+std::uint32_t le16(const std::string& b, std::size_t i) {
+  return (static_cast<std::uint32_t>(static_cast<unsigned char>(b[i + 1])) << 8) |
+         static_cast<unsigned char>(b[i]);
+}
+std::uint32_t le32(const std::string& b, std::size_t i) { return (le16(b, i + 2) << 16) | le16(b, i); }
+
+std::optional<ImageHeader> pngHeader(const std::string& b) {
+  if (b.size() < 24 || b.compare(0, 8, "\x89PNG\r\n\x1a\n") != 0 || b.compare(12, 4, "IHDR") != 0)
+    return std::nullopt;
+  return ImageHeader{"PNG", be32(b, 16), be32(b, 20), false};
+}
+
+std::optional<ImageHeader> jpegHeader(const std::string& b) {
+  if (b.size() < 4 || static_cast<unsigned char>(b[0]) != 0xFF ||
+      static_cast<unsigned char>(b[1]) != 0xD8)
+    return std::nullopt;
+  std::size_t i = 2;
+  while (i + 9 < b.size()) {
+    if (static_cast<unsigned char>(b[i]) != 0xFF) return std::nullopt;
+    const unsigned marker = static_cast<unsigned char>(b[i + 1]);
+    if (marker == 0xFF) {  // fill byte
+      ++i;
+      continue;
+    }
+    const bool sof = marker >= 0xC0 && marker <= 0xCF && marker != 0xC4 && marker != 0xC8 &&
+                     marker != 0xCC;
+    if (sof) return ImageHeader{"JPEG", be16(b, i + 7), be16(b, i + 5), false};
+    if (marker == 0xD9 || marker == 0xDA) return std::nullopt;  // no frame before the scan
+    if (marker == 0x01 || (marker >= 0xD0 && marker <= 0xD7)) {
+      i += 2;
+      continue;
+    }
+    i += 2 + be16(b, i + 2);
   }
-  if (std::filesystem::file_size(path, ec) == 0) {
-    throw io::InputError(path, "cannot read image: the file is empty");
+  return std::nullopt;
+}
+
+std::optional<ImageHeader> bmpHeader(const std::string& b) {
+  if (b.size() < 26 || b.compare(0, 2, "BM") != 0) return std::nullopt;
+  const std::int64_t w = static_cast<std::int32_t>(le32(b, 18));
+  const std::int64_t h = static_cast<std::int32_t>(le32(b, 22));
+  return ImageHeader{"BMP", w < 0 ? -w : w, h < 0 ? -h : h, false};
+}
+
+std::optional<ImageHeader> tiffHeader(const std::string& b) {
+  if (b.size() < 8) return std::nullopt;
+  const bool little = b.compare(0, 4, std::string("II*\0", 4)) == 0;
+  const bool big = b.compare(0, 4, std::string("MM\0*", 4)) == 0;
+  if (!little && !big) return std::nullopt;
+  const auto u16 = [&](std::size_t i) { return little ? le16(b, i) : be16(b, i); };
+  const auto u32 = [&](std::size_t i) { return little ? le32(b, i) : be32(b, i); };
+  const std::size_t ifd = u32(4);
+  if (ifd + 2 > b.size()) return std::nullopt;
+  const std::size_t count = u16(ifd);
+  ImageHeader h{"TIFF", 0, 0, false};
+  for (std::size_t k = 0; k < count && ifd + 2 + 12 * (k + 1) <= b.size(); ++k) {
+    const std::size_t e = ifd + 2 + 12 * k;
+    const std::uint32_t tag = u16(e), type = u16(e + 2), n = u32(e + 4);
+    std::uint32_t value = type == 3 ? u16(e + 8) : u32(e + 8);
+    if (tag == 339 && type == 3 && n > 2) {  // one SampleFormat per sample, elsewhere
+      const std::size_t at = u32(e + 8);
+      value = at + 2 <= b.size() ? u16(at) : 0;
+    }
+    if (tag == 256) h.width_px = value;
+    if (tag == 257) h.height_px = value;
+    if (tag == 339) h.float_samples = value == 3;
   }
-  cv::Mat image;
-  try {
-    image = cv::imread(path, flags);
-  } catch (const cv::Exception& e) {
-    throw io::InputError(path, "cannot decode image: " + e.msg);
+  if (h.width_px == 0 || h.height_px == 0) return std::nullopt;
+  return h;
+}
+
+std::optional<ImageHeader> pnmHeader(const std::string& b) {
+  if (b.size() < 3 || b[0] != 'P' || b[1] < '1' || b[1] > '6') return std::nullopt;
+  std::int64_t dims[2] = {0, 0};
+  std::size_t i = 2;
+  for (std::int64_t& d : dims) {
+    for (;;) {  // whitespace and comments
+      while (i < b.size() && std::isspace(static_cast<unsigned char>(b[i]))) ++i;
+      if (i < b.size() && b[i] == '#') {
+        while (i < b.size() && b[i] != '\n') ++i;
+        continue;
+      }
+      break;
+    }
+    if (i >= b.size() || !std::isdigit(static_cast<unsigned char>(b[i]))) return std::nullopt;
+    while (i < b.size() && std::isdigit(static_cast<unsigned char>(b[i])) && d < (1LL << 40))
+      d = d * 10 + (b[i++] - '0');
   }
-  if (image.empty()) {
-    throw io::InputError(path, "cannot decode image: not an image format OpenCV reads, or corrupt");
+  return ImageHeader{"PNM", dims[0], dims[1], false};
+}
+
+// OpenCV's decoders check their own limit before allocating; set to ours (unless
+// the user set it) for the formats whose header quadtrack does not read.
+void limitOpenCvDecoders() {
+  static const bool once = [] {
+    ::setenv("OPENCV_IO_MAX_IMAGE_PIXELS", std::to_string(kMaxImagePixels).c_str(), 0);
+    return true;
+  }();
+  (void)once;
+}
+
+// The codecs print their warnings and errors (libpng, libjpeg, OpenCV's
+// "imread_: can't read header") on stderr themselves; while one decodes,
+// stderr goes to /dev/null. One decode at a time: fd 2 is the process's.
+class QuietStderr {
+ public:
+  QuietStderr() : lock_(mutex()) {
+    std::fflush(stderr);
+    std::cerr.flush();
+    saved_ = ::dup(STDERR_FILENO);
+    const int null = ::open("/dev/null", O_WRONLY | O_CLOEXEC);
+    if (saved_ >= 0 && null >= 0) ::dup2(null, STDERR_FILENO);
+    if (null >= 0) ::close(null);
   }
-  return image;
+  ~QuietStderr() {
+    std::fflush(stderr);
+    std::cerr.flush();
+    if (saved_ >= 0) {
+      ::dup2(saved_, STDERR_FILENO);
+      ::close(saved_);
+    }
+  }
+  QuietStderr(const QuietStderr&) = delete;
+  QuietStderr& operator=(const QuietStderr&) = delete;
+
+ private:
+  static std::mutex& mutex() {
+    static std::mutex m;
+    return m;
+  }
+  std::lock_guard<std::mutex> lock_;
+  int saved_ = -1;
+};
+
+cv::Mat readImage(const std::string& path, bool gray) {
+  return decodeImage(io::readInputFile(path, "an image file"), path, gray);
 }
 
 }  // namespace
 
-cv::Mat readColorImage(const std::string& path) { return readImage(path, cv::IMREAD_COLOR); }
+std::optional<ImageHeader> readImageHeader(const std::string& bytes) {
+  for (const auto parse : {pngHeader, jpegHeader, bmpHeader, tiffHeader, pnmHeader}) {
+    if (auto h = parse(bytes)) return h;
+  }
+  return std::nullopt;
+}
 
-cv::Mat readGrayImage(const std::string& path) { return readImage(path, cv::IMREAD_GRAYSCALE); }
+cv::Mat decodeImage(const std::string& bytes, const std::string& source, bool gray) {
+  if (bytes.empty()) throw io::InputError(source, "cannot read image: the file is empty");
+  if (const std::optional<ImageHeader> h = readImageHeader(bytes)) {
+    if (h->width_px < 1 || h->height_px < 1 || h->width_px > kMaxImagePixels ||
+        h->height_px > kMaxImagePixels || h->width_px * h->height_px > kMaxImagePixels)
+      throw io::InputError(source, "expected an image of at most 25 megapixels, found a " +
+                                       h->format + " of " + std::to_string(h->width_px) + "x" +
+                                       std::to_string(h->height_px) + " pixels");
+    if (h->float_samples)
+      throw io::InputError(source, "expected an image of 8- or 16-bit samples, found a TIFF of "
+                                   "floating-point samples (save it as PNG)");
+  }
+  limitOpenCvDecoders();
+  cv::Mat image;
+  {
+    QuietStderr quiet;
+    try {
+      const cv::Mat raw(1, static_cast<int>(bytes.size()), CV_8U,
+                        const_cast<char*>(bytes.data()));
+      image = cv::imdecode(raw, gray ? cv::IMREAD_GRAYSCALE : cv::IMREAD_COLOR);
+    } catch (const cv::Exception&) {
+      image.release();
+    }
+  }
+  if (image.empty()) {
+    throw io::InputError(source,
+                         "cannot decode image: not an image format OpenCV reads, corrupt, or "
+                         "larger than 25 megapixels");
+  }
+  return image;
+}
+
+cv::Mat readColorImage(const std::string& path) { return readImage(path, false); }
+
+cv::Mat readGrayImage(const std::string& path) { return readImage(path, true); }
 
 void writeImage(const std::string& path, const cv::Mat& image) {
   const std::string ext = std::filesystem::path(path).extension().string();

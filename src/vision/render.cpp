@@ -91,6 +91,9 @@ Eigen::Matrix2d pixelJacobian(const FloorMap& m, int u, int v) {
 void validate(const RenderParams& params) {
   requireNonNegative("--noise", params.noise_sigma);
   requireNonNegative("--blur", params.blur_px);
+  // Its cost grows with sigma (a kernel of 6 sigma per pixel): 5000 px took 20 s.
+  if (params.blur_px > kMaxBlur_px)
+    throw ParamError("--blur", "a sigma in [0, 20] px", formatNumber(params.blur_px));
   if (!(params.lighting >= 0.0 && params.lighting <= kMaxLighting)) {
     throw ParamError("--lighting", "a number in [0, 0.9]", formatNumber(params.lighting));
   }

@@ -1,5 +1,7 @@
 #include "quadtrack/vision/vision_config.hpp"
 
+#include "quadtrack/vision/image_io.hpp"
+
 #include <yaml-cpp/yaml.h>
 
 #include "quadtrack/io/yaml_reader.hpp"
@@ -25,8 +27,9 @@ CameraModel readCamera(const io::YamlNode& root) {
   const io::YamlNode size = cam.child("image_size");
   size.requireSequence(2);
   const long w = size.at(0).asInteger(), h = size.at(1).asInteger();
-  if (w < 1 || h < 1 || w > 100000 || h > 100000)
-    size.fail("[width, height] in pixels, each in [1, 100000]");
+  if (w < 1 || h < 1 || w > kMaxImagePixels || h > kMaxImagePixels ||
+      w * h > kMaxImagePixels)
+    size.fail("[width, height] in pixels, each >= 1, at most 25 megapixels in all");
   c.width_px = static_cast<int>(w);
   c.height_px = static_cast<int>(h);
   c.H_image_floor = readMatrix3(cam.child("H_image_floor"));

@@ -136,19 +136,27 @@ TEST_CASE("run --no-figures writes the CSVs and summary.json with plan and track
   CHECK(o.out.find("summary.json") != std::string::npos);
 }
 
-TEST_CASE("figures, camera files and summary left by an earlier run do not survive a run that writes none") {
+TEST_CASE("a run replaces an earlier run whole: its figures and plot data do not survive a run that draws none") {
   const fs::path dir = freshDir("stale");
-  fs::create_directories(dir);
-  fs::create_directories(dir / "plot");
-  for (const char* old : {"fig5_path.png", "summary.json", "overlay.png", "detections.json",
-                          "plot/field_grid.dat", "plot/figures.gp"})
-    std::ofstream(dir / old) << "{}";
+  REQUIRE(cli({"run", "--out", dir.string()}).code == 0);
+  REQUIRE(fs::exists(dir / "fig5_path.png"));
   REQUIRE(cli({"run", "--out", dir.string(), "--no-figures"}).code == 0);
-  for (const char* old : {"fig5_path.png", "overlay.png", "detections.json", "plot/field_grid.dat",
-                          "plot/figures.gp"})
+  for (const char* old : {"fig5_path.png", "plot/field_grid.dat", "plot/figures.gp", "plot"})
     CHECK_FALSE_MESSAGE(fs::exists(dir / old), old);
   std::ifstream in(dir / "summary.json");
   CHECK(nlohmann::json::parse(in)["figures"]["drawn"] == false);
+}
+
+TEST_CASE("run refuses a folder holding files it did not write, and leaves them as they were") {
+  const fs::path dir = freshDir("foreign");
+  fs::create_directories(dir);
+  std::ofstream(dir / "notes.txt") << "mine";
+  const Outcome o = cli({"run", "--out", dir.string(), "--no-figures"});
+  CHECK(o.code == 2);
+  CHECK(oneLine(o.err));
+  CHECK(o.err.find("not empty") != std::string::npos);
+  CHECK(fs::exists(dir / "notes.txt"));
+  CHECK_FALSE(fs::exists(dir / "summary.json"));
 }
 
 TEST_CASE("run into a path that is a file is bad input and leaves nothing behind") {
@@ -186,18 +194,26 @@ TEST_CASE("quadtrack run draws the six figures of the paper with gnuplot") {
     CHECK_MESSAGE(entry.path().extension() != ".partial", entry.path().string());
 }
 
-TEST_CASE("plan and track into a results folder remove the summary and figures that vouched for the old CSVs") {
+TEST_CASE("a results folder holds one command's result: plan and track refuse a run's folder") {
   const fs::path dir = freshDir("stale_plan");
-  fs::create_directories(dir / "plot");
-  for (const char* old : {"summary.json", "fig5_path.png", "plot/field_grid.dat", "steps.csv"})
-    std::ofstream(dir / old) << "{}";
-  REQUIRE(cli({"track", "--leg", kData + "/leg_ok.yaml", "--out", dir.string()}).code == 0);
-  for (const char* old : {"summary.json", "fig5_path.png", "plot/field_grid.dat"})
-    CHECK_FALSE_MESSAGE(fs::exists(dir / old), old);
+  REQUIRE(cli({"run", "--out", dir.string(), "--no-figures"}).code == 0);
+  const std::uintmax_t summary_size = fs::file_size(dir / "summary.json");
+  for (const std::vector<std::string>& args :
+       {std::vector<std::string>{"track", "--leg", kData + "/leg_ok.yaml", "--out", dir.string()},
+        std::vector<std::string>{"plan", "--scenario", kData + "/scenario_ok.yaml", "--out",
+                                 dir.string()}}) {
+    const Outcome o = cli(args);
+    CHECK(o.code == 2);
+    CHECK(oneLine(o.err));
+    CHECK(o.err.find("holds the result of 'quadtrack run'") != std::string::npos);
+  }
+  CHECK(fs::file_size(dir / "summary.json") == summary_size);
   CHECK(fs::exists(dir / "leg_step.csv"));
-  CHECK(fs::exists(dir / "steps.csv"));  // not the track's business
-  std::ofstream(dir / "summary.json") << "{}";
-  REQUIRE(cli({"plan", "--scenario", kData + "/scenario_ok.yaml", "--out", dir.string()}).code == 0);
-  CHECK_FALSE(fs::exists(dir / "summary.json"));
-  CHECK(fs::file_size(dir / "steps.csv") > 2);
+  // Its own command replaces it whole.
+  const fs::path plan_dir = freshDir("plan_again");
+  for (int k = 0; k < 2; ++k)
+    REQUIRE(cli({"plan", "--scenario", kData + "/scenario_ok.yaml", "--out", plan_dir.string()})
+                .code == 0);
+  CHECK(fs::file_size(plan_dir / "steps.csv") > 2);
+  CHECK_FALSE(fs::exists(plan_dir / "summary.json"));
 }

@@ -15,12 +15,13 @@ namespace quadtrack::app {
 /// `plot/figures.gp` into `out_dir` and runs gnuplot on them, which also reads
 /// path.csv, steps.csv and leg_step.csv from `out_dir` (written before). PNGs
 /// appear only when gnuplot succeeds (each is drawn to a temporary name and
-/// renamed). Throws
+/// renamed). `display_dir` (default `out_dir`) is the folder named in the
+/// report, for a staging folder that becomes `display_dir`. Throws
 /// io::InputError when the folder cannot be written; a missing or failing
 /// gnuplot is reported in the result, not thrown.
 FigureReport drawFigures(const std::string& out_dir, const Scenario& scenario,
                          const std::vector<Eigen::Vector2d>& path_W, const LegParams& leg,
-                         const TrackResult& step);
+                         const TrackResult& step, const std::string& display_dir = "");
 
 /// The PNG names, in paper order.
 const std::vector<std::string>& figureNames();

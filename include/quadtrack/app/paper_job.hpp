@@ -45,24 +45,19 @@ struct WrittenRun {
 struct RunExtras {
   std::vector<std::pair<std::string, std::string>> files;
   nlohmann::json summary = nlohmann::json::object();
-  /// Names an earlier run of another kind may have left that this one must not
-  /// appear to have written (removed before anything is written).
-  std::vector<std::string> stale_names;
 };
 
+/// The command a run's results folder belongs to (its marker, io::ResultFolder).
+constexpr const char* kRunCommand = "quadtrack run";
+
 /// Writes path.csv, steps.csv, leg_step.csv, the figures (when `draw_figures`),
-/// the extra files and, last, summary.json into `out_dir`. Throws
-/// io::InputError when the folder cannot be written.
+/// the extra files and summary.json as the results folder `out_dir`, in one
+/// transaction (io::ResultFolder): a kill or an error at any point leaves the
+/// earlier result there whole. `out_dir` must be new, empty or hold an earlier
+/// run. Throws io::InputError when the folder cannot be written.
 WrittenRun writeRun(const RunInputs& inputs, const RunOutcome& outcome,
                     const std::string& out_dir, bool draw_figures,
                     const RunExtras& extras = {});
-
-/// Removes from `out_dir` what a run writes that vouches for, or is drawn
-/// from, the CSVs: summary.json, the figures and their plot/ data, plus
-/// `extra_names`. Called before any CSV of a run, a plan or a track is
-/// written, so that an earlier run's summary or figures never sit beside new
-/// data as if they belonged to it.
-void removeRunOutputs(const std::string& out_dir, const std::vector<std::string>& extra_names = {});
 
 /// The summary.json object: {"plan", "track", "paper_checks", "inputs", "figures"}.
 nlohmann::json runSummary(const RunInputs& inputs, const RunOutcome& outcome,

@@ -6,9 +6,11 @@
 // optimization: evaluations already in the journal are replayed instead of
 // recomputed, and the job ends with the result of an uninterrupted run.
 //
-// Each record is one write() of one line: a kill leaves at most a torn last
-// line, which is dropped on reopening. Records are not fsync'ed: the journal
-// survives the process, not a power cut.
+// The journal is locked (flock) while a job has it open: a second job on the
+// same file is refused with the pid of the first. Each record is one write()
+// of one line: a kill leaves at most a torn last line, which is dropped on
+// reopening. Records are not fsync'ed: the journal survives the process, not a
+// power cut.
 
 #include <cstdint>
 #include <map>
@@ -22,8 +24,8 @@ class EvaluationJournal {
  public:
   /// Opens the journal at `path`, creating it, for the job described by
   /// `job` (every argument and input that changes the result). Throws
-  /// io::InputError when the file belongs to another job, is not a checkpoint,
-  /// or cannot be written.
+  /// io::InputError when the file belongs to another job, is not a checkpoint
+  /// (or not a regular file), is held by another job, or cannot be written.
   EvaluationJournal(const std::string& path, const std::string& job);
   ~EvaluationJournal();
   EvaluationJournal(const EvaluationJournal&) = delete;
@@ -44,6 +46,8 @@ class EvaluationJournal {
   static std::uint64_t fingerprint(const std::string& job);
 
  private:
+  void load(const std::string& content, const std::string& expected);
+
   std::string path_;
   int fd_ = -1;
   std::size_t loaded_ = 0;

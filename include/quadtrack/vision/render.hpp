@@ -29,6 +29,9 @@ struct SceneDisc {
   Bgr color{0, 0, 255};
 };
 
+/// The largest lens blur rendered (its cost grows with sigma).
+constexpr double kMaxBlur_px = 20.0;
+
 struct RenderParams {
   double noise_sigma = 0.0;  // Gaussian pixel noise, grey levels (per channel)
   std::uint64_t seed = 0;    // of the noise
@@ -41,7 +44,7 @@ struct RenderParams {
 };
 
 /// Throws ParamError ("--noise", "--blur", "--lighting") for negative or
-/// non-finite values and a lighting outside [0, 0.9].
+/// non-finite values, a blur above kMaxBlur_px and a lighting outside [0, 0.9].
 void validate(const RenderParams& params);
 
 /// The BGR colour rendered for a class: the middle of its hue range, and
