@@ -20,6 +20,7 @@ if(QUADTRACK_TOP_LEVEL)
   option(QUADTRACK_BUILD_BENCH "Build the quadtrack-bench benchmarks" ON)
   option(QUADTRACK_BUILD_EXAMPLES "Build the examples" ON)
   option(QUADTRACK_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+  option(QUADTRACK_BUILD_FUZZ "Build the libFuzzer targets of fuzz/ (clang only; ASan + UBSan)" OFF)
   include(CTest)
 endif()
 # The optional components (the core, io, app and the CLI are always built);
@@ -31,6 +32,15 @@ if(NOT QUADTRACK_TOP_LEVEL)
   set(QUADTRACK_BUILD_BENCH OFF)
   set(QUADTRACK_BUILD_EXAMPLES OFF)
   set(QUADTRACK_SANITIZE OFF)
+  set(QUADTRACK_BUILD_FUZZ OFF)
+endif()
+
+if(QUADTRACK_BUILD_FUZZ)
+  # Everything the fuzzers link is built with coverage for libFuzzer and the
+  # sanitizers (fuzz/CMakeLists.txt links the fuzzers themselves).
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer
+                      -fno-sanitize-recover=undefined)
+  add_compile_definitions(EIGEN_MALLOC_ALREADY_ALIGNED=1)
 endif()
 
 if(QUADTRACK_SANITIZE)
@@ -84,6 +94,9 @@ if(QUADTRACK_BUILD_BENCH)
 endif()
 if(QUADTRACK_BUILD_EXAMPLES)
   add_subdirectory(examples)
+endif()
+if(QUADTRACK_BUILD_FUZZ)
+  add_subdirectory(fuzz)
 endif()
 
 # --- CMake package: find_package(quadtrack) ---------------------------------

@@ -77,6 +77,15 @@ if(QUADTRACK_WITH_TUNE)
   add_dependencies(tune_cli_tests quadtrack)
 endif()
 
+# Outputs that never destroy data, bounds at the libraries, the kill test
+# (issue 13): the commands of every component, in-process and as processes.
+if(QUADTRACK_WITH_VISION AND QUADTRACK_WITH_TUNE AND QUADTRACK_WITH_VERIFY)
+  quadtrack_test_binary(robust_cli_tests
+    SOURCES cli/outputs_test.cpp cli/bounds_test.cpp cli/kill_test.cpp
+    LIBS quadtrack_cli)
+  add_dependencies(robust_cli_tests quadtrack)
+endif()
+
 # The layer check (cmake/check_layers.py) on the tree, and on a tree with
 # planted violations that it must catch.
 find_package(Python3 REQUIRED COMPONENTS Interpreter)

@@ -67,13 +67,20 @@ GainForm gainFormFromName(const std::string& name) {
   throw ParamError("--form", "'diagonal' or 'full'", "'" + name + "'");
 }
 
+namespace {
+constexpr double kMinGain_1_s = 1e-3;
+constexpr double kMaxGain_1_s = 1e4;
+}  // namespace
+
 void validate(const ControllerTuningParams& p) {
   requirePositive("--max-joint-speed", p.max_joint_speed_rad_s);
   if (p.directions < 1 || p.directions > 3600)
     throw ParamError("--directions", "an integer in [1, 3600]", std::to_string(p.directions));
   requirePositive("--r", p.step_r_m);
-  if (!(p.k_min > 0.0 && p.k_min < p.k_max && std::isfinite(p.k_max)))
-    throw ParamError("--gain-bounds", "MIN:MAX with 0 < MIN < MAX",
+  // Gains beyond [1e-3, 1e4] 1/s settle in hours or need a step below the
+  // integrator's; at 1e-300 the Cholesky factor underflows to a singular K.
+  if (!(p.k_min >= kMinGain_1_s && p.k_min < p.k_max && p.k_max <= kMaxGain_1_s))
+    throw ParamError("--gain-bounds", "MIN:MAX with 0.001 <= MIN < MAX <= 10000 [1/s]",
                      formatNumber(p.k_min) + ":" + formatNumber(p.k_max));
   if (p.max_evaluations < 1 || p.max_evaluations > 1000000)
     throw ParamError("--max-evals", "an integer in [1, 1e6]", std::to_string(p.max_evaluations));

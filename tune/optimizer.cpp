@@ -83,7 +83,7 @@ class Runner {
       status = "ROUNDOFF_LIMITED";
     } catch (const nlopt::forced_stop&) {
       if (error_) std::rethrow_exception(error_);
-      status = "FORCED_STOP";
+      status = budget_spent_ ? "MAXEVAL_REACHED" : "FORCED_STOP";
     } catch (const std::runtime_error&) {
       if (error_) std::rethrow_exception(error_);
       status = "FAILURE";  // NLopt's generic failure; the best point so far stands
@@ -100,6 +100,12 @@ class Runner {
     std::vector<double> x(xp, xp + n);
     // NLopt asks for the objective and the constraint at the same point apart.
     if (have_last_ && x == last_x_) return last_;
+    // Some algorithms (DIRECT's first sweep) ask for more points than their
+    // maxeval; the job's budget is what --max-evals says.
+    if (result_.evaluations >= p_.max_evaluations) {
+      budget_spent_ = true;
+      throw nlopt::forced_stop();
+    }
     Evaluation e;
     try {
       e = evaluate(x);
@@ -165,6 +171,7 @@ class Runner {
   double computed_s_ = 0.0;
   int computed_ = 0;
   std::exception_ptr error_;
+  bool budget_spent_ = false;
   std::vector<double> last_x_;
   Evaluation last_;
   bool have_last_ = false;

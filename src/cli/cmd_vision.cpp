@@ -4,7 +4,6 @@
 #include <ostream>
 
 #include "src/cli/cli.hpp"
-#include "quadtrack/common/bounds.hpp"
 #include "quadtrack/common/param_error.hpp"
 #include "quadtrack/io/config.hpp"
 #include "quadtrack/io/files.hpp"
@@ -87,26 +86,6 @@ void printCalibration(std::ostream& out, const CameraCalibration& c) {
     for (double k : c.camera.lens->coeffs) out << " " << k;
     out << "\n";
   }
-}
-
-std::vector<PointCorrespondence> readPointsCsv(const std::string& path) {
-  const io::NumericCsv csv = io::readNumericCsv(path, {"u", "v", "x", "y"});
-  std::vector<PointCorrespondence> points;
-  for (std::size_t i = 0; i < csv.rows.size(); ++i) {
-    const std::vector<double>& row = csv.rows[i];
-    for (int c = 0; c < 2; ++c) {
-      if (std::abs(row[static_cast<std::size_t>(c)]) > kMaxPixelCoordinate_px)
-        throw io::InputError(path, csv.columns[static_cast<std::size_t>(c)],
-                             "a pixel coordinate within +-1000000 px",
-                             formatNumber(row[static_cast<std::size_t>(c)]), csv.lines[i]);
-      if (std::abs(row[static_cast<std::size_t>(c + 2)]) > kMaxCoordinate_m)
-        throw io::InputError(path, csv.columns[static_cast<std::size_t>(c + 2)],
-                             "a floor coordinate within +-10000 m",
-                             formatNumber(row[static_cast<std::size_t>(c + 2)]), csv.lines[i]);
-    }
-    points.push_back({Eigen::Vector2d(row[0], row[1]), Eigen::Vector2d(row[2], row[3])});
-  }
-  return points;
 }
 
 BoardView readBoardView(const std::string& path, const BoardSpec& board) {
@@ -270,7 +249,7 @@ void registerVisionCommands(Registry& registry) {
                              "WxH of the image (a camera file and the lens fit need it)",
                              "nothing");
           }
-          const std::vector<PointCorrespondence> pts = readPointsCsv(o->points);
+          const std::vector<PointCorrespondence> pts = loadPointsCsv(o->points);
           c = io::withFile(o->points, [&] { return calibrateFromPoints(pts, w, h, params); });
           source = "points";
         } else {

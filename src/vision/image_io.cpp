@@ -159,6 +159,9 @@ class QuietStderr {
 };
 
 cv::Mat readImage(const std::string& path, bool gray) {
+  std::error_code ec;
+  if (!std::filesystem::exists(path, ec))
+    throw io::InputError(path, "cannot read image: no such file");
   return decodeImage(io::readInputFile(path, "an image file"), path, gray);
 }
 

@@ -6,6 +6,7 @@
 #include <string>
 
 #include "quadtrack/vision/camera.hpp"
+#include "quadtrack/vision/homography.hpp"
 #include "quadtrack/vision/palette.hpp"
 
 namespace quadtrack::vision {
@@ -21,5 +22,10 @@ std::string cameraYaml(const CameraModel& camera);
 /// palette: [{name, role, hue, saturation, value}, ...], detection: {min_area_px} (optional).
 Palette loadPalette(const std::string& path);
 Palette parsePalette(const std::string& yaml_text, const std::string& source);
+
+/// Correspondences (`calibrate camera --points`): a CSV with header u,v,x,y,
+/// pixels within +-kMaxPixelCoordinate_px and floor metres within
+/// +-kMaxCoordinate_m. Throws io::InputError naming file, line and column.
+std::vector<PointCorrespondence> loadPointsCsv(const std::string& path);
 
 }  // namespace quadtrack::vision

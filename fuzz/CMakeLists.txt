@@ -1,0 +1,46 @@
+# libFuzzer targets: every file a user can feed quadtrack (docs/CONTRIBUTING.md,
+# "Fuzzing"). The top level compiles the core and io libraries with coverage
+# and ASan + UBSan when QUADTRACK_BUILD_FUZZ is on; the vision and tune parsers
+# are compiled here from their sources, so that no Ceres, NLopt or Ipopt code
+# (Debian's are built with GCC) is linked into a fuzzer.
+if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+  message(FATAL_ERROR "QUADTRACK_BUILD_FUZZ needs clang's libFuzzer: configure with "
+                      "-DCMAKE_CXX_COMPILER=clang++ (Debian: clang, libfuzzer-14-dev)")
+endif()
+find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
+
+add_library(quadtrack_fuzz_vision STATIC
+  ${PROJECT_SOURCE_DIR}/src/vision/camera.cpp
+  ${PROJECT_SOURCE_DIR}/src/vision/palette.cpp
+  ${PROJECT_SOURCE_DIR}/src/vision/vision_config.cpp
+  ${PROJECT_SOURCE_DIR}/src/vision/image_io.cpp)
+target_include_directories(quadtrack_fuzz_vision PUBLIC ${PROJECT_SOURCE_DIR}/include)
+target_link_libraries(quadtrack_fuzz_vision PUBLIC quadtrack_io ${OpenCV_LIBS})
+
+add_library(quadtrack_fuzz_tune STATIC
+  ${PROJECT_SOURCE_DIR}/tune/checkpoint.cpp
+  ${PROJECT_SOURCE_DIR}/tune/measurements.cpp)
+target_include_directories(quadtrack_fuzz_tune PUBLIC ${PROJECT_SOURCE_DIR}/include)
+target_link_libraries(quadtrack_fuzz_tune PUBLIC quadtrack_io)
+
+set(QUADTRACK_FUZZERS)
+function(quadtrack_fuzzer name)
+  add_executable(${name} ${name}.cpp)
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR})
+  target_link_libraries(${name} PRIVATE ${ARGN})
+  target_link_options(${name} PRIVATE -fsanitize=fuzzer,address,undefined)
+  set(QUADTRACK_FUZZERS ${QUADTRACK_FUZZERS} ${name} PARENT_SCOPE)
+endfunction()
+
+quadtrack_fuzzer(fuzz_scenario_yaml quadtrack_io)
+quadtrack_fuzzer(fuzz_leg_yaml quadtrack_io)
+quadtrack_fuzzer(fuzz_robot_yaml quadtrack_io)
+quadtrack_fuzzer(fuzz_planner_yaml quadtrack_io)
+quadtrack_fuzzer(fuzz_camera_yaml quadtrack_fuzz_vision)
+quadtrack_fuzzer(fuzz_palette_yaml quadtrack_fuzz_vision)
+quadtrack_fuzzer(fuzz_points_csv quadtrack_fuzz_vision)
+quadtrack_fuzzer(fuzz_image quadtrack_fuzz_vision)
+quadtrack_fuzzer(fuzz_measurements_csv quadtrack_fuzz_tune)
+quadtrack_fuzzer(fuzz_checkpoint quadtrack_fuzz_tune)
+
+add_custom_target(quadtrack_fuzzers DEPENDS ${QUADTRACK_FUZZERS})

@@ -1,0 +1,211 @@
+// The kill test (issue 13): `run`, `tune planner --checkpoint` and `calibrate
+// leg --out` killed with SIGKILL at seeded random instants. After every kill
+// the output holds the earlier result whole or the new one whole (nothing
+// half-written under a final name), and a rerun ends with the result of an
+// uninterrupted run. QUADTRACK_KILL_COUNT sets the kills per command (50; 12
+// under AddressSanitizer, whose processes are slower).
+
+#include <doctest/doctest.h>
+#include <signal.h>
+#include <sys/wait.h>
+
+#include <chrono>
+#include <cstdlib>
+#include <filesystem>
+#include <map>
+#include <random>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "support/cli_runner.hpp"
+#include "support/process.hpp"
+
+namespace fs = std::filesystem;
+using quadtrack::test::cli;
+
+namespace {
+
+const std::string kData = QUADTRACK_TEST_DATA_DIR;
+constexpr unsigned kSeed = 20261216;
+
+int killCount() {
+  if (const char* env = std::getenv("QUADTRACK_KILL_COUNT")) return std::max(1, std::atoi(env));
+#if defined(__SANITIZE_ADDRESS__)
+  return 12;
+#else
+  return 50;
+#endif
+}
+
+fs::path freshDir(const std::string& name) {
+  const fs::path dir = quadtrack::test::freshDir("kill_" + name);
+  fs::create_directories(dir);
+  return dir;
+}
+
+// Every regular file below `p` (relative path -> bytes), or p itself as "";
+// empty when p does not exist. A results folder's summary names the folder it
+// was written as, so snapshots of one path compare.
+using Snapshot = std::map<std::string, std::string>;
+Snapshot snapshot(const fs::path& p) {
+  Snapshot s;
+  std::error_code ec;
+  if (fs::is_regular_file(p, ec)) {
+    s[""] = quadtrack::test::slurpFile(p.string());
+  } else if (fs::is_directory(p, ec)) {
+    for (const auto& e : fs::recursive_directory_iterator(p))
+      if (e.is_regular_file()) s[fs::relative(e.path(), p).string()] = quadtrack::test::slurpFile(e.path().string());
+  }
+  return s;
+}
+
+double secondsOf(const std::vector<std::string>& args) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const quadtrack::test::ProcessOutcome o = quadtrack::test::runQuadtrack(args);
+  REQUIRE_MESSAGE(o.code == 0, o.err);
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+// Starts the command and kills it after `delay_s`; true when the kill met a
+// running process (false: it had ended first, with `*code`).
+bool killAfter(const std::vector<std::string>& args, double delay_s, int* code) {
+  const pid_t pid = quadtrack::test::spawnQuadtrack(args, "/dev/null", "/dev/null");
+  REQUIRE(pid > 0);
+  std::this_thread::sleep_for(std::chrono::duration<double>(delay_s));
+  ::kill(pid, SIGKILL);
+  int status = 0;
+  REQUIRE(::waitpid(pid, &status, 0) == pid);
+  *code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return WIFSIGNALED(status) && WTERMSIG(status) == SIGKILL;
+}
+
+// What is beside a results folder after the kills: the folder, and staging
+// folders of killed jobs (".<name>.quadtrack-<pid>-*", removed by the next job).
+std::vector<std::string> strays(const fs::path& dir, const std::string& name) {
+  std::vector<std::string> out;
+  for (const auto& e : fs::directory_iterator(dir)) {
+    const std::string n = e.path().filename().string();
+    if (n.rfind("." + name + ".quadtrack-", 0) == 0 || n.find(".tmp-") != std::string::npos)
+      out.push_back(n);
+  }
+  return out;
+}
+
+// Kills `args[k % 2]` killCount() times into `target`, which holds the result
+// of the other one (or of the same, which completed) before each start; checks
+// the target after each kill against the two uninterrupted results.
+void killAlternating(const std::vector<std::vector<std::string>>& args, const fs::path& target,
+                     const std::vector<Snapshot>& results, double max_delay_s) {
+  std::mt19937 random(kSeed);
+  std::uniform_real_distribution<double> instant(0.0, max_delay_s);
+  int killed = 0, ended = 0;
+  std::size_t holds = 0;  // which result the target holds
+  REQUIRE(snapshot(target) == results[holds]);
+  for (int k = 0; k < killCount(); ++k) {
+    const std::size_t next = 1 - holds;
+    int code = 0;
+    const double delay = instant(random);
+    if (killAfter(args[next], delay, &code)) {
+      ++killed;
+    } else {
+      ++ended;
+      REQUIRE(code == 0);
+    }
+    const Snapshot now = snapshot(target);
+    const bool earlier = now == results[holds], complete = now == results[next];
+    CHECK_MESSAGE((earlier || complete), "kill " << k << " after " << delay << " s left "
+                                                  << target.string() << " neither earlier nor new");
+    if (complete) holds = next;
+  }
+  MESSAGE(target.filename().string() << ": " << killed << " kills survived, " << ended
+                                     << " runs ended before their kill");
+  CHECK(killed >= killCount() / 2);
+  // A rerun ends with the uninterrupted result, and removes what killed jobs left.
+  const std::size_t last = 1 - holds;
+  REQUIRE(quadtrack::test::runQuadtrack(args[last]).code == 0);
+  CHECK(snapshot(target) == results[last]);
+  CHECK(strays(target.parent_path(), target.filename().string()).empty());
+}
+
+}  // namespace
+
+TEST_CASE("quadtrack run killed at random instants leaves the earlier results folder whole or the new one complete") {
+  const fs::path dir = freshDir("run");
+  const fs::path out = dir / "R";
+  const std::vector<std::vector<std::string>> args = {
+      {"run", "--out", out.string(), "--r", "0.02"}, {"run", "--out", out.string(), "--r", "0.03"}};
+  std::vector<Snapshot> results;
+  double t = 0.0;
+  for (const auto& a : args) {
+    t = std::max(t, secondsOf(a));
+    results.push_back(snapshot(out));
+  }
+  REQUIRE(results[0] != results[1]);
+  REQUIRE(results[0].count("fig10_error.png") == 1);
+  REQUIRE(secondsOf(args[0]) > 0.0);  // the target holds result 0 again
+  killAlternating(args, out, results, t);
+}
+
+TEST_CASE("calibrate leg --out killed at random instants leaves the earlier leg file or the new one") {
+  const fs::path dir = freshDir("calibrate");
+  const std::string m = (dir / "m.csv").string();
+  REQUIRE(cli({"simulate", "measurements", "--leg", kData + "/leg_ok.yaml", "--count", "400",
+               "--noise", "0.0003", "--outliers", "0.05", "--seed", "5", "--out", m})
+              .code == 0);
+  const fs::path out = dir / "leg.yaml";
+  const std::vector<std::vector<std::string>> args = {
+      {"calibrate", "leg", "--measurements", m, "--init", kData + "/leg_ok.yaml", "--out",
+       out.string(), "--loss", "huber"},
+      {"calibrate", "leg", "--measurements", m, "--init", kData + "/leg_ok.yaml", "--out",
+       out.string(), "--loss", "none"}};
+  std::vector<Snapshot> results;
+  double t = 0.0;
+  for (const auto& a : args) {
+    t = std::max(t, secondsOf(a));
+    results.push_back(snapshot(out));
+  }
+  REQUIRE(results[0] != results[1]);
+  REQUIRE(secondsOf(args[0]) > 0.0);
+  killAlternating(args, out, results, t);
+}
+
+TEST_CASE("tune planner --checkpoint killed at random instants resumes to the uninterrupted result") {
+  const fs::path dir = freshDir("tune");
+  REQUIRE(cli({"scenarios", "generate", "--count", "6", "--seed", "9", "--out",
+               (dir / "worlds").string()})
+              .code == 0);
+  const fs::path ck = dir / "job.ck", out = dir / "tuned.yaml", ref = dir / "ref.yaml";
+  std::vector<std::string> job = {"tune", "planner", "--scenarios", (dir / "worlds").string(),
+                                  "--min-clearance", "0.1", "--max-evals", "40", "--jobs", "1"};
+  std::vector<std::string> reference = job;
+  reference.insert(reference.end(), {"--out", ref.string()});
+  const double t = secondsOf(reference);
+  const Snapshot expected = snapshot(ref);
+  job.insert(job.end(), {"--out", out.string(), "--checkpoint", ck.string()});
+
+  std::mt19937 random(kSeed);
+  std::uniform_real_distribution<double> instant(0.0, t);
+  int killed = 0, ended = 0;
+  for (int k = 0; k < killCount(); ++k) {
+    int code = 0;
+    if (killAfter(job, instant(random), &code)) {
+      ++killed;
+    } else {
+      ++ended;
+      REQUIRE(code == 0);
+    }
+    // --out is absent until a run completes, then always the uninterrupted result.
+    const Snapshot now = snapshot(out);
+    CHECK_MESSAGE((now.empty() || now == expected), "kill " << k << " left a partial " << out);
+    if (!now.empty() && k % 4 == 3) {
+      // Start afresh now and then, so that kills keep meeting evaluations.
+      fs::remove(ck);
+      fs::remove(out);
+    }
+  }
+  MESSAGE("tune planner: " << killed << " kills survived, " << ended << " runs ended first");
+  CHECK(killed >= killCount() / 2);
+  REQUIRE(quadtrack::test::runQuadtrack(job).code == 0);
+  CHECK(snapshot(out) == expected);
+}

@@ -1,0 +1,152 @@
+// How results are written (issue 13): outputs never destroy data. Output paths
+// that are links, devices, FIFOs or folders are refused; an output that is an
+// input is refused before any work; a tune checkpoint is held by one job;
+// input files are regular and bounded.
+
+#include <doctest/doctest.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <thread>
+
+#include "support/cli_runner.hpp"
+#include "support/process.hpp"
+
+using quadtrack::test::cli;
+using quadtrack::test::oneLine;
+using Outcome = quadtrack::test::CliOutcome;
+namespace fs = std::filesystem;
+
+namespace {
+
+const std::string kData = QUADTRACK_TEST_DATA_DIR;
+const std::string kLeg = kData + "/leg_ok.yaml";
+const std::string kScenario = kData + "/scenario_ok.yaml";
+
+fs::path freshDir(const std::string& name) {
+  const fs::path dir = quadtrack::test::freshDir("outputs_" + name);
+  fs::create_directories(dir);
+  return dir;
+}
+
+std::string read(const fs::path& f) { return quadtrack::test::slurpFile(f.string()); }
+
+bool contains(const std::string& s, const std::string& part) {
+  return s.find(part) != std::string::npos;
+}
+
+void checkRefused(const Outcome& o, const std::string& part) {
+  CHECK(o.code == 2);
+  CHECK_MESSAGE(oneLine(o.err), o.err);
+  CHECK_MESSAGE(contains(o.err, part), o.err);
+}
+
+}  // namespace
+
+TEST_CASE("an output path that is a FIFO, a folder, a device or a symbolic link is refused and left as it was") {
+  const fs::path dir = freshDir("kinds");
+  const fs::path fifo = dir / "fifo", folder = dir / "folder", target = dir / "target.csv",
+                 link = dir / "link.csv";
+  REQUIRE(::mkfifo(fifo.c_str(), 0644) == 0);
+  fs::create_directories(folder);
+  std::ofstream(target) << "keep\n";
+  fs::create_symlink(target, link);
+  const auto simulate = [](const fs::path& out) {
+    return cli({"simulate", "measurements", "--leg", kLeg, "--count", "5", "--out", out.string()});
+  };
+  checkRefused(simulate(fifo), "is a FIFO");
+  checkRefused(simulate(folder), "it is a folder");
+  checkRefused(simulate("/dev/null"), "is a character device");
+  checkRefused(simulate(link), "symbolic link");
+  CHECK(fs::is_fifo(fifo));
+  CHECK(fs::is_symlink(link));
+  CHECK(read(target) == "keep\n");
+  // Results folders too: a link to a folder is not replaced by the folder.
+  fs::create_directory_symlink(folder, dir / "folder_link");
+  checkRefused(cli({"plan", "--scenario", kScenario, "--out", (dir / "folder_link").string()}),
+               "symbolic link");
+  checkRefused(cli({"plan", "--scenario", kScenario, "--out", fifo.string()}), "not a folder");
+  CHECK(fs::is_symlink(dir / "folder_link"));
+}
+
+TEST_CASE("an output that is also an input is refused before any work, by device and inode") {
+  const fs::path dir = freshDir("same");
+  const fs::path m = dir / "m.csv", alias = dir / "alias.csv";
+  REQUIRE(cli({"simulate", "measurements", "--leg", kLeg, "--count", "40", "--out", m.string()})
+              .code == 0);
+  fs::create_hard_link(m, alias);  // another name, the same file
+  const std::string before = read(m);
+  checkRefused(cli({"calibrate", "leg", "--measurements", m.string(), "--init", kLeg, "--out",
+                    alias.string()}),
+               "the same file as the input --measurements");
+  CHECK(read(m) == before);
+
+  // tune planner: --out equal to --checkpoint, a checkpoint inside --scenarios.
+  REQUIRE(cli({"scenarios", "generate", "--count", "3", "--out", (dir / "worlds").string()}).code ==
+          0);
+  const std::vector<std::string> tune = {"tune", "planner", "--scenarios", (dir / "worlds").string(),
+                                         "--min-clearance", "0.1", "--max-evals", "3"};
+  std::vector<std::string> args = tune;
+  args.insert(args.end(), {"--out", (dir / "x.yaml").string(), "--checkpoint",
+                           (dir / "x.yaml").string()});
+  checkRefused(cli(args), "--checkpoint is the same path as the output --out");
+  args = tune;
+  args.insert(args.end(), {"--checkpoint", (dir / "worlds" / "job.ck").string()});
+  checkRefused(cli(args), "inside the input folder --scenarios");
+  CHECK_FALSE(fs::exists(dir / "worlds" / "job.ck"));
+  CHECK_FALSE(fs::exists(dir / "x.yaml"));
+
+  // run: an input inside the results folder that the run would replace.
+  REQUIRE(cli({"plan", "--scenario", kScenario, "--out", (dir / "R").string()}).code == 0);
+  fs::copy_file(kScenario, dir / "mine.yaml");
+  fs::create_directories(dir / "R2");
+  fs::copy_file(kScenario, dir / "R2" / "s.yaml");
+  checkRefused(cli({"run", "--no-figures", "--scenario", (dir / "R2" / "s.yaml").string(), "--out",
+                    (dir / "R2").string()}),
+               "inside the output folder --out");
+  CHECK(fs::exists(dir / "R2" / "s.yaml"));
+}
+
+TEST_CASE("a second tune job on a checkpoint in use is refused, naming the holder's pid") {
+  const fs::path dir = freshDir("lock");
+  REQUIRE(cli({"scenarios", "generate", "--count", "6", "--out", (dir / "worlds").string()}).code ==
+          0);
+  const fs::path ck = dir / "job.ck";
+  const std::vector<std::string> job = {"tune",     "planner",     (std::string) "--scenarios",
+                                        (dir / "worlds").string(), "--min-clearance",
+                                        "0.1",      "--max-evals", "100000",
+                                        "--checkpoint", ck.string()};
+  const pid_t holder = quadtrack::test::spawnQuadtrack(job, "/dev/null", "/dev/null");
+  REQUIRE(holder > 0);
+  // The holder locks the file before it writes the header.
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+  while ((!fs::exists(ck) || fs::file_size(ck) == 0) && std::chrono::steady_clock::now() < deadline)
+    std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  const Outcome second = cli(job);
+  ::kill(holder, SIGKILL);
+  int status = 0;
+  ::waitpid(holder, &status, 0);
+  checkRefused(second, "in use by another tune job (pid " + std::to_string(holder) + ")");
+  // Once the holder is gone, the checkpoint it left resumes.
+  std::vector<std::string> short_job = job;
+  short_job[8] = "3";
+  const Outcome third = cli(short_job);
+  CHECK_MESSAGE(third.code != 2, third.err);
+}
+
+TEST_CASE("input files are regular files of at most 64 MiB: /dev/zero, a FIFO and a huge file are refused at once") {
+  const fs::path dir = freshDir("inputs");
+  checkRefused(cli({"plan", "--scenario", "/dev/zero"}), "expected a YAML file, found a character device");
+  const fs::path fifo = dir / "fifo.yaml";
+  REQUIRE(::mkfifo(fifo.c_str(), 0644) == 0);  // no writer: a read would block forever
+  checkRefused(cli({"plan", "--scenario", fifo.string()}), "found a FIFO");
+  checkRefused(cli({"calibrate", "leg", "--measurements", fifo.string(), "--init", kLeg}),
+               "found a FIFO");
+  const fs::path huge = dir / "huge.yaml";
+  { std::ofstream(huge) << "start: [0, 0]\n"; }
+  fs::resize_file(huge, (std::uintmax_t{65} << 20));  // sparse: no disk used
+  checkRefused(cli({"plan", "--scenario", huge.string()}), "of at most 64.0 MiB, found 65.0 MiB");
+}
