@@ -88,12 +88,14 @@ TEST_CASE("values the option parser would let through are bad input naming the f
   Outcome o = cli({"plan", "--scenario", kData + "/scenario_ok.yaml", "--out", ""});
   CHECK(o.code == 2);
   CHECK(o.err == "quadtrack plan: option '--out': expected a path or text, found '' (see --help)\n");
+#ifdef QUADTRACK_WITH_TUNE  // the integer options are tune's
   o = cli({"scenarios", "generate", "--count", "1", "--seed", "-1", "--out", "w"});
   CHECK(o.code == 2);
   CHECK(o.err.find("option '--seed': expected an integer >= 0, found '-1'") != std::string::npos);
   o = cli({"scenarios", "generate", "--count", "1.5", "--out", "w"});
   CHECK(o.code == 2);
   CHECK(o.err.find("option '--count': expected an integer, found '1.5'") != std::string::npos);
+#endif
 }
 
 TEST_CASE("a folder or a binary file given as YAML is named for what it is, on one printable line") {
