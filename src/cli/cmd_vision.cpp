@@ -101,15 +101,6 @@ void printCalibration(std::ostream& out, const CameraCalibration& c) {
   }
 }
 
-std::vector<PointCorrespondence> readPointsCsv(const std::string& path) {
-  const io::NumericCsv csv = io::readNumericCsv(path, {"u", "v", "x", "y"});
-  std::vector<PointCorrespondence> points;
-  for (const std::vector<double>& row : csv.rows) {
-    points.push_back({Eigen::Vector2d(row[0], row[1]), Eigen::Vector2d(row[2], row[3])});
-  }
-  return points;
-}
-
 BoardView readBoardView(const std::string& path, const BoardSpec& board) {
   const cv::Mat gray = readGrayImage(path);
   const auto corners = findChessboard(gray, board);
@@ -147,7 +138,9 @@ void registerVisionCommands(Registry& registry) {
     image->needs(camera);
     camera->needs(image);
     RunExtension extension;
-    extension.file_names = imageRunFileNames();
+    extension.inputs = [o]() -> std::vector<io::PathArg> {
+      return {{"--image", o->image}, {"--camera", o->camera}, {"--palette", o->palette}};
+    };
     extension.world = [o](const Scenario& settings) -> std::optional<RunWorld> {
       if (o->image.empty()) return std::nullopt;
       auto world = std::make_shared<ImageWorld>(
@@ -185,6 +178,12 @@ void registerVisionCommands(Registry& registry) {
     cmd->add_flag("--json", o->json, "Print one JSON object on stdout");
     cmd->callback([&registry, o] {
       registry.select([o](Streams& s) {
+        if (!o->overlay.empty()) {
+          io::requireWritableFile(o->overlay);
+          io::requireApart({{"--image", o->image}, {"--camera", o->camera},
+                            {"--palette", o->palette}},
+                           {{"--overlay", o->overlay}});
+        }
         const Palette palette = o->palette.empty() ? defaultPalette() : loadPalette(o->palette);
         std::optional<CameraModel> camera;
         if (!o->camera.empty()) camera = loadCamera(o->camera);
@@ -247,6 +246,12 @@ void registerVisionCommands(Registry& registry) {
     cmd->add_flag("--json", o->json, "Print one JSON object on stdout");
     cmd->callback([&registry, o, square] {
       registry.select([o, square](Streams& s) {
+        if (!o->out.empty()) {
+          io::requireWritableFile(o->out);
+          std::vector<io::PathArg> inputs = {{"--image", o->image}, {"--points", o->points}};
+          for (const std::string& f : o->images) inputs.push_back({"--images", f});
+          io::requireApart(inputs, {{"--out", o->out}});
+        }
         HomographyFitParams params;
         params.fit_radial_distortion = o->distortion;
         CameraCalibration c;
@@ -262,7 +267,7 @@ void registerVisionCommands(Registry& registry) {
                              "WxH of the image (a camera file and the lens fit need it)",
                              "nothing");
           }
-          const std::vector<PointCorrespondence> pts = readPointsCsv(o->points);
+          const std::vector<PointCorrespondence> pts = loadPointsCsv(o->points);
           c = io::withFile(o->points, [&] { return calibrateFromPoints(pts, w, h, params); });
           source = "points";
         } else {
@@ -342,6 +347,10 @@ void registerVisionCommands(Registry& registry) {
         validate(o->params);
         requirePositive("--marker-radius", o->marker_radius);
         requireFinite("--robot-heading", o->robot_heading);
+        io::requireWritableFile(o->out);
+        io::requireApart({{"--scenario", o->scenario}, {"--camera", o->camera},
+                          {"--palette", o->palette}},
+                         {{"--out", o->out}});
         const Scenario scenario = io::loadScenario(o->scenario);
         const CameraModel camera = loadCamera(o->camera);
         const Palette palette = o->palette.empty() ? defaultPalette() : loadPalette(o->palette);
