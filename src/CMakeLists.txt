@@ -33,6 +33,8 @@ quadtrack_library(core
     common/param_error.cpp
     field/potential_field.cpp
     plan/planner.cpp
+    plan/escape.cpp
+    plan/navigation.cpp
     plan/scenario.cpp
     gait/crab_steps.cpp
     leg/leg.cpp

@@ -27,6 +27,7 @@ endfunction()
 quadtrack_test_binary(core_tests
   SOURCES core/field_test.cpp core/planner_test.cpp core/crab_steps_test.cpp core/leg_test.cpp
           core/controller_test.cpp core/paper_test.cpp core/parallel_test.cpp
+          core/repulsion_test.cpp core/planner_methods_test.cpp
   LIBS quadtrack::core quadtrack::parallel)
 
 quadtrack_test_binary(alloc_tests
@@ -35,6 +36,7 @@ quadtrack_test_binary(alloc_tests
 
 quadtrack_test_binary(io_tests
   SOURCES io/config_test.cpp io/files_test.cpp io/robot_config_test.cpp
+          io/planner_method_config_test.cpp
   LIBS quadtrack::io)
 
 quadtrack_test_binary(cli_tests

@@ -23,8 +23,16 @@ std::string vec(const std::vector<double>& v) {
 }
 
 void printPlan(std::ostream& out, const PlanResult& plan, std::size_t steps, double r) {
-  out << "plan:  " << statusName(plan.status) << " after " << plan.iterations
-      << " iterations; path " << std::setprecision(6) << plan.path_length_m
+  out << "plan:  " << statusName(plan.status) << " after " << plan.iterations << " iterations";
+  if (plan.method == PlannerMethod::kEscape)
+    out << " (escape, " << plan.escapes << (plan.escapes == 1 ? " escape)" : " escapes)");
+  if (plan.method == PlannerMethod::kNavigation) {
+    out << " (navigation, " << potentialName(plan.potential);
+    if (!std::isnan(plan.kappa)) out << " kappa " << plan.kappa;
+    if (!std::isnan(plan.grid_cell_m)) out << " cell " << plan.grid_cell_m << " m";
+    out << ", inflation " << plan.inflation_m << " m)";
+  }
+  out << "; path " << std::setprecision(6) << plan.path_length_m
       << " m; min clearance ";
   if (std::isinf(plan.min_clearance_m)) {
     out << "none (no obstacles)";

@@ -14,6 +14,19 @@ void validate(const FieldParams& params) {
   requirePositive("planner.zeta", params.zeta);
   requirePositive("planner.q_star", params.q_star_m);
   requirePositive("planner.d_goal_star", params.d_goal_star_m);
+  if (!(params.ge_cui_n >= kGeCuiMinN && params.ge_cui_n <= kGeCuiMaxN))
+    throw ParamError("planner.ge_cui_n",
+                     "an exponent in [" + formatNumber(kGeCuiMinN) + ", " +
+                         formatNumber(kGeCuiMaxN) + "]",
+                     formatNumber(params.ge_cui_n));
+}
+
+const char* repulsionName(Repulsion repulsion) {
+  switch (repulsion) {
+    case Repulsion::kFiras: return "firas";
+    case Repulsion::kGeCui: return "ge_cui";
+  }
+  return "unknown";
 }
 
 PotentialField::PotentialField(const FieldParams& params, const Eigen::Vector2d& goal_W,
@@ -53,14 +66,51 @@ void addAttractive(const FieldParams& fp, const Eigen::Vector2d& goal, const Eig
   }
 }
 
+// Ge and Cui's U = f(d) g(p) with g = rho_g^n, rho_g = |p - goal|:
+// grad = g f'(d) n + f grad g, Hessian = g (f'' n n^T + f'/rho (I - n n^T))
+// + f' (n grad g^T + grad g n^T) + f H_g, grad g = n_g rho_g^(n-2) (p - goal),
+// H_g = n_g rho_g^(n-2) (I + (n_g - 2) u u^T) with u = (p - goal) / rho_g.
+// At the goal itself g = 0 and its derivatives are taken as 0 (n_g > 1) or,
+// for n_g = 2, H_g = 2 I; the planner stops within its tolerance before that.
+template <bool kWithHessian>
+void addGeCuiFactor(const FieldParams& fp, const Eigen::Vector2d& goal, const Eigen::Vector2d& p,
+                    double f, double df, const Eigen::Vector2d& n, double rho, double inv_d,
+                    double s, double* value, Eigen::Vector2d* grad, Eigen::Matrix2d* hess) {
+  const double ng = fp.ge_cui_n;
+  const Eigen::Vector2d dg = p - goal;
+  const double rg = dg.norm();
+  Eigen::Vector2d grad_g = Eigen::Vector2d::Zero();
+  Eigen::Matrix2d hess_g = Eigen::Matrix2d::Zero();
+  double g = 0.0;
+  if (rg > 0.0) {
+    g = std::pow(rg, ng);
+    const double c = ng * g / (rg * rg);  // n_g rho_g^(n_g - 2)
+    grad_g = c * dg;
+    if constexpr (kWithHessian) {
+      const Eigen::Vector2d u = dg / rg;
+      hess_g = c * (Eigen::Matrix2d::Identity() + (ng - 2.0) * u * u.transpose());
+    }
+  } else if (ng == 2.0) {
+    hess_g = 2.0 * Eigen::Matrix2d::Identity();
+  }
+  *value += f * g;
+  *grad += (g * df) * n + f * grad_g;
+  if constexpr (kWithHessian) {
+    const double d2f = fp.eta * inv_d * inv_d * (inv_d * inv_d + 2.0 * s * inv_d);
+    const Eigen::Matrix2d nn = n * n.transpose();
+    *hess += g * (d2f * nn + (df / rho) * (Eigen::Matrix2d::Identity() - nn)) +
+             df * (n * grad_g.transpose() + grad_g * n.transpose()) + f * hess_g;
+  }
+}
+
 // Eq. (3)/(4) for one obstacle with f(d) = eta/2 (1/d - 1/Q*)^2:
 // grad = f'(d) n, Hessian = f''(d) n n^T + f'(d) (I - n n^T)/rho, with n = (p-c)/rho.
 // Returns false when p is inside the obstacle or touches it (d <= kContactDistance_m).
 // `min_distance` is lowered to d (the boundary distance) in every case.
 template <bool kWithHessian>
 bool addRepulsive(const FieldParams& fp, const CircleObstacle& obstacle, const Eigen::Vector2d& p,
-                  double* value, Eigen::Vector2d* grad, Eigen::Matrix2d* hess,
-                  double* min_distance) {
+                  const Eigen::Vector2d& goal, double* value, Eigen::Vector2d* grad,
+                  Eigen::Matrix2d* hess, double* min_distance) {
   const Eigen::Vector2d diff = p - obstacle.center_W;
   const double rho = diff.norm();
   const double d = rho - obstacle.radius_m;
@@ -69,9 +119,14 @@ bool addRepulsive(const FieldParams& fp, const CircleObstacle& obstacle, const E
   if (d > fp.q_star_m) return true;
   const double inv_d = 1.0 / d;
   const double s = inv_d - 1.0 / fp.q_star_m;  // >= 0 within Q*
-  *value += 0.5 * fp.eta * s * s;
   const double df = -fp.eta * s * inv_d * inv_d;  // eq. (4): eta (1/Q* - 1/d) / d^2
   const Eigen::Vector2d n = diff / rho;
+  if (fp.repulsion == Repulsion::kGeCui) {
+    addGeCuiFactor<kWithHessian>(fp, goal, p, 0.5 * fp.eta * s * s, df, n, rho, inv_d, s, value,
+                                 grad, hess);
+    return true;
+  }
+  *value += 0.5 * fp.eta * s * s;
   *grad += df * n;
   if constexpr (kWithHessian) {
     const double d2f = fp.eta * inv_d * inv_d * (inv_d * inv_d + 2.0 * s * inv_d);
@@ -87,7 +142,7 @@ FieldSample PotentialField::evaluate(const Eigen::Vector2d& p_W) const {
   FieldSample sample;
   double min_distance = std::numeric_limits<double>::infinity();
   for (std::size_t i = 0; i < obstacles_.size(); ++i) {
-    if (!addRepulsive<true>(params_, obstacles_[i], p_W, &sample.value, &sample.gradient,
+    if (!addRepulsive<true>(params_, obstacles_[i], p_W, goal_W_, &sample.value, &sample.gradient,
                             &sample.hessian, &min_distance)) {
       return FieldSample{false, static_cast<int>(i), 0.0, Eigen::Vector2d::Zero(),
                          Eigen::Matrix2d::Zero()};
@@ -107,7 +162,8 @@ bool PotentialField::gradient(const Eigen::Vector2d& p_W, Eigen::Vector2d* gradi
   bool outside = true;
   for (const CircleObstacle& obstacle : obstacles_) {
     // After a contact, the remaining obstacles still lower min_distance.
-    if (!addRepulsive<false>(params_, obstacle, p_W, &value, &grad, nullptr, &min_distance))
+    if (!addRepulsive<false>(params_, obstacle, p_W, goal_W_, &value, &grad, nullptr,
+                             &min_distance))
       outside = false;
   }
   if (clearance != nullptr) *clearance = min_distance;

@@ -10,9 +10,65 @@ namespace quadtrack::io {
 
 namespace {
 
+int readInt(const YamlNode& node, long lo, long hi) {
+  const long v = node.asInteger();
+  if (v < lo || v > hi)
+    node.fail("an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
+  return static_cast<int>(v);
+}
+
+// The optional method keys of the planner section (planner.hpp's EscapeParams,
+// NavigationParams); ranges are checked by the core's validate().
+void readMethodKeys(const YamlNode& planner, FieldParams* field, PlannerParams* params) {
+  if (auto method = planner.optionalChild("method")) {
+    const std::string name = method->asString();
+    const std::optional<PlannerMethod> m = parseMethod(name);
+    if (!m) method->fail("one of " + methodNames(), "'" + name + "'");
+    params->method = *m;
+  }
+  if (auto repulsion = planner.optionalChild("repulsion")) {
+    const std::string name = repulsion->asString();
+    if (name == repulsionName(Repulsion::kFiras)) {
+      field->repulsion = Repulsion::kFiras;
+    } else if (name == repulsionName(Repulsion::kGeCui)) {
+      field->repulsion = Repulsion::kGeCui;
+    } else {
+      repulsion->fail(std::string("one of ") + repulsionName(Repulsion::kFiras) + ", " +
+                          repulsionName(Repulsion::kGeCui),
+                      "'" + name + "'");
+    }
+  }
+  if (auto n = planner.optionalChild("ge_cui_n")) field->ge_cui_n = n->asPositiveDouble();
+  if (auto escape = planner.optionalChild("escape")) {
+    escape->requireMap({"max_escapes", "stall_window", "stall_progress", "walk_steps",
+                        "walk_clearance", "seed"});
+    EscapeParams& e = params->escape;
+    if (auto v = escape->optionalChild("max_escapes")) e.max_escapes = readInt(*v, 0, 10000);
+    if (auto v = escape->optionalChild("stall_window")) e.stall_window = readInt(*v, 10, 1000000);
+    if (auto v = escape->optionalChild("stall_progress")) e.stall_progress = v->asPositiveDouble();
+    if (auto v = escape->optionalChild("walk_steps")) e.walk_steps = readInt(*v, 1, 1000000);
+    if (auto v = escape->optionalChild("walk_clearance")) e.walk_clearance_m = v->asDouble();
+    if (auto v = escape->optionalChild("seed")) {
+      const long seed = v->asInteger();
+      if (seed < 0) v->fail("an integer >= 0");
+      e.seed = static_cast<std::uint64_t>(seed);
+    }
+  }
+  if (auto nav = planner.optionalChild("navigation")) {
+    nav->requireMap({"kappa", "inflation", "margin", "grid_cell"});
+    NavigationParams& n = params->navigation;
+    if (auto v = nav->optionalChild("kappa")) n.kappa = v->asDouble();
+    if (auto v = nav->optionalChild("inflation")) n.inflation_m = v->asDouble();
+    if (auto v = nav->optionalChild("margin")) n.margin_m = v->asDouble();
+    if (auto v = nav->optionalChild("grid_cell")) n.grid_cell_m = v->asDouble();
+  }
+}
+
 void readPlannerSection(const YamlNode& planner, FieldParams* field, PlannerParams* params) {
   planner.requireMap({"eta", "zeta", "q_star", "d_goal_star", "alpha", "epsilon",
-                      "max_iterations", "goal_tolerance", "max_step"});
+                      "max_iterations", "goal_tolerance", "max_step", "method", "repulsion",
+                      "ge_cui_n", "escape", "navigation"});
+  readMethodKeys(planner, field, params);
   field->eta = planner.child("eta").asPositiveDouble();
   field->zeta = planner.child("zeta").asPositiveDouble();
   field->q_star_m = planner.child("q_star").asPositiveDouble();
@@ -159,6 +215,41 @@ void emitPlanner(YAML::Emitter& out, const FieldParams& field, const PlannerPara
   out << YAML::Key << "max_iterations" << YAML::Value << planner.max_iterations;
   out << YAML::Key << "goal_tolerance" << YAML::Value << planner.goal_tolerance_m;
   out << YAML::Key << "max_step" << YAML::Value << planner.max_step_m;
+  // The method keys only when they differ from the defaults, so that a
+  // gradient planner's file reads as it always did.
+  const PlannerParams defaults;
+  const FieldParams field_defaults;
+  if (planner.method != defaults.method)
+    out << YAML::Key << "method" << YAML::Value << methodName(planner.method);
+  if (field.repulsion != field_defaults.repulsion)
+    out << YAML::Key << "repulsion" << YAML::Value << repulsionName(field.repulsion);
+  if (field.ge_cui_n != field_defaults.ge_cui_n)
+    out << YAML::Key << "ge_cui_n" << YAML::Value << field.ge_cui_n;
+  const EscapeParams& e = planner.escape;
+  const EscapeParams& de = defaults.escape;
+  if (e.max_escapes != de.max_escapes || e.stall_window != de.stall_window ||
+      e.stall_progress != de.stall_progress || e.walk_steps != de.walk_steps ||
+      e.walk_clearance_m != de.walk_clearance_m || e.seed != de.seed) {
+    out << YAML::Key << "escape" << YAML::Value << YAML::Flow << YAML::BeginMap;
+    out << YAML::Key << "max_escapes" << YAML::Value << e.max_escapes;
+    out << YAML::Key << "stall_window" << YAML::Value << e.stall_window;
+    out << YAML::Key << "stall_progress" << YAML::Value << e.stall_progress;
+    out << YAML::Key << "walk_steps" << YAML::Value << e.walk_steps;
+    out << YAML::Key << "walk_clearance" << YAML::Value << e.walk_clearance_m;
+    out << YAML::Key << "seed" << YAML::Value << static_cast<unsigned long long>(e.seed);
+    out << YAML::EndMap;
+  }
+  const NavigationParams& n = planner.navigation;
+  const NavigationParams& dn = defaults.navigation;
+  if (n.kappa != dn.kappa || n.inflation_m != dn.inflation_m || n.margin_m != dn.margin_m ||
+      n.grid_cell_m != dn.grid_cell_m) {
+    out << YAML::Key << "navigation" << YAML::Value << YAML::Flow << YAML::BeginMap;
+    out << YAML::Key << "kappa" << YAML::Value << n.kappa;
+    out << YAML::Key << "inflation" << YAML::Value << n.inflation_m;
+    out << YAML::Key << "margin" << YAML::Value << n.margin_m;
+    out << YAML::Key << "grid_cell" << YAML::Value << n.grid_cell_m;
+    out << YAML::EndMap;
+  }
   out << YAML::EndMap;
 }
 

@@ -14,6 +14,14 @@ nlohmann::json finiteOrNull(double v) {
 nlohmann::json planJson(const PlanResult& plan, std::size_t step_count) {
   nlohmann::json j;
   j["status"] = statusName(plan.status);
+  j["method"] = methodName(plan.method);
+  if (plan.method == PlannerMethod::kEscape) j["escapes"] = plan.escapes;
+  if (plan.method == PlannerMethod::kNavigation) {
+    j["navigation"] = {{"potential", potentialName(plan.potential)},
+                       {"kappa", finiteOrNull(plan.kappa)},
+                       {"inflation", finiteOrNull(plan.inflation_m)},
+                       {"grid_cell", finiteOrNull(plan.grid_cell_m)}};
+  }
   j["iterations"] = plan.iterations;
   j["path_length"] = plan.path_length_m;
   j["min_clearance"] = finiteOrNull(plan.min_clearance_m);

@@ -5,8 +5,71 @@
 #include <limits>
 
 #include "quadtrack/common/param_error.hpp"
+#include "src/plan/methods.hpp"
 
 namespace quadtrack {
+
+namespace {
+
+void requireIntIn(const char* key, long value, long lo, long hi) {
+  if (value < lo || value > hi)
+    throw ParamError(key, "an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]",
+                     std::to_string(value));
+}
+
+}  // namespace
+
+const char* methodName(PlannerMethod method) {
+  switch (method) {
+    case PlannerMethod::kGradient: return "gradient";
+    case PlannerMethod::kEscape: return "escape";
+    case PlannerMethod::kNavigation: return "navigation";
+  }
+  return "unknown";
+}
+
+std::optional<PlannerMethod> parseMethod(const std::string& name) {
+  for (PlannerMethod m :
+       {PlannerMethod::kGradient, PlannerMethod::kEscape, PlannerMethod::kNavigation})
+    if (name == methodName(m)) return m;
+  return std::nullopt;
+}
+
+std::string methodNames() {
+  return std::string(methodName(PlannerMethod::kGradient)) + ", " +
+         methodName(PlannerMethod::kEscape) + ", " + methodName(PlannerMethod::kNavigation);
+}
+
+const char* potentialName(NavigationPotential potential) {
+  switch (potential) {
+    case NavigationPotential::kNone: return "none";
+    case NavigationPotential::kSphereWorld: return "sphere_world";
+    case NavigationPotential::kHarmonicGrid: return "harmonic_grid";
+  }
+  return "unknown";
+}
+
+void validate(const EscapeParams& e) {
+  requireIntIn("planner.escape.max_escapes", e.max_escapes, 0, 10000);
+  requireIntIn("planner.escape.stall_window", e.stall_window, 10, 1000000);
+  if (!(e.stall_progress > 0.0 && e.stall_progress < 1.0))
+    throw ParamError("planner.escape.stall_progress", "a fraction in (0, 1)",
+                     formatNumber(e.stall_progress));
+  requireIntIn("planner.escape.walk_steps", e.walk_steps, 1, 1000000);
+  requireNonNegative("planner.escape.walk_clearance", e.walk_clearance_m);
+}
+
+void validate(const NavigationParams& n) {
+  if (!(n.kappa == 0.0 || (n.kappa >= 1.0 && n.kappa <= kMaxKappa)))
+    throw ParamError("planner.navigation.kappa",
+                     "0 (automatic) or a value in [1, " + formatNumber(kMaxKappa) + "]",
+                     formatNumber(n.kappa));
+  requireNonNegative("planner.navigation.inflation", n.inflation_m);
+  requirePositive("planner.navigation.margin", n.margin_m);
+  if (!(n.grid_cell_m >= 0.005 && n.grid_cell_m <= 1.0))
+    throw ParamError("planner.navigation.grid_cell", "a cell in [0.005, 1] m",
+                     formatNumber(n.grid_cell_m));
+}
 
 void validate(const PlannerParams& params) {
   requirePositive("planner.alpha", params.alpha);
@@ -17,6 +80,8 @@ void validate(const PlannerParams& params) {
                      std::to_string(params.max_iterations));
   requirePositive("planner.goal_tolerance", params.goal_tolerance_m);
   requirePositive("planner.max_step", params.max_step_m);
+  validate(params.escape);
+  validate(params.navigation);
 }
 
 const char* statusName(PlanStatus status) {
@@ -27,6 +92,7 @@ const char* statusName(PlanStatus status) {
     case PlanStatus::kMaximum: return "maximum";
     case PlanStatus::kCollision: return "collision";
     case PlanStatus::kMaxIterations: return "max_iterations";
+    case PlanStatus::kStalled: return "stalled";
   }
   return "unknown";
 }
@@ -49,7 +115,18 @@ PlanResult plan(const PotentialField& field, const PlannerParams& params,
   validate(params);
   requireFinite("start[0]", start_W.x());
   requireFinite("start[1]", start_W.y());
+  switch (params.method) {
+    case PlannerMethod::kGradient: return detail::planGradient(field, params, start_W);
+    case PlannerMethod::kEscape: return detail::planEscape(field, params, start_W);
+    case PlannerMethod::kNavigation: return detail::planNavigation(field, params, start_W);
+  }
+  return detail::planGradient(field, params, start_W);
+}
 
+namespace detail {
+
+PlanResult planGradient(const PotentialField& field, const PlannerParams& params,
+                        const Eigen::Vector2d& start_W) {
   PlanResult result;
   result.path_W.reserve(static_cast<std::size_t>(params.max_iterations) + 1);
   result.path_W.push_back(start_W);
@@ -105,5 +182,7 @@ PlanResult plan(const PotentialField& field, const PlannerParams& params,
   finish(PlanStatus::kMaxIterations, params.max_iterations);
   return result;
 }
+
+}  // namespace detail
 
 }  // namespace quadtrack

@@ -130,7 +130,8 @@ TEST_CASE("bad scenario values name file, key, expectation and what was found") 
         "S.yaml:6: key 'steps.r': expected a step length >= 0.0001 m, found 1e-300");
   CHECK(scenarioError("max_step: 0.05}", "max_step: 0.05, beta: 1}") ==
         "S.yaml:5: key 'planner.beta': expected one of the keys {eta, zeta, q_star, "
-        "d_goal_star, alpha, epsilon, max_iterations, goal_tolerance, max_step}, found unknown "
+        "d_goal_star, alpha, epsilon, max_iterations, goal_tolerance, max_step, method, "
+              "repulsion, ge_cui_n, escape, navigation}, found unknown "
         "key 'beta'");
 }
 

@@ -13,12 +13,32 @@ struct CircleObstacle {
   double radius_m = 0.0;                               // [m], >= 0
 };
 
+/// The repulsive potential of one obstacle at boundary distance d <= Q*.
+enum class Repulsion {
+  /// Eq. (3), Khatib's FIRAS: eta/2 (1/d - 1/Q*)^2 (the paper).
+  kFiras,
+  /// Ge and Cui (2000): the FIRAS term times rho_goal^n, rho_goal = |p - goal|,
+  /// so the repulsion vanishes at the goal and a goal near an obstacle stays
+  /// the global minimum ("goals non-reachable with obstacles nearby").
+  kGeCui,
+};
+
+/// The YAML spelling: "firas", "ge_cui".
+const char* repulsionName(Repulsion repulsion);
+
+/// Bounds of Ge and Cui's exponent n (they discuss 0 < n < 1, n = 1, n > 1;
+/// beyond a few the factor rho_goal^n swamps the gains).
+constexpr double kGeCuiMinN = 0.1;
+constexpr double kGeCuiMaxN = 5.0;
+
 /// Gains of the potential, Table I defaults.
 struct FieldParams {
   double eta = 0.1;            // repulsive gain of eq. (3)
   double zeta = 1.0;           // attractive gain, eq. (6) (the paper calls it "repulsive", a typo)
   double q_star_m = 1.5;       // Q*: obstacles farther than this are ignored, eq. (3) [m]
   double d_goal_star_m = 10.0; // d*_goal: quadratic/conic switch of eq. (6) [m]
+  Repulsion repulsion = Repulsion::kFiras;
+  double ge_cui_n = 2.0;       // Ge-Cui exponent n, in [kGeCuiMinN, kGeCuiMaxN] (kGeCui only)
 };
 
 /// Closer than this to an obstacle boundary counts as touching it: FIRAS grows
@@ -26,7 +46,8 @@ struct FieldParams {
 /// robot is placed to a nanometre.
 constexpr double kContactDistance_m = 1e-9;
 
-/// Throws ParamError (keys "planner.eta", ...) unless every gain is finite and > 0.
+/// Throws ParamError (keys "planner.eta", ...) unless every gain is finite and > 0
+/// and ge_cui_n lies in [kGeCuiMinN, kGeCuiMaxN].
 void validate(const FieldParams& params);
 
 /// U, its gradient and Hessian at one point.

@@ -1,0 +1,20 @@
+#pragma once
+// The planner methods behind plan() (include/quadtrack/plan/planner.hpp); each
+// takes validated params and a finite start.
+
+#include "quadtrack/plan/planner.hpp"
+
+namespace quadtrack::detail {
+
+PlanResult planGradient(const PotentialField& field, const PlannerParams& params,
+                        const Eigen::Vector2d& start_W);
+PlanResult planEscape(const PotentialField& field, const PlannerParams& params,
+                      const Eigen::Vector2d& start_W);
+PlanResult planNavigation(const PotentialField& field, const PlannerParams& params,
+                          const Eigen::Vector2d& start_W);
+
+/// Fills the end of a plan from its last iterate: final position, distance,
+/// |grad U| there (0 inside an obstacle), the obstacle entered, the status.
+void finishPlan(const PotentialField& field, PlanStatus status, PlanResult* result);
+
+}  // namespace quadtrack::detail
