@@ -179,11 +179,23 @@ def missing_command(command_line, available):
     return None
 
 
+def top_level_entries(root):
+    """The repository's own top-level entries (tracked by git when it is a clone),
+    not the build folders or results a developer left in the tree."""
+    try:
+        tracked = subprocess.run(["git", "-C", root, "ls-files"], capture_output=True, text=True,
+                                 check=True).stdout.split()
+        names = sorted({t.split("/")[0] for t in tracked})
+        if names:
+            return names
+    except (OSError, subprocess.CalledProcessError):
+        pass
+    return sorted(e for e in os.listdir(root) if not e.startswith(".") and not e.startswith("build"))
+
+
 def scratch_folder(root):
     folder = tempfile.mkdtemp(prefix="quadtrack-docs-")
-    for entry in os.listdir(root):
-        if entry.startswith(".") or entry.startswith("build"):
-            continue
+    for entry in top_level_entries(root):
         os.symlink(os.path.join(root, entry), os.path.join(folder, entry))
     return folder
 

@@ -157,6 +157,20 @@ class Schemas:
                 for e in sorted(validator.iter_errors(document), key=lambda e: list(e.path))]
 
 
+def top_level_entries(root):
+    """The repository's own top-level entries (tracked by git when it is a clone),
+    not the build folders or results a developer left in the tree."""
+    try:
+        tracked = subprocess.run(["git", "-C", root, "ls-files"], capture_output=True, text=True,
+                                 check=True).stdout.split()
+        names = sorted({t.split("/")[0] for t in tracked})
+        if names:
+            return names
+    except (OSError, subprocess.CalledProcessError):
+        pass
+    return sorted(e for e in os.listdir(root) if not e.startswith(".") and not e.startswith("build"))
+
+
 def registered_commands(binary_dir, words=()):
     """Every command path of the built binary (("calibrate", "camera"), ...), from --help."""
     out = subprocess.run([os.path.join(binary_dir, "quadtrack"), *words, "--help"],
@@ -243,9 +257,8 @@ def main():
     env["PATH"] = binary_dir + os.pathsep + env.get("PATH", "")
     scratch = tempfile.mkdtemp(prefix="quadtrack-schemas-")
     try:
-        for entry in os.listdir(root):
-            if not entry.startswith(".") and not entry.startswith("build"):
-                os.symlink(os.path.join(root, entry), os.path.join(scratch, entry))
+        for entry in top_level_entries(root):
+            os.symlink(os.path.join(root, entry), os.path.join(scratch, entry))
         skipped = set()
         for command, name, files in COMMANDS:
             if args.only and args.only != name and args.only not in files.values():
