@@ -56,7 +56,7 @@ void BM_VerifyLyapunov_1e6(benchmark::State& state) {
   const ControllerParams params = paper::controller();
   LyapunovSearch search;
   search.samples = 1000000;
-  search.threads = static_cast<int>(state.range(0));
+  search.jobs = static_cast<int>(state.range(0));
   LyapunovReport report;
   for (auto _ : state) {
     report = verifyLyapunov(leg, params, LyapunovRegion{}, search);

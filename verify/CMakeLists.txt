@@ -10,6 +10,13 @@ quadtrack_library(verify SOURCES
   ipopt_problems.cpp
   reach.cpp
   lyapunov.cpp
-  descent.cpp)
-target_link_libraries(quadtrack_verify PUBLIC quadtrack_core
+  descent.cpp
+  report.cpp
+  step_enclosure.cpp
+  certify.cpp
+  certificate_check.cpp)
+# The interval enclosures (interval.hpp) assume that each line's operations are
+# rounded one by one: no fused multiply-add.
+target_compile_options(quadtrack_verify PRIVATE -ffp-contract=off)
+target_link_libraries(quadtrack_verify PUBLIC quadtrack_core quadtrack_io
                       PRIVATE PkgConfig::IPOPT NLopt::nlopt quadtrack_parallel)

@@ -30,7 +30,7 @@ std::uint64_t mixSeed(std::uint64_t seed, std::uint64_t stream) {
 }
 
 int threadCount(const LyapunovSearch& search) {
-  if (search.threads > 0) return search.threads;
+  if (search.jobs > 0) return search.jobs;
   return std::max(1u, std::thread::hardware_concurrency());
 }
 
@@ -55,7 +55,7 @@ class RegionSampler {
       if (sigma >= region_.sigma_min_m) break;
       best_sigma = std::max(best_sigma, sigma);
       if (attempt == kMaxRejections)
-        throw ParamError("--sigma-min",
+        throw ParamError("sigma_min_m",
                          "a value that joint configurations within the limits reach (the "
                          "largest sigma_min in " +
                              std::to_string(kMaxRejections) + " random ones is " +
@@ -230,20 +230,20 @@ const char* causeName(DecreaseCause cause) {
 }
 
 void validate(const LyapunovRegion& region) {
-  requirePositive("--radius", region.radius_m);
-  requireNonNegative("--sigma-min", region.sigma_min_m);
+  requirePositive("radius_m", region.radius_m);
+  requireNonNegative("sigma_min_m", region.sigma_min_m);
 }
 
 void validate(const LyapunovSearch& search) {
   // Upper bounds: beyond them a typo asks for hours of work or a thread
   // count the system refuses, not a result.
   if (search.samples < 1 || search.samples > 1000000000L)
-    throw ParamError("--samples", "an integer in [1, 1e9]", std::to_string(search.samples));
+    throw ParamError("samples", "an integer in [1, 1e9]", std::to_string(search.samples));
   if (search.starts < 0 || search.starts > 100000)
-    throw ParamError("--starts", "an integer in [0, 100000]", std::to_string(search.starts));
-  if (search.threads < 0 || search.threads > 256)
-    throw ParamError("--threads", "an integer in [0, 256] (0: one per hardware thread)",
-                     std::to_string(search.threads));
+    throw ParamError("starts", "an integer in [0, 100000]", std::to_string(search.starts));
+  if (search.jobs < 0 || search.jobs > 256)
+    throw ParamError("jobs", "an integer in [0, 256] (0: one per hardware thread)",
+                     std::to_string(search.jobs));
   if (search.max_evaluations < 1)
     throw ParamError("max_evaluations", "an integer >= 1", std::to_string(search.max_evaluations));
 }
@@ -388,7 +388,7 @@ LyapunovReport verifyLyapunov(const LegParams& leg, const ControllerParams& para
   }
   if (!report.worst) {
     // Nothing was checked: "holds" would be vacuous.
-    throw ParamError("--exclude-clamped",
+    throw ParamError("exclude_clamped",
                      "a region in which some state's step stays off the joint limits",
                      "all " + std::to_string(report.excluded) + " sampled states, every probe "
                      "and every optimisation start hit a limit at dt = " +

@@ -3,6 +3,9 @@
 #include <cerrno>
 #include <cmath>
 #include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <map>
 #include <iomanip>
 #include <ostream>
 #include <sstream>
@@ -13,7 +16,9 @@
 #include "quadtrack/io/files.hpp"
 #include "quadtrack/io/input_error.hpp"
 #include "quadtrack/io/results.hpp"
-#include "src/cli/verify_report.hpp"
+#include "quadtrack/verify/certify.hpp"
+#include "quadtrack/verify/report.hpp"
+#include "src/cli/verify_figure.hpp"
 
 namespace quadtrack::cli {
 
@@ -80,6 +85,101 @@ void writeJsonFile(const std::string& dir, const std::string& name, const json& 
   io::writeFileAtomic(io::joinPath(dir, name), j.dump(2) + "\n");
 }
 
+
+// Library errors name struct fields; the command's flags for them.
+using FlagMap = std::map<std::string, std::string>;
+const FlagMap kLyapunovFlags = {{"radius_m", "--radius"},       {"sigma_min_m", "--sigma-min"},
+                                {"samples", "--samples"},       {"starts", "--starts"},
+                                {"jobs", "--jobs"},             {"exclude_clamped", "--exclude-clamped"},
+                                {"margin", "--margin"},         {"max_boxes", "--max-boxes"},
+                                {"time_limit_s", "--time-limit"}};
+const FlagMap kReachFlags = {{"directions", "--directions"},
+                             {"sigma_min_m", "--sigma-min"},
+                             {"segment_samples", "--segment-samples"},
+                             {"p_H[0]", "--point"}, {"p_H[1]", "--point"}, {"p_H[2]", "--point"}};
+
+template <typename Body>
+auto withFlags(const FlagMap& flags, const Body& body) -> decltype(body()) {
+  try {
+    return body();
+  } catch (const ParamError& e) {
+    const auto flag = flags.find(e.key());
+    if (flag == flags.end()) throw;
+    throw ParamError(flag->second, e.expected(), e.found());
+  }
+}
+
+std::string percent(double fraction) {
+  std::ostringstream s;
+  s << std::setprecision(6) << 100.0 * fraction << " %";
+  return s.str();
+}
+
+// verify lyapunov --certify.
+template <typename Opts>
+int runCertify(Opts& o, const io::LegConfig& config, CLI::App* cmd, Streams& s) {
+  verify::CertifyRegion& region = o.certify_region;
+  region.radius_m = o.region.radius_m;
+  region.sigma_min_m = o.region.sigma_min_m;
+  region.exclude_clamped = o.region.exclude_clamped;
+  verify::CertifySearch search = o.certify_search;
+  search.jobs = o.search.jobs;
+  search.keep_certificate = !o.certificate.empty();
+  (void)cmd;
+  if (!o.certificate.empty()) io::requireWritableFile(o.certificate);
+  const verify::CertifyReport r = withFlags(kLyapunovFlags, [&] {
+    return verify::certifyLyapunov(config.leg, config.controller, region, search);
+  });
+  std::optional<verify::CertifiedMaxDt> max_dt;
+  if (o.find_max_dt)
+    max_dt = withFlags(kLyapunovFlags, [&] {
+      return verify::findMaxCertifiedDt(config.leg, config.controller, region, search, o.search);
+    });
+  const bool wrote = !o.certificate.empty() && r.verdict == verify::Verdict::kCertified;
+  if (wrote) io::writeFileAtomic(o.certificate, r.certificate);
+  if (o.json) {
+    s.out << verify::certifyJson(r, config.controller, region, max_dt).dump() << "\n";
+  } else {
+    const ControllerParams& c = config.controller;
+    s.out << "verify lyapunov --certify: " << verify::verdictName(r.verdict) << " at dt = "
+          << formatNumber(c.dt_s) << " s (" << integratorName(c.integrator) << ")\n  claim: "
+          << verify::claimStatement(c, region) << "\n  boxes: " << r.proved << " proved, "
+          << r.excluded << " outside the region (sigma " << r.excluded_by_reason[0] << ", ball "
+          << r.excluded_by_reason[1] << ", clamped " << r.excluded_by_reason[2] << "), "
+          << r.undecided << " undecided; " << r.total << " enclosed in " << sixDigits(r.time_s)
+          << " s\n";
+    if (r.proved > 0)
+      s.out << "  worst proved bound: V(e_k+1) / V(e_k) <= " << formatNumber(r.worst_proved_bound)
+            << "; proved " << percent(r.proved_volume_fraction) << " of the region's volume\n";
+    if (r.counterexample) {
+      const verify::LyapunovState& x = r.counterexample->state;
+      s.out << "  counterexample: q = " << vec(x.q_rad) << ", e = " << vec(x.e_H)
+            << ", V " << x.V_before << " -> " << x.V_after << " (ratio " << formatNumber(x.ratio)
+            << " in double precision, ";
+      if (std::isnan(r.counterexample->ratio_lower_bound))
+        s.out << r.counterexample->enclosure_note << ")\n";
+      else
+        s.out << ">= " << formatNumber(r.counterexample->ratio_lower_bound) << " enclosed)\n";
+    }
+    if (r.verdict == verify::Verdict::kUnknown) {
+      s.out << "  undecided: bound " << r.undecided_by_reason[0] << ", damping "
+            << r.undecided_by_reason[1] << ", speed_limit " << r.undecided_by_reason[2]
+            << ", budget " << r.undecided_by_reason[3] << "\n";
+    }
+    if (max_dt) {
+      s.out << "  max dt: certified "
+            << (max_dt->certified_max_dt_s ? formatNumber(*max_dt->certified_max_dt_s) + " s" : "none")
+            << " (" << max_dt->note << ", " << max_dt->runs << " runs); falsifier "
+            << (max_dt->falsified_max_dt_s ? formatNumber(*max_dt->falsified_max_dt_s) + " s" : "none")
+            << "\n";
+    }
+    if (wrote) s.out << "wrote " << o.certificate << "\n";
+  }
+  if (!o.certificate.empty() && !wrote)
+    s.err << "quadtrack verify lyapunov: no certificate written: the verdict is "
+          << verify::verdictName(r.verdict) << "\n";
+  return kExitOk;
+}
 }  // namespace
 
 void registerVerifyCommands(Registry& registry) {
@@ -115,7 +215,7 @@ void registerVerifyCommands(Registry& registry) {
     cmd->add_flag("--no-figures", o->no_figures, "Skip the gnuplot figure");
     cmd->add_flag("--json", o->json, "Print one JSON object on stdout");
     cmd->callback([&registry, o] {
-      registry.select([o](Streams& s) {
+      registry.select([o](Streams& s) { return withFlags(kReachFlags, [&] {
         o->params.warm_start = !o->cold;
         if (o->leg.empty() && o->robot.empty())
           throw ParamError("--leg", "a leg YAML (--leg L.yaml) or a robot YAML (--robot R.yaml)",
@@ -162,7 +262,7 @@ void registerVerifyCommands(Registry& registry) {
               io::writeFileAtomic(io::joinPath(o->out, "check.csv"),
                                   verify::stepCheckCsv(*checked, steps.lines, robot));
             if (!o->no_figures) {
-              const app::FigureReport fig = verify::drawEnvelope(o->out, envelope, per_leg, robot,
+              const app::FigureReport fig = drawEnvelope(o->out, envelope, per_leg, robot,
                                                                  checked ? &*checked : nullptr);
               if (!fig.drawn) {
                 s.err << "quadtrack reach: figure not drawn: " << fig.error << "\n";
@@ -203,7 +303,7 @@ void registerVerifyCommands(Registry& registry) {
         }
         if (o->json) s.out << result.dump() << "\n";
         return code;
-      });
+      }); });
     });
   }
 
@@ -213,15 +313,18 @@ void registerVerifyCommands(Registry& registry) {
   // --- verify lyapunov -----------------------------------------------------
   {
     struct LyapunovOpts {
-      std::string leg;
+      std::string leg, certificate;
       double dt = 0.0;
       verify::LyapunovRegion region;
       verify::LyapunovSearch search;
-      bool find_max_dt = false, json = false;
+      verify::CertifyRegion certify_region;
+      verify::CertifySearch certify_search;
+      bool find_max_dt = false, json = false, certify = false;
     };
     auto o = std::make_shared<LyapunovOpts>();
     CLI::App* cmd = group->add_subcommand(
-        "lyapunov", "V(e_{k+1}) < V(e_k) for one controller step over a region of states");
+        "lyapunov", "V(e_{k+1}) < V(e_k) for one controller step over a region of states: "
+                    "a search for a counterexample, or with --certify a proof");
     cmd->add_option("--leg", o->leg, "Leg YAML (leg and controller)")->required();
     cmd->add_option("--dt", o->dt, "Integration step [s] (default: the leg file's)");
     cmd->add_option("--samples", o->search.samples, "Random states")->capture_default_str();
@@ -234,9 +337,23 @@ void registerVerifyCommands(Registry& registry) {
     cmd->add_flag("--exclude-clamped", o->region.exclude_clamped,
                   "Leave states whose step clamps a joint out of the verdict");
     cmd->add_option("--seed", o->search.seed, "Random seed")->capture_default_str();
-    cmd->add_option("--threads", o->search.threads, "Threads (0: one per hardware thread)")
+    cmd->add_option("--jobs,--threads", o->search.jobs,
+                    "Threads (0: one per hardware thread; --threads is the old name)")
         ->capture_default_str();
-    cmd->add_flag("--find-max-dt", o->find_max_dt, "Also search the largest dt that decreases V");
+    cmd->add_flag("--find-max-dt", o->find_max_dt,
+                  "Also search the largest dt that decreases V (with --certify: that is certified)");
+    cmd->add_flag("--certify", o->certify,
+                  "Prove the decrease (interval branch and bound) instead of searching");
+    cmd->add_option("--margin", o->certify_region.margin,
+                    "--certify: prove V(e_k+1) <= (1 - G) V(e_k), G in [0, 1)")
+        ->capture_default_str();
+    cmd->add_option("--max-boxes", o->certify_search.max_boxes, "--certify: boxes enclosed at most")
+        ->capture_default_str();
+    cmd->add_option("--time-limit", o->certify_search.time_limit_s,
+                    "--certify: wall-clock budget [s] (per run with --find-max-dt)")
+        ->capture_default_str();
+    cmd->add_option("--certificate", o->certificate,
+                    "--certify: write the box tree with each leaf's bound to this file");
     cmd->add_flag("--json", o->json, "Print one JSON object on stdout");
     cmd->callback([&registry, o, cmd] {
       registry.select([o, cmd](Streams& s) {
@@ -245,11 +362,20 @@ void registerVerifyCommands(Registry& registry) {
           requirePositive("--dt", o->dt);
           config.controller.dt_s = o->dt;
         }
-        const verify::LyapunovReport report =
-            verify::verifyLyapunov(config.leg, config.controller, o->region, o->search);
+        if (!o->certify) {
+          for (const char* flag : {"--margin", "--max-boxes", "--time-limit", "--certificate"})
+            if (cmd->count(flag) > 0)
+              throw ParamError(flag, "--certify with it", "no --certify");
+        }
+        if (o->certify) return runCertify(*o, config, cmd, s);
+        const verify::LyapunovReport report = withFlags(kLyapunovFlags, [&] {
+          return verify::verifyLyapunov(config.leg, config.controller, o->region, o->search);
+        });
         std::optional<verify::MaxDtResult> max_dt;
         if (o->find_max_dt)
-          max_dt = verify::findMaxDt(config.leg, config.controller, o->region, o->search);
+          max_dt = withFlags(kLyapunovFlags, [&] {
+            return verify::findMaxDt(config.leg, config.controller, o->region, o->search);
+          });
         if (o->json) {
           s.out << verify::lyapunovJson(report, max_dt, config.controller, o->region).dump()
                 << "\n";
@@ -278,6 +404,49 @@ void registerVerifyCommands(Registry& registry) {
                 << (max_dt->max_dt_s ? formatNumber(*max_dt->max_dt_s) + " s" : "none") << " ("
                 << max_dt->note << ", " << max_dt->runs << " runs)\n";
         }
+        return kExitOk;
+      });
+    });
+  }
+
+  // --- verify check-certificate -----------------------------------------------
+  {
+    struct CheckOpts {
+      std::string leg, certificate;
+      bool json = false;
+    };
+    auto o = std::make_shared<CheckOpts>();
+    CLI::App* cmd = group->add_subcommand(
+        "check-certificate",
+        "Re-check a `verify lyapunov --certify --certificate` file with an independent enclosure");
+    cmd->add_option("--leg", o->leg, "Leg YAML the certificate is for")->required();
+    cmd->add_option("--certificate", o->certificate, "Certificate file")->required();
+    cmd->add_flag("--json", o->json, "Print one JSON object on stdout");
+    cmd->callback([&registry, o] {
+      registry.select([o](Streams& s) {
+        const io::LegConfig config = io::loadLegConfig(o->leg);
+        std::ifstream in(o->certificate, std::ios::binary);
+        if (!in || std::filesystem::is_directory(o->certificate))
+          throw io::InputError(o->certificate, "cannot read the certificate file");
+        std::ostringstream text;
+        text << in.rdbuf();
+        verify::CertificateCheck check;
+        try {
+          check = verify::checkCertificate(config.leg, config.controller, text.str());
+        } catch (const verify::CertificateError& e) {
+          throw io::InputError(o->certificate + (e.line() > 0 ? ":" + std::to_string(e.line()) : ""),
+                               std::string("not a valid certificate: ") + e.what());
+        }
+        if (o->json) {
+          s.out << verify::certificateCheckJson(check, config.controller).dump() << "\n";
+          return kExitOk;
+        }
+        ControllerParams at = config.controller;
+        at.dt_s = check.dt_s;
+        s.out << "verify check-certificate: valid: " << check.proved << " boxes proved and "
+              << check.excluded << " outside the region re-checked, worst bound "
+              << formatNumber(check.worst_bound) << "\n  claim: "
+              << verify::claimStatement(at, check.region) << "\n";
         return kExitOk;
       });
     });

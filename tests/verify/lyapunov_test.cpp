@@ -61,7 +61,7 @@ LyapunovSearch smallSearch() {
   s.samples = 400;
   s.starts = 6;
   s.max_evaluations = 400;
-  s.threads = 1;
+  s.jobs = 1;
   return s;
 }
 
@@ -199,7 +199,7 @@ TEST_CASE("the result does not depend on the number of threads") {
   LyapunovSearch one = smallSearch();
   one.samples = 20000;  // several chunks
   LyapunovSearch two = one;
-  two.threads = 2;
+  two.jobs = 2;
   const LyapunovReport a = verifyLyapunov(leg, paper::controller(), LyapunovRegion{}, one);
   const LyapunovReport b = verifyLyapunov(leg, paper::controller(), LyapunovRegion{}, two);
   CHECK(a.worst_ratio == b.worst_ratio);
@@ -212,14 +212,14 @@ TEST_CASE("bad verifier inputs name their key") {
   ControllerParams params = paper::controller();
   LyapunovSearch search = smallSearch();
   search.samples = 0;
-  CHECK_THROWS_WITH(verifyLyapunov(leg, params, {}, search), doctest::Contains("--samples"));
+  CHECK_THROWS_WITH(verifyLyapunov(leg, params, {}, search), doctest::Contains("samples"));
   LyapunovRegion region;
   region.radius_m = -0.01;
-  CHECK_THROWS_WITH(verifyLyapunov(leg, params, region, smallSearch()), doctest::Contains("--radius"));
+  CHECK_THROWS_WITH(verifyLyapunov(leg, params, region, smallSearch()), doctest::Contains("radius_m"));
   region = LyapunovRegion{};
   region.sigma_min_m = 1.0;  // no configuration reaches it
   CHECK_THROWS_WITH(verifyLyapunov(leg, params, region, smallSearch()),
-                    doctest::Contains("--sigma-min"));
+                    doctest::Contains("sigma_min_m"));
   // A step so long that every state clamps a joint: with --exclude-clamped
   // nothing is left to check, which is not a "holds".
   ControllerParams huge_dt = params;
@@ -227,7 +227,7 @@ TEST_CASE("bad verifier inputs name their key") {
   region = LyapunovRegion{};
   region.exclude_clamped = true;
   CHECK_THROWS_WITH(verifyLyapunov(leg, huge_dt, region, smallSearch()),
-                    doctest::Contains("--exclude-clamped"));
+                    doctest::Contains("exclude_clamped"));
   params.K(0, 0) = -1.0;
   CHECK_THROWS_WITH(verifyLyapunov(leg, params, {}, smallSearch()), doctest::Contains("controller.K"));
 }

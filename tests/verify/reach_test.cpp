@@ -198,10 +198,10 @@ TEST_CASE("bad reach parameters and a sigma_min above home's are rejected with t
   const LegParams leg = paper::leg();
   ReachParams params;
   params.directions = 0;
-  CHECK_THROWS_WITH(reachEnvelope(leg, params), doctest::Contains("--directions"));
+  CHECK_THROWS_WITH(reachEnvelope(leg, params), doctest::Contains("directions"));
   params = ReachParams{};
   params.sigma_min_m = -1.0;
-  CHECK_THROWS_WITH(reachEnvelope(leg, params), doctest::Contains("--sigma-min"));
+  CHECK_THROWS_WITH(reachEnvelope(leg, params), doctest::Contains("sigma_min_m"));
   params.sigma_min_m = 0.05;  // home's sigma_min is 0.036 m/rad
   CHECK_THROWS_WITH(reachEnvelope(leg, params), doctest::Contains("sigma_min(J) at home"));
   LegParams bad = leg;

@@ -44,12 +44,12 @@ struct LyapunovSearch {
   long samples = 100000;
   int starts = 32;  // optimisation starts (half from the worst samples)
   std::uint64_t seed = 1;
-  int threads = 0;             // 0: one per hardware thread
+  int jobs = 1;                // threads (0: one per hardware thread)
   int max_evaluations = 2000;  // per optimisation start
 };
 
-/// Throws ParamError ("--radius", "--sigma-min", "--samples", "--starts",
-/// "--threads") for out-of-range values.
+/// Throws ParamError ("radius_m", "sigma_min_m", "samples", "starts", "jobs": the
+/// fields) for out-of-range values.
 void validate(const LyapunovRegion& region);
 void validate(const LyapunovSearch& search);
 
@@ -106,7 +106,7 @@ struct LyapunovReport {
 };
 
 /// Throws ParamError for invalid leg, controller, region or search, and
-/// ("--sigma-min") when no joint configuration within the limits reaches the
+/// ("sigma_min_m") when no joint configuration within the limits reaches the
 /// required sigma_min.
 LyapunovReport verifyLyapunov(const LegParams& leg, const ControllerParams& params,
                               const LyapunovRegion& region, const LyapunovSearch& search);

@@ -34,7 +34,7 @@ struct ReachParams {
   int max_iterations = 300;  // Ipopt iterations per direction
 };
 
-/// Throws ParamError (keys "--directions", "--segment-samples", "--sigma-min",
+/// Throws ParamError (keys "directions", "segment_samples", "sigma_min_m",
 /// "max_iterations") for N < 1, M < 1, a negative or non-finite sigma_min, or
 /// max_iterations < 1.
 void validate(const ReachParams& params);
@@ -65,7 +65,7 @@ struct ReachEnvelope {
 /// r_max for each direction of the hip frame (in the given order; each solve is
 /// warm-started from the previous one when params.warm_start). A failed solve
 /// is reported in its entry and does not stop the others. Throws ParamError for
-/// an invalid leg or params, and ("--sigma-min") when sigma_min(J) at home is
+/// an invalid leg or params, and ("sigma_min_m") when sigma_min(J) at home is
 /// below sigma_min.
 std::vector<DirectionReach> reachInDirections(const LegParams& leg, const ReachParams& params,
                                               const std::vector<double>& betas_H_rad);

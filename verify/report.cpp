@@ -1,9 +1,9 @@
-#include "src/cli/verify_report.hpp"
+#include "quadtrack/verify/report.hpp"
 
 #include <cmath>
-#include <filesystem>
 #include <sstream>
 
+#include "quadtrack/common/param_error.hpp"
 #include "quadtrack/io/files.hpp"
 #include "quadtrack/io/results.hpp"
 
@@ -229,82 +229,83 @@ std::string stepCheckCsv(const StepCheckResult& check, const std::vector<int>& l
   return out.str();
 }
 
-const char* envelopeFigureName() { return "reach_envelope.png"; }
+namespace {
 
-app::FigureReport drawEnvelope(const std::string& out_dir, const ReachEnvelope& envelope,
-                               const std::vector<ReachEnvelope>& per_leg, const RobotParams& robot,
-                               const StepCheckResult* check) {
-  namespace fs = std::filesystem;
-  const std::string dir = fs::absolute(out_dir).lexically_normal().string();
-  const std::string plot_dir = io::joinPath(dir, "plot");
-  io::ensureDirectory(plot_dir);
+json claimJson(const ControllerParams& controller, const CertifyRegion& region) {
+  json K = json::array();
+  for (int i = 0; i < 3; ++i) K.push_back(jsonArray(Eigen::Vector3d(controller.K.row(i).transpose())));
+  json j;
+  j["statement"] = claimStatement(controller, region);
+  j["dt"] = controller.dt_s;
+  j["integrator"] = integratorName(controller.integrator);
+  j["K"] = K;
+  j["radius"] = region.radius_m;
+  j["sigma_min"] = region.sigma_min_m;
+  j["margin"] = region.margin;
+  j["exclude_clamped"] = region.exclude_clamped;
+  return j;
+}
 
-  // Blocks (gnuplot "index"): 0 the envelope, 1.. each leg's (a robot), then
-  // the steps within and beyond it. Each curve is closed; failed directions
-  // are NaN, which gnuplot leaves out.
-  double r_top = 0.0;
-  std::ostringstream data;
-  const auto curve = [&](const ReachEnvelope& env) {
-    for (std::size_t k = 0; k <= env.directions.size(); ++k) {
-      const DirectionReach& d = env.directions[k % env.directions.size()];
-      const double beta = k == env.directions.size() ? d.beta_rad + 2.0 * M_PI : d.beta_rad;
-      data << beta << ' ' << (d.solve.usable ? d.r_max_m : std::nan("")) << '\n';
-      if (d.solve.usable) r_top = std::max(r_top, d.r_max_m);
-    }
-    data << "\n\n";
-  };
-  curve(envelope);
-  const bool robot_legs = robot.legs.size() > 1;
-  if (robot_legs)
-    for (const ReachEnvelope& env : per_leg) curve(env);
-  const int step_block = 1 + (robot_legs ? static_cast<int>(per_leg.size()) : 0);
-  if (check != nullptr) {
-    for (int violation = 0; violation < 2; ++violation) {
-      data << "# steps " << (violation ? "beyond" : "within") << " r_max\n";
-      bool any = false;
-      for (const StepCheck& s : check->steps) {
-        if (s.violation != (violation == 1)) continue;
-        data << s.beta_rad << ' ' << s.r_m << '\n';
-        r_top = std::max(r_top, s.r_m);
-        any = true;
-      }
-      if (!any) data << "NaN NaN\n";  // keeps the block (and its key entry) valid
-      data << "\n\n";
-    }
-  }
-  const std::string data_path = io::joinPath(plot_dir, "reach_envelope.dat");
-  io::writeFileAtomic(data_path, data.str());
+}  // namespace
 
-  std::ostringstream g;
-  g << "# quadtrack reach: r_max(beta) in the hip frame (beta from +y towards +x, eq. 11)\n"
-    << "set terminal pngcairo size 900,900 enhanced font 'DejaVu Sans,11'\n"
-    << "set output " << app::gnuplotOutput(envelopeFigureName()) << "\n"
-    << "dat = " << app::gnuplotPath("plot/reach_envelope.dat") << "\n"
-    << "set polar; set angles radians; set theta top clockwise\n"
-    << "set size square; unset border; set grid r polar 0.5235987756 lt 1 lw 0.5 lc rgb '#b0b0b0'\n"
-    << "unset xtics; unset ytics; set ttics 0,30 format '%g°'\n"
-    << "set rrange [0:" << (r_top > 0.0 ? 1.1 * r_top : 1.0) << "]; set rtics format '%.3f'\n"
-    << "set key outside bottom center horizontal\n"
-    << "set title sprintf('Crab-step reach r_{max}({/Symbol b}) [m]: min %.4f m at "
-       "{/Symbol b} = %.1f°', "
-    << (std::isfinite(envelope.min_r_max_m) ? envelope.min_r_max_m : 0.0) << ", "
-    << (std::isfinite(envelope.argmin_beta_rad) ? envelope.argmin_beta_rad * 180.0 / M_PI : 0.0)
-    << ")\n"
-    << "plot dat index 0 using 1:2 with lines lw 3 lc rgb 'black' title '"
-    << (robot_legs ? "r_{max}, all legs (minimum)" : "r_{max}") << "'";
-  if (robot_legs) {
-    for (std::size_t i = 0; i < robot.legs.size(); ++i)
-      g << ", dat index " << i + 1 << " using 1:2 with lines lw 1 dt 2 title "
-        << app::gnuplotQuoted(robot.legs[i].name) << " noenhanced";
+std::string claimStatement(const ControllerParams& controller, const CertifyRegion& region) {
+  std::ostringstream s;
+  s << "for every q within the joint limits with sigma_min(J(q)) >= " << formatNumber(region.sigma_min_m)
+    << " m/rad and every e with 0 < |e| <= " << formatNumber(region.radius_m)
+    << " m (target FK(q) + e, held fixed), one " << integratorName(controller.integrator)
+    << " step of dt = " << formatNumber(controller.dt_s) << " s of the implemented controller "
+    << (region.exclude_clamped ? "that stays within the joint limits " : "(joints clamped) ")
+    << "gives V(e_k+1) <= " << formatNumber(1.0 - region.margin) << " V(e_k)";
+  return s.str();
+}
+
+json certifyJson(const CertifyReport& r, const ControllerParams& controller,
+                 const CertifyRegion& region, const std::optional<CertifiedMaxDt>& max_dt) {
+  json j;
+  j["verdict"] = verdictName(r.verdict);
+  j["claim"] = claimJson(controller, region);
+  json undecided = json::array();
+  for (const UndecidedBox& b : r.undecided_boxes) {
+    json box;
+    box["q_lo"] = json::array({b.lo[0], b.lo[1], b.lo[2]});
+    box["q_hi"] = json::array({b.hi[0], b.hi[1], b.hi[2]});
+    box["face"] = b.face;
+    box["c_lo"] = json::array({b.lo[3], b.lo[4]});
+    box["c_hi"] = json::array({b.hi[3], b.hi[4]});
+    box["e_inf"] = json::array({b.lo[5], b.hi[5]});
+    box["reason"] = b.reason;
+    undecided.push_back(box);
   }
-  if (check != nullptr) {
-    g << ", dat index " << step_block << " using 1:2 with points pt 7 ps 0.6 lc rgb '#00a000' "
-      << "title 'planned steps within r_{max}', dat index " << step_block + 1
-      << " using 1:2 with points pt 7 ps 0.9 lc rgb 'red' title 'planned steps beyond r_{max}'";
+  j["boxes"] = {{"proved", r.proved},
+                {"undecided", r.undecided},
+                {"total", r.total},
+                {"excluded", r.excluded},
+                {"undecided_boxes", undecided}};
+  j["proved_volume_fraction"] = r.proved_volume_fraction;
+  j["worst_proved_bound"] = r.proved > 0 ? json(r.worst_proved_bound) : json(nullptr);
+  if (r.counterexample) {
+    json c = stateJson(r.counterexample->state);
+    c["ratio_lower_bound"] = finiteOrNull(r.counterexample->ratio_lower_bound);
+    if (!r.counterexample->enclosure_note.empty()) c["note"] = r.counterexample->enclosure_note;
+    j["counterexample"] = c;
+  } else {
+    j["counterexample"] = nullptr;
   }
-  g << "\nset output\n";
-  return app::runGnuplotScript(dir, out_dir, "reach_envelope.gp", g.str(),
-                               {envelopeFigureName()});
+  j["certified_max_dt"] = max_dt && max_dt->certified_max_dt_s ? json(*max_dt->certified_max_dt_s) : json(nullptr);
+  j["falsified_max_dt"] = max_dt && max_dt->falsified_max_dt_s ? json(*max_dt->falsified_max_dt_s) : json(nullptr);
+  j["time"] = r.time_s;
+  return j;
+}
+
+json certificateCheckJson(const CertificateCheck& check, const ControllerParams& controller) {
+  ControllerParams at = controller;
+  at.dt_s = check.dt_s;
+  return {{"valid", true},
+          {"leaves", check.leaves},
+          {"proved", check.proved},
+          {"excluded", check.excluded},
+          {"worst_bound", check.worst_bound},
+          {"claim", claimJson(at, check.region)}};
 }
 
 }  // namespace quadtrack::verify

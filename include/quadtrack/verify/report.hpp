@@ -1,14 +1,14 @@
 #pragma once
-// JSON, CSV and figures of `quadtrack reach` and `quadtrack verify` (README
-// "Verification"); part of the command line, not of quadtrack::verify.
+// The JSON and CSV formats of quadtrack::verify's results (the `reach` and
+// `verify` commands print them; docs/formats.md). Built on io's helpers.
 
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
 #include <vector>
 
-#include "quadtrack/app/gnuplot.hpp"
 #include "quadtrack/leg/robot.hpp"
+#include "quadtrack/verify/certify.hpp"
 #include "quadtrack/verify/descent.hpp"
 #include "quadtrack/verify/lyapunov.hpp"
 #include "quadtrack/verify/reach.hpp"
@@ -45,14 +45,20 @@ std::string envelopeCsv(const ReachEnvelope& envelope, const RobotParams& robot)
 std::string stepCheckCsv(const StepCheckResult& check, const std::vector<int>& lines,
                          const RobotParams& robot);
 
-/// reach_envelope.png in `out_dir`: a polar plot of r_max(beta) (each leg's and
-/// their minimum for a robot) with the checked steps (if any) over it; the
-/// script and data go to out_dir/plot/.
-app::FigureReport drawEnvelope(const std::string& out_dir, const ReachEnvelope& envelope,
-                               const std::vector<ReachEnvelope>& per_leg, const RobotParams& robot,
-                               const StepCheckResult* check);
+/// `verify lyapunov --certify --json`: {"verdict", "claim": {...}, "boxes":
+/// {"proved", "undecided", "total", "excluded", "undecided_boxes"},
+/// "proved_volume_fraction", "worst_proved_bound" (null when nothing was
+/// proved), "counterexample": {...} | null, "certified_max_dt": s | null,
+/// "falsified_max_dt": s | null, "time": s}.
+nlohmann::json certifyJson(const CertifyReport& report, const ControllerParams& controller,
+                           const CertifyRegion& region, const std::optional<CertifiedMaxDt>& max_dt);
 
-/// The figure's file name.
-const char* envelopeFigureName();
+/// The claim as a sentence (the human output and the JSON's claim.statement).
+std::string claimStatement(const ControllerParams& controller, const CertifyRegion& region);
+
+/// `verify check-certificate --json`: {"valid": true, "leaves", "proved",
+/// "excluded", "worst_bound", "claim": {...}}.
+nlohmann::json certificateCheckJson(const CertificateCheck& check,
+                                    const ControllerParams& controller);
 
 }  // namespace quadtrack::verify

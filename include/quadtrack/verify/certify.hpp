@@ -1,0 +1,128 @@
+#pragma once
+// Certified Lyapunov decrease of the implemented controller step (issue 14;
+// docs/verification.md). Where verifyLyapunov (lyapunov.hpp) searches for a
+// state whose step does not decrease V, certifyLyapunov proves that none
+// exists, by branch and bound over boxes of states with interval arithmetic
+// that rounds outward, and writes a certificate that checkCertificate re-checks
+// with an independent enclosure.
+//
+// The claim, for the map q_k -> q_{k+1} = integrateStep(leg, controller, q_k)
+// with the target fixed (pdot_d = 0): for every q in the joint box with
+// sigma_min(J(q)) >= sigma_min_m and every e with 0 < |e| <= radius_m
+// (target p_d = FK(q) + e), V(e_{k+1}) <= (1 - margin) V(e_k). With
+// exclude_clamped the states whose step reaches beyond a joint limit (where
+// integrateStep clamps) are cut out of the region; without it the clamp is
+// part of the map.
+
+#include <Eigen/Core>
+#include <array>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "quadtrack/control/controller.hpp"
+#include "quadtrack/leg/leg.hpp"
+#include "quadtrack/verify/lyapunov.hpp"
+
+namespace quadtrack::verify {
+
+struct CertifyRegion {
+  double radius_m = 0.02;     // |e| <= radius [m], > 0
+  double sigma_min_m = 0.0;   // sigma_min(J(q)) >= this [m/rad], >= 0
+  double margin = 0.0;        // G in [0, 1): V(e_{k+1}) <= (1 - G) V(e_k)
+  bool exclude_clamped = false;
+};
+
+struct CertifySearch {
+  long max_boxes = 20000000;   // boxes enclosed at most (budget)
+  double time_limit_s = 600.0; // wall-clock budget [s]
+  int jobs = 1;                // threads (0: one per hardware thread)
+  bool keep_certificate = false;  // build CertifyReport::certificate
+};
+
+/// Throws ParamError keyed by the field ("radius_m", "sigma_min_m", "margin",
+/// "max_boxes", "time_limit_s", "jobs").
+void validate(const CertifyRegion& region);
+void validate(const CertifySearch& search);
+
+enum class Verdict { kCertified, kRefuted, kUnknown };
+const char* verdictName(Verdict verdict);  // "certified", "refuted", "unknown"
+
+/// A state that violates the claim.
+struct Counterexample {
+  LyapunovState state;              // re-evaluated in double precision (evaluateState)
+  double ratio_lower_bound = 0.0;   // the enclosure's lower bound of V_after / V_before (NaN:
+                                    // the state uses a branch the enclosure does not cover)
+  std::string enclosure_note;       // why the enclosure has no bound, else empty
+};
+
+/// A box of states the budget left undecided: q, the cube face of the error
+/// direction with its two free coordinates, and |e|_inf.
+struct UndecidedBox {
+  std::array<double, 6> lo{}, hi{};
+  int face = 0;          // error direction e / |e|_inf on face (axis face/2, sign + for even)
+  std::string reason;    // "bound", "damping", "speed_limit" or "budget"
+};
+
+struct CertifyReport {
+  Verdict verdict = Verdict::kUnknown;
+  long proved = 0, undecided = 0, excluded = 0;  // leaves
+  long total = 0;                                // boxes enclosed
+  double proved_volume_fraction = 0.0;  // of the region's boxes (excluded ones left out)
+  double worst_proved_bound = 0.0;      // max over proved leaves of the bound on V_after/V_before
+  std::optional<Counterexample> counterexample;
+  std::vector<UndecidedBox> undecided_boxes;  // the first kMaxListed
+  std::array<long, 4> undecided_by_reason{};  // bound, damping, speed_limit, budget
+  std::array<long, 3> excluded_by_reason{};   // sigma, ball, clamped
+  double time_s = 0.0;
+  std::string certificate;  // the certificate text (keep_certificate and kCertified)
+
+  static constexpr std::size_t kMaxListed = 20;
+};
+
+/// Throws ParamError for invalid leg, controller, region or search, and
+/// ("sigma_min_m") when no box of the joint space reaches sigma_min.
+CertifyReport certifyLyapunov(const LegParams& leg, const ControllerParams& controller,
+                              const CertifyRegion& region, const CertifySearch& search);
+
+/// The largest dt certified (doubling or halving from controller.dt_s, then
+/// bisection to kRelativePrecision), beside the falsifier's (findMaxDt).
+struct CertifiedMaxDt {
+  std::optional<double> certified_max_dt_s;  // none: not certified at any dt tried
+  std::optional<double> falsified_max_dt_s;  // the falsifier's largest dt that held
+  int runs = 0;                              // certifyLyapunov calls
+  std::string note;
+
+  static constexpr double kRelativePrecision = 1e-2;
+  static constexpr int kMaxSteps = 12;
+};
+
+CertifiedMaxDt findMaxCertifiedDt(const LegParams& leg, const ControllerParams& controller,
+                                  const CertifyRegion& region, const CertifySearch& search,
+                                  const LyapunovSearch& falsifier);
+
+/// The outcome of re-checking a certificate.
+struct CertificateCheck {
+  long leaves = 0, proved = 0, excluded = 0;
+  double worst_bound = 0.0;
+  double dt_s = 0.0;
+  CertifyRegion region;
+};
+
+/// Re-checks a certificate's every leaf with an enclosure of its own
+/// (Boost.Interval), independent of the search. Throws CertificateError when
+/// the file is malformed, is for another leg or controller, or a leaf fails.
+class CertificateError : public std::runtime_error {
+ public:
+  CertificateError(int line, const std::string& what)
+      : std::runtime_error(what), line_(line) {}
+  int line() const { return line_; }  // 0: not tied to a line
+
+ private:
+  int line_;
+};
+
+CertificateCheck checkCertificate(const LegParams& leg, const ControllerParams& controller,
+                                  const std::string& text);
+
+}  // namespace quadtrack::verify

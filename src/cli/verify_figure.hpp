@@ -1,0 +1,23 @@
+#pragma once
+// The reach envelope's figure for `quadtrack reach --out`.
+
+#include <string>
+#include <vector>
+
+#include "quadtrack/app/gnuplot.hpp"
+#include "quadtrack/leg/robot.hpp"
+#include "quadtrack/verify/reach.hpp"
+
+namespace quadtrack::cli {
+
+/// reach_envelope.png in `out_dir`: a polar plot of r_max(beta) (each leg's and
+/// their minimum for a robot) with the checked steps (if any) over it; the
+/// script and data go to out_dir/plot/.
+app::FigureReport drawEnvelope(const std::string& out_dir, const verify::ReachEnvelope& envelope,
+                               const std::vector<verify::ReachEnvelope>& per_leg, const RobotParams& robot,
+                               const verify::StepCheckResult* check);
+
+/// The figure's file name.
+const char* envelopeFigureName();
+
+}  // namespace quadtrack::cli

@@ -1,0 +1,464 @@
+// The certificate checker: reads the box tree and encloses every leaf again
+// with Boost.Interval (its own range reduction for sin and cos, its own
+// operations), not with the search's step_enclosure.cpp. The enclosure below
+// is the same mathematics (docs/verification.md, "The enclosure") written
+// once more, as plainly as possible.
+
+#include <array>
+#include <boost/numeric/interval.hpp>
+#include <cmath>
+#include <limits>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <vector>
+
+#include "quadtrack/common/param_error.hpp"
+#include "quadtrack/verify/certify.hpp"
+#include "verify/certificate_format.hpp"
+
+namespace quadtrack::verify {
+
+namespace {
+
+using nlohmann::json;
+
+double down(double x) { return std::nextafter(x, -std::numeric_limits<double>::infinity()); }
+double up(double x) { return std::nextafter(x, std::numeric_limits<double>::infinity()); }
+
+// Round-to-nearest results moved one ulp outward (two for glibc's cos, whose
+// error is at most 1 ulp); Boost reduces the argument of cos with its own
+// interval enclosure of pi.
+struct OutwardRounding {
+  using unprotected_rounding = OutwardRounding;
+  void init() {}
+  template <class U> double conv_down(const U& v) { return static_cast<double>(v); }
+  template <class U> double conv_up(const U& v) { return static_cast<double>(v); }
+  double add_down(double x, double y) { return down(x + y); }
+  double add_up(double x, double y) { return up(x + y); }
+  double sub_down(double x, double y) { return down(x - y); }
+  double sub_up(double x, double y) { return up(x - y); }
+  double mul_down(double x, double y) { return down(x * y); }
+  double mul_up(double x, double y) { return up(x * y); }
+  double div_down(double x, double y) { return down(x / y); }
+  double div_up(double x, double y) { return up(x / y); }
+  double median(double x, double y) { return (x + y) / 2; }
+  double sqrt_down(double x) { return x <= 0.0 ? 0.0 : std::max(0.0, down(std::sqrt(x))); }
+  double sqrt_up(double x) { return up(std::sqrt(x)); }
+  double int_down(double x) { return std::floor(x); }
+  double int_up(double x) { return std::ceil(x); }
+  double cos_down(double x) { return std::max(-1.0, down(down(std::cos(x)))); }
+  double cos_up(double x) { return std::min(1.0, up(up(std::cos(x)))); }
+};
+
+using I = boost::numeric::interval<
+    double, boost::numeric::interval_lib::policies<OutwardRounding,
+                                                   boost::numeric::interval_lib::checking_base<double>>>;
+using V = std::array<I, 3>;
+using M = std::array<V, 3>;
+
+V operator+(const V& a, const V& b) { return {a[0] + b[0], a[1] + b[1], a[2] + b[2]}; }
+V operator-(const V& a, const V& b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }
+V operator*(const I& s, const V& a) { return {s * a[0], s * a[1], s * a[2]}; }
+V operator*(const M& m, const V& v) {
+  V r;
+  for (int i = 0; i < 3; ++i) r[i] = m[i][0] * v[0] + m[i][1] * v[1] + m[i][2] * v[2];
+  return r;
+}
+M operator*(const M& a, const M& b) {
+  M r;
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) r[i][j] = a[i][0] * b[0][j] + a[i][1] * b[1][j] + a[i][2] * b[2][j];
+  return r;
+}
+M lin(const M& a, const I& s, const M& b) {  // a + s b
+  M r;
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) r[i][j] = a[i][j] + s * b[i][j];
+  return r;
+}
+I dot(const V& a, const V& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
+I form(const M& A, const V& c) {  // c^T A c, squares tight
+  I r = A[0][0] * square(c[0]) + A[1][1] * square(c[1]) + A[2][2] * square(c[2]);
+  for (int i = 0; i < 3; ++i)
+    for (int j = i + 1; j < 3; ++j) r += (A[i][j] + A[j][i]) * (c[i] * c[j]);
+  return r;
+}
+double mag(const V& v) {
+  double m = 0.0;
+  for (const I& x : v) m = std::max({m, std::abs(x.lower()), std::abs(x.upper())});
+  return m;
+}
+
+struct Claim {
+  LegParams leg;
+  ControllerParams controller;
+  CertifyRegion region;
+  M K, A2, A3, A4, Mw, T, Z;
+};
+
+// The leg's trigonometry and planar Jacobian P = [[du2, du3], [dw2, dw3]] over a box.
+struct Trig {
+  I s1, c1, s2, c2, s23, c23, c3, reach, du2, du3, dw2, dw3, det;
+};
+Trig trig(const LegParams& leg, const V& q) {
+  const I L2(leg.a_m(1)), L3(leg.a_m(2));
+  const I t2 = q[1] + leg.theta_offset_rad(1), t3 = q[2] + leg.theta_offset_rad(2);
+  const I t1 = q[0] + leg.theta_offset_rad(0);
+  Trig t;
+  t.s1 = sin(t1), t.c1 = cos(t1), t.s2 = sin(t2), t.c2 = cos(t2);
+  t.s23 = sin(t2 + t3), t.c23 = cos(t2 + t3), t.c3 = cos(t3);
+  const I u = L2 * t.c2 + L3 * t.c23;
+  t.reach = I(leg.a_m(0)) + u;
+  t.du2 = -(L2 * t.s2 + L3 * t.s23);
+  t.du3 = -(L3 * t.s23);
+  t.dw2 = -u;
+  t.dw3 = -(L3 * t.c23);
+  t.det = -(L2 * L3 * sin(t3));
+  return t;
+}
+I sigmaMin(const LegParams& leg, const Trig& t) {
+  const I L2(leg.a_m(1)), L3(leg.a_m(2));
+  const I F = L2 * L2 + I(2.0) * L3 * L3 + I(2.0) * L2 * L3 * t.c3;
+  const I d2 = I(2.0) * abs(t.det);
+  const I rest = F - d2;
+  const I root_rest = rest.upper() <= 0.0 ? I(0.0) : sqrt(I(std::max(0.0, rest.lower()), rest.upper()));
+  const I p = d2 / (sqrt(F + d2) + root_rest);
+  const I r = abs(t.reach);
+  return I(std::min(r.lower(), std::max(0.0, p.lower())), std::min(r.upper(), p.upper()));
+}
+V J(const Trig& t, const V& x) {
+  const I m = t.reach * x[0], n = t.du2 * x[1] + t.du3 * x[2];
+  return {t.c1 * n - t.s1 * m, t.c1 * m + t.s1 * n, t.dw2 * x[1] + t.dw3 * x[2]};
+}
+V Jinv(const Trig& t, const V& v) {
+  const I a = t.c1 * v[1] - t.s1 * v[0], b = t.c1 * v[0] + t.s1 * v[1];
+  return {a / t.reach, (t.dw3 * b - t.du3 * v[2]) / t.det, (t.du2 * v[2] - t.dw2 * b) / t.det};
+}
+// d/dt [J(q + t d) b]: the second derivatives of FK contracted with d and b.
+V dJ(const LegParams& leg, const Trig& t, const V& d, const V& b) {
+  const I L2(leg.a_m(1)), L3(leg.a_m(2));
+  const I m = t.reach * b[0], n = t.du2 * b[1] + t.du3 * b[2];
+  const I dm = (t.du2 * d[1] + t.du3 * d[2]) * b[0];
+  const I dn = (t.dw2 * d[1] - L3 * t.c23 * d[2]) * b[1] - L3 * t.c23 * (d[1] + d[2]) * b[2];
+  const I dw = ((L2 * t.s2 + L3 * t.s23) * d[1] + L3 * t.s23 * d[2]) * b[1] +
+               L3 * t.s23 * (d[1] + d[2]) * b[2];
+  return {t.c1 * dn - t.s1 * dm - d[0] * (t.c1 * m + t.s1 * n),
+          t.c1 * dm + t.s1 * dn + d[0] * (t.c1 * n - t.s1 * m), dw};
+}
+bool undecided(const I& x) { return !(std::isfinite(x.lower()) && std::isfinite(x.upper())); }
+
+enum class Leaf { kProved, kSigma, kBall, kClamped, kFails };
+struct LeafCheck {
+  Leaf leaf = Leaf::kFails;
+  double bound = 1.0;
+};
+
+// The claim on one box: q in [lo, hi]_{0..2}, e = rho c with c on face `face`.
+LeafCheck enclose(const Claim& cl, const std::array<double, 6>& lo,
+                  const std::array<double, 6>& hi, int face) {
+  const LegParams& leg = cl.leg;
+  const ControllerParams& k = cl.controller;
+  LeafCheck out;
+  const V Q = {I(lo[0], hi[0]), I(lo[1], hi[1]), I(lo[2], hi[2])};
+  V c;
+  std::size_t free = 3;  // the face's free coordinates, in order
+  for (int i = 0; i < 3; ++i) {
+    if (i == face / 2) {
+      c[i] = I(face % 2 == 0 ? 1.0 : -1.0);
+    } else {
+      c[i] = I(lo[free], hi[free]);
+      ++free;
+    }
+  }
+  // Only rho <= radius / min |c| is in the ball.
+  const I c2 = square(c[0]) + square(c[1]) + square(c[2]);
+  const double rho_max = (I(cl.region.radius_m) / sqrt(I(c2.lower()))).upper();
+  if (lo[5] > rho_max || (square(I(lo[5])) * c2).lower() >
+                             (I(cl.region.radius_m) * cl.region.radius_m).upper()) {
+    out.leaf = Leaf::kBall;
+    return out;
+  }
+  const I rho(lo[5], std::min(hi[5], rho_max));
+  const Trig tq = trig(leg, Q);
+  if (cl.region.sigma_min_m > 0.0 && sigmaMin(leg, tq).upper() < cl.region.sigma_min_m) {
+    out.leaf = Leaf::kSigma;
+    return out;
+  }
+  const double threshold = k.damping.sigma_threshold_m * (1.0 + 1e-9);
+  const double vmax = k.max_joint_speed_rad_s * (1.0 - 1e-9);
+  const I h(k.dt_s), h2 = h / 2.0, h6 = h / 6.0, unit(0.0, 1.0);
+  const bool rk4 = k.integrator == Integrator::kRk4;
+  const V k1 = Jinv(tq, cl.K * c);
+  if (sigmaMin(leg, tq).lower() < threshold) return out;
+  // Every point of the step lies in B = Q + [-g, g]; grown until it does.
+  double g = (rk4 ? 2.0 : 1.01) * (h * rho).upper() * mag(k1);
+  V r2, r3, r4, k2, k3, k4, D2, D3, D4, step, delta;
+  Trig tb;
+  bool fits = false;
+  for (int growth = 0; growth <= 4 && !fits; ++growth) {
+    const I G(-g, g);
+    tb = trig(leg, {Q[0] + G, Q[1] + G, Q[2] + G});
+    if (sigmaMin(leg, tb).lower() < threshold) return out;
+    if (rk4) {
+      D2 = (h2 * rho) * k1;
+      r2 = (-h2) * dJ(leg, tb, I(0.5) * D2, k1);
+      k2 = Jinv(tb, cl.K * (cl.A2 * c + r2));
+      D3 = (h2 * rho) * k2;
+      r3 = (-h2) * (cl.K * r2 + dJ(leg, tb, unit * D3 - D2, k2));
+      k3 = Jinv(tb, cl.K * (cl.A3 * c + r3));
+      D4 = (h * rho) * k3;
+      r4 = (-h) * (cl.K * r3 + dJ(leg, tb, unit * D4 - D3, k3));
+      k4 = Jinv(tb, cl.K * (cl.A4 * c + r4));
+      delta = h6 * (k1 + I(2.0) * (k2 + k3) + k4);
+    } else {
+      delta = h * k1;
+    }
+    step = rho * delta;
+    const double need = rk4 ? std::max({mag(step), mag(D2), mag(D3), mag(D4)}) : mag(step);
+    fits = need <= g;
+    if (!fits) g = 2.0 * need;
+  }
+  if (!fits) return out;
+  if (std::isfinite(k.max_joint_speed_rad_s)) {
+    if (!(mag(rho * k1) <= vmax)) return out;
+    if (rk4 && !(mag(rho * k2) <= vmax && mag(rho * k3) <= vmax && mag(rho * k4) <= vmax))
+      return out;
+  }
+  V blocked = {I(0.0), I(0.0), I(0.0)}, seg = step;
+  for (int j = 0; j < 3; ++j) {
+    const I next = Q[j] + step[j];
+    const bool certainly = next.lower() > leg.q_max_rad(j) || next.upper() < leg.q_min_rad(j);
+    const bool possibly = next.upper() > leg.q_max_rad(j) || next.lower() < leg.q_min_rad(j);
+    if (cl.region.exclude_clamped && certainly) {
+      out.leaf = Leaf::kClamped;
+      return out;
+    }
+    if (!cl.region.exclude_clamped && possibly) {
+      blocked[j] = unit;
+      seg[j] = hull(I(0.0), step[j]);
+    }
+  }
+  V R;
+  const V F1 = dJ(leg, tb, I(0.5) * seg, k1);
+  if (rk4) {
+    const V all = unit * seg;
+    R = h6 * (cl.K * (I(2.0) * (r2 + r3) + r4) + F1 +
+              I(2.0) * (dJ(leg, tb, all - D2, k2) + dJ(leg, tb, all - D3, k3)) +
+              dJ(leg, tb, all - D4, k4));
+  } else {
+    R = h * F1;
+  }
+  R = R - J(tb, {blocked[0] * delta[0], blocked[1] * delta[1], blocked[2] * delta[2]});
+  const I n = form(cl.T, c) + I(2.0) * dot(c, cl.Z * R) - dot(R, cl.K * R);
+  const I v = form(cl.K, c);
+  if (undecided(n) || undecided(v) || !(n.lower() > 0.0) || !(v.lower() > 0.0)) return out;
+  out.leaf = Leaf::kProved;
+  out.bound = (I(1.0) - I(cl.region.margin) - I(n.lower()) / I(v.upper())).upper();
+  return out;
+}
+
+Claim makeClaim(const LegParams& leg, const ControllerParams& controller,
+                const CertifyRegion& region) {
+  Claim cl;
+  cl.leg = leg;
+  cl.controller = controller;
+  cl.region = region;
+  M Id, Zero;
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) {
+      cl.K[i][j] = I(controller.K(i, j));
+      Id[i][j] = I(i == j ? 1.0 : 0.0);
+      Zero[i][j] = I(0.0);
+    }
+  const I h(controller.dt_s);
+  if (controller.integrator == Integrator::kEuler) {
+    cl.Mw = lin(Zero, h, cl.K);
+  } else {
+    cl.A2 = lin(Id, -(h / 2.0), cl.K);
+    cl.A3 = lin(Id, -(h / 2.0), cl.K * cl.A2);
+    cl.A4 = lin(Id, -h, cl.K * cl.A3);
+    cl.Mw = lin(Zero, h / 6.0, cl.K * lin(lin(lin(Id, I(2.0), cl.A2), I(2.0), cl.A3), I(1.0), cl.A4));
+  }
+  M MtK;
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j)
+      MtK[i][j] = cl.Mw[0][i] * cl.K[0][j] + cl.Mw[1][i] * cl.K[1][j] + cl.Mw[2][i] * cl.K[2][j];
+  cl.T = lin(lin(lin(Zero, I(2.0), cl.K * cl.Mw), I(-1.0), MtK * cl.Mw), -I(region.margin), cl.K);
+  cl.Z = lin(cl.K, I(-1.0), MtK);
+  return cl;
+}
+
+json vec(const Eigen::Vector3d& v) { return json::array({v(0), v(1), v(2)}); }
+
+json legJson(const LegParams& leg) {
+  json limits = json::array();
+  for (int i = 0; i < 3; ++i) limits.push_back(json::array({leg.q_min_rad(i), leg.q_max_rad(i)}));
+  return {{"a", vec(leg.a_m)}, {"joint_limits", limits}, {"theta_offset", vec(leg.theta_offset_rad)}};
+}
+
+json controllerJson(const ControllerParams& c) {
+  json K = json::array();
+  for (int i = 0; i < 3; ++i) K.push_back(json::array({c.K(i, 0), c.K(i, 1), c.K(i, 2)}));
+  return {{"K", K},
+          {"integrator", integratorName(c.integrator)},
+          {"damping",
+           {{"sigma_threshold", c.damping.sigma_threshold_m}, {"lambda_max", c.damping.lambda_max_m}}},
+          {"max_joint_speed", std::isfinite(c.max_joint_speed_rad_s) ? json(c.max_joint_speed_rad_s)
+                                                                      : json(nullptr)}};
+}
+
+}  // namespace
+
+std::string certificateHeader(const LegParams& leg, const ControllerParams& controller,
+                              const CertifyRegion& region, long leaves, double worst_bound) {
+  json ctl = controllerJson(controller);
+  ctl["dt"] = controller.dt_s;
+  const json header = {{"leg", legJson(leg)},
+                       {"controller", ctl},
+                       {"region",
+                        {{"radius", region.radius_m},
+                         {"sigma_min", region.sigma_min_m},
+                         {"margin", region.margin},
+                         {"exclude_clamped", region.exclude_clamped}}},
+                       {"leaves", leaves},
+                       {"worst_bound", worst_bound}};
+  return std::string(kCertificateMagic) + "\n" + header.dump() + "\n";
+}
+
+CertificateCheck checkCertificate(const LegParams& leg, const ControllerParams& controller,
+                                  const std::string& text) {
+  std::istringstream in(text);
+  std::string line;
+  int number = 0;
+  const auto next = [&]() -> bool {
+    if (!std::getline(in, line)) return false;
+    ++number;
+    return true;
+  };
+  if (!next() || line != kCertificateMagic)
+    throw CertificateError(1, std::string("expected the first line '") + kCertificateMagic + "'");
+  if (!next()) throw CertificateError(2, "expected the claim (a JSON object)");
+  json header;
+  CertificateCheck result;
+  ControllerParams claimed = controller;
+  try {
+    header = json::parse(line);
+    const json& ctl = header.at("controller");
+    claimed.dt_s = ctl.at("dt").get<double>();
+    const json& r = header.at("region");
+    result.region.radius_m = r.at("radius").get<double>();
+    result.region.sigma_min_m = r.at("sigma_min").get<double>();
+    result.region.margin = r.at("margin").get<double>();
+    result.region.exclude_clamped = r.at("exclude_clamped").get<bool>();
+    result.leaves = header.at("leaves").get<long>();
+    result.worst_bound = header.at("worst_bound").get<double>();
+    // Another leg or controller: name the first field that differs.
+    const json mine_leg = legJson(leg), mine_ctl = controllerJson(controller);
+    for (const auto& [key, value] : mine_leg.items())
+      if (header.at("leg").at(key) != value)
+        throw CertificateError(2, "the certificate is for another leg: leg." + key + " is " +
+                                      header.at("leg").at(key).dump() + " there, " + value.dump() +
+                                      " in the leg file");
+    for (const auto& [key, value] : mine_ctl.items())
+      if (ctl.at(key) != value)
+        throw CertificateError(2, "the certificate is for another controller: controller." + key +
+                                      " is " + ctl.at(key).dump() + " there, " + value.dump() +
+                                      " in the leg file");
+  } catch (const json::exception& e) {
+    throw CertificateError(2, std::string("malformed claim: ") + e.what());
+  }
+  try {
+    ControllerParams one = claimed;
+    one.duration_s = claimed.dt_s;
+    validate(one);
+    validate(result.region);
+  } catch (const ParamError& e) {
+    throw CertificateError(2, std::string("invalid claim: ") + e.what());
+  }
+  result.dt_s = claimed.dt_s;
+  const Claim claim = makeClaim(leg, claimed, result.region);
+
+  struct Box {
+    std::array<double, 6> lo, hi;
+    int face;
+  };
+  double worst = 0.0;
+  long leaves = 0;
+  for (int face = 0; face < 6; ++face) {
+    Box root;
+    root.face = face;
+    for (int i = 0; i < 3; ++i) {
+      root.lo[static_cast<std::size_t>(i)] = leg.q_min_rad(i);
+      root.hi[static_cast<std::size_t>(i)] = leg.q_max_rad(i);
+    }
+    root.lo[3] = root.lo[4] = -1.0;
+    root.hi[3] = root.hi[4] = 1.0;
+    root.lo[5] = 0.0;
+    root.hi[5] = result.region.radius_m;
+    std::vector<Box> stack = {root};
+    while (!stack.empty()) {
+      const Box b = stack.back();
+      stack.pop_back();
+      if (!next()) throw CertificateError(number, "the tree ends before every box is covered");
+      std::istringstream fields(line);
+      std::string kind, value, extra;
+      fields >> kind >> value;
+      if (kind.empty() || value.empty() || (fields >> extra))
+        throw CertificateError(number, "expected 's D', 'p B' or 'x R', found '" + line + "'");
+      if (kind == "s") {
+        if (value.size() != 1 || value[0] < '0' || value[0] > '5')
+          throw CertificateError(number, "expected a split coordinate 0..5, found '" + value + "'");
+        const std::size_t d = static_cast<std::size_t>(value[0] - '0');
+        const double m = splitPoint(b.lo[d], b.hi[d]);
+        if (!(b.lo[d] < m && m < b.hi[d]))
+          throw CertificateError(number, "a split of a box too narrow to split");
+        Box left = b, right = b;
+        left.hi[d] = m;
+        right.lo[d] = m;
+        stack.push_back(right);
+        stack.push_back(left);
+        continue;
+      }
+      ++leaves;
+      const LeafCheck found = enclose(claim, b.lo, b.hi, b.face);
+      if (kind == "p") {
+        char* end = nullptr;
+        const double bound = std::strtod(value.c_str(), &end);
+        if (*end != '\0' || !std::isfinite(bound))
+          throw CertificateError(number, "expected a bound, found '" + value + "'");
+        if (found.leaf != Leaf::kProved)
+          throw CertificateError(number, "the enclosure does not prove this box");
+        if (!(bound < 1.0 - result.region.margin) || bound < found.bound - 1e-9)
+          throw CertificateError(number, "leaf bound " + formatNumber(bound) +
+                                             " is below the enclosure's " + formatNumber(found.bound) +
+                                             " or not below 1 - margin");
+        worst = std::max(worst, bound);
+        ++result.proved;
+      } else if (kind == "x") {
+        const Leaf expected = value == "sigma" ? Leaf::kSigma
+                              : value == "ball" ? Leaf::kBall
+                              : value == "clamped" ? Leaf::kClamped
+                                                   : Leaf::kFails;
+        if (expected == Leaf::kFails)
+          throw CertificateError(number, "expected an exclusion sigma, ball or clamped, found '" +
+                                             value + "'");
+        if (found.leaf != expected)
+          throw CertificateError(number, "the box is not outside the region (" + value + ")");
+        ++result.excluded;
+      } else {
+        throw CertificateError(number, "expected 's', 'p' or 'x', found '" + kind + "'");
+      }
+    }
+  }
+  if (next()) throw CertificateError(number, "lines after the last box of the tree");
+  if (leaves != result.leaves)
+    throw CertificateError(2, "the claim says " + std::to_string(result.leaves) + " leaves, the tree has " +
+                                  std::to_string(leaves));
+  if (worst != result.worst_bound)
+    throw CertificateError(2, "the claim's worst_bound " + formatNumber(result.worst_bound) +
+                                  " is not the largest leaf bound " + formatNumber(worst));
+  if (result.proved == 0) throw CertificateError(0, "no box of the region is proved");
+  return result;
+}
+
+}  // namespace quadtrack::verify

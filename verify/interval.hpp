@@ -1,0 +1,159 @@
+#pragma once
+// Interval arithmetic with outward rounding for the Lyapunov certificate
+// (docs/verification.md, "Soundness").
+//
+// Every operation computes its result in the default round-to-nearest mode and
+// then moves the lower bound one floating-point number down and the upper one
+// one up (nextDown/nextUp below, exact bit steps). IEEE 754 +, -, *, / and sqrt
+// are correctly rounded, so the exact result lies within half an ulp of the
+// computed one and hence inside the widened bounds. No rounding-mode switch is
+// needed, so the compiler's assumption of round-to-nearest (GCC without
+// -frounding-math) cannot break it; the sources are built with
+// -ffp-contract=off so that no fused multiply-add changes what a line means.
+// sin and cos come from glibc, whose documented error on x86_64 is at most
+// 1 ulp; their results are widened by kTrigUlps = 2 ulps on each side.
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <limits>
+
+namespace quadtrack::verify::iv {
+
+/// The next double above x (x itself for +inf and NaN).
+inline double nextUp(double x) {
+  if (!(x < std::numeric_limits<double>::infinity())) return x;  // +inf, NaN
+  if (x == 0.0) return std::numeric_limits<double>::denorm_min();
+  std::uint64_t bits;
+  std::memcpy(&bits, &x, sizeof bits);
+  bits = x > 0.0 ? bits + 1 : bits - 1;
+  std::memcpy(&x, &bits, sizeof bits);
+  return x;
+}
+
+/// The next double below x (x itself for -inf and NaN).
+inline double nextDown(double x) { return -nextUp(-x); }
+
+constexpr int kTrigUlps = 2;
+
+struct Interval {
+  double lo = 0.0, hi = 0.0;
+
+  Interval() = default;
+  // A point: exact, no widening (doubles are exact values).
+  Interval(double x) : lo(x), hi(x) {}  // NOLINT(google-explicit-constructor)
+  Interval(double l, double h) : lo(l), hi(h) {}
+
+  double mid() const { return 0.5 * lo + 0.5 * hi; }
+  double width() const { return hi - lo; }
+  /// max |x| over the interval.
+  double mag() const { return std::max(std::abs(lo), std::abs(hi)); }
+  bool contains(double x) const { return lo <= x && x <= hi; }
+  bool containsZero() const { return lo <= 0.0 && 0.0 <= hi; }
+  bool isFinite() const { return std::isfinite(lo) && std::isfinite(hi); }
+};
+
+inline Interval entire() {
+  return {-std::numeric_limits<double>::infinity(), std::numeric_limits<double>::infinity()};
+}
+
+inline Interval operator+(Interval a, Interval b) {
+  return {nextDown(a.lo + b.lo), nextUp(a.hi + b.hi)};
+}
+inline Interval operator-(Interval a, Interval b) {
+  return {nextDown(a.lo - b.hi), nextUp(a.hi - b.lo)};
+}
+inline Interval operator-(Interval a) { return {-a.hi, -a.lo}; }  // exact
+
+inline Interval operator*(Interval a, Interval b) {
+  const double p1 = a.lo * b.lo, p2 = a.lo * b.hi, p3 = a.hi * b.lo, p4 = a.hi * b.hi;
+  const double lo = std::min(std::min(p1, p2), std::min(p3, p4));
+  const double hi = std::max(std::max(p1, p2), std::max(p3, p4));
+  if (std::isnan(lo) || std::isnan(hi)) return entire();  // 0 * inf
+  return {nextDown(lo), nextUp(hi)};
+}
+
+/// The whole line when b contains 0 (no proof goes through such a box).
+inline Interval operator/(Interval a, Interval b) {
+  if (b.containsZero()) return entire();
+  const double p1 = a.lo / b.lo, p2 = a.lo / b.hi, p3 = a.hi / b.lo, p4 = a.hi / b.hi;
+  const double lo = std::min(std::min(p1, p2), std::min(p3, p4));
+  const double hi = std::max(std::max(p1, p2), std::max(p3, p4));
+  if (std::isnan(lo) || std::isnan(hi)) return entire();
+  return {nextDown(lo), nextUp(hi)};
+}
+
+inline Interval& operator+=(Interval& a, Interval b) { return a = a + b; }
+inline Interval& operator-=(Interval& a, Interval b) { return a = a - b; }
+
+/// x^2: tight (never negative), unlike x * x.
+inline Interval sqr(Interval a) {
+  const double l = std::abs(a.lo), h = std::abs(a.hi);
+  const double big = std::max(l, h);
+  const double small = a.containsZero() ? 0.0 : std::min(l, h);
+  return {small == 0.0 ? 0.0 : nextDown(small * small), nextUp(big * big)};
+}
+
+/// sqrt of the non-negative part (callers pass intervals that are >= 0 in exact arithmetic).
+inline Interval sqrt(Interval a) {
+  const double lo = a.lo <= 0.0 ? 0.0 : std::max(0.0, nextDown(std::sqrt(a.lo)));
+  return {lo, nextUp(std::sqrt(std::max(0.0, a.hi)))};
+}
+
+inline Interval abs(Interval a) {
+  if (a.lo >= 0.0) return a;
+  if (a.hi <= 0.0) return -a;
+  return {0.0, a.mag()};
+}
+
+inline Interval hull(Interval a, Interval b) {
+  return {std::min(a.lo, b.lo), std::max(a.hi, b.hi)};
+}
+
+/// [min(a), min(b)] bounds: the range of min(x, y) over x in a, y in b.
+inline Interval min(Interval a, Interval b) {
+  return {std::min(a.lo, b.lo), std::min(a.hi, b.hi)};
+}
+
+namespace detail {
+
+inline double widenDown(double x) {
+  for (int k = 0; k < kTrigUlps; ++k) x = nextDown(x);
+  return std::max(-1.0, x);
+}
+inline double widenUp(double x) {
+  for (int k = 0; k < kTrigUlps; ++k) x = nextUp(x);
+  return std::min(1.0, x);
+}
+
+// Whether phase + 2 pi k lies in [lo, hi] for some integer k, decided with a
+// slack of 1e-9 rad: answering yes when the point lies just outside only
+// loosens the enclosure.
+inline bool hitsPhase(double lo, double hi, double phase) {
+  constexpr double kSlack = 1e-9;
+  const double k = std::ceil((lo - kSlack - phase) / (2.0 * M_PI));
+  return phase + 2.0 * M_PI * k <= hi + kSlack;
+}
+
+}  // namespace detail
+
+inline Interval sin(Interval a) {
+  if (!a.isFinite() || a.width() >= 2.0 * M_PI) return {-1.0, 1.0};
+  const double s1 = std::sin(a.lo), s2 = std::sin(a.hi);
+  Interval r{detail::widenDown(std::min(s1, s2)), detail::widenUp(std::max(s1, s2))};
+  if (detail::hitsPhase(a.lo, a.hi, 0.5 * M_PI)) r.hi = 1.0;
+  if (detail::hitsPhase(a.lo, a.hi, -0.5 * M_PI)) r.lo = -1.0;
+  return r;
+}
+
+inline Interval cos(Interval a) {
+  if (!a.isFinite() || a.width() >= 2.0 * M_PI) return {-1.0, 1.0};
+  const double c1 = std::cos(a.lo), c2 = std::cos(a.hi);
+  Interval r{detail::widenDown(std::min(c1, c2)), detail::widenUp(std::max(c1, c2))};
+  if (detail::hitsPhase(a.lo, a.hi, 0.0)) r.hi = 1.0;
+  if (detail::hitsPhase(a.lo, a.hi, M_PI)) r.lo = -1.0;
+  return r;
+}
+
+}  // namespace quadtrack::verify::iv

@@ -1,0 +1,100 @@
+#pragma once
+// Interval enclosure of one step of the implemented controller over a box of
+// states (docs/verification.md, "The enclosure"). Private to verify/: the
+// certificate search (certify.cpp) uses it; the certificate checker
+// (certificate_check.cpp) has its own, separate implementation on Boost.Interval.
+//
+// A state is (q, e) with e = rho c: c on face `face` of the cube [-1, 1]^3 (the
+// face's axis fixed at +-1, the other two coordinates free) and rho >= 0, so
+// |e|_inf = rho and V(e_{k+1}) / V(e_k) = (c - w)^T K (c - w) / c^T K c with
+// w = (FK(q_{k+1}) - FK(q)) / rho, an expression without 1 / rho that stays
+// finite (and is enclosed) at rho = 0.
+
+#include <array>
+#include <string>
+
+#include "quadtrack/control/controller.hpp"
+#include "quadtrack/leg/leg.hpp"
+#include "verify/interval.hpp"
+
+namespace quadtrack::verify {
+
+/// Box coordinates: q[0..2], the face's two free coordinates, rho.
+constexpr int kBoxDims = 6;
+
+struct StateBox {
+  std::array<double, kBoxDims> lo{}, hi{};
+  int face = 0;  // axis face / 2 fixed at +1 (face even) or -1 (face odd)
+};
+
+/// The three components of c: the fixed one is exact.
+std::array<iv::Interval, 3> faceVector(const StateBox& box);
+
+/// The claim's constants.
+struct StepModel {
+  LegParams leg;
+  ControllerParams controller;
+  double radius_m = 0.0;     // |e|_2 <= radius
+  double sigma_min_m = 0.0;  // sigma_min(J(q)) >= this
+  double margin = 0.0;       // G: V(e_{k+1}) <= (1 - G) V(e_k)
+  bool exclude_clamped = false;
+
+  // Derived (makeStepModel): the step's linear part w = M c + R and the forms
+  // of N' = c^T T c + 2 c^T Z R - R^T K R = c^T K c - (c - w)^T K (c - w) - G c^T K c.
+  std::array<std::array<iv::Interval, 3>, 3> K{}, A2{}, A3{}, A4{}, M{}, T{}, Z{};
+};
+
+StepModel makeStepModel(const LegParams& leg, const ControllerParams& controller,
+                        double radius_m, double sigma_min_m, double margin, bool exclude_clamped);
+
+enum class BoxOutcome {
+  kProved,
+  kExcludedSigma,    // sigma_min(J) < S on the whole box
+  kExcludedBall,     // |e| > radius on the whole box
+  kExcludedClamped,  // (--exclude-clamped) every step of the box clamps a joint
+  kUndecidedDamping,  // a stage of the step may use the damped inverse
+  kUndecidedSpeed,    // a stage may be scaled by the joint-speed limit
+  kUndecidedBound,    // the enclosure of the decrease is not > 0
+};
+constexpr int kOutcomeCount = 7;
+const char* outcomeName(BoxOutcome outcome);
+inline bool isExcluded(BoxOutcome o) {
+  return o == BoxOutcome::kExcludedSigma || o == BoxOutcome::kExcludedBall ||
+         o == BoxOutcome::kExcludedClamped;
+}
+inline bool isUndecided(BoxOutcome o) {
+  return o == BoxOutcome::kUndecidedDamping || o == BoxOutcome::kUndecidedSpeed ||
+         o == BoxOutcome::kUndecidedBound;
+}
+
+struct BoxEnclosure {
+  BoxOutcome outcome = BoxOutcome::kUndecidedBound;
+  /// Enclosure of N' / c^T K c - (the decrease beyond the margin, relative);
+  /// valid when no exclusion or branch outcome came first.
+  iv::Interval decrease;
+  /// Upper bound of V(e_{k+1}) / V(e_k) over the box (kProved only).
+  double ratio_bound = 1.0;
+  /// kUndecidedDamping: at q itself (else only at some point of the step).
+  bool damping_at_q = false;
+};
+
+/// Encloses the step over the box. Sound: every state of the box in the
+/// region satisfies the claim when the outcome is kProved.
+BoxEnclosure encloseStep(const StepModel& model, const StateBox& box);
+
+// Exposed for the tests of each enclosure against sampled values.
+namespace enclosure_detail {
+using V3 = std::array<iv::Interval, 3>;
+struct Kin {
+  iv::Interval s1, c1, s2, c2, s23, c23, s3, c3;
+  iv::Interval reach, du2, du3, dw2, dw3, det;
+};
+Kin kinematics(const LegParams& leg, const V3& q);
+V3 jacobianTimes(const Kin& k, const V3& x);                  // J(q) x
+V3 jacobianInverseTimes(const Kin& k, const V3& v);           // J(q)^-1 v
+V3 jacobianDerivativeTimes(const LegParams& leg, const Kin& k, const V3& d,
+                           const V3& b);  // d/dt [J(q + t d) b] at t = 0
+iv::Interval sigmaMin(const LegParams& leg, const Kin& k);    // sigma_min(J(q))
+}  // namespace enclosure_detail
+
+}  // namespace quadtrack::verify
