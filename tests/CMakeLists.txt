@@ -53,7 +53,8 @@ endif()
 if(QUADTRACK_WITH_VERIFY)
   quadtrack_test_binary(verify_tests
     SOURCES verify/leg_derivatives_test.cpp verify/reach_test.cpp verify/lyapunov_test.cpp
-            verify/descent_test.cpp
+            verify/descent_test.cpp verify/interval_test.cpp verify/step_enclosure_test.cpp
+            verify/certify_test.cpp
     LIBS quadtrack::verify)
 
   quadtrack_test_binary(verify_cli_tests

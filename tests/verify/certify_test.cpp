@@ -1,0 +1,226 @@
+// certifyLyapunov and its certificate: certified where the decrease holds,
+// refuted with a concrete state where it does not, unknown when the budget
+// runs out; a certificate re-checks, and any tampering fails the check.
+
+#include "quadtrack/verify/certify.hpp"
+
+#include <doctest/doctest.h>
+
+#include <random>
+#include <sstream>
+
+#include "quadtrack/common/param_error.hpp"
+#include "quadtrack/paper/paper.hpp"
+
+using namespace quadtrack;
+using namespace quadtrack::verify;
+using Eigen::Vector3d;
+
+namespace {
+constexpr int kSampledStates = 20000;
+
+// The paper's leg on a patch of joint space around home (tests/data/verify/leg_patch.yaml).
+LegParams patchLeg() {
+  LegParams leg = paper::leg();
+  leg.q_min_rad = Vector3d(-0.2, 0.55, -2.5);
+  leg.q_max_rad = Vector3d(0.2, 0.95, -2.1);
+  return leg;
+}
+
+CertifyRegion patchRegion(double margin) {
+  CertifyRegion r;
+  r.radius_m = 0.02;
+  r.sigma_min_m = 0.01;
+  r.margin = margin;
+  r.exclude_clamped = true;
+  return r;
+}
+
+CertifySearch fastSearch() {
+  CertifySearch s;
+  s.max_boxes = 200000;
+  s.time_limit_s = 120.0;
+  s.jobs = 1;
+  s.keep_certificate = true;
+  return s;
+}
+
+std::string replaceLine(const std::string& text, int line, const std::string& by) {
+  std::istringstream in(text);
+  std::ostringstream out;
+  std::string l;
+  for (int n = 1; std::getline(in, l); ++n) out << (n == line ? by : l) << "\n";
+  return out.str();
+}
+}  // namespace
+
+TEST_CASE("a patch of the paper leg is certified, and no sampled state exceeds the proved bound") {
+  const LegParams leg = patchLeg();
+  const ControllerParams ctl = paper::controller();
+  const CertifyReport r = certifyLyapunov(leg, ctl, patchRegion(0.009), fastSearch());
+  REQUIRE(r.verdict == Verdict::kCertified);
+  CHECK(r.proved > 1);  // the margin forces bisection
+  CHECK(r.undecided == 0);
+  CHECK(r.proved_volume_fraction == doctest::Approx(1.0));
+  CHECK(r.worst_proved_bound < 1.0 - 0.009);
+  CHECK(!r.counterexample);
+  std::mt19937_64 rng(3);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  double worst = 0.0;
+  for (int k = 0; k < kSampledStates; ++k) {
+    Vector3d q;
+    for (int i = 0; i < 3; ++i) q(i) = leg.q_min_rad(i) + (leg.q_max_rad(i) - leg.q_min_rad(i)) * unit(rng);
+    Vector3d e(2 * unit(rng) - 1, 2 * unit(rng) - 1, 2 * unit(rng) - 1);
+    if (e.norm() > 1.0 || e.norm() < 1e-3) continue;
+    const LyapunovState s = evaluateState(leg, ctl, q, footPosition(leg, q) + 0.02 * e);
+    if (s.clamped || s.sigma_min_m < 0.01) continue;
+    worst = std::max(worst, s.ratio);
+  }
+  CHECK(worst > 0.98);  // the samples did exercise the step
+  CHECK(worst <= r.worst_proved_bound);
+}
+
+TEST_CASE("explicit Euler with dt lambda_max(K) > 2 is refuted with a state the falsifier rejects") {
+  const LegParams leg = patchLeg();
+  ControllerParams ctl = paper::controller();
+  ctl.integrator = Integrator::kEuler;
+  ctl.dt_s = 0.5;  // 0.5 * 5 = 2.5
+  const CertifyReport r = certifyLyapunov(leg, ctl, patchRegion(0.0), fastSearch());
+  REQUIRE(r.verdict == Verdict::kRefuted);
+  REQUIRE(r.counterexample);
+  const LyapunovState& s = r.counterexample->state;
+  CHECK(s.ratio > 1.0);
+  CHECK(r.counterexample->ratio_lower_bound > 1.0);  // the enclosure confirms it
+  const LyapunovState again = evaluateState(leg, ctl, s.q_rad, s.p_d_H);
+  CHECK(again.ratio == s.ratio);
+  CHECK(again.ratio >= 1.0);  // the falsifier's test of a violation
+  CHECK(r.certificate.empty());
+}
+
+TEST_CASE("dt well above the falsifier's largest dt is refuted; the certified max dt is below it") {
+  const LegParams leg = patchLeg();
+  const ControllerParams ctl = paper::controller();
+  LyapunovSearch falsifier;
+  falsifier.samples = 2000;
+  falsifier.starts = 4;
+  falsifier.max_evaluations = 300;
+  LyapunovRegion fregion;
+  fregion.radius_m = 0.02;
+  fregion.sigma_min_m = 0.01;
+  fregion.exclude_clamped = true;
+  const MaxDtResult f = findMaxDt(leg, ctl, fregion, falsifier);
+  REQUIRE(f.max_dt_s);
+  ControllerParams big = ctl;
+  big.dt_s = 2.0 * *f.max_dt_s;
+  const CertifyReport r = certifyLyapunov(leg, big, patchRegion(0.0), fastSearch());
+  REQUIRE(r.verdict == Verdict::kRefuted);
+  CHECK(evaluateState(leg, big, r.counterexample->state.q_rad, r.counterexample->state.p_d_H).ratio >= 1.0);
+
+  CertifySearch quick = fastSearch();
+  quick.max_boxes = 20000;
+  const CertifiedMaxDt m = findMaxCertifiedDt(leg, ctl, patchRegion(0.0), quick, falsifier);
+  REQUIRE(m.certified_max_dt_s);
+  REQUIRE(m.falsified_max_dt_s);
+  CHECK(*m.certified_max_dt_s <= *m.falsified_max_dt_s * (1.0 + 1e-3));
+  ControllerParams at = ctl;
+  at.dt_s = *m.certified_max_dt_s;
+  CHECK(certifyLyapunov(leg, at, patchRegion(0.0), quick).verdict == Verdict::kCertified);
+}
+
+TEST_CASE("a budget that runs out gives unknown with the proved fraction and the undecided boxes") {
+  CertifySearch tiny = fastSearch();
+  tiny.max_boxes = 30;
+  const CertifyReport r = certifyLyapunov(patchLeg(), paper::controller(), patchRegion(0.0099), tiny);
+  CHECK(r.verdict == Verdict::kUnknown);
+  CHECK(r.total == 30);
+  CHECK(r.undecided > 0);
+  CHECK(r.undecided_by_reason[3] > 0);  // budget
+  CHECK(!r.undecided_boxes.empty());
+  CHECK(r.proved_volume_fraction < 1.0);
+  CHECK(r.certificate.empty());
+}
+
+TEST_CASE("the box tree does not depend on the number of threads") {
+  CertifySearch one = fastSearch(), two = fastSearch();
+  two.jobs = 2;
+  const CertifyReport a = certifyLyapunov(patchLeg(), paper::controller(), patchRegion(0.0095), one);
+  const CertifyReport b = certifyLyapunov(patchLeg(), paper::controller(), patchRegion(0.0095), two);
+  CHECK(a.verdict == Verdict::kCertified);
+  CHECK(a.total == b.total);
+  CHECK(a.worst_proved_bound == b.worst_proved_bound);
+  CHECK(a.certificate == b.certificate);
+}
+
+TEST_CASE("a certificate re-checks, and a tampered one fails naming the line") {
+  const LegParams leg = patchLeg();
+  const ControllerParams ctl = paper::controller();
+  const CertifyReport r = certifyLyapunov(leg, ctl, patchRegion(0.009), fastSearch());
+  REQUIRE(r.verdict == Verdict::kCertified);
+  const CertificateCheck ok = checkCertificate(leg, ctl, r.certificate);
+  CHECK(ok.proved == r.proved);
+  CHECK(ok.excluded == r.excluded);
+  CHECK(ok.worst_bound == r.worst_proved_bound);
+  CHECK(ok.region.margin == 0.009);
+
+  // Find a split and a proved leaf.
+  std::istringstream in(r.certificate);
+  std::string l;
+  int split_line = 0, leaf_line = 0;
+  for (int n = 1; std::getline(in, l); ++n) {
+    if (n > 2 && l[0] == 's' && split_line == 0) split_line = n;
+    if (n > 2 && l[0] == 'p' && leaf_line == 0) leaf_line = n;
+  }
+  REQUIRE(split_line > 0);
+  REQUIRE(leaf_line > 0);
+  const auto fails = [&](const std::string& text, const std::string& what) {
+    try {
+      checkCertificate(leg, ctl, text);
+      FAIL("accepted: " << what);
+    } catch (const CertificateError& e) {
+      CHECK_MESSAGE(std::string(e.what()).find(what) != std::string::npos, e.what());
+    }
+  };
+  fails(replaceLine(r.certificate, leaf_line, "p 0.5"), "below the enclosure");
+  fails(replaceLine(r.certificate, leaf_line, "p 1.5"), "not below 1 - margin");
+  fails(replaceLine(r.certificate, split_line, "p 0.99"), "");  // a subtree becomes one leaf
+  fails(replaceLine(r.certificate, split_line, "s 9"), "split coordinate");
+  fails(replaceLine(r.certificate, leaf_line, "x sigma"), "not outside the region");
+  fails(r.certificate + "p 0.9\n", "lines after the last box");
+  fails(r.certificate.substr(0, r.certificate.rfind('p')), "ends before every box");
+  std::string stricter = r.certificate;
+  stricter.replace(stricter.find("\"margin\":0.009"), 14, "\"margin\":0.012");
+  fails(stricter, "");
+  fails("not a certificate\n", "first line");
+
+  ControllerParams other = ctl;
+  other.K(2, 2) = 6.0;
+  try {
+    checkCertificate(leg, other, r.certificate);
+    FAIL("accepted for another K");
+  } catch (const CertificateError& e) {
+    CHECK(std::string(e.what()).find("another controller: controller.K") != std::string::npos);
+  }
+  LegParams longer = leg;
+  longer.a_m(2) = 0.11;
+  CHECK_THROWS_WITH_AS(checkCertificate(longer, ctl, r.certificate),
+                       doctest::Contains("another leg: leg.a"), CertificateError);
+}
+
+TEST_CASE("bad certify inputs name the field") {
+  const LegParams leg = patchLeg();
+  const ControllerParams ctl = paper::controller();
+  CertifyRegion region = patchRegion(0.0);
+  region.radius_m = 0.0;
+  CHECK_THROWS_WITH(certifyLyapunov(leg, ctl, region, fastSearch()), doctest::Contains("radius_m"));
+  region = patchRegion(1.0);
+  CHECK_THROWS_WITH(certifyLyapunov(leg, ctl, region, fastSearch()), doctest::Contains("margin"));
+  region = patchRegion(-0.1);
+  CHECK_THROWS_WITH(certifyLyapunov(leg, ctl, region, fastSearch()), doctest::Contains("margin"));
+  region = patchRegion(0.0);
+  region.sigma_min_m = 0.5;  // above every sigma of the joint box
+  CHECK_THROWS_WITH(certifyLyapunov(leg, ctl, region, fastSearch()),
+                    doctest::Contains("the region is empty"));
+  CertifySearch s = fastSearch();
+  s.max_boxes = 0;
+  CHECK_THROWS_WITH(certifyLyapunov(leg, ctl, patchRegion(0.0), s), doctest::Contains("max_boxes"));
+}

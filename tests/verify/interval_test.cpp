@@ -1,0 +1,103 @@
+// The interval arithmetic under the Lyapunov certificate: every operation must
+// contain the exact result, checked on cases where round-to-nearest is known to
+// lose (inexact sums, products, quotients, square roots, overflow, underflow,
+// sin and cos at large arguments and at their extrema).
+
+#include "verify/interval.hpp"
+
+#include <doctest/doctest.h>
+
+#include <cfloat>
+#include <cmath>
+#include <random>
+
+using quadtrack::verify::iv::Interval;
+using quadtrack::verify::iv::nextDown;
+using quadtrack::verify::iv::nextUp;
+
+namespace {
+// a * b - x exactly has the sign of fma(a, b, -x) (one rounding keeps the sign).
+bool productAtMost(double a, double b, double x) { return std::fma(a, b, -x) <= 0.0; }
+bool productAtLeast(double a, double b, double x) { return std::fma(a, b, -x) >= 0.0; }
+}  // namespace
+
+TEST_CASE("nextUp and nextDown step one double, as std::nextafter does") {
+  const double inf = std::numeric_limits<double>::infinity();
+  for (double x : {0.0, -0.0, 1.0, -1.0, 0.1, -1e-310, DBL_MIN, DBL_TRUE_MIN, -DBL_TRUE_MIN,
+                   DBL_MAX, -DBL_MAX, 3.0e300, M_PI}) {
+    CHECK(nextUp(x) == std::nextafter(x, inf));
+    CHECK(nextDown(x) == std::nextafter(x, -inf));
+  }
+  CHECK(nextUp(inf) == inf);
+  CHECK(nextDown(-inf) == -inf);
+  CHECK(std::isnan(nextUp(std::nan(""))));
+}
+
+TEST_CASE("sums, products, quotients and square roots contain the exact result") {
+  // 0.1 + 0.2 is inexact in double; exact in long double (54 bits needed).
+  const Interval s = Interval(0.1) + Interval(0.2);
+  const long double exact = static_cast<long double>(0.1) + static_cast<long double>(0.2);
+  CHECK(static_cast<long double>(s.lo) < exact);
+  CHECK(exact < static_cast<long double>(s.hi));
+  CHECK(static_cast<long double>(0.1 + 0.2) != exact);  // really a hard case: inexact
+
+  // 1 / 3 and 2 / 3: lo * 3 <= 1 <= hi * 3 exactly.
+  for (double num : {1.0, 2.0, -1.0}) {
+    const Interval q = Interval(num) / Interval(3.0);
+    CHECK(productAtMost(q.lo, 3.0, num));
+    CHECK(productAtLeast(q.hi, 3.0, num));
+  }
+  // 0.1 * 3 (= 0.30000000000000004 rounded): its exact value lies inside.
+  const Interval p = Interval(0.1) * Interval(3.0);
+  CHECK(std::fma(0.1, 3.0, -p.lo) > 0.0);
+  CHECK(std::fma(0.1, 3.0, -p.hi) < 0.0);
+  // sqrt(2): lo^2 <= 2 <= hi^2 exactly.
+  const Interval r = sqrt(Interval(2.0));
+  CHECK(productAtMost(r.lo, r.lo, 2.0));
+  CHECK(productAtLeast(r.hi, r.hi, 2.0));
+  // Overflow: the exact 1e309 lies above DBL_MAX, inside [DBL_MAX, inf].
+  const Interval big = Interval(1e308) * Interval(10.0);
+  CHECK(big.lo == DBL_MAX);
+  CHECK(big.hi == std::numeric_limits<double>::infinity());
+  // Underflow: 1e-400 > 0 rounds to 0 but stays inside.
+  const Interval tiny = Interval(1e-200) * Interval(1e-200);
+  CHECK(tiny.lo <= 0.0);
+  CHECK(tiny.hi > 0.0);
+  // Dividing by an interval holding zero proves nothing.
+  CHECK(!(Interval(1.0) / Interval(-1.0, 1.0)).isFinite());
+  // sqr is tight and never negative.
+  CHECK((sqr(Interval(-2.0, 1.0))).lo == 0.0);
+  CHECK((Interval(-2.0, 1.0) * Interval(-2.0, 1.0)).lo < 0.0);
+}
+
+TEST_CASE("sin and cos contain the values at hard arguments and at their extrema") {
+  // sin(1e22) and cos(1e22), correctly rounded (a classic argument-reduction test).
+  const Interval s = sin(Interval(1e22)), c = cos(Interval(1e22));
+  CHECK(s.contains(-0.8522008497671888));
+  CHECK(c.contains(0.5232147853951389));
+  // sin of the double nearest pi is 1.2246467991473532e-16 (not 0).
+  CHECK(sin(Interval(M_PI)).contains(1.2246467991473532e-16));
+  CHECK(sin(Interval(M_PI)).lo <= 1.2246467991473532e-16);
+  // Extrema inside the interval: the bound is the extremum itself.
+  CHECK(sin(Interval(1.0, 2.0)).hi == 1.0);
+  CHECK(cos(Interval(3.0, 3.5)).lo == -1.0);
+  CHECK(cos(Interval(-0.1, 0.1)).hi == 1.0);
+  CHECK(sin(Interval(-7.0, 0.0)).lo == -1.0);
+  CHECK(sin(Interval(0.0, 7.0)).lo == -1.0);  // 3 pi / 2 inside
+  // Random intervals and points against long double sinl / cosl.
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> centre(-20.0, 20.0), width(0.0, 3.0), unit(0.0, 1.0);
+  for (int k = 0; k < 20000; ++k) {
+    const double lo = centre(rng), hi = lo + width(rng) * unit(rng);
+    const Interval si = sin(Interval(lo, hi)), ci = cos(Interval(lo, hi));
+    for (int j = 0; j < 4; ++j) {
+      const double x = j == 0 ? lo : j == 1 ? hi : lo + (hi - lo) * unit(rng);
+      const long double sx = sinl(static_cast<long double>(x));
+      const long double cx = cosl(static_cast<long double>(x));
+      REQUIRE(static_cast<long double>(si.lo) <= sx);
+      REQUIRE(sx <= static_cast<long double>(si.hi));
+      REQUIRE(static_cast<long double>(ci.lo) <= cx);
+      REQUIRE(cx <= static_cast<long double>(ci.hi));
+    }
+  }
+}

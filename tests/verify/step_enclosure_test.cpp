@@ -1,0 +1,154 @@
+// Every enclosure of the certificate search contains the values of the
+// implementation at states sampled from its box: the kinematics (against
+// legKinematics and Eigen's inverse), the second derivative of FK (against
+// finite differences) and the step's decrease (against integrateStep).
+
+#include "verify/step_enclosure.hpp"
+
+#include <doctest/doctest.h>
+
+#include <Eigen/LU>
+#include <random>
+
+#include "quadtrack/paper/paper.hpp"
+#include "quadtrack/verify/lyapunov.hpp"
+
+using namespace quadtrack;
+using namespace quadtrack::verify;
+using iv::Interval;
+using Eigen::Vector3d;
+namespace ed = quadtrack::verify::enclosure_detail;
+
+namespace {
+constexpr int kBoxes = 300;        // random boxes per test
+constexpr int kPointsPerBox = 20;  // sampled states per box
+
+bool inside(const Interval& x, double v, double slack = 0.0) {
+  return x.lo - slack <= v && v <= x.hi + slack;
+}
+
+struct RandomBox {
+  std::mt19937_64 rng{11};
+  std::uniform_real_distribution<double> unit{0.0, 1.0};
+
+  // A q box of width up to `w` inside the paper leg's limits.
+  ed::V3 qBox(const LegParams& leg, double w, Vector3d* lo, Vector3d* hi) {
+    ed::V3 Q;
+    for (int i = 0; i < 3; ++i) {
+      const double width = w * unit(rng);
+      (*lo)(i) = leg.q_min_rad(i) + (leg.q_max_rad(i) - leg.q_min_rad(i) - width) * unit(rng);
+      (*hi)(i) = (*lo)(i) + width;
+      Q[static_cast<std::size_t>(i)] = Interval((*lo)(i), (*hi)(i));
+    }
+    return Q;
+  }
+  Vector3d point(const Vector3d& lo, const Vector3d& hi) {
+    return lo + (hi - lo).cwiseProduct(Vector3d(unit(rng), unit(rng), unit(rng)));
+  }
+};
+}  // namespace
+
+TEST_CASE("the kinematic enclosures contain FK's Jacobian, its inverse and sigma_min at sampled q") {
+  const LegParams leg = paper::leg();
+  RandomBox r;
+  for (int b = 0; b < kBoxes; ++b) {
+    Vector3d lo, hi;
+    const ed::V3 Q = r.qBox(leg, 0.3, &lo, &hi);
+    const ed::Kin k = ed::kinematics(leg, Q);
+    const Interval sigma = ed::sigmaMin(leg, k);
+    const ed::V3 x = {Interval(0.3), Interval(-1.2), Interval(0.7)};
+    const ed::V3 Jx = ed::jacobianTimes(k, x);
+    const ed::V3 Jinv = ed::jacobianInverseTimes(k, x);
+    for (int p = 0; p < kPointsPerBox; ++p) {
+      const Vector3d q = r.point(lo, hi);
+      const LegKinematics kin = legKinematics(leg, q);
+      const Vector3d y = kin.J_HF_q * Vector3d(0.3, -1.2, 0.7);
+      CHECK(inside(sigma, kin.sigmaMin(), 1e-15));
+      for (int i = 0; i < 3; ++i) CHECK(inside(Jx[static_cast<std::size_t>(i)], y(i), 1e-15));
+      if (Jinv[0].isFinite() && Jinv[1].isFinite() && Jinv[2].isFinite()) {
+        const Vector3d z = kin.J_HF_q.inverse() * Vector3d(0.3, -1.2, 0.7);
+        for (int i = 0; i < 3; ++i)
+          CHECK(inside(Jinv[static_cast<std::size_t>(i)], z(i), 1e-9 * std::abs(z(i))));
+      }
+    }
+  }
+}
+
+TEST_CASE("the second-derivative enclosure contains d/dt J(q + t d) b by finite differences") {
+  const LegParams leg = paper::leg();
+  RandomBox r;
+  for (int b = 0; b < kBoxes; ++b) {
+    Vector3d lo, hi;
+    const ed::V3 Q = r.qBox(leg, 0.2, &lo, &hi);
+    const Vector3d d(r.unit(r.rng) - 0.5, r.unit(r.rng) - 0.5, r.unit(r.rng) - 0.5);
+    const Vector3d bv(2.0 * r.unit(r.rng) - 1.0, 3.0, -1.0);
+    const ed::V3 D = {Interval(d(0)), Interval(d(1)), Interval(d(2))};
+    const ed::V3 B = {Interval(bv(0)), Interval(bv(1)), Interval(bv(2))};
+    const ed::V3 H = ed::jacobianDerivativeTimes(leg, ed::kinematics(leg, Q), D, B);
+    for (int p = 0; p < kPointsPerBox; ++p) {
+      const Vector3d q = r.point(lo, hi);
+      constexpr double t = 1e-6;
+      const Vector3d fd = (footJacobian(leg, q + t * d) * bv - footJacobian(leg, q - t * d) * bv) /
+                          (2.0 * t);
+      for (int i = 0; i < 3; ++i) CHECK(inside(H[static_cast<std::size_t>(i)], fd(i), 1e-7));
+    }
+  }
+}
+
+TEST_CASE("the step enclosure contains the decrease of integrateStep at sampled states") {
+  const LegParams leg = paper::leg();
+  RandomBox r;
+  for (Integrator integrator : {Integrator::kRk4, Integrator::kEuler}) {
+    for (bool exclude : {true, false}) {
+      ControllerParams ctl = paper::controller();
+      ctl.integrator = integrator;
+      ctl.dt_s = integrator == Integrator::kEuler ? 0.02 : 0.05;  // larger steps, larger remainders
+      const double margin = 0.001;
+      const StepModel model = makeStepModel(leg, ctl, 0.02, 0.01, margin, exclude);
+      int compared = 0;
+      for (int b = 0; b < kBoxes; ++b) {
+        Vector3d lo, hi;
+        r.qBox(leg, 0.05, &lo, &hi);
+        StateBox box;
+        box.face = static_cast<int>(r.unit(r.rng) * 6.0) % 6;
+        for (int i = 0; i < 3; ++i) {
+          box.lo[static_cast<std::size_t>(i)] = lo(i);
+          box.hi[static_cast<std::size_t>(i)] = hi(i);
+        }
+        for (int i = 3; i < 5; ++i) {
+          box.lo[static_cast<std::size_t>(i)] = -1.0 + 1.8 * r.unit(r.rng);
+          box.hi[static_cast<std::size_t>(i)] = box.lo[static_cast<std::size_t>(i)] + 0.2 * r.unit(r.rng);
+        }
+        box.lo[5] = 0.001 + 0.01 * r.unit(r.rng);
+        box.hi[5] = box.lo[5] + 0.005 * r.unit(r.rng);
+        const BoxEnclosure e = encloseStep(model, box);
+        if (e.outcome != BoxOutcome::kProved && e.outcome != BoxOutcome::kUndecidedBound) continue;
+        for (int p = 0; p < kPointsPerBox; ++p) {
+          const Vector3d q = r.point(lo, hi);
+          std::array<double, 3> c{};
+          for (int i = 0, free = 3; i < 3; ++i) {
+            if (i == box.face / 2) {
+              c[static_cast<std::size_t>(i)] = box.face % 2 == 0 ? 1.0 : -1.0;
+            } else {
+              c[static_cast<std::size_t>(i)] =
+                  box.lo[static_cast<std::size_t>(free)] +
+                  (box.hi[static_cast<std::size_t>(free)] - box.lo[static_cast<std::size_t>(free)]) * r.unit(r.rng);
+              ++free;
+            }
+          }
+          const double rho = box.lo[5] + (box.hi[5] - box.lo[5]) * r.unit(r.rng);
+          const Vector3d ev = rho * Vector3d(c[0], c[1], c[2]);
+          if (ev.norm() > 0.02) continue;  // outside the ball: the enclosure cuts rho there
+          const LyapunovState s = evaluateState(leg, ctl, q, footPosition(leg, q) + ev);
+          if (exclude && s.clamped) continue;
+          // decrease = 1 - ratio - G; the double evaluation's own rounding is
+          // ~1e-16 / rho relative.
+          CHECK(inside(e.decrease, 1.0 - s.ratio - margin, 1e-9));
+          if (e.outcome == BoxOutcome::kProved) CHECK(s.ratio <= e.ratio_bound + 1e-9);
+          ++compared;
+        }
+      }
+      CHECK(compared > 500);
+    }
+  }
+}
