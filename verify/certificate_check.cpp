@@ -191,13 +191,13 @@ LeafCheck enclose(const Claim& cl, const std::array<double, 6>& lo,
   const V k1 = Jinv(tq, cl.K * c);
   if (sigmaMin(leg, tq).lower() < threshold) return out;
   // Every point of the step lies in B = Q + [-g, g]; grown until it does.
-  double g = (rk4 ? 2.0 : 1.01) * (h * rho).upper() * mag(k1);
+  std::array<double, 3> g;
+  for (int j = 0; j < 3; ++j) g[j] = (rk4 ? 2.0 : 1.01) * (h * rho).upper() * mag({k1[j], I(0.0), I(0.0)});
   V r2, r3, r4, k2, k3, k4, D2, D3, D4, step, delta;
   Trig tb;
   bool fits = false;
   for (int growth = 0; growth <= 4 && !fits; ++growth) {
-    const I G(-g, g);
-    tb = trig(leg, {Q[0] + G, Q[1] + G, Q[2] + G});
+    tb = trig(leg, {Q[0] + I(-g[0], g[0]), Q[1] + I(-g[1], g[1]), Q[2] + I(-g[2], g[2])});
     if (sigmaMin(leg, tb).lower() < threshold) return out;
     if (rk4) {
       D2 = (h2 * rho) * k1;
@@ -214,9 +214,18 @@ LeafCheck enclose(const Claim& cl, const std::array<double, 6>& lo,
       delta = h * k1;
     }
     step = rho * delta;
-    const double need = rk4 ? std::max({mag(step), mag(D2), mag(D3), mag(D4)}) : mag(step);
-    fits = need <= g;
-    if (!fits) g = 2.0 * need;
+    fits = true;
+    for (int j = 0; j < 3; ++j) {
+      const I zero(0.0);
+      const double need = rk4 ? mag({step[j], D2[j], D3[j]}) > mag({D4[j], zero, zero})
+                                    ? mag({step[j], D2[j], D3[j]})
+                                    : mag({D4[j], zero, zero})
+                              : mag({step[j], zero, zero});
+      if (need > g[j]) {
+        fits = false;
+        g[j] = 2.0 * need;
+      }
+    }
   }
   if (!fits) return out;
   if (std::isfinite(k.max_joint_speed_rad_s)) {

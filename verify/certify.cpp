@@ -60,9 +60,12 @@ double childScore(const StepModel& model, const StateBox& child) {
 // narrower than kMinWidth (q in rad, the face coordinates as they are, rho
 // relative to the radius). Ties go to the widest. -1: too narrow everywhere.
 int splitDimension(const StepModel& model, const StateBox& box, const BoxEnclosure& enclosure) {
-  if (enclosure.outcome == BoxOutcome::kUndecidedDamping && enclosure.damping_at_q) {
-    // sigma_min(J) depends on q2 and q3 only: bisect the wider.
-    const double w1 = box.hi[1] - box.lo[1], w2 = box.hi[2] - box.lo[2];
+  const double w1 = box.hi[1] - box.lo[1], w2 = box.hi[2] - box.lo[2];
+  if (enclosure.outcome == BoxOutcome::kUndecidedDamping &&
+      (enclosure.damping_at_q ||
+       (enclosure.sigma_lo < model.sigma_min_m && std::max(w1, w2) > enclosure.growth_23))) {
+    // Damping at q, or a box across the region's sigma boundary wider than
+    // the step: cut it in q. sigma_min(J) depends on q2 and q3 only.
     if (std::max(w1, w2) >= kMinWidth) return w1 >= w2 ? 1 : 2;
   }
   int best = -1;

@@ -224,7 +224,8 @@ BoxEnclosure encloseStep(const StepModel& model, const StateBox& box) {
   const auto tooFast = [&](const V3& k) {
     return speed_limited && !(mag(scale(rho, k)) <= speed_max);
   };
-  if (sigmaMin(leg, kq).lo < threshold) {
+  out.sigma_lo = sigmaMin(leg, kq).lo;
+  if (out.sigma_lo < threshold) {
     out.outcome = BoxOutcome::kUndecidedDamping;
     out.damping_at_q = true;
     return out;
@@ -237,13 +238,17 @@ BoxEnclosure encloseStep(const StepModel& model, const StateBox& box) {
   // B = Q + [-g, g] must hold every point of the step; grown until the
   // displacements computed within it fit.
   const Interval half = h * 0.5;
-  double g = (rk4 ? 2.0 : 1.01) * (h * rho.hi).hi * mag(k1);
+  // Per joint: a fast first joint (the foot near its axis) must not widen B in q2, q3.
+  std::array<double, 3> g;
+  for (std::size_t j = 0; j < 3; ++j) g[j] = (rk4 ? 2.0 : 1.01) * (h * rho.hi).hi * k1[j].mag();
   V3 r2, r3, r4, k2, k3, k4, D2, D3, D4, Dstep, delta;
   Kin kb;
   bool fits = false;
   for (int growth = 0; growth <= kMaxGrowths && !fits; ++growth) {
-    const V3 B = {Q[0] + Interval(-g, g), Q[1] + Interval(-g, g), Q[2] + Interval(-g, g)};
+    const V3 B = {Q[0] + Interval(-g[0], g[0]), Q[1] + Interval(-g[1], g[1]),
+                  Q[2] + Interval(-g[2], g[2])};
     kb = kinematics(leg, B);
+    out.growth_23 = std::max(g[1], g[2]);
     if (sigmaMin(leg, kb).lo < threshold) {
       out.outcome = BoxOutcome::kUndecidedDamping;
       return out;
@@ -266,10 +271,15 @@ BoxEnclosure encloseStep(const StepModel& model, const StateBox& box) {
       delta = scale(h, k1);
     }
     Dstep = scale(rho, delta);
-    double need = mag(Dstep);
-    if (rk4) need = std::max({need, mag(D2), mag(D3), mag(D4)});
-    fits = need <= g;
-    if (!fits) g = 2.0 * need;
+    fits = true;
+    for (std::size_t j = 0; j < 3; ++j) {
+      double need = Dstep[j].mag();
+      if (rk4) need = std::max({need, D2[j].mag(), D3[j].mag(), D4[j].mag()});
+      if (need > g[j]) {
+        fits = false;
+        g[j] = 2.0 * need;
+      }
+    }
   }
   if (!fits) {
     out.outcome = BoxOutcome::kUndecidedBound;

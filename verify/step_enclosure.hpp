@@ -76,6 +76,8 @@ struct BoxEnclosure {
   double ratio_bound = 1.0;
   /// kUndecidedDamping: at q itself (else only at some point of the step).
   bool damping_at_q = false;
+  double sigma_lo = 0.0;  // lower bound of sigma_min(J(q)) over the box (once computed)
+  double growth_23 = 0.0;  // how far B reaches beyond the box in q2, q3 [rad]
 };
 
 /// Encloses the step over the box. Sound: every state of the box in the
