@@ -88,3 +88,9 @@ add_test(NAME layers_planted_violations_are_caught
                  --expect-violation "core may not use cli"
                  --expect-violation "core may not include <opencv2/core.hpp>"
                  --expect-violation "public headers may not include <nlopt.hpp>")
+
+if(QUADTRACK_WITH_PHYSICS)
+  quadtrack_test_binary(physics_tests
+    SOURCES physics/model_test.cpp physics/physics_walk_test.cpp
+    LIBS quadtrack::physics)
+endif()

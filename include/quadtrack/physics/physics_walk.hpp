@@ -1,0 +1,96 @@
+#pragma once
+// A kinematic walk replayed under MuJoCo (issue 10 §1): the walk's joint
+// commands (the backstepping controller's qdot, integrated to q) drive the
+// servos; the simulation reports whether the robot fell, how much its feet
+// slipped, how far its CoM left the kinematic path, and its support margin
+// with the feet actually in contact.
+
+#include <Eigen/Core>
+#include <limits>
+#include <string>
+#include <vector>
+
+#include "quadtrack/physics/model.hpp"
+
+namespace quadtrack::physics {
+
+/// The kinematic walk's commands, sampled every dt from t = 0.
+struct JointPlan {
+  double dt_s = 1e-3;
+  std::vector<std::vector<Eigen::Vector3d>> q_rad;       // [sample][leg] joint readings
+  std::vector<std::vector<Eigen::Vector3d>> qdot_rad_s;  // [sample][leg]
+  std::vector<Eigen::Vector3d> com_W_m;  // [sample] the kinematic body's CoM
+  std::vector<std::vector<bool>> stance; // [sample][leg] the gait's stance legs
+  Eigen::Vector2d start_xy_W_m = Eigen::Vector2d::Zero();  // body origin at t = 0
+  double yaw_rad = 0.0;  // the body's constant heading
+};
+
+/// Throws std::invalid_argument unless the plan has samples with one vector
+/// per leg of the robot, a positive dt and finite values.
+void validatePlan(const JointPlan& plan, std::size_t leg_count);
+
+struct PhysicsWalkOptions {
+  double settle_s = 0.5;     // the robot stands at the plan's first sample this long first [s]
+  double record_dt_s = 0.01; // the recorded samples' period [s]
+};
+
+/// The simulated robot at one recorded time (t = 0 when the walk starts).
+struct PhysicsSample {
+  double t_s = 0.0;
+  Eigen::Vector3d com_body_W_m = Eigen::Vector3d::Zero();   // simulated body CoM
+  Eigen::Vector3d com_plan_W_m = Eigen::Vector3d::Zero();   // kinematic body CoM
+  Eigen::Vector3d com_robot_W_m = Eigen::Vector3d::Zero();  // whole robot
+  double roll_rad = 0.0, pitch_rad = 0.0, yaw_rad = 0.0;
+  std::vector<Eigen::Vector3d> foot_W_m;
+  std::vector<bool> in_contact;
+  std::vector<double> normal_force_N;
+  double contact_margin_m = 0.0;  // see contactMargin
+};
+
+/// One foot's stay on the floor: from touch-down to lift-off.
+struct FootContact {
+  std::size_t leg = 0;
+  double t_begin_s = 0.0, t_end_s = 0.0;
+  double slip_m = 0.0;  // largest horizontal distance from the touch-down point
+};
+
+/// The walk JSON's "physics".
+struct PhysicsReport {
+  bool fell = false;
+  double fell_time_s = std::numeric_limits<double>::quiet_NaN();
+  double max_roll_rad = 0.0, max_pitch_rad = 0.0;
+  double max_foot_slip_m = 0.0, mean_foot_slip_m = 0.0;
+  double path_deviation_m = 0.0;   // max horizontal |simulated - kinematic body CoM|
+  double final_deviation_m = 0.0;  // the same at the end
+  double min_contact_margin_m = 0.0;
+  double min_margin_time_s = 0.0;
+  double min_stance_normal_force_N = 0.0;
+  std::size_t contacts = 0;        // touch-downs counted
+  double simulated_time_s = 0.0;   // walk time simulated (without settling)
+  Eigen::Vector3d final_com_W_m = Eigen::Vector3d::Zero();  // simulated body CoM at the end
+};
+
+struct PhysicsWalkResult {
+  PhysicsReport report;
+  std::vector<PhysicsSample> samples;
+  std::vector<FootContact> contacts;
+};
+
+/// Signed distance of the CoM's floor projection to the convex hull of the
+/// contact points (positive inside; for fewer than three points the hull is a
+/// segment or a point and the distance is negative) [m]; -inf with none.
+double contactMargin(const std::vector<Eigen::Vector2d>& contacts_W, const Eigen::Vector2d& com_W);
+
+/// The fall test of the issue: the body below half its standing height, or
+/// roll or pitch beyond 30 degrees.
+bool hasFallen(const PhysicsRobot& robot, double body_z_m, double roll_rad, double pitch_rad);
+constexpr double kFallTilt_rad = 30.0 * M_PI / 180.0;
+
+/// Replays the plan. Stance normal force: the smallest force of a foot the
+/// gait has in stance, over the samples where it has been in stance for at
+/// least kLoadTransfer_s (the time the foot takes to take its load).
+PhysicsWalkResult simulateWalk(const PhysicsRobot& robot, const JointPlan& plan,
+                               const PhysicsWalkOptions& options = {});
+constexpr double kLoadTransfer_s = 0.05;
+
+}  // namespace quadtrack::physics

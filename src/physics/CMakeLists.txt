@@ -1,0 +1,10 @@
+# quadtrack::physics: the robot under MuJoCo 2.2 (issue 10). MJCF from the
+# robot description, the walk replayed under rigid-body physics, MuJoCo's own
+# offscreen renderer through EGL (Mesa's surfaceless platform: no display).
+# The core does not depend on it; the CLI does.
+quadtrack_library(physics SOURCES
+  model.cpp
+  simulation.cpp
+  physics_walk.cpp)
+# Public headers need Eigen only; MuJoCo stays inside.
+target_link_libraries(quadtrack_physics PUBLIC quadtrack_core PRIVATE mujoco::mujoco)

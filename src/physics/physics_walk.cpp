@@ -1,0 +1,171 @@
+#include "quadtrack/physics/physics_walk.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+#include "quadtrack/physics/simulation.hpp"
+
+namespace quadtrack::physics {
+namespace {
+
+// Contact gaps shorter than this (a foot bouncing at touch-down) do not end a stay.
+constexpr double kContactGap_s = 0.02;
+
+double cross(const Eigen::Vector2d& o, const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
+  return (a.x() - o.x()) * (b.y() - o.y()) - (a.y() - o.y()) * (b.x() - o.x());
+}
+
+double segmentDistance(const Eigen::Vector2d& p, const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
+  const Eigen::Vector2d ab = b - a;
+  const double len2 = ab.squaredNorm();
+  const double t = len2 > 0 ? std::clamp((p - a).dot(ab) / len2, 0.0, 1.0) : 0.0;
+  return (a + t * ab - p).norm();
+}
+
+// Andrew's monotone chain, counter-clockwise, collinear points dropped.
+std::vector<Eigen::Vector2d> convexHull(std::vector<Eigen::Vector2d> pts) {
+  std::sort(pts.begin(), pts.end(), [](const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
+    return a.x() < b.x() || (a.x() == b.x() && a.y() < b.y());
+  });
+  if (pts.size() < 3) return pts;
+  std::vector<Eigen::Vector2d> hull(2 * pts.size());
+  std::size_t k = 0;
+  for (std::size_t i = 0; i < pts.size(); ++i) {
+    while (k >= 2 && cross(hull[k - 2], hull[k - 1], pts[i]) <= 0) --k;
+    hull[k++] = pts[i];
+  }
+  for (std::size_t i = pts.size() - 1, t = k + 1; i > 0; --i) {
+    while (k >= t && cross(hull[k - 2], hull[k - 1], pts[i - 1]) <= 0) --k;
+    hull[k++] = pts[i - 1];
+  }
+  hull.resize(k - 1);
+  return hull;
+}
+
+}  // namespace
+
+double contactMargin(const std::vector<Eigen::Vector2d>& contacts_W, const Eigen::Vector2d& com_W) {
+  if (contacts_W.empty()) return -std::numeric_limits<double>::infinity();
+  const std::vector<Eigen::Vector2d> hull = convexHull(contacts_W);
+  if (hull.size() == 1) return -(hull[0] - com_W).norm();
+  double distance = std::numeric_limits<double>::infinity();
+  bool inside = hull.size() >= 3;
+  for (std::size_t i = 0; i < hull.size(); ++i) {
+    const Eigen::Vector2d& a = hull[i];
+    const Eigen::Vector2d& b = hull[(i + 1) % hull.size()];
+    distance = std::min(distance, segmentDistance(com_W, a, b));
+    if (cross(a, b, com_W) < 0) inside = false;
+  }
+  return inside ? distance : -distance;
+}
+
+bool hasFallen(const PhysicsRobot& robot, double body_z_m, double roll_rad, double pitch_rad) {
+  return body_z_m < 0.5 * robot.body.standing_height_m || std::abs(roll_rad) > kFallTilt_rad ||
+         std::abs(pitch_rad) > kFallTilt_rad;
+}
+
+void validatePlan(const JointPlan& plan, std::size_t leg_count) {
+  if (!(plan.dt_s > 0) || !std::isfinite(plan.dt_s))
+    throw std::invalid_argument("joint plan: dt must be positive");
+  const std::size_t n = plan.q_rad.size();
+  if (n == 0) throw std::invalid_argument("joint plan: no samples");
+  if (plan.qdot_rad_s.size() != n || plan.com_W_m.size() != n || plan.stance.size() != n)
+    throw std::invalid_argument("joint plan: q, qdot, CoM and stance differ in length");
+  for (std::size_t k = 0; k < n; ++k) {
+    if (plan.q_rad[k].size() != leg_count || plan.qdot_rad_s[k].size() != leg_count ||
+        plan.stance[k].size() != leg_count)
+      throw std::invalid_argument("joint plan: sample " + std::to_string(k) + " has the wrong leg count");
+    for (std::size_t i = 0; i < leg_count; ++i)
+      if (!plan.q_rad[k][i].allFinite() || !plan.qdot_rad_s[k][i].allFinite())
+        throw std::invalid_argument("joint plan: sample " + std::to_string(k) + " is not finite");
+  }
+}
+
+PhysicsWalkResult simulateWalk(const PhysicsRobot& robot, const JointPlan& plan,
+                               const PhysicsWalkOptions& options) {
+  validatePlan(plan, robot.legs.size());
+  Simulation sim(robot);
+  const std::size_t legs = robot.legs.size();
+  sim.reset(plan.start_xy_W_m, plan.yaw_rad, plan.q_rad.front());
+  sim.advanceTo(options.settle_s);
+  const double t0 = sim.time();
+
+  PhysicsWalkResult result;
+  PhysicsReport& r = result.report;
+  r.min_contact_margin_m = std::numeric_limits<double>::infinity();
+  r.min_stance_normal_force_N = std::numeric_limits<double>::infinity();
+  std::vector<double> stance_since(legs, -1.0);   // plan time the gait put the leg in stance
+  std::vector<double> last_contact(legs, -1.0);   // sim time of the foot's last contact
+  std::vector<int> open(legs, -1);                // index in result.contacts of the open stay
+  std::vector<Eigen::Vector2d> touchdown(legs, Eigen::Vector2d::Zero());
+  double next_record = 0.0;
+
+  const std::size_t n = plan.q_rad.size();
+  for (std::size_t k = 0; k < n; ++k) {
+    const double t = static_cast<double>(k) * plan.dt_s;
+    if (k > 0) sim.advanceTo(t0 + t);
+    const SimState s = sim.state();
+
+    // Measures of the state reached at plan time t.
+    const Eigen::Vector2d com_xy = s.com_robot_W_m.head<2>();
+    std::vector<Eigen::Vector2d> feet;
+    for (std::size_t i = 0; i < legs; ++i) {
+      const Eigen::Vector2d foot = s.foot_W_m[i].head<2>();
+      if (s.in_contact[i]) {
+        feet.push_back(foot);
+        if (open[i] < 0 || t - last_contact[i] > kContactGap_s) {
+          result.contacts.push_back(FootContact{i, t, t, 0.0});
+          open[i] = static_cast<int>(result.contacts.size() - 1);
+          touchdown[i] = foot;
+        }
+        FootContact& stay = result.contacts[static_cast<std::size_t>(open[i])];
+        stay.t_end_s = t;
+        stay.slip_m = std::max(stay.slip_m, (foot - touchdown[i]).norm());
+        last_contact[i] = t;
+      }
+      if (plan.stance[k][i]) {
+        if (stance_since[i] < 0) stance_since[i] = t;
+        if (t - stance_since[i] >= kLoadTransfer_s)
+          r.min_stance_normal_force_N = std::min(r.min_stance_normal_force_N, s.normal_force_N[i]);
+      } else {
+        stance_since[i] = -1.0;
+      }
+    }
+    const double margin = contactMargin(feet, com_xy);
+    if (margin < r.min_contact_margin_m) {
+      r.min_contact_margin_m = margin;
+      r.min_margin_time_s = t;
+    }
+    const double roll = s.roll_rad(), pitch = s.pitch_rad();
+    r.max_roll_rad = std::max(r.max_roll_rad, std::abs(roll));
+    r.max_pitch_rad = std::max(r.max_pitch_rad, std::abs(pitch));
+    const double deviation = (s.com_body_W_m.head<2>() - plan.com_W_m[k].head<2>()).norm();
+    r.path_deviation_m = std::max(r.path_deviation_m, deviation);
+    r.final_deviation_m = deviation;
+    r.final_com_W_m = s.com_body_W_m;
+    if (!r.fell && hasFallen(robot, s.p_WB_m.z(), roll, pitch)) {
+      r.fell = true;
+      r.fell_time_s = t;
+    }
+    if (t >= next_record - 1e-12 || k + 1 == n) {
+      result.samples.push_back(PhysicsSample{t, s.com_body_W_m, plan.com_W_m[k], s.com_robot_W_m, roll,
+                                             pitch, s.yaw_rad(), s.foot_W_m, s.in_contact,
+                                             s.normal_force_N, margin});
+      next_record += options.record_dt_s;
+    }
+    sim.command(plan.q_rad[k], plan.qdot_rad_s[k]);
+  }
+  r.simulated_time_s = static_cast<double>(n - 1) * plan.dt_s;
+  r.contacts = result.contacts.size();
+  double slip_sum = 0.0;
+  for (const FootContact& stay : result.contacts) {
+    r.max_foot_slip_m = std::max(r.max_foot_slip_m, stay.slip_m);
+    slip_sum += stay.slip_m;
+  }
+  r.mean_foot_slip_m = result.contacts.empty() ? 0.0 : slip_sum / static_cast<double>(result.contacts.size());
+  if (!std::isfinite(r.min_stance_normal_force_N)) r.min_stance_normal_force_N = 0.0;
+  return result;
+}
+
+}  // namespace quadtrack::physics

@@ -1,0 +1,119 @@
+// The MJCF generator: the model MuJoCo loads from it has the robot file's
+// masses, inertia, joint limits, friction and actuators, and its kinematics
+// are the DH legs' (eq. 9).
+#include <doctest/doctest.h>
+
+#include <Eigen/Geometry>
+#include <cmath>
+
+#include "physics/physics_fixtures.hpp"
+#include "quadtrack/common/param_error.hpp"
+#include "quadtrack/physics/model.hpp"
+#include "quadtrack/physics/physics_walk.hpp"
+#include "quadtrack/physics/simulation.hpp"
+
+using namespace quadtrack;
+using namespace quadtrack::physics;
+
+namespace {
+constexpr double kTight = 1e-9;
+constexpr double kGravity_m_s2 = 9.81;
+}  // namespace
+
+TEST_CASE("the loaded model has the robot file's masses, inertia, limits, friction and actuators") {
+  PhysicsRobot robot = test::paperPhysicsRobot();
+  robot.body.mass_kg = 1.3;
+  robot.physics.link_mass_kg = Eigen::Vector3d(0.011, 0.022, 0.033);
+  robot.physics.friction = 0.7;
+  robot.legs[2].leg.q_min_rad(1) = -1.2;
+  robot.legs[2].leg.q_max_rad(1) = 1.4;
+  const Simulation sim(robot);
+  CHECK(sim.bodyMass("torso") == doctest::Approx(1.3).epsilon(kTight));
+  const Eigen::Vector3d I = boxInertia(1.3, robot.body.size_m);
+  // MuJoCo keeps principal moments, maybe reordered.
+  CHECK(sim.bodyInertia("torso").sum() == doctest::Approx(I.sum()).epsilon(1e-6));
+  for (const PhysicsLeg& leg : robot.legs) {
+    for (int k = 0; k < 3; ++k) {
+      const std::string n = std::to_string(k + 1);
+      // link k's own geom plus, on the last link, the foot sphere
+      const double foot = k == 2 ? robot.physics.foot_mass_kg : 0.0;
+      CHECK(sim.bodyMass(leg.name + "_link" + n) ==
+            doctest::Approx(robot.physics.link_mass_kg(k) + foot).epsilon(1e-9));
+      CHECK(sim.jointLimited(leg.name + "_q" + n));
+      const Eigen::Vector2d range = sim.jointRange(leg.name + "_q" + n);
+      CHECK(range(0) == doctest::Approx(leg.leg.q_min_rad(k)).epsilon(kTight));
+      CHECK(range(1) == doctest::Approx(leg.leg.q_max_rad(k)).epsilon(kTight));
+    }
+    CHECK(sim.geomFriction(leg.name + "_foot") == doctest::Approx(0.7));
+  }
+  CHECK(sim.jointRange("rear_left_q2")(0) == doctest::Approx(-1.2));
+  CHECK(sim.actuatorCount() == 24);  // a position and a velocity servo per joint
+}
+
+TEST_CASE("the simulated feet are where eq. (9) puts them, for any joint readings") {
+  PhysicsRobot robot = test::paperPhysicsRobot();
+  robot.legs[1].leg.theta_offset_rad = Eigen::Vector3d(0.05, -0.1, 0.2);
+  Simulation sim(robot);
+  const std::vector<Eigen::Vector3d> qs = {Eigen::Vector3d(0.3, 0.5, -2.0), Eigen::Vector3d(-0.4, 1.0, -1.0),
+                                           Eigen::Vector3d(0.0, 0.7854, -2.3562),
+                                           Eigen::Vector3d(1.2, -0.3, 0.4)};
+  const double yaw = 0.6;
+  sim.reset(Eigen::Vector2d(1.0, -2.0), yaw, qs);
+  const SimState s = sim.state();
+  const Eigen::Matrix3d R_WB = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).matrix();
+  for (std::size_t i = 0; i < 4; ++i) {
+    CHECK(s.q_rad[i].isApprox(qs[i], 1e-12));
+    const Eigen::Vector3d expected = s.p_WB_m + R_WB * footInBody(robot.legs[i], qs[i]);
+    CHECK((s.foot_W_m[i] - expected).norm() < 1e-9);
+  }
+  // placed so that the lowest foot just touches the floor
+  double lowest = 1.0;
+  for (const auto& f : s.foot_W_m) lowest = std::min(lowest, f.z());
+  CHECK(lowest == doctest::Approx(robot.physics.foot_radius_m).epsilon(1e-9));
+}
+
+TEST_CASE("the robot stands at home on its four feet, the floor carrying its weight") {
+  const PhysicsRobot robot = test::paperPhysicsRobot();
+  Simulation sim(robot);
+  sim.advanceTo(1.0);
+  const SimState s = sim.state();
+  double total = 0.0;
+  for (std::size_t i = 0; i < 4; ++i) {
+    CHECK(s.in_contact[i]);
+    total += s.normal_force_N[i];
+  }
+  CHECK(total == doctest::Approx(totalMass(robot) * kGravity_m_s2).epsilon(0.01));
+  CHECK(std::abs(s.roll_rad()) < 1e-3);
+  CHECK(std::abs(s.pitch_rad()) < 1e-3);
+  CHECK(!hasFallen(robot, s.p_WB_m.z(), s.roll_rad(), s.pitch_rad()));
+  // servo compliance: the body sags a little under its weight, not more than 5 mm
+  CHECK(s.p_WB_m.z() > robot.body.standing_height_m - 0.005);
+}
+
+TEST_CASE("servos too weak for the weight let the body drop: the fall test sees it") {
+  PhysicsRobot robot = test::paperPhysicsRobot();
+  robot.physics.kp_N_m_rad = 0.02;
+  robot.physics.kv_N_m_s_rad = 0.002;
+  Simulation sim(robot);
+  sim.advanceTo(2.0);
+  const SimState s = sim.state();
+  CHECK(hasFallen(robot, s.p_WB_m.z(), s.roll_rad(), s.pitch_rad()));
+}
+
+TEST_CASE("the MJCF generator refuses non-positive gains, masses and friction naming the key") {
+  PhysicsRobot robot = test::paperPhysicsRobot();
+  robot.physics.kp_N_m_rad = 0.0;
+  CHECK_THROWS_WITH_AS(mjcfModel(robot), doctest::Contains("physics.kp"), ParamError);
+  robot = test::paperPhysicsRobot();
+  robot.physics.kv_N_m_s_rad = -1.0;
+  CHECK_THROWS_WITH_AS(mjcfModel(robot), doctest::Contains("physics.kv"), ParamError);
+  robot = test::paperPhysicsRobot();
+  robot.physics.link_mass_kg(1) = 0.0;
+  CHECK_THROWS_WITH_AS(mjcfModel(robot), doctest::Contains("physics.link_masses[1]"), ParamError);
+  robot = test::paperPhysicsRobot();
+  robot.physics.friction = NAN;
+  CHECK_THROWS_WITH_AS(mjcfModel(robot), doctest::Contains("physics.friction"), ParamError);
+  robot = test::paperPhysicsRobot();
+  robot.body.mass_kg = -1.0;
+  CHECK_THROWS_WITH_AS(mjcfModel(robot), doctest::Contains("body.mass"), ParamError);
+}
