@@ -82,12 +82,37 @@ void validatePlan(const JointPlan& plan, std::size_t leg_count) {
   }
 }
 
+JointSource planSource(const JointPlan& plan) {
+  return [&plan](std::size_t k, JointCommand& command) {
+    if (k >= plan.q_rad.size()) return false;
+    command.q_rad = plan.q_rad[k];
+    command.qdot_rad_s = plan.qdot_rad_s[k];
+    command.com_W_m = plan.com_W_m[k];
+    command.stance = plan.stance[k];
+    return true;
+  };
+}
+
 PhysicsWalkResult simulateWalk(const PhysicsRobot& robot, const JointPlan& plan,
                                const PhysicsWalkOptions& options) {
   validatePlan(plan, robot.legs.size());
+  return simulateWalk(robot, planSource(plan), plan.dt_s, plan.start_xy_W_m, plan.yaw_rad, options);
+}
+
+PhysicsWalkResult simulateWalk(const PhysicsRobot& robot, const JointSource& source, double dt_s,
+                               const Eigen::Vector2d& start_xy_W_m, double yaw_rad,
+                               const PhysicsWalkOptions& options) {
+  if (!(dt_s > 0) || !std::isfinite(dt_s)) throw std::invalid_argument("physics walk: dt must be positive");
   Simulation sim(robot);
   const std::size_t legs = robot.legs.size();
-  sim.reset(plan.start_xy_W_m, plan.yaw_rad, plan.q_rad.front());
+  JointCommand cmd;
+  if (!source(0, cmd)) throw std::invalid_argument("physics walk: no commands");
+  auto check = [&](std::size_t k) {
+    if (cmd.q_rad.size() != legs || cmd.qdot_rad_s.size() != legs || cmd.stance.size() != legs)
+      throw std::invalid_argument("physics walk: sample " + std::to_string(k) + " has the wrong leg count");
+  };
+  check(0);
+  sim.reset(start_xy_W_m, yaw_rad, cmd.q_rad);
   sim.advanceTo(options.settle_s);
   const double t0 = sim.time();
 
@@ -100,16 +125,22 @@ PhysicsWalkResult simulateWalk(const PhysicsRobot& robot, const JointPlan& plan,
   std::vector<int> open(legs, -1);                // index in result.contacts of the open stay
   std::vector<Eigen::Vector2d> touchdown(legs, Eigen::Vector2d::Zero());
   double next_record = 0.0;
-
-  const std::size_t n = plan.q_rad.size();
-  for (std::size_t k = 0; k < n; ++k) {
-    const double t = static_cast<double>(k) * plan.dt_s;
-    if (k > 0) sim.advanceTo(t0 + t);
+  std::vector<Eigen::Vector2d> feet;
+  feet.reserve(legs);
+  double t = 0.0;
+  PhysicsSample last;
+  for (std::size_t k = 0;; ++k) {
+    t = static_cast<double>(k) * dt_s;
+    if (k > 0) {
+      sim.advanceTo(t0 + t);
+      if (!source(k, cmd)) break;
+      check(k);
+    }
     const SimState s = sim.state();
 
     // Measures of the state reached at plan time t.
     const Eigen::Vector2d com_xy = s.com_robot_W_m.head<2>();
-    std::vector<Eigen::Vector2d> feet;
+    feet.clear();
     for (std::size_t i = 0; i < legs; ++i) {
       const Eigen::Vector2d foot = s.foot_W_m[i].head<2>();
       if (s.in_contact[i]) {
@@ -124,7 +155,7 @@ PhysicsWalkResult simulateWalk(const PhysicsRobot& robot, const JointPlan& plan,
         stay.slip_m = std::max(stay.slip_m, (foot - touchdown[i]).norm());
         last_contact[i] = t;
       }
-      if (plan.stance[k][i]) {
+      if (cmd.stance[i]) {
         if (stance_since[i] < 0) stance_since[i] = t;
         if (t - stance_since[i] >= kLoadTransfer_s)
           r.min_stance_normal_force_N = std::min(r.min_stance_normal_force_N, s.normal_force_N[i]);
@@ -140,7 +171,7 @@ PhysicsWalkResult simulateWalk(const PhysicsRobot& robot, const JointPlan& plan,
     const double roll = s.roll_rad(), pitch = s.pitch_rad();
     r.max_roll_rad = std::max(r.max_roll_rad, std::abs(roll));
     r.max_pitch_rad = std::max(r.max_pitch_rad, std::abs(pitch));
-    const double deviation = (s.com_body_W_m.head<2>() - plan.com_W_m[k].head<2>()).norm();
+    const double deviation = (s.com_body_W_m.head<2>() - cmd.com_W_m.head<2>()).norm();
     r.path_deviation_m = std::max(r.path_deviation_m, deviation);
     r.final_deviation_m = deviation;
     r.final_com_W_m = s.com_body_W_m;
@@ -148,15 +179,16 @@ PhysicsWalkResult simulateWalk(const PhysicsRobot& robot, const JointPlan& plan,
       r.fell = true;
       r.fell_time_s = t;
     }
-    if (t >= next_record - 1e-12 || k + 1 == n) {
-      result.samples.push_back(PhysicsSample{t, s.com_body_W_m, plan.com_W_m[k], s.com_robot_W_m, roll,
-                                             pitch, s.yaw_rad(), s.foot_W_m, s.in_contact,
-                                             s.normal_force_N, margin});
+    last = PhysicsSample{t, s.com_body_W_m, cmd.com_W_m, s.com_robot_W_m, roll, pitch,
+                         s.yaw_rad(), s.foot_W_m, s.in_contact, s.normal_force_N, margin};
+    if (t >= next_record - 1e-12) {
+      result.samples.push_back(last);
       next_record += options.record_dt_s;
     }
-    sim.command(plan.q_rad[k], plan.qdot_rad_s[k]);
+    sim.command(cmd.q_rad, cmd.qdot_rad_s);
   }
-  r.simulated_time_s = static_cast<double>(n - 1) * plan.dt_s;
+  r.simulated_time_s = t - dt_s;
+  if (result.samples.back().t_s < last.t_s) result.samples.push_back(last);
   r.contacts = result.contacts.size();
   double slip_sum = 0.0;
   for (const FootContact& stay : result.contacts) {

@@ -23,3 +23,37 @@ TEST_CASE("contact margin: distance to the nearest edge inside, negative outside
   CHECK(contactMargin(triangle, {0.5, 0.5}) == doctest::Approx(0.5));
   CHECK(contactMargin(triangle, {1.5, 1.5}) == doctest::Approx(-std::sqrt(2.0) / 2));
 }
+
+namespace {
+constexpr double kWalkDistance_m = 0.06;
+constexpr double kMaxSlip_m = 0.005;
+constexpr double kMaxDeviation_m = 0.005;
+}  // namespace
+
+TEST_CASE("a wave gait under MuJoCo: no fall, positive margin, each swing lands once, little slip") {
+  const PhysicsRobot robot = test::paperPhysicsRobot();
+  const JointPlan plan = test::straightWaveGait(robot, kWalkDistance_m);
+  const PhysicsWalkResult walk = simulateWalk(robot, plan);
+  const PhysicsReport& r = walk.report;
+  CHECK(!r.fell);
+  CHECK(r.min_contact_margin_m > 0.0);
+  CHECK(r.min_stance_normal_force_N > 0.0);
+  CHECK(r.max_foot_slip_m < kMaxSlip_m);
+  CHECK(r.mean_foot_slip_m <= r.max_foot_slip_m);
+  CHECK(r.path_deviation_m < kMaxDeviation_m);
+  // four feet at the start, then every leg swings once in each of the 3 cycles
+  CHECK(r.contacts == 4 + 4 * 3);
+  CHECK(r.max_roll_rad < 0.05);
+  CHECK(r.final_com_W_m.x() == doctest::Approx(kWalkDistance_m + robot.body.com_B_m.x()).epsilon(0.1));
+  // the samples: every 10 ms and the last
+  CHECK(walk.samples.back().t_s == doctest::Approx(r.simulated_time_s));
+}
+
+TEST_CASE("on a slippery floor the feet slip more, and the slip reported says so") {
+  PhysicsRobot robot = test::paperPhysicsRobot();
+  const JointPlan plan = test::straightWaveGait(robot, kWalkDistance_m);
+  const double grip = simulateWalk(robot, plan).report.mean_foot_slip_m;
+  robot.physics.friction = 0.05;
+  const double slippery = simulateWalk(robot, plan).report.mean_foot_slip_m;
+  CHECK(slippery > 2 * grip);
+}

@@ -6,6 +6,7 @@
 // with the feet actually in contact.
 
 #include <Eigen/Core>
+#include <functional>
 #include <limits>
 #include <string>
 #include <vector>
@@ -28,6 +29,21 @@ struct JointPlan {
 /// Throws std::invalid_argument unless the plan has samples with one vector
 /// per leg of the robot, a positive dt and finite values.
 void validatePlan(const JointPlan& plan, std::size_t leg_count);
+
+/// One control sample of a walk's commands.
+struct JointCommand {
+  std::vector<Eigen::Vector3d> q_rad, qdot_rad_s;  // per leg
+  Eigen::Vector3d com_W_m = Eigen::Vector3d::Zero();  // the kinematic body's CoM
+  std::vector<bool> stance;                        // per leg
+};
+
+/// Commands one control sample at a time (a walk too long to hold in memory
+/// at 1 kHz): fills sample k (time k dt) and returns true, or returns false
+/// after the last one. Called with k = 0, 1, 2, ... in order.
+using JointSource = std::function<bool(std::size_t k, JointCommand& command)>;
+
+/// The source that reads a JointPlan.
+JointSource planSource(const JointPlan& plan);
 
 struct PhysicsWalkOptions {
   double settle_s = 0.5;     // the robot stands at the plan's first sample this long first [s]
@@ -90,6 +106,11 @@ constexpr double kFallTilt_rad = 30.0 * M_PI / 180.0;
 /// gait has in stance, over the samples where it has been in stance for at
 /// least kLoadTransfer_s (the time the foot takes to take its load).
 PhysicsWalkResult simulateWalk(const PhysicsRobot& robot, const JointPlan& plan,
+                               const PhysicsWalkOptions& options = {});
+/// The same from a source of commands every dt, the body starting at (x, y)
+/// with heading yaw.
+PhysicsWalkResult simulateWalk(const PhysicsRobot& robot, const JointSource& source, double dt_s,
+                               const Eigen::Vector2d& start_xy_W_m, double yaw_rad,
                                const PhysicsWalkOptions& options = {});
 constexpr double kLoadTransfer_s = 0.05;
 
