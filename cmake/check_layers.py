@@ -41,7 +41,7 @@ LAYERS = {
              ["eigen", "json"]),
     "verify": (["core", "io", "parallel", "mpi"],
                ["eigen", "yaml", "json", "ipopt", "nlopt", "boost", "posix"], ["eigen", "json"]),
-    "physics": (["core", "io"], ["eigen", "yaml", "json", "mujoco", "posix"], ["eigen", "json"]),
+    "physics": (["core", "io"], ["eigen", "yaml", "json", "mujoco", "opengl", "posix"], ["eigen", "json"]),
     "mpi": ([], ["mpi", "posix"], []),
     "cli": (["core", "parallel", "io", "app", "vision", "tune", "verify", "physics", "mpi"],
             ["eigen", "json", "cli11", "opencv", "posix"], []),
@@ -54,7 +54,7 @@ EXTERNAL = {
     "opencv2": "opencv", "ceres": "ceres", "glog": "ceres",
     "nlopt.hpp": "nlopt", "nlopt.h": "nlopt",
     "coin-or": "ipopt", "coin": "ipopt", "IpTNLP.hpp": "ipopt", "IpIpoptApplication.hpp": "ipopt",
-    "mujoco": "mujoco", "mpi.h": "mpi", "boost": "boost",
+    "mujoco": "mujoco", "EGL": "opengl", "GL": "opengl", "mpi.h": "mpi", "boost": "boost",
     "sys": "posix", "unistd.h": "posix", "fcntl.h": "posix", "signal.h": "posix",
     "dirent.h": "posix", "errno.h": "posix", "poll.h": "posix", "spawn.h": "posix",
 }

@@ -5,6 +5,8 @@
 quadtrack_library(physics SOURCES
   model.cpp
   simulation.cpp
-  physics_walk.cpp)
+  physics_walk.cpp
+  offscreen.cpp)
 # Public headers need Eigen only; MuJoCo stays inside.
-target_link_libraries(quadtrack_physics PUBLIC quadtrack_core PRIVATE mujoco::mujoco)
+find_package(OpenGL REQUIRED COMPONENTS EGL OpenGL)
+target_link_libraries(quadtrack_physics PUBLIC quadtrack_core PRIVATE mujoco::mujoco OpenGL::EGL OpenGL::OpenGL)

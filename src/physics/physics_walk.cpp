@@ -180,7 +180,7 @@ PhysicsWalkResult simulateWalk(const PhysicsRobot& robot, const JointSource& sou
       r.fell_time_s = t;
     }
     last = PhysicsSample{t, s.com_body_W_m, cmd.com_W_m, s.com_robot_W_m, roll, pitch,
-                         s.yaw_rad(), s.foot_W_m, s.in_contact, s.normal_force_N, margin};
+                         s.yaw_rad(), s.foot_W_m, s.in_contact, s.normal_force_N, margin, sim.positions()};
     if (t >= next_record - 1e-12) {
       result.samples.push_back(last);
       next_record += options.record_dt_s;

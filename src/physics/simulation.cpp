@@ -2,6 +2,7 @@
 
 #include <mujoco/mujoco.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <stdexcept>
@@ -193,5 +194,18 @@ double Simulation::geomFriction(const std::string& geom) const {
 int Simulation::actuatorCount() const { return impl_->m->nu; }
 const void* Simulation::model() const { return impl_->m; }
 const void* Simulation::data() const { return impl_->d; }
+void* Simulation::mutableData() { return impl_->d; }
+
+std::vector<double> Simulation::positions() const {
+  return std::vector<double>(impl_->d->qpos, impl_->d->qpos + impl_->m->nq);
+}
+
+void Simulation::setPositions(const std::vector<double>& qpos) {
+  if (static_cast<int>(qpos.size()) != impl_->m->nq)
+    throw std::invalid_argument("Simulation::setPositions: " + std::to_string(impl_->m->nq) + " numbers expected");
+  std::copy(qpos.begin(), qpos.end(), impl_->d->qpos);
+  mju_zero(impl_->d->qvel, impl_->m->nv);
+  mj_forward(impl_->m, impl_->d);
+}
 
 }  // namespace quadtrack::physics

@@ -9,6 +9,7 @@
 #include "physics/physics_fixtures.hpp"
 #include "quadtrack/common/param_error.hpp"
 #include "quadtrack/physics/model.hpp"
+#include "quadtrack/physics/offscreen.hpp"
 #include "quadtrack/physics/physics_walk.hpp"
 #include "quadtrack/physics/simulation.hpp"
 
@@ -116,4 +117,18 @@ TEST_CASE("the MJCF generator refuses non-positive gains, masses and friction na
   robot = test::paperPhysicsRobot();
   robot.body.mass_kg = -1.0;
   CHECK_THROWS_WITH_AS(mjcfModel(robot), doctest::Contains("body.mass"), ParamError);
+}
+
+TEST_CASE("MuJoCo renders the robot offscreen without a display: the body's blue is in the picture") {
+  const PhysicsRobot robot = test::paperPhysicsRobot();
+  Simulation sim(robot);
+  OffscreenRenderer renderer(robot);
+  const RgbImage image = renderer.render(sim.positions());
+  REQUIRE(image.rgb.size() == static_cast<std::size_t>(3 * image.width * image.height));
+  // the torso (rgba .2 .4 .8) in the middle of the frame, the floor's grey at the top
+  const std::size_t centre = 3 * (static_cast<std::size_t>(image.height / 2) * image.width + image.width / 2);
+  CHECK(image.rgb[centre + 2] > image.rgb[centre] + 60);
+  const std::size_t top = 3 * static_cast<std::size_t>(image.width / 2);
+  CHECK(std::abs(int(image.rgb[top]) - int(image.rgb[top + 2])) < 30);
+  MESSAGE(renderer.description());
 }

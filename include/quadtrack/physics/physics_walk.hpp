@@ -61,6 +61,7 @@ struct PhysicsSample {
   std::vector<bool> in_contact;
   std::vector<double> normal_force_N;
   double contact_margin_m = 0.0;  // see contactMargin
+  std::vector<double> qpos;       // MuJoCo's state, to render it (Simulation::positions)
 };
 
 /// One foot's stay on the floor: from touch-down to lift-off.

@@ -56,6 +56,11 @@ class Simulation {
   void advanceTo(double t_end_s);
 
   SimState state() const;
+  /// MuJoCo's generalized positions (body position, quaternion w x y z, the
+  /// joints in model order), and setting them (at rest, forward kinematics
+  /// recomputed) to show a recorded state.
+  std::vector<double> positions() const;
+  void setPositions(const std::vector<double>& qpos);
   double time() const;
   double timestep() const;
   const PhysicsRobot& robot() const { return robot_; }
@@ -73,6 +78,7 @@ class Simulation {
   /// MuJoCo's own raw handles (mjModel*, mjData*) for the renderer in src/physics/.
   const void* model() const;
   const void* data() const;
+  void* mutableData();
 
  private:
   struct Impl;
