@@ -91,6 +91,6 @@ add_test(NAME layers_planted_violations_are_caught
 
 if(QUADTRACK_WITH_PHYSICS)
   quadtrack_test_binary(physics_tests
-    SOURCES physics/model_test.cpp physics/physics_walk_test.cpp
+    SOURCES physics/model_test.cpp physics/physics_walk_test.cpp physics/physics_config_test.cpp
     LIBS quadtrack::physics)
 endif()

@@ -6,7 +6,8 @@ quadtrack_library(physics SOURCES
   model.cpp
   simulation.cpp
   physics_walk.cpp
-  offscreen.cpp)
+  offscreen.cpp
+  physics_config.cpp)
 # Public headers need Eigen only; MuJoCo stays inside.
 find_package(OpenGL REQUIRED COMPONENTS EGL OpenGL)
-target_link_libraries(quadtrack_physics PUBLIC quadtrack_core PRIVATE mujoco::mujoco OpenGL::EGL OpenGL::OpenGL)
+target_link_libraries(quadtrack_physics PUBLIC quadtrack_io PRIVATE mujoco::mujoco OpenGL::EGL OpenGL::OpenGL)
