@@ -99,6 +99,89 @@ PhysicsWalkResult simulateWalk(const PhysicsRobot& robot, const JointPlan& plan,
   return simulateWalk(robot, planSource(plan), plan.dt_s, plan.start_xy_W_m, plan.yaw_rad, options);
 }
 
+WalkMonitor::WalkMonitor(const PhysicsRobot& robot, const PhysicsWalkOptions& options)
+    : robot_(robot), options_(options) {
+  const std::size_t legs = robot.legs.size();
+  stance_since_.assign(legs, -1.0);  // plan time the gait put the leg in stance
+  last_contact_.assign(legs, -1.0);  // time of the foot's last contact
+  open_.assign(legs, -1);            // index in result_.contacts of the open stay
+  touchdown_.assign(legs, Eigen::Vector2d::Zero());
+  feet_.reserve(legs);
+  result_.report.min_contact_margin_m = std::numeric_limits<double>::infinity();
+  result_.report.min_stance_normal_force_N = std::numeric_limits<double>::infinity();
+}
+
+void WalkMonitor::observe(double t, const SimState& s, const JointCommand& cmd,
+                          const std::vector<double>& qpos) {
+  PhysicsReport& r = result_.report;
+  const std::size_t legs = robot_.legs.size();
+  if (t_first_ < 0) t_first_ = t;
+  t_last_ = t;
+  const Eigen::Vector2d com_xy = s.com_robot_W_m.head<2>();
+  feet_.clear();
+  for (std::size_t i = 0; i < legs; ++i) {
+    const Eigen::Vector2d foot = s.foot_W_m[i].head<2>();
+    if (s.in_contact[i]) {
+      feet_.push_back(foot);
+      if (open_[i] < 0 || t - last_contact_[i] > kContactGap_s) {
+        result_.contacts.push_back(FootContact{i, t, t, 0.0});
+        open_[i] = static_cast<int>(result_.contacts.size() - 1);
+        touchdown_[i] = foot;
+      }
+      FootContact& stay = result_.contacts[static_cast<std::size_t>(open_[i])];
+      stay.t_end_s = t;
+      stay.slip_m = std::max(stay.slip_m, (foot - touchdown_[i]).norm());
+      last_contact_[i] = t;
+    }
+    if (cmd.stance[i]) {
+      if (stance_since_[i] < 0) stance_since_[i] = t;
+      if (t - stance_since_[i] >= kLoadTransfer_s)
+        r.min_stance_normal_force_N = std::min(r.min_stance_normal_force_N, s.normal_force_N[i]);
+    } else {
+      stance_since_[i] = -1.0;
+    }
+  }
+  const double margin = contactMargin(feet_, com_xy);
+  if (margin < r.min_contact_margin_m) {
+    r.min_contact_margin_m = margin;
+    r.min_margin_time_s = t;
+  }
+  const double roll = s.roll_rad(), pitch = s.pitch_rad();
+  r.max_roll_rad = std::max(r.max_roll_rad, std::abs(roll));
+  r.max_pitch_rad = std::max(r.max_pitch_rad, std::abs(pitch));
+  const double deviation = (s.com_body_W_m.head<2>() - cmd.com_W_m.head<2>()).norm();
+  r.path_deviation_m = std::max(r.path_deviation_m, deviation);
+  r.final_deviation_m = deviation;
+  r.final_com_W_m = s.com_body_W_m;
+  if (!r.fell && hasFallen(robot_, s.p_WB_m.z(), roll, pitch)) {
+    r.fell = true;
+    r.fell_time_s = t;
+  }
+  last_ = PhysicsSample{t, s.com_body_W_m, cmd.com_W_m, s.com_robot_W_m, roll, pitch, s.yaw_rad(),
+                        s.foot_W_m, s.in_contact, s.normal_force_N, margin, qpos};
+  if (t >= next_record_ - 1e-12) {
+    result_.samples.push_back(last_);
+    next_record_ = t + options_.record_dt_s;
+  }
+}
+
+PhysicsWalkResult WalkMonitor::finish() {
+  PhysicsReport& r = result_.report;
+  r.simulated_time_s = t_first_ < 0 ? 0.0 : t_last_ - t_first_;
+  if (!result_.samples.empty() && result_.samples.back().t_s < last_.t_s) result_.samples.push_back(last_);
+  r.contacts = result_.contacts.size();
+  double slip_sum = 0.0;
+  for (const FootContact& stay : result_.contacts) {
+    r.max_foot_slip_m = std::max(r.max_foot_slip_m, stay.slip_m);
+    slip_sum += stay.slip_m;
+  }
+  r.mean_foot_slip_m =
+      result_.contacts.empty() ? 0.0 : slip_sum / static_cast<double>(result_.contacts.size());
+  if (!std::isfinite(r.min_stance_normal_force_N)) r.min_stance_normal_force_N = 0.0;
+  if (!std::isfinite(r.min_contact_margin_m)) r.min_contact_margin_m = -1.0;
+  return std::move(result_);
+}
+
 PhysicsWalkResult simulateWalk(const PhysicsRobot& robot, const JointSource& source, double dt_s,
                                const Eigen::Vector2d& start_xy_W_m, double yaw_rad,
                                const PhysicsWalkOptions& options) {
@@ -115,89 +198,18 @@ PhysicsWalkResult simulateWalk(const PhysicsRobot& robot, const JointSource& sou
   sim.reset(start_xy_W_m, yaw_rad, cmd.q_rad);
   sim.advanceTo(options.settle_s);
   const double t0 = sim.time();
-
-  PhysicsWalkResult result;
-  PhysicsReport& r = result.report;
-  r.min_contact_margin_m = std::numeric_limits<double>::infinity();
-  r.min_stance_normal_force_N = std::numeric_limits<double>::infinity();
-  std::vector<double> stance_since(legs, -1.0);   // plan time the gait put the leg in stance
-  std::vector<double> last_contact(legs, -1.0);   // sim time of the foot's last contact
-  std::vector<int> open(legs, -1);                // index in result.contacts of the open stay
-  std::vector<Eigen::Vector2d> touchdown(legs, Eigen::Vector2d::Zero());
-  double next_record = 0.0;
-  std::vector<Eigen::Vector2d> feet;
-  feet.reserve(legs);
-  double t = 0.0;
-  PhysicsSample last;
+  WalkMonitor monitor(robot, options);
   for (std::size_t k = 0;; ++k) {
-    t = static_cast<double>(k) * dt_s;
+    const double t = static_cast<double>(k) * dt_s;
     if (k > 0) {
-      sim.advanceTo(t0 + t);
       if (!source(k, cmd)) break;
       check(k);
+      sim.advanceTo(t0 + t);
     }
-    const SimState s = sim.state();
-
-    // Measures of the state reached at plan time t.
-    const Eigen::Vector2d com_xy = s.com_robot_W_m.head<2>();
-    feet.clear();
-    for (std::size_t i = 0; i < legs; ++i) {
-      const Eigen::Vector2d foot = s.foot_W_m[i].head<2>();
-      if (s.in_contact[i]) {
-        feet.push_back(foot);
-        if (open[i] < 0 || t - last_contact[i] > kContactGap_s) {
-          result.contacts.push_back(FootContact{i, t, t, 0.0});
-          open[i] = static_cast<int>(result.contacts.size() - 1);
-          touchdown[i] = foot;
-        }
-        FootContact& stay = result.contacts[static_cast<std::size_t>(open[i])];
-        stay.t_end_s = t;
-        stay.slip_m = std::max(stay.slip_m, (foot - touchdown[i]).norm());
-        last_contact[i] = t;
-      }
-      if (cmd.stance[i]) {
-        if (stance_since[i] < 0) stance_since[i] = t;
-        if (t - stance_since[i] >= kLoadTransfer_s)
-          r.min_stance_normal_force_N = std::min(r.min_stance_normal_force_N, s.normal_force_N[i]);
-      } else {
-        stance_since[i] = -1.0;
-      }
-    }
-    const double margin = contactMargin(feet, com_xy);
-    if (margin < r.min_contact_margin_m) {
-      r.min_contact_margin_m = margin;
-      r.min_margin_time_s = t;
-    }
-    const double roll = s.roll_rad(), pitch = s.pitch_rad();
-    r.max_roll_rad = std::max(r.max_roll_rad, std::abs(roll));
-    r.max_pitch_rad = std::max(r.max_pitch_rad, std::abs(pitch));
-    const double deviation = (s.com_body_W_m.head<2>() - cmd.com_W_m.head<2>()).norm();
-    r.path_deviation_m = std::max(r.path_deviation_m, deviation);
-    r.final_deviation_m = deviation;
-    r.final_com_W_m = s.com_body_W_m;
-    if (!r.fell && hasFallen(robot, s.p_WB_m.z(), roll, pitch)) {
-      r.fell = true;
-      r.fell_time_s = t;
-    }
-    last = PhysicsSample{t, s.com_body_W_m, cmd.com_W_m, s.com_robot_W_m, roll, pitch,
-                         s.yaw_rad(), s.foot_W_m, s.in_contact, s.normal_force_N, margin, sim.positions()};
-    if (t >= next_record - 1e-12) {
-      result.samples.push_back(last);
-      next_record += options.record_dt_s;
-    }
+    monitor.observe(t, sim.state(), cmd, sim.positions());
     sim.command(cmd.q_rad, cmd.qdot_rad_s);
   }
-  r.simulated_time_s = t - dt_s;
-  if (result.samples.back().t_s < last.t_s) result.samples.push_back(last);
-  r.contacts = result.contacts.size();
-  double slip_sum = 0.0;
-  for (const FootContact& stay : result.contacts) {
-    r.max_foot_slip_m = std::max(r.max_foot_slip_m, stay.slip_m);
-    slip_sum += stay.slip_m;
-  }
-  r.mean_foot_slip_m = result.contacts.empty() ? 0.0 : slip_sum / static_cast<double>(result.contacts.size());
-  if (!std::isfinite(r.min_stance_normal_force_N)) r.min_stance_normal_force_N = 0.0;
-  return result;
+  return monitor.finish();
 }
 
 }  // namespace quadtrack::physics

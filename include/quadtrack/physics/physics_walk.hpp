@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "quadtrack/physics/model.hpp"
+#include "quadtrack/physics/simulation.hpp"
 
 namespace quadtrack::physics {
 
@@ -102,6 +103,28 @@ double contactMargin(const std::vector<Eigen::Vector2d>& contacts_W, const Eigen
 /// roll or pitch beyond 30 degrees.
 bool hasFallen(const PhysicsRobot& robot, double body_z_m, double roll_rad, double pitch_rad);
 constexpr double kFallTilt_rad = 30.0 * M_PI / 180.0;
+
+/// The measures of a physics walk, fed one control sample at a time (the
+/// state reached at plan time t and the commands the gait gives at t), so
+/// that a closed loop stepping the simulation itself gets the same report.
+class WalkMonitor {
+ public:
+  WalkMonitor(const PhysicsRobot& robot, const PhysicsWalkOptions& options = {});
+  void observe(double t_s, const SimState& state, const JointCommand& command,
+               const std::vector<double>& qpos);
+  /// The report and samples (the last observed state recorded too).
+  PhysicsWalkResult finish();
+
+ private:
+  PhysicsRobot robot_;
+  PhysicsWalkOptions options_;
+  PhysicsWalkResult result_;
+  std::vector<double> stance_since_, last_contact_;
+  std::vector<int> open_;
+  std::vector<Eigen::Vector2d> touchdown_, feet_;
+  double next_record_ = 0.0, t_first_ = -1.0, t_last_ = 0.0;
+  PhysicsSample last_;
+};
 
 /// Replays the plan. Stance normal force: the smallest force of a foot the
 /// gait has in stance, over the samples where it has been in stance for at
