@@ -43,7 +43,10 @@ LAYERS = {
                ["eigen", "yaml", "json", "ipopt", "nlopt", "boost", "posix"], ["eigen", "json"]),
     "physics": (["core", "io"], ["eigen", "yaml", "json", "mujoco", "opengl", "posix"], ["eigen", "json"]),
     "mpi": ([], ["mpi", "posix"], []),
-    "cli": (["core", "parallel", "io", "app", "vision", "tune", "verify", "physics", "mpi"],
+    # The closed loop through the ceiling camera: physics, vision and the core together.
+    "loop": (["core", "io", "app", "physics", "vision"], ["eigen", "json", "opencv", "posix"],
+             ["eigen", "json"]),
+    "cli": (["core", "parallel", "io", "app", "vision", "tune", "verify", "physics", "mpi", "loop"],
             ["eigen", "json", "cli11", "opencv", "posix"], []),
 }
 

@@ -120,3 +120,8 @@ if(QUADTRACK_WITH_PHYSICS)
     SOURCES physics/model_test.cpp physics/physics_walk_test.cpp physics/physics_config_test.cpp
     LIBS quadtrack::physics)
 endif()
+if(QUADTRACK_WITH_PHYSICS AND QUADTRACK_WITH_VISION)
+  quadtrack_test_binary(loop_tests
+    SOURCES loop/pose_filter_test.cpp
+    LIBS quadtrack::loop)
+endif()

@@ -1,0 +1,65 @@
+#pragma once
+// The closed loop's pose estimate (issue 10 §2): an extended Kalman filter on
+// the body's floor pose x = [x, y, psi] in W. Prediction: the gait's odometry,
+// the body displacement d_B the kinematic walk commands in the body's own
+// frame, x+ = [p + R(psi) d_B, psi]. Measurement: the ceiling camera's floor
+// position of the robot's marker (and its heading when the marker shows one).
+// Heading without a heading marker is observable through motion: a walk in
+// the body's +x axis that the camera sees going elsewhere turns psi.
+
+#include <Eigen/Core>
+
+namespace quadtrack::loop {
+
+struct PoseFilterParams {
+  /// Odometry noise per prediction: fraction of the displacement (slip)
+  /// plus a floor [m].
+  double odometry_fraction = 0.3;
+  double odometry_floor_m = 1e-4;
+  /// Heading random walk per prediction [rad] (the body yawing on slipping feet).
+  double heading_walk_rad = 2e-4;
+  double initial_position_sigma_m = 0.005;
+  double initial_heading_sigma_rad = 0.02;
+  /// Measurements farther than this many standard deviations (Mahalanobis)
+  /// are outliers (a wrong detection), not used.
+  double gate_sigmas = 5.0;
+};
+
+class PoseFilter {
+ public:
+  using Pose = Eigen::Vector3d;  // x [m], y [m], psi [rad]
+
+  PoseFilter(const Pose& initial, const PoseFilterParams& params = {});
+
+  /// Odometry: the body moved by d_B in its own frame.
+  void predict(const Eigen::Vector2d& d_B_m);
+  /// A camera position of the body [m] with its standard deviation. Returns
+  /// false (and leaves the estimate) for an outlier.
+  bool updatePosition(const Eigen::Vector2d& z_W_m, double sigma_m);
+  /// Position and heading [rad] from a pose marker.
+  bool updatePose(const Eigen::Vector2d& z_W_m, double z_heading_rad, double sigma_m,
+                  double sigma_heading_rad);
+
+  const Pose& pose() const { return x_; }
+  const Eigen::Matrix3d& covariance() const { return P_; }
+  int rejected() const { return rejected_; }
+
+  /// The prediction's map and its Jacobian d x+/d x (for the tests).
+  static Pose motion(const Pose& x, const Eigen::Vector2d& d_B_m);
+  static Eigen::Matrix3d motionJacobian(const Pose& x, const Eigen::Vector2d& d_B_m);
+
+ private:
+  template <int M>
+  bool update(const Eigen::Matrix<double, M, 1>& innovation, const Eigen::Matrix<double, M, 3>& H,
+              const Eigen::Matrix<double, M, M>& R);
+
+  PoseFilterParams params_;
+  Pose x_;
+  Eigen::Matrix3d P_;
+  int rejected_ = 0;
+};
+
+/// An angle wrapped into (-pi, pi].
+double wrapAngle(double angle_rad);
+
+}  // namespace quadtrack::loop

@@ -1,0 +1,67 @@
+// The closed loop's extended Kalman filter on the body's floor pose.
+#include <doctest/doctest.h>
+
+#include <cmath>
+#include <random>
+
+#include "quadtrack/loop/pose_filter.hpp"
+#include "support/finite_diff.hpp"
+
+using namespace quadtrack;
+using namespace quadtrack::loop;
+
+namespace {
+constexpr double kJacobianTol = 1e-7;
+constexpr int kSteps = 600;
+}  // namespace
+
+TEST_CASE("the prediction's Jacobian matches central differences") {
+  const PoseFilter::Pose x(0.3, -1.2, 2.4);
+  const Eigen::Vector2d d(0.013, -0.021);
+  const Eigen::Matrix3d fd =
+      test::centralJacobian<3, 3>([&](const Eigen::Vector3d& v) { return PoseFilter::motion(v, d); }, x);
+  CHECK((PoseFilter::motionJacobian(x, d) - fd).norm() < kJacobianTol);
+}
+
+TEST_CASE("odometry alone composes the body's motion, and its uncertainty grows") {
+  PoseFilter filter(PoseFilter::Pose(1.0, 2.0, M_PI / 2));
+  const double before = filter.covariance().trace();
+  for (int k = 0; k < 10; ++k) filter.predict(Eigen::Vector2d(0.01, 0.0));  // 0.1 m along body x
+  CHECK(filter.pose()(0) == doctest::Approx(1.0).epsilon(1e-12));
+  CHECK(filter.pose()(1) == doctest::Approx(2.1).epsilon(1e-12));
+  CHECK(filter.covariance().trace() > before);
+}
+
+TEST_CASE("camera positions of a walk turn a wrong heading into the true one") {
+  // The body walks along its +x axis with heading 0.1 rad; the filter starts at 0.
+  const double true_heading = 0.1;
+  PoseFilterParams params;
+  params.initial_heading_sigma_rad = 0.2;
+  PoseFilter filter(PoseFilter::Pose(0, 0, 0), params);
+  std::mt19937 rng(7);
+  std::normal_distribution<double> noise(0.0, 0.001);
+  Eigen::Vector2d p = Eigen::Vector2d::Zero();
+  const Eigen::Vector2d d_B(0.001, 0.0);
+  for (int k = 0; k < kSteps; ++k) {
+    p += Eigen::Vector2d(std::cos(true_heading), std::sin(true_heading)) * d_B.x();
+    filter.predict(d_B);
+    filter.updatePosition(p + Eigen::Vector2d(noise(rng), noise(rng)), 0.001);
+  }
+  CHECK(std::abs(filter.pose()(2) - true_heading) < 0.01);
+  CHECK((filter.pose().head<2>() - p).norm() < 0.002);
+  CHECK(filter.rejected() == 0);
+}
+
+TEST_CASE("a measurement far outside the uncertainty is rejected as an outlier") {
+  PoseFilter filter(PoseFilter::Pose(0, 0, 0));
+  CHECK(!filter.updatePosition(Eigen::Vector2d(1.0, 0.0), 0.001));
+  CHECK(filter.rejected() == 1);
+  CHECK(filter.pose().norm() == 0.0);
+  CHECK(filter.updatePose(Eigen::Vector2d(0.001, 0.0), 0.01, 0.001, 0.01));
+}
+
+TEST_CASE("heading innovations wrap around pi") {
+  PoseFilter filter(PoseFilter::Pose(0, 0, M_PI - 0.01));
+  CHECK(filter.updatePose(Eigen::Vector2d::Zero(), -M_PI + 0.01, 0.001, 0.02));
+  CHECK(std::abs(wrapAngle(filter.pose()(2) - M_PI)) < 0.011);
+}
