@@ -45,7 +45,7 @@ LAYERS = {
     "mpi": ([], ["mpi", "posix"], []),
     # The closed loop through the ceiling camera: physics, vision and the core together.
     "loop": (["core", "io", "app", "physics", "vision"], ["eigen", "json", "opencv", "posix"],
-             ["eigen", "json"]),
+             ["eigen", "json", "opencv"]),
     "cli": (["core", "parallel", "io", "app", "vision", "tune", "verify", "physics", "mpi", "loop"],
             ["eigen", "json", "cli11", "opencv", "posix"], []),
 }

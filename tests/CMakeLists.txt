@@ -122,6 +122,6 @@ if(QUADTRACK_WITH_PHYSICS)
 endif()
 if(QUADTRACK_WITH_PHYSICS AND QUADTRACK_WITH_VISION)
   quadtrack_test_binary(loop_tests
-    SOURCES loop/pose_filter_test.cpp
-    LIBS quadtrack::loop)
+    SOURCES loop/pose_filter_test.cpp loop/ceiling_camera_test.cpp
+    LIBS quadtrack::loop opencv_core)
 endif()

@@ -1,0 +1,89 @@
+#pragma once
+// The ceiling camera of the closed loop (issue 10 §2-3): at every frame the
+// vision renderer draws the arena as the camera sees it, with the robot's
+// marker where the simulation has the robot and each moving obstacle where
+// it is at that time, and the vision detector measures them.
+//
+// Speed (30 frames per simulated second, the loop >= 5x real time): the
+// static arena (floor, fixed obstacles, goal) is rendered once; a frame
+// re-renders only the squares around the things that move, with the same
+// renderer through a camera shifted to that square (exact: the floor
+// homography and the lens' principal point shift together). Light is uniform
+// (lighting 0: the falloff towards the corners is relative to the image
+// centre, which a square does not have). The detector runs in a window around
+// each tracked object's predicted position (a tracking window), on the frame
+// with Gaussian pixel noise of noise_sigma grey levels; the rest of the frame
+// gets its noise only when the whole image is asked for (the animation).
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <memory>
+#include <opencv2/core/mat.hpp>
+#include <string>
+#include <vector>
+
+#include "quadtrack/plan/scenario.hpp"
+#include "quadtrack/vision/camera.hpp"
+#include "quadtrack/vision/palette.hpp"
+
+namespace quadtrack::loop {
+
+struct CeilingCameraParams {
+  double noise_sigma = 2.0;        // Gaussian pixel noise [grey levels]
+  std::uint64_t seed = 0;          // of the noise
+  double blur_px = 0.7;            // lens blur sigma [px]
+  double robot_marker_radius_m = 0.08;  // the robot's disc on the body centre [m]
+  double goal_marker_radius_m = 0.1;
+  double search_radius_m = 0.3;    // tracking window: this far around the prediction [m]
+};
+
+/// A moving obstacle: centre c(t) = c0 + v t.
+struct MovingDisc {
+  Eigen::Vector2d center0_W_m = Eigen::Vector2d::Zero();
+  Eigen::Vector2d velocity_W_m_s = Eigen::Vector2d::Zero();
+  double radius_m = 0.1;
+  Eigen::Vector2d at(double t_s) const { return center0_W_m + velocity_W_m_s * t_s; }
+};
+
+/// What one frame measured (positions on the floor, W).
+struct FrameMeasurement {
+  bool robot_seen = false;
+  Eigen::Vector2d robot_W_m = Eigen::Vector2d::Zero();
+  double robot_sigma_m = 0.0;  // from the circle fit's rms and its edge count
+  std::vector<bool> moving_seen;            // per moving obstacle
+  std::vector<Eigen::Vector2d> moving_W_m;  // per moving obstacle, its detected centre
+  double render_ms = 0.0, detect_ms = 0.0;  // wall time of this frame's work
+};
+
+class CeilingCamera {
+ public:
+  /// Throws ParamError for an invalid camera or palette (it needs obstacle,
+  /// goal and robot classes), io-free. `static_obstacles` and `goal_W` are
+  /// drawn once; `moving` at every frame.
+  CeilingCamera(const vision::CameraModel& camera, const vision::Palette& palette,
+                const std::vector<CircleObstacle>& static_obstacles, const Eigen::Vector2d& goal_W,
+                const std::vector<MovingDisc>& moving, const CeilingCameraParams& params = {});
+  ~CeilingCamera();
+
+  /// True when the floor point is inside the image (with a margin of
+  /// `margin_px`).
+  bool sees(const Eigen::Vector2d& p_W, double margin_px = 0.0) const;
+
+  /// One frame at time t with the robot's body centre at robot_W. The
+  /// detector looks for the robot around `robot_prediction_W` and for moving
+  /// obstacle i around `moving_prediction_W[i]`.
+  FrameMeasurement capture(double t_s, const Eigen::Vector2d& robot_W,
+                           const Eigen::Vector2d& robot_prediction_W,
+                           const std::vector<Eigen::Vector2d>& moving_prediction_W);
+
+  /// The last frame as the camera saw it, noise everywhere (8-bit BGR).
+  cv::Mat lastImage();
+
+  const vision::CameraModel& camera() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace quadtrack::loop

@@ -1,0 +1,207 @@
+#include "quadtrack/loop/ceiling_camera.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <opencv2/core.hpp>
+#include <random>
+
+#include "quadtrack/common/param_error.hpp"
+#include "quadtrack/vision/detect.hpp"
+#include "quadtrack/vision/render.hpp"
+
+namespace quadtrack::loop {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double msSince(Clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+}
+
+// Blur and anti-aliasing reach this far into a window's edge: a window is
+// rendered this much larger than the part pasted back.
+constexpr int kEdgePx = 4;
+
+// The camera seeing only the window (u0, v0, w, h) of the image.
+vision::CameraModel windowCamera(const vision::CameraModel& camera, const cv::Rect& window) {
+  vision::CameraModel c = camera;
+  c.width_px = window.width;
+  c.height_px = window.height;
+  Eigen::Matrix3d shift = Eigen::Matrix3d::Identity();
+  shift(0, 2) = -window.x;
+  shift(1, 2) = -window.y;
+  c.H_image_floor = shift * camera.H_image_floor;
+  if (c.lens) {
+    c.lens->K(0, 2) -= window.x;
+    c.lens->K(1, 2) -= window.y;
+  }
+  return c;
+}
+
+int roleIndex(const vision::Palette& palette, vision::Role role) {
+  for (std::size_t i = 0; i < palette.classes.size(); ++i)
+    if (palette.classes[i].role == role) return static_cast<int>(i);
+  throw ParamError("palette", std::string("a class with role ") + vision::roleName(role), "none");
+}
+
+}  // namespace
+
+struct CeilingCamera::Impl {
+  vision::CameraModel camera;
+  vision::Palette palette;
+  CeilingCameraParams params;
+  std::vector<vision::SceneDisc> static_discs;
+  std::vector<MovingDisc> moving;
+  vision::Bgr robot_color, obstacle_color;
+  cv::Mat background;  // the static arena, no noise
+  cv::Mat frame;       // the current frame without noise
+  cv::Mat noise;       // a larger field of pixel noise, read at a random offset per window
+  std::vector<cv::Rect> dirty;  // windows of frame that differ from background
+  std::mt19937_64 rng;
+  vision::DetectionWorkspace workspace;
+
+  // The window of the image around a floor disc (centre, radius), clipped.
+  cv::Rect windowAround(const Eigen::Vector2d& c, double r) const {
+    double u0 = 1e18, v0 = 1e18, u1 = -1e18, v1 = -1e18;
+    for (int k = 0; k < 16; ++k) {
+      const double a = 2 * M_PI * k / 16;
+      const auto px = vision::floorToPixel(camera, c + r * Eigen::Vector2d(std::cos(a), std::sin(a)));
+      if (!px) continue;
+      u0 = std::min(u0, px->x()), v0 = std::min(v0, px->y());
+      u1 = std::max(u1, px->x()), v1 = std::max(v1, px->y());
+    }
+    if (u1 < u0) return cv::Rect();
+    const cv::Rect box(static_cast<int>(std::floor(u0)) - kEdgePx, static_cast<int>(std::floor(v0)) - kEdgePx,
+                       static_cast<int>(std::ceil(u1 - u0)) + 2 * kEdgePx + 1,
+                       static_cast<int>(std::ceil(v1 - v0)) + 2 * kEdgePx + 1);
+    return box & cv::Rect(0, 0, camera.width_px, camera.height_px);
+  }
+
+  vision::RenderParams renderParams() const {
+    vision::RenderParams p;
+    p.noise_sigma = 0.0;
+    p.blur_px = params.blur_px;
+    p.lighting = 0.0;
+    return p;
+  }
+
+  // Re-renders a window of frame with every disc.
+  void renderWindow(const cv::Rect& window, const std::vector<vision::SceneDisc>& discs) {
+    if (window.area() == 0) return;
+    const cv::Rect grown = (window + cv::Size(2 * kEdgePx, 2 * kEdgePx)) - cv::Point(kEdgePx, kEdgePx);
+    const cv::Rect outer = grown & cv::Rect(0, 0, camera.width_px, camera.height_px);
+    const cv::Mat part = vision::renderScene(windowCamera(camera, outer), discs, renderParams());
+    part(window - outer.tl()).copyTo(frame(window));
+    dirty.push_back(window);
+  }
+
+  cv::Mat noisy(const cv::Rect& window) {
+    cv::Mat out;
+    if (params.noise_sigma <= 0) return frame(window).clone();
+    std::uniform_int_distribution<int> ox(0, noise.cols - window.width), oy(0, noise.rows - window.height);
+    cv::Mat shaped;
+    frame(window).convertTo(shaped, CV_16SC3);
+    shaped += noise(cv::Rect(ox(rng), oy(rng), window.width, window.height));
+    shaped.convertTo(out, CV_8UC3);  // saturates to 0..255
+    return out;
+  }
+};
+
+CeilingCamera::CeilingCamera(const vision::CameraModel& camera, const vision::Palette& palette,
+                             const std::vector<CircleObstacle>& static_obstacles,
+                             const Eigen::Vector2d& goal_W, const std::vector<MovingDisc>& moving,
+                             const CeilingCameraParams& params)
+    : impl_(std::make_unique<Impl>()) {
+  Impl& m = *impl_;
+  vision::validate(camera);
+  vision::validate(palette);
+  m.camera = camera;
+  m.palette = palette;
+  m.params = params;
+  m.moving = moving;
+  m.rng.seed(params.seed);
+  m.obstacle_color = vision::classColor(palette.classes[static_cast<std::size_t>(roleIndex(palette, vision::Role::kObstacle))]);
+  m.robot_color = vision::classColor(palette.classes[static_cast<std::size_t>(roleIndex(palette, vision::Role::kRobot))]);
+  const vision::Bgr goal_color =
+      vision::classColor(palette.classes[static_cast<std::size_t>(roleIndex(palette, vision::Role::kGoal))]);
+  for (const CircleObstacle& o : static_obstacles)
+    m.static_discs.push_back(vision::SceneDisc{o.center_W, std::max(o.radius_m, params.goal_marker_radius_m), m.obstacle_color});
+  m.static_discs.push_back(vision::SceneDisc{goal_W, params.goal_marker_radius_m, goal_color});
+  m.background = vision::renderScene(camera, m.static_discs, m.renderParams());
+  m.frame = m.background.clone();
+  // Noise: a field a bit larger than the image, read at a random offset per
+  // window (every window's noise is Gaussian with noise_sigma).
+  m.noise.create(camera.height_px + 64, camera.width_px + 64, CV_16SC3);
+  cv::RNG cv_rng(params.seed ^ 0x9e3779b97f4a7c15ULL);
+  cv::Mat real(m.noise.size(), CV_32FC3);
+  cv_rng.fill(real, cv::RNG::NORMAL, 0.0, std::max(params.noise_sigma, 0.0));
+  real.convertTo(m.noise, CV_16SC3);  // rounded to whole grey levels
+}
+
+CeilingCamera::~CeilingCamera() = default;
+
+const vision::CameraModel& CeilingCamera::camera() const { return impl_->camera; }
+
+bool CeilingCamera::sees(const Eigen::Vector2d& p_W, double margin_px) const {
+  const auto px = vision::floorToPixel(impl_->camera, p_W);
+  return px && px->x() >= margin_px && px->y() >= margin_px &&
+         px->x() <= impl_->camera.width_px - 1 - margin_px && px->y() <= impl_->camera.height_px - 1 - margin_px;
+}
+
+FrameMeasurement CeilingCamera::capture(double t_s, const Eigen::Vector2d& robot_W,
+                                        const Eigen::Vector2d& robot_prediction_W,
+                                        const std::vector<Eigen::Vector2d>& moving_prediction_W) {
+  Impl& m = *impl_;
+  FrameMeasurement out;
+  const Clock::time_point t_render = Clock::now();
+  for (const cv::Rect& w : m.dirty) m.background(w).copyTo(m.frame(w));
+  m.dirty.clear();
+  // Every disc of the frame: the static ones, the moving obstacles where they are now, the robot on top.
+  std::vector<vision::SceneDisc> discs = m.static_discs;
+  for (const MovingDisc& d : m.moving) discs.push_back(vision::SceneDisc{d.at(t_s), d.radius_m, m.obstacle_color});
+  discs.push_back(vision::SceneDisc{robot_W, m.params.robot_marker_radius_m, m.robot_color});
+  for (const MovingDisc& d : m.moving) m.renderWindow(m.windowAround(d.at(t_s), d.radius_m), discs);
+  m.renderWindow(m.windowAround(robot_W, m.params.robot_marker_radius_m), discs);
+  out.render_ms = msSince(t_render);
+
+  const Clock::time_point t_detect = Clock::now();
+  // The detector in a window around a prediction; the object of that role nearest to it.
+  auto detect = [&](const Eigen::Vector2d& prediction, double radius, vision::Role role, bool& seen,
+                    Eigen::Vector2d& where, double* sigma) {
+    seen = false;
+    const cv::Rect window = m.windowAround(prediction, radius + m.params.search_radius_m);
+    if (window.width < 8 || window.height < 8) return;
+    const vision::CameraModel cam = windowCamera(m.camera, window);
+    const vision::DetectionResult found = vision::detectObjects(m.noisy(window), m.palette, &cam, &m.workspace);
+    double best = 1e18;
+    for (const vision::DetectedObject& o : found.objects) {
+      if (o.role != role || o.partial || !o.world) continue;
+      const double d = (o.world->center_W - prediction).norm();
+      if (d >= best) continue;
+      best = d;
+      seen = true;
+      where = o.world->center_W;
+      // The centre of a circle through n edge points of rms r is known to about r / sqrt(n / 2).
+      if (sigma) *sigma = std::max(o.world->fit_rms_m, 1e-4) / std::sqrt(std::max(o.edge_points, 2) / 2.0);
+    }
+  };
+  double sigma = 0.0;
+  detect(robot_prediction_W, m.params.robot_marker_radius_m, vision::Role::kRobot, out.robot_seen, out.robot_W_m,
+         &sigma);
+  out.robot_sigma_m = sigma;
+  out.moving_seen.assign(m.moving.size(), false);
+  out.moving_W_m.assign(m.moving.size(), Eigen::Vector2d::Zero());
+  for (std::size_t i = 0; i < m.moving.size() && i < moving_prediction_W.size(); ++i) {
+    bool seen = false;
+    detect(moving_prediction_W[i], m.moving[i].radius_m, vision::Role::kObstacle, seen, out.moving_W_m[i], nullptr);
+    out.moving_seen[i] = seen;
+  }
+  out.detect_ms = msSince(t_detect);
+  return out;
+}
+
+cv::Mat CeilingCamera::lastImage() {
+  return impl_->noisy(cv::Rect(0, 0, impl_->camera.width_px, impl_->camera.height_px));
+}
+
+}  // namespace quadtrack::loop
