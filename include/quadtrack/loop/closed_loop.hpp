@@ -1,0 +1,98 @@
+#pragma once
+// The walk under MuJoCo closed through the ceiling camera (issue 10 §2-3).
+//
+// The walk goes in segments. A segment plans the path from the estimated
+// pose to the goal (the scenario's planner, moving obstacles where the camera
+// last saw them, widened by how far they move during the segment), walks its
+// first `replan_every` crab steps with the gait of issue 9 (whose final cycle
+// brings every foot home: the next segment starts from a standing robot) and
+// replans. The gait is planned in the frame of the estimated pose (origin at
+// the estimated body centre, x along the estimated heading), so a body that
+// slipped or turned is walked from where it is. At every camera frame the
+// arena is rendered with the robot's marker where the simulation has the
+// body and the detector measures it; an EKF (pose_filter.hpp) fuses the
+// gait's odometry and the camera. Open loop (`closed = false`): one segment,
+// the whole first plan, the camera watching but never used.
+
+#include <Eigen/Core>
+#include <opencv2/core/mat.hpp>
+#include <string>
+#include <vector>
+
+#include "quadtrack/loop/ceiling_camera.hpp"
+#include "quadtrack/loop/pose_filter.hpp"
+#include "quadtrack/physics/physics_walk.hpp"
+#include "quadtrack/plan/scenario.hpp"
+#include "quadtrack/vision/camera.hpp"
+#include "quadtrack/vision/palette.hpp"
+#include "quadtrack/walk/walk.hpp"
+
+namespace quadtrack::loop {
+
+struct ClosedLoopParams {
+  bool closed = true;
+  double frame_rate_hz = 30.0;  // camera frames per simulated second, > 0
+  int replan_every = 10;        // crab steps per segment, > 0
+  /// A segment that ends this far from where its plan put the body halves the
+  /// next segment's steps (down to one) [m].
+  double replan_threshold_m = 0.02;
+  /// The walk stops when the estimated CoM is this close to the goal [m].
+  double stop_distance_m = 0.005;
+  int max_segments = 500;
+  CeilingCameraParams camera;
+  PoseFilterParams filter;
+  /// Keep every n-th frame (0: none) as an animation frame, the estimate
+  /// drawn over the camera's view.
+  int animation_every = 0;
+  physics::PhysicsWalkOptions physics;
+};
+
+/// Throws ParamError ("--frame-rate", "--replan-every", "--noise") for a
+/// non-positive frame rate or replan interval or a negative noise.
+void validate(const ClosedLoopParams& params);
+
+struct EstimateSample {
+  double t_s = 0.0;
+  Eigen::Vector2d true_W_m = Eigen::Vector2d::Zero();       // body centre
+  Eigen::Vector2d estimate_W_m = Eigen::Vector2d::Zero();
+  double true_heading_rad = 0.0, estimate_heading_rad = 0.0;
+  bool seen = false;  // the detector found the robot in this frame
+};
+
+struct ObstacleClearance {
+  int obstacle = 0;       // index in the scenario
+  bool moving = false;
+  double min_clearance_m = 0.0;  // smallest |CoM - centre(t)| - radius over the walk
+  double t_s = 0.0;              // when
+};
+
+struct ClosedLoopResult {
+  physics::PhysicsWalkResult physics;  // the monitor over the whole walk
+  int frames = 0;
+  int replans = 0;        // segments after the first
+  int segments = 0;
+  int rejected = 0;       // camera measurements the filter gated out
+  int missed = 0;         // frames without a robot detection
+  double max_estimation_error_m = 0.0, mean_estimation_error_m = 0.0;
+  double max_heading_error_rad = 0.0;
+  bool reached = false;
+  double final_distance_m = 0.0;  // the simulated CoM to the goal at the end
+  std::vector<ObstacleClearance> clearances;
+  std::vector<EstimateSample> estimates;  // every frame
+  std::vector<Eigen::Vector2d> planned_W; // the planned paths' crab-step ends, segment after segment
+  double mean_render_ms = 0.0, mean_detect_ms = 0.0, mean_estimate_ms = 0.0;
+  double walk_time_s = 0.0;    // simulated
+  double cpu_time_s = 0.0;     // of this process for the whole loop
+  std::vector<cv::Mat> animation;  // BGR, ClosedLoopParams::animation_every
+};
+
+/// The robot starts standing at home at the scenario's start, heading 0.
+/// `moving` are the scenario's obstacles with a velocity (the others are
+/// fixed); `moving_index` their indices in scenario.obstacles. Throws
+/// ParamError ("--camera") when the camera does not see the start or the goal.
+ClosedLoopResult runClosedLoop(const RobotDescription& description, const physics::PhysicsParams& physics,
+                               const Scenario& scenario, const std::vector<MovingDisc>& moving,
+                               const std::vector<int>& moving_index, const vision::CameraModel& camera,
+                               const vision::Palette& palette, const ClosedLoopParams& params);
+
+}  // namespace quadtrack::loop
