@@ -170,7 +170,9 @@ GaitParams readGait(const YamlNode& gait) {
 
 // hips (with their legs) and body; gait and controller when `walk`.
 RobotDescription readRobotDescription(const YamlNode& root, bool walk, bool allow_unstable) {
-  root.requireMap({"leg", "hips", "body", "gait", "controller"});
+  // `physics` is quadtrack::physics' own section (physics/physics_config.hpp),
+  // read by `walk --physics` and `export mjcf`.
+  root.requireMap({"leg", "hips", "body", "gait", "controller", "physics"});
   std::optional<LegParams> shared;
   if (auto leg = root.optionalChild("leg")) shared = readLeg(*leg);
   const YamlNode hips = root.child("hips");

@@ -3,5 +3,6 @@
 # filter, replanning. Needs physics and vision; the CLI uses it.
 quadtrack_library(loop SOURCES
   pose_filter.cpp
-  ceiling_camera.cpp)
+  ceiling_camera.cpp
+  closed_loop.cpp)
 target_link_libraries(quadtrack_loop PUBLIC quadtrack_physics quadtrack_vision PRIVATE opencv_imgproc)

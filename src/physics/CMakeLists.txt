@@ -7,7 +7,8 @@ quadtrack_library(physics SOURCES
   simulation.cpp
   physics_walk.cpp
   offscreen.cpp
-  physics_config.cpp)
+  physics_config.cpp
+  walk_physics.cpp)
 # Public headers need Eigen only; MuJoCo stays inside.
 find_package(OpenGL REQUIRED COMPONENTS EGL OpenGL)
 target_link_libraries(quadtrack_physics PUBLIC quadtrack_io PRIVATE mujoco::mujoco OpenGL::EGL OpenGL::OpenGL)
