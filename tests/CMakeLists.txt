@@ -119,6 +119,10 @@ if(QUADTRACK_WITH_PHYSICS)
   quadtrack_test_binary(physics_tests
     SOURCES physics/model_test.cpp physics/physics_walk_test.cpp physics/physics_config_test.cpp
     LIBS quadtrack::physics)
+  quadtrack_test_binary(physics_cli_tests
+    SOURCES physics/physics_cli_test.cpp
+    LIBS quadtrack_cli)
+  add_dependencies(physics_cli_tests quadtrack)
 endif()
 if(QUADTRACK_WITH_PHYSICS AND QUADTRACK_WITH_VISION)
   quadtrack_test_binary(loop_tests

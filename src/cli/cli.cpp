@@ -106,6 +106,9 @@ int runCli(int argc, const char* const* argv, std::ostream& out, std::ostream& e
 #ifdef QUADTRACK_WITH_TUNE
   registerTuneCommands(registry);
 #endif
+#ifdef QUADTRACK_WITH_PHYSICS
+  registerPhysicsCommands(registry);
+#endif
 
   Streams streams{out, err};
   try {

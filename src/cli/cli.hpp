@@ -71,6 +71,8 @@ void registerCoreCommands(Registry& registry);    // run, plan, track
 /// detect, calibrate camera, render, and run --image (after the core's)
 void registerVisionCommands(Registry& registry);
 void registerVerifyCommands(Registry& registry);  // reach, verify lyapunov|descent (verify/)
+/// export mjcf, walk --physics (src/physics/), walk --closed-loop (src/loop/)
+void registerPhysicsCommands(Registry& registry);
 /// calibrate leg, simulate measurements, scenarios generate, tune planner, tune controller (tune/)
 void registerTuneCommands(Registry& registry);
 

@@ -132,7 +132,7 @@ std::string mjcfModel(const PhysicsRobot& robot, double floor_size_m) {
     << "    <light directional=\"true\" pos=\"0 0 5\" dir=\"0 0 -1\"/>\n"
     << "    <geom name=\"floor\" type=\"plane\" size=\"" << num(floor_size_m) << " "
     << num(floor_size_m) << " 0.1\" material=\"grid\" contype=\"1\" conaffinity=\"1\"/>\n"
-    << "    <body name=\"torso\" pos=\"0 0 " << num(body.standing_height_m) << "\">\n"
+    << "    <body name=\"torso\" pos=\"0 0 " << num(body.standing_height_m + p.foot_radius_m) << "\">\n"
     << "      <freejoint name=\"root\"/>\n"
     << "      <inertial pos=\"" << vec(body.com_B_m) << "\" mass=\"" << num(body.mass_kg)
     << "\" diaginertia=\"" << vec(boxInertia(body.mass_kg, body.size_m)) << "\"/>\n"

@@ -4,8 +4,7 @@
 
 namespace quadtrack::physics {
 
-PhysicsRobot physicsRobot(const RobotDescription& description, const PhysicsParams& physics) {
-  const RobotParams& robot = description.robot;
+PhysicsRobot physicsRobot(const RobotParams& robot, const PhysicsParams& physics) {
   PhysicsRobot out;
   out.physics = physics;
   out.body.mass_kg = robot.body.mass_kg;
@@ -13,8 +12,7 @@ PhysicsRobot physicsRobot(const RobotDescription& description, const PhysicsPara
   out.body.size_m = robot.body.size_m;
   for (const RobotLeg& leg : robot.legs)
     out.legs.push_back(PhysicsLeg{leg.name, leg.p_BH_m, hipRotation(leg), leg.leg});
-  out.body.standing_height_m = std::isfinite(robot.body.standing_height_m) ? robot.body.standing_height_m
-                                                                           : quadtrack::standingBodyHeight(robot);
+  out.body.standing_height_m = quadtrack::standingBodyHeight(robot);
   validate(out);
   return out;
 }

@@ -24,7 +24,7 @@ inline physics::PhysicsRobot paperPhysicsRobot() {
     robot.legs.push_back(leg);
   }
   robot.body.standing_height_m = physics::standingBodyHeight(
-      robot, std::vector<Eigen::Vector3d>(4, robot.legs[0].leg.home_rad));
+      robot, std::vector<Eigen::Vector3d>(4, robot.legs[0].leg.home_rad)) - robot.physics.foot_radius_m;
   return robot;
 }
 

@@ -45,7 +45,9 @@ struct PhysicsBody {
   double mass_kg = 1.0;
   Eigen::Vector3d com_B_m = Eigen::Vector3d::Zero();
   Eigen::Vector3d size_m = Eigen::Vector3d(0.26, 0.26, 0.04);  // full extents x, y, z
-  double standing_height_m = 0.0576;  // hips above the floor when standing at home [m]
+  /// The body origin above the floor when the foot points (eq. 9, the foot
+  /// spheres' centres) stand on it at home [m]; the spheres lift it by their radius.
+  double standing_height_m = 0.0576;
 };
 
 struct PhysicsRobot {

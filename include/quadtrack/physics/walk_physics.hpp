@@ -11,7 +11,10 @@ namespace quadtrack::physics {
 /// The rigid-body robot of a walking robot: its hips (R_BH = hipRotation,
 /// mounting included), legs and body; `physics` adds what the walk does not
 /// need. Throws ParamError for an invalid result.
-PhysicsRobot physicsRobot(const RobotDescription& description, const PhysicsParams& physics);
+PhysicsRobot physicsRobot(const RobotParams& robot, const PhysicsParams& physics);
+inline PhysicsRobot physicsRobot(const RobotDescription& description, const PhysicsParams& physics) {
+  return physicsRobot(description.robot, physics);
+}
 
 /// The Walker's commands at every control sample as a JointSource (the
 /// Walker stepped as the source is read; it must outlive the source).
