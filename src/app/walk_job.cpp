@@ -179,8 +179,9 @@ nlohmann::json walkSummary(const WalkInputs& inputs, const WalkOutcome& o,
 }
 
 WrittenWalk writeWalk(const WalkInputs& inputs, const WalkOutcome& o, const std::string& out_dir,
-                      bool draw_figures, const WalkAnimator& animator) {
+                      bool draw_figures, const WalkAnimator& animator, const WalkExtras& extras) {
   io::ensureDirectory(out_dir);
+  for (const std::string& name : extras.stale_names) std::remove(io::joinPath(out_dir, name).c_str());
   for (const std::string& name : walkFileNames()) std::remove(io::joinPath(out_dir, name).c_str());
   for (const std::string& name : walkFigureNames())
     std::remove(io::joinPath(out_dir, name).c_str());
@@ -218,7 +219,12 @@ WrittenWalk writeWalk(const WalkInputs& inputs, const WalkOutcome& o, const std:
     written.figures.error = "not requested (--no-figures)";
     written.animation.error = "not requested (--no-figures)";
   }
+  if (extras.write) {
+    const std::vector<std::string> files = extras.write(out_dir, draw_figures);
+    written.files.insert(written.files.end(), files.begin(), files.end());
+  }
   written.summary = walkSummary(inputs, o, &written.figures, &written.animation);
+  written.summary["walk"].update(extras.walk_fields);
   put("summary.json", written.summary.dump(2) + "\n");
   return written;
 }

@@ -95,7 +95,7 @@ int runCli(int argc, const char* const* argv, std::ostream& out, std::ostream& e
   app.set_version_flag("--version", "quadtrack 0.1.0");
 
   std::optional<Action> chosen;
-  Registry registry{app, [&chosen](Action action) { chosen = std::move(action); }, {}, {}};
+  Registry registry{app, [&chosen](Action action) { chosen = std::move(action); }, {}, {}, {}};
   registerCoreCommands(registry);
   registerWalkCommands(registry);
 #ifdef QUADTRACK_WITH_VISION
@@ -110,6 +110,8 @@ int runCli(int argc, const char* const* argv, std::ostream& out, std::ostream& e
 #endif
 #ifdef QUADTRACK_WITH_PHYSICS
   registerPhysicsCommands(registry);
+#else
+  registerPhysicsUnavailable(registry);
 #endif
 
   Streams streams{out, err};

@@ -5,6 +5,7 @@
 
 #include <CLI/CLI.hpp>
 #include <functional>
+#include <memory>
 #include <iosfwd>
 #include <nlohmann/json.hpp>
 #include <optional>
@@ -55,6 +56,23 @@ struct RunExtension {
   std::vector<std::string> file_names;
 };
 
+/// What an optional component adds to `walk` (physics: --physics, --camera,
+/// --closed-loop): it adds its options to the `walk` subcommand; `check`
+/// runs before the walk (bad input first), `run` after the kinematic walk,
+/// returning nothing when its options were not given.
+struct WalkAddition {
+  app::WalkExtras extras;
+  std::vector<std::string> lines;  ///< printed after walk's own lines
+  /// Set by extras.write when a figure or video it owes failed: the walk then
+  /// prints it and exits 1.
+  std::shared_ptr<std::string> error_ptr;
+};
+struct WalkExtension {
+  std::function<void(const app::WalkInputs&)> check;
+  std::function<std::optional<WalkAddition>(const app::WalkInputs&, const app::WalkOutcome&, bool figures)> run;
+  std::vector<std::string> file_names;  ///< removed by a walk that does not write them
+};
+
 /// Each capability registers its subcommands; `select` is how a subcommand
 /// says it was chosen (call it from the subcommand's callback).
 struct Registry {
@@ -64,6 +82,7 @@ struct Registry {
   /// `walk`'s animation, from a capability that can encode video (vision);
   /// empty when none is built.
   app::WalkAnimator walk_animator;
+  std::vector<WalkExtension> walk_extensions;
 };
 
 /// The subcommand `name` of `parent`, created (requiring one subcommand of its
@@ -79,7 +98,10 @@ void registerVisionCommands(Registry& registry);
 void registerWalkVideo(Registry& registry);
 void registerVerifyCommands(Registry& registry);  // reach, verify lyapunov|descent (verify/)
 /// export mjcf, walk --physics (src/physics/), walk --closed-loop (src/loop/)
+/// (after walk's)
 void registerPhysicsCommands(Registry& registry);
+/// Without physics: walk --physics/--camera/--closed-loop are bad input naming the option.
+void registerPhysicsUnavailable(Registry& registry);
 /// calibrate leg, simulate measurements, scenarios generate, tune planner, tune controller (tune/)
 void registerTuneCommands(Registry& registry);
 

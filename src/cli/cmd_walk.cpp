@@ -93,22 +93,41 @@ void registerWalkCommands(Registry& registry) {
       if (!o->robot.empty()) {
         in.robot = io::loadWalkingRobot(o->robot, o->allow_unstable);
         in.robot_source = o->robot;
+        in.robot_path = o->robot;
       }
       in.options.allow_unstable = o->allow_unstable;
       in.options.feed_forward = !o->no_feed_forward;
+      for (const WalkExtension& extension : registry.walk_extensions) extension.check(in);
       const app::WalkOutcome outcome = app::computeWalk(in);
       if (outcome.walk.beyond_reach) {
         s.err << beyondReachLine(in, *outcome.walk.beyond_reach) << "\n";
         return kExitBadInput;
       }
+      std::optional<WalkAddition> addition;
+      app::WalkExtras extras;
+      for (const WalkExtension& extension : registry.walk_extensions) {
+        extras.stale_names.insert(extras.stale_names.end(), extension.file_names.begin(),
+                                  extension.file_names.end());
+        if (!addition) addition = extension.run(in, outcome, !o->no_figures);
+      }
+      if (addition) {
+        extras.walk_fields = addition->extras.walk_fields;
+        extras.write = addition->extras.write;
+      }
       const app::WrittenWalk written =
-          app::writeWalk(in, outcome, o->out, !o->no_figures, registry.walk_animator);
+          app::writeWalk(in, outcome, o->out, !o->no_figures, registry.walk_animator, extras);
       if (o->json) {
         s.out << written.summary["walk"].dump(2) << "\n";
       } else {
         printWalk(s.out, in, outcome);
+        if (addition)
+          for (const std::string& line : addition->lines) s.out << line << "\n";
         s.out << "results in " << o->out << "/:\n";
         for (const std::string& f : written.files) s.out << "  " << f << "\n";
+      }
+      if (addition && addition->error_ptr && !addition->error_ptr->empty()) {
+        s.err << *addition->error_ptr << "\n";
+        return kExitFailure;
       }
       if (!o->no_figures && !written.figures.drawn) {
         s.err << "quadtrack walk: figures not drawn: " << written.figures.error << "\n";
@@ -121,6 +140,26 @@ void registerWalkCommands(Registry& registry) {
       return kExitOk;
     });
   });
+}
+
+void registerPhysicsUnavailable(Registry& registry) {
+  CLI::App* walk = registry.app.get_subcommand("walk");
+  auto given = std::make_shared<std::vector<std::string>>();
+  for (const char* flag : {"--physics", "--camera"})
+    walk->add_option_function<std::string>(
+        flag, [given, flag](const std::string&) { given->push_back(flag); },
+        "Needs a build with MuJoCo (QUADTRACK_WITH_PHYSICS)");
+  walk->add_flag_function(
+      "--closed-loop", [given](std::int64_t) { given->push_back("--closed-loop"); },
+      "Needs a build with MuJoCo (QUADTRACK_WITH_PHYSICS)");
+  WalkExtension extension;
+  extension.check = [given](const app::WalkInputs&) {
+    if (!given->empty())
+      throw ParamError(given->front(), "a build with MuJoCo (cmake -DQUADTRACK_WITH_PHYSICS=ON, Debian's libmujoco-dev)",
+                       "this build has no physics");
+  };
+  extension.run = [](const app::WalkInputs&, const app::WalkOutcome&, bool) { return std::optional<WalkAddition>(); };
+  registry.walk_extensions.push_back(std::move(extension));
 }
 
 }  // namespace quadtrack::cli

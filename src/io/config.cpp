@@ -38,10 +38,12 @@ Scenario readScenario(const YamlNode& root) {
   obstacles.requireSequence();
   for (std::size_t i = 0; i < obstacles.size(); ++i) {
     const YamlNode o = obstacles.at(i);
-    o.requireMap({"center", "radius"});
+    o.requireMap({"center", "radius", "velocity"});
     const double radius = o.child("radius").asDouble();
     if (radius < 0.0) o.child("radius").fail("a radius >= 0 [m]");
-    s.obstacles.push_back(CircleObstacle{o.child("center").asVector<2>(), radius});
+    const Eigen::Vector2d velocity =
+        o.has("velocity") ? Eigen::Vector2d(o.child("velocity").asVector<2>()) : Eigen::Vector2d::Zero();
+    s.obstacles.push_back(CircleObstacle{o.child("center").asVector<2>(), radius, velocity});
   }
   readPlannerSection(root.child("planner"), &s.field, &s.planner);
   const YamlNode steps = root.child("steps");
@@ -318,7 +320,12 @@ std::string toYaml(const Scenario& s) {
   for (const CircleObstacle& o : s.obstacles) {
     out << YAML::Flow << YAML::BeginMap << YAML::Key << "center" << YAML::Value;
     emitVector(out, o.center_W.data(), 2);
-    out << YAML::Key << "radius" << YAML::Value << o.radius_m << YAML::EndMap;
+    out << YAML::Key << "radius" << YAML::Value << o.radius_m;
+    if (o.velocity_W_m_s != Eigen::Vector2d::Zero()) {
+      out << YAML::Key << "velocity" << YAML::Value;
+      emitVector(out, o.velocity_W_m_s.data(), 2);
+    }
+    out << YAML::EndMap;
   }
   out << YAML::EndSeq;
   emitPlanner(out, s.field, s.planner);

@@ -22,6 +22,7 @@ struct WalkInputs {
   WalkOptions options;
   std::string scenario_source = "built-in: paper section V";
   std::string robot_source = "built-in: default robot (Tables II/III leg, X layout)";
+  std::string robot_path;  // the robot file, empty for the built-in robot (its other sections)
 };
 
 struct WalkOutcome {
@@ -60,11 +61,23 @@ const std::vector<std::string>& walkFigureNames();
 const std::vector<std::string>& walkFileNames();
 constexpr const char* kWalkAnimationName = "walk.mp4";
 
+/// What an optional component adds to a walk's folder (physics: the walk
+/// under MuJoCo, the closed loop): fields of summary.json's "walk" object,
+/// and files it writes itself (after the walk's own, before summary.json).
+struct WalkExtras {
+  nlohmann::json walk_fields = nlohmann::json::object();
+  /// Writes into out_dir (figures only when draw_figures); returns the paths
+  /// written. Empty: nothing to write.
+  std::function<std::vector<std::string>(const std::string& out_dir, bool draw_figures)> write;
+  /// Names an earlier walk with the extension may have left (removed first).
+  std::vector<std::string> stale_names;
+};
+
 /// Writes the folder. `animator` may be empty (no video capability built):
 /// the summary says so. Throws io::InputError when the folder cannot be written.
 WrittenWalk writeWalk(const WalkInputs& inputs, const WalkOutcome& outcome,
                       const std::string& out_dir, bool draw_figures,
-                      const WalkAnimator& animator);
+                      const WalkAnimator& animator, const WalkExtras& extras = {});
 
 /// {"walk", "plan", "inputs", "figures", "animation"}.
 nlohmann::json walkSummary(const WalkInputs& inputs, const WalkOutcome& outcome,

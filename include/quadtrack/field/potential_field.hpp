@@ -11,6 +11,10 @@ namespace quadtrack {
 struct CircleObstacle {
   Eigen::Vector2d center_W = Eigen::Vector2d::Zero();  // [m]
   double radius_m = 0.0;                               // [m], >= 0
+  /// Constant velocity [m/s]: the centre at time t is center_W + t velocity.
+  /// The field and planner see the obstacle at t = 0; only the closed loop
+  /// (walk --closed-loop, issue 10) follows it.
+  Eigen::Vector2d velocity_W_m_s = Eigen::Vector2d::Zero();
 };
 
 /// Gains of the potential, Table I defaults.
