@@ -155,3 +155,18 @@ quadtrack_test_binary(walk_cli_tests
   LIBS quadtrack_cli)
 add_dependencies(walk_cli_tests quadtrack)
 target_compile_definitions(walk_cli_tests PRIVATE QUADTRACK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+if(QUADTRACK_WITH_PHYSICS)
+  quadtrack_test_binary(physics_tests
+    SOURCES physics/model_test.cpp physics/physics_walk_test.cpp physics/physics_config_test.cpp
+    LIBS quadtrack::physics)
+  quadtrack_test_binary(physics_cli_tests
+    SOURCES physics/physics_cli_test.cpp
+    LIBS quadtrack_cli)
+  add_dependencies(physics_cli_tests quadtrack)
+endif()
+if(QUADTRACK_WITH_PHYSICS AND QUADTRACK_WITH_VISION)
+  quadtrack_test_binary(loop_tests
+    SOURCES loop/pose_filter_test.cpp loop/ceiling_camera_test.cpp
+    LIBS quadtrack::loop opencv_core)
+endif()
