@@ -16,6 +16,22 @@ namespace fs = std::filesystem;
 
 namespace {
 
+constexpr int kMarginZoomCycles = 4;  // the margin figure's close-up
+
+// A name as gnuplot's enhanced text shows it (an underscore is a subscript).
+std::string label(const std::string& name) {
+  std::string out;
+  for (char c : name) {
+    if (c == '_' || c == '^' || c == '{' || c == '}' || c == '@' || c == '&' || c == '~') out += '\\';
+    if (c == '\'') {
+      out += "''";
+      continue;
+    }
+    out += c;
+  }
+  return out;
+}
+
 // Each leg's error column of feet.csv: t, then 13 columns per leg, the last.
 int errorColumn(int leg) { return 1 + 13 * (leg + 1); }
 
@@ -79,22 +95,27 @@ std::string script(const WalkInputs& in, const WalkOutcome& o) {
     << file("plot/walk_com.dat") << " using 1:2 with lines lw 1.5 lc rgb 'black' title 'CoM'\n"
     << "set output; unset object; set size noratio; set datafile separator ','\n"
     << "set output " << png("walk_margin.png") << "\n"
-    << "set title 'static stability margin (McGhee-Frank): signed distance of the CoM to the support polygon'\n"
+    << "set multiplot layout 2,1 title 'static stability margin (McGhee-Frank): signed "
+       "distance of the CoM to the support polygon'\n"
     << "set xlabel 't [s]'; set ylabel 'margin [m]'\n"
-    << "plot " << file("body.csv") << " using 1:7 every ::1 with lines lw 1 title 'margin', "
-    << r.gait.min_margin_m << " with lines dt 2 lc rgb 'red' title 'gait.min\\_margin', "
-    << "0 with lines lc rgb 'black' notitle\n"
-    << "set output\n"
+    << "margin_plot = \"plot " << file("body.csv")
+    << " using 1:7 every ::1 with lines lw 1 title 'margin', " << r.gait.min_margin_m
+    << " with lines dt 2 lc rgb 'red' title 'gait.min\\\\_margin', 0 with lines lc rgb 'black' "
+       "notitle\"\n"
+    << "set title 'the whole walk'; eval margin_plot\n"
+    << "set title 'the first " << kMarginZoomCycles << " cycles'; set xrange [0:"
+    << kMarginZoomCycles * r.gait.cycle_time_s << "]; eval margin_plot\n"
+    << "unset multiplot; set autoscale x; set output\n"
     << "set output " << png("walk_tracking_error.png") << "\n"
     << "set title 'tracking error |e| = |p_d - p_e| per leg (eq. 12)'\n"
     << "set ylabel '|e| [m]'; set logscale y; set format y '%.0e'\n"
     << "plot ";
   for (int i = 0; i < kWalkLegs; ++i)
     g << (i ? ", " : "") << file("feet.csv") << " using 1:" << errorColumn(i)
-      << " every ::1 with lines lw 1 title '" << r.robot.legs[i].name << "'";
+      << " every ::1 with lines lw 1 title '" << label(r.robot.legs[i].name) << "'";
   g << "\nset output; unset logscale y; set format y '%g'\n"
     << "set output " << png("walk_joints.png") << "\n"
-    << "set title 'joint angles of " << r.robot.legs[0].name << "'\n"
+    << "set title 'joint angles of " << label(r.robot.legs[0].name) << "'\n"
     << "set ylabel 'angle [rad]'\n"
     << "plot for [i=2:4] " << file("joints.csv")
     << " using 1:i every ::1 with lines lw 1.5 title sprintf('q_%d', i-1)\n"
