@@ -2,7 +2,14 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include <cmath>
+
+#include "quadtrack/common/bounds.hpp"
+#include "quadtrack/common/param_error.hpp"
+#include "quadtrack/io/files.hpp"
+#include "quadtrack/io/input_error.hpp"
 #include "quadtrack/io/yaml_reader.hpp"
+#include "quadtrack/vision/image_io.hpp"
 
 namespace quadtrack::vision {
 
@@ -25,8 +32,9 @@ CameraModel readCamera(const io::YamlNode& root) {
   const io::YamlNode size = cam.child("image_size");
   size.requireSequence(2);
   const long w = size.at(0).asInteger(), h = size.at(1).asInteger();
-  if (w < 1 || h < 1 || w > 100000 || h > 100000)
-    size.fail("[width, height] in pixels, each in [1, 100000]");
+  if (w < 1 || h < 1 || w > kMaxImagePixels || h > kMaxImagePixels ||
+      w * h > kMaxImagePixels)
+    size.fail("[width, height] in pixels, each >= 1, at most 25 megapixels in all");
   c.width_px = static_cast<int>(w);
   c.height_px = static_cast<int>(h);
   c.H_image_floor = readMatrix3(cam.child("H_image_floor"));
@@ -169,5 +177,25 @@ Palette parsePalette(const std::string& yaml_text, const std::string& source) {
 }
 
 Palette loadPalette(const std::string& path) { return readPalette(io::YamlNode::loadFile(path)); }
+
+std::vector<PointCorrespondence> loadPointsCsv(const std::string& path) {
+  const io::NumericCsv csv = io::readNumericCsv(path, {"u", "v", "x", "y"});
+  std::vector<PointCorrespondence> points;
+  for (std::size_t i = 0; i < csv.rows.size(); ++i) {
+    const std::vector<double>& row = csv.rows[i];
+    for (int c = 0; c < 2; ++c) {
+      if (std::abs(row[static_cast<std::size_t>(c)]) > kMaxPixelCoordinate_px)
+        throw io::InputError(path, csv.columns[static_cast<std::size_t>(c)],
+                             "a pixel coordinate within +-1000000 px",
+                             formatNumber(row[static_cast<std::size_t>(c)]), csv.lines[i]);
+      if (std::abs(row[static_cast<std::size_t>(c + 2)]) > kMaxCoordinate_m)
+        throw io::InputError(path, csv.columns[static_cast<std::size_t>(c + 2)],
+                             "a floor coordinate within +-10000 m",
+                             formatNumber(row[static_cast<std::size_t>(c + 2)]), csv.lines[i]);
+    }
+    points.push_back({Eigen::Vector2d(row[0], row[1]), Eigen::Vector2d(row[2], row[3])});
+  }
+  return points;
+}
 
 }  // namespace quadtrack::vision
