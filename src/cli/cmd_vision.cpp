@@ -331,6 +331,14 @@ void registerVisionCommands(Registry& registry) {
     cmd->add_option("--lighting", o->params.lighting,
                     "Uneven light: the darkest corner gets 1 - this of the light, in [0, 0.9]")
         ->capture_default_str();
+    cmd->add_option("--shading", o->params.shading,
+                    "How much darker each disc's side away from the light is, in [0, 0.9]")
+        ->capture_default_str();
+    cmd->add_flag("--warm-shading", o->params.warm_shading,
+                  "The shade also turns the hue towards red (blue and green fall faster)");
+    cmd->add_option("--cast-shadow", o->params.cast_shadow,
+                    "Darkness of the shadow each disc casts on the floor, in [0, 0.9]")
+        ->capture_default_str();
     cmd->add_option("--marker-radius", o->marker_radius,
                     "Radius of the goal and robot discs [m] (the heading disc has 0.7 of it)")
         ->capture_default_str();

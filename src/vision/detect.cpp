@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <array>
 #include <climits>
+#include <map>
 #include <cmath>
 #include <numeric>
 #include <opencv2/core.hpp>
@@ -19,10 +20,11 @@ namespace quadtrack::vision {
 namespace {
 
 constexpr int kPad = 3;                // ROI margin: the sub-pixel edge search looks 2 px out
-constexpr double kMinContrast = 12.0;  // chroma levels; below it an edge stays at the pixel crack
+constexpr double kMinContrast = 20.0;  // chroma levels; below it a crossing is no edge
 constexpr double kEdgeScalePx = 0.05;  // floor on the circle fit's robust scale [px]
 // A blob is one circle when its edges fit one this well; otherwise a split is tried.
-constexpr double kGoodFitInliers = 0.7;  // a notch of up to 30 % of the rim is tolerated
+constexpr double kGoodFitInliers = 0.6;  // a notch or a dark side of up to 40 % of the rim
+constexpr double kMinDiscFill = 0.65;    // of the circle's area, covered by a whole blob
 constexpr double kGoodFitRmsPx = 0.6;
 constexpr double kGoodFitRmsRelative = 0.03;
 constexpr double kGoodFitAreaRelative = 0.1;
@@ -31,6 +33,12 @@ constexpr double kGoodFitAreaRelative = 0.1;
 // inscribed radius (a neck: touching objects).
 constexpr double kNeckRatio = 0.7;
 constexpr std::size_t kMaxPeaks = 64;  // inscribed discs considered per blob
+// A colour step between pixels 3 px apart (one inside each of two touching
+// regions) is an object edge when their chromaticities differ by this much
+// (L1 of (B, G, R) / sum) or their brightness by this factor (log): a sharp
+// edge makes the whole step within a blur width; shading takes the radius.
+constexpr float kEdgeChroma = 0.12f;
+constexpr float kEdgeLogBrightness = 0.4f;
 
 using ClassBits = std::uint32_t;
 
@@ -114,14 +122,16 @@ struct Image {
 // (x + dx, y + dy), the chroma crosses half-way between the blob's and the
 // floor's: a sub-pixel edge that does not depend on the class thresholds and
 // follows shading and uneven light. 0 is the blob pixel, 1 the neighbour;
-// 0.5 (the pixel crack) when the contrast is too low to tell.
+// NaN when the contrast is too low to tell: not an edge of the object against
+// the floor (the ragged fringe where a ball's dark side fades below the
+// palette's value range, a highlight reaching the rim).
 double edgeCrossing(const Image& im, int x, int y, int dx, int dy) {
   std::array<double, 6> s;  // positions -2 ... 3
   for (int k = -2; k <= 3; ++k)
     s[static_cast<std::size_t>(k + 2)] = im.chromaAt(x + k * dx, y + k * dy);
   const double inner = std::max({s[0], s[1], s[2]});
   const double outer = std::min({s[3], s[4], s[5]});
-  if (inner - outer < kMinContrast) return 0.5;
+  if (inner - outer < kMinContrast) return NAN;
   const double level = 0.5 * (inner + outer);
   double best = 0.5, best_distance = INFINITY;
   for (int i = 0; i < 5; ++i) {
@@ -159,6 +169,7 @@ std::vector<Eigen::Vector2d> floorFacingEdges(const Image& im, const cv::Mat& pa
         if (in_roi && part.at<std::uint8_t>(qy, qx)) continue;
         if (in_roi && siblings && siblings->at<std::uint8_t>(qy, qx)) continue;
         const double t = edgeCrossing(im, gx, gy, kDx[d], kDy[d]);
+        if (std::isnan(t)) continue;
         edges.emplace_back(gx + t * kDx[d], gy + t * kDy[d]);
       }
     }
@@ -176,8 +187,11 @@ cv::Mat fillHoles(const cv::Mat& region) {
 }
 
 // Whether edges fit one circle well: most of them inliers, a small spread, and
-// (for a whole blob) an area close to the circle's. Units are the fit's:
-// `unit` is one pixel in them, `area` the blob's area in them squared.
+// (for a whole blob) an area that the circle holds and mostly fills: a ball's
+// shadowed side can be too dark to be coloured, which takes a crescent off
+// its blob and puts its edges inside the circle (outliers), but never puts
+// blob outside it. Units are the fit's: `unit` is one pixel in them, `area`
+// the blob's area in them squared.
 bool goodSingleCircle(const CircleFit& fit, std::size_t edges, double area, bool whole,
                       double unit) {
   if (!fit.ok) return false;
@@ -185,7 +199,7 @@ bool goodSingleCircle(const CircleFit& fit, std::size_t edges, double area, bool
   if (fit.rms > std::max(kGoodFitRmsPx * unit, kGoodFitRmsRelative * fit.radius)) return false;
   if (!whole) return true;
   const double disc = M_PI * fit.radius * fit.radius;
-  return std::abs(area - disc) <= kGoodFitAreaRelative * disc;
+  return area <= (1.0 + kGoodFitAreaRelative) * disc && area >= kMinDiscFill * disc;
 }
 
 struct Peak {
@@ -385,15 +399,24 @@ Extent outlineExtent(const std::vector<Eigen::Vector2d>& outline, double pad) {
   return e;
 }
 
+// The class of an object by the vote of its pixels.
+struct Vote {
+  static constexpr std::size_t kUnknown = SIZE_MAX;
+  std::size_t k = kUnknown;  // palette index, or kUnknown
+  double confidence = 0.0;   // the winner's share
+  std::vector<std::pair<std::string, double>> shares;
+  bool unknown() const { return k == kUnknown; }
+};
+
 class BlobMeasurer {
  public:
   BlobMeasurer(const Image& im, const Palette& palette, const CameraModel* camera)
       : im_(im), palette_(palette), camera_(camera) {}
 
-  // Measures one filled region of class k, splitting it at necks when one
-  // circle does not explain it. `labels` holds 2 + class per ROI pixel and
-  // `hsv` the ROI's colours (for the colour statistics).
-  void measure(const cv::Mat& region, std::size_t k, const cv::Mat& labels, const cv::Mat& hsv,
+  // Measures one filled region of the vote's class, splitting it at necks
+  // when one circle does not explain it. `labels` holds 1 (no class) or
+  // 2 + class per ROI pixel and `hsv` the ROI's colours (for the colour statistics).
+  void measure(const cv::Mat& region, const Vote& k, const cv::Mat& labels, const cv::Mat& hsv,
                cv::Point origin, std::vector<DetectedObject>* out) const {
     DetectedObject whole = measurePart(region, nullptr, k, labels, hsv, origin);
     if (!whole.circular) {
@@ -413,19 +436,25 @@ class BlobMeasurer {
   }
 
  private:
-  DetectedObject measurePart(const cv::Mat& part, const cv::Mat* siblings, std::size_t k,
+  DetectedObject measurePart(const cv::Mat& part, const cv::Mat* siblings, const Vote& vote,
                              const cv::Mat& labels, const cv::Mat& hsv, cv::Point origin) const {
-    const ColorClass& cls = palette_.classes[k];
     DetectedObject o;
-    o.name = cls.name;
-    o.role = cls.role;
+    if (vote.unknown()) {
+      o.name = roleName(Role::kUnknown);
+      o.role = Role::kUnknown;
+    } else {
+      o.name = palette_.classes[vote.k].name;
+      o.role = palette_.classes[vote.k].role;
+    }
+    o.confidence = vote.confidence;
+    o.votes = vote.shares;
     o.split = siblings != nullptr;
     o.area_px = cv::countNonZero(part);
 
-    // Colour statistics over the part's classified pixels: median saturation
-    // and value, circular mean hue.
+    // Colour statistics over the part's pixels of its class (of no class for
+    // an unknown object): median saturation and value, circular mean hue.
     Histogram256 hue, sat, val;
-    const std::uint8_t label = static_cast<std::uint8_t>(2 + k);
+    const std::uint8_t label = vote.unknown() ? 1 : static_cast<std::uint8_t>(2 + vote.k);
     for (int y = 0; y < part.rows; ++y) {
       for (int x = 0; x < part.cols; ++x) {
         if (!part.at<std::uint8_t>(y, x) || labels.at<std::uint8_t>(y, x) != label) continue;
@@ -520,6 +549,149 @@ class BlobMeasurer {
   const CameraModel* camera_;
 };
 
+
+// Colour of a pixel for telling a sharp colour edge from shading:
+// chromaticity (B, G, R) / (B + G + R), which multiplicative light leaves
+// alone, and log brightness.
+struct Chroma {
+  float b, g, r, log_sum;
+};
+
+Chroma chromaAt(const cv::Mat& bgr, int x, int y) {
+  const cv::Vec3b& c =
+      bgr.at<cv::Vec3b>(std::clamp(y, 0, bgr.rows - 1), std::clamp(x, 0, bgr.cols - 1));
+  const float sum = static_cast<float>(c[0] + c[1] + c[2]) + 3.0f;
+  return {(c[0] + 1.0f) / sum, (c[1] + 1.0f) / sum, (c[2] + 1.0f) / sum, std::log(sum)};
+}
+
+// Colour step between two pixels, in units of the thresholds: >= 1 is an edge.
+float colourStep(const Chroma& a, const Chroma& b) {
+  const float chroma = std::abs(a.b - b.b) + std::abs(a.g - b.g) + std::abs(a.r - b.r);
+  return std::max(chroma / kEdgeChroma, std::abs(a.log_sum - b.log_sum) / kEdgeLogBrightness);
+}
+
+struct Segment {
+  cv::Mat mask;  // ROI-sized, 255 on the object's pixels
+  Vote vote;
+};
+
+int findSet(std::vector<int>& parent, int i) {
+  while (parent[static_cast<std::size_t>(i)] != i) {
+    i = parent[static_cast<std::size_t>(i)] =
+        parent[static_cast<std::size_t>(parent[static_cast<std::size_t>(i)])];
+  }
+  return i;
+}
+
+// The objects of one blob. Its pixels' labels (1: no class, 2 + k: class k)
+// form connected regions; thin regions of no class (the blurred rim against
+// the floor, a seam between two objects) are left out; then two regions that
+// touch are one object unless the colour steps across their common boundary
+// (between the pixels one step inside each) are mostly edges. Shading moves
+// the colour gradually, so the lit and the shadowed sides of a ball (orange
+// and red, say) join, as does a highlight; two objects meet along a sharp
+// edge. Each object's class is the vote of its pixels.
+std::vector<Segment> segmentBlob(const cv::Mat& labels, const cv::Mat& votes, const cv::Mat& bgr,
+                                 const Palette& palette, SegmentScratch* scratch) {
+  const std::size_t classes = palette.classes.size();
+  cv::Mat& region = scratch->region;
+  region = cv::Mat::zeros(labels.size(), CV_32S);
+  std::vector<int> region_label(1, 0), region_area(1, 0);
+  static const cv::Mat kCore = cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(5, 5));
+  for (int v = 1; v <= static_cast<int>(classes) + 1; ++v) {
+    cv::Mat mask = labels == v;
+    if (v == 1) cv::morphologyEx(mask, mask, cv::MORPH_OPEN, kCore);  // rims and seams out
+    if (cv::countNonZero(mask) == 0) continue;
+    const int n = cv::connectedComponentsWithStats(mask, scratch->components, scratch->stats,
+                                                   scratch->centroids, 8, CV_32S);
+    const int base = static_cast<int>(region_label.size()) - 1;
+    for (int c = 1; c < n; ++c) {
+      region_label.push_back(v);
+      region_area.push_back(scratch->stats.at<int>(c, cv::CC_STAT_AREA));
+    }
+    for (int y = 0; y < labels.rows; ++y) {
+      const int* in = scratch->components.ptr<int>(y);
+      int* out = region.ptr<int>(y);
+      for (int x = 0; x < labels.cols; ++x) {
+        if (in[x]) out[x] = base + in[x];
+      }
+    }
+  }
+  const int regions = static_cast<int>(region_label.size()) - 1;
+  if (regions == 0) return {};
+
+  // Colour steps across each pair's common boundary (4-neighbours, and
+  // across a 1-pixel gap).
+  std::map<std::pair<int, int>, std::vector<float>> steps;
+  static constexpr int kDx[4] = {1, 0, 2, 0};
+  static constexpr int kDy[4] = {0, 1, 0, 2};
+  for (int y = 0; y < labels.rows; ++y) {
+    for (int x = 0; x < labels.cols; ++x) {
+      const int a = region.at<int>(y, x);
+      if (!a) continue;
+      for (int d = 0; d < 4; ++d) {
+        const int qx = x + kDx[d], qy = y + kDy[d];
+        if (qx >= labels.cols || qy >= labels.rows) continue;
+        const int b = region.at<int>(qy, qx);
+        if (!b || b == a) continue;
+        if (d >= 2 && region.at<int>(y + kDy[d] / 2, x + kDx[d] / 2)) continue;  // not a gap
+        const int ux = kDx[d] ? 1 : 0, uy = kDy[d] ? 1 : 0;
+        const float step =
+            colourStep(chromaAt(bgr, x - ux, y - uy), chromaAt(bgr, qx + ux, qy + uy));
+        steps[{std::min(a, b), std::max(a, b)}].push_back(step);
+      }
+    }
+  }
+  std::vector<int> parent(static_cast<std::size_t>(regions) + 1);
+  std::iota(parent.begin(), parent.end(), 0);
+  for (auto& [pair, s] : steps) {
+    const auto middle = s.begin() + static_cast<std::ptrdiff_t>(s.size() / 2);
+    std::nth_element(s.begin(), middle, s.end());
+    if (*middle < 1.0f) {
+      parent[static_cast<std::size_t>(findSet(parent, pair.first))] = findSet(parent, pair.second);
+    }
+  }
+
+  // Per object: its pixels' votes (1: no class's hue, 2 + k: class k).
+  std::vector<int> root_of(static_cast<std::size_t>(regions) + 1);
+  for (int r = 1; r <= regions; ++r) root_of[static_cast<std::size_t>(r)] = findSet(parent, r);
+  std::map<int, std::vector<int>> counts;  // root -> count per vote label
+  for (int r = 1; r <= regions; ++r) counts[root_of[static_cast<std::size_t>(r)]].resize(classes + 2, 0);
+  for (int y = 0; y < labels.rows; ++y) {
+    const int* in = region.ptr<int>(y);
+    const std::uint8_t* v = votes.ptr<std::uint8_t>(y);
+    for (int x = 0; x < labels.cols; ++x) {
+      if (in[x]) ++counts[root_of[static_cast<std::size_t>(in[x])]][v[x]];
+    }
+  }
+  std::vector<Segment> segments;
+  for (const auto& [root, c] : counts) {
+    const int total = std::accumulate(c.begin(), c.end(), 0);
+    if (total < palette.min_area_px) continue;
+    Segment seg;
+    std::size_t best = 1;
+    for (std::size_t v = 2; v < c.size(); ++v) {
+      if (c[v] > c[best]) best = v;
+    }
+    seg.vote.k = best == 1 ? Vote::kUnknown : best - 2;
+    seg.vote.confidence = static_cast<double>(c[best]) / total;
+    for (std::size_t k = 0; k < classes; ++k) {
+      if (c[k + 2]) seg.vote.shares.emplace_back(palette.classes[k].name, double(c[k + 2]) / total);
+    }
+    if (c[1]) seg.vote.shares.emplace_back(roleName(Role::kUnknown), double(c[1]) / total);
+    seg.mask = cv::Mat::zeros(labels.size(), CV_8U);
+    for (int y = 0; y < labels.rows; ++y) {
+      const int* in = region.ptr<int>(y);
+      std::uint8_t* out = seg.mask.ptr<std::uint8_t>(y);
+      for (int x = 0; x < labels.cols; ++x) {
+        if (in[x] && root_of[static_cast<std::size_t>(in[x])] == root) out[x] = 255;
+      }
+    }
+    segments.push_back(std::move(seg));
+  }
+  return segments;
+}
+
 }  // namespace
 
 DetectionResult detectObjects(const cv::Mat& bgr, const Palette& palette, const CameraModel* camera,
@@ -549,8 +721,8 @@ DetectionResult detectObjects(const cv::Mat& bgr, const Palette& palette, const 
   const BlobMeasurer measurer(im, palette, camera);
   const cv::Rect frame(0, 0, bgr.cols, bgr.rows);
   const std::size_t classes = palette.classes.size();
-  std::vector<std::vector<DetectedObject>> found(classes);
-  cv::Mat hsv, blob, labels, region_labels, stats, centroids;
+  std::vector<std::vector<DetectedObject>> found(classes + 1);  // the last: unknown
+  cv::Mat hsv, blob, labels, votes;
   for (std::size_t b = 0; b < blobs.size(); ++b) {
     const cv::Rect box = cv::boundingRect(blobs[b]);
     if (box.area() < palette.min_area_px) continue;
@@ -561,38 +733,36 @@ DetectionResult detectObjects(const cv::Mat& bgr, const Palette& palette, const 
                      cv::noArray(), INT_MAX, -roi.tl());
     cv::cvtColor(bgr(roi), hsv, cv::COLOR_BGR2HSV_FULL);
     labels = cv::Mat::zeros(roi.size(), CV_8U);
-    std::vector<int> count(classes, 0);
+    votes = cv::Mat::zeros(roi.size(), CV_8U);
     for (int y = 0; y < roi.height; ++y) {
       const std::uint8_t* in = blob.ptr<std::uint8_t>(y);
+      // The blob's holes (a ring's inside, a highlight) are not coloured: no label.
+      const std::uint8_t* coloured = ws.foreground.ptr<std::uint8_t>(y + roi.y) + roi.x;
       const cv::Vec3b* c = hsv.ptr<cv::Vec3b>(y);
       std::uint8_t* out = labels.ptr<std::uint8_t>(y);
+      std::uint8_t* vote = votes.ptr<std::uint8_t>(y);
       for (int x = 0; x < roi.width; ++x) {
-        if (!in[x]) continue;
+        if (!in[x] || !coloured[x]) continue;
         const ClassBits bits =
             tables.hue[c[x][0]] & tables.saturation[c[x][1]] & tables.value[c[x][2]];
         if (!bits) {
           out[x] = 1;
+          // A pixel no class claims still votes for a class of its hue (the
+          // shade or the highlight of that colour).
+          const ClassBits hue_bits = tables.hue[c[x][0]];
+          vote[x] = hue_bits ? static_cast<std::uint8_t>(2 + __builtin_ctz(hue_bits)) : 1;
           continue;
         }
         const int k = __builtin_ctz(bits);  // classes do not overlap (validate)
         out[x] = static_cast<std::uint8_t>(2 + k);
-        ++count[static_cast<std::size_t>(k)];
+        vote[x] = out[x];
       }
     }
-    for (std::size_t k = 0; k < classes; ++k) {
-      if (count[k] == 0) continue;
-      const cv::Mat mask = labels == static_cast<int>(2 + k);
-      const int n =
-          cv::connectedComponentsWithStats(mask, region_labels, stats, centroids, 8, CV_32S);
-      for (int r = 1; r < n; ++r) {
-        const cv::Rect rbox(stats.at<int>(r, cv::CC_STAT_LEFT), stats.at<int>(r, cv::CC_STAT_TOP),
-                            stats.at<int>(r, cv::CC_STAT_WIDTH),
-                            stats.at<int>(r, cv::CC_STAT_HEIGHT));
-        if (rbox.area() < palette.min_area_px) continue;
-        const cv::Mat region = fillHoles(region_labels == r);
-        if (cv::countNonZero(region) < palette.min_area_px) continue;
-        measurer.measure(region, k, labels, hsv, roi.tl(), &found[k]);
-      }
+    for (const Segment& seg : segmentBlob(labels, votes, bgr(roi), palette, &ws.segments)) {
+      const cv::Mat region = fillHoles(seg.mask);
+      if (cv::countNonZero(region) < palette.min_area_px) continue;
+      measurer.measure(region, seg.vote, labels, hsv, roi.tl(),
+                       &found[seg.vote.unknown() ? classes : seg.vote.k]);
     }
   }
 

@@ -28,6 +28,8 @@ cv::Scalar roleColor(Role role) {
       return {255, 255, 0};
     case Role::kHeading:
       return {255, 255, 0};
+    case Role::kUnknown:
+      return {200, 200, 200};
   }
   return {255, 255, 255};
 }

@@ -48,6 +48,8 @@ const char* roleName(Role role) {
       return "robot";
     case Role::kHeading:
       return "heading";
+    case Role::kUnknown:
+      return "unknown";
   }
   return "?";
 }

@@ -16,7 +16,10 @@ namespace {
 
 constexpr double kMaxLighting = 0.9;
 constexpr double kFullEffectsLighting = 0.3;  // lighting at which shading and highlight are full
-constexpr double kShading = 0.15;             // value drop across a disc, away from the light
+constexpr double kShadowOffset = 0.6;         // of the radius, away from the light
+constexpr double kShadowRadius = 1.1;         // of the radius: the shadow's core
+constexpr double kShadowSoftness = 0.5;       // of the radius: its soft edge
+constexpr double kWarmGamma[3] = {2.0, 1.6, 0.4};  // B, G, R: the shade's exponents
 constexpr double kHighlight = 0.5;            // peak blend towards white
 constexpr double kHighlightOffset = 0.35;     // of the radius, towards the light
 constexpr double kHighlightSigma = 0.22;      // of the radius
@@ -167,6 +170,12 @@ void validate(const RenderParams& params) {
   if (!(params.lighting >= 0.0 && params.lighting <= kMaxLighting)) {
     throw ParamError("--lighting", "a number in [0, 0.9]", formatNumber(params.lighting));
   }
+  if (!(params.shading >= 0.0 && params.shading <= kMaxLighting)) {
+    throw ParamError("--shading", "a number in [0, 0.9]", formatNumber(params.shading));
+  }
+  if (!(params.cast_shadow >= 0.0 && params.cast_shadow <= kMaxLighting)) {
+    throw ParamError("--cast-shadow", "a number in [0, 0.9]", formatNumber(params.cast_shadow));
+  }
 }
 
 Bgr classColor(const ColorClass& c) {
@@ -255,6 +264,25 @@ cv::Mat renderScene(const CameraModel& camera, const Scene& scene, const RenderP
                 cv::Scalar(params.floor_color[0], params.floor_color[1], params.floor_color[2]));
   const double effects = std::min(1.0, params.lighting / kFullEffectsLighting);
 
+  if (params.cast_shadow > 0.0) {
+    for (const SceneDisc& disc : discs) {
+      const Eigen::Vector2d centre_W =
+          disc.center_W - kShadowOffset * disc.radius_m * kLightDirection_W;
+      const double core = kShadowRadius * disc.radius_m, soft = kShadowSoftness * disc.radius_m;
+      const cv::Rect box = discBox(camera, {centre_W, core + soft, Bgr{}});
+      for (int v = box.y; v < box.y + box.height; ++v) {
+        for (int u = box.x; u < box.x + box.width; ++u) {
+          if (!map.valid.at<std::uint8_t>(v, u)) continue;
+          const cv::Vec2d xy = map.xy.at<cv::Vec2d>(v, u);
+          const double t = std::clamp(
+              (core + soft - (Eigen::Vector2d(xy[0], xy[1]) - centre_W).norm()) / soft, 0.0, 1.0);
+          const double smooth = t * t * (3.0 - 2.0 * t);
+          image.at<cv::Vec3f>(v, u) *= static_cast<float>(1.0 - params.cast_shadow * smooth);
+        }
+      }
+    }
+  }
+
   for (const SceneDisc& disc : discs) {
     const cv::Rect box = discBox(camera, disc);
     const Eigen::Vector2d spot_W =
@@ -275,14 +303,17 @@ cv::Mat renderScene(const CameraModel& camera, const Scene& scene, const RenderP
         const double coverage = std::clamp(0.5 - (rho - disc.radius_m) / m_per_px, 0.0, 1.0);
         if (coverage <= 0.0) continue;
         const double shade =
-            1.0 - kShading * effects * 0.5 * (1.0 - d.dot(kLightDirection_W) / disc.radius_m);
+            1.0 - params.shading * effects * 0.5 * (1.0 - d.dot(kLightDirection_W) / disc.radius_m);
         const double glint = kHighlight * effects *
                              std::exp(-(p - spot_W).squaredNorm() /
                                       (2.0 * std::pow(kHighlightSigma * disc.radius_m, 2)));
         cv::Vec3f& px = image.at<cv::Vec3f>(v, u);
         for (int c = 0; c < 3; ++c) {
+          const double channel_shade =
+              params.warm_shading ? std::pow(shade, kWarmGamma[c]) : shade;
           const double surface =
-              (1.0 - glint) * shade * disc.color[static_cast<std::size_t>(c)] + glint * 255.0;
+              (1.0 - glint) * channel_shade * disc.color[static_cast<std::size_t>(c)] +
+              glint * 255.0;
           px[c] = static_cast<float>((1.0 - coverage) * px[c] + coverage * surface);
         }
       }

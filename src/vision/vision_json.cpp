@@ -21,12 +21,16 @@ nlohmann::json numberOrNull(double v) {
 nlohmann::json detectionJson(const DetectionResult& result) {
   nlohmann::json objects = nlohmann::json::array();
   for (const DetectedObject& o : result.objects) {
+    nlohmann::json votes = nlohmann::json::object();
+    for (const auto& [name, share] : o.votes) votes[name] = share;
     nlohmann::json j = {
         {"name", o.name},
         {"role", roleName(o.role)},
         {"partial", o.partial},
         {"split", o.split},
         {"circular", o.circular},
+        {"confidence", o.confidence},
+        {"votes", votes},
         {"pixel",
          {{"center", {o.center_px.x(), o.center_px.y()}},
           {"radius", o.radius_px},

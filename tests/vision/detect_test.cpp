@@ -131,7 +131,7 @@ TEST_CASE("without a camera, a straight-down view's discs are circles in pixels"
   }
 }
 
-TEST_CASE("a red disc touching an orange and a brown one is found alone and whole") {
+TEST_CASE("a red disc touching an orange and a brown one is found whole, the others unknown") {
   const CameraModel camera = test::ceilingCamera(1280, 960, 1000.0, 8.0, 0.2, 0.3);
   const Bgr orange{30, 120, 235}, brown{25, 70, 125};  // hue ~26 deg; brown is dark orange
   const double r = 0.3;
@@ -139,9 +139,20 @@ TEST_CASE("a red disc touching an orange and a brown one is found alone and whol
       {{5.0, 5.0}, r, kRed}, {{5.0 + 2 * r, 5.0}, r, orange}, {{5.0, 5.0 - 2 * r}, r, brown}};
   const cv::Mat image = renderScene(camera, discs, noisy(4));
   const DetectionResult r_default = detectObjects(image, kPalette, &camera);
-  REQUIRE(r_default.objects.size() == 1);
+  REQUIRE(r_default.objects.size() == 3);
   const DetectedObject& red = r_default.objects.front();
   CHECK(red.name == "red");
+  CHECK(red.confidence > 0.9);
+  // Orange and brown are in no class of the default palette: unknown objects, each whole.
+  for (std::size_t i = 1; i < 3; ++i) {
+    const DetectedObject& o = r_default.objects[i];
+    CHECK(o.role == Role::kUnknown);
+    CHECK(o.name == "unknown");
+    const double to_orange = (o.world->center_W - discs[1].center_W).norm();
+    const double to_brown = (o.world->center_W - discs[2].center_W).norm();
+    CHECK(std::min(to_orange, to_brown) < kRoundTripM);
+    CHECK(std::abs(o.world->radius_m - r) < kRoundTripM);
+  }
   CHECK(red.circular);
   CHECK((red.world->center_W - discs[0].center_W).norm() < kRoundTripM);
   CHECK(std::abs(red.world->radius_m - r) < kRoundTripM);
@@ -186,7 +197,11 @@ TEST_CASE("a disc cut by the image border is partial and keeps its true circle")
   CHECK(o.circular);
   CHECK((o.world->center_W - centre).norm() < kRoundTripM);
   CHECK(std::abs(o.world->radius_m - 0.32) < kRoundTripM);
-  CHECK(o.area_px < 0.7 * M_PI * 40.0 * 40.0);
+  // Its area is the part inside the image (the circle less the segment beyond
+  // the border at u = -0.5, 15.5 px from the centre).
+  const double d = 15.5, R = 40.0;
+  const double visible = M_PI * R * R - (R * R * std::acos(d / R) - d * std::sqrt(R * R - d * d));
+  CHECK(o.area_px == doctest::Approx(visible).epsilon(0.03));
 }
 
 TEST_CASE("blobs below the minimum area are rejected") {
@@ -237,9 +252,17 @@ TEST_CASE("OpenCV's detect_blob.png: shapes, a ring, touching blobs and colour g
   CHECK(bar->role == Role::kObstacle);
   CHECK_FALSE(bar->circular);
   // The pale green disc and the shaded yellow-green one have hue 90: not the
-  // default green (100-170), so not found.
-  CHECK((nearestPixel(r, {132.0, 157.0})->center_px - Eigen::Vector2d(132.0, 157.0)).norm() > 30.0);
-  CHECK((nearestPixel(r, {214.0, 567.0})->center_px - Eigen::Vector2d(214.0, 567.0)).norm() > 30.0);
+  // default green (100-170), so unknown objects, each whole and round.
+  for (const Eigen::Vector2d& c : {Eigen::Vector2d(132.0, 157.0), Eigen::Vector2d(214.0, 567.0)}) {
+    const DetectedObject* o = nearestPixel(r, c);
+    CHECK(o->role == Role::kUnknown);
+    CHECK(o->circular);
+    CHECK((o->center_px - c).norm() < 1.0);
+  }
+  CHECK(count(Role::kUnknown) == 2);
+  // The red-to-black bar is one object, mostly red (its dark end is below the
+  // red class's value range but shades into it).
+  CHECK(bar->confidence > 0.6);
 
   // Drawn discs: anti-aliased edges give the radius to a tenth of a pixel.
   struct Disc {

@@ -1,12 +1,14 @@
 #pragma once
 // Colour recognition of the ceiling-camera image (paper II.A): coloured blobs,
-// split by colour (and, where a narrow neck shows it, into touching objects of
-// the same colour), classified by the palette, each fitted with a circle in
-// pixels and, with a camera, on the floor.
+// cut into objects along sharp colour edges (not where shading shifts the hue
+// gradually), each classified by the dominant colour of its pixels (or
+// "unknown"), split where a narrow neck shows touching objects of one colour,
+// and fitted with a circle in pixels and, with a camera, on the floor.
 //
-// How (README "quadtrack detect"): a coloured-foreground mask from chroma and
-// value (one SIMD pass), its outer contours, then per blob
-// only: HSV, per-pixel classes, holes filled (highlights), sub-pixel edges at
+// How (docs/commands/vision.md "quadtrack detect"): a coloured-foreground mask
+// from chroma and value (one SIMD pass), its outer contours, then per blob
+// only: HSV, per-pixel classes, regions of one class (or of no class) merged
+// across gradual boundaries, holes filled (highlights), sub-pixel edges at
 // half the local chroma contrast, and a robust circle through the edges that
 // face the floor (edges against the image border or a split line are left out,
 // so a partial or split blob still gets its true circle). Floor circles are fitted
@@ -25,8 +27,14 @@
 namespace quadtrack::vision {
 
 struct DetectedObject {
-  std::string name;  // the palette class
+  std::string name;  // the palette class, or "unknown" (Role::kUnknown)
   Role role = Role::kObstacle;
+  // The class vote over the object's pixels: each class's share, and
+  // "unknown" for pixels no class claims (highlights, shading beyond the
+  // ranges, another colour); the object's class is the largest share, which
+  // is its confidence.
+  double confidence = 1.0;
+  std::vector<std::pair<std::string, double>> votes;  // palette order, then "unknown"
   bool partial = false;  // cut by the image border
   bool split = false;    // separated from a touching object of the same colour
   // Its floor-facing edges fit one circle (and, when whole, its area is the
@@ -59,8 +67,13 @@ struct DetectionResult {
 
 /// Scratch reused between calls (one per thread), so that detecting in a video
 /// stream does not allocate a full-size image each frame.
+struct SegmentScratch {
+  cv::Mat region, components, stats, centroids;
+};
+
 struct DetectionWorkspace {
   cv::Mat foreground;
+  SegmentScratch segments;
 };
 
 /// Detects the palette's objects in an 8-bit BGR image. With a camera, the image

@@ -10,9 +10,11 @@ namespace quadtrack::vision {
 
 // kHeading: the second disc of the two-disc robot marker, ahead of the
 // robot's disc along the body's +x axis (its front).
-enum class Role { kObstacle, kGoal, kRobot, kHeading };
+// kUnknown is for detected objects only: a coloured object that no palette
+// class dominates (a palette file cannot give it).
+enum class Role { kObstacle, kGoal, kRobot, kHeading, kUnknown };
 
-/// "obstacle", "goal", "robot", "heading".
+/// "obstacle", "goal", "robot", "heading", "unknown".
 const char* roleName(Role role);
 
 struct ColorClass {

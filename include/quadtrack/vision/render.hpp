@@ -54,11 +54,21 @@ struct RenderParams {
   // the darkest corner (vignetting and a side-to-side gradient); at 0.3 and above
   // discs also get full shading and a specular highlight, scaled down below.
   double lighting = 0.3;
+  // How much darker a disc's side away from the light is (the value drop at
+  // its far rim), in [0, 0.9]; with warm_shading the shade also turns the hue
+  // towards red (blue and green fall faster: channel x s^(2, 1.6, 0.4) for B,
+  // G, R), as a camera sees a ball under warm light.
+  double shading = 0.15;
+  bool warm_shading = false;
+  // The soft shadow each disc, as a ball on the floor, casts away from the
+  // light: the floor's light drops by this much in its core, in [0, 0.9].
+  double cast_shadow = 0.0;
   Bgr floor_color{176, 182, 186};  // a light grey floor, BGR
 };
 
-/// Throws ParamError ("--noise", "--blur", "--lighting") for negative or
-/// non-finite values and a lighting outside [0, 0.9].
+/// Throws ParamError ("--noise", "--blur", "--lighting", "--shading",
+/// "--cast-shadow") for negative or non-finite values and a lighting, shading
+/// or shadow outside [0, 0.9].
 void validate(const RenderParams& params);
 
 /// The BGR colour rendered for a class: the middle of its hue range, and
