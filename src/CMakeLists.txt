@@ -33,6 +33,8 @@ quadtrack_library(core
     common/param_error.cpp
     field/potential_field.cpp
     plan/planner.cpp
+    plan/escape.cpp
+    plan/navigation.cpp
     plan/scenario.cpp
     gait/crab_steps.cpp
     leg/leg.cpp
@@ -67,12 +69,14 @@ quadtrack_library(io SOURCES
   io/yaml_reader.cpp
   io/config.cpp
   io/files.cpp
-  io/results.cpp)
+  io/results.cpp
+  io/walk_results.cpp)
 target_link_libraries(quadtrack_io PUBLIC quadtrack_core yaml-cpp nlohmann_json::nlohmann_json)
 
 # Jobs that write results folders and figures (what the CLI and examples call).
 quadtrack_library(app SOURCES
   app/gnuplot.cpp
   app/figures.cpp
-  app/paper_job.cpp)
+  app/paper_job.cpp
+  app/walk_job.cpp)
 target_link_libraries(quadtrack_app PUBLIC quadtrack_io)

@@ -5,6 +5,7 @@
 
 #include <CLI/CLI.hpp>
 #include <functional>
+#include <memory>
 #include <iosfwd>
 #include <nlohmann/json.hpp>
 #include <optional>
@@ -12,7 +13,9 @@
 #include <utility>
 #include <vector>
 
+#include "quadtrack/app/walk_job.hpp"
 #include "quadtrack/gait/crab_steps.hpp"
+#include "quadtrack/io/files.hpp"
 #include "quadtrack/plan/planner.hpp"
 #include "quadtrack/plan/scenario.hpp"
 
@@ -50,8 +53,25 @@ struct RunWorld {
 /// subcommand and returns a world when they were given.
 struct RunExtension {
   std::function<std::optional<RunWorld>(const Scenario& settings)> world;
-  /// Every file name the extension can write (removed by a run that does not).
-  std::vector<std::string> file_names;
+  /// The input files of the extension's options (checked apart from --out).
+  std::function<std::vector<io::PathArg>()> inputs;
+};
+
+/// What an optional component adds to `walk` (physics: --physics, --camera,
+/// --closed-loop): it adds its options to the `walk` subcommand; `check`
+/// runs before the walk (bad input first), `run` after the kinematic walk,
+/// returning nothing when its options were not given.
+struct WalkAddition {
+  app::WalkExtras extras;
+  std::vector<std::string> lines;  ///< printed after walk's own lines
+  /// Set by extras.write when a figure or video it owes failed: the walk then
+  /// prints it and exits 1.
+  std::shared_ptr<std::string> error_ptr;
+};
+struct WalkExtension {
+  std::function<void(const app::WalkInputs&)> check;
+  std::function<std::optional<WalkAddition>(const app::WalkInputs&, const app::WalkOutcome&, bool figures)> run;
+  std::vector<std::string> file_names;  ///< removed by a walk that does not write them
 };
 
 /// Each capability registers its subcommands; `select` is how a subcommand
@@ -60,6 +80,10 @@ struct Registry {
   CLI::App& app;
   std::function<void(Action)> select;
   std::vector<RunExtension> run_extensions;
+  /// `walk`'s animation, from a capability that can encode video (vision);
+  /// empty when none is built.
+  app::WalkAnimator walk_animator;
+  std::vector<WalkExtension> walk_extensions;
 };
 
 /// The subcommand `name` of `parent`, created (requiring one subcommand of its
@@ -68,9 +92,17 @@ struct Registry {
 CLI::App* commandGroup(CLI::App& parent, const std::string& name, const std::string& description);
 
 void registerCoreCommands(Registry& registry);    // run, plan, track
+void registerWalkCommands(Registry& registry);    // walk (src/cli/cmd_walk.cpp)
 /// detect, calibrate camera, render, and run --image (after the core's)
 void registerVisionCommands(Registry& registry);
+/// walk's animation (src/cli/walk_video.cpp, with vision)
+void registerWalkVideo(Registry& registry);
 void registerVerifyCommands(Registry& registry);  // reach, verify lyapunov|descent (verify/)
+/// export mjcf, walk --physics (src/physics/), walk --closed-loop (src/loop/)
+/// (after walk's)
+void registerPhysicsCommands(Registry& registry);
+/// Without physics: walk --physics/--camera/--closed-loop are bad input naming the option.
+void registerPhysicsUnavailable(Registry& registry);
 /// calibrate leg, simulate measurements, scenarios generate, tune planner, tune controller (tune/)
 void registerTuneCommands(Registry& registry);
 

@@ -62,6 +62,7 @@ void checkImageSize(const cv::Mat& image, const std::string& image_path, const C
 
 Scenario scenarioFromDetections(const DetectionResult& detections, Scenario base) {
   for (std::size_t i = 0; i < detections.objects.size(); ++i) {
+    if (detections.objects[i].role == Role::kUnknown) continue;  // not part of the world
     if (!detections.objects[i].world) {
       throw ParamError("objects[" + std::to_string(i) + "]", "an object on the floor",
                        pixelText(detections.objects[i]) + ", which does not see the floor");

@@ -30,6 +30,9 @@ struct SceneDisc {
   Bgr color{0, 0, 255};
 };
 
+/// The largest lens blur rendered (its cost grows with sigma).
+constexpr double kMaxBlur_px = 20.0;
+
 /// An ArUco marker lying on the floor (on a white square one cell wider each
 /// side), its image's columns along its +x at heading_rad from W's +x.
 struct SceneAruco {
@@ -67,8 +70,8 @@ struct RenderParams {
 };
 
 /// Throws ParamError ("--noise", "--blur", "--lighting", "--shading",
-/// "--cast-shadow") for negative or non-finite values and a lighting, shading
-/// or shadow outside [0, 0.9].
+/// "--cast-shadow") for negative or non-finite values, a blur above
+/// kMaxBlur_px and a lighting, shading or shadow outside [0, 0.9].
 void validate(const RenderParams& params);
 
 /// The BGR colour rendered for a class: the middle of its hue range, and
