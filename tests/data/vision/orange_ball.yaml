@@ -1,0 +1,8 @@
+# One orange obstacle (drawn orange by tests/data/vision/palette_orange.yaml)
+# in the middle of the example camera's view, for docs/commands/vision.md.
+start: [0, 0]
+goal: [8, 8]
+obstacles:
+  - {center: [4, 4], radius: 0.35}
+planner: {eta: 0.1, zeta: 1.0, q_star: 1.5, d_goal_star: 10.0, alpha: 0.01, epsilon: 1.0e-3, max_iterations: 200000, goal_tolerance: 0.01, max_step: 0.05}
+steps: {r: 0.02}
