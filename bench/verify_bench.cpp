@@ -1,12 +1,15 @@
 // Verification benchmarks: the 72-direction reach envelope by Ipopt (warm and
 // cold starts) beside its brute-force peer, the IK march; the Lyapunov
-// verifier with 10^6 samples on 2 threads.
+// falsifier's sampling (10^6 samples, no optimisation) on 1 and 2 threads; the
+// certificate search's boxes per second on 1 and 2 threads beside its peer,
+// the same step evaluated at single states.
 
 #include <benchmark/benchmark.h>
 
 #include <cmath>
 
 #include "quadtrack/paper/paper.hpp"
+#include "quadtrack/verify/certify.hpp"
 #include "quadtrack/verify/lyapunov.hpp"
 #include "quadtrack/verify/reach.hpp"
 
@@ -49,13 +52,14 @@ void BM_ReachMarch_72(benchmark::State& state) {
 }
 BENCHMARK(BM_ReachMarch_72)->Unit(benchmark::kMillisecond);
 
-// verify lyapunov with 10^6 samples and the default 32 optimisation starts
-// (plus the probes), on `arg` threads, the paper's leg and controller.
+// The falsifier's sampling alone (starts = 0, so no optimisation time): 10^6
+// states of the paper's leg and controller, on `arg` threads.
 void BM_VerifyLyapunov_1e6(benchmark::State& state) {
   const LegParams leg = paper::leg();
   const ControllerParams params = paper::controller();
   LyapunovSearch search;
   search.samples = 1000000;
+  search.starts = 0;
   search.jobs = static_cast<int>(state.range(0));
   LyapunovReport report;
   for (auto _ : state) {
@@ -66,5 +70,56 @@ void BM_VerifyLyapunov_1e6(benchmark::State& state) {
       static_cast<double>(search.samples), benchmark::Counter::kIsIterationInvariantRate);
 }
 BENCHMARK(BM_VerifyLyapunov_1e6)->Arg(2)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// The paper's leg on a patch of joint space around home (tests/data/verify/leg_patch.yaml).
+LegParams patchLeg() {
+  LegParams leg = paper::leg();
+  leg.q_min_rad = Eigen::Vector3d(-0.2, 0.55, -2.5);
+  leg.q_max_rad = Eigen::Vector3d(0.2, 0.95, -2.1);
+  return leg;
+}
+
+// The certificate search, 20000 boxes at a margin it cannot finish (G =
+// 0.0099), on `arg` threads: boxes per second (each box: one enclosure of the
+// step, and for an undecided box a centre probe and 12 trial enclosures).
+void BM_CertifyBoxes_2e4(benchmark::State& state) {
+  CertifyRegion region;
+  region.sigma_min_m = 0.01;
+  region.exclude_clamped = true;
+  region.margin = 0.0099;
+  CertifySearch search;
+  search.max_boxes = 20000;
+  search.jobs = static_cast<int>(state.range(0));
+  CertifyReport report;
+  for (auto _ : state) {
+    report = certifyLyapunov(patchLeg(), paper::controller(), region, search);
+    benchmark::DoNotOptimize(report.proved);
+  }
+  state.counters["boxes_per_second"] = benchmark::Counter(
+      static_cast<double>(report.total), benchmark::Counter::kIsIterationInvariantRate);
+}
+BENCHMARK(BM_CertifyBoxes_2e4)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// The peer: the same step at 20000 single states of the patch (evaluateState,
+// the falsifier's evaluation), one thread.
+void BM_CertifyPeer_PointSteps_2e4(benchmark::State& state) {
+  const LegParams leg = patchLeg();
+  const ControllerParams params = paper::controller();
+  double worst = 0.0;
+  for (auto _ : state) {
+    worst = 0.0;
+    for (int k = 0; k < 20000; ++k) {
+      const double t = k / 20000.0;
+      const Eigen::Vector3d q(-0.2 + 0.4 * t, 0.55 + 0.4 * std::fmod(7.0 * t, 1.0),
+                              -2.5 + 0.4 * std::fmod(13.0 * t, 1.0));
+      const Eigen::Vector3d e = 0.01 * Eigen::Vector3d(std::cos(20 * t), std::sin(20 * t), 0.5);
+      worst = std::max(worst, evaluateState(leg, params, q, footPosition(leg, q) + e).ratio);
+    }
+    benchmark::DoNotOptimize(worst);
+  }
+  state.counters["states_per_second"] =
+      benchmark::Counter(20000.0, benchmark::Counter::kIsIterationInvariantRate);
+}
+BENCHMARK(BM_CertifyPeer_PointSteps_2e4)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 }  // namespace

@@ -66,6 +66,17 @@ COMMANDS = [
      " --json", "verify-lyapunov", {}),
     ("quadtrack verify lyapunov --leg examples/config/paper_leg.yaml --samples 2000 --starts 4"
      " --exclude-clamped --sigma-min 0.01 --find-max-dt --json", "verify-lyapunov", {}),
+    ("quadtrack verify lyapunov --leg tests/data/verify/leg_patch.yaml --certify --sigma-min 0.01"
+     " --exclude-clamped --margin 0.009 --certificate patch.cert --json", "verify-certify", {}),
+    ("quadtrack verify lyapunov --leg tests/data/verify/leg_patch_euler.yaml --certify --dt 0.5 --sigma-min 0.01 --exclude-clamped"
+     " --json", "verify-certify", {}),
+    ("quadtrack verify lyapunov --leg tests/data/verify/leg_patch.yaml --certify --margin 0.0099"
+     " --max-boxes 50 --json", "verify-certify", {}),
+    ("quadtrack verify lyapunov --leg tests/data/verify/leg_patch.yaml --certify --sigma-min 0.01"
+     " --exclude-clamped --find-max-dt --max-boxes 20000 --samples 2000 --starts 4 --json",
+     "verify-certify", {}),
+    ("quadtrack verify check-certificate --leg tests/data/verify/leg_patch.yaml"
+     " --certificate patch.cert --json", "verify-check-certificate", {}),
     ("quadtrack verify descent --scenario examples/config/paper_scenario.yaml --json",
      "verify-descent", {}),
     ("quadtrack simulate measurements --leg examples/config/leg_as_built.yaml --outliers 0.05"

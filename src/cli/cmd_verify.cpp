@@ -146,8 +146,7 @@ int runCertify(Opts& o, const io::LegConfig& config, CLI::App* cmd, Streams& s) 
           << verify::claimStatement(c, region) << "\n  boxes: " << r.proved << " proved, "
           << r.excluded << " outside the region (sigma " << r.excluded_by_reason[0] << ", ball "
           << r.excluded_by_reason[1] << ", clamped " << r.excluded_by_reason[2] << "), "
-          << r.undecided << " undecided; " << r.total << " enclosed in " << sixDigits(r.time_s)
-          << " s\n";
+          << r.undecided << " undecided; " << r.total << " enclosed\n";
     if (r.proved > 0)
       s.out << "  worst proved bound: V(e_k+1) / V(e_k) <= " << formatNumber(r.worst_proved_bound)
             << "; proved " << percent(r.proved_volume_fraction) << " of the region's volume\n";
@@ -173,6 +172,9 @@ int runCertify(Opts& o, const io::LegConfig& config, CLI::App* cmd, Streams& s) 
             << (max_dt->falsified_max_dt_s ? formatNumber(*max_dt->falsified_max_dt_s) + " s" : "none")
             << "\n";
     }
+    s.out << "  time: " << sixDigits(r.time_s) << " s ("
+          << sixDigits(r.time_s > 0.0 ? static_cast<double>(r.total) / r.time_s : 0.0)
+          << " boxes/s)\n";
     if (wrote) s.out << "wrote " << o.certificate << "\n";
   }
   if (!o.certificate.empty() && !wrote)

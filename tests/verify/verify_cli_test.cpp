@@ -18,6 +18,7 @@ namespace {
 const std::string kData = QUADTRACK_TEST_DATA_DIR;
 const std::string kLeg = kData + "/leg_ok.yaml";
 const std::string kRobot = kData + "/verify/robot.yaml";
+const std::string kPatch = kData + "/verify/leg_patch.yaml";
 
 // Bad input: exit 2 and one line on stderr containing `what`.
 void checkBadInput(const std::vector<std::string>& args, const std::string& what) {
@@ -168,4 +169,103 @@ TEST_CASE("bad input to reach and verify exits 2 with one line naming the file, 
   checkBadInput({"verify", "lyapunov", "--leg", kLeg, "--radius", "nan"}, "--radius");
   checkBadInput({"verify", "descent", "--scenario", "/no/such/S.yaml"}, "/no/such/S.yaml");
   checkBadInput({"verify"}, "subcommand is required");
+}
+
+TEST_CASE("verify lyapunov --certify --json gives the verdict, the claim and the boxes; --certificate re-checks") {
+  const fs::path dir = freshDir("certify");
+  fs::create_directories(dir);
+  const std::string cert = (dir / "patch.cert").string();
+  Outcome o = cli({"verify", "lyapunov", "--leg", kPatch, "--certify", "--sigma-min", "0.01",
+                   "--exclude-clamped", "--margin", "0.009", "--certificate", cert, "--jobs", "2",
+                   "--json"});
+  REQUIRE_MESSAGE(o.code == 0, o.err);
+  nlohmann::json j = nlohmann::json::parse(o.out);
+  CHECK(j["verdict"] == "certified");
+  CHECK(j["claim"]["margin"].get<double>() == 0.009);
+  CHECK(j["claim"]["exclude_clamped"] == true);
+  CHECK(j["claim"]["dt"].get<double>() == 0.001);
+  CHECK(j["boxes"]["proved"].get<long>() > 1);
+  CHECK(j["boxes"]["undecided"] == 0);
+  CHECK(j["proved_volume_fraction"].get<double>() == doctest::Approx(1.0));
+  CHECK(j["worst_proved_bound"].get<double>() < 0.991);
+  CHECK(j["counterexample"].is_null());
+  CHECK(j["certified_max_dt"].is_null());
+  CHECK(j["falsified_max_dt"].is_null());
+  CHECK(j["time"].get<double>() >= 0.0);
+  REQUIRE(fs::exists(cert));
+
+  o = cli({"verify", "check-certificate", "--leg", kPatch, "--certificate", cert, "--json"});
+  REQUIRE_MESSAGE(o.code == 0, o.err);
+  const nlohmann::json c = nlohmann::json::parse(o.out);
+  CHECK(c["valid"] == true);
+  CHECK(c["proved"] == j["boxes"]["proved"]);
+  CHECK(c["worst_bound"] == j["worst_proved_bound"]);
+  o = cli({"verify", "check-certificate", "--leg", kPatch, "--certificate", cert});
+  CHECK(o.code == 0);
+  CHECK(o.out.find("verify check-certificate: valid") == 0);
+
+  // The old flag name still works, with the same result.
+  o = cli({"verify", "lyapunov", "--leg", kPatch, "--certify", "--sigma-min", "0.01",
+           "--exclude-clamped", "--margin", "0.009", "--threads", "1", "--json"});
+  REQUIRE_MESSAGE(o.code == 0, o.err);
+  CHECK(nlohmann::json::parse(o.out)["boxes"] == j["boxes"]);
+
+  // Tampered: a leaf's bound lowered.
+  std::ifstream in(cert);
+  std::stringstream text;
+  text << in.rdbuf();
+  std::string t = text.str();
+  const std::size_t leaf = t.find("\np 0.99");
+  REQUIRE(leaf != std::string::npos);
+  t.replace(leaf + 1, 8, "p 0.5000");
+  const std::string bad = (dir / "tampered.cert").string();
+  std::ofstream(bad) << t;
+  checkBadInput({"verify", "check-certificate", "--leg", kPatch, "--certificate", bad},
+                "below the enclosure");
+  checkBadInput({"verify", "check-certificate", "--leg", kData + "/verify/leg_patch_other.yaml",
+                 "--certificate", cert},
+                "another controller: controller.K");
+  checkBadInput({"verify", "check-certificate", "--leg", kPatch, "--certificate", kPatch},
+                "first line");
+  checkBadInput({"verify", "check-certificate", "--leg", kPatch, "--certificate", "/no/such.cert"},
+                "/no/such.cert");
+}
+
+TEST_CASE("verify lyapunov --certify refutes explicit Euler with dt lambda_max(K) > 2 and says unknown on a spent budget") {
+  Outcome o = cli({"verify", "lyapunov", "--leg", kData + "/verify/leg_patch_euler.yaml", "--certify",
+                   "--dt", "0.5", "--sigma-min", "0.01", "--exclude-clamped", "--json"});
+  REQUIRE_MESSAGE(o.code == 0, o.err);
+  nlohmann::json j = nlohmann::json::parse(o.out);
+  CHECK(j["verdict"] == "refuted");
+  CHECK(j["counterexample"]["ratio"].get<double>() > 1.0);
+  CHECK(j["counterexample"]["ratio_lower_bound"].get<double>() > 1.0);
+  o = cli({"verify", "lyapunov", "--leg", kPatch, "--certify", "--margin", "0.0099", "--max-boxes",
+           "50", "--json"});
+  REQUIRE_MESSAGE(o.code == 0, o.err);
+  j = nlohmann::json::parse(o.out);
+  CHECK(j["verdict"] == "unknown");
+  CHECK(j["boxes"]["total"] == 50);
+  CHECK(j["boxes"]["undecided_boxes"].size() > 0);
+  CHECK(j["proved_volume_fraction"].get<double>() < 1.0);
+  const fs::path none = freshDir("unknown_cert");
+  fs::create_directories(none);
+  o = cli({"verify", "lyapunov", "--leg", kPatch, "--certify", "--margin", "0.0099", "--max-boxes",
+           "50", "--certificate", (none / "x.cert").string()});
+  CHECK(o.code == 0);
+  CHECK(o.err.find("no certificate written: the verdict is unknown") != std::string::npos);
+}
+
+TEST_CASE("bad --certify input exits 2 naming the flag") {
+  checkBadInput({"verify", "lyapunov", "--leg", kPatch, "--certify", "--radius", "0"}, "--radius");
+  checkBadInput({"verify", "lyapunov", "--leg", kPatch, "--certify", "--margin", "1"}, "--margin");
+  checkBadInput({"verify", "lyapunov", "--leg", kPatch, "--certify", "--margin", "-0.1"}, "--margin");
+  checkBadInput({"verify", "lyapunov", "--leg", kPatch, "--certify", "--sigma-min", "0.5"},
+                "the region is empty");
+  checkBadInput({"verify", "lyapunov", "--leg", kPatch, "--certify", "--max-boxes", "0"},
+                "--max-boxes");
+  checkBadInput({"verify", "lyapunov", "--leg", kPatch, "--certify", "--time-limit", "0"},
+                "--time-limit");
+  checkBadInput({"verify", "lyapunov", "--leg", kPatch, "--certify", "--jobs", "300"}, "--jobs");
+  checkBadInput({"verify", "lyapunov", "--leg", kPatch, "--margin", "0.1"}, "--margin");
+  checkBadInput({"verify", "lyapunov", "--leg", kPatch, "--jobs", "-1"}, "--jobs");
 }
