@@ -128,4 +128,8 @@ if(QUADTRACK_WITH_PHYSICS AND QUADTRACK_WITH_VISION)
   quadtrack_test_binary(loop_tests
     SOURCES loop/pose_filter_test.cpp loop/ceiling_camera_test.cpp
     LIBS quadtrack::loop opencv_core)
+  quadtrack_test_binary(loop_cli_tests
+    SOURCES loop/loop_cli_test.cpp
+    LIBS quadtrack_cli)
+  add_dependencies(loop_cli_tests quadtrack)
 endif()

@@ -52,3 +52,44 @@ TEST_CASE("export mjcf: a gain <= 0 is bad input naming the file and key, and no
   CHECK(r.err.find("robot.yaml") != std::string::npos);
   CHECK(!std::filesystem::exists(out));
 }
+
+TEST_CASE("walk --physics mujoco: the short walk does not fall, keeps a positive contact margin, reports slip") {
+  const auto dir = test::freshDir("walk_physics");
+  const test::CliOutcome r = test::cli({"walk", "--scenario", kData + "/physics/short.yaml", "--robot",
+                                        kData + "/physics/robot_physics.yaml", "--physics", "mujoco", "--out",
+                                        dir.string(), "--no-figures", "--json"});
+  REQUIRE(r.code == 0);
+  const nlohmann::json p = nlohmann::json::parse(r.out)["physics"];
+  CHECK(p["engine"] == "mujoco");
+  CHECK(p["fell"] == false);
+  CHECK(p["min_contact_margin"].get<double>() > 0.0);
+  // a stance foot may unload while the body sways away from it (0 N is a result, not an error)
+  CHECK(p["min_stance_normal_force"].get<double>() >= 0.0);
+  CHECK(p["min_stance_normal_force"].get<double>() < 1.96 * 9.81 / 3);
+  CHECK(p["max_foot_slip"].get<double>() > 0.0);
+  CHECK(p["max_foot_slip"].get<double>() < 0.01);
+  CHECK(p["mean_foot_slip"].get<double>() <= p["max_foot_slip"].get<double>());
+  CHECK(p["path_deviation"].get<double>() < 0.05);
+  CHECK(p["max_roll"].get<double>() < 0.05);
+  CHECK(std::filesystem::exists(dir / "physics.csv"));
+  CHECK(std::filesystem::exists(dir / "slip.csv"));
+  const nlohmann::json summary = nlohmann::json::parse(readAll(dir / "summary.json"));
+  CHECK(summary["walk"]["physics"] == p);
+}
+
+TEST_CASE("walk --physics: an engine other than mujoco, a closed loop without a camera are bad input") {
+  const auto dir = test::freshDir("walk_physics_bad");
+  test::CliOutcome r = test::cli({"walk", "--physics", "bullet", "--out", dir.string(), "--no-figures"});
+  CHECK(r.code == 2);
+  CHECK(test::oneLine(r.err));
+  CHECK(r.err.find("--physics") != std::string::npos);
+  r = test::cli({"walk", "--closed-loop", "--out", dir.string(), "--no-figures"});
+  CHECK(r.code == 2);
+  CHECK(r.err.find("--camera") != std::string::npos);
+  r = test::cli({"walk", "--physics", "mujoco", "--frame-rate", "0", "--out", dir.string(), "--no-figures"});
+  CHECK(r.code == 2);
+  CHECK(r.err.find("--frame-rate") != std::string::npos);
+  r = test::cli({"walk", "--physics", "mujoco", "--replan-every", "0", "--out", dir.string(), "--no-figures"});
+  CHECK(r.code == 2);
+  CHECK(r.err.find("--replan-every") != std::string::npos);
+}

@@ -23,7 +23,7 @@ gait:
   order: auto                # or the four names in swing order
   duty_factor: 0.85          # >= 0.75 (statically stable crab gait)
   swing_height: 0.02         # swing apex above the floor [m]
-  cycle_time: 1.0            # one crab step, every leg swings once [s]
+  cycle_time: 2.0            # one crab step, every leg swings once [s]
   sway: true                 # shift the CoM into the next support triangle
   min_margin: 0.02           # required static stability margin [m]
 controller: {K: [5.0, 5.0, 5.0], dt: 0.001, integrator: rk4}

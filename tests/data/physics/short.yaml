@@ -1,0 +1,6 @@
+# A short walk for the physics tests: 0.42 m along the diagonal, no obstacle.
+start: [2.0, 2.0]
+goal: [2.3, 2.3]
+obstacles: []
+planner: {eta: 0.1, zeta: 1.0, q_star: 1.5, d_goal_star: 10.0, alpha: 0.01, epsilon: 1.0e-3, max_iterations: 200000, goal_tolerance: 0.01, max_step: 0.05}
+steps: {r: 0.02}
