@@ -20,6 +20,7 @@ if(QUADTRACK_TOP_LEVEL)
   option(QUADTRACK_BUILD_BENCH "Build the quadtrack-bench benchmarks" ON)
   option(QUADTRACK_BUILD_EXAMPLES "Build the examples" ON)
   option(QUADTRACK_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+  option(QUADTRACK_BUILD_FUZZ "Build the libFuzzer targets of fuzz/ (clang only; ASan + UBSan)" OFF)
   include(CTest)
 endif()
 # The optional components (the core, io, app and the CLI are always built);
@@ -35,6 +36,15 @@ if(NOT QUADTRACK_TOP_LEVEL)
   set(QUADTRACK_BUILD_BENCH OFF)
   set(QUADTRACK_BUILD_EXAMPLES OFF)
   set(QUADTRACK_SANITIZE OFF)
+  set(QUADTRACK_BUILD_FUZZ OFF)
+endif()
+
+if(QUADTRACK_BUILD_FUZZ)
+  # Everything the fuzzers link is built with coverage for libFuzzer and the
+  # sanitizers (fuzz/CMakeLists.txt links the fuzzers themselves).
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer
+                      -fno-sanitize-recover=undefined)
+  add_compile_definitions(EIGEN_MALLOC_ALREADY_ALIGNED=1)
 endif()
 
 if(QUADTRACK_SANITIZE)
@@ -95,6 +105,21 @@ if(QUADTRACK_BUILD_BENCH)
 endif()
 if(QUADTRACK_BUILD_EXAMPLES)
   add_subdirectory(examples)
+endif()
+if(QUADTRACK_BUILD_FUZZ)
+  add_subdirectory(fuzz)
+endif()
+
+# Man pages from --help (help2man): `cmake --build build --target man` writes
+# build/man/quadtrack*.1, one per command the binary was built with.
+find_program(QUADTRACK_HELP2MAN help2man)
+if(QUADTRACK_TOP_LEVEL AND QUADTRACK_HELP2MAN)
+  find_package(Python3 REQUIRED COMPONENTS Interpreter)
+  add_custom_target(man
+    COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/cmake/make_man.py $<TARGET_FILE:quadtrack>
+            ${PROJECT_BINARY_DIR}/man ${QUADTRACK_HELP2MAN}
+    DEPENDS quadtrack
+    COMMENT "Man pages from quadtrack --help")
 endif()
 
 # --- CMake package: find_package(quadtrack) ---------------------------------

@@ -22,8 +22,14 @@ removing trailing blanks; an expected line that is just `…` matches any number
 of output lines (none included), and an expected line that ends with `…`
 matches one line that starts with the text before it.
 
-A block whose first command names a command the binary does not have (an
-optional component switched off) is skipped, and said so.
+A block with a command the binary does not have (an optional component
+switched off) is skipped, and said so.
+
+The pages' links are checked too: a relative link must name a file or folder
+of the repository (and, with #anchor, a heading of that page), a file named
+in backquotes by its repository path (`src/plan/planner.cpp`) must exist; and no file of
+the repository may point at the material outside it that the project was made
+from (the docs describe it in the project's own words).
 
 Usage: check_docs_examples.py --bin DIR [--root ROOT] [--jobs N] [FILE.md ...]
        [--expect-mismatch TEXT]...
@@ -136,20 +142,41 @@ def matches(expected, found):
     return match(0, 0)
 
 
-def registered_commands(binary_dir):
-    """The top-level commands of the built binary, from its --help."""
-    out = subprocess.run([os.path.join(binary_dir, "quadtrack"), "--help"], capture_output=True,
-                         text=True, check=True).stdout
-    commands = set()
-    in_list = False
+def registered_commands(binary_dir, words=()):
+    """Every command path of the built binary (("calibrate", "camera"), ...), from --help."""
+    out = subprocess.run([os.path.join(binary_dir, "quadtrack"), *words, "--help"],
+                         capture_output=True, text=True, check=True).stdout
+    found, in_list = set(), False
     for line in out.splitlines():
         if line.startswith("Subcommands:"):
             in_list = True
-        elif in_list and line.startswith("  "):
-            commands.add(line.split()[0])
+        elif in_list and line.startswith("  ") and line.split():
+            path = (*words, line.split()[0])
+            found.add(path)
+            found |= registered_commands(binary_dir, path)
         elif in_list and line.strip():
             in_list = False
-    return commands
+    return found
+
+
+def missing_command(command_line, available):
+    """The command a `quadtrack ...` line names that this build does not have, or None."""
+    words = []
+    for word in command_line.split()[1:]:
+        if word.startswith("-") or not re.match(r"^[a-z]+$", word):
+            break
+        words.append(word)
+    for n in range(1, len(words) + 1):
+        path = tuple(words[:n])
+        if path in available:
+            continue
+        # A word after a full command is an argument; after a group, an unknown command.
+        if n > 1 and not any(p[:n - 1] == path[:-1] and len(p) == n for p in available):
+            return None
+        return " ".join(path)
+    if "--image" in command_line.split() and ("detect",) not in available:
+        return "run --image"
+    return None
 
 
 def scratch_folder(root):
@@ -211,6 +238,91 @@ def pages(root):
     return found
 
 
+def slug(heading):
+    """GitHub's anchor of a heading."""
+    text = re.sub(r"\[([^\]]*)\]\([^)]*\)", r"\1", heading.strip().lower())
+    return re.sub(r"[^\w\- ]", "", text).replace(" ", "-")
+
+
+def anchors(path):
+    found = set()
+    counts = {}
+    in_code = False
+    with open(path, encoding="utf-8") as f:
+        for line in f:
+            if re.match(r"^\s*(```|~~~)", line):
+                in_code = not in_code
+                continue
+            m = None if in_code else re.match(r"^#{1,6}\s+(.*?)\s*#*\s*$", line)
+            if m:
+                base = slug(m.group(1))
+                n = counts.get(base, 0)
+                counts[base] = n + 1
+                found.add(base if n == 0 else f"{base}-{n}")
+    return found
+
+
+def check_links(path, root):
+    """Problems with the page's links: missing targets, anchors, the outside."""
+    rel = os.path.relpath(path, root)
+    problems = []
+    in_code = False
+    with open(path, encoding="utf-8") as f:
+        lines = f.read().split("\n")
+    for number, line in enumerate(lines, start=1):
+        if re.match(r"^\s*(```|~~~)", line):
+            in_code = not in_code
+            continue
+        if in_code:
+            continue
+        for named in re.findall(r"`((?:src|include|tests|examples|cmake|bench|tune|verify|docs|"
+                                r"\.ci)/[^`\s*<>{}…]*\.[A-Za-z0-9]+)(?::[0-9]+)?`", line):
+            if not os.path.isfile(os.path.join(root, named)):
+                problems.append(f"{rel}:{number}: names the file '{named}', which is not in the "
+                                f"repository")
+        prose = re.sub(r"`[^`]*`", "", line)
+        for target in re.findall(r"\]\(([^)\s]+)(?:\s+\"[^\"]*\")?\)", prose):
+            if re.match(r"^[a-z][a-z0-9+.-]*:", target):
+                continue  # http:, https:, mailto:
+            file_part, _, anchor = target.partition("#")
+            target_path = os.path.normpath(os.path.join(os.path.dirname(path), file_part)) \
+                if file_part else path
+            if not (target_path == root or target_path.startswith(root + os.sep)):
+                problems.append(f"{rel}:{number}: link '{target}' leaves the repository")
+                continue
+            if not os.path.exists(target_path):
+                problems.append(f"{rel}:{number}: link '{target}' names no file of the repository")
+                continue
+            if anchor and target_path.endswith(".md") and anchor not in anchors(target_path):
+                problems.append(f"{rel}:{number}: link '{target}': no heading with the anchor "
+                                f"'#{anchor}' in {os.path.relpath(target_path, root)}")
+    return problems
+
+
+# The project's source material lives outside the repository; nothing in the
+# repository may point there (split so that this file does not match itself).
+OUTSIDE = ("../" + "shared", "/work/" + "shared")
+
+
+def outside_references(root):
+    """Lines of any text file of the repository that point at the outside material."""
+    problems = []
+    for folder, dirs, files in os.walk(root):
+        dirs[:] = sorted(d for d in dirs if not d.startswith(".") and not d.startswith("build"))
+        for name in sorted(files):
+            path = os.path.join(folder, name)
+            try:
+                with open(path, encoding="utf-8") as f:
+                    lines = f.read().split("\n")
+            except (UnicodeDecodeError, OSError):
+                continue
+            for number, line in enumerate(lines, start=1):
+                if any(o in line for o in OUTSIDE):
+                    problems.append(f"{os.path.relpath(path, root)}:{number}: points outside the "
+                                    f"repository ('{line.strip()[:80]}')")
+    return problems
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--bin", required=True, help="folder of the built quadtrack binary")
@@ -224,6 +336,9 @@ def main():
     binary_dir = os.path.abspath(args.bin)
     files = [os.path.abspath(f) for f in args.files] or pages(root)
     blocks = [b for f in files for b in extract_blocks(f, root)]
+    link_problems = [p for f in files for p in check_links(f, root)]
+    if not args.files:
+        link_problems += outside_references(root)
     available = registered_commands(binary_dir)
     env = dict(os.environ)
     env["PATH"] = binary_dir + os.pathsep + env.get("PATH", "")
@@ -231,9 +346,9 @@ def main():
 
     runnable = []
     for block in blocks:
-        words = block.commands[0].text.split()
-        if len(words) > 1 and not words[1].startswith("-") and words[1] not in available:
-            print(f"skipped {block.page}:{block.line}: this build has no '{words[1]}' command")
+        missing = [m for m in (missing_command(c.text, available) for c in block.commands) if m]
+        if missing:
+            print(f"skipped {block.page}:{block.line}: this build has no '{missing[0]}' command")
         else:
             runnable.append(block)
 
@@ -241,6 +356,7 @@ def main():
     with concurrent.futures.ThreadPoolExecutor(max_workers=max(1, args.jobs)) as pool:
         for result in pool.map(lambda b: run_block(b, root, env), runnable):
             failures.extend(result)
+    failures = link_problems + failures
     report = "".join(f + ("\n" if not f.endswith("\n") else "") for f in failures)
     commands = sum(len(b.commands) for b in runnable)
 
@@ -258,10 +374,11 @@ def main():
         return 0
     if failures:
         sys.stderr.write(report)
-        print(f"{len(failures)} of {len(runnable)} example blocks do not match their page",
-              file=sys.stderr)
+        print(f"{len(link_problems)} broken links; {len(failures) - len(link_problems)} of "
+              f"{len(runnable)} example blocks do not match their page", file=sys.stderr)
         return 1
-    print(f"{commands} commands in {len(runnable)} example blocks of {len(files)} pages match")
+    print(f"{commands} commands in {len(runnable)} example blocks of {len(files)} pages match; "
+          f"their links resolve")
     return 0
 
 

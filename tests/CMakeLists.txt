@@ -27,6 +27,7 @@ endfunction()
 quadtrack_test_binary(core_tests
   SOURCES core/field_test.cpp core/planner_test.cpp core/crab_steps_test.cpp core/leg_test.cpp
           core/controller_test.cpp core/paper_test.cpp core/parallel_test.cpp
+          core/repulsion_test.cpp core/planner_methods_test.cpp
   LIBS quadtrack::core quadtrack::parallel)
 
 quadtrack_test_binary(alloc_tests
@@ -35,6 +36,7 @@ quadtrack_test_binary(alloc_tests
 
 quadtrack_test_binary(io_tests
   SOURCES io/config_test.cpp io/files_test.cpp io/robot_config_test.cpp
+          io/planner_method_config_test.cpp
   LIBS quadtrack::io)
 
 quadtrack_test_binary(cli_tests
@@ -52,6 +54,7 @@ if(QUADTRACK_WITH_VISION)
   quadtrack_test_binary(vision_tests
     SOURCES vision/camera_test.cpp vision/palette_test.cpp vision/circle_fit_test.cpp
             vision/detect_test.cpp vision/homography_test.cpp vision/render_test.cpp
+            vision/robot_pose_test.cpp
             vision/cli_test.cpp
     LIBS quadtrack::vision quadtrack_cli opencv_imgproc opencv_imgcodecs opencv_calib3d)
 endif()
@@ -59,7 +62,8 @@ endif()
 if(QUADTRACK_WITH_VERIFY)
   quadtrack_test_binary(verify_tests
     SOURCES verify/leg_derivatives_test.cpp verify/reach_test.cpp verify/lyapunov_test.cpp
-            verify/descent_test.cpp
+            verify/descent_test.cpp verify/interval_test.cpp verify/step_enclosure_test.cpp
+            verify/certify_test.cpp
     LIBS quadtrack::verify)
 
   quadtrack_test_binary(verify_cli_tests
@@ -81,6 +85,15 @@ if(QUADTRACK_WITH_TUNE)
     SOURCES tune/tune_cli_test.cpp
     LIBS quadtrack_cli)
   add_dependencies(tune_cli_tests quadtrack)
+endif()
+
+# Outputs that never destroy data, bounds at the libraries, the kill test
+# (issue 13): the commands of every component, in-process and as processes.
+if(QUADTRACK_WITH_VISION AND QUADTRACK_WITH_TUNE AND QUADTRACK_WITH_VERIFY)
+  quadtrack_test_binary(robust_cli_tests
+    SOURCES cli/outputs_test.cpp cli/bounds_test.cpp cli/kill_test.cpp
+    LIBS quadtrack_cli)
+  add_dependencies(robust_cli_tests quadtrack)
 endif()
 
 # The layer check (cmake/check_layers.py) on the tree, and on a tree with
@@ -114,6 +127,34 @@ add_test(NAME docs_checker_fails_on_stale_examples
                  --expect-mismatch "stale.md:13: '$ quadtrack plan"
                  --expect-mismatch "stale.md:21: '$ quadtrack track"
                  --expect-mismatch "stale.md:28: '$ quadtrack plan --scenario examples/config/no_such_scenario.yaml' exited 2")
+# Real --json outputs and written files of every command family, and the
+# example YAML inputs, against docs/schemas/ (cmake/check_schemas.py); the
+# layer diagram of docs/architecture.md against cmake/check_layers.py's LAYERS.
+add_test(NAME docs_schemas_every_output_and_input_validates
+         COMMAND ${QUADTRACK_DOCS_PYTHON} ${PROJECT_SOURCE_DIR}/cmake/check_schemas.py
+                 --bin $<TARGET_FILE_DIR:quadtrack> --root ${PROJECT_SOURCE_DIR})
+add_test(NAME docs_architecture_shows_the_layers
+         COMMAND ${QUADTRACK_DOCS_PYTHON} ${PROJECT_SOURCE_DIR}/cmake/check_docs_layers.py
+                 ${PROJECT_SOURCE_DIR})
+add_test(NAME docs_schemas_check_fails_on_a_stale_schema
+         COMMAND ${QUADTRACK_DOCS_PYTHON} ${PROJECT_SOURCE_DIR}/cmake/check_schemas.py
+                 --bin $<TARGET_FILE_DIR:quadtrack> --root ${PROJECT_SOURCE_DIR} --only plan
+                 --schema plan=${CMAKE_CURRENT_SOURCE_DIR}/data/docs/stale_plan.schema.json
+                 --expect-problem "against plan.schema.json: (top): 'step_count' is a required property"
+                 --expect-problem "against plan.schema.json: (top): Additional properties are not allowed ('steps' was unexpected)"
+                 --expect-problem "against plan.schema.json: iterations: 753 is not of type 'string'")
+
+# The whole robot walks (issue 9): the core walk library and the robot file.
+quadtrack_test_binary(walk_tests
+  SOURCES walk/stability_test.cpp walk/swing_test.cpp walk/walk_test.cpp walk/robot_file_test.cpp
+  LIBS quadtrack::io)
+target_compile_definitions(walk_tests PRIVATE QUADTRACK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+quadtrack_test_binary(walk_cli_tests
+  SOURCES walk/walk_cli_test.cpp
+  LIBS quadtrack_cli)
+add_dependencies(walk_cli_tests quadtrack)
+target_compile_definitions(walk_cli_tests PRIVATE QUADTRACK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 if(QUADTRACK_WITH_PHYSICS)
   quadtrack_test_binary(physics_tests
