@@ -198,6 +198,9 @@ ClosedLoopResult runClosedLoop(const RobotDescription& description, const physic
     // Open loop: the scenario's start, the camera never used.
     world.start_W = params.closed ? com_est : scenario.start_W;
     world.obstacles = fixed;
+    // The plan ends within stop_distance/2 of the goal (above the descent's floor, goalToleranceFloor).
+    world.planner.goal_tolerance_m =
+        std::max(1.01 * goalToleranceFloor(world.field, world.planner), std::min(world.planner.goal_tolerance_m, 0.5 * params.stop_distance_m));
     const double segment_s = (steps_per_segment + 1) * description.gait.cycle_time_s;
     for (std::size_t i = 0; i < moving.size(); ++i) {
       const Track& track = tracks[i];
