@@ -76,5 +76,6 @@ target_link_libraries(quadtrack_io PUBLIC quadtrack_core yaml-cpp nlohmann_json:
 quadtrack_library(app SOURCES
   app/gnuplot.cpp
   app/figures.cpp
-  app/paper_job.cpp)
+  app/paper_job.cpp
+  app/planner_bench.cpp)
 target_link_libraries(quadtrack_app PUBLIC quadtrack_io)

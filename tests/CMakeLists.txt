@@ -40,7 +40,7 @@ quadtrack_test_binary(io_tests
   LIBS quadtrack::io)
 
 quadtrack_test_binary(cli_tests
-  SOURCES cli/cli_test.cpp
+  SOURCES cli/cli_test.cpp cli/bench_planners_cli_test.cpp
   LIBS quadtrack_cli)
 add_dependencies(cli_tests quadtrack)
 # The core commands' tests check the optional components' extensions where built.
@@ -77,7 +77,8 @@ if(QUADTRACK_WITH_TUNE)
   quadtrack_test_binary(tune_tests
     SOURCES tune/leg_calibration_test.cpp tune/measurements_test.cpp tune/checkpoint_test.cpp
             tune/optimizer_test.cpp tune/scenario_generator_test.cpp tune/planner_tuning_test.cpp
-            tune/controller_tuning_test.cpp
+            tune/controller_tuning_test.cpp tune/planner_methods_success_test.cpp
+            tune/generator_solvability_test.cpp
     LIBS quadtrack::tune Ceres::ceres)
 
   quadtrack_test_binary(tune_cli_tests

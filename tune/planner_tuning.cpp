@@ -102,7 +102,8 @@ WorldSetStats summarize(const std::vector<PlanOutcome>& outcomes) {
   WorldSetStats s;
   s.worlds = static_cast<int>(outcomes.size());
   for (PlanStatus st : {PlanStatus::kCollision, PlanStatus::kLocalMinimum, PlanStatus::kSaddle,
-                        PlanStatus::kMaximum, PlanStatus::kMaxIterations})
+                        PlanStatus::kMaximum, PlanStatus::kMaxIterations,
+                        PlanStatus::kStalled})
     s.failures[statusName(st)] = 0;
   s.failures["too_close"] = 0;
   double clearance_sum = 0.0, ratio_sum = 0.0;
@@ -246,24 +247,8 @@ PlannerTuningResult tunePlanner(const std::vector<TuningWorld>& worlds,
 
 std::vector<TuningWorld> loadTuningWorlds(const std::vector<std::string>& paths) {
   std::vector<TuningWorld> worlds;
-  for (const std::string& path : paths) {
-    std::error_code ec;
-    if (fs::is_directory(path, ec)) {
-      std::vector<std::string> files;
-      for (const fs::directory_entry& e : fs::directory_iterator(path, ec)) {
-        const std::string ext = e.path().extension().string();
-        if (e.is_regular_file() && (ext == ".yaml" || ext == ".yml"))
-          files.push_back(e.path().string());
-      }
-      if (ec) throw io::InputError(path, "cannot read folder: " + ec.message());
-      if (files.empty())
-        throw io::InputError(path, "expected scenario files (*.yaml) in this folder, found none");
-      std::sort(files.begin(), files.end());
-      for (const std::string& f : files) worlds.push_back({f, io::loadScenario(f)});
-    } else {
-      worlds.push_back({path, io::loadScenario(path)});
-    }
-  }
+  for (const std::string& path : paths)
+    for (const std::string& f : io::scenarioFiles(path)) worlds.push_back({f, io::loadScenario(f)});
   if (worlds.empty())
     throw io::InputError("--scenarios", "expected scenario files or folders, found none");
 

@@ -6,8 +6,10 @@
 #include <sstream>
 
 #include "quadtrack/app/paper_job.hpp"
+#include "quadtrack/app/planner_bench.hpp"
 #include "src/cli/cli.hpp"
 #include "quadtrack/common/param_error.hpp"
+#include "quadtrack/io/config.hpp"
 #include "quadtrack/io/files.hpp"
 #include "quadtrack/io/results.hpp"
 
@@ -201,6 +203,66 @@ void registerCoreCommands(Registry& registry) {
           if (!o->out.empty())
             s.out << "wrote " << io::joinPath(o->out, "path.csv") << ", "
                   << io::joinPath(o->out, "steps.csv") << "\n";
+        }
+        return kExitOk;
+      });
+    });
+  }
+
+  // --- bench planners ------------------------------------------------------
+  {
+    struct BenchOpts {
+      std::vector<std::string> scenarios;
+      std::string out;
+      double min_clearance = 0.1;
+      int figure_world = -1;
+      bool json = false, no_figures = false;
+    };
+    auto o = std::make_shared<BenchOpts>();
+    CLI::App* group = commandGroup(app, "bench", "Compare the planner methods over worlds");
+    CLI::App* cmd = group->add_subcommand(
+        "planners", "Every planner method (gradient, escape, navigation; FIRAS and Ge-Cui) over "
+                    "a set of worlds: success, length ratio, clearance, time per plan");
+    cmd->add_option("--scenarios", o->scenarios, "Scenario files or folders of them")->required();
+    cmd->add_option("--min-clearance", o->min_clearance,
+                    "A plan succeeds when it reaches the goal at least this far from every "
+                    "obstacle [m]")
+        ->capture_default_str();
+    cmd->add_option("--out", o->out, "Folder for planners.csv and the figure planner_paths.png");
+    cmd->add_option("--figure-world", o->figure_world,
+                    "Index of the world drawn (default: the first where gradient fails)");
+    cmd->add_flag("--no-figures", o->no_figures, "With --out: skip the figure");
+    cmd->add_flag("--json", o->json, "Print one JSON object on stdout");
+    cmd->callback([&registry, o] {
+      registry.select([o](Streams& s) {
+        requireNonNegative("--min-clearance", o->min_clearance);
+        std::vector<app::BenchWorld> worlds;
+        for (const std::string& path : o->scenarios)
+          for (const std::string& f : io::scenarioFiles(path))
+            worlds.push_back({f, io::loadScenario(f)});
+        app::PlannerBench bench;
+        try {
+          bench = app::benchPlanners(worlds, o->min_clearance, o->figure_world);
+        } catch (const ParamError& e) {
+          const std::string flag = e.key() == "min_clearance" ? "--min-clearance" : "--figure-world";
+          throw ParamError(flag, e.expected(), e.found());
+        }
+        std::vector<std::string> files;
+        app::FigureReport figure;
+        if (!o->out.empty())
+          figure = app::writePlannerBench(o->out, bench, worlds, !o->no_figures, &files);
+        if (o->json) {
+          s.out << app::plannerBenchJson(bench, worlds).dump() << "\n";
+        } else {
+          s.out << "bench planners: " << worlds.size() << " worlds, success = reached with "
+                << "clearance >= " << o->min_clearance << " m\n"
+                << app::plannerBenchTable(bench) << "figure world: "
+                << worlds[static_cast<std::size_t>(bench.figure_world)].name << "\n";
+          for (const std::string& f : files) s.out << "wrote " << f << "\n";
+        }
+        if (!o->out.empty() && !o->no_figures && !figure.drawn) {
+          s.err << "bench planners: figure not drawn: " << figure.error << "\n";
+          return kExitFailure;
         }
         return kExitOk;
       });

@@ -2,9 +2,12 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <optional>
 
+#include "quadtrack/io/input_error.hpp"
 #include "quadtrack/io/yaml_reader.hpp"
 
 namespace quadtrack::io {
@@ -366,6 +369,21 @@ std::string toYaml(const PlannerConfig& c) {
 
 Scenario parseScenario(const std::string& yaml_text, const std::string& source) {
   return readScenario(YamlNode::parse(yaml_text, source));
+}
+
+std::vector<std::string> scenarioFiles(const std::string& path) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  if (!fs::is_directory(path, ec)) return {path};
+  std::vector<std::string> files;
+  for (const fs::directory_entry& e : fs::directory_iterator(path, ec)) {
+    const std::string ext = e.path().extension().string();
+    if (e.is_regular_file() && (ext == ".yaml" || ext == ".yml")) files.push_back(e.path().string());
+  }
+  if (ec) throw InputError(path, "cannot read folder: " + ec.message());
+  if (files.empty()) throw InputError(path, "expected scenario files (*.yaml) in this folder, found none");
+  std::sort(files.begin(), files.end());
+  return files;
 }
 
 Scenario loadScenario(const std::string& path) { return readScenario(YamlNode::loadFile(path)); }

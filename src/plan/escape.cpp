@@ -2,7 +2,9 @@
 // (Barraquand and Latombe's randomized path planner, simplified: one walk per
 // stall, longer each time the same trap is met again).
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
 #include <random>
 
 #include "src/plan/methods.hpp"
@@ -18,6 +20,19 @@ constexpr double kTurn_rad = M_PI / 6.0;  // largest turn of the walk's heading 
 // A uniform double in [0, 1) from 53 random bits: the same on every standard
 // library (std::uniform_real_distribution is not specified bit for bit).
 double unit(std::mt19937_64& rng) { return static_cast<double>(rng() >> 11) * 0x1.0p-53; }
+
+// Smallest distance from the segment [a, b] to an obstacle boundary [m].
+double segmentClearance(const PotentialField& field, const Eigen::Vector2d& a,
+                        const Eigen::Vector2d& b) {
+  double best = std::numeric_limits<double>::infinity();
+  const Eigen::Vector2d ab = b - a;
+  const double len2 = ab.squaredNorm();
+  for (const CircleObstacle& o : field.obstacles()) {
+    const double t = len2 > 0.0 ? std::clamp((o.center_W - a).dot(ab) / len2, 0.0, 1.0) : 0.0;
+    best = std::min(best, (a + t * ab - o.center_W).norm() - o.radius_m);
+  }
+  return best;
+}
 
 }  // namespace
 
@@ -80,7 +95,12 @@ PlanResult planEscape(const PotentialField& field, const PlannerParams& params,
       anchor_distance = best_distance;
     }
     if (critical || no_progress) {
-      if (result.escapes >= e.max_escapes) {
+      // With FIRAS, a stall in clear sight of the goal is U's own minimum
+      // pushed off the goal by the repulsion of a nearby obstacle: no walk
+      // leads to another basin, so it is reported as the descent's end.
+      const bool in_sight = field.params().repulsion == Repulsion::kFiras &&
+                            segmentClearance(field, p, field.goal()) >= e.walk_clearance_m;
+      if (result.escapes >= e.max_escapes || in_sight) {
         PlanStatus status = PlanStatus::kStalled;
         if (critical)
           status = classifyCriticalPoint(field.evaluate(p).hessian, &result.critical_eigenvalues);

@@ -32,7 +32,7 @@ TEST_CASE(
     RC_ASSERT((s.goal_W - s.start_W).norm() >= p.min_start_goal_m);
     for (const Eigen::Vector2d& q : {s.start_W, s.goal_W})
       RC_ASSERT(q.minCoeff() >= 0.0 && q.maxCoeff() <= p.arena_m);
-    RC_ASSERT(hasClearPath(s, p.arena_m, p.clearance_m));
+    // Solvability is checked by an independent method in generator_solvability_test.cpp.
     RC_ASSERT(s.field.eta == 0.1);  // Table I
     RC_ASSERT(s.planner.max_iterations == 20000);
   });

@@ -3,6 +3,7 @@
 // missing keys, wrong counts, NaN/inf and out-of-domain values are InputErrors.
 
 #include <string>
+#include <vector>
 
 #include "quadtrack/control/controller.hpp"
 #include "quadtrack/leg/leg.hpp"
@@ -27,6 +28,11 @@ struct PlannerConfig {
 };
 
 Scenario loadScenario(const std::string& path);
+
+/// The scenario files a path names: a file itself, or every *.yaml / *.yml of
+/// a folder, sorted by name. Throws InputError naming the path for an
+/// unreadable folder or one without scenarios.
+std::vector<std::string> scenarioFiles(const std::string& path);
 Scenario parseScenario(const std::string& yaml_text, const std::string& source);
 
 LegConfig loadLegConfig(const std::string& path);

@@ -36,7 +36,10 @@ std::string methodNames();
 /// of walk_steps steps of max_step in uniformly drawn directions, each step
 /// that would come closer than walk_clearance to an obstacle drawn again; the
 /// walk doubles in length each time the descent stalls again within
-/// kSameStallRadius_m of an earlier stall. Then the descent resumes.
+/// kSameStallRadius_m of an earlier stall. Then the descent resumes. A stall
+/// whose straight way to the goal keeps walk_clearance is not escaped: it is
+/// U's own minimum, pushed off the goal by the repulsion (FIRAS with an
+/// obstacle near the goal; Ge-Cui repulsion has none), and is reported.
 struct EscapeParams {
   int max_escapes = 30;             // escapes before the plan gives up, [0, 10000]
   int stall_window = 300;           // iterations, [10, 1e6]
