@@ -6,7 +6,7 @@ find_package(orocos_kdl REQUIRED)
 add_executable(quadtrack-bench bench_main.cpp core_bench.cpp)
 target_compile_options(quadtrack-bench PRIVATE -Wall -Wextra)
 target_include_directories(quadtrack-bench PRIVATE ${orocos_kdl_INCLUDE_DIRS})
-target_link_libraries(quadtrack-bench PRIVATE quadtrack::core benchmark::benchmark
+target_link_libraries(quadtrack-bench PRIVATE quadtrack::core quadtrack::mpi benchmark::benchmark
                       ${orocos_kdl_LIBRARIES})
 if(QUADTRACK_WITH_VISION)
   target_sources(quadtrack-bench PRIVATE vision_bench.cpp)

@@ -1,8 +1,30 @@
 #include <benchmark/benchmark.h>
 
 #include "alloc_counter.hpp"
+#include "quadtrack/mpi/mpi.hpp"
 
-BENCHMARK_MAIN();
+namespace {
+// Under mpirun the ranks other than 0 run the same benchmarks (those that
+// split work over ranks need every rank) and report nothing.
+class SilentReporter : public benchmark::BenchmarkReporter {
+ public:
+  bool ReportContext(const Context&) override { return true; }
+  void ReportRuns(const std::vector<Run>&) override {}
+};
+}  // namespace
+
+int main(int argc, char** argv) {
+  quadtrack::mpi::init(&argc, &argv);
+  benchmark::Initialize(&argc, argv);
+  if (quadtrack::mpi::isRoot()) {
+    benchmark::RunSpecifiedBenchmarks();
+  } else {
+    SilentReporter silent;
+    benchmark::RunSpecifiedBenchmarks(&silent);
+  }
+  benchmark::Shutdown();
+  return 0;
+}
 
 #include <cstdlib>
 #include <new>

@@ -4,6 +4,8 @@
 
 #include <benchmark/benchmark.h>
 
+#include "quadtrack/mpi/mpi.hpp"
+
 #include "quadtrack/paper/paper.hpp"
 #include "quadtrack/tune/leg_calibration.hpp"
 #include "quadtrack/tune/measurements.hpp"
@@ -50,7 +52,9 @@ void BM_CalibrateLeg_300_NumericDiff(benchmark::State& state) {
 BENCHMARK(BM_CalibrateLeg_300_NumericDiff)->Unit(benchmark::kMillisecond);
 
 // One planner evaluation of the tuner: Table I gains planned on 40 generated
-// worlds with `jobs` threads; items = plans.
+// worlds with `jobs` threads per MPI rank; items = plans. A fixed iteration
+// count, so that under `mpirun -np N quadtrack-bench --benchmark_filter=PlanEval`
+// every rank runs the same collectives; compare plans_per_second across N.
 void BM_PlanEval(benchmark::State& state) {
   ScenarioGenParams gen;
   gen.count = 40;
@@ -64,6 +68,7 @@ void BM_PlanEval(benchmark::State& state) {
     benchmark::DoNotOptimize(outcomes.data());
   }
   state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(pointers.size()));
+  state.counters["ranks"] = quadtrack::mpi::size();
   state.counters["plans_per_second"] = benchmark::Counter(
       static_cast<double>(state.iterations() * static_cast<std::int64_t>(pointers.size())),
       benchmark::Counter::kIsRate);
@@ -72,6 +77,7 @@ BENCHMARK(BM_PlanEval)
     ->ArgName("threads")
     ->Arg(1)
     ->Arg(2)
+    ->Iterations(40)
     ->UseRealTime()
     ->Unit(benchmark::kMillisecond);
 

@@ -79,3 +79,11 @@ quadtrack_library(app SOURCES
   app/paper_job.cpp
   app/planner_bench.cpp)
 target_link_libraries(quadtrack_app PUBLIC quadtrack_io)
+
+# Scale-out over MPI ranks (src/mpi/): with MPI when found (QUADTRACK_WITH_MPI),
+# else one rank of one; the tuners and verifiers use it either way.
+quadtrack_library(mpi SOURCES mpi/mpi.cpp)
+if(QUADTRACK_WITH_MPI)
+  target_link_libraries(quadtrack_mpi PRIVATE MPI::MPI_CXX)
+  target_compile_definitions(quadtrack_mpi PRIVATE QUADTRACK_WITH_MPI=1)
+endif()

@@ -17,4 +17,4 @@ quadtrack_library(tune SOURCES
 # Ceres and NLopt stay out of the public headers.
 target_link_libraries(quadtrack_tune
   PUBLIC quadtrack_io
-  PRIVATE Ceres::ceres NLopt::nlopt quadtrack_parallel)
+  PRIVATE Ceres::ceres NLopt::nlopt quadtrack_parallel quadtrack_mpi)

@@ -1,5 +1,9 @@
 #include "quadtrack/tune/checkpoint.hpp"
 
+#include <filesystem>
+
+#include "quadtrack/mpi/mpi.hpp"
+
 #include <fcntl.h>
 #include <unistd.h>
 
@@ -54,7 +58,8 @@ std::uint64_t EvaluationJournal::fingerprint(const std::string& job) {
   return h;
 }
 
-EvaluationJournal::EvaluationJournal(const std::string& path, const std::string& job)
+EvaluationJournal::EvaluationJournal(const std::string& path, const std::string& job,
+                                     Access access)
     : path_(path) {
   const std::string expected = header(job);
   std::string content;
@@ -97,6 +102,7 @@ EvaluationJournal::EvaluationJournal(const std::string& path, const std::string&
     }
     loaded_ = records_.size();
   }
+  if (access == Access::kReadOnly) return;
   fd_ = ::open(path.c_str(), O_WRONLY | O_CREAT, 0644);
   if (fd_ < 0)
     throw io::InputError(path, std::string("cannot write checkpoint: ") + std::strerror(errno));
@@ -132,9 +138,41 @@ void EvaluationJournal::record(const std::vector<double>& x, const std::vector<d
   line += " =";
   for (double v : values) line += " " + hexFloat(v);
   line += "\n";
-  if (::write(fd_, line.data(), line.size()) != static_cast<ssize_t>(line.size()))
+  if (fd_ >= 0 && ::write(fd_, line.data(), line.size()) != static_cast<ssize_t>(line.size()))
     throw io::InputError(path_, std::string("cannot write checkpoint: ") + std::strerror(errno));
   records_[x] = values;
+}
+
+std::unique_ptr<EvaluationJournal> openJournal(const std::string& path, const std::string& job,
+                                               bool* created) {
+  std::unique_ptr<EvaluationJournal> journal;
+  std::string error;
+  if (mpi::isRoot()) {
+    *created = !std::filesystem::exists(path);
+    try {
+      journal = std::make_unique<EvaluationJournal>(path, job);
+    } catch (const std::exception& e) {
+      error = e.what();
+      if (mpi::size() == 1) throw;
+      mpi::broadcast(error);
+      throw;
+    }
+  }
+  error = mpi::broadcast(error);  // also: rank 0 has written the file before the others read it
+  if (!error.empty()) throw io::InputError(path, "refused on rank 0: " + error);
+  if (!mpi::isRoot()) {
+    *created = false;
+    journal = std::make_unique<EvaluationJournal>(path, job, EvaluationJournal::Access::kReadOnly);
+  }
+  return journal;
+}
+
+void discardUnusedJournal(std::unique_ptr<EvaluationJournal>* journal, bool created) {
+  if (!*journal || !created || (*journal)->size() != 0 || !mpi::isRoot()) return;
+  const std::string path = (*journal)->path();
+  journal->reset();
+  std::error_code ec;
+  std::filesystem::remove(path, ec);
 }
 
 }  // namespace quadtrack::tune

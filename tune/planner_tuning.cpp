@@ -13,6 +13,7 @@
 #include "quadtrack/io/input_error.hpp"
 #include "quadtrack/paper/paper.hpp"
 #include "quadtrack/common/parallel.hpp"
+#include "quadtrack/mpi/mpi.hpp"
 
 namespace quadtrack::tune {
 
@@ -89,11 +90,28 @@ void validate(const PlannerTuningParams& p) {
 
 std::vector<PlanOutcome> planWorlds(const std::vector<const Scenario*>& worlds,
                                     const PlannerGains& gains, double min_clearance_m, int jobs) {
-  std::vector<PlanOutcome> out(worlds.size());
-  parallelFor(static_cast<int>(worlds.size()), jobs, [&](int i) {
-    out[static_cast<std::size_t>(i)] =
-        planOne(*worlds[static_cast<std::size_t>(i)], gains, min_clearance_m);
+  // Each MPI rank plans its own worlds (round-robin) in `jobs` threads; the
+  // outcomes, gathered in world order, are the same on every rank and for
+  // every rank count.
+  const int n = static_cast<int>(worlds.size());
+  std::vector<std::vector<double>> mine(worlds.size());
+  parallelFor(n, jobs, [&](int i) {
+    if (!mpi::owns(i)) return;
+    const PlanOutcome o = planOne(*worlds[static_cast<std::size_t>(i)], gains, min_clearance_m);
+    mine[static_cast<std::size_t>(i)] = {static_cast<double>(o.status), o.success ? 1.0 : 0.0,
+                                         o.too_close ? 1.0 : 0.0, o.min_clearance_m,
+                                         o.length_ratio};
   });
+  const std::vector<std::vector<double>> all = mpi::allGather(n, mine);
+  std::vector<PlanOutcome> out(worlds.size());
+  for (std::size_t i = 0; i < out.size(); ++i) {
+    const std::vector<double>& v = all[i];
+    out[i].status = static_cast<PlanStatus>(static_cast<int>(v[0]));
+    out[i].success = v[1] != 0.0;
+    out[i].too_close = v[2] != 0.0;
+    out[i].min_clearance_m = v[3];
+    out[i].length_ratio = v[4];
+  }
   return out;
 }
 
@@ -195,6 +213,11 @@ PlannerTuningResult tunePlanner(const std::vector<TuningWorld>& worlds,
   }
   const WorldSplit split = splitWorlds(static_cast<int>(worlds.size()), p.holdout_fraction, p.seed);
   const std::vector<const Scenario*> training = pick(worlds, split.training);
+  if (mpi::size() > static_cast<int>(training.size()))
+    throw ParamError("mpirun -np",
+                     "at most " + std::to_string(training.size()) +
+                         " ranks (one tuning world each at least)",
+                     std::to_string(mpi::size()) + " ranks");
   const std::vector<const Scenario*> holdout = pick(worlds, split.holdout);
 
   const auto gainsAt = [](const std::vector<double>& x) {

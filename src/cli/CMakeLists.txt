@@ -4,7 +4,7 @@
 add_library(quadtrack_cli STATIC cli.cpp cmd_core.cpp)
 target_compile_options(quadtrack_cli PRIVATE ${QUADTRACK_WARNINGS})
 target_include_directories(quadtrack_cli PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(quadtrack_cli PUBLIC quadtrack_app CLI11::CLI11)
+target_link_libraries(quadtrack_cli PUBLIC quadtrack_app quadtrack_mpi CLI11::CLI11)
 
 if(QUADTRACK_WITH_VISION)
   target_sources(quadtrack_cli PRIVATE cmd_vision.cpp)

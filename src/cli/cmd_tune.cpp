@@ -19,6 +19,7 @@
 #include "quadtrack/io/files.hpp"
 #include "quadtrack/io/results.hpp"
 #include "quadtrack/io/yaml_reader.hpp"
+#include "quadtrack/mpi/mpi.hpp"
 #include "quadtrack/tune/checkpoint.hpp"
 #include "quadtrack/tune/controller_tuning.hpp"
 #include "quadtrack/tune/leg_calibration.hpp"
@@ -128,8 +129,7 @@ auto runTuningJob(Streams& s, const std::string& label, const std::string& check
   std::unique_ptr<tune::EvaluationJournal> journal;
   bool created = false;
   if (!checkpoint.empty()) {
-    created = !std::filesystem::exists(checkpoint);
-    journal = std::make_unique<tune::EvaluationJournal>(checkpoint, job);
+    journal = tune::openJournal(checkpoint, job, &created);
     if (journal->loaded() > 0)
       s.err << label << ": resuming from " << checkpoint << " (" << journal->loaded()
             << " evaluations recorded)\n";
@@ -146,10 +146,7 @@ auto runTuningJob(Streams& s, const std::string& label, const std::string& check
   } catch (...) {
     // A job refused before its first evaluation (bad input found by the
     // tuner) leaves no checkpoint that would refuse the corrected rerun.
-    if (created && journal->size() == 0) {
-      journal.reset();
-      std::filesystem::remove(checkpoint);
-    }
+    tune::discardUnusedJournal(&journal, created);
     throw;
   }
 }
@@ -541,7 +538,7 @@ void registerTunePlanner(Registry& registry) {
             return tune::tunePlanner(worlds, p, journal, progress);
           });
       const std::string yaml = io::toYaml(r.planner);
-      if (!o->out.empty()) io::writeFileAtomic(o->out, yaml);
+      if (!o->out.empty() && mpi::isRoot()) io::writeFileAtomic(o->out, yaml);
       if (o->json) {
         json stages = r.stages;
         s.out
@@ -657,7 +654,7 @@ void registerTuneController(Registry& registry) {
           [&](tune::EvaluationJournal* journal, const tune::ProgressCallback& progress) {
             return tune::tuneController(config, p, journal, progress);
           });
-      if (!o->out.empty()) io::writeFileAtomic(o->out, io::toYaml(r.tuned));
+      if (!o->out.empty() && mpi::isRoot()) io::writeFileAtomic(o->out, io::toYaml(r.tuned));
       if (o->json) {
         json j = gainJson(r.after);
         j["form"] = tune::gainFormName(p.form);

@@ -12,6 +12,7 @@
 
 #include <cstdint>
 #include <map>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -24,7 +25,11 @@ class EvaluationJournal {
   /// `job` (every argument and input that changes the result). Throws
   /// io::InputError when the file belongs to another job, is not a checkpoint,
   /// or cannot be written.
-  EvaluationJournal(const std::string& path, const std::string& job);
+  /// kReadOnly (the other MPI ranks: rank 0 writes the file) reads the
+  /// records and never writes; record() then only remembers.
+  enum class Access { kWrite, kReadOnly };
+  EvaluationJournal(const std::string& path, const std::string& job,
+                    Access access = Access::kWrite);
   ~EvaluationJournal();
   EvaluationJournal(const EvaluationJournal&) = delete;
   EvaluationJournal& operator=(const EvaluationJournal&) = delete;
@@ -49,5 +54,16 @@ class EvaluationJournal {
   std::size_t loaded_ = 0;
   std::map<std::vector<double>, std::vector<double>> records_;
 };
+
+/// The journal of a job under MPI: rank 0 opens it for writing (creating it
+/// when `created` is not null, it says whether the file was new); the other
+/// ranks read the records rank 0 kept, after it did. An error opening it
+/// on rank 0 is thrown on every rank. Without MPI: the writing journal.
+std::unique_ptr<EvaluationJournal> openJournal(const std::string& path, const std::string& job,
+                                               bool* created);
+
+/// Removes the checkpoint of a job refused before its first evaluation (so
+/// that it does not refuse the corrected rerun); rank 0 only.
+void discardUnusedJournal(std::unique_ptr<EvaluationJournal>* journal, bool created);
 
 }  // namespace quadtrack::tune

@@ -1,0 +1,112 @@
+#include "quadtrack/mpi/mpi.hpp"
+
+#include <cstdlib>
+#include <stdexcept>
+
+#ifdef QUADTRACK_WITH_MPI
+#include <mpi.h>
+#endif
+
+namespace quadtrack::mpi {
+
+namespace {
+int g_rank = 0;
+int g_size = 1;
+bool g_active = false;
+
+#ifdef QUADTRACK_WITH_MPI
+void finalize() {
+  int finalized = 0;
+  MPI_Finalized(&finalized);
+  if (!finalized) MPI_Finalize();
+}
+
+void check(int code, const char* what) {
+  if (code != MPI_SUCCESS) throw std::runtime_error(std::string("MPI: ") + what + " failed");
+}
+#endif
+}  // namespace
+
+bool built() {
+#ifdef QUADTRACK_WITH_MPI
+  return true;
+#else
+  return false;
+#endif
+}
+
+void init(int* argc, char*** argv) {
+#ifdef QUADTRACK_WITH_MPI
+  if (g_active) return;
+  // Only under a launcher: a plain run stays a plain process (no MPI start-up).
+  const bool launched = std::getenv("OMPI_COMM_WORLD_SIZE") || std::getenv("PMIX_RANK") ||
+                        std::getenv("PMI_SIZE");
+  if (!launched) return;
+  int provided = 0;
+  // The worker threads of parallelFor never call MPI: the main thread does.
+  MPI_Init_thread(argc, argv, MPI_THREAD_FUNNELED, &provided);
+  MPI_Comm_rank(MPI_COMM_WORLD, &g_rank);
+  MPI_Comm_size(MPI_COMM_WORLD, &g_size);
+  g_active = true;
+  std::atexit(finalize);
+#else
+  (void)argc;
+  (void)argv;
+#endif
+}
+
+int rank() { return g_rank; }
+int size() { return g_size; }
+
+std::vector<std::vector<double>> allGather(int n, const std::vector<std::vector<double>>& mine) {
+  if (g_size == 1 || !g_active) return mine;
+#ifdef QUADTRACK_WITH_MPI
+  // This rank's items, each as [length, values...], in item order.
+  std::vector<double> send;
+  for (int i = g_rank; i < n; i += g_size) {
+    const std::vector<double>& v = mine[static_cast<std::size_t>(i)];
+    send.push_back(static_cast<double>(v.size()));
+    send.insert(send.end(), v.begin(), v.end());
+  }
+  int count = static_cast<int>(send.size());
+  std::vector<int> counts(static_cast<std::size_t>(g_size)), offsets(static_cast<std::size_t>(g_size));
+  check(MPI_Allgather(&count, 1, MPI_INT, counts.data(), 1, MPI_INT, MPI_COMM_WORLD), "Allgather");
+  int total = 0;
+  for (int r = 0; r < g_size; ++r) {
+    offsets[static_cast<std::size_t>(r)] = total;
+    total += counts[static_cast<std::size_t>(r)];
+  }
+  std::vector<double> all(static_cast<std::size_t>(total));
+  check(MPI_Allgatherv(send.data(), count, MPI_DOUBLE, all.data(), counts.data(), offsets.data(),
+                       MPI_DOUBLE, MPI_COMM_WORLD),
+        "Allgatherv");
+  std::vector<std::vector<double>> out(static_cast<std::size_t>(n));
+  for (int r = 0; r < g_size; ++r) {
+    std::size_t at = static_cast<std::size_t>(offsets[static_cast<std::size_t>(r)]);
+    for (int i = r; i < n; i += g_size) {
+      const std::size_t len = static_cast<std::size_t>(all[at++]);
+      out[static_cast<std::size_t>(i)].assign(all.begin() + static_cast<std::ptrdiff_t>(at),
+                                              all.begin() + static_cast<std::ptrdiff_t>(at + len));
+      at += len;
+    }
+  }
+  return out;
+#else
+  return mine;
+#endif
+}
+
+std::string broadcast(const std::string& text) {
+  if (g_size == 1 || !g_active) return text;
+#ifdef QUADTRACK_WITH_MPI
+  unsigned long long length = text.size();
+  check(MPI_Bcast(&length, 1, MPI_UNSIGNED_LONG_LONG, 0, MPI_COMM_WORLD), "Bcast");
+  std::string out = g_rank == 0 ? text : std::string(length, '\0');
+  if (length > 0) check(MPI_Bcast(out.data(), static_cast<int>(length), MPI_CHAR, 0, MPI_COMM_WORLD), "Bcast");
+  return out;
+#else
+  return text;
+#endif
+}
+
+}  // namespace quadtrack::mpi
