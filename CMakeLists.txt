@@ -20,6 +20,7 @@ if(QUADTRACK_TOP_LEVEL)
   option(QUADTRACK_BUILD_BENCH "Build the quadtrack-bench benchmarks" ON)
   option(QUADTRACK_BUILD_EXAMPLES "Build the examples" ON)
   option(QUADTRACK_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+  option(QUADTRACK_BUILD_FUZZ "Build the libFuzzer targets of fuzz/ (clang only; ASan + UBSan)" OFF)
   include(CTest)
 endif()
 # The optional components (the core, io, app and the CLI are always built);
@@ -33,10 +34,23 @@ option(QUADTRACK_WITH_MPI "Scale tune and verify lyapunov out over MPI ranks (mp
 if(QUADTRACK_WITH_MPI AND NOT MPI_CXX_FOUND)
   find_package(MPI COMPONENTS CXX REQUIRED)
 endif()
+# Physics is on when MuJoCo 2.2 is found (Debian's libmujoco-dev, whose CMake
+# package also needs libqhull-dev); -DQUADTRACK_WITH_PHYSICS=OFF builds without.
+find_package(mujoco 2.2 QUIET)
+option(QUADTRACK_WITH_PHYSICS "Build quadtrack::physics (MuJoCo): walk --physics, export mjcf" ${mujoco_FOUND})
 if(NOT QUADTRACK_TOP_LEVEL)
   set(QUADTRACK_BUILD_BENCH OFF)
   set(QUADTRACK_BUILD_EXAMPLES OFF)
   set(QUADTRACK_SANITIZE OFF)
+  set(QUADTRACK_BUILD_FUZZ OFF)
+endif()
+
+if(QUADTRACK_BUILD_FUZZ)
+  # Everything the fuzzers link is built with coverage for libFuzzer and the
+  # sanitizers (fuzz/CMakeLists.txt links the fuzzers themselves).
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer
+                      -fno-sanitize-recover=undefined)
+  add_compile_definitions(EIGEN_MALLOC_ALREADY_ALIGNED=1)
 endif()
 
 if(QUADTRACK_SANITIZE)
@@ -80,6 +94,13 @@ endif()
 if(QUADTRACK_WITH_TUNE)
   add_subdirectory(tune)
 endif()
+if(QUADTRACK_WITH_PHYSICS)
+  find_package(mujoco 2.2 REQUIRED)
+  add_subdirectory(src/physics)
+endif()
+if(QUADTRACK_WITH_PHYSICS AND QUADTRACK_WITH_VISION)
+  add_subdirectory(src/loop)
+endif()
 add_subdirectory(src/cli)
 
 if(QUADTRACK_TOP_LEVEL AND BUILD_TESTING)
@@ -90,6 +111,9 @@ if(QUADTRACK_BUILD_BENCH)
 endif()
 if(QUADTRACK_BUILD_EXAMPLES)
   add_subdirectory(examples)
+endif()
+if(QUADTRACK_BUILD_FUZZ)
+  add_subdirectory(fuzz)
 endif()
 
 # Man pages from --help (help2man): `cmake --build build --target man` writes

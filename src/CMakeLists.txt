@@ -69,7 +69,8 @@ quadtrack_library(io SOURCES
   io/yaml_reader.cpp
   io/config.cpp
   io/files.cpp
-  io/results.cpp)
+  io/results.cpp
+  io/walk_results.cpp)
 target_link_libraries(quadtrack_io PUBLIC quadtrack_core yaml-cpp nlohmann_json::nlohmann_json)
 
 # Jobs that write results folders and figures (what the CLI and examples call).
@@ -77,7 +78,8 @@ quadtrack_library(app SOURCES
   app/gnuplot.cpp
   app/figures.cpp
   app/paper_job.cpp
-  app/planner_bench.cpp)
+  app/planner_bench.cpp
+  app/walk_job.cpp)
 target_link_libraries(quadtrack_app PUBLIC quadtrack_io)
 
 # Scale-out over MPI ranks (src/mpi/): with MPI when found (QUADTRACK_WITH_MPI),

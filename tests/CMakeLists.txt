@@ -62,7 +62,8 @@ endif()
 if(QUADTRACK_WITH_VERIFY)
   quadtrack_test_binary(verify_tests
     SOURCES verify/leg_derivatives_test.cpp verify/reach_test.cpp verify/lyapunov_test.cpp
-            verify/descent_test.cpp
+            verify/descent_test.cpp verify/interval_test.cpp verify/step_enclosure_test.cpp
+            verify/certify_test.cpp
     LIBS quadtrack::verify)
 
   quadtrack_test_binary(verify_cli_tests
@@ -85,6 +86,15 @@ if(QUADTRACK_WITH_TUNE)
     SOURCES tune/tune_cli_test.cpp
     LIBS quadtrack_cli)
   add_dependencies(tune_cli_tests quadtrack)
+endif()
+
+# Outputs that never destroy data, bounds at the libraries, the kill test
+# (issue 13): the commands of every component, in-process and as processes.
+if(QUADTRACK_WITH_VISION AND QUADTRACK_WITH_TUNE AND QUADTRACK_WITH_VERIFY)
+  quadtrack_test_binary(robust_cli_tests
+    SOURCES cli/outputs_test.cpp cli/bounds_test.cpp cli/kill_test.cpp
+    LIBS quadtrack_cli)
+  add_dependencies(robust_cli_tests quadtrack)
 endif()
 
 # The layer check (cmake/check_layers.py) on the tree, and on a tree with
@@ -127,3 +137,37 @@ add_test(NAME docs_schemas_every_output_and_input_validates
 add_test(NAME docs_architecture_shows_the_layers
          COMMAND ${QUADTRACK_DOCS_PYTHON} ${PROJECT_SOURCE_DIR}/cmake/check_docs_layers.py
                  ${PROJECT_SOURCE_DIR})
+add_test(NAME docs_schemas_check_fails_on_a_stale_schema
+         COMMAND ${QUADTRACK_DOCS_PYTHON} ${PROJECT_SOURCE_DIR}/cmake/check_schemas.py
+                 --bin $<TARGET_FILE_DIR:quadtrack> --root ${PROJECT_SOURCE_DIR} --only plan
+                 --schema plan=${CMAKE_CURRENT_SOURCE_DIR}/data/docs/stale_plan.schema.json
+                 --expect-problem "against plan.schema.json: (top): 'step_count' is a required property"
+                 --expect-problem "against plan.schema.json: (top): Additional properties are not allowed ('steps' was unexpected)"
+                 --expect-problem "against plan.schema.json: iterations: 753 is not of type 'string'")
+
+# The whole robot walks (issue 9): the core walk library and the robot file.
+quadtrack_test_binary(walk_tests
+  SOURCES walk/stability_test.cpp walk/swing_test.cpp walk/walk_test.cpp walk/robot_file_test.cpp
+  LIBS quadtrack::io)
+target_compile_definitions(walk_tests PRIVATE QUADTRACK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+quadtrack_test_binary(walk_cli_tests
+  SOURCES walk/walk_cli_test.cpp
+  LIBS quadtrack_cli)
+add_dependencies(walk_cli_tests quadtrack)
+target_compile_definitions(walk_cli_tests PRIVATE QUADTRACK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+if(QUADTRACK_WITH_PHYSICS)
+  quadtrack_test_binary(physics_tests
+    SOURCES physics/model_test.cpp physics/physics_walk_test.cpp physics/physics_config_test.cpp
+    LIBS quadtrack::physics)
+  quadtrack_test_binary(physics_cli_tests
+    SOURCES physics/physics_cli_test.cpp
+    LIBS quadtrack_cli)
+  add_dependencies(physics_cli_tests quadtrack)
+endif()
+if(QUADTRACK_WITH_PHYSICS AND QUADTRACK_WITH_VISION)
+  quadtrack_test_binary(loop_tests
+    SOURCES loop/pose_filter_test.cpp loop/ceiling_camera_test.cpp
+    LIBS quadtrack::loop opencv_core)
+endif()

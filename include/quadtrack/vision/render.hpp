@@ -30,6 +30,9 @@ struct SceneDisc {
   Bgr color{0, 0, 255};
 };
 
+/// The largest lens blur rendered (its cost grows with sigma).
+constexpr double kMaxBlur_px = 20.0;
+
 /// An ArUco marker lying on the floor (on a white square one cell wider each
 /// side), its image's columns along its +x at heading_rad from W's +x.
 struct SceneAruco {
@@ -58,7 +61,7 @@ struct RenderParams {
 };
 
 /// Throws ParamError ("--noise", "--blur", "--lighting") for negative or
-/// non-finite values and a lighting outside [0, 0.9].
+/// non-finite values, a blur above kMaxBlur_px and a lighting outside [0, 0.9].
 void validate(const RenderParams& params);
 
 /// The BGR colour rendered for a class: the middle of its hue range, and
@@ -68,10 +71,10 @@ Bgr classColor(const ColorClass& color_class);
 
 /// The robot's marker at body pose (p_W, heading_rad) as the palette's
 /// robot_marker says: discs, a robot-class disc of marker_radius_m and, when
-/// the palette has a heading class, a heading disc of half that radius
+/// the palette has a heading class, a heading disc of 0.7 that radius
 /// heading_offset_m ahead; or the ArUco marker. Throws ParamError ("palette")
 /// without a robot class for discs, ("--marker-radius") when the heading disc
-/// would touch the robot's (offset < 1.5 radius + 2 cm), and validate(Palette)'s errors.
+/// would touch the robot's (offset < 1.7 radius + 2 cm), and validate(Palette)'s errors.
 Scene robotMarkerScene(const Eigen::Vector2d& p_W, double heading_rad, const Palette& palette,
                        double marker_radius_m);
 
