@@ -28,6 +28,12 @@ endif()
 option(QUADTRACK_WITH_VISION "Build quadtrack::vision (OpenCV, Ceres): detect, render, calibrate camera" ON)
 option(QUADTRACK_WITH_TUNE "Build quadtrack::tune (Ceres, NLopt): calibrate leg, tune" ON)
 option(QUADTRACK_WITH_VERIFY "Build quadtrack::verify (Ipopt, NLopt): reach, verify" ON)
+# MPI scale-out of tune and verify lyapunov: on when an MPI is found.
+find_package(MPI COMPONENTS CXX QUIET)
+option(QUADTRACK_WITH_MPI "Scale tune and verify lyapunov out over MPI ranks (mpirun)" ${MPI_CXX_FOUND})
+if(QUADTRACK_WITH_MPI AND NOT MPI_CXX_FOUND)
+  find_package(MPI COMPONENTS CXX REQUIRED)
+endif()
 # Physics is on when MuJoCo 2.2 is found (Debian's libmujoco-dev, whose CMake
 # package also needs libqhull-dev); -DQUADTRACK_WITH_PHYSICS=OFF builds without.
 find_package(mujoco 2.2 QUIET)

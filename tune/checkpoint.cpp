@@ -1,5 +1,9 @@
 #include "quadtrack/tune/checkpoint.hpp"
 
+#include <filesystem>
+
+#include "quadtrack/mpi/mpi.hpp"
+
 #include <fcntl.h>
 #include <sys/file.h>
 #include <sys/stat.h>
@@ -10,6 +14,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <fstream>
 #include <sstream>
 
 #include "quadtrack/io/files.hpp"
@@ -121,10 +126,19 @@ int openLocked(const std::string& path, std::string* content) {
 
 }  // namespace
 
-EvaluationJournal::EvaluationJournal(const std::string& path, const std::string& job)
+EvaluationJournal::EvaluationJournal(const std::string& path, const std::string& job,
+                                     Access access)
     : path_(path) {
   const std::string expected = header(job);
   std::string content;
+  if (access == Access::kReadOnly) {
+    // Rank 0 holds the lock and writes; this rank reads what it kept.
+    std::ifstream in(path, std::ios::binary);
+    std::ostringstream text;
+    text << in.rdbuf();
+    load(text.str(), expected);
+    return;
+  }
   fd_ = openLocked(path, &content);
   try {
     load(content, expected);
@@ -168,6 +182,7 @@ void EvaluationJournal::load(const std::string& content, const std::string& expe
     }
     loaded_ = records_.size();
   }
+  if (fd_ < 0) return;  // read-only (an MPI rank other than 0)
   if (content.empty()) {
     if (::ftruncate(fd_, 0) != 0 || ::lseek(fd_, 0, SEEK_SET) != 0 ||
         ::write(fd_, expected.data(), expected.size()) != static_cast<ssize_t>(expected.size()))
@@ -194,9 +209,41 @@ void EvaluationJournal::record(const std::vector<double>& x, const std::vector<d
   line += " =";
   for (double v : values) line += " " + hexFloat(v);
   line += "\n";
-  if (::write(fd_, line.data(), line.size()) != static_cast<ssize_t>(line.size()))
+  if (fd_ >= 0 && ::write(fd_, line.data(), line.size()) != static_cast<ssize_t>(line.size()))
     throw io::InputError(path_, std::string("cannot write checkpoint: ") + std::strerror(errno));
   records_[x] = values;
+}
+
+std::unique_ptr<EvaluationJournal> openJournal(const std::string& path, const std::string& job,
+                                               bool* created) {
+  std::unique_ptr<EvaluationJournal> journal;
+  std::string error;
+  if (mpi::isRoot()) {
+    *created = !std::filesystem::exists(path);
+    try {
+      journal = std::make_unique<EvaluationJournal>(path, job);
+    } catch (const std::exception& e) {
+      error = e.what();
+      if (mpi::size() == 1) throw;
+      mpi::broadcast(error);
+      throw;
+    }
+  }
+  error = mpi::broadcast(error);  // also: rank 0 has written the file before the others read it
+  if (!error.empty()) throw io::InputError(path, "refused on rank 0: " + error);
+  if (!mpi::isRoot()) {
+    *created = false;
+    journal = std::make_unique<EvaluationJournal>(path, job, EvaluationJournal::Access::kReadOnly);
+  }
+  return journal;
+}
+
+void discardUnusedJournal(std::unique_ptr<EvaluationJournal>* journal, bool created) {
+  if (!*journal || !created || (*journal)->size() != 0 || !mpi::isRoot()) return;
+  const std::string path = (*journal)->path();
+  journal->reset();
+  std::error_code ec;
+  std::filesystem::remove(path, ec);
 }
 
 }  // namespace quadtrack::tune
