@@ -181,7 +181,9 @@ def missing_command(command_line, available):
 def scratch_folder(root):
     folder = tempfile.mkdtemp(prefix="quadtrack-docs-")
     for entry in os.listdir(root):
-        if entry.startswith(".") or entry.startswith("build"):
+        # Build trees and the default results folders (.gitignore) are not the
+        # repository's, and a results folder behind a link is refused.
+        if entry.startswith(".") or entry.startswith("build") or entry in ("results", "paper_results"):
             continue
         os.symlink(os.path.join(root, entry), os.path.join(folder, entry))
     return folder

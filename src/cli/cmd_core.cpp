@@ -125,8 +125,8 @@ void registerCoreCommands(Registry& registry) {
           if (!extension.inputs) continue;
           for (io::PathArg& a : extension.inputs()) input_paths.push_back(std::move(a));
         }
-        io::requireOutputFolder(o->out, app::kRunCommand);
         io::requireApart(input_paths, {{"--out", o->out}});
+        io::requireOutputFolder(o->out, app::kRunCommand);
         std::optional<RunWorld> world;
         app::RunExtras extras;
         for (const RunExtension& extension : registry.run_extensions) {

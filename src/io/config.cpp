@@ -5,6 +5,7 @@
 #include <cmath>
 #include <optional>
 
+#include "quadtrack/common/bounds.hpp"
 #include "quadtrack/io/yaml_reader.hpp"
 
 namespace quadtrack::io {
@@ -36,7 +37,10 @@ Scenario readScenario(const YamlNode& root) {
   s.goal_W = root.child("goal").asVector<2>();
   const YamlNode obstacles = root.child("obstacles");
   obstacles.requireSequence();
-  for (std::size_t i = 0; i < obstacles.size(); ++i) {
+  const std::size_t count = obstacles.size();  // before each is read: 200 000 took 30 s
+  if (count > kMaxObstacles)
+    obstacles.fail("at most 10000 obstacles (docs/formats.md, Limits)", std::to_string(count));
+  for (std::size_t i = 0; i < count; ++i) {
     const YamlNode o = obstacles.at(i);
     o.requireMap({"center", "radius"});
     const double radius = o.child("radius").asDouble();

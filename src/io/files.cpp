@@ -165,10 +165,12 @@ void fsyncTree(const fs::path& dir) {
 
 constexpr const char* kStagingTag = ".quadtrack-";
 
-// Staging folders are ".<name>.quadtrack-<pid>-XXXXXX" beside the result;
-// those of a process that no longer runs are leftovers of a killed job.
-void removeLeftovers(const fs::path& parent, const std::string& name) {
-  const std::string prefix = "." + name + kStagingTag;
+constexpr const char* kTempTag = ".tmp-";
+
+// Staging folders are ".<name>.quadtrack-<pid>-XXXXXX" beside the result, and
+// temporary files ".<name>.tmp-<pid>-XXXXXX" beside the file; those of a
+// process that no longer runs are leftovers of a killed job.
+void removeLeftovers(const fs::path& parent, const std::string& prefix) {
   std::error_code ec;
   for (const fs::directory_entry& e : fs::directory_iterator(parent, ec)) {
     const std::string entry = e.path().filename().string();
@@ -184,7 +186,8 @@ void removeLeftovers(const fs::path& parent, const std::string& name) {
 
 }  // namespace
 
-std::string readInputFile(const std::string& path, const std::string& what) {
+std::string readInputFile(const std::string& path, const std::string& what,
+                          std::size_t max_bytes) {
   struct stat st {};
   if (::stat(path.c_str(), &st) != 0)
     throw InputError(path, std::string("cannot read file: ") + std::strerror(errno));
@@ -199,10 +202,10 @@ std::string readInputFile(const std::string& path, const std::string& what) {
   }
   const auto too_large = [&](double bytes) {
     return InputError(path, "expected " + what + " of at most " +
-                                mebibytes(static_cast<double>(kMaxInputFileBytes)) + ", found " +
+                                mebibytes(static_cast<double>(max_bytes)) + ", found " +
                                 mebibytes(bytes));
   };
-  if (static_cast<std::size_t>(st.st_size) > kMaxInputFileBytes) {
+  if (static_cast<std::size_t>(st.st_size) > max_bytes) {
     ::close(fd);
     throw too_large(static_cast<double>(st.st_size));
   }
@@ -219,7 +222,7 @@ std::string readInputFile(const std::string& path, const std::string& what) {
     }
     if (n == 0) break;
     content.append(buffer, static_cast<std::size_t>(n));
-    if (content.size() > kMaxInputFileBytes) {  // a file that grows while read
+    if (content.size() > max_bytes) {  // a file that grows while read
       ::close(fd);
       throw too_large(static_cast<double>(content.size()));
     }
@@ -267,8 +270,9 @@ void requireApart(const std::vector<PathArg>& inputs, const std::vector<PathArg>
       if (out_id && other_id && *out_id == *other_id)
         throw InputError(out.path, out.flag + " is the same file as the " + role + " " +
                                        named(other) + ": choose another " + out.flag);
-      if (!out_id && other_id && fs::absolute(withoutTrailingSlash(out.path)).lexically_normal() ==
-                                     fs::absolute(withoutTrailingSlash(other.path)).lexically_normal())
+      if ((!out_id || !other_id) &&
+          fs::absolute(withoutTrailingSlash(out.path)).lexically_normal() ==
+              fs::absolute(withoutTrailingSlash(other.path)).lexically_normal())
         throw InputError(out.path, out.flag + " is the same path as the " + role + " " +
                                        named(other) + ": choose another " + out.flag);
       if (other_id && isFolder(other.path) && inside(out_folders, *other_id))
@@ -342,7 +346,7 @@ ResultFolder::ResultFolder(std::string path, std::string command)
   fs::create_directories(parent, ec);
   if (ec) throw InputError(path_, "cannot create results folder: " + ec.message());
   const std::string name = target.filename().string();
-  removeLeftovers(parent, name);
+  removeLeftovers(parent, "." + name + kStagingTag);
   std::string tmpl =
       (parent / ("." + name + kStagingTag + std::to_string(::getpid()) + "-XXXXXX")).string();
   if (::mkdtemp(tmpl.data()) == nullptr)
@@ -405,7 +409,11 @@ void writeFileAtomic(const std::string& path, const std::string& content) {
   checkOutputKind(path);
   const fs::path target(path);
   const fs::path folder = folderOf(target);
-  std::string tmpl = (folder / ("." + target.filename().string() + ".tmp-XXXXXX")).string();
+  const std::string prefix = "." + target.filename().string() + kTempTag;
+  // A staging folder is new: nothing of a killed job can be in it.
+  if (folder.filename().string().find(kStagingTag) == std::string::npos)
+    removeLeftovers(folder, prefix);
+  std::string tmpl = (folder / (prefix + std::to_string(::getpid()) + "-XXXXXX")).string();
   const int fd = ::mkstemp(tmpl.data());
   if (fd < 0) throw InputError(path, std::string("cannot write file: ") + std::strerror(errno));
   const char* data = content.data();

@@ -45,7 +45,7 @@ YamlNode::YamlNode(YAML::Node node, std::string key, std::shared_ptr<const std::
       fallback_line_(fallback_line) {}
 
 YamlNode YamlNode::loadFile(const std::string& path) {
-  return parse(readInputFile(path, "a YAML file"), path);
+  return parse(readInputFile(path, "a YAML file", kMaxYamlFileBytes), path);
 }
 
 YamlNode YamlNode::parse(const std::string& text, const std::string& source) {

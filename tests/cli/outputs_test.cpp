@@ -4,6 +4,8 @@
 // input files are regular and bounded.
 
 #include <doctest/doctest.h>
+#include <fcntl.h>
+#include <sys/file.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -130,14 +132,14 @@ TEST_CASE("a second tune job on a checkpoint in use is refused, naming the holde
   int status = 0;
   ::waitpid(holder, &status, 0);
   checkRefused(second, "in use by another tune job (pid " + std::to_string(holder) + ")");
-  // Once the holder is gone, the checkpoint it left resumes.
-  std::vector<std::string> short_job = job;
-  short_job[8] = "3";
-  const Outcome third = cli(short_job);
-  CHECK_MESSAGE(third.code != 2, third.err);
+  // Once the holder is gone, so is its lock.
+  const int fd = ::open(ck.c_str(), O_RDWR);
+  REQUIRE(fd >= 0);
+  CHECK(::flock(fd, LOCK_EX | LOCK_NB) == 0);
+  ::close(fd);
 }
 
-TEST_CASE("input files are regular files of at most 64 MiB: /dev/zero, a FIFO and a huge file are refused at once") {
+TEST_CASE("input files are regular files of bounded size: /dev/zero, a FIFO and a huge file are refused at once") {
   const fs::path dir = freshDir("inputs");
   checkRefused(cli({"plan", "--scenario", "/dev/zero"}), "expected a YAML file, found a character device");
   const fs::path fifo = dir / "fifo.yaml";
@@ -148,5 +150,10 @@ TEST_CASE("input files are regular files of at most 64 MiB: /dev/zero, a FIFO an
   const fs::path huge = dir / "huge.yaml";
   { std::ofstream(huge) << "start: [0, 0]\n"; }
   fs::resize_file(huge, (std::uintmax_t{65} << 20));  // sparse: no disk used
-  checkRefused(cli({"plan", "--scenario", huge.string()}), "of at most 64.0 MiB, found 65.0 MiB");
+  checkRefused(cli({"plan", "--scenario", huge.string()}), "of at most 4.0 MiB, found 65.0 MiB");
+  const fs::path huge_csv = dir / "huge.csv";
+  { std::ofstream(huge_csv) << "q1,q2,q3,x,y,z\n"; }
+  fs::resize_file(huge_csv, (std::uintmax_t{65} << 20));
+  checkRefused(cli({"calibrate", "leg", "--measurements", huge_csv.string(), "--init", kLeg}),
+               "of at most 64.0 MiB, found 65.0 MiB");
 }

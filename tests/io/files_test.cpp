@@ -1,6 +1,7 @@
 #include "quadtrack/io/files.hpp"
 
 #include <doctest/doctest.h>
+#include <unistd.h>
 
 #include <filesystem>
 #include <fstream>
@@ -98,4 +99,90 @@ TEST_CASE("plan JSON carries the contract's fields and infinity becomes null") {
   CHECK(j["min_clearance"].is_null());
   CHECK(j["steps"] == 7);
   CHECK(j["critical_eigenvalues"][0] == -1.0);
+}
+
+TEST_CASE("a results folder is written beside the old one and swapped in whole on commit") {
+  const fs::path dir = freshDir("result_folder");
+  const std::string R = (dir / "R").string();
+  {
+    io::ResultFolder first(R, "quadtrack test");
+    io::writeFileAtomic(first.file("a.csv"), "one\n");
+    CHECK_FALSE(fs::exists(dir / "R"));  // nothing under the final name before the commit
+    first.commit();
+  }
+  CHECK(slurp(dir / "R" / "a.csv") == "one\n");
+  CHECK(slurp(dir / "R" / io::kResultMarker) == "quadtrack test\na.csv\n");
+  {
+    io::ResultFolder abandoned(R, "quadtrack test");
+    io::writeFileAtomic(abandoned.file("b.csv"), "two\n");
+  }  // destroyed without commit: an error or an exception on the way
+  CHECK(slurp(dir / "R" / "a.csv") == "one\n");
+  CHECK_FALSE(fs::exists(dir / "R" / "b.csv"));
+  {
+    io::ResultFolder second(R, "quadtrack test");
+    io::writeFileAtomic(second.file("b.csv"), "two\n");
+    second.commit();
+  }
+  CHECK_FALSE(fs::exists(dir / "R" / "a.csv"));  // replaced whole
+  CHECK(slurp(dir / "R" / "b.csv") == "two\n");
+  int entries = 0;
+  for ([[maybe_unused]] const auto& e : fs::directory_iterator(dir)) ++entries;
+  CHECK(entries == 1);  // no staging folder left beside it
+  CHECK_THROWS_WITH_AS(io::ResultFolder(R, "quadtrack other"),
+                       doctest::Contains("holds the result of 'quadtrack test'"), io::InputError);
+  std::ofstream(dir / "R" / "notes.txt") << "mine";
+  CHECK_THROWS_WITH_AS(io::ResultFolder(R, "quadtrack test"),
+                       doctest::Contains("holds notes.txt, which 'quadtrack test' did not write"),
+                       io::InputError);
+}
+
+TEST_CASE("what a killed job left beside a result is removed by the next job, not what a live one writes") {
+  const fs::path dir = freshDir("leftovers");
+  constexpr const char* kDeadPid = "999999999";  // above Linux's pid_max
+  fs::create_directories(dir / (std::string(".R.quadtrack-") + kDeadPid + "-abc"));
+  std::ofstream(dir / (std::string(".f.csv.tmp-") + kDeadPid + "-abc")) << "torn";
+  const std::string live = ".R.quadtrack-" + std::to_string(::getppid()) + "-xyz";
+  fs::create_directories(dir / live);
+  io::ResultFolder folder((dir / "R").string(), "quadtrack test");
+  folder.commit();
+  io::writeFileAtomic((dir / "f.csv").string(), "whole\n");
+  CHECK_FALSE(fs::exists(dir / (std::string(".R.quadtrack-") + kDeadPid + "-abc")));
+  CHECK_FALSE(fs::exists(dir / (std::string(".f.csv.tmp-") + kDeadPid + "-abc")));
+  CHECK(fs::exists(dir / live));
+}
+
+TEST_CASE("outputs are compared with inputs by device and inode, folders included") {
+  const fs::path dir = freshDir("apart");
+  io::writeFileAtomic((dir / "in.csv").string(), "x\n");
+  fs::create_hard_link(dir / "in.csv", dir / "link.csv");
+  fs::create_directories(dir / "worlds");
+  CHECK_THROWS_WITH_AS(io::requireApart({{"--in", (dir / "in.csv").string()}},
+                                        {{"--out", (dir / "link.csv").string()}}),
+                       doctest::Contains("--out is the same file as the input --in"),
+                       io::InputError);
+  CHECK_THROWS_WITH_AS(io::requireApart({{"--scenarios", (dir / "worlds").string()}},
+                                        {{"--checkpoint", (dir / "worlds" / "new.ck").string()}}),
+                       doctest::Contains("inside the input folder --scenarios"), io::InputError);
+  CHECK_THROWS_WITH_AS(io::requireApart({{"--in", (dir / "in.csv").string()}},
+                                        {{"--out", dir.string()}}),
+                       doctest::Contains("is inside the output folder --out"), io::InputError);
+  CHECK_NOTHROW(io::requireApart({{"--in", (dir / "in.csv").string()}, {"--none", ""}},
+                                 {{"--out", (dir / "other.csv").string()}}));
+}
+
+TEST_CASE("input files are read only when regular and at most 64 MiB") {
+  const fs::path dir = freshDir("input_files");
+  io::writeFileAtomic((dir / "ok.yaml").string(), "a: 1\n");
+  CHECK(io::readInputFile((dir / "ok.yaml").string(), "a YAML file") == "a: 1\n");
+  CHECK_THROWS_WITH_AS(io::readInputFile((dir / "missing").string(), "a YAML file"),
+                       doctest::Contains("cannot read file: No such file"), io::InputError);
+  CHECK_THROWS_WITH_AS(io::readInputFile(dir.string(), "a YAML file"),
+                       doctest::Contains("expected a YAML file, found a folder"), io::InputError);
+  CHECK_THROWS_WITH_AS(io::readInputFile("/dev/zero", "a CSV file"),
+                       doctest::Contains("expected a CSV file, found a character device"),
+                       io::InputError);
+  { std::ofstream(dir / "big.csv") << "x"; }
+  fs::resize_file(dir / "big.csv", io::kMaxInputFileBytes + 1);  // sparse
+  CHECK_THROWS_WITH_AS(io::readInputFile((dir / "big.csv").string(), "a CSV file"),
+                       doctest::Contains("at most 64.0 MiB"), io::InputError);
 }

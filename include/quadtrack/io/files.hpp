@@ -16,7 +16,7 @@
 // folder holding files the command did not write, is refused.
 //
 // Input files must be regular files (not a FIFO or a device, which could block
-// or never end) of at most kMaxInputFileBytes.
+// or never end) of at most kMaxInputFileBytes (kMaxYamlFileBytes for YAML).
 
 #include <cstddef>
 #include <string>
@@ -27,6 +27,10 @@ namespace quadtrack::io {
 /// The largest input file read (YAML, CSV, checkpoint, image): 64 MiB.
 constexpr std::size_t kMaxInputFileBytes = std::size_t{64} << 20;
 
+/// The largest YAML file read: 4 MiB (10 000 obstacles take 0.4 MiB; yaml-cpp
+/// holds about 100 bytes per byte of text, so 64 MiB would need 6 GB).
+constexpr std::size_t kMaxYamlFileBytes = std::size_t{4} << 20;
+
 /// The marker file of a results folder: its first line names the command, the
 /// others list the files of the result.
 constexpr const char* kResultMarker = ".quadtrack-result";
@@ -34,8 +38,9 @@ constexpr const char* kResultMarker = ".quadtrack-result";
 /// The content of the regular file `path` (a symlink to one is followed).
 /// Throws InputError naming the file when it is missing, not a regular file
 /// (`what` says what was expected, e.g. "a YAML file"), larger than
-/// kMaxInputFileBytes, or unreadable. Never blocks on a FIFO.
-std::string readInputFile(const std::string& path, const std::string& what);
+/// `max_bytes`, or unreadable. Never blocks on a FIFO.
+std::string readInputFile(const std::string& path, const std::string& what,
+                          std::size_t max_bytes = kMaxInputFileBytes);
 
 /// An input or output path of a command, with the flag that named it.
 struct PathArg {
