@@ -3,14 +3,14 @@ find_package(orocos_kdl REQUIRED)
 
 # One binary, quadtrack-bench, one source file per capability; peers (KDL, ...)
 # run in the same binary so that comparisons share the machine's state.
-add_executable(quadtrack-bench bench_main.cpp core_bench.cpp)
+add_executable(quadtrack-bench bench_main.cpp core_bench.cpp walk_bench.cpp)
 target_compile_options(quadtrack-bench PRIVATE -Wall -Wextra)
 target_include_directories(quadtrack-bench PRIVATE ${orocos_kdl_INCLUDE_DIRS})
 target_link_libraries(quadtrack-bench PRIVATE quadtrack::core benchmark::benchmark
                       ${orocos_kdl_LIBRARIES})
 if(QUADTRACK_WITH_VISION)
   target_sources(quadtrack-bench PRIVATE vision_bench.cpp)
-  target_link_libraries(quadtrack-bench PRIVATE quadtrack::vision opencv_imgproc opencv_calib3d)
+  target_link_libraries(quadtrack-bench PRIVATE quadtrack::vision opencv_imgproc opencv_calib3d opencv_aruco)
 endif()
 if(QUADTRACK_WITH_VERIFY)
   target_sources(quadtrack-bench PRIVATE verify_bench.cpp)
