@@ -224,6 +224,56 @@ void registerCoreCommands(Registry& registry) {
     });
   }
 
+  // --- track ---------------------------------------------------------------
+  {
+    struct TrackOpts {
+      std::string leg, out;
+      double beta = paper::kStepBeta_rad, r = paper::kStepR_m;
+      bool json = false;
+    };
+    auto o = std::make_shared<TrackOpts>();
+    CLI::App* cmd = app.add_subcommand(
+        "track", "One crab step of one leg from its home with the backstepping controller");
+    cmd->add_option("--leg", o->leg, "Leg YAML")->required();
+    cmd->add_option("--beta", o->beta, "Step direction [rad], from +y towards +x")
+        ->capture_default_str();
+    cmd->add_option("--r", o->r, "Step length [m]")->capture_default_str();
+    cmd->add_option("--out", o->out, "Folder for leg_step.csv");
+    cmd->add_flag("--json", o->json, "Print one JSON object on stdout");
+    cmd->callback([&registry, o] {
+      registry.select([o](Streams& s) {
+        requireFlag("--beta", o->beta, false);
+        requireFlag("--r", o->r, true);
+        const io::LegConfig config = io::loadLegConfig(o->leg);
+        if (!o->out.empty()) {
+          io::requireOutputFolder(o->out, kTrackCommand);
+          io::requireApart({{"--leg", o->leg}}, {{"--out", o->out}});
+        }
+        const TrackResult result = simulateCrabStep(config.leg, config.controller, o->r, o->beta);
+        if (!o->out.empty()) {
+          io::ResultFolder folder(o->out, kTrackCommand);
+          io::writeFileAtomic(folder.file("leg_step.csv"), io::trackCsv(result));
+          folder.commit();
+        }
+        // The controller runs whatever the target; a target the leg cannot
+        // reach is worth saying before anyone reads the trajectory.
+        const bool reachable = reachableWithinLimits(config.leg, result.p_desired_H);
+        if (!reachable)
+          s.err << "track: warning: the target is beyond the leg's reach (no joint solution within "
+                   "the limits; see quadtrack reach)\n";
+        if (o->json) {
+          nlohmann::json j = io::trackJson(result);
+          j["target_reachable"] = reachable;
+          s.out << j.dump() << "\n";
+        } else {
+          printTrack(s.out, result, o->beta, o->r);
+          if (!o->out.empty()) s.out << "wrote " << io::joinPath(o->out, "leg_step.csv") << "\n";
+        }
+        return kExitOk;
+      });
+    });
+  }
+
   // --- bench planners ------------------------------------------------------
   {
     struct BenchOpts {
@@ -278,56 +328,6 @@ void registerCoreCommands(Registry& registry) {
         if (!o->out.empty() && !o->no_figures && !figure.drawn) {
           s.err << "bench planners: figure not drawn: " << figure.error << "\n";
           return kExitFailure;
-        }
-        return kExitOk;
-      });
-    });
-  }
-
-  // --- track ---------------------------------------------------------------
-  {
-    struct TrackOpts {
-      std::string leg, out;
-      double beta = paper::kStepBeta_rad, r = paper::kStepR_m;
-      bool json = false;
-    };
-    auto o = std::make_shared<TrackOpts>();
-    CLI::App* cmd = app.add_subcommand(
-        "track", "One crab step of one leg from its home with the backstepping controller");
-    cmd->add_option("--leg", o->leg, "Leg YAML")->required();
-    cmd->add_option("--beta", o->beta, "Step direction [rad], from +y towards +x")
-        ->capture_default_str();
-    cmd->add_option("--r", o->r, "Step length [m]")->capture_default_str();
-    cmd->add_option("--out", o->out, "Folder for leg_step.csv");
-    cmd->add_flag("--json", o->json, "Print one JSON object on stdout");
-    cmd->callback([&registry, o] {
-      registry.select([o](Streams& s) {
-        requireFlag("--beta", o->beta, false);
-        requireFlag("--r", o->r, true);
-        const io::LegConfig config = io::loadLegConfig(o->leg);
-        if (!o->out.empty()) {
-          io::requireOutputFolder(o->out, kTrackCommand);
-          io::requireApart({{"--leg", o->leg}}, {{"--out", o->out}});
-        }
-        const TrackResult result = simulateCrabStep(config.leg, config.controller, o->r, o->beta);
-        if (!o->out.empty()) {
-          io::ResultFolder folder(o->out, kTrackCommand);
-          io::writeFileAtomic(folder.file("leg_step.csv"), io::trackCsv(result));
-          folder.commit();
-        }
-        // The controller runs whatever the target; a target the leg cannot
-        // reach is worth saying before anyone reads the trajectory.
-        const bool reachable = reachableWithinLimits(config.leg, result.p_desired_H);
-        if (!reachable)
-          s.err << "track: warning: the target is beyond the leg's reach (no joint solution within "
-                   "the limits; see quadtrack reach)\n";
-        if (o->json) {
-          nlohmann::json j = io::trackJson(result);
-          j["target_reachable"] = reachable;
-          s.out << j.dump() << "\n";
-        } else {
-          printTrack(s.out, result, o->beta, o->r);
-          if (!o->out.empty()) s.out << "wrote " << io::joinPath(o->out, "leg_step.csv") << "\n";
         }
         return kExitOk;
       });
