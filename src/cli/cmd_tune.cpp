@@ -268,8 +268,9 @@ void registerCalibrateLeg(Registry& registry) {
                   "Residual length where the robust loss departs from least squares [m]")
       ->capture_default_str();
   cmd->add_option("--outlier-threshold", o->outlier_threshold,
-                  "Residual length above which a measurement is an outlier [m] (default: 5.09 "
-                  "sigma of the robust noise estimate)");
+                  "Residual length above which a measurement is an outlier [m] (default: " +
+                      num(tune::CalibrationOptions::kOutlierSigmas, 3) +
+                      " sigma of the robust noise estimate)");
   cmd->add_flag("--json", o->json, "Print one JSON object on stdout");
   cmd->callback([&registry, o] {
     registry.select([o](Streams& s) {
@@ -573,7 +574,8 @@ void registerTunePlanner(Registry& registry) {
         for (std::size_t i = 0; i < r.stages.size(); ++i) s.out << (i ? "; " : "") << r.stages[i];
         s.out << "); success = reached with clearance >= " << p.min_clearance_m << " m\n";
         s.out << "  tuned: eta " << num(r.tuned.eta) << ", zeta " << num(r.tuned.zeta) << ", Q* "
-              << num(r.tuned.q_star_m) << " m (Table I: 0.1, 1, 1.5 m)\n";
+              << num(r.tuned.q_star_m) << " m (Table I: " << num(FieldParams{}.eta) << ", "
+              << num(FieldParams{}.zeta) << ", " << num(FieldParams{}.q_star_m) << " m)\n";
         printPlannerTable(s.out, r);
         s.out << yaml;
         if (!o->out.empty()) s.out << "wrote " << o->out << "\n";
