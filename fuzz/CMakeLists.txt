@@ -7,7 +7,7 @@ if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
   message(FATAL_ERROR "QUADTRACK_BUILD_FUZZ needs clang's libFuzzer: configure with "
                       "-DCMAKE_CXX_COMPILER=clang++ (Debian: clang, libfuzzer-14-dev)")
 endif()
-find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
+find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs aruco)
 
 add_library(quadtrack_fuzz_vision STATIC
   ${PROJECT_SOURCE_DIR}/src/vision/camera.cpp
@@ -21,7 +21,7 @@ add_library(quadtrack_fuzz_tune STATIC
   ${PROJECT_SOURCE_DIR}/tune/checkpoint.cpp
   ${PROJECT_SOURCE_DIR}/tune/measurements.cpp)
 target_include_directories(quadtrack_fuzz_tune PUBLIC ${PROJECT_SOURCE_DIR}/include)
-target_link_libraries(quadtrack_fuzz_tune PUBLIC quadtrack_io)
+target_link_libraries(quadtrack_fuzz_tune PUBLIC quadtrack_io quadtrack_mpi)
 
 set(QUADTRACK_FUZZERS)
 function(quadtrack_fuzzer name)
