@@ -163,7 +163,9 @@ TEST_CASE("bad input to reach and verify exits 2 with one line naming the file, 
   checkBadInput({"reach"}, "--leg");
   checkBadInput({"reach", "--leg", kLeg, "--robot", kRobot}, "excludes");
   checkBadInput({"reach", "--robot", kRobot, "--point", "0.1,0,0"}, "--point");
-  checkBadInput({"reach", "--robot", kLeg}, "unknown key 'controller'");
+  // A leg file given as a robot: the robot file now has a controller section of its own
+  // (walk), so what is missing is the hips.
+  checkBadInput({"reach", "--robot", kLeg}, "key 'hips'");
   checkBadInput({"verify", "lyapunov", "--leg", kLeg, "--samples", "0"}, "--samples");
   checkBadInput({"verify", "lyapunov", "--leg", kLeg, "--dt", "-0.001"}, "--dt");
   checkBadInput({"verify", "lyapunov", "--leg", kLeg, "--radius", "nan"}, "--radius");
