@@ -142,7 +142,7 @@ add_test(NAME docs_schemas_check_fails_on_a_stale_schema
                  --bin $<TARGET_FILE_DIR:quadtrack> --root ${PROJECT_SOURCE_DIR} --only plan
                  --schema plan=${CMAKE_CURRENT_SOURCE_DIR}/data/docs/stale_plan.schema.json
                  --expect-problem "against plan.schema.json: (top): 'step_count' is a required property"
-                 --expect-problem "against plan.schema.json: (top): Additional properties are not allowed ('steps' was unexpected)"
+                 --expect-problem "against plan.schema.json: (top): Additional properties are not allowed ('method', 'steps' were unexpected)"
                  --expect-problem "against plan.schema.json: iterations: 753 is not of type 'string'")
 
 # The whole robot walks (issue 9): the core walk library and the robot file.
