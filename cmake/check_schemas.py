@@ -34,6 +34,10 @@ import tempfile
 import jsonschema
 import yaml
 
+# The command discovery and scratch-folder rules are the docs checker's: one copy.
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from check_docs_examples import missing_command, registered_commands, top_level_entries  # noqa: E402
+
 # (command, schema of its stdout, {file it writes: schema}); run in order in
 # one scratch folder, so later commands use the files of earlier ones.
 COMMANDS = [
@@ -170,57 +174,6 @@ class Schemas:
         validator = jsonschema.Draft202012Validator(self.schemas[name], resolver=resolver)
         return [f"{'/'.join(str(p) for p in e.absolute_path) or '(top)'}: {e.message}"
                 for e in sorted(validator.iter_errors(document), key=lambda e: list(e.path))]
-
-
-def top_level_entries(root):
-    """The repository's own top-level entries (tracked by git when it is a clone),
-    not the build folders or results a developer left in the tree."""
-    try:
-        tracked = subprocess.run(["git", "-C", root, "ls-files"], capture_output=True, text=True,
-                                 check=True).stdout.split()
-        names = sorted({t.split("/")[0] for t in tracked})
-        if names:
-            return names
-    except (OSError, subprocess.CalledProcessError):
-        pass
-    return sorted(e for e in os.listdir(root) if not e.startswith(".") and not e.startswith("build"))
-
-
-def registered_commands(binary_dir, words=()):
-    """Every command path of the built binary (("calibrate", "camera"), ...), from --help."""
-    out = subprocess.run([os.path.join(binary_dir, "quadtrack"), *words, "--help"],
-                         capture_output=True, text=True, check=True).stdout
-    found, in_list = set(), False
-    for line in out.splitlines():
-        if line.startswith("Subcommands:"):
-            in_list = True
-        elif in_list and line.startswith("  ") and line.split():
-            path = (*words, line.split()[0])
-            found.add(path)
-            found |= registered_commands(binary_dir, path)
-        elif in_list and line.strip():
-            in_list = False
-    return found
-
-
-def missing_command(command_line, available):
-    """The command a `quadtrack ...` line names that this build does not have, or None."""
-    words = []
-    for word in command_line.split()[1:]:
-        if word.startswith("-") or not re.match(r"^[a-z]+$", word):
-            break
-        words.append(word)
-    for n in range(1, len(words) + 1):
-        path = tuple(words[:n])
-        if path in available:
-            continue
-        # A word after a full command is an argument; after a group, an unknown command.
-        if n > 1 and not any(p[:n - 1] == path[:-1] and len(p) == n for p in available):
-            return None
-        return " ".join(path)
-    if "--image" in command_line.split() and ("detect",) not in available:
-        return "run --image"
-    return None
 
 
 def main():
