@@ -154,15 +154,7 @@ PlanResult planEscape(const PotentialField& field, const PlannerParams& params,
       anchor_distance = best_distance = distance();
       continue;
     }
-    double step_length = params.alpha * grad_norm;
-    double scale = params.alpha;
-    if (step_length > params.max_step_m) {
-      scale = params.max_step_m / grad_norm;
-      step_length = params.max_step_m;
-    }
-    p -= scale * grad;
-    result.path_W.push_back(p);
-    result.path_length_m += step_length;
+    takeDescentStep(params, grad, grad_norm, &p, &result);
     ++iteration;
     outside = descentGradient(p, &grad, &clearance);
     result.min_clearance_m = std::min(result.min_clearance_m, clearance);

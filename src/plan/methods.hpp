@@ -17,4 +17,9 @@ PlanResult planNavigation(const PotentialField& field, const PlannerParams& para
 /// |grad U| there (0 inside an obstacle), the obstacle entered, the status.
 void finishPlan(const PotentialField& field, PlanStatus status, PlanResult* result);
 
+/// One descent step of eq. (8), p <- p - alpha grad U, shortened to
+/// params.max_step_m; appends the new iterate to the path and its length.
+void takeDescentStep(const PlannerParams& params, const Eigen::Vector2d& grad, double grad_norm,
+                     Eigen::Vector2d* p, PlanResult* result);
+
 }  // namespace quadtrack::detail

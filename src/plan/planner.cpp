@@ -125,6 +125,19 @@ PlanResult plan(const PotentialField& field, const PlannerParams& params,
 
 namespace detail {
 
+void takeDescentStep(const PlannerParams& params, const Eigen::Vector2d& grad, double grad_norm,
+                     Eigen::Vector2d* p, PlanResult* result) {
+  double step_length = params.alpha * grad_norm;
+  double scale = params.alpha;
+  if (step_length > params.max_step_m) {
+    scale = params.max_step_m / grad_norm;
+    step_length = params.max_step_m;
+  }
+  *p -= scale * grad;
+  result->path_W.push_back(*p);
+  result->path_length_m += step_length;
+}
+
 PlanResult planGradient(const PotentialField& field, const PlannerParams& params,
                         const Eigen::Vector2d& start_W) {
   PlanResult result;
@@ -163,15 +176,7 @@ PlanResult planGradient(const PotentialField& field, const PlannerParams& params
       finish(classifyCriticalPoint(sample.hessian, &result.critical_eigenvalues), i);
       return result;
     }
-    double step_length = params.alpha * grad_norm;
-    double scale = params.alpha;
-    if (step_length > params.max_step_m) {
-      scale = params.max_step_m / grad_norm;
-      step_length = params.max_step_m;
-    }
-    p -= scale * grad;
-    result.path_W.push_back(p);
-    result.path_length_m += step_length;
+    takeDescentStep(params, grad, grad_norm, &p, &result);
     outside = field.gradient(p, &grad, &clearance);
     result.min_clearance_m = std::min(result.min_clearance_m, clearance);
     if (!outside) {
