@@ -13,6 +13,8 @@ const paper::PaperCheck& find(const std::vector<paper::PaperCheck>& checks, cons
   REQUIRE(it != checks.end());
   return *it;
 }
+// A reference into a temporary vector would dangle (ASan caught one): refuse it at compile time.
+const paper::PaperCheck& find(std::vector<paper::PaperCheck>&&, const std::string&) = delete;
 
 std::vector<paper::PaperCheck> paperChecks() {
   const TrackResult step = simulateCrabStep(paper::leg(), paper::controller(), paper::kStepR_m,
@@ -63,7 +65,9 @@ TEST_CASE("eq (8) as printed would never start descending") {
 }
 
 TEST_CASE("eq (18)'s (J'J)^-1 does not exist where J is singular, and the verdict follows from it") {
-  const paper::PaperCheck& c = find(paperChecks(), "eq18.pseudo_inverse");
+  // find() returns a reference into the vector: keep the vector alive.
+  const auto checks = paperChecks();
+  const paper::PaperCheck& c = find(checks, "eq18.pseudo_inverse");
   REQUIRE(c.computed.size() == 2);
   CHECK(c.computed[0] < 1e-12);  // the stretched leg: J is singular
   CHECK(c.computed[1] < 3.0);    // and so is J'J
@@ -72,5 +76,6 @@ TEST_CASE("eq (18)'s (J'J)^-1 does not exist where J is singular, and the verdic
 }
 
 TEST_CASE("the Fig. 10 step settles within the paper's 2 s") {
-  CHECK(find(paperChecks(), "fig10.settle_time").agrees);
+  const auto checks = paperChecks();
+  CHECK(find(checks, "fig10.settle_time").agrees);
 }
