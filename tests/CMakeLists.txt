@@ -79,7 +79,7 @@ if(QUADTRACK_WITH_TUNE)
     SOURCES tune/leg_calibration_test.cpp tune/measurements_test.cpp tune/checkpoint_test.cpp
             tune/optimizer_test.cpp tune/scenario_generator_test.cpp tune/planner_tuning_test.cpp
             tune/controller_tuning_test.cpp tune/planner_methods_success_test.cpp
-            tune/generator_solvability_test.cpp
+            tune/generator_solvability_test.cpp tune/planner_generalisation_test.cpp
     LIBS quadtrack::tune Ceres::ceres)
 
   quadtrack_test_binary(tune_cli_tests

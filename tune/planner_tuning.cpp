@@ -22,6 +22,16 @@ namespace fs = std::filesystem;
 namespace {
 
 constexpr int kMaxJobs = 256;
+constexpr double kMaxPerturbation_m = 1.0;
+constexpr int kMaxPerturbedCopies = 100;
+constexpr int kPerturbationDraws = 50;
+constexpr double kWilsonZ = 1.959963984540054;  // standard normal quantile at 97.5 %
+
+double clearanceOf(const std::vector<CircleObstacle>& obstacles, const Eigen::Vector2d& p) {
+  double c = std::numeric_limits<double>::infinity();
+  for (const CircleObstacle& o : obstacles) c = std::min(c, (p - o.center_W).norm() - o.radius_m);
+  return c;
+}
 
 void requireRange(const char* flag, const GainRange& r) {
   if (!(std::isfinite(r.min) && std::isfinite(r.max) && r.min > 0.0 && r.min < r.max))
@@ -81,6 +91,13 @@ void validate(const PlannerTuningParams& p) {
   requireRange("--q-star", p.q_star_m);
   if (p.max_evaluations < 1 || p.max_evaluations > 1000000)
     throw ParamError("--max-evals", "an integer in [1, 1e6]", std::to_string(p.max_evaluations));
+  if (!(p.perturbation_m >= 0.0 && p.perturbation_m <= kMaxPerturbation_m))
+    throw ParamError("--perturbation", "a length in [0, " + formatNumber(kMaxPerturbation_m) + "] m",
+                     formatNumber(p.perturbation_m));
+  if (p.perturbed_copies < 0 || p.perturbed_copies > kMaxPerturbedCopies)
+    throw ParamError("--perturbed-copies",
+                     "an integer in [0, " + std::to_string(kMaxPerturbedCopies) + "]",
+                     std::to_string(p.perturbed_copies));
   if (!(p.holdout_fraction >= 0.0 && p.holdout_fraction < 1.0))
     throw ParamError("--holdout", "a fraction in [0, 1)", formatNumber(p.holdout_fraction));
   if (p.jobs < 1 || p.jobs > kMaxJobs)
@@ -158,6 +175,49 @@ WorldSetStats summarize(const std::vector<PlanOutcome>& outcomes) {
   return s;
 }
 
+SuccessInterval wilsonInterval95(int successes, int trials) {
+  if (trials <= 0) return {};
+  const double n = trials, p = static_cast<double>(successes) / n, z2 = kWilsonZ * kWilsonZ;
+  const double centre = (p + z2 / (2.0 * n)) / (1.0 + z2 / n);
+  const double half =
+      kWilsonZ / (1.0 + z2 / n) * std::sqrt(p * (1.0 - p) / n + z2 / (4.0 * n * n));
+  // At k = 0 and k = n the closed forms are exactly 0 and 1; round-off is not.
+  return {successes <= 0 ? 0.0 : std::max(0.0, centre - half),
+          successes >= trials ? 1.0 : std::min(1.0, centre + half)};
+}
+
+Scenario perturbedWorld(const Scenario& world, double size_m, double min_clearance_m,
+                        std::uint64_t seed, int world_index, int copy) {
+  std::seed_seq seq{static_cast<std::uint32_t>(seed), static_cast<std::uint32_t>(seed >> 32),
+                    static_cast<std::uint32_t>(world_index), static_cast<std::uint32_t>(copy),
+                    0x70657274u};
+  std::mt19937_64 rng(seq);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  const auto shift = [&] {
+    const double angle = 2.0 * M_PI * unit(rng), length = size_m * std::sqrt(unit(rng));
+    return Eigen::Vector2d(length * std::cos(angle), length * std::sin(angle));
+  };
+  // A copy may not bring start or goal closer to an obstacle than the
+  // clearance asked for (or than the world itself has them, when closer).
+  const double start_floor = std::min(min_clearance_m, clearanceOf(world.obstacles, world.start_W));
+  const double goal_floor = std::min(min_clearance_m, clearanceOf(world.obstacles, world.goal_W));
+  for (int draw = 0; draw < kPerturbationDraws; ++draw) {
+    Scenario s = world;
+    s.start_W += shift();
+    s.goal_W += shift();
+    for (CircleObstacle& o : s.obstacles) o.center_W += shift();
+    const double start_c = clearanceOf(s.obstacles, s.start_W);
+    const double goal_c = clearanceOf(s.obstacles, s.goal_W);
+    if (start_c > 0.0 && goal_c > 0.0 && start_c >= start_floor && goal_c >= goal_floor) return s;
+  }
+  throw ParamError("--perturbation",
+                   "a size whose perturbed copies keep start and goal " +
+                       formatNumber(min_clearance_m) + " m from every obstacle",
+                   formatNumber(size_m) + " m: no such copy of world " +
+                       std::to_string(world_index) + " in " + std::to_string(kPerturbationDraws) +
+                       " draws");
+}
+
 std::string describeObjective(double objective, int worlds) {
   const double failures = std::floor(objective);
   const double fraction = objective - failures;
@@ -191,7 +251,9 @@ std::string plannerTuningJob(const std::vector<TuningWorld>& worlds, const Plann
          io::exactNumber(p.eta.min) + " " + io::exactNumber(p.eta.max) + "\nzeta " +
          io::exactNumber(p.zeta.min) + " " + io::exactNumber(p.zeta.max) + "\nq_star " +
          io::exactNumber(p.q_star_m.min) + " " + io::exactNumber(p.q_star_m.max) + "\nmax_evals " +
-         std::to_string(p.max_evaluations) + "\nalgorithm " + p.algorithm.name() + "\nholdout " +
+         std::to_string(p.max_evaluations) + "\nperturbation " +
+         io::exactNumber(p.perturbation_m) + " " + std::to_string(p.perturbed_copies) +
+         "\nalgorithm " + p.algorithm.name() + "\nholdout " +
          io::exactNumber(p.holdout_fraction) + "\nseed " + std::to_string(p.seed) + "\n";
   return job;
 }
@@ -220,6 +282,27 @@ PlannerTuningResult tunePlanner(const std::vector<TuningWorld>& worlds,
                      std::to_string(mpi::size()) + " ranks");
   const std::vector<const Scenario*> holdout = pick(worlds, split.holdout);
 
+  // The objective's worlds: the tuning worlds, then their perturbed copies
+  // (all drawn before the first evaluation, the same on every MPI rank).
+  const int copies = p.perturbation_m > 0.0 ? p.perturbed_copies : 0;
+  std::vector<Scenario> perturbed;
+  perturbed.reserve(training.size() * static_cast<std::size_t>(copies));
+  for (int i : split.training) {
+    for (int k = 0; k < copies; ++k) {
+      try {
+        perturbed.push_back(perturbedWorld(worlds[static_cast<std::size_t>(i)].scenario,
+                                           p.perturbation_m, p.min_clearance_m, p.seed, i, k));
+      } catch (const ParamError& e) {
+        throw ParamError(e.key(), e.expected(),
+                         formatNumber(p.perturbation_m) + " m: no such copy of " +
+                             worlds[static_cast<std::size_t>(i)].name + " in " +
+                             std::to_string(kPerturbationDraws) + " draws");
+      }
+    }
+  }
+  std::vector<const Scenario*> objective_worlds = training;
+  for (const Scenario& w : perturbed) objective_worlds.push_back(&w);
+
   const auto gainsAt = [](const std::vector<double>& x) {
     return PlannerGains{std::exp(x[0]), std::exp(x[1]), std::exp(x[2])};
   };
@@ -234,7 +317,8 @@ PlannerTuningResult tunePlanner(const std::vector<TuningWorld>& worlds,
   problem.seed = p.seed;
   problem.evaluate = [&](const std::vector<double>& x) {
     return Evaluation{
-        summarize(planWorlds(training, gainsAt(x), p.min_clearance_m, p.jobs)).objective, 0.0};
+        summarize(planWorlds(objective_worlds, gainsAt(x), p.min_clearance_m, p.jobs)).objective,
+        0.0};
   };
   const OptimizationResult opt = minimize(problem, journal, progress);
 
@@ -245,21 +329,56 @@ PlannerTuningResult tunePlanner(const std::vector<TuningWorld>& worlds,
   r.training = names(worlds, split.training);
   r.holdout = names(worlds, split.holdout);
   r.tuned = gainsAt(opt.x);
-  r.before = summarize(planWorlds(training, table, p.min_clearance_m, p.jobs));
-  r.after = summarize(planWorlds(training, r.tuned, p.min_clearance_m, p.jobs));
-  if (r.before.objective < r.after.objective) {
+  const auto statsOn = [&](const std::vector<const Scenario*>& set, const PlannerGains& gains) {
+    return summarize(planWorlds(set, gains, p.min_clearance_m, p.jobs));
+  };
+  r.perturbed_before = statsOn(objective_worlds, table);
+  r.perturbed_after = statsOn(objective_worlds, r.tuned);
+  if (r.perturbed_before.objective < r.perturbed_after.objective) {
     r.warnings.push_back(
         "the tuner found nothing better than Table I on the tuning worlds "
         "within its budget: Table I's gains are kept");
     r.tuned = table;
-    r.after = r.before;
+    r.perturbed_after = r.perturbed_before;
   }
-  r.holdout_before = summarize(planWorlds(holdout, table, p.min_clearance_m, p.jobs));
-  r.holdout_after = summarize(planWorlds(holdout, r.tuned, p.min_clearance_m, p.jobs));
-  if (holdout.empty())
+  const std::vector<PlanOutcome> tuned_training =
+      planWorlds(training, r.tuned, p.min_clearance_m, p.jobs);
+  r.before = statsOn(training, table);
+  r.after = summarize(tuned_training);
+  r.holdout_before = statsOn(holdout, table);
+  r.holdout_after = statsOn(holdout, r.tuned);
+  r.holdout_ci_before = wilsonInterval95(r.holdout_before.successes, r.holdout_before.worlds);
+  r.holdout_ci_after = wilsonInterval95(r.holdout_after.successes, r.holdout_after.worlds);
+
+  r.worst_success_clearance_m = std::numeric_limits<double>::quiet_NaN();
+  for (const PlanOutcome& o : tuned_training)
+    if (o.success && std::isfinite(o.min_clearance_m) &&
+        !(o.min_clearance_m >= r.worst_success_clearance_m))
+      r.worst_success_clearance_m = o.min_clearance_m;
+
+  if (holdout.empty()) {
     r.warnings.push_back(
         "no world held out (one world, or --holdout 0): the table shows only "
         "the tuning worlds");
+  } else if (r.holdout_after.worlds < kMinUsefulHoldout ||
+             r.holdout_ci_after.width() > kMaxUsefulCiWidth) {
+    r.warnings.push_back(
+        std::to_string(r.holdout_after.worlds) +
+        " worlds held out: the 95 % interval of the tuned held-out success rate is [" +
+        num(r.holdout_ci_after.lo) + ", " + num(r.holdout_ci_after.hi) +
+        "], too wide to tell the tuned gains from Table I (wanted: at least " +
+        std::to_string(kMinUsefulHoldout) + " held-out worlds and a width <= " +
+        num(kMaxUsefulCiWidth) + "; generate more worlds or raise --holdout)");
+  }
+  if (std::isfinite(r.worst_success_clearance_m) &&
+      r.worst_success_clearance_m < p.min_clearance_m + kClearanceBoundTolerance_m) {
+    r.warnings.push_back(
+        "the tuned gains sit at the clearance bound: a successful tuning plan keeps only " +
+        num(r.worst_success_clearance_m) + " m for --min-clearance " + num(p.min_clearance_m) +
+        " m (within " + num(kClearanceBoundTolerance_m) +
+        " m): on other worlds such plans come closer; ask for more clearance than the robot "
+        "needs, or raise --perturbation / --perturbed-copies");
+  }
   r.planner.field = worlds.front().scenario.field;
   r.planner.planner = worlds.front().scenario.planner;
   r.planner.field.eta = r.tuned.eta;

@@ -422,9 +422,11 @@ void registerScenariosGenerate(Registry& registry) {
 // --- tune planner ------------------------------------------------------------
 
 json statsJson(const tune::WorldSetStats& st) {
+  const tune::SuccessInterval ci = tune::wilsonInterval95(st.successes, st.worlds);
   return {{"worlds", st.worlds},
           {"successes", st.successes},
           {"success_rate", st.worlds > 0 ? json(st.successRate()) : json(nullptr)},
+          {"success_ci95", st.worlds > 0 ? json::array({ci.lo, ci.hi}) : json(nullptr)},
           {"failures", st.failures},
           {"mean_clearance", finiteOrNull(st.mean_clearance_m)},
           {"worst_clearance", finiteOrNull(st.worst_clearance_m)},
@@ -465,6 +467,13 @@ void printPlannerTable(std::ostream& out, const tune::PlannerTuningResult& r) {
   });
   row("success rate", [&](const tune::WorldSetStats& st) {
     return st.worlds > 0 ? num(st.successRate(), 3) : "-";
+  });
+  row("  95 % interval", [&](const tune::WorldSetStats& st) {
+    if (st.worlds == 0) return std::string("-");
+    const tune::SuccessInterval ci = tune::wilsonInterval95(st.successes, st.worlds);
+    std::ostringstream text;
+    text << std::fixed << std::setprecision(2) << ci.lo << "-" << ci.hi;
+    return text.str();
   });
   for (const auto& [status, count] : r.before.failures) {
     (void)count;
@@ -509,6 +518,13 @@ void registerTunePlanner(Registry& registry) {
                 "Threads planning worlds in parallel");
   cmd->add_option("--holdout", o->params.holdout_fraction, "Share of the worlds held out [0, 1)")
       ->capture_default_str();
+  cmd->add_option("--perturbation", o->params.perturbation_m,
+                  "The objective also plans copies of each tuning world with start, goal and "
+                  "obstacles moved by up to this [m], [0, 1]; 0: none")
+      ->capture_default_str();
+  cmd->add_option("--perturbed-copies", o->params.perturbed_copies,
+                  "Perturbed copies of each tuning world, [0, 100]")
+      ->capture_default_str();
   cmd->add_option("--eta", o->eta, "Bounds MIN:MAX of eta" + range(o->params.eta));
   cmd->add_option("--zeta", o->zeta, "Bounds MIN:MAX of zeta" + range(o->params.zeta));
   cmd->add_option("--q-star", o->q_star, "Bounds MIN:MAX of Q* [m]" + range(o->params.q_star_m));
@@ -536,9 +552,12 @@ void registerTunePlanner(Registry& registry) {
         io::requireApart(inputs, {{"--out", o->out}, {"--checkpoint", o->job.checkpoint}});
       }
       const std::vector<tune::TuningWorld> worlds = tune::loadTuningWorlds(o->scenarios);
-      const int n_training = static_cast<int>(
-          tune::splitWorlds(static_cast<int>(worlds.size()), p.holdout_fraction, p.seed)
-              .training.size());
+      // Plans per evaluation: the tuning worlds and their perturbed copies.
+      const int n_training =
+          static_cast<int>(
+              tune::splitWorlds(static_cast<int>(worlds.size()), p.holdout_fraction, p.seed)
+                  .training.size()) *
+          (1 + (p.perturbation_m > 0.0 ? p.perturbed_copies : 0));
       const tune::PlannerTuningResult r = runTuningJob(
           s, "tune planner", o->job.checkpoint, tune::plannerTuningJob(worlds, p),
           [n_training](const tune::Evaluation& e, bool) {
@@ -562,6 +581,12 @@ void registerTunePlanner(Registry& registry) {
                     {"evaluations", r.evaluations},
                     {"planner", plannerJson(r.planner)},
                     {"min_clearance", p.min_clearance_m},
+                    {"worst_success_clearance", finiteOrNull(r.worst_success_clearance_m)},
+                    {"perturbation",
+                     {{"size", p.perturbation_m},
+                      {"copies", r.perturbed_after.worlds - r.after.worlds},
+                      {"before", statsJson(r.perturbed_before)},
+                      {"after", statsJson(r.perturbed_after)}}},
                     {"algorithm", p.algorithm.name()},
                     {"stages", stages},
                     {"worlds", {{"training", r.training}, {"holdout", r.holdout}}},
@@ -573,6 +598,12 @@ void registerTunePlanner(Registry& registry) {
               << " (";
         for (std::size_t i = 0; i < r.stages.size(); ++i) s.out << (i ? "; " : "") << r.stages[i];
         s.out << "); success = reached with clearance >= " << p.min_clearance_m << " m\n";
+        const int copies = r.perturbed_after.worlds - r.after.worlds;
+        s.out << "  objective over " << r.after.worlds << " tuning worlds";
+        if (copies > 0)
+          s.out << " and " << copies << " copies perturbed by up to " << p.perturbation_m << " m";
+        s.out << ": success " << num(r.perturbed_before.successRate(), 3) << " (Table I) -> "
+              << num(r.perturbed_after.successRate(), 3) << " (tuned)\n";
         s.out << "  tuned: eta " << num(r.tuned.eta) << ", zeta " << num(r.tuned.zeta) << ", Q* "
               << num(r.tuned.q_star_m) << " m (Table I: " << num(FieldParams{}.eta) << ", "
               << num(FieldParams{}.zeta) << ", " << num(FieldParams{}.q_star_m) << " m)\n";

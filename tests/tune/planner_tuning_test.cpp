@@ -58,7 +58,11 @@ TEST_CASE("tuning on generated worlds beats Table I on the held-out worlds it ne
   CHECK(r.after.objective <= r.before.objective);
   CHECK(r.holdout_after.objective < r.holdout_before.objective);
   CHECK(r.holdout_after.successes >= r.holdout_before.successes);
-  CHECK(r.warnings.empty());
+  // Ten held-out worlds are too few for the interval to tell the gains apart.
+  REQUIRE(r.warnings.size() == 1);
+  CHECK(r.warnings[0].find("10 worlds held out: the 95 % interval") != std::string::npos);
+  CHECK(r.holdout_ci_after.lo == wilsonInterval95(r.holdout_after.successes, 10).lo);
+  CHECK(r.holdout_after.worlds < kMinUsefulHoldout);
   // The tuned planner section carries the tuned gains and the worlds' other settings.
   CHECK(r.planner.field.eta == r.tuned.eta);
   CHECK(r.planner.field.q_star_m == r.tuned.q_star_m);
@@ -69,6 +73,69 @@ TEST_CASE("tuning on generated worlds beats Table I on the held-out worlds it ne
   for (int i : splitWorlds(40, p.holdout_fraction, p.seed).training)
     training.push_back(all[static_cast<std::size_t>(i)]);
   CHECK(summarize(planWorlds(training, r.tuned, 0.1, 1)).objective == r.after.objective);
+  // The objective's plans: 30 tuning worlds and 4 perturbed copies of each.
+  CHECK(r.perturbed_after.worlds == 150);
+}
+
+TEST_CASE("the Wilson interval matches its closed form, holds the rate and narrows with trials") {
+  // Closed forms at z = 1.96: k = 0 gives [0, z^2 / (n + z^2)].
+  const double z2 = 1.959963984540054 * 1.959963984540054;
+  CHECK(wilsonInterval95(0, 10).lo == 0.0);
+  CHECK(wilsonInterval95(0, 10).hi == doctest::Approx(z2 / (10 + z2)));
+  CHECK(wilsonInterval95(10, 10).lo == doctest::Approx(10 / (10 + z2)));
+  CHECK(wilsonInterval95(10, 10).hi == 1.0);
+  CHECK(wilsonInterval95(5, 10).lo == doctest::Approx(0.2366).epsilon(1e-3));
+  CHECK(wilsonInterval95(5, 10).hi == doctest::Approx(0.7634).epsilon(1e-3));
+  CHECK(wilsonInterval95(0, 0).lo == 0.0);
+  CHECK(wilsonInterval95(0, 0).hi == 1.0);
+  test::checkProperty("interval", [] {
+    const int n = *rc::gen::inRange(1, 2000);
+    const int k = *rc::gen::inRange(0, n + 1);
+    const SuccessInterval ci = wilsonInterval95(k, n);
+    const double rate = static_cast<double>(k) / n;
+    RC_ASSERT(0.0 <= ci.lo && ci.lo <= rate + 1e-12 && rate <= ci.hi + 1e-12 && ci.hi <= 1.0);
+    const SuccessInterval more = wilsonInterval95(4 * k, 4 * n);
+    RC_ASSERT(more.width() < ci.width());
+  });
+}
+
+TEST_CASE("perturbed copies are seeded, move every point by at most the size, keep start and goal "
+          "clear, and a size that cannot is a ParamError") {
+  const Scenario w = generatedWorlds(1, 4)[0].scenario;
+  const Scenario a = perturbedWorld(w, 0.3, 0.15, 7, 0, 2);
+  const Scenario b = perturbedWorld(w, 0.3, 0.15, 7, 0, 2);
+  const Scenario c = perturbedWorld(w, 0.3, 0.15, 7, 0, 3);
+  CHECK(a.start_W == b.start_W);
+  CHECK(a.start_W != c.start_W);
+  CHECK((a.start_W - w.start_W).norm() <= 0.3);
+  CHECK((a.goal_W - w.goal_W).norm() <= 0.3);
+  REQUIRE(a.obstacles.size() == w.obstacles.size());
+  for (std::size_t i = 0; i < w.obstacles.size(); ++i) {
+    CHECK((a.obstacles[i].center_W - w.obstacles[i].center_W).norm() <= 0.3);
+    CHECK(a.obstacles[i].radius_m == w.obstacles[i].radius_m);
+    CHECK((a.start_W - a.obstacles[i].center_W).norm() - a.obstacles[i].radius_m >= 0.15);
+    CHECK((a.goal_W - a.obstacles[i].center_W).norm() - a.obstacles[i].radius_m >= 0.15);
+  }
+  // A start in a ring of 16 discs, exactly at the clearance from each: a
+  // copy keeps it only if no disc comes closer, which almost never happens.
+  Scenario squeezed = w;
+  squeezed.start_W = Eigen::Vector2d(2.0, 2.0);
+  squeezed.goal_W = Eigen::Vector2d(8.0, 2.0);
+  squeezed.obstacles.clear();
+  for (int k = 0; k < 16; ++k)
+    squeezed.obstacles.push_back(
+        {squeezed.start_W + Eigen::Vector2d(std::cos(k * M_PI / 8), std::sin(k * M_PI / 8)),
+         0.5});
+  CHECK_THROWS_WITH_AS(perturbedWorld(squeezed, 0.5, 0.5, 1, 0, 0),
+                       doctest::Contains("key '--perturbation'"), ParamError);
+  PlannerTuningParams p;
+  p.min_clearance_m = 0.5;
+  p.perturbation_m = 0.5;
+  std::vector<TuningWorld> worlds = generatedWorlds(3, 4);
+  worlds[1].scenario = squeezed;
+  p.holdout_fraction = 0.0;
+  CHECK_THROWS_WITH_AS(tunePlanner(worlds, p, nullptr),
+                       doctest::Contains("no such copy of world 1"), ParamError);
 }
 
 TEST_CASE("planning in two threads gives exactly the outcomes of one") {
@@ -144,8 +211,9 @@ TEST_CASE("with nothing better inside the bounds, Table I is kept and the result
   p.eta = {5.0, 10.0};  // a repulsion this strong stalls the plans
   p.q_star_m = {4.0, 5.0};
   const PlannerTuningResult r = tunePlanner(generatedWorlds(8, 2), p, nullptr);
-  REQUIRE(r.warnings.size() == 1);
+  REQUIRE(r.warnings.size() == 2);
   CHECK(r.warnings[0].find("Table I's gains are kept") != std::string::npos);
+  CHECK(r.warnings[1].find("2 worlds held out") != std::string::npos);
   CHECK(r.tuned.eta == 0.1);
   CHECK(r.after.objective == r.before.objective);
 }
@@ -196,6 +264,14 @@ TEST_CASE("invalid tuning settings are ParamErrors naming the flag") {
   p = {};
   p.jobs = 0;
   CHECK_THROWS_WITH_AS(validate(p), doctest::Contains("--jobs"), ParamError);
+  for (double bad : {-0.1, 1.5, std::nan("")}) {
+    p = {};
+    p.perturbation_m = bad;
+    CHECK_THROWS_WITH_AS(validate(p), doctest::Contains("--perturbation"), ParamError);
+  }
+  p = {};
+  p.perturbed_copies = 101;
+  CHECK_THROWS_WITH_AS(validate(p), doctest::Contains("--perturbed-copies"), ParamError);
   p = {};
   p.holdout_fraction = 1.0;
   CHECK_THROWS_WITH_AS(validate(p), doctest::Contains("--holdout"), ParamError);

@@ -5,6 +5,10 @@
 // then minimises the mean path length over straight-line length, with NLopt's
 // derivative-free algorithms on log-scaled gains. A seeded part of the worlds
 // is held out: the tuner never sees it, and the before/after table reports it.
+// So that the gains do not fit the tuning worlds' exact geometry (and skim
+// their obstacles at exactly the clearance), the objective also plans seeded
+// perturbed copies of every tuning world: start, goal and obstacle centres
+// moved by up to a perturbation size.
 
 #include <cstdint>
 #include <map>
@@ -44,6 +48,10 @@ struct PlannerTuningParams {
   GainRange zeta{0.2, 50.0};
   GainRange q_star_m{0.2, 5.0};  // [m]
   int max_evaluations = 200;     // objective evaluations (each plans every tuning world)
+  /// Start, goal and every obstacle centre of a perturbed copy move by a
+  /// seeded random vector of length <= this [m], in [0, 1]; 0: no copies.
+  double perturbation_m = 0.3;
+  int perturbed_copies = 4;  // perturbed copies of each tuning world in the objective, [0, 100]
   OptimizerSpec algorithm{"GN_DIRECT_L", "LN_SBPLX"};
   double holdout_fraction = 0.25;  // share of the worlds held out, [0, 1)
   std::uint64_t seed = 1;          // split and NLopt's random algorithms
@@ -51,7 +59,8 @@ struct PlannerTuningParams {
 };
 
 /// Throws ParamError ("--min-clearance", "--eta", "--zeta", "--q-star",
-/// "--max-evals", "--holdout", "--jobs") for values out of range, min >= max.
+/// "--max-evals", "--perturbation", "--perturbed-copies", "--holdout",
+/// "--jobs") for values out of range, min >= max.
 void validate(const PlannerTuningParams& params);
 
 /// One world planned with some gains.
@@ -88,6 +97,31 @@ struct WorldSetStats {
 };
 WorldSetStats summarize(const std::vector<PlanOutcome>& outcomes);
 
+/// Wilson score interval of a success rate at 95 % confidence (z = 1.96):
+/// {lo, hi} within [0, 1]; {0, 1} for no trials.
+struct SuccessInterval {
+  double lo = 0.0;
+  double hi = 1.0;
+  double width() const { return hi - lo; }
+};
+SuccessInterval wilsonInterval95(int successes, int trials);
+
+/// Held-out parts smaller than this, or whose tuned success interval is wider
+/// than kMaxUsefulCiWidth, say little about the tuned gains: a warning says so.
+constexpr int kMinUsefulHoldout = 20;
+constexpr double kMaxUsefulCiWidth = 0.3;
+/// Tuned gains whose worst successful tuning plan keeps less than
+/// --min-clearance + this sit at the clearance bound: a warning says so [m].
+constexpr double kClearanceBoundTolerance_m = 0.01;
+
+/// Copy `copy` of `world` for the objective: start, goal and obstacle centres
+/// each moved by a random vector of length <= size_m, drawn from (seed,
+/// world_index, copy) alone, redrawn until start and goal keep
+/// `min_clearance_m` from every obstacle. Throws ParamError("--perturbation")
+/// when no such copy is found in a few dozen draws.
+Scenario perturbedWorld(const Scenario& world, double size_m, double min_clearance_m,
+                        std::uint64_t seed, int world_index, int copy);
+
 /// "18/20 succeed, length ratio 1.083" from an objective value over `worlds` worlds.
 std::string describeObjective(double objective, int worlds);
 
@@ -104,6 +138,11 @@ struct PlannerTuningResult {
   io::PlannerConfig planner;                    // the worlds' planner section with the tuned gains
   WorldSetStats before, after;                  // tuning worlds: Table I, tuned
   WorldSetStats holdout_before, holdout_after;  // held-out worlds
+  /// The objective's plans: tuning worlds and their perturbed copies
+  /// (equal to before/after without copies).
+  WorldSetStats perturbed_before, perturbed_after;
+  SuccessInterval holdout_ci_before, holdout_ci_after;  // Wilson 95 % of the held-out success
+  double worst_success_clearance_m = 0.0;  // tuned, over successful tuning plans; NaN if none
   std::vector<std::string> training, holdout;   // world names
   int evaluations = 0;
   int replayed = 0;                 // evaluations taken from the checkpoint
