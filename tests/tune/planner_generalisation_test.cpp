@@ -117,8 +117,13 @@ TEST_CASE(
   const std::vector<Scenario> unseen = wallToWall(100, 5);
   const WorldSetStats table = on(unseen, tableIGains());
   const WorldSetStats tuned = on(unseen, r.tuned);
+  std::vector<Scenario> same_kind;
+  for (const TuningWorld& w : generated(100, 2)) same_kind.push_back(w.scenario);
   MESSAGE("wall-to-wall worlds: Table I " << table.successes << "/100, tuned " << tuned.successes
-                                          << "/100");
+                                          << "/100 (too close " << tuned.failures.at("too_close")
+                                          << "); generator's worlds: Table I "
+                                          << on(same_kind, tableIGains()).successes << ", tuned "
+                                          << on(same_kind, r.tuned).successes);
   CHECK(tuned.successes >= table.successes + 10);
   // Not by skimming: the tuned plans keep the clearance on the new worlds too.
   CHECK(tuned.failures.at("too_close") <= 2);

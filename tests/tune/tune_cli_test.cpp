@@ -235,7 +235,22 @@ TEST_CASE(
       CHECK_MESSAGE(s->contains(key), key);
     CHECK((*s)["failures"].contains("local_minimum"));
     CHECK((*s)["failures"].contains("too_close"));
+    // The Wilson interval holds the rate.
+    REQUIRE((*s)["success_ci95"].size() == 2);
+    CHECK((*s)["success_ci95"][0].get<double>() <= (*s)["success_rate"].get<double>());
+    CHECK((*s)["success_ci95"][1].get<double>() >= (*s)["success_rate"].get<double>());
   }
+  // The objective's plans: 9 tuning worlds and 4 copies of each, 0.3 m by default.
+  CHECK(j["perturbation"]["size"] == 0.3);
+  CHECK(j["perturbation"]["copies"] == 36);
+  CHECK(j["perturbation"]["after"]["worlds"] == 45);
+  CHECK(j["worst_success_clearance"].get<double>() >= 0.1);
+  // Three held-out worlds say nothing: the result warns.
+  bool small_holdout = false;
+  for (const json& w : j["warnings"])
+    small_holdout |= contains(w.get<std::string>(), "3 worlds held out");
+  CHECK(small_holdout);
+  CHECK(contains(o.err, "tune planner: warning: 3 worlds held out"));
   CHECK(j["before"]["worlds"] == 9);
   CHECK(j["holdout"]["before"]["worlds"] == 3);
   CHECK(j["evaluations"].get<int>() <= 30);
@@ -295,6 +310,17 @@ TEST_CASE("tune planner: bad inputs exit 2 with one line naming the file, flag o
   CHECK(contains(o.err, "--min-clearance"));
   o = cli({"tune", "planner", "--scenarios", w.string()});
   CHECK(o.code == 2);
+  for (const char* bad : {"-0.1", "nan", "2"}) {
+    o = cli({"tune", "planner", "--scenarios", w.string(), "--min-clearance", "0.1",
+             "--perturbation", bad});
+    CHECK(o.code == 2);
+    CHECK(oneLine(o.err));
+    CHECK(contains(o.err, "key '--perturbation': expected a length in [0, 1] m"));
+  }
+  o = cli({"tune", "planner", "--scenarios", w.string(), "--min-clearance", "0.1",
+           "--perturbed-copies", "-1"});
+  CHECK(o.code == 2);
+  CHECK(contains(o.err, "--perturbed-copies"));
 
   const fs::path ck = w.parent_path() / "ck";
   CHECK(cli({"tune", "planner", "--scenarios", w.string(), "--min-clearance", "0.1", "--max-evals",
