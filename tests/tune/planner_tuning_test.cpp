@@ -249,6 +249,19 @@ TEST_CASE(
       loadTuningWorlds({dir.string()}),
       doctest::Contains("w4.yaml: key 'planner.alpha': expected the same value as in"),
       io::InputError);
+  // The method and its settings are part of the one planner section too.
+  other = worlds[0].scenario;
+  other.planner.method = PlannerMethod::kEscape;
+  io::writeFileAtomic((dir / "w4.yaml").string(), io::toYaml(other));
+  const std::string method_message = "w4.yaml: key 'planner.method': expected the same value as in " +
+                                     (dir / "w0.yaml").string() + " (gradient)";
+  CHECK_THROWS_WITH_AS(loadTuningWorlds({dir.string()}),
+                       doctest::Contains(method_message.c_str()), io::InputError);
+  other.planner.method = worlds[0].scenario.planner.method;
+  other.planner.escape.walk_clearance_m = 0.3;
+  io::writeFileAtomic((dir / "w4.yaml").string(), io::toYaml(other));
+  CHECK_THROWS_WITH_AS(loadTuningWorlds({dir.string()}),
+                       doctest::Contains("key 'planner.escape.walk_clearance'"), io::InputError);
 }
 
 TEST_CASE("invalid tuning settings are ParamErrors naming the flag") {
