@@ -320,7 +320,12 @@ PlannerTuningResult tunePlanner(const std::vector<TuningWorld>& worlds,
         summarize(planWorlds(objective_worlds, gainsAt(x), p.min_clearance_m, p.jobs)).objective,
         0.0};
   };
-  const OptimizationResult opt = minimize(problem, journal, progress);
+  // `navigation` descends a navigation function that does not use the gains:
+  // every evaluation would give the same value.
+  const bool gains_unused = descent.method == PlannerMethod::kNavigation;
+  const OptimizationResult opt =
+      gains_unused ? OptimizationResult{problem.start, {}, true, 0, 0, {}}
+                   : minimize(problem, journal, progress);
 
   PlannerTuningResult r;
   r.evaluations = opt.evaluations;
@@ -329,12 +334,19 @@ PlannerTuningResult tunePlanner(const std::vector<TuningWorld>& worlds,
   r.training = names(worlds, split.training);
   r.holdout = names(worlds, split.holdout);
   r.tuned = gainsAt(opt.x);
+  if (gains_unused) {
+    r.tuned = table;
+    r.warnings.push_back(
+        "the worlds' method navigation does not use eta, zeta and Q*: nothing was tuned "
+        "(Table I's gains are kept; planner.navigation's settings are not tuned)");
+  }
   const auto statsOn = [&](const std::vector<const Scenario*>& set, const PlannerGains& gains) {
     return summarize(planWorlds(set, gains, p.min_clearance_m, p.jobs));
   };
   r.perturbed_before = statsOn(objective_worlds, table);
   r.perturbed_after = statsOn(objective_worlds, r.tuned);
-  if (r.perturbed_before.objective < r.perturbed_after.objective) {
+  // A tie keeps Table I too: the tuner found nothing better.
+  if (!gains_unused && r.perturbed_before.objective <= r.perturbed_after.objective) {
     r.warnings.push_back(
         "the tuner found nothing better than Table I on the tuning worlds "
         "within its budget: Table I's gains are kept");
@@ -373,11 +385,14 @@ PlannerTuningResult tunePlanner(const std::vector<TuningWorld>& worlds,
   if (std::isfinite(r.worst_success_clearance_m) &&
       r.worst_success_clearance_m < p.min_clearance_m + kClearanceBoundTolerance_m) {
     r.warnings.push_back(
-        "the tuned gains sit at the clearance bound: a successful tuning plan keeps only " +
+        std::string(gains_unused ? "the plans" : "the tuned gains") +
+        " sit at the clearance bound: a successful tuning plan keeps only " +
         num(r.worst_success_clearance_m) + " m for --min-clearance " + num(p.min_clearance_m) +
         " m (within " + num(kClearanceBoundTolerance_m) +
-        " m): on other worlds such plans come closer; ask for more clearance than the robot "
-        "needs, or raise --perturbation / --perturbed-copies");
+        " m): on other worlds such plans come closer; " +
+        (gains_unused ? "give planner.navigation.inflation a margin over --min-clearance"
+                      : "ask for more clearance than the robot needs, or raise --perturbation / "
+                        "--perturbed-copies"));
   }
   r.planner.field = worlds.front().scenario.field;
   r.planner.planner = worlds.front().scenario.planner;

@@ -597,6 +597,7 @@ void registerTunePlanner(Registry& registry) {
         s.out << "tune planner: " << r.evaluations << " evaluations with " << p.algorithm.name()
               << " (";
         for (std::size_t i = 0; i < r.stages.size(); ++i) s.out << (i ? "; " : "") << r.stages[i];
+        if (r.stages.empty()) s.out << "no stage run";
         s.out << "); success = reached with clearance >= " << p.min_clearance_m << " m\n";
         const int copies = r.perturbed_after.worlds - r.after.worlds;
         s.out << "  objective over " << r.after.worlds << " tuning worlds";

@@ -218,6 +218,22 @@ TEST_CASE("with nothing better inside the bounds, Table I is kept and the result
   CHECK(r.after.objective == r.before.objective);
 }
 
+TEST_CASE("with method navigation the gains change no plan: nothing is tuned and the result says so") {
+  std::vector<TuningWorld> worlds = generatedWorlds(6, 2);
+  for (TuningWorld& w : worlds) w.scenario.planner.method = PlannerMethod::kNavigation;
+  PlannerTuningParams p;
+  p.min_clearance_m = 0.1;
+  p.perturbed_copies = 1;
+  const PlannerTuningResult r = tunePlanner(worlds, p, nullptr);
+  CHECK(r.evaluations == 0);
+  CHECK(r.tuned.eta == tableIGains().eta);
+  CHECK(r.tuned.q_star_m == tableIGains().q_star_m);
+  CHECK(r.after.objective == r.before.objective);
+  REQUIRE_FALSE(r.warnings.empty());
+  CHECK(r.warnings[0].find("does not use eta, zeta and Q*") != std::string::npos);
+  CHECK(r.planner.planner.method == PlannerMethod::kNavigation);
+}
+
 TEST_CASE(
     "loading worlds: folders give their *.yaml sorted, broken or empty inputs are errors naming "
     "the file") {
