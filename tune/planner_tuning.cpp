@@ -23,6 +23,7 @@ namespace {
 
 constexpr int kMaxJobs = 256;
 constexpr double kMaxPerturbation_m = 1.0;
+constexpr double kMaxInflation_m = 2.0;
 constexpr int kMaxPerturbedCopies = 100;
 constexpr int kPerturbationDraws = 50;
 constexpr double kWilsonZ = 1.959963984540054;  // standard normal quantile at 97.5 %
@@ -44,8 +45,10 @@ PlanOutcome planOne(const Scenario& world, const PlannerGains& gains, double min
   field.eta = gains.eta;
   field.zeta = gains.zeta;
   field.q_star_m = gains.q_star_m;
+  PlannerParams planner = world.planner;
+  if (std::isfinite(gains.inflation_m)) planner.navigation.inflation_m = gains.inflation_m;
   const PlanResult r =
-      plan(PotentialField(field, world.goal_W, world.obstacles), world.planner, world.start_W);
+      plan(PotentialField(field, world.goal_W, world.obstacles), planner, world.start_W);
   PlanOutcome o;
   o.status = r.status;
   o.min_clearance_m = r.min_clearance_m;
@@ -89,6 +92,12 @@ void validate(const PlannerTuningParams& p) {
   requireRange("--eta", p.eta);
   requireRange("--zeta", p.zeta);
   requireRange("--q-star", p.q_star_m);
+  if (!(std::isfinite(p.inflation_m.min) && std::isfinite(p.inflation_m.max) &&
+        p.inflation_m.min >= 0.0 && p.inflation_m.min < p.inflation_m.max &&
+        p.inflation_m.max <= kMaxInflation_m))
+    throw ParamError("--inflation",
+                     "MIN:MAX with 0 <= MIN < MAX <= " + formatNumber(kMaxInflation_m) + " m",
+                     formatNumber(p.inflation_m.min) + ":" + formatNumber(p.inflation_m.max));
   if (p.max_evaluations < 1 || p.max_evaluations > 1000000)
     throw ParamError("--max-evals", "an integer in [1, 1e6]", std::to_string(p.max_evaluations));
   if (!(p.perturbation_m >= 0.0 && p.perturbation_m <= kMaxPerturbation_m))
@@ -250,7 +259,9 @@ std::string plannerTuningJob(const std::vector<TuningWorld>& worlds, const Plann
   job += "min_clearance " + io::exactNumber(p.min_clearance_m) + "\neta " +
          io::exactNumber(p.eta.min) + " " + io::exactNumber(p.eta.max) + "\nzeta " +
          io::exactNumber(p.zeta.min) + " " + io::exactNumber(p.zeta.max) + "\nq_star " +
-         io::exactNumber(p.q_star_m.min) + " " + io::exactNumber(p.q_star_m.max) + "\nmax_evals " +
+         io::exactNumber(p.q_star_m.min) + " " + io::exactNumber(p.q_star_m.max) + "\ninflation " +
+         io::exactNumber(p.inflation_m.min) + " " + io::exactNumber(p.inflation_m.max) +
+         "\nmax_evals " +
          std::to_string(p.max_evaluations) + "\nperturbation " +
          io::exactNumber(p.perturbation_m) + " " + std::to_string(p.perturbed_copies) +
          "\nalgorithm " + p.algorithm.name() + "\nholdout " +
@@ -303,14 +314,29 @@ PlannerTuningResult tunePlanner(const std::vector<TuningWorld>& worlds,
   std::vector<const Scenario*> objective_worlds = training;
   for (const Scenario& w : perturbed) objective_worlds.push_back(&w);
 
-  const auto gainsAt = [](const std::vector<double>& x) {
+  // `navigation` descends a navigation function that does not use the gains:
+  // its own clearance setting, planner.navigation.inflation, is tuned instead.
+  const bool navigation = descent.method == PlannerMethod::kNavigation;
+  PlannerGains table = tableIGains();
+  if (navigation) table.inflation_m = descent.navigation.inflation_m;
+  const auto gainsAt = [&](const std::vector<double>& x) {
+    if (navigation) {
+      PlannerGains g = table;
+      g.inflation_m = x[0];
+      return g;
+    }
     return PlannerGains{std::exp(x[0]), std::exp(x[1]), std::exp(x[2])};
   };
-  const PlannerGains table = tableIGains();
   OptimizationProblem problem;
-  problem.lower = {std::log(p.eta.min), std::log(p.zeta.min), std::log(p.q_star_m.min)};
-  problem.upper = {std::log(p.eta.max), std::log(p.zeta.max), std::log(p.q_star_m.max)};
-  problem.start = {std::log(table.eta), std::log(table.zeta), std::log(table.q_star_m)};
+  if (navigation) {
+    problem.lower = {p.inflation_m.min};
+    problem.upper = {p.inflation_m.max};
+    problem.start = {descent.navigation.inflation_m};
+  } else {
+    problem.lower = {std::log(p.eta.min), std::log(p.zeta.min), std::log(p.q_star_m.min)};
+    problem.upper = {std::log(p.eta.max), std::log(p.zeta.max), std::log(p.q_star_m.max)};
+    problem.start = {std::log(table.eta), std::log(table.zeta), std::log(table.q_star_m)};
+  }
   problem.kind = ProblemKind::kBounds;
   problem.spec = p.algorithm;
   problem.max_evaluations = p.max_evaluations;
@@ -320,12 +346,7 @@ PlannerTuningResult tunePlanner(const std::vector<TuningWorld>& worlds,
         summarize(planWorlds(objective_worlds, gainsAt(x), p.min_clearance_m, p.jobs)).objective,
         0.0};
   };
-  // `navigation` descends a navigation function that does not use the gains:
-  // every evaluation would give the same value.
-  const bool gains_unused = descent.method == PlannerMethod::kNavigation;
-  const OptimizationResult opt =
-      gains_unused ? OptimizationResult{problem.start, {}, true, 0, 0, {}}
-                   : minimize(problem, journal, progress);
+  const OptimizationResult opt = minimize(problem, journal, progress);
 
   PlannerTuningResult r;
   r.evaluations = opt.evaluations;
@@ -334,22 +355,17 @@ PlannerTuningResult tunePlanner(const std::vector<TuningWorld>& worlds,
   r.training = names(worlds, split.training);
   r.holdout = names(worlds, split.holdout);
   r.tuned = gainsAt(opt.x);
-  if (gains_unused) {
-    r.tuned = table;
-    r.warnings.push_back(
-        "the worlds' method navigation does not use eta, zeta and Q*: nothing was tuned "
-        "(Table I's gains are kept; planner.navigation's settings are not tuned)");
-  }
   const auto statsOn = [&](const std::vector<const Scenario*>& set, const PlannerGains& gains) {
     return summarize(planWorlds(set, gains, p.min_clearance_m, p.jobs));
   };
   r.perturbed_before = statsOn(objective_worlds, table);
   r.perturbed_after = statsOn(objective_worlds, r.tuned);
   // A tie keeps Table I too: the tuner found nothing better.
-  if (!gains_unused && r.perturbed_before.objective <= r.perturbed_after.objective) {
-    r.warnings.push_back(
-        "the tuner found nothing better than Table I on the tuning worlds "
-        "within its budget: Table I's gains are kept");
+  if (r.perturbed_before.objective <= r.perturbed_after.objective) {
+    r.warnings.push_back(navigation ? "the tuner found no inflation better than the worlds' own "
+                                      "within its budget: it is kept"
+                                    : "the tuner found nothing better than Table I on the tuning "
+                                      "worlds within its budget: Table I's gains are kept");
     r.tuned = table;
     r.perturbed_after = r.perturbed_before;
   }
@@ -382,23 +398,24 @@ PlannerTuningResult tunePlanner(const std::vector<TuningWorld>& worlds,
         std::to_string(kMinUsefulHoldout) + " held-out worlds and a width <= " +
         num(kMaxUsefulCiWidth) + "; generate more worlds or raise --holdout)");
   }
-  if (std::isfinite(r.worst_success_clearance_m) &&
+  // navigation's path keeps the inflation by construction, on any world: its
+  // tuned value sits at the bound without the risk the warning is about.
+  if (!navigation && std::isfinite(r.worst_success_clearance_m) &&
       r.worst_success_clearance_m < p.min_clearance_m + kClearanceBoundTolerance_m) {
     r.warnings.push_back(
-        std::string(gains_unused ? "the plans" : "the tuned gains") +
-        " sit at the clearance bound: a successful tuning plan keeps only " +
+        "the tuned gains sit at the clearance bound: a successful tuning plan keeps only " +
         num(r.worst_success_clearance_m) + " m for --min-clearance " + num(p.min_clearance_m) +
         " m (within " + num(kClearanceBoundTolerance_m) +
         " m): on other worlds such plans come closer; " +
-        (gains_unused ? "give planner.navigation.inflation a margin over --min-clearance"
-                      : "ask for more clearance than the robot needs, or raise --perturbation / "
-                        "--perturbed-copies"));
+        "ask for more clearance than the robot needs, or raise --perturbation / "
+        "--perturbed-copies");
   }
   r.planner.field = worlds.front().scenario.field;
   r.planner.planner = worlds.front().scenario.planner;
   r.planner.field.eta = r.tuned.eta;
   r.planner.field.zeta = r.tuned.zeta;
   r.planner.field.q_star_m = r.tuned.q_star_m;
+  if (navigation) r.planner.planner.navigation.inflation_m = r.tuned.inflation_m;
   return r;
 }
 

@@ -496,7 +496,7 @@ void registerTunePlanner(Registry& registry) {
     std::vector<std::string> scenarios;
     tune::PlannerTuningParams params;
     JobFlags job{params.algorithm.name(), ""};
-    std::string out, eta, zeta, q_star;
+    std::string out, eta, zeta, q_star, inflation;
     bool json = false;
   };
   auto o = std::make_shared<Opts>();
@@ -528,6 +528,10 @@ void registerTunePlanner(Registry& registry) {
   cmd->add_option("--eta", o->eta, "Bounds MIN:MAX of eta" + range(o->params.eta));
   cmd->add_option("--zeta", o->zeta, "Bounds MIN:MAX of zeta" + range(o->params.zeta));
   cmd->add_option("--q-star", o->q_star, "Bounds MIN:MAX of Q* [m]" + range(o->params.q_star_m));
+  cmd->add_option("--inflation", o->inflation,
+                  "Bounds MIN:MAX of planner.navigation.inflation [m], tuned in place of the "
+                  "gains for worlds of method navigation" +
+                      range(o->params.inflation_m));
   cmd->add_option("--out", o->out, "Write the tuned planner section (YAML)");
   cmd->add_flag("--json", o->json, "Print one JSON object on stdout");
   cmd->callback([&registry, o] {
@@ -542,6 +546,7 @@ void registerTunePlanner(Registry& registry) {
       readBounds("--eta", o->eta, &p.eta);
       readBounds("--zeta", o->zeta, &p.zeta);
       readBounds("--q-star", o->q_star, &p.q_star_m);
+      readBounds("--inflation", o->inflation, &p.inflation_m);
       p.algorithm = tune::parseOptimizerSpec(o->job.algorithm, tune::ProblemKind::kBounds);
       tune::validate(p);
       if (!o->out.empty()) io::requireWritableFile(o->out);
@@ -572,7 +577,10 @@ void registerTunePlanner(Registry& registry) {
         json stages = r.stages;
         s.out
             << json{{"params",
-                     {{"eta", r.tuned.eta}, {"zeta", r.tuned.zeta}, {"q_star", r.tuned.q_star_m}}},
+                     {{"eta", r.tuned.eta},
+                      {"zeta", r.tuned.zeta},
+                      {"q_star", r.tuned.q_star_m},
+                      {"inflation", finiteOrNull(r.tuned.inflation_m)}}},
                     {"before", statsJson(r.before)},
                     {"after", statsJson(r.after)},
                     {"holdout",
@@ -605,9 +613,15 @@ void registerTunePlanner(Registry& registry) {
           s.out << " and " << copies << " copies perturbed by up to " << p.perturbation_m << " m";
         s.out << ": success " << num(r.perturbed_before.successRate(), 3) << " (Table I) -> "
               << num(r.perturbed_after.successRate(), 3) << " (tuned)\n";
-        s.out << "  tuned: eta " << num(r.tuned.eta) << ", zeta " << num(r.tuned.zeta) << ", Q* "
-              << num(r.tuned.q_star_m) << " m (Table I: " << num(FieldParams{}.eta) << ", "
-              << num(FieldParams{}.zeta) << ", " << num(FieldParams{}.q_star_m) << " m)\n";
+        if (std::isfinite(r.tuned.inflation_m)) {
+          s.out << "  tuned: planner.navigation.inflation " << num(r.tuned.inflation_m)
+                << " m (the worlds': " << num(worlds.front().scenario.planner.navigation.inflation_m)
+                << " m; method navigation does not use eta, zeta and Q*)\n";
+        } else {
+          s.out << "  tuned: eta " << num(r.tuned.eta) << ", zeta " << num(r.tuned.zeta) << ", Q* "
+                << num(r.tuned.q_star_m) << " m (Table I: " << num(FieldParams{}.eta) << ", "
+                << num(FieldParams{}.zeta) << ", " << num(FieldParams{}.q_star_m) << " m)\n";
+        }
         printPlannerTable(s.out, r);
         s.out << yaml;
         if (!o->out.empty()) s.out << "wrote " << o->out << "\n";

@@ -218,20 +218,28 @@ TEST_CASE("with nothing better inside the bounds, Table I is kept and the result
   CHECK(r.after.objective == r.before.objective);
 }
 
-TEST_CASE("with method navigation the gains change no plan: nothing is tuned and the result says so") {
-  std::vector<TuningWorld> worlds = generatedWorlds(6, 2);
+TEST_CASE(
+    "with method navigation the inflation is tuned in place of the gains, and it brings the "
+    "plans to the clearance asked for") {
+  std::vector<TuningWorld> worlds = generatedWorlds(20, 2);
   for (TuningWorld& w : worlds) w.scenario.planner.method = PlannerMethod::kNavigation;
   PlannerTuningParams p;
-  p.min_clearance_m = 0.1;
+  p.min_clearance_m = 0.2;  // more than the default inflation, 0.15 m, keeps
+  p.max_evaluations = 20;
   p.perturbed_copies = 1;
+  p.holdout_fraction = 0.0;
   const PlannerTuningResult r = tunePlanner(worlds, p, nullptr);
-  CHECK(r.evaluations == 0);
+  MESSAGE("inflation " << r.tuned.inflation_m << ": " << r.before.successes << " -> "
+                       << r.after.successes << " of 20");
   CHECK(r.tuned.eta == tableIGains().eta);
   CHECK(r.tuned.q_star_m == tableIGains().q_star_m);
-  CHECK(r.after.objective == r.before.objective);
-  REQUIRE_FALSE(r.warnings.empty());
-  CHECK(r.warnings[0].find("does not use eta, zeta and Q*") != std::string::npos);
+  CHECK(r.tuned.inflation_m >= p.min_clearance_m);
+  CHECK(r.tuned.inflation_m <= p.inflation_m.max);
+  CHECK(r.after.successes >= r.before.successes + 5);
   CHECK(r.planner.planner.method == PlannerMethod::kNavigation);
+  CHECK(r.planner.planner.navigation.inflation_m == r.tuned.inflation_m);
+  // Gradient worlds keep their own inflation (the gains' NaN).
+  CHECK(std::isnan(tableIGains().inflation_m));
 }
 
 TEST_CASE(
@@ -284,6 +292,11 @@ TEST_CASE("invalid tuning settings are ParamErrors naming the flag") {
   PlannerTuningParams p;
   p.eta = {1.0, 1.0};
   CHECK_THROWS_WITH_AS(validate(p), doctest::Contains("--eta"), ParamError);
+  p = {};
+  p.inflation_m = {-0.1, 0.5};
+  CHECK_THROWS_WITH_AS(validate(p), doctest::Contains("--inflation"), ParamError);
+  p.inflation_m = {0.0, 3.0};
+  CHECK_THROWS_WITH_AS(validate(p), doctest::Contains("--inflation"), ParamError);
   p = {};
   p.q_star_m = {2.0, 1.0};
   CHECK_THROWS_WITH_AS(validate(p), doctest::Contains("--q-star"), ParamError);

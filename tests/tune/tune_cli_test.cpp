@@ -228,6 +228,7 @@ TEST_CASE(
   REQUIRE(o.code == 0);
   const json j = json::parse(o.out);
   for (const char* key : {"eta", "zeta", "q_star"}) CHECK(j["params"][key].get<double>() > 0.0);
+  CHECK(j["params"]["inflation"].is_null());  // gradient worlds: the gains are tuned
   for (const json* s :
        {&j["before"], &j["after"], &j["holdout"]["before"], &j["holdout"]["after"]}) {
     for (const char* key :
@@ -317,6 +318,10 @@ TEST_CASE("tune planner: bad inputs exit 2 with one line naming the file, flag o
     CHECK(oneLine(o.err));
     CHECK(contains(o.err, "key '--perturbation': expected a length in [0, 1] m"));
   }
+  o = cli({"tune", "planner", "--scenarios", w.string(), "--min-clearance", "0.1",
+           "--inflation", "0.3:0.1"});
+  CHECK(o.code == 2);
+  CHECK(contains(o.err, "key '--inflation': expected MIN:MAX with 0 <= MIN < MAX <= 2 m"));
   o = cli({"tune", "planner", "--scenarios", w.string(), "--min-clearance", "0.1",
            "--perturbed-copies", "-1"});
   CHECK(o.code == 2);

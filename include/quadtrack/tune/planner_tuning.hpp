@@ -11,6 +11,7 @@
 // moved by up to a perturbation size.
 
 #include <cstdint>
+#include <limits>
 #include <map>
 #include <string>
 #include <vector>
@@ -26,11 +27,14 @@ struct TuningWorld {
   Scenario scenario;
 };
 
-/// The tuned gains.
+/// The tuned gains (and method parameter).
 struct PlannerGains {
   double eta = 0.1;       // repulsive gain, eq. (3)
   double zeta = 1.0;      // attractive gain, eq. (6)
   double q_star_m = 1.5;  // obstacle influence distance Q* [m]
+  /// planner.navigation.inflation [m] for worlds of method navigation (whose
+  /// navigation function ignores the three gains); NaN: each world's own.
+  double inflation_m = std::numeric_limits<double>::quiet_NaN();
 };
 /// Table I: eta = 0.1, zeta = 1, Q* = 1.5 m.
 PlannerGains tableIGains();
@@ -47,6 +51,9 @@ struct PlannerTuningParams {
   /// default planner section): below it a plan stops short of the goal.
   GainRange zeta{0.2, 50.0};
   GainRange q_star_m{0.2, 5.0};  // [m]
+  /// Worlds of method navigation: planner.navigation.inflation is tuned in
+  /// place of the gains, linearly within this [m], 0 <= MIN < MAX <= 2.
+  GainRange inflation_m{0.0, 0.5};
   int max_evaluations = 200;     // objective evaluations (each plans every tuning world)
   /// Start, goal and every obstacle centre of a perturbed copy move by a
   /// seeded random vector of length <= this [m], in [0, 1]; 0: no copies.
@@ -58,7 +65,7 @@ struct PlannerTuningParams {
   int jobs = 1;                    // threads planning worlds in parallel
 };
 
-/// Throws ParamError ("--min-clearance", "--eta", "--zeta", "--q-star",
+/// Throws ParamError ("--min-clearance", "--eta", "--zeta", "--q-star", "--inflation",
 /// "--max-evals", "--perturbation", "--perturbed-copies", "--holdout",
 /// "--jobs") for values out of range, min >= max.
 void validate(const PlannerTuningParams& params);
