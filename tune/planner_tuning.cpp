@@ -23,7 +23,7 @@ namespace {
 
 constexpr int kMaxJobs = 256;
 constexpr double kMaxPerturbation_m = 1.0;
-constexpr double kMaxInflation_m = 2.0;
+constexpr double kMaxMethodClearance_m = 2.0;  // --inflation, --walk-clearance
 constexpr int kMaxPerturbedCopies = 100;
 constexpr int kPerturbationDraws = 50;
 constexpr double kWilsonZ = 1.959963984540054;  // standard normal quantile at 97.5 %
@@ -40,6 +40,15 @@ void requireRange(const char* flag, const GainRange& r) {
                      formatNumber(r.min) + ":" + formatNumber(r.max));
 }
 
+// A method's clearance setting, searched linearly.
+void requireClearanceRange(const char* flag, const GainRange& r) {
+  if (!(std::isfinite(r.min) && std::isfinite(r.max) && r.min >= 0.0 && r.min < r.max &&
+        r.max <= kMaxMethodClearance_m))
+    throw ParamError(flag,
+                     "MIN:MAX with 0 <= MIN < MAX <= " + formatNumber(kMaxMethodClearance_m) + " m",
+                     formatNumber(r.min) + ":" + formatNumber(r.max));
+}
+
 PlanOutcome planOne(const Scenario& world, const PlannerGains& gains, double min_clearance_m) {
   FieldParams field = world.field;
   field.eta = gains.eta;
@@ -47,6 +56,7 @@ PlanOutcome planOne(const Scenario& world, const PlannerGains& gains, double min
   field.q_star_m = gains.q_star_m;
   PlannerParams planner = world.planner;
   if (std::isfinite(gains.inflation_m)) planner.navigation.inflation_m = gains.inflation_m;
+  if (std::isfinite(gains.walk_clearance_m)) planner.escape.walk_clearance_m = gains.walk_clearance_m;
   const PlanResult r =
       plan(PotentialField(field, world.goal_W, world.obstacles), planner, world.start_W);
   PlanOutcome o;
@@ -92,12 +102,8 @@ void validate(const PlannerTuningParams& p) {
   requireRange("--eta", p.eta);
   requireRange("--zeta", p.zeta);
   requireRange("--q-star", p.q_star_m);
-  if (!(std::isfinite(p.inflation_m.min) && std::isfinite(p.inflation_m.max) &&
-        p.inflation_m.min >= 0.0 && p.inflation_m.min < p.inflation_m.max &&
-        p.inflation_m.max <= kMaxInflation_m))
-    throw ParamError("--inflation",
-                     "MIN:MAX with 0 <= MIN < MAX <= " + formatNumber(kMaxInflation_m) + " m",
-                     formatNumber(p.inflation_m.min) + ":" + formatNumber(p.inflation_m.max));
+  requireClearanceRange("--inflation", p.inflation_m);
+  requireClearanceRange("--walk-clearance", p.walk_clearance_m);
   if (p.max_evaluations < 1 || p.max_evaluations > 1000000)
     throw ParamError("--max-evals", "an integer in [1, 1e6]", std::to_string(p.max_evaluations));
   if (!(p.perturbation_m >= 0.0 && p.perturbation_m <= kMaxPerturbation_m))
@@ -261,7 +267,8 @@ std::string plannerTuningJob(const std::vector<TuningWorld>& worlds, const Plann
          io::exactNumber(p.zeta.min) + " " + io::exactNumber(p.zeta.max) + "\nq_star " +
          io::exactNumber(p.q_star_m.min) + " " + io::exactNumber(p.q_star_m.max) + "\ninflation " +
          io::exactNumber(p.inflation_m.min) + " " + io::exactNumber(p.inflation_m.max) +
-         "\nmax_evals " +
+         "\nwalk_clearance " + io::exactNumber(p.walk_clearance_m.min) + " " +
+         io::exactNumber(p.walk_clearance_m.max) + "\nmax_evals " +
          std::to_string(p.max_evaluations) + "\nperturbation " +
          io::exactNumber(p.perturbation_m) + " " + std::to_string(p.perturbed_copies) +
          "\nalgorithm " + p.algorithm.name() + "\nholdout " +
@@ -319,13 +326,18 @@ PlannerTuningResult tunePlanner(const std::vector<TuningWorld>& worlds,
   const bool navigation = descent.method == PlannerMethod::kNavigation;
   PlannerGains table = tableIGains();
   if (navigation) table.inflation_m = descent.navigation.inflation_m;
+  // `escape`'s random walks keep their own clearance: tuned with the gains.
+  const bool escape = descent.method == PlannerMethod::kEscape;
+  if (escape) table.walk_clearance_m = descent.escape.walk_clearance_m;
   const auto gainsAt = [&](const std::vector<double>& x) {
     if (navigation) {
       PlannerGains g = table;
       g.inflation_m = x[0];
       return g;
     }
-    return PlannerGains{std::exp(x[0]), std::exp(x[1]), std::exp(x[2])};
+    PlannerGains g{std::exp(x[0]), std::exp(x[1]), std::exp(x[2])};
+    if (escape) g.walk_clearance_m = x[3];
+    return g;
   };
   OptimizationProblem problem;
   if (navigation) {
@@ -336,6 +348,11 @@ PlannerTuningResult tunePlanner(const std::vector<TuningWorld>& worlds,
     problem.lower = {std::log(p.eta.min), std::log(p.zeta.min), std::log(p.q_star_m.min)};
     problem.upper = {std::log(p.eta.max), std::log(p.zeta.max), std::log(p.q_star_m.max)};
     problem.start = {std::log(table.eta), std::log(table.zeta), std::log(table.q_star_m)};
+    if (escape) {
+      problem.lower.push_back(p.walk_clearance_m.min);
+      problem.upper.push_back(p.walk_clearance_m.max);
+      problem.start.push_back(descent.escape.walk_clearance_m);
+    }
   }
   problem.kind = ProblemKind::kBounds;
   problem.spec = p.algorithm;
@@ -416,6 +433,7 @@ PlannerTuningResult tunePlanner(const std::vector<TuningWorld>& worlds,
   r.planner.field.zeta = r.tuned.zeta;
   r.planner.field.q_star_m = r.tuned.q_star_m;
   if (navigation) r.planner.planner.navigation.inflation_m = r.tuned.inflation_m;
+  if (escape) r.planner.planner.escape.walk_clearance_m = r.tuned.walk_clearance_m;
   return r;
 }
 

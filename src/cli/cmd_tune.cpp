@@ -496,7 +496,7 @@ void registerTunePlanner(Registry& registry) {
     std::vector<std::string> scenarios;
     tune::PlannerTuningParams params;
     JobFlags job{params.algorithm.name(), ""};
-    std::string out, eta, zeta, q_star, inflation;
+    std::string out, eta, zeta, q_star, inflation, walk_clearance;
     bool json = false;
   };
   auto o = std::make_shared<Opts>();
@@ -532,6 +532,10 @@ void registerTunePlanner(Registry& registry) {
                   "Bounds MIN:MAX of planner.navigation.inflation [m], tuned in place of the "
                   "gains for worlds of method navigation" +
                       range(o->params.inflation_m));
+  cmd->add_option("--walk-clearance", o->walk_clearance,
+                  "Bounds MIN:MAX of planner.escape.walk_clearance [m], tuned with the gains "
+                  "for worlds of method escape" +
+                      range(o->params.walk_clearance_m));
   cmd->add_option("--out", o->out, "Write the tuned planner section (YAML)");
   cmd->add_flag("--json", o->json, "Print one JSON object on stdout");
   cmd->callback([&registry, o] {
@@ -547,6 +551,7 @@ void registerTunePlanner(Registry& registry) {
       readBounds("--zeta", o->zeta, &p.zeta);
       readBounds("--q-star", o->q_star, &p.q_star_m);
       readBounds("--inflation", o->inflation, &p.inflation_m);
+      readBounds("--walk-clearance", o->walk_clearance, &p.walk_clearance_m);
       p.algorithm = tune::parseOptimizerSpec(o->job.algorithm, tune::ProblemKind::kBounds);
       tune::validate(p);
       if (!o->out.empty()) io::requireWritableFile(o->out);
@@ -580,7 +585,8 @@ void registerTunePlanner(Registry& registry) {
                      {{"eta", r.tuned.eta},
                       {"zeta", r.tuned.zeta},
                       {"q_star", r.tuned.q_star_m},
-                      {"inflation", finiteOrNull(r.tuned.inflation_m)}}},
+                      {"inflation", finiteOrNull(r.tuned.inflation_m)},
+                      {"walk_clearance", finiteOrNull(r.tuned.walk_clearance_m)}}},
                     {"before", statsJson(r.before)},
                     {"after", statsJson(r.after)},
                     {"holdout",
@@ -620,7 +626,12 @@ void registerTunePlanner(Registry& registry) {
         } else {
           s.out << "  tuned: eta " << num(r.tuned.eta) << ", zeta " << num(r.tuned.zeta) << ", Q* "
                 << num(r.tuned.q_star_m) << " m (Table I: " << num(FieldParams{}.eta) << ", "
-                << num(FieldParams{}.zeta) << ", " << num(FieldParams{}.q_star_m) << " m)\n";
+                << num(FieldParams{}.zeta) << ", " << num(FieldParams{}.q_star_m) << " m)";
+          if (std::isfinite(r.tuned.walk_clearance_m))
+            s.out << ", planner.escape.walk_clearance " << num(r.tuned.walk_clearance_m)
+                  << " m (the worlds': "
+                  << num(worlds.front().scenario.planner.escape.walk_clearance_m) << " m)";
+          s.out << "\n";
         }
         printPlannerTable(s.out, r);
         s.out << yaml;

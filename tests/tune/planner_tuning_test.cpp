@@ -242,6 +242,27 @@ TEST_CASE(
   CHECK(std::isnan(tableIGains().inflation_m));
 }
 
+TEST_CASE("with method escape its walk clearance is tuned with the gains") {
+  std::vector<TuningWorld> worlds = generatedWorlds(20, 2);
+  for (TuningWorld& w : worlds) w.scenario.planner.method = PlannerMethod::kEscape;
+  PlannerTuningParams p;
+  p.min_clearance_m = 0.2;  // more than the default walk clearance, 0.15 m, keeps
+  p.max_evaluations = 30;
+  p.perturbed_copies = 1;
+  p.holdout_fraction = 0.0;
+  const PlannerTuningResult r = tunePlanner(worlds, p, nullptr);
+  MESSAGE("walk clearance " << r.tuned.walk_clearance_m << ": " << r.before.successes << " -> "
+                            << r.after.successes << " of 20");
+  CHECK(std::isfinite(r.tuned.walk_clearance_m));
+  CHECK(r.tuned.walk_clearance_m >= p.walk_clearance_m.min);
+  CHECK(r.tuned.walk_clearance_m <= p.walk_clearance_m.max);
+  CHECK(std::isnan(r.tuned.inflation_m));
+  CHECK(r.after.objective < r.before.objective);
+  CHECK(r.after.successes >= r.before.successes + 4);
+  CHECK(r.planner.planner.escape.walk_clearance_m == r.tuned.walk_clearance_m);
+  CHECK(r.planner.planner.method == PlannerMethod::kEscape);
+}
+
 TEST_CASE(
     "loading worlds: folders give their *.yaml sorted, broken or empty inputs are errors naming "
     "the file") {
@@ -297,6 +318,9 @@ TEST_CASE("invalid tuning settings are ParamErrors naming the flag") {
   CHECK_THROWS_WITH_AS(validate(p), doctest::Contains("--inflation"), ParamError);
   p.inflation_m = {0.0, 3.0};
   CHECK_THROWS_WITH_AS(validate(p), doctest::Contains("--inflation"), ParamError);
+  p = {};
+  p.walk_clearance_m = {0.3, 0.3};
+  CHECK_THROWS_WITH_AS(validate(p), doctest::Contains("--walk-clearance"), ParamError);
   p = {};
   p.q_star_m = {2.0, 1.0};
   CHECK_THROWS_WITH_AS(validate(p), doctest::Contains("--q-star"), ParamError);

@@ -228,7 +228,8 @@ TEST_CASE(
   REQUIRE(o.code == 0);
   const json j = json::parse(o.out);
   for (const char* key : {"eta", "zeta", "q_star"}) CHECK(j["params"][key].get<double>() > 0.0);
-  CHECK(j["params"]["inflation"].is_null());  // gradient worlds: the gains are tuned
+  CHECK(j["params"]["inflation"].is_null());  // gradient worlds: the gains alone are tuned
+  CHECK(j["params"]["walk_clearance"].is_null());
   for (const json* s :
        {&j["before"], &j["after"], &j["holdout"]["before"], &j["holdout"]["after"]}) {
     for (const char* key :
@@ -322,6 +323,11 @@ TEST_CASE("tune planner: bad inputs exit 2 with one line naming the file, flag o
            "--inflation", "0.3:0.1"});
   CHECK(o.code == 2);
   CHECK(contains(o.err, "key '--inflation': expected MIN:MAX with 0 <= MIN < MAX <= 2 m"));
+  o = cli({"tune", "planner", "--scenarios", w.string(), "--min-clearance", "0.1",
+           "--walk-clearance", "0:nan"});
+  CHECK(o.code == 2);
+  CHECK(oneLine(o.err));
+  CHECK(contains(o.err, "--walk-clearance"));
   o = cli({"tune", "planner", "--scenarios", w.string(), "--min-clearance", "0.1",
            "--perturbed-copies", "-1"});
   CHECK(o.code == 2);

@@ -35,6 +35,9 @@ struct PlannerGains {
   /// planner.navigation.inflation [m] for worlds of method navigation (whose
   /// navigation function ignores the three gains); NaN: each world's own.
   double inflation_m = std::numeric_limits<double>::quiet_NaN();
+  /// planner.escape.walk_clearance [m] for worlds of method escape, tuned
+  /// with the gains; NaN: each world's own.
+  double walk_clearance_m = std::numeric_limits<double>::quiet_NaN();
 };
 /// Table I: eta = 0.1, zeta = 1, Q* = 1.5 m.
 PlannerGains tableIGains();
@@ -54,6 +57,9 @@ struct PlannerTuningParams {
   /// Worlds of method navigation: planner.navigation.inflation is tuned in
   /// place of the gains, linearly within this [m], 0 <= MIN < MAX <= 2.
   GainRange inflation_m{0.0, 0.5};
+  /// Worlds of method escape: planner.escape.walk_clearance is tuned with the
+  /// gains, linearly within this [m], 0 <= MIN < MAX <= 2.
+  GainRange walk_clearance_m{0.0, 0.5};
   int max_evaluations = 200;     // objective evaluations (each plans every tuning world)
   /// Start, goal and every obstacle centre of a perturbed copy move by a
   /// seeded random vector of length <= this [m], in [0, 1]; 0: no copies.
@@ -65,7 +71,7 @@ struct PlannerTuningParams {
   int jobs = 1;                    // threads planning worlds in parallel
 };
 
-/// Throws ParamError ("--min-clearance", "--eta", "--zeta", "--q-star", "--inflation",
+/// Throws ParamError ("--min-clearance", "--eta", "--zeta", "--q-star", "--inflation", "--walk-clearance",
 /// "--max-evals", "--perturbation", "--perturbed-copies", "--holdout",
 /// "--jobs") for values out of range, min >= max.
 void validate(const PlannerTuningParams& params);
