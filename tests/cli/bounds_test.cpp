@@ -12,6 +12,8 @@
 #include "support/process.hpp"
 
 using quadtrack::test::cli;
+using quadtrack::test::checkBadInput;
+using quadtrack::test::contains;
 using quadtrack::test::oneLine;
 using Outcome = quadtrack::test::CliOutcome;
 namespace fs = std::filesystem;
@@ -24,27 +26,13 @@ const std::string kLeg = kData + "/leg_ok.yaml";
 const std::string kCamera = kExamples + "/ceiling_camera.yaml";
 const std::string kScenario = kData + "/scenario_ok.yaml";
 
-fs::path freshDir(const std::string& name) {
-  const fs::path dir = quadtrack::test::freshDir("bounds_" + name);
-  fs::create_directories(dir);
-  return dir;
-}
+fs::path freshDir(const std::string& name) { return quadtrack::test::madeDir("bounds_" + name); }
 
 std::string read(const fs::path& f) { return quadtrack::test::slurpFile(f.string()); }
 
 std::string write(const fs::path& f, const std::string& text) {
   std::ofstream(f, std::ios::binary) << text;
   return f.string();
-}
-
-bool contains(const std::string& s, const std::string& part) {
-  return s.find(part) != std::string::npos;
-}
-
-void checkBadInput(const Outcome& o, const std::string& part) {
-  CHECK(o.code == 2);
-  CHECK_MESSAGE(oneLine(o.err), o.err);
-  CHECK_MESSAGE(contains(o.err, part), o.err);
 }
 
 std::string replaced(std::string text, const std::string& from, const std::string& to) {

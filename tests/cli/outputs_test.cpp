@@ -18,7 +18,8 @@
 #include "support/process.hpp"
 
 using quadtrack::test::cli;
-using quadtrack::test::oneLine;
+using quadtrack::test::checkBadInput;
+using quadtrack::test::contains;
 using Outcome = quadtrack::test::CliOutcome;
 namespace fs = std::filesystem;
 
@@ -28,23 +29,9 @@ const std::string kData = QUADTRACK_TEST_DATA_DIR;
 const std::string kLeg = kData + "/leg_ok.yaml";
 const std::string kScenario = kData + "/scenario_ok.yaml";
 
-fs::path freshDir(const std::string& name) {
-  const fs::path dir = quadtrack::test::freshDir("outputs_" + name);
-  fs::create_directories(dir);
-  return dir;
-}
+fs::path freshDir(const std::string& name) { return quadtrack::test::madeDir("outputs_" + name); }
 
 std::string read(const fs::path& f) { return quadtrack::test::slurpFile(f.string()); }
-
-bool contains(const std::string& s, const std::string& part) {
-  return s.find(part) != std::string::npos;
-}
-
-void checkRefused(const Outcome& o, const std::string& part) {
-  CHECK(o.code == 2);
-  CHECK_MESSAGE(oneLine(o.err), o.err);
-  CHECK_MESSAGE(contains(o.err, part), o.err);
-}
 
 }  // namespace
 
@@ -59,18 +46,18 @@ TEST_CASE("an output path that is a FIFO, a folder, a device or a symbolic link 
   const auto simulate = [](const fs::path& out) {
     return cli({"simulate", "measurements", "--leg", kLeg, "--count", "5", "--out", out.string()});
   };
-  checkRefused(simulate(fifo), "is a FIFO");
-  checkRefused(simulate(folder), "it is a folder");
-  checkRefused(simulate("/dev/null"), "is a character device");
-  checkRefused(simulate(link), "symbolic link");
+  checkBadInput(simulate(fifo), "is a FIFO");
+  checkBadInput(simulate(folder), "it is a folder");
+  checkBadInput(simulate("/dev/null"), "is a character device");
+  checkBadInput(simulate(link), "symbolic link");
   CHECK(fs::is_fifo(fifo));
   CHECK(fs::is_symlink(link));
   CHECK(read(target) == "keep\n");
   // Results folders too: a link to a folder is not replaced by the folder.
   fs::create_directory_symlink(folder, dir / "folder_link");
-  checkRefused(cli({"plan", "--scenario", kScenario, "--out", (dir / "folder_link").string()}),
-               "symbolic link");
-  checkRefused(cli({"plan", "--scenario", kScenario, "--out", fifo.string()}), "not a folder");
+  checkBadInput(cli({"plan", "--scenario", kScenario, "--out", (dir / "folder_link").string()}),
+                "symbolic link");
+  checkBadInput(cli({"plan", "--scenario", kScenario, "--out", fifo.string()}), "not a folder");
   CHECK(fs::is_symlink(dir / "folder_link"));
 }
 
@@ -81,9 +68,9 @@ TEST_CASE("an output that is also an input is refused before any work, by device
               .code == 0);
   fs::create_hard_link(m, alias);  // another name, the same file
   const std::string before = read(m);
-  checkRefused(cli({"calibrate", "leg", "--measurements", m.string(), "--init", kLeg, "--out",
-                    alias.string()}),
-               "the same file as the input --measurements");
+  checkBadInput(cli({"calibrate", "leg", "--measurements", m.string(), "--init", kLeg, "--out",
+                     alias.string()}),
+                "the same file as the input --measurements");
   CHECK(read(m) == before);
 
   // tune planner: --out equal to --checkpoint, a checkpoint inside --scenarios.
@@ -94,10 +81,10 @@ TEST_CASE("an output that is also an input is refused before any work, by device
   std::vector<std::string> args = tune;
   args.insert(args.end(), {"--out", (dir / "x.yaml").string(), "--checkpoint",
                            (dir / "x.yaml").string()});
-  checkRefused(cli(args), "--checkpoint is the same path as the output --out");
+  checkBadInput(cli(args), "--checkpoint is the same path as the output --out");
   args = tune;
   args.insert(args.end(), {"--checkpoint", (dir / "worlds" / "job.ck").string()});
-  checkRefused(cli(args), "inside the input folder --scenarios");
+  checkBadInput(cli(args), "inside the input folder --scenarios");
   CHECK_FALSE(fs::exists(dir / "worlds" / "job.ck"));
   CHECK_FALSE(fs::exists(dir / "x.yaml"));
 
@@ -106,9 +93,9 @@ TEST_CASE("an output that is also an input is refused before any work, by device
   fs::copy_file(kScenario, dir / "mine.yaml");
   fs::create_directories(dir / "R2");
   fs::copy_file(kScenario, dir / "R2" / "s.yaml");
-  checkRefused(cli({"run", "--no-figures", "--scenario", (dir / "R2" / "s.yaml").string(), "--out",
-                    (dir / "R2").string()}),
-               "inside the output folder --out");
+  checkBadInput(cli({"run", "--no-figures", "--scenario", (dir / "R2" / "s.yaml").string(), "--out",
+                     (dir / "R2").string()}),
+                "inside the output folder --out");
   CHECK(fs::exists(dir / "R2" / "s.yaml"));
 }
 
@@ -131,7 +118,7 @@ TEST_CASE("a second tune job on a checkpoint in use is refused, naming the holde
   ::kill(holder, SIGKILL);
   int status = 0;
   ::waitpid(holder, &status, 0);
-  checkRefused(second, "in use by another tune job (pid " + std::to_string(holder) + ")");
+  checkBadInput(second, "in use by another tune job (pid " + std::to_string(holder) + ")");
   // Once the holder is gone, so is its lock.
   const int fd = ::open(ck.c_str(), O_RDWR);
   REQUIRE(fd >= 0);
@@ -141,19 +128,19 @@ TEST_CASE("a second tune job on a checkpoint in use is refused, naming the holde
 
 TEST_CASE("input files are regular files of bounded size: /dev/zero, a FIFO and a huge file are refused at once") {
   const fs::path dir = freshDir("inputs");
-  checkRefused(cli({"plan", "--scenario", "/dev/zero"}), "expected a YAML file, found a character device");
+  checkBadInput(cli({"plan", "--scenario", "/dev/zero"}), "expected a YAML file, found a character device");
   const fs::path fifo = dir / "fifo.yaml";
   REQUIRE(::mkfifo(fifo.c_str(), 0644) == 0);  // no writer: a read would block forever
-  checkRefused(cli({"plan", "--scenario", fifo.string()}), "found a FIFO");
-  checkRefused(cli({"calibrate", "leg", "--measurements", fifo.string(), "--init", kLeg}),
-               "found a FIFO");
+  checkBadInput(cli({"plan", "--scenario", fifo.string()}), "found a FIFO");
+  checkBadInput(cli({"calibrate", "leg", "--measurements", fifo.string(), "--init", kLeg}),
+                "found a FIFO");
   const fs::path huge = dir / "huge.yaml";
   { std::ofstream(huge) << "start: [0, 0]\n"; }
   fs::resize_file(huge, (std::uintmax_t{65} << 20));  // sparse: no disk used
-  checkRefused(cli({"plan", "--scenario", huge.string()}), "of at most 4.0 MiB, found 65.0 MiB");
+  checkBadInput(cli({"plan", "--scenario", huge.string()}), "of at most 4.0 MiB, found 65.0 MiB");
   const fs::path huge_csv = dir / "huge.csv";
   { std::ofstream(huge_csv) << "q1,q2,q3,x,y,z\n"; }
   fs::resize_file(huge_csv, (std::uintmax_t{65} << 20));
-  checkRefused(cli({"calibrate", "leg", "--measurements", huge_csv.string(), "--init", kLeg}),
-               "of at most 64.0 MiB, found 65.0 MiB");
+  checkBadInput(cli({"calibrate", "leg", "--measurements", huge_csv.string(), "--init", kLeg}),
+                "of at most 64.0 MiB, found 65.0 MiB");
 }

@@ -1,6 +1,8 @@
 #pragma once
 // Runs the `quadtrack` command line in-process for the CLI tests.
 
+#include <doctest/doctest.h>
+
 #include <filesystem>
 #include <sstream>
 #include <string>
@@ -33,7 +35,26 @@ inline std::filesystem::path freshDir(const std::string& name) {
   return dir;
 }
 
+/// freshDir(name), created empty.
+inline std::filesystem::path madeDir(const std::string& name) {
+  const std::filesystem::path dir = freshDir(name);
+  std::filesystem::create_directories(dir);
+  return dir;
+}
+
 /// Exactly one line (the CLI's error contract).
 inline bool oneLine(const std::string& s) { return !s.empty() && s.find('\n') == s.size() - 1; }
+
+inline bool contains(const std::string& s, const std::string& part) {
+  return s.find(part) != std::string::npos;
+}
+
+/// The bad-input contract: exit 2 and one line on stderr that contains `part`
+/// (the file, key or flag it names).
+inline void checkBadInput(const CliOutcome& o, const std::string& part) {
+  CHECK_MESSAGE(o.code == 2, o.err);
+  CHECK_MESSAGE(oneLine(o.err), o.err);
+  CHECK_MESSAGE(contains(o.err, part), o.err);
+}
 
 }  // namespace quadtrack::test

@@ -23,6 +23,7 @@ extern char** environ;
 
 using nlohmann::json;
 using quadtrack::test::cli;
+using quadtrack::test::contains;
 using quadtrack::test::oneLine;
 using Outcome = quadtrack::test::CliOutcome;
 namespace fs = std::filesystem;
@@ -37,10 +38,6 @@ fs::path freshDir(const std::string& name) {
   const fs::path dir = quadtrack::test::freshDir("tune_" + name);
   fs::create_directories(dir);
   return dir;
-}
-
-bool contains(const std::string& s, const std::string& part) {
-  return s.find(part) != std::string::npos;
 }
 
 std::string read(const fs::path& f) {

@@ -10,7 +10,6 @@
 
 using quadtrack::test::cli;
 using quadtrack::test::freshDir;
-using quadtrack::test::oneLine;
 using Outcome = quadtrack::test::CliOutcome;
 namespace fs = std::filesystem;
 
@@ -22,10 +21,7 @@ const std::string kPatch = kData + "/verify/leg_patch.yaml";
 
 // Bad input: exit 2 and one line on stderr containing `what`.
 void checkBadInput(const std::vector<std::string>& args, const std::string& what) {
-  const Outcome o = cli(args);
-  CHECK_MESSAGE(o.code == 2, o.err);
-  CHECK_MESSAGE(oneLine(o.err), o.err);
-  CHECK_MESSAGE(o.err.find(what) != std::string::npos, o.err);
+  quadtrack::test::checkBadInput(cli(args), what);
 }
 }  // namespace
 

@@ -17,7 +17,7 @@
 
 using namespace quadtrack;
 using quadtrack::test::freshDir;
-using quadtrack::test::oneLine;
+using quadtrack::test::checkBadInput;
 namespace fs = std::filesystem;
 
 namespace {
@@ -57,12 +57,6 @@ std::string renderDiscs(const std::string& name, const std::vector<vision::Scene
   p.noise_sigma = 2.0;
   vision::writeImage(out, vision::renderScene(vision::loadCamera(kCamera), discs, p));
   return out;
-}
-
-void checkBadInput(const test::CliOutcome& o, const std::string& names) {
-  CHECK(o.code == 2);
-  CHECK(oneLine(o.err));
-  CHECK_MESSAGE(o.err.find(names) != std::string::npos, o.err);
 }
 
 }  // namespace
