@@ -8,32 +8,35 @@
 
 #include <benchmark/benchmark.h>
 
+#include <cstdint>
+#include <string>
+
+#include "quadtrack/io/config.hpp"
 #include "quadtrack/loop/closed_loop.hpp"
+#include "quadtrack/physics/physics_config.hpp"
 #include "quadtrack/physics/simulation.hpp"
 #include "quadtrack/physics/walk_physics.hpp"
 #include "quadtrack/plan/planner.hpp"
 #include "quadtrack/vision/vision_config.hpp"
-#include "quadtrack/walk/default_robot.hpp"
 
 namespace {
 
 using namespace quadtrack;
 
-Scenario shortScenario() {
-  Scenario s;
-  s.start_W = Eigen::Vector2d(2.0, 2.0);
-  s.goal_W = Eigen::Vector2d(2.3, 2.3);
-  return s;
-}
+// The inputs of the CLI's loop test (tests/loop/loop_cli_test.cpp), read by
+// the CLI's own loaders: the robot file's physics section (gains, masses,
+// friction) and the scenario's planner are the ones `walk` uses.
+const std::string kRobotFile = QUADTRACK_SOURCE_DIR "/tests/data/physics/robot_physics.yaml";
+const std::string kScenarioFile = QUADTRACK_SOURCE_DIR "/tests/data/physics/short.yaml";
+const std::string kCameraFile = QUADTRACK_SOURCE_DIR "/examples/config/ceiling_camera.yaml";
+constexpr double kNoise = 2.0;        // walk --noise 2 --seed 1
+constexpr std::uint64_t kSeed = 1;
 
-RobotDescription physicsRobotDescription() {
-  RobotDescription d = defaultRobot();
-  d.gait.cycle_time_s = 2.0;  // examples/config/robot_physics.yaml
-  return d;
-}
+RobotDescription physicsRobotDescription() { return io::loadWalkingRobot(kRobotFile); }
+physics::PhysicsParams physicsParams() { return physics::loadPhysicsParams(kRobotFile); }
 
 WalkPlan shortPlan() {
-  const Scenario s = shortScenario();
+  const Scenario s = io::loadScenario(kScenarioFile);
   const PlanResult p = plan(makeField(s), s.planner, s.start_W);
   return WalkPlan{discretizePath(p.path_W, s.step_r_m), s.goal_W, s.planner.goal_tolerance_m};
 }
@@ -48,7 +51,7 @@ void BM_Physics_walk(benchmark::State& state) {
   const GaitSchedule schedule = planGait(d, shortPlan());
   physics::PhysicsWalkResult r;
   for (auto _ : state) {
-    r = physics::simulateWalkPhysics(d, schedule, physics::PhysicsParams{});
+    r = physics::simulateWalkPhysics(d, schedule, physicsParams());
     benchmark::DoNotOptimize(r.samples.data());
   }
   if (r.report.fell) state.SkipWithError("the robot fell");
@@ -63,7 +66,7 @@ BENCHMARK(BM_Physics_walk)->Unit(benchmark::kMillisecond)->Iterations(2)->Measur
 void BM_Physics_mujocoStepsOnly(benchmark::State& state) {
   const RobotDescription d = physicsRobotDescription();
   const double duration = planGait(d, shortPlan()).duration_s;
-  const physics::PhysicsRobot robot = physics::physicsRobot(d, physics::PhysicsParams{});
+  const physics::PhysicsRobot robot = physics::physicsRobot(d, physicsParams());
   for (auto _ : state) {
     physics::Simulation sim(robot);
     sim.advanceTo(duration);
@@ -88,22 +91,31 @@ BENCHMARK(BM_Physics_walkerOnly)->Unit(benchmark::kMillisecond)->Iterations(2)->
 
 void closedLoop(benchmark::State& state, bool closed) {
   const RobotDescription d = physicsRobotDescription();
-  const vision::CameraModel camera = vision::loadCamera(QUADTRACK_SOURCE_DIR "/examples/config/ceiling_camera.yaml");
+  const physics::PhysicsParams physics = physicsParams();
+  const Scenario scenario = io::loadScenario(kScenarioFile);
+  const vision::CameraModel camera = vision::loadCamera(kCameraFile);
   loop::ClosedLoopParams p;
   p.closed = closed;
-  p.camera.noise_sigma = 2.0;
+  p.camera.noise_sigma = kNoise;
+  p.camera.seed = kSeed;
   loop::ClosedLoopResult r;
   for (auto _ : state) {
-    r = loop::runClosedLoop(d, physics::PhysicsParams{}, shortScenario(), {}, {}, camera,
-                            vision::defaultPalette(), p);
+    r = loop::runScenarioLoop(d, physics, scenario, camera, vision::defaultPalette(), p);
     benchmark::DoNotOptimize(r.estimates.data());
   }
+  if (r.physics.report.fell) state.SkipWithError("the robot fell");
+  else if (closed && !r.reached)
+    state.SkipWithError(("the closed loop ended " + std::to_string(r.final_distance_m) +
+                         " m from the goal (more than the 2 cm it must reach)").c_str());
   rate(state, r.walk_time_s);
+  // Millimetres and microseconds: Google Benchmark prints 0.00316 as "3.16m"
+  // (milli), which next to a name in metres reads as 3.16 m.
   state.counters["frames"] = r.frames;
-  state.counters["render_ms"] = r.mean_render_ms;
-  state.counters["detect_ms"] = r.mean_detect_ms;
-  state.counters["estimate_ms"] = r.mean_estimate_ms;
-  state.counters["final_distance_m"] = r.final_distance_m;
+  state.counters["render_us"] = 1e3 * r.mean_render_ms;
+  state.counters["detect_us"] = 1e3 * r.mean_detect_ms;
+  state.counters["estimate_us"] = 1e3 * r.mean_estimate_ms;
+  state.counters["final_distance_mm"] = 1e3 * r.final_distance_m;
+  state.counters["max_heading_error_mrad"] = 1e3 * r.max_heading_error_rad;
 }
 void BM_ClosedLoop_short(benchmark::State& state) { closedLoop(state, true); }
 BENCHMARK(BM_ClosedLoop_short)->Unit(benchmark::kMillisecond)->Iterations(1)->MeasureProcessCPUTime();

@@ -313,14 +313,6 @@ void registerPhysicsCommands(Registry& registry) {
 #ifdef QUADTRACK_WITH_LOOP
       const vision::CameraModel camera = vision::loadCamera(w->camera);
       const vision::Palette palette = w->palette.empty() ? vision::defaultPalette() : vision::loadPalette(w->palette);
-      std::vector<loop::MovingDisc> moving;
-      std::vector<int> moving_index;
-      for (std::size_t i = 0; i < in.scenario.obstacles.size(); ++i) {
-        const CircleObstacle& o = in.scenario.obstacles[i];
-        if (o.velocity_W_m_s == Eigen::Vector2d::Zero()) continue;
-        moving.push_back(loop::MovingDisc{o.center_W, o.velocity_W_m_s, o.radius_m});
-        moving_index.push_back(static_cast<int>(i));
-      }
       loop::ClosedLoopParams lp;
       lp.frame_rate_hz = w->frame_rate;
       lp.replan_every = w->replan_every;
@@ -332,8 +324,7 @@ void registerPhysicsCommands(Registry& registry) {
         p.closed = closed;
         if (!closed) p.animation_every = w->closed_loop ? 0 : lp.animation_every;
         const auto t0 = std::chrono::steady_clock::now();
-        loop::ClosedLoopResult r =
-            loop::runClosedLoop(in.robot, params, in.scenario, moving, moving_index, camera, palette, p);
+        loop::ClosedLoopResult r = loop::runScenarioLoop(in.robot, params, in.scenario, camera, palette, p);
         const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
         return std::make_pair(std::move(r), wall);
       };

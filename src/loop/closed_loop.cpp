@@ -284,4 +284,22 @@ ClosedLoopResult runClosedLoop(const RobotDescription& description, const physic
   return out;
 }
 
+MovingObstacles movingObstacles(const Scenario& scenario) {
+  MovingObstacles out;
+  for (std::size_t i = 0; i < scenario.obstacles.size(); ++i) {
+    const CircleObstacle& o = scenario.obstacles[i];
+    if (o.velocity_W_m_s == Eigen::Vector2d::Zero()) continue;
+    out.discs.push_back(MovingDisc{o.center_W, o.velocity_W_m_s, o.radius_m});
+    out.index.push_back(static_cast<int>(i));
+  }
+  return out;
+}
+
+ClosedLoopResult runScenarioLoop(const RobotDescription& description, const physics::PhysicsParams& physics,
+                                 const Scenario& scenario, const vision::CameraModel& camera,
+                                 const vision::Palette& palette, const ClosedLoopParams& params) {
+  const MovingObstacles moving = movingObstacles(scenario);
+  return runClosedLoop(description, physics, scenario, moving.discs, moving.index, camera, palette, params);
+}
+
 }  // namespace quadtrack::loop

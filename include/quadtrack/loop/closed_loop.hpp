@@ -95,4 +95,19 @@ ClosedLoopResult runClosedLoop(const RobotDescription& description, const physic
                                const std::vector<int>& moving_index, const vision::CameraModel& camera,
                                const vision::Palette& palette, const ClosedLoopParams& params);
 
+/// The scenario's obstacles with a velocity, as the camera's moving discs
+/// (c(t) = centre + velocity t), and their indices in scenario.obstacles.
+struct MovingObstacles {
+  std::vector<MovingDisc> discs;
+  std::vector<int> index;
+};
+MovingObstacles movingObstacles(const Scenario& scenario);
+
+/// What `quadtrack walk --camera C.yaml [--closed-loop]` runs, once open loop
+/// and once closed (params.closed): runClosedLoop with the scenario's moving
+/// obstacles. The benchmarks call it too, so that they walk what the CLI walks.
+ClosedLoopResult runScenarioLoop(const RobotDescription& description, const physics::PhysicsParams& physics,
+                                 const Scenario& scenario, const vision::CameraModel& camera,
+                                 const vision::Palette& palette, const ClosedLoopParams& params);
+
 }  // namespace quadtrack::loop
