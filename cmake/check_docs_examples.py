@@ -176,6 +176,13 @@ def missing_command(command_line, available):
         return " ".join(path)
     if "--image" in command_line.split() and ("detect",) not in available:
         return "run --image"
+    # walk --physics comes with the physics component (export mjcf is its command),
+    # walk --camera with physics and vision (detect).
+    flags = set(command_line.split())
+    if words[:1] == ["walk"] and {"--physics", "--camera"} & flags and ("export", "mjcf") not in available:
+        return "walk --physics"
+    if words[:1] == ["walk"] and "--camera" in flags and ("detect",) not in available:
+        return "walk --camera"
     return None
 
 

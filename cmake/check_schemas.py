@@ -67,6 +67,9 @@ COMMANDS = [
     ("quadtrack reach --robot examples/config/robot.yaml --directions 4 --json", "reach", {}),
     ("quadtrack walk --scenario examples/config/short_walk.yaml --no-figures --out wk --json",
      "walk", {}),
+    ("quadtrack walk --scenario examples/config/short_walk.yaml --robot examples/config/robot_physics.yaml"
+     " --camera examples/config/ceiling_camera.yaml --closed-loop --noise 2 --seed 1 --no-figures"
+     " --out wl --json", "walk", {}),
     ("quadtrack bench planners --scenarios tests/data/scenario_saddle.yaml --json",
      "bench-planners", {}),
     ("quadtrack export mjcf --robot examples/config/robot_physics.yaml --out robot.xml --json",

@@ -168,7 +168,7 @@ if(QUADTRACK_WITH_PHYSICS)
 endif()
 if(QUADTRACK_WITH_PHYSICS AND QUADTRACK_WITH_VISION)
   quadtrack_test_binary(loop_tests
-    SOURCES loop/pose_filter_test.cpp loop/ceiling_camera_test.cpp
+    SOURCES loop/pose_filter_test.cpp loop/ceiling_camera_test.cpp loop/closed_loop_heading_test.cpp
     LIBS quadtrack::loop opencv_core)
   quadtrack_test_binary(loop_cli_tests
     SOURCES loop/loop_cli_test.cpp

@@ -253,7 +253,7 @@ void registerPhysicsCommands(Registry& registry) {
   CLI::App* walk = registry.app.get_subcommand("walk");
   struct WalkOpts {
     std::string physics, camera, palette;
-    bool closed_loop = false;
+    bool closed_loop = false, no_heading_feedback = false;
     double noise = 0.0, frame_rate = 30.0;
     unsigned long seed = 0;
     int replan_every = 10;
@@ -269,6 +269,8 @@ void registerPhysicsCommands(Registry& registry) {
   walk->add_option("--seed", w->seed, "Seed of the camera noise")->capture_default_str();
   walk->add_option("--frame-rate", w->frame_rate, "Camera frames per simulated second [Hz]")->capture_default_str();
   walk->add_option("--replan-every", w->replan_every, "Crab steps walked between replans")->capture_default_str();
+  walk->add_flag("--no-heading-feedback", w->no_heading_feedback,
+                 "Camera positions only: the heading from motion even when the marker shows it (for comparison)");
   WalkExtension extension;
   extension.file_names = {"physics.csv", "slip.csv", "physics.mp4", "closed_loop.csv", "open_loop.csv",
                           "closed_loop.mp4", "physics_com_path.png", "physics_slip.png",
@@ -318,6 +320,7 @@ void registerPhysicsCommands(Registry& registry) {
       lp.replan_every = w->replan_every;
       lp.camera.noise_sigma = w->noise;
       lp.camera.seed = w->seed;
+      lp.heading_feedback = !w->no_heading_feedback;
       lp.animation_every = figures ? std::max(1, static_cast<int>(std::lround(w->frame_rate / 5.0))) : 0;
       auto run = [&](bool closed) {
         loop::ClosedLoopParams p = lp;
@@ -345,6 +348,13 @@ void registerPhysicsCommands(Registry& registry) {
           {"max_estimation_error", main.max_estimation_error_m},
           {"mean_estimation_error", main.mean_estimation_error_m},
           {"max_heading_error", main.max_heading_error_rad},
+          {"mean_heading_error", main.mean_heading_error_rad},
+          {"final_heading_error", main.final_heading_error_rad},
+          {"heading_source", main.heading_from_marker ? "marker" : "motion"},
+          {"heading_measurements", main.heading_measurements},
+          {"max_yaw", main.max_yaw_rad},
+          {"final_yaw", main.final_yaw_rad},
+          {"open_loop_final_heading_error", open.first.final_heading_error_rad},
           {"final_distance", main.final_distance_m},
           {"reached", main.reached},
           {"open_loop_final_distance", open.first.final_distance_m},
@@ -375,7 +385,9 @@ void registerPhysicsCommands(Registry& registry) {
       line << "camera: " << main.frames << " frames at " << formatNumber(w->frame_rate) << " Hz, noise "
            << formatNumber(w->noise) << " grey levels; estimate error max " << fixed(main.max_estimation_error_m)
            << " m, mean " << fixed(main.mean_estimation_error_m) << " m; heading error max "
-           << fixed(main.max_heading_error_rad) << " rad; " << main.replans << " replans";
+           << fixed(main.max_heading_error_rad) << " rad, final " << fixed(main.final_heading_error_rad) << " rad (from the "
+           << (main.heading_from_marker ? "marker" : "motion") << "); body yaw max " << fixed(main.max_yaw_rad) << " rad; "
+           << main.replans << " replans";
       add.lines.push_back(line.str());
       std::ostringstream cmp;
       cmp << "goal:  closed loop CoM " << (closed ? fixed(closed->first.final_distance_m) : std::string("-"))

@@ -4,7 +4,9 @@
 #include <chrono>
 #include <cmath>
 #include <opencv2/core.hpp>
+#include <optional>
 #include <random>
+#include <utility>
 
 #include "quadtrack/common/param_error.hpp"
 #include "quadtrack/vision/detect.hpp"
@@ -51,8 +53,9 @@ struct CeilingCamera::Impl {
   vision::Palette palette;
   CeilingCameraParams params;
   std::vector<vision::SceneDisc> static_discs;
+  bool measures_heading = false;
   std::vector<MovingDisc> moving;
-  vision::Bgr robot_color, obstacle_color;
+  vision::Bgr obstacle_color;
   cv::Mat background;  // the static arena, no noise
   cv::Mat frame;       // the current frame without noise
   cv::Mat noise;       // a larger field of pixel noise, read at a random offset per window
@@ -85,12 +88,24 @@ struct CeilingCamera::Impl {
     return p;
   }
 
-  // Re-renders a window of frame with every disc.
-  void renderWindow(const cv::Rect& window, const std::vector<vision::SceneDisc>& discs) {
+  // The robot's marker at a pose, and the floor discs that hold each of its parts.
+  vision::Scene marker(const Eigen::Vector2d& p_W, double heading_rad) const {
+    return vision::robotMarkerScene(p_W, heading_rad, palette, params.robot_marker_radius_m);
+  }
+  static std::vector<std::pair<Eigen::Vector2d, double>> extent(const vision::Scene& marker) {
+    std::vector<std::pair<Eigen::Vector2d, double>> out;
+    for (const vision::SceneDisc& d : marker.discs) out.emplace_back(d.center_W, d.radius_m);
+    // An ArUco square on its white border one cell wider each side: within one side of its centre.
+    for (const vision::SceneAruco& a : marker.arucos) out.emplace_back(a.center_W, a.side_m);
+    return out;
+  }
+
+  // Re-renders a window of frame with the whole scene.
+  void renderWindow(const cv::Rect& window, const vision::Scene& scene) {
     if (window.area() == 0) return;
     const cv::Rect grown = (window + cv::Size(2 * kEdgePx, 2 * kEdgePx)) - cv::Point(kEdgePx, kEdgePx);
     const cv::Rect outer = grown & cv::Rect(0, 0, camera.width_px, camera.height_px);
-    const cv::Mat part = vision::renderScene(windowCamera(camera, outer), discs, renderParams());
+    const cv::Mat part = vision::renderScene(windowCamera(camera, outer), scene, renderParams());
     part(window - outer.tl()).copyTo(frame(window));
     dirty.push_back(window);
   }
@@ -121,7 +136,10 @@ CeilingCamera::CeilingCamera(const vision::CameraModel& camera, const vision::Pa
   m.moving = moving;
   m.rng.seed(params.seed);
   m.obstacle_color = vision::classColor(palette.classes[static_cast<std::size_t>(roleIndex(palette, vision::Role::kObstacle))]);
-  m.robot_color = vision::classColor(palette.classes[static_cast<std::size_t>(roleIndex(palette, vision::Role::kRobot))]);
+  m.measures_heading = palette.robot_marker.kind == vision::MarkerKind::kAruco;
+  for (const vision::ColorClass& c : palette.classes) m.measures_heading |= c.role == vision::Role::kHeading;
+  if (palette.robot_marker.kind == vision::MarkerKind::kDiscs) roleIndex(palette, vision::Role::kRobot);
+  m.marker(Eigen::Vector2d::Zero(), 0.0);  // throws now for a marker radius the palette's marker cannot take
   const vision::Bgr goal_color =
       vision::classColor(palette.classes[static_cast<std::size_t>(roleIndex(palette, vision::Role::kGoal))]);
   for (const CircleObstacle& o : static_obstacles)
@@ -142,37 +160,49 @@ CeilingCamera::~CeilingCamera() = default;
 
 const vision::CameraModel& CeilingCamera::camera() const { return impl_->camera; }
 
+bool CeilingCamera::measuresHeading() const { return impl_->measures_heading; }
+
 bool CeilingCamera::sees(const Eigen::Vector2d& p_W, double margin_px) const {
   const auto px = vision::floorToPixel(impl_->camera, p_W);
   return px && px->x() >= margin_px && px->y() >= margin_px &&
          px->x() <= impl_->camera.width_px - 1 - margin_px && px->y() <= impl_->camera.height_px - 1 - margin_px;
 }
 
-FrameMeasurement CeilingCamera::capture(double t_s, const Eigen::Vector2d& robot_W,
+FrameMeasurement CeilingCamera::capture(double t_s, const Eigen::Vector2d& robot_W, double robot_heading_rad,
                                         const Eigen::Vector2d& robot_prediction_W,
+                                        double robot_prediction_heading_rad,
                                         const std::vector<Eigen::Vector2d>& moving_prediction_W) {
   Impl& m = *impl_;
   FrameMeasurement out;
   const Clock::time_point t_render = Clock::now();
   for (const cv::Rect& w : m.dirty) m.background(w).copyTo(m.frame(w));
   m.dirty.clear();
-  // Every disc of the frame: the static ones, the moving obstacles where they are now, the robot on top.
+  // The whole frame: the static discs, the moving obstacles where they are now, the robot's marker on top.
+  vision::Scene scene = m.marker(robot_W, robot_heading_rad);
   std::vector<vision::SceneDisc> discs = m.static_discs;
   for (const MovingDisc& d : m.moving) discs.push_back(vision::SceneDisc{d.at(t_s), d.radius_m, m.obstacle_color});
-  discs.push_back(vision::SceneDisc{robot_W, m.params.robot_marker_radius_m, m.robot_color});
-  for (const MovingDisc& d : m.moving) m.renderWindow(m.windowAround(d.at(t_s), d.radius_m), discs);
-  m.renderWindow(m.windowAround(robot_W, m.params.robot_marker_radius_m), discs);
+  const auto robot_parts = Impl::extent(scene);
+  discs.insert(discs.end(), scene.discs.begin(), scene.discs.end());
+  scene.discs = std::move(discs);
+  for (const MovingDisc& d : m.moving) m.renderWindow(m.windowAround(d.at(t_s), d.radius_m), scene);
+  for (const auto& [centre, radius] : robot_parts) m.renderWindow(m.windowAround(centre, radius), scene);
   out.render_ms = msSince(t_render);
 
   const Clock::time_point t_detect = Clock::now();
-  // The detector in a window around a prediction; the object of that role nearest to it.
-  auto detect = [&](const Eigen::Vector2d& prediction, double radius, vision::Role role, bool& seen,
-                    Eigen::Vector2d& where, double* sigma) {
-    seen = false;
-    const cv::Rect window = m.windowAround(prediction, radius + m.params.search_radius_m);
-    if (window.width < 8 || window.height < 8) return;
+  // The detector in a window around a prediction (the union of windows around
+  // its parts); the object of that role nearest to it.
+  auto detectIn = [&](const std::vector<std::pair<Eigen::Vector2d, double>>& parts) {
+    cv::Rect window;
+    for (const auto& [centre, radius] : parts) window |= m.windowAround(centre, radius + m.params.search_radius_m);
+    std::optional<std::pair<vision::DetectionResult, cv::Rect>> found;
+    if (window.width < 8 || window.height < 8) return found;
     const vision::CameraModel cam = windowCamera(m.camera, window);
-    const vision::DetectionResult found = vision::detectObjects(m.noisy(window), m.palette, &cam, &m.workspace);
+    found.emplace(vision::detectObjects(m.noisy(window), m.palette, &cam, &m.workspace), window);
+    return found;
+  };
+  auto nearest = [](const vision::DetectionResult& found, const Eigen::Vector2d& prediction, vision::Role role,
+                    bool& seen, Eigen::Vector2d& where, double* sigma) {
+    seen = false;
     double best = 1e18;
     for (const vision::DetectedObject& o : found.objects) {
       if (o.role != role || o.partial || !o.world) continue;
@@ -185,15 +215,26 @@ FrameMeasurement CeilingCamera::capture(double t_s, const Eigen::Vector2d& robot
       if (sigma) *sigma = std::max(o.world->fit_rms_m, 1e-4) / std::sqrt(std::max(o.edge_points, 2) / 2.0);
     }
   };
-  double sigma = 0.0;
-  detect(robot_prediction_W, m.params.robot_marker_radius_m, vision::Role::kRobot, out.robot_seen, out.robot_W_m,
-         &sigma);
-  out.robot_sigma_m = sigma;
+  if (const auto robot = detectIn(Impl::extent(m.marker(robot_prediction_W, robot_prediction_heading_rad)))) {
+    const vision::RobotPose& pose = robot->first.robot;
+    if (m.measures_heading && pose.found() && pose.on_floor) {
+      out.robot_seen = out.heading_seen = true;
+      out.robot_W_m = pose.position;
+      out.robot_sigma_m = std::max(pose.position_std, 1e-4);
+      out.robot_heading_rad = pose.heading_rad;
+      out.robot_heading_sigma_rad = pose.heading_std_rad;
+    } else if (m.palette.robot_marker.kind == vision::MarkerKind::kDiscs) {
+      // The robot's disc alone (its heading disc hidden, or none in the palette).
+      nearest(robot->first, robot_prediction_W, vision::Role::kRobot, out.robot_seen, out.robot_W_m,
+              &out.robot_sigma_m);
+    }
+  }
   out.moving_seen.assign(m.moving.size(), false);
   out.moving_W_m.assign(m.moving.size(), Eigen::Vector2d::Zero());
   for (std::size_t i = 0; i < m.moving.size() && i < moving_prediction_W.size(); ++i) {
     bool seen = false;
-    detect(moving_prediction_W[i], m.moving[i].radius_m, vision::Role::kObstacle, seen, out.moving_W_m[i], nullptr);
+    if (const auto found = detectIn({{moving_prediction_W[i], m.moving[i].radius_m}}))
+      nearest(found->first, moving_prediction_W[i], vision::Role::kObstacle, seen, out.moving_W_m[i], nullptr);
     out.moving_seen[i] = seen;
   }
   out.detect_ms = msSince(t_detect);

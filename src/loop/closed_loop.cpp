@@ -41,6 +41,14 @@ struct Track {
   Eigen::Vector2d at(double t) const { return last + velocity() * (t - t_last); }
 };
 
+// Floors on the camera's standard deviations. The fits' own are noise only;
+// a robot disc partly over the goal's disc (the last ~0.2 m of a walk) has its
+// centre biased by up to 3 mm, its heading by up to 10 mrad over the 0.3 m
+// marker: with a 1 mrad floor the 5-sigma gate then rejects the camera for
+// frames on end.
+constexpr double kPositionFloor_m = 5e-4;
+constexpr double kHeadingFloor_rad = 3e-3;
+
 double cpuSeconds() { return static_cast<double>(std::clock()) / CLOCKS_PER_SEC; }
 
 }  // namespace
@@ -95,14 +103,18 @@ ClosedLoopResult runClosedLoop(const RobotDescription& description, const physic
   double render_ms = 0.0, detect_ms = 0.0, estimate_ms = 0.0;
   std::vector<Eigen::Vector2d> moving_prediction;
   for (const MovingDisc& d : moving) moving_prediction.push_back(d.center0_W_m);
-  FrameMeasurement first = camera.capture(0.0, sim.state().p_WB_m.head<2>(), scenario.start_W, moving_prediction);
+  const bool use_heading = params.heading_feedback && camera.measuresHeading();
+  out.heading_from_marker = use_heading;
+  FrameMeasurement first = camera.capture(0.0, sim.state().p_WB_m.head<2>(), sim.state().yaw_rad(), scenario.start_W,
+                                          0.0, moving_prediction);
   PoseFilter filter(PoseFilter::Pose(first.robot_seen ? first.robot_W_m.x() : scenario.start_W.x(),
-                                     first.robot_seen ? first.robot_W_m.y() : scenario.start_W.y(), 0.0),
+                                     first.robot_seen ? first.robot_W_m.y() : scenario.start_W.y(),
+                                     use_heading && first.heading_seen ? first.robot_heading_rad : 0.0),
                     params.filter);
   for (std::size_t i = 0; i < moving.size(); ++i)
     if (first.moving_seen[i]) tracks[i] = Track{true, 0.0, 0.0, first.moving_W_m[i], first.moving_W_m[i]};
   double next_frame = frame_dt;
-  double error_sum = 0.0;
+  double error_sum = 0.0, heading_error_sum = 0.0;
   Eigen::Vector2d body_F_at_frame = Eigen::Vector2d::Zero();
   int steps_per_segment = params.replan_every;
   bool out_of_plan = false;
@@ -146,10 +158,15 @@ ClosedLoopResult runClosedLoop(const RobotDescription& description, const physic
     double estimate = std::chrono::duration<double, std::milli>(Clock::now() - e0).count();
     for (std::size_t i = 0; i < moving.size(); ++i)
       moving_prediction[i] = tracks[i].seen ? tracks[i].at(t) : moving[i].center0_W_m;
-    const FrameMeasurement m = camera.capture(t, state.p_WB_m.head<2>(), filter.pose().head<2>(), moving_prediction);
+    const FrameMeasurement m = camera.capture(t, state.p_WB_m.head<2>(), state.yaw_rad(), filter.pose().head<2>(),
+                                              filter.pose()(2), moving_prediction);
     const Clock::time_point e1 = Clock::now();
-    if (m.robot_seen) {
-      if (!filter.updatePosition(m.robot_W_m, std::max(m.robot_sigma_m, 5e-4))) ++out.rejected;
+    if (m.robot_seen && use_heading && m.heading_seen) {
+      filter.updatePose(m.robot_W_m, m.robot_heading_rad, std::max(m.robot_sigma_m, kPositionFloor_m),
+                        std::max(m.robot_heading_sigma_rad, kHeadingFloor_rad));
+      ++out.heading_measurements;
+    } else if (m.robot_seen) {
+      filter.updatePosition(m.robot_W_m, std::max(m.robot_sigma_m, kPositionFloor_m));
     } else {
       ++out.missed;
     }
@@ -166,9 +183,14 @@ ClosedLoopResult runClosedLoop(const RobotDescription& description, const physic
     ++out.frames;
     EstimateSample e{t, state.p_WB_m.head<2>(), filter.pose().head<2>(), state.yaw_rad(), filter.pose()(2), m.robot_seen};
     const double error = (e.estimate_W_m - e.true_W_m).norm();
+    const double heading_error = std::abs(wrapAngle(e.estimate_heading_rad - e.true_heading_rad));
     out.max_estimation_error_m = std::max(out.max_estimation_error_m, error);
-    out.max_heading_error_rad = std::max(out.max_heading_error_rad, std::abs(wrapAngle(e.estimate_heading_rad - e.true_heading_rad)));
+    out.max_heading_error_rad = std::max(out.max_heading_error_rad, heading_error);
+    out.final_heading_error_rad = heading_error;
+    out.max_yaw_rad = std::max(out.max_yaw_rad, std::abs(e.true_heading_rad));
+    out.final_yaw_rad = e.true_heading_rad;
     error_sum += error;
+    heading_error_sum += heading_error;
     out.estimates.push_back(e);
     if (params.animation_every > 0 && out.frames % params.animation_every == 0) {
       cv::Mat view = camera.lastImage();
@@ -276,6 +298,7 @@ ClosedLoopResult runClosedLoop(const RobotDescription& description, const physic
   out.rejected = filter.rejected();
   if (out.frames > 0) {
     out.mean_estimation_error_m = error_sum / out.frames;
+    out.mean_heading_error_rad = heading_error_sum / out.frames;
     out.mean_render_ms = render_ms / out.frames;
     out.mean_detect_ms = detect_ms / out.frames;
     out.mean_estimate_ms = estimate_ms / out.frames;

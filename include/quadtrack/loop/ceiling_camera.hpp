@@ -14,6 +14,12 @@
 // each tracked object's predicted position (a tracking window), on the frame
 // with Gaussian pixel noise of noise_sigma grey levels; the rest of the frame
 // gets its noise only when the whole image is asked for (the animation).
+//
+// The robot carries the palette's pose marker (vision/robot_pose.hpp): with a
+// heading class, the robot disc on the body centre and the heading disc
+// heading_offset_m ahead along body +x; with an ArUco marker, the marker. A
+// frame then measures the heading too (estimateRobotPose in the tracking
+// window); a palette with only a robot disc gives the position alone.
 
 #include <Eigen/Core>
 #include <cstdint>
@@ -32,7 +38,10 @@ struct CeilingCameraParams {
   double noise_sigma = 2.0;        // Gaussian pixel noise [grey levels]
   std::uint64_t seed = 0;          // of the noise
   double blur_px = 0.7;            // lens blur sigma [px]
-  double robot_marker_radius_m = 0.08;  // the robot's disc on the body centre [m]
+  // The robot's disc on the body centre [m]; its heading disc is 0.7 of it
+  // (render.hpp): 8.4 cm, 162 px2 at (8, 8) m through
+  // examples/config/ceiling_camera.yaml, above the detector's 150 px2.
+  double robot_marker_radius_m = 0.12;
   double goal_marker_radius_m = 0.1;
   double search_radius_m = 0.3;    // tracking window: this far around the prediction [m]
 };
@@ -50,6 +59,11 @@ struct FrameMeasurement {
   bool robot_seen = false;
   Eigen::Vector2d robot_W_m = Eigen::Vector2d::Zero();
   double robot_sigma_m = 0.0;  // from the circle fit's rms and its edge count
+  /// The marker's heading of body +x from W's +x, counter-clockwise, in
+  /// (-pi, pi], when the palette's marker shows one and it was found whole.
+  bool heading_seen = false;
+  double robot_heading_rad = 0.0;
+  double robot_heading_sigma_rad = 0.0;  // RobotPose::heading_std_rad
   std::vector<bool> moving_seen;            // per moving obstacle
   std::vector<Eigen::Vector2d> moving_W_m;  // per moving obstacle, its detected centre
   double render_ms = 0.0, detect_ms = 0.0;  // wall time of this frame's work
@@ -57,8 +71,8 @@ struct FrameMeasurement {
 
 class CeilingCamera {
  public:
-  /// Throws ParamError for an invalid camera or palette (it needs obstacle,
-  /// goal and robot classes), io-free. `static_obstacles` and `goal_W` are
+  /// Throws ParamError for an invalid camera or palette (it needs obstacle
+  /// and goal classes, and a robot class for a disc marker), io-free. `static_obstacles` and `goal_W` are
   /// drawn once; `moving` at every frame.
   CeilingCamera(const vision::CameraModel& camera, const vision::Palette& palette,
                 const std::vector<CircleObstacle>& static_obstacles, const Eigen::Vector2d& goal_W,
@@ -69,11 +83,15 @@ class CeilingCamera {
   /// `margin_px`).
   bool sees(const Eigen::Vector2d& p_W, double margin_px = 0.0) const;
 
-  /// One frame at time t with the robot's body centre at robot_W. The
-  /// detector looks for the robot around `robot_prediction_W` and for moving
-  /// obstacle i around `moving_prediction_W[i]`.
-  FrameMeasurement capture(double t_s, const Eigen::Vector2d& robot_W,
-                           const Eigen::Vector2d& robot_prediction_W,
+  /// True when the palette's marker shows the heading (a heading class, or ArUco).
+  bool measuresHeading() const;
+
+  /// One frame at time t with the robot's body centre at robot_W, its +x at
+  /// robot_heading from W's +x. The detector looks for the robot's marker
+  /// around the predicted pose and for moving obstacle i around
+  /// `moving_prediction_W[i]`.
+  FrameMeasurement capture(double t_s, const Eigen::Vector2d& robot_W, double robot_heading_rad,
+                           const Eigen::Vector2d& robot_prediction_W, double robot_prediction_heading_rad,
                            const std::vector<Eigen::Vector2d>& moving_prediction_W);
 
   /// The last frame as the camera saw it, noise everywhere (8-bit BGR).

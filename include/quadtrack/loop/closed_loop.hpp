@@ -11,7 +11,12 @@
 // slipped or turned is walked from where it is. At every camera frame the
 // arena is rendered with the robot's marker where the simulation has the
 // body and the detector measures it; an EKF (pose_filter.hpp) fuses the
-// gait's odometry and the camera. Open loop (`closed = false`): one segment,
+// gait's odometry and the camera. When the palette's robot marker shows the
+// heading (a heading disc, or ArUco: vision/robot_pose.hpp) the camera
+// measures it and the filter takes it (heading_feedback); otherwise the
+// heading is observed through motion only. The crab gait never turns the
+// body, so a yaw the body picks up under physics stays: the loop corrects
+// the path it causes, by planning every segment along the estimated heading. Open loop (`closed = false`): one segment,
 // the whole first plan, the camera watching but never used.
 
 #include <Eigen/Core>
@@ -41,6 +46,9 @@ struct ClosedLoopParams {
   int max_segments = 500;
   CeilingCameraParams camera;
   PoseFilterParams filter;
+  /// Update the filter with the marker's heading when the marker shows one
+  /// (false: position only, the heading from motion, for comparison).
+  bool heading_feedback = true;
   /// Keep every n-th frame (0: none) as an animation frame, the estimate
   /// drawn over the camera's view.
   int animation_every = 0;
@@ -74,7 +82,14 @@ struct ClosedLoopResult {
   int rejected = 0;       // camera measurements the filter gated out
   int missed = 0;         // frames without a robot detection
   double max_estimation_error_m = 0.0, mean_estimation_error_m = 0.0;
-  double max_heading_error_rad = 0.0;
+  /// Heading estimate against the simulated body's yaw, every frame and the last one.
+  double max_heading_error_rad = 0.0, mean_heading_error_rad = 0.0, final_heading_error_rad = 0.0;
+  /// The camera measured the heading and the filter used it (the marker shows
+  /// one and heading_feedback), and in how many frames.
+  bool heading_from_marker = false;
+  int heading_measurements = 0;
+  /// The simulated body's yaw from its start heading (0): largest |yaw| and at the end [rad].
+  double max_yaw_rad = 0.0, final_yaw_rad = 0.0;
   bool reached = false;
   double final_distance_m = 0.0;  // the simulated CoM to the goal at the end
   std::vector<ObstacleClearance> clearances;
