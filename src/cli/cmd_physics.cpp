@@ -83,6 +83,14 @@ json physicsJson(const physics::PhysicsRobot& robot, const physics::PhysicsRepor
               {"min_contact_margin", r.min_contact_margin_m},
               {"min_margin_time", r.min_margin_time_s},
               {"min_stance_normal_force", r.min_stance_normal_force_N},
+              {"min_stance_normal_force_time", r.min_stance_normal_force_time_s},
+              {"min_stance_normal_force_leg", r.min_stance_normal_force_leg >= 0
+                                                  ? json(robot.legs[static_cast<std::size_t>(r.min_stance_normal_force_leg)].name)
+                                                  : json(nullptr)},
+              {"stance_contact_losses", r.stance_contact_losses},
+              {"longest_stance_contact_loss", r.longest_stance_contact_loss_s},
+              {"stance_contact_loss_time", r.stance_contact_loss_time_s},
+              {"stance_contact_loss_lead", nullable(r.stance_contact_loss_lead_s)},
               {"touch_downs", r.contacts},
               {"final_distance", (r.final_com_W_m.head<2>() - goal_W).norm()},
               {"simulated_time", r.simulated_time_s},
@@ -411,6 +419,11 @@ void registerPhysicsCommands(Registry& registry) {
          << " m, mean " << fixed(r.mean_foot_slip_m) << " m; CoM " << fixed(r.path_deviation_m)
          << " m from the kinematic path at most; contact margin min " << fixed(r.min_contact_margin_m)
          << " m; stance normal force min " << fixed(r.min_stance_normal_force_N, 3) << " N";
+    if (r.stance_contact_losses > 0)
+      line << " (a stance foot off the floor " << r.stance_contact_losses << " times, longest "
+           << fixed(1e3 * r.longest_stance_contact_loss_s, 0) << " ms, " << fixed(1e3 * r.stance_contact_loss_time_s, 0)
+           << " ms in all, every one within " << (std::isfinite(r.stance_contact_loss_lead_s) ? fixed(1e3 * r.stance_contact_loss_lead_s, 0) + " ms" : std::string("-"))
+           << " before that foot's lift-off)";
     add.lines.insert(add.lines.begin(), line.str());
     texts.emplace_back("physics.csv", physicsCsv(*result, robot.legs.size()));
     texts.emplace_back("slip.csv", slipCsv(*result, robot));

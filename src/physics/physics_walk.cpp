@@ -104,6 +104,8 @@ WalkMonitor::WalkMonitor(const PhysicsRobot& robot, const PhysicsWalkOptions& op
   const std::size_t legs = robot.legs.size();
   stance_since_.assign(legs, -1.0);  // plan time the gait put the leg in stance
   last_contact_.assign(legs, -1.0);  // time of the foot's last contact
+  loss_s_.assign(legs, -1.0);
+  first_loss_.assign(legs, -1.0);
   open_.assign(legs, -1);            // index in result_.contacts of the open stay
   touchdown_.assign(legs, Eigen::Vector2d::Zero());
   feet_.reserve(legs);
@@ -115,6 +117,7 @@ void WalkMonitor::observe(double t, const SimState& s, const JointCommand& cmd,
                           const std::vector<double>& qpos) {
   PhysicsReport& r = result_.report;
   const std::size_t legs = robot_.legs.size();
+  const double step = t_first_ < 0 ? 0.0 : t - t_last_;  // this sample's share of time
   if (t_first_ < 0) t_first_ = t;
   t_last_ = t;
   const Eigen::Vector2d com_xy = s.com_robot_W_m.head<2>();
@@ -133,12 +136,31 @@ void WalkMonitor::observe(double t, const SimState& s, const JointCommand& cmd,
       stay.slip_m = std::max(stay.slip_m, (foot - touchdown_[i]).norm());
       last_contact_[i] = t;
     }
+    bool lost = false;
     if (cmd.stance[i]) {
       if (stance_since_[i] < 0) stance_since_[i] = t;
-      if (t - stance_since_[i] >= kLoadTransfer_s)
-        r.min_stance_normal_force_N = std::min(r.min_stance_normal_force_N, s.normal_force_N[i]);
+      if (t - stance_since_[i] >= kLoadTransfer_s) {
+        if (s.normal_force_N[i] < r.min_stance_normal_force_N) {
+          r.min_stance_normal_force_N = s.normal_force_N[i];
+          r.min_stance_normal_force_time_s = t;
+          r.min_stance_normal_force_leg = static_cast<int>(i);
+        }
+        lost = !s.in_contact[i];
+      }
     } else {
-      stance_since_[i] = -1.0;
+      // Lift-off: how long before it did this stance first lose its contact.
+      if (first_loss_[i] >= 0)
+        r.stance_contact_loss_lead_s = std::max(r.stance_contact_loss_lead_s, t - first_loss_[i]);
+      stance_since_[i] = first_loss_[i] = -1.0;
+    }
+    if (lost) {
+      if (loss_s_[i] < 0) loss_s_[i] = 0.0, ++r.stance_contact_losses;
+      if (first_loss_[i] < 0) first_loss_[i] = t;
+      loss_s_[i] += step;
+      r.stance_contact_loss_time_s += step;
+      r.longest_stance_contact_loss_s = std::max(r.longest_stance_contact_loss_s, loss_s_[i]);
+    } else {
+      loss_s_[i] = -1.0;
     }
   }
   const double margin = contactMargin(feet_, com_xy);
@@ -178,6 +200,9 @@ PhysicsWalkResult WalkMonitor::finish() {
   r.mean_foot_slip_m =
       result_.contacts.empty() ? 0.0 : slip_sum / static_cast<double>(result_.contacts.size());
   if (!std::isfinite(r.min_stance_normal_force_N)) r.min_stance_normal_force_N = 0.0;
+  // A loss in a stance the walk ended in (no lift-off after it): no lead.
+  for (double first : first_loss_)
+    if (first >= 0) r.stance_contact_loss_lead_s = std::numeric_limits<double>::infinity();
   if (!std::isfinite(r.min_contact_margin_m)) r.min_contact_margin_m = -1.0;
   return std::move(result_);
 }

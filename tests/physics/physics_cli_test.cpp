@@ -66,6 +66,17 @@ TEST_CASE("walk --physics mujoco: the short walk does not fall, keeps a positive
   // a stance foot may unload while the body sways away from it (0 N is a result, not an error)
   CHECK(p["min_stance_normal_force"].get<double>() >= 0.0);
   CHECK(p["min_stance_normal_force"].get<double>() < 1.96 * 9.81 / 3);
+  // The 0 N are brief losses of contact of a foot about to swing (already
+  // unloaded by the sway), not a lifting foot still counted in stance: each
+  // stance's first loss is within 0.1 s of that foot's lift-off (a 2 s cycle,
+  // 1.7 s of stance), and none lasts a swing's 20 ms bounce gap.
+  CHECK(p["stance_contact_losses"].get<int>() >= 0);
+  if (p["stance_contact_losses"].get<int>() > 0) {
+    REQUIRE(p["stance_contact_loss_lead"].is_number());
+    CHECK(p["stance_contact_loss_lead"].get<double>() < 0.1);
+    CHECK(p["longest_stance_contact_loss"].get<double>() < 0.02);
+    CHECK(p["stance_contact_loss_time"].get<double>() >= p["longest_stance_contact_loss"].get<double>());
+  }
   CHECK(p["max_foot_slip"].get<double>() > 0.0);
   CHECK(p["max_foot_slip"].get<double>() < 0.01);
   CHECK(p["mean_foot_slip"].get<double>() <= p["max_foot_slip"].get<double>());

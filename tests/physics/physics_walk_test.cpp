@@ -57,3 +57,41 @@ TEST_CASE("on a slippery floor the feet slip more, and the slip reported says so
   const double slippery = simulateWalk(robot, plan).report.mean_foot_slip_m;
   CHECK(slippery > 2 * grip);
 }
+
+TEST_CASE("a stance foot off the floor is a contact loss: counted, timed, at 0 N; a swing foot off it is not") {
+  const PhysicsRobot robot = test::paperPhysicsRobot();
+  WalkMonitor monitor(robot);
+  SimState s;
+  s.p_WB_m = Eigen::Vector3d(0, 0, robot.body.standing_height_m);
+  s.foot_W_m = {{0.15, 0.15, 0}, {0.15, -0.15, 0}, {-0.15, 0.15, 0}, {-0.15, -0.15, 0}};
+  JointCommand cmd;
+  cmd.com_W_m = Eigen::Vector3d(0, 0, robot.body.standing_height_m);
+  cmd.stance = {true, true, true, false};  // leg 3 swings all along
+  const double dt = 1e-3;
+  for (int k = 0; k <= 400; ++k) {
+    const double t = k * dt;
+    cmd.stance[0] = t < 0.35;  // leg 0 lifts off at 0.35 s
+    // leg 0 off the floor over (0.100, 0.105] s and (0.300, 0.312] s; leg 1 lightly loaded at 0.2 s
+    const bool off0 = (t > 0.1005 && t < 0.1055) || (t > 0.3005 && t < 0.3125);
+    s.in_contact = {!off0, true, true, false};
+    s.normal_force_N = {off0 ? 0.0 : 5.0, std::abs(t - 0.2) < 1e-9 ? 1.5 : 5.0, 5.0, 0.0};
+    monitor.observe(t, s, cmd, {});
+  }
+  const PhysicsReport r = monitor.finish().report;
+  CHECK(r.stance_contact_losses == 2);
+  CHECK(r.longest_stance_contact_loss_s == doctest::Approx(0.012));
+  CHECK(r.stance_contact_loss_time_s == doctest::Approx(0.017));
+  CHECK(r.min_stance_normal_force_N == 0.0);
+  CHECK(r.min_stance_normal_force_leg == 0);
+  CHECK(r.min_stance_normal_force_time_s == doctest::Approx(0.101));
+  CHECK(r.stance_contact_loss_lead_s == doctest::Approx(0.35 - 0.101));
+}
+
+TEST_CASE("the wave gait under MuJoCo keeps every stance foot on the floor") {
+  const PhysicsRobot robot = test::paperPhysicsRobot();
+  const PhysicsReport r = simulateWalk(robot, test::straightWaveGait(robot, kWalkDistance_m)).report;
+  CHECK(r.stance_contact_losses == 0);
+  CHECK(r.stance_contact_loss_time_s == 0.0);
+  CHECK(r.stance_contact_loss_lead_s == 0.0);
+  CHECK(r.min_stance_normal_force_leg >= 0);
+}

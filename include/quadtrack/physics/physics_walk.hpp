@@ -83,6 +83,18 @@ struct PhysicsReport {
   double min_contact_margin_m = 0.0;
   double min_margin_time_s = 0.0;
   double min_stance_normal_force_N = 0.0;
+  double min_stance_normal_force_time_s = 0.0;
+  int min_stance_normal_force_leg = -1;  // index in the robot's legs, -1 without stance samples
+  /// A foot the gait has in stance (past kLoadTransfer_s) that MuJoCo has off
+  /// the floor: each run of such samples is one loss; their number, the
+  /// longest and all of them together [s] (the force is 0 N then).
+  int stance_contact_losses = 0;
+  double longest_stance_contact_loss_s = 0.0;
+  double stance_contact_loss_time_s = 0.0;
+  /// The longest time from a stance's first loss to that foot's lift-off
+  /// [s]: a loss only just before a lift-off is the foot the sway has already
+  /// unloaded; infinity for a loss in a stance that ends with the walk.
+  double stance_contact_loss_lead_s = 0.0;
   std::size_t contacts = 0;        // touch-downs counted
   double simulated_time_s = 0.0;   // walk time simulated (without settling)
   Eigen::Vector3d final_com_W_m = Eigen::Vector3d::Zero();  // simulated body CoM at the end
@@ -119,7 +131,8 @@ class WalkMonitor {
   PhysicsRobot robot_;
   PhysicsWalkOptions options_;
   PhysicsWalkResult result_;
-  std::vector<double> stance_since_, last_contact_;
+  std::vector<double> stance_since_, last_contact_, loss_s_, first_loss_;
+  // loss_s_: the open loss's length; first_loss_: the stance's first loss time; -1 without
   std::vector<int> open_;
   std::vector<Eigen::Vector2d> touchdown_, feet_;
   double next_record_ = 0.0, t_first_ = -1.0, t_last_ = 0.0;
@@ -128,7 +141,8 @@ class WalkMonitor {
 
 /// Replays the plan. Stance normal force: the smallest force of a foot the
 /// gait has in stance, over the samples where it has been in stance for at
-/// least kLoadTransfer_s (the time the foot takes to take its load).
+/// least kLoadTransfer_s (the time the foot takes to take its load); a
+/// sample's time step counts towards a contact loss (PhysicsReport).
 PhysicsWalkResult simulateWalk(const PhysicsRobot& robot, const JointPlan& plan,
                                const PhysicsWalkOptions& options = {});
 /// The same from a source of commands every dt, the body starting at (x, y)
