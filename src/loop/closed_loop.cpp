@@ -162,9 +162,9 @@ ClosedLoopResult runClosedLoop(const RobotDescription& description, const physic
                                               filter.pose()(2), moving_prediction);
     const Clock::time_point e1 = Clock::now();
     if (m.robot_seen && use_heading && m.heading_seen) {
-      filter.updatePose(m.robot_W_m, m.robot_heading_rad, std::max(m.robot_sigma_m, kPositionFloor_m),
-                        std::max(m.robot_heading_sigma_rad, kHeadingFloor_rad));
-      ++out.heading_measurements;
+      if (filter.updatePose(m.robot_W_m, m.robot_heading_rad, std::max(m.robot_sigma_m, kPositionFloor_m),
+                            std::max(m.robot_heading_sigma_rad, kHeadingFloor_rad)))
+        ++out.heading_measurements;
     } else if (m.robot_seen) {
       filter.updatePosition(m.robot_W_m, std::max(m.robot_sigma_m, kPositionFloor_m));
     } else {

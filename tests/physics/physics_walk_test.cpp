@@ -58,7 +58,7 @@ TEST_CASE("on a slippery floor the feet slip more, and the slip reported says so
   CHECK(slippery > 2 * grip);
 }
 
-TEST_CASE("a stance foot off the floor is a contact loss: counted, timed, at 0 N; a swing foot off it is not") {
+TEST_CASE("a stance foot off the floor is a contact loss (counted, timed, at 0 N), a swing foot off it is not") {
   const PhysicsRobot robot = test::paperPhysicsRobot();
   WalkMonitor monitor(robot);
   SimState s;

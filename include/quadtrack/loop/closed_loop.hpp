@@ -85,7 +85,7 @@ struct ClosedLoopResult {
   /// Heading estimate against the simulated body's yaw, every frame and the last one.
   double max_heading_error_rad = 0.0, mean_heading_error_rad = 0.0, final_heading_error_rad = 0.0;
   /// The camera measured the heading and the filter used it (the marker shows
-  /// one and heading_feedback), and in how many frames.
+  /// one and heading_feedback), and in how many frames (the ones the gate let through).
   bool heading_from_marker = false;
   int heading_measurements = 0;
   /// The simulated body's yaw from its start heading (0): largest |yaw| and at the end [rad].
