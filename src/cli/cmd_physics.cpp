@@ -83,6 +83,14 @@ json physicsJson(const physics::PhysicsRobot& robot, const physics::PhysicsRepor
               {"min_contact_margin", r.min_contact_margin_m},
               {"min_margin_time", r.min_margin_time_s},
               {"min_stance_normal_force", r.min_stance_normal_force_N},
+              {"min_stance_normal_force_time", r.min_stance_normal_force_time_s},
+              {"min_stance_normal_force_leg", r.min_stance_normal_force_leg >= 0
+                                                  ? json(robot.legs[static_cast<std::size_t>(r.min_stance_normal_force_leg)].name)
+                                                  : json(nullptr)},
+              {"stance_contact_losses", r.stance_contact_losses},
+              {"longest_stance_contact_loss", r.longest_stance_contact_loss_s},
+              {"stance_contact_loss_time", r.stance_contact_loss_time_s},
+              {"stance_contact_loss_lead", nullable(r.stance_contact_loss_lead_s)},
               {"touch_downs", r.contacts},
               {"final_distance", (r.final_com_W_m.head<2>() - goal_W).norm()},
               {"simulated_time", r.simulated_time_s},
@@ -253,7 +261,7 @@ void registerPhysicsCommands(Registry& registry) {
   CLI::App* walk = registry.app.get_subcommand("walk");
   struct WalkOpts {
     std::string physics, camera, palette;
-    bool closed_loop = false;
+    bool closed_loop = false, no_heading_feedback = false;
     double noise = 0.0, frame_rate = 30.0;
     unsigned long seed = 0;
     int replan_every = 10;
@@ -269,6 +277,8 @@ void registerPhysicsCommands(Registry& registry) {
   walk->add_option("--seed", w->seed, "Seed of the camera noise")->capture_default_str();
   walk->add_option("--frame-rate", w->frame_rate, "Camera frames per simulated second [Hz]")->capture_default_str();
   walk->add_option("--replan-every", w->replan_every, "Crab steps walked between replans")->capture_default_str();
+  walk->add_flag("--no-heading-feedback", w->no_heading_feedback,
+                 "Camera positions only: the heading from motion even when the marker shows it (for comparison)");
   WalkExtension extension;
   extension.file_names = {"physics.csv", "slip.csv", "physics.mp4", "closed_loop.csv", "open_loop.csv",
                           "closed_loop.mp4", "physics_com_path.png", "physics_slip.png",
@@ -313,27 +323,19 @@ void registerPhysicsCommands(Registry& registry) {
 #ifdef QUADTRACK_WITH_LOOP
       const vision::CameraModel camera = vision::loadCamera(w->camera);
       const vision::Palette palette = w->palette.empty() ? vision::defaultPalette() : vision::loadPalette(w->palette);
-      std::vector<loop::MovingDisc> moving;
-      std::vector<int> moving_index;
-      for (std::size_t i = 0; i < in.scenario.obstacles.size(); ++i) {
-        const CircleObstacle& o = in.scenario.obstacles[i];
-        if (o.velocity_W_m_s == Eigen::Vector2d::Zero()) continue;
-        moving.push_back(loop::MovingDisc{o.center_W, o.velocity_W_m_s, o.radius_m});
-        moving_index.push_back(static_cast<int>(i));
-      }
       loop::ClosedLoopParams lp;
       lp.frame_rate_hz = w->frame_rate;
       lp.replan_every = w->replan_every;
       lp.camera.noise_sigma = w->noise;
       lp.camera.seed = w->seed;
+      lp.heading_feedback = !w->no_heading_feedback;
       lp.animation_every = figures ? std::max(1, static_cast<int>(std::lround(w->frame_rate / 5.0))) : 0;
       auto run = [&](bool closed) {
         loop::ClosedLoopParams p = lp;
         p.closed = closed;
         if (!closed) p.animation_every = w->closed_loop ? 0 : lp.animation_every;
         const auto t0 = std::chrono::steady_clock::now();
-        loop::ClosedLoopResult r =
-            loop::runClosedLoop(in.robot, params, in.scenario, moving, moving_index, camera, palette, p);
+        loop::ClosedLoopResult r = loop::runScenarioLoop(in.robot, params, in.scenario, camera, palette, p);
         const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
         return std::make_pair(std::move(r), wall);
       };
@@ -354,6 +356,13 @@ void registerPhysicsCommands(Registry& registry) {
           {"max_estimation_error", main.max_estimation_error_m},
           {"mean_estimation_error", main.mean_estimation_error_m},
           {"max_heading_error", main.max_heading_error_rad},
+          {"mean_heading_error", main.mean_heading_error_rad},
+          {"final_heading_error", main.final_heading_error_rad},
+          {"heading_source", main.heading_from_marker ? "marker" : "motion"},
+          {"heading_measurements", main.heading_measurements},
+          {"max_yaw", main.max_yaw_rad},
+          {"final_yaw", main.final_yaw_rad},
+          {"open_loop_final_heading_error", open.first.final_heading_error_rad},
           {"final_distance", main.final_distance_m},
           {"reached", main.reached},
           {"open_loop_final_distance", open.first.final_distance_m},
@@ -384,7 +393,9 @@ void registerPhysicsCommands(Registry& registry) {
       line << "camera: " << main.frames << " frames at " << formatNumber(w->frame_rate) << " Hz, noise "
            << formatNumber(w->noise) << " grey levels; estimate error max " << fixed(main.max_estimation_error_m)
            << " m, mean " << fixed(main.mean_estimation_error_m) << " m; heading error max "
-           << fixed(main.max_heading_error_rad) << " rad; " << main.replans << " replans";
+           << fixed(main.max_heading_error_rad) << " rad, final " << fixed(main.final_heading_error_rad) << " rad (from the "
+           << (main.heading_from_marker ? "marker" : "motion") << "); body yaw max " << fixed(main.max_yaw_rad) << " rad; "
+           << main.replans << " replans";
       add.lines.push_back(line.str());
       std::ostringstream cmp;
       cmp << "goal:  closed loop CoM " << (closed ? fixed(closed->first.final_distance_m) : std::string("-"))
@@ -408,6 +419,11 @@ void registerPhysicsCommands(Registry& registry) {
          << " m, mean " << fixed(r.mean_foot_slip_m) << " m; CoM " << fixed(r.path_deviation_m)
          << " m from the kinematic path at most; contact margin min " << fixed(r.min_contact_margin_m)
          << " m; stance normal force min " << fixed(r.min_stance_normal_force_N, 3) << " N";
+    if (r.stance_contact_losses > 0)
+      line << " (a stance foot off the floor " << r.stance_contact_losses << " times, longest "
+           << fixed(1e3 * r.longest_stance_contact_loss_s, 0) << " ms, " << fixed(1e3 * r.stance_contact_loss_time_s, 0)
+           << " ms in all, every one within " << (std::isfinite(r.stance_contact_loss_lead_s) ? fixed(1e3 * r.stance_contact_loss_lead_s, 0) + " ms" : std::string("-"))
+           << " before that foot's lift-off)";
     add.lines.insert(add.lines.begin(), line.str());
     texts.emplace_back("physics.csv", physicsCsv(*result, robot.legs.size()));
     texts.emplace_back("slip.csv", slipCsv(*result, robot));
