@@ -13,7 +13,8 @@ quadtrack_library(tune SOURCES
   optimizer.cpp
   checkpoint.cpp
   planner_tuning.cpp
-  controller_tuning.cpp)
+  controller_tuning.cpp
+  report.cpp)
 # Ceres and NLopt stay out of the public headers.
 target_link_libraries(quadtrack_tune
   PUBLIC quadtrack_io

@@ -45,7 +45,7 @@ RobustLoss lossFromName(const std::string& name) {
   for (RobustLoss loss : {RobustLoss::kHuber, RobustLoss::kCauchy, RobustLoss::kNone}) {
     if (name == lossName(loss)) return loss;
   }
-  throw ParamError("--loss", "one of huber, cauchy, none", "'" + name + "'");
+  throw ParamError("loss", "one of huber, cauchy, none", "'" + name + "'");
 }
 
 const char* legParameterName(int index) {
@@ -55,8 +55,8 @@ const char* legParameterName(int index) {
 }
 
 void validate(const CalibrationOptions& options) {
-  requirePositive("--loss-scale", options.loss_scale_m);
-  requireNonNegative("--outlier-threshold", options.outlier_threshold_m);
+  requirePositive("loss_scale_m", options.loss_scale_m);
+  requireNonNegative("outlier_threshold_m", options.outlier_threshold_m);
   if (options.max_iterations < 1)
     throw ParamError("max_iterations", "at least 1", std::to_string(options.max_iterations));
 }

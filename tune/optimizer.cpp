@@ -196,7 +196,7 @@ std::vector<std::string> localAlgorithms(ProblemKind kind) {
 }
 
 OptimizerSpec parseOptimizerSpec(const std::string& text, ProblemKind kind,
-                                 const std::string& flag) {
+                                 const std::string& key) {
   const std::vector<std::string> globals = globalAlgorithms(kind), locals = localAlgorithms(kind);
   const std::string name = upper(text);
   const std::size_t plus = name.find('+');
@@ -221,7 +221,7 @@ OptimizerSpec parseOptimizerSpec(const std::string& text, ProblemKind kind,
     std::string llist;
     for (const std::string& l : locals) llist += (llist.empty() ? "" : ", ") + l;
     throw ParamError(
-        flag,
+        key,
         "GLOBAL+LOCAL, GLOBAL or LOCAL with GLOBAL one of " + list + " and LOCAL one of " + llist,
         "'" + text + "'");
   }
@@ -239,7 +239,7 @@ OptimizationResult minimize(const OptimizationProblem& p, EvaluationJournal* jou
                        formatNumber(p.lower[i]) + ":" + formatNumber(p.upper[i]));
   }
   if (p.max_evaluations < 1)
-    throw ParamError("--max-evals", "at least 1", std::to_string(p.max_evaluations));
+    throw ParamError("max_evaluations", "at least 1", std::to_string(p.max_evaluations));
 
   Runner runner(p, journal, progress);
   std::vector<double> start = p.start;

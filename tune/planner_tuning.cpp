@@ -23,7 +23,7 @@ namespace {
 
 constexpr int kMaxJobs = 256;
 constexpr double kMaxPerturbation_m = 1.0;
-constexpr double kMaxMethodClearance_m = 2.0;  // --inflation, --walk-clearance
+constexpr double kMaxMethodClearance_m = 2.0;  // inflation_m, walk_clearance_m
 constexpr int kMaxPerturbedCopies = 100;
 constexpr int kPerturbationDraws = 50;
 constexpr double kWilsonZ = 1.959963984540054;  // standard normal quantile at 97.5 %
@@ -34,17 +34,17 @@ double clearanceOf(const std::vector<CircleObstacle>& obstacles, const Eigen::Ve
   return c;
 }
 
-void requireRange(const char* flag, const GainRange& r) {
+void requireRange(const char* key, const GainRange& r) {
   if (!(std::isfinite(r.min) && std::isfinite(r.max) && r.min > 0.0 && r.min < r.max))
-    throw ParamError(flag, "MIN:MAX with 0 < MIN < MAX",
+    throw ParamError(key, "MIN:MAX with 0 < MIN < MAX",
                      formatNumber(r.min) + ":" + formatNumber(r.max));
 }
 
 // A method's clearance setting, searched linearly.
-void requireClearanceRange(const char* flag, const GainRange& r) {
+void requireClearanceRange(const char* key, const GainRange& r) {
   if (!(std::isfinite(r.min) && std::isfinite(r.max) && r.min >= 0.0 && r.min < r.max &&
         r.max <= kMaxMethodClearance_m))
-    throw ParamError(flag,
+    throw ParamError(key,
                      "MIN:MAX with 0 <= MIN < MAX <= " + formatNumber(kMaxMethodClearance_m) + " m",
                      formatNumber(r.min) + ":" + formatNumber(r.max));
 }
@@ -98,25 +98,25 @@ PlannerGains tableIGains() {
 }
 
 void validate(const PlannerTuningParams& p) {
-  requireNonNegative("--min-clearance", p.min_clearance_m);
-  requireRange("--eta", p.eta);
-  requireRange("--zeta", p.zeta);
-  requireRange("--q-star", p.q_star_m);
-  requireClearanceRange("--inflation", p.inflation_m);
-  requireClearanceRange("--walk-clearance", p.walk_clearance_m);
+  requireNonNegative("min_clearance_m", p.min_clearance_m);
+  requireRange("eta", p.eta);
+  requireRange("zeta", p.zeta);
+  requireRange("q_star_m", p.q_star_m);
+  requireClearanceRange("inflation_m", p.inflation_m);
+  requireClearanceRange("walk_clearance_m", p.walk_clearance_m);
   if (p.max_evaluations < 1 || p.max_evaluations > 1000000)
-    throw ParamError("--max-evals", "an integer in [1, 1e6]", std::to_string(p.max_evaluations));
+    throw ParamError("max_evaluations", "an integer in [1, 1e6]", std::to_string(p.max_evaluations));
   if (!(p.perturbation_m >= 0.0 && p.perturbation_m <= kMaxPerturbation_m))
-    throw ParamError("--perturbation", "a length in [0, " + formatNumber(kMaxPerturbation_m) + "] m",
+    throw ParamError("perturbation_m", "a length in [0, " + formatNumber(kMaxPerturbation_m) + "] m",
                      formatNumber(p.perturbation_m));
   if (p.perturbed_copies < 0 || p.perturbed_copies > kMaxPerturbedCopies)
-    throw ParamError("--perturbed-copies",
+    throw ParamError("perturbed_copies",
                      "an integer in [0, " + std::to_string(kMaxPerturbedCopies) + "]",
                      std::to_string(p.perturbed_copies));
   if (!(p.holdout_fraction >= 0.0 && p.holdout_fraction < 1.0))
-    throw ParamError("--holdout", "a fraction in [0, 1)", formatNumber(p.holdout_fraction));
+    throw ParamError("holdout_fraction", "a fraction in [0, 1)", formatNumber(p.holdout_fraction));
   if (p.jobs < 1 || p.jobs > kMaxJobs)
-    throw ParamError("--jobs", "an integer in [1, " + std::to_string(kMaxJobs) + "]",
+    throw ParamError("jobs", "an integer in [1, " + std::to_string(kMaxJobs) + "]",
                      std::to_string(p.jobs));
 }
 
@@ -225,7 +225,7 @@ Scenario perturbedWorld(const Scenario& world, double size_m, double min_clearan
     const double goal_c = clearanceOf(s.obstacles, s.goal_W);
     if (start_c > 0.0 && goal_c > 0.0 && start_c >= start_floor && goal_c >= goal_floor) return s;
   }
-  throw ParamError("--perturbation",
+  throw ParamError("perturbation_m",
                    "a size whose perturbed copies keep start and goal " +
                        formatNumber(min_clearance_m) + " m from every obstacle",
                    formatNumber(size_m) + " m: no such copy of world " +
@@ -259,6 +259,12 @@ WorldSplit splitWorlds(int count, double holdout_fraction, std::uint64_t seed) {
   return split;
 }
 
+int plansPerEvaluation(int world_count, const PlannerTuningParams& p) {
+  const int training =
+      static_cast<int>(splitWorlds(world_count, p.holdout_fraction, p.seed).training.size());
+  return training * (1 + (p.perturbation_m > 0.0 ? p.perturbed_copies : 0));
+}
+
 std::string plannerTuningJob(const std::vector<TuningWorld>& worlds, const PlannerTuningParams& p) {
   std::string job = "tune planner\n";
   for (const TuningWorld& w : worlds) job += w.name + "\n" + io::toYaml(w.scenario);
@@ -280,12 +286,12 @@ PlannerTuningResult tunePlanner(const std::vector<TuningWorld>& worlds,
                                 const PlannerTuningParams& p, EvaluationJournal* journal,
                                 const ProgressCallback& progress) {
   validate(p);
-  if (worlds.empty()) throw ParamError("--scenarios", "at least one world", "none");
+  if (worlds.empty()) throw ParamError("worlds", "at least one world", "none");
   // The worlds share epsilon and goal_tolerance (loadTuningWorlds checks it).
   const PlannerParams& descent = worlds.front().scenario.planner;
   const double zeta_floor = descent.epsilon / descent.goal_tolerance_m;
   if (!(p.zeta.min > zeta_floor)) {
-    throw ParamError("--zeta",
+    throw ParamError("zeta",
                      "MIN > planner.epsilon / planner.goal_tolerance = " +
                          formatNumber(zeta_floor) +
                          " of the worlds (with a smaller zeta a plan stops short of the goal)",

@@ -2,12 +2,15 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <deque>
 #include <random>
 #include <stdexcept>
 #include <string>
 
 #include "quadtrack/common/param_error.hpp"
+#include "quadtrack/io/config.hpp"
+#include "quadtrack/io/files.hpp"
 #include "quadtrack/paper/paper.hpp"
 
 namespace quadtrack::tune {
@@ -34,25 +37,25 @@ Scenario ScenarioGenParams::defaultBase() {
 
 void validate(const ScenarioGenParams& p) {
   if (p.count < 1 || p.count > 100000)
-    throw ParamError("--count", "an integer in [1, 100000]", std::to_string(p.count));
+    throw ParamError("count", "an integer in [1, 100000]", std::to_string(p.count));
   if (p.min_obstacles < 0 || p.max_obstacles > 200 || p.min_obstacles > p.max_obstacles)
-    throw ParamError("--obstacles", "MIN:MAX with 0 <= MIN <= MAX <= 200",
+    throw ParamError(p.max_obstacles > 200 ? "max_obstacles" : "min_obstacles", "MIN:MAX with 0 <= MIN <= MAX <= 200",
                      std::to_string(p.min_obstacles) + ":" + std::to_string(p.max_obstacles));
-  requirePositive("arena", p.arena_m);
-  requirePositive("min_radius", p.min_radius_m);
+  requirePositive("arena_m", p.arena_m);
+  requirePositive("min_radius_m", p.min_radius_m);
   if (!(p.max_radius_m >= p.min_radius_m) || !std::isfinite(p.max_radius_m))
-    throw ParamError("max_radius", "a radius >= min_radius", formatNumber(p.max_radius_m));
-  requirePositive("--clearance", p.clearance_m);
-  requirePositive("min_start_goal", p.min_start_goal_m);
+    throw ParamError("max_radius_m", "a radius >= min_radius_m", formatNumber(p.max_radius_m));
+  requirePositive("clearance_m", p.clearance_m);
+  requirePositive("min_start_goal_m", p.min_start_goal_m);
   if (p.min_start_goal_m > 0.9 * p.arena_m)
-    throw ParamError("min_start_goal", "at most 0.9 arena", formatNumber(p.min_start_goal_m));
+    throw ParamError("min_start_goal_m", "at most 0.9 arena_m", formatNumber(p.min_start_goal_m));
   // Start and goal are drawn in the square [2c, arena - 2c]^2 until they are
   // min_start_goal apart; its diagonal must leave room for that (with some
   // slack, or the draw takes forever).
   const double diagonal = (p.arena_m - 4.0 * p.clearance_m) * std::sqrt(2.0);
   if (!(diagonal >= 1.25 * p.min_start_goal_m)) {
     const double largest = (p.arena_m - 1.25 * p.min_start_goal_m / std::sqrt(2.0)) / 4.0;
-    throw ParamError("--clearance",
+    throw ParamError("clearance_m",
                      "a clearance <= " + formatNumber(largest) +
                          " m (start and goal keep twice the clearance from the walls and must be " +
                          formatNumber(p.min_start_goal_m) + " m apart in a " +
@@ -168,7 +171,7 @@ Scenario generateScenario(const ScenarioGenParams& p, int index) {
     }
     if (placed_all && hasClearPath(s, p.arena_m, p.clearance_m)) return s;
   }
-  throw ParamError("--obstacles", "settings that admit a solvable world (fewer obstacles or a "
+  throw ParamError("max_obstacles", "settings that admit a solvable world (fewer obstacles or a "
                                   "smaller --clearance)",
                    "none for world " + std::to_string(index) + " in " +
                        std::to_string(kWorldAttempts) + " attempts with --obstacles " +
@@ -182,6 +185,30 @@ std::vector<Scenario> generateScenarios(const ScenarioGenParams& p) {
   worlds.reserve(static_cast<std::size_t>(p.count));
   for (int i = 0; i < p.count; ++i) worlds.push_back(generateScenario(p, i));
   return worlds;
+}
+
+namespace {
+// The command named by a scenario set's results-folder marker.
+constexpr const char* kScenarioSetCommand = "quadtrack scenarios generate";
+}  // namespace
+
+void requireScenarioSetFolder(const std::string& folder) {
+  io::requireOutputFolder(folder, kScenarioSetCommand);
+}
+
+std::vector<std::string> writeScenarioSet(const std::string& folder,
+                                          const std::vector<Scenario>& worlds) {
+  io::ResultFolder set(folder, kScenarioSetCommand);
+  std::vector<std::string> files;
+  files.reserve(worlds.size());
+  for (std::size_t i = 0; i < worlds.size(); ++i) {
+    char name[32];
+    std::snprintf(name, sizeof name, "world_%04zu.yaml", i);
+    io::writeFileAtomic(set.file(name), io::toYaml(worlds[i]));
+    files.push_back(set.finalFile(name));
+  }
+  set.commit();
+  return files;
 }
 
 }  // namespace quadtrack::tune

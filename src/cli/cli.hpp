@@ -7,6 +7,7 @@
 #include <functional>
 #include <memory>
 #include <iosfwd>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
@@ -14,6 +15,7 @@
 #include <vector>
 
 #include "quadtrack/app/walk_job.hpp"
+#include "quadtrack/common/param_error.hpp"
 #include "quadtrack/gait/crab_steps.hpp"
 #include "quadtrack/io/files.hpp"
 #include "quadtrack/plan/planner.hpp"
@@ -85,6 +87,22 @@ struct Registry {
   app::WalkAnimator walk_animator;
   std::vector<WalkExtension> walk_extensions;
 };
+
+/// Library errors name struct fields (ParamError::key); a command's flags for them.
+using FlagMap = std::map<std::string, std::string>;
+
+/// Runs `body`, re-throwing a ParamError whose key is in `flags` under the
+/// flag's name (expected and found kept); other errors pass unchanged.
+template <typename Body>
+auto withFlags(const FlagMap& flags, const Body& body) -> decltype(body()) {
+  try {
+    return body();
+  } catch (const ParamError& e) {
+    const auto flag = flags.find(e.key());
+    if (flag == flags.end()) throw;
+    throw ParamError(flag->second, e.expected(), e.found());
+  }
+}
 
 /// The subcommand `name` of `parent`, created (requiring one subcommand of its
 /// own) on first use. For command groups that several capabilities extend,

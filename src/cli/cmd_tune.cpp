@@ -25,6 +25,7 @@
 #include "quadtrack/tune/leg_calibration.hpp"
 #include "quadtrack/tune/measurements.hpp"
 #include "quadtrack/tune/planner_tuning.hpp"
+#include "quadtrack/tune/report.hpp"
 #include "quadtrack/tune/scenario_generator.hpp"
 
 namespace quadtrack::cli {
@@ -179,35 +180,9 @@ void addJobOptions(CLI::App* cmd, int* max_evaluations, JobFlags* flags, std::ui
 
 // --- calibrate leg -----------------------------------------------------------
 
-json calibrationJson(const tune::CalibrationResult& r, const std::vector<int>& lines) {
-  json j;
-  j["a"] = io::jsonArray(r.estimate.head<3>());
-  j["theta_offset"] = io::jsonArray(r.estimate.tail<3>());
-  j["std"] = {{"a", io::jsonArray(r.std_dev.head<3>())},
-              {"theta_offset", io::jsonArray(r.std_dev.tail<3>())}};
-  j["rms"] = r.rms_m;
-  j["outliers"] = r.outliers;
-  j["warnings"] = r.warnings;
-  json names = json::array(), determined = json::array();
-  for (int i = 0; i < tune::kLegParameterCount; ++i) {
-    names.push_back(tune::legParameterName(i));
-    determined.push_back(r.determined[static_cast<std::size_t>(i)]);
-  }
-  j["parameters"] = names;
-  j["determined"] = determined;
-  j["correlation"] = rowsJson(r.correlation);
-  json outlier_lines = json::array();
-  for (int i : r.outliers) outlier_lines.push_back(lines[static_cast<std::size_t>(i)]);
-  j["outlier_lines"] = outlier_lines;
-  j["noise_sigma"] = finiteOrNull(r.noise_sigma_m);
-  j["outlier_threshold"] = r.outlier_threshold_m;
-  j["measurements"] = r.measurements;
-  j["inliers"] = r.inliers();
-  j["iterations"] = r.iterations;
-  j["converged"] = r.converged;
-  j["termination"] = r.termination;
-  return j;
-}
+const FlagMap kCalibrationFlags = {{"loss", "--loss"},
+                                   {"loss_scale_m", "--loss-scale"},
+                                   {"outlier_threshold_m", "--outlier-threshold"}};
 
 void printCalibration(std::ostream& out, const tune::CalibrationResult& r, const LegParams& init,
                       const std::vector<int>& lines) {
@@ -273,7 +248,7 @@ void registerCalibrateLeg(Registry& registry) {
                       " sigma of the robust noise estimate)");
   cmd->add_flag("--json", o->json, "Print one JSON object on stdout");
   cmd->callback([&registry, o] {
-    registry.select([o](Streams& s) {
+    registry.select([o](Streams& s) { return withFlags(kCalibrationFlags, [&] {
       tune::CalibrationOptions options;
       options.loss = tune::lossFromName(o->loss);
       options.loss_scale_m = o->loss_scale;
@@ -292,7 +267,7 @@ void registerCalibrateLeg(Registry& registry) {
       const bool write = !o->out.empty() && r.usable;
       if (write) io::writeFileAtomic(o->out, io::toYaml(io::LegConfig{r.leg, init.controller}));
       if (o->json) {
-        s.out << calibrationJson(r, lines).dump() << "\n";
+        s.out << tune::calibrationJson(r, lines).dump() << "\n";
       } else {
         printCalibration(s.out, r, init.leg, lines);
         if (write) s.out << "wrote " << o->out << "\n";
@@ -304,11 +279,14 @@ void registerCalibrateLeg(Registry& registry) {
         return kExitFailure;
       }
       return kExitOk;
-    });
+    }); });
   });
 }
 
 // --- simulate measurements ---------------------------------------------------
+
+const FlagMap kMeasurementFlags = {
+    {"count", "--count"}, {"noise_m", "--noise"}, {"outlier_fraction", "--outliers"}};
 
 void registerSimulateMeasurements(Registry& registry) {
   struct Opts {
@@ -331,7 +309,7 @@ void registerSimulateMeasurements(Registry& registry) {
   cmd->add_option("--out", o->out, "CSV file to write (q1,q2,q3,x,y,z)")->required();
   cmd->add_flag("--json", o->json, "Print one JSON object on stdout");
   cmd->callback([&registry, o] {
-    registry.select([o](Streams& s) {
+    registry.select([o](Streams& s) { return withFlags(kMeasurementFlags, [&] {
       tune::validate(o->sim);
       io::requireWritableFile(o->out);
       io::requireApart({{"--leg", o->leg}}, {{"--out", o->out}});
@@ -352,14 +330,16 @@ void registerSimulateMeasurements(Registry& registry) {
               << " outliers, seed " << o->sim.seed << ")\n";
       }
       return kExitOk;
-    });
+    }); });
   });
 }
 
 // --- scenarios generate ------------------------------------------------------
 
-// The command whose results folder scenarios generate writes (io::ResultFolder).
-constexpr const char* kScenariosCommand = "quadtrack scenarios generate";
+const FlagMap kScenarioFlags = {{"count", "--count"},
+                                {"min_obstacles", "--obstacles"},
+                                {"max_obstacles", "--obstacles"},
+                                {"clearance_m", "--clearance"}};
 
 void registerScenariosGenerate(Registry& registry) {
   struct Opts {
@@ -381,72 +361,29 @@ void registerScenariosGenerate(Registry& registry) {
   cmd->add_option("--out", o->out, "Folder for world_NNNN.yaml")->required();
   cmd->add_flag("--json", o->json, "Print one JSON object on stdout");
   cmd->callback([&registry, o] {
-    registry.select([o](Streams& s) {
+    registry.select([o](Streams& s) { return withFlags(kScenarioFlags, [&] {
       const auto [lo, hi] = parseRange("--obstacles", o->obstacles);
       if (lo != std::floor(lo) || hi != std::floor(hi))
         throw ParamError("--obstacles", "MIN:MAX as two integers", "'" + o->obstacles + "'");
       o->gen.min_obstacles = static_cast<int>(lo);
       o->gen.max_obstacles = static_cast<int>(hi);
       tune::validate(o->gen);
-      io::requireOutputFolder(o->out, kScenariosCommand);
+      tune::requireScenarioSetFolder(o->out);
       const std::vector<Scenario> worlds = tune::generateScenarios(o->gen);
-      // The folder is replaced whole: worlds of an earlier, larger set do not
-      // join this one in `tune planner --scenarios DIR`.
-      io::ResultFolder folder(o->out, kScenariosCommand);
-      json list = json::array();
-      for (std::size_t i = 0; i < worlds.size(); ++i) {
-        char name[32];
-        std::snprintf(name, sizeof name, "world_%04zu.yaml", i);
-        const std::string file = folder.finalFile(name);
-        io::writeFileAtomic(folder.file(name), io::toYaml(worlds[i]));
-        list.push_back({{"file", file},
-                        {"obstacles", worlds[i].obstacles.size()},
-                        {"across_line", tune::obstaclesAcrossLine(worlds[i])},
-                        {"start", io::jsonArray(worlds[i].start_W)},
-                        {"goal", io::jsonArray(worlds[i].goal_W)}});
-      }
-      folder.commit();
+      const std::vector<std::string> files = tune::writeScenarioSet(o->out, worlds);
       if (o->json) {
-        s.out << json{{"count", worlds.size()}, {"seed", o->gen.seed}, {"worlds", list}}.dump()
-              << "\n";
+        s.out << tune::scenarioSetJson(worlds, files, o->gen.seed).dump() << "\n";
       } else {
         s.out << "wrote " << worlds.size() << " worlds to " << o->out << "/ (obstacles "
               << o->obstacles << ", seed " << o->gen.seed << ", a path with clearance "
               << o->gen.clearance_m << " m in each)\n";
       }
       return kExitOk;
-    });
+    }); });
   });
 }
 
 // --- tune planner ------------------------------------------------------------
-
-json statsJson(const tune::WorldSetStats& st) {
-  const tune::SuccessInterval ci = tune::wilsonInterval95(st.successes, st.worlds);
-  return {{"worlds", st.worlds},
-          {"successes", st.successes},
-          {"success_rate", st.worlds > 0 ? json(st.successRate()) : json(nullptr)},
-          {"success_ci95", st.worlds > 0 ? json::array({ci.lo, ci.hi}) : json(nullptr)},
-          {"failures", st.failures},
-          {"mean_clearance", finiteOrNull(st.mean_clearance_m)},
-          {"worst_clearance", finiteOrNull(st.worst_clearance_m)},
-          {"length_ratio", finiteOrNull(st.mean_length_ratio)},
-          {"worst_length_ratio", finiteOrNull(st.worst_length_ratio)},
-          {"objective", st.objective}};
-}
-
-// The tuned planner section, as the YAML file holds it.
-json plannerJson(const io::PlannerConfig& c) {
-  return {{"eta", c.field.eta},
-          {"zeta", c.field.zeta},
-          {"q_star", c.field.q_star_m},
-          {"d_goal_star", c.field.d_goal_star_m},
-          {"alpha", c.planner.alpha},
-          {"epsilon", c.planner.epsilon},
-          {"max_iterations", c.planner.max_iterations},
-          {"goal_tolerance", c.planner.goal_tolerance_m},
-          {"max_step", c.planner.max_step_m}};
-}
 
 void printPlannerTable(std::ostream& out, const tune::PlannerTuningResult& r) {
   const tune::WorldSetStats* cols[4] = {&r.before, &r.after, &r.holdout_before, &r.holdout_after};
@@ -490,6 +427,20 @@ void printPlannerTable(std::ostream& out, const tune::PlannerTuningResult& r) {
   row("length ratio (worst)",
       [&](const tune::WorldSetStats& st) { return cell(st.worst_length_ratio, 5); });
 }
+
+const FlagMap kPlannerFlags = {{"worlds", "--scenarios"},
+                               {"min_clearance_m", "--min-clearance"},
+                               {"max_evaluations", "--max-evals"},
+                               {"algorithm", "--algorithm"},
+                               {"jobs", "--jobs"},
+                               {"holdout_fraction", "--holdout"},
+                               {"perturbation_m", "--perturbation"},
+                               {"perturbed_copies", "--perturbed-copies"},
+                               {"eta", "--eta"},
+                               {"zeta", "--zeta"},
+                               {"q_star_m", "--q-star"},
+                               {"inflation_m", "--inflation"},
+                               {"walk_clearance_m", "--walk-clearance"}};
 
 void registerTunePlanner(Registry& registry) {
   struct Opts {
@@ -539,7 +490,7 @@ void registerTunePlanner(Registry& registry) {
   cmd->add_option("--out", o->out, "Write the tuned planner section (YAML)");
   cmd->add_flag("--json", o->json, "Print one JSON object on stdout");
   cmd->callback([&registry, o] {
-    registry.select([o](Streams& s) {
+    registry.select([o](Streams& s) { return withFlags(kPlannerFlags, [&] {
       tune::PlannerTuningParams p = o->params;
       const auto readBounds = [](const std::string& flag, const std::string& text,
                                  tune::GainRange* r) {
@@ -562,12 +513,7 @@ void registerTunePlanner(Registry& registry) {
         io::requireApart(inputs, {{"--out", o->out}, {"--checkpoint", o->job.checkpoint}});
       }
       const std::vector<tune::TuningWorld> worlds = tune::loadTuningWorlds(o->scenarios);
-      // Plans per evaluation: the tuning worlds and their perturbed copies.
-      const int n_training =
-          static_cast<int>(
-              tune::splitWorlds(static_cast<int>(worlds.size()), p.holdout_fraction, p.seed)
-                  .training.size()) *
-          (1 + (p.perturbation_m > 0.0 ? p.perturbed_copies : 0));
+      const int n_training = tune::plansPerEvaluation(static_cast<int>(worlds.size()), p);
       const tune::PlannerTuningResult r = runTuningJob(
           s, "tune planner", o->job.checkpoint, tune::plannerTuningJob(worlds, p),
           [n_training](const tune::Evaluation& e, bool) {
@@ -579,34 +525,7 @@ void registerTunePlanner(Registry& registry) {
       const std::string yaml = io::toYaml(r.planner);
       if (!o->out.empty() && mpi::isRoot()) io::writeFileAtomic(o->out, yaml);
       if (o->json) {
-        json stages = r.stages;
-        s.out
-            << json{{"params",
-                     {{"eta", r.tuned.eta},
-                      {"zeta", r.tuned.zeta},
-                      {"q_star", r.tuned.q_star_m},
-                      {"inflation", finiteOrNull(r.tuned.inflation_m)},
-                      {"walk_clearance", finiteOrNull(r.tuned.walk_clearance_m)}}},
-                    {"before", statsJson(r.before)},
-                    {"after", statsJson(r.after)},
-                    {"holdout",
-                     {{"before", statsJson(r.holdout_before)},
-                      {"after", statsJson(r.holdout_after)}}},
-                    {"evaluations", r.evaluations},
-                    {"planner", plannerJson(r.planner)},
-                    {"min_clearance", p.min_clearance_m},
-                    {"worst_success_clearance", finiteOrNull(r.worst_success_clearance_m)},
-                    {"perturbation",
-                     {{"size", p.perturbation_m},
-                      {"copies", r.perturbed_after.worlds - r.after.worlds},
-                      {"before", statsJson(r.perturbed_before)},
-                      {"after", statsJson(r.perturbed_after)}}},
-                    {"algorithm", p.algorithm.name()},
-                    {"stages", stages},
-                    {"worlds", {{"training", r.training}, {"holdout", r.holdout}}},
-                    {"warnings", r.warnings}}
-                   .dump()
-            << "\n";
+        s.out << tune::plannerTuningJson(r, p).dump() << "\n";
       } else {
         s.out << "tune planner: " << r.evaluations << " evaluations with " << p.algorithm.name()
               << " (";
@@ -639,7 +558,7 @@ void registerTunePlanner(Registry& registry) {
       }
       for (const std::string& w : r.warnings) s.err << "tune planner: warning: " << w << "\n";
       return kExitOk;
-    });
+    }); });
   });
 }
 

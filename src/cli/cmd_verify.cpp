@@ -94,7 +94,6 @@ void writeJsonFile(const std::string& dir, const std::string& name, const json& 
 constexpr const char* kReachCommand = "quadtrack reach";
 
 // Library errors name struct fields; the command's flags for them.
-using FlagMap = std::map<std::string, std::string>;
 const FlagMap kLyapunovFlags = {{"radius_m", "--radius"},       {"sigma_min_m", "--sigma-min"},
                                 {"samples", "--samples"},       {"starts", "--starts"},
                                 {"jobs", "--jobs"},             {"exclude_clamped", "--exclude-clamped"},
@@ -104,17 +103,6 @@ const FlagMap kReachFlags = {{"directions", "--directions"},
                              {"sigma_min_m", "--sigma-min"},
                              {"segment_samples", "--segment-samples"},
                              {"p_H[0]", "--point"}, {"p_H[1]", "--point"}, {"p_H[2]", "--point"}};
-
-template <typename Body>
-auto withFlags(const FlagMap& flags, const Body& body) -> decltype(body()) {
-  try {
-    return body();
-  } catch (const ParamError& e) {
-    const auto flag = flags.find(e.key());
-    if (flag == flags.end()) throw;
-    throw ParamError(flag->second, e.expected(), e.found());
-  }
-}
 
 std::string percent(double fraction) {
   std::ostringstream s;

@@ -81,14 +81,14 @@ TEST_CASE("the measurement CSV reads back exactly, with file lines") {
   }
 }
 
-TEST_CASE("invalid simulation settings are ParamErrors naming the flag") {
+TEST_CASE("invalid simulation settings are ParamErrors naming the field") {
   MeasurementSimParams sim;
   sim.count = 0;
-  CHECK_THROWS_WITH_AS(validate(sim), doctest::Contains("--count"), ParamError);
+  CHECK_THROWS_WITH_AS(validate(sim), doctest::Contains("key 'count'"), ParamError);
   sim = {};
   sim.noise_m = -1e-3;
-  CHECK_THROWS_WITH_AS(validate(sim), doctest::Contains("--noise"), ParamError);
+  CHECK_THROWS_WITH_AS(validate(sim), doctest::Contains("key 'noise_m'"), ParamError);
   sim = {};
   sim.outlier_fraction = 1.0;
-  CHECK_THROWS_WITH_AS(validate(sim), doctest::Contains("--outliers"), ParamError);
+  CHECK_THROWS_WITH_AS(validate(sim), doctest::Contains("key 'outlier_fraction'"), ParamError);
 }

@@ -127,7 +127,7 @@ TEST_CASE("perturbed copies are seeded, move every point by at most the size, ke
         {squeezed.start_W + Eigen::Vector2d(std::cos(k * M_PI / 8), std::sin(k * M_PI / 8)),
          0.5});
   CHECK_THROWS_WITH_AS(perturbedWorld(squeezed, 0.5, 0.5, 1, 0, 0),
-                       doctest::Contains("key '--perturbation'"), ParamError);
+                       doctest::Contains("key 'perturbation_m'"), ParamError);
   PlannerTuningParams p;
   p.min_clearance_m = 0.5;
   p.perturbation_m = 0.5;
@@ -309,37 +309,53 @@ TEST_CASE(
                        doctest::Contains("key 'planner.escape.walk_clearance'"), io::InputError);
 }
 
-TEST_CASE("invalid tuning settings are ParamErrors naming the flag") {
+TEST_CASE("invalid tuning settings are ParamErrors naming the field") {
   PlannerTuningParams p;
   p.eta = {1.0, 1.0};
-  CHECK_THROWS_WITH_AS(validate(p), doctest::Contains("--eta"), ParamError);
+  CHECK_THROWS_WITH_AS(validate(p), doctest::Contains("key 'eta'"), ParamError);
   p = {};
   p.inflation_m = {-0.1, 0.5};
-  CHECK_THROWS_WITH_AS(validate(p), doctest::Contains("--inflation"), ParamError);
+  CHECK_THROWS_WITH_AS(validate(p), doctest::Contains("key 'inflation_m'"), ParamError);
   p.inflation_m = {0.0, 3.0};
-  CHECK_THROWS_WITH_AS(validate(p), doctest::Contains("--inflation"), ParamError);
+  CHECK_THROWS_WITH_AS(validate(p), doctest::Contains("key 'inflation_m'"), ParamError);
   p = {};
   p.walk_clearance_m = {0.3, 0.3};
-  CHECK_THROWS_WITH_AS(validate(p), doctest::Contains("--walk-clearance"), ParamError);
+  CHECK_THROWS_WITH_AS(validate(p), doctest::Contains("key 'walk_clearance_m'"), ParamError);
   p = {};
   p.q_star_m = {2.0, 1.0};
-  CHECK_THROWS_WITH_AS(validate(p), doctest::Contains("--q-star"), ParamError);
+  CHECK_THROWS_WITH_AS(validate(p), doctest::Contains("key 'q_star_m'"), ParamError);
   p = {};
   p.min_clearance_m = -0.1;
-  CHECK_THROWS_WITH_AS(validate(p), doctest::Contains("--min-clearance"), ParamError);
+  CHECK_THROWS_WITH_AS(validate(p), doctest::Contains("key 'min_clearance_m'"), ParamError);
   p = {};
   p.jobs = 0;
-  CHECK_THROWS_WITH_AS(validate(p), doctest::Contains("--jobs"), ParamError);
+  CHECK_THROWS_WITH_AS(validate(p), doctest::Contains("key 'jobs'"), ParamError);
   for (double bad : {-0.1, 1.5, std::nan("")}) {
     p = {};
     p.perturbation_m = bad;
-    CHECK_THROWS_WITH_AS(validate(p), doctest::Contains("--perturbation"), ParamError);
+    CHECK_THROWS_WITH_AS(validate(p), doctest::Contains("key 'perturbation_m'"), ParamError);
   }
   p = {};
   p.perturbed_copies = 101;
-  CHECK_THROWS_WITH_AS(validate(p), doctest::Contains("--perturbed-copies"), ParamError);
+  CHECK_THROWS_WITH_AS(validate(p), doctest::Contains("key 'perturbed_copies'"), ParamError);
   p = {};
   p.holdout_fraction = 1.0;
-  CHECK_THROWS_WITH_AS(validate(p), doctest::Contains("--holdout"), ParamError);
-  CHECK_THROWS_AS(tunePlanner({}, PlannerTuningParams{}, nullptr), ParamError);
+  CHECK_THROWS_WITH_AS(validate(p), doctest::Contains("key 'holdout_fraction'"), ParamError);
+  CHECK_THROWS_WITH_AS(tunePlanner({}, PlannerTuningParams{}, nullptr),
+                       doctest::Contains("key 'worlds'"), ParamError);
+}
+
+TEST_CASE("an evaluation plans the split's tuning worlds and their perturbed copies") {
+  PlannerTuningParams p;
+  p.holdout_fraction = 0.25;
+  p.seed = 7;
+  p.perturbation_m = 0.3;
+  p.perturbed_copies = 4;
+  const int training = static_cast<int>(splitWorlds(20, 0.25, 7).training.size());
+  CHECK(training == 15);
+  CHECK(plansPerEvaluation(20, p) == 15 * 5);
+  p.perturbation_m = 0.0;  // no copies without a size, whatever the count
+  CHECK(plansPerEvaluation(20, p) == 15);
+  p.holdout_fraction = 0.0;
+  CHECK(plansPerEvaluation(1, p) == 1);
 }

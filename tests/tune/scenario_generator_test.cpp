@@ -2,8 +2,14 @@
 
 #include <doctest/doctest.h>
 
+#include <filesystem>
+#include <fstream>
+
 #include "quadtrack/common/param_error.hpp"
+#include "quadtrack/io/config.hpp"
+#include "quadtrack/io/input_error.hpp"
 #include "support/rc_doctest.hpp"
+#include "support/scratch.hpp"
 
 using namespace quadtrack;
 using namespace quadtrack::tune;
@@ -65,17 +71,17 @@ TEST_CASE("the clear-path search sees a wall across the arena and the gap in it"
   CHECK(obstaclesAcrossLine(s) == 1);   // the disc at (5, 5)
 }
 
-TEST_CASE("impossible generation settings are ParamErrors naming the flag") {
+TEST_CASE("impossible generation settings are ParamErrors naming the field") {
   ScenarioGenParams p;
   p.min_obstacles = 5;
   p.max_obstacles = 2;
-  CHECK_THROWS_WITH_AS(validate(p), doctest::Contains("--obstacles"), ParamError);
+  CHECK_THROWS_WITH_AS(validate(p), doctest::Contains("key 'min_obstacles'"), ParamError);
   p = {};
   p.count = 0;
-  CHECK_THROWS_WITH_AS(validate(p), doctest::Contains("--count"), ParamError);
+  CHECK_THROWS_WITH_AS(validate(p), doctest::Contains("key 'count'"), ParamError);
   p = {};
   p.clearance_m = 0.0;
-  CHECK_THROWS_WITH_AS(validate(p), doctest::Contains("--clearance"), ParamError);
+  CHECK_THROWS_WITH_AS(validate(p), doctest::Contains("key 'clearance_m'"), ParamError);
   p = {};
   p.min_obstacles = p.max_obstacles = 60;
   p.min_radius_m = p.max_radius_m = 1.5;
@@ -85,5 +91,39 @@ TEST_CASE("impossible generation settings are ParamErrors naming the flag") {
   // once instead of drawing forever.
   p = {};
   p.clearance_m = 1.7;
-  CHECK_THROWS_WITH_AS(validate(p), doctest::Contains("--clearance"), ParamError);
+  CHECK_THROWS_WITH_AS(validate(p), doctest::Contains("key 'clearance_m'"), ParamError);
+}
+
+TEST_CASE("a scenario set replaces an earlier, larger one whole and reads back as written") {
+  namespace fs = std::filesystem;
+  const fs::path dir = test::scratchPath("scenario_set");
+  fs::remove_all(dir);
+  ScenarioGenParams p;
+  p.count = 3;
+  const std::vector<Scenario> three = generateScenarios(p);
+  requireScenarioSetFolder(dir.string());
+  const std::vector<std::string> files = writeScenarioSet(dir.string(), three);
+  REQUIRE(files.size() == 3);
+  CHECK(files[2] == (dir / "world_0002.yaml").string());
+  for (std::size_t i = 0; i < three.size(); ++i) {
+    const Scenario back = io::loadScenario(files[i]);
+    CHECK(back.start_W == three[i].start_W);
+    CHECK(back.goal_W == three[i].goal_W);
+    CHECK(back.obstacles.size() == three[i].obstacles.size());
+  }
+  const std::vector<Scenario> one(three.begin(), three.begin() + 1);
+  CHECK(writeScenarioSet(dir.string(), one).size() == 1);
+  CHECK(fs::exists(dir / "world_0000.yaml"));
+  CHECK(!fs::exists(dir / "world_0001.yaml"));
+  CHECK(!fs::exists(dir / "world_0002.yaml"));
+  // A folder holding something else is not a scenario set: refused, untouched.
+  const fs::path other = test::scratchPath("scenario_set_other");
+  fs::remove_all(other);
+  fs::create_directories(other);
+  { std::ofstream(other / "notes.txt") << "mine\n"; }
+  CHECK_THROWS_AS(requireScenarioSetFolder(other.string()), io::InputError);
+  CHECK_THROWS_AS(writeScenarioSet(other.string(), one), io::InputError);
+  CHECK(fs::exists(other / "notes.txt"));
+  fs::remove_all(dir);
+  fs::remove_all(other);
 }

@@ -26,7 +26,7 @@ struct LegMeasurement {
 enum class RobustLoss { kHuber, kCauchy, kNone };
 /// "huber", "cauchy", "none".
 const char* lossName(RobustLoss loss);
-/// Throws ParamError("--loss", ...) for an unknown name.
+/// Throws ParamError("loss", ...) for an unknown name.
 RobustLoss lossFromName(const std::string& name);
 
 enum class Differentiation { kAutomatic, kNumeric };
@@ -52,7 +52,7 @@ struct CalibrationOptions {
   static constexpr double kMinOutlierThreshold_m = 1e-6;
 };
 
-/// Throws ParamError (keys "--loss-scale", "--outlier-threshold") for values out of range.
+/// Throws ParamError (keys "loss_scale_m", "outlier_threshold_m") for values out of range.
 void validate(const CalibrationOptions& options);
 
 struct CalibrationResult {

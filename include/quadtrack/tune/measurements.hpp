@@ -24,7 +24,7 @@ struct MeasurementSimParams {
   static constexpr double kOutlierMax_m = 0.05;
 };
 
-/// Throws ParamError (keys "--count", "--noise", "--outliers").
+/// Throws ParamError keyed by the field ("count", "noise_m", "outlier_fraction").
 void validate(const MeasurementSimParams& params);
 
 struct SimulatedMeasurements {

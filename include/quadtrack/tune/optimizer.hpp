@@ -33,9 +33,9 @@ std::vector<std::string> globalAlgorithms(ProblemKind kind);
 std::vector<std::string> localAlgorithms(ProblemKind kind);
 
 /// Parses "GLOBAL+LOCAL", "GLOBAL" or "LOCAL" (case-insensitive). Throws
-/// ParamError(flag, "one of ...", text) listing the valid names.
+/// ParamError(key, "one of ...", text) listing the valid names.
 OptimizerSpec parseOptimizerSpec(const std::string& text, ProblemKind kind,
-                                 const std::string& flag = "--algorithm");
+                                 const std::string& key = "algorithm");
 
 /// One evaluation: the objective and, for constrained problems, c(x) (<= 0 feasible).
 struct Evaluation {

@@ -71,9 +71,10 @@ struct PlannerTuningParams {
   int jobs = 1;                    // threads planning worlds in parallel
 };
 
-/// Throws ParamError ("--min-clearance", "--eta", "--zeta", "--q-star", "--inflation", "--walk-clearance",
-/// "--max-evals", "--perturbation", "--perturbed-copies", "--holdout",
-/// "--jobs") for values out of range, min >= max.
+/// Throws ParamError keyed by the field ("min_clearance_m", "eta", "zeta",
+/// "q_star_m", "inflation_m", "walk_clearance_m", "max_evaluations",
+/// "perturbation_m", "perturbed_copies", "holdout_fraction", "jobs") for
+/// values out of range, min >= max.
 void validate(const PlannerTuningParams& params);
 
 /// One world planned with some gains.
@@ -130,7 +131,7 @@ constexpr double kClearanceBoundTolerance_m = 0.01;
 /// Copy `copy` of `world` for the objective: start, goal and obstacle centres
 /// each moved by a random vector of length <= size_m, drawn from (seed,
 /// world_index, copy) alone, redrawn until start and goal keep
-/// `min_clearance_m` from every obstacle. Throws ParamError("--perturbation")
+/// `min_clearance_m` from every obstacle. Throws ParamError("perturbation_m")
 /// when no such copy is found in a few dozen draws.
 Scenario perturbedWorld(const Scenario& world, double size_m, double min_clearance_m,
                         std::uint64_t seed, int world_index, int copy);
@@ -145,6 +146,11 @@ struct WorldSplit {
   std::vector<int> holdout;
 };
 WorldSplit splitWorlds(int count, double holdout_fraction, std::uint64_t seed);
+
+/// The plans of one objective evaluation of tunePlanner over `world_count`
+/// worlds: the tuning part of their split and its perturbed copies (the count
+/// describeObjective takes).
+int plansPerEvaluation(int world_count, const PlannerTuningParams& params);
 
 struct PlannerTuningResult {
   PlannerGains tuned;
@@ -169,7 +175,8 @@ std::string plannerTuningJob(const std::vector<TuningWorld>& worlds,
                              const PlannerTuningParams& params);
 
 /// Tunes on the training part. `journal` (may be null) replays and records
-/// evaluations. Throws ParamError for invalid params or no worlds.
+/// evaluations. Throws ParamError for invalid params (keyed by the field; "zeta"
+/// also when its MIN is too small for the worlds) or no worlds ("worlds").
 PlannerTuningResult tunePlanner(const std::vector<TuningWorld>& worlds,
                                 const PlannerTuningParams& params, EvaluationJournal* journal,
                                 const ProgressCallback& progress = nullptr);

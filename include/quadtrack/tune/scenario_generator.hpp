@@ -5,6 +5,7 @@
 // path that keeps a clearance from every obstacle inside the arena.
 
 #include <cstdint>
+#include <string>
 #include <vector>
 
 #include "quadtrack/plan/scenario.hpp"
@@ -32,16 +33,29 @@ struct ScenarioGenParams {
   static Scenario defaultBase();
 };
 
-/// Throws ParamError ("--count", "--obstacles", "--clearance", ...).
+/// Throws ParamError keyed by the field ("count", "min_obstacles",
+/// "max_obstacles", "clearance_m", "arena_m", ...).
 void validate(const ScenarioGenParams& params);
 
 /// World `index` of the set: drawn from (seed, index) alone, so a larger count
-/// extends a smaller one. Throws std::runtime_error when no solvable world is
-/// found (too many or too large obstacles for the arena).
+/// extends a smaller one. Throws ParamError("max_obstacles") when no solvable
+/// world is found (too many or too large obstacles for the arena).
 Scenario generateScenario(const ScenarioGenParams& params, int index);
 
 /// Worlds 0 .. count-1.
 std::vector<Scenario> generateScenarios(const ScenarioGenParams& params);
+
+/// Throws io::InputError unless `folder` can hold a scenario set: new, empty,
+/// or an earlier set written by writeScenarioSet (its marker says so).
+void requireScenarioSetFolder(const std::string& folder);
+
+/// Writes worlds[i] to `folder`/world_NNNN.yaml (i in 4 digits) as one results
+/// folder (io::ResultFolder): the folder is replaced whole, so worlds of an
+/// earlier, larger set do not join this one in `loadTuningWorlds`, and a
+/// failure leaves the earlier set as it was. Returns the files' final paths.
+/// Throws io::InputError (see requireScenarioSetFolder) or what writing throws.
+std::vector<std::string> writeScenarioSet(const std::string& folder,
+                                          const std::vector<Scenario>& worlds);
 
 /// Number of obstacles that the straight start-goal segment passes through.
 int obstaclesAcrossLine(const Scenario& scenario);
