@@ -9,6 +9,7 @@
 #include "quadtrack/control/controller.hpp"
 #include "quadtrack/io/files.hpp"
 #include "quadtrack/common/parallel.hpp"
+#include "quadtrack/mpi/mpi.hpp"
 
 namespace quadtrack::tune {
 
@@ -96,19 +97,30 @@ GainEvaluation evaluateGain(const io::LegConfig& config, const Eigen::Matrix3d& 
   validate(c);
   GainEvaluation ev;
   ev.K = K;
+  // Each MPI rank simulates its own directions (round-robin) in `jobs`
+  // threads; the outcomes, gathered in direction order, are the same on every
+  // rank and for every rank count, and so is everything computed from them.
   const int n = p.directions;
+  std::vector<std::vector<double>> mine(static_cast<std::size_t>(n));
+  parallelFor(n, p.jobs, [&](int k) {
+    if (!mpi::owns(k)) return;
+    const TrackResult t = simulateCrabStep(config.leg, c, p.step_r_m, 2.0 * M_PI * k / n);
+    mine[static_cast<std::size_t>(k)] = {t.converged ? 1.0 : 0.0, t.settle_time_s,
+                                         t.max_joint_speed_rad_s,
+                                         settleCost(t, c.dt_s, c.duration_s)};
+  });
+  const std::vector<std::vector<double>> all = mpi::allGather(n, mine);
   ev.directions.resize(static_cast<std::size_t>(n));
   std::vector<double> costs(static_cast<std::size_t>(n));
-  parallelFor(n, p.jobs, [&](int k) {
-    const double beta = 2.0 * M_PI * k / n;
-    const TrackResult t = simulateCrabStep(config.leg, c, p.step_r_m, beta);
+  for (int k = 0; k < n; ++k) {
+    const std::vector<double>& v = all[static_cast<std::size_t>(k)];
     DirectionOutcome& d = ev.directions[static_cast<std::size_t>(k)];
-    d.beta_rad = beta;
-    d.converged = t.converged;
-    d.settle_time_s = t.settle_time_s;
-    d.peak_joint_speed_rad_s = t.max_joint_speed_rad_s;
-    costs[static_cast<std::size_t>(k)] = settleCost(t, c.dt_s, c.duration_s);
-  });
+    d.beta_rad = 2.0 * M_PI * k / n;
+    d.converged = v[0] != 0.0;
+    d.settle_time_s = v[1];
+    d.peak_joint_speed_rad_s = v[2];
+    costs[static_cast<std::size_t>(k)] = v[3];
+  }
   ev.objective = *std::max_element(costs.begin(), costs.end());
   bool all_settled = true;
   for (const DirectionOutcome& d : ev.directions) {
@@ -147,6 +159,11 @@ ControllerTuningResult tuneController(const io::LegConfig& config, const Control
                        "the limits) at beta = " + formatNumber(beta) + " rad");
     }
   }
+  if (mpi::size() > p.directions)
+    throw ParamError("mpirun -np",
+                     "at most " + std::to_string(p.directions) +
+                         " ranks (one step direction each at least; --directions)",
+                     std::to_string(mpi::size()) + " ranks");
   ControllerTuningResult r;
   r.before = evaluateGain(config, config.controller.K, p);
 

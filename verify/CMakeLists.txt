@@ -19,4 +19,4 @@ quadtrack_library(verify SOURCES
 # rounded one by one: no fused multiply-add.
 target_compile_options(quadtrack_verify PRIVATE -ffp-contract=off)
 target_link_libraries(quadtrack_verify PUBLIC quadtrack_core quadtrack_io
-                      PRIVATE PkgConfig::IPOPT NLopt::nlopt quadtrack_parallel)
+                      PRIVATE PkgConfig::IPOPT NLopt::nlopt quadtrack_parallel quadtrack_mpi)

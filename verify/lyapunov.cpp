@@ -12,6 +12,7 @@
 
 #include "quadtrack/common/parallel.hpp"
 #include "quadtrack/common/param_error.hpp"
+#include "quadtrack/mpi/mpi.hpp"
 
 namespace quadtrack::verify {
 
@@ -38,6 +39,23 @@ bool inRegion(const LyapunovRegion& region, const LyapunovState& s) {
   return !(region.exclude_clamped && s.clamped);
 }
 
+// No joint configuration of the limits reaches the region's sigma_min (the
+// largest one drawn is best_sigma_m): thrown by RegionSampler::draw, caught
+// per work item and passed on with the item's result, so that every MPI rank
+// reports it (and the same one: the lowest item's), not only the rank that drew.
+struct SigmaUnreachable {
+  double best_sigma_m;
+};
+
+ParamError sigmaUnreachableError(const LyapunovRegion& region, double best_sigma_m) {
+  return ParamError("sigma_min_m",
+                    "a value that joint configurations within the limits reach (the largest "
+                    "sigma_min in " +
+                        std::to_string(kMaxRejections) + " random ones is " +
+                        formatNumber(best_sigma_m) + " m/rad)",
+                    formatNumber(region.sigma_min_m));
+}
+
 // A state of the region from a random stream.
 class RegionSampler {
  public:
@@ -54,13 +72,7 @@ class RegionSampler {
       const double sigma = legKinematics(leg_, *q).sigmaMin();
       if (sigma >= region_.sigma_min_m) break;
       best_sigma = std::max(best_sigma, sigma);
-      if (attempt == kMaxRejections)
-        throw ParamError("sigma_min_m",
-                         "a value that joint configurations within the limits reach (the "
-                         "largest sigma_min in " +
-                             std::to_string(kMaxRejections) + " random ones is " +
-                             formatNumber(best_sigma) + " m/rad)",
-                         formatNumber(region_.sigma_min_m));
+      if (attempt == kMaxRejections) throw SigmaUnreachable{best_sigma};
     }
     // Uniform in the ball, away from e = 0.
     std::normal_distribution<double> normal;
@@ -89,12 +101,42 @@ bool better(const Candidate& a, const Candidate& b) {
 
 // What one chunk of samples found.
 struct ChunkResult {
+  std::optional<double> unreachable_sigma_m;  // SigmaUnreachable's, when thrown
   long excluded = 0;
   long violations = 0;
   std::array<long, kCauseCount> by_cause{};
   double continuous_worst_rate = -std::numeric_limits<double>::infinity();
   std::vector<Candidate> top;  // the best, at most `keep`, best first
 };
+
+// A chunk's result as the doubles MPI gathers (every count is exact below 2^53).
+std::vector<double> pack(const ChunkResult& r) {
+  std::vector<double> v = {r.unreachable_sigma_m ? 1.0 : 0.0, r.unreachable_sigma_m.value_or(0.0),
+                           static_cast<double>(r.excluded), static_cast<double>(r.violations)};
+  for (long count : r.by_cause) v.push_back(static_cast<double>(count));
+  v.push_back(r.continuous_worst_rate);
+  for (const Candidate& c : r.top) {
+    v.insert(v.end(), {c.ratio, static_cast<double>(c.index), c.q(0), c.q(1), c.q(2), c.p_d(0),
+                       c.p_d(1), c.p_d(2)});
+  }
+  return v;
+}
+
+ChunkResult unpackChunk(const std::vector<double>& v) {
+  ChunkResult r;
+  if (v[0] != 0.0) r.unreachable_sigma_m = v[1];
+  r.excluded = static_cast<long>(v[2]);
+  r.violations = static_cast<long>(v[3]);
+  std::size_t at = 4;
+  for (long& count : r.by_cause) count = static_cast<long>(v[at++]);
+  r.continuous_worst_rate = v[at++];
+  for (; at + 8 <= v.size(); at += 8) {
+    r.top.push_back(Candidate{v[at], static_cast<long>(v[at + 1]),
+                              Eigen::Vector3d(v[at + 2], v[at + 3], v[at + 4]),
+                              Eigen::Vector3d(v[at + 5], v[at + 6], v[at + 7])});
+  }
+  return r;
+}
 
 void keepTop(std::vector<Candidate>* top, const Candidate& c, std::size_t keep) {
   if (keep == 0) return;
@@ -293,30 +335,52 @@ LyapunovReport verifyLyapunov(const LegParams& leg, const ControllerParams& para
   const std::size_t from_samples = static_cast<std::size_t>(search.starts + 1) / 2;
 
   // --- sampling -------------------------------------------------------------
+  // Each MPI rank draws and checks its own chunks (round-robin) in `threads`
+  // threads; the chunk results, gathered in chunk order, are the same on every
+  // rank and for every rank count, and so is everything computed from them.
   const long chunks = (search.samples + kChunkSize - 1) / kChunkSize;
-  std::vector<ChunkResult> results(static_cast<std::size_t>(chunks));
+  if (mpi::size() > chunks)
+    throw ParamError("mpirun -np",
+                     "at most " + std::to_string(chunks) + " ranks for " +
+                         std::to_string(search.samples) + " samples (one chunk of " +
+                         std::to_string(kChunkSize) + " samples each at least; --samples)",
+                     std::to_string(mpi::size()) + " ranks");
+  std::vector<std::vector<double>> mine(static_cast<std::size_t>(chunks));
   parallelFor(static_cast<int>(chunks), threads, [&](int chunk) {
+    if (!mpi::owns(chunk)) return;
     const long c = chunk;
     RegionSampler sampler(leg, region, mixSeed(search.seed, static_cast<std::uint64_t>(c)));
-    ChunkResult& r = results[static_cast<std::size_t>(c)];
+    ChunkResult r;
     const long end = std::min(search.samples, (c + 1) * kChunkSize);
     const std::size_t keep = std::max<std::size_t>(from_samples, 1);
-    for (long i = c * kChunkSize; i < end; ++i) {
-      Eigen::Vector3d q, p_d;
-      sampler.draw(&q, &p_d);
-      const LyapunovState s = evaluateState(leg, params, q, p_d);
-      if (!inRegion(region, s)) {
-        ++r.excluded;
-        continue;
+    try {
+      for (long i = c * kChunkSize; i < end; ++i) {
+        Eigen::Vector3d q, p_d;
+        sampler.draw(&q, &p_d);
+        const LyapunovState s = evaluateState(leg, params, q, p_d);
+        if (!inRegion(region, s)) {
+          ++r.excluded;
+          continue;
+        }
+        r.continuous_worst_rate = std::max(r.continuous_worst_rate, s.vdot / s.V_before);
+        if (s.ratio >= 1.0) {
+          ++r.violations;
+          ++r.by_cause[static_cast<std::size_t>(s.cause)];
+        }
+        keepTop(&r.top, Candidate{s.ratio, i, q, p_d}, keep);
       }
-      r.continuous_worst_rate = std::max(r.continuous_worst_rate, s.vdot / s.V_before);
-      if (s.ratio >= 1.0) {
-        ++r.violations;
-        ++r.by_cause[static_cast<std::size_t>(s.cause)];
-      }
-      keepTop(&r.top, Candidate{s.ratio, i, q, p_d}, keep);
+    } catch (const SigmaUnreachable& e) {
+      r = ChunkResult{};
+      r.unreachable_sigma_m = e.best_sigma_m;
     }
+    mine[static_cast<std::size_t>(c)] = pack(r);
   });
+  std::vector<ChunkResult> results;
+  for (const std::vector<double>& v : mpi::allGather(static_cast<int>(chunks), mine)) {
+    results.push_back(unpackChunk(v));
+    if (results.back().unreachable_sigma_m)
+      throw sigmaUnreachableError(region, *results.back().unreachable_sigma_m);
+  }
 
   LyapunovReport report;
   report.samples = search.samples;
@@ -356,11 +420,15 @@ LyapunovReport verifyLyapunov(const LegParams& leg, const ControllerParams& para
 
   // --- optimisation: from the worst samples, random states and the probes ----
   const long tasks = search.starts + static_cast<long>(probes.size());
-  std::vector<std::optional<LyapunovState>> found(static_cast<std::size_t>(tasks));
-  std::vector<char> failed(static_cast<std::size_t>(tasks), 0);
+  // Over the MPI ranks as the chunks are: each start's best state travels as
+  // (q, p_d) and is evaluated again (evaluateState is a function of them alone),
+  // as [sigma unreachable, its best sigma, NLopt failed, found, q, p_d].
+  std::vector<std::vector<double>> started(static_cast<std::size_t>(tasks));
   parallelFor(static_cast<int>(tasks), threads, [&](int task) {
+    if (!mpi::owns(task)) return;
     const long k = task;
     Eigen::Vector3d q0, p_d0;
+    std::vector<double>& out = started[static_cast<std::size_t>(k)];
     if (k >= search.starts) {
       q0 = probes[static_cast<std::size_t>(k - search.starts)].q;
       p_d0 = probes[static_cast<std::size_t>(k - search.starts)].p_d;
@@ -369,21 +437,35 @@ LyapunovReport verifyLyapunov(const LegParams& leg, const ControllerParams& para
       p_d0 = top[static_cast<std::size_t>(k)].p_d;
     } else {
       RegionSampler sampler(leg, region, mixSeed(~search.seed, static_cast<std::uint64_t>(k)));
-      sampler.draw(&q0, &p_d0);
+      try {
+        sampler.draw(&q0, &p_d0);
+      } catch (const SigmaUnreachable& e) {
+        out = {1.0, e.best_sigma_m, 0.0, 0.0};
+        return;
+      }
     }
     bool start_failed = false;
-    found[static_cast<std::size_t>(k)] =
+    const std::optional<LyapunovState> best =
         localSearch(leg, params, region, search.max_evaluations, q0, p_d0, &start_failed);
-    failed[static_cast<std::size_t>(k)] = start_failed ? 1 : 0;
+    out = {0.0, 0.0, start_failed ? 1.0 : 0.0, best ? 1.0 : 0.0};
+    if (best) {
+      out.insert(out.end(), {best->q_rad(0), best->q_rad(1), best->q_rad(2), best->p_d_H(0),
+                             best->p_d_H(1), best->p_d_H(2)});
+    }
   });
+  const std::vector<std::vector<double>> all = mpi::allGather(static_cast<int>(tasks), started);
   for (long k = 0; k < tasks; ++k) {
-    report.optimisation_failures += failed[static_cast<std::size_t>(k)];
-    const std::optional<LyapunovState>& s = found[static_cast<std::size_t>(k)];
-    if (!s) continue;
-    report.optimisation_worst_ratio = std::max(report.optimisation_worst_ratio, s->ratio);
-    if (!report.worst || s->ratio > report.worst->ratio) {
+    const std::vector<double>& v = all[static_cast<std::size_t>(k)];
+    if (v[0] != 0.0) throw sigmaUnreachableError(region, v[1]);
+    report.optimisation_failures += v[2] != 0.0 ? 1 : 0;
+    if (v[3] == 0.0) continue;
+    LyapunovState s = evaluateState(leg, params, Eigen::Vector3d(v[4], v[5], v[6]),
+                                    Eigen::Vector3d(v[7], v[8], v[9]));
+    s.found_by = "optimisation";
+    report.optimisation_worst_ratio = std::max(report.optimisation_worst_ratio, s.ratio);
+    if (!report.worst || s.ratio > report.worst->ratio) {
       report.worst = s;
-      report.worst_ratio = s->ratio;
+      report.worst_ratio = s.ratio;
     }
   }
   if (!report.worst) {

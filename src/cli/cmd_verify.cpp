@@ -17,6 +17,7 @@
 #include "quadtrack/io/files.hpp"
 #include "quadtrack/io/input_error.hpp"
 #include "quadtrack/io/results.hpp"
+#include "quadtrack/mpi/mpi.hpp"
 #include "quadtrack/verify/certify.hpp"
 #include "quadtrack/verify/report.hpp"
 #include "src/cli/verify_figure.hpp"
@@ -133,6 +134,11 @@ int runCertify(Opts& o, const io::LegConfig& config, CLI::App* cmd, Streams& s) 
   search.jobs = o.search.jobs;
   search.keep_certificate = !o.certificate.empty();
   (void)cmd;
+  // The branch and bound runs in one process: under mpirun every rank would
+  // redo it (and race to write the certificate).
+  if (mpi::size() > 1)
+    throw ParamError("mpirun -np", "1 rank for --certify (it does not split over ranks)",
+                     std::to_string(mpi::size()) + " ranks");
   if (!o.certificate.empty()) io::requireWritableFile(o.certificate);
   const verify::CertifyReport r = withFlags(kLyapunovFlags, [&] {
     return verify::certifyLyapunov(config.leg, config.controller, region, search);
