@@ -1,8 +1,9 @@
 #!/bin/sh
-# The MPI tests: tune planner on 1 process and on 2 and 4 ranks gives the same
-# JSON byte for byte; a job killed under 2 ranks and resumed under 4 from its
-# checkpoint ends with the same result; more ranks than tuning worlds is bad
-# input (exit 2), not a hang. Usage: run_mpi_tests.sh BUILD_DIR
+# The MPI tests: tune planner, tune controller and verify lyapunov on 1 process
+# and on 2 and 4 ranks give the same JSON byte for byte; a tuning job killed
+# under 2 ranks and resumed under 4 from its checkpoint ends with the same
+# result; more ranks than work items (tuning worlds, step directions, chunks of
+# samples) is bad input (exit 2), not a hang. Usage: run_mpi_tests.sh BUILD_DIR
 set -eu
 Q="$(cd "$1" && pwd)/quadtrack"
 MPIRUN="mpirun --allow-run-as-root --oversubscribe"
@@ -25,4 +26,50 @@ $MPIRUN -np 12 "$Q" $A > /dev/null 2> "$T/err"
 code=$?
 set -e
 [ "$code" -ne 0 ] && grep -q "mpirun -np" "$T/err" || { echo "mpi: too many ranks not refused" >&2; exit 1; }
-echo "mpi: 1, 2 and 4 ranks agree; resume under another rank count agrees; too many ranks refused"
+
+# Like "$Q $@" under 1, 2 and 4 ranks: the same stdout byte for byte.
+same_on_1_2_4() {
+  name=$1
+  shift
+  "$Q" "$@" > "$T/$name.one" 2> /dev/null
+  for np in 2 4; do
+    $MPIRUN -np $np "$Q" "$@" > "$T/$name.np$np" 2> /dev/null
+    cmp "$T/$name.one" "$T/$name.np$np" || { echo "mpi: $name: -np $np differs from one process" >&2; exit 1; }
+  done
+}
+# "$Q $@" under NP ranks: refused (exit 2) with one line naming mpirun -np.
+refused_on() {
+  np=$1
+  shift
+  set +e
+  $MPIRUN -np "$np" "$Q" "$@" > /dev/null 2> "$T/err"
+  code=$?
+  set -e
+  [ "$code" -eq 2 ] && grep -q "^quadtrack: key 'mpirun -np'" "$T/err" ||
+    { echo "mpi: $* under -np $np not refused (exit $code)" >&2; cat "$T/err" >&2; exit 1; }
+}
+
+# tune controller: the 8 step directions over the ranks.
+C="tune controller --leg tests/data/leg_ok.yaml --max-joint-speed 3 --max-evals 40 --json"
+same_on_1_2_4 controller $C
+# A job killed after 12 evaluations under 2 ranks (its checkpoint cut to them:
+# the journal is written a line per evaluation), resumed under 4.
+$MPIRUN -np 2 "$Q" $C --checkpoint "$T/cc" > /dev/null 2> /dev/null
+awk '/^x / { if (++n > 12) exit } { print }' "$T/cc" > "$T/cc12" && mv "$T/cc12" "$T/cc"
+$MPIRUN -np 4 "$Q" $C --checkpoint "$T/cc" > "$T/cresumed.json" 2> "$T/err"
+grep -q "resuming from $T/cc (12 evaluations recorded)" "$T/err" ||
+  { echo "mpi: tune controller did not resume from its checkpoint" >&2; exit 1; }
+cmp "$T/controller.one" "$T/cresumed.json" || { echo "mpi: resumed tune controller differs" >&2; exit 1; }
+refused_on 5 $C --directions 4
+
+# verify lyapunov: chunks of 8192 samples and the optimisation starts over the
+# ranks; violated (the paper leg, a clamped counterexample) and holding.
+L="verify lyapunov --leg examples/config/paper_leg.yaml --starts 8 --json"
+same_on_1_2_4 lyapunov_violated $L --samples 40000
+grep -q '"verdict":"violated"' "$T/lyapunov_violated.one" || { echo "mpi: expected a violation" >&2; exit 1; }
+same_on_1_2_4 lyapunov_holds $L --samples 40000 --exclude-clamped --sigma-min 0.01
+grep -q '"verdict":"holds"' "$T/lyapunov_holds.one" || { echo "mpi: expected decrease to hold" >&2; exit 1; }
+refused_on 4 $L --samples 20000
+refused_on 2 verify lyapunov --leg examples/config/paper_leg.yaml --certify --max-boxes 10
+
+echo "mpi: tune planner, tune controller and verify lyapunov agree on 1, 2 and 4 ranks; resume under another rank count agrees; too many ranks refused"
