@@ -422,9 +422,11 @@ void registerScenariosGenerate(Registry& registry) {
 // --- tune planner ------------------------------------------------------------
 
 json statsJson(const tune::WorldSetStats& st) {
+  const tune::SuccessInterval ci = tune::wilsonInterval95(st.successes, st.worlds);
   return {{"worlds", st.worlds},
           {"successes", st.successes},
           {"success_rate", st.worlds > 0 ? json(st.successRate()) : json(nullptr)},
+          {"success_ci95", st.worlds > 0 ? json::array({ci.lo, ci.hi}) : json(nullptr)},
           {"failures", st.failures},
           {"mean_clearance", finiteOrNull(st.mean_clearance_m)},
           {"worst_clearance", finiteOrNull(st.worst_clearance_m)},
@@ -466,6 +468,13 @@ void printPlannerTable(std::ostream& out, const tune::PlannerTuningResult& r) {
   row("success rate", [&](const tune::WorldSetStats& st) {
     return st.worlds > 0 ? num(st.successRate(), 3) : "-";
   });
+  row("  95 % interval", [&](const tune::WorldSetStats& st) {
+    if (st.worlds == 0) return std::string("-");
+    const tune::SuccessInterval ci = tune::wilsonInterval95(st.successes, st.worlds);
+    std::ostringstream text;
+    text << std::fixed << std::setprecision(2) << ci.lo << "-" << ci.hi;
+    return text.str();
+  });
   for (const auto& [status, count] : r.before.failures) {
     (void)count;
     row("  " + status, [&, key = status](const tune::WorldSetStats& st) {
@@ -487,7 +496,7 @@ void registerTunePlanner(Registry& registry) {
     std::vector<std::string> scenarios;
     tune::PlannerTuningParams params;
     JobFlags job{params.algorithm.name(), ""};
-    std::string out, eta, zeta, q_star;
+    std::string out, eta, zeta, q_star, inflation, walk_clearance;
     bool json = false;
   };
   auto o = std::make_shared<Opts>();
@@ -509,9 +518,24 @@ void registerTunePlanner(Registry& registry) {
                 "Threads planning worlds in parallel");
   cmd->add_option("--holdout", o->params.holdout_fraction, "Share of the worlds held out [0, 1)")
       ->capture_default_str();
+  cmd->add_option("--perturbation", o->params.perturbation_m,
+                  "The objective also plans copies of each tuning world with start, goal and "
+                  "obstacles moved by up to this [m], [0, 1]; 0: none")
+      ->capture_default_str();
+  cmd->add_option("--perturbed-copies", o->params.perturbed_copies,
+                  "Perturbed copies of each tuning world, [0, 100]")
+      ->capture_default_str();
   cmd->add_option("--eta", o->eta, "Bounds MIN:MAX of eta" + range(o->params.eta));
   cmd->add_option("--zeta", o->zeta, "Bounds MIN:MAX of zeta" + range(o->params.zeta));
   cmd->add_option("--q-star", o->q_star, "Bounds MIN:MAX of Q* [m]" + range(o->params.q_star_m));
+  cmd->add_option("--inflation", o->inflation,
+                  "Bounds MIN:MAX of planner.navigation.inflation [m], tuned in place of the "
+                  "gains for worlds of method navigation" +
+                      range(o->params.inflation_m));
+  cmd->add_option("--walk-clearance", o->walk_clearance,
+                  "Bounds MIN:MAX of planner.escape.walk_clearance [m], tuned with the gains "
+                  "for worlds of method escape" +
+                      range(o->params.walk_clearance_m));
   cmd->add_option("--out", o->out, "Write the tuned planner section (YAML)");
   cmd->add_flag("--json", o->json, "Print one JSON object on stdout");
   cmd->callback([&registry, o] {
@@ -526,6 +550,8 @@ void registerTunePlanner(Registry& registry) {
       readBounds("--eta", o->eta, &p.eta);
       readBounds("--zeta", o->zeta, &p.zeta);
       readBounds("--q-star", o->q_star, &p.q_star_m);
+      readBounds("--inflation", o->inflation, &p.inflation_m);
+      readBounds("--walk-clearance", o->walk_clearance, &p.walk_clearance_m);
       p.algorithm = tune::parseOptimizerSpec(o->job.algorithm, tune::ProblemKind::kBounds);
       tune::validate(p);
       if (!o->out.empty()) io::requireWritableFile(o->out);
@@ -536,9 +562,12 @@ void registerTunePlanner(Registry& registry) {
         io::requireApart(inputs, {{"--out", o->out}, {"--checkpoint", o->job.checkpoint}});
       }
       const std::vector<tune::TuningWorld> worlds = tune::loadTuningWorlds(o->scenarios);
-      const int n_training = static_cast<int>(
-          tune::splitWorlds(static_cast<int>(worlds.size()), p.holdout_fraction, p.seed)
-              .training.size());
+      // Plans per evaluation: the tuning worlds and their perturbed copies.
+      const int n_training =
+          static_cast<int>(
+              tune::splitWorlds(static_cast<int>(worlds.size()), p.holdout_fraction, p.seed)
+                  .training.size()) *
+          (1 + (p.perturbation_m > 0.0 ? p.perturbed_copies : 0));
       const tune::PlannerTuningResult r = runTuningJob(
           s, "tune planner", o->job.checkpoint, tune::plannerTuningJob(worlds, p),
           [n_training](const tune::Evaluation& e, bool) {
@@ -553,7 +582,11 @@ void registerTunePlanner(Registry& registry) {
         json stages = r.stages;
         s.out
             << json{{"params",
-                     {{"eta", r.tuned.eta}, {"zeta", r.tuned.zeta}, {"q_star", r.tuned.q_star_m}}},
+                     {{"eta", r.tuned.eta},
+                      {"zeta", r.tuned.zeta},
+                      {"q_star", r.tuned.q_star_m},
+                      {"inflation", finiteOrNull(r.tuned.inflation_m)},
+                      {"walk_clearance", finiteOrNull(r.tuned.walk_clearance_m)}}},
                     {"before", statsJson(r.before)},
                     {"after", statsJson(r.after)},
                     {"holdout",
@@ -562,6 +595,12 @@ void registerTunePlanner(Registry& registry) {
                     {"evaluations", r.evaluations},
                     {"planner", plannerJson(r.planner)},
                     {"min_clearance", p.min_clearance_m},
+                    {"worst_success_clearance", finiteOrNull(r.worst_success_clearance_m)},
+                    {"perturbation",
+                     {{"size", p.perturbation_m},
+                      {"copies", r.perturbed_after.worlds - r.after.worlds},
+                      {"before", statsJson(r.perturbed_before)},
+                      {"after", statsJson(r.perturbed_after)}}},
                     {"algorithm", p.algorithm.name()},
                     {"stages", stages},
                     {"worlds", {{"training", r.training}, {"holdout", r.holdout}}},
@@ -572,10 +611,28 @@ void registerTunePlanner(Registry& registry) {
         s.out << "tune planner: " << r.evaluations << " evaluations with " << p.algorithm.name()
               << " (";
         for (std::size_t i = 0; i < r.stages.size(); ++i) s.out << (i ? "; " : "") << r.stages[i];
+        if (r.stages.empty()) s.out << "no stage run";
         s.out << "); success = reached with clearance >= " << p.min_clearance_m << " m\n";
-        s.out << "  tuned: eta " << num(r.tuned.eta) << ", zeta " << num(r.tuned.zeta) << ", Q* "
-              << num(r.tuned.q_star_m) << " m (Table I: " << num(FieldParams{}.eta) << ", "
-              << num(FieldParams{}.zeta) << ", " << num(FieldParams{}.q_star_m) << " m)\n";
+        const int copies = r.perturbed_after.worlds - r.after.worlds;
+        s.out << "  objective over " << r.after.worlds << " tuning worlds";
+        if (copies > 0)
+          s.out << " and " << copies << " copies perturbed by up to " << p.perturbation_m << " m";
+        s.out << ": success " << num(r.perturbed_before.successRate(), 3) << " (Table I) -> "
+              << num(r.perturbed_after.successRate(), 3) << " (tuned)\n";
+        if (std::isfinite(r.tuned.inflation_m)) {
+          s.out << "  tuned: planner.navigation.inflation " << num(r.tuned.inflation_m)
+                << " m (the worlds': " << num(worlds.front().scenario.planner.navigation.inflation_m)
+                << " m; method navigation does not use eta, zeta and Q*)\n";
+        } else {
+          s.out << "  tuned: eta " << num(r.tuned.eta) << ", zeta " << num(r.tuned.zeta) << ", Q* "
+                << num(r.tuned.q_star_m) << " m (Table I: " << num(FieldParams{}.eta) << ", "
+                << num(FieldParams{}.zeta) << ", " << num(FieldParams{}.q_star_m) << " m)";
+          if (std::isfinite(r.tuned.walk_clearance_m))
+            s.out << ", planner.escape.walk_clearance " << num(r.tuned.walk_clearance_m)
+                  << " m (the worlds': "
+                  << num(worlds.front().scenario.planner.escape.walk_clearance_m) << " m)";
+          s.out << "\n";
+        }
         printPlannerTable(s.out, r);
         s.out << yaml;
         if (!o->out.empty()) s.out << "wrote " << o->out << "\n";

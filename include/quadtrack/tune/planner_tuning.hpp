@@ -5,8 +5,13 @@
 // then minimises the mean path length over straight-line length, with NLopt's
 // derivative-free algorithms on log-scaled gains. A seeded part of the worlds
 // is held out: the tuner never sees it, and the before/after table reports it.
+// So that the gains do not fit the tuning worlds' exact geometry (and skim
+// their obstacles at exactly the clearance), the objective also plans seeded
+// perturbed copies of every tuning world: start, goal and obstacle centres
+// moved by up to a perturbation size.
 
 #include <cstdint>
+#include <limits>
 #include <map>
 #include <string>
 #include <vector>
@@ -22,11 +27,17 @@ struct TuningWorld {
   Scenario scenario;
 };
 
-/// The tuned gains.
+/// The tuned gains (and method parameter).
 struct PlannerGains {
   double eta = 0.1;       // repulsive gain, eq. (3)
   double zeta = 1.0;      // attractive gain, eq. (6)
   double q_star_m = 1.5;  // obstacle influence distance Q* [m]
+  /// planner.navigation.inflation [m] for worlds of method navigation (whose
+  /// navigation function ignores the three gains); NaN: each world's own.
+  double inflation_m = std::numeric_limits<double>::quiet_NaN();
+  /// planner.escape.walk_clearance [m] for worlds of method escape, tuned
+  /// with the gains; NaN: each world's own.
+  double walk_clearance_m = std::numeric_limits<double>::quiet_NaN();
 };
 /// Table I: eta = 0.1, zeta = 1, Q* = 1.5 m.
 PlannerGains tableIGains();
@@ -43,15 +54,26 @@ struct PlannerTuningParams {
   /// default planner section): below it a plan stops short of the goal.
   GainRange zeta{0.2, 50.0};
   GainRange q_star_m{0.2, 5.0};  // [m]
+  /// Worlds of method navigation: planner.navigation.inflation is tuned in
+  /// place of the gains, linearly within this [m], 0 <= MIN < MAX <= 2.
+  GainRange inflation_m{0.0, 0.5};
+  /// Worlds of method escape: planner.escape.walk_clearance is tuned with the
+  /// gains, linearly within this [m], 0 <= MIN < MAX <= 2.
+  GainRange walk_clearance_m{0.0, 0.5};
   int max_evaluations = 200;     // objective evaluations (each plans every tuning world)
+  /// Start, goal and every obstacle centre of a perturbed copy move by a
+  /// seeded random vector of length <= this [m], in [0, 1]; 0: no copies.
+  double perturbation_m = 0.3;
+  int perturbed_copies = 4;  // perturbed copies of each tuning world in the objective, [0, 100]
   OptimizerSpec algorithm{"GN_DIRECT_L", "LN_SBPLX"};
   double holdout_fraction = 0.25;  // share of the worlds held out, [0, 1)
   std::uint64_t seed = 1;          // split and NLopt's random algorithms
   int jobs = 1;                    // threads planning worlds in parallel
 };
 
-/// Throws ParamError ("--min-clearance", "--eta", "--zeta", "--q-star",
-/// "--max-evals", "--holdout", "--jobs") for values out of range, min >= max.
+/// Throws ParamError ("--min-clearance", "--eta", "--zeta", "--q-star", "--inflation", "--walk-clearance",
+/// "--max-evals", "--perturbation", "--perturbed-copies", "--holdout",
+/// "--jobs") for values out of range, min >= max.
 void validate(const PlannerTuningParams& params);
 
 /// One world planned with some gains.
@@ -88,6 +110,31 @@ struct WorldSetStats {
 };
 WorldSetStats summarize(const std::vector<PlanOutcome>& outcomes);
 
+/// Wilson score interval of a success rate at 95 % confidence (z = 1.96):
+/// {lo, hi} within [0, 1]; {0, 1} for no trials.
+struct SuccessInterval {
+  double lo = 0.0;
+  double hi = 1.0;
+  double width() const { return hi - lo; }
+};
+SuccessInterval wilsonInterval95(int successes, int trials);
+
+/// Held-out parts smaller than this, or whose tuned success interval is wider
+/// than kMaxUsefulCiWidth, say little about the tuned gains: a warning says so.
+constexpr int kMinUsefulHoldout = 20;
+constexpr double kMaxUsefulCiWidth = 0.3;
+/// Tuned gains whose worst successful tuning plan keeps less than
+/// --min-clearance + this sit at the clearance bound: a warning says so [m].
+constexpr double kClearanceBoundTolerance_m = 0.01;
+
+/// Copy `copy` of `world` for the objective: start, goal and obstacle centres
+/// each moved by a random vector of length <= size_m, drawn from (seed,
+/// world_index, copy) alone, redrawn until start and goal keep
+/// `min_clearance_m` from every obstacle. Throws ParamError("--perturbation")
+/// when no such copy is found in a few dozen draws.
+Scenario perturbedWorld(const Scenario& world, double size_m, double min_clearance_m,
+                        std::uint64_t seed, int world_index, int copy);
+
 /// "18/20 succeed, length ratio 1.083" from an objective value over `worlds` worlds.
 std::string describeObjective(double objective, int worlds);
 
@@ -104,6 +151,11 @@ struct PlannerTuningResult {
   io::PlannerConfig planner;                    // the worlds' planner section with the tuned gains
   WorldSetStats before, after;                  // tuning worlds: Table I, tuned
   WorldSetStats holdout_before, holdout_after;  // held-out worlds
+  /// The objective's plans: tuning worlds and their perturbed copies
+  /// (equal to before/after without copies).
+  WorldSetStats perturbed_before, perturbed_after;
+  SuccessInterval holdout_ci_before, holdout_ci_after;  // Wilson 95 % of the held-out success
+  double worst_success_clearance_m = 0.0;  // tuned, over successful tuning plans; NaN if none
   std::vector<std::string> training, holdout;   // world names
   int evaluations = 0;
   int replayed = 0;                 // evaluations taken from the checkpoint
