@@ -1,5 +1,6 @@
-// The JSON of tune's results: the objects `calibrate leg`, `scenarios
-// generate` and `tune planner` print with --json.
+// The JSON of tune's results: the objects `calibrate leg`, `simulate
+// measurements`, `scenarios generate`, `tune planner` and `tune controller`
+// print with --json.
 
 #include "quadtrack/tune/report.hpp"
 
@@ -51,6 +52,15 @@ json calibrationJson(const CalibrationResult& r, const std::vector<int>& lines) 
   j["converged"] = r.converged;
   j["termination"] = r.termination;
   return j;
+}
+
+json simulatedMeasurementsJson(const SimulatedMeasurements& sim,
+                               const MeasurementSimParams& params, const std::string& file) {
+  return {{"file", file},
+          {"count", sim.measurements.size()},
+          {"noise", params.noise_m},
+          {"seed", params.seed},
+          {"outliers", sim.outliers}};
 }
 
 json scenarioSetJson(const std::vector<Scenario>& worlds, const std::vector<std::string>& files,
@@ -118,6 +128,33 @@ json plannerTuningJson(const PlannerTuningResult& r, const PlannerTuningParams& 
           {"stages", stages},
           {"worlds", {{"training", r.training}, {"holdout", r.holdout}}},
           {"warnings", r.warnings}};
+}
+
+json gainEvaluationJson(const GainEvaluation& ev) {
+  json dirs = json::array();
+  for (const DirectionOutcome& d : ev.directions) {
+    dirs.push_back({{"beta", d.beta_rad},
+                    {"converged", d.converged},
+                    {"settle_time", finiteOrNull(d.settle_time_s)},
+                    {"peak_joint_speed", d.peak_joint_speed_rad_s}});
+  }
+  return {{"K", rowsJson(ev.K)},
+          {"worst_settle_time", finiteOrNull(ev.worst_settle_time_s)},
+          {"peak_joint_speed", ev.peak_joint_speed_rad_s},
+          {"feasible", ev.feasible},
+          {"directions", dirs}};
+}
+
+json controllerTuningJson(const ControllerTuningResult& r, const ControllerTuningParams& p) {
+  json j = gainEvaluationJson(r.after);
+  j["form"] = gainFormName(p.form);
+  j["max_joint_speed"] = p.max_joint_speed_rad_s;
+  j["evaluations"] = r.evaluations;
+  j["algorithm"] = p.algorithm.name();
+  j["stages"] = r.stages;
+  j["before"] = gainEvaluationJson(r.before);
+  j["warnings"] = r.warnings;
+  return j;
 }
 
 }  // namespace quadtrack::tune

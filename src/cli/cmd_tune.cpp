@@ -5,7 +5,6 @@
 
 #include <chrono>
 #include <cmath>
-#include <cstdio>
 #include <filesystem>
 #include <iomanip>
 #include <iostream>
@@ -17,7 +16,6 @@
 #include "quadtrack/common/param_error.hpp"
 #include "quadtrack/io/config.hpp"
 #include "quadtrack/io/files.hpp"
-#include "quadtrack/io/results.hpp"
 #include "quadtrack/io/yaml_reader.hpp"
 #include "quadtrack/mpi/mpi.hpp"
 #include "quadtrack/tune/checkpoint.hpp"
@@ -32,21 +30,12 @@ namespace quadtrack::cli {
 
 namespace {
 
-using io::finiteOrNull;
 using nlohmann::json;
 
 std::string num(double v, int precision = 6) {
   std::ostringstream s;
   s << std::setprecision(precision) << v;
   return s.str();
-}
-
-// Rows of a matrix as arrays (NaN and inf as null).
-template <typename Derived>
-json rowsJson(const Eigen::MatrixBase<Derived>& m) {
-  json out = json::array();
-  for (Eigen::Index i = 0; i < m.rows(); ++i) out.push_back(io::jsonArray(m.row(i)));
-  return out;
 }
 
 // "MIN:MAX" of a flag.
@@ -317,13 +306,7 @@ void registerSimulateMeasurements(Registry& registry) {
       const tune::SimulatedMeasurements sim = tune::simulateMeasurements(leg.leg, o->sim);
       io::writeFileAtomic(o->out, tune::measurementsCsv(sim.measurements));
       if (o->json) {
-        s.out << json{{"file", o->out},
-                      {"count", sim.measurements.size()},
-                      {"noise", o->sim.noise_m},
-                      {"seed", o->sim.seed},
-                      {"outliers", sim.outliers}}
-                     .dump()
-              << "\n";
+        s.out << tune::simulatedMeasurementsJson(sim, o->sim, o->out).dump() << "\n";
       } else {
         s.out << "wrote " << o->out << ": " << sim.measurements.size() << " measurements of "
               << o->leg << " (noise " << o->sim.noise_m << " m per axis, " << sim.outliers.size()
@@ -564,20 +547,15 @@ void registerTunePlanner(Registry& registry) {
 
 // --- tune controller ---------------------------------------------------------
 
-json gainJson(const tune::GainEvaluation& ev) {
-  json dirs = json::array();
-  for (const tune::DirectionOutcome& d : ev.directions) {
-    dirs.push_back({{"beta", d.beta_rad},
-                    {"converged", d.converged},
-                    {"settle_time", finiteOrNull(d.settle_time_s)},
-                    {"peak_joint_speed", d.peak_joint_speed_rad_s}});
-  }
-  return {{"K", rowsJson(ev.K)},
-          {"worst_settle_time", finiteOrNull(ev.worst_settle_time_s)},
-          {"peak_joint_speed", ev.peak_joint_speed_rad_s},
-          {"feasible", ev.feasible},
-          {"directions", dirs}};
-}
+const FlagMap kControllerFlags = {{"max_joint_speed_rad_s", "--max-joint-speed"},
+                                  {"directions", "--directions"},
+                                  {"step_r_m", "--r"},
+                                  {"form", "--form"},
+                                  {"k_min", "--gain-bounds"},
+                                  {"k_max", "--gain-bounds"},
+                                  {"max_evaluations", "--max-evals"},
+                                  {"algorithm", "--algorithm"},
+                                  {"jobs", "--jobs"}};
 
 void printGain(std::ostream& out, const char* label, const tune::GainEvaluation& ev) {
   out << "  " << label << ": K = [";
@@ -624,7 +602,7 @@ void registerTuneController(Registry& registry) {
   cmd->add_option("--out", o->out, "Write the leg YAML with the tuned K and the speed limit");
   cmd->add_flag("--json", o->json, "Print one JSON object on stdout");
   cmd->callback([&registry, o] {
-    registry.select([o](Streams& s) {
+    registry.select([o](Streams& s) { return withFlags(kControllerFlags, [&] {
       tune::ControllerTuningParams p = o->params;
       p.form = tune::gainFormFromName(o->form);
       std::tie(p.k_min, p.k_max) = parseRange("--gain-bounds", o->bounds);
@@ -646,15 +624,7 @@ void registerTuneController(Registry& registry) {
           });
       if (!o->out.empty() && mpi::isRoot()) io::writeFileAtomic(o->out, io::toYaml(r.tuned));
       if (o->json) {
-        json j = gainJson(r.after);
-        j["form"] = tune::gainFormName(p.form);
-        j["max_joint_speed"] = p.max_joint_speed_rad_s;
-        j["evaluations"] = r.evaluations;
-        j["algorithm"] = p.algorithm.name();
-        j["stages"] = r.stages;
-        j["before"] = gainJson(r.before);
-        j["warnings"] = r.warnings;
-        s.out << j.dump() << "\n";
+        s.out << tune::controllerTuningJson(r, p).dump() << "\n";
       } else {
         s.out << "tune controller: " << r.evaluations << " evaluations with " << p.algorithm.name()
               << ", " << tune::gainFormName(p.form) << " K, " << p.directions
@@ -672,7 +642,7 @@ void registerTuneController(Registry& registry) {
       }
       for (const std::string& w : r.warnings) s.err << "tune controller: warning: " << w << "\n";
       return kExitOk;
-    });
+    }); });
   });
 }
 

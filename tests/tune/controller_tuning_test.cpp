@@ -82,18 +82,21 @@ TEST_CASE("a tuned full K is symmetric positive definite and meets the limit") {
 }
 
 TEST_CASE(
-    "a joint-speed limit that even the smallest gain exceeds is a ParamError naming the flag") {
+    "a joint-speed limit that even the smallest gain exceeds is a ParamError naming the field") {
   ControllerTuningParams p = params(GainForm::kDiagonal);
   p.max_joint_speed_rad_s = 0.01;
   CHECK_THROWS_WITH_AS(
       tuneController(paperLeg(), p, nullptr),
-      doctest::Contains("key '--max-joint-speed': expected a limit that K = k_min I meets"),
+      doctest::Contains("key 'max_joint_speed_rad_s': expected a limit that K = k_min I meets"),
       ParamError);
   p = params(GainForm::kDiagonal);
   p.directions = 0;
-  CHECK_THROWS_WITH_AS(validate(p), doctest::Contains("--directions"), ParamError);
+  CHECK_THROWS_WITH_AS(validate(p), doctest::Contains("key 'directions'"), ParamError);
   p = params(GainForm::kDiagonal);
   p.k_max = p.k_min;
-  CHECK_THROWS_WITH_AS(validate(p), doctest::Contains("--gain-bounds"), ParamError);
+  CHECK_THROWS_WITH_AS(validate(p), doctest::Contains("key 'k_min'"), ParamError);
+  p = params(GainForm::kDiagonal);
+  p.k_max = 2e4;
+  CHECK_THROWS_WITH_AS(validate(p), doctest::Contains("key 'k_max'"), ParamError);
   CHECK_THROWS_AS(gainFormFromName("dense"), ParamError);
 }

@@ -18,7 +18,7 @@ namespace quadtrack::tune {
 
 enum class GainForm { kDiagonal, kFull };
 const char* gainFormName(GainForm form);  // "diagonal", "full"
-/// Throws ParamError("--form", ...) for an unknown name.
+/// Throws ParamError("form", ...) for an unknown name.
 GainForm gainFormFromName(const std::string& name);
 
 struct ControllerTuningParams {
@@ -27,15 +27,15 @@ struct ControllerTuningParams {
   double step_r_m = 0.02;              // crab step length r [m] (Table II)
   GainForm form = GainForm::kDiagonal;
   double k_min = 0.1;     // gain bounds [1/s]: of the diagonal entries, or of the
-  double k_max = 1000.0;  // Cholesky diagonal squared (--gain-bounds MIN:MAX)
+  double k_max = 1000.0;  // Cholesky diagonal squared
   int max_evaluations = 300;
   OptimizerSpec algorithm{"", "LN_COBYLA"};
   std::uint64_t seed = 1;
   int jobs = 1;  // threads simulating directions in parallel
 };
 
-/// Throws ParamError ("--max-joint-speed", "--directions", "--r",
-/// "--gain-bounds", "--max-evals", "--jobs").
+/// Throws ParamError keyed by the field ("max_joint_speed_rad_s", "directions",
+/// "step_r_m", "k_min", "k_max", "max_evaluations", "jobs").
 void validate(const ControllerTuningParams& params);
 
 struct DirectionOutcome {
@@ -77,7 +77,8 @@ struct ControllerTuningResult {
 std::string controllerTuningJob(const io::LegConfig& config, const ControllerTuningParams& params);
 
 /// Starts from the leg file's K scaled so that its peak speed is 90 % of the
-/// limit. Throws ParamError("--max-joint-speed") when even K = k_min I exceeds it.
+/// limit. Throws ParamError("max_joint_speed_rad_s") when even K = k_min I exceeds
+/// it, ("step_r_m") for a step the leg does not reach.
 ControllerTuningResult tuneController(const io::LegConfig& config,
                                       const ControllerTuningParams& params,
                                       EvaluationJournal* journal,

@@ -1,6 +1,7 @@
 #pragma once
-// The JSON formats of quadtrack::tune's results (`calibrate leg`,
-// `scenarios generate`, `tune planner` print them with --json;
+// The JSON formats of quadtrack::tune's results (`calibrate leg`, `simulate
+// measurements`, `scenarios generate`, `tune planner`, `tune controller` print
+// them with --json;
 // docs/formats.md and docs/schemas/). Built on io's helpers, so a library user
 // gets the objects the CLI prints.
 
@@ -11,7 +12,9 @@
 
 #include "quadtrack/io/config.hpp"
 #include "quadtrack/plan/scenario.hpp"
+#include "quadtrack/tune/controller_tuning.hpp"
 #include "quadtrack/tune/leg_calibration.hpp"
+#include "quadtrack/tune/measurements.hpp"
 #include "quadtrack/tune/planner_tuning.hpp"
 
 namespace quadtrack::tune {
@@ -21,6 +24,12 @@ namespace quadtrack::tune {
 ///  "outlier_threshold", "measurements", "inliers", "iterations", "converged",
 ///  "termination"}; `lines` are the measurements' CSV lines (outlier_lines).
 nlohmann::json calibrationJson(const CalibrationResult& result, const std::vector<int>& lines);
+
+/// {"file", "count", "noise", "seed", "outliers"} of measurements simulated
+/// with `params` and written to `file`.
+nlohmann::json simulatedMeasurementsJson(const SimulatedMeasurements& sim,
+                                         const MeasurementSimParams& params,
+                                         const std::string& file);
 
 /// {"count", "seed", "worlds": [{"file", "obstacles", "across_line", "start",
 ///  "goal"}]}: `files[i]` is where worlds[i] was written (writeScenarioSet).
@@ -41,5 +50,16 @@ nlohmann::json plannerSectionJson(const io::PlannerConfig& config);
 ///  "stages", "worlds", "warnings"} of a tunePlanner run with `params`.
 nlohmann::json plannerTuningJson(const PlannerTuningResult& result,
                                  const PlannerTuningParams& params);
+
+/// {"K", "worst_settle_time", "peak_joint_speed", "feasible", "directions":
+///  [{"beta", "converged", "settle_time", "peak_joint_speed"}]}; settle times
+///  that never come are null.
+nlohmann::json gainEvaluationJson(const GainEvaluation& evaluation);
+
+/// The tuned gain's gainEvaluationJson with {"form", "max_joint_speed",
+/// "evaluations", "algorithm", "stages", "before" (the leg file's K),
+/// "warnings"} of a tuneController run with `params`.
+nlohmann::json controllerTuningJson(const ControllerTuningResult& result,
+                                    const ControllerTuningParams& params);
 
 }  // namespace quadtrack::tune
