@@ -448,7 +448,7 @@ std::vector<TuningWorld> loadTuningWorlds(const std::vector<std::string>& paths)
   for (const std::string& path : paths)
     for (const std::string& f : io::scenarioFiles(path)) worlds.push_back({f, io::loadScenario(f)});
   if (worlds.empty())
-    throw io::InputError("--scenarios", "expected scenario files or folders, found none");
+    throw ParamError("paths", "at least one scenario file or folder", "none");
 
   const TuningWorld& first = worlds.front();
   const auto same = [&](const TuningWorld& w, const char* key, double mine, double theirs) {

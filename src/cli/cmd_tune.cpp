@@ -412,6 +412,7 @@ void printPlannerTable(std::ostream& out, const tune::PlannerTuningResult& r) {
 }
 
 const FlagMap kPlannerFlags = {{"worlds", "--scenarios"},
+                               {"paths", "--scenarios"},
                                {"min_clearance_m", "--min-clearance"},
                                {"max_evaluations", "--max-evals"},
                                {"algorithm", "--algorithm"},

@@ -343,6 +343,7 @@ TEST_CASE("invalid tuning settings are ParamErrors naming the field") {
   CHECK_THROWS_WITH_AS(validate(p), doctest::Contains("key 'holdout_fraction'"), ParamError);
   CHECK_THROWS_WITH_AS(tunePlanner({}, PlannerTuningParams{}, nullptr),
                        doctest::Contains("key 'worlds'"), ParamError);
+  CHECK_THROWS_WITH_AS(loadTuningWorlds({}), doctest::Contains("key 'paths'"), ParamError);
 }
 
 TEST_CASE("an evaluation plans the split's tuning worlds and their perturbed copies") {

@@ -182,7 +182,7 @@ PlannerTuningResult tunePlanner(const std::vector<TuningWorld>& worlds,
                                 const ProgressCallback& progress = nullptr);
 
 /// Worlds from folders (every *.yaml / *.yml in it, sorted by name) and files.
-/// Throws io::InputError naming the file: unreadable or broken scenario, a
+/// Throws ParamError("paths") for no paths, io::InputError naming the file: unreadable or broken scenario, a
 /// folder without scenarios, or planner settings other than eta, zeta and Q*
 /// that differ from the first world's (the tuner finds one planner section).
 std::vector<TuningWorld> loadTuningWorlds(const std::vector<std::string>& paths);
