@@ -31,6 +31,7 @@ endfunction()
 quadtrack_library(core
   SOURCES
     common/param_error.cpp
+    common/printable.cpp
     field/potential_field.cpp
     plan/planner.cpp
     plan/escape.cpp

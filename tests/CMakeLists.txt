@@ -27,7 +27,7 @@ endfunction()
 quadtrack_test_binary(core_tests
   SOURCES core/field_test.cpp core/planner_test.cpp core/crab_steps_test.cpp core/leg_test.cpp
           core/controller_test.cpp core/paper_test.cpp core/parallel_test.cpp
-          core/repulsion_test.cpp core/planner_methods_test.cpp
+          core/repulsion_test.cpp core/planner_methods_test.cpp core/error_message_test.cpp
   LIBS quadtrack::core quadtrack::parallel)
 
 quadtrack_test_binary(alloc_tests

@@ -4,6 +4,7 @@
 #include <optional>
 
 #include "quadtrack/common/param_error.hpp"
+#include "quadtrack/common/printable.hpp"
 #include "quadtrack/io/input_error.hpp"
 
 namespace quadtrack::cli {
@@ -128,7 +129,7 @@ int runCli(int argc, const char* const* argv, std::ostream& out, std::ostream& e
     return kExitOk;
   } catch (const CLI::ParseError& e) {
     // One line; the usage is one --help away.
-    err << parseErrorLine(app, e) << " (see --help)\n";
+    err << printable(parseErrorLine(app, e)) << " (see --help)\n";
     return kExitBadInput;
   }
   if (!chosen) {
@@ -136,22 +137,22 @@ int runCli(int argc, const char* const* argv, std::ostream& out, std::ostream& e
     return kExitBadInput;
   }
   if (const std::string bad = givenValueError(app, "quadtrack"); !bad.empty()) {
-    err << bad << " (see --help)\n";
+    err << printable(bad) << " (see --help)\n";
     return kExitBadInput;
   }
   try {
     return (*chosen)(streams);
   } catch (const io::InputError& e) {
-    err << e.what() << "\n";
+    err << e.what() << "\n";  // printable already
     return kExitBadInput;
   } catch (const ParamError& e) {
-    err << "quadtrack: " << e.what() << "\n";
+    err << "quadtrack: " << printable(e.what()) << "\n";
     return kExitBadInput;
   } catch (const std::bad_alloc&) {
     err << "quadtrack: error: out of memory\n";
     return kExitFailure;
   } catch (const std::exception& e) {
-    err << "quadtrack: error: " << e.what() << "\n";
+    err << "quadtrack: error: " << printable(e.what()) << "\n";
     return kExitFailure;
   }
 }

@@ -97,6 +97,16 @@ TEST_CASE("malformed YAML names the file and line") {
                        InputError);
 }
 
+TEST_CASE("a key with control characters is quoted with escapes: the message stays one line") {
+  // Found by fuzz_scenario_yaml (fuzz/seeds/regressions/): an unknown key
+  // holding a newline printed its message over two lines.
+  CHECK(scenarioError("goal: [8, 8]", "goal: [8, 8]\n\"plan\\ner\": 1") ==
+        "S.yaml:3: key 'plan\\ner': expected one of the keys {start, goal, obstacles, planner, "
+        "steps}, found unknown key 'plan\\ner'");
+  CHECK(scenarioError("goal: [8, 8]", "goal: [8, 8]\n\"a\\x07b\": 1").find("'a\\x07b'") !=
+        std::string::npos);
+}
+
 TEST_CASE("bad scenario values name file, key, expectation and what was found") {
   CHECK(scenarioError("goal: [8, 8]", "goal: [8, 8]\ngoal: [7, 7]") ==
         "S.yaml:3: key 'goal': expected each key given once, found 'goal' again");
