@@ -1,18 +1,17 @@
 #include "quadtrack/app/gnuplot.hpp"
 
 #include <fcntl.h>
-#include <spawn.h>
+#include <sys/prctl.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <cerrno>
+#include <csignal>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
 
 #include "quadtrack/io/files.hpp"
-
-extern char** environ;
 
 namespace quadtrack::app {
 
@@ -23,26 +22,31 @@ namespace {
 // Runs `gnuplot script` with stdout and stderr to `log`; returns an error text or "".
 std::string runGnuplot(const std::string& script_path, const std::string& log_path,
                        const std::string& shown_log_path) {
-  posix_spawn_file_actions_t actions;
-  posix_spawn_file_actions_init(&actions);
-  posix_spawn_file_actions_addopen(&actions, STDOUT_FILENO, log_path.c_str(),
-                                   O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  posix_spawn_file_actions_adddup2(&actions, STDOUT_FILENO, STDERR_FILENO);
   std::string prog = "gnuplot", e = "-e", suffix = "sfx = '.partial'";
   std::string arg = script_path;
   char* argv[] = {prog.data(), e.data(), suffix.data(), arg.data(), nullptr};
-  pid_t pid = 0;
-  const int rc = posix_spawnp(&pid, "gnuplot", &actions, nullptr, argv, environ);
-  posix_spawn_file_actions_destroy(&actions);
-  if (rc != 0)
-    return "gnuplot could not be started (" + std::string(std::strerror(rc)) +
-           "); install it with: apt-get install gnuplot-nox";
+  const pid_t parent = ::getpid();
+  const pid_t pid = ::fork();
+  if (pid < 0)
+    return "gnuplot could not be started (" + std::string(std::strerror(errno)) + ")";
+  if (pid == 0) {
+    // The child: only async-signal-safe calls until exec. gnuplot dies with
+    // quadtrack (PR_SET_PDEATHSIG): a killed job must leave no process drawing
+    // into its staging folder, which the next job removes as a leftover.
+    if (::prctl(PR_SET_PDEATHSIG, SIGKILL) != 0 || ::getppid() != parent) ::_exit(126);
+    const int fd = ::open(log_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+    if (fd < 0 || ::dup2(fd, STDOUT_FILENO) < 0 || ::dup2(fd, STDERR_FILENO) < 0) ::_exit(126);
+    ::execvp("gnuplot", argv);
+    ::_exit(127);
+  }
   int status = 0;
   while (waitpid(pid, &status, 0) < 0) {
     if (errno != EINTR) return "waiting for gnuplot failed";
   }
   if (WIFEXITED(status) && WEXITSTATUS(status) == 127)
     return "gnuplot not found on PATH; install it with: apt-get install gnuplot-nox";
+  if (WIFEXITED(status) && WEXITSTATUS(status) == 126)
+    return "gnuplot could not be started (its log " + shown_log_path + " could not be opened)";
   if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) {
     std::ifstream log(log_path);
     std::string first;

@@ -10,8 +10,10 @@
 #include <sys/wait.h>
 
 #include <chrono>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
 #include <map>
 #include <random>
 #include <string>
@@ -128,6 +130,35 @@ void killAlternating(const std::vector<std::vector<std::string>>& args, const fs
   CHECK(strays(target.parent_path(), target.filename().string()).empty());
 }
 
+// The gnuplot processes whose parent is `parent` (from /proc: "pid (comm) state ppid ...").
+std::vector<pid_t> gnuplotChildren(pid_t parent) {
+  std::vector<pid_t> out;
+  for (const auto& e : fs::directory_iterator("/proc")) {
+    const std::string name = e.path().filename().string();
+    if (name.find_first_not_of("0123456789") != std::string::npos) continue;
+    std::ifstream stat(e.path() / "stat");
+    std::string line;
+    if (!std::getline(stat, line)) continue;
+    const std::size_t close = line.rfind(')');
+    if (close == std::string::npos || line.find("(gnuplot)") == std::string::npos) continue;
+    char state = 0;
+    long ppid = 0;
+    if (std::sscanf(line.c_str() + close + 1, " %c %ld", &state, &ppid) == 2 && ppid == parent)
+      out.push_back(static_cast<pid_t>(std::stol(name)));
+  }
+  return out;
+}
+
+// Alive: in /proc and not a zombie (a child killed with its parent waits for
+// init, which may be slow to reap it, as a zombie).
+bool running(pid_t pid) {
+  std::ifstream stat("/proc/" + std::to_string(pid) + "/stat");
+  std::string line;
+  if (!std::getline(stat, line)) return false;
+  const std::size_t close = line.rfind(')');
+  return close != std::string::npos && line.size() > close + 2 && line[close + 2] != 'Z';
+}
+
 }  // namespace
 
 TEST_CASE("quadtrack run killed at random instants leaves the earlier results folder whole or the new one complete") {
@@ -145,6 +176,41 @@ TEST_CASE("quadtrack run killed at random instants leaves the earlier results fo
   REQUIRE(results[0].count("fig10_error.png") == 1);
   REQUIRE(secondsOf(args[0]) > 0.0);  // the target holds result 0 again
   killAlternating(args, out, results, t);
+}
+
+TEST_CASE("a run killed while gnuplot draws leaves no gnuplot drawing into its staging folder") {
+  // The flaky leftover of the kill test above: a gnuplot orphan went on writing
+  // figures into the killed job's staging folder while the next job removed it.
+  const fs::path dir = freshDir("gnuplot");
+  const std::vector<std::string> args = {"run", "--out", (dir / "R").string()};
+  bool seen = false;
+  for (int attempt = 0; attempt < 5 && !seen; ++attempt) {
+    const pid_t pid = quadtrack::test::spawnQuadtrack(args, "/dev/null", "/dev/null");
+    REQUIRE(pid > 0);
+    std::vector<pid_t> children;
+    int status = 0;
+    // Until gnuplot starts (or the run ends without our seeing it).
+    while (children.empty() && ::waitpid(pid, &status, WNOHANG) == 0) {
+      children = gnuplotChildren(pid);
+      if (children.empty()) std::this_thread::sleep_for(std::chrono::microseconds(200));
+    }
+    if (children.empty()) continue;  // ended first: try again
+    seen = true;
+    ::kill(pid, SIGKILL);
+    REQUIRE(::waitpid(pid, &status, 0) == pid);
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(2);
+    bool gone = false;
+    while (!gone && std::chrono::steady_clock::now() < deadline) {
+      gone = true;
+      for (pid_t c : children) gone = gone && !running(c);
+      if (!gone) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    }
+    CHECK_MESSAGE(gone, "gnuplot outlived the killed run");
+  }
+  REQUIRE_MESSAGE(seen, "no run was caught while gnuplot drew");
+  // The next run removes the killed one's staging folder, and nothing writes it again.
+  REQUIRE(quadtrack::test::runQuadtrack(args).code == 0);
+  CHECK(strays(dir, "R").empty());
 }
 
 TEST_CASE("calibrate leg --out killed at random instants leaves the earlier leg file or the new one") {
