@@ -22,6 +22,7 @@
 extern char** environ;
 
 using nlohmann::json;
+using quadtrack::test::checkBadInput;
 using quadtrack::test::cli;
 using quadtrack::test::contains;
 using quadtrack::test::oneLine;
@@ -170,19 +171,15 @@ TEST_CASE("calibrate leg: bad measurement files exit 2 with one line naming the 
   CHECK(contains(o.err, "header"));
   CHECK(!fs::exists(dir / "never.yaml"));
 
-  o = cli({"calibrate", "leg", "--measurements", (dir / "five.csv").string(), "--init", kLeg,
-           "--loss", "l1"});
-  CHECK(o.code == 2);
-  CHECK(contains(o.err, "huber, cauchy, none"));
-  o = cli({"calibrate", "leg", "--measurements", (dir / "five.csv").string(), "--init",
-           "/no/leg.yaml"});
-  CHECK(o.code == 2);
-  CHECK(contains(o.err, "/no/leg.yaml"));
-  o = cli({"simulate", "measurements", "--leg", kLeg, "--outliers", "1.5", "--out",
-           (dir / "x.csv").string()});
-  CHECK(o.code == 2);
-  CHECK(oneLine(o.err));
-  CHECK(contains(o.err, "--outliers"));
+  checkBadInput(cli({"calibrate", "leg", "--measurements", (dir / "five.csv").string(), "--init",
+                     kLeg, "--loss", "l1"}),
+                "huber, cauchy, none");
+  checkBadInput(cli({"calibrate", "leg", "--measurements", (dir / "five.csv").string(), "--init",
+                     "/no/leg.yaml"}),
+                "/no/leg.yaml");
+  checkBadInput(cli({"simulate", "measurements", "--leg", kLeg, "--outliers", "1.5", "--out",
+                     (dir / "x.csv").string()}),
+                "--outliers");
 }
 
 TEST_CASE("scenarios generate writes loadable worlds in the core's scenario format") {
@@ -207,11 +204,9 @@ TEST_CASE("scenarios generate writes loadable worlds in the core's scenario form
   CHECK(fs::exists(dir / "w" / "world_0001.yaml"));
   CHECK(!fs::exists(dir / "w" / "world_0002.yaml"));
   for (const char* bad : {"5:2", "3", "a:b", "1.5:3"}) {
-    o = cli({"scenarios", "generate", "--count", "2", "--obstacles", bad, "--out",
-             (dir / "x").string()});
-    CHECK(o.code == 2);
-    CHECK(oneLine(o.err));
-    CHECK(contains(o.err, "--obstacles"));
+    checkBadInput(cli({"scenarios", "generate", "--count", "2", "--obstacles", bad, "--out",
+                       (dir / "x").string()}),
+                  "--obstacles");
   }
 }
 
@@ -285,15 +280,13 @@ TEST_CASE("tune planner: bad inputs exit 2 with one line naming the file, flag o
                  empty.string() + ": expected scenario files (*.yaml) in this folder, found none"));
 
   write(w / "world_0003.yaml", "start: [0, 0]\ngoal: [1, 1]\nobstacles: []\nplanner: {eta: nan}\n");
-  o = cli({"tune", "planner", "--scenarios", w.string(), "--min-clearance", "0.1"});
-  CHECK(o.code == 2);
-  CHECK(oneLine(o.err));
-  CHECK(contains(o.err, "world_0003.yaml"));
+  checkBadInput(cli({"tune", "planner", "--scenarios", w.string(), "--min-clearance", "0.1"}),
+                "world_0003.yaml");
   fs::remove(w / "world_0003.yaml");
 
-  o = cli({"tune", "planner", "--scenarios", w.string(), "--min-clearance", "0.1", "--eta", "2:1"});
-  CHECK(o.code == 2);
-  CHECK(contains(o.err, "key '--eta': expected MIN:MAX with 0 < MIN < MAX, found 2:1"));
+  checkBadInput(cli({"tune", "planner", "--scenarios", w.string(), "--min-clearance", "0.1",
+                     "--eta", "2:1"}),
+                "key '--eta': expected MIN:MAX with 0 < MIN < MAX, found 2:1");
   o = cli(
       {"tune", "planner", "--scenarios", w.string(), "--min-clearance", "0.1", "--q-star", "1:1"});
   CHECK(o.code == 2);
@@ -304,41 +297,32 @@ TEST_CASE("tune planner: bad inputs exit 2 with one line naming the file, flag o
   CHECK(oneLine(o.err));
   CHECK(contains(o.err, "GN_DIRECT_L"));
   CHECK(contains(o.err, "LN_SBPLX"));
-  o = cli({"tune", "planner", "--scenarios", w.string(), "--min-clearance", "-1"});
-  CHECK(o.code == 2);
-  CHECK(contains(o.err, "--min-clearance"));
+  checkBadInput(cli({"tune", "planner", "--scenarios", w.string(), "--min-clearance", "-1"}),
+                "--min-clearance");
   o = cli({"tune", "planner", "--scenarios", w.string()});
   CHECK(o.code == 2);
   for (const char* bad : {"-0.1", "nan", "2"}) {
-    o = cli({"tune", "planner", "--scenarios", w.string(), "--min-clearance", "0.1",
-             "--perturbation", bad});
-    CHECK(o.code == 2);
-    CHECK(oneLine(o.err));
-    CHECK(contains(o.err, "key '--perturbation': expected a length in [0, 1] m"));
+    checkBadInput(cli({"tune", "planner", "--scenarios", w.string(), "--min-clearance", "0.1",
+                       "--perturbation", bad}),
+                  "key '--perturbation': expected a length in [0, 1] m");
   }
-  o = cli({"tune", "planner", "--scenarios", w.string(), "--min-clearance", "0.1",
-           "--inflation", "0.3:0.1"});
-  CHECK(o.code == 2);
-  CHECK(contains(o.err, "key '--inflation': expected MIN:MAX with 0 <= MIN < MAX <= 2 m"));
-  o = cli({"tune", "planner", "--scenarios", w.string(), "--min-clearance", "0.1",
-           "--walk-clearance", "0:nan"});
-  CHECK(o.code == 2);
-  CHECK(oneLine(o.err));
-  CHECK(contains(o.err, "--walk-clearance"));
-  o = cli({"tune", "planner", "--scenarios", w.string(), "--min-clearance", "0.1",
-           "--perturbed-copies", "-1"});
-  CHECK(o.code == 2);
-  CHECK(contains(o.err, "--perturbed-copies"));
+  checkBadInput(cli({"tune", "planner", "--scenarios", w.string(), "--min-clearance", "0.1",
+                     "--inflation", "0.3:0.1"}),
+                "key '--inflation': expected MIN:MAX with 0 <= MIN < MAX <= 2 m");
+  checkBadInput(cli({"tune", "planner", "--scenarios", w.string(), "--min-clearance", "0.1",
+                     "--walk-clearance", "0:nan"}),
+                "--walk-clearance");
+  checkBadInput(cli({"tune", "planner", "--scenarios", w.string(), "--min-clearance", "0.1",
+                     "--perturbed-copies", "-1"}),
+                "--perturbed-copies");
 
   const fs::path ck = w.parent_path() / "ck";
   CHECK(cli({"tune", "planner", "--scenarios", w.string(), "--min-clearance", "0.1", "--max-evals",
              "3", "--checkpoint", ck.string()})
             .code == 0);
-  o = cli({"tune", "planner", "--scenarios", w.string(), "--min-clearance", "0.2", "--max-evals",
-           "3", "--checkpoint", ck.string()});
-  CHECK(o.code == 2);
-  CHECK(oneLine(o.err));
-  CHECK(contains(o.err, "checkpoint of a different job"));
+  checkBadInput(cli({"tune", "planner", "--scenarios", w.string(), "--min-clearance", "0.2",
+                     "--max-evals", "3", "--checkpoint", ck.string()}),
+                "checkpoint of a different job");
 
   // An --out that cannot be written is found before the job, not after it.
   o = cli({"tune", "planner", "--scenarios", w.string(), "--min-clearance", "0.1", "--out",
@@ -351,10 +335,9 @@ TEST_CASE("tune planner: bad inputs exit 2 with one line naming the file, flag o
   // Refused by the tuner itself (a zeta range the worlds' descent cannot use):
   // no checkpoint is left to refuse the corrected rerun.
   const fs::path ck2 = w.parent_path() / "ck2";
-  o = cli({"tune", "planner", "--scenarios", w.string(), "--min-clearance", "0.1", "--zeta",
-           "0.01:1", "--checkpoint", ck2.string()});
-  CHECK(o.code == 2);
-  CHECK(contains(o.err, "--zeta"));
+  checkBadInput(cli({"tune", "planner", "--scenarios", w.string(), "--min-clearance", "0.1",
+                     "--zeta", "0.01:1", "--checkpoint", ck2.string()}),
+                "--zeta");
   CHECK_FALSE(fs::exists(ck2));
 }
 
