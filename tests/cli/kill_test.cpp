@@ -15,6 +15,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <optional>
 #include <random>
 #include <string>
 #include <thread>
@@ -130,21 +131,33 @@ void killAlternating(const std::vector<std::vector<std::string>>& args, const fs
   CHECK(strays(target.parent_path(), target.filename().string()).empty());
 }
 
-// The gnuplot processes whose parent is `parent` (from /proc: "pid (comm) state ppid ...").
+// A process's command name, state and parent from /proc/PID/stat
+// ("pid (comm) state ppid ..."); nullopt once it is gone.
+struct ProcStat {
+  std::string comm;
+  char state = 0;
+  long ppid = 0;
+};
+std::optional<ProcStat> procStat(const fs::path& proc_dir) {
+  std::ifstream stat(proc_dir / "stat");
+  std::string line;
+  if (!std::getline(stat, line)) return std::nullopt;
+  const std::size_t open = line.find('('), close = line.rfind(')');
+  if (open == std::string::npos || close == std::string::npos || close < open) return std::nullopt;
+  ProcStat p;
+  p.comm = line.substr(open + 1, close - open - 1);
+  if (std::sscanf(line.c_str() + close + 1, " %c %ld", &p.state, &p.ppid) != 2) return std::nullopt;
+  return p;
+}
+
+// The gnuplot processes whose parent is `parent`.
 std::vector<pid_t> gnuplotChildren(pid_t parent) {
   std::vector<pid_t> out;
   for (const auto& e : fs::directory_iterator("/proc")) {
     const std::string name = e.path().filename().string();
     if (name.find_first_not_of("0123456789") != std::string::npos) continue;
-    std::ifstream stat(e.path() / "stat");
-    std::string line;
-    if (!std::getline(stat, line)) continue;
-    const std::size_t close = line.rfind(')');
-    if (close == std::string::npos || line.find("(gnuplot)") == std::string::npos) continue;
-    char state = 0;
-    long ppid = 0;
-    if (std::sscanf(line.c_str() + close + 1, " %c %ld", &state, &ppid) == 2 && ppid == parent)
-      out.push_back(static_cast<pid_t>(std::stol(name)));
+    const std::optional<ProcStat> p = procStat(e.path());
+    if (p && p->comm == "gnuplot" && p->ppid == parent) out.push_back(static_cast<pid_t>(std::stol(name)));
   }
   return out;
 }
@@ -152,11 +165,8 @@ std::vector<pid_t> gnuplotChildren(pid_t parent) {
 // Alive: in /proc and not a zombie (a child killed with its parent waits for
 // init, which may be slow to reap it, as a zombie).
 bool running(pid_t pid) {
-  std::ifstream stat("/proc/" + std::to_string(pid) + "/stat");
-  std::string line;
-  if (!std::getline(stat, line)) return false;
-  const std::size_t close = line.rfind(')');
-  return close != std::string::npos && line.size() > close + 2 && line[close + 2] != 'Z';
+  const std::optional<ProcStat> p = procStat(fs::path("/proc") / std::to_string(pid));
+  return p && p->state != 'Z';
 }
 
 }  // namespace
