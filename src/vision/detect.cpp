@@ -583,6 +583,117 @@ int findSet(std::vector<int>& parent, int i) {
   return i;
 }
 
+// The blob's labels without the thin parts of "no class" (1): those pixels
+// kept only where an opening by a 5x5 disc keeps them (erosion counting
+// pixels beyond the ROI as set, then dilation, as cv::morphologyEx does). By
+// hand because the opening only works on the few no-class pixels, where
+// OpenCV's would pass over the whole ROI.
+void withoutThinNoClass(const cv::Mat& labels, cv::Mat* kept) {
+  static const std::vector<cv::Point> kDisc = [] {
+    const cv::Mat disc = cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(5, 5));
+    std::vector<cv::Point> offsets;
+    for (int y = 0; y < disc.rows; ++y) {
+      for (int x = 0; x < disc.cols; ++x) {
+        if (disc.at<std::uint8_t>(y, x)) offsets.emplace_back(x - disc.cols / 2, y - disc.rows / 2);
+      }
+    }
+    return offsets;
+  }();
+  labels.copyTo(*kept);
+  std::vector<cv::Point> cores;  // the pixels the erosion keeps
+  for (int y = 0; y < labels.rows; ++y) {
+    const std::uint8_t* row = labels.ptr<std::uint8_t>(y);
+    std::uint8_t* out = kept->ptr<std::uint8_t>(y);
+    for (int x = 0; x < labels.cols; ++x) {
+      if (row[x] != 1) continue;
+      out[x] = 0;
+      const bool core = std::all_of(kDisc.begin(), kDisc.end(), [&](const cv::Point& o) {
+        const int qx = x + o.x, qy = y + o.y;
+        return qx < 0 || qy < 0 || qx >= labels.cols || qy >= labels.rows ||
+               labels.at<std::uint8_t>(qy, qx) == 1;
+      });
+      if (core) cores.emplace_back(x, y);
+    }
+  }
+  // The disc is symmetric, so the dilation sets the disc around each core
+  // pixel; an opening only keeps pixels of the set it opens (all label 1).
+  for (const cv::Point& c : cores) {
+    for (const cv::Point& o : kDisc) {
+      const int qx = c.x + o.x, qy = c.y + o.y;
+      if (qx >= 0 && qy >= 0 && qx < labels.cols && qy < labels.rows)
+        kept->at<std::uint8_t>(qy, qx) = 1;
+    }
+  }
+}
+
+// The connected regions (8-neighbours) of each nonzero label, written to
+// `region` as 1 ... n: label by label, and of one label in the order of the
+// first 2x2 block, in raster order, that holds a pixel of them. That is the
+// numbering cv::connectedComponents gives each label's mask, which the
+// objects' order (among equal areas) has always followed. Found as runs:
+// a blob's regions are a few runs per row. Returns n.
+int labelRegions(const cv::Mat& labels, cv::Mat* region) {
+  struct Run {
+    int y, x0, x1;  // pixels [x0, x1) of row y
+    std::uint8_t label;
+  };
+  std::vector<Run> runs;
+  std::vector<int> parent;
+  std::size_t previous = 0;  // the previous row's first run
+  for (int y = 0; y < labels.rows; ++y) {
+    const std::uint8_t* row = labels.ptr<std::uint8_t>(y);
+    const std::size_t first = runs.size();
+    for (int x = 0; x < labels.cols;) {
+      const std::uint8_t v = row[x];
+      if (!v) {
+        ++x;
+        continue;
+      }
+      const int x0 = x;
+      while (x < labels.cols && row[x] == v) ++x;
+      runs.push_back({y, x0, x, v});
+      parent.push_back(static_cast<int>(parent.size()));
+    }
+    // Runs [a0, a1) and [b0, b1) of adjacent rows touch when a1 >= b0 and a0 <= b1.
+    std::size_t j = previous;
+    for (std::size_t i = first; i < runs.size(); ++i) {
+      while (j < first && runs[j].x1 < runs[i].x0) ++j;
+      for (std::size_t k = j; k < first && runs[k].x0 <= runs[i].x1; ++k) {
+        if (runs[k].label != runs[i].label) continue;
+        parent[static_cast<std::size_t>(findSet(parent, static_cast<int>(k)))] =
+            findSet(parent, static_cast<int>(i));
+      }
+    }
+    previous = first;
+  }
+  // Order of the regions: (label, first block), keyed by each region's root run.
+  const int blocks_per_row = (labels.cols + 1) / 2;
+  std::vector<long> first_block(runs.size(), LONG_MAX);
+  for (std::size_t i = 0; i < runs.size(); ++i) {
+    const std::size_t root = static_cast<std::size_t>(findSet(parent, static_cast<int>(i)));
+    const long block = static_cast<long>(runs[i].y / 2) * blocks_per_row + runs[i].x0 / 2;
+    first_block[root] = std::min(first_block[root], block);
+  }
+  const long blocks = static_cast<long>((labels.rows + 1) / 2) * blocks_per_row;
+  std::vector<std::pair<long, int>> order;  // (key, root run)
+  for (std::size_t i = 0; i < runs.size(); ++i) {
+    if (parent[i] == static_cast<int>(i))
+      order.emplace_back(runs[i].label * blocks + first_block[i], static_cast<int>(i));
+  }
+  std::sort(order.begin(), order.end());
+  std::vector<int> number(runs.size(), 0);  // per root run
+  for (std::size_t n = 0; n < order.size(); ++n)
+    number[static_cast<std::size_t>(order[n].second)] = static_cast<int>(n) + 1;
+  region->create(labels.size(), CV_32S);
+  region->setTo(0);
+  for (std::size_t i = 0; i < runs.size(); ++i) {
+    int* out = region->ptr<int>(runs[i].y);
+    std::fill(out + runs[i].x0, out + runs[i].x1,
+              number[static_cast<std::size_t>(findSet(parent, static_cast<int>(i)))]);
+  }
+  return static_cast<int>(order.size());
+}
+
 // The objects of one blob. Its pixels' labels (1: no class, 2 + k: class k)
 // form connected regions; thin regions of no class (the blurred rim against
 // the floor, a seam between two objects) are left out; then two regions that
@@ -594,40 +705,20 @@ int findSet(std::vector<int>& parent, int i) {
 std::vector<Segment> segmentBlob(const cv::Mat& labels, const cv::Mat& votes, const cv::Mat& bgr,
                                  const Palette& palette, SegmentScratch* scratch) {
   const std::size_t classes = palette.classes.size();
+  withoutThinNoClass(labels, &scratch->kept);
   cv::Mat& region = scratch->region;
-  region = cv::Mat::zeros(labels.size(), CV_32S);
-  std::vector<int> region_label(1, 0), region_area(1, 0);
-  static const cv::Mat kCore = cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(5, 5));
-  for (int v = 1; v <= static_cast<int>(classes) + 1; ++v) {
-    cv::Mat mask = labels == v;
-    if (v == 1) cv::morphologyEx(mask, mask, cv::MORPH_OPEN, kCore);  // rims and seams out
-    if (cv::countNonZero(mask) == 0) continue;
-    const int n = cv::connectedComponentsWithStats(mask, scratch->components, scratch->stats,
-                                                   scratch->centroids, 8, CV_32S);
-    const int base = static_cast<int>(region_label.size()) - 1;
-    for (int c = 1; c < n; ++c) {
-      region_label.push_back(v);
-      region_area.push_back(scratch->stats.at<int>(c, cv::CC_STAT_AREA));
-    }
-    for (int y = 0; y < labels.rows; ++y) {
-      const int* in = scratch->components.ptr<int>(y);
-      int* out = region.ptr<int>(y);
-      for (int x = 0; x < labels.cols; ++x) {
-        if (in[x]) out[x] = base + in[x];
-      }
-    }
-  }
-  const int regions = static_cast<int>(region_label.size()) - 1;
+  const int regions = labelRegions(scratch->kept, &region);
   if (regions == 0) return {};
 
   // Colour steps across each pair's common boundary (4-neighbours, and
-  // across a 1-pixel gap).
-  std::map<std::pair<int, int>, std::vector<float>> steps;
+  // across a 1-pixel gap), keyed by the pair; one region has no boundary.
+  std::vector<std::pair<long, float>> steps;
   static constexpr int kDx[4] = {1, 0, 2, 0};
   static constexpr int kDy[4] = {0, 1, 0, 2};
-  for (int y = 0; y < labels.rows; ++y) {
+  for (int y = 0; regions > 1 && y < labels.rows; ++y) {
+    const int* row = region.ptr<int>(y);
     for (int x = 0; x < labels.cols; ++x) {
-      const int a = region.at<int>(y, x);
+      const int a = row[x];
       if (!a) continue;
       for (int d = 0; d < 4; ++d) {
         const int qx = x + kDx[d], qy = y + kDy[d];
@@ -638,39 +729,63 @@ std::vector<Segment> segmentBlob(const cv::Mat& labels, const cv::Mat& votes, co
         const int ux = kDx[d] ? 1 : 0, uy = kDy[d] ? 1 : 0;
         const float step =
             colourStep(chromaAt(bgr, x - ux, y - uy), chromaAt(bgr, qx + ux, qy + uy));
-        steps[{std::min(a, b), std::max(a, b)}].push_back(step);
+        steps.emplace_back(static_cast<long>(std::min(a, b)) * (regions + 1) + std::max(a, b),
+                           step);
       }
     }
   }
+  // Pairs in increasing order, each joined when the median of its steps is no edge.
+  std::sort(steps.begin(), steps.end(),
+            [](const auto& s, const auto& t) { return s.first < t.first; });
   std::vector<int> parent(static_cast<std::size_t>(regions) + 1);
   std::iota(parent.begin(), parent.end(), 0);
-  for (auto& [pair, s] : steps) {
-    const auto middle = s.begin() + static_cast<std::ptrdiff_t>(s.size() / 2);
-    std::nth_element(s.begin(), middle, s.end());
+  std::vector<float> pair_steps;
+  for (std::size_t i = 0; i < steps.size();) {
+    std::size_t end = i;
+    pair_steps.clear();
+    for (; end < steps.size() && steps[end].first == steps[i].first; ++end)
+      pair_steps.push_back(steps[end].second);
+    const auto middle = pair_steps.begin() + static_cast<std::ptrdiff_t>(pair_steps.size() / 2);
+    std::nth_element(pair_steps.begin(), middle, pair_steps.end());
     if (*middle < 1.0f) {
-      parent[static_cast<std::size_t>(findSet(parent, pair.first))] = findSet(parent, pair.second);
+      const int a = static_cast<int>(steps[i].first / (regions + 1));
+      const int b = static_cast<int>(steps[i].first % (regions + 1));
+      parent[static_cast<std::size_t>(findSet(parent, a))] = findSet(parent, b);
     }
+    i = end;
   }
 
-  // Per object: its pixels' votes (1: no class's hue, 2 + k: class k).
-  std::vector<int> root_of(static_cast<std::size_t>(regions) + 1);
-  for (int r = 1; r <= regions; ++r) root_of[static_cast<std::size_t>(r)] = findSet(parent, r);
-  std::map<int, std::vector<int>> counts;  // root -> count per vote label
-  for (int r = 1; r <= regions; ++r) counts[root_of[static_cast<std::size_t>(r)]].resize(classes + 2, 0);
+  // Per object (in increasing order of its root region): its pixels' votes
+  // (1: no class's hue, 2 + k: class k).
+  std::vector<int> object_of(static_cast<std::size_t>(regions) + 1, -1);
+  std::vector<int> roots;
+  for (int r = 1; r <= regions; ++r) roots.push_back(findSet(parent, r));
+  std::sort(roots.begin(), roots.end());
+  roots.erase(std::unique(roots.begin(), roots.end()), roots.end());
+  for (int r = 1; r <= regions; ++r) {
+    const int root = findSet(parent, r);
+    object_of[static_cast<std::size_t>(r)] =
+        static_cast<int>(std::lower_bound(roots.begin(), roots.end(), root) - roots.begin());
+  }
+  const std::size_t vote_labels = classes + 2;
+  std::vector<int> counts(roots.size() * vote_labels, 0);
   for (int y = 0; y < labels.rows; ++y) {
     const int* in = region.ptr<int>(y);
     const std::uint8_t* v = votes.ptr<std::uint8_t>(y);
     for (int x = 0; x < labels.cols; ++x) {
-      if (in[x]) ++counts[root_of[static_cast<std::size_t>(in[x])]][v[x]];
+      if (in[x])
+        ++counts[static_cast<std::size_t>(object_of[static_cast<std::size_t>(in[x])]) * vote_labels +
+                 v[x]];
     }
   }
   std::vector<Segment> segments;
-  for (const auto& [root, c] : counts) {
-    const int total = std::accumulate(c.begin(), c.end(), 0);
+  for (std::size_t object = 0; object < roots.size(); ++object) {
+    const int* c = counts.data() + object * vote_labels;
+    const int total = std::accumulate(c, c + vote_labels, 0);
     if (total < palette.min_area_px) continue;
     Segment seg;
     std::size_t best = 1;
-    for (std::size_t v = 2; v < c.size(); ++v) {
+    for (std::size_t v = 2; v < vote_labels; ++v) {
       if (c[v] > c[best]) best = v;
     }
     seg.vote.k = best == 1 ? Vote::kUnknown : best - 2;
@@ -684,7 +799,8 @@ std::vector<Segment> segmentBlob(const cv::Mat& labels, const cv::Mat& votes, co
       const int* in = region.ptr<int>(y);
       std::uint8_t* out = seg.mask.ptr<std::uint8_t>(y);
       for (int x = 0; x < labels.cols; ++x) {
-        if (in[x] && root_of[static_cast<std::size_t>(in[x])] == root) out[x] = 255;
+        if (in[x] && object_of[static_cast<std::size_t>(in[x])] == static_cast<int>(object))
+          out[x] = 255;
       }
     }
     segments.push_back(std::move(seg));

@@ -68,7 +68,7 @@ struct DetectionResult {
 /// Scratch reused between calls (one per thread), so that detecting in a video
 /// stream does not allocate a full-size image each frame.
 struct SegmentScratch {
-  cv::Mat region, components, stats, centroids;
+  cv::Mat kept, region;  // a blob's labels without thin rims, its regions
 };
 
 struct DetectionWorkspace {
