@@ -103,8 +103,13 @@ CircleFit refine(const std::vector<Eigen::Vector2d>& points, const Eigen::Vector
                  const CircleFitParams& params) {
   Eigen::Vector3d x = start;
   const std::size_t n = points.size();
+  // Residuals and their gradients at x, together: the step needs both at the same x.
   std::vector<double> r(n), scratch;
-  for (std::size_t i = 0; i < n; ++i) r[i] = circleResidual(points[i], x);
+  std::vector<Eigen::Vector3d> gradient(n);
+  const auto residuals = [&] {
+    for (std::size_t i = 0; i < n; ++i) r[i] = circleResidual(points[i], x, &gradient[i]);
+  };
+  residuals();
   // One weighted Gauss-Newton step; false when it cannot be taken or has converged.
   const auto step = [&](bool huber, double scale) {
     Eigen::Matrix3d JtWJ = Eigen::Matrix3d::Zero();
@@ -119,8 +124,7 @@ CircleFit refine(const std::vector<Eigen::Vector2d>& points, const Eigen::Vector
         w = t < 1.0 ? (1.0 - t * t) * (1.0 - t * t) : 0.0;
       }
       if (w == 0.0) continue;
-      Eigen::Vector3d g;
-      circleResidual(points[i], x, &g);
+      const Eigen::Vector3d& g = gradient[i];
       JtWJ.noalias() += w * g * g.transpose();
       JtWr += w * r[i] * g;
     }
@@ -129,7 +133,7 @@ CircleFit refine(const std::vector<Eigen::Vector2d>& points, const Eigen::Vector
     const Eigen::Vector3d dx = ldlt.solve(-JtWr);
     if (!dx.allFinite()) return false;
     x += dx;
-    for (std::size_t i = 0; i < n; ++i) r[i] = circleResidual(points[i], x);
+    residuals();
     return dx.norm() >= kConverged * std::max(1.0, x.z());
   };
   for (int it = 0; it < params.huber_iterations; ++it) {

@@ -158,8 +158,14 @@ std::vector<Eigen::Vector2d> floorFacingEdges(const Image& im, const cv::Mat& pa
   *partial = false;
   for (int y = 0; y < part.rows; ++y) {
     const std::uint8_t* row = part.ptr<std::uint8_t>(y);
+    const std::uint8_t* up = y > 0 ? part.ptr<std::uint8_t>(y - 1) : nullptr;
+    const std::uint8_t* down = y + 1 < part.rows ? part.ptr<std::uint8_t>(y + 1) : nullptr;
     for (int x = 0; x < part.cols; ++x) {
       if (!row[x]) continue;
+      // Most pixels have all four neighbours in the part (so not on the ROI's
+      // edge, hence not on the image's): they face nothing.
+      if (up && down && x > 0 && x + 1 < part.cols && row[x - 1] && row[x + 1] && up[x] && down[x])
+        continue;
       const int gx = x + origin.x, gy = y + origin.y;
       if (gx == 0 || gy == 0 || gx == im.width - 1 || gy == im.height - 1) *partial = true;
       for (int d = 0; d < 4; ++d) {
@@ -456,12 +462,14 @@ class BlobMeasurer {
     Histogram256 hue, sat, val;
     const std::uint8_t label = vote.unknown() ? 1 : static_cast<std::uint8_t>(2 + vote.k);
     for (int y = 0; y < part.rows; ++y) {
+      const std::uint8_t* in = part.ptr<std::uint8_t>(y);
+      const std::uint8_t* l = labels.ptr<std::uint8_t>(y);
+      const cv::Vec3b* c = hsv.ptr<cv::Vec3b>(y);
       for (int x = 0; x < part.cols; ++x) {
-        if (!part.at<std::uint8_t>(y, x) || labels.at<std::uint8_t>(y, x) != label) continue;
-        const cv::Vec3b c = hsv.at<cv::Vec3b>(y, x);
-        hue.add(c[0]);
-        sat.add(c[1]);
-        val.add(c[2]);
+        if (!in[x] || l[x] != label) continue;
+        hue.add(c[x][0]);
+        sat.add(c[x][1]);
+        val.add(c[x][2]);
       }
     }
     o.hue_deg = hue.circularMean() * 360.0 / 256.0;
@@ -717,9 +725,15 @@ std::vector<Segment> segmentBlob(const cv::Mat& labels, const cv::Mat& votes, co
   static constexpr int kDy[4] = {0, 1, 0, 2};
   for (int y = 0; regions > 1 && y < labels.rows; ++y) {
     const int* row = region.ptr<int>(y);
+    const int* down = y + 1 < labels.rows ? region.ptr<int>(y + 1) : nullptr;
+    const int* down2 = y + 2 < labels.rows ? region.ptr<int>(y + 2) : nullptr;
     for (int x = 0; x < labels.cols; ++x) {
       const int a = row[x];
       if (!a) continue;
+      // Inside a region (the steps' neighbours all of it) there is no boundary.
+      if (x + 2 < labels.cols && down2 && row[x + 1] == a && row[x + 2] == a && down[x] == a &&
+          down2[x] == a)
+        continue;
       for (int d = 0; d < 4; ++d) {
         const int qx = x + kDx[d], qy = y + kDy[d];
         if (qx >= labels.cols || qy >= labels.rows) continue;
