@@ -183,12 +183,36 @@ std::vector<Eigen::Vector2d> floorFacingEdges(const Image& im, const cv::Mat& pa
   return edges;
 }
 
-// The region with its holes filled (highlights, a ring's inside).
+// The region with its holes filled (highlights, a ring's inside): all but
+// the background that 4-connected background paths link to the ROI's border
+// (findContours' holes are 4-connected), which is what filling the outer
+// contours gave. A flood fill from the border: no contour tracing, no polygon.
 cv::Mat fillHoles(const cv::Mat& region) {
-  std::vector<std::vector<cv::Point>> outer;
-  cv::findContours(region, outer, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_SIMPLE);
-  cv::Mat filled = cv::Mat::zeros(region.size(), CV_8U);
-  cv::drawContours(filled, outer, -1, cv::Scalar(255), cv::FILLED);
+  cv::Mat filled(region.size(), CV_8U, cv::Scalar(255));
+  std::vector<cv::Point> open;  // reached from the border, neighbours not yet seen
+  const auto reach = [&](int x, int y) {
+    std::uint8_t& f = filled.at<std::uint8_t>(y, x);
+    if (f && !region.at<std::uint8_t>(y, x)) {
+      f = 0;
+      open.emplace_back(x, y);
+    }
+  };
+  for (int x = 0; x < region.cols; ++x) {
+    reach(x, 0);
+    reach(x, region.rows - 1);
+  }
+  for (int y = 0; y < region.rows; ++y) {
+    reach(0, y);
+    reach(region.cols - 1, y);
+  }
+  while (!open.empty()) {
+    const cv::Point p = open.back();
+    open.pop_back();
+    if (p.x > 0) reach(p.x - 1, p.y);
+    if (p.x + 1 < region.cols) reach(p.x + 1, p.y);
+    if (p.y > 0) reach(p.x, p.y - 1);
+    if (p.y + 1 < region.rows) reach(p.x, p.y + 1);
+  }
   return filled;
 }
 
@@ -793,6 +817,7 @@ std::vector<Segment> segmentBlob(const cv::Mat& labels, const cv::Mat& votes, co
     }
   }
   std::vector<Segment> segments;
+  std::vector<int> segment_of(roots.size(), -1);  // per object; -1 when too small
   for (std::size_t object = 0; object < roots.size(); ++object) {
     const int* c = counts.data() + object * vote_labels;
     const int total = std::accumulate(c, c + vote_labels, 0);
@@ -809,15 +834,16 @@ std::vector<Segment> segmentBlob(const cv::Mat& labels, const cv::Mat& votes, co
     }
     if (c[1]) seg.vote.shares.emplace_back(roleName(Role::kUnknown), double(c[1]) / total);
     seg.mask = cv::Mat::zeros(labels.size(), CV_8U);
-    for (int y = 0; y < labels.rows; ++y) {
-      const int* in = region.ptr<int>(y);
-      std::uint8_t* out = seg.mask.ptr<std::uint8_t>(y);
-      for (int x = 0; x < labels.cols; ++x) {
-        if (in[x] && object_of[static_cast<std::size_t>(in[x])] == static_cast<int>(object))
-          out[x] = 255;
-      }
-    }
+    segment_of[object] = static_cast<int>(segments.size());
     segments.push_back(std::move(seg));
+  }
+  for (int y = 0; !segments.empty() && y < labels.rows; ++y) {
+    const int* in = region.ptr<int>(y);
+    for (int x = 0; x < labels.cols; ++x) {
+      if (!in[x]) continue;
+      const int s = segment_of[static_cast<std::size_t>(object_of[static_cast<std::size_t>(in[x])])];
+      if (s >= 0) segments[static_cast<std::size_t>(s)].mask.ptr<std::uint8_t>(y)[x] = 255;
+    }
   }
   return segments;
 }
