@@ -147,6 +147,59 @@ V dJ(const LegParams& leg, const Trig& t, const V& d, const V& b) {
 }
 bool undecided(const I& x) { return !(std::isfinite(x.lower()) && std::isfinite(x.upper())); }
 
+// Two enclosures of one value: their common part (empty, hence not finite, never for sound ones).
+I meet(const I& a, const I& b) {
+  const double lo = std::max(a.lower(), b.lower()), hi = std::min(a.upper(), b.upper());
+  if (!(lo <= hi)) return I(std::numeric_limits<double>::quiet_NaN());
+  return I(lo, hi);
+}
+// sin(x) / x: >= 1 - x^2/6 and >= -0.2173 everywhere, decreasing in |x| on [0, 3].
+I sinc(const I& x) {
+  const double m = std::max(std::abs(x.lower()), std::abs(x.upper()));
+  if (!(m <= 3.0)) return I(-0.2173, 1.0);
+  const double mig = zero_in(x) ? 0.0 : std::min(std::abs(x.lower()), std::abs(x.upper()));
+  double lo = (I(1.0) - square(I(m)) / I(6.0)).lower();
+  if (m > 0.0) lo = std::max(lo, (sin(I(m)) / I(m)).lower());
+  const double hi = mig > 0.0 ? std::min(1.0, (sin(I(mig)) / I(mig)).upper()) : 1.0;
+  return I(lo, hi);
+}
+// (FK(q + rho s) - FK(q)) / rho, with cos(x + d) - cos x = -2 sin(x + d/2) sin(d/2),
+// sin(x + d) - sin x = 2 cos(x + d/2) sin(d/2), sin(rho s/2) / rho = (s/2) sinc(rho s/2).
+V chord(const LegParams& leg, const Trig& t, const V& q, const I& rho, const V& s) {
+  const I L2(leg.a_m(1)), L3(leg.a_m(2));
+  const I s23 = s[1] + s[2];
+  const I t1 = q[0] + leg.theta_offset_rad(0), t2 = q[1] + leg.theta_offset_rad(1);
+  const I t23 = t2 + q[2] + leg.theta_offset_rad(2);
+  const I half(0.5);
+  const I S1 = half * s[0] * sinc(half * rho * s[0]), S2 = half * s[1] * sinc(half * rho * s[1]);
+  const I S23 = half * s23 * sinc(half * rho * s23);
+  const I m1 = t1 + half * rho * s[0], m2 = t2 + half * rho * s[1], m23 = t23 + half * rho * s23;
+  const I dr = I(-2.0) * (L2 * sin(m2) * S2 + L3 * sin(m23) * S23);
+  const I t1n = t1 + rho * s[0];
+  return {cos(t1n) * dr - t.reach * (I(2.0) * sin(m1) * S1),
+          sin(t1n) * dr + t.reach * (I(2.0) * cos(m1) * S1),
+          I(-2.0) * (L3 * cos(m23) * S23 + L2 * cos(m2) * S2)};
+}
+// The control law's J^+ v: the plain inverse above the damping threshold,
+// J^T (J J^T + l2 I)^-1 v with l2 = (1 - (sigma/threshold)^2) lambda_max^2
+// below it (block-wise: J = [b1 b2 b3] diag(reach, P)), both across it.
+V lawRates(const LegParams& leg, const DampingParams& d, const Trig& t, const V& v) {
+  const I sigma = sigmaMin(leg, t);
+  const double lo = sigma.lower() * (1.0 - 1e-9), hi = sigma.upper() * (1.0 + 1e-9);
+  if (lo >= d.sigma_threshold_m) return Jinv(t, v);
+  const I open = I(1.0) - square(I(std::max(0.0, lo), hi) / I(d.sigma_threshold_m));
+  const I l2 = I(std::max(0.0, open.lower()), std::max(0.0, open.upper())) * square(I(d.lambda_max_m));
+  const I a = t.c1 * v[1] - t.s1 * v[0], b = t.c1 * v[0] + t.s1 * v[1];
+  const I den = square(t.det) + l2 * (square(t.du2) + square(t.du3) + square(t.dw2) + square(t.dw3)) +
+                square(l2);
+  const V damped = {t.reach * a / (square(t.reach) + l2),
+                    (t.det * (t.dw3 * b - t.du3 * v[2]) + l2 * (t.du2 * b + t.dw2 * v[2])) / den,
+                    (t.det * (t.du2 * v[2] - t.dw2 * b) + l2 * (t.du3 * b + t.dw3 * v[2])) / den};
+  if (hi < d.sigma_threshold_m) return damped;
+  const V p = Jinv(t, v);
+  return {hull(p[0], damped[0]), hull(p[1], damped[1]), hull(p[2], damped[2])};
+}
+
 enum class Leaf { kProved, kSigma, kBall, kClamped, kFails };
 struct LeafCheck {
   Leaf leaf = Leaf::kFails;
@@ -188,81 +241,138 @@ LeafCheck enclose(const Claim& cl, const std::array<double, 6>& lo,
   const double vmax = k.max_joint_speed_rad_s * (1.0 - 1e-9);
   const I h(k.dt_s), h2 = h / 2.0, h6 = h / 6.0, unit(0.0, 1.0);
   const bool rk4 = k.integrator == Integrator::kRk4;
-  const V k1 = Jinv(tq, cl.K * c);
-  if (sigmaMin(leg, tq).lower() < threshold) return out;
-  // Every point of the step lies in B = Q + [-g, g]; grown until it does.
-  std::array<double, 3> g;
-  for (int j = 0; j < 3; ++j) g[j] = (rk4 ? 2.0 : 1.01) * (h * rho).upper() * mag({k1[j], I(0.0), I(0.0)});
-  V r2, r3, r4, k2, k3, k4, D2, D3, D4, step, delta;
+  const auto finite = [](const V& x) { return !undecided(x[0]) && !undecided(x[1]) && !undecided(x[2]); };
+  const auto tooFast = [&](const V& rate) {
+    return std::isfinite(k.max_joint_speed_rad_s) && !(mag(rho * rate) <= vmax);
+  };
+  const bool plain_at_q = sigmaMin(leg, tq).lower() >= threshold;
+  const V k1 = lawRates(leg, k.damping, tq, cl.K * c);
+  if (!finite(k1) || tooFast(k1)) return out;
+
+  // The mean-value form, when the plain inverse holds at q and every stage:
+  // every point of the step lies in B = Q + G, G the hull of 0 and the stage
+  // displacements (one-sided where a joint moves one way). Each displacement
+  // is checked to lie in G before the next stage uses B.
+  V r2, r3, r4, D2, D3, D4, bk2, bk3, bk4, bdelta;
   Trig tb;
-  bool fits = false;
-  for (int growth = 0; growth <= 4 && !fits; ++growth) {
-    tb = trig(leg, {Q[0] + I(-g[0], g[0]), Q[1] + I(-g[1], g[1]), Q[2] + I(-g[2], g[2])});
-    if (sigmaMin(leg, tb).lower() < threshold) return out;
-    if (rk4) {
-      D2 = (h2 * rho) * k1;
-      r2 = (-h2) * dJ(leg, tb, I(0.5) * D2, k1);
-      k2 = Jinv(tb, cl.K * (cl.A2 * c + r2));
-      D3 = (h2 * rho) * k2;
-      r3 = (-h2) * (cl.K * r2 + dJ(leg, tb, unit * D3 - D2, k2));
-      k3 = Jinv(tb, cl.K * (cl.A3 * c + r3));
-      D4 = (h * rho) * k3;
-      r4 = (-h) * (cl.K * r3 + dJ(leg, tb, unit * D4 - D3, k3));
-      k4 = Jinv(tb, cl.K * (cl.A4 * c + r4));
-      delta = h6 * (k1 + I(2.0) * (k2 + k3) + k4);
-    } else {
-      delta = h * k1;
-    }
-    step = rho * delta;
-    fits = true;
-    for (int j = 0; j < 3; ++j) {
-      const I zero(0.0);
-      const double need = rk4 ? mag({step[j], D2[j], D3[j]}) > mag({D4[j], zero, zero})
-                                    ? mag({step[j], D2[j], D3[j]})
-                                    : mag({D4[j], zero, zero})
-                              : mag({step[j], zero, zero});
-      if (need > g[j]) {
-        fits = false;
-        g[j] = 2.0 * need;
+  bool b_ok = false;
+  if (plain_at_q) {
+    V G;
+    for (int j = 0; j < 3; ++j) G[j] = hull(I(0.0), (rk4 ? I(0.0, 1.25) : unit) * (h * rho) * k1[j]);
+    const auto inG = [&](const V& D) {
+      return subset(D[0], G[0]) && subset(D[1], G[1]) && subset(D[2], G[2]);
+    };
+    const auto grow = [&](const V& D) {
+      for (int j = 0; j < 3; ++j) {
+        const I H = hull(G[j], D[j]);
+        const double pad = 0.25 * width(H);
+        G[j] = I(H.lower() < G[j].lower() ? H.lower() - pad : G[j].lower(),
+                 H.upper() > G[j].upper() ? H.upper() + pad : G[j].upper());
       }
+    };
+    const auto plain = [&](const V& D, const V& eps, V* rate) {
+      const Trig ts = trig(leg, Q + D);
+      if (!(sigmaMin(leg, ts).lower() >= threshold)) return false;
+      *rate = Jinv(ts, cl.K * eps);
+      return finite(*rate);
+    };
+    bool applies = true;
+    for (int growth = 0; growth <= 6 && applies && !b_ok; ++growth) {
+      tb = trig(leg, Q + G);
+      if (rk4) {
+        D2 = (h2 * rho) * k1;
+        if (!inG(D2)) { grow(D2); continue; }
+        r2 = (-h2) * dJ(leg, tb, I(0.5) * D2, k1);
+        if (!(applies = plain(D2, cl.A2 * c + r2, &bk2))) break;
+        D3 = (h2 * rho) * bk2;
+        if (!inG(D3)) { grow(D3); continue; }
+        r3 = (-h2) * (cl.K * r2 + dJ(leg, tb, unit * D3 - D2, bk2));
+        if (!(applies = plain(D3, cl.A3 * c + r3, &bk3))) break;
+        D4 = (h * rho) * bk3;
+        if (!inG(D4)) { grow(D4); continue; }
+        r4 = (-h) * (cl.K * r3 + dJ(leg, tb, unit * D4 - D3, bk3));
+        if (!(applies = plain(D4, cl.A4 * c + r4, &bk4))) break;
+        bdelta = h6 * (k1 + I(2.0) * (bk2 + bk3) + bk4);
+      } else {
+        bdelta = h * k1;
+      }
+      if (!inG(rho * bdelta)) { grow(rho * bdelta); continue; }
+      b_ok = true;
     }
   }
-  if (!fits) return out;
-  if (std::isfinite(k.max_joint_speed_rad_s)) {
-    if (!(mag(rho * k1) <= vmax)) return out;
-    if (rk4 && !(mag(rho * k2) <= vmax && mag(rho * k3) <= vmax && mag(rho * k4) <= vmax))
-      return out;
-  }
-  V blocked = {I(0.0), I(0.0), I(0.0)}, seg = step;
-  for (int j = 0; j < 3; ++j) {
-    const I next = Q[j] + step[j];
-    const bool certainly = next.lower() > leg.q_max_rad(j) || next.upper() < leg.q_min_rad(j);
-    const bool possibly = next.upper() > leg.q_max_rad(j) || next.lower() < leg.q_min_rad(j);
-    if (cl.region.exclude_clamped && certainly) {
+
+  // The clamp: q_next - q = theta (rho delta), theta in [0, 1] on the joints
+  // that may pass a limit (with exclude_clamped: a box whose every step does is outside).
+  V blocked, seg;
+  const auto clampOf = [&](const V& delta) {
+    bool excluded = false;
+    for (int j = 0; j < 3; ++j) {
+      const I next = Q[j] + rho * delta[j];
+      const bool certainly = next.lower() > leg.q_max_rad(j) || next.upper() < leg.q_min_rad(j);
+      const bool possibly = next.upper() > leg.q_max_rad(j) || next.lower() < leg.q_min_rad(j);
+      excluded = excluded || (cl.region.exclude_clamped && certainly);
+      const bool acts = !cl.region.exclude_clamped && possibly;
+      blocked[j] = acts ? unit : I(0.0);
+      seg[j] = acts ? hull(I(0.0), delta[j]) : delta[j];
+    }
+    return excluded;
+  };
+  const auto meanValue = [&](const V& delta) {
+    const V step = rho * seg;
+    const V all = unit * step;
+    V R = rk4 ? h6 * (cl.K * (I(2.0) * (r2 + r3) + r4) + dJ(leg, tb, I(0.5) * step, k1) +
+                      I(2.0) * (dJ(leg, tb, all - D2, bk2) + dJ(leg, tb, all - D3, bk3)) +
+                      dJ(leg, tb, all - D4, bk4))
+              : h * dJ(leg, tb, I(0.5) * step, k1);
+    return R - J(tb, {blocked[0] * delta[0], blocked[1] * delta[1], blocked[2] * delta[2]});
+  };
+  const auto proves = [&](const V& R) {
+    const I n = form(cl.T, c) + I(2.0) * dot(c, cl.Z * R) - dot(R, cl.K * R);
+    const I v = form(cl.K, c);
+    if (undecided(n) || undecided(v) || !(n.lower() > 0.0) || !(v.lower() > 0.0)) return false;
+    out.leaf = Leaf::kProved;
+    out.bound = (I(1.0) - I(cl.region.margin) - I(n.lower()) / I(v.upper())).upper();
+    return true;
+  };
+  const bool b_fast = rk4 && b_ok && (tooFast(bk2) || tooFast(bk3) || tooFast(bk4));
+  if (b_ok && !b_fast) {
+    if (clampOf(bdelta)) {
       out.leaf = Leaf::kClamped;
       return out;
     }
-    if (!cl.region.exclude_clamped && possibly) {
-      blocked[j] = unit;
-      seg[j] = hull(I(0.0), step[j]);
-    }
+    if (proves(meanValue(bdelta))) return out;
+  }
+
+  // The direct form: stage errors c - (FK(q + rho s_i) - FK(q)) / rho, rates by
+  // the control law as implemented (damped or not).
+  V ak2, ak3, ak4, adelta;
+  bool a_ok = true;
+  const auto stage = [&](const V& si, V* rate) {
+    *rate = lawRates(leg, k.damping, trig(leg, Q + rho * si), cl.K * (c - chord(leg, tq, Q, rho, si)));
+    return finite(*rate);
+  };
+  if (rk4) {
+    a_ok = stage(h2 * k1, &ak2) && stage(h2 * ak2, &ak3) && stage(h * ak3, &ak4);
+    if (a_ok) adelta = h6 * (k1 + I(2.0) * (ak2 + ak3) + ak4);
+  } else {
+    adelta = h * k1;
+  }
+  if (!a_ok && !b_ok) return out;
+  const auto both = [&](const V& x, const V& y) -> V {
+    if (!a_ok) return y;
+    if (!b_ok) return x;
+    return {meet(x[0], y[0]), meet(x[1], y[1]), meet(x[2], y[2])};
+  };
+  const V delta = both(adelta, bdelta);
+  if (rk4 && (tooFast(both(ak2, bk2)) || tooFast(both(ak3, bk3)) || tooFast(both(ak4, bk4)))) return out;
+  if (clampOf(delta)) {
+    out.leaf = Leaf::kClamped;
+    return out;
   }
   V R;
-  const V F1 = dJ(leg, tb, I(0.5) * seg, k1);
-  if (rk4) {
-    const V all = unit * seg;
-    R = h6 * (cl.K * (I(2.0) * (r2 + r3) + r4) + F1 +
-              I(2.0) * (dJ(leg, tb, all - D2, k2) + dJ(leg, tb, all - D3, k3)) +
-              dJ(leg, tb, all - D4, k4));
-  } else {
-    R = h * F1;
-  }
-  R = R - J(tb, {blocked[0] * delta[0], blocked[1] * delta[1], blocked[2] * delta[2]});
-  const I n = form(cl.T, c) + I(2.0) * dot(c, cl.Z * R) - dot(R, cl.K * R);
-  const I v = form(cl.K, c);
-  if (undecided(n) || undecided(v) || !(n.lower() > 0.0) || !(v.lower() > 0.0)) return out;
-  out.leaf = Leaf::kProved;
-  out.bound = (I(1.0) - I(cl.region.margin) - I(n.lower()) / I(v.upper())).upper();
+  if (a_ok) R = chord(leg, tq, Q, rho, seg) - cl.Mw * c;
+  if (b_ok) R = a_ok ? both(R, meanValue(delta)) : meanValue(delta);
+  proves(R);
   return out;
 }
 

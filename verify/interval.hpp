@@ -116,6 +116,12 @@ inline Interval min(Interval a, Interval b) {
   return {std::min(a.lo, b.lo), std::min(a.hi, b.hi)};
 }
 
+/// The common part of two enclosures of the same quantity (lo > hi: they do
+/// not meet, which two sound enclosures of one value cannot do).
+inline Interval intersect(Interval a, Interval b) {
+  return {std::max(a.lo, b.lo), std::min(a.hi, b.hi)};
+}
+
 namespace detail {
 
 inline double widenDown(double x) {
@@ -154,6 +160,20 @@ inline Interval cos(Interval a) {
   if (detail::hitsPhase(a.lo, a.hi, 0.0)) r.hi = 1.0;
   if (detail::hitsPhase(a.lo, a.hi, M_PI)) r.lo = -1.0;
   return r;
+}
+
+/// sin(x) / x (1 at x = 0). Everywhere sinc(x) >= 1 - x^2 / 6 and sinc(x) >=
+/// -0.2173 (its minimum is -0.217234 at x = 4.4934); it is even and decreases on
+/// [0, pi], so over an interval within |x| <= 3 its range is [sinc(mag), sinc(mig)].
+inline Interval sinc(Interval a) {
+  if (!a.isFinite()) return {-0.2173, 1.0};
+  const double m = a.mag();
+  const double mig = a.containsZero() ? 0.0 : std::min(std::abs(a.lo), std::abs(a.hi));
+  if (m > 3.0) return {-0.2173, 1.0};
+  double lo = (Interval(1.0) - sqr(Interval(m)) * Interval(nextDown(1.0 / 6.0), nextUp(1.0 / 6.0))).lo;
+  if (m > 0.0) lo = std::max(lo, (sin(Interval(m)) / Interval(m)).lo);
+  const double hi = mig > 0.0 ? std::min(1.0, (sin(Interval(mig)) / Interval(mig)).hi) : 1.0;
+  return {lo, hi};
 }
 
 }  // namespace quadtrack::verify::iv

@@ -17,7 +17,7 @@ namespace {
 // and the threshold makes them agree with the exact values.
 constexpr double kBranchSlack = 1e-9;
 // B (the box holding every point of the step) is grown at most this often.
-constexpr int kMaxGrowths = 4;
+constexpr int kMaxGrowths = 6;
 
 V3 add(const V3& a, const V3& b) { return {a[0] + b[0], a[1] + b[1], a[2] + b[2]}; }
 V3 sub(const V3& a, const V3& b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }
@@ -127,6 +127,54 @@ Interval sigmaMin(const LegParams& leg, const Kin& k) {
   return min(abs(k.reach), p);
 }
 
+V3 controlRates(const LegParams& leg, const DampingParams& damping, const Kin& k, const V3& v) {
+  // The implementation decides the branch on its floating-point sigma_min:
+  // the exact sigma is taken 1e-9 relative either way of the enclosure's.
+  const Interval sigma = sigmaMin(leg, k);
+  const double threshold = damping.sigma_threshold_m;
+  if (sigma.lo * (1.0 - kBranchSlack) >= threshold) return jacobianInverseTimes(k, v);
+  // J = [b1 b2 b3] diag(reach, P), so J^T (J J^T + l2 I)^-1 is block-wise:
+  // reach / (reach^2 + l2) on the first axis and, for P (2x2),
+  // P^T (P P^T + l2 I)^-1 = (det P adj P + l2 P^T) / (det P^2 + l2 |P|_F^2 + l2^2).
+  const Interval ratio =
+      Interval(std::max(0.0, sigma.lo * (1.0 - kBranchSlack)), sigma.hi * (1.0 + kBranchSlack)) /
+      Interval(threshold);
+  const Interval open = Interval(1.0) - sqr(ratio);
+  const Interval l2 = Interval(std::max(0.0, open.lo), std::max(0.0, open.hi)) *
+                      sqr(Interval(damping.lambda_max_m));
+  const Interval t1 = k.c1 * v[1] - k.s1 * v[0];
+  const Interval t2 = k.c1 * v[0] + k.s1 * v[1];
+  const Interval& t3 = v[2];
+  const Interval F = sqr(k.du2) + sqr(k.du3) + sqr(k.dw2) + sqr(k.dw3);
+  const Interval den = sqr(k.det) + l2 * F + sqr(l2);
+  const V3 damped = {k.reach * t1 / (sqr(k.reach) + l2),
+                     (k.det * (k.dw3 * t2 - k.du3 * t3) + l2 * (k.du2 * t2 + k.dw2 * t3)) / den,
+                     (k.det * (k.du2 * t3 - k.dw2 * t2) + l2 * (k.du3 * t2 + k.dw3 * t3)) / den};
+  if (sigma.hi * (1.0 + kBranchSlack) < threshold) return damped;
+  const V3 plain = jacobianInverseTimes(k, v);
+  return {hull(plain[0], damped[0]), hull(plain[1], damped[1]), hull(plain[2], damped[2])};
+}
+
+V3 footDifference(const LegParams& leg, const Kin& k, const V3& Q, Interval rho, const V3& s) {
+  // cos(x + d) - cos(x) = -2 sin(x + d/2) sin(d/2), sin(x + d) - sin(x) =
+  // 2 cos(x + d/2) sin(d/2), and sin(rho s / 2) / rho = (s / 2) sinc(rho s / 2):
+  // no term grows as rho -> 0, and the result narrows with the box.
+  const double L2 = leg.a_m(1), L3 = leg.a_m(2);
+  const auto halfChord = [&](const Interval& si) { return 0.5 * si * sinc(0.5 * rho * si); };
+  const Interval s23 = s[1] + s[2];
+  const Interval t1 = Q[0] + leg.theta_offset_rad(0);
+  const Interval t2 = Q[1] + leg.theta_offset_rad(1);
+  const Interval t23 = t2 + Q[2] + leg.theta_offset_rad(2);
+  const Interval h1 = 0.5 * rho * s[0], h2 = 0.5 * rho * s[1], h23 = 0.5 * rho * s23;
+  const Interval S1 = halfChord(s[0]), S2 = halfChord(s[1]), S23 = halfChord(s23);
+  const Interval m2 = t2 + h2, m23 = t23 + h23, m1 = t1 + h1;
+  const Interval dReach = -2.0 * (L2 * sin(m2) * S2 + L3 * sin(m23) * S23);
+  const Interval dz = -2.0 * (L3 * cos(m23) * S23 + L2 * cos(m2) * S2);
+  const Interval c1n = cos(m1 + h1), s1n = sin(m1 + h1);
+  return {c1n * dReach - k.reach * (2.0 * sin(m1) * S1), s1n * dReach + k.reach * (2.0 * cos(m1) * S1),
+          dz};
+}
+
 }  // namespace enclosure_detail
 
 std::array<Interval, 3> faceVector(const StateBox& box) {
@@ -215,8 +263,8 @@ BoxEnclosure encloseStep(const StepModel& model, const StateBox& box) {
   }
 
   const Interval h(ctl.dt_s);
+  const Interval half = h * 0.5;
   const V3 Kc = mul(model.K, c);
-  const V3 k1 = jacobianInverseTimes(kq, Kc);
   const bool rk4 = ctl.integrator == Integrator::kRk4;
   const double threshold = ctl.damping.sigma_threshold_m * (1.0 + kBranchSlack);
   const bool speed_limited = std::isfinite(ctl.max_joint_speed_rad_s);
@@ -224,123 +272,243 @@ BoxEnclosure encloseStep(const StepModel& model, const StateBox& box) {
   const auto tooFast = [&](const V3& k) {
     return speed_limited && !(mag(scale(rho, k)) <= speed_max);
   };
+  const auto finite = [](const V3& v) {
+    return v[0].isFinite() && v[1].isFinite() && v[2].isFinite();
+  };
   out.sigma_lo = sigmaMin(leg, kq).lo;
-  if (out.sigma_lo < threshold) {
-    out.outcome = BoxOutcome::kUndecidedDamping;
-    out.damping_at_q = true;
+  const bool undamped_at_q = out.sigma_lo >= threshold;
+  const V3 k1 = controlRates(leg, ctl.damping, kq, Kc);
+  if (!finite(k1)) {
+    out.outcome = undamped_at_q ? BoxOutcome::kUndecidedBound : BoxOutcome::kUndecidedDamping;
+    out.damping_at_q = !undamped_at_q;
     return out;
   }
+  // How far the step reaches in q2, q3 (refined below): splitDimension cuts a
+  // box across the sigma boundary in q while it is wider than that.
+  out.growth_23 = (h * rho.hi).hi * std::max(k1[1].mag(), k1[2].mag());
   if (tooFast(k1)) {
     out.outcome = BoxOutcome::kUndecidedSpeed;
     return out;
   }
 
-  // B = Q + [-g, g] must hold every point of the step; grown until the
-  // displacements computed within it fit.
-  const Interval half = h * 0.5;
-  // Per joint: a fast first joint (the foot near its axis) must not widen B in q2, q3.
-  std::array<double, 3> g;
-  for (std::size_t j = 0; j < 3; ++j) g[j] = (rk4 ? 2.0 : 1.01) * (h * rho.hi).hi * k1[j].mag();
-  V3 r2, r3, r4, k2, k3, k4, D2, D3, D4, Dstep, delta;
+  // Two enclosures of the same step; each holds the true value, so their
+  // intersection does too. The direct form (A) evaluates every stage error as
+  // c - (FK(q + rho s_i) - FK(q)) / rho with footDifference and every stage's
+  // rates with the control law as implemented (damped or not): it narrows with
+  // the box, whatever dt. The mean-value form (B) writes the step as its exact
+  // linear part M c plus remainders bounded by FK's second derivatives over a
+  // box B holding the whole step: its dominant term is exact, so it is the
+  // tight one for small steps and wide boxes in c; it needs the plain inverse
+  // at every stage.
+  struct Stages {
+    bool ok = false;
+    V3 k2, k3, k4, delta;  // stage rates and the step / rho (unclamped)
+  };
+  // B: the stages, within B = Q + G, G one-sided where a joint moves one way
+  // (a box symmetric about Q reached twice as far towards the singular set as
+  // the step goes). Each stage's displacement is computed from the stages
+  // before it, so checking that it lies in G before the next stage uses B is an
+  // induction: when every check passes, every point the step evaluates lies in B.
+  Stages Bm;
+  V3 r2, r3, r4, D2, D3, D4;
   Kin kb;
-  bool fits = false;
-  for (int growth = 0; growth <= kMaxGrowths && !fits; ++growth) {
-    const V3 B = {Q[0] + Interval(-g[0], g[0]), Q[1] + Interval(-g[1], g[1]),
-                  Q[2] + Interval(-g[2], g[2])};
-    kb = kinematics(leg, B);
-    out.growth_23 = std::max(g[1], g[2]);
-    if (sigmaMin(leg, kb).lo < threshold) {
-      out.outcome = BoxOutcome::kUndecidedDamping;
-      return out;
+  if (undamped_at_q) {
+    V3 G;
+    {
+      const Interval reach = (rk4 ? Interval(0.0, 1.25) : Interval(0.0, 1.0)) * (h * rho);
+      for (std::size_t j = 0; j < 3; ++j) G[j] = hull(Interval(0.0), reach * k1[j]);
     }
-    if (rk4) {
-      D2 = scale(half * rho, k1);
-      // eps2 = A2 c + r2, r2 = -(h/2) E2, E2 in H(B) (D2 / 2) k1.
-      r2 = scale(-half, jacobianDerivativeTimes(leg, kb, scale(0.5, D2), k1));
-      k2 = jacobianInverseTimes(kb, mul(model.K, add(mul(model.A2, c), r2)));
-      D3 = scale(half * rho, k2);
-      const V3 seg3 = sub(scale(Interval(0.0, 1.0), D3), D2);
-      r3 = scale(-half, add(mul(model.K, r2), jacobianDerivativeTimes(leg, kb, seg3, k2)));
-      k3 = jacobianInverseTimes(kb, mul(model.K, add(mul(model.A3, c), r3)));
-      D4 = scale(h * rho, k3);
-      const V3 seg4 = sub(scale(Interval(0.0, 1.0), D4), D3);
-      r4 = scale(-h, add(mul(model.K, r3), jacobianDerivativeTimes(leg, kb, seg4, k3)));
-      k4 = jacobianInverseTimes(kb, mul(model.K, add(mul(model.A4, c), r4)));
-      delta = scale(h / 6.0, add(add(k1, scale(2.0, add(k2, k3))), k4));
-    } else {
-      delta = scale(h, k1);
-    }
-    Dstep = scale(rho, delta);
-    fits = true;
-    for (std::size_t j = 0; j < 3; ++j) {
-      double need = Dstep[j].mag();
-      if (rk4) need = std::max({need, D2[j].mag(), D3[j].mag(), D4[j].mag()});
-      if (need > g[j]) {
-        fits = false;
-        g[j] = 2.0 * need;
+    const auto inG = [&](const V3& D) {
+      for (std::size_t j = 0; j < 3; ++j)
+        if (D[j].lo < G[j].lo || D[j].hi > G[j].hi) return false;
+      return true;
+    };
+    // Grows G to hold D, with room for the next pass's slightly larger rates.
+    const auto growTo = [&](const V3& D) {
+      for (std::size_t j = 0; j < 3; ++j) {
+        const Interval H = hull(G[j], D[j]);
+        const double pad = 0.25 * (H.hi - H.lo);
+        G[j] = Interval(H.lo < G[j].lo ? H.lo - pad : G[j].lo, H.hi > G[j].hi ? H.hi + pad : G[j].hi);
       }
+    };
+    // The plain inverse at a stage point, or false (the form does not apply).
+    const auto stageRates = [&](const V3& D, const V3& eps, V3* k) {
+      const Kin ks = kinematics(leg, add(Q, D));
+      if (!(sigmaMin(leg, ks).lo >= threshold)) return false;
+      *k = jacobianInverseTimes(ks, mul(model.K, eps));
+      return finite(*k);
+    };
+    bool applies = true;
+    for (int growth = 0; growth <= kMaxGrowths && applies && !Bm.ok; ++growth) {
+      kb = kinematics(leg, add(Q, G));
+      if (rk4) {
+        D2 = scale(half * rho, k1);
+        if (!inG(D2)) { growTo(D2); continue; }
+        // eps2 = A2 c + r2, r2 = -(h/2) E2, E2 in H(B) (D2 / 2) k1.
+        r2 = scale(-half, jacobianDerivativeTimes(leg, kb, scale(0.5, D2), k1));
+        applies = stageRates(D2, add(mul(model.A2, c), r2), &Bm.k2);
+        if (!applies) break;
+        D3 = scale(half * rho, Bm.k2);
+        if (!inG(D3)) { growTo(D3); continue; }
+        const V3 seg3 = sub(scale(Interval(0.0, 1.0), D3), D2);
+        r3 = scale(-half, add(mul(model.K, r2), jacobianDerivativeTimes(leg, kb, seg3, Bm.k2)));
+        applies = stageRates(D3, add(mul(model.A3, c), r3), &Bm.k3);
+        if (!applies) break;
+        D4 = scale(h * rho, Bm.k3);
+        if (!inG(D4)) { growTo(D4); continue; }
+        const V3 seg4 = sub(scale(Interval(0.0, 1.0), D4), D3);
+        r4 = scale(-h, add(mul(model.K, r3), jacobianDerivativeTimes(leg, kb, seg4, Bm.k3)));
+        applies = stageRates(D4, add(mul(model.A4, c), r4), &Bm.k4);
+        if (!applies) break;
+        Bm.delta = scale(h / 6.0, add(add(k1, scale(2.0, add(Bm.k2, Bm.k3))), Bm.k4));
+      } else {
+        Bm.delta = scale(h, k1);
+      }
+      if (!inG(scale(rho, Bm.delta))) { growTo(scale(rho, Bm.delta)); continue; }
+      Bm.ok = true;
     }
   }
-  if (!fits) {
-    out.outcome = BoxOutcome::kUndecidedBound;
-    return out;
-  }
-  if (rk4 && (tooFast(k2) || tooFast(k3) || tooFast(k4))) {
-    out.outcome = BoxOutcome::kUndecidedSpeed;
-    return out;
-  }
-
   // The clamp after the step: q_next = clamp(q + rho delta) = q + theta (rho delta)
   // with theta_j in [0, 1] for the joints that may reach a limit.
-  V3 blocked;  // 1 - theta: [0, 1] where a clamp may act, else 0
-  V3 Dseg = Dstep;  // the step's displacements, over which the mean value is taken
-  bool any_clamp = false;
-  for (int j = 0; j < 3; ++j) {
-    const Interval next = Q[j] + Dstep[j];
-    const bool certainly = next.lo > leg.q_max_rad(j) || next.hi < leg.q_min_rad(j);
-    const bool possibly = next.hi > leg.q_max_rad(j) || next.lo < leg.q_min_rad(j);
-    if (model.exclude_clamped && certainly) {
+  struct Clamp {
+    bool excluded = false;  // (--exclude-clamped) every step of the box clamps a joint
+    bool any = false;
+    V3 blocked;             // 1 - theta: [0, 1] where a clamp may act, else 0
+    V3 delta_seg;           // (q_next - q) / rho: delta, or hull(0, delta) where a clamp may act
+  };
+  const auto clampOf = [&](const V3& delta) {
+    Clamp cl;
+    cl.delta_seg = delta;
+    for (int j = 0; j < 3; ++j) {
+      const Interval next = Q[j] + rho * delta[j];
+      const bool certainly = next.lo > leg.q_max_rad(j) || next.hi < leg.q_min_rad(j);
+      const bool possibly = next.hi > leg.q_max_rad(j) || next.lo < leg.q_min_rad(j);
+      if (model.exclude_clamped && certainly) cl.excluded = true;
+      cl.blocked[j] = Interval(0.0);
+      if (!model.exclude_clamped && possibly) {
+        cl.blocked[j] = Interval(0.0, 1.0);
+        cl.delta_seg[j] = hull(Interval(0.0), delta[j]);
+        cl.any = true;
+      }
+    }
+    return cl;
+  };
+  // R = w - M c, w = (FK(q_next) - FK(q)) / rho, by the mean-value form:
+  // w = (h/6) sum b_i (K eps_i + F_i), F_i in H(B) ([0,1] Dstep - D_i) k_i
+  // (F_1 with Dstep / 2); Euler: w = h (K c + F_1).
+  const auto meanValueRemainder = [&](const V3& delta, const Clamp& cl) {
+    const V3 Dseg = scale(rho, cl.delta_seg);
+    const V3 seg_all = scale(Interval(0.0, 1.0), Dseg);
+    V3 R;
+    const V3 F1 = jacobianDerivativeTimes(leg, kb, scale(0.5, Dseg), k1);
+    if (rk4) {
+      const V3 F2 = jacobianDerivativeTimes(leg, kb, sub(seg_all, D2), Bm.k2);
+      const V3 F3 = jacobianDerivativeTimes(leg, kb, sub(seg_all, D3), Bm.k3);
+      const V3 F4 = jacobianDerivativeTimes(leg, kb, sub(seg_all, D4), Bm.k4);
+      const V3 Kr = mul(model.K, add(scale(2.0, add(r2, r3)), r4));
+      const V3 F = add(add(F1, scale(2.0, add(F2, F3))), F4);
+      R = scale(h / 6.0, add(Kr, F));
+    } else {
+      R = scale(h, F1);
+    }
+    if (cl.any) {
+      const V3 lost = {cl.blocked[0] * delta[0], cl.blocked[1] * delta[1], cl.blocked[2] * delta[2]};
+      R = sub(R, jacobianTimes(kb, lost));
+    }
+    return R;
+  };
+  // N' = c^T T c + 2 c^T Z R - R^T K R > 0 proves the box.
+  const auto decide = [&](const V3& R) {
+    for (const Interval& x : R) {
+      if (!(x.lo <= x.hi)) {  // two sound enclosures always meet: never taken
+        out.outcome = BoxOutcome::kUndecidedBound;
+        return;
+      }
+    }
+    const Interval n = quadratic(model.T, c) + 2.0 * dot(c, mul(model.Z, R)) -
+                       dot(R, mul(model.K, R));
+    const Interval v = quadratic(model.K, c);
+    out.decrease = n / v;
+    if (n.lo > 0.0 && v.lo > 0.0) {
+      out.outcome = BoxOutcome::kProved;
+      out.ratio_bound = (Interval(1.0) - Interval(model.margin) - Interval(n.lo) / Interval(v.hi)).hi;
+    } else {
+      out.outcome = BoxOutcome::kUndecidedBound;
+    }
+  };
+  const auto speedLimited = [&](const Stages& st) {
+    return rk4 && (tooFast(st.k2) || tooFast(st.k3) || tooFast(st.k4));
+  };
+
+  // The mean-value form alone proves most boxes of small steps: the direct
+  // form is computed only for the others.
+  if (Bm.ok && !speedLimited(Bm)) {
+    const Clamp cl = clampOf(Bm.delta);
+    if (cl.excluded) {
       out.outcome = BoxOutcome::kExcludedClamped;
       return out;
     }
-    blocked[j] = Interval(0.0);
-    if (!model.exclude_clamped && possibly) {
-      blocked[j] = Interval(0.0, 1.0);
-      Dseg[j] = hull(Interval(0.0), Dstep[j]);
-      any_clamp = true;
+    out.growth_23 = std::max(rho.hi * Bm.delta[1].mag(), rho.hi * Bm.delta[2].mag());
+    decide(meanValueRemainder(Bm.delta, cl));
+    if (out.outcome == BoxOutcome::kProved) return out;
+  }
+
+  // A: the stages.
+  Stages A;
+  bool damping_seen = false;
+  {
+    const auto rates = [&](const V3& si, const V3& eps, V3* k) {
+      const Kin ks = kinematics(leg, add(Q, scale(rho, si)));
+      if (!(sigmaMin(leg, ks).lo >= threshold)) damping_seen = true;
+      *k = controlRates(leg, ctl.damping, ks, mul(model.K, eps));
+      return finite(*k);
+    };
+    const auto stageError = [&](const V3& si) { return sub(c, footDifference(leg, kq, Q, rho, si)); };
+    if (rk4) {
+      const V3 s2 = scale(half, k1);
+      A.ok = rates(s2, stageError(s2), &A.k2);
+      const V3 s3 = scale(half, A.k2);
+      A.ok = A.ok && rates(s3, stageError(s3), &A.k3);
+      const V3 s4 = scale(h, A.k3);
+      A.ok = A.ok && rates(s4, stageError(s4), &A.k4);
+      if (A.ok) A.delta = scale(h / 6.0, add(add(k1, scale(2.0, add(A.k2, A.k3))), A.k4));
+    } else {
+      A.ok = true;
+      A.delta = scale(h, k1);
     }
   }
 
-  // w = (h/6) sum b_i (K eps_i + F_i), F_i in H(B) ([0,1] Dstep - D_i) k_i
-  // (F_1 with Dstep / 2); Euler: w = h (K c + F_1). R = w - M c.
-  const V3 seg_all = scale(Interval(0.0, 1.0), Dseg);
+  if (!A.ok && !Bm.ok) {
+    out.outcome = damping_seen ? BoxOutcome::kUndecidedDamping : BoxOutcome::kUndecidedBound;
+    return out;
+  }
+  const auto both = [&](const V3& a, const V3& b) -> V3 {
+    if (!A.ok) return b;
+    if (!Bm.ok) return a;
+    return {intersect(a[0], b[0]), intersect(a[1], b[1]), intersect(a[2], b[2])};
+  };
+  Stages S;
+  S.k2 = both(A.k2, Bm.k2);
+  S.k3 = both(A.k3, Bm.k3);
+  S.k4 = both(A.k4, Bm.k4);
+  S.delta = both(A.delta, Bm.delta);
+  if (speedLimited(S)) {
+    out.outcome = BoxOutcome::kUndecidedSpeed;
+    return out;
+  }
+  const Clamp cl = clampOf(S.delta);
+  if (cl.excluded) {
+    out.outcome = BoxOutcome::kExcludedClamped;
+    return out;
+  }
+  out.growth_23 = std::max(rho.hi * S.delta[1].mag(), rho.hi * S.delta[2].mag());
   V3 R;
-  const V3 F1 = jacobianDerivativeTimes(leg, kb, scale(0.5, Dseg), k1);
-  if (rk4) {
-    const V3 F2 = jacobianDerivativeTimes(leg, kb, sub(seg_all, D2), k2);
-    const V3 F3 = jacobianDerivativeTimes(leg, kb, sub(seg_all, D3), k3);
-    const V3 F4 = jacobianDerivativeTimes(leg, kb, sub(seg_all, D4), k4);
-    const V3 Kr = mul(model.K, add(scale(2.0, add(r2, r3)), r4));
-    const V3 F = add(add(F1, scale(2.0, add(F2, F3))), F4);
-    R = scale(h / 6.0, add(Kr, F));
-  } else {
-    R = scale(h, F1);
+  if (A.ok) R = sub(footDifference(leg, kq, Q, rho, cl.delta_seg), mul(model.M, c));
+  if (Bm.ok) {
+    const V3 Rb = meanValueRemainder(S.delta, cl);
+    R = A.ok ? V3{intersect(R[0], Rb[0]), intersect(R[1], Rb[1]), intersect(R[2], Rb[2])} : Rb;
   }
-  if (any_clamp) {
-    const V3 lost = {blocked[0] * delta[0], blocked[1] * delta[1], blocked[2] * delta[2]};
-    R = sub(R, jacobianTimes(kb, lost));
-  }
-
-  const Interval n = quadratic(model.T, c) + 2.0 * dot(c, mul(model.Z, R)) -
-                     dot(R, mul(model.K, R));
-  const Interval v = quadratic(model.K, c);
-  out.decrease = n / v;
-  if (n.lo > 0.0 && v.lo > 0.0) {
-    out.outcome = BoxOutcome::kProved;
-    out.ratio_bound = (Interval(1.0) - Interval(model.margin) - Interval(n.lo) / Interval(v.hi)).hi;
-  } else {
-    out.outcome = BoxOutcome::kUndecidedBound;
-  }
+  decide(R);
   return out;
 }
 

@@ -101,3 +101,35 @@ TEST_CASE("sin and cos contain the values at hard arguments and at their extrema
     }
   }
 }
+
+TEST_CASE("sinc contains sin(x)/x over intervals through 0, near pi and beyond, and holds 1 at 0") {
+  using quadtrack::verify::iv::sinc;
+  CHECK(sinc(Interval(0.0)).contains(1.0));
+  CHECK(sinc(Interval(0.0)).lo >= 1.0 - 1e-15);
+  CHECK(sinc(Interval(-1e-300, 1e-300)).contains(1.0));
+  // Its minimum, -0.2172336 at x = 4.4934, lies within the wide-interval bound.
+  CHECK(sinc(Interval(4.0, 5.0)).lo <= -0.2172336282112217);
+  std::mt19937_64 rng(17);
+  std::uniform_real_distribution<double> centre(-6.0, 6.0), unit(0.0, 1.0);
+  for (int k = 0; k < 20000; ++k) {
+    const double w = k % 3 == 0 ? 1e-6 * unit(rng) : 2.0 * unit(rng) * unit(rng);
+    const double lo = centre(rng) * (k % 5 == 0 ? 1e-3 : 1.0), hi = lo + w;
+    const Interval s = sinc(Interval(lo, hi));
+    REQUIRE(s.lo <= s.hi);
+    for (int j = 0; j < 4; ++j) {
+      const double x = j == 0 ? lo : j == 1 ? hi : lo + (hi - lo) * unit(rng);
+      const long double v = x == 0.0 ? 1.0L : sinl(static_cast<long double>(x)) / x;
+      REQUIRE(static_cast<long double>(s.lo) <= v);
+      REQUIRE(v <= static_cast<long double>(s.hi));
+    }
+  }
+}
+
+TEST_CASE("intersect keeps the common part of two enclosures of one value") {
+  using quadtrack::verify::iv::intersect;
+  const Interval a = intersect(Interval(-1.0, 2.0), Interval(0.5, 3.0));
+  CHECK(a.lo == 0.5);
+  CHECK(a.hi == 2.0);
+  const Interval disjoint = intersect(Interval(0.0, 1.0), Interval(2.0, 3.0));
+  CHECK_FALSE(disjoint.lo <= disjoint.hi);  // the caller's signal that they cannot both hold
+}

@@ -15,7 +15,10 @@ using Eigen::Vector3d;
 
 namespace {
 constexpr double kHessianTol = 1e-7;     // absolute, FD of analytic first derivatives
-constexpr double kGradientTol = 1e-8;
+// Central differences at h = sqrt(eps) carry a rounding error of about
+// eps |c| / h = 1.5e-8 |c| (|c| up to ~1 here): 1e-8 was at that noise and
+// failed on an unlucky draw (1.01e-8); 5e-8 stays well below any real error.
+constexpr double kGradientTol = 5e-8;
 constexpr double kSigmaS = 0.012;        // a required sigma_min [m/rad] in the checks
 
 LegParams legWithOffsets() {

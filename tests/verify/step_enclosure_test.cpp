@@ -95,6 +95,61 @@ TEST_CASE("the second-derivative enclosure contains d/dt J(q + t d) b by finite 
   }
 }
 
+namespace {
+// Encloses the step over random boxes of the leg's joint space (faces, c and
+// rho random too) and checks that every sampled state's decrease, by
+// integrateStep, lies in the enclosure; returns how many states were compared.
+int compareSteps(const LegParams& leg, const ControllerParams& ctl, double sigma_min,
+                 bool exclude, RandomBox& r) {
+  const double margin = 0.001;
+  const StepModel model = makeStepModel(leg, ctl, 0.02, sigma_min, margin, exclude);
+  int compared = 0;
+  for (int b = 0; b < kBoxes; ++b) {
+    Vector3d lo, hi;
+    r.qBox(leg, 0.05, &lo, &hi);
+    StateBox box;
+    box.face = static_cast<int>(r.unit(r.rng) * 6.0) % 6;
+    for (int i = 0; i < 3; ++i) {
+      box.lo[static_cast<std::size_t>(i)] = lo(i);
+      box.hi[static_cast<std::size_t>(i)] = hi(i);
+    }
+    for (int i = 3; i < 5; ++i) {
+      box.lo[static_cast<std::size_t>(i)] = -1.0 + 1.8 * r.unit(r.rng);
+      box.hi[static_cast<std::size_t>(i)] = box.lo[static_cast<std::size_t>(i)] + 0.2 * r.unit(r.rng);
+    }
+    box.lo[5] = 0.001 + 0.01 * r.unit(r.rng);
+    box.hi[5] = box.lo[5] + 0.005 * r.unit(r.rng);
+    const BoxEnclosure e = encloseStep(model, box);
+    if (e.outcome != BoxOutcome::kProved && e.outcome != BoxOutcome::kUndecidedBound) continue;
+    for (int p = 0; p < kPointsPerBox; ++p) {
+      const Vector3d q = r.point(lo, hi);
+      std::array<double, 3> c{};
+      for (int i = 0, free = 3; i < 3; ++i) {
+        if (i == box.face / 2) {
+          c[static_cast<std::size_t>(i)] = box.face % 2 == 0 ? 1.0 : -1.0;
+        } else {
+          c[static_cast<std::size_t>(i)] =
+              box.lo[static_cast<std::size_t>(free)] +
+              (box.hi[static_cast<std::size_t>(free)] - box.lo[static_cast<std::size_t>(free)]) * r.unit(r.rng);
+          ++free;
+        }
+      }
+      const double rho = box.lo[5] + (box.hi[5] - box.lo[5]) * r.unit(r.rng);
+      const Vector3d ev = rho * Vector3d(c[0], c[1], c[2]);
+      if (ev.norm() > 0.02) continue;  // outside the ball: the enclosure cuts rho there
+      const LyapunovState s = evaluateState(leg, ctl, q, footPosition(leg, q) + ev);
+      if (exclude && s.clamped) continue;
+      // decrease = 1 - ratio - G; the double evaluation's own rounding is
+      // ~1e-16 / rho relative.
+      CHECK(inside(e.decrease, 1.0 - s.ratio - margin, 1e-9));
+      if (e.outcome == BoxOutcome::kProved) CHECK(s.ratio <= e.ratio_bound + 1e-9);
+      ++compared;
+    }
+  }
+  return compared;
+}
+}  // namespace
+
 TEST_CASE("the step enclosure contains the decrease of integrateStep at sampled states") {
   const LegParams leg = paper::leg();
   RandomBox r;
@@ -103,52 +158,93 @@ TEST_CASE("the step enclosure contains the decrease of integrateStep at sampled 
       ControllerParams ctl = paper::controller();
       ctl.integrator = integrator;
       ctl.dt_s = integrator == Integrator::kEuler ? 0.02 : 0.05;  // larger steps, larger remainders
-      const double margin = 0.001;
-      const StepModel model = makeStepModel(leg, ctl, 0.02, 0.01, margin, exclude);
-      int compared = 0;
-      for (int b = 0; b < kBoxes; ++b) {
-        Vector3d lo, hi;
-        r.qBox(leg, 0.05, &lo, &hi);
-        StateBox box;
-        box.face = static_cast<int>(r.unit(r.rng) * 6.0) % 6;
-        for (int i = 0; i < 3; ++i) {
-          box.lo[static_cast<std::size_t>(i)] = lo(i);
-          box.hi[static_cast<std::size_t>(i)] = hi(i);
-        }
-        for (int i = 3; i < 5; ++i) {
-          box.lo[static_cast<std::size_t>(i)] = -1.0 + 1.8 * r.unit(r.rng);
-          box.hi[static_cast<std::size_t>(i)] = box.lo[static_cast<std::size_t>(i)] + 0.2 * r.unit(r.rng);
-        }
-        box.lo[5] = 0.001 + 0.01 * r.unit(r.rng);
-        box.hi[5] = box.lo[5] + 0.005 * r.unit(r.rng);
-        const BoxEnclosure e = encloseStep(model, box);
-        if (e.outcome != BoxOutcome::kProved && e.outcome != BoxOutcome::kUndecidedBound) continue;
-        for (int p = 0; p < kPointsPerBox; ++p) {
-          const Vector3d q = r.point(lo, hi);
-          std::array<double, 3> c{};
-          for (int i = 0, free = 3; i < 3; ++i) {
-            if (i == box.face / 2) {
-              c[static_cast<std::size_t>(i)] = box.face % 2 == 0 ? 1.0 : -1.0;
-            } else {
-              c[static_cast<std::size_t>(i)] =
-                  box.lo[static_cast<std::size_t>(free)] +
-                  (box.hi[static_cast<std::size_t>(free)] - box.lo[static_cast<std::size_t>(free)]) * r.unit(r.rng);
-              ++free;
-            }
-          }
-          const double rho = box.lo[5] + (box.hi[5] - box.lo[5]) * r.unit(r.rng);
-          const Vector3d ev = rho * Vector3d(c[0], c[1], c[2]);
-          if (ev.norm() > 0.02) continue;  // outside the ball: the enclosure cuts rho there
-          const LyapunovState s = evaluateState(leg, ctl, q, footPosition(leg, q) + ev);
-          if (exclude && s.clamped) continue;
-          // decrease = 1 - ratio - G; the double evaluation's own rounding is
-          // ~1e-16 / rho relative.
-          CHECK(inside(e.decrease, 1.0 - s.ratio - margin, 1e-9));
-          if (e.outcome == BoxOutcome::kProved) CHECK(s.ratio <= e.ratio_bound + 1e-9);
-          ++compared;
-        }
-      }
-      CHECK(compared > 500);
+      CHECK(compareSteps(leg, ctl, 0.01, exclude, r) > 500);
+    }
+  }
+}
+
+TEST_CASE("the step enclosure contains the decrease where the damped law acts, at q or at a stage") {
+  // A damping threshold of 3 cm/rad makes a large part of the joint space
+  // damped; with no sigma bound the region holds those states at q, and
+  // dt = 0.2 s carries the RK4 stages of many others across the threshold.
+  const LegParams leg = paper::leg();
+  RandomBox r;
+  ControllerParams ctl = paper::controller();
+  ctl.damping.sigma_threshold_m = 0.03;
+  ctl.damping.lambda_max_m = 0.02;
+  for (double dt : {0.01, 0.2}) {
+    ctl.dt_s = dt;
+    CHECK(compareSteps(leg, ctl, 0.0, true, r) > 500);
+    CHECK(compareSteps(leg, ctl, 0.0, false, r) > 500);
+  }
+}
+
+TEST_CASE("the control-law enclosure contains the implementation's qdot, damped or not") {
+  const LegParams leg = paper::leg();
+  RandomBox r;
+  ControllerParams ctl = paper::controller();
+  ctl.K = Eigen::Matrix3d::Identity();  // controlLaw's v = K e = e
+  ctl.damping.sigma_threshold_m = 0.03;
+  ctl.damping.lambda_max_m = 0.02;
+  int damped = 0, plain = 0;
+  for (int b = 0; b < kBoxes; ++b) {
+    Vector3d lo, hi;
+    const ed::V3 Q = r.qBox(leg, 0.02, &lo, &hi);
+    const ed::Kin k = ed::kinematics(leg, Q);
+    const Vector3d v(0.3, -1.2, 0.7);
+    const ed::V3 rates = ed::controlRates(leg, ctl.damping, k, {Interval(v(0)), Interval(v(1)), Interval(v(2))});
+    if (!(rates[0].isFinite() && rates[1].isFinite() && rates[2].isFinite())) continue;
+    for (int p = 0; p < kPointsPerBox; ++p) {
+      const Vector3d q = r.point(lo, hi);
+      const LegKinematics kin = legKinematics(leg, q);
+      const ControlCommand cmd = controlLaw(ctl, kin.J_HF_q, kin.sigmaMin(), v, Vector3d::Zero());
+      for (int i = 0; i < 3; ++i)
+        CHECK(inside(rates[static_cast<std::size_t>(i)], cmd.qdot_rad_s(i), 1e-9 * std::abs(cmd.qdot_rad_s(i))));
+      (cmd.lambda_m > 0.0 ? damped : plain) += 1;
+    }
+  }
+  CHECK(damped > 100);
+  CHECK(plain > 100);
+}
+
+TEST_CASE("the chord enclosure contains (FK(q + rho s) - FK(q)) / rho, also as rho -> 0") {
+  const LegParams leg = paper::leg();
+  RandomBox r;
+  for (int b = 0; b < kBoxes; ++b) {
+    Vector3d lo, hi;
+    // Every other box narrow, so that the enclosure is tight and a wrong term shows.
+    const bool narrow = b % 2 == 1;
+    const ed::V3 Q = r.qBox(leg, narrow ? 1e-7 : 0.05, &lo, &hi);
+    // rho from [0, tiny] to [0.01, 0.03]; s up to 60 rad per unit error (a
+    // 2 cm error moving a joint by up to 1.2 rad).
+    const double rho_lo = b % 3 == 0 ? 0.0 : 0.01 * r.unit(r.rng);
+    const double rho_hi = rho_lo + (b % 3 == 0 ? 1e-12 : (narrow ? 1e-9 : 0.02) * r.unit(r.rng));
+    ed::V3 S;
+    Vector3d s_lo, s_hi;
+    for (int i = 0; i < 3; ++i) {
+      s_lo(i) = 120.0 * r.unit(r.rng) - 60.0;
+      s_hi(i) = s_lo(i) + (narrow ? 1e-7 : 2.0) * r.unit(r.rng);
+      S[static_cast<std::size_t>(i)] = Interval(s_lo(i), s_hi(i));
+    }
+    const ed::V3 d = ed::footDifference(leg, ed::kinematics(leg, Q), Q, Interval(rho_lo, rho_hi), S);
+    for (int p = 0; p < kPointsPerBox; ++p) {
+      const Vector3d q = r.point(lo, hi), s = r.point(s_lo, s_hi);
+      const double rho = rho_lo + (rho_hi - rho_lo) * r.unit(r.rng);
+      using V3L = Eigen::Matrix<long double, 3, 1>;
+      const V3L a = leg.a_m.cast<long double>();
+      const V3L theta = (q + leg.theta_offset_rad).cast<long double>();
+      // The reference in long double; at rho ~ 0 the derivative J(q) s.
+      const Vector3d ref =
+          rho > 1e-9 ? ((footPositionDh<long double>(a, theta + static_cast<long double>(rho) * s.cast<long double>()) -
+                         footPositionDh<long double>(a, theta)) /
+                        static_cast<long double>(rho))
+                           .cast<double>()
+                     : Vector3d(footJacobian(leg, q) * s);
+      const double slack = rho > 1e-9 ? 1e-12 / rho : 1e-8 * s.norm();
+      for (int i = 0; i < 3; ++i) CHECK(inside(d[static_cast<std::size_t>(i)], ref(i), slack));
+    }
+    if (narrow) {
+      for (const Interval& x : d) CHECK(x.width() < 1e-4 * (1.0 + x.mag()));
     }
   }
 }
