@@ -189,29 +189,33 @@ std::vector<Eigen::Vector2d> floorFacingEdges(const Image& im, const cv::Mat& pa
 // contours gave. A flood fill from the border: no contour tracing, no polygon.
 cv::Mat fillHoles(const cv::Mat& region) {
   cv::Mat filled(region.size(), CV_8U, cv::Scalar(255));
-  std::vector<cv::Point> open;  // reached from the border, neighbours not yet seen
-  const auto reach = [&](int x, int y) {
-    std::uint8_t& f = filled.at<std::uint8_t>(y, x);
-    if (f && !region.at<std::uint8_t>(y, x)) {
-      f = 0;
-      open.emplace_back(x, y);
+  CV_Assert(region.isContinuous() && filled.isContinuous());
+  const std::uint8_t* in = region.ptr<std::uint8_t>();
+  std::uint8_t* out = filled.ptr<std::uint8_t>();
+  const int cols = region.cols, n = region.rows * region.cols;
+  std::vector<int> open;  // pixels reached from the border, neighbours not yet seen
+  const auto reach = [&](int i) {
+    if (out[i] && !in[i]) {
+      out[i] = 0;
+      open.push_back(i);
     }
   };
-  for (int x = 0; x < region.cols; ++x) {
-    reach(x, 0);
-    reach(x, region.rows - 1);
+  for (int x = 0; x < cols; ++x) {
+    reach(x);
+    reach(n - cols + x);
   }
-  for (int y = 0; y < region.rows; ++y) {
-    reach(0, y);
-    reach(region.cols - 1, y);
+  for (int i = 0; i < n; i += cols) {
+    reach(i);
+    reach(i + cols - 1);
   }
   while (!open.empty()) {
-    const cv::Point p = open.back();
+    const int i = open.back();
     open.pop_back();
-    if (p.x > 0) reach(p.x - 1, p.y);
-    if (p.x + 1 < region.cols) reach(p.x + 1, p.y);
-    if (p.y > 0) reach(p.x, p.y - 1);
-    if (p.y + 1 < region.rows) reach(p.x, p.y + 1);
+    const int x = i % cols;
+    if (x > 0) reach(i - 1);
+    if (x + 1 < cols) reach(i + 1);
+    if (i >= cols) reach(i - cols);
+    if (i + cols < n) reach(i + cols);
   }
   return filled;
 }
@@ -805,19 +809,22 @@ std::vector<Segment> segmentBlob(const cv::Mat& labels, const cv::Mat& votes, co
     object_of[static_cast<std::size_t>(r)] =
         static_cast<int>(std::lower_bound(roots.begin(), roots.end(), root) - roots.begin());
   }
+  // One pass for every object's votes and mask; the small ones are dropped after.
   const std::size_t vote_labels = classes + 2;
   std::vector<int> counts(roots.size() * vote_labels, 0);
+  std::vector<cv::Mat> masks(roots.size());
+  for (cv::Mat& m : masks) m = cv::Mat::zeros(labels.size(), CV_8U);
   for (int y = 0; y < labels.rows; ++y) {
     const int* in = region.ptr<int>(y);
     const std::uint8_t* v = votes.ptr<std::uint8_t>(y);
     for (int x = 0; x < labels.cols; ++x) {
-      if (in[x])
-        ++counts[static_cast<std::size_t>(object_of[static_cast<std::size_t>(in[x])]) * vote_labels +
-                 v[x]];
+      if (!in[x]) continue;
+      const std::size_t object = static_cast<std::size_t>(object_of[static_cast<std::size_t>(in[x])]);
+      ++counts[object * vote_labels + v[x]];
+      masks[object].ptr<std::uint8_t>(y)[x] = 255;
     }
   }
   std::vector<Segment> segments;
-  std::vector<int> segment_of(roots.size(), -1);  // per object; -1 when too small
   for (std::size_t object = 0; object < roots.size(); ++object) {
     const int* c = counts.data() + object * vote_labels;
     const int total = std::accumulate(c, c + vote_labels, 0);
@@ -833,17 +840,8 @@ std::vector<Segment> segmentBlob(const cv::Mat& labels, const cv::Mat& votes, co
       if (c[k + 2]) seg.vote.shares.emplace_back(palette.classes[k].name, double(c[k + 2]) / total);
     }
     if (c[1]) seg.vote.shares.emplace_back(roleName(Role::kUnknown), double(c[1]) / total);
-    seg.mask = cv::Mat::zeros(labels.size(), CV_8U);
-    segment_of[object] = static_cast<int>(segments.size());
+    seg.mask = std::move(masks[object]);
     segments.push_back(std::move(seg));
-  }
-  for (int y = 0; !segments.empty() && y < labels.rows; ++y) {
-    const int* in = region.ptr<int>(y);
-    for (int x = 0; x < labels.cols; ++x) {
-      if (!in[x]) continue;
-      const int s = segment_of[static_cast<std::size_t>(object_of[static_cast<std::size_t>(in[x])])];
-      if (s >= 0) segments[static_cast<std::size_t>(s)].mask.ptr<std::uint8_t>(y)[x] = 255;
-    }
   }
   return segments;
 }
