@@ -237,6 +237,51 @@ TEST_CASE("the highlight on a disc is filled: its area is the whole disc's") {
   CHECK(std::abs(r.objects.front().world->radius_m - 0.4) < kRoundTripM);
 }
 
+// The pixels of a mask's outer contours, filled: the holes' definition
+// (4-connected background that the floor cannot reach) by OpenCV's tracing.
+int filledByContours(const cv::Mat& mask) {
+  std::vector<std::vector<cv::Point>> outer;
+  cv::findContours(mask, outer, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_SIMPLE);
+  cv::Mat filled = cv::Mat::zeros(mask.size(), CV_8U);
+  cv::drawContours(filled, outer, -1, cv::Scalar(255), cv::FILLED);
+  return cv::countNonZero(filled);
+}
+
+TEST_CASE("a ring's inside is a hole behind a diagonal crack, and floor behind a straight one") {
+  const cv::Vec3b floor(176, 182, 186);
+  const cv::Scalar red(kRed[0], kRed[1], kRed[2]);
+  const cv::Point centre(100, 100);
+  constexpr int kOuter = 30, kInner = 12;
+  for (const bool diagonal : {true, false}) {
+    CAPTURE(diagonal);
+    cv::Mat image(200, 200, CV_8UC3, cv::Scalar(floor));
+    cv::circle(image, centre, kOuter, red, cv::FILLED);
+    cv::circle(image, centre, kInner, cv::Scalar(floor), cv::FILLED);
+    // A one-pixel crack through the ring's wall, from the hole to the floor:
+    // diagonal, its pixels touch only at corners (no path of 4-neighbours).
+    for (int i = kInner - 4; i <= kOuter + 4; ++i) {
+      const cv::Point p = diagonal ? centre + cv::Point(i, i) : centre + cv::Point(0, i);
+      image.at<cv::Vec3b>(p) = floor;
+    }
+    cv::Mat mask;
+    cv::inRange(image, red, red, mask);
+    const DetectionResult r = detectObjects(image, kPalette);
+    REQUIRE_FALSE(r.objects.empty());
+    int area = 0;
+    for (const DetectedObject& o : r.objects) {
+      CHECK(o.name == "red");
+      area += o.area_px;  // a split shares the filled blob's pixels out
+    }
+    CHECK(area == filledByContours(mask));
+    const double ring = M_PI * (kOuter * kOuter - kInner * kInner);
+    if (diagonal) {
+      CHECK(area > 1.1 * ring);  // the hole filled
+    } else {
+      CHECK(area < 1.05 * ring);
+    }
+  }
+}
+
 TEST_CASE("OpenCV's detect_blob.png: shapes, a ring, touching blobs and colour gradients") {
   const cv::Mat image = readColorImage(test::kVisionData + "/detect_blob.png");
   const DetectionResult r = detectObjects(image, kPalette);
