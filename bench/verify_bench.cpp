@@ -7,6 +7,7 @@
 #include <benchmark/benchmark.h>
 
 #include <cmath>
+#include <string>
 
 #include "quadtrack/paper/paper.hpp"
 #include "quadtrack/verify/certify.hpp"
@@ -99,6 +100,31 @@ void BM_CertifyBoxes_2e4(benchmark::State& state) {
       static_cast<double>(report.total), benchmark::Counter::kIsIterationInvariantRate);
 }
 BENCHMARK(BM_CertifyBoxes_2e4)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// The case end to end: the paper leg on its whole joint box (sigma_min
+// >= 0.01, |e| <= 2 cm, clamped states excluded, K = 5 I, RK4, dt = 1 ms),
+// `arg` threads, once. An error unless the verdict is certified.
+void BM_Certify_paper_leg(benchmark::State& state) {
+  CertifyRegion region;
+  region.sigma_min_m = 0.01;
+  region.radius_m = 0.02;
+  region.exclude_clamped = true;
+  CertifySearch search;
+  search.jobs = static_cast<int>(state.range(0));
+  CertifyReport report;
+  for (auto _ : state) {
+    report = certifyLyapunov(paper::leg(), paper::controller(), region, search);
+    benchmark::DoNotOptimize(report.proved);
+  }
+  if (report.verdict != Verdict::kCertified) {
+    state.SkipWithError((std::string("verdict ") + verdictName(report.verdict)).c_str());
+    return;
+  }
+  state.counters["boxes"] = static_cast<double>(report.total);
+  state.counters["boxes_per_second"] = benchmark::Counter(
+      static_cast<double>(report.total), benchmark::Counter::kIsIterationInvariantRate);
+}
+BENCHMARK(BM_Certify_paper_leg)->Arg(2)->Iterations(1)->Unit(benchmark::kSecond)->UseRealTime();
 
 // The peer: the same step at 20000 single states of the patch (evaluateState,
 // the falsifier's evaluation), one thread.
