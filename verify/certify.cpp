@@ -4,12 +4,16 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <functional>
 #include <limits>
+#include <optional>
+#include <stdexcept>
 #include <nlohmann/json.hpp>
 #include <thread>
 
 #include "quadtrack/common/parallel.hpp"
 #include "quadtrack/common/param_error.hpp"
+#include "quadtrack/mpi/mpi.hpp"
 #include "verify/certificate_format.hpp"
 #include "verify/step_enclosure.hpp"
 
@@ -188,6 +192,372 @@ void requireSigmaReachable(const LegParams& leg, double sigma_min) {
                    formatNumber(sigma_min));
 }
 
+// --- the search: a frontier, then its subtrees over the MPI ranks -----------
+//
+// Every box's outcome and bisection are functions of the box alone, so the
+// tree of a finished search does not depend on the order in which its boxes
+// are enclosed. certifyLyapunov first searches breadth first from the six
+// roots, the same on every rank, until at least CertifySearch::frontier boxes
+// are pending (or kFrontierBoxes are enclosed); it then deals those frontier
+// boxes over the ranks (mpi::owns), each rank searching its subtrees depth
+// first on its threads, and gathers every subtree in frontier order. The box
+// budget is handed out in rounds (gathered after each) that do not depend on
+// the rank count either; only the deadline does.
+
+constexpr long kFrontierBoxes = 2048;          // boxes enclosed breadth first at most
+constexpr long kRoundBoxes = 32;               // a subtree's boxes in the first round
+                                               // (doubling each round)
+constexpr std::size_t kStepBoxes = 4 * kBatch; // boxes of several subtrees enclosed together
+
+constexpr std::array<BoxOutcome, 3> kUndecidedReasons = {
+    BoxOutcome::kUndecidedBound, BoxOutcome::kUndecidedDamping, BoxOutcome::kUndecidedSpeed};
+const char* undecidedReasonName(int reason) {
+  return reason < 3 ? outcomeName(kUndecidedReasons[static_cast<std::size_t>(reason)]) : "budget";
+}
+
+// What a part of the tree contributes to the report; the parts add up in
+// frontier order.
+struct Tally {
+  long total = 0, proved = 0, excluded = 0, undecided = 0;
+  std::array<long, 3> excluded_by_reason{};   // sigma, ball, clamped
+  std::array<long, 4> undecided_by_reason{};  // bound, damping, speed_limit, budget
+  double worst_proved_bound = 0.0;
+  // Leaves per depth: a box at depth d is 2^-d / 6 of the region's boxes, so
+  // the volumes are a function of the tree, whatever the order of the search.
+  std::vector<long> proved_at_depth, excluded_at_depth;
+  std::vector<std::pair<StateBox, int>> listed;  // the first kMaxListed undecided, with the reason
+  std::optional<StateBox> counterexample_box;    // the first box whose centre violates the claim
+
+  void add(const Tally& t) {
+    total += t.total;
+    proved += t.proved;
+    excluded += t.excluded;
+    undecided += t.undecided;
+    for (std::size_t k = 0; k < 3; ++k) excluded_by_reason[k] += t.excluded_by_reason[k];
+    for (std::size_t k = 0; k < 4; ++k) undecided_by_reason[k] += t.undecided_by_reason[k];
+    worst_proved_bound = std::max(worst_proved_bound, t.worst_proved_bound);
+    addAtDepth(&proved_at_depth, t.proved_at_depth);
+    addAtDepth(&excluded_at_depth, t.excluded_at_depth);
+    for (const auto& b : t.listed)
+      if (listed.size() < CertifyReport::kMaxListed) listed.push_back(b);
+    if (!counterexample_box) counterexample_box = t.counterexample_box;
+  }
+  void noteUndecided(const Work& w, int reason) {
+    ++undecided;
+    ++undecided_by_reason[static_cast<std::size_t>(reason)];
+    if (listed.size() < CertifyReport::kMaxListed) listed.emplace_back(w.box, reason);
+  }
+  static void countAt(std::vector<long>* at, int depth) {
+    if (at->size() <= static_cast<std::size_t>(depth)) at->resize(static_cast<std::size_t>(depth) + 1);
+    ++(*at)[static_cast<std::size_t>(depth)];
+  }
+  static void addAtDepth(std::vector<long>* at, const std::vector<long>& more) {
+    if (at->size() < more.size()) at->resize(more.size());
+    for (std::size_t d = 0; d < more.size(); ++d) (*at)[d] += more[d];
+  }
+};
+
+// The volume of leaves counted per depth, as a fraction of the whole box
+// space, summed from the deepest (smallest) up.
+double volumeOf(const std::vector<long>& at_depth) {
+  double v = 0.0;
+  for (std::size_t d = at_depth.size(); d-- > 0;)
+    v += static_cast<double>(at_depth[d]) * std::ldexp(1.0 / 6.0, -static_cast<int>(d));
+  return v;
+}
+
+// Encloses the boxes in parallel (kChunk boxes an index): each result is a
+// function of its box alone.
+void evaluate(const StepModel& model, int threads, const std::vector<Work>& boxes,
+              std::vector<Evaluated>* results) {
+  const std::size_t n = boxes.size();
+  results->assign(n, Evaluated{});
+  const int chunks = static_cast<int>((n + kChunk - 1) / kChunk);
+  parallelFor(chunks, threads, [&](int chunk) {
+    const std::size_t end = std::min(n, static_cast<std::size_t>(chunk + 1) * kChunk);
+    for (std::size_t i = static_cast<std::size_t>(chunk) * kChunk; i < end; ++i) {
+      Evaluated& r = (*results)[i];
+      r.enclosure = encloseStep(model, boxes[i].box);
+      if (!isUndecided(r.enclosure.outcome)) continue;
+      r.split = splitDimension(model, boxes[i].box, r.enclosure);
+      r.counterexample = probeCentre(model, boxes[i].box);
+    }
+  });
+}
+
+// Records box w's outcome in its node and the tally; a bisected box gets two
+// new nodes and returns its halves (lower first).
+std::optional<std::pair<Work, Work>> settle(const Work& w, const Evaluated& r,
+                                            std::vector<Node>* nodes, Tally* tally) {
+  if (r.counterexample && !tally->counterexample_box) tally->counterexample_box = w.box;
+  Node& node = (*nodes)[static_cast<std::size_t>(w.node)];
+  const BoxOutcome o = r.enclosure.outcome;
+  if (o == BoxOutcome::kProved) {
+    node.kind = kProvedLeaf;
+    node.bound = r.enclosure.ratio_bound;
+    ++tally->proved;
+    Tally::countAt(&tally->proved_at_depth, w.depth);
+    tally->worst_proved_bound = std::max(tally->worst_proved_bound, node.bound);
+    return std::nullopt;
+  }
+  if (isExcluded(o)) {
+    node.kind = kExcludedLeaf;
+    node.detail = static_cast<std::uint8_t>(o);
+    ++tally->excluded;
+    ++tally->excluded_by_reason[o == BoxOutcome::kExcludedSigma  ? 0
+                                : o == BoxOutcome::kExcludedBall ? 1
+                                                                 : 2];
+    Tally::countAt(&tally->excluded_at_depth, w.depth);
+    return std::nullopt;
+  }
+  if (r.split < 0) {
+    node.kind = kUndecidedLeaf;
+    node.detail = static_cast<std::uint8_t>(o);
+    tally->noteUndecided(w, o == BoxOutcome::kUndecidedBound     ? 0
+                            : o == BoxOutcome::kUndecidedDamping ? 1
+                                                                 : 2);
+    return std::nullopt;
+  }
+  const std::size_t d = static_cast<std::size_t>(r.split);
+  node.kind = kSplit;
+  node.detail = static_cast<std::uint8_t>(r.split);
+  const std::int32_t first = static_cast<std::int32_t>(nodes->size());
+  node.first_child = first;
+  Work left = w, right = w;
+  const double m = splitPoint(w.box.lo[d], w.box.hi[d]);
+  left.box.hi[d] = m;
+  right.box.lo[d] = m;
+  left.node = first;
+  right.node = first + 1;
+  left.depth = right.depth = w.depth + 1;
+  nodes->emplace_back();
+  nodes->emplace_back();
+  return std::make_pair(left, right);
+}
+
+// The tree above the frontier, searched breadth first from the roots.
+struct Frontier {
+  std::vector<Node> nodes;    // roots 0..5
+  std::vector<Work> pending;  // the frontier: boxes not enclosed yet, in order
+  Tally tally;
+};
+
+Frontier searchFrontier(const StepModel& model, const std::array<StateBox, 6>& roots, int threads,
+                        std::size_t frontier, long max_boxes) {
+  Frontier f;
+  f.nodes.resize(6);
+  for (int k = 0; k < 6; ++k) f.pending.push_back(Work{k, 0, roots[static_cast<std::size_t>(k)]});
+  std::vector<Evaluated> results;
+  std::vector<Work> level, next;
+  while (!f.pending.empty() && f.pending.size() < frontier && f.tally.total < kFrontierBoxes &&
+         f.tally.total < max_boxes && !f.tally.counterexample_box) {
+    const std::size_t n =
+        std::min(f.pending.size(), static_cast<std::size_t>(max_boxes - f.tally.total));
+    level.assign(f.pending.begin(), f.pending.begin() + static_cast<std::ptrdiff_t>(n));
+    next.assign(f.pending.begin() + static_cast<std::ptrdiff_t>(n), f.pending.end());
+    evaluate(model, threads, level, &results);
+    f.tally.total += static_cast<long>(n);
+    for (std::size_t i = 0; i < n; ++i) {
+      if (const auto halves = settle(level[i], results[i], &f.nodes, &f.tally)) {
+        next.push_back(halves->first);
+        next.push_back(halves->second);
+      }
+    }
+    f.pending.swap(next);
+  }
+  return f;
+}
+
+// One frontier box's subtree, searched depth first: the search from the root
+// of today's one-process version, restricted to this box.
+struct Subtree {
+  std::vector<Node> nodes;  // nodes[0]: the frontier box
+  std::vector<Work> stack;  // top: the box enclosed next
+  Tally tally;
+
+  explicit Subtree(const Work& root) : nodes(1) { stack.push_back(Work{0, root.depth, root.box}); }
+  bool finished() const { return stack.empty() || tally.counterexample_box.has_value(); }
+};
+
+// Searches subtree i for at most allowance[i] more boxes, or until it is
+// finished: batches of up to kBatch boxes from the top of its stack, merged
+// in order with the children pushed so the lower half is taken next; the
+// batches of several subtrees are enclosed together. The boxes each subtree
+// encloses are those it would enclose searched alone. False: the deadline
+// passed first.
+bool searchSubtrees(const StepModel& model, int threads, const std::vector<Subtree*>& trees,
+                    std::vector<long> allowance, const std::function<bool()>& time_up) {
+  std::vector<Work> boxes;
+  std::vector<std::pair<std::size_t, std::size_t>> spans;  // (subtree, boxes)
+  std::vector<Evaluated> results;
+  for (;;) {
+    boxes.clear();
+    spans.clear();
+    for (std::size_t t = 0; t < trees.size() && boxes.size() < kStepBoxes; ++t) {
+      Subtree& s = *trees[t];
+      if (allowance[t] <= 0 || s.finished()) continue;
+      const std::size_t n = std::min<std::size_t>(
+          {s.stack.size(), static_cast<std::size_t>(kBatch), static_cast<std::size_t>(allowance[t])});
+      boxes.insert(boxes.end(), s.stack.end() - static_cast<std::ptrdiff_t>(n), s.stack.end());
+      s.stack.resize(s.stack.size() - n);
+      allowance[t] -= static_cast<long>(n);
+      spans.emplace_back(t, n);
+    }
+    if (spans.empty()) return true;
+    if (time_up()) {  // put the boxes back: they stay undecided
+      std::size_t at = 0;
+      for (const auto& [t, n] : spans) {
+        Subtree& s = *trees[t];
+        s.stack.insert(s.stack.end(), boxes.begin() + static_cast<std::ptrdiff_t>(at),
+                       boxes.begin() + static_cast<std::ptrdiff_t>(at + n));
+        at += n;
+      }
+      return false;
+    }
+    evaluate(model, threads, boxes, &results);
+    std::size_t at = 0;
+    for (const auto& [t, n] : spans) {
+      Subtree& s = *trees[t];
+      s.tally.total += static_cast<long>(n);
+      for (std::size_t i = at; i < at + n; ++i) {
+        if (const auto halves = settle(boxes[i], results[i], &s.nodes, &s.tally)) {
+          s.stack.push_back(halves->second);
+          s.stack.push_back(halves->first);
+        }
+      }
+      at += n;
+    }
+  }
+}
+
+// A subtree for mpi::allGather, bit for bit (doubles carry the counts, exact
+// below 2^53): the tally, then with `with_tree` its nodes in preorder, each
+// kind * 256 + detail, a proved leaf followed by its bound.
+void putBox(std::vector<double>* v, const StateBox& b) {
+  v->insert(v->end(), b.lo.begin(), b.lo.end());
+  v->insert(v->end(), b.hi.begin(), b.hi.end());
+  v->push_back(b.face);
+}
+
+std::vector<double> packSubtree(const Subtree& s, bool with_tree) {
+  const Tally& t = s.tally;
+  std::vector<double> v = {static_cast<double>(t.total), static_cast<double>(t.proved),
+                           static_cast<double>(t.excluded), static_cast<double>(t.undecided)};
+  for (long n : t.excluded_by_reason) v.push_back(static_cast<double>(n));
+  for (long n : t.undecided_by_reason) v.push_back(static_cast<double>(n));
+  v.push_back(t.worst_proved_bound);
+  v.push_back(t.counterexample_box ? 1.0 : 0.0);
+  if (t.counterexample_box) putBox(&v, *t.counterexample_box);
+  v.push_back(static_cast<double>(t.listed.size()));
+  for (const auto& [box, reason] : t.listed) {
+    putBox(&v, box);
+    v.push_back(reason);
+  }
+  for (const std::vector<long>* at : {&t.proved_at_depth, &t.excluded_at_depth}) {
+    v.push_back(static_cast<double>(at->size()));
+    for (long n : *at) v.push_back(static_cast<double>(n));
+  }
+  v.push_back(with_tree ? 1.0 : 0.0);
+  if (!with_tree) return v;
+  std::vector<std::int32_t> order = {0};
+  while (!order.empty()) {
+    const Node& node = s.nodes[static_cast<std::size_t>(order.back())];
+    order.pop_back();
+    v.push_back(node.kind * 256.0 + node.detail);
+    if (node.kind == kProvedLeaf) v.push_back(node.bound);
+    if (node.kind == kSplit) {
+      order.push_back(node.first_child + 1);
+      order.push_back(node.first_child);
+    }
+  }
+  return v;
+}
+
+struct PackedSubtree {
+  Tally tally;
+  std::vector<double> tree;  // the preorder codes (packSubtree), empty without
+};
+
+PackedSubtree unpackSubtree(const std::vector<double>& v) {
+  std::size_t at = 0;
+  const auto next = [&] {
+    if (at >= v.size()) throw std::logic_error("certifyLyapunov: a gathered subtree is cut short");
+    return v[at++];
+  };
+  const auto count = [&] { return static_cast<long>(next()); };
+  const auto box = [&] {
+    StateBox b;
+    for (double& x : b.lo) x = next();
+    for (double& x : b.hi) x = next();
+    b.face = static_cast<int>(next());
+    return b;
+  };
+  PackedSubtree p;
+  Tally& t = p.tally;
+  t.total = count();
+  t.proved = count();
+  t.excluded = count();
+  t.undecided = count();
+  for (long& n : t.excluded_by_reason) n = count();
+  for (long& n : t.undecided_by_reason) n = count();
+  t.worst_proved_bound = next();
+  if (next() != 0.0) t.counterexample_box = box();
+  for (long n = count(); n > 0; --n) {
+    const StateBox b = box();
+    t.listed.emplace_back(b, static_cast<int>(next()));
+  }
+  for (std::vector<long>* depth : {&t.proved_at_depth, &t.excluded_at_depth}) {
+    depth->resize(static_cast<std::size_t>(count()));
+    for (long& n : *depth) n = count();
+  }
+  if (next() != 0.0) p.tree.assign(v.begin() + static_cast<std::ptrdiff_t>(at), v.end());
+  return p;
+}
+
+// The certificate's lines of a node code (packSubtree's kind * 256 + detail).
+void appendNodeLine(std::string* text, int kind, int detail, double bound) {
+  char line[64];
+  if (kind == kSplit)
+    std::snprintf(line, sizeof line, "s %d\n", detail);
+  else if (kind == kProvedLeaf)
+    std::snprintf(line, sizeof line, "p %.17g\n", bound);
+  else
+    std::snprintf(line, sizeof line, "x %s\n", outcomeName(static_cast<BoxOutcome>(detail)));
+  *text += line;
+}
+
+// The certificate's tree: the frontier's nodes in preorder, each frontier box
+// replaced by its subtree's (already in preorder).
+std::string certificateTree(const Frontier& f, const std::vector<PackedSubtree>& subtrees) {
+  std::vector<int> subtree_at(f.nodes.size(), -1);
+  for (std::size_t i = 0; i < f.pending.size(); ++i)
+    subtree_at[static_cast<std::size_t>(f.pending[i].node)] = static_cast<int>(i);
+  std::string text;
+  std::vector<std::int32_t> order;
+  for (int k = 5; k >= 0; --k) order.push_back(k);
+  while (!order.empty()) {
+    const std::int32_t n = order.back();
+    order.pop_back();
+    const int s = subtree_at[static_cast<std::size_t>(n)];
+    if (s >= 0) {
+      const std::vector<double>& codes = subtrees[static_cast<std::size_t>(s)].tree;
+      for (std::size_t i = 0; i < codes.size(); ++i) {
+        const int code = static_cast<int>(codes[i]);
+        const int kind = code / 256;
+        appendNodeLine(&text, kind, code % 256, kind == kProvedLeaf ? codes[++i] : 0.0);
+      }
+      continue;
+    }
+    const Node& node = f.nodes[static_cast<std::size_t>(n)];
+    appendNodeLine(&text, node.kind, node.detail, node.bound);
+    if (node.kind == kSplit) {
+      order.push_back(node.first_child + 1);
+      order.push_back(node.first_child);
+    }
+  }
+  return text;
+}
+
 }  // namespace
 
 const char* verdictName(Verdict verdict) {
@@ -213,6 +583,8 @@ void validate(const CertifySearch& search) {
   if (search.jobs < 0 || search.jobs > 256)
     throw ParamError("jobs", "an integer in [0, 256] (0: one per hardware thread)",
                      std::to_string(search.jobs));
+  if (search.frontier < 1 || search.frontier > 1000000)
+    throw ParamError("frontier", "an integer in [1, 1e6]", std::to_string(search.frontier));
 }
 
 CertifyReport certifyLyapunov(const LegParams& leg, const ControllerParams& controller,
@@ -234,98 +606,110 @@ CertifyReport certifyLyapunov(const LegParams& leg, const ControllerParams& cont
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   };
 
-  std::vector<Node> nodes(6);
-  std::vector<Work> stack;
-  const std::array<StateBox, 6> roots = rootBoxes(leg, region.radius_m);
-  for (int f = 5; f >= 0; --f) stack.push_back(Work{f, 0, roots[static_cast<std::size_t>(f)]});
+  // The frontier, on every rank alike (not interrupted by the deadline: it
+  // encloses at most kFrontierBoxes plus one level).
+  Frontier frontier = searchFrontier(model, rootBoxes(leg, region.radius_m), threads,
+                                     static_cast<std::size_t>(search.frontier), search.max_boxes);
+  const bool refuted_above = frontier.tally.counterexample_box.has_value();
+  const int n = refuted_above ? 0 : static_cast<int>(frontier.pending.size());
 
-  CertifyReport report;
-  report.worst_proved_bound = 0.0;
-  double proved_volume = 0.0, excluded_volume = 0.0;
-  const auto volume = [](int depth) { return std::ldexp(1.0 / 6.0, -depth); };
-  const auto noteUndecided = [&](const Work& w, const char* reason, int reason_index) {
-    ++report.undecided;
-    ++report.undecided_by_reason[static_cast<std::size_t>(reason_index)];
-    if (report.undecided_boxes.size() < CertifyReport::kMaxListed)
-      report.undecided_boxes.push_back(UndecidedBox{w.box.lo, w.box.hi, w.box.face, reason});
-  };
-
-  std::vector<Work> batch;
-  std::vector<Evaluated> results;
-  while (!stack.empty() && !report.counterexample) {
-    if (report.total >= search.max_boxes || elapsed() > search.time_limit_s) break;
-    const std::size_t n = std::min<std::size_t>(
-        {stack.size(), static_cast<std::size_t>(kBatch),
-         static_cast<std::size_t>(search.max_boxes - report.total)});
-    batch.assign(stack.end() - static_cast<std::ptrdiff_t>(n), stack.end());
-    stack.resize(stack.size() - n);
-    results.assign(n, Evaluated{});
-    const int chunks = static_cast<int>((n + kChunk - 1) / kChunk);
-    parallelFor(chunks, threads, [&](int chunk) {
-      const std::size_t end = std::min(n, static_cast<std::size_t>(chunk + 1) * kChunk);
-      for (std::size_t i = static_cast<std::size_t>(chunk) * kChunk; i < end; ++i) {
-        Evaluated& r = results[i];
-        r.enclosure = encloseStep(model, batch[i].box);
-        if (!isUndecided(r.enclosure.outcome)) continue;
-        r.split = splitDimension(model, batch[i].box, r.enclosure);
-        r.counterexample = probeCentre(model, batch[i].box);
-      }
-    });
-    report.total += static_cast<long>(n);
-
-    // Merged in batch order, children pushed so the first is taken next.
-    for (std::size_t i = 0; i < n; ++i) {
-      const Work& w = batch[i];
-      const Evaluated& r = results[i];
-      Node& node = nodes[static_cast<std::size_t>(w.node)];
-      if (r.counterexample && !report.counterexample) report.counterexample = r.counterexample;
-      const BoxOutcome o = r.enclosure.outcome;
-      if (o == BoxOutcome::kProved) {
-        node.kind = kProvedLeaf;
-        node.bound = r.enclosure.ratio_bound;
-        ++report.proved;
-        proved_volume += volume(w.depth);
-        report.worst_proved_bound = std::max(report.worst_proved_bound, node.bound);
-      } else if (isExcluded(o)) {
-        node.kind = kExcludedLeaf;
-        node.detail = static_cast<std::uint8_t>(o);
-        ++report.excluded;
-        ++report.excluded_by_reason[o == BoxOutcome::kExcludedSigma ? 0
-                                    : o == BoxOutcome::kExcludedBall ? 1 : 2];
-        excluded_volume += volume(w.depth);
-      } else if (r.split < 0) {
-        node.kind = kUndecidedLeaf;
-        node.detail = static_cast<std::uint8_t>(o);
-        noteUndecided(w, outcomeName(o),
-                      o == BoxOutcome::kUndecidedBound ? 0 : o == BoxOutcome::kUndecidedDamping ? 1 : 2);
-      } else {
-        const std::size_t d = static_cast<std::size_t>(r.split);
-        node.kind = kSplit;
-        node.detail = static_cast<std::uint8_t>(r.split);
-        const std::int32_t first = static_cast<std::int32_t>(nodes.size());
-        nodes[static_cast<std::size_t>(w.node)].first_child = first;
-        Work left = w, right = w;
-        const double m = splitPoint(w.box.lo[d], w.box.hi[d]);
-        left.box.hi[d] = m;
-        right.box.lo[d] = m;
-        left.node = first;
-        right.node = first + 1;
-        left.depth = right.depth = w.depth + 1;
-        nodes.emplace_back();
-        nodes.emplace_back();
-        stack.push_back(right);
-        stack.push_back(left);
-      }
+  // The subtrees, each on its owner rank, in rounds: the boxes left are shared
+  // among the unfinished subtrees (kRoundBoxes << round each at most), and the
+  // round's outcome, gathered, decides the next on every rank alike.
+  std::vector<std::optional<Subtree>> mine(static_cast<std::size_t>(n));
+  for (int i = 0; i < n; ++i)
+    if (mpi::owns(i)) mine[static_cast<std::size_t>(i)].emplace(frontier.pending[static_cast<std::size_t>(i)]);
+  std::vector<char> finished(static_cast<std::size_t>(n), 0);
+  std::vector<long> undecided(static_cast<std::size_t>(n), 0);
+  long boxes_left = search.max_boxes - frontier.tally.total;
+  bool refuted = refuted_above, out_of_time = false;
+  for (int round = 0; !refuted && !out_of_time && boxes_left > 0; ++round) {
+    std::vector<int> active;
+    for (int i = 0; i < n; ++i)
+      if (!finished[static_cast<std::size_t>(i)]) active.push_back(i);
+    if (active.empty()) break;
+    const long cap = kRoundBoxes << std::min(round, 30);
+    const long share = boxes_left / static_cast<long>(active.size());
+    const long extra = boxes_left % static_cast<long>(active.size());
+    std::vector<Subtree*> trees;
+    std::vector<long> allowance;
+    std::vector<int> searched;
+    for (std::size_t k = 0; k < active.size(); ++k) {
+      std::optional<Subtree>& s = mine[static_cast<std::size_t>(active[k])];
+      if (!s) continue;
+      trees.push_back(&*s);
+      allowance.push_back(std::min(cap, share + (static_cast<long>(k) < extra ? 1 : 0)));
+      searched.push_back(active[k]);
+    }
+    std::vector<long> before;
+    for (const Subtree* s : trees) before.push_back(s->tally.total);
+    const bool in_time = searchSubtrees(model, threads, trees, allowance,
+                                        [&] { return elapsed() > search.time_limit_s; });
+    // [boxes enclosed this round, finished, refuted, this rank out of time, undecided]
+    std::vector<std::vector<double>> outcome(static_cast<std::size_t>(n));
+    for (std::size_t t = 0; t < trees.size(); ++t) {
+      const Subtree& s = *trees[t];
+      outcome[static_cast<std::size_t>(searched[t])] = {
+          static_cast<double>(s.tally.total - before[t]), s.finished() ? 1.0 : 0.0,
+          s.tally.counterexample_box ? 1.0 : 0.0, in_time ? 0.0 : 1.0,
+          static_cast<double>(s.tally.undecided)};
+    }
+    const std::vector<std::vector<double>> all = mpi::allGather(n, outcome);
+    for (const int i : active) {
+      const std::vector<double>& o = all[static_cast<std::size_t>(i)];
+      boxes_left -= static_cast<long>(o[0]);
+      finished[static_cast<std::size_t>(i)] = o[1] != 0.0;
+      refuted = refuted || o[2] != 0.0;
+      out_of_time = out_of_time || o[3] != 0.0;
+      undecided[static_cast<std::size_t>(i)] = static_cast<long>(o[4]);
     }
   }
-  // The budget ran out: what is left is undecided.
-  if (!report.counterexample) {
-    // From the top of the stack: the boxes the search was working on.
-    for (auto it = stack.rbegin(); it != stack.rend(); ++it) {
-      const Work& w = *it;
-      nodes[static_cast<std::size_t>(w.node)].kind = kUndecidedLeaf;
-      noteUndecided(w, "budget", 3);
+  bool all_finished = true;
+  long undecided_below = 0;
+  for (int i = 0; i < n; ++i) {
+    all_finished = all_finished && finished[static_cast<std::size_t>(i)];
+    undecided_below += undecided[static_cast<std::size_t>(i)];
+  }
+  const bool certified = !refuted && all_finished && frontier.tally.undecided == 0 &&
+                         undecided_below == 0;
+
+  // Gathered in frontier order: the budget's leftovers are undecided (from
+  // the top of each stack: the boxes the search was working on).
+  std::vector<std::vector<double>> packed(static_cast<std::size_t>(n));
+  for (int i = 0; i < n; ++i) {
+    std::optional<Subtree>& s = mine[static_cast<std::size_t>(i)];
+    if (!s) continue;
+    if (!refuted) {
+      for (auto it = s->stack.rbegin(); it != s->stack.rend(); ++it) {
+        s->nodes[static_cast<std::size_t>(it->node)].kind = kUndecidedLeaf;
+        s->tally.noteUndecided(*it, 3);
+      }
+      s->stack.clear();
     }
+    packed[static_cast<std::size_t>(i)] = packSubtree(*s, certified && search.keep_certificate);
+    s.reset();
+  }
+  std::vector<PackedSubtree> subtrees;
+  Tally tally = frontier.tally;
+  for (const std::vector<double>& v : mpi::allGather(n, packed)) {
+    subtrees.push_back(unpackSubtree(v));
+    tally.add(subtrees.back().tally);
+  }
+
+  CertifyReport report;
+  report.total = tally.total;
+  report.proved = tally.proved;
+  report.excluded = tally.excluded;
+  report.undecided = tally.undecided;
+  report.excluded_by_reason = tally.excluded_by_reason;
+  report.undecided_by_reason = tally.undecided_by_reason;
+  report.worst_proved_bound = tally.worst_proved_bound;
+  for (const auto& [box, reason] : tally.listed)
+    report.undecided_boxes.push_back(UndecidedBox{box.lo, box.hi, box.face, undecidedReasonName(reason)});
+  if (tally.counterexample_box) {
+    report.counterexample = probeCentre(model, *tally.counterexample_box);
+    if (!report.counterexample)
+      throw std::logic_error("certifyLyapunov: a counterexample's box does not reproduce it");
   }
 
   if (report.counterexample) {
@@ -340,31 +724,14 @@ CertifyReport certifyLyapunov(const LegParams& leg, const ControllerParams& cont
   } else {
     report.verdict = Verdict::kUnknown;
   }
-  const double region_volume = 1.0 - excluded_volume;
+  const double region_volume = 1.0 - volumeOf(tally.excluded_at_depth);
+  const double proved_volume = volumeOf(tally.proved_at_depth);
   report.proved_volume_fraction = region_volume > 0.0 ? proved_volume / region_volume : 0.0;
 
   if (search.keep_certificate && report.verdict == Verdict::kCertified) {
-    std::string text = certificateHeader(leg, controller, region, report.proved + report.excluded,
-                                         report.worst_proved_bound);
-    std::vector<std::int32_t> order;
-    for (int f = 5; f >= 0; --f) order.push_back(f);
-    char line[64];
-    while (!order.empty()) {
-      const Node& node = nodes[static_cast<std::size_t>(order.back())];
-      order.pop_back();
-      if (node.kind == kSplit) {
-        std::snprintf(line, sizeof line, "s %d\n", node.detail);
-        order.push_back(node.first_child + 1);
-        order.push_back(node.first_child);
-      } else if (node.kind == kProvedLeaf) {
-        std::snprintf(line, sizeof line, "p %.17g\n", node.bound);
-      } else {
-        std::snprintf(line, sizeof line, "x %s\n",
-                      outcomeName(static_cast<BoxOutcome>(node.detail)));
-      }
-      text += line;
-    }
-    report.certificate = std::move(text);
+    report.certificate = certificateHeader(leg, controller, region, report.proved + report.excluded,
+                                           report.worst_proved_bound) +
+                         certificateTree(frontier, subtrees);
   }
   report.time_s = elapsed();
   return report;

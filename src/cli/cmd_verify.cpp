@@ -122,11 +122,8 @@ int runCertify(Opts& o, const io::LegConfig& config, CLI::App* cmd, Streams& s) 
   search.jobs = o.search.jobs;
   search.keep_certificate = !o.certificate.empty();
   (void)cmd;
-  // The branch and bound runs in one process: under mpirun every rank would
-  // redo it (and race to write the certificate).
-  if (mpi::size() > 1)
-    throw ParamError("mpirun -np", "1 rank for --certify (it does not split over ranks)",
-                     std::to_string(mpi::size()) + " ranks");
+  // Under mpirun every rank runs the search (its subtrees split over them) and
+  // ends with the same report and certificate: rank 0 alone writes it.
   if (!o.certificate.empty()) io::requireWritableFile(o.certificate);
   const verify::CertifyReport r = withFlags(kLyapunovFlags, [&] {
     return verify::certifyLyapunov(config.leg, config.controller, region, search);
@@ -137,7 +134,7 @@ int runCertify(Opts& o, const io::LegConfig& config, CLI::App* cmd, Streams& s) 
       return verify::findMaxCertifiedDt(config.leg, config.controller, region, search, o.search);
     });
   const bool wrote = !o.certificate.empty() && r.verdict == verify::Verdict::kCertified;
-  if (wrote) io::writeFileAtomic(o.certificate, r.certificate);
+  if (wrote && mpi::isRoot()) io::writeFileAtomic(o.certificate, r.certificate);
   if (o.json) {
     s.out << verify::certifyJson(r, config.controller, region, max_dt).dump() << "\n";
   } else {

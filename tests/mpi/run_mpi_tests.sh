@@ -1,6 +1,7 @@
 #!/bin/sh
-# The MPI tests: tune planner, tune controller and verify lyapunov on 1 process
-# and on 2 and 4 ranks give the same JSON byte for byte; a tuning job killed
+# The MPI tests: tune planner, tune controller and verify lyapunov (also
+# --certify, with its certificate) on 1 process and on 2 and 4 ranks give the
+# same JSON byte for byte; a tuning job killed
 # under 2 ranks and resumed under 4 from its checkpoint ends with the same
 # result; more ranks than work items (tuning worlds, step directions, chunks of
 # samples) is bad input (exit 2), not a hang. Usage: run_mpi_tests.sh BUILD_DIR
@@ -70,6 +71,38 @@ grep -q '"verdict":"violated"' "$T/lyapunov_violated.one" || { echo "mpi: expect
 same_on_1_2_4 lyapunov_holds $L --samples 40000 --exclude-clamped --sigma-min 0.01
 grep -q '"verdict":"holds"' "$T/lyapunov_holds.one" || { echo "mpi: expected decrease to hold" >&2; exit 1; }
 refused_on 4 $L --samples 20000
-refused_on 2 verify lyapunov --leg examples/config/paper_leg.yaml --certify --max-boxes 10
 
-echo "mpi: tune planner, tune controller and verify lyapunov agree on 1, 2 and 4 ranks; resume under another rank count agrees; too many ranks refused"
+# verify lyapunov --certify: the frontier's subtrees over the ranks. The same
+# JSON (but "time") and the same certificate on 1, 2 and 4 ranks, certified
+# (3722 boxes), unknown on a spent --max-boxes and refuted; the 4-rank
+# certificate re-checks.
+V="verify lyapunov --leg tests/data/verify/leg_patch.yaml --certify --sigma-min 0.01 --exclude-clamped --jobs 1 --json"
+certify_on_1_2_4() {
+  name=$1
+  shift
+  "$Q" $V "$@" --certificate "$T/$name.one.cert" 2> /dev/null | sed 's/"time":[^,}]*//' > "$T/$name.one"
+  for np in 2 4; do
+    $MPIRUN -np $np "$Q" $V "$@" --certificate "$T/$name.np$np.cert" 2> /dev/null |
+      sed 's/"time":[^,}]*//' > "$T/$name.np$np"
+    cmp "$T/$name.one" "$T/$name.np$np" || { echo "mpi: certify $name: -np $np differs from one process" >&2; exit 1; }
+    if [ -e "$T/$name.one.cert" ] || [ -e "$T/$name.np$np.cert" ]; then
+      cmp "$T/$name.one.cert" "$T/$name.np$np.cert" ||
+        { echo "mpi: certify $name: -np $np certificate differs" >&2; exit 1; }
+    fi
+  done
+}
+certify_on_1_2_4 certified --margin 0.0097
+grep -q '"verdict":"certified"' "$T/certified.one" && grep -q '"total":3722' "$T/certified.one" ||
+  { echo "mpi: certify: expected certified in 3722 boxes" >&2; cat "$T/certified.one" >&2; exit 1; }
+"$Q" verify check-certificate --leg tests/data/verify/leg_patch.yaml --certificate "$T/certified.np4.cert" |
+  grep -q "^verify check-certificate: valid: 1864 boxes proved" ||
+  { echo "mpi: the 4-rank certificate does not re-check" >&2; exit 1; }
+certify_on_1_2_4 budget --margin 0.0097 --max-boxes 3000
+grep -q '"verdict":"unknown"' "$T/budget.one" && grep -q '"total":3000' "$T/budget.one" ||
+  { echo "mpi: certify: expected unknown after 3000 boxes" >&2; exit 1; }
+[ ! -e "$T/budget.one.cert" ] && [ ! -e "$T/budget.np4.cert" ] ||
+  { echo "mpi: certify: a certificate written for unknown" >&2; exit 1; }
+certify_on_1_2_4 refuted --dt 0.8
+grep -q '"verdict":"refuted"' "$T/refuted.one" || { echo "mpi: certify: expected refuted" >&2; exit 1; }
+
+echo "mpi: tune planner, tune controller, verify lyapunov and its --certify agree on 1, 2 and 4 ranks; resume under another rank count agrees; too many ranks refused"

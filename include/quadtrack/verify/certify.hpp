@@ -38,6 +38,10 @@ struct CertifySearch {
   double time_limit_s = 600.0; // wall-clock budget [s]
   int jobs = 1;                // threads (0: one per hardware thread)
   bool keep_certificate = false;  // build CertifyReport::certificate
+  // Boxes pending after the breadth-first start that are dealt over the MPI
+  // ranks as subtrees (docs/verification.md, "Over MPI ranks"); the tree of a
+  // finished search does not depend on it (1: the six roots are the subtrees).
+  int frontier = 256;
 };
 
 /// Throws ParamError keyed by the field ("radius_m", "sigma_min_m", "margin",
