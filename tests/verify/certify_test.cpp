@@ -151,6 +151,52 @@ TEST_CASE("the box tree does not depend on the number of threads") {
   CHECK(a.certificate == b.certificate);
 }
 
+TEST_CASE("the frontier's subtrees make the tree of one depth-first search from the roots") {
+  // frontier 1: the six roots are the subtrees, each searched depth first (the
+  // search of one process before the frontier); 256: the default, the boxes
+  // pending after a breadth-first start (dealt over the MPI ranks); 100000: the
+  // breadth-first start runs until its cap of boxes.
+  const CertifyRegion region = patchRegion(0.0097);
+  std::vector<CertifyReport> reports;
+  for (const int frontier : {1, 256, 100000}) {
+    CertifySearch s = fastSearch();
+    s.frontier = frontier;
+    s.jobs = frontier == 256 ? 2 : 1;
+    reports.push_back(certifyLyapunov(patchLeg(), paper::controller(), region, s));
+  }
+  const CertifyReport& one = reports.front();
+  REQUIRE(one.verdict == Verdict::kCertified);
+  CHECK(one.total > 2048);  // more than the breadth-first start encloses
+  for (const CertifyReport& r : reports) {
+    CHECK(r.verdict == Verdict::kCertified);
+    CHECK(r.total == one.total);
+    CHECK(r.proved == one.proved);
+    CHECK(r.excluded == one.excluded);
+    CHECK(r.worst_proved_bound == one.worst_proved_bound);
+    CHECK(r.proved_volume_fraction == one.proved_volume_fraction);
+    CHECK(r.certificate == one.certificate);
+  }
+  CHECK(checkCertificate(patchLeg(), paper::controller(), reports[1].certificate).proved == one.proved);
+}
+
+TEST_CASE("the box budget is global over the subtrees: exactly the tree's boxes certify, one fewer does not") {
+  const CertifyRegion region = patchRegion(0.0097);
+  const long needed = certifyLyapunov(patchLeg(), paper::controller(), region, fastSearch()).total;
+  for (const int frontier : {1, 256}) {
+    CertifySearch s = fastSearch();
+    s.frontier = frontier;
+    s.max_boxes = needed;
+    CHECK(certifyLyapunov(patchLeg(), paper::controller(), region, s).verdict == Verdict::kCertified);
+    s.max_boxes = needed - 1;
+    const CertifyReport r = certifyLyapunov(patchLeg(), paper::controller(), region, s);
+    CHECK(r.verdict == Verdict::kUnknown);
+    CHECK(r.total == needed - 1);
+    CHECK(r.undecided == r.undecided_by_reason[3]);  // budget only
+    CHECK(r.undecided >= 1);
+    CHECK(r.proved_volume_fraction < 1.0);
+  }
+}
+
 TEST_CASE("a certificate re-checks, and a tampered one fails naming the line") {
   const LegParams leg = patchLeg();
   const ControllerParams ctl = paper::controller();
@@ -223,4 +269,7 @@ TEST_CASE("bad certify inputs name the field") {
   CertifySearch s = fastSearch();
   s.max_boxes = 0;
   CHECK_THROWS_WITH(certifyLyapunov(leg, ctl, patchRegion(0.0), s), doctest::Contains("max_boxes"));
+  s = fastSearch();
+  s.frontier = 0;
+  CHECK_THROWS_WITH(certifyLyapunov(leg, ctl, patchRegion(0.0), s), doctest::Contains("frontier"));
 }
