@@ -1,7 +1,10 @@
 #include "quadtrack/mpi/mpi.hpp"
 
+#include <algorithm>
+#include <chrono>
 #include <cstdlib>
 #include <stdexcept>
+#include <thread>
 
 #ifdef QUADTRACK_WITH_MPI
 #include <mpi.h>
@@ -23,6 +26,21 @@ void finalize() {
 
 void check(int code, const char* what) {
   if (code != MPI_SUCCESS) throw std::runtime_error(std::string("MPI: ") + what + " failed");
+}
+
+// Waits for a non-blocking collective, sleeping between tests: a rank that
+// finished its share early must not spin (MPI's blocking collectives poll at
+// full speed) on the cores the ranks still working need, as under
+// --oversubscribe or on a machine shared with other work.
+void waitPolitely(MPI_Request* request, const char* what) {
+  std::chrono::microseconds nap(20);
+  for (;;) {
+    int done = 0;
+    check(MPI_Test(request, &done, MPI_STATUS_IGNORE), what);
+    if (done) return;
+    std::this_thread::sleep_for(nap);
+    nap = std::min(2 * nap, std::chrono::microseconds(1000));
+  }
 }
 #endif
 }  // namespace
@@ -70,16 +88,20 @@ std::vector<std::vector<double>> allGather(int n, const std::vector<std::vector<
   }
   int count = static_cast<int>(send.size());
   std::vector<int> counts(static_cast<std::size_t>(g_size)), offsets(static_cast<std::size_t>(g_size));
-  check(MPI_Allgather(&count, 1, MPI_INT, counts.data(), 1, MPI_INT, MPI_COMM_WORLD), "Allgather");
+  MPI_Request request;
+  check(MPI_Iallgather(&count, 1, MPI_INT, counts.data(), 1, MPI_INT, MPI_COMM_WORLD, &request),
+        "Iallgather");
+  waitPolitely(&request, "Iallgather");
   int total = 0;
   for (int r = 0; r < g_size; ++r) {
     offsets[static_cast<std::size_t>(r)] = total;
     total += counts[static_cast<std::size_t>(r)];
   }
   std::vector<double> all(static_cast<std::size_t>(total));
-  check(MPI_Allgatherv(send.data(), count, MPI_DOUBLE, all.data(), counts.data(), offsets.data(),
-                       MPI_DOUBLE, MPI_COMM_WORLD),
-        "Allgatherv");
+  check(MPI_Iallgatherv(send.data(), count, MPI_DOUBLE, all.data(), counts.data(), offsets.data(),
+                        MPI_DOUBLE, MPI_COMM_WORLD, &request),
+        "Iallgatherv");
+  waitPolitely(&request, "Iallgatherv");
   std::vector<std::vector<double>> out(static_cast<std::size_t>(n));
   for (int r = 0; r < g_size; ++r) {
     std::size_t at = static_cast<std::size_t>(offsets[static_cast<std::size_t>(r)]);
