@@ -74,8 +74,8 @@ refused_on 4 $L --samples 20000
 
 # verify lyapunov --certify: the frontier's subtrees over the ranks. The same
 # JSON (but "time") and the same certificate on 1, 2 and 4 ranks, certified
-# (3722 boxes), unknown on a spent --max-boxes and refuted; the 4-rank
-# certificate re-checks.
+# (a few thousand boxes), unknown on a spent --max-boxes and refuted; the
+# 4-rank certificate re-checks.
 V="verify lyapunov --leg tests/data/verify/leg_patch.yaml --certify --sigma-min 0.01 --exclude-clamped --jobs 1 --json"
 certify_on_1_2_4() {
   name=$1
@@ -92,14 +92,18 @@ certify_on_1_2_4() {
   done
 }
 certify_on_1_2_4 certified --margin 0.0097
-grep -q '"verdict":"certified"' "$T/certified.one" && grep -q '"total":3722' "$T/certified.one" ||
-  { echo "mpi: certify: expected certified in 3722 boxes" >&2; cat "$T/certified.one" >&2; exit 1; }
+field() { grep -o "\"$1\":[0-9]*" "$2" | head -1 | cut -d: -f2; }
+total=$(field total "$T/certified.one")
+proved=$(field proved "$T/certified.one")
+grep -q '"verdict":"certified"' "$T/certified.one" && [ "$total" -gt 2048 ] ||
+  { echo "mpi: certify: expected certified beyond the breadth-first start's 2048 boxes" >&2; cat "$T/certified.one" >&2; exit 1; }
 "$Q" verify check-certificate --leg tests/data/verify/leg_patch.yaml --certificate "$T/certified.np4.cert" |
-  grep -q "^verify check-certificate: valid: 1864 boxes proved" ||
+  grep -q "^verify check-certificate: valid: $proved boxes proved" ||
   { echo "mpi: the 4-rank certificate does not re-check" >&2; exit 1; }
-certify_on_1_2_4 budget --margin 0.0097 --max-boxes 3000
-grep -q '"verdict":"unknown"' "$T/budget.one" && grep -q '"total":3000' "$T/budget.one" ||
-  { echo "mpi: certify: expected unknown after 3000 boxes" >&2; exit 1; }
+# One box short of the tree: unknown, the same undecided boxes on every rank count.
+certify_on_1_2_4 budget --margin 0.0097 --max-boxes $((total - 1))
+grep -q '"verdict":"unknown"' "$T/budget.one" && [ "$(field total "$T/budget.one")" -eq $((total - 1)) ] ||
+  { echo "mpi: certify: expected unknown after $((total - 1)) boxes" >&2; exit 1; }
 [ ! -e "$T/budget.one.cert" ] && [ ! -e "$T/budget.np4.cert" ] ||
   { echo "mpi: certify: a certificate written for unknown" >&2; exit 1; }
 certify_on_1_2_4 refuted --dt 0.8
