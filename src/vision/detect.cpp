@@ -4,7 +4,6 @@
 #include <algorithm>
 #include <array>
 #include <climits>
-#include <map>
 #include <cmath>
 #include <numeric>
 #include <opencv2/core.hpp>
