@@ -108,5 +108,11 @@ grep -q '"verdict":"unknown"' "$T/budget.one" && [ "$(field total "$T/budget.one
   { echo "mpi: certify: a certificate written for unknown" >&2; exit 1; }
 certify_on_1_2_4 refuted --dt 0.8
 grep -q '"verdict":"refuted"' "$T/refuted.one" || { echo "mpi: certify: expected refuted" >&2; exit 1; }
+# --find-max-dt: a dozen certify runs in turn, then the falsifier's, on 2 ranks as on one.
+F="$V --find-max-dt --max-boxes 2000 --samples 16384 --starts 4"
+"$Q" $F 2> /dev/null | sed 's/"time":[^,}]*//' > "$T/maxdt.one"
+$MPIRUN -np 2 "$Q" $F 2> /dev/null | sed 's/"time":[^,}]*//' > "$T/maxdt.np2"
+cmp "$T/maxdt.one" "$T/maxdt.np2" || { echo "mpi: certify --find-max-dt: -np 2 differs from one process" >&2; exit 1; }
+grep -q '"certified_max_dt":0' "$T/maxdt.one" || { echo "mpi: certify --find-max-dt: no certified dt" >&2; exit 1; }
 
 echo "mpi: tune planner, tune controller, verify lyapunov and its --certify agree on 1, 2 and 4 ranks; resume under another rank count agrees; too many ranks refused"
