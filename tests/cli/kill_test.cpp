@@ -263,7 +263,10 @@ TEST_CASE("tune planner --checkpoint killed at random instants resumes to the un
   std::mt19937 random(kSeed);
   std::uniform_real_distribution<double> instant(0.0, t);
   int killed = 0, ended = 0;
-  for (int k = 0; k < killCount(); ++k) {
+  // A resumed run has less left to do than the reference's t, so some runs end
+  // before their kill (more of them on a loaded machine, where t was long):
+  // runs go on until killCount() kills have landed, up to three times as many.
+  for (int k = 0; k < 3 * killCount() && killed < killCount(); ++k) {
     int code = 0;
     if (killAfter(job, instant(random), &code)) {
       ++killed;
@@ -274,8 +277,8 @@ TEST_CASE("tune planner --checkpoint killed at random instants resumes to the un
     // --out is absent until a run completes, then always the uninterrupted result.
     const Snapshot now = snapshot(out);
     CHECK_MESSAGE((now.empty() || now == expected), "kill " << k << " left a partial " << out);
-    if (!now.empty() && k % 4 == 3) {
-      // Start afresh now and then, so that kills keep meeting evaluations.
+    if (!now.empty()) {
+      // Start afresh after a completed run, so that kills keep meeting evaluations.
       fs::remove(ck);
       fs::remove(out);
     }
