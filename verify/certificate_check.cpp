@@ -182,9 +182,9 @@ V chord(const LegParams& leg, const Trig& t, const V& q, const I& rho, const V& 
 }
 // The control law's J^+ v: the plain inverse above the damping threshold,
 // J^T (J J^T + l2 I)^-1 v with l2 = (1 - (sigma/threshold)^2) lambda_max^2
-// below it (block-wise: J = [b1 b2 b3] diag(reach, P)), both across it.
-V lawRates(const LegParams& leg, const DampingParams& d, const Trig& t, const V& v) {
-  const I sigma = sigmaMin(leg, t);
+// below it (block-wise: J = [b1 b2 b3] diag(reach, P)), both across it;
+// sigma = sigmaMin over the same box.
+V lawRates(const DampingParams& d, const Trig& t, const I& sigma, const V& v) {
   const double lo = sigma.lower() * (1.0 - 1e-9), hi = sigma.upper() * (1.0 + 1e-9);
   if (lo >= d.sigma_threshold_m) return Jinv(t, v);
   const I open = I(1.0) - square(I(std::max(0.0, lo), hi) / I(d.sigma_threshold_m));
@@ -233,7 +233,8 @@ LeafCheck enclose(const Claim& cl, const std::array<double, 6>& lo,
   }
   const I rho(lo[5], std::min(hi[5], rho_max));
   const Trig tq = trig(leg, Q);
-  if (cl.region.sigma_min_m > 0.0 && sigmaMin(leg, tq).upper() < cl.region.sigma_min_m) {
+  const I sigma_q = sigmaMin(leg, tq);
+  if (cl.region.sigma_min_m > 0.0 && sigma_q.upper() < cl.region.sigma_min_m) {
     out.leaf = Leaf::kSigma;
     return out;
   }
@@ -245,8 +246,8 @@ LeafCheck enclose(const Claim& cl, const std::array<double, 6>& lo,
   const auto tooFast = [&](const V& rate) {
     return std::isfinite(k.max_joint_speed_rad_s) && !(mag(rho * rate) <= vmax);
   };
-  const bool plain_at_q = sigmaMin(leg, tq).lower() >= threshold;
-  const V k1 = lawRates(leg, k.damping, tq, cl.K * c);
+  const bool plain_at_q = sigma_q.lower() >= threshold;
+  const V k1 = lawRates(k.damping, tq, sigma_q, cl.K * c);
   if (!finite(k1) || tooFast(k1)) return out;
 
   // The mean-value form, when the plain inverse holds at q and every stage:
@@ -348,7 +349,8 @@ LeafCheck enclose(const Claim& cl, const std::array<double, 6>& lo,
   V ak2, ak3, ak4, adelta;
   bool a_ok = true;
   const auto stage = [&](const V& si, V* rate) {
-    *rate = lawRates(leg, k.damping, trig(leg, Q + rho * si), cl.K * (c - chord(leg, tq, Q, rho, si)));
+    const Trig ts = trig(leg, Q + rho * si);
+    *rate = lawRates(k.damping, ts, sigmaMin(leg, ts), cl.K * (c - chord(leg, tq, Q, rho, si)));
     return finite(*rate);
   };
   if (rk4) {

@@ -127,10 +127,9 @@ Interval sigmaMin(const LegParams& leg, const Kin& k) {
   return min(abs(k.reach), p);
 }
 
-V3 controlRates(const LegParams& leg, const DampingParams& damping, const Kin& k, const V3& v) {
+V3 controlRates(const DampingParams& damping, const Kin& k, Interval sigma, const V3& v) {
   // The implementation decides the branch on its floating-point sigma_min:
   // the exact sigma is taken 1e-9 relative either way of the enclosure's.
-  const Interval sigma = sigmaMin(leg, k);
   const double threshold = damping.sigma_threshold_m;
   if (sigma.lo * (1.0 - kBranchSlack) >= threshold) return jacobianInverseTimes(k, v);
   // J = [b1 b2 b3] diag(reach, P), so J^T (J J^T + l2 I)^-1 is block-wise:
@@ -257,7 +256,8 @@ BoxEnclosure encloseStep(const StepModel& model, const StateBox& box) {
   }
   const Interval rho(box.lo[5], std::min(box.hi[5], rho_in_ball));
   const Kin kq = kinematics(leg, Q);
-  if (model.sigma_min_m > 0.0 && sigmaMin(leg, kq).hi < model.sigma_min_m) {
+  const Interval sigma_q = sigmaMin(leg, kq);
+  if (model.sigma_min_m > 0.0 && sigma_q.hi < model.sigma_min_m) {
     out.outcome = BoxOutcome::kExcludedSigma;
     return out;
   }
@@ -275,9 +275,9 @@ BoxEnclosure encloseStep(const StepModel& model, const StateBox& box) {
   const auto finite = [](const V3& v) {
     return v[0].isFinite() && v[1].isFinite() && v[2].isFinite();
   };
-  out.sigma_lo = sigmaMin(leg, kq).lo;
+  out.sigma_lo = sigma_q.lo;
   const bool undamped_at_q = out.sigma_lo >= threshold;
-  const V3 k1 = controlRates(leg, ctl.damping, kq, Kc);
+  const V3 k1 = controlRates(ctl.damping, kq, sigma_q, Kc);
   if (!finite(k1)) {
     out.outcome = undamped_at_q ? BoxOutcome::kUndecidedBound : BoxOutcome::kUndecidedDamping;
     out.damping_at_q = !undamped_at_q;
@@ -459,8 +459,9 @@ BoxEnclosure encloseStep(const StepModel& model, const StateBox& box) {
   {
     const auto rates = [&](const V3& si, const V3& eps, V3* k) {
       const Kin ks = kinematics(leg, add(Q, scale(rho, si)));
-      if (!(sigmaMin(leg, ks).lo >= threshold)) damping_seen = true;
-      *k = controlRates(leg, ctl.damping, ks, mul(model.K, eps));
+      const Interval sigma = sigmaMin(leg, ks);
+      if (!(sigma.lo >= threshold)) damping_seen = true;
+      *k = controlRates(ctl.damping, ks, sigma, mul(model.K, eps));
       return finite(*k);
     };
     const auto stageError = [&](const V3& si) { return sub(c, footDifference(leg, kq, Q, rho, si)); };

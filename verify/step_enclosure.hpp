@@ -99,8 +99,9 @@ V3 jacobianDerivativeTimes(const LegParams& leg, const Kin& k, const V3& d,
 iv::Interval sigmaMin(const LegParams& leg, const Kin& k);    // sigma_min(J(q))
 /// The control law's J^+ v at q: the plain inverse where sigma_min(J) is above
 /// the damping threshold, J^T (J J^T + lambda^2 I)^-1 v with the implementation's
-/// lambda(sigma) below it; over a box across the threshold, both.
-V3 controlRates(const LegParams& leg, const DampingParams& damping, const Kin& k, const V3& v);
+/// lambda(sigma) below it; over a box across the threshold, both. `sigma` is
+/// sigmaMin over the same box (the caller has it already).
+V3 controlRates(const DampingParams& damping, const Kin& k, iv::Interval sigma, const V3& v);
 /// (FK(q + rho s) - FK(q)) / rho over q in Q (k = kinematics(Q)), without 1 / rho:
 /// differences of sines and cosines as products with sin(rho s / 2) / rho.
 V3 footDifference(const LegParams& leg, const Kin& k, const V3& Q, iv::Interval rho, const V3& s);

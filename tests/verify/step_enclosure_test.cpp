@@ -192,7 +192,7 @@ TEST_CASE("the control-law enclosure contains the implementation's qdot, damped 
     const ed::V3 Q = r.qBox(leg, 0.02, &lo, &hi);
     const ed::Kin k = ed::kinematics(leg, Q);
     const Vector3d v(0.3, -1.2, 0.7);
-    const ed::V3 rates = ed::controlRates(leg, ctl.damping, k, {Interval(v(0)), Interval(v(1)), Interval(v(2))});
+    const ed::V3 rates = ed::controlRates(ctl.damping, k, ed::sigmaMin(leg, k), {Interval(v(0)), Interval(v(1)), Interval(v(2))});
     if (!(rates[0].isFinite() && rates[1].isFinite() && rates[2].isFinite())) continue;
     for (int p = 0; p < kPointsPerBox; ++p) {
       const Vector3d q = r.point(lo, hi);
