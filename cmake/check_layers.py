@@ -39,9 +39,9 @@ LAYERS = {
                ["eigen", "json", "opencv"]),
     "tune": (["core", "io", "parallel", "mpi"], ["eigen", "yaml", "json", "ceres", "nlopt", "posix"],
              ["eigen", "json"]),
-    "verify": (["core", "io", "parallel", "mpi"],
+    "verify": (["core", "io", "app", "parallel", "mpi"],
                ["eigen", "yaml", "json", "ipopt", "nlopt", "boost", "posix"], ["eigen", "json"]),
-    "physics": (["core", "io"], ["eigen", "yaml", "json", "mujoco", "opengl", "posix"], ["eigen", "json"]),
+    "physics": (["core", "io", "app"], ["eigen", "yaml", "json", "mujoco", "opengl", "posix"], ["eigen", "json"]),
     "mpi": ([], ["mpi", "posix"], []),
     # The closed loop through the ceiling camera: physics, vision and the core together.
     "loop": (["core", "io", "app", "physics", "vision"], ["eigen", "json", "opencv", "posix"],

@@ -30,6 +30,8 @@ endfunction()
 # The closed-form core: Eigen only (STYLE.md §1).
 quadtrack_library(core
   SOURCES
+    common/format.cpp
+    common/geometry.cpp
     common/param_error.cpp
     common/printable.cpp
     field/potential_field.cpp
@@ -71,7 +73,8 @@ quadtrack_library(io SOURCES
   io/config.cpp
   io/files.cpp
   io/results.cpp
-  io/walk_results.cpp)
+  io/walk_results.cpp
+  io/csv_writer.cpp)
 target_link_libraries(quadtrack_io PUBLIC quadtrack_core yaml-cpp nlohmann_json::nlohmann_json)
 
 # Jobs that write results folders and figures (what the CLI and examples call).
@@ -80,7 +83,8 @@ quadtrack_library(app SOURCES
   app/figures.cpp
   app/paper_job.cpp
   app/planner_bench.cpp
-  app/walk_job.cpp)
+  app/walk_job.cpp
+  app/result_files.cpp)
 target_link_libraries(quadtrack_app PUBLIC quadtrack_io)
 
 # Scale-out over MPI ranks (src/mpi/): with MPI when found (QUADTRACK_WITH_MPI),

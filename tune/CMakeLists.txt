@@ -14,7 +14,8 @@ quadtrack_library(tune SOURCES
   checkpoint.cpp
   planner_tuning.cpp
   controller_tuning.cpp
-  report.cpp)
+  report.cpp
+  summary.cpp)
 # Ceres and NLopt stay out of the public headers.
 target_link_libraries(quadtrack_tune
   PUBLIC quadtrack_io

@@ -12,6 +12,7 @@
 #include <numeric>
 #include <sstream>
 
+#include "quadtrack/common/format.hpp"
 #include "quadtrack/common/param_error.hpp"
 #include "quadtrack/tune/foot_residual.hpp"
 
@@ -78,12 +79,6 @@ constexpr int kMaxOutlierRounds = 4;
 constexpr double kPoorRelativeStd = 0.1;  // std(a_i) / a_i
 constexpr double kPoorOffsetStd_rad = 0.05;
 
-std::string num(double v) {
-  std::ostringstream s;
-  s.precision(6);
-  s << v;
-  return s.str();
-}
 
 double residualLength(const LegMeasurement& m, const Vector6d& x) {
   Eigen::Vector3d r;
@@ -163,7 +158,7 @@ std::string readingsHint(const std::vector<LegMeasurement>& ms, const std::vecto
     }
     if (hi - lo <= kEqualReadings_rad) {
       hint += "; all readings of joint " + std::to_string(j + 1) + " are equal (q" +
-              std::to_string(j + 1) + " = " + num(lo) + " rad)";
+              std::to_string(j + 1) + " = " + formatSignificant(lo) + " rad)";
     }
   }
   return hint;
@@ -183,7 +178,7 @@ std::string describeFixing(const Fixing& f, const Vector6d& start, const std::st
                 " cannot be told apart by these measurements (changing them "
                 "together in one combination moves no foot position)";
   return what + ": " + legParameterName(f.parameter) + " held at its starting value " +
-         num(start(f.parameter)) + (length ? " m" : " rad") + ", no standard deviation" + hint;
+         formatSignificant(start(f.parameter)) + (length ? " m" : " rad") + ", no standard deviation" + hint;
 }
 
 std::unique_ptr<ceres::LossFunction> makeLoss(const CalibrationOptions& options) {
@@ -290,7 +285,7 @@ void addQualityWarnings(const Vector6d& x, CalibrationResult* r) {
     if ((length && sd > kPoorRelativeStd * std::abs(x(i))) ||
         (!length && sd > kPoorOffsetStd_rad)) {
       r->warnings.push_back(std::string(legParameterName(i)) +
-                            " is poorly determined by these measurements (std " + num(sd) +
+                            " is poorly determined by these measurements (std " + formatSignificant(sd) +
                             (length ? " m" : " rad") + "): vary the joints over a wider range");
     }
   }
@@ -311,7 +306,7 @@ void addQualityWarnings(const Vector6d& x, CalibrationResult* r) {
   for (int i = 0; i < 3; ++i) {
     if (!(x(i) > 0.0)) {
       r->usable = false;
-      r->warnings.push_back(std::string("the fitted ") + legParameterName(i) + " = " + num(x(i)) +
+      r->warnings.push_back(std::string("the fitted ") + legParameterName(i) + " = " + formatSignificant(x(i)) +
                             " m is not a link length (the fit reached a mirrored leg): "
                             "start from a closer --init");
     }
@@ -391,7 +386,7 @@ CalibrationResult calibrateLeg(const std::vector<LegMeasurement>& ms, const LegP
     if (static_cast<int>(kept.size()) < kLegParameterCount) {
       throw ParamError("measurements", "a majority of measurements consistent with one leg",
                        "only " + std::to_string(kept.size()) + " of " + std::to_string(n) +
-                           " within " + num(threshold) +
+                           " within " + formatSignificant(threshold) +
                            " m of the fit (check --init and that the file is in m and rad)");
     }
     outliers = std::move(flagged);

@@ -8,6 +8,7 @@
 #include <random>
 #include <sstream>
 
+#include "quadtrack/common/format.hpp"
 #include "quadtrack/common/param_error.hpp"
 #include "quadtrack/io/files.hpp"
 #include "quadtrack/io/input_error.hpp"
@@ -69,12 +70,6 @@ PlanOutcome planOne(const Scenario& world, const PlannerGains& gains, double min
   return o;
 }
 
-std::string num(double v) {
-  std::ostringstream s;
-  s.precision(4);
-  s << v;
-  return s.str();
-}
 
 std::vector<const Scenario*> pick(const std::vector<TuningWorld>& worlds,
                                   const std::vector<int>& idx) {
@@ -239,7 +234,7 @@ std::string describeObjective(double objective, int worlds) {
   const int successes = worlds - static_cast<int>(failures);
   std::string text =
       std::to_string(std::max(0, successes)) + "/" + std::to_string(worlds) + " succeed";
-  if (successes > 0 && fraction < 1.0) text += ", length ratio " + num(1.0 / (1.0 - fraction));
+  if (successes > 0 && fraction < 1.0) text += ", length ratio " + formatSignificant(1.0 / (1.0 - fraction), 4);
   return text;
 }
 
@@ -416,10 +411,10 @@ PlannerTuningResult tunePlanner(const std::vector<TuningWorld>& worlds,
     r.warnings.push_back(
         std::to_string(r.holdout_after.worlds) +
         " worlds held out: the 95 % interval of the tuned held-out success rate is [" +
-        num(r.holdout_ci_after.lo) + ", " + num(r.holdout_ci_after.hi) +
+        formatSignificant(r.holdout_ci_after.lo, 4) + ", " + formatSignificant(r.holdout_ci_after.hi, 4) +
         "], too wide to tell the tuned gains from Table I (wanted: at least " +
         std::to_string(kMinUsefulHoldout) + " held-out worlds and a width <= " +
-        num(kMaxUsefulCiWidth) + "; generate more worlds or raise --holdout)");
+        formatSignificant(kMaxUsefulCiWidth, 4) + "; generate more worlds or raise --holdout)");
   }
   // navigation's path keeps the inflation by construction, on any world: its
   // tuned value sits at the bound without the risk the warning is about.
@@ -427,8 +422,8 @@ PlannerTuningResult tunePlanner(const std::vector<TuningWorld>& worlds,
       r.worst_success_clearance_m < p.min_clearance_m + kClearanceBoundTolerance_m) {
     r.warnings.push_back(
         "the tuned gains sit at the clearance bound: a successful tuning plan keeps only " +
-        num(r.worst_success_clearance_m) + " m for --min-clearance " + num(p.min_clearance_m) +
-        " m (within " + num(kClearanceBoundTolerance_m) +
+        formatSignificant(r.worst_success_clearance_m, 4) + " m for --min-clearance " + formatSignificant(p.min_clearance_m, 4) +
+        " m (within " + formatSignificant(kClearanceBoundTolerance_m, 4) +
         " m): on other worlds such plans come closer; " +
         "ask for more clearance than the robot needs, or raise --perturbation / "
         "--perturbed-copies");

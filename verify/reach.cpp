@@ -6,6 +6,7 @@
 #include <numeric>
 #include <stdexcept>
 
+#include "quadtrack/common/geometry.hpp"
 #include "quadtrack/common/param_error.hpp"
 #include "quadtrack/gait/crab_steps.hpp"
 #include "verify/ipopt_problems.hpp"
@@ -27,11 +28,6 @@ Eigen::Vector3d stepDirection(double beta_rad) { return crabStepOffset(1.0, beta
 // that it is outside the ball that the foot can reach around the hip.
 double segmentUpperBound(const LegParams& leg, const Eigen::Vector3d& p0) {
   return p0.norm() + leg.a_m.sum();
-}
-
-double wrapAngle(double a) {
-  const double w = std::remainder(a, 2.0 * M_PI);  // (-pi, pi]
-  return w <= -M_PI ? w + 2.0 * M_PI : w;
 }
 
 void summarize(ReachEnvelope* env) {

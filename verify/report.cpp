@@ -4,6 +4,7 @@
 #include <sstream>
 
 #include "quadtrack/common/param_error.hpp"
+#include "quadtrack/io/csv_writer.hpp"
 #include "quadtrack/io/files.hpp"
 #include "quadtrack/io/results.hpp"
 
@@ -203,30 +204,32 @@ json descentJson(const DescentReport& r, const Scenario& scenario) {
 }
 
 std::string envelopeCsv(const ReachEnvelope& envelope, const RobotParams& robot) {
-  std::ostringstream out;
-  out << "beta,r_max,leg,iterations,warm_start,status\n";
+  io::CsvWriter csv({"beta", "r_max", "leg", "iterations", "warm_start", "status"});
   for (const DirectionReach& d : envelope.directions) {
-    out << io::exactNumber(d.beta_rad) << ','
-        << (d.solve.usable ? io::exactNumber(d.r_max_m) : std::string()) << ','
-        << legName(robot, d.leg) << ',' << d.solve.iterations << ',' << (d.warm_started ? 1 : 0)
-        << ',' << d.solve.status << '\n';
+    csv.exact(d.beta_rad);
+    if (d.solve.usable)
+      csv.exact(d.r_max_m);
+    else
+      csv.none();  // the solve failed: no r_max
+    csv.text(legName(robot, d.leg)).integer(d.solve.iterations).integer(d.warm_started ? 1 : 0);
+    csv.text(d.solve.status).endRow();
   }
-  return out.str();
+  return csv.take();
 }
 
 std::string stepCheckCsv(const StepCheckResult& check, const std::vector<int>& lines,
                          const RobotParams& robot) {
-  std::ostringstream out;
-  out << "step,line,r,beta,r_max,margin,violation,leg,status\n";
+  io::CsvWriter csv({"step", "line", "r", "beta", "r_max", "margin", "violation", "leg", "status"});
   for (std::size_t i = 0; i < check.steps.size(); ++i) {
     const StepCheck& s = check.steps[i];
-    const bool ok = std::isfinite(s.r_max_m);
-    out << i << ',' << lines[i] << ',' << io::exactNumber(s.r_m) << ','
-        << io::exactNumber(s.beta_rad) << ',' << (ok ? io::exactNumber(s.r_max_m) : "") << ','
-        << (ok ? io::exactNumber(s.margin_m) : "") << ',' << (s.violation ? 1 : 0) << ','
-        << legName(robot, s.leg) << ',' << s.status << '\n';
+    csv.integer(static_cast<long long>(i)).integer(lines[i]).exact(s.r_m).exact(s.beta_rad);
+    if (std::isfinite(s.r_max_m))
+      csv.exact(s.r_max_m).exact(s.margin_m);
+    else
+      csv.none().none();  // the solve failed: no r_max, no margin
+    csv.integer(s.violation ? 1 : 0).text(legName(robot, s.leg)).text(s.status).endRow();
   }
-  return out.str();
+  return csv.take();
 }
 
 namespace {

@@ -8,6 +8,7 @@
 #include <limits>
 #include <sstream>
 
+#include "quadtrack/common/format.hpp"
 #include "quadtrack/common/param_error.hpp"
 #include "quadtrack/io/files.hpp"
 #include "quadtrack/io/results.hpp"
@@ -20,12 +21,7 @@ namespace {
 
 nlohmann::json number(double v) { return io::finiteOrNull(v); }
 
-std::string fixed(double v, int digits) {
-  if (std::isnan(v)) return "-";
-  std::ostringstream s;
-  s << std::fixed << std::setprecision(digits) << v;
-  return s.str();
-}
+std::string fixed(double v, int digits) { return std::isnan(v) ? "-" : formatFixed(v, digits); }
 
 }  // namespace
 

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cstdio>
 #include <filesystem>
+#include <iomanip>
 #include <sstream>
 
 #include "quadtrack/io/files.hpp"
@@ -248,6 +249,56 @@ WrittenWalk writeWalk(const WalkInputs& inputs, const WalkOutcome& o, const std:
   written.summary["walk"].update(extras.walk_fields);
   put("summary.json", written.summary.dump(2) + "\n");
   return written;
+}
+
+namespace {
+
+std::string joined(const std::vector<std::string>& names) {
+  std::string s;
+  for (const std::string& n : names) s += (s.empty() ? "" : ", ") + n;
+  return s;
+}
+
+}  // namespace
+
+std::string beyondReachReport(const WalkInputs& in, const ReachViolation& v) {
+  std::ostringstream s;
+  s << std::setprecision(6) << "quadtrack walk: " << in.robot_source << ": leg " << v.leg_name
+    << " cannot follow its foot target at t = " << v.t_s << " s ("
+    << (v.swing ? "swing" : "stance") << "): beta = " << v.beta_H_rad
+    << " rad in its hip frame, r = " << v.r_m << " m from home, r_max = " << v.r_max_m
+    << " m (joint limits and home IK branch; see quadtrack reach --robot)";
+  return s.str();
+}
+
+std::string walkReport(const WalkInputs& in, const WalkOutcome& o) {
+  const WalkResult& w = o.walk;
+  const GaitParams& g = w.schedule.gait;
+  std::ostringstream out;
+  out << std::setprecision(6);
+  out << "quadtrack walk: scenario " << in.scenario_source << "; robot " << in.robot_source << "\n";
+  out << "plan:  " << statusName(o.plan.status) << " after " << o.plan.iterations
+      << " iterations; path " << o.plan.path_length_m << " m; " << o.steps.size()
+      << " crab steps of r = " << in.scenario.step_r_m << " m\n";
+  out << "gait:  order " << joined(g.order) << (w.schedule.order_chosen ? " (auto)" : "")
+      << "; duty factor " << g.duty_factor << "; cycle " << g.cycle_time_s << " s; swing height "
+      << g.swing_height_m << " m; sway " << (g.sway ? "on" : "off") << "; pdot_d feed-forward "
+      << (in.options.feed_forward ? "on" : "off") << "\n";
+  out << "walk:  " << (w.reached ? "reached" : "did NOT reach") << " the goal: CoM "
+      << w.final_distance_m << " m from it after " << w.steps << " crab steps in " << w.cycles
+      << " cycles (" << w.duration_s << " s, CoM path " << w.body_path_length_m << " m)\n";
+  out << "       " << (w.stable ? "stable" : "NOT stable") << ": min margin "
+      << w.min_stability_margin_m << " m at t = " << w.min_margin_time_s << " s (gait.min_margin "
+      << in.robot.gait.min_margin_m << " m)";
+  if (w.first_unstable) {
+    const UnstableEvent& u = *w.first_unstable;
+    out << "; first below it at t = " << u.t_s << " s, margin " << u.margin_m << " m, "
+        << (u.leg >= 0 ? in.robot.robot.legs[u.leg].name + " in the air"
+                       : std::string("four feet down"));
+  }
+  out << "\n       max tracking error " << w.max_tracking_error_m << " m; max joint speed "
+      << w.max_joint_speed_rad_s << " rad/s; joint-limit hits " << w.joint_limit_hits << "\n";
+  return out.str();
 }
 
 }  // namespace quadtrack::app

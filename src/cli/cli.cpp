@@ -85,18 +85,8 @@ std::string givenValueError(const CLI::App& app, const std::string& command) {
   return "";
 }
 
-}  // namespace
-
-int runCli(int argc, const char* const* argv, std::ostream& out, std::ostream& err) {
-  CLI::App app{"quadtrack: ceiling camera to joint commands for a crab-gait quadruped, after "
-               "'Path Tracking Controller of Quadruped Robot for Obstacle Avoidance Using "
-               "Potential Functions Method'. All quantities in SI units (m, rad, s).",
-               "quadtrack"};
-  app.require_subcommand(1);
-  app.set_version_flag("--version", "quadtrack 0.1.0");
-
-  std::optional<Action> chosen;
-  Registry registry{app, [&chosen](Action action) { chosen = std::move(action); }, {}, {}, {}};
+// Each capability's commands, those of the components built.
+void registerCommands(Registry& registry) {
   registerCoreCommands(registry);
   registerWalkCommands(registry);
 #ifdef QUADTRACK_WITH_VISION
@@ -114,6 +104,41 @@ int runCli(int argc, const char* const* argv, std::ostream& out, std::ostream& e
 #else
   registerPhysicsUnavailable(registry);
 #endif
+}
+
+// The chosen command, its errors turned into one line and an exit code.
+int runAction(const Action& action, Streams& streams) {
+  std::ostream& err = streams.err;
+  try {
+    return action(streams);
+  } catch (const io::InputError& e) {
+    err << e.what() << "\n";  // printable already
+    return kExitBadInput;
+  } catch (const ParamError& e) {
+    err << "quadtrack: " << printable(e.what()) << "\n";
+    return kExitBadInput;
+  } catch (const std::bad_alloc&) {
+    err << "quadtrack: error: out of memory\n";
+    return kExitFailure;
+  } catch (const std::exception& e) {
+    err << "quadtrack: error: " << printable(e.what()) << "\n";
+    return kExitFailure;
+  }
+}
+
+}  // namespace
+
+int runCli(int argc, const char* const* argv, std::ostream& out, std::ostream& err) {
+  CLI::App app{"quadtrack: ceiling camera to joint commands for a crab-gait quadruped, after "
+               "'Path Tracking Controller of Quadruped Robot for Obstacle Avoidance Using "
+               "Potential Functions Method'. All quantities in SI units (m, rad, s).",
+               "quadtrack"};
+  app.require_subcommand(1);
+  app.set_version_flag("--version", "quadtrack 0.1.0");
+
+  std::optional<Action> chosen;
+  Registry registry{app, [&chosen](Action action) { chosen = std::move(action); }, {}, {}, {}};
+  registerCommands(registry);
 
   Streams streams{out, err};
   try {
@@ -140,21 +165,7 @@ int runCli(int argc, const char* const* argv, std::ostream& out, std::ostream& e
     err << printable(bad) << " (see --help)\n";
     return kExitBadInput;
   }
-  try {
-    return (*chosen)(streams);
-  } catch (const io::InputError& e) {
-    err << e.what() << "\n";  // printable already
-    return kExitBadInput;
-  } catch (const ParamError& e) {
-    err << "quadtrack: " << printable(e.what()) << "\n";
-    return kExitBadInput;
-  } catch (const std::bad_alloc&) {
-    err << "quadtrack: error: out of memory\n";
-    return kExitFailure;
-  } catch (const std::exception& e) {
-    err << "quadtrack: error: " << printable(e.what()) << "\n";
-    return kExitFailure;
-  }
+  return runAction(*chosen, streams);
 }
 
 }  // namespace quadtrack::cli

@@ -17,55 +17,6 @@ namespace quadtrack::cli {
 
 namespace {
 
-std::string vec(const std::vector<double>& v) {
-  std::ostringstream s;
-  s << '[';
-  for (std::size_t i = 0; i < v.size(); ++i) s << (i ? ", " : "") << std::setprecision(6) << v[i];
-  return s.str() + ']';
-}
-
-void printPlan(std::ostream& out, const PlanResult& plan, std::size_t steps, double r) {
-  out << "plan:  " << statusName(plan.status) << " after " << plan.iterations << " iterations";
-  if (plan.method == PlannerMethod::kEscape)
-    out << " (escape, " << plan.escapes << (plan.escapes == 1 ? " escape)" : " escapes)");
-  if (plan.method == PlannerMethod::kNavigation) {
-    out << " (navigation, " << potentialName(plan.potential);
-    if (!std::isnan(plan.kappa)) out << " kappa " << plan.kappa;
-    if (!std::isnan(plan.grid_cell_m)) out << " cell " << plan.grid_cell_m << " m";
-    out << ", inflation " << plan.inflation_m << " m)";
-  }
-  out << "; path " << std::setprecision(6) << plan.path_length_m
-      << " m; min clearance ";
-  if (std::isinf(plan.min_clearance_m)) {
-    out << "none (no obstacles)";
-  } else {
-    out << plan.min_clearance_m << " m";
-  }
-  out << "; final ("
-      << plan.final_position_W.x() << ", " << plan.final_position_W.y() << "), "
-      << plan.final_distance_m << " m from the goal; " << steps << " crab steps of r = " << r
-      << " m";
-  if (!std::isnan(plan.critical_eigenvalues(0)))
-    out << "; Hessian eigenvalues at the critical point " << plan.critical_eigenvalues(0) << ", "
-        << plan.critical_eigenvalues(1);
-  if (plan.collided_obstacle >= 0) out << "; entered obstacles[" << plan.collided_obstacle << "]";
-  out << "\n";
-}
-
-void printTrack(std::ostream& out, const TrackResult& t, double beta, double r) {
-  out << "track: one step beta = " << beta << " rad, r = " << r << " m from home: ";
-  if (t.converged) {
-    out << "settled (|e| < 1 % of |e0|) at " << t.settle_time_s << " s";
-  } else {
-    out << "NOT settled within the simulated time";
-  }
-  out << "; final error " << t.final_error_m << " m; V monotone: " << (t.v_monotone ? "yes" : "NO")
-      << "; max joint speed " << t.max_joint_speed_rad_s << " rad/s"
-      << (t.damping_used ? "; damped near a singularity" : "")
-      << (t.joint_limit_hit ? "; hit a joint limit" : "")
-      << (t.speed_limit_hit ? "; speed-limited" : "") << "\n";
-}
-
 void requireFlag(const char* flag, double value, bool positive) {
   if (positive) {
     requirePositive(flag, value);
@@ -84,255 +35,259 @@ void usePlanner(const io::PlannerConfig& config, Scenario* scenario) {
   scenario->planner = config.planner;
 }
 
+// --- run -----------------------------------------------------------------------
+
+struct RunOpts {
+  std::string scenario, planner, leg, out = "results";
+  double beta = paper::kStepBeta_rad, r = paper::kStepR_m;
+  bool no_figures = false, json = false;
+};
+
+app::RunInputs runInputs(const RunOpts& o) {
+  requireFlag("--beta", o.beta, false);
+  requireFlag("--r", o.r, true);
+  app::RunInputs inputs;
+  if (!o.scenario.empty()) {
+    inputs.scenario = io::loadScenario(o.scenario);
+    inputs.scenario_source = o.scenario;
+  }
+  if (!o.planner.empty()) {
+    usePlanner(io::loadPlannerConfig(o.planner), &inputs.scenario);
+    inputs.scenario_source += ", planner from " + o.planner;
+  }
+  if (!o.leg.empty()) {
+    inputs.leg = io::loadLegConfig(o.leg);
+    inputs.leg_source = o.leg;
+  }
+  inputs.step_beta_rad = o.beta;
+  inputs.step_r_m = o.r;
+  return inputs;
+}
+
+void printRun(std::ostream& out, const app::RunInputs& inputs, const app::RunOutcome& outcome,
+              const std::optional<RunWorld>& world) {
+  out << "quadtrack run: scenario " << inputs.scenario_source << "; leg " << inputs.leg_source
+      << "\n";
+  if (world) out << world->line << "\n";
+  out << io::planReport(outcome.plan, outcome.steps.size(), inputs.scenario.step_r_m)
+      << io::trackReport(outcome.track, inputs.step_beta_rad, inputs.step_r_m)
+      << "paper vs its equations (values in SI units; computed from the equations):\n"
+      << io::paperChecksReport(outcome.checks);
+}
+
+int runRun(const RunOpts& o, const std::vector<RunExtension>& extensions, Streams& s) {
+  app::RunInputs inputs = runInputs(o);
+  std::vector<io::PathArg> input_paths = {
+      {"--scenario", o.scenario}, {"--planner", o.planner}, {"--leg", o.leg}};
+  for (const RunExtension& extension : extensions) {
+    if (!extension.inputs) continue;
+    for (io::PathArg& a : extension.inputs()) input_paths.push_back(std::move(a));
+  }
+  io::requireApart(input_paths, {{"--out", o.out}});
+  io::requireOutputFolder(o.out, app::kRunCommand);
+  std::optional<RunWorld> world;
+  for (const RunExtension& extension : extensions)
+    if (!world) world = extension.world(inputs.scenario);
+  if (world) {
+    inputs.scenario = world->scenario;
+    inputs.scenario_source = world->source + "; settings " + inputs.scenario_source;
+  }
+  const app::RunOutcome outcome = app::computeRun(inputs);
+  app::RunExtras extras;
+  if (world) {
+    extras.files = world->files(outcome.plan.path_W, outcome.steps);
+    extras.summary[world->summary_key] = world->summary;
+  }
+  const app::WrittenRun written = app::writeRun(inputs, outcome, o.out, !o.no_figures, extras);
+  if (o.json) {
+    s.out << written.summary.dump(2) << "\n";
+  } else {
+    printRun(s.out, inputs, outcome, world);
+    s.out << "results in " << o.out << "/:\n";
+    for (const std::string& f : written.files) s.out << "  " << f << "\n";
+  }
+  if (!o.no_figures && !written.figures.drawn) {
+    s.err << "quadtrack run: figures not drawn: " << written.figures.error << "\n";
+    return kExitFailure;
+  }
+  return kExitOk;
+}
+
+void registerRun(Registry& registry) {
+  CLI::App* run = registry.app.add_subcommand(
+      "run", "The paper end to end: plan, crab steps, one leg step, paper checks, figures");
+  auto o = std::make_shared<RunOpts>();
+  run->add_option("--scenario", o->scenario, "Scenario YAML (default: the paper's, section V)");
+  run->add_option("--planner", o->planner,
+                  "Planner YAML (a 'planner' section, e.g. from tune planner) replacing the "
+                  "scenario's");
+  run->add_option("--leg", o->leg, "Leg YAML (default: the paper's, Tables II/III, K = 5 I)");
+  run->add_option("--out", o->out, "Results folder")->capture_default_str();
+  run->add_option("--beta", o->beta, "Direction of the simulated leg step [rad]")
+      ->capture_default_str();
+  run->add_option("--r", o->r, "Length of the simulated leg step [m]")->capture_default_str();
+  run->add_flag("--no-figures", o->no_figures, "Skip the gnuplot figures");
+  run->add_flag("--json", o->json, "Print summary.json's content on stdout");
+  run->callback([&registry, o] {
+    registry.select([&registry, o](Streams& s) { return runRun(*o, registry.run_extensions, s); });
+  });
+}
+
+// --- plan, track -------------------------------------------------------------------
+
+void registerPlan(Registry& registry) {
+  struct PlanOpts {
+    std::string scenario, planner, out;
+    bool json = false;
+  };
+  auto o = std::make_shared<PlanOpts>();
+  CLI::App* cmd = registry.app.add_subcommand("plan", "Gradient descent on the potential field, eq. (8)");
+  cmd->add_option("--scenario", o->scenario, "Scenario YAML")->required();
+  cmd->add_option("--planner", o->planner,
+                  "Planner YAML (a 'planner' section, e.g. from tune planner) replacing the "
+                  "scenario's");
+  cmd->add_option("--out", o->out, "Folder for path.csv and steps.csv");
+  cmd->add_flag("--json", o->json, "Print one JSON object on stdout");
+  cmd->callback([&registry, o] {
+    registry.select([o](Streams& s) {
+      Scenario scenario = io::loadScenario(o->scenario);
+      if (!o->planner.empty()) usePlanner(io::loadPlannerConfig(o->planner), &scenario);
+      if (!o->out.empty()) {
+        io::requireOutputFolder(o->out, kPlanCommand);
+        io::requireApart({{"--scenario", o->scenario}, {"--planner", o->planner}},
+                         {{"--out", o->out}});
+      }
+      const PlanResult result = plan(makeField(scenario), scenario.planner, scenario.start_W);
+      const std::vector<CrabStep> steps = discretizePath(result.path_W, scenario.step_r_m);
+      if (!o->out.empty()) io::writePlanFolder(o->out, kPlanCommand, result, steps);
+      if (o->json) {
+        s.out << io::planJson(result, steps.size()).dump() << "\n";
+      } else {
+        s.out << io::planReport(result, steps.size(), scenario.step_r_m);
+        if (!o->out.empty())
+          s.out << "wrote " << io::joinPath(o->out, "path.csv") << ", "
+                << io::joinPath(o->out, "steps.csv") << "\n";
+      }
+      return kExitOk;
+    });
+  });
+}
+
+struct TrackOpts {
+  std::string leg, out;
+  double beta = paper::kStepBeta_rad, r = paper::kStepR_m;
+  bool json = false;
+};
+
+int runTrack(const TrackOpts& o, Streams& s) {
+  requireFlag("--beta", o.beta, false);
+  requireFlag("--r", o.r, true);
+  const io::LegConfig config = io::loadLegConfig(o.leg);
+  if (!o.out.empty()) {
+    io::requireOutputFolder(o.out, kTrackCommand);
+    io::requireApart({{"--leg", o.leg}}, {{"--out", o.out}});
+  }
+  const TrackResult result = simulateCrabStep(config.leg, config.controller, o.r, o.beta);
+  if (!o.out.empty()) io::writeTrackFolder(o.out, kTrackCommand, result);
+  // The controller runs whatever the target; a target the leg cannot
+  // reach is worth saying before anyone reads the trajectory.
+  const bool reachable = reachableWithinLimits(config.leg, result.p_desired_H);
+  if (!reachable)
+    s.err << "track: warning: the target is beyond the leg's reach (no joint solution within "
+             "the limits; see quadtrack reach)\n";
+  if (o.json) {
+    s.out << io::trackJson(result, reachable).dump() << "\n";
+  } else {
+    s.out << io::trackReport(result, o.beta, o.r);
+    if (!o.out.empty()) s.out << "wrote " << io::joinPath(o.out, "leg_step.csv") << "\n";
+  }
+  return kExitOk;
+}
+
+void registerTrack(Registry& registry) {
+  auto o = std::make_shared<TrackOpts>();
+  CLI::App* cmd = registry.app.add_subcommand(
+      "track", "One crab step of one leg from its home with the backstepping controller");
+  cmd->add_option("--leg", o->leg, "Leg YAML")->required();
+  cmd->add_option("--beta", o->beta, "Step direction [rad], from +y towards +x")
+      ->capture_default_str();
+  cmd->add_option("--r", o->r, "Step length [m]")->capture_default_str();
+  cmd->add_option("--out", o->out, "Folder for leg_step.csv");
+  cmd->add_flag("--json", o->json, "Print one JSON object on stdout");
+  cmd->callback([&registry, o] {
+    registry.select([o](Streams& s) { return runTrack(*o, s); });
+  });
+}
+
+// --- bench planners ------------------------------------------------------------
+
+struct BenchOpts {
+  std::vector<std::string> scenarios;
+  std::string out;
+  double min_clearance = 0.1;
+  int figure_world = -1;
+  bool json = false, no_figures = false;
+};
+
+int runBenchPlanners(const BenchOpts& o, Streams& s) {
+  requireNonNegative("--min-clearance", o.min_clearance);
+  std::vector<app::BenchWorld> worlds;
+  for (const std::string& path : o.scenarios)
+    for (const std::string& f : io::scenarioFiles(path)) worlds.push_back({f, io::loadScenario(f)});
+  app::PlannerBench bench;
+  try {
+    bench = app::benchPlanners(worlds, o.min_clearance, o.figure_world);
+  } catch (const ParamError& e) {
+    const std::string flag = e.key() == "min_clearance" ? "--min-clearance" : "--figure-world";
+    throw ParamError(flag, e.expected(), e.found());
+  }
+  std::vector<std::string> files;
+  app::FigureReport figure;
+  if (!o.out.empty()) figure = app::writePlannerBench(o.out, bench, worlds, !o.no_figures, &files);
+  if (o.json) {
+    s.out << app::plannerBenchJson(bench, worlds).dump() << "\n";
+  } else {
+    s.out << "bench planners: " << worlds.size() << " worlds, success = reached with "
+          << "clearance >= " << o.min_clearance << " m\n"
+          << app::plannerBenchTable(bench) << "figure world: "
+          << worlds[static_cast<std::size_t>(bench.figure_world)].name << "\n";
+    for (const std::string& f : files) s.out << "wrote " << f << "\n";
+  }
+  if (!o.out.empty() && !o.no_figures && !figure.drawn) {
+    s.err << "bench planners: figure not drawn: " << figure.error << "\n";
+    return kExitFailure;
+  }
+  return kExitOk;
+}
+
+void registerBenchPlanners(Registry& registry) {
+  auto o = std::make_shared<BenchOpts>();
+  CLI::App* group = commandGroup(registry.app, "bench", "Compare the planner methods over worlds");
+  CLI::App* cmd = group->add_subcommand(
+      "planners", "Every planner method (gradient, escape, navigation; FIRAS and Ge-Cui) over "
+                  "a set of worlds: success, length ratio, clearance, time per plan");
+  cmd->add_option("--scenarios", o->scenarios, "Scenario files or folders of them")->required();
+  cmd->add_option("--min-clearance", o->min_clearance,
+                  "A plan succeeds when it reaches the goal at least this far from every "
+                  "obstacle [m]")
+      ->capture_default_str();
+  cmd->add_option("--out", o->out, "Folder for planners.csv and the figure planner_paths.png");
+  cmd->add_option("--figure-world", o->figure_world,
+                  "Index of the world drawn (default: the first where gradient fails)");
+  cmd->add_flag("--no-figures", o->no_figures, "With --out: skip the figure");
+  cmd->add_flag("--json", o->json, "Print one JSON object on stdout");
+  cmd->callback([&registry, o] {
+    registry.select([o](Streams& s) { return runBenchPlanners(*o, s); });
+  });
+}
+
 }  // namespace
 
 void registerCoreCommands(Registry& registry) {
-  CLI::App& app = registry.app;
-
-  // --- run -----------------------------------------------------------------
-  {
-    CLI::App* run = app.add_subcommand(
-        "run", "The paper end to end: plan, crab steps, one leg step, paper checks, figures");
-    struct RunOpts {
-      std::string scenario, planner, leg, out = "results";
-      double beta = paper::kStepBeta_rad, r = paper::kStepR_m;
-      bool no_figures = false, json = false;
-    };
-    auto o = std::make_shared<RunOpts>();
-    run->add_option("--scenario", o->scenario, "Scenario YAML (default: the paper's, section V)");
-    run->add_option("--planner", o->planner,
-                    "Planner YAML (a 'planner' section, e.g. from tune planner) replacing the "
-                    "scenario's");
-    run->add_option("--leg", o->leg, "Leg YAML (default: the paper's, Tables II/III, K = 5 I)");
-    run->add_option("--out", o->out, "Results folder")->capture_default_str();
-    run->add_option("--beta", o->beta, "Direction of the simulated leg step [rad]")
-        ->capture_default_str();
-    run->add_option("--r", o->r, "Length of the simulated leg step [m]")->capture_default_str();
-    run->add_flag("--no-figures", o->no_figures, "Skip the gnuplot figures");
-    run->add_flag("--json", o->json, "Print summary.json's content on stdout");
-    run->callback([&registry, o] {
-      registry.select([&registry, o](Streams& s) {
-        requireFlag("--beta", o->beta, false);
-        requireFlag("--r", o->r, true);
-        app::RunInputs inputs;
-        if (!o->scenario.empty()) {
-          inputs.scenario = io::loadScenario(o->scenario);
-          inputs.scenario_source = o->scenario;
-        }
-        if (!o->planner.empty()) {
-          usePlanner(io::loadPlannerConfig(o->planner), &inputs.scenario);
-          inputs.scenario_source += ", planner from " + o->planner;
-        }
-        if (!o->leg.empty()) {
-          inputs.leg = io::loadLegConfig(o->leg);
-          inputs.leg_source = o->leg;
-        }
-        inputs.step_beta_rad = o->beta;
-        inputs.step_r_m = o->r;
-        std::vector<io::PathArg> input_paths = {
-            {"--scenario", o->scenario}, {"--planner", o->planner}, {"--leg", o->leg}};
-        for (const RunExtension& extension : registry.run_extensions) {
-          if (!extension.inputs) continue;
-          for (io::PathArg& a : extension.inputs()) input_paths.push_back(std::move(a));
-        }
-        io::requireApart(input_paths, {{"--out", o->out}});
-        io::requireOutputFolder(o->out, app::kRunCommand);
-        std::optional<RunWorld> world;
-        app::RunExtras extras;
-        for (const RunExtension& extension : registry.run_extensions) {
-          if (!world) world = extension.world(inputs.scenario);
-        }
-        if (world) {
-          inputs.scenario = world->scenario;
-          inputs.scenario_source = world->source + "; settings " + inputs.scenario_source;
-        }
-        const app::RunOutcome outcome = app::computeRun(inputs);
-        if (world) {
-          extras.files = world->files(outcome.plan.path_W, outcome.steps);
-          extras.summary[world->summary_key] = world->summary;
-        }
-        const app::WrittenRun written =
-            app::writeRun(inputs, outcome, o->out, !o->no_figures, extras);
-        if (o->json) {
-          s.out << written.summary.dump(2) << "\n";
-        } else {
-          std::ostream& out = s.out;
-          out << "quadtrack run: scenario " << inputs.scenario_source << "; leg "
-              << inputs.leg_source << "\n";
-          if (world) out << world->line << "\n";
-          printPlan(out, outcome.plan, outcome.steps.size(), inputs.scenario.step_r_m);
-          printTrack(out, outcome.track, inputs.step_beta_rad, inputs.step_r_m);
-          out << "paper vs its equations (values in SI units; computed from the equations):\n";
-          for (const paper::PaperCheck& c : outcome.checks) {
-            out << "  " << (c.agrees ? "agrees    " : "DISAGREES ") << c.id << ": " << c.what
-                << "\n      paper " << (c.paper.empty() ? "(no value)" : vec(c.paper))
-                << ", computed " << vec(c.computed) << " " << c.unit << "; " << c.note << "\n";
-          }
-          out << "results in " << o->out << "/:\n";
-          for (const std::string& f : written.files) out << "  " << f << "\n";
-        }
-        if (!o->no_figures && !written.figures.drawn) {
-          s.err << "quadtrack run: figures not drawn: " << written.figures.error << "\n";
-          return kExitFailure;
-        }
-        return kExitOk;
-      });
-    });
-  }
-
-  // --- plan ----------------------------------------------------------------
-  {
-    struct PlanOpts {
-      std::string scenario, planner, out;
-      bool json = false;
-    };
-    auto o = std::make_shared<PlanOpts>();
-    CLI::App* cmd = app.add_subcommand("plan", "Gradient descent on the potential field, eq. (8)");
-    cmd->add_option("--scenario", o->scenario, "Scenario YAML")->required();
-    cmd->add_option("--planner", o->planner,
-                    "Planner YAML (a 'planner' section, e.g. from tune planner) replacing the "
-                    "scenario's");
-    cmd->add_option("--out", o->out, "Folder for path.csv and steps.csv");
-    cmd->add_flag("--json", o->json, "Print one JSON object on stdout");
-    cmd->callback([&registry, o] {
-      registry.select([o](Streams& s) {
-        Scenario scenario = io::loadScenario(o->scenario);
-        if (!o->planner.empty()) usePlanner(io::loadPlannerConfig(o->planner), &scenario);
-        if (!o->out.empty()) {
-          io::requireOutputFolder(o->out, kPlanCommand);
-          io::requireApart({{"--scenario", o->scenario}, {"--planner", o->planner}},
-                           {{"--out", o->out}});
-        }
-        const PlanResult result = plan(makeField(scenario), scenario.planner, scenario.start_W);
-        const std::vector<CrabStep> steps = discretizePath(result.path_W, scenario.step_r_m);
-        if (!o->out.empty()) {
-          io::ResultFolder folder(o->out, kPlanCommand);
-          io::writeFileAtomic(folder.file("path.csv"), io::pathCsv(result.path_W));
-          io::writeFileAtomic(folder.file("steps.csv"), io::stepsCsv(steps));
-          folder.commit();
-        }
-        if (o->json) {
-          s.out << io::planJson(result, steps.size()).dump() << "\n";
-        } else {
-          printPlan(s.out, result, steps.size(), scenario.step_r_m);
-          if (!o->out.empty())
-            s.out << "wrote " << io::joinPath(o->out, "path.csv") << ", "
-                  << io::joinPath(o->out, "steps.csv") << "\n";
-        }
-        return kExitOk;
-      });
-    });
-  }
-
-  // --- track ---------------------------------------------------------------
-  {
-    struct TrackOpts {
-      std::string leg, out;
-      double beta = paper::kStepBeta_rad, r = paper::kStepR_m;
-      bool json = false;
-    };
-    auto o = std::make_shared<TrackOpts>();
-    CLI::App* cmd = app.add_subcommand(
-        "track", "One crab step of one leg from its home with the backstepping controller");
-    cmd->add_option("--leg", o->leg, "Leg YAML")->required();
-    cmd->add_option("--beta", o->beta, "Step direction [rad], from +y towards +x")
-        ->capture_default_str();
-    cmd->add_option("--r", o->r, "Step length [m]")->capture_default_str();
-    cmd->add_option("--out", o->out, "Folder for leg_step.csv");
-    cmd->add_flag("--json", o->json, "Print one JSON object on stdout");
-    cmd->callback([&registry, o] {
-      registry.select([o](Streams& s) {
-        requireFlag("--beta", o->beta, false);
-        requireFlag("--r", o->r, true);
-        const io::LegConfig config = io::loadLegConfig(o->leg);
-        if (!o->out.empty()) {
-          io::requireOutputFolder(o->out, kTrackCommand);
-          io::requireApart({{"--leg", o->leg}}, {{"--out", o->out}});
-        }
-        const TrackResult result = simulateCrabStep(config.leg, config.controller, o->r, o->beta);
-        if (!o->out.empty()) {
-          io::ResultFolder folder(o->out, kTrackCommand);
-          io::writeFileAtomic(folder.file("leg_step.csv"), io::trackCsv(result));
-          folder.commit();
-        }
-        // The controller runs whatever the target; a target the leg cannot
-        // reach is worth saying before anyone reads the trajectory.
-        const bool reachable = reachableWithinLimits(config.leg, result.p_desired_H);
-        if (!reachable)
-          s.err << "track: warning: the target is beyond the leg's reach (no joint solution within "
-                   "the limits; see quadtrack reach)\n";
-        if (o->json) {
-          nlohmann::json j = io::trackJson(result);
-          j["target_reachable"] = reachable;
-          s.out << j.dump() << "\n";
-        } else {
-          printTrack(s.out, result, o->beta, o->r);
-          if (!o->out.empty()) s.out << "wrote " << io::joinPath(o->out, "leg_step.csv") << "\n";
-        }
-        return kExitOk;
-      });
-    });
-  }
-
-  // --- bench planners ------------------------------------------------------
-  {
-    struct BenchOpts {
-      std::vector<std::string> scenarios;
-      std::string out;
-      double min_clearance = 0.1;
-      int figure_world = -1;
-      bool json = false, no_figures = false;
-    };
-    auto o = std::make_shared<BenchOpts>();
-    CLI::App* group = commandGroup(app, "bench", "Compare the planner methods over worlds");
-    CLI::App* cmd = group->add_subcommand(
-        "planners", "Every planner method (gradient, escape, navigation; FIRAS and Ge-Cui) over "
-                    "a set of worlds: success, length ratio, clearance, time per plan");
-    cmd->add_option("--scenarios", o->scenarios, "Scenario files or folders of them")->required();
-    cmd->add_option("--min-clearance", o->min_clearance,
-                    "A plan succeeds when it reaches the goal at least this far from every "
-                    "obstacle [m]")
-        ->capture_default_str();
-    cmd->add_option("--out", o->out, "Folder for planners.csv and the figure planner_paths.png");
-    cmd->add_option("--figure-world", o->figure_world,
-                    "Index of the world drawn (default: the first where gradient fails)");
-    cmd->add_flag("--no-figures", o->no_figures, "With --out: skip the figure");
-    cmd->add_flag("--json", o->json, "Print one JSON object on stdout");
-    cmd->callback([&registry, o] {
-      registry.select([o](Streams& s) {
-        requireNonNegative("--min-clearance", o->min_clearance);
-        std::vector<app::BenchWorld> worlds;
-        for (const std::string& path : o->scenarios)
-          for (const std::string& f : io::scenarioFiles(path))
-            worlds.push_back({f, io::loadScenario(f)});
-        app::PlannerBench bench;
-        try {
-          bench = app::benchPlanners(worlds, o->min_clearance, o->figure_world);
-        } catch (const ParamError& e) {
-          const std::string flag = e.key() == "min_clearance" ? "--min-clearance" : "--figure-world";
-          throw ParamError(flag, e.expected(), e.found());
-        }
-        std::vector<std::string> files;
-        app::FigureReport figure;
-        if (!o->out.empty())
-          figure = app::writePlannerBench(o->out, bench, worlds, !o->no_figures, &files);
-        if (o->json) {
-          s.out << app::plannerBenchJson(bench, worlds).dump() << "\n";
-        } else {
-          s.out << "bench planners: " << worlds.size() << " worlds, success = reached with "
-                << "clearance >= " << o->min_clearance << " m\n"
-                << app::plannerBenchTable(bench) << "figure world: "
-                << worlds[static_cast<std::size_t>(bench.figure_world)].name << "\n";
-          for (const std::string& f : files) s.out << "wrote " << f << "\n";
-        }
-        if (!o->out.empty() && !o->no_figures && !figure.drawn) {
-          s.err << "bench planners: figure not drawn: " << figure.error << "\n";
-          return kExitFailure;
-        }
-        return kExitOk;
-      });
-    });
-  }
+  registerRun(registry);
+  registerPlan(registry);
+  registerTrack(registry);
+  registerBenchPlanners(registry);
 }
 
 }  // namespace quadtrack::cli

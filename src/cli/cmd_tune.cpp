@@ -13,6 +13,7 @@
 #include <sstream>
 
 #include "src/cli/cli.hpp"
+#include "quadtrack/common/format.hpp"
 #include "quadtrack/common/param_error.hpp"
 #include "quadtrack/io/config.hpp"
 #include "quadtrack/io/files.hpp"
@@ -24,6 +25,7 @@
 #include "quadtrack/tune/measurements.hpp"
 #include "quadtrack/tune/planner_tuning.hpp"
 #include "quadtrack/tune/report.hpp"
+#include "quadtrack/tune/summary.hpp"
 #include "quadtrack/tune/scenario_generator.hpp"
 
 namespace quadtrack::cli {
@@ -31,12 +33,6 @@ namespace quadtrack::cli {
 namespace {
 
 using nlohmann::json;
-
-std::string num(double v, int precision = 6) {
-  std::ostringstream s;
-  s << std::setprecision(precision) << v;
-  return s.str();
-}
 
 // "MIN:MAX" of a flag.
 std::pair<double, double> parseRange(const std::string& flag, const std::string& text) {
@@ -51,12 +47,6 @@ std::pair<double, double> parseRange(const std::string& flag, const std::string&
       !number(text.substr(colon + 1), &hi))
     throw ParamError(flag, "MIN:MAX (two numbers)", "'" + text + "'");
   return {lo, hi};
-}
-
-std::string duration(double s) {
-  if (s < 60.0) return num(std::ceil(s), 3) + " s";
-  const long total = std::lround(s);
-  return std::to_string(total / 60) + " min " + std::to_string(total % 60) + " s";
 }
 
 // The progress line of a tuning job on stderr: rewritten in place on a
@@ -93,13 +83,7 @@ class ProgressLine {
 
  private:
   std::string describe(const tune::OptimizationProgress& p, bool done) const {
-    std::string line = label_ + ": " + std::to_string(p.evaluations) + "/" +
-                       std::to_string(p.max_evaluations) + " evaluations";
-    if (p.replayed > 0) line += " (" + std::to_string(p.replayed) + " from the checkpoint)";
-    if (p.have_best) line += ", best " + best_(p.best, p.best_feasible);
-    line += done ? ", done in " + duration(p.elapsed_s)
-                 : ", about " + duration(p.remaining_s) + " left";
-    return line;
+    return tune::progressReport(label_, p, p.have_best ? best_(p.best, p.best_feasible) : "", done);
   }
 
   static constexpr std::chrono::milliseconds kInterval{500};
@@ -112,33 +96,24 @@ class ProgressLine {
 };
 
 // Runs a tuning job `run(journal, progress)` with its checkpoint (when a path
-// is given) and its progress line.
+// is given, tune::runWithCheckpoint) and its progress line.
 template <typename Run>
 auto runTuningJob(Streams& s, const std::string& label, const std::string& checkpoint,
                   const std::string& job, ProgressLine::Describe describe, const Run& run) {
-  std::unique_ptr<tune::EvaluationJournal> journal;
-  bool created = false;
-  if (!checkpoint.empty()) {
-    journal = tune::openJournal(checkpoint, job, &created);
-    if (journal->loaded() > 0)
-      s.err << label << ": resuming from " << checkpoint << " (" << journal->loaded()
-            << " evaluations recorded)\n";
-  }
   ProgressLine line(s.err, label, std::move(describe));
   tune::OptimizationProgress last;
-  try {
-    auto result = run(journal.get(), [&](const tune::OptimizationProgress& p) {
+  const auto resumed = [&](std::size_t loaded) {
+    s.err << label << ": resuming from " << checkpoint << " (" << loaded
+          << " evaluations recorded)\n";
+  };
+  auto result = tune::runWithCheckpoint(checkpoint, job, resumed, [&](tune::EvaluationJournal* j) {
+    return run(j, [&](const tune::OptimizationProgress& p) {
       last = p;
       line(p);
     });
-    line.finish(last);
-    return result;
-  } catch (...) {
-    // A job refused before its first evaluation (bad input found by the
-    // tuner) leaves no checkpoint that would refuse the corrected rerun.
-    tune::discardUnusedJournal(&journal, created);
-    throw;
-  }
+  });
+  line.finish(last);
+  return result;
 }
 
 // "--algorithm"'s help: `what`, then the valid names.
@@ -173,50 +148,43 @@ const FlagMap kCalibrationFlags = {{"loss", "--loss"},
                                    {"loss_scale_m", "--loss-scale"},
                                    {"outlier_threshold_m", "--outlier-threshold"}};
 
-void printCalibration(std::ostream& out, const tune::CalibrationResult& r, const LegParams& init,
-                      const std::vector<int>& lines) {
-  out << "calibrate leg: " << r.measurements << " measurements, " << r.inliers() << " inliers, "
-      << r.outliers.size() << " outliers (residual > " << num(r.outlier_threshold_m * 1e3, 4)
-      << " mm); RMS residual " << num(r.rms_m * 1e3, 4) << " mm, noise "
-      << num(r.noise_sigma_m * 1e3, 4) << " mm per axis; Ceres " << r.termination << " after "
-      << r.iterations << " iterations\n";
-  const Eigen::Matrix<double, 6, 1> start =
-      (Eigen::Matrix<double, 6, 1>() << init.a_m, init.theta_offset_rad).finished();
-  for (int i = 0; i < tune::kLegParameterCount; ++i) {
-    const char* unit = i < 3 ? " m" : " rad";
-    out << "  " << std::left << std::setw(7) << tune::legParameterName(i) << std::right
-        << std::setw(14) << num(r.estimate(i), 8) << unit;
-    if (r.determined[static_cast<std::size_t>(i)]) {
-      out << "  std " << num(r.std_dev(i), 3) << unit;
-    } else {
-      out << "  not determined (held)";
-    }
-    out << "  (start " << num(start(i)) << ")\n";
+struct CalibrateLegOpts {
+  std::string measurements, init, out, loss = tune::lossName(tune::CalibrationOptions{}.loss);
+  double loss_scale = tune::CalibrationOptions{}.loss_scale_m;
+  double outlier_threshold = 0.0;
+  bool json = false;
+};
+
+int runCalibrateLeg(const CalibrateLegOpts& o, Streams& s) {
+  tune::CalibrationOptions options;
+  options.loss = tune::lossFromName(o.loss);
+  options.loss_scale_m = o.loss_scale;
+  options.outlier_threshold_m = o.outlier_threshold;
+  tune::validate(options);
+  if (!o.out.empty()) io::requireWritableFile(o.out);
+  io::requireApart({{"--measurements", o.measurements}, {"--init", o.init}}, {{"--out", o.out}});
+  const io::LegConfig init = io::loadLegConfig(o.init);
+  const tune::CalibrationSummary summary = tune::calibrateLegCsv(o.measurements, init.leg, options);
+  const tune::CalibrationResult& r = summary.result;
+  // The file first: an unwritable --out is bad input, reported before any result.
+  const bool write = !o.out.empty() && r.usable;
+  if (write) io::writeFileAtomic(o.out, io::toYaml(io::LegConfig{r.leg, init.controller}));
+  if (o.json) {
+    s.out << summary.toJson().dump() << "\n";
+  } else {
+    s.out << summary.fullReport();
+    if (write) s.out << "wrote " << o.out << "\n";
   }
-  std::string strong;
-  for (int i = 0; i < tune::kLegParameterCount; ++i) {
-    for (int j = i + 1; j < tune::kLegParameterCount; ++j) {
-      if (std::abs(r.correlation(i, j)) >= 0.5)
-        strong += std::string(strong.empty() ? "" : ", ") + tune::legParameterName(i) + "/" +
-                  tune::legParameterName(j) + " " + num(r.correlation(i, j), 3);
-    }
+  for (const std::string& w : r.warnings) s.err << "calibrate leg: warning: " << w << "\n";
+  if (!o.out.empty() && !r.usable) {
+    s.err << "calibrate leg: no usable fit (" << r.termination << "): " << o.out << " not written\n";
+    return kExitFailure;
   }
-  out << "  correlations |rho| >= 0.5: " << (strong.empty() ? "none" : strong) << "\n";
-  if (!r.outliers.empty()) {
-    out << "  outliers (data row: file line):";
-    for (int i : r.outliers) out << " " << i << ":" << lines[static_cast<std::size_t>(i)];
-    out << "\n";
-  }
+  return kExitOk;
 }
 
 void registerCalibrateLeg(Registry& registry) {
-  struct Opts {
-    std::string measurements, init, out, loss = tune::lossName(tune::CalibrationOptions{}.loss);
-    double loss_scale = tune::CalibrationOptions{}.loss_scale_m;
-    double outlier_threshold = 0.0;
-    bool json = false;
-  };
-  auto o = std::make_shared<Opts>();
+  auto o = std::make_shared<CalibrateLegOpts>();
   CLI::App* group = commandGroup(registry.app, "calibrate", "Calibration from measurements");
   CLI::App* cmd = group->add_subcommand(
       "leg", "Fit link lengths a1..a3 and joint offsets delta1..delta3 (eq. 9) with Ceres");
@@ -233,42 +201,13 @@ void registerCalibrateLeg(Registry& registry) {
       ->capture_default_str();
   cmd->add_option("--outlier-threshold", o->outlier_threshold,
                   "Residual length above which a measurement is an outlier [m] (default: " +
-                      num(tune::CalibrationOptions::kOutlierSigmas, 3) +
+                      formatSignificant(tune::CalibrationOptions::kOutlierSigmas, 3) +
                       " sigma of the robust noise estimate)");
   cmd->add_flag("--json", o->json, "Print one JSON object on stdout");
   cmd->callback([&registry, o] {
-    registry.select([o](Streams& s) { return withFlags(kCalibrationFlags, [&] {
-      tune::CalibrationOptions options;
-      options.loss = tune::lossFromName(o->loss);
-      options.loss_scale_m = o->loss_scale;
-      options.outlier_threshold_m = o->outlier_threshold;
-      tune::validate(options);
-      if (!o->out.empty()) io::requireWritableFile(o->out);
-      io::requireApart({{"--measurements", o->measurements}, {"--init", o->init}},
-                       {{"--out", o->out}});
-      const io::LegConfig init = io::loadLegConfig(o->init);
-      std::vector<int> lines;
-      const std::vector<tune::LegMeasurement> data =
-          tune::loadMeasurementsCsv(o->measurements, &lines);
-      const tune::CalibrationResult r = io::withFile(
-          o->measurements, [&] { return tune::calibrateLeg(data, init.leg, options); });
-      // The file first: an unwritable --out is bad input, reported before any result.
-      const bool write = !o->out.empty() && r.usable;
-      if (write) io::writeFileAtomic(o->out, io::toYaml(io::LegConfig{r.leg, init.controller}));
-      if (o->json) {
-        s.out << tune::calibrationJson(r, lines).dump() << "\n";
-      } else {
-        printCalibration(s.out, r, init.leg, lines);
-        if (write) s.out << "wrote " << o->out << "\n";
-      }
-      for (const std::string& w : r.warnings) s.err << "calibrate leg: warning: " << w << "\n";
-      if (!o->out.empty() && !r.usable) {
-        s.err << "calibrate leg: no usable fit (" << r.termination << "): " << o->out
-              << " not written\n";
-        return kExitFailure;
-      }
-      return kExitOk;
-    }); });
+    registry.select([o](Streams& s) {
+      return withFlags(kCalibrationFlags, [&] { return runCalibrateLeg(*o, s); });
+    });
   });
 }
 
@@ -308,9 +247,7 @@ void registerSimulateMeasurements(Registry& registry) {
       if (o->json) {
         s.out << tune::simulatedMeasurementsJson(sim, o->sim, o->out).dump() << "\n";
       } else {
-        s.out << "wrote " << o->out << ": " << sim.measurements.size() << " measurements of "
-              << o->leg << " (noise " << o->sim.noise_m << " m per axis, " << sim.outliers.size()
-              << " outliers, seed " << o->sim.seed << ")\n";
+        s.out << tune::simulatedMeasurementsReport(sim, o->sim, o->out, o->leg);
       }
       return kExitOk;
     }); });
@@ -357,9 +294,7 @@ void registerScenariosGenerate(Registry& registry) {
       if (o->json) {
         s.out << tune::scenarioSetJson(worlds, files, o->gen.seed).dump() << "\n";
       } else {
-        s.out << "wrote " << worlds.size() << " worlds to " << o->out << "/ (obstacles "
-              << o->obstacles << ", seed " << o->gen.seed << ", a path with clearance "
-              << o->gen.clearance_m << " m in each)\n";
+        s.out << tune::scenarioSetReport(worlds, o->gen, o->out);
       }
       return kExitOk;
     }); });
@@ -367,49 +302,6 @@ void registerScenariosGenerate(Registry& registry) {
 }
 
 // --- tune planner ------------------------------------------------------------
-
-void printPlannerTable(std::ostream& out, const tune::PlannerTuningResult& r) {
-  const tune::WorldSetStats* cols[4] = {&r.before, &r.after, &r.holdout_before, &r.holdout_after};
-  const auto cell = [](double v, int precision) {
-    return std::isfinite(v) ? num(v, precision) : std::string("-");
-  };
-  const auto row = [&](const std::string& label,
-                       const std::function<std::string(const tune::WorldSetStats&)>& f) {
-    out << "  " << std::left << std::setw(22) << label << std::right;
-    for (int c = 0; c < 4; ++c) out << std::setw(c == 2 ? 14 : 11) << f(*cols[c]);
-    out << "\n";
-  };
-  out << "  " << std::left << std::setw(22) << "" << std::right << std::setw(22)
-      << ("tuning (" + std::to_string(r.before.worlds) + " worlds)") << std::setw(25)
-      << ("held out (" + std::to_string(r.holdout_before.worlds) + " worlds)") << "\n";
-  row("", [&](const tune::WorldSetStats& st) {
-    return &st == &r.before || &st == &r.holdout_before ? "Table I" : "tuned";
-  });
-  row("success rate", [&](const tune::WorldSetStats& st) {
-    return st.worlds > 0 ? num(st.successRate(), 3) : "-";
-  });
-  row("  95 % interval", [&](const tune::WorldSetStats& st) {
-    if (st.worlds == 0) return std::string("-");
-    const tune::SuccessInterval ci = tune::wilsonInterval95(st.successes, st.worlds);
-    std::ostringstream text;
-    text << std::fixed << std::setprecision(2) << ci.lo << "-" << ci.hi;
-    return text.str();
-  });
-  for (const auto& [status, count] : r.before.failures) {
-    (void)count;
-    row("  " + status, [&, key = status](const tune::WorldSetStats& st) {
-      return std::to_string(st.failures.at(key));
-    });
-  }
-  row("mean clearance [m]",
-      [&](const tune::WorldSetStats& st) { return cell(st.mean_clearance_m, 4); });
-  row("worst clearance [m]",
-      [&](const tune::WorldSetStats& st) { return cell(st.worst_clearance_m, 4); });
-  row("length ratio (mean)",
-      [&](const tune::WorldSetStats& st) { return cell(st.mean_length_ratio, 5); });
-  row("length ratio (worst)",
-      [&](const tune::WorldSetStats& st) { return cell(st.worst_length_ratio, 5); });
-}
 
 const FlagMap kPlannerFlags = {{"worlds", "--scenarios"},
                                {"paths", "--scenarios"},
@@ -426,18 +318,81 @@ const FlagMap kPlannerFlags = {{"worlds", "--scenarios"},
                                {"inflation_m", "--inflation"},
                                {"walk_clearance_m", "--walk-clearance"}};
 
-void registerTunePlanner(Registry& registry) {
-  struct Opts {
-    std::vector<std::string> scenarios;
-    tune::PlannerTuningParams params;
-    JobFlags job{params.algorithm.name(), ""};
-    std::string out, eta, zeta, q_star, inflation, walk_clearance;
-    bool json = false;
+struct PlannerOpts {
+  std::vector<std::string> scenarios;
+  tune::PlannerTuningParams params;
+  JobFlags job{params.algorithm.name(), ""};
+  std::string out, eta, zeta, q_star, inflation, walk_clearance;
+  bool json = false;
+};
+
+// The tuning parameters from the flags, the files checked.
+tune::PlannerTuningParams plannerParams(const PlannerOpts& o) {
+  tune::PlannerTuningParams p = o.params;
+  const auto readBounds = [](const std::string& flag, const std::string& text, tune::GainRange* r) {
+    if (text.empty()) return;
+    const auto [lo, hi] = parseRange(flag, text);
+    *r = {lo, hi};
   };
-  auto o = std::make_shared<Opts>();
+  readBounds("--eta", o.eta, &p.eta);
+  readBounds("--zeta", o.zeta, &p.zeta);
+  readBounds("--q-star", o.q_star, &p.q_star_m);
+  readBounds("--inflation", o.inflation, &p.inflation_m);
+  readBounds("--walk-clearance", o.walk_clearance, &p.walk_clearance_m);
+  p.algorithm = tune::parseOptimizerSpec(o.job.algorithm, tune::ProblemKind::kBounds);
+  tune::validate(p);
+  if (!o.out.empty()) io::requireWritableFile(o.out);
+  if (!o.job.checkpoint.empty()) io::requireWritableFile(o.job.checkpoint);
+  std::vector<io::PathArg> inputs;
+  for (const std::string& path : o.scenarios) inputs.push_back({"--scenarios", path});
+  io::requireApart(inputs, {{"--out", o.out}, {"--checkpoint", o.job.checkpoint}});
+  return p;
+}
+
+int runTunePlanner(const PlannerOpts& o, Streams& s) {
+  tune::PlannerTuningSummary summary;
+  summary.params = plannerParams(o);
+  const tune::PlannerTuningParams& p = summary.params;
+  const std::vector<tune::TuningWorld> worlds = tune::loadTuningWorlds(o.scenarios);
+  summary.worlds_inflation_m = worlds.front().scenario.planner.navigation.inflation_m;
+  summary.worlds_walk_clearance_m = worlds.front().scenario.planner.escape.walk_clearance_m;
+  const int n_training = tune::plansPerEvaluation(static_cast<int>(worlds.size()), p);
+  summary.result = runTuningJob(
+      s, "tune planner", o.job.checkpoint, tune::plannerTuningJob(worlds, p),
+      [n_training](const tune::Evaluation& e, bool) { return tune::plannerBestReport(e, n_training); },
+      [&](tune::EvaluationJournal* journal, const tune::ProgressCallback& progress) {
+        return tune::tunePlanner(worlds, p, journal, progress);
+      });
+  if (!o.out.empty() && mpi::isRoot()) io::writeFileAtomic(o.out, summary.plannerYaml());
+  if (o.json) {
+    s.out << summary.toJson().dump() << "\n";
+  } else {
+    s.out << summary.fullReport();
+    if (!o.out.empty()) s.out << "wrote " << o.out << "\n";
+  }
+  for (const std::string& w : summary.result.warnings) s.err << "tune planner: warning: " << w << "\n";
+  return kExitOk;
+}
+
+void addPlannerBoundOptions(CLI::App* cmd, PlannerOpts* o) {
   const auto range = [](const tune::GainRange& r) {
-    return " (default " + num(r.min) + ":" + num(r.max) + ")";
+    return " (default " + formatSignificant(r.min) + ":" + formatSignificant(r.max) + ")";
   };
+  cmd->add_option("--eta", o->eta, "Bounds MIN:MAX of eta" + range(o->params.eta));
+  cmd->add_option("--zeta", o->zeta, "Bounds MIN:MAX of zeta" + range(o->params.zeta));
+  cmd->add_option("--q-star", o->q_star, "Bounds MIN:MAX of Q* [m]" + range(o->params.q_star_m));
+  cmd->add_option("--inflation", o->inflation,
+                  "Bounds MIN:MAX of planner.navigation.inflation [m], tuned in place of the "
+                  "gains for worlds of method navigation" +
+                      range(o->params.inflation_m));
+  cmd->add_option("--walk-clearance", o->walk_clearance,
+                  "Bounds MIN:MAX of planner.escape.walk_clearance [m], tuned with the gains "
+                  "for worlds of method escape" +
+                      range(o->params.walk_clearance_m));
+}
+
+void registerTunePlanner(Registry& registry) {
+  auto o = std::make_shared<PlannerOpts>();
   CLI::App* group = commandGroup(registry.app, "tune", "Gain tuning with NLopt over simulations");
   CLI::App* cmd = group->add_subcommand(
       "planner", "Tune eta, zeta, Q* for success rate, then path length, over a set of worlds");
@@ -460,89 +415,13 @@ void registerTunePlanner(Registry& registry) {
   cmd->add_option("--perturbed-copies", o->params.perturbed_copies,
                   "Perturbed copies of each tuning world, [0, 100]")
       ->capture_default_str();
-  cmd->add_option("--eta", o->eta, "Bounds MIN:MAX of eta" + range(o->params.eta));
-  cmd->add_option("--zeta", o->zeta, "Bounds MIN:MAX of zeta" + range(o->params.zeta));
-  cmd->add_option("--q-star", o->q_star, "Bounds MIN:MAX of Q* [m]" + range(o->params.q_star_m));
-  cmd->add_option("--inflation", o->inflation,
-                  "Bounds MIN:MAX of planner.navigation.inflation [m], tuned in place of the "
-                  "gains for worlds of method navigation" +
-                      range(o->params.inflation_m));
-  cmd->add_option("--walk-clearance", o->walk_clearance,
-                  "Bounds MIN:MAX of planner.escape.walk_clearance [m], tuned with the gains "
-                  "for worlds of method escape" +
-                      range(o->params.walk_clearance_m));
+  addPlannerBoundOptions(cmd, o.get());
   cmd->add_option("--out", o->out, "Write the tuned planner section (YAML)");
   cmd->add_flag("--json", o->json, "Print one JSON object on stdout");
   cmd->callback([&registry, o] {
-    registry.select([o](Streams& s) { return withFlags(kPlannerFlags, [&] {
-      tune::PlannerTuningParams p = o->params;
-      const auto readBounds = [](const std::string& flag, const std::string& text,
-                                 tune::GainRange* r) {
-        if (text.empty()) return;
-        const auto [lo, hi] = parseRange(flag, text);
-        *r = {lo, hi};
-      };
-      readBounds("--eta", o->eta, &p.eta);
-      readBounds("--zeta", o->zeta, &p.zeta);
-      readBounds("--q-star", o->q_star, &p.q_star_m);
-      readBounds("--inflation", o->inflation, &p.inflation_m);
-      readBounds("--walk-clearance", o->walk_clearance, &p.walk_clearance_m);
-      p.algorithm = tune::parseOptimizerSpec(o->job.algorithm, tune::ProblemKind::kBounds);
-      tune::validate(p);
-      if (!o->out.empty()) io::requireWritableFile(o->out);
-      if (!o->job.checkpoint.empty()) io::requireWritableFile(o->job.checkpoint);
-      {
-        std::vector<io::PathArg> inputs;
-        for (const std::string& path : o->scenarios) inputs.push_back({"--scenarios", path});
-        io::requireApart(inputs, {{"--out", o->out}, {"--checkpoint", o->job.checkpoint}});
-      }
-      const std::vector<tune::TuningWorld> worlds = tune::loadTuningWorlds(o->scenarios);
-      const int n_training = tune::plansPerEvaluation(static_cast<int>(worlds.size()), p);
-      const tune::PlannerTuningResult r = runTuningJob(
-          s, "tune planner", o->job.checkpoint, tune::plannerTuningJob(worlds, p),
-          [n_training](const tune::Evaluation& e, bool) {
-            return tune::describeObjective(e.objective, n_training);
-          },
-          [&](tune::EvaluationJournal* journal, const tune::ProgressCallback& progress) {
-            return tune::tunePlanner(worlds, p, journal, progress);
-          });
-      const std::string yaml = io::toYaml(r.planner);
-      if (!o->out.empty() && mpi::isRoot()) io::writeFileAtomic(o->out, yaml);
-      if (o->json) {
-        s.out << tune::plannerTuningJson(r, p).dump() << "\n";
-      } else {
-        s.out << "tune planner: " << r.evaluations << " evaluations with " << p.algorithm.name()
-              << " (";
-        for (std::size_t i = 0; i < r.stages.size(); ++i) s.out << (i ? "; " : "") << r.stages[i];
-        if (r.stages.empty()) s.out << "no stage run";
-        s.out << "); success = reached with clearance >= " << p.min_clearance_m << " m\n";
-        const int copies = r.perturbed_after.worlds - r.after.worlds;
-        s.out << "  objective over " << r.after.worlds << " tuning worlds";
-        if (copies > 0)
-          s.out << " and " << copies << " copies perturbed by up to " << p.perturbation_m << " m";
-        s.out << ": success " << num(r.perturbed_before.successRate(), 3) << " (Table I) -> "
-              << num(r.perturbed_after.successRate(), 3) << " (tuned)\n";
-        if (std::isfinite(r.tuned.inflation_m)) {
-          s.out << "  tuned: planner.navigation.inflation " << num(r.tuned.inflation_m)
-                << " m (the worlds': " << num(worlds.front().scenario.planner.navigation.inflation_m)
-                << " m; method navigation does not use eta, zeta and Q*)\n";
-        } else {
-          s.out << "  tuned: eta " << num(r.tuned.eta) << ", zeta " << num(r.tuned.zeta) << ", Q* "
-                << num(r.tuned.q_star_m) << " m (Table I: " << num(FieldParams{}.eta) << ", "
-                << num(FieldParams{}.zeta) << ", " << num(FieldParams{}.q_star_m) << " m)";
-          if (std::isfinite(r.tuned.walk_clearance_m))
-            s.out << ", planner.escape.walk_clearance " << num(r.tuned.walk_clearance_m)
-                  << " m (the worlds': "
-                  << num(worlds.front().scenario.planner.escape.walk_clearance_m) << " m)";
-          s.out << "\n";
-        }
-        printPlannerTable(s.out, r);
-        s.out << yaml;
-        if (!o->out.empty()) s.out << "wrote " << o->out << "\n";
-      }
-      for (const std::string& w : r.warnings) s.err << "tune planner: warning: " << w << "\n";
-      return kExitOk;
-    }); });
+    registry.select([o](Streams& s) {
+      return withFlags(kPlannerFlags, [&] { return runTunePlanner(*o, s); });
+    });
   });
 }
 
@@ -558,28 +437,46 @@ const FlagMap kControllerFlags = {{"max_joint_speed_rad_s", "--max-joint-speed"}
                                   {"algorithm", "--algorithm"},
                                   {"jobs", "--jobs"}};
 
-void printGain(std::ostream& out, const char* label, const tune::GainEvaluation& ev) {
-  out << "  " << label << ": K = [";
-  for (int i = 0; i < 3; ++i) {
-    out << (i ? "; " : "");
-    for (int j = 0; j < 3; ++j) out << (j ? " " : "") << num(ev.K(i, j), 5);
+struct ControllerOpts {
+  tune::ControllerTuningParams params;
+  JobFlags job{params.algorithm.name(), ""};
+  std::string leg, out, form = tune::gainFormName(params.form),
+                        bounds = formatSignificant(params.k_min) + ":" + formatSignificant(params.k_max);
+  bool json = false;
+};
+
+int runTuneController(const ControllerOpts& o, Streams& s) {
+  tune::ControllerTuningSummary summary;
+  tune::ControllerTuningParams& p = summary.params;
+  p = o.params;
+  p.form = tune::gainFormFromName(o.form);
+  std::tie(p.k_min, p.k_max) = parseRange("--gain-bounds", o.bounds);
+  p.algorithm = tune::parseOptimizerSpec(o.job.algorithm, tune::ProblemKind::kConstrained);
+  tune::validate(p);
+  if (!o.out.empty()) io::requireWritableFile(o.out);
+  if (!o.job.checkpoint.empty()) io::requireWritableFile(o.job.checkpoint);
+  io::requireApart({{"--leg", o.leg}}, {{"--out", o.out}, {"--checkpoint", o.job.checkpoint}});
+  const io::LegConfig config = io::loadLegConfig(o.leg);
+  summary.result = runTuningJob(
+      s, "tune controller", o.job.checkpoint, tune::controllerTuningJob(config, p),
+      tune::controllerBestReport,
+      [&](tune::EvaluationJournal* journal, const tune::ProgressCallback& progress) {
+        return tune::tuneController(config, p, journal, progress);
+      });
+  if (!o.out.empty() && mpi::isRoot()) io::writeFileAtomic(o.out, io::toYaml(summary.result.tuned));
+  if (o.json) {
+    s.out << summary.toJson().dump() << "\n";
+  } else {
+    s.out << summary.fullReport();
+    if (!o.out.empty()) s.out << "wrote " << o.out << "\n";
   }
-  out << "] 1/s; worst settle time "
-      << (std::isnan(ev.worst_settle_time_s) ? std::string("never (a step does not settle)")
-                                             : num(ev.worst_settle_time_s, 4) + " s")
-      << "; peak joint speed " << num(ev.peak_joint_speed_rad_s, 4) << " rad/s"
-      << (ev.feasible ? "" : " (over the limit)") << "\n";
+  for (const std::string& w : summary.result.warnings)
+    s.err << "tune controller: warning: " << w << "\n";
+  return kExitOk;
 }
 
 void registerTuneController(Registry& registry) {
-  struct Opts {
-    tune::ControllerTuningParams params;
-    JobFlags job{params.algorithm.name(), ""};
-    std::string leg, out, form = tune::gainFormName(params.form),
-                          bounds = num(params.k_min) + ":" + num(params.k_max);
-    bool json = false;
-  };
-  auto o = std::make_shared<Opts>();
+  auto o = std::make_shared<ControllerOpts>();
   CLI::App* group = commandGroup(registry.app, "tune", "Gain tuning with NLopt over simulations");
   CLI::App* cmd = group->add_subcommand(
       "controller",
@@ -603,47 +500,9 @@ void registerTuneController(Registry& registry) {
   cmd->add_option("--out", o->out, "Write the leg YAML with the tuned K and the speed limit");
   cmd->add_flag("--json", o->json, "Print one JSON object on stdout");
   cmd->callback([&registry, o] {
-    registry.select([o](Streams& s) { return withFlags(kControllerFlags, [&] {
-      tune::ControllerTuningParams p = o->params;
-      p.form = tune::gainFormFromName(o->form);
-      std::tie(p.k_min, p.k_max) = parseRange("--gain-bounds", o->bounds);
-      p.algorithm = tune::parseOptimizerSpec(o->job.algorithm, tune::ProblemKind::kConstrained);
-      tune::validate(p);
-      if (!o->out.empty()) io::requireWritableFile(o->out);
-      if (!o->job.checkpoint.empty()) io::requireWritableFile(o->job.checkpoint);
-      io::requireApart({{"--leg", o->leg}},
-                       {{"--out", o->out}, {"--checkpoint", o->job.checkpoint}});
-      const io::LegConfig config = io::loadLegConfig(o->leg);
-      const tune::ControllerTuningResult r = runTuningJob(
-          s, "tune controller", o->job.checkpoint, tune::controllerTuningJob(config, p),
-          [](const tune::Evaluation& e, bool feasible) {
-            return "worst settle time " + num(e.objective, 4) + " s" +
-                   (feasible ? "" : " (over the speed limit)");
-          },
-          [&](tune::EvaluationJournal* journal, const tune::ProgressCallback& progress) {
-            return tune::tuneController(config, p, journal, progress);
-          });
-      if (!o->out.empty() && mpi::isRoot()) io::writeFileAtomic(o->out, io::toYaml(r.tuned));
-      if (o->json) {
-        s.out << tune::controllerTuningJson(r, p).dump() << "\n";
-      } else {
-        s.out << "tune controller: " << r.evaluations << " evaluations with " << p.algorithm.name()
-              << ", " << tune::gainFormName(p.form) << " K, " << p.directions
-              << " directions, r = " << p.step_r_m << " m, joint-speed limit "
-              << p.max_joint_speed_rad_s << " rad/s\n";
-        printGain(s.out, "leg file", r.before);
-        printGain(s.out, "tuned   ", r.after);
-        s.out << "  beta [rad]  settle [s]  peak joint speed [rad/s]\n";
-        for (const tune::DirectionOutcome& d : r.after.directions) {
-          s.out << "  " << std::setw(10) << num(d.beta_rad, 4) << "  " << std::setw(10)
-                << (d.converged ? num(d.settle_time_s, 4) : std::string("never")) << "  "
-                << std::setw(10) << num(d.peak_joint_speed_rad_s, 4) << "\n";
-        }
-        if (!o->out.empty()) s.out << "wrote " << o->out << "\n";
-      }
-      for (const std::string& w : r.warnings) s.err << "tune controller: warning: " << w << "\n";
-      return kExitOk;
-    }); });
+    registry.select([o](Streams& s) {
+      return withFlags(kControllerFlags, [&] { return runTuneController(*o, s); });
+    });
   });
 }
 

@@ -1,7 +1,6 @@
-// quadtrack detect | calibrate camera | render: the ceiling camera (issue 3).
+// quadtrack detect | calibrate camera | render, and run --image: the ceiling
+// camera (its reports: quadtrack/vision/summary.hpp).
 
-#include <cmath>
-#include <iomanip>
 #include <ostream>
 
 #include "quadtrack/common/param_error.hpp"
@@ -15,6 +14,7 @@
 #include "quadtrack/vision/image_run.hpp"
 #include "quadtrack/vision/overlay.hpp"
 #include "quadtrack/vision/render.hpp"
+#include "quadtrack/vision/summary.hpp"
 #include "quadtrack/vision/vision_config.hpp"
 #include "quadtrack/vision/vision_json.hpp"
 #include "src/cli/cli.hpp"
@@ -39,353 +39,260 @@ std::pair<int, int> parseSize(const char* flag, const std::string& text, const c
   return {a, b};
 }
 
-void printDetections(std::ostream& out, const std::string& image, const DetectionResult& r) {
-  out << "detect: " << r.objects.size() << " objects in " << image << " (" << r.width_px << "x"
-      << r.height_px << ")\n";
-  out << std::fixed;
-  for (const DetectedObject& o : r.objects) {
-    out << "  " << std::setw(8) << std::left << roleName(o.role) << std::right << " '" << o.name
-        << "': pixel (" << std::setprecision(2) << o.center_px.x() << ", " << o.center_px.y()
-        << ") r " << o.radius_px << " px, area " << o.area_px << " px2";
-    if (o.world) {
-      out << "; floor (" << std::setprecision(4) << o.world->center_W.x() << ", "
-          << o.world->center_W.y() << ") m r " << o.world->radius_m << " m";
-    }
-    if (o.partial) out << "; partial";
-    if (o.split) out << "; split from a touching one";
-    if (!o.circular) out << "; not a disc (the circle holds it)";
-    out << "\n";
+// --- run --image: the world from a ceiling-camera image ----------------------
+
+void registerRunImage(Registry& registry) {
+  CLI::App* run = nullptr;
+  for (CLI::App* sub : registry.app.get_subcommands({}))
+    if (sub->get_name() == "run") run = sub;
+  if (run == nullptr) return;
+  struct ImageOpts {
+    std::string image, camera, palette;
+  };
+  auto o = std::make_shared<ImageOpts>();
+  CLI::Option* image = run->add_option(
+      "--image", o->image,
+      "Ceiling-camera image: start, goal and obstacles from it (the scenario's planner and "
+      "steps settings are kept)");
+  CLI::Option* camera = run->add_option("--camera", o->camera, "Camera YAML of --image");
+  run->add_option("--palette", o->palette,
+                  "Palette YAML of --image (default: red obstacles, green goal, blue robot, "
+                  "yellow heading disc)")
+      ->needs(image);
+  image->needs(camera);
+  camera->needs(image);
+  RunExtension extension;
+  extension.inputs = [o]() -> std::vector<io::PathArg> {
+    return {{"--image", o->image}, {"--camera", o->camera}, {"--palette", o->palette}};
+  };
+  extension.world = [o](const Scenario& settings) -> std::optional<RunWorld> {
+    if (o->image.empty()) return std::nullopt;
+    auto world =
+        std::make_shared<ImageWorld>(loadImageWorld(o->image, o->camera, o->palette, settings));
+    RunWorld run_world;
+    run_world.scenario = world->scenario;
+    run_world.source = worldSource(*world);
+    run_world.line = worldLine(*world);
+    run_world.summary_key = "vision";
+    run_world.summary = imageRunSummary(*world);
+    run_world.files = [world](const std::vector<Eigen::Vector2d>& path_W,
+                              const std::vector<CrabStep>& steps) {
+      return imageRunFiles(*world, path_W, steps);
+    };
+    return run_world;
+  };
+  registry.run_extensions.push_back(std::move(extension));
+}
+
+// --- detect --------------------------------------------------------------------
+
+struct DetectOpts {
+  std::string image, camera, palette, overlay;
+  bool json = false;
+};
+
+int runDetect(const DetectOpts& o, Streams& s) {
+  if (!o.overlay.empty()) {
+    io::requireWritableFile(o.overlay);
+    io::requireApart({{"--image", o.image}, {"--camera", o.camera}, {"--palette", o.palette}},
+                     {{"--overlay", o.overlay}});
   }
-  const RobotPose& p = r.robot;
-  if (p.found()) {
-    const bool m = p.on_floor;
-    out << "  robot pose (" << markerKindName(p.marker) << "): " << std::setprecision(m ? 4 : 2)
-        << (m ? "floor (" : "pixel (") << p.position.x() << ", " << p.position.y()
-        << (m ? ") m" : ") px") << " +- " << std::setprecision(m ? 5 : 3) << p.position_std
-        << ", heading " << std::setprecision(2) << p.heading_rad * 180.0 / M_PI << " deg +- "
-        << std::setprecision(3) << p.heading_std_rad * 180.0 / M_PI
-        << (m ? " (from floor +x)" : " (image angle)") << "\n";
+  const Palette palette = o.palette.empty() ? defaultPalette() : loadPalette(o.palette);
+  std::optional<CameraModel> camera;
+  if (!o.camera.empty()) camera = loadCamera(o.camera);
+  const cv::Mat image = readColorImage(o.image);
+  if (camera) checkImageSize(image, o.image, *camera, o.camera);
+  const DetectionResult result = detectObjects(image, palette, camera ? &*camera : nullptr);
+  if (result.robot.status == RobotPose::Status::kAmbiguous)
+    throw io::InputError(o.image, "robot", "one robot marker in view", result.robot.message);
+  if (!o.overlay.empty())
+    writeImage(o.overlay, drawDetections(image, result, camera ? &*camera : nullptr));
+  if (o.json) {
+    s.out << detectionJson(result).dump() << "\n";
   } else {
-    out << "  robot pose: none (" << p.message << ")\n";
+    s.out << detectionReport(o.image, result);
+    if (!o.overlay.empty()) s.out << "wrote " << o.overlay << "\n";
   }
-  out << std::defaultfloat;
+  return kExitOk;
 }
 
-void printCalibration(std::ostream& out, const CameraCalibration& c) {
-  const HomographyFitResult& f = c.fit;
-  out << "calibrate camera: " << c.points.size() << " points";
-  if (c.intrinsics_rms_px) {
-    out << " (first of " << c.views << " views; cv::calibrateCamera RMS " << *c.intrinsics_rms_px
-        << " px over all)";
-  }
-  out << "\n  Ceres fit" << (c.camera.lens ? " (with lens distortion)" : "") << ": RMS " << f.rms_px
-      << " px, worst " << f.max_px << " px over " << f.inliers << " inliers";
-  if (!f.outliers.empty()) out << "; " << f.outliers.size() << " outliers left out";
-  out << "\n  cv::findHomography on the same points: RMS " << c.opencv_rms_px << " px, worst "
-      << c.opencv_max_px << " px\n";
-  if (f.covariance_ok) {
-    out << "  residual sigma " << f.sigma_px << " px; floor position uncertainty (1 sigma, from H) "
-        << "up to " << f.floor_sigma_m << " m\n";
-  }
-  out << "  H_image_floor:";
-  for (int r = 0; r < 3; ++r) {
-    out << (r ? ", [" : " [[");
-    for (int k = 0; k < 3; ++k) out << (k ? ", " : "") << c.camera.H_image_floor(r, k);
-    out << "]";
-  }
-  out << "]\n";
-  if (c.camera.lens) {
-    out << "  distortion (k1, k2, p1, p2, k3):";
-    for (double k : c.camera.lens->coeffs) out << " " << k;
-    out << "\n";
-  }
+void registerDetect(Registry& registry) {
+  auto o = std::make_shared<DetectOpts>();
+  CLI::App* cmd = registry.app.add_subcommand(
+      "detect", "Colour recognition: the palette's obstacles, goal and robot in an image");
+  cmd->add_option("--image", o->image, "Camera image (PNG, JPEG, ...)")->required();
+  cmd->add_option("--camera", o->camera, "Camera YAML: adds each object's floor circle");
+  cmd->add_option(
+      "--palette", o->palette,
+      "Palette YAML (default: red obstacles, green goal, blue robot, yellow heading disc)");
+  cmd->add_option("--overlay", o->overlay, "Write the image with what was found (PNG)");
+  cmd->add_flag("--json", o->json, "Print one JSON object on stdout");
+  cmd->callback([&registry, o] {
+    registry.select([o](Streams& s) { return runDetect(*o, s); });
+  });
 }
 
-BoardView readBoardView(const std::string& path, const BoardSpec& board) {
-  const cv::Mat gray = readGrayImage(path);
-  const auto corners = findChessboard(gray, board);
-  if (!corners) {
-    throw io::InputError(path, "no chessboard of " + std::to_string(board.cols) + "x" +
-                                   std::to_string(board.rows) +
-                                   " inner corners found (--board COLSxROWS counts inner corners)");
+// --- calibrate camera ------------------------------------------------------------
+
+struct CalibrateOpts {
+  std::string image, points, out, board = "9x6", image_size;
+  std::vector<std::string> images;
+  double square = 0.0;
+  bool distortion = false, json = false, square_given = false;
+};
+
+CameraCalibration calibrateOnPoints(const CalibrateOpts& o, const HomographyFitParams& params) {
+  int w = 0, h = 0;
+  if (!o.image_size.empty()) {
+    std::tie(w, h) = parseSize("--image-size", o.image_size, "WxH in pixels, e.g. 1280x960");
+    if (w < 1 || h < 1) throw ParamError("--image-size", "WxH, both >= 1", o.image_size);
+  } else if (!o.out.empty() || o.distortion) {
+    throw ParamError("--image-size", "WxH of the image (a camera file and the lens fit need it)",
+                     "nothing");
   }
-  return {gray.cols, gray.rows, *corners};
+  const std::vector<PointCorrespondence> pts = loadPointsCsv(o.points);
+  return io::withFile(o.points, [&] { return calibrateFromPoints(pts, w, h, params); });
+}
+
+CameraCalibration calibrateOnBoard(const CalibrateOpts& o, const HomographyFitParams& params) {
+  if (o.image.empty() && o.images.empty())
+    throw ParamError("--image", "one of --image IMG, --images IMG..., --points CSV", "none of them");
+  BoardSpec board;
+  std::tie(board.cols, board.rows) = parseSize("--board", o.board, "COLSxROWS inner corners, e.g. 9x6");
+  if (!o.square_given) throw ParamError("--square", "the chessboard's square size in metres", "nothing");
+  board.square_m = o.square;
+  validate(board);
+  const std::vector<std::string> files = o.images.empty() ? std::vector<std::string>{o.image} : o.images;
+  if (!o.images.empty() && files.size() < 2)
+    throw ParamError("--images", "at least 2 views (use --image for one)", "1");
+  if (!o.images.empty() && o.distortion)
+    throw ParamError("--distortion",
+                     "no --distortion with --images (the lens is calibrated across the "
+                     "views by cv::calibrateCamera)",
+                     "both");
+  std::vector<BoardView> views;
+  for (const std::string& f : files) views.push_back(readBoardView(f, board));
+  // Failures of the fit are the floor view's (the first image).
+  return io::withFile(files.front(), [&] { return calibrateFromViews(views, board, params); });
+}
+
+int runCalibrateCamera(const CalibrateOpts& o, Streams& s) {
+  if (!o.out.empty()) {
+    io::requireWritableFile(o.out);
+    std::vector<io::PathArg> inputs = {{"--image", o.image}, {"--points", o.points}};
+    for (const std::string& f : o.images) inputs.push_back({"--images", f});
+    io::requireApart(inputs, {{"--out", o.out}});
+  }
+  HomographyFitParams params;
+  params.fit_radial_distortion = o.distortion;
+  const CameraCalibration c = o.points.empty() ? calibrateOnBoard(o, params) : calibrateOnPoints(o, params);
+  const std::string source = !o.points.empty() ? "points" : o.images.empty() ? "image" : "images";
+  if (!o.out.empty()) io::writeFileAtomic(o.out, cameraYaml(c.camera));
+  if (o.json) {
+    s.out << calibrationJson(c, source).dump() << "\n";
+  } else {
+    s.out << calibrationReport(c);
+    if (!o.out.empty()) s.out << "wrote " << o.out << "\n";
+  }
+  return kExitOk;
+}
+
+void registerCalibrateCamera(Registry& registry) {
+  auto o = std::make_shared<CalibrateOpts>();
+  CLI::App* group = commandGroup(registry.app, "calibrate", "Calibration: the camera, or a leg");
+  CLI::App* cmd = group->add_subcommand(
+      "camera", "The floor homography H_image_floor (Ceres), from a chessboard or correspondences");
+  CLI::Option* image = cmd->add_option("--image", o->image, "One image of the chessboard lying on the floor");
+  CLI::Option* images = cmd->add_option(
+      "--images", o->images,
+      "Several views of the chessboard (the first lying on the floor): intrinsics and distortion "
+      "by cv::calibrateCamera, the floor homography of the first");
+  CLI::Option* points = cmd->add_option(
+      "--points", o->points, "CSV of correspondences with header u,v,x,y (pixels, floor metres)");
+  image->excludes(images)->excludes(points);
+  images->excludes(points);
+  cmd->add_option("--board", o->board, "Inner corners, COLSxROWS")->capture_default_str()->excludes(points);
+  CLI::Option* square =
+      cmd->add_option("--square", o->square, "Square size of the chessboard [m] (required with --image/--images)")
+          ->excludes(points);
+  cmd->add_flag("--distortion", o->distortion,
+                "Fit radial lens distortion (k1, k2) jointly with H from the single view");
+  cmd->add_option("--image-size", o->image_size,
+                  "WxH of the image the --points come from (needed for --out and --distortion)")
+      ->needs(points);
+  cmd->add_option("--out", o->out, "Write the camera YAML");
+  cmd->add_flag("--json", o->json, "Print one JSON object on stdout");
+  cmd->callback([&registry, o, square] {
+    o->square_given = square->count() > 0;
+    registry.select([o](Streams& s) { return runCalibrateCamera(*o, s); });
+  });
+}
+
+// --- render ------------------------------------------------------------------------
+
+struct RenderOpts {
+  std::string scenario, camera, out, palette;
+  RenderParams params;
+  double marker_radius = 0.15, robot_heading = 0.0;
+};
+
+int runRender(const RenderOpts& o, Streams& s) {
+  validate(o.params);
+  requirePositive("--marker-radius", o.marker_radius);
+  requireFinite("--robot-heading", o.robot_heading);
+  io::requireWritableFile(o.out);
+  io::requireApart({{"--scenario", o.scenario}, {"--camera", o.camera}, {"--palette", o.palette}},
+                   {{"--out", o.out}});
+  const Scenario scenario = io::loadScenario(o.scenario);
+  const CameraModel camera = loadCamera(o.camera);
+  const Palette palette = o.palette.empty() ? defaultPalette() : loadPalette(o.palette);
+  const auto scene_of = [&] { return scenarioScene(scenario, palette, o.marker_radius, o.robot_heading); };
+  const Scene scene = o.palette.empty() ? scene_of() : io::withFile(o.palette, scene_of);
+  s.out << renderToFile(o.out, camera, scene, o.params).fullReport();
+  return kExitOk;
+}
+
+void registerRender(Registry& registry) {
+  auto o = std::make_shared<RenderOpts>();
+  CLI::App* cmd = registry.app.add_subcommand(
+      "render", "A synthetic ceiling-camera image of a scenario (obstacles, goal and robot markers)");
+  cmd->add_option("--scenario", o->scenario, "Scenario YAML")->required();
+  cmd->add_option("--camera", o->camera, "Camera YAML")->required();
+  cmd->add_option("--out", o->out, "Image to write (.png, .jpg, ...)")->required();
+  cmd->add_option("--noise", o->params.noise_sigma, "Gaussian pixel noise, sigma in grey levels")
+      ->capture_default_str();
+  cmd->add_option("--seed", o->params.seed, "Seed of the noise")->capture_default_str();
+  cmd->add_option("--palette", o->palette, "Palette YAML: the colours (first class of each role)");
+  cmd->add_option("--blur", o->params.blur_px, "Lens blur, Gaussian sigma [px]")->capture_default_str();
+  cmd->add_option("--lighting", o->params.lighting,
+                  "Uneven light: the darkest corner gets 1 - this of the light, in [0, 0.9]")
+      ->capture_default_str();
+  cmd->add_option("--shading", o->params.shading,
+                  "How much darker each disc's side away from the light is, in [0, 0.9]")
+      ->capture_default_str();
+  cmd->add_flag("--warm-shading", o->params.warm_shading,
+                "The shade also turns the hue towards red (blue and green fall faster)");
+  cmd->add_option("--cast-shadow", o->params.cast_shadow,
+                  "Darkness of the shadow each disc casts on the floor, in [0, 0.9]")
+      ->capture_default_str();
+  cmd->add_option("--marker-radius", o->marker_radius,
+                  "Radius of the goal and robot discs [m] (the heading disc has 0.7 of it)")
+      ->capture_default_str();
+  cmd->add_option("--robot-heading", o->robot_heading,
+                  "Heading of the robot's marker [rad], its body +x from the floor's +x")
+      ->capture_default_str();
+  cmd->callback([&registry, o] {
+    registry.select([o](Streams& s) { return runRender(*o, s); });
+  });
 }
 
 }  // namespace
 
 void registerVisionCommands(Registry& registry) {
-  CLI::App& app = registry.app;
-
-  // --- run --image: the world from a ceiling-camera image ------------------
-  CLI::App* run = nullptr;
-  for (CLI::App* sub : app.get_subcommands({}))
-    if (sub->get_name() == "run") run = sub;
-  if (run != nullptr) {
-    struct ImageOpts {
-      std::string image, camera, palette;
-    };
-    auto o = std::make_shared<ImageOpts>();
-    CLI::Option* image = run->add_option(
-        "--image", o->image,
-        "Ceiling-camera image: start, goal and obstacles from it (the scenario's planner and "
-        "steps settings are kept)");
-    CLI::Option* camera = run->add_option("--camera", o->camera, "Camera YAML of --image");
-    run->add_option("--palette", o->palette,
-                    "Palette YAML of --image (default: red obstacles, green goal, blue robot, "
-                    "yellow heading disc)")
-        ->needs(image);
-    image->needs(camera);
-    camera->needs(image);
-    RunExtension extension;
-    extension.inputs = [o]() -> std::vector<io::PathArg> {
-      return {{"--image", o->image}, {"--camera", o->camera}, {"--palette", o->palette}};
-    };
-    extension.world = [o](const Scenario& settings) -> std::optional<RunWorld> {
-      if (o->image.empty()) return std::nullopt;
-      auto world = std::make_shared<ImageWorld>(
-          loadImageWorld(o->image, o->camera, o->palette, settings));
-      RunWorld run_world;
-      run_world.scenario = world->scenario;
-      run_world.source = worldSource(*world);
-      run_world.line = worldLine(*world);
-      run_world.summary_key = "vision";
-      run_world.summary = imageRunSummary(*world);
-      run_world.files = [world](const std::vector<Eigen::Vector2d>& path_W,
-                                const std::vector<CrabStep>& steps) {
-        return imageRunFiles(*world, path_W, steps);
-      };
-      return run_world;
-    };
-    registry.run_extensions.push_back(std::move(extension));
-  }
-
-  // --- detect --------------------------------------------------------------
-  {
-    struct DetectOpts {
-      std::string image, camera, palette, overlay;
-      bool json = false;
-    };
-    auto o = std::make_shared<DetectOpts>();
-    CLI::App* cmd = app.add_subcommand(
-        "detect", "Colour recognition: the palette's obstacles, goal and robot in an image");
-    cmd->add_option("--image", o->image, "Camera image (PNG, JPEG, ...)")->required();
-    cmd->add_option("--camera", o->camera, "Camera YAML: adds each object's floor circle");
-    cmd->add_option(
-        "--palette", o->palette,
-        "Palette YAML (default: red obstacles, green goal, blue robot, yellow heading disc)");
-    cmd->add_option("--overlay", o->overlay, "Write the image with what was found (PNG)");
-    cmd->add_flag("--json", o->json, "Print one JSON object on stdout");
-    cmd->callback([&registry, o] {
-      registry.select([o](Streams& s) {
-        if (!o->overlay.empty()) {
-          io::requireWritableFile(o->overlay);
-          io::requireApart({{"--image", o->image}, {"--camera", o->camera},
-                            {"--palette", o->palette}},
-                           {{"--overlay", o->overlay}});
-        }
-        const Palette palette = o->palette.empty() ? defaultPalette() : loadPalette(o->palette);
-        std::optional<CameraModel> camera;
-        if (!o->camera.empty()) camera = loadCamera(o->camera);
-        const cv::Mat image = readColorImage(o->image);
-        if (camera) checkImageSize(image, o->image, *camera, o->camera);
-        const DetectionResult result = detectObjects(image, palette, camera ? &*camera : nullptr);
-        if (result.robot.status == RobotPose::Status::kAmbiguous) {
-          throw io::InputError(o->image, "robot", "one robot marker in view", result.robot.message);
-        }
-        if (!o->overlay.empty()) {
-          writeImage(o->overlay, drawDetections(image, result, camera ? &*camera : nullptr));
-        }
-        if (o->json) {
-          s.out << detectionJson(result).dump() << "\n";
-        } else {
-          printDetections(s.out, o->image, result);
-          if (!o->overlay.empty()) s.out << "wrote " << o->overlay << "\n";
-        }
-        return kExitOk;
-      });
-    });
-  }
-
-  // --- calibrate camera ----------------------------------------------------
-  {
-    struct CalibrateOpts {
-      std::string image, points, out, board = "9x6", image_size;
-      std::vector<std::string> images;
-      double square = 0.0;
-      bool distortion = false, json = false;
-    };
-    auto o = std::make_shared<CalibrateOpts>();
-    CLI::App* group = commandGroup(app, "calibrate", "Calibration: the camera, or a leg");
-    CLI::App* cmd = group->add_subcommand(
-        "camera",
-        "The floor homography H_image_floor (Ceres), from a chessboard or correspondences");
-    CLI::Option* image =
-        cmd->add_option("--image", o->image, "One image of the chessboard lying on the floor");
-    CLI::Option* images = cmd->add_option(
-        "--images", o->images,
-        "Several views of the chessboard (the first lying on the floor): intrinsics and distortion "
-        "by cv::calibrateCamera, the floor homography of the first");
-    CLI::Option* points = cmd->add_option(
-        "--points", o->points, "CSV of correspondences with header u,v,x,y (pixels, floor metres)");
-    image->excludes(images)->excludes(points);
-    images->excludes(points);
-    cmd->add_option("--board", o->board, "Inner corners, COLSxROWS")
-        ->capture_default_str()
-        ->excludes(points);
-    CLI::Option* square =
-        cmd->add_option("--square", o->square,
-                        "Square size of the chessboard [m] (required with --image/--images)")
-            ->excludes(points);
-    cmd->add_flag("--distortion", o->distortion,
-                  "Fit radial lens distortion (k1, k2) jointly with H from the single view");
-    cmd->add_option("--image-size", o->image_size,
-                    "WxH of the image the --points come from (needed for --out and --distortion)")
-        ->needs(points);
-    cmd->add_option("--out", o->out, "Write the camera YAML");
-    cmd->add_flag("--json", o->json, "Print one JSON object on stdout");
-    cmd->callback([&registry, o, square] {
-      registry.select([o, square](Streams& s) {
-        if (!o->out.empty()) {
-          io::requireWritableFile(o->out);
-          std::vector<io::PathArg> inputs = {{"--image", o->image}, {"--points", o->points}};
-          for (const std::string& f : o->images) inputs.push_back({"--images", f});
-          io::requireApart(inputs, {{"--out", o->out}});
-        }
-        HomographyFitParams params;
-        params.fit_radial_distortion = o->distortion;
-        CameraCalibration c;
-        std::string source;
-        if (!o->points.empty()) {
-          int w = 0, h = 0;
-          if (!o->image_size.empty()) {
-            std::tie(w, h) =
-                parseSize("--image-size", o->image_size, "WxH in pixels, e.g. 1280x960");
-            if (w < 1 || h < 1) throw ParamError("--image-size", "WxH, both >= 1", o->image_size);
-          } else if (!o->out.empty() || o->distortion) {
-            throw ParamError("--image-size",
-                             "WxH of the image (a camera file and the lens fit need it)",
-                             "nothing");
-          }
-          const std::vector<PointCorrespondence> pts = loadPointsCsv(o->points);
-          c = io::withFile(o->points, [&] { return calibrateFromPoints(pts, w, h, params); });
-          source = "points";
-        } else {
-          if (o->image.empty() && o->images.empty()) {
-            throw ParamError("--image", "one of --image IMG, --images IMG..., --points CSV",
-                             "none of them");
-          }
-          BoardSpec board;
-          std::tie(board.cols, board.rows) =
-              parseSize("--board", o->board, "COLSxROWS inner corners, e.g. 9x6");
-          if (square->count() == 0) {
-            throw ParamError("--square", "the chessboard's square size in metres", "nothing");
-          }
-          board.square_m = o->square;
-          validate(board);
-          const std::vector<std::string> files =
-              o->images.empty() ? std::vector<std::string>{o->image} : o->images;
-          if (!o->images.empty() && files.size() < 2) {
-            throw ParamError("--images", "at least 2 views (use --image for one)", "1");
-          }
-          if (!o->images.empty() && o->distortion) {
-            throw ParamError("--distortion",
-                             "no --distortion with --images (the lens is calibrated across the "
-                             "views by cv::calibrateCamera)",
-                             "both");
-          }
-          std::vector<BoardView> views;
-          for (const std::string& f : files) views.push_back(readBoardView(f, board));
-          // Failures of the fit are the floor view's (the first image).
-          c = io::withFile(files.front(), [&] { return calibrateFromViews(views, board, params); });
-          source = o->images.empty() ? "image" : "images";
-        }
-        if (!o->out.empty()) io::writeFileAtomic(o->out, cameraYaml(c.camera));
-        if (o->json) {
-          s.out << calibrationJson(c, source).dump() << "\n";
-        } else {
-          printCalibration(s.out, c);
-          if (!o->out.empty()) s.out << "wrote " << o->out << "\n";
-        }
-        return kExitOk;
-      });
-    });
-  }
-
-  // --- render --------------------------------------------------------------
-  {
-    struct RenderOpts {
-      std::string scenario, camera, out, palette;
-      RenderParams params;
-      double marker_radius = 0.15, robot_heading = 0.0;
-    };
-    auto o = std::make_shared<RenderOpts>();
-    CLI::App* cmd = app.add_subcommand(
-        "render",
-        "A synthetic ceiling-camera image of a scenario (obstacles, goal and robot markers)");
-    cmd->add_option("--scenario", o->scenario, "Scenario YAML")->required();
-    cmd->add_option("--camera", o->camera, "Camera YAML")->required();
-    cmd->add_option("--out", o->out, "Image to write (.png, .jpg, ...)")->required();
-    cmd->add_option("--noise", o->params.noise_sigma, "Gaussian pixel noise, sigma in grey levels")
-        ->capture_default_str();
-    cmd->add_option("--seed", o->params.seed, "Seed of the noise")->capture_default_str();
-    cmd->add_option("--palette", o->palette,
-                    "Palette YAML: the colours (first class of each role)");
-    cmd->add_option("--blur", o->params.blur_px, "Lens blur, Gaussian sigma [px]")
-        ->capture_default_str();
-    cmd->add_option("--lighting", o->params.lighting,
-                    "Uneven light: the darkest corner gets 1 - this of the light, in [0, 0.9]")
-        ->capture_default_str();
-    cmd->add_option("--shading", o->params.shading,
-                    "How much darker each disc's side away from the light is, in [0, 0.9]")
-        ->capture_default_str();
-    cmd->add_flag("--warm-shading", o->params.warm_shading,
-                  "The shade also turns the hue towards red (blue and green fall faster)");
-    cmd->add_option("--cast-shadow", o->params.cast_shadow,
-                    "Darkness of the shadow each disc casts on the floor, in [0, 0.9]")
-        ->capture_default_str();
-    cmd->add_option("--marker-radius", o->marker_radius,
-                    "Radius of the goal and robot discs [m] (the heading disc has 0.7 of it)")
-        ->capture_default_str();
-    cmd->add_option("--robot-heading", o->robot_heading,
-                    "Heading of the robot's marker [rad], its body +x from the floor's +x")
-        ->capture_default_str();
-    cmd->callback([&registry, o] {
-      registry.select([o](Streams& s) {
-        validate(o->params);
-        requirePositive("--marker-radius", o->marker_radius);
-        requireFinite("--robot-heading", o->robot_heading);
-        io::requireWritableFile(o->out);
-        io::requireApart({{"--scenario", o->scenario}, {"--camera", o->camera},
-                          {"--palette", o->palette}},
-                         {{"--out", o->out}});
-        const Scenario scenario = io::loadScenario(o->scenario);
-        const CameraModel camera = loadCamera(o->camera);
-        const Palette palette = o->palette.empty() ? defaultPalette() : loadPalette(o->palette);
-        const auto scene_of = [&] {
-          return scenarioScene(scenario, palette, o->marker_radius, o->robot_heading);
-        };
-        const Scene scene = o->palette.empty() ? scene_of() : io::withFile(o->palette, scene_of);
-        writeImage(o->out, renderScene(camera, scene, o->params));
-        int outside = 0;
-        std::vector<Eigen::Vector2d> centres;
-        for (const SceneDisc& d : scene.discs) centres.push_back(d.center_W);
-        for (const SceneAruco& a : scene.arucos) centres.push_back(a.center_W);
-        for (const Eigen::Vector2d& c : centres) {
-          const auto p = floorToPixel(camera, c);
-          if (!p || p->x() < 0 || p->y() < 0 || p->x() > camera.width_px - 1 ||
-              p->y() > camera.height_px - 1)
-            ++outside;
-        }
-        s.out << "render: wrote " << o->out << " (" << camera.width_px << "x" << camera.height_px
-              << "), " << scene.discs.size() << " discs";
-        if (!scene.arucos.empty()) s.out << " and " << scene.arucos.size() << " ArUco marker";
-        if (outside > 0) s.out << ", " << outside << " of them centred outside the image";
-        s.out << "\n";
-        return kExitOk;
-      });
-    });
-  }
+  registerRunImage(registry);
+  registerDetect(registry);
+  registerCalibrateCamera(registry);
+  registerRender(registry);
 }
 
 }  // namespace quadtrack::cli

@@ -1,6 +1,7 @@
 #include "quadtrack/io/results.hpp"
 
 #include <cmath>
+#include <iomanip>
 #include <sstream>
 
 #include "quadtrack/io/files.hpp"
@@ -109,6 +110,83 @@ std::string trackCsv(const TrackResult& track) {
         << exactNumber(s.sigma_min_m) << ',' << exactNumber(s.lambda_m) << '\n';
   }
   return out.str();
+}
+
+std::string planReport(const PlanResult& plan, std::size_t step_count, double step_r_m) {
+  std::ostringstream out;
+  out << "plan:  " << statusName(plan.status) << " after " << plan.iterations << " iterations";
+  if (plan.method == PlannerMethod::kEscape)
+    out << " (escape, " << plan.escapes << (plan.escapes == 1 ? " escape)" : " escapes)");
+  if (plan.method == PlannerMethod::kNavigation) {
+    out << " (navigation, " << potentialName(plan.potential);
+    if (!std::isnan(plan.kappa)) out << " kappa " << plan.kappa;
+    if (!std::isnan(plan.grid_cell_m)) out << " cell " << plan.grid_cell_m << " m";
+    out << ", inflation " << plan.inflation_m << " m)";
+  }
+  out << "; path " << std::setprecision(6) << plan.path_length_m << " m; min clearance ";
+  if (std::isinf(plan.min_clearance_m))
+    out << "none (no obstacles)";
+  else
+    out << plan.min_clearance_m << " m";
+  out << "; final (" << plan.final_position_W.x() << ", " << plan.final_position_W.y() << "), "
+      << plan.final_distance_m << " m from the goal; " << step_count << " crab steps of r = "
+      << step_r_m << " m";
+  if (!std::isnan(plan.critical_eigenvalues(0)))
+    out << "; Hessian eigenvalues at the critical point " << plan.critical_eigenvalues(0) << ", "
+        << plan.critical_eigenvalues(1);
+  if (plan.collided_obstacle >= 0) out << "; entered obstacles[" << plan.collided_obstacle << "]";
+  out << "\n";
+  return out.str();
+}
+
+std::string trackReport(const TrackResult& t, double beta_rad, double r_m) {
+  std::ostringstream out;
+  out << "track: one step beta = " << beta_rad << " rad, r = " << r_m << " m from home: ";
+  if (t.converged)
+    out << "settled (|e| < 1 % of |e0|) at " << t.settle_time_s << " s";
+  else
+    out << "NOT settled within the simulated time";
+  out << "; final error " << t.final_error_m << " m; V monotone: " << (t.v_monotone ? "yes" : "NO")
+      << "; max joint speed " << t.max_joint_speed_rad_s << " rad/s"
+      << (t.damping_used ? "; damped near a singularity" : "")
+      << (t.joint_limit_hit ? "; hit a joint limit" : "")
+      << (t.speed_limit_hit ? "; speed-limited" : "") << "\n";
+  return out.str();
+}
+
+std::string paperChecksReport(const std::vector<paper::PaperCheck>& checks) {
+  const auto vec = [](const std::vector<double>& v) {
+    std::ostringstream s;
+    s << '[';
+    for (std::size_t i = 0; i < v.size(); ++i) s << (i ? ", " : "") << std::setprecision(6) << v[i];
+    return s.str() + ']';
+  };
+  std::ostringstream out;
+  for (const paper::PaperCheck& c : checks)
+    out << "  " << (c.agrees ? "agrees    " : "DISAGREES ") << c.id << ": " << c.what
+        << "\n      paper " << (c.paper.empty() ? "(no value)" : vec(c.paper)) << ", computed "
+        << vec(c.computed) << " " << c.unit << "; " << c.note << "\n";
+  return out.str();
+}
+
+nlohmann::json trackJson(const TrackResult& track, bool target_reachable) {
+  nlohmann::json j = trackJson(track);
+  j["target_reachable"] = target_reachable;
+  return j;
+}
+
+void writePlanFolder(const std::string& dir, const std::string& command, const PlanResult& plan,
+                     const std::vector<CrabStep>& steps) {
+  ResultFolder folder(dir, command);
+  writeFileAtomic(folder.file("path.csv"), pathCsv(plan.path_W));
+  writeFileAtomic(folder.file("steps.csv"), stepsCsv(steps));
+  folder.commit();
+}
+
+void writeTrackFolder(const std::string& dir, const std::string& command, const TrackResult& track) {
+  ResultFolder folder(dir, command);
+  writeFileAtomic(folder.file("leg_step.csv"), trackCsv(track));
+  folder.commit();
 }
 
 }  // namespace quadtrack::io

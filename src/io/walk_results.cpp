@@ -1,8 +1,8 @@
 #include "quadtrack/io/walk_results.hpp"
 
 #include <cmath>
-#include <cstdio>
 
+#include "quadtrack/io/csv_writer.hpp"
 #include "quadtrack/io/results.hpp"
 
 namespace quadtrack::io {
@@ -10,21 +10,7 @@ namespace quadtrack::io {
 namespace {
 
 // CSV numbers: 10 significant digits (0.1 nm at metres) keep the tables small.
-void put(std::string& out, double v) {
-  char buffer[32];
-  std::snprintf(buffer, sizeof buffer, ",%.10g", v);
-  out += buffer;
-}
-
-void put(std::string& out, const Eigen::Vector3d& v) {
-  for (int k = 0; k < 3; ++k) put(out, v(k));
-}
-
-void startRow(std::string& out, double t) {
-  char buffer[32];
-  std::snprintf(buffer, sizeof buffer, "%.10g", t);
-  out += buffer;
-}
+constexpr int kCsvDigits = 10;
 
 }  // namespace
 
@@ -61,84 +47,69 @@ nlohmann::json walkJson(const RobotDescription& robot, const WalkResult& w) {
 }
 
 std::string bodyCsv(const RobotDescription& robot, const WalkResult& w) {
-  std::string out = "t,com_x,com_y,com_z,stance,stance_count,margin\n";
-  out.reserve(w.samples.size() * 90);
+  CsvWriter csv({"t", "com_x", "com_y", "com_z", "stance", "stance_count", "margin"});
   for (const WalkSample& s : w.samples) {
-    startRow(out, s.t_s);
-    put(out, s.com_W);
     std::string stance;
     int count = 0;
     for (int i = 0; i < kWalkLegs; ++i) {
       if (!s.legs[i].stance) continue;
       stance += (count++ ? "+" : "") + robot.robot.legs[i].name;
     }
-    out += "," + stance + "," + std::to_string(count);
-    put(out, s.margin_m);
-    out += '\n';
+    csv.number(s.t_s, kCsvDigits).numbers(s.com_W, kCsvDigits).text(stance).integer(count);
+    csv.number(s.margin_m, kCsvDigits).endRow();
   }
-  return out;
+  return csv.take();
 }
 
 std::string feetCsv(const RobotDescription& robot, const WalkResult& w) {
-  std::string out = "t";
+  std::vector<std::string> header = {"t"};
   for (const RobotLeg& leg : robot.robot.legs) {
     for (const char* what : {"target_W", "actual_W", "target_H", "actual_H"})
-      for (const char* axis : {"x", "y", "z"}) out += "," + leg.name + "_" + what + "_" + axis;
-    out += "," + leg.name + "_error";
+      for (const char* axis : {"x", "y", "z"}) header.push_back(leg.name + "_" + what + "_" + axis);
+    header.push_back(leg.name + "_error");
   }
-  out += '\n';
-  out.reserve(out.size() + w.samples.size() * 4 * 13 * 16);
+  CsvWriter csv(header);
   for (const WalkSample& s : w.samples) {
-    startRow(out, s.t_s);
+    csv.number(s.t_s, kCsvDigits);
     for (const LegSample& l : s.legs) {
-      put(out, l.p_d_W);
-      put(out, l.p_W);
-      put(out, l.p_d_H);
-      put(out, l.p_H);
-      put(out, l.e_H.norm());
+      csv.numbers(l.p_d_W, kCsvDigits).numbers(l.p_W, kCsvDigits);
+      csv.numbers(l.p_d_H, kCsvDigits).numbers(l.p_H, kCsvDigits).number(l.e_H.norm(), kCsvDigits);
     }
-    out += '\n';
+    csv.endRow();
   }
-  return out;
+  return csv.take();
 }
 
 std::string jointsCsv(const RobotDescription& robot, const WalkResult& w) {
-  std::string out = "t";
+  std::vector<std::string> header = {"t"};
   for (const RobotLeg& leg : robot.robot.legs)
     for (const char* what : {"q1", "q2", "q3", "qdot1", "qdot2", "qdot3"})
-      out += "," + leg.name + "_" + what;
-  out += '\n';
+      header.push_back(leg.name + "_" + what);
+  CsvWriter csv(header);
   for (const WalkSample& s : w.samples) {
-    startRow(out, s.t_s);
-    for (const LegSample& l : s.legs) {
-      put(out, l.q_rad);
-      put(out, l.qdot_rad_s);
-    }
-    out += '\n';
+    csv.number(s.t_s, kCsvDigits);
+    for (const LegSample& l : s.legs) csv.numbers(l.q_rad, kCsvDigits).numbers(l.qdot_rad_s, kCsvDigits);
+    csv.endRow();
   }
-  return out;
+  return csv.take();
 }
 
 std::string footholdsCsv(const RobotDescription& robot, const WalkResult& w) {
-  std::string out = "leg,index,t_land,t_lift,x,y,z,r,beta\n";
+  CsvWriter csv({"leg", "index", "t_land", "t_lift", "x", "y", "z", "r", "beta"});
   for (int i = 0; i < kWalkLegs; ++i) {
     const std::vector<Foothold>& fs = w.schedule.footholds[i];
     for (std::size_t k = 0; k < fs.size(); ++k) {
       const Foothold& f = fs[k];
-      out += robot.robot.legs[i].name + "," + std::to_string(k);
-      put(out, f.t_land_s);
-      if (std::isfinite(f.t_lift_s)) {
-        put(out, f.t_lift_s);
-      } else {
-        out += ",";
-      }
-      put(out, f.p_W);
-      put(out, f.r_m);
-      put(out, f.beta_rad);
-      out += '\n';
+      csv.text(robot.robot.legs[i].name).integer(static_cast<long long>(k)).number(f.t_land_s, kCsvDigits);
+      if (std::isfinite(f.t_lift_s))
+        csv.number(f.t_lift_s, kCsvDigits);
+      else
+        csv.none();  // the last stay: no lift-off
+      csv.numbers(f.p_W, kCsvDigits).number(f.r_m, kCsvDigits).number(f.beta_rad, kCsvDigits);
+      csv.endRow();
     }
   }
-  return out;
+  return csv.take();
 }
 
 }  // namespace quadtrack::io

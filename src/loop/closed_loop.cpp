@@ -3,9 +3,10 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <ctime>
 #include <opencv2/imgproc.hpp>
 
+#include "quadtrack/common/cpu_time.hpp"
+#include "quadtrack/common/geometry.hpp"
 #include "quadtrack/common/param_error.hpp"
 #include "quadtrack/gait/crab_steps.hpp"
 #include "quadtrack/physics/walk_physics.hpp"
@@ -48,8 +49,6 @@ struct Track {
 // frames on end.
 constexpr double kPositionFloor_m = 5e-4;
 constexpr double kHeadingFloor_rad = 3e-3;
-
-double cpuSeconds() { return static_cast<double>(std::clock()) / CLOCKS_PER_SEC; }
 
 }  // namespace
 

@@ -4,12 +4,9 @@
 #include <Eigen/LU>
 #include <cmath>
 
-namespace quadtrack::loop {
+#include "quadtrack/common/geometry.hpp"
 
-double wrapAngle(double a) {
-  a = std::remainder(a, 2 * M_PI);
-  return a <= -M_PI ? a + 2 * M_PI : a;
-}
+namespace quadtrack::loop {
 
 PoseFilter::PoseFilter(const Pose& initial, const PoseFilterParams& params)
     : params_(params), x_(initial) {

@@ -1,4 +1,4 @@
-# quadtrack::physics: the robot under MuJoCo 2.2 (issue 10). MJCF from the
+# quadtrack::physics: the robot under MuJoCo 2.2 (docs/commands/physics.md). MJCF from the
 # robot description, the walk replayed under rigid-body physics, MuJoCo's own
 # offscreen renderer through EGL (Mesa's surfaceless platform: no display).
 # The core does not depend on it; the CLI does.
@@ -8,7 +8,8 @@ quadtrack_library(physics SOURCES
   physics_walk.cpp
   offscreen.cpp
   physics_config.cpp
-  walk_physics.cpp)
+  walk_physics.cpp
+  summary.cpp)
 # Public headers need Eigen only; MuJoCo stays inside.
 find_package(OpenGL REQUIRED COMPONENTS EGL OpenGL)
-target_link_libraries(quadtrack_physics PUBLIC quadtrack_io PRIVATE mujoco::mujoco OpenGL::EGL OpenGL::OpenGL)
+target_link_libraries(quadtrack_physics PUBLIC quadtrack_io quadtrack_app PRIVATE mujoco::mujoco OpenGL::EGL OpenGL::OpenGL)

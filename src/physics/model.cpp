@@ -8,16 +8,13 @@
 #include <set>
 #include <sstream>
 
+#include "quadtrack/common/format.hpp"
 #include "quadtrack/common/param_error.hpp"
 
 namespace quadtrack::physics {
 namespace {
 
-std::string num(double value) {
-  std::ostringstream s;
-  s << std::setprecision(12) << value;
-  return s.str();
-}
+std::string num(double value) { return formatSignificant(value, 12); }
 
 std::string vec(const Eigen::Vector3d& v) { return num(v.x()) + " " + num(v.y()) + " " + num(v.z()); }
 

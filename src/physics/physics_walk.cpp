@@ -5,6 +5,7 @@
 #include <stdexcept>
 
 #include "quadtrack/physics/simulation.hpp"
+#include "quadtrack/walk/stability.hpp"
 
 namespace quadtrack::physics {
 namespace {
@@ -12,53 +13,7 @@ namespace {
 // Contact gaps shorter than this (a foot bouncing at touch-down) do not end a stay.
 constexpr double kContactGap_s = 0.02;
 
-double cross(const Eigen::Vector2d& o, const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
-  return (a.x() - o.x()) * (b.y() - o.y()) - (a.y() - o.y()) * (b.x() - o.x());
-}
-
-double segmentDistance(const Eigen::Vector2d& p, const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
-  const Eigen::Vector2d ab = b - a;
-  const double len2 = ab.squaredNorm();
-  const double t = len2 > 0 ? std::clamp((p - a).dot(ab) / len2, 0.0, 1.0) : 0.0;
-  return (a + t * ab - p).norm();
-}
-
-// Andrew's monotone chain, counter-clockwise, collinear points dropped.
-std::vector<Eigen::Vector2d> convexHull(std::vector<Eigen::Vector2d> pts) {
-  std::sort(pts.begin(), pts.end(), [](const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
-    return a.x() < b.x() || (a.x() == b.x() && a.y() < b.y());
-  });
-  if (pts.size() < 3) return pts;
-  std::vector<Eigen::Vector2d> hull(2 * pts.size());
-  std::size_t k = 0;
-  for (std::size_t i = 0; i < pts.size(); ++i) {
-    while (k >= 2 && cross(hull[k - 2], hull[k - 1], pts[i]) <= 0) --k;
-    hull[k++] = pts[i];
-  }
-  for (std::size_t i = pts.size() - 1, t = k + 1; i > 0; --i) {
-    while (k >= t && cross(hull[k - 2], hull[k - 1], pts[i - 1]) <= 0) --k;
-    hull[k++] = pts[i - 1];
-  }
-  hull.resize(k - 1);
-  return hull;
-}
-
 }  // namespace
-
-double contactMargin(const std::vector<Eigen::Vector2d>& contacts_W, const Eigen::Vector2d& com_W) {
-  if (contacts_W.empty()) return -std::numeric_limits<double>::infinity();
-  const std::vector<Eigen::Vector2d> hull = convexHull(contacts_W);
-  if (hull.size() == 1) return -(hull[0] - com_W).norm();
-  double distance = std::numeric_limits<double>::infinity();
-  bool inside = hull.size() >= 3;
-  for (std::size_t i = 0; i < hull.size(); ++i) {
-    const Eigen::Vector2d& a = hull[i];
-    const Eigen::Vector2d& b = hull[(i + 1) % hull.size()];
-    distance = std::min(distance, segmentDistance(com_W, a, b));
-    if (cross(a, b, com_W) < 0) inside = false;
-  }
-  return inside ? distance : -distance;
-}
 
 bool hasFallen(const PhysicsRobot& robot, double body_z_m, double roll_rad, double pitch_rad) {
   return body_z_m < 0.5 * robot.body.standing_height_m || std::abs(roll_rad) > kFallTilt_rad ||
@@ -163,7 +118,7 @@ void WalkMonitor::observe(double t, const SimState& s, const JointCommand& cmd,
       loss_s_[i] = -1.0;
     }
   }
-  const double margin = contactMargin(feet_, com_xy);
+  const double margin = stabilityMargin(feet_, com_xy, false);
   if (margin < r.min_contact_margin_m) {
     r.min_contact_margin_m = margin;
     r.min_margin_time_s = t;

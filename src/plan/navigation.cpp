@@ -15,6 +15,7 @@
 #include <cmath>
 #include <limits>
 
+#include "quadtrack/common/geometry.hpp"
 #include "src/plan/methods.hpp"
 
 namespace quadtrack::detail {
@@ -150,15 +151,6 @@ PlanStatus descendSphereWorld(const SphereWorld& w, const PlannerParams& params,
     if (!w.evaluate(q, &psi, &grad)) return PlanStatus::kStalled;
   }
   return PlanStatus::kMaxIterations;
-}
-
-// Distance from c to the segment [a, b].
-double segmentDistance(const Eigen::Vector2d& a, const Eigen::Vector2d& b,
-                       const Eigen::Vector2d& c) {
-  const Eigen::Vector2d ab = b - a;
-  const double len2 = ab.squaredNorm();
-  const double t = len2 > 0.0 ? std::clamp((c - a).dot(ab) / len2, 0.0, 1.0) : 0.0;
-  return (a + t * ab - c).norm();
 }
 
 bool segmentClear(const std::vector<CircleObstacle>& obstacles, const Eigen::Vector2d& a,

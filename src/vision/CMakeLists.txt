@@ -1,4 +1,4 @@
-# quadtrack::vision: the ceiling camera (issue 3). Colour recognition, the
+# quadtrack::vision: the ceiling camera (docs/commands/vision.md). Colour recognition, the
 # floor homography (Ceres), camera calibration and a synthetic camera (OpenCV).
 # The core does not depend on it; the CLI does.
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs calib3d aruco videoio)
@@ -18,7 +18,9 @@ quadtrack_library(vision SOURCES
   overlay.cpp
   vision_json.cpp
   image_run.cpp
-  walk_animation.cpp)
+  walk_animation.cpp
+  video.cpp
+  summary.cpp)
 # Public headers use cv::Mat (opencv_core) and the io layer; imgproc, codecs,
 # calib3d, aruco, videoio and Ceres stay inside.
 target_link_libraries(quadtrack_vision

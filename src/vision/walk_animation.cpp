@@ -6,6 +6,7 @@
 #include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
 
+#include "quadtrack/vision/video.hpp"
 #include "quadtrack/walk/stability.hpp"
 
 namespace quadtrack::vision {
@@ -130,11 +131,9 @@ WalkVideoReport writeWalkAnimation(const std::string& path, const Scenario& scen
     report.error = "no recorded samples";
     return report;
   }
-  const std::string partial = path + ".partial.mp4";
-  cv::VideoWriter writer(partial, cv::VideoWriter::fourcc('m', 'p', '4', 'v'), params.fps,
-                         cv::Size(params.width_px, params.height_px));
-  if (!writer.isOpened()) {
-    report.error = "OpenCV's VideoWriter cannot open " + partial + " (mp4v)";
+  Mp4Writer writer(path, params.fps, cv::Size(params.width_px, params.height_px));
+  if (!writer.error().empty()) {
+    report.error = writer.error();
     return report;
   }
   Eigen::Vector4d arena(scenario.start_W.x(), scenario.start_W.x(), scenario.start_W.y(),
@@ -173,12 +172,8 @@ WalkVideoReport writeWalkAnimation(const std::string& path, const Scenario& scen
   }
   // The last frame held for a second.
   for (int i = 0; i < static_cast<int>(params.fps); ++i, ++report.frames) writer.write(img);
-  writer.release();
-  if (std::rename(partial.c_str(), path.c_str()) != 0) {
-    std::remove(partial.c_str());
-    report.error = "cannot rename " + partial + " to " + path;
-    return report;
-  }
+  report.error = writer.finish();
+  if (!report.error.empty()) return report;
   report.written = true;
   report.seconds = report.frames / params.fps;
   return report;

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <random>
 
+#include "quadtrack/common/geometry.hpp"
 #include "quadtrack/loop/pose_filter.hpp"
 #include "support/finite_diff.hpp"
 

@@ -36,6 +36,14 @@ struct WalkOutcome {
 /// for invalid inputs; a step beyond reach is walk.status.
 WalkOutcome computeWalk(const WalkInputs& inputs);
 
+/// The walk in words, as `walk` prints it: the inputs, the plan, the gait, the
+/// walk and its stability ('\n'-terminated lines).
+std::string walkReport(const WalkInputs& inputs, const WalkOutcome& outcome);
+
+/// One line (no '\n'): which leg cannot follow its foot target, when, where
+/// and how far it can go.
+std::string beyondReachReport(const WalkInputs& inputs, const ReachViolation& violation);
+
 /// An animation file and how it went.
 struct AnimationReport {
   bool written = false;

@@ -30,6 +30,20 @@ nlohmann::json planJson(const PlanResult& plan, std::size_t step_count);
 /// {"p_initial", "p_desired", "converged", "settle_time", "final_error",
 ///  "v_monotone", "max_joint_speed", ...}; an undefined settle time is null.
 nlohmann::json trackJson(const TrackResult& track);
+/// The same with "target_reachable" (`track --json`: whether the step's
+/// target has a joint solution within the limits).
+nlohmann::json trackJson(const TrackResult& track, bool target_reachable);
+
+/// The plan in words, as `plan` and `run` print it: "plan:  STATUS after N
+/// iterations ...; K crab steps of r = R m ..." ('\n'-terminated).
+std::string planReport(const PlanResult& plan, std::size_t step_count, double step_r_m);
+
+/// One tracked step in words: "track: one step beta = B rad, r = R m from
+/// home: settled ..." ('\n'-terminated).
+std::string trackReport(const TrackResult& track, double beta_rad, double r_m);
+
+/// The paper's values against its equations, two lines a check.
+std::string paperChecksReport(const std::vector<paper::PaperCheck>& checks);
 
 nlohmann::json paperChecksJson(const std::vector<paper::PaperCheck>& checks);
 
@@ -39,5 +53,11 @@ std::string pathCsv(const std::vector<Eigen::Vector2d>& path_W);
 std::string stepsCsv(const std::vector<CrabStep>& steps);
 /// leg_step.csv: t,q1..q3,qdot1..3,pe_x..z,pd_x..z,e_x..z,e_norm,V,sigma_min,lambda.
 std::string trackCsv(const TrackResult& track);
+
+/// The results folder `dir` of `command` (io::ResultFolder, in one
+/// transaction): path.csv and steps.csv of a plan; leg_step.csv of a step.
+void writePlanFolder(const std::string& dir, const std::string& command, const PlanResult& plan,
+                     const std::vector<CrabStep>& steps);
+void writeTrackFolder(const std::string& dir, const std::string& command, const TrackResult& track);
 
 }  // namespace quadtrack::io

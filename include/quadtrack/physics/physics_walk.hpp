@@ -1,9 +1,8 @@
 #pragma once
-// A kinematic walk replayed under MuJoCo (issue 10 §1): the walk's joint
-// commands (the backstepping controller's qdot, integrated to q) drive the
-// servos; the simulation reports whether the robot fell, how much its feet
-// slipped, how far its CoM left the kinematic path, and its support margin
-// with the feet actually in contact.
+// A kinematic walk replayed under MuJoCo (docs/commands/physics.md, "quadtrack walk --physics
+// mujoco"): the walk's joint commands (the backstepping controller's qdot, integrated to q) drive
+// the servos; the simulation reports whether the robot fell, how much its feet slipped, how far its
+// CoM left the kinematic path, and its support margin with the feet actually in contact.
 
 #include <Eigen/Core>
 #include <functional>
@@ -61,7 +60,7 @@ struct PhysicsSample {
   std::vector<Eigen::Vector3d> foot_W_m;
   std::vector<bool> in_contact;
   std::vector<double> normal_force_N;
-  double contact_margin_m = 0.0;  // see contactMargin
+  double contact_margin_m = 0.0;  // stabilityMargin of the feet in contact (walk/stability.hpp)
   std::vector<double> qpos;       // MuJoCo's state, to render it (Simulation::positions)
 };
 
@@ -106,12 +105,8 @@ struct PhysicsWalkResult {
   std::vector<FootContact> contacts;
 };
 
-/// Signed distance of the CoM's floor projection to the convex hull of the
-/// contact points (positive inside; for fewer than three points the hull is a
-/// segment or a point and the distance is negative) [m]; -inf with none.
-double contactMargin(const std::vector<Eigen::Vector2d>& contacts_W, const Eigen::Vector2d& com_W);
 
-/// The fall test of the issue: the body below half its standing height, or
+/// The fall test (docs/commands/physics.md): the body below half its standing height, or
 /// roll or pitch beyond 30 degrees.
 bool hasFallen(const PhysicsRobot& robot, double body_z_m, double roll_rad, double pitch_rad);
 constexpr double kFallTilt_rad = 30.0 * M_PI / 180.0;

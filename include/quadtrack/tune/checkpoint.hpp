@@ -13,6 +13,7 @@
 // power cut.
 
 #include <cstdint>
+#include <functional>
 #include <map>
 #include <memory>
 #include <optional>
@@ -69,5 +70,28 @@ std::unique_ptr<EvaluationJournal> openJournal(const std::string& path, const st
 /// Removes the checkpoint of a job refused before its first evaluation (so
 /// that it does not refuse the corrected rerun); rank 0 only.
 void discardUnusedJournal(std::unique_ptr<EvaluationJournal>* journal, bool created);
+
+/// Runs `run(journal)` with the checkpoint at `path` (none when empty: journal
+/// is null): opened (created) first, `resumed(n)` told when it holds n > 0
+/// evaluations already; a run that throws before its first evaluation (bad
+/// input found by the tuner) leaves no checkpoint that would refuse the
+/// corrected rerun.
+template <typename Run>
+auto runWithCheckpoint(const std::string& path, const std::string& job,
+                       const std::function<void(std::size_t)>& resumed, const Run& run)
+    -> decltype(run(static_cast<EvaluationJournal*>(nullptr))) {
+  std::unique_ptr<EvaluationJournal> journal;
+  bool created = false;
+  if (!path.empty()) {
+    journal = openJournal(path, job, &created);
+    if (journal->loaded() > 0 && resumed) resumed(journal->loaded());
+  }
+  try {
+    return run(journal.get());
+  } catch (...) {
+    discardUnusedJournal(&journal, created);
+    throw;
+  }
+}
 
 }  // namespace quadtrack::tune

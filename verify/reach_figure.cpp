@@ -1,15 +1,11 @@
-// The reach envelope's figure (gnuplot): part of the command line, since the
-// figures are the app layer's (the JSON and CSV formats live in verify/report.cpp).
-#include "src/cli/verify_figure.hpp"
+#include "quadtrack/verify/reach_figure.hpp"
 
 #include <filesystem>
 #include <sstream>
 
 #include "quadtrack/io/files.hpp"
 
-namespace quadtrack::cli {
-
-using namespace quadtrack::verify;
+namespace quadtrack::verify {
 
 const char* envelopeFigureName() { return "reach_envelope.png"; }
 
@@ -89,4 +85,4 @@ app::FigureReport drawEnvelope(const std::string& out_dir, const ReachEnvelope& 
                                {envelopeFigureName()});
 }
 
-}  // namespace quadtrack::cli
+}  // namespace quadtrack::verify

@@ -1,0 +1,57 @@
+#pragma once
+// What `quadtrack walk --camera C.yaml [--closed-loop]` prints and writes,
+// built by the library (in the manner of Ceres' Solver::Summary): the walk
+// watched by the ceiling camera, open loop and (closed) closed through it, in
+// words (reportLines), as summary.json's "closed_loop" (toJson) and as the
+// files of the results folder (walkFiles).
+
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "quadtrack/app/result_files.hpp"
+#include "quadtrack/loop/closed_loop.hpp"
+#include "quadtrack/physics/summary.hpp"
+
+namespace quadtrack::loop {
+
+struct CameraWalkSummary {
+  ClosedLoopResult open;                   // the camera watching, never used
+  std::optional<ClosedLoopResult> closed;  // with --closed-loop
+  double wall_time_s = 0.0;                // of main()
+  physics::PhysicsRobot robot;
+  Eigen::Vector2d goal_W = Eigen::Vector2d::Zero();
+  double cycle_time_s = 0.0;
+  std::string camera;  // the camera file
+  ClosedLoopParams params;
+
+  /// The closed loop when run, else the open one.
+  const ClosedLoopResult& main() const { return closed ? *closed : open; }
+  /// main()'s walk under MuJoCo.
+  physics::PhysicsWalkSummary physics() const;
+  /// "camera: ...", "goal: ...", one line per obstacle, "per frame: ..." (no '\n').
+  std::vector<std::string> reportLines() const;
+  /// summary.json's walk.closed_loop (docs/formats.md).
+  nlohmann::json toJson() const;
+};
+
+/// runScenarioLoop open loop, and with `closed` closed, the camera and
+/// palette read from their files (an empty palette: the built-in one).
+/// `animate`: keep the closed loop's (or else the open loop's) camera frames.
+CameraWalkSummary walkWithCamera(const RobotDescription& robot, const physics::PhysicsParams& physics,
+                                 const Scenario& scenario, const std::string& camera,
+                                 const std::string& palette, const ClosedLoopParams& params,
+                                 bool closed, bool animate);
+
+/// closed_loop.csv / open_loop.csv: t, true and estimated position and heading, seen.
+std::string estimatesCsv(const ClosedLoopResult& result);
+
+/// Encodes RGB frames (MuJoCo's renderer) with vision's MP4 writer.
+physics::FrameEncoder mp4Encoder();
+
+/// The folder's files: closed_loop.csv, open_loop.csv, the physics files and
+/// figures (with the estimate's), physics.mp4 and closed_loop.mp4.
+app::ResultFiles walkFiles(const CameraWalkSummary& summary);
+
+}  // namespace quadtrack::loop

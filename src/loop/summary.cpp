@@ -1,0 +1,173 @@
+#include "quadtrack/loop/summary.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <iomanip>
+#include <memory>
+#include <opencv2/imgproc.hpp>
+#include <sstream>
+
+#include "quadtrack/common/format.hpp"
+#include "quadtrack/common/param_error.hpp"
+#include "quadtrack/io/csv_writer.hpp"
+#include "quadtrack/vision/video.hpp"
+#include "quadtrack/vision/vision_config.hpp"
+
+namespace quadtrack::loop {
+
+namespace {
+
+using nlohmann::json;
+
+std::string fixed(double v, int digits = 4) { return formatFixed(v, digits); }
+
+double realTimeFactor(const ClosedLoopResult& r) {
+  return r.cpu_time_s > 0 ? r.walk_time_s / r.cpu_time_s : 0.0;
+}
+
+}  // namespace
+
+physics::PhysicsWalkSummary CameraWalkSummary::physics() const {
+  physics::PhysicsWalkSummary s;
+  s.robot = robot;
+  s.walk = main().physics;
+  s.goal_W = goal_W;
+  s.wall_time_s = wall_time_s;
+  s.cpu_time_s = main().cpu_time_s;
+  s.cycle_time_s = cycle_time_s;
+  return s;
+}
+
+std::vector<std::string> CameraWalkSummary::reportLines() const {
+  const ClosedLoopResult& m = main();
+  std::vector<std::string> lines;
+  std::ostringstream line;
+  line << "camera: " << m.frames << " frames at " << formatNumber(params.frame_rate_hz)
+       << " Hz, noise " << formatNumber(params.camera.noise_sigma) << " grey levels; estimate error max "
+       << fixed(m.max_estimation_error_m) << " m, mean " << fixed(m.mean_estimation_error_m)
+       << " m; heading error max " << fixed(m.max_heading_error_rad) << " rad, final "
+       << fixed(m.final_heading_error_rad) << " rad (from the "
+       << (m.heading_from_marker ? "marker" : "motion") << "); body yaw max "
+       << fixed(m.max_yaw_rad) << " rad; " << m.replans << " replans";
+  lines.push_back(line.str());
+  std::ostringstream goal;
+  goal << "goal:  closed loop CoM " << (closed ? fixed(closed->final_distance_m) : std::string("-"))
+       << " m from it, open loop " << fixed(open.final_distance_m) << " m (same physics, seed "
+       << params.camera.seed << ")";
+  lines.push_back(goal.str());
+  for (const ObstacleClearance& c : m.clearances)
+    lines.push_back("       obstacle " + std::to_string(c.obstacle) + (c.moving ? " (moving)" : "") +
+                    ": min clearance " + fixed(c.min_clearance_m) + " m at t = " + fixed(c.t_s, 2) +
+                    " s");
+  std::ostringstream perf;
+  perf << "       per frame: render " << fixed(m.mean_render_ms, 3) << " ms, detect "
+       << fixed(m.mean_detect_ms, 3) << " ms, estimate " << fixed(m.mean_estimate_ms, 3) << " ms; "
+       << fixed(realTimeFactor(m), 1) << "x real time (CPU)";
+  lines.push_back(perf.str());
+  return lines;
+}
+
+json CameraWalkSummary::toJson() const {
+  const ClosedLoopResult& m = main();
+  json clearances = json::array();
+  for (const ObstacleClearance& c : m.clearances)
+    clearances.push_back(
+        {{"obstacle", c.obstacle}, {"moving", c.moving}, {"min_clearance", c.min_clearance_m}, {"t", c.t_s}});
+  return {{"closed", closed.has_value()},
+          {"frames", m.frames},
+          {"replans", m.replans},
+          {"max_estimation_error", m.max_estimation_error_m},
+          {"mean_estimation_error", m.mean_estimation_error_m},
+          {"max_heading_error", m.max_heading_error_rad},
+          {"mean_heading_error", m.mean_heading_error_rad},
+          {"final_heading_error", m.final_heading_error_rad},
+          {"heading_source", m.heading_from_marker ? "marker" : "motion"},
+          {"heading_measurements", m.heading_measurements},
+          {"max_yaw", m.max_yaw_rad},
+          {"final_yaw", m.final_yaw_rad},
+          {"open_loop_final_heading_error", open.final_heading_error_rad},
+          {"final_distance", m.final_distance_m},
+          {"reached", m.reached},
+          {"open_loop_final_distance", open.final_distance_m},
+          {"missed_frames", m.missed},
+          {"rejected_measurements", m.rejected},
+          {"clearances", clearances},
+          {"walk_time", m.walk_time_s},
+          {"real_time_factor", realTimeFactor(m)},
+          {"frame_ms", {{"render", m.mean_render_ms}, {"detect", m.mean_detect_ms}, {"estimate", m.mean_estimate_ms}}},
+          {"camera", camera},
+          {"noise", params.camera.noise_sigma},
+          {"seed", params.camera.seed},
+          {"frame_rate", params.frame_rate_hz},
+          {"replan_every", params.replan_every}};
+}
+
+CameraWalkSummary walkWithCamera(const RobotDescription& robot, const physics::PhysicsParams& physics,
+                                 const Scenario& scenario, const std::string& camera,
+                                 const std::string& palette, const ClosedLoopParams& params,
+                                 bool closed, bool animate) {
+  const vision::CameraModel model = vision::loadCamera(camera);
+  const vision::Palette colours = palette.empty() ? vision::defaultPalette() : vision::loadPalette(palette);
+  CameraWalkSummary s;
+  s.robot = physics::physicsRobot(robot, physics);
+  s.goal_W = scenario.goal_W;
+  s.cycle_time_s = robot.gait.cycle_time_s;
+  s.camera = camera;
+  s.params = params;
+  // An animation frame every fifth of a second of camera frames.
+  const int every = animate ? std::max(1, static_cast<int>(std::lround(params.frame_rate_hz / 5.0))) : 0;
+  const auto run = [&](bool close) {
+    ClosedLoopParams p = params;
+    p.closed = close;
+    p.animation_every = close || !closed ? every : 0;
+    const auto t0 = std::chrono::steady_clock::now();
+    ClosedLoopResult r = runScenarioLoop(robot, physics, scenario, model, colours, p);
+    s.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    return r;
+  };
+  s.open = run(false);
+  if (closed) s.closed = run(true);
+  return s;
+}
+
+std::string estimatesCsv(const ClosedLoopResult& r) {
+  constexpr int kDigits = 9;
+  io::CsvWriter csv({"t", "true_x", "true_y", "estimate_x", "estimate_y", "true_heading",
+                     "estimate_heading", "seen"});
+  for (const EstimateSample& e : r.estimates) {
+    csv.number(e.t_s, kDigits).number(e.true_W_m.x(), kDigits).number(e.true_W_m.y(), kDigits);
+    csv.number(e.estimate_W_m.x(), kDigits).number(e.estimate_W_m.y(), kDigits);
+    csv.number(e.true_heading_rad, kDigits).number(e.estimate_heading_rad, kDigits);
+    csv.integer(e.seen ? 1 : 0).endRow();
+  }
+  return csv.take();
+}
+
+physics::FrameEncoder mp4Encoder() {
+  return [](const std::string& path, const std::vector<physics::RgbImage>& frames, double fps) {
+    std::vector<cv::Mat> bgr;
+    bgr.reserve(frames.size());
+    for (const physics::RgbImage& img : frames) {
+      const cv::Mat rgb(img.height, img.width, CV_8UC3, const_cast<std::uint8_t*>(img.rgb.data()));
+      cv::Mat converted;
+      cv::cvtColor(rgb, converted, cv::COLOR_RGB2BGR);
+      bgr.push_back(converted);
+    }
+    return vision::writeMp4(path, bgr, fps);
+  };
+}
+
+app::ResultFiles walkFiles(const CameraWalkSummary& summary) {
+  app::ResultFiles files = physics::walkFiles(summary.physics(), mp4Encoder());
+  files.texts.insert(files.texts.begin(), {{"closed_loop.csv", estimatesCsv(summary.main())},
+                                           {"open_loop.csv", estimatesCsv(summary.open)}});
+  files.script = physics::figuresScript(true);
+  files.figures = physics::figureNames(true);
+  auto frames = std::make_shared<const std::vector<cv::Mat>>(summary.main().animation);
+  files.videos.push_back({"closed_loop.mp4", "camera animation", [frames](const std::string& path) {
+                            return vision::writeMp4(path, *frames, 15.0);
+                          }});
+  return files;
+}
+
+}  // namespace quadtrack::loop

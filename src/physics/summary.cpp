@@ -1,0 +1,230 @@
+#include "quadtrack/physics/summary.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <iomanip>
+#include <memory>
+#include <sstream>
+
+#include "quadtrack/common/format.hpp"
+#include "quadtrack/app/gnuplot.hpp"
+#include "quadtrack/common/cpu_time.hpp"
+#include "quadtrack/common/param_error.hpp"
+#include "quadtrack/io/csv_writer.hpp"
+#include "quadtrack/io/results.hpp"
+
+namespace quadtrack::physics {
+
+namespace {
+
+using nlohmann::json;
+
+std::string fixed(double v, int digits = 4) { return formatFixed(v, digits); }
+
+constexpr int kCsvDigits = 9;
+
+}  // namespace
+
+json modelJson(const std::string& file, const std::string& source, const PhysicsRobot& robot,
+               const Simulation& sim) {
+  return json{{"file", file},
+              {"robot", source},
+              {"legs", robot.legs.size()},
+              {"hinge_joints", 3 * robot.legs.size()},
+              {"actuators", sim.actuatorCount()},
+              {"total_mass", totalMass(robot)},
+              {"standing_height", robot.body.standing_height_m},
+              {"timestep", robot.physics.timestep_s}};
+}
+
+std::string modelReport(const std::string& file, const std::string& source,
+                        const PhysicsRobot& robot, const Simulation& sim) {
+  std::ostringstream s;
+  s << "quadtrack export mjcf: " << file << " (robot " << source << "): " << robot.legs.size()
+    << " legs, " << 3 * robot.legs.size() << " limited hinge joints, " << sim.actuatorCount()
+    << " servos (position kp " << formatNumber(robot.physics.kp_N_m_rad) << " N m/rad, velocity kv "
+    << formatNumber(robot.physics.kv_N_m_s_rad) << " N m s/rad), total mass "
+    << formatNumber(totalMass(robot)) << " kg\n";
+  return s.str();
+}
+
+std::string PhysicsWalkSummary::briefReport() const {
+  const PhysicsReport& r = walk.report;
+  std::ostringstream line;
+  line << "physics: MuJoCo " << (r.fell ? "FELL" : "did not fall") << "; max roll "
+       << fixed(r.max_roll_rad) << " rad, pitch " << fixed(r.max_pitch_rad)
+       << " rad; foot slip max " << fixed(r.max_foot_slip_m) << " m, mean "
+       << fixed(r.mean_foot_slip_m) << " m; CoM " << fixed(r.path_deviation_m)
+       << " m from the kinematic path at most; contact margin min "
+       << fixed(r.min_contact_margin_m) << " m; stance normal force min "
+       << fixed(r.min_stance_normal_force_N, 3) << " N";
+  if (r.stance_contact_losses > 0)
+    line << " (a stance foot off the floor " << r.stance_contact_losses << " times, longest "
+         << fixed(1e3 * r.longest_stance_contact_loss_s, 0) << " ms, "
+         << fixed(1e3 * r.stance_contact_loss_time_s, 0) << " ms in all, every one within "
+         << (std::isfinite(r.stance_contact_loss_lead_s)
+                 ? fixed(1e3 * r.stance_contact_loss_lead_s, 0) + " ms"
+                 : std::string("-"))
+         << " before that foot's lift-off)";
+  return line.str();
+}
+
+json PhysicsWalkSummary::toJson() const {
+  const PhysicsReport& r = walk.report;
+  const auto nullable = io::finiteOrNull;
+  const json weakest_leg =
+      r.min_stance_normal_force_leg >= 0
+          ? json(robot.legs[static_cast<std::size_t>(r.min_stance_normal_force_leg)].name)
+          : json(nullptr);
+  return json{{"engine", "mujoco"},
+              {"fell", r.fell},
+              {"fell_time", nullable(r.fell_time_s)},
+              {"max_roll", r.max_roll_rad},
+              {"max_pitch", r.max_pitch_rad},
+              {"max_foot_slip", r.max_foot_slip_m},
+              {"mean_foot_slip", r.mean_foot_slip_m},
+              {"path_deviation", r.path_deviation_m},
+              {"final_deviation", r.final_deviation_m},
+              {"min_contact_margin", r.min_contact_margin_m},
+              {"min_margin_time", r.min_margin_time_s},
+              {"min_stance_normal_force", r.min_stance_normal_force_N},
+              {"min_stance_normal_force_time", r.min_stance_normal_force_time_s},
+              {"min_stance_normal_force_leg", weakest_leg},
+              {"stance_contact_losses", r.stance_contact_losses},
+              {"longest_stance_contact_loss", r.longest_stance_contact_loss_s},
+              {"stance_contact_loss_time", r.stance_contact_loss_time_s},
+              {"stance_contact_loss_lead", nullable(r.stance_contact_loss_lead_s)},
+              {"touch_downs", r.contacts},
+              {"final_distance", (r.final_com_W_m.head<2>() - goal_W).norm()},
+              {"simulated_time", r.simulated_time_s},
+              {"wall_time", wall_time_s},
+              {"cpu_time", cpu_time_s},
+              {"real_time_factor", cpu_time_s > 0 ? r.simulated_time_s / cpu_time_s : 0.0},
+              {"model", {{"kp", robot.physics.kp_N_m_rad},
+                         {"kv", robot.physics.kv_N_m_s_rad},
+                         {"friction", robot.physics.friction},
+                         {"timestep", robot.physics.timestep_s},
+                         {"total_mass", totalMass(robot)}}}};
+}
+
+std::string PhysicsWalkSummary::samplesCsv() const {
+  const std::size_t legs = robot.legs.size();
+  std::vector<std::string> header = {"t",          "com_x", "com_y", "com_z", "plan_com_x",
+                                     "plan_com_y", "roll",  "pitch", "yaw",   "contact_margin"};
+  for (std::size_t i = 0; i < legs; ++i) {
+    header.push_back("contact" + std::to_string(i));
+    header.push_back("normal_force" + std::to_string(i));
+  }
+  io::CsvWriter csv(header);
+  for (const PhysicsSample& s : walk.samples) {
+    csv.number(s.t_s, kCsvDigits).numbers(s.com_body_W_m, kCsvDigits);
+    csv.number(s.com_plan_W_m.x(), kCsvDigits).number(s.com_plan_W_m.y(), kCsvDigits);
+    csv.number(s.roll_rad, kCsvDigits).number(s.pitch_rad, kCsvDigits).number(s.yaw_rad, kCsvDigits);
+    // -1 without a foot in contact (docs/commands/physics.md)
+    csv.number(std::isfinite(s.contact_margin_m) ? s.contact_margin_m : -1.0, kCsvDigits);
+    for (std::size_t i = 0; i < legs; ++i)
+      csv.integer(s.in_contact[i] ? 1 : 0).number(s.normal_force_N[i], kCsvDigits);
+    csv.endRow();
+  }
+  return csv.take();
+}
+
+std::string PhysicsWalkSummary::slipCsv() const {
+  io::CsvWriter csv({"stay", "leg", "t_touch_down", "t_lift_off", "slip"});
+  for (std::size_t k = 0; k < walk.contacts.size(); ++k) {
+    const FootContact& f = walk.contacts[k];
+    csv.integer(static_cast<long long>(k)).text(robot.legs[f.leg].name);
+    csv.number(f.t_begin_s, kCsvDigits).number(f.t_end_s, kCsvDigits).number(f.slip_m, kCsvDigits);
+    csv.endRow();
+  }
+  return csv.take();
+}
+
+PhysicsWalkSummary walkUnderPhysics(const RobotDescription& robot, const GaitSchedule& schedule,
+                                    const PhysicsParams& physics, const WalkOptions& options,
+                                    const Eigen::Vector2d& goal_W) {
+  PhysicsWalkSummary s;
+  s.robot = physicsRobot(robot, physics);
+  s.goal_W = goal_W;
+  s.cycle_time_s = robot.gait.cycle_time_s;
+  const auto t0 = std::chrono::steady_clock::now();
+  const double c0 = cpuSeconds();
+  s.walk = simulateWalkPhysics(robot, schedule, physics, options);
+  s.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  s.cpu_time_s = cpuSeconds() - c0;
+  return s;
+}
+
+std::vector<std::string> figureNames(bool closed_loop) {
+  std::vector<std::string> names = {"physics_com_path.png", "physics_slip.png"};
+  if (closed_loop) names.push_back("closed_loop_estimate.png");
+  return names;
+}
+
+std::string figuresScript(bool closed_loop) {
+  const auto file = [](const std::string& name) { return app::gnuplotPath(name); };
+  std::ostringstream g;
+  g << "# quadtrack walk --physics figures; redraw with: gnuplot <results>/plot/physics.gp\n"
+    << app::gnuplotPreamble() << "set terminal pngcairo size 1000,800 enhanced font 'DejaVu Sans,11'\n"
+    << "set key outside right top box opaque; set grid; set datafile separator ','\n"
+    << "set output " << app::gnuplotOutput("physics_com_path.png") << "\n"
+    << "set title 'CoM under MuJoCo against the kinematic walk (top view)'\n"
+    << "set xlabel 'x [m]'; set ylabel 'y [m]'; set size ratio -1\n"
+    << "plot " << file("physics.csv") << " using 5:6 every ::1 with lines lw 2 lc rgb '#909090' title 'kinematic', "
+    << file("physics.csv") << " using 2:3 every ::1 with lines lw 1 lc rgb 'black' title 'MuJoCo'\n"
+    << "set output; set size noratio\n"
+    << "set output " << app::gnuplotOutput("physics_slip.png") << "\n"
+    << "set title 'foot slip per stay on the floor (largest horizontal drift from touch-down)'\n"
+    << "set xlabel 'touch-down time [s]'; set ylabel 'slip [m]'\n"
+    << "plot " << file("slip.csv") << " using 3:5 every ::1 with impulses lw 1 title 'slip'\n"
+    << "set output\n";
+  if (closed_loop)
+    g << "set output " << app::gnuplotOutput("closed_loop_estimate.png") << "\n"
+      << "set title 'closed loop: the camera-filter estimate against the simulated body (top view)'\n"
+      << "set xlabel 'x [m]'; set ylabel 'y [m]'; set size ratio -1\n"
+      << "plot " << file("closed_loop.csv") << " using 2:3 every ::1 with lines lw 2 lc rgb '#909090' title 'true (MuJoCo)', "
+      << file("closed_loop.csv") << " using 4:5 every ::1 with lines lw 1 lc rgb 'blue' title 'estimate', "
+      << file("open_loop.csv") << " using 2:3 every ::1 with lines lw 1 dt 2 lc rgb 'red' title 'open loop (true)'\n"
+      << "set output; set size noratio\n";
+  return g.str();
+}
+
+std::string writeAnimation(const std::string& path, const PhysicsWalkSummary& summary,
+                           const FrameEncoder& encode) {
+  if (!encode) return "not built (the video needs OpenCV: QUADTRACK_WITH_VISION)";
+  constexpr double kFps = 25.0, kDetail_s = 8.0;
+  try {
+    ViewParams view;
+    view.width = 640;
+    view.height = 480;
+    OffscreenRenderer renderer(summary.robot, view);
+    std::vector<RgbImage> frames;
+    const std::vector<PhysicsSample>& samples = summary.walk.samples;
+    double next = 0.0;
+    for (std::size_t k = 0; k < samples.size(); ++k) {
+      const PhysicsSample& s = samples[k];
+      if (s.t_s + 1e-9 < next && k + 1 != samples.size()) continue;
+      next += s.t_s < kDetail_s ? 1.0 / kFps : summary.cycle_time_s;
+      frames.push_back(renderer.render(s.qpos));
+    }
+    return encode(path, frames, kFps);
+  } catch (const std::exception& e) {
+    return e.what();
+  }
+}
+
+app::ResultFiles walkFiles(const PhysicsWalkSummary& summary, const FrameEncoder& encode) {
+  app::ResultFiles files;
+  files.texts = {{"physics.csv", summary.samplesCsv()}, {"slip.csv", summary.slipCsv()}};
+  files.figures_label = "physics figures";
+  files.script_name = "physics.gp";
+  files.script = figuresScript(false);
+  files.figures = figureNames(false);
+  auto shared = std::make_shared<const PhysicsWalkSummary>(summary);
+  files.videos.push_back({"physics.mp4", "physics animation", [shared, encode](const std::string& path) {
+                            return writeAnimation(path, *shared, encode);
+                          }});
+  return files;
+}
+
+}  // namespace quadtrack::physics
