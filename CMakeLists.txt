@@ -102,6 +102,7 @@ if(QUADTRACK_WITH_PHYSICS AND QUADTRACK_WITH_VISION)
   add_subdirectory(src/loop)
 endif()
 add_subdirectory(src/cli)
+add_subdirectory(python)
 
 if(QUADTRACK_TOP_LEVEL AND BUILD_TESTING)
   add_subdirectory(tests)

@@ -59,3 +59,24 @@ TEST_CASE("parallelFor serves callers on several threads one at a time") {
   for (std::thread& t : callers) t.join();
   CHECK(sum.load() == 3 * 4950);
 }
+
+TEST_CASE("parallelFor starts no index after requestStop and throws Stopped until the request is cleared") {
+  for (int jobs : {1, 2}) {
+    CAPTURE(jobs);
+    std::atomic<int> ran{0};
+    CHECK_THROWS_AS(parallelFor(1000, jobs,
+                                [&](int i) {
+                                  ran.fetch_add(1);
+                                  if (i == 3) quadtrack::requestStop();
+                                }),
+                    quadtrack::Stopped);
+    // Index 3 asked; after it, at most the index the other thread already checked the flag for.
+    CHECK(ran.load() <= 4 + jobs);
+    CHECK(quadtrack::stopRequested());
+    CHECK_THROWS_AS(parallelFor(5, jobs, [&](int) { ran.fetch_add(1); }), quadtrack::Stopped);
+    quadtrack::clearStopRequest();
+    std::atomic<int> after{0};
+    parallelFor(5, jobs, [&](int) { after.fetch_add(1); });
+    CHECK(after.load() == 5);
+  }
+}

@@ -3,6 +3,7 @@
 // directions, the Lyapunov verifier's sample chunks and local searches.
 
 #include <functional>
+#include <stdexcept>
 
 namespace quadtrack {
 
@@ -16,5 +17,21 @@ namespace quadtrack {
 /// body throws is rethrown once every index is done. Calls from several threads are served one at a
 /// time; `body` must not call parallelFor itself.
 void parallelFor(int n, int jobs, const std::function<void(int)>& body);
+
+/// A stop request for the long calls built on parallelFor (tuning, the Lyapunov
+/// verifier, certification): once requestStop() was called, every parallelFor
+/// (in any thread) starts no further index and throws Stopped when the indices
+/// already running are done, until clearStopRequest(). It is how an interactive
+/// caller's Ctrl-C ends such a call within one index's work (the Python module,
+/// docs/python.md): an evaluation stopped half-way is never recorded, so a
+/// tuning checkpoint keeps whole records only. Safe to call from any thread
+/// (one atomic flag); it is process-wide, like the signal it stands for.
+class Stopped : public std::runtime_error {
+ public:
+  Stopped() : std::runtime_error("stopped on request") {}
+};
+void requestStop();
+void clearStopRequest();
+bool stopRequested();
 
 }  // namespace quadtrack
