@@ -108,7 +108,10 @@ void bindTune(py::module_& m) {
                                 "What `quadtrack tune planner --json` prints, as attributes, plus "
                                 "`planner` (the tuned PlannerParams).")
       .def_property_readonly("planner",
-                             [](const Result<PlannerTuningData>& r) { return r.value.result.planner; });
+                             [](const Result<PlannerTuningData>& r) { return r.value.result.planner; })
+      .def_property_readonly(
+          "replayed", [](const Result<PlannerTuningData>& r) { return r.value.result.replayed; },
+          "Evaluations taken from the checkpoint (the CLI says it on stderr).");
   m.def(
       "tune_planner",
       [](const std::vector<std::string>& scenarios, double min_clearance, int max_evals,
@@ -151,7 +154,10 @@ void bindTune(py::module_& m) {
       "an interrupted job (Ctrl-C, a kill) started again resumes where it stopped.");
 
   bindResult<ControllerTuningData>(m, "ControllerTuning",
-                                   "What `quadtrack tune controller --json` prints.");
+                                   "What `quadtrack tune controller --json` prints.")
+      .def_property_readonly(
+          "replayed", [](const Result<ControllerTuningData>& r) { return r.value.result.replayed; },
+          "Evaluations taken from the checkpoint.");
   m.def(
       "tune_controller",
       [](const io::LegConfig& leg, double max_joint_speed, int directions, double r_m,

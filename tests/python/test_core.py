@@ -41,7 +41,9 @@ def test_scenario_from_keywords_equals_the_file():
     s = qt.Scenario(start=[0, 0], goal=[8, 8],
                     obstacles=[{"center": [1, 3], "radius": 0.25}, {"center": [5, 7], "radius": 0.25},
                                {"center": np.array([4, 3.8]), "radius": 0.25}],
-                    planner={"eta": 0.1, "zeta": 1.0, "q_star": 1.5, "d_goal_star": 10.0},
+                    planner={"eta": 0.1, "zeta": 1.0, "q_star": 1.5, "d_goal_star": 10.0,
+                             "alpha": 0.01, "epsilon": 1.0e-3, "max_iterations": 200000,
+                             "goal_tolerance": 0.01, "max_step": 0.05},
                     steps={"r": 0.02})
     f = qt.Scenario.from_yaml(SCENARIO)
     assert qt.plan(s).to_dict() == qt.plan(f).to_dict()
@@ -59,14 +61,15 @@ def test_bad_scenario_file_raises_value_error_with_the_cli_line(tmp_path):
 
 
 def test_bad_keyword_names_the_key_as_the_file_reader_does():
-    with pytest.raises(ValueError, match=r"key 'obstacles\[0\]\.radius'.*found -1"):
+    with pytest.raises(ValueError, match=r"key 'obstacles\[0\]\.radius'.*found '-1'"):
         qt.Scenario(start=[0, 0], goal=[8, 8], obstacles=[{"center": [1, 3], "radius": -1}])
     with pytest.raises(ValueError, match="unknown|goall"):
         qt.Scenario(start=[0, 0], goall=[8, 8])
 
 
 def test_planner_file_replaces_the_scenarios_as_plan_planner(tmp_path):
-    cfg = qt.PlannerParams(eta=0.2, zeta=1.5, q_star=1.0)
+    cfg = qt.PlannerParams(eta=0.2, zeta=1.5, q_star=1.0, d_goal_star=10.0, alpha=0.01,
+                           epsilon=1e-3, max_iterations=200000, goal_tolerance=0.01, max_step=0.05)
     f = tmp_path / "planner.yaml"
     f.write_text(cfg.to_yaml())
     s = qt.Scenario.from_yaml(SCENARIO).with_planner(qt.PlannerParams.from_yaml(str(f)))

@@ -14,6 +14,9 @@ RADIUS = 0.02      # [m] |e| <= this
 legs = st.tuples(*(st.floats(0.8, 1.25) for _ in range(3)))
 gains = st.tuples(*(st.floats(1.0, 20.0) for _ in range(3)))
 unit = st.floats(0.0, 1.0)
+# Joint readings inside their limits: a reading at a limit clamps at once and lies outside the
+# region the verifier speaks for (exclude_clamped).
+inside = st.floats(0.05, 0.95)
 
 
 @st.composite
@@ -24,7 +27,7 @@ def leg_and_gain(draw):
     return qt.Leg(leg={"a": (paper.a * scale).tolist(),
                        "joint_limits": np.column_stack([paper.q_min, paper.q_max]).tolist(),
                        "home": paper.home.tolist()},
-                  controller={"K": np.diag(K).tolist(), "dt": 0.001})
+                  controller={"K": np.diag(K).tolist(), "dt": 0.001, "duration": 3.0})
 
 
 _verdicts = {}
@@ -40,8 +43,8 @@ def verifier_says_decrease(leg):
 
 
 @settings(max_examples=40, deadline=None, derandomize=True, database=None,
-          suppress_health_check=[HealthCheck.too_slow])
-@given(leg_and_gain(), st.tuples(unit, unit, unit), st.tuples(unit, unit, unit), unit)
+          suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])
+@given(leg_and_gain(), st.tuples(inside, inside, inside), st.tuples(unit, unit, unit), unit)
 def test_step_decreases_v_where_the_verifier_says_it_must(leg, u_q, u_dir, u_len):
     q = leg.q_min + np.array(u_q) * (leg.q_max - leg.q_min)
     assume(leg.singular_values(q)[-1] >= SIGMA_MIN)

@@ -35,11 +35,7 @@ def test_ctrl_c_leaves_a_checkpoint_that_resumes_to_the_same_result(worlds, tmp_
     assert text.endswith("\n")  # whole records only
     resumed = qt.tune_planner([str(worlds)], checkpoint=str(ckpt), **SMALL)
     assert resumed.replayed >= 5
-    d = resumed.to_dict()
-    for key in ("replayed",):
-        d.pop(key, None)
-        reference.pop(key, None)
-    assert d == reference
+    assert resumed.to_dict() == reference
 
 
 def test_a_progress_callback_that_raises_stops_the_job(worlds):

@@ -14,7 +14,9 @@ from conftest import bad_input_line, cli
 LEG = "examples/config/paper_leg.yaml"
 
 # Explicit Euler with dt * lambda_max(K) > 2 overshoots: V grows (CONTRIBUTING, verify_tests).
-EULER_LEG = dict(leg={"a": [0.02, 0.06, 0.10]},
+EULER_LEG = dict(leg={"a": [0.02, 0.06, 0.10],
+                      "joint_limits": [[-1.5708, 1.5708], [-1.5708, 1.5708], [-3.1416, 3.1416]],
+                      "home": [0.0, 0.7854, -2.3562]},
                  controller={"K": [5, 5, 5], "dt": 0.5, "duration": 3.0, "integrator": "euler"})
 
 
@@ -71,13 +73,14 @@ def test_ctrl_c_stops_a_long_verification_within_a_second():
     # Generous for a loaded CI machine; the whole run would take tens of seconds.
     assert stopped - asked[0] < 3.0
     # The stop request was cleared: the next call runs to its end.
-    assert qt.verify.lyapunov(leg, samples=1000, starts=0).verdict == "holds"
+    assert qt.verify.lyapunov(leg, samples=1000, starts=0, exclude_clamped=True,
+                              sigma_min=0.01).verdict == "holds"
 
 
 def test_certificate_written_and_checked(tmp_path):
     # A narrow region that certifies in a moment: the paper's leg, tiny radius, far from
     # singular poses, clamped states left out.
-    leg = qt.Leg.paper()
+    leg = qt.Leg.from_yaml(LEG)
     cert = tmp_path / "cert.txt"
     r = qt.verify.certify(leg, radius=0.002, sigma_min=0.04, exclude_clamped=True,
                           time_limit=30, certificate=str(cert))

@@ -33,7 +33,7 @@ def test_detect_to_dict_is_what_the_cli_prints(frame):
     assert image.shape == (cam.height, cam.width, 3)
     d = qt.vision.detect(image, camera=cam)
     assert d.to_dict() == cli("detect", "--image", frame, "--camera", CAMERA, "--json").json()
-    assert len(d.objects) == 5  # three obstacles, the goal, the robot's disc
+    assert sorted(o.role for o in d.objects) == ["goal", "heading", "obstacle", "obstacle", "obstacle", "robot"]
     # Without a camera: pixels only, as detect without --camera.
     assert qt.vision.detect(image).to_dict() == cli("detect", "--image", frame, "--json").json()
 
