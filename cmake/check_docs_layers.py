@@ -42,7 +42,7 @@ def block(root):
             folders = ", ".join(f"`src/{c}/`" for c in core)
         elif layer == "parallel":
             folders = "`src/common/parallel.*`"
-        elif layer in ("tune", "verify"):
+        elif layer in ("tune", "verify", "python"):
             folders = f"`{layer}/`"
         else:
             folders = f"`src/{layer}/`"

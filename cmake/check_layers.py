@@ -48,6 +48,9 @@ LAYERS = {
              ["eigen", "json", "opencv"]),
     "cli": (["core", "parallel", "io", "app", "vision", "tune", "verify", "physics", "mpi", "loop"],
             ["eigen", "json", "cli11", "opencv", "posix"], []),
+    # The Python module (python/): bindings over the libraries, as the CLI is.
+    "python": (["core", "parallel", "io", "app", "vision", "tune", "verify", "physics"],
+               ["eigen", "json", "opencv", "pybind11"], []),
 }
 
 # Third-party headers by the first component of their include path.
@@ -58,6 +61,7 @@ EXTERNAL = {
     "nlopt.hpp": "nlopt", "nlopt.h": "nlopt",
     "coin-or": "ipopt", "coin": "ipopt", "IpTNLP.hpp": "ipopt", "IpIpoptApplication.hpp": "ipopt",
     "mujoco": "mujoco", "EGL": "opengl", "GL": "opengl", "mpi.h": "mpi", "boost": "boost",
+    "pybind11": "pybind11", "Python.h": "pybind11",
     "sys": "posix", "unistd.h": "posix", "fcntl.h": "posix", "signal.h": "posix",
     "dirent.h": "posix", "errno.h": "posix", "poll.h": "posix", "spawn.h": "posix",
 }
@@ -70,7 +74,7 @@ def layer_of(rel):
         concept = parts[2]
     elif parts[0] == "src" and len(parts) >= 3:
         concept = parts[1]
-    elif parts[0] in ("tune", "verify") and len(parts) >= 2:
+    elif parts[0] in ("tune", "verify", "python") and len(parts) >= 2:
         return parts[0]
     else:
         return None
@@ -102,7 +106,7 @@ INCLUDE = re.compile(r'^\s*#\s*include\s*([<"])([^>"]+)[>"]')
 
 def check(root):
     violations = []
-    for top in ("include", "src", "tune", "verify"):
+    for top in ("include", "src", "tune", "verify", "python"):
         for dirpath, _, files in os.walk(os.path.join(root, top)):
             for name in sorted(files):
                 if not name.endswith((".hpp", ".cpp", ".h", ".cc")):
