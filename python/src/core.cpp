@@ -19,9 +19,16 @@ namespace quadtrack::python {
 
 namespace {
 
+// The crab steps are cut on first use (steps, crab_steps, to_dict): plan()
+// itself costs what the C++ plan() costs.
 struct PlanData {
   PlanResult plan;
-  std::vector<CrabStep> steps;
+  double step_r_m = 0.0;
+  mutable std::optional<std::vector<CrabStep>> steps;
+  const std::vector<CrabStep>& crabSteps() const {
+    if (!steps) steps = discretizePath(plan.path_W, step_r_m);
+    return *steps;
+  }
 };
 
 struct TrackData {
@@ -174,7 +181,7 @@ void bindPlan(py::module_& m) {
           "N x 2 float64: the iterates p_0 (start) ... p_n [m]; no copy")
       .def_property_readonly(
           "crab_steps",
-          [](const Result<PlanData>& r) { return stepsArray(r.value.steps); },
+          [](const Result<PlanData>& r) { return stepsArray(r.value.crabSteps()); },
           "K x 4: r [m], beta [rad], x, y [m] of the body after each step");
 
   m.def(
@@ -184,9 +191,9 @@ void bindPlan(py::module_& m) {
         {
           py::gil_scoped_release release;
           r.value.plan = plan(makeField(s), s.planner, s.start_W);
-          r.value.steps = discretizePath(r.value.plan.path_W, s.step_r_m);
         }
-        r.json = [](const PlanData& d) { return io::planJson(d.plan, d.steps.size()); };
+        r.value.step_r_m = s.step_r_m;
+        r.json = [](const PlanData& d) { return io::planJson(d.plan, d.crabSteps().size()); };
         return r;
       },
       py::arg("scenario"),
