@@ -63,8 +63,17 @@ if(QUADTRACK_WITH_VERIFY)
   quadtrack_test_binary(verify_tests
     SOURCES verify/leg_derivatives_test.cpp verify/reach_test.cpp verify/lyapunov_test.cpp
             verify/descent_test.cpp verify/interval_test.cpp verify/step_enclosure_test.cpp
-            verify/certify_test.cpp
+            verify/certify_test.cpp verify/certificate_mpfi_test.cpp
     LIBS quadtrack::verify)
+  # The second interval library of the certificate test (MPFI on MPFR and GMP, Debian's libmpfi-dev).
+  find_path(MPFI_INCLUDE_DIR mpfi.h REQUIRED)
+  find_library(MPFI_LIBRARY mpfi REQUIRED)
+  find_library(MPFR_LIBRARY mpfr REQUIRED)
+  find_library(GMP_LIBRARY gmp REQUIRED)
+  target_include_directories(verify_tests PRIVATE ${MPFI_INCLUDE_DIR})
+  target_link_libraries(verify_tests PRIVATE ${MPFI_LIBRARY} ${MPFR_LIBRARY} ${GMP_LIBRARY})
+  # The checker's enclosure is compiled here too: as in verify/, no fused multiply-add.
+  set_source_files_properties(verify/certificate_mpfi_test.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
 
   quadtrack_test_binary(verify_cli_tests
     SOURCES verify/verify_cli_test.cpp

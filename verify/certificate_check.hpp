@@ -1,0 +1,585 @@
+#pragma once
+// The certificate checker's enclosure (docs/verification.md, "Certificate"),
+// written on an interval type I so that the same mathematics can be run on two
+// interval libraries: verify/certificate_check.cpp instantiates it with
+// Boost.Interval (the checker of `verify check-certificate`), the tests with
+// MPFI as a second opinion on the arithmetic. Not the search's
+// step_enclosure.cpp: the same mathematics written once more, as plainly as
+// possible.
+//
+// I needs: I(double), I(lo, hi), lower(), upper() (doubles rounded outward),
+// + - * / (also with a double), unary -, +=, and found by argument-dependent
+// lookup square, sqrt, abs, sin, cos, hull, subset, width, zero_in, each an
+// enclosure of the exact real operation.
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdlib>
+#include <limits>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "quadtrack/common/param_error.hpp"
+#include "quadtrack/verify/certify.hpp"
+#include "verify/certificate_format.hpp"
+
+namespace quadtrack::verify::checker {
+
+using nlohmann::json;
+
+template <class I>
+using V = std::array<I, 3>;
+template <class I>
+using M = std::array<V<I>, 3>;
+
+template <class I>
+V<I> operator+(const V<I>& a, const V<I>& b) { return {a[0] + b[0], a[1] + b[1], a[2] + b[2]}; }
+template <class I>
+V<I> operator-(const V<I>& a, const V<I>& b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }
+template <class I>
+V<I> operator*(const I& s, const V<I>& a) { return {s * a[0], s * a[1], s * a[2]}; }
+template <class I>
+V<I> operator*(const M<I>& m, const V<I>& v) {
+  V<I> r;
+  for (int i = 0; i < 3; ++i) r[i] = m[i][0] * v[0] + m[i][1] * v[1] + m[i][2] * v[2];
+  return r;
+}
+template <class I>
+M<I> operator*(const M<I>& a, const M<I>& b) {
+  M<I> r;
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) r[i][j] = a[i][0] * b[0][j] + a[i][1] * b[1][j] + a[i][2] * b[2][j];
+  return r;
+}
+template <class I>
+M<I> lin(const M<I>& a, const I& s, const M<I>& b) {  // a + s b
+  M<I> r;
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) r[i][j] = a[i][j] + s * b[i][j];
+  return r;
+}
+template <class I>
+I dot(const V<I>& a, const V<I>& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
+template <class I>
+I form(const M<I>& A, const V<I>& c) {  // c^T A c, squares tight
+  I r = A[0][0] * square(c[0]) + A[1][1] * square(c[1]) + A[2][2] * square(c[2]);
+  for (int i = 0; i < 3; ++i)
+    for (int j = i + 1; j < 3; ++j) r += (A[i][j] + A[j][i]) * (c[i] * c[j]);
+  return r;
+}
+template <class I>
+double mag(const V<I>& v) {
+  double m = 0.0;
+  for (const I& x : v) m = std::max({m, std::abs(x.lower()), std::abs(x.upper())});
+  return m;
+}
+
+template <class I>
+struct Claim {
+  LegParams leg;
+  ControllerParams controller;
+  CertifyRegion region;
+  M<I> K, A2, A3, A4, Mw, T, Z;
+};
+
+// The leg's trigonometry and planar Jacobian P = [[du2, du3], [dw2, dw3]] over a box.
+template <class I>
+struct Trig {
+  I s1, c1, s2, c2, s23, c23, c3, reach, du2, du3, dw2, dw3, det;
+};
+template <class I>
+Trig<I> trig(const LegParams& leg, const V<I>& q) {
+  const I L2(leg.a_m(1)), L3(leg.a_m(2));
+  const I t2 = q[1] + leg.theta_offset_rad(1), t3 = q[2] + leg.theta_offset_rad(2);
+  const I t1 = q[0] + leg.theta_offset_rad(0);
+  Trig<I> t;
+  t.s1 = sin(t1), t.c1 = cos(t1), t.s2 = sin(t2), t.c2 = cos(t2);
+  t.s23 = sin(t2 + t3), t.c23 = cos(t2 + t3), t.c3 = cos(t3);
+  const I u = L2 * t.c2 + L3 * t.c23;
+  t.reach = I(leg.a_m(0)) + u;
+  t.du2 = -(L2 * t.s2 + L3 * t.s23);
+  t.du3 = -(L3 * t.s23);
+  t.dw2 = -u;
+  t.dw3 = -(L3 * t.c23);
+  t.det = -(L2 * L3 * sin(t3));
+  return t;
+}
+template <class I>
+I sigmaMin(const LegParams& leg, const Trig<I>& t) {
+  const I L2(leg.a_m(1)), L3(leg.a_m(2));
+  const I F = L2 * L2 + I(2.0) * L3 * L3 + I(2.0) * L2 * L3 * t.c3;
+  const I d2 = I(2.0) * abs(t.det);
+  const I rest = F - d2;
+  const I root_rest = rest.upper() <= 0.0 ? I(0.0) : sqrt(I(std::max(0.0, rest.lower()), rest.upper()));
+  const I p = d2 / (sqrt(F + d2) + root_rest);
+  const I r = abs(t.reach);
+  return I(std::min(r.lower(), std::max(0.0, p.lower())), std::min(r.upper(), p.upper()));
+}
+template <class I>
+V<I> J(const Trig<I>& t, const V<I>& x) {
+  const I m = t.reach * x[0], n = t.du2 * x[1] + t.du3 * x[2];
+  return {t.c1 * n - t.s1 * m, t.c1 * m + t.s1 * n, t.dw2 * x[1] + t.dw3 * x[2]};
+}
+template <class I>
+V<I> Jinv(const Trig<I>& t, const V<I>& v) {
+  const I a = t.c1 * v[1] - t.s1 * v[0], b = t.c1 * v[0] + t.s1 * v[1];
+  return {a / t.reach, (t.dw3 * b - t.du3 * v[2]) / t.det, (t.du2 * v[2] - t.dw2 * b) / t.det};
+}
+// d/dt [J(q + t d) b]: the second derivatives of FK contracted with d and b.
+template <class I>
+V<I> dJ(const LegParams& leg, const Trig<I>& t, const V<I>& d, const V<I>& b) {
+  const I L2(leg.a_m(1)), L3(leg.a_m(2));
+  const I m = t.reach * b[0], n = t.du2 * b[1] + t.du3 * b[2];
+  const I dm = (t.du2 * d[1] + t.du3 * d[2]) * b[0];
+  const I dn = (t.dw2 * d[1] - L3 * t.c23 * d[2]) * b[1] - L3 * t.c23 * (d[1] + d[2]) * b[2];
+  const I dw = ((L2 * t.s2 + L3 * t.s23) * d[1] + L3 * t.s23 * d[2]) * b[1] +
+               L3 * t.s23 * (d[1] + d[2]) * b[2];
+  return {t.c1 * dn - t.s1 * dm - d[0] * (t.c1 * m + t.s1 * n),
+          t.c1 * dm + t.s1 * dn + d[0] * (t.c1 * n - t.s1 * m), dw};
+}
+template <class I>
+bool undecided(const I& x) { return !(std::isfinite(x.lower()) && std::isfinite(x.upper())); }
+
+// Two enclosures of one value: their common part (empty, hence not finite, never for sound ones).
+template <class I>
+I meet(const I& a, const I& b) {
+  const double lo = std::max(a.lower(), b.lower()), hi = std::min(a.upper(), b.upper());
+  if (!(lo <= hi)) return I(std::numeric_limits<double>::quiet_NaN());
+  return I(lo, hi);
+}
+// sin(x) / x: >= 1 - x^2/6 and >= -0.2173 everywhere, decreasing in |x| on [0, 3].
+template <class I>
+I sinc(const I& x) {
+  const double m = std::max(std::abs(x.lower()), std::abs(x.upper()));
+  if (!(m <= 3.0)) return I(-0.2173, 1.0);
+  const double mig = zero_in(x) ? 0.0 : std::min(std::abs(x.lower()), std::abs(x.upper()));
+  double lo = (I(1.0) - square(I(m)) / I(6.0)).lower();
+  if (m > 0.0) lo = std::max(lo, (sin(I(m)) / I(m)).lower());
+  const double hi = mig > 0.0 ? std::min(1.0, (sin(I(mig)) / I(mig)).upper()) : 1.0;
+  return I(lo, hi);
+}
+// (FK(q + rho s) - FK(q)) / rho, with cos(x + d) - cos x = -2 sin(x + d/2) sin(d/2),
+// sin(x + d) - sin x = 2 cos(x + d/2) sin(d/2), sin(rho s/2) / rho = (s/2) sinc(rho s/2).
+template <class I>
+V<I> chord(const LegParams& leg, const Trig<I>& t, const V<I>& q, const I& rho, const V<I>& s) {
+  const I L2(leg.a_m(1)), L3(leg.a_m(2));
+  const I s23 = s[1] + s[2];
+  const I t1 = q[0] + leg.theta_offset_rad(0), t2 = q[1] + leg.theta_offset_rad(1);
+  const I t23 = t2 + q[2] + leg.theta_offset_rad(2);
+  const I half(0.5);
+  const I S1 = half * s[0] * sinc(half * rho * s[0]), S2 = half * s[1] * sinc(half * rho * s[1]);
+  const I S23 = half * s23 * sinc(half * rho * s23);
+  const I m1 = t1 + half * rho * s[0], m2 = t2 + half * rho * s[1], m23 = t23 + half * rho * s23;
+  const I dr = I(-2.0) * (L2 * sin(m2) * S2 + L3 * sin(m23) * S23);
+  const I t1n = t1 + rho * s[0];
+  return {cos(t1n) * dr - t.reach * (I(2.0) * sin(m1) * S1),
+          sin(t1n) * dr + t.reach * (I(2.0) * cos(m1) * S1),
+          I(-2.0) * (L3 * cos(m23) * S23 + L2 * cos(m2) * S2)};
+}
+// The control law's J^+ v: the plain inverse above the damping threshold,
+// J^T (J J^T + l2 I)^-1 v with l2 = (1 - (sigma/threshold)^2) lambda_max^2
+// below it (block-wise: J = [b1 b2 b3] diag(reach, P)), both across it;
+// sigma = sigmaMin over the same box.
+template <class I>
+V<I> lawRates(const DampingParams& d, const Trig<I>& t, const I& sigma, const V<I>& v) {
+  const double lo = sigma.lower() * (1.0 - 1e-9), hi = sigma.upper() * (1.0 + 1e-9);
+  if (lo >= d.sigma_threshold_m) return Jinv(t, v);
+  const I open = I(1.0) - square(I(std::max(0.0, lo), hi) / I(d.sigma_threshold_m));
+  const I l2 = I(std::max(0.0, open.lower()), std::max(0.0, open.upper())) * square(I(d.lambda_max_m));
+  const I a = t.c1 * v[1] - t.s1 * v[0], b = t.c1 * v[0] + t.s1 * v[1];
+  const I den = square(t.det) + l2 * (square(t.du2) + square(t.du3) + square(t.dw2) + square(t.dw3)) +
+                square(l2);
+  const V<I> damped = {t.reach * a / (square(t.reach) + l2),
+                    (t.det * (t.dw3 * b - t.du3 * v[2]) + l2 * (t.du2 * b + t.dw2 * v[2])) / den,
+                    (t.det * (t.du2 * v[2] - t.dw2 * b) + l2 * (t.du3 * b + t.dw3 * v[2])) / den};
+  if (hi < d.sigma_threshold_m) return damped;
+  const V<I> p = Jinv(t, v);
+  return {hull(p[0], damped[0]), hull(p[1], damped[1]), hull(p[2], damped[2])};
+}
+
+enum class Leaf { kProved, kSigma, kBall, kClamped, kFails };
+struct LeafCheck {
+  Leaf leaf = Leaf::kFails;
+  double bound = 1.0;
+};
+
+// The claim on one box: q in [lo, hi]_{0..2}, e = rho c with c on face `face`.
+// `wanted`: the bound the certificate states for the box; the mean-value form
+// alone ends the check only when its bound is at most that (else the direct
+// form is intersected with it too, as the search does when the mean-value form
+// alone does not prove the box: the two interval libraries may take different
+// paths on a box whose enclosures are that close).
+template <class I>
+LeafCheck enclose(const Claim<I>& cl, const std::array<double, 6>& lo,
+                  const std::array<double, 6>& hi, int face,
+                  double wanted = std::numeric_limits<double>::infinity()) {
+  const LegParams& leg = cl.leg;
+  const ControllerParams& k = cl.controller;
+  LeafCheck out;
+  const V<I> Q = {I(lo[0], hi[0]), I(lo[1], hi[1]), I(lo[2], hi[2])};
+  V<I> c;
+  std::size_t free = 3;  // the face's free coordinates, in order
+  for (int i = 0; i < 3; ++i) {
+    if (i == face / 2) {
+      c[i] = I(face % 2 == 0 ? 1.0 : -1.0);
+    } else {
+      c[i] = I(lo[free], hi[free]);
+      ++free;
+    }
+  }
+  // Only rho <= radius / min |c| is in the ball.
+  const I c2 = square(c[0]) + square(c[1]) + square(c[2]);
+  const double rho_max = (I(cl.region.radius_m) / sqrt(I(c2.lower()))).upper();
+  if (lo[5] > rho_max || (square(I(lo[5])) * c2).lower() >
+                             (I(cl.region.radius_m) * cl.region.radius_m).upper()) {
+    out.leaf = Leaf::kBall;
+    return out;
+  }
+  const I rho(lo[5], std::min(hi[5], rho_max));
+  const Trig<I> tq = trig(leg, Q);
+  const I sigma_q = sigmaMin(leg, tq);
+  if (cl.region.sigma_min_m > 0.0 && sigma_q.upper() < cl.region.sigma_min_m) {
+    out.leaf = Leaf::kSigma;
+    return out;
+  }
+  const double threshold = k.damping.sigma_threshold_m * (1.0 + 1e-9);
+  const double vmax = k.max_joint_speed_rad_s * (1.0 - 1e-9);
+  const I h(k.dt_s), h2 = h / 2.0, h6 = h / 6.0, unit(0.0, 1.0);
+  const bool rk4 = k.integrator == Integrator::kRk4;
+  const auto finite = [](const V<I>& x) { return !undecided(x[0]) && !undecided(x[1]) && !undecided(x[2]); };
+  const auto tooFast = [&](const V<I>& rate) {
+    return std::isfinite(k.max_joint_speed_rad_s) && !(mag(rho * rate) <= vmax);
+  };
+  const bool plain_at_q = sigma_q.lower() >= threshold;
+  const V<I> k1 = lawRates(k.damping, tq, sigma_q, cl.K * c);
+  if (!finite(k1) || tooFast(k1)) return out;
+
+  // The mean-value form, when the plain inverse holds at q and every stage:
+  // every point of the step lies in B = Q + G, G the hull of 0 and the stage
+  // displacements (one-sided where a joint moves one way). Each displacement
+  // is checked to lie in G before the next stage uses B.
+  V<I> r2, r3, r4, D2, D3, D4, bk2, bk3, bk4, bdelta;
+  Trig<I> tb;
+  bool b_ok = false;
+  if (plain_at_q) {
+    V<I> G;
+    // Euler's one displacement is h rho k1 itself: G is made 1e-12 longer so that
+    // rounding the same product in another order cannot put it outside G (which
+    // would grow G by a quarter and loosen the bound below the search's).
+    for (int j = 0; j < 3; ++j)
+      G[j] = hull(I(0.0), (rk4 ? I(0.0, 1.25) : I(0.0, 1.0 + 1e-12)) * (h * rho) * k1[j]);
+    const auto inG = [&](const V<I>& D) {
+      return subset(D[0], G[0]) && subset(D[1], G[1]) && subset(D[2], G[2]);
+    };
+    const auto grow = [&](const V<I>& D) {
+      for (int j = 0; j < 3; ++j) {
+        const I H = hull(G[j], D[j]);
+        const double pad = 0.25 * width(H);
+        G[j] = I(H.lower() < G[j].lower() ? H.lower() - pad : G[j].lower(),
+                 H.upper() > G[j].upper() ? H.upper() + pad : G[j].upper());
+      }
+    };
+    const auto plain = [&](const V<I>& D, const V<I>& eps, V<I>* rate) {
+      const Trig<I> ts = trig(leg, Q + D);
+      if (!(sigmaMin(leg, ts).lower() >= threshold)) return false;
+      *rate = Jinv(ts, cl.K * eps);
+      return finite(*rate);
+    };
+    bool applies = true;
+    for (int growth = 0; growth <= 6 && applies && !b_ok; ++growth) {
+      tb = trig(leg, Q + G);
+      if (rk4) {
+        D2 = (h2 * rho) * k1;
+        if (!inG(D2)) { grow(D2); continue; }
+        r2 = (-h2) * dJ(leg, tb, I(0.5) * D2, k1);
+        if (!(applies = plain(D2, cl.A2 * c + r2, &bk2))) break;
+        D3 = (h2 * rho) * bk2;
+        if (!inG(D3)) { grow(D3); continue; }
+        r3 = (-h2) * (cl.K * r2 + dJ(leg, tb, unit * D3 - D2, bk2));
+        if (!(applies = plain(D3, cl.A3 * c + r3, &bk3))) break;
+        D4 = (h * rho) * bk3;
+        if (!inG(D4)) { grow(D4); continue; }
+        r4 = (-h) * (cl.K * r3 + dJ(leg, tb, unit * D4 - D3, bk3));
+        if (!(applies = plain(D4, cl.A4 * c + r4, &bk4))) break;
+        bdelta = h6 * (k1 + I(2.0) * (bk2 + bk3) + bk4);
+      } else {
+        bdelta = h * k1;
+      }
+      if (!inG(rho * bdelta)) { grow(rho * bdelta); continue; }
+      b_ok = true;
+    }
+  }
+
+  // The clamp: q_next - q = theta (rho delta), theta in [0, 1] on the joints
+  // that may pass a limit (with exclude_clamped: a box whose every step does is outside).
+  V<I> blocked, seg;
+  const auto clampOf = [&](const V<I>& delta) {
+    bool excluded = false;
+    for (int j = 0; j < 3; ++j) {
+      const I next = Q[j] + rho * delta[j];
+      const bool certainly = next.lower() > leg.q_max_rad(j) || next.upper() < leg.q_min_rad(j);
+      const bool possibly = next.upper() > leg.q_max_rad(j) || next.lower() < leg.q_min_rad(j);
+      excluded = excluded || (cl.region.exclude_clamped && certainly);
+      const bool acts = !cl.region.exclude_clamped && possibly;
+      blocked[j] = acts ? unit : I(0.0);
+      seg[j] = acts ? hull(I(0.0), delta[j]) : delta[j];
+    }
+    return excluded;
+  };
+  const auto meanValue = [&](const V<I>& delta) {
+    const V<I> step = rho * seg;
+    const V<I> all = unit * step;
+    V<I> R = rk4 ? h6 * (cl.K * (I(2.0) * (r2 + r3) + r4) + dJ(leg, tb, I(0.5) * step, k1) +
+                      I(2.0) * (dJ(leg, tb, all - D2, bk2) + dJ(leg, tb, all - D3, bk3)) +
+                      dJ(leg, tb, all - D4, bk4))
+              : h * dJ(leg, tb, I(0.5) * step, k1);
+    return R - J(tb, {blocked[0] * delta[0], blocked[1] * delta[1], blocked[2] * delta[2]});
+  };
+  const auto proves = [&](const V<I>& R) {
+    const I n = form(cl.T, c) + I(2.0) * dot(c, cl.Z * R) - dot(R, cl.K * R);
+    const I v = form(cl.K, c);
+    if (undecided(n) || undecided(v) || !(n.lower() > 0.0) || !(v.lower() > 0.0)) return false;
+    const double bound = (I(1.0) - I(cl.region.margin) - I(n.lower()) / I(v.upper())).upper();
+    out.bound = out.leaf == Leaf::kProved ? std::min(out.bound, bound) : bound;
+    out.leaf = Leaf::kProved;
+    return true;
+  };
+  const bool b_fast = rk4 && b_ok && (tooFast(bk2) || tooFast(bk3) || tooFast(bk4));
+  if (b_ok && !b_fast) {
+    if (clampOf(bdelta)) {
+      out.leaf = Leaf::kClamped;
+      return out;
+    }
+    if (proves(meanValue(bdelta)) && out.bound <= wanted + 1e-9) return out;
+  }
+
+  // The direct form: stage errors c - (FK(q + rho s_i) - FK(q)) / rho, rates by
+  // the control law as implemented (damped or not).
+  V<I> ak2, ak3, ak4, adelta;
+  bool a_ok = true;
+  const auto stage = [&](const V<I>& si, V<I>* rate) {
+    const Trig<I> ts = trig(leg, Q + rho * si);
+    *rate = lawRates(k.damping, ts, sigmaMin(leg, ts), cl.K * (c - chord(leg, tq, Q, rho, si)));
+    return finite(*rate);
+  };
+  if (rk4) {
+    a_ok = stage(h2 * k1, &ak2) && stage(h2 * ak2, &ak3) && stage(h * ak3, &ak4);
+    if (a_ok) adelta = h6 * (k1 + I(2.0) * (ak2 + ak3) + ak4);
+  } else {
+    adelta = h * k1;
+  }
+  if (!a_ok && !b_ok) return out;
+  const auto both = [&](const V<I>& x, const V<I>& y) -> V<I> {
+    if (!a_ok) return y;
+    if (!b_ok) return x;
+    return {meet(x[0], y[0]), meet(x[1], y[1]), meet(x[2], y[2])};
+  };
+  const V<I> delta = both(adelta, bdelta);
+  if (rk4 && (tooFast(both(ak2, bk2)) || tooFast(both(ak3, bk3)) || tooFast(both(ak4, bk4)))) return out;
+  if (clampOf(delta)) {
+    if (out.leaf != Leaf::kProved) out.leaf = Leaf::kClamped;  // proved stays proved: sound either way
+    return out;
+  }
+  V<I> R;
+  if (a_ok) R = chord(leg, tq, Q, rho, seg) - cl.Mw * c;
+  if (b_ok) R = a_ok ? both(R, meanValue(delta)) : meanValue(delta);
+  proves(R);
+  return out;
+}
+
+template <class I>
+Claim<I> makeClaim(const LegParams& leg, const ControllerParams& controller,
+                const CertifyRegion& region) {
+  Claim<I> cl;
+  cl.leg = leg;
+  cl.controller = controller;
+  cl.region = region;
+  M<I> Id, Zero;
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) {
+      cl.K[i][j] = I(controller.K(i, j));
+      Id[i][j] = I(i == j ? 1.0 : 0.0);
+      Zero[i][j] = I(0.0);
+    }
+  const I h(controller.dt_s);
+  if (controller.integrator == Integrator::kEuler) {
+    cl.Mw = lin(Zero, h, cl.K);
+  } else {
+    cl.A2 = lin(Id, -(h / 2.0), cl.K);
+    cl.A3 = lin(Id, -(h / 2.0), cl.K * cl.A2);
+    cl.A4 = lin(Id, -h, cl.K * cl.A3);
+    cl.Mw = lin(Zero, h / 6.0, cl.K * lin(lin(lin(Id, I(2.0), cl.A2), I(2.0), cl.A3), I(1.0), cl.A4));
+  }
+  M<I> MtK;
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j)
+      MtK[i][j] = cl.Mw[0][i] * cl.K[0][j] + cl.Mw[1][i] * cl.K[1][j] + cl.Mw[2][i] * cl.K[2][j];
+  cl.T = lin(lin(lin(Zero, I(2.0), cl.K * cl.Mw), I(-1.0), MtK * cl.Mw), -I(region.margin), cl.K);
+  cl.Z = lin(cl.K, I(-1.0), MtK);
+  return cl;
+}
+
+inline json vec(const Eigen::Vector3d& v) { return json::array({v(0), v(1), v(2)}); }
+
+inline json legJson(const LegParams& leg) {
+  json limits = json::array();
+  for (int i = 0; i < 3; ++i) limits.push_back(json::array({leg.q_min_rad(i), leg.q_max_rad(i)}));
+  return {{"a", vec(leg.a_m)}, {"joint_limits", limits}, {"theta_offset", vec(leg.theta_offset_rad)}};
+}
+
+inline json controllerJson(const ControllerParams& c) {
+  json K = json::array();
+  for (int i = 0; i < 3; ++i) K.push_back(json::array({c.K(i, 0), c.K(i, 1), c.K(i, 2)}));
+  return {{"K", K},
+          {"integrator", integratorName(c.integrator)},
+          {"damping",
+           {{"sigma_threshold", c.damping.sigma_threshold_m}, {"lambda_max", c.damping.lambda_max_m}}},
+          {"max_joint_speed", std::isfinite(c.max_joint_speed_rad_s) ? json(c.max_joint_speed_rad_s)
+                                                                      : json(nullptr)}};
+}
+
+
+template <class I>
+CertificateCheck checkCertificateWith(const LegParams& leg, const ControllerParams& controller,
+                                  const std::string& text) {
+  std::istringstream in(text);
+  std::string line;
+  int number = 0;
+  const auto next = [&]() -> bool {
+    if (!std::getline(in, line)) return false;
+    ++number;
+    return true;
+  };
+  if (!next() || line != kCertificateMagic)
+    throw CertificateError(1, std::string("expected the first line '") + kCertificateMagic + "'");
+  if (!next()) throw CertificateError(2, "expected the claim (a JSON object)");
+  json header;
+  CertificateCheck result;
+  ControllerParams claimed = controller;
+  try {
+    header = json::parse(line);
+    const json& ctl = header.at("controller");
+    claimed.dt_s = ctl.at("dt").get<double>();
+    const json& r = header.at("region");
+    result.region.radius_m = r.at("radius").get<double>();
+    result.region.sigma_min_m = r.at("sigma_min").get<double>();
+    result.region.margin = r.at("margin").get<double>();
+    result.region.exclude_clamped = r.at("exclude_clamped").get<bool>();
+    result.leaves = header.at("leaves").get<long>();
+    result.worst_bound = header.at("worst_bound").get<double>();
+    // Another leg or controller: name the first field that differs.
+    const json mine_leg = legJson(leg), mine_ctl = controllerJson(controller);
+    for (const auto& [key, value] : mine_leg.items())
+      if (header.at("leg").at(key) != value)
+        throw CertificateError(2, "the certificate is for another leg: leg." + key + " is " +
+                                      header.at("leg").at(key).dump() + " there, " + value.dump() +
+                                      " in the leg file");
+    for (const auto& [key, value] : mine_ctl.items())
+      if (ctl.at(key) != value)
+        throw CertificateError(2, "the certificate is for another controller: controller." + key +
+                                      " is " + ctl.at(key).dump() + " there, " + value.dump() +
+                                      " in the leg file");
+  } catch (const json::exception& e) {
+    throw CertificateError(2, std::string("malformed claim: ") + e.what());
+  }
+  try {
+    ControllerParams one = claimed;
+    one.duration_s = claimed.dt_s;
+    validate(one);
+    validate(result.region);
+  } catch (const ParamError& e) {
+    throw CertificateError(2, std::string("invalid claim: ") + e.what());
+  }
+  result.dt_s = claimed.dt_s;
+  const Claim<I> claim = makeClaim<I>(leg, claimed, result.region);
+
+  struct Box {
+    std::array<double, 6> lo, hi;
+    int face;
+  };
+  double worst = 0.0;
+  long leaves = 0;
+  for (int face = 0; face < 6; ++face) {
+    Box root;
+    root.face = face;
+    for (int i = 0; i < 3; ++i) {
+      root.lo[static_cast<std::size_t>(i)] = leg.q_min_rad(i);
+      root.hi[static_cast<std::size_t>(i)] = leg.q_max_rad(i);
+    }
+    root.lo[3] = root.lo[4] = -1.0;
+    root.hi[3] = root.hi[4] = 1.0;
+    root.lo[5] = 0.0;
+    root.hi[5] = result.region.radius_m;
+    std::vector<Box> stack = {root};
+    while (!stack.empty()) {
+      const Box b = stack.back();
+      stack.pop_back();
+      if (!next()) throw CertificateError(number, "the tree ends before every box is covered");
+      std::istringstream fields(line);
+      std::string kind, value, extra;
+      fields >> kind >> value;
+      if (kind.empty() || value.empty() || (fields >> extra))
+        throw CertificateError(number, "expected 's D', 'p B' or 'x R', found '" + line + "'");
+      if (kind == "s") {
+        if (value.size() != 1 || value[0] < '0' || value[0] > '5')
+          throw CertificateError(number, "expected a split coordinate 0..5, found '" + value + "'");
+        const std::size_t d = static_cast<std::size_t>(value[0] - '0');
+        const double m = splitPoint(b.lo[d], b.hi[d]);
+        if (!(b.lo[d] < m && m < b.hi[d]))
+          throw CertificateError(number, "a split of a box too narrow to split");
+        Box left = b, right = b;
+        left.hi[d] = m;
+        right.lo[d] = m;
+        stack.push_back(right);
+        stack.push_back(left);
+        continue;
+      }
+      ++leaves;
+      if (kind == "p") {
+        char* end = nullptr;
+        const double bound = std::strtod(value.c_str(), &end);
+        if (*end != '\0' || !std::isfinite(bound))
+          throw CertificateError(number, "expected a bound, found '" + value + "'");
+        const LeafCheck found = enclose(claim, b.lo, b.hi, b.face, bound);
+        if (found.leaf != Leaf::kProved)
+          throw CertificateError(number, "the enclosure does not prove this box");
+        if (!(bound < 1.0 - result.region.margin) || bound < found.bound - 1e-9)
+          throw CertificateError(number, "leaf bound " + formatNumber(bound) +
+                                             " is below the enclosure's " + formatNumber(found.bound) +
+                                             " or not below 1 - margin");
+        worst = std::max(worst, bound);
+        ++result.proved;
+      } else if (kind == "x") {
+        const LeafCheck found = enclose(claim, b.lo, b.hi, b.face);
+        const Leaf expected = value == "sigma" ? Leaf::kSigma
+                              : value == "ball" ? Leaf::kBall
+                              : value == "clamped" ? Leaf::kClamped
+                                                   : Leaf::kFails;
+        if (expected == Leaf::kFails)
+          throw CertificateError(number, "expected an exclusion sigma, ball or clamped, found '" +
+                                             value + "'");
+        if (found.leaf != expected)
+          throw CertificateError(number, "the box is not outside the region (" + value + ")");
+        ++result.excluded;
+      } else {
+        throw CertificateError(number, "expected 's', 'p' or 'x', found '" + kind + "'");
+      }
+    }
+  }
+  if (next()) throw CertificateError(number, "lines after the last box of the tree");
+  if (leaves != result.leaves)
+    throw CertificateError(2, "the claim says " + std::to_string(result.leaves) + " leaves, the tree has " +
+                                  std::to_string(leaves));
+  if (worst != result.worst_bound)
+    throw CertificateError(2, "the claim's worst_bound " + formatNumber(result.worst_bound) +
+                                  " is not the largest leaf bound " + formatNumber(worst));
+  if (result.proved == 0) throw CertificateError(0, "no box of the region is proved");
+  return result;
+}
+
+
+
+}  // namespace quadtrack::verify::checker
