@@ -10,7 +10,9 @@
 #include <mpfi.h>
 
 #include <array>
+#include <fstream>
 #include <limits>
+#include <map>
 #include <sstream>
 #include <string>
 #include <utility>
@@ -113,6 +115,86 @@ CertifyReport patchCertificate(const ControllerParams& controller, double margin
   return certifyLyapunov(patchLeg(), controller, region, search);
 }
 
+// One leaf of a certificate as the sample file writes it: the box, its face and
+// what the certificate says about it.
+struct SampledLeaf {
+  int line = 0;
+  int face = 0;
+  std::array<double, 6> lo{}, hi{};
+  std::string kind, value;  // "p" and the bound, or "x" and sigma/ball/clamped
+};
+
+// Empty when MPFI confirms the leaf, else why not (the checker's own rule:
+// a proved leaf's bound may not be below the enclosure's by more than 1e-9).
+std::string confirm(const checker::Claim<mp::Interval>& claim, const SampledLeaf& leaf,
+                    double margin) {
+  if (leaf.kind == "p") {
+    const double bound = std::stod(leaf.value);
+    const checker::LeafCheck found = checker::enclose(claim, leaf.lo, leaf.hi, leaf.face, bound);
+    if (found.leaf != checker::Leaf::kProved) return "not proved by MPFI";
+    if (!(bound < 1.0 - margin) || bound < found.bound - 1e-9)
+      return "bound " + leaf.value + " below MPFI's " + formatNumber(found.bound);
+    return "";
+  }
+  const checker::LeafCheck found = checker::enclose(claim, leaf.lo, leaf.hi, leaf.face);
+  const checker::Leaf expected = leaf.value == "sigma"   ? checker::Leaf::kSigma
+                                 : leaf.value == "ball"  ? checker::Leaf::kBall
+                                 : leaf.value == "clamped" ? checker::Leaf::kClamped
+                                                         : checker::Leaf::kFails;
+  return found.leaf == expected ? "" : "not outside the region (" + leaf.value + ") by MPFI";
+}
+
+struct Sample {
+  LegParams leg;
+  ControllerParams controller;
+  CertifyRegion region;
+  std::string sha256;
+  std::vector<SampledLeaf> leaves;
+};
+
+// tests/data/verify/paper_certificate_sample.txt: comment lines, the
+// certificate's two header lines, then "line face lo0 hi0 ... lo5 hi5 kind value".
+Sample readSample(const std::string& path) {
+  std::ifstream in(path);
+  REQUIRE_MESSAGE(in.good(), path);
+  Sample s;
+  s.controller = paper::controller();
+  std::string line;
+  while (std::getline(in, line) && line.rfind("#", 0) == 0)
+    if (line.rfind("# sha256 ", 0) == 0) s.sha256 = line.substr(9, 64);
+  REQUIRE(line == kCertificateMagic);
+  REQUIRE(std::getline(in, line));
+  const checker::json header = checker::json::parse(line);
+  // The sample is of the paper leg's certificate (examples/config/paper_leg.yaml,
+  // whose limits are the paper's rounded to 1.5708 and 3.1416 rad): the paper's
+  // lengths and offsets, the file's limits, the paper's controller.
+  s.leg = paper::leg();
+  for (int i = 0; i < 3; ++i) {
+    s.leg.q_min_rad(i) = header.at("leg").at("joint_limits").at(i).at(0).get<double>();
+    s.leg.q_max_rad(i) = header.at("leg").at("joint_limits").at(i).at(1).get<double>();
+  }
+  CHECK(header.at("leg") == checker::legJson(s.leg));
+  checker::json ctl = header.at("controller");
+  s.controller.dt_s = ctl.at("dt").get<double>();
+  ctl.erase("dt");
+  CHECK(ctl == checker::controllerJson(paper::controller()));
+  const checker::json& r = header.at("region");
+  s.region.radius_m = r.at("radius").get<double>();
+  s.region.sigma_min_m = r.at("sigma_min").get<double>();
+  s.region.margin = r.at("margin").get<double>();
+  s.region.exclude_clamped = r.at("exclude_clamped").get<bool>();
+  while (std::getline(in, line)) {
+    std::istringstream fields(line);
+    SampledLeaf leaf;
+    fields >> leaf.line >> leaf.face;
+    for (int d = 0; d < 6; ++d) fields >> leaf.lo[static_cast<std::size_t>(d)] >> leaf.hi[static_cast<std::size_t>(d)];
+    fields >> leaf.kind >> leaf.value;
+    REQUIRE_MESSAGE(!fields.fail(), line);
+    s.leaves.push_back(leaf);
+  }
+  return s;
+}
+
 }  // namespace
 
 TEST_CASE("MPFI confirms every box of a patch certificate, RK4 and Euler, as Boost.Interval does") {
@@ -132,4 +214,46 @@ TEST_CASE("MPFI confirms every box of a patch certificate, RK4 and Euler, as Boo
     CHECK(mpfi.proved > 1);
     CHECK(mpfi.worst_bound == boost.worst_bound);
   }
+}
+
+TEST_CASE("MPFI confirms a sample of the paper leg's whole-box certificate") {
+  const Sample s = readSample(QUADTRACK_TEST_DATA_DIR "/verify/paper_certificate_sample.txt");
+  CHECK(s.sha256.size() == 64);
+  const checker::Claim<mp::Interval> claim =
+      checker::makeClaim<mp::Interval>(s.leg, s.controller, s.region);
+  std::map<std::string, int> kinds;
+  for (const SampledLeaf& leaf : s.leaves) {
+    CAPTURE(leaf.line);
+    CHECK(confirm(claim, leaf, s.region.margin) == "");
+    ++kinds[leaf.kind == "p" ? "proved" : leaf.value];
+  }
+  // Not a vacuous sample: proved leaves and the certificate's exclusions (at
+  // 1 ms no box of the paper's region is wholly clamped or outside the ball).
+  CHECK(kinds["proved"] >= 300);
+  CHECK(kinds["sigma"] >= 30);
+}
+
+TEST_CASE("MPFI does not confirm a box the certificate's claim does not hold on") {
+  const Sample s = readSample(QUADTRACK_TEST_DATA_DIR "/verify/paper_certificate_sample.txt");
+  const checker::Claim<mp::Interval> claim =
+      checker::makeClaim<mp::Interval>(s.leg, s.controller, s.region);
+  int tampered = 0;
+  for (const SampledLeaf& leaf : s.leaves) {
+    if (leaf.kind != "p" || tampered >= 20) continue;
+    ++tampered;
+    SampledLeaf lower = leaf;  // a bound below what the box allows
+    lower.value = "0.98";
+    CHECK(confirm(claim, lower, s.region.margin).find("below MPFI's") != std::string::npos);
+    SampledLeaf wide = leaf;  // the box stretched over the whole error range and joint 3
+    wide.lo[5] = 0.0;
+    wide.hi[5] = s.region.radius_m;
+    wide.lo[2] = s.leg.q_min_rad(2);
+    wide.hi[2] = s.leg.q_max_rad(2);
+    CHECK(confirm(claim, wide, s.region.margin) != "");
+    SampledLeaf excluded = leaf;  // a proved box claimed outside the region
+    excluded.kind = "x";
+    excluded.value = "sigma";
+    CHECK(confirm(claim, excluded, s.region.margin) != "");
+  }
+  CHECK(tampered == 20);
 }
