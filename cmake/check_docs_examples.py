@@ -183,6 +183,9 @@ def missing_command(command_line, available):
         return "walk --physics"
     if words[:1] == ["walk"] and "--camera" in flags and ("detect",) not in available:
         return "walk --camera"
+    # render --engine mujoco draws through the physics component.
+    if words[:1] == ["render"] and "mujoco" in flags and ("export", "mjcf") not in available:
+        return "render --engine mujoco"
     return None
 
 

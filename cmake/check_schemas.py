@@ -48,6 +48,9 @@ COMMANDS = [
     ("quadtrack run --no-figures --out r --json", "run", {"r/summary.json": "run"}),
     ("quadtrack render --scenario examples/config/paper_scenario.yaml"
      " --camera examples/config/ceiling_camera.yaml --out arena.png --noise 2 --seed 1", None, {}),
+    ("quadtrack render --engine mujoco --scenario examples/config/paper_scenario.yaml"
+     " --camera examples/config/ceiling_camera.yaml --out lit.png --truth lit.json", None,
+     {"lit.json": "render-truth"}),
     ("quadtrack detect --image arena.png --camera examples/config/ceiling_camera.yaml --json",
      "detect", {}),
     ("quadtrack detect --image arena.png --palette examples/config/palette.yaml --json", "detect", {}),

@@ -170,6 +170,9 @@ if(QUADTRACK_WITH_PHYSICS AND QUADTRACK_WITH_VISION)
   quadtrack_test_binary(loop_tests
     SOURCES loop/pose_filter_test.cpp loop/ceiling_camera_test.cpp loop/closed_loop_heading_test.cpp
     LIBS quadtrack::loop opencv_core)
+  quadtrack_test_binary(lit_tests
+    SOURCES loop/lit_arena_test.cpp
+    LIBS quadtrack::loop opencv_core opencv_imgproc)
   quadtrack_test_binary(loop_cli_tests
     SOURCES loop/loop_cli_test.cpp
     LIBS quadtrack_cli)

@@ -18,6 +18,9 @@
 #include "quadtrack/vision/vision_config.hpp"
 #include "quadtrack/vision/vision_json.hpp"
 #include "src/cli/cli.hpp"
+#ifdef QUADTRACK_WITH_LOOP
+#include "quadtrack/loop/lit_arena.hpp"
+#endif
 
 namespace quadtrack::cli {
 
@@ -111,6 +114,81 @@ BoardView readBoardView(const std::string& path, const BoardSpec& board) {
   }
   return {gray.cols, gray.rows, *corners};
 }
+
+
+// `render --engine mujoco`: the lamp, the objects' shape and the truth file.
+struct LitRenderOpts {
+  std::string engine = "builtin", shape = "ball", truth;
+  double light_height = 5.0, colour_temperature = 5000.0, white_balance = 0.7, ambient = 0.3,
+         lamp_radius = 0.1, supersample = 1.25;
+  bool no_shadows = false;
+  std::vector<CLI::Option*> mujoco_only;
+};
+
+void addLitRenderOptions(CLI::App* cmd, LitRenderOpts& o) {
+  cmd->add_option("--engine", o.engine,
+                  "Renderer: builtin (flat discs, drawn light) or mujoco (MuJoCo under a lamp)")
+      ->capture_default_str();
+  o.mujoco_only = {
+      cmd->add_option("--shape", o.shape, "mujoco: obstacles and goal as ball or cylinder")
+          ->capture_default_str(),
+      cmd->add_option("--light-height", o.light_height, "mujoco: the lamp's height [m]")
+          ->capture_default_str(),
+      cmd->add_option("--colour-temperature", o.colour_temperature,
+                      "mujoco: the lamp's colour temperature [K]")
+          ->capture_default_str(),
+      cmd->add_option("--white-balance", o.white_balance,
+                      "mujoco: share of the lamp's colour cast the camera removes, [0, 1]")
+          ->capture_default_str(),
+      cmd->add_option("--ambient", o.ambient, "mujoco: light filling the shadows, [0, 1]")
+          ->capture_default_str(),
+      cmd->add_option("--lamp-radius", o.lamp_radius, "mujoco: the lamp's size [m] (soft shadows)")
+          ->capture_default_str(),
+      cmd->add_option("--supersample", o.supersample,
+                      "mujoco: MuJoCo pixels per camera pixel (per side)")
+          ->capture_default_str(),
+      cmd->add_flag("--no-shadows", o.no_shadows, "mujoco: the lamp casts no shadows"),
+      cmd->add_option("--truth", o.truth, "mujoco: write the ground truth JSON")};
+}
+
+// Refuses the other engine's options: they would be silently ignored.
+void checkEngineOptions(const LitRenderOpts& o, const std::vector<CLI::Option*>& builtin_only) {
+  if (o.engine != "builtin" && o.engine != "mujoco")
+    throw ParamError("--engine", "builtin or mujoco", "'" + o.engine + "'");
+  const std::vector<CLI::Option*>& other = o.engine == "mujoco" ? builtin_only : o.mujoco_only;
+  for (const CLI::Option* option : other) {
+    if (option->count() > 0)
+      throw ParamError(option->get_name(), "no " + option->get_name() + " with --engine " + o.engine,
+                       "it given");
+  }
+}
+
+#ifdef QUADTRACK_WITH_LOOP
+int renderWithMujoco(Streams& s, const LitRenderOpts& o, const Scenario& scenario,
+                     const CameraModel& camera, const Palette& palette, const RenderParams& sensor,
+                     double marker_radius, double robot_heading, const std::string& out) {
+  if (o.shape != "ball" && o.shape != "cylinder")
+    throw ParamError("--shape", "ball or cylinder", "'" + o.shape + "'");
+  loop::LitArenaParams params;
+  params.light_height_m = o.light_height;
+  params.colour_temperature_K = o.colour_temperature;
+  params.white_balance = o.white_balance;
+  params.ambient = o.ambient;
+  params.lamp_radius_m = o.lamp_radius;
+  params.shadows = !o.no_shadows;
+  params.supersample = o.supersample;
+  params.noise_sigma = sensor.noise_sigma;
+  params.seed = sensor.seed;
+  params.blur_px = sensor.blur_px;
+  loop::validate(params);
+  const physics::ArenaShape shape =
+      o.shape == "ball" ? physics::ArenaShape::kBall : physics::ArenaShape::kCylinder;
+  s.out << loop::renderLitScenario(scenario, camera, palette, marker_radius, robot_heading, shape,
+                                   params, out, o.truth)
+               .text();
+  return kExitOk;
+}
+#endif
 
 }  // namespace
 
@@ -320,6 +398,7 @@ void registerVisionCommands(Registry& registry) {
       double marker_radius = 0.15, robot_heading = 0.0;
     };
     auto o = std::make_shared<RenderOpts>();
+    auto lit = std::make_shared<LitRenderOpts>();
     CLI::App* cmd = app.add_subcommand(
         "render",
         "A synthetic ceiling-camera image of a scenario (obstacles, goal and robot markers)");
@@ -333,35 +412,51 @@ void registerVisionCommands(Registry& registry) {
                     "Palette YAML: the colours (first class of each role)");
     cmd->add_option("--blur", o->params.blur_px, "Lens blur, Gaussian sigma [px]")
         ->capture_default_str();
-    cmd->add_option("--lighting", o->params.lighting,
+    std::vector<CLI::Option*> builtin_only;
+    builtin_only.push_back(cmd->add_option("--lighting", o->params.lighting,
                     "Uneven light: the darkest corner gets 1 - this of the light, in [0, 0.9]")
-        ->capture_default_str();
-    cmd->add_option("--shading", o->params.shading,
+        ->capture_default_str());
+    builtin_only.push_back(cmd->add_option("--shading", o->params.shading,
                     "How much darker each disc's side away from the light is, in [0, 0.9]")
-        ->capture_default_str();
-    cmd->add_flag("--warm-shading", o->params.warm_shading,
-                  "The shade also turns the hue towards red (blue and green fall faster)");
-    cmd->add_option("--cast-shadow", o->params.cast_shadow,
+        ->capture_default_str());
+    builtin_only.push_back(cmd->add_flag("--warm-shading", o->params.warm_shading,
+                  "The shade also turns the hue towards red (blue and green fall faster)"));
+    builtin_only.push_back(cmd->add_option("--cast-shadow", o->params.cast_shadow,
                     "Darkness of the shadow each disc casts on the floor, in [0, 0.9]")
-        ->capture_default_str();
+        ->capture_default_str());
+    addLitRenderOptions(cmd, *lit);
     cmd->add_option("--marker-radius", o->marker_radius,
                     "Radius of the goal and robot discs [m] (the heading disc has 0.7 of it)")
         ->capture_default_str();
     cmd->add_option("--robot-heading", o->robot_heading,
                     "Heading of the robot's marker [rad], its body +x from the floor's +x")
         ->capture_default_str();
-    cmd->callback([&registry, o] {
-      registry.select([o](Streams& s) {
+    cmd->callback([&registry, o, lit, builtin_only] {
+      registry.select([o, lit, builtin_only](Streams& s) {
+        checkEngineOptions(*lit, builtin_only);
         validate(o->params);
         requirePositive("--marker-radius", o->marker_radius);
         requireFinite("--robot-heading", o->robot_heading);
         io::requireWritableFile(o->out);
+        if (!lit->truth.empty()) io::requireWritableFile(lit->truth);
         io::requireApart({{"--scenario", o->scenario}, {"--camera", o->camera},
                           {"--palette", o->palette}},
-                         {{"--out", o->out}});
+                         {{"--out", o->out}, {"--truth", lit->truth}});
         const Scenario scenario = io::loadScenario(o->scenario);
         const CameraModel camera = loadCamera(o->camera);
         const Palette palette = o->palette.empty() ? defaultPalette() : loadPalette(o->palette);
+        if (lit->engine == "mujoco") {
+#ifdef QUADTRACK_WITH_LOOP
+          const auto run = [&] {
+            return renderWithMujoco(s, *lit, scenario, camera, palette, o->params,
+                                    o->marker_radius, o->robot_heading, o->out);
+          };
+          return o->palette.empty() ? run() : io::withFile(o->palette, run);
+#else
+          throw ParamError("--engine", "builtin (this build has no MuJoCo: QUADTRACK_WITH_PHYSICS=OFF)",
+                           "mujoco");
+#endif
+        }
         const auto scene_of = [&] {
           return scenarioScene(scenario, palette, o->marker_radius, o->robot_heading);
         };

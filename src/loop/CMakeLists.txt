@@ -4,5 +4,6 @@
 quadtrack_library(loop SOURCES
   pose_filter.cpp
   ceiling_camera.cpp
-  closed_loop.cpp)
+  closed_loop.cpp
+  lit_arena.cpp)
 target_link_libraries(quadtrack_loop PUBLIC quadtrack_physics quadtrack_vision PRIVATE opencv_imgproc)

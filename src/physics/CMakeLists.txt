@@ -7,6 +7,7 @@ quadtrack_library(physics SOURCES
   simulation.cpp
   physics_walk.cpp
   offscreen.cpp
+  arena_render.cpp
   physics_config.cpp
   walk_physics.cpp)
 # Public headers need Eigen only; MuJoCo stays inside.

@@ -4,6 +4,8 @@
 
 #include <Eigen/Geometry>
 #include <Eigen/LU>
+#include <Eigen/SVD>
+#include <optional>
 #include <cmath>
 #include <sstream>
 
@@ -147,6 +149,91 @@ std::optional<Eigen::Vector2d> pixelToFloor(const CameraModel& camera,
   const Eigen::Vector3d f = camera.H_image_floor.inverse() * ideal->homogeneous();
   if (!(f.z() > 0.0)) return std::nullopt;
   return f.hnormalized();
+}
+
+
+namespace {
+
+// H's pinhole for given intrinsics K: the nearest rotation to K^-1 H's first
+// two columns (scaled to unit length), and how far it then maps the floor.
+std::optional<PinholePose> poseForIntrinsics(const CameraModel& camera, const Eigen::Matrix3d& H,
+                                             const Eigen::Matrix3d& K) {
+  const Eigen::Matrix3d M = K.inverse() * H;
+  double lambda = 2.0 / (M.col(0).norm() + M.col(1).norm());
+  // The floor seen at the image centre is in front of the camera (z_C > 0).
+  const Eigen::Vector3d centre(0.5 * (camera.width_px - 1), 0.5 * (camera.height_px - 1), 1.0);
+  const Eigen::Vector3d floor_h = H.inverse() * centre;
+  if ((lambda * M * floor_h).z() * floor_h.z() < 0.0) lambda = -lambda;
+  Eigen::Matrix3d R;
+  R.col(0) = lambda * M.col(0);
+  R.col(1) = lambda * M.col(1);
+  R.col(2) = R.col(0).cross(R.col(1));
+  const Eigen::JacobiSVD<Eigen::Matrix3d> svd(R, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  R = svd.matrixU() * svd.matrixV().transpose();
+  if (R.determinant() < 0.0) return std::nullopt;
+  const Eigen::Vector3d t = lambda * M.col(2);
+  PinholePose pose;
+  pose.K = K;
+  pose.R_CW = R;
+  pose.p_W_camera = -R.transpose() * t;
+  if (!(pose.p_W_camera.z() > 0.0)) return std::nullopt;  // below the floor: a mirrored H
+  const Eigen::Matrix3d H_pose = normalizedHomography(
+      floorHomography(K, R, pose.p_W_camera), camera.width_px, camera.height_px);
+  double sum = 0.0;
+  int n = 0;
+  const Eigen::Matrix3d H_inv = H.inverse();
+  for (int i = 0; i < 5; ++i) {
+    for (int j = 0; j < 5; ++j) {
+      const Eigen::Vector3d px((camera.width_px - 1) * i / 4.0, (camera.height_px - 1) * j / 4.0, 1.0);
+      const Eigen::Vector3d f = H_inv * px;
+      if (f.z() * floor_h.z() <= 0.0) continue;  // above the horizon
+      const Eigen::Vector3d q = H_pose * f;
+      sum += (q.hnormalized() - px.head<2>()).squaredNorm();
+      ++n;
+    }
+  }
+  pose.rms_px = n ? std::sqrt(sum / n) : 0.0;
+  return pose;
+}
+
+}  // namespace
+
+PinholePose pinholePose(const CameraModel& camera) {
+  validate(camera);
+  const Eigen::Matrix3d H =
+      normalizedHomography(camera.H_image_floor, camera.width_px, camera.height_px);
+  std::optional<PinholePose> best;
+  if (camera.lens) best = poseForIntrinsics(camera, H, camera.lens->K);
+  // Square pixels about the principal point: with m_k = H's columns shifted to
+  // it, r1 . r2 = 0 and |r1| = |r2| are linear in w = 1 / f^2 (least squares).
+  const double cx = camera.lens ? camera.lens->K(0, 2) : 0.5 * (camera.width_px - 1);
+  const double cy = camera.lens ? camera.lens->K(1, 2) : 0.5 * (camera.height_px - 1);
+  const auto a = [&](int k) { return H(0, k) - cx * H(2, k); };
+  const auto b = [&](int k) { return H(1, k) - cy * H(2, k); };
+  const double A1 = a(0) * a(1) + b(0) * b(1), B1 = H(2, 0) * H(2, 1);
+  const double A2 = a(0) * a(0) + b(0) * b(0) - a(1) * a(1) - b(1) * b(1);
+  const double B2 = H(2, 0) * H(2, 0) - H(2, 1) * H(2, 1);
+  const double denominator = A1 * A1 + A2 * A2;
+  const double w = denominator > 0.0 ? -(A1 * B1 + A2 * B2) / denominator : 0.0;
+  if (w > 0.0 && std::isfinite(w)) {
+    Eigen::Matrix3d K;
+    K << 1.0 / std::sqrt(w), 0.0, cx, 0.0, 1.0 / std::sqrt(w), cy, 0.0, 0.0, 1.0;
+    const auto estimated = poseForIntrinsics(camera, H, K);
+    if (estimated && (!best || estimated->rms_px < best->rms_px)) best = estimated;
+  } else if (!best) {
+    // An affine H (a camera straight down): its focal length is not in H;
+    // any f gives the same image of the floor, so take the image diagonal.
+    Eigen::Matrix3d K;
+    const double f = std::hypot(camera.width_px, camera.height_px);
+    K << f, 0.0, cx, 0.0, f, cy, 0.0, 0.0, 1.0;
+    best = poseForIntrinsics(camera, H, K);
+  }
+  if (!best) {
+    throw ParamError("camera.H_image_floor",
+                     "a homography of a pinhole camera above the floor (z up)",
+                     "a mirrored floor or no positive focal length");
+  }
+  return *best;
 }
 
 }  // namespace quadtrack::vision

@@ -46,6 +46,25 @@ Eigen::Matrix3d normalizedHomography(const Eigen::Matrix3d& H_image_floor, int w
 Eigen::Matrix3d floorHomography(const Eigen::Matrix3d& K, const Eigen::Matrix3d& R_CW,
                                 const Eigen::Vector3d& p_W_camera);
 
+/// The pinhole camera behind a floor homography: intrinsics K (the lens' K,
+/// or without a lens square pixels with the principal point at the image
+/// centre and the focal length that makes H's columns most nearly orthogonal
+/// and of one length), orientation R_CW (floor -> camera axes, z along the
+/// optical axis) and position p_W_camera [m], so that H ~ K [r1 r2 -R_CW p].
+/// An H that no pinhole gives exactly gets the nearest rotation; `rms_px` is
+/// how far K [r1 r2 t] then maps the floor seen by the image from H (at 25
+/// points over the image), 0 for an H made by floorHomography.
+struct PinholePose {
+  Eigen::Matrix3d K = Eigen::Matrix3d::Identity();
+  Eigen::Matrix3d R_CW = Eigen::Matrix3d::Identity();
+  Eigen::Vector3d p_W_camera = Eigen::Vector3d::Zero();
+  double rms_px = 0.0;
+};
+
+/// Throws ParamError ("camera.H_image_floor") when H has no pinhole behind
+/// it with a camera above the floor (a mirrored floor, or no positive focal length).
+PinholePose pinholePose(const CameraModel& camera);
+
 /// OpenCV's distortion of normalised coordinates (x, y) = ((u - cx)/fx, (v - cy)/fy).
 /// Templated so that Ceres' Jets differentiate it.
 template <typename T>
