@@ -31,6 +31,7 @@ endfunction()
 quadtrack_library(core
   SOURCES
     common/param_error.cpp
+    common/fields.cpp
     common/printable.cpp
     field/potential_field.cpp
     plan/planner.cpp
@@ -69,6 +70,8 @@ quadtrack_library(io SOURCES
   io/input_error.cpp
   io/yaml_reader.cpp
   io/config.cpp
+  io/fields_yaml.cpp
+  io/input_formats.cpp
   io/files.cpp
   io/results.cpp
   io/walk_results.cpp)

@@ -36,7 +36,7 @@ quadtrack_test_binary(alloc_tests
 
 quadtrack_test_binary(io_tests
   SOURCES io/config_test.cpp io/files_test.cpp io/robot_config_test.cpp
-          io/planner_method_config_test.cpp
+          io/planner_method_config_test.cpp io/fields_test.cpp
   LIBS quadtrack::io)
 
 quadtrack_test_binary(cli_tests
@@ -133,6 +133,11 @@ add_test(NAME docs_checker_fails_on_stale_examples
 # layer diagram of docs/architecture.md against cmake/check_layers.py's LAYERS.
 add_test(NAME docs_schemas_every_output_and_input_validates
          COMMAND ${QUADTRACK_DOCS_PYTHON} ${PROJECT_SOURCE_DIR}/cmake/check_schemas.py
+                 --bin $<TARGET_FILE_DIR:quadtrack> --root ${PROJECT_SOURCE_DIR})
+# The schemas of the input files and the docs' key tables are generated from
+# the field descriptions (`quadtrack schema`); a stale copy fails.
+add_test(NAME docs_generated_schemas_and_key_tables_match_the_fields
+         COMMAND ${QUADTRACK_DOCS_PYTHON} ${PROJECT_SOURCE_DIR}/cmake/check_generated.py
                  --bin $<TARGET_FILE_DIR:quadtrack> --root ${PROJECT_SOURCE_DIR})
 add_test(NAME docs_architecture_shows_the_layers
          COMMAND ${QUADTRACK_DOCS_PYTHON} ${PROJECT_SOURCE_DIR}/cmake/check_docs_layers.py

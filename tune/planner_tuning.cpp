@@ -450,47 +450,21 @@ std::vector<TuningWorld> loadTuningWorlds(const std::vector<std::string>& paths)
   if (worlds.empty())
     throw ParamError("paths", "at least one scenario file or folder", "none");
 
+  // One planner section for all worlds, but for the gains being tuned (eta,
+  // zeta, Q*): any other field that differs from the first world's is named.
   const TuningWorld& first = worlds.front();
-  const auto same = [&](const TuningWorld& w, const char* key, double mine, double theirs) {
-    if (mine != theirs) {
-      throw io::InputError(w.name, key,
-                           "the same value as in " + first.name + " (" + formatNumber(theirs) +
-                               "): tune planner finds one planner section for all worlds",
-                           formatNumber(mine));
-    }
-  };
+  const io::PlannerConfig reference{first.scenario.field, first.scenario.planner};
   for (const TuningWorld& w : worlds) {
-    const Scenario& s = w.scenario;
-    const Scenario& f = first.scenario;
-    same(w, "planner.d_goal_star", s.field.d_goal_star_m, f.field.d_goal_star_m);
-    same(w, "planner.alpha", s.planner.alpha, f.planner.alpha);
-    same(w, "planner.epsilon", s.planner.epsilon, f.planner.epsilon);
-    same(w, "planner.max_iterations", s.planner.max_iterations, f.planner.max_iterations);
-    same(w, "planner.goal_tolerance", s.planner.goal_tolerance_m, f.planner.goal_tolerance_m);
-    same(w, "planner.max_step", s.planner.max_step_m, f.planner.max_step_m);
-    const auto sameName = [&](const char* key, const std::string& mine, const std::string& theirs) {
-      if (mine != theirs) {
-        throw io::InputError(w.name, key,
-                             "the same value as in " + first.name + " (" + theirs +
-                                 "): tune planner finds one planner section for all worlds",
-                             mine);
-      }
-    };
-    sameName("planner.method", methodName(s.planner.method), methodName(f.planner.method));
-    sameName("planner.repulsion", repulsionName(s.field.repulsion), repulsionName(f.field.repulsion));
-    same(w, "planner.ge_cui_n", s.field.ge_cui_n, f.field.ge_cui_n);
-    const EscapeParams &se = s.planner.escape, &fe = f.planner.escape;
-    same(w, "planner.escape.max_escapes", se.max_escapes, fe.max_escapes);
-    same(w, "planner.escape.stall_window", se.stall_window, fe.stall_window);
-    same(w, "planner.escape.stall_progress", se.stall_progress, fe.stall_progress);
-    same(w, "planner.escape.walk_steps", se.walk_steps, fe.walk_steps);
-    same(w, "planner.escape.walk_clearance", se.walk_clearance_m, fe.walk_clearance_m);
-    same(w, "planner.escape.seed", static_cast<double>(se.seed), static_cast<double>(fe.seed));
-    const NavigationParams &sn = s.planner.navigation, &fn = f.planner.navigation;
-    same(w, "planner.navigation.kappa", sn.kappa, fn.kappa);
-    same(w, "planner.navigation.inflation", sn.inflation_m, fn.inflation_m);
-    same(w, "planner.navigation.margin", sn.margin_m, fn.margin_m);
-    same(w, "planner.navigation.grid_cell", sn.grid_cell_m, fn.grid_cell_m);
+    io::PlannerConfig mine{w.scenario.field, w.scenario.planner};
+    mine.field.eta = reference.field.eta;
+    mine.field.zeta = reference.field.zeta;
+    mine.field.q_star_m = reference.field.q_star_m;
+    if (const auto d = fields::firstDifference(mine, reference, "")) {
+      throw io::InputError(w.name, d->key,
+                           "the same value as in " + first.name + " (" + d->theirs +
+                               "): tune planner finds one planner section for all worlds",
+                           d->mine);
+    }
   }
   return worlds;
 }

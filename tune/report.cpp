@@ -4,6 +4,7 @@
 
 #include "quadtrack/tune/report.hpp"
 
+#include "quadtrack/io/fields_yaml.hpp"
 #include "quadtrack/io/results.hpp"
 #include "quadtrack/tune/scenario_generator.hpp"
 
@@ -91,15 +92,7 @@ json worldSetStatsJson(const WorldSetStats& st) {
 }
 
 json plannerSectionJson(const io::PlannerConfig& c) {
-  return {{"eta", c.field.eta},
-          {"zeta", c.field.zeta},
-          {"q_star", c.field.q_star_m},
-          {"d_goal_star", c.field.d_goal_star_m},
-          {"alpha", c.planner.alpha},
-          {"epsilon", c.planner.epsilon},
-          {"max_iterations", c.planner.max_iterations},
-          {"goal_tolerance", c.planner.goal_tolerance_m},
-          {"max_step", c.planner.max_step_m}};
+  return io::fieldsJson(c)[kPlannerSection];
 }
 
 json plannerTuningJson(const PlannerTuningResult& r, const PlannerTuningParams& p) {

@@ -1,7 +1,7 @@
 # The command line: a library (tested in-process) and the `quadtrack` binary.
 # Each component's commands are one file here, registered by cli.cpp when the
 # component is built (QUADTRACK_WITH_<COMPONENT>).
-add_library(quadtrack_cli STATIC cli.cpp cmd_core.cpp cmd_walk.cpp)
+add_library(quadtrack_cli STATIC cli.cpp cmd_core.cpp cmd_walk.cpp cmd_schema.cpp)
 target_compile_options(quadtrack_cli PRIVATE ${QUADTRACK_WARNINGS})
 target_include_directories(quadtrack_cli PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(quadtrack_cli PUBLIC quadtrack_app quadtrack_mpi CLI11::CLI11)

@@ -96,7 +96,8 @@ int runCli(int argc, const char* const* argv, std::ostream& out, std::ostream& e
   app.set_version_flag("--version", "quadtrack 0.1.0");
 
   std::optional<Action> chosen;
-  Registry registry{app, [&chosen](Action action) { chosen = std::move(action); }, {}, {}, {}};
+  Registry registry{app, [&chosen](Action action) { chosen = std::move(action); }, {}, {}, {},
+                    io::inputFormats()};
   registerCoreCommands(registry);
   registerWalkCommands(registry);
 #ifdef QUADTRACK_WITH_VISION
@@ -114,6 +115,7 @@ int runCli(int argc, const char* const* argv, std::ostream& out, std::ostream& e
 #else
   registerPhysicsUnavailable(registry);
 #endif
+  registerSchemaCommand(registry);
 
   Streams streams{out, err};
   try {

@@ -18,6 +18,7 @@
 #include "quadtrack/common/param_error.hpp"
 #include "quadtrack/gait/crab_steps.hpp"
 #include "quadtrack/io/files.hpp"
+#include "quadtrack/io/input_formats.hpp"
 #include "quadtrack/plan/planner.hpp"
 #include "quadtrack/plan/scenario.hpp"
 
@@ -86,6 +87,8 @@ struct Registry {
   /// empty when none is built.
   app::WalkAnimator walk_animator;
   std::vector<WalkExtension> walk_extensions;
+  /// The YAML input formats (`quadtrack schema`): io's, and those a component adds.
+  std::vector<io::InputFormat> input_formats;
 };
 
 /// Library errors name struct fields (ParamError::key); a command's flags for them.
@@ -111,6 +114,9 @@ CLI::App* commandGroup(CLI::App& parent, const std::string& name, const std::str
 
 void registerCoreCommands(Registry& registry);    // run, plan, track
 void registerWalkCommands(Registry& registry);    // walk (src/cli/cmd_walk.cpp)
+/// schema NAME: an input format's generated JSON Schema or key table (src/cli/cmd_schema.cpp);
+/// after every component has added its formats.
+void registerSchemaCommand(Registry& registry);
 /// detect, calibrate camera, render, and run --image (after the core's)
 void registerVisionCommands(Registry& registry);
 /// walk's animation (src/cli/walk_video.cpp, with vision)

@@ -34,14 +34,12 @@ void requireFinite(std::string_view key, double value) {
 
 void requireCoordinate(std::string_view key, double value) {
   if (!std::isfinite(value) || std::abs(value) > kMaxCoordinate_m)
-    throw ParamError(std::string(key), "a coordinate within +-10000 m (docs/formats.md, Limits)",
-                     formatNumber(value));
+    throw ParamError(std::string(key), kCoordinateText, formatNumber(value));
 }
 
 void requireLength(std::string_view key, double value) {
   if (!std::isfinite(value) || value < 0.0 || value > kMaxLength_m)
-    throw ParamError(std::string(key), "a length in [0, 1000] m (docs/formats.md, Limits)",
-                     formatNumber(value));
+    throw ParamError(std::string(key), kLengthText, formatNumber(value));
 }
 
 void requirePositive(std::string_view key, double value) {

@@ -10,41 +10,20 @@
 
 namespace quadtrack {
 
-void validate(const FieldParams& params) {
-  requirePositive("planner.eta", params.eta);
-  requirePositive("planner.zeta", params.zeta);
-  requirePositive("planner.q_star", params.q_star_m);
-  requirePositive("planner.d_goal_star", params.d_goal_star_m);
-  if (!(params.ge_cui_n >= kGeCuiMinN && params.ge_cui_n <= kGeCuiMaxN))
-    throw ParamError("planner.ge_cui_n",
-                     "an exponent in [" + formatNumber(kGeCuiMinN) + ", " +
-                         formatNumber(kGeCuiMaxN) + "]",
-                     formatNumber(params.ge_cui_n));
-}
+void validate(const FieldParams& params) { fields::validate(params, kPlannerSection); }
 
-const char* repulsionName(Repulsion repulsion) {
-  switch (repulsion) {
-    case Repulsion::kFiras: return "firas";
-    case Repulsion::kGeCui: return "ge_cui";
-  }
-  return "unknown";
-}
+const char* repulsionName(Repulsion repulsion) { return fields::nameOf(repulsion); }
 
 PotentialField::PotentialField(const FieldParams& params, const Eigen::Vector2d& goal_W,
                                std::vector<CircleObstacle> obstacles)
     : params_(params), goal_W_(goal_W), obstacles_(std::move(obstacles)) {
   validate(params_);
-  requireCoordinate("goal[0]", goal_W_.x());
-  requireCoordinate("goal[1]", goal_W_.y());
+  requireCoordinate(std::string(kGoalKey) + "[0]", goal_W_.x());
+  requireCoordinate(std::string(kGoalKey) + "[1]", goal_W_.y());
   if (obstacles_.size() > kMaxObstacles)
-    throw ParamError("obstacles", "at most 10000 obstacles (docs/formats.md, Limits)",
-                     std::to_string(obstacles_.size()));
-  for (std::size_t i = 0; i < obstacles_.size(); ++i) {
-    const std::string key = "obstacles[" + std::to_string(i) + "]";
-    requireCoordinate(key + ".center[0]", obstacles_[i].center_W.x());
-    requireCoordinate(key + ".center[1]", obstacles_[i].center_W.y());
-    requireLength(key + ".radius", obstacles_[i].radius_m);
-  }
+    throw ParamError(kObstaclesKey, kObstacleCountText, std::to_string(obstacles_.size()));
+  for (std::size_t i = 0; i < obstacles_.size(); ++i)
+    fields::validate(obstacles_[i], std::string(kObstaclesKey) + "[" + std::to_string(i) + "]");
 }
 
 namespace {

@@ -8,6 +8,7 @@
 #include <optional>
 
 #include "quadtrack/common/bounds.hpp"
+#include "quadtrack/io/fields_yaml.hpp"
 #include "quadtrack/io/input_error.hpp"
 #include "quadtrack/io/yaml_reader.hpp"
 
@@ -15,121 +16,15 @@ namespace quadtrack::io {
 
 namespace {
 
-int readInt(const YamlNode& node, long lo, long hi) {
-  const long v = node.asInteger();
-  if (v < lo || v > hi)
-    node.fail("an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
-  return static_cast<int>(v);
-}
-
-// The optional method keys of the planner section (planner.hpp's EscapeParams,
-// NavigationParams); ranges are checked by the core's validate().
-void readMethodKeys(const YamlNode& planner, FieldParams* field, PlannerParams* params) {
-  if (auto method = planner.optionalChild("method")) {
-    const std::string name = method->asString();
-    const std::optional<PlannerMethod> m = parseMethod(name);
-    if (!m) method->fail("one of " + methodNames(), "'" + name + "'");
-    params->method = *m;
-  }
-  if (auto repulsion = planner.optionalChild("repulsion")) {
-    const std::string name = repulsion->asString();
-    if (name == repulsionName(Repulsion::kFiras)) {
-      field->repulsion = Repulsion::kFiras;
-    } else if (name == repulsionName(Repulsion::kGeCui)) {
-      field->repulsion = Repulsion::kGeCui;
-    } else {
-      repulsion->fail(std::string("one of ") + repulsionName(Repulsion::kFiras) + ", " +
-                          repulsionName(Repulsion::kGeCui),
-                      "'" + name + "'");
-    }
-  }
-  if (auto n = planner.optionalChild("ge_cui_n")) field->ge_cui_n = n->asPositiveDouble();
-  if (auto escape = planner.optionalChild("escape")) {
-    escape->requireMap({"max_escapes", "stall_window", "stall_progress", "walk_steps",
-                        "walk_clearance", "seed"});
-    EscapeParams& e = params->escape;
-    if (auto v = escape->optionalChild("max_escapes")) e.max_escapes = readInt(*v, 0, 10000);
-    if (auto v = escape->optionalChild("stall_window")) e.stall_window = readInt(*v, 10, 1000000);
-    if (auto v = escape->optionalChild("stall_progress")) e.stall_progress = v->asPositiveDouble();
-    if (auto v = escape->optionalChild("walk_steps")) e.walk_steps = readInt(*v, 1, 1000000);
-    if (auto v = escape->optionalChild("walk_clearance")) e.walk_clearance_m = v->asDouble();
-    if (auto v = escape->optionalChild("seed")) {
-      const long seed = v->asInteger();
-      if (seed < 0) v->fail("an integer >= 0");
-      e.seed = static_cast<std::uint64_t>(seed);
-    }
-  }
-  if (auto nav = planner.optionalChild("navigation")) {
-    nav->requireMap({"kappa", "inflation", "margin", "grid_cell"});
-    NavigationParams& n = params->navigation;
-    if (auto v = nav->optionalChild("kappa")) n.kappa = v->asDouble();
-    if (auto v = nav->optionalChild("inflation")) n.inflation_m = v->asDouble();
-    if (auto v = nav->optionalChild("margin")) n.margin_m = v->asDouble();
-    if (auto v = nav->optionalChild("grid_cell")) n.grid_cell_m = v->asDouble();
-  }
-}
-
-void readPlannerSection(const YamlNode& planner, FieldParams* field, PlannerParams* params) {
-  planner.requireMap({"eta", "zeta", "q_star", "d_goal_star", "alpha", "epsilon",
-                      "max_iterations", "goal_tolerance", "max_step", "method", "repulsion",
-                      "ge_cui_n", "escape", "navigation"});
-  readMethodKeys(planner, field, params);
-  field->eta = planner.child("eta").asPositiveDouble();
-  field->zeta = planner.child("zeta").asPositiveDouble();
-  field->q_star_m = planner.child("q_star").asPositiveDouble();
-  field->d_goal_star_m = planner.child("d_goal_star").asPositiveDouble();
-  params->alpha = planner.child("alpha").asPositiveDouble();
-  params->epsilon = planner.child("epsilon").asPositiveDouble();
-  const YamlNode max_it = planner.child("max_iterations");
-  const long iterations = max_it.asInteger();
-  if (iterations < 1 || iterations > kMaxPlannerIterations)
-    max_it.fail("an integer in [1, " + std::to_string(kMaxPlannerIterations) + "]");
-  params->max_iterations = static_cast<int>(iterations);
-  params->goal_tolerance_m = planner.child("goal_tolerance").asPositiveDouble();
-  params->max_step_m = planner.child("max_step").asPositiveDouble();
-}
-
 Scenario readScenario(const YamlNode& root) {
-  root.requireMap({"start", "goal", "obstacles", "planner", "steps"});
   Scenario s;
-  s.start_W = root.child("start").asVector<2>();
-  s.goal_W = root.child("goal").asVector<2>();
-  const YamlNode obstacles = root.child("obstacles");
-  obstacles.requireSequence();
-  const std::size_t count = obstacles.size();  // before each is read: 200 000 took 30 s
-  if (count > kMaxObstacles)
-    obstacles.fail("at most 10000 obstacles (docs/formats.md, Limits)", std::to_string(count));
-  for (std::size_t i = 0; i < count; ++i) {
-    const YamlNode o = obstacles.at(i);
-    o.requireMap({"center", "radius", "velocity"});
-    const double radius = o.child("radius").asDouble();
-    if (radius < 0.0) o.child("radius").fail("a radius >= 0 [m]");
-    const Eigen::Vector2d velocity =
-        o.has("velocity") ? Eigen::Vector2d(o.child("velocity").asVector<2>()) : Eigen::Vector2d::Zero();
-    s.obstacles.push_back(CircleObstacle{o.child("center").asVector<2>(), radius, velocity});
-  }
-  readPlannerSection(root.child("planner"), &s.field, &s.planner);
-  const YamlNode steps = root.child("steps");
-  steps.requireMap({"r"});
-  s.step_r_m = steps.child("r").asPositiveDouble();
+  readFields(root, &s);
   try {
     validate(s);
   } catch (const ParamError& e) {
     rethrowWithLine(root, e);
   }
   return s;
-}
-
-Eigen::Matrix3d readGain(const YamlNode& node) {
-  node.requireSequence();
-  const bool matrix = node.size() == 3 && node.at(0).isSequence();
-  if (!matrix) {
-    if (node.size() != 3) node.fail("3 numbers (a diagonal gain) or a 3x3 matrix");
-    return node.asVector<3>().asDiagonal();
-  }
-  Eigen::Matrix3d K;
-  for (std::size_t i = 0; i < 3; ++i) K.row(static_cast<Eigen::Index>(i)) = node.at(i).asVector<3>();
-  return K;
 }
 
 // The `leg` section, shared by the leg and robot files (not yet validated).
@@ -158,7 +53,7 @@ ControllerParams readController(const YamlNode& ctrl, bool with_duration) {
   } else {
     ctrl.requireMap({"K", "dt", "integrator", "max_joint_speed", "damping"});
   }
-  params.K = readGain(ctrl.child("K"));
+  params.K = detail::readGainMatrix(ctrl.child("K"));
   params.dt_s = ctrl.child("dt").asPositiveDouble();
   if (!with_duration) params.duration_s = params.dt_s;
   if (auto integrator = ctrl.optionalChild("integrator")) {
@@ -293,59 +188,9 @@ YAML::Emitter& emitVector(YAML::Emitter& out, const double* data, int n) {
   return out << YAML::EndSeq;
 }
 
-void emitPlanner(YAML::Emitter& out, const FieldParams& field, const PlannerParams& planner) {
-  out << YAML::Key << "planner" << YAML::Value << YAML::Flow << YAML::BeginMap;
-  out << YAML::Key << "eta" << YAML::Value << field.eta;
-  out << YAML::Key << "zeta" << YAML::Value << field.zeta;
-  out << YAML::Key << "q_star" << YAML::Value << field.q_star_m;
-  out << YAML::Key << "d_goal_star" << YAML::Value << field.d_goal_star_m;
-  out << YAML::Key << "alpha" << YAML::Value << planner.alpha;
-  out << YAML::Key << "epsilon" << YAML::Value << planner.epsilon;
-  out << YAML::Key << "max_iterations" << YAML::Value << planner.max_iterations;
-  out << YAML::Key << "goal_tolerance" << YAML::Value << planner.goal_tolerance_m;
-  out << YAML::Key << "max_step" << YAML::Value << planner.max_step_m;
-  // The method keys only when they differ from the defaults, so that a
-  // gradient planner's file reads as it always did.
-  const PlannerParams defaults;
-  const FieldParams field_defaults;
-  if (planner.method != defaults.method)
-    out << YAML::Key << "method" << YAML::Value << methodName(planner.method);
-  if (field.repulsion != field_defaults.repulsion)
-    out << YAML::Key << "repulsion" << YAML::Value << repulsionName(field.repulsion);
-  if (field.ge_cui_n != field_defaults.ge_cui_n)
-    out << YAML::Key << "ge_cui_n" << YAML::Value << field.ge_cui_n;
-  const EscapeParams& e = planner.escape;
-  const EscapeParams& de = defaults.escape;
-  if (e.max_escapes != de.max_escapes || e.stall_window != de.stall_window ||
-      e.stall_progress != de.stall_progress || e.walk_steps != de.walk_steps ||
-      e.walk_clearance_m != de.walk_clearance_m || e.seed != de.seed) {
-    out << YAML::Key << "escape" << YAML::Value << YAML::Flow << YAML::BeginMap;
-    out << YAML::Key << "max_escapes" << YAML::Value << e.max_escapes;
-    out << YAML::Key << "stall_window" << YAML::Value << e.stall_window;
-    out << YAML::Key << "stall_progress" << YAML::Value << e.stall_progress;
-    out << YAML::Key << "walk_steps" << YAML::Value << e.walk_steps;
-    out << YAML::Key << "walk_clearance" << YAML::Value << e.walk_clearance_m;
-    out << YAML::Key << "seed" << YAML::Value << static_cast<unsigned long long>(e.seed);
-    out << YAML::EndMap;
-  }
-  const NavigationParams& n = planner.navigation;
-  const NavigationParams& dn = defaults.navigation;
-  if (n.kappa != dn.kappa || n.inflation_m != dn.inflation_m || n.margin_m != dn.margin_m ||
-      n.grid_cell_m != dn.grid_cell_m) {
-    out << YAML::Key << "navigation" << YAML::Value << YAML::Flow << YAML::BeginMap;
-    out << YAML::Key << "kappa" << YAML::Value << n.kappa;
-    out << YAML::Key << "inflation" << YAML::Value << n.inflation_m;
-    out << YAML::Key << "margin" << YAML::Value << n.margin_m;
-    out << YAML::Key << "grid_cell" << YAML::Value << n.grid_cell_m;
-    out << YAML::EndMap;
-  }
-  out << YAML::EndMap;
-}
-
 PlannerConfig readPlannerConfig(const YamlNode& root) {
-  root.requireMap({"planner"});
   PlannerConfig c;
-  readPlannerSection(root.child("planner"), &c.field, &c.planner);
+  readFields(root, &c);
   try {
     validate(c.field);
     validate(c.planner);
@@ -370,7 +215,7 @@ std::string toYaml(const PlannerConfig& c) {
   YAML::Emitter out;
   out.SetDoublePrecision(17);
   out << YAML::BeginMap;
-  emitPlanner(out, c.field, c.planner);
+  writeFields(out, c);
   out << YAML::EndMap;
   return std::string(out.c_str()) + "\n";
 }
@@ -425,25 +270,7 @@ std::string toYaml(const Scenario& s) {
   YAML::Emitter out;
   out.SetDoublePrecision(17);
   out << YAML::BeginMap;
-  out << YAML::Key << "start" << YAML::Value;
-  emitVector(out, s.start_W.data(), 2);
-  out << YAML::Key << "goal" << YAML::Value;
-  emitVector(out, s.goal_W.data(), 2);
-  out << YAML::Key << "obstacles" << YAML::Value << YAML::BeginSeq;
-  for (const CircleObstacle& o : s.obstacles) {
-    out << YAML::Flow << YAML::BeginMap << YAML::Key << "center" << YAML::Value;
-    emitVector(out, o.center_W.data(), 2);
-    out << YAML::Key << "radius" << YAML::Value << o.radius_m;
-    if (o.velocity_W_m_s != Eigen::Vector2d::Zero()) {
-      out << YAML::Key << "velocity" << YAML::Value;
-      emitVector(out, o.velocity_W_m_s.data(), 2);
-    }
-    out << YAML::EndMap;
-  }
-  out << YAML::EndSeq;
-  emitPlanner(out, s.field, s.planner);
-  out << YAML::Key << "steps" << YAML::Value << YAML::Flow << YAML::BeginMap << YAML::Key << "r"
-      << YAML::Value << s.step_r_m << YAML::EndMap;
+  writeFields(out, s);
   out << YAML::EndMap;
   return std::string(out.c_str()) + "\n";
 }

@@ -14,9 +14,9 @@ namespace quadtrack::io {
 
 namespace {
 
-std::string joinKeys(std::initializer_list<const char*> keys) {
+std::string joinKeys(const std::vector<std::string>& keys) {
   std::string out;
-  for (const char* k : keys) {
+  for (const std::string& k : keys) {
     if (!out.empty()) out += ", ";
     out += k;
   }
@@ -86,12 +86,16 @@ std::string YamlNode::describe() const {
 }
 
 void YamlNode::requireMap(std::initializer_list<const char*> allowed) const {
+  requireMap(std::vector<std::string>(allowed.begin(), allowed.end()));
+}
+
+void YamlNode::requireMap(const std::vector<std::string>& allowed) const {
   if (!node_.IsMap()) fail("a mapping with keys {" + joinKeys(allowed) + "}");
   std::set<std::string> seen;
   for (const auto& item : node_) {
     const std::string name = item.first.IsScalar() ? item.first.Scalar() : "?";
     bool known = false;
-    for (const char* k : allowed) known = known || name == k;
+    for (const std::string& k : allowed) known = known || name == k;
     if (!known) {
       throw InputError(*file_, childKey(name), "one of the keys {" + joinKeys(allowed) + "}",
                        "unknown key '" + name + "'", item.first.Mark().line + 1);

@@ -9,93 +9,27 @@
 
 namespace quadtrack {
 
-namespace {
-
-void requireIntIn(const char* key, long value, long lo, long hi) {
-  if (value < lo || value > hi)
-    throw ParamError(key, "an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]",
-                     std::to_string(value));
-}
-
-}  // namespace
-
-const char* methodName(PlannerMethod method) {
-  switch (method) {
-    case PlannerMethod::kGradient: return "gradient";
-    case PlannerMethod::kEscape: return "escape";
-    case PlannerMethod::kNavigation: return "navigation";
-  }
-  return "unknown";
-}
+const char* methodName(PlannerMethod method) { return fields::nameOf(method); }
 
 std::optional<PlannerMethod> parseMethod(const std::string& name) {
-  for (PlannerMethod m :
-       {PlannerMethod::kGradient, PlannerMethod::kEscape, PlannerMethod::kNavigation})
-    if (name == methodName(m)) return m;
-  return std::nullopt;
+  return fields::parseName<PlannerMethod>(name);
 }
 
-std::string methodNames() {
-  return std::string(methodName(PlannerMethod::kGradient)) + ", " +
-         methodName(PlannerMethod::kEscape) + ", " + methodName(PlannerMethod::kNavigation);
-}
+std::string methodNames() { return fields::joinNames<PlannerMethod>(); }
 
-const char* potentialName(NavigationPotential potential) {
-  switch (potential) {
-    case NavigationPotential::kNone: return "none";
-    case NavigationPotential::kSphereWorld: return "sphere_world";
-    case NavigationPotential::kHarmonicGrid: return "harmonic_grid";
-  }
-  return "unknown";
-}
+const char* potentialName(NavigationPotential potential) { return fields::nameOf(potential); }
 
 void validate(const EscapeParams& e) {
-  requireIntIn("planner.escape.max_escapes", e.max_escapes, 0, 10000);
-  requireIntIn("planner.escape.stall_window", e.stall_window, 10, 1000000);
-  if (!(e.stall_progress > 0.0 && e.stall_progress < 1.0))
-    throw ParamError("planner.escape.stall_progress", "a fraction in (0, 1)",
-                     formatNumber(e.stall_progress));
-  requireIntIn("planner.escape.walk_steps", e.walk_steps, 1, 1000000);
-  requireNonNegative("planner.escape.walk_clearance", e.walk_clearance_m);
+  fields::validate(e, fields::join(kPlannerSection, "escape"));
 }
 
 void validate(const NavigationParams& n) {
-  if (!(n.kappa == 0.0 || (n.kappa >= 1.0 && n.kappa <= kMaxKappa)))
-    throw ParamError("planner.navigation.kappa",
-                     "0 (automatic) or a value in [1, " + formatNumber(kMaxKappa) + "]",
-                     formatNumber(n.kappa));
-  requireNonNegative("planner.navigation.inflation", n.inflation_m);
-  requirePositive("planner.navigation.margin", n.margin_m);
-  if (!(n.grid_cell_m >= 0.005 && n.grid_cell_m <= 1.0))
-    throw ParamError("planner.navigation.grid_cell", "a cell in [0.005, 1] m",
-                     formatNumber(n.grid_cell_m));
+  fields::validate(n, fields::join(kPlannerSection, "navigation"));
 }
 
-void validate(const PlannerParams& params) {
-  requirePositive("planner.alpha", params.alpha);
-  requirePositive("planner.epsilon", params.epsilon);
-  if (params.max_iterations < 1 || params.max_iterations > kMaxPlannerIterations)
-    throw ParamError("planner.max_iterations",
-                     "an integer in [1, " + std::to_string(kMaxPlannerIterations) + "]",
-                     std::to_string(params.max_iterations));
-  requirePositive("planner.goal_tolerance", params.goal_tolerance_m);
-  requirePositive("planner.max_step", params.max_step_m);
-  validate(params.escape);
-  validate(params.navigation);
-}
+void validate(const PlannerParams& params) { fields::validate(params, kPlannerSection); }
 
-const char* statusName(PlanStatus status) {
-  switch (status) {
-    case PlanStatus::kReached: return "reached";
-    case PlanStatus::kLocalMinimum: return "local_minimum";
-    case PlanStatus::kSaddle: return "saddle";
-    case PlanStatus::kMaximum: return "maximum";
-    case PlanStatus::kCollision: return "collision";
-    case PlanStatus::kMaxIterations: return "max_iterations";
-    case PlanStatus::kStalled: return "stalled";
-  }
-  return "unknown";
-}
+const char* statusName(PlanStatus status) { return fields::nameOf(status); }
 
 PlanStatus classifyCriticalPoint(const Eigen::Matrix2d& hessian, Eigen::Vector2d* eigenvalues) {
   const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> solver(hessian,

@@ -37,34 +37,34 @@ double goalToleranceFloor(const FieldParams& field, const PlannerParams& planner
 }
 
 void validateGoalTolerance(const FieldParams& field, const PlannerParams& planner) {
+  const auto key = [](const char* name) { return fields::join(kPlannerSection, name); };
+  const std::string tolerance = key(fields::keyOf(&PlannerParams::goal_tolerance_m));
+  const std::string ratio = key(fields::keyOf(&PlannerParams::epsilon)) + " / " +
+                            key(fields::keyOf(&FieldParams::zeta));
   const double floor_m = goalToleranceFloor(field, planner);
   if (!(planner.goal_tolerance_m > floor_m)) {
-    throw ParamError("planner.goal_tolerance",
-                     "a tolerance > planner.epsilon / planner.zeta = " + formatNumber(floor_m) +
+    throw ParamError(tolerance,
+                     "a tolerance > " + ratio + " = " + formatNumber(floor_m) +
                          " m (nearer the goal |grad U| = zeta d is below epsilon and the descent "
                          "stops short of it)",
                      formatNumber(planner.goal_tolerance_m));
   }
   if (!(field.zeta * field.d_goal_star_m > planner.epsilon)) {
-    throw ParamError("planner.d_goal_star",
-                     "a distance > planner.epsilon / planner.zeta = " + formatNumber(floor_m) +
+    throw ParamError(key(fields::keyOf(&FieldParams::d_goal_star_m)),
+                     "a distance > " + ratio + " = " + formatNumber(floor_m) +
                          " m (beyond it |grad U| = zeta d_goal_star, which must exceed epsilon)",
                      formatNumber(field.d_goal_star_m));
   }
 }
 
 void validate(const Scenario& scenario) {
-  requireCoordinate("start[0]", scenario.start_W.x());
-  requireCoordinate("start[1]", scenario.start_W.y());
-  validate(scenario.planner);
-  requirePositive("steps.r", scenario.step_r_m);
-  requireLength("steps.r", scenario.step_r_m);
-  if (scenario.step_r_m < kMinStepLength_m)
-    throw ParamError("steps.r", "a step length >= 0.0001 m", formatNumber(scenario.step_r_m));
-  const PotentialField field = makeField(scenario);  // validates gains, goal, obstacles
+  // The domains of every field (start, planner.*, steps.r, obstacles[i].*),
+  // then what involves more than one.
+  fields::validate(scenario, "");
+  const PotentialField field = makeField(scenario);
   validateGoalTolerance(scenario.field, scenario.planner);
-  requireOutside(field, "start", scenario.start_W);
-  requireOutside(field, "goal", scenario.goal_W);
+  requireOutside(field, kStartKey, scenario.start_W);
+  requireOutside(field, kGoalKey, scenario.goal_W);
 }
 
 }  // namespace quadtrack

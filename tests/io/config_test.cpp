@@ -127,7 +127,8 @@ TEST_CASE("bad scenario values name file, key, expectation and what was found") 
   CHECK(scenarioError("max_iterations: 200000", "max_iterations: 2.5") ==
         "S.yaml:5: key 'planner.max_iterations': expected an integer, found '2.5'");
   CHECK(scenarioError("radius: 0.25", "radius: -1") ==
-        "S.yaml:4: key 'obstacles[0].radius': expected a radius >= 0 [m], found '-1'");
+        "S.yaml:4: key 'obstacles[0].radius': expected a length in [0, 1000] m (docs/formats.md, "
+        "Limits), found '-1'");
   CHECK(scenarioError("goal_tolerance: 0.01", "goal_tolerance: 0") ==
         "S.yaml:5: key 'planner.goal_tolerance': expected a number > 0, found '0'");
   CHECK(scenarioError("start: [0, 0]", "start: [0, .inf]") ==
@@ -135,14 +136,13 @@ TEST_CASE("bad scenario values name file, key, expectation and what was found") 
   CHECK(scenarioError("obstacles:\n  - {center: [1, 3], radius: 0.25}", "obstacles: {center: [1, 3]}") ==
         "S.yaml:3: key 'obstacles': expected a list, found {center: [1, 3]}");
   CHECK(scenarioError("r: 0.02", "r: 0") ==
-        "S.yaml:6: key 'steps.r': expected a number > 0, found '0'");
+        "S.yaml:6: key 'steps.r': expected a step length in [0.0001, 1000] m, found '0'");
   CHECK(scenarioError("r: 0.02", "r: 1e-300") ==
-        "S.yaml:6: key 'steps.r': expected a step length >= 0.0001 m, found 1e-300");
+        "S.yaml:6: key 'steps.r': expected a step length in [0.0001, 1000] m, found '1e-300'");
   CHECK(scenarioError("max_step: 0.05}", "max_step: 0.05, beta: 1}") ==
         "S.yaml:5: key 'planner.beta': expected one of the keys {eta, zeta, q_star, "
-        "d_goal_star, alpha, epsilon, max_iterations, goal_tolerance, max_step, method, "
-              "repulsion, ge_cui_n, escape, navigation}, found unknown "
-        "key 'beta'");
+        "d_goal_star, repulsion, ge_cui_n, alpha, epsilon, max_iterations, goal_tolerance, "
+        "max_step, method, escape, navigation}, found unknown key 'beta'");
 }
 
 TEST_CASE("a goal tolerance the descent cannot reach is bad input") {

@@ -25,6 +25,13 @@ constexpr std::size_t kMaxObstacles = 10000;
 /// leg's accuracy; shorter is a unit slip, e.g. centimetres read as metres / 1e4).
 constexpr double kMinStepLength_m = 1e-4;
 
+/// The expected text of a value beyond kMaxCoordinate_m, and of kMaxLength_m.
+inline constexpr const char kCoordinateText[] =
+    "a coordinate within +-10000 m (docs/formats.md, Limits)";
+inline constexpr const char kLengthText[] = "a length in [0, 1000] m (docs/formats.md, Limits)";
+inline constexpr const char kObstacleCountText[] =
+    "at most 10000 obstacles (docs/formats.md, Limits)";
+
 /// Throws ParamError naming `key` unless `value` is finite with |value| <= kMaxCoordinate_m.
 void requireCoordinate(std::string_view key, double value);
 /// Throws ParamError naming `key` unless `value` is finite, >= 0 and <= kMaxLength_m.

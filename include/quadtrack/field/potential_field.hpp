@@ -3,7 +3,11 @@
 // Frame: W = floor (world) frame of the arena, metres.
 
 #include <Eigen/Core>
+#include <array>
 #include <vector>
+
+#include "quadtrack/common/bounds.hpp"
+#include "quadtrack/common/fields.hpp"
 
 namespace quadtrack {
 
@@ -15,6 +19,17 @@ struct CircleObstacle {
   /// The field and planner see the obstacle at t = 0; only the closed loop
   /// (walk --closed-loop, issue 10) follows it.
   Eigen::Vector2d velocity_W_m_s = Eigen::Vector2d::Zero();
+
+  template <typename Archive>
+  static void Describe(Archive& a) {
+    using fields::field;
+    a(field("center", &CircleObstacle::center_W).unit("m").expect(kCoordinateText)
+          .in(-kMaxCoordinate_m, kMaxCoordinate_m).doc("centre on the floor"));
+    a(field("radius", &CircleObstacle::radius_m).unit("m").expect(kLengthText)
+          .in(0.0, kMaxLength_m).doc("radius (0: the paper's point obstacle)"));
+    a(field("velocity", &CircleObstacle::velocity_W_m_s).unit("m/s").optional()
+          .doc("constant floor velocity (walk --camera --closed-loop); default at rest"));
+  }
 };
 
 /// The repulsive potential of one obstacle at boundary distance d <= Q*.
@@ -26,6 +41,10 @@ enum class Repulsion {
   /// the global minimum ("goals non-reachable with obstacles nearby").
   kGeCui,
 };
+
+inline constexpr std::array<fields::EnumName<Repulsion>, 2> kRepulsionNames{{
+    {Repulsion::kFiras, "firas"}, {Repulsion::kGeCui, "ge_cui"}}};
+constexpr const auto& enumNames(Repulsion) { return kRepulsionNames; }
 
 /// The YAML spelling: "firas", "ge_cui".
 const char* repulsionName(Repulsion repulsion);
@@ -43,7 +62,30 @@ struct FieldParams {
   double d_goal_star_m = 10.0; // d*_goal: quadratic/conic switch of eq. (6) [m]
   Repulsion repulsion = Repulsion::kFiras;
   double ge_cui_n = 2.0;       // Ge-Cui exponent n, in [kGeCuiMinN, kGeCuiMaxN] (kGeCui only)
+
+  template <typename Archive>
+  static void Describe(Archive& a) {
+    using fields::field;
+    a(field("eta", &FieldParams::eta).positive().doc("repulsive gain, eq. (3)"));
+    a(field("zeta", &FieldParams::zeta).positive().doc("attractive gain, eq. (6)"));
+    a(field("q_star", &FieldParams::q_star_m).unit("m").positive()
+          .doc("obstacle range Q*: farther obstacles are ignored, eq. (3)"));
+    a(field("d_goal_star", &FieldParams::d_goal_star_m).unit("m").positive()
+          .doc("quadratic/conic switch d*_goal, eq. (6)"));
+    a(field("repulsion", &FieldParams::repulsion).optional()
+          .doc("repulsive potential: firas (eq. 3, the paper) or ge_cui (Ge and Cui 2000)"));
+    a(field("ge_cui_n", &FieldParams::ge_cui_n).in(kGeCuiMinN, kGeCuiMaxN).noun("an exponent")
+          .optional().doc("Ge-Cui exponent n (repulsion ge_cui)"));
+  }
 };
+
+/// The YAML section that holds FieldParams and PlannerParams side by side (a
+/// scenario's `planner:`, the planner file's only key): the prefix of their keys.
+inline constexpr const char kPlannerSection[] = "planner";
+/// The scenario keys that the core's own checks name (Scenario::Describe lists them).
+inline constexpr const char kStartKey[] = "start";
+inline constexpr const char kGoalKey[] = "goal";
+inline constexpr const char kObstaclesKey[] = "obstacles";
 
 /// Closer than this to an obstacle boundary counts as touching it: FIRAS grows
 /// as 1/d^4 in its Hessian, which would overflow to inf near d = 1e-77 m, and no

@@ -25,6 +25,14 @@ struct LegConfig {
 struct PlannerConfig {
   FieldParams field;
   PlannerParams planner;
+
+  template <typename Archive>
+  static void Describe(Archive& a) {
+    a(fields::group<PlannerConfig>(kPlannerSection,
+                                   "the potential's gains and the planner's settings",
+                                   fields::flatten(&PlannerConfig::field),
+                                   fields::flatten(&PlannerConfig::planner)));
+  }
 };
 
 Scenario loadScenario(const std::string& path);

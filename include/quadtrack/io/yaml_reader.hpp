@@ -34,6 +34,7 @@ class YamlNode {
 
   /// Requires a mapping whose keys are all in `allowed`.
   void requireMap(std::initializer_list<const char*> allowed) const;
+  void requireMap(const std::vector<std::string>& allowed) const;
   bool has(const char* name) const;
   /// Required child of a mapping.
   YamlNode child(const char* name) const;

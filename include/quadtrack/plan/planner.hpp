@@ -7,6 +7,7 @@
 // otherwise). src/plan/escape.cpp and src/plan/navigation.cpp hold them.
 
 #include <Eigen/Core>
+#include <array>
 #include <cstdint>
 #include <limits>
 #include <optional>
@@ -22,6 +23,12 @@ enum class PlannerMethod {
   kEscape,      // eq. (8) with escapes from its stalls (Barraquand and Latombe's random walks)
   kNavigation,  // a navigation function (Rimon and Koditschek) or a harmonic grid potential
 };
+
+inline constexpr std::array<fields::EnumName<PlannerMethod>, 3> kPlannerMethodNames{{
+    {PlannerMethod::kGradient, "gradient"},
+    {PlannerMethod::kEscape, "escape"},
+    {PlannerMethod::kNavigation, "navigation"}}};
+constexpr const auto& enumNames(PlannerMethod) { return kPlannerMethodNames; }
 
 /// The YAML spelling: "gradient", "escape", "navigation".
 const char* methodName(PlannerMethod method);
@@ -47,9 +54,29 @@ struct EscapeParams {
   int walk_steps = 40;              // steps of the first walk, [1, 1e6]
   double walk_clearance_m = 0.15;   // [m], >= 0
   std::uint64_t seed = 1;           // of the walks' directions
+
+  template <typename Archive>
+  static void Describe(Archive& a) {
+    using fields::field;
+    using P = EscapeParams;
+    a(field("max_escapes", &P::max_escapes).in(0, 10000).optional()
+          .doc("escapes before the plan gives up"));
+    a(field("stall_window", &P::stall_window).in(10, 1000000).optional()
+          .doc("iterations over which the distance to the goal must shrink"));
+    a(field("stall_progress", &P::stall_progress).interval(0.0, 1.0, true, true)
+          .noun("a fraction").optional()
+          .doc("shrinking by less than this fraction of the distance over the window is a stall"));
+    a(field("walk_steps", &P::walk_steps).in(1, 1000000).optional()
+          .doc("steps of the first random walk (doubled at each repeated stall)"));
+    a(field("walk_clearance", &P::walk_clearance_m).unit("m").nonNegative().optional()
+          .doc("a walk's step never comes closer than this to an obstacle"));
+    a(field("seed", &P::seed).nonNegative().optional().doc("seed of the walks' directions"));
+  }
 };
 /// Stalls closer than this to an earlier stall are the same trap [m].
 constexpr double kSameStallRadius_m = 0.25;
+
+constexpr double kMaxKappa = 1000.0;
 
 /// Settings of `navigation`. Obstacles are first grown by `inflation` (less
 /// when start or goal is nearer: at most half their clearance), so the path
@@ -69,10 +96,27 @@ struct NavigationParams {
   double inflation_m = 0.15;  // [m], >= 0
   double margin_m = 1.0;      // outer sphere and grid box beyond everything [m], > 0
   double grid_cell_m = 0.1;   // harmonic grid cell [m], in [0.005, 1]
+
+  template <typename Archive>
+  static void Describe(Archive& a) {
+    using fields::field;
+    using P = NavigationParams;
+    a(field("kappa", &P::kappa).in(1.0, kMaxKappa).orZero().optional()
+          .doc("navigation-function exponent; 0: the best of 2 ... 128"));
+    a(field("inflation", &P::inflation_m).unit("m").nonNegative().optional()
+          .doc("obstacles grown by this (at most half the start's and goal's clearance)"));
+    a(field("margin", &P::margin_m).unit("m").positive().optional()
+          .doc("outer sphere and grid box beyond everything"));
+    a(field("grid_cell", &P::grid_cell_m).unit("m").in(0.005, 1.0).noun("a cell").optional()
+          .doc("harmonic grid cell"));
+  }
 };
-constexpr double kMaxKappa = 1000.0;
 /// Most cells of a harmonic grid; a larger box gets coarser cells.
 constexpr long kMaxGridCells = 250000;
+
+/// The path buffer is reserved up front (16 bytes an iteration), so the
+/// iteration budget is bounded: 1e7 iterations reserve 160 MB.
+constexpr long kMaxPlannerIterations = 10000000;
 
 struct PlannerParams {
   double alpha = 0.01;            // step gain of eq. (8): step = alpha grad U
@@ -83,11 +127,26 @@ struct PlannerParams {
   PlannerMethod method = PlannerMethod::kGradient;
   EscapeParams escape;            // method escape
   NavigationParams navigation;    // method navigation
-};
 
-/// The path buffer is reserved up front (16 bytes an iteration), so the
-/// iteration budget is bounded: 1e7 iterations reserve 160 MB.
-constexpr long kMaxPlannerIterations = 10000000;
+  template <typename Archive>
+  static void Describe(Archive& a) {
+    using fields::field;
+    using P = PlannerParams;
+    a(field("alpha", &P::alpha).positive().doc("step gain of eq. (8): step = alpha grad U"));
+    a(field("epsilon", &P::epsilon).positive()
+          .doc("critical-point threshold on |grad U|: the descent stops below it"));
+    a(field("max_iterations", &P::max_iterations)
+          .in(1, static_cast<double>(kMaxPlannerIterations)).doc("descent steps before giving up"));
+    a(field("goal_tolerance", &P::goal_tolerance_m).unit("m").positive()
+          .doc("reached when |p - goal| <= this"));
+    a(field("max_step", &P::max_step_m).unit("m").positive()
+          .doc("longer steps are shortened to this"));
+    a(field("method", &P::method).optional()
+          .doc("gradient (eq. 8, the paper), escape (random walks out of stalls) or navigation"));
+    a(field("escape", &P::escape).optional().doc("settings of method escape"));
+    a(field("navigation", &P::navigation).optional().doc("settings of method navigation"));
+  }
+};
 
 /// Throws ParamError (keys "planner.alpha", ..., "planner.escape.max_escapes",
 /// "planner.navigation.kappa", ...) for non-positive or non-finite values,
@@ -104,6 +163,16 @@ enum class PlanStatus {
   kReached, kLocalMinimum, kSaddle, kMaximum, kCollision, kMaxIterations, kStalled
 };
 
+inline constexpr std::array<fields::EnumName<PlanStatus>, 7> kPlanStatusNames{{
+    {PlanStatus::kReached, "reached"},
+    {PlanStatus::kLocalMinimum, "local_minimum"},
+    {PlanStatus::kSaddle, "saddle"},
+    {PlanStatus::kMaximum, "maximum"},
+    {PlanStatus::kCollision, "collision"},
+    {PlanStatus::kMaxIterations, "max_iterations"},
+    {PlanStatus::kStalled, "stalled"}}};
+constexpr const auto& enumNames(PlanStatus) { return kPlanStatusNames; }
+
 /// The contract's spelling: "reached", "local_minimum", "saddle", "maximum",
 /// "collision", "max_iterations", "stalled".
 const char* statusName(PlanStatus status);
@@ -116,6 +185,12 @@ PlanStatus classifyCriticalPoint(const Eigen::Matrix2d& hessian, Eigen::Vector2d
 
 /// Which potential `navigation` descended.
 enum class NavigationPotential { kNone, kSphereWorld, kHarmonicGrid };
+inline constexpr std::array<fields::EnumName<NavigationPotential>, 3> kNavigationPotentialNames{{
+    {NavigationPotential::kNone, "none"},
+    {NavigationPotential::kSphereWorld, "sphere_world"},
+    {NavigationPotential::kHarmonicGrid, "harmonic_grid"}}};
+constexpr const auto& enumNames(NavigationPotential) { return kNavigationPotentialNames; }
+
 /// "none", "sphere_world", "harmonic_grid".
 const char* potentialName(NavigationPotential potential);
 

@@ -5,6 +5,8 @@
 #include <Eigen/Core>
 #include <vector>
 
+#include "quadtrack/common/bounds.hpp"
+#include "quadtrack/common/fields.hpp"
 #include "quadtrack/field/potential_field.hpp"
 #include "quadtrack/plan/planner.hpp"
 
@@ -17,6 +19,24 @@ struct Scenario {
   FieldParams field;
   PlannerParams planner;
   double step_r_m = 0.02;  // crab step length r of IV.A [m]
+
+  template <typename Archive>
+  static void Describe(Archive& a) {
+    using fields::field;
+    using S = Scenario;
+    a(field(kStartKey, &S::start_W).unit("m").expect(kCoordinateText)
+          .in(-kMaxCoordinate_m, kMaxCoordinate_m).doc("the robot's start on the floor"));
+    a(field(kGoalKey, &S::goal_W).unit("m").expect(kCoordinateText)
+          .in(-kMaxCoordinate_m, kMaxCoordinate_m).doc("the goal on the floor"));
+    a(field(kObstaclesKey, &S::obstacles).expect(kObstacleCountText)
+          .in(0.0, static_cast<double>(kMaxObstacles)).doc("circular obstacles"));
+    a(fields::group<S>(kPlannerSection, "the potential's gains and the planner's settings",
+                       fields::flatten(&S::field), fields::flatten(&S::planner)));
+    a(fields::group<S>("steps", "crab steps (IV.A)",
+                       field("r", &S::step_r_m).unit("m")
+                           .in(kMinStepLength_m, kMaxLength_m).noun("a step length")
+                           .doc("crab step length r")));
+  }
 };
 
 /// Throws ParamError (YAML key spelling) for invalid values, for a start or

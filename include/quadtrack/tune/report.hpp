@@ -41,8 +41,8 @@ nlohmann::json scenarioSetJson(const std::vector<Scenario>& worlds,
 ///  "objective"}; rates and the interval are null for no worlds.
 nlohmann::json worldSetStatsJson(const WorldSetStats& stats);
 
-/// The tuned planner section, as its YAML holds it: {"eta", "zeta", "q_star",
-/// "d_goal_star", "alpha", "epsilon", "max_iterations", "goal_tolerance", "max_step"}.
+/// The tuned planner section, as its YAML holds it (io::fieldsJson: the
+/// required keys, and the method keys where they differ from the defaults).
 nlohmann::json plannerSectionJson(const io::PlannerConfig& config);
 
 /// {"params", "before", "after", "holdout", "evaluations", "planner",

@@ -1,0 +1,494 @@
+#pragma once
+// Field descriptions (STYLE.md §12, docs/CONTRIBUTING.md "Adding a configuration
+// field"): each params struct lists its fields once, in a static
+//
+//   template <typename Archive> static void Describe(Archive& a) {
+//     a(fields::field("max_escapes", &EscapeParams::max_escapes).in(0, 10000).doc("..."));
+//   }
+//
+// naming the YAML key, the member, its unit, its domain (range or allowed
+// values), whether the file may omit it, and a one-line doc; the default is the
+// struct's initialiser. From that one list come validation (here), equality
+// (here), the key tables and the description tree (describeTree, here), and in
+// io/ the YAML reader and writer and the JSON Schema. Eigen and std only.
+
+#include <Eigen/Core>
+#include <array>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <tuple>
+#include <type_traits>
+#include <utility>
+#include <vector>
+
+#include "quadtrack/common/param_error.hpp"
+
+namespace quadtrack::fields {
+
+// ---------------------------------------------------------------- enum names
+/// One entry of an enum's name table. Each enum E has one table, returned by a
+/// function `enumNames(E)` found by argument-dependent lookup.
+template <typename E>
+struct EnumName {
+  E value;
+  const char* name;
+};
+
+template <typename E>
+const char* nameOf(E value) {
+  for (const auto& entry : enumNames(E{}))
+    if (entry.value == value) return entry.name;
+  return "unknown";
+}
+
+template <typename E>
+std::optional<E> parseName(std::string_view name) {
+  for (const auto& entry : enumNames(E{}))
+    if (name == entry.name) return entry.value;
+  return std::nullopt;
+}
+
+/// "gradient, escape, navigation": the names, for messages.
+template <typename E>
+std::string joinNames() {
+  std::string out;
+  for (const auto& entry : enumNames(E{})) {
+    if (!out.empty()) out += ", ";
+    out += entry.name;
+  }
+  return out;
+}
+
+template <typename E>
+std::vector<std::string> namesOf() {
+  std::vector<std::string> out;
+  for (const auto& entry : enumNames(E{})) out.emplace_back(entry.name);
+  return out;
+}
+
+// ---------------------------------------------------------------- domains
+/// The values a number (or each number of a vector, or a list's item count) may take.
+struct Domain {
+  enum class Kind { kAny, kPositive, kNonNegative, kInterval };
+  Kind kind = Kind::kAny;
+  double lo = -std::numeric_limits<double>::infinity();
+  double hi = std::numeric_limits<double>::infinity();
+  bool lo_open = false;
+  bool hi_open = false;
+  bool or_zero = false;          // 0 also allowed ("0 (automatic) or ...")
+  const char* noun = nullptr;    // "a fraction" in "a fraction in (0, 1)"
+  const char* text = nullptr;    // the whole expected text, when given
+
+  bool contains(double v) const {
+    if (std::isnan(v)) return false;
+    if (or_zero && v == 0.0) return true;
+    switch (kind) {
+      case Kind::kAny: return std::isfinite(v);
+      case Kind::kPositive: return std::isfinite(v) && v > 0.0;
+      case Kind::kNonNegative: return std::isfinite(v) && v >= 0.0;
+      case Kind::kInterval:
+        return (lo_open ? v > lo : v >= lo) && (hi_open ? v < hi : v <= hi);
+    }
+    return false;
+  }
+  /// The expected text of a message. `integer`: the value is an integer;
+  /// `read`: a reader already found a finite number, so "finite" goes unsaid.
+  std::string expected(bool integer, bool read, const char* unit) const;
+};
+
+// ---------------------------------------------------------------- descriptors
+/// A field of struct S: its YAML key, member, unit, domain, doc.
+template <typename S, typename T>
+struct Field {
+  using Owner = S;
+  using Type = T;
+  const char* key = nullptr;
+  T S::*member = nullptr;
+  const char* unit_ = "";
+  const char* doc_ = "";
+  Domain domain;
+  bool optional_ = false;       // the file may omit it (the default is kept)
+  const char* flag_ = nullptr;  // the CLI flag that sets it, when one does
+
+  Field& unit(const char* u) { unit_ = u; return *this; }
+  Field& doc(const char* d) { doc_ = d; return *this; }
+  Field& positive() { domain.kind = Domain::Kind::kPositive; return *this; }
+  Field& nonNegative() { domain.kind = Domain::Kind::kNonNegative; return *this; }
+  Field& finite() { domain.kind = Domain::Kind::kAny; return *this; }
+  /// Closed interval [lo, hi].
+  Field& in(double lo, double hi) { return interval(lo, hi, false, false); }
+  Field& interval(double lo, double hi, bool lo_open, bool hi_open) {
+    domain.kind = Domain::Kind::kInterval;
+    domain.lo = lo;
+    domain.hi = hi;
+    domain.lo_open = lo_open;
+    domain.hi_open = hi_open;
+    return *this;
+  }
+  Field& orZero() { domain.or_zero = true; return *this; }
+  Field& noun(const char* n) { domain.noun = n; return *this; }
+  Field& expect(const char* text) { domain.text = text; return *this; }
+  Field& optional() { optional_ = true; return *this; }
+  Field& flag(const char* f) { flag_ = f; return *this; }
+};
+
+template <typename S, typename T>
+Field<S, T> field(const char* key, T S::*member) {
+  Field<S, T> f;
+  f.key = key;
+  f.member = member;
+  return f;
+}
+
+/// The fields of member `member` (itself described) listed at this level, as
+/// if they were S's own (the planner section holds FieldParams and
+/// PlannerParams side by side).
+template <typename S, typename T>
+struct Flatten {
+  T S::*member;
+};
+template <typename S, typename T>
+Flatten<S, T> flatten(T S::*member) {
+  return {member};
+}
+
+/// A YAML mapping `key` holding some of S's fields (children: Field<S, ...>
+/// and Flatten<S, ...>), e.g. a scenario's `steps: {r}`.
+template <typename S, typename... C>
+struct Group {
+  using Owner = S;
+  const char* key = nullptr;
+  const char* doc = nullptr;
+  std::tuple<C...> children;
+};
+template <typename S, typename... C>
+Group<S, C...> group(const char* key, const char* doc, C... children) {
+  Group<S, C...> g;
+  g.key = key;
+  g.doc = doc;
+  g.children = std::tuple<C...>(children...);
+  return g;
+}
+
+// ---------------------------------------------------------------- traits
+namespace detail {
+struct AnyArchive {
+  template <typename D>
+  void operator()(const D&) {}
+};
+template <typename T, typename = void>
+struct IsDescribed : std::false_type {};
+template <typename T>
+struct IsDescribed<T, std::void_t<decltype(T::Describe(std::declval<AnyArchive&>()))>>
+    : std::true_type {};
+template <typename T>
+struct IsStdVector : std::false_type {};
+template <typename T, typename A>
+struct IsStdVector<std::vector<T, A>> : std::true_type {};
+template <typename T, typename = void>
+struct IsEigen : std::false_type {};
+template <typename T>
+struct IsEigen<T, std::enable_if_t<std::is_base_of_v<Eigen::MatrixBase<T>, T>>> : std::true_type {};
+template <typename T>
+struct IsField : std::false_type {};
+template <typename S, typename T>
+struct IsField<Field<S, T>> : std::true_type {};
+template <typename T>
+struct IsFlatten : std::false_type {};
+template <typename S, typename T>
+struct IsFlatten<Flatten<S, T>> : std::true_type {};
+}  // namespace detail
+
+template <typename T>
+constexpr bool kDescribed = detail::IsDescribed<T>::value;
+template <typename T>
+constexpr bool kIsList = detail::IsStdVector<T>::value;
+template <typename T>
+constexpr bool kIsEigen = detail::IsEigen<T>::value;
+template <typename T>
+constexpr bool kIsInteger = std::is_integral_v<T> && !std::is_same_v<T, bool>;
+
+/// Calls fn(descriptor) for every descriptor of S (Field, Flatten, Group).
+template <typename S, typename Fn>
+void forEach(Fn&& fn) {
+  S::Describe(fn);
+}
+
+template <typename Tuple, typename Fn>
+void forEachChild(const Tuple& children, Fn&& fn) {
+  std::apply([&](const auto&... c) { (fn(c), ...); }, children);
+}
+
+/// The YAML key of S's member `member` (as its description names it), for
+/// messages about more than one field; nullptr for a member S does not list.
+template <typename S, typename T>
+const char* keyOf(T S::*member) {
+  const char* key = nullptr;
+  forEach<S>([&](const auto& d) {
+    using D = std::decay_t<decltype(d)>;
+    if constexpr (detail::IsField<D>::value) {
+      if constexpr (std::is_same_v<typename D::Type, T>)
+        if (d.member == member) key = d.key;
+    }
+  });
+  return key;
+}
+
+/// "planner" + "eta" -> "planner.eta"; "" + "eta" -> "eta".
+inline std::string join(std::string_view prefix, std::string_view key) {
+  if (prefix.empty()) return std::string(key);
+  std::string out(prefix);
+  out += '.';
+  out += key;
+  return out;
+}
+
+/// A number as messages print it: integers exactly, doubles by formatNumber.
+template <typename T>
+std::string formatValue(const T& v) {
+  if constexpr (std::is_same_v<T, bool>) {
+    return v ? "true" : "false";
+  } else if constexpr (kIsInteger<T>) {
+    return std::to_string(v);
+  } else if constexpr (std::is_floating_point_v<T>) {
+    return formatNumber(v);
+  } else if constexpr (std::is_enum_v<T>) {
+    return nameOf(v);
+  } else if constexpr (std::is_same_v<T, std::string>) {
+    return v;
+  } else if constexpr (kIsEigen<T>) {
+    std::string out = "[";
+    for (Eigen::Index i = 0; i < v.size(); ++i) {
+      if (i > 0) out += ", ";
+      out += formatNumber(v.data()[i]);
+    }
+    return out + "]";
+  } else {
+    return "(a structure)";
+  }
+}
+
+// ---------------------------------------------------------------- validation
+/// Throws ParamError keyed by the YAML path (prefix.key, prefix.key[i]) for the
+/// first field of `s` outside its domain; nested structs and lists are checked
+/// too (list items as key[i]).
+template <typename S>
+void validate(const S& s, std::string_view prefix);
+
+namespace detail {
+template <typename T>
+void checkValue(const std::string& key, const T& v, const Domain& d, const char* unit) {
+  if constexpr (std::is_arithmetic_v<T> && !std::is_same_v<T, bool>) {
+    if (!d.contains(static_cast<double>(v)))
+      throw ParamError(key, d.expected(kIsInteger<T>, false, unit), formatValue(v));
+  } else if constexpr (kIsEigen<T>) {
+    // Element by element (row-major for a matrix: key[i][j]).
+    for (Eigen::Index i = 0; i < v.rows(); ++i) {
+      for (Eigen::Index j = 0; j < v.cols(); ++j) {
+        if (d.contains(v(i, j))) continue;
+        std::string at = key + "[" + std::to_string(i) + "]";
+        if (v.cols() > 1) at += "[" + std::to_string(j) + "]";
+        throw ParamError(at, d.expected(false, false, unit), formatNumber(v(i, j)));
+      }
+    }
+  } else if constexpr (kDescribed<T>) {
+    fields::validate(v, key);
+  } else if constexpr (kIsList<T>) {
+    if (d.kind != Domain::Kind::kAny && !d.contains(static_cast<double>(v.size())))
+      throw ParamError(key, d.expected(true, false, unit), std::to_string(v.size()));
+    if constexpr (kDescribed<typename T::value_type>)
+      for (std::size_t i = 0; i < v.size(); ++i)
+        fields::validate(v[i], key + "[" + std::to_string(i) + "]");
+  }
+}
+
+template <typename S, typename D>
+void validateDescriptor(const S& s, std::string_view prefix, const D& d) {
+  if constexpr (IsField<D>::value) {
+    checkValue(join(prefix, d.key), s.*(d.member), d.domain, d.unit_);
+  } else if constexpr (IsFlatten<D>::value) {
+    fields::validate(s.*(d.member), prefix);
+  } else {
+    const std::string inner = join(prefix, d.key);
+    forEachChild(d.children, [&](const auto& c) { validateDescriptor(s, inner, c); });
+  }
+}
+}  // namespace detail
+
+template <typename S>
+void validate(const S& s, std::string_view prefix) {
+  forEach<S>([&](const auto& d) { detail::validateDescriptor(s, prefix, d); });
+}
+
+// ---------------------------------------------------------------- equality
+/// The first field in which a and b differ: its YAML path and both values.
+struct Difference {
+  std::string key;
+  std::string mine;
+  std::string theirs;
+};
+
+template <typename S>
+std::optional<Difference> firstDifference(const S& a, const S& b, std::string_view prefix);
+
+namespace detail {
+template <typename T>
+std::optional<Difference> compareValue(const std::string& key, const T& a, const T& b) {
+  if constexpr (kDescribed<T>) {
+    return firstDifference(a, b, key);
+  } else if constexpr (kIsList<T>) {
+    if (a.size() != b.size())
+      return Difference{key, std::to_string(a.size()) + " items", std::to_string(b.size()) + " items"};
+    for (std::size_t i = 0; i < a.size(); ++i)
+      if (auto d = compareValue(key + "[" + std::to_string(i) + "]", a[i], b[i])) return d;
+    return std::nullopt;
+  } else {
+    if (a == b) return std::nullopt;
+    return Difference{key, formatValue(a), formatValue(b)};
+  }
+}
+
+template <typename S, typename D>
+std::optional<Difference> compareDescriptor(const S& a, const S& b, std::string_view prefix,
+                                            const D& d) {
+  if constexpr (IsField<D>::value) {
+    return compareValue(join(prefix, d.key), a.*(d.member), b.*(d.member));
+  } else if constexpr (IsFlatten<D>::value) {
+    return firstDifference(a.*(d.member), b.*(d.member), prefix);
+  } else {
+    const std::string inner = join(prefix, d.key);
+    std::optional<Difference> out;
+    forEachChild(d.children, [&](const auto& c) {
+      if (!out) out = compareDescriptor(a, b, inner, c);
+    });
+    return out;
+  }
+}
+}  // namespace detail
+
+template <typename S>
+std::optional<Difference> firstDifference(const S& a, const S& b, std::string_view prefix) {
+  std::optional<Difference> out;
+  forEach<S>([&](const auto& d) {
+    if (!out) out = detail::compareDescriptor(a, b, prefix, d);
+  });
+  return out;
+}
+
+template <typename S>
+bool equal(const S& a, const S& b) {
+  return !firstDifference(a, b, "").has_value();
+}
+
+// ---------------------------------------------------------------- the tree
+/// A field as data, for the JSON Schema, the docs' key tables and the CLI's
+/// flag mapping (io/, src/cli): built from the descriptions by describeTree.
+struct FieldInfo {
+  enum class Type { kNumber, kInteger, kBool, kString, kEnum, kVector, kMatrix, kObject, kList };
+  std::string key;
+  Type type = Type::kNumber;
+  std::string unit;
+  std::string doc;
+  std::string default_text;  // empty for objects and lists
+  Domain domain;
+  bool integer_items = false;  // kVector of integers
+  bool optional = false;
+  std::string flag;
+  std::vector<std::string> names;  // kEnum
+  int rows = 0, cols = 0;          // kVector (rows), kMatrix
+  std::vector<FieldInfo> children;  // kObject, kList (the item's fields)
+};
+
+template <typename S>
+std::vector<FieldInfo> describeTree();
+
+namespace detail {
+template <typename T>
+FieldInfo infoOf(const T& def) {
+  FieldInfo f;
+  using FI = FieldInfo::Type;
+  if constexpr (std::is_same_v<T, bool>) {
+    f.type = FI::kBool;
+    f.default_text = formatValue(def);
+  } else if constexpr (kIsInteger<T>) {
+    f.type = FI::kInteger;
+    f.default_text = formatValue(def);
+  } else if constexpr (std::is_floating_point_v<T>) {
+    f.type = FI::kNumber;
+    f.default_text = formatValue(def);
+  } else if constexpr (std::is_enum_v<T>) {
+    f.type = FI::kEnum;
+    f.names = namesOf<T>();
+    f.default_text = nameOf(def);
+  } else if constexpr (std::is_same_v<T, std::string>) {
+    f.type = FI::kString;
+    f.default_text = def;
+  } else if constexpr (kIsEigen<T>) {
+    f.type = T::ColsAtCompileTime == 1 ? FI::kVector : FI::kMatrix;
+    f.rows = static_cast<int>(T::RowsAtCompileTime);
+    f.cols = static_cast<int>(T::ColsAtCompileTime);
+    f.default_text = formatValue(def);
+  } else if constexpr (kDescribed<T>) {
+    f.type = FI::kObject;
+    f.children = describeTree<T>();
+  } else if constexpr (kIsList<T>) {
+    f.type = FI::kList;
+    if constexpr (kDescribed<typename T::value_type>) {
+      f.children = describeTree<typename T::value_type>();
+    } else if constexpr (std::is_same_v<typename T::value_type, std::string>) {
+      f.names = {};  // a list of strings
+    }
+  }
+  return f;
+}
+
+template <typename S, typename D>
+void treeDescriptor(const S& def, const D& d, std::vector<FieldInfo>* out) {
+  if constexpr (IsField<D>::value) {
+    FieldInfo f = infoOf(def.*(d.member));
+    f.key = d.key;
+    f.unit = d.unit_;
+    f.doc = d.doc_;
+    f.domain = d.domain;
+    f.optional = d.optional_;
+    if (d.flag_ != nullptr) f.flag = d.flag_;
+    out->push_back(std::move(f));
+  } else if constexpr (IsFlatten<D>::value) {
+    using T = std::decay_t<decltype(def.*(d.member))>;
+    for (FieldInfo& f : describeTree<T>()) out->push_back(std::move(f));
+  } else {
+    FieldInfo g;
+    g.key = d.key;
+    g.doc = d.doc;
+    g.type = FieldInfo::Type::kObject;
+    forEachChild(d.children, [&](const auto& c) { treeDescriptor(def, c, &g.children); });
+    out->push_back(std::move(g));
+  }
+}
+}  // namespace detail
+
+/// S's fields as data (defaults from a default-constructed S).
+template <typename S>
+std::vector<FieldInfo> describeTree() {
+  const S def{};
+  std::vector<FieldInfo> out;
+  forEach<S>([&](const auto& d) { detail::treeDescriptor(def, d, &out); });
+  return out;
+}
+
+/// Every leaf of a tree with its YAML path (prefix.key), depth first.
+void flattenPaths(const std::vector<FieldInfo>& tree, const std::string& prefix,
+                  std::vector<std::pair<std::string, const FieldInfo*>>* out);
+
+/// The flag that sets the field at `path` (a YAML path, list indices
+/// ignored), or nothing when no flag does.
+std::optional<std::string> flagOf(const std::vector<FieldInfo>& tree, const std::string& path);
+
+/// A markdown table of the keys: key, type, unit, default, allowed, description.
+std::string keyTable(const std::vector<FieldInfo>& tree, const std::string& prefix);
+
+}  // namespace quadtrack::fields

@@ -1,0 +1,316 @@
+#pragma once
+// The YAML reader and writer and the JSON Schema of a described params struct
+// (quadtrack/common/fields.hpp), generated from its field descriptions: a
+// struct's keys, domains and defaults are written once, in its Describe().
+
+#include <yaml-cpp/yaml.h>
+
+#include <Eigen/Core>
+#include <cmath>
+#include <limits>
+#include <optional>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <type_traits>
+#include <vector>
+
+#include "quadtrack/common/fields.hpp"
+#include "quadtrack/io/yaml_reader.hpp"
+
+namespace quadtrack::io {
+
+/// Reads the mapping `node` into *s: unknown keys are errors, required fields
+/// must be there, optional ones keep *s's value when absent; each value is
+/// checked for its type and its domain (the message quotes the file's text).
+/// Validation across fields is the caller's (the core's validate()).
+template <typename S>
+void readFields(const YamlNode& node, S* s);
+
+/// Writes S's fields as keys of the map being emitted: required fields always,
+/// optional ones when they differ from the default (so a file written from
+/// defaults reads as the format's minimal file); nested maps in flow style.
+template <typename S>
+void writeFields(YAML::Emitter& out, const S& s);
+
+/// The same fields as JSON (a results file that holds a params section, as
+/// its YAML would): the writer's rule for optional fields, NaN as null.
+template <typename S>
+nlohmann::json fieldsJson(const S& s);
+
+/// The JSON Schema (draft 2020-12) of a mapping with these fields.
+nlohmann::ordered_json schemaOf(const std::vector<fields::FieldInfo>& tree);
+/// A whole schema document: $schema, title, description, and schemaOf(tree).
+nlohmann::ordered_json schemaDocument(const std::string& title, const std::string& description,
+                              const std::vector<fields::FieldInfo>& tree);
+
+// ------------------------------------------------------------------ details
+namespace detail {
+
+template <typename S>
+void collectKeys(std::vector<std::string>* keys);
+
+template <typename M>
+struct MemberType;
+template <typename S, typename T>
+struct MemberType<T S::*> {
+  using type = T;
+};
+
+template <typename S>
+void collectKeys(std::vector<std::string>* keys) {
+  fields::forEach<S>([&](const auto& d) {
+    using D = std::decay_t<decltype(d)>;
+    if constexpr (fields::detail::IsFlatten<D>::value) {
+      collectKeys<typename MemberType<decltype(d.member)>::type>(keys);
+    } else {
+      keys->push_back(d.key);
+    }
+  });
+}
+
+/// A gain: 3 numbers (its diagonal) or a 3x3 matrix.
+Eigen::Matrix3d readGainMatrix(const YamlNode& node);
+void emitMatrix3(YAML::Emitter& out, const Eigen::Matrix3d& m);
+
+template <typename T>
+void checkRead(const YamlNode& node, const T& v, const fields::Domain& d, const char* unit) {
+  if (!d.contains(static_cast<double>(v))) node.fail(d.expected(fields::kIsInteger<T>, true, unit));
+}
+
+template <typename T>
+T readValue(const YamlNode& node, const fields::Domain& d, const char* unit, const T& current) {
+  if constexpr (std::is_same_v<T, bool>) {
+    const std::string text = node.asString();
+    if (text == "true") return true;
+    if (text == "false") return false;
+    node.fail("true or false");
+  } else if constexpr (fields::kIsInteger<T>) {
+    const long v = node.asInteger();
+    checkRead(node, v, d, unit);
+    if constexpr (std::is_signed_v<T>) {
+      if (v < static_cast<long>(std::numeric_limits<T>::min()) ||
+          v > static_cast<long>(std::numeric_limits<T>::max()))
+        node.fail("an integer in [" + std::to_string(std::numeric_limits<T>::min()) + ", " +
+                  std::to_string(std::numeric_limits<T>::max()) + "]");
+    } else {
+      if (v < 0) node.fail("an integer >= 0");
+    }
+    return static_cast<T>(v);
+  } else if constexpr (std::is_floating_point_v<T>) {
+    const double v = node.asDouble();
+    checkRead(node, v, d, unit);
+    return v;
+  } else if constexpr (std::is_same_v<T, std::string>) {
+    return node.asString();
+  } else if constexpr (std::is_enum_v<T>) {
+    const std::string name = node.asString();
+    const std::optional<T> v = fields::parseName<T>(name);
+    if (!v) node.fail("one of " + fields::joinNames<T>(), "'" + name + "'");
+    return *v;
+  } else if constexpr (fields::kIsEigen<T>) {
+    if constexpr (T::ColsAtCompileTime == 1) {
+      const T v = node.asVector<T::RowsAtCompileTime>();
+      if (d.kind != fields::Domain::Kind::kAny || d.text != nullptr)
+        for (int i = 0; i < T::RowsAtCompileTime; ++i)
+          if (!d.contains(v(i))) node.at(static_cast<std::size_t>(i)).fail(d.expected(false, true, unit));
+      return v;
+    } else {
+      static_assert(T::RowsAtCompileTime == 3 && T::ColsAtCompileTime == 3,
+                    "matrices are read as 3x3 gains");
+      return readGainMatrix(node);
+    }
+  } else if constexpr (fields::kDescribed<T>) {
+    T v = current;
+    readFields(node, &v);
+    return v;
+  } else if constexpr (fields::kIsList<T>) {
+    using Item = typename T::value_type;
+    node.requireSequence();
+    const std::size_t count = node.size();  // checked before the items are read
+    if (d.kind != fields::Domain::Kind::kAny && !d.contains(static_cast<double>(count)))
+      node.fail(d.expected(true, true, unit), std::to_string(count));
+    T out;
+    out.reserve(count);
+    for (std::size_t i = 0; i < count; ++i) {
+      if constexpr (fields::kDescribed<Item>) {
+        Item item{};
+        readFields(node.at(i), &item);
+        out.push_back(item);
+      } else {
+        out.push_back(readValue<Item>(node.at(i), fields::Domain{}, "", Item{}));
+      }
+    }
+    return out;
+  } else {
+    static_assert(sizeof(T) == 0, "a field type without a YAML reading");
+  }
+}
+
+template <typename S, typename D>
+void readDescriptor(const YamlNode& node, S* s, const D& d) {
+  if constexpr (fields::detail::IsField<D>::value) {
+    auto& value = s->*(d.member);
+    if (d.optional_) {
+      if (auto child = node.optionalChild(d.key)) value = readValue(*child, d.domain, d.unit_, value);
+    } else {
+      value = readValue(node.child(d.key), d.domain, d.unit_, value);
+    }
+  } else if constexpr (fields::detail::IsFlatten<D>::value) {
+    using T = typename MemberType<decltype(d.member)>::type;
+    fields::forEach<T>([&](const auto& inner) { readDescriptor(node, &(s->*(d.member)), inner); });
+  } else {
+    const YamlNode group = node.child(d.key);
+    std::vector<std::string> keys;
+    fields::forEachChild(d.children, [&](const auto& c) {
+      using C = std::decay_t<decltype(c)>;
+      if constexpr (fields::detail::IsFlatten<C>::value) {
+        collectKeys<typename MemberType<decltype(c.member)>::type>(&keys);
+      } else {
+        keys.push_back(c.key);
+      }
+    });
+    group.requireMap(keys);
+    fields::forEachChild(d.children, [&](const auto& c) { readDescriptor(group, s, c); });
+  }
+}
+
+template <typename T>
+bool sameValue(const T& a, const T& b) {
+  if constexpr (fields::kDescribed<T>) {
+    return fields::equal(a, b);
+  } else if constexpr (fields::kIsList<T>) {
+    if (a.size() != b.size()) return false;
+    for (std::size_t i = 0; i < a.size(); ++i)
+      if (!sameValue(a[i], b[i])) return false;
+    return true;
+  } else {
+    return a == b;
+  }
+}
+
+template <typename T>
+void emitValue(YAML::Emitter& out, const T& v) {
+  if constexpr (std::is_same_v<T, bool>) {
+    out << (v ? "true" : "false");
+  } else if constexpr (fields::kIsInteger<T>) {
+    if constexpr (std::is_signed_v<T>) {
+      out << static_cast<long long>(v);
+    } else {
+      out << static_cast<unsigned long long>(v);
+    }
+  } else if constexpr (std::is_floating_point_v<T> || std::is_same_v<T, std::string>) {
+    out << v;
+  } else if constexpr (std::is_enum_v<T>) {
+    out << fields::nameOf(v);
+  } else if constexpr (fields::kIsEigen<T>) {
+    if constexpr (T::ColsAtCompileTime == 1) {
+      out << YAML::Flow << YAML::BeginSeq;
+      for (int i = 0; i < T::RowsAtCompileTime; ++i) out << v(i);
+      out << YAML::EndSeq;
+    } else {
+      emitMatrix3(out, v);
+    }
+  } else if constexpr (fields::kDescribed<T>) {
+    out << YAML::Flow << YAML::BeginMap;
+    writeFields(out, v);
+    out << YAML::EndMap;
+  } else if constexpr (fields::kIsList<T>) {
+    out << YAML::BeginSeq;
+    for (const auto& item : v) emitValue(out, item);
+    out << YAML::EndSeq;
+  }
+}
+
+template <typename S, typename D>
+void writeDescriptor(YAML::Emitter& out, const S& s, const S& defaults, const D& d) {
+  if constexpr (fields::detail::IsField<D>::value) {
+    const auto& value = s.*(d.member);
+    if (d.optional_ && sameValue(value, defaults.*(d.member))) return;
+    out << YAML::Key << d.key << YAML::Value;
+    emitValue(out, value);
+  } else if constexpr (fields::detail::IsFlatten<D>::value) {
+    using T = typename MemberType<decltype(d.member)>::type;
+    const T inner_defaults{};
+    fields::forEach<T>([&](const auto& inner) {
+      writeDescriptor(out, s.*(d.member), inner_defaults, inner);
+    });
+  } else {
+    out << YAML::Key << d.key << YAML::Value << YAML::Flow << YAML::BeginMap;
+    fields::forEachChild(d.children, [&](const auto& c) { writeDescriptor(out, s, defaults, c); });
+    out << YAML::EndMap;
+  }
+}
+
+template <typename T>
+nlohmann::json jsonValue(const T& v) {
+  if constexpr (std::is_floating_point_v<T>) {
+    return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr);
+  } else if constexpr (std::is_enum_v<T>) {
+    return fields::nameOf(v);
+  } else if constexpr (fields::kIsEigen<T>) {
+    nlohmann::json out = nlohmann::json::array();
+    if constexpr (T::ColsAtCompileTime == 1) {
+      for (int i = 0; i < T::RowsAtCompileTime; ++i) out.push_back(jsonValue(v(i)));
+    } else {
+      for (int i = 0; i < T::RowsAtCompileTime; ++i) {
+        nlohmann::json row = nlohmann::json::array();
+        for (int j = 0; j < T::ColsAtCompileTime; ++j) row.push_back(jsonValue(v(i, j)));
+        out.push_back(row);
+      }
+    }
+    return out;
+  } else if constexpr (fields::kDescribed<T>) {
+    return fieldsJson(v);
+  } else if constexpr (fields::kIsList<T>) {
+    nlohmann::json out = nlohmann::json::array();
+    for (const auto& item : v) out.push_back(jsonValue(item));
+    return out;
+  } else {
+    return nlohmann::json(v);
+  }
+}
+
+template <typename S, typename D>
+void jsonDescriptor(nlohmann::json& out, const S& s, const S& defaults, const D& d) {
+  if constexpr (fields::detail::IsField<D>::value) {
+    const auto& value = s.*(d.member);
+    if (d.optional_ && sameValue(value, defaults.*(d.member))) return;
+    out[d.key] = jsonValue(value);
+  } else if constexpr (fields::detail::IsFlatten<D>::value) {
+    using T = typename MemberType<decltype(d.member)>::type;
+    const T inner_defaults{};
+    fields::forEach<T>([&](const auto& inner) {
+      jsonDescriptor(out, s.*(d.member), inner_defaults, inner);
+    });
+  } else {
+    nlohmann::json& group = out[d.key];
+    group = nlohmann::json::object();
+    fields::forEachChild(d.children, [&](const auto& c) { jsonDescriptor(group, s, defaults, c); });
+  }
+}
+
+}  // namespace detail
+
+template <typename S>
+nlohmann::json fieldsJson(const S& s) {
+  const S defaults{};
+  nlohmann::json out = nlohmann::json::object();
+  fields::forEach<S>([&](const auto& d) { detail::jsonDescriptor(out, s, defaults, d); });
+  return out;
+}
+
+template <typename S>
+void readFields(const YamlNode& node, S* s) {
+  std::vector<std::string> keys;
+  detail::collectKeys<S>(&keys);
+  node.requireMap(keys);
+  fields::forEach<S>([&](const auto& d) { detail::readDescriptor(node, s, d); });
+}
+
+template <typename S>
+void writeFields(YAML::Emitter& out, const S& s) {
+  const S defaults{};
+  fields::forEach<S>([&](const auto& d) { detail::writeDescriptor(out, s, defaults, d); });
+}
+
+}  // namespace quadtrack::io

@@ -1,0 +1,117 @@
+#include "quadtrack/common/fields.hpp"
+
+namespace quadtrack::fields {
+
+namespace {
+
+std::string bound(double v, bool integer) {
+  return integer ? std::to_string(static_cast<long long>(v)) : formatNumber(v);
+}
+
+std::string typeText(const FieldInfo& f) {
+  using T = FieldInfo::Type;
+  switch (f.type) {
+    case T::kNumber: return "number";
+    case T::kInteger: return "integer";
+    case T::kBool: return "true or false";
+    case T::kString: return "string";
+    case T::kEnum: return "name";
+    case T::kVector: return std::to_string(f.rows) + " numbers";
+    case T::kMatrix: return std::to_string(f.rows) + "x" + std::to_string(f.cols) + " matrix";
+    case T::kObject: return "mapping";
+    case T::kList: return "list";
+  }
+  return "?";
+}
+
+// A table cell: pipes would end the cell.
+std::string cell(const std::string& text) {
+  std::string out;
+  for (const char c : text) {
+    if (c == '|') out += "\\|";
+    else out += c;
+  }
+  return out;
+}
+
+}  // namespace
+
+std::string Domain::expected(bool integer, bool read, const char* unit) const {
+  if (text != nullptr) return text;
+  const std::string zero = or_zero ? "0 (automatic) or " : "";
+  const std::string number = integer ? "an integer" : (read ? "a number" : "a finite number");
+  const std::string u = unit != nullptr && *unit != '\0' && !integer ? std::string(" ") + unit : "";
+  switch (kind) {
+    case Kind::kAny: return zero + number;
+    case Kind::kPositive: return zero + number + " > 0";
+    case Kind::kNonNegative: return zero + number + " >= 0";
+    case Kind::kInterval: {
+      const std::string n = noun != nullptr ? noun : (integer ? "an integer" : "a value");
+      if (std::isinf(hi)) return zero + n + (lo_open ? " > " : " >= ") + bound(lo, integer) + u;
+      if (std::isinf(lo)) return zero + n + (hi_open ? " < " : " <= ") + bound(hi, integer) + u;
+      return zero + n + " in " + (lo_open ? "(" : "[") + bound(lo, integer) + ", " +
+             bound(hi, integer) + (hi_open ? ")" : "]") + u;
+    }
+  }
+  return number;
+}
+
+void flattenPaths(const std::vector<FieldInfo>& tree, const std::string& prefix,
+                  std::vector<std::pair<std::string, const FieldInfo*>>* out) {
+  for (const FieldInfo& f : tree) {
+    const std::string path = join(prefix, f.key);
+    if (f.type == FieldInfo::Type::kObject) {
+      flattenPaths(f.children, path, out);
+    } else if (f.type == FieldInfo::Type::kList && !f.children.empty()) {
+      out->emplace_back(path, &f);
+      flattenPaths(f.children, path + "[i]", out);
+    } else {
+      out->emplace_back(path, &f);
+    }
+  }
+}
+
+std::optional<std::string> flagOf(const std::vector<FieldInfo>& tree, const std::string& path) {
+  const std::vector<FieldInfo>* level = &tree;
+  std::size_t pos = 0;
+  while (pos <= path.size()) {
+    std::size_t end = path.find('.', pos);
+    std::string part = path.substr(pos, end == std::string::npos ? std::string::npos : end - pos);
+    const std::size_t bracket = part.find('[');
+    if (bracket != std::string::npos) part.resize(bracket);
+    const FieldInfo* found = nullptr;
+    for (const FieldInfo& f : *level)
+      if (f.key == part) found = &f;
+    if (found == nullptr) return std::nullopt;
+    if (end == std::string::npos || found->children.empty())
+      return found->flag.empty() ? std::nullopt : std::optional<std::string>(found->flag);
+    level = &found->children;
+    pos = end + 1;
+  }
+  return std::nullopt;
+}
+
+std::string keyTable(const std::vector<FieldInfo>& tree, const std::string& prefix) {
+  std::vector<std::pair<std::string, const FieldInfo*>> rows;
+  flattenPaths(tree, prefix, &rows);
+  std::string out =
+      "| key | type | unit | default | allowed | description |\n"
+      "|---|---|---|---|---|---|\n";
+  for (const auto& [path, f] : rows) {
+    std::string allowed;
+    if (f->type == FieldInfo::Type::kEnum) {
+      for (const std::string& n : f->names) allowed += (allowed.empty() ? "" : ", ") + n;
+    } else if (f->type == FieldInfo::Type::kNumber || f->type == FieldInfo::Type::kInteger ||
+               f->type == FieldInfo::Type::kVector) {
+      if (f->domain.kind != Domain::Kind::kAny || f->domain.text != nullptr)
+        allowed = f->domain.expected(f->type == FieldInfo::Type::kInteger, true, f->unit.c_str());
+    }
+    const std::string def = f->optional ? (f->default_text.empty() ? "—" : f->default_text)
+                                        : "required";
+    out += "| `" + cell(path) + "` | " + typeText(*f) + " | " + cell(f->unit) + " | " +
+           cell(def) + " | " + cell(allowed) + " | " + cell(f->doc) + " |\n";
+  }
+  return out;
+}
+
+}  // namespace quadtrack::fields

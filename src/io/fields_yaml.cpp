@@ -1,0 +1,139 @@
+#include "quadtrack/io/fields_yaml.hpp"
+
+#include <cmath>
+
+namespace quadtrack::io {
+
+namespace detail {
+
+Eigen::Matrix3d readGainMatrix(const YamlNode& node) {
+  node.requireSequence();
+  const bool matrix = node.size() == 3 && node.at(0).isSequence();
+  if (!matrix) {
+    if (node.size() != 3) node.fail("3 numbers (a diagonal gain) or a 3x3 matrix");
+    return node.asVector<3>().asDiagonal();
+  }
+  Eigen::Matrix3d K;
+  for (std::size_t i = 0; i < 3; ++i) K.row(static_cast<Eigen::Index>(i)) = node.at(i).asVector<3>();
+  return K;
+}
+
+void emitMatrix3(YAML::Emitter& out, const Eigen::Matrix3d& m) {
+  // A diagonal matrix as its diagonal, as the files write gains.
+  const Eigen::Matrix3d diagonal = Eigen::Matrix3d(m.diagonal().asDiagonal());
+  if (m == diagonal) {
+    out << YAML::Flow << YAML::BeginSeq << m(0, 0) << m(1, 1) << m(2, 2) << YAML::EndSeq;
+    return;
+  }
+  out << YAML::BeginSeq;
+  for (int i = 0; i < 3; ++i)
+    out << YAML::Flow << YAML::BeginSeq << m(i, 0) << m(i, 1) << m(i, 2) << YAML::EndSeq;
+  out << YAML::EndSeq;
+}
+
+}  // namespace detail
+
+namespace {
+
+using fields::Domain;
+using fields::FieldInfo;
+using json = nlohmann::ordered_json;
+
+json number(double v, bool integer) {
+  if (integer) return json(static_cast<long long>(v));
+  if (v == std::floor(v) && std::abs(v) < 1e15) return json(static_cast<long long>(v));
+  return json(v);
+}
+
+// The bounds of a domain as JSON Schema keywords, added to `s`.
+void addBounds(json& s, const Domain& d, bool integer) {
+  switch (d.kind) {
+    case Domain::Kind::kAny: return;
+    case Domain::Kind::kPositive: s["exclusiveMinimum"] = 0; return;
+    case Domain::Kind::kNonNegative: s["minimum"] = 0; return;
+    case Domain::Kind::kInterval: break;
+  }
+  json range = json::object();
+  if (std::isfinite(d.lo)) range[d.lo_open ? "exclusiveMinimum" : "minimum"] = number(d.lo, integer);
+  if (std::isfinite(d.hi)) range[d.hi_open ? "exclusiveMaximum" : "maximum"] = number(d.hi, integer);
+  if (d.or_zero) {
+    s["anyOf"] = json::array({json{{"const", 0}}, range});
+  } else {
+    s.update(range);
+  }
+}
+
+std::string description(const FieldInfo& f) {
+  std::string out = f.doc;
+  if (!f.unit.empty()) out += (out.empty() ? "[" : " [") + f.unit + "]";
+  if (f.optional && !f.default_text.empty()) out += (out.empty() ? "default " : "; default ") + f.default_text;
+  return out;
+}
+
+json fieldSchema(const FieldInfo& f) {
+  json s;
+  const bool integer = f.type == FieldInfo::Type::kInteger;
+  switch (f.type) {
+    case FieldInfo::Type::kNumber:
+    case FieldInfo::Type::kInteger:
+      s["type"] = integer ? "integer" : "number";
+      addBounds(s, f.domain, integer);
+      break;
+    case FieldInfo::Type::kBool: s["type"] = "boolean"; break;
+    case FieldInfo::Type::kString: s["type"] = "string"; break;
+    case FieldInfo::Type::kEnum:
+      s["type"] = "string";
+      s["enum"] = f.names;
+      break;
+    case FieldInfo::Type::kVector: {
+      json item{{"type", "number"}};
+      addBounds(item, f.domain, false);
+      s = {{"type", "array"}, {"items", item}, {"minItems", f.rows}, {"maxItems", f.rows}};
+      break;
+    }
+    case FieldInfo::Type::kMatrix: {
+      const json row{{"type", "array"}, {"items", {{"type", "number"}}},
+                     {"minItems", f.cols}, {"maxItems", f.cols}};
+      s["oneOf"] = json::array(
+          {row, json{{"type", "array"}, {"items", row}, {"minItems", f.rows}, {"maxItems", f.rows}}});
+      break;
+    }
+    case FieldInfo::Type::kObject: s = schemaOf(f.children); break;
+    case FieldInfo::Type::kList:
+      s["type"] = "array";
+      if (!f.children.empty()) s["items"] = schemaOf(f.children);
+      else s["items"] = {{"type", "string"}};
+      if (f.domain.kind == Domain::Kind::kInterval && std::isfinite(f.domain.hi))
+        s["maxItems"] = static_cast<long long>(f.domain.hi);
+      break;
+  }
+  const std::string text = description(f);
+  if (!text.empty()) s["description"] = text;
+  return s;
+}
+
+}  // namespace
+
+json schemaOf(const std::vector<FieldInfo>& tree) {
+  json properties = json::object();
+  json required = json::array();
+  for (const FieldInfo& f : tree) {
+    properties[f.key] = fieldSchema(f);
+    if (!f.optional) required.push_back(f.key);
+  }
+  json s{{"type", "object"}, {"properties", properties}};
+  if (!required.empty()) s["required"] = required;
+  s["additionalProperties"] = false;
+  return s;
+}
+
+json schemaDocument(const std::string& title, const std::string& description,
+                    const std::vector<FieldInfo>& tree) {
+  json s{{"$schema", "https://json-schema.org/draft/2020-12/schema"},
+         {"title", title},
+         {"description", description}};
+  s.update(schemaOf(tree));
+  return s;
+}
+
+}  // namespace quadtrack::io

@@ -1,0 +1,28 @@
+#include "quadtrack/io/input_formats.hpp"
+
+#include "quadtrack/io/config.hpp"
+#include "quadtrack/io/fields_yaml.hpp"
+
+namespace quadtrack::io {
+
+nlohmann::ordered_json InputFormat::schema() const {
+  return schemaDocument(title, description, fields);
+}
+
+std::string InputFormat::keyTable() const { return fields::keyTable(fields, ""); }
+
+std::vector<InputFormat> inputFormats() {
+  return {
+      {"scenario", "scenario YAML",
+       "A world for the planner (docs/formats.md#scenario): floor positions in metres. The "
+       "program also checks what a schema cannot: the start and goal outside every obstacle, a "
+       "goal tolerance above epsilon/zeta.",
+       fields::describeTree<Scenario>()},
+      {"planner", "planner YAML",
+       "A file holding only a scenario's planner section, as tune planner --out writes it and "
+       "--planner reads it (docs/formats.md#planner-section).",
+       fields::describeTree<PlannerConfig>()},
+  };
+}
+
+}  // namespace quadtrack::io
