@@ -20,6 +20,7 @@ std::string typeText(const FieldInfo& f) {
     case T::kMatrix: return std::to_string(f.rows) + "x" + std::to_string(f.cols) + " matrix";
     case T::kObject: return "mapping";
     case T::kList: return "list";
+    case T::kLimits: return std::to_string(f.rows) + " [min, max]";
   }
   return "?";
 }

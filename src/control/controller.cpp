@@ -18,9 +18,7 @@ namespace {
 constexpr double kMaxSamples = 1e6;
 }  // namespace
 
-const char* integratorName(Integrator integrator) {
-  return integrator == Integrator::kRk4 ? "rk4" : "euler";
-}
+const char* integratorName(Integrator integrator) { return fields::nameOf(integrator); }
 
 std::string spdDefect(const Eigen::Matrix3d& K) {
   if (!K.allFinite()) return "a matrix with NaN or inf entries";
@@ -41,26 +39,24 @@ std::string spdDefect(const Eigen::Matrix3d& K) {
 }
 
 void validate(const ControllerParams& params) {
+  using P = ControllerParams;
+  const auto key = [](const char* name) { return fields::join(kControllerSection, name); };
   const std::string defect = spdDefect(params.K);
   if (!defect.empty())
-    throw ParamError("controller.K", "a symmetric positive definite gain (3 positive numbers "
-                                     "or a 3x3 matrix)", defect);
-  requirePositive("controller.dt", params.dt_s);
-  requirePositive("controller.duration", params.duration_s);
+    throw ParamError(key(fields::keyOf(&P::K)),
+                     "a symmetric positive definite gain (3 positive numbers or a 3x3 matrix)",
+                     defect);
+  fields::validate(params, kControllerSection);
+  const std::string dt = key(fields::keyOf(&P::dt_s));
   if (params.duration_s < params.dt_s) {
-    throw ParamError("controller.duration",
-                     "a duration >= controller.dt = " + formatNumber(params.dt_s),
+    throw ParamError(key(fields::keyOf(&P::duration_s)),
+                     "a duration >= " + dt + " = " + formatNumber(params.dt_s),
                      formatNumber(params.duration_s));
   }
   if (params.duration_s / params.dt_s > kMaxSamples) {
-    throw ParamError("controller.dt", "at most 1e6 samples per step (duration / dt)",
+    throw ParamError(dt, "at most 1e6 samples per step (duration / dt)",
                      formatNumber(params.duration_s / params.dt_s) + " samples");
   }
-  if (!(params.max_joint_speed_rad_s > 0.0) || std::isnan(params.max_joint_speed_rad_s))
-    throw ParamError("controller.max_joint_speed", "a number > 0 [rad/s]",
-                     formatNumber(params.max_joint_speed_rad_s));
-  requirePositive("controller.damping.sigma_threshold", params.damping.sigma_threshold_m);
-  requirePositive("controller.damping.lambda_max", params.damping.lambda_max_m);
 }
 
 ControlCommand controlLaw(const ControllerParams& params, const Eigen::Matrix3d& J_HF_q,

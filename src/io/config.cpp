@@ -29,18 +29,8 @@ Scenario readScenario(const YamlNode& root) {
 
 // The `leg` section, shared by the leg and robot files (not yet validated).
 LegParams readLeg(const YamlNode& leg) {
-  leg.requireMap({"a", "joint_limits", "home", "theta_offset"});
   LegParams p;
-  p.a_m = leg.child("a").asVector<3>();
-  const YamlNode limits = leg.child("joint_limits");
-  limits.requireSequence(3);
-  for (std::size_t i = 0; i < 3; ++i) {
-    const Eigen::Vector2d lim = limits.at(i).asVector<2>();
-    p.q_min_rad(static_cast<Eigen::Index>(i)) = lim(0);
-    p.q_max_rad(static_cast<Eigen::Index>(i)) = lim(1);
-  }
-  p.home_rad = leg.child("home").asVector<3>();
-  if (auto offset = leg.optionalChild("theta_offset")) p.theta_offset_rad = offset->asVector<3>();
+  readFields(leg, &p);
   return p;
 }
 
@@ -48,42 +38,17 @@ LegParams readLeg(const YamlNode& leg) {
 ControllerParams readController(const YamlNode& ctrl, bool with_duration) {
   ControllerParams params;
   if (with_duration) {
-    ctrl.requireMap({"K", "dt", "duration", "integrator", "max_joint_speed", "damping"});
-    params.duration_s = ctrl.child("duration").asPositiveDouble();
+    readFields(ctrl, &params);
   } else {
-    ctrl.requireMap({"K", "dt", "integrator", "max_joint_speed", "damping"});
-  }
-  params.K = detail::readGainMatrix(ctrl.child("K"));
-  params.dt_s = ctrl.child("dt").asPositiveDouble();
-  if (!with_duration) params.duration_s = params.dt_s;
-  if (auto integrator = ctrl.optionalChild("integrator")) {
-    const std::string name = integrator->asString();
-    if (name == "rk4") {
-      params.integrator = Integrator::kRk4;
-    } else if (name == "euler") {
-      params.integrator = Integrator::kEuler;
-    } else {
-      integrator->fail("'rk4' or 'euler'");
-    }
-  }
-  if (auto speed = ctrl.optionalChild("max_joint_speed"))
-    params.max_joint_speed_rad_s = speed->asPositiveDouble();
-  if (auto damping = ctrl.optionalChild("damping")) {
-    damping->requireMap({"sigma_threshold", "lambda_max"});
-    if (auto s = damping->optionalChild("sigma_threshold"))
-      params.damping.sigma_threshold_m = s->asPositiveDouble();
-    if (auto l = damping->optionalChild("lambda_max"))
-      params.damping.lambda_max_m = l->asPositiveDouble();
+    readFields(ctrl, &params, fields::keyOf(&ControllerParams::duration_s));
+    params.duration_s = params.dt_s;
   }
   return params;
 }
 
 LegConfig readLegConfig(const YamlNode& root) {
-  root.requireMap({"leg", "controller"});
   LegConfig c;
-  c.leg = readLeg(root.child("leg"));
-
-  c.controller = readController(root.child("controller"), true);
+  readFields(root, &c);
   try {
     validate(c.leg);
     validate(c.controller);
@@ -279,45 +244,8 @@ std::string toYaml(const LegConfig& c) {
   YAML::Emitter out;
   out.SetDoublePrecision(17);
   out << YAML::BeginMap;
-  out << YAML::Key << "leg" << YAML::Value << YAML::Flow << YAML::BeginMap;
-  out << YAML::Key << "a" << YAML::Value;
-  emitVector(out, c.leg.a_m.data(), 3);
-  out << YAML::Key << "joint_limits" << YAML::Value << YAML::BeginSeq;
-  for (int i = 0; i < 3; ++i) {
-    const double lim[2] = {c.leg.q_min_rad(i), c.leg.q_max_rad(i)};
-    emitVector(out, lim, 2);
-  }
-  out << YAML::EndSeq;
-  out << YAML::Key << "home" << YAML::Value;
-  emitVector(out, c.leg.home_rad.data(), 3);
-  out << YAML::Key << "theta_offset" << YAML::Value;
-  emitVector(out, c.leg.theta_offset_rad.data(), 3);
+  writeFields(out, c);
   out << YAML::EndMap;
-
-  const ControllerParams& k = c.controller;
-  out << YAML::Key << "controller" << YAML::Value << YAML::BeginMap;
-  out << YAML::Key << "K" << YAML::Value;
-  const Eigen::Matrix3d Kd = Eigen::Matrix3d(k.K.diagonal().asDiagonal());
-  if (k.K == Kd) {
-    const Eigen::Vector3d diag = k.K.diagonal();
-    emitVector(out, diag.data(), 3);
-  } else {
-    out << YAML::BeginSeq;
-    for (int i = 0; i < 3; ++i) {
-      const Eigen::Vector3d row = k.K.row(i).transpose();
-      emitVector(out, row.data(), 3);
-    }
-    out << YAML::EndSeq;
-  }
-  out << YAML::Key << "dt" << YAML::Value << k.dt_s;
-  out << YAML::Key << "duration" << YAML::Value << k.duration_s;
-  out << YAML::Key << "integrator" << YAML::Value << integratorName(k.integrator);
-  if (std::isfinite(k.max_joint_speed_rad_s))
-    out << YAML::Key << "max_joint_speed" << YAML::Value << k.max_joint_speed_rad_s;
-  out << YAML::Key << "damping" << YAML::Value << YAML::Flow << YAML::BeginMap;
-  out << YAML::Key << "sigma_threshold" << YAML::Value << k.damping.sigma_threshold_m;
-  out << YAML::Key << "lambda_max" << YAML::Value << k.damping.lambda_max_m;
-  out << YAML::EndMap << YAML::EndMap << YAML::EndMap;
   return std::string(out.c_str()) + "\n";
 }
 

@@ -98,6 +98,12 @@ json fieldSchema(const FieldInfo& f) {
           {row, json{{"type", "array"}, {"items", row}, {"minItems", f.rows}, {"maxItems", f.rows}}});
       break;
     }
+    case FieldInfo::Type::kLimits: {
+      const json pair{{"type", "array"}, {"items", {{"type", "number"}}}, {"minItems", 2},
+                      {"maxItems", 2}};
+      s = {{"type", "array"}, {"items", pair}, {"minItems", f.rows}, {"maxItems", f.rows}};
+      break;
+    }
     case FieldInfo::Type::kObject: s = schemaOf(f.children); break;
     case FieldInfo::Type::kList:
       s["type"] = "array";

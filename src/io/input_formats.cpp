@@ -22,6 +22,11 @@ std::vector<InputFormat> inputFormats() {
        "A file holding only a scenario's planner section, as tune planner --out writes it and "
        "--planner reads it (docs/formats.md#planner-section).",
        fields::describeTree<PlannerConfig>()},
+      {"leg", "leg YAML",
+       "A leg and its controller (docs/formats.md#leg): lengths in metres, angles in radians, "
+       "gains in 1/s. The program also checks what a schema cannot: K symmetric positive "
+       "definite, min < max, the home within the limits, duration >= dt.",
+       fields::describeTree<LegConfig>()},
   };
 }
 

@@ -11,7 +11,7 @@ namespace quadtrack {
 
 namespace {
 
-std::string indexed(const char* key, int i) { return std::string(key) + "[" + std::to_string(i) + "]"; }
+std::string indexed(const std::string& key, int i) { return std::string(key) + "[" + std::to_string(i) + "]"; }
 
 constexpr double kTwoPi = 2.0 * M_PI;
 
@@ -40,21 +40,13 @@ double intoLimits(double angle, double lo, double hi, double hint) {
 }  // namespace
 
 void validate(const LegParams& leg) {
+  fields::validate(leg, kLegSection);
+  const std::string home = fields::join(kLegSection, fields::keyOf(&LegParams::home_rad));
+  const std::string limits = fields::join(kLegSection, fields::keyOf(&LegParams::q_min_rad));
   for (int i = 0; i < 3; ++i) {
-    requirePositive(indexed("leg.a", i), leg.a_m(i));
-    requireLength(indexed("leg.a", i), leg.a_m(i));
-    requireFinite(indexed("leg.joint_limits", i) + "[0]", leg.q_min_rad(i));
-    requireFinite(indexed("leg.joint_limits", i) + "[1]", leg.q_max_rad(i));
-    if (!(leg.q_min_rad(i) < leg.q_max_rad(i))) {
-      throw ParamError(indexed("leg.joint_limits", i), "[min, max] with min < max",
-                       "[" + formatNumber(leg.q_min_rad(i)) + ", " +
-                           formatNumber(leg.q_max_rad(i)) + "]");
-    }
-    requireFinite(indexed("leg.theta_offset", i), leg.theta_offset_rad(i));
-    requireFinite(indexed("leg.home", i), leg.home_rad(i));
     if (leg.home_rad(i) < leg.q_min_rad(i) || leg.home_rad(i) > leg.q_max_rad(i)) {
-      throw ParamError(indexed("leg.home", i),
-                       "a joint angle within leg.joint_limits[" + std::to_string(i) + "] = [" +
+      throw ParamError(indexed(home, i),
+                       "a joint angle within " + indexed(limits, i) + " = [" +
                            formatNumber(leg.q_min_rad(i)) + ", " +
                            formatNumber(leg.q_max_rad(i)) + "]",
                        formatNumber(leg.home_rad(i)));

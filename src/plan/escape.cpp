@@ -14,7 +14,6 @@ namespace quadtrack::detail {
 namespace {
 
 constexpr int kWalkTries = 16;  // directions drawn for one walk step before it stays put
-constexpr int kMaxDoublings = 16;
 constexpr double kTurn_rad = M_PI / 6.0;  // largest turn of the walk's heading in one step
 
 // A uniform double in [0, 1) from 53 random bits: the same on every standard
@@ -115,7 +114,7 @@ PlanResult planEscape(const PotentialField& field, const PlannerParams& params,
       ++result.escapes;
       // Sideways to the goal direction, one side then the other, each pair of
       // walks twice as long as the last.
-      const long steps = static_cast<long>(e.walk_steps) << std::min(again / 2, kMaxDoublings);
+      const long steps = static_cast<long>(e.walk_steps) << std::min(again / 2, e.max_doublings);
       const Eigen::Vector2d to_goal = field.goal() - p;
       // A persistent walk: one drawn heading, turned by up to kTurn_rad a
       // step, drawn afresh when the way is blocked.

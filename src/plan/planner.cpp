@@ -20,11 +20,11 @@ std::string methodNames() { return fields::joinNames<PlannerMethod>(); }
 const char* potentialName(NavigationPotential potential) { return fields::nameOf(potential); }
 
 void validate(const EscapeParams& e) {
-  fields::validate(e, fields::join(kPlannerSection, "escape"));
+  fields::validate(e, fields::join(kPlannerSection, fields::keyOf(&PlannerParams::escape)));
 }
 
 void validate(const NavigationParams& n) {
-  fields::validate(n, fields::join(kPlannerSection, "navigation"));
+  fields::validate(n, fields::join(kPlannerSection, fields::keyOf(&PlannerParams::navigation)));
 }
 
 void validate(const PlannerParams& params) { fields::validate(params, kPlannerSection); }

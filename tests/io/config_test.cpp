@@ -172,7 +172,7 @@ TEST_CASE("a start or goal inside an obstacle is bad input") {
 
 TEST_CASE("bad leg values name file, key, expectation and what was found") {
   CHECK(legError("a: [0.02, 0.06, 0.10]", "a: [0.02, 0, 0.10]") ==
-        "L.yaml:1: key 'leg.a[1]': expected a finite number > 0, found 0");
+        "L.yaml:1: key 'leg.a[1]': expected a length in (0, 1000] m, found '0'");
   CHECK(legError("[-3.1416, 3.1416]]", "[3.1416, -3.1416]]") ==
         "L.yaml:1: key 'leg.joint_limits[2]': expected [min, max] with min < max, found "
         "[3.1416, -3.1416]");
@@ -188,7 +188,7 @@ TEST_CASE("bad leg values name file, key, expectation and what was found") {
         "L.yaml:2: key 'controller.K': expected 3 numbers (a diagonal gain) or a 3x3 matrix, "
         "found [5, 5]");
   CHECK(legError("dt: 0.001", "dt: 0.001, integrator: midpoint") ==
-        "L.yaml:2: key 'controller.integrator': expected 'rk4' or 'euler', found 'midpoint'");
+        "L.yaml:2: key 'controller.integrator': expected one of rk4, euler, found 'midpoint'");
   CHECK(legError("duration: 3.0", "duration: 0.0001") ==
         "L.yaml:2: key 'controller.duration': expected a duration >= controller.dt = 0.001, "
         "found 0.0001");

@@ -147,6 +147,36 @@ TEST_CASE("the generated schema holds each field's type, bounds, unit and doc") 
   CHECK(std::find(required.begin(), required.end(), "method") == required.end());
 }
 
+TEST_CASE("a field added in one line is read, written, validated and in the schema") {
+  // EscapeParams::max_doublings: its description line is all that names it.
+  PlannerParams p;
+  p.escape.max_doublings = 21;
+  CHECK(validationError(p) ==
+        "key 'planner.escape.max_doublings': expected an integer in [0, 20], found 21");
+  Scenario s;
+  s.planner.escape.max_doublings = 3;
+  CHECK(io::parseScenario(io::toYaml(s), "back.yaml").planner.escape.max_doublings == 3);
+  const nlohmann::ordered_json schema = io::schemaOf(fields::describeTree<Scenario>());
+  CHECK(schema["properties"]["planner"]["properties"]["escape"]["properties"]["max_doublings"]
+              ["maximum"] == 20);
+}
+
+TEST_CASE("leg limits are pairs of two vectors: read, validated by pair, written back") {
+  io::LegConfig c;
+  c.leg.q_min_rad(2) = -2.0;
+  c.controller.K(0, 1) = c.controller.K(1, 0) = 1.0;
+  c.controller.max_joint_speed_rad_s = 2.5;
+  const io::LegConfig back = io::parseLegConfig(io::toYaml(c), "back.yaml");
+  const auto d = fields::firstDifference(back, c, "");
+  CHECK_MESSAGE(!d.has_value(), (d ? d->key : std::string()));
+  LegParams leg;
+  leg.q_min_rad(1) = -1.5;
+  leg.q_max_rad(1) = -1.5;
+  CHECK_THROWS_WITH_AS(validate(leg), "key 'leg.joint_limits[1]': expected [min, max] with min < max, found [-1.5, -1.5]", ParamError);
+  // A robot file's controller has no duration: unknown there.
+  CHECK(std::string(fields::keyOf(&ControllerParams::duration_s)) == "duration");
+}
+
 TEST_CASE("the key table lists every leaf by its YAML path") {
   const std::string table = fields::keyTable(fields::describeTree<Scenario>(), "");
   CHECK(table.find("| `planner.escape.max_escapes` | integer |  | 30 | an integer in [0, 10000] |") !=

@@ -144,6 +144,31 @@ Field<S, T> field(const char* key, T S::*member) {
   return f;
 }
 
+/// A list of N [min, max] pairs held as two vectors of S (a leg's joint
+/// limits): each pair finite with min < max.
+template <typename S, typename T>
+struct Limits {
+  using Owner = S;
+  using Type = T;
+  const char* key = nullptr;
+  T S::*lo = nullptr;
+  T S::*hi = nullptr;
+  const char* unit_ = "";
+  const char* doc_ = "";
+  bool optional_ = false;
+  const char* flag_ = nullptr;
+  Limits& unit(const char* u) { unit_ = u; return *this; }
+  Limits& doc(const char* d) { doc_ = d; return *this; }
+};
+template <typename S, typename T>
+Limits<S, T> limits(const char* key, T S::*lo, T S::*hi) {
+  Limits<S, T> l;
+  l.key = key;
+  l.lo = lo;
+  l.hi = hi;
+  return l;
+}
+
 /// The fields of member `member` (itself described) listed at this level, as
 /// if they were S's own (the planner section holds FieldParams and
 /// PlannerParams side by side).
@@ -198,6 +223,10 @@ struct IsField : std::false_type {};
 template <typename S, typename T>
 struct IsField<Field<S, T>> : std::true_type {};
 template <typename T>
+struct IsLimits : std::false_type {};
+template <typename S, typename T>
+struct IsLimits<Limits<S, T>> : std::true_type {};
+template <typename T>
 struct IsFlatten : std::false_type {};
 template <typename S, typename T>
 struct IsFlatten<Flatten<S, T>> : std::true_type {};
@@ -233,6 +262,9 @@ const char* keyOf(T S::*member) {
     if constexpr (detail::IsField<D>::value) {
       if constexpr (std::is_same_v<typename D::Type, T>)
         if (d.member == member) key = d.key;
+    } else if constexpr (detail::IsLimits<D>::value) {
+      if constexpr (std::is_same_v<typename D::Type, T>)
+        if (d.lo == member || d.hi == member) key = d.key;
     }
   });
   return key;
@@ -310,6 +342,18 @@ template <typename S, typename D>
 void validateDescriptor(const S& s, std::string_view prefix, const D& d) {
   if constexpr (IsField<D>::value) {
     checkValue(join(prefix, d.key), s.*(d.member), d.domain, d.unit_);
+  } else if constexpr (IsLimits<D>::value) {
+    const std::string key = join(prefix, d.key);
+    const auto& lo = s.*(d.lo);
+    const auto& hi = s.*(d.hi);
+    for (Eigen::Index i = 0; i < lo.size(); ++i) {
+      const std::string at = key + "[" + std::to_string(i) + "]";
+      requireFinite(at + "[0]", lo(i));
+      requireFinite(at + "[1]", hi(i));
+      if (!(lo(i) < hi(i)))
+        throw ParamError(at, "[min, max] with min < max",
+                         "[" + formatNumber(lo(i)) + ", " + formatNumber(hi(i)) + "]");
+    }
   } else if constexpr (IsFlatten<D>::value) {
     fields::validate(s.*(d.member), prefix);
   } else {
@@ -357,6 +401,9 @@ std::optional<Difference> compareDescriptor(const S& a, const S& b, std::string_
                                             const D& d) {
   if constexpr (IsField<D>::value) {
     return compareValue(join(prefix, d.key), a.*(d.member), b.*(d.member));
+  } else if constexpr (IsLimits<D>::value) {
+    if (auto diff = compareValue(join(prefix, d.key), a.*(d.lo), b.*(d.lo))) return diff;
+    return compareValue(join(prefix, d.key), a.*(d.hi), b.*(d.hi));
   } else if constexpr (IsFlatten<D>::value) {
     return firstDifference(a.*(d.member), b.*(d.member), prefix);
   } else {
@@ -388,7 +435,7 @@ bool equal(const S& a, const S& b) {
 /// A field as data, for the JSON Schema, the docs' key tables and the CLI's
 /// flag mapping (io/, src/cli): built from the descriptions by describeTree.
 struct FieldInfo {
-  enum class Type { kNumber, kInteger, kBool, kString, kEnum, kVector, kMatrix, kObject, kList };
+  enum class Type { kNumber, kInteger, kBool, kString, kEnum, kVector, kMatrix, kObject, kList, kLimits };
   std::string key;
   Type type = Type::kNumber;
   std::string unit;
@@ -456,6 +503,21 @@ void treeDescriptor(const S& def, const D& d, std::vector<FieldInfo>* out) {
     f.domain = d.domain;
     f.optional = d.optional_;
     if (d.flag_ != nullptr) f.flag = d.flag_;
+    out->push_back(std::move(f));
+  } else if constexpr (IsLimits<D>::value) {
+    FieldInfo f;
+    f.type = FieldInfo::Type::kLimits;
+    const auto& lo = def.*(d.lo);
+    const auto& hi = def.*(d.hi);
+    f.rows = static_cast<int>(lo.size());
+    f.cols = 2;
+    for (Eigen::Index i = 0; i < lo.size(); ++i)
+      f.default_text += (i > 0 ? ", [" : "[[") + formatNumber(lo(i)) + ", " + formatNumber(hi(i)) + "]";
+    f.default_text += "]";
+    f.key = d.key;
+    f.unit = d.unit_;
+    f.doc = d.doc_;
+    f.optional = d.optional_;
     out->push_back(std::move(f));
   } else if constexpr (IsFlatten<D>::value) {
     using T = std::decay_t<decltype(def.*(d.member))>;

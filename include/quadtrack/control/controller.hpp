@@ -6,6 +6,7 @@
 // Vdot = -e^T K K e, not the -e^T K e the paper prints as eq. (17).
 
 #include <Eigen/Core>
+#include <array>
 #include <functional>
 #include <limits>
 #include <vector>
@@ -16,6 +17,9 @@
 namespace quadtrack {
 
 enum class Integrator { kRk4, kEuler };
+inline constexpr std::array<fields::EnumName<Integrator>, 2> kIntegratorNames{{
+    {Integrator::kRk4, "rk4"}, {Integrator::kEuler, "euler"}}};
+constexpr const auto& enumNames(Integrator) { return kIntegratorNames; }
 const char* integratorName(Integrator integrator);
 
 /// Damped least squares near singularities: J^+ = J^T (J J^T + lambda^2 I)^-1
@@ -24,6 +28,15 @@ const char* integratorName(Integrator integrator);
 struct DampingParams {
   double sigma_threshold_m = 0.005;  // switch-on smallest singular value of J [m/rad]
   double lambda_max_m = 0.005;       // damping at sigma_min = 0 [m/rad]
+
+  template <typename Archive>
+  static void Describe(Archive& a) {
+    using fields::field;
+    a(field("sigma_threshold", &DampingParams::sigma_threshold_m).unit("m/rad").positive()
+          .optional().doc("damping switches on below this smallest singular value of J"));
+    a(field("lambda_max", &DampingParams::lambda_max_m).unit("m/rad").positive().optional()
+          .doc("damping at sigma_min = 0"));
+  }
 };
 
 struct ControllerParams {
@@ -35,7 +48,28 @@ struct ControllerParams {
   /// its direction, so V still decreases) when exceeded. +inf = no limit.
   double max_joint_speed_rad_s = std::numeric_limits<double>::infinity();
   DampingParams damping;
+
+  template <typename Archive>
+  static void Describe(Archive& a) {
+    using fields::field;
+    using P = ControllerParams;
+    a(field("K", &P::K).unit("1/s")
+          .doc("gain: 3 numbers (its diagonal) or a 3x3 symmetric positive definite matrix"));
+    a(field("dt", &P::dt_s).unit("s").positive().doc("integration step"));
+    a(field("duration", &P::duration_s).unit("s").positive()
+          .doc("simulated time of one step (>= dt, at most 1e6 steps; the leg file only)"));
+    a(field("integrator", &P::integrator).optional().doc("rk4 or euler"));
+    a(field("max_joint_speed", &P::max_joint_speed_rad_s).unit("rad/s")
+          .interval(0.0, std::numeric_limits<double>::infinity(), true, false)
+          .expect("a number > 0 [rad/s]").optional()
+          .doc("largest |qdot_i|: qdot is scaled down as a whole (default: no limit)"));
+    a(field("damping", &P::damping).optional()
+          .doc("damped least squares near singular poses"));
+  }
 };
+
+/// The YAML section of the controller (leg and robot files): its keys' prefix.
+inline constexpr const char kControllerSection[] = "controller";
 
 /// Throws ParamError (keys "controller.K", "controller.dt", ...) unless K is
 /// symmetric positive definite and the rest finite and positive, duration >= dt.

@@ -17,6 +17,13 @@ namespace quadtrack::io {
 struct LegConfig {
   LegParams leg;
   ControllerParams controller;
+
+  template <typename Archive>
+  static void Describe(Archive& a) {
+    a(fields::field(kLegSection, &LegConfig::leg).doc("the leg of eq. (9)"));
+    a(fields::field(kControllerSection, &LegConfig::controller)
+          .doc("the tracking controller of eqs. (12)-(18)"));
+  }
 };
 
 /// The planner section of a scenario YAML on its own (`planner: {eta, zeta,

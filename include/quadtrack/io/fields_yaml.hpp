@@ -6,7 +6,9 @@
 #include <yaml-cpp/yaml.h>
 
 #include <Eigen/Core>
+#include <algorithm>
 #include <cmath>
+#include <string_view>
 #include <limits>
 #include <optional>
 #include <nlohmann/json.hpp>
@@ -24,7 +26,7 @@ namespace quadtrack::io {
 /// checked for its type and its domain (the message quotes the file's text).
 /// Validation across fields is the caller's (the core's validate()).
 template <typename S>
-void readFields(const YamlNode& node, S* s);
+void readFields(const YamlNode& node, S* s, const char* omit = nullptr);
 
 /// Writes S's fields as keys of the map being emitted: required fields always,
 /// optional ones when they differ from the default (so a file written from
@@ -155,6 +157,16 @@ void readDescriptor(const YamlNode& node, S* s, const D& d) {
     } else {
       value = readValue(node.child(d.key), d.domain, d.unit_, value);
     }
+  } else if constexpr (fields::detail::IsLimits<D>::value) {
+    const YamlNode list = node.child(d.key);
+    auto& lo = s->*(d.lo);
+    auto& hi = s->*(d.hi);
+    list.requireSequence(lo.size());
+    for (Eigen::Index i = 0; i < lo.size(); ++i) {
+      const Eigen::Vector2d pair = list.at(static_cast<std::size_t>(i)).asVector<2>();
+      lo(i) = pair(0);
+      hi(i) = pair(1);
+    }
   } else if constexpr (fields::detail::IsFlatten<D>::value) {
     using T = typename MemberType<decltype(d.member)>::type;
     fields::forEach<T>([&](const auto& inner) { readDescriptor(node, &(s->*(d.member)), inner); });
@@ -228,6 +240,11 @@ void writeDescriptor(YAML::Emitter& out, const S& s, const S& defaults, const D&
     if (d.optional_ && sameValue(value, defaults.*(d.member))) return;
     out << YAML::Key << d.key << YAML::Value;
     emitValue(out, value);
+  } else if constexpr (fields::detail::IsLimits<D>::value) {
+    out << YAML::Key << d.key << YAML::Value << YAML::BeginSeq;
+    for (Eigen::Index i = 0; i < (s.*(d.lo)).size(); ++i)
+      out << YAML::Flow << YAML::BeginSeq << (s.*(d.lo))(i) << (s.*(d.hi))(i) << YAML::EndSeq;
+    out << YAML::EndSeq;
   } else if constexpr (fields::detail::IsFlatten<D>::value) {
     using T = typename MemberType<decltype(d.member)>::type;
     const T inner_defaults{};
@@ -276,6 +293,11 @@ void jsonDescriptor(nlohmann::json& out, const S& s, const S& defaults, const D&
     const auto& value = s.*(d.member);
     if (d.optional_ && sameValue(value, defaults.*(d.member))) return;
     out[d.key] = jsonValue(value);
+  } else if constexpr (fields::detail::IsLimits<D>::value) {
+    nlohmann::json pairs = nlohmann::json::array();
+    for (Eigen::Index i = 0; i < (s.*(d.lo)).size(); ++i)
+      pairs.push_back({(s.*(d.lo))(i), (s.*(d.hi))(i)});
+    out[d.key] = pairs;
   } else if constexpr (fields::detail::IsFlatten<D>::value) {
     using T = typename MemberType<decltype(d.member)>::type;
     const T inner_defaults{};
@@ -299,12 +321,20 @@ nlohmann::json fieldsJson(const S& s) {
   return out;
 }
 
+/// `omit`: a key of S this file does not have (the robot file's controller
+/// has no duration): unknown there, and not read.
 template <typename S>
-void readFields(const YamlNode& node, S* s) {
+void readFields(const YamlNode& node, S* s, const char* omit) {
   std::vector<std::string> keys;
   detail::collectKeys<S>(&keys);
+  if (omit != nullptr) keys.erase(std::remove(keys.begin(), keys.end(), omit), keys.end());
   node.requireMap(keys);
-  fields::forEach<S>([&](const auto& d) { detail::readDescriptor(node, s, d); });
+  fields::forEach<S>([&](const auto& d) {
+    using D = std::decay_t<decltype(d)>;
+    if constexpr (!fields::detail::IsFlatten<D>::value)
+      if (omit != nullptr && std::string_view(d.key) == omit) return;
+    detail::readDescriptor(node, s, d);
+  });
 }
 
 template <typename S>

@@ -10,6 +10,9 @@
 #include <cmath>
 #include <vector>
 
+#include "quadtrack/common/bounds.hpp"
+#include "quadtrack/common/fields.hpp"
+
 namespace quadtrack {
 
 struct LegParams {
@@ -18,7 +21,25 @@ struct LegParams {
   Eigen::Vector3d q_max_rad = Eigen::Vector3d(M_PI / 2, M_PI / 2, M_PI);     // [rad]
   Eigen::Vector3d home_rad = Eigen::Vector3d(0.0, M_PI / 4, -3 * M_PI / 4);  // Table III [rad]
   Eigen::Vector3d theta_offset_rad = Eigen::Vector3d::Zero();  // theta = q + offset [rad]
+
+  template <typename Archive>
+  static void Describe(Archive& a) {
+    using fields::field;
+    using P = LegParams;
+    a(field("a", &P::a_m).unit("m").interval(0.0, kMaxLength_m, true, false).noun("a length")
+          .doc("link lengths a1, a2, a3 of eq. (9)"));
+    a(fields::limits("joint_limits", &P::q_min_rad, &P::q_max_rad).unit("rad")
+          .doc("[min, max] of each joint's reading, min < max"));
+    a(field("home", &P::home_rad).unit("rad")
+          .doc("joint readings where a step starts, within the limits"));
+    a(field("theta_offset", &P::theta_offset_rad).unit("rad").optional()
+          .doc("joint zero offsets: DH angle = reading + offset"));
+  }
 };
+
+/// The YAML section of a leg (the leg file's, a robot file's shared or per-hip
+/// `leg`): the prefix of LegParams' keys.
+inline constexpr const char kLegSection[] = "leg";
 
 /// Throws ParamError (keys "leg.a", "leg.joint_limits", "leg.home", ...) for
 /// non-positive link lengths, non-finite values, limits with min >= max, or a

@@ -54,6 +54,7 @@ struct EscapeParams {
   int walk_steps = 40;              // steps of the first walk, [1, 1e6]
   double walk_clearance_m = 0.15;   // [m], >= 0
   std::uint64_t seed = 1;           // of the walks' directions
+  int max_doublings = 16;           // a repeated walk doubles at most this often, [0, 20]
 
   template <typename Archive>
   static void Describe(Archive& a) {
@@ -71,6 +72,8 @@ struct EscapeParams {
     a(field("walk_clearance", &P::walk_clearance_m).unit("m").nonNegative().optional()
           .doc("a walk's step never comes closer than this to an obstacle"));
     a(field("seed", &P::seed).nonNegative().optional().doc("seed of the walks' directions"));
+    a(field("max_doublings", &P::max_doublings).in(0, 20).optional()
+          .doc("a walk repeated at the same stall doubles in length at most this often"));
   }
 };
 /// Stalls closer than this to an earlier stall are the same trap [m].
