@@ -79,29 +79,18 @@ find_package(Threads REQUIRED)
 # Public headers: include/quadtrack/<component>/x.hpp, included as
 # "quadtrack/<component>/x.hpp". Private headers sit beside their sources and
 # are included by their repository path ("verify/ipopt_problems.hpp").
-# docs/architecture.md has the layers; cmake/check_layers.py enforces them.
+# The layers are in cmake/layers.json (docs/architecture.md shows them);
+# cmake/check_layers.py checks every include line against them.
 
 # Where the package's CMake files go (each library target exports its own).
 set(QUADTRACK_CMAKE_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/quadtrack)
 
-add_subdirectory(src)
-if(QUADTRACK_WITH_VISION)
-  add_subdirectory(src/vision)
-endif()
-if(QUADTRACK_WITH_VERIFY)
-  add_subdirectory(verify)
-endif()
-if(QUADTRACK_WITH_TUNE)
-  add_subdirectory(tune)
-endif()
-if(QUADTRACK_WITH_PHYSICS)
-  find_package(mujoco 2.2 REQUIRED)
-  add_subdirectory(src/physics)
-endif()
-if(QUADTRACK_WITH_PHYSICS AND QUADTRACK_WITH_VISION)
-  add_subdirectory(src/loop)
-endif()
-add_subdirectory(src/cli)
+# The layers and their folders, in dependency order (cmake/layers.json): each
+# folder whose options are on; each library target is linked to the layers it
+# uses and looks for its own packages there.
+include(cmake/quadtrack_layers.cmake)
+quadtrack_read_layers(${PROJECT_SOURCE_DIR}/cmake/layers.json)
+quadtrack_add_layer_directories()
 
 if(QUADTRACK_TOP_LEVEL AND BUILD_TESTING)
   add_subdirectory(tests)
@@ -130,6 +119,7 @@ endif()
 
 # --- CMake package: find_package(quadtrack) ---------------------------------
 include(CMakePackageConfigHelpers)
+quadtrack_package_components(QUADTRACK_PACKAGE_COMPONENTS)
 configure_package_config_file(cmake/quadtrackConfig.cmake.in
                               ${PROJECT_BINARY_DIR}/quadtrackConfig.cmake
                               INSTALL_DESTINATION ${QUADTRACK_CMAKE_DIR})

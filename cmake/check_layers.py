@@ -1,8 +1,8 @@
 #!/usr/bin/env python3
 """Checks that every include line of the libraries respects the layers.
 
-The allowed dependencies are written once, in LAYERS below (docs/architecture.md
-shows them as a diagram). A file belongs to the layer of the folder it sits in;
+The allowed dependencies are written once, in cmake/layers.json (CMake links
+the targets from it, docs/architecture.md shows it as a diagram). A file belongs to the layer of the folder it sits in;
 an include line names a quadtrack header by its path ("quadtrack/plan/x.hpp"
 for a public header, "verify/ipopt_problems.hpp" for a private one, both paths
 that exist in the tree) or a third-party header (<ceres/ceres.h>). The check
@@ -12,7 +12,10 @@ fails when a file includes
   * a third-party header its layer does not depend on (or that must stay out
     of its public headers, e.g. Ceres in include/quadtrack/vision/),
   * a private header from a public one,
-  * a quoted path that names no file of the tree.
+  * a quoted path that names no file of the tree;
+
+and when a layer may use another that none of its files includes (an edge
+CMake would link and the package would declare for nothing).
 
 Usage: check_layers.py [ROOT] [--expect-violation TEXT]...
 ROOT defaults to the repository this file is in. Exit 0 when clean, 1 with one
@@ -21,34 +24,24 @@ a tree with planted violations), exit 0 exactly when every TEXT is found in a
 violation line.
 """
 
+import fnmatch
+import json
 import os
 import re
 import sys
 
-# The core's concepts; every one needs Eigen and the standard library only.
-CORE = ["common", "field", "plan", "gait", "leg", "control", "paper", "walk"]
+# The layers, written once in cmake/layers.json (CMake links the targets and
+# writes the package's components from the same file).
+with open(os.path.join(os.path.dirname(os.path.abspath(__file__)), "layers.json"),
+          encoding="utf-8") as _f:
+    GRAPH = json.load(_f)["layers"]
 
 # layer -> (layers it may use, third-party libraries it may use,
 #           third-party libraries its public headers may use)
-LAYERS = {
-    "core": ([], ["eigen"], ["eigen"]),
-    "parallel": ([], ["posix"], []),
-    "io": (["core"], ["eigen", "yaml", "json", "posix"], ["eigen", "yaml", "json"]),
-    "app": (["core", "io"], ["eigen", "json", "posix"], ["eigen", "json"]),
-    "vision": (["core", "io"], ["eigen", "yaml", "json", "opencv", "ceres", "posix"],
-               ["eigen", "json", "opencv"]),
-    "tune": (["core", "io", "parallel", "mpi"], ["eigen", "yaml", "json", "ceres", "nlopt", "posix"],
-             ["eigen", "json"]),
-    "verify": (["core", "io", "parallel", "mpi"],
-               ["eigen", "yaml", "json", "ipopt", "nlopt", "boost", "posix"], ["eigen", "json"]),
-    "physics": (["core", "io"], ["eigen", "yaml", "json", "mujoco", "opengl", "posix"], ["eigen", "json"]),
-    "mpi": ([], ["mpi", "posix"], []),
-    # The closed loop through the ceiling camera: physics, vision and the core together.
-    "loop": (["core", "io", "app", "physics", "vision"], ["eigen", "json", "opencv", "posix"],
-             ["eigen", "json", "opencv"]),
-    "cli": (["core", "parallel", "io", "app", "vision", "tune", "verify", "physics", "mpi", "loop"],
-            ["eigen", "json", "cli11", "opencv", "posix"], []),
-}
+LAYERS = {l["name"]: (l["uses"], l["external"], l["public_external"]) for l in GRAPH}
+FOLDERS = {l["name"]: l["folders"] for l in GRAPH}
+# The core's concepts (src/<concept>/, include/quadtrack/<concept>/).
+CORE = [f.split("/")[-1] for f in FOLDERS["core"]]
 
 # Third-party headers by the first component of their include path.
 EXTERNAL = {
@@ -63,6 +56,20 @@ EXTERNAL = {
 }
 
 
+def _folder_key(folder):
+    """(concept, file pattern) of a folders entry: "src/vision" -> ("vision", "*"),
+    "tune" -> ("tune", "*"), "src/common/parallel.*" -> ("common", "parallel.*")."""
+    parts = folder.split("/")
+    if parts[0] == "src":
+        parts = parts[1:]
+    return parts[0], (parts[1] if len(parts) > 1 else "*")
+
+
+# Most specific first: a file pattern inside a folder wins over the folder.
+_KEYS = sorted(((_folder_key(f), name) for name, folders in FOLDERS.items() for f in folders),
+               key=lambda k: k[0][1] == "*")
+
+
 def layer_of(rel):
     """The layer of a file by its repository path, or None (tests, bench...)."""
     parts = rel.split("/")
@@ -70,15 +77,14 @@ def layer_of(rel):
         concept = parts[2]
     elif parts[0] == "src" and len(parts) >= 3:
         concept = parts[1]
-    elif parts[0] in ("tune", "verify") and len(parts) >= 2:
-        return parts[0]
+    elif len(parts) >= 2 and any(k[0] == parts[0] for (k, _) in _KEYS):
+        concept = parts[0]
     else:
         return None
-    if concept == "common" and parts[-1].startswith("parallel."):
-        return "parallel"
-    if concept in CORE:
-        return "core"
-    return concept if concept in LAYERS else None
+    for (folder, pattern), name in _KEYS:
+        if folder == concept and fnmatch.fnmatch(parts[-1], pattern):
+            return name
+    return None
 
 
 def is_public(rel):
@@ -102,7 +108,10 @@ INCLUDE = re.compile(r'^\s*#\s*include\s*([<"])([^>"]+)[>"]')
 
 def check(root):
     violations = []
-    for top in ("include", "src", "tune", "verify"):
+    used = {}  # layer -> the layers its files include
+    tops = ["include", "src"] + sorted({f.split("/")[0] for fs in FOLDERS.values() for f in fs
+                                        if not f.startswith("src/")})
+    for top in tops:
         for dirpath, _, files in os.walk(os.path.join(root, top)):
             for name in sorted(files):
                 if not name.endswith((".hpp", ".cpp", ".h", ".cc")):
@@ -112,6 +121,7 @@ def check(root):
                 if layer is None:
                     continue
                 uses, external, public_external = LAYERS[layer]
+                used.setdefault(layer, set())
                 with open(os.path.join(root, rel), encoding="utf-8") as f:
                     for number, line in enumerate(f, 1):
                         m = INCLUDE.match(line)
@@ -125,6 +135,7 @@ def check(root):
                                 violations.append(where + f'"{target}" names no file of the tree')
                                 continue
                             other = layer_of(found)
+                            used[layer].add(other)
                             if other is None:
                                 violations.append(where + f"{layer} includes {found}, "
                                                   "which belongs to no library layer")
@@ -150,6 +161,13 @@ def check(root):
                             what = "its public headers" if lib in external else layer
                             violations.append(where + f"{what} may not include <{target}> "
                                               f"({lib}; allowed: {', '.join(allowed) or 'none'})")
+    # An edge no file needs is a link CMake makes and a dependency the package
+    # declares for nothing: drop it (only for layers that have files in the tree).
+    for layer, seen in used.items():
+        for other in LAYERS[layer][0]:
+            if other not in seen:
+                violations.append(f"cmake/layers.json: layer {layer}: unused edge: {layer} may use "
+                                  f"{other}, but no file of {layer} includes a header of {other}")
     return violations
 
 
@@ -170,8 +188,8 @@ def main():
             print(f"planted violation not caught: {e}")
         return 1 if missed else 0
     if violations:
-        print(f"{len(violations)} layer violation(s); the layers are in cmake/check_layers.py "
-              "and docs/architecture.md")
+        print(f"{len(violations)} layer violation(s); the layers are in cmake/layers.json "
+              "(docs/architecture.md#layers)")
         return 1
     print("layers: every include line respects the layers")
     return 0

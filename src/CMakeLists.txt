@@ -1,11 +1,19 @@
 # Adds a quadtrack library target `quadtrack_<name>` with alias quadtrack::<name>,
 # installed as the package component <name> (its own export set, so that
-# find_package(quadtrack COMPONENTS core) needs nothing but Eigen). Its public
-# headers are include/quadtrack/<name>/ unless HEADERS names other folders of
-# include/quadtrack/; private headers are included by repository path.
+# find_package(quadtrack COMPONENTS core) needs nothing but Eigen). <name> is a
+# layer of cmake/layers.json: its packages are looked for here and it is linked
+# to the layers it uses. Its public headers are include/quadtrack/<name>/ unless
+# HEADERS names other folders of include/quadtrack/ (NO_HEADERS: another
+# component installs them); private headers are included by repository path.
 function(quadtrack_library name)
-  cmake_parse_arguments(ARG "" "" "SOURCES;HEADERS" ${ARGN})
+  cmake_parse_arguments(ARG "NO_HEADERS" "" "SOURCES;HEADERS" ${ARGN})
+  if(NOT name IN_LIST QUADTRACK_LAYERS)
+    message(FATAL_ERROR "quadtrack_library(${name}): no layer '${name}' in cmake/layers.json")
+  endif()
+  quadtrack_find_layer_packages(${name})
   add_library(quadtrack_${name} ${ARG_SOURCES})
+  quadtrack_link_layers(quadtrack_${name} ${name})
+  set_property(GLOBAL APPEND PROPERTY QUADTRACK_COMPONENTS ${name})
   add_library(quadtrack::${name} ALIAS quadtrack_${name})
   set_target_properties(quadtrack_${name} PROPERTIES EXPORT_NAME ${name})
   target_compile_options(quadtrack_${name} PRIVATE ${QUADTRACK_WARNINGS})
@@ -18,7 +26,7 @@ function(quadtrack_library name)
           LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
   install(EXPORT quadtrack_${name}Targets NAMESPACE quadtrack::
           DESTINATION ${QUADTRACK_CMAKE_DIR})
-  if(NOT ARG_HEADERS)
+  if(NOT ARG_HEADERS AND NOT ARG_NO_HEADERS)
     set(ARG_HEADERS ${name})
   endif()
   foreach(dir ${ARG_HEADERS})
@@ -53,16 +61,8 @@ target_link_libraries(quadtrack_core PUBLIC Eigen3::Eigen)
 
 # Parallel loops (a worker pool) for the tuners and verifiers; the core has none.
 # Its header is include/quadtrack/common/parallel.hpp, installed with the core's.
-add_library(quadtrack_parallel common/parallel.cpp)
-add_library(quadtrack::parallel ALIAS quadtrack_parallel)
-set_target_properties(quadtrack_parallel PROPERTIES EXPORT_NAME parallel)
-target_compile_options(quadtrack_parallel PRIVATE ${QUADTRACK_WARNINGS})
-target_include_directories(quadtrack_parallel PUBLIC
-  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+quadtrack_library(parallel SOURCES common/parallel.cpp NO_HEADERS)
 target_link_libraries(quadtrack_parallel PUBLIC Threads::Threads)
-install(TARGETS quadtrack_parallel EXPORT quadtrack_parallelTargets
-        ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
-install(EXPORT quadtrack_parallelTargets NAMESPACE quadtrack:: DESTINATION ${QUADTRACK_CMAKE_DIR})
 
 # Files: YAML descriptions, JSON/CSV results.
 quadtrack_library(io SOURCES
@@ -72,7 +72,7 @@ quadtrack_library(io SOURCES
   io/files.cpp
   io/results.cpp
   io/walk_results.cpp)
-target_link_libraries(quadtrack_io PUBLIC quadtrack_core yaml-cpp nlohmann_json::nlohmann_json)
+target_link_libraries(quadtrack_io PUBLIC yaml-cpp nlohmann_json::nlohmann_json)
 
 # Jobs that write results folders and figures (what the CLI and examples call).
 quadtrack_library(app SOURCES
@@ -81,7 +81,6 @@ quadtrack_library(app SOURCES
   app/paper_job.cpp
   app/planner_bench.cpp
   app/walk_job.cpp)
-target_link_libraries(quadtrack_app PUBLIC quadtrack_io)
 
 # Scale-out over MPI ranks (src/mpi/): with MPI when found (QUADTRACK_WITH_MPI),
 # else one rank of one; the tuners and verifiers use it either way.

@@ -97,8 +97,8 @@ if(QUADTRACK_WITH_VISION AND QUADTRACK_WITH_TUNE AND QUADTRACK_WITH_VERIFY)
   add_dependencies(robust_cli_tests quadtrack)
 endif()
 
-# The layer check (cmake/check_layers.py) on the tree, and on a tree with
-# planted violations that it must catch.
+# The layer check (cmake/check_layers.py, against cmake/layers.json) on the tree,
+# and on a tree with planted violations that it must catch.
 find_package(Python3 REQUIRED COMPONENTS Interpreter)
 add_test(NAME layers_every_include_line_respects_the_layers
          COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/cmake/check_layers.py ${PROJECT_SOURCE_DIR})
@@ -107,7 +107,8 @@ add_test(NAME layers_planted_violations_are_caught
                  ${CMAKE_CURRENT_SOURCE_DIR}/data/layers/planted
                  --expect-violation "core may not use cli"
                  --expect-violation "core may not include <opencv2/core.hpp>"
-                 --expect-violation "public headers may not include <nlopt.hpp>")
+                 --expect-violation "public headers may not include <nlopt.hpp>"
+                 --expect-violation "unused edge: tune may use mpi, but no file of tune includes")
 
 # The docs: every `$ quadtrack ...` example of README.md and docs/ run and its
 # output compared with the page (cmake/check_docs_examples.py), and the checker
@@ -130,7 +131,7 @@ add_test(NAME docs_checker_fails_on_stale_examples
                  --expect-mismatch "stale.md:28: '$ quadtrack plan --scenario examples/config/no_such_scenario.yaml' exited 2")
 # Real --json outputs and written files of every command family, and the
 # example YAML inputs, against docs/schemas/ (cmake/check_schemas.py); the
-# layer diagram of docs/architecture.md against cmake/check_layers.py's LAYERS.
+# layer diagram and the components table of docs/architecture.md against cmake/layers.json.
 add_test(NAME docs_schemas_every_output_and_input_validates
          COMMAND ${QUADTRACK_DOCS_PYTHON} ${PROJECT_SOURCE_DIR}/cmake/check_schemas.py
                  --bin $<TARGET_FILE_DIR:quadtrack> --root ${PROJECT_SOURCE_DIR})

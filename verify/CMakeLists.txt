@@ -1,9 +1,7 @@
 # quadtrack::verify: reachability envelope (Ipopt), Lyapunov-decrease and
-# descent verification. Needs core only; Ipopt and NLopt stay private (no
-# public header includes them).
-find_package(PkgConfig REQUIRED)
-pkg_check_modules(IPOPT REQUIRED IMPORTED_TARGET ipopt)
-find_package(NLopt REQUIRED)
+# descent verification, certificates. Its layers (core, io for the results'
+# JSON, parallel, mpi) and packages are in cmake/layers.json; Ipopt and NLopt
+# stay private (no public header includes them).
 
 quadtrack_library(verify SOURCES
   leg_derivatives.cpp
@@ -18,5 +16,4 @@ quadtrack_library(verify SOURCES
 # The interval enclosures (interval.hpp) assume that each line's operations are
 # rounded one by one: no fused multiply-add.
 target_compile_options(quadtrack_verify PRIVATE -ffp-contract=off)
-target_link_libraries(quadtrack_verify PUBLIC quadtrack_core quadtrack_io
-                      PRIVATE PkgConfig::IPOPT NLopt::nlopt quadtrack_parallel quadtrack_mpi)
+target_link_libraries(quadtrack_verify PRIVATE PkgConfig::IPOPT NLopt::nlopt)

@@ -1,8 +1,8 @@
-# quadtrack::loop: the walk under physics closed through the ceiling camera
-# (issue 10 §2-3): the vision renderer and detector at every frame, a pose
-# filter, replanning. Needs physics and vision; the CLI uses it.
+# quadtrack::loop: the walk under physics closed through the ceiling camera:
+# the vision renderer and detector at every frame, a pose filter, replanning.
+# Uses core, physics and vision (cmake/layers.json); the CLI uses it.
 quadtrack_library(loop SOURCES
   pose_filter.cpp
   ceiling_camera.cpp
   closed_loop.cpp)
-target_link_libraries(quadtrack_loop PUBLIC quadtrack_physics quadtrack_vision PRIVATE opencv_imgproc)
+target_link_libraries(quadtrack_loop PRIVATE opencv_imgproc)

@@ -1,7 +1,7 @@
-# quadtrack::physics: the robot under MuJoCo 2.2 (issue 10). MJCF from the
-# robot description, the walk replayed under rigid-body physics, MuJoCo's own
+# quadtrack::physics: the robot under MuJoCo 2.2. MJCF from the robot
+# description, the walk replayed under rigid-body physics, MuJoCo's own
 # offscreen renderer through EGL (Mesa's surfaceless platform: no display).
-# The core does not depend on it; the CLI does.
+# Its layers and packages are in cmake/layers.json; the core does not depend on it.
 quadtrack_library(physics SOURCES
   model.cpp
   simulation.cpp
@@ -10,5 +10,4 @@ quadtrack_library(physics SOURCES
   physics_config.cpp
   walk_physics.cpp)
 # Public headers need Eigen only; MuJoCo stays inside.
-find_package(OpenGL REQUIRED COMPONENTS EGL OpenGL)
-target_link_libraries(quadtrack_physics PUBLIC quadtrack_io PRIVATE mujoco::mujoco OpenGL::EGL OpenGL::OpenGL)
+target_link_libraries(quadtrack_physics PRIVATE mujoco::mujoco OpenGL::EGL OpenGL::OpenGL)

@@ -1,8 +1,6 @@
-# quadtrack::vision: the ceiling camera (issue 3). Colour recognition, the
-# floor homography (Ceres), camera calibration and a synthetic camera (OpenCV).
-# The core does not depend on it; the CLI does.
-find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs calib3d aruco videoio)
-find_package(Ceres 2 REQUIRED)
+# quadtrack::vision: the ceiling camera. Colour recognition, the floor
+# homography (Ceres), camera calibration and a synthetic camera (OpenCV). Its
+# layers and packages are in cmake/layers.json; the core does not depend on it.
 
 quadtrack_library(vision SOURCES
   camera.cpp
@@ -19,8 +17,8 @@ quadtrack_library(vision SOURCES
   vision_json.cpp
   image_run.cpp
   walk_animation.cpp)
-# Public headers use cv::Mat (opencv_core) and the io layer; imgproc, codecs,
-# calib3d, aruco, videoio and Ceres stay inside.
+# Public headers use cv::Mat (opencv_core); imgproc, codecs, calib3d, aruco,
+# videoio and Ceres stay inside.
 target_link_libraries(quadtrack_vision
-  PUBLIC quadtrack_io opencv_core
+  PUBLIC opencv_core
   PRIVATE opencv_imgproc opencv_imgcodecs opencv_calib3d opencv_aruco opencv_videoio Ceres::ceres)
