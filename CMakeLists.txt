@@ -67,6 +67,15 @@ endif()
 
 include(GNUInstallDirs)
 
+# Precompiled headers per target (cmake/quadtrack_layers.cmake), off by
+# default: with GCC 12 here they barely pay. Measured cold, Release, -j1, both
+# builds side by side: the core's 18 files took 0.89x the time with them (the
+# .gch itself costing as much as two files), io's 6 files 1.66x (its .gch costs
+# more than the parsing it saves), because these files' time goes to template
+# instantiation and optimisation, not to reading headers. Under ccache they
+# would also miss unless its sloppiness is set for them (pch_defines,time_macros).
+option(QUADTRACK_PRECOMPILE_HEADERS "Precompile the standard and third-party headers per target" OFF)
+
 # Every quadtrack target compiles with these.
 set(QUADTRACK_WARNINGS -Wall -Wextra -Wpedantic)
 

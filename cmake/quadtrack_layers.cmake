@@ -19,7 +19,7 @@ function(_quadtrack_json_list out json)
 endfunction()
 
 # Sets QUADTRACK_LAYERS (in dependency order) and, for each layer L,
-# QUADTRACK_LAYER_<L>_USES, _WHEN, _DIR, _INSTALLED and _PACKAGES (each package
+# QUADTRACK_LAYER_<L>_USES, _WHEN, _EXTERNAL, _DIR, _INSTALLED and _PACKAGES (each package
 # one element "find|<find_package arguments>|<if>" or "pkg_config|<prefix> <module>|<if>").
 function(quadtrack_read_layers file)
   file(READ ${file} json)
@@ -32,6 +32,7 @@ function(quadtrack_read_layers file)
     list(APPEND names ${name})
     _quadtrack_json_list(uses "${json}" layers ${i} uses)
     _quadtrack_json_list(when "${json}" layers ${i} when)
+    _quadtrack_json_list(external "${json}" layers ${i} external)
     string(JSON dir GET "${json}" layers ${i} dir)
     string(JSON installed ERROR_VARIABLE missing GET "${json}" layers ${i} installed)
     if(missing)
@@ -62,6 +63,7 @@ function(quadtrack_read_layers file)
     endforeach()
     set(QUADTRACK_LAYER_${name}_USES "${uses}" PARENT_SCOPE)
     set(QUADTRACK_LAYER_${name}_WHEN "${when}" PARENT_SCOPE)
+    set(QUADTRACK_LAYER_${name}_EXTERNAL "${external}" PARENT_SCOPE)
     set(QUADTRACK_LAYER_${name}_DIR "${dir}" PARENT_SCOPE)
     set(QUADTRACK_LAYER_${name}_INSTALLED "${installed}" PARENT_SCOPE)
     set(QUADTRACK_LAYER_${name}_PACKAGES "${packages}" PARENT_SCOPE)
@@ -184,4 +186,37 @@ function(quadtrack_package_components out)
                        "set(_quadtrack_packages_${layer} ${packages})\n")
   endforeach()
   set(${out} "${text}" PARENT_SCOPE)
+endfunction()
+
+# Precompiled headers (QUADTRACK_PRECOMPILE_HEADERS): the standard library and
+# the heavy third-party headers most files of a target include, parsed once per
+# target instead of once per file. A layer's precompiled headers are only those
+# of the libraries its "external" allows, so a file still cannot use a library
+# its layer may not (and check_layers.py reads the include lines themselves).
+# Ceres, MuJoCo and yaml-cpp are included by two to six files each: not worth a
+# precompiled header in every file of their targets (and glog's CHECK macros
+# would reach files that never included Ceres).
+set(QUADTRACK_PCH_std <algorithm> <array> <cmath> <cstdint> <filesystem> <fstream> <functional>
+    <limits> <map> <memory> <optional> <random> <sstream> <stdexcept> <string> <vector>)
+set(QUADTRACK_PCH_eigen <Eigen/Core> <Eigen/Geometry> <Eigen/LU> <Eigen/SVD> <Eigen/Eigenvalues>)
+set(QUADTRACK_PCH_json <nlohmann/json.hpp>)
+set(QUADTRACK_PCH_opencv <opencv2/core.hpp> <opencv2/imgproc.hpp>)
+set(QUADTRACK_PCH_cli11 <CLI/CLI.hpp>)
+set(QUADTRACK_PCH_doctest <doctest/doctest.h>)
+set(QUADTRACK_PCH_rapidcheck <rapidcheck.h>)
+
+# Precompiles, for `target`, the headers of the standard library and of each
+# library named (names of cmake/layers.json's "external", plus doctest and
+# rapidcheck for the tests) that has a QUADTRACK_PCH_<name> list.
+function(quadtrack_precompile_headers target)
+  if(NOT QUADTRACK_PRECOMPILE_HEADERS)
+    return()
+  endif()
+  set(headers ${QUADTRACK_PCH_std})
+  foreach(library IN LISTS ARGN)
+    if(DEFINED QUADTRACK_PCH_${library})
+      list(APPEND headers ${QUADTRACK_PCH_${library}})
+    endif()
+  endforeach()
+  target_precompile_headers(${target} PRIVATE ${headers})
 endfunction()

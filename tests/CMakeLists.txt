@@ -17,6 +17,11 @@ function(quadtrack_test_binary name)
   add_executable(${name} ${ARG_SOURCES})
   target_compile_options(${name} PRIVATE ${QUADTRACK_WARNINGS})
   target_link_libraries(${name} PRIVATE quadtrack_test_support ${ARG_LIBS})
+  set(pch eigen json doctest rapidcheck)
+  if(quadtrack_cli IN_LIST ARG_LIBS)
+    list(APPEND pch cli11)
+  endif()
+  quadtrack_precompile_headers(${name} ${pch})
   # A fixed rapidcheck seed keeps CI reproducible; override RC_PARAMS to explore.
   doctest_discover_tests(${name} TEST_PREFIX "${name}: "
                          WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}

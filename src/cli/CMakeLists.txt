@@ -7,6 +7,7 @@ target_include_directories(quadtrack_cli PUBLIC ${PROJECT_SOURCE_DIR})
 # Every built layer the CLI uses (cmake/layers.json).
 quadtrack_link_layers(quadtrack_cli cli OPTIONAL)
 target_link_libraries(quadtrack_cli PUBLIC CLI11::CLI11)
+quadtrack_precompile_headers(quadtrack_cli ${QUADTRACK_LAYER_cli_EXTERNAL})
 
 if(QUADTRACK_WITH_VISION)
   target_sources(quadtrack_cli PRIVATE cmd_vision.cpp walk_video.cpp)
