@@ -51,6 +51,7 @@ EXTERNAL = {
     "nlopt.hpp": "nlopt", "nlopt.h": "nlopt",
     "coin-or": "ipopt", "coin": "ipopt", "IpTNLP.hpp": "ipopt", "IpIpoptApplication.hpp": "ipopt",
     "mujoco": "mujoco", "EGL": "opengl", "GL": "opengl", "mpi.h": "mpi", "boost": "boost",
+    "pybind11": "pybind11", "Python.h": "pybind11",
     "sys": "posix", "unistd.h": "posix", "fcntl.h": "posix", "signal.h": "posix",
     "dirent.h": "posix", "errno.h": "posix", "poll.h": "posix", "spawn.h": "posix",
 }
