@@ -104,6 +104,7 @@ void registerCommands(Registry& registry) {
 #else
   registerPhysicsUnavailable(registry);
 #endif
+  registerSchemaCommand(registry);
 }
 
 // The chosen command, its errors turned into one line and an exit code.
@@ -137,7 +138,8 @@ int runCli(int argc, const char* const* argv, std::ostream& out, std::ostream& e
   app.set_version_flag("--version", "quadtrack 0.1.0");
 
   std::optional<Action> chosen;
-  Registry registry{app, [&chosen](Action action) { chosen = std::move(action); }, {}, {}, {}};
+  Registry registry{app, [&chosen](Action action) { chosen = std::move(action); }, {}, {}, {},
+                    io::inputFormats()};
   registerCommands(registry);
 
   Streams streams{out, err};

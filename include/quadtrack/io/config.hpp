@@ -17,6 +17,13 @@ namespace quadtrack::io {
 struct LegConfig {
   LegParams leg;
   ControllerParams controller;
+
+  template <typename Archive>
+  static void Describe(Archive& a) {
+    a(fields::field(kLegSection, &LegConfig::leg).doc("the leg of eq. (9)"));
+    a(fields::field(kControllerSection, &LegConfig::controller)
+          .doc("the tracking controller of eqs. (12)-(18)"));
+  }
 };
 
 /// The planner section of a scenario YAML on its own (`planner: {eta, zeta,
@@ -25,6 +32,14 @@ struct LegConfig {
 struct PlannerConfig {
   FieldParams field;
   PlannerParams planner;
+
+  template <typename Archive>
+  static void Describe(Archive& a) {
+    a(fields::group<PlannerConfig>(kPlannerSection,
+                                   "the potential's gains and the planner's settings",
+                                   fields::flatten(&PlannerConfig::field),
+                                   fields::flatten(&PlannerConfig::planner)));
+  }
 };
 
 Scenario loadScenario(const std::string& path);
