@@ -47,6 +47,7 @@ quadtrack_library(core
     walk/swing.cpp
     walk/gait_schedule.cpp
     walk/walk.cpp
+    walk/servo.cpp
     walk/default_robot.cpp
   HEADERS common field plan gait leg control paper walk)
 target_link_libraries(quadtrack_core PUBLIC Eigen3::Eigen)

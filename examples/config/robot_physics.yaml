@@ -20,7 +20,10 @@ gait:
   cycle_time: 2.0            # one crab step, every leg swings once [s]
   sway: true                 # shift the CoM into the next support triangle
   min_margin: 0.02           # required static stability margin [m]
-controller: {K: [5.0, 5.0, 5.0], dt: 0.001, integrator: rk4}
+servos:                      # each joint's servo (joints 1..3 of every leg); the defaults:
+  max_speed: 6.16            # [rad/s] a standard hobby servo (MG996R: 0.17 s/60 deg at 4.8 V)
+  max_torque: 0.922          # [N m] (MG996R: 9.4 kgf cm stall at 4.8 V)
+controller: {K: [5.0, 5.0, 5.0], dt: 0.001, integrator: rk4}   # rate limit: servos.max_speed
 physics:
   link_masses: [0.03, 0.05, 0.06]
   foot_mass: 0.005

@@ -80,9 +80,13 @@ json physicsJson(const physics::PhysicsRobot& robot, const physics::PhysicsRepor
               {"mean_foot_slip", r.mean_foot_slip_m},
               {"path_deviation", r.path_deviation_m},
               {"final_deviation", r.final_deviation_m},
-              {"min_contact_margin", r.min_contact_margin_m},
+              {"min_contact_margin", nullable(r.min_contact_margin_m)},
+              {"min_contact_margin_why_null", std::isfinite(r.min_contact_margin_m)
+                                                  ? json(nullptr)
+                                                  : json("no foot touched the floor at t = " +
+                                                         formatNumber(r.min_margin_time_s) + " s")},
               {"min_margin_time", r.min_margin_time_s},
-              {"min_stance_normal_force", r.min_stance_normal_force_N},
+              {"min_stance_normal_force", nullable(r.min_stance_normal_force_N)},
               {"min_stance_normal_force_time", r.min_stance_normal_force_time_s},
               {"min_stance_normal_force_leg", r.min_stance_normal_force_leg >= 0
                                                   ? json(robot.legs[static_cast<std::size_t>(r.min_stance_normal_force_leg)].name)
@@ -92,11 +96,19 @@ json physicsJson(const physics::PhysicsRobot& robot, const physics::PhysicsRepor
               {"stance_contact_loss_time", r.stance_contact_loss_time_s},
               {"stance_contact_loss_lead", nullable(r.stance_contact_loss_lead_s)},
               {"touch_downs", r.contacts},
+              {"max_joint_torque", r.max_joint_torque_N_m},
+              {"max_joint_torque_time", r.max_joint_torque_time_s},
+              {"max_joint_torque_at", {{"leg", robot.legs[static_cast<std::size_t>(r.max_joint_torque_leg)].name},
+                                       {"joint", r.max_joint_torque_joint + 1}}},
+              {"max_joint_speed", r.max_joint_speed_rad_s},
+              {"max_joint_speed_time", r.max_joint_speed_time_s},
+              {"max_joint_speed_at", {{"leg", robot.legs[static_cast<std::size_t>(r.max_joint_speed_leg)].name},
+                                      {"joint", r.max_joint_speed_joint + 1}}},
               {"final_distance", (r.final_com_W_m.head<2>() - goal_W).norm()},
               {"simulated_time", r.simulated_time_s},
               {"wall_time", wall_s},
               {"cpu_time", cpu_s},
-              {"real_time_factor", cpu_s > 0 ? r.simulated_time_s / cpu_s : 0.0},
+              {"real_time_factor", cpu_s > 0 ? json(r.simulated_time_s / cpu_s) : json(nullptr)},
               {"model", {{"kp", robot.physics.kp_N_m_rad},
                          {"kv", robot.physics.kv_N_m_s_rad},
                          {"friction", robot.physics.friction},
@@ -112,7 +124,7 @@ std::string physicsCsv(const physics::PhysicsWalkResult& w, std::size_t legs) {
   for (const physics::PhysicsSample& s : w.samples) {
     c << s.t_s << "," << s.com_body_W_m.x() << "," << s.com_body_W_m.y() << "," << s.com_body_W_m.z() << ","
       << s.com_plan_W_m.x() << "," << s.com_plan_W_m.y() << "," << s.roll_rad << "," << s.pitch_rad << ","
-      << s.yaw_rad << "," << (std::isfinite(s.contact_margin_m) ? s.contact_margin_m : -1.0);
+      << s.yaw_rad << "," << (std::isfinite(s.contact_margin_m) ? s.contact_margin_m : std::nan(""));
     for (std::size_t i = 0; i < legs; ++i) c << "," << (s.in_contact[i] ? 1 : 0) << "," << s.normal_force_N[i];
     c << "\n";
   }
@@ -424,6 +436,8 @@ void registerPhysicsCommands(Registry& registry) {
            << fixed(1e3 * r.longest_stance_contact_loss_s, 0) << " ms, " << fixed(1e3 * r.stance_contact_loss_time_s, 0)
            << " ms in all, every one within " << (std::isfinite(r.stance_contact_loss_lead_s) ? fixed(1e3 * r.stance_contact_loss_lead_s, 0) + " ms" : std::string("-"))
            << " before that foot's lift-off)";
+    line << "; servos max " << fixed(r.max_joint_torque_N_m, 3) << " N m at t = " << fixed(r.max_joint_torque_time_s, 3)
+         << " s, " << fixed(r.max_joint_speed_rad_s, 2) << " rad/s at t = " << fixed(r.max_joint_speed_time_s, 3) << " s";
     add.lines.insert(add.lines.begin(), line.str());
     texts.emplace_back("physics.csv", physicsCsv(*result, robot.legs.size()));
     texts.emplace_back("slip.csv", slipCsv(*result, robot));

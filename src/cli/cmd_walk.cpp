@@ -32,6 +32,12 @@ std::string beyondReachLine(const app::WalkInputs& in, const ReachViolation& v) 
   return s.str();
 }
 
+// One line: the key to change and the servos' limit.
+std::string beyondServosLine(const app::WalkInputs& in, const ServoViolation& v) {
+  return "quadtrack walk: " + in.robot_source + ": " + v.key + ": expected " + v.expected +
+         ", found " + v.found;
+}
+
 void printWalk(std::ostream& out, const app::WalkInputs& in, const app::WalkOutcome& o) {
   const WalkResult& w = o.walk;
   const GaitParams& g = w.schedule.gait;
@@ -58,7 +64,13 @@ void printWalk(std::ostream& out, const app::WalkInputs& in, const app::WalkOutc
                        : std::string("four feet down"));
   }
   out << "\n       max tracking error " << w.max_tracking_error_m << " m; max joint speed "
-      << w.max_joint_speed_rad_s << " rad/s; joint-limit hits " << w.joint_limit_hits << "\n";
+      << w.max_joint_speed_rad_s << " rad/s at t = " << w.max_joint_speed_time_s
+      << " s; joint-limit hits " << w.joint_limit_hits << "\n";
+  const ServoDemand& d = w.servo_demand;
+  out << "servos: planned joint speed max " << d.speed.value << " rad/s (" << d.speed.ratio
+      << " of max_speed) at t = " << d.speed.t_s << " s; quasi-static torque max " << d.torque.value
+      << " N m (" << d.torque.ratio << " of max_torque) at t = " << d.torque.t_s
+      << " s; shortest cycle time within the servos " << d.min_cycle_time_s << " s\n";
 }
 
 }  // namespace
@@ -101,6 +113,10 @@ void registerWalkCommands(Registry& registry) {
       const app::WalkOutcome outcome = app::computeWalk(in);
       if (outcome.walk.beyond_reach) {
         s.err << beyondReachLine(in, *outcome.walk.beyond_reach) << "\n";
+        return kExitBadInput;
+      }
+      if (outcome.walk.beyond_servos) {
+        s.err << beyondServosLine(in, *outcome.walk.beyond_servos) << "\n";
         return kExitBadInput;
       }
       std::optional<WalkAddition> addition;

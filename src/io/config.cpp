@@ -215,6 +215,22 @@ BodyParams readBody(const YamlNode& body) {
   return b;
 }
 
+// The `servos` section: joints 1..3 of every leg, a number (all three) or
+// three numbers per key (leg/robot.hpp's ServoParams).
+ServoParams readServos(const YamlNode& servos) {
+  servos.requireMap({"max_speed", "max_torque"});
+  ServoParams p;
+  const auto read = [&servos](const char* key, Eigen::Vector3d& value) {
+    const std::optional<YamlNode> n = servos.optionalChild(key);
+    if (!n) return;
+    value = n->isSequence() ? Eigen::Vector3d(n->asVector<3>())
+                            : Eigen::Vector3d::Constant(n->asPositiveDouble());
+  };
+  read("max_speed", p.max_speed_rad_s);
+  read("max_torque", p.max_torque_N_m);
+  return p;
+}
+
 GaitParams readGait(const YamlNode& gait) {
   gait.requireMap({"order", "duty_factor", "swing_height", "cycle_time", "sway", "min_margin"});
   GaitParams g;
@@ -237,7 +253,7 @@ GaitParams readGait(const YamlNode& gait) {
 RobotDescription readRobotDescription(const YamlNode& root, bool walk, bool allow_unstable) {
   // `physics` is quadtrack::physics' own section (physics/physics_config.hpp),
   // read by `walk --physics` and `export mjcf`.
-  root.requireMap({"leg", "hips", "body", "gait", "controller", "physics"});
+  root.requireMap({"leg", "hips", "body", "gait", "controller", "physics", "servos"});
   std::optional<LegParams> shared;
   if (auto leg = root.optionalChild("leg")) shared = readLeg(*leg);
   const YamlNode hips = root.child("hips");
@@ -265,6 +281,7 @@ RobotDescription readRobotDescription(const YamlNode& root, bool walk, bool allo
     }
     d.robot.legs.push_back(leg);
   }
+  if (auto servos = root.optionalChild("servos")) d.robot.servos = readServos(*servos);
   if (walk) {
     d.robot.body = readBody(root.child("body"));
     d.gait = readGait(root.child("gait"));

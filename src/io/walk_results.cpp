@@ -49,6 +49,27 @@ nlohmann::json walkJson(const RobotDescription& robot, const WalkResult& w) {
   }
   j["max_tracking_error"] = w.max_tracking_error_m;
   j["max_joint_speed"] = w.max_joint_speed_rad_s;
+  j["max_joint_speed_time"] = w.max_joint_speed_time_s;
+  const ServoDemand& demand = w.servo_demand;
+  const auto peak = [&robot](const ServoPeak& p) {
+    return nlohmann::json{{"value", p.value},
+                          {"ratio", p.ratio},
+                          {"t", p.t_s},
+                          {"leg", robot.robot.legs[static_cast<std::size_t>(p.leg)].name},
+                          {"joint", p.joint + 1}};
+  };
+  const bool planned = demand.samples > 0;  // not computed for a walk beyond reach
+  j["max_joint_torque"] = planned ? nlohmann::json(demand.torque.value) : nlohmann::json(nullptr);
+  j["max_joint_torque_time"] = planned ? nlohmann::json(demand.torque.t_s) : nlohmann::json(nullptr);
+  const ServoParams& sv = robot.robot.servos;
+  j["servos"] = {
+      {"max_speed", {sv.max_speed_rad_s(0), sv.max_speed_rad_s(1), sv.max_speed_rad_s(2)}},
+      {"max_torque", {sv.max_torque_N_m(0), sv.max_torque_N_m(1), sv.max_torque_N_m(2)}},
+      {"planned_speed", planned ? peak(demand.speed) : nlohmann::json(nullptr)},
+      {"quasi_static_torque", planned ? peak(demand.torque) : nlohmann::json(nullptr)},
+      {"min_cycle_time", planned ? nlohmann::json(demand.min_cycle_time_s) : nlohmann::json(nullptr)},
+      {"why_null", planned ? nlohmann::json(nullptr)
+                           : nlohmann::json("the schedule leaves the reach envelope: not checked")}};
   j["joint_limit_hits"] = w.joint_limit_hits;
   j["body_path_length"] = w.body_path_length_m;
   const GaitParams& g = w.schedule.gait;

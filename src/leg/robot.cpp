@@ -43,6 +43,10 @@ void validate(const RobotParams& robot) {
     requirePositive("body.size[" + std::to_string(k) + "]", body.size_m(k));
   }
   if (!std::isnan(body.standing_height_m)) requirePositive("body.standing_height", body.standing_height_m);
+  for (int k = 0; k < 3; ++k) {
+    requirePositive("servos.max_speed[" + std::to_string(k) + "]", robot.servos.max_speed_rad_s(k));
+    requirePositive("servos.max_torque[" + std::to_string(k) + "]", robot.servos.max_torque_N_m(k));
+  }
 }
 
 RobotParams singleLegRobot(const LegParams& leg, const std::string& name) {

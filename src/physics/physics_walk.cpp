@@ -168,6 +168,24 @@ void WalkMonitor::observe(double t, const SimState& s, const JointCommand& cmd,
     r.min_contact_margin_m = margin;
     r.min_margin_time_s = t;
   }
+  // A state without joint readings (a monitor fed by hand) has no servo measures.
+  const bool joints = s.tau_N_m.size() == legs && s.qdot_rad_s.size() == legs;
+  for (std::size_t i = 0; joints && i < legs; ++i)
+    for (int k = 0; k < 3; ++k) {
+      const double tau = std::abs(s.tau_N_m[i](k)), speed = std::abs(s.qdot_rad_s[i](k));
+      if (tau > r.max_joint_torque_N_m) {
+        r.max_joint_torque_N_m = tau;
+        r.max_joint_torque_time_s = t;
+        r.max_joint_torque_leg = static_cast<int>(i);
+        r.max_joint_torque_joint = k;
+      }
+      if (speed > r.max_joint_speed_rad_s) {
+        r.max_joint_speed_rad_s = speed;
+        r.max_joint_speed_time_s = t;
+        r.max_joint_speed_leg = static_cast<int>(i);
+        r.max_joint_speed_joint = k;
+      }
+    }
   const double roll = s.roll_rad(), pitch = s.pitch_rad();
   r.max_roll_rad = std::max(r.max_roll_rad, std::abs(roll));
   r.max_pitch_rad = std::max(r.max_pitch_rad, std::abs(pitch));
@@ -199,11 +217,11 @@ PhysicsWalkResult WalkMonitor::finish() {
   }
   r.mean_foot_slip_m =
       result_.contacts.empty() ? 0.0 : slip_sum / static_cast<double>(result_.contacts.size());
-  if (!std::isfinite(r.min_stance_normal_force_N)) r.min_stance_normal_force_N = 0.0;
+  if (!std::isfinite(r.min_stance_normal_force_N))
+    r.min_stance_normal_force_N = std::numeric_limits<double>::quiet_NaN();
   // A loss in a stance the walk ended in (no lift-off after it): no lead.
   for (double first : first_loss_)
     if (first >= 0) r.stance_contact_loss_lead_s = std::numeric_limits<double>::infinity();
-  if (!std::isfinite(r.min_contact_margin_m)) r.min_contact_margin_m = -1.0;
   return std::move(result_);
 }
 

@@ -14,7 +14,7 @@ constexpr const char* kModelName = "quadtrack.xml";
 
 // The indices of one leg in the model.
 struct LegIds {
-  int qpos[3], dof[3], act_pos[3], act_vel[3];
+  int qpos[3], dof[3], act[3];
   int foot_geom;
 };
 
@@ -75,8 +75,7 @@ Simulation::Simulation(const PhysicsRobot& robot)
       const int j = requireId(m, mjOBJ_JOINT, joint);
       ids.qpos[k] = m->jnt_qposadr[j];
       ids.dof[k] = m->jnt_dofadr[j];
-      ids.act_pos[k] = requireId(m, mjOBJ_ACTUATOR, joint + "_pos");
-      ids.act_vel[k] = requireId(m, mjOBJ_ACTUATOR, joint + "_vel");
+      ids.act[k] = requireId(m, mjOBJ_ACTUATOR, joint + "_servo");
     }
     ids.foot_geom = requireId(m, mjOBJ_GEOM, leg.name + "_foot");
     impl_->legs.push_back(ids);
@@ -111,10 +110,14 @@ void Simulation::reset(const Eigen::Vector2d& xy_W_m, double yaw_rad,
 void Simulation::command(const std::vector<Eigen::Vector3d>& q_rad,
                          const std::vector<Eigen::Vector3d>& qdot_rad_s) {
   mjData* d = impl_->d;
+  // The servo's set point (model.cpp): q_cmd + (kv/kp) qdot_cmd, the speed
+  // within the servo's max_speed.
+  const PhysicsParams& p = robot_.physics;
   for (std::size_t i = 0; i < impl_->legs.size(); ++i)
     for (int k = 0; k < 3; ++k) {
-      d->ctrl[impl_->legs[i].act_pos[k]] = q_rad.at(i)(k);
-      d->ctrl[impl_->legs[i].act_vel[k]] = qdot_rad_s.at(i)(k);
+      const double limit = robot_.servos.max_speed_rad_s(k);
+      const double qdot = std::clamp(qdot_rad_s.at(i)(k), -limit, limit);
+      d->ctrl[impl_->legs[i].act[k]] = q_rad.at(i)(k) + p.kv_N_m_s_rad / p.kp_N_m_rad * qdot;
     }
 }
 
@@ -151,7 +154,7 @@ SimState Simulation::state() const {
     for (int k = 0; k < 3; ++k) {
       s.q_rad[i](k) = d->qpos[ids.qpos[k]];
       s.qdot_rad_s[i](k) = d->qvel[ids.dof[k]];
-      s.tau_N_m[i](k) = d->actuator_force[ids.act_pos[k]] + d->actuator_force[ids.act_vel[k]];
+      s.tau_N_m[i](k) = d->actuator_force[ids.act[k]];
     }
     const int g = ids.foot_geom;
     s.foot_W_m[i] = Eigen::Vector3d(d->geom_xpos[3 * g], d->geom_xpos[3 * g + 1], d->geom_xpos[3 * g + 2]);

@@ -10,6 +10,7 @@ PhysicsRobot physicsRobot(const RobotParams& robot, const PhysicsParams& physics
   out.body.mass_kg = robot.body.mass_kg;
   out.body.com_B_m = robot.body.com_B_m;
   out.body.size_m = robot.body.size_m;
+  out.servos = robot.servos;
   for (const RobotLeg& leg : robot.legs)
     out.legs.push_back(PhysicsLeg{leg.name, leg.p_BH_m, hipRotation(leg), leg.leg});
   out.body.standing_height_m = quadtrack::standingBodyHeight(robot);

@@ -212,6 +212,12 @@ void validate(const RobotDescription& d, bool allow_unstable) {
   ControllerParams controller = d.controller;
   controller.duration_s = std::max(controller.duration_s, controller.dt_s);  // not used
   validate(controller);
+  if (std::isfinite(d.controller.max_joint_speed_rad_s) &&
+      d.controller.max_joint_speed_rad_s != walkController(d).max_joint_speed_rad_s)
+    throw ParamError("controller.max_joint_speed",
+                     "no rate limit of its own in a walking robot (the servos' max_speed, "
+                     "servos.max_speed, is the controller's: one number)",
+                     formatNumber(d.controller.max_joint_speed_rad_s) + " rad/s");
 
   const GaitParams& g = d.gait;
   if (!g.order.empty()) {

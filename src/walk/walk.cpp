@@ -34,6 +34,8 @@ const char* walkStatusName(WalkStatus status) {
       return "completed";
     case WalkStatus::kBeyondReach:
       return "beyond_reach";
+    case WalkStatus::kBeyondServos:
+      return "beyond_servos";
   }
   return "?";
 }
@@ -42,6 +44,7 @@ Walker::Walker(const RobotDescription& description, const GaitSchedule& schedule
                const WalkOptions& options)
     : description_(description), schedule_(schedule), options_(options) {
   validate(description_, options_.allow_unstable);
+  description_.controller = walkController(description_);
   for (int i = 0; i < kWalkLegs; ++i) {
     q_[i] = description_.robot.legs[i].leg.home_rad;
     R_HB_[i] = hipRotation(description_.robot.legs[i]).transpose();
@@ -187,6 +190,15 @@ WalkResult simulateWalk(const RobotDescription& d, const WalkPlan& plan,
     r.min_stability_margin_m = std::numeric_limits<double>::quiet_NaN();
     return r;
   }
+  r.servo_demand = servoDemand(d, s, options.reach_check_interval_s);
+  r.beyond_servos = checkServos(d, r.servo_demand);
+  if (r.beyond_servos) {
+    r.status = WalkStatus::kBeyondServos;
+    r.stable = false;
+    r.final_distance_m = (evaluate(s, 0.0).com_W.head<2>() - plan.goal_W).norm();
+    r.min_stability_margin_m = std::numeric_limits<double>::quiet_NaN();
+    return r;
+  }
 
   Walker walker(d, s, options);
   const long every = std::max(
@@ -206,7 +218,11 @@ WalkResult simulateWalk(const RobotDescription& d, const WalkPlan& plan,
       const double e = l.e_H.norm();
       r.max_tracking_error_per_leg_m[i] = std::max(r.max_tracking_error_per_leg_m[i], e);
       r.max_tracking_error_m = std::max(r.max_tracking_error_m, e);
-      r.max_joint_speed_rad_s = std::max(r.max_joint_speed_rad_s, l.qdot_rad_s.cwiseAbs().maxCoeff());
+      const double speed = l.qdot_rad_s.cwiseAbs().maxCoeff();
+      if (speed > r.max_joint_speed_rad_s) {
+        r.max_joint_speed_rad_s = speed;
+        r.max_joint_speed_time_s = w.t_s;
+      }
       clamped = clamped || l.at_joint_limit;
     }
     if (clamped) ++r.joint_limit_hits;

@@ -48,7 +48,28 @@ TEST_CASE("the loaded model has the robot file's masses, inertia, limits, fricti
     CHECK(sim.geomFriction(leg.name + "_foot") == doctest::Approx(0.7));
   }
   CHECK(sim.jointRange("rear_left_q2")(0) == doctest::Approx(-1.2));
-  CHECK(sim.actuatorCount() == 24);  // a position and a velocity servo per joint
+  CHECK(sim.actuatorCount() == 12);  // one servo per joint
+}
+
+TEST_CASE("each joint's servo gives at most its max_torque and follows at most its max_speed") {
+  PhysicsRobot robot = test::paperPhysicsRobot();
+  robot.servos.max_torque_N_m = Eigen::Vector3d(0.3, 0.4, 0.5);
+  Simulation sim(robot);
+  const std::vector<Eigen::Vector3d> home(4, robot.legs[0].leg.home_rad);
+  // A set point 1 rad away asks kp = 20 N m: each joint gives its limit.
+  std::vector<Eigen::Vector3d> far = home;
+  for (Eigen::Vector3d& q : far) q += Eigen::Vector3d::Constant(1.0);
+  sim.command(far, std::vector<Eigen::Vector3d>(4, Eigen::Vector3d::Zero()));
+  sim.advanceTo(sim.time() + sim.timestep());
+  for (const Eigen::Vector3d& tau : sim.state().tau_N_m)
+    for (int k = 0; k < 3; ++k) CHECK(std::abs(tau(k)) == doctest::Approx(robot.servos.max_torque_N_m(k)));
+  // A speed set point of 100 rad/s is held at max_speed: tau = kv max_speed at rest.
+  robot.physics.kv_N_m_s_rad = 0.01;
+  Simulation slow(robot);
+  slow.command(home, std::vector<Eigen::Vector3d>(4, Eigen::Vector3d::Constant(100.0)));
+  slow.advanceTo(slow.time() + slow.timestep());
+  const double expected = 0.01 * robot.servos.max_speed_rad_s(0);
+  CHECK(std::abs(slow.state().tau_N_m[0](0)) == doctest::Approx(expected).epsilon(0.05));
 }
 
 TEST_CASE("the simulated feet are where eq. (9) puts them, for any joint readings") {
@@ -98,7 +119,14 @@ TEST_CASE("servos too weak for the weight let the body drop: the fall test sees 
   Simulation sim(robot);
   sim.advanceTo(2.0);
   const SimState s = sim.state();
-  CHECK(hasFallen(robot, s.p_WB_m.z(), s.roll_rad(), s.pitch_rad()));
+  // The feet hold the floor (noslip), so the legs fold under the body, which
+  // comes to rest on them at about 0.56 of its standing height.
+  const double h = robot.body.standing_height_m;
+  CHECK(s.p_WB_m.z() < 0.6 * h);
+  // The fall test: below half the standing height, or tilted beyond 30 degrees.
+  CHECK(hasFallen(robot, 0.49 * h, 0.0, 0.0));
+  CHECK_FALSE(hasFallen(robot, 0.51 * h, 0.0, 0.0));
+  CHECK(hasFallen(robot, h, 0.0, 0.6));
 }
 
 TEST_CASE("the MJCF generator refuses non-positive gains, masses and friction naming the key") {

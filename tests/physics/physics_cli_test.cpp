@@ -28,7 +28,7 @@ TEST_CASE("export mjcf writes the model MuJoCo loads, with the robot file's gain
   const test::CliOutcome r = test::cli({"export", "mjcf", "--robot", kData + "/physics/robot_physics.yaml", "--out", out, "--json"});
   REQUIRE(r.code == 0);
   const nlohmann::json j = nlohmann::json::parse(r.out);
-  CHECK(j["actuators"] == 24);
+  CHECK(j["actuators"] == 12);  // one servo per joint
   CHECK(j["hinge_joints"] == 12);
   CHECK(j["total_mass"].get<double>() == doctest::Approx(1.5 + 4 * (0.03 + 0.05 + 0.06 + 0.005)));
   const std::string xml = readAll(out);

@@ -29,3 +29,13 @@ TEST_CASE("actuator gains <= 0, unknown keys and too long steps are bad input na
   CHECK_THROWS_WITH_AS(parsePhysicsParams("physics: {kp: 0}\n", "r.yaml"), doctest::Contains("r.yaml"),
                        io::InputError);
 }
+
+TEST_CASE("physics.max_torque is the servos' now: bad input naming the key, and noslip_iterations is an integer in [0, 100]") {
+  CHECK_THROWS_WITH_AS(parsePhysicsParams("physics: {max_torque: 2.0}\n", "r.yaml"),
+                       doctest::Contains("servos.max_torque"), io::InputError);
+  CHECK(parsePhysicsParams("physics: {noslip_iterations: 0}\n", "r.yaml").noslip_iterations == 0);
+  CHECK_THROWS_WITH_AS(parsePhysicsParams("physics: {noslip_iterations: 101}\n", "r.yaml"),
+                       doctest::Contains("physics.noslip_iterations"), io::InputError);
+  CHECK_THROWS_WITH_AS(parsePhysicsParams("physics: {link_radius: 0.01}\n", "r.yaml"),
+                       doctest::Contains("physics.link_radius"), io::InputError);
+}

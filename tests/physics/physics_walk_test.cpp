@@ -5,6 +5,8 @@
 
 #include "physics/physics_fixtures.hpp"
 #include "quadtrack/physics/physics_walk.hpp"
+#include "quadtrack/physics/walk_physics.hpp"
+#include "quadtrack/walk/default_robot.hpp"
 
 using namespace quadtrack;
 using namespace quadtrack::physics;
@@ -27,7 +29,8 @@ TEST_CASE("contact margin: distance to the nearest edge inside, negative outside
 namespace {
 constexpr double kWalkDistance_m = 0.06;
 constexpr double kMaxSlip_m = 0.005;
-constexpr double kMaxDeviation_m = 0.005;
+// The 3 mm foot spheres roll by radius x the link's turn in each stance: 5.8 mm over 6 cm.
+constexpr double kMaxDeviation_m = 0.007;
 }  // namespace
 
 TEST_CASE("a wave gait under MuJoCo: no fall, positive margin, each swing lands once, little slip") {
@@ -94,4 +97,42 @@ TEST_CASE("the wave gait under MuJoCo keeps every stance foot on the floor") {
   CHECK(r.stance_contact_loss_time_s == 0.0);
   CHECK(r.stance_contact_loss_lead_s == 0.0);
   CHECK(r.min_stance_normal_force_leg >= 0);
+}
+
+namespace {
+
+// Crab steps of r from the origin, turning by `turn_rad` per step from beta0.
+WalkPlan arcPlan(int n, double r, double beta0, double turn_rad) {
+  WalkPlan plan;
+  Eigen::Vector2d p = Eigen::Vector2d::Zero();
+  for (int k = 0; k < n; ++k) {
+    const double beta = beta0 + k * turn_rad;
+    const Eigen::Vector2d q = p + stepDisplacement(r, beta);
+    plan.steps.push_back(CrabStep{r, beta, p, q});
+    p = q;
+  }
+  plan.goal_W = p;
+  return plan;
+}
+
+// The issue's criteria for a walk under physics.
+constexpr double kMinContactMargin_m = 0.015;
+constexpr double kMaxMeanSlip_m = 0.002;
+
+}  // namespace
+
+TEST_CASE("the default robot walks under MuJoCo, straight and through a turn: no fall, no stance foot off the floor, margin >= 1.5 cm, mean slip <= 2 mm") {
+  const RobotDescription d = defaultRobot();
+  for (const WalkPlan& plan : {arcPlan(12, 0.02, M_PI / 4, 0.0), arcPlan(12, 0.02, 0.0, M_PI / 24)}) {
+    const WalkResult kinematic = quadtrack::simulateWalk(d, plan);
+    REQUIRE(kinematic.status == WalkStatus::kCompleted);
+    const PhysicsReport r = simulateWalkPhysics(d, kinematic.schedule, PhysicsParams{}).report;
+    CHECK(!r.fell);
+    CHECK(r.stance_contact_losses == 0);
+    CHECK(r.min_contact_margin_m >= kMinContactMargin_m);
+    CHECK(r.mean_foot_slip_m <= kMaxMeanSlip_m);
+    // MuJoCo's servos within their limits (the speed a little above: tracking).
+    CHECK(r.max_joint_torque_N_m <= d.robot.servos.max_torque_N_m.maxCoeff() + 1e-9);
+    CHECK(r.max_joint_speed_rad_s <= 1.2 * d.robot.servos.max_speed_rad_s.maxCoeff());
+  }
 }

@@ -54,6 +54,9 @@ TEST_CASE("the example robot file is the built-in default robot") {
   CHECK(file.gait.min_margin_m == d.gait.min_margin_m);
   CHECK(file.controller.K == d.controller.K);
   CHECK(file.controller.dt_s == d.controller.dt_s);
+  CHECK(file.gait.cycle_time_s == d.gait.cycle_time_s);
+  CHECK((file.robot.servos.max_speed_rad_s - d.robot.servos.max_speed_rad_s).norm() < 1e-3);
+  CHECK((file.robot.servos.max_torque_N_m - d.robot.servos.max_torque_N_m).norm() < 1e-3);
   // reach --robot reads the same file.
   CHECK(io::parseRobotConfig(exampleText(), "robot.yaml").legs.size() == 4);
 }
@@ -91,7 +94,7 @@ TEST_CASE("bad walking robot files are one line naming file, line, key, expectat
         std::string::npos);
   CHECK(walkError("mass: 1.5", "mass: -1").find("key 'body.mass': expected a finite number > 0") !=
         std::string::npos);
-  CHECK(walkError("cycle_time: 1.0", "cycle_time: 0").find("key 'gait.cycle_time'") !=
+  CHECK(walkError("cycle_time: 2.2", "cycle_time: 0").find("key 'gait.cycle_time'") !=
         std::string::npos);
   CHECK(walkError("order: auto", "order: [front_left, rear_left, front_right, nose]")
             .find("key 'gait.order': expected hip names") != std::string::npos);
@@ -115,4 +118,21 @@ TEST_CASE("bad walking robot files are one line naming file, line, key, expectat
   // Every walk section is required; reach --robot needs none of them.
   CHECK(walkError("controller: {K: [5.0, 5.0, 5.0], dt: 0.001, integrator: rk4}", "")
             .find("controller") != std::string::npos);
+}
+
+TEST_CASE("the servos section: one number for the three joints or three, each > 0; the controller has no rate limit of its own") {
+  std::string text = exampleText();
+  text.replace(text.find("max_speed: 6.16"), 15, "max_speed: [7, 6, 5]");
+  const RobotDescription d = io::parseWalkingRobot(text, "R.yaml");
+  CHECK(d.robot.servos.max_speed_rad_s == Eigen::Vector3d(7, 6, 5));
+  CHECK(d.robot.servos.max_torque_N_m == Eigen::Vector3d::Constant(0.922));
+  CHECK(walkError("max_torque: 0.922", "max_torque: 0").find("key 'servos.max_torque'") !=
+        std::string::npos);
+  CHECK(walkError("max_speed: 6.16", "max_speed: [6, 6]").find("servos.max_speed") !=
+        std::string::npos);
+  CHECK(walkError("max_speed: 6.16", "max_speed: [6, -1, 6]").find("servos.max_speed[1]") !=
+        std::string::npos);
+  CHECK(walkError("dt: 0.001,", "dt: 0.001, max_joint_speed: 3,")
+            .find("key 'controller.max_joint_speed': expected no rate limit of its own") !=
+        std::string::npos);
 }

@@ -114,6 +114,7 @@ TEST_CASE("with the feed-forward pdot_d the tracking error is smaller than witho
 TEST_CASE("sway raises the minimum margin") {
   RobotDescription d = defaultRobot();
   d.gait.order = {"front_left", "rear_right", "front_right", "rear_left"};
+  d.gait.cycle_time_s = 3.0;  // this order's sway is faster than the default's: within the servos
   const WalkPlan plan = straightPlan(8, 0.02, M_PI / 4);
   const WalkResult sway = simulateWalk(d, plan);
   d.gait.sway = false;

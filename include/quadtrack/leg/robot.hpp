@@ -9,6 +9,7 @@
 // z axis pointing at the floor.
 
 #include <Eigen/Core>
+#include <cmath>
 #include <limits>
 #include <string>
 #include <vector>
@@ -38,13 +39,27 @@ struct BodyParams {
   double standing_height_m = std::numeric_limits<double>::quiet_NaN();
 };
 
+/// Each joint's servo, the same three (joints 1..3) in every leg: the robot
+/// file's `servos` section. Defaults: a standard-size hobby servo (TowerPro
+/// MG996R at 4.8 V: 0.17 s/60 deg no-load, stall torque 9.4 kgf cm;
+/// docs/commands/walk.md#servos). The walk plans within them, the tracking
+/// controller's rate limit is max_speed and MuJoCo's actuators are limited by both.
+constexpr double kHobbyServoSpeed_rad_s = (M_PI / 3.0) / 0.17;  // 6.16 rad/s
+constexpr double kHobbyServoTorque_N_m = 9.4 * 9.80665e-2;     // 0.922 N m
+struct ServoParams {
+  Eigen::Vector3d max_speed_rad_s = Eigen::Vector3d::Constant(kHobbyServoSpeed_rad_s);  // > 0
+  Eigen::Vector3d max_torque_N_m = Eigen::Vector3d::Constant(kHobbyServoTorque_N_m);    // > 0
+};
+
 struct RobotParams {
   std::vector<RobotLeg> legs;
   BodyParams body;
+  ServoParams servos;
 };
 
 /// Throws ParamError (keys "hips", "hips[i].name", "hips[i].position",
 /// "hips[i].yaw", "body.mass", "body.com", "body.size", "body.standing_height",
+/// "servos.max_speed[k]", "servos.max_torque[k]",
 /// and the leg's own keys "leg.a[0]", ...) for no legs, an empty or repeated
 /// name, non-finite numbers, a non-positive mass or size, or an invalid leg.
 /// Standing geometry (feet below the hips, on one plane) is checked by

@@ -10,25 +10,34 @@
 #include <vector>
 
 #include "quadtrack/leg/leg.hpp"
+#include "quadtrack/leg/robot.hpp"
 
 namespace quadtrack::physics {
 
 /// The `physics` section of the robot file.
 struct PhysicsParams {
   Eigen::Vector3d link_mass_kg = Eigen::Vector3d(0.02, 0.04, 0.05);  // links 1..3 (motors inside)
-  double link_radius_m = 0.006;   // capsule radius of every link [m]
-  double foot_radius_m = 0.008;   // foot sphere [m]
+  double link_radius_m = 0.0025;  // capsule radius of every link [m], <= foot_radius
+  /// Foot sphere [m]. Small: a sphere on a link that turns in stance rolls, and its
+  /// centre (the kinematic foot point) moves by radius x turn (docs/commands/physics.md).
+  double foot_radius_m = 0.003;
   double foot_mass_kg = 0.005;    // foot sphere [kg]
   double friction = 1.0;          // sliding friction coefficient of foot and floor
   double kp_N_m_rad = 20.0;       // position gain of each joint servo [N m/rad]
   double kv_N_m_s_rad = 0.3;      // velocity gain (on qdot_cmd - qdot) [N m s/rad]
-  double max_torque_N_m = 2.0;    // servo torque limit [N m]
+  // The servos' torque and speed limits are the robot's (RobotParams::servos).
   double armature_kg_m2 = 1e-3;   // reflected rotor inertia of each joint [kg m^2]
   double timestep_s = 1e-3;       // MuJoCo step [s]
+  /// MuJoCo's noslip solver passes: without them its soft friction lets a
+  /// loaded stance foot creep (docs/commands/physics.md), in [0, 100].
+  int noslip_iterations = 3;
 };
+constexpr int kMaxNoslipIterations = 100;
 
 /// Throws ParamError ("physics.kp", "physics.link_masses", ...) for values
-/// that are not finite and positive (friction, gains, masses, radii, timestep).
+/// that are not finite and positive (friction, gains, masses, radii, timestep),
+/// ("physics.link_radius") links thicker than the foot (they would touch the
+/// floor first), noslip_iterations outside [0, 100].
 void validate(const PhysicsParams& params);
 
 /// One leg of the rigid-body robot: its hip frame's pose in B and its DH leg.
@@ -54,6 +63,9 @@ struct PhysicsRobot {
   PhysicsBody body;
   std::vector<PhysicsLeg> legs;
   PhysicsParams physics;
+  /// Joint k of every leg: its servo gives at most max_torque(k) (forcerange)
+  /// and its velocity set point is limited to max_speed(k) (Simulation::command).
+  ServoParams servos;
 };
 
 /// Throws ParamError for an invalid body, leg or physics section.
@@ -67,7 +79,8 @@ Eigen::Vector3d boxInertia(double mass_kg, const Eigen::Vector3d& size_m);
 /// hinge joints `<name>_q1..3` (limited, range = joint limits; qpos is the
 /// joint reading q, the DH offset is built into the link frames), geoms
 /// `<name>_link1..3` (capsules) and `<name>_foot` (sphere), actuators
-/// `<name>_q1..3_pos` (position, kp) and `<name>_q1..3_vel` (velocity, kv);
+/// `<name>_q1..3_servo` (tau = kp (q_cmd - q) + kv (qdot_cmd - qdot), one
+/// general actuator forcelimited to +-max_torque of its joint);
 /// geom "floor". `floor_size_m` is the half extent of the floor plane.
 std::string mjcfModel(const PhysicsRobot& robot, double floor_size_m = 20.0);
 

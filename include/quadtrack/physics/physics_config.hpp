@@ -1,6 +1,7 @@
 #pragma once
 // The robot file's `physics` section (optional; absent keys keep the
-// PhysicsParams defaults):
+// PhysicsParams defaults; the servos' torque and speed limits are the
+// top-level `servos` section's, read with the robot):
 //   physics:
 //     link_masses: [0.02, 0.04, 0.05]  # links 1..3 [kg]
 //     link_radius: 0.006               # capsules [m]
@@ -9,7 +10,6 @@
 //     friction: 1.0                    # foot on floor
 //     kp: 20.0                         # servo position gain [N m/rad]
 //     kv: 0.3                          # servo velocity gain [N m s/rad]
-//     max_torque: 2.0                  # [N m]
 //     armature: 0.001                  # rotor inertia at the joint [kg m^2]
 //     timestep: 0.001                  # MuJoCo step [s]
 

@@ -80,8 +80,11 @@ struct PhysicsReport {
   double max_foot_slip_m = 0.0, mean_foot_slip_m = 0.0;
   double path_deviation_m = 0.0;   // max horizontal |simulated - kinematic body CoM|
   double final_deviation_m = 0.0;  // the same at the end
+  /// Smallest contactMargin over the samples; -inf when at some sample no
+  /// foot touched the floor (the JSON writes null and says so).
   double min_contact_margin_m = 0.0;
   double min_margin_time_s = 0.0;
+  /// NaN without a stance sample past kLoadTransfer_s (null in the JSON).
   double min_stance_normal_force_N = 0.0;
   double min_stance_normal_force_time_s = 0.0;
   int min_stance_normal_force_leg = -1;  // index in the robot's legs, -1 without stance samples
@@ -95,6 +98,12 @@ struct PhysicsReport {
   /// [s]: a loss only just before a lift-off is the foot the sway has already
   /// unloaded; infinity for a loss in a stance that ends with the walk.
   double stance_contact_loss_lead_s = 0.0;
+  /// The servos as MuJoCo drives them: the largest |actuator torque| and
+  /// |joint speed| over joints and samples, when and where (leg index, joint 0..2).
+  double max_joint_torque_N_m = 0.0, max_joint_torque_time_s = 0.0;
+  double max_joint_speed_rad_s = 0.0, max_joint_speed_time_s = 0.0;
+  int max_joint_torque_leg = 0, max_joint_torque_joint = 0;
+  int max_joint_speed_leg = 0, max_joint_speed_joint = 0;
   std::size_t contacts = 0;        // touch-downs counted
   double simulated_time_s = 0.0;   // walk time simulated (without settling)
   Eigen::Vector3d final_com_W_m = Eigen::Vector3d::Zero();  // simulated body CoM at the end
@@ -108,7 +117,8 @@ struct PhysicsWalkResult {
 
 /// Signed distance of the CoM's floor projection to the convex hull of the
 /// contact points (positive inside; for fewer than three points the hull is a
-/// segment or a point and the distance is negative) [m]; -inf with none.
+/// segment or a point, which has no inside: minus the distance to it) [m];
+/// -inf with none (no support: the report's null).
 double contactMargin(const std::vector<Eigen::Vector2d>& contacts_W, const Eigen::Vector2d& com_W);
 
 /// The fall test of the issue: the body below half its standing height, or

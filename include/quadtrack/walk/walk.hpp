@@ -42,6 +42,7 @@
 #include "quadtrack/control/controller.hpp"
 #include "quadtrack/gait/crab_steps.hpp"
 #include "quadtrack/leg/robot.hpp"
+#include "quadtrack/walk/servo.hpp"
 
 namespace quadtrack {
 
@@ -53,16 +54,21 @@ struct GaitParams {
   std::vector<std::string> order;
   double duty_factor = 0.85;   // fraction of a cycle each foot is down, in (0, 1)
   double swing_height_m = 0.02;  // apex of the swing above the floor [m], > 0
-  double cycle_time_s = 1.0;   // one cycle: every leg swings once [s], > 0
+  /// One cycle: every leg swings once [s], > 0. The default robot's planned
+  /// joint speed peaks at 0.87 of its servos' max_speed at 2.2 s (they allow
+  /// 1.91 s on the paper path: room for the tracking term K e).
+  double cycle_time_s = 2.2;
   bool sway = true;            // shift the CoM into the next support triangle
   double min_margin_m = 0.02;  // required static stability margin [m], >= 0
 };
 
 /// A walking robot: what `quadtrack walk --robot R.yaml` reads.
 struct RobotDescription {
-  RobotParams robot;
+  RobotParams robot;  // robot.servos: the joints' speed and torque limits
   GaitParams gait;
-  ControllerParams controller;  // one for every leg; duration is not used
+  /// One for every leg; duration is not used, and max_joint_speed is the
+  /// servos' (walkController): leave it unset (+inf).
+  ControllerParams controller;
 };
 
 /// Sway aims this far above min_margin so that tracking errors and round-off
@@ -75,7 +81,8 @@ constexpr double kNoSwing_m = 1e-9;
 /// "gait.cycle_time", "gait.min_margin", "hips") for a robot without exactly
 /// four legs, an order that is not a permutation of the hip names, a duty
 /// factor outside (0, 1) or below 3/4 unless `allow_unstable` (a statically
-/// unstable crab gait), sway with duty = 3/4 (no four-foot phase to shift
+/// unstable crab gait), ("controller.max_joint_speed") a controller rate
+/// limit set other than to the servos' (walkController), sway with duty = 3/4 (no four-foot phase to shift
 /// in), a non-positive swing height or cycle time, a negative min margin;
 /// then validate(robot), validateStance(robot) and validate(controller)
 /// (duration aside); and ("gait.swing_height") a swing apex above home that
@@ -271,6 +278,7 @@ class Walker {
 enum class WalkStatus {
   kCompleted,    // walked the whole schedule (stable or not: see `stable`)
   kBeyondReach,  // checkReach failed: nothing walked
+  kBeyondServos, // checkServos failed (joint speed or torque): nothing walked
 };
 const char* walkStatusName(WalkStatus status);
 
@@ -283,6 +291,8 @@ struct UnstableEvent {
 struct WalkResult {
   WalkStatus status = WalkStatus::kCompleted;
   std::optional<ReachViolation> beyond_reach;
+  std::optional<ServoViolation> beyond_servos;
+  ServoDemand servo_demand;  // what the schedule asks of the servos (not computed beyond reach)
   GaitSchedule schedule;
   std::vector<WalkSample> samples;  // every record_interval, the first and the last
   bool reached = false;  // completed with the CoM within goal_tolerance of the goal
@@ -296,7 +306,8 @@ struct WalkResult {
   std::optional<UnstableEvent> first_unstable;
   double max_tracking_error_m = 0.0;    // max |e| over legs and control samples
   std::array<double, kWalkLegs> max_tracking_error_per_leg_m{};
-  double max_joint_speed_rad_s = 0.0;   // max |qdot_i|
+  double max_joint_speed_rad_s = 0.0;   // max |qdot_i| of the controller's commands
+  double max_joint_speed_time_s = 0.0;
   int joint_limit_hits = 0;             // control samples where some joint was clamped
   double body_path_length_m = 0.0;      // length of the CoM's floor path
   long control_samples = 0;
