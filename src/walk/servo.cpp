@@ -3,6 +3,7 @@
 #include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <stdexcept>
 
 #include "quadtrack/common/param_error.hpp"
@@ -21,6 +22,13 @@ std::optional<Eigen::Vector3d> homeBranchIk(const LegParams& leg, const Eigen::V
   for (const IkSolution& s : inverseKinematics(leg, p_H))
     if (s.within_limits && onBranch(s, branch)) return s.q_rad;
   return std::nullopt;
+}
+
+// Four significant digits: a message to read.
+std::string brief(double v) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%.4g", v);
+  return b;
 }
 
 void raise(ServoPeak& peak, double value, double limit, double t, int leg, int joint) {
@@ -109,20 +117,20 @@ ServoDemand servoDemand(const RobotDescription& d, const GaitSchedule& s, double
 
 std::optional<ServoViolation> checkServos(const RobotDescription& d, const ServoDemand& demand) {
   const auto where = [&](const ServoPeak& p, const char* unit) {
-    return formatNumber(p.value) + " " + unit + " at joint " + std::to_string(p.joint + 1) + " of " +
-           d.robot.legs[static_cast<std::size_t>(p.leg)].name + ", t = " + formatNumber(p.t_s) + " s";
+    return brief(p.value) + " " + unit + " at joint " + std::to_string(p.joint + 1) + " of " +
+           d.robot.legs[static_cast<std::size_t>(p.leg)].name + ", t = " + brief(p.t_s) + " s";
   };
   if (demand.speed.ratio > 1.0)
     return ServoViolation{"gait.cycle_time",
-                          "a cycle time >= " + formatNumber(demand.min_cycle_time_s) +
+                          "a cycle time >= " + brief(std::ceil(demand.min_cycle_time_s * 1e3) / 1e3) +
                               " s (the planned joint speed within servos.max_speed " +
-                              formatNumber(d.robot.servos.max_speed_rad_s(demand.speed.joint)) + " rad/s)",
-                          formatNumber(d.gait.cycle_time_s) + " s: " + where(demand.speed, "rad/s")};
+                              brief(d.robot.servos.max_speed_rad_s(demand.speed.joint)) + " rad/s)",
+                          brief(d.gait.cycle_time_s) + " s: " + where(demand.speed, "rad/s")};
   if (demand.torque.ratio > 1.0)
     return ServoViolation{"servos.max_torque",
                           "servos that hold the robot standing on three feet (the quasi-static load " +
                               where(demand.torque, "N m") + ")",
-                          formatNumber(d.robot.servos.max_torque_N_m(demand.torque.joint)) + " N m"};
+                          brief(d.robot.servos.max_torque_N_m(demand.torque.joint)) + " N m"};
   return std::nullopt;
 }
 
