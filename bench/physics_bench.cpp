@@ -1,5 +1,6 @@
-// The walk under MuJoCo (issue 10) on a short diagonal walk (0.42 m, 21 crab
-// steps, cycle 2 s): the whole physics walk against its two parts run alone,
+// The walk under MuJoCo on a short diagonal walk (0.42 m, 21 crab steps; the
+// default robot for BM_Physics_walk, robot_physics.yaml's 2 s cycle for the
+// others): the whole physics walk against its two parts run alone,
 // MuJoCo stepping with held servo set points and the kinematic Walker; and
 // the closed loop with the camera rendered and detected at every 30 Hz frame
 // against the same loop open (one plan, camera still estimating). Counters:
@@ -18,6 +19,7 @@
 #include "quadtrack/physics/walk_physics.hpp"
 #include "quadtrack/plan/planner.hpp"
 #include "quadtrack/vision/vision_config.hpp"
+#include "quadtrack/walk/default_robot.hpp"
 
 namespace {
 
@@ -46,12 +48,13 @@ void rate(benchmark::State& state, double simulated_s) {
       benchmark::Counter(simulated_s * static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
 }
 
+// The default robot (its servos, 2.2 s cycle, the physics defaults) on the short walk.
 void BM_Physics_walk(benchmark::State& state) {
-  const RobotDescription d = physicsRobotDescription();
+  const RobotDescription d = defaultRobot();
   const GaitSchedule schedule = planGait(d, shortPlan());
   physics::PhysicsWalkResult r;
   for (auto _ : state) {
-    r = physics::simulateWalkPhysics(d, schedule, physicsParams());
+    r = physics::simulateWalkPhysics(d, schedule, physics::PhysicsParams{});
     benchmark::DoNotOptimize(r.samples.data());
   }
   if (r.report.fell) state.SkipWithError("the robot fell");

@@ -382,7 +382,7 @@ void registerPhysicsCommands(Registry& registry) {
           {"rejected_measurements", main.rejected},
           {"clearances", clearances},
           {"walk_time", main.walk_time_s},
-          {"real_time_factor", main.cpu_time_s > 0 ? main.walk_time_s / main.cpu_time_s : 0.0},
+          {"real_time_factor", main.cpu_time_s > 0 ? json(main.walk_time_s / main.cpu_time_s) : json(nullptr)},
           {"frame_ms", {{"render", main.mean_render_ms}, {"detect", main.mean_detect_ms}, {"estimate", main.mean_estimate_ms}}},
           {"camera", w->camera},
           {"noise", w->noise},

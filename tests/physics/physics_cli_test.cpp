@@ -32,7 +32,9 @@ TEST_CASE("export mjcf writes the model MuJoCo loads, with the robot file's gain
   CHECK(j["hinge_joints"] == 12);
   CHECK(j["total_mass"].get<double>() == doctest::Approx(1.5 + 4 * (0.03 + 0.05 + 0.06 + 0.005)));
   const std::string xml = readAll(out);
-  CHECK(xml.find("kp=\"15\"") != std::string::npos);
+  // One servo per joint: gain kp, bias -kp q - kv qdot, torque within servos.max_torque.
+  CHECK(xml.find("gainprm=\"15\" biastype=\"affine\" biasprm=\"0 -15 -0.25\"") != std::string::npos);
+  CHECK(xml.find("forcerange=\"-0.92182") != std::string::npos);  // the default servos: 9.4 kgf cm
   CHECK(xml.find("limited=\"true\"") != std::string::npos);
   CHECK(xml.find("friction=\"0.9 ") != std::string::npos);
 }

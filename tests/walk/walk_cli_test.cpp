@@ -50,8 +50,15 @@ TEST_CASE("walk --json prints exactly the issue's fields, and summary.json holds
   CHECK(keys == std::vector<std::string>{"body_path_length", "cycles", "duration",
                                          "final_distance", "first_unstable", "gait",
                                          "joint_limit_hits", "max_joint_speed",
-                                         "max_tracking_error", "min_margin_time",
-                                         "min_stability_margin", "reached", "stable", "steps"});
+                                         "max_joint_speed_time", "max_joint_torque",
+                                         "max_joint_torque_time", "max_tracking_error",
+                                         "min_margin_time", "min_stability_margin", "reached",
+                                         "servos", "stable", "steps"});
+  // Within the servos: the controller's commands and the plan's peak.
+  CHECK(j["max_joint_speed"].get<double>() <= j["servos"]["max_speed"][0].get<double>() + 1e-12);
+  CHECK(j["servos"]["planned_speed"]["ratio"].get<double>() <= 1.0);
+  CHECK(j["servos"]["min_cycle_time"].get<double>() < j["gait"]["cycle_time"].get<double>());
+  CHECK(j["max_joint_torque"].get<double>() <= j["servos"]["max_torque"][0].get<double>());
   std::vector<std::string> gait_keys;
   for (const auto& [k, v] : j["gait"].items()) gait_keys.push_back(k);
   CHECK(gait_keys ==
@@ -150,4 +157,15 @@ TEST_CASE("walk's file errors are one line with exit code 2") {
   const test::CliOutcome unknown = cli({"walk", "--robot", no_gait, "--no-figures"});
   CHECK(unknown.code == 2);
   CHECK(test::oneLine(unknown.err));
+}
+
+TEST_CASE("walk refuses a gait faster than the servos: exit 2, one line naming the file and gait.cycle_time") {
+  const fs::path dir = test::freshDir("walk_fast");
+  const test::CliOutcome r = cli({"walk", "--scenario", kShort, "--robot",
+                                  std::string(QUADTRACK_SOURCE_DIR) + "/tests/data/walk/robot_fast.yaml",
+                                  "--out", dir.string(), "--no-figures"});
+  CHECK(r.code == 2);
+  CHECK(test::oneLine(r.err));
+  CHECK(r.err.find("robot_fast.yaml: gait.cycle_time: expected a cycle time >= 1.91") != std::string::npos);
+  CHECK_FALSE(fs::exists(dir / "summary.json"));
 }
