@@ -38,6 +38,16 @@ endif()
 # package also needs libqhull-dev); -DQUADTRACK_WITH_PHYSICS=OFF builds without.
 find_package(mujoco 2.2 QUIET)
 option(QUADTRACK_WITH_PHYSICS "Build quadtrack::physics (MuJoCo): walk --physics, export mjcf" ${mujoco_FOUND})
+# The robot link (src/net/: serve, sim, the wire format): on when Protocol
+# Buffers and cppzmq are found (Debian's libprotobuf-dev, protobuf-compiler,
+# cppzmq-dev); its commands need physics and vision too.
+find_package(Protobuf 3.21 QUIET)
+find_package(cppzmq QUIET)
+set(QUADTRACK_NET_FOUND OFF)
+if(Protobuf_FOUND AND cppzmq_FOUND)
+  set(QUADTRACK_NET_FOUND ON)
+endif()
+option(QUADTRACK_WITH_NET "Build quadtrack::net (ZeroMQ, Protocol Buffers): serve, sim, replay" ${QUADTRACK_NET_FOUND})
 if(NOT QUADTRACK_TOP_LEVEL)
   set(QUADTRACK_BUILD_BENCH OFF)
   set(QUADTRACK_BUILD_EXAMPLES OFF)
@@ -100,6 +110,9 @@ if(QUADTRACK_WITH_PHYSICS)
 endif()
 if(QUADTRACK_WITH_PHYSICS AND QUADTRACK_WITH_VISION)
   add_subdirectory(src/loop)
+endif()
+if(QUADTRACK_WITH_NET)
+  add_subdirectory(src/net)
 endif()
 add_subdirectory(src/cli)
 

@@ -46,7 +46,12 @@ LAYERS = {
     # The closed loop through the ceiling camera: physics, vision and the core together.
     "loop": (["core", "io", "app", "physics", "vision"], ["eigen", "json", "opencv", "posix"],
              ["eigen", "json", "opencv"]),
-    "cli": (["core", "parallel", "io", "app", "vision", "tune", "verify", "physics", "mpi", "loop"],
+    # The robot link: the wire format and its transport (protobuf, zmq: inside
+    # src/net/ only), the robot (physics and a camera renderer) and the server
+    # (detection, the loop's filter, the walk) in their own processes.
+    "net": (["core", "io", "app", "physics", "vision", "loop"],
+            ["eigen", "yaml", "json", "opencv", "protobuf", "zmq", "posix"], ["eigen", "json", "opencv"]),
+    "cli": (["core", "parallel", "io", "app", "vision", "tune", "verify", "physics", "mpi", "loop", "net"],
             ["eigen", "json", "cli11", "opencv", "posix"], []),
 }
 
@@ -59,6 +64,7 @@ EXTERNAL = {
     "coin-or": "ipopt", "coin": "ipopt", "IpTNLP.hpp": "ipopt", "IpIpoptApplication.hpp": "ipopt",
     "mujoco": "mujoco", "EGL": "opengl", "GL": "opengl", "mpi.h": "mpi", "boost": "boost",
     "sys": "posix", "unistd.h": "posix", "fcntl.h": "posix", "signal.h": "posix",
+    "zmq.hpp": "zmq", "zmq_addon.hpp": "zmq", "google": "protobuf", "net_wire": "protobuf",
     "dirent.h": "posix", "errno.h": "posix", "poll.h": "posix", "spawn.h": "posix",
 }
 

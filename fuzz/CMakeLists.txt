@@ -43,4 +43,11 @@ quadtrack_fuzzer(fuzz_image quadtrack_fuzz_vision)
 quadtrack_fuzzer(fuzz_measurements_csv quadtrack_fuzz_tune)
 quadtrack_fuzzer(fuzz_checkpoint quadtrack_fuzz_tune)
 
+# The wire format's decoders, one target per message kind (src/net/).
+if(TARGET quadtrack_net_wire)
+  foreach(kind command state frame status stop)
+    quadtrack_fuzzer(fuzz_wire_${kind} quadtrack_net_wire)
+  endforeach()
+endif()
+
 add_custom_target(quadtrack_fuzzers DEPENDS ${QUADTRACK_FUZZERS})

@@ -97,6 +97,20 @@ if(QUADTRACK_WITH_VISION AND QUADTRACK_WITH_TUNE AND QUADTRACK_WITH_VERIFY)
   add_dependencies(robust_cli_tests quadtrack)
 endif()
 
+# The robot link (src/net/): the wire format and its transport; sim and serve
+# as processes (docs/commands/serve.md).
+if(TARGET quadtrack_net_wire)
+  quadtrack_test_binary(net_tests
+    SOURCES net/wire_test.cpp net/transport_test.cpp
+    LIBS quadtrack_net_wire quadtrack_core)
+endif()
+if(TARGET quadtrack_net)
+  quadtrack_test_binary(net_cli_tests
+    SOURCES net/serve_sim_test.cpp
+    LIBS quadtrack_net quadtrack_net_wire quadtrack_cli)
+  add_dependencies(net_cli_tests quadtrack)
+endif()
+
 # The layer check (cmake/check_layers.py) on the tree, and on a tree with
 # planted violations that it must catch.
 find_package(Python3 REQUIRED COMPONENTS Interpreter)

@@ -32,6 +32,12 @@ if(QUADTRACK_WITH_PHYSICS)
   endif()
 endif()
 
+if(TARGET quadtrack_net)
+  target_sources(quadtrack_cli PRIVATE cmd_net.cpp)
+  target_link_libraries(quadtrack_cli PUBLIC quadtrack_net)
+  target_compile_definitions(quadtrack_cli PRIVATE QUADTRACK_WITH_NET=1)
+endif()
+
 add_executable(quadtrack main.cpp)
 target_compile_options(quadtrack PRIVATE ${QUADTRACK_WARNINGS})
 target_link_libraries(quadtrack PRIVATE quadtrack_cli)

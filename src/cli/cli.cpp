@@ -109,6 +109,9 @@ int runCli(int argc, const char* const* argv, std::ostream& out, std::ostream& e
 #ifdef QUADTRACK_WITH_TUNE
   registerTuneCommands(registry);
 #endif
+#ifdef QUADTRACK_WITH_NET
+  registerNetCommands(registry);
+#endif
 #ifdef QUADTRACK_WITH_PHYSICS
   registerPhysicsCommands(registry);
 #else

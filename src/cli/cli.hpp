@@ -115,7 +115,8 @@ void registerWalkCommands(Registry& registry);    // walk (src/cli/cmd_walk.cpp)
 void registerVisionCommands(Registry& registry);
 /// walk's animation (src/cli/walk_video.cpp, with vision)
 void registerWalkVideo(Registry& registry);
-void registerVerifyCommands(Registry& registry);  // reach, verify lyapunov|descent (verify/)
+void registerVerifyCommands(Registry& registry);
+void registerNetCommands(Registry& registry);     // sim, serve, replay (src/net/)  // reach, verify lyapunov|descent (verify/)
 /// export mjcf, walk --physics (src/physics/), walk --closed-loop (src/loop/)
 /// (after walk's)
 void registerPhysicsCommands(Registry& registry);

@@ -236,8 +236,9 @@ GaitParams readGait(const YamlNode& gait) {
 // hips (with their legs) and body; gait and controller when `walk`.
 RobotDescription readRobotDescription(const YamlNode& root, bool walk, bool allow_unstable) {
   // `physics` is quadtrack::physics' own section (physics/physics_config.hpp),
-  // read by `walk --physics` and `export mjcf`.
-  root.requireMap({"leg", "hips", "body", "gait", "controller", "physics"});
+  // read by `walk --physics` and `export mjcf`; `link` is quadtrack::net's
+  // (net/link_config.hpp), read by `serve` and `sim`.
+  root.requireMap({"leg", "hips", "body", "gait", "controller", "physics", "link"});
   std::optional<LegParams> shared;
   if (auto leg = root.optionalChild("leg")) shared = readLeg(*leg);
   const YamlNode hips = root.child("hips");

@@ -110,6 +110,22 @@ struct CeilingCamera::Impl {
     dirty.push_back(window);
   }
 
+  // The frame at time t: the static arena, the moving obstacles where they
+  // are, the robot's marker on top (only the windows that changed).
+  void draw(double t_s, const Eigen::Vector2d& robot_W, double robot_heading_rad) {
+    for (const cv::Rect& w : dirty) background(w).copyTo(frame(w));
+    dirty.clear();
+    // The whole frame: the static discs, the moving obstacles where they are now, the robot's marker on top.
+    vision::Scene scene = marker(robot_W, robot_heading_rad);
+    std::vector<vision::SceneDisc> discs = static_discs;
+    for (const MovingDisc& d : moving) discs.push_back(vision::SceneDisc{d.at(t_s), d.radius_m, obstacle_color});
+    const auto robot_parts = Impl::extent(scene);
+    discs.insert(discs.end(), scene.discs.begin(), scene.discs.end());
+    scene.discs = std::move(discs);
+    for (const MovingDisc& d : moving) renderWindow(windowAround(d.at(t_s), d.radius_m), scene);
+    for (const auto& [centre, radius] : robot_parts) renderWindow(windowAround(centre, radius), scene);
+  }
+
   cv::Mat noisy(const cv::Rect& window) {
     cv::Mat out;
     if (params.noise_sigma <= 0) return frame(window).clone();
@@ -175,17 +191,7 @@ FrameMeasurement CeilingCamera::capture(double t_s, const Eigen::Vector2d& robot
   Impl& m = *impl_;
   FrameMeasurement out;
   const Clock::time_point t_render = Clock::now();
-  for (const cv::Rect& w : m.dirty) m.background(w).copyTo(m.frame(w));
-  m.dirty.clear();
-  // The whole frame: the static discs, the moving obstacles where they are now, the robot's marker on top.
-  vision::Scene scene = m.marker(robot_W, robot_heading_rad);
-  std::vector<vision::SceneDisc> discs = m.static_discs;
-  for (const MovingDisc& d : m.moving) discs.push_back(vision::SceneDisc{d.at(t_s), d.radius_m, m.obstacle_color});
-  const auto robot_parts = Impl::extent(scene);
-  discs.insert(discs.end(), scene.discs.begin(), scene.discs.end());
-  scene.discs = std::move(discs);
-  for (const MovingDisc& d : m.moving) m.renderWindow(m.windowAround(d.at(t_s), d.radius_m), scene);
-  for (const auto& [centre, radius] : robot_parts) m.renderWindow(m.windowAround(centre, radius), scene);
+  m.draw(t_s, robot_W, robot_heading_rad);
   out.render_ms = msSince(t_render);
 
   const Clock::time_point t_detect = Clock::now();
@@ -239,6 +245,11 @@ FrameMeasurement CeilingCamera::capture(double t_s, const Eigen::Vector2d& robot
   }
   out.detect_ms = msSince(t_detect);
   return out;
+}
+
+cv::Mat CeilingCamera::render(double t_s, const Eigen::Vector2d& robot_W, double robot_heading_rad) {
+  impl_->draw(t_s, robot_W, robot_heading_rad);
+  return lastImage();
 }
 
 cv::Mat CeilingCamera::lastImage() {

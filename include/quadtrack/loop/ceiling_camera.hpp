@@ -94,6 +94,10 @@ class CeilingCamera {
                            const Eigen::Vector2d& robot_prediction_W, double robot_prediction_heading_rad,
                            const std::vector<Eigen::Vector2d>& moving_prediction_W);
 
+  /// The frame at time t without measuring it (the robot side of `quadtrack
+  /// sim`): the image capture() would measure, noise everywhere (8-bit BGR).
+  cv::Mat render(double t_s, const Eigen::Vector2d& robot_W, double robot_heading_rad);
+
   /// The last frame as the camera saw it, noise everywhere (8-bit BGR).
   cv::Mat lastImage();
 

@@ -1,0 +1,6 @@
+// libFuzzer: the wire decoder of "command" messages (fuzz_wire.hpp).
+#include "fuzz/fuzz_wire.hpp"
+
+extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
+  return quadtrack::fuzz::fuzzWire("command", data, size);
+}

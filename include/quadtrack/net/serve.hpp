@@ -1,0 +1,71 @@
+#pragma once
+// `quadtrack serve` and `quadtrack replay` (docs/commands/serve.md): the
+// server computer of the paper's Fig. 1. Frames come from the robot's stream
+// (--connect), a video file or a V4L2 camera; each goes through the Pilot
+// (pilot.hpp); its commands go to the robot, stamped with the robot time they
+// hold from. Only the newest frame is processed (older ones waiting are
+// dropped and counted). --log writes every frame (lossless video), estimate,
+// command and event as it goes; replay runs the Pilot on a log offline and
+// writes the same command file byte for byte.
+
+#include <atomic>
+#include <cstdint>
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "quadtrack/net/pilot.hpp"
+#include "quadtrack/net/wire.hpp"
+
+namespace quadtrack::net {
+
+struct ServeParams {
+  std::string connect;  // --connect ENDPOINT: the robot (and its camera unless video/device)
+  std::string video;    // --video FILE
+  std::string device;   // --camera-device /dev/videoN
+  int camera_width_px = 0, camera_height_px = 0;  // --camera-size (0: the device's)
+  double camera_fps = 0.0;                        // --camera-fps (0: the device's)
+  bool as_fast_as_possible = false;               // --video without pacing
+  std::string status;   // --status ENDPOINT ("" for none)
+  std::string log_dir;  // --log DIR ("" for none)
+  bool dry_run = false; // no robot: commands only logged
+  double robot_timeout_s = 5.0;  // --robot-timeout
+  PilotParams pilot;
+};
+
+/// Throws ParamError naming the flag for a missing or contradictory source.
+void validate(const ServeParams& params);
+
+struct LatencyStats {
+  double p50_ms = 0.0, p99_ms = 0.0, max_ms = 0.0;
+  std::uint64_t count = 0;
+};
+
+/// `serve --json` (docs/schemas/serve.schema.json).
+struct ServeSummary {
+  std::uint64_t frames = 0, frames_dropped = 0, commands = 0;
+  int replans = 0;
+  bool reached = false;
+  std::optional<double> final_distance_m;  // as the camera saw it; null before the world was seen
+  StopReason stopped_by = StopReason::kCameraEnded;
+  LatencyStats latency;  // frame received -> its commands sent
+  DropCounts bad_messages;
+  std::uint64_t robot_restarts = 0;
+  std::string log_error;  // why --log was not complete ("" when it was)
+};
+nlohmann::json toJson(const ServeSummary& summary);
+std::string serveReport(const ServeSummary& summary);
+
+/// Throws ParamError ("--connect", "--status", "--video", "--camera-device")
+/// for an endpoint, file or device that cannot be used.
+ServeSummary runServe(const RobotDescription& description, const vision::CameraModel& camera,
+                      const vision::Palette& palette, const ServeParams& params,
+                      const std::atomic<bool>* interrupt = nullptr);
+
+/// `replay DIR`: the Pilot on the log's frames; writes the commands as
+/// commands_out (the log's commands.csv format). Throws io::InputError for a
+/// log that cannot be read.
+ServeSummary runReplay(const RobotDescription& description, const vision::CameraModel& camera,
+                       const vision::Palette& palette, const PilotParams& params, const std::string& log_dir,
+                       const std::string& commands_out);
+
+}  // namespace quadtrack::net

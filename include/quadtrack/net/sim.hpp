@@ -1,0 +1,71 @@
+#pragma once
+// `quadtrack sim`: the robot on the other end of the wire (docs/commands/serve.md).
+// The MuJoCo robot of `walk --physics` (the same MJCF) stands at the
+// scenario's start and takes joint commands from whoever connects to its
+// endpoint; it publishes its state and its ceiling camera's frames (a
+// FrameRenderer) at the camera rate, paced at `speed` times real time, or in
+// lockstep (each frame waits for the server's answer, so that a run does not
+// depend on the machine's load). A command holds from its stamp, its joints
+// extrapolated by its rates; with no command for `watchdog` seconds the robot
+// holds its posture (the last commanded joints, rates zero) until commands
+// return.
+
+#include <Eigen/Core>
+#include <atomic>
+#include <cstdint>
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "quadtrack/loop/ceiling_camera.hpp"
+#include "quadtrack/net/frame_renderer.hpp"
+#include "quadtrack/net/link_config.hpp"
+#include "quadtrack/net/wire.hpp"
+#include "quadtrack/physics/model.hpp"
+#include "quadtrack/plan/scenario.hpp"
+#include "quadtrack/vision/camera.hpp"
+#include "quadtrack/vision/palette.hpp"
+#include "quadtrack/walk/walk.hpp"
+
+namespace quadtrack::net {
+
+struct SimParams {
+  std::string bind;            // --bind ENDPOINT
+  bool lockstep = false;
+  double frame_rate_hz = 30.0; // > 0
+  double speed = 1.0;          // times real time, > 0 (paced runs)
+  double duration_s = 120.0;   // simulated walk time at most [s], > 0
+  /// Lockstep: how long a frame waits for its answer before the robot goes
+  /// on holding (the server has gone) [s, wall].
+  double lockstep_wait_s = 3.0;
+  double settle_s = 0.5;       // standing before the walk's t = 0 [s]
+  std::string out_dir;         // --out: camera.mp4 and poses.csv ("" for none)
+  loop::CeilingCameraParams camera;
+  LinkParams link;
+};
+
+/// Throws ParamError ("--frame-rate", "--speed", "--duration", "--noise").
+void validate(const SimParams& params);
+
+/// `sim --json` (docs/schemas/sim.schema.json).
+struct SimSummary {
+  bool fell = false;
+  Eigen::Vector3d final_com_W_m = Eigen::Vector3d::Zero();  // the body's CoM at the end
+  double final_distance_m = 0.0;  // its floor distance to the goal (true)
+  std::uint64_t frames = 0, commands_received = 0, commands_late = 0, watchdog_stops = 0;
+  DropCounts bad_messages;
+  double simulated_time_s = 0.0, real_time_factor = 0.0;
+  std::string ended_by;  // "stop" (the server's), "duration", "signal"
+  std::string stop_reason;  // the server's stop reason when ended_by is "stop"
+  std::string out_error;    // why --out's files were not written ("" when they were)
+};
+nlohmann::json toJson(const SimSummary& summary);
+std::string simReport(const SimSummary& summary);
+
+/// Runs until the server's stop, duration_s of walk time, or `*interrupt`.
+/// Throws ParamError ("--bind") when the endpoint cannot be bound.
+SimSummary runSim(const RobotDescription& description, const physics::PhysicsParams& physics,
+                  const Scenario& scenario, const vision::CameraModel& camera, const vision::Palette& palette,
+                  const SimParams& params, FrameRenderer* renderer = nullptr,
+                  const std::atomic<bool>* interrupt = nullptr);
+
+}  // namespace quadtrack::net

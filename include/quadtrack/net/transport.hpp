@@ -1,0 +1,95 @@
+#pragma once
+// The transport of the wire format: ZeroMQ (docs/commands/serve.md "Sockets").
+// The robot binds a ROUTER (Port) where the server connects a DEALER (Link);
+// the server's --status endpoint is a Port too, to which status clients
+// connect DEALERs. A Port answers whoever spoke last (the robot's server) or
+// every peer that said anything in the last `peer_timeout_s` (status
+// clients), so that a restarted peer is picked up at its first message.
+// Queues are bounded (high-water marks of a few messages: a camera frame the
+// other side has no room for is dropped by ZeroMQ, never queued without
+// end); a message larger than max_bytes closes its sender's connection.
+//
+// ZeroMQ stays inside src/net/: this header is plain C++.
+
+#include <chrono>
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <string>
+
+#include "quadtrack/net/wire.hpp"
+
+namespace quadtrack::net {
+
+/// Throws ParamError(flag) unless the endpoint is tcp://HOST:PORT or
+/// ipc://PATH (the forms the docs and tests use).
+void validateEndpoint(const std::string& flag, const std::string& endpoint);
+
+/// One message off a socket: its kind's name and its bytes (not yet decoded).
+/// A message that is not two frames arrives with an empty kind (malformed).
+struct Received {
+  std::string kind;
+  std::string bytes;
+};
+
+struct SocketParams {
+  // Messages queued each way. Few frames (a robot's camera outpaces a slow
+  // server: only the newest matters), many commands (a frame's worth is
+  // control_rate / frame_rate of them, all small).
+  int send_high_water_mark = 4;
+  int receive_high_water_mark = 4;
+  std::int64_t max_bytes = (64 << 20) + 4096;  // a larger message closes its connection
+  double peer_timeout_s = 5.0;               // Port: a peer silent this long is forgotten
+};
+
+/// The name a status client sends to register without sending anything else.
+constexpr const char* kHelloKind = "hello";
+
+class Port {
+ public:
+  /// The robot's: frames out (few), commands in (many).
+  static SocketParams robotSide();
+  /// Binds. Throws ParamError(flag, ...) naming the endpoint when it cannot.
+  Port(const std::string& flag, const std::string& endpoint, const SocketParams& params = robotSide());
+  ~Port();
+  Port(const Port&) = delete;
+  Port& operator=(const Port&) = delete;
+
+  /// The next message within timeout_ms (0: only what has arrived; -1: wait).
+  std::optional<Received> receive(int timeout_ms);
+  /// To the peer that spoke last; false when there is none (or its queue is full).
+  bool sendToLast(MessageKind kind, const std::string& bytes);
+  /// To every peer heard within peer_timeout_s; how many it went to.
+  int sendToAll(MessageKind kind, const std::string& bytes);
+  bool hasPeer() const;
+  const std::string& endpoint() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+class Link {
+ public:
+  /// The server's: commands out (many), frames in (few).
+  static SocketParams serverSide();
+  /// Connects (ZeroMQ connects in the background: a peer that is not there
+  /// yet, or restarts, is reached when it binds). Throws ParamError(flag, ...)
+  /// for an endpoint ZeroMQ refuses.
+  Link(const std::string& flag, const std::string& endpoint, const SocketParams& params = serverSide());
+  ~Link();
+  Link(const Link&) = delete;
+  Link& operator=(const Link&) = delete;
+
+  std::optional<Received> receive(int timeout_ms);
+  /// false when the queue towards the peer is full (nothing connected).
+  bool send(MessageKind kind, const std::string& bytes);
+  /// A raw two-frame message (the fault tests send garbage through it).
+  bool sendRaw(const std::string& kind, const std::string& bytes);
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace quadtrack::net

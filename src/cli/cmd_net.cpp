@@ -1,0 +1,169 @@
+// quadtrack sim, serve, replay (src/net/; docs/commands/serve.md): flags, one
+// library call, its report.
+#include <csignal>
+#include <iostream>
+
+#include "quadtrack/io/config.hpp"
+#include "quadtrack/net/serve.hpp"
+#include "quadtrack/net/sim.hpp"
+#include "quadtrack/physics/physics_config.hpp"
+#include "quadtrack/vision/vision_config.hpp"
+#include "quadtrack/walk/default_robot.hpp"
+#include "src/cli/cli.hpp"
+
+namespace quadtrack::cli {
+namespace {
+
+// SIGINT/SIGTERM end a run cleanly (the walk's stop, the summary printed).
+std::atomic<bool> g_interrupted{false};
+void onSignal(int) { g_interrupted.store(true); }
+void catchSignals() {
+  g_interrupted.store(false);
+  std::signal(SIGINT, onSignal);
+  std::signal(SIGTERM, onSignal);
+}
+
+struct Common {
+  std::string camera, robot, palette;
+  bool json = false;
+  RobotDescription description() const { return robot.empty() ? defaultRobot() : io::loadWalkingRobot(robot); }
+  net::LinkParams link() const { return robot.empty() ? net::LinkParams{} : net::loadLinkParams(robot); }
+  vision::Palette loadPalette() const { return palette.empty() ? vision::defaultPalette() : vision::loadPalette(palette); }
+};
+
+void addCommon(CLI::App* c, Common& o) {
+  c->add_option("--camera", o.camera, "Ceiling camera YAML (image size, floor homography, lens)")->required();
+  c->add_option("--robot", o.robot, "Robot YAML (default: the built-in robot); its link section has the rates");
+  c->add_option("--palette", o.palette, "Palette YAML of the renderer and detector (default: built-in)");
+  c->add_flag("--json", o.json, "Print one JSON summary object");
+}
+
+int print(Streams& s, bool json, const nlohmann::json& j, const std::string& text) {
+  if (json)
+    s.out << j.dump(2) << "\n";
+  else
+    s.out << text;
+  return kExitOk;
+}
+
+void registerSim(Registry& registry) {
+  struct Opts : Common {
+    std::string scenario;
+    net::SimParams p;
+    unsigned long seed = 0;
+  };
+  auto o = std::make_shared<Opts>();
+  CLI::App* c = registry.app.add_subcommand("sim", "The robot under MuJoCo and its ceiling camera, on the wire");
+  addCommon(c, *o);
+  c->add_option("--scenario", o->scenario, "Scenario YAML: the arena (start, goal, obstacles)")->required();
+  c->add_option("--bind", o->p.bind, "Endpoint to bind (tcp://127.0.0.1:PORT or ipc://PATH)")->required();
+  c->add_flag("--lockstep", o->p.lockstep, "Advance only when the server has answered each frame");
+  c->add_option("--noise", o->p.camera.noise_sigma, "Camera pixel noise, sigma in grey levels")->capture_default_str();
+  c->add_option("--seed", o->seed, "Seed of the camera noise")->capture_default_str();
+  c->add_option("--frame-rate", o->p.frame_rate_hz, "Camera frames per simulated second [Hz]")->capture_default_str();
+  c->add_option("--speed", o->p.speed, "Simulated seconds per real second (paced runs)")->capture_default_str();
+  c->add_option("--duration", o->p.duration_s, "Simulated walk time at most [s]")->capture_default_str();
+  c->add_option("--out", o->p.out_dir, "Folder for camera.mp4 and poses.csv (the true poses)");
+  c->callback([o, &registry] {
+    registry.select([o](Streams& s) {
+      const RobotDescription d = o->description();
+      const physics::PhysicsParams physics = o->robot.empty() ? physics::PhysicsParams{} : physics::loadPhysicsParams(o->robot);
+      o->p.link = o->link();
+      o->p.camera.seed = o->seed;
+      const Scenario scenario = io::loadScenario(o->scenario);
+      const vision::CameraModel camera = vision::loadCamera(o->camera);
+      const vision::Palette palette = o->loadPalette();
+      catchSignals();
+      const net::SimSummary r = net::runSim(d, physics, scenario, camera, palette, o->p, nullptr, &g_interrupted);
+      if (!r.out_error.empty()) s.err << "quadtrack sim: " << r.out_error << "\n";
+      print(s, o->json, net::toJson(r), net::simReport(r));
+      return r.out_error.empty() ? kExitOk : kExitFailure;
+    });
+  });
+}
+
+void addPilot(CLI::App* c, std::string& planner, double& step_r, int& replan_every) {
+  c->add_option("--planner", planner, "Planner YAML (field and planner sections; default: the paper's)");
+  c->add_option("--step", step_r, "Crab step length r [m]")->capture_default_str();
+  c->add_option("--replan-every", replan_every, "Crab steps walked between replans")->capture_default_str();
+}
+
+net::PilotParams pilotParams(const Common& o, const std::string& planner, double step_r, int replan_every) {
+  net::PilotParams p;
+  p.link = o.link();
+  if (!planner.empty()) p.planner = io::loadPlannerConfig(planner);
+  p.step_r_m = step_r;
+  p.replan_every = replan_every;
+  return p;
+}
+
+void registerServe(Registry& registry) {
+  struct Opts : Common {
+    std::string planner;
+    double step_r = 0.02;
+    int replan_every = 10;
+    std::vector<int> size;
+    net::ServeParams p;
+  };
+  auto o = std::make_shared<Opts>();
+  CLI::App* c = registry.app.add_subcommand("serve", "The server: camera frames in, joint commands out");
+  addCommon(c, *o);
+  addPilot(c, o->planner, o->step_r, o->replan_every);
+  c->add_option("--connect", o->p.connect, "The robot's endpoint (commands out; its state and frames in)");
+  c->add_option("--video", o->p.video, "Frames from a video file (paced at its frame rate)");
+  c->add_flag("--as-fast-as-possible", o->p.as_fast_as_possible, "With --video: no pacing");
+  c->add_option("--camera-device", o->p.device, "Frames from a V4L2 camera (/dev/videoN)");
+  c->add_option("--camera-size", o->size, "The device's image size W H [px]")->expected(2);
+  c->add_option("--camera-fps", o->p.camera_fps, "The device's frame rate [Hz]");
+  c->add_option("--status", o->p.status, "Endpoint to bind for status clients (status out, stop in)");
+  c->add_option("--log", o->p.log_dir, "Folder for the log: frames, estimates, commands, events");
+  c->add_flag("--dry-run", o->p.dry_run, "No robot: commands only logged (with --video or --camera-device)");
+  c->add_option("--robot-timeout", o->p.robot_timeout_s, "Wait this long for a silent robot [s]")->capture_default_str();
+  c->callback([o, &registry] {
+    registry.select([o](Streams& s) {
+      const RobotDescription d = o->description();
+      o->p.pilot = pilotParams(*o, o->planner, o->step_r, o->replan_every);
+      if (o->size.size() == 2) o->p.camera_width_px = o->size[0], o->p.camera_height_px = o->size[1];
+      const vision::CameraModel camera = vision::loadCamera(o->camera);
+      const vision::Palette palette = o->loadPalette();
+      catchSignals();
+      const net::ServeSummary r = net::runServe(d, camera, palette, o->p, &g_interrupted);
+      if (!r.log_error.empty()) s.err << "quadtrack serve: " << r.log_error << "\n";
+      print(s, o->json, net::toJson(r), net::serveReport(r));
+      return r.log_error.empty() ? net::exitCode(r.stopped_by) : kExitFailure;
+    });
+  });
+}
+
+void registerReplay(Registry& registry) {
+  struct Opts : Common {
+    std::string planner, dir, commands;
+    double step_r = 0.02;
+    int replan_every = 10;
+  };
+  auto o = std::make_shared<Opts>();
+  CLI::App* c = registry.app.add_subcommand("replay", "The server's pipeline on a serve --log folder, offline");
+  addCommon(c, *o);
+  addPilot(c, o->planner, o->step_r, o->replan_every);
+  c->add_option("dir", o->dir, "The folder serve --log wrote")->required();
+  c->add_option("--commands", o->commands, "Where to write the commands (commands.csv's format)")->required();
+  c->callback([o, &registry] {
+    registry.select([o](Streams& s) {
+      const RobotDescription d = o->description();
+      const net::PilotParams p = pilotParams(*o, o->planner, o->step_r, o->replan_every);
+      const net::ServeSummary r = net::runReplay(d, vision::loadCamera(o->camera), o->loadPalette(), p, o->dir, o->commands);
+      // The log replayed: its commands are the result, however its walk ended.
+      return print(s, o->json, net::toJson(r), net::serveReport(r));
+    });
+  });
+}
+
+}  // namespace
+
+void registerNetCommands(Registry& registry) {
+  registerSim(registry);
+  registerServe(registry);
+  registerReplay(registry);
+}
+
+}  // namespace quadtrack::cli

@@ -1,0 +1,434 @@
+#include "quadtrack/net/serve.hpp"
+
+#include <sys/stat.h>
+
+#include <array>
+#include <chrono>
+#include <cmath>
+#include <fstream>
+#include <opencv2/videoio.hpp>
+#include <optional>
+#include <sstream>
+#include <thread>
+
+#include "quadtrack/common/param_error.hpp"
+#include "quadtrack/io/files.hpp"
+#include "quadtrack/io/input_error.hpp"
+#include "quadtrack/net/transport.hpp"
+
+namespace quadtrack::net {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double msBetween(Clock::time_point a, Clock::time_point b) {
+  return std::chrono::duration<double, std::milli>(b - a).count();
+}
+
+// A fixed histogram (10 us bins up to 1 s): the latency percentiles of a run
+// of any length in constant memory.
+class LatencyHistogram {
+ public:
+  void add(double ms) {
+    const auto bin = static_cast<std::size_t>(std::min(std::max(ms, 0.0) / kBinMs, double(kBins - 1)));
+    ++bins_[bin];
+    ++count_;
+    max_ = std::max(max_, ms);
+  }
+  LatencyStats stats() const {
+    LatencyStats s;
+    s.count = count_;
+    s.max_ms = max_;
+    s.p50_ms = quantile(0.5);
+    s.p99_ms = quantile(0.99);
+    return s;
+  }
+
+ private:
+  static constexpr double kBinMs = 0.01;
+  static constexpr std::size_t kBins = 100000;
+  double quantile(double q) const {
+    if (count_ == 0) return 0.0;
+    const auto rank = static_cast<std::uint64_t>(std::ceil(q * static_cast<double>(count_)));
+    std::uint64_t seen = 0;
+    for (std::size_t i = 0; i < kBins; ++i)
+      if ((seen += bins_[i]) >= rank) return (static_cast<double>(i) + 1) * kBinMs;  // the bin's upper edge
+    return max_;
+  }
+  std::vector<std::uint64_t> bins_ = std::vector<std::uint64_t>(kBins, 0);
+  std::uint64_t count_ = 0;
+  double max_ = 0.0;
+};
+
+struct Frame {
+  cv::Mat image;
+  std::uint64_t sequence = 0;
+  double stamp_s = 0.0, period_s = 0.0;
+  Clock::time_point received;
+};
+
+// The log (--log DIR): frames.mkv (FFV1, lossless, so that replay sees the
+// same pixels), frames.csv, commands.csv, estimates.csv, events.csv; each
+// written as the run goes.
+class Log {
+ public:
+  explicit Log(const std::string& dir) {
+    if (dir.empty()) return;
+    io::ensureDirectory(dir);
+    dir_ = dir;
+    frames_.open(io::joinPath(dir, "frames.csv"));
+    frames_ << "sequence,stamp_s,period_s\n";
+    commands_.open(io::joinPath(dir, "commands.csv"));
+    estimates_.open(io::joinPath(dir, "estimates.csv"));
+    // seen, detected_x/y: this frame's detection; x, y, heading: the filter's estimate after it.
+    estimates_ << "sequence,stamp_s,seen,detected_x_m,detected_y_m,x_m,y_m,heading_rad,distance_to_goal_m\n";
+    events_.open(io::joinPath(dir, "events.csv"));
+    events_ << "stamp_s,event\n";
+  }
+  bool on() const { return !dir_.empty(); }
+  void frame(const Frame& f) {
+    if (!on()) return;
+    if (!video_.isOpened() && error_.empty()) {
+      const std::string path = io::joinPath(dir_, "frames.mkv");
+      video_.open(path, cv::VideoWriter::fourcc('F', 'F', 'V', '1'), f.period_s > 0 ? 1.0 / f.period_s : 30.0,
+                  f.image.size());
+      if (!video_.isOpened()) error_ = "OpenCV's VideoWriter cannot open " + path + " (FFV1)";
+    }
+    if (video_.isOpened()) video_.write(f.image);
+    frames_ << f.sequence << ',' << io::exactNumber(f.stamp_s) << ',' << io::exactNumber(f.period_s) << '\n';
+  }
+  void commands(const std::vector<JointCommandMsg>& cs) { writeCommands(commands_, cs); }
+  void estimate(const Frame& f, const FrameOutcome& o, const Pilot& pilot) {
+    if (!on()) return;
+    const auto pose = pilot.pose();
+    estimates_ << f.sequence << ',' << io::exactNumber(f.stamp_s) << ',' << (o.robot_seen ? 1 : 0);
+    if (o.robot_seen)
+      estimates_ << ',' << io::exactNumber(o.robot_W_m.x()) << ',' << io::exactNumber(o.robot_W_m.y());
+    else
+      estimates_ << ",,";
+    if (pose)
+      estimates_ << ',' << io::exactNumber((*pose)(0)) << ',' << io::exactNumber((*pose)(1)) << ','
+                 << io::exactNumber((*pose)(2)) << ',' << io::exactNumber(pilot.summary().distance_to_goal_m) << '\n';
+    else
+      estimates_ << ",,,,\n";  // no estimate before the world was seen
+  }
+  void event(double stamp_s, const std::string& what) {
+    if (on()) events_ << io::exactNumber(stamp_s) << ',' << what << '\n' << std::flush;
+  }
+  const std::string& error() const { return error_; }
+
+  static void writeCommands(std::ofstream& out, const std::vector<JointCommandMsg>& cs) {
+    if (!out.is_open()) return;
+    for (const JointCommandMsg& c : cs) {
+      out << c.frame_sequence << ',' << io::exactNumber(c.header.stamp_s);
+      for (double v : c.q_rad) out << ',' << io::exactNumber(v);
+      for (double v : c.qdot_rad_s) out << ',' << io::exactNumber(v);
+      for (bool b : c.stance) out << ',' << (b ? 1 : 0);
+      out << '\n';
+    }
+  }
+
+ private:
+  std::string dir_, error_;
+  cv::VideoWriter video_;
+  std::ofstream frames_, commands_, estimates_, events_;
+};
+
+// Frames from a video file or a V4L2 device.
+class CaptureSource {
+ public:
+  CaptureSource(const ServeParams& p) : fast_(p.as_fast_as_possible) {
+    if (!p.video.empty()) {
+      struct stat st {};
+      if (::stat(p.video.c_str(), &st) != 0 || !capture_.open(p.video))
+        throw ParamError("--video", "a video file OpenCV can read", "'" + p.video + "'");
+      fps_ = capture_.get(cv::CAP_PROP_FPS);
+      paced_ = !fast_;
+    } else {
+      struct stat st {};
+      if (::stat(p.device.c_str(), &st) != 0)
+        throw ParamError("--camera-device", "a V4L2 camera device", "'" + p.device + "', which does not exist");
+      if (!capture_.open(p.device, cv::CAP_V4L2))
+        throw ParamError("--camera-device", "a V4L2 camera device OpenCV can open", "'" + p.device + "'");
+      if (p.camera_width_px > 0) capture_.set(cv::CAP_PROP_FRAME_WIDTH, p.camera_width_px);
+      if (p.camera_height_px > 0) capture_.set(cv::CAP_PROP_FRAME_HEIGHT, p.camera_height_px);
+      if (p.camera_fps > 0) capture_.set(cv::CAP_PROP_FPS, p.camera_fps);
+      fps_ = capture_.get(cv::CAP_PROP_FPS);
+      live_ = true;
+    }
+    if (!(fps_ > 0) || !std::isfinite(fps_)) fps_ = 30.0;
+    wall0_ = Clock::now();
+  }
+  // The next frame, or nullopt when the source has ended.
+  std::optional<Frame> next() {
+    Frame f;
+    if (paced_) {
+      const double due = static_cast<double>(index_) / fps_;
+      const double wait = due - std::chrono::duration<double>(Clock::now() - wall0_).count();
+      if (wait > 0) std::this_thread::sleep_for(std::chrono::duration<double>(wait));
+    }
+    if (!capture_.read(f.image) || f.image.empty()) return std::nullopt;
+    f.sequence = ++index_;
+    f.period_s = 1.0 / fps_;
+    f.stamp_s = live_ ? std::chrono::duration<double>(Clock::now() - wall0_).count()
+                      : static_cast<double>(index_ - 1) / fps_;
+    f.received = Clock::now();
+    return f;
+  }
+
+ private:
+  cv::VideoCapture capture_;
+  double fps_ = 30.0;
+  bool fast_ = false, paced_ = false, live_ = false;
+  std::uint64_t index_ = 0;
+  Clock::time_point wall0_;
+};
+
+StatusMsg statusOf(const Pilot& pilot, std::uint64_t session, std::uint64_t sequence, double stamp_s) {
+  StatusMsg s;
+  s.header = Header{session, sequence, stamp_s};
+  const PilotSummary& p = pilot.summary();
+  s.state = pilot.ended() ? WalkState::kStopped : p.pose_known ? WalkState::kWalking : WalkState::kWaiting;
+  if (const auto pose = pilot.pose()) {
+    s.pose_seen = true;
+    s.x_m = (*pose)(0), s.y_m = (*pose)(1), s.heading_rad = (*pose)(2);
+  }
+  s.distance_to_goal_m = p.distance_to_goal_m;
+  s.frames = p.frames;
+  s.commands = p.commands;
+  s.replans = static_cast<std::uint32_t>(p.replans);
+  if (pilot.ended()) s.stopped_by = stopReasonName(*pilot.ended());
+  return s;
+}
+
+void finishSummary(ServeSummary& out, const Pilot& pilot, double stop_distance_m) {
+  const PilotSummary& p = pilot.summary();
+  out.frames = p.frames;
+  out.commands = p.commands;
+  out.replans = p.replans;
+  if (p.pose_known) out.final_distance_m = p.distance_to_goal_m;
+  out.stopped_by = pilot.ended() ? *pilot.ended() : StopReason::kCameraEnded;
+  out.reached = out.stopped_by == StopReason::kGoal && p.pose_known && p.distance_to_goal_m <= stop_distance_m;
+}
+
+}  // namespace
+
+void validate(const ServeParams& p) {
+  const int sources = !p.video.empty() + !p.device.empty();
+  if (sources > 1) throw ParamError("--video", "one of --video and --camera-device", "both");
+  if (sources == 0 && p.connect.empty())
+    throw ParamError("--connect", "a frame source: --connect ENDPOINT, --video FILE or --camera-device DEV", "none");
+  if (p.dry_run && !p.connect.empty()) throw ParamError("--dry-run", "no robot (--connect) with --dry-run", "--connect");
+  if (p.dry_run && sources == 0) throw ParamError("--dry-run", "--video or --camera-device", "neither");
+  if (!p.connect.empty()) validateEndpoint("--connect", p.connect);
+  if (!p.status.empty()) validateEndpoint("--status", p.status);
+  requirePositive("--robot-timeout", p.robot_timeout_s);
+}
+
+ServeSummary runServe(const RobotDescription& description, const vision::CameraModel& camera,
+                      const vision::Palette& palette, const ServeParams& params, const std::atomic<bool>* interrupt) {
+  validate(params);
+  Pilot pilot(description, camera, palette, params.pilot);
+  std::optional<CaptureSource> capture;
+  if (!params.video.empty() || !params.device.empty()) capture.emplace(params);
+  std::optional<Link> robot;
+  if (!params.connect.empty()) robot.emplace("--connect", params.connect);
+  std::optional<Port> status;
+  if (!params.status.empty()) status.emplace("--status", params.status);
+  DecoderLimits limits;
+  limits.legs = description.robot.legs.size();
+  Decoder robot_decoder(limits), status_decoder;
+  Log log(params.log_dir);
+  LatencyHistogram latency;
+  ServeSummary out;
+  const std::uint64_t session = newSession();
+  std::uint64_t status_sequence = 0, stop_sequence = 0;
+  Clock::time_point last_robot = Clock::now(), last_hello = Clock::now() - std::chrono::hours(1);
+  double last_stamp = 0.0;
+  std::uint64_t restarts = 0;
+
+  auto sendCommands = [&](std::vector<JointCommandMsg> cs) {
+    if (!robot || params.dry_run) return;
+    for (JointCommandMsg& c : cs) {
+      c.header.session = session;
+      robot->send(MessageKind::kJointCommand, encode(c));
+    }
+  };
+  auto publishStatus = [&]() {
+    if (status) status->sendToAll(MessageKind::kStatus, encode(statusOf(pilot, session, ++status_sequence, last_stamp)));
+  };
+
+  while (!pilot.ended()) {
+    if (interrupt && interrupt->load()) {
+      pilot.end(StopReason::kSignal);
+      break;
+    }
+    if (status)
+      while (const auto r = status->receive(0))
+        if (const auto m = status_decoder.decode(r->kind, r->bytes); m && std::holds_alternative<StopMsg>(*m))
+          pilot.end(StopReason::kStop);
+    if (pilot.ended()) break;
+    std::optional<Frame> frame;
+    if (robot) {
+      // Everything that has arrived; of the frames only the newest is kept.
+      int wait_ms = capture ? 0 : 20;
+      while (const auto r = robot->receive(wait_ms)) {
+        wait_ms = 0;
+        std::optional<Message> m = robot_decoder.decode(r->kind, r->bytes);
+        if (!m) continue;
+        last_robot = Clock::now();
+        if (robot_decoder.restarts() != restarts) {
+          restarts = robot_decoder.restarts();
+          pilot.resume();
+          log.event(last_stamp, "robot_restarted");
+          if (frame) frame.reset();
+        }
+        if (auto* f = std::get_if<CameraFrameMsg>(&*m); f && !capture) {
+          if (frame) ++out.frames_dropped;
+          if (f->width != static_cast<std::uint32_t>(camera.width_px) ||
+              f->height != static_cast<std::uint32_t>(camera.height_px)) {
+            ++out.frames_dropped;
+            continue;
+          }
+          frame.emplace();
+          frame->image = cv::Mat(camera.height_px, camera.width_px, CV_8UC3);
+          std::copy(f->pixels.begin(), f->pixels.end(), reinterpret_cast<char*>(frame->image.data));
+          frame->sequence = f->header.sequence;
+          frame->stamp_s = f->header.stamp_s;
+          frame->period_s = f->period_s;
+          frame->received = Clock::now();
+        } else if (std::holds_alternative<StopMsg>(*m)) {
+          pilot.end(StopReason::kStop);
+        }
+      }
+      const double silent_s = std::chrono::duration<double>(Clock::now() - last_robot).count();
+      if (silent_s > params.robot_timeout_s) {
+        pilot.end(StopReason::kRobotLost);
+        break;
+      }
+      // Say hello while the robot is silent: a robot that (re)started learns where to send.
+      if (silent_s > 0.25 && std::chrono::duration<double>(Clock::now() - last_hello).count() > 0.25) {
+        robot->sendRaw(kHelloKind, "");
+        last_hello = Clock::now();
+      }
+    }
+    if (capture) {
+      frame = capture->next();
+      if (!frame) {
+        pilot.end(StopReason::kCameraEnded);
+        break;
+      }
+      if (frame->image.cols != camera.width_px || frame->image.rows != camera.height_px)
+        throw ParamError(params.video.empty() ? "--camera-device" : "--video",
+                         "frames of the camera file's size " + std::to_string(camera.width_px) + "x" +
+                             std::to_string(camera.height_px),
+                         std::to_string(frame->image.cols) + "x" + std::to_string(frame->image.rows));
+    }
+    if (!frame) continue;
+    last_stamp = frame->stamp_s;
+    const FrameOutcome o = pilot.onFrame(frame->image, frame->sequence, frame->stamp_s, frame->period_s);
+    sendCommands(o.commands);
+    latency.add(msBetween(frame->received, Clock::now()));
+    log.frame(*frame);
+    log.commands(o.commands);
+    log.estimate(*frame, o, pilot);
+    if (o.replanned) log.event(frame->stamp_s, "plan");
+    publishStatus();
+  }
+  // The end: the robot told to stand and to stop.
+  if (robot && !params.dry_run) {
+    JointCommandMsg hold = pilot.holdCommand(last_stamp);
+    hold.header.session = session;
+    robot->send(MessageKind::kJointCommand, encode(hold));
+    StopMsg stop{Header{session, ++stop_sequence, last_stamp}, stopReasonName(*pilot.ended())};
+    robot->send(MessageKind::kStop, encode(stop));
+    // ZeroMQ sends in the background: give the messages their way out.
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  log.event(last_stamp, std::string("stopped_by ") + stopReasonName(*pilot.ended()));
+  publishStatus();
+  finishSummary(out, pilot, params.pilot.stop_distance_m);
+  out.latency = latency.stats();
+  out.bad_messages = robot_decoder.drops();
+  const DropCounts& sd = status_decoder.drops();
+  out.bad_messages.malformed += sd.malformed;
+  out.bad_messages.oversized += sd.oversized;
+  out.bad_messages.wrong_version += sd.wrong_version;
+  out.bad_messages.duplicated += sd.duplicated;
+  out.bad_messages.out_of_order += sd.out_of_order;
+  out.robot_restarts = restarts;
+  out.log_error = log.error();
+  return out;
+}
+
+ServeSummary runReplay(const RobotDescription& description, const vision::CameraModel& camera,
+                       const vision::Palette& palette, const PilotParams& params, const std::string& log_dir,
+                       const std::string& commands_out) {
+  const std::string frames_csv = io::joinPath(log_dir, "frames.csv");
+  const std::string video_path = io::joinPath(log_dir, "frames.mkv");
+  std::ifstream csv(frames_csv);
+  if (!csv) throw io::InputError(frames_csv, "", "a serve log's frames.csv", "no readable file");
+  cv::VideoCapture video;
+  struct stat st {};
+  if (::stat(video_path.c_str(), &st) != 0 || !video.open(video_path))
+    throw io::InputError(video_path, "", "a serve log's frames.mkv", "no readable video");
+  Pilot pilot(description, camera, palette, params);
+  std::ofstream commands(commands_out);
+  if (!commands) throw io::InputError(commands_out, "", "a file that can be written", "cannot open it");
+  std::string line;
+  std::getline(csv, line);  // header
+  ServeSummary out;
+  LatencyHistogram latency;
+  int row = 1;
+  while (std::getline(csv, line) && !pilot.ended()) {
+    ++row;
+    Frame f;
+    std::istringstream cells(line);
+    char c1 = 0, c2 = 0;
+    if (!(cells >> f.sequence >> c1 >> f.stamp_s >> c2 >> f.period_s) || c1 != ',' || c2 != ',')
+      throw io::InputError(frames_csv, "line " + std::to_string(row), "sequence,stamp_s,period_s", "'" + line + "'");
+    if (!video.read(f.image))
+      throw io::InputError(video_path, "", "a frame for every row of frames.csv", "the video ends at row " + std::to_string(row));
+    const Clock::time_point t0 = Clock::now();
+    const FrameOutcome o = pilot.onFrame(f.image, f.sequence, f.stamp_s, f.period_s);
+    Log::writeCommands(commands, o.commands);
+    latency.add(msBetween(t0, Clock::now()));
+  }
+  finishSummary(out, pilot, params.stop_distance_m);
+  out.latency = latency.stats();
+  return out;
+}
+
+nlohmann::json toJson(const ServeSummary& s) {
+  const DropCounts& b = s.bad_messages;
+  return {{"frames", s.frames},
+          {"frames_dropped", s.frames_dropped},
+          {"commands", s.commands},
+          {"replans", s.replans},
+          {"reached", s.reached},
+          // null: the camera never showed the world, so there is no distance it saw
+          {"final_distance", s.final_distance_m ? nlohmann::json(*s.final_distance_m) : nlohmann::json(nullptr)},
+          {"stopped_by", stopReasonName(s.stopped_by)},
+          {"latency_ms", {{"p50", s.latency.p50_ms}, {"p99", s.latency.p99_ms}, {"max", s.latency.max_ms}}},
+          {"bad_messages",
+           {{"total", b.total()},
+            {"malformed", b.malformed},
+            {"oversized", b.oversized},
+            {"wrong_version", b.wrong_version},
+            {"duplicated", b.duplicated},
+            {"out_of_order", b.out_of_order}}},
+          {"robot_restarts", s.robot_restarts}};
+}
+
+std::string serveReport(const ServeSummary& s) {
+  std::ostringstream o;
+  o << "serve: " << s.frames << " frames (" << s.frames_dropped << " dropped), " << s.commands << " commands, "
+    << s.replans << " replans, " << s.bad_messages.total() << " bad messages\n"
+    << "walk: stopped by " << stopReasonName(s.stopped_by) << ", "
+    << (s.final_distance_m ? formatNumber(*s.final_distance_m) + " m from the goal (camera)" : "world never seen")
+    << (s.reached ? ", reached" : "") << "\n"
+    << "latency: p50 " << formatNumber(s.latency.p50_ms) << " ms, p99 " << formatNumber(s.latency.p99_ms)
+    << " ms, max " << formatNumber(s.latency.max_ms) << " ms (frame received -> commands sent)\n";
+  return o.str();
+}
+
+}  // namespace quadtrack::net

@@ -1,0 +1,249 @@
+#include "quadtrack/net/sim.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <deque>
+#include <fstream>
+#include <opencv2/videoio.hpp>
+#include <sstream>
+#include <thread>
+
+#include "quadtrack/common/param_error.hpp"
+#include "quadtrack/io/files.hpp"
+#include "quadtrack/net/transport.hpp"
+#include "quadtrack/physics/physics_walk.hpp"
+#include "quadtrack/physics/simulation.hpp"
+#include "quadtrack/physics/walk_physics.hpp"
+
+namespace quadtrack::net {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double secondsSince(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+// Commands waiting for their stamp: bounded (a server far ahead is cut off).
+constexpr std::size_t kMaxPending = 1000;
+
+// --out: the camera as a video and the true poses, one row per frame, written
+// as the run goes (nothing held in memory).
+class Recorder {
+ public:
+  Recorder(const std::string& dir, double fps, const cv::Size& size, std::size_t legs) {
+    if (dir.empty()) return;
+    io::ensureDirectory(dir);
+    video_path_ = io::joinPath(dir, "camera.mp4");
+    video_.open(video_path_, cv::VideoWriter::fourcc('m', 'p', '4', 'v'), fps, size);
+    if (!video_.isOpened()) error_ = "OpenCV's VideoWriter cannot open " + video_path_ + " (mp4v)";
+    poses_.open(io::joinPath(dir, "poses.csv"));
+    poses_ << "t_s,x_m,y_m,yaw_rad,com_x_m,com_y_m,com_z_m,holding";
+    for (std::size_t i = 0; i < legs; ++i)
+      for (int j = 1; j <= 3; ++j) poses_ << ",q" << i << '_' << j << "_rad";
+    poses_ << '\n';
+    poses_.precision(17);
+  }
+  void frame(double t_s, const cv::Mat& image, const physics::SimState& s, bool holding) {
+    if (!poses_.is_open()) return;
+    if (video_.isOpened()) video_.write(image);
+    poses_ << t_s << ',' << s.p_WB_m.x() << ',' << s.p_WB_m.y() << ',' << s.yaw_rad() << ',' << s.com_body_W_m.x()
+           << ',' << s.com_body_W_m.y() << ',' << s.com_body_W_m.z() << ',' << (holding ? 1 : 0);
+    for (const Eigen::Vector3d& q : s.q_rad) poses_ << ',' << q(0) << ',' << q(1) << ',' << q(2);
+    poses_ << '\n' << std::flush;
+  }
+  const std::string& error() const { return error_; }
+
+ private:
+  std::string video_path_, error_;
+  cv::VideoWriter video_;
+  std::ofstream poses_;
+};
+
+}  // namespace
+
+void validate(const SimParams& p) {
+  requirePositive("--frame-rate", p.frame_rate_hz);
+  requirePositive("--speed", p.speed);
+  requirePositive("--duration", p.duration_s);
+  requireNonNegative("--noise", p.camera.noise_sigma);
+  validate(p.link);
+}
+
+SimSummary runSim(const RobotDescription& description, const physics::PhysicsParams& physics_params,
+                  const Scenario& scenario, const vision::CameraModel& camera, const vision::Palette& palette,
+                  const SimParams& params, FrameRenderer* renderer, const std::atomic<bool>* interrupt) {
+  validate(params);
+  std::unique_ptr<FrameRenderer> own;
+  if (!renderer) own = syntheticRenderer(camera, palette, scenario, params.camera), renderer = own.get();
+  const physics::PhysicsRobot robot = physics::physicsRobot(description, physics_params);
+  physics::Simulation sim(robot);
+  std::vector<Eigen::Vector3d> home;
+  for (const physics::PhysicsLeg& leg : robot.legs) home.push_back(leg.leg.home_rad);
+  sim.reset(scenario.start_W, 0.0, home);
+  sim.advanceTo(params.settle_s);
+  const double t0 = sim.time();
+  const std::size_t legs = robot.legs.size();
+
+  Port port("--bind", params.bind);
+  DecoderLimits limits;
+  limits.legs = legs;
+  Decoder decoder(limits);
+  Recorder recorder(params.out_dir, params.frame_rate_hz, cv::Size(camera.width_px, camera.height_px), legs);
+
+  SimSummary out;
+  const std::uint64_t session = newSession();
+  std::uint64_t frame_sequence = 0;  // the frame and state streams' sequence
+  const double dt = description.controller.dt_s;
+  const double frame_dt = 1.0 / params.frame_rate_hz;
+  const double control_dt = 1.0 / params.link.control_rate_hz;
+  std::deque<JointCommandMsg> pending;
+  std::optional<JointCommandMsg> current;
+  double last_command_t = -1e300;  // sim time of the last command received
+  bool holding = true, answered = false;
+  std::vector<Eigen::Vector3d> hold_q = home, q(legs), qdot(legs, Eigen::Vector3d::Zero());
+  const Clock::time_point wall0 = Clock::now();
+  double t = 0.0, next_frame = 0.0;
+
+  auto handle = [&](const Received& r) {
+    const std::optional<Message> m = decoder.decode(r.kind, r.bytes);
+    if (!m) return;
+    if (const auto* c = std::get_if<JointCommandMsg>(&*m)) {
+      ++out.commands_received;
+      last_command_t = t;
+      if (c->header.stamp_s < t - control_dt) ++out.commands_late;
+      if (c->frame_sequence == frame_sequence && c->last_for_frame) answered = true;
+      // A newer computation replaces what was pending from the stamp on.
+      while (!pending.empty() && pending.back().header.stamp_s >= c->header.stamp_s) pending.pop_back();
+      if (pending.size() < kMaxPending) pending.push_back(*c);
+    } else if (const auto* s = std::get_if<StopMsg>(&*m)) {
+      out.ended_by = "stop";
+      out.stop_reason = s->reason;
+    }
+  };
+  auto drain = [&](int timeout_ms) {
+    while (const std::optional<Received> r = port.receive(timeout_ms)) {
+      handle(*r);
+      timeout_ms = 0;
+    }
+  };
+
+  while (out.ended_by.empty()) {
+    if (interrupt && interrupt->load()) {
+      out.ended_by = "signal";
+      break;
+    }
+    if (t >= params.duration_s - 1e-12) {
+      out.ended_by = "duration";
+      break;
+    }
+    if (t >= next_frame - 1e-9) {
+      const physics::SimState s = sim.state();
+      const cv::Mat image = renderer->render(t, sim);
+      recorder.frame(t, image, s, holding);
+      ++frame_sequence;
+      ++out.frames;
+      RobotStateMsg state;
+      state.header = Header{session, frame_sequence, t};
+      for (std::size_t i = 0; i < legs; ++i) {
+        for (int j = 0; j < 3; ++j) {
+          state.q_rad.push_back(s.q_rad[i](j));
+          state.qdot_rad_s.push_back(s.qdot_rad_s[i](j));
+        }
+        state.contact.push_back(s.in_contact[i]);
+      }
+      state.holding = holding;
+      port.sendToLast(MessageKind::kRobotState, encode(state));
+      CameraFrameMsg frame;
+      frame.header = Header{session, frame_sequence, t};
+      frame.period_s = frame_dt;
+      frame.width = static_cast<std::uint32_t>(image.cols);
+      frame.height = static_cast<std::uint32_t>(image.rows);
+      frame.pixels.assign(reinterpret_cast<const char*>(image.data), image.total() * image.elemSize());
+      answered = false;
+      port.sendToLast(MessageKind::kCameraFrame, encode(frame));
+      next_frame = frame_sequence * frame_dt;
+      if (params.lockstep) {
+        const Clock::time_point w0 = Clock::now();
+        while (!answered && out.ended_by.empty() && secondsSince(w0) < params.lockstep_wait_s &&
+               !(interrupt && interrupt->load()))
+          drain(10);
+      }
+    }
+    drain(0);
+    while (!pending.empty() && pending.front().header.stamp_s <= t + 1e-9) {
+      current = pending.front();
+      pending.pop_front();
+    }
+    const bool fresh = current && t - last_command_t <= params.link.watchdog_s;
+    if (!fresh && !holding) {
+      ++out.watchdog_stops;
+      holding = true;
+      for (std::size_t i = 0; i < legs; ++i) hold_q[i] = q[i];
+    }
+    if (fresh) holding = false;
+    for (std::size_t i = 0; i < legs; ++i) {
+      if (holding) {
+        q[i] = hold_q[i];
+        qdot[i].setZero();
+      } else {
+        // The command's joints extrapolated by its rates from its stamp.
+        const Eigen::Vector3d cq(current->q_rad[3 * i], current->q_rad[3 * i + 1], current->q_rad[3 * i + 2]);
+        const Eigen::Vector3d cqd(current->qdot_rad_s[3 * i], current->qdot_rad_s[3 * i + 1],
+                                  current->qdot_rad_s[3 * i + 2]);
+        const double ahead = std::min(std::max(t - current->header.stamp_s, 0.0), control_dt);
+        q[i] = cq + cqd * ahead;
+        qdot[i] = cqd;
+      }
+    }
+    sim.command(q, qdot);
+    t += dt;
+    sim.advanceTo(t0 + t);
+    const physics::SimState s = sim.state();
+    if (physics::hasFallen(robot, s.p_WB_m.z(), s.roll_rad(), s.pitch_rad())) out.fell = true;
+    if (!params.lockstep) {
+      const double ahead = t / params.speed - secondsSince(wall0);
+      if (ahead > 0) std::this_thread::sleep_for(std::chrono::duration<double>(ahead));
+    }
+  }
+  const physics::SimState s = sim.state();
+  out.final_com_W_m = s.com_body_W_m;
+  out.final_distance_m = (s.com_body_W_m.head<2>() - scenario.goal_W).norm();
+  out.bad_messages = decoder.drops();
+  out.simulated_time_s = t;
+  const double wall = secondsSince(wall0);
+  out.real_time_factor = wall > 0 ? t / wall : 0.0;
+  out.out_error = recorder.error();
+  return out;
+}
+
+nlohmann::json toJson(const SimSummary& s) {
+  const DropCounts& b = s.bad_messages;
+  return {{"fell", s.fell},
+          {"final_com", {s.final_com_W_m.x(), s.final_com_W_m.y(), s.final_com_W_m.z()}},
+          {"final_distance", s.final_distance_m},
+          {"frames", s.frames},
+          {"commands_received", s.commands_received},
+          {"commands_late", s.commands_late},
+          {"watchdog_stops", s.watchdog_stops},
+          {"bad_messages",
+           {{"total", b.total()},
+            {"malformed", b.malformed},
+            {"oversized", b.oversized},
+            {"wrong_version", b.wrong_version},
+            {"duplicated", b.duplicated},
+            {"out_of_order", b.out_of_order}}},
+          {"simulated_time", s.simulated_time_s},
+          {"real_time_factor", s.real_time_factor},
+          {"ended_by", s.ended_by},
+          {"stop_reason", s.stop_reason.empty() ? nlohmann::json(nullptr) : nlohmann::json(s.stop_reason)}};
+}
+
+std::string simReport(const SimSummary& s) {
+  std::ostringstream o;
+  o << "sim: " << s.frames << " frames, " << s.commands_received << " commands (" << s.commands_late << " late), "
+    << s.watchdog_stops << " watchdog stops, " << s.bad_messages.total() << " bad messages\n"
+    << "robot: " << (s.fell ? "fell" : "standing") << ", CoM " << formatNumber(s.final_distance_m)
+    << " m from the goal after " << formatNumber(s.simulated_time_s) << " s (" << formatNumber(s.real_time_factor)
+    << "x real time), ended by " << s.ended_by << (s.stop_reason.empty() ? "" : " (" + s.stop_reason + ")") << "\n";
+  return o.str();
+}
+
+}  // namespace quadtrack::net

@@ -1,0 +1,326 @@
+// `quadtrack sim` and `quadtrack serve` as two processes over ipc:// and
+// loopback TCP (docs/commands/serve.md): walks to the goal, lockstep runs that
+// give identical command logs, the faults (either side SIGKILLed, garbage on
+// the wire, a video that ends, a missing camera device) and the offline
+// video check. Every process is bounded: a test kills what outlives its limit.
+#include <doctest/doctest.h>
+#include <net_wire/wire.pb.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <thread>
+
+#include "quadtrack/net/transport.hpp"
+#include "support/cli_runner.hpp"
+#include "support/process.hpp"
+
+using namespace quadtrack;
+
+namespace {
+
+const std::string kData = QUADTRACK_TEST_DATA_DIR;
+const std::string kConfig = kData + "/../../examples/config/";
+const std::string kCamera = kConfig + "ceiling_camera.yaml";
+const std::string kRobot = kConfig + "robot_physics.yaml";
+constexpr double kGoalTol_m = 0.02;
+constexpr double kProcessLimit_s = 300;  // any one process of these tests
+// 15 camera frames per second (the closed loop's default is 30): half the
+// frames to draw, send and detect, and the filter still sees the robot every
+// 1/15 s of a walk of 1 cm/s.
+const std::string kFrameRate = "15";
+
+struct Proc {
+  pid_t pid = -1;
+  std::string out, err;
+};
+
+Proc start(const std::vector<std::string>& args, const std::string& name) {
+  Proc p;
+  p.out = test::scratchPath(name + ".out").string();
+  p.err = test::scratchPath(name + ".err").string();
+  p.pid = test::spawnQuadtrack(args, p.out, p.err);
+  REQUIRE(p.pid > 0);
+  return p;
+}
+
+// Waits for the process (killing it past the limit); its exit code, -1 when killed.
+int finish(const Proc& p, double limit_s = kProcessLimit_s) {
+  const auto t0 = std::chrono::steady_clock::now();
+  int status = 0;
+  while (waitpid(p.pid, &status, WNOHANG) == 0) {
+    if (std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() > limit_s) {
+      kill(p.pid, SIGKILL);
+      waitpid(p.pid, &status, 0);
+      FAIL("process outlived its limit: " << test::slurpFile(p.err));
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+std::string ipc(const std::string& name) { return "ipc://" + test::scratchPath(name).string(); }
+
+nlohmann::json jsonOf(const Proc& p) {
+  const std::string text = test::slurpFile(p.out);
+  INFO(text << test::slurpFile(p.err));
+  return nlohmann::json::parse(text);
+}
+
+std::vector<std::string> simArgs(const std::string& scenario, const std::string& endpoint) {
+  return {"sim", "--scenario", scenario, "--camera", kCamera, "--robot", kRobot, "--bind", endpoint,
+          "--noise", "2", "--seed", "1", "--frame-rate", kFrameRate, "--json"};
+}
+
+// The scenarios' planner sections are the defaults: serve needs no --planner.
+std::vector<std::string> serveArgs(const std::string& endpoint) {
+  return {"serve", "--connect", endpoint, "--camera", kCamera, "--robot", kRobot, "--json"};
+}
+
+std::vector<std::string> plus(std::vector<std::string> a, const std::vector<std::string>& b) {
+  a.insert(a.end(), b.begin(), b.end());
+  return a;
+}
+
+std::size_t lines(const std::string& path) {
+  std::ifstream in(path);
+  std::size_t n = 0;
+  for (std::string l; std::getline(in, l);) ++n;
+  return n;
+}
+
+std::vector<std::vector<double>> csvRows(const std::string& path) {
+  std::ifstream in(path);
+  std::string line;
+  std::getline(in, line);
+  std::vector<std::vector<double>> rows;
+  while (std::getline(in, line)) {
+    std::vector<double> row;
+    std::stringstream cells(line);
+    for (std::string cell; std::getline(cells, cell, ',');) row.push_back(cell.empty() ? NAN : std::stod(cell));
+    rows.push_back(row);
+  }
+  return rows;
+}
+
+// One walk: sim and serve, both to their end.
+struct Walk {
+  nlohmann::json sim, serve;
+  int sim_code = -1, serve_code = -1;
+};
+Walk walk(const std::string& scenario, const std::string& endpoint, const std::string& name,
+          const std::vector<std::string>& sim_extra, const std::vector<std::string>& serve_extra) {
+  const Proc sim = start(plus(simArgs(scenario, endpoint), sim_extra), name + "_sim");
+  const Proc serve = start(plus(serveArgs(endpoint), serve_extra), name + "_serve");
+  Walk w;
+  w.serve_code = finish(serve);
+  w.sim_code = finish(sim);
+  w.serve = jsonOf(serve);
+  w.sim = jsonOf(sim);
+  return w;
+}
+
+void checkArrived(const Walk& w) {
+  INFO(w.serve.dump() << "\n" << w.sim.dump());
+  CHECK(w.serve_code == 0);
+  CHECK(w.sim_code == 0);
+  CHECK(w.serve["stopped_by"] == "goal");
+  CHECK(w.serve["reached"] == true);
+  CHECK(w.sim["fell"] == false);
+  CHECK(w.sim["final_distance"].get<double>() < kGoalTol_m);
+  CHECK(w.sim["ended_by"] == "stop");
+  CHECK(w.sim["bad_messages"]["total"] == 0);
+  CHECK(w.serve["bad_messages"]["total"] == 0);
+}
+
+}  // namespace
+
+TEST_CASE("two lockstep runs over ipc walk the short walk to within 2 cm and give identical command logs") {
+  const std::string scenario = kConfig + "short_walk.yaml";
+  const auto log1 = test::freshDir("net_lockstep_1"), log2 = test::freshDir("net_lockstep_2");
+  const Walk a = walk(scenario, ipc("lockstep1"), "lockstep1", {"--lockstep"}, {"--log", log1.string()});
+  checkArrived(a);
+  const Walk b = walk(scenario, ipc("lockstep2"), "lockstep2", {"--lockstep"}, {"--log", log2.string()});
+  checkArrived(b);
+  const std::string c1 = test::slurpFile((log1 / "commands.csv").string());
+  CHECK(c1.size() > 1000);
+  CHECK(c1 == test::slurpFile((log2 / "commands.csv").string()));
+  CHECK(a.serve["commands"] == b.serve["commands"]);
+  CHECK(a.serve["frames_dropped"] == 0);
+
+  // replay: the same commands byte for byte from the log alone.
+  const std::string replayed = test::scratchPath("net_replay_commands.csv").string();
+  const test::CliOutcome r = test::cli({"replay", log1.string(), "--camera", kCamera, "--robot", kRobot, "--commands",
+                                        replayed, "--json"});
+  REQUIRE_MESSAGE(r.code == 0, r.err);
+  CHECK(test::slurpFile(replayed) == c1);
+  CHECK(nlohmann::json::parse(r.out)["stopped_by"] == "goal");
+}
+
+TEST_CASE("over loopback TCP the robot walks around an obstacle to within 2 cm") {
+  const std::string endpoint = "tcp://127.0.0.1:" + std::to_string(20000 + getpid() % 20000);
+  const Walk w = walk(kData + "/net/obstacle_walk.yaml", endpoint, "tcp_obstacle", {"--lockstep"}, {});
+  checkArrived(w);
+  CHECK(w.serve["replans"].get<int>() >= 1);
+}
+
+TEST_CASE("the sim SIGKILLed mid-walk and restarted: the server resumes from the pose it sees and arrives") {
+  const std::string scenario = kConfig + "short_walk.yaml";
+  const std::string endpoint = ipc("restart");
+  const auto log = test::freshDir("net_restart");
+  const Proc sim1 = start(plus(simArgs(scenario, endpoint), {"--lockstep"}), "restart_sim1");
+  const Proc serve = start(plus(serveArgs(endpoint), {"--log", log.string(), "--robot-timeout", "10"}),
+                           "restart_serve");
+  // Mid-walk: a few hundred commands in.
+  const auto t0 = std::chrono::steady_clock::now();
+  while (lines((log / "commands.csv").string()) < 300 &&
+         std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() < 60)
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  REQUIRE(lines((log / "commands.csv").string()) >= 300);
+  kill(sim1.pid, SIGKILL);
+  CHECK(finish(sim1) == -1);
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  const Proc sim2 = start(plus(simArgs(scenario, endpoint), {"--lockstep"}), "restart_sim2");
+  const int serve_code = finish(serve);
+  const int sim_code = finish(sim2);
+  const nlohmann::json s = jsonOf(serve), r = jsonOf(sim2);
+  INFO(s.dump() << "\n" << r.dump());
+  CHECK(serve_code == 0);
+  CHECK(s["stopped_by"] == "goal");
+  CHECK(s["robot_restarts"] == 1);
+  CHECK(sim_code == 0);
+  CHECK(r["fell"] == false);
+  CHECK(r["final_distance"].get<double>() < kGoalTol_m);
+}
+
+TEST_CASE("the server SIGKILLed mid-walk: after watchdog + one control period no joint of the sim moves") {
+  const std::string scenario = kConfig + "short_walk.yaml";
+  const std::string endpoint = ipc("serverkill");
+  const auto out = test::freshDir("net_serverkill");
+  // Paced at real time for 6 s of walk; the server killed after about 3 s.
+  const Proc sim = start(plus(simArgs(scenario, endpoint), {"--duration", "6", "--out", out.string()}), "serverkill_sim");
+  const Proc serve = start(serveArgs(endpoint), "serverkill_serve");
+  std::this_thread::sleep_for(std::chrono::milliseconds(3500));
+  kill(serve.pid, SIGKILL);
+  finish(serve);
+  REQUIRE(finish(sim) == 0);
+  const nlohmann::json r = jsonOf(sim);
+  CHECK(r["watchdog_stops"].get<int>() >= 1);
+  CHECK(r["ended_by"] == "duration");
+  CHECK(r["fell"] == false);
+  const auto rows = csvRows((out / "poses.csv").string());
+  REQUIRE(rows.size() > 100);
+  // The robot walked before the kill (not holding), then held to the end.
+  std::size_t walked = 0, hold = 0;
+  for (std::size_t k = 0; k < rows.size(); ++k) {
+    if (rows[k][7] == 0) walked = k;
+    if (rows[k][7] == 0) hold = 0;
+    else if (hold == 0 && walked > 0) hold = k;
+  }
+  REQUIRE(walked > 0);
+  REQUIRE(hold > walked);
+  // The hold starts within watchdog (0.2 s) + one control period (0.01 s) of the
+  // last frame the robot walked in, plus that frame's period.
+  CHECK(rows[hold][0] - rows[walked][0] <= 0.2 + 0.01 + 1.0 / std::stod(kFrameRate) + 1e-9);
+  // From the first held frame on, the servos sit at the frozen set points:
+  // the joints move by less than the servos' settling (0.5 mrad) frame to frame.
+  double moved = 0;
+  for (std::size_t k = hold + 2; k < rows.size(); ++k)
+    for (std::size_t j = 8; j < rows[k].size(); ++j) moved = std::max(moved, std::abs(rows[k][j] - rows[k - 1][j]));
+  CHECK(moved < 5e-4);
+}
+
+TEST_CASE("garbage, oversized and old-version messages are counted and dropped by the sim and by the server") {
+  const std::string scenario = kConfig + "short_walk.yaml";
+  // The sim: a client that sends only bad messages.
+  const std::string endpoint = ipc("garbage_sim");
+  const Proc sim = start(plus(simArgs(scenario, endpoint), {"--duration", "1.5"}), "garbage_sim");
+  {
+    net::Link client("--connect", endpoint);
+    std::this_thread::sleep_for(std::chrono::milliseconds(300));
+    wire::JointCommand old;
+    old.set_version(0);
+    old.set_sequence(1);
+    for (int i = 0; i < 12; ++i) old.add_q_rad(0), old.add_qdot_rad_s(0);
+    for (int i = 0; i < 4; ++i) old.add_stance(true);
+    int sent = 0;
+    for (int k = 0; k < 50 && sent < 3; ++k) {
+      sent = 0;
+      sent += client.sendRaw("command", "\x0a\xff\xff\xff\xff garbage") ? 1 : 0;
+      sent += client.sendRaw("command", std::string(100000, 'x')) ? 1 : 0;
+      sent += client.sendRaw("command", old.SerializeAsString()) ? 1 : 0;
+      if (sent < 3) std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    }
+    REQUIRE(sent == 3);
+    REQUIRE(finish(sim) == 0);
+  }
+  const nlohmann::json r = jsonOf(sim);
+  CHECK(r["bad_messages"]["malformed"].get<int>() >= 1);
+  CHECK(r["bad_messages"]["oversized"] == 1);
+  CHECK(r["bad_messages"]["wrong_version"] == 1);
+  CHECK(r["commands_received"] == 0);
+
+  // The server: a fake robot that sends only bad messages, then goes silent.
+  const std::string robot_endpoint = ipc("garbage_robot");
+  net::Port robot("--bind", robot_endpoint);
+  const Proc serve = start(plus(serveArgs(robot_endpoint), {"--robot-timeout", "1.5"}), "garbage_serve");
+  REQUIRE(robot.receive(5000) == std::nullopt);  // the server's hello registers it
+  REQUIRE(robot.hasPeer());
+  wire::RobotState old;
+  old.set_version(2);
+  old.set_sequence(1);
+  robot.sendToLast(net::MessageKind::kRobotState, "\xff\xff garbage");
+  robot.sendToLast(net::MessageKind::kRobotState, std::string(100000, 'x'));
+  robot.sendToLast(net::MessageKind::kRobotState, old.SerializeAsString());
+  const int code = finish(serve);
+  const nlohmann::json s = jsonOf(serve);
+  INFO(s.dump());
+  CHECK(code == 1);
+  CHECK(s["stopped_by"] == "robot_lost");
+  CHECK(s["bad_messages"]["malformed"] == 1);
+  CHECK(s["bad_messages"]["oversized"] == 1);
+  CHECK(s["bad_messages"]["wrong_version"] == 1);
+}
+
+TEST_CASE("offline: serve --video on the sim's recording sees the robot within 3 mm of the truth; the video ends mid-walk") {
+  const std::string scenario = kConfig + "short_walk.yaml";
+  const auto out = test::freshDir("net_video");
+  const Walk w = walk(scenario, ipc("video"), "video", {"--lockstep", "--duration", "4", "--out", out.string()}, {});
+  REQUIRE(w.sim_code == 0);
+  CHECK(w.sim["ended_by"] == "duration");
+  const auto log = test::freshDir("net_video_log");
+  const test::CliOutcome r = test::cli({"serve", "--video", (out / "camera.mp4").string(), "--as-fast-as-possible",
+                                        "--dry-run", "--camera", kCamera, "--robot", kRobot, "--log", log.string(),
+                                        "--json"});
+  INFO(r.out << r.err);
+  CHECK(r.code == 1);  // the camera ended before the walk
+  CHECK(nlohmann::json::parse(r.out)["stopped_by"] == "camera_ended");
+  const auto truth = csvRows((out / "poses.csv").string());
+  const auto seen = csvRows((log / "estimates.csv").string());
+  REQUIRE(seen.size() == truth.size());
+  double worst = 0;
+  int frames_seen = 0;
+  for (std::size_t k = 0; k < seen.size(); ++k) {
+    if (seen[k][2] != 1) continue;
+    ++frames_seen;
+    worst = std::max(worst, std::hypot(seen[k][3] - truth[k][1], seen[k][4] - truth[k][2]));
+  }
+  CHECK(frames_seen > static_cast<int>(seen.size()) * 9 / 10);
+  CHECK(worst < 0.003);
+}
+
+TEST_CASE("a camera device that does not exist is exit 2 with one line") {
+  const test::CliOutcome r = test::cli({"serve", "--camera-device", "/dev/video99", "--dry-run", "--camera", kCamera});
+  test::checkBadInput(r, "--camera-device");
+  test::checkBadInput(test::cli({"serve", "--video", "/nonexistent.mp4", "--dry-run", "--camera", kCamera}), "--video");
+  test::checkBadInput(test::cli({"sim", "--scenario", kConfig + "short_walk.yaml", "--camera", kCamera, "--bind",
+                                 "tcp://192.0.2.1:5555"}),
+                      "--bind");
+  test::checkBadInput(test::cli({"serve", "--camera", kCamera}), "--connect");
+}
