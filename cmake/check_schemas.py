@@ -70,6 +70,14 @@ COMMANDS = [
     ("quadtrack walk --scenario examples/config/short_walk.yaml --robot examples/config/robot_physics.yaml"
      " --camera examples/config/ceiling_camera.yaml --closed-loop --noise 2 --seed 1 --no-figures"
      " --out wl --json", "walk", {}),
+    # Two processes: "A > FILE & B" runs A in the background (its stdout to FILE,
+    # validated as a file) while B runs; both must exit 0.
+    ("quadtrack sim --scenario examples/config/short_walk.yaml --camera examples/config/ceiling_camera.yaml"
+     " --robot examples/config/robot_physics.yaml --bind ipc://sim.ipc --lockstep --noise 0 --frame-rate 10"
+     " --json > sim.json & quadtrack serve --connect ipc://sim.ipc --camera examples/config/ceiling_camera.yaml"
+     " --robot examples/config/robot_physics.yaml --log lg --json", "serve", {"sim.json": "sim"}),
+    ("quadtrack replay lg --camera examples/config/ceiling_camera.yaml --robot examples/config/robot_physics.yaml"
+     " --commands replayed.csv --json", "serve", {}),
     ("quadtrack bench planners --scenarios tests/data/scenario_saddle.yaml --json",
      "bench-planners", {}),
     ("quadtrack export mjcf --robot examples/config/robot_physics.yaml --out robot.xml --json",
@@ -243,8 +251,20 @@ def main():
                     head = f.readlines()[:21]
                 with open(os.path.join(scratch, "steps20.csv"), "w", encoding="utf-8") as f:
                     f.writelines(head)
+            background = None
+            if " & " in command:
+                first, command = command.split(" & ", 1)
+                first_command, first_out = first.split(" > ")
+                with open(os.path.join(scratch, first_out.strip()), "w", encoding="utf-8") as out:
+                    background = subprocess.Popen(first_command.split(), cwd=scratch, env=env, stdout=out,
+                                                  stderr=subprocess.PIPE, text=True)
             done = subprocess.run(command.split(), cwd=scratch, env=env, capture_output=True,
                                   text=True, timeout=300)
+            if background is not None:
+                _, first_err = background.communicate(timeout=300)
+                if background.returncode != 0:
+                    problems.append(f"'{first_command}' exited {background.returncode}: {first_err.strip()}")
+                    continue
             if done.returncode != 0:
                 problems.append(f"'{command}' exited {done.returncode}: {done.stderr.strip()}")
                 continue
@@ -280,8 +300,8 @@ def main():
                                capture_output=True, text=True).stdout
         if "--json" not in usage:
             continue
-        if not any(c.split()[1:1 + len(path)] == list(path) and "--json" in c.split()
-                   for c, _, _ in COMMANDS):
+        if not any(part.split()[1:1 + len(path)] == list(path) and "--json" in part.split()
+                   for c, _, _ in COMMANDS for part in c.split(" & ")):
             problems.append(f"'quadtrack {' '.join(path)}' has --json but no schema: add one to "
                             f"docs/schemas/ and its command to COMMANDS in cmake/check_schemas.py")
     if args.expect_problem:

@@ -189,3 +189,12 @@ if(QUADTRACK_WITH_PHYSICS AND QUADTRACK_WITH_VISION)
     LIBS quadtrack_cli)
   add_dependencies(loop_cli_tests quadtrack)
 endif()
+
+# The docs' Python status client (python3-zmq, python3-protobuf) on a real walk.
+if(TARGET quadtrack_net)
+  find_program(QUADTRACK_PROTOC protoc)
+  add_test(NAME net_python_status_client_stops_a_walk
+           COMMAND ${QUADTRACK_DOCS_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/net/python_client_test.py
+                   $<TARGET_FILE:quadtrack> ${QUADTRACK_PROTOC} ${PROJECT_SOURCE_DIR})
+  set_tests_properties(net_python_status_client_stops_a_walk PROPERTIES TIMEOUT 600)
+endif()

@@ -242,6 +242,10 @@ ServeSummary runServe(const RobotDescription& description, const vision::CameraM
   ServeSummary out;
   const std::uint64_t session = newSession();
   std::uint64_t status_sequence = 0, stop_sequence = 0;
+  // The robot's silence is counted from its last message, or from when its
+  // endpoint first took a hello (ZeroMQ's immediate mode: a robot that has
+  // not bound yet takes none), so that a robot still starting is waited for.
+  bool contact = false;
   Clock::time_point last_robot = Clock::now(), last_hello = Clock::now() - std::chrono::hours(1);
   double last_stamp = 0.0;
   std::uint64_t restarts = 0;
@@ -276,6 +280,7 @@ ServeSummary runServe(const RobotDescription& description, const vision::CameraM
         std::optional<Message> m = robot_decoder.decode(r->kind, r->bytes);
         if (!m) continue;
         last_robot = Clock::now();
+        contact = true;
         if (robot_decoder.restarts() != restarts) {
           restarts = robot_decoder.restarts();
           pilot.resume();
@@ -301,13 +306,16 @@ ServeSummary runServe(const RobotDescription& description, const vision::CameraM
         }
       }
       const double silent_s = std::chrono::duration<double>(Clock::now() - last_robot).count();
-      if (silent_s > params.robot_timeout_s) {
+      if (contact && silent_s > params.robot_timeout_s) {
         pilot.end(StopReason::kRobotLost);
         break;
       }
       // Say hello while the robot is silent: a robot that (re)started learns where to send.
-      if (silent_s > 0.25 && std::chrono::duration<double>(Clock::now() - last_hello).count() > 0.25) {
-        robot->sendRaw(kHelloKind, "");
+      if ((!contact || silent_s > 0.25) && std::chrono::duration<double>(Clock::now() - last_hello).count() > 0.25) {
+        if (robot->sendRaw(kHelloKind, "") && !contact) {
+          contact = true;
+          last_robot = Clock::now();
+        }
         last_hello = Clock::now();
       }
     }

@@ -35,17 +35,20 @@ class Recorder {
     video_.open(video_path_, cv::VideoWriter::fourcc('m', 'p', '4', 'v'), fps, size);
     if (!video_.isOpened()) error_ = "OpenCV's VideoWriter cannot open " + video_path_ + " (mp4v)";
     poses_.open(io::joinPath(dir, "poses.csv"));
-    poses_ << "t_s,x_m,y_m,yaw_rad,com_x_m,com_y_m,com_z_m,holding";
+    // last_command_s: when the last command arrived (sim time), empty before the first.
+    poses_ << "t_s,x_m,y_m,yaw_rad,com_x_m,com_y_m,com_z_m,holding,last_command_s";
     for (std::size_t i = 0; i < legs; ++i)
       for (int j = 1; j <= 3; ++j) poses_ << ",q" << i << '_' << j << "_rad";
     poses_ << '\n';
     poses_.precision(17);
   }
-  void frame(double t_s, const cv::Mat& image, const physics::SimState& s, bool holding) {
+  void frame(double t_s, const cv::Mat& image, const physics::SimState& s, bool holding,
+             std::optional<double> last_command_s) {
     if (!poses_.is_open()) return;
     if (video_.isOpened()) video_.write(image);
     poses_ << t_s << ',' << s.p_WB_m.x() << ',' << s.p_WB_m.y() << ',' << s.yaw_rad() << ',' << s.com_body_W_m.x()
-           << ',' << s.com_body_W_m.y() << ',' << s.com_body_W_m.z() << ',' << (holding ? 1 : 0);
+           << ',' << s.com_body_W_m.y() << ',' << s.com_body_W_m.z() << ',' << (holding ? 1 : 0) << ',';
+    if (last_command_s) poses_ << *last_command_s;
     for (const Eigen::Vector3d& q : s.q_rad) poses_ << ',' << q(0) << ',' << q(1) << ',' << q(2);
     poses_ << '\n' << std::flush;
   }
@@ -125,6 +128,8 @@ SimSummary runSim(const RobotDescription& description, const physics::PhysicsPar
     }
   };
 
+  // Lockstep: nothing happens before the server is there (its hello).
+  while (params.lockstep && !port.hasPeer() && !(interrupt && interrupt->load())) drain(50);
   while (out.ended_by.empty()) {
     if (interrupt && interrupt->load()) {
       out.ended_by = "signal";
@@ -137,7 +142,7 @@ SimSummary runSim(const RobotDescription& description, const physics::PhysicsPar
     if (t >= next_frame - 1e-9) {
       const physics::SimState s = sim.state();
       const cv::Mat image = renderer->render(t, sim);
-      recorder.frame(t, image, s, holding);
+      recorder.frame(t, image, s, holding, current ? std::optional<double>(last_command_t) : std::nullopt);
       ++frame_sequence;
       ++out.frames;
       RobotStateMsg state;

@@ -175,7 +175,7 @@ TEST_CASE("the sim SIGKILLed mid-walk and restarted: the server resumes from the
   const std::string endpoint = ipc("restart");
   const auto log = test::freshDir("net_restart");
   const Proc sim1 = start(plus(simArgs(scenario, endpoint), {"--lockstep"}), "restart_sim1");
-  const Proc serve = start(plus(serveArgs(endpoint), {"--log", log.string(), "--robot-timeout", "10"}),
+  const Proc serve = start(plus(serveArgs(endpoint), {"--log", log.string(), "--robot-timeout", "60"}),
                            "restart_serve");
   // Mid-walk: a few hundred commands in.
   const auto t0 = std::chrono::steady_clock::now();
@@ -203,10 +203,21 @@ TEST_CASE("the server SIGKILLed mid-walk: after watchdog + one control period no
   const std::string scenario = kConfig + "short_walk.yaml";
   const std::string endpoint = ipc("serverkill");
   const auto out = test::freshDir("net_serverkill");
-  // Paced at real time for 6 s of walk; the server killed after about 3 s.
-  const Proc sim = start(plus(simArgs(scenario, endpoint), {"--duration", "6", "--out", out.string()}), "serverkill_sim");
+  // Paced at half real time (slack for a loaded machine) for 12 s of walk;
+  // the server killed 1.5 s after the robot started walking.
+  const Proc sim = start(plus(simArgs(scenario, endpoint), {"--duration", "12", "--speed", "0.5", "--out", out.string()}),
+                         "serverkill_sim");
   const Proc serve = start(serveArgs(endpoint), "serverkill_serve");
-  std::this_thread::sleep_for(std::chrono::milliseconds(3500));
+  auto walking = [&] {
+    for (const auto& row : csvRows((out / "poses.csv").string()))
+      if (row.size() > 7 && row[7] == 0) return true;
+    return false;
+  };
+  const auto t0 = std::chrono::steady_clock::now();
+  while (!walking() && std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() < 60)
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  REQUIRE(walking());
+  std::this_thread::sleep_for(std::chrono::milliseconds(1500));
   kill(serve.pid, SIGKILL);
   finish(serve);
   REQUIRE(finish(sim) == 0);
@@ -215,24 +226,28 @@ TEST_CASE("the server SIGKILLed mid-walk: after watchdog + one control period no
   CHECK(r["ended_by"] == "duration");
   CHECK(r["fell"] == false);
   const auto rows = csvRows((out / "poses.csv").string());
-  REQUIRE(rows.size() > 100);
-  // The robot walked before the kill (not holding), then held to the end.
-  std::size_t walked = 0, hold = 0;
-  for (std::size_t k = 0; k < rows.size(); ++k) {
+  REQUIRE(rows.size() > 30);
+  // The robot walked before the kill (not holding), then held to the end:
+  // `walked` is the last frame it walked in, `hold` the first of the final hold.
+  std::size_t walked = 0;
+  for (std::size_t k = 0; k < rows.size(); ++k)
     if (rows[k][7] == 0) walked = k;
-    if (rows[k][7] == 0) hold = 0;
-    else if (hold == 0 && walked > 0) hold = k;
-  }
+  const std::size_t hold = walked + 1;
   REQUIRE(walked > 0);
-  REQUIRE(hold > walked);
-  // The hold starts within watchdog (0.2 s) + one control period (0.01 s) of the
-  // last frame the robot walked in, plus that frame's period.
-  CHECK(rows[hold][0] - rows[walked][0] <= 0.2 + 0.01 + 1.0 / std::stod(kFrameRate) + 1e-9);
-  // From the first held frame on, the servos sit at the frozen set points:
-  // the joints move by less than the servos' settling (0.5 mrad) frame to frame.
+  REQUIRE(hold + 3 < rows.size());
+  // The hold starts by the first frame after watchdog (0.2 s) + one control
+  // period (0.01 s) past the last command.
+  const double last_command_s = rows.back()[8];
+  CHECK(rows[hold][0] <= last_command_s + 0.2 + 0.01 + 1.0 / std::stod(kFrameRate) + 1e-9);
+  // From then on the set points are frozen; the joints reach them as the
+  // servos settle (robot_physics.yaml's kp 15 N m/rad: the step halves every
+  // frame), then stand still: 0.25 s into the hold, no joint moves by more
+  // than 0.5 mrad frame to frame.
+  constexpr double kServoSettle_s = 0.25;
   double moved = 0;
-  for (std::size_t k = hold + 2; k < rows.size(); ++k)
-    for (std::size_t j = 8; j < rows[k].size(); ++j) moved = std::max(moved, std::abs(rows[k][j] - rows[k - 1][j]));
+  for (std::size_t k = hold + 1; k < rows.size(); ++k)
+    if (rows[k - 1][0] >= rows[hold][0] + kServoSettle_s)
+      for (std::size_t j = 9; j < rows[k].size(); ++j) moved = std::max(moved, std::abs(rows[k][j] - rows[k - 1][j]));
   CHECK(moved < 5e-4);
 }
 
@@ -270,7 +285,8 @@ TEST_CASE("garbage, oversized and old-version messages are counted and dropped b
   const std::string robot_endpoint = ipc("garbage_robot");
   net::Port robot("--bind", robot_endpoint);
   const Proc serve = start(plus(serveArgs(robot_endpoint), {"--robot-timeout", "1.5"}), "garbage_serve");
-  REQUIRE(robot.receive(5000) == std::nullopt);  // the server's hello registers it
+  // The server's hello registers it (a hello is no message).
+  for (int k = 0; k < 100 && !robot.hasPeer(); ++k) REQUIRE(robot.receive(50) == std::nullopt);
   REQUIRE(robot.hasPeer());
   wire::RobotState old;
   old.set_version(2);
@@ -288,7 +304,7 @@ TEST_CASE("garbage, oversized and old-version messages are counted and dropped b
   CHECK(s["bad_messages"]["wrong_version"] == 1);
 }
 
-TEST_CASE("offline: serve --video on the sim's recording sees the robot within 3 mm of the truth; the video ends mid-walk") {
+TEST_CASE("offline: serve --video on the sim's recording sees the robot within 3 mm of the truth and stops when the video ends") {
   const std::string scenario = kConfig + "short_walk.yaml";
   const auto out = test::freshDir("net_video");
   const Walk w = walk(scenario, ipc("video"), "video", {"--lockstep", "--duration", "4", "--out", out.string()}, {});

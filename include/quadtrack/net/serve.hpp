@@ -28,7 +28,10 @@ struct ServeParams {
   std::string status;   // --status ENDPOINT ("" for none)
   std::string log_dir;  // --log DIR ("" for none)
   bool dry_run = false; // no robot: commands only logged
-  double robot_timeout_s = 5.0;  // --robot-timeout
+  /// --robot-timeout: a robot silent this long is lost (counted once it has
+  /// answered, or its endpoint has taken a hello: a robot still starting up
+  /// is waited for) [s].
+  double robot_timeout_s = 5.0;
   PilotParams pilot;
 };
 

@@ -1,0 +1,167 @@
+// The robot link (docs/commands/serve.md) at 1280 x 960 over ZeroMQ loopback
+// TCP, each figure beside its peer in the same run:
+//   Net_frame_to_commands  a camera frame sent by the robot's Port, received,
+//                          decoded, through the Pilot (detect, EKF, walker) and
+//                          its commands encoded and sent back; counters p50_ms
+//                          and p99_ms of "frame received -> commands sent"
+//   Net_bare_round_trip    the peer: ZeroMQ alone, the same bytes out and the
+//                          same command bytes back, no encoding, no Pilot
+//   Net_wire_frame         the wire format's share: encode + decode of the frame
+//   Net_inprocess_frame    the in-process closed loop's per-frame cost
+//                          (CeilingCamera::capture: render + detect) for scale
+//   Net_pacing_jitter      the robot side's 100 Hz pacing (sleep to each
+//                          period's end): p99 of |period - 10 ms| in ms
+#include <benchmark/benchmark.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <thread>
+#include <vector>
+
+#include "quadtrack/io/config.hpp"
+#include "quadtrack/loop/ceiling_camera.hpp"
+#include "quadtrack/net/pilot.hpp"
+#include "quadtrack/net/transport.hpp"
+#include "quadtrack/vision/vision_config.hpp"
+
+namespace {
+
+using namespace quadtrack;
+using Clock = std::chrono::steady_clock;
+
+const std::string kCameraFile = QUADTRACK_SOURCE_DIR "/examples/config/ceiling_camera.yaml";
+const std::string kRobotFile = QUADTRACK_SOURCE_DIR "/examples/config/robot_physics.yaml";
+const std::string kScenarioFile = QUADTRACK_SOURCE_DIR "/examples/config/short_walk.yaml";
+
+double ms(Clock::duration d) { return std::chrono::duration<double, std::milli>(d).count(); }
+
+double quantile(std::vector<double> v, double q) {
+  if (v.empty()) return 0.0;
+  std::sort(v.begin(), v.end());
+  return v[std::min(v.size() - 1, static_cast<std::size_t>(std::ceil(q * static_cast<double>(v.size())) - 1))];
+}
+
+struct Arena {
+  vision::CameraModel camera = vision::loadCamera(kCameraFile);
+  Scenario scenario = io::loadScenario(kScenarioFile);
+  loop::CeilingCamera ceiling{camera, vision::defaultPalette(), scenario.obstacles, scenario.goal_W, {}, [] {
+                                loop::CeilingCameraParams p;
+                                p.noise_sigma = 2.0;
+                                p.seed = 1;
+                                return p;
+                              }()};
+  cv::Mat image = ceiling.render(0.0, scenario.start_W, 0.0);
+  net::CameraFrameMsg frame(std::uint64_t sequence, double stamp_s) const {
+    net::CameraFrameMsg f;
+    f.header = net::Header{1, sequence, stamp_s};
+    f.period_s = 1.0 / 30;
+    f.width = static_cast<std::uint32_t>(image.cols);
+    f.height = static_cast<std::uint32_t>(image.rows);
+    f.pixels.assign(reinterpret_cast<const char*>(image.data), image.total() * image.elemSize());
+    return f;
+  }
+};
+
+std::string endpoint(int offset) { return "tcp://127.0.0.1:" + std::to_string(39000 + offset); }
+
+void BM_Net_frame_to_commands(benchmark::State& state) {
+  Arena arena;
+  const RobotDescription d = io::loadWalkingRobot(kRobotFile);
+  net::Pilot pilot(d, arena.camera, vision::defaultPalette(), net::PilotParams{});
+  net::Port robot("--bind", endpoint(1));
+  net::Link server("--connect", endpoint(1));
+  while (!server.sendRaw(net::kHelloKind, "")) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  while (!robot.hasPeer()) robot.receive(10);
+  net::Decoder decoder;
+  std::vector<double> latency_ms;
+  std::uint64_t sequence = 0;
+  std::size_t commands = 0;
+  for (auto _ : state) {
+    ++sequence;
+    robot.sendToLast(net::MessageKind::kCameraFrame, encode(arena.frame(sequence, (sequence - 1) / 30.0)));
+    const auto r = server.receive(5000);
+    const Clock::time_point received = Clock::now();
+    const auto m = decoder.decode(r->kind, r->bytes);
+    const auto& f = std::get<net::CameraFrameMsg>(*m);
+    cv::Mat image(static_cast<int>(f.height), static_cast<int>(f.width), CV_8UC3,
+                  const_cast<char*>(f.pixels.data()));
+    const net::FrameOutcome o = pilot.onFrame(image, f.header.sequence, f.header.stamp_s, f.period_s);
+    for (const net::JointCommandMsg& c : o.commands) server.send(net::MessageKind::kJointCommand, encode(c));
+    latency_ms.push_back(ms(Clock::now() - received));
+    for (std::size_t k = 0; k < o.commands.size(); ++k) robot.receive(5000);
+    commands += o.commands.size();
+  }
+  state.counters["p50_ms"] = quantile(latency_ms, 0.5);
+  state.counters["p99_ms"] = quantile(latency_ms, 0.99);
+  state.counters["commands_per_frame"] = static_cast<double>(commands) / static_cast<double>(state.iterations());
+}
+BENCHMARK(BM_Net_frame_to_commands)->Unit(benchmark::kMillisecond)->Iterations(200);
+
+void BM_Net_bare_round_trip(benchmark::State& state) {
+  Arena arena;
+  const std::string out = encode(arena.frame(1, 0.0));
+  const std::string back(4 * 250, 'c');  // about four commands' bytes
+  net::Port robot("--bind", endpoint(2));
+  net::Link server("--connect", endpoint(2));
+  while (!server.sendRaw(net::kHelloKind, "")) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  while (!robot.hasPeer()) robot.receive(10);
+  std::vector<double> trip_ms;
+  for (auto _ : state) {
+    const Clock::time_point t0 = Clock::now();
+    robot.sendToLast(net::MessageKind::kCameraFrame, out);
+    server.receive(5000);
+    server.sendRaw("command", back);
+    robot.receive(5000);
+    trip_ms.push_back(ms(Clock::now() - t0));
+  }
+  state.counters["p50_ms"] = quantile(trip_ms, 0.5);
+  state.counters["p99_ms"] = quantile(trip_ms, 0.99);
+  state.counters["bytes"] = static_cast<double>(out.size());
+}
+BENCHMARK(BM_Net_bare_round_trip)->Unit(benchmark::kMillisecond)->Iterations(200);
+
+void BM_Net_wire_frame(benchmark::State& state) {
+  Arena arena;
+  const net::CameraFrameMsg f = arena.frame(1, 0.0);
+  std::uint64_t sequence = 0;
+  for (auto _ : state) {
+    net::CameraFrameMsg g = f;
+    g.header.sequence = ++sequence;
+    net::Decoder decoder;
+    const auto m = decoder.decode("frame", encode(g));
+    benchmark::DoNotOptimize(m);
+  }
+}
+BENCHMARK(BM_Net_wire_frame)->Unit(benchmark::kMillisecond);
+
+void BM_Net_inprocess_frame(benchmark::State& state) {
+  Arena arena;
+  double t = 0.0;
+  for (auto _ : state) {
+    t += 1.0 / 30;
+    const auto m = arena.ceiling.capture(t, arena.scenario.start_W, 0.0, arena.scenario.start_W, 0.0, {});
+    benchmark::DoNotOptimize(m);
+  }
+}
+BENCHMARK(BM_Net_inprocess_frame)->Unit(benchmark::kMillisecond);
+
+void BM_Net_pacing_jitter(benchmark::State& state) {
+  constexpr auto kPeriod = std::chrono::milliseconds(10);
+  std::vector<double> jitter_ms;
+  for (auto _ : state) {
+    Clock::time_point next = Clock::now() + kPeriod, last = Clock::now();
+    for (int k = 0; k < 100; ++k) {
+      std::this_thread::sleep_until(next);
+      const Clock::time_point now = Clock::now();
+      jitter_ms.push_back(std::abs(ms(now - last) - 10.0));
+      last = now;
+      next += kPeriod;
+    }
+  }
+  state.counters["p99_jitter_ms"] = quantile(jitter_ms, 0.99);
+  state.counters["p50_jitter_ms"] = quantile(jitter_ms, 0.5);
+}
+BENCHMARK(BM_Net_pacing_jitter)->Unit(benchmark::kMillisecond)->Iterations(3);
+
+}  // namespace
