@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <cmath>
 #include <ctime>
+#include <unistd.h>
 #include <iomanip>
 #include <optional>
 #include <ostream>
@@ -169,6 +170,46 @@ std::string writeVideo(const std::string& path, const std::vector<cv::Mat>& fram
   if (std::rename(partial.c_str(), path.c_str()) != 0) return "cannot rename " + partial;
   return "";
 }
+
+// Frames to an MP4 as they come (the closed loop's animation: a long walk's
+// frames are not held in memory), in a scratch file moved into the results
+// folder when the walk writes its files.
+class StreamedVideo {
+ public:
+  explicit StreamedVideo(double fps)
+      : fps_(fps),
+        scratch_((std::filesystem::temp_directory_path() /
+                  ("quadtrack_" + std::to_string(::getpid()) + "_closed_loop.partial.mp4")).string()) {}
+  ~StreamedVideo() { std::remove(scratch_.c_str()); }
+  void add(const cv::Mat& frame) {
+    if (!writer_.isOpened() && error_.empty()) {
+      writer_.open(scratch_, cv::VideoWriter::fourcc('m', 'p', '4', 'v'), fps_, frame.size());
+      if (!writer_.isOpened()) error_ = "OpenCV's VideoWriter cannot open " + scratch_ + " (mp4v)";
+    }
+    if (writer_.isOpened()) writer_.write(frame), ++frames_;
+  }
+  // Empty when the video is at `path`.
+  std::string moveTo(const std::string& path) {
+    if (!error_.empty()) return error_;
+    if (frames_ == 0) return "no frames";
+    writer_.release();
+    std::error_code ec;
+    std::filesystem::rename(scratch_, path, ec);
+    if (ec) {  // another file system: copy, then remove
+      ec.clear();
+      std::filesystem::copy_file(scratch_, path, std::filesystem::copy_options::overwrite_existing, ec);
+      if (ec) return "cannot copy " + scratch_ + " to " + path + ": " + ec.message();
+      std::remove(scratch_.c_str());
+    }
+    return "";
+  }
+
+ private:
+  double fps_;
+  std::string scratch_, error_;
+  cv::VideoWriter writer_;
+  int frames_ = 0;
+};
 #endif
 
 // MuJoCo's own view of the simulated walk: real time for the first seconds,
@@ -310,7 +351,7 @@ void registerPhysicsCommands(Registry& registry) {
     auto frames = std::make_shared<std::vector<std::vector<std::uint8_t>>>();
     bool loop_files = false;
 #ifdef QUADTRACK_WITH_LOOP
-    auto loop_video = std::make_shared<std::vector<cv::Mat>>();
+    auto loop_video = std::make_shared<StreamedVideo>(15.0);
 #endif
     if (w->camera.empty()) {
       const auto t0 = std::chrono::steady_clock::now();
@@ -330,6 +371,7 @@ void registerPhysicsCommands(Registry& registry) {
       lp.camera.seed = w->seed;
       lp.heading_feedback = !w->no_heading_feedback;
       lp.animation_every = figures ? std::max(1, static_cast<int>(std::lround(w->frame_rate / 5.0))) : 0;
+      lp.animation_sink = [loop_video](const cv::Mat& frame) { loop_video->add(frame); };
       auto run = [&](bool closed) {
         loop::ClosedLoopParams p = lp;
         p.closed = closed;
@@ -388,7 +430,6 @@ void registerPhysicsCommands(Registry& registry) {
       texts.emplace_back("closed_loop.csv", estimatesCsv(main));
       texts.emplace_back("open_loop.csv", estimatesCsv(open.first));
       loop_files = true;
-      *loop_video = main.animation;
       std::ostringstream line;
       line << "camera: " << main.frames << " frames at " << formatNumber(w->frame_rate) << " Hz, noise "
            << formatNumber(w->noise) << " grey levels; estimate error max " << fixed(main.max_estimation_error_m)
@@ -455,7 +496,7 @@ void registerPhysicsCommands(Registry& registry) {
 #ifdef QUADTRACK_WITH_LOOP
       if (loop_files) {
         const std::string path = io::joinPath(dir, "closed_loop.mp4");
-        const std::string why_loop = writeVideo(path, *loop_video, 15.0);
+        const std::string why_loop = loop_video->moveTo(path);
         if (why_loop.empty()) files.push_back(path);
         else if (error->empty()) *error = "quadtrack walk: camera animation not written: " + why_loop;
       }

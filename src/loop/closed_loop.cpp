@@ -207,7 +207,10 @@ ClosedLoopResult runClosedLoop(const RobotDescription& description, const physic
         if (const auto px = vision::floorToPixel(camera_model, p)) cv::circle(view, cv::Point2d(px->x(), px->y()), 1, cv::Scalar(40, 40, 40), cv::FILLED);
       cv::Mat small;
       cv::resize(view, small, cv::Size(view.cols / 2, view.rows / 2), 0, 0, cv::INTER_AREA);
-      out.animation.push_back(small);
+      if (params.animation_sink)
+        params.animation_sink(small);
+      else
+        out.animation.push_back(small);
     }
   };
 

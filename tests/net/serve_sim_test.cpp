@@ -31,10 +31,11 @@ const std::string kCamera = kConfig + "ceiling_camera.yaml";
 const std::string kRobot = kConfig + "robot_physics.yaml";
 constexpr double kGoalTol_m = 0.02;
 constexpr double kProcessLimit_s = 300;  // any one process of these tests
-// 15 camera frames per second (the closed loop's default is 30): half the
-// frames to draw, send and detect, and the filter still sees the robot every
-// 1/15 s of a walk of 1 cm/s.
-const std::string kFrameRate = "15";
+// 10 camera frames per second (the closed loop's default is 30): a third of
+// the frames to draw, send and detect; the filter still sees the robot every
+// millimetre of a walk of 1 cm/s.
+const std::string kFrameRate = "10";
+const std::string kTinyWalk = kData + "/net/tiny_walk.yaml";
 
 struct Proc {
   pid_t pid = -1;
@@ -73,9 +74,10 @@ nlohmann::json jsonOf(const Proc& p) {
   return nlohmann::json::parse(text);
 }
 
-std::vector<std::string> simArgs(const std::string& scenario, const std::string& endpoint) {
+std::vector<std::string> simArgs(const std::string& scenario, const std::string& endpoint,
+                                 const std::string& noise = "2") {
   return {"sim", "--scenario", scenario, "--camera", kCamera, "--robot", kRobot, "--bind", endpoint,
-          "--noise", "2", "--seed", "1", "--frame-rate", kFrameRate, "--json"};
+          "--noise", noise, "--seed", "1", "--frame-rate", kFrameRate, "--json"};
 }
 
 // The scenarios' planner sections are the defaults: serve needs no --planner.
@@ -115,8 +117,9 @@ struct Walk {
   int sim_code = -1, serve_code = -1;
 };
 Walk walk(const std::string& scenario, const std::string& endpoint, const std::string& name,
-          const std::vector<std::string>& sim_extra, const std::vector<std::string>& serve_extra) {
-  const Proc sim = start(plus(simArgs(scenario, endpoint), sim_extra), name + "_sim");
+          const std::vector<std::string>& sim_extra, const std::vector<std::string>& serve_extra,
+          const std::string& noise = "2") {
+  const Proc sim = start(plus(simArgs(scenario, endpoint, noise), sim_extra), name + "_sim");
   const Proc serve = start(plus(serveArgs(endpoint), serve_extra), name + "_serve");
   Walk w;
   w.serve_code = finish(serve);
@@ -144,9 +147,11 @@ void checkArrived(const Walk& w) {
 TEST_CASE("two lockstep runs over ipc walk the short walk to within 2 cm and give identical command logs") {
   const std::string scenario = kConfig + "short_walk.yaml";
   const auto log1 = test::freshDir("net_lockstep_1"), log2 = test::freshDir("net_lockstep_2");
-  const Walk a = walk(scenario, ipc("lockstep1"), "lockstep1", {"--lockstep"}, {"--log", log1.string()});
+  // Without pixel noise: the logs' lossless frames (FFV1) then compress
+  // (noise does not) and encode fast; the other walks have 2 grey levels.
+  const Walk a = walk(scenario, ipc("lockstep1"), "lockstep1", {"--lockstep"}, {"--log", log1.string()}, "0");
   checkArrived(a);
-  const Walk b = walk(scenario, ipc("lockstep2"), "lockstep2", {"--lockstep"}, {"--log", log2.string()});
+  const Walk b = walk(scenario, ipc("lockstep2"), "lockstep2", {"--lockstep"}, {"--log", log2.string()}, "0");
   checkArrived(b);
   const std::string c1 = test::slurpFile((log1 / "commands.csv").string());
   CHECK(c1.size() > 1000);
@@ -171,22 +176,23 @@ TEST_CASE("over loopback TCP the robot walks around an obstacle to within 2 cm")
 }
 
 TEST_CASE("the sim SIGKILLed mid-walk and restarted: the server resumes from the pose it sees and arrives") {
-  const std::string scenario = kConfig + "short_walk.yaml";
+  const std::string scenario = kTinyWalk;
   const std::string endpoint = ipc("restart");
   const auto log = test::freshDir("net_restart");
-  const Proc sim1 = start(plus(simArgs(scenario, endpoint), {"--lockstep"}), "restart_sim1");
+  // No pixel noise: the log (its lossless frames) is how the test sees the walk's progress.
+  const Proc sim1 = start(plus(simArgs(scenario, endpoint, "0"), {"--lockstep"}), "restart_sim1");
   const Proc serve = start(plus(serveArgs(endpoint), {"--log", log.string(), "--robot-timeout", "60"}),
                            "restart_serve");
   // Mid-walk: a few hundred commands in.
   const auto t0 = std::chrono::steady_clock::now();
-  while (lines((log / "commands.csv").string()) < 300 &&
+  while (lines((log / "commands.csv").string()) < 200 &&
          std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() < 60)
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  REQUIRE(lines((log / "commands.csv").string()) >= 300);
+  REQUIRE(lines((log / "commands.csv").string()) >= 200);
   kill(sim1.pid, SIGKILL);
   CHECK(finish(sim1) == -1);
   std::this_thread::sleep_for(std::chrono::milliseconds(500));
-  const Proc sim2 = start(plus(simArgs(scenario, endpoint), {"--lockstep"}), "restart_sim2");
+  const Proc sim2 = start(plus(simArgs(scenario, endpoint, "0"), {"--lockstep"}), "restart_sim2");
   const int serve_code = finish(serve);
   const int sim_code = finish(sim2);
   const nlohmann::json s = jsonOf(serve), r = jsonOf(sim2);
@@ -305,7 +311,7 @@ TEST_CASE("garbage, oversized and old-version messages are counted and dropped b
 }
 
 TEST_CASE("offline: serve --video on the sim's recording sees the robot within 3 mm of the truth and stops when the video ends") {
-  const std::string scenario = kConfig + "short_walk.yaml";
+  const std::string scenario = kTinyWalk;
   const auto out = test::freshDir("net_video");
   const Walk w = walk(scenario, ipc("video"), "video", {"--lockstep", "--duration", "4", "--out", out.string()}, {});
   REQUIRE(w.sim_code == 0);

@@ -20,6 +20,7 @@
 // the whole first plan, the camera watching but never used.
 
 #include <Eigen/Core>
+#include <functional>
 #include <opencv2/core/mat.hpp>
 #include <string>
 #include <vector>
@@ -52,6 +53,10 @@ struct ClosedLoopParams {
   /// Keep every n-th frame (0: none) as an animation frame, the estimate
   /// drawn over the camera's view.
   int animation_every = 0;
+  /// When set, each animation frame goes here as it is drawn and
+  /// ClosedLoopResult::animation stays empty: a long walk's frames are
+  /// streamed (to a video writer), not held in memory.
+  std::function<void(const cv::Mat&)> animation_sink;
   physics::PhysicsWalkOptions physics;
 };
 
