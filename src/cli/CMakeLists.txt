@@ -1,33 +1,31 @@
 # The command line: a library (tested in-process) and the `quadtrack` binary.
 # Each component's commands are one file here, registered by cli.cpp when the
 # component is built (QUADTRACK_WITH_<COMPONENT>).
-add_library(quadtrack_cli STATIC cli.cpp cmd_core.cpp cmd_walk.cpp)
+add_library(quadtrack_cli STATIC cli.cpp cmd_core.cpp cmd_walk.cpp cmd_schema.cpp)
 target_compile_options(quadtrack_cli PRIVATE ${QUADTRACK_WARNINGS})
 target_include_directories(quadtrack_cli PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(quadtrack_cli PUBLIC quadtrack_app quadtrack_mpi CLI11::CLI11)
+# Every built layer the CLI uses (cmake/layers.json).
+quadtrack_link_layers(quadtrack_cli cli OPTIONAL)
+target_link_libraries(quadtrack_cli PUBLIC CLI11::CLI11)
+quadtrack_precompile_headers(quadtrack_cli ${QUADTRACK_LAYER_cli_EXTERNAL})
 
 if(QUADTRACK_WITH_VISION)
   target_sources(quadtrack_cli PRIVATE cmd_vision.cpp walk_video.cpp)
-  target_link_libraries(quadtrack_cli PUBLIC quadtrack_vision)
   target_compile_definitions(quadtrack_cli PRIVATE QUADTRACK_WITH_VISION=1)
 endif()
 if(QUADTRACK_WITH_VERIFY)
   target_sources(quadtrack_cli PRIVATE cmd_verify.cpp verify_figure.cpp)
-  target_link_libraries(quadtrack_cli PUBLIC quadtrack_verify)
   target_compile_definitions(quadtrack_cli PRIVATE QUADTRACK_WITH_VERIFY=1)
 endif()
 if(QUADTRACK_WITH_TUNE)
   target_sources(quadtrack_cli PRIVATE cmd_tune.cpp)
-  target_link_libraries(quadtrack_cli PUBLIC quadtrack_tune)
   target_compile_definitions(quadtrack_cli PRIVATE QUADTRACK_WITH_TUNE=1)
 endif()
 
 if(QUADTRACK_WITH_PHYSICS)
   target_sources(quadtrack_cli PRIVATE cmd_physics.cpp)
-  target_link_libraries(quadtrack_cli PUBLIC quadtrack_physics)
   target_compile_definitions(quadtrack_cli PRIVATE QUADTRACK_WITH_PHYSICS=1)
   if(QUADTRACK_WITH_VISION)
-    target_link_libraries(quadtrack_cli PUBLIC quadtrack_loop)
     target_compile_definitions(quadtrack_cli PRIVATE QUADTRACK_WITH_LOOP=1)
   endif()
 endif()
