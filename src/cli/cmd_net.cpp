@@ -64,6 +64,8 @@ void registerSim(Registry& registry) {
   c->add_option("--speed", o->p.speed, "Simulated seconds per real second (paced runs)")->capture_default_str();
   c->add_option("--duration", o->p.duration_s, "Simulated walk time at most [s]")->capture_default_str();
   c->add_option("--out", o->p.out_dir, "Folder for camera.mp4 and poses.csv (the true poses)");
+  c->add_option("--renderer", o->p.renderer,
+                "The camera: synthetic (the vision renderer) or mujoco (MuJoCo's lit arena)")->capture_default_str();
   c->callback([o, &registry] {
     registry.select([o](Streams& s) {
       const RobotDescription d = o->description();

@@ -1,5 +1,7 @@
 #include "quadtrack/net/frame_renderer.hpp"
 
+#include "quadtrack/loop/lit_arena.hpp"
+
 namespace quadtrack::net {
 namespace {
 
@@ -17,7 +19,33 @@ class SyntheticRenderer final : public FrameRenderer {
   loop::CeilingCamera camera_;
 };
 
+class MujocoRenderer final : public FrameRenderer {
+ public:
+  MujocoRenderer(const vision::CameraModel& camera, const vision::Palette& palette, const loop::LitScene& scene,
+                 const loop::LitArenaParams& params)
+      : arena_(camera, palette, scene, params) {}
+  cv::Mat render(double, const physics::Simulation& sim) override {
+    const physics::SimState s = sim.state();
+    arena_.setRobotPose(s.p_WB_m.head<2>(), s.yaw_rad());
+    return arena_.render(false).bgr;  // no per-object truth: the sim records the true pose itself
+  }
+
+ private:
+  loop::LitArenaRenderer arena_;
+};
+
 }  // namespace
+
+std::unique_ptr<FrameRenderer> mujocoRenderer(const vision::CameraModel& camera, const vision::Palette& palette,
+                                              const Scenario& scenario, double marker_radius_m,
+                                              double noise_sigma, std::uint64_t seed) {
+  loop::LitArenaParams params;
+  params.noise_sigma = noise_sigma;
+  params.seed = seed;
+  const loop::LitScene scene =
+      loop::litScenarioScene(scenario, palette, marker_radius_m, 0.0, physics::ArenaShape::kBall);
+  return std::make_unique<MujocoRenderer>(camera, palette, scene, params);
+}
 
 std::unique_ptr<FrameRenderer> syntheticRenderer(const vision::CameraModel& camera, const vision::Palette& palette,
                                                  const Scenario& scenario, const loop::CeilingCameraParams& params) {

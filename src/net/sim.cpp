@@ -68,6 +68,8 @@ void validate(const SimParams& p) {
   requirePositive("--duration", p.duration_s);
   requireNonNegative("--noise", p.camera.noise_sigma);
   validate(p.link);
+  if (p.renderer != "synthetic" && p.renderer != "mujoco")
+    throw ParamError("--renderer", "synthetic or mujoco", "'" + p.renderer + "'");
 }
 
 SimSummary runSim(const RobotDescription& description, const physics::PhysicsParams& physics_params,
@@ -75,7 +77,13 @@ SimSummary runSim(const RobotDescription& description, const physics::PhysicsPar
                   const SimParams& params, FrameRenderer* renderer, const std::atomic<bool>* interrupt) {
   validate(params);
   std::unique_ptr<FrameRenderer> own;
-  if (!renderer) own = syntheticRenderer(camera, palette, scenario, params.camera), renderer = own.get();
+  if (!renderer) {
+    own = params.renderer == "mujoco"
+              ? mujocoRenderer(camera, palette, scenario, params.camera.robot_marker_radius_m,
+                               params.camera.noise_sigma, params.camera.seed)
+              : syntheticRenderer(camera, palette, scenario, params.camera);
+    renderer = own.get();
+  }
   const physics::PhysicsRobot robot = physics::physicsRobot(description, physics_params);
   physics::Simulation sim(robot);
   std::vector<Eigen::Vector3d> home;

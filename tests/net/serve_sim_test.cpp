@@ -35,7 +35,6 @@ constexpr double kProcessLimit_s = 300;  // any one process of these tests
 // the frames to draw, send and detect; the filter still sees the robot every
 // millimetre of a walk of 1 cm/s.
 const std::string kFrameRate = "10";
-const std::string kTinyWalk = kData + "/net/tiny_walk.yaml";
 
 struct Proc {
   pid_t pid = -1;
@@ -176,7 +175,7 @@ TEST_CASE("over loopback TCP the robot walks around an obstacle to within 2 cm")
 }
 
 TEST_CASE("the sim SIGKILLed mid-walk and restarted: the server resumes from the pose it sees and arrives") {
-  const std::string scenario = kTinyWalk;
+  const std::string scenario = kConfig + "short_walk.yaml";
   const std::string endpoint = ipc("restart");
   const auto log = test::freshDir("net_restart");
   // No pixel noise: the log (its lossless frames) is how the test sees the walk's progress.
@@ -270,15 +269,18 @@ TEST_CASE("garbage, oversized and old-version messages are counted and dropped b
     old.set_sequence(1);
     for (int i = 0; i < 12; ++i) old.add_q_rad(0), old.add_qdot_rad_s(0);
     for (int i = 0; i < 4; ++i) old.add_stance(true);
-    int sent = 0;
-    for (int k = 0; k < 50 && sent < 3; ++k) {
-      sent = 0;
-      sent += client.sendRaw("command", "\x0a\xff\xff\xff\xff garbage") ? 1 : 0;
-      sent += client.sendRaw("command", std::string(100000, 'x')) ? 1 : 0;
-      sent += client.sendRaw("command", old.SerializeAsString()) ? 1 : 0;
-      if (sent < 3) std::this_thread::sleep_for(std::chrono::milliseconds(50));
-    }
-    REQUIRE(sent == 3);
+    // Each once, retried until the sim has bound (its setup takes seconds on
+    // a loaded machine; ZeroMQ's immediate mode refuses until then).
+    auto sendOnce = [&](const std::string& bytes) {
+      for (int k = 0; k < 1200; ++k) {
+        if (client.sendRaw("command", bytes)) return true;
+        std::this_thread::sleep_for(std::chrono::milliseconds(50));
+      }
+      return false;
+    };
+    REQUIRE(sendOnce("\x0a\xff\xff\xff\xff garbage"));
+    REQUIRE(sendOnce(std::string(100000, 'x')));
+    REQUIRE(sendOnce(old.SerializeAsString()));
     REQUIRE(finish(sim) == 0);
   }
   const nlohmann::json r = jsonOf(sim);
@@ -311,7 +313,7 @@ TEST_CASE("garbage, oversized and old-version messages are counted and dropped b
 }
 
 TEST_CASE("offline: serve --video on the sim's recording sees the robot within 3 mm of the truth and stops when the video ends") {
-  const std::string scenario = kTinyWalk;
+  const std::string scenario = kConfig + "short_walk.yaml";
   const auto out = test::freshDir("net_video");
   const Walk w = walk(scenario, ipc("video"), "video", {"--lockstep", "--duration", "4", "--out", out.string()}, {});
   REQUIRE(w.sim_code == 0);

@@ -2,10 +2,12 @@
 // The robot side's ceiling camera (`quadtrack sim`): an interface, so that a
 // renderer can be swapped without touching the sim. Today's is the vision
 // renderer through the closed loop's camera (loop/ceiling_camera.hpp: the
-// arena drawn once, the robot's marker re-drawn each frame, pixel noise);
-// MuJoCo's lit arena renderer plugs in here as another FrameRenderer.
+// arena drawn once, the robot's marker re-drawn each frame, pixel noise),
+// or MuJoCo's lit arena (loop/lit_arena.hpp: a lamp, shadows, highlights;
+// `sim --renderer mujoco`).
 
 #include <Eigen/Core>
+#include <cstdint>
 #include <memory>
 #include <opencv2/core/mat.hpp>
 
@@ -29,5 +31,12 @@ class FrameRenderer {
 /// palette marker on the body. Throws ParamError as CeilingCamera does.
 std::unique_ptr<FrameRenderer> syntheticRenderer(const vision::CameraModel& camera, const vision::Palette& palette,
                                                  const Scenario& scenario, const loop::CeilingCameraParams& params);
+
+/// MuJoCo's lit arena: the scenario's obstacles and goal as balls, the
+/// robot's marker discs on the floor under the body. Throws ParamError as
+/// LitArenaRenderer does, std::runtime_error without offscreen rendering.
+std::unique_ptr<FrameRenderer> mujocoRenderer(const vision::CameraModel& camera, const vision::Palette& palette,
+                                              const Scenario& scenario, double marker_radius_m,
+                                              double noise_sigma, std::uint64_t seed);
 
 }  // namespace quadtrack::net

@@ -39,6 +39,8 @@ struct SimParams {
   double lockstep_wait_s = 3.0;
   double settle_s = 0.5;       // standing before the walk's t = 0 [s]
   std::string out_dir;         // --out: camera.mp4 and poses.csv ("" for none)
+  /// --renderer: "synthetic" (the vision renderer) or "mujoco" (the lit arena).
+  std::string renderer = "synthetic";
   loop::CeilingCameraParams camera;
   LinkParams link;
 };
