@@ -111,6 +111,20 @@ if(QUADTRACK_WITH_VISION AND QUADTRACK_WITH_TUNE AND QUADTRACK_WITH_VERIFY)
   add_dependencies(robust_cli_tests quadtrack)
 endif()
 
+# The robot link (src/net/): the wire format and its transport; sim and serve
+# as processes (docs/commands/serve.md).
+if(TARGET quadtrack_net_wire)
+  quadtrack_test_binary(net_tests
+    SOURCES net/wire_test.cpp net/transport_test.cpp
+    LIBS quadtrack_net_wire quadtrack_core)
+endif()
+if(TARGET quadtrack_net)
+  quadtrack_test_binary(net_cli_tests
+    SOURCES net/serve_sim_test.cpp
+    LIBS quadtrack_net quadtrack_net_wire quadtrack_cli)
+  add_dependencies(net_cli_tests quadtrack)
+endif()
+
 # The layer check (cmake/check_layers.py, against cmake/layers.json) on the tree,
 # and on a tree with planted violations that it must catch.
 find_package(Python3 REQUIRED COMPONENTS Interpreter)
@@ -198,4 +212,13 @@ if(QUADTRACK_WITH_PHYSICS AND QUADTRACK_WITH_VISION)
     SOURCES loop/loop_cli_test.cpp
     LIBS quadtrack_cli)
   add_dependencies(loop_cli_tests quadtrack)
+endif()
+
+# The docs' Python status client (python3-zmq, python3-protobuf) on a real walk.
+if(TARGET quadtrack_net)
+  find_program(QUADTRACK_PROTOC protoc)
+  add_test(NAME net_python_status_client_stops_a_walk
+           COMMAND ${QUADTRACK_DOCS_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/net/python_client_test.py
+                   $<TARGET_FILE:quadtrack> ${QUADTRACK_PROTOC} ${PROJECT_SOURCE_DIR})
+  set_tests_properties(net_python_status_client_stops_a_walk PROPERTIES TIMEOUT 600)
 endif()

@@ -1,0 +1,55 @@
+#include "quadtrack/net/frame_renderer.hpp"
+
+#include "quadtrack/loop/lit_arena.hpp"
+
+namespace quadtrack::net {
+namespace {
+
+class SyntheticRenderer final : public FrameRenderer {
+ public:
+  SyntheticRenderer(const vision::CameraModel& camera, const vision::Palette& palette, const Scenario& scenario,
+                    const loop::CeilingCameraParams& params)
+      : camera_(camera, palette, scenario.obstacles, scenario.goal_W, {}, params) {}
+  cv::Mat render(double t_s, const physics::Simulation& sim) override {
+    const physics::SimState s = sim.state();
+    return camera_.render(t_s, s.p_WB_m.head<2>(), s.yaw_rad());
+  }
+
+ private:
+  loop::CeilingCamera camera_;
+};
+
+class MujocoRenderer final : public FrameRenderer {
+ public:
+  MujocoRenderer(const vision::CameraModel& camera, const vision::Palette& palette, const loop::LitScene& scene,
+                 const loop::LitArenaParams& params)
+      : arena_(camera, palette, scene, params) {}
+  cv::Mat render(double, const physics::Simulation& sim) override {
+    const physics::SimState s = sim.state();
+    arena_.setRobotPose(s.p_WB_m.head<2>(), s.yaw_rad());
+    return arena_.render(false).bgr;  // no per-object truth: the sim records the true pose itself
+  }
+
+ private:
+  loop::LitArenaRenderer arena_;
+};
+
+}  // namespace
+
+std::unique_ptr<FrameRenderer> mujocoRenderer(const vision::CameraModel& camera, const vision::Palette& palette,
+                                              const Scenario& scenario, double marker_radius_m,
+                                              double noise_sigma, std::uint64_t seed) {
+  loop::LitArenaParams params;
+  params.noise_sigma = noise_sigma;
+  params.seed = seed;
+  const loop::LitScene scene =
+      loop::litScenarioScene(scenario, palette, marker_radius_m, 0.0, physics::ArenaShape::kBall);
+  return std::make_unique<MujocoRenderer>(camera, palette, scene, params);
+}
+
+std::unique_ptr<FrameRenderer> syntheticRenderer(const vision::CameraModel& camera, const vision::Palette& palette,
+                                                 const Scenario& scenario, const loop::CeilingCameraParams& params) {
+  return std::make_unique<SyntheticRenderer>(camera, palette, scenario, params);
+}
+
+}  // namespace quadtrack::net
