@@ -11,6 +11,8 @@ target_link_libraries(quadtrack-bench PRIVATE quadtrack::core quadtrack::mpi ben
 if(QUADTRACK_WITH_VISION)
   target_sources(quadtrack-bench PRIVATE vision_bench.cpp)
   target_link_libraries(quadtrack-bench PRIVATE quadtrack::vision opencv_imgproc opencv_calib3d opencv_aruco)
+  target_compile_definitions(quadtrack-bench PRIVATE
+                             QUADTRACK_LIT_CORPUS_DIR="${PROJECT_SOURCE_DIR}/tests/data/vision/lit")
 endif()
 if(QUADTRACK_WITH_VERIFY)
   target_sources(quadtrack-bench PRIVATE verify_bench.cpp)

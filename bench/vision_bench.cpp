@@ -21,6 +21,8 @@
 #include "quadtrack/vision/calibration.hpp"
 #include "quadtrack/vision/detect.hpp"
 #include "quadtrack/vision/homography.hpp"
+#include "quadtrack/vision/image_io.hpp"
+#include "quadtrack/vision/vision_config.hpp"
 #include "quadtrack/vision/render.hpp"
 
 namespace {
@@ -102,45 +104,94 @@ BENCHMARK(BM_Detect_720p)->Unit(benchmark::kMillisecond);
 // findContours, and per blob of the minimum area minEnclosingCircle and
 // fitEllipse, its centre mapped to the floor through H. No sub-pixel edges,
 // no split of touching blobs, no robust fit: a lower bound for the same work.
+std::size_t openCvPerClass(const cv::Mat& image, const Palette& palette, const CameraModel& camera,
+                           cv::Mat& hsv, cv::Mat& mask, cv::Mat& part,
+                           std::vector<std::vector<cv::Point>>& contours) {
+  cv::cvtColor(image, hsv, cv::COLOR_BGR2HSV);
+  std::size_t found = 0;
+  for (const ColorClass& c : palette.classes) {
+    const cv::Scalar lo_sv(c.saturation[0], c.value[0]), hi_sv(c.saturation[1], c.value[1]);
+    if (c.hue_deg[0] <= c.hue_deg[1]) {
+      cv::inRange(hsv, cv::Scalar(c.hue_deg[0] / 2, lo_sv[0], lo_sv[1]),
+                  cv::Scalar(c.hue_deg[1] / 2, hi_sv[0], hi_sv[1]), mask);
+    } else {
+      cv::inRange(hsv, cv::Scalar(c.hue_deg[0] / 2, lo_sv[0], lo_sv[1]),
+                  cv::Scalar(180, hi_sv[0], hi_sv[1]), mask);
+      cv::inRange(hsv, cv::Scalar(0, lo_sv[0], lo_sv[1]),
+                  cv::Scalar(c.hue_deg[1] / 2, hi_sv[0], hi_sv[1]), part);
+      mask |= part;
+    }
+    cv::findContours(mask, contours, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_NONE);
+    for (const std::vector<cv::Point>& contour : contours) {
+      if (cv::contourArea(contour) < palette.min_area_px || contour.size() < 5) continue;
+      cv::Point2f centre;
+      float radius = 0.0f;
+      cv::minEnclosingCircle(contour, centre, radius);
+      const cv::RotatedRect ellipse = cv::fitEllipse(contour);
+      const auto floor = pixelToFloor(camera, Eigen::Vector2d(ellipse.center.x, ellipse.center.y));
+      benchmark::DoNotOptimize(floor);
+      benchmark::DoNotOptimize(radius);
+      ++found;
+    }
+  }
+  return found;
+}
+
 void BM_Detect_720p_opencv_per_class(benchmark::State& state) {
   cv::setNumThreads(1);
   const Arena& a = discArena();
   cv::Mat hsv, mask, part;
   std::vector<std::vector<cv::Point>> contours;
   std::size_t found = 0;
-  for (auto _ : state) {
-    cv::cvtColor(a.image, hsv, cv::COLOR_BGR2HSV);
-    found = 0;
-    for (const ColorClass& c : a.palette.classes) {
-      const cv::Scalar lo_sv(c.saturation[0], c.value[0]), hi_sv(c.saturation[1], c.value[1]);
-      if (c.hue_deg[0] <= c.hue_deg[1]) {
-        cv::inRange(hsv, cv::Scalar(c.hue_deg[0] / 2, lo_sv[0], lo_sv[1]),
-                    cv::Scalar(c.hue_deg[1] / 2, hi_sv[0], hi_sv[1]), mask);
-      } else {
-        cv::inRange(hsv, cv::Scalar(c.hue_deg[0] / 2, lo_sv[0], lo_sv[1]),
-                    cv::Scalar(180, hi_sv[0], hi_sv[1]), mask);
-        cv::inRange(hsv, cv::Scalar(0, lo_sv[0], lo_sv[1]),
-                    cv::Scalar(c.hue_deg[1] / 2, hi_sv[0], hi_sv[1]), part);
-        mask |= part;
-      }
-      cv::findContours(mask, contours, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_NONE);
-      for (const std::vector<cv::Point>& contour : contours) {
-        if (cv::contourArea(contour) < a.palette.min_area_px || contour.size() < 5) continue;
-        cv::Point2f centre;
-        float radius = 0.0f;
-        cv::minEnclosingCircle(contour, centre, radius);
-        const cv::RotatedRect ellipse = cv::fitEllipse(contour);
-        const auto floor = pixelToFloor(
-            a.camera, Eigen::Vector2d(ellipse.center.x, ellipse.center.y));
-        benchmark::DoNotOptimize(floor);
-        benchmark::DoNotOptimize(radius);
-        ++found;
-      }
-    }
-  }
+  for (auto _ : state) found = openCvPerClass(a.image, a.palette, a.camera, hsv, mask, part, contours);
   state.counters["objects"] = static_cast<double>(found);
 }
 BENCHMARK(BM_Detect_720p_opencv_per_class)->Unit(benchmark::kMillisecond);
+
+// The lit corpus (tests/data/vision/lit/, 960x720 MuJoCo frames under lamps
+// high and low): each iteration detects in the next of its 12 frames.
+struct LitCorpus {
+  CameraModel camera = loadCamera(QUADTRACK_LIT_CORPUS_DIR "/camera.yaml");
+  Palette palette = loadPalette(QUADTRACK_LIT_CORPUS_DIR "/palette.yaml");
+  std::vector<cv::Mat> frames;
+  LitCorpus() {
+    for (const char* f : {"high_neutral", "low_warm", "low_cool", "touching_warm", "touching_cool_low",
+                          "marker_in_shadow", "off_palette", "covered_goal", "random_a", "random_b",
+                          "random_c", "random_d"})
+      frames.push_back(readColorImage(std::string(QUADTRACK_LIT_CORPUS_DIR "/") + f + ".jpg"));
+  }
+};
+
+const LitCorpus& litCorpus() {
+  static const LitCorpus c;
+  return c;
+}
+
+void BM_Detect_lit_corpus(benchmark::State& state) {
+  cv::setNumThreads(1);
+  const LitCorpus& c = litCorpus();
+  DetectionWorkspace workspace;
+  std::size_t k = 0, found = 0;
+  for (auto _ : state) {
+    const DetectionResult r = detectObjects(c.frames[k++ % c.frames.size()], c.palette, &c.camera, &workspace);
+    found += r.objects.size();
+    benchmark::DoNotOptimize(found);
+  }
+  state.counters["objects_per_frame"] = static_cast<double>(found) / std::max<std::size_t>(k, 1);
+}
+BENCHMARK(BM_Detect_lit_corpus)->Unit(benchmark::kMillisecond);
+
+void BM_Detect_lit_corpus_opencv_per_class(benchmark::State& state) {
+  cv::setNumThreads(1);
+  const LitCorpus& c = litCorpus();
+  cv::Mat hsv, mask, part;
+  std::vector<std::vector<cv::Point>> contours;
+  std::size_t k = 0, found = 0;
+  for (auto _ : state)
+    found += openCvPerClass(c.frames[k++ % c.frames.size()], c.palette, c.camera, hsv, mask, part, contours);
+  state.counters["objects_per_frame"] = static_cast<double>(found) / std::max<std::size_t>(k, 1);
+}
+BENCHMARK(BM_Detect_lit_corpus_opencv_per_class)->Unit(benchmark::kMillisecond);
 
 // With an ArUco marker (DICT_4X4_50, 0.3 m) instead of the two discs.
 void BM_Detect_720p_aruco(benchmark::State& state) { detectBench(state, arucoArena()); }

@@ -54,7 +54,7 @@ if(QUADTRACK_WITH_VISION)
   quadtrack_test_binary(vision_tests
     SOURCES vision/camera_test.cpp vision/palette_test.cpp vision/circle_fit_test.cpp
             vision/detect_test.cpp vision/homography_test.cpp vision/render_test.cpp
-            vision/robot_pose_test.cpp vision/shading_test.cpp
+            vision/robot_pose_test.cpp vision/shading_test.cpp vision/lit_corpus_test.cpp
             vision/cli_test.cpp
     LIBS quadtrack::vision quadtrack_cli opencv_imgproc opencv_imgcodecs opencv_calib3d)
 endif()
@@ -173,6 +173,10 @@ if(QUADTRACK_WITH_PHYSICS AND QUADTRACK_WITH_VISION)
   quadtrack_test_binary(lit_tests
     SOURCES loop/lit_arena_test.cpp
     LIBS quadtrack::loop opencv_core opencv_imgproc)
+  # Writes the committed lit corpus (tests/data/vision/lit/); not run by CTest.
+  add_executable(make_lit_corpus loop/make_lit_corpus.cpp)
+  target_compile_options(make_lit_corpus PRIVATE ${QUADTRACK_WARNINGS})
+  target_link_libraries(make_lit_corpus PRIVATE quadtrack::loop opencv_imgcodecs)
   quadtrack_test_binary(loop_cli_tests
     SOURCES loop/loop_cli_test.cpp
     LIBS quadtrack_cli)

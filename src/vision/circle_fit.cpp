@@ -222,4 +222,82 @@ CircleFit fitCircle(const std::vector<Eigen::Vector2d>& points, const CircleFitP
   return best;
 }
 
+CircleFit fitBallOnFloor(const std::vector<Eigen::Vector2d>& floor_points,
+                         const Eigen::Vector3d& p_W_camera, const CircleFitParams& params) {
+  CircleFitParams circle_params = params;
+  circle_params.restarts = false;
+  const CircleFit circle = fitCircle(floor_points, circle_params);
+  if (!circle.ok || !(p_W_camera.z() > 0.0)) return {};
+  const std::size_t n = floor_points.size();
+  std::vector<Eigen::Vector3d> u(n);  // unit rays from the camera
+  for (std::size_t i = 0; i < n; ++i)
+    u[i] = (Eigen::Vector3d(floor_points[i].x(), floor_points[i].y(), 0.0) - p_W_camera).normalized();
+  // (x, y, r): the ball's centre is (x, y, r), its contact point (x, y).
+  Eigen::Vector3d x(circle.center.x(), circle.center.y(), circle.radius);
+  std::vector<double> r(n), scratch;
+  std::vector<Eigen::Vector3d> gradient(n);
+  const auto residuals = [&] {
+    const Eigen::Vector3d s(x.x(), x.y(), x.z());
+    for (std::size_t i = 0; i < n; ++i) {
+      const Eigen::Vector3d w = s - p_W_camera;
+      const Eigen::Vector3d d = w - w.dot(u[i]) * u[i];  // perpendicular from the ray
+      const double distance = d.norm();
+      const Eigen::Vector3d normal = distance > 0.0 ? Eigen::Vector3d(d / distance) : Eigen::Vector3d::UnitX();
+      r[i] = distance - x.z();
+      gradient[i] = Eigen::Vector3d(normal.x(), normal.y(), normal.z() - 1.0);
+    }
+  };
+  residuals();
+  const auto step = [&](bool huber, double scale) {
+    Eigen::Matrix3d JtWJ = Eigen::Matrix3d::Zero();
+    Eigen::Vector3d JtWr = Eigen::Vector3d::Zero();
+    for (std::size_t i = 0; i < n; ++i) {
+      const double a = std::abs(r[i]) / scale;
+      double w;
+      if (huber) {
+        w = a <= kHuberK ? 1.0 : kHuberK / a;
+      } else {
+        const double t = a / kTukeyC;
+        w = t < 1.0 ? (1.0 - t * t) * (1.0 - t * t) : 0.0;
+      }
+      if (w == 0.0) continue;
+      JtWJ.noalias() += w * gradient[i] * gradient[i].transpose();
+      JtWr += w * r[i] * gradient[i];
+    }
+    const Eigen::LDLT<Eigen::Matrix3d> ldlt(JtWJ);
+    if (ldlt.info() != Eigen::Success || !ldlt.isPositive()) return false;
+    const Eigen::Vector3d dx = ldlt.solve(-JtWr);
+    if (!dx.allFinite()) return false;
+    x += dx;
+    residuals();
+    return dx.norm() >= kConverged * std::max(1.0, x.z());
+  };
+  // More Huber steps than a circle needs: the start (the floor circle) is a
+  // ball's radius or more off when the camera looks at it obliquely.
+  for (int it = 0; it < 2 * params.huber_iterations + 4; ++it) {
+    if (!step(true, robustScale(r, params.min_scale, &scratch))) break;
+  }
+  const double tukey_scale = robustScale(r, params.min_scale, &scratch);
+  for (int it = 0; it < params.tukey_iterations; ++it) {
+    if (!step(false, tukey_scale)) break;
+  }
+  CircleFit fit;
+  const double scale = robustScale(r, params.min_scale, &scratch);
+  double sum = 0.0;
+  int inliers = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (std::abs(r[i]) < kTukeyC * scale) {
+      sum += r[i] * r[i];
+      ++inliers;
+    }
+  }
+  fit.ok = x.allFinite() && x.z() > 0.0 && x.z() < p_W_camera.z() && inliers >= 3;
+  fit.center = x.head<2>();
+  fit.radius = x.z();
+  fit.scale = scale;
+  fit.inliers = inliers;
+  fit.rms = inliers > 0 ? std::sqrt(sum / inliers) : 0.0;
+  return fit;
+}
+
 }  // namespace quadtrack::vision

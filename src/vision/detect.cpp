@@ -24,6 +24,9 @@ constexpr double kEdgeScalePx = 0.05;  // floor on the circle fit's robust scale
 // A blob is one circle when its edges fit one this well; otherwise a split is tried.
 constexpr double kGoodFitInliers = 0.6;  // a notch or a dark side of up to 40 % of the rim
 constexpr double kMinDiscFill = 0.65;    // of the circle's area, covered by a whole blob
+// An object whose outline meets another object's over more than this share
+// is partly covered by it (touching balls meet over a few per cent).
+constexpr double kCoveredShare = 0.15;
 constexpr double kGoodFitRmsPx = 0.6;
 constexpr double kGoodFitRmsRelative = 0.03;
 constexpr double kGoodFitAreaRelative = 0.1;
@@ -38,6 +41,11 @@ constexpr std::size_t kMaxPeaks = 64;  // inscribed discs considered per blob
 // edge makes the whole step within a blur width; shading takes the radius.
 constexpr float kEdgeChroma = 0.12f;
 constexpr float kEdgeLogBrightness = 0.4f;
+// A step is sharp (an edge, not shading) when it is at least this share of
+// the step between pixels kWideBaseline px inside each region: a blurred
+// edge is all made within the 3 px; a gradient over 7 px makes 3/7 of it there.
+constexpr float kSharpShare = 0.6f;
+constexpr int kWideBaseline = 3;
 
 using ClassBits = std::uint32_t;
 
@@ -147,14 +155,19 @@ double edgeCrossing(const Image& im, int x, int y, int dx, int dy) {
 }
 
 // The outline of `part` (ROI coordinates, offset `origin` in the image) where
-// it faces the floor: not where it meets the image border or a sibling part.
+// it faces the floor: not where it meets the image border, a sibling part, or
+// another object of its blob (`covers`: one lying over it or beside it).
+// `covered` and `facing` count the outline's steps onto `covers` and onto
+// the floor or `covers`.
 std::vector<Eigen::Vector2d> floorFacingEdges(const Image& im, const cv::Mat& part,
-                                              const cv::Mat* siblings, cv::Point origin,
-                                              bool* partial) {
+                                              const cv::Mat* siblings, const cv::Mat* covers,
+                                              cv::Point origin, bool* partial, int* covered,
+                                              int* facing) {
   static constexpr int kDx[4] = {1, -1, 0, 0};
   static constexpr int kDy[4] = {0, 0, 1, -1};
   std::vector<Eigen::Vector2d> edges;
   *partial = false;
+  *covered = *facing = 0;
   for (int y = 0; y < part.rows; ++y) {
     const std::uint8_t* row = part.ptr<std::uint8_t>(y);
     const std::uint8_t* up = y > 0 ? part.ptr<std::uint8_t>(y - 1) : nullptr;
@@ -173,6 +186,11 @@ std::vector<Eigen::Vector2d> floorFacingEdges(const Image& im, const cv::Mat& pa
         const bool in_roi = qx >= 0 && qy >= 0 && qx < part.cols && qy < part.rows;
         if (in_roi && part.at<std::uint8_t>(qy, qx)) continue;
         if (in_roi && siblings && siblings->at<std::uint8_t>(qy, qx)) continue;
+        ++*facing;
+        if (in_roi && covers && covers->at<std::uint8_t>(qy, qx)) {
+          ++*covered;
+          continue;
+        }
         const double t = edgeCrossing(im, gx, gy, kDx[d], kDy[d]);
         if (std::isnan(t)) continue;
         edges.emplace_back(gx + t * kDx[d], gy + t * kDy[d]);
@@ -444,14 +462,18 @@ struct Vote {
 class BlobMeasurer {
  public:
   BlobMeasurer(const Image& im, const Palette& palette, const CameraModel* camera)
-      : im_(im), palette_(palette), camera_(camera) {}
+      : im_(im), palette_(palette), camera_(camera) {
+    const bool balls = std::any_of(palette.classes.begin(), palette.classes.end(),
+                                   [](const ColorClass& c) { return c.shape == ObjectShape::kBall; });
+    if (camera && balls) camera_W_ = pinholePose(*camera).p_W_camera;
+  }
 
   // Measures one filled region of the vote's class, splitting it at necks
   // when one circle does not explain it. `labels` holds 1 (no class) or
   // 2 + class per ROI pixel and `hsv` the ROI's colours (for the colour statistics).
   void measure(const cv::Mat& region, const Vote& k, const cv::Mat& labels, const cv::Mat& hsv,
-               cv::Point origin, std::vector<DetectedObject>* out) const {
-    DetectedObject whole = measurePart(region, nullptr, k, labels, hsv, origin);
+               cv::Point origin, const cv::Mat* covers, std::vector<DetectedObject>* out) const {
+    DetectedObject whole = measurePart(region, nullptr, k, labels, hsv, origin, covers);
     if (!whole.circular) {
       const std::vector<cv::Mat> parts = splitAtNecks(region, palette_.min_area_px);
       if (!parts.empty()) {
@@ -460,7 +482,7 @@ class BlobMeasurer {
           for (std::size_t j = 0; j < parts.size(); ++j) {
             if (j != i) siblings |= parts[j];
           }
-          out->push_back(measurePart(parts[i], &siblings, k, labels, hsv, origin));
+          out->push_back(measurePart(parts[i], &siblings, k, labels, hsv, origin, covers));
         }
         return;
       }
@@ -470,7 +492,8 @@ class BlobMeasurer {
 
  private:
   DetectedObject measurePart(const cv::Mat& part, const cv::Mat* siblings, const Vote& vote,
-                             const cv::Mat& labels, const cv::Mat& hsv, cv::Point origin) const {
+                             const cv::Mat& labels, const cv::Mat& hsv, cv::Point origin,
+                             const cv::Mat* covers) const {
     DetectedObject o;
     if (vote.unknown()) {
       o.name = roleName(Role::kUnknown);
@@ -503,8 +526,12 @@ class BlobMeasurer {
     o.saturation = sat.median();
     o.value = val.median();
 
+    int covered = 0, facing = 0;
     const std::vector<Eigen::Vector2d> edges =
-        floorFacingEdges(im_, part, siblings, origin, &o.partial);
+        floorFacingEdges(im_, part, siblings, covers, origin, &o.partial, &covered, &facing);
+    // Much of its outline against another object: that one lies over it (or it
+    // over that one, which then is the partial one too: a pair cannot tell).
+    if (covered > kCoveredShare * facing) o.partial = true;
     o.edge_points = static_cast<int>(edges.size());
     CircleFitParams params;
     params.min_scale = kEdgeScalePx;
@@ -517,12 +544,16 @@ class BlobMeasurer {
     const bool whole = !o.partial && !o.split;
     // With a camera, roundness is judged on the floor: a tilted view makes discs ellipses.
     std::optional<CircleFit> floor_circle;  // in metres
-    if (camera_ && fit.ok) floor_circle = floorCircle(edges, fit.center);
+    // A ball's silhouette on the floor is no circle: the ball is fitted to its rays.
+    const bool ball =
+        !vote.unknown() && palette_.classes[vote.k].shape == ObjectShape::kBall && camera_W_;
+    if (camera_ && fit.ok) floor_circle = floorCircle(edges, fit.center, ball);
     if (camera_) {
       const double m_per_px = fit.ok ? metresPerPixel(*camera_, fit.center) : 0.0;
+      // A ball's area is its silhouette's, not its circle's: no area test.
       o.circular =
           floor_circle && goodSingleCircle(*floor_circle, edges.size(),
-                                           o.area_px * m_per_px * m_per_px, whole, m_per_px);
+                                           o.area_px * m_per_px * m_per_px, whole && !ball, m_per_px);
     } else {
       o.circular = goodSingleCircle(fit, edges.size(), o.area_px, whole, 1.0);
     }
@@ -562,8 +593,9 @@ class BlobMeasurer {
   }
 
   // The circle through the edges mapped to the floor (exact under perspective), in metres.
+  // With `ball`, the ball resting on the floor that the edges' rays touch.
   std::optional<CircleFit> floorCircle(const std::vector<Eigen::Vector2d>& edges,
-                                       const Eigen::Vector2d& near_px) const {
+                                       const Eigen::Vector2d& near_px, bool ball) const {
     const double m_per_px = metresPerPixel(*camera_, near_px);
     if (!(m_per_px > 0.0)) return std::nullopt;
     std::vector<Eigen::Vector2d> floor;
@@ -574,7 +606,7 @@ class BlobMeasurer {
     if (floor.size() != edges.size()) return std::nullopt;  // part of it off the floor
     CircleFitParams params;
     params.min_scale = kEdgeScalePx * m_per_px;
-    const CircleFit fit = fitCircle(floor, params);
+    const CircleFit fit = ball ? fitBallOnFloor(floor, *camera_W_, params) : fitCircle(floor, params);
     if (!fit.ok) return std::nullopt;
     return fit;
   }
@@ -582,6 +614,7 @@ class BlobMeasurer {
   const Image& im_;
   const Palette& palette_;
   const CameraModel* camera_;
+  std::optional<Eigen::Vector3d> camera_W_;  // the camera's centre, when the palette has balls
 };
 
 
@@ -770,8 +803,13 @@ std::vector<Segment> segmentBlob(const cv::Mat& labels, const cv::Mat& votes, co
         const int ux = kDx[d] ? 1 : 0, uy = kDy[d] ? 1 : 0;
         const float step =
             colourStep(chromaAt(bgr, x - ux, y - uy), chromaAt(bgr, qx + ux, qy + uy));
+        // The same step over a baseline twice as long: an edge has made all of
+        // it within the short one, shading (a lit side turning yellow as its
+        // red channel clips) keeps changing the colour beyond it.
+        const float wide = colourStep(chromaAt(bgr, x - kWideBaseline * ux, y - kWideBaseline * uy),
+                                      chromaAt(bgr, qx + kWideBaseline * ux, qy + kWideBaseline * uy));
         steps.emplace_back(static_cast<long>(std::min(a, b)) * (regions + 1) + std::max(a, b),
-                           step);
+                           step >= kSharpShare * wide ? step : 0.0f);
       }
     }
   }
@@ -911,11 +949,21 @@ DetectionResult detectObjects(const cv::Mat& bgr, const Palette& palette, const 
         vote[x] = out[x];
       }
     }
-    for (const Segment& seg : segmentBlob(labels, votes, bgr(roi), palette, &ws.segments)) {
-      const cv::Mat region = fillHoles(seg.mask);
-      if (cv::countNonZero(region) < palette.min_area_px) continue;
-      measurer.measure(region, seg.vote, labels, hsv, roi.tl(),
-                       &found[seg.vote.unknown() ? classes : seg.vote.k]);
+    const std::vector<Segment> segments = segmentBlob(labels, votes, bgr(roi), palette, &ws.segments);
+    std::vector<cv::Mat> regions;
+    for (const Segment& seg : segments) regions.push_back(fillHoles(seg.mask));
+    cv::Mat covers;
+    for (std::size_t i = 0; i < segments.size(); ++i) {
+      if (cv::countNonZero(regions[i]) < palette.min_area_px) continue;
+      if (segments.size() > 1) {
+        covers = cv::Mat::zeros(roi.size(), CV_8U);
+        for (std::size_t j = 0; j < segments.size(); ++j) {
+          if (j != i) covers |= regions[j] & ~regions[i];
+        }
+      }
+      measurer.measure(regions[i], segments[i].vote, labels, hsv, roi.tl(),
+                       segments.size() > 1 ? &covers : nullptr,
+                       &found[segments[i].vote.unknown() ? classes : segments[i].vote.k]);
     }
   }
 

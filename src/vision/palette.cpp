@@ -54,6 +54,10 @@ const char* roleName(Role role) {
   return "?";
 }
 
+const char* objectShapeName(ObjectShape shape) {
+  return shape == ObjectShape::kBall ? "ball" : "disc";
+}
+
 const char* markerKindName(MarkerKind kind) {
   return kind == MarkerKind::kAruco ? "aruco" : "discs";
 }

@@ -118,13 +118,18 @@ Palette readPalette(const io::YamlNode& root) {
   list.requireSequence();
   for (std::size_t i = 0; i < list.size(); ++i) {
     const io::YamlNode item = list.at(i);
-    item.requireMap({"name", "role", "hue", "saturation", "value"});
+    item.requireMap({"name", "role", "hue", "saturation", "value", "shape"});
     ColorClass c;
     c.name = item.child("name").asString();
     c.role = readRole(item.child("role"));
     readRange(item.child("hue"), c.hue_deg);
     readRange(item.child("saturation"), c.saturation);
     readRange(item.child("value"), c.value);
+    if (const auto shape = item.optionalChild("shape")) {
+      const std::string text = shape->asString();
+      if (text == objectShapeName(ObjectShape::kBall)) c.shape = ObjectShape::kBall;
+      else if (text != objectShapeName(ObjectShape::kDisc)) shape->fail("'disc' or 'ball'");
+    }
     p.classes.push_back(c);
   }
   if (const auto detection = root.optionalChild("detection")) {

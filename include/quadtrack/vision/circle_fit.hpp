@@ -34,6 +34,16 @@ CircleFit algebraicCircleFit(const std::vector<Eigen::Vector2d>& points);
 
 CircleFit fitCircle(const std::vector<Eigen::Vector2d>& points, const CircleFitParams& params);
 
+/// A ball lying on the floor (z = 0), seen from the camera centre p_W_camera
+/// (z > 0): its silhouette's edges, mapped to the floor, are where the rays
+/// from the camera tangent to the ball meet the floor. Fits the ball (contact
+/// point `center`, `radius`) to those rays: each ray's distance to the ball's
+/// centre (x, y, r) minus r, by the same robust Gauss-Newton as fitCircle,
+/// from the circle through the floor points. The residuals are metres
+/// perpendicular to the rays (rms, scale).
+CircleFit fitBallOnFloor(const std::vector<Eigen::Vector2d>& floor_points,
+                         const Eigen::Vector3d& p_W_camera, const CircleFitParams& params);
+
 /// Distance of a point to the circle (cx, cy, R), |p - c| - R, and (when asked)
 /// its gradient with respect to (cx, cy, R), analytic; what fitCircle's
 /// Gauss-Newton steps use.

@@ -17,12 +17,21 @@ enum class Role { kObstacle, kGoal, kRobot, kHeading, kUnknown };
 /// "obstacle", "goal", "robot", "heading", "unknown".
 const char* roleName(Role role);
 
+// What the class's objects are: discs lying flat on the floor (and the
+// robot's marker), or balls resting on it, whose silhouette the camera sees
+// from the side (detect fits the ball to the rays of its edges).
+enum class ObjectShape { kDisc, kBall };
+
+/// "disc", "ball".
+const char* objectShapeName(ObjectShape shape);
+
 struct ColorClass {
   std::string name;
   Role role = Role::kObstacle;
   double hue_deg[2] = {0.0, 0.0};   // [first, last]; wraps through 0 when first > last
   double saturation[2] = {0, 255};  // [min, max], 0-255
   double value[2] = {0, 255};       // [min, max], 0-255
+  ObjectShape shape = ObjectShape::kDisc;  // palette YAML "shape" (optional)
 
   bool hueContains(double hue_deg) const;
   /// The hue at the middle of the (possibly wrapping) range, degrees in [0, 360).
