@@ -147,11 +147,6 @@ RobotParams readRobot(const YamlNode& root) {
   return readRobotDescription(root, false, false).robot;
 }
 
-YAML::Emitter& emitVector(YAML::Emitter& out, const double* data, int n) {
-  out << YAML::Flow << YAML::BeginSeq;
-  for (int i = 0; i < n; ++i) out << data[i];
-  return out << YAML::EndSeq;
-}
 
 PlannerConfig readPlannerConfig(const YamlNode& root) {
   PlannerConfig c;

@@ -126,7 +126,8 @@ TEST_CASE("the reader checks each value's domain with the file's text quoted") {
         "P.yaml:1: key 'planner.escape.walk_clearance': expected a number >= 0, found '-1'");
   CHECK(error("jump: 1") ==
         "P.yaml:1: key 'planner.escape.jump': expected one of the keys {max_escapes, "
-        "stall_window, stall_progress, walk_steps, walk_clearance, seed}, found unknown key "
+        "stall_window, stall_progress, walk_steps, walk_clearance, seed, max_doublings}, found "
+        "unknown key "
         "'jump'");
 }
 
@@ -163,7 +164,7 @@ TEST_CASE("a field added in one line is read, written, validated and in the sche
 
 TEST_CASE("leg limits are pairs of two vectors: read, validated by pair, written back") {
   io::LegConfig c;
-  c.leg.q_min_rad(2) = -2.0;
+  c.leg.q_min_rad(2) = -3.0;
   c.controller.K(0, 1) = c.controller.K(1, 0) = 1.0;
   c.controller.max_joint_speed_rad_s = 2.5;
   const io::LegConfig back = io::parseLegConfig(io::toYaml(c), "back.yaml");
