@@ -96,3 +96,27 @@ def test_certificate_written_and_checked(tmp_path):
         qt.verify.check_certificate(leg, str(broken))
     assert str(e.value) == bad_input_line(cli("verify", "check-certificate", "--leg", LEG,
                                               "--certificate", broken))
+
+
+def test_a_long_call_releases_the_gil():
+    # A Python thread counts while the verifier runs in the main thread: it can only
+    # run if the call released the GIL.
+    ticks = []
+    running = threading.Event()
+    done = threading.Event()
+
+    def count():
+        running.set()
+        while not done.is_set():
+            ticks.append(1)
+            time.sleep(0.001)
+
+    t = threading.Thread(target=count)
+    t.start()
+    running.wait()
+    before = len(ticks)
+    qt.verify.lyapunov(qt.Leg.paper(), samples=200_000, starts=0)
+    during = len(ticks) - before
+    done.set()
+    t.join()
+    assert during > 10

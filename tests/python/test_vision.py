@@ -31,6 +31,7 @@ def test_detect_to_dict_is_what_the_cli_prints(frame):
     cam = qt.vision.Camera.from_yaml(CAMERA)
     image = qt.vision.read_image(str(frame))
     assert image.shape == (cam.height, cam.width, 3)
+    assert not image.flags.owndata  # the decoded cv::Mat's buffer, not a copy of it
     d = qt.vision.detect(image, camera=cam)
     assert d.to_dict() == cli("detect", "--image", frame, "--camera", CAMERA, "--json").json()
     assert sorted(o.role for o in d.objects) == ["goal", "heading", "obstacle", "obstacle", "obstacle", "robot"]
