@@ -3,8 +3,9 @@
 (docs/python.md "Speed"): `detect` on the 720p arena frame of
 quadtrack-bench's BM_Detect_720p and `plan` on the paper scenario of
 BM_PlanPaper, timed from Python with timeit, beside quadtrack-bench's own
-figures. Prints each pair and its ratio (Python / C++); the issue asks for
-at most 1.05. Alternates C++ and Python rounds so that both see the same load.
+figures. Prints each pair and its ratio (Python / C++), of wall and of CPU
+time (means per call on both sides); the issue asks for at most 1.05.
+Alternates C++ and Python rounds so that both see the same load.
 
 Usage: python_bench.py BUILD_DIR [--rounds N] [--min-time S] [--json OUT]
 """
@@ -15,17 +16,19 @@ import os
 import statistics
 import subprocess
 import sys
+import time
 import timeit
 
 
 def cpp_times(build, min_time):
-    """BM_PlanPaper and BM_Detect_720p real time per call [s] from quadtrack-bench."""
+    """BM_PlanPaper and BM_Detect_720p per call [s] from quadtrack-bench: (wall, CPU) means."""
     out = subprocess.run(
         [os.path.join(build, "quadtrack-bench"), "--benchmark_filter=^(BM_PlanPaper|BM_Detect_720p)$",
          f"--benchmark_min_time={min_time}", "--benchmark_format=json"],
         capture_output=True, text=True, check=True).stdout
     scale = {"ns": 1e-9, "us": 1e-6, "ms": 1e-3, "s": 1.0}
-    return {b["name"]: b["real_time"] * scale[b["time_unit"]] for b in json.loads(out)["benchmarks"]}
+    return {b["name"]: (b["real_time"] * scale[b["time_unit"]], b["cpu_time"] * scale[b["time_unit"]])
+            for b in json.loads(out)["benchmarks"]}
 
 
 def arena(qt):
@@ -47,11 +50,13 @@ def arena(qt):
 
 
 def py_time(stmt, min_time):
-    """Seconds per call: the best of 3 timeit repeats of at least min_time each."""
-    t = timeit.Timer(stmt)
-    n, _ = t.autorange()
+    """Seconds per call, (wall, CPU) means over one run of about min_time, as Google
+    Benchmark reports its means (not the best of several repeats, which would favour Python)."""
+    n, _ = timeit.Timer(stmt).autorange()
     n = max(n, int(n * min_time / 0.2) + 1)
-    return min(t.repeat(repeat=3, number=n)) / n
+    wall = timeit.Timer(stmt).timeit(number=n) / n
+    cpu = timeit.Timer(stmt, timer=time.process_time).timeit(number=n) / n
+    return wall, cpu
 
 
 def main():
@@ -77,12 +82,20 @@ def main():
             rows[k]["cpp"].append(v)
         for k, f in calls.items():
             rows[k]["python"].append(py_time(f, a.min_time))
+    # Each round's Python figure over the C++ figure of the same round (the two minutes
+    # nearest in time, under the same load); the median of those ratios.
     report = {}
     for k, r in rows.items():
-        cpp, py = statistics.median(r["cpp"]), statistics.median(r["python"])
-        report[k] = {"cpp_s": cpp, "python_s": py, "ratio": py / cpp, "rounds": a.rounds}
-        print(f"{k}: C++ {cpp * 1e3:.4f} ms, Python {py * 1e3:.4f} ms, ratio {py / cpp:.3f} "
-              f"(median of {a.rounds} alternated rounds)")
+        entry = {"rounds": a.rounds}
+        line = f"{k}:"
+        for i, clock in enumerate(("wall", "cpu")):
+            cpp = statistics.median(x[i] for x in r["cpp"])
+            py = statistics.median(x[i] for x in r["python"])
+            ratio = statistics.median(p[i] / c[i] for p, c in zip(r["python"], r["cpp"]))
+            entry[clock] = {"cpp_s": cpp, "python_s": py, "ratio": ratio}
+            line += f" {clock}: C++ {cpp * 1e3:.4f} ms, Python {py * 1e3:.4f} ms, ratio {ratio:.3f};"
+        report[k] = entry
+        print(line + f" (medians over {a.rounds} alternated rounds)")
     if a.json:
         with open(a.json, "w", encoding="utf-8") as f:
             json.dump(report, f, indent=2)

@@ -81,6 +81,37 @@ py::array sampleColumn(const TrackResult& t, const Get& get) {
   return std::move(a);
 }
 
+// The scenario's potential field, built once for repeated plans of the same
+// world: makeField validates every obstacle (building its key's text), which is
+// a few percent of a paper plan's 17 us. Keyed by the field's whole content,
+// so a different world never sees another's field.
+bool sameField(const Scenario& a, const Scenario& b) {
+  const FieldParams &f = a.field, &g = b.field;
+  if (f.eta != g.eta || f.zeta != g.zeta || f.q_star_m != g.q_star_m ||
+      f.d_goal_star_m != g.d_goal_star_m || f.repulsion != g.repulsion || f.ge_cui_n != g.ge_cui_n ||
+      a.goal_W != b.goal_W || a.obstacles.size() != b.obstacles.size())
+    return false;
+  for (std::size_t i = 0; i < a.obstacles.size(); ++i) {
+    const CircleObstacle &o = a.obstacles[i], &q = b.obstacles[i];
+    if (o.center_W != q.center_W || o.radius_m != q.radius_m || o.velocity_W_m_s != q.velocity_W_m_s)
+      return false;
+  }
+  return true;
+}
+
+const PotentialField& fieldOf(const Scenario& s) {
+  struct Cached {
+    Scenario scenario;
+    PotentialField field;
+  };
+  thread_local std::optional<Cached> cache;
+  if (!cache || !sameField(cache->scenario, s)) {
+    cache.reset();
+    cache.emplace(Cached{s, makeField(s)});
+  }
+  return cache->field;
+}
+
 const char* const kScenarioDoc =
     "A world to plan in (the scenario YAML): start, goal, obstacles, field and planner settings, "
     "crab step length. Scenario(**keys) takes the YAML's keys "
@@ -190,7 +221,7 @@ void bindPlan(py::module_& m) {
         Result<PlanData> r;
         {
           py::gil_scoped_release release;
-          r.value.plan = plan(makeField(s), s.planner, s.start_W);
+          r.value.plan = plan(fieldOf(s), s.planner, s.start_W);
         }
         r.value.step_r_m = s.step_r_m;
         r.json = [](const PlanData& d) { return io::planJson(d.plan, d.crabSteps().size()); };

@@ -134,3 +134,15 @@ def test_walk_to_dict_is_what_the_cli_prints(tmp_path):
     assert w.to_dict() == r.json()
     assert w.body.shape == (len(w.t), 3) and w.feet.shape == (len(w.t), 4, 3)
     assert w.joints.shape == w.feet.shape
+
+
+def test_plans_of_different_worlds_in_turn_are_each_their_own():
+    # plan() keeps the last world's field: a world that differs in one obstacle, then
+    # the first again, must each plan as the CLI does.
+    a = qt.Scenario.from_yaml(SCENARIO)
+    text = a.to_yaml()
+    b = qt.Scenario.from_text(text.replace("radius: 0.25", "radius: 0.35", 1))
+    assert b.obstacles[0, 2] == 0.35
+    first, other, again = qt.plan(a).to_dict(), qt.plan(b).to_dict(), qt.plan(a).to_dict()
+    assert first == again == cli("plan", "--scenario", SCENARIO, "--json").json()
+    assert other != first
