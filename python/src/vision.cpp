@@ -102,15 +102,16 @@ void bindVision(py::module_& m) {
                               "objects, robot).");
   m.def(
       "detect",
-      [](const Image& image, std::optional<Palette> palette, std::optional<CameraModel> camera) {
+      // Palette and camera by pointer: a camera loop's per-frame call copies neither.
+      [](const Image& image, const Palette* palette, const CameraModel* camera) {
         const cv::Mat bgr = matOf(image, "image");
-        if (!palette) palette = defaultPalette();
+        static const Palette kDefault = defaultPalette();
         Result<DetectionResult> r;
         {
           py::gil_scoped_release release;
           // Buffers kept between calls, as a camera loop keeps them.
           thread_local DetectionWorkspace workspace;
-          r.value = detectObjects(bgr, *palette, camera ? &*camera : nullptr, &workspace);
+          r.value = detectObjects(bgr, palette ? *palette : kDefault, camera, &workspace);
         }
         if (r.value.robot.status == RobotPose::Status::kAmbiguous)
           throw io::InputError("image", "robot", "one robot marker in view", r.value.robot.message);
