@@ -39,10 +39,18 @@ struct Node {
   double bound = 0.0;       // proved leaves: bound on V_after / V_before
 };
 
+// The order in which a box's coordinates are tried for its bisection, best
+// first (the parent's trial scores), and the box's enclosure when its parent's
+// trial already computed it.
+using SplitOrder = std::array<std::int8_t, kBoxDims>;
+constexpr SplitOrder kNaturalOrder = {0, 1, 2, 3, 4, 5};
+
 struct Work {
   std::int32_t node;
   int depth;
   StateBox box;
+  SplitOrder order = kNaturalOrder;
+  std::optional<BoxEnclosure> known;
 };
 
 int threadCount(int jobs) {
@@ -51,48 +59,79 @@ int threadCount(int jobs) {
 
 // How well a bisection went: the worse half's relative decrease beyond the
 // margin (+inf for a half proved or outside the region).
-double childScore(const StepModel& model, const StateBox& child) {
-  const BoxEnclosure e = encloseStep(model, child);
+double childScore(const BoxEnclosure& e) {
   if (e.outcome == BoxOutcome::kProved || isExcluded(e.outcome))
     return std::numeric_limits<double>::infinity();
   if (e.outcome != BoxOutcome::kUndecidedBound) return -std::numeric_limits<double>::infinity();
   return std::isnan(e.decrease.lo) ? -std::numeric_limits<double>::infinity() : e.decrease.lo;
 }
 
+// Trial bisections (docs/verification.md, "Branch and bound"): every
+// coordinate at the depths that are multiples of kFullTrialEvery, else only the
+// kTried best of the parent's trial. The tree stays a function of the boxes and
+// their ancestry, not of the order in which they are enclosed.
+constexpr int kFullTrialEvery = 4;
+constexpr int kTried = 3;
+
+struct SplitChoice {
+  int dim = -1;  // -1: too narrow everywhere
+  SplitOrder order = kNaturalOrder;      // for the halves: tried coordinates by score, then the others
+  std::optional<BoxEnclosure> left, right;  // the halves' enclosures, when a trial computed them
+};
+
 // The coordinate to bisect: the one whose halves' enclosures are best (the
 // box whose bisection contributes most to the bound), among those not yet
 // narrower than kMinWidth (q in rad, the face coordinates as they are, rho
-// relative to the radius). Ties go to the widest. -1: too narrow everywhere.
-int splitDimension(const StepModel& model, const StateBox& box, const BoxEnclosure& enclosure) {
+// relative to the radius). Ties go to the widest.
+SplitChoice splitDimension(const StepModel& model, const Work& w, const BoxEnclosure& enclosure) {
+  const StateBox& box = w.box;
+  SplitChoice choice;
+  choice.order = w.order;
   const double w1 = box.hi[1] - box.lo[1], w2 = box.hi[2] - box.lo[2];
   if (enclosure.outcome == BoxOutcome::kUndecidedDamping &&
       (enclosure.damping_at_q ||
        (enclosure.sigma_lo < model.sigma_min_m && std::max(w1, w2) > enclosure.growth_23))) {
     // Damping at q, or a box across the region's sigma boundary wider than
     // the step: cut it in q. sigma_min(J) depends on q2 and q3 only.
-    if (std::max(w1, w2) >= kMinWidth) return w1 >= w2 ? 1 : 2;
+    if (std::max(w1, w2) >= kMinWidth) {
+      choice.dim = w1 >= w2 ? 1 : 2;
+      return choice;
+    }
   }
-  int best = -1;
+  const int tried = w.depth % kFullTrialEvery == 0 ? kBoxDims : kTried;
+  std::array<double, kBoxDims> score;
+  score.fill(-std::numeric_limits<double>::infinity());
   double best_score = -std::numeric_limits<double>::infinity(), best_width = 0.0;
-  for (int d = 0; d < kBoxDims; ++d) {
+  int considered = 0;
+  for (int i = 0; i < kBoxDims && considered < tried; ++i) {
+    const int d = w.order[static_cast<std::size_t>(i)];
     const std::size_t k = static_cast<std::size_t>(d);
     const double width = (box.hi[k] - box.lo[k]) / (d == 5 ? model.radius_m : 1.0);
     if (width < kMinWidth) continue;
+    ++considered;
     StateBox left = box, right = box;
     left.hi[k] = right.lo[k] = splitPoint(box.lo[k], box.hi[k]);
-    const double score = std::min(childScore(model, left), childScore(model, right));
-    if (best < 0 || score > best_score || (score == best_score && width > best_width)) {
-      best = d;
-      best_score = score;
+    const BoxEnclosure el = encloseStep(model, left), er = encloseStep(model, right);
+    score[k] = std::min(childScore(el), childScore(er));
+    if (choice.dim < 0 || score[k] > best_score || (score[k] == best_score && width > best_width)) {
+      choice.dim = d;
+      best_score = score[k];
       best_width = width;
+      choice.left = el;
+      choice.right = er;
     }
   }
-  return best;
+  // The halves try first what scored best here (stable: ties keep the order).
+  std::stable_sort(choice.order.begin(), choice.order.end(), [&](std::int8_t a, std::int8_t b) {
+    return score[static_cast<std::size_t>(a)] > score[static_cast<std::size_t>(b)];
+  });
+  return choice;
 }
 
 struct Evaluated {
   BoxEnclosure enclosure;
   int split = -1;
+  SplitChoice choice;
   std::optional<Counterexample> counterexample;
 };
 
@@ -277,9 +316,10 @@ void evaluate(const StepModel& model, int threads, const std::vector<Work>& boxe
     const std::size_t end = std::min(n, static_cast<std::size_t>(chunk + 1) * kChunk);
     for (std::size_t i = static_cast<std::size_t>(chunk) * kChunk; i < end; ++i) {
       Evaluated& r = (*results)[i];
-      r.enclosure = encloseStep(model, boxes[i].box);
+      r.enclosure = boxes[i].known ? *boxes[i].known : encloseStep(model, boxes[i].box);
       if (!isUndecided(r.enclosure.outcome)) continue;
-      r.split = splitDimension(model, boxes[i].box, r.enclosure);
+      r.choice = splitDimension(model, boxes[i], r.enclosure);
+      r.split = r.choice.dim;
       r.counterexample = probeCentre(model, boxes[i].box);
     }
   });
@@ -330,6 +370,9 @@ std::optional<std::pair<Work, Work>> settle(const Work& w, const Evaluated& r,
   left.node = first;
   right.node = first + 1;
   left.depth = right.depth = w.depth + 1;
+  left.order = right.order = r.choice.order;
+  left.known = r.choice.left;
+  right.known = r.choice.right;
   nodes->emplace_back();
   nodes->emplace_back();
   return std::make_pair(left, right);
@@ -346,7 +389,7 @@ Frontier searchFrontier(const StepModel& model, const std::array<StateBox, 6>& r
                         std::size_t frontier, long max_boxes) {
   Frontier f;
   f.nodes.resize(6);
-  for (int k = 0; k < 6; ++k) f.pending.push_back(Work{k, 0, roots[static_cast<std::size_t>(k)]});
+  for (int k = 0; k < 6; ++k) f.pending.push_back(Work{k, 0, roots[static_cast<std::size_t>(k)], kNaturalOrder, std::nullopt});
   std::vector<Evaluated> results;
   std::vector<Work> level, next;
   while (!f.pending.empty() && f.pending.size() < frontier && f.tally.total < kFrontierBoxes &&
@@ -375,7 +418,11 @@ struct Subtree {
   std::vector<Work> stack;  // top: the box enclosed next
   Tally tally;
 
-  explicit Subtree(const Work& root) : nodes(1) { stack.push_back(Work{0, root.depth, root.box}); }
+  explicit Subtree(const Work& root) : nodes(1) {
+    Work w = root;
+    w.node = 0;
+    stack.push_back(w);
+  }
   bool finished() const { return stack.empty() || tally.counterexample_box.has_value(); }
 };
 
