@@ -1,0 +1,222 @@
+# The layer graph of cmake/layers.json in CMake: which folders are built, the
+# links between quadtrack targets, the packages each layer looks for, and the
+# components of the installed package (quadtrackConfig.cmake). The same file is
+# what cmake/check_layers.py checks every include line against and what
+# docs/architecture.md's diagram is generated from, so an edge is written once.
+
+# The list of strings at `json`'s path (empty when the key is absent).
+function(_quadtrack_json_list out json)
+  string(JSON n ERROR_VARIABLE missing LENGTH "${json}" ${ARGN})
+  set(values)
+  if(NOT missing AND n GREATER 0)
+    math(EXPR last "${n} - 1")
+    foreach(i RANGE ${last})
+      string(JSON v GET "${json}" ${ARGN} ${i})
+      list(APPEND values "${v}")
+    endforeach()
+  endif()
+  set(${out} "${values}" PARENT_SCOPE)
+endfunction()
+
+# Sets QUADTRACK_LAYERS (in dependency order) and, for each layer L,
+# QUADTRACK_LAYER_<L>_USES, _WHEN, _EXTERNAL, _DIR, _INSTALLED and _PACKAGES (each package
+# one element "find|<find_package arguments>|<if>" or "pkg_config|<prefix> <module>|<if>").
+function(quadtrack_read_layers file)
+  file(READ ${file} json)
+  set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${file})
+  string(JSON n LENGTH "${json}" layers)
+  math(EXPR last "${n} - 1")
+  set(names)
+  foreach(i RANGE ${last})
+    string(JSON name GET "${json}" layers ${i} name)
+    list(APPEND names ${name})
+    _quadtrack_json_list(uses "${json}" layers ${i} uses)
+    _quadtrack_json_list(when "${json}" layers ${i} when)
+    _quadtrack_json_list(external "${json}" layers ${i} external)
+    string(JSON dir GET "${json}" layers ${i} dir)
+    string(JSON installed ERROR_VARIABLE missing GET "${json}" layers ${i} installed)
+    if(missing)
+      set(installed ON)
+    endif()
+    string(JSON np LENGTH "${json}" layers ${i} packages)
+    set(packages)
+    if(np GREATER 0)
+      math(EXPR plast "${np} - 1")
+      foreach(j RANGE ${plast})
+        string(JSON find ERROR_VARIABLE no_find GET "${json}" layers ${i} packages ${j} find)
+        string(JSON cond ERROR_VARIABLE no_if GET "${json}" layers ${i} packages ${j} if)
+        if(no_if)
+          set(cond "")
+        endif()
+        if(no_find)
+          string(JSON pc GET "${json}" layers ${i} packages ${j} pkg_config)
+          list(APPEND packages "pkg_config|${pc}|${cond}")
+        else()
+          list(APPEND packages "find|${find}|${cond}")
+        endif()
+      endforeach()
+    endif()
+    foreach(used IN LISTS uses)
+      if(NOT used IN_LIST names)
+        message(FATAL_ERROR "${file}: layer ${name} uses ${used}, which is not a layer above it")
+      endif()
+    endforeach()
+    set(QUADTRACK_LAYER_${name}_USES "${uses}" PARENT_SCOPE)
+    set(QUADTRACK_LAYER_${name}_WHEN "${when}" PARENT_SCOPE)
+    set(QUADTRACK_LAYER_${name}_EXTERNAL "${external}" PARENT_SCOPE)
+    set(QUADTRACK_LAYER_${name}_DIR "${dir}" PARENT_SCOPE)
+    set(QUADTRACK_LAYER_${name}_INSTALLED "${installed}" PARENT_SCOPE)
+    set(QUADTRACK_LAYER_${name}_PACKAGES "${packages}" PARENT_SCOPE)
+  endforeach()
+  set(QUADTRACK_LAYERS "${names}" PARENT_SCOPE)
+endfunction()
+
+# TRUE in `out` when every option of the layer's `when` is on.
+function(quadtrack_layer_enabled out layer)
+  set(on TRUE)
+  foreach(option IN LISTS QUADTRACK_LAYER_${layer}_WHEN)
+    if(NOT ${option})
+      set(on FALSE)
+    endif()
+  endforeach()
+  set(${out} ${on} PARENT_SCOPE)
+endfunction()
+
+# The packages of a layer whose `if` holds, as their kind|arguments pairs.
+function(_quadtrack_layer_packages out layer)
+  set(result)
+  foreach(package IN LISTS QUADTRACK_LAYER_${layer}_PACKAGES)
+    string(REPLACE "|" ";" parts "${package}")
+    list(LENGTH parts n)
+    if(n GREATER 2)
+      list(GET parts 2 cond)
+      if(cond AND NOT ${cond})
+        continue()
+      endif()
+    endif()
+    list(GET parts 0 kind)
+    list(GET parts 1 arguments)
+    list(APPEND result "${kind}|${arguments}")
+  endforeach()
+  set(${out} "${result}" PARENT_SCOPE)
+endfunction()
+
+# find_package of every package the layer looks for (in the calling directory,
+# whose targets then see the imported targets).
+macro(quadtrack_find_layer_packages layer)
+  _quadtrack_layer_packages(_quadtrack_pkgs ${layer})
+  foreach(_quadtrack_pkg IN LISTS _quadtrack_pkgs)
+    string(REPLACE "|" ";" _quadtrack_parts "${_quadtrack_pkg}")
+    list(GET _quadtrack_parts 0 _quadtrack_kind)
+    list(GET _quadtrack_parts 1 _quadtrack_args)
+    separate_arguments(_quadtrack_args UNIX_COMMAND "${_quadtrack_args}")
+    if(_quadtrack_kind STREQUAL "find")
+      find_package(${_quadtrack_args} REQUIRED)
+    else()
+      find_package(PkgConfig REQUIRED)
+      list(GET _quadtrack_args 0 _quadtrack_prefix)
+      list(GET _quadtrack_args 1 _quadtrack_module)
+      pkg_check_modules(${_quadtrack_prefix} REQUIRED IMPORTED_TARGET ${_quadtrack_module})
+    endif()
+  endforeach()
+endmacro()
+
+# Links `target` to the quadtrack targets of the layers `layer` uses. With
+# OPTIONAL (the CLI, the tests), a layer that is not built is left out;
+# otherwise it is an error (the layer's `when` should have kept it off).
+function(quadtrack_link_layers target layer)
+  cmake_parse_arguments(ARG "OPTIONAL" "" "" ${ARGN})
+  if(NOT DEFINED QUADTRACK_LAYER_${layer}_USES)
+    message(FATAL_ERROR "no layer '${layer}' in cmake/layers.json (known: ${QUADTRACK_LAYERS})")
+  endif()
+  foreach(used IN LISTS QUADTRACK_LAYER_${layer}_USES)
+    if(TARGET quadtrack_${used})
+      target_link_libraries(${target} PUBLIC quadtrack_${used})
+    elseif(NOT ARG_OPTIONAL)
+      message(FATAL_ERROR "layer ${layer} uses ${used}, which is not built: add its options "
+                          "to ${layer}'s \"when\" in cmake/layers.json")
+    endif()
+  endforeach()
+endfunction()
+
+# Adds every layer's folder (once, in dependency order) whose options are on.
+macro(quadtrack_add_layer_directories)
+  set(_quadtrack_dirs_added)
+  foreach(_quadtrack_layer IN LISTS QUADTRACK_LAYERS)
+    quadtrack_layer_enabled(_quadtrack_on ${_quadtrack_layer})
+    set(_quadtrack_dir ${QUADTRACK_LAYER_${_quadtrack_layer}_DIR})
+    if(_quadtrack_on AND NOT _quadtrack_dir IN_LIST _quadtrack_dirs_added)
+      add_subdirectory(${_quadtrack_dir})
+      list(APPEND _quadtrack_dirs_added ${_quadtrack_dir})
+    endif()
+  endforeach()
+endmacro()
+
+# The part of quadtrackConfig.cmake that lists the built components, what each
+# needs (closed over the graph) and the packages each looks for, in `out`.
+function(quadtrack_package_components out)
+  get_property(defined GLOBAL PROPERTY QUADTRACK_COMPONENTS)
+  set(known)
+  set(built)
+  foreach(layer IN LISTS QUADTRACK_LAYERS)
+    if(QUADTRACK_LAYER_${layer}_INSTALLED)
+      list(APPEND known ${layer})
+    endif()
+    if(layer IN_LIST defined)
+      list(APPEND built ${layer})
+    endif()
+  endforeach()
+  list(JOIN known " " known_text)
+  list(JOIN built " " built_text)
+  set(text "set(_quadtrack_known ${known_text})\nset(_quadtrack_components ${built_text})\n")
+  foreach(layer IN LISTS built)
+    set(closure ${QUADTRACK_LAYER_${layer}_USES})
+    foreach(pass IN LISTS QUADTRACK_LAYERS)
+      foreach(used IN LISTS closure)
+        list(APPEND closure ${QUADTRACK_LAYER_${used}_USES})
+      endforeach()
+      list(REMOVE_DUPLICATES closure)
+    endforeach()
+    _quadtrack_layer_packages(packages ${layer})
+    list(TRANSFORM packages PREPEND "\"")
+    list(TRANSFORM packages APPEND "\"")
+    list(JOIN packages " " packages)
+    list(JOIN closure " " closure)
+    string(APPEND text "set(_quadtrack_needs_${layer} ${closure})\n"
+                       "set(_quadtrack_packages_${layer} ${packages})\n")
+  endforeach()
+  set(${out} "${text}" PARENT_SCOPE)
+endfunction()
+
+# Precompiled headers (QUADTRACK_PRECOMPILE_HEADERS): the standard library and
+# the heavy third-party headers most files of a target include, parsed once per
+# target instead of once per file. A layer's precompiled headers are only those
+# of the libraries its "external" allows, so a file still cannot use a library
+# its layer may not (and check_layers.py reads the include lines themselves).
+# Ceres, MuJoCo and yaml-cpp are included by two to six files each: not worth a
+# precompiled header in every file of their targets (and glog's CHECK macros
+# would reach files that never included Ceres).
+set(QUADTRACK_PCH_std <algorithm> <array> <cmath> <cstdint> <filesystem> <fstream> <functional>
+    <limits> <map> <memory> <optional> <random> <sstream> <stdexcept> <string> <vector>)
+set(QUADTRACK_PCH_eigen <Eigen/Core> <Eigen/Geometry> <Eigen/LU> <Eigen/SVD> <Eigen/Eigenvalues>)
+set(QUADTRACK_PCH_json <nlohmann/json.hpp>)
+set(QUADTRACK_PCH_opencv <opencv2/core.hpp> <opencv2/imgproc.hpp>)
+set(QUADTRACK_PCH_cli11 <CLI/CLI.hpp>)
+set(QUADTRACK_PCH_doctest <doctest/doctest.h>)
+set(QUADTRACK_PCH_rapidcheck <rapidcheck.h>)
+
+# Precompiles, for `target`, the headers of the standard library and of each
+# library named (names of cmake/layers.json's "external", plus doctest and
+# rapidcheck for the tests) that has a QUADTRACK_PCH_<name> list.
+function(quadtrack_precompile_headers target)
+  if(NOT QUADTRACK_PRECOMPILE_HEADERS)
+    return()
+  endif()
+  set(headers ${QUADTRACK_PCH_std})
+  foreach(library IN LISTS ARGN)
+    if(DEFINED QUADTRACK_PCH_${library})
+      list(APPEND headers ${QUADTRACK_PCH_${library}})
+    endif()
+  endforeach()
+  target_precompile_headers(${target} PRIVATE ${headers})
+endfunction()
