@@ -200,6 +200,18 @@ StatusMsg statusOf(const Pilot& pilot, std::uint64_t session, std::uint64_t sequ
   return s;
 }
 
+// The Pilot on a frame; every frame is answered (a lockstep robot waits for
+// its answer): before the world is seen, with the standing command.
+FrameOutcome answer(Pilot& pilot, const Frame& f) {
+  FrameOutcome o = pilot.onFrame(f.image, f.sequence, f.stamp_s, f.period_s);
+  if (o.commands.empty() && !pilot.ended()) {
+    JointCommandMsg hold = pilot.holdCommand(f.stamp_s);
+    hold.frame_sequence = f.sequence;
+    o.commands.push_back(hold);
+  }
+  return o;
+}
+
 void finishSummary(ServeSummary& out, const Pilot& pilot, double stop_distance_m) {
   const PilotSummary& p = pilot.summary();
   out.frames = p.frames;
@@ -333,7 +345,7 @@ ServeSummary runServe(const RobotDescription& description, const vision::CameraM
     }
     if (!frame) continue;
     last_stamp = frame->stamp_s;
-    const FrameOutcome o = pilot.onFrame(frame->image, frame->sequence, frame->stamp_s, frame->period_s);
+    const FrameOutcome o = answer(pilot, *frame);
     sendCommands(o.commands);
     latency.add(msBetween(frame->received, Clock::now()));
     log.frame(*frame);
@@ -397,7 +409,7 @@ ServeSummary runReplay(const RobotDescription& description, const vision::Camera
     if (!video.read(f.image))
       throw io::InputError(video_path, "", "a frame for every row of frames.csv", "the video ends at row " + std::to_string(row));
     const Clock::time_point t0 = Clock::now();
-    const FrameOutcome o = pilot.onFrame(f.image, f.sequence, f.stamp_s, f.period_s);
+    const FrameOutcome o = answer(pilot, f);
     Log::writeCommands(commands, o.commands);
     latency.add(msBetween(t0, Clock::now()));
   }

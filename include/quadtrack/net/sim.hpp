@@ -35,8 +35,10 @@ struct SimParams {
   double speed = 1.0;          // times real time, > 0 (paced runs)
   double duration_s = 120.0;   // simulated walk time at most [s], > 0
   /// Lockstep: how long a frame waits for its answer before the robot goes
-  /// on holding (the server has gone) [s, wall].
-  double lockstep_wait_s = 3.0;
+  /// on holding (the server has gone) [s, wall]; long, because a loaded
+  /// machine's server can take seconds, and a frame given up on is one the
+  /// run then does differently.
+  double lockstep_wait_s = 30.0;
   double settle_s = 0.5;       // standing before the walk's t = 0 [s]
   std::string out_dir;         // --out: camera.mp4 and poses.csv ("" for none)
   /// --renderer: "synthetic" (the vision renderer) or "mujoco" (the lit arena).
