@@ -133,7 +133,7 @@ TEST_CASE("reach: a point at 1e308 and a link of 1e200 m are bad input, not Ipop
                 "key '--point': expected x,y,z each within +-10000 m");
   const std::string leg = replaced(read(kLeg), "a: [0.02,", "a: [1e200,");
   checkBadInput(cli({"reach", "--leg", write(dir / "leg.yaml", leg), "--directions", "4"}),
-                "key 'leg.a[0]': expected a length in [0, 1000] m");
+                "key 'leg.a[0]': expected a length in (0, 1000] m");
 }
 
 TEST_CASE("tune controller --gain-bounds 1e-300:1e300 is bad input on one line") {
