@@ -1,4 +1,4 @@
-// quadtrack detect | calibrate camera | render: the ceiling camera (issue 3).
+// quadtrack detect | calibrate camera | render: the ceiling camera (docs/commands/vision.md).
 
 #include <cmath>
 #include <iomanip>

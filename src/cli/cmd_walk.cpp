@@ -1,4 +1,4 @@
-// quadtrack walk: the whole robot walks the planned path (issue 9).
+// quadtrack walk: the whole robot walks the planned path (docs/commands/walk.md).
 
 #include <iomanip>
 #include <memory>

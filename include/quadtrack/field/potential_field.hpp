@@ -17,7 +17,7 @@ struct CircleObstacle {
   double radius_m = 0.0;                               // [m], >= 0
   /// Constant velocity [m/s]: the centre at time t is center_W + t velocity.
   /// The field and planner see the obstacle at t = 0; only the closed loop
-  /// (walk --closed-loop, issue 10) follows it.
+  /// (walk --closed-loop, docs/commands/physics.md) follows it.
   Eigen::Vector2d velocity_W_m_s = Eigen::Vector2d::Zero();
 
   template <typename Archive>

@@ -1,7 +1,7 @@
 #pragma once
 // Where a leg can put its foot without leaving the IK branch of its home: the
-// reach predicate of issue 5 (verify's Ipopt envelope is checked against it)
-// and of the walk's feet (issue 9). The leg moves its joints continuously and
+// reach predicate (docs/commands/verify.md; verify's Ipopt envelope is checked against it)
+// and of the walk's feet (docs/commands/walk.md). The leg moves its joints continuously and
 // cannot jump to another branch, which would need theta1 turned by pi or the
 // elbow flipped through a singular pose.
 

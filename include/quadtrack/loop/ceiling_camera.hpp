@@ -1,5 +1,5 @@
 #pragma once
-// The ceiling camera of the closed loop (issue 10 §2-3): at every frame the
+// The ceiling camera of the closed loop (docs/commands/physics.md): at every frame the
 // vision renderer draws the arena as the camera sees it, with the robot's
 // marker where the simulation has the robot and each moving obstacle where
 // it is at that time, and the vision detector measures them.

@@ -1,10 +1,10 @@
 #pragma once
-// The walk under MuJoCo closed through the ceiling camera (issue 10 §2-3).
+// The walk under MuJoCo closed through the ceiling camera (docs/commands/physics.md).
 //
 // The walk goes in segments. A segment plans the path from the estimated
 // pose to the goal (the scenario's planner, moving obstacles where the camera
 // last saw them, widened by how far they move during the segment), walks its
-// first `replan_every` crab steps with the gait of issue 9 (whose final cycle
+// first `replan_every` crab steps with the walk's gait (docs/commands/walk.md; whose final cycle
 // brings every foot home: the next segment starts from a standing robot) and
 // replans. The gait is planned in the frame of the estimated pose (origin at
 // the estimated body centre, x along the estimated heading), so a body that

@@ -1,5 +1,5 @@
 #pragma once
-// The closed loop's pose estimate (issue 10 §2): an extended Kalman filter on
+// The closed loop's pose estimate (docs/commands/physics.md): an extended Kalman filter on
 // the body's floor pose x = [x, y, psi] in W. Prediction: the gait's odometry,
 // the body displacement d_B the kinematic walk commands in the body's own
 // frame, x+ = [p + R(psi) d_B, psi]. Measurement: the ceiling camera's floor

@@ -1,5 +1,5 @@
 #pragma once
-// The robot as a rigid-body model for MuJoCo (issue 10): what the kinematic
+// The robot as a rigid-body model for MuJoCo (docs/commands/physics.md): what the kinematic
 // robot description does not say (link masses, foot spheres, friction,
 // actuator gains) and the MJCF generated from both. Frames: W the world
 // (z up, the floor at z = 0), B the body, H each leg's hip frame, all metres;

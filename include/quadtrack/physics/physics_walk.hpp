@@ -1,5 +1,5 @@
 #pragma once
-// A kinematic walk replayed under MuJoCo (issue 10 §1): the walk's joint
+// A kinematic walk replayed under MuJoCo (docs/commands/physics.md): the walk's joint
 // commands (the backstepping controller's qdot, integrated to q) drive the
 // servos; the simulation reports whether the robot fell, how much its feet
 // slipped, how far its CoM left the kinematic path, and its support margin

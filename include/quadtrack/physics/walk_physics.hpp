@@ -1,5 +1,5 @@
 #pragma once
-// The walk of issue 9 under MuJoCo: the walking robot's description as a
+// The walk (docs/commands/walk.md) under MuJoCo: the walking robot's description as a
 // rigid-body model, and its Walker's joint commands (eq. 18's qdot,
 // integrated) as the servos' set points, one control sample at a time.
 

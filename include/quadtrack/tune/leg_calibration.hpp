@@ -1,5 +1,5 @@
 #pragma once
-// Leg calibration (issue 4, section 1): fit the link lengths a1..a3 and the
+// Leg calibration (docs/commands/tune.md): fit the link lengths a1..a3 and the
 // joint zero offsets delta1..delta3 of eq. (9) to measured foot positions with
 // Ceres: a robust first pass, outliers flagged from a robust noise estimate, a
 // least-squares pass on the inliers, and the covariance of that pass.

@@ -1,6 +1,6 @@
 #pragma once
-// Certified Lyapunov decrease of the implemented controller step (issue 14;
-// docs/verification.md). Where verifyLyapunov (lyapunov.hpp) searches for a
+// Certified Lyapunov decrease of the implemented controller step
+// (docs/verification.md). Where verifyLyapunov (lyapunov.hpp) searches for a
 // state whose step does not decrease V, certifyLyapunov proves that none
 // exists, by branch and bound over boxes of states with interval arithmetic
 // that rounds outward, and writes a certificate that checkCertificate re-checks

@@ -1,6 +1,6 @@
 #pragma once
-// Lyapunov-decrease verification of the controller as implemented (issue 5,
-// part 2). One controller step -- damped pseudo-inverse, joint-speed limit,
+// Lyapunov-decrease verification of the controller as implemented (docs/commands/verify.md).
+// One controller step -- damped pseudo-inverse, joint-speed limit,
 // the integrator and dt of ControllerParams, joints clamped to their limits --
 // is the discrete map q_k -> q_{k+1} = integrateStep(...) (controller.hpp),
 // and with it e_k -> e_{k+1}. The check is V(e_{k+1}) < V(e_k), V = 1/2 e^T K e

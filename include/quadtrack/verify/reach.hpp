@@ -1,5 +1,5 @@
 #pragma once
-// Crab-step reachability (issue 5, part 1). A leg stands with its foot at its
+// Crab-step reachability (docs/commands/verify.md). A leg stands with its foot at its
 // home position p_0 = FK(home) in its hip frame H; a crab step of length r in
 // direction beta moves the foot along the straight segment from p_0 to
 // p_0 + r [sin beta, cos beta, 0] (eq. 11). r_max(beta) is the largest r for

@@ -1,5 +1,5 @@
 #pragma once
-// Camera calibration for the floor (issue 3): chessboard corners from OpenCV,
+// Camera calibration for the floor (docs/commands/vision.md): chessboard corners from OpenCV,
 // the floor homography from the Ceres fit (homography.hpp), intrinsics and
 // lens distortion across several views from cv::calibrateCamera, and, for
 // comparison, cv::findHomography on the same points.

@@ -1,5 +1,5 @@
 #pragma once
-// The ceiling camera as a map between the floor and the image (issue 3).
+// The ceiling camera as a map between the floor and the image (docs/commands/vision.md).
 // Frames: W = floor (world) frame, metres; image pixels (u right, v down),
 // pixel centres at integer coordinates as OpenCV has them.
 //

@@ -1,5 +1,5 @@
 #pragma once
-// A synthetic ceiling camera (issue 3): the floor and coloured discs seen
+// A synthetic ceiling camera (docs/commands/vision.md): the floor and coloured discs seen
 // through a CameraModel (perspective from H, the lens term when present),
 // under uneven light, with a highlight and shading on each disc, lens blur
 // and pixel noise. The test fixture of the recognition step, and the camera

@@ -1,6 +1,6 @@
 #pragma once
 // The robot's pose (position and heading) from its marker in the ceiling
-// camera (issue 12), for the planner's start and the closed loop's filter.
+// camera (docs/commands/vision.md), for the planner's start and the closed loop's filter.
 //
 // Two markers, chosen by the palette's robot_marker:
 //  - discs: the robot-class disc at the body centre and a heading-class disc

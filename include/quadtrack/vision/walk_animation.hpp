@@ -1,5 +1,5 @@
 #pragma once
-// The animation of `quadtrack walk` (issue 9): a top view that follows the
+// The animation of `quadtrack walk` (docs/commands/walk.md): a top view that follows the
 // robot (body, legs, feet, the support polygon and the CoM, the path and the
 // obstacles) with a map of the whole arena in a corner, encoded by OpenCV's
 // VideoWriter (MPEG-4 part 2 in an .mp4). The first detail_s of the walk play

@@ -1,5 +1,5 @@
 #pragma once
-// The whole robot walks (issue 9): a four-leg crab (wave) gait of section IV.B
+// The whole robot walks (docs/commands/walk.md): a four-leg crab (wave) gait of section IV.B
 // along the planned path, the body's orientation constant (R_WB = I: the body
 // axes are the floor frame W's, x east, y north, z up; beta is measured from +y
 // towards +x as in eq. 11), statically stable, every leg tracked by the
