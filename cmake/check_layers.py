@@ -53,6 +53,7 @@ EXTERNAL = {
     "mujoco": "mujoco", "EGL": "opengl", "GL": "opengl", "mpi.h": "mpi", "boost": "boost",
     "pybind11": "pybind11", "Python.h": "pybind11",
     "sys": "posix", "unistd.h": "posix", "fcntl.h": "posix", "signal.h": "posix",
+    "zmq.hpp": "zmq", "zmq_addon.hpp": "zmq", "google": "protobuf", "net_wire": "protobuf",
     "dirent.h": "posix", "errno.h": "posix", "poll.h": "posix", "spawn.h": "posix",
 }
 

@@ -59,7 +59,7 @@ if(QUADTRACK_WITH_VISION)
   quadtrack_test_binary(vision_tests
     SOURCES vision/camera_test.cpp vision/palette_test.cpp vision/circle_fit_test.cpp
             vision/detect_test.cpp vision/homography_test.cpp vision/render_test.cpp
-            vision/robot_pose_test.cpp vision/shading_test.cpp
+            vision/robot_pose_test.cpp vision/shading_test.cpp vision/lit_corpus_test.cpp
             vision/cli_test.cpp
     LIBS quadtrack::vision quadtrack_cli opencv_imgproc opencv_imgcodecs opencv_calib3d)
 endif()
@@ -109,6 +109,20 @@ if(QUADTRACK_WITH_VISION AND QUADTRACK_WITH_TUNE AND QUADTRACK_WITH_VERIFY)
     SOURCES cli/outputs_test.cpp cli/bounds_test.cpp cli/kill_test.cpp
     LIBS quadtrack_cli)
   add_dependencies(robust_cli_tests quadtrack)
+endif()
+
+# The robot link (src/net/): the wire format and its transport; sim and serve
+# as processes (docs/commands/serve.md).
+if(TARGET quadtrack_net_wire)
+  quadtrack_test_binary(net_tests
+    SOURCES net/wire_test.cpp net/transport_test.cpp
+    LIBS quadtrack_net_wire quadtrack_core)
+endif()
+if(TARGET quadtrack_net)
+  quadtrack_test_binary(net_cli_tests
+    SOURCES net/serve_sim_test.cpp
+    LIBS quadtrack_net quadtrack_net_wire quadtrack_cli)
+  add_dependencies(net_cli_tests quadtrack)
 endif()
 
 # The layer check (cmake/check_layers.py, against cmake/layers.json) on the tree,
@@ -168,6 +182,7 @@ add_test(NAME docs_schemas_check_fails_on_a_stale_schema
 # The whole robot walks (issue 9): the core walk library and the robot file.
 quadtrack_test_binary(walk_tests
   SOURCES walk/stability_test.cpp walk/swing_test.cpp walk/walk_test.cpp walk/robot_file_test.cpp
+          walk/servo_test.cpp
   LIBS quadtrack::io)
 target_compile_definitions(walk_tests PRIVATE QUADTRACK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
@@ -193,8 +208,21 @@ if(QUADTRACK_WITH_PHYSICS AND QUADTRACK_WITH_VISION)
   quadtrack_test_binary(lit_tests
     SOURCES loop/lit_arena_test.cpp
     LIBS quadtrack::loop opencv_core opencv_imgproc)
+  # Writes the committed lit corpus (tests/data/vision/lit/); not run by CTest.
+  add_executable(make_lit_corpus loop/make_lit_corpus.cpp)
+  target_compile_options(make_lit_corpus PRIVATE ${QUADTRACK_WARNINGS})
+  target_link_libraries(make_lit_corpus PRIVATE quadtrack::loop opencv_imgcodecs)
   quadtrack_test_binary(loop_cli_tests
     SOURCES loop/loop_cli_test.cpp
     LIBS quadtrack_cli)
   add_dependencies(loop_cli_tests quadtrack)
+endif()
+
+# The docs' Python status client (python3-zmq, python3-protobuf) on a real walk.
+if(TARGET quadtrack_net)
+  find_program(QUADTRACK_PROTOC protoc)
+  add_test(NAME net_python_status_client_stops_a_walk
+           COMMAND ${QUADTRACK_DOCS_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/net/python_client_test.py
+                   $<TARGET_FILE:quadtrack> ${QUADTRACK_PROTOC} ${PROJECT_SOURCE_DIR})
+  set_tests_properties(net_python_status_client_stops_a_walk PROPERTIES TIMEOUT 600)
 endif()

@@ -271,6 +271,11 @@ std::string beyondReachReport(const WalkInputs& in, const ReachViolation& v) {
   return s.str();
 }
 
+std::string beyondServosReport(const WalkInputs& in, const ServoViolation& v) {
+  return "quadtrack walk: " + in.robot_source + ": " + v.key + ": expected " + v.expected +
+         ", found " + v.found;
+}
+
 std::string walkReport(const WalkInputs& in, const WalkOutcome& o) {
   const WalkResult& w = o.walk;
   const GaitParams& g = w.schedule.gait;
@@ -297,7 +302,13 @@ std::string walkReport(const WalkInputs& in, const WalkOutcome& o) {
                        : std::string("four feet down"));
   }
   out << "\n       max tracking error " << w.max_tracking_error_m << " m; max joint speed "
-      << w.max_joint_speed_rad_s << " rad/s; joint-limit hits " << w.joint_limit_hits << "\n";
+      << w.max_joint_speed_rad_s << " rad/s at t = " << w.max_joint_speed_time_s
+      << " s; joint-limit hits " << w.joint_limit_hits << "\n";
+  const ServoDemand& d = w.servo_demand;
+  out << "servos: planned joint speed max " << d.speed.value << " rad/s (" << d.speed.ratio
+      << " of max_speed) at t = " << d.speed.t_s << " s; quasi-static torque max " << d.torque.value
+      << " N m (" << d.torque.ratio << " of max_torque) at t = " << d.torque.t_s
+      << " s; shortest cycle time within the servos " << d.min_cycle_time_s << " s\n";
   return out.str();
 }
 

@@ -99,6 +99,9 @@ void registerCommands(Registry& registry) {
 #ifdef QUADTRACK_WITH_TUNE
   registerTuneCommands(registry);
 #endif
+#ifdef QUADTRACK_WITH_NET
+  registerNetCommands(registry);
+#endif
 #ifdef QUADTRACK_WITH_PHYSICS
   registerPhysicsCommands(registry);
 #else

@@ -121,7 +121,8 @@ void registerSchemaCommand(Registry& registry);
 void registerVisionCommands(Registry& registry);
 /// walk's animation (src/cli/walk_video.cpp, with vision)
 void registerWalkVideo(Registry& registry);
-void registerVerifyCommands(Registry& registry);  // reach, verify lyapunov|descent (verify/)
+void registerVerifyCommands(Registry& registry);
+void registerNetCommands(Registry& registry);     // sim, serve, replay (src/net/)  // reach, verify lyapunov|descent (verify/)
 /// export mjcf, walk --physics (src/physics/), walk --closed-loop (src/loop/)
 /// (after walk's)
 void registerPhysicsCommands(Registry& registry);

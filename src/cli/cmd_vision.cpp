@@ -1,5 +1,5 @@
-// quadtrack detect | calibrate camera | render, and run --image: the ceiling
-// camera (its reports: quadtrack/vision/summary.hpp).
+// quadtrack detect | calibrate camera | render, and run --image: the ceiling camera
+// (docs/commands/vision.md; its reports: quadtrack/vision/summary.hpp).
 
 #include <ostream>
 

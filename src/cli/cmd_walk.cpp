@@ -1,4 +1,4 @@
-// quadtrack walk: the whole robot walks the planned path (its report:
+// quadtrack walk: the whole robot walks the planned path (docs/commands/walk.md; its report:
 // quadtrack/app/walk_job.hpp).
 
 #include <memory>
@@ -60,6 +60,10 @@ int runWalk(const WalkOpts& o, const Registry& registry, Streams& s) {
   const app::WalkOutcome outcome = app::computeWalk(in);
   if (outcome.walk.beyond_reach) {
     s.err << app::beyondReachReport(in, *outcome.walk.beyond_reach) << "\n";
+    return kExitBadInput;
+  }
+  if (outcome.walk.beyond_servos) {
+    s.err << app::beyondServosReport(in, *outcome.walk.beyond_servos) << "\n";
     return kExitBadInput;
   }
   std::optional<WalkAddition> addition;

@@ -1,6 +1,10 @@
 #include "quadtrack/loop/summary.hpp"
 
+#include <unistd.h>
+
 #include <chrono>
+#include <cstdio>
+#include <filesystem>
 #include <cmath>
 #include <iomanip>
 #include <memory>
@@ -26,6 +30,38 @@ double realTimeFactor(const ClosedLoopResult& r) {
 }
 
 }  // namespace
+
+StreamedAnimation::StreamedAnimation(double fps)
+    : fps_(fps),
+      scratch_((std::filesystem::temp_directory_path() /
+                ("quadtrack_" + std::to_string(::getpid()) + "_closed_loop.mp4"))
+                   .string()) {}
+
+StreamedAnimation::~StreamedAnimation() { std::remove(scratch_.c_str()); }
+
+void StreamedAnimation::add(const cv::Mat& bgr) {
+  if (!writer_) writer_ = std::make_unique<vision::Mp4Writer>(scratch_, fps_, bgr.size());
+  if (writer_->error().empty()) {
+    writer_->write(bgr);
+    ++frames_;
+  }
+}
+
+std::string StreamedAnimation::moveTo(const std::string& path) {
+  if (!writer_ || frames_ == 0) return "no frames";
+  if (!writer_->error().empty()) return writer_->error();
+  const std::string why = writer_->finish();
+  if (!why.empty()) return why;
+  std::error_code ec;
+  std::filesystem::rename(scratch_, path, ec);
+  if (ec) {  // another file system: copy, then remove
+    ec.clear();
+    std::filesystem::copy_file(scratch_, path, std::filesystem::copy_options::overwrite_existing, ec);
+    if (ec) return "cannot copy " + scratch_ + " to " + path + ": " + ec.message();
+    std::remove(scratch_.c_str());
+  }
+  return "";
+}
 
 physics::PhysicsWalkSummary CameraWalkSummary::physics() const {
   physics::PhysicsWalkSummary s;
@@ -93,7 +129,7 @@ json CameraWalkSummary::toJson() const {
           {"rejected_measurements", m.rejected},
           {"clearances", clearances},
           {"walk_time", m.walk_time_s},
-          {"real_time_factor", realTimeFactor(m)},
+          {"real_time_factor", m.cpu_time_s > 0 ? json(realTimeFactor(m)) : json(nullptr)},
           {"frame_ms", {{"render", m.mean_render_ms}, {"detect", m.mean_detect_ms}, {"estimate", m.mean_estimate_ms}}},
           {"camera", camera},
           {"noise", params.camera.noise_sigma},
@@ -120,6 +156,10 @@ CameraWalkSummary walkWithCamera(const RobotDescription& robot, const physics::P
     ClosedLoopParams p = params;
     p.closed = close;
     p.animation_every = close || !closed ? every : 0;
+    if (p.animation_every > 0) {
+      s.animation = std::make_shared<StreamedAnimation>(kAnimationFps);
+      p.animation_sink = [video = s.animation](const cv::Mat& frame) { video->add(frame); };
+    }
     const auto t0 = std::chrono::steady_clock::now();
     ClosedLoopResult r = runScenarioLoop(robot, physics, scenario, model, colours, p);
     s.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -163,10 +203,11 @@ app::ResultFiles walkFiles(const CameraWalkSummary& summary) {
                                            {"open_loop.csv", estimatesCsv(summary.open)}});
   files.script = physics::figuresScript(true);
   files.figures = physics::figureNames(true);
-  auto frames = std::make_shared<const std::vector<cv::Mat>>(summary.main().animation);
-  files.videos.push_back({"closed_loop.mp4", "camera animation", [frames](const std::string& path) {
-                            return vision::writeMp4(path, *frames, 15.0);
-                          }});
+  if (summary.animation)
+    files.videos.push_back({"closed_loop.mp4", "camera animation",
+                            [video = summary.animation](const std::string& path) {
+                              return video->moveTo(path);
+                            }});
   return files;
 }
 

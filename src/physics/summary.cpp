@@ -66,12 +66,19 @@ std::string PhysicsWalkSummary::briefReport() const {
                  ? fixed(1e3 * r.stance_contact_loss_lead_s, 0) + " ms"
                  : std::string("-"))
          << " before that foot's lift-off)";
+  line << "; servos max " << fixed(r.max_joint_torque_N_m, 3) << " N m at t = "
+       << fixed(r.max_joint_torque_time_s, 3) << " s, " << fixed(r.max_joint_speed_rad_s, 2)
+       << " rad/s at t = " << fixed(r.max_joint_speed_time_s, 3) << " s";
   return line.str();
 }
 
 json PhysicsWalkSummary::toJson() const {
   const PhysicsReport& r = walk.report;
   const auto nullable = io::finiteOrNull;
+  // Which servo: the leg's name and the joint, 1-based as in the robot file's links.
+  const auto jointAt = [this](int leg, int joint) {
+    return json{{"leg", robot.legs[static_cast<std::size_t>(leg)].name}, {"joint", joint + 1}};
+  };
   const json weakest_leg =
       r.min_stance_normal_force_leg >= 0
           ? json(robot.legs[static_cast<std::size_t>(r.min_stance_normal_force_leg)].name)
@@ -85,9 +92,14 @@ json PhysicsWalkSummary::toJson() const {
               {"mean_foot_slip", r.mean_foot_slip_m},
               {"path_deviation", r.path_deviation_m},
               {"final_deviation", r.final_deviation_m},
-              {"min_contact_margin", r.min_contact_margin_m},
+              {"min_contact_margin", nullable(r.min_contact_margin_m)},
+              {"min_contact_margin_why_null",
+               std::isfinite(r.min_contact_margin_m)
+                   ? json(nullptr)
+                   : json("no foot touched the floor at t = " + formatNumber(r.min_margin_time_s) +
+                          " s")},
               {"min_margin_time", r.min_margin_time_s},
-              {"min_stance_normal_force", r.min_stance_normal_force_N},
+              {"min_stance_normal_force", nullable(r.min_stance_normal_force_N)},
               {"min_stance_normal_force_time", r.min_stance_normal_force_time_s},
               {"min_stance_normal_force_leg", weakest_leg},
               {"stance_contact_losses", r.stance_contact_losses},
@@ -95,11 +107,17 @@ json PhysicsWalkSummary::toJson() const {
               {"stance_contact_loss_time", r.stance_contact_loss_time_s},
               {"stance_contact_loss_lead", nullable(r.stance_contact_loss_lead_s)},
               {"touch_downs", r.contacts},
+              {"max_joint_torque", r.max_joint_torque_N_m},
+              {"max_joint_torque_time", r.max_joint_torque_time_s},
+              {"max_joint_torque_at", jointAt(r.max_joint_torque_leg, r.max_joint_torque_joint)},
+              {"max_joint_speed", r.max_joint_speed_rad_s},
+              {"max_joint_speed_time", r.max_joint_speed_time_s},
+              {"max_joint_speed_at", jointAt(r.max_joint_speed_leg, r.max_joint_speed_joint)},
               {"final_distance", (r.final_com_W_m.head<2>() - goal_W).norm()},
               {"simulated_time", r.simulated_time_s},
               {"wall_time", wall_time_s},
               {"cpu_time", cpu_time_s},
-              {"real_time_factor", cpu_time_s > 0 ? r.simulated_time_s / cpu_time_s : 0.0},
+              {"real_time_factor", cpu_time_s > 0 ? json(r.simulated_time_s / cpu_time_s) : json(nullptr)},
               {"model", {{"kp", robot.physics.kp_N_m_rad},
                          {"kv", robot.physics.kv_N_m_s_rad},
                          {"friction", robot.physics.friction},
@@ -120,8 +138,11 @@ std::string PhysicsWalkSummary::samplesCsv() const {
     csv.number(s.t_s, kCsvDigits).numbers(s.com_body_W_m, kCsvDigits);
     csv.number(s.com_plan_W_m.x(), kCsvDigits).number(s.com_plan_W_m.y(), kCsvDigits);
     csv.number(s.roll_rad, kCsvDigits).number(s.pitch_rad, kCsvDigits).number(s.yaw_rad, kCsvDigits);
-    // -1 without a foot in contact (docs/commands/physics.md)
-    csv.number(std::isfinite(s.contact_margin_m) ? s.contact_margin_m : -1.0, kCsvDigits);
+    // An empty cell without a foot in contact: no support polygon (docs/commands/physics.md)
+    if (std::isfinite(s.contact_margin_m))
+      csv.number(s.contact_margin_m, kCsvDigits);
+    else
+      csv.none();
     for (std::size_t i = 0; i < legs; ++i)
       csv.integer(s.in_contact[i] ? 1 : 0).number(s.normal_force_N[i], kCsvDigits);
     csv.endRow();

@@ -44,6 +44,10 @@ std::string walkReport(const WalkInputs& inputs, const WalkOutcome& outcome);
 /// and how far it can go.
 std::string beyondReachReport(const WalkInputs& inputs, const ReachViolation& violation);
 
+/// One line (no '\n'): the robot-file key to change and the servos' limit it
+/// breaks (docs/commands/walk.md, "servos").
+std::string beyondServosReport(const WalkInputs& inputs, const ServoViolation& violation);
+
 /// An animation file and how it went.
 struct AnimationReport {
   bool written = false;

@@ -1,5 +1,5 @@
 #pragma once
-// The ceiling camera of the closed loop (issue 10 §2-3): at every frame the
+// The ceiling camera of the closed loop (docs/commands/physics.md): at every frame the
 // vision renderer draws the arena as the camera sees it, with the robot's
 // marker where the simulation has the robot and each moving obstacle where
 // it is at that time, and the vision detector measures them.
@@ -93,6 +93,10 @@ class CeilingCamera {
   FrameMeasurement capture(double t_s, const Eigen::Vector2d& robot_W, double robot_heading_rad,
                            const Eigen::Vector2d& robot_prediction_W, double robot_prediction_heading_rad,
                            const std::vector<Eigen::Vector2d>& moving_prediction_W);
+
+  /// The frame at time t without measuring it (the robot side of `quadtrack
+  /// sim`): the image capture() would measure, noise everywhere (8-bit BGR).
+  cv::Mat render(double t_s, const Eigen::Vector2d& robot_W, double robot_heading_rad);
 
   /// The last frame as the camera saw it, noise everywhere (8-bit BGR).
   cv::Mat lastImage();

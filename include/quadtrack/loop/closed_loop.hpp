@@ -1,10 +1,10 @@
 #pragma once
-// The walk under MuJoCo closed through the ceiling camera (issue 10 §2-3).
+// The walk under MuJoCo closed through the ceiling camera (docs/commands/physics.md).
 //
 // The walk goes in segments. A segment plans the path from the estimated
 // pose to the goal (the scenario's planner, moving obstacles where the camera
 // last saw them, widened by how far they move during the segment), walks its
-// first `replan_every` crab steps with the gait of issue 9 (whose final cycle
+// first `replan_every` crab steps with the walk's gait (docs/commands/walk.md; whose final cycle
 // brings every foot home: the next segment starts from a standing robot) and
 // replans. The gait is planned in the frame of the estimated pose (origin at
 // the estimated body centre, x along the estimated heading), so a body that
@@ -20,6 +20,7 @@
 // the whole first plan, the camera watching but never used.
 
 #include <Eigen/Core>
+#include <functional>
 #include <opencv2/core/mat.hpp>
 #include <string>
 #include <vector>
@@ -52,6 +53,10 @@ struct ClosedLoopParams {
   /// Keep every n-th frame (0: none) as an animation frame, the estimate
   /// drawn over the camera's view.
   int animation_every = 0;
+  /// When set, each animation frame goes here as it is drawn and
+  /// ClosedLoopResult::animation stays empty: a long walk's frames are
+  /// streamed (to a video writer), not held in memory.
+  std::function<void(const cv::Mat&)> animation_sink;
   physics::PhysicsWalkOptions physics;
 };
 

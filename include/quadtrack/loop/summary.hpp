@@ -5,6 +5,7 @@
 // words (reportLines), as summary.json's "closed_loop" (toJson) and as the
 // files of the results folder (walkFiles).
 
+#include <memory>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
@@ -14,7 +15,34 @@
 #include "quadtrack/loop/closed_loop.hpp"
 #include "quadtrack/physics/summary.hpp"
 
+namespace quadtrack::vision {
+class Mp4Writer;
+}
+
 namespace quadtrack::loop {
+
+/// Frames per second of the camera animation (closed_loop.mp4).
+constexpr double kAnimationFps = 15.0;
+
+/// The camera animation written to a scratch MP4 in the temporary folder as
+/// the loop draws it (a long walk's frames are not held in memory), moved
+/// into the results folder when the walk writes its files.
+class StreamedAnimation {
+ public:
+  explicit StreamedAnimation(double fps);
+  ~StreamedAnimation();  // removes the scratch file if it was not moved
+  StreamedAnimation(const StreamedAnimation&) = delete;
+  StreamedAnimation& operator=(const StreamedAnimation&) = delete;
+  void add(const cv::Mat& bgr);
+  /// "" when the video is at `path`, else why not.
+  std::string moveTo(const std::string& path);
+
+ private:
+  double fps_;
+  std::string scratch_;
+  std::unique_ptr<vision::Mp4Writer> writer_;
+  int frames_ = 0;
+};
 
 struct CameraWalkSummary {
   ClosedLoopResult open;                   // the camera watching, never used
@@ -25,6 +53,8 @@ struct CameraWalkSummary {
   double cycle_time_s = 0.0;
   std::string camera;  // the camera file
   ClosedLoopParams params;
+  /// The camera animation of main() (null without figures).
+  std::shared_ptr<StreamedAnimation> animation;
 
   /// The closed loop when run, else the open one.
   const ClosedLoopResult& main() const { return closed ? *closed : open; }

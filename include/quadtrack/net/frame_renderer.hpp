@@ -1,0 +1,42 @@
+#pragma once
+// The robot side's ceiling camera (`quadtrack sim`): an interface, so that a
+// renderer can be swapped without touching the sim. Today's is the vision
+// renderer through the closed loop's camera (loop/ceiling_camera.hpp: the
+// arena drawn once, the robot's marker re-drawn each frame, pixel noise),
+// or MuJoCo's lit arena (loop/lit_arena.hpp: a lamp, shadows, highlights;
+// `sim --renderer mujoco`).
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <memory>
+#include <opencv2/core/mat.hpp>
+
+#include "quadtrack/loop/ceiling_camera.hpp"
+#include "quadtrack/physics/simulation.hpp"
+#include "quadtrack/plan/scenario.hpp"
+#include "quadtrack/vision/camera.hpp"
+#include "quadtrack/vision/palette.hpp"
+
+namespace quadtrack::net {
+
+class FrameRenderer {
+ public:
+  virtual ~FrameRenderer() = default;
+  /// The camera's image (8-bit BGR, the camera's size) of the simulation's
+  /// state at time t.
+  virtual cv::Mat render(double t_s, const physics::Simulation& sim) = 0;
+};
+
+/// The vision renderer: the scenario's obstacles and goal, the robot's
+/// palette marker on the body. Throws ParamError as CeilingCamera does.
+std::unique_ptr<FrameRenderer> syntheticRenderer(const vision::CameraModel& camera, const vision::Palette& palette,
+                                                 const Scenario& scenario, const loop::CeilingCameraParams& params);
+
+/// MuJoCo's lit arena: the scenario's obstacles and goal as balls, the
+/// robot's marker discs on the floor under the body. Throws ParamError as
+/// LitArenaRenderer does, std::runtime_error without offscreen rendering.
+std::unique_ptr<FrameRenderer> mujocoRenderer(const vision::CameraModel& camera, const vision::Palette& palette,
+                                              const Scenario& scenario, double marker_radius_m,
+                                              double noise_sigma, std::uint64_t seed);
+
+}  // namespace quadtrack::net
