@@ -16,7 +16,7 @@
 #include "quadtrack/loop/closed_loop.hpp"
 #include "quadtrack/physics/physics_config.hpp"
 #include "quadtrack/physics/simulation.hpp"
-#include "quadtrack/physics/walk_physics.hpp"
+#include "quadtrack/physics/walking_robot.hpp"
 #include "quadtrack/plan/planner.hpp"
 #include "quadtrack/vision/vision_config.hpp"
 #include "quadtrack/walk/default_robot.hpp"

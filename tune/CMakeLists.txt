@@ -10,7 +10,7 @@ quadtrack_library(tune SOURCES
   checkpoint.cpp
   planner_tuning.cpp
   controller_tuning.cpp
-  report.cpp
+  tune_json.cpp
   summary.cpp)
 # Ceres and NLopt stay out of the public headers.
 target_link_libraries(quadtrack_tune PRIVATE Ceres::ceres NLopt::nlopt)

@@ -7,7 +7,7 @@
 
 #include "quadtrack/common/format.hpp"
 #include "quadtrack/io/yaml_reader.hpp"
-#include "quadtrack/tune/report.hpp"
+#include "quadtrack/tune/tune_json.hpp"
 
 namespace quadtrack::tune {
 

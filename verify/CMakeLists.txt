@@ -9,7 +9,7 @@ quadtrack_library(verify SOURCES
   reach.cpp
   lyapunov.cpp
   descent.cpp
-  report.cpp
+  verify_json.cpp
   summary.cpp
   reach_figure.cpp
   step_enclosure.cpp

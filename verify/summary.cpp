@@ -12,7 +12,7 @@
 #include "quadtrack/io/files.hpp"
 #include "quadtrack/io/input_error.hpp"
 #include "quadtrack/io/results.hpp"
-#include "quadtrack/verify/report.hpp"
+#include "quadtrack/verify/verify_json.hpp"
 
 namespace quadtrack::verify {
 

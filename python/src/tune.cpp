@@ -11,7 +11,7 @@
 #include "quadtrack/tune/measurements.hpp"
 #include "quadtrack/tune/optimizer.hpp"
 #include "quadtrack/tune/planner_tuning.hpp"
-#include "quadtrack/tune/report.hpp"
+#include "quadtrack/tune/tune_json.hpp"
 #include "quadtrack/tune/scenario_generator.hpp"
 
 namespace quadtrack::python {

@@ -12,7 +12,7 @@
 #include "quadtrack/verify/certify.hpp"
 #include "quadtrack/verify/lyapunov.hpp"
 #include "quadtrack/verify/reach.hpp"
-#include "quadtrack/verify/report.hpp"
+#include "quadtrack/verify/verify_json.hpp"
 
 namespace quadtrack::python {
 

@@ -24,7 +24,7 @@
 #include "quadtrack/tune/leg_calibration.hpp"
 #include "quadtrack/tune/measurements.hpp"
 #include "quadtrack/tune/planner_tuning.hpp"
-#include "quadtrack/tune/report.hpp"
+#include "quadtrack/tune/tune_json.hpp"
 #include "quadtrack/tune/summary.hpp"
 #include "quadtrack/tune/scenario_generator.hpp"
 

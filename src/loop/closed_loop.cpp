@@ -9,7 +9,7 @@
 #include "quadtrack/common/geometry.hpp"
 #include "quadtrack/common/param_error.hpp"
 #include "quadtrack/gait/crab_steps.hpp"
-#include "quadtrack/physics/walk_physics.hpp"
+#include "quadtrack/physics/walking_robot.hpp"
 #include "quadtrack/plan/planner.hpp"
 
 namespace quadtrack::loop {

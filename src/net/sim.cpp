@@ -11,9 +11,9 @@
 #include "quadtrack/common/param_error.hpp"
 #include "quadtrack/io/files.hpp"
 #include "quadtrack/net/transport.hpp"
-#include "quadtrack/physics/physics_walk.hpp"
+#include "quadtrack/physics/walk_replay.hpp"
 #include "quadtrack/physics/simulation.hpp"
-#include "quadtrack/physics/walk_physics.hpp"
+#include "quadtrack/physics/walking_robot.hpp"
 
 namespace quadtrack::net {
 namespace {

@@ -5,11 +5,11 @@
 quadtrack_library(physics SOURCES
   model.cpp
   simulation.cpp
-  physics_walk.cpp
+  walk_replay.cpp
   offscreen.cpp
   arena_render.cpp
   physics_config.cpp
-  walk_physics.cpp
+  walking_robot.cpp
   summary.cpp)
 # Public headers need Eigen only; MuJoCo stays inside.
 target_link_libraries(quadtrack_physics PRIVATE mujoco::mujoco OpenGL::EGL OpenGL::OpenGL)

@@ -10,7 +10,7 @@
 #include "quadtrack/common/param_error.hpp"
 #include "quadtrack/physics/model.hpp"
 #include "quadtrack/physics/offscreen.hpp"
-#include "quadtrack/physics/physics_walk.hpp"
+#include "quadtrack/physics/walk_replay.hpp"
 #include "quadtrack/physics/simulation.hpp"
 
 using namespace quadtrack;

@@ -33,7 +33,7 @@ inline physics::PhysicsRobot paperPhysicsRobot() {
 #include <algorithm>
 #include <stdexcept>
 
-#include "quadtrack/physics/physics_walk.hpp"
+#include "quadtrack/physics/walk_replay.hpp"
 
 namespace quadtrack::test {
 

@@ -27,7 +27,7 @@
 
 #include "quadtrack/loop/ceiling_camera.hpp"
 #include "quadtrack/loop/pose_filter.hpp"
-#include "quadtrack/physics/physics_walk.hpp"
+#include "quadtrack/physics/walk_replay.hpp"
 #include "quadtrack/plan/scenario.hpp"
 #include "quadtrack/vision/camera.hpp"
 #include "quadtrack/vision/palette.hpp"

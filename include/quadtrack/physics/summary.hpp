@@ -15,7 +15,7 @@
 #include "quadtrack/app/result_files.hpp"
 #include "quadtrack/physics/offscreen.hpp"
 #include "quadtrack/physics/simulation.hpp"
-#include "quadtrack/physics/walk_physics.hpp"
+#include "quadtrack/physics/walking_robot.hpp"
 
 namespace quadtrack::physics {
 

@@ -4,8 +4,8 @@
 #include <cmath>
 
 #include "physics/physics_fixtures.hpp"
-#include "quadtrack/physics/physics_walk.hpp"
-#include "quadtrack/physics/walk_physics.hpp"
+#include "quadtrack/physics/walk_replay.hpp"
+#include "quadtrack/physics/walking_robot.hpp"
 #include "quadtrack/walk/default_robot.hpp"
 
 using namespace quadtrack;

@@ -1,4 +1,4 @@
-#include "quadtrack/physics/physics_walk.hpp"
+#include "quadtrack/physics/walk_replay.hpp"
 
 #include <algorithm>
 #include <cmath>

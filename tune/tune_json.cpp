@@ -2,7 +2,7 @@
 // measurements`, `scenarios generate`, `tune planner` and `tune controller`
 // print with --json.
 
-#include "quadtrack/tune/report.hpp"
+#include "quadtrack/tune/tune_json.hpp"
 
 #include "quadtrack/io/fields_yaml.hpp"
 #include "quadtrack/io/results.hpp"

@@ -3,7 +3,7 @@
 // rigid-body model, and its Walker's joint commands (eq. 18's qdot,
 // integrated) as the servos' set points, one control sample at a time.
 
-#include "quadtrack/physics/physics_walk.hpp"
+#include "quadtrack/physics/walk_replay.hpp"
 #include "quadtrack/walk/walk.hpp"
 
 namespace quadtrack::physics {

@@ -1,4 +1,4 @@
-#include "quadtrack/physics/walk_physics.hpp"
+#include "quadtrack/physics/walking_robot.hpp"
 
 #include <cmath>
 

@@ -1,4 +1,4 @@
-#include "quadtrack/verify/report.hpp"
+#include "quadtrack/verify/verify_json.hpp"
 
 #include <cmath>
 #include <sstream>
