@@ -46,6 +46,13 @@ constexpr float kEdgeLogBrightness = 0.4f;
 // edge is all made within the 3 px; a gradient over 7 px makes 3/7 of it there.
 constexpr float kSharpShare = 0.6f;
 constexpr int kWideBaseline = 3;
+// A step of at least this many thresholds within the 3 px is an edge however
+// the colour goes on beyond them: video's chroma subsampling (4:2:0) spreads
+// a true edge over 6-8 px, so that its 3 px make only 40-75 % of the wide
+// step (touching discs in an MPEG-4 recording: 2.5-5 thresholds), while the
+// shading of a lit ball makes at most 1.6 thresholds there (the lit corpus,
+// docs/commands/vision.md "How the detector decides").
+constexpr float kCertainEdge = 2.0f;
 
 using ClassBits = std::uint32_t;
 
@@ -809,7 +816,7 @@ std::vector<Segment> segmentBlob(const cv::Mat& labels, const cv::Mat& votes, co
         const float wide = colourStep(chromaAt(bgr, x - kWideBaseline * ux, y - kWideBaseline * uy),
                                       chromaAt(bgr, qx + kWideBaseline * ux, qy + kWideBaseline * uy));
         steps.emplace_back(static_cast<long>(std::min(a, b)) * (regions + 1) + std::max(a, b),
-                           step >= kSharpShare * wide ? step : 0.0f);
+                           step >= kCertainEdge || step >= kSharpShare * wide ? step : 0.0f);
       }
     }
   }

@@ -315,12 +315,11 @@ TEST_CASE("garbage, oversized and old-version messages are counted and dropped b
   CHECK(s["bad_messages"]["wrong_version"] == 1);
 }
 
-// Known to fail since the detector's ball and covered-edge changes met this
-// recording (docs/commands/serve.md, "What is not there yet"): around t = 3.1-3.5 s the
-// robot is found 7 cm off or not at all in 5 of 40 frames. may_fail keeps it
-// running and reporting until the detector is fixed, then it is to be removed.
-TEST_CASE("offline: serve --video on the sim's recording sees the robot within 4 mm of the truth (the issue asks 3) and stops when the video ends"
-          * doctest::may_fail()) {
+// The recording is MPEG-4 (mp4v, 4:2:0): around t = 3.1-3.5 s the robot's disc
+// lies over the goal's, whose disc touches the heading disc's, and their
+// colour edges are spread by the chroma subsampling; the robot must still be
+// seen, within the bound, in every frame.
+TEST_CASE("offline: serve --video on the sim's recording sees the robot within 4 mm of the truth (the issue asks 3) in every frame and stops when the video ends") {
   const std::string scenario = kConfig + "short_walk.yaml";
   const auto out = test::freshDir("net_video");
   const Walk w = walk(scenario, ipc("video"), "video", {"--lockstep", "--duration", "4", "--out", out.string()}, {});
@@ -343,10 +342,10 @@ TEST_CASE("offline: serve --video on the sim's recording sees the robot within 4
     ++frames_seen;
     worst = std::max(worst, std::hypot(seen[k][3] - truth[k][1], seen[k][4] - truth[k][2]));
   }
-  CHECK(frames_seen > static_cast<int>(seen.size()) * 9 / 10);
-  // The issue asks for 3 mm; measured 3.26 mm through mp4v (3.79 mm through
-  // H.264): the detector's own bias on the marker under noise is about that
-  // (loop/closed_loop.cpp's sigma floors). Held at 4 mm until it is met.
+  CHECK(frames_seen == static_cast<int>(seen.size()));
+  // The issue asks for 3 mm; measured 2.99 mm through mp4v: the detector's own
+  // bias on the marker under noise is about that (loop/closed_loop.cpp's sigma
+  // floors). Held at 4 mm until it is met with a margin.
   CHECK(worst < 0.004);
 }
 
