@@ -3,11 +3,15 @@
 #include <doctest/doctest.h>
 
 #include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
 #include <opencv2/imgproc.hpp>
 
 #include "quadtrack/common/param_error.hpp"
 #include "quadtrack/vision/image_io.hpp"
 #include "quadtrack/vision/render.hpp"
+#include "quadtrack/vision/vision_config.hpp"
 #include "support/vision_fixtures.hpp"
 
 using namespace quadtrack;
@@ -370,4 +374,45 @@ TEST_CASE("an image of another size than the camera's, or not 8-bit BGR, is refu
   CHECK_THROWS_AS(detectObjects(cv::Mat(480, 640, CV_8UC1, cv::Scalar(0)), kPalette),
                   std::invalid_argument);
   CHECK_THROWS_AS(detectObjects(cv::Mat(), kPalette), std::invalid_argument);
+}
+
+// tests/data/vision/mpeg4/README.md: the robot's disc lies over the goal's,
+// which touches the heading disc, and the video's 4:2:0 chroma spreads their
+// colour edges over 6-8 px; each marker disc still comes apart from the goal.
+TEST_CASE("in frames of an MPEG-4 recording the marker discs lying over the goal are told apart") {
+  const std::string dir = test::kVisionData + "/mpeg4/";
+  const CameraModel camera =
+      loadCamera(std::string(QUADTRACK_TEST_DATA_DIR) + "/../../examples/config/ceiling_camera.yaml");
+  // The goal, under the robot's disc, only near its true centre: where its
+  // outline meets the discs it is not its rim (docs/commands/vision.md).
+  const Eigen::Vector2d goal_W(0.2, 0.1);
+  constexpr double kPoseTol_m = 0.003;  // serve's offline check (docs/commands/serve.md)
+  // The heading over the 0.3 m between discs of 12 and 9 px radius.
+  constexpr double kHeadingTol_rad = 0.02;
+  std::ifstream truth(dir + "truth.csv");
+  std::string line;
+  std::getline(truth, line);
+  int frames = 0;
+  while (std::getline(truth, line)) {
+    int frame = 0;
+    double t_s = 0, x = 0, y = 0, yaw = 0;
+    REQUIRE(std::sscanf(line.c_str(), "%d,%lf,%lf,%lf,%lf", &frame, &t_s, &x, &y, &yaw) == 5);
+    CAPTURE(frame);
+    ++frames;
+    const DetectionResult r =
+        detectObjects(readColorImage(dir + "frame_" + std::to_string(frame) + ".png"), kPalette, &camera);
+    REQUIRE_MESSAGE(r.robot.found(), r.robot.message);
+    CHECK((r.robot.position - Eigen::Vector2d(x, y)).norm() < kPoseTol_m);
+    CHECK(std::abs(std::remainder(r.robot.heading_rad - yaw, 2 * M_PI)) < kHeadingTol_rad);
+    // Goal, robot and heading disc, each once.
+    REQUIRE(r.objects.size() == 3);
+    for (const Role role : {Role::kGoal, Role::kRobot, Role::kHeading})
+      CHECK(std::count_if(r.objects.begin(), r.objects.end(), [&](const DetectedObject& o) {
+              return o.role == role && o.confidence > 0.9;
+            }) == 1);
+    for (const DetectedObject& o : r.objects) {
+      if (o.role == Role::kGoal) CHECK((o.world->center_W - goal_W).norm() < 0.02);
+    }
+  }
+  CHECK(frames == 3);
 }
