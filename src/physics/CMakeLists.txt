@@ -6,6 +6,7 @@ quadtrack_library(physics SOURCES
   model.cpp
   simulation.cpp
   physics_walk.cpp
+  egl_context.cpp
   offscreen.cpp
   arena_render.cpp
   physics_config.cpp

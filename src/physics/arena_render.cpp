@@ -1,8 +1,5 @@
 #include "quadtrack/physics/arena_render.hpp"
 
-#include <EGL/egl.h>
-#include <EGL/eglext.h>
-#include <GL/gl.h>
 #include <mujoco/mujoco.h>
 
 #include <Eigen/Geometry>
@@ -14,14 +11,10 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "src/physics/egl_context.hpp"
+
 namespace quadtrack::physics {
 namespace {
-
-std::string eglError(const std::string& what) {
-  char code[16];
-  std::snprintf(code, sizeof code, "0x%04x", static_cast<unsigned>(eglGetError()));
-  return "arena rendering: " + what + " (EGL error " + code + ")";
-}
 
 std::string num(double v) {
   std::ostringstream s;
@@ -216,8 +209,7 @@ std::string arenaMjcf(const ArenaSpec& spec) {
 }
 
 struct ArenaRenderer::Impl {
-  EGLDisplay display = EGL_NO_DISPLAY;
-  EGLContext context = EGL_NO_CONTEXT;
+  EglContext egl{"arena rendering"};  // first: it outlives MuJoCo's GL context
   mjModel* m = nullptr;
   mjData* d = nullptr;
   mjvScene scene;
@@ -232,24 +224,14 @@ struct ArenaRenderer::Impl {
   std::vector<std::uint8_t> buffer;  // bottom-up pixels
 
   ~Impl() {
-    if (context != EGL_NO_CONTEXT)
-      eglMakeCurrent(display, EGL_NO_SURFACE, EGL_NO_SURFACE, context);
+    egl.tryMakeCurrent();
     if (gl_made) mjr_freeContext(&gl);
     if (scene_made) mjv_freeScene(&scene);
     if (d) mj_deleteData(d);
     if (m) mj_deleteModel(m);
-    if (context != EGL_NO_CONTEXT) {
-      eglMakeCurrent(display, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT);
-      eglDestroyContext(display, context);
-    }
-    if (display != EGL_NO_DISPLAY) eglTerminate(display);
   }
 
-  void makeCurrent() {
-    if (eglGetCurrentContext() != context &&
-        !eglMakeCurrent(display, EGL_NO_SURFACE, EGL_NO_SURFACE, context))
-      throw std::runtime_error(eglError("cannot make the context current"));
-  }
+  void makeCurrent() const { egl.makeCurrent(); }
 
   void readBack(const mjrRect& viewport) {
     buffer.resize(static_cast<std::size_t>(3 * viewport.width * viewport.height));
@@ -257,31 +239,11 @@ struct ArenaRenderer::Impl {
   }
 };
 
-ArenaRenderer::ArenaRenderer(const ArenaSpec& spec) : impl_(std::make_unique<Impl>()) {
+ArenaRenderer::ArenaRenderer(const ArenaSpec& spec) {
+  const std::string xml = arenaMjcf(spec);  // validates
+  impl_ = std::make_unique<Impl>();         // the EGL context, once the spec is known good
   Impl& r = *impl_;
   r.spec = spec;
-  const std::string xml = arenaMjcf(spec);  // validates
-
-  // The surfaceless platform needs no display server (EGL_MESA_platform_surfaceless).
-  auto get_display =
-      reinterpret_cast<PFNEGLGETPLATFORMDISPLAYEXTPROC>(eglGetProcAddress("eglGetPlatformDisplayEXT"));
-  if (!get_display) throw std::runtime_error(eglError("no eglGetPlatformDisplayEXT"));
-  r.display = get_display(EGL_PLATFORM_SURFACELESS_MESA, EGL_DEFAULT_DISPLAY, nullptr);
-  EGLint major = 0, minor = 0;
-  if (r.display == EGL_NO_DISPLAY || !eglInitialize(r.display, &major, &minor))
-    throw std::runtime_error(eglError("no surfaceless EGL display"));
-  const EGLint attributes[] = {EGL_SURFACE_TYPE, EGL_PBUFFER_BIT, EGL_RENDERABLE_TYPE, EGL_OPENGL_BIT,
-                              EGL_RED_SIZE, 8, EGL_GREEN_SIZE, 8, EGL_BLUE_SIZE, 8, EGL_DEPTH_SIZE, 24,
-                              EGL_NONE};
-  EGLConfig config;
-  EGLint count = 0;
-  if (!eglChooseConfig(r.display, attributes, &config, 1, &count) || count < 1)
-    throw std::runtime_error(eglError("no OpenGL-capable EGL configuration"));
-  if (!eglBindAPI(EGL_OPENGL_API)) throw std::runtime_error(eglError("EGL cannot bind OpenGL"));
-  r.context = eglCreateContext(r.display, config, EGL_NO_CONTEXT, nullptr);
-  if (r.context == EGL_NO_CONTEXT ||
-      !eglMakeCurrent(r.display, EGL_NO_SURFACE, EGL_NO_SURFACE, r.context))
-    throw std::runtime_error(eglError("no OpenGL context"));
 
   char error[1000] = "";
   mjVFS vfs;
@@ -319,9 +281,7 @@ ArenaRenderer::ArenaRenderer(const ArenaSpec& spec) : impl_(std::make_unique<Imp
   r.camera.fixedcamid = mj_name2id(r.m, mjOBJ_CAMERA, "ceiling");
   r.scene.flags[mjRND_SKYBOX] = 0;
   r.scene.flags[mjRND_SHADOW] = spec.light.shadows ? 1 : 0;
-  const char* renderer = reinterpret_cast<const char*>(glGetString(GL_RENDERER));
-  description_ = "EGL " + std::to_string(major) + "." + std::to_string(minor) + ", " +
-                 (renderer ? renderer : "unknown OpenGL renderer");
+  description_ = r.egl.description();
 }
 
 ArenaRenderer::~ArenaRenderer() = default;

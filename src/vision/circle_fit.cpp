@@ -96,20 +96,19 @@ CircleFit solveKasa(const KasaSums& s, const Frame& frame, double* rms_algebraic
 
 Eigen::Vector3d asVector(const CircleFit& f) { return {f.center.x(), f.center.y(), f.radius}; }
 
-// Huber from `start` (convex, so it cannot be lured by the outliers), with the
-// scale re-estimated as the circle moves, then Tukey at the final Huber
-// scale, which rejects the outliers outright.
-CircleFit refine(const std::vector<Eigen::Vector2d>& points, const Eigen::Vector3d& start,
-                 const CircleFitParams& params) {
-  Eigen::Vector3d x = start;
-  const std::size_t n = points.size();
-  // Residuals and their gradients at x, together: the step needs both at the same x.
+// Robust Gauss-Newton on (x, y, r) from `x`: Huber (convex, so it cannot be
+// lured by the outliers) with the scale re-estimated as the model moves, then
+// Tukey at the final Huber scale, which rejects the outliers outright.
+// `residuals(x, r, gradient)` writes each point's residual and its gradient
+// with respect to x, together: a step needs both at the same x. The fit's
+// rms, scale and inliers are of the final residuals; ok when x is finite,
+// x.z() > 0 and at least 3 points are inliers (the caller may ask more).
+template <class Residuals>
+CircleFit robustFit(Eigen::Vector3d x, std::size_t n, const Residuals& residuals, int huber_iterations,
+                    const CircleFitParams& params) {
   std::vector<double> r(n), scratch;
   std::vector<Eigen::Vector3d> gradient(n);
-  const auto residuals = [&] {
-    for (std::size_t i = 0; i < n; ++i) r[i] = circleResidual(points[i], x, &gradient[i]);
-  };
-  residuals();
+  residuals(x, &r, &gradient);
   // One weighted Gauss-Newton step; false when it cannot be taken or has converged.
   const auto step = [&](bool huber, double scale) {
     Eigen::Matrix3d JtWJ = Eigen::Matrix3d::Zero();
@@ -133,10 +132,10 @@ CircleFit refine(const std::vector<Eigen::Vector2d>& points, const Eigen::Vector
     const Eigen::Vector3d dx = ldlt.solve(-JtWr);
     if (!dx.allFinite()) return false;
     x += dx;
-    residuals();
+    residuals(x, &r, &gradient);
     return dx.norm() >= kConverged * std::max(1.0, x.z());
   };
-  for (int it = 0; it < params.huber_iterations; ++it) {
+  for (int it = 0; it < huber_iterations; ++it) {
     if (!step(true, robustScale(r, params.min_scale, &scratch))) break;
   }
   const double tukey_scale = robustScale(r, params.min_scale, &scratch);
@@ -160,6 +159,16 @@ CircleFit refine(const std::vector<Eigen::Vector2d>& points, const Eigen::Vector
   fit.inliers = inliers;
   fit.rms = inliers > 0 ? std::sqrt(sum / inliers) : 0.0;
   return fit;
+}
+
+// The circle through `points` from `start`: distances |p - c| - R.
+CircleFit refine(const std::vector<Eigen::Vector2d>& points, const Eigen::Vector3d& start,
+                 const CircleFitParams& params) {
+  const auto residuals = [&](const Eigen::Vector3d& x, std::vector<double>* r,
+                             std::vector<Eigen::Vector3d>* gradient) {
+    for (std::size_t i = 0; i < points.size(); ++i) (*r)[i] = circleResidual(points[i], x, &(*gradient)[i]);
+  };
+  return robustFit(start, points.size(), residuals, params.huber_iterations, params);
 }
 
 }  // namespace
@@ -233,70 +242,22 @@ CircleFit fitBallOnFloor(const std::vector<Eigen::Vector2d>& floor_points,
   for (std::size_t i = 0; i < n; ++i)
     u[i] = (Eigen::Vector3d(floor_points[i].x(), floor_points[i].y(), 0.0) - p_W_camera).normalized();
   // (x, y, r): the ball's centre is (x, y, r), its contact point (x, y).
-  Eigen::Vector3d x(circle.center.x(), circle.center.y(), circle.radius);
-  std::vector<double> r(n), scratch;
-  std::vector<Eigen::Vector3d> gradient(n);
-  const auto residuals = [&] {
-    const Eigen::Vector3d s(x.x(), x.y(), x.z());
+  const auto residuals = [&](const Eigen::Vector3d& x, std::vector<double>* r,
+                             std::vector<Eigen::Vector3d>* gradient) {
     for (std::size_t i = 0; i < n; ++i) {
-      const Eigen::Vector3d w = s - p_W_camera;
+      const Eigen::Vector3d w = x - p_W_camera;
       const Eigen::Vector3d d = w - w.dot(u[i]) * u[i];  // perpendicular from the ray
       const double distance = d.norm();
       const Eigen::Vector3d normal = distance > 0.0 ? Eigen::Vector3d(d / distance) : Eigen::Vector3d::UnitX();
-      r[i] = distance - x.z();
-      gradient[i] = Eigen::Vector3d(normal.x(), normal.y(), normal.z() - 1.0);
+      (*r)[i] = distance - x.z();
+      (*gradient)[i] = Eigen::Vector3d(normal.x(), normal.y(), normal.z() - 1.0);
     }
-  };
-  residuals();
-  const auto step = [&](bool huber, double scale) {
-    Eigen::Matrix3d JtWJ = Eigen::Matrix3d::Zero();
-    Eigen::Vector3d JtWr = Eigen::Vector3d::Zero();
-    for (std::size_t i = 0; i < n; ++i) {
-      const double a = std::abs(r[i]) / scale;
-      double w;
-      if (huber) {
-        w = a <= kHuberK ? 1.0 : kHuberK / a;
-      } else {
-        const double t = a / kTukeyC;
-        w = t < 1.0 ? (1.0 - t * t) * (1.0 - t * t) : 0.0;
-      }
-      if (w == 0.0) continue;
-      JtWJ.noalias() += w * gradient[i] * gradient[i].transpose();
-      JtWr += w * r[i] * gradient[i];
-    }
-    const Eigen::LDLT<Eigen::Matrix3d> ldlt(JtWJ);
-    if (ldlt.info() != Eigen::Success || !ldlt.isPositive()) return false;
-    const Eigen::Vector3d dx = ldlt.solve(-JtWr);
-    if (!dx.allFinite()) return false;
-    x += dx;
-    residuals();
-    return dx.norm() >= kConverged * std::max(1.0, x.z());
   };
   // More Huber steps than a circle needs: the start (the floor circle) is a
   // ball's radius or more off when the camera looks at it obliquely.
-  for (int it = 0; it < 2 * params.huber_iterations + 4; ++it) {
-    if (!step(true, robustScale(r, params.min_scale, &scratch))) break;
-  }
-  const double tukey_scale = robustScale(r, params.min_scale, &scratch);
-  for (int it = 0; it < params.tukey_iterations; ++it) {
-    if (!step(false, tukey_scale)) break;
-  }
-  CircleFit fit;
-  const double scale = robustScale(r, params.min_scale, &scratch);
-  double sum = 0.0;
-  int inliers = 0;
-  for (std::size_t i = 0; i < n; ++i) {
-    if (std::abs(r[i]) < kTukeyC * scale) {
-      sum += r[i] * r[i];
-      ++inliers;
-    }
-  }
-  fit.ok = x.allFinite() && x.z() > 0.0 && x.z() < p_W_camera.z() && inliers >= 3;
-  fit.center = x.head<2>();
-  fit.radius = x.z();
-  fit.scale = scale;
-  fit.inliers = inliers;
-  fit.rms = inliers > 0 ? std::sqrt(sum / inliers) : 0.0;
+  CircleFit fit = robustFit(Eigen::Vector3d(circle.center.x(), circle.center.y(), circle.radius), n, residuals,
+                            2 * params.huber_iterations + 4, params);
+  fit.ok = fit.ok && fit.radius < p_W_camera.z();
   return fit;
 }
 
