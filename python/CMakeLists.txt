@@ -34,7 +34,7 @@ set(QUADTRACK_PYTHON_INSTALL_DIR
 set(sources src/module.cpp src/core.cpp)
 set(libs quadtrack::core quadtrack::io quadtrack::app quadtrack::parallel)
 set(defs)
-foreach(component VISION TUNE VERIFY)
+foreach(component VISION TUNE VERIFY PHYSICS)
   if(QUADTRACK_WITH_${component})
     string(TOLOWER ${component} name)
     list(APPEND sources src/${name}.cpp)

@@ -36,7 +36,7 @@ if with_verify:
     from ._quadtrack import verify  # noqa: F401
 if with_tune:
     from ._quadtrack import tune  # noqa: F401
-    # The tuners and the leg calibration at the top as well, as the issue names them.
+    # The tuners and the leg calibration at the top as well (docs/python.md lists them so).
     from ._quadtrack.tune import calibrate_leg, tune_controller, tune_planner  # noqa: F401
 if with_vision:
     from ._quadtrack.vision import calibrate_camera, detect, render  # noqa: F401
