@@ -75,6 +75,7 @@ quadtrack_library(io SOURCES
   io/fields_yaml.cpp
   io/input_formats.cpp
   io/files.cpp
+  io/text.cpp
   io/results.cpp
   io/walk_results.cpp)
 target_link_libraries(quadtrack_io PUBLIC yaml-cpp nlohmann_json::nlohmann_json)

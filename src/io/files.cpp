@@ -2,6 +2,7 @@
 
 #include <fcntl.h>
 #include <signal.h>
+#include <sys/file.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -337,14 +338,91 @@ void requireOutputFolder(const std::string& path, const std::string& command) {
                                "folder");
 }
 
+std::string outputLockPath(const std::string& output) {
+  const fs::path p = withoutTrailingSlash(output);
+  return (folderOf(p) / ("." + p.filename().string() + kStagingTag + "lock")).string();
+}
+
+OutputLock::OutputLock(const std::string& output, const std::string& command)
+    : path_(outputLockPath(output)) {
+  const auto fail = [&](const std::string& why) {
+    return InputError(output, "cannot lock the output (" + path_ + "): " + why);
+  };
+  // A holder removes the lock file when it ends: a lock taken on a file that
+  // is no longer the one at path_ is no lock, so take it again.
+  for (int attempt = 0; attempt < 64; ++attempt) {
+    const int fd = ::open(path_.c_str(), O_RDWR | O_CREAT | O_CLOEXEC | O_NOFOLLOW | O_NONBLOCK,
+                          0666 & ~currentUmask());
+    if (fd < 0) throw fail(std::strerror(errno));
+    struct stat held {};
+    if (::fstat(fd, &held) != 0 || !S_ISREG(held.st_mode)) {
+      ::close(fd);
+      throw fail("it is " + kindName(held.st_mode) + ", not a lock file");
+    }
+    if (::flock(fd, LOCK_EX | LOCK_NB) != 0) {
+      const int why = errno;
+      std::string holder;
+      if (why == EWOULDBLOCK) {
+        char buffer[256];
+        const ssize_t n = ::pread(fd, buffer, sizeof buffer - 1, 0);
+        if (n > 0) holder.assign(buffer, static_cast<std::size_t>(n));
+      }
+      ::close(fd);
+      if (why != EWOULDBLOCK) throw fail(std::strerror(why));
+      while (!holder.empty() && (holder.back() == '\n' || holder.back() == '\r')) holder.pop_back();
+      const std::size_t space = holder.find(' ');
+      std::string who = "another quadtrack job";
+      if (!holder.empty() && space != std::string::npos)
+        who += " (pid " + holder.substr(0, space) + ", " + holder.substr(space + 1) + ")";
+      else if (!holder.empty())
+        who += " (pid " + holder + ")";
+      throw InputError(output, "in use by " + who +
+                                   ": wait for it to end or choose another output");
+    }
+    struct stat now {};
+    if (::stat(path_.c_str(), &now) != 0 || now.st_dev != held.st_dev ||
+        now.st_ino != held.st_ino) {
+      ::close(fd);
+      continue;
+    }
+    const std::string line = std::to_string(::getpid()) + " " + command + "\n";
+    if (::ftruncate(fd, 0) != 0 || ::pwrite(fd, line.data(), line.size(), 0) < 0) {
+      const std::string why = std::strerror(errno);
+      ::close(fd);
+      throw fail(why);
+    }
+    fd_ = fd;
+    return;
+  }
+  throw fail("it kept being replaced");
+}
+
+OutputLock::~OutputLock() {
+  if (fd_ < 0) return;
+  // Removed while still held, so that nobody takes the lock on a file that is
+  // about to go.
+  struct stat held {}, now {};
+  if (::fstat(fd_, &held) == 0 && ::stat(path_.c_str(), &now) == 0 &&
+      held.st_dev == now.st_dev && held.st_ino == now.st_ino)
+    ::unlink(path_.c_str());
+  ::close(fd_);
+}
+
 ResultFolder::ResultFolder(std::string path, std::string command)
-    : path_(std::move(path)), command_(std::move(command)) {
+    : ResultFolder(PathArg{"--out", std::move(path)}, std::move(command), {}) {}
+
+ResultFolder::ResultFolder(const PathArg& out, std::string command,
+                           const std::vector<PathArg>& inputs)
+    : path_(out.path), command_(std::move(command)) {
+  requireApart(inputs, {out});  // first: the clearer message when the folder is an input
   requireOutputFolder(path_, command_);
   const fs::path target = fs::absolute(withoutTrailingSlash(path_)).lexically_normal();
   const fs::path parent = target.parent_path();
   std::error_code ec;
   fs::create_directories(parent, ec);
   if (ec) throw InputError(path_, "cannot create results folder: " + ec.message());
+  lock_ = std::make_unique<OutputLock>(path_, command_);
+  requireOutputFolder(path_, command_);  // as it is now that no other job writes it
   const std::string name = target.filename().string();
   removeLeftovers(parent, "." + name + kStagingTag);
   std::string tmpl =
@@ -364,6 +442,12 @@ ResultFolder::~ResultFolder() {
 std::string ResultFolder::file(const std::string& name) const { return joinPath(staging_, name); }
 
 std::string ResultFolder::finalFile(const std::string& name) const { return joinPath(path_, name); }
+
+std::string ResultFolder::finalName(const std::string& staged_path) const {
+  const fs::path rel = fs::path(staged_path).lexically_relative(staging_);
+  if (rel.empty() || *rel.begin() == "..") return staged_path;
+  return joinPath(path_, rel.string());
+}
 
 void ResultFolder::commit() {
   requireOutputFolder(path_, command_);  // still ours: nobody put another result there meanwhile
@@ -451,6 +535,78 @@ void writeFileAtomic(const std::string& path, const std::string& content) {
     ::unlink(tmpl.c_str());
     throw InputError(path, "cannot write file: " + reason);
   }
+}
+
+OutputFile::OutputFile(const PathArg& out, const std::string& command,
+                       const std::vector<PathArg>& inputs)
+    : path_(out.path) {
+  requireApart(inputs, {out});
+  requireOutputFile(path_);
+  lock_ = std::make_unique<OutputLock>(path_, command);
+  requireOutputFile(path_);  // as it is now that no other job writes it
+  const fs::path target(path_);
+  const fs::path folder = folderOf(target);
+  const std::string prefix = "." + target.filename().string() + kTempTag;
+  removeLeftovers(folder, prefix);
+  const std::string ext = target.extension().string();
+  std::string tmpl = (folder / (prefix + std::to_string(::getpid()) + "-XXXXXX" + ext)).string();
+  fd_ = ::mkstemps(tmpl.data(), static_cast<int>(ext.size()));
+  if (fd_ < 0) throw InputError(path_, std::string("cannot write file: ") + std::strerror(errno));
+  ::fcntl(fd_, F_SETFD, FD_CLOEXEC);
+  staging_ = tmpl;
+}
+
+OutputFile::~OutputFile() {
+  if (fd_ >= 0) ::close(fd_);
+  if (!committed_ && !staging_.empty()) ::unlink(staging_.c_str());
+}
+
+void OutputFile::write(std::string_view bytes) {
+  if (fd_ < 0) throw InputError(path_, "cannot write file: already committed");
+  const char* data = bytes.data();
+  std::size_t left = bytes.size();
+  while (left > 0) {
+    const ssize_t n = ::write(fd_, data, left);
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      throw InputError(path_, std::string("cannot write file: ") + std::strerror(errno));
+    }
+    data += n;
+    left -= static_cast<std::size_t>(n);
+  }
+}
+
+void OutputFile::commit() {
+  if (committed_) return;
+  const auto fail = [this](int error) {
+    throw InputError(path_, std::string("cannot write file: ") + std::strerror(error));
+  };
+  if (fd_ >= 0) {
+    const int close_rc = ::close(fd_);
+    fd_ = -1;
+    if (close_rc != 0) fail(errno);
+  }
+  // Reopened: a library may have written the temporary by its name.
+  struct stat st {};
+  if (::lstat(staging_.c_str(), &st) != 0) fail(errno);
+  if (!S_ISREG(st.st_mode))
+    throw InputError(path_, "cannot write file: its temporary " + staging_ + " became " +
+                                kindName(st.st_mode));
+  const int fd = ::open(staging_.c_str(), O_RDONLY | O_CLOEXEC | O_NOFOLLOW);
+  if (fd < 0) fail(errno);
+  const int sync_rc = ::fsync(fd);
+  const int sync_errno = errno;
+  ::close(fd);
+  if (sync_rc != 0) fail(sync_errno);
+  checkOutputKind(path_);
+  struct stat existing {};
+  if (::stat(path_.c_str(), &existing) == 0)
+    ::chmod(staging_.c_str(), existing.st_mode & 07777);
+  else
+    ::chmod(staging_.c_str(), 0666 & ~currentUmask());
+  if (std::rename(staging_.c_str(), path_.c_str()) != 0) fail(errno);
+  committed_ = true;
+  fsyncPath(folderOf(fs::path(path_)), O_RDONLY | O_DIRECTORY);
 }
 
 std::string exactNumber(double value) {

@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "quadtrack/io/files.hpp"
+#include "quadtrack/io/text.hpp"
 
 namespace quadtrack::io {
 
@@ -165,6 +166,9 @@ long YamlNode::asInteger() const {
 
 std::string YamlNode::asString() const {
   if (!node_.IsScalar()) fail("a string");
+  // Text goes on into JSON, which holds only UTF-8 (docs/formats.md#names).
+  if (const auto bad = invalidUtf8Offset(node_.Scalar()))
+    fail("UTF-8 text", byteAt(node_.Scalar(), *bad));
   return node_.Scalar();
 }
 

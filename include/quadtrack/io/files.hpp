@@ -19,7 +19,9 @@
 // or never end) of at most kMaxInputFileBytes (kMaxYamlFileBytes for YAML).
 
 #include <cstddef>
+#include <memory>
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace quadtrack::io {
@@ -60,16 +62,42 @@ void requireApart(const std::vector<PathArg>& inputs, const std::vector<PathArg>
 /// `command` and nothing else (its marker says so).
 void requireOutputFolder(const std::string& path, const std::string& command);
 
+/// The lock file of an output: ".<name>.quadtrack-lock" beside it, holding
+/// "<pid> <command>" of the job that writes the output.
+std::string outputLockPath(const std::string& output);
+
+/// An output held by one job: an flock(LOCK_EX) on outputLockPath(output),
+/// taken without waiting and released (the lock file removed) when destroyed.
+/// The kernel drops the lock of a killed job, so a stale lock file never
+/// blocks; the next job takes it over.
+class OutputLock {
+ public:
+  /// Throws InputError naming `output`, the holder's pid and command when
+  /// another job holds it, or why the lock file cannot be made.
+  OutputLock(const std::string& output, const std::string& command);
+  ~OutputLock();
+  OutputLock(const OutputLock&) = delete;
+  OutputLock& operator=(const OutputLock&) = delete;
+
+ private:
+  std::string path_;
+  int fd_ = -1;
+};
+
 /// A results folder written as one transaction. Files are written into dir()
-/// (a folder beside `path`); commit() puts the whole folder in place of
-/// `path`. Destroyed without commit(), it removes what was written and
-/// leaves `path` as it was. Leftovers of a killed job are removed by the next
-/// ResultFolder on the same path.
+/// (a folder beside `path`), streams (videos, logs) as they go; commit() puts
+/// the whole folder in place of `path`. Destroyed without commit(), it
+/// removes what was written and leaves `path` as it was. Leftovers of a
+/// killed job are removed by the next ResultFolder on the same path. The
+/// folder is locked (OutputLock) from construction to destruction.
 class ResultFolder {
  public:
   /// Checks requireOutputFolder(path, command) and creates the staging folder
   /// with its marker. Throws InputError.
   ResultFolder(std::string path, std::string command);
+  /// The same, and first requireApart(inputs, {out}): the folder holds no
+  /// input and is inside none.
+  ResultFolder(const PathArg& out, std::string command, const std::vector<PathArg>& inputs);
   ~ResultFolder();
   ResultFolder(const ResultFolder&) = delete;
   ResultFolder& operator=(const ResultFolder&) = delete;
@@ -82,11 +110,49 @@ class ResultFolder {
   const std::string& path() const { return path_; }
   /// `name` inside path(), for messages.
   std::string finalFile(const std::string& name) const;
+  /// A path below dir() as it is named after commit() (below path()); other
+  /// paths unchanged. For the lists of files a command prints.
+  std::string finalName(const std::string& staged_path) const;
   /// Puts dir() in place of path() (fsynced), then removes the old result.
   void commit();
 
  private:
   std::string path_, command_, staging_;
+  std::unique_ptr<OutputLock> lock_;
+  bool committed_ = false;
+};
+
+/// A single output file written as one transaction: the content goes to
+/// stagingPath(), a temporary file beside the target with the target's
+/// extension (so that a library choosing its encoder by the name, such as
+/// OpenCV, can write it), either through write() as it is made or by the
+/// library itself; commit() fsyncs it and renames it over the target.
+/// Destroyed without commit(), it removes the temporary and leaves the target
+/// as it was. The target is locked (OutputLock) meanwhile.
+class OutputFile {
+ public:
+  /// Checks requireOutputFile(out.path) and requireApart(inputs, {out}),
+  /// locks the target and creates the temporary. Throws InputError.
+  OutputFile(const PathArg& out, const std::string& command,
+             const std::vector<PathArg>& inputs = {});
+  ~OutputFile();
+  OutputFile(const OutputFile&) = delete;
+  OutputFile& operator=(const OutputFile&) = delete;
+
+  /// The target the user gave.
+  const std::string& path() const { return path_; }
+  /// The temporary file to write now.
+  const std::string& stagingPath() const { return staging_; }
+  /// Appends to the temporary. Throws InputError naming path() on failure.
+  void write(std::string_view bytes);
+  /// Puts the temporary in place of path() (fsynced, with the mode an
+  /// ordinary open() would give, or the replaced file's).
+  void commit();
+
+ private:
+  std::string path_, staging_;
+  std::unique_ptr<OutputLock> lock_;
+  int fd_ = -1;
   bool committed_ = false;
 };
 
