@@ -55,6 +55,19 @@ foreach(component VISION TUNE VERIFY)
   endif()
 endforeach()
 
+# The output contract over the command registry (docs/commands/outputs.md):
+# every declared output flag gets the hostile-output matrix, every
+# results-writing one 20 kills; whatever components are built.
+quadtrack_test_binary(contract_tests
+  SOURCES cli/output_contract_test.cpp cli/input_bounds_test.cpp
+  LIBS quadtrack_cli)
+add_dependencies(contract_tests quadtrack)
+foreach(component VISION TUNE VERIFY PHYSICS)
+  if(QUADTRACK_WITH_${component})
+    target_compile_definitions(contract_tests PRIVATE QUADTRACK_WITH_${component}=1)
+  endif()
+endforeach()
+
 if(QUADTRACK_WITH_VISION)
   quadtrack_test_binary(vision_tests
     SOURCES vision/camera_test.cpp vision/palette_test.cpp vision/circle_fit_test.cpp

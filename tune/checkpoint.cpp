@@ -82,8 +82,13 @@ long lockHolder(int fd) {
 // Opens, locks and reads the journal at `path`: a regular file (created when
 // missing) that no other job has open. Returns the fd; `content` gets the file.
 int openLocked(const std::string& path, std::string* content) {
+  // New or a regular file, as every output (docs/commands/outputs.md): a link
+  // is not followed (a dangling one would be created at its target), a
+  // device, FIFO or folder refused with the same words as any output's.
+  io::requireOutputFile(path);
   // O_NONBLOCK: a FIFO at the path is refused instead of blocking the open.
-  const int fd = ::open(path.c_str(), O_RDWR | O_CREAT | O_NONBLOCK | O_CLOEXEC, 0666);
+  const int fd =
+      ::open(path.c_str(), O_RDWR | O_CREAT | O_NONBLOCK | O_CLOEXEC | O_NOFOLLOW, 0666);
   if (fd < 0)
     throw io::InputError(path, std::string("cannot write checkpoint: ") + std::strerror(errno));
   const auto fail = [fd, &path](const std::string& message) {
@@ -141,6 +146,7 @@ EvaluationJournal::EvaluationJournal(const std::string& path, const std::string&
   }
   fd_ = openLocked(path, &content);
   try {
+    lock_ = std::make_unique<io::OutputLock>(path, "quadtrack tune");
     load(content, expected);
   } catch (...) {
     ::close(fd_);

@@ -49,6 +49,12 @@ nlohmann::json runSummary(const RunInputs& inputs, const RunOutcome& outcome,
 WrittenRun writeRun(const RunInputs& inputs, const RunOutcome& outcome,
                     const std::string& out_dir, bool draw_figures, const RunExtras& extras) {
   io::ResultFolder folder(out_dir, kRunCommand);
+  return writeRun(inputs, outcome, folder, draw_figures, extras);
+}
+
+WrittenRun writeRun(const RunInputs& inputs, const RunOutcome& outcome, io::ResultFolder& folder,
+                    bool draw_figures, const RunExtras& extras) {
+  const std::string& out_dir = folder.path();
   WrittenRun written;
   const auto put = [&](const std::string& name, const std::string& content) {
     io::writeFileAtomic(folder.file(name), content);

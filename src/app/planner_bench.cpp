@@ -145,10 +145,9 @@ nlohmann::json plannerBenchJson(const PlannerBench& b, const std::vector<BenchWo
   return j;
 }
 
-FigureReport writePlannerBench(const std::string& out_dir, const PlannerBench& b,
+FigureReport writePlannerBench(io::ResultFolder& folder, const PlannerBench& b,
                                const std::vector<BenchWorld>& worlds, bool figure,
                                std::vector<std::string>* files) {
-  io::ensureDirectory(out_dir);
   std::ostringstream csv;
   csv << std::setprecision(17)
       << "method,repulsion,worlds,reached,successes,success_rate,mean_length_ratio,"
@@ -158,10 +157,13 @@ FigureReport writePlannerBench(const std::string& out_dir, const PlannerBench& b
         << r.worlds << "," << r.reached << "," << r.successes << "," << r.successRate() << ","
         << r.mean_length_ratio << "," << r.mean_clearance_m << "," << r.worst_clearance_m << ","
         << r.mean_time_s << "\n";
-  io::writeFileAtomic(io::joinPath(out_dir, "planners.csv"), csv.str());
-  files->push_back(io::joinPath(out_dir, "planners.csv"));
-  if (!figure) return FigureReport{false, {}, "not requested (--no-figures)"};
-  const std::string dir = fs::absolute(out_dir).lexically_normal().string();
+  io::writeFileAtomic(folder.file("planners.csv"), csv.str());
+  files->push_back(folder.finalFile("planners.csv"));
+  if (!figure) {
+    folder.commit();
+    return FigureReport{false, {}, "not requested (--no-figures)"};
+  }
+  const std::string& dir = folder.dir();
   io::ensureDirectory(io::joinPath(dir, "plot"));
 
   const Scenario& s = worlds[static_cast<std::size_t>(b.figure_world)].scenario;
@@ -195,9 +197,18 @@ FigureReport writePlannerBench(const std::string& out_dir, const PlannerBench& b
   }
   g << "\nset output\n";
   FigureReport report =
-      runGnuplotScript(dir, out_dir, "planner_paths.gp", g.str(), {"planner_paths.png"});
+      runGnuplotScript(dir, folder.path(), "planner_paths.gp", g.str(), {"planner_paths.png"});
   files->insert(files->end(), report.files.begin(), report.files.end());
+  folder.commit();
   return report;
 }
+
+FigureReport writePlannerBench(const std::string& out_dir, const PlannerBench& b,
+                               const std::vector<BenchWorld>& worlds, bool figure,
+                               std::vector<std::string>* files) {
+  io::ResultFolder folder(out_dir, kPlannerBenchCommand);
+  return writePlannerBench(folder, b, worlds, figure, files);
+}
+
 
 }  // namespace quadtrack::app

@@ -199,18 +199,14 @@ nlohmann::json walkSummary(const WalkInputs& inputs, const WalkOutcome& o,
   return s;
 }
 
-WrittenWalk writeWalk(const WalkInputs& inputs, const WalkOutcome& o, const std::string& out_dir,
+WrittenWalk writeWalk(const WalkInputs& inputs, const WalkOutcome& o, io::ResultFolder& folder,
                       bool draw_figures, const WalkAnimator& animator, const WalkExtras& extras) {
-  io::ensureDirectory(out_dir);
-  for (const std::string& name : extras.stale_names) std::remove(io::joinPath(out_dir, name).c_str());
-  for (const std::string& name : walkFileNames()) std::remove(io::joinPath(out_dir, name).c_str());
-  for (const std::string& name : walkFigureNames())
-    std::remove(io::joinPath(out_dir, name).c_str());
+  // Everything goes into the staging folder and is named by its final path.
+  const std::string& dir = folder.dir();
   WrittenWalk written;
   const auto put = [&](const std::string& name, const std::string& content) {
-    const std::string path = io::joinPath(out_dir, name);
-    io::writeFileAtomic(path, content);
-    written.files.push_back(path);
+    io::writeFileAtomic(folder.file(name), content);
+    written.files.push_back(folder.finalFile(name));
   };
   const RobotDescription& r = inputs.robot;
   put("body.csv", io::bodyCsv(r, o.walk));
@@ -218,20 +214,19 @@ WrittenWalk writeWalk(const WalkInputs& inputs, const WalkOutcome& o, const std:
   put("joints.csv", io::jointsCsv(r, o.walk));
   put("footholds.csv", io::footholdsCsv(r, o.walk));
   if (draw_figures) {
-    const std::string dir = fs::absolute(out_dir).lexically_normal().string();
-    io::ensureDirectory(io::joinPath(dir, "plot"));
-    io::writeFileAtomic(io::joinPath(dir, "plot/walk_path.dat"), pathDat(o.plan.path_W));
-    io::writeFileAtomic(io::joinPath(dir, "plot/walk_support.dat"),
+    io::ensureDirectory(folder.file("plot"));
+    io::writeFileAtomic(folder.file("plot/walk_path.dat"), pathDat(o.plan.path_W));
+    io::writeFileAtomic(folder.file("plot/walk_support.dat"),
                         polygonsDat(liftPolygons(o.walk.schedule)));
-    io::writeFileAtomic(io::joinPath(dir, "plot/walk_footholds.dat"),
-                        footholdsDat(o.walk.schedule));
-    io::writeFileAtomic(io::joinPath(dir, "plot/walk_com.dat"), comDat(o.walk));
+    io::writeFileAtomic(folder.file("plot/walk_footholds.dat"), footholdsDat(o.walk.schedule));
+    io::writeFileAtomic(folder.file("plot/walk_com.dat"), comDat(o.walk));
     written.figures =
-        runGnuplotScript(dir, out_dir, "walk.gp", script(inputs, o), walkFigureNames());
+        runGnuplotScript(dir, folder.path(), "walk.gp", script(inputs, o), walkFigureNames());
     written.files.insert(written.files.end(), written.figures.files.begin(),
                          written.figures.files.end());
     if (animator) {
-      written.animation = animator(io::joinPath(out_dir, kWalkAnimationName), inputs, o);
+      written.animation = animator(folder.file(kWalkAnimationName), inputs, o);
+      written.animation.file = folder.finalName(written.animation.file);
       if (written.animation.written) written.files.push_back(written.animation.file);
     } else {
       written.animation.error = "not built (the animation needs QUADTRACK_WITH_VISION: OpenCV)";
@@ -241,13 +236,20 @@ WrittenWalk writeWalk(const WalkInputs& inputs, const WalkOutcome& o, const std:
     written.animation.error = "not requested (--no-figures)";
   }
   if (extras.write) {
-    const std::vector<std::string> files = extras.write(out_dir, draw_figures);
-    written.files.insert(written.files.end(), files.begin(), files.end());
+    for (const std::string& f : extras.write(dir, draw_figures))
+      written.files.push_back(folder.finalName(f));
   }
   written.summary = walkSummary(inputs, o, &written.figures, &written.animation);
   written.summary["walk"].update(extras.walk_fields);
   put("summary.json", written.summary.dump(2) + "\n");
+  folder.commit();
   return written;
+}
+
+WrittenWalk writeWalk(const WalkInputs& inputs, const WalkOutcome& o, const std::string& out_dir,
+                      bool draw_figures, const WalkAnimator& animator, const WalkExtras& extras) {
+  io::ResultFolder folder(out_dir, kWalkCommand);
+  return writeWalk(inputs, o, folder, draw_figures, animator, extras);
 }
 
 }  // namespace quadtrack::app

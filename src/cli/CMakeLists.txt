@@ -1,7 +1,7 @@
 # The command line: a library (tested in-process) and the `quadtrack` binary.
 # Each component's commands are one file here, registered by cli.cpp when the
 # component is built (QUADTRACK_WITH_<COMPONENT>).
-add_library(quadtrack_cli STATIC cli.cpp cmd_core.cpp cmd_walk.cpp cmd_schema.cpp)
+add_library(quadtrack_cli STATIC cli.cpp cmd_core.cpp cmd_walk.cpp cmd_schema.cpp outputs.cpp)
 target_compile_options(quadtrack_cli PRIVATE ${QUADTRACK_WARNINGS})
 target_include_directories(quadtrack_cli PUBLIC ${PROJECT_SOURCE_DIR})
 # Every built layer the CLI uses (cmake/layers.json).

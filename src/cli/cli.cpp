@@ -1,5 +1,7 @@
 #include "src/cli/cli.hpp"
 
+#include <cerrno>
+#include <cstdlib>
 #include <iostream>
 #include <optional>
 
@@ -76,6 +78,16 @@ std::string givenValueError(const CLI::App& app, const std::string& command) {
       if (type == "TEXT" && value.empty()) return flag + "a path or text, found ''";
       if (type == "UINT" && value.find('-') != std::string::npos)
         return flag + "an integer >= 0, found '" + value + "'";
+      // CLI11 reads integers with strtoull/strtoll, which clamp what does not
+      // fit to the largest value without a word: refused, not clamped.
+      if (type == "UINT" || type == "INT") {
+        errno = 0;
+        if (type == "UINT") (void)std::strtoull(value.c_str(), nullptr, 0);
+        else (void)std::strtoll(value.c_str(), nullptr, 0);
+        if (errno == ERANGE)
+          return flag + (type == "UINT" ? "an integer in [0, 2^64 - 1]" : "an integer in [-2^63, 2^63 - 1]") +
+                 ", found '" + value + "'";
+      }
     }
   }
   for (const CLI::App* sub : app.get_subcommands()) {
@@ -87,17 +99,7 @@ std::string givenValueError(const CLI::App& app, const std::string& command) {
 
 }  // namespace
 
-int runCli(int argc, const char* const* argv, std::ostream& out, std::ostream& err) {
-  CLI::App app{"quadtrack: ceiling camera to joint commands for a crab-gait quadruped, after "
-               "'Path Tracking Controller of Quadruped Robot for Obstacle Avoidance Using "
-               "Potential Functions Method'. All quantities in SI units (m, rad, s).",
-               "quadtrack"};
-  app.require_subcommand(1);
-  app.set_version_flag("--version", "quadtrack 0.1.0");
-
-  std::optional<Action> chosen;
-  Registry registry{app, [&chosen](Action action) { chosen = std::move(action); }, {}, {}, {},
-                    io::inputFormats()};
+void registerCommands(Registry& registry) {
   registerCoreCommands(registry);
   registerWalkCommands(registry);
 #ifdef QUADTRACK_WITH_VISION
@@ -119,6 +121,20 @@ int runCli(int argc, const char* const* argv, std::ostream& out, std::ostream& e
   registerPhysicsUnavailable(registry);
 #endif
   registerSchemaCommand(registry);
+}
+
+int runCli(int argc, const char* const* argv, std::ostream& out, std::ostream& err) {
+  CLI::App app{"quadtrack: ceiling camera to joint commands for a crab-gait quadruped, after "
+               "'Path Tracking Controller of Quadruped Robot for Obstacle Avoidance Using "
+               "Potential Functions Method'. All quantities in SI units (m, rad, s).",
+               "quadtrack"};
+  app.require_subcommand(1);
+  app.set_version_flag("--version", "quadtrack 0.1.0");
+
+  std::optional<Action> chosen;
+  Registry registry{app, [&chosen](Action action) { chosen = std::move(action); }, {}, {}, {},
+                    io::inputFormats()};
+  registerCommands(registry);
 
   Streams streams{out, err};
   try {

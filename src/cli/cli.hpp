@@ -75,6 +75,45 @@ struct WalkExtension {
   std::function<void(const app::WalkInputs&)> check;
   std::function<std::optional<WalkAddition>(const app::WalkInputs&, const app::WalkOutcome&, bool figures)> run;
   std::vector<std::string> file_names;  ///< removed by a walk that does not write them
+  /// The input files of the extension's options (checked apart from --out).
+  std::function<std::vector<io::PathArg>()> inputs;
+};
+
+/// What an output flag names (docs/commands/outputs.md): a results folder
+/// (io::ResultFolder), a single file (io::OutputFile), or a journal that a
+/// rerun resumes from (tune --checkpoint: appended as the job goes, locked).
+enum class OutputKind { kFolder, kFile, kJournal };
+
+/// An output flag of a registered command, with a quick run of the command
+/// that writes it. The output contract test (tests/cli/output_contract_test.cpp)
+/// runs the hostile-output matrix and the kill test on every one, so a
+/// command's outputs are declared here (addOutput), never only added as options.
+struct OutputFlag {
+  std::string command;  ///< "walk", "export mjcf"
+  std::string flag;     ///< "--out"
+  OutputKind kind = OutputKind::kFolder;
+  /// A file output's extension (".xml"): the quick run's file is named with it.
+  std::string extension;
+  /// Arguments after the command for a quick run that writes the output:
+  /// "{out}" is the output's path; "@path" an input file or folder of the
+  /// repository, "@{prep}/name" one that `prepare` made (the tests work on
+  /// copies, in the folder the run starts in); "{ipc}" a new ipc:// endpoint.
+  std::vector<std::string> example;
+  /// Arguments appended for a second, different result of the same command.
+  std::vector<std::string> variant;
+  /// A name for this example when a flag has several (walk --physics).
+  std::string label;
+  /// The quick run's exit code: 0, or what its report says (serve on a
+  /// recording that ends exits 1, camera_ended, with its log written).
+  int exit_code = 0;
+  /// A results-writing run worth killing: the contract test kills it with
+  /// SIGKILL at 20 random instants (the others get the matrix only, their
+  /// write being one rename after the work).
+  bool kill_test = false;
+  /// quadtrack runs (all their arguments; "{prep}" a new folder, "@path" a
+  /// repository file, "{ipc}" an endpoint) that make the example's inputs
+  /// first, in order; empty: none.
+  std::vector<std::vector<std::string>> prepare;
 };
 
 /// Each capability registers its subcommands; `select` is how a subcommand
@@ -89,7 +128,28 @@ struct Registry {
   std::vector<WalkExtension> walk_extensions;
   /// The YAML input formats (`quadtrack schema`): io's, and those a component adds.
   std::vector<io::InputFormat> input_formats;
+  /// Every output flag of the registered commands (addOutput).
+  std::vector<OutputFlag> outputs = {};
 };
+
+/// The command path of `cmd` below the top ("export mjcf").
+std::string commandPath(const CLI::App* cmd);
+
+/// Adds the output option `flag` of `cmd` (storing into `value`) and declares
+/// it with its quick run (OutputFlag::example and the rest, command and flag
+/// filled in). Returns the option.
+CLI::Option* addOutput(Registry& registry, CLI::App* cmd, const std::string& flag,
+                       std::string& value, const std::string& help, OutputFlag declared);
+/// One more quick run of an output already added (a variant such as --physics).
+void declareOutput(Registry& registry, CLI::App* cmd, const std::string& flag,
+                   OutputFlag declared);
+
+/// Every output flag of the commands this build registers.
+std::vector<OutputFlag> registeredOutputs();
+/// The options of this build named as outputs are (--out, --log, --overlay,
+/// --commands, --truth, --checkpoint) that no addOutput declared, as "command flag": the contract
+/// test fails on any, so that an output cannot be added around it.
+std::vector<std::string> undeclaredOutputOptions();
 
 /// Library errors name struct fields (ParamError::key); a command's flags for them.
 using FlagMap = std::map<std::string, std::string>;
@@ -130,6 +190,9 @@ void registerPhysicsCommands(Registry& registry);
 void registerPhysicsUnavailable(Registry& registry);
 /// calibrate leg, simulate measurements, scenarios generate, tune planner, tune controller (tune/)
 void registerTuneCommands(Registry& registry);
+
+/// Every capability's commands, those of the components built.
+void registerCommands(Registry& registry);
 
 int runCli(int argc, const char* const* argv, std::ostream& out, std::ostream& err);
 

@@ -63,7 +63,17 @@ void registerSim(Registry& registry) {
   c->add_option("--frame-rate", o->p.frame_rate_hz, "Camera frames per simulated second [Hz]")->capture_default_str();
   c->add_option("--speed", o->p.speed, "Simulated seconds per real second (paced runs)")->capture_default_str();
   c->add_option("--duration", o->p.duration_s, "Simulated walk time at most [s]")->capture_default_str();
-  c->add_option("--out", o->p.out_dir, "Folder for camera.mp4 and poses.csv (the true poses)");
+  const std::vector<std::string> sim_quick = {
+      "--scenario", "@examples/config/short_walk.yaml", "--camera",
+      "@examples/config/ceiling_camera.yaml", "--bind", "{ipc}", "--duration", "0.3", "--speed", "100"};
+  {
+    OutputFlag f;
+    f.example = sim_quick;
+    f.example.insert(f.example.end(), {"--out", "{out}"});
+    f.variant = {"--noise", "2"};
+    f.kill_test = true;
+    addOutput(registry, c, "--out", o->p.out_dir, "Folder for camera.mp4 and poses.csv (the true poses)", f);
+  }
   c->add_option("--renderer", o->p.renderer,
                 "The camera: synthetic (the vision renderer) or mujoco (MuJoCo's lit arena)")->capture_default_str();
   c->callback([o, &registry] {
@@ -72,6 +82,8 @@ void registerSim(Registry& registry) {
       const physics::PhysicsParams physics = o->robot.empty() ? physics::PhysicsParams{} : physics::loadPhysicsParams(o->robot);
       o->p.link = o->link();
       o->p.camera.seed = o->seed;
+      o->p.inputs = {{"--scenario", o->scenario}, {"--camera", o->camera}, {"--robot", o->robot},
+                     {"--palette", o->palette}};
       const Scenario scenario = io::loadScenario(o->scenario);
       const vision::CameraModel camera = vision::loadCamera(o->camera);
       const vision::Palette palette = o->loadPalette();
@@ -118,7 +130,20 @@ void registerServe(Registry& registry) {
   c->add_option("--camera-size", o->size, "The device's image size W H [px]")->expected(2);
   c->add_option("--camera-fps", o->p.camera_fps, "The device's frame rate [Hz]");
   c->add_option("--status", o->p.status, "Endpoint to bind for status clients (status out, stop in)");
-  c->add_option("--log", o->p.log_dir, "Folder for the log: frames, estimates, commands, events");
+  {
+    // A recording of sim's camera, served offline: the video ends, so the
+    // walk ends by camera_ended (exit 1) with its log written.
+    OutputFlag f;
+    f.prepare = {{"sim", "--scenario", "@examples/config/short_walk.yaml", "--camera",
+                  "@examples/config/ceiling_camera.yaml", "--bind", "{ipc}", "--duration", "0.3",
+                  "--speed", "100", "--out", "{prep}/rec"}};
+    f.example = {"--video", "@{prep}/rec/camera.mp4", "--camera", "@examples/config/ceiling_camera.yaml",
+                 "--dry-run", "--as-fast-as-possible", "--log", "{out}"};
+    f.variant = {"--step", "0.03"};
+    f.exit_code = kExitFailure;
+    f.kill_test = true;
+    addOutput(registry, c, "--log", o->p.log_dir, "Folder for the log: frames, estimates, commands, events", f);
+  }
   c->add_flag("--dry-run", o->p.dry_run, "No robot: commands only logged (with --video or --camera-device)");
   c->add_option("--robot-timeout", o->p.robot_timeout_s, "Wait this long for a silent robot [s]")->capture_default_str();
   c->callback([o, &registry] {
@@ -148,7 +173,20 @@ void registerReplay(Registry& registry) {
   addCommon(c, *o);
   addPilot(c, o->planner, o->step_r, o->replan_every);
   c->add_option("dir", o->dir, "The folder serve --log wrote")->required();
-  c->add_option("--commands", o->commands, "Where to write the commands (commands.csv's format)")->required();
+  {
+    OutputFlag f;
+    f.kind = OutputKind::kFile;
+    f.extension = ".csv";
+    f.prepare = {{"sim", "--scenario", "@examples/config/short_walk.yaml", "--camera",
+                  "@examples/config/ceiling_camera.yaml", "--bind", "{ipc}", "--duration", "0.3",
+                  "--speed", "100", "--out", "{prep}/rec"},
+                 {"serve", "--video", "{prep}/rec/camera.mp4", "--camera",
+                  "@examples/config/ceiling_camera.yaml", "--dry-run", "--as-fast-as-possible",
+                  "--log", "{prep}/log"}};
+    f.example = {"@{prep}/log", "--camera", "@examples/config/ceiling_camera.yaml", "--commands", "{out}"};
+    addOutput(registry, c, "--commands", o->commands, "Where to write the commands (commands.csv's format)", f)
+        ->required();
+  }
   c->callback([o, &registry] {
     registry.select([o](Streams& s) {
       const RobotDescription d = o->description();

@@ -6,6 +6,7 @@
 #include <ctime>
 #include <opencv2/imgproc.hpp>
 
+#include "quadtrack/common/bounds.hpp"
 #include "quadtrack/common/param_error.hpp"
 #include "quadtrack/gait/crab_steps.hpp"
 #include "quadtrack/physics/walk_physics.hpp"
@@ -54,11 +55,24 @@ double cpuSeconds() { return static_cast<double>(std::clock()) / CLOCKS_PER_SEC;
 }  // namespace
 
 void validate(const ClosedLoopParams& p) {
-  requirePositive("--frame-rate", p.frame_rate_hz);
+  requireFrameRate("--frame-rate", p.frame_rate_hz);
   if (p.replan_every <= 0)
     throw ParamError("--replan-every", "a number of crab steps > 0", std::to_string(p.replan_every));
   requireNonNegative("--noise", p.camera.noise_sigma);
   requirePositive("replan_threshold", p.replan_threshold_m);
+}
+
+void requireCameraSees(const vision::CameraModel& camera, const Scenario& scenario) {
+  const double margin_px = 4.0;
+  const auto sees = [&](const Eigen::Vector2d& p_W) {
+    const auto px = vision::floorToPixel(camera, p_W);
+    return px && px->x() >= margin_px && px->y() >= margin_px &&
+           px->x() <= camera.width_px - 1 - margin_px && px->y() <= camera.height_px - 1 - margin_px;
+  };
+  if (!sees(scenario.start_W))
+    throw ParamError("--camera", "a camera that sees the start", "start outside the image");
+  if (!sees(scenario.goal_W))
+    throw ParamError("--camera", "a camera that sees the goal", "goal outside the image");
 }
 
 ClosedLoopResult runClosedLoop(const RobotDescription& description, const physics::PhysicsParams& physics_params,
@@ -73,12 +87,8 @@ ClosedLoopResult runClosedLoop(const RobotDescription& description, const physic
   for (std::size_t i = 0; i < scenario.obstacles.size(); ++i)
     if (std::find(moving_index.begin(), moving_index.end(), static_cast<int>(i)) == moving_index.end())
       fixed.push_back(scenario.obstacles[i]);
+  requireCameraSees(camera_model, scenario);
   CeilingCamera camera(camera_model, palette, fixed, scenario.goal_W, moving, params.camera);
-  const double margin_px = 4.0;
-  if (!camera.sees(scenario.start_W, margin_px))
-    throw ParamError("--camera", "a camera that sees the start", "start outside the image");
-  if (!camera.sees(scenario.goal_W, margin_px))
-    throw ParamError("--camera", "a camera that sees the goal", "goal outside the image");
 
   physics::Simulation sim(robot);
   std::vector<Eigen::Vector3d> home;

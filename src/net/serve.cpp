@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cmath>
 #include <fstream>
+#include <memory>
 #include <opencv2/videoio.hpp>
 #include <optional>
 #include <sstream>
@@ -69,13 +70,16 @@ struct Frame {
 // The log (--log DIR): frames.mkv (FFV1, lossless, so that replay sees the
 // same pixels), frames.csv, commands.csv, estimates.csv, events.csv; each
 // written as the run goes.
+// The log is a results folder (docs/commands/outputs.md): its files are
+// streamed into the staging folder as the run goes and put in place whole
+// when it ends (commit), so a killed serve leaves the earlier log as it was.
 class Log {
  public:
-  explicit Log(const std::string& dir) {
+  Log(const std::string& dir, const std::vector<io::PathArg>& inputs) {
     if (dir.empty()) return;
-    io::ensureDirectory(dir);
-    dir_ = dir;
-    frames_.open(io::joinPath(dir, "frames.csv"));
+    folder_ = std::make_unique<io::ResultFolder>(io::PathArg{"--log", dir}, kServeCommand, inputs);
+    dir_ = folder_->dir();
+    frames_.open(io::joinPath(dir_, "frames.csv"));
     frames_ << "sequence,stamp_s,period_s\n";
     commands_.open(io::joinPath(dir, "commands.csv"));
     estimates_.open(io::joinPath(dir, "estimates.csv"));
@@ -115,6 +119,16 @@ class Log {
     if (on()) events_ << io::exactNumber(stamp_s) << ',' << what << '\n' << std::flush;
   }
   const std::string& error() const { return error_; }
+  /// Closes the streams and puts the log in place.
+  void commit() {
+    if (!folder_) return;
+    if (video_.isOpened()) video_.release();
+    for (std::ofstream* f : {&frames_, &commands_, &estimates_, &events_}) {
+      f->close();
+      if (f->fail() && error_.empty()) error_ = "a log file could not be written in full";
+    }
+    folder_->commit();
+  }
 
   static void writeCommands(std::ofstream& out, const std::vector<JointCommandMsg>& cs) {
     if (!out.is_open()) return;
@@ -128,6 +142,7 @@ class Log {
   }
 
  private:
+  std::unique_ptr<io::ResultFolder> folder_;
   std::string dir_, error_;
   cv::VideoWriter video_;
   std::ofstream frames_, commands_, estimates_, events_;
@@ -249,7 +264,7 @@ ServeSummary runServe(const RobotDescription& description, const vision::CameraM
   DecoderLimits limits;
   limits.legs = description.robot.legs.size();
   Decoder robot_decoder(limits), status_decoder;
-  Log log(params.log_dir);
+  Log log(params.log_dir, {{"--video", params.video}});
   LatencyHistogram latency;
   ServeSummary out;
   const std::uint64_t session = newSession();
@@ -376,6 +391,7 @@ ServeSummary runServe(const RobotDescription& description, const vision::CameraM
   out.bad_messages.duplicated += sd.duplicated;
   out.bad_messages.out_of_order += sd.out_of_order;
   out.robot_restarts = restarts;
+  log.commit();
   out.log_error = log.error();
   return out;
 }
@@ -385,14 +401,14 @@ ServeSummary runReplay(const RobotDescription& description, const vision::Camera
                        const std::string& commands_out) {
   const std::string frames_csv = io::joinPath(log_dir, "frames.csv");
   const std::string video_path = io::joinPath(log_dir, "frames.mkv");
-  std::ifstream csv(frames_csv);
-  if (!csv) throw io::InputError(frames_csv, "", "a serve log's frames.csv", "no readable file");
+  io::OutputFile commands_file({"--commands", commands_out}, kReplayCommand, {{"dir", log_dir}});
+  std::istringstream csv(io::readInputFile(frames_csv, "a serve log's frames.csv"));
   cv::VideoCapture video;
   struct stat st {};
   if (::stat(video_path.c_str(), &st) != 0 || !video.open(video_path))
     throw io::InputError(video_path, "", "a serve log's frames.mkv", "no readable video");
   Pilot pilot(description, camera, palette, params);
-  std::ofstream commands(commands_out);
+  std::ofstream commands(commands_file.stagingPath());
   if (!commands) throw io::InputError(commands_out, "", "a file that can be written", "cannot open it");
   std::string line;
   std::getline(csv, line);  // header
@@ -413,6 +429,9 @@ ServeSummary runReplay(const RobotDescription& description, const vision::Camera
     Log::writeCommands(commands, o.commands);
     latency.add(msBetween(t0, Clock::now()));
   }
+  commands.close();
+  if (commands.fail()) throw io::InputError(commands_out, "cannot write file: a write failed");
+  commands_file.commit();
   finishSummary(out, pilot, params.stop_distance_m);
   out.latency = latency.stats();
   return out;

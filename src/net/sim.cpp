@@ -4,10 +4,12 @@
 #include <cmath>
 #include <deque>
 #include <fstream>
+#include <memory>
 #include <opencv2/videoio.hpp>
 #include <sstream>
 #include <thread>
 
+#include "quadtrack/common/bounds.hpp"
 #include "quadtrack/common/param_error.hpp"
 #include "quadtrack/io/files.hpp"
 #include "quadtrack/net/transport.hpp"
@@ -25,16 +27,19 @@ double secondsSince(Clock::time_point t0) { return std::chrono::duration<double>
 constexpr std::size_t kMaxPending = 1000;
 
 // --out: the camera as a video and the true poses, one row per frame, written
-// as the run goes (nothing held in memory).
+// as the run goes (nothing held in memory) into a results folder's staging
+// folder, put in place whole when the run ends (docs/commands/outputs.md).
 class Recorder {
  public:
-  Recorder(const std::string& dir, double fps, const cv::Size& size, std::size_t legs) {
+  Recorder(const std::string& dir, const std::vector<io::PathArg>& inputs, double fps,
+           const cv::Size& size, std::size_t legs) {
     if (dir.empty()) return;
-    io::ensureDirectory(dir);
-    video_path_ = io::joinPath(dir, "camera.mp4");
+    folder_ = std::make_unique<io::ResultFolder>(io::PathArg{"--out", dir}, kSimCommand, inputs);
+    video_path_ = folder_->file("camera.mp4");
     video_.open(video_path_, cv::VideoWriter::fourcc('m', 'p', '4', 'v'), fps, size);
-    if (!video_.isOpened()) error_ = "OpenCV's VideoWriter cannot open " + video_path_ + " (mp4v)";
-    poses_.open(io::joinPath(dir, "poses.csv"));
+    if (!video_.isOpened())
+      error_ = "OpenCV's VideoWriter cannot open " + folder_->finalFile("camera.mp4") + " (mp4v)";
+    poses_.open(folder_->file("poses.csv"));
     // last_command_s: when the last command arrived (sim time), empty before the first.
     poses_ << "t_s,x_m,y_m,yaw_rad,com_x_m,com_y_m,com_z_m,holding,last_command_s";
     for (std::size_t i = 0; i < legs; ++i)
@@ -53,8 +58,17 @@ class Recorder {
     poses_ << '\n' << std::flush;
   }
   const std::string& error() const { return error_; }
+  /// Closes the streams and puts the folder in place.
+  void commit() {
+    if (!folder_) return;
+    if (video_.isOpened()) video_.release();
+    poses_.close();
+    if (poses_.fail() && error_.empty()) error_ = "poses.csv could not be written in full";
+    folder_->commit();
+  }
 
  private:
+  std::unique_ptr<io::ResultFolder> folder_;
   std::string video_path_, error_;
   cv::VideoWriter video_;
   std::ofstream poses_;
@@ -63,7 +77,7 @@ class Recorder {
 }  // namespace
 
 void validate(const SimParams& p) {
-  requirePositive("--frame-rate", p.frame_rate_hz);
+  requireFrameRate("--frame-rate", p.frame_rate_hz);
   requirePositive("--speed", p.speed);
   requirePositive("--duration", p.duration_s);
   requireNonNegative("--noise", p.camera.noise_sigma);
@@ -97,7 +111,8 @@ SimSummary runSim(const RobotDescription& description, const physics::PhysicsPar
   DecoderLimits limits;
   limits.legs = legs;
   Decoder decoder(limits);
-  Recorder recorder(params.out_dir, params.frame_rate_hz, cv::Size(camera.width_px, camera.height_px), legs);
+  Recorder recorder(params.out_dir, params.inputs, params.frame_rate_hz,
+                    cv::Size(camera.width_px, camera.height_px), legs);
 
   SimSummary out;
   const std::uint64_t session = newSession();
@@ -223,6 +238,7 @@ SimSummary runSim(const RobotDescription& description, const physics::PhysicsPar
   out.simulated_time_s = t;
   const double wall = secondsSince(wall0);
   out.real_time_factor = wall > 0 ? t / wall : 0.0;
+  recorder.commit();
   out.out_error = recorder.error();
   return out;
 }

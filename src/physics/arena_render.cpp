@@ -1,4 +1,5 @@
 #include "quadtrack/physics/arena_render.hpp"
+#include "quadtrack/physics/simulation.hpp"
 
 #include <EGL/egl.h>
 #include <EGL/eglext.h>
@@ -290,6 +291,7 @@ ArenaRenderer::ArenaRenderer(const ArenaSpec& spec) : impl_(std::make_unique<Imp
   if (mj_makeEmptyFileVFS(&vfs, file, static_cast<int>(xml.size())) != 0)
     throw std::runtime_error("arena rendering: MuJoCo's virtual file system is full");
   std::memcpy(vfs.filedata[vfs.nfile - 1], xml.data(), xml.size());
+  routeMujocoMessages();
   r.m = mj_loadXML(file, &vfs, error, sizeof error);
   mj_deleteVFS(&vfs);
   if (!r.m) throw std::runtime_error(std::string("arena rendering: MuJoCo refused the model: ") + error);

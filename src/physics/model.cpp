@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "quadtrack/common/param_error.hpp"
+#include "quadtrack/io/text.hpp"
 
 namespace quadtrack::physics {
 namespace {
@@ -87,6 +88,11 @@ void validate(const PhysicsRobot& robot) {
     const std::string key = "hips[" + std::to_string(i) + "]";
     if (leg.name.empty() || !names.insert(leg.name).second)
       throw ParamError(key + ".name", "a unique non-empty name", "'" + leg.name + "'");
+    // MJCF is XML 1.0, which cannot hold a control character even escaped
+    // (docs/formats.md#names); markup characters are escaped (mjcfModel).
+    if (const auto bad = io::controlCharacterOffset(leg.name))
+      throw ParamError(key + ".name", "a name without control characters",
+                       io::byteAt(leg.name, *bad));
     if (!(leg.R_BH.transpose() * leg.R_BH).isIdentity(1e-9) || leg.R_BH.determinant() < 0)
       throw ParamError(key + ".mounting", "a rotation", "a matrix that is not one");
     validate(leg.leg);
@@ -156,8 +162,8 @@ std::string mjcfModel(const PhysicsRobot& robot, double floor_size_m) {
     const std::vector<LinkFrame> frames = linkFrames(leg);
     std::string indent = "      ";
     for (int k = 0; k < 3; ++k) {
-      const std::string link = leg.name + "_link" + std::to_string(k + 1);
-      const std::string joint = leg.name + "_q" + std::to_string(k + 1);
+      const std::string link = io::xmlAttribute(leg.name + "_link" + std::to_string(k + 1));
+      const std::string joint = io::xmlAttribute(leg.name + "_q" + std::to_string(k + 1));
       x << indent << "<body name=\"" << link << "\" pos=\"" << vec(frames[k].pos) << "\" quat=\""
         << quat(frames[k].R) << "\">\n"
         << indent << "  <joint name=\"" << joint << "\" type=\"hinge\" axis=\"0 0 1\" range=\""
@@ -169,7 +175,7 @@ std::string mjcfModel(const PhysicsRobot& robot, double floor_size_m) {
         << num(r) << "\" mass=\""
         << num(p.link_mass_kg(k)) << "\" rgba=\".9 .6 .2 1\"/>\n";
       if (k == 2)
-        x << indent << "  <geom name=\"" << leg.name << "_foot\" type=\"sphere\" pos=\""
+        x << indent << "  <geom name=\"" << io::xmlAttribute(leg.name + "_foot") << "\" type=\"sphere\" pos=\""
           << num(leg.leg.a_m(2)) << " 0 0\" size=\"" << num(p.foot_radius_m) << "\" mass=\""
           << num(p.foot_mass_kg) << "\" rgba=\".1 .1 .1 1\"/>\n";
       indent += "  ";
@@ -189,7 +195,7 @@ std::string mjcfModel(const PhysicsRobot& robot, double floor_size_m) {
   // each be limited, their sum not).
   for (const PhysicsLeg& leg : robot.legs)
     for (int k = 0; k < 3; ++k) {
-      const std::string joint = leg.name + "_q" + std::to_string(k + 1);
+      const std::string joint = io::xmlAttribute(leg.name + "_q" + std::to_string(k + 1));
       const double tau = robot.servos.max_torque_N_m(k);
       x << "    <general name=\"" << joint << "_servo\" joint=\"" << joint
         << "\" gaintype=\"fixed\" gainprm=\"" << num(p.kp_N_m_rad) << "\" biastype=\"affine\" biasprm=\"0 "

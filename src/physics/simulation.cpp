@@ -3,7 +3,10 @@
 #include <mujoco/mujoco.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <stdexcept>
 
@@ -24,7 +27,36 @@ int requireId(const mjModel* m, int type, const std::string& name) {
   return id;
 }
 
+// MuJoCo prints its warnings on stdout (37 000 lines of "Nan, Inf or huge
+// value in QACC" in 10 s for a diverging model) and its errors too, then
+// exits: stdout is the commands' report, so both go to stderr, warnings a few
+// times only (the step loop refuses a diverging simulation itself).
+constexpr int kWarningsShown = 5;
+
+void warningToStderr(const char* message) {
+  static std::atomic<int> shown{0};
+  const int n = shown.fetch_add(1);
+  if (n < kWarningsShown) std::fprintf(stderr, "quadtrack: MuJoCo warning: %s\n", message);
+  else if (n == kWarningsShown) std::fprintf(stderr, "quadtrack: (further MuJoCo warnings not shown)\n");
+}
+
+[[noreturn]] void errorToStderr(const char* message) {
+  // MuJoCo's error handler must not return, and an exception may not cross its C frames.
+  std::fprintf(stderr, "quadtrack: error: MuJoCo: %s\n", message);
+  std::fflush(stderr);
+  std::_Exit(1);
+}
+
 }  // namespace
+
+void routeMujocoMessages() {
+  static const bool routed = [] {
+    mju_user_warning = &warningToStderr;
+    mju_user_error = &errorToStderr;
+    return true;
+  }();
+  (void)routed;
+}
 
 struct Simulation::Impl {
   mjModel* m = nullptr;
@@ -53,6 +85,7 @@ double SimState::yaw_rad() const {
 
 Simulation::Simulation(const PhysicsRobot& robot)
     : robot_(robot), mjcf_(mjcfModel(robot)), impl_(std::make_unique<Impl>()) {
+  routeMujocoMessages();
   // MuJoCo 2.2 reads XML from a file or from its virtual file system (mjVFS, ~2 MB: on the heap).
   auto vfs = std::make_unique<mjVFS>();
   mj_defaultVFS(vfs.get());
@@ -124,7 +157,15 @@ void Simulation::command(const std::vector<Eigen::Vector3d>& q_rad,
 void Simulation::advanceTo(double t_end_s) {
   const double half_step = 0.5 * impl_->m->opt.timestep;
   do {
+    const double before_s = impl_->d->time;
     mj_step(impl_->m, impl_->d);
+    // On a bad acceleration MuJoCo resets the state to t = 0 and goes on:
+    // the walk would never reach t_end_s.
+    if (impl_->d->warning[mjWARN_BADQACC].number > 0)
+      throw std::runtime_error(
+          "MuJoCo: the simulation diverged at t = " + std::to_string(before_s) +
+          " s (NaN, inf or huge joint accelerations: check the robot file's masses, sizes and "
+          "servo gains against physics.timestep)");
   } while (impl_->d->time < t_end_s - half_step);
 }
 

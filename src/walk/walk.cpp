@@ -175,9 +175,17 @@ std::optional<ReachViolation> checkReach(const RobotDescription& d, const GaitSc
 WalkResult simulateWalk(const RobotDescription& d, const WalkPlan& plan,
                         const WalkOptions& options) {
   requirePositive("record_interval", options.record_interval_s);
+  requirePositive("max_duration", options.max_duration_s);
   WalkResult r;
   r.schedule = planGait(d, plan, options.allow_unstable);
   const GaitSchedule& s = r.schedule;
+  if (!(s.duration_s <= options.max_duration_s))
+    throw ParamError("max_duration",
+                     "a walk of at most " + formatNumber(options.max_duration_s) +
+                         " s of simulated time",
+                     "a plan of " + std::to_string(s.steps) + " crab steps in " +
+                         std::to_string(s.cycles) + " gait cycles taking " +
+                         formatNumber(s.duration_s) + " s");
   r.steps = s.steps;
   r.cycles = s.cycles;
   r.duration_s = s.duration_s;

@@ -68,3 +68,36 @@ TEST_CASE("a camera that does not see the start is bad input naming --camera") {
   CHECK(r.err.find("--camera") != std::string::npos);
   CHECK(r.err.find("start") != std::string::npos);
 }
+
+TEST_CASE("a frame rate no camera has is bad input naming --frame-rate, before any walk") {
+  const auto dir = test::freshDir("closed_loop_frame_rate");
+  for (const char* rate : {"1e9", "1e300", "0.001", "1e-9"}) {
+    const test::CliOutcome r =
+        test::cli({"walk", "--scenario", kData + "/../../examples/config/short_walk.yaml", "--robot",
+                   kData + "/physics/robot_physics.yaml", "--camera", kCamera, "--closed-loop",
+                   "--frame-rate", rate, "--out", dir.string(), "--no-figures"});
+    CHECK(r.code == 2);
+    CHECK(test::oneLine(r.err));
+    CHECK_MESSAGE(r.err.find("'--frame-rate': expected a frame rate in [1, 1000] Hz") != std::string::npos, r.err);
+  }
+  CHECK_FALSE(std::filesystem::exists(dir));
+}
+
+TEST_CASE("a goal the camera does not see is bad input naming --camera, found before the walk") {
+  const auto dir = test::freshDir("closed_loop_goal_unseen");
+  const auto scenario = (dir.parent_path() / "closed_loop_goal_unseen.yaml").string();
+  std::filesystem::create_directories(dir.parent_path());
+  {
+    std::ofstream f(scenario);
+    f << "start: [0, 0]\ngoal: [40, 0]\nobstacles: []\n"
+         "planner: {eta: 0.1, zeta: 1.0, q_star: 1.5, d_goal_star: 10.0, alpha: 0.01, epsilon: 1.0e-3, "
+         "max_iterations: 200000, goal_tolerance: 0.01, max_step: 0.05}\nsteps: {r: 0.02}\n";
+  }
+  const test::CliOutcome r =
+      test::cli({"walk", "--scenario", scenario, "--robot", kData + "/physics/robot_physics.yaml", "--camera",
+                 kCamera, "--closed-loop", "--out", dir.string(), "--no-figures"});
+  CHECK(r.code == 2);
+  CHECK(test::oneLine(r.err));
+  CHECK_MESSAGE(r.err.find("key '--camera': expected a camera that sees the goal") != std::string::npos, r.err);
+  CHECK_FALSE(std::filesystem::exists(dir));
+}

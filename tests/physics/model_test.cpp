@@ -2,9 +2,16 @@
 // masses, inertia, joint limits, friction and actuators, and its kinematics
 // are the DH legs' (eq. 9).
 #include <doctest/doctest.h>
+#include <fcntl.h>
+#include <unistd.h>
 
 #include <Eigen/Geometry>
 #include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <stdexcept>
 
 #include "physics/physics_fixtures.hpp"
 #include "quadtrack/common/param_error.hpp"
@@ -159,4 +166,53 @@ TEST_CASE("MuJoCo renders the robot offscreen without a display: the body's blue
   const std::size_t top = 3 * static_cast<std::size_t>(image.width / 2);
   CHECK(std::abs(int(image.rgb[top]) - int(image.rgb[top + 2])) < 30);
   MESSAGE(renderer.description());
+}
+
+TEST_CASE("hip names are data in the MJCF: markup is escaped, a control character is refused naming the key") {
+  PhysicsRobot robot = test::paperPhysicsRobot();
+  robot.legs[0].name = "fl\"/><body name=\"evil";
+  robot.legs[1].name = "a&b<c>'d";
+  // MuJoCo loads it (its parser would refuse the unescaped XML) and the
+  // bodies carry the names as given.
+  const Simulation sim(robot);
+  CHECK(sim.mjcf().find("name=\"fl&quot;/&gt;&lt;body name=&quot;evil_link1\"") != std::string::npos);
+  CHECK(sim.mjcf().find("<body name=\"evil") == std::string::npos);
+  robot = test::paperPhysicsRobot();
+  robot.legs[2].name = std::string("rl\nx");
+  CHECK_THROWS_WITH_AS(mjcfModel(robot),
+                       doctest::Contains("key 'hips[2].name': expected a name without control characters, "
+                                         "found byte 0x0A at offset 2"),
+                       ParamError);
+}
+
+TEST_CASE("a diverging simulation ends with an error, and MuJoCo's warnings never reach stdout") {
+  PhysicsRobot robot = test::paperPhysicsRobot();
+  robot.body.mass_kg = 1e308;  // a range the robot file refuses; here the engine's own guard
+  // stdout to a file for the while (MuJoCo printed its warnings there).
+  std::fflush(stdout);
+  const std::string captured =
+      (std::filesystem::temp_directory_path() / ("quadtrack_" + std::to_string(::getpid()) + "_stdout.txt")).string();
+  const int saved = ::dup(STDOUT_FILENO);
+  const int file = ::open(captured.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0600);
+  REQUIRE(file >= 0);
+  ::dup2(file, STDOUT_FILENO);
+  bool threw = false;
+  std::string what;
+  try {
+    Simulation sim(robot);
+    sim.advanceTo(0.05);
+  } catch (const std::runtime_error& e) {
+    threw = true;
+    what = e.what();
+  }
+  std::fflush(stdout);
+  ::dup2(saved, STDOUT_FILENO);
+  ::close(saved);
+  ::close(file);
+  std::ifstream in(captured);
+  const std::string printed((std::istreambuf_iterator<char>(in)), {});
+  std::remove(captured.c_str());
+  CHECK(threw);
+  CHECK_MESSAGE(what.find("MuJoCo: the simulation diverged") != std::string::npos, what);
+  CHECK_MESSAGE(printed.empty(), printed);
 }

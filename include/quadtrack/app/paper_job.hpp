@@ -11,6 +11,7 @@
 #include "quadtrack/app/figures.hpp"
 #include "quadtrack/gait/crab_steps.hpp"
 #include "quadtrack/io/config.hpp"
+#include "quadtrack/io/files.hpp"
 #include "quadtrack/paper/paper.hpp"
 
 namespace quadtrack::app {
@@ -58,6 +59,9 @@ constexpr const char* kRunCommand = "quadtrack run";
 WrittenRun writeRun(const RunInputs& inputs, const RunOutcome& outcome,
                     const std::string& out_dir, bool draw_figures,
                     const RunExtras& extras = {});
+/// The same into `folder`, made (checked and locked) before the work.
+WrittenRun writeRun(const RunInputs& inputs, const RunOutcome& outcome, io::ResultFolder& folder,
+                    bool draw_figures, const RunExtras& extras = {});
 
 /// The summary.json object: {"plan", "track", "paper_checks", "inputs", "figures"}.
 nlohmann::json runSummary(const RunInputs& inputs, const RunOutcome& outcome,

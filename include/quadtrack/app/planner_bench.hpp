@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "quadtrack/app/gnuplot.hpp"
+#include "quadtrack/io/files.hpp"
 #include "quadtrack/plan/scenario.hpp"
 
 namespace quadtrack::app {
@@ -63,10 +64,18 @@ std::string plannerBenchTable(const PlannerBench& bench);
 /// The JSON of `bench planners --json` (docs/schemas/bench-planners.schema.json).
 nlohmann::json plannerBenchJson(const PlannerBench& bench, const std::vector<BenchWorld>& worlds);
 
+/// The command whose results folder `bench planners --out` writes.
+constexpr const char* kPlannerBenchCommand = "quadtrack bench planners";
+
 /// Writes planners.csv (the table) and, with `figure`, planner_paths.png (with
-/// plot/planner_paths.gp, plot/planner_paths_<k>.dat) into out_dir; `files`
-/// gets the paths written. Throws io::InputError when the folder cannot be
-/// written; gnuplot trouble is reported.
+/// plot/planner_paths.gp, plot/planner_paths_<k>.dat) into the results
+/// folder and commits it; `files` gets the paths written, by their final
+/// names. Throws io::InputError when the folder cannot be written; gnuplot
+/// trouble is reported.
+FigureReport writePlannerBench(io::ResultFolder& folder, const PlannerBench& bench,
+                               const std::vector<BenchWorld>& worlds, bool figure,
+                               std::vector<std::string>* files);
+/// The same into a ResultFolder(out_dir, kPlannerBenchCommand) made now.
 FigureReport writePlannerBench(const std::string& out_dir, const PlannerBench& bench,
                                const std::vector<BenchWorld>& worlds, bool figure,
                                std::vector<std::string>* files);

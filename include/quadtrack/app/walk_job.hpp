@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "quadtrack/app/gnuplot.hpp"
+#include "quadtrack/io/files.hpp"
 #include "quadtrack/paper/paper.hpp"
 #include "quadtrack/plan/planner.hpp"
 #include "quadtrack/walk/default_robot.hpp"
@@ -23,6 +24,9 @@ struct WalkInputs {
   std::string scenario_source = "built-in: paper section V";
   std::string robot_source = "built-in: default robot (Tables II/III leg, X layout)";
   std::string robot_path;  // the robot file, empty for the built-in robot (its other sections)
+  /// The results' staging folder (io::ResultFolder::dir), where what a walk
+  /// streams (the closed loop's video) is written as it goes; empty: none.
+  std::string stream_dir;
 };
 
 struct WalkOutcome {
@@ -66,15 +70,25 @@ constexpr const char* kWalkAnimationName = "walk.mp4";
 /// and files it writes itself (after the walk's own, before summary.json).
 struct WalkExtras {
   nlohmann::json walk_fields = nlohmann::json::object();
-  /// Writes into out_dir (figures only when draw_figures); returns the paths
-  /// written. Empty: nothing to write.
+  /// Writes into out_dir, the staging folder (figures only when draw_figures);
+  /// returns the paths written. Empty: nothing to write.
   std::function<std::vector<std::string>(const std::string& out_dir, bool draw_figures)> write;
-  /// Names an earlier walk with the extension may have left (removed first).
+  /// Names an earlier walk with the extension may have left (a walk's folder
+  /// is written whole, so nothing is left of an earlier one; kept for callers).
   std::vector<std::string> stale_names;
 };
 
-/// Writes the folder. `animator` may be empty (no video capability built):
-/// the summary says so. Throws io::InputError when the folder cannot be written.
+/// The command whose results folder a walk writes (io::ResultFolder's marker).
+constexpr const char* kWalkCommand = "quadtrack walk";
+
+/// Writes the results into `folder` (its staging folder) and commits it: the
+/// files listed are named by their final paths. `animator` may be empty (no
+/// video capability built): the summary says so. Throws io::InputError when
+/// the folder cannot be written.
+WrittenWalk writeWalk(const WalkInputs& inputs, const WalkOutcome& outcome,
+                      io::ResultFolder& folder, bool draw_figures,
+                      const WalkAnimator& animator, const WalkExtras& extras = {});
+/// The same into a ResultFolder(out_dir, kWalkCommand) made now.
 WrittenWalk writeWalk(const WalkInputs& inputs, const WalkOutcome& outcome,
                       const std::string& out_dir, bool draw_figures,
                       const WalkAnimator& animator, const WalkExtras& extras = {});

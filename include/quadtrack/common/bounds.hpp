@@ -25,16 +25,27 @@ constexpr std::size_t kMaxObstacles = 10000;
 /// leg's accuracy; shorter is a unit slip, e.g. centimetres read as metres / 1e4).
 constexpr double kMinStepLength_m = 1e-4;
 
+/// The frame rates a camera can have: one frame a second to 1 kHz (the
+/// fastest machine-vision cameras). Each frame is rendered and detected, so
+/// 1e9 Hz would ask for billions of frames a simulated second (1e300 Hz
+/// passed 8 GB in a minute), and 1e-9 Hz never sees the robot move.
+constexpr double kMinFrameRate_Hz = 1.0;
+constexpr double kMaxFrameRate_Hz = 1000.0;
+
 /// The expected text of a value beyond kMaxCoordinate_m, and of kMaxLength_m.
 inline constexpr const char kCoordinateText[] =
     "a coordinate within +-10000 m (docs/formats.md, Limits)";
 inline constexpr const char kLengthText[] = "a length in [0, 1000] m (docs/formats.md, Limits)";
 inline constexpr const char kObstacleCountText[] =
     "at most 10000 obstacles (docs/formats.md, Limits)";
+inline constexpr const char kFrameRateText[] =
+    "a frame rate in [1, 1000] Hz (docs/formats.md, Limits)";
 
 /// Throws ParamError naming `key` unless `value` is finite with |value| <= kMaxCoordinate_m.
 void requireCoordinate(std::string_view key, double value);
 /// Throws ParamError naming `key` unless `value` is finite, >= 0 and <= kMaxLength_m.
 void requireLength(std::string_view key, double value);
+/// Throws ParamError naming `key` unless kMinFrameRate_Hz <= value <= kMaxFrameRate_Hz.
+void requireFrameRate(std::string_view key, double value);
 
 }  // namespace quadtrack

@@ -64,6 +64,11 @@ struct ClosedLoopParams {
 /// non-positive frame rate or replan interval or a negative noise.
 void validate(const ClosedLoopParams& params);
 
+/// Throws ParamError ("--camera") unless the camera sees the scenario's start
+/// and goal (4 px inside the image): checked before any walk, kinematic or
+/// physical, so that a camera that cannot close the loop costs nothing.
+void requireCameraSees(const vision::CameraModel& camera, const Scenario& scenario);
+
 struct EstimateSample {
   double t_s = 0.0;
   Eigen::Vector2d true_W_m = Eigen::Vector2d::Zero();       // body centre

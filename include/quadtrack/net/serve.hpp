@@ -58,15 +58,22 @@ struct ServeSummary {
 nlohmann::json toJson(const ServeSummary& summary);
 std::string serveReport(const ServeSummary& summary);
 
+/// The commands whose outputs serve --log (a results folder) and replay
+/// --commands (a file) write (docs/commands/outputs.md).
+constexpr const char* kServeCommand = "quadtrack serve";
+constexpr const char* kReplayCommand = "quadtrack replay";
+
 /// Throws ParamError ("--connect", "--status", "--video", "--camera-device")
-/// for an endpoint, file or device that cannot be used.
+/// for an endpoint, file or device that cannot be used, io::InputError for a
+/// --log folder that cannot be a results folder (written whole at the end).
 ServeSummary runServe(const RobotDescription& description, const vision::CameraModel& camera,
                       const vision::Palette& palette, const ServeParams& params,
                       const std::atomic<bool>* interrupt = nullptr);
 
 /// `replay DIR`: the Pilot on the log's frames; writes the commands as
-/// commands_out (the log's commands.csv format). Throws io::InputError for a
-/// log that cannot be read.
+/// commands_out (the log's commands.csv format), written whole at the end.
+/// Throws io::InputError for a log that cannot be read or a commands_out that
+/// cannot be written or is inside the log.
 ServeSummary runReplay(const RobotDescription& description, const vision::CameraModel& camera,
                        const vision::Palette& palette, const PilotParams& params, const std::string& log_dir,
                        const std::string& commands_out);

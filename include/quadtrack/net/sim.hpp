@@ -16,6 +16,7 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
+#include "quadtrack/io/files.hpp"
 #include "quadtrack/loop/ceiling_camera.hpp"
 #include "quadtrack/net/frame_renderer.hpp"
 #include "quadtrack/net/link_config.hpp"
@@ -41,11 +42,16 @@ struct SimParams {
   double lockstep_wait_s = 30.0;
   double settle_s = 0.5;       // standing before the walk's t = 0 [s]
   std::string out_dir;         // --out: camera.mp4 and poses.csv ("" for none)
+  /// The run's input files, kept apart from out_dir (docs/commands/outputs.md).
+  std::vector<io::PathArg> inputs;
   /// --renderer: "synthetic" (the vision renderer) or "mujoco" (the lit arena).
   std::string renderer = "synthetic";
   loop::CeilingCameraParams camera;
   LinkParams link;
 };
+
+/// The command whose results folder sim --out writes.
+constexpr const char* kSimCommand = "quadtrack sim";
 
 /// Throws ParamError ("--frame-rate", "--speed", "--duration", "--noise").
 void validate(const SimParams& params);

@@ -35,6 +35,12 @@ struct SimState {
   double yaw_rad() const;
 };
 
+/// MuJoCo's warnings and errors go to stderr, never to stdout (the commands'
+/// report): a warning is shown a few times, an error ends the process with
+/// exit 1 after one line. Called by every user of MuJoCo here before it
+/// loads a model; once is enough.
+void routeMujocoMessages();
+
 class Simulation {
  public:
   /// Validates the robot, generates its MJCF and loads it. Throws ParamError

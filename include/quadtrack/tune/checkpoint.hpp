@@ -19,6 +19,8 @@
 #include <string>
 #include <vector>
 
+#include "quadtrack/io/files.hpp"
+
 namespace quadtrack::tune {
 
 class EvaluationJournal {
@@ -55,6 +57,9 @@ class EvaluationJournal {
 
   std::string path_;
   int fd_ = -1;
+  /// The output lock every quadtrack output takes (docs/commands/outputs.md),
+  /// beside the journal's own flock.
+  std::unique_ptr<io::OutputLock> lock_;
   std::size_t loaded_ = 0;
   std::map<std::vector<double>, std::vector<double>> records_;
 };

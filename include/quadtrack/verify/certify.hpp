@@ -20,6 +20,7 @@
 #include <string>
 #include <vector>
 
+#include "quadtrack/common/printable.hpp"
 #include "quadtrack/control/controller.hpp"
 #include "quadtrack/leg/leg.hpp"
 #include "quadtrack/verify/lyapunov.hpp"
@@ -121,8 +122,10 @@ struct CertificateCheck {
 /// the file is malformed, is for another leg or controller, or a leaf fails.
 class CertificateError : public std::runtime_error {
  public:
+  /// `what` quotes the file's text: its control characters (a NUL, which
+  /// would end the message) are written as escapes.
   CertificateError(int line, const std::string& what)
-      : std::runtime_error(what), line_(line) {}
+      : std::runtime_error(printable(what)), line_(line) {}
   int line() const { return line_; }  // 0: not tied to a line
 
  private:

@@ -225,11 +225,20 @@ struct WalkSample {
   int cycle = 0;
 };
 
+/// The default of WalkOptions::max_duration_s: 10 minutes of walking, 100
+/// times the paper's world (about 6 s) and more than any arena a ceiling
+/// camera sees needs.
+constexpr double kDefaultMaxWalkDuration_s = 600.0;
+
 struct WalkOptions {
   bool feed_forward = true;        // pdot_d in eq. (18); false: qdot = J^+ K e
   double record_interval_s = 0.02; // WalkResult::samples every this long (a multiple of dt)
   double reach_check_interval_s = 0.005;  // checkReach's sampling
   bool allow_unstable = false;     // accept duty < 3/4 (for analysis)
+  /// The walk's simulated time at most [s], checked against the gait's plan
+  /// before any step is walked (a goal 1 km away, a cycle of 1e9 s): the
+  /// walk's work budget (walk --max-duration, docs/commands/walk.md).
+  double max_duration_s = kDefaultMaxWalkDuration_s;
 };
 
 /// The closed loop one control sample at a time: the schedule's targets in each
