@@ -99,6 +99,7 @@ std::string givenValueError(const CLI::App& app, const std::string& command) {
 
 }  // namespace
 
+// Each capability's commands, those of the components built.
 void registerCommands(Registry& registry) {
   registerCoreCommands(registry);
   registerWalkCommands(registry);
@@ -122,6 +123,30 @@ void registerCommands(Registry& registry) {
 #endif
   registerSchemaCommand(registry);
 }
+
+namespace {
+
+// The chosen command, its errors turned into one line and an exit code.
+int runAction(const Action& action, Streams& streams) {
+  std::ostream& err = streams.err;
+  try {
+    return action(streams);
+  } catch (const io::InputError& e) {
+    err << e.what() << "\n";  // printable already
+    return kExitBadInput;
+  } catch (const ParamError& e) {
+    err << "quadtrack: " << printable(e.what()) << "\n";
+    return kExitBadInput;
+  } catch (const std::bad_alloc&) {
+    err << "quadtrack: error: out of memory\n";
+    return kExitFailure;
+  } catch (const std::exception& e) {
+    err << "quadtrack: error: " << printable(e.what()) << "\n";
+    return kExitFailure;
+  }
+}
+
+}  // namespace
 
 int runCli(int argc, const char* const* argv, std::ostream& out, std::ostream& err) {
   CLI::App app{"quadtrack: ceiling camera to joint commands for a crab-gait quadruped, after "
@@ -161,21 +186,7 @@ int runCli(int argc, const char* const* argv, std::ostream& out, std::ostream& e
     err << printable(bad) << " (see --help)\n";
     return kExitBadInput;
   }
-  try {
-    return (*chosen)(streams);
-  } catch (const io::InputError& e) {
-    err << e.what() << "\n";  // printable already
-    return kExitBadInput;
-  } catch (const ParamError& e) {
-    err << "quadtrack: " << printable(e.what()) << "\n";
-    return kExitBadInput;
-  } catch (const std::bad_alloc&) {
-    err << "quadtrack: error: out of memory\n";
-    return kExitFailure;
-  } catch (const std::exception& e) {
-    err << "quadtrack: error: " << printable(e.what()) << "\n";
-    return kExitFailure;
-  }
+  return runAction(*chosen, streams);
 }
 
 }  // namespace quadtrack::cli

@@ -9,6 +9,7 @@ quadtrack_library(physics SOURCES
   offscreen.cpp
   arena_render.cpp
   physics_config.cpp
-  walk_physics.cpp)
+  walk_physics.cpp
+  summary.cpp)
 # Public headers need Eigen only; MuJoCo stays inside.
 target_link_libraries(quadtrack_physics PRIVATE mujoco::mujoco OpenGL::EGL OpenGL::OpenGL)

@@ -16,7 +16,9 @@ quadtrack_library(vision SOURCES
   overlay.cpp
   vision_json.cpp
   image_run.cpp
-  walk_animation.cpp)
+  walk_animation.cpp
+  video.cpp
+  summary.cpp)
 # Public headers use cv::Mat (opencv_core); imgproc, codecs, calib3d, aruco,
 # videoio and Ceres stay inside.
 target_link_libraries(quadtrack_vision

@@ -59,7 +59,5 @@ class PoseFilter {
   int rejected_ = 0;
 };
 
-/// An angle wrapped into (-pi, pi].
-double wrapAngle(double angle_rad);
 
 }  // namespace quadtrack::loop
