@@ -191,7 +191,9 @@ void registerReplay(Registry& registry) {
     registry.select([o](Streams& s) {
       const RobotDescription d = o->description();
       const net::PilotParams p = pilotParams(*o, o->planner, o->step_r, o->replan_every);
-      const net::ServeSummary r = net::runReplay(d, vision::loadCamera(o->camera), o->loadPalette(), p, o->dir, o->commands);
+      const net::ServeSummary r = net::runReplay(d, vision::loadCamera(o->camera), o->loadPalette(), p, o->dir, o->commands,
+                                                 {{"--camera", o->camera}, {"--robot", o->robot},
+                                                  {"--palette", o->palette}, {"--planner", o->planner}});
       // The log replayed: its commands are the result, however its walk ended.
       return print(s, o->json, net::toJson(r), net::serveReport(r));
     });

@@ -81,11 +81,11 @@ class Log {
     dir_ = folder_->dir();
     frames_.open(io::joinPath(dir_, "frames.csv"));
     frames_ << "sequence,stamp_s,period_s\n";
-    commands_.open(io::joinPath(dir, "commands.csv"));
-    estimates_.open(io::joinPath(dir, "estimates.csv"));
+    commands_.open(io::joinPath(dir_, "commands.csv"));
+    estimates_.open(io::joinPath(dir_, "estimates.csv"));
     // seen, detected_x/y: this frame's detection; x, y, heading: the filter's estimate after it.
     estimates_ << "sequence,stamp_s,seen,detected_x_m,detected_y_m,x_m,y_m,heading_rad,distance_to_goal_m\n";
-    events_.open(io::joinPath(dir, "events.csv"));
+    events_.open(io::joinPath(dir_, "events.csv"));
     events_ << "stamp_s,event\n";
   }
   bool on() const { return !dir_.empty(); }
@@ -398,10 +398,12 @@ ServeSummary runServe(const RobotDescription& description, const vision::CameraM
 
 ServeSummary runReplay(const RobotDescription& description, const vision::CameraModel& camera,
                        const vision::Palette& palette, const PilotParams& params, const std::string& log_dir,
-                       const std::string& commands_out) {
+                       const std::string& commands_out, const std::vector<io::PathArg>& inputs) {
   const std::string frames_csv = io::joinPath(log_dir, "frames.csv");
   const std::string video_path = io::joinPath(log_dir, "frames.mkv");
-  io::OutputFile commands_file({"--commands", commands_out}, kReplayCommand, {{"dir", log_dir}});
+  std::vector<io::PathArg> read = inputs;
+  read.push_back({"dir", log_dir});
+  io::OutputFile commands_file({"--commands", commands_out}, kReplayCommand, read);
   std::istringstream csv(io::readInputFile(frames_csv, "a serve log's frames.csv"));
   cv::VideoCapture video;
   struct stat st {};

@@ -262,8 +262,8 @@ bool refused(const OutputFlag& f, const std::string& what, const fs::path& dir,
   const bool ok = r.code == 2 && oneLine(r.err) && r.err.find(names_part) != std::string::npos &&
                   before == after && unchanged();
   CHECK_MESSAGE(ok, name(f) << " [" << what << "]: exit " << r.code << ", stderr: " << r.err
-                            << (before == after ? "" : " (the folder changed)")
-                            << (unchanged() ? "" : " (the output was changed)"));
+                            << std::string(before == after ? "" : " (the folder changed)")
+                            << std::string(unchanged() ? "" : " (the output was changed)"));
   return ok;
 }
 

@@ -13,6 +13,7 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
+#include "quadtrack/io/files.hpp"
 #include "quadtrack/net/pilot.hpp"
 #include "quadtrack/net/wire.hpp"
 
@@ -73,9 +74,10 @@ ServeSummary runServe(const RobotDescription& description, const vision::CameraM
 /// `replay DIR`: the Pilot on the log's frames; writes the commands as
 /// commands_out (the log's commands.csv format), written whole at the end.
 /// Throws io::InputError for a log that cannot be read or a commands_out that
-/// cannot be written or is inside the log.
+/// cannot be written, is inside the log or is one of `inputs` (the files the
+/// caller read: camera, robot, palette, planner).
 ServeSummary runReplay(const RobotDescription& description, const vision::CameraModel& camera,
                        const vision::Palette& palette, const PilotParams& params, const std::string& log_dir,
-                       const std::string& commands_out);
+                       const std::string& commands_out, const std::vector<io::PathArg>& inputs = {});
 
 }  // namespace quadtrack::net
