@@ -77,6 +77,7 @@ quadtrack_library(io SOURCES
   io/fields_yaml.cpp
   io/input_formats.cpp
   io/files.cpp
+  io/text.cpp
   io/results.cpp
   io/walk_results.cpp
   io/csv_writer.cpp)

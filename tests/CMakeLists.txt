@@ -40,7 +40,7 @@ quadtrack_test_binary(alloc_tests
   LIBS quadtrack::core)
 
 quadtrack_test_binary(io_tests
-  SOURCES io/config_test.cpp io/files_test.cpp io/robot_config_test.cpp
+  SOURCES io/config_test.cpp io/files_test.cpp io/outputs_test.cpp io/text_test.cpp io/robot_config_test.cpp
           io/planner_method_config_test.cpp io/fields_test.cpp
   LIBS quadtrack::io)
 
@@ -52,6 +52,19 @@ add_dependencies(cli_tests quadtrack)
 foreach(component VISION TUNE VERIFY)
   if(QUADTRACK_WITH_${component})
     target_compile_definitions(cli_tests PRIVATE QUADTRACK_WITH_${component}=1)
+  endif()
+endforeach()
+
+# The output contract over the command registry (docs/commands/outputs.md):
+# every declared output flag gets the hostile-output matrix, every
+# results-writing one 20 kills; whatever components are built.
+quadtrack_test_binary(contract_tests
+  SOURCES cli/output_contract_test.cpp cli/input_bounds_test.cpp
+  LIBS quadtrack_cli)
+add_dependencies(contract_tests quadtrack)
+foreach(component VISION TUNE VERIFY PHYSICS)
+  if(QUADTRACK_WITH_${component})
+    target_compile_definitions(contract_tests PRIVATE QUADTRACK_WITH_${component}=1)
   endif()
 endforeach()
 

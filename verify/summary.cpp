@@ -159,15 +159,13 @@ nlohmann::json CertificateCheckSummary::toJson() const {
 }
 
 CertificateCheckSummary checkCertificateFile(const io::LegConfig& config, const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in || std::filesystem::is_directory(path))
-    throw io::InputError(path, "cannot read the certificate file");
-  std::ostringstream text;
-  text << in.rdbuf();
+  // A regular file of at most 64 MiB, as every input (a FIFO would block,
+  // /dev/zero never end): docs/commands/outputs.md.
+  const std::string text = io::readInputFile(path, "a certificate file");
   CertificateCheckSummary s;
   s.controller = config.controller;
   try {
-    s.check = checkCertificate(config.leg, config.controller, text.str());
+    s.check = checkCertificate(config.leg, config.controller, text);
   } catch (const CertificateError& e) {
     throw io::InputError(path + (e.line() > 0 ? ":" + std::to_string(e.line()) : ""),
                          std::string("not a valid certificate: ") + e.what());

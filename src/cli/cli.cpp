@@ -1,5 +1,7 @@
 #include "src/cli/cli.hpp"
 
+#include <cerrno>
+#include <cstdlib>
 #include <iostream>
 #include <optional>
 
@@ -76,6 +78,16 @@ std::string givenValueError(const CLI::App& app, const std::string& command) {
       if (type == "TEXT" && value.empty()) return flag + "a path or text, found ''";
       if (type == "UINT" && value.find('-') != std::string::npos)
         return flag + "an integer >= 0, found '" + value + "'";
+      // CLI11 reads integers with strtoull/strtoll, which clamp what does not
+      // fit to the largest value without a word: refused, not clamped.
+      if (type == "UINT" || type == "INT") {
+        errno = 0;
+        if (type == "UINT") (void)std::strtoull(value.c_str(), nullptr, 0);
+        else (void)std::strtoll(value.c_str(), nullptr, 0);
+        if (errno == ERANGE)
+          return flag + (type == "UINT" ? "an integer in [0, 2^64 - 1]" : "an integer in [-2^63, 2^63 - 1]") +
+                 ", found '" + value + "'";
+      }
     }
   }
   for (const CLI::App* sub : app.get_subcommands()) {
@@ -84,6 +96,8 @@ std::string givenValueError(const CLI::App& app, const std::string& command) {
   }
   return "";
 }
+
+}  // namespace
 
 // Each capability's commands, those of the components built.
 void registerCommands(Registry& registry) {
@@ -109,6 +123,8 @@ void registerCommands(Registry& registry) {
 #endif
   registerSchemaCommand(registry);
 }
+
+namespace {
 
 // The chosen command, its errors turned into one line and an exit code.
 int runAction(const Action& action, Streams& streams) {

@@ -83,8 +83,7 @@ int runRun(const RunOpts& o, const std::vector<RunExtension>& extensions, Stream
     if (!extension.inputs) continue;
     for (io::PathArg& a : extension.inputs()) input_paths.push_back(std::move(a));
   }
-  io::requireApart(input_paths, {{"--out", o.out}});
-  io::requireOutputFolder(o.out, app::kRunCommand);
+  io::ResultFolder folder({"--out", o.out}, app::kRunCommand, input_paths);
   std::optional<RunWorld> world;
   for (const RunExtension& extension : extensions)
     if (!world) world = extension.world(inputs.scenario);
@@ -98,7 +97,7 @@ int runRun(const RunOpts& o, const std::vector<RunExtension>& extensions, Stream
     extras.files = world->files(outcome.plan.path_W, outcome.steps);
     extras.summary[world->summary_key] = world->summary;
   }
-  const app::WrittenRun written = app::writeRun(inputs, outcome, o.out, !o.no_figures, extras);
+  const app::WrittenRun written = app::writeRun(inputs, outcome, folder, !o.no_figures, extras);
   if (o.json) {
     s.out << written.summary.dump(2) << "\n";
   } else {
@@ -122,7 +121,13 @@ void registerRun(Registry& registry) {
                   "Planner YAML (a 'planner' section, e.g. from tune planner) replacing the "
                   "scenario's");
   run->add_option("--leg", o->leg, "Leg YAML (default: the paper's, Tables II/III, K = 5 I)");
-  run->add_option("--out", o->out, "Results folder")->capture_default_str();
+  {
+    OutputFlag f;
+    f.example = {"--scenario", "@examples/config/paper_scenario.yaml", "--no-figures", "--out", "{out}"};
+    f.variant = {"--r", "0.03"};
+    f.kill_test = true;
+    addOutput(registry, run, "--out", o->out, "Results folder", f)->capture_default_str();
+  }
   run->add_option("--beta", o->beta, "Direction of the simulated leg step [rad]")
       ->capture_default_str();
   run->add_option("--r", o->r, "Length of the simulated leg step [m]")->capture_default_str();
@@ -146,7 +151,11 @@ void registerPlan(Registry& registry) {
   cmd->add_option("--planner", o->planner,
                   "Planner YAML (a 'planner' section, e.g. from tune planner) replacing the "
                   "scenario's");
-  cmd->add_option("--out", o->out, "Folder for path.csv and steps.csv");
+  {
+    OutputFlag f;
+    f.example = {"--scenario", "@examples/config/paper_scenario.yaml", "--out", "{out}"};
+    addOutput(registry, cmd, "--out", o->out, "Folder for path.csv and steps.csv", f);
+  }
   cmd->add_flag("--json", o->json, "Print one JSON object on stdout");
   cmd->callback([&registry, o] {
     registry.select([o](Streams& s) {
@@ -212,7 +221,11 @@ void registerTrack(Registry& registry) {
   cmd->add_option("--beta", o->beta, "Step direction [rad], from +y towards +x")
       ->capture_default_str();
   cmd->add_option("--r", o->r, "Step length [m]")->capture_default_str();
-  cmd->add_option("--out", o->out, "Folder for leg_step.csv");
+  {
+    OutputFlag f;
+    f.example = {"--leg", "@examples/config/paper_leg.yaml", "--out", "{out}"};
+    addOutput(registry, cmd, "--out", o->out, "Folder for leg_step.csv", f);
+  }
   cmd->add_flag("--json", o->json, "Print one JSON object on stdout");
   cmd->callback([&registry, o] {
     registry.select([o](Streams& s) { return runTrack(*o, s); });
@@ -231,6 +244,12 @@ struct BenchOpts {
 
 int runBenchPlanners(const BenchOpts& o, Streams& s) {
   requireNonNegative("--min-clearance", o.min_clearance);
+  std::optional<io::ResultFolder> folder;  // checked, locked and staged before the bench
+  if (!o.out.empty()) {
+    std::vector<io::PathArg> inputs;
+    for (const std::string& path : o.scenarios) inputs.push_back({"--scenarios", path});
+    folder.emplace(io::PathArg{"--out", o.out}, app::kPlannerBenchCommand, inputs);
+  }
   std::vector<app::BenchWorld> worlds;
   for (const std::string& path : o.scenarios)
     for (const std::string& f : io::scenarioFiles(path)) worlds.push_back({f, io::loadScenario(f)});
@@ -243,7 +262,7 @@ int runBenchPlanners(const BenchOpts& o, Streams& s) {
   }
   std::vector<std::string> files;
   app::FigureReport figure;
-  if (!o.out.empty()) figure = app::writePlannerBench(o.out, bench, worlds, !o.no_figures, &files);
+  if (folder) figure = app::writePlannerBench(*folder, bench, worlds, !o.no_figures, &files);
   if (o.json) {
     s.out << app::plannerBenchJson(bench, worlds).dump() << "\n";
   } else {
@@ -271,7 +290,13 @@ void registerBenchPlanners(Registry& registry) {
                   "A plan succeeds when it reaches the goal at least this far from every "
                   "obstacle [m]")
       ->capture_default_str();
-  cmd->add_option("--out", o->out, "Folder for planners.csv and the figure planner_paths.png");
+  {
+    OutputFlag f;
+    f.example = {"--scenarios", "@tests/data/scenario_saddle.yaml", "--out", "{out}"};
+    f.variant = {"--min-clearance", "0.2"};
+    f.kill_test = true;
+    addOutput(registry, cmd, "--out", o->out, "Folder for planners.csv and the figure planner_paths.png", f);
+  }
   cmd->add_option("--figure-world", o->figure_world,
                   "Index of the world drawn (default: the first where gradient fails)");
   cmd->add_flag("--no-figures", o->no_figures, "With --out: skip the figure");

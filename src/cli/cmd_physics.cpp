@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "quadtrack/app/result_files.hpp"
+#include "quadtrack/common/bounds.hpp"
 #include "quadtrack/common/param_error.hpp"
 #include "quadtrack/io/config.hpp"
 #include "quadtrack/io/files.hpp"
@@ -19,6 +20,7 @@
 #include "src/cli/cli.hpp"
 #ifdef QUADTRACK_WITH_LOOP
 #include "quadtrack/loop/summary.hpp"
+#include "quadtrack/vision/vision_config.hpp"
 #endif
 
 namespace quadtrack::cli {
@@ -61,15 +63,23 @@ void registerExportMjcf(Registry& registry) {
   };
   auto o = std::make_shared<Opts>();
   mjcf->add_option("--robot", o->robot, "Robot YAML with an optional physics section (default: the default robot)");
-  mjcf->add_option("--out", o->out, "MJCF file to write")->capture_default_str();
+  {
+    OutputFlag f;
+    f.kind = OutputKind::kFile;
+    f.extension = ".xml";
+    f.example = {"--robot", "@examples/config/robot_physics.yaml", "--out", "{out}"};
+    addOutput(registry, mjcf, "--out", o->out, "MJCF file to write", f)->capture_default_str();
+  }
   mjcf->add_flag("--json", o->json, "Print the model's summary as JSON");
   mjcf->callback([&registry, o] {
     registry.select([o](Streams& s) {
+      io::OutputFile out({"--out", o->out}, "quadtrack export mjcf", {{"--robot", o->robot}});
       const PhysicsInputs in = loadPhysicsInputs(o->robot);
       const physics::PhysicsRobot robot = physics::physicsRobot(in.robot, in.physics);
       // Loaded by MuJoCo before it is written: a file that MuJoCo refuses is never left behind.
       const physics::Simulation sim(robot);
-      io::writeFileAtomic(o->out, sim.mjcf());
+      out.write(sim.mjcf());
+      out.commit();
       if (o->json)
         s.out << physics::modelJson(o->out, in.source, robot, sim).dump(2) << "\n";
       else
@@ -109,7 +119,7 @@ void checkWalkOptions(const WalkOpts& w) {
     throw ParamError("--physics", "'mujoco'", "'" + w.physics + "'");
   if (w.closed_loop && w.camera.empty())
     throw ParamError("--closed-loop", "a camera to close the loop through (--camera C.yaml)", "none");
-  requirePositive("--frame-rate", w.frame_rate);
+  requireFrameRate("--frame-rate", w.frame_rate);
   if (w.replan_every <= 0)
     throw ParamError("--replan-every", "a number of crab steps > 0", std::to_string(w.replan_every));
   requireNonNegative("--noise", w.noise);
@@ -150,7 +160,7 @@ WalkAddition physicsWalk(const WalkOpts& w, const app::WalkInputs& in, const app
     lp.camera.seed = w.seed;
     lp.heading_feedback = !w.no_heading_feedback;
     const loop::CameraWalkSummary c = loop::walkWithCamera(
-        in.robot, params, in.scenario, w.camera, w.palette, lp, w.closed_loop, figures);
+        in.robot, params, in.scenario, w.camera, w.palette, lp, w.closed_loop, figures, in.stream_dir);
     const physics::PhysicsWalkSummary p = c.physics();
     std::vector<std::string> lines = c.reportLines();
     lines.insert(lines.begin(), p.briefReport());
@@ -170,12 +180,43 @@ WalkAddition physicsWalk(const WalkOpts& w, const app::WalkInputs& in, const app
 void registerPhysicsCommands(Registry& registry) {
   registerExportMjcf(registry);
   auto w = std::make_shared<WalkOpts>();
-  addWalkOptions(registry.app.get_subcommand("walk"), w.get());
+  CLI::App* walk = registry.app.get_subcommand("walk");
+  addWalkOptions(walk, w.get());
+  {
+    OutputFlag f;
+    f.example = {"--scenario", "@tests/data/cli/tiny_walk.yaml", "--physics", "mujoco", "--no-figures",
+                 "--out", "{out}"};
+    f.variant = {"--no-feed-forward"};
+    f.label = "physics";
+    f.kill_test = true;
+    declareOutput(registry, walk, "--out", f);
+#ifdef QUADTRACK_WITH_LOOP
+    f.example = {"--scenario", "@tests/data/cli/tiny_walk.yaml", "--robot", "@examples/config/robot_physics.yaml",
+                 "--camera", "@examples/config/ceiling_camera.yaml", "--closed-loop", "--no-figures",
+                 "--out", "{out}"};
+    f.variant = {"--noise", "2"};
+    f.label = "closed loop";
+    f.kill_test = false;  // the physics walk's folder, written the same way
+    declareOutput(registry, walk, "--out", f);
+#endif
+  }
   WalkExtension extension;
   extension.file_names = {"physics.csv", "slip.csv", "physics.mp4", "closed_loop.csv", "open_loop.csv",
                           "closed_loop.mp4", "physics_com_path.png", "physics_slip.png",
                           "closed_loop_estimate.png", "plot/physics.gp", "plot/physics.gp.log"};
-  extension.check = [w](const app::WalkInputs&) { checkWalkOptions(*w); };
+  // Every check that can refuse runs before the kinematic walk: the camera
+  // must see the start and the goal.
+  extension.check = [w](const app::WalkInputs& in) {
+    checkWalkOptions(*w);
+#ifdef QUADTRACK_WITH_LOOP
+    if (!w->camera.empty()) loop::requireCameraSees(vision::loadCamera(w->camera), in.scenario);
+#else
+    (void)in;
+#endif
+  };
+  extension.inputs = [w]() -> std::vector<io::PathArg> {
+    return {{"--camera", w->camera}, {"--palette", w->palette}};
+  };
   extension.run = [w](const app::WalkInputs& in, const app::WalkOutcome& outcome,
                       bool figures) -> std::optional<WalkAddition> {
     if (w->physics.empty() && w->camera.empty()) return std::nullopt;

@@ -161,14 +161,19 @@ int runCalibrateLeg(const CalibrateLegOpts& o, Streams& s) {
   options.loss_scale_m = o.loss_scale;
   options.outlier_threshold_m = o.outlier_threshold;
   tune::validate(options);
-  if (!o.out.empty()) io::requireWritableFile(o.out);
-  io::requireApart({{"--measurements", o.measurements}, {"--init", o.init}}, {{"--out", o.out}});
+  std::optional<io::OutputFile> out;  // checked, locked and staged before the fit
+  if (!o.out.empty())
+    out.emplace(io::PathArg{"--out", o.out}, "quadtrack calibrate leg",
+                std::vector<io::PathArg>{{"--measurements", o.measurements}, {"--init", o.init}});
   const io::LegConfig init = io::loadLegConfig(o.init);
   const tune::CalibrationSummary summary = tune::calibrateLegCsv(o.measurements, init.leg, options);
   const tune::CalibrationResult& r = summary.result;
   // The file first: an unwritable --out is bad input, reported before any result.
   const bool write = !o.out.empty() && r.usable;
-  if (write) io::writeFileAtomic(o.out, io::toYaml(io::LegConfig{r.leg, init.controller}));
+  if (write) {
+    out->write(io::toYaml(io::LegConfig{r.leg, init.controller}));
+    out->commit();
+  }
   if (o.json) {
     s.out << summary.toJson().dump() << "\n";
   } else {
@@ -193,7 +198,17 @@ void registerCalibrateLeg(Registry& registry) {
       ->required();
   cmd->add_option("--init", o->init, "Leg YAML to start from (limits, home, controller are kept)")
       ->required();
-  cmd->add_option("--out", o->out, "Write the calibrated leg YAML");
+  {
+    OutputFlag f;
+    f.kind = OutputKind::kFile;
+    f.extension = ".yaml";
+    f.prepare = {{"simulate", "measurements", "--leg", "@tests/data/leg_ok.yaml", "--count", "200",
+                  "--noise", "0.0003", "--seed", "5", "--out", "{prep}/m.csv"}};
+    f.example = {"--measurements", "@{prep}/m.csv", "--init", "@tests/data/leg_ok.yaml", "--out", "{out}"};
+    f.variant = {"--loss", "none"};
+    f.kill_test = true;
+    addOutput(registry, cmd, "--out", o->out, "Write the calibrated leg YAML", f);
+  }
   cmd->add_option("--loss", o->loss, "Robust loss of the first pass: huber, cauchy or none")
       ->capture_default_str();
   cmd->add_option("--loss-scale", o->loss_scale,
@@ -234,16 +249,22 @@ void registerSimulateMeasurements(Registry& registry) {
                   "Share of rows given a gross error (1 to 5 cm) [0, 1)")
       ->capture_default_str();
   cmd->add_option("--seed", o->sim.seed, "Random seed")->capture_default_str();
-  cmd->add_option("--out", o->out, "CSV file to write (q1,q2,q3,x,y,z)")->required();
+  {
+    OutputFlag f;
+    f.kind = OutputKind::kFile;
+    f.extension = ".csv";
+    f.example = {"--leg", "@tests/data/leg_ok.yaml", "--count", "20", "--out", "{out}"};
+    addOutput(registry, cmd, "--out", o->out, "CSV file to write (q1,q2,q3,x,y,z)", f)->required();
+  }
   cmd->add_flag("--json", o->json, "Print one JSON object on stdout");
   cmd->callback([&registry, o] {
     registry.select([o](Streams& s) { return withFlags(kMeasurementFlags, [&] {
       tune::validate(o->sim);
-      io::requireWritableFile(o->out);
-      io::requireApart({{"--leg", o->leg}}, {{"--out", o->out}});
+      io::OutputFile out({"--out", o->out}, "quadtrack simulate measurements", {{"--leg", o->leg}});
       const io::LegConfig leg = io::loadLegConfig(o->leg);
       const tune::SimulatedMeasurements sim = tune::simulateMeasurements(leg.leg, o->sim);
-      io::writeFileAtomic(o->out, tune::measurementsCsv(sim.measurements));
+      out.write(tune::measurementsCsv(sim.measurements));
+      out.commit();
       if (o->json) {
         s.out << tune::simulatedMeasurementsJson(sim, o->sim, o->out).dump() << "\n";
       } else {
@@ -278,7 +299,11 @@ void registerScenariosGenerate(Registry& registry) {
   cmd->add_option("--clearance", o->gen.clearance_m,
                   "Every world has a path keeping this from obstacles [m]")
       ->capture_default_str();
-  cmd->add_option("--out", o->out, "Folder for world_NNNN.yaml")->required();
+  {
+    OutputFlag f;
+    f.example = {"--count", "2", "--out", "{out}"};
+    addOutput(registry, cmd, "--out", o->out, "Folder for world_NNNN.yaml", f)->required();
+  }
   cmd->add_flag("--json", o->json, "Print one JSON object on stdout");
   cmd->callback([&registry, o] {
     registry.select([o](Streams& s) { return withFlags(kScenarioFlags, [&] {
@@ -326,6 +351,12 @@ struct PlannerOpts {
   bool json = false;
 };
 
+std::vector<io::PathArg> plannerInputs(const PlannerOpts& o) {
+  std::vector<io::PathArg> inputs;
+  for (const std::string& path : o.scenarios) inputs.push_back({"--scenarios", path});
+  return inputs;
+}
+
 // The tuning parameters from the flags, the files checked.
 tune::PlannerTuningParams plannerParams(const PlannerOpts& o) {
   tune::PlannerTuningParams p = o.params;
@@ -343,9 +374,7 @@ tune::PlannerTuningParams plannerParams(const PlannerOpts& o) {
   tune::validate(p);
   if (!o.out.empty()) io::requireWritableFile(o.out);
   if (!o.job.checkpoint.empty()) io::requireWritableFile(o.job.checkpoint);
-  std::vector<io::PathArg> inputs;
-  for (const std::string& path : o.scenarios) inputs.push_back({"--scenarios", path});
-  io::requireApart(inputs, {{"--out", o.out}, {"--checkpoint", o.job.checkpoint}});
+  io::requireApart(plannerInputs(o), {{"--out", o.out}, {"--checkpoint", o.job.checkpoint}});
   return p;
 }
 
@@ -353,6 +382,9 @@ int runTunePlanner(const PlannerOpts& o, Streams& s) {
   tune::PlannerTuningSummary summary;
   summary.params = plannerParams(o);
   const tune::PlannerTuningParams& p = summary.params;
+  std::optional<io::OutputFile> out;  // rank 0 alone writes it
+  if (!o.out.empty() && mpi::isRoot())
+    out.emplace(io::PathArg{"--out", o.out}, "quadtrack tune planner", plannerInputs(o));
   const std::vector<tune::TuningWorld> worlds = tune::loadTuningWorlds(o.scenarios);
   summary.worlds_inflation_m = worlds.front().scenario.planner.navigation.inflation_m;
   summary.worlds_walk_clearance_m = worlds.front().scenario.planner.escape.walk_clearance_m;
@@ -363,7 +395,10 @@ int runTunePlanner(const PlannerOpts& o, Streams& s) {
       [&](tune::EvaluationJournal* journal, const tune::ProgressCallback& progress) {
         return tune::tunePlanner(worlds, p, journal, progress);
       });
-  if (!o.out.empty() && mpi::isRoot()) io::writeFileAtomic(o.out, summary.plannerYaml());
+  if (out) {
+    out->write(summary.plannerYaml());
+    out->commit();
+  }
   if (o.json) {
     s.out << summary.toJson().dump() << "\n";
   } else {
@@ -416,7 +451,23 @@ void registerTunePlanner(Registry& registry) {
                   "Perturbed copies of each tuning world, [0, 100]")
       ->capture_default_str();
   addPlannerBoundOptions(cmd, o.get());
-  cmd->add_option("--out", o->out, "Write the tuned planner section (YAML)");
+  {
+    OutputFlag f;
+    f.kind = OutputKind::kFile;
+    f.extension = ".yaml";
+    f.prepare = {{"scenarios", "generate", "--count", "3", "--seed", "9", "--out", "{prep}/w"}};
+    f.example = {"--scenarios", "@{prep}/w", "--min-clearance", "0.1", "--max-evals", "8", "--jobs", "1",
+                 "--out", "{out}"};
+    f.variant = {"--holdout", "0.5"};
+    f.kill_test = true;
+    addOutput(registry, cmd, "--out", o->out, "Write the tuned planner section (YAML)", f);
+    f.kind = OutputKind::kJournal;
+    f.extension = ".ck";
+    f.example.back() = "{out}";
+    f.example[f.example.size() - 2] = "--checkpoint";
+    f.kill_test = false;  // a journal: tests/cli/kill_test.cpp kills and resumes it
+    declareOutput(registry, cmd, "--checkpoint", f);
+  }
   cmd->add_flag("--json", o->json, "Print one JSON object on stdout");
   cmd->callback([&registry, o] {
     registry.select([o](Streams& s) {
@@ -456,6 +507,10 @@ int runTuneController(const ControllerOpts& o, Streams& s) {
   if (!o.out.empty()) io::requireWritableFile(o.out);
   if (!o.job.checkpoint.empty()) io::requireWritableFile(o.job.checkpoint);
   io::requireApart({{"--leg", o.leg}}, {{"--out", o.out}, {"--checkpoint", o.job.checkpoint}});
+  std::optional<io::OutputFile> out;  // rank 0 alone writes it
+  if (!o.out.empty() && mpi::isRoot())
+    out.emplace(io::PathArg{"--out", o.out}, "quadtrack tune controller",
+                std::vector<io::PathArg>{{"--leg", o.leg}});
   const io::LegConfig config = io::loadLegConfig(o.leg);
   summary.result = runTuningJob(
       s, "tune controller", o.job.checkpoint, tune::controllerTuningJob(config, p),
@@ -463,7 +518,10 @@ int runTuneController(const ControllerOpts& o, Streams& s) {
       [&](tune::EvaluationJournal* journal, const tune::ProgressCallback& progress) {
         return tune::tuneController(config, p, journal, progress);
       });
-  if (!o.out.empty() && mpi::isRoot()) io::writeFileAtomic(o.out, io::toYaml(summary.result.tuned));
+  if (out) {
+    out->write(io::toYaml(summary.result.tuned));
+    out->commit();
+  }
   if (o.json) {
     s.out << summary.toJson().dump() << "\n";
   } else {
@@ -497,7 +555,21 @@ void registerTuneController(Registry& registry) {
                 algorithmHelp("NLopt GLOBAL+LOCAL, GLOBAL or LOCAL (constrained)",
                               tune::ProblemKind::kConstrained),
                 "Seed of NLopt's random algorithms", "Threads simulating directions in parallel");
-  cmd->add_option("--out", o->out, "Write the leg YAML with the tuned K and the speed limit");
+  {
+    OutputFlag f;
+    f.kind = OutputKind::kFile;
+    f.extension = ".yaml";
+    f.example = {"--leg", "@tests/data/leg_ok.yaml", "--max-joint-speed", "3", "--directions", "4",
+                 "--max-evals", "6", "--jobs", "1", "--out", "{out}"};
+    f.variant = {"--form", "full"};
+    f.kill_test = true;
+    addOutput(registry, cmd, "--out", o->out, "Write the leg YAML with the tuned K and the speed limit", f);
+    f.kind = OutputKind::kJournal;
+    f.extension = ".ck";
+    f.example[f.example.size() - 2] = "--checkpoint";
+    f.kill_test = false;
+    declareOutput(registry, cmd, "--checkpoint", f);
+  }
   cmd->add_flag("--json", o->json, "Print one JSON object on stdout");
   cmd->callback([&registry, o] {
     registry.select([o](Streams& s) {

@@ -79,12 +79,9 @@ int runReach(const ReachOpts& o, Streams& s) {
   const RobotParams robot = is_robot ? io::loadRobotConfig(o.robot)
                                      : singleLegRobot(io::loadLegConfig(o.leg).leg);
   std::optional<io::ResultFolder> folder;
-  if (!o.out.empty()) {
-    io::requireOutputFolder(o.out, kReachCommand);
-    io::requireApart({{"--leg", o.leg}, {"--robot", o.robot}, {"--check", o.check}},
-                     {{"--out", o.out}});
-    folder.emplace(o.out, kReachCommand);
-  }
+  if (!o.out.empty())
+    folder.emplace(io::PathArg{"--out", o.out}, kReachCommand,
+                   std::vector<io::PathArg>{{"--leg", o.leg}, {"--robot", o.robot}, {"--check", o.check}});
   if (!o.point.empty() && is_robot)
     throw ParamError("--point", "--leg L.yaml (a point is in one leg's hip frame)", "--robot");
   const verify::ReachSummary r =
@@ -132,7 +129,11 @@ void registerReach(Registry& registry) {
   CLI::Option* check = cmd->add_option("--check", o->check,
                                        "steps.csv of `quadtrack plan --out`: check each step");
   point->excludes(check);
-  cmd->add_option("--out", o->out, "Folder for reach.csv, check.csv, reach.json, the figure");
+  {
+    OutputFlag f;
+    f.example = {"--leg", "@examples/config/paper_leg.yaml", "--directions", "8", "--no-figures", "--out", "{out}"};
+    addOutput(registry, cmd, "--out", o->out, "Folder for reach.csv, check.csv, reach.json, the figure", f);
+  }
   cmd->add_flag("--no-figures", o->no_figures, "Skip the gnuplot figure");
   cmd->add_flag("--json", o->json, "Print one JSON object on stdout");
   cmd->callback([&registry, o] {
@@ -160,12 +161,21 @@ struct LyapunovOpts {
 int runCertify(const LyapunovOpts& o, const io::LegConfig& config, Streams& s) {
   verify::CertifySearch search = o.certify_search;
   search.keep_certificate = !o.certificate.empty();
-  if (!o.certificate.empty()) io::requireWritableFile(o.certificate);
+  // Checked, locked and staged before the proof; rank 0 alone writes it.
+  std::optional<io::OutputFile> out;
+  if (!o.certificate.empty() && mpi::isRoot())
+    out.emplace(io::PathArg{"--certificate", o.certificate}, "quadtrack verify lyapunov",
+                std::vector<io::PathArg>{{"--leg", o.leg}});
+  else if (!o.certificate.empty())
+    io::requireOutputFile(o.certificate);
   const verify::CertifySummary r = withFlags(kLyapunovFlags, [&] {
     return verify::certify(config, o.region, o.margin, search, o.search, o.find_max_dt);
   });
   const bool wrote = !o.certificate.empty() && r.report.verdict == verify::Verdict::kCertified;
-  if (wrote && mpi::isRoot()) io::writeFileAtomic(o.certificate, r.report.certificate);
+  if (wrote && out) {
+    out->write(r.report.certificate);
+    out->commit();
+  }
   if (o.json) {
     s.out << r.toJson().dump() << "\n";
   } else {
@@ -234,6 +244,14 @@ void registerVerifyLyapunov(Registry& registry, CLI::App* group) {
   cmd->add_flag("--find-max-dt", o->find_max_dt,
                 "Also search the largest dt that decreases V (with --certify: that is certified)");
   addCertifyOptions(cmd, o.get());
+  {
+    OutputFlag f;
+    f.kind = OutputKind::kFile;
+    f.extension = ".cert";
+    f.example = {"--leg", "@tests/data/verify/leg_patch.yaml", "--certify", "--sigma-min", "0.01",
+                 "--exclude-clamped", "--margin", "0.009", "--certificate", "{out}"};
+    declareOutput(registry, cmd, "--certificate", f);
+  }
   cmd->add_flag("--json", o->json, "Print one JSON object on stdout");
   cmd->callback([&registry, o, cmd] {
     registry.select([o, cmd](Streams& s) { return runLyapunov(*o, *cmd, s); });

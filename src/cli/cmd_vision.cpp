@@ -95,11 +95,10 @@ struct DetectOpts {
 };
 
 int runDetect(const DetectOpts& o, Streams& s) {
-  if (!o.overlay.empty()) {
-    io::requireWritableFile(o.overlay);
-    io::requireApart({{"--image", o.image}, {"--camera", o.camera}, {"--palette", o.palette}},
-                     {{"--overlay", o.overlay}});
-  }
+  std::optional<io::OutputFile> overlay;  // checked, locked and staged before the work
+  if (!o.overlay.empty())
+    overlay.emplace(io::PathArg{"--overlay", o.overlay}, "quadtrack detect",
+                    std::vector<io::PathArg>{{"--image", o.image}, {"--camera", o.camera}, {"--palette", o.palette}});
   const Palette palette = o.palette.empty() ? defaultPalette() : loadPalette(o.palette);
   std::optional<CameraModel> camera;
   if (!o.camera.empty()) camera = loadCamera(o.camera);
@@ -108,8 +107,10 @@ int runDetect(const DetectOpts& o, Streams& s) {
   const DetectionResult result = detectObjects(image, palette, camera ? &*camera : nullptr);
   if (result.robot.status == RobotPose::Status::kAmbiguous)
     throw io::InputError(o.image, "robot", "one robot marker in view", result.robot.message);
-  if (!o.overlay.empty())
-    writeImage(o.overlay, drawDetections(image, result, camera ? &*camera : nullptr));
+  if (overlay) {
+    writeImage(overlay->stagingPath(), drawDetections(image, result, camera ? &*camera : nullptr));
+    overlay->commit();
+  }
   if (o.json) {
     s.out << detectionJson(result).dump() << "\n";
   } else {
@@ -128,7 +129,17 @@ void registerDetect(Registry& registry) {
   cmd->add_option(
       "--palette", o->palette,
       "Palette YAML (default: red obstacles, green goal, blue robot, yellow heading disc)");
-  cmd->add_option("--overlay", o->overlay, "Write the image with what was found (PNG)");
+  {
+    OutputFlag f;
+    f.kind = OutputKind::kFile;
+    f.extension = ".png";
+    f.prepare = {{"render", "--scenario", "@examples/config/paper_scenario.yaml", "--camera",
+                  "@examples/config/ceiling_camera.yaml", "--noise", "2", "--seed", "1", "--out",
+                  "{prep}/arena.png"}};
+    f.example = {"--image", "@{prep}/arena.png", "--camera", "@examples/config/ceiling_camera.yaml",
+                 "--overlay", "{out}"};
+    addOutput(registry, cmd, "--overlay", o->overlay, "Write the image with what was found (PNG)", f);
+  }
   cmd->add_flag("--json", o->json, "Print one JSON object on stdout");
   cmd->callback([&registry, o] {
     registry.select([o](Streams& s) { return runDetect(*o, s); });
@@ -180,17 +191,20 @@ CameraCalibration calibrateOnBoard(const CalibrateOpts& o, const HomographyFitPa
 }
 
 int runCalibrateCamera(const CalibrateOpts& o, Streams& s) {
+  std::optional<io::OutputFile> out;  // checked, locked and staged before the fit
   if (!o.out.empty()) {
-    io::requireWritableFile(o.out);
     std::vector<io::PathArg> inputs = {{"--image", o.image}, {"--points", o.points}};
     for (const std::string& f : o.images) inputs.push_back({"--images", f});
-    io::requireApart(inputs, {{"--out", o.out}});
+    out.emplace(io::PathArg{"--out", o.out}, "quadtrack calibrate camera", inputs);
   }
   HomographyFitParams params;
   params.fit_radial_distortion = o.distortion;
   const CameraCalibration c = o.points.empty() ? calibrateOnBoard(o, params) : calibrateOnPoints(o, params);
   const std::string source = !o.points.empty() ? "points" : o.images.empty() ? "image" : "images";
-  if (!o.out.empty()) io::writeFileAtomic(o.out, cameraYaml(c.camera));
+  if (out) {
+    out->write(cameraYaml(c.camera));
+    out->commit();
+  }
   if (o.json) {
     s.out << calibrationJson(c, source).dump() << "\n";
   } else {
@@ -223,7 +237,13 @@ void registerCalibrateCamera(Registry& registry) {
   cmd->add_option("--image-size", o->image_size,
                   "WxH of the image the --points come from (needed for --out and --distortion)")
       ->needs(points);
-  cmd->add_option("--out", o->out, "Write the camera YAML");
+  {
+    OutputFlag f;
+    f.kind = OutputKind::kFile;
+    f.extension = ".yaml";
+    f.example = {"--image", "@tests/data/vision/left01.jpg", "--square", "0.025", "--out", "{out}"};
+    addOutput(registry, cmd, "--out", o->out, "Write the camera YAML", f);
+  }
   cmd->add_flag("--json", o->json, "Print one JSON object on stdout");
   cmd->callback([&registry, o, square] {
     o->square_given = square->count() > 0;
@@ -324,6 +344,10 @@ int runRender(const RenderOpts& o, Streams& s) {
   if (!o.lit.truth.empty()) io::requireWritableFile(o.lit.truth);
   io::requireApart({{"--scenario", o.scenario}, {"--camera", o.camera}, {"--palette", o.palette}},
                    {{"--out", o.out}, {"--truth", o.lit.truth}});
+  // The library writes the files by name (io::writeFileAtomic); one job at a time.
+  const io::OutputLock out_lock(o.out, "quadtrack render");
+  std::optional<io::OutputLock> truth_lock;
+  if (!o.lit.truth.empty()) truth_lock.emplace(o.lit.truth, "quadtrack render");
   const Scenario scenario = io::loadScenario(o.scenario);
   const CameraModel camera = loadCamera(o.camera);
   const Palette palette = o.palette.empty() ? defaultPalette() : loadPalette(o.palette);
@@ -367,7 +391,14 @@ void registerRender(Registry& registry) {
       "render", "A synthetic ceiling-camera image of a scenario (obstacles, goal and robot markers)");
   cmd->add_option("--scenario", o->scenario, "Scenario YAML")->required();
   cmd->add_option("--camera", o->camera, "Camera YAML")->required();
-  cmd->add_option("--out", o->out, "Image to write (.png, .jpg, ...)")->required();
+  {
+    OutputFlag f;
+    f.kind = OutputKind::kFile;
+    f.extension = ".png";
+    f.example = {"--scenario", "@examples/config/paper_scenario.yaml", "--camera",
+                 "@examples/config/ceiling_camera.yaml", "--out", "{out}"};
+    addOutput(registry, cmd, "--out", o->out, "Image to write (.png, .jpg, ...)", f)->required();
+  }
   cmd->add_option("--noise", o->params.noise_sigma, "Gaussian pixel noise, sigma in grey levels")
       ->capture_default_str();
   cmd->add_option("--seed", o->params.seed, "Seed of the noise")->capture_default_str();
@@ -375,6 +406,16 @@ void registerRender(Registry& registry) {
   cmd->add_option("--blur", o->params.blur_px, "Lens blur, Gaussian sigma [px]")->capture_default_str();
   addBuiltinLightOptions(cmd, o.get());
   addLitRenderOptions(cmd, o->lit);
+#ifdef QUADTRACK_WITH_LOOP
+  {
+    OutputFlag f;
+    f.kind = OutputKind::kFile;
+    f.extension = ".json";
+    f.example = {"--engine", "mujoco", "--scenario", "@examples/config/paper_scenario.yaml", "--camera",
+                 "@examples/config/ceiling_camera.yaml", "--out", "lit.png", "--truth", "{out}"};
+    declareOutput(registry, cmd, "--truth", f);
+  }
+#endif
   cmd->add_option("--marker-radius", o->marker_radius,
                   "Radius of the goal and robot discs [m] (the heading disc has 0.7 of it)")
       ->capture_default_str();

@@ -18,6 +18,7 @@ namespace {
 struct WalkOpts {
   std::string scenario, robot, out = "results_walk";
   bool no_figures = false, allow_unstable = false, json = false, no_feed_forward = false;
+  double max_duration_s = kDefaultMaxWalkDuration_s;
 };
 
 app::WalkInputs walkInputs(const WalkOpts& o) {
@@ -33,6 +34,7 @@ app::WalkInputs walkInputs(const WalkOpts& o) {
   }
   in.options.allow_unstable = o.allow_unstable;
   in.options.feed_forward = !o.no_feed_forward;
+  in.options.max_duration_s = o.max_duration_s;
   return in;
 }
 
@@ -55,9 +57,18 @@ int walkExit(const WalkOpts& o, const Registry& registry, const std::optional<Wa
 }
 
 int runWalk(const WalkOpts& o, const Registry& registry, Streams& s) {
-  const app::WalkInputs in = walkInputs(o);
+  app::WalkInputs in = walkInputs(o);
   for (const WalkExtension& extension : registry.walk_extensions) extension.check(in);
-  const app::WalkOutcome outcome = app::computeWalk(in);
+  // The results folder is checked, locked and staged before the walk; streams
+  // (videos) go into it as they are made.
+  std::vector<io::PathArg> inputs = {{"--scenario", o.scenario}, {"--robot", o.robot}};
+  for (const WalkExtension& extension : registry.walk_extensions)
+    if (extension.inputs)
+      for (const io::PathArg& a : extension.inputs()) inputs.push_back(a);
+  io::ResultFolder folder({"--out", o.out}, app::kWalkCommand, inputs);
+  in.stream_dir = folder.dir();
+  const app::WalkOutcome outcome =
+      withFlags({{"max_duration", "--max-duration"}}, [&] { return app::computeWalk(in); });
   if (outcome.walk.beyond_reach) {
     s.err << app::beyondReachReport(in, *outcome.walk.beyond_reach) << "\n";
     return kExitBadInput;
@@ -78,7 +89,7 @@ int runWalk(const WalkOpts& o, const Registry& registry, Streams& s) {
     extras.write = addition->extras.write;
   }
   const app::WrittenWalk written =
-      app::writeWalk(in, outcome, o.out, !o.no_figures, registry.walk_animator, extras);
+      app::writeWalk(in, outcome, folder, !o.no_figures, registry.walk_animator, extras);
   if (o.json) {
     s.out << written.summary["walk"].dump(2) << "\n";
   } else {
@@ -102,7 +113,17 @@ void registerWalkCommands(Registry& registry) {
   cmd->add_option("--robot", o->robot,
                   "Robot YAML with body, hips, leg, gait and controller (default: the built-in "
                   "robot, examples/config/robot.yaml)");
-  cmd->add_option("--out", o->out, "Results folder")->capture_default_str();
+  {
+    OutputFlag f;
+    f.example = {"--scenario", "@tests/data/cli/tiny_walk.yaml", "--out", "{out}"};
+    f.variant = {"--no-feed-forward"};
+    f.label = "kinematic";
+    f.kill_test = true;
+    addOutput(registry, cmd, "--out", o->out, "Results folder", f)->capture_default_str();
+  }
+  cmd->add_option("--max-duration", o->max_duration_s,
+                  "The walk's simulated time at most [s], checked against the plan first")
+      ->capture_default_str();
   cmd->add_flag("--no-figures", o->no_figures, "Skip the figures and the animation");
   cmd->add_flag("--allow-unstable", o->allow_unstable,
                 "Walk a duty factor below 0.75 (statically unstable) for analysis");

@@ -31,11 +31,12 @@ double realTimeFactor(const ClosedLoopResult& r) {
 
 }  // namespace
 
-StreamedAnimation::StreamedAnimation(double fps)
+StreamedAnimation::StreamedAnimation(double fps, const std::string& dir)
     : fps_(fps),
-      scratch_((std::filesystem::temp_directory_path() /
-                ("quadtrack_" + std::to_string(::getpid()) + "_closed_loop.mp4"))
-                   .string()) {}
+      scratch_(dir.empty() ? (std::filesystem::temp_directory_path() /
+                              ("quadtrack_" + std::to_string(::getpid()) + "_closed_loop.mp4"))
+                                 .string()
+                           : (std::filesystem::path(dir) / ".closed_loop.stream.mp4").string()) {}
 
 StreamedAnimation::~StreamedAnimation() { std::remove(scratch_.c_str()); }
 
@@ -141,7 +142,7 @@ json CameraWalkSummary::toJson() const {
 CameraWalkSummary walkWithCamera(const RobotDescription& robot, const physics::PhysicsParams& physics,
                                  const Scenario& scenario, const std::string& camera,
                                  const std::string& palette, const ClosedLoopParams& params,
-                                 bool closed, bool animate) {
+                                 bool closed, bool animate, const std::string& stream_dir) {
   const vision::CameraModel model = vision::loadCamera(camera);
   const vision::Palette colours = palette.empty() ? vision::defaultPalette() : vision::loadPalette(palette);
   CameraWalkSummary s;
@@ -157,7 +158,7 @@ CameraWalkSummary walkWithCamera(const RobotDescription& robot, const physics::P
     p.closed = close;
     p.animation_every = close || !closed ? every : 0;
     if (p.animation_every > 0) {
-      s.animation = std::make_shared<StreamedAnimation>(kAnimationFps);
+      s.animation = std::make_shared<StreamedAnimation>(kAnimationFps, stream_dir);
       p.animation_sink = [video = s.animation](const cv::Mat& frame) { video->add(frame); };
     }
     const auto t0 = std::chrono::steady_clock::now();

@@ -24,12 +24,13 @@ namespace quadtrack::loop {
 /// Frames per second of the camera animation (closed_loop.mp4).
 constexpr double kAnimationFps = 15.0;
 
-/// The camera animation written to a scratch MP4 in the temporary folder as
-/// the loop draws it (a long walk's frames are not held in memory), moved
-/// into the results folder when the walk writes its files.
+/// The camera animation written to a scratch MP4 as the loop draws it (a long
+/// walk's frames are not held in memory): in `dir`, the results' staging
+/// folder (docs/commands/outputs.md), or the temporary folder when `dir` is
+/// empty; moved to its name there when the walk writes its files.
 class StreamedAnimation {
  public:
-  explicit StreamedAnimation(double fps);
+  explicit StreamedAnimation(double fps, const std::string& dir = "");
   ~StreamedAnimation();  // removes the scratch file if it was not moved
   StreamedAnimation(const StreamedAnimation&) = delete;
   StreamedAnimation& operator=(const StreamedAnimation&) = delete;
@@ -68,11 +69,12 @@ struct CameraWalkSummary {
 
 /// runScenarioLoop open loop, and with `closed` closed, the camera and
 /// palette read from their files (an empty palette: the built-in one).
-/// `animate`: keep the closed loop's (or else the open loop's) camera frames.
+/// `animate`: stream the closed loop's (or else the open loop's) camera frames
+/// (StreamedAnimation in `stream_dir`).
 CameraWalkSummary walkWithCamera(const RobotDescription& robot, const physics::PhysicsParams& physics,
                                  const Scenario& scenario, const std::string& camera,
                                  const std::string& palette, const ClosedLoopParams& params,
-                                 bool closed, bool animate);
+                                 bool closed, bool animate, const std::string& stream_dir = "");
 
 /// closed_loop.csv / open_loop.csv: t, true and estimated position and heading, seen.
 std::string estimatesCsv(const ClosedLoopResult& result);
