@@ -10,6 +10,9 @@
 #include <opencv2/core/hal/intrin.hpp>
 #include <opencv2/imgproc.hpp>
 #include <stdexcept>
+#if defined(__x86_64__) && defined(__GNUC__)
+#include <immintrin.h>
+#endif
 
 #include "quadtrack/common/param_error.hpp"
 #include "quadtrack/vision/circle_fit.hpp"
@@ -76,12 +79,71 @@ ClassTables classTables(const Palette& palette) {
   return t;
 }
 
+#if defined(__x86_64__) && defined(__GNUC__)
+// The same test on 32 pixels at a time with AVX2, for the CPUs that have it
+// (chosen at run time: the library's baseline is SSE2, whose 3-channel
+// deinterleave takes most of the SSE pass). Returns the pixels done, a
+// multiple of 32; the caller finishes the row.
+__attribute__((target("avx2"))) int foregroundRowAvx2(const std::uint8_t* p, std::uint8_t* out, int cols,
+                                                      int k, int v_lo) {
+  // Per 128-bit lane: 16 pixels' B, G and R bytes gathered from the three
+  // 16-byte thirds of their 48 bytes (-1: a zero byte).
+  struct Masks {
+    alignas(32) std::int8_t m[3][3][32];
+    constexpr Masks() : m{} {
+      for (int channel = 0; channel < 3; ++channel)
+        for (int third = 0; third < 3; ++third)
+          for (int i = 0; i < 32; ++i) {
+            const int source = 3 * (i % 16) + channel - 16 * third;
+            m[channel][third][i] = source >= 0 && source < 16 ? static_cast<std::int8_t>(source) : -1;
+          }
+    }
+  };
+  static constexpr Masks kMasks;
+  __m256i masks[3][3];
+  for (int c = 0; c < 3; ++c)
+    for (int t = 0; t < 3; ++t) masks[c][t] = _mm256_load_si256(reinterpret_cast<const __m256i*>(kMasks.m[c][t]));
+  const __m256i vk = _mm256_set1_epi16(static_cast<short>(k));
+  const __m256i vlo = _mm256_set1_epi16(static_cast<short>(v_lo - 1));
+  const __m256i zero = _mm256_setzero_si256();
+  int x = 0;
+  for (; x + 32 <= cols; x += 32) {
+    // Lane 0: pixels x .. x+15, lane 1: x+16 .. x+31.
+    const std::uint8_t* a = p + 3 * x;
+    const std::uint8_t* b = a + 48;
+    __m256i third[3];
+    for (int t = 0; t < 3; ++t)
+      third[t] = _mm256_inserti128_si256(
+          _mm256_castsi128_si256(_mm_loadu_si128(reinterpret_cast<const __m128i*>(a + 16 * t))),
+          _mm_loadu_si128(reinterpret_cast<const __m128i*>(b + 16 * t)), 1);
+    __m256i channel[3];
+    for (int c = 0; c < 3; ++c)
+      channel[c] = _mm256_or_si256(_mm256_or_si256(_mm256_shuffle_epi8(third[0], masks[c][0]),
+                                                   _mm256_shuffle_epi8(third[1], masks[c][1])),
+                                   _mm256_shuffle_epi8(third[2], masks[c][2]));
+    const __m256i v = _mm256_max_epu8(_mm256_max_epu8(channel[0], channel[1]), channel[2]);
+    const __m256i c = _mm256_sub_epi8(v, _mm256_min_epu8(_mm256_min_epu8(channel[0], channel[1]), channel[2]));
+    // 16-bit halves (unpack and pack work per lane, so the order comes back).
+    const __m256i v0 = _mm256_unpacklo_epi8(v, zero), v1 = _mm256_unpackhi_epi8(v, zero);
+    const __m256i c0 = _mm256_unpacklo_epi8(c, zero), c1 = _mm256_unpackhi_epi8(c, zero);
+    // c >= (k v) >> 8 and v >= v_lo; all values are below 2^15, so signed compares hold.
+    const __m256i t0 = _mm256_srli_epi16(_mm256_mullo_epi16(vk, v0), 8);
+    const __m256i t1 = _mm256_srli_epi16(_mm256_mullo_epi16(vk, v1), 8);
+    const __m256i m0 = _mm256_andnot_si256(_mm256_cmpgt_epi16(t0, c0), _mm256_cmpgt_epi16(v0, vlo));
+    const __m256i m1 = _mm256_andnot_si256(_mm256_cmpgt_epi16(t1, c1), _mm256_cmpgt_epi16(v1, vlo));
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(out + x), _mm256_packs_epi16(m0, m1));
+  }
+  return x;
+}
+#endif
+
 // The coloured foreground: every pixel that some class may claim. With
 // chroma C = max - min and value V = max of B, G, R, OpenCV's 8-bit saturation
 // is S = round(255 C / V), so S >= s_min implies 255 (C + 1) > k V with
 // k = floor(s_min - 1), hence C + 1 > k V / 256 and C >= floor(k V / 256):
 // that test, with V >= v_min, admits all such pixels and a sliver more. One
-// pass of OpenCV's universal intrinsics, the only work on the whole image.
+// pass of OpenCV's universal intrinsics (AVX2 where the CPU has it), the only
+// work on the whole image.
 void foregroundMask(const cv::Mat& bgr, const Palette& palette, cv::Mat* mask) {
   double s_min = 255.0, v_min = 255.0;
   for (const ColorClass& c : palette.classes) {
@@ -91,10 +153,16 @@ void foregroundMask(const cv::Mat& bgr, const Palette& palette, cv::Mat* mask) {
   const int k = static_cast<int>(std::floor(std::max(0.0, s_min - 1.0)));  // <= 254
   const int v_lo = static_cast<int>(std::ceil(v_min));
   mask->create(bgr.size(), CV_8U);
+#if defined(__x86_64__) && defined(__GNUC__)
+  static const bool avx2 = __builtin_cpu_supports("avx2");
+#endif
   for (int y = 0; y < bgr.rows; ++y) {
     const std::uint8_t* p = bgr.ptr<std::uint8_t>(y);
     std::uint8_t* out = mask->ptr<std::uint8_t>(y);
     int x = 0;
+#if defined(__x86_64__) && defined(__GNUC__)
+    if (avx2) x = foregroundRowAvx2(p, out, bgr.cols, k, v_lo);
+#endif
 #if CV_SIMD
     const cv::v_uint16 vk = cv::vx_setall_u16(static_cast<std::uint16_t>(k));
     const cv::v_uint16 vlo = cv::vx_setall_u16(static_cast<std::uint16_t>(v_lo));
