@@ -30,6 +30,13 @@ constexpr double kMinDiscFill = 0.65;    // of the circle's area, covered by a w
 // An object whose outline meets another object's over more than this share
 // is partly covered by it (touching balls meet over a few per cent).
 constexpr double kCoveredShare = 0.15;
+// Two objects of a blob whose common outline runs this much deeper inside one's
+// circle than inside the other's (median, px): the first lies under the second
+// (the outline is the top one's rim). Label boundaries sit a pixel or two off
+// the rims alike for both, so only the difference tells; from this many points
+// on each side, else the share above decides.
+constexpr double kUnderMarginPx = 1.0;
+constexpr int kMinSharedPoints = 4;
 constexpr double kGoodFitRmsPx = 0.6;
 constexpr double kGoodFitRmsRelative = 0.03;
 constexpr double kGoodFitAreaRelative = 0.1;
@@ -231,18 +238,26 @@ double edgeCrossing(const Image& im, int x, int y, int dx, int dy) {
 
 // The outline of `part` (ROI coordinates, offset `origin` in the image) where
 // it faces the floor: not where it meets the image border, a sibling part, or
-// another object of its blob (`covers`: one lying over it or beside it).
-// `covered` and `facing` count the outline's steps onto `covers` and onto
-// the floor or `covers`.
+// another object of its blob (`owners`: 1 + the index of the object at each
+// pixel, 0 for none; one lying over it or beside it). `shared` gets the
+// outline's points against another object (midway between the two pixels)
+// with that object's index, and `facing` counts its steps onto the floor or
+// another object.
+struct SharedPoint {
+  int other;              // the other object's index in the blob
+  Eigen::Vector2d at_px;  // image pixels
+};
+
 std::vector<Eigen::Vector2d> floorFacingEdges(const Image& im, const cv::Mat& part,
-                                              const cv::Mat* siblings, const cv::Mat* covers,
-                                              cv::Point origin, bool* partial, int* covered,
-                                              int* facing) {
+                                              const cv::Mat* siblings, const cv::Mat* owners,
+                                              cv::Point origin, bool* partial,
+                                              std::vector<SharedPoint>* shared, int* facing) {
   static constexpr int kDx[4] = {1, -1, 0, 0};
   static constexpr int kDy[4] = {0, 0, 1, -1};
   std::vector<Eigen::Vector2d> edges;
   *partial = false;
-  *covered = *facing = 0;
+  shared->clear();
+  *facing = 0;
   for (int y = 0; y < part.rows; ++y) {
     const std::uint8_t* row = part.ptr<std::uint8_t>(y);
     const std::uint8_t* up = y > 0 ? part.ptr<std::uint8_t>(y - 1) : nullptr;
@@ -262,8 +277,9 @@ std::vector<Eigen::Vector2d> floorFacingEdges(const Image& im, const cv::Mat& pa
         if (in_roi && part.at<std::uint8_t>(qy, qx)) continue;
         if (in_roi && siblings && siblings->at<std::uint8_t>(qy, qx)) continue;
         ++*facing;
-        if (in_roi && covers && covers->at<std::uint8_t>(qy, qx)) {
-          ++*covered;
+        if (in_roi && owners && owners->at<std::uint16_t>(qy, qx)) {
+          shared->push_back({owners->at<std::uint16_t>(qy, qx) - 1,
+                             Eigen::Vector2d(gx + 0.5 * kDx[d], gy + 0.5 * kDy[d])});
           continue;
         }
         const double t = edgeCrossing(im, gx, gy, kDx[d], kDy[d]);
@@ -534,6 +550,45 @@ struct Vote {
   bool unknown() const { return k == kUnknown; }
 };
 
+// An object's outline against another object of its blob.
+struct Contact {
+  int other = 0;
+  int points = 0;
+  double share = 0.0;          // of the object's outline facing the floor or another object
+  double inside_px = NAN;      // median depth of those points inside its circle (NaN: no circle)
+};
+
+// A region's contacts, and whether it is cut by the image border.
+struct Contacts {
+  bool border = false;
+  std::vector<Contact> with;
+};
+
+std::vector<Contact> contacts(std::vector<SharedPoint> shared, int facing, const CircleFit& fit) {
+  std::sort(shared.begin(), shared.end(),
+            [](const SharedPoint& a, const SharedPoint& b) { return a.other < b.other; });
+  std::vector<Contact> out;
+  std::vector<double> inside;
+  for (std::size_t i = 0; i < shared.size();) {
+    std::size_t end = i;
+    inside.clear();
+    for (; end < shared.size() && shared[end].other == shared[i].other; ++end)
+      if (fit.ok) inside.push_back(fit.radius - (shared[end].at_px - fit.center).norm());
+    Contact c;
+    c.other = shared[i].other;
+    c.points = static_cast<int>(end - i);
+    c.share = static_cast<double>(c.points) / std::max(facing, 1);
+    if (!inside.empty()) {
+      const auto middle = inside.begin() + static_cast<std::ptrdiff_t>(inside.size() / 2);
+      std::nth_element(inside.begin(), middle, inside.end());
+      c.inside_px = *middle;
+    }
+    out.push_back(c);
+    i = end;
+  }
+  return out;
+}
+
 class BlobMeasurer {
  public:
   BlobMeasurer(const Image& im, const Palette& palette, const CameraModel* camera)
@@ -546,9 +601,12 @@ class BlobMeasurer {
   // Measures one filled region of the vote's class, splitting it at necks
   // when one circle does not explain it. `labels` holds 1 (no class) or
   // 2 + class per ROI pixel and `hsv` the ROI's colours (for the colour statistics).
+  // `contact`, for a region measured whole, gets how deep (median, px) its
+  // outline against each other object of the blob runs inside its circle.
   void measure(const cv::Mat& region, const Vote& k, const cv::Mat& labels, const cv::Mat& hsv,
-               cv::Point origin, const cv::Mat* covers, std::vector<DetectedObject>* out) const {
-    DetectedObject whole = measurePart(region, nullptr, k, labels, hsv, origin, covers);
+               cv::Point origin, const cv::Mat* owners, std::vector<DetectedObject>* out,
+               Contacts* contact) const {
+    DetectedObject whole = measurePart(region, nullptr, k, labels, hsv, origin, owners, contact);
     if (!whole.circular) {
       const std::vector<cv::Mat> parts = splitAtNecks(region, palette_.min_area_px);
       if (!parts.empty()) {
@@ -557,8 +615,9 @@ class BlobMeasurer {
           for (std::size_t j = 0; j < parts.size(); ++j) {
             if (j != i) siblings |= parts[j];
           }
-          out->push_back(measurePart(parts[i], &siblings, k, labels, hsv, origin, covers));
+          out->push_back(measurePart(parts[i], &siblings, k, labels, hsv, origin, owners, nullptr));
         }
+        contact->with.clear();  // a split region's parts keep the share rule
         return;
       }
     }
@@ -568,7 +627,7 @@ class BlobMeasurer {
  private:
   DetectedObject measurePart(const cv::Mat& part, const cv::Mat* siblings, const Vote& vote,
                              const cv::Mat& labels, const cv::Mat& hsv, cv::Point origin,
-                             const cv::Mat* covers) const {
+                             const cv::Mat* owners, Contacts* contact) const {
     DetectedObject o;
     if (vote.unknown()) {
       o.name = roleName(Role::kUnknown);
@@ -601,12 +660,15 @@ class BlobMeasurer {
     o.saturation = sat.median();
     o.value = val.median();
 
-    int covered = 0, facing = 0;
+    std::vector<SharedPoint> shared;
+    int facing = 0;
     const std::vector<Eigen::Vector2d> edges =
-        floorFacingEdges(im_, part, siblings, covers, origin, &o.partial, &covered, &facing);
-    // Much of its outline against another object: that one lies over it (or it
-    // over that one, which then is the partial one too: a pair cannot tell).
-    if (covered > kCoveredShare * facing) o.partial = true;
+        floorFacingEdges(im_, part, siblings, owners, origin, &o.partial, &shared, &facing);
+    const bool border = o.partial;
+    // Much of its outline against another object: one of them lies over the
+    // other. Unless the blob's objects tell which (coveredObjects), both count
+    // as partial, and neither is held to a whole disc's area.
+    if (static_cast<double>(shared.size()) > kCoveredShare * facing) o.partial = true;
     o.edge_points = static_cast<int>(edges.size());
     CircleFitParams params;
     params.min_scale = kEdgeScalePx;
@@ -615,6 +677,7 @@ class BlobMeasurer {
     params.restarts = camera_ == nullptr;
     const CircleFit fit = fitCircle(edges, params);
     o.fit_rms_px = fit.ok ? fit.rms : 0.0;
+    if (contact) *contact = {border, contacts(shared, facing, fit)};
     // A cut or split disc has less area than its circle: only whole ones are checked.
     const bool whole = !o.partial && !o.split;
     // With a camera, roundness is judged on the floor: a tilted view makes discs ellipses.
@@ -958,6 +1021,37 @@ std::vector<Segment> segmentBlob(const cv::Mat& labels, const cv::Mat& votes, co
   return segments;
 }
 
+// Which of a blob's objects lie partly under another: of two that share an
+// outline and both have a circle, the one it runs deeper inside (by
+// kUnderMarginPx) lies under the other, which is whole there; two that only
+// touch are whole both. Where that cannot be told (no circle, too few points,
+// a split part) the share rule of measurePart stands.
+void coveredObjects(const std::vector<std::pair<std::size_t, std::size_t>>& placed,
+                    const std::vector<Contacts>& contact,
+                    std::vector<std::vector<DetectedObject>>* found) {
+  const auto depth = [&](std::size_t a, int b) -> const Contact* {
+    for (const Contact& c : contact[a].with)
+      if (c.other == b) return &c;
+    return nullptr;
+  };
+  for (std::size_t a = 0; a < contact.size(); ++a) {
+    if (placed[a].first == SIZE_MAX) continue;
+    DetectedObject& o = (*found)[placed[a].first][placed[a].second];
+    bool under = false, decided = true;
+    for (const Contact& c : contact[a].with) {
+      const std::size_t b = static_cast<std::size_t>(c.other);
+      const Contact* back = placed[b].first == SIZE_MAX ? nullptr : depth(b, static_cast<int>(a));
+      if (!back || c.points < kMinSharedPoints || back->points < kMinSharedPoints ||
+          std::isnan(c.inside_px) || std::isnan(back->inside_px)) {
+        decided = false;
+        break;
+      }
+      under |= c.inside_px > back->inside_px + kUnderMarginPx;
+    }
+    if (decided) o.partial = contact[a].border || under;
+  }
+}
+
 }  // namespace
 
 DetectionResult detectObjects(const cv::Mat& bgr, const Palette& palette, const CameraModel* camera,
@@ -1027,19 +1121,26 @@ DetectionResult detectObjects(const cv::Mat& bgr, const Palette& palette, const 
     const std::vector<Segment> segments = segmentBlob(labels, votes, bgr(roi), palette, &ws.segments);
     std::vector<cv::Mat> regions;
     for (const Segment& seg : segments) regions.push_back(fillHoles(seg.mask));
-    cv::Mat covers;
+    cv::Mat owners;
+    // Per segment measured whole: where its object went, and its contacts.
+    std::vector<std::pair<std::size_t, std::size_t>> placed(segments.size(), {SIZE_MAX, 0});
+    std::vector<Contacts> contact(segments.size());
     for (std::size_t i = 0; i < segments.size(); ++i) {
       if (cv::countNonZero(regions[i]) < palette.min_area_px) continue;
       if (segments.size() > 1) {
-        covers = cv::Mat::zeros(roi.size(), CV_8U);
+        owners = cv::Mat::zeros(roi.size(), CV_16U);
         for (std::size_t j = 0; j < segments.size(); ++j) {
-          if (j != i) covers |= regions[j] & ~regions[i];
+          if (j != i) owners.setTo(cv::Scalar(static_cast<double>(j + 1)), regions[j] & ~regions[i]);
         }
       }
-      measurer.measure(regions[i], segments[i].vote, labels, hsv, roi.tl(),
-                       segments.size() > 1 ? &covers : nullptr,
-                       &found[segments[i].vote.unknown() ? classes : segments[i].vote.k]);
+      std::vector<DetectedObject>& into = found[segments[i].vote.unknown() ? classes : segments[i].vote.k];
+      const std::size_t before = into.size();
+      measurer.measure(regions[i], segments[i].vote, labels, hsv, roi.tl(), segments.size() > 1 ? &owners : nullptr,
+                       &into, &contact[i]);
+      if (into.size() == before + 1 && !contact[i].with.empty())
+        placed[i] = {segments[i].vote.unknown() ? classes : segments[i].vote.k, before};
     }
+    coveredObjects(placed, contact, &found);
   }
 
   DetectionResult result;

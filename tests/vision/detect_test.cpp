@@ -412,6 +412,11 @@ TEST_CASE("in frames of an MPEG-4 recording the marker discs lying over the goal
             }) == 1);
     for (const DetectedObject& o : r.objects) {
       if (o.role == Role::kGoal) CHECK((o.world->center_W - goal_W).norm() < 0.02);
+      // The robot's disc lies on top: whole, however much it meets the goal's.
+      if (o.role == Role::kRobot) CHECK_FALSE(o.partial);
+      // At 3.1 s the goal's outline against it runs well inside the goal's circle.
+      if (o.role == Role::kGoal && frame == 31) CHECK(o.partial);
+      if (o.role == Role::kHeading) CHECK_FALSE(o.partial);  // it only touches the goal
     }
   }
   CHECK(frames == 3);

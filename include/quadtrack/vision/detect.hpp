@@ -35,7 +35,7 @@ struct DetectedObject {
   // is its confidence.
   double confidence = 1.0;
   std::vector<std::pair<std::string, double>> votes;  // palette order, then "unknown"
-  bool partial = false;  // cut by the image border
+  bool partial = false;  // cut by the image border, or lying partly under another object
   bool split = false;    // separated from a touching object of the same colour
   // Its floor-facing edges fit one circle (and, when whole, its area is the
   // circle's). When not, centre and radius are the blob's centroid and the
