@@ -39,6 +39,8 @@ endfunction()
 # The closed-form core: Eigen only (STYLE.md §1).
 quadtrack_library(core
   SOURCES
+    common/format.cpp
+    common/geometry.cpp
     common/param_error.cpp
     common/fields.cpp
     common/printable.cpp
@@ -76,7 +78,8 @@ quadtrack_library(io SOURCES
   io/input_formats.cpp
   io/files.cpp
   io/results.cpp
-  io/walk_results.cpp)
+  io/walk_results.cpp
+  io/csv_writer.cpp)
 target_link_libraries(quadtrack_io PUBLIC yaml-cpp nlohmann_json::nlohmann_json)
 
 # Jobs that write results folders and figures (what the CLI and examples call).
@@ -85,7 +88,8 @@ quadtrack_library(app SOURCES
   app/figures.cpp
   app/paper_job.cpp
   app/planner_bench.cpp
-  app/walk_job.cpp)
+  app/walk_job.cpp
+  app/result_files.cpp)
 
 # Scale-out over MPI ranks (src/mpi/): with MPI when found (QUADTRACK_WITH_MPI),
 # else one rank of one; the tuners and verifiers use it either way.

@@ -8,6 +8,7 @@
 #include <opencv2/core.hpp>
 #include <random>
 
+#include "quadtrack/common/geometry.hpp"
 #include "quadtrack/loop/ceiling_camera.hpp"
 #include "quadtrack/loop/pose_filter.hpp"
 #include "quadtrack/vision/render.hpp"
