@@ -38,6 +38,10 @@ constexpr double kCoveredShare = 0.15;
 constexpr double kUnderMarginPx = 1.0;
 constexpr int kMinSharedPoints = 4;
 constexpr double kGoodFitRmsPx = 0.6;
+// A ball's rim is its dark limb, whose edges scatter more: whole balls of the
+// lit corpus fit their rays to 0.3-0.94 px rms, two balls merged into one
+// blob to 8 px or more.
+constexpr double kGoodBallRmsPx = 1.0;
 constexpr double kGoodFitRmsRelative = 0.03;
 constexpr double kGoodFitAreaRelative = 0.1;
 // Two groups of distance-transform peaks are one object unless the blob
@@ -335,10 +339,11 @@ cv::Mat fillHoles(const cv::Mat& region) {
 // blob outside it. Units are the fit's: `unit` is one pixel in them, `area`
 // the blob's area in them squared.
 bool goodSingleCircle(const CircleFit& fit, std::size_t edges, double area, bool whole,
-                      double unit) {
+                      double unit, bool ball = false) {
   if (!fit.ok) return false;
   if (fit.inliers < kGoodFitInliers * static_cast<double>(edges)) return false;
-  if (fit.rms > std::max(kGoodFitRmsPx * unit, kGoodFitRmsRelative * fit.radius)) return false;
+  const double rms_px = ball ? kGoodBallRmsPx : kGoodFitRmsPx;
+  if (fit.rms > std::max(rms_px * unit, kGoodFitRmsRelative * fit.radius)) return false;
   if (!whole) return true;
   const double disc = M_PI * fit.radius * fit.radius;
   return area <= (1.0 + kGoodFitAreaRelative) * disc && area >= kMinDiscFill * disc;
@@ -691,7 +696,7 @@ class BlobMeasurer {
       // A ball's area is its silhouette's, not its circle's: no area test.
       o.circular =
           floor_circle && goodSingleCircle(*floor_circle, edges.size(),
-                                           o.area_px * m_per_px * m_per_px, whole && !ball, m_per_px);
+                                           o.area_px * m_per_px * m_per_px, whole && !ball, m_per_px, ball);
     } else {
       o.circular = goodSingleCircle(fit, edges.size(), o.area_px, whole, 1.0);
     }

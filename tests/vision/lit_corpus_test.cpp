@@ -20,18 +20,17 @@ using namespace quadtrack::vision;
 namespace {
 
 std::string litPath(const std::string& file) { return test::kVisionData + "/lit/" + file; }
-// low_cool has its own case below.
-const char* const kFrames[] = {"high_neutral", "low_warm",  "touching_warm", "touching_cool_low",
-                               "marker_in_shadow", "off_palette", "covered_goal", "random_a",
-                               "random_b",     "random_c",  "random_d"};
+const char* const kFrames[] = {"high_neutral", "low_warm",  "low_cool", "touching_warm",
+                               "touching_cool_low", "marker_in_shadow", "off_palette", "covered_goal",
+                               "random_a",     "random_b",  "random_c", "random_d"};
 constexpr double kDiscCentreTol_m = 0.0015;  // the issue's
 constexpr double kPoseTol_m = 0.003;
 constexpr double kHeadingTol_rad = 0.5 * M_PI / 180.0;
 // Balls: their silhouettes' edges sit inside the true rim where the limb is
 // dark (a ball lit from above), which the ball fit does not model yet
-// (docs/commands/vision.md "The lit corpus"): the worst today is 33 mm, under
-// the lamps 0.9-1.3 m up.
-constexpr double kBallCentreTol_m = 0.035;
+// (docs/commands/vision.md "The lit corpus"): the worst today is 7.3 mm, for
+// balls touching another.
+constexpr double kBallCentreTol_m = 0.008;
 
 nlohmann::json truthOf(const std::string& frame) {
   std::ifstream in(litPath(frame + ".json"));
@@ -107,13 +106,4 @@ TEST_CASE("lit corpus: every object once with its class, where it is; the robot'
   MESSAGE("worst centre error: discs " << worst.disc * 1e3 << " mm, balls " << worst.ball * 1e3
                                        << " mm; robot " << worst.pose * 1e3 << " mm, "
                                        << worst.heading * 180 / M_PI << " deg");
-}
-
-// A known defect: under the low cool lamp the orange ball's lit side clips to
-// yellow; the two join (the step between them is gradual), but the ball's
-// edges then fit no ball and the blob is split at a neck into two oranges.
-TEST_CASE("lit corpus: the clipped orange ball under the low cool lamp is one object" *
-          doctest::should_fail()) {
-  Worst worst;
-  checkFrame("low_cool", &worst);
 }
