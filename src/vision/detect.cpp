@@ -10,6 +10,9 @@
 #include <opencv2/core/hal/intrin.hpp>
 #include <opencv2/imgproc.hpp>
 #include <stdexcept>
+#if defined(__x86_64__) && defined(__GNUC__)
+#include <immintrin.h>
+#endif
 
 #include "quadtrack/common/param_error.hpp"
 #include "quadtrack/vision/circle_fit.hpp"
@@ -27,7 +30,18 @@ constexpr double kMinDiscFill = 0.65;    // of the circle's area, covered by a w
 // An object whose outline meets another object's over more than this share
 // is partly covered by it (touching balls meet over a few per cent).
 constexpr double kCoveredShare = 0.15;
+// Two objects of a blob whose common outline runs this much deeper inside one's
+// circle than inside the other's (median, px): the first lies under the second
+// (the outline is the top one's rim). Label boundaries sit a pixel or two off
+// the rims alike for both, so only the difference tells; from this many points
+// on each side, else the share above decides.
+constexpr double kUnderMarginPx = 1.0;
+constexpr int kMinSharedPoints = 4;
 constexpr double kGoodFitRmsPx = 0.6;
+// A ball's rim is its dark limb, whose edges scatter more: whole balls of the
+// lit corpus fit their rays to 0.3-0.94 px rms, two balls merged into one
+// blob to 8 px or more.
+constexpr double kGoodBallRmsPx = 1.0;
 constexpr double kGoodFitRmsRelative = 0.03;
 constexpr double kGoodFitAreaRelative = 0.1;
 // Two groups of distance-transform peaks are one object unless the blob
@@ -76,12 +90,71 @@ ClassTables classTables(const Palette& palette) {
   return t;
 }
 
+#if defined(__x86_64__) && defined(__GNUC__)
+// The same test on 32 pixels at a time with AVX2, for the CPUs that have it
+// (chosen at run time: the library's baseline is SSE2, whose 3-channel
+// deinterleave takes most of the SSE pass). Returns the pixels done, a
+// multiple of 32; the caller finishes the row.
+__attribute__((target("avx2"))) int foregroundRowAvx2(const std::uint8_t* p, std::uint8_t* out, int cols,
+                                                      int k, int v_lo) {
+  // Per 128-bit lane: 16 pixels' B, G and R bytes gathered from the three
+  // 16-byte thirds of their 48 bytes (-1: a zero byte).
+  struct Masks {
+    alignas(32) std::int8_t m[3][3][32];
+    constexpr Masks() : m{} {
+      for (int channel = 0; channel < 3; ++channel)
+        for (int third = 0; third < 3; ++third)
+          for (int i = 0; i < 32; ++i) {
+            const int source = 3 * (i % 16) + channel - 16 * third;
+            m[channel][third][i] = source >= 0 && source < 16 ? static_cast<std::int8_t>(source) : -1;
+          }
+    }
+  };
+  static constexpr Masks kMasks;
+  __m256i masks[3][3];
+  for (int c = 0; c < 3; ++c)
+    for (int t = 0; t < 3; ++t) masks[c][t] = _mm256_load_si256(reinterpret_cast<const __m256i*>(kMasks.m[c][t]));
+  const __m256i vk = _mm256_set1_epi16(static_cast<short>(k));
+  const __m256i vlo = _mm256_set1_epi16(static_cast<short>(v_lo - 1));
+  const __m256i zero = _mm256_setzero_si256();
+  int x = 0;
+  for (; x + 32 <= cols; x += 32) {
+    // Lane 0: pixels x .. x+15, lane 1: x+16 .. x+31.
+    const std::uint8_t* a = p + 3 * x;
+    const std::uint8_t* b = a + 48;
+    __m256i third[3];
+    for (int t = 0; t < 3; ++t)
+      third[t] = _mm256_inserti128_si256(
+          _mm256_castsi128_si256(_mm_loadu_si128(reinterpret_cast<const __m128i*>(a + 16 * t))),
+          _mm_loadu_si128(reinterpret_cast<const __m128i*>(b + 16 * t)), 1);
+    __m256i channel[3];
+    for (int c = 0; c < 3; ++c)
+      channel[c] = _mm256_or_si256(_mm256_or_si256(_mm256_shuffle_epi8(third[0], masks[c][0]),
+                                                   _mm256_shuffle_epi8(third[1], masks[c][1])),
+                                   _mm256_shuffle_epi8(third[2], masks[c][2]));
+    const __m256i v = _mm256_max_epu8(_mm256_max_epu8(channel[0], channel[1]), channel[2]);
+    const __m256i c = _mm256_sub_epi8(v, _mm256_min_epu8(_mm256_min_epu8(channel[0], channel[1]), channel[2]));
+    // 16-bit halves (unpack and pack work per lane, so the order comes back).
+    const __m256i v0 = _mm256_unpacklo_epi8(v, zero), v1 = _mm256_unpackhi_epi8(v, zero);
+    const __m256i c0 = _mm256_unpacklo_epi8(c, zero), c1 = _mm256_unpackhi_epi8(c, zero);
+    // c >= (k v) >> 8 and v >= v_lo; all values are below 2^15, so signed compares hold.
+    const __m256i t0 = _mm256_srli_epi16(_mm256_mullo_epi16(vk, v0), 8);
+    const __m256i t1 = _mm256_srli_epi16(_mm256_mullo_epi16(vk, v1), 8);
+    const __m256i m0 = _mm256_andnot_si256(_mm256_cmpgt_epi16(t0, c0), _mm256_cmpgt_epi16(v0, vlo));
+    const __m256i m1 = _mm256_andnot_si256(_mm256_cmpgt_epi16(t1, c1), _mm256_cmpgt_epi16(v1, vlo));
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(out + x), _mm256_packs_epi16(m0, m1));
+  }
+  return x;
+}
+#endif
+
 // The coloured foreground: every pixel that some class may claim. With
 // chroma C = max - min and value V = max of B, G, R, OpenCV's 8-bit saturation
 // is S = round(255 C / V), so S >= s_min implies 255 (C + 1) > k V with
 // k = floor(s_min - 1), hence C + 1 > k V / 256 and C >= floor(k V / 256):
 // that test, with V >= v_min, admits all such pixels and a sliver more. One
-// pass of OpenCV's universal intrinsics, the only work on the whole image.
+// pass of OpenCV's universal intrinsics (AVX2 where the CPU has it), the only
+// work on the whole image.
 void foregroundMask(const cv::Mat& bgr, const Palette& palette, cv::Mat* mask) {
   double s_min = 255.0, v_min = 255.0;
   for (const ColorClass& c : palette.classes) {
@@ -91,10 +164,16 @@ void foregroundMask(const cv::Mat& bgr, const Palette& palette, cv::Mat* mask) {
   const int k = static_cast<int>(std::floor(std::max(0.0, s_min - 1.0)));  // <= 254
   const int v_lo = static_cast<int>(std::ceil(v_min));
   mask->create(bgr.size(), CV_8U);
+#if defined(__x86_64__) && defined(__GNUC__)
+  static const bool avx2 = __builtin_cpu_supports("avx2");
+#endif
   for (int y = 0; y < bgr.rows; ++y) {
     const std::uint8_t* p = bgr.ptr<std::uint8_t>(y);
     std::uint8_t* out = mask->ptr<std::uint8_t>(y);
     int x = 0;
+#if defined(__x86_64__) && defined(__GNUC__)
+    if (avx2) x = foregroundRowAvx2(p, out, bgr.cols, k, v_lo);
+#endif
 #if CV_SIMD
     const cv::v_uint16 vk = cv::vx_setall_u16(static_cast<std::uint16_t>(k));
     const cv::v_uint16 vlo = cv::vx_setall_u16(static_cast<std::uint16_t>(v_lo));
@@ -163,18 +242,26 @@ double edgeCrossing(const Image& im, int x, int y, int dx, int dy) {
 
 // The outline of `part` (ROI coordinates, offset `origin` in the image) where
 // it faces the floor: not where it meets the image border, a sibling part, or
-// another object of its blob (`covers`: one lying over it or beside it).
-// `covered` and `facing` count the outline's steps onto `covers` and onto
-// the floor or `covers`.
+// another object of its blob (`owners`: 1 + the index of the object at each
+// pixel, 0 for none; one lying over it or beside it). `shared` gets the
+// outline's points against another object (midway between the two pixels)
+// with that object's index, and `facing` counts its steps onto the floor or
+// another object.
+struct SharedPoint {
+  int other;              // the other object's index in the blob
+  Eigen::Vector2d at_px;  // image pixels
+};
+
 std::vector<Eigen::Vector2d> floorFacingEdges(const Image& im, const cv::Mat& part,
-                                              const cv::Mat* siblings, const cv::Mat* covers,
-                                              cv::Point origin, bool* partial, int* covered,
-                                              int* facing) {
+                                              const cv::Mat* siblings, const cv::Mat* owners,
+                                              cv::Point origin, bool* partial,
+                                              std::vector<SharedPoint>* shared, int* facing) {
   static constexpr int kDx[4] = {1, -1, 0, 0};
   static constexpr int kDy[4] = {0, 0, 1, -1};
   std::vector<Eigen::Vector2d> edges;
   *partial = false;
-  *covered = *facing = 0;
+  shared->clear();
+  *facing = 0;
   for (int y = 0; y < part.rows; ++y) {
     const std::uint8_t* row = part.ptr<std::uint8_t>(y);
     const std::uint8_t* up = y > 0 ? part.ptr<std::uint8_t>(y - 1) : nullptr;
@@ -194,8 +281,9 @@ std::vector<Eigen::Vector2d> floorFacingEdges(const Image& im, const cv::Mat& pa
         if (in_roi && part.at<std::uint8_t>(qy, qx)) continue;
         if (in_roi && siblings && siblings->at<std::uint8_t>(qy, qx)) continue;
         ++*facing;
-        if (in_roi && covers && covers->at<std::uint8_t>(qy, qx)) {
-          ++*covered;
+        if (in_roi && owners && owners->at<std::uint16_t>(qy, qx)) {
+          shared->push_back({owners->at<std::uint16_t>(qy, qx) - 1,
+                             Eigen::Vector2d(gx + 0.5 * kDx[d], gy + 0.5 * kDy[d])});
           continue;
         }
         const double t = edgeCrossing(im, gx, gy, kDx[d], kDy[d]);
@@ -251,10 +339,11 @@ cv::Mat fillHoles(const cv::Mat& region) {
 // blob outside it. Units are the fit's: `unit` is one pixel in them, `area`
 // the blob's area in them squared.
 bool goodSingleCircle(const CircleFit& fit, std::size_t edges, double area, bool whole,
-                      double unit) {
+                      double unit, bool ball = false) {
   if (!fit.ok) return false;
   if (fit.inliers < kGoodFitInliers * static_cast<double>(edges)) return false;
-  if (fit.rms > std::max(kGoodFitRmsPx * unit, kGoodFitRmsRelative * fit.radius)) return false;
+  const double rms_px = ball ? kGoodBallRmsPx : kGoodFitRmsPx;
+  if (fit.rms > std::max(rms_px * unit, kGoodFitRmsRelative * fit.radius)) return false;
   if (!whole) return true;
   const double disc = M_PI * fit.radius * fit.radius;
   return area <= (1.0 + kGoodFitAreaRelative) * disc && area >= kMinDiscFill * disc;
@@ -466,6 +555,45 @@ struct Vote {
   bool unknown() const { return k == kUnknown; }
 };
 
+// An object's outline against another object of its blob.
+struct Contact {
+  int other = 0;
+  int points = 0;
+  double share = 0.0;          // of the object's outline facing the floor or another object
+  double inside_px = NAN;      // median depth of those points inside its circle (NaN: no circle)
+};
+
+// A region's contacts, and whether it is cut by the image border.
+struct Contacts {
+  bool border = false;
+  std::vector<Contact> with;
+};
+
+std::vector<Contact> contacts(std::vector<SharedPoint> shared, int facing, const CircleFit& fit) {
+  std::sort(shared.begin(), shared.end(),
+            [](const SharedPoint& a, const SharedPoint& b) { return a.other < b.other; });
+  std::vector<Contact> out;
+  std::vector<double> inside;
+  for (std::size_t i = 0; i < shared.size();) {
+    std::size_t end = i;
+    inside.clear();
+    for (; end < shared.size() && shared[end].other == shared[i].other; ++end)
+      if (fit.ok) inside.push_back(fit.radius - (shared[end].at_px - fit.center).norm());
+    Contact c;
+    c.other = shared[i].other;
+    c.points = static_cast<int>(end - i);
+    c.share = static_cast<double>(c.points) / std::max(facing, 1);
+    if (!inside.empty()) {
+      const auto middle = inside.begin() + static_cast<std::ptrdiff_t>(inside.size() / 2);
+      std::nth_element(inside.begin(), middle, inside.end());
+      c.inside_px = *middle;
+    }
+    out.push_back(c);
+    i = end;
+  }
+  return out;
+}
+
 class BlobMeasurer {
  public:
   BlobMeasurer(const Image& im, const Palette& palette, const CameraModel* camera)
@@ -478,9 +606,12 @@ class BlobMeasurer {
   // Measures one filled region of the vote's class, splitting it at necks
   // when one circle does not explain it. `labels` holds 1 (no class) or
   // 2 + class per ROI pixel and `hsv` the ROI's colours (for the colour statistics).
+  // `contact`, for a region measured whole, gets how deep (median, px) its
+  // outline against each other object of the blob runs inside its circle.
   void measure(const cv::Mat& region, const Vote& k, const cv::Mat& labels, const cv::Mat& hsv,
-               cv::Point origin, const cv::Mat* covers, std::vector<DetectedObject>* out) const {
-    DetectedObject whole = measurePart(region, nullptr, k, labels, hsv, origin, covers);
+               cv::Point origin, const cv::Mat* owners, std::vector<DetectedObject>* out,
+               Contacts* contact) const {
+    DetectedObject whole = measurePart(region, nullptr, k, labels, hsv, origin, owners, contact);
     if (!whole.circular) {
       const std::vector<cv::Mat> parts = splitAtNecks(region, palette_.min_area_px);
       if (!parts.empty()) {
@@ -489,8 +620,9 @@ class BlobMeasurer {
           for (std::size_t j = 0; j < parts.size(); ++j) {
             if (j != i) siblings |= parts[j];
           }
-          out->push_back(measurePart(parts[i], &siblings, k, labels, hsv, origin, covers));
+          out->push_back(measurePart(parts[i], &siblings, k, labels, hsv, origin, owners, nullptr));
         }
+        contact->with.clear();  // a split region's parts keep the share rule
         return;
       }
     }
@@ -500,7 +632,7 @@ class BlobMeasurer {
  private:
   DetectedObject measurePart(const cv::Mat& part, const cv::Mat* siblings, const Vote& vote,
                              const cv::Mat& labels, const cv::Mat& hsv, cv::Point origin,
-                             const cv::Mat* covers) const {
+                             const cv::Mat* owners, Contacts* contact) const {
     DetectedObject o;
     if (vote.unknown()) {
       o.name = roleName(Role::kUnknown);
@@ -533,12 +665,15 @@ class BlobMeasurer {
     o.saturation = sat.median();
     o.value = val.median();
 
-    int covered = 0, facing = 0;
+    std::vector<SharedPoint> shared;
+    int facing = 0;
     const std::vector<Eigen::Vector2d> edges =
-        floorFacingEdges(im_, part, siblings, covers, origin, &o.partial, &covered, &facing);
-    // Much of its outline against another object: that one lies over it (or it
-    // over that one, which then is the partial one too: a pair cannot tell).
-    if (covered > kCoveredShare * facing) o.partial = true;
+        floorFacingEdges(im_, part, siblings, owners, origin, &o.partial, &shared, &facing);
+    const bool border = o.partial;
+    // Much of its outline against another object: one of them lies over the
+    // other. Unless the blob's objects tell which (coveredObjects), both count
+    // as partial, and neither is held to a whole disc's area.
+    if (static_cast<double>(shared.size()) > kCoveredShare * facing) o.partial = true;
     o.edge_points = static_cast<int>(edges.size());
     CircleFitParams params;
     params.min_scale = kEdgeScalePx;
@@ -547,6 +682,7 @@ class BlobMeasurer {
     params.restarts = camera_ == nullptr;
     const CircleFit fit = fitCircle(edges, params);
     o.fit_rms_px = fit.ok ? fit.rms : 0.0;
+    if (contact) *contact = {border, contacts(shared, facing, fit)};
     // A cut or split disc has less area than its circle: only whole ones are checked.
     const bool whole = !o.partial && !o.split;
     // With a camera, roundness is judged on the floor: a tilted view makes discs ellipses.
@@ -560,7 +696,7 @@ class BlobMeasurer {
       // A ball's area is its silhouette's, not its circle's: no area test.
       o.circular =
           floor_circle && goodSingleCircle(*floor_circle, edges.size(),
-                                           o.area_px * m_per_px * m_per_px, whole && !ball, m_per_px);
+                                           o.area_px * m_per_px * m_per_px, whole && !ball, m_per_px, ball);
     } else {
       o.circular = goodSingleCircle(fit, edges.size(), o.area_px, whole, 1.0);
     }
@@ -890,6 +1026,37 @@ std::vector<Segment> segmentBlob(const cv::Mat& labels, const cv::Mat& votes, co
   return segments;
 }
 
+// Which of a blob's objects lie partly under another: of two that share an
+// outline and both have a circle, the one it runs deeper inside (by
+// kUnderMarginPx) lies under the other, which is whole there; two that only
+// touch are whole both. Where that cannot be told (no circle, too few points,
+// a split part) the share rule of measurePart stands.
+void coveredObjects(const std::vector<std::pair<std::size_t, std::size_t>>& placed,
+                    const std::vector<Contacts>& contact,
+                    std::vector<std::vector<DetectedObject>>* found) {
+  const auto depth = [&](std::size_t a, int b) -> const Contact* {
+    for (const Contact& c : contact[a].with)
+      if (c.other == b) return &c;
+    return nullptr;
+  };
+  for (std::size_t a = 0; a < contact.size(); ++a) {
+    if (placed[a].first == SIZE_MAX) continue;
+    DetectedObject& o = (*found)[placed[a].first][placed[a].second];
+    bool under = false, decided = true;
+    for (const Contact& c : contact[a].with) {
+      const std::size_t b = static_cast<std::size_t>(c.other);
+      const Contact* back = placed[b].first == SIZE_MAX ? nullptr : depth(b, static_cast<int>(a));
+      if (!back || c.points < kMinSharedPoints || back->points < kMinSharedPoints ||
+          std::isnan(c.inside_px) || std::isnan(back->inside_px)) {
+        decided = false;
+        break;
+      }
+      under |= c.inside_px > back->inside_px + kUnderMarginPx;
+    }
+    if (decided) o.partial = contact[a].border || under;
+  }
+}
+
 }  // namespace
 
 DetectionResult detectObjects(const cv::Mat& bgr, const Palette& palette, const CameraModel* camera,
@@ -959,19 +1126,26 @@ DetectionResult detectObjects(const cv::Mat& bgr, const Palette& palette, const 
     const std::vector<Segment> segments = segmentBlob(labels, votes, bgr(roi), palette, &ws.segments);
     std::vector<cv::Mat> regions;
     for (const Segment& seg : segments) regions.push_back(fillHoles(seg.mask));
-    cv::Mat covers;
+    cv::Mat owners;
+    // Per segment measured whole: where its object went, and its contacts.
+    std::vector<std::pair<std::size_t, std::size_t>> placed(segments.size(), {SIZE_MAX, 0});
+    std::vector<Contacts> contact(segments.size());
     for (std::size_t i = 0; i < segments.size(); ++i) {
       if (cv::countNonZero(regions[i]) < palette.min_area_px) continue;
       if (segments.size() > 1) {
-        covers = cv::Mat::zeros(roi.size(), CV_8U);
+        owners = cv::Mat::zeros(roi.size(), CV_16U);
         for (std::size_t j = 0; j < segments.size(); ++j) {
-          if (j != i) covers |= regions[j] & ~regions[i];
+          if (j != i) owners.setTo(cv::Scalar(static_cast<double>(j + 1)), regions[j] & ~regions[i]);
         }
       }
-      measurer.measure(regions[i], segments[i].vote, labels, hsv, roi.tl(),
-                       segments.size() > 1 ? &covers : nullptr,
-                       &found[segments[i].vote.unknown() ? classes : segments[i].vote.k]);
+      std::vector<DetectedObject>& into = found[segments[i].vote.unknown() ? classes : segments[i].vote.k];
+      const std::size_t before = into.size();
+      measurer.measure(regions[i], segments[i].vote, labels, hsv, roi.tl(), segments.size() > 1 ? &owners : nullptr,
+                       &into, &contact[i]);
+      if (into.size() == before + 1 && !contact[i].with.empty())
+        placed[i] = {segments[i].vote.unknown() ? classes : segments[i].vote.k, before};
     }
+    coveredObjects(placed, contact, &found);
   }
 
   DetectionResult result;
