@@ -21,9 +21,9 @@ body:
   standing_height: 0.05757359312880714  # hips above the floor at home [m] (checked)
 gait:
   order: auto                # or the four names in swing order
-  duty_factor: 0.85          # >= 0.75 (statically stable crab gait)
+  duty_factor: 0.86          # >= 0.75 (statically stable crab gait)
   swing_height: 0.02         # swing apex above the floor [m]
-  cycle_time: 2.2            # one crab step, every leg swings once [s]; the servos allow 1.89-1.91 s (docs/commands/walk.md#servos)
+  cycle_time: 2.2            # one crab step, every leg swings once [s]; the servos allow 1.78-1.79 s (docs/commands/walk.md#servos)
   sway: true                 # shift the CoM into the next support triangle
   min_margin: 0.02           # required static stability margin [m]
 servos:                      # each joint's servo (joints 1..3 of every leg); the defaults:

@@ -81,11 +81,11 @@ TEST_CASE("the default robot stands with its feet on one floor 5.76 cm below the
 }
 
 TEST_CASE("bad walking robot files are one line naming file, line, key, expectation and finding") {
-  CHECK(walkError("duty_factor: 0.85", "duty_factor: 0.5") ==
+  CHECK(walkError("duty_factor: 0.86", "duty_factor: 0.5") ==
         "R.yaml:24: key 'gait.duty_factor': expected a duty factor >= 0.75 (below it two feet are "
         "in the air at once: a statically unstable crab gait; --allow-unstable walks it for "
         "analysis), found 0.5");
-  CHECK(walkError("duty_factor: 0.85", "duty_factor: 0.5", true).find("key 'gait.sway'") !=
+  CHECK(walkError("duty_factor: 0.86", "duty_factor: 0.5", true).find("key 'gait.sway'") !=
         std::string::npos);
   CHECK(walkError("swing_height: 0.02", "swing_height: 0").find(
             "key 'gait.swing_height': expected a finite number > 0, found 0") != std::string::npos);

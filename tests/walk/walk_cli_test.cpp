@@ -109,9 +109,9 @@ TEST_CASE("without pdot_d the walk's tracking error is larger") {
 }
 
 TEST_CASE("a duty factor of 0.5 is bad input unless --allow-unstable, which shows the negative margins") {
-  const std::string robot = robotWith("duty_half", {{"duty_factor: 0.85", "duty_factor: 0.5"}});
+  const std::string robot = robotWith("duty_half", {{"duty_factor: 0.86", "duty_factor: 0.5"}});
   const std::string robot_no_sway = robotWith(
-      "duty_half_no_sway", {{"duty_factor: 0.85", "duty_factor: 0.5"}, {"sway: true", "sway: false"}});
+      "duty_half_no_sway", {{"duty_factor: 0.86", "duty_factor: 0.5"}, {"sway: true", "sway: false"}});
   const fs::path dir = test::freshDir("walk_unstable");
   const test::CliOutcome bad =
       cli({"walk", "--scenario", kShort, "--robot", robot_no_sway, "--out", dir.string()});

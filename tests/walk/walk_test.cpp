@@ -86,7 +86,7 @@ TEST_CASE("footholds follow eq. (11): each is the last plus the body's crab step
       CHECK(fs[k].p_W.z() == 0.0);
       // One crab step (the body's travel in a cycle), except the first from the
       // standing start: up to (1 + duty / 2) steps ahead.
-      CHECK(fs[k].r_m <= (k == 1 ? 1.0 + 0.85 / 2 : 1.0) * 0.02 + 1e-9);
+      CHECK(fs[k].r_m <= (k == 1 ? 1.0 + defaultRobot().gait.duty_factor / 2 : 1.0) * 0.02 + 1e-9);
     }
   }
   // The walk ends with every foot home under the goal.

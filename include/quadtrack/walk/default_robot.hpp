@@ -13,8 +13,8 @@
 // its hip (eq. 9 at home gives +5.76 cm, above), so the hips stand 5.76 cm
 // above the floor. Body 1.5 kg, its CoM at the body origin (the centre of the
 // hips). Servos: a standard hobby servo's 6.16 rad/s and 0.922 N m
-// (ServoParams). Gait: duty 0.85, 2.2 s cycles of one 2 cm crab step (Table
-// II's r; the servos allow 1.91 s), 2 cm swing apex, sway on with a 2 cm
+// (ServoParams). Gait: duty 0.86, 2.2 s cycles of one 2 cm crab step (Table
+// II's r; the servos allow 1.78-1.79 s), 2 cm swing apex, sway on with a 2 cm
 // margin. Controller: the paper's K = 5 I at 1 kHz (RK4), paper::controller(),
 // its rate limit the servos' speed.
 

@@ -52,11 +52,14 @@ constexpr int kWalkLegs = 4;
 struct GaitParams {
   /// Leg names in swing order; empty = auto (chooseLegOrder).
   std::vector<std::string> order;
-  double duty_factor = 0.85;   // fraction of a cycle each foot is down, in (0, 1)
+  /// Fraction of a cycle each foot is down, in (0, 1). 0.86 rather than 0.85:
+  /// the longer four-foot shift halves the default robot's foot slip under
+  /// MuJoCo (docs/commands/physics.md) and lowers its peak joint speed.
+  double duty_factor = 0.86;
   double swing_height_m = 0.02;  // apex of the swing above the floor [m], > 0
   /// One cycle: every leg swings once [s], > 0. The default robot's planned
-  /// joint speed peaks at 0.87 of its servos' max_speed at 2.2 s (they allow
-  /// 1.91 s on the paper path: room for the tracking term K e).
+  /// joint speed peaks at 0.81 of its servos' max_speed at 2.2 s (they allow
+  /// 1.79 s on the paper path: room for the tracking term K e).
   double cycle_time_s = 2.2;
   bool sway = true;            // shift the CoM into the next support triangle
   double min_margin_m = 0.02;  // required static stability margin [m], >= 0
