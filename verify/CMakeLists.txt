@@ -1,6 +1,6 @@
 # quadtrack::verify: reachability envelope (Ipopt), Lyapunov-decrease and
-# descent verification, certificates. Its layers (core, io for the results'
-# JSON, parallel, mpi) and packages are in cmake/layers.json; Ipopt and NLopt
+# descent verification, certificates, the envelope's figure. Its layers (core,
+# io for the results' JSON, app for the figure, parallel, mpi) and packages are in cmake/layers.json; Ipopt and NLopt
 # stay private (no public header includes them).
 
 quadtrack_library(verify SOURCES
@@ -10,6 +10,8 @@ quadtrack_library(verify SOURCES
   lyapunov.cpp
   descent.cpp
   report.cpp
+  summary.cpp
+  reach_figure.cpp
   step_enclosure.cpp
   certify.cpp
   certificate_check.cpp)
