@@ -116,6 +116,8 @@ COMMANDS = [
      {"w/world_0000.yaml": "scenario", "w/world_0005.yaml": "scenario"}),
     ("quadtrack tune planner --scenarios w --min-clearance 0.1 --max-evals 20 --out tuned.yaml"
      " --json", "tune-planner", {"tuned.yaml": "planner"}),
+    ("quadtrack tune gait --scenarios w --walk-steps 2 --max-evals 3 --robot examples/config/robot.yaml"
+     " --out tuned_robot.yaml --json", "tune-gait", {"tuned_robot.yaml": "robot"}),
     ("quadtrack tune controller --leg tests/data/leg_ok.yaml --max-joint-speed 3 --max-evals 10"
      " --directions 2 --out tuned_leg.yaml --json", "tune-controller", {"tuned_leg.yaml": "leg"}),
 ]

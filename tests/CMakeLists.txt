@@ -201,6 +201,13 @@ if(QUADTRACK_WITH_PHYSICS)
     LIBS quadtrack_cli)
   add_dependencies(physics_cli_tests quadtrack)
 endif()
+# tune gait: the gait tuned under the walk's constraints and MuJoCo.
+if(TARGET quadtrack_gaittune)
+  quadtrack_test_binary(gaittune_tests
+    SOURCES gaittune/gait_tuning_test.cpp
+    LIBS quadtrack_gaittune quadtrack::io)
+  target_compile_definitions(gaittune_tests PRIVATE QUADTRACK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+endif()
 if(QUADTRACK_WITH_PHYSICS AND QUADTRACK_WITH_VISION)
   quadtrack_test_binary(loop_tests
     SOURCES loop/pose_filter_test.cpp loop/ceiling_camera_test.cpp loop/closed_loop_heading_test.cpp

@@ -30,6 +30,11 @@ if(QUADTRACK_WITH_PHYSICS)
   endif()
 endif()
 
+if(TARGET quadtrack_gaittune)
+  target_sources(quadtrack_cli PRIVATE cmd_gait_tune.cpp)
+  target_compile_definitions(quadtrack_cli PRIVATE QUADTRACK_WITH_GAITTUNE=1)
+endif()
+
 if(TARGET quadtrack_net)
   target_sources(quadtrack_cli PRIVATE cmd_net.cpp)
   target_link_libraries(quadtrack_cli PUBLIC quadtrack_net)

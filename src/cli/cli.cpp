@@ -102,6 +102,9 @@ void registerCommands(Registry& registry) {
 #ifdef QUADTRACK_WITH_NET
   registerNetCommands(registry);
 #endif
+#ifdef QUADTRACK_WITH_GAITTUNE
+  registerGaitTuneCommands(registry);
+#endif
 #ifdef QUADTRACK_WITH_PHYSICS
   registerPhysicsCommands(registry);
 #else

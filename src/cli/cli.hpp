@@ -130,6 +130,7 @@ void registerPhysicsCommands(Registry& registry);
 void registerPhysicsUnavailable(Registry& registry);
 /// calibrate leg, simulate measurements, scenarios generate, tune planner, tune controller (tune/)
 void registerTuneCommands(Registry& registry);
+void registerGaitTuneCommands(Registry& registry);  // tune gait (src/cli/cmd_gait_tune.cpp)
 
 int runCli(int argc, const char* const* argv, std::ostream& out, std::ostream& err);
 

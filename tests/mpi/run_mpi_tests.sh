@@ -115,4 +115,21 @@ $MPIRUN -np 2 "$Q" $F 2> /dev/null | sed 's/"time":[^,}]*//' > "$T/maxdt.np2"
 cmp "$T/maxdt.one" "$T/maxdt.np2" || { echo "mpi: certify --find-max-dt: -np 2 differs from one process" >&2; exit 1; }
 grep -q '"certified_max_dt":0' "$T/maxdt.one" || { echo "mpi: certify --find-max-dt: no certified dt" >&2; exit 1; }
 
-echo "mpi: tune planner, tune controller, verify lyapunov and its --certify agree on 1, 2 and 4 ranks; resume under another rank count agrees; too many ranks refused"
+# tune gait (when built: physics and tune): the 9 tuning worlds' short walks
+# over the ranks. The same JSON (but the rank count and the evaluations per
+# second) and the same tuned robot file on 1, 2 and 4 ranks.
+if "$Q" tune gait --help > /dev/null 2>&1; then
+  G="tune gait --scenarios $T/w --walk-steps 2 --max-evals 4 --robot examples/config/robot.yaml --json"
+  strip() { sed 's/"evaluations_per_second":[^,}]*//; s/"ranks":[0-9]*//; s#"out":"[^"]*"##'; }
+  "$Q" $G --out "$T/gait.one.yaml" 2> /dev/null | strip > "$T/gait.one"
+  for np in 2 4; do
+    $MPIRUN -np $np "$Q" $G --out "$T/gait.np$np.yaml" 2> /dev/null | strip > "$T/gait.np$np"
+    cmp "$T/gait.one" "$T/gait.np$np" || { echo "mpi: tune gait: -np $np differs from one process" >&2; exit 1; }
+    sed 1d "$T/gait.one.yaml" > "$T/a" && sed 1d "$T/gait.np$np.yaml" > "$T/b" && cmp "$T/a" "$T/b" ||
+      { echo "mpi: tune gait: -np $np tuned robot file differs" >&2; exit 1; }
+  done
+  refused_on 12 $G
+  gait=", tune gait"
+fi
+
+echo "mpi: tune planner, tune controller${gait:-}, verify lyapunov and its --certify agree on 1, 2 and 4 ranks; resume under another rank count agrees; too many ranks refused"

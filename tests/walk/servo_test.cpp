@@ -8,6 +8,7 @@
 #include "quadtrack/common/param_error.hpp"
 #include "quadtrack/walk/default_robot.hpp"
 #include "quadtrack/walk/servo.hpp"
+#include "support/walk_plans.hpp"
 
 using namespace quadtrack;
 
@@ -16,17 +17,7 @@ namespace {
 constexpr double kForceTol_N = 1e-9;
 constexpr double kScaleTol = 1e-6;  // relative: the sampling grid moves with T
 
-WalkPlan straightPlan(int n, double r, double beta) {
-  WalkPlan plan;
-  Eigen::Vector2d p = Eigen::Vector2d::Zero();
-  for (int k = 0; k < n; ++k) {
-    const Eigen::Vector2d q = p + stepDisplacement(r, beta);
-    plan.steps.push_back(CrabStep{r, beta, p, q});
-    p = q;
-  }
-  plan.goal_W = p;
-  return plan;
-}
+using test::straightPlan;
 
 // The default robot at another cycle time.
 RobotDescription robotAt(double cycle_time_s) {

@@ -7,6 +7,7 @@
 #include "quadtrack/plan/planner.hpp"
 #include "quadtrack/walk/default_robot.hpp"
 #include "quadtrack/walk/stability.hpp"
+#include "support/walk_plans.hpp"
 
 using namespace quadtrack;
 
@@ -22,18 +23,7 @@ WalkPlan paperPlan() {
   return WalkPlan{discretizePath(p.path_W, s.step_r_m), s.goal_W, s.planner.goal_tolerance_m};
 }
 
-// A straight walk of n crab steps of r in direction beta from the origin.
-WalkPlan straightPlan(int n, double r, double beta) {
-  WalkPlan plan;
-  Eigen::Vector2d p = Eigen::Vector2d::Zero();
-  for (int k = 0; k < n; ++k) {
-    const Eigen::Vector2d q = p + stepDisplacement(r, beta);
-    plan.steps.push_back(CrabStep{r, beta, p, q});
-    p = q;
-  }
-  plan.goal_W = p;
-  return plan;
-}
+using test::straightPlan;
 
 const WalkResult& paperWalk() {
   static const WalkResult walk = simulateWalk(defaultRobot(), paperPlan());

@@ -1,0 +1,159 @@
+#pragma once
+// Gait tuning (`tune gait`, docs/commands/tune.md#gait-tuning): the walking
+// robot's cycle time, duty factor and swing height that maximise walking speed
+// (m/s along the path) over a set of worlds, subject to the kinematic walk's
+// constraints (static stability margin >= gait.min_margin, planned joint speed
+// and quasi-static torque within the servos, every foot target within reach)
+// and a physics check under MuJoCo on the same short walks (no fall, no stance
+// contact lost outside the unloading window before a lift-off, mean slip per
+// stance <= a bound). NLopt's constrained algorithms (COBYLA by default, from
+// the robot file's gait) through quadtrack::tune's staged optimizer, its
+// checkpoint journal and its held-out split; worlds are dealt over MPI ranks
+// and threads, so that 1, 2 and 4 ranks give the same result.
+
+#include <cstdint>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "quadtrack/physics/physics_config.hpp"
+#include "quadtrack/tune/optimizer.hpp"
+#include "quadtrack/tune/planner_tuning.hpp"
+#include "quadtrack/walk/walk.hpp"
+
+namespace quadtrack::gaittune {
+
+struct Range {
+  double min = 0.0;
+  double max = 0.0;
+};
+
+struct GaitTuningParams {
+  Range cycle_time_s{0.8, 3.0};    // [s]
+  Range duty_factor{0.78, 0.95};   // statically stable crab gaits with sway (> 3/4)
+  Range swing_height_m{0.008, 0.026};  // [m]; the apex must also be within reach
+  int walk_steps = 8;              // crab steps of each world's plan walked, [1, 1000]
+  int max_evaluations = 40;
+  double max_mean_slip_m = 0.002;  // mean slip per stance under MuJoCo [m]
+  /// A stance foot may leave the floor only this long before its lift-off
+  /// (the foot the sway has unloaded) [s].
+  double unloading_window_s = 0.06;
+  double holdout_fraction = 0.25;  // share of the worlds held out, [0, 1)
+  /// Seeded perturbed copies of each tuning world (tune planner's), [0, 20];
+  /// start, goal and obstacles moved by up to perturbation_m [m], [0, 1].
+  int perturbed_copies = 0;
+  double perturbation_m = 0.1;
+  tune::OptimizerSpec algorithm{"", "LN_COBYLA"};
+  std::uint64_t seed = 1;  // split, perturbed copies and NLopt's random algorithms
+  int jobs = 1;            // threads walking worlds in parallel
+};
+
+/// Throws ParamError keyed by the field ("cycle_time_s", "duty_factor",
+/// "swing_height_m", "walk_steps", "max_evaluations", "max_mean_slip_m",
+/// "unloading_window_s", "holdout_fraction", "perturbed_copies",
+/// "perturbation_m", "jobs") for values out of range or min >= max.
+void validate(const GaitTuningParams& params);
+
+/// One world walked (walk_steps crab steps) with one gait.
+struct GaitWorldOutcome {
+  bool valid = true;            // the gait passes validate(robot); otherwise nothing was walked
+  bool beyond_reach = false;    // checkReach failed: nothing walked
+  double speed_m_s = 0.0;       // crab steps' length / the walk's duration
+  double min_margin_m = 0.0;    // kinematic static stability margin (NaN: not walked)
+  double speed_ratio = 0.0;     // planned peak joint speed / its servo's max_speed
+  double torque_ratio = 0.0;    // quasi-static peak torque / max_torque
+  bool physics = false;         // walked under MuJoCo (only a kinematically feasible gait)
+  bool fell = false;
+  int stance_contact_losses = 0;
+  double loss_lead_s = 0.0;     // PhysicsReport::stance_contact_loss_lead_s (inf: never lifted)
+  double mean_slip_m = 0.0;
+  double min_contact_margin_m = 0.0;
+  /// The constraints' largest normalised violation (<= 0: every one held).
+  double constraint = 0.0;
+};
+
+/// A set of worlds walked with one gait.
+struct GaitSetStats {
+  int worlds = 0;
+  double speed_m_s = 0.0;          // mean over the worlds
+  double min_margin_m = 0.0;       // smallest (NaN when some world was not walked)
+  double speed_ratio = 0.0;        // largest
+  double torque_ratio = 0.0;       // largest
+  int beyond_reach = 0;
+  int invalid = 0;                 // gaits the robot file would refuse
+  int physics_walks = 0;
+  int falls = 0;
+  int stance_contact_losses = 0;   // over the worlds
+  double loss_lead_s = 0.0;        // largest
+  double mean_slip_m = 0.0;        // mean over the worlds walked under MuJoCo
+  double max_mean_slip_m = 0.0;    // the worst world's mean slip
+  double min_contact_margin_m = 0.0;
+  double constraint = 0.0;         // largest over the worlds
+  bool feasible() const { return worlds > 0 && constraint <= 0.0; }
+};
+
+struct GaitTuningResult {
+  GaitParams start, tuned;
+  GaitSetStats training_start, training_tuned;  // the objective's worlds
+  GaitSetStats holdout_start, holdout_tuned;    // held out
+  std::vector<std::string> training, holdout;   // world names
+  int evaluations = 0;
+  int replayed = 0;
+  std::vector<std::string> stages;
+  std::vector<std::string> warnings;
+  int ranks = 1;
+  int jobs = 1;
+  double compute_s = 0.0;          // wall time of the evaluations computed (not replayed)
+  double evaluations_per_s = 0.0;  // computed evaluations / compute_s (NaN: none computed)
+  bool kept_start = false;         // nothing feasible and faster was found: the start is kept
+};
+
+/// Everything that changes the result (worlds as parsed, robot, physics,
+/// parameters but `jobs`), for the checkpoint's fingerprint.
+std::string gaitTuningJob(const std::vector<tune::TuningWorld>& worlds,
+                          const RobotDescription& robot, const physics::PhysicsParams& physics,
+                          const GaitTuningParams& params);
+
+/// Plans every world once (its own planner section), walks the first
+/// walk_steps crab steps of each with candidate gaits. Throws ParamError for
+/// invalid params, no worlds, a start gait outside the bounds, more MPI ranks
+/// than tuning worlds; io::InputError for a world whose plan has no crab step.
+GaitTuningResult tuneGait(const std::vector<tune::TuningWorld>& worlds,
+                          const RobotDescription& robot, const physics::PhysicsParams& physics,
+                          const GaitTuningParams& params, tune::EvaluationJournal* journal,
+                          const tune::ProgressCallback& progress = nullptr);
+
+/// The worlds walked with one gait (threads and MPI ranks).
+std::vector<GaitWorldOutcome> walkWorlds(const std::vector<WalkPlan>& plans,
+                                         const RobotDescription& robot,
+                                         const physics::PhysicsParams& physics,
+                                         const GaitTuningParams& params, int jobs);
+GaitSetStats summarize(const std::vector<GaitWorldOutcome>& outcomes);
+
+/// What `tune gait` prints: the run with its parameters (Ceres'
+/// Solver::Summary manner: the library's words and JSON).
+struct GaitTuningSummary {
+  GaitTuningResult result;
+  GaitTuningParams params;
+  std::string robot_source;  // "built-in: ..." or the file
+  std::string out;           // the tuned robot file written, empty: none
+
+  std::string briefReport() const;  ///< the first line, without '\n'
+  std::string fullReport() const;   ///< every line, each ending in '\n'
+  /// {"start", "tuned" (each {"gait", "speed", "constraints"} on the held-out
+  /// worlds), "training", "speedup", "feasible", "evaluations", ...}
+  /// (docs/schemas/tune-gait.schema.json).
+  nlohmann::json toJson() const;
+};
+
+/// The best evaluation so far in words, for the progress line.
+std::string gaitBestReport(const tune::Evaluation& best, bool feasible);
+
+/// The robot file `robot_yaml` (its text, as read) with the gait section's
+/// duty_factor, swing_height and cycle_time set to `gait`'s; every other key
+/// and section kept. Throws io::InputError naming `source` for text that is
+/// not a robot file with a gait section.
+std::string tunedRobotYaml(const std::string& robot_yaml, const std::string& source,
+                           const GaitParams& gait);
+
+}  // namespace quadtrack::gaittune

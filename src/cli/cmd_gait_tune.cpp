@@ -1,0 +1,146 @@
+// quadtrack tune gait: the walking robot's gait tuned with NLopt under the
+// walk's constraints and MuJoCo (quadtrack::gaittune; docs/commands/tune.md#gait-tuning).
+
+#include <chrono>
+#include <cmath>
+#include <memory>
+
+#include "src/cli/cli.hpp"
+#include "quadtrack/common/param_error.hpp"
+#include "quadtrack/gaittune/gait_tuning.hpp"
+#include "quadtrack/io/config.hpp"
+#include "quadtrack/io/files.hpp"
+#include "quadtrack/mpi/mpi.hpp"
+#include "quadtrack/tune/checkpoint.hpp"
+#include "quadtrack/tune/summary.hpp"
+#include "quadtrack/walk/default_robot.hpp"
+
+namespace quadtrack::cli {
+
+namespace {
+
+const FlagMap kGaitFlags = {{"worlds", "--scenarios"},        {"paths", "--scenarios"},
+                            {"cycle_time_s", "--cycle-time"},  {"duty_factor", "--duty-factor"},
+                            {"swing_height_m", "--swing-height"}, {"walk_steps", "--walk-steps"},
+                            {"max_evaluations", "--max-evals"}, {"max_mean_slip_m", "--max-slip"},
+                            {"holdout_fraction", "--holdout"}, {"perturbed_copies", "--perturbed-copies"},
+                            {"perturbation_m", "--perturbation"}, {"jobs", "--jobs"},
+                            {"algorithm", "--algorithm"}};
+
+// A progress line on stderr at most this often (and the last one).
+constexpr std::chrono::seconds kProgressInterval{2};
+
+struct GaitOpts {
+  std::vector<std::string> scenarios;
+  std::string robot, out, checkpoint, cycle, duty, swing;
+  std::string algorithm = gaittune::GaitTuningParams{}.algorithm.name();
+  gaittune::GaitTuningParams params;
+  bool json = false;
+};
+
+// "MIN:MAX" of a flag into a range (unchanged when the flag was not given).
+void readRange(const std::string& flag, const std::string& text, gaittune::Range* r) {
+  if (text.empty()) return;
+  const std::size_t colon = text.find(':');
+  char* end = nullptr;
+  const std::string lo = text.substr(0, colon), hi = colon == std::string::npos ? "" : text.substr(colon + 1);
+  const double a = std::strtod(lo.c_str(), &end);
+  const bool lo_ok = !lo.empty() && end == lo.c_str() + lo.size();
+  const double b = std::strtod(hi.c_str(), &end);
+  const bool hi_ok = !hi.empty() && end == hi.c_str() + hi.size();
+  if (!lo_ok || !hi_ok) throw ParamError(flag, "MIN:MAX (two numbers)", "'" + text + "'");
+  *r = {a, b};
+}
+
+int runTuneGait(Streams& s, GaitOpts& o) {
+  gaittune::GaitTuningParams p = o.params;
+  readRange("--cycle-time", o.cycle, &p.cycle_time_s);
+  readRange("--duty-factor", o.duty, &p.duty_factor);
+  readRange("--swing-height", o.swing, &p.swing_height_m);
+  p.algorithm = tune::parseOptimizerSpec(o.algorithm, tune::ProblemKind::kConstrained);
+  gaittune::validate(p);
+  if (!o.out.empty() && o.robot.empty())
+    throw ParamError("--out", "--robot R.yaml too (the tuned file is that robot file with the tuned gait)",
+                     "the built-in robot");
+  if (!o.out.empty()) io::requireWritableFile(o.out);
+  if (!o.checkpoint.empty()) io::requireWritableFile(o.checkpoint);
+  std::vector<io::PathArg> inputs;
+  for (const std::string& path : o.scenarios) inputs.push_back({"--scenarios", path});
+  if (!o.robot.empty()) inputs.push_back({"--robot", o.robot});
+  io::requireApart(inputs, {{"--out", o.out}, {"--checkpoint", o.checkpoint}});
+  const RobotDescription robot = o.robot.empty() ? defaultRobot() : io::loadWalkingRobot(o.robot);
+  const physics::PhysicsParams physics =
+      o.robot.empty() ? physics::PhysicsParams{} : physics::loadPhysicsParams(o.robot);
+  const std::string robot_text = o.robot.empty() ? "" : io::readInputFile(o.robot, "a robot file");
+  const std::vector<tune::TuningWorld> worlds = tune::loadTuningWorlds(o.scenarios);
+
+  auto last = std::chrono::steady_clock::now() - std::chrono::hours(1);
+  const auto progress = [&](const tune::OptimizationProgress& pr) {
+    const auto now = std::chrono::steady_clock::now();
+    const bool done = pr.evaluations >= pr.max_evaluations;
+    if (!done && now - last < kProgressInterval) return;
+    last = now;
+    s.err << tune::progressReport("tune gait", pr,
+                                  pr.have_best ? gaittune::gaitBestReport(pr.best, pr.best_feasible) : "",
+                                  done)
+          << "\n";
+  };
+  gaittune::GaitTuningSummary summary;
+  summary.result = tune::runWithCheckpoint(
+      o.checkpoint, gaittune::gaitTuningJob(worlds, robot, physics, p),
+      [&](std::size_t n) {
+        s.err << "tune gait: resuming from " << o.checkpoint << " (" << n << " evaluations recorded)\n";
+      },
+      [&](tune::EvaluationJournal* journal) {
+        return gaittune::tuneGait(worlds, robot, physics, p, journal, progress);
+      });
+  summary.params = p;
+  summary.robot_source = o.robot.empty() ? "built-in" : o.robot;
+  summary.out = o.out;
+  if (!o.out.empty() && mpi::isRoot())
+    io::writeFileAtomic(o.out, gaittune::tunedRobotYaml(robot_text, o.robot, summary.result.tuned));
+  if (o.json)
+    s.out << summary.toJson().dump() << "\n";
+  else
+    s.out << summary.fullReport();
+  for (const std::string& w : summary.result.warnings) s.err << "tune gait: warning: " << w << "\n";
+  return kExitOk;
+}
+
+}  // namespace
+
+void registerGaitTuneCommands(Registry& registry) {
+  auto o = std::make_shared<GaitOpts>();
+  CLI::App* group = commandGroup(registry.app, "tune", "Gain tuning with NLopt over simulations");
+  CLI::App* cmd = group->add_subcommand(
+      "gait", "Tune the gait's cycle time, duty factor and swing height for speed, under the "
+              "walk's constraints and MuJoCo");
+  cmd->add_option("--scenarios", o->scenarios, "Scenario folders (every *.yaml) and files")
+      ->required()
+      ->expected(1, -1);
+  cmd->add_option("--robot", o->robot, "Robot YAML (default: the built-in robot)");
+  cmd->add_option("--walk-steps", o->params.walk_steps, "Crab steps of each world walked")->capture_default_str();
+  cmd->add_option("--max-evals", o->params.max_evaluations, "Objective evaluations")->capture_default_str();
+  cmd->add_option("--algorithm", o->algorithm, "NLopt GLOBAL+LOCAL, GLOBAL or LOCAL (constrained)")
+      ->capture_default_str();
+  cmd->add_option("--seed", o->params.seed, "Seed of the held-out split and of NLopt")->capture_default_str();
+  cmd->add_option("--jobs", o->params.jobs, "Threads walking worlds in parallel")->capture_default_str();
+  cmd->add_option("--checkpoint", o->checkpoint, "Journal of evaluations: a killed job started again resumes from it");
+  cmd->add_option("--holdout", o->params.holdout_fraction, "Share of the worlds held out [0, 1)")->capture_default_str();
+  cmd->add_option("--perturbed-copies", o->params.perturbed_copies, "Perturbed copies of each tuning world")
+      ->capture_default_str();
+  cmd->add_option("--perturbation", o->params.perturbation_m, "Their start, goal, obstacles moved by up to this [m]")
+      ->capture_default_str();
+  cmd->add_option("--cycle-time", o->cycle, "Bounds MIN:MAX of gait.cycle_time [s] (default 0.8:3)");
+  cmd->add_option("--duty-factor", o->duty, "Bounds MIN:MAX of gait.duty_factor (default 0.78:0.95)");
+  cmd->add_option("--swing-height", o->swing, "Bounds MIN:MAX of gait.swing_height [m] (default 0.008:0.026)");
+  cmd->add_option("--max-slip", o->params.max_mean_slip_m, "Mean slip per stance allowed under MuJoCo [m]")
+      ->capture_default_str();
+  cmd->add_option("--out", o->out, "Write the robot file with the tuned gait (needs --robot)");
+  cmd->add_flag("--json", o->json, "Print one JSON object on stdout");
+  cmd->callback([&registry, o] {
+    registry.select([o](Streams& s) { return withFlags(kGaitFlags, [&] { return runTuneGait(s, *o); }); });
+  });
+}
+
+}  // namespace quadtrack::cli

@@ -1,0 +1,525 @@
+#include "quadtrack/gaittune/gait_tuning.hpp"
+
+#include <yaml-cpp/yaml.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <iomanip>
+#include <limits>
+#include <sstream>
+
+#include "quadtrack/common/parallel.hpp"
+#include "quadtrack/common/param_error.hpp"
+#include "quadtrack/io/files.hpp"
+#include "quadtrack/io/input_error.hpp"
+#include "quadtrack/io/results.hpp"
+#include "quadtrack/mpi/mpi.hpp"
+#include "quadtrack/physics/walk_physics.hpp"
+#include "quadtrack/plan/planner.hpp"
+
+namespace quadtrack::gaittune {
+
+namespace {
+
+constexpr int kMaxJobs = 256;
+constexpr int kMaxWalkSteps = 1000;
+constexpr int kMaxPerturbedCopies = 20;
+constexpr double kMaxPerturbation_m = 1.0;
+// The longest cycle searched [s]: a crab step a minute is already a crawl.
+constexpr double kMaxCycleTime_s = 60.0;
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+constexpr double kInf = std::numeric_limits<double>::infinity();
+// The kinematic walk's record interval: the tuner reads its summary only.
+constexpr double kRecordInterval_s = 1.0;
+// Normalised violation of a constraint that has no size (a fall, a target out
+// of reach, a gait the robot file refuses).
+constexpr double kHardViolation = 1.0;
+
+std::string num(double v, int precision = 6) {
+  std::ostringstream s;
+  s << std::setprecision(precision) << v;
+  return s.str();
+}
+
+void requireRange(const char* key, const Range& r, double lo, double hi, const std::string& unit) {
+  if (!(std::isfinite(r.min) && std::isfinite(r.max) && r.min >= lo && r.min < r.max && r.max <= hi))
+    throw ParamError(key,
+                     "MIN:MAX with " + formatNumber(lo) + " <= MIN < MAX <= " + formatNumber(hi) + unit,
+                     formatNumber(r.min) + ":" + formatNumber(r.max));
+}
+
+// The payload of one world's outcome for MPI's gather (and back).
+std::vector<double> pack(const GaitWorldOutcome& o) {
+  return {double(o.valid),  double(o.beyond_reach), o.speed_m_s,   o.min_margin_m,
+          o.speed_ratio,    o.torque_ratio,         double(o.physics), double(o.fell),
+          double(o.stance_contact_losses), o.loss_lead_s, o.mean_slip_m, o.min_contact_margin_m,
+          o.constraint};
+}
+GaitWorldOutcome unpack(const std::vector<double>& v) {
+  GaitWorldOutcome o;
+  o.valid = v.at(0) != 0.0;
+  o.beyond_reach = v[1] != 0.0;
+  o.speed_m_s = v[2];
+  o.min_margin_m = v[3];
+  o.speed_ratio = v[4];
+  o.torque_ratio = v[5];
+  o.physics = v[6] != 0.0;
+  o.fell = v[7] != 0.0;
+  o.stance_contact_losses = static_cast<int>(v[8]);
+  o.loss_lead_s = v[9];
+  o.mean_slip_m = v[10];
+  o.min_contact_margin_m = v[11];
+  o.constraint = v[12];
+  return o;
+}
+
+GaitWorldOutcome walkOne(const WalkPlan& plan, const RobotDescription& robot,
+                         const physics::PhysicsParams& physics, const GaitTuningParams& p) {
+  GaitWorldOutcome o;
+  o.min_margin_m = kNaN;
+  o.min_contact_margin_m = kNaN;
+  try {
+    validate(robot);
+  } catch (const ParamError&) {
+    o.valid = false;
+    o.constraint = kHardViolation;
+    return o;
+  }
+  WalkOptions options;
+  options.record_interval_s = kRecordInterval_s;
+  const WalkResult walk = simulateWalk(robot, plan, options);
+  double length = 0.0;
+  for (const CrabStep& s : plan.steps) length += s.r_m;
+  o.speed_m_s = walk.schedule.duration_s > 0.0 ? length / walk.schedule.duration_s : 0.0;
+  if (walk.status == WalkStatus::kBeyondReach) {
+    o.beyond_reach = true;
+    o.constraint = kHardViolation;
+    return o;
+  }
+  o.speed_ratio = walk.servo_demand.speed.ratio;
+  o.torque_ratio = walk.servo_demand.torque.ratio;
+  double c = std::max(o.speed_ratio - 1.0, o.torque_ratio - 1.0);
+  if (walk.status == WalkStatus::kCompleted) {
+    o.min_margin_m = walk.min_stability_margin_m;
+    const double m = robot.gait.min_margin_m;
+    c = std::max(c, m > 0.0 ? (m - o.min_margin_m) / m : -o.min_margin_m);
+  }
+  // MuJoCo walks only what the kinematic checks let through: the physics
+  // dominates the cost, and a refused gait needs no second opinion.
+  if (c <= 0.0) {
+    physics::PhysicsWalkOptions po;
+    po.record_dt_s = kRecordInterval_s;
+    const physics::PhysicsReport r =
+        physics::simulateWalkPhysics(robot, walk.schedule, physics, WalkOptions{}, po).report;
+    o.physics = true;
+    o.fell = r.fell;
+    o.stance_contact_losses = r.stance_contact_losses;
+    o.loss_lead_s = r.stance_contact_losses > 0 ? r.stance_contact_loss_lead_s : 0.0;
+    o.mean_slip_m = r.mean_foot_slip_m;
+    o.min_contact_margin_m = r.min_contact_margin_m;
+    if (o.fell) c = std::max(c, kHardViolation);
+    if (o.stance_contact_losses > 0)
+      c = std::max(c, std::isfinite(o.loss_lead_s)
+                          ? (o.loss_lead_s - p.unloading_window_s) / p.unloading_window_s
+                          : kHardViolation);
+    c = std::max(c, (o.mean_slip_m - p.max_mean_slip_m) / p.max_mean_slip_m);
+  }
+  o.constraint = c;
+  return o;
+}
+
+RobotDescription withGait(const RobotDescription& robot, const std::vector<double>& x) {
+  RobotDescription d = robot;
+  d.gait.cycle_time_s = x[0];
+  d.gait.duty_factor = x[1];
+  d.gait.swing_height_m = x[2];
+  return d;
+}
+
+nlohmann::json gaitJson(const GaitParams& g) {
+  return {{"cycle_time", g.cycle_time_s},
+          {"duty_factor", g.duty_factor},
+          {"swing_height", g.swing_height_m}};
+}
+
+nlohmann::json statsJson(const GaitSetStats& s, const GaitTuningParams& p) {
+  using io::finiteOrNull;
+  return {{"worlds", s.worlds},
+          {"speed", s.speed_m_s},
+          {"feasible", s.feasible()},
+          {"constraints",
+           {{"min_stability_margin", finiteOrNull(s.min_margin_m)},
+            {"joint_speed_ratio", s.speed_ratio},
+            {"joint_torque_ratio", s.torque_ratio},
+            {"beyond_reach", s.beyond_reach},
+            {"refused", s.invalid},
+            {"physics_walks", s.physics_walks},
+            {"falls", s.falls},
+            {"stance_contact_losses", s.stance_contact_losses},
+            {"stance_contact_loss_lead", finiteOrNull(s.loss_lead_s)},
+            {"unloading_window", p.unloading_window_s},
+            {"mean_slip", s.physics_walks > 0 ? nlohmann::json(s.mean_slip_m) : nlohmann::json()},
+            {"worst_mean_slip",
+             s.physics_walks > 0 ? nlohmann::json(s.max_mean_slip_m) : nlohmann::json()},
+            {"max_mean_slip", p.max_mean_slip_m},
+            {"min_contact_margin", finiteOrNull(s.min_contact_margin_m)},
+            {"largest_violation", s.constraint}}}};
+}
+
+}  // namespace
+
+void validate(const GaitTuningParams& p) {
+  requireRange("cycle_time_s", p.cycle_time_s, 0.05, kMaxCycleTime_s, " s");
+  if (!(p.duty_factor.min > 0.75 && p.duty_factor.min < p.duty_factor.max && p.duty_factor.max < 1.0))
+    throw ParamError("duty_factor",
+                     "MIN:MAX with 0.75 < MIN < MAX < 1 (sway needs a four-foot phase)",
+                     formatNumber(p.duty_factor.min) + ":" + formatNumber(p.duty_factor.max));
+  requireRange("swing_height_m", p.swing_height_m, 1e-4, 1.0, " m");
+  if (p.walk_steps < 1 || p.walk_steps > kMaxWalkSteps)
+    throw ParamError("walk_steps", "an integer in [1, " + std::to_string(kMaxWalkSteps) + "]",
+                     std::to_string(p.walk_steps));
+  if (p.max_evaluations < 1)
+    throw ParamError("max_evaluations", "a positive integer", std::to_string(p.max_evaluations));
+  requirePositive("max_mean_slip_m", p.max_mean_slip_m);
+  requirePositive("unloading_window_s", p.unloading_window_s);
+  if (!(p.holdout_fraction >= 0.0 && p.holdout_fraction < 1.0))
+    throw ParamError("holdout_fraction", "a fraction in [0, 1)", formatNumber(p.holdout_fraction));
+  if (p.perturbed_copies < 0 || p.perturbed_copies > kMaxPerturbedCopies)
+    throw ParamError("perturbed_copies",
+                     "an integer in [0, " + std::to_string(kMaxPerturbedCopies) + "]",
+                     std::to_string(p.perturbed_copies));
+  if (!(p.perturbation_m >= 0.0 && p.perturbation_m <= kMaxPerturbation_m))
+    throw ParamError("perturbation_m", "a length in [0, 1] m", formatNumber(p.perturbation_m));
+  if (p.jobs < 1 || p.jobs > kMaxJobs)
+    throw ParamError("jobs", "an integer in [1, " + std::to_string(kMaxJobs) + "]",
+                     std::to_string(p.jobs));
+}
+
+std::vector<GaitWorldOutcome> walkWorlds(const std::vector<WalkPlan>& plans,
+                                         const RobotDescription& robot,
+                                         const physics::PhysicsParams& physics,
+                                         const GaitTuningParams& params, int jobs) {
+  // Each MPI rank walks its own worlds (round-robin) in `jobs` threads; the
+  // outcomes are gathered in world order, bit for bit.
+  const int n = static_cast<int>(plans.size());
+  std::vector<std::vector<double>> mine(plans.size());
+  parallelFor(n, jobs, [&](int i) {
+    if (!mpi::owns(i)) return;
+    mine[static_cast<std::size_t>(i)] =
+        pack(walkOne(plans[static_cast<std::size_t>(i)], robot, physics, params));
+  });
+  const std::vector<std::vector<double>> all = mpi::allGather(n, mine);
+  std::vector<GaitWorldOutcome> out;
+  out.reserve(all.size());
+  for (const std::vector<double>& v : all) out.push_back(unpack(v));
+  return out;
+}
+
+GaitSetStats summarize(const std::vector<GaitWorldOutcome>& outcomes) {
+  GaitSetStats s;
+  s.worlds = static_cast<int>(outcomes.size());
+  if (outcomes.empty()) {
+    s.speed_m_s = s.min_margin_m = s.mean_slip_m = s.max_mean_slip_m = s.min_contact_margin_m = kNaN;
+    return s;
+  }
+  s.min_margin_m = s.min_contact_margin_m = kInf;
+  s.constraint = -kInf;
+  double slip_sum = 0.0;
+  for (const GaitWorldOutcome& o : outcomes) {
+    s.speed_m_s += o.speed_m_s / static_cast<double>(outcomes.size());
+    s.min_margin_m = std::isnan(o.min_margin_m) ? kNaN : std::min(s.min_margin_m, o.min_margin_m);
+    s.speed_ratio = std::max(s.speed_ratio, o.speed_ratio);
+    s.torque_ratio = std::max(s.torque_ratio, o.torque_ratio);
+    s.beyond_reach += o.beyond_reach;
+    s.invalid += !o.valid;
+    s.constraint = std::max(s.constraint, o.constraint);
+    if (!o.physics) continue;
+    ++s.physics_walks;
+    s.falls += o.fell;
+    s.stance_contact_losses += o.stance_contact_losses;
+    s.loss_lead_s = std::max(s.loss_lead_s, o.loss_lead_s);
+    slip_sum += o.mean_slip_m;
+    s.max_mean_slip_m = std::max(s.max_mean_slip_m, o.mean_slip_m);
+    s.min_contact_margin_m = std::min(s.min_contact_margin_m, o.min_contact_margin_m);
+  }
+  // A world some gait could not walk leaves the set's margins unknown.
+  if (s.physics_walks < s.worlds) s.min_contact_margin_m = kNaN;
+  s.mean_slip_m = s.physics_walks > 0 ? slip_sum / s.physics_walks : kNaN;
+  if (s.physics_walks == 0) s.max_mean_slip_m = kNaN;
+  return s;
+}
+
+std::string gaitTuningJob(const std::vector<tune::TuningWorld>& worlds,
+                          const RobotDescription& robot, const physics::PhysicsParams& physics,
+                          const GaitTuningParams& p) {
+  using io::exactNumber;
+  std::ostringstream job;
+  job << "tune gait\n";
+  for (const tune::TuningWorld& w : worlds) job << "world " << w.name << "\n" << io::toYaml(w.scenario);
+  const auto vec = [&](const Eigen::Vector3d& v) {
+    return exactNumber(v.x()) + " " + exactNumber(v.y()) + " " + exactNumber(v.z());
+  };
+  for (const RobotLeg& leg : robot.robot.legs)
+    job << "hip " << leg.name << " " << vec(leg.p_BH_m) << " " << exactNumber(leg.yaw_rad) << " "
+        << mountingName(leg.mounting) << " a " << vec(leg.leg.a_m) << " offset "
+        << vec(leg.leg.theta_offset_rad) << " min " << vec(leg.leg.q_min_rad) << " max "
+        << vec(leg.leg.q_max_rad) << " home " << vec(leg.leg.home_rad) << "\n";
+  const GaitParams& g = robot.gait;
+  job << "body " << exactNumber(robot.robot.body.mass_kg) << " " << vec(robot.robot.body.com_B_m)
+      << " " << vec(robot.robot.body.size_m) << "\nservos " << vec(robot.robot.servos.max_speed_rad_s)
+      << " " << vec(robot.robot.servos.max_torque_N_m) << "\ngait";
+  for (const std::string& name : g.order) job << " " << name;
+  job << " " << exactNumber(g.duty_factor) << " " << exactNumber(g.swing_height_m) << " "
+      << exactNumber(g.cycle_time_s) << " " << g.sway << " " << exactNumber(g.min_margin_m)
+      << "\ncontroller " << vec(robot.controller.K.diagonal()) << " "
+      << exactNumber(robot.controller.dt_s) << "\nphysics " << vec(physics.link_mass_kg) << " "
+      << exactNumber(physics.link_radius_m) << " " << exactNumber(physics.foot_radius_m) << " "
+      << exactNumber(physics.foot_mass_kg) << " " << exactNumber(physics.friction) << " "
+      << exactNumber(physics.kp_N_m_rad) << " " << exactNumber(physics.kv_N_m_s_rad) << " "
+      << exactNumber(physics.armature_kg_m2) << " " << exactNumber(physics.timestep_s) << " "
+      << physics.noslip_iterations << "\nbounds " << exactNumber(p.cycle_time_s.min) << ":"
+      << exactNumber(p.cycle_time_s.max) << " " << exactNumber(p.duty_factor.min) << ":"
+      << exactNumber(p.duty_factor.max) << " " << exactNumber(p.swing_height_m.min) << ":"
+      << exactNumber(p.swing_height_m.max) << "\nsteps " << p.walk_steps << "\nevaluations "
+      << p.max_evaluations << "\nslip " << exactNumber(p.max_mean_slip_m) << "\nwindow "
+      << exactNumber(p.unloading_window_s) << "\nholdout " << exactNumber(p.holdout_fraction)
+      << "\ncopies " << p.perturbed_copies << " " << exactNumber(p.perturbation_m) << "\nalgorithm "
+      << p.algorithm.name() << "\nseed " << p.seed << "\n";
+  return job.str();
+}
+
+GaitTuningResult tuneGait(const std::vector<tune::TuningWorld>& worlds,
+                          const RobotDescription& robot, const physics::PhysicsParams& physics,
+                          const GaitTuningParams& p, tune::EvaluationJournal* journal,
+                          const tune::ProgressCallback& progress) {
+  validate(p);
+  validate(robot);
+  physics::validate(physics);
+  if (worlds.empty()) throw ParamError("worlds", "at least one world", "none");
+  const GaitParams& g = robot.gait;
+  const auto inside = [](double v, const Range& r) { return v >= r.min && v <= r.max; };
+  if (!inside(g.cycle_time_s, p.cycle_time_s))
+    throw ParamError("cycle_time_s", "bounds that hold the robot's gait.cycle_time " + formatNumber(g.cycle_time_s) + " s",
+                     formatNumber(p.cycle_time_s.min) + ":" + formatNumber(p.cycle_time_s.max));
+  if (!inside(g.duty_factor, p.duty_factor))
+    throw ParamError("duty_factor", "bounds that hold the robot's gait.duty_factor " + formatNumber(g.duty_factor),
+                     formatNumber(p.duty_factor.min) + ":" + formatNumber(p.duty_factor.max));
+  if (!inside(g.swing_height_m, p.swing_height_m))
+    throw ParamError("swing_height_m", "bounds that hold the robot's gait.swing_height " + formatNumber(g.swing_height_m) + " m",
+                     formatNumber(p.swing_height_m.min) + ":" + formatNumber(p.swing_height_m.max));
+  if (!g.sway)
+    throw ParamError("gait.sway", "sway: true (tune gait tunes the statically stable crab gait with sway)",
+                     "sway: false");
+
+  // Every world planned once with its own planner; the first walk_steps crab
+  // steps are what each candidate gait walks.
+  const tune::WorldSplit split =
+      tune::splitWorlds(static_cast<int>(worlds.size()), p.holdout_fraction, p.seed);
+  const auto walkPlan = [&](const Scenario& world, const std::string& name) {
+    const PlanResult plan = quadtrack::plan(makeField(world), world.planner, world.start_W);
+    std::vector<CrabStep> steps = discretizePath(plan.path_W, world.step_r_m);
+    if (steps.empty())
+      throw io::InputError(name, "start", "a world whose plan has at least one crab step", "none");
+    if (static_cast<int>(steps.size()) > p.walk_steps) steps.resize(static_cast<std::size_t>(p.walk_steps));
+    return WalkPlan{steps, steps.back().end_W, world.planner.goal_tolerance_m};
+  };
+  std::vector<WalkPlan> training, holdout;
+  for (int i : split.training) {
+    const tune::TuningWorld& w = worlds[static_cast<std::size_t>(i)];
+    training.push_back(walkPlan(w.scenario, w.name));
+    for (int k = 0; k < (p.perturbation_m > 0.0 ? p.perturbed_copies : 0); ++k)
+      training.push_back(walkPlan(tune::perturbedWorld(w.scenario, p.perturbation_m, 0.0, p.seed, i, k),
+                                  w.name + " (perturbed copy " + std::to_string(k + 1) + ")"));
+  }
+  for (int i : split.holdout) {
+    const tune::TuningWorld& w = worlds[static_cast<std::size_t>(i)];
+    holdout.push_back(walkPlan(w.scenario, w.name));
+  }
+  if (mpi::size() > static_cast<int>(training.size()))
+    throw ParamError("mpirun -np",
+                     "at most " + std::to_string(training.size()) + " ranks (one tuning walk each at least)",
+                     std::to_string(mpi::size()) + " ranks");
+
+  tune::OptimizationProblem problem;
+  problem.lower = {p.cycle_time_s.min, p.duty_factor.min, p.swing_height_m.min};
+  problem.upper = {p.cycle_time_s.max, p.duty_factor.max, p.swing_height_m.max};
+  problem.start = {g.cycle_time_s, g.duty_factor, g.swing_height_m};
+  problem.kind = tune::ProblemKind::kConstrained;
+  problem.spec = p.algorithm;
+  problem.max_evaluations = p.max_evaluations;
+  problem.seed = p.seed;
+  int computed = 0;
+  double compute_s = 0.0;
+  problem.evaluate = [&](const std::vector<double>& x) {
+    const auto t0 = std::chrono::steady_clock::now();
+    const GaitSetStats s = summarize(walkWorlds(training, withGait(robot, x), physics, p, p.jobs));
+    compute_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    ++computed;
+    // Minimised: minus the mean speed [m/s]; c <= 0 when every constraint holds.
+    return tune::Evaluation{-s.speed_m_s, s.constraint};
+  };
+  const tune::OptimizationResult opt = tune::minimize(problem, journal, progress);
+
+  GaitTuningResult r;
+  r.evaluations = opt.evaluations;
+  r.replayed = opt.replayed;
+  r.stages = opt.stages;
+  r.ranks = mpi::size();
+  r.jobs = p.jobs;
+  for (int i : split.training) r.training.push_back(worlds[static_cast<std::size_t>(i)].name);
+  for (int i : split.holdout) r.holdout.push_back(worlds[static_cast<std::size_t>(i)].name);
+  r.start = g;
+  const auto statsOn = [&](const std::vector<WalkPlan>& set, const GaitParams& gait) {
+    RobotDescription d = robot;
+    d.gait = gait;
+    return summarize(walkWorlds(set, d, physics, p, p.jobs));
+  };
+  r.training_start = statsOn(training, g);
+  r.tuned = withGait(robot, opt.x).gait;
+  r.training_tuned = statsOn(training, r.tuned);
+  // A start that is feasible and no slower wins: the tuner found nothing better.
+  if (!(opt.feasible && r.training_tuned.feasible() &&
+        (!r.training_start.feasible() || r.training_tuned.speed_m_s > r.training_start.speed_m_s))) {
+    r.kept_start = true;
+    r.warnings.push_back(
+        "the tuner found no gait that holds every constraint and walks faster than the robot "
+        "file's within its budget: the robot file's gait is kept");
+    r.tuned = g;
+    r.training_tuned = r.training_start;
+  }
+  r.holdout_start = statsOn(holdout, g);
+  r.holdout_tuned = statsOn(holdout, r.tuned);
+  if (holdout.empty())
+    r.warnings.push_back("no world held out (one world, or --holdout 0): the held-out columns are empty");
+  else if (!r.holdout_tuned.feasible())
+    r.warnings.push_back("the tuned gait breaks a constraint on a held-out world (largest violation " +
+                         num(r.holdout_tuned.constraint, 3) + ")");
+  r.compute_s = compute_s;
+  r.evaluations_per_s = computed > 0 && compute_s > 0.0 ? computed / compute_s : kNaN;
+  return r;
+}
+
+// --- the report ------------------------------------------------------------------
+
+std::string gaitBestReport(const tune::Evaluation& best, bool feasible) {
+  return num(-best.objective, 4) + " m/s" + (feasible ? "" : " (a constraint broken)");
+}
+
+std::string GaitTuningSummary::briefReport() const {
+  const GaitTuningResult& r = result;
+  std::ostringstream s;
+  s << "tune gait: " << r.evaluations << " evaluations with " << params.algorithm.name() << " (";
+  for (std::size_t i = 0; i < r.stages.size(); ++i) s << (i ? "; " : "") << r.stages[i];
+  if (r.stages.empty()) s << "no stage run";
+  s << "); robot " << robot_source << "; " << params.walk_steps << " crab steps of "
+    << r.training.size() + r.holdout.size() << " worlds walked, under MuJoCo too";
+  return s.str();
+}
+
+std::string GaitTuningSummary::fullReport() const {
+  const GaitTuningResult& r = result;
+  std::ostringstream os;
+  os << briefReport() << "\n";
+  const auto gait = [](const GaitParams& g) {
+    return "cycle " + num(g.cycle_time_s, 4) + " s, duty factor " + num(g.duty_factor, 4) +
+           ", swing height " + num(g.swing_height_m, 4) + " m";
+  };
+  os << "  start: " << gait(r.start) << "\n  tuned: " << gait(r.tuned)
+      << (r.kept_start ? " (kept)" : "") << "\n";
+  const GaitSetStats* cols[4] = {&r.training_start, &r.training_tuned, &r.holdout_start,
+                                 &r.holdout_tuned};
+  const auto cell = [](double v, int precision) {
+    return std::isfinite(v) ? num(v, precision) : std::string("-");
+  };
+  const auto row = [&](const std::string& label,
+                       const std::function<std::string(const GaitSetStats&)>& f) {
+    os << "  " << std::left << std::setw(26) << label << std::right;
+    for (int c = 0; c < 4; ++c) os << std::setw(c == 2 ? 13 : 10) << f(*cols[c]);
+    os << "\n";
+  };
+  os << "  " << std::left << std::setw(26) << "" << std::right << std::setw(20)
+      << ("tuning (" + std::to_string(r.training_start.worlds) + ")") << std::setw(23)
+      << ("held out (" + std::to_string(r.holdout_start.worlds) + ")") << "\n";
+  row("", [&](const GaitSetStats& s) { return &s == cols[0] || &s == cols[2] ? "start" : "tuned"; });
+  row("speed [m/s]", [&](const GaitSetStats& s) { return cell(s.speed_m_s, 4); });
+  row("min margin [m]", [&](const GaitSetStats& s) { return cell(s.min_margin_m, 3); });
+  row("joint speed / servo", [&](const GaitSetStats& s) { return cell(s.speed_ratio, 3); });
+  row("joint torque / servo", [&](const GaitSetStats& s) { return cell(s.torque_ratio, 3); });
+  row("beyond reach", [&](const GaitSetStats& s) { return std::to_string(s.beyond_reach); });
+  row("falls (MuJoCo)", [&](const GaitSetStats& s) { return std::to_string(s.falls); });
+  row("stance contact losses", [&](const GaitSetStats& s) { return std::to_string(s.stance_contact_losses); });
+  row("mean slip [mm]", [&](const GaitSetStats& s) { return cell(s.mean_slip_m * 1e3, 3); });
+  row("contact margin min [m]", [&](const GaitSetStats& s) { return cell(s.min_contact_margin_m, 3); });
+  row("constraints held", [&](const GaitSetStats& s) { return s.feasible() ? "yes" : "no"; });
+  const double speedup = r.holdout_start.worlds > 0
+                             ? r.holdout_tuned.speed_m_s / r.holdout_start.speed_m_s
+                             : r.training_tuned.speed_m_s / r.training_start.speed_m_s;
+  os << "  speed-up " << num(speedup, 4) << "x " << (r.holdout_start.worlds > 0 ? "held out" : "on the tuning worlds")
+      << "; " << (r.evaluations - r.replayed) << " evaluations computed";
+  if (std::isfinite(r.evaluations_per_s))
+    os << " at " << num(r.evaluations_per_s, 3) << " per second";
+  os << " on " << r.ranks << (r.ranks == 1 ? " rank" : " ranks") << " x " << r.jobs
+      << (r.jobs == 1 ? " thread" : " threads") << "\n";
+  if (!out.empty()) os << "wrote " << out << "\n";
+  return os.str();
+}
+
+nlohmann::json GaitTuningSummary::toJson() const {
+  const GaitTuningResult& r = result;
+  const bool held = r.holdout_start.worlds > 0;
+  const auto side = [&](const GaitParams& g, const GaitSetStats& held_out, const GaitSetStats& tuning) {
+    nlohmann::json j = statsJson(held ? held_out : tuning, params);
+    j["gait"] = gaitJson(g);
+    return j;
+  };
+  nlohmann::json j;
+  j["start"] = side(r.start, r.holdout_start, r.training_start);
+  j["tuned"] = side(r.tuned, r.holdout_tuned, r.training_tuned);
+  j["measured_on"] = held ? "held_out" : "tuning";
+  j["training"] = {{"start", statsJson(r.training_start, params)},
+                   {"tuned", statsJson(r.training_tuned, params)}};
+  const GaitSetStats& a = held ? r.holdout_start : r.training_start;
+  const GaitSetStats& b = held ? r.holdout_tuned : r.training_tuned;
+  j["speedup"] = io::finiteOrNull(b.speed_m_s / a.speed_m_s);
+  j["kept_start"] = r.kept_start;
+  j["evaluations"] = r.evaluations;
+  j["replayed"] = r.replayed;
+  j["evaluations_per_second"] = io::finiteOrNull(r.evaluations_per_s);
+  j["ranks"] = r.ranks;
+  j["jobs"] = r.jobs;
+  j["algorithm"] = params.algorithm.name();
+  j["stages"] = r.stages;
+  j["walk_steps"] = params.walk_steps;
+  j["bounds"] = {{"cycle_time", {params.cycle_time_s.min, params.cycle_time_s.max}},
+                 {"duty_factor", {params.duty_factor.min, params.duty_factor.max}},
+                 {"swing_height", {params.swing_height_m.min, params.swing_height_m.max}}};
+  j["worlds"] = {{"tuning", r.training}, {"held_out", r.holdout}};
+  j["robot"] = robot_source;
+  j["out"] = out.empty() ? nlohmann::json() : nlohmann::json(out);
+  j["warnings"] = r.warnings;
+  return j;
+}
+
+std::string tunedRobotYaml(const std::string& robot_yaml, const std::string& source,
+                           const GaitParams& gait) {
+  YAML::Node root;
+  try {
+    root = YAML::Load(robot_yaml);
+  } catch (const YAML::Exception& e) {
+    throw io::InputError(source, "gait", "a robot file", e.what());
+  }
+  if (!root.IsMap() || !root["gait"] || !root["gait"].IsMap())
+    throw io::InputError(source, "gait", "a robot file with a gait section", "none");
+  YAML::Node g = root["gait"];
+  g["duty_factor"] = io::exactNumber(gait.duty_factor);
+  g["swing_height"] = io::exactNumber(gait.swing_height_m);
+  g["cycle_time"] = io::exactNumber(gait.cycle_time_s);
+  YAML::Emitter e;
+  e << root;
+  return std::string("# Written by quadtrack tune gait from ") + source +
+         ": its gait's cycle_time, duty_factor and swing_height tuned (docs/commands/tune.md#gait-tuning).\n" +
+         e.c_str() + "\n";
+}
+
+}  // namespace quadtrack::gaittune
