@@ -15,7 +15,7 @@
 #include "quadtrack/io/input_error.hpp"
 #include "quadtrack/io/results.hpp"
 #include "quadtrack/mpi/mpi.hpp"
-#include "quadtrack/physics/walk_physics.hpp"
+#include "quadtrack/physics/walking_robot.hpp"
 #include "quadtrack/plan/planner.hpp"
 
 namespace quadtrack::gaittune {
