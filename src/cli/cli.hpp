@@ -190,6 +190,7 @@ void registerPhysicsCommands(Registry& registry);
 void registerPhysicsUnavailable(Registry& registry);
 /// calibrate leg, simulate measurements, scenarios generate, tune planner, tune controller (tune/)
 void registerTuneCommands(Registry& registry);
+void registerGaitTuneCommands(Registry& registry);  // tune gait (src/cli/cmd_gait_tune.cpp)
 
 /// Every capability's commands, those of the components built.
 void registerCommands(Registry& registry);
