@@ -5,6 +5,7 @@ quadtrack_library(loop SOURCES
   pose_filter.cpp
   ceiling_camera.cpp
   closed_loop.cpp
+  segment.cpp
   summary.cpp
   lit_arena.cpp)
 target_link_libraries(quadtrack_loop PRIVATE opencv_imgproc)

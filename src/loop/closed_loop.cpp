@@ -8,28 +8,14 @@
 #include "quadtrack/common/cpu_time.hpp"
 #include "quadtrack/common/geometry.hpp"
 #include "quadtrack/common/param_error.hpp"
+#include "quadtrack/loop/segment.hpp"
 #include "quadtrack/gait/crab_steps.hpp"
 #include "quadtrack/physics/walking_robot.hpp"
-#include "quadtrack/plan/planner.hpp"
 
 namespace quadtrack::loop {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-
-Eigen::Matrix2d rot(double a) {
-  Eigen::Matrix2d R;
-  R << std::cos(a), -std::sin(a), std::sin(a), std::cos(a);
-  return R;
-}
-
-// The frame a segment's gait is planned in: the estimated body pose.
-struct SegmentFrame {
-  Eigen::Vector2d origin_W = Eigen::Vector2d::Zero();
-  double heading_rad = 0.0;
-  Eigen::Vector2d toW(const Eigen::Vector2d& p_F) const { return origin_W + rot(heading_rad) * p_F; }
-  Eigen::Vector2d toF(const Eigen::Vector2d& p_W) const { return rot(heading_rad).transpose() * (p_W - origin_W); }
-};
 
 // A moving obstacle as the camera follows it: first and last sighting.
 struct Track {
@@ -41,14 +27,6 @@ struct Track {
   }
   Eigen::Vector2d at(double t) const { return last + velocity() * (t - t_last); }
 };
-
-// Floors on the camera's standard deviations. The fits' own are noise only;
-// a robot disc partly over the goal's disc (the last ~0.2 m of a walk) has its
-// centre biased by up to 3 mm, its heading by up to 10 mrad over the 0.3 m
-// marker: with a 1 mrad floor the 5-sigma gate then rejects the camera for
-// frames on end.
-constexpr double kPositionFloor_m = 5e-4;
-constexpr double kHeadingFloor_rad = 3e-3;
 
 }  // namespace
 
@@ -116,7 +94,6 @@ ClosedLoopResult runClosedLoop(const RobotDescription& description, const physic
   double error_sum = 0.0, heading_error_sum = 0.0;
   Eigen::Vector2d body_F_at_frame = Eigen::Vector2d::Zero();
   int steps_per_segment = params.replan_every;
-  bool out_of_plan = false;
 
   physics::JointCommand cmd;
   cmd.q_rad.resize(robot.legs.size());
@@ -160,12 +137,11 @@ ClosedLoopResult runClosedLoop(const RobotDescription& description, const physic
     const FrameMeasurement m = camera.capture(t, state.p_WB_m.head<2>(), state.yaw_rad(), filter.pose().head<2>(),
                                               filter.pose()(2), moving_prediction);
     const Clock::time_point e1 = Clock::now();
-    if (m.robot_seen && use_heading && m.heading_seen) {
-      if (filter.updatePose(m.robot_W_m, m.robot_heading_rad, std::max(m.robot_sigma_m, kPositionFloor_m),
-                            std::max(m.robot_heading_sigma_rad, kHeadingFloor_rad)))
+    if (m.robot_seen) {
+      const bool heading = use_heading && m.heading_seen;
+      if (updateFromCamera(filter, m.robot_W_m, m.robot_sigma_m,
+                           heading ? std::optional<double>(m.robot_heading_rad) : std::nullopt, m.robot_heading_sigma_rad))
         ++out.heading_measurements;
-    } else if (m.robot_seen) {
-      filter.updatePosition(m.robot_W_m, std::max(m.robot_sigma_m, kPositionFloor_m));
     } else {
       ++out.missed;
     }
@@ -215,16 +191,13 @@ ClosedLoopResult runClosedLoop(const RobotDescription& description, const physic
 
   for (int segment = 0; segment < params.max_segments; ++segment) {
     const PoseFilter::Pose pose = filter.pose();
-    const Eigen::Vector2d com_est = pose.head<2>() + rot(pose(2)) * robot.body.com_B_m.head<2>();
+    const Eigen::Vector2d com_est = comOfPose(pose, robot.body.com_B_m.head<2>());
     if (segment > 0 && (!params.closed || (com_est - scenario.goal_W).norm() <= params.stop_distance_m)) break;
     // Plan from the estimate (the moving obstacles where they will be halfway through the segment).
     Scenario world = scenario;
     // Open loop: the scenario's start, the camera never used.
     world.start_W = params.closed ? com_est : scenario.start_W;
     world.obstacles = fixed;
-    // The plan ends within stop_distance/2 of the goal (above the descent's floor, goalToleranceFloor).
-    world.planner.goal_tolerance_m =
-        std::max(1.01 * goalToleranceFloor(world.field, world.planner), std::min(world.planner.goal_tolerance_m, 0.5 * params.stop_distance_m));
     const double segment_s = (steps_per_segment + 1) * description.gait.cycle_time_s;
     for (std::size_t i = 0; i < moving.size(); ++i) {
       const Track& track = tracks[i];
@@ -234,40 +207,24 @@ ClosedLoopResult runClosedLoop(const RobotDescription& description, const physic
     }
     // Already inside where an obstacle will pass: plan with it where it is
     // now, so that the field pushes the robot away; inside that too: stand.
-    auto inside = [&]() {
-      for (const CircleObstacle& o : world.obstacles)
-        if ((world.start_W - o.center_W).norm() <= o.radius_m) return true;
-      return false;
-    };
-    if (inside()) {
+    if (startInsideObstacle(world)) {
       world.obstacles = fixed;
       for (std::size_t i = 0; i < moving.size(); ++i)
         if (tracks[i].seen) world.obstacles.push_back(CircleObstacle{tracks[i].at(t), moving[i].radius_m});
     }
-    const bool blocked = inside();
+    const bool blocked = startInsideObstacle(world);
     std::vector<CrabStep> steps;
-    if (!blocked) {
-      const PlanResult path = plan(makeField(world), world.planner, world.start_W);
-      steps = discretizePath(path.path_W, world.step_r_m);
-    }
+    if (!blocked)
+      steps = segmentSteps(world, params.stop_distance_m,
+                           params.closed ? std::optional<std::size_t>(static_cast<std::size_t>(steps_per_segment))
+                                         : std::nullopt);
     if (!blocked && steps.empty()) break;  // already at the goal
-    if (params.closed && static_cast<int>(steps.size()) > steps_per_segment) steps.resize(static_cast<std::size_t>(steps_per_segment));
     // The gait in the frame of the estimated body pose (the body at its origin, heading along x).
     const SegmentFrame frame = params.closed ? SegmentFrame{pose.head<2>(), pose(2)}
                                              : SegmentFrame{scenario.start_W - robot.body.com_B_m.head<2>(), 0.0};
     // (the CoM path starts at com_est = frame.toW(com_B): in F the body origin is at 0)
-    WalkPlan walk_plan;
-    for (const CrabStep& s : steps) {
-      CrabStep f = s;
-      f.start_W = frame.toF(s.start_W);
-      f.end_W = frame.toF(s.end_W);
-      const Eigen::Vector2d d = f.end_W - f.start_W;
-      f.r_m = d.norm();
-      f.beta_rad = std::atan2(d.x(), d.y());
-      walk_plan.steps.push_back(f);
-      out.planned_W.push_back(s.end_W);
-    }
-    walk_plan.goal_W = walk_plan.steps.empty() ? robot.body.com_B_m.head<2>() : walk_plan.steps.back().end_W;
+    const WalkPlan walk_plan = segmentWalkPlan(steps, frame, robot.body.com_B_m.head<2>());
+    for (const CrabStep& s : steps) out.planned_W.push_back(s.end_W);
     const GaitSchedule schedule = planGait(description, walk_plan);
     Walker walker(description, schedule);
     ++out.segments;
@@ -288,8 +245,7 @@ ClosedLoopResult runClosedLoop(const RobotDescription& description, const physic
     }
     // How far the segment ended from where its plan put the body: shorter segments while off.
     const double off = (filter.pose().head<2>() - frame.toW(walker.sample().p_WB.head<2>())).norm();
-    out_of_plan = off > params.replan_threshold_m;
-    steps_per_segment = out_of_plan ? std::max(1, steps_per_segment / 2) : params.replan_every;
+    steps_per_segment = nextStepsPerSegment(off, params.replan_threshold_m, steps_per_segment, params.replan_every);
     if (!params.closed) break;
   }
   out.physics = monitor.finish();

@@ -5,8 +5,7 @@
 #include <opencv2/core.hpp>
 
 #include "quadtrack/common/param_error.hpp"
-#include "quadtrack/gait/crab_steps.hpp"
-#include "quadtrack/plan/planner.hpp"
+#include "quadtrack/loop/segment.hpp"
 #include "quadtrack/vision/detect.hpp"
 #include "quadtrack/vision/image_run.hpp"
 #include "quadtrack/vision/render.hpp"
@@ -14,24 +13,6 @@
 namespace quadtrack::net {
 namespace {
 
-Eigen::Matrix2d rot(double a) {
-  Eigen::Matrix2d R;
-  R << std::cos(a), -std::sin(a), std::sin(a), std::cos(a);
-  return R;
-}
-
-// The frame a segment's gait is planned in: the estimated body pose (as in
-// loop/closed_loop.cpp).
-struct SegmentFrame {
-  Eigen::Vector2d origin_W = Eigen::Vector2d::Zero();
-  double heading_rad = 0.0;
-  Eigen::Vector2d toW(const Eigen::Vector2d& p_F) const { return origin_W + rot(heading_rad) * p_F; }
-  Eigen::Vector2d toF(const Eigen::Vector2d& p_W) const { return rot(heading_rad).transpose() * (p_W - origin_W); }
-};
-
-// The detector's sigma floors of the closed loop (loop/closed_loop.cpp).
-constexpr double kPositionFloor_m = 5e-4;
-constexpr double kHeadingFloor_rad = 3e-3;
 constexpr int kEdgePx = 4;
 
 vision::CameraModel windowCamera(const vision::CameraModel& camera, const cv::Rect& window) {
@@ -131,7 +112,7 @@ struct Pilot::Impl {
   std::optional<loop::PoseFilter> filter;
   bool use_heading = false;
   std::optional<Walker> walker;
-  SegmentFrame frame;
+  loop::SegmentFrame frame;
   bool stand = false;
   long stand_left = 0;
   int steps_per_segment = 10;
@@ -148,11 +129,10 @@ struct Pilot::Impl {
   double tickTime(long n) const { return t_start_s + static_cast<double>(n) / params.link.control_rate_hz; }
 
   Eigen::Vector2d comEstimate() const {
-    const loop::PoseFilter::Pose& pose = filter->pose();
-    return pose.head<2>() + rot(pose(2)) * description.robot.body.com_B_m.head<2>();
+    return loop::comOfPose(filter->pose(), description.robot.body.com_B_m.head<2>());
   }
 
-  // A segment as the closed loop plans it (loop/closed_loop.cpp), from the estimate.
+  // A segment as the closed loop plans it (loop/segment.hpp), from the estimate.
   void startSegment() {
     const loop::PoseFilter::Pose pose = filter->pose();
     const Eigen::Vector2d com_est = comEstimate();
@@ -162,29 +142,16 @@ struct Pilot::Impl {
     }
     Scenario w = world;
     w.start_W = com_est;
-    w.planner.goal_tolerance_m = std::max(1.01 * goalToleranceFloor(w.field, w.planner),
-                                          std::min(w.planner.goal_tolerance_m, 0.5 * params.stop_distance_m));
-    bool blocked = false;
-    for (const CircleObstacle& o : w.obstacles) blocked |= (w.start_W - o.center_W).norm() <= o.radius_m;
+    const bool blocked = loop::startInsideObstacle(w);
     std::vector<CrabStep> steps;
-    if (!blocked) steps = discretizePath(plan(makeField(w), w.planner, w.start_W).path_W, w.step_r_m);
+    if (!blocked)
+      steps = loop::segmentSteps(w, params.stop_distance_m, static_cast<std::size_t>(steps_per_segment));
     if (!blocked && steps.empty()) {
       ended = StopReason::kGoal;
       return;
     }
-    if (static_cast<int>(steps.size()) > steps_per_segment) steps.resize(static_cast<std::size_t>(steps_per_segment));
-    frame = SegmentFrame{pose.head<2>(), pose(2)};
-    WalkPlan walk_plan;
-    for (const CrabStep& s : steps) {
-      CrabStep f = s;
-      f.start_W = frame.toF(s.start_W);
-      f.end_W = frame.toF(s.end_W);
-      const Eigen::Vector2d d = f.end_W - f.start_W;
-      f.r_m = d.norm();
-      f.beta_rad = std::atan2(d.x(), d.y());
-      walk_plan.steps.push_back(f);
-    }
-    walk_plan.goal_W = walk_plan.steps.empty() ? description.robot.body.com_B_m.head<2>() : walk_plan.steps.back().end_W;
+    frame = loop::SegmentFrame{pose.head<2>(), pose(2)};
+    const WalkPlan walk_plan = loop::segmentWalkPlan(steps, frame, description.robot.body.com_B_m.head<2>());
     walker.emplace(description, planGait(description, walk_plan));
     ++summary.segments;
     if (summary.segments > 1) ++summary.replans;
@@ -197,7 +164,7 @@ struct Pilot::Impl {
 
   void endSegment() {
     const double off = (filter->pose().head<2>() - frame.toW(walker->sample().p_WB.head<2>())).norm();
-    steps_per_segment = off > params.replan_threshold_m ? std::max(1, steps_per_segment / 2) : params.replan_every;
+    steps_per_segment = loop::nextStepsPerSegment(off, params.replan_threshold_m, steps_per_segment, params.replan_every);
   }
 
   bool withinLimits(const JointCommandMsg& c) const {
@@ -236,11 +203,10 @@ struct Pilot::Impl {
                                    params.robot_marker_radius_m, params.search_radius_m);
     out.robot_seen = fix.seen;
     out.robot_W_m = fix.p_W_m;
-    if (fix.seen && use_heading && fix.heading_seen)
-      filter->updatePose(fix.p_W_m, fix.heading_rad, std::max(fix.sigma_m, kPositionFloor_m),
-                         std::max(fix.heading_sigma_rad, kHeadingFloor_rad));
-    else if (fix.seen)
-      filter->updatePosition(fix.p_W_m, std::max(fix.sigma_m, kPositionFloor_m));
+    if (fix.seen)
+      loop::updateFromCamera(*filter, fix.p_W_m, fix.sigma_m,
+                             use_heading && fix.heading_seen ? std::optional<double>(fix.heading_rad) : std::nullopt,
+                             fix.heading_sigma_rad);
     if (fix.seen) last_seen_s = stamp_s;
   }
 
