@@ -41,10 +41,26 @@ bool PoseFilter::update(const Eigen::Matrix<double, M, 1>& y, const Eigen::Matri
                         const Eigen::Matrix<double, M, M>& R) {
   const Eigen::Matrix<double, M, M> S = H * P_ * H.transpose() + R;
   const Eigen::LDLT<Eigen::Matrix<double, M, M>> S_ldlt(S);
-  if (y.dot(S_ldlt.solve(y)) > params_.gate_sigmas * params_.gate_sigmas) {
+  const double gate2 = params_.gate_sigmas * params_.gate_sigmas;
+  if (y.dot(S_ldlt.solve(y)) > gate2) {
+    if (++rejected_on_end_ >= params_.reopen_after_rejections) {
+      // The camera rejected for frames on end: the estimate has drifted from
+      // the body (a yaw drift faster than heading_walk follows), not the
+      // camera from it. Widen the estimate by its initial uncertainty and take
+      // the measurement if it fits that.
+      const double sp = params_.initial_position_sigma_m, sh = params_.initial_heading_sigma_rad;
+      const Eigen::Matrix3d P_wide = P_ + Eigen::Matrix3d(Eigen::Vector3d(sp * sp, sp * sp, sh * sh).asDiagonal());
+      const Eigen::LDLT<Eigen::Matrix<double, M, M>> wide_ldlt(H * P_wide * H.transpose() + R);
+      if (y.dot(wide_ldlt.solve(y)) <= gate2) {
+        P_ = P_wide;
+        ++reopened_;
+        return update<M>(y, H, R);
+      }
+    }
     ++rejected_;
     return false;
   }
+  rejected_on_end_ = 0;
   const Eigen::Matrix<double, 3, M> K = S_ldlt.solve(H * P_).transpose();
   x_ += K * y;
   x_(2) = wrapAngle(x_(2));

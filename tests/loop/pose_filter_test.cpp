@@ -1,6 +1,7 @@
 // The closed loop's extended Kalman filter on the body's floor pose.
 #include <doctest/doctest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 
@@ -65,4 +66,41 @@ TEST_CASE("heading innovations wrap around pi") {
   PoseFilter filter(PoseFilter::Pose(0, 0, M_PI - 0.01));
   CHECK(filter.updatePose(Eigen::Vector2d::Zero(), -M_PI + 0.01, 0.001, 0.02));
   CHECK(std::abs(wrapAngle(filter.pose()(2) - M_PI)) < 0.011);
+}
+
+TEST_CASE("a yaw drift faster than the heading walk reopens the gate after reopen_after_rejections frames") {
+  // The body turns 5 mrad per frame on slipping feet while odometry says it
+  // stands: the heading estimate lags the camera's, past the 5-sigma gate.
+  constexpr double kDriftPerFrame_rad = 0.005;
+  constexpr double kCameraSigma_m = 5e-4, kCameraHeadingSigma_rad = 3e-3;
+  PoseFilterParams params;
+  PoseFilter filter(PoseFilter::Pose(0, 0, 0), params);
+  double yaw = 0.0;
+  int taken_on_end = 0, longest_rejection = 0, rejected_on_end = 0;
+  for (int k = 0; k < 400; ++k) {
+    yaw += kDriftPerFrame_rad;
+    filter.predict(Eigen::Vector2d::Zero());
+    const bool taken = filter.updatePose(Eigen::Vector2d::Zero(), yaw, kCameraSigma_m, kCameraHeadingSigma_rad);
+    rejected_on_end = taken ? 0 : rejected_on_end + 1;
+    longest_rejection = std::max(longest_rejection, rejected_on_end);
+    taken_on_end = taken ? taken_on_end + 1 : 0;
+  }
+  CHECK(filter.rejected() > 0);
+  CHECK(filter.reopened() > 0);
+  CHECK(longest_rejection == params.reopen_after_rejections - 1);
+  // The estimate keeps up with the camera to within the gate's reach.
+  CHECK(std::abs(filter.pose()(2) - yaw) < params.gate_sigmas * (kCameraHeadingSigma_rad + params.initial_heading_sigma_rad));
+
+  // Without the reopening the camera is shut out for good.
+  params.reopen_after_rejections = 1 << 30;
+  PoseFilter shut(PoseFilter::Pose(0, 0, 0), params);
+  yaw = 0.0;
+  bool last = true;
+  for (int k = 0; k < 400; ++k) {
+    yaw += kDriftPerFrame_rad;
+    shut.predict(Eigen::Vector2d::Zero());
+    last = shut.updatePose(Eigen::Vector2d::Zero(), yaw, kCameraSigma_m, kCameraHeadingSigma_rad);
+  }
+  CHECK(!last);
+  CHECK(std::abs(shut.pose()(2) - yaw) > 1.0);
 }

@@ -23,6 +23,9 @@ struct PoseFilterParams {
   /// Measurements farther than this many standard deviations (Mahalanobis)
   /// are outliers (a wrong detection), not used.
   double gate_sigmas = 5.0;
+  /// After this many measurements rejected on end, the estimate is widened
+  /// by its initial uncertainty (initial_*_sigma) and the gate tried again.
+  int reopen_after_rejections = 10;
 };
 
 class PoseFilter {
@@ -43,6 +46,8 @@ class PoseFilter {
   const Pose& pose() const { return x_; }
   const Eigen::Matrix3d& covariance() const { return P_; }
   int rejected() const { return rejected_; }
+  /// How often the gate was reopened (reopen_after_rejections).
+  int reopened() const { return reopened_; }
 
   /// The prediction's map and its Jacobian d x+/d x (for the tests).
   static Pose motion(const Pose& x, const Eigen::Vector2d& d_B_m);
@@ -57,6 +62,8 @@ class PoseFilter {
   Pose x_;
   Eigen::Matrix3d P_;
   int rejected_ = 0;
+  int rejected_on_end_ = 0;
+  int reopened_ = 0;
 };
 
 
