@@ -167,11 +167,8 @@ TEST_CASE("two lockstep runs over ipc walk the short walk to within 2 cm and giv
   CHECK(nlohmann::json::parse(r.out)["stopped_by"] == "goal");
 }
 
-// Skipped: it does not pass yet. In this world the two-process walk ends
-// 3.6 cm from the goal after 83 s (8 replans), circling it in one-step
-// segments, where the in-process closed loop reaches it within 4 mm;
-// docs/commands/serve.md "What is not there yet".
-TEST_CASE("over loopback TCP the robot walks around an obstacle to within 2 cm" * doctest::skip(true)) {
+// About 3 minutes of wall time in lockstep (47.6 s of walk, 2 replans).
+TEST_CASE("over loopback TCP the robot walks around an obstacle to within 2 cm") {
   const std::string endpoint = "tcp://127.0.0.1:" + std::to_string(20000 + getpid() % 20000);
   const Walk w = walk(kData + "/net/obstacle_walk.yaml", endpoint, "tcp_obstacle", {"--lockstep"},
                       {"--planner", kData + "/net/obstacle_planner.yaml"});
