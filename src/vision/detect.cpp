@@ -250,7 +250,13 @@ double edgeCrossing(const Image& im, int x, int y, int dx, int dy) {
 struct SharedPoint {
   int other;              // the other object's index in the blob
   Eigen::Vector2d at_px;  // image pixels
+  bool adjacent;          // the other's pixel is the neighbour (else across a seam)
 };
+
+// A seam between two objects (their blended rim, of no class) is left out of
+// both (withoutThinNoClass: up to 4 px wide); an outline step onto it still
+// faces the object this close beyond it.
+constexpr int kSeamPx = 4;
 
 std::vector<Eigen::Vector2d> floorFacingEdges(const Image& im, const cv::Mat& part,
                                               const cv::Mat* siblings, const cv::Mat* owners,
@@ -283,8 +289,18 @@ std::vector<Eigen::Vector2d> floorFacingEdges(const Image& im, const cv::Mat& pa
         ++*facing;
         if (in_roi && owners && owners->at<std::uint16_t>(qy, qx)) {
           shared->push_back({owners->at<std::uint16_t>(qy, qx) - 1,
-                             Eigen::Vector2d(gx + 0.5 * kDx[d], gy + 0.5 * kDy[d])});
+                             Eigen::Vector2d(gx + 0.5 * kDx[d], gy + 0.5 * kDy[d]), true});
           continue;
+        }
+        // Across a seam: the step is still an edge for the fit (as it was), and
+        // tells which of the two lies on top.
+        for (int k = 2; owners && k <= kSeamPx + 1; ++k) {
+          const int sx = x + k * kDx[d], sy = y + k * kDy[d];
+          if (sx < 0 || sy < 0 || sx >= part.cols || sy >= part.rows || part.at<std::uint8_t>(sy, sx)) break;
+          if (const int other = owners->at<std::uint16_t>(sy, sx)) {
+            shared->push_back({other - 1, Eigen::Vector2d(gx + 0.5 * kDx[d], gy + 0.5 * kDy[d]), false});
+            break;
+          }
         }
         const double t = edgeCrossing(im, gx, gy, kDx[d], kDy[d]);
         if (std::isnan(t)) continue;
@@ -582,7 +598,10 @@ std::vector<Contact> contacts(std::vector<SharedPoint> shared, int facing, const
     Contact c;
     c.other = shared[i].other;
     c.points = static_cast<int>(end - i);
-    c.share = static_cast<double>(c.points) / std::max(facing, 1);
+    c.share = static_cast<double>(std::count_if(shared.begin() + static_cast<std::ptrdiff_t>(i),
+                                                shared.begin() + static_cast<std::ptrdiff_t>(end),
+                                                [](const SharedPoint& p) { return p.adjacent; })) /
+              std::max(facing, 1);
     if (!inside.empty()) {
       const auto middle = inside.begin() + static_cast<std::ptrdiff_t>(inside.size() / 2);
       std::nth_element(inside.begin(), middle, inside.end());
@@ -673,7 +692,8 @@ class BlobMeasurer {
     // Much of its outline against another object: one of them lies over the
     // other. Unless the blob's objects tell which (coveredObjects), both count
     // as partial, and neither is held to a whole disc's area.
-    if (static_cast<double>(shared.size()) > kCoveredShare * facing) o.partial = true;
+    const auto adjacent = std::count_if(shared.begin(), shared.end(), [](const SharedPoint& p) { return p.adjacent; });
+    if (static_cast<double>(adjacent) > kCoveredShare * facing) o.partial = true;
     o.edge_points = static_cast<int>(edges.size());
     CircleFitParams params;
     params.min_scale = kEdgeScalePx;
@@ -682,7 +702,6 @@ class BlobMeasurer {
     params.restarts = camera_ == nullptr;
     const CircleFit fit = fitCircle(edges, params);
     o.fit_rms_px = fit.ok ? fit.rms : 0.0;
-    if (contact) *contact = {border, contacts(shared, facing, fit)};
     // A cut or split disc has less area than its circle: only whole ones are checked.
     const bool whole = !o.partial && !o.split;
     // With a camera, roundness is judged on the floor: a tilted view makes discs ellipses.
@@ -700,6 +719,8 @@ class BlobMeasurer {
     } else {
       o.circular = goodSingleCircle(fit, edges.size(), o.area_px, whole, 1.0);
     }
+    // Only a round object's circle says where its rim runs along a contact.
+    if (contact) *contact = {border, contacts(shared, facing, o.circular ? fit : CircleFit{})};
     if (o.circular) {
       o.center_px = fit.center;
       o.radius_px = fit.radius;
@@ -1026,11 +1047,13 @@ std::vector<Segment> segmentBlob(const cv::Mat& labels, const cv::Mat& votes, co
   return segments;
 }
 
-// Which of a blob's objects lie partly under another: of two that share an
-// outline and both have a circle, the one it runs deeper inside (by
-// kUnderMarginPx) lies under the other, which is whole there; two that only
-// touch are whole both. Where that cannot be told (no circle, too few points,
-// a split part) the share rule of measurePart stands.
+// Which of a blob's objects lie partly under another: of two round ones that
+// share an outline, the one it runs deeper inside (by kUnderMarginPx) lies
+// under the other, which is whole there; two that only touch are whole both.
+// (One circle alone cannot tell: where two colours meet, the boundary of
+// their labels sits off both rims by an amount that depends on the pair.)
+// Where it cannot be told (an object not round, too few points, a split
+// part) the contact counts by its share of the outline, as in measurePart.
 void coveredObjects(const std::vector<std::pair<std::size_t, std::size_t>>& placed,
                     const std::vector<Contacts>& contact,
                     std::vector<std::vector<DetectedObject>>* found) {
@@ -1042,18 +1065,20 @@ void coveredObjects(const std::vector<std::pair<std::size_t, std::size_t>>& plac
   for (std::size_t a = 0; a < contact.size(); ++a) {
     if (placed[a].first == SIZE_MAX) continue;
     DetectedObject& o = (*found)[placed[a].first][placed[a].second];
-    bool under = false, decided = true;
+    // Pairs that cannot be told count by their share of its outline.
+    bool under = false, any_decided = false;
     for (const Contact& c : contact[a].with) {
       const std::size_t b = static_cast<std::size_t>(c.other);
       const Contact* back = placed[b].first == SIZE_MAX ? nullptr : depth(b, static_cast<int>(a));
       if (!back || c.points < kMinSharedPoints || back->points < kMinSharedPoints ||
           std::isnan(c.inside_px) || std::isnan(back->inside_px)) {
-        decided = false;
-        break;
+        under |= c.share > kCoveredShare;
+        continue;
       }
+      any_decided = true;
       under |= c.inside_px > back->inside_px + kUnderMarginPx;
     }
-    if (decided) o.partial = contact[a].border || under;
+    if (any_decided) o.partial = contact[a].border || under;
   }
 }
 

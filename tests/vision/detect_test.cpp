@@ -189,6 +189,26 @@ TEST_CASE("two touching discs of one colour are split and each keeps its circle"
   }
 }
 
+TEST_CASE("a disc lying over another is whole and the one below partial; a disc that only touches is whole") {
+  const CameraModel camera = test::ceilingCamera(1280, 960, 1000.0, 8.0, 0.2, 0.3);
+  // Drawn in order: the blue disc over the red one (0.1 m of overlap), the
+  // green one touching the red one.
+  const std::vector<SceneDisc> discs = {
+      {{5.0, 5.0}, 0.3, kRed}, {{5.45, 5.0}, 0.25, kBlue}, {{4.4, 5.0}, 0.3, kGreen}};
+  for (std::uint64_t seed = 1; seed <= 3; ++seed) {
+    CAPTURE(seed);
+    const DetectionResult r = detectObjects(renderScene(camera, discs, noisy(seed)), kPalette, &camera);
+    REQUIRE(r.objects.size() == 3);
+    for (const DetectedObject& o : r.objects) {
+      CAPTURE(o.name);
+      CHECK(o.partial == (o.role == Role::kObstacle));
+      CHECK(o.circular);
+      const SceneDisc& d = o.role == Role::kObstacle ? discs[0] : o.role == Role::kRobot ? discs[1] : discs[2];
+      CHECK((o.world->center_W - d.center_W).norm() < kRoundTripM);
+    }
+  }
+}
+
 TEST_CASE("a disc cut by the image border is partial and keeps its true circle") {
   const CameraModel camera = test::ceilingCamera(1280, 960, 1000.0, 8.0, 0.0, 0.0);
   // Its centre 15 px inside the left border, its radius 40 px.

@@ -72,6 +72,8 @@ void checkFrame(const std::string& frame, Worst* worst) {
       CHECK(o.name == (t["role"] == "unknown" ? std::string("unknown") : name));
       CHECK(o.confidence > 0.5);
       CHECK_FALSE(o.votes.empty());
+      // Part-covered (the goal under a ball in covered_goal) is partial, nothing else.
+      CHECK(o.partial == (t["partial"] == true));
       if (t["partial"] == true || t["role"] == "unknown") continue;
       const double error = (o.world->center_W - centre).norm();
       if (t["shape"] == "ball") {
