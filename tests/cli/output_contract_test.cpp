@@ -3,7 +3,7 @@
 // so a new command is covered without a line here) is given the hostile
 // outputs of the matrix below, and is killed with SIGKILL at random instants
 // while it writes. The quick runs are the registry's own (OutputFlag::example).
-// QUADTRACK_KILL_COUNT sets the kills per output (20).
+// QUADTRACK_KILL_COUNT sets the kills per output (20; 5 under AddressSanitizer).
 
 #include <doctest/doctest.h>
 #include <fcntl.h>
@@ -49,7 +49,11 @@ constexpr unsigned kSeed = 20261220;
 
 int killCount() {
   if (const char* env = std::getenv("QUADTRACK_KILL_COUNT")) return std::max(1, std::atoi(env));
+#if defined(__SANITIZE_ADDRESS__)
+  return 5;  // AddressSanitizer's processes start and run several times slower
+#else
   return 20;
+#endif
 }
 
 std::string name(const OutputFlag& f) {
@@ -477,7 +481,7 @@ KillCount kills(const OutputFlag& f) {
       }
       for (pid_t c : childrenOf(pid))
         if (std::find(children.begin(), children.end(), c) == children.end()) children.push_back(c);
-      std::this_thread::sleep_for(std::chrono::microseconds(500));
+      std::this_thread::sleep_for(std::chrono::milliseconds(2));
     }
     if (!ended) {
       ::kill(pid, SIGKILL);
