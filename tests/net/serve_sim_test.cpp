@@ -89,6 +89,20 @@ std::vector<std::string> plus(std::vector<std::string> a, const std::vector<std:
   return a;
 }
 
+// While a run writes its results folder, the folder is staged beside the path
+// it names and put there whole at the end (docs/commands/outputs.md): the
+// staging folder while the run goes, `dir` once it is in place.
+std::filesystem::path live(const std::filesystem::path& dir) {
+  if (std::filesystem::exists(dir)) return dir;
+  const std::string prefix = "." + dir.filename().string() + ".quadtrack-";
+  std::error_code ec;
+  for (const auto& e : std::filesystem::directory_iterator(dir.parent_path(), ec)) {
+    const std::string n = e.path().filename().string();
+    if (n.rfind(prefix, 0) == 0 && n != prefix + "lock" && e.is_directory(ec)) return e.path();
+  }
+  return dir;
+}
+
 std::size_t lines(const std::string& path) {
   std::ifstream in(path);
   std::size_t n = 0;
@@ -189,10 +203,10 @@ TEST_CASE("the sim SIGKILLed mid-walk and restarted: the server resumes from the
                            "restart_serve");
   // Mid-walk: a few hundred commands in.
   const auto t0 = std::chrono::steady_clock::now();
-  while (lines((log / "commands.csv").string()) < 200 &&
+  while (lines((live(log) / "commands.csv").string()) < 200 &&
          std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() < 60)
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  REQUIRE(lines((log / "commands.csv").string()) >= 200);
+  REQUIRE(lines((live(log) / "commands.csv").string()) >= 200);
   kill(sim1.pid, SIGKILL);
   CHECK(finish(sim1) == -1);
   std::this_thread::sleep_for(std::chrono::milliseconds(500));
@@ -219,7 +233,7 @@ TEST_CASE("the server SIGKILLed mid-walk: after watchdog + one control period no
                          "serverkill_sim");
   const Proc serve = start(serveArgs(endpoint), "serverkill_serve");
   auto walking = [&] {
-    for (const auto& row : csvRows((out / "poses.csv").string()))
+    for (const auto& row : csvRows((live(out) / "poses.csv").string()))
       if (row.size() > 7 && row[7] == 0) return true;
     return false;
   };
