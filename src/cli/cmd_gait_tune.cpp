@@ -2,6 +2,7 @@
 // walk's constraints and MuJoCo (quadtrack::gaittune; docs/commands/tune.md#gait-tuning).
 
 #include <chrono>
+#include <optional>
 #include <cmath>
 #include <memory>
 
@@ -62,12 +63,14 @@ int runTuneGait(Streams& s, GaitOpts& o) {
   if (!o.out.empty() && o.robot.empty())
     throw ParamError("--out", "--robot R.yaml too (the tuned file is that robot file with the tuned gait)",
                      "the built-in robot");
-  if (!o.out.empty()) io::requireWritableFile(o.out);
   if (!o.checkpoint.empty()) io::requireWritableFile(o.checkpoint);
   std::vector<io::PathArg> inputs;
   for (const std::string& path : o.scenarios) inputs.push_back({"--scenarios", path});
   if (!o.robot.empty()) inputs.push_back({"--robot", o.robot});
   io::requireApart(inputs, {{"--out", o.out}, {"--checkpoint", o.checkpoint}});
+  // Checked, locked and staged before the walks (docs/commands/outputs.md); rank 0 alone writes it.
+  std::optional<io::OutputFile> out;
+  if (!o.out.empty() && mpi::isRoot()) out.emplace(io::PathArg{"--out", o.out}, "quadtrack tune gait", inputs);
   const RobotDescription robot = o.robot.empty() ? defaultRobot() : io::loadWalkingRobot(o.robot);
   const physics::PhysicsParams physics =
       o.robot.empty() ? physics::PhysicsParams{} : physics::loadPhysicsParams(o.robot);
@@ -97,8 +100,10 @@ int runTuneGait(Streams& s, GaitOpts& o) {
   summary.params = p;
   summary.robot_source = o.robot.empty() ? "built-in" : o.robot;
   summary.out = o.out;
-  if (!o.out.empty() && mpi::isRoot())
-    io::writeFileAtomic(o.out, gaittune::tunedRobotYaml(robot_text, o.robot, summary.result.tuned));
+  if (out) {
+    out->write(gaittune::tunedRobotYaml(robot_text, o.robot, summary.result.tuned));
+    out->commit();
+  }
   if (o.json)
     s.out << summary.toJson().dump() << "\n";
   else
@@ -125,7 +130,6 @@ void registerGaitTuneCommands(Registry& registry) {
       ->capture_default_str();
   cmd->add_option("--seed", o->params.seed, "Seed of the held-out split and of NLopt")->capture_default_str();
   cmd->add_option("--jobs", o->params.jobs, "Threads walking worlds in parallel")->capture_default_str();
-  cmd->add_option("--checkpoint", o->checkpoint, "Journal of evaluations: a killed job started again resumes from it");
   cmd->add_option("--holdout", o->params.holdout_fraction, "Share of the worlds held out [0, 1)")->capture_default_str();
   cmd->add_option("--perturbed-copies", o->params.perturbed_copies, "Perturbed copies of each tuning world")
       ->capture_default_str();
@@ -136,7 +140,23 @@ void registerGaitTuneCommands(Registry& registry) {
   cmd->add_option("--swing-height", o->swing, "Bounds MIN:MAX of gait.swing_height [m] (default 0.008:0.026)");
   cmd->add_option("--max-slip", o->params.max_mean_slip_m, "Mean slip per stance allowed under MuJoCo [m]")
       ->capture_default_str();
-  cmd->add_option("--out", o->out, "Write the robot file with the tuned gait (needs --robot)");
+  {
+    OutputFlag f;
+    f.kind = OutputKind::kFile;
+    f.extension = ".yaml";
+    f.prepare = {{"scenarios", "generate", "--count", "2", "--seed", "9", "--out", "{prep}/w"}};
+    f.example = {"--scenarios", "@{prep}/w", "--walk-steps", "2", "--max-evals", "2", "--jobs", "1",
+                 "--robot", "@examples/config/robot.yaml", "--out", "{out}"};
+    f.variant = {"--seed", "2"};
+    f.kill_test = true;
+    addOutput(registry, cmd, "--out", o->out, "Write the robot file with the tuned gait (needs --robot)", f);
+    f.kind = OutputKind::kJournal;
+    f.extension = ".ck";
+    f.example[f.example.size() - 2] = "--checkpoint";
+    f.kill_test = false;  // a journal: it is resumed, not replaced
+    addOutput(registry, cmd, "--checkpoint", o->checkpoint,
+              "Journal of evaluations: a killed job started again resumes from it", f);
+  }
   cmd->add_flag("--json", o->json, "Print one JSON object on stdout");
   cmd->callback([&registry, o] {
     registry.select([o](Streams& s) { return withFlags(kGaitFlags, [&] { return runTuneGait(s, *o); }); });
