@@ -16,10 +16,11 @@ std::string typeText(const FieldInfo& f) {
     case T::kBool: return "true or false";
     case T::kString: return "string";
     case T::kEnum: return "name";
-    case T::kVector: return std::to_string(f.rows) + " numbers";
+    case T::kVector:
+      return (f.broadcast ? "a number or " : "") + std::to_string(f.rows) + " numbers";
     case T::kMatrix: return std::to_string(f.rows) + "x" + std::to_string(f.cols) + " matrix";
     case T::kObject: return "mapping";
-    case T::kList: return "list";
+    case T::kList: return f.empty_name.empty() ? "list" : "list or " + f.empty_name;
     case T::kLimits: return std::to_string(f.rows) + " [min, max]";
   }
   return "?";
@@ -61,7 +62,9 @@ void flattenPaths(const std::vector<FieldInfo>& tree, const std::string& prefix,
                   std::vector<std::pair<std::string, const FieldInfo*>>* out) {
   for (const FieldInfo& f : tree) {
     const std::string path = join(prefix, f.key);
-    if (f.type == FieldInfo::Type::kObject) {
+    if (f.type == FieldInfo::Type::kObject && f.external && f.children.empty()) {
+      out->emplace_back(path, &f);
+    } else if (f.type == FieldInfo::Type::kObject) {
       flattenPaths(f.children, path, out);
     } else if (f.type == FieldInfo::Type::kList && !f.children.empty()) {
       out->emplace_back(path, &f);
@@ -70,6 +73,17 @@ void flattenPaths(const std::vector<FieldInfo>& tree, const std::string& prefix,
       out->emplace_back(path, &f);
     }
   }
+}
+
+bool fillExternal(std::vector<FieldInfo>* tree, const std::string& key,
+                  std::vector<FieldInfo> children) {
+  for (FieldInfo& f : *tree) {
+    if (f.external && f.key == key) {
+      f.children = std::move(children);
+      return true;
+    }
+  }
+  return false;
 }
 
 std::optional<std::string> flagOf(const std::vector<FieldInfo>& tree, const std::string& path) {
@@ -102,6 +116,8 @@ std::string keyTable(const std::vector<FieldInfo>& tree, const std::string& pref
     std::string allowed;
     if (f->type == FieldInfo::Type::kEnum) {
       for (const std::string& n : f->names) allowed += (allowed.empty() ? "" : ", ") + n;
+    } else if (f->type == FieldInfo::Type::kList) {
+      if (f->domain.kind == Domain::Kind::kInterval) allowed = f->domain.expected(true, true, "");
     } else if (f->type == FieldInfo::Type::kNumber || f->type == FieldInfo::Type::kInteger ||
                f->type == FieldInfo::Type::kVector) {
       if (f->domain.kind != Domain::Kind::kAny || f->domain.text != nullptr)

@@ -47,14 +47,14 @@ void validate(const ControllerParams& params) {
                      "a symmetric positive definite gain (3 positive numbers or a 3x3 matrix)",
                      defect);
   fields::validate(params, kControllerSection);
-  const std::string dt = key(fields::keyOf(&P::dt_s));
   if (params.duration_s < params.dt_s) {
     throw ParamError(key(fields::keyOf(&P::duration_s)),
-                     "a duration >= " + dt + " = " + formatNumber(params.dt_s),
+                     "a duration >= " + key(fields::keyOf(&P::dt_s)) + " = " +
+                         formatNumber(params.dt_s),
                      formatNumber(params.duration_s));
   }
   if (params.duration_s / params.dt_s > kMaxSamples) {
-    throw ParamError(dt, "at most 1e6 samples per step (duration / dt)",
+    throw ParamError(key(fields::keyOf(&P::dt_s)), "at most 1e6 samples per step (duration / dt)",
                      formatNumber(params.duration_s / params.dt_s) + " samples");
   }
 }

@@ -18,12 +18,15 @@ PotentialField::PotentialField(const FieldParams& params, const Eigen::Vector2d&
                                std::vector<CircleObstacle> obstacles)
     : params_(params), goal_W_(goal_W), obstacles_(std::move(obstacles)) {
   validate(params_);
-  requireCoordinate(std::string(kGoalKey) + "[0]", goal_W_.x());
-  requireCoordinate(std::string(kGoalKey) + "[1]", goal_W_.y());
+  const fields::Path goal(kGoalKey);
+  for (std::size_t k = 0; k < 2; ++k)
+    if (!(std::abs(goal_W_(static_cast<Eigen::Index>(k))) <= kMaxCoordinate_m))
+      requireCoordinate(fields::Path(goal, k).str(), goal_W_(static_cast<Eigen::Index>(k)));
   if (obstacles_.size() > kMaxObstacles)
     throw ParamError(kObstaclesKey, kObstacleCountText, std::to_string(obstacles_.size()));
+  const fields::Path listed(kObstaclesKey);
   for (std::size_t i = 0; i < obstacles_.size(); ++i)
-    fields::validate(obstacles_[i], std::string(kObstaclesKey) + "[" + std::to_string(i) + "]");
+    fields::validate(obstacles_[i], fields::Path(listed, i));
 }
 
 namespace {

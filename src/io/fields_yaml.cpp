@@ -88,7 +88,12 @@ json fieldSchema(const FieldInfo& f) {
     case FieldInfo::Type::kVector: {
       json item{{"type", "number"}};
       addBounds(item, f.domain, false);
-      s = {{"type", "array"}, {"items", item}, {"minItems", f.rows}, {"maxItems", f.rows}};
+      const json list{{"type", "array"}, {"items", item}, {"minItems", f.rows}, {"maxItems", f.rows}};
+      if (f.broadcast) {
+        s["oneOf"] = json::array({item, list});
+      } else {
+        s = list;
+      }
       break;
     }
     case FieldInfo::Type::kMatrix: {
@@ -104,14 +109,26 @@ json fieldSchema(const FieldInfo& f) {
       s = {{"type", "array"}, {"items", pair}, {"minItems", f.rows}, {"maxItems", f.rows}};
       break;
     }
-    case FieldInfo::Type::kObject: s = schemaOf(f.children); break;
-    case FieldInfo::Type::kList:
-      s["type"] = "array";
-      if (!f.children.empty()) s["items"] = schemaOf(f.children);
-      else s["items"] = {{"type", "string"}};
-      if (f.domain.kind == Domain::Kind::kInterval && std::isfinite(f.domain.hi))
-        s["maxItems"] = static_cast<long long>(f.domain.hi);
+    case FieldInfo::Type::kObject:
+      if (f.external && f.children.empty()) s["type"] = "object";  // described elsewhere
+      else s = schemaOf(f.children);
       break;
+    case FieldInfo::Type::kList: {
+      json list{{"type", "array"}};
+      if (!f.children.empty()) list["items"] = schemaOf(f.children);
+      else list["items"] = {{"type", "string"}};
+      if (f.domain.kind == Domain::Kind::kInterval && f.domain.lo > 0)
+        list["minItems"] = static_cast<long long>(std::ceil(f.domain.lo));
+      if (f.domain.kind == Domain::Kind::kInterval && std::isfinite(f.domain.hi))
+        list["maxItems"] = static_cast<long long>(f.domain.hi);
+      if (!f.empty_name.empty()) {
+        list["minItems"] = 1;
+        s["oneOf"] = json::array({json{{"const", f.empty_name}}, list});
+      } else {
+        s = list;
+      }
+      break;
+    }
   }
   const std::string text = description(f);
   if (!text.empty()) s["description"] = text;

@@ -27,6 +27,13 @@ std::vector<InputFormat> inputFormats() {
        "gains in 1/s. The program also checks what a schema cannot: K symmetric positive "
        "definite, min < max, the home within the limits, duration >= dt.",
        fields::describeTree<LegConfig>()},
+      {"robot", "robot YAML",
+       "A robot of legs at hips of the body frame (docs/commands/walk.md#the-robot-file), for "
+       "reach --robot (leg and hips) and walk (also body, gait and controller). Hip names must "
+       "differ; the program also checks what a schema cannot: four hips for walk, home feet "
+       "below the hips and on one plane, hips and feet apart, a reachable swing apex, duty "
+       "factor >= 0.75 unless --allow-unstable.",
+       fields::describeTree<RobotFile>()},
   };
 }
 

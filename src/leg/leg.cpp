@@ -41,10 +41,10 @@ double intoLimits(double angle, double lo, double hi, double hint) {
 
 void validate(const LegParams& leg) {
   fields::validate(leg, kLegSection);
-  const std::string home = fields::join(kLegSection, fields::keyOf(&LegParams::home_rad));
-  const std::string limits = fields::join(kLegSection, fields::keyOf(&LegParams::q_min_rad));
   for (int i = 0; i < 3; ++i) {
     if (leg.home_rad(i) < leg.q_min_rad(i) || leg.home_rad(i) > leg.q_max_rad(i)) {
+      const std::string home = fields::join(kLegSection, fields::keyOf(&LegParams::home_rad));
+      const std::string limits = fields::join(kLegSection, fields::keyOf(&LegParams::q_min_rad));
       throw ParamError(indexed(home, i),
                        "a joint angle within " + indexed(limits, i) + " = [" +
                            formatNumber(leg.q_min_rad(i)) + ", " +

@@ -10,7 +10,12 @@ namespace quadtrack {
 
 namespace {
 
-std::string hipKey(std::size_t i) { return "hips[" + std::to_string(i) + "]"; }
+std::string hipKey(std::size_t i) {
+  const fields::Path hips(fields::keyOf(&RobotParams::legs));
+  return fields::Path(hips, i).str();
+}
+
+std::string hipKey(std::size_t i, const char* key) { return hipKey(i) + "." + key; }
 
 std::string formatPoint(const Eigen::Vector3d& p) {
   return "(" + formatNumber(p.x()) + ", " + formatNumber(p.y()) + ", " + formatNumber(p.z()) + ")";
@@ -18,34 +23,18 @@ std::string formatPoint(const Eigen::Vector3d& p) {
 
 }  // namespace
 
-const char* mountingName(HipMounting mounting) {
-  return mounting == HipMounting::kZDown ? "z_down" : "z_up";
-}
+const char* mountingName(HipMounting mounting) { return fields::nameOf(mounting); }
 
 void validate(const RobotParams& robot) {
-  if (robot.legs.empty()) throw ParamError("hips", "at least one hip", "none");
+  fields::validate(robot, "");
   std::set<std::string> names;
   for (std::size_t i = 0; i < robot.legs.size(); ++i) {
     const RobotLeg& leg = robot.legs[i];
-    const std::string key = hipKey(i);
-    if (leg.name.empty()) throw ParamError(key + ".name", "a non-empty name", "''");
+    const char* name = fields::keyOf(&RobotLeg::name);
+    if (leg.name.empty()) throw ParamError(hipKey(i, name), "a non-empty name", "''");
     if (!names.insert(leg.name).second)
-      throw ParamError(key + ".name", "a name used by no other hip", "'" + leg.name + "' again");
-    for (int k = 0; k < 3; ++k)
-      requireFinite(key + ".position[" + std::to_string(k) + "]", leg.p_BH_m(k));
-    requireFinite(key + ".yaw", leg.yaw_rad);
+      throw ParamError(hipKey(i, name), "a name used by no other hip", "'" + leg.name + "' again");
     validate(leg.leg);
-  }
-  const BodyParams& body = robot.body;
-  requirePositive("body.mass", body.mass_kg);
-  for (int k = 0; k < 3; ++k) {
-    requireFinite("body.com[" + std::to_string(k) + "]", body.com_B_m(k));
-    requirePositive("body.size[" + std::to_string(k) + "]", body.size_m(k));
-  }
-  if (!std::isnan(body.standing_height_m)) requirePositive("body.standing_height", body.standing_height_m);
-  for (int k = 0; k < 3; ++k) {
-    requirePositive("servos.max_speed[" + std::to_string(k) + "]", robot.servos.max_speed_rad_s(k));
-    requirePositive("servos.max_torque[" + std::to_string(k) + "]", robot.servos.max_torque_N_m(k));
   }
 }
 
@@ -95,7 +84,7 @@ void validateStance(const RobotParams& robot) {
     const Eigen::Vector3d foot = homeFootInBody(leg);
     const double depth = leg.p_BH_m.z() - foot.z();
     if (depth < kMinFootDepth_m) {
-      throw ParamError(hipKey(i) + ".mounting",
+      throw ParamError(hipKey(i, fields::keyOf(&RobotLeg::mounting)),
                        "a mounting and leg.home that put the foot below the hip (at least " +
                            formatNumber(kMinFootDepth_m) + " m)",
                        std::string(mountingName(leg.mounting)) + ": the home foot " +
@@ -107,7 +96,7 @@ void validateStance(const RobotParams& robot) {
   }
   for (std::size_t i = 1; i < n; ++i) {
     if (std::abs(feet[i].z() - feet[0].z()) > kFloorTolerance_m) {
-      throw ParamError(hipKey(i) + ".position",
+      throw ParamError(hipKey(i, fields::keyOf(&RobotLeg::p_BH_m)),
                        "home feet on one floor plane (within " + formatNumber(kFloorTolerance_m) +
                            " m; " + robot.legs[0].name + "'s foot at z = " +
                            formatNumber(feet[0].z()) + " m in B)",
@@ -121,7 +110,7 @@ void validateStance(const RobotParams& robot) {
       if (hips < kMinSeparation_m || foot < kMinSeparation_m) {
         const bool hip_overlap = hips < kMinSeparation_m;
         throw ParamError(
-            hipKey(i) + ".position",
+            hipKey(i, fields::keyOf(&RobotLeg::p_BH_m)),
             std::string(hip_overlap ? "hips" : "home feet") + " at least " +
                 formatNumber(kMinSeparation_m) + " m apart",
             robot.legs[i].name + " and " + robot.legs[j].name + (hip_overlap ? " hips" : " feet") +
@@ -131,14 +120,16 @@ void validateStance(const RobotParams& robot) {
       }
     }
   }
-  if (!std::isnan(robot.body.standing_height_m)) {
+  if (robot.body.standing_height_m) {
+    const double stated = *robot.body.standing_height_m;
     for (std::size_t i = 0; i < n; ++i) {
       const double height = robot.legs[i].p_BH_m.z() - feet[0].z();
-      if (std::abs(height - robot.body.standing_height_m) > kFloorTolerance_m) {
-        throw ParamError("body.standing_height",
+      if (std::abs(height - stated) > kFloorTolerance_m) {
+        throw ParamError(fields::join(fields::keyOf(&RobotParams::body),
+                                      fields::keyOf(&BodyParams::standing_height_m)),
                          "the hips' height above the home feet (" + robot.legs[i].name + ": " +
                              formatNumber(height) + " m)",
-                         formatNumber(robot.body.standing_height_m) + " m");
+                         formatNumber(stated) + " m");
       }
     }
   }

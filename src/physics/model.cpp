@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "quadtrack/common/param_error.hpp"
+#include "quadtrack/io/config.hpp"
 
 namespace quadtrack::physics {
 namespace {
@@ -46,56 +47,47 @@ std::vector<LinkFrame> linkFrames(const PhysicsLeg& leg) {
           {Eigen::Vector3d(a(1), 0, 0), rotZ(off(2))}};
 }
 
-void requirePositiveVector(const std::string& key, const Eigen::Vector3d& v) {
-  for (int k = 0; k < 3; ++k) requirePositive(key + "[" + std::to_string(k) + "]", v(k));
-}
-
 }  // namespace
 
 void validate(const PhysicsParams& p) {
-  requirePositiveVector("physics.link_masses", p.link_mass_kg);
-  requirePositive("physics.link_radius", p.link_radius_m);
-  requirePositive("physics.foot_radius", p.foot_radius_m);
-  requirePositive("physics.foot_mass", p.foot_mass_kg);
-  requirePositive("physics.friction", p.friction);
-  requirePositive("physics.kp", p.kp_N_m_rad);
-  requirePositive("physics.kv", p.kv_N_m_s_rad);
-  requirePositive("physics.armature", p.armature_kg_m2);
-  requirePositive("physics.timestep", p.timestep_s);
+  using P = PhysicsParams;
+  fields::validate(p, io::kPhysicsSection);
   if (p.link_radius_m > p.foot_radius_m)
-    throw ParamError("physics.link_radius",
-                     "a link radius <= physics.foot_radius = " + formatNumber(p.foot_radius_m) +
+    throw ParamError(fields::join(io::kPhysicsSection, fields::keyOf(&P::link_radius_m)),
+                     "a link radius <= " +
+                         fields::join(io::kPhysicsSection, fields::keyOf(&P::foot_radius_m)) +
+                         " = " + formatNumber(p.foot_radius_m) +
                          " m (a thicker link would touch the floor before its foot)",
                      formatNumber(p.link_radius_m) + " m");
-  if (p.noslip_iterations < 0 || p.noslip_iterations > kMaxNoslipIterations)
-    throw ParamError("physics.noslip_iterations",
-                     "an integer in [0, " + std::to_string(kMaxNoslipIterations) + "]",
-                     std::to_string(p.noslip_iterations));
-  if (p.timestep_s > 0.01)
-    throw ParamError("physics.timestep", "a MuJoCo step <= 0.01 s", formatNumber(p.timestep_s));
 }
 
 void validate(const PhysicsRobot& robot) {
-  requirePositive("body.mass", robot.body.mass_kg);
-  requirePositiveVector("body.size", robot.body.size_m);
-  for (int k = 0; k < 3; ++k) requireFinite("body.com[" + std::to_string(k) + "]", robot.body.com_B_m(k));
-  requirePositive("body.standing_height", robot.body.standing_height_m);
-  if (robot.legs.empty()) throw ParamError("hips", "at least one hip", "none");
+  // The body and servos as the robot file describes them (leg/robot.hpp), so
+  // that their ranges (MuJoCo's among them) are the file's.
+  BodyParams body;
+  body.mass_kg = robot.body.mass_kg;
+  body.com_B_m = robot.body.com_B_m;
+  body.size_m = robot.body.size_m;
+  body.standing_height_m = robot.body.standing_height_m;
+  fields::validate(body, fields::keyOf(&RobotParams::body));
+  fields::validate(robot.servos, fields::keyOf(&RobotParams::servos));
+  const fields::Path hips(fields::keyOf(&RobotParams::legs));
+  if (robot.legs.empty() || robot.legs.size() > kMaxHips)
+    throw ParamError(hips.str(), "1 to " + formatNumber(kMaxHips) + " hips",
+                     std::to_string(robot.legs.size()));
   std::set<std::string> names;
   for (std::size_t i = 0; i < robot.legs.size(); ++i) {
     const PhysicsLeg& leg = robot.legs[i];
-    const std::string key = "hips[" + std::to_string(i) + "]";
+    const fields::Path hip(hips, i);
     if (leg.name.empty() || !names.insert(leg.name).second)
-      throw ParamError(key + ".name", "a unique non-empty name", "'" + leg.name + "'");
+      throw ParamError(fields::Path(hip, fields::keyOf(&RobotLeg::name)).str(),
+                       "a unique non-empty name", "'" + leg.name + "'");
     if (!(leg.R_BH.transpose() * leg.R_BH).isIdentity(1e-9) || leg.R_BH.determinant() < 0)
-      throw ParamError(key + ".mounting", "a rotation", "a matrix that is not one");
+      throw ParamError(fields::Path(hip, fields::keyOf(&RobotLeg::mounting)).str(), "a rotation",
+                       "a matrix that is not one");
     validate(leg.leg);
   }
   validate(robot.physics);
-  for (int k = 0; k < 3; ++k) {
-    requirePositive("servos.max_speed[" + std::to_string(k) + "]", robot.servos.max_speed_rad_s(k));
-    requirePositive("servos.max_torque[" + std::to_string(k) + "]", robot.servos.max_torque_N_m(k));
-  }
 }
 
 Eigen::Vector3d boxInertia(double m, const Eigen::Vector3d& s) {

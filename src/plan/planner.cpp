@@ -20,11 +20,13 @@ std::string methodNames() { return fields::joinNames<PlannerMethod>(); }
 const char* potentialName(NavigationPotential potential) { return fields::nameOf(potential); }
 
 void validate(const EscapeParams& e) {
-  fields::validate(e, fields::join(kPlannerSection, fields::keyOf(&PlannerParams::escape)));
+  const fields::Path planner(kPlannerSection);
+  fields::validate(e, fields::Path(planner, fields::keyOf(&PlannerParams::escape)));
 }
 
 void validate(const NavigationParams& n) {
-  fields::validate(n, fields::join(kPlannerSection, fields::keyOf(&PlannerParams::navigation)));
+  const fields::Path planner(kPlannerSection);
+  fields::validate(n, fields::Path(planner, fields::keyOf(&PlannerParams::navigation)));
 }
 
 void validate(const PlannerParams& params) { fields::validate(params, kPlannerSection); }

@@ -204,54 +204,52 @@ GaitSchedule planWithOrder(const RobotDescription& d, const WalkPlan& plan,
 }  // namespace
 
 void validate(const RobotDescription& d, bool allow_unstable) {
+  using G = GaitParams;
+  const auto gaitKey = [](const char* key) { return fields::join(kGaitSection, key); };
   const int n = static_cast<int>(d.robot.legs.size());
   if (n != kWalkLegs)
-    throw ParamError("hips", "four hips (the crab gait is a wave of four legs)",
-                     std::to_string(n));
+    throw ParamError(fields::keyOf(&RobotParams::legs),
+                     "four hips (the crab gait is a wave of four legs)", std::to_string(n));
   validateStance(d.robot);
   ControllerParams controller = d.controller;
   controller.duration_s = std::max(controller.duration_s, controller.dt_s);  // not used
   validate(controller);
   if (std::isfinite(d.controller.max_joint_speed_rad_s) &&
       d.controller.max_joint_speed_rad_s != walkController(d).max_joint_speed_rad_s)
-    throw ParamError("controller.max_joint_speed",
+    throw ParamError(fields::join(kControllerSection,
+                                  fields::keyOf(&ControllerParams::max_joint_speed_rad_s)),
                      "no rate limit of its own in a walking robot (the servos' max_speed, "
                      "servos.max_speed, is the controller's: one number)",
                      formatNumber(d.controller.max_joint_speed_rad_s) + " rad/s");
 
   const GaitParams& g = d.gait;
+  fields::validate(g, kGaitSection);
   if (!g.order.empty()) {
+    const std::string order = gaitKey(fields::keyOf(&G::order));
     std::set<std::string> seen;
     std::string names;
     for (const RobotLeg& leg : d.robot.legs) names += (names.empty() ? "" : ", ") + leg.name;
     if (g.order.size() != kWalkLegs)
-      throw ParamError("gait.order", "'auto' or the four hip names (" + names + ") in swing order",
+      throw ParamError(order, "'auto' or the four hip names (" + names + ") in swing order",
                        std::to_string(g.order.size()) + " names");
     for (const std::string& name : g.order) {
       const bool known = std::any_of(d.robot.legs.begin(), d.robot.legs.end(),
                                      [&](const RobotLeg& leg) { return leg.name == name; });
-      if (!known)
-        throw ParamError("gait.order", "hip names (" + names + ")", "'" + name + "'");
-      if (!seen.insert(name).second)
-        throw ParamError("gait.order", "each hip once", "'" + name + "' twice");
+      if (!known) throw ParamError(order, "hip names (" + names + ")", "'" + name + "'");
+      if (!seen.insert(name).second) throw ParamError(order, "each hip once", "'" + name + "' twice");
     }
   }
   const double duty = g.duty_factor;
-  if (!(duty > 0.0 && duty < 1.0))
-    throw ParamError("gait.duty_factor", "a fraction in (0, 1)", formatNumber(duty));
   if (duty < kMinDuty && !allow_unstable)
-    throw ParamError("gait.duty_factor",
+    throw ParamError(gaitKey(fields::keyOf(&G::duty_factor)),
                      "a duty factor >= 0.75 (below it two feet are in the air at once: a "
                      "statically unstable crab gait; --allow-unstable walks it for analysis)",
                      formatNumber(duty));
   if (g.sway && duty <= kMinDuty)
-    throw ParamError("gait.sway",
+    throw ParamError(gaitKey(fields::keyOf(&G::sway)),
                      "sway: false with a duty factor <= 0.75 (sway shifts the body while all four "
                      "feet are down, and then they never are)",
                      "sway: true with duty_factor " + formatNumber(duty));
-  requirePositive("gait.swing_height", g.swing_height_m);
-  requirePositive("gait.cycle_time", g.cycle_time_s);
-  requireNonNegative("gait.min_margin", g.min_margin_m);
   for (const RobotLeg& leg : d.robot.legs) {
     const Eigen::Vector3d apex_B = homeFootInBody(leg) + Eigen::Vector3d(0.0, 0.0, g.swing_height_m);
     if (!reachableOnHomeBranch(leg.leg, bodyToHip(leg, apex_B))) {
@@ -260,7 +258,7 @@ void validate(const RobotDescription& d, bool allow_unstable) {
              reachableOnHomeBranch(leg.leg, bodyToHip(leg, homeFootInBody(leg) +
                                                                 Eigen::Vector3d(0, 0, h + 1e-4))))
         h += 1e-4;
-      throw ParamError("gait.swing_height",
+      throw ParamError(gaitKey(fields::keyOf(&G::swing_height_m)),
                        "a swing apex every leg reaches above its home foot (" + leg.name +
                            " reaches " + formatNumber(h) + " m)",
                        formatNumber(g.swing_height_m) + " m");

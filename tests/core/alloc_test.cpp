@@ -34,9 +34,7 @@ TEST_CASE("the descent loop allocates nothing: allocations per plan do not grow 
   const long few = count(10);
   const long many = count(700);
   CHECK(few == many);
-  // The reservation and the final shrink, plus plan()'s validate(): the field
-  // descriptions (common/fields.hpp) build each nested key's YAML path as they
-  // check it, a fixed count per plan (20 on the paper scenario), never per
-  // iteration. Building those paths only for a message would bring it back to 2.
-  CHECK(many <= 24);
+  // The reservation and the final shrink: plan()'s validate() allocates
+  // nothing (fields::Path builds a key's text only for a message).
+  CHECK(many <= 2);
 }

@@ -62,5 +62,5 @@ TEST_CASE("bad robot files name file, line, key, expectation and what was found"
             .find("key 'leg.home[1]'") != std::string::npos);
   CHECK(robotError("yaw: 1.5708}", "yaw: 1.5708, tilt: 0}").find("unknown key") != std::string::npos);
   CHECK(robotError("hips:\n  - {name: left, position: [0.1, 0.1, 0.0], yaw: 1.5708}\n  - {name: right, position: [0.1, -0.1, 0.0], yaw: -1.5708}\n", "hips: []\n")
-            .find("key 'hips': expected at least one hip") != std::string::npos);
+            .find("key 'hips': expected a hip count in [1, 64], found 0") != std::string::npos);
 }

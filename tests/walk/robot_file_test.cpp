@@ -88,11 +88,11 @@ TEST_CASE("bad walking robot files are one line naming file, line, key, expectat
   CHECK(walkError("duty_factor: 0.85", "duty_factor: 0.5", true).find("key 'gait.sway'") !=
         std::string::npos);
   CHECK(walkError("swing_height: 0.02", "swing_height: 0").find(
-            "key 'gait.swing_height': expected a finite number > 0, found 0") != std::string::npos);
+            "key 'gait.swing_height': expected a height in (0, 1] m, found '0'") != std::string::npos);
   CHECK(walkError("swing_height: 0.02", "swing_height: 0.5")
             .find("key 'gait.swing_height': expected a swing apex every leg reaches") !=
         std::string::npos);
-  CHECK(walkError("mass: 1.5", "mass: -1").find("key 'body.mass': expected a finite number > 0") !=
+  CHECK(walkError("mass: 1.5", "mass: -1").find("key 'body.mass': expected a mass in [0.001, 10000] kg") !=
         std::string::npos);
   CHECK(walkError("cycle_time: 2.2", "cycle_time: 0").find("key 'gait.cycle_time'") !=
         std::string::npos);
@@ -110,7 +110,7 @@ TEST_CASE("bad walking robot files are one line naming file, line, key, expectat
                   "below the hip") != std::string::npos);
   CHECK(walkError("standing_height: 0.05757359312880714", "standing_height: 0.07")
             .find("key 'body.standing_height'") != std::string::npos);
-  CHECK(walkError("mounting: z_down}", "mounting: sideways}").find("'z_up' or 'z_down'") !=
+  CHECK(walkError("mounting: z_down}", "mounting: sideways}").find("one of z_up, z_down") !=
         std::string::npos);
   // A gait that needs four legs on a robot of three.
   const std::string line = "  - {name: rear_right,  position: [-0.10, -0.10, 0.0], yaw: -2.356194490192345,  mounting: z_down}\n";
@@ -135,4 +135,45 @@ TEST_CASE("the servos section: one number for the three joints or three, each > 
   CHECK(walkError("dt: 0.001,", "dt: 0.001, max_joint_speed: 3,")
             .find("key 'controller.max_joint_speed': expected no rate limit of its own") !=
         std::string::npos);
+}
+
+TEST_CASE("hostile robot-file values are refused before any work, naming the key and never a NaN") {
+  // Each: the example's text, its replacement, the key the one-line error names.
+  struct Case {
+    const char* from;
+    const char* to;
+    const char* key;
+  };
+  const Case cases[] = {
+      {"mass: 1.5", "mass: 1e308", "body.mass"},       // MuJoCo's accelerations overflow
+      {"mass: 1.5", "mass: 1e-300", "body.mass"},      // below MuJoCo's mjMINVAL
+      {"size: [0.26, 0.26, 0.04]", "size: [0.26, 1e-300, 0.04]", "body.size[1]"},
+      {"cycle_time: 2.2", "cycle_time: 1e9", "gait.cycle_time"},
+      {"dt: 0.001", "dt: 1e-9", "controller.dt"},
+      {"position: [0.10, 0.10, 0.0]", "position: [1e300, 0.10, 0.0]", "hips[0].position[0]"},
+      {"com: [0.0, 0.0, 0.0]", "com: [0.0, -1e300, 0.0]", "body.com[1]"},
+      {"swing_height: 0.02", "swing_height: 1e300", "gait.swing_height"},
+      {"min_margin: 0.02", "min_margin: 1e300", "gait.min_margin"},
+      {"max_speed: 6.16", "max_speed: 1e300", "servos.max_speed"},
+      {"max_torque: 0.922", "max_torque: [1, 1e300, 1]", "servos.max_torque[1]"},
+  };
+  for (const Case& c : cases) {
+    const std::string error = walkError(c.from, c.to);
+    CAPTURE(error);
+    CHECK(error.find("key '" + std::string(c.key) + "': expected") != std::string::npos);
+    CHECK(error.find("nan") == std::string::npos);
+  }
+  // 20 000 hips: refused by their count, before any is read.
+  std::string text = exampleText();
+  std::string hips;
+  for (int i = 0; i < 20000; ++i)
+    hips += "  - {name: h" + std::to_string(i) + ", position: [0, 0, 0], yaw: 0}\n";
+  text.insert(text.find("body:"), hips);
+  try {
+    io::parseRobotConfig(text, "R.yaml");
+    FAIL("20 000 hips were read");
+  } catch (const io::InputError& e) {
+    CHECK(std::string(e.what()).find("key 'hips': expected a hip count in [1, 64], found 20004") !=
+          std::string::npos);
+  }
 }

@@ -13,6 +13,7 @@
 // io/ the YAML reader and writer and the JSON Schema. Eigen and std only.
 
 #include <Eigen/Core>
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstdint>
@@ -113,6 +114,9 @@ struct Field {
   Domain domain;
   bool optional_ = false;       // the file may omit it (the default is kept)
   const char* flag_ = nullptr;  // the CLI flag that sets it, when one does
+  const char* without_ = nullptr;  // a key of a described T this file does not have
+  bool broadcast_ = false;      // a vector may be given as one number for every element
+  const char* empty_name_ = nullptr;  // a list may be given as this name, meaning empty
 
   Field& unit(const char* u) { unit_ = u; return *this; }
   Field& doc(const char* d) { doc_ = d; return *this; }
@@ -134,6 +138,13 @@ struct Field {
   Field& expect(const char* text) { domain.text = text; return *this; }
   Field& optional() { optional_ = true; return *this; }
   Field& flag(const char* f) { flag_ = f; return *this; }
+  /// A described struct whose key `key` this file leaves out (the robot
+  /// file's controller has no duration): unknown there, not read or written.
+  Field& without(const char* key) { without_ = key; return *this; }
+  /// A vector that may be one number, meaning that number for every element.
+  Field& broadcast() { broadcast_ = true; return *this; }
+  /// A list that may be the name `name` instead (`order: auto`): the empty list.
+  Field& emptyAs(const char* name) { empty_name_ = name; return *this; }
 };
 
 template <typename S, typename T>
@@ -181,6 +192,14 @@ Flatten<S, T> flatten(T S::*member) {
   return {member};
 }
 
+/// A section of the file that another layer reads and describes (the robot
+/// file's `physics` is quadtrack::physics'): allowed here, read there.
+struct External {
+  const char* key = nullptr;
+  const char* doc = nullptr;
+};
+inline External external(const char* key, const char* doc) { return {key, doc}; }
+
 /// A YAML mapping `key` holding some of S's fields (children: Field<S, ...>
 /// and Flatten<S, ...>), e.g. a scenario's `steps: {r}`.
 template <typename S, typename... C>
@@ -219,6 +238,10 @@ struct IsEigen : std::false_type {};
 template <typename T>
 struct IsEigen<T, std::enable_if_t<std::is_base_of_v<Eigen::MatrixBase<T>, T>>> : std::true_type {};
 template <typename T>
+struct IsOptional : std::false_type {};
+template <typename T>
+struct IsOptional<std::optional<T>> : std::true_type {};
+template <typename T>
 struct IsField : std::false_type {};
 template <typename S, typename T>
 struct IsField<Field<S, T>> : std::true_type {};
@@ -230,6 +253,8 @@ template <typename T>
 struct IsFlatten : std::false_type {};
 template <typename S, typename T>
 struct IsFlatten<Flatten<S, T>> : std::true_type {};
+template <typename T>
+struct IsExternal : std::is_same<T, External> {};
 }  // namespace detail
 
 template <typename T>
@@ -238,6 +263,9 @@ template <typename T>
 constexpr bool kIsList = detail::IsStdVector<T>::value;
 template <typename T>
 constexpr bool kIsEigen = detail::IsEigen<T>::value;
+/// std::optional<T>: a key the file may leave out with no default (nullopt: not stated).
+template <typename T>
+constexpr bool kIsOptional = detail::IsOptional<T>::value;
 template <typename T>
 constexpr bool kIsInteger = std::is_integral_v<T> && !std::is_same_v<T, bool>;
 
@@ -305,66 +333,99 @@ std::string formatValue(const T& v) {
 }
 
 // ---------------------------------------------------------------- validation
+/// A YAML path (`planner.escape.max_escapes`, `hips[2].leg.home[1]`) held as a
+/// chain of links to its parent's on the caller's stack: validation walks the
+/// fields without allocating and builds the text only for a message.
+class Path {
+ public:
+  explicit Path(std::string_view root) : text_(root) {}
+  Path(const Path& parent, std::string_view key) : parent_(&parent), text_(key) {}
+  Path(const Path& parent, std::size_t index)
+      : parent_(&parent), index_(index), is_index_(true) {}
+  std::string str() const {
+    std::string out = parent_ != nullptr ? parent_->str() : std::string();
+    if (is_index_) return out + "[" + std::to_string(index_) + "]";
+    if (text_.empty()) return out;
+    if (!out.empty()) out += '.';
+    out += text_;
+    return out;
+  }
+
+ private:
+  const Path* parent_ = nullptr;
+  std::string_view text_;
+  std::size_t index_ = 0;
+  bool is_index_ = false;
+};
+
 /// Throws ParamError keyed by the YAML path (prefix.key, prefix.key[i]) for the
 /// first field of `s` outside its domain; nested structs and lists are checked
-/// too (list items as key[i]).
+/// too (list items as key[i]). Allocates nothing unless it throws.
 template <typename S>
-void validate(const S& s, std::string_view prefix);
+void validate(const S& s, const Path& prefix);
+template <typename S>
+void validate(const S& s, std::string_view prefix) {
+  validate(s, Path(prefix));
+}
 
 namespace detail {
 template <typename T>
-void checkValue(const std::string& key, const T& v, const Domain& d, const char* unit) {
+void checkValue(const Path& key, const T& v, const Domain& d, const char* unit) {
   if constexpr (std::is_arithmetic_v<T> && !std::is_same_v<T, bool>) {
     if (!d.contains(static_cast<double>(v)))
-      throw ParamError(key, d.expected(kIsInteger<T>, false, unit), formatValue(v));
+      throw ParamError(key.str(), d.expected(kIsInteger<T>, false, unit), formatValue(v));
   } else if constexpr (kIsEigen<T>) {
     // Element by element (row-major for a matrix: key[i][j]).
     for (Eigen::Index i = 0; i < v.rows(); ++i) {
       for (Eigen::Index j = 0; j < v.cols(); ++j) {
         if (d.contains(v(i, j))) continue;
-        std::string at = key + "[" + std::to_string(i) + "]";
-        if (v.cols() > 1) at += "[" + std::to_string(j) + "]";
+        const Path row(key, static_cast<std::size_t>(i));
+        const std::string at =
+            v.cols() > 1 ? Path(row, static_cast<std::size_t>(j)).str() : row.str();
         throw ParamError(at, d.expected(false, false, unit), formatNumber(v(i, j)));
       }
     }
+  } else if constexpr (kIsOptional<T>) {
+    if (v) checkValue(key, *v, d, unit);
   } else if constexpr (kDescribed<T>) {
     fields::validate(v, key);
   } else if constexpr (kIsList<T>) {
     if (d.kind != Domain::Kind::kAny && !d.contains(static_cast<double>(v.size())))
-      throw ParamError(key, d.expected(true, false, unit), std::to_string(v.size()));
+      throw ParamError(key.str(), d.expected(true, false, unit), std::to_string(v.size()));
     if constexpr (kDescribed<typename T::value_type>)
-      for (std::size_t i = 0; i < v.size(); ++i)
-        fields::validate(v[i], key + "[" + std::to_string(i) + "]");
+      for (std::size_t i = 0; i < v.size(); ++i) fields::validate(v[i], Path(key, i));
   }
 }
 
 template <typename S, typename D>
-void validateDescriptor(const S& s, std::string_view prefix, const D& d) {
+void validateDescriptor(const S& s, const Path& prefix, const D& d) {
   if constexpr (IsField<D>::value) {
-    checkValue(join(prefix, d.key), s.*(d.member), d.domain, d.unit_);
+    checkValue(Path(prefix, d.key), s.*(d.member), d.domain, d.unit_);
   } else if constexpr (IsLimits<D>::value) {
-    const std::string key = join(prefix, d.key);
+    const Path key(prefix, d.key);
     const auto& lo = s.*(d.lo);
     const auto& hi = s.*(d.hi);
     for (Eigen::Index i = 0; i < lo.size(); ++i) {
-      const std::string at = key + "[" + std::to_string(i) + "]";
-      requireFinite(at + "[0]", lo(i));
-      requireFinite(at + "[1]", hi(i));
+      const Path at(key, static_cast<std::size_t>(i));
+      if (!std::isfinite(lo(i))) requireFinite(Path(at, std::size_t{0}).str(), lo(i));
+      if (!std::isfinite(hi(i))) requireFinite(Path(at, std::size_t{1}).str(), hi(i));
       if (!(lo(i) < hi(i)))
-        throw ParamError(at, "[min, max] with min < max",
+        throw ParamError(at.str(), "[min, max] with min < max",
                          "[" + formatNumber(lo(i)) + ", " + formatNumber(hi(i)) + "]");
     }
   } else if constexpr (IsFlatten<D>::value) {
     fields::validate(s.*(d.member), prefix);
+  } else if constexpr (IsExternal<D>::value) {
+    // Checked by the layer that reads it.
   } else {
-    const std::string inner = join(prefix, d.key);
+    const Path inner(prefix, d.key);
     forEachChild(d.children, [&](const auto& c) { validateDescriptor(s, inner, c); });
   }
 }
 }  // namespace detail
 
 template <typename S>
-void validate(const S& s, std::string_view prefix) {
+void validate(const S& s, const Path& prefix) {
   forEach<S>([&](const auto& d) { detail::validateDescriptor(s, prefix, d); });
 }
 
@@ -382,7 +443,11 @@ std::optional<Difference> firstDifference(const S& a, const S& b, std::string_vi
 namespace detail {
 template <typename T>
 std::optional<Difference> compareValue(const std::string& key, const T& a, const T& b) {
-  if constexpr (kDescribed<T>) {
+  if constexpr (kIsOptional<T>) {
+    if (a && b) return compareValue(key, *a, *b);
+    if (!a && !b) return std::nullopt;
+    return Difference{key, a ? formatValue(*a) : "not stated", b ? formatValue(*b) : "not stated"};
+  } else if constexpr (kDescribed<T>) {
     return firstDifference(a, b, key);
   } else if constexpr (kIsList<T>) {
     if (a.size() != b.size())
@@ -406,6 +471,8 @@ std::optional<Difference> compareDescriptor(const S& a, const S& b, std::string_
     return compareValue(join(prefix, d.key), a.*(d.hi), b.*(d.hi));
   } else if constexpr (IsFlatten<D>::value) {
     return firstDifference(a.*(d.member), b.*(d.member), prefix);
+  } else if constexpr (IsExternal<D>::value) {
+    return std::nullopt;
   } else {
     const std::string inner = join(prefix, d.key);
     std::optional<Difference> out;
@@ -445,6 +512,9 @@ struct FieldInfo {
   bool integer_items = false;  // kVector of integers
   bool optional = false;
   std::string flag;
+  bool broadcast = false;          // kVector: one number may stand for all
+  std::string empty_name;          // kList: this name may stand for the empty list
+  bool external = false;           // kObject described by another layer (children empty)
   std::vector<std::string> names;  // kEnum
   int rows = 0, cols = 0;          // kVector (rows), kMatrix
   std::vector<FieldInfo> children;  // kObject, kList (the item's fields)
@@ -458,7 +528,10 @@ template <typename T>
 FieldInfo infoOf(const T& def) {
   FieldInfo f;
   using FI = FieldInfo::Type;
-  if constexpr (std::is_same_v<T, bool>) {
+  if constexpr (kIsOptional<T>) {
+    f = infoOf(def ? *def : typename T::value_type{});
+    if (!def) f.default_text.clear();
+  } else if constexpr (std::is_same_v<T, bool>) {
     f.type = FI::kBool;
     f.default_text = formatValue(def);
   } else if constexpr (kIsInteger<T>) {
@@ -503,6 +576,16 @@ void treeDescriptor(const S& def, const D& d, std::vector<FieldInfo>* out) {
     f.domain = d.domain;
     f.optional = d.optional_;
     if (d.flag_ != nullptr) f.flag = d.flag_;
+    f.broadcast = d.broadcast_;
+    if constexpr (kIsEigen<typename D::Type>) {
+      const auto& v = def.*(d.member);
+      if (d.broadcast_ && (v.array() == v(0)).all()) f.default_text = formatNumber(v(0));
+    }
+    if (d.empty_name_ != nullptr) f.empty_name = d.empty_name_;
+    if (d.without_ != nullptr)
+      f.children.erase(std::remove_if(f.children.begin(), f.children.end(),
+                                      [&](const FieldInfo& c) { return c.key == d.without_; }),
+                       f.children.end());
     out->push_back(std::move(f));
   } else if constexpr (IsLimits<D>::value) {
     FieldInfo f;
@@ -522,6 +605,14 @@ void treeDescriptor(const S& def, const D& d, std::vector<FieldInfo>* out) {
   } else if constexpr (IsFlatten<D>::value) {
     using T = std::decay_t<decltype(def.*(d.member))>;
     for (FieldInfo& f : describeTree<T>()) out->push_back(std::move(f));
+  } else if constexpr (IsExternal<D>::value) {
+    FieldInfo f;
+    f.key = d.key;
+    f.doc = d.doc;
+    f.type = FieldInfo::Type::kObject;
+    f.optional = true;
+    f.external = true;
+    out->push_back(std::move(f));
   } else {
     FieldInfo g;
     g.key = d.key;
@@ -541,6 +632,11 @@ std::vector<FieldInfo> describeTree() {
   forEach<S>([&](const auto& d) { detail::treeDescriptor(def, d, &out); });
   return out;
 }
+
+/// Puts `children` (another layer's description) into the external section
+/// `key` of `tree`; false when the tree has no such section.
+bool fillExternal(std::vector<FieldInfo>* tree, const std::string& key,
+                  std::vector<FieldInfo> children);
 
 /// Every leaf of a tree with its YAML path (prefix.key), depth first.
 void flattenPaths(const std::vector<FieldInfo>& tree, const std::string& prefix,

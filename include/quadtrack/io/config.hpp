@@ -2,6 +2,7 @@
 // Scenario and leg YAML files (README "File formats"), SI units. Unknown or
 // missing keys, wrong counts, NaN/inf and out-of-domain values are InputErrors.
 
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -39,6 +40,30 @@ struct PlannerConfig {
                                    "the potential's gains and the planner's settings",
                                    fields::flatten(&PlannerConfig::field),
                                    fields::flatten(&PlannerConfig::planner)));
+  }
+};
+
+/// The robot file's sections that other layers read (quadtrack::physics'
+/// PhysicsParams, quadtrack::net's LinkParams): their keys' prefix.
+inline constexpr const char kPhysicsSection[] = "physics";
+inline constexpr const char kLinkSection[] = "link";
+
+/// The robot file (docs/commands/walk.md#the-robot-file): a leg shared by the
+/// hips that have none of their own, the robot, its gait and controller, and
+/// the sections of physics and net.
+struct RobotFile {
+  std::optional<LegParams> leg;
+  RobotDescription description;
+
+  template <typename Archive>
+  static void Describe(Archive& a) {
+    a(fields::field(kLegSection, &RobotFile::leg).optional()
+          .doc("shared by every hip without a leg of its own"));
+    a(fields::flatten(&RobotFile::description));
+    a(fields::external(kPhysicsSection,
+                       "walk --physics mujoco and export mjcf (docs/commands/physics.md)"));
+    a(fields::external(kLinkSection, "serve and sim: how the robot and the server talk "
+                                     "(docs/commands/serve.md#robot-file)"));
   }
 };
 

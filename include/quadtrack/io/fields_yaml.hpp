@@ -32,7 +32,7 @@ void readFields(const YamlNode& node, S* s, const char* omit = nullptr);
 /// optional ones when they differ from the default (so a file written from
 /// defaults reads as the format's minimal file); nested maps in flow style.
 template <typename S>
-void writeFields(YAML::Emitter& out, const S& s);
+void writeFields(YAML::Emitter& out, const S& s, const char* omit = nullptr);
 
 /// The same fields as JSON (a results file that holds a params section, as
 /// its YAML would): the writer's rule for optional fields, NaN as null.
@@ -79,9 +79,21 @@ void checkRead(const YamlNode& node, const T& v, const fields::Domain& d, const 
   if (!d.contains(static_cast<double>(v))) node.fail(d.expected(fields::kIsInteger<T>, true, unit));
 }
 
+/// What a Field says about how its value may be written (fields.hpp: without,
+/// broadcast, emptyAs).
+struct ReadHints {
+  const char* without = nullptr;
+  bool broadcast = false;
+  const char* empty_name = nullptr;
+};
+
 template <typename T>
-T readValue(const YamlNode& node, const fields::Domain& d, const char* unit, const T& current) {
-  if constexpr (std::is_same_v<T, bool>) {
+T readValue(const YamlNode& node, const fields::Domain& d, const char* unit, const T& current,
+            const ReadHints& hints = {}) {
+  if constexpr (fields::kIsOptional<T>) {
+    using V = typename T::value_type;
+    return readValue<V>(node, d, unit, current ? *current : V{}, hints);
+  } else if constexpr (std::is_same_v<T, bool>) {
     const std::string text = node.asString();
     if (text == "true") return true;
     if (text == "false") return false;
@@ -111,6 +123,11 @@ T readValue(const YamlNode& node, const fields::Domain& d, const char* unit, con
     return *v;
   } else if constexpr (fields::kIsEigen<T>) {
     if constexpr (T::ColsAtCompileTime == 1) {
+      if (hints.broadcast && !node.isSequence()) {
+        const double one = node.asDouble();
+        if (!d.contains(one)) node.fail(d.expected(false, true, unit));
+        return T::Constant(one);
+      }
       const T v = node.asVector<T::RowsAtCompileTime>();
       if (d.kind != fields::Domain::Kind::kAny || d.text != nullptr)
         for (int i = 0; i < T::RowsAtCompileTime; ++i)
@@ -123,10 +140,14 @@ T readValue(const YamlNode& node, const fields::Domain& d, const char* unit, con
     }
   } else if constexpr (fields::kDescribed<T>) {
     T v = current;
-    readFields(node, &v);
+    readFields(node, &v, hints.without);
     return v;
   } else if constexpr (fields::kIsList<T>) {
     using Item = typename T::value_type;
+    if (hints.empty_name != nullptr && !node.isSequence()) {
+      if (node.asString() == hints.empty_name) return T{};
+      node.fail(std::string("'") + hints.empty_name + "' or a list");
+    }
     node.requireSequence();
     const std::size_t count = node.size();  // checked before the items are read
     if (d.kind != fields::Domain::Kind::kAny && !d.contains(static_cast<double>(count)))
@@ -152,10 +173,12 @@ template <typename S, typename D>
 void readDescriptor(const YamlNode& node, S* s, const D& d) {
   if constexpr (fields::detail::IsField<D>::value) {
     auto& value = s->*(d.member);
+    const ReadHints hints{d.without_, d.broadcast_, d.empty_name_};
     if (d.optional_) {
-      if (auto child = node.optionalChild(d.key)) value = readValue(*child, d.domain, d.unit_, value);
+      if (auto child = node.optionalChild(d.key))
+        value = readValue(*child, d.domain, d.unit_, value, hints);
     } else {
-      value = readValue(node.child(d.key), d.domain, d.unit_, value);
+      value = readValue(node.child(d.key), d.domain, d.unit_, value, hints);
     }
   } else if constexpr (fields::detail::IsLimits<D>::value) {
     const YamlNode list = node.child(d.key);
@@ -170,6 +193,8 @@ void readDescriptor(const YamlNode& node, S* s, const D& d) {
   } else if constexpr (fields::detail::IsFlatten<D>::value) {
     using T = typename MemberType<decltype(d.member)>::type;
     fields::forEach<T>([&](const auto& inner) { readDescriptor(node, &(s->*(d.member)), inner); });
+  } else if constexpr (fields::detail::IsExternal<D>::value) {
+    // Read by the layer that describes it.
   } else {
     const YamlNode group = node.child(d.key);
     std::vector<std::string> keys;
@@ -188,7 +213,10 @@ void readDescriptor(const YamlNode& node, S* s, const D& d) {
 
 template <typename T>
 bool sameValue(const T& a, const T& b) {
-  if constexpr (fields::kDescribed<T>) {
+  if constexpr (fields::kIsOptional<T>) {
+    if (a && b) return sameValue(*a, *b);
+    return !a && !b;
+  } else if constexpr (fields::kDescribed<T>) {
     return fields::equal(a, b);
   } else if constexpr (fields::kIsList<T>) {
     if (a.size() != b.size()) return false;
@@ -201,8 +229,10 @@ bool sameValue(const T& a, const T& b) {
 }
 
 template <typename T>
-void emitValue(YAML::Emitter& out, const T& v) {
-  if constexpr (std::is_same_v<T, bool>) {
+void emitValue(YAML::Emitter& out, const T& v, const char* without = nullptr) {
+  if constexpr (fields::kIsOptional<T>) {
+    emitValue(out, *v, without);  // writeDescriptor leaves out an empty one
+  } else if constexpr (std::is_same_v<T, bool>) {
     out << (v ? "true" : "false");
   } else if constexpr (fields::kIsInteger<T>) {
     if constexpr (std::is_signed_v<T>) {
@@ -224,7 +254,7 @@ void emitValue(YAML::Emitter& out, const T& v) {
     }
   } else if constexpr (fields::kDescribed<T>) {
     out << YAML::Flow << YAML::BeginMap;
-    writeFields(out, v);
+    writeFields(out, v, without);
     out << YAML::EndMap;
   } else if constexpr (fields::kIsList<T>) {
     out << YAML::BeginSeq;
@@ -238,8 +268,16 @@ void writeDescriptor(YAML::Emitter& out, const S& s, const S& defaults, const D&
   if constexpr (fields::detail::IsField<D>::value) {
     const auto& value = s.*(d.member);
     if (d.optional_ && sameValue(value, defaults.*(d.member))) return;
+    if constexpr (fields::kIsOptional<std::decay_t<decltype(value)>>)
+      if (!value) return;
     out << YAML::Key << d.key << YAML::Value;
-    emitValue(out, value);
+    if constexpr (fields::kIsList<std::decay_t<decltype(value)>>) {
+      if (d.empty_name_ != nullptr && value.empty()) {
+        out << d.empty_name_;
+        return;
+      }
+    }
+    emitValue(out, value, d.without_);
   } else if constexpr (fields::detail::IsLimits<D>::value) {
     out << YAML::Key << d.key << YAML::Value << YAML::BeginSeq;
     for (Eigen::Index i = 0; i < (s.*(d.lo)).size(); ++i)
@@ -251,6 +289,8 @@ void writeDescriptor(YAML::Emitter& out, const S& s, const S& defaults, const D&
     fields::forEach<T>([&](const auto& inner) {
       writeDescriptor(out, s.*(d.member), inner_defaults, inner);
     });
+  } else if constexpr (fields::detail::IsExternal<D>::value) {
+    // Written by the layer that describes it.
   } else {
     out << YAML::Key << d.key << YAML::Value << YAML::Flow << YAML::BeginMap;
     fields::forEachChild(d.children, [&](const auto& c) { writeDescriptor(out, s, defaults, c); });
@@ -260,7 +300,9 @@ void writeDescriptor(YAML::Emitter& out, const S& s, const S& defaults, const D&
 
 template <typename T>
 nlohmann::json jsonValue(const T& v) {
-  if constexpr (std::is_floating_point_v<T>) {
+  if constexpr (fields::kIsOptional<T>) {
+    return v ? jsonValue(*v) : nlohmann::json(nullptr);
+  } else if constexpr (std::is_floating_point_v<T>) {
     return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr);
   } else if constexpr (std::is_enum_v<T>) {
     return fields::nameOf(v);
@@ -304,6 +346,7 @@ void jsonDescriptor(nlohmann::json& out, const S& s, const S& defaults, const D&
     fields::forEach<T>([&](const auto& inner) {
       jsonDescriptor(out, s.*(d.member), inner_defaults, inner);
     });
+  } else if constexpr (fields::detail::IsExternal<D>::value) {
   } else {
     nlohmann::json& group = out[d.key];
     group = nlohmann::json::object();
@@ -338,9 +381,14 @@ void readFields(const YamlNode& node, S* s, const char* omit) {
 }
 
 template <typename S>
-void writeFields(YAML::Emitter& out, const S& s) {
+void writeFields(YAML::Emitter& out, const S& s, const char* omit) {
   const S defaults{};
-  fields::forEach<S>([&](const auto& d) { detail::writeDescriptor(out, s, defaults, d); });
+  fields::forEach<S>([&](const auto& d) {
+    using D = std::decay_t<decltype(d)>;
+    if constexpr (!fields::detail::IsFlatten<D>::value)
+      if (omit != nullptr && std::string_view(d.key) == omit) return;
+    detail::writeDescriptor(out, s, defaults, d);
+  });
 }
 
 }  // namespace quadtrack::io

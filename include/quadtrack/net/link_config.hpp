@@ -6,21 +6,43 @@
 //     watchdog: 0.2       # the robot holds its posture after this long without a command [s]
 //     pose_timeout: 1.0   # the server stops the walk when the camera has lost the robot this long [s]
 //
-// The keys are declared once, in kLinkFields (link_config.cpp): the reader,
-// the validation and the docs table come from it.
+// The keys are declared once, in LinkParams::Describe: the reader, the
+// validation, the schema and the docs table come from it.
 
 #include <string>
 
+#include "quadtrack/common/fields.hpp"
+
 namespace quadtrack::net {
 
+/// Bounds: a servo bus takes commands at up to 1 kHz; a watchdog or timeout
+/// beyond a minute no longer guards anything.
+constexpr double kMaxControlRate_hz = 1000.0;
+constexpr double kMaxLinkTimeout_s = 60.0;
+
 struct LinkParams {
-  double control_rate_hz = 100.0;  // > 0
-  double watchdog_s = 0.2;         // > 0
-  double pose_timeout_s = 1.0;     // > 0
+  double control_rate_hz = 100.0;
+  double watchdog_s = 0.2;
+  double pose_timeout_s = 1.0;
+
+  template <typename Archive>
+  static void Describe(Archive& a) {
+    using fields::field;
+    using L = LinkParams;
+    a(field("control_rate", &L::control_rate_hz).unit("Hz")
+          .interval(0.0, kMaxControlRate_hz, true, false).noun("a rate").optional()
+          .doc("joint commands per second of robot time"));
+    a(field("watchdog", &L::watchdog_s).unit("s").interval(0.0, kMaxLinkTimeout_s, true, false)
+          .noun("a time").optional()
+          .doc("the robot holds its posture after this long without a command"));
+    a(field("pose_timeout", &L::pose_timeout_s).unit("s")
+          .interval(0.0, kMaxLinkTimeout_s, true, false).noun("a time").optional()
+          .doc("the server stops the walk when the camera has lost the robot this long"));
+  }
 };
 
-/// Throws ParamError naming the key (control_rate, watchdog, pose_timeout)
-/// for a value that is not finite and > 0.
+/// Throws ParamError naming the key (link.control_rate, ...) for a value
+/// outside its range.
 void validate(const LinkParams& params);
 
 /// Throws io::InputError naming the file, line and key for an unknown key

@@ -14,6 +14,15 @@
 
 namespace quadtrack::physics {
 
+/// Bounds of the physics section, inside what MuJoCo accepts: its mjMINVAL
+/// (1e-15) is far below the smallest mass and radius (a 10 mg link of radius
+/// 0.1 mm still has inertia 4e-14 kg m^2), and its accelerations stay finite.
+constexpr double kMinPartMass_kg = 1e-5;
+constexpr double kMaxPartMass_kg = 1e3;
+constexpr double kMinPartRadius_m = 1e-4;
+constexpr double kMaxPartRadius_m = 1.0;
+constexpr int kMaxNoslipIterations = 100;
+
 /// The `physics` section of the robot file.
 struct PhysicsParams {
   Eigen::Vector3d link_mass_kg = Eigen::Vector3d(0.02, 0.04, 0.05);  // links 1..3 (motors inside)
@@ -29,10 +38,35 @@ struct PhysicsParams {
   double armature_kg_m2 = 1e-3;   // reflected rotor inertia of each joint [kg m^2]
   double timestep_s = 1e-3;       // MuJoCo step [s]
   /// MuJoCo's noslip solver passes: without them its soft friction lets a
-  /// loaded stance foot creep (docs/commands/physics.md), in [0, 100].
+  /// loaded stance foot creep (docs/commands/physics.md).
   int noslip_iterations = 3;
+
+  template <typename Archive>
+  static void Describe(Archive& a) {
+    using fields::field;
+    using P = PhysicsParams;
+    a(field("link_masses", &P::link_mass_kg).unit("kg").in(kMinPartMass_kg, kMaxPartMass_kg)
+          .noun("a mass").optional().doc("links 1..3 (motors inside)"));
+    a(field("link_radius", &P::link_radius_m).unit("m").in(kMinPartRadius_m, kMaxPartRadius_m)
+          .noun("a radius").optional().doc("capsule radius of every link, <= foot_radius"));
+    a(field("foot_radius", &P::foot_radius_m).unit("m").in(kMinPartRadius_m, kMaxPartRadius_m)
+          .noun("a radius").optional().doc("foot sphere"));
+    a(field("foot_mass", &P::foot_mass_kg).unit("kg").in(kMinPartMass_kg, kMaxPartMass_kg)
+          .noun("a mass").optional().doc("foot sphere"));
+    a(field("friction", &P::friction).interval(0.0, 10.0, true, false).noun("a coefficient")
+          .optional().doc("sliding friction of the feet on the floor"));
+    a(field("kp", &P::kp_N_m_rad).unit("N m/rad").interval(0.0, 1e6, true, false).noun("a gain")
+          .optional().doc("position gain of each joint servo"));
+    a(field("kv", &P::kv_N_m_s_rad).unit("N m s/rad").interval(0.0, 1e5, true, false)
+          .noun("a gain").optional().doc("velocity gain of each joint servo"));
+    a(field("armature", &P::armature_kg_m2).unit("kg m^2").interval(0.0, 10.0, true, false)
+          .noun("an inertia").optional().doc("reflected rotor inertia of each joint"));
+    a(field("timestep", &P::timestep_s).unit("s").in(1e-5, 0.01).noun("a MuJoCo step")
+          .optional().doc("MuJoCo's step"));
+    a(field("noslip_iterations", &P::noslip_iterations).in(0, kMaxNoslipIterations).optional()
+          .doc("MuJoCo's noslip solver passes (a loaded stance foot creeps without them)"));
+  }
 };
-constexpr int kMaxNoslipIterations = 100;
 
 /// Throws ParamError ("physics.kp", "physics.link_masses", ...) for values
 /// that are not finite and positive (friction, gains, masses, radii, timestep),

@@ -49,18 +49,46 @@ namespace quadtrack {
 /// The crab gait needs four legs.
 constexpr int kWalkLegs = 4;
 
+/// The longest gait cycle a robot file may ask for [s]: a crab step a minute
+/// is already a crawl, and the walk's samples grow with it (1e9 s ran out of memory).
+constexpr double kMaxCycleTime_s = 60.0;
+/// The highest swing apex and the largest margin a robot file may ask for [m].
+constexpr double kMaxSwingHeight_m = 1.0;
+
 struct GaitParams {
   /// Leg names in swing order; empty = auto (chooseLegOrder).
   std::vector<std::string> order;
-  double duty_factor = 0.85;   // fraction of a cycle each foot is down, in (0, 1)
-  double swing_height_m = 0.02;  // apex of the swing above the floor [m], > 0
-  /// One cycle: every leg swings once [s], > 0. The default robot's planned
+  double duty_factor = 0.85;   // fraction of a cycle each foot is down
+  double swing_height_m = 0.02;  // apex of the swing above the floor [m]
+  /// One cycle: every leg swings once [s]. The default robot's planned
   /// joint speed peaks at 0.87 of its servos' max_speed at 2.2 s (they allow
   /// 1.91 s on the paper path: room for the tracking term K e).
   double cycle_time_s = 2.2;
   bool sway = true;            // shift the CoM into the next support triangle
-  double min_margin_m = 0.02;  // required static stability margin [m], >= 0
+  double min_margin_m = 0.02;  // required static stability margin [m]
+
+  template <typename Archive>
+  static void Describe(Archive& a) {
+    using fields::field;
+    using G = GaitParams;
+    a(field("order", &G::order).emptyAs("auto")
+          .doc("swing order of the four hip names, or auto (chosen for the path)"));
+    a(field("duty_factor", &G::duty_factor).interval(0.0, 1.0, true, true).noun("a fraction")
+          .doc("fraction of a cycle each foot is down (>= 0.75 unless --allow-unstable)"));
+    a(field("swing_height", &G::swing_height_m).unit("m")
+          .interval(0.0, kMaxSwingHeight_m, true, false).noun("a height")
+          .doc("apex of the swing above the floor"));
+    a(field("cycle_time", &G::cycle_time_s).unit("s")
+          .interval(0.0, kMaxCycleTime_s, true, false).noun("a cycle time")
+          .doc("one crab step: every leg swings once (within the servos, docs/commands/walk.md#servos)"));
+    a(field("sway", &G::sway).doc("shift the centre of mass into the next support triangle"));
+    a(field("min_margin", &G::min_margin_m).unit("m").in(0.0, kMaxSwingHeight_m)
+          .noun("a margin").doc("required static stability margin"));
+  }
 };
+
+/// The robot file's gait section: the prefix of GaitParams' keys.
+inline constexpr const char kGaitSection[] = "gait";
 
 /// A walking robot: what `quadtrack walk --robot R.yaml` reads.
 struct RobotDescription {
@@ -69,6 +97,17 @@ struct RobotDescription {
   /// One for every leg; duration is not used, and max_joint_speed is the
   /// servos' (walkController): leave it unset (+inf).
   ControllerParams controller;
+
+  template <typename Archive>
+  static void Describe(Archive& a) {
+    using fields::field;
+    using D = RobotDescription;
+    a(fields::flatten(&D::robot));
+    a(field(kGaitSection, &D::gait).optional().doc("the crab gait (walk: required)"));
+    a(field(kControllerSection, &D::controller).optional()
+          .without(fields::keyOf(&ControllerParams::duration_s))
+          .doc("as the leg file's controller, without duration: one for every leg (walk: required)"));
+  }
 };
 
 /// Sway aims this far above min_margin so that tracking errors and round-off

@@ -1,0 +1,71 @@
+#!/usr/bin/python3
+"""Counts the quoted literals of every YAML input key in the C++ sources.
+
+The keys are those of the input formats `quadtrack schema` knows (every
+property name of their generated JSON Schemas). For each key it counts the
+occurrences of `"key"` in src/, include/, tune/ and verify/ (*.cpp, *.hpp) and
+the files they are in: a field declared once has its literal in one place, its
+description (docs/CONTRIBUTING.md, "Adding a configuration field"). Other
+literals of the same spelling (a JSON output field, a CLI flag's help) count
+too: the figure is an upper bound on the key's repetitions.
+
+Usage: count_key_literals.py --bin DIR [--root ROOT] [KEY ...]
+Prints one line per key, most literals first: count, files, key.
+"""
+
+import argparse
+import glob
+import json
+import os
+import subprocess
+import sys
+
+
+def keys_of(schema, out):
+    if isinstance(schema, dict):
+        for name, sub in schema.get("properties", {}).items():
+            out.add(name)
+            keys_of(sub, out)
+        for word in ("items", "oneOf", "anyOf"):
+            sub = schema.get(word)
+            if isinstance(sub, list):
+                for s in sub:
+                    keys_of(s, out)
+            elif sub is not None:
+                keys_of(sub, out)
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--bin", required=True)
+    parser.add_argument("--root", default=os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+    parser.add_argument("keys", nargs="*")
+    args = parser.parse_args()
+    binary = os.path.join(os.path.abspath(args.bin), "quadtrack")
+    names = subprocess.run([binary, "schema"], capture_output=True, text=True, check=True).stdout.split()
+    keys = set(args.keys)
+    if not keys:
+        for name in names:
+            text = subprocess.run([binary, "schema", name], capture_output=True, text=True, check=True).stdout
+            keys_of(json.loads(text), keys)
+    sources = []
+    for folder in ("src", "include", "tune", "verify"):
+        for ext in ("cpp", "hpp"):
+            sources += glob.glob(os.path.join(args.root, folder, "**", f"*.{ext}"), recursive=True)
+    texts = {os.path.relpath(p, args.root): open(p, encoding="utf-8").read() for p in sorted(sources)}
+    rows = []
+    for key in keys:
+        needle = f'"{key}"'
+        counts = {p: t.count(needle) for p, t in texts.items() if needle in t}
+        rows.append((sum(counts.values()), len(counts), key))
+    rows.sort(key=lambda r: (-r[0], r[2]))
+    print(f"{len(rows)} keys of {len(names)} input formats; literals per key (count, files, key):")
+    for count, files, key in rows:
+        print(f"{count:4d} {files:3d}  {key}")
+    once = sum(1 for c, _, _ in rows if c <= 1)
+    print(f"{once} of {len(rows)} keys appear at most once")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
