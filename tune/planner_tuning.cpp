@@ -146,11 +146,6 @@ WorldSetStats summarize(const std::vector<PlanOutcome>& outcomes) {
   const double nan = std::numeric_limits<double>::quiet_NaN();
   WorldSetStats s;
   s.worlds = static_cast<int>(outcomes.size());
-  for (PlanStatus st : {PlanStatus::kCollision, PlanStatus::kLocalMinimum, PlanStatus::kSaddle,
-                        PlanStatus::kMaximum, PlanStatus::kMaxIterations,
-                        PlanStatus::kStalled})
-    s.failures[statusName(st)] = 0;
-  s.failures["too_close"] = 0;
   double clearance_sum = 0.0, ratio_sum = 0.0;
   int with_obstacles = 0;
   s.worst_clearance_m = std::numeric_limits<double>::infinity();
@@ -166,9 +161,10 @@ WorldSetStats summarize(const std::vector<PlanOutcome>& outcomes) {
       ratio_sum += o.length_ratio;
       s.worst_length_ratio = std::max(s.worst_length_ratio, o.length_ratio);
     } else if (o.too_close) {
-      ++s.failures["too_close"];
+      ++s.failures[PlanFailure::kTooClose];
     } else {
-      ++s.failures[statusName(o.status)];
+      // Spelt as the status: a status that is not a failure cannot be here.
+      ++s.failures[fields::parseName<PlanFailure>(statusName(o.status)).value()];
     }
   }
   s.mean_clearance_m = with_obstacles > 0 ? clearance_sum / with_obstacles : nan;

@@ -77,13 +77,21 @@ json scenarioSetJson(const std::vector<Scenario>& worlds, const std::vector<std:
   return {{"count", worlds.size()}, {"seed", seed}, {"worlds", list}};
 }
 
+namespace {
+json failuresJson(const fields::EnumCounts<PlanFailure>& failures) {
+  json out = json::object();
+  for (const auto& entry : kPlanFailureNames) out[entry.name] = failures[entry.value];
+  return out;
+}
+}  // namespace
+
 json worldSetStatsJson(const WorldSetStats& st) {
   const SuccessInterval ci = wilsonInterval95(st.successes, st.worlds);
   return {{"worlds", st.worlds},
           {"successes", st.successes},
           {"success_rate", st.worlds > 0 ? json(st.successRate()) : json(nullptr)},
           {"success_ci95", st.worlds > 0 ? json::array({ci.lo, ci.hi}) : json(nullptr)},
-          {"failures", st.failures},
+          {"failures", failuresJson(st.failures)},
           {"mean_clearance", finiteOrNull(st.mean_clearance_m)},
           {"worst_clearance", finiteOrNull(st.worst_clearance_m)},
           {"length_ratio", finiteOrNull(st.mean_length_ratio)},

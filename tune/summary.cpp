@@ -127,10 +127,10 @@ void plannerTable(std::ostream& out, const PlannerTuningResult& r) {
     text << std::fixed << std::setprecision(2) << ci.lo << "-" << ci.hi;
     return text.str();
   });
-  for (const auto& [status, count] : r.before.failures) {
-    (void)count;
-    row("  " + status,
-        [&, key = status](const WorldSetStats& st) { return std::to_string(st.failures.at(key)); });
+  for (const auto& entry : kPlanFailureNames) {
+    row(std::string("  ") + entry.name, [&, key = entry.value](const WorldSetStats& st) {
+      return std::to_string(st.failures[key]);
+    });
   }
   row("mean clearance [m]", [&](const WorldSetStats& st) { return cell(st.mean_clearance_m, 4); });
   row("worst clearance [m]", [&](const WorldSetStats& st) { return cell(st.worst_clearance_m, 4); });

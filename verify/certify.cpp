@@ -248,23 +248,29 @@ constexpr long kRoundBoxes = 32;               // a subtree's boxes in the first
                                                // (doubling each round)
 constexpr std::size_t kStepBoxes = 4 * kBatch; // boxes of several subtrees enclosed together
 
-constexpr std::array<BoxOutcome, 3> kUndecidedReasons = {
-    BoxOutcome::kUndecidedBound, BoxOutcome::kUndecidedDamping, BoxOutcome::kUndecidedSpeed};
-const char* undecidedReasonName(int reason) {
-  return reason < 3 ? outcomeName(kUndecidedReasons[static_cast<std::size_t>(reason)]) : "budget";
+UndecidedReason undecidedReason(BoxOutcome o) {
+  return o == BoxOutcome::kUndecidedBound     ? UndecidedReason::kBound
+         : o == BoxOutcome::kUndecidedDamping ? UndecidedReason::kDamping
+                                              : UndecidedReason::kSpeedLimit;
+}
+
+ExcludedReason excludedReason(BoxOutcome o) {
+  return o == BoxOutcome::kExcludedSigma  ? ExcludedReason::kSigma
+         : o == BoxOutcome::kExcludedBall ? ExcludedReason::kBall
+                                          : ExcludedReason::kClamped;
 }
 
 // What a part of the tree contributes to the report; the parts add up in
 // frontier order.
 struct Tally {
   long total = 0, proved = 0, excluded = 0, undecided = 0;
-  std::array<long, 3> excluded_by_reason{};   // sigma, ball, clamped
-  std::array<long, 4> undecided_by_reason{};  // bound, damping, speed_limit, budget
+  fields::EnumCounts<ExcludedReason> excluded_by_reason;
+  fields::EnumCounts<UndecidedReason> undecided_by_reason;
   double worst_proved_bound = 0.0;
   // Leaves per depth: a box at depth d is 2^-d / 6 of the region's boxes, so
   // the volumes are a function of the tree, whatever the order of the search.
   std::vector<long> proved_at_depth, excluded_at_depth;
-  std::vector<std::pair<StateBox, int>> listed;  // the first kMaxListed undecided, with the reason
+  std::vector<std::pair<StateBox, UndecidedReason>> listed;  // the first kMaxListed undecided
   std::optional<StateBox> counterexample_box;    // the first box whose centre violates the claim
 
   void add(const Tally& t) {
@@ -272,8 +278,8 @@ struct Tally {
     proved += t.proved;
     excluded += t.excluded;
     undecided += t.undecided;
-    for (std::size_t k = 0; k < 3; ++k) excluded_by_reason[k] += t.excluded_by_reason[k];
-    for (std::size_t k = 0; k < 4; ++k) undecided_by_reason[k] += t.undecided_by_reason[k];
+    excluded_by_reason += t.excluded_by_reason;
+    undecided_by_reason += t.undecided_by_reason;
     worst_proved_bound = std::max(worst_proved_bound, t.worst_proved_bound);
     addAtDepth(&proved_at_depth, t.proved_at_depth);
     addAtDepth(&excluded_at_depth, t.excluded_at_depth);
@@ -281,9 +287,9 @@ struct Tally {
       if (listed.size() < CertifyReport::kMaxListed) listed.push_back(b);
     if (!counterexample_box) counterexample_box = t.counterexample_box;
   }
-  void noteUndecided(const Work& w, int reason) {
+  void noteUndecided(const Work& w, UndecidedReason reason) {
     ++undecided;
-    ++undecided_by_reason[static_cast<std::size_t>(reason)];
+    ++undecided_by_reason[reason];
     if (listed.size() < CertifyReport::kMaxListed) listed.emplace_back(w.box, reason);
   }
   static void countAt(std::vector<long>* at, int depth) {
@@ -344,18 +350,14 @@ std::optional<std::pair<Work, Work>> settle(const Work& w, const Evaluated& r,
     node.kind = kExcludedLeaf;
     node.detail = static_cast<std::uint8_t>(o);
     ++tally->excluded;
-    ++tally->excluded_by_reason[o == BoxOutcome::kExcludedSigma  ? 0
-                                : o == BoxOutcome::kExcludedBall ? 1
-                                                                 : 2];
+    ++tally->excluded_by_reason[excludedReason(o)];
     Tally::countAt(&tally->excluded_at_depth, w.depth);
     return std::nullopt;
   }
   if (r.split < 0) {
     node.kind = kUndecidedLeaf;
     node.detail = static_cast<std::uint8_t>(o);
-    tally->noteUndecided(w, o == BoxOutcome::kUndecidedBound     ? 0
-                            : o == BoxOutcome::kUndecidedDamping ? 1
-                                                                 : 2);
+    tally->noteUndecided(w, undecidedReason(o));
     return std::nullopt;
   }
   const std::size_t d = static_cast<std::size_t>(r.split);
@@ -490,15 +492,15 @@ std::vector<double> packSubtree(const Subtree& s, bool with_tree) {
   const Tally& t = s.tally;
   std::vector<double> v = {static_cast<double>(t.total), static_cast<double>(t.proved),
                            static_cast<double>(t.excluded), static_cast<double>(t.undecided)};
-  for (long n : t.excluded_by_reason) v.push_back(static_cast<double>(n));
-  for (long n : t.undecided_by_reason) v.push_back(static_cast<double>(n));
+  for (long n : t.excluded_by_reason.counts) v.push_back(static_cast<double>(n));
+  for (long n : t.undecided_by_reason.counts) v.push_back(static_cast<double>(n));
   v.push_back(t.worst_proved_bound);
   v.push_back(t.counterexample_box ? 1.0 : 0.0);
   if (t.counterexample_box) putBox(&v, *t.counterexample_box);
   v.push_back(static_cast<double>(t.listed.size()));
   for (const auto& [box, reason] : t.listed) {
     putBox(&v, box);
-    v.push_back(reason);
+    v.push_back(static_cast<double>(fields::EnumCounts<UndecidedReason>::index(reason)));
   }
   for (const std::vector<long>* at : {&t.proved_at_depth, &t.excluded_at_depth}) {
     v.push_back(static_cast<double>(at->size()));
@@ -545,13 +547,13 @@ PackedSubtree unpackSubtree(const std::vector<double>& v) {
   t.proved = count();
   t.excluded = count();
   t.undecided = count();
-  for (long& n : t.excluded_by_reason) n = count();
-  for (long& n : t.undecided_by_reason) n = count();
+  for (long& n : t.excluded_by_reason.counts) n = count();
+  for (long& n : t.undecided_by_reason.counts) n = count();
   t.worst_proved_bound = next();
   if (next() != 0.0) t.counterexample_box = box();
   for (long n = count(); n > 0; --n) {
     const StateBox b = box();
-    t.listed.emplace_back(b, static_cast<int>(next()));
+    t.listed.emplace_back(b, kUndecidedReasonNames.at(static_cast<std::size_t>(next())).value);
   }
   for (std::vector<long>* depth : {&t.proved_at_depth, &t.excluded_at_depth}) {
     depth->resize(static_cast<std::size_t>(count()));
@@ -729,7 +731,7 @@ CertifyReport certifyLyapunov(const LegParams& leg, const ControllerParams& cont
     if (!refuted) {
       for (auto it = s->stack.rbegin(); it != s->stack.rend(); ++it) {
         s->nodes[static_cast<std::size_t>(it->node)].kind = kUndecidedLeaf;
-        s->tally.noteUndecided(*it, 3);
+        s->tally.noteUndecided(*it, UndecidedReason::kBudget);
       }
       s->stack.clear();
     }
@@ -752,7 +754,7 @@ CertifyReport certifyLyapunov(const LegParams& leg, const ControllerParams& cont
   report.undecided_by_reason = tally.undecided_by_reason;
   report.worst_proved_bound = tally.worst_proved_bound;
   for (const auto& [box, reason] : tally.listed)
-    report.undecided_boxes.push_back(UndecidedBox{box.lo, box.hi, box.face, undecidedReasonName(reason)});
+    report.undecided_boxes.push_back(UndecidedBox{box.lo, box.hi, box.face, reason});
   if (tally.counterexample_box) {
     report.counterexample = probeCentre(model, *tally.counterexample_box);
     if (!report.counterexample)

@@ -276,7 +276,7 @@ json certifyJson(const CertifyReport& r, const ControllerParams& controller,
     box["c_lo"] = json::array({b.lo[3], b.lo[4]});
     box["c_hi"] = json::array({b.hi[3], b.hi[4]});
     box["e_inf"] = json::array({b.lo[5], b.hi[5]});
-    box["reason"] = b.reason;
+    box["reason"] = fields::nameOf(b.reason);
     undecided.push_back(box);
   }
   j["boxes"] = {{"proved", r.proved},

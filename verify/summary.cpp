@@ -84,14 +84,24 @@ std::string CertifySummary::briefReport() const {
          formatNumber(controller.dt_s) + " s (" + integratorName(controller.integrator) + ")";
 }
 
+namespace {
+// "bound 3, damping 0, ...": each reason by its name, in its table's order.
+template <typename E>
+std::string byReason(const fields::EnumCounts<E>& counts) {
+  std::string out;
+  for (const auto& entry : enumNames(E{}))
+    out += (out.empty() ? "" : ", ") + std::string(entry.name) + " " +
+           std::to_string(counts[entry.value]);
+  return out;
+}
+}  // namespace
+
 std::string CertifySummary::fullReport() const {
   const CertifyReport& r = report;
   std::ostringstream s;
   s << briefReport() << "\n  claim: " << claimStatement(controller, region) << "\n  boxes: "
-    << r.proved << " proved, " << r.excluded << " outside the region (sigma "
-    << r.excluded_by_reason[0] << ", ball " << r.excluded_by_reason[1] << ", clamped "
-    << r.excluded_by_reason[2] << "), " << r.undecided << " undecided; " << r.total
-    << " enclosed\n";
+    << r.proved << " proved, " << r.excluded << " outside the region (" << byReason(r.excluded_by_reason)
+    << "), " << r.undecided << " undecided; " << r.total << " enclosed\n";
   if (r.proved > 0)
     s << "  worst proved bound: V(e_k+1) / V(e_k) <= " << formatNumber(r.worst_proved_bound)
       << "; proved " << percent(r.proved_volume_fraction) << " of the region's volume\n";
@@ -106,9 +116,7 @@ std::string CertifySummary::fullReport() const {
       s << ">= " << formatNumber(r.counterexample->ratio_lower_bound) << " enclosed)\n";
   }
   if (r.verdict == Verdict::kUnknown)
-    s << "  undecided: bound " << r.undecided_by_reason[0] << ", damping "
-      << r.undecided_by_reason[1] << ", speed_limit " << r.undecided_by_reason[2] << ", budget "
-      << r.undecided_by_reason[3] << "\n";
+    s << "  undecided: " << byReason(r.undecided_by_reason) << "\n";
   if (max_dt)
     s << "  max dt: certified " << secondsOrNone(max_dt->certified_max_dt_s) << " ("
       << max_dt->note << ", " << max_dt->runs << " runs); falsifier "

@@ -134,11 +134,8 @@ void bindVision(py::module_& m) {
         params.blur_px = blur;
         params.lighting = lighting;
         params.shading = shading;
-        withKeys({{"--noise", "noise"}, {"--blur", "blur"}, {"--lighting", "lighting"},
-                  {"--shading", "shading"}},
-                 [&] { validate(params); });
-        requirePositive("marker_radius", marker_radius);
-        requireFinite("robot_heading", robot_heading);
+        validate(params);  // keyed by the fields, which are these arguments' names
+        fields::validate(MarkerParams{marker_radius, robot_heading}, "");
         const Palette p = palette ? *palette : defaultPalette();
         cv::Mat image;
         {
@@ -186,9 +183,7 @@ void bindVision(py::module_& m) {
         params.blur_px = blur;
         params.lighting = lighting;
         params.shading = shading;
-        withKeys({{"--noise", "noise"}, {"--blur", "blur"}, {"--lighting", "lighting"},
-                  {"--shading", "shading"}},
-                 [&] { validate(params); });
+        validate(params);  // keyed by the fields, which are these arguments' names
         cv::Mat image;
         {
           py::gil_scoped_release release;
@@ -217,7 +212,7 @@ void bindVision(py::module_& m) {
         board.cols = board_size.first;
         board.rows = board_size.second;
         board.square_m = square;
-        withKeys({{"--board", "board"}, {"--square", "square"}}, [&] { validate(board); });
+        withKeys({{"cols", "board"}, {"rows", "board"}}, [&] { validate(board); });
         // One image (a path or an array) or a list of them; a folder's images in name order.
         std::vector<py::object> items;
         if (py::isinstance<py::str>(images) || py::isinstance<py::array>(images)) {

@@ -33,14 +33,15 @@ std::vector<PlannerVariant> plannerVariants() {
           {"navigation", PlannerMethod::kNavigation, Repulsion::kFiras}};
 }
 
-PlannerBench benchPlanners(const std::vector<BenchWorld>& worlds, double min_clearance_m,
-                           int figure_world) {
-  requireNonNegative("min_clearance", min_clearance_m);
+PlannerBench benchPlanners(const std::vector<BenchWorld>& worlds,
+                           const PlannerBenchSettings& settings) {
+  fields::validate(settings, "");
+  const double min_clearance_m = settings.min_clearance_m;
   if (worlds.empty()) throw ParamError("worlds", "at least one world", "none");
-  if (figure_world >= static_cast<int>(worlds.size()))
-    throw ParamError("figure_world",
+  if (settings.figure_world && *settings.figure_world >= static_cast<int>(worlds.size()))
+    throw ParamError(fields::keyOf(&PlannerBenchSettings::figure_world),
                      "an index in [0, " + std::to_string(worlds.size() - 1) + "]",
-                     std::to_string(figure_world));
+                     std::to_string(*settings.figure_world));
   const double nan = std::numeric_limits<double>::quiet_NaN();
   PlannerBench bench;
   bench.min_clearance_m = min_clearance_m;
@@ -85,8 +86,8 @@ PlannerBench benchPlanners(const std::vector<BenchWorld>& worlds, double min_cle
     bench.rows.push_back(row);
     results.push_back(std::move(plans));
   }
-  bench.figure_world = figure_world >= 0 ? figure_world : 0;
-  if (figure_world < 0) {
+  bench.figure_world = settings.figure_world.value_or(0);
+  if (!settings.figure_world) {
     for (std::size_t i = 0; i < worlds.size(); ++i) {
       const PlanResult& g = results.front()[i];
       if (!(g.reached() && g.min_clearance_m >= min_clearance_m)) {

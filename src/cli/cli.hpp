@@ -10,7 +10,9 @@
 #include <map>
 #include <nlohmann/json.hpp>
 #include <optional>
+#include <stdexcept>
 #include <string>
+#include <type_traits>
 #include <utility>
 #include <vector>
 
@@ -91,6 +93,11 @@ struct Registry {
   std::vector<io::InputFormat> input_formats;
 };
 
+/// Puts another layer's description into input format `format`'s external
+/// section `key` (the robot file's physics and link sections).
+void describeSection(Registry& registry, const std::string& format, const std::string& key,
+                     std::vector<fields::FieldInfo> children);
+
 /// Library errors name struct fields (ParamError::key); a command's flags for them.
 using FlagMap = std::map<std::string, std::string>;
 
@@ -101,10 +108,40 @@ auto withFlags(const FlagMap& flags, const Body& body) -> decltype(body()) {
   try {
     return body();
   } catch (const ParamError& e) {
-    const auto flag = flags.find(e.key());
+    auto flag = flags.find(e.key());
+    // A vector's element (`key[1]`) is set by its field's flag.
+    if (flag == flags.end()) flag = flags.find(e.key().substr(0, e.key().find('[')));
     if (flag == flags.end()) throw;
     throw ParamError(flag->second, e.expected(), e.found());
   }
+}
+
+/// The flags S's description gives its fields (Field::flag), keyed by the
+/// fields' YAML paths under `prefix`: the mapping withFlags applies.
+template <typename S>
+FlagMap flagsOf(const std::string& prefix = "") {
+  const std::vector<fields::FieldInfo> tree = fields::describeTree<S>();
+  std::vector<std::pair<std::string, const fields::FieldInfo*>> rows;
+  fields::flattenPaths(tree, prefix, &rows);
+  FlagMap out;
+  for (const auto& [path, f] : rows)
+    if (!f->flag.empty()) out[path] = f->flag;
+  return out;
+}
+
+/// The flag S's description gives `member` (the option's name, written once).
+template <typename S, typename T>
+std::string flagName(T S::*member) {
+  std::string flag;
+  fields::forEach<S>([&](const auto& d) {
+    using D = std::decay_t<decltype(d)>;
+    if constexpr (fields::detail::IsField<D>::value) {
+      if constexpr (std::is_same_v<typename D::Type, T>)
+        if (d.member == member && d.flag_ != nullptr) flag = d.flag_;
+    }
+  });
+  if (flag.empty()) throw std::logic_error("a field without a flag in its description");
+  return flag;
 }
 
 /// The subcommand `name` of `parent`, created (requiring one subcommand of its

@@ -224,23 +224,19 @@ void registerTrack(Registry& registry) {
 struct BenchOpts {
   std::vector<std::string> scenarios;
   std::string out;
-  double min_clearance = 0.1;
-  int figure_world = -1;
+  app::PlannerBenchSettings settings;
   bool json = false, no_figures = false;
 };
 
 int runBenchPlanners(const BenchOpts& o, Streams& s) {
-  requireNonNegative("--min-clearance", o.min_clearance);
+  const FlagMap flags = flagsOf<app::PlannerBenchSettings>();
+  withFlags(flags, [&] { fields::validate(o.settings, ""); });  // before reading the worlds
   std::vector<app::BenchWorld> worlds;
   for (const std::string& path : o.scenarios)
     for (const std::string& f : io::scenarioFiles(path)) worlds.push_back({f, io::loadScenario(f)});
-  app::PlannerBench bench;
-  try {
-    bench = app::benchPlanners(worlds, o.min_clearance, o.figure_world);
-  } catch (const ParamError& e) {
-    const std::string flag = e.key() == "min_clearance" ? "--min-clearance" : "--figure-world";
-    throw ParamError(flag, e.expected(), e.found());
-  }
+  const app::PlannerBench bench = withFlags(flags, [&] {
+    return app::benchPlanners(worlds, o.settings);
+  });
   std::vector<std::string> files;
   app::FigureReport figure;
   if (!o.out.empty()) figure = app::writePlannerBench(o.out, bench, worlds, !o.no_figures, &files);
@@ -248,7 +244,7 @@ int runBenchPlanners(const BenchOpts& o, Streams& s) {
     s.out << app::plannerBenchJson(bench, worlds).dump() << "\n";
   } else {
     s.out << "bench planners: " << worlds.size() << " worlds, success = reached with "
-          << "clearance >= " << o.min_clearance << " m\n"
+          << "clearance >= " << o.settings.min_clearance_m << " m\n"
           << app::plannerBenchTable(bench) << "figure world: "
           << worlds[static_cast<std::size_t>(bench.figure_world)].name << "\n";
     for (const std::string& f : files) s.out << "wrote " << f << "\n";
@@ -267,13 +263,15 @@ void registerBenchPlanners(Registry& registry) {
       "planners", "Every planner method (gradient, escape, navigation; FIRAS and Ge-Cui) over "
                   "a set of worlds: success, length ratio, clearance, time per plan");
   cmd->add_option("--scenarios", o->scenarios, "Scenario files or folders of them")->required();
-  cmd->add_option("--min-clearance", o->min_clearance,
+  using Settings = app::PlannerBenchSettings;
+  cmd->add_option(flagName(&Settings::min_clearance_m), o->settings.min_clearance_m,
                   "A plan succeeds when it reaches the goal at least this far from every "
                   "obstacle [m]")
       ->capture_default_str();
   cmd->add_option("--out", o->out, "Folder for planners.csv and the figure planner_paths.png");
-  cmd->add_option("--figure-world", o->figure_world,
-                  "Index of the world drawn (default: the first where gradient fails)");
+  cmd->add_option_function<int>(
+      flagName(&Settings::figure_world), [o](int world) { o->settings.figure_world = world; },
+      "Index of the world drawn (default: the first where gradient fails)");
   cmd->add_flag("--no-figures", o->no_figures, "With --out: skip the figure");
   cmd->add_flag("--json", o->json, "Print one JSON object on stdout");
   cmd->callback([&registry, o] {

@@ -4,6 +4,7 @@
 #include <iostream>
 
 #include "quadtrack/io/config.hpp"
+#include "quadtrack/net/link_config.hpp"
 #include "quadtrack/net/serve.hpp"
 #include "quadtrack/net/sim.hpp"
 #include "quadtrack/physics/physics_config.hpp"
@@ -163,6 +164,7 @@ void registerReplay(Registry& registry) {
 }  // namespace
 
 void registerNetCommands(Registry& registry) {
+  describeSection(registry, "robot", io::kLinkSection, fields::describeTree<net::LinkParams>());
   registerSim(registry);
   registerServe(registry);
   registerReplay(registry);

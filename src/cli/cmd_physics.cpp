@@ -168,6 +168,8 @@ WalkAddition physicsWalk(const WalkOpts& w, const app::WalkInputs& in, const app
 }  // namespace
 
 void registerPhysicsCommands(Registry& registry) {
+  describeSection(registry, "robot", io::kPhysicsSection,
+                  fields::describeTree<physics::PhysicsParams>());
   registerExportMjcf(registry);
   auto w = std::make_shared<WalkOpts>();
   addWalkOptions(registry.app.get_subcommand("walk"), w.get());

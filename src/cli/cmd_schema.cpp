@@ -2,11 +2,19 @@
 // its field descriptions (docs/schemas/NAME.schema.json is this output), or
 // with --keys its table of keys (docs/formats.md shows it between markers).
 
+#include <stdexcept>
 #include <string>
 
 #include "src/cli/cli.hpp"
 
 namespace quadtrack::cli {
+
+void describeSection(Registry& registry, const std::string& format, const std::string& key,
+                     std::vector<fields::FieldInfo> children) {
+  for (io::InputFormat& f : registry.input_formats)
+    if (f.name == format && fields::fillExternal(&f.fields, key, std::move(children))) return;
+  throw std::logic_error("no external section " + key + " in input format " + format);
+}
 
 void registerSchemaCommand(Registry& registry) {
   struct Opts {

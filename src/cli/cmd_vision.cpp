@@ -164,7 +164,7 @@ CameraCalibration calibrateOnBoard(const CalibrateOpts& o, const HomographyFitPa
   std::tie(board.cols, board.rows) = parseSize("--board", o.board, "COLSxROWS inner corners, e.g. 9x6");
   if (!o.square_given) throw ParamError("--square", "the chessboard's square size in metres", "nothing");
   board.square_m = o.square;
-  validate(board);
+  withFlags(flagsOf<BoardSpec>(), [&] { validate(board); });
   const std::vector<std::string> files = o.images.empty() ? std::vector<std::string>{o.image} : o.images;
   if (!o.images.empty() && files.size() < 2)
     throw ParamError("--images", "at least 2 views (use --image for one)", "1");
@@ -310,7 +310,7 @@ int renderWithMujoco(Streams& s, const LitRenderOpts& o, const Scenario& scenari
 struct RenderOpts {
   std::string scenario, camera, out, palette;
   RenderParams params;
-  double marker_radius = 0.15, robot_heading = 0.0;
+  MarkerParams marker;
   LitRenderOpts lit;
   std::vector<CLI::Option*> builtin_only;
 };
@@ -318,8 +318,7 @@ struct RenderOpts {
 int runRender(const RenderOpts& o, Streams& s) {
   checkEngineOptions(o.lit, o.builtin_only);
   validate(o.params);
-  requirePositive("--marker-radius", o.marker_radius);
-  requireFinite("--robot-heading", o.robot_heading);
+  fields::validate(o.marker, "");
   io::requireWritableFile(o.out);
   if (!o.lit.truth.empty()) io::requireWritableFile(o.lit.truth);
   io::requireApart({{"--scenario", o.scenario}, {"--camera", o.camera}, {"--palette", o.palette}},
@@ -330,8 +329,8 @@ int runRender(const RenderOpts& o, Streams& s) {
   if (o.lit.engine == "mujoco") {
 #ifdef QUADTRACK_WITH_LOOP
     const auto run = [&] {
-      return renderWithMujoco(s, o.lit, scenario, camera, palette, o.params, o.marker_radius,
-                              o.robot_heading, o.out);
+      return renderWithMujoco(s, o.lit, scenario, camera, palette, o.params, o.marker.radius_m,
+                              o.marker.robot_heading_rad, o.out);
     };
     return o.palette.empty() ? run() : io::withFile(o.palette, run);
 #else
@@ -339,7 +338,7 @@ int runRender(const RenderOpts& o, Streams& s) {
                      "mujoco");
 #endif
   }
-  const auto scene_of = [&] { return scenarioScene(scenario, palette, o.marker_radius, o.robot_heading); };
+  const auto scene_of = [&] { return scenarioScene(scenario, palette, o.marker.radius_m, o.marker.robot_heading_rad); };
   const Scene scene = o.palette.empty() ? scene_of() : io::withFile(o.palette, scene_of);
   s.out << renderToFile(o.out, camera, scene, o.params).fullReport();
   return kExitOk;
@@ -348,15 +347,15 @@ int runRender(const RenderOpts& o, Streams& s) {
 // The built-in renderer's light, which --engine mujoco refuses.
 void addBuiltinLightOptions(CLI::App* cmd, RenderOpts* o) {
   o->builtin_only = {
-      cmd->add_option("--lighting", o->params.lighting,
+      cmd->add_option(flagName(&RenderParams::lighting), o->params.lighting,
                       "Uneven light: the darkest corner gets 1 - this of the light, in [0, 0.9]")
           ->capture_default_str(),
-      cmd->add_option("--shading", o->params.shading,
+      cmd->add_option(flagName(&RenderParams::shading), o->params.shading,
                       "How much darker each disc's side away from the light is, in [0, 0.9]")
           ->capture_default_str(),
       cmd->add_flag("--warm-shading", o->params.warm_shading,
                     "The shade also turns the hue towards red (blue and green fall faster)"),
-      cmd->add_option("--cast-shadow", o->params.cast_shadow,
+      cmd->add_option(flagName(&RenderParams::cast_shadow), o->params.cast_shadow,
                       "Darkness of the shadow each disc casts on the floor, in [0, 0.9]")
           ->capture_default_str()};
 }
@@ -368,21 +367,27 @@ void registerRender(Registry& registry) {
   cmd->add_option("--scenario", o->scenario, "Scenario YAML")->required();
   cmd->add_option("--camera", o->camera, "Camera YAML")->required();
   cmd->add_option("--out", o->out, "Image to write (.png, .jpg, ...)")->required();
-  cmd->add_option("--noise", o->params.noise_sigma, "Gaussian pixel noise, sigma in grey levels")
+  cmd->add_option(flagName(&RenderParams::noise_sigma), o->params.noise_sigma,
+                  "Gaussian pixel noise, sigma in grey levels")
       ->capture_default_str();
   cmd->add_option("--seed", o->params.seed, "Seed of the noise")->capture_default_str();
   cmd->add_option("--palette", o->palette, "Palette YAML: the colours (first class of each role)");
-  cmd->add_option("--blur", o->params.blur_px, "Lens blur, Gaussian sigma [px]")->capture_default_str();
+  cmd->add_option(flagName(&RenderParams::blur_px), o->params.blur_px, "Lens blur, Gaussian sigma [px]")
+      ->capture_default_str();
   addBuiltinLightOptions(cmd, o.get());
   addLitRenderOptions(cmd, o->lit);
-  cmd->add_option("--marker-radius", o->marker_radius,
+  cmd->add_option(flagName(&MarkerParams::radius_m), o->marker.radius_m,
                   "Radius of the goal and robot discs [m] (the heading disc has 0.7 of it)")
       ->capture_default_str();
-  cmd->add_option("--robot-heading", o->robot_heading,
+  cmd->add_option(flagName(&MarkerParams::robot_heading_rad), o->marker.robot_heading_rad,
                   "Heading of the robot's marker [rad], its body +x from the floor's +x")
       ->capture_default_str();
   cmd->callback([&registry, o] {
-    registry.select([o](Streams& s) { return runRender(*o, s); });
+    registry.select([o](Streams& s) {
+      FlagMap flags = flagsOf<RenderParams>();
+      flags.merge(flagsOf<MarkerParams>());
+      return withFlags(flags, [&] { return runRender(*o, s); });
+    });
   });
 }
 

@@ -83,12 +83,15 @@ CameraCalibration fromFit(const std::vector<PointCorrespondence>& points, int wi
 }  // namespace
 
 void validate(const BoardSpec& board) {
-  // OpenCV's detector needs 3 corners a side; 100 is beyond any printed board.
-  if (board.cols < 3 || board.rows < 3 || board.cols > 100 || board.rows > 100) {
-    throw ParamError("--board", "COLSxROWS inner corners, each in [3, 100]",
+  // One message for both counts, as the CLI's one flag gives them.
+  const auto in = [](int n) { return n >= kMinBoardCorners && n <= kMaxBoardCorners; };
+  if (!in(board.cols) || !in(board.rows)) {
+    throw ParamError(fields::keyOf(&BoardSpec::cols),
+                     "COLSxROWS inner corners, each in [" + std::to_string(kMinBoardCorners) + ", " +
+                         std::to_string(kMaxBoardCorners) + "]",
                      std::to_string(board.cols) + "x" + std::to_string(board.rows));
   }
-  requirePositive("--square", board.square_m);
+  fields::validate(board, "");
 }
 
 std::optional<std::vector<Eigen::Vector2d>> findChessboard(const cv::Mat& gray,

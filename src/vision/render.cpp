@@ -14,7 +14,6 @@ namespace quadtrack::vision {
 
 namespace {
 
-constexpr double kMaxLighting = 0.9;
 constexpr double kFullEffectsLighting = 0.3;  // lighting at which shading and highlight are full
 constexpr double kShadowOffset = 0.6;         // of the radius, away from the light
 constexpr double kShadowRadius = 1.1;         // of the radius: the shadow's core
@@ -164,22 +163,7 @@ void drawAruco(const CameraModel& camera, const FloorMap& map, const SceneAruco&
 
 }  // namespace
 
-void validate(const RenderParams& params) {
-  requireNonNegative("--noise", params.noise_sigma);
-  requireNonNegative("--blur", params.blur_px);
-  // Its cost grows with sigma (a kernel of 6 sigma per pixel): 5000 px took 20 s.
-  if (params.blur_px > kMaxBlur_px)
-    throw ParamError("--blur", "a sigma in [0, 20] px", formatNumber(params.blur_px));
-  if (!(params.lighting >= 0.0 && params.lighting <= kMaxLighting)) {
-    throw ParamError("--lighting", "a number in [0, 0.9]", formatNumber(params.lighting));
-  }
-  if (!(params.shading >= 0.0 && params.shading <= kMaxLighting)) {
-    throw ParamError("--shading", "a number in [0, 0.9]", formatNumber(params.shading));
-  }
-  if (!(params.cast_shadow >= 0.0 && params.cast_shadow <= kMaxLighting)) {
-    throw ParamError("--cast-shadow", "a number in [0, 0.9]", formatNumber(params.cast_shadow));
-  }
-}
+void validate(const RenderParams& params) { fields::validate(params, ""); }
 
 Bgr classColor(const ColorClass& c) {
   const float s =
@@ -205,7 +189,7 @@ Scene robotMarkerScene(const Eigen::Vector2d& p_W, double heading_rad, const Pal
     scene.arucos.push_back({p_W, heading_rad, m.aruco_side_m, m.aruco_dictionary, m.aruco_id});
     return scene;
   }
-  requirePositive("--marker-radius", marker_radius_m);
+  requirePositive(fields::keyOf(&MarkerParams::radius_m), marker_radius_m);
   scene.discs.push_back({p_W, marker_radius_m, classColor(firstOfRole(palette, Role::kRobot))});
   const ColorClass* heading = nullptr;
   for (const ColorClass& c : palette.classes) {
@@ -214,7 +198,7 @@ Scene robotMarkerScene(const Eigen::Vector2d& p_W, double heading_rad, const Pal
   if (heading) {
     const double clear = (1.0 + kHeadingDiscScale) * marker_radius_m + kMarkerGap_m;
     if (m.heading_offset_m < clear) {
-      throw ParamError("--marker-radius",
+      throw ParamError(fields::keyOf(&MarkerParams::radius_m),
                        "a radius whose heading disc (" + formatNumber(kHeadingDiscScale) +
                            " of it, robot_marker.heading_offset_m = " +
                            formatNumber(m.heading_offset_m) +
@@ -230,7 +214,7 @@ Scene robotMarkerScene(const Eigen::Vector2d& p_W, double heading_rad, const Pal
 
 Scene scenarioScene(const Scenario& scenario, const Palette& palette, double marker_radius_m,
                     double robot_heading_rad) {
-  requirePositive("--marker-radius", marker_radius_m);
+  requirePositive(fields::keyOf(&MarkerParams::radius_m), marker_radius_m);
   const Bgr obstacle = classColor(firstOfRole(palette, Role::kObstacle));
   const Bgr goal = classColor(firstOfRole(palette, Role::kGoal));
   Scene scene;

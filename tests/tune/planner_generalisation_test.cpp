@@ -120,13 +120,13 @@ TEST_CASE(
   std::vector<Scenario> same_kind;
   for (const TuningWorld& w : generated(100, 2)) same_kind.push_back(w.scenario);
   MESSAGE("wall-to-wall worlds: Table I " << table.successes << "/100, tuned " << tuned.successes
-                                          << "/100 (too close " << tuned.failures.at("too_close")
+                                          << "/100 (too close " << tuned.failures[PlanFailure::kTooClose]
                                           << "); generator's worlds: Table I "
                                           << on(same_kind, tableIGains()).successes << ", tuned "
                                           << on(same_kind, r.tuned).successes);
   CHECK(tuned.successes >= table.successes + 10);
   // Not by skimming: the tuned plans keep the clearance on the new worlds too.
-  CHECK(tuned.failures.at("too_close") <= 2);
+  CHECK(tuned.failures[PlanFailure::kTooClose] <= 2);
 }
 
 TEST_CASE(
@@ -146,12 +146,12 @@ TEST_CASE(
     const WorldSetStats tuned = on(*unseen, robust.tuned);
     const WorldSetStats naive = on(*unseen, exact.tuned);
     MESSAGE("Table I " << table.successes << ", perturbed objective " << tuned.successes
-                       << " (too close " << tuned.failures.at("too_close")
+                       << " (too close " << tuned.failures[PlanFailure::kTooClose]
                        << "), exact worlds only " << naive.successes << " (too close "
-                       << naive.failures.at("too_close") << ")");
+                       << naive.failures[PlanFailure::kTooClose] << ")");
     CHECK(tuned.successes >= table.successes);
     CHECK(tuned.successes >= naive.successes);
-    CHECK(tuned.failures.at("too_close") < naive.failures.at("too_close"));
+    CHECK(tuned.failures[PlanFailure::kTooClose] < naive.failures[PlanFailure::kTooClose]);
   }
   // Tuned on the exact worlds only, the gains sit at the bound and the result says so.
   const auto atBound = [](const PlannerTuningResult& r) {

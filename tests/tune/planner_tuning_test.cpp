@@ -177,9 +177,9 @@ TEST_CASE("the objective orders success rate first, then length ratio") {
   outcomes[2] = {PlanStatus::kLocalMinimum, false, false, 0.2, 0.7};
   const WorldSetStats s = summarize(outcomes);
   CHECK(s.successes == 1);
-  CHECK(s.failures.at("too_close") == 1);
-  CHECK(s.failures.at("local_minimum") == 1);
-  CHECK(s.failures.at("collision") == 0);
+  CHECK(s.failures[PlanFailure::kTooClose] == 1);
+  CHECK(s.failures[PlanFailure::kLocalMinimum] == 1);
+  CHECK(s.failures[PlanFailure::kCollision] == 0);
   CHECK(s.worst_clearance_m == 0.05);
   CHECK(s.mean_clearance_m == doctest::Approx(0.55 / 3));
   CHECK(s.mean_length_ratio == 1.2);

@@ -134,7 +134,7 @@ TEST_CASE("a budget that runs out gives unknown with the proved fraction and the
   CHECK(r.verdict == Verdict::kUnknown);
   CHECK(r.total == 30);
   CHECK(r.undecided > 0);
-  CHECK(r.undecided_by_reason[3] > 0);  // budget
+  CHECK(r.undecided_by_reason[verify::UndecidedReason::kBudget] > 0);
   CHECK(!r.undecided_boxes.empty());
   CHECK(r.proved_volume_fraction < 1.0);
   CHECK(r.certificate.empty());
@@ -191,7 +191,7 @@ TEST_CASE("the box budget is global over the subtrees: exactly the tree's boxes 
     const CertifyReport r = certifyLyapunov(patchLeg(), paper::controller(), region, s);
     CHECK(r.verdict == Verdict::kUnknown);
     CHECK(r.total == needed - 1);
-    CHECK(r.undecided == r.undecided_by_reason[3]);  // budget only
+    CHECK(r.undecided == r.undecided_by_reason[verify::UndecidedReason::kBudget]);  // budget only
     CHECK(r.undecided >= 1);
     CHECK(r.proved_volume_fraction < 1.0);
   }

@@ -4,10 +4,12 @@
 // of one world's paths, one per method.
 
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "quadtrack/app/gnuplot.hpp"
+#include "quadtrack/common/fields.hpp"
 #include "quadtrack/plan/scenario.hpp"
 
 namespace quadtrack::app {
@@ -49,13 +51,29 @@ struct PlannerBench {
   std::vector<std::vector<Eigen::Vector2d>> figure_paths;  // one per row
 };
 
+/// What `bench planners` is asked (its flags set these fields).
+struct PlannerBenchSettings {
+  double min_clearance_m = 0.1;
+  /// The world drawn; not stated: the first world where gradient does not
+  /// succeed (the interesting one), else world 0.
+  std::optional<int> figure_world;
+
+  template <typename Archive>
+  static void Describe(Archive& a) {
+    using fields::field;
+    using S = PlannerBenchSettings;
+    a(field("min_clearance", &S::min_clearance_m).unit("m").nonNegative().flag("--min-clearance")
+          .doc("a plan succeeds when it reaches the goal this clear of every obstacle"));
+    a(field("figure_world", &S::figure_world).nonNegative().optional().flag("--figure-world")
+          .doc("index of the world whose paths the figure draws"));
+  }
+};
+
 /// Plans every world with every variant (each world's other planner settings
-/// kept). The figure's world is `figure_world` when >= 0, else the first world
-/// where gradient does not succeed (the interesting one), else world 0.
-/// Throws ParamError ("min_clearance", "figure_world") for values out of range
-/// or no worlds ("worlds").
-PlannerBench benchPlanners(const std::vector<BenchWorld>& worlds, double min_clearance_m,
-                           int figure_world = -1);
+/// kept). Throws ParamError ("min_clearance", "figure_world") for values out
+/// of range or no worlds ("worlds").
+PlannerBench benchPlanners(const std::vector<BenchWorld>& worlds,
+                           const PlannerBenchSettings& settings);
 
 /// The table as text, one row per variant.
 std::string plannerBenchTable(const PlannerBench& bench);

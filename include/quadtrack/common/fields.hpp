@@ -71,6 +71,29 @@ std::vector<std::string> namesOf() {
   return out;
 }
 
+/// A count for each value of enum E, indexed by the enum (its name table
+/// gives the values and their order), not by a position and a comment.
+template <typename E>
+struct EnumCounts {
+  static constexpr std::size_t kSize = std::tuple_size_v<std::decay_t<decltype(enumNames(E{}))>>;
+  std::array<long, kSize> counts{};
+
+  static std::size_t index(E value) {
+    std::size_t i = 0;
+    for (const auto& entry : enumNames(E{})) {
+      if (entry.value == value) return i;
+      ++i;
+    }
+    return i;  // not in the table: out of range, at() below throws
+  }
+  long& operator[](E value) { return counts.at(index(value)); }
+  long operator[](E value) const { return counts.at(index(value)); }
+  EnumCounts& operator+=(const EnumCounts& other) {
+    for (std::size_t i = 0; i < kSize; ++i) counts[i] += other.counts[i];
+    return *this;
+  }
+};
+
 // ---------------------------------------------------------------- domains
 /// The values a number (or each number of a vector, or a list's item count) may take.
 struct Domain {

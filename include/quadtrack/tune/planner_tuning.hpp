@@ -10,6 +10,7 @@
 // perturbed copies of every tuning world: start, goal and obstacle centres
 // moved by up to a perturbation size.
 
+#include <array>
 #include <cstdint>
 #include <limits>
 #include <map>
@@ -91,13 +92,27 @@ struct PlanOutcome {
 std::vector<PlanOutcome> planWorlds(const std::vector<const Scenario*>& worlds,
                                     const PlannerGains& gains, double min_clearance_m, int jobs);
 
-/// Success rate, failures by status, clearance and length ratio of a set of plans.
+/// Why a tuning plan is not a success: its status (each but reached, spelt as
+/// PlanStatus is) or reached too close to an obstacle. In name order: the
+/// order of the reports' rows and JSON keys.
+enum class PlanFailure {
+  kCollision, kLocalMinimum, kMaxIterations, kMaximum, kSaddle, kStalled, kTooClose
+};
+inline constexpr std::array<fields::EnumName<PlanFailure>, 7> kPlanFailureNames{{
+    {PlanFailure::kCollision, "collision"},
+    {PlanFailure::kLocalMinimum, "local_minimum"},
+    {PlanFailure::kMaxIterations, "max_iterations"},
+    {PlanFailure::kMaximum, "maximum"},
+    {PlanFailure::kSaddle, "saddle"},
+    {PlanFailure::kStalled, "stalled"},
+    {PlanFailure::kTooClose, "too_close"}}};
+constexpr const auto& enumNames(PlanFailure) { return kPlanFailureNames; }
+
+/// Success rate, failures by reason, clearance and length ratio of a set of plans.
 struct WorldSetStats {
   int worlds = 0;
   int successes = 0;
-  /// "collision", "local_minimum", "saddle", "maximum", "max_iterations" (the
-  /// plan's status) and "too_close" (reached, but under the clearance); every key present.
-  std::map<std::string, int> failures;
+  fields::EnumCounts<PlanFailure> failures;
   double mean_clearance_m = 0.0;    // over plans in worlds with obstacles; NaN if none
   double worst_clearance_m = 0.0;   // smallest; NaN if none
   double mean_length_ratio = 0.0;   // over successes; NaN if none

@@ -20,6 +20,7 @@
 #include <string>
 #include <vector>
 
+#include "quadtrack/common/fields.hpp"
 #include "quadtrack/control/controller.hpp"
 #include "quadtrack/leg/leg.hpp"
 #include "quadtrack/verify/lyapunov.hpp"
@@ -60,12 +61,32 @@ struct Counterexample {
   std::string enclosure_note;       // why the enclosure has no bound, else empty
 };
 
+/// Why a box is left undecided: the enclosure's decrease bound is not > 0, a
+/// stage may use the damped inverse or be scaled by the speed limit, or the
+/// box or time budget ran out first.
+enum class UndecidedReason { kBound, kDamping, kSpeedLimit, kBudget };
+inline constexpr std::array<fields::EnumName<UndecidedReason>, 4> kUndecidedReasonNames{{
+    {UndecidedReason::kBound, "bound"},
+    {UndecidedReason::kDamping, "damping"},
+    {UndecidedReason::kSpeedLimit, "speed_limit"},
+    {UndecidedReason::kBudget, "budget"}}};
+constexpr const auto& enumNames(UndecidedReason) { return kUndecidedReasonNames; }
+
+/// Why a box is left out of the claim: sigma_min below the bound, outside the
+/// error ball, or (--exclude-clamped) every step clamps a joint.
+enum class ExcludedReason { kSigma, kBall, kClamped };
+inline constexpr std::array<fields::EnumName<ExcludedReason>, 3> kExcludedReasonNames{{
+    {ExcludedReason::kSigma, "sigma"},
+    {ExcludedReason::kBall, "ball"},
+    {ExcludedReason::kClamped, "clamped"}}};
+constexpr const auto& enumNames(ExcludedReason) { return kExcludedReasonNames; }
+
 /// A box of states the budget left undecided: q, the cube face of the error
 /// direction with its two free coordinates, and |e|_inf.
 struct UndecidedBox {
   std::array<double, 6> lo{}, hi{};
   int face = 0;          // error direction e / |e|_inf on face (axis face/2, sign + for even)
-  std::string reason;    // "bound", "damping", "speed_limit" or "budget"
+  UndecidedReason reason = UndecidedReason::kBudget;
 };
 
 struct CertifyReport {
@@ -76,8 +97,8 @@ struct CertifyReport {
   double worst_proved_bound = 0.0;      // max over proved leaves of the bound on V_after/V_before
   std::optional<Counterexample> counterexample;
   std::vector<UndecidedBox> undecided_boxes;  // the first kMaxListed
-  std::array<long, 4> undecided_by_reason{};  // bound, damping, speed_limit, budget
-  std::array<long, 3> excluded_by_reason{};   // sigma, ball, clamped
+  fields::EnumCounts<UndecidedReason> undecided_by_reason;
+  fields::EnumCounts<ExcludedReason> excluded_by_reason;
   double time_s = 0.0;
   std::string certificate;  // the certificate text (keep_certificate and kCertified)
 

@@ -9,19 +9,37 @@
 #include <optional>
 #include <vector>
 
+#include "quadtrack/common/fields.hpp"
 #include "quadtrack/vision/camera.hpp"
 #include "quadtrack/vision/homography.hpp"
 
 namespace quadtrack::vision {
 
 /// A chessboard by its inner corners (OpenCV's pattern size) and square size.
+/// OpenCV's detector needs 3 corners a side; 100 is beyond any printed board.
+constexpr int kMinBoardCorners = 3;
+constexpr int kMaxBoardCorners = 100;
+
 struct BoardSpec {
   int cols = 9;           // inner corners along a row
   int rows = 6;           // inner corners along a column
   double square_m = 0.0;  // side of a square [m]
+
+  template <typename Archive>
+  static void Describe(Archive& a) {
+    using fields::field;
+    using B = BoardSpec;
+    // The CLI sets both counts with one flag, COLSxROWS.
+    a(field("cols", &B::cols).in(kMinBoardCorners, kMaxBoardCorners).flag("--board")
+          .doc("inner corners along a row"));
+    a(field("rows", &B::rows).in(kMinBoardCorners, kMaxBoardCorners).flag("--board")
+          .doc("inner corners along a column"));
+    a(field("square", &B::square_m).unit("m").positive().flag("--square")
+          .doc("side of a square of the chessboard"));
+  }
 };
 
-/// Throws ParamError ("--board", "--square") unless cols, rows >= 2 and square > 0.
+/// Throws ParamError ("cols", "square") unless cols, rows are in [3, 100] and square > 0.
 void validate(const BoardSpec& board);
 
 /// The inner corners in OpenCV's row-major order (cv::findChessboardCorners,

@@ -16,6 +16,7 @@
 #include <opencv2/core/mat.hpp>
 #include <vector>
 
+#include "quadtrack/common/fields.hpp"
 #include "quadtrack/plan/scenario.hpp"
 #include "quadtrack/vision/camera.hpp"
 #include "quadtrack/vision/palette.hpp"
@@ -30,8 +31,11 @@ struct SceneDisc {
   Bgr color{0, 0, 255};
 };
 
-/// The largest lens blur rendered (its cost grows with sigma).
+/// The largest lens blur rendered (its cost grows with sigma: a kernel of 6
+/// sigma per pixel, 5000 px took 20 s).
 constexpr double kMaxBlur_px = 20.0;
+/// The most light a render's uneven light, shading or cast shadow takes away.
+constexpr double kMaxLighting = 0.9;
 
 /// An ArUco marker lying on the floor (on a white square one cell wider each
 /// side), its image's columns along its +x at heading_rad from W's +x.
@@ -67,11 +71,42 @@ struct RenderParams {
   // light: the floor's light drops by this much in its core, in [0, 0.9].
   double cast_shadow = 0.0;
   Bgr floor_color{176, 182, 186};  // a light grey floor, BGR
+
+  template <typename Archive>
+  static void Describe(Archive& a) {
+    using fields::field;
+    using R = RenderParams;
+    a(field("noise", &R::noise_sigma).nonNegative().flag("--noise")
+          .doc("Gaussian pixel noise, sigma in grey levels"));
+    a(field("blur", &R::blur_px).unit("px").in(0.0, kMaxBlur_px).noun("a sigma").flag("--blur")
+          .doc("lens blur, Gaussian sigma"));
+    a(field("lighting", &R::lighting).in(0.0, kMaxLighting).noun("a number").flag("--lighting")
+          .doc("uneven light: the darkest corner gets 1 - this of the light"));
+    a(field("shading", &R::shading).in(0.0, kMaxLighting).noun("a number").flag("--shading")
+          .doc("how much darker each disc's side away from the light is"));
+    a(field("cast_shadow", &R::cast_shadow).in(0.0, kMaxLighting).noun("a number")
+          .flag("--cast-shadow").doc("darkness of the shadow each disc casts on the floor"));
+  }
 };
 
-/// Throws ParamError ("--noise", "--blur", "--lighting", "--shading",
-/// "--cast-shadow") for negative or non-finite values, a blur above
-/// kMaxBlur_px and a lighting, shading or shadow outside [0, 0.9].
+/// The markers a scene draws for the goal and the robot (render's flags).
+struct MarkerParams {
+  double radius_m = 0.15;          // goal and robot discs [m]; the heading disc has 0.7 of it
+  double robot_heading_rad = 0.0;  // the robot's body +x from the floor's +x [rad]
+
+  template <typename Archive>
+  static void Describe(Archive& a) {
+    using fields::field;
+    a(field("marker_radius", &MarkerParams::radius_m).unit("m").positive().flag("--marker-radius")
+          .doc("radius of the goal and robot discs (the heading disc has 0.7 of it)"));
+    a(field("robot_heading", &MarkerParams::robot_heading_rad).unit("rad")
+          .flag("--robot-heading").doc("heading of the robot's marker, its body +x from the floor's +x"));
+  }
+};
+
+/// Throws ParamError ("noise", "blur", "lighting", "shading", "cast_shadow":
+/// the fields' keys, which the CLI turns into its flags) for values outside
+/// their ranges.
 void validate(const RenderParams& params);
 
 /// The BGR colour rendered for a class: the middle of its hue range, and
@@ -83,7 +118,7 @@ Bgr classColor(const ColorClass& color_class);
 /// robot_marker says: discs, a robot-class disc of marker_radius_m and, when
 /// the palette has a heading class, a heading disc of 0.7 that radius
 /// heading_offset_m ahead; or the ArUco marker. Throws ParamError ("palette")
-/// without a robot class for discs, ("--marker-radius") when the heading disc
+/// without a robot class for discs, ("marker_radius") when the heading disc
 /// would touch the robot's (offset < 1.7 radius + 2 cm), and validate(Palette)'s errors.
 Scene robotMarkerScene(const Eigen::Vector2d& p_W, double heading_rad, const Palette& palette,
                        double marker_radius_m);
