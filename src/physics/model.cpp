@@ -108,7 +108,8 @@ double totalMass(const PhysicsRobot& robot) {
   return robot.body.mass_kg + static_cast<double>(robot.legs.size()) * (p.link_mass_kg.sum() + p.foot_mass_kg);
 }
 
-std::string mjcfModel(const PhysicsRobot& robot, double floor_size_m) {
+std::string mjcfModel(const PhysicsRobot& robot) {
+  const double floor_size_m = robot.physics.floor_size_m;
   validate(robot);
   const PhysicsParams& p = robot.physics;
   const PhysicsBody& body = robot.body;

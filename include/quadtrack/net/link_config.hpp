@@ -31,7 +31,7 @@ struct LinkParams {
     using L = LinkParams;
     a(field("control_rate", &L::control_rate_hz).unit("Hz")
           .interval(0.0, kMaxControlRate_hz, true, false).noun("a rate").optional()
-          .doc("joint commands per second of robot time"));
+          .doc("joint commands per second of robot time (a whole number of controller.dt steps per command)"));
     a(field("watchdog", &L::watchdog_s).unit("s").interval(0.0, kMaxLinkTimeout_s, true, false)
           .noun("a time").optional()
           .doc("the robot holds its posture after this long without a command"));

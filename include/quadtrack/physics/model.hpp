@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "quadtrack/common/bounds.hpp"
 #include "quadtrack/leg/leg.hpp"
 #include "quadtrack/leg/robot.hpp"
 
@@ -40,6 +41,7 @@ struct PhysicsParams {
   /// MuJoCo's noslip solver passes: without them its soft friction lets a
   /// loaded stance foot creep (docs/commands/physics.md).
   int noslip_iterations = 3;
+  double floor_size_m = 20.0;     // half extent of the floor plane [m]
 
   template <typename Archive>
   static void Describe(Archive& a) {
@@ -65,6 +67,8 @@ struct PhysicsParams {
           .optional().doc("MuJoCo's step"));
     a(field("noslip_iterations", &P::noslip_iterations).in(0, kMaxNoslipIterations).optional()
           .doc("MuJoCo's noslip solver passes (a loaded stance foot creeps without them)"));
+    a(field("floor_size", &P::floor_size_m).unit("m").in(1.0, kMaxCoordinate_m).noun("a size")
+          .optional().doc("half extent of the floor plane: a walk beyond it falls off"));
   }
 };
 
@@ -115,8 +119,8 @@ Eigen::Vector3d boxInertia(double mass_kg, const Eigen::Vector3d& size_m);
 /// `<name>_link1..3` (capsules) and `<name>_foot` (sphere), actuators
 /// `<name>_q1..3_servo` (tau = kp (q_cmd - q) + kv (qdot_cmd - qdot), one
 /// general actuator forcelimited to +-max_torque of its joint);
-/// geom "floor". `floor_size_m` is the half extent of the floor plane.
-std::string mjcfModel(const PhysicsRobot& robot, double floor_size_m = 20.0);
+/// geom "floor", of half extent robot.physics.floor_size_m.
+std::string mjcfModel(const PhysicsRobot& robot);
 
 /// Body origin height above the floor at which the lowest foot sphere at the
 /// joint readings `q` (one per leg) just touches it [m].
