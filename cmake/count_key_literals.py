@@ -3,8 +3,8 @@
 
 The keys are those of the input formats `quadtrack schema` knows (every
 property name of their generated JSON Schemas). For each key it counts the
-occurrences of `"key"` in src/, include/, tune/ and verify/ (*.cpp, *.hpp) and
-the files they are in: a field declared once has its literal in one place, its
+occurrences of `"key"` in the code (not the comments) of src/, include/, tune/
+and verify/ (*.cpp, *.hpp) and the files they are in: a field declared once has its literal in one place, its
 description (docs/CONTRIBUTING.md, "Adding a configuration field"). Other
 literals of the same spelling (a JSON output field, a CLI flag's help) count
 too: the figure is an upper bound on the key's repetitions.
@@ -17,6 +17,7 @@ import argparse
 import glob
 import json
 import os
+import re
 import subprocess
 import sys
 
@@ -33,6 +34,15 @@ def keys_of(schema, out):
                     keys_of(s, out)
             elif sub is not None:
                 keys_of(sub, out)
+
+
+# A whole-line comment, or a trailing one after code (no quote after the //).
+COMMENT = re.compile(r'^\s*//.*$|\s//[^"]*$')
+
+
+def code_of(text):
+    """The text without its // comments (a key named in a comment is not a literal)."""
+    return "\n".join(COMMENT.sub("", line) for line in text.split("\n"))
 
 
 def main():
@@ -52,7 +62,8 @@ def main():
     for folder in ("src", "include", "tune", "verify"):
         for ext in ("cpp", "hpp"):
             sources += glob.glob(os.path.join(args.root, folder, "**", f"*.{ext}"), recursive=True)
-    texts = {os.path.relpath(p, args.root): open(p, encoding="utf-8").read() for p in sorted(sources)}
+    texts = {os.path.relpath(p, args.root): code_of(open(p, encoding="utf-8").read())
+             for p in sorted(sources)}
     rows = []
     for key in keys:
         needle = f'"{key}"'

@@ -173,6 +173,35 @@ std::string toYaml(const Scenario& s) {
   return std::string(out.c_str()) + "\n";
 }
 
+std::string toYaml(const RobotDescription& d) {
+  YAML::Emitter out;
+  out.SetDoublePrecision(17);
+  out << YAML::BeginMap;
+  // Every section is written, even when it holds the defaults: walk needs them.
+  const auto section = [&out](const char* key, const auto& value, const char* omit) {
+    out << YAML::Key << key << YAML::Value << YAML::Flow << YAML::BeginMap;
+    writeFields(out, value, omit);
+    out << YAML::EndMap;
+  };
+  // The shared leg is the default one: a hip whose leg is the default leaves
+  // its own out (the writer's rule for optional fields) and reads it back.
+  section(kLegSection, LegParams{}, nullptr);
+  out << YAML::Key << fields::keyOf(&RobotParams::legs) << YAML::Value << YAML::BeginSeq;
+  for (const RobotLeg& leg : d.robot.legs) {
+    out << YAML::Flow << YAML::BeginMap;
+    writeFields(out, leg);
+    out << YAML::EndMap;
+  }
+  out << YAML::EndSeq;
+  section(fields::keyOf(&RobotParams::body), d.robot.body, nullptr);
+  section(fields::keyOf(&RobotParams::servos), d.robot.servos, nullptr);
+  section(fields::keyOf(&RobotDescription::gait), d.gait, nullptr);
+  section(fields::keyOf(&RobotDescription::controller), d.controller,
+          fields::keyOf(&ControllerParams::duration_s));
+  out << YAML::EndMap;
+  return std::string(out.c_str()) + "\n";
+}
+
 std::string toYaml(const LegConfig& c) {
   YAML::Emitter out;
   out.SetDoublePrecision(17);

@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "quadtrack/io/csv_writer.hpp"
+#include "quadtrack/io/fields_yaml.hpp"
 #include "quadtrack/io/results.hpp"
 
 namespace quadtrack::io {
@@ -58,12 +59,7 @@ nlohmann::json walkJson(const RobotDescription& robot, const WalkResult& w) {
                            : nlohmann::json("the schedule leaves the reach envelope: not checked")}};
   j["joint_limit_hits"] = w.joint_limit_hits;
   j["body_path_length"] = w.body_path_length_m;
-  const GaitParams& g = w.schedule.gait;
-  j["gait"] = {{"order", g.order},
-               {"duty_factor", g.duty_factor},
-               {"cycle_time", g.cycle_time_s},
-               {"swing_height", g.swing_height_m},
-               {"sway", g.sway}};
+  j["gait"] = fieldsJson(w.schedule.gait);  // its order filled in when auto
   return j;
 }
 

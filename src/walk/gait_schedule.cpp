@@ -7,6 +7,7 @@
 
 #include "quadtrack/common/param_error.hpp"
 #include "quadtrack/leg/step_reach.hpp"
+#include "quadtrack/plan/planner.hpp"
 #include "quadtrack/walk/stability.hpp"
 #include "quadtrack/walk/swing.hpp"
 #include "quadtrack/walk/walk.hpp"
@@ -273,7 +274,9 @@ GaitSchedule planGait(const RobotDescription& d, const WalkPlan& plan, bool allo
     if (!st.start_W.allFinite() || !st.end_W.allFinite() || !std::isfinite(st.r_m))
       throw ParamError("steps[" + std::to_string(k) + "]", "finite coordinates", "NaN or inf");
   }
-  requireNonNegative("goal_tolerance", plan.goal_tolerance_m);
+  if (!(plan.goal_tolerance_m >= 0.0 && std::isfinite(plan.goal_tolerance_m)))
+    requireNonNegative(fields::join(kPlannerSection, fields::keyOf(&PlannerParams::goal_tolerance_m)),
+                       plan.goal_tolerance_m);
   for (int k = 0; k < 2; ++k) requireFinite("goal", plan.goal_W(k));
   if (!d.gait.order.empty()) return planWithOrder(d, plan, resolveOrder(d));
   double beta = 0.0, r = 0.0;

@@ -53,4 +53,8 @@ TEST_CASE("bench planners bad input is one line and exit 2") {
   r = cli({"bench", "planners", "--scenarios", kData + "/scenario_ok.yaml", "--min-clearance", "-1"});
   CHECK(r.code == 2);
   CHECK(r.err.find("--min-clearance") != std::string::npos);
+  // The flags come from the settings' field descriptions; -1 is no longer "automatic".
+  r = cli({"bench", "planners", "--scenarios", kData + "/scenario_ok.yaml", "--figure-world", "-1"});
+  CHECK(r.code == 2);
+  CHECK(r.err == "quadtrack: key '--figure-world': expected an integer >= 0, found -1\n");
 }

@@ -177,3 +177,13 @@ TEST_CASE("hostile robot-file values are refused before any work, naming the key
           std::string::npos);
   }
 }
+
+TEST_CASE("a walking robot written by its field descriptions reads back to the same robot") {
+  const RobotDescription d = io::parseWalkingRobot(exampleText(), "robot.yaml");
+  const std::string text = io::toYaml(d);
+  const RobotDescription back = io::parseWalkingRobot(text, "written.yaml");
+  const auto difference = fields::firstDifference(d, back, "");
+  CHECK_MESSAGE(!difference, (difference ? difference->key : std::string()));
+  CHECK(text.find("order: auto") != std::string::npos);
+  CHECK(text.find("duration") == std::string::npos);  // the robot file's controller has none
+}

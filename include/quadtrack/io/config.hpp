@@ -100,5 +100,8 @@ PlannerConfig parsePlannerConfig(const std::string& yaml_text, const std::string
 std::string toYaml(const Scenario& scenario);
 std::string toYaml(const LegConfig& config);
 std::string toYaml(const PlannerConfig& config);
+/// The robot file of a walking robot: every hip with its own leg, and body,
+/// servos, gait and controller (no physics or link section: their layers write those).
+std::string toYaml(const RobotDescription& description);
 
 }  // namespace quadtrack::io
