@@ -3,7 +3,6 @@
 #include <cmath>
 
 #include "quadtrack/io/csv_writer.hpp"
-#include "quadtrack/io/fields_yaml.hpp"
 #include "quadtrack/io/results.hpp"
 
 namespace quadtrack::io {
@@ -59,7 +58,15 @@ nlohmann::json walkJson(const RobotDescription& robot, const WalkResult& w) {
                            : nlohmann::json("the schedule leaves the reach envelope: not checked")}};
   j["joint_limit_hits"] = w.joint_limit_hits;
   j["body_path_length"] = w.body_path_length_m;
-  j["gait"] = fieldsJson(w.schedule.gait);  // its order filled in when auto
+  // The gait as walked (its order filled in when auto): the fields the walk's
+  // JSON has always had, named by their descriptions.
+  using G = GaitParams;
+  const G& g = w.schedule.gait;
+  j["gait"] = {{fields::keyOf(&G::order), g.order},
+               {fields::keyOf(&G::duty_factor), g.duty_factor},
+               {fields::keyOf(&G::cycle_time_s), g.cycle_time_s},
+               {fields::keyOf(&G::swing_height_m), g.swing_height_m},
+               {fields::keyOf(&G::sway), g.sway}};
   return j;
 }
 

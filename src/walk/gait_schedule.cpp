@@ -204,6 +204,14 @@ GaitSchedule planWithOrder(const RobotDescription& d, const WalkPlan& plan,
 
 }  // namespace
 
+namespace {
+// The control steps a walking robot's controller can run [s]: 10 kHz (a joint
+// servo loop; 1e-9 s ran past a minute on a short walk) to 1 Hz. The leg
+// file's controller has no such bounds: the verifier searches dt beyond them.
+constexpr double kMinWalkDt_s = 1e-4;
+constexpr double kMaxWalkDt_s = 1.0;
+}  // namespace
+
 void validate(const RobotDescription& d, bool allow_unstable) {
   using G = GaitParams;
   const auto gaitKey = [](const char* key) { return fields::join(kGaitSection, key); };
@@ -212,6 +220,11 @@ void validate(const RobotDescription& d, bool allow_unstable) {
     throw ParamError(fields::keyOf(&RobotParams::legs),
                      "four hips (the crab gait is a wave of four legs)", std::to_string(n));
   validateStance(d.robot);
+  if (!(d.controller.dt_s >= kMinWalkDt_s && d.controller.dt_s <= kMaxWalkDt_s))
+    throw ParamError(fields::join(kControllerSection, fields::keyOf(&ControllerParams::dt_s)),
+                     "a time step in [" + formatNumber(kMinWalkDt_s) + ", " +
+                         formatNumber(kMaxWalkDt_s) + "] s (10 kHz to 1 Hz)",
+                     formatNumber(d.controller.dt_s));
   ControllerParams controller = d.controller;
   controller.duration_s = std::max(controller.duration_s, controller.dt_s);  // not used
   validate(controller);

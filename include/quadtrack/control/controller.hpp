@@ -39,11 +39,6 @@ struct DampingParams {
   }
 };
 
-/// The control steps a controller can run [s]: 10 kHz (a joint servo loop;
-/// 1e-9 s ran past a minute on a short walk) to 1 Hz.
-constexpr double kMinDt_s = 1e-4;
-constexpr double kMaxDt_s = 1.0;
-
 struct ControllerParams {
   Eigen::Matrix3d K = 5.0 * Eigen::Matrix3d::Identity();  // SPD gain [1/s]
   double dt_s = 1e-3;          // integration step [s]
@@ -60,8 +55,8 @@ struct ControllerParams {
     using P = ControllerParams;
     a(field("K", &P::K).unit("1/s")
           .doc("gain: 3 numbers (its diagonal) or a 3x3 symmetric positive definite matrix"));
-    a(field("dt", &P::dt_s).unit("s").in(kMinDt_s, kMaxDt_s).noun("a time step")
-          .doc("integration step"));
+    a(field("dt", &P::dt_s).unit("s").positive()
+          .doc("integration step (a walking robot's: in [0.0001, 1])"));
     a(field("duration", &P::duration_s).unit("s").positive()
           .doc("simulated time of one step (>= dt, at most 1e6 steps; the leg file only)"));
     a(field("integrator", &P::integrator).optional().doc("rk4 or euler"));

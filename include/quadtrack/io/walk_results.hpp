@@ -12,8 +12,8 @@ namespace quadtrack::io {
 /// {"reached", "stable", "steps", "cycles", "duration", "final_distance",
 ///  "min_stability_margin", "min_margin_time", "first_unstable": {"t", "leg",
 ///  "margin"} | null, "max_tracking_error", "max_joint_speed",
-///  "joint_limit_hits", "body_path_length", "gait": the robot
-///  file's gait section, its order filled in} (SI units; "leg" a hip name, null
+///  "joint_limit_hits", "body_path_length", "gait": {"order", "duty_factor",
+///  "cycle_time", "swing_height", "sway"}} (SI units; "leg" a hip name, null
 /// with four feet down).
 nlohmann::json walkJson(const RobotDescription& robot, const WalkResult& walk);
 
