@@ -178,6 +178,8 @@ WalkAddition physicsWalk(const WalkOpts& w, const app::WalkInputs& in, const app
 }  // namespace
 
 void registerPhysicsCommands(Registry& registry) {
+  describeSection(registry, "robot", io::kPhysicsSection,
+                  fields::describeTree<physics::PhysicsParams>());
   registerExportMjcf(registry);
   auto w = std::make_shared<WalkOpts>();
   CLI::App* walk = registry.app.get_subcommand("walk");

@@ -58,12 +58,15 @@ nlohmann::json walkJson(const RobotDescription& robot, const WalkResult& w) {
                            : nlohmann::json("the schedule leaves the reach envelope: not checked")}};
   j["joint_limit_hits"] = w.joint_limit_hits;
   j["body_path_length"] = w.body_path_length_m;
-  const GaitParams& g = w.schedule.gait;
-  j["gait"] = {{"order", g.order},
-               {"duty_factor", g.duty_factor},
-               {"cycle_time", g.cycle_time_s},
-               {"swing_height", g.swing_height_m},
-               {"sway", g.sway}};
+  // The gait as walked (its order filled in when auto): the fields the walk's
+  // JSON has always had, named by their descriptions.
+  using G = GaitParams;
+  const G& g = w.schedule.gait;
+  j["gait"] = {{fields::keyOf(&G::order), g.order},
+               {fields::keyOf(&G::duty_factor), g.duty_factor},
+               {fields::keyOf(&G::cycle_time_s), g.cycle_time_s},
+               {fields::keyOf(&G::swing_height_m), g.swing_height_m},
+               {fields::keyOf(&G::sway), g.sway}};
   return j;
 }
 

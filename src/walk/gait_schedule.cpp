@@ -7,6 +7,7 @@
 
 #include "quadtrack/common/param_error.hpp"
 #include "quadtrack/leg/step_reach.hpp"
+#include "quadtrack/plan/planner.hpp"
 #include "quadtrack/walk/stability.hpp"
 #include "quadtrack/walk/swing.hpp"
 #include "quadtrack/walk/walk.hpp"
@@ -203,55 +204,66 @@ GaitSchedule planWithOrder(const RobotDescription& d, const WalkPlan& plan,
 
 }  // namespace
 
+namespace {
+// The control steps a walking robot's controller can run [s]: 10 kHz (a joint
+// servo loop; 1e-9 s ran past a minute on a short walk) to 1 Hz. The leg
+// file's controller has no such bounds: the verifier searches dt beyond them.
+constexpr double kMinWalkDt_s = 1e-4;
+constexpr double kMaxWalkDt_s = 1.0;
+}  // namespace
+
 void validate(const RobotDescription& d, bool allow_unstable) {
+  using G = GaitParams;
+  const auto gaitKey = [](const char* key) { return fields::join(kGaitSection, key); };
   const int n = static_cast<int>(d.robot.legs.size());
   if (n != kWalkLegs)
-    throw ParamError("hips", "four hips (the crab gait is a wave of four legs)",
-                     std::to_string(n));
+    throw ParamError(fields::keyOf(&RobotParams::legs),
+                     "four hips (the crab gait is a wave of four legs)", std::to_string(n));
   validateStance(d.robot);
+  if (!(d.controller.dt_s >= kMinWalkDt_s && d.controller.dt_s <= kMaxWalkDt_s))
+    throw ParamError(fields::join(kControllerSection, fields::keyOf(&ControllerParams::dt_s)),
+                     "a time step in [" + formatNumber(kMinWalkDt_s) + ", " +
+                         formatNumber(kMaxWalkDt_s) + "] s (10 kHz to 1 Hz)",
+                     formatNumber(d.controller.dt_s));
   ControllerParams controller = d.controller;
   controller.duration_s = std::max(controller.duration_s, controller.dt_s);  // not used
   validate(controller);
   if (std::isfinite(d.controller.max_joint_speed_rad_s) &&
       d.controller.max_joint_speed_rad_s != walkController(d).max_joint_speed_rad_s)
-    throw ParamError("controller.max_joint_speed",
+    throw ParamError(fields::join(kControllerSection,
+                                  fields::keyOf(&ControllerParams::max_joint_speed_rad_s)),
                      "no rate limit of its own in a walking robot (the servos' max_speed, "
                      "servos.max_speed, is the controller's: one number)",
                      formatNumber(d.controller.max_joint_speed_rad_s) + " rad/s");
 
   const GaitParams& g = d.gait;
+  fields::validate(g, kGaitSection);
   if (!g.order.empty()) {
+    const std::string order = gaitKey(fields::keyOf(&G::order));
     std::set<std::string> seen;
     std::string names;
     for (const RobotLeg& leg : d.robot.legs) names += (names.empty() ? "" : ", ") + leg.name;
     if (g.order.size() != kWalkLegs)
-      throw ParamError("gait.order", "'auto' or the four hip names (" + names + ") in swing order",
+      throw ParamError(order, "'auto' or the four hip names (" + names + ") in swing order",
                        std::to_string(g.order.size()) + " names");
     for (const std::string& name : g.order) {
       const bool known = std::any_of(d.robot.legs.begin(), d.robot.legs.end(),
                                      [&](const RobotLeg& leg) { return leg.name == name; });
-      if (!known)
-        throw ParamError("gait.order", "hip names (" + names + ")", "'" + name + "'");
-      if (!seen.insert(name).second)
-        throw ParamError("gait.order", "each hip once", "'" + name + "' twice");
+      if (!known) throw ParamError(order, "hip names (" + names + ")", "'" + name + "'");
+      if (!seen.insert(name).second) throw ParamError(order, "each hip once", "'" + name + "' twice");
     }
   }
   const double duty = g.duty_factor;
-  if (!(duty > 0.0 && duty < 1.0))
-    throw ParamError("gait.duty_factor", "a fraction in (0, 1)", formatNumber(duty));
   if (duty < kMinDuty && !allow_unstable)
-    throw ParamError("gait.duty_factor",
+    throw ParamError(gaitKey(fields::keyOf(&G::duty_factor)),
                      "a duty factor >= 0.75 (below it two feet are in the air at once: a "
                      "statically unstable crab gait; --allow-unstable walks it for analysis)",
                      formatNumber(duty));
   if (g.sway && duty <= kMinDuty)
-    throw ParamError("gait.sway",
+    throw ParamError(gaitKey(fields::keyOf(&G::sway)),
                      "sway: false with a duty factor <= 0.75 (sway shifts the body while all four "
                      "feet are down, and then they never are)",
                      "sway: true with duty_factor " + formatNumber(duty));
-  requirePositive("gait.swing_height", g.swing_height_m);
-  requirePositive("gait.cycle_time", g.cycle_time_s);
-  requireNonNegative("gait.min_margin", g.min_margin_m);
   for (const RobotLeg& leg : d.robot.legs) {
     const Eigen::Vector3d apex_B = homeFootInBody(leg) + Eigen::Vector3d(0.0, 0.0, g.swing_height_m);
     if (!reachableOnHomeBranch(leg.leg, bodyToHip(leg, apex_B))) {
@@ -260,7 +272,7 @@ void validate(const RobotDescription& d, bool allow_unstable) {
              reachableOnHomeBranch(leg.leg, bodyToHip(leg, homeFootInBody(leg) +
                                                                 Eigen::Vector3d(0, 0, h + 1e-4))))
         h += 1e-4;
-      throw ParamError("gait.swing_height",
+      throw ParamError(gaitKey(fields::keyOf(&G::swing_height_m)),
                        "a swing apex every leg reaches above its home foot (" + leg.name +
                            " reaches " + formatNumber(h) + " m)",
                        formatNumber(g.swing_height_m) + " m");
@@ -275,7 +287,9 @@ GaitSchedule planGait(const RobotDescription& d, const WalkPlan& plan, bool allo
     if (!st.start_W.allFinite() || !st.end_W.allFinite() || !std::isfinite(st.r_m))
       throw ParamError("steps[" + std::to_string(k) + "]", "finite coordinates", "NaN or inf");
   }
-  requireNonNegative("goal_tolerance", plan.goal_tolerance_m);
+  if (!(plan.goal_tolerance_m >= 0.0 && std::isfinite(plan.goal_tolerance_m)))
+    requireNonNegative(fields::join(kPlannerSection, fields::keyOf(&PlannerParams::goal_tolerance_m)),
+                       plan.goal_tolerance_m);
   for (int k = 0; k < 2; ++k) requireFinite("goal", plan.goal_W(k));
   if (!d.gait.order.empty()) return planWithOrder(d, plan, resolveOrder(d));
   double beta = 0.0, r = 0.0;

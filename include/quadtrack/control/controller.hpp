@@ -55,7 +55,8 @@ struct ControllerParams {
     using P = ControllerParams;
     a(field("K", &P::K).unit("1/s")
           .doc("gain: 3 numbers (its diagonal) or a 3x3 symmetric positive definite matrix"));
-    a(field("dt", &P::dt_s).unit("s").positive().doc("integration step"));
+    a(field("dt", &P::dt_s).unit("s").positive()
+          .doc("integration step (a walking robot's: in [0.0001, 1])"));
     a(field("duration", &P::duration_s).unit("s").positive()
           .doc("simulated time of one step (>= dt, at most 1e6 steps; the leg file only)"));
     a(field("integrator", &P::integrator).optional().doc("rk4 or euler"));

@@ -2,6 +2,7 @@
 // Scenario and leg YAML files (README "File formats"), SI units. Unknown or
 // missing keys, wrong counts, NaN/inf and out-of-domain values are InputErrors.
 
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -42,6 +43,30 @@ struct PlannerConfig {
   }
 };
 
+/// The robot file's sections that other layers read (quadtrack::physics'
+/// PhysicsParams, quadtrack::net's LinkParams): their keys' prefix.
+inline constexpr const char kPhysicsSection[] = "physics";
+inline constexpr const char kLinkSection[] = "link";
+
+/// The robot file (docs/commands/walk.md#the-robot-file): a leg shared by the
+/// hips that have none of their own, the robot, its gait and controller, and
+/// the sections of physics and net.
+struct RobotFile {
+  std::optional<LegParams> leg;
+  RobotDescription description;
+
+  template <typename Archive>
+  static void Describe(Archive& a) {
+    a(fields::field(kLegSection, &RobotFile::leg).optional()
+          .doc("shared by every hip without a leg of its own"));
+    a(fields::flatten(&RobotFile::description));
+    a(fields::external(kPhysicsSection,
+                       "walk --physics mujoco and export mjcf (docs/commands/physics.md)"));
+    a(fields::external(kLinkSection, "serve and sim: how the robot and the server talk "
+                                     "(docs/commands/serve.md#robot-file)"));
+  }
+};
+
 Scenario loadScenario(const std::string& path);
 
 /// The scenario files a path names: a file itself, or every *.yaml / *.yml of
@@ -75,5 +100,8 @@ PlannerConfig parsePlannerConfig(const std::string& yaml_text, const std::string
 std::string toYaml(const Scenario& scenario);
 std::string toYaml(const LegConfig& config);
 std::string toYaml(const PlannerConfig& config);
+/// The robot file of a walking robot: every hip with its own leg, and body,
+/// servos, gait and controller (no physics or link section: their layers write those).
+std::string toYaml(const RobotDescription& description);
 
 }  // namespace quadtrack::io
