@@ -74,7 +74,7 @@ TEST_CASE("a walk longer than --max-duration is refused before a step is walked"
                                 "alpha: 0.01, epsilon: 1.0e-3, max_iterations: 200000, "
                                 "goal_tolerance: 0.01, max_step: 0.5}\nsteps: {r: 0.02}\n");
   checkBadInput(cli({"walk", "--scenario", far, "--no-figures", "--out", (dir / "W").string()}),
-                "key '--max-duration': expected a walk of at most 600 s of simulated time, found a "
+                "key '--max-duration': expected a walk of at most 7200 s of simulated time, found a "
                 "plan of ");
   CHECK_FALSE(fs::exists(dir / "W"));
   const std::string short_walk = kExamples + "/short_walk.yaml";

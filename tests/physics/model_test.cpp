@@ -185,9 +185,11 @@ TEST_CASE("hip names are data in the MJCF: markup is escaped, a control characte
                        ParamError);
 }
 
-TEST_CASE("a diverging simulation ends with an error, and MuJoCo's warnings never reach stdout") {
+TEST_CASE("a mass MuJoCo would diverge on is refused before the model is built, and nothing reaches stdout") {
   PhysicsRobot robot = test::paperPhysicsRobot();
-  robot.body.mass_kg = 1e308;  // a range the robot file refuses; here the engine's own guard
+  // Once MuJoCo's "Nan, Inf or huge value in QACC" flood (docs/formats.md,
+  // Limits); the body's range (its field description) now refuses it first.
+  robot.body.mass_kg = 1e308;
   // stdout to a file for the while (MuJoCo printed its warnings there).
   std::fflush(stdout);
   const std::string captured =
@@ -201,7 +203,7 @@ TEST_CASE("a diverging simulation ends with an error, and MuJoCo's warnings neve
   try {
     Simulation sim(robot);
     sim.advanceTo(0.05);
-  } catch (const std::runtime_error& e) {
+  } catch (const std::exception& e) {
     threw = true;
     what = e.what();
   }
@@ -213,6 +215,6 @@ TEST_CASE("a diverging simulation ends with an error, and MuJoCo's warnings neve
   const std::string printed((std::istreambuf_iterator<char>(in)), {});
   std::remove(captured.c_str());
   CHECK(threw);
-  CHECK_MESSAGE(what.find("MuJoCo: the simulation diverged") != std::string::npos, what);
+  CHECK_MESSAGE(what.find("mass") != std::string::npos, what);
   CHECK_MESSAGE(printed.empty(), printed);
 }

@@ -267,10 +267,11 @@ struct WalkSample {
   int cycle = 0;
 };
 
-/// The default of WalkOptions::max_duration_s: 10 minutes of walking, 100
-/// times the paper's world (about 6 s) and more than any arena a ceiling
-/// camera sees needs.
-constexpr double kDefaultMaxWalkDuration_s = 600.0;
+/// The default of WalkOptions::max_duration_s: two hours of walking. The
+/// paper's world takes 1269 s with the default robot (576 crab steps at a
+/// 2.2 s cycle), so the default leaves it room and still stops a goal
+/// kilometres away before any step is walked.
+constexpr double kDefaultMaxWalkDuration_s = 7200.0;
 
 struct WalkOptions {
   bool feed_forward = true;        // pdot_d in eq. (18); false: qdot = J^+ K e
