@@ -284,8 +284,12 @@ void addLitRenderOptions(CLI::App* cmd, LitRenderOpts& o) {
       cmd->add_option("--supersample", o.supersample,
                       "mujoco: MuJoCo pixels per camera pixel (per side)")
           ->capture_default_str(),
-      cmd->add_flag("--no-shadows", o.no_shadows, "mujoco: the lamp casts no shadows"),
-      cmd->add_option("--truth", o.truth, "mujoco: write the ground truth JSON")};
+      cmd->add_flag("--no-shadows", o.no_shadows, "mujoco: the lamp casts no shadows")};
+#ifdef QUADTRACK_WITH_LOOP
+  // An output flag exists only where its output is declared (outputs.md): a
+  // build without MuJoCo has no truth file to write.
+  o.mujoco_only.push_back(cmd->add_option("--truth", o.truth, "mujoco: write the ground truth JSON"));
+#endif
 }
 
 // Refuses the other engine's options: they would be silently ignored.
