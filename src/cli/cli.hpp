@@ -145,6 +145,11 @@ CLI::Option* addOutput(Registry& registry, CLI::App* cmd, const std::string& fla
 /// One more quick run of an output already added (a variant such as --physics).
 void declareOutput(Registry& registry, CLI::App* cmd, const std::string& flag,
                    OutputFlag declared);
+/// Declares the `--checkpoint` journal of a tuning job from its `--out` file
+/// output `out`: the same quick run writing the journal instead. A journal is
+/// resumed, not replaced (outputs.md), so it gets the matrix but no kill test
+/// of its own; tests/cli/kill_test.cpp kills and resumes it.
+void declareCheckpoint(Registry& registry, CLI::App* cmd, OutputFlag out);
 
 /// Every output flag of the commands this build registers.
 std::vector<OutputFlag> registeredOutputs();

@@ -150,12 +150,9 @@ void registerGaitTuneCommands(Registry& registry) {
     f.variant = {"--seed", "2"};
     f.kill_test = true;
     addOutput(registry, cmd, "--out", o->out, "Write the robot file with the tuned gait (needs --robot)", f);
-    f.kind = OutputKind::kJournal;
-    f.extension = ".ck";
-    f.example[f.example.size() - 2] = "--checkpoint";
-    f.kill_test = false;  // a journal: it is resumed, not replaced
-    addOutput(registry, cmd, "--checkpoint", o->checkpoint,
-              "Journal of evaluations: a killed job started again resumes from it", f);
+    cmd->add_option("--checkpoint", o->checkpoint,
+                    "Journal of evaluations: a killed job started again resumes from it");
+    declareCheckpoint(registry, cmd, f);
   }
   cmd->add_flag("--json", o->json, "Print one JSON object on stdout");
   cmd->callback([&registry, o] {

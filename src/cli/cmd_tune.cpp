@@ -461,12 +461,7 @@ void registerTunePlanner(Registry& registry) {
     f.variant = {"--holdout", "0.5"};
     f.kill_test = true;
     addOutput(registry, cmd, "--out", o->out, "Write the tuned planner section (YAML)", f);
-    f.kind = OutputKind::kJournal;
-    f.extension = ".ck";
-    f.example.back() = "{out}";
-    f.example[f.example.size() - 2] = "--checkpoint";
-    f.kill_test = false;  // a journal: tests/cli/kill_test.cpp kills and resumes it
-    declareOutput(registry, cmd, "--checkpoint", f);
+    declareCheckpoint(registry, cmd, f);
   }
   cmd->add_flag("--json", o->json, "Print one JSON object on stdout");
   cmd->callback([&registry, o] {
@@ -564,11 +559,7 @@ void registerTuneController(Registry& registry) {
     f.variant = {"--form", "full"};
     f.kill_test = true;
     addOutput(registry, cmd, "--out", o->out, "Write the leg YAML with the tuned K and the speed limit", f);
-    f.kind = OutputKind::kJournal;
-    f.extension = ".ck";
-    f.example[f.example.size() - 2] = "--checkpoint";
-    f.kill_test = false;
-    declareOutput(registry, cmd, "--checkpoint", f);
+    declareCheckpoint(registry, cmd, f);
   }
   cmd->add_flag("--json", o->json, "Print one JSON object on stdout");
   cmd->callback([&registry, o] {

@@ -2,6 +2,7 @@
 // data the output contract test walks.
 
 #include <algorithm>
+#include <stdexcept>
 
 #include "src/cli/cli.hpp"
 
@@ -43,6 +44,17 @@ void declareOutput(Registry& registry, CLI::App* cmd, const std::string& flag,
   declared.command = commandPath(cmd);
   declared.flag = flag;
   registry.outputs.push_back(std::move(declared));
+}
+
+void declareCheckpoint(Registry& registry, CLI::App* cmd, OutputFlag out) {
+  const auto flag = std::find(out.example.begin(), out.example.end(), "--out");
+  if (flag == out.example.end() || flag + 1 == out.example.end() || flag[1] != "{out}")
+    throw std::logic_error(commandPath(cmd) + ": a checkpoint's quick run is its --out run");
+  *flag = "--checkpoint";
+  out.kind = OutputKind::kJournal;
+  out.extension = ".ck";
+  out.kill_test = false;
+  declareOutput(registry, cmd, "--checkpoint", std::move(out));
 }
 
 CLI::Option* addOutput(Registry& registry, CLI::App* cmd, const std::string& flag,

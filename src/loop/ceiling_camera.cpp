@@ -9,6 +9,7 @@
 #include <utility>
 
 #include "quadtrack/common/param_error.hpp"
+#include "quadtrack/vision/camera_window.hpp"
 #include "quadtrack/vision/detect.hpp"
 #include "quadtrack/vision/render.hpp"
 
@@ -20,25 +21,8 @@ double msSince(Clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
 }
 
-// Blur and anti-aliasing reach this far into a window's edge: a window is
-// rendered this much larger than the part pasted back.
-constexpr int kEdgePx = 4;
-
-// The camera seeing only the window (u0, v0, w, h) of the image.
-vision::CameraModel windowCamera(const vision::CameraModel& camera, const cv::Rect& window) {
-  vision::CameraModel c = camera;
-  c.width_px = window.width;
-  c.height_px = window.height;
-  Eigen::Matrix3d shift = Eigen::Matrix3d::Identity();
-  shift(0, 2) = -window.x;
-  shift(1, 2) = -window.y;
-  c.H_image_floor = shift * camera.H_image_floor;
-  if (c.lens) {
-    c.lens->K(0, 2) -= window.x;
-    c.lens->K(1, 2) -= window.y;
-  }
-  return c;
-}
+using vision::kWindowEdgePx;
+using vision::windowCamera;
 
 int roleIndex(const vision::Palette& palette, vision::Role role) {
   for (std::size_t i = 0; i < palette.classes.size(); ++i)
@@ -63,21 +47,8 @@ struct CeilingCamera::Impl {
   std::mt19937_64 rng;
   vision::DetectionWorkspace workspace;
 
-  // The window of the image around a floor disc (centre, radius), clipped.
   cv::Rect windowAround(const Eigen::Vector2d& c, double r) const {
-    double u0 = 1e18, v0 = 1e18, u1 = -1e18, v1 = -1e18;
-    for (int k = 0; k < 16; ++k) {
-      const double a = 2 * M_PI * k / 16;
-      const auto px = vision::floorToPixel(camera, c + r * Eigen::Vector2d(std::cos(a), std::sin(a)));
-      if (!px) continue;
-      u0 = std::min(u0, px->x()), v0 = std::min(v0, px->y());
-      u1 = std::max(u1, px->x()), v1 = std::max(v1, px->y());
-    }
-    if (u1 < u0) return cv::Rect();
-    const cv::Rect box(static_cast<int>(std::floor(u0)) - kEdgePx, static_cast<int>(std::floor(v0)) - kEdgePx,
-                       static_cast<int>(std::ceil(u1 - u0)) + 2 * kEdgePx + 1,
-                       static_cast<int>(std::ceil(v1 - v0)) + 2 * kEdgePx + 1);
-    return box & cv::Rect(0, 0, camera.width_px, camera.height_px);
+    return vision::windowAroundDisc(camera, c, r);
   }
 
   vision::RenderParams renderParams() const {
@@ -103,7 +74,7 @@ struct CeilingCamera::Impl {
   // Re-renders a window of frame with the whole scene.
   void renderWindow(const cv::Rect& window, const vision::Scene& scene) {
     if (window.area() == 0) return;
-    const cv::Rect grown = (window + cv::Size(2 * kEdgePx, 2 * kEdgePx)) - cv::Point(kEdgePx, kEdgePx);
+    const cv::Rect grown = (window + cv::Size(2 * kWindowEdgePx, 2 * kWindowEdgePx)) - cv::Point(kWindowEdgePx, kWindowEdgePx);
     const cv::Rect outer = grown & cv::Rect(0, 0, camera.width_px, camera.height_px);
     const cv::Mat part = vision::renderScene(windowCamera(camera, outer), scene, renderParams());
     part(window - outer.tl()).copyTo(frame(window));

@@ -6,47 +6,12 @@
 
 #include "quadtrack/common/param_error.hpp"
 #include "quadtrack/loop/segment.hpp"
+#include "quadtrack/vision/camera_window.hpp"
 #include "quadtrack/vision/detect.hpp"
 #include "quadtrack/vision/image_run.hpp"
 #include "quadtrack/vision/render.hpp"
 
 namespace quadtrack::net {
-namespace {
-
-constexpr int kEdgePx = 4;
-
-vision::CameraModel windowCamera(const vision::CameraModel& camera, const cv::Rect& window) {
-  vision::CameraModel c = camera;
-  c.width_px = window.width;
-  c.height_px = window.height;
-  Eigen::Matrix3d shift = Eigen::Matrix3d::Identity();
-  shift(0, 2) = -window.x;
-  shift(1, 2) = -window.y;
-  c.H_image_floor = shift * camera.H_image_floor;
-  if (c.lens) {
-    c.lens->K(0, 2) -= window.x;
-    c.lens->K(1, 2) -= window.y;
-  }
-  return c;
-}
-
-cv::Rect windowAround(const vision::CameraModel& camera, const Eigen::Vector2d& c, double r) {
-  double u0 = 1e18, v0 = 1e18, u1 = -1e18, v1 = -1e18;
-  for (int k = 0; k < 16; ++k) {
-    const double a = 2 * M_PI * k / 16;
-    const auto px = vision::floorToPixel(camera, c + r * Eigen::Vector2d(std::cos(a), std::sin(a)));
-    if (!px) continue;
-    u0 = std::min(u0, px->x()), v0 = std::min(v0, px->y());
-    u1 = std::max(u1, px->x()), v1 = std::max(v1, px->y());
-  }
-  if (u1 < u0) return cv::Rect();
-  const cv::Rect box(static_cast<int>(std::floor(u0)) - kEdgePx, static_cast<int>(std::floor(v0)) - kEdgePx,
-                     static_cast<int>(std::ceil(u1 - u0)) + 2 * kEdgePx + 1,
-                     static_cast<int>(std::ceil(v1 - v0)) + 2 * kEdgePx + 1);
-  return box & cv::Rect(0, 0, camera.width_px, camera.height_px);
-}
-
-}  // namespace
 
 const char* stopReasonName(StopReason r) {
   switch (r) {
@@ -72,10 +37,10 @@ RobotFix findRobot(const cv::Mat& bgr, const vision::CameraModel& camera, const 
   const vision::Scene marker = vision::robotMarkerScene(prediction_W, prediction_heading_rad, palette, marker_radius_m);
   cv::Rect window;
   for (const vision::SceneDisc& d : marker.discs)
-    window |= windowAround(camera, d.center_W, d.radius_m + search_radius_m);
-  for (const vision::SceneAruco& a : marker.arucos) window |= windowAround(camera, a.center_W, a.side_m + search_radius_m);
+    window |= vision::windowAroundDisc(camera, d.center_W, d.radius_m + search_radius_m);
+  for (const vision::SceneAruco& a : marker.arucos) window |= vision::windowAroundDisc(camera, a.center_W, a.side_m + search_radius_m);
   if (window.width < 8 || window.height < 8) return out;
-  const vision::CameraModel cam = windowCamera(camera, window);
+  const vision::CameraModel cam = vision::windowCamera(camera, window);
   const vision::DetectionResult found = vision::detectObjects(bgr(window).clone(), palette, &cam);
   const bool heading_marker = palette.robot_marker.kind == vision::MarkerKind::kAruco ||
                               std::any_of(palette.classes.begin(), palette.classes.end(),

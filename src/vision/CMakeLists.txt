@@ -4,6 +4,7 @@
 
 quadtrack_library(vision SOURCES
   camera.cpp
+  camera_window.cpp
   palette.cpp
   vision_config.cpp
   image_io.cpp

@@ -303,17 +303,22 @@ GaitSchedule planGait(const RobotDescription& d, const WalkPlan& plan, bool allo
   return s;
 }
 
+WalkPlan straightWalkPlan(int steps, double r_m, double beta_rad) {
+  WalkPlan plan;
+  Eigen::Vector2d p = Eigen::Vector2d::Zero();
+  for (int k = 0; k < steps; ++k) {
+    const Eigen::Vector2d q = p + stepDisplacement(r_m, beta_rad);
+    plan.steps.push_back(CrabStep{r_m, beta_rad, p, q});
+    p = q;
+  }
+  plan.goal_W = p;
+  return plan;
+}
+
 std::array<int, kWalkLegs> chooseLegOrder(const RobotDescription& d, double beta_rad, double r_m) {
   requireFinite("beta", beta_rad);
   requirePositive("steps.r", r_m);
-  WalkPlan trial;
-  Eigen::Vector2d p = Eigen::Vector2d::Zero();
-  for (int k = 0; k < kOrderTrialCycles; ++k) {
-    const Eigen::Vector2d q = p + stepDisplacement(r_m, beta_rad);
-    trial.steps.push_back(CrabStep{r_m, beta_rad, p, q});
-    p = q;
-  }
-  trial.goal_W = p;
+  const WalkPlan trial = straightWalkPlan(kOrderTrialCycles, r_m, beta_rad);
   std::array<int, kWalkLegs> best{0, 1, 2, 3};
   double best_margin = -std::numeric_limits<double>::infinity();
   double best_travel = std::numeric_limits<double>::infinity();

@@ -8,7 +8,6 @@
 #include "quadtrack/common/param_error.hpp"
 #include "quadtrack/walk/default_robot.hpp"
 #include "quadtrack/walk/servo.hpp"
-#include "support/walk_plans.hpp"
 
 using namespace quadtrack;
 
@@ -17,7 +16,6 @@ namespace {
 constexpr double kForceTol_N = 1e-9;
 constexpr double kScaleTol = 1e-6;  // relative: the sampling grid moves with T
 
-using test::straightPlan;
 
 // The default robot at another cycle time.
 RobotDescription robotAt(double cycle_time_s) {
@@ -53,7 +51,7 @@ TEST_CASE("stance forces hold the weight with no moment about the CoM: W/4 on a 
 }
 
 TEST_CASE("planned joint speeds scale as 1/T, torques not at all, and the shortest cycle time is T times the ratio") {
-  const WalkPlan plan = straightPlan(6, 0.02, 0.7);
+  const WalkPlan plan = straightWalkPlan(6, 0.02, 0.7);
   const RobotDescription a = robotAt(2.0), b = robotAt(4.0);
   const ServoDemand da = servoDemand(a, planGait(a, plan), interval(2.0));
   const ServoDemand db = servoDemand(b, planGait(b, plan), interval(4.0));
@@ -71,7 +69,7 @@ TEST_CASE("planned joint speeds scale as 1/T, torques not at all, and the shorte
 }
 
 TEST_CASE("a gait faster than the servos is refused naming gait.cycle_time and the shortest one that fits") {
-  const WalkPlan plan = straightPlan(6, 0.02, 0.7);
+  const WalkPlan plan = straightWalkPlan(6, 0.02, 0.7);
   const RobotDescription fast = robotAt(0.5);
   const WalkResult refused = simulateWalk(fast, plan);
   REQUIRE(refused.status == WalkStatus::kBeyondServos);
@@ -92,7 +90,7 @@ TEST_CASE("a gait faster than the servos is refused naming gait.cycle_time and t
 TEST_CASE("servos too weak for the body are refused naming servos.max_torque") {
   RobotDescription d = robotAt(4.0);
   d.robot.servos.max_torque_N_m = Eigen::Vector3d::Constant(0.05);
-  const WalkResult w = simulateWalk(d, straightPlan(3, 0.02, 0.0));
+  const WalkResult w = simulateWalk(d, straightWalkPlan(3, 0.02, 0.0));
   REQUIRE(w.beyond_servos);
   CHECK(w.beyond_servos->key == "servos.max_torque");
 }
@@ -101,7 +99,7 @@ TEST_CASE("the controller's rate limit is the servos' max_speed: one number") {
   RobotDescription d = defaultRobot();
   d.robot.servos.max_speed_rad_s = Eigen::Vector3d(7.0, 5.0, 6.0);
   CHECK(walkController(d).max_joint_speed_rad_s == 5.0);
-  const GaitSchedule s = planGait(robotAt(4.0), straightPlan(2, 0.02, 0.0));
+  const GaitSchedule s = planGait(robotAt(4.0), straightWalkPlan(2, 0.02, 0.0));
   const Walker walker(d, s);
   CHECK(walker.description().controller.max_joint_speed_rad_s == 5.0);
   d.controller.max_joint_speed_rad_s = 3.0;

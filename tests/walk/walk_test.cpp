@@ -7,7 +7,6 @@
 #include "quadtrack/plan/planner.hpp"
 #include "quadtrack/walk/default_robot.hpp"
 #include "quadtrack/walk/stability.hpp"
-#include "support/walk_plans.hpp"
 
 using namespace quadtrack;
 
@@ -23,7 +22,6 @@ WalkPlan paperPlan() {
   return WalkPlan{discretizePath(p.path_W, s.step_r_m), s.goal_W, s.planner.goal_tolerance_m};
 }
 
-using test::straightPlan;
 
 const WalkResult& paperWalk() {
   static const WalkResult walk = simulateWalk(defaultRobot(), paperPlan());
@@ -105,7 +103,7 @@ TEST_CASE("sway raises the minimum margin") {
   RobotDescription d = defaultRobot();
   d.gait.order = {"front_left", "rear_right", "front_right", "rear_left"};
   d.gait.cycle_time_s = 3.0;  // this order's sway is faster than the default's: within the servos
-  const WalkPlan plan = straightPlan(8, 0.02, M_PI / 4);
+  const WalkPlan plan = straightWalkPlan(8, 0.02, M_PI / 4);
   const WalkResult sway = simulateWalk(d, plan);
   d.gait.sway = false;
   const WalkResult no_sway = simulateWalk(d, plan);
@@ -123,7 +121,7 @@ TEST_CASE("a duty factor of 0.5 walks only when allowed, and reports a negative 
   RobotDescription d = defaultRobot();
   d.gait.duty_factor = 0.5;
   d.gait.sway = false;
-  const WalkPlan plan = straightPlan(4, 0.02, 0.0);
+  const WalkPlan plan = straightWalkPlan(4, 0.02, 0.0);
   CHECK_THROWS_WITH_AS(simulateWalk(d, plan),
                        doctest::Contains("key 'gait.duty_factor': expected a duty factor >= 0.75"),
                        ParamError);
@@ -139,7 +137,7 @@ TEST_CASE("a duty factor of 0.5 walks only when allowed, and reports a negative 
 TEST_CASE("a crab step beyond a leg's reach is a result naming leg, direction, r and r_max") {
   // 20 cm crab steps: the stance feet sweep beyond the leg's envelope (r_max
   // is 6.2 cm towards the hip).
-  const WalkResult w = simulateWalk(defaultRobot(), straightPlan(3, 0.20, 0.3));
+  const WalkResult w = simulateWalk(defaultRobot(), straightWalkPlan(3, 0.20, 0.3));
   REQUIRE(w.status == WalkStatus::kBeyondReach);
   REQUIRE(w.beyond_reach);
   const ReachViolation& v = *w.beyond_reach;
@@ -152,7 +150,7 @@ TEST_CASE("a crab step beyond a leg's reach is a result naming leg, direction, r
 
 TEST_CASE("the Walker steps one sample at a time to the same walk, and command() is eq. (18)") {
   const RobotDescription d = defaultRobot();
-  const WalkPlan plan = straightPlan(3, 0.02, 1.0);
+  const WalkPlan plan = straightWalkPlan(3, 0.02, 1.0);
   WalkOptions options;
   options.record_interval_s = 1e-3;
   const WalkResult w = simulateWalk(d, plan, options);
@@ -185,7 +183,7 @@ TEST_CASE("auto order picks, for the walking direction, the order with the large
   const std::array<int, kWalkLegs> order = chooseLegOrder(d, 0.0, 0.02);
   double best = -1.0;
   std::array<int, 3> rest{1, 2, 3};
-  const WalkPlan plan = straightPlan(kOrderTrialCycles, 0.02, 0.0);
+  const WalkPlan plan = straightWalkPlan(kOrderTrialCycles, 0.02, 0.0);
   double chosen = 0.0;
   do {
     d.gait.order.clear();

@@ -138,6 +138,10 @@ struct WalkPlan {
   double goal_tolerance_m = 0.02;  // `reached` when the CoM ends this close [m]
 };
 
+/// `steps` crab steps of `r_m` in direction `beta_rad` (eq. 11) from the
+/// origin, the goal at the last one: the trial walk of chooseLegOrder.
+WalkPlan straightWalkPlan(int steps, double r_m, double beta_rad);
+
 /// One foothold of one leg.
 struct Foothold {
   int leg = 0;
