@@ -12,7 +12,10 @@ namespace {
 
 constexpr double kHuberK = 1.345;    // 95 % efficiency at the normal distribution
 constexpr double kTukeyC = 4.685;    // likewise, for the biweight
-constexpr double kConverged = 1e-7;  // step, relative to max(1, radius)
+// Converged when a step is below this share of the scale floor (min_scale:
+// 0.05 px, or its size on the floor): 2.5e-5 px, far below what any output
+// shows, where a tolerance relative to the radius took 2-3 more steps.
+constexpr double kConverged = 5e-4;
 
 constexpr int kSectors = 8;           // of the restarts, around the circle
 constexpr double kRestartRms = 10.0;  // restarts when the rms exceeds this many min_scale
@@ -96,6 +99,20 @@ CircleFit solveKasa(const KasaSums& s, const Frame& frame, double* rms_algebraic
 
 Eigen::Vector3d asVector(const CircleFit& f) { return {f.center.x(), f.center.y(), f.radius}; }
 
+// Scratch of one thread's fits, reused so that a fit allocates nothing.
+struct FitScratch {
+  std::vector<double> r, abs;
+  std::vector<Eigen::Vector3d> gradient;
+};
+
+FitScratch& fitScratch(std::size_t n) {
+  thread_local FitScratch s;
+  s.r.resize(n);
+  s.abs.resize(n);
+  s.gradient.resize(n);
+  return s;
+}
+
 // Robust Gauss-Newton on (x, y, r) from `x`: Huber (convex, so it cannot be
 // lured by the outliers) with the scale re-estimated as the model moves, then
 // Tukey at the final Huber scale, which rejects the outliers outright.
@@ -106,15 +123,16 @@ Eigen::Vector3d asVector(const CircleFit& f) { return {f.center.x(), f.center.y(
 template <class Residuals>
 CircleFit robustFit(Eigen::Vector3d x, std::size_t n, const Residuals& residuals, int huber_iterations,
                     const CircleFitParams& params) {
-  std::vector<double> r(n), scratch;
-  std::vector<Eigen::Vector3d> gradient(n);
-  residuals(x, &r, &gradient);
+  FitScratch& s = fitScratch(n);
+  std::vector<double>& r = s.r;
+  residuals(x, &r, &s.gradient);
   // One weighted Gauss-Newton step; false when it cannot be taken or has converged.
+  // The normal equations are symmetric: six sums.
   const auto step = [&](bool huber, double scale) {
-    Eigen::Matrix3d JtWJ = Eigen::Matrix3d::Zero();
-    Eigen::Vector3d JtWr = Eigen::Vector3d::Zero();
+    double a00 = 0, a01 = 0, a02 = 0, a11 = 0, a12 = 0, a22 = 0, b0 = 0, b1 = 0, b2 = 0;
+    const double inv_scale = 1.0 / scale;
     for (std::size_t i = 0; i < n; ++i) {
-      const double a = std::abs(r[i]) / scale;
+      const double a = std::abs(r[i]) * inv_scale;
       double w;
       if (huber) {
         w = a <= kHuberK ? 1.0 : kHuberK / a;
@@ -123,27 +141,37 @@ CircleFit robustFit(Eigen::Vector3d x, std::size_t n, const Residuals& residuals
         w = t < 1.0 ? (1.0 - t * t) * (1.0 - t * t) : 0.0;
       }
       if (w == 0.0) continue;
-      const Eigen::Vector3d& g = gradient[i];
-      JtWJ.noalias() += w * g * g.transpose();
-      JtWr += w * r[i] * g;
+      const Eigen::Vector3d& g = s.gradient[i];
+      const double wg0 = w * g.x(), wg1 = w * g.y(), wg2 = w * g.z();
+      a00 += wg0 * g.x();
+      a01 += wg0 * g.y();
+      a02 += wg0 * g.z();
+      a11 += wg1 * g.y();
+      a12 += wg1 * g.z();
+      a22 += wg2 * g.z();
+      b0 += wg0 * r[i];
+      b1 += wg1 * r[i];
+      b2 += wg2 * r[i];
     }
+    Eigen::Matrix3d JtWJ;
+    JtWJ << a00, a01, a02, a01, a11, a12, a02, a12, a22;
     const Eigen::LDLT<Eigen::Matrix3d> ldlt(JtWJ);
     if (ldlt.info() != Eigen::Success || !ldlt.isPositive()) return false;
-    const Eigen::Vector3d dx = ldlt.solve(-JtWr);
+    const Eigen::Vector3d dx = ldlt.solve(-Eigen::Vector3d(b0, b1, b2));
     if (!dx.allFinite()) return false;
     x += dx;
-    residuals(x, &r, &gradient);
-    return dx.norm() >= kConverged * std::max(1.0, x.z());
+    residuals(x, &r, &s.gradient);
+    return dx.norm() >= kConverged * params.min_scale;
   };
   for (int it = 0; it < huber_iterations; ++it) {
-    if (!step(true, robustScale(r, params.min_scale, &scratch))) break;
+    if (!step(true, robustScale(r, params.min_scale, &s.abs))) break;
   }
-  const double tukey_scale = robustScale(r, params.min_scale, &scratch);
+  const double tukey_scale = robustScale(r, params.min_scale, &s.abs);
   for (int it = 0; it < params.tukey_iterations; ++it) {
     if (!step(false, tukey_scale)) break;
   }
   CircleFit fit;
-  const double scale = robustScale(r, params.min_scale, &scratch);
+  const double scale = robustScale(r, params.min_scale, &s.abs);
   double sum = 0.0;
   int inliers = 0;
   for (std::size_t i = 0; i < n; ++i) {
