@@ -253,6 +253,19 @@ struct SharedPoint {
   bool adjacent;          // the other's pixel is the neighbour (else across a seam)
 };
 
+// A pixel of the ROI that the object's class would claim but for being too
+// dark: its hue and saturation in the class's ranges, its value below.
+struct DarkLimb {
+  const cv::Mat& hsv;
+  ClassBits class_bit;
+  const ClassTables& tables;
+  bool dark(int y, int x) const {
+    const cv::Vec3b& c = hsv.at<cv::Vec3b>(y, x);
+    return (tables.hue[c[0]] & tables.saturation[c[1]] & class_bit) && c[2] < value_min;
+  }
+  int value_min;
+};
+
 // A seam between two objects (their blended rim, of no class) is left out of
 // both (withoutThinNoClass: up to 4 px wide); an outline step onto it still
 // faces the object this close beyond it.
@@ -260,7 +273,7 @@ constexpr int kSeamPx = 4;
 
 std::vector<Eigen::Vector2d> floorFacingEdges(const Image& im, const cv::Mat& part,
                                               const cv::Mat* siblings, const cv::Mat* owners,
-                                              cv::Point origin, bool* partial,
+                                              const DarkLimb* limb, cv::Point origin, bool* partial,
                                               std::vector<SharedPoint>* shared, int* facing) {
   static constexpr int kDx[4] = {1, -1, 0, 0};
   static constexpr int kDy[4] = {0, 0, 1, -1};
@@ -294,17 +307,33 @@ std::vector<Eigen::Vector2d> floorFacingEdges(const Image& im, const cv::Mat& pa
         }
         // Across a seam: the step is still an edge for the fit (as it was), and
         // tells which of the two lies on top.
+        bool seam = false;
         for (int k = 2; owners && k <= kSeamPx + 1; ++k) {
           const int sx = x + k * kDx[d], sy = y + k * kDy[d];
           if (sx < 0 || sy < 0 || sx >= part.cols || sy >= part.rows || part.at<std::uint8_t>(sy, sx)) break;
           if (const int other = owners->at<std::uint16_t>(sy, sx)) {
             shared->push_back({other - 1, Eigen::Vector2d(gx + 0.5 * kDx[d], gy + 0.5 * kDy[d]), false});
+            seam = true;
             break;
           }
         }
-        const double t = edgeCrossing(im, gx, gy, kDx[d], kDy[d]);
+        // A ball's dark limb: coloured pixels of no class, too dark for the
+        // class's value range, in a thin band outside the region, which left
+        // them out as a rim. The ball ends where they meet the floor. (Not the
+        // blended rim against a bright floor: that is pale, not dark.)
+        int start = 0;
+        for (int k = 1; limb && !seam && k <= kSeamPx; ++k) {
+          const int sx = x + k * kDx[d], sy = y + k * kDy[d];
+          if (sx < 0 || sy < 0 || sx >= part.cols || sy >= part.rows || !limb->dark(sy, sx)) break;
+          if (owners && owners->at<std::uint16_t>(sy, sx)) break;
+          start = k;
+        }
+        // Across a seam a ball's chroma crossing lies in the blend of the two
+        // colours, inside its rim (1.5 px for a red ball over the green goal).
+        if (seam && limb) continue;
+        const double t = edgeCrossing(im, gx + start * kDx[d], gy + start * kDy[d], kDx[d], kDy[d]);
         if (std::isnan(t)) continue;
-        edges.emplace_back(gx + t * kDx[d], gy + t * kDy[d]);
+        edges.emplace_back(gx + (start + t) * kDx[d], gy + (start + t) * kDy[d]);
       }
     }
   }
@@ -615,8 +644,8 @@ std::vector<Contact> contacts(std::vector<SharedPoint> shared, int facing, const
 
 class BlobMeasurer {
  public:
-  BlobMeasurer(const Image& im, const Palette& palette, const CameraModel* camera)
-      : im_(im), palette_(palette), camera_(camera) {
+  BlobMeasurer(const Image& im, const Palette& palette, const CameraModel* camera, const ClassTables& tables)
+      : im_(im), palette_(palette), camera_(camera), tables_(tables) {
     const bool balls = std::any_of(palette.classes.begin(), palette.classes.end(),
                                    [](const ColorClass& c) { return c.shape == ObjectShape::kBall; });
     if (camera && balls) camera_W_ = pinholePose(*camera).p_W_camera;
@@ -686,8 +715,11 @@ class BlobMeasurer {
 
     std::vector<SharedPoint> shared;
     int facing = 0;
-    const std::vector<Eigen::Vector2d> edges =
-        floorFacingEdges(im_, part, siblings, owners, origin, &o.partial, &shared, &facing);
+    const bool ball_class = !vote.unknown() && palette_.classes[vote.k].shape == ObjectShape::kBall;
+    const DarkLimb limb{hsv, ball_class ? ClassBits{1} << vote.k : 0, tables_,
+                        ball_class ? static_cast<int>(std::ceil(palette_.classes[vote.k].value[0])) : 0};
+    const std::vector<Eigen::Vector2d> edges = floorFacingEdges(
+        im_, part, siblings, owners, ball_class ? &limb : nullptr, origin, &o.partial, &shared, &facing);
     const bool border = o.partial;
     // Much of its outline against another object: one of them lies over the
     // other. Unless the blob's objects tell which (coveredObjects), both count
@@ -778,6 +810,7 @@ class BlobMeasurer {
   const Image& im_;
   const Palette& palette_;
   const CameraModel* camera_;
+  const ClassTables& tables_;
   std::optional<Eigen::Vector3d> camera_W_;  // the camera's centre, when the palette has balls
 };
 
@@ -1108,7 +1141,7 @@ DetectionResult detectObjects(const cv::Mat& bgr, const Palette& palette, const 
 
   const ClassTables tables = classTables(palette);
   const Image im{bgr, bgr.cols, bgr.rows};
-  const BlobMeasurer measurer(im, palette, camera);
+  const BlobMeasurer measurer(im, palette, camera, tables);
   const cv::Rect frame(0, 0, bgr.cols, bgr.rows);
   const std::size_t classes = palette.classes.size();
   std::vector<std::vector<DetectedObject>> found(classes + 1);  // the last: unknown

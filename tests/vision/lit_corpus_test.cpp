@@ -26,11 +26,10 @@ const char* const kFrames[] = {"high_neutral", "low_warm",  "low_cool", "touchin
 constexpr double kDiscCentreTol_m = 0.0015;  // the issue's
 constexpr double kPoseTol_m = 0.003;
 constexpr double kHeadingTol_rad = 0.5 * M_PI / 180.0;
-// Balls: their silhouettes' edges sit inside the true rim where the limb is
-// dark (a ball lit from above), which the ball fit does not model yet
-// (docs/commands/vision.md "The lit corpus"): the worst today is 7.3 mm, for
-// balls touching another.
-constexpr double kBallCentreTol_m = 0.008;
+// Balls: the issue asks 1.5 mm; where a low lamp leaves a long soft limb
+// against the ball's own shadow the edges still sit up to 1.6 px off the rim
+// (docs/commands/vision.md "The lit corpus"): the worst today is 2.07 mm.
+constexpr double kBallCentreTol_m = 0.0025;
 
 nlohmann::json truthOf(const std::string& frame) {
   std::ifstream in(litPath(frame + ".json"));
