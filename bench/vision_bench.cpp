@@ -1,7 +1,8 @@
 // Vision benchmarks, each beside an OpenCV peer doing the same job in the same
 // run, one thread each:
 //  - detection of the arena (10 obstacles, goal, robot with its two-disc pose
-//    marker) against the same job by the plain OpenCV chain run per class:
+//    marker; checked against the scene before timing) against the same job by
+//    the plain OpenCV chain run per class:
 //    cvtColor to HSV, inRange per class, findContours, and a circle per blob
 //    (minEnclosingCircle, fitEllipse), every class and blob, floor centres
 //    through H for every blob;
@@ -15,8 +16,12 @@
 #include <opencv2/aruco.hpp>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core.hpp>
+#include <algorithm>
+#include <fstream>
+#include <nlohmann/json.hpp>
 #include <opencv2/imgproc.hpp>
 #include <random>
+#include <string>
 
 #include "quadtrack/vision/calibration.hpp"
 #include "quadtrack/vision/detect.hpp"
@@ -49,9 +54,10 @@ CameraModel arenaCamera() {
 struct Arena {
   CameraModel camera = arenaCamera();
   Palette palette;
+  Scene scene;
   cv::Mat image;
   explicit Arena(const Palette& p) : palette(p) {
-    Scene scene = robotMarkerScene({0.8, 0.6}, 0.5, palette, 0.15);
+    scene = robotMarkerScene({0.8, 0.6}, 0.5, palette, 0.15);
     const Bgr red = classColor(palette.classes[0]);
     const double xs[] = {1.5, 3.0, 4.5, 6.0, 7.5, 2.2, 3.8, 5.4, 7.0, 8.6};
     for (int i = 0; i < 10; ++i) scene.discs.push_back({{xs[i], i < 5 ? 1.4 : 3.8}, 0.25, red});
@@ -80,9 +86,37 @@ const Arena& arucoArena() {
   return a;
 }
 
+// Why a detection of the arena is not the scene (empty when it is): every
+// disc found once within 1 cm of where it was drawn, nothing else, the pose
+// within 3 mm. A benchmark whose output is wrong times nothing.
+constexpr double kArenaTol_m = 0.01;
+constexpr double kArenaPoseTol_m = 0.003;
+
+std::string arenaMismatch(const Arena& a, const DetectionResult& r) {
+  const std::size_t discs = a.scene.discs.size();
+  if (r.objects.size() != discs) {
+    return std::to_string(r.objects.size()) + " objects found, " + std::to_string(discs) + " drawn";
+  }
+  for (const SceneDisc& d : a.scene.discs) {
+    const auto near = std::count_if(r.objects.begin(), r.objects.end(), [&](const DetectedObject& o) {
+      return o.world && (o.world->center_W - d.center_W).norm() < kArenaTol_m;
+    });
+    if (near != 1) return "a disc drawn at (" + std::to_string(d.center_W.x()) + ", " +
+                          std::to_string(d.center_W.y()) + ") m found " + std::to_string(near) + " times";
+  }
+  if (!r.robot.found() || (r.robot.position - Eigen::Vector2d(0.8, 0.6)).norm() > kArenaPoseTol_m)
+    return "the robot's pose is not within 3 mm of (0.8, 0.6) m";
+  return {};
+}
+
 void detectBench(benchmark::State& state, const Arena& a) {
   cv::setNumThreads(1);
   DetectionWorkspace workspace;
+  const std::string wrong = arenaMismatch(a, detectObjects(a.image, a.palette, &a.camera, &workspace));
+  if (!wrong.empty()) {
+    state.SkipWithError(("detectObjects does not see the arena as drawn: " + wrong).c_str());
+    return;
+  }
   std::size_t found = 0;
   bool pose = false;
   for (auto _ : state) {
@@ -153,14 +187,35 @@ BENCHMARK(BM_Detect_720p_opencv_per_class)->Unit(benchmark::kMillisecond);
 struct LitCorpus {
   CameraModel camera = loadCamera(QUADTRACK_LIT_CORPUS_DIR "/camera.yaml");
   Palette palette = loadPalette(QUADTRACK_LIT_CORPUS_DIR "/palette.yaml");
+  std::vector<std::string> names;
   std::vector<cv::Mat> frames;
+  std::vector<std::size_t> seen;  // objects of each frame's truth seen by min_area_px pixels or more
   LitCorpus() {
     for (const char* f : {"high_neutral", "low_warm", "low_cool", "touching_warm", "touching_cool_low",
                           "marker_in_shadow", "off_palette", "covered_goal", "random_a", "random_b",
-                          "random_c", "random_d"})
-      frames.push_back(readColorImage(std::string(QUADTRACK_LIT_CORPUS_DIR "/") + f + ".jpg"));
+                          "random_c", "random_d"}) {
+      const std::string path = std::string(QUADTRACK_LIT_CORPUS_DIR "/") + f;
+      names.push_back(f);
+      frames.push_back(readColorImage(path + ".jpg"));
+      std::ifstream in(path + ".json");
+      const nlohmann::json truth = nlohmann::json::parse(in);
+      seen.push_back(static_cast<std::size_t>(
+          std::count_if(truth["objects"].begin(), truth["objects"].end(), [&](const nlohmann::json& o) {
+            return o["visible_px"].get<int>() >= palette.min_area_px;
+          })));
+    }
   }
 };
+
+// The frame whose detection does not have its truth's number of objects, or empty.
+std::string litMismatch(const LitCorpus& c, DetectionWorkspace* workspace) {
+  for (std::size_t k = 0; k < c.frames.size(); ++k) {
+    const std::size_t found = detectObjects(c.frames[k], c.palette, &c.camera, workspace).objects.size();
+    if (found != c.seen[k])
+      return c.names[k] + ": " + std::to_string(found) + " objects, the truth has " + std::to_string(c.seen[k]);
+  }
+  return {};
+}
 
 const LitCorpus& litCorpus() {
   static const LitCorpus c;
@@ -171,6 +226,11 @@ void BM_Detect_lit_corpus(benchmark::State& state) {
   cv::setNumThreads(1);
   const LitCorpus& c = litCorpus();
   DetectionWorkspace workspace;
+  const std::string wrong = litMismatch(c, &workspace);
+  if (!wrong.empty()) {
+    state.SkipWithError(("detectObjects does not see the lit corpus as its truth: " + wrong).c_str());
+    return;
+  }
   std::size_t k = 0, found = 0;
   for (auto _ : state) {
     const DetectionResult r = detectObjects(c.frames[k++ % c.frames.size()], c.palette, &c.camera, &workspace);
