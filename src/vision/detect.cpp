@@ -37,6 +37,13 @@ constexpr double kCoveredShare = 0.15;
 // on each side, else the share above decides.
 constexpr double kUnderMarginPx = 1.0;
 constexpr int kMinSharedPoints = 4;
+// Against an object that is not round (whose circle says nothing), a round
+// one's common outline alone decides: it lies under the other when the outline
+// runs deeper than this inside its circle. The top one's own rim sits within
+// -1.8 to 1.2 px of its circle (the robot's disc over a goal that video made
+// ragged; a ball over the goal), one lying under another 3.2 px or more
+// inside it (the lit corpus's goal under a ball, a goal under a heading disc).
+constexpr double kUnderAlonePx = 2.0;
 constexpr double kGoodFitRmsPx = 0.6;
 // A ball's rim is its dark limb, whose edges scatter more: whole balls of the
 // lit corpus fit their rays to 0.3-0.94 px rms, two balls merged into one
@@ -1085,8 +1092,10 @@ std::vector<Segment> segmentBlob(const cv::Mat& labels, const cv::Mat& votes, co
 // under the other, which is whole there; two that only touch are whole both.
 // (One circle alone cannot tell: where two colours meet, the boundary of
 // their labels sits off both rims by an amount that depends on the pair.)
-// Where it cannot be told (an object not round, too few points, a split
-// part) the contact counts by its share of the outline, as in measurePart.
+// Against an object that is not round, a round one's outline depth alone
+// decides (kUnderAlonePx). Where it cannot be told (this object not round,
+// too few points, a split part) the contact counts by its share of the
+// outline, as in measurePart.
 void coveredObjects(const std::vector<std::pair<std::size_t, std::size_t>>& placed,
                     const std::vector<Contacts>& contact,
                     std::vector<std::vector<DetectedObject>>* found) {
@@ -1103,13 +1112,18 @@ void coveredObjects(const std::vector<std::pair<std::size_t, std::size_t>>& plac
     for (const Contact& c : contact[a].with) {
       const std::size_t b = static_cast<std::size_t>(c.other);
       const Contact* back = placed[b].first == SIZE_MAX ? nullptr : depth(b, static_cast<int>(a));
-      if (!back || c.points < kMinSharedPoints || back->points < kMinSharedPoints ||
-          std::isnan(c.inside_px) || std::isnan(back->inside_px)) {
+      const bool mine = c.points >= kMinSharedPoints && !std::isnan(c.inside_px);
+      const bool theirs = back && back->points >= kMinSharedPoints && !std::isnan(back->inside_px);
+      if (mine && theirs) {
+        any_decided = true;
+        under |= c.inside_px > back->inside_px + kUnderMarginPx;
+      } else if (mine && back && back->points >= kMinSharedPoints) {
+        // The other is not round: only this one's circle tells.
+        any_decided = true;
+        under |= c.inside_px > kUnderAlonePx;
+      } else {
         under |= c.share > kCoveredShare;
-        continue;
       }
-      any_decided = true;
-      under |= c.inside_px > back->inside_px + kUnderMarginPx;
     }
     if (any_decided) o.partial = contact[a].border || under;
   }

@@ -441,3 +441,25 @@ TEST_CASE("in frames of an MPEG-4 recording the marker discs lying over the goal
   }
   CHECK(frames == 3);
 }
+
+// tests/data/vision/mpeg4/README.md: a frame where the video left the goal's
+// disc ragged (not round), so its circle cannot say which of the two lies on
+// top; the robot's own circle does (docs/commands/vision.md, step 4).
+TEST_CASE("the robot's disc over a goal that is not round is whole, the goal under it partial") {
+  const CameraModel camera =
+      loadCamera(std::string(QUADTRACK_TEST_DATA_DIR) + "/../../examples/config/ceiling_camera.yaml");
+  const DetectionResult r = detectObjects(readColorImage(test::kVisionData + "/mpeg4/ragged_goal.png"), kPalette, &camera);
+  REQUIRE(r.objects.size() == 3);
+  REQUIRE_MESSAGE(r.robot.found(), r.robot.message);
+  CHECK((r.robot.position - Eigen::Vector2d(0.047211435646897136, 0.012495499161145677)).norm() < 0.003);
+  for (const DetectedObject& o : r.objects) {
+    CAPTURE(o.name);
+    if (o.role == Role::kGoal) {
+      CHECK_FALSE(o.circular);  // what this frame is for
+      CHECK(o.partial);
+    } else {
+      CHECK(o.circular);
+      CHECK_FALSE(o.partial);
+    }
+  }
+}
