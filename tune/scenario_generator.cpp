@@ -196,9 +196,17 @@ void requireScenarioSetFolder(const std::string& folder) {
   io::requireOutputFolder(folder, kScenarioSetCommand);
 }
 
+io::ResultFolder scenarioSetFolder(const std::string& folder) {
+  return io::ResultFolder(folder, kScenarioSetCommand);
+}
+
 std::vector<std::string> writeScenarioSet(const std::string& folder,
                                           const std::vector<Scenario>& worlds) {
-  io::ResultFolder set(folder, kScenarioSetCommand);
+  io::ResultFolder set = scenarioSetFolder(folder);
+  return writeScenarioSet(set, worlds);
+}
+
+std::vector<std::string> writeScenarioSet(io::ResultFolder& set, const std::vector<Scenario>& worlds) {
   std::vector<std::string> files;
   files.reserve(worlds.size());
   for (std::size_t i = 0; i < worlds.size(); ++i) {

@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <iomanip>
+#include <optional>
 #include <ostream>
 #include <sstream>
 
@@ -161,14 +162,13 @@ void registerPlan(Registry& registry) {
     registry.select([o](Streams& s) {
       Scenario scenario = io::loadScenario(o->scenario);
       if (!o->planner.empty()) usePlanner(io::loadPlannerConfig(o->planner), &scenario);
-      if (!o->out.empty()) {
-        io::requireOutputFolder(o->out, kPlanCommand);
-        io::requireApart({{"--scenario", o->scenario}, {"--planner", o->planner}},
-                         {{"--out", o->out}});
-      }
+      std::optional<io::ResultFolder> folder;  // checked, locked and staged before the plan
+      if (!o->out.empty())
+        folder.emplace(io::PathArg{"--out", o->out}, kPlanCommand,
+                       std::vector<io::PathArg>{{"--scenario", o->scenario}, {"--planner", o->planner}});
       const PlanResult result = plan(makeField(scenario), scenario.planner, scenario.start_W);
       const std::vector<CrabStep> steps = discretizePath(result.path_W, scenario.step_r_m);
-      if (!o->out.empty()) io::writePlanFolder(o->out, kPlanCommand, result, steps);
+      if (folder) io::writePlanFolder(*folder, result, steps);
       if (o->json) {
         s.out << io::planJson(result, steps.size()).dump() << "\n";
       } else {
@@ -192,12 +192,10 @@ int runTrack(const TrackOpts& o, Streams& s) {
   requireFlag("--beta", o.beta, false);
   requireFlag("--r", o.r, true);
   const io::LegConfig config = io::loadLegConfig(o.leg);
-  if (!o.out.empty()) {
-    io::requireOutputFolder(o.out, kTrackCommand);
-    io::requireApart({{"--leg", o.leg}}, {{"--out", o.out}});
-  }
+  std::optional<io::ResultFolder> folder;  // checked, locked and staged before the step
+  if (!o.out.empty()) folder.emplace(io::PathArg{"--out", o.out}, kTrackCommand, std::vector<io::PathArg>{{"--leg", o.leg}});
   const TrackResult result = simulateCrabStep(config.leg, config.controller, o.r, o.beta);
-  if (!o.out.empty()) io::writeTrackFolder(o.out, kTrackCommand, result);
+  if (folder) io::writeTrackFolder(*folder, result);
   // The controller runs whatever the target; a target the leg cannot
   // reach is worth saying before anyone reads the trajectory.
   const bool reachable = reachableWithinLimits(config.leg, result.p_desired_H);

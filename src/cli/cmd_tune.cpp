@@ -313,9 +313,9 @@ void registerScenariosGenerate(Registry& registry) {
       o->gen.min_obstacles = static_cast<int>(lo);
       o->gen.max_obstacles = static_cast<int>(hi);
       tune::validate(o->gen);
-      tune::requireScenarioSetFolder(o->out);
+      io::ResultFolder set = tune::scenarioSetFolder(o->out);  // before the work
       const std::vector<Scenario> worlds = tune::generateScenarios(o->gen);
-      const std::vector<std::string> files = tune::writeScenarioSet(o->out, worlds);
+      const std::vector<std::string> files = tune::writeScenarioSet(set, worlds);
       if (o->json) {
         s.out << tune::scenarioSetJson(worlds, files, o->gen.seed).dump() << "\n";
       } else {

@@ -175,16 +175,13 @@ nlohmann::json trackJson(const TrackResult& track, bool target_reachable) {
   return j;
 }
 
-void writePlanFolder(const std::string& dir, const std::string& command, const PlanResult& plan,
-                     const std::vector<CrabStep>& steps) {
-  ResultFolder folder(dir, command);
+void writePlanFolder(ResultFolder& folder, const PlanResult& plan, const std::vector<CrabStep>& steps) {
   writeFileAtomic(folder.file("path.csv"), pathCsv(plan.path_W));
   writeFileAtomic(folder.file("steps.csv"), stepsCsv(steps));
   folder.commit();
 }
 
-void writeTrackFolder(const std::string& dir, const std::string& command, const TrackResult& track) {
-  ResultFolder folder(dir, command);
+void writeTrackFolder(ResultFolder& folder, const TrackResult& track) {
   writeFileAtomic(folder.file("leg_step.csv"), trackCsv(track));
   folder.commit();
 }

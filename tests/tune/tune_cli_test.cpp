@@ -2,9 +2,7 @@
 // generate, tune planner and tune controller (issue 4), bad input included.
 
 #include <doctest/doctest.h>
-#include <fcntl.h>
 #include <signal.h>
-#include <spawn.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -17,9 +15,9 @@
 #include <vector>
 
 #include "quadtrack/io/config.hpp"
+#include "quadtrack/io/files.hpp"
 #include "support/cli_runner.hpp"
-
-extern char** environ;
+#include "support/process.hpp"
 
 using nlohmann::json;
 using quadtrack::test::checkBadInput;
@@ -210,6 +208,23 @@ TEST_CASE("scenarios generate writes loadable worlds in the core's scenario form
   }
 }
 
+TEST_CASE("scenarios generate takes its folder before the work: a busy folder is refused before a world is drawn") {
+  const fs::path dir = freshDir("generate_busy");
+  const std::string out = (dir / "w").string();
+  // Settings that pass validation but admit no world: the generator would
+  // fail only after trying (exit 2 naming --obstacles).
+  const std::vector<std::string> args = {"scenarios", "generate", "--count", "1", "--obstacles", "200:200",
+                                         "--clearance", "1", "--out", out};
+  checkBadInput(cli(args), "--obstacles");
+  {
+    const quadtrack::io::OutputLock held(out, "quadtrack test");
+    const Outcome o = cli(args);
+    checkBadInput(o, "in use by another quadtrack job");
+    CHECK_FALSE(contains(o.err, "--obstacles"));
+  }
+  CHECK_FALSE(fs::exists(out));
+}
+
 TEST_CASE(
     "tune planner --json: the contract's fields, and a tuned planner section that plan --planner "
     "loads") {
@@ -359,18 +374,8 @@ TEST_CASE(
   // The job in its own process, killed once it has recorded some evaluations.
   std::vector<std::string> job = common;
   job.insert(job.end(), {"--jobs", "2", "--checkpoint", ck.string(), "--out", out.string()});
-  std::vector<std::string> argv_s = job;
-  argv_s.insert(argv_s.begin(), QUADTRACK_BINARY);
-  std::vector<char*> argv;
-  for (std::string& a : argv_s) argv.push_back(a.data());
-  argv.push_back(nullptr);
-  posix_spawn_file_actions_t actions;
-  posix_spawn_file_actions_init(&actions);
-  posix_spawn_file_actions_addopen(&actions, STDOUT_FILENO, "/dev/null", O_WRONLY, 0);
-  posix_spawn_file_actions_addopen(&actions, STDERR_FILENO, "/dev/null", O_WRONLY, 0);
-  pid_t pid = 0;
-  REQUIRE(posix_spawn(&pid, QUADTRACK_BINARY, &actions, nullptr, argv.data(), environ) == 0);
-  posix_spawn_file_actions_destroy(&actions);
+  const pid_t pid = quadtrack::test::spawnQuadtrack(job, quadtrack::test::SpawnOptions{});
+  REQUIRE(pid > 0);
   constexpr int kKillAfter = 10;
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);
   while (records(ck) < kKillAfter && std::chrono::steady_clock::now() < deadline)

@@ -7,6 +7,7 @@
 
 #include "quadtrack/control/controller.hpp"
 #include "quadtrack/gait/crab_steps.hpp"
+#include "quadtrack/io/files.hpp"
 #include "quadtrack/paper/paper.hpp"
 #include "quadtrack/plan/planner.hpp"
 
@@ -54,10 +55,11 @@ std::string stepsCsv(const std::vector<CrabStep>& steps);
 /// leg_step.csv: t,q1..q3,qdot1..3,pe_x..z,pd_x..z,e_x..z,e_norm,V,sigma_min,lambda.
 std::string trackCsv(const TrackResult& track);
 
-/// The results folder `dir` of `command` (io::ResultFolder, in one
-/// transaction): path.csv and steps.csv of a plan; leg_step.csv of a step.
-void writePlanFolder(const std::string& dir, const std::string& command, const PlanResult& plan,
-                     const std::vector<CrabStep>& steps);
-void writeTrackFolder(const std::string& dir, const std::string& command, const TrackResult& track);
+/// Writes path.csv and steps.csv of a plan (leg_step.csv of a step) into
+/// `folder` and commits it. The folder is made (checked, locked, staged)
+/// before the work, so that a bad or busy --out is refused before it and
+/// the old result stays whole until the new one is complete.
+void writePlanFolder(ResultFolder& folder, const PlanResult& plan, const std::vector<CrabStep>& steps);
+void writeTrackFolder(ResultFolder& folder, const TrackResult& track);
 
 }  // namespace quadtrack::io

@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "quadtrack/io/files.hpp"
 #include "quadtrack/plan/scenario.hpp"
 
 namespace quadtrack::tune {
@@ -56,6 +57,13 @@ void requireScenarioSetFolder(const std::string& folder);
 /// Throws io::InputError (see requireScenarioSetFolder) or what writing throws.
 std::vector<std::string> writeScenarioSet(const std::string& folder,
                                           const std::vector<Scenario>& worlds);
+
+/// The results folder of a scenario set at `folder`, checked, locked and
+/// staged (io::ResultFolder): made before the worlds are generated, so that a
+/// bad or busy folder is refused before the work. Throws io::InputError.
+io::ResultFolder scenarioSetFolder(const std::string& folder);
+/// Writes worlds[i] into `set` (as above) and commits it.
+std::vector<std::string> writeScenarioSet(io::ResultFolder& set, const std::vector<Scenario>& worlds);
 
 /// Number of obstacles that the straight start-goal segment passes through.
 int obstaclesAcrossLine(const Scenario& scenario);
