@@ -8,6 +8,7 @@
 #include "quadtrack/common/param_error.hpp"
 #include "quadtrack/common/printable.hpp"
 #include "quadtrack/io/input_error.hpp"
+#include "quadtrack/io/text.hpp"
 
 namespace quadtrack::cli {
 
@@ -66,7 +67,8 @@ std::string parseErrorLine(const CLI::App& app, const CLI::ParseError& e) {
 }
 
 // What CLI11 lets through: an empty text value (`--out ""`, which would
-// silently write nothing or fail later without naming the flag) and a negative
+// silently write nothing or fail later without naming the flag), text that is
+// not UTF-8, and a negative
 // number for an unsigned option (which it wraps around). Returns the error
 // line, or "".
 std::string givenValueError(const CLI::App& app, const std::string& command) {
@@ -76,6 +78,10 @@ std::string givenValueError(const CLI::App& app, const std::string& command) {
     for (const std::string& value : option->results()) {
       const std::string flag = command + ": option '" + option->get_name() + "': expected ";
       if (type == "TEXT" && value.empty()) return flag + "a path or text, found ''";
+      // Paths and names go on into messages and JSON (summary.json, --json),
+      // which hold only UTF-8 (docs/formats.md#names): refused before any work.
+      if (const auto bad = io::invalidUtf8Offset(value))
+        return flag + "a path or text in UTF-8, found " + io::byteAt(value, *bad);
       if (type == "UINT" && value.find('-') != std::string::npos)
         return flag + "an integer >= 0, found '" + value + "'";
       // CLI11 reads integers with strtoull/strtoll, which clamp what does not
