@@ -208,6 +208,7 @@ target_compile_definitions(walk_cli_tests PRIVATE QUADTRACK_SOURCE_DIR="${PROJEC
 if(QUADTRACK_WITH_PHYSICS)
   quadtrack_test_binary(physics_tests
     SOURCES physics/model_test.cpp physics/walk_replay_test.cpp physics/physics_config_test.cpp
+            physics/animation_test.cpp
     LIBS quadtrack::physics)
   quadtrack_test_binary(physics_cli_tests
     SOURCES physics/physics_cli_test.cpp

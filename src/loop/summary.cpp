@@ -184,17 +184,33 @@ std::string estimatesCsv(const ClosedLoopResult& r) {
   return csv.take();
 }
 
+namespace {
+
+// MuJoCo's RGB frames into vision's MP4 writer, one at a time (opened at the
+// first frame, whose size it takes).
+class Mp4Stream final : public physics::FrameStream {
+ public:
+  Mp4Stream(std::string path, double fps) : path_(std::move(path)), fps_(fps) {}
+  void add(const physics::RgbImage& img) override {
+    const cv::Mat rgb(img.height, img.width, CV_8UC3, const_cast<std::uint8_t*>(img.rgb.data()));
+    cv::cvtColor(rgb, bgr_, cv::COLOR_RGB2BGR);
+    if (!writer_) writer_ = std::make_unique<vision::Mp4Writer>(path_, fps_, bgr_.size());
+    writer_->write(bgr_);
+  }
+  std::string finish() override { return writer_ ? writer_->finish() : "no frames"; }
+
+ private:
+  std::string path_;
+  double fps_;
+  cv::Mat bgr_;  // the frame being converted, reused
+  std::unique_ptr<vision::Mp4Writer> writer_;
+};
+
+}  // namespace
+
 physics::FrameEncoder mp4Encoder() {
-  return [](const std::string& path, const std::vector<physics::RgbImage>& frames, double fps) {
-    std::vector<cv::Mat> bgr;
-    bgr.reserve(frames.size());
-    for (const physics::RgbImage& img : frames) {
-      const cv::Mat rgb(img.height, img.width, CV_8UC3, const_cast<std::uint8_t*>(img.rgb.data()));
-      cv::Mat converted;
-      cv::cvtColor(rgb, converted, cv::COLOR_RGB2BGR);
-      bgr.push_back(converted);
-    }
-    return vision::writeMp4(path, bgr, fps);
+  return [](const std::string& path, double fps) -> std::unique_ptr<physics::FrameStream> {
+    return std::make_unique<Mp4Stream>(path, fps);
   };
 }
 

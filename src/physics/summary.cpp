@@ -219,16 +219,16 @@ std::string writeAnimation(const std::string& path, const PhysicsWalkSummary& su
     view.width = 640;
     view.height = 480;
     OffscreenRenderer renderer(summary.robot, view);
-    std::vector<RgbImage> frames;
+    const std::unique_ptr<FrameStream> video = encode(path, kFps);
     const std::vector<PhysicsSample>& samples = summary.walk.samples;
     double next = 0.0;
     for (std::size_t k = 0; k < samples.size(); ++k) {
       const PhysicsSample& s = samples[k];
       if (s.t_s + 1e-9 < next && k + 1 != samples.size()) continue;
       next += s.t_s < kDetail_s ? 1.0 / kFps : summary.cycle_time_s;
-      frames.push_back(renderer.render(s.qpos));
+      video->add(renderer.render(s.qpos));
     }
-    return encode(path, frames, kFps);
+    return video->finish();
   } catch (const std::exception& e) {
     return e.what();
   }

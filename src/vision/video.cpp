@@ -34,11 +34,4 @@ std::string Mp4Writer::finish() {
   return "";
 }
 
-std::string writeMp4(const std::string& path, const std::vector<cv::Mat>& frames, double fps) {
-  if (frames.empty()) return "no frames";
-  Mp4Writer writer(path, fps, frames.front().size());
-  for (const cv::Mat& frame : frames) writer.write(frame);
-  return writer.finish();
-}
-
 }  // namespace quadtrack::vision

@@ -8,6 +8,7 @@
 
 #include <Eigen/Core>
 #include <functional>
+#include <memory>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
@@ -58,14 +59,26 @@ std::string figuresScript(bool closed_loop);
 /// The figures it draws.
 std::vector<std::string> figureNames(bool closed_loop);
 
-/// Encodes RGB frames into a video at `fps`; returns "" or why not (a
-/// capability that can encode video provides one: loop::mp4Encoder).
-using FrameEncoder =
-    std::function<std::string(const std::string& path, const std::vector<RgbImage>& frames, double fps)>;
+/// A video written frame by frame: each frame is encoded when it is given and
+/// never held, so a long walk's animation needs the memory of one frame
+/// (docs/commands/outputs.md: streams are written as they go).
+class FrameStream {
+ public:
+  virtual ~FrameStream() = default;
+  /// Encodes one RGB frame (every frame of a video has one size).
+  virtual void add(const RgbImage& frame) = 0;
+  /// Closes the video, which then exists whole at its path; "" or why not.
+  virtual std::string finish() = 0;
+};
+
+/// Opens a video at `path` for frames at `fps` (a capability that can encode
+/// video provides one: loop::mp4Encoder).
+using FrameEncoder = std::function<std::unique_ptr<FrameStream>(const std::string& path, double fps)>;
 
 /// MuJoCo's own view of the walk (OffscreenRenderer, 640 x 480): real time for
-/// the first seconds, then one frame per gait cycle, encoded by `encode`.
-/// Returns "" or why not (no encoder: this build cannot encode video).
+/// the first seconds, then one frame per gait cycle, each given to the stream
+/// `encode` opens as it is rendered. Returns "" or why not (no encoder: this
+/// build cannot encode video).
 std::string writeAnimation(const std::string& path, const PhysicsWalkSummary& summary,
                            const FrameEncoder& encode);
 

@@ -1,7 +1,8 @@
 #pragma once
 // The one MP4 writer of quadtrack: OpenCV's VideoWriter with the mp4v codec
 // (MPEG-4 part 2), writing "<path>.partial.mp4" and renaming it to `path`
-// when complete, so that a video that exists is whole.
+// when complete, so that a video that exists is whole. Frames are written as
+// they come (no whole-video-in-memory call: a long walk would need gigabytes).
 
 #include <memory>
 #include <opencv2/core/mat.hpp>
@@ -34,8 +35,5 @@ class Mp4Writer {
   std::unique_ptr<cv::VideoWriter> writer_;
   bool finished_ = false;
 };
-
-/// The frames (BGR, all of one size) as an MP4 at `fps`; returns "" or why not.
-std::string writeMp4(const std::string& path, const std::vector<cv::Mat>& frames, double fps);
 
 }  // namespace quadtrack::vision
