@@ -222,7 +222,13 @@ void registerPhysicsCommands(Registry& registry) {
   extension.run = [w](const app::WalkInputs& in, const app::WalkOutcome& outcome,
                       bool figures) -> std::optional<WalkAddition> {
     if (w->physics.empty() && w->camera.empty()) return std::nullopt;
-    return physicsWalk(*w, in, outcome, figures);
+    try {
+      return physicsWalk(*w, in, outcome, figures);
+    } catch (const ParamError& e) {
+      // A robot file's physics that MuJoCo cannot integrate (physics/simulation.cpp).
+      if (e.key() != io::kPhysicsSection || in.robot_path.empty()) throw;
+      throw io::InputError(in.robot_path, e.key(), e.expected(), e.found());
+    }
   };
   registry.walk_extensions.push_back(std::move(extension));
 }

@@ -10,6 +10,9 @@
 #include <cstring>
 #include <stdexcept>
 
+#include "quadtrack/common/format.hpp"
+#include "quadtrack/common/param_error.hpp"
+
 namespace quadtrack::physics {
 namespace {
 
@@ -33,7 +36,11 @@ int requireId(const mjModel* m, int type, const std::string& name) {
 // times only (the step loop refuses a diverging simulation itself).
 constexpr int kWarningsShown = 5;
 
+// MuJoCo's words for a diverging step: the step loop reports it as one error.
+constexpr const char* kBadQaccWarning = "Nan, Inf or huge value in QACC";
+
 void warningToStderr(const char* message) {
+  if (std::strncmp(message, kBadQaccWarning, std::strlen(kBadQaccWarning)) == 0) return;
   static std::atomic<int> shown{0};
   const int n = shown.fetch_add(1);
   if (n < kWarningsShown) std::fprintf(stderr, "quadtrack: MuJoCo warning: %s\n", message);
@@ -161,11 +168,15 @@ void Simulation::advanceTo(double t_end_s) {
     mj_step(impl_->m, impl_->d);
     // On a bad acceleration MuJoCo resets the state to t = 0 and goes on:
     // the walk would never reach t_end_s.
+    // Each value within its range, the robot file's masses, gains and step
+    // can still be too stiff together for MuJoCo's explicit step (a servo of
+    // kp 1e6 N m/rad at 1e4 N m on a link of grams): the input's, exit 2.
     if (impl_->d->warning[mjWARN_BADQACC].number > 0)
-      throw std::runtime_error(
-          "MuJoCo: the simulation diverged at t = " + std::to_string(before_s) +
-          " s (NaN, inf or huge joint accelerations: check the robot file's masses, sizes and "
-          "servo gains against physics.timestep)");
+      throw ParamError("physics",
+                       "masses, servo gains (physics.kp, physics.kv, servos.max_torque) and a "
+                       "physics.timestep that MuJoCo can integrate together",
+                       "a simulation that diverged at t = " + formatSignificant(before_s, 6) +
+                           " s (NaN, inf or huge joint accelerations)");
   } while (impl_->d->time < t_end_s - half_step);
 }
 

@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "support/cli_runner.hpp"
+#include "support/process.hpp"
 
 using namespace quadtrack;
 
@@ -105,4 +106,21 @@ TEST_CASE("walk --physics: an engine other than mujoco, a closed loop without a 
   r = test::cli({"walk", "--physics", "mujoco", "--replan-every", "0", "--out", dir.string(), "--no-figures"});
   CHECK(r.code == 2);
   CHECK(r.err.find("--replan-every") != std::string::npos);
+}
+
+TEST_CASE("walk --physics on a robot file too stiff for MuJoCo's step: exit 2 naming the file and its physics, one line, nothing written") {
+  // Every value within its range (the field descriptions), together a servo
+  // MuJoCo's explicit step cannot integrate: the divergence guard
+  // (physics/simulation.cpp) ends the walk at its first bad step.
+  const auto dir = test::madeDir("walk_too_stiff");
+  const std::string robot = kData + "/physics/robot_too_stiff.yaml";
+  const test::ProcessOutcome r =
+      test::runQuadtrack({"walk", "--scenario", kData + "/cli/tiny_walk.yaml", "--robot", robot, "--physics",
+                          "mujoco", "--no-figures", "--json", "--out", (dir / "D").string()});
+  CHECK(r.code == 2);
+  CHECK_MESSAGE(test::oneLine(r.err), r.err);  // MuJoCo's own warning is not printed besides
+  CHECK_MESSAGE(r.err.find(robot + ": key 'physics': expected masses, servo gains") == 0, r.err);
+  CHECK_MESSAGE(r.err.find("found a simulation that diverged at t = ") != std::string::npos, r.err);
+  CHECK(r.out.empty());  // no flood, no partial JSON
+  CHECK(std::filesystem::is_empty(dir));  // no folder, no staging folder, no lock left
 }
