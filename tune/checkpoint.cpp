@@ -137,11 +137,9 @@ EvaluationJournal::EvaluationJournal(const std::string& path, const std::string&
   const std::string expected = header(job);
   std::string content;
   if (access == Access::kReadOnly) {
-    // Rank 0 holds the lock and writes; this rank reads what it kept.
-    std::ifstream in(path, std::ios::binary);
-    std::ostringstream text;
-    text << in.rdbuf();
-    load(text.str(), expected);
+    // Rank 0 holds the lock and writes; this rank reads what it kept (bounded
+    // and a regular file, as rank 0 found it).
+    load(io::readInputFile(path, "a checkpoint"), expected);
     return;
   }
   fd_ = openLocked(path, &content);

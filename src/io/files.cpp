@@ -120,9 +120,18 @@ struct Marker {
   std::vector<std::string> files;
 };
 
+// An empty marker when there is none. A marker that is not a regular file (a
+// FIFO would block the read, a link to /dev/zero never end) or larger than an
+// input file is no result of ours: refused, not read.
 Marker readMarker(const fs::path& dir) {
-  std::ifstream in(dir / kResultMarker);
+  const fs::path path = dir / kResultMarker;
   Marker m;
+  struct stat st {};
+  if (::lstat(path.c_str(), &st) != 0) return m;
+  if (!S_ISREG(st.st_mode))
+    throw InputError(dir.string(), std::string("cannot use as results folder: its ") + kResultMarker +
+                                       " is " + kindName(st.st_mode) + ", not a quadtrack result's marker");
+  std::istringstream in(readInputFile(path.string(), "a result marker"));
   std::getline(in, m.command);
   for (std::string line; std::getline(in, line);)
     if (!line.empty()) m.files.push_back(line);

@@ -21,23 +21,11 @@ namespace fs = std::filesystem;
 
 namespace {
 
-fs::path freshDir(const std::string& name) {
-  const fs::path dir = quadtrack::test::scratchPath("outputs_test_" + name);
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir;
-}
+fs::path freshDir(const std::string& name) { return quadtrack::test::madeDir("outputs_test_" + name); }
 
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p);
-  return std::string(std::istreambuf_iterator<char>(in), {});
-}
+std::string slurp(const fs::path& p) { return quadtrack::test::slurpFile(p.string()); }
 
-int entries(const fs::path& dir) {
-  int n = 0;
-  for ([[maybe_unused]] const auto& e : fs::directory_iterator(dir)) ++n;
-  return n;
-}
+int entries(const fs::path& dir) { return static_cast<int>(quadtrack::test::entryNames(dir).size()); }
 
 // Another process holding the lock file of `output` the way a job does
 // ("<pid> <command>"), until `release` is written to.
@@ -210,4 +198,20 @@ TEST_CASE("a staged path is named by its final path in messages") {
   io::ResultFolder folder((dir / "R").string(), "quadtrack test");
   CHECK(folder.finalName(folder.file("plot/a.dat")) == (dir / "R" / "plot/a.dat").string());
   CHECK(folder.finalName("/elsewhere/b.csv") == "/elsewhere/b.csv");
+}
+
+TEST_CASE("a result marker that is a FIFO, a link or a device is refused, not read") {
+  const fs::path dir = freshDir("marker_kinds");
+  const fs::path fifo_folder = dir / "F", link_folder = dir / "L";
+  fs::create_directories(fifo_folder);
+  fs::create_directories(link_folder);
+  // A FIFO would block the read; /dev/zero would never end.
+  REQUIRE(::mkfifo((fifo_folder / io::kResultMarker).c_str(), 0644) == 0);
+  fs::create_symlink("/dev/zero", link_folder / io::kResultMarker);
+  CHECK_THROWS_WITH_AS(io::ResultFolder(fifo_folder.string(), "quadtrack test"),
+                       doctest::Contains("its .quadtrack-result is a FIFO"), io::InputError);
+  CHECK_THROWS_WITH_AS(io::ResultFolder(link_folder.string(), "quadtrack test"),
+                       doctest::Contains("its .quadtrack-result is a symbolic link"), io::InputError);
+  CHECK(entries(dir) == 2);  // no lock or staging folder left
+  CHECK(fs::is_fifo(fifo_folder / io::kResultMarker));
 }
