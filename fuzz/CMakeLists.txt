@@ -23,6 +23,22 @@ add_library(quadtrack_fuzz_tune STATIC
 target_include_directories(quadtrack_fuzz_tune PUBLIC ${PROJECT_SOURCE_DIR}/include)
 target_link_libraries(quadtrack_fuzz_tune PUBLIC quadtrack_io quadtrack_mpi)
 
+# The robot file's physics section and the MJCF generator (src/physics/):
+# plain C++ over the robot description, no MuJoCo call.
+add_library(quadtrack_fuzz_physics STATIC
+  ${PROJECT_SOURCE_DIR}/src/physics/model.cpp
+  ${PROJECT_SOURCE_DIR}/src/physics/physics_config.cpp)
+target_include_directories(quadtrack_fuzz_physics PUBLIC ${PROJECT_SOURCE_DIR}/include)
+target_link_libraries(quadtrack_fuzz_physics PUBLIC quadtrack_io)
+
+# The certificate checker (verify/certificate_check.cpp): Boost.Interval,
+# header-only, from the system's include folder as in verify/.
+add_library(quadtrack_fuzz_verify STATIC ${PROJECT_SOURCE_DIR}/verify/certificate_check.cpp)
+target_include_directories(quadtrack_fuzz_verify PUBLIC ${PROJECT_SOURCE_DIR}/include ${PROJECT_SOURCE_DIR})
+target_link_libraries(quadtrack_fuzz_verify PUBLIC quadtrack_io)
+# As in verify/: the checker's rounding assumes no fused multiply-add.
+target_compile_options(quadtrack_fuzz_verify PRIVATE -ffp-contract=off)
+
 set(QUADTRACK_FUZZERS)
 function(quadtrack_fuzzer name)
   add_executable(${name} ${name}.cpp)
@@ -42,6 +58,8 @@ quadtrack_fuzzer(fuzz_points_csv quadtrack_fuzz_vision)
 quadtrack_fuzzer(fuzz_image quadtrack_fuzz_vision)
 quadtrack_fuzzer(fuzz_measurements_csv quadtrack_fuzz_tune)
 quadtrack_fuzzer(fuzz_checkpoint quadtrack_fuzz_tune)
+quadtrack_fuzzer(fuzz_robot_mjcf quadtrack_fuzz_physics)
+quadtrack_fuzzer(fuzz_certificate quadtrack_fuzz_verify)
 
 # The wire format's decoders, one target per message kind (src/net/).
 if(TARGET quadtrack_net_wire)

@@ -114,6 +114,20 @@ double totalMass(const PhysicsRobot& robot) {
   return robot.body.mass_kg + static_cast<double>(robot.legs.size()) * (p.link_mass_kg.sum() + p.foot_mass_kg);
 }
 
+PhysicsRobot physicsRobot(const RobotParams& robot, const PhysicsParams& physics) {
+  PhysicsRobot out;
+  out.physics = physics;
+  out.body.mass_kg = robot.body.mass_kg;
+  out.body.com_B_m = robot.body.com_B_m;
+  out.body.size_m = robot.body.size_m;
+  out.servos = robot.servos;
+  for (const RobotLeg& leg : robot.legs)
+    out.legs.push_back(PhysicsLeg{leg.name, leg.p_BH_m, hipRotation(leg), leg.leg});
+  out.body.standing_height_m = quadtrack::standingBodyHeight(robot);
+  validate(out);
+  return out;
+}
+
 std::string mjcfModel(const PhysicsRobot& robot) {
   const double floor_size_m = robot.physics.floor_size_m;
   validate(robot);

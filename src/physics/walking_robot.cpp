@@ -4,20 +4,6 @@
 
 namespace quadtrack::physics {
 
-PhysicsRobot physicsRobot(const RobotParams& robot, const PhysicsParams& physics) {
-  PhysicsRobot out;
-  out.physics = physics;
-  out.body.mass_kg = robot.body.mass_kg;
-  out.body.com_B_m = robot.body.com_B_m;
-  out.body.size_m = robot.body.size_m;
-  out.servos = robot.servos;
-  for (const RobotLeg& leg : robot.legs)
-    out.legs.push_back(PhysicsLeg{leg.name, leg.p_BH_m, hipRotation(leg), leg.leg});
-  out.body.standing_height_m = quadtrack::standingBodyHeight(robot);
-  validate(out);
-  return out;
-}
-
 JointSource walkerSource(Walker& walker) {
   return [&walker](std::size_t k, JointCommand& command) {
     if (k > 0) {

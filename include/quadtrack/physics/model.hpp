@@ -122,6 +122,11 @@ Eigen::Vector3d boxInertia(double mass_kg, const Eigen::Vector3d& size_m);
 /// geom "floor", of half extent robot.physics.floor_size_m.
 std::string mjcfModel(const PhysicsRobot& robot);
 
+/// The rigid-body robot of a walking robot: its hips (R_BH = hipRotation,
+/// mounting included), legs and body; `physics` adds what the walk does not
+/// need. Throws ParamError for an invalid result.
+PhysicsRobot physicsRobot(const RobotParams& robot, const PhysicsParams& physics);
+
 /// Body origin height above the floor at which the lowest foot sphere at the
 /// joint readings `q` (one per leg) just touches it [m].
 double standingBodyHeight(const PhysicsRobot& robot, const std::vector<Eigen::Vector3d>& q_rad);

@@ -8,10 +8,7 @@
 
 namespace quadtrack::physics {
 
-/// The rigid-body robot of a walking robot: its hips (R_BH = hipRotation,
-/// mounting included), legs and body; `physics` adds what the walk does not
-/// need. Throws ParamError for an invalid result.
-PhysicsRobot physicsRobot(const RobotParams& robot, const PhysicsParams& physics);
+/// physicsRobot (physics/model.hpp) of a walking robot's description.
 inline PhysicsRobot physicsRobot(const RobotDescription& description, const PhysicsParams& physics) {
   return physicsRobot(description.robot, physics);
 }
