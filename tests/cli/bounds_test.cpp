@@ -29,11 +29,7 @@ const std::string kScenario = kData + "/scenario_ok.yaml";
 fs::path freshDir(const std::string& name) { return quadtrack::test::madeDir("bounds_" + name); }
 
 std::string read(const fs::path& f) { return quadtrack::test::slurpFile(f.string()); }
-
-std::string write(const fs::path& f, const std::string& text) {
-  std::ofstream(f, std::ios::binary) << text;
-  return f.string();
-}
+using quadtrack::test::writeFile;
 
 std::string replaced(std::string text, const std::string& from, const std::string& to) {
   const std::size_t at = text.find(from);
@@ -48,7 +44,7 @@ std::string scenarioWith(const fs::path& dir, const std::string& key, const std:
   REQUIRE(at != std::string::npos);
   const std::size_t end = text.find('\n', at);
   text.replace(at, end - at, key + ": " + value);
-  return write(dir / (key + ".yaml"), text);
+  return writeFile(dir / (key + ".yaml"), text);
 }
 
 // The big-endian bytes of a PNG header (signature and IHDR) claiming w x h.
@@ -75,12 +71,12 @@ TEST_CASE("render --blur is bounded: huge, overflowing and slow sigmas are bad i
 TEST_CASE("camera image sizes and image files are bounded in pixels before anything is allocated or decoded") {
   const fs::path dir = freshDir("pixels");
   const std::string big =
-      write(dir / "big.yaml", replaced(read(kCamera), "[1280, 960]", "[50000, 50000]"));
+      writeFile(dir / "big.yaml", replaced(read(kCamera), "[1280, 960]", "[50000, 50000]"));
   checkBadInput(cli({"render", "--scenario", kScenario, "--camera", big, "--out",
                      (dir / "x.png").string()}),
                 "at most 25 megapixels");
   // A PNG whose header says 20000 x 20000 is refused from the header.
-  const std::string png = write(dir / "huge.png", pngHeader(20000, 20000));
+  const std::string png = writeFile(dir / "huge.png", pngHeader(20000, 20000));
   checkBadInput(cli({"detect", "--image", png}), "found a PNG of 20000x20000 pixels");
   checkBadInput(cli({"calibrate", "camera", "--image", png, "--square", "0.03"}),
                 "at most 25 megapixels");
@@ -98,9 +94,9 @@ TEST_CASE("a corrupt PNG or JPEG prints the tool's one line only, not libpng's o
   const fs::path dir = freshDir("codecs");
   const std::string png = read(kData + "/vision/detect_blob.png");
   const std::string jpg = read(kData + "/vision/left01.jpg");
-  const std::string cut_png = write(dir / "cut.png", png.substr(0, png.size() / 2));
-  const std::string cut_jpg = write(dir / "cut.jpg", jpg.substr(0, jpg.size() / 2));
-  const std::string bad_png = write(dir / "bad.png", pngHeader(64, 64) + std::string(100, 'x'));
+  const std::string cut_png = writeFile(dir / "cut.png", png.substr(0, png.size() / 2));
+  const std::string cut_jpg = writeFile(dir / "cut.jpg", jpg.substr(0, jpg.size() / 2));
+  const std::string bad_png = writeFile(dir / "bad.png", pngHeader(64, 64) + std::string(100, 'x'));
   for (const std::string& image : {cut_png, bad_png, cut_jpg}) {
     const quadtrack::test::ProcessOutcome o = quadtrack::test::runQuadtrack({"detect", "--image", image});
     CHECK_MESSAGE(!contains(o.err, "libpng"), o.err);
@@ -120,10 +116,10 @@ TEST_CASE("calibrate camera --board below 3x3 is bad input, not OpenCV's excepti
 TEST_CASE("--points scaled by 1e150 is bad input naming the line, not a failure of Ceres") {
   const fs::path dir = freshDir("points");
   const std::string points =
-      write(dir / "p.csv", "u,v,x,y\n100,120,0,0\n500,118,2e150,0\n505,400,2,1.5\n98,405,0,1.5\n");
+      writeFile(dir / "p.csv", "u,v,x,y\n100,120,0,0\n500,118,2e150,0\n505,400,2,1.5\n98,405,0,1.5\n");
   checkBadInput(cli({"calibrate", "camera", "--points", points}),
                 "p.csv:3: key 'x': expected a floor coordinate within +-10000 m, found 2e+150");
-  const std::string pixels = write(dir / "u.csv", "u,v,x,y\n1e150,120,0,0\n");
+  const std::string pixels = writeFile(dir / "u.csv", "u,v,x,y\n1e150,120,0,0\n");
   checkBadInput(cli({"calibrate", "camera", "--points", pixels}), "u.csv:2: key 'u'");
 }
 
@@ -132,7 +128,7 @@ TEST_CASE("reach: a point at 1e308 and a link of 1e200 m are bad input, not Ipop
   checkBadInput(cli({"reach", "--leg", kLeg, "--point", "1e308,1e308,1e308"}),
                 "key '--point': expected x,y,z each within +-10000 m");
   const std::string leg = replaced(read(kLeg), "a: [0.02,", "a: [1e200,");
-  checkBadInput(cli({"reach", "--leg", write(dir / "leg.yaml", leg), "--directions", "4"}),
+  checkBadInput(cli({"reach", "--leg", writeFile(dir / "leg.yaml", leg), "--directions", "4"}),
                 "key 'leg.a[0]': expected a length in (0, 1000] m");
 }
 
@@ -169,7 +165,7 @@ TEST_CASE("more than 10000 obstacles are bad input; 10000 plan") {
       text += "  - {center: [" + std::to_string(20 + (i % 100)) + ", " + std::to_string(20 + i / 100) +
               "], radius: 0.1}\n";
     text += read(kScenario).substr(read(kScenario).find("planner:"));
-    return write(dir / ("w" + std::to_string(n) + ".yaml"), text);
+    return writeFile(dir / ("w" + std::to_string(n) + ".yaml"), text);
   };
   checkBadInput(cli({"plan", "--scenario", world(10001)}),
                 "key 'obstacles': expected at most 10000 obstacles");

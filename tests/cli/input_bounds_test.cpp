@@ -26,11 +26,7 @@ const std::string kExamples = QUADTRACK_TEST_DATA_DIR "/../../examples/config";
 fs::path freshDir(const std::string& name) { return quadtrack::test::madeDir("input_bounds_" + name); }
 
 std::string read(const fs::path& f) { return quadtrack::test::slurpFile(f.string()); }
-
-std::string write(const fs::path& f, const std::string& text) {
-  std::ofstream(f, std::ios::binary) << text;
-  return f.string();
-}
+using quadtrack::test::writeFile;
 
 // examples/config/robot.yaml with hip `from`'s name replaced by `to` (YAML text).
 std::string robotWithName(const std::string& from, const std::string& to) {
@@ -68,7 +64,7 @@ std::vector<std::string> csvCells(const std::string& row) {
 TEST_CASE("a walk longer than --max-duration is refused before a step is walked") {
   const fs::path dir = freshDir("max_duration");
   // 1414 m to the goal: 70 711 crab steps, hours of walking.
-  const std::string far = write(dir / "far.yaml",
+  const std::string far = writeFile(dir / "far.yaml",
                                 "start: [0, 0]\ngoal: [1000, 1000]\nobstacles: []\n"
                                 "planner: {eta: 0.1, zeta: 1.0, q_star: 1.5, d_goal_star: 10.0, "
                                 "alpha: 0.01, epsilon: 1.0e-3, max_iterations: 200000, "
@@ -126,7 +122,7 @@ TEST_CASE("check-certificate reads a regular file of bounded size: a FIFO, /dev/
   const std::size_t third = text.find('\n', text.find('\n') + 1) + 1;
   text.insert(third, std::string("q\0x\n", 4));
   const Outcome o = cli({"verify", "check-certificate", "--leg", leg, "--certificate",
-                         write(dir / "nul.cert", text)});
+                         writeFile(dir / "nul.cert", text)});
   checkBadInput(o, "found 'q\\x00x'");
 }
 
@@ -135,7 +131,7 @@ TEST_CASE("check-certificate reads a regular file of bounded size: a FIFO, /dev/
 TEST_CASE("hip names are data: a comma or a quote stays one CSV cell, a byte that is not UTF-8 is bad input") {
   const fs::path dir = freshDir("names");
   const std::string robot =
-      write(dir / "robot.yaml", robotWithName("front_right", "'front,\"right\"'"));
+      writeFile(dir / "robot.yaml", robotWithName("front_right", "'front,\"right\"'"));
   const fs::path W = dir / "W";
   const Outcome ok = cli({"walk", "--scenario", kExamples + "/short_walk.yaml", "--robot", robot,
                           "--no-figures", "--out", W.string()});
@@ -157,9 +153,25 @@ TEST_CASE("hip names are data: a comma or a quote stays one CSV cell, a byte tha
 
   // Not UTF-8: refused naming the key, and the earlier result left whole.
   const std::string before = read(W / "summary.json");
-  const std::string bad = write(dir / "bad.yaml", robotWithName("front_right", "fr\xFF"));
+  const std::string bad = writeFile(dir / "bad.yaml", robotWithName("front_right", "fr\xFF"));
   checkBadInput(cli({"walk", "--scenario", kExamples + "/short_walk.yaml", "--robot", bad,
                      "--no-figures", "--out", W.string()}),
                 "expected UTF-8 text, found byte 0xFF at offset 2");
   CHECK(read(W / "summary.json") == before);
+}
+
+TEST_CASE("a command-line path that is not UTF-8 is bad input naming its flag, before any work") {
+  const fs::path dir = freshDir("utf8_paths");
+  const std::string bad = "w\xFF.yaml";
+  checkBadInput(cli({"plan", "--scenario", (dir / bad).string()}), "option '--scenario': expected a path or text in UTF-8, found byte 0xFF");
+  // An output: nothing is made under the name, or beside it.
+  const Outcome o = cli({"run", "--no-figures", "--out", (dir / "R\xC3").string()});
+  checkBadInput(o, "option '--out': expected a path or text in UTF-8, found byte 0xC3");
+  CHECK(fs::is_empty(dir));
+  // A truncated or overlong sequence, and a surrogate, are not UTF-8 either.
+  for (const std::string& text : {std::string("a\xE2\x82"), std::string("\xC0\xAF"), std::string("\xED\xA0\x80")})
+    checkBadInput(cli({"track", "--leg", kData + "/leg_ok.yaml", "--out", (dir / text).string()}), "'--out'");
+  CHECK(fs::is_empty(dir));
+  // Valid UTF-8 beyond ASCII is a path like any other.
+  CHECK(cli({"track", "--leg", kData + "/leg_ok.yaml", "--out", (dir / "r\xC3\xA9sultat").string()}).code == 0);
 }

@@ -22,10 +22,12 @@
 #include <vector>
 
 #include "support/cli_runner.hpp"
-#include "support/process.hpp"
+#include "support/kill_loop.hpp"
 
 namespace fs = std::filesystem;
 using quadtrack::test::cli;
+using quadtrack::test::Snapshot;
+using quadtrack::test::snapshot;
 
 namespace {
 
@@ -41,27 +43,7 @@ int killCount() {
 #endif
 }
 
-fs::path freshDir(const std::string& name) {
-  const fs::path dir = quadtrack::test::freshDir("kill_" + name);
-  fs::create_directories(dir);
-  return dir;
-}
-
-// Every regular file below `p` (relative path -> bytes), or p itself as "";
-// empty when p does not exist. A results folder's summary names the folder it
-// was written as, so snapshots of one path compare.
-using Snapshot = std::map<std::string, std::string>;
-Snapshot snapshot(const fs::path& p) {
-  Snapshot s;
-  std::error_code ec;
-  if (fs::is_regular_file(p, ec)) {
-    s[""] = quadtrack::test::slurpFile(p.string());
-  } else if (fs::is_directory(p, ec)) {
-    for (const auto& e : fs::recursive_directory_iterator(p))
-      if (e.is_regular_file()) s[fs::relative(e.path(), p).string()] = quadtrack::test::slurpFile(e.path().string());
-  }
-  return s;
-}
+fs::path freshDir(const std::string& name) { return quadtrack::test::madeDir("kill_" + name); }
 
 double secondsOf(const std::vector<std::string>& args) {
   const auto t0 = std::chrono::steady_clock::now();
@@ -73,7 +55,7 @@ double secondsOf(const std::vector<std::string>& args) {
 // Starts the command and kills it after `delay_s`; true when the kill met a
 // running process (false: it had ended first, with `*code`).
 bool killAfter(const std::vector<std::string>& args, double delay_s, int* code) {
-  const pid_t pid = quadtrack::test::spawnQuadtrack(args, "/dev/null", "/dev/null");
+  const pid_t pid = quadtrack::test::spawnQuadtrack(args, quadtrack::test::SpawnOptions{});
   REQUIRE(pid > 0);
   std::this_thread::sleep_for(std::chrono::duration<double>(delay_s));
   ::kill(pid, SIGKILL);
@@ -95,78 +77,25 @@ std::vector<std::string> strays(const fs::path& dir, const std::string& name) {
   return out;
 }
 
-// Kills `args[k % 2]` killCount() times into `target`, which holds the result
-// of the other one (or of the same, which completed) before each start; checks
-// the target after each kill against the two uninterrupted results.
+// Kills `args` alternately killCount() times into `target`, which holds the
+// result of args[0] (the shared loop, support/kill_loop.hpp); then a rerun
+// ends with the uninterrupted result and removes what killed jobs left.
 void killAlternating(const std::vector<std::vector<std::string>>& args, const fs::path& target,
                      const std::vector<Snapshot>& results, double max_delay_s) {
-  std::mt19937 random(kSeed);
-  std::uniform_real_distribution<double> instant(0.0, max_delay_s);
-  int killed = 0, ended = 0;
-  std::size_t holds = 0;  // which result the target holds
-  REQUIRE(snapshot(target) == results[holds]);
-  for (int k = 0; k < killCount(); ++k) {
-    const std::size_t next = 1 - holds;
-    int code = 0;
-    const double delay = instant(random);
-    if (killAfter(args[next], delay, &code)) {
-      ++killed;
-    } else {
-      ++ended;
-      REQUIRE(code == 0);
-    }
-    const Snapshot now = snapshot(target);
-    const bool earlier = now == results[holds], complete = now == results[next];
-    CHECK_MESSAGE((earlier || complete), "kill " << k << " after " << delay << " s left "
-                                                  << target.string() << " neither earlier nor new");
-    if (complete) holds = next;
-  }
-  MESSAGE(target.filename().string() << ": " << killed << " kills survived, " << ended
-                                     << " runs ended before their kill");
-  CHECK(killed >= killCount() / 2);
-  // A rerun ends with the uninterrupted result, and removes what killed jobs left.
-  const std::size_t last = 1 - holds;
+  quadtrack::test::KillJob job;
+  job.name = target.filename().string();
+  job.args = args;
+  job.target = target;
+  job.results = results;
+  job.max_delay_s = max_delay_s;
+  job.seed = kSeed;
+  job.kills = killCount();
+  const quadtrack::test::KillCount c = quadtrack::test::killAlternating(job);
+  MESSAGE(job.name << ": " << c.killed << " kills survived, " << c.ended << " runs ended before their kill");
+  const std::size_t last = 1 - c.holds;
   REQUIRE(quadtrack::test::runQuadtrack(args[last]).code == 0);
   CHECK(snapshot(target) == results[last]);
   CHECK(strays(target.parent_path(), target.filename().string()).empty());
-}
-
-// A process's command name, state and parent from /proc/PID/stat
-// ("pid (comm) state ppid ..."); nullopt once it is gone.
-struct ProcStat {
-  std::string comm;
-  char state = 0;
-  long ppid = 0;
-};
-std::optional<ProcStat> procStat(const fs::path& proc_dir) {
-  std::ifstream stat(proc_dir / "stat");
-  std::string line;
-  if (!std::getline(stat, line)) return std::nullopt;
-  const std::size_t open = line.find('('), close = line.rfind(')');
-  if (open == std::string::npos || close == std::string::npos || close < open) return std::nullopt;
-  ProcStat p;
-  p.comm = line.substr(open + 1, close - open - 1);
-  if (std::sscanf(line.c_str() + close + 1, " %c %ld", &p.state, &p.ppid) != 2) return std::nullopt;
-  return p;
-}
-
-// The gnuplot processes whose parent is `parent`.
-std::vector<pid_t> gnuplotChildren(pid_t parent) {
-  std::vector<pid_t> out;
-  for (const auto& e : fs::directory_iterator("/proc")) {
-    const std::string name = e.path().filename().string();
-    if (name.find_first_not_of("0123456789") != std::string::npos) continue;
-    const std::optional<ProcStat> p = procStat(e.path());
-    if (p && p->comm == "gnuplot" && p->ppid == parent) out.push_back(static_cast<pid_t>(std::stol(name)));
-  }
-  return out;
-}
-
-// Alive: in /proc and not a zombie (a child killed with its parent waits for
-// init, which may be slow to reap it, as a zombie).
-bool running(pid_t pid) {
-  const std::optional<ProcStat> p = procStat(fs::path("/proc") / std::to_string(pid));
-  return p && p->state != 'Z';
 }
 
 }  // namespace
@@ -195,27 +124,20 @@ TEST_CASE("a run killed while gnuplot draws leaves no gnuplot drawing into its s
   const std::vector<std::string> args = {"run", "--out", (dir / "R").string()};
   bool seen = false;
   for (int attempt = 0; attempt < 5 && !seen; ++attempt) {
-    const pid_t pid = quadtrack::test::spawnQuadtrack(args, "/dev/null", "/dev/null");
+    const pid_t pid = quadtrack::test::spawnQuadtrack(args, quadtrack::test::SpawnOptions{});
     REQUIRE(pid > 0);
     std::vector<pid_t> children;
     int status = 0;
     // Until gnuplot starts (or the run ends without our seeing it).
     while (children.empty() && ::waitpid(pid, &status, WNOHANG) == 0) {
-      children = gnuplotChildren(pid);
+      children = quadtrack::test::childrenOf(pid, "gnuplot");
       if (children.empty()) std::this_thread::sleep_for(std::chrono::microseconds(200));
     }
     if (children.empty()) continue;  // ended first: try again
     seen = true;
     ::kill(pid, SIGKILL);
     REQUIRE(::waitpid(pid, &status, 0) == pid);
-    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(2);
-    bool gone = false;
-    while (!gone && std::chrono::steady_clock::now() < deadline) {
-      gone = true;
-      for (pid_t c : children) gone = gone && !running(c);
-      if (!gone) std::this_thread::sleep_for(std::chrono::milliseconds(1));
-    }
-    CHECK_MESSAGE(gone, "gnuplot outlived the killed run");
+    CHECK_MESSAGE(quadtrack::test::allGoneWithin(children, 2.0), "gnuplot outlived the killed run");
   }
   REQUIRE_MESSAGE(seen, "no run was caught while gnuplot drew");
   // The next run removes the killed one's staging folder, and nothing writes it again.

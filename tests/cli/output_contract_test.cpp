@@ -8,7 +8,6 @@
 #include <doctest/doctest.h>
 #include <fcntl.h>
 #include <signal.h>
-#include <spawn.h>
 #include <sys/file.h>
 #include <sys/stat.h>
 #include <sys/sysmacros.h>
@@ -23,7 +22,6 @@
 #include <functional>
 #include <map>
 #include <optional>
-#include <random>
 #include <set>
 #include <sstream>
 #include <string>
@@ -32,14 +30,13 @@
 
 #include "quadtrack/io/files.hpp"
 #include "src/cli/cli.hpp"
-#include "support/process.hpp"
+#include "support/kill_loop.hpp"
 #include "support/scratch.hpp"
-
-extern char** environ;
 
 namespace fs = std::filesystem;
 using quadtrack::cli::OutputFlag;
 using quadtrack::cli::OutputKind;
+using quadtrack::test::KillCount;
 
 namespace {
 
@@ -74,47 +71,20 @@ struct Run {
   std::string err;
 };
 
-// `quadtrack args...` started in `cwd`.
-pid_t start(const fs::path& cwd, const std::vector<std::string>& args, const fs::path& err_file) {
-  std::vector<std::string> argv_s = args;
-  argv_s.insert(argv_s.begin(), QUADTRACK_BINARY);
-  std::vector<char*> argv;
-  for (std::string& a : argv_s) argv.push_back(a.data());
-  argv.push_back(nullptr);
-  posix_spawn_file_actions_t actions;
-  posix_spawn_file_actions_init(&actions);
-  posix_spawn_file_actions_addchdir_np(&actions, cwd.c_str());
-  posix_spawn_file_actions_addopen(&actions, STDIN_FILENO, "/dev/null", O_RDONLY, 0);
-  posix_spawn_file_actions_addopen(&actions, STDOUT_FILENO, "/dev/null", O_WRONLY, 0);
-  posix_spawn_file_actions_addopen(&actions, STDERR_FILENO, err_file.c_str(),
-                                   O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  pid_t pid = 0;
-  const int rc = posix_spawn(&pid, QUADTRACK_BINARY, &actions, nullptr, argv.data(), environ);
-  posix_spawn_file_actions_destroy(&actions);
-  return rc == 0 ? pid : -1;
+// `quadtrack args...` in its own process, started in `cwd` (stdin /dev/null).
+quadtrack::test::SpawnOptions in(const fs::path& cwd, const fs::path& err_file) {
+  quadtrack::test::SpawnOptions options;
+  options.cwd = cwd.string();
+  options.err_file = err_file.string();
+  return options;
 }
 
 Run runIn(const fs::path& cwd, const std::vector<std::string>& args) {
   const fs::path err = cwd.parent_path() / (cwd.filename().string() + ".stderr");
-  const pid_t pid = start(cwd, args, err);
+  const pid_t pid = quadtrack::test::spawnQuadtrack(args, in(cwd, err));
   REQUIRE(pid > 0);
   Run r;
-  const auto deadline =
-      std::chrono::steady_clock::now() + std::chrono::duration<double>(kTimeoutS);
-  int status = 0;
-  for (;;) {
-    const pid_t done = ::waitpid(pid, &status, WNOHANG);
-    if (done == pid) break;
-    if (std::chrono::steady_clock::now() > deadline) {
-      ::kill(pid, SIGKILL);
-      ::waitpid(pid, &status, 0);
-      r.code = -2;
-      r.err = quadtrack::test::slurpFile(err.string());
-      return r;
-    }
-    std::this_thread::sleep_for(std::chrono::milliseconds(2));
-  }
-  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  r.code = quadtrack::test::waitQuadtrack(pid, kTimeoutS);
   r.err = quadtrack::test::slurpFile(err.string());
   return r;
 }
@@ -202,32 +172,10 @@ fs::path prepared(const OutputFlag& f) {
   return made[key] = prep;
 }
 
-// Every regular file below `p` (relative path -> bytes), or p itself as "";
-// empty when it does not exist.
-using Snapshot = std::map<std::string, std::string>;
-Snapshot snapshot(const fs::path& p) {
-  Snapshot s;
-  std::error_code ec;
-  if (fs::is_symlink(p, ec)) return s;
-  if (fs::is_regular_file(p, ec)) {
-    s[""] = quadtrack::test::slurpFile(p.string());
-  } else if (fs::is_directory(p, ec)) {
-    for (const auto& e : fs::recursive_directory_iterator(p))
-      if (e.is_regular_file()) s[fs::relative(e.path(), p).string()] = quadtrack::test::slurpFile(e.path().string());
-  }
-  return s;
-}
-std::set<std::string> names(const Snapshot& s) {
-  std::set<std::string> out;
-  for (const auto& [n, bytes] : s) out.insert(n);
-  return out;
-}
+using quadtrack::test::Snapshot;
+using quadtrack::test::snapshot;
 
-std::set<std::string> entries(const fs::path& dir) {
-  std::set<std::string> out;
-  for (const auto& e : fs::directory_iterator(dir)) out.insert(e.path().filename().string());
-  return out;
-}
+std::set<std::string> entries(const fs::path& dir) { return quadtrack::test::entryNames(dir); }
 
 bool oneLine(const std::string& s) { return !s.empty() && s.find('\n') == s.size() - 1; }
 
@@ -401,122 +349,41 @@ void matrix(const OutputFlag& f, Tally& tally) {
 
 // --- the kill test -----------------------------------------------------------
 
-struct ProcStat {
-  std::string comm;
-  char state = 0;
-  long ppid = 0;
-};
-std::optional<ProcStat> procStat(pid_t pid) {
-  std::ifstream stat("/proc/" + std::to_string(pid) + "/stat");
-  std::string line;
-  if (!std::getline(stat, line)) return std::nullopt;
-  const std::size_t open = line.find('('), close = line.rfind(')');
-  if (open == std::string::npos || close == std::string::npos || close < open) return std::nullopt;
-  ProcStat p;
-  p.comm = line.substr(open + 1, close - open - 1);
-  if (std::sscanf(line.c_str() + close + 1, " %c %ld", &p.state, &p.ppid) != 2) return std::nullopt;
-  return p;
-}
-std::vector<pid_t> childrenOf(pid_t parent) {
-  std::vector<pid_t> out;
-  for (const auto& e : fs::directory_iterator("/proc")) {
-    const std::string n = e.path().filename().string();
-    if (n.find_first_not_of("0123456789") != std::string::npos) continue;
-    const pid_t pid = static_cast<pid_t>(std::stol(n));
-    const std::optional<ProcStat> p = procStat(pid);
-    if (p && p->ppid == parent) out.push_back(pid);
-  }
-  return out;
-}
-bool alive(pid_t pid) {
-  const std::optional<ProcStat> p = procStat(pid);
-  return p && p->state != 'Z';
-}
-
-struct KillCount {
-  int killed = 0, ended = 0, children_seen = 0;
-};
-
 KillCount kills(const OutputFlag& f) {
   const std::string key = name(f);
   const fs::path dir = freshDir("kill " + key);
   const fs::path prep = prepared(f);
-  const fs::path R = dir / (f.kind == OutputKind::kFolder ? "R" : "result" + f.extension);
-  const std::vector<std::vector<std::string>> args = {
-      arguments(f, {}, dir, R.string(), prep), arguments(f, f.variant, dir, R.string(), prep)};
+  quadtrack::test::KillJob job;
+  job.name = key;
+  job.target = dir / (f.kind == OutputKind::kFolder ? "R" : "result" + f.extension);
+  job.args = {arguments(f, {}, dir, job.target.string(), prep),
+              arguments(f, f.variant, dir, job.target.string(), prep)};
   // The two uninterrupted results, and whether a run repeats its own.
-  std::vector<Snapshot> results;
   double t = 0.0;
-  for (const auto& a : args) {
+  for (const auto& a : job.args) {
     const auto t0 = std::chrono::steady_clock::now();
     const Run r = runIn(dir, a);
     REQUIRE_MESSAGE(r.code == f.exit_code, key << ": " << r.err);
     t = std::max(t, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
-    results.push_back(snapshot(R));
+    job.results.push_back(snapshot(job.target));
   }
-  REQUIRE(runIn(dir, args[0]).code == f.exit_code);
-  const bool exact = snapshot(R) == results[0];  // deterministic: compare bytes, else names
-  const auto matches = [&](const Snapshot& now, std::size_t which) {
-    return exact ? now == results[which] : names(now) == names(results[which]);
-  };
+  REQUIRE(runIn(dir, job.args[0]).code == f.exit_code);
+  job.exact = snapshot(job.target) == job.results[0];  // deterministic: compare bytes, else names
   const std::set<std::string> beside = entries(dir);
-
-  std::mt19937 random(kSeed);
-  std::uniform_real_distribution<double> instant(0.0, t);
-  KillCount count;
-  std::size_t holds = 0;
-  for (int k = 0; k < 3 * killCount() && count.killed < killCount(); ++k) {
-    const std::size_t next = 1 - holds;
-    const double delay = instant(random);
-    const pid_t pid = start(dir, args[next], dir.parent_path() / (dir.filename().string() + ".kill.stderr"));
-    REQUIRE(pid > 0);
-    std::vector<pid_t> children;
-    const auto until = std::chrono::steady_clock::now() + std::chrono::duration<double>(delay);
-    int status = 0;
-    bool ended = false;
-    while (std::chrono::steady_clock::now() < until) {
-      if (::waitpid(pid, &status, WNOHANG) == pid) {
-        ended = true;
-        break;
-      }
-      for (pid_t c : childrenOf(pid))
-        if (std::find(children.begin(), children.end(), c) == children.end()) children.push_back(c);
-      std::this_thread::sleep_for(std::chrono::milliseconds(2));
-    }
-    if (!ended) {
-      ::kill(pid, SIGKILL);
-      REQUIRE(::waitpid(pid, &status, 0) == pid);
-    }
-    if (WIFSIGNALED(status) && WTERMSIG(status) == SIGKILL) {
-      ++count.killed;
-    } else {
-      ++count.ended;
-      REQUIRE_MESSAGE((WIFEXITED(status) && WEXITSTATUS(status) == f.exit_code), key << ": a run failed");
-    }
-    // No child outlives the job (gnuplot, encoders): dead within 2 s.
-    count.children_seen += static_cast<int>(children.size());
-    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(2);
-    bool gone = false;
-    while (!gone && std::chrono::steady_clock::now() < deadline) {
-      gone = std::none_of(children.begin(), children.end(), alive);
-      if (!gone) std::this_thread::sleep_for(std::chrono::milliseconds(2));
-    }
-    CHECK_MESSAGE(gone, key << ": a child of the killed job outlived it");
-    const Snapshot now = snapshot(R);
-    const bool earlier = matches(now, holds), complete = matches(now, next);
-    CHECK_MESSAGE((earlier || complete),
-                  key << ": kill " << k << " after " << delay << " s left " << R.string()
-                      << " neither the earlier result nor the new one");
-    if (complete && !earlier) holds = next;
-    if (complete && earlier && exact) holds = (now == results[next]) ? next : holds;
-  }
+  job.spawn = in(dir, dir.parent_path() / (dir.filename().string() + ".kill.stderr"));
+  job.exit_code = f.exit_code;
+  job.max_delay_s = t;
+  job.seed = kSeed;
+  job.kills = killCount();
+  const KillCount count = quadtrack::test::killAlternating(job);
   // The next run ends with the uninterrupted result and removes what the
   // killed jobs left beside it.
-  const std::size_t last = 1 - holds;
-  REQUIRE(runIn(dir, args[last]).code == f.exit_code);
-  CHECK(matches(snapshot(R), last));
+  const std::size_t last = 1 - count.holds;
+  REQUIRE(runIn(dir, job.args[last]).code == f.exit_code);
+  const Snapshot now = snapshot(job.target);
+  CHECK((job.exact ? now == job.results[last]
+                   : quadtrack::test::fileNames(now) == quadtrack::test::fileNames(job.results[last])));
   CHECK_MESSAGE(entries(dir) == beside, key << ": strays beside the output after the rerun");
-  CHECK(count.killed >= killCount() / 2);
   return count;
 }
 

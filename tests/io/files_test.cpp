@@ -15,17 +15,9 @@ using namespace quadtrack;
 namespace fs = std::filesystem;
 
 namespace {
-fs::path freshDir(const std::string& name) {
-  const fs::path dir = quadtrack::test::scratchPath("files_test_" + name);
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir;
-}
+fs::path freshDir(const std::string& name) { return quadtrack::test::madeDir("files_test_" + name); }
 
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p);
-  return std::string(std::istreambuf_iterator<char>(in), {});
-}
+std::string slurp(const fs::path& p) { return quadtrack::test::slurpFile(p.string()); }
 }  // namespace
 
 TEST_CASE("atomic writes replace the file whole and leave no temporary behind") {

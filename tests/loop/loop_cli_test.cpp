@@ -24,6 +24,20 @@ nlohmann::json closedLoop(const std::string& scenario, const std::string& name) 
   REQUIRE(r.code == 0);
   return nlohmann::json::parse(r.out);
 }
+
+// walk --closed-loop into `dir` on an empty world from `start` to `goal`
+// (YAML points), its scenario written beside `dir`.
+test::CliOutcome closedLoopFrom(const std::filesystem::path& dir, const std::string& start,
+                                const std::string& goal) {
+  std::filesystem::create_directories(dir.parent_path());
+  const std::string scenario = test::writeFile(
+      dir.parent_path() / (dir.filename().string() + "_scenario.yaml"),
+      "start: " + start + "\ngoal: " + goal + "\nobstacles: []\n"
+      "planner: {eta: 0.1, zeta: 1.0, q_star: 1.5, d_goal_star: 10.0, alpha: 0.01, epsilon: 1.0e-3, "
+      "max_iterations: 200000, goal_tolerance: 0.01, max_step: 0.05}\nsteps: {r: 0.02}\n");
+  return test::cli({"walk", "--scenario", scenario, "--robot", kData + "/physics/robot_physics.yaml", "--camera",
+                    kCamera, "--closed-loop", "--out", dir.string(), "--no-figures"});
+}
 }  // namespace
 
 TEST_CASE("under physics with 2 grey levels of noise the closed loop ends within 2 cm, the open loop farther") {
@@ -52,17 +66,7 @@ TEST_CASE("with an obstacle crossing the path the closed loop keeps 0.1 m cleara
 
 TEST_CASE("a camera that does not see the start is bad input naming --camera") {
   const auto dir = test::freshDir("closed_loop_unseen");
-  const auto scenario = (dir.parent_path() / "closed_loop_unseen_scenario.yaml").string();
-  std::filesystem::create_directories(dir.parent_path());
-  {
-    std::ofstream f(scenario);
-    f << "start: [-30, 2]\ngoal: [-29.7, 2.3]\nobstacles: []\n"
-         "planner: {eta: 0.1, zeta: 1.0, q_star: 1.5, d_goal_star: 10.0, alpha: 0.01, epsilon: 1.0e-3, "
-         "max_iterations: 200000, goal_tolerance: 0.01, max_step: 0.05}\nsteps: {r: 0.02}\n";
-  }
-  const test::CliOutcome r =
-      test::cli({"walk", "--scenario", scenario, "--robot", kData + "/physics/robot_physics.yaml", "--camera",
-                 kCamera, "--closed-loop", "--out", dir.string(), "--no-figures"});
+  const test::CliOutcome r = closedLoopFrom(dir, "[-30, 2]", "[-29.7, 2.3]");
   CHECK(r.code == 2);
   CHECK(test::oneLine(r.err));
   CHECK(r.err.find("--camera") != std::string::npos);
@@ -85,17 +89,7 @@ TEST_CASE("a frame rate no camera has is bad input naming --frame-rate, before a
 
 TEST_CASE("a goal the camera does not see is bad input naming --camera, found before the walk") {
   const auto dir = test::freshDir("closed_loop_goal_unseen");
-  const auto scenario = (dir.parent_path() / "closed_loop_goal_unseen.yaml").string();
-  std::filesystem::create_directories(dir.parent_path());
-  {
-    std::ofstream f(scenario);
-    f << "start: [0, 0]\ngoal: [40, 0]\nobstacles: []\n"
-         "planner: {eta: 0.1, zeta: 1.0, q_star: 1.5, d_goal_star: 10.0, alpha: 0.01, epsilon: 1.0e-3, "
-         "max_iterations: 200000, goal_tolerance: 0.01, max_step: 0.05}\nsteps: {r: 0.02}\n";
-  }
-  const test::CliOutcome r =
-      test::cli({"walk", "--scenario", scenario, "--robot", kData + "/physics/robot_physics.yaml", "--camera",
-                 kCamera, "--closed-loop", "--out", dir.string(), "--no-figures"});
+  const test::CliOutcome r = closedLoopFrom(dir, "[0, 0]", "[40, 0]");
   CHECK(r.code == 2);
   CHECK(test::oneLine(r.err));
   CHECK_MESSAGE(r.err.find("key '--camera': expected a camera that sees the goal") != std::string::npos, r.err);

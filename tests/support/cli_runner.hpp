@@ -28,20 +28,6 @@ inline CliOutcome cli(std::vector<std::string> args) {
   return {code, out.str(), err.str()};
 }
 
-/// An empty temporary folder path (removed if it existed), unique per `name`.
-inline std::filesystem::path freshDir(const std::string& name) {
-  const std::filesystem::path dir = scratchPath("cli_test_" + name);
-  std::filesystem::remove_all(dir);
-  return dir;
-}
-
-/// freshDir(name), created empty.
-inline std::filesystem::path madeDir(const std::string& name) {
-  const std::filesystem::path dir = freshDir(name);
-  std::filesystem::create_directories(dir);
-  return dir;
-}
-
 /// Exactly one line (the CLI's error contract).
 inline bool oneLine(const std::string& s) { return !s.empty() && s.find('\n') == s.size() - 1; }
 
