@@ -67,6 +67,9 @@ foreach(component VISION TUNE VERIFY PHYSICS)
     target_compile_definitions(contract_tests PRIVATE QUADTRACK_WITH_${component}=1)
   endif()
 endforeach()
+if(TARGET quadtrack_net)  # serve and sim are registered (net needs physics and vision)
+  target_compile_definitions(contract_tests PRIVATE QUADTRACK_WITH_NET=1)
+endif()
 
 if(QUADTRACK_WITH_VISION)
   quadtrack_test_binary(vision_tests

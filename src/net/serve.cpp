@@ -154,6 +154,10 @@ class CaptureSource {
   CaptureSource(const ServeParams& p) : fast_(p.as_fast_as_possible) {
     if (!p.video.empty()) {
       struct stat st {};
+      // A regular file only: OpenCV would block on a FIFO and read a device
+      // for ever (docs/commands/outputs.md, "Input files").
+      if (::stat(p.video.c_str(), &st) == 0 && !S_ISREG(st.st_mode))
+        throw ParamError("--video", "a video file", "'" + p.video + "', which is not a regular file");
       if (::stat(p.video.c_str(), &st) != 0 || !capture_.open(p.video))
         throw ParamError("--video", "a video file OpenCV can read", "'" + p.video + "'");
       fps_ = capture_.get(cv::CAP_PROP_FPS);
@@ -407,6 +411,8 @@ ServeSummary runReplay(const RobotDescription& description, const vision::Camera
   std::istringstream csv(io::readInputFile(frames_csv, "a serve log's frames.csv"));
   cv::VideoCapture video;
   struct stat st {};
+  if (::stat(video_path.c_str(), &st) == 0 && !S_ISREG(st.st_mode))  // a FIFO would block OpenCV
+    throw io::InputError(video_path, "", "a serve log's frames.mkv", "not a regular file");
   if (::stat(video_path.c_str(), &st) != 0 || !video.open(video_path))
     throw io::InputError(video_path, "", "a serve log's frames.mkv", "no readable video");
   Pilot pilot(description, camera, palette, params);

@@ -175,3 +175,22 @@ TEST_CASE("a command-line path that is not UTF-8 is bad input naming its flag, b
   // Valid UTF-8 beyond ASCII is a path like any other.
   CHECK(cli({"track", "--leg", kData + "/leg_ok.yaml", "--out", (dir / "r\xC3\xA9sultat").string()}).code == 0);
 }
+
+#ifdef QUADTRACK_WITH_NET
+TEST_CASE("a video input that is a FIFO is refused at once, never opened (OpenCV would block)") {
+  const fs::path dir = freshDir("video_fifo");
+  const fs::path fifo = dir / "camera.mp4";
+  REQUIRE(::mkfifo(fifo.c_str(), 0644) == 0);
+  checkBadInput(cli({"serve", "--video", fifo.string(), "--camera", kExamples + "/ceiling_camera.yaml",
+                     "--dry-run", "--as-fast-as-possible"}),
+                "--video");
+  // A serve log whose frames.mkv is a FIFO: replay refuses it naming the file.
+  const fs::path log = dir / "log";
+  fs::create_directories(log);
+  writeFile(log / "frames.csv", "t,frame\n");
+  REQUIRE(::mkfifo((log / "frames.mkv").c_str(), 0644) == 0);
+  checkBadInput(cli({"replay", log.string(), "--camera", kExamples + "/ceiling_camera.yaml",
+                     "--commands", (dir / "commands.csv").string()}),
+                "frames.mkv: ");
+}
+#endif
