@@ -77,17 +77,24 @@ std::vector<std::string> strays(const fs::path& dir, const std::string& name) {
   return out;
 }
 
-// Kills `args` alternately killCount() times into `target`, which holds the
-// result of args[0] (the shared loop, support/kill_loop.hpp); then a rerun
-// ends with the uninterrupted result and removes what killed jobs left.
-void killAlternating(const std::vector<std::vector<std::string>>& args, const fs::path& target,
-                     const std::vector<Snapshot>& results, double max_delay_s) {
+// The two runs' uninterrupted results (they must differ), the target left
+// holding the first's; then `args` killed alternately killCount() times into
+// `target` (the shared loop, support/kill_loop.hpp), and a rerun that ends
+// with the uninterrupted result and removes what killed jobs left. Returns
+// the uninterrupted results.
+std::vector<Snapshot> killAlternating(const std::vector<std::vector<std::string>>& args, const fs::path& target) {
   quadtrack::test::KillJob job;
   job.name = target.filename().string();
   job.args = args;
   job.target = target;
-  job.results = results;
-  job.max_delay_s = max_delay_s;
+  job.max_delay_s = 0.0;  // the longer run's time
+  for (const auto& a : args) {
+    job.max_delay_s = std::max(job.max_delay_s, secondsOf(a));
+    job.results.push_back(snapshot(target));
+  }
+  REQUIRE(job.results[0] != job.results[1]);
+  REQUIRE(secondsOf(args[0]) > 0.0);  // the target holds result 0 again
+  const std::vector<Snapshot>& results = job.results;
   job.seed = kSeed;
   job.kills = killCount();
   const quadtrack::test::KillCount c = quadtrack::test::killAlternating(job);
@@ -96,6 +103,7 @@ void killAlternating(const std::vector<std::vector<std::string>>& args, const fs
   REQUIRE(quadtrack::test::runQuadtrack(args[last]).code == 0);
   CHECK(snapshot(target) == results[last]);
   CHECK(strays(target.parent_path(), target.filename().string()).empty());
+  return results;
 }
 
 }  // namespace
@@ -105,16 +113,8 @@ TEST_CASE("quadtrack run killed at random instants leaves the earlier results fo
   const fs::path out = dir / "R";
   const std::vector<std::vector<std::string>> args = {
       {"run", "--out", out.string(), "--r", "0.02"}, {"run", "--out", out.string(), "--r", "0.03"}};
-  std::vector<Snapshot> results;
-  double t = 0.0;
-  for (const auto& a : args) {
-    t = std::max(t, secondsOf(a));
-    results.push_back(snapshot(out));
-  }
-  REQUIRE(results[0] != results[1]);
-  REQUIRE(results[0].count("fig10_error.png") == 1);
-  REQUIRE(secondsOf(args[0]) > 0.0);  // the target holds result 0 again
-  killAlternating(args, out, results, t);
+  const std::vector<Snapshot> results = killAlternating(args, out);
+  CHECK(results[0].count("fig10_error.png") == 1);  // with figures: kills landed while gnuplot drew too
 }
 
 TEST_CASE("a run killed while gnuplot draws leaves no gnuplot drawing into its staging folder") {
@@ -157,15 +157,7 @@ TEST_CASE("calibrate leg --out killed at random instants leaves the earlier leg 
        out.string(), "--loss", "huber"},
       {"calibrate", "leg", "--measurements", m, "--init", kData + "/leg_ok.yaml", "--out",
        out.string(), "--loss", "none"}};
-  std::vector<Snapshot> results;
-  double t = 0.0;
-  for (const auto& a : args) {
-    t = std::max(t, secondsOf(a));
-    results.push_back(snapshot(out));
-  }
-  REQUIRE(results[0] != results[1]);
-  REQUIRE(secondsOf(args[0]) > 0.0);
-  killAlternating(args, out, results, t);
+  killAlternating(args, out);
 }
 
 TEST_CASE("tune planner --checkpoint killed at random instants resumes to the uninterrupted result") {
