@@ -618,13 +618,6 @@ const char* verdictName(Verdict verdict) {
   return "unknown";
 }
 
-void validate(const CertifyRegion& region) {
-  requirePositive("radius_m", region.radius_m);
-  requireNonNegative("sigma_min_m", region.sigma_min_m);
-  if (!(region.margin >= 0.0 && region.margin < 1.0))
-    throw ParamError("margin", "a number in [0, 1)", formatNumber(region.margin));
-}
-
 void validate(const CertifySearch& search) {
   if (search.max_boxes < 1 || search.max_boxes > 2000000000L)
     throw ParamError("max_boxes", "an integer in [1, 2e9]", std::to_string(search.max_boxes));
