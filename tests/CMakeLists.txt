@@ -67,6 +67,9 @@ foreach(component VISION TUNE VERIFY PHYSICS)
     target_compile_definitions(contract_tests PRIVATE QUADTRACK_WITH_${component}=1)
   endif()
 endforeach()
+if(TARGET quadtrack_net)  # serve and sim are registered (net needs physics and vision)
+  target_compile_definitions(contract_tests PRIVATE QUADTRACK_WITH_NET=1)
+endif()
 
 if(QUADTRACK_WITH_VISION)
   quadtrack_test_binary(vision_tests
@@ -208,6 +211,7 @@ target_compile_definitions(walk_cli_tests PRIVATE QUADTRACK_SOURCE_DIR="${PROJEC
 if(QUADTRACK_WITH_PHYSICS)
   quadtrack_test_binary(physics_tests
     SOURCES physics/model_test.cpp physics/walk_replay_test.cpp physics/physics_config_test.cpp
+            physics/animation_test.cpp
     LIBS quadtrack::physics)
   quadtrack_test_binary(physics_cli_tests
     SOURCES physics/physics_cli_test.cpp
