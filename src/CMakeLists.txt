@@ -44,6 +44,7 @@ quadtrack_library(core
     common/param_error.cpp
     common/fields.cpp
     common/printable.cpp
+    common/stop.cpp
     field/potential_field.cpp
     plan/planner.cpp
     plan/escape.cpp

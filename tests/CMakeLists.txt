@@ -81,7 +81,7 @@ if(QUADTRACK_WITH_VERIFY)
   quadtrack_test_binary(verify_tests
     SOURCES verify/leg_derivatives_test.cpp verify/reach_test.cpp verify/lyapunov_test.cpp
             verify/descent_test.cpp verify/interval_test.cpp verify/step_enclosure_test.cpp
-            verify/certify_test.cpp verify/certificate_mpfi_test.cpp
+            verify/certify_test.cpp verify/certificate_mpfi_test.cpp verify/stop_test.cpp
     LIBS quadtrack::verify)
   # The second interval library of the certificate test (MPFI on MPFR and GMP, Debian's libmpfi-dev).
   find_path(MPFI_INCLUDE_DIR mpfi.h REQUIRED)
@@ -195,7 +195,7 @@ add_test(NAME docs_schemas_check_fails_on_a_stale_schema
 # The whole robot walks (issue 9): the core walk library and the robot file.
 quadtrack_test_binary(walk_tests
   SOURCES walk/stability_test.cpp walk/swing_test.cpp walk/walk_test.cpp walk/robot_file_test.cpp
-          walk/servo_test.cpp
+          walk/servo_test.cpp walk/stop_test.cpp
   LIBS quadtrack::io)
 target_compile_definitions(walk_tests PRIVATE QUADTRACK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 

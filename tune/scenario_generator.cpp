@@ -9,6 +9,7 @@
 #include <string>
 
 #include "quadtrack/common/param_error.hpp"
+#include "quadtrack/common/stop.hpp"
 #include "quadtrack/io/config.hpp"
 #include "quadtrack/io/files.hpp"
 #include "quadtrack/paper/paper.hpp"
@@ -183,7 +184,10 @@ std::vector<Scenario> generateScenarios(const ScenarioGenParams& p) {
   validate(p);
   std::vector<Scenario> worlds;
   worlds.reserve(static_cast<std::size_t>(p.count));
-  for (int i = 0; i < p.count; ++i) worlds.push_back(generateScenario(p, i));
+  for (int i = 0; i < p.count; ++i) {
+    throwIfStopRequested();  // docs/python.md: Ctrl-C within one world
+    worlds.push_back(generateScenario(p, i));
+  }
   return worlds;
 }
 

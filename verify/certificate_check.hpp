@@ -23,6 +23,7 @@
 #include <vector>
 
 #include "quadtrack/common/param_error.hpp"
+#include "quadtrack/common/stop.hpp"
 #include "quadtrack/verify/certify.hpp"
 #include "verify/certificate_format.hpp"
 
@@ -448,7 +449,9 @@ CertificateCheck checkCertificateWith(const LegParams& leg, const ControllerPara
   std::istringstream in(text);
   std::string line;
   int number = 0;
+  // A stop point per line (docs/python.md, Ctrl-C): every box of the tree is one.
   const auto next = [&]() -> bool {
+    throwIfStopRequested();
     if (!std::getline(in, line)) return false;
     ++number;
     return true;

@@ -8,6 +8,7 @@
 
 #include "quadtrack/common/geometry.hpp"
 #include "quadtrack/common/param_error.hpp"
+#include "quadtrack/common/stop.hpp"
 #include "quadtrack/gait/crab_steps.hpp"
 #include "verify/ipopt_problems.hpp"
 
@@ -163,6 +164,7 @@ std::vector<DirectionReach> reachInDirections(const LegParams& leg, const ReachP
   out.reserve(betas_H_rad.size());
   IpoptIterate previous, solution;
   for (double beta : betas_H_rad) {
+    throwIfStopRequested();  // docs/python.md: Ctrl-C within one direction's solve
     requireFinite("beta", beta);
     problem.direction_H = stepDirection(beta);
     if (problem.points() > params.segment_samples + 1 + kMaxExtraSamples) {

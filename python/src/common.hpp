@@ -94,7 +94,7 @@ auto withKeys(const KeyMap& keys, const Body& body) -> decltype(body()) {
 
 /// Runs `work` in a thread of its own with the GIL released, while this
 /// (Python's) thread checks for signals every kSignalPoll. On Ctrl-C it asks
-/// the library to stop (requestStop: parallelFor starts no further index),
+/// the library to stop (requestStop: its next stop point throws Stopped),
 /// waits for the work to end and raises KeyboardInterrupt. Python callables
 /// that `work` calls (progress) take the GIL themselves.
 constexpr std::chrono::milliseconds kSignalPoll{50};

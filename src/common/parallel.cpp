@@ -21,8 +21,6 @@ namespace {
 // a few percent of a one-millisecond evaluation each way.
 constexpr std::chrono::microseconds kPoll{200};
 
-std::atomic<bool> stop_requested{false};
-
 template <typename Ready>
 bool pollFor(const Ready& ready) {
   const auto until = std::chrono::steady_clock::now() + kPoll;
@@ -100,7 +98,7 @@ class WorkerPool {
   void work(Loop& loop) {
     for (int i = loop.next.fetch_add(1); i < loop.n; i = loop.next.fetch_add(1)) {
       try {
-        if (stop_requested.load(std::memory_order_relaxed)) throw Stopped();
+        throwIfStopRequested();
         (*loop.body)(i);
       } catch (...) {
         const std::lock_guard<std::mutex> lock(loop.error_mutex);
@@ -133,15 +131,11 @@ WorkerPool& poolFor(int jobs) {
 
 }  // namespace
 
-void requestStop() { stop_requested.store(true); }
-void clearStopRequest() { stop_requested.store(false); }
-bool stopRequested() { return stop_requested.load(); }
-
 void parallelFor(int n, int jobs, const std::function<void(int)>& body) {
   if (n <= 0) return;
   if (std::min(jobs, n) <= 1) {
     for (int i = 0; i < n; ++i) {
-      if (stop_requested.load(std::memory_order_relaxed)) throw Stopped();
+      throwIfStopRequested();
       body(i);
     }
     return;

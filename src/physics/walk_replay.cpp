@@ -4,6 +4,7 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "quadtrack/common/stop.hpp"
 #include "quadtrack/physics/simulation.hpp"
 #include "quadtrack/walk/stability.hpp"
 
@@ -198,6 +199,7 @@ PhysicsWalkResult simulateWalk(const PhysicsRobot& robot, const JointSource& sou
   const double t0 = sim.time();
   WalkMonitor monitor(robot, options);
   for (std::size_t k = 0;; ++k) {
+    throwIfStopRequested();  // docs/python.md: Ctrl-C within a control tick
     const double t = static_cast<double>(k) * dt_s;
     if (k > 0) {
       if (!source(k, cmd)) break;

@@ -7,6 +7,7 @@
 #include <stdexcept>
 
 #include "quadtrack/common/param_error.hpp"
+#include "quadtrack/common/stop.hpp"
 #include "quadtrack/leg/step_reach.hpp"
 #include "quadtrack/walk/walk.hpp"
 
@@ -77,6 +78,7 @@ ServoDemand servoDemand(const RobotDescription& d, const GaitSchedule& s, double
   std::vector<Eigen::Vector2d> stance;
   std::vector<int> stance_legs;
   for (double t : times) {
+    throwIfStopRequested();
     const GaitState g = evaluate(s, t);
     std::array<Eigen::Vector3d, kWalkLegs> q{};
     stance.clear();

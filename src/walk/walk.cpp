@@ -6,6 +6,7 @@
 #include <cmath>
 
 #include "quadtrack/common/param_error.hpp"
+#include "quadtrack/common/stop.hpp"
 #include "quadtrack/leg/step_reach.hpp"
 #include "quadtrack/walk/stability.hpp"
 
@@ -150,6 +151,7 @@ std::optional<ReachViolation> checkReach(const RobotDescription& d, const GaitSc
   }
   std::sort(times.begin(), times.end());
   for (double t : times) {
+    throwIfStopRequested();
     const GaitState g = evaluate(s, t);
     for (int i = 0; i < kWalkLegs; ++i) {
       const RobotLeg& leg = d.robot.legs[i];
@@ -243,6 +245,7 @@ WalkResult simulateWalk(const RobotDescription& d, const WalkPlan& plan,
   r.samples.push_back(walker.sample());
   long k = 0;
   while (!walker.finished()) {
+    throwIfStopRequested();  // docs/python.md: Ctrl-C within a control tick
     walker.step();
     ++k;
     account(walker.sample());

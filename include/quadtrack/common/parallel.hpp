@@ -3,7 +3,8 @@
 // directions, the Lyapunov verifier's sample chunks and local searches.
 
 #include <functional>
-#include <stdexcept>
+
+#include "quadtrack/common/stop.hpp"
 
 namespace quadtrack {
 
@@ -18,20 +19,12 @@ namespace quadtrack {
 /// time; `body` must not call parallelFor itself.
 void parallelFor(int n, int jobs, const std::function<void(int)>& body);
 
-/// A stop request for the long calls built on parallelFor (tuning, the Lyapunov
-/// verifier, certification): once requestStop() was called, every parallelFor
-/// (in any thread) starts no further index and throws Stopped when the indices
-/// already running are done, until clearStopRequest(). It is how an interactive
-/// caller's Ctrl-C ends such a call within one index's work (the Python module,
-/// docs/python.md): an evaluation stopped half-way is never recorded, so a
-/// tuning checkpoint keeps whole records only. Safe to call from any thread
-/// (one atomic flag); it is process-wide, like the signal it stands for.
-class Stopped : public std::runtime_error {
- public:
-  Stopped() : std::runtime_error("stopped on request") {}
-};
-void requestStop();
-void clearStopRequest();
-bool stopRequested();
+// Stop requests (requestStop, Stopped) are the core's (quadtrack/common/stop.hpp):
+// once one was made, every parallelFor (in any thread) starts no further index
+// and throws Stopped when the indices already running are done. It is how an
+// interactive caller's Ctrl-C ends tuning, the Lyapunov verifier and
+// certification within one index's work (docs/python.md): an evaluation
+// stopped half-way is never recorded, so a tuning checkpoint keeps whole
+// records only.
 
 }  // namespace quadtrack
