@@ -159,7 +159,7 @@ CeilingCamera::CeilingCamera(const vision::CameraModel& camera, const vision::Pa
   const vision::Bgr goal_color =
       vision::classColor(palette.classes[static_cast<std::size_t>(roleIndex(palette, vision::Role::kGoal))]);
   for (const CircleObstacle& o : static_obstacles)
-    m.static_discs.push_back(vision::SceneDisc{o.center_W, std::max(o.radius_m, params.goal_marker_radius_m), m.obstacle_color});
+    m.static_discs.push_back(vision::SceneDisc{o.center_W, drawnObstacleRadius(o.radius_m, params), m.obstacle_color});
   m.static_discs.push_back(vision::SceneDisc{goal_W, params.goal_marker_radius_m, goal_color});
   m.background = vision::renderScene(camera, m.static_discs, m.renderParams());
   m.frame = m.background.clone();
@@ -173,6 +173,21 @@ CeilingCamera::CeilingCamera(const vision::CameraModel& camera, const vision::Pa
 }
 
 CeilingCamera::~CeilingCamera() = default;
+
+std::vector<std::string> obstaclesDrawnLarger(const std::vector<CircleObstacle>& obstacles,
+                                              const CeilingCameraParams& params) {
+  std::vector<std::string> lines;
+  for (std::size_t i = 0; i < obstacles.size(); ++i) {
+    const CircleObstacle& o = obstacles[i];
+    const double drawn = drawnObstacleRadius(o.radius_m, params);
+    if (!(drawn > o.radius_m)) continue;
+    lines.push_back("obstacles[" + std::to_string(i) + "] at (" + formatNumber(o.center_W.x()) + ", " +
+                    formatNumber(o.center_W.y()) + ") m has radius " + formatNumber(o.radius_m) +
+                    " m; the camera draws it with radius " + formatNumber(drawn) +
+                    " m, so a detector sees (and serve plans around) the larger disc");
+  }
+  return lines;
+}
 
 const vision::CameraModel& CeilingCamera::camera() const { return impl_->camera; }
 

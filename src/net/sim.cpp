@@ -86,6 +86,17 @@ void validate(const SimParams& p) {
     throw ParamError("--renderer", "synthetic or mujoco", "'" + p.renderer + "'");
 }
 
+std::vector<std::string> simWarnings(const Scenario& scenario, const SimParams& params) {
+  if (params.renderer != "mujoco") return loop::obstaclesDrawnLarger(scenario.obstacles, params.camera);
+  std::vector<std::string> lines;
+  for (std::size_t i = 0; i < scenario.obstacles.size(); ++i)
+    if (!(scenario.obstacles[i].radius_m > 0.0))
+      lines.push_back("obstacles[" + std::to_string(i) + "] has radius 0 m; the lit arena draws it with radius " +
+                      formatNumber(params.camera.robot_marker_radius_m) +
+                      " m (the marker's), so a detector sees (and serve plans around) that disc");
+  return lines;
+}
+
 SimSummary runSim(const RobotDescription& description, const physics::PhysicsParams& physics_params,
                   const Scenario& scenario, const vision::CameraModel& camera, const vision::Palette& palette,
                   const SimParams& params, FrameRenderer* renderer, const std::atomic<bool>* interrupt) {

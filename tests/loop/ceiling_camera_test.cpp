@@ -11,6 +11,7 @@
 #include "quadtrack/common/geometry.hpp"
 #include "quadtrack/loop/ceiling_camera.hpp"
 #include "quadtrack/loop/pose_filter.hpp"
+#include "quadtrack/vision/detect.hpp"
 #include "quadtrack/vision/render.hpp"
 #include "quadtrack/vision/vision_config.hpp"
 
@@ -155,4 +156,26 @@ TEST_CASE("an ArUco marker on the robot gives its heading in the tracking window
     CHECK((m.robot_W_m - truth).norm() < kPositionTol_m);
     CHECK(std::abs(wrapAngle(m.robot_heading_rad - heading)) < kHeadingTol_rad);
   }
+}
+
+TEST_CASE("an obstacle smaller than the camera draws it is detected at the drawn size, and named by obstaclesDrawnLarger") {
+  const vision::CameraModel camera = vision::loadCamera(kCamera);
+  const vision::Palette palette = vision::defaultPalette();
+  CeilingCameraParams params;
+  params.noise_sigma = 0.0;
+  const std::vector<CircleObstacle> obstacles = {{Eigen::Vector2d(2, 2), 0.03}, {Eigen::Vector2d(5, 5), 0.25}};
+  CeilingCamera cam(camera, palette, obstacles, Eigen::Vector2d(8, 8), {}, params);
+  const vision::DetectionResult d = vision::detectObjects(cam.render(0.0, Eigen::Vector2d(4, 1), 0.0), palette, &camera);
+  std::vector<double> seen_m;
+  for (const vision::DetectedObject& o : d.objects)
+    if (o.role == vision::Role::kObstacle && o.world) seen_m.push_back(o.world->radius_m);
+  std::sort(seen_m.begin(), seen_m.end());
+  REQUIRE(seen_m.size() == 2);
+  CHECK(seen_m[0] == doctest::Approx(params.goal_marker_radius_m).epsilon(0.05));  // not 0.03 m
+  CHECK(seen_m[1] == doctest::Approx(0.25).epsilon(0.05));
+  const std::vector<std::string> named = obstaclesDrawnLarger(obstacles, params);
+  REQUIRE(named.size() == 1);
+  CHECK(named[0] ==
+        "obstacles[0] at (2, 2) m has radius 0.03 m; the camera draws it with radius 0.1 m, so a detector "
+        "sees (and serve plans around) the larger disc");
 }

@@ -22,6 +22,7 @@
 // window); a palette with only a robot disc gives the position alone.
 
 #include <Eigen/Core>
+#include <algorithm>
 #include <cstdint>
 #include <memory>
 #include <opencv2/core/mat.hpp>
@@ -45,6 +46,20 @@ struct CeilingCameraParams {
   double goal_marker_radius_m = 0.1;
   double search_radius_m = 0.3;    // tracking window: this far around the prediction [m]
 };
+
+/// The radius the camera draws an obstacle of radius_m with: at least the goal
+/// marker's, so that the smallest obstacle keeps the detector's minimum area.
+/// A detector sees a smaller obstacle at this size, and `serve` plans around
+/// that larger disc while an in-process walk plans the scenario's
+/// (docs/commands/serve.md, "quadtrack sim").
+inline double drawnObstacleRadius(double radius_m, const CeilingCameraParams& params) {
+  return std::max(radius_m, params.goal_marker_radius_m);
+}
+
+/// One line for each obstacle the camera draws larger than it is (empty when
+/// none), naming it by its scenario key (obstacles[i]) and both radii.
+std::vector<std::string> obstaclesDrawnLarger(const std::vector<CircleObstacle>& obstacles,
+                                              const CeilingCameraParams& params);
 
 /// A moving obstacle: centre c(t) = c0 + v t.
 struct MovingDisc {
