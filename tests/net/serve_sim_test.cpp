@@ -181,6 +181,15 @@ TEST_CASE("two lockstep runs over ipc walk the short walk to within 2 cm and giv
   CHECK(nlohmann::json::parse(r.out)["stopped_by"] == "goal");
 }
 
+// The sim's camera drawn by MuJoCo's lit arena (a lamp, shadows, specular
+// highlights; docs/commands/vision.md) instead of the synthetic renderer: the
+// server detects the world and the robot under that light and drives it home.
+TEST_CASE("with the sim's camera drawn by MuJoCo's lit arena the robot walks the short walk to within 2 cm") {
+  const Walk w = walk(kConfig + "short_walk.yaml", ipc("lit"), "lit", {"--lockstep", "--renderer", "mujoco"}, {});
+  checkArrived(w);
+  CHECK(w.serve["frames_dropped"] == 0);
+}
+
 // About 3 minutes of wall time in lockstep (47.6 s of walk, 2 replans).
 TEST_CASE("over loopback TCP the robot walks around an obstacle to within 2 cm") {
   const std::string endpoint = "tcp://127.0.0.1:" + std::to_string(20000 + getpid() % 20000);
