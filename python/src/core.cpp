@@ -401,7 +401,20 @@ void bindLeg(py::module_& m) {
 void bindWalk(py::module_& m) {
   py::class_<RobotDescription>(
       m, "Robot",
-      "A walking robot (the robot YAML with body, hips, leg, gait and controller).")
+      "A walking robot (the robot YAML with body, hips, leg, gait and controller). "
+      "Robot(**sections) takes the YAML's sections as keywords, checked by the file's reader.")
+      .def(py::init([](bool allow_unstable, const py::kwargs& kw) {
+             return io::parseWalkingRobot(yamlOfKwargs(kw), "Robot(keyword arguments)", allow_unstable);
+           }),
+           py::kw_only(), py::arg("allow_unstable") = false)
+      .def_static(
+          "from_text",
+          [](const std::string& text, const std::string& source, bool allow_unstable) {
+            return io::parseWalkingRobot(text, source, allow_unstable);
+          },
+          py::arg("text"), py::arg("source") = "<text>", py::arg("allow_unstable") = false)
+      .def("to_yaml", [](const RobotDescription& r) { return io::toYaml(r); },
+           "The robot file (body, hips, servos, gait, controller) that from_yaml reads back to this robot.")
       .def_static(
           "from_yaml",
           [](const std::string& path, bool allow_unstable) {

@@ -146,3 +146,23 @@ def test_plans_of_different_worlds_in_turn_are_each_their_own():
     first, other, again = qt.plan(a).to_dict(), qt.plan(b).to_dict(), qt.plan(a).to_dict()
     assert first == again == cli("plan", "--scenario", SCENARIO, "--json").json()
     assert other != first
+
+
+def test_robot_from_keywords_and_back_to_yaml_is_the_same_robot(tmp_path):
+    import yaml  # Debian's python3-yaml
+    f = qt.Robot.from_yaml("examples/config/robot.yaml")
+    text = f.to_yaml()
+    assert qt.Robot.from_text(text).to_yaml() == text
+    k = qt.Robot(**yaml.safe_load(text))
+    assert k.to_yaml() == text and k.leg_names == f.leg_names
+    s = qt.Scenario.from_yaml("examples/config/short_walk.yaml")
+    assert qt.walk(s, k).to_dict() == qt.walk(s, f).to_dict()
+    bad = yaml.safe_load(text)
+    bad["body"]["mass"] = -1
+    (tmp_path / "bad.yaml").write_text(yaml.safe_dump(bad))
+    with pytest.raises(ValueError) as file_error:
+        qt.Robot.from_yaml(str(tmp_path / "bad.yaml"))
+    assert str(file_error.value) == bad_input_line(
+        cli("walk", "--scenario", "examples/config/short_walk.yaml", "--robot", tmp_path / "bad.yaml"))
+    with pytest.raises(ValueError, match=r"Robot\(keyword arguments\).*key 'body\.mass'"):
+        qt.Robot(**bad)
