@@ -7,12 +7,11 @@
 #include "quadtrack/common/stop.hpp"
 #include "quadtrack/walk/default_robot.hpp"
 #include "quadtrack/walk/walk.hpp"
-#include "support/walk_plans.hpp"
 
 using namespace quadtrack;
 
 TEST_CASE("a stop request ends a walk with Stopped, and the walk runs to its end once it is cleared") {
-  const WalkPlan plan = test::straightPlan(10, 0.02, 0.0);
+  const WalkPlan plan = straightWalkPlan(10, 0.02, 0.0);
   requestStop();
   CHECK_THROWS_AS(simulateWalk(defaultRobot(), plan), Stopped);
   CHECK(stopRequested());
