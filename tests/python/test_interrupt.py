@@ -70,9 +70,10 @@ def short():
 
 # A certificate of many leaves: the patch of tests/data/verify/leg_patch.yaml
 # certifies in 77 leaves (a fraction of a second); each proved leaf split 12
-# times more (every sub-box of a proved box is proved with its bound: the
-# enclosure is inclusion-monotone) gives 315 392 leaves, which take tens of
-# seconds to check. Made in setup, before the timed call.
+# times more in the joint and face coordinates (0-4, in turn; their sub-boxes
+# are proved with the leaf's bound, while halving rho twice can leave a
+# sub-box the enclosure does not prove) gives 315 392 leaves, which check in
+# 24 s at load 12. Made in setup, before the timed call.
 CERTIFICATE = """
 import json, os, tempfile
 leg = qt.Leg.from_yaml("tests/data/verify/leg_patch.yaml")
@@ -90,8 +91,8 @@ def setup():
             leaves += 1
             return
         out.append(f"s {dim}")
-        full(leaf, depth - 1, (dim + 1) % 6)
-        full(leaf, depth - 1, (dim + 1) % 6)
+        full(leaf, depth - 1, (dim + 1) % 5)
+        full(leaf, depth - 1, (dim + 1) % 5)
     for line in lines[2:]:
         if line.startswith("p "):
             full(line, 12, 0)
@@ -132,11 +133,11 @@ def interrupt(code, after_s):
 
 
 @pytest.mark.parametrize("name,code,after_s", [
-    ("walk", WALK, SIGNAL_AFTER_S),
-    pytest.param("physics.walk", PHYSICS_WALK, PHYSICS_SIGNAL_AFTER_S,
+    pytest.param("walk", WALK, SIGNAL_AFTER_S, id="walk"),
+    pytest.param("physics.walk", PHYSICS_WALK, PHYSICS_SIGNAL_AFTER_S, id="physics.walk",
                  marks=pytest.mark.skipif(not qt.with_physics, reason="built without MuJoCo")),
-    ("reach", REACH, SIGNAL_AFTER_S),
-    ("check_certificate", CERTIFICATE, SIGNAL_AFTER_S),
+    pytest.param("reach", REACH, SIGNAL_AFTER_S, id="reach"),
+    pytest.param("check_certificate", CERTIFICATE, SIGNAL_AFTER_S, id="check_certificate"),
 ])
 def test_sigint_inside_the_call_raises_keyboard_interrupt_promptly(name, code, after_s):
     answer, answered, rest = interrupt(code, after_s)
