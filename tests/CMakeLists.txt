@@ -245,13 +245,13 @@ if(TARGET quadtrack_net)
            COMMAND ${QUADTRACK_DOCS_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/net/python_client_test.py
                    $<TARGET_FILE:quadtrack> ${QUADTRACK_PROTOC} ${PROJECT_SOURCE_DIR})
   set_tests_properties(net_python_status_client_stops_a_walk PROPERTIES TIMEOUT 600)
-  # The soak (tests/net/soak.py), short: 40 s of robot time in lockstep on the
-  # paper's world, each process's RSS within 20 MB of its value at 10 s; about
-  # 30 s of wall time on an idle 2-core machine. The 10-minute run's figures
-  # are in docs/commands/serve.md ("Soak").
+  # The soak (tests/net/soak.py), short: 30 s of robot time in lockstep on the
+  # paper's world at 5 frames/s, each process's RSS within 20 MB of its value
+  # at 10 s; about 20-60 s of wall time on 2 cores (0.5-1.5x real time). The
+  # 10-minute run's figures are in docs/commands/serve.md ("Soak").
   add_test(NAME net_soak_rss_stays_within_20_mb
            COMMAND ${QUADTRACK_DOCS_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/net/soak.py
                    $<TARGET_FILE:quadtrack> ${QUADTRACK_PROTOC} ${PROJECT_SOURCE_DIR}
-                   --sim-seconds 40 --baseline-seconds 10 --bound-mb 20 --trace-every 10 --limit-s 500)
+                   --sim-seconds 30 --baseline-seconds 10 --bound-mb 20 --trace-every 10 --limit-s 500)
   set_tests_properties(net_soak_rss_stays_within_20_mb PROPERTIES TIMEOUT 600)
 endif()

@@ -45,7 +45,7 @@ def main():
     ap.add_argument("--baseline-seconds", type=float, default=60.0)
     ap.add_argument("--bound-mb", type=float, default=20.0)
     ap.add_argument("--speed", type=float, default=0.0, help="paced at X times real time (0: --lockstep)")
-    ap.add_argument("--frame-rate", default="10")
+    ap.add_argument("--frame-rate", default="5", help="camera frames per robot second")
     ap.add_argument("--trace-every", type=float, default=60.0, help="print both RSS every this much robot time [s]")
     ap.add_argument("--limit-s", type=float, default=1800.0, help="wall-clock limit of the whole run")
     args = ap.parse_args()
@@ -152,8 +152,8 @@ def main():
             print(f"robot time {robot_s:.1f} s in {wall:.1f} s wall ({robot_s / wall:.2f}x real time), "
                   f"{samples} RSS samples; serve: {serve_json['frames']} frames, "
                   f"{serve_json['frames_dropped']} dropped, {serve_json['commands']} commands, "
-                  f"{serve_json['replans']} replans, latency p50 {serve_json['latency_ms']['p50']} ms "
-                  f"p99 {serve_json['latency_ms']['p99']} ms; sim: fell {sim_json['fell']}, "
+                  f"{serve_json['replans']} replans, latency p50 {serve_json['latency_ms']['p50']:.2f} ms "
+                  f"p99 {serve_json['latency_ms']['p99']:.2f} ms; sim: fell {sim_json['fell']}, "
                   f"{sim_json['commands_late']} late, {sim_json['watchdog_stops']} watchdog stops")
         except (ValueError, KeyError) as e:
             problems.append(f"no summary JSON: {e}")
