@@ -88,7 +88,7 @@ void registerSim(Registry& registry) {
       const Scenario scenario = io::loadScenario(o->scenario);
       const vision::CameraModel camera = vision::loadCamera(o->camera);
       const vision::Palette palette = o->loadPalette();
-      for (const std::string& w : net::simWarnings(scenario, o->p)) s.err << "quadtrack sim: warning: " << w << "\n";
+      for (const std::string& w : net::simWarnings(scenario, palette, o->p)) s.err << "quadtrack sim: warning: " << w << "\n";
       catchSignals();
       const net::SimSummary r = net::runSim(d, physics, scenario, camera, palette, o->p, nullptr, &g_interrupted);
       if (!r.out_error.empty()) s.err << "quadtrack sim: " << r.out_error << "\n";

@@ -37,14 +37,22 @@ class MujocoRenderer final : public FrameRenderer {
 }  // namespace
 
 std::unique_ptr<FrameRenderer> mujocoRenderer(const vision::CameraModel& camera, const vision::Palette& palette,
-                                              const Scenario& scenario, double marker_radius_m,
-                                              double noise_sigma, std::uint64_t seed) {
-  loop::LitArenaParams params;
-  params.noise_sigma = noise_sigma;
-  params.seed = seed;
-  const loop::LitScene scene =
-      loop::litScenarioScene(scenario, palette, marker_radius_m, 0.0, physics::ArenaShape::kBall);
-  return std::make_unique<MujocoRenderer>(camera, palette, scene, params);
+                                              const Scenario& scenario, const loop::CeilingCameraParams& params) {
+  loop::LitArenaParams lit;
+  lit.noise_sigma = params.noise_sigma;
+  lit.seed = params.seed;
+  loop::LitScene scene =
+      loop::litScenarioScene(scenario, palette, params.robot_marker_radius_m, 0.0, physics::ArenaShape::kBall);
+  // The goal a marker disc on the floor as large as the synthetic camera draws
+  // it: a ball's silhouette lies a radius or more beyond its contact point
+  // through a tilted camera, where a palette's disc class (the goal's in the
+  // built-in palette) puts it, 10 cm off at short_walk.yaml's goal.
+  for (loop::LitObject& o : scene.objects)
+    if (o.role == vision::Role::kGoal) {
+      o.shape = physics::ArenaShape::kCylinder;
+      o.radius_m = params.goal_marker_radius_m;
+    }
+  return std::make_unique<MujocoRenderer>(camera, palette, scene, lit);
 }
 
 std::unique_ptr<FrameRenderer> syntheticRenderer(const vision::CameraModel& camera, const vision::Palette& palette,

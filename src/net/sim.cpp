@@ -86,9 +86,15 @@ void validate(const SimParams& p) {
     throw ParamError("--renderer", "synthetic or mujoco", "'" + p.renderer + "'");
 }
 
-std::vector<std::string> simWarnings(const Scenario& scenario, const SimParams& params) {
+std::vector<std::string> simWarnings(const Scenario& scenario, const vision::Palette& palette,
+                                     const SimParams& params) {
   if (params.renderer != "mujoco") return loop::obstaclesDrawnLarger(scenario.obstacles, params.camera);
   std::vector<std::string> lines;
+  for (const vision::ColorClass& c : palette.classes)
+    if (c.role == vision::Role::kObstacle && c.shape != vision::ObjectShape::kBall && !scenario.obstacles.empty())
+      lines.push_back("the lit arena draws obstacles as balls, and the palette's obstacle class '" + c.name +
+                      "' is a disc: a detector places each a radius or more beyond where it lies (give sim and "
+                      "serve a palette with 'shape: ball' for it)");
   for (std::size_t i = 0; i < scenario.obstacles.size(); ++i)
     if (!(scenario.obstacles[i].radius_m > 0.0))
       lines.push_back("obstacles[" + std::to_string(i) + "] has radius 0 m; the lit arena draws it with radius " +
@@ -104,8 +110,7 @@ SimSummary runSim(const RobotDescription& description, const physics::PhysicsPar
   std::unique_ptr<FrameRenderer> own;
   if (!renderer) {
     own = params.renderer == "mujoco"
-              ? mujocoRenderer(camera, palette, scenario, params.camera.robot_marker_radius_m,
-                               params.camera.noise_sigma, params.camera.seed)
+              ? mujocoRenderer(camera, palette, scenario, params.camera)
               : syntheticRenderer(camera, palette, scenario, params.camera);
     renderer = own.get();
   }

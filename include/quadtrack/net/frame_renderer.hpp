@@ -32,11 +32,13 @@ class FrameRenderer {
 std::unique_ptr<FrameRenderer> syntheticRenderer(const vision::CameraModel& camera, const vision::Palette& palette,
                                                  const Scenario& scenario, const loop::CeilingCameraParams& params);
 
-/// MuJoCo's lit arena: the scenario's obstacles and goal as balls, the
-/// robot's marker discs on the floor under the body. Throws ParamError as
-/// LitArenaRenderer does, std::runtime_error without offscreen rendering.
+/// MuJoCo's lit arena: the scenario's obstacles as balls, the goal and the
+/// robot's marker as discs on the floor, the markers sized as the synthetic
+/// camera sizes them (params: the robot's and the goal's marker radius, the
+/// noise and its seed). A detector needs a palette whose obstacle classes are
+/// `shape: ball` to place the balls (simWarnings says so). Throws ParamError as LitArenaRenderer does,
+/// std::runtime_error without offscreen rendering.
 std::unique_ptr<FrameRenderer> mujocoRenderer(const vision::CameraModel& camera, const vision::Palette& palette,
-                                              const Scenario& scenario, double marker_radius_m,
-                                              double noise_sigma, std::uint64_t seed);
+                                              const Scenario& scenario, const loop::CeilingCameraParams& params);
 
 }  // namespace quadtrack::net

@@ -56,12 +56,14 @@ constexpr const char* kSimCommand = "quadtrack sim";
 /// Throws ParamError ("--frame-rate", "--speed", "--duration", "--noise").
 void validate(const SimParams& params);
 
-/// What the sim's camera will draw otherwise than the scenario has it, one line
+/// What the sim's camera will show otherwise than the scenario has it, one line
 /// each (empty when nothing): an obstacle smaller than the synthetic camera
-/// draws it (loop::obstaclesDrawnLarger), or of radius 0 in the lit arena
-/// (drawn at the marker's radius). The server then plans another world than an
+/// draws it (loop::obstaclesDrawnLarger); in the lit arena, an obstacle of
+/// radius 0 (drawn at the marker's radius) or obstacles (balls) with a palette
+/// whose obstacle class is a disc. The server then plans another world than an
 /// in-process walk of the same scenario (docs/commands/serve.md).
-std::vector<std::string> simWarnings(const Scenario& scenario, const SimParams& params);
+std::vector<std::string> simWarnings(const Scenario& scenario, const vision::Palette& palette,
+                                     const SimParams& params);
 
 /// `sim --json` (docs/schemas/sim.schema.json).
 struct SimSummary {
