@@ -60,9 +60,13 @@ def test_calibrate_leg_to_dict_is_what_the_cli_prints(tmp_path):
 
 def test_tune_controller_to_dict_is_what_the_cli_prints():
     leg = qt.Leg.from_yaml(LEG)
-    r = qt.tune_controller(leg, max_joint_speed=3.0, directions=4, max_evals=10)
+    seen = []
+    r = qt.tune_controller(leg, max_joint_speed=3.0, directions=4, max_evals=10, progress=seen.append)
     assert r.to_dict() == cli("tune", "controller", "--leg", LEG, "--max-joint-speed", 3.0,
                               "--directions", 4, "--max-evals", 10, "--json").json()
+    # The progress callback: one call per evaluation, the last one at the end.
+    assert len(seen) == r.to_dict()["evaluations"] and seen[-1]["evaluations"] == len(seen)
+    assert seen[-1]["max_evaluations"] == 10
 
 
 def test_generate_scenarios_to_dict_is_what_the_cli_prints(tmp_path):
