@@ -84,7 +84,7 @@ if(QUADTRACK_WITH_VERIFY)
   quadtrack_test_binary(verify_tests
     SOURCES verify/leg_derivatives_test.cpp verify/reach_test.cpp verify/lyapunov_test.cpp
             verify/descent_test.cpp verify/interval_test.cpp verify/step_enclosure_test.cpp
-            verify/certify_test.cpp verify/certificate_mpfi_test.cpp
+            verify/certify_test.cpp verify/certificate_mpfi_test.cpp verify/stop_test.cpp
     LIBS quadtrack::verify)
   # The second interval library of the certificate test (MPFI on MPFR and GMP, Debian's libmpfi-dev).
   find_path(MPFI_INCLUDE_DIR mpfi.h REQUIRED)
@@ -198,7 +198,7 @@ add_test(NAME docs_schemas_check_fails_on_a_stale_schema
 # The whole robot walks (issue 9): the core walk library and the robot file.
 quadtrack_test_binary(walk_tests
   SOURCES walk/stability_test.cpp walk/swing_test.cpp walk/walk_test.cpp walk/robot_file_test.cpp
-          walk/servo_test.cpp
+          walk/servo_test.cpp walk/stop_test.cpp
   LIBS quadtrack::io)
 target_compile_definitions(walk_tests PRIVATE QUADTRACK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
@@ -249,4 +249,13 @@ if(TARGET quadtrack_net)
            COMMAND ${QUADTRACK_DOCS_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/net/python_client_test.py
                    $<TARGET_FILE:quadtrack> ${QUADTRACK_PROTOC} ${PROJECT_SOURCE_DIR})
   set_tests_properties(net_python_status_client_stops_a_walk PROPERTIES TIMEOUT 600)
+  # The soak (tests/net/soak.py), short: 30 s of robot time in lockstep on the
+  # paper's world at 5 frames/s, each process's RSS within 20 MB of its value
+  # at 10 s; about 20-60 s of wall time on 2 cores (0.5-1.5x real time). The
+  # 10-minute run's figures are in docs/commands/serve.md ("Soak").
+  add_test(NAME net_soak_rss_stays_within_20_mb
+           COMMAND ${QUADTRACK_DOCS_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/net/soak.py
+                   $<TARGET_FILE:quadtrack> ${QUADTRACK_PROTOC} ${PROJECT_SOURCE_DIR}
+                   --sim-seconds 30 --baseline-seconds 10 --bound-mb 20 --trace-every 10 --limit-s 500)
+  set_tests_properties(net_soak_rss_stays_within_20_mb PROPERTIES TIMEOUT 600)
 endif()

@@ -86,6 +86,23 @@ void validate(const SimParams& p) {
     throw ParamError("--renderer", "synthetic or mujoco", "'" + p.renderer + "'");
 }
 
+std::vector<std::string> simWarnings(const Scenario& scenario, const vision::Palette& palette,
+                                     const SimParams& params) {
+  if (params.renderer != "mujoco") return loop::obstaclesDrawnLarger(scenario.obstacles, params.camera);
+  std::vector<std::string> lines;
+  for (const vision::ColorClass& c : palette.classes)
+    if (c.role == vision::Role::kObstacle && c.shape != vision::ObjectShape::kBall && !scenario.obstacles.empty())
+      lines.push_back("the lit arena draws obstacles as balls, and the palette's obstacle class '" + c.name +
+                      "' is a disc: a detector places each a radius or more beyond where it lies (give sim and "
+                      "serve a palette with 'shape: ball' for it)");
+  for (std::size_t i = 0; i < scenario.obstacles.size(); ++i)
+    if (!(scenario.obstacles[i].radius_m > 0.0))
+      lines.push_back("obstacles[" + std::to_string(i) + "] has radius 0 m; the lit arena draws it with radius " +
+                      formatNumber(params.camera.robot_marker_radius_m) +
+                      " m (the marker's), so a detector sees (and serve plans around) that disc");
+  return lines;
+}
+
 SimSummary runSim(const RobotDescription& description, const physics::PhysicsParams& physics_params,
                   const Scenario& scenario, const vision::CameraModel& camera, const vision::Palette& palette,
                   const SimParams& params, FrameRenderer* renderer, const std::atomic<bool>* interrupt) {
@@ -93,8 +110,7 @@ SimSummary runSim(const RobotDescription& description, const physics::PhysicsPar
   std::unique_ptr<FrameRenderer> own;
   if (!renderer) {
     own = params.renderer == "mujoco"
-              ? mujocoRenderer(camera, palette, scenario, params.camera.robot_marker_radius_m,
-                               params.camera.noise_sigma, params.camera.seed)
+              ? mujocoRenderer(camera, palette, scenario, params.camera)
               : syntheticRenderer(camera, palette, scenario, params.camera);
     renderer = own.get();
   }
