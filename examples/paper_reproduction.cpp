@@ -6,7 +6,7 @@
 
 int main(int argc, char** argv) {
   const std::string out_dir = argc > 1 ? argv[1] : "paper_results";
-  const quadtrack::app::RunInputs inputs;  // paper scenario, leg and step
+  const quadtrack::app::RunInputs inputs;  // paper scenario, leg and step, the default robot
   const quadtrack::app::RunOutcome outcome = quadtrack::app::computeRun(inputs);
 
   std::printf("plan: %s after %d iterations, %.3f m, min clearance %.3f m, %zu crab steps\n",
@@ -14,6 +14,12 @@ int main(int argc, char** argv) {
               outcome.plan.path_length_m, outcome.plan.min_clearance_m, outcome.steps.size());
   std::printf("leg step: settles in %.3f s, V monotone: %s\n", outcome.track.settle_time_s,
               outcome.track.v_monotone ? "yes" : "no");
+  if (outcome.walk) {
+    const quadtrack::WalkResult& walk = outcome.walk->walk;
+    std::printf("walk: the robot %s the goal after %d crab steps (%.1f s), min margin %.4f m\n",
+                walk.reached ? "reached" : "did not reach", walk.steps, walk.duration_s,
+                walk.min_stability_margin_m);
+  }
   for (const quadtrack::paper::PaperCheck& check : outcome.checks)
     std::printf("%-9s %s\n", check.agrees ? "agrees" : "DISAGREES", check.what.c_str());
 

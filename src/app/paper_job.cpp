@@ -6,6 +6,16 @@
 
 namespace quadtrack::app {
 
+WalkInputs walkInputs(const RunInputs& inputs) {
+  WalkInputs w;
+  w.scenario = inputs.scenario;
+  w.robot = inputs.robot;
+  w.options = inputs.walk_options;
+  w.scenario_source = inputs.scenario_source;
+  w.robot_source = inputs.robot_source;
+  return w;
+}
+
 RunOutcome computeRun(const RunInputs& inputs) {
   validate(inputs.scenario);
   RunOutcome outcome;
@@ -16,11 +26,21 @@ RunOutcome computeRun(const RunInputs& inputs) {
                                    inputs.step_beta_rad);
   outcome.checks = paper::checkPaper(inputs.scenario, inputs.leg.leg, inputs.leg.controller,
                                      outcome.track);
+  if (inputs.walk) {
+    // The walk's plan is the run's: the same field, planner and steps.
+    WalkOutcome w;
+    w.plan = outcome.plan;
+    w.steps = outcome.steps;
+    w.walk_plan = WalkPlan{outcome.steps, inputs.scenario.goal_W,
+                           inputs.scenario.planner.goal_tolerance_m};
+    w.walk = simulateWalk(inputs.robot, w.walk_plan, inputs.walk_options);
+    outcome.walk = std::move(w);
+  }
   return outcome;
 }
 
 nlohmann::json runSummary(const RunInputs& inputs, const RunOutcome& outcome,
-                          const FigureReport* figures) {
+                          const FigureReport* figures, const AnimationReport* animation) {
   nlohmann::json summary;
   summary["plan"] = io::planJson(outcome.plan, outcome.steps.size());
   summary["track"] = io::trackJson(outcome.track);
@@ -36,7 +56,14 @@ nlohmann::json runSummary(const RunInputs& inputs, const RunOutcome& outcome,
       {"start", {inputs.scenario.start_W.x(), inputs.scenario.start_W.y()}},
       {"goal", {inputs.scenario.goal_W.x(), inputs.scenario.goal_W.y()}},
       {"obstacles", obstacles},
+      {"robot", inputs.walk ? nlohmann::json(inputs.robot_source) : nlohmann::json(nullptr)},
   };
+  if (outcome.walk) {
+    // The objects of walk's summary.json, so that a run's walk reads as a walk's.
+    const nlohmann::json w = walkSummary(walkInputs(inputs), *outcome.walk, nullptr, animation);
+    summary["walk"] = w["walk"];
+    if (animation != nullptr) summary["animation"] = w["animation"];
+  }
   if (figures != nullptr) {
     summary["figures"] = {{"drawn", figures->drawn},
                           {"files", figures->files},
@@ -63,6 +90,7 @@ WrittenRun writeRun(const RunInputs& inputs, const RunOutcome& outcome, io::Resu
   put("path.csv", io::pathCsv(outcome.plan.path_W));
   put("steps.csv", io::stepsCsv(outcome.steps));
   put("leg_step.csv", io::trackCsv(outcome.track));
+  const bool walked = outcome.walk && outcome.walk->walk.status == WalkStatus::kCompleted;
   if (draw_figures) {
     written.figures = drawFigures(folder.dir(), inputs.scenario, outcome.plan.path_W,
                                   inputs.leg.leg, outcome.track, out_dir);
@@ -71,12 +99,32 @@ WrittenRun writeRun(const RunInputs& inputs, const RunOutcome& outcome, io::Resu
   } else {
     written.figures.error = "not requested (--no-figures)";
   }
+  WrittenWalk walk;
+  if (walked) {
+    walk = writeWalkFiles(walkInputs(inputs), *outcome.walk, folder, draw_figures,
+                          extras.walk_animator);
+    written.files.insert(written.files.end(), walk.files.begin(), walk.files.end());
+    written.figures.files.insert(written.figures.files.end(), walk.figures.files.begin(),
+                                 walk.figures.files.end());
+    if (draw_figures && written.figures.drawn && !walk.figures.drawn) {
+      written.figures.drawn = false;
+      written.figures.error = "the walk's figures: " + walk.figures.error;
+    }
+  }
+  written.animation = walk.animation;
   for (const auto& [name, content] : extras.files) put(name, content);
-  written.summary = runSummary(inputs, outcome, &written.figures);
+  written.summary =
+      runSummary(inputs, outcome, &written.figures, walked ? &written.animation : nullptr);
   for (const auto& [key, section] : extras.summary.items()) written.summary[key] = section;
   put("summary.json", written.summary.dump(2) + "\n");
   folder.commit();
   return written;
+}
+
+std::string runWalkReport(const RunInputs& inputs, const RunOutcome& outcome) {
+  if (!outcome.walk) return "";
+  return "robot: " + inputs.robot_source + "\n" +
+         walkGaitReport(walkInputs(inputs), *outcome.walk);
 }
 
 }  // namespace quadtrack::app

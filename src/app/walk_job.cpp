@@ -1,10 +1,13 @@
 #include "quadtrack/app/walk_job.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <iomanip>
 #include <sstream>
+#include <exception>
+#include <thread>
 
 #include "quadtrack/io/files.hpp"
 #include "quadtrack/io/results.hpp"
@@ -32,9 +35,6 @@ std::string label(const std::string& name) {
   }
   return out;
 }
-
-// Each leg's error column of feet.csv: t, then 13 columns per leg, the last.
-int errorColumn(int leg) { return 1 + 13 * (leg + 1); }
 
 std::string polygonsDat(const std::vector<std::vector<Eigen::Vector2d>>& polygons) {
   std::ostringstream out;
@@ -69,6 +69,32 @@ std::string comDat(const WalkResult& w) {
   out << "# x y: the CoM's floor path (recorded samples)\n";
   out.precision(10);
   for (const WalkSample& s : w.samples) out << s.com_W.x() << ' ' << s.com_W.y() << '\n';
+  return out.str();
+}
+
+// The figures' columns of feet.csv and joints.csv, small enough for gnuplot to
+// read in a fraction of the time the whole CSV files take (the paper walk's
+// feet.csv is 43 MB).
+std::string errorDat(const WalkResult& w) {
+  std::ostringstream out;
+  out << "# t |e| per leg (eq. 12), in the hips' order\n";
+  out.precision(8);
+  for (const WalkSample& s : w.samples) {
+    out << s.t_s;
+    for (const LegSample& l : s.legs) out << ' ' << l.e_H.norm();
+    out << '\n';
+  }
+  return out.str();
+}
+
+std::string jointsDat(const WalkResult& w) {
+  std::ostringstream out;
+  out << "# t q1 q2 q3 of the first leg [rad]\n";
+  out.precision(8);
+  for (const WalkSample& s : w.samples) {
+    const Eigen::Vector3d& q = s.legs[0].q_rad;
+    out << s.t_s << ' ' << q.x() << ' ' << q.y() << ' ' << q.z() << '\n';
+  }
   return out.str();
 }
 
@@ -110,16 +136,17 @@ std::string script(const WalkInputs& in, const WalkOutcome& o) {
     << "set output " << png("walk_tracking_error.png") << "\n"
     << "set title 'tracking error |e| = |p_d - p_e| per leg (eq. 12)'\n"
     << "set ylabel '|e| [m]'; set logscale y; set format y '%.0e'\n"
+    << "set datafile separator whitespace\n"
     << "plot ";
   for (int i = 0; i < kWalkLegs; ++i)
-    g << (i ? ", " : "") << file("feet.csv") << " using 1:" << errorColumn(i)
-      << " every ::1 with lines lw 1 title '" << label(r.robot.legs[i].name) << "'";
+    g << (i ? ", " : "") << file("plot/walk_error.dat") << " using 1:" << i + 2
+      << " with lines lw 1 title '" << label(r.robot.legs[i].name) << "'";
   g << "\nset output; unset logscale y; set format y '%g'\n"
     << "set output " << png("walk_joints.png") << "\n"
     << "set title 'joint angles of " << label(r.robot.legs[0].name) << "'\n"
     << "set ylabel 'angle [rad]'\n"
-    << "plot for [i=2:4] " << file("joints.csv")
-    << " using 1:i every ::1 with lines lw 1.5 title sprintf('q_%d', i-1)\n"
+    << "plot for [i=2:4] " << file("plot/walk_joints.dat")
+    << " using 1:i with lines lw 1.5 title sprintf('q_%d', i-1)\n"
     << "set output\n";
   (void)o;
   return g.str();
@@ -165,7 +192,8 @@ const std::vector<std::string>& walkFileNames() {
       "summary.json",         "body.csv",          "feet.csv",
       "joints.csv",           "footholds.csv",     kWalkAnimationName,
       "plot/walk_path.dat",   "plot/walk_support.dat", "plot/walk_footholds.dat",
-      "plot/walk_com.dat",    "plot/walk.gp",      "plot/walk.gp.log"};
+      "plot/walk_com.dat",    "plot/walk_error.dat", "plot/walk_joints.dat",
+      "plot/walk.gp",         "plot/walk.gp.log"};
   return names;
 }
 
@@ -200,8 +228,9 @@ nlohmann::json walkSummary(const WalkInputs& inputs, const WalkOutcome& o,
   return s;
 }
 
-WrittenWalk writeWalk(const WalkInputs& inputs, const WalkOutcome& o, io::ResultFolder& folder,
-                      bool draw_figures, const WalkAnimator& animator, const WalkExtras& extras) {
+WrittenWalk writeWalkFiles(const WalkInputs& inputs, const WalkOutcome& o,
+                           io::ResultFolder& folder, bool draw_figures,
+                           const WalkAnimator& animator) {
   // Everything goes into the staging folder and is named by its final path.
   const std::string& dir = folder.dir();
   WrittenWalk written;
@@ -214,35 +243,63 @@ WrittenWalk writeWalk(const WalkInputs& inputs, const WalkOutcome& o, io::Result
   put("feet.csv", io::feetCsv(r, o.walk));
   put("joints.csv", io::jointsCsv(r, o.walk));
   put("footholds.csv", io::footholdsCsv(r, o.walk));
-  if (draw_figures) {
-    io::ensureDirectory(folder.file("plot"));
-    io::writeFileAtomic(folder.file("plot/walk_path.dat"), pathDat(o.plan.path_W));
-    io::writeFileAtomic(folder.file("plot/walk_support.dat"),
-                        polygonsDat(liftPolygons(o.walk.schedule)));
-    io::writeFileAtomic(folder.file("plot/walk_footholds.dat"), footholdsDat(o.walk.schedule));
-    io::writeFileAtomic(folder.file("plot/walk_com.dat"), comDat(o.walk));
-    written.figures =
-        runGnuplotScript(dir, folder.path(), "walk.gp", script(inputs, o), walkFigureNames());
-    written.files.insert(written.files.end(), written.figures.files.begin(),
-                         written.figures.files.end());
-    if (animator) {
-      written.animation = animator(folder.file(kWalkAnimationName), inputs, o);
-      written.animation.file = folder.finalName(written.animation.file);
-      if (written.animation.written) written.files.push_back(written.animation.file);
-    } else {
-      written.animation.error = "not built (the animation needs QUADTRACK_WITH_VISION: OpenCV)";
-    }
-  } else {
+  if (!draw_figures) {
     written.figures.error = "not requested (--no-figures)";
     written.animation.error = "not requested (--no-figures)";
+    return written;
   }
+  io::ensureDirectory(folder.file("plot"));
+  io::writeFileAtomic(folder.file("plot/walk_path.dat"), pathDat(o.plan.path_W));
+  io::writeFileAtomic(folder.file("plot/walk_support.dat"),
+                      polygonsDat(liftPolygons(o.walk.schedule)));
+  io::writeFileAtomic(folder.file("plot/walk_footholds.dat"), footholdsDat(o.walk.schedule));
+  io::writeFileAtomic(folder.file("plot/walk_com.dat"), comDat(o.walk));
+  io::writeFileAtomic(folder.file("plot/walk_error.dat"), errorDat(o.walk));
+  io::writeFileAtomic(folder.file("plot/walk_joints.dat"), jointsDat(o.walk));
+  // The animation is encoded while gnuplot (a child process) draws: on two
+  // cores the two take the time of the longer one.
+  std::thread video;
+  std::exception_ptr video_error;
+  if (animator) {
+    video = std::thread([&] {
+      try {
+        written.animation = animator(folder.file(kWalkAnimationName), inputs, o);
+      } catch (...) {
+        video_error = std::current_exception();
+      }
+    });
+  } else {
+    written.animation.error = "not built (the animation needs QUADTRACK_WITH_VISION: OpenCV)";
+  }
+  try {
+    written.figures =
+        runGnuplotScript(dir, folder.path(), "walk.gp", script(inputs, o), walkFigureNames());
+  } catch (...) {
+    if (video.joinable()) video.join();
+    throw;
+  }
+  if (video.joinable()) video.join();
+  if (video_error) std::rethrow_exception(video_error);
+  written.files.insert(written.files.end(), written.figures.files.begin(),
+                       written.figures.files.end());
+  if (animator) {
+    written.animation.file = folder.finalName(written.animation.file);
+    if (written.animation.written) written.files.push_back(written.animation.file);
+  }
+  return written;
+}
+
+WrittenWalk writeWalk(const WalkInputs& inputs, const WalkOutcome& o, io::ResultFolder& folder,
+                      bool draw_figures, const WalkAnimator& animator, const WalkExtras& extras) {
+  WrittenWalk written = writeWalkFiles(inputs, o, folder, draw_figures, animator);
   if (extras.write) {
-    for (const std::string& f : extras.write(dir, draw_figures))
+    for (const std::string& f : extras.write(folder.dir(), draw_figures))
       written.files.push_back(folder.finalName(f));
   }
   written.summary = walkSummary(inputs, o, &written.figures, &written.animation);
   written.summary["walk"].update(extras.walk_fields);
-  put("summary.json", written.summary.dump(2) + "\n");
+  io::writeFileAtomic(folder.file("summary.json"), written.summary.dump(2) + "\n");
+  written.files.push_back(folder.finalFile("summary.json"));
   folder.commit();
   return written;
 }
@@ -279,18 +336,37 @@ std::string beyondServosReport(const WalkInputs& in, const ServoViolation& v) {
 }
 
 std::string walkReport(const WalkInputs& in, const WalkOutcome& o) {
-  const WalkResult& w = o.walk;
-  const GaitParams& g = w.schedule.gait;
   std::ostringstream out;
   out << std::setprecision(6);
   out << "quadtrack walk: scenario " << in.scenario_source << "; robot " << in.robot_source << "\n";
   out << "plan:  " << statusName(o.plan.status) << " after " << o.plan.iterations
       << " iterations; path " << o.plan.path_length_m << " m; " << o.steps.size()
       << " crab steps of r = " << in.scenario.step_r_m << " m\n";
+  return out.str() + walkGaitReport(in, o);
+}
+
+std::string walkGaitReport(const WalkInputs& in, const WalkOutcome& o) {
+  const WalkResult& w = o.walk;
+  const GaitParams& g = w.schedule.gait;
+  std::ostringstream out;
+  out << std::setprecision(6);
   out << "gait:  order " << joined(g.order) << (w.schedule.order_chosen ? " (auto)" : "")
       << "; duty factor " << g.duty_factor << "; cycle " << g.cycle_time_s << " s; swing height "
       << g.swing_height_m << " m; sway " << (g.sway ? "on" : "off") << "; pdot_d feed-forward "
       << (in.options.feed_forward ? "on" : "off") << "\n";
+  if (!w.schedule.order_changes.empty()) {
+    out << "turns: order re-chosen at " << w.schedule.order_changes.size()
+        << " turns (the crab direction " << kTurnThreshold_rad * 180.0 / M_PI
+        << " deg or more from the order's):";
+    for (const OrderChange& c : w.schedule.order_changes) {
+      std::vector<std::string> names;
+      for (int i : c.order) names.push_back(in.robot.robot.legs[static_cast<std::size_t>(i)].name);
+      out << (&c == &w.schedule.order_changes.front() ? " " : "; ") << "cycle " << c.cycle
+          << " (beta " << std::setprecision(3) << c.beta_rad << " rad) " << joined(names)
+          << std::setprecision(6);
+    }
+    out << "\n";
+  }
   out << "walk:  " << (w.reached ? "reached" : "did NOT reach") << " the goal: CoM "
       << w.final_distance_m << " m from it after " << w.steps << " crab steps in " << w.cycles
       << " cycles (" << w.duration_s << " s, CoM path " << w.body_path_length_m << " m)\n";

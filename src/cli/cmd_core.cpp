@@ -38,9 +38,9 @@ void usePlanner(const io::PlannerConfig& config, Scenario* scenario) {
 // --- run -----------------------------------------------------------------------
 
 struct RunOpts {
-  std::string scenario, planner, leg, out = "results";
+  std::string scenario, planner, leg, robot, out = "results";
   double beta = paper::kStepBeta_rad, r = paper::kStepR_m;
-  bool no_figures = false, json = false;
+  bool no_figures = false, no_walk = false, json = false;
 };
 
 app::RunInputs runInputs(const RunOpts& o) {
@@ -61,7 +61,40 @@ app::RunInputs runInputs(const RunOpts& o) {
   }
   inputs.step_beta_rad = o.beta;
   inputs.step_r_m = o.r;
+  inputs.walk = !o.no_walk;
+  if (!o.robot.empty()) {
+    if (o.no_walk)
+      throw ParamError("--robot", "no --no-walk with it (the robot file is for the walk)",
+                       "--no-walk");
+    inputs.robot = io::loadWalkingRobot(o.robot);
+    inputs.robot_source = o.robot;
+  }
   return inputs;
+}
+
+// Exit 2 for a walk the robot cannot make (nothing written), as `walk` says it.
+std::optional<std::string> walkRefusal(const app::RunInputs& inputs,
+                                       const app::RunOutcome& outcome) {
+  if (!outcome.walk) return std::nullopt;
+  const WalkResult& w = outcome.walk->walk;
+  if (w.beyond_reach) return app::beyondReachReport(app::walkInputs(inputs), *w.beyond_reach);
+  if (w.beyond_servos) return app::beyondServosReport(app::walkInputs(inputs), *w.beyond_servos);
+  return std::nullopt;
+}
+
+// The first failure among the files the run owes (figures, animation).
+int runExit(const RunOpts& o, const app::WrittenRun& written, bool animator, Streams& s) {
+  if (o.no_figures) return kExitOk;
+  if (!written.figures.drawn) {
+    s.err << "quadtrack run: figures not drawn: " << written.figures.error << "\n";
+    return kExitFailure;
+  }
+  if (animator && !o.no_walk && !written.animation.written) {
+    s.err << "quadtrack run: the walk's animation not written: " << written.animation.error
+          << "\n";
+    return kExitFailure;
+  }
+  return kExitOk;
 }
 
 void printRun(std::ostream& out, const app::RunInputs& inputs, const app::RunOutcome& outcome,
@@ -71,14 +104,17 @@ void printRun(std::ostream& out, const app::RunInputs& inputs, const app::RunOut
   if (world) out << world->line << "\n";
   out << io::planReport(outcome.plan, outcome.steps.size(), inputs.scenario.step_r_m)
       << io::trackReport(outcome.track, inputs.step_beta_rad, inputs.step_r_m)
-      << "paper vs its equations (values in SI units; computed from the equations):\n"
+      << app::runWalkReport(inputs, outcome) << "paper vs its equations (values in SI units; computed from the equations):\n"
       << io::paperChecksReport(outcome.checks);
 }
 
-int runRun(const RunOpts& o, const std::vector<RunExtension>& extensions, Streams& s) {
+int runRun(const RunOpts& o, const std::vector<RunExtension>& extensions,
+           const app::WalkAnimator& registry_animator, Streams& s) {
   app::RunInputs inputs = runInputs(o);
-  std::vector<io::PathArg> input_paths = {
-      {"--scenario", o.scenario}, {"--planner", o.planner}, {"--leg", o.leg}};
+  std::vector<io::PathArg> input_paths = {{"--scenario", o.scenario},
+                                          {"--planner", o.planner},
+                                          {"--leg", o.leg},
+                                          {"--robot", o.robot}};
   for (const RunExtension& extension : extensions) {
     if (!extension.inputs) continue;
     for (io::PathArg& a : extension.inputs()) input_paths.push_back(std::move(a));
@@ -92,7 +128,12 @@ int runRun(const RunOpts& o, const std::vector<RunExtension>& extensions, Stream
     inputs.scenario_source = world->source + "; settings " + inputs.scenario_source;
   }
   const app::RunOutcome outcome = app::computeRun(inputs);
+  if (const std::optional<std::string> refusal = walkRefusal(inputs, outcome)) {
+    s.err << *refusal << "\n";
+    return kExitBadInput;
+  }
   app::RunExtras extras;
+  extras.walk_animator = registry_animator;
   if (world) {
     extras.files = world->files(outcome.plan.path_W, outcome.steps);
     extras.summary[world->summary_key] = world->summary;
@@ -105,25 +146,25 @@ int runRun(const RunOpts& o, const std::vector<RunExtension>& extensions, Stream
     s.out << "results in " << o.out << "/:\n";
     for (const std::string& f : written.files) s.out << "  " << f << "\n";
   }
-  if (!o.no_figures && !written.figures.drawn) {
-    s.err << "quadtrack run: figures not drawn: " << written.figures.error << "\n";
-    return kExitFailure;
-  }
-  return kExitOk;
+  return runExit(o, written, static_cast<bool>(registry_animator), s);
 }
 
 void registerRun(Registry& registry) {
   CLI::App* run = registry.app.add_subcommand(
-      "run", "The paper end to end: plan, crab steps, one leg step, paper checks, figures");
+      "run", "The paper end to end: plan, crab steps, one leg step, paper checks, the robot "
+             "walking the path, figures");
   auto o = std::make_shared<RunOpts>();
   run->add_option("--scenario", o->scenario, "Scenario YAML (default: the paper's, section V)");
   run->add_option("--planner", o->planner,
                   "Planner YAML (a 'planner' section, e.g. from tune planner) replacing the "
                   "scenario's");
   run->add_option("--leg", o->leg, "Leg YAML (default: the paper's, Tables II/III, K = 5 I)");
+  run->add_option("--robot", o->robot,
+                  "Robot YAML for the walk (default: the built-in robot, "
+                  "examples/config/robot.yaml)");
   {
     OutputFlag f;
-    f.example = {"--scenario", "@examples/config/paper_scenario.yaml", "--no-figures", "--out", "{out}"};
+    f.example = {"--scenario", "@examples/config/short_walk.yaml", "--no-figures", "--out", "{out}"};
     f.variant = {"--r", "0.03"};
     f.kill_test = true;
     addOutput(registry, run, "--out", o->out, "Results folder", f)->capture_default_str();
@@ -131,10 +172,13 @@ void registerRun(Registry& registry) {
   run->add_option("--beta", o->beta, "Direction of the simulated leg step [rad]")
       ->capture_default_str();
   run->add_option("--r", o->r, "Length of the simulated leg step [m]")->capture_default_str();
-  run->add_flag("--no-figures", o->no_figures, "Skip the gnuplot figures");
+  run->add_flag("--no-figures", o->no_figures, "Skip the gnuplot figures and the walk's animation");
+  run->add_flag("--no-walk", o->no_walk, "Do not walk the four-legged robot along the path");
   run->add_flag("--json", o->json, "Print summary.json's content on stdout");
   run->callback([&registry, o] {
-    registry.select([&registry, o](Streams& s) { return runRun(*o, registry.run_extensions, s); });
+    registry.select([&registry, o](Streams& s) {
+      return runRun(*o, registry.run_extensions, registry.walk_animator, s);
+    });
   });
 }
 

@@ -56,6 +56,17 @@ nlohmann::json walkJson(const RobotDescription& robot, const WalkResult& w) {
       {"min_cycle_time", planned ? nlohmann::json(demand.min_cycle_time_s) : nlohmann::json(nullptr)},
       {"why_null", planned ? nlohmann::json(nullptr)
                            : nlohmann::json("the schedule leaves the reach envelope: not checked")}};
+  nlohmann::json changes = nlohmann::json::array();
+  const GaitSchedule& sc = w.schedule;
+  for (const OrderChange& c : sc.order_changes) {
+    std::vector<std::string> names;
+    for (int i : c.order) names.push_back(robot.robot.legs[static_cast<std::size_t>(i)].name);
+    changes.push_back({{"cycle", c.cycle},
+                       {"t", sc.lead_s + c.cycle * sc.gait.cycle_time_s},
+                       {"order", names},
+                       {"beta", c.beta_rad}});
+  }
+  j["order_changes"] = changes;
   j["joint_limit_hits"] = w.joint_limit_hits;
   j["body_path_length"] = w.body_path_length_m;
   // The gait as walked (its order filled in when auto): the fields the walk's

@@ -5,6 +5,7 @@
 #include <limits>
 #include <set>
 
+#include "quadtrack/common/geometry.hpp"
 #include "quadtrack/common/param_error.hpp"
 #include "quadtrack/leg/step_reach.hpp"
 #include "quadtrack/plan/planner.hpp"
@@ -20,6 +21,12 @@ constexpr double kMinDuty = 0.75;  // below it two feet are in the air at once
 // Samples per cycle of the order trials' margin.
 constexpr int kTrialSamplesPerCycle = 400;
 constexpr double kOrderTie_m = 1e-9;
+// At a turn a new order must raise the trial's margin by this much, or, the
+// margins equal, shorten the CoM's travel by this fraction. With sway the
+// default robot's two best orders are within 1.2 % of each other in every
+// direction: the paper path keeps its first order.
+constexpr double kOrderMarginGain_m = 5e-4;
+constexpr double kOrderTravelGain = 0.005;
 
 // The crab steps as the polyline of the CoM's path positions P_0 .. P_N.
 std::vector<Eigen::Vector2d> pathPoints(const WalkPlan& plan) {
@@ -92,11 +99,15 @@ std::array<int, kWalkLegs> resolveOrder(const RobotDescription& d) {
   return order;
 }
 
-GaitSchedule planWithOrder(const RobotDescription& d, const WalkPlan& plan,
-                           const std::array<int, kWalkLegs>& order) {
+// The schedule walked in `changes[0].order` from cycle 0 and in each later
+// change's order from its cycle on.
+GaitSchedule planWithOrders(const RobotDescription& d, const WalkPlan& plan,
+                            const std::vector<OrderChange>& changes) {
   const GaitParams& g = d.gait;
+  const std::array<int, kWalkLegs>& order = changes.front().order;
   GaitSchedule s;
   s.order = order;
+  s.order_changes.assign(changes.begin() + 1, changes.end());
   s.gait = g;
   s.gait.order.clear();
   for (int i : order) s.gait.order.push_back(d.robot.legs[i].name);
@@ -137,10 +148,19 @@ GaitSchedule planWithOrder(const RobotDescription& d, const WalkPlan& plan,
   };
   std::vector<Slot> slots;
   for (int k = 0; k <= n; ++k) {
+    const std::array<int, kWalkLegs>& now = orderAt(s, k);
+    const std::array<int, kWalkLegs>& next = orderAt(s, std::min(k + 1, n));
     for (int j = 0; j < kWalkLegs; ++j) {
-      const int leg = order[j];
+      const int leg = now[j];
       const double t_land = s.lead_s + k * T + (j + 1) * slot;
-      const double t_mid = t_land + 0.5 * g.duty_factor * T;
+      // Mid-stance: half a duty cycle after touch-down, or, where the next
+      // cycle's order moves this leg's swing to another slot, halfway to its
+      // next lift-off.
+      const int j_next = static_cast<int>(std::find(next.begin(), next.end(), leg) - next.begin());
+      const double t_mid =
+          k < n && j_next != j
+              ? 0.5 * (t_land + s.lead_s + (k + 1) * T + (j_next + 1) * slot - s.swing_s)
+              : t_land + 0.5 * g.duty_factor * T;
       const Eigen::Vector2d aim = nominal(P, s.lead_s, T, t_mid) + offset[leg];
       Foothold& last = s.footholds[leg].back();
       const Eigen::Vector2d p_r = aim - last.p_W.head<2>();
@@ -280,6 +300,51 @@ void validate(const RobotDescription& d, bool allow_unstable) {
   }
 }
 
+namespace {
+
+struct OrderScore {
+  double margin_m = -std::numeric_limits<double>::infinity();
+  double travel_m = std::numeric_limits<double>::infinity();
+};
+
+// The order's trial (kOrderTrialCycles crab steps straight in beta): its
+// smallest planned margin and the CoM's travel.
+OrderScore orderScore(const RobotDescription& d, const std::array<int, kWalkLegs>& order,
+                      double beta_rad, double r_m) {
+  WalkPlan trial;
+  Eigen::Vector2d p = Eigen::Vector2d::Zero();
+  for (int k = 0; k < kOrderTrialCycles; ++k) {
+    const Eigen::Vector2d q = p + stepDisplacement(r_m, beta_rad);
+    trial.steps.push_back(CrabStep{r_m, beta_rad, p, q});
+    p = q;
+  }
+  trial.goal_W = p;
+  const GaitSchedule s = planWithOrders(d, trial, {OrderChange{0, order, beta_rad}});
+  OrderScore score;
+  score.margin_m = std::numeric_limits<double>::infinity();
+  score.travel_m = 0.0;
+  const int samples = kTrialSamplesPerCycle * std::max(1, s.cycles);
+  Eigen::Vector2d last = evaluate(s, 0.0).com_W.head<2>();
+  for (int k = 0; k <= samples; ++k) {
+    const GaitState g = evaluate(s, s.duration_s * k / samples);
+    score.margin_m = std::min(score.margin_m, plannedMargin(g));
+    score.travel_m += (g.com_W.head<2>() - last).norm();
+    last = g.com_W.head<2>();
+  }
+  return score;
+}
+
+// Whether `best` is worth a change from `current` for a new direction: a
+// larger margin, or (the margins equal, as sway makes them) a CoM that travels
+// kOrderGain less; a smaller gain is not worth the transition.
+bool worthChanging(const OrderScore& current, const OrderScore& best) {
+  if (best.margin_m > current.margin_m + kOrderMarginGain_m) return true;
+  return best.margin_m > current.margin_m - kOrderTie_m &&
+         best.travel_m < (1.0 - kOrderTravelGain) * current.travel_m;
+}
+
+}  // namespace
+
 GaitSchedule planGait(const RobotDescription& d, const WalkPlan& plan, bool allow_unstable) {
   validate(d, allow_unstable);
   for (std::size_t k = 0; k < plan.steps.size(); ++k) {
@@ -291,51 +356,103 @@ GaitSchedule planGait(const RobotDescription& d, const WalkPlan& plan, bool allo
     requireNonNegative(fields::join(kPlannerSection, fields::keyOf(&PlannerParams::goal_tolerance_m)),
                        plan.goal_tolerance_m);
   for (int k = 0; k < 2; ++k) requireFinite("goal", plan.goal_W(k));
-  if (!d.gait.order.empty()) return planWithOrder(d, plan, resolveOrder(d));
-  double beta = 0.0, r = 0.0;
-  if (!plan.steps.empty()) {
-    const Eigen::Vector2d net = plan.steps.back().end_W - plan.steps.front().start_W;
-    beta = std::atan2(net.x(), net.y());
-    r = plan.steps.front().r_m;
+  if (!d.gait.order.empty()) return planWithOrders(d, plan, {OrderChange{0, resolveOrder(d), 0.0}});
+  const double r = plan.steps.empty() || !(plan.steps.front().r_m > 0.0) ? 0.02
+                                                                          : plan.steps.front().r_m;
+  std::vector<OrderChange> changes;
+  for (const auto& [step, beta] : turnSegments(plan)) {
+    const std::array<int, kWalkLegs> best = chooseLegOrder(d, beta, r);
+    if (changes.empty()) {
+      changes.push_back(OrderChange{0, best, beta});
+      continue;
+    }
+    // The rotation of the cyclic order `best` that moves each leg's swing
+    // least from its slot in the order before (largest move, then their sum):
+    // a leg whose swing moves by m slots stands m quarter cycles longer or
+    // shorter once.
+    const std::array<int, kWalkLegs>& before = changes.back().order;
+    if (!worthChanging(orderScore(d, before, beta, r), orderScore(d, best, beta, r))) continue;
+    std::array<int, kWalkLegs> slot_before{};
+    for (int j = 0; j < kWalkLegs; ++j) slot_before[before[j]] = j;
+    std::array<int, kWalkLegs> chosen = before;
+    int chosen_max = kWalkLegs + 1, chosen_sum = 0;
+    for (int rot = 0; rot < kWalkLegs; ++rot) {
+      std::array<int, kWalkLegs> o{};
+      int worst = 0, sum = 0;
+      for (int j = 0; j < kWalkLegs; ++j) {
+        o[j] = best[(j + rot) % kWalkLegs];
+        const int moved = std::abs(j - slot_before[o[j]]);
+        worst = std::max(worst, moved);
+        sum += moved;
+      }
+      if (worst < chosen_max || (worst == chosen_max && sum < chosen_sum)) {
+        chosen = o;
+        chosen_max = worst;
+        chosen_sum = sum;
+      }
+    }
+    if (chosen_max == 0) continue;  // the same order: nothing changes
+    changes.push_back(OrderChange{step, chosen, beta});
   }
-  GaitSchedule s = planWithOrder(d, plan, chooseLegOrder(d, beta, r > 0.0 ? r : 0.02));
+  GaitSchedule s = planWithOrders(d, plan, changes);
   s.order_chosen = true;
   return s;
+}
+
+std::vector<std::pair<int, double>> turnSegments(const WalkPlan& plan) {
+  const int n = static_cast<int>(plan.steps.size());
+  const auto point = [&](int k) {
+    return k < n ? plan.steps[static_cast<std::size_t>(k)].start_W : plan.steps.back().end_W;
+  };
+  const auto direction = [&](int a, int b) {
+    const Eigen::Vector2d chord = point(b) - point(a);
+    return std::atan2(chord.x(), chord.y());
+  };
+  if (n == 0) return {{0, 0.0}};
+  // Where the direction of the next window of steps leaves the current
+  // stretch's by more than the threshold.
+  std::vector<int> starts = {0};
+  double reference = direction(0, std::min(kTurnWindowSteps, n));
+  for (int k = 1; k < n; ++k) {
+    if (k - starts.back() < kTurnWindowSteps) continue;
+    const double here = direction(k, std::min(k + kTurnWindowSteps, n));
+    if (std::abs(wrapAngle(here - reference)) <= kTurnThreshold_rad) continue;
+    starts.push_back(k);
+    reference = here;
+  }
+  // Each stretch's order is chosen for its chord (one stretch: the whole plan's).
+  std::vector<std::pair<int, double>> segments;
+  for (std::size_t i = 0; i < starts.size(); ++i) {
+    const int end = i + 1 < starts.size() ? starts[i + 1] : n;
+    segments.emplace_back(starts[i], direction(starts[i], end));
+  }
+  return segments;
+}
+
+const std::array<int, kWalkLegs>& orderAt(const GaitSchedule& s, int cycle) {
+  const std::array<int, kWalkLegs>* order = &s.order;
+  for (const OrderChange& c : s.order_changes) {
+    if (c.cycle > cycle) break;
+    order = &c.order;
+  }
+  return *order;
 }
 
 std::array<int, kWalkLegs> chooseLegOrder(const RobotDescription& d, double beta_rad, double r_m) {
   requireFinite("beta", beta_rad);
   requirePositive("steps.r", r_m);
-  WalkPlan trial;
-  Eigen::Vector2d p = Eigen::Vector2d::Zero();
-  for (int k = 0; k < kOrderTrialCycles; ++k) {
-    const Eigen::Vector2d q = p + stepDisplacement(r_m, beta_rad);
-    trial.steps.push_back(CrabStep{r_m, beta_rad, p, q});
-    p = q;
-  }
-  trial.goal_W = p;
   std::array<int, kWalkLegs> best{0, 1, 2, 3};
-  double best_margin = -std::numeric_limits<double>::infinity();
-  double best_travel = std::numeric_limits<double>::infinity();
+  OrderScore best_score;
   std::array<int, 3> rest{1, 2, 3};
   do {
     const std::array<int, kWalkLegs> order{0, rest[0], rest[1], rest[2]};
-    const GaitSchedule s = planWithOrder(d, trial, order);
-    double margin = std::numeric_limits<double>::infinity(), travel = 0.0;
-    const int samples = kTrialSamplesPerCycle * std::max(1, s.cycles);
-    Eigen::Vector2d last = evaluate(s, 0.0).com_W.head<2>();
-    for (int k = 0; k <= samples; ++k) {
-      const GaitState g = evaluate(s, s.duration_s * k / samples);
-      margin = std::min(margin, plannedMargin(g));
-      travel += (g.com_W.head<2>() - last).norm();
-      last = g.com_W.head<2>();
-    }
-    const bool better = margin > best_margin + kOrderTie_m ||
-                        (margin > best_margin - kOrderTie_m && travel < best_travel - kOrderTie_m);
+    const OrderScore score = orderScore(d, order, beta_rad, r_m);
+    const bool better = score.margin_m > best_score.margin_m + kOrderTie_m ||
+                        (score.margin_m > best_score.margin_m - kOrderTie_m &&
+                         score.travel_m < best_score.travel_m - kOrderTie_m);
     if (better) {
       best = order;
-      best_margin = margin;
-      best_travel = travel;
+      best_score = score;
     }
   } while (std::next_permutation(rest.begin(), rest.end()));
   return best;

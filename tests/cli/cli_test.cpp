@@ -18,6 +18,8 @@ namespace fs = std::filesystem;
 
 namespace {
 const std::string kData = QUADTRACK_TEST_DATA_DIR;
+const std::string kExamples = QUADTRACK_TEST_DATA_DIR "/../../examples/config";
+const std::string kShortWalk = kExamples + "/short_walk.yaml";
 }  // namespace
 
 TEST_CASE("plan --json prints one JSON object with the contract's fields and writes the CSVs") {
@@ -124,7 +126,7 @@ TEST_CASE("track says when its target is beyond the leg's reach") {
 
 TEST_CASE("run --no-figures writes the CSVs and summary.json with plan and track") {
   const fs::path dir = freshDir("run");
-  const Outcome o = cli({"run", "--out", dir.string(), "--no-figures"});
+  const Outcome o = cli({"run", "--out", dir.string(), "--no-figures", "--no-walk"});
   REQUIRE(o.code == 0);
   for (const char* f : {"path.csv", "steps.csv", "leg_step.csv", "summary.json"})
     CHECK(fs::exists(dir / f));
@@ -138,11 +140,57 @@ TEST_CASE("run --no-figures writes the CSVs and summary.json with plan and track
   CHECK(o.out.find("summary.json") != std::string::npos);
 }
 
+TEST_CASE("run walks the robot along the planned path: the walk's files, its summary and its lines") {
+  const fs::path dir = freshDir("run_walk");
+  const Outcome o = cli({"run", "--scenario", kShortWalk, "--out",
+                         dir.string(), "--no-figures"});
+  REQUIRE(o.code == 0);
+  for (const char* f : {"body.csv", "feet.csv", "joints.csv", "footholds.csv", "summary.json"})
+    CHECK_MESSAGE(fs::exists(dir / f), f);
+  std::ifstream in(dir / "summary.json");
+  const nlohmann::json s = nlohmann::json::parse(in);
+  // The walk is walk's: the same plan (the run's), reached and stable.
+  CHECK(s["walk"]["reached"] == true);
+  CHECK(s["walk"]["stable"] == true);
+  CHECK(s["walk"]["steps"].get<std::size_t>() == s["plan"]["steps"].get<std::size_t>());
+  CHECK(s["inputs"]["robot"] == "built-in: default robot (Tables II/III leg, X layout)");
+  CHECK(s["animation"]["written"] == false);
+  CHECK(o.out.find("walk:  reached the goal") != std::string::npos);
+  const Outcome walk = cli({"walk", "--scenario", kShortWalk, "--out",
+                            (dir.string() + "_w"), "--no-figures", "--json"});
+  REQUIRE(walk.code == 0);
+  nlohmann::json w = nlohmann::json::parse(walk.out);
+  CHECK(w == s["walk"]);
+
+  // --no-walk: none of it, and the summary says no robot walked.
+  REQUIRE(cli({"run", "--scenario", kShortWalk, "--out", dir.string(),
+               "--no-figures", "--no-walk"}).code == 0);
+  CHECK_FALSE(fs::exists(dir / "body.csv"));
+  std::ifstream again(dir / "summary.json");
+  const nlohmann::json n = nlohmann::json::parse(again);
+  CHECK(n["inputs"]["robot"].is_null());
+  CHECK_FALSE(n.contains("walk"));
+}
+
+TEST_CASE("run refuses a robot whose walk is beyond its servos, naming the key, and writes nothing") {
+  const fs::path dir = freshDir("run_servos");
+  const Outcome o = cli({"run", "--scenario", kShortWalk, "--robot",
+                         kData + "/walk/robot_fast.yaml", "--out", dir.string(), "--no-figures"});
+  CHECK(o.code == 2);
+  CHECK(oneLine(o.err));
+  CHECK(o.err.find("gait.cycle_time") != std::string::npos);
+  CHECK_FALSE(fs::exists(dir / "summary.json"));
+  const Outcome both = cli({"run", "--robot", kExamples + "/robot.yaml", "--no-walk",
+                            "--out", dir.string()});
+  CHECK(both.code == 2);
+  CHECK(both.err.find("--robot") != std::string::npos);
+}
+
 TEST_CASE("a run replaces an earlier run whole: its figures and plot data do not survive a run that draws none") {
   const fs::path dir = freshDir("stale");
-  REQUIRE(cli({"run", "--out", dir.string()}).code == 0);
+  REQUIRE(cli({"run", "--out", dir.string(), "--no-walk"}).code == 0);
   REQUIRE(fs::exists(dir / "fig5_path.png"));
-  REQUIRE(cli({"run", "--out", dir.string(), "--no-figures"}).code == 0);
+  REQUIRE(cli({"run", "--out", dir.string(), "--no-figures", "--no-walk"}).code == 0);
   for (const char* old : {"fig5_path.png", "plot/field_grid.dat", "plot/figures.gp", "plot"})
     CHECK_FALSE_MESSAGE(fs::exists(dir / old), old);
   std::ifstream in(dir / "summary.json");
@@ -153,7 +201,7 @@ TEST_CASE("run refuses a folder holding files it did not write, and leaves them 
   const fs::path dir = freshDir("foreign");
   fs::create_directories(dir);
   std::ofstream(dir / "notes.txt") << "mine";
-  const Outcome o = cli({"run", "--out", dir.string(), "--no-figures"});
+  const Outcome o = cli({"run", "--out", dir.string(), "--no-figures", "--no-walk"});
   CHECK(o.code == 2);
   CHECK(oneLine(o.err));
   CHECK(o.err.find("not empty") != std::string::npos);
@@ -165,14 +213,14 @@ TEST_CASE("run into a path that is a file is bad input and leaves nothing behind
   const fs::path dir = freshDir("runfile");
   fs::create_directories(dir);
   std::ofstream(dir / "occupied") << "x";
-  const Outcome o = cli({"run", "--out", (dir / "occupied").string(), "--no-figures"});
+  const Outcome o = cli({"run", "--out", (dir / "occupied").string(), "--no-figures", "--no-walk"});
   CHECK(o.code == 2);
   CHECK(oneLine(o.err));
 }
 
 TEST_CASE("quadtrack run draws the six figures of the paper with gnuplot") {
   const fs::path dir = freshDir("figures");
-  const std::string command = std::string(QUADTRACK_BINARY) + " run --out " + dir.string() +
+  const std::string command = std::string(QUADTRACK_BINARY) + " run --no-walk --out " + dir.string() +
                               " > " + quadtrack::test::scratchPath("run.log").string();
   REQUIRE(std::system(command.c_str()) == 0);
   for (const char* f : {"fig5_path.png", "fig6_field.png", "fig7_steps.png", "fig8_foot_step.png",
@@ -198,7 +246,7 @@ TEST_CASE("quadtrack run draws the six figures of the paper with gnuplot") {
 
 TEST_CASE("a results folder holds one command's result: plan and track refuse a run's folder") {
   const fs::path dir = freshDir("stale_plan");
-  REQUIRE(cli({"run", "--out", dir.string(), "--no-figures"}).code == 0);
+  REQUIRE(cli({"run", "--out", dir.string(), "--no-figures", "--no-walk"}).code == 0);
   const std::uintmax_t summary_size = fs::file_size(dir / "summary.json");
   for (const std::vector<std::string>& args :
        {std::vector<std::string>{"track", "--leg", kData + "/leg_ok.yaml", "--out", dir.string()},

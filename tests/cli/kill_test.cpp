@@ -175,7 +175,8 @@ TEST_CASE("quadtrack run killed at random instants leaves the earlier results fo
   const fs::path dir = freshDir("run");
   const fs::path out = dir / "R";
   const std::vector<std::vector<std::string>> args = {
-      {"run", "--out", out.string(), "--r", "0.02"}, {"run", "--out", out.string(), "--r", "0.03"}};
+      {"run", "--no-walk", "--out", out.string(), "--r", "0.02"},
+      {"run", "--no-walk", "--out", out.string(), "--r", "0.03"}};
   std::vector<Snapshot> results;
   double t = 0.0;
   for (const auto& a : args) {
@@ -192,7 +193,7 @@ TEST_CASE("a run killed while gnuplot draws leaves no gnuplot drawing into its s
   // The flaky leftover of the kill test above: a gnuplot orphan went on writing
   // figures into the killed job's staging folder while the next job removed it.
   const fs::path dir = freshDir("gnuplot");
-  const std::vector<std::string> args = {"run", "--out", (dir / "R").string()};
+  const std::vector<std::string> args = {"run", "--no-walk", "--out", (dir / "R").string()};
   bool seen = false;
   for (int attempt = 0; attempt < 5 && !seen; ++attempt) {
     const pid_t pid = quadtrack::test::spawnQuadtrack(args, "/dev/null", "/dev/null");

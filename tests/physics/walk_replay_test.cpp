@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "physics/physics_fixtures.hpp"
+#include "support/walk_plans.hpp"
 #include "quadtrack/physics/walk_replay.hpp"
 #include "quadtrack/physics/walking_robot.hpp"
 #include "quadtrack/walk/default_robot.hpp"
@@ -119,5 +120,25 @@ TEST_CASE("the default robot walks under MuJoCo, straight and through a turn: no
     // MuJoCo's servos within their limits (the speed a little above: tracking).
     CHECK(r.max_joint_torque_N_m <= d.robot.servos.max_torque_N_m.maxCoeff() + 1e-9);
     CHECK(r.max_joint_speed_rad_s <= 1.2 * d.robot.servos.max_speed_rad_s.maxCoeff());
+  }
+}
+
+TEST_CASE("through a sharp turn, with the leg order re-chosen, the default robot walks under MuJoCo: no fall, no stance foot off the floor, margin >= 1.5 cm, mean slip <= 2 mm") {
+  const RobotDescription d = defaultRobot();
+  // 90 degrees, north then east and east then north.
+  for (const WalkPlan& plan : {test::turnPlan(8, 0.0, 8, M_PI / 2), test::turnPlan(8, M_PI / 2, 8, 0.0)}) {
+    const WalkResult kinematic = quadtrack::simulateWalk(d, plan);
+    REQUIRE(kinematic.status == WalkStatus::kCompleted);
+    REQUIRE(kinematic.schedule.order_changes.size() == 1);  // the order is re-chosen
+    CHECK(kinematic.stable);
+    const PhysicsReport r = simulateWalkPhysics(d, kinematic.schedule, PhysicsParams{}).report;
+    CHECK(!r.fell);
+    CHECK(r.stance_contact_losses == 0);
+    CHECK(r.min_contact_margin_m >= kMinContactMargin_m);
+    CHECK(r.mean_foot_slip_m <= kMaxMeanSlip_m);
+    CHECK(r.max_joint_torque_N_m <= d.robot.servos.max_torque_N_m.maxCoeff() + 1e-9);
+    MESSAGE("turn under MuJoCo: contact margin min " << r.min_contact_margin_m << " m, slip mean "
+                                                     << r.mean_foot_slip_m << " m, max "
+                                                     << r.max_foot_slip_m << " m");
   }
 }

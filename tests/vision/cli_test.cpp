@@ -195,7 +195,8 @@ TEST_CASE("calibrate camera --points: correspondences from a CSV, with outliers 
 TEST_CASE("run --image: detect, floor world, plan, step, track, and the pictures") {
   const fs::path dir = freshDir("vision_run");
   const auto o = test::cli(
-      {"run", "--image", paperArena(), "--camera", kCamera, "--out", dir.string(), "--no-figures"});
+      {"run", "--image", paperArena(), "--camera", kCamera, "--out", dir.string(), "--no-figures",
+       "--no-walk"});
   REQUIRE(o.code == 0);
   for (const char* f :
        {"overlay.png", "plan_overlay.png", "detections.json", "detected_scenario.yaml", "path.csv",

@@ -1,6 +1,8 @@
 #include <doctest/doctest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "quadtrack/common/param_error.hpp"
 #include "quadtrack/paper/paper.hpp"
@@ -197,4 +199,82 @@ TEST_CASE("auto order picks, for the walking direction, the order with the large
     if (s.order == order) chosen = m;
   } while (std::next_permutation(rest.begin(), rest.end()));
   CHECK(chosen >= best - 1e-4);  // the trial samples 400 per cycle, this 1000
+}
+
+namespace {
+
+// The smallest planned margin over a time window, sampled finely.
+double plannedMarginOver(const GaitSchedule& s, double t0_s, double t1_s) {
+  constexpr int kSamples = 4000;
+  double m = std::numeric_limits<double>::infinity();
+  for (int k = 0; k <= kSamples; ++k)
+    m = std::min(m, plannedMargin(evaluate(s, t0_s + (t1_s - t0_s) * k / kSamples)));
+  return m;
+}
+
+using test::turnPlan;
+
+}  // namespace
+
+TEST_CASE("a path without turns walks one order, the one chosen for its whole direction") {
+  const WalkPlan plan = straightPlan(12, 0.02, 0.3);
+  const GaitSchedule s = planGait(defaultRobot(), plan);
+  CHECK(s.order_changes.empty());
+  CHECK(s.order == chooseLegOrder(defaultRobot(), 0.3, 0.02));
+  REQUIRE(turnSegments(plan).size() == 1);
+  CHECK(turnSegments(plan).front().second == doctest::Approx(0.3).epsilon(1e-12));
+}
+
+TEST_CASE("at a sharp turn the leg order is re-chosen for the new direction, and the walk stays statically stable through it") {
+  const RobotDescription d = defaultRobot();
+  // 90 degrees, north then east and east then north: with sway the default
+  // robot's best order for one is 1 % longer in CoM travel for the other.
+  for (const auto& [beta1, beta2] : {std::pair{0.0, M_PI / 2}, std::pair{M_PI / 2, 0.0}}) {
+    CAPTURE(beta1);
+    const WalkPlan plan = turnPlan(10, beta1, 10, beta2);
+    const std::vector<std::pair<int, double>> segments = turnSegments(plan);
+    REQUIRE(segments.size() == 2);
+    CHECK(segments[0].second == doctest::Approx(beta1));
+    const WalkResult w = simulateWalk(d, plan);
+    REQUIRE(w.status == WalkStatus::kCompleted);
+    REQUIRE(w.schedule.order_changes.size() == 1);
+    const OrderChange& c = w.schedule.order_changes.front();
+    // The new order is the best for the new direction (as a cyclic order).
+    std::array<int, kWalkLegs> best = chooseLegOrder(d, segments[1].second, 0.02);
+    std::array<int, kWalkLegs> walked = c.order;
+    std::rotate(walked.begin(), std::find(walked.begin(), walked.end(), 0), walked.end());
+    CHECK(walked == best);
+    CHECK(best != w.schedule.order);
+    CHECK(orderAt(w.schedule, c.cycle) == c.order);
+    CHECK(orderAt(w.schedule, c.cycle - 1) == w.schedule.order);
+    // Statically stable at every control sample, through the transition too.
+    CHECK(w.stable);
+    CHECK(w.reached);
+    CHECK(w.min_stability_margin_m >= d.gait.min_margin_m);
+    const double T = d.gait.cycle_time_s;
+    const double t_change = w.schedule.lead_s + c.cycle * T;
+    CHECK(plannedMarginOver(w.schedule, t_change - T, t_change + 2 * T) >= d.gait.min_margin_m);
+    // Every leg still swings once per cycle, the transition's legs a slot
+    // earlier or later: stance feet stay put, and each lands once per swing.
+    for (int i = 0; i < kWalkLegs; ++i) CHECK(w.schedule.footholds[i].size() >= 10);
+    CHECK(stanceDrift(w) <= kStanceFixed_m);
+    CHECK(w.joint_limit_hits == 0);
+    CHECK(!w.beyond_servos);
+  }
+}
+
+TEST_CASE("the paper path's turn near (3.5, 4) is found; the first order stays (no better one for the new directions), and the margin stays above the minimum through it") {
+  const WalkResult& w = paperWalk();
+  const std::vector<std::pair<int, double>> segments = turnSegments(paperPlan());
+  REQUIRE(segments.size() >= 2);
+  const CrabStep& turn = paperPlan().steps[static_cast<std::size_t>(segments[1].first)];
+  MESSAGE("first turn at step " << segments[1].first << ", (" << turn.start_W.x() << ", "
+                                << turn.start_W.y() << "), new direction " << segments[1].second);
+  CHECK((turn.start_W - Eigen::Vector2d(3.5, 3.6)).norm() < 0.2);
+  // With sway every order keeps the margin; the one chosen for 45 degrees is
+  // within 0.5 % of the best CoM travel in each later stretch's direction.
+  CHECK(w.schedule.order_changes.empty());
+  const double T = defaultRobot().gait.cycle_time_s;
+  const double t = w.schedule.lead_s + segments[1].first * T;
+  CHECK(plannedMarginOver(w.schedule, t - 4 * T, t + 8 * T) >= defaultRobot().gait.min_margin_m);
 }

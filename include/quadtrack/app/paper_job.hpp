@@ -4,11 +4,13 @@
 // that library users can run the first without touching files.
 
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
 
 #include "quadtrack/app/figures.hpp"
+#include "quadtrack/app/walk_job.hpp"
 #include "quadtrack/gait/crab_steps.hpp"
 #include "quadtrack/io/config.hpp"
 #include "quadtrack/io/files.hpp"
@@ -23,13 +25,24 @@ struct RunInputs {
   double step_r_m = paper::kStepR_m;            // its length
   std::string scenario_source = "built-in: paper section V";
   std::string leg_source = "built-in: paper Tables II/III";
+  /// The four-legged robot walks the planned path too (`run --no-walk`: not).
+  bool walk = true;
+  RobotDescription robot = defaultRobot();
+  WalkOptions walk_options;
+  std::string robot_source = WalkInputs{}.robot_source;
 };
+
+/// The walk's inputs of a run: its scenario, robot and options.
+WalkInputs walkInputs(const RunInputs& inputs);
 
 struct RunOutcome {
   PlanResult plan;
   std::vector<CrabStep> steps;
   TrackResult track;  // one leg step from the leg's home, target fixed (Fig. 10)
   std::vector<paper::PaperCheck> checks;
+  /// The robot walking the planned path (its plan is the run's), when asked
+  /// for. walk->walk.status says whether it was walked (reach, servos).
+  std::optional<WalkOutcome> walk;
 };
 
 /// Plans, discretizes and tracks. Throws ParamError for invalid inputs.
@@ -37,7 +50,8 @@ RunOutcome computeRun(const RunInputs& inputs);
 
 struct WrittenRun {
   std::vector<std::string> files;  // every file written, summary.json last
-  FigureReport figures;
+  FigureReport figures;            // the paper's and the walk's
+  AnimationReport animation;       // the walk's
   nlohmann::json summary;
 };
 
@@ -46,12 +60,15 @@ struct WrittenRun {
 struct RunExtras {
   std::vector<std::pair<std::string, std::string>> files;
   nlohmann::json summary = nlohmann::json::object();
+  /// The walk's animation (a capability that encodes video); empty: none.
+  WalkAnimator walk_animator;
 };
 
 /// The command a run's results folder belongs to (its marker, io::ResultFolder).
 constexpr const char* kRunCommand = "quadtrack run";
 
-/// Writes path.csv, steps.csv, leg_step.csv, the figures (when `draw_figures`),
+/// Writes path.csv, steps.csv, leg_step.csv, the walk's files (writeWalkFiles,
+/// when the run walked), the figures (when `draw_figures`),
 /// the extra files and summary.json as the results folder `out_dir`, in one
 /// transaction (io::ResultFolder): a kill or an error at any point leaves the
 /// earlier result there whole. `out_dir` must be new, empty or hold an earlier
@@ -63,8 +80,13 @@ WrittenRun writeRun(const RunInputs& inputs, const RunOutcome& outcome,
 WrittenRun writeRun(const RunInputs& inputs, const RunOutcome& outcome, io::ResultFolder& folder,
                     bool draw_figures, const RunExtras& extras = {});
 
-/// The summary.json object: {"plan", "track", "paper_checks", "inputs", "figures"}.
+/// The summary.json object: {"plan", "track", "paper_checks", "inputs", "figures"}
+/// and, when the run walked, "walk" (walk's summary.json "walk") and "animation".
 nlohmann::json runSummary(const RunInputs& inputs, const RunOutcome& outcome,
-                          const FigureReport* figures);
+                          const FigureReport* figures, const AnimationReport* animation = nullptr);
+
+/// The walk in words for a run: the robot and gait, the walk, the servos
+/// ('\n'-terminated lines; walkReport without its inputs and plan).
+std::string runWalkReport(const RunInputs& inputs, const RunOutcome& outcome);
 
 }  // namespace quadtrack::app

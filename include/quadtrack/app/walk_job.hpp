@@ -43,6 +43,8 @@ WalkOutcome computeWalk(const WalkInputs& inputs);
 /// The walk in words, as `walk` prints it: the inputs, the plan, the gait, the
 /// walk and its stability ('\n'-terminated lines).
 std::string walkReport(const WalkInputs& inputs, const WalkOutcome& outcome);
+/// Its lines from the gait on: the gait, the walk, its stability, the servos.
+std::string walkGaitReport(const WalkInputs& inputs, const WalkOutcome& outcome);
 
 /// One line (no '\n'): which leg cannot follow its foot target, when, where
 /// and how far it can go.
@@ -92,6 +94,15 @@ struct WalkExtras {
 
 /// The command whose results folder a walk writes (io::ResultFolder's marker).
 constexpr const char* kWalkCommand = "quadtrack walk";
+
+/// The walk's own files into `folder`'s staging folder, not committed and
+/// without summary.json: body.csv, feet.csv, joints.csv, footholds.csv and,
+/// when `draw_figures`, the figures and the animation (encoded while gnuplot
+/// draws). What `walk` and `run` (which walks the robot beside the paper's
+/// figures) both write. `summary` is left empty.
+WrittenWalk writeWalkFiles(const WalkInputs& inputs, const WalkOutcome& outcome,
+                           io::ResultFolder& folder, bool draw_figures,
+                           const WalkAnimator& animator);
 
 /// Writes the results into `folder` (its staging folder) and commits it: the
 /// files listed are named by their final paths. `animator` may be empty (no

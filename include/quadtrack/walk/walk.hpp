@@ -37,6 +37,7 @@
 #include <limits>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "quadtrack/control/controller.hpp"
@@ -156,10 +157,29 @@ struct BodySegment {
   bool smooth = false;
 };
 
+/// A leg order from a cycle on: with `order: auto` the order is re-chosen
+/// where the path turns (docs/commands/walk.md#the-gait, "Turns").
+struct OrderChange {
+  int cycle = 0;                         // the first cycle walked in this order
+  std::array<int, kWalkLegs> order{};    // leg indices in swing order
+  double beta_rad = 0.0;                 // the crab direction it was chosen for
+};
+
+/// A turn: the direction of the next kTurnWindowSteps crab steps (their chord)
+/// differs from the one the current stretch began with by more than this. 30
+/// degrees finds the paper path's sharp turn near (3.5, 3.6) and not the
+/// gradual bends around it; the order is then re-chosen only where a better
+/// one exists (a larger margin, or a CoM that travels 0.5 % less).
+constexpr double kTurnThreshold_rad = 0.5235987755982988;  // pi/6
+/// The crab steps over which a direction is taken, and the fewest between turns.
+constexpr int kTurnWindowSteps = 4;
+
 /// The kinematic walk, fixed before any leg moves.
 struct GaitSchedule {
-  std::array<int, kWalkLegs> order{};  // leg indices in swing order
+  std::array<int, kWalkLegs> order{};  // leg indices in swing order (the first cycle's)
   bool order_chosen = false;           // auto: chosen by chooseLegOrder
+  /// auto: each later order and the cycle it starts (empty: one order all along).
+  std::vector<OrderChange> order_changes;
   GaitParams gait;                     // as given (order as names, filled in when auto)
   double swing_s = 0.0;                // T_sw
   double shift_s = 0.0;                // T_shift
@@ -209,11 +229,21 @@ struct BodyState {
 BodyState evaluateBody(const GaitSchedule& schedule, double t_s);
 FootState evaluateFoot(const GaitSchedule& schedule, int leg, double t_s);
 
+/// The crab directions of a plan's straight stretches: the first at step 0,
+/// then one at every turn (kTurnThreshold_rad), each the chord of its stretch
+/// (a plan without turns: its start to its end). {first step, direction}.
+std::vector<std::pair<int, double>> turnSegments(const WalkPlan& plan);
+
+/// The order walked in cycle `cycle` of the schedule.
+const std::array<int, kWalkLegs>& orderAt(const GaitSchedule& schedule, int cycle);
+
 /// auto order: of the six cyclic swing orders (leg 0 first), the one whose
 /// gait, walked kOrderTrialCycles crab steps of r_m straight in `beta_rad`
 /// with the gait's settings, has the largest minimum planned margin; ties
 /// (within 1e-9 m) go to the one whose CoM travels least, then to the first.
-/// planGait calls it with the direction of the whole plan (its start to its end).
+/// planGait calls it with the direction of each stretch between turns
+/// (turnSegments), and walks a new order from the rotation of it that moves
+/// each leg's swing least from its slot in the order before.
 std::array<int, kWalkLegs> chooseLegOrder(const RobotDescription& description, double beta_rad,
                                           double r_m);
 constexpr int kOrderTrialCycles = 4;
