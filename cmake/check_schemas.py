@@ -46,6 +46,8 @@ COMMANDS = [
     ("quadtrack track --leg examples/config/paper_leg.yaml --json", "track", {}),
     ("quadtrack track --leg tests/data/verify/leg_euler.yaml --r 0.2 --json", "track", {}),
     ("quadtrack run --no-figures --out r --json", "run", {"r/summary.json": "run"}),
+    ("quadtrack run --scenario examples/config/short_walk.yaml --no-walk --no-figures --out rn --json",
+     "run", {"rn/summary.json": "run"}),
     ("quadtrack render --scenario examples/config/paper_scenario.yaml"
      " --camera examples/config/ceiling_camera.yaml --out arena.png --noise 2 --seed 1", None, {}),
     ("quadtrack render --engine mujoco --scenario examples/config/paper_scenario.yaml"

@@ -418,7 +418,10 @@ std::vector<std::pair<int, double>> turnSegments(const WalkPlan& plan) {
     const double here = direction(k, std::min(k + kTurnWindowSteps, n));
     if (std::abs(wrapAngle(here - reference)) <= kTurnThreshold_rad) continue;
     starts.push_back(k);
-    reference = here;
+    // The new stretch's direction from beyond the turn: the window that
+    // found it still straddles the corner.
+    const int ahead = std::min(k + kTurnWindowSteps, n);
+    reference = ahead < n ? direction(ahead, std::min(ahead + kTurnWindowSteps, n)) : here;
   }
   // Each stretch's order is chosen for its chord (one stretch: the whole plan's).
   std::vector<std::pair<int, double>> segments;
