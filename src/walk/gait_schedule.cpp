@@ -311,14 +311,7 @@ struct OrderScore {
 // smallest planned margin and the CoM's travel.
 OrderScore orderScore(const RobotDescription& d, const std::array<int, kWalkLegs>& order,
                       double beta_rad, double r_m) {
-  WalkPlan trial;
-  Eigen::Vector2d p = Eigen::Vector2d::Zero();
-  for (int k = 0; k < kOrderTrialCycles; ++k) {
-    const Eigen::Vector2d q = p + stepDisplacement(r_m, beta_rad);
-    trial.steps.push_back(CrabStep{r_m, beta_rad, p, q});
-    p = q;
-  }
-  trial.goal_W = p;
+  const WalkPlan trial = straightWalkPlan(kOrderTrialCycles, r_m, beta_rad);
   const GaitSchedule s = planWithOrders(d, trial, {OrderChange{0, order, beta_rad}});
   OrderScore score;
   score.margin_m = std::numeric_limits<double>::infinity();
@@ -439,6 +432,18 @@ const std::array<int, kWalkLegs>& orderAt(const GaitSchedule& s, int cycle) {
     order = &c.order;
   }
   return *order;
+}
+
+WalkPlan straightWalkPlan(int steps, double r_m, double beta_rad) {
+  WalkPlan plan;
+  Eigen::Vector2d p = Eigen::Vector2d::Zero();
+  for (int k = 0; k < steps; ++k) {
+    const Eigen::Vector2d q = p + stepDisplacement(r_m, beta_rad);
+    plan.steps.push_back(CrabStep{r_m, beta_rad, p, q});
+    p = q;
+  }
+  plan.goal_W = p;
+  return plan;
 }
 
 std::array<int, kWalkLegs> chooseLegOrder(const RobotDescription& d, double beta_rad, double r_m) {
