@@ -194,6 +194,24 @@ class Schemas:
                 for e in sorted(validator.iter_errors(document), key=lambda e: list(e.path))]
 
 
+# Values an output must not use for "none": -1, and magnitudes of 1e9 or more
+# (1e9, 1e308, DBL_MAX); a count or an index that does not exist is null.
+SENTINEL_MAGNITUDE = 1e9
+
+
+def sentinels(document, where="$"):
+    """(path, value) of every number in `document` that reads as a sentinel."""
+    if isinstance(document, dict):
+        for key, value in document.items():
+            yield from sentinels(value, f"{where}.{key}")
+    elif isinstance(document, list):
+        for i, value in enumerate(document):
+            yield from sentinels(value, f"{where}[{i}]")
+    elif isinstance(document, (int, float)) and not isinstance(document, bool):
+        if document == -1 or abs(document) >= SENTINEL_MAGNITUDE:
+            yield where, document
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--bin", required=True)
@@ -214,9 +232,13 @@ def main():
     problems = schemas.check_all()
     checked = 0
 
-    def validate(what, name, document, strict=True):
+    def validate(what, name, document, strict=True, output=True):
         nonlocal checked
         checked += 1
+        if output:
+            for where, value in sentinels(document):
+                problems.append(f"{what}: {where} = {value!r} looks like a sentinel (write null and "
+                                f"say why beside it)")
         for error in schemas.errors(name, document):
             problems.append(f"{what}: against {name}.schema.json: {error}")
         if strict and isinstance(document, dict):
@@ -235,7 +257,7 @@ def main():
             if name is None:
                 problems.append(f"{rel}: no schema for a YAML file with keys {sorted(document)}")
                 continue
-            validate(rel, name, document)
+            validate(rel, name, document, output=False)
 
     # Real outputs.
     available = registered_commands(binary_dir)

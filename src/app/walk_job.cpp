@@ -355,9 +355,10 @@ std::string walkGaitReport(const WalkInputs& in, const WalkOutcome& o) {
       << g.swing_height_m << " m; sway " << (g.sway ? "on" : "off") << "; pdot_d feed-forward "
       << (in.options.feed_forward ? "on" : "off") << "\n";
   if (!w.schedule.order_changes.empty()) {
-    out << "turns: order re-chosen at " << w.schedule.order_changes.size()
-        << " turns (the crab direction " << kTurnThreshold_rad * 180.0 / M_PI
-        << " deg or more from the order's):";
+    const std::size_t turns = w.schedule.order_changes.size();
+    out << "turns: order re-chosen at " << turns << (turns == 1 ? " turn" : " turns")
+        << " (the crab direction more than " << kTurnThreshold_rad * 180.0 / M_PI
+        << " deg from the stretch's, a better order for the new one):";
     for (const OrderChange& c : w.schedule.order_changes) {
       std::vector<std::string> names;
       for (int i : c.order) names.push_back(in.robot.robot.legs[static_cast<std::size_t>(i)].name);

@@ -39,7 +39,16 @@ std::vector<Eigen::Vector2d> pathPoints(const WalkPlan& plan) {
 
 // The CoM's place on the path at time t, at r per cycle (the continuous gait,
 // and where the footholds are aimed for both).
-Eigen::Vector2d nominal(const std::vector<Eigen::Vector2d>& P, double lead, double T, double t) {
+// While the legs change order at a turn the body waits (Pause), so that no
+// stance that the change lengthens carries the body further than a crab step.
+struct Pause {
+  double t0_s, length_s;
+};
+
+Eigen::Vector2d nominal(const std::vector<Eigen::Vector2d>& P, double lead, double T, double t,
+                        const std::vector<Pause>& pauses = {}) {
+  for (const Pause& p : pauses)
+    if (t > p.t0_s) t -= std::min(t - p.t0_s, p.length_s);
   const int n = static_cast<int>(P.size()) - 1;
   const double u = (t - lead) / T;
   if (u <= 0.0) return P.front();
@@ -140,6 +149,34 @@ GaitSchedule planWithOrders(const RobotDescription& d, const WalkPlan& plan,
     return s;
   }
 
+  // A change of order that moves a leg's swing m slots later lengthens its
+  // stance by m slots once: the two mid-stances around that stance are a
+  // cycle and m/2 slots from it, and its footholds (aimed at them) would be
+  // (1 + m/8) crab steps apart. The body waits m/2 slots on each side of
+  // that stance's middle (one pause covering every such leg's), so that no
+  // foothold is more than a crab step from the last.
+  std::vector<Pause> pauses;
+  double paused_s = 0.0;
+  for (std::size_t c = 0; c < s.order_changes.size(); ++c) {
+    const std::array<int, kWalkLegs>& before = c == 0 ? order : s.order_changes[c - 1].order;
+    const std::array<int, kWalkLegs>& after = s.order_changes[c].order;
+    double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+    for (int j = 0; j < kWalkLegs; ++j) {
+      const int j_old =
+          static_cast<int>(std::find(before.begin(), before.end(), after[j]) - before.begin());
+      const int m = j - j_old;
+      if (m <= 0) continue;
+      const double land = s.lead_s + (s.order_changes[c].cycle - 1) * T + (j_old + 1) * slot;
+      const double mid = land + 0.5 * (g.duty_factor * T + m * slot);
+      lo = std::min(lo, mid - 0.5 * m * slot);
+      hi = std::max(hi, mid + 0.5 * m * slot);
+    }
+    if (!(hi > lo)) continue;
+    pauses.push_back(Pause{lo, hi - lo});
+    paused_s += hi - lo;
+  }
+  const int last_cycle = n + static_cast<int>(std::ceil(paused_s / T - 1e-12));
+
   // Swings, cycle by cycle; the final cycle (k = n) brings the feet home.
   struct Slot {
     double t0, t1;   // the slot
@@ -147,9 +184,9 @@ GaitSchedule planWithOrders(const RobotDescription& d, const WalkPlan& plan,
     bool swings;
   };
   std::vector<Slot> slots;
-  for (int k = 0; k <= n; ++k) {
+  for (int k = 0; k <= last_cycle; ++k) {
     const std::array<int, kWalkLegs>& now = orderAt(s, k);
-    const std::array<int, kWalkLegs>& next = orderAt(s, std::min(k + 1, n));
+    const std::array<int, kWalkLegs>& next = orderAt(s, std::min(k + 1, last_cycle));
     for (int j = 0; j < kWalkLegs; ++j) {
       const int leg = now[j];
       const double t_land = s.lead_s + k * T + (j + 1) * slot;
@@ -158,10 +195,10 @@ GaitSchedule planWithOrders(const RobotDescription& d, const WalkPlan& plan,
       // next lift-off.
       const int j_next = static_cast<int>(std::find(next.begin(), next.end(), leg) - next.begin());
       const double t_mid =
-          k < n && j_next != j
+          k < last_cycle && j_next != j
               ? 0.5 * (t_land + s.lead_s + (k + 1) * T + (j_next + 1) * slot - s.swing_s)
               : t_land + 0.5 * g.duty_factor * T;
-      const Eigen::Vector2d aim = nominal(P, s.lead_s, T, t_mid) + offset[leg];
+      const Eigen::Vector2d aim = nominal(P, s.lead_s, T, t_mid, pauses) + offset[leg];
       Foothold& last = s.footholds[leg].back();
       const Eigen::Vector2d p_r = aim - last.p_W.head<2>();
       const bool swings = p_r.norm() >= kNoSwing_m;
@@ -184,6 +221,31 @@ GaitSchedule planWithOrders(const RobotDescription& d, const WalkPlan& plan,
   const double last_land = used > 0 ? slots.back().t1 : s.lead_s + n * T;
   s.cycles = used > 0 ? static_cast<int>((used + kWalkLegs - 1) / kWalkLegs) : n;
 
+  if (!g.sway && !pauses.empty()) {
+    // The body's path through its pauses: linear between the times it passes
+    // a path point and those it stops and starts.
+    std::vector<double> times = {0.0};
+    for (int k = 0; k <= n; ++k) {
+      double t = s.lead_s + k * T;
+      for (const Pause& p : pauses)
+        if (t > p.t0_s) t += p.length_s;
+      times.push_back(t);
+    }
+    for (const Pause& p : pauses) {
+      times.push_back(p.t0_s);
+      times.push_back(p.t0_s + p.length_s);
+    }
+    std::sort(times.begin(), times.end());
+    s.duration_s = std::max(last_land, times.back());
+    times.push_back(s.duration_s);
+    for (std::size_t i = 0; i + 1 < times.size(); ++i) {
+      if (!(times[i + 1] > times[i])) continue;
+      s.body.push_back(BodySegment{times[i], times[i + 1],
+                                   nominal(P, s.lead_s, T, times[i], pauses),
+                                   nominal(P, s.lead_s, T, times[i + 1], pauses), false});
+    }
+    return s;
+  }
   if (!g.sway) {
     if (s.lead_s > 0.0) s.body.push_back(BodySegment{0.0, s.lead_s, P[0], P[0], false});
     for (int k = 0; k < n; ++k)
@@ -201,7 +263,7 @@ GaitSchedule planWithOrders(const RobotDescription& d, const WalkPlan& plan,
   std::array<std::size_t, kWalkLegs> landed{};  // footholds[i][landed[i]] is down
   Eigen::Vector2d c = P[0];
   for (const Slot& sl : slots) {
-    const Eigen::Vector2d aim = nominal(P, s.lead_s, T, sl.t1);
+    const Eigen::Vector2d aim = nominal(P, s.lead_s, T, sl.t1, pauses);
     Eigen::Vector2d target = aim;
     if (sl.swings) {
       std::array<Eigen::Vector2d, 3> tri;

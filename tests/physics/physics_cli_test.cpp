@@ -105,4 +105,11 @@ TEST_CASE("walk --physics: an engine other than mujoco, a closed loop without a 
   r = test::cli({"walk", "--physics", "mujoco", "--replan-every", "0", "--out", dir.string(), "--no-figures"});
   CHECK(r.code == 2);
   CHECK(r.err.find("--replan-every") != std::string::npos);
+  // A gait beyond the servos is refused under physics as on paper (one check).
+  r = test::cli({"walk", "--physics", "mujoco", "--scenario", kData + "/../../examples/config/short_walk.yaml",
+                 "--robot", kData + "/walk/robot_fast.yaml", "--out", dir.string(), "--no-figures"});
+  CHECK(r.code == 2);
+  CHECK(test::oneLine(r.err));
+  CHECK(r.err.find("gait.cycle_time") != std::string::npos);
+  CHECK_FALSE(std::filesystem::exists(dir / "summary.json"));
 }

@@ -104,6 +104,7 @@ WalkPlan arcPlan(int n, double r, double beta0, double turn_rad) {
 // The issue's criteria for a walk under physics.
 constexpr double kMinContactMargin_m = 0.015;
 constexpr double kMaxMeanSlip_m = 0.002;
+constexpr double kUnloadingWindow_s = 0.06;
 
 }  // namespace
 
@@ -141,4 +142,32 @@ TEST_CASE("through a sharp turn, with the leg order re-chosen, the default robot
                                                      << r.mean_foot_slip_m << " m, max "
                                                      << r.max_foot_slip_m << " m");
   }
+}
+
+TEST_CASE("the kinematic check and MuJoCo agree on which gaits the servos can walk: just within them MuJoCo follows, just beyond both refuse") {
+  RobotDescription d = defaultRobot();
+  const WalkPlan plan = straightWalkPlan(6, 0.02, M_PI / 4);
+  const double t_min = quadtrack::simulateWalk(d, plan).servo_demand.min_cycle_time_s;
+  // 2 % slower than the shortest cycle the servos allow: walked, and MuJoCo's
+  // servos (limited by the same numbers) follow it.
+  d.gait.cycle_time_s = 1.02 * t_min;
+  const WalkResult within = quadtrack::simulateWalk(d, plan);
+  REQUIRE(within.status == WalkStatus::kCompleted);
+  const PhysicsReport r = simulateWalkPhysics(d, within.schedule, PhysicsParams{}).report;
+  CHECK(!r.fell);
+  // A stance foot may leave the floor only in the unloading window before
+  // its lift-off (docs/commands/physics.md).
+  CHECK(r.stance_contact_loss_lead_s <= kUnloadingWindow_s);
+  CHECK(r.min_contact_margin_m >= kMinContactMargin_m);
+  CHECK(r.max_joint_torque_N_m <= d.robot.servos.max_torque_N_m.maxCoeff() + 1e-9);
+  MESSAGE("at " << d.gait.cycle_time_s << " s (servos allow " << t_min << " s): stance losses "
+                << r.stance_contact_losses << " (lead " << r.stance_contact_loss_lead_s
+                << " s), slip mean " << r.mean_foot_slip_m << " m, joint speed "
+                << r.max_joint_speed_rad_s << " rad/s");
+  // 2 % faster: refused before anything is walked, kinematically or under MuJoCo.
+  d.gait.cycle_time_s = 0.98 * t_min;
+  const WalkResult beyond = quadtrack::simulateWalk(d, plan);
+  CHECK(beyond.status == WalkStatus::kBeyondServos);
+  REQUIRE(beyond.beyond_servos);
+  CHECK(beyond.beyond_servos->key == "gait.cycle_time");
 }

@@ -256,6 +256,11 @@ TEST_CASE("at a sharp turn the leg order is re-chosen for the new direction, and
     // Every leg still swings once per cycle, the transition's legs a slot
     // earlier or later: stance feet stay put, and each lands once per swing.
     for (int i = 0; i < kWalkLegs; ++i) CHECK(w.schedule.footholds[i].size() >= 10);
+    // The body waits while a leg's swing moves to a later slot: no stance
+    // carries it further than a crab step (but the first, from the standing
+    // start), so no swing is longer than one.
+    for (const std::vector<Foothold>& fs : w.schedule.footholds)
+      for (std::size_t k = 2; k < fs.size(); ++k) CHECK(fs[k].r_m <= 0.02 + 1e-9);
     CHECK(stanceDrift(w) <= kStanceFixed_m);
     CHECK(w.joint_limit_hits == 0);
     CHECK(!w.beyond_servos);
