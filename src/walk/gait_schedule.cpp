@@ -5,6 +5,7 @@
 #include <limits>
 #include <set>
 
+#include "quadtrack/common/geometry.hpp"
 #include "quadtrack/common/param_error.hpp"
 #include "quadtrack/leg/step_reach.hpp"
 #include "quadtrack/plan/planner.hpp"
@@ -20,6 +21,12 @@ constexpr double kMinDuty = 0.75;  // below it two feet are in the air at once
 // Samples per cycle of the order trials' margin.
 constexpr int kTrialSamplesPerCycle = 400;
 constexpr double kOrderTie_m = 1e-9;
+// At a turn a new order must raise the trial's margin by this much, or, the
+// margins equal, shorten the CoM's travel by this fraction. With sway the
+// default robot's two best orders are within 1.2 % of each other in every
+// direction: the paper path keeps its first order.
+constexpr double kOrderMarginGain_m = 5e-4;
+constexpr double kOrderTravelGain = 0.005;
 
 // The crab steps as the polyline of the CoM's path positions P_0 .. P_N.
 std::vector<Eigen::Vector2d> pathPoints(const WalkPlan& plan) {
@@ -32,7 +39,16 @@ std::vector<Eigen::Vector2d> pathPoints(const WalkPlan& plan) {
 
 // The CoM's place on the path at time t, at r per cycle (the continuous gait,
 // and where the footholds are aimed for both).
-Eigen::Vector2d nominal(const std::vector<Eigen::Vector2d>& P, double lead, double T, double t) {
+// While the legs change order at a turn the body waits (Pause), so that no
+// stance that the change lengthens carries the body further than a crab step.
+struct Pause {
+  double t0_s, length_s;
+};
+
+Eigen::Vector2d nominal(const std::vector<Eigen::Vector2d>& P, double lead, double T, double t,
+                        const std::vector<Pause>& pauses = {}) {
+  for (const Pause& p : pauses)
+    if (t > p.t0_s) t -= std::min(t - p.t0_s, p.length_s);
   const int n = static_cast<int>(P.size()) - 1;
   const double u = (t - lead) / T;
   if (u <= 0.0) return P.front();
@@ -92,11 +108,15 @@ std::array<int, kWalkLegs> resolveOrder(const RobotDescription& d) {
   return order;
 }
 
-GaitSchedule planWithOrder(const RobotDescription& d, const WalkPlan& plan,
-                           const std::array<int, kWalkLegs>& order) {
+// The schedule walked in `changes[0].order` from cycle 0 and in each later
+// change's order from its cycle on.
+GaitSchedule planWithOrders(const RobotDescription& d, const WalkPlan& plan,
+                            const std::vector<OrderChange>& changes) {
   const GaitParams& g = d.gait;
+  const std::array<int, kWalkLegs>& order = changes.front().order;
   GaitSchedule s;
   s.order = order;
+  s.order_changes.assign(changes.begin() + 1, changes.end());
   s.gait = g;
   s.gait.order.clear();
   for (int i : order) s.gait.order.push_back(d.robot.legs[i].name);
@@ -129,6 +149,34 @@ GaitSchedule planWithOrder(const RobotDescription& d, const WalkPlan& plan,
     return s;
   }
 
+  // A change of order that moves a leg's swing m slots later lengthens its
+  // stance by m slots once: the two mid-stances around that stance are a
+  // cycle and m/2 slots from it, and its footholds (aimed at them) would be
+  // (1 + m/8) crab steps apart. The body waits m/2 slots on each side of
+  // that stance's middle (one pause covering every such leg's), so that no
+  // foothold is more than a crab step from the last.
+  std::vector<Pause> pauses;
+  double paused_s = 0.0;
+  for (std::size_t c = 0; c < s.order_changes.size(); ++c) {
+    const std::array<int, kWalkLegs>& before = c == 0 ? order : s.order_changes[c - 1].order;
+    const std::array<int, kWalkLegs>& after = s.order_changes[c].order;
+    double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+    for (int j = 0; j < kWalkLegs; ++j) {
+      const int j_old =
+          static_cast<int>(std::find(before.begin(), before.end(), after[j]) - before.begin());
+      const int m = j - j_old;
+      if (m <= 0) continue;
+      const double land = s.lead_s + (s.order_changes[c].cycle - 1) * T + (j_old + 1) * slot;
+      const double mid = land + 0.5 * (g.duty_factor * T + m * slot);
+      lo = std::min(lo, mid - 0.5 * m * slot);
+      hi = std::max(hi, mid + 0.5 * m * slot);
+    }
+    if (!(hi > lo)) continue;
+    pauses.push_back(Pause{lo, hi - lo});
+    paused_s += hi - lo;
+  }
+  const int last_cycle = n + static_cast<int>(std::ceil(paused_s / T - 1e-12));
+
   // Swings, cycle by cycle; the final cycle (k = n) brings the feet home.
   struct Slot {
     double t0, t1;   // the slot
@@ -136,12 +184,21 @@ GaitSchedule planWithOrder(const RobotDescription& d, const WalkPlan& plan,
     bool swings;
   };
   std::vector<Slot> slots;
-  for (int k = 0; k <= n; ++k) {
+  for (int k = 0; k <= last_cycle; ++k) {
+    const std::array<int, kWalkLegs>& now = orderAt(s, k);
+    const std::array<int, kWalkLegs>& next = orderAt(s, std::min(k + 1, last_cycle));
     for (int j = 0; j < kWalkLegs; ++j) {
-      const int leg = order[j];
+      const int leg = now[j];
       const double t_land = s.lead_s + k * T + (j + 1) * slot;
-      const double t_mid = t_land + 0.5 * g.duty_factor * T;
-      const Eigen::Vector2d aim = nominal(P, s.lead_s, T, t_mid) + offset[leg];
+      // Mid-stance: half a duty cycle after touch-down, or, where the next
+      // cycle's order moves this leg's swing to another slot, halfway to its
+      // next lift-off.
+      const int j_next = static_cast<int>(std::find(next.begin(), next.end(), leg) - next.begin());
+      const double t_mid =
+          k < last_cycle && j_next != j
+              ? 0.5 * (t_land + s.lead_s + (k + 1) * T + (j_next + 1) * slot - s.swing_s)
+              : t_land + 0.5 * g.duty_factor * T;
+      const Eigen::Vector2d aim = nominal(P, s.lead_s, T, t_mid, pauses) + offset[leg];
       Foothold& last = s.footholds[leg].back();
       const Eigen::Vector2d p_r = aim - last.p_W.head<2>();
       const bool swings = p_r.norm() >= kNoSwing_m;
@@ -164,6 +221,31 @@ GaitSchedule planWithOrder(const RobotDescription& d, const WalkPlan& plan,
   const double last_land = used > 0 ? slots.back().t1 : s.lead_s + n * T;
   s.cycles = used > 0 ? static_cast<int>((used + kWalkLegs - 1) / kWalkLegs) : n;
 
+  if (!g.sway && !pauses.empty()) {
+    // The body's path through its pauses: linear between the times it passes
+    // a path point and those it stops and starts.
+    std::vector<double> times = {0.0};
+    for (int k = 0; k <= n; ++k) {
+      double t = s.lead_s + k * T;
+      for (const Pause& p : pauses)
+        if (t > p.t0_s) t += p.length_s;
+      times.push_back(t);
+    }
+    for (const Pause& p : pauses) {
+      times.push_back(p.t0_s);
+      times.push_back(p.t0_s + p.length_s);
+    }
+    std::sort(times.begin(), times.end());
+    s.duration_s = std::max(last_land, times.back());
+    times.push_back(s.duration_s);
+    for (std::size_t i = 0; i + 1 < times.size(); ++i) {
+      if (!(times[i + 1] > times[i])) continue;
+      s.body.push_back(BodySegment{times[i], times[i + 1],
+                                   nominal(P, s.lead_s, T, times[i], pauses),
+                                   nominal(P, s.lead_s, T, times[i + 1], pauses), false});
+    }
+    return s;
+  }
   if (!g.sway) {
     if (s.lead_s > 0.0) s.body.push_back(BodySegment{0.0, s.lead_s, P[0], P[0], false});
     for (int k = 0; k < n; ++k)
@@ -181,7 +263,7 @@ GaitSchedule planWithOrder(const RobotDescription& d, const WalkPlan& plan,
   std::array<std::size_t, kWalkLegs> landed{};  // footholds[i][landed[i]] is down
   Eigen::Vector2d c = P[0];
   for (const Slot& sl : slots) {
-    const Eigen::Vector2d aim = nominal(P, s.lead_s, T, sl.t1);
+    const Eigen::Vector2d aim = nominal(P, s.lead_s, T, sl.t1, pauses);
     Eigen::Vector2d target = aim;
     if (sl.swings) {
       std::array<Eigen::Vector2d, 3> tri;
@@ -280,6 +362,44 @@ void validate(const RobotDescription& d, bool allow_unstable) {
   }
 }
 
+namespace {
+
+struct OrderScore {
+  double margin_m = -std::numeric_limits<double>::infinity();
+  double travel_m = std::numeric_limits<double>::infinity();
+};
+
+// The order's trial (kOrderTrialCycles crab steps straight in beta): its
+// smallest planned margin and the CoM's travel.
+OrderScore orderScore(const RobotDescription& d, const std::array<int, kWalkLegs>& order,
+                      double beta_rad, double r_m) {
+  const WalkPlan trial = straightWalkPlan(kOrderTrialCycles, r_m, beta_rad);
+  const GaitSchedule s = planWithOrders(d, trial, {OrderChange{0, order, beta_rad}});
+  OrderScore score;
+  score.margin_m = std::numeric_limits<double>::infinity();
+  score.travel_m = 0.0;
+  const int samples = kTrialSamplesPerCycle * std::max(1, s.cycles);
+  Eigen::Vector2d last = evaluate(s, 0.0).com_W.head<2>();
+  for (int k = 0; k <= samples; ++k) {
+    const GaitState g = evaluate(s, s.duration_s * k / samples);
+    score.margin_m = std::min(score.margin_m, plannedMargin(g));
+    score.travel_m += (g.com_W.head<2>() - last).norm();
+    last = g.com_W.head<2>();
+  }
+  return score;
+}
+
+// Whether `best` is worth a change from `current` for a new direction: a
+// larger margin, or (the margins equal, as sway makes them) a CoM that travels
+// kOrderGain less; a smaller gain is not worth the transition.
+bool worthChanging(const OrderScore& current, const OrderScore& best) {
+  if (best.margin_m > current.margin_m + kOrderMarginGain_m) return true;
+  return best.margin_m > current.margin_m - kOrderTie_m &&
+         best.travel_m < (1.0 - kOrderTravelGain) * current.travel_m;
+}
+
+}  // namespace
+
 GaitSchedule planGait(const RobotDescription& d, const WalkPlan& plan, bool allow_unstable) {
   validate(d, allow_unstable);
   for (std::size_t k = 0; k < plan.steps.size(); ++k) {
@@ -291,16 +411,89 @@ GaitSchedule planGait(const RobotDescription& d, const WalkPlan& plan, bool allo
     requireNonNegative(fields::join(kPlannerSection, fields::keyOf(&PlannerParams::goal_tolerance_m)),
                        plan.goal_tolerance_m);
   for (int k = 0; k < 2; ++k) requireFinite("goal", plan.goal_W(k));
-  if (!d.gait.order.empty()) return planWithOrder(d, plan, resolveOrder(d));
-  double beta = 0.0, r = 0.0;
-  if (!plan.steps.empty()) {
-    const Eigen::Vector2d net = plan.steps.back().end_W - plan.steps.front().start_W;
-    beta = std::atan2(net.x(), net.y());
-    r = plan.steps.front().r_m;
+  if (!d.gait.order.empty()) return planWithOrders(d, plan, {OrderChange{0, resolveOrder(d), 0.0}});
+  const double r = plan.steps.empty() || !(plan.steps.front().r_m > 0.0) ? 0.02
+                                                                          : plan.steps.front().r_m;
+  std::vector<OrderChange> changes;
+  for (const auto& [step, beta] : turnSegments(plan)) {
+    const std::array<int, kWalkLegs> best = chooseLegOrder(d, beta, r);
+    if (changes.empty()) {
+      changes.push_back(OrderChange{0, best, beta});
+      continue;
+    }
+    // The rotation of the cyclic order `best` that moves each leg's swing
+    // least from its slot in the order before (largest move, then their sum):
+    // a leg whose swing moves by m slots stands m quarter cycles longer or
+    // shorter once.
+    const std::array<int, kWalkLegs>& before = changes.back().order;
+    if (!worthChanging(orderScore(d, before, beta, r), orderScore(d, best, beta, r))) continue;
+    std::array<int, kWalkLegs> slot_before{};
+    for (int j = 0; j < kWalkLegs; ++j) slot_before[before[j]] = j;
+    std::array<int, kWalkLegs> chosen = before;
+    int chosen_max = kWalkLegs + 1, chosen_sum = 0;
+    for (int rot = 0; rot < kWalkLegs; ++rot) {
+      std::array<int, kWalkLegs> o{};
+      int worst = 0, sum = 0;
+      for (int j = 0; j < kWalkLegs; ++j) {
+        o[j] = best[(j + rot) % kWalkLegs];
+        const int moved = std::abs(j - slot_before[o[j]]);
+        worst = std::max(worst, moved);
+        sum += moved;
+      }
+      if (worst < chosen_max || (worst == chosen_max && sum < chosen_sum)) {
+        chosen = o;
+        chosen_max = worst;
+        chosen_sum = sum;
+      }
+    }
+    if (chosen_max == 0) continue;  // the same order: nothing changes
+    changes.push_back(OrderChange{step, chosen, beta});
   }
-  GaitSchedule s = planWithOrder(d, plan, chooseLegOrder(d, beta, r > 0.0 ? r : 0.02));
+  GaitSchedule s = planWithOrders(d, plan, changes);
   s.order_chosen = true;
   return s;
+}
+
+std::vector<std::pair<int, double>> turnSegments(const WalkPlan& plan) {
+  const int n = static_cast<int>(plan.steps.size());
+  const auto point = [&](int k) {
+    return k < n ? plan.steps[static_cast<std::size_t>(k)].start_W : plan.steps.back().end_W;
+  };
+  const auto direction = [&](int a, int b) {
+    const Eigen::Vector2d chord = point(b) - point(a);
+    return std::atan2(chord.x(), chord.y());
+  };
+  if (n == 0) return {{0, 0.0}};
+  // Where the direction of the next window of steps leaves the current
+  // stretch's by more than the threshold.
+  std::vector<int> starts = {0};
+  double reference = direction(0, std::min(kTurnWindowSteps, n));
+  for (int k = 1; k < n; ++k) {
+    if (k - starts.back() < kTurnWindowSteps) continue;
+    const double here = direction(k, std::min(k + kTurnWindowSteps, n));
+    if (std::abs(wrapAngle(here - reference)) <= kTurnThreshold_rad) continue;
+    starts.push_back(k);
+    // The new stretch's direction from beyond the turn: the window that
+    // found it still straddles the corner.
+    const int ahead = std::min(k + kTurnWindowSteps, n);
+    reference = ahead < n ? direction(ahead, std::min(ahead + kTurnWindowSteps, n)) : here;
+  }
+  // Each stretch's order is chosen for its chord (one stretch: the whole plan's).
+  std::vector<std::pair<int, double>> segments;
+  for (std::size_t i = 0; i < starts.size(); ++i) {
+    const int end = i + 1 < starts.size() ? starts[i + 1] : n;
+    segments.emplace_back(starts[i], direction(starts[i], end));
+  }
+  return segments;
+}
+
+const std::array<int, kWalkLegs>& orderAt(const GaitSchedule& s, int cycle) {
+  const std::array<int, kWalkLegs>* order = &s.order;
+  for (const OrderChange& c : s.order_changes) {
+    if (c.cycle > cycle) break;
+    order = &c.order;
+  }
+  return *order;
 }
 
 WalkPlan straightWalkPlan(int steps, double r_m, double beta_rad) {
@@ -318,29 +511,18 @@ WalkPlan straightWalkPlan(int steps, double r_m, double beta_rad) {
 std::array<int, kWalkLegs> chooseLegOrder(const RobotDescription& d, double beta_rad, double r_m) {
   requireFinite("beta", beta_rad);
   requirePositive("steps.r", r_m);
-  const WalkPlan trial = straightWalkPlan(kOrderTrialCycles, r_m, beta_rad);
   std::array<int, kWalkLegs> best{0, 1, 2, 3};
-  double best_margin = -std::numeric_limits<double>::infinity();
-  double best_travel = std::numeric_limits<double>::infinity();
+  OrderScore best_score;
   std::array<int, 3> rest{1, 2, 3};
   do {
     const std::array<int, kWalkLegs> order{0, rest[0], rest[1], rest[2]};
-    const GaitSchedule s = planWithOrder(d, trial, order);
-    double margin = std::numeric_limits<double>::infinity(), travel = 0.0;
-    const int samples = kTrialSamplesPerCycle * std::max(1, s.cycles);
-    Eigen::Vector2d last = evaluate(s, 0.0).com_W.head<2>();
-    for (int k = 0; k <= samples; ++k) {
-      const GaitState g = evaluate(s, s.duration_s * k / samples);
-      margin = std::min(margin, plannedMargin(g));
-      travel += (g.com_W.head<2>() - last).norm();
-      last = g.com_W.head<2>();
-    }
-    const bool better = margin > best_margin + kOrderTie_m ||
-                        (margin > best_margin - kOrderTie_m && travel < best_travel - kOrderTie_m);
+    const OrderScore score = orderScore(d, order, beta_rad, r_m);
+    const bool better = score.margin_m > best_score.margin_m + kOrderTie_m ||
+                        (score.margin_m > best_score.margin_m - kOrderTie_m &&
+                         score.travel_m < best_score.travel_m - kOrderTie_m);
     if (better) {
       best = order;
-      best_margin = margin;
-      best_travel = travel;
+      best_score = score;
     }
   } while (std::next_permutation(rest.begin(), rest.end()));
   return best;
