@@ -200,6 +200,228 @@ V<I> lawRates(const DampingParams& d, const Trig<I>& t, const I& sigma, const V<
   return {hull(p[0], damped[0]), hull(p[1], damped[1]), hull(p[2], damped[2])};
 }
 
+// --- the affine form (docs/verification.md, "The affine form") ------------
+// x = x0 + sum_i x_i eps_i + [-err, err], eps_i in [-1, 1] one symbol per box
+// coordinate (q, the face's two free coordinates, rho), the coefficients in I,
+// err a double rounded up: for every state of the box there is one eps with
+// every quantity's exact value in its form.
+inline double upSum(double a, double b) { return std::nextafter(a + b, std::numeric_limits<double>::infinity()); }
+inline double upProduct(double a, double b) { return std::nextafter(a * b, std::numeric_limits<double>::infinity()); }
+template <class I>
+double magnitude(const I& x) { return std::max(std::abs(x.lower()), std::abs(x.upper())); }
+
+template <class I>
+struct Aff {
+  I x0;
+  std::array<I, 6> x;
+  double err = 0.0;
+  Aff() : x0(0.0) { x.fill(I(0.0)); }
+  Aff(double c) : x0(c) { x.fill(I(0.0)); }  // NOLINT(google-explicit-constructor): a constant
+  explicit Aff(const I& c) : x0(c) { x.fill(I(0.0)); }
+  double radius() const {
+    double r = err;
+    for (const I& c : x) r = upSum(r, magnitude(c));
+    return r;
+  }
+  I range() const {
+    const double r = radius();
+    return I(std::nextafter(x0.lower() - r, -std::numeric_limits<double>::infinity()),
+             std::nextafter(x0.upper() + r, std::numeric_limits<double>::infinity()));
+  }
+};
+template <class I>
+Aff<I> operator+(const Aff<I>& a, const Aff<I>& b) {
+  Aff<I> r(a.x0 + b.x0);
+  for (int i = 0; i < 6; ++i) r.x[i] = a.x[i] + b.x[i];
+  r.err = upSum(a.err, b.err);
+  return r;
+}
+template <class I>
+Aff<I> operator-(const Aff<I>& a) {
+  Aff<I> r(-a.x0);
+  for (int i = 0; i < 6; ++i) r.x[i] = -a.x[i];
+  r.err = a.err;
+  return r;
+}
+template <class I>
+Aff<I> operator-(const Aff<I>& a, const Aff<I>& b) { return a + (-b); }
+template <class I>
+Aff<I> operator*(const Aff<I>& a, const Aff<I>& b) {
+  Aff<I> r(a.x0 * b.x0);
+  for (int i = 0; i < 6; ++i) r.x[i] = a.x0 * b.x[i] + b.x0 * a.x[i];
+  r.err = upSum(upSum(upProduct(magnitude(a.x0), b.err), upProduct(magnitude(b.x0), a.err)),
+                upProduct(a.radius(), b.radius()));
+  return r;
+}
+template <class I>
+Aff<I> operator+(const Aff<I>& a, double b) { return a + Aff<I>(b); }
+template <class I>
+Aff<I> operator-(const Aff<I>& a, double b) { return a - Aff<I>(b); }
+template <class I>
+Aff<I> operator*(const Aff<I>& a, double b) { return a * Aff<I>(b); }
+template <class I>
+Aff<I> operator*(double a, const Aff<I>& b) { return Aff<I>(a) * b; }
+template <class I>
+Aff<I>& operator+=(Aff<I>& a, const Aff<I>& b) { return a = a + b; }
+// f(a) = f(m) + f'(m) (a - m) + R, |R| <= f2 (a - m)^2 / 2, f2 >= |f''| over a's range.
+template <class I>
+Aff<I> unary(const Aff<I>& a, double m, const I& fm, const I& dfm, double f2) {
+  Aff<I> r(fm + dfm * (a.x0 - I(m)));
+  double dist = upSum(magnitude(a.x0 - I(m)), a.err);
+  for (int i = 0; i < 6; ++i) {
+    r.x[i] = dfm * a.x[i];
+    dist = upSum(dist, magnitude(a.x[i]));
+  }
+  r.err = upSum(upProduct(magnitude(dfm), a.err), upProduct(upProduct(0.5, f2), upProduct(dist, dist)));
+  return r;
+}
+template <class I>
+double middle(const I& x) { return 0.5 * x.lower() + 0.5 * x.upper(); }
+template <class I>
+Aff<I> sin(const Aff<I>& a) {
+  const double m = middle(a.x0);
+  return unary(a, m, sin(I(m)), cos(I(m)), magnitude(sin(a.range())));
+}
+template <class I>
+Aff<I> cos(const Aff<I>& a) {
+  const double m = middle(a.x0);
+  return unary(a, m, cos(I(m)), -sin(I(m)), magnitude(cos(a.range())));
+}
+template <class I>
+Aff<I> square(const Aff<I>& a) { return a * a; }
+// 1 / b (f'' = 2 / b^3); not finite where b's range holds 0.
+template <class I>
+Aff<I> operator/(const Aff<I>& a, const Aff<I>& b) {
+  const I range = b.range();
+  if (!(range.lower() > 0.0 || range.upper() < 0.0))
+    return Aff<I>(I(std::numeric_limits<double>::quiet_NaN()));
+  const double m = middle(b.x0);
+  const I inv = I(1.0) / I(m);
+  const I low(std::min(std::abs(range.lower()), std::abs(range.upper())));
+  return a * unary(b, m, inv, -(inv * inv), (I(2.0) / (low * low * low)).upper());
+}
+// sinc = int_0^1 cos(x t) dt: |sinc''| <= 1/3; sinc'(m) = (m cos m - sin m) / m^2,
+// below |m| = 0.5 by its alternating series -m/3 + m^3/30 - m^5/840 (+- m^7/45360).
+template <class I>
+Aff<I> sinc(const Aff<I>& a) {
+  const double m = middle(a.x0);
+  const I x(m);
+  I d(0.0);
+  if (std::abs(m) >= 0.5) {
+    d = (x * cos(x) - sin(x)) / square(x);
+  } else {
+    const I x2 = square(x);
+    const I series = x * (I(-1.0) / I(3.0) + x2 * (I(1.0) / I(30.0) - x2 / I(840.0)));
+    const double tail = magnitude(square(x2) * x2 * x / I(45360.0));
+    d = I(std::nextafter(series.lower() - tail, -1.0), std::nextafter(series.upper() + tail, 1.0));
+  }
+  return unary(a, m, sinc(x), d, std::nextafter(1.0 / 3.0, 1.0));
+}
+template <class I>
+bool finiteAll(const I& x) { return !undecided(x); }
+template <class I>
+bool finiteAll(const Aff<I>& a) {
+  if (undecided(a.x0) || !std::isfinite(a.err)) return false;
+  for (const I& c : a.x)
+    if (undecided(c)) return false;
+  return true;
+}
+template <class I>
+I rangeOf(const Aff<I>& a) { return a.range(); }
+
+// w = (FK(q_{k+1}) - FK(q)) / rho over the box on affine forms, by the direct
+// form with the plain inverse at q and every stage point; false where that is
+// not every state's map (a stage may be damped or speed-limited, a division
+// fails, or without exclude_clamped a joint may reach a limit).
+template <class I>
+bool affineChord(const Claim<I>& cl, const V<Aff<I>>& Q, const V<Aff<I>>& c, const Aff<I>& rho,
+                 V<Aff<I>>* w) {
+  using T = Aff<I>;
+  const LegParams& leg = cl.leg;
+  const ControllerParams& k = cl.controller;
+  const double threshold = k.damping.sigma_threshold_m * (1.0 + 1e-9);
+  const double vmax = k.max_joint_speed_rad_s * (1.0 - 1e-9);
+  const auto Kx = [&](const V<T>& x) {
+    V<T> r;
+    for (int i = 0; i < 3; ++i) r[i] = T(cl.K[i][0]) * x[0] + T(cl.K[i][1]) * x[1] + T(cl.K[i][2]) * x[2];
+    return r;
+  };
+  const auto rates = [&](const V<T>& x, const V<T>& eps, V<T>* rate) {
+    const Trig<T> t = trig(leg, x);
+    const Trig<I> tv{rangeOf(t.s1), rangeOf(t.c1), rangeOf(t.s2), rangeOf(t.c2), rangeOf(t.s23),
+                     rangeOf(t.c23), rangeOf(t.c3), rangeOf(t.reach), rangeOf(t.du2), rangeOf(t.du3),
+                     rangeOf(t.dw2), rangeOf(t.dw3), rangeOf(t.det)};
+    if (!(sigmaMin(leg, tv).lower() >= threshold)) return false;
+    *rate = Jinv(t, Kx(eps));
+    for (const T& r : *rate) {
+      if (!finiteAll(r)) return false;
+      const I speed = rho.range() * r.range();
+      if (std::isfinite(k.max_joint_speed_rad_s) && !(magnitude(speed) <= vmax)) return false;
+    }
+    return true;
+  };
+  const Trig<T> tq = trig(leg, Q);
+  const T h(k.dt_s), h2 = T(I(k.dt_s) / I(2.0)), h6 = T(I(k.dt_s) / I(6.0));
+  V<T> k1, delta;
+  if (!rates(Q, c, &k1)) return false;
+  const auto stage = [&](const V<T>& s, V<T>* rate) {
+    return rates(Q + rho * s, c - chord(leg, tq, Q, rho, s), rate);
+  };
+  if (k.integrator == Integrator::kRk4) {
+    V<T> k2, k3, k4;
+    if (!stage(h2 * k1, &k2) || !stage(h2 * k2, &k3) || !stage(h * k3, &k4)) return false;
+    delta = h6 * (k1 + T(2.0) * (k2 + k3) + k4);
+  } else {
+    delta = h * k1;
+  }
+  if (!cl.region.exclude_clamped) {
+    for (int j = 0; j < 3; ++j) {
+      const I next = (Q[j] + rho * delta[j]).range();
+      if (!(next.upper() <= leg.q_max_rad(j) && next.lower() >= leg.q_min_rad(j))) return false;
+    }
+  }
+  *w = chord(leg, tq, Q, rho, delta);
+  return finiteAll((*w)[0]) && finiteAll((*w)[1]) && finiteAll((*w)[2]);
+}
+
+// N' = c^T T c + S, S = 2 c^T Z R - R^T K R with R = w - M c as an affine form
+// over the box (rho: its range cut at the ball); NaN where the form does not apply.
+template <class I>
+I affineDecrease(const Claim<I>& cl, const std::array<double, 6>& lo, const std::array<double, 6>& hi,
+                 int face, const I& rho, const V<I>& c_iv) {
+  using T = Aff<I>;
+  const auto variable = [](const I& range, int i) {
+    const double mid = middle(range);
+    T a(mid);
+    a.x[i] = I(std::nextafter(std::max(range.upper() - mid, mid - range.lower()),
+                              std::numeric_limits<double>::infinity()));
+    return a;
+  };
+  V<T> Q, c;
+  for (int i = 0, free = 3; i < 3; ++i) {
+    Q[i] = variable(I(lo[i], hi[i]), i);
+    if (i == face / 2) {
+      c[i] = T(c_iv[i]);
+    } else {
+      c[i] = variable(I(lo[free], hi[free]), free);
+      ++free;
+    }
+  }
+  V<T> w;
+  if (!affineChord(cl, Q, c, variable(rho, 5), &w)) return I(std::numeric_limits<double>::quiet_NaN());
+  M<T> MT, ZT, KT;
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) {
+      MT[i][j] = T(cl.Mw[i][j]);
+      ZT[i][j] = T(cl.Z[i][j]);
+      KT[i][j] = T(cl.K[i][j]);
+    }
+  const V<T> R = w - MT * c;
+  const T S = T(2.0) * dot(c, ZT * R) - dot(R, KT * R);
+  if (!finiteAll(S)) return I(std::numeric_limits<double>::quiet_NaN());
+  return form(cl.T, c_iv) + S.range();
+}
+
 enum class Leaf { kProved, kSigma, kBall, kClamped, kFails };
 struct LeafCheck {
   Leaf leaf = Leaf::kFails;
@@ -215,7 +437,7 @@ struct LeafCheck {
 template <class I>
 LeafCheck enclose(const Claim<I>& cl, const std::array<double, 6>& lo,
                   const std::array<double, 6>& hi, int face,
-                  double wanted = std::numeric_limits<double>::infinity()) {
+                  double wanted = std::numeric_limits<double>::infinity(), bool affine = true) {
   const LegParams& leg = cl.leg;
   const ControllerParams& k = cl.controller;
   LeafCheck out;
@@ -387,6 +609,16 @@ LeafCheck enclose(const Claim<I>& cl, const std::array<double, 6>& lo,
   if (a_ok) R = chord(leg, tq, Q, rho, seg) - cl.Mw * c;
   if (b_ok) R = a_ok ? both(R, meanValue(delta)) : meanValue(delta);
   proves(R);
+  if (affine && (out.leaf != Leaf::kProved || out.bound > wanted + 1e-9)) {
+    // The affine form, where the others do not reach the certificate's bound.
+    const I n = affineDecrease(cl, lo, hi, face, rho, c);
+    const I v = form(cl.K, c);
+    if (!undecided(n) && !undecided(v) && n.lower() > 0.0 && v.lower() > 0.0) {
+      const double bound = (I(1.0) - I(cl.region.margin) - I(n.lower()) / I(v.upper())).upper();
+      out.bound = out.leaf == Leaf::kProved ? std::min(out.bound, bound) : bound;
+      out.leaf = Leaf::kProved;
+    }
+  }
   return out;
 }
 

@@ -323,6 +323,7 @@ void evaluate(const StepModel& model, int threads, const std::vector<Work>& boxe
     for (std::size_t i = static_cast<std::size_t>(chunk) * kChunk; i < end; ++i) {
       Evaluated& r = (*results)[i];
       r.enclosure = boxes[i].known ? *boxes[i].known : encloseStep(model, boxes[i].box);
+      if (model.affine_form) refineWithAffine(model, boxes[i].box, &r.enclosure);
       if (!isUndecided(r.enclosure.outcome)) continue;
       r.choice = splitDimension(model, boxes[i], r.enclosure);
       r.split = r.choice.dim;
@@ -648,8 +649,9 @@ CertifyReport certifyLyapunov(const LegParams& leg, const ControllerParams& cont
   validate(region);
   validate(search);
   requireSigmaReachable(leg, region.sigma_min_m);
-  const StepModel model = makeStepModel(leg, controller, region.radius_m, region.sigma_min_m,
-                                        region.margin, region.exclude_clamped);
+  StepModel model = makeStepModel(leg, controller, region.radius_m, region.sigma_min_m,
+                                  region.margin, region.exclude_clamped);
+  model.affine_form = search.affine_form;
   const int threads = threadCount(search.jobs);
   const auto elapsed = [&] {
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "verify/affine_form.hpp"
+
 namespace quadtrack::verify {
 
 using iv::Interval;
@@ -61,7 +63,185 @@ M3 identity() {
 }
 double mag(const V3& v) { return std::max({v[0].mag(), v[1].mag(), v[2].mag()}); }
 
+// --- the affine form (docs/verification.md, "The affine form") ------------
+//
+// The direct form once more, written on a scalar type T (an Interval, or an
+// affine form over the box's six coordinates), for the plain inverse at every
+// stage only: the step's remainder R = w - M c is then one smooth function of
+// the box coordinates, and with T = iv::Affine its every stage keeps its
+// first-order dependence on them, so the cancellations of the exact map (the
+// step's linear part M c, J(q) J(q)^-1 = I) survive to second order instead
+// of being lost at each stage's interval.
+template <class T>
+using TV = std::array<T, 3>;
+
+template <class T>
+struct KinT {
+  T s1, c1, s3, c3, reach, du2, du3, dw2, dw3, det;
+};
+
+template <class T>
+KinT<T> kinT(const LegParams& leg, const TV<T>& q) {
+  const double L2 = leg.a_m(1), L3 = leg.a_m(2);
+  const T t1 = q[0] + leg.theta_offset_rad(0);
+  const T t2 = q[1] + leg.theta_offset_rad(1);
+  const T t3 = q[2] + leg.theta_offset_rad(2);
+  const T t23 = t2 + t3;
+  KinT<T> k;
+  k.s1 = sin(t1), k.c1 = cos(t1), k.s3 = sin(t3), k.c3 = cos(t3);
+  const T s2 = sin(t2), c2 = cos(t2), s23 = sin(t23), c23 = cos(t23);
+  const T u = L2 * c2 + L3 * c23;
+  k.reach = Interval(leg.a_m(0)) + u;
+  k.du2 = -(L2 * s2 + L3 * s23);
+  k.du3 = -(L3 * s23);
+  k.dw2 = -u;
+  k.dw3 = -(L3 * c23);
+  k.det = -((Interval(L2) * L3) * k.s3);
+  return k;
+}
+
+template <class T>
+TV<T> jacobianInverseT(const KinT<T>& k, const TV<T>& v) {
+  const T t1 = k.c1 * v[1] - k.s1 * v[0];
+  const T t2 = k.c1 * v[0] + k.s1 * v[1];
+  return {t1 / k.reach, (k.dw3 * t2 - k.du3 * v[2]) / k.det, (k.du2 * v[2] - k.dw2 * t2) / k.det};
+}
+
+// footDifference on T.
+template <class T>
+TV<T> chordT(const LegParams& leg, const T& reach_q, const TV<T>& Q, const T& rho, const TV<T>& s) {
+  const double L2 = leg.a_m(1), L3 = leg.a_m(2);
+  const auto halfChord = [&](const T& si) { return (0.5 * si) * sinc((0.5 * rho) * si); };
+  const T s23 = s[1] + s[2];
+  const T t1 = Q[0] + leg.theta_offset_rad(0);
+  const T t2 = Q[1] + leg.theta_offset_rad(1);
+  const T t23 = t2 + Q[2] + leg.theta_offset_rad(2);
+  const T h1 = (0.5 * rho) * s[0], h2 = (0.5 * rho) * s[1], h23 = (0.5 * rho) * s23;
+  const T S1 = halfChord(s[0]), S2 = halfChord(s[1]), S23 = halfChord(s23);
+  const T m2 = t2 + h2, m23 = t23 + h23, m1 = t1 + h1;
+  const T dReach = -2.0 * (L2 * sin(m2) * S2 + L3 * sin(m23) * S23);
+  const T dz = -2.0 * (L3 * cos(m23) * S23 + L2 * cos(m2) * S2);
+  const T c1n = cos(m1 + h1), s1n = sin(m1 + h1);
+  return {c1n * dReach - reach_q * (2.0 * sin(m1) * S1), s1n * dReach + reach_q * (2.0 * cos(m1) * S1),
+          dz};
+}
+
+bool finiteT(const Interval& x) { return x.isFinite(); }
+template <int N>
+bool finiteT(const iv::Affine<N>& x) { return iv::isFinite(x); }
+template <class T>
+bool finiteT(const TV<T>& v) { return finiteT(v[0]) && finiteT(v[1]) && finiteT(v[2]); }
+
+template <class T>
+TV<T> mulT(const M3& m, const TV<T>& v) {
+  TV<T> r;
+  for (int i = 0; i < 3; ++i) r[i] = m[i][0] * v[0] + m[i][1] * v[1] + m[i][2] * v[2];
+  return r;
+}
+template <class T>
+T quadraticT(const M3& A, const TV<T>& c) {
+  T r = A[0][0] * sqr(c[0]) + A[1][1] * sqr(c[1]) + A[2][2] * sqr(c[2]);
+  for (int i = 0; i < 3; ++i)
+    for (int j = i + 1; j < 3; ++j) r += (A[i][j] + A[j][i]) * (c[i] * c[j]);
+  return r;
+}
+
+// w = (FK(q_{k+1}) - FK(q)) / rho over (Q, c, rho) by the direct form with the plain
+// inverse at q and at every stage point; false where that is not the map of
+// every state of the box: a stage may be damped or speed-limited, a division
+// or sinc's derivative bound fails, or (without exclude_clamped) a joint may
+// reach a limit. With exclude_clamped the unclamped step is the map of every
+// state of the region, which is all the claim is about.
+template <class T>
+bool plainStepChord(const StepModel& model, const TV<T>& Q, const TV<T>& c, const T& rho, TV<T>* w) {
+  const LegParams& leg = model.leg;
+  const ControllerParams& ctl = model.controller;
+  const double threshold = ctl.damping.sigma_threshold_m * (1.0 + kBranchSlack);
+  const bool speed_limited = std::isfinite(ctl.max_joint_speed_rad_s);
+  const double speed_max = ctl.max_joint_speed_rad_s * (1.0 - kBranchSlack);
+  const auto plain = [&](const KinT<T>& k) {
+    enclosure_detail::Kin v;
+    v.reach = iv::valueOf(k.reach);
+    v.det = iv::valueOf(k.det);
+    v.c3 = iv::valueOf(k.c3);
+    return enclosure_detail::sigmaMin(leg, v).lo >= threshold;
+  };
+  const auto rates = [&](const KinT<T>& k, const TV<T>& eps, TV<T>* out) {
+    if (!plain(k)) return false;
+    *out = jacobianInverseT(k, mulT(model.K, eps));
+    if (!finiteT(*out)) return false;
+    if (speed_limited) {
+      const Interval r = iv::valueOf(rho);
+      for (const T& x : *out)
+        if (!((r * iv::valueOf(x)).mag() <= speed_max)) return false;
+    }
+    return true;
+  };
+  const Interval h(ctl.dt_s);
+  const Interval half = h * 0.5;
+  const KinT<T> kq = kinT(leg, Q);
+  TV<T> k1, delta;
+  if (!rates(kq, c, &k1)) return false;
+  const auto stage = [&](const TV<T>& s, TV<T>* out) {
+    const TV<T> moved = {Q[0] + rho * s[0], Q[1] + rho * s[1], Q[2] + rho * s[2]};
+    const TV<T> w = chordT(leg, kq.reach, Q, rho, s);
+    return rates(kinT(leg, moved), TV<T>{c[0] - w[0], c[1] - w[1], c[2] - w[2]}, out);
+  };
+  if (ctl.integrator == Integrator::kRk4) {
+    TV<T> k2, k3, k4;
+    if (!stage({half * k1[0], half * k1[1], half * k1[2]}, &k2)) return false;
+    if (!stage({half * k2[0], half * k2[1], half * k2[2]}, &k3)) return false;
+    if (!stage({h * k3[0], h * k3[1], h * k3[2]}, &k4)) return false;
+    const Interval h6 = h / 6.0;
+    for (int j = 0; j < 3; ++j) delta[j] = h6 * (k1[j] + 2.0 * (k2[j] + k3[j]) + k4[j]);
+  } else {
+    for (int j = 0; j < 3; ++j) delta[j] = h * k1[j];
+  }
+  if (!model.exclude_clamped) {
+    for (int j = 0; j < 3; ++j) {
+      const Interval next = iv::valueOf(Q[j]) + iv::valueOf(rho) * iv::valueOf(delta[j]);
+      if (next.hi > leg.q_max_rad(j) || next.lo < leg.q_min_rad(j)) return false;
+    }
+  }
+  *w = chordT(leg, kq.reach, Q, rho, delta);
+  return finiteT(*w);
+}
+
 }  // namespace
+
+namespace enclosure_detail {
+
+std::optional<AffineDecrease> affineDecrease(const StepModel& model, const StateBox& box,
+                                             Interval rho) {
+  using A = iv::Affine<kBoxDims>;
+  TV<A> Q, c;
+  V3 c_iv = faceVector(box);
+  for (int i = 0; i < 3; ++i)
+    Q[i] = A::variable(Interval(box.lo[static_cast<std::size_t>(i)], box.hi[static_cast<std::size_t>(i)]), i);
+  for (int i = 0, free = 3; i < 3; ++i) {
+    if (i == box.face / 2) {
+      c[i] = A(c_iv[static_cast<std::size_t>(i)]);
+    } else {
+      c[i] = A::variable(c_iv[static_cast<std::size_t>(i)], free);
+      ++free;
+    }
+  }
+  TV<A> w;
+  if (!plainStepChord(model, Q, c, A::variable(rho, 5), &w)) return std::nullopt;
+  // R = w - M c; N' = c^T T c + S, S = 2 c^T Z R - R^T K R: c^T T c in
+  // intervals (its squares tight), S as an affine form (R small, its
+  // dependence on the coordinates kept).
+  const TV<A> Mc = mulT(model.M, c);
+  const TV<A> R = {w[0] - Mc[0], w[1] - Mc[1], w[2] - Mc[2]};
+  const TV<A> ZR = mulT(model.Z, R), KR = mulT(model.K, R);
+  const A S = 2.0 * (c[0] * ZR[0] + c[1] * ZR[1] + c[2] * ZR[2]) - (R[0] * KR[0] + R[1] * KR[1] + R[2] * KR[2]);
+  if (!iv::isFinite(S)) return std::nullopt;
+  AffineDecrease out;
+  out.n = quadratic(model.T, c_iv) + S.range();
+  return out;
+}
+
+}  // namespace enclosure_detail
 
 namespace enclosure_detail {
 
@@ -175,6 +355,24 @@ V3 footDifference(const LegParams& leg, const Kin& k, const V3& Q, Interval rho,
 }
 
 }  // namespace enclosure_detail
+
+void refineWithAffine(const StepModel& model, const StateBox& box, BoxEnclosure* e) {
+  if (!e->affine_applies || e->outcome != BoxOutcome::kUndecidedBound) return;
+  const V3 c = faceVector(box);
+  const Interval c2 = sqr(c[0]) + sqr(c[1]) + sqr(c[2]);
+  const double rho_in_ball = (Interval(model.radius_m) / sqrt(Interval(c2.lo))).hi;
+  const Interval rho(box.lo[5], std::min(box.hi[5], rho_in_ball));
+  e->affine_applies = false;  // tried
+  const std::optional<enclosure_detail::AffineDecrease> affine =
+      enclosure_detail::affineDecrease(model, box, rho);
+  if (!affine) return;
+  const Interval v = quadratic(model.K, c);
+  e->decrease = intersect(e->decrease, affine->n / v);
+  if (affine->n.lo > 0.0 && v.lo > 0.0) {
+    e->outcome = BoxOutcome::kProved;
+    e->ratio_bound = (Interval(1.0) - Interval(model.margin) - Interval(affine->n.lo) / Interval(v.hi)).hi;
+  }
+}
 
 std::array<Interval, 3> faceVector(const StateBox& box) {
   const int axis = box.face / 2;
@@ -417,8 +615,9 @@ BoxEnclosure encloseStep(const StepModel& model, const StateBox& box) {
     }
     return R;
   };
-  // N' = c^T T c + 2 c^T Z R - R^T K R > 0 proves the box.
-  const auto decide = [&](const V3& R) {
+  // N' = c^T T c + 2 c^T Z R - R^T K R > 0 proves the box; else, after the
+  // last try, refineWithAffine may.
+  const auto decide = [&](const V3& R, bool last) {
     for (const Interval& x : R) {
       if (!(x.lo <= x.hi)) {  // two sound enclosures always meet: never taken
         out.outcome = BoxOutcome::kUndecidedBound;
@@ -432,9 +631,10 @@ BoxEnclosure encloseStep(const StepModel& model, const StateBox& box) {
     if (n.lo > 0.0 && v.lo > 0.0) {
       out.outcome = BoxOutcome::kProved;
       out.ratio_bound = (Interval(1.0) - Interval(model.margin) - Interval(n.lo) / Interval(v.hi)).hi;
-    } else {
-      out.outcome = BoxOutcome::kUndecidedBound;
+      return;
     }
+    out.outcome = BoxOutcome::kUndecidedBound;
+    if (last) out.affine_applies = true;
   };
   const auto speedLimited = [&](const Stages& st) {
     return rk4 && (tooFast(st.k2) || tooFast(st.k3) || tooFast(st.k4));
@@ -449,7 +649,7 @@ BoxEnclosure encloseStep(const StepModel& model, const StateBox& box) {
       return out;
     }
     out.growth_23 = std::max(rho.hi * Bm.delta[1].mag(), rho.hi * Bm.delta[2].mag());
-    decide(meanValueRemainder(Bm.delta, cl));
+    decide(meanValueRemainder(Bm.delta, cl), false);
     if (out.outcome == BoxOutcome::kProved) return out;
   }
 
@@ -509,7 +709,7 @@ BoxEnclosure encloseStep(const StepModel& model, const StateBox& box) {
     const V3 Rb = meanValueRemainder(S.delta, cl);
     R = A.ok ? V3{intersect(R[0], Rb[0]), intersect(R[1], Rb[1]), intersect(R[2], Rb[2])} : Rb;
   }
-  decide(R);
+  decide(R, true);
   return out;
 }
 

@@ -11,6 +11,7 @@
 // finite (and is enclosed) at rho = 0.
 
 #include <array>
+#include <optional>
 #include <string>
 
 #include "quadtrack/control/controller.hpp"
@@ -38,6 +39,7 @@ struct StepModel {
   double sigma_min_m = 0.0;  // sigma_min(J(q)) >= this
   double margin = 0.0;       // G: V(e_{k+1}) <= (1 - G) V(e_k)
   bool exclude_clamped = false;
+  bool affine_form = true;  // the search tries refineWithAffine on the boxes the other forms leave open
 
   // Derived (makeStepModel): the step's linear part w = M c + R and the forms
   // of N' = c^T T c + 2 c^T Z R - R^T K R = c^T K c - (c - w)^T K (c - w) - G c^T K c.
@@ -78,11 +80,17 @@ struct BoxEnclosure {
   bool damping_at_q = false;
   double sigma_lo = 0.0;  // lower bound of sigma_min(J(q)) over the box (once computed)
   double growth_23 = 0.0;  // how far B reaches beyond the box in q2, q3 [rad]
+  /// The other forms were computed and left the bound open: refineWithAffine may prove it.
+  bool affine_applies = false;
 };
 
 /// Encloses the step over the box. Sound: every state of the box in the
 /// region satisfies the claim when the outcome is kProved.
 BoxEnclosure encloseStep(const StepModel& model, const StateBox& box);
+/// Tries the affine form on a box encloseStep left undecided by its bound
+/// (about five enclosures' work; the search calls it once per box of the
+/// tree, not in its trial bisections), and proves it when the form does.
+void refineWithAffine(const StepModel& model, const StateBox& box, BoxEnclosure* enclosure);
 
 // Exposed for the tests of each enclosure against sampled values.
 namespace enclosure_detail {
@@ -105,6 +113,16 @@ V3 controlRates(const DampingParams& damping, const Kin& k, iv::Interval sigma, 
 /// (FK(q + rho s) - FK(q)) / rho over q in Q (k = kinematics(Q)), without 1 / rho:
 /// differences of sines and cosines as products with sin(rho s / 2) / rho.
 V3 footDifference(const LegParams& leg, const Kin& k, const V3& Q, iv::Interval rho, const V3& s);
+/// N' = c^T T c + 2 c^T Z R - R^T K R (the decrease beyond the margin times
+/// V(e_k)) over the box by the affine form (verify/affine_form.hpp): R by the
+/// direct form on affine forms over the box's six coordinates (rho: the box's
+/// range cut at the ball). Only where the plain inverse holds at q and at every
+/// stage point of every state of the box (and, without exclude_clamped, no
+/// joint can reach a limit): else none.
+struct AffineDecrease {
+  iv::Interval n;
+};
+std::optional<AffineDecrease> affineDecrease(const StepModel& model, const StateBox& box, iv::Interval rho);
 }  // namespace enclosure_detail
 
 }  // namespace quadtrack::verify

@@ -18,6 +18,8 @@ using Eigen::Vector3d;
 
 namespace {
 constexpr int kSampledStates = 20000;
+constexpr double kAffinePatchHalfWidth_rad = 0.01;
+constexpr double kAffinePatchDt_s = 0.09;
 
 // The paper's leg on a patch of joint space around home (tests/data/verify/leg_patch.yaml).
 LegParams patchLeg() {
@@ -272,4 +274,26 @@ TEST_CASE("bad certify inputs name the field") {
   s = fastSearch();
   s.frontier = 0;
   CHECK_THROWS_WITH(certifyLyapunov(leg, ctl, patchRegion(0.0), s), doctest::Contains("frontier"));
+}
+
+TEST_CASE("the affine form proves boxes at large steps, and the checker re-checks them") {
+  // A patch of +-0.05 rad around home at dt = 0.09 s: the RK4 stages move the
+  // joints by up to a few tenths of a radian, where the mean-value and direct
+  // forms need smaller boxes than the affine form does.
+  LegParams leg = paper::leg();
+  leg.q_min_rad = leg.home_rad - Vector3d::Constant(kAffinePatchHalfWidth_rad);
+  leg.q_max_rad = leg.home_rad + Vector3d::Constant(kAffinePatchHalfWidth_rad);
+  ControllerParams ctl = paper::controller();
+  ctl.dt_s = kAffinePatchDt_s;
+  CertifySearch with = fastSearch(), without = fastSearch();
+  without.affine_form = false;
+  const CertifyReport a = certifyLyapunov(leg, ctl, patchRegion(0.0), with);
+  const CertifyReport b = certifyLyapunov(leg, ctl, patchRegion(0.0), without);
+  REQUIRE(a.verdict == Verdict::kCertified);
+  REQUIRE(b.verdict == Verdict::kCertified);
+  MESSAGE("boxes with the affine form " << a.total << ", without " << b.total);
+  CHECK(a.total < b.total);
+  const CertificateCheck check = checkCertificate(leg, ctl, a.certificate);
+  CHECK(check.proved == a.proved);
+  CHECK(check.worst_bound == a.worst_proved_bound);
 }

@@ -5,6 +5,8 @@
 
 #include "verify/step_enclosure.hpp"
 
+#include "verify/affine_form.hpp"
+
 #include <doctest/doctest.h>
 
 #include <Eigen/LU>
@@ -245,6 +247,105 @@ TEST_CASE("the chord enclosure contains (FK(q + rho s) - FK(q)) / rho, also as r
     }
     if (narrow) {
       for (const Interval& x : d) CHECK(x.width() < 1e-4 * (1.0 + x.mag()));
+    }
+  }
+}
+
+TEST_CASE("affine forms contain products, quotients, sin, cos and sinc at sampled points of their box") {
+  // Two coordinates x, y in a box; every operation's form evaluated at the
+  // point's symbols must contain the exact value (long double reference).
+  using A = iv::Affine<2>;
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  int compared = 0;
+  for (int b = 0; b < kBoxes; ++b) {
+    const double x_lo = 6.0 * unit(rng) - 3.0, y_lo = 0.5 + 2.0 * unit(rng);
+    const double x_hi = x_lo + (b % 2 == 0 ? 0.5 : 1e-6) * unit(rng), y_hi = y_lo + 0.3 * unit(rng);
+    const A x = A::variable(Interval(x_lo, x_hi), 0), y = A::variable(Interval(y_lo, y_hi), 1);
+    const std::array<A, 6> forms = {x * y, x / y, sin(x * y), cos(x - y), sinc(x), sqr(x) - 2.0 * y};
+    for (int p = 0; p < kPointsPerBox; ++p) {
+      const double xv = x_lo + (x_hi - x_lo) * unit(rng), yv = y_lo + (y_hi - y_lo) * unit(rng);
+      // The point's symbols: coordinate = mid + rad eps.
+      const double ex = (xv - x.x0.lo) / x.x[0].lo, ey = (yv - y.x0.lo) / y.x[1].lo;
+      REQUIRE(std::abs(ex) <= 1.0);
+      REQUIRE(std::abs(ey) <= 1.0);
+      const long double X = xv, Y = yv;
+      const std::array<long double, 6> exact = {X * Y, X / Y, std::sin(X * Y), std::cos(X - Y),
+                                                X == 0 ? 1.0L : std::sin(X) / X, X * X - 2 * Y};
+      for (std::size_t k = 0; k < forms.size(); ++k) {
+        const A& f = forms[k];
+        const Interval at = f.x0 + f.x[0] * Interval(ex) + f.x[1] * Interval(ey);
+        const double slack = 1e-13 * (1.0 + std::abs(static_cast<double>(exact[k])));
+        CHECK(inside(Interval(at.lo - f.err, at.hi + f.err), static_cast<double>(exact[k]), slack));
+        CHECK(inside(f.range(), static_cast<double>(exact[k]), slack));
+      }
+      ++compared;
+    }
+  }
+  CHECK(compared == kBoxes * kPointsPerBox);
+  // A narrow box's forms are tight (second order in the width).
+  const A x = A::variable(Interval(0.7, 0.7 + 1e-6), 0), y = A::variable(Interval(1.1, 1.1 + 1e-6), 1);
+  CHECK(sin(x * y).err < 1e-11);
+  CHECK(sinc(x).err < 1e-11);
+  CHECK((x / y).err < 1e-11);
+}
+
+TEST_CASE("the affine form of the step contains the decrease of integrateStep and proves boxes the other forms do not") {
+  const LegParams leg = paper::leg();
+  RandomBox r;
+  for (Integrator integrator : {Integrator::kRk4, Integrator::kEuler}) {
+    for (bool exclude : {true, false}) {
+      ControllerParams ctl = paper::controller();
+      ctl.integrator = integrator;
+      ctl.dt_s = integrator == Integrator::kEuler ? 0.03 : 0.09;
+      const double margin = 0.001;
+      StepModel model = makeStepModel(leg, ctl, 0.02, 0.01, margin, exclude);
+      int compared = 0, only_affine = 0;
+      for (int b = 0; b < kBoxes; ++b) {
+        Vector3d lo, hi;
+        r.qBox(leg, 0.04, &lo, &hi);
+        StateBox box;
+        box.face = b % 6;
+        for (int i = 0; i < 3; ++i) {
+          box.lo[static_cast<std::size_t>(i)] = lo(i);
+          box.hi[static_cast<std::size_t>(i)] = hi(i);
+        }
+        for (std::size_t i = 3; i < 5; ++i) {
+          box.lo[i] = -1.0 + 1.8 * r.unit(r.rng);
+          box.hi[i] = box.lo[i] + 0.2 * r.unit(r.rng);
+        }
+        box.lo[5] = 0.005 + 0.01 * r.unit(r.rng);
+        box.hi[5] = box.lo[5] + 0.004 * r.unit(r.rng);
+        const std::optional<ed::AffineDecrease> affine = ed::affineDecrease(model, box, Interval(box.lo[5], box.hi[5]));
+        if (!affine) continue;
+        BoxEnclosure e = encloseStep(model, box);
+        const bool before = e.outcome == BoxOutcome::kProved;
+        refineWithAffine(model, box, &e);
+        if (!before && e.outcome == BoxOutcome::kProved) ++only_affine;
+        for (int p = 0; p < kPointsPerBox; ++p) {
+          const Vector3d q = r.point(lo, hi);
+          Vector3d c;
+          for (int i = 0, free = 3; i < 3; ++i) {
+            if (i == box.face / 2) {
+              c(i) = box.face % 2 == 0 ? 1.0 : -1.0;
+            } else {
+              const std::size_t f = static_cast<std::size_t>(free++);
+              c(i) = box.lo[f] + (box.hi[f] - box.lo[f]) * r.unit(r.rng);
+            }
+          }
+          const double rho = box.lo[5] + (box.hi[5] - box.lo[5]) * r.unit(r.rng);
+          const LyapunovState s = evaluateState(leg, ctl, q, footPosition(leg, q) + rho * c);
+          if (exclude && s.clamped) continue;
+          // N' = (1 - ratio - G) c^T K c.
+          const double v = c.dot(ctl.K * c);
+          CHECK(inside(affine->n, (1.0 - s.ratio - margin) * v, 1e-9 * v));
+          if (e.outcome == BoxOutcome::kProved) CHECK(s.ratio <= e.ratio_bound + 1e-9);
+          ++compared;
+        }
+      }
+      CHECK(compared > 500);
+      if (integrator == Integrator::kRk4 && exclude) CHECK(only_affine > 0);
+      MESSAGE("affine form: " << compared << " states compared, " << only_affine << " boxes proved by it alone");
     }
   }
 }

@@ -44,6 +44,10 @@ struct CertifySearch {
   // ranks as subtrees (docs/verification.md, "Over MPI ranks"); the tree of a
   // finished search does not depend on it (1: the six roots are the subtrees).
   int frontier = 256;
+  // Try the affine form of the step (docs/verification.md, "The affine form")
+  // on the boxes the mean-value and direct forms leave open; the claim and the
+  // certificate's format do not depend on it.
+  bool affine_form = true;
 };
 
 /// Throws ParamError keyed by the field ("radius_m", "sigma_min_m", "margin",
