@@ -4,6 +4,8 @@
 
 #include <boost/numeric/interval.hpp>
 #include <cmath>
+#include <cstdint>
+#include <cstring>
 #include <limits>
 
 #include "verify/certificate_check.hpp"
@@ -12,8 +14,19 @@ namespace quadtrack::verify {
 
 namespace {
 
-double down(double x) { return std::nextafter(x, -std::numeric_limits<double>::infinity()); }
-double up(double x) { return std::nextafter(x, std::numeric_limits<double>::infinity()); }
+// The next double above x, by one step of its bit pattern (what std::nextafter
+// towards +inf returns, without its call: the checker spends most of its time
+// here); +inf and NaN stay.
+inline double up(double x) {
+  if (!(x < std::numeric_limits<double>::infinity())) return x;
+  if (x == 0.0) return std::numeric_limits<double>::denorm_min();
+  std::uint64_t bits;
+  std::memcpy(&bits, &x, sizeof bits);
+  bits = x > 0.0 ? bits + 1 : bits - 1;
+  std::memcpy(&x, &bits, sizeof bits);
+  return x;
+}
+inline double down(double x) { return -up(-x); }
 
 // Round-to-nearest results moved one ulp outward (two for glibc's cos, whose
 // error is at most 1 ulp); Boost reduces the argument of cos with its own

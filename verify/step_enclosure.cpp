@@ -20,6 +20,8 @@ namespace {
 constexpr double kBranchSlack = 1e-9;
 // B (the box holding every point of the step) is grown at most this often.
 constexpr int kMaxGrowths = 6;
+// The affine form is tried on boxes whose step may move q2 or q3 this far [rad].
+constexpr double kAffineMinStep_rad = 0.01;
 
 V3 add(const V3& a, const V3& b) { return {a[0] + b[0], a[1] + b[1], a[2] + b[2]}; }
 V3 sub(const V3& a, const V3& b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }
@@ -634,7 +636,10 @@ BoxEnclosure encloseStep(const StepModel& model, const StateBox& box) {
       return;
     }
     out.outcome = BoxOutcome::kUndecidedBound;
-    if (last) out.affine_applies = true;
+    // The affine form pays where the step moves the joints far (its gain is
+    // the stages' compounding, which grows with the step); below, the
+    // mean-value form's remainders are already second order.
+    if (last && out.growth_23 >= kAffineMinStep_rad) out.affine_applies = true;
   };
   const auto speedLimited = [&](const Stages& st) {
     return rk4 && (tooFast(st.k2) || tooFast(st.k3) || tooFast(st.k4));
