@@ -126,6 +126,35 @@ void BM_Certify_paper_leg(benchmark::State& state) {
 }
 BENCHMARK(BM_Certify_paper_leg)->Arg(2)->Iterations(1)->Unit(benchmark::kSecond)->UseRealTime();
 
+// Large steps (dt = 0.09 s) on +-0.01 rad around home, certified with the
+// affine form (arg 1) and without it (arg 0, the peer: the mean-value and
+// direct forms alone); an error unless certified. The tree's boxes are a
+// counter, so the two rows give the box ratio and the time ratio of one run.
+void BM_Certify_large_step(benchmark::State& state) {
+  LegParams leg = paper::leg();
+  leg.q_min_rad = leg.home_rad - Eigen::Vector3d::Constant(0.01);
+  leg.q_max_rad = leg.home_rad + Eigen::Vector3d::Constant(0.01);
+  ControllerParams controller = paper::controller();
+  controller.dt_s = 0.09;
+  CertifyRegion region;
+  region.sigma_min_m = 0.01;
+  region.exclude_clamped = true;
+  CertifySearch search;
+  search.jobs = 1;
+  search.affine_form = state.range(0) != 0;
+  CertifyReport report;
+  for (auto _ : state) {
+    report = certifyLyapunov(leg, controller, region, search);
+    benchmark::DoNotOptimize(report.proved);
+  }
+  if (report.verdict != Verdict::kCertified) {
+    state.SkipWithError((std::string("verdict ") + verdictName(report.verdict)).c_str());
+    return;
+  }
+  state.counters["boxes"] = static_cast<double>(report.total);
+}
+BENCHMARK(BM_Certify_large_step)->Arg(1)->Arg(0)->Unit(benchmark::kMillisecond)->UseRealTime();
+
 // The peer: the same step at 20000 single states of the patch (evaluateState,
 // the falsifier's evaluation), one thread.
 void BM_CertifyPeer_PointSteps_2e4(benchmark::State& state) {
