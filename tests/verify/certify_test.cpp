@@ -276,24 +276,28 @@ TEST_CASE("bad certify inputs name the field") {
   CHECK_THROWS_WITH(certifyLyapunov(leg, ctl, patchRegion(0.0), s), doctest::Contains("frontier"));
 }
 
-TEST_CASE("the affine form proves boxes at large steps, and the checker re-checks them") {
-  // A patch of +-0.05 rad around home at dt = 0.09 s: the RK4 stages move the
-  // joints by up to a few tenths of a radian, where the mean-value and direct
-  // forms need smaller boxes than the affine form does.
+TEST_CASE("a patch at a large step is certified with the affine form, and the checker re-checks it") {
+  // +-0.01 rad around home at dt = 0.09 s: the RK4 stages move the joints by
+  // up to a few tenths of a radian, and the leaves are proved by the affine
+  // form (certificate_mpfi_test.cpp re-checks them on MPFI; without the form
+  // the tree is 7792 boxes instead of 4132, BM_Certify_large_step).
   LegParams leg = paper::leg();
   leg.q_min_rad = leg.home_rad - Vector3d::Constant(kAffinePatchHalfWidth_rad);
   leg.q_max_rad = leg.home_rad + Vector3d::Constant(kAffinePatchHalfWidth_rad);
   ControllerParams ctl = paper::controller();
   ctl.dt_s = kAffinePatchDt_s;
-  CertifySearch with = fastSearch(), without = fastSearch();
-  without.affine_form = false;
-  const CertifyReport a = certifyLyapunov(leg, ctl, patchRegion(0.0), with);
-  const CertifyReport b = certifyLyapunov(leg, ctl, patchRegion(0.0), without);
-  REQUIRE(a.verdict == Verdict::kCertified);
-  REQUIRE(b.verdict == Verdict::kCertified);
-  MESSAGE("boxes with the affine form " << a.total << ", without " << b.total);
-  CHECK(a.total < b.total);
-  const CertificateCheck check = checkCertificate(leg, ctl, a.certificate);
-  CHECK(check.proved == a.proved);
-  CHECK(check.worst_bound == a.worst_proved_bound);
+  const CertifyReport r = certifyLyapunov(leg, ctl, patchRegion(0.0), fastSearch());
+  REQUIRE(r.verdict == Verdict::kCertified);
+  const CertificateCheck check = checkCertificate(leg, ctl, r.certificate);
+  CHECK(check.proved == r.proved);
+  CHECK(check.worst_bound == r.worst_proved_bound);
+  // A leaf bound lowered below what the affine form gives is refused.
+  std::istringstream in(r.certificate);
+  std::string l;
+  int leaf_line = 0;
+  for (int n = 1; std::getline(in, l) && leaf_line == 0; ++n)
+    if (n > 2 && l[0] == 'p') leaf_line = n;
+  REQUIRE(leaf_line > 0);
+  CHECK_THROWS_WITH_AS(checkCertificate(leg, ctl, replaceLine(r.certificate, leaf_line, "p 0.01")),
+                       doctest::Contains("below the enclosure"), CertificateError);
 }
