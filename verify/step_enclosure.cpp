@@ -21,7 +21,7 @@ constexpr double kBranchSlack = 1e-9;
 // B (the box holding every point of the step) is grown at most this often.
 constexpr int kMaxGrowths = 6;
 // The affine form is tried on boxes whose step may move q2 or q3 this far [rad].
-constexpr double kAffineMinStep_rad = 0.01;
+constexpr double kAffineMinStep_rad = 0.05;
 
 V3 add(const V3& a, const V3& b) { return {a[0] + b[0], a[1] + b[1], a[2] + b[2]}; }
 V3 sub(const V3& a, const V3& b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }
