@@ -313,6 +313,62 @@ TEST_CASE("the server SIGKILLed mid-walk: after watchdog + one control period no
   CHECK(moved < 5e-4);
 }
 
+// The other half of "either side survives the other being restarted"
+// (docs/commands/serve.md, Faults): after the server is SIGKILLed the robot
+// holds; a new server is answered at its first message, finds the world and
+// the robot where it stands in the next frames and walks it on. Paced at half
+// real time (lockstep would wait out its 30 s for the dead server's answer);
+// 2 s of walk, the hold, 2 s of walk again; then SIGINT to the server, which
+// stands the robot and stops it. About 30 s of wall time at load 15.
+TEST_CASE("the server SIGKILLed mid-walk and a new one started: the robot holds, then walks on under the new server") {
+  const std::string scenario = kConfig + "short_walk.yaml";
+  const std::string endpoint = ipc("serverrestart");
+  const auto out = test::freshDir("net_serverrestart");
+  const Proc sim = start(plus(simArgs(scenario, endpoint), {"--duration", "90", "--speed", "0.5", "--out", out.string()}),
+                         "serverrestart_sim");
+  const Proc serve1 = start(serveArgs(endpoint), "serverrestart_serve1");
+  // Frames in which the robot walked (not holding), and after the last hold began.
+  auto walked = [&](std::size_t from) {
+    int n = 0;
+    const auto rows = csvRows((live(out) / "poses.csv").string());
+    for (std::size_t k = from; k < rows.size(); ++k)
+      if (rows[k].size() > 7 && rows[k][7] == 0) ++n;
+    return std::make_pair(n, rows.size());
+  };
+  auto waitWalked = [&](std::size_t from, int frames) {
+    const auto t0 = std::chrono::steady_clock::now();
+    while (walked(from).first < frames && std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() < 90)
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    return walked(from).first >= frames;
+  };
+  REQUIRE(waitWalked(0, 20));  // 2 s of walk under the first server
+  kill(serve1.pid, SIGKILL);
+  CHECK(finish(serve1) == -1);
+  std::this_thread::sleep_for(std::chrono::milliseconds(1000));  // the robot holds (watchdog 0.2 s)
+  const std::size_t held_from = walked(0).second;
+  const Proc serve2 = start(serveArgs(endpoint), "serverrestart_serve2");
+  CHECK(waitWalked(held_from, 20));  // and walks again under the second
+  kill(serve2.pid, SIGINT);  // serve stands the robot and sends it stop
+  CHECK(finish(serve2) == 0);
+  CHECK(finish(sim) == 0);
+  const nlohmann::json s = jsonOf(serve2), r = jsonOf(sim);
+  INFO(s.dump() << "\n" << r.dump());
+  CHECK(s["stopped_by"] == "signal");
+  CHECK(s["commands"].get<int>() > 0);
+  CHECK(r["watchdog_stops"].get<int>() >= 1);
+  CHECK(r["fell"] == false);
+  CHECK(r["ended_by"] == "stop");
+  CHECK(r["stop_reason"] == "signal");
+  // The hold: right after the kill the robot stood (a frame holding between the two walks).
+  const auto rows = csvRows((out / "poses.csv").string());
+  bool walking = false, held = false;
+  for (std::size_t k = 0; k < held_from && k < rows.size(); ++k) {
+    held = held || (walking && rows[k][7] == 1);
+    walking = walking || rows[k][7] == 0;
+  }
+  CHECK(held);
+}
+
 TEST_CASE("garbage, oversized and old-version messages are counted and dropped by the sim and by the server") {
   const std::string scenario = kConfig + "short_walk.yaml";
   // The sim: a client that sends only bad messages.
