@@ -194,21 +194,23 @@ class Schemas:
                 for e in sorted(validator.iter_errors(document), key=lambda e: list(e.path))]
 
 
-# Values an output must not use for "none": -1, and magnitudes of 1e9 or more
-# (1e9, 1e308, DBL_MAX); a count or an index that does not exist is null.
+# Values an output must not use for "none": a field that is -1 (an index, a
+# count, a margin of -1.0), and magnitudes of 1e9 or more anywhere (1e9, 1e308,
+# DBL_MAX); a value that does not exist is null. An element of an array that
+# is -1 is a coordinate (a box corner, a direction), not a sentinel.
 SENTINEL_MAGNITUDE = 1e9
 
 
-def sentinels(document, where="$"):
+def sentinels(document, where="$", in_array=False):
     """(path, value) of every number in `document` that reads as a sentinel."""
     if isinstance(document, dict):
         for key, value in document.items():
             yield from sentinels(value, f"{where}.{key}")
     elif isinstance(document, list):
         for i, value in enumerate(document):
-            yield from sentinels(value, f"{where}[{i}]")
+            yield from sentinels(value, f"{where}[{i}]", in_array=True)
     elif isinstance(document, (int, float)) and not isinstance(document, bool):
-        if document == -1 or abs(document) >= SENTINEL_MAGNITUDE:
+        if (document == -1 and not in_array) or abs(document) >= SENTINEL_MAGNITUDE:
             yield where, document
 
 
