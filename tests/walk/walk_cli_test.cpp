@@ -39,7 +39,7 @@ std::string robotWith(const std::string& name,
 
 }  // namespace
 
-TEST_CASE("walk --json prints exactly the issue's fields, and summary.json holds the same") {
+TEST_CASE("walk --json prints exactly the documented fields, and summary.json holds the same") {
   const fs::path dir = test::freshDir("walk_json");
   const test::CliOutcome r =
       cli({"walk", "--scenario", kShort, "--out", dir.string(), "--no-figures", "--json"});
@@ -52,7 +52,8 @@ TEST_CASE("walk --json prints exactly the issue's fields, and summary.json holds
                                          "joint_limit_hits", "max_joint_speed",
                                          "max_joint_speed_time", "max_joint_torque",
                                          "max_joint_torque_time", "max_tracking_error",
-                                         "min_margin_time", "min_stability_margin", "reached",
+                                         "min_margin_time", "min_stability_margin", "order_changes",
+                                         "reached",
                                          "servos", "stable", "steps"});
   // Within the servos: the controller's commands and the plan's peak.
   CHECK(j["max_joint_speed"].get<double>() <= j["servos"]["max_speed"][0].get<double>() + 1e-12);
