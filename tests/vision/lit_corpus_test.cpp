@@ -2,7 +2,7 @@
 // lamps high and low, warm and cool, with their ground truth): every object
 // once with its class, the off-palette ball unknown, no shadow or highlight
 // as an object of its own, touching balls of different colours apart, the
-// flat discs' centres and the robot's pose as the issue asks.
+// flat discs' centres and the robot's pose as docs/commands/vision.md states them.
 #include <doctest/doctest.h>
 
 #include <cmath>
@@ -26,7 +26,7 @@ const char* const kFrames[] = {"high_neutral", "low_warm",  "low_cool", "touchin
 constexpr double kDiscCentreTol_m = 0.0015;  // the issue's
 constexpr double kPoseTol_m = 0.003;
 constexpr double kHeadingTol_rad = 0.5 * M_PI / 180.0;
-// Balls: the issue asks 1.5 mm; where a low lamp leaves a long soft limb
+// Balls: the target is 1.5 mm; where a low lamp leaves a long soft limb
 // against the ball's own shadow the edges still sit up to 1.6 px off the rim
 // (docs/commands/vision.md "The lit corpus"): the worst today is 2.07 mm.
 constexpr double kBallCentreTol_m = 0.0025;
