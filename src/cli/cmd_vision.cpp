@@ -262,7 +262,7 @@ struct LitRenderOpts {
   std::vector<CLI::Option*> mujoco_only;
 };
 
-void addLitRenderOptions(CLI::App* cmd, LitRenderOpts& o) {
+void addLitRenderOptions(Registry& registry, CLI::App* cmd, LitRenderOpts& o) {
   cmd->add_option("--engine", o.engine,
                   "Renderer: builtin (flat discs, drawn light) or mujoco (MuJoCo under a lamp)")
       ->capture_default_str();
@@ -286,9 +286,15 @@ void addLitRenderOptions(CLI::App* cmd, LitRenderOpts& o) {
           ->capture_default_str(),
       cmd->add_flag("--no-shadows", o.no_shadows, "mujoco: the lamp casts no shadows")};
 #ifdef QUADTRACK_WITH_LOOP
-  // An output flag exists only where its output is declared (outputs.md): a
-  // build without MuJoCo has no truth file to write.
-  o.mujoco_only.push_back(cmd->add_option("--truth", o.truth, "mujoco: write the ground truth JSON"));
+  // A build without MuJoCo has no truth file to write, so no --truth flag.
+  OutputFlag f;
+  f.kind = OutputKind::kFile;
+  f.extension = ".json";
+  f.example = {"--engine", "mujoco", "--scenario", "@examples/config/paper_scenario.yaml", "--camera",
+               "@examples/config/ceiling_camera.yaml", "--out", "lit.png", "--truth", "{out}"};
+  o.mujoco_only.push_back(addOutput(registry, cmd, "--truth", o.truth, "mujoco: write the ground truth JSON", f));
+#else
+  (void)registry;
 #endif
 }
 
@@ -410,17 +416,7 @@ void registerRender(Registry& registry) {
   cmd->add_option(flagName(&RenderParams::blur_px), o->params.blur_px, "Lens blur, Gaussian sigma [px]")
       ->capture_default_str();
   addBuiltinLightOptions(cmd, o.get());
-  addLitRenderOptions(cmd, o->lit);
-#ifdef QUADTRACK_WITH_LOOP
-  {
-    OutputFlag f;
-    f.kind = OutputKind::kFile;
-    f.extension = ".json";
-    f.example = {"--engine", "mujoco", "--scenario", "@examples/config/paper_scenario.yaml", "--camera",
-                 "@examples/config/ceiling_camera.yaml", "--out", "lit.png", "--truth", "{out}"};
-    declareOutput(registry, cmd, "--truth", f);
-  }
-#endif
+  addLitRenderOptions(registry, cmd, o->lit);
   cmd->add_option(flagName(&MarkerParams::radius_m), o->marker.radius_m,
                   "Radius of the goal and robot discs [m] (the heading disc has 0.7 of it)")
       ->capture_default_str();
