@@ -26,16 +26,8 @@ RunOutcome computeRun(const RunInputs& inputs) {
                                    inputs.step_beta_rad);
   outcome.checks = paper::checkPaper(inputs.scenario, inputs.leg.leg, inputs.leg.controller,
                                      outcome.track);
-  if (inputs.walk) {
-    // The walk's plan is the run's: the same field, planner and steps.
-    WalkOutcome w;
-    w.plan = outcome.plan;
-    w.steps = outcome.steps;
-    w.walk_plan = WalkPlan{outcome.steps, inputs.scenario.goal_W,
-                           inputs.scenario.planner.goal_tolerance_m};
-    w.walk = simulateWalk(inputs.robot, w.walk_plan, inputs.walk_options);
-    outcome.walk = std::move(w);
-  }
+  // The walk's plan is the run's: the same field, planner and steps.
+  if (inputs.walk) outcome.walk = walkPlanned(walkInputs(inputs), outcome.plan, outcome.steps);
   return outcome;
 }
 

@@ -155,10 +155,16 @@ std::string script(const WalkInputs& in, const WalkOutcome& o) {
 }  // namespace
 
 WalkOutcome computeWalk(const WalkInputs& inputs) {
-  WalkOutcome o;
   validate(inputs.scenario);
-  o.plan = plan(makeField(inputs.scenario), inputs.scenario.planner, inputs.scenario.start_W);
-  o.steps = discretizePath(o.plan.path_W, inputs.scenario.step_r_m);
+  PlanResult p = plan(makeField(inputs.scenario), inputs.scenario.planner, inputs.scenario.start_W);
+  std::vector<CrabStep> steps = discretizePath(p.path_W, inputs.scenario.step_r_m);
+  return walkPlanned(inputs, std::move(p), std::move(steps));
+}
+
+WalkOutcome walkPlanned(const WalkInputs& inputs, PlanResult plan, std::vector<CrabStep> steps) {
+  WalkOutcome o;
+  o.plan = std::move(plan);
+  o.steps = std::move(steps);
   o.walk_plan = WalkPlan{o.steps, inputs.scenario.goal_W, inputs.scenario.planner.goal_tolerance_m};
   o.walk = simulateWalk(inputs.robot, o.walk_plan, inputs.options);
   return o;

@@ -39,6 +39,9 @@ struct WalkOutcome {
 /// Plans, discretizes (the scenario's steps.r) and walks. Throws ParamError
 /// for invalid inputs; a step beyond reach is walk.status.
 WalkOutcome computeWalk(const WalkInputs& inputs);
+/// Walks a plan already made (its result and crab steps): computeWalk after
+/// planning, for a job that planned the scenario itself (`run`).
+WalkOutcome walkPlanned(const WalkInputs& inputs, PlanResult plan, std::vector<CrabStep> steps);
 
 /// The walk in words, as `walk` prints it: the inputs, the plan, the gait, the
 /// walk and its stability ('\n'-terminated lines).
