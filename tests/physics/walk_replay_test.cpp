@@ -101,10 +101,23 @@ WalkPlan arcPlan(int n, double r, double beta0, double turn_rad) {
   return plan;
 }
 
-// The issue's criteria for a walk under physics.
+// The criteria for a walk under physics (docs/commands/physics.md).
 constexpr double kMinContactMargin_m = 0.015;
 constexpr double kMaxMeanSlip_m = 0.002;
 constexpr double kUnloadingWindow_s = 0.06;
+
+// The schedule walked under MuJoCo by robot d: no fall, no stance foot off the
+// floor, the contact margin and mean slip within the criteria, the servos'
+// torque within its limit. Returns the report for the caller's own checks.
+PhysicsReport walksUnderMujoco(const RobotDescription& d, const GaitSchedule& schedule) {
+  const PhysicsReport r = simulateWalkPhysics(d, schedule, PhysicsParams{}).report;
+  CHECK(!r.fell);
+  CHECK(r.stance_contact_losses == 0);
+  CHECK(r.min_contact_margin_m >= kMinContactMargin_m);
+  CHECK(r.mean_foot_slip_m <= kMaxMeanSlip_m);
+  CHECK(r.max_joint_torque_N_m <= d.robot.servos.max_torque_N_m.maxCoeff() + 1e-9);
+  return r;
+}
 
 }  // namespace
 
@@ -113,13 +126,8 @@ TEST_CASE("the default robot walks under MuJoCo, straight and through a turn: no
   for (const WalkPlan& plan : {arcPlan(12, 0.02, M_PI / 4, 0.0), arcPlan(12, 0.02, 0.0, M_PI / 24)}) {
     const WalkResult kinematic = quadtrack::simulateWalk(d, plan);
     REQUIRE(kinematic.status == WalkStatus::kCompleted);
-    const PhysicsReport r = simulateWalkPhysics(d, kinematic.schedule, PhysicsParams{}).report;
-    CHECK(!r.fell);
-    CHECK(r.stance_contact_losses == 0);
-    CHECK(r.min_contact_margin_m >= kMinContactMargin_m);
-    CHECK(r.mean_foot_slip_m <= kMaxMeanSlip_m);
-    // MuJoCo's servos within their limits (the speed a little above: tracking).
-    CHECK(r.max_joint_torque_N_m <= d.robot.servos.max_torque_N_m.maxCoeff() + 1e-9);
+    const PhysicsReport r = walksUnderMujoco(d, kinematic.schedule);
+    // MuJoCo's servos within their speed limit too, a little above: tracking.
     CHECK(r.max_joint_speed_rad_s <= 1.2 * d.robot.servos.max_speed_rad_s.maxCoeff());
   }
 }
@@ -132,12 +140,7 @@ TEST_CASE("through a sharp turn, with the leg order re-chosen, the default robot
     REQUIRE(kinematic.status == WalkStatus::kCompleted);
     REQUIRE(kinematic.schedule.order_changes.size() == 1);  // the order is re-chosen
     CHECK(kinematic.stable);
-    const PhysicsReport r = simulateWalkPhysics(d, kinematic.schedule, PhysicsParams{}).report;
-    CHECK(!r.fell);
-    CHECK(r.stance_contact_losses == 0);
-    CHECK(r.min_contact_margin_m >= kMinContactMargin_m);
-    CHECK(r.mean_foot_slip_m <= kMaxMeanSlip_m);
-    CHECK(r.max_joint_torque_N_m <= d.robot.servos.max_torque_N_m.maxCoeff() + 1e-9);
+    const PhysicsReport r = walksUnderMujoco(d, kinematic.schedule);
     MESSAGE("turn under MuJoCo: contact margin min " << r.min_contact_margin_m << " m, slip mean "
                                                      << r.mean_foot_slip_m << " m, max "
                                                      << r.max_foot_slip_m << " m");
