@@ -17,6 +17,9 @@ namespace {
 // The next double above x, by one step of its bit pattern (what std::nextafter
 // towards +inf returns, without its call: the checker spends most of its time
 // here); +inf and NaN stay.
+// The prover has the same step (verify/interval.hpp, iv::nextUp); the checker
+// keeps its own so that it shares no arithmetic with what it checks
+// (docs/verification.md, "A second opinion on the arithmetic").
 inline double up(double x) {
   if (!(x < std::numeric_limits<double>::infinity())) return x;
   if (x == 0.0) return std::numeric_limits<double>::denorm_min();
