@@ -58,14 +58,12 @@ std::vector<double> coordinatesOf(const Eigen::Matrix3d& K, GainForm form) {
 
 }  // namespace
 
-const char* gainFormName(GainForm form) {
-  return form == GainForm::kDiagonal ? "diagonal" : "full";
-}
+const char* gainFormName(GainForm form) { return fields::nameOf(form); }
 
 GainForm gainFormFromName(const std::string& name) {
-  if (name == "diagonal") return GainForm::kDiagonal;
-  if (name == "full") return GainForm::kFull;
-  throw ParamError("form", "'diagonal' or 'full'", "'" + name + "'");
+  if (const std::optional<GainForm> form = fields::parseName<GainForm>(name)) return *form;
+  throw ParamError(fields::keyOf(&ControllerTuningParams::form), "'diagonal' or 'full'",
+                   "'" + name + "'");
 }
 
 namespace {
@@ -74,21 +72,16 @@ constexpr double kMaxGain_1_s = 1e4;
 }  // namespace
 
 void validate(const ControllerTuningParams& p) {
-  requirePositive("max_joint_speed_rad_s", p.max_joint_speed_rad_s);
-  if (p.directions < 1 || p.directions > 3600)
-    throw ParamError("directions", "an integer in [1, 3600]", std::to_string(p.directions));
-  requirePositive("step_r_m", p.step_r_m);
+  using P = ControllerTuningParams;
+  fields::validate(p, "");
   // Gains beyond [1e-3, 1e4] 1/s settle in hours or need a step below the
   // integrator's; at 1e-300 the Cholesky factor underflows to a singular K.
   if (!(p.k_min >= kMinGain_1_s && p.k_min < p.k_max && p.k_max <= kMaxGain_1_s)) {
     const bool min_ok = p.k_min >= kMinGain_1_s && p.k_min < p.k_max;
-    throw ParamError(min_ok ? "k_max" : "k_min", "MIN:MAX with 0.001 <= MIN < MAX <= 10000 [1/s]",
+    throw ParamError(fields::keyOf(min_ok ? &P::k_max : &P::k_min),
+                     "MIN:MAX with 0.001 <= MIN < MAX <= 10000 [1/s]",
                      formatNumber(p.k_min) + ":" + formatNumber(p.k_max));
   }
-  if (p.max_evaluations < 1 || p.max_evaluations > 1000000)
-    throw ParamError("max_evaluations", "an integer in [1, 1e6]", std::to_string(p.max_evaluations));
-  if (p.jobs < 1 || p.jobs > 256)
-    throw ParamError("jobs", "an integer in [1, 256]", std::to_string(p.jobs));
 }
 
 GainEvaluation evaluateGain(const io::LegConfig& config, const Eigen::Matrix3d& K,
@@ -156,7 +149,7 @@ ControllerTuningResult tuneController(const io::LegConfig& config, const Control
   for (int k = 0; k < p.directions; ++k) {
     const double beta = 2.0 * M_PI * k / p.directions;
     if (!reachableWithinLimits(config.leg, crabStepTarget(p_e0, p.step_r_m, beta))) {
-      throw ParamError("step_r_m", "a step length the leg reaches from its home in every direction",
+      throw ParamError(fields::keyOf(&ControllerTuningParams::step_r_m), "a step length the leg reaches from its home in every direction",
                        formatNumber(p.step_r_m) + " m, beyond reach (no joint solution within "
                        "the limits) at beta = " + formatNumber(beta) + " rad");
     }
@@ -171,7 +164,7 @@ ControllerTuningResult tuneController(const io::LegConfig& config, const Control
 
   const GainEvaluation slowest = evaluateGain(config, p.k_min * Eigen::Matrix3d::Identity(), p);
   if (!slowest.feasible) {
-    throw ParamError("max_joint_speed_rad_s",
+    throw ParamError(fields::keyOf(&ControllerTuningParams::max_joint_speed_rad_s),
                      "a limit that K = k_min I meets (its peak joint speed is " +
                          formatNumber(slowest.peak_joint_speed_rad_s) + " rad/s)",
                      formatNumber(p.max_joint_speed_rad_s));

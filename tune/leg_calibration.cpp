@@ -30,23 +30,12 @@ ceres::CostFunction* FootResidual::CreateNumeric(const Eigen::Vector3d& q_rad,
       new FootResidual(q_rad, p_HF_m));
 }
 
-const char* lossName(RobustLoss loss) {
-  switch (loss) {
-    case RobustLoss::kHuber:
-      return "huber";
-    case RobustLoss::kCauchy:
-      return "cauchy";
-    case RobustLoss::kNone:
-      return "none";
-  }
-  return "none";
-}
+const char* lossName(RobustLoss loss) { return fields::nameOf(loss); }
 
 RobustLoss lossFromName(const std::string& name) {
-  for (RobustLoss loss : {RobustLoss::kHuber, RobustLoss::kCauchy, RobustLoss::kNone}) {
-    if (name == lossName(loss)) return loss;
-  }
-  throw ParamError("loss", "one of huber, cauchy, none", "'" + name + "'");
+  if (const std::optional<RobustLoss> loss = fields::parseName<RobustLoss>(name)) return *loss;
+  throw ParamError(fields::keyOf(&CalibrationOptions::loss),
+                   "one of " + fields::joinNames<RobustLoss>(), "'" + name + "'");
 }
 
 const char* legParameterName(int index) {
@@ -55,12 +44,7 @@ const char* legParameterName(int index) {
   return kNames[index];
 }
 
-void validate(const CalibrationOptions& options) {
-  requirePositive("loss_scale_m", options.loss_scale_m);
-  requireNonNegative("outlier_threshold_m", options.outlier_threshold_m);
-  if (options.max_iterations < 1)
-    throw ParamError("max_iterations", "at least 1", std::to_string(options.max_iterations));
-}
+void validate(const CalibrationOptions& options) { fields::validate(options, ""); }
 
 namespace {
 

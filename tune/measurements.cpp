@@ -10,13 +10,7 @@
 
 namespace quadtrack::tune {
 
-void validate(const MeasurementSimParams& params) {
-  if (params.count < 1 || params.count > 10000000)
-    throw ParamError("count", "an integer in [1, 1e7]", std::to_string(params.count));
-  requireNonNegative("noise_m", params.noise_m);
-  if (!(params.outlier_fraction >= 0.0 && params.outlier_fraction < 1.0))
-    throw ParamError("outlier_fraction", "a fraction in [0, 1)", formatNumber(params.outlier_fraction));
-}
+void validate(const MeasurementSimParams& params) { fields::validate(params, ""); }
 
 SimulatedMeasurements simulateMeasurements(const LegParams& leg,
                                            const MeasurementSimParams& params) {

@@ -22,10 +22,7 @@ namespace fs = std::filesystem;
 
 namespace {
 
-constexpr int kMaxJobs = 256;
-constexpr double kMaxPerturbation_m = 1.0;
 constexpr double kMaxMethodClearance_m = 2.0;  // inflation_m, walk_clearance_m
-constexpr int kMaxPerturbedCopies = 100;
 constexpr int kPerturbationDraws = 50;
 constexpr double kWilsonZ = 1.959963984540054;  // standard normal quantile at 97.5 %
 
@@ -93,26 +90,13 @@ PlannerGains tableIGains() {
 }
 
 void validate(const PlannerTuningParams& p) {
-  requireNonNegative("min_clearance_m", p.min_clearance_m);
-  requireRange("eta", p.eta);
-  requireRange("zeta", p.zeta);
-  requireRange("q_star_m", p.q_star_m);
-  requireClearanceRange("inflation_m", p.inflation_m);
-  requireClearanceRange("walk_clearance_m", p.walk_clearance_m);
-  if (p.max_evaluations < 1 || p.max_evaluations > 1000000)
-    throw ParamError("max_evaluations", "an integer in [1, 1e6]", std::to_string(p.max_evaluations));
-  if (!(p.perturbation_m >= 0.0 && p.perturbation_m <= kMaxPerturbation_m))
-    throw ParamError("perturbation_m", "a length in [0, " + formatNumber(kMaxPerturbation_m) + "] m",
-                     formatNumber(p.perturbation_m));
-  if (p.perturbed_copies < 0 || p.perturbed_copies > kMaxPerturbedCopies)
-    throw ParamError("perturbed_copies",
-                     "an integer in [0, " + std::to_string(kMaxPerturbedCopies) + "]",
-                     std::to_string(p.perturbed_copies));
-  if (!(p.holdout_fraction >= 0.0 && p.holdout_fraction < 1.0))
-    throw ParamError("holdout_fraction", "a fraction in [0, 1)", formatNumber(p.holdout_fraction));
-  if (p.jobs < 1 || p.jobs > kMaxJobs)
-    throw ParamError("jobs", "an integer in [1, " + std::to_string(kMaxJobs) + "]",
-                     std::to_string(p.jobs));
+  using P = PlannerTuningParams;
+  fields::validate(p, "");
+  requireRange(fields::keyOf(&P::eta), p.eta);
+  requireRange(fields::keyOf(&P::zeta), p.zeta);
+  requireRange(fields::keyOf(&P::q_star_m), p.q_star_m);
+  requireClearanceRange(fields::keyOf(&P::inflation_m), p.inflation_m);
+  requireClearanceRange(fields::keyOf(&P::walk_clearance_m), p.walk_clearance_m);
 }
 
 std::vector<PlanOutcome> planWorlds(const std::vector<const Scenario*>& worlds,
@@ -216,7 +200,7 @@ Scenario perturbedWorld(const Scenario& world, double size_m, double min_clearan
     const double goal_c = clearanceOf(s.obstacles, s.goal_W);
     if (start_c > 0.0 && goal_c > 0.0 && start_c >= start_floor && goal_c >= goal_floor) return s;
   }
-  throw ParamError("perturbation_m",
+  throw ParamError(fields::keyOf(&PlannerTuningParams::perturbation_m),
                    "a size whose perturbed copies keep start and goal " +
                        formatNumber(min_clearance_m) + " m from every obstacle",
                    formatNumber(size_m) + " m: no such copy of world " +
@@ -282,7 +266,7 @@ PlannerTuningResult tunePlanner(const std::vector<TuningWorld>& worlds,
   const PlannerParams& descent = worlds.front().scenario.planner;
   const double zeta_floor = descent.epsilon / descent.goal_tolerance_m;
   if (!(p.zeta.min > zeta_floor)) {
-    throw ParamError("zeta",
+    throw ParamError(fields::keyOf(&PlannerTuningParams::zeta),
                      "MIN > planner.epsilon / planner.goal_tolerance = " +
                          formatNumber(zeta_floor) +
                          " of the worlds (with a smaller zeta a plan stops short of the goal)",

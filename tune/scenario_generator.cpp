@@ -36,26 +36,27 @@ Scenario ScenarioGenParams::defaultBase() {
 }
 
 void validate(const ScenarioGenParams& p) {
-  if (p.count < 1 || p.count > 100000)
-    throw ParamError("count", "an integer in [1, 100000]", std::to_string(p.count));
+  using P = ScenarioGenParams;
+  fields::validate(p, "");
   if (p.min_obstacles < 0 || p.max_obstacles > 200 || p.min_obstacles > p.max_obstacles)
-    throw ParamError(p.max_obstacles > 200 ? "max_obstacles" : "min_obstacles", "MIN:MAX with 0 <= MIN <= MAX <= 200",
+    throw ParamError(fields::keyOf(p.max_obstacles > 200 ? &P::max_obstacles : &P::min_obstacles),
+                     "MIN:MAX with 0 <= MIN <= MAX <= 200",
                      std::to_string(p.min_obstacles) + ":" + std::to_string(p.max_obstacles));
-  requirePositive("arena_m", p.arena_m);
-  requirePositive("min_radius_m", p.min_radius_m);
-  if (!(p.max_radius_m >= p.min_radius_m) || !std::isfinite(p.max_radius_m))
-    throw ParamError("max_radius_m", "a radius >= min_radius_m", formatNumber(p.max_radius_m));
-  requirePositive("clearance_m", p.clearance_m);
-  requirePositive("min_start_goal_m", p.min_start_goal_m);
+  if (!(p.max_radius_m >= p.min_radius_m))
+    throw ParamError(fields::keyOf(&P::max_radius_m),
+                     std::string("a radius >= ") + fields::keyOf(&P::min_radius_m),
+                     formatNumber(p.max_radius_m));
   if (p.min_start_goal_m > 0.9 * p.arena_m)
-    throw ParamError("min_start_goal_m", "at most 0.9 arena_m", formatNumber(p.min_start_goal_m));
+    throw ParamError(fields::keyOf(&P::min_start_goal_m),
+                     std::string("at most 0.9 ") + fields::keyOf(&P::arena_m),
+                     formatNumber(p.min_start_goal_m));
   // Start and goal are drawn in the square [2c, arena - 2c]^2 until they are
   // min_start_goal apart; its diagonal must leave room for that (with some
   // slack, or the draw takes forever).
   const double diagonal = (p.arena_m - 4.0 * p.clearance_m) * std::sqrt(2.0);
   if (!(diagonal >= 1.25 * p.min_start_goal_m)) {
     const double largest = (p.arena_m - 1.25 * p.min_start_goal_m / std::sqrt(2.0)) / 4.0;
-    throw ParamError("clearance_m",
+    throw ParamError(fields::keyOf(&P::clearance_m),
                      "a clearance <= " + formatNumber(largest) +
                          " m (start and goal keep twice the clearance from the walls and must be " +
                          formatNumber(p.min_start_goal_m) + " m apart in a " +
@@ -171,7 +172,7 @@ Scenario generateScenario(const ScenarioGenParams& p, int index) {
     }
     if (placed_all && hasClearPath(s, p.arena_m, p.clearance_m)) return s;
   }
-  throw ParamError("max_obstacles", "settings that admit a solvable world (fewer obstacles or a "
+  throw ParamError(fields::keyOf(&ScenarioGenParams::max_obstacles), "settings that admit a solvable world (fewer obstacles or a "
                                   "smaller --clearance)",
                    "none for world " + std::to_string(index) + " in " +
                        std::to_string(kWorldAttempts) + " attempts with --obstacles " +

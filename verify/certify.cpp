@@ -224,7 +224,7 @@ void requireSigmaReachable(const LegParams& leg, double sigma_min) {
     stack.push_back(right);
   }
   if (!stack.empty()) return;  // undecided: the search itself will tell
-  throw ParamError("sigma_min_m",
+  throw ParamError(fields::keyOf(&CertifyRegion::sigma_min_m),
                    "a bound that some joint configuration within the limits reaches (sigma_min(J) "
                    "is at most " + formatNumber(upper) + " m/rad over the joint box, " +
                        formatNumber(found) + " m/rad found): the region is empty",
@@ -618,23 +618,9 @@ const char* verdictName(Verdict verdict) {
   return "unknown";
 }
 
-void validate(const CertifyRegion& region) {
-  requirePositive("radius_m", region.radius_m);
-  requireNonNegative("sigma_min_m", region.sigma_min_m);
-  if (!(region.margin >= 0.0 && region.margin < 1.0))
-    throw ParamError("margin", "a number in [0, 1)", formatNumber(region.margin));
-}
+void validate(const CertifyRegion& region) { fields::validate(region, ""); }
 
-void validate(const CertifySearch& search) {
-  if (search.max_boxes < 1 || search.max_boxes > 2000000000L)
-    throw ParamError("max_boxes", "an integer in [1, 2e9]", std::to_string(search.max_boxes));
-  requirePositive("time_limit_s", search.time_limit_s);
-  if (search.jobs < 0 || search.jobs > 256)
-    throw ParamError("jobs", "an integer in [0, 256] (0: one per hardware thread)",
-                     std::to_string(search.jobs));
-  if (search.frontier < 1 || search.frontier > 1000000)
-    throw ParamError("frontier", "an integer in [1, 1e6]", std::to_string(search.frontier));
-}
+void validate(const CertifySearch& search) { fields::validate(search, ""); }
 
 CertifyReport certifyLyapunov(const LegParams& leg, const ControllerParams& controller,
                               const CertifyRegion& region, const CertifySearch& search) {
@@ -765,7 +751,7 @@ CertifyReport certifyLyapunov(const LegParams& leg, const ControllerParams& cont
     report.verdict = Verdict::kRefuted;
   } else if (report.undecided == 0) {
     if (report.proved == 0)
-      throw ParamError("exclude_clamped",
+      throw ParamError(fields::keyOf(&CertifyRegion::exclude_clamped),
                        "a region in which some state's step stays within the joint limits",
                        "every box of states clamps a joint at dt = " +
                            formatNumber(controller.dt_s) + " s");

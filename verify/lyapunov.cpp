@@ -48,7 +48,7 @@ struct SigmaUnreachable {
 };
 
 ParamError sigmaUnreachableError(const LyapunovRegion& region, double best_sigma_m) {
-  return ParamError("sigma_min_m",
+  return ParamError(fields::keyOf(&LyapunovRegion::sigma_min_m),
                     "a value that joint configurations within the limits reach (the largest "
                     "sigma_min in " +
                         std::to_string(kMaxRejections) + " random ones is " +
@@ -271,24 +271,9 @@ const char* causeName(DecreaseCause cause) {
   return "unknown";
 }
 
-void validate(const LyapunovRegion& region) {
-  requirePositive("radius_m", region.radius_m);
-  requireNonNegative("sigma_min_m", region.sigma_min_m);
-}
+void validate(const LyapunovRegion& region) { fields::validate(region, ""); }
 
-void validate(const LyapunovSearch& search) {
-  // Upper bounds: beyond them a typo asks for hours of work or a thread
-  // count the system refuses, not a result.
-  if (search.samples < 1 || search.samples > 1000000000L)
-    throw ParamError("samples", "an integer in [1, 1e9]", std::to_string(search.samples));
-  if (search.starts < 0 || search.starts > 100000)
-    throw ParamError("starts", "an integer in [0, 100000]", std::to_string(search.starts));
-  if (search.jobs < 0 || search.jobs > 256)
-    throw ParamError("jobs", "an integer in [0, 256] (0: one per hardware thread)",
-                     std::to_string(search.jobs));
-  if (search.max_evaluations < 1)
-    throw ParamError("max_evaluations", "an integer >= 1", std::to_string(search.max_evaluations));
-}
+void validate(const LyapunovSearch& search) { fields::validate(search, ""); }
 
 LyapunovState evaluateState(const LegParams& leg, const ControllerParams& params,
                             const Eigen::Vector3d& q_rad, const Eigen::Vector3d& p_d_H) {
@@ -470,7 +455,7 @@ LyapunovReport verifyLyapunov(const LegParams& leg, const ControllerParams& para
   }
   if (!report.worst) {
     // Nothing was checked: "holds" would be vacuous.
-    throw ParamError("exclude_clamped",
+    throw ParamError(fields::keyOf(&LyapunovRegion::exclude_clamped),
                      "a region in which some state's step stays off the joint limits",
                      "all " + std::to_string(report.excluded) + " sampled states, every probe "
                      "and every optimisation start hit a limit at dt = " +

@@ -46,17 +46,7 @@ void summarize(ReachEnvelope* env) {
 
 }  // namespace
 
-void validate(const ReachParams& params) {
-  if (params.directions < 1 || params.directions > 100000)
-    throw ParamError("directions", "an integer in [1, 100000]",
-                     std::to_string(params.directions));
-  if (params.segment_samples < 1 || params.segment_samples > 1000)
-    throw ParamError("segment_samples", "an integer in [1, 1000]",
-                     std::to_string(params.segment_samples));
-  requireNonNegative("sigma_min_m", params.sigma_min_m);
-  if (params.max_iterations < 1)
-    throw ParamError("max_iterations", "an integer >= 1", std::to_string(params.max_iterations));
-}
+void validate(const ReachParams& params) { fields::validate(params, ""); }
 
 namespace {
 
@@ -154,7 +144,7 @@ std::vector<DirectionReach> reachInDirections(const LegParams& leg, const ReachP
   problem.branch = branchOf(leg, leg.home_rad);
   const double sigma_home = legKinematics(leg, leg.home_rad).sigmaMin();
   if (sigma_home < params.sigma_min_m)
-    throw ParamError("sigma_min_m",
+    throw ParamError(fields::keyOf(&ReachParams::sigma_min_m),
                      "a value <= sigma_min(J) at home, " + formatNumber(sigma_home) + " m/rad",
                      formatNumber(params.sigma_min_m));
 
@@ -239,7 +229,7 @@ NearestPoint nearestReachable(const LegParams& leg, const Eigen::Vector3d& p_H,
                               double sigma_min_m) {
   validate(leg);
   for (int k = 0; k < 3; ++k) requireFinite("p_H[" + std::to_string(k) + "]", p_H(k));
-  requireNonNegative("sigma_min_m", sigma_min_m);
+  requireNonNegative(fields::keyOf(&ReachParams::sigma_min_m), sigma_min_m);
 
   std::vector<Eigen::Vector3d> starts;
   for (const IkSolution& s : inverseKinematics(leg, p_H))

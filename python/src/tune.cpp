@@ -87,19 +87,11 @@ tune::GainRange rangeOf(const char* key, const std::optional<std::pair<double, d
   return given ? tune::GainRange{given->first, given->second} : fallback;
 }
 
-const KeyMap kPlannerKeys = {{"min_clearance_m", "min_clearance"},
-                             {"q_star_m", "q_star"},
-                             {"inflation_m", "inflation"},
-                             {"walk_clearance_m", "walk_clearance"},
-                             {"max_evaluations", "max_evals"},
-                             {"perturbation_m", "perturbation"},
-                             {"holdout_fraction", "holdout"}};
+// The settings' keys (their descriptions') that differ from the keyword arguments.
+const KeyMap kPlannerKeys = {{"max_evaluations", "max_evals"}};
 
-const KeyMap kControllerKeys = {{"max_joint_speed_rad_s", "max_joint_speed"},
-                                {"step_r_m", "r"},
-                                {"k_min", "gain_bounds"},
-                                {"k_max", "gain_bounds"},
-                                {"max_evaluations", "max_evals"}};
+const KeyMap kControllerKeys = {
+    {"k_min", "gain_bounds"}, {"k_max", "gain_bounds"}, {"max_evaluations", "max_evals"}};
 
 }  // namespace
 
@@ -212,8 +204,7 @@ void bindTune(py::module_& m) {
         gen.max_obstacles = obstacles.second;
         gen.clearance_m = clearance;
         r.value.seed = seed;
-        withKeys({{"min_obstacles", "obstacles"}, {"max_obstacles", "obstacles"},
-                  {"clearance_m", "clearance"}},
+        withKeys({{"min_obstacles", "obstacles"}, {"max_obstacles", "obstacles"}},
                  [&] {
                    tune::validate(gen);
                    tune::requireScenarioSetFolder(out);
@@ -241,8 +232,7 @@ void bindTune(py::module_& m) {
         tune::CalibrationOptions options;
         Result<LegCalibrationData> r;
         r.value.controller = init.controller;
-        withKeys({{"loss", "loss"}, {"loss_scale_m", "loss_scale"},
-                  {"outlier_threshold_m", "outlier_threshold"}},
+        withKeys({},  // the settings' keys are the keyword arguments
                  [&] {
                    options.loss = tune::lossFromName(loss);
                    options.loss_scale_m = loss_scale;

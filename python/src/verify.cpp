@@ -18,12 +18,8 @@ namespace quadtrack::python {
 
 namespace {
 
-// Library field names -> the keyword arguments below.
-const KeyMap kLyapunovKeys = {{"radius_m", "radius"},   {"sigma_min_m", "sigma_min"},
-                              {"samples", "samples"},   {"starts", "starts"},
-                              {"jobs", "jobs"},         {"exclude_clamped", "exclude_clamped"},
-                              {"margin", "margin"},     {"max_boxes", "max_boxes"},
-                              {"time_limit_s", "time_limit"}};
+// The settings' keys (their descriptions') are the keyword arguments below.
+const KeyMap kLyapunovKeys = {};
 
 struct LyapunovData {
   verify::LyapunovReport report;
@@ -214,8 +210,7 @@ void bindVerify(py::module_& m) {
         r.value.params.segment_samples = segment_samples;
         r.value.params.warm_start = warm_start;
         r.value.robot = singleLegRobot(leg.leg);
-        withKeys({{"directions", "directions"}, {"sigma_min_m", "sigma_min"},
-                  {"segment_samples", "segment_samples"}},
+        withKeys({},  // the settings' keys are the keyword arguments
                  [&] {
                    verify::validate(r.value.params);
                    r.value.envelope = interruptible([&] {

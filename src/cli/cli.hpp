@@ -177,12 +177,13 @@ auto withFlags(const FlagMap& flags, const Body& body) -> decltype(body()) {
 
 /// The flags S's description gives its fields (Field::flag), keyed by the
 /// fields' YAML paths under `prefix`: the mapping withFlags applies.
+/// `extra`: keys of a library's other arguments (a list of files) and their flags.
 template <typename S>
-FlagMap flagsOf(const std::string& prefix = "") {
+FlagMap flagsOf(const std::string& prefix = "", FlagMap extra = {}) {
   const std::vector<fields::FieldInfo> tree = fields::describeTree<S>();
   std::vector<std::pair<std::string, const fields::FieldInfo*>> rows;
   fields::flattenPaths(tree, prefix, &rows);
-  FlagMap out;
+  FlagMap out = std::move(extra);
   for (const auto& [path, f] : rows)
     if (!f->flag.empty()) out[path] = f->flag;
   return out;

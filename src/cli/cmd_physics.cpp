@@ -114,16 +114,35 @@ void addWalkOptions(CLI::App* walk, WalkOpts* w) {
                  "Camera positions only: the heading from motion even when the marker shows it (for comparison)");
 }
 
+#ifdef QUADTRACK_WITH_LOOP
+loop::ClosedLoopParams loopParams(const WalkOpts& w) {
+  loop::ClosedLoopParams lp;
+  lp.frame_rate_hz = w.frame_rate;
+  lp.replan_every = w.replan_every;
+  lp.camera.noise_sigma = w.noise;
+  lp.camera.seed = w.seed;
+  lp.heading_feedback = !w.no_heading_feedback;
+  return lp;
+}
+
+// The loop's errors name its fields (their descriptions give the flags) or
+// the camera file's section (--camera's).
+FlagMap loopFlags() { return flagsOf<loop::ClosedLoopParams>("", {{vision::kCameraSection, "--camera"}}); }
+#endif
+
 void checkWalkOptions(const WalkOpts& w) {
   if (!w.physics.empty() && w.physics != "mujoco")
     throw ParamError("--physics", "'mujoco'", "'" + w.physics + "'");
   if (w.closed_loop && w.camera.empty())
     throw ParamError("--closed-loop", "a camera to close the loop through (--camera C.yaml)", "none");
+#ifdef QUADTRACK_WITH_LOOP
+  withFlags(loopFlags(), [&] { loop::validate(loopParams(w)); });
+#else
+  // Without the loop its settings are only checked here, as its fields would be.
   requireFrameRate("--frame-rate", w.frame_rate);
   if (w.replan_every <= 0)
     throw ParamError("--replan-every", "a number of crab steps > 0", std::to_string(w.replan_every));
   requireNonNegative("--noise", w.noise);
-#ifndef QUADTRACK_WITH_LOOP
   if (!w.camera.empty())
     throw ParamError("--camera", "a build with vision (QUADTRACK_WITH_VISION) for the camera's loop", "none");
 #endif
@@ -153,14 +172,10 @@ WalkAddition physicsWalk(const WalkOpts& w, const app::WalkInputs& in, const app
 #ifdef QUADTRACK_WITH_LOOP
   const physics::FrameEncoder encoder = loop::mp4Encoder();
   if (!w.camera.empty()) {
-    loop::ClosedLoopParams lp;
-    lp.frame_rate_hz = w.frame_rate;
-    lp.replan_every = w.replan_every;
-    lp.camera.noise_sigma = w.noise;
-    lp.camera.seed = w.seed;
-    lp.heading_feedback = !w.no_heading_feedback;
-    const loop::CameraWalkSummary c = loop::walkWithCamera(
-        in.robot, params, in.scenario, w.camera, w.palette, lp, w.closed_loop, figures, in.stream_dir);
+    const loop::CameraWalkSummary c = withFlags(loopFlags(), [&] {
+      return loop::walkWithCamera(in.robot, params, in.scenario, w.camera, w.palette, loopParams(w),
+                                  w.closed_loop, figures, in.stream_dir);
+    });
     const physics::PhysicsWalkSummary p = c.physics();
     std::vector<std::string> lines = c.reportLines();
     lines.insert(lines.begin(), p.briefReport());
@@ -211,7 +226,8 @@ void registerPhysicsCommands(Registry& registry) {
   extension.check = [w](const app::WalkInputs& in) {
     checkWalkOptions(*w);
 #ifdef QUADTRACK_WITH_LOOP
-    if (!w->camera.empty()) loop::requireCameraSees(vision::loadCamera(w->camera), in.scenario);
+    if (!w->camera.empty())
+      withFlags(loopFlags(), [&] { loop::requireCameraSees(vision::loadCamera(w->camera), in.scenario); });
 #else
     (void)in;
 #endif

@@ -144,9 +144,6 @@ void addJobOptions(CLI::App* cmd, int* max_evaluations, JobFlags* flags, std::ui
 
 // --- calibrate leg -----------------------------------------------------------
 
-const FlagMap kCalibrationFlags = {{"loss", "--loss"},
-                                   {"loss_scale_m", "--loss-scale"},
-                                   {"outlier_threshold_m", "--outlier-threshold"}};
 
 struct CalibrateLegOpts {
   std::string measurements, init, out, loss = tune::lossName(tune::CalibrationOptions{}.loss);
@@ -209,27 +206,26 @@ void registerCalibrateLeg(Registry& registry) {
     f.kill_test = true;
     addOutput(registry, cmd, "--out", o->out, "Write the calibrated leg YAML", f);
   }
-  cmd->add_option("--loss", o->loss, "Robust loss of the first pass: huber, cauchy or none")
+  using C = tune::CalibrationOptions;
+  cmd->add_option(flagName(&C::loss), o->loss, "Robust loss of the first pass: huber, cauchy or none")
       ->capture_default_str();
-  cmd->add_option("--loss-scale", o->loss_scale,
+  cmd->add_option(flagName(&C::loss_scale_m), o->loss_scale,
                   "Residual length where the robust loss departs from least squares [m]")
       ->capture_default_str();
-  cmd->add_option("--outlier-threshold", o->outlier_threshold,
+  cmd->add_option(flagName(&C::outlier_threshold_m), o->outlier_threshold,
                   "Residual length above which a measurement is an outlier [m] (default: " +
                       formatSignificant(tune::CalibrationOptions::kOutlierSigmas, 3) +
                       " sigma of the robust noise estimate)");
   cmd->add_flag("--json", o->json, "Print one JSON object on stdout");
   cmd->callback([&registry, o] {
     registry.select([o](Streams& s) {
-      return withFlags(kCalibrationFlags, [&] { return runCalibrateLeg(*o, s); });
+      return withFlags(flagsOf<tune::CalibrationOptions>(), [&] { return runCalibrateLeg(*o, s); });
     });
   });
 }
 
 // --- simulate measurements ---------------------------------------------------
 
-const FlagMap kMeasurementFlags = {
-    {"count", "--count"}, {"noise_m", "--noise"}, {"outlier_fraction", "--outliers"}};
 
 void registerSimulateMeasurements(Registry& registry) {
   struct Opts {
@@ -242,13 +238,14 @@ void registerSimulateMeasurements(Registry& registry) {
   CLI::App* cmd = group->add_subcommand(
       "measurements", "Calibration data from a known leg: random readings, FK, noise, outliers");
   cmd->add_option("--leg", o->leg, "Leg YAML (the truth)")->required();
-  cmd->add_option("--count", o->sim.count, "Number of measurements")->capture_default_str();
-  cmd->add_option("--noise", o->sim.noise_m, "Per-axis Gaussian noise of the positions [m]")
+  using M = tune::MeasurementSimParams;
+  cmd->add_option(flagName(&M::count), o->sim.count, "Number of measurements")->capture_default_str();
+  cmd->add_option(flagName(&M::noise_m), o->sim.noise_m, "Per-axis Gaussian noise of the positions [m]")
       ->capture_default_str();
-  cmd->add_option("--outliers", o->sim.outlier_fraction,
+  cmd->add_option(flagName(&M::outlier_fraction), o->sim.outlier_fraction,
                   "Share of rows given a gross error (1 to 5 cm) [0, 1)")
       ->capture_default_str();
-  cmd->add_option("--seed", o->sim.seed, "Random seed")->capture_default_str();
+  cmd->add_option(flagName(&M::seed), o->sim.seed, "Random seed")->capture_default_str();
   {
     OutputFlag f;
     f.kind = OutputKind::kFile;
@@ -258,7 +255,7 @@ void registerSimulateMeasurements(Registry& registry) {
   }
   cmd->add_flag("--json", o->json, "Print one JSON object on stdout");
   cmd->callback([&registry, o] {
-    registry.select([o](Streams& s) { return withFlags(kMeasurementFlags, [&] {
+    registry.select([o](Streams& s) { return withFlags(flagsOf<tune::MeasurementSimParams>(), [&] {
       tune::validate(o->sim);
       io::OutputFile out({"--out", o->out}, "quadtrack simulate measurements", {{"--leg", o->leg}});
       const io::LegConfig leg = io::loadLegConfig(o->leg);
@@ -277,10 +274,6 @@ void registerSimulateMeasurements(Registry& registry) {
 
 // --- scenarios generate ------------------------------------------------------
 
-const FlagMap kScenarioFlags = {{"count", "--count"},
-                                {"min_obstacles", "--obstacles"},
-                                {"max_obstacles", "--obstacles"},
-                                {"clearance_m", "--clearance"}};
 
 void registerScenariosGenerate(Registry& registry) {
   struct Opts {
@@ -292,11 +285,12 @@ void registerScenariosGenerate(Registry& registry) {
   CLI::App* group = commandGroup(registry.app, "scenarios", "Sets of worlds");
   CLI::App* cmd = group->add_subcommand(
       "generate", "Random solvable 10 m x 10 m worlds, some obstacles across the start-goal line");
-  cmd->add_option("--count", o->gen.count, "Number of worlds")->required();
-  cmd->add_option("--seed", o->gen.seed, "Random seed")->capture_default_str();
-  cmd->add_option("--obstacles", o->obstacles, "MIN:MAX obstacles per world")
+  using G = tune::ScenarioGenParams;
+  cmd->add_option(flagName(&G::count), o->gen.count, "Number of worlds")->required();
+  cmd->add_option(flagName(&G::seed), o->gen.seed, "Random seed")->capture_default_str();
+  cmd->add_option(flagName(&G::min_obstacles), o->obstacles, "MIN:MAX obstacles per world")
       ->capture_default_str();
-  cmd->add_option("--clearance", o->gen.clearance_m,
+  cmd->add_option(flagName(&G::clearance_m), o->gen.clearance_m,
                   "Every world has a path keeping this from obstacles [m]")
       ->capture_default_str();
   {
@@ -306,10 +300,11 @@ void registerScenariosGenerate(Registry& registry) {
   }
   cmd->add_flag("--json", o->json, "Print one JSON object on stdout");
   cmd->callback([&registry, o] {
-    registry.select([o](Streams& s) { return withFlags(kScenarioFlags, [&] {
-      const auto [lo, hi] = parseRange("--obstacles", o->obstacles);
+    registry.select([o](Streams& s) { return withFlags(flagsOf<tune::ScenarioGenParams>(), [&] {
+      const std::string flag = flagName(&tune::ScenarioGenParams::min_obstacles);
+      const auto [lo, hi] = parseRange(flag, o->obstacles);
       if (lo != std::floor(lo) || hi != std::floor(hi))
-        throw ParamError("--obstacles", "MIN:MAX as two integers", "'" + o->obstacles + "'");
+        throw ParamError(flag, "MIN:MAX as two integers", "'" + o->obstacles + "'");
       o->gen.min_obstacles = static_cast<int>(lo);
       o->gen.max_obstacles = static_cast<int>(hi);
       tune::validate(o->gen);
@@ -328,20 +323,8 @@ void registerScenariosGenerate(Registry& registry) {
 
 // --- tune planner ------------------------------------------------------------
 
-const FlagMap kPlannerFlags = {{"worlds", "--scenarios"},
-                               {"paths", "--scenarios"},
-                               {"min_clearance_m", "--min-clearance"},
-                               {"max_evaluations", "--max-evals"},
-                               {"algorithm", "--algorithm"},
-                               {"jobs", "--jobs"},
-                               {"holdout_fraction", "--holdout"},
-                               {"perturbation_m", "--perturbation"},
-                               {"perturbed_copies", "--perturbed-copies"},
-                               {"eta", "--eta"},
-                               {"zeta", "--zeta"},
-                               {"q_star_m", "--q-star"},
-                               {"inflation_m", "--inflation"},
-                               {"walk_clearance_m", "--walk-clearance"}};
+// The tuner's arguments beside its settings: the worlds of --scenarios.
+const FlagMap kWorldFlags = {{"worlds", "--scenarios"}, {"paths", "--scenarios"}};
 
 struct PlannerOpts {
   std::vector<std::string> scenarios;
@@ -365,11 +348,12 @@ tune::PlannerTuningParams plannerParams(const PlannerOpts& o) {
     const auto [lo, hi] = parseRange(flag, text);
     *r = {lo, hi};
   };
-  readBounds("--eta", o.eta, &p.eta);
-  readBounds("--zeta", o.zeta, &p.zeta);
-  readBounds("--q-star", o.q_star, &p.q_star_m);
-  readBounds("--inflation", o.inflation, &p.inflation_m);
-  readBounds("--walk-clearance", o.walk_clearance, &p.walk_clearance_m);
+  using P = tune::PlannerTuningParams;
+  readBounds(flagName(&P::eta), o.eta, &p.eta);
+  readBounds(flagName(&P::zeta), o.zeta, &p.zeta);
+  readBounds(flagName(&P::q_star_m), o.q_star, &p.q_star_m);
+  readBounds(flagName(&P::inflation_m), o.inflation, &p.inflation_m);
+  readBounds(flagName(&P::walk_clearance_m), o.walk_clearance, &p.walk_clearance_m);
   p.algorithm = tune::parseOptimizerSpec(o.job.algorithm, tune::ProblemKind::kBounds);
   tune::validate(p);
   if (!o.out.empty()) io::requireWritableFile(o.out);
@@ -413,14 +397,15 @@ void addPlannerBoundOptions(CLI::App* cmd, PlannerOpts* o) {
   const auto range = [](const tune::GainRange& r) {
     return " (default " + formatSignificant(r.min) + ":" + formatSignificant(r.max) + ")";
   };
-  cmd->add_option("--eta", o->eta, "Bounds MIN:MAX of eta" + range(o->params.eta));
-  cmd->add_option("--zeta", o->zeta, "Bounds MIN:MAX of zeta" + range(o->params.zeta));
-  cmd->add_option("--q-star", o->q_star, "Bounds MIN:MAX of Q* [m]" + range(o->params.q_star_m));
-  cmd->add_option("--inflation", o->inflation,
+  using P = tune::PlannerTuningParams;
+  cmd->add_option(flagName(&P::eta), o->eta, "Bounds MIN:MAX of eta" + range(o->params.eta));
+  cmd->add_option(flagName(&P::zeta), o->zeta, "Bounds MIN:MAX of zeta" + range(o->params.zeta));
+  cmd->add_option(flagName(&P::q_star_m), o->q_star, "Bounds MIN:MAX of Q* [m]" + range(o->params.q_star_m));
+  cmd->add_option(flagName(&P::inflation_m), o->inflation,
                   "Bounds MIN:MAX of planner.navigation.inflation [m], tuned in place of the "
                   "gains for worlds of method navigation" +
                       range(o->params.inflation_m));
-  cmd->add_option("--walk-clearance", o->walk_clearance,
+  cmd->add_option(flagName(&P::walk_clearance_m), o->walk_clearance,
                   "Bounds MIN:MAX of planner.escape.walk_clearance [m], tuned with the gains "
                   "for worlds of method escape" +
                       range(o->params.walk_clearance_m));
@@ -434,20 +419,22 @@ void registerTunePlanner(Registry& registry) {
   cmd->add_option("--scenarios", o->scenarios, "Scenario folders (every *.yaml) and files")
       ->required()
       ->expected(1, -1);
-  cmd->add_option("--min-clearance", o->params.min_clearance_m,
+  using P = tune::PlannerTuningParams;
+  cmd->add_option(flagName(&P::min_clearance_m), o->params.min_clearance_m,
                   "A successful plan keeps at least this from every obstacle [m]")
       ->required();
   addJobOptions(cmd, &o->params.max_evaluations, &o->job, &o->params.seed, &o->params.jobs,
                 algorithmHelp("NLopt GLOBAL+LOCAL, GLOBAL or LOCAL", tune::ProblemKind::kBounds),
                 "Seed of the held-out split and of NLopt",
                 "Threads planning worlds in parallel");
-  cmd->add_option("--holdout", o->params.holdout_fraction, "Share of the worlds held out [0, 1)")
+  cmd->add_option(flagName(&P::holdout_fraction), o->params.holdout_fraction,
+                  "Share of the worlds held out [0, 1)")
       ->capture_default_str();
-  cmd->add_option("--perturbation", o->params.perturbation_m,
+  cmd->add_option(flagName(&P::perturbation_m), o->params.perturbation_m,
                   "The objective also plans copies of each tuning world with start, goal and "
                   "obstacles moved by up to this [m], [0, 1]; 0: none")
       ->capture_default_str();
-  cmd->add_option("--perturbed-copies", o->params.perturbed_copies,
+  cmd->add_option(flagName(&P::perturbed_copies), o->params.perturbed_copies,
                   "Perturbed copies of each tuning world, [0, 100]")
       ->capture_default_str();
   addPlannerBoundOptions(cmd, o.get());
@@ -471,22 +458,12 @@ void registerTunePlanner(Registry& registry) {
   cmd->add_flag("--json", o->json, "Print one JSON object on stdout");
   cmd->callback([&registry, o] {
     registry.select([o](Streams& s) {
-      return withFlags(kPlannerFlags, [&] { return runTunePlanner(*o, s); });
+      return withFlags(flagsOf<tune::PlannerTuningParams>("", kWorldFlags), [&] { return runTunePlanner(*o, s); });
     });
   });
 }
 
 // --- tune controller ---------------------------------------------------------
-
-const FlagMap kControllerFlags = {{"max_joint_speed_rad_s", "--max-joint-speed"},
-                                  {"directions", "--directions"},
-                                  {"step_r_m", "--r"},
-                                  {"form", "--form"},
-                                  {"k_min", "--gain-bounds"},
-                                  {"k_max", "--gain-bounds"},
-                                  {"max_evaluations", "--max-evals"},
-                                  {"algorithm", "--algorithm"},
-                                  {"jobs", "--jobs"}};
 
 struct ControllerOpts {
   tune::ControllerTuningParams params;
@@ -501,7 +478,7 @@ int runTuneController(const ControllerOpts& o, Streams& s) {
   tune::ControllerTuningParams& p = summary.params;
   p = o.params;
   p.form = tune::gainFormFromName(o.form);
-  std::tie(p.k_min, p.k_max) = parseRange("--gain-bounds", o.bounds);
+  std::tie(p.k_min, p.k_max) = parseRange(flagName(&tune::ControllerTuningParams::k_min), o.bounds);
   p.algorithm = tune::parseOptimizerSpec(o.job.algorithm, tune::ProblemKind::kConstrained);
   tune::validate(p);
   if (!o.out.empty()) io::requireWritableFile(o.out);
@@ -540,15 +517,16 @@ void registerTuneController(Registry& registry) {
       "controller",
       "Tune K for the worst settle time over N step directions under a joint-speed limit");
   cmd->add_option("--leg", o->leg, "Leg YAML (its K is the starting point)")->required();
-  cmd->add_option("--max-joint-speed", o->params.max_joint_speed_rad_s,
+  using P = tune::ControllerTuningParams;
+  cmd->add_option(flagName(&P::max_joint_speed_rad_s), o->params.max_joint_speed_rad_s,
                   "No |qdot_i| above this in any direction [rad/s]")
       ->required();
-  cmd->add_option("--directions", o->params.directions, "Step directions beta = 2 pi k / N")
+  cmd->add_option(flagName(&P::directions), o->params.directions, "Step directions beta = 2 pi k / N")
       ->capture_default_str();
-  cmd->add_option("--r", o->params.step_r_m, "Step length [m]")->capture_default_str();
-  cmd->add_option("--form", o->form, "diagonal, or full (SPD through a Cholesky factor)")
+  cmd->add_option(flagName(&P::step_r_m), o->params.step_r_m, "Step length [m]")->capture_default_str();
+  cmd->add_option(flagName(&P::form), o->form, "diagonal, or full (SPD through a Cholesky factor)")
       ->capture_default_str();
-  cmd->add_option("--gain-bounds", o->bounds,
+  cmd->add_option(flagName(&P::k_min), o->bounds,
                   "MIN:MAX of the diagonal gains, or of the squared Cholesky diagonal [1/s]")
       ->capture_default_str();
   addJobOptions(cmd, &o->params.max_evaluations, &o->job, &o->params.seed, &o->params.jobs,
@@ -573,7 +551,7 @@ void registerTuneController(Registry& registry) {
   cmd->add_flag("--json", o->json, "Print one JSON object on stdout");
   cmd->callback([&registry, o] {
     registry.select([o](Streams& s) {
-      return withFlags(kControllerFlags, [&] { return runTuneController(*o, s); });
+      return withFlags(flagsOf<tune::ControllerTuningParams>(), [&] { return runTuneController(*o, s); });
     });
   });
 }

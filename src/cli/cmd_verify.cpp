@@ -49,16 +49,17 @@ Eigen::Vector3d parsePoint(const std::string& text) {
 // The command whose results folder reach writes (io::ResultFolder).
 constexpr const char* kReachCommand = "quadtrack reach";
 
-// Library errors name struct fields; the command's flags for them.
-const FlagMap kLyapunovFlags = {{"radius_m", "--radius"},       {"sigma_min_m", "--sigma-min"},
-                                {"samples", "--samples"},       {"starts", "--starts"},
-                                {"jobs", "--jobs"},             {"exclude_clamped", "--exclude-clamped"},
-                                {"margin", "--margin"},         {"max_boxes", "--max-boxes"},
-                                {"time_limit_s", "--time-limit"}};
-const FlagMap kReachFlags = {{"directions", "--directions"},
-                             {"sigma_min_m", "--sigma-min"},
-                             {"segment_samples", "--segment-samples"},
-                             {"p_H[0]", "--point"}, {"p_H[1]", "--point"}, {"p_H[2]", "--point"}};
+// Library errors name the fields of the settings (their descriptions give the
+// flags); nearestReachable's point is --point's.
+FlagMap lyapunovFlags() {
+  return flagsOf<verify::LyapunovRegion>(
+      "", flagsOf<verify::LyapunovSearch>(
+              "", flagsOf<verify::CertifyRegion>("", flagsOf<verify::CertifySearch>())));
+}
+FlagMap reachFlags() {
+  return flagsOf<verify::ReachParams>(
+      "", {{"p_H[0]", "--point"}, {"p_H[1]", "--point"}, {"p_H[2]", "--point"}});
+}
 
 // --- reach -------------------------------------------------------------------
 
@@ -116,12 +117,13 @@ void registerReach(Registry& registry) {
   CLI::Option* leg = cmd->add_option("--leg", o->leg, "Leg YAML");
   CLI::Option* robot = cmd->add_option("--robot", o->robot, "Robot YAML (hips and a leg)");
   leg->excludes(robot);
-  cmd->add_option("--directions", o->params.directions, "Number of directions N")
+  using R = verify::ReachParams;
+  cmd->add_option(flagName(&R::directions), o->params.directions, "Number of directions N")
       ->capture_default_str();
-  cmd->add_option("--sigma-min", o->params.sigma_min_m,
+  cmd->add_option(flagName(&R::sigma_min_m), o->params.sigma_min_m,
                   "Required smallest singular value of J along the step [m/rad]")
       ->capture_default_str();
-  cmd->add_option("--segment-samples", o->params.segment_samples,
+  cmd->add_option(flagName(&R::segment_samples), o->params.segment_samples,
                   "Points of the segment that Ipopt constrains at first")
       ->capture_default_str();
   cmd->add_flag("--no-warm-start", o->cold, "Start every direction cold");
@@ -139,7 +141,7 @@ void registerReach(Registry& registry) {
   cmd->callback([&registry, o] {
     registry.select([o](Streams& s) {
       o->params.warm_start = !o->cold;
-      return withFlags(kReachFlags, [&] { return runReach(*o, s); });
+      return withFlags(reachFlags(), [&] { return runReach(*o, s); });
     });
   });
 }
@@ -168,7 +170,7 @@ int runCertify(const LyapunovOpts& o, const io::LegConfig& config, Streams& s) {
                 std::vector<io::PathArg>{{"--leg", o.leg}});
   else if (!o.certificate.empty())
     io::requireOutputFile(o.certificate);
-  const verify::CertifySummary r = withFlags(kLyapunovFlags, [&] {
+  const verify::CertifySummary r = withFlags(lyapunovFlags(), [&] {
     return verify::certify(config, o.region, o.margin, search, o.search, o.find_max_dt);
   });
   const bool wrote = !o.certificate.empty() && r.report.verdict == verify::Verdict::kCertified;
@@ -199,7 +201,7 @@ int runLyapunov(const LyapunovOpts& o, const CLI::App& cmd, Streams& s) {
       if (cmd.count(flag) > 0) throw ParamError(flag, "--certify with it", "no --certify");
   }
   if (o.certify) return runCertify(o, config, s);
-  const verify::LyapunovSummary r = withFlags(kLyapunovFlags, [&] {
+  const verify::LyapunovSummary r = withFlags(lyapunovFlags(), [&] {
     return verify::falsifyLyapunov(config, o.region, o.search, o.find_max_dt);
   });
   s.out << (o.json ? r.toJson().dump() + "\n" : r.fullReport());
@@ -209,12 +211,14 @@ int runLyapunov(const LyapunovOpts& o, const CLI::App& cmd, Streams& s) {
 void addCertifyOptions(CLI::App* cmd, LyapunovOpts* o) {
   cmd->add_flag("--certify", o->certify,
                 "Prove the decrease (interval branch and bound) instead of searching");
-  cmd->add_option("--margin", o->margin,
+  cmd->add_option(flagName(&verify::CertifyRegion::margin), o->margin,
                   "--certify: prove V(e_k+1) <= (1 - G) V(e_k), G in [0, 1)")
       ->capture_default_str();
-  cmd->add_option("--max-boxes", o->certify_search.max_boxes, "--certify: boxes enclosed at most")
+  using C = verify::CertifySearch;
+  cmd->add_option(flagName(&C::max_boxes), o->certify_search.max_boxes,
+                  "--certify: boxes enclosed at most")
       ->capture_default_str();
-  cmd->add_option("--time-limit", o->certify_search.time_limit_s,
+  cmd->add_option(flagName(&C::time_limit_s), o->certify_search.time_limit_s,
                   "--certify: wall-clock budget [s] (per run with --find-max-dt)")
       ->capture_default_str();
   cmd->add_option("--certificate", o->certificate,
@@ -228,16 +232,19 @@ void registerVerifyLyapunov(Registry& registry, CLI::App* group) {
                   "a search for a counterexample, or with --certify a proof");
   cmd->add_option("--leg", o->leg, "Leg YAML (leg and controller)")->required();
   cmd->add_option("--dt", o->dt, "Integration step [s] (default: the leg file's)");
-  cmd->add_option("--samples", o->search.samples, "Random states")->capture_default_str();
-  cmd->add_option("--starts", o->search.starts, "Optimisation starts")->capture_default_str();
-  cmd->add_option("--sigma-min", o->region.sigma_min_m,
+  using S = verify::LyapunovSearch;
+  using R = verify::LyapunovRegion;
+  cmd->add_option(flagName(&S::samples), o->search.samples, "Random states")->capture_default_str();
+  cmd->add_option(flagName(&S::starts), o->search.starts, "Optimisation starts")->capture_default_str();
+  cmd->add_option(flagName(&R::sigma_min_m), o->region.sigma_min_m,
                   "Only joint configurations with sigma_min(J) >= S [m/rad]")
       ->capture_default_str();
-  cmd->add_option("--radius", o->region.radius_m, "Targets within this distance of the foot [m]")
+  cmd->add_option(flagName(&R::radius_m), o->region.radius_m,
+                  "Targets within this distance of the foot [m]")
       ->capture_default_str();
-  cmd->add_flag("--exclude-clamped", o->region.exclude_clamped,
+  cmd->add_flag(flagName(&R::exclude_clamped), o->region.exclude_clamped,
                 "Leave states whose step clamps a joint out of the verdict");
-  cmd->add_option("--seed", o->search.seed, "Random seed")->capture_default_str();
+  cmd->add_option(flagName(&S::seed), o->search.seed, "Random seed")->capture_default_str();
   cmd->add_option("--jobs,--threads", o->search.jobs,
                   "Threads (0: one per hardware thread; --threads is the old name)")
       ->capture_default_str();

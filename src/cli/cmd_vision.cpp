@@ -187,7 +187,9 @@ CameraCalibration calibrateOnBoard(const CalibrateOpts& o, const HomographyFitPa
   std::vector<BoardView> views;
   for (const std::string& f : files) views.push_back(readBoardView(f, board));
   // Failures of the fit are the floor view's (the first image).
-  return io::withFile(files.front(), [&] { return calibrateFromViews(views, board, params); });
+  return io::withFile(files.front(), [&] {
+    return withFlags({{kViewsKey, "--images"}}, [&] { return calibrateFromViews(views, board, params); });
+  });
 }
 
 int runCalibrateCamera(const CalibrateOpts& o, Streams& s) {
@@ -431,6 +433,9 @@ void registerRender(Registry& registry) {
     registry.select([o](Streams& s) {
       FlagMap flags = flagsOf<RenderParams>();
       flags.merge(flagsOf<MarkerParams>());
+#ifdef QUADTRACK_WITH_LOOP
+      flags.merge(flagsOf<loop::LitArenaParams>());
+#endif
       return withFlags(flags, [&] { return runRender(*o, s); });
     });
   });

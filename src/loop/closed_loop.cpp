@@ -31,13 +31,7 @@ struct Track {
 
 }  // namespace
 
-void validate(const ClosedLoopParams& p) {
-  requireFrameRate("--frame-rate", p.frame_rate_hz);
-  if (p.replan_every <= 0)
-    throw ParamError("--replan-every", "a number of crab steps > 0", std::to_string(p.replan_every));
-  requireNonNegative("--noise", p.camera.noise_sigma);
-  requirePositive("replan_threshold", p.replan_threshold_m);
-}
+void validate(const ClosedLoopParams& p) { fields::validate(p, ""); }
 
 void requireCameraSees(const vision::CameraModel& camera, const Scenario& scenario) {
   const double margin_px = 4.0;
@@ -46,10 +40,11 @@ void requireCameraSees(const vision::CameraModel& camera, const Scenario& scenar
     return px && px->x() >= margin_px && px->y() >= margin_px &&
            px->x() <= camera.width_px - 1 - margin_px && px->y() <= camera.height_px - 1 - margin_px;
   };
+  // Keyed by the camera file's one section.
   if (!sees(scenario.start_W))
-    throw ParamError("--camera", "a camera that sees the start", "start outside the image");
+    throw ParamError(vision::kCameraSection, "a camera that sees the start", "start outside the image");
   if (!sees(scenario.goal_W))
-    throw ParamError("--camera", "a camera that sees the goal", "goal outside the image");
+    throw ParamError(vision::kCameraSection, "a camera that sees the goal", "goal outside the image");
 }
 
 ClosedLoopResult runClosedLoop(const RobotDescription& description, const physics::PhysicsParams& physics_params,

@@ -40,7 +40,7 @@ Eigen::Vector3d rgbOf(const vision::Bgr& c) { return Eigen::Vector3d(c[2], c[1],
 }  // namespace
 
 Eigen::Vector3d blackBodyRgb(double kelvin) {
-  requireIn("--colour-temperature", kelvin, 1500.0, 15000.0);
+  requireIn(fields::keyOf(&LitArenaParams::colour_temperature_K), kelvin, 1500.0, 15000.0);
   // Tanner Helland's fit to Mitchell Charity's black-body table (CIE 1964 10°, sRGB).
   const double t = kelvin / 100.0;
   double r, g, b;
@@ -58,28 +58,13 @@ Eigen::Vector3d blackBodyRgb(double kelvin) {
   return rgb / rgb.maxCoeff();
 }
 
-void validate(const LitArenaParams& p) {
-  requireIn("--light-height", p.light_height_m, 0.05, 100.0);
-  if (!p.light_offset_W_m.allFinite())
-    throw ParamError("--light-offset", "finite floor metres", "a non-finite offset");
-  blackBodyRgb(p.colour_temperature_K);
-  requireIn("--white-balance", p.white_balance, 0.0, 1.0);
-  if (!(std::isfinite(p.light_intensity) && p.light_intensity > 0.0 && p.light_intensity <= 4.0))
-    throw ParamError("--light-intensity", "a value in (0, 4]", formatNumber(p.light_intensity));
-  requireIn("--ambient", p.ambient, 0.0, 1.0);
-  requireIn("--lamp-radius", p.lamp_radius_m, 0.0, 2.0);
-  requireIn("--specular", p.specular, 0.0, 1.0);
-  requireIn("--shininess", p.shininess, 0.0, 1.0);
-  requireIn("--noise", p.noise_sigma, 0.0, 64.0);
-  requireIn("--blur", p.blur_px, 0.0, vision::kMaxBlur_px);
-  requireIn("--supersample", p.supersample, 0.5, 3.0);
-}
+void validate(const LitArenaParams& p) { fields::validate(p, ""); }
 
 LitScene litScenarioScene(const Scenario& scenario, const vision::Palette& palette,
                           double marker_radius_m, double robot_heading_rad, physics::ArenaShape shape) {
   vision::validate(palette);
-  requirePositive("--marker-radius", marker_radius_m);
-  requireFinite("--robot-heading", robot_heading_rad);
+  requirePositive(fields::keyOf(&vision::MarkerParams::radius_m), marker_radius_m);
+  requireFinite(fields::keyOf(&vision::MarkerParams::robot_heading_rad), robot_heading_rad);
   if (palette.robot_marker.kind != vision::MarkerKind::kDiscs)
     throw ParamError("palette", "robot_marker: discs (the mujoco engine draws no ArUco marker)",
                      vision::markerKindName(palette.robot_marker.kind));

@@ -149,7 +149,7 @@ CameraCalibration calibrateFromPoints(const std::vector<PointCorrespondence>& po
 CameraCalibration calibrateFromViews(const std::vector<BoardView>& views, const BoardSpec& board,
                                      HomographyFitParams params) {
   validate(board);
-  if (views.empty()) throw ParamError("--images", "at least one view", "none");
+  if (views.empty()) throw ParamError(kViewsKey, "at least one view", "none");
   const BoardView& floor_view = views.front();
   const std::vector<PointCorrespondence> points = boardCorrespondences(floor_view.corners, board);
   if (views.size() == 1) {
@@ -159,7 +159,7 @@ CameraCalibration calibrateFromViews(const std::vector<BoardView>& views, const 
   std::vector<std::vector<cv::Point2f>> image_points;
   for (std::size_t v = 0; v < views.size(); ++v) {
     if (views[v].width_px != floor_view.width_px || views[v].height_px != floor_view.height_px) {
-      throw ParamError("--images",
+      throw ParamError(kViewsKey,
                        "views of one size, " + std::to_string(floor_view.width_px) + "x" +
                            std::to_string(floor_view.height_px),
                        "view " + std::to_string(v + 1) + " of " +

@@ -87,7 +87,7 @@ TEST_CASE(
   p.max_joint_speed_rad_s = 0.01;
   CHECK_THROWS_WITH_AS(
       tuneController(paperLeg(), p, nullptr),
-      doctest::Contains("key 'max_joint_speed_rad_s': expected a limit that K = k_min I meets"),
+      doctest::Contains("key 'max_joint_speed': expected a limit that K = k_min I meets"),
       ParamError);
   p = params(GainForm::kDiagonal);
   p.directions = 0;

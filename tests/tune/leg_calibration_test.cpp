@@ -201,7 +201,7 @@ TEST_CASE("too few or non-finite measurements are errors naming the measurements
   CalibrationOptions options;
   options.loss_scale_m = -1.0;
   CHECK_THROWS_WITH_AS(calibrateLeg(data.measurements, paper::leg(), options),
-                       doctest::Contains("key 'loss_scale_m'"), ParamError);
+                       doctest::Contains("key 'loss_scale'"), ParamError);
   CHECK_THROWS_AS(lossFromName("l1"), ParamError);
 }
 

@@ -87,8 +87,8 @@ TEST_CASE("invalid simulation settings are ParamErrors naming the field") {
   CHECK_THROWS_WITH_AS(validate(sim), doctest::Contains("key 'count'"), ParamError);
   sim = {};
   sim.noise_m = -1e-3;
-  CHECK_THROWS_WITH_AS(validate(sim), doctest::Contains("key 'noise_m'"), ParamError);
+  CHECK_THROWS_WITH_AS(validate(sim), doctest::Contains("key 'noise'"), ParamError);
   sim = {};
   sim.outlier_fraction = 1.0;
-  CHECK_THROWS_WITH_AS(validate(sim), doctest::Contains("key 'outlier_fraction'"), ParamError);
+  CHECK_THROWS_WITH_AS(validate(sim), doctest::Contains("key 'outliers'"), ParamError);
 }

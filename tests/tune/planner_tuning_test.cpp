@@ -127,7 +127,7 @@ TEST_CASE("perturbed copies are seeded, move every point by at most the size, ke
         {squeezed.start_W + Eigen::Vector2d(std::cos(k * M_PI / 8), std::sin(k * M_PI / 8)),
          0.5});
   CHECK_THROWS_WITH_AS(perturbedWorld(squeezed, 0.5, 0.5, 1, 0, 0),
-                       doctest::Contains("key 'perturbation_m'"), ParamError);
+                       doctest::Contains("key 'perturbation'"), ParamError);
   PlannerTuningParams p;
   p.min_clearance_m = 0.5;
   p.perturbation_m = 0.5;
@@ -315,32 +315,32 @@ TEST_CASE("invalid tuning settings are ParamErrors naming the field") {
   CHECK_THROWS_WITH_AS(validate(p), doctest::Contains("key 'eta'"), ParamError);
   p = {};
   p.inflation_m = {-0.1, 0.5};
-  CHECK_THROWS_WITH_AS(validate(p), doctest::Contains("key 'inflation_m'"), ParamError);
+  CHECK_THROWS_WITH_AS(validate(p), doctest::Contains("key 'inflation'"), ParamError);
   p.inflation_m = {0.0, 3.0};
-  CHECK_THROWS_WITH_AS(validate(p), doctest::Contains("key 'inflation_m'"), ParamError);
+  CHECK_THROWS_WITH_AS(validate(p), doctest::Contains("key 'inflation'"), ParamError);
   p = {};
   p.walk_clearance_m = {0.3, 0.3};
-  CHECK_THROWS_WITH_AS(validate(p), doctest::Contains("key 'walk_clearance_m'"), ParamError);
+  CHECK_THROWS_WITH_AS(validate(p), doctest::Contains("key 'walk_clearance'"), ParamError);
   p = {};
   p.q_star_m = {2.0, 1.0};
-  CHECK_THROWS_WITH_AS(validate(p), doctest::Contains("key 'q_star_m'"), ParamError);
+  CHECK_THROWS_WITH_AS(validate(p), doctest::Contains("key 'q_star'"), ParamError);
   p = {};
   p.min_clearance_m = -0.1;
-  CHECK_THROWS_WITH_AS(validate(p), doctest::Contains("key 'min_clearance_m'"), ParamError);
+  CHECK_THROWS_WITH_AS(validate(p), doctest::Contains("key 'min_clearance'"), ParamError);
   p = {};
   p.jobs = 0;
   CHECK_THROWS_WITH_AS(validate(p), doctest::Contains("key 'jobs'"), ParamError);
   for (double bad : {-0.1, 1.5, std::nan("")}) {
     p = {};
     p.perturbation_m = bad;
-    CHECK_THROWS_WITH_AS(validate(p), doctest::Contains("key 'perturbation_m'"), ParamError);
+    CHECK_THROWS_WITH_AS(validate(p), doctest::Contains("key 'perturbation'"), ParamError);
   }
   p = {};
   p.perturbed_copies = 101;
   CHECK_THROWS_WITH_AS(validate(p), doctest::Contains("key 'perturbed_copies'"), ParamError);
   p = {};
   p.holdout_fraction = 1.0;
-  CHECK_THROWS_WITH_AS(validate(p), doctest::Contains("key 'holdout_fraction'"), ParamError);
+  CHECK_THROWS_WITH_AS(validate(p), doctest::Contains("key 'holdout'"), ParamError);
   CHECK_THROWS_WITH_AS(tunePlanner({}, PlannerTuningParams{}, nullptr),
                        doctest::Contains("key 'worlds'"), ParamError);
   CHECK_THROWS_WITH_AS(loadTuningWorlds({}), doctest::Contains("key 'paths'"), ParamError);

@@ -81,7 +81,7 @@ TEST_CASE("impossible generation settings are ParamErrors naming the field") {
   CHECK_THROWS_WITH_AS(validate(p), doctest::Contains("key 'count'"), ParamError);
   p = {};
   p.clearance_m = 0.0;
-  CHECK_THROWS_WITH_AS(validate(p), doctest::Contains("key 'clearance_m'"), ParamError);
+  CHECK_THROWS_WITH_AS(validate(p), doctest::Contains("key 'clearance'"), ParamError);
   p = {};
   p.min_obstacles = p.max_obstacles = 60;
   p.min_radius_m = p.max_radius_m = 1.5;
@@ -91,7 +91,7 @@ TEST_CASE("impossible generation settings are ParamErrors naming the field") {
   // once instead of drawing forever.
   p = {};
   p.clearance_m = 1.7;
-  CHECK_THROWS_WITH_AS(validate(p), doctest::Contains("key 'clearance_m'"), ParamError);
+  CHECK_THROWS_WITH_AS(validate(p), doctest::Contains("key 'clearance'"), ParamError);
 }
 
 TEST_CASE("a scenario set replaces an earlier, larger one whole and reads back as written") {

@@ -257,7 +257,7 @@ TEST_CASE("bad certify inputs name the field") {
   const ControllerParams ctl = paper::controller();
   CertifyRegion region = patchRegion(0.0);
   region.radius_m = 0.0;
-  CHECK_THROWS_WITH(certifyLyapunov(leg, ctl, region, fastSearch()), doctest::Contains("radius_m"));
+  CHECK_THROWS_WITH(certifyLyapunov(leg, ctl, region, fastSearch()), doctest::Contains("key 'radius'"));
   region = patchRegion(1.0);
   CHECK_THROWS_WITH(certifyLyapunov(leg, ctl, region, fastSearch()), doctest::Contains("margin"));
   region = patchRegion(-0.1);

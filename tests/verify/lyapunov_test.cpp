@@ -215,11 +215,11 @@ TEST_CASE("bad verifier inputs name their key") {
   CHECK_THROWS_WITH(verifyLyapunov(leg, params, {}, search), doctest::Contains("samples"));
   LyapunovRegion region;
   region.radius_m = -0.01;
-  CHECK_THROWS_WITH(verifyLyapunov(leg, params, region, smallSearch()), doctest::Contains("radius_m"));
+  CHECK_THROWS_WITH(verifyLyapunov(leg, params, region, smallSearch()), doctest::Contains("key 'radius'"));
   region = LyapunovRegion{};
   region.sigma_min_m = 1.0;  // no configuration reaches it
   CHECK_THROWS_WITH(verifyLyapunov(leg, params, region, smallSearch()),
-                    doctest::Contains("sigma_min_m"));
+                    doctest::Contains("key 'sigma_min'"));
   // A step so long that every state clamps a joint: with --exclude-clamped
   // nothing is left to check, which is not a "holds".
   ControllerParams huge_dt = params;

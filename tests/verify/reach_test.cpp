@@ -201,7 +201,7 @@ TEST_CASE("bad reach parameters and a sigma_min above home's are rejected with t
   CHECK_THROWS_WITH(reachEnvelope(leg, params), doctest::Contains("directions"));
   params = ReachParams{};
   params.sigma_min_m = -1.0;
-  CHECK_THROWS_WITH(reachEnvelope(leg, params), doctest::Contains("sigma_min_m"));
+  CHECK_THROWS_WITH(reachEnvelope(leg, params), doctest::Contains("key 'sigma_min'"));
   params.sigma_min_m = 0.05;  // home's sigma_min is 0.036 m/rad
   CHECK_THROWS_WITH(reachEnvelope(leg, params), doctest::Contains("sigma_min(J) at home"));
   LegParams bad = leg;

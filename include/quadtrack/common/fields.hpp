@@ -585,6 +585,10 @@ FieldInfo infoOf(const T& def) {
     } else if constexpr (std::is_same_v<typename T::value_type, std::string>) {
       f.names = {};  // a list of strings
     }
+  } else {
+    // A value a flag gives as text (a "MIN:MAX" range, an algorithm name):
+    // settings of a command, not of a file.
+    f.type = FI::kString;
   }
   return f;
 }

@@ -28,6 +28,7 @@
 #include <string>
 #include <vector>
 
+#include "quadtrack/common/fields.hpp"
 #include "quadtrack/plan/scenario.hpp"
 #include "quadtrack/vision/camera.hpp"
 #include "quadtrack/vision/palette.hpp"
@@ -44,6 +45,22 @@ struct CeilingCameraParams {
   double robot_marker_radius_m = 0.12;
   double goal_marker_radius_m = 0.1;
   double search_radius_m = 0.3;    // tracking window: this far around the prediction [m]
+
+  template <typename Archive>
+  static void Describe(Archive& a) {
+    using fields::field;
+    using P = CeilingCameraParams;
+    a(field("noise", &P::noise_sigma).unit("grey levels").nonNegative().optional().flag("--noise")
+          .doc("Gaussian pixel noise"));
+    a(field("seed", &P::seed).optional().flag("--seed").doc("seed of the noise"));
+    a(field("blur", &P::blur_px).unit("px").nonNegative().optional().doc("lens blur sigma"));
+    a(field("robot_marker_radius", &P::robot_marker_radius_m).unit("m").positive().optional()
+          .doc("the robot's disc on the body centre (its heading disc is 0.7 of it)"));
+    a(field("goal_marker_radius", &P::goal_marker_radius_m).unit("m").positive().optional()
+          .doc("the goal's disc"));
+    a(field("search_radius", &P::search_radius_m).unit("m").positive().optional()
+          .doc("tracking window: this far around the prediction"));
+  }
 };
 
 /// A moving obstacle: centre c(t) = c0 + v t.

@@ -25,6 +25,7 @@
 #include <string>
 #include <vector>
 
+#include "quadtrack/common/bounds.hpp"
 #include "quadtrack/loop/ceiling_camera.hpp"
 #include "quadtrack/loop/pose_filter.hpp"
 #include "quadtrack/physics/walk_replay.hpp"
@@ -58,10 +59,35 @@ struct ClosedLoopParams {
   /// streamed (to a video writer), not held in memory.
   std::function<void(const cv::Mat&)> animation_sink;
   physics::PhysicsWalkOptions physics;
+
+  /// The loop's settings (walk's flags); the filter, the physics options and
+  /// the animation sink are the caller's, not settings a flag gives.
+  template <typename Archive>
+  static void Describe(Archive& a) {
+    using fields::field;
+    using P = ClosedLoopParams;
+    a(field("closed", &P::closed).optional().flag("--closed-loop")
+          .doc("replan from the camera's estimate (false: watch only)"));
+    a(field("frame_rate", &P::frame_rate_hz).unit("Hz").in(kMinFrameRate_Hz, kMaxFrameRate_Hz)
+          .expect(kFrameRateText).optional().flag("--frame-rate")
+          .doc("camera frames per simulated second"));
+    a(field("replan_every", &P::replan_every).in(1, 1e9).expect("a number of crab steps > 0")
+          .optional().flag("--replan-every").doc("crab steps walked between replans"));
+    a(field("replan_threshold", &P::replan_threshold_m).unit("m").positive().optional()
+          .doc("a segment ending this far from its plan halves the next one's steps"));
+    a(field("stop_distance", &P::stop_distance_m).unit("m").positive().optional()
+          .doc("the walk stops when the estimated CoM is this close to the goal"));
+    a(field("max_segments", &P::max_segments).in(1, 1e6).optional().doc("segments at most"));
+    a(field("camera", &P::camera).optional().doc("the synthetic ceiling camera"));
+    a(field("heading_feedback", &P::heading_feedback).optional().flag("--no-heading-feedback")
+          .doc("update the filter with the marker's heading (false: position only)"));
+    a(field("animation_every", &P::animation_every).nonNegative().optional()
+          .doc("keep every n-th frame as an animation frame; 0: none"));
+  }
 };
 
-/// Throws ParamError ("--frame-rate", "--replan-every", "--noise") for a
-/// non-positive frame rate or replan interval or a negative noise.
+/// Throws ParamError keyed by the field (the Describe keys: "frame_rate",
+/// "replan_every", "camera.noise", ...) for values out of their domains.
 void validate(const ClosedLoopParams& params);
 
 /// Throws ParamError ("--camera") unless the camera sees the scenario's start

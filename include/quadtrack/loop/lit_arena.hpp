@@ -50,11 +50,44 @@ struct LitArenaParams {
   std::uint64_t seed = 0;    // of the noise (frame k uses seed + k)
   double blur_px = 0.5;      // Gaussian lens blur, sigma [px]
   double supersample = 1.25; // MuJoCo's image has this many pixels per camera pixel (per side)
+
+  /// render --engine mujoco's settings (its flags); the floor's look is not one.
+  template <typename Archive>
+  static void Describe(Archive& a) {
+    using fields::field;
+    using P = LitArenaParams;
+    const auto unitInterval = [](auto f) { return f.in(0.0, 1.0).optional(); };
+    a(field("light_height", &P::light_height_m).unit("m").in(0.05, 100.0).optional()
+          .flag("--light-height").doc("the lamp's height above the floor"));
+    a(field("light_offset", &P::light_offset_W_m).unit("m").optional()
+          .doc("the lamp's offset on the floor from the point the image centre sees"));
+    a(field("colour_temperature", &P::colour_temperature_K).unit("K").in(1500.0, 15000.0)
+          .optional().flag("--colour-temperature").doc("the lamp's colour temperature"));
+    a(unitInterval(field("white_balance", &P::white_balance)).flag("--white-balance")
+          .doc("share of the lamp's colour cast that the camera's white balance removes"));
+    a(field("light_intensity", &P::light_intensity).interval(0.0, 4.0, true, false).optional()
+          .flag("--light-intensity").doc("at the floor under the lamp's aim"));
+    a(unitInterval(field("ambient", &P::ambient)).flag("--ambient")
+          .doc("the light that fills shadows"));
+    a(field("lamp_radius", &P::lamp_radius_m).unit("m").in(0.0, 2.0).optional()
+          .flag("--lamp-radius").doc("the lamp's size: the shadows' penumbra"));
+    a(field("shadows", &P::shadows).optional().flag("--no-shadows").doc("the lamp casts shadows"));
+    a(unitInterval(field("specular", &P::specular)).flag("--specular")
+          .doc("objects' specular reflection (MuJoCo material)"));
+    a(unitInterval(field("shininess", &P::shininess)).flag("--shininess")
+          .doc("objects' shininess (MuJoCo material)"));
+    a(field("noise", &P::noise_sigma).unit("grey levels").in(0.0, 64.0).optional().flag("--noise")
+          .doc("Gaussian pixel noise per channel"));
+    a(field("seed", &P::seed).optional().flag("--seed").doc("seed of the noise (frame k: seed + k)"));
+    a(field("blur", &P::blur_px).unit("px").in(0.0, vision::kMaxBlur_px).optional().flag("--blur")
+          .doc("Gaussian lens blur sigma"));
+    a(field("supersample", &P::supersample).in(0.5, 3.0).optional().flag("--supersample")
+          .doc("MuJoCo's pixels per camera pixel (per side)"));
+  }
 };
 
-/// Throws ParamError ("--light-height", "--colour-temperature", "--white-balance",
-/// "--light-intensity", "--ambient", "--lamp-radius", "--noise", "--blur",
-/// "--supersample", "--specular", "--shininess") for values out of their ranges.
+/// Throws ParamError keyed by the field (the Describe keys: "light_height",
+/// "colour_temperature", "noise", ...) for values out of their ranges.
 void validate(const LitArenaParams& params);
 
 struct LitObject {

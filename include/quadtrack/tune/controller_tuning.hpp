@@ -8,6 +8,7 @@
 // met by the gain, not by saturation.
 
 #include <Eigen/Core>
+#include <array>
 #include <string>
 #include <vector>
 
@@ -17,7 +18,10 @@
 namespace quadtrack::tune {
 
 enum class GainForm { kDiagonal, kFull };
-const char* gainFormName(GainForm form);  // "diagonal", "full"
+inline constexpr std::array<fields::EnumName<GainForm>, 2> kGainFormNames{{
+    {GainForm::kDiagonal, "diagonal"}, {GainForm::kFull, "full"}}};
+constexpr const auto& enumNames(GainForm) { return kGainFormNames; }
+const char* gainFormName(GainForm form);  // its name in kGainFormNames
 /// Throws ParamError("form", ...) for an unknown name.
 GainForm gainFormFromName(const std::string& name);
 
@@ -32,10 +36,35 @@ struct ControllerTuningParams {
   OptimizerSpec algorithm{"", "LN_COBYLA"};
   std::uint64_t seed = 1;
   int jobs = 1;  // threads simulating directions in parallel
+
+  /// The settings of `tune controller` (its flags); k_min < k_max is validate()'s.
+  template <typename Archive>
+  static void Describe(Archive& a) {
+    using fields::field;
+    using P = ControllerTuningParams;
+    a(field("max_joint_speed", &P::max_joint_speed_rad_s).unit("rad/s").positive()
+          .flag("--max-joint-speed").doc("no |qdot_i| above this in any direction"));
+    a(field("directions", &P::directions).in(1, 3600).optional().flag("--directions")
+          .doc("step directions beta = 2 pi k / N"));
+    a(field("r", &P::step_r_m).unit("m").positive().optional().flag("--r").doc("step length"));
+    a(field("form", &P::form).optional().flag("--form")
+          .doc("diagonal, or full (SPD through a Cholesky factor)"));
+    a(field("k_min", &P::k_min).unit("1/s").optional().flag("--gain-bounds")
+          .doc("lower bound of the diagonal gains, or of the squared Cholesky diagonal"));
+    a(field("k_max", &P::k_max).unit("1/s").optional().flag("--gain-bounds")
+          .doc("upper bound of the diagonal gains, or of the squared Cholesky diagonal"));
+    a(field("max_evaluations", &P::max_evaluations).in(1, 1e6).expect("an integer in [1, 1e6]")
+          .optional().flag("--max-evals").doc("objective evaluations"));
+    a(field("algorithm", &P::algorithm).optional().flag("--algorithm")
+          .doc("NLopt GLOBAL+LOCAL, GLOBAL or LOCAL (constrained)"));
+    a(field("seed", &P::seed).optional().flag("--seed").doc("seed of NLopt's random algorithms"));
+    a(field("jobs", &P::jobs).in(1, 256).optional().flag("--jobs")
+          .doc("threads simulating directions in parallel"));
+  }
 };
 
-/// Throws ParamError keyed by the field ("max_joint_speed_rad_s", "directions",
-/// "step_r_m", "k_min", "k_max", "max_evaluations", "jobs").
+/// Throws ParamError keyed by the field (ControllerTuningParams::Describe's
+/// keys: "max_joint_speed", "directions", "r", "k_min", "k_max", ...).
 void validate(const ControllerTuningParams& params);
 
 struct DirectionOutcome {

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "quadtrack/leg/leg.hpp"
+#include "quadtrack/common/fields.hpp"
 #include "quadtrack/tune/foot_residual.hpp"
 
 namespace quadtrack::tune {
@@ -24,12 +25,18 @@ struct LegMeasurement {
 };
 
 enum class RobustLoss { kHuber, kCauchy, kNone };
-/// "huber", "cauchy", "none".
+inline constexpr std::array<fields::EnumName<RobustLoss>, 3> kRobustLossNames{{
+    {RobustLoss::kHuber, "huber"}, {RobustLoss::kCauchy, "cauchy"}, {RobustLoss::kNone, "none"}}};
+constexpr const auto& enumNames(RobustLoss) { return kRobustLossNames; }
+/// Its name in kRobustLossNames.
 const char* lossName(RobustLoss loss);
 /// Throws ParamError("loss", ...) for an unknown name.
 RobustLoss lossFromName(const std::string& name);
 
 enum class Differentiation { kAutomatic, kNumeric };
+inline constexpr std::array<fields::EnumName<Differentiation>, 2> kDifferentiationNames{{
+    {Differentiation::kAutomatic, "automatic"}, {Differentiation::kNumeric, "numeric"}}};
+constexpr const auto& enumNames(Differentiation) { return kDifferentiationNames; }
 
 struct CalibrationOptions {
   RobustLoss loss = RobustLoss::kHuber;  // of the first pass
@@ -50,9 +57,27 @@ struct CalibrationOptions {
   static constexpr double kChi3Median = 1.5382;
   /// No rig resolves below a micrometre; keeps noise-free data from flagging round-off.
   static constexpr double kMinOutlierThreshold_m = 1e-6;
+
+  /// The settings of `calibrate leg` (its flags).
+  template <typename Archive>
+  static void Describe(Archive& a) {
+    using fields::field;
+    using P = CalibrationOptions;
+    a(field("loss", &P::loss).optional().flag("--loss").doc("robust loss of the first pass"));
+    a(field("loss_scale", &P::loss_scale_m).unit("m").positive().optional().flag("--loss-scale")
+          .doc("residual length where the robust loss departs from least squares"));
+    a(field("outlier_threshold", &P::outlier_threshold_m).unit("m").nonNegative().optional()
+          .flag("--outlier-threshold")
+          .doc("residual length above which a measurement is an outlier; 0: automatic"));
+    a(field("differentiation", &P::differentiation).optional()
+          .doc("Ceres' derivatives of the residual: automatic or numeric"));
+    a(field("max_iterations", &P::max_iterations).in(1, 1e9).expect("at least 1").optional()
+          .doc("Ceres iterations per pass"));
+  }
 };
 
-/// Throws ParamError (keys "loss_scale_m", "outlier_threshold_m") for values out of range.
+/// Throws ParamError keyed by the field ("loss_scale", "outlier_threshold",
+/// "max_iterations") for values out of range.
 void validate(const CalibrationOptions& options);
 
 struct CalibrationResult {

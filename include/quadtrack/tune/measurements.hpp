@@ -22,9 +22,23 @@ struct MeasurementSimParams {
   /// position in a uniformly random direction by a length uniform in this range [m].
   static constexpr double kOutlierMin_m = 0.01;
   static constexpr double kOutlierMax_m = 0.05;
+
+  /// The settings of `simulate measurements` (its flags).
+  template <typename Archive>
+  static void Describe(Archive& a) {
+    using fields::field;
+    using P = MeasurementSimParams;
+    a(field("count", &P::count).in(1, 1e7).expect("an integer in [1, 1e7]").flag("--count")
+          .doc("number of measurements"));
+    a(field("noise", &P::noise_m).unit("m").nonNegative().optional().flag("--noise")
+          .doc("per-axis Gaussian noise of the positions"));
+    a(field("outliers", &P::outlier_fraction).interval(0.0, 1.0, false, true).noun("a fraction")
+          .optional().flag("--outliers").doc("share of rows given a gross error (1 to 5 cm)"));
+    a(field("seed", &P::seed).optional().flag("--seed").doc("random seed"));
+  }
 };
 
-/// Throws ParamError keyed by the field ("count", "noise_m", "outlier_fraction").
+/// Throws ParamError keyed by the field ("count", "noise", "outliers").
 void validate(const MeasurementSimParams& params);
 
 struct SimulatedMeasurements {

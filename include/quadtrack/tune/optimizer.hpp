@@ -25,6 +25,7 @@ struct OptimizerSpec {
   std::string local;   // empty: no local stage
   /// "GLOBAL+LOCAL", "GLOBAL" or "LOCAL".
   std::string name() const;
+  bool operator==(const OptimizerSpec& o) const { return global == o.global && local == o.local; }
 };
 
 /// The names accepted for `kind`: globals, then locals. For kConstrained,

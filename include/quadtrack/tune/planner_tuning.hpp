@@ -46,6 +46,7 @@ PlannerGains tableIGains();
 struct GainRange {
   double min = 0.0;
   double max = 0.0;
+  bool operator==(const GainRange& o) const { return min == o.min && max == o.max; }
 };
 
 struct PlannerTuningParams {
@@ -70,12 +71,41 @@ struct PlannerTuningParams {
   double holdout_fraction = 0.25;  // share of the worlds held out, [0, 1)
   std::uint64_t seed = 1;          // split and NLopt's random algorithms
   int jobs = 1;                    // threads planning worlds in parallel
+
+  /// The settings of `tune planner` (its flags); the gain ranges' MIN < MAX is
+  /// validate()'s.
+  template <typename Archive>
+  static void Describe(Archive& a) {
+    using fields::field;
+    using P = PlannerTuningParams;
+    a(field("min_clearance", &P::min_clearance_m).unit("m").nonNegative().flag("--min-clearance")
+          .doc("a successful plan keeps at least this from every obstacle"));
+    a(field("eta", &P::eta).optional().flag("--eta").doc("bounds of eta, searched in log scale"));
+    a(field("zeta", &P::zeta).optional().flag("--zeta").doc("bounds of zeta, searched in log scale"));
+    a(field("q_star", &P::q_star_m).unit("m").optional().flag("--q-star")
+          .doc("bounds of Q*, searched in log scale"));
+    a(field("inflation", &P::inflation_m).unit("m").optional().flag("--inflation")
+          .doc("bounds of planner.navigation.inflation for worlds of method navigation"));
+    a(field("walk_clearance", &P::walk_clearance_m).unit("m").optional().flag("--walk-clearance")
+          .doc("bounds of planner.escape.walk_clearance for worlds of method escape"));
+    a(field("max_evaluations", &P::max_evaluations).in(1, 1e6).expect("an integer in [1, 1e6]")
+          .optional().flag("--max-evals").doc("objective evaluations"));
+    a(field("perturbation", &P::perturbation_m).unit("m").in(0.0, 1.0).noun("a length").optional()
+          .flag("--perturbation").doc("start, goal and obstacles of a perturbed copy move by up to this"));
+    a(field("perturbed_copies", &P::perturbed_copies).in(0, 100).optional()
+          .flag("--perturbed-copies").doc("perturbed copies of each tuning world"));
+    a(field("algorithm", &P::algorithm).optional().flag("--algorithm")
+          .doc("NLopt GLOBAL+LOCAL, GLOBAL or LOCAL"));
+    a(field("holdout", &P::holdout_fraction).interval(0.0, 1.0, false, true).noun("a fraction")
+          .optional().flag("--holdout").doc("share of the worlds held out"));
+    a(field("seed", &P::seed).optional().flag("--seed").doc("seed of the split and of NLopt"));
+    a(field("jobs", &P::jobs).in(1, 256).optional().flag("--jobs")
+          .doc("threads planning worlds in parallel"));
+  }
 };
 
-/// Throws ParamError keyed by the field ("min_clearance_m", "eta", "zeta",
-/// "q_star_m", "inflation_m", "walk_clearance_m", "max_evaluations",
-/// "perturbation_m", "perturbed_copies", "holdout_fraction", "jobs") for
-/// values out of range, min >= max.
+/// Throws ParamError keyed by the field (PlannerTuningParams::Describe's
+/// keys: "min_clearance", "eta", ...) for values out of range, min >= max.
 void validate(const PlannerTuningParams& params);
 
 /// One world planned with some gains.

@@ -31,10 +31,33 @@ struct ScenarioGenParams {
   /// plan that reaches its goal in such a world takes about a thousand
   /// iterations, and a stalled one should not cost two hundred thousand.
   static Scenario defaultBase();
+
+  /// The settings of `scenarios generate` (its flags; `base` is a Scenario,
+  /// described as the scenario file); the checks across fields are validate()'s.
+  template <typename Archive>
+  static void Describe(Archive& a) {
+    using fields::field;
+    using P = ScenarioGenParams;
+    a(field("count", &P::count).in(1, 100000).flag("--count").doc("number of worlds"));
+    a(field("seed", &P::seed).optional().flag("--seed").doc("random seed"));
+    a(field("min_obstacles", &P::min_obstacles).optional().flag("--obstacles")
+          .doc("fewest obstacles of a world"));
+    a(field("max_obstacles", &P::max_obstacles).optional().flag("--obstacles")
+          .doc("most obstacles of a world"));
+    a(field("arena", &P::arena_m).unit("m").positive().optional()
+          .doc("the world is [0, arena] x [0, arena]"));
+    a(field("min_radius", &P::min_radius_m).unit("m").positive().optional()
+          .doc("smallest obstacle radius"));
+    a(field("max_radius", &P::max_radius_m).unit("m").optional().doc("largest obstacle radius"));
+    a(field("clearance", &P::clearance_m).unit("m").positive().optional().flag("--clearance")
+          .doc("every world has a path keeping this from obstacles (start and goal twice)"));
+    a(field("min_start_goal", &P::min_start_goal_m).unit("m").positive().optional()
+          .doc("distance between start and goal"));
+  }
 };
 
-/// Throws ParamError keyed by the field ("count", "min_obstacles",
-/// "max_obstacles", "clearance_m", "arena_m", ...).
+/// Throws ParamError keyed by the field (ScenarioGenParams::Describe's keys:
+/// "count", "min_obstacles", "max_obstacles", "clearance", "arena", ...).
 void validate(const ScenarioGenParams& params);
 
 /// World `index` of the set: drawn from (seed, index) alone, so a larger count

@@ -33,6 +33,20 @@ struct CertifyRegion {
   double sigma_min_m = 0.0;   // sigma_min(J(q)) >= this [m/rad], >= 0
   double margin = 0.0;        // G in [0, 1): V(e_{k+1}) <= (1 - G) V(e_k)
   bool exclude_clamped = false;
+
+  template <typename Archive>
+  static void Describe(Archive& a) {
+    using fields::field;
+    using P = CertifyRegion;
+    a(field("radius", &P::radius_m).unit("m").positive().optional().flag("--radius")
+          .doc("|e| <= radius"));
+    a(field("sigma_min", &P::sigma_min_m).unit("m/rad").nonNegative().optional().flag("--sigma-min")
+          .doc("only joint configurations with sigma_min(J) >= this"));
+    a(field("margin", &P::margin).interval(0.0, 1.0, false, true).expect("a number in [0, 1)")
+          .optional().flag("--margin").doc("G: prove V(e_k+1) <= (1 - G) V(e_k)"));
+    a(field("exclude_clamped", &P::exclude_clamped).optional().flag("--exclude-clamped")
+          .doc("leave states whose step clamps a joint out of the verdict"));
+  }
 };
 
 struct CertifySearch {
@@ -44,6 +58,22 @@ struct CertifySearch {
   // ranks as subtrees (docs/verification.md, "Over MPI ranks"); the tree of a
   // finished search does not depend on it (1: the six roots are the subtrees).
   int frontier = 256;
+
+  template <typename Archive>
+  static void Describe(Archive& a) {
+    using fields::field;
+    using P = CertifySearch;
+    a(field("max_boxes", &P::max_boxes).in(1, 2e9).expect("an integer in [1, 2e9]").optional()
+          .flag("--max-boxes").doc("boxes enclosed at most"));
+    a(field("time_limit", &P::time_limit_s).unit("s").positive().optional().flag("--time-limit")
+          .doc("wall-clock budget (per run with --find-max-dt)"));
+    a(field("jobs", &P::jobs).in(0, 256).expect("an integer in [0, 256] (0: one per hardware thread)")
+          .optional().flag("--jobs").doc("threads (0: one per hardware thread)"));
+    a(field("keep_certificate", &P::keep_certificate).optional()
+          .doc("build the certificate text (--certificate)"));
+    a(field("frontier", &P::frontier).in(1, 1e6).expect("an integer in [1, 1e6]").optional()
+          .doc("boxes pending after the breadth-first start, dealt over the MPI ranks"));
+  }
 };
 
 /// Throws ParamError keyed by the field ("radius_m", "sigma_min_m", "margin",

@@ -38,6 +38,18 @@ struct LyapunovRegion {
 
   /// Errors smaller than this fraction of the radius are left out: V = 0 at e = 0.
   static constexpr double kMinErrorFraction = 1e-4;
+
+  template <typename Archive>
+  static void Describe(Archive& a) {
+    using fields::field;
+    using P = LyapunovRegion;
+    a(field("radius", &P::radius_m).unit("m").positive().optional().flag("--radius")
+          .doc("targets within this distance of the foot"));
+    a(field("sigma_min", &P::sigma_min_m).unit("m/rad").nonNegative().optional().flag("--sigma-min")
+          .doc("only joint configurations with sigma_min(J) >= this"));
+    a(field("exclude_clamped", &P::exclude_clamped).optional().flag("--exclude-clamped")
+          .doc("leave states whose step clamps a joint out of the verdict"));
+  }
 };
 
 struct LyapunovSearch {
@@ -46,10 +58,27 @@ struct LyapunovSearch {
   std::uint64_t seed = 1;
   int jobs = 1;                // threads (0: one per hardware thread)
   int max_evaluations = 2000;  // per optimisation start
+
+  // Upper bounds: beyond them a typo asks for hours of work or a thread
+  // count the system refuses, not a result.
+  template <typename Archive>
+  static void Describe(Archive& a) {
+    using fields::field;
+    using P = LyapunovSearch;
+    a(field("samples", &P::samples).in(1, 1e9).expect("an integer in [1, 1e9]").optional()
+          .flag("--samples").doc("random states"));
+    a(field("starts", &P::starts).in(0, 100000).optional().flag("--starts")
+          .doc("optimisation starts (half from the worst samples)"));
+    a(field("seed", &P::seed).optional().flag("--seed").doc("random seed"));
+    a(field("jobs", &P::jobs).in(0, 256).expect("an integer in [0, 256] (0: one per hardware thread)")
+          .optional().flag("--jobs").doc("threads (0: one per hardware thread)"));
+    a(field("max_evaluations", &P::max_evaluations).in(1, 1e9).expect("an integer >= 1").optional()
+          .doc("NLopt evaluations per optimisation start"));
+  }
 };
 
-/// Throws ParamError ("radius_m", "sigma_min_m", "samples", "starts", "jobs": the
-/// fields) for out-of-range values.
+/// Throws ParamError keyed by the field (the Describe keys: "radius",
+/// "sigma_min", "samples", "starts", "jobs", ...) for out-of-range values.
 void validate(const LyapunovRegion& region);
 void validate(const LyapunovSearch& search);
 

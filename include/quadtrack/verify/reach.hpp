@@ -33,9 +33,25 @@ struct ReachParams {
   double sigma_min_m = 0.0;  // required sigma_min(J) [m/rad]; 0 = joint limits only
   bool warm_start = true;    // start each direction from its neighbour's solution
   int max_iterations = 300;  // Ipopt iterations per direction
+
+  template <typename Archive>
+  static void Describe(Archive& a) {
+    using fields::field;
+    using P = ReachParams;
+    a(field("directions", &P::directions).in(1, 100000).optional().flag("--directions")
+          .doc("number of directions N: beta_k = 2 pi k / N"));
+    a(field("segment_samples", &P::segment_samples).in(1, 1000).optional()
+          .flag("--segment-samples").doc("points of the segment that Ipopt constrains at first"));
+    a(field("sigma_min", &P::sigma_min_m).unit("m/rad").nonNegative().optional().flag("--sigma-min")
+          .doc("required smallest singular value of J along the step; 0: joint limits only"));
+    a(field("warm_start", &P::warm_start).optional()
+          .doc("start each direction from its neighbour's solution (--no-warm-start: false)"));
+    a(field("max_iterations", &P::max_iterations).in(1, 1e9).expect("an integer >= 1").optional()
+          .doc("Ipopt iterations per direction"));
+  }
 };
 
-/// Throws ParamError (keys "directions", "segment_samples", "sigma_min_m",
+/// Throws ParamError (keys "directions", "segment_samples", "sigma_min",
 /// "max_iterations") for N < 1, M < 1, a negative or non-finite sigma_min, or
 /// max_iterations < 1.
 void validate(const ReachParams& params);

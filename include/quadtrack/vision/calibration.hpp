@@ -79,7 +79,9 @@ CameraCalibration calibrateFromPoints(const std::vector<PointCorrespondence>& po
 /// One view: the floor homography (with params.fit_radial_distortion, and k1, k2).
 /// Several views: K and (k1, k2, p1, p2, k3) by cv::calibrateCamera over all of
 /// them, then the floor homography of the first view with that lens held
-/// fixed. Throws ParamError ("--images") when the views differ in size.
+/// fixed. Throws ParamError (kViewsKey, the argument's name) for no views or
+/// views that differ in size.
+inline constexpr const char kViewsKey[] = "views";
 CameraCalibration calibrateFromViews(const std::vector<BoardView>& views, const BoardSpec& board,
                                      HomographyFitParams params);
 

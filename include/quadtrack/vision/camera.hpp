@@ -14,6 +14,9 @@
 
 namespace quadtrack::vision {
 
+/// The camera file's one top-level key, and the key of errors about the camera as a whole.
+inline constexpr const char kCameraSection[] = "camera";
+
 /// OpenCV's radial-tangential lens model.
 struct LensDistortion {
   Eigen::Matrix3d K = Eigen::Matrix3d::Identity();  // [[fx, 0, cx], [0, fy, cy], [0, 0, 1]], px
