@@ -156,7 +156,7 @@ std::optional<Counterexample> probeCentre(const StepModel& model, const StateBox
   if (!(s.ratio > 1.0 - model.margin)) return std::nullopt;
   Counterexample ce;
   ce.state = s;
-  ce.state.found_by = "certify";
+  ce.state.found_by = FoundBy::kCertify;
   const BoxEnclosure at = encloseStep(model, point);
   if (at.outcome == BoxOutcome::kProved || at.outcome == BoxOutcome::kUndecidedBound) {
     if (!(at.decrease.hi < 0.0)) return std::nullopt;  // not confirmed by the enclosure
@@ -609,14 +609,7 @@ std::string certificateTree(const Frontier& f, const std::vector<PackedSubtree>&
 
 }  // namespace
 
-const char* verdictName(Verdict verdict) {
-  switch (verdict) {
-    case Verdict::kCertified: return "certified";
-    case Verdict::kRefuted: return "refuted";
-    case Verdict::kUnknown: return "unknown";
-  }
-  return "unknown";
-}
+const char* verdictName(Verdict verdict) { return fields::nameOf(verdict); }
 
 void validate(const CertifyRegion& region) { fields::validate(region, ""); }
 

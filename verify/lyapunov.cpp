@@ -104,7 +104,7 @@ struct ChunkResult {
   std::optional<double> unreachable_sigma_m;  // SigmaUnreachable's, when thrown
   long excluded = 0;
   long violations = 0;
-  std::array<long, kCauseCount> by_cause{};
+  fields::EnumCounts<DecreaseCause> by_cause;
   double continuous_worst_rate = -std::numeric_limits<double>::infinity();
   std::vector<Candidate> top;  // the best, at most `keep`, best first
 };
@@ -113,7 +113,7 @@ struct ChunkResult {
 std::vector<double> pack(const ChunkResult& r) {
   std::vector<double> v = {r.unreachable_sigma_m ? 1.0 : 0.0, r.unreachable_sigma_m.value_or(0.0),
                            static_cast<double>(r.excluded), static_cast<double>(r.violations)};
-  for (long count : r.by_cause) v.push_back(static_cast<double>(count));
+  for (long count : r.by_cause.counts) v.push_back(static_cast<double>(count));
   v.push_back(r.continuous_worst_rate);
   for (const Candidate& c : r.top) {
     v.insert(v.end(), {c.ratio, static_cast<double>(c.index), c.q(0), c.q(1), c.q(2), c.p_d(0),
@@ -128,7 +128,7 @@ ChunkResult unpackChunk(const std::vector<double>& v) {
   r.excluded = static_cast<long>(v[2]);
   r.violations = static_cast<long>(v[3]);
   std::size_t at = 4;
-  for (long& count : r.by_cause) count = static_cast<long>(v[at++]);
+  for (long& count : r.by_cause.counts) count = static_cast<long>(v[at++]);
   r.continuous_worst_rate = v[at++];
   for (; at + 8 <= v.size(); at += 8) {
     r.top.push_back(Candidate{v[at], static_cast<long>(v[at + 1]),
@@ -216,7 +216,7 @@ std::optional<LyapunovState> localSearch(const LegParams& leg, const ControllerP
   } catch (const std::exception&) {
     *failed = true;  // roundoff or similar: the states evaluated so far still count
   }
-  if (objective.best) objective.best->found_by = "optimisation";
+  if (objective.best) objective.best->found_by = FoundBy::kOptimisation;
   return objective.best;
 }
 
@@ -261,15 +261,7 @@ std::vector<Candidate> probeStates(const LegParams& leg, const LyapunovRegion& r
 
 }  // namespace
 
-const char* causeName(DecreaseCause cause) {
-  switch (cause) {
-    case DecreaseCause::kJointLimit: return "joint_limit";
-    case DecreaseCause::kSingularJacobian: return "singular_jacobian";
-    case DecreaseCause::kSpeedLimit: return "speed_limit";
-    case DecreaseCause::kIntegration: return "integration";
-  }
-  return "unknown";
-}
+const char* causeName(DecreaseCause cause) { return fields::nameOf(cause); }
 
 void validate(const LyapunovRegion& region) { fields::validate(region, ""); }
 
@@ -350,7 +342,7 @@ LyapunovReport verifyLyapunov(const LegParams& leg, const ControllerParams& para
         r.continuous_worst_rate = std::max(r.continuous_worst_rate, s.vdot / s.V_before);
         if (s.ratio >= 1.0) {
           ++r.violations;
-          ++r.by_cause[static_cast<std::size_t>(s.cause)];
+          ++r.by_cause[s.cause];
         }
         keepTop(&r.top, Candidate{s.ratio, i, q, p_d}, keep);
       }
@@ -375,15 +367,13 @@ LyapunovReport verifyLyapunov(const LegParams& leg, const ControllerParams& para
   for (const ChunkResult& r : results) {
     report.excluded += r.excluded;
     report.sampling_violations += r.violations;
-    for (int k = 0; k < kCauseCount; ++k)
-      report.violations_by_cause[static_cast<std::size_t>(k)] +=
-          r.by_cause[static_cast<std::size_t>(k)];
+    report.violations_by_cause += r.by_cause;
     report.continuous_worst_rate = std::max(report.continuous_worst_rate, r.continuous_worst_rate);
     for (const Candidate& c : r.top) keepTop(&top, c, std::max<std::size_t>(from_samples, 1));
   }
   if (!top.empty()) {
     LyapunovState s = evaluateState(leg, params, top.front().q, top.front().p_d);
-    s.found_by = "sampling";
+    s.found_by = FoundBy::kSampling;
     report.sampling_worst_ratio = s.ratio;
     report.worst = s;
     report.worst_ratio = s.ratio;
@@ -395,7 +385,7 @@ LyapunovReport verifyLyapunov(const LegParams& leg, const ControllerParams& para
   for (const Candidate& c : probes) {
     LyapunovState s = evaluateState(leg, params, c.q, c.p_d);
     if (!inRegion(region, s)) continue;
-    s.found_by = "probe";
+    s.found_by = FoundBy::kProbe;
     report.probe_worst_ratio = std::max(report.probe_worst_ratio, s.ratio);
     if (!report.worst || s.ratio > report.worst->ratio) {
       report.worst = s;
@@ -446,7 +436,7 @@ LyapunovReport verifyLyapunov(const LegParams& leg, const ControllerParams& para
     if (v[3] == 0.0) continue;
     LyapunovState s = evaluateState(leg, params, Eigen::Vector3d(v[4], v[5], v[6]),
                                     Eigen::Vector3d(v[7], v[8], v[9]));
-    s.found_by = "optimisation";
+    s.found_by = FoundBy::kOptimisation;
     report.optimisation_worst_ratio = std::max(report.optimisation_worst_ratio, s.ratio);
     if (!report.worst || s.ratio > report.worst->ratio) {
       report.worst = s;

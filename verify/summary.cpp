@@ -47,13 +47,13 @@ std::string LyapunovSummary::briefReport() const {
 std::string LyapunovSummary::fullReport() const {
   std::ostringstream s;
   s << briefReport() << "\n  sampling: " << report.sampling_violations << " violations (";
-  for (int k = 0; k < kCauseCount; ++k)
-    s << (k ? ", " : "") << causeName(static_cast<DecreaseCause>(k)) << " "
-      << report.violations_by_cause[static_cast<std::size_t>(k)];
+  for (const auto& cause : kDecreaseCauseNames)
+    s << (cause.value != kDecreaseCauseNames.front().value ? ", " : "") << cause.name << " "
+      << report.violations_by_cause[cause.value];
   s << "); continuous law: worst dV/dt / V = " << report.continuous_worst_rate << " 1/s\n";
   if (!report.holds && report.worst) {
     const LyapunovState& c = *report.worst;
-    s << "  counterexample (" << c.found_by << ", cause " << causeName(c.cause)
+    s << "  counterexample (" << fields::nameOf(c.found_by) << ", cause " << causeName(c.cause)
       << "): q = " << vec(c.q_rad) << ", target " << vec(c.p_d_H) << ", e = " << vec(c.e_H)
       << ", V " << c.V_before << " -> " << c.V_after << "\n";
   }

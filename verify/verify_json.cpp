@@ -43,7 +43,7 @@ json stateJson(const LyapunovState& s) {
   j["clamped"] = s.clamped;
   j["speed_limited"] = s.speed_limited;
   j["cause"] = causeName(s.cause);
-  j["found_by"] = s.found_by;
+  j["found_by"] = fields::nameOf(s.found_by);
   return j;
 }
 
@@ -144,9 +144,7 @@ json lyapunovJson(const LyapunovReport& r, const std::optional<MaxDtResult>& max
   j["max_dt"] = (max_dt && max_dt->max_dt_s) ? json(*max_dt->max_dt_s) : json(nullptr);
   j["worst_state"] = r.worst ? stateJson(*r.worst) : json(nullptr);
   json by_cause;
-  for (int k = 0; k < kCauseCount; ++k)
-    by_cause[causeName(static_cast<DecreaseCause>(k))] =
-        r.violations_by_cause[static_cast<std::size_t>(k)];
+  for (const auto& cause : kDecreaseCauseNames) by_cause[cause.name] = r.violations_by_cause[cause.value];
   j["sampling"] = {{"worst_ratio", r.sampling_worst_ratio},
                    {"violations", r.sampling_violations},
                    {"violations_by_cause", by_cause},

@@ -444,6 +444,12 @@ void registerRender(Registry& registry) {
 }  // namespace
 
 void registerVisionCommands(Registry& registry) {
+  registry.input_formats.push_back(
+      {"camera", "camera YAML",
+       "The ceiling camera (docs/formats.md#camera): image size, the floor-to-image homography "
+       "and, optionally, the lens. The program also checks that H is invertible, that K has the "
+       "form [[fx, 0, cx], [0, fy, cy], [0, 0, 1]], and that the image has at most 25 megapixels.",
+       fields::describeTree<CameraModel>()});
   registerRunImage(registry);
   registerDetect(registry);
   registerCalibrateCamera(registry);

@@ -1,14 +1,16 @@
 #include "quadtrack/io/fields_yaml.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 namespace quadtrack::io {
 
 namespace detail {
 
-Eigen::Matrix3d readGainMatrix(const YamlNode& node) {
-  node.requireSequence();
+Eigen::Matrix3d readGainMatrix(const YamlNode& node, bool square) {
+  node.requireSequence(square ? 3 : -1);
   const bool matrix = node.size() == 3 && node.at(0).isSequence();
+  if (!matrix && square) node.at(0).fail("a row of 3 numbers");
   if (!matrix) {
     if (node.size() != 3) node.fail("3 numbers (a diagonal gain) or a 3x3 matrix");
     return node.asVector<3>().asDiagonal();
@@ -18,14 +20,15 @@ Eigen::Matrix3d readGainMatrix(const YamlNode& node) {
   return K;
 }
 
-void emitMatrix3(YAML::Emitter& out, const Eigen::Matrix3d& m) {
+void emitMatrix3(YAML::Emitter& out, const Eigen::Matrix3d& m, bool square) {
   // A diagonal matrix as its diagonal, as the files write gains.
   const Eigen::Matrix3d diagonal = Eigen::Matrix3d(m.diagonal().asDiagonal());
-  if (m == diagonal) {
+  if (m == diagonal && !square) {
     out << YAML::Flow << YAML::BeginSeq << m(0, 0) << m(1, 1) << m(2, 2) << YAML::EndSeq;
     return;
   }
-  out << YAML::BeginSeq;
+  // A square matrix (a homography, intrinsics) on one line, rows in brackets.
+  out << (square ? YAML::Flow : YAML::Block) << YAML::BeginSeq;
   for (int i = 0; i < 3; ++i)
     out << YAML::Flow << YAML::BeginSeq << m(i, 0) << m(i, 1) << m(i, 2) << YAML::EndSeq;
   out << YAML::EndSeq;
@@ -86,9 +89,10 @@ json fieldSchema(const FieldInfo& f) {
       s["enum"] = f.names;
       break;
     case FieldInfo::Type::kVector: {
-      json item{{"type", "number"}};
-      addBounds(item, f.domain, false);
-      const json list{{"type", "array"}, {"items", item}, {"minItems", f.rows}, {"maxItems", f.rows}};
+      json item{{"type", f.integer_items ? "integer" : "number"}};
+      addBounds(item, f.domain, f.integer_items);
+      const int min_items = f.sizes.empty() ? f.rows : *std::min_element(f.sizes.begin(), f.sizes.end());
+      const json list{{"type", "array"}, {"items", item}, {"minItems", min_items}, {"maxItems", f.rows}};
       if (f.broadcast) {
         s["oneOf"] = json::array({item, list});
       } else {
@@ -99,8 +103,9 @@ json fieldSchema(const FieldInfo& f) {
     case FieldInfo::Type::kMatrix: {
       const json row{{"type", "array"}, {"items", {{"type", "number"}}},
                      {"minItems", f.cols}, {"maxItems", f.cols}};
-      s["oneOf"] = json::array(
-          {row, json{{"type", "array"}, {"items", row}, {"minItems", f.rows}, {"maxItems", f.rows}}});
+      const json rows{{"type", "array"}, {"items", row}, {"minItems", f.rows}, {"maxItems", f.rows}};
+      if (f.square) s = rows;
+      else s["oneOf"] = json::array({row, rows});
       break;
     }
     case FieldInfo::Type::kLimits: {
@@ -146,6 +151,10 @@ json schemaOf(const std::vector<FieldInfo>& tree) {
   }
   json s{{"type", "object"}, {"properties", properties}};
   if (!required.empty()) s["required"] = required;
+  json together = json::object();  // keys that come together (fields::optionalFlatten)
+  for (const FieldInfo& f : tree)
+    if (!f.with.empty()) together[f.key] = f.with;
+  if (!together.empty()) s["dependentRequired"] = together;
   s["additionalProperties"] = false;
   return s;
 }

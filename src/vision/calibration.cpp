@@ -70,7 +70,7 @@ CameraCalibration fromFit(const std::vector<PointCorrespondence>& points, int wi
     if (!outlier && !((c.camera.H_image_floor * points[i].p_W.homogeneous()).z() > 0.0)) ++behind;
   }
   if (behind > 0) {
-    throw ParamError("H_image_floor",
+    throw ParamError(fields::pathOf(&CameraModel::H_image_floor),
                      "a view whose image centre sees the floor (the camera file's convention)",
                      std::to_string(behind) + " of " + std::to_string(points.size()) +
                          " calibration points on the far side of the horizon from the image "

@@ -33,12 +33,12 @@ constexpr double kSingularRelative = 1e-12;
 
 Eigen::Matrix3d normalizedHomography(const Eigen::Matrix3d& H, int width_px, int height_px) {
   if (!H.allFinite()) {
-    throw ParamError("camera.H_image_floor", "9 finite numbers", matrixText(H));
+    throw ParamError(fields::pathOf(&CameraModel::H_image_floor), "9 finite numbers", matrixText(H));
   }
   const double scale = H.norm();
   const double det = H.determinant();
   if (!(scale > 0.0) || std::abs(det) <= kSingularRelative * scale * scale * scale) {
-    throw ParamError("camera.H_image_floor", "an invertible 3x3 matrix",
+    throw ParamError(fields::pathOf(&CameraModel::H_image_floor), "an invertible 3x3 matrix",
                      matrixText(H) + " (determinant " + formatNumber(det) + ")");
   }
   Eigen::Matrix3d N = H;
@@ -46,7 +46,7 @@ Eigen::Matrix3d normalizedHomography(const Eigen::Matrix3d& H, int width_px, int
   const Eigen::Vector3d centre(0.5 * (width_px - 1), 0.5 * (height_px - 1), 1.0);
   const Eigen::Vector3d floor_h = N.inverse() * centre;
   if (std::abs(floor_h.z()) <= kSingularRelative * floor_h.head<2>().norm()) {
-    throw ParamError("camera.H_image_floor", "a homography whose image centre sees the floor",
+    throw ParamError(fields::pathOf(&CameraModel::H_image_floor), "a homography whose image centre sees the floor",
                      "the horizon through the image centre");
   }
   if (floor_h.z() < 0.0) N = -N;
@@ -55,9 +55,9 @@ Eigen::Matrix3d normalizedHomography(const Eigen::Matrix3d& H, int width_px, int
 
 void validate(const CameraModel& camera) {
   if (camera.width_px <= 0 || camera.height_px <= 0 ||
-      static_cast<std::int64_t>(camera.width_px) * camera.height_px > kMaxImagePixels) {
+      static_cast<std::int64_t>(camera.width_px) * camera.height_px > kMaxCameraPixels) {
     throw ParamError(
-        "camera.image_size", "[width, height] in pixels, both > 0, at most 25 megapixels in all",
+        fields::pathOf(&CameraModel::width_px), "[width, height] in pixels, both > 0, at most 25 megapixels in all",
         "[" + std::to_string(camera.width_px) + ", " + std::to_string(camera.height_px) + "]");
   }
   normalizedHomography(camera.H_image_floor, camera.width_px, camera.height_px);
@@ -66,10 +66,10 @@ void validate(const CameraModel& camera) {
     const bool shape = K.allFinite() && K(0, 0) > 0.0 && K(1, 1) > 0.0 && K(0, 1) == 0.0 &&
                        K(1, 0) == 0.0 && K(2, 0) == 0.0 && K(2, 1) == 0.0 && K(2, 2) == 1.0;
     if (!shape) {
-      throw ParamError("camera.K", "[[fx, 0, cx], [0, fy, cy], [0, 0, 1]] with fx, fy > 0",
+      throw ParamError(fields::join(kCameraSection, fields::keyOf(&LensDistortion::K)), "[[fx, 0, cx], [0, fy, cy], [0, 0, 1]] with fx, fy > 0",
                        matrixText(K));
     }
-    for (double c : camera.lens->coeffs) requireFinite("camera.distortion", c);
+    for (double c : camera.lens->coeffs) requireFinite(fields::join(kCameraSection, fields::keyOf(&LensDistortion::coeffs)), c);
   }
 }
 
@@ -229,7 +229,7 @@ PinholePose pinholePose(const CameraModel& camera) {
     best = poseForIntrinsics(camera, H, K);
   }
   if (!best) {
-    throw ParamError("camera.H_image_floor",
+    throw ParamError(fields::pathOf(&CameraModel::H_image_floor),
                      "a homography of a pinhole camera above the floor (z up)",
                      "a mirrored floor or no positive focal length");
   }

@@ -1094,7 +1094,7 @@ DetectionResult detectObjects(const cv::Mat& bgr, const Palette& palette, const 
     validate(*camera);
     if (camera->width_px != bgr.cols || camera->height_px != bgr.rows) {
       throw ParamError(
-          "camera.image_size",
+          fields::pathOf(&CameraModel::width_px),
           "the image's size [" + std::to_string(bgr.cols) + ", " + std::to_string(bgr.rows) + "]",
           "[" + std::to_string(camera->width_px) + ", " + std::to_string(camera->height_px) + "]");
     }

@@ -54,7 +54,7 @@ void checkImageSize(const cv::Mat& image, const std::string& image_path, const C
                     const std::string& camera_path) {
   if (image.cols == camera.width_px && image.rows == camera.height_px) return;
   throw io::InputError(
-      camera_path, "camera.image_size",
+      camera_path, fields::pathOf(&CameraModel::width_px),
       "the size of " + image_path + ", [" + std::to_string(image.cols) + ", " +
           std::to_string(image.rows) + "]",
       "[" + std::to_string(camera.width_px) + ", " + std::to_string(camera.height_px) + "]");

@@ -6,6 +6,7 @@
 
 #include "quadtrack/common/bounds.hpp"
 #include "quadtrack/common/param_error.hpp"
+#include "quadtrack/io/fields_yaml.hpp"
 #include "quadtrack/io/files.hpp"
 #include "quadtrack/io/input_error.hpp"
 #include "quadtrack/io/yaml_reader.hpp"
@@ -15,45 +16,9 @@ namespace quadtrack::vision {
 
 namespace {
 
-Eigen::Matrix3d readMatrix3(const io::YamlNode& node) {
-  node.requireSequence(3);
-  Eigen::Matrix3d M;
-  for (std::size_t r = 0; r < 3; ++r) {
-    M.row(static_cast<Eigen::Index>(r)) = node.at(r).asVector<3>().transpose();
-  }
-  return M;
-}
-
 CameraModel readCamera(const io::YamlNode& root) {
-  root.requireMap({"camera"});
-  const io::YamlNode cam = root.child("camera");
-  cam.requireMap({"image_size", "H_image_floor", "K", "distortion"});
   CameraModel c;
-  const io::YamlNode size = cam.child("image_size");
-  size.requireSequence(2);
-  const long w = size.at(0).asInteger(), h = size.at(1).asInteger();
-  if (w < 1 || h < 1 || w > kMaxImagePixels || h > kMaxImagePixels ||
-      w * h > kMaxImagePixels)
-    size.fail("[width, height] in pixels, each >= 1, at most 25 megapixels in all");
-  c.width_px = static_cast<int>(w);
-  c.height_px = static_cast<int>(h);
-  c.H_image_floor = readMatrix3(cam.child("H_image_floor"));
-  const auto K = cam.optionalChild("K");
-  const auto distortion = cam.optionalChild("distortion");
-  if (K.has_value() != distortion.has_value()) {
-    if (K) cam.child("distortion");  // reports the missing key
-    cam.child("K");
-  }
-  if (K) {
-    LensDistortion lens;
-    lens.K = readMatrix3(*K);
-    distortion->requireSequence();
-    const std::size_t n = distortion->size();
-    if (n != 2 && n != 4 && n != 5)
-      distortion->fail("[k1, k2], [k1, k2, p1, p2] or [k1, k2, p1, p2, k3]");
-    for (std::size_t i = 0; i < n; ++i) lens.coeffs[i] = distortion->at(i).asDouble();
-    c.lens = lens;
-  }
+  io::readFields(root, &c);
   try {
     validate(c);
     c.H_image_floor = normalizedHomography(c.H_image_floor, c.width_px, c.height_px);
@@ -61,18 +26,6 @@ CameraModel readCamera(const io::YamlNode& root) {
     io::rethrowWithLine(root, e);
   }
   return c;
-}
-
-YAML::Emitter& emitRow(YAML::Emitter& out, const Eigen::Matrix3d& M, int r) {
-  out << YAML::Flow << YAML::BeginSeq;
-  for (int c = 0; c < 3; ++c) out << M(r, c);
-  return out << YAML::EndSeq;
-}
-
-YAML::Emitter& emitMatrix(YAML::Emitter& out, const Eigen::Matrix3d& M) {
-  out << YAML::Flow << YAML::BeginSeq;
-  for (int r = 0; r < 3; ++r) emitRow(out, M, r);
-  return out << YAML::EndSeq;
 }
 
 Role readRole(const io::YamlNode& node) {
@@ -161,19 +114,9 @@ CameraModel loadCamera(const std::string& path) { return readCamera(io::YamlNode
 std::string cameraYaml(const CameraModel& c) {
   YAML::Emitter out;
   out.SetDoublePrecision(17);
-  out << YAML::BeginMap << YAML::Key << "camera" << YAML::Value << YAML::BeginMap;
-  out << YAML::Key << "image_size" << YAML::Value << YAML::Flow << YAML::BeginSeq << c.width_px
-      << c.height_px << YAML::EndSeq;
-  out << YAML::Key << "H_image_floor" << YAML::Value;
-  emitMatrix(out, c.H_image_floor);
-  if (c.lens) {
-    out << YAML::Key << "K" << YAML::Value;
-    emitMatrix(out, c.lens->K);
-    out << YAML::Key << "distortion" << YAML::Value << YAML::Flow << YAML::BeginSeq;
-    for (double k : c.lens->coeffs) out << k;
-    out << YAML::EndSeq;
-  }
-  out << YAML::EndMap << YAML::EndMap;
+  out << YAML::BeginMap;
+  io::writeFields(out, c);
+  out << YAML::EndMap;
   return std::string(out.c_str()) + "\n";
 }
 

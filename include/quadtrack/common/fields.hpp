@@ -140,6 +140,9 @@ struct Field {
   const char* without_ = nullptr;  // a key of a described T this file does not have
   bool broadcast_ = false;      // a vector may be given as one number for every element
   const char* empty_name_ = nullptr;  // a list may be given as this name, meaning empty
+  bool square_ = false;         // a 3x3 matrix given as its rows only (no diagonal form)
+  std::array<int, 4> sizes_{};  // a std::array<double, N>: the item counts it may be given with
+  int size_count_ = 0;
 
   Field& unit(const char* u) { unit_ = u; return *this; }
   Field& doc(const char* d) { doc_ = d; return *this; }
@@ -168,6 +171,15 @@ struct Field {
   Field& broadcast() { broadcast_ = true; return *this; }
   /// A list that may be the name `name` instead (`order: auto`): the empty list.
   Field& emptyAs(const char* name) { empty_name_ = name; return *this; }
+  /// A matrix given as its rows only, never as a diagonal (a homography).
+  Field& square() { square_ = true; return *this; }
+  /// A std::array<double, N> that may be given with these item counts (the
+  /// rest zero): `distortion` as [k1, k2], [k1, k2, p1, p2] or all five.
+  Field& sizes(std::initializer_list<int> counts) {
+    size_count_ = 0;
+    for (int c : counts) sizes_.at(static_cast<std::size_t>(size_count_++)) = c;
+    return *this;
+  }
 };
 
 template <typename S, typename T>
@@ -203,6 +215,50 @@ Limits<S, T> limits(const char* key, T S::*lo, T S::*hi) {
   return l;
 }
 
+/// Two scalar members of S given as one list [first, second] (an image's
+/// [width, height]), each within the domain.
+template <typename S, typename T>
+struct Pair {
+  using Owner = S;
+  using Type = T;
+  const char* key = nullptr;
+  T S::*first = nullptr;
+  T S::*second = nullptr;
+  const char* unit_ = "";
+  const char* doc_ = "";
+  Domain domain;
+  Pair& unit(const char* u) { unit_ = u; return *this; }
+  Pair& doc(const char* d) { doc_ = d; return *this; }
+  Pair& in(double lo, double hi) {
+    domain.kind = Domain::Kind::kInterval;
+    domain.lo = lo;
+    domain.hi = hi;
+    return *this;
+  }
+  Pair& expect(const char* text) { domain.text = text; return *this; }
+};
+template <typename S, typename T>
+Pair<S, T> pair(const char* key, T S::*first, T S::*second) {
+  Pair<S, T> p;
+  p.key = key;
+  p.first = first;
+  p.second = second;
+  return p;
+}
+
+/// The fields of an optional member (a std::optional of a described struct)
+/// listed at this level: all of its keys or none (a camera's K and
+/// distortion, its lens); none leaves it empty.
+template <typename S, typename T>
+struct OptionalFlatten {
+  std::optional<T> S::*member;
+  const char* doc = nullptr;
+};
+template <typename S, typename T>
+OptionalFlatten<S, T> optionalFlatten(std::optional<T> S::*member, const char* doc) {
+  return {member, doc};
+}
+
 /// The fields of member `member` (itself described) listed at this level, as
 /// if they were S's own (the planner section holds FieldParams and
 /// PlannerParams side by side).
@@ -231,6 +287,8 @@ struct Group {
   const char* key = nullptr;
   const char* doc = nullptr;
   std::tuple<C...> children;
+  bool block_ = false;  // written as a block mapping (a file's one section), not in flow style
+  Group& block() { block_ = true; return *this; }
 };
 template <typename S, typename... C>
 Group<S, C...> group(const char* key, const char* doc, C... children) {
@@ -278,6 +336,18 @@ template <typename S, typename T>
 struct IsFlatten<Flatten<S, T>> : std::true_type {};
 template <typename T>
 struct IsExternal : std::is_same<T, External> {};
+template <typename T>
+struct IsPair : std::false_type {};
+template <typename S, typename T>
+struct IsPair<Pair<S, T>> : std::true_type {};
+template <typename T>
+struct IsOptionalFlatten : std::false_type {};
+template <typename S, typename T>
+struct IsOptionalFlatten<OptionalFlatten<S, T>> : std::true_type {};
+template <typename T>
+struct IsStdArray : std::false_type {};
+template <typename T, std::size_t N>
+struct IsStdArray<std::array<T, N>> : std::true_type {};
 }  // namespace detail
 
 template <typename T>
@@ -291,6 +361,9 @@ template <typename T>
 constexpr bool kIsOptional = detail::IsOptional<T>::value;
 template <typename T>
 constexpr bool kIsInteger = std::is_integral_v<T> && !std::is_same_v<T, bool>;
+/// std::array<double, N>: a list of up to N numbers (Field::sizes).
+template <typename T>
+constexpr bool kIsArray = detail::IsStdArray<T>::value;
 
 /// Calls fn(descriptor) for every descriptor of S (Field, Flatten, Group).
 template <typename S, typename Fn>
@@ -316,10 +389,18 @@ const char* keyOf(T S::*member) {
     } else if constexpr (detail::IsLimits<D>::value) {
       if constexpr (std::is_same_v<typename D::Type, T>)
         if (d.lo == member || d.hi == member) key = d.key;
+    } else if constexpr (detail::IsPair<D>::value) {
+      if constexpr (std::is_same_v<typename D::Type, T>)
+        if (d.first == member || d.second == member) key = d.key;
     }
   });
   return key;
 }
+
+/// The YAML path of S's member `member` within S's file, through S's groups
+/// (`camera.image_size` for CameraModel::width_px); empty for one S does not list.
+template <typename S, typename T>
+std::string pathOf(T S::*member);
 
 /// "planner" + "eta" -> "planner.eta"; "" + "eta" -> "eta".
 inline std::string join(std::string_view prefix, std::string_view key) {
@@ -350,9 +431,42 @@ std::string formatValue(const T& v) {
       out += formatNumber(v.data()[i]);
     }
     return out + "]";
+  } else if constexpr (kIsArray<T>) {
+    std::string out = "[";
+    for (std::size_t i = 0; i < v.size(); ++i) out += (i > 0 ? ", " : "") + formatNumber(v[i]);
+    return out + "]";
   } else {
     return "(a structure)";
   }
+}
+
+namespace detail {
+template <typename S, typename T, typename D>
+void pathIn(const D& d, T S::*member, const std::string& prefix, std::string* out) {
+  if constexpr (IsField<D>::value) {
+    if constexpr (std::is_same_v<typename D::Type, T> && std::is_same_v<typename D::Owner, S>)
+      if (d.member == member) *out = join(prefix, d.key);
+  } else if constexpr (IsPair<D>::value || IsLimits<D>::value) {
+    if constexpr (std::is_same_v<typename D::Type, T> && std::is_same_v<typename D::Owner, S>) {
+      if constexpr (IsPair<D>::value) {
+        if (d.first == member || d.second == member) *out = join(prefix, d.key);
+      } else {
+        if (d.lo == member || d.hi == member) *out = join(prefix, d.key);
+      }
+    }
+  } else if constexpr (IsFlatten<D>::value || IsOptionalFlatten<D>::value || IsExternal<D>::value) {
+  } else {
+    const std::string inner = join(prefix, d.key);
+    forEachChild(d.children, [&](const auto& c) { pathIn(c, member, inner, out); });
+  }
+}
+}  // namespace detail
+
+template <typename S, typename T>
+std::string pathOf(T S::*member) {
+  std::string out;
+  forEach<S>([&](const auto& d) { detail::pathIn(d, member, "", &out); });
+  return out;
 }
 
 // ---------------------------------------------------------------- validation
@@ -408,6 +522,10 @@ void checkValue(const Path& key, const T& v, const Domain& d, const char* unit) 
         throw ParamError(at, d.expected(false, false, unit), formatNumber(v(i, j)));
       }
     }
+  } else if constexpr (kIsArray<T>) {
+    for (std::size_t i = 0; i < v.size(); ++i)
+      if (!d.contains(v[i]))
+        throw ParamError(Path(key, i).str(), d.expected(false, false, unit), formatNumber(v[i]));
   } else if constexpr (kIsOptional<T>) {
     if (v) checkValue(key, *v, d, unit);
   } else if constexpr (kDescribed<T>) {
@@ -438,6 +556,15 @@ void validateDescriptor(const S& s, const Path& prefix, const D& d) {
     }
   } else if constexpr (IsFlatten<D>::value) {
     fields::validate(s.*(d.member), prefix);
+  } else if constexpr (IsOptionalFlatten<D>::value) {
+    if (const auto& v = s.*(d.member)) fields::validate(*v, prefix);
+  } else if constexpr (IsPair<D>::value) {
+    const auto& a = s.*(d.first);
+    const auto& b = s.*(d.second);
+    if (!d.domain.contains(static_cast<double>(a)) || !d.domain.contains(static_cast<double>(b)))
+      throw ParamError(Path(prefix, d.key).str(),
+                       d.domain.expected(kIsInteger<typename D::Type>, false, d.unit_),
+                       "[" + formatValue(a) + ", " + formatValue(b) + "]");
   } else if constexpr (IsExternal<D>::value) {
     // Checked by the layer that reads it.
   } else {
@@ -494,6 +621,20 @@ std::optional<Difference> compareDescriptor(const S& a, const S& b, std::string_
     return compareValue(join(prefix, d.key), a.*(d.hi), b.*(d.hi));
   } else if constexpr (IsFlatten<D>::value) {
     return firstDifference(a.*(d.member), b.*(d.member), prefix);
+  } else if constexpr (IsOptionalFlatten<D>::value) {
+    const auto &x = a.*(d.member), &y = b.*(d.member);
+    if (x && y) return firstDifference(*x, *y, prefix);
+    if (!x && !y) return std::nullopt;
+    using T = typename std::decay_t<decltype(x)>::value_type;
+    const char* first = nullptr;  // the group's first key names it
+    forEach<T>([&](const auto& c) {
+      if constexpr (IsField<std::decay_t<decltype(c)>>::value)
+        if (first == nullptr) first = c.key;
+    });
+    return Difference{join(prefix, first), x ? "given" : "not stated", y ? "given" : "not stated"};
+  } else if constexpr (IsPair<D>::value) {
+    if (auto diff = compareValue(join(prefix, d.key) + "[0]", a.*(d.first), b.*(d.first))) return diff;
+    return compareValue(join(prefix, d.key) + "[1]", a.*(d.second), b.*(d.second));
   } else if constexpr (IsExternal<D>::value) {
     return std::nullopt;
   } else {
@@ -538,6 +679,9 @@ struct FieldInfo {
   bool broadcast = false;          // kVector: one number may stand for all
   std::string empty_name;          // kList: this name may stand for the empty list
   bool external = false;           // kObject described by another layer (children empty)
+  bool square = false;             // kMatrix: only as its rows (no diagonal form)
+  std::vector<int> sizes;          // kVector of a std::array: the counts it may have
+  std::vector<std::string> with;   // keys that must come with this one (OptionalFlatten)
   std::vector<std::string> names;  // kEnum
   int rows = 0, cols = 0;          // kVector (rows), kMatrix
   std::vector<FieldInfo> children;  // kObject, kList (the item's fields)
@@ -570,6 +714,10 @@ FieldInfo infoOf(const T& def) {
   } else if constexpr (std::is_same_v<T, std::string>) {
     f.type = FI::kString;
     f.default_text = def;
+  } else if constexpr (kIsArray<T>) {
+    f.type = FI::kVector;
+    f.rows = static_cast<int>(std::tuple_size_v<T>);
+    f.default_text = formatValue(def);
   } else if constexpr (kIsEigen<T>) {
     f.type = T::ColsAtCompileTime == 1 ? FI::kVector : FI::kMatrix;
     f.rows = static_cast<int>(T::RowsAtCompileTime);
@@ -609,6 +757,8 @@ void treeDescriptor(const S& def, const D& d, std::vector<FieldInfo>* out) {
       if (d.broadcast_ && (v.array() == v(0)).all()) f.default_text = formatNumber(v(0));
     }
     if (d.empty_name_ != nullptr) f.empty_name = d.empty_name_;
+    f.square = d.square_;
+    f.sizes.assign(d.sizes_.begin(), d.sizes_.begin() + d.size_count_);
     if (d.without_ != nullptr)
       f.children.erase(std::remove_if(f.children.begin(), f.children.end(),
                                       [&](const FieldInfo& c) { return c.key == d.without_; }),
@@ -632,6 +782,29 @@ void treeDescriptor(const S& def, const D& d, std::vector<FieldInfo>* out) {
   } else if constexpr (IsFlatten<D>::value) {
     using T = std::decay_t<decltype(def.*(d.member))>;
     for (FieldInfo& f : describeTree<T>()) out->push_back(std::move(f));
+  } else if constexpr (IsOptionalFlatten<D>::value) {
+    using T = typename std::decay_t<decltype(def.*(d.member))>::value_type;
+    std::vector<FieldInfo> children = describeTree<T>();
+    for (FieldInfo& f : children) {
+      f.optional = true;
+      f.default_text.clear();  // not stated: none of them
+      for (const FieldInfo& other : children)
+        if (other.key != f.key) f.with.push_back(other.key);
+      if (d.doc != nullptr) f.doc += std::string(f.doc.empty() ? "" : "; ") + d.doc;
+      out->push_back(std::move(f));
+    }
+  } else if constexpr (IsPair<D>::value) {
+    FieldInfo f = infoOf(def.*(d.first));
+    f.type = FieldInfo::Type::kVector;
+    f.integer_items = kIsInteger<typename D::Type>;
+    f.rows = 2;
+    f.cols = 1;
+    f.default_text = "[" + formatValue(def.*(d.first)) + ", " + formatValue(def.*(d.second)) + "]";
+    f.key = d.key;
+    f.unit = d.unit_;
+    f.doc = d.doc_;
+    f.domain = d.domain;
+    out->push_back(std::move(f));
   } else if constexpr (IsExternal<D>::value) {
     FieldInfo f;
     f.key = d.key;

@@ -7,6 +7,7 @@
 
 #include <Eigen/Core>
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <string_view>
 #include <limits>
@@ -58,21 +59,36 @@ struct MemberType<T S::*> {
   using type = T;
 };
 
-template <typename S>
-void collectKeys(std::vector<std::string>* keys) {
-  fields::forEach<S>([&](const auto& d) {
-    using D = std::decay_t<decltype(d)>;
-    if constexpr (fields::detail::IsFlatten<D>::value) {
-      collectKeys<typename MemberType<decltype(d.member)>::type>(keys);
-    } else {
-      keys->push_back(d.key);
-    }
-  });
+template <typename D>
+void collectKey(const D& d, std::vector<std::string>* keys) {
+  if constexpr (fields::detail::IsFlatten<D>::value) {
+    collectKeys<typename MemberType<decltype(d.member)>::type>(keys);
+  } else if constexpr (fields::detail::IsOptionalFlatten<D>::value) {
+    collectKeys<typename MemberType<decltype(d.member)>::type::value_type>(keys);
+  } else {
+    keys->push_back(d.key);
+  }
 }
 
-/// A gain: 3 numbers (its diagonal) or a 3x3 matrix.
-Eigen::Matrix3d readGainMatrix(const YamlNode& node);
-void emitMatrix3(YAML::Emitter& out, const Eigen::Matrix3d& m);
+template <typename S>
+void collectKeys(std::vector<std::string>* keys) {
+  fields::forEach<S>([&](const auto& d) { collectKey(d, keys); });
+}
+
+/// Whether the mapping `node` has any of S's keys.
+template <typename S>
+bool hasAnyKey(const YamlNode& node) {
+  std::vector<std::string> keys;
+  collectKeys<S>(&keys);
+  for (const std::string& k : keys)
+    if (node.optionalChild(k)) return true;
+  return false;
+}
+
+/// A gain: 3 numbers (its diagonal) or a 3x3 matrix; `square`: the matrix only.
+Eigen::Matrix3d readGainMatrix(const YamlNode& node, bool square = false);
+/// `square`: as its rows even when diagonal.
+void emitMatrix3(YAML::Emitter& out, const Eigen::Matrix3d& m, bool square = false);
 
 template <typename T>
 void checkRead(const YamlNode& node, const T& v, const fields::Domain& d, const char* unit) {
@@ -85,6 +101,9 @@ struct ReadHints {
   const char* without = nullptr;
   bool broadcast = false;
   const char* empty_name = nullptr;
+  bool square = false;
+  const std::array<int, 4>* sizes = nullptr;
+  int size_count = 0;
 };
 
 template <typename T>
@@ -136,8 +155,24 @@ T readValue(const YamlNode& node, const fields::Domain& d, const char* unit, con
     } else {
       static_assert(T::RowsAtCompileTime == 3 && T::ColsAtCompileTime == 3,
                     "matrices are read as 3x3 gains");
-      return readGainMatrix(node);
+      return readGainMatrix(node, hints.square);
     }
+  } else if constexpr (fields::kIsArray<T>) {
+    node.requireSequence();
+    const std::size_t count = node.size();
+    bool allowed = hints.size_count == 0 && count == std::tuple_size_v<T>;
+    for (int i = 0; i < hints.size_count; ++i)
+      allowed = allowed || count == static_cast<std::size_t>((*hints.sizes)[static_cast<std::size_t>(i)]);
+    if (!allowed) {
+      std::string counts;
+      for (int i = 0; i < hints.size_count; ++i)
+        counts += (i == 0 ? "" : i + 1 == hints.size_count ? " or " : ", ") +
+                  std::to_string((*hints.sizes)[static_cast<std::size_t>(i)]);
+      node.fail(d.text != nullptr ? std::string(d.text) : counts + " numbers");
+    }
+    T v{};
+    for (std::size_t i = 0; i < count; ++i) v[i] = node.at(i).asDouble();
+    return v;
   } else if constexpr (fields::kDescribed<T>) {
     T v = current;
     readFields(node, &v, hints.without);
@@ -173,7 +208,8 @@ template <typename S, typename D>
 void readDescriptor(const YamlNode& node, S* s, const D& d) {
   if constexpr (fields::detail::IsField<D>::value) {
     auto& value = s->*(d.member);
-    const ReadHints hints{d.without_, d.broadcast_, d.empty_name_};
+    const ReadHints hints{d.without_, d.broadcast_, d.empty_name_, d.square_, &d.sizes_,
+                          d.size_count_};
     if (d.optional_) {
       if (auto child = node.optionalChild(d.key))
         value = readValue(*child, d.domain, d.unit_, value, hints);
@@ -193,19 +229,43 @@ void readDescriptor(const YamlNode& node, S* s, const D& d) {
   } else if constexpr (fields::detail::IsFlatten<D>::value) {
     using T = typename MemberType<decltype(d.member)>::type;
     fields::forEach<T>([&](const auto& inner) { readDescriptor(node, &(s->*(d.member)), inner); });
+  } else if constexpr (fields::detail::IsOptionalFlatten<D>::value) {
+    using T = typename MemberType<decltype(d.member)>::type::value_type;
+    auto& value = s->*(d.member);
+    if (!hasAnyKey<T>(node)) {
+      value.reset();
+      return;
+    }
+    T v = value ? *value : T{};  // one key given: the others are required (they come together)
+    fields::forEach<T>([&](const auto& inner) {
+      using I = std::decay_t<decltype(inner)>;
+      if constexpr (fields::detail::IsField<I>::value) {
+        const ReadHints hints{inner.without_, inner.broadcast_, inner.empty_name_, inner.square_,
+                              &inner.sizes_, inner.size_count_};
+        v.*(inner.member) = readValue(node.child(inner.key), inner.domain, inner.unit_,
+                                      v.*(inner.member), hints);
+      } else {
+        readDescriptor(node, &v, inner);
+      }
+    });
+    value = v;
+  } else if constexpr (fields::detail::IsPair<D>::value) {
+    const YamlNode list = node.child(d.key);
+    list.requireSequence(2);
+    using T = typename D::Type;
+    const T a = readValue<T>(list.at(0), fields::Domain{}, d.unit_, s->*(d.first));
+    const T b = readValue<T>(list.at(1), fields::Domain{}, d.unit_, s->*(d.second));
+    // The pair as a whole: "[width, height] in pixels, each >= 1".
+    if (!d.domain.contains(static_cast<double>(a)) || !d.domain.contains(static_cast<double>(b)))
+      list.fail(d.domain.expected(fields::kIsInteger<T>, true, d.unit_));
+    s->*(d.first) = a;
+    s->*(d.second) = b;
   } else if constexpr (fields::detail::IsExternal<D>::value) {
     // Read by the layer that describes it.
   } else {
     const YamlNode group = node.child(d.key);
     std::vector<std::string> keys;
-    fields::forEachChild(d.children, [&](const auto& c) {
-      using C = std::decay_t<decltype(c)>;
-      if constexpr (fields::detail::IsFlatten<C>::value) {
-        collectKeys<typename MemberType<decltype(c.member)>::type>(&keys);
-      } else {
-        keys.push_back(c.key);
-      }
-    });
+    fields::forEachChild(d.children, [&](const auto& c) { collectKey(c, &keys); });
     group.requireMap(keys);
     fields::forEachChild(d.children, [&](const auto& c) { readDescriptor(group, s, c); });
   }
@@ -229,7 +289,7 @@ bool sameValue(const T& a, const T& b) {
 }
 
 template <typename T>
-void emitValue(YAML::Emitter& out, const T& v, const char* without = nullptr) {
+void emitValue(YAML::Emitter& out, const T& v, const char* without = nullptr, bool square = false) {
   if constexpr (fields::kIsOptional<T>) {
     emitValue(out, *v, without);  // writeDescriptor leaves out an empty one
   } else if constexpr (std::is_same_v<T, bool>) {
@@ -250,8 +310,12 @@ void emitValue(YAML::Emitter& out, const T& v, const char* without = nullptr) {
       for (int i = 0; i < T::RowsAtCompileTime; ++i) out << v(i);
       out << YAML::EndSeq;
     } else {
-      emitMatrix3(out, v);
+      emitMatrix3(out, v, square);
     }
+  } else if constexpr (fields::kIsArray<T>) {
+    out << YAML::Flow << YAML::BeginSeq;
+    for (const double x : v) out << x;
+    out << YAML::EndSeq;
   } else if constexpr (fields::kDescribed<T>) {
     out << YAML::Flow << YAML::BeginMap;
     writeFields(out, v, without);
@@ -277,7 +341,7 @@ void writeDescriptor(YAML::Emitter& out, const S& s, const S& defaults, const D&
         return;
       }
     }
-    emitValue(out, value, d.without_);
+    emitValue(out, value, d.without_, d.square_);
   } else if constexpr (fields::detail::IsLimits<D>::value) {
     out << YAML::Key << d.key << YAML::Value << YAML::BeginSeq;
     for (Eigen::Index i = 0; i < (s.*(d.lo)).size(); ++i)
@@ -289,10 +353,30 @@ void writeDescriptor(YAML::Emitter& out, const S& s, const S& defaults, const D&
     fields::forEach<T>([&](const auto& inner) {
       writeDescriptor(out, s.*(d.member), inner_defaults, inner);
     });
+  } else if constexpr (fields::detail::IsOptionalFlatten<D>::value) {
+    using T = typename MemberType<decltype(d.member)>::type::value_type;
+    if (const auto& v = s.*(d.member)) {
+      fields::forEach<T>([&](const auto& inner) {
+        using I = std::decay_t<decltype(inner)>;
+        if constexpr (fields::detail::IsField<I>::value) {
+          out << YAML::Key << inner.key << YAML::Value;  // all of them: they come together
+          emitValue(out, (*v).*(inner.member), inner.without_, inner.square_);
+        } else {
+          writeDescriptor(out, *v, T{}, inner);
+        }
+      });
+    }
+  } else if constexpr (fields::detail::IsPair<D>::value) {
+    out << YAML::Key << d.key << YAML::Value << YAML::Flow << YAML::BeginSeq;
+    emitValue(out, s.*(d.first));
+    emitValue(out, s.*(d.second));
+    out << YAML::EndSeq;
   } else if constexpr (fields::detail::IsExternal<D>::value) {
     // Written by the layer that describes it.
   } else {
-    out << YAML::Key << d.key << YAML::Value << YAML::Flow << YAML::BeginMap;
+    out << YAML::Key << d.key << YAML::Value;
+    if (!d.block_) out << YAML::Flow;
+    out << YAML::BeginMap;
     fields::forEachChild(d.children, [&](const auto& c) { writeDescriptor(out, s, defaults, c); });
     out << YAML::EndMap;
   }
@@ -317,6 +401,10 @@ nlohmann::json jsonValue(const T& v) {
         out.push_back(row);
       }
     }
+    return out;
+  } else if constexpr (fields::kIsArray<T>) {
+    nlohmann::json out = nlohmann::json::array();
+    for (const double x : v) out.push_back(jsonValue(x));
     return out;
   } else if constexpr (fields::kDescribed<T>) {
     return fieldsJson(v);
@@ -346,6 +434,16 @@ void jsonDescriptor(nlohmann::json& out, const S& s, const S& defaults, const D&
     fields::forEach<T>([&](const auto& inner) {
       jsonDescriptor(out, s.*(d.member), inner_defaults, inner);
     });
+  } else if constexpr (fields::detail::IsOptionalFlatten<D>::value) {
+    using T = typename MemberType<decltype(d.member)>::type::value_type;
+    if (const auto& v = s.*(d.member))
+      fields::forEach<T>([&](const auto& inner) {
+        using I = std::decay_t<decltype(inner)>;
+        if constexpr (fields::detail::IsField<I>::value) out[inner.key] = jsonValue((*v).*(inner.member));
+        else jsonDescriptor(out, *v, T{}, inner);
+      });
+  } else if constexpr (fields::detail::IsPair<D>::value) {
+    out[d.key] = nlohmann::json::array({jsonValue(s.*(d.first)), jsonValue(s.*(d.second))});
   } else if constexpr (fields::detail::IsExternal<D>::value) {
   } else {
     nlohmann::json& group = out[d.key];
@@ -374,7 +472,7 @@ void readFields(const YamlNode& node, S* s, const char* omit) {
   node.requireMap(keys);
   fields::forEach<S>([&](const auto& d) {
     using D = std::decay_t<decltype(d)>;
-    if constexpr (!fields::detail::IsFlatten<D>::value)
+    if constexpr (!fields::detail::IsFlatten<D>::value && !fields::detail::IsOptionalFlatten<D>::value)
       if (omit != nullptr && std::string_view(d.key) == omit) return;
     detail::readDescriptor(node, s, d);
   });
@@ -385,7 +483,7 @@ void writeFields(YAML::Emitter& out, const S& s, const char* omit) {
   const S defaults{};
   fields::forEach<S>([&](const auto& d) {
     using D = std::decay_t<decltype(d)>;
-    if constexpr (!fields::detail::IsFlatten<D>::value)
+    if constexpr (!fields::detail::IsFlatten<D>::value && !fields::detail::IsOptionalFlatten<D>::value)
       if (omit != nullptr && std::string_view(d.key) == omit) return;
     detail::writeDescriptor(out, s, defaults, d);
   });

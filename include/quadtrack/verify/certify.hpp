@@ -82,7 +82,10 @@ void validate(const CertifyRegion& region);
 void validate(const CertifySearch& search);
 
 enum class Verdict { kCertified, kRefuted, kUnknown };
-const char* verdictName(Verdict verdict);  // "certified", "refuted", "unknown"
+inline constexpr std::array<fields::EnumName<Verdict>, 3> kVerdictNames{{
+    {Verdict::kCertified, "certified"}, {Verdict::kRefuted, "refuted"}, {Verdict::kUnknown, "unknown"}}};
+constexpr const auto& enumNames(Verdict) { return kVerdictNames; }
+const char* verdictName(Verdict verdict);  // its name in kVerdictNames
 
 /// A state that violates the claim.
 struct Counterexample {

@@ -22,6 +22,7 @@
 #include <optional>
 #include <string>
 
+#include "quadtrack/common/fields.hpp"
 #include "quadtrack/control/controller.hpp"
 #include "quadtrack/leg/leg.hpp"
 
@@ -86,9 +87,23 @@ void validate(const LyapunovSearch& search);
 /// clamped at its limit, a singular (damped) Jacobian, the joint-speed limit;
 /// otherwise the discrete step itself.
 enum class DecreaseCause { kJointLimit, kSingularJacobian, kSpeedLimit, kIntegration };
-constexpr int kCauseCount = 4;
-/// "joint_limit", "singular_jacobian", "speed_limit", "integration".
+inline constexpr std::array<fields::EnumName<DecreaseCause>, 4> kDecreaseCauseNames{{
+    {DecreaseCause::kJointLimit, "joint_limit"},
+    {DecreaseCause::kSingularJacobian, "singular_jacobian"},
+    {DecreaseCause::kSpeedLimit, "speed_limit"},
+    {DecreaseCause::kIntegration, "integration"}}};
+constexpr const auto& enumNames(DecreaseCause) { return kDecreaseCauseNames; }
+/// Its name in kDecreaseCauseNames.
 const char* causeName(DecreaseCause cause);
+
+/// Which part of a search found a state.
+enum class FoundBy { kSampling, kProbe, kOptimisation, kCertify };
+inline constexpr std::array<fields::EnumName<FoundBy>, 4> kFoundByNames{{
+    {FoundBy::kSampling, "sampling"},
+    {FoundBy::kProbe, "probe"},
+    {FoundBy::kOptimisation, "optimisation"},
+    {FoundBy::kCertify, "certify"}}};
+constexpr const auto& enumNames(FoundBy) { return kFoundByNames; }
 
 struct LyapunovState {
   Eigen::Vector3d q_rad = Eigen::Vector3d::Zero();
@@ -105,7 +120,7 @@ struct LyapunovState {
   bool clamped = false;        // the step clamped a joint
   bool speed_limited = false;  // the command at q was scaled to the speed limit
   DecreaseCause cause = DecreaseCause::kIntegration;
-  std::string found_by;  // "sampling", "probe" or "optimisation"
+  FoundBy found_by = FoundBy::kSampling;
 };
 
 /// The step from (q, p_d) with the controller as implemented, with the
@@ -123,7 +138,7 @@ struct LyapunovReport {
 
   double sampling_worst_ratio = 0.0;
   long sampling_violations = 0;                         // sampled states with V_after >= V_before
-  std::array<long, kCauseCount> violations_by_cause{};  // of those, by DecreaseCause
+  fields::EnumCounts<DecreaseCause> violations_by_cause;  // of those, by cause
   /// Largest dV/dt / V over the samples [1/s] for the continuous law
   /// qdot = J^+ K e (no clamp): negative when it decreased V at every sample.
   double continuous_worst_rate = 0.0;

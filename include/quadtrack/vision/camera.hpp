@@ -10,17 +10,33 @@
 
 #include <Eigen/Core>
 #include <array>
+#include <cstdint>
 #include <optional>
+
+#include "quadtrack/common/fields.hpp"
 
 namespace quadtrack::vision {
 
 /// The camera file's one top-level key, and the key of errors about the camera as a whole.
 inline constexpr const char kCameraSection[] = "camera";
 
+/// An image's pixels at most (25 megapixels: vision/image_io.hpp's limit).
+constexpr std::int64_t kMaxCameraPixels = 25'000'000;
+
 /// OpenCV's radial-tangential lens model.
 struct LensDistortion {
   Eigen::Matrix3d K = Eigen::Matrix3d::Identity();  // [[fx, 0, cx], [0, fy, cy], [0, 0, 1]], px
   std::array<double, 5> coeffs{};                   // k1, k2, p1, p2, k3 (OpenCV order)
+
+  template <typename Archive>
+  static void Describe(Archive& a) {
+    using fields::field;
+    using L = LensDistortion;
+    a(field("K", &L::K).unit("px").square().doc("intrinsics [[fx, 0, cx], [0, fy, cy], [0, 0, 1]]"));
+    a(field("distortion", &L::coeffs).sizes({2, 4, 5})
+          .expect("[k1, k2], [k1, k2, p1, p2] or [k1, k2, p1, p2, k3]")
+          .doc("OpenCV's k1, k2[, p1, p2[, k3]] (the rest 0)"));
+  }
 };
 
 struct CameraModel {
@@ -28,6 +44,23 @@ struct CameraModel {
   int height_px = 0;
   Eigen::Matrix3d H_image_floor = Eigen::Matrix3d::Identity();  // floor m -> ideal pixels
   std::optional<LensDistortion> lens;
+
+  /// The camera file (docs/formats.md#camera); validate() checks what the
+  /// fields cannot alone (25 megapixels in all, H invertible, K's form).
+  template <typename Archive>
+  static void Describe(Archive& a) {
+    using fields::field;
+    using C = CameraModel;
+    a(fields::group<C>(kCameraSection, "the ceiling camera",
+                       fields::pair("image_size", &C::width_px, &C::height_px)
+                           .in(1, static_cast<double>(kMaxCameraPixels))
+                           .expect("[width, height] in pixels, each >= 1, at most 25 megapixels in all")
+                           .unit("px").doc("[width, height]"),
+                       field("H_image_floor", &C::H_image_floor).square()
+                           .doc("floor (x, y, 1) [m] to ideal pixels"),
+                       fields::optionalFlatten(&C::lens, "the lens: K and distortion come together"))
+          .block());
+  }
 };
 
 /// Throws ParamError (keys "camera.image_size", "camera.H_image_floor",

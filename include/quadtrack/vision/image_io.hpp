@@ -14,11 +14,13 @@
 #include <optional>
 #include <string>
 
+#include "quadtrack/vision/camera.hpp"
+
 namespace quadtrack::vision {
 
 /// The most pixels an image or a camera may have (25 megapixels: 6000 x 4000
 /// and more; decoding 20000 x 20000 took 10 s and 2 GB).
-constexpr std::int64_t kMaxImagePixels = 25'000'000;
+constexpr std::int64_t kMaxImagePixels = kMaxCameraPixels;
 
 /// The largest |pixel coordinate| of a correspondence (--points).
 constexpr double kMaxPixelCoordinate_px = 1e6;
