@@ -40,6 +40,11 @@ def keys_of(schema, out):
 COMMENT = re.compile(r'^\s*//.*$|\s//[^"]*$')
 
 
+def DECLARATION(key):
+    """The literal of a field description: field("key", ...), pair("key", ...), group<S>("key", ...)."""
+    return re.compile(r'\b(?:field|pair|limits|group(?:<[^>]*>)?|external)\(\s*"' + re.escape(key) + '"')
+
+
 def code_of(text):
     """The text without its // comments (a key named in a comment is not a literal)."""
     return "\n".join(COMMENT.sub("", line) for line in text.split("\n"))
@@ -68,13 +73,19 @@ def main():
     for key in keys:
         needle = f'"{key}"'
         counts = {p: t.count(needle) for p, t in texts.items() if needle in t}
-        rows.append((sum(counts.values()), len(counts), key))
+        # A description's own literal: field("key", ...), pair("key", ...), group<S>("key", ...).
+        declared = sum(len(DECLARATION(key).findall(t)) for t in texts.values())
+        rows.append((sum(counts.values()), len(counts), key, declared))
     rows.sort(key=lambda r: (-r[0], r[2]))
-    print(f"{len(rows)} keys of {len(names)} input formats; literals per key (count, files, key):")
-    for count, files, key in rows:
-        print(f"{count:4d} {files:3d}  {key}")
-    once = sum(1 for c, _, _ in rows if c <= 1)
-    print(f"{once} of {len(rows)} keys appear at most once")
+    print(f"{len(rows)} keys of {len(names)} input formats; literals per key "
+          f"(count, files, key, in field descriptions):")
+    for count, files, key, declared in rows:
+        print(f"{count:4d} {files:3d}  {key}  ({declared} declared)")
+    once = sum(1 for c, _, _, _ in rows if c <= 1)
+    total = sum(c for c, _, _, _ in rows)
+    outside = sum(c - d for c, _, _, d in rows)
+    print(f"{once} of {len(rows)} keys appear at most once; {total} literals, "
+          f"{outside} outside a field description")
     return 0
 
 

@@ -20,13 +20,8 @@ namespace quadtrack::cli {
 
 namespace {
 
-const FlagMap kGaitFlags = {{"worlds", "--scenarios"},        {"paths", "--scenarios"},
-                            {"cycle_time_s", "--cycle-time"},  {"duty_factor", "--duty-factor"},
-                            {"swing_height_m", "--swing-height"}, {"walk_steps", "--walk-steps"},
-                            {"max_evaluations", "--max-evals"}, {"max_mean_slip_m", "--max-slip"},
-                            {"holdout_fraction", "--holdout"}, {"perturbed_copies", "--perturbed-copies"},
-                            {"perturbation_m", "--perturbation"}, {"jobs", "--jobs"},
-                            {"algorithm", "--algorithm"}};
+// The tuner's arguments beside its settings: the worlds of --scenarios.
+const FlagMap kWorldFlags = {{"worlds", "--scenarios"}, {"paths", "--scenarios"}};
 
 // A progress line on stderr at most this often (and the last one).
 constexpr std::chrono::seconds kProgressInterval{2};
@@ -55,9 +50,10 @@ void readRange(const std::string& flag, const std::string& text, gaittune::Range
 
 int runTuneGait(Streams& s, GaitOpts& o) {
   gaittune::GaitTuningParams p = o.params;
-  readRange("--cycle-time", o.cycle, &p.cycle_time_s);
-  readRange("--duty-factor", o.duty, &p.duty_factor);
-  readRange("--swing-height", o.swing, &p.swing_height_m);
+  using P = gaittune::GaitTuningParams;
+  readRange(flagName(&P::cycle_time_s), o.cycle, &p.cycle_time_s);
+  readRange(flagName(&P::duty_factor), o.duty, &p.duty_factor);
+  readRange(flagName(&P::swing_height_m), o.swing, &p.swing_height_m);
   p.algorithm = tune::parseOptimizerSpec(o.algorithm, tune::ProblemKind::kConstrained);
   gaittune::validate(p);
   if (!o.out.empty() && o.robot.empty())
@@ -156,7 +152,7 @@ void registerGaitTuneCommands(Registry& registry) {
   }
   cmd->add_flag("--json", o->json, "Print one JSON object on stdout");
   cmd->callback([&registry, o] {
-    registry.select([o](Streams& s) { return withFlags(kGaitFlags, [&] { return runTuneGait(s, *o); }); });
+    registry.select([o](Streams& s) { return withFlags(flagsOf<gaittune::GaitTuningParams>("", kWorldFlags), [&] { return runTuneGait(s, *o); }); });
   });
 }
 

@@ -16,8 +16,15 @@ std::string typeText(const FieldInfo& f) {
     case T::kBool: return "true or false";
     case T::kString: return "string";
     case T::kEnum: return "name";
-    case T::kVector:
-      return (f.broadcast ? "a number or " : "") + std::to_string(f.rows) + " numbers";
+    case T::kVector: {
+      std::string count = std::to_string(f.rows);
+      if (!f.sizes.empty()) {  // a std::array that may be given shorter
+        count.clear();
+        for (std::size_t i = 0; i < f.sizes.size(); ++i)
+          count += (i == 0 ? "" : i + 1 == f.sizes.size() ? " or " : ", ") + std::to_string(f.sizes[i]);
+      }
+      return (f.broadcast ? "a number or " : "") + count + (f.integer_items ? " integers" : " numbers");
+    }
     case T::kMatrix: return std::to_string(f.rows) + "x" + std::to_string(f.cols) + " matrix";
     case T::kObject: return "mapping";
     case T::kList: return f.empty_name.empty() ? "list" : "list or " + f.empty_name;

@@ -22,10 +22,6 @@ namespace quadtrack::gaittune {
 
 namespace {
 
-constexpr int kMaxJobs = 256;
-constexpr int kMaxWalkSteps = 1000;
-constexpr int kMaxPerturbedCopies = 20;
-constexpr double kMaxPerturbation_m = 1.0;
 // The longest cycle searched [s]: a crab step a minute is already a crawl.
 constexpr double kMaxCycleTime_s = 60.0;
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
@@ -170,30 +166,14 @@ nlohmann::json statsJson(const GaitSetStats& s, const GaitTuningParams& p) {
 }  // namespace
 
 void validate(const GaitTuningParams& p) {
-  requireRange("cycle_time_s", p.cycle_time_s, 0.05, kMaxCycleTime_s, " s");
+  using P = GaitTuningParams;
+  fields::validate(p, "");
+  requireRange(fields::keyOf(&P::cycle_time_s), p.cycle_time_s, 0.05, kMaxCycleTime_s, " s");
   if (!(p.duty_factor.min > 0.75 && p.duty_factor.min < p.duty_factor.max && p.duty_factor.max < 1.0))
-    throw ParamError("duty_factor",
+    throw ParamError(fields::keyOf(&P::duty_factor),
                      "MIN:MAX with 0.75 < MIN < MAX < 1 (sway needs a four-foot phase)",
                      formatNumber(p.duty_factor.min) + ":" + formatNumber(p.duty_factor.max));
-  requireRange("swing_height_m", p.swing_height_m, 1e-4, 1.0, " m");
-  if (p.walk_steps < 1 || p.walk_steps > kMaxWalkSteps)
-    throw ParamError("walk_steps", "an integer in [1, " + std::to_string(kMaxWalkSteps) + "]",
-                     std::to_string(p.walk_steps));
-  if (p.max_evaluations < 1)
-    throw ParamError("max_evaluations", "a positive integer", std::to_string(p.max_evaluations));
-  requirePositive("max_mean_slip_m", p.max_mean_slip_m);
-  requirePositive("unloading_window_s", p.unloading_window_s);
-  if (!(p.holdout_fraction >= 0.0 && p.holdout_fraction < 1.0))
-    throw ParamError("holdout_fraction", "a fraction in [0, 1)", formatNumber(p.holdout_fraction));
-  if (p.perturbed_copies < 0 || p.perturbed_copies > kMaxPerturbedCopies)
-    throw ParamError("perturbed_copies",
-                     "an integer in [0, " + std::to_string(kMaxPerturbedCopies) + "]",
-                     std::to_string(p.perturbed_copies));
-  if (!(p.perturbation_m >= 0.0 && p.perturbation_m <= kMaxPerturbation_m))
-    throw ParamError("perturbation_m", "a length in [0, 1] m", formatNumber(p.perturbation_m));
-  if (p.jobs < 1 || p.jobs > kMaxJobs)
-    throw ParamError("jobs", "an integer in [1, " + std::to_string(kMaxJobs) + "]",
-                     std::to_string(p.jobs));
+  requireRange(fields::keyOf(&P::swing_height_m), p.swing_height_m, 1e-4, 1.0, " m");
 }
 
 std::vector<GaitWorldOutcome> walkWorlds(const std::vector<WalkPlan>& plans,
@@ -300,13 +280,13 @@ GaitTuningResult tuneGait(const std::vector<tune::TuningWorld>& worlds,
   const GaitParams& g = robot.gait;
   const auto inside = [](double v, const Range& r) { return v >= r.min && v <= r.max; };
   if (!inside(g.cycle_time_s, p.cycle_time_s))
-    throw ParamError("cycle_time_s", "bounds that hold the robot's gait.cycle_time " + formatNumber(g.cycle_time_s) + " s",
+    throw ParamError(fields::keyOf(&GaitTuningParams::cycle_time_s), "bounds that hold the robot's gait.cycle_time " + formatNumber(g.cycle_time_s) + " s",
                      formatNumber(p.cycle_time_s.min) + ":" + formatNumber(p.cycle_time_s.max));
   if (!inside(g.duty_factor, p.duty_factor))
-    throw ParamError("duty_factor", "bounds that hold the robot's gait.duty_factor " + formatNumber(g.duty_factor),
+    throw ParamError(fields::keyOf(&GaitTuningParams::duty_factor), "bounds that hold the robot's gait.duty_factor " + formatNumber(g.duty_factor),
                      formatNumber(p.duty_factor.min) + ":" + formatNumber(p.duty_factor.max));
   if (!inside(g.swing_height_m, p.swing_height_m))
-    throw ParamError("swing_height_m", "bounds that hold the robot's gait.swing_height " + formatNumber(g.swing_height_m) + " m",
+    throw ParamError(fields::keyOf(&GaitTuningParams::swing_height_m), "bounds that hold the robot's gait.swing_height " + formatNumber(g.swing_height_m) + " m",
                      formatNumber(p.swing_height_m.min) + ":" + formatNumber(p.swing_height_m.max));
   if (!g.sway)
     throw ParamError("gait.sway", "sway: true (tune gait tunes the statically stable crab gait with sway)",

@@ -138,7 +138,7 @@ TEST_CASE("tune gait's bad parameters name the field") {
   };
   GaitTuningParams p = shortParams();
   p.cycle_time_s = {0.5, 2.0};  // the robot's 2.2 s outside
-  CHECK(key(p) == "cycle_time_s");
+  CHECK(key(p) == "cycle_time");
   p = shortParams();
   p.duty_factor = {0.7, 0.9};  // two feet up below 3/4
   CHECK(key(p) == "duty_factor");
@@ -147,7 +147,7 @@ TEST_CASE("tune gait's bad parameters name the field") {
   CHECK(key(p) == "walk_steps");
   p = shortParams();
   p.max_mean_slip_m = 0.0;
-  CHECK(key(p) == "max_mean_slip_m");
+  CHECK(key(p) == "max_mean_slip");
 }
 
 TEST_CASE("the tuned robot file is the input with the gait's three values changed") {

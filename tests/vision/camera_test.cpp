@@ -5,6 +5,7 @@
 #include <Eigen/LU>
 #include <string>
 
+#include "quadtrack/common/fields.hpp"
 #include "quadtrack/io/input_error.hpp"
 #include "quadtrack/vision/vision_config.hpp"
 #include "support/finite_diff.hpp"
@@ -163,4 +164,39 @@ TEST_CASE("bad camera files name the file, the line and the key") {
   bad(head + H + "\n  K: [[500, 1, 640], [0, 500, 480], [0, 0, 1]]\n  distortion: [-0.1, 0.01]\n",
       "C.yaml:4: key 'camera.K'");
   bad(head + H + "\n  focal: 3\n", "unknown key 'focal'");
+}
+
+TEST_CASE("the camera file is read, written and checked by its field descriptions") {
+  CameraModel c = test::ceilingCamera(1280, 960, 1000.0, 8.0, 0.3, 0.7);
+  c.H_image_floor = normalizedHomography(c.H_image_floor, c.width_px, c.height_px);  // as read
+  LensDistortion lens;
+  lens.K << 500, 0, 640, 0, 510, 480, 0, 0, 1;
+  lens.coeffs = {-0.1, 0.01, 0.001, -0.002, 0.0};
+  c.lens = lens;
+  // The writer and the reader are the descriptions': what one writes the other reads back equal.
+  const CameraModel back = parseCamera(cameraYaml(c), "C.yaml");
+  const auto diff = fields::firstDifference(c, back, "");
+  CHECK_MESSAGE(!diff, (diff ? diff->key + ": " + diff->mine + " vs " + diff->theirs : ""));
+  // A lens of two coefficients leaves the other three zero.
+  const std::string two = "camera:\n  image_size: [1280, 960]\n  H_image_floor: [[100, 0, 50], "
+                          "[0, -100, 900], [0, 0, 1]]\n  K: [[500, 0, 640], [0, 500, 480], [0, 0, 1]]\n"
+                          "  distortion: [-0.1, 0.01]\n";
+  const CameraModel read = parseCamera(two, "C.yaml");
+  REQUIRE(read.lens.has_value());
+  CHECK(read.lens->coeffs == std::array<double, 5>{-0.1, 0.01, 0.0, 0.0, 0.0});
+  // Paths of the fields, as messages name them.
+  CHECK(fields::pathOf(&CameraModel::width_px) == "camera.image_size");
+  CHECK(fields::pathOf(&CameraModel::H_image_floor) == "camera.H_image_floor");
+  // K and distortion come together: the tree says so (the schema's dependentRequired).
+  std::vector<std::pair<std::string, const fields::FieldInfo*>> rows;
+  const std::vector<fields::FieldInfo> tree = fields::describeTree<CameraModel>();
+  fields::flattenPaths(tree, "", &rows);
+  bool k_with_distortion = false;
+  for (const auto& [path, f] : rows)
+    if (path == "camera.K") k_with_distortion = f->with == std::vector<std::string>{"distortion"};
+  CHECK(k_with_distortion);
+  // Out-of-domain values are refused by the description's validation too.
+  CameraModel wide = c;
+  wide.width_px = 0;
+  CHECK_THROWS_WITH_AS(validate(wide), doctest::Contains("key 'camera.image_size'"), ParamError);
 }

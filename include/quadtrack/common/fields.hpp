@@ -785,11 +785,13 @@ void treeDescriptor(const S& def, const D& d, std::vector<FieldInfo>* out) {
   } else if constexpr (IsOptionalFlatten<D>::value) {
     using T = typename std::decay_t<decltype(def.*(d.member))>::value_type;
     std::vector<FieldInfo> children = describeTree<T>();
+    std::vector<std::string> keys;
+    for (const FieldInfo& f : children) keys.push_back(f.key);
     for (FieldInfo& f : children) {
       f.optional = true;
       f.default_text.clear();  // not stated: none of them
-      for (const FieldInfo& other : children)
-        if (other.key != f.key) f.with.push_back(other.key);
+      for (const std::string& other : keys)
+        if (other != f.key) f.with.push_back(other);
       if (d.doc != nullptr) f.doc += std::string(f.doc.empty() ? "" : "; ") + d.doc;
       out->push_back(std::move(f));
     }

@@ -26,6 +26,7 @@ namespace quadtrack::gaittune {
 struct Range {
   double min = 0.0;
   double max = 0.0;
+  bool operator==(const Range& o) const { return min == o.min && max == o.max; }
 };
 
 struct GaitTuningParams {
@@ -46,12 +47,43 @@ struct GaitTuningParams {
   tune::OptimizerSpec algorithm{"", "LN_COBYLA"};
   std::uint64_t seed = 1;  // split, perturbed copies and NLopt's random algorithms
   int jobs = 1;            // threads walking worlds in parallel
+
+  /// The settings of `tune gait` (its flags); the bounds' MIN < MAX is validate()'s.
+  template <typename Archive>
+  static void Describe(Archive& a) {
+    using fields::field;
+    using P = GaitTuningParams;
+    a(field("cycle_time", &P::cycle_time_s).unit("s").optional().flag("--cycle-time")
+          .doc("bounds of gait.cycle_time"));
+    a(field("duty_factor", &P::duty_factor).optional().flag("--duty-factor")
+          .doc("bounds of gait.duty_factor"));
+    a(field("swing_height", &P::swing_height_m).unit("m").optional().flag("--swing-height")
+          .doc("bounds of gait.swing_height"));
+    a(field("walk_steps", &P::walk_steps).in(1, 1000).optional().flag("--walk-steps")
+          .doc("crab steps of each world walked"));
+    a(field("max_evaluations", &P::max_evaluations).in(1, 1e9).expect("a positive integer")
+          .optional().flag("--max-evals").doc("objective evaluations"));
+    a(field("max_mean_slip", &P::max_mean_slip_m).unit("m").positive().optional()
+          .flag("--max-slip").doc("mean slip per stance allowed under MuJoCo"));
+    a(field("unloading_window", &P::unloading_window_s).unit("s").positive().optional()
+          .doc("a stance foot may leave the floor this long before its lift-off"));
+    a(field("holdout", &P::holdout_fraction).interval(0.0, 1.0, false, true).noun("a fraction")
+          .optional().flag("--holdout").doc("share of the worlds held out"));
+    a(field("perturbed_copies", &P::perturbed_copies).in(0, 20).optional()
+          .flag("--perturbed-copies").doc("perturbed copies of each tuning world"));
+    a(field("perturbation", &P::perturbation_m).unit("m").in(0.0, 1.0).noun("a length").optional()
+          .flag("--perturbation").doc("their start, goal and obstacles moved by up to this"));
+    a(field("algorithm", &P::algorithm).optional().flag("--algorithm")
+          .doc("NLopt GLOBAL+LOCAL, GLOBAL or LOCAL (constrained)"));
+    a(field("seed", &P::seed).optional().flag("--seed")
+          .doc("seed of the split, the perturbed copies and NLopt"));
+    a(field("jobs", &P::jobs).in(1, 256).optional().flag("--jobs")
+          .doc("threads walking worlds in parallel"));
+  }
 };
 
-/// Throws ParamError keyed by the field ("cycle_time_s", "duty_factor",
-/// "swing_height_m", "walk_steps", "max_evaluations", "max_mean_slip_m",
-/// "unloading_window_s", "holdout_fraction", "perturbed_copies",
-/// "perturbation_m", "jobs") for values out of range or min >= max.
+/// Throws ParamError keyed by the field (the Describe keys: "cycle_time",
+/// "duty_factor", "walk_steps", ...) for values out of range or min >= max.
 void validate(const GaitTuningParams& params);
 
 /// One world walked (walk_steps crab steps) with one gait.

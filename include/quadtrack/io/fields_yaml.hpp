@@ -81,7 +81,7 @@ bool hasAnyKey(const YamlNode& node) {
   std::vector<std::string> keys;
   collectKeys<S>(&keys);
   for (const std::string& k : keys)
-    if (node.optionalChild(k)) return true;
+    if (node.optionalChild(k.c_str())) return true;
   return false;
 }
 
