@@ -156,7 +156,7 @@ std::optional<Counterexample> probeCentre(const StepModel& model, const StateBox
   if (!(s.ratio > 1.0 - model.margin)) return std::nullopt;
   Counterexample ce;
   ce.state = s;
-  ce.state.found_by = "certify";
+  ce.state.found_by = FoundBy::kCertify;
   const BoxEnclosure at = encloseStep(model, point);
   if (at.outcome == BoxOutcome::kProved || at.outcome == BoxOutcome::kUndecidedBound) {
     if (!(at.decrease.hi < 0.0)) return std::nullopt;  // not confirmed by the enclosure
@@ -224,7 +224,7 @@ void requireSigmaReachable(const LegParams& leg, double sigma_min) {
     stack.push_back(right);
   }
   if (!stack.empty()) return;  // undecided: the search itself will tell
-  throw ParamError("sigma_min_m",
+  throw ParamError(fields::keyOf(&CertifyRegion::sigma_min_m),
                    "a bound that some joint configuration within the limits reaches (sigma_min(J) "
                    "is at most " + formatNumber(upper) + " m/rad over the joint box, " +
                        formatNumber(found) + " m/rad found): the region is empty",
@@ -610,25 +610,11 @@ std::string certificateTree(const Frontier& f, const std::vector<PackedSubtree>&
 
 }  // namespace
 
-const char* verdictName(Verdict verdict) {
-  switch (verdict) {
-    case Verdict::kCertified: return "certified";
-    case Verdict::kRefuted: return "refuted";
-    case Verdict::kUnknown: return "unknown";
-  }
-  return "unknown";
-}
+const char* verdictName(Verdict verdict) { return fields::nameOf(verdict); }
 
-void validate(const CertifySearch& search) {
-  if (search.max_boxes < 1 || search.max_boxes > 2000000000L)
-    throw ParamError("max_boxes", "an integer in [1, 2e9]", std::to_string(search.max_boxes));
-  requirePositive("time_limit_s", search.time_limit_s);
-  if (search.jobs < 0 || search.jobs > 256)
-    throw ParamError("jobs", "an integer in [0, 256] (0: one per hardware thread)",
-                     std::to_string(search.jobs));
-  if (search.frontier < 1 || search.frontier > 1000000)
-    throw ParamError("frontier", "an integer in [1, 1e6]", std::to_string(search.frontier));
-}
+void validate(const CertifyRegion& region) { fields::validate(region, ""); }
+
+void validate(const CertifySearch& search) { fields::validate(search, ""); }
 
 CertifyReport certifyLyapunov(const LegParams& leg, const ControllerParams& controller,
                               const CertifyRegion& region, const CertifySearch& search) {
@@ -760,7 +746,7 @@ CertifyReport certifyLyapunov(const LegParams& leg, const ControllerParams& cont
     report.verdict = Verdict::kRefuted;
   } else if (report.undecided == 0) {
     if (report.proved == 0)
-      throw ParamError("exclude_clamped",
+      throw ParamError(fields::keyOf(&CertifyRegion::exclude_clamped),
                        "a region in which some state's step stays within the joint limits",
                        "every box of states clamps a joint at dt = " +
                            formatNumber(controller.dt_s) + " s");

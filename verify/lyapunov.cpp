@@ -48,7 +48,7 @@ struct SigmaUnreachable {
 };
 
 ParamError sigmaUnreachableError(const LyapunovRegion& region, double best_sigma_m) {
-  return ParamError("sigma_min_m",
+  return ParamError(fields::keyOf(&LyapunovRegion::sigma_min_m),
                     "a value that joint configurations within the limits reach (the largest "
                     "sigma_min in " +
                         std::to_string(kMaxRejections) + " random ones is " +
@@ -104,7 +104,7 @@ struct ChunkResult {
   std::optional<double> unreachable_sigma_m;  // SigmaUnreachable's, when thrown
   long excluded = 0;
   long violations = 0;
-  std::array<long, kCauseCount> by_cause{};
+  fields::EnumCounts<DecreaseCause> by_cause;
   double continuous_worst_rate = -std::numeric_limits<double>::infinity();
   std::vector<Candidate> top;  // the best, at most `keep`, best first
 };
@@ -113,7 +113,7 @@ struct ChunkResult {
 std::vector<double> pack(const ChunkResult& r) {
   std::vector<double> v = {r.unreachable_sigma_m ? 1.0 : 0.0, r.unreachable_sigma_m.value_or(0.0),
                            static_cast<double>(r.excluded), static_cast<double>(r.violations)};
-  for (long count : r.by_cause) v.push_back(static_cast<double>(count));
+  for (long count : r.by_cause.counts) v.push_back(static_cast<double>(count));
   v.push_back(r.continuous_worst_rate);
   for (const Candidate& c : r.top) {
     v.insert(v.end(), {c.ratio, static_cast<double>(c.index), c.q(0), c.q(1), c.q(2), c.p_d(0),
@@ -128,7 +128,7 @@ ChunkResult unpackChunk(const std::vector<double>& v) {
   r.excluded = static_cast<long>(v[2]);
   r.violations = static_cast<long>(v[3]);
   std::size_t at = 4;
-  for (long& count : r.by_cause) count = static_cast<long>(v[at++]);
+  for (long& count : r.by_cause.counts) count = static_cast<long>(v[at++]);
   r.continuous_worst_rate = v[at++];
   for (; at + 8 <= v.size(); at += 8) {
     r.top.push_back(Candidate{v[at], static_cast<long>(v[at + 1]),
@@ -216,7 +216,7 @@ std::optional<LyapunovState> localSearch(const LegParams& leg, const ControllerP
   } catch (const std::exception&) {
     *failed = true;  // roundoff or similar: the states evaluated so far still count
   }
-  if (objective.best) objective.best->found_by = "optimisation";
+  if (objective.best) objective.best->found_by = FoundBy::kOptimisation;
   return objective.best;
 }
 
@@ -261,34 +261,11 @@ std::vector<Candidate> probeStates(const LegParams& leg, const LyapunovRegion& r
 
 }  // namespace
 
-const char* causeName(DecreaseCause cause) {
-  switch (cause) {
-    case DecreaseCause::kJointLimit: return "joint_limit";
-    case DecreaseCause::kSingularJacobian: return "singular_jacobian";
-    case DecreaseCause::kSpeedLimit: return "speed_limit";
-    case DecreaseCause::kIntegration: return "integration";
-  }
-  return "unknown";
-}
+const char* causeName(DecreaseCause cause) { return fields::nameOf(cause); }
 
-void validate(const LyapunovRegion& region) {
-  requirePositive("radius_m", region.radius_m);
-  requireNonNegative("sigma_min_m", region.sigma_min_m);
-}
+void validate(const LyapunovRegion& region) { fields::validate(region, ""); }
 
-void validate(const LyapunovSearch& search) {
-  // Upper bounds: beyond them a typo asks for hours of work or a thread
-  // count the system refuses, not a result.
-  if (search.samples < 1 || search.samples > 1000000000L)
-    throw ParamError("samples", "an integer in [1, 1e9]", std::to_string(search.samples));
-  if (search.starts < 0 || search.starts > 100000)
-    throw ParamError("starts", "an integer in [0, 100000]", std::to_string(search.starts));
-  if (search.jobs < 0 || search.jobs > 256)
-    throw ParamError("jobs", "an integer in [0, 256] (0: one per hardware thread)",
-                     std::to_string(search.jobs));
-  if (search.max_evaluations < 1)
-    throw ParamError("max_evaluations", "an integer >= 1", std::to_string(search.max_evaluations));
-}
+void validate(const LyapunovSearch& search) { fields::validate(search, ""); }
 
 LyapunovState evaluateState(const LegParams& leg, const ControllerParams& params,
                             const Eigen::Vector3d& q_rad, const Eigen::Vector3d& p_d_H) {
@@ -365,7 +342,7 @@ LyapunovReport verifyLyapunov(const LegParams& leg, const ControllerParams& para
         r.continuous_worst_rate = std::max(r.continuous_worst_rate, s.vdot / s.V_before);
         if (s.ratio >= 1.0) {
           ++r.violations;
-          ++r.by_cause[static_cast<std::size_t>(s.cause)];
+          ++r.by_cause[s.cause];
         }
         keepTop(&r.top, Candidate{s.ratio, i, q, p_d}, keep);
       }
@@ -390,15 +367,13 @@ LyapunovReport verifyLyapunov(const LegParams& leg, const ControllerParams& para
   for (const ChunkResult& r : results) {
     report.excluded += r.excluded;
     report.sampling_violations += r.violations;
-    for (int k = 0; k < kCauseCount; ++k)
-      report.violations_by_cause[static_cast<std::size_t>(k)] +=
-          r.by_cause[static_cast<std::size_t>(k)];
+    report.violations_by_cause += r.by_cause;
     report.continuous_worst_rate = std::max(report.continuous_worst_rate, r.continuous_worst_rate);
     for (const Candidate& c : r.top) keepTop(&top, c, std::max<std::size_t>(from_samples, 1));
   }
   if (!top.empty()) {
     LyapunovState s = evaluateState(leg, params, top.front().q, top.front().p_d);
-    s.found_by = "sampling";
+    s.found_by = FoundBy::kSampling;
     report.sampling_worst_ratio = s.ratio;
     report.worst = s;
     report.worst_ratio = s.ratio;
@@ -410,7 +385,7 @@ LyapunovReport verifyLyapunov(const LegParams& leg, const ControllerParams& para
   for (const Candidate& c : probes) {
     LyapunovState s = evaluateState(leg, params, c.q, c.p_d);
     if (!inRegion(region, s)) continue;
-    s.found_by = "probe";
+    s.found_by = FoundBy::kProbe;
     report.probe_worst_ratio = std::max(report.probe_worst_ratio, s.ratio);
     if (!report.worst || s.ratio > report.worst->ratio) {
       report.worst = s;
@@ -461,7 +436,7 @@ LyapunovReport verifyLyapunov(const LegParams& leg, const ControllerParams& para
     if (v[3] == 0.0) continue;
     LyapunovState s = evaluateState(leg, params, Eigen::Vector3d(v[4], v[5], v[6]),
                                     Eigen::Vector3d(v[7], v[8], v[9]));
-    s.found_by = "optimisation";
+    s.found_by = FoundBy::kOptimisation;
     report.optimisation_worst_ratio = std::max(report.optimisation_worst_ratio, s.ratio);
     if (!report.worst || s.ratio > report.worst->ratio) {
       report.worst = s;
@@ -470,7 +445,7 @@ LyapunovReport verifyLyapunov(const LegParams& leg, const ControllerParams& para
   }
   if (!report.worst) {
     // Nothing was checked: "holds" would be vacuous.
-    throw ParamError("exclude_clamped",
+    throw ParamError(fields::keyOf(&LyapunovRegion::exclude_clamped),
                      "a region in which some state's step stays off the joint limits",
                      "all " + std::to_string(report.excluded) + " sampled states, every probe "
                      "and every optimisation start hit a limit at dt = " +

@@ -187,7 +187,9 @@ CameraCalibration calibrateOnBoard(const CalibrateOpts& o, const HomographyFitPa
   std::vector<BoardView> views;
   for (const std::string& f : files) views.push_back(readBoardView(f, board));
   // Failures of the fit are the floor view's (the first image).
-  return io::withFile(files.front(), [&] { return calibrateFromViews(views, board, params); });
+  return io::withFile(files.front(), [&] {
+    return withFlags({{kViewsKey, "--images"}}, [&] { return calibrateFromViews(views, board, params); });
+  });
 }
 
 int runCalibrateCamera(const CalibrateOpts& o, Streams& s) {
@@ -427,6 +429,9 @@ void registerRender(Registry& registry) {
     registry.select([o](Streams& s) {
       FlagMap flags = flagsOf<RenderParams>();
       flags.merge(flagsOf<MarkerParams>());
+#ifdef QUADTRACK_WITH_LOOP
+      flags.merge(flagsOf<loop::LitArenaParams>());
+#endif
       return withFlags(flags, [&] { return runRender(*o, s); });
     });
   });
@@ -435,6 +440,12 @@ void registerRender(Registry& registry) {
 }  // namespace
 
 void registerVisionCommands(Registry& registry) {
+  registry.input_formats.push_back(
+      {"camera", "camera YAML",
+       "The ceiling camera (docs/formats.md#camera): image size, the floor-to-image homography "
+       "and, optionally, the lens. The program also checks that H is invertible, that K has the "
+       "form [[fx, 0, cx], [0, fy, cy], [0, 0, 1]], and that the image has at most 25 megapixels.",
+       fields::describeTree<CameraModel>()});
   registerRunImage(registry);
   registerDetect(registry);
   registerCalibrateCamera(registry);

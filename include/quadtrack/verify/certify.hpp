@@ -33,6 +33,20 @@ struct CertifyRegion {
   double sigma_min_m = 0.0;   // sigma_min(J(q)) >= this [m/rad], >= 0
   double margin = 0.0;        // G in [0, 1): V(e_{k+1}) <= (1 - G) V(e_k)
   bool exclude_clamped = false;
+
+  template <typename Archive>
+  static void Describe(Archive& a) {
+    using fields::field;
+    using P = CertifyRegion;
+    a(field("radius", &P::radius_m).unit("m").positive().optional().flag("--radius")
+          .doc("|e| <= radius"));
+    a(field("sigma_min", &P::sigma_min_m).unit("m/rad").nonNegative().optional().flag("--sigma-min")
+          .doc("only joint configurations with sigma_min(J) >= this"));
+    a(field("margin", &P::margin).interval(0.0, 1.0, false, true).expect("a number in [0, 1)")
+          .optional().flag("--margin").doc("G: prove V(e_k+1) <= (1 - G) V(e_k)"));
+    a(field("exclude_clamped", &P::exclude_clamped).optional().flag("--exclude-clamped")
+          .doc("leave states whose step clamps a joint out of the verdict"));
+  }
 };
 
 struct CertifySearch {
@@ -48,6 +62,24 @@ struct CertifySearch {
   // on the boxes the mean-value and direct forms leave open; the claim and the
   // certificate's format do not depend on it.
   bool affine_form = true;
+
+  template <typename Archive>
+  static void Describe(Archive& a) {
+    using fields::field;
+    using P = CertifySearch;
+    a(field("max_boxes", &P::max_boxes).in(1, 2e9).expect("an integer in [1, 2e9]").optional()
+          .flag("--max-boxes").doc("boxes enclosed at most"));
+    a(field("time_limit", &P::time_limit_s).unit("s").positive().optional().flag("--time-limit")
+          .doc("wall-clock budget (per run with --find-max-dt)"));
+    a(field("jobs", &P::jobs).in(0, 256).expect("an integer in [0, 256] (0: one per hardware thread)")
+          .optional().flag("--jobs").doc("threads (0: one per hardware thread)"));
+    a(field("keep_certificate", &P::keep_certificate).optional()
+          .doc("build the certificate text (--certificate)"));
+    a(field("frontier", &P::frontier).in(1, 1e6).expect("an integer in [1, 1e6]").optional()
+          .doc("boxes pending after the breadth-first start, dealt over the MPI ranks"));
+    a(field("affine_form", &P::affine_form).optional()
+          .doc("try the affine form of the step on the boxes the other forms leave open"));
+  }
 };
 
 /// Throws ParamError keyed by the field ("radius_m", "sigma_min_m", "margin",
@@ -56,7 +88,10 @@ void validate(const CertifyRegion& region);
 void validate(const CertifySearch& search);
 
 enum class Verdict { kCertified, kRefuted, kUnknown };
-const char* verdictName(Verdict verdict);  // "certified", "refuted", "unknown"
+inline constexpr std::array<fields::EnumName<Verdict>, 3> kVerdictNames{{
+    {Verdict::kCertified, "certified"}, {Verdict::kRefuted, "refuted"}, {Verdict::kUnknown, "unknown"}}};
+constexpr const auto& enumNames(Verdict) { return kVerdictNames; }
+const char* verdictName(Verdict verdict);  // its name in kVerdictNames
 
 /// A state that violates the claim.
 struct Counterexample {

@@ -22,6 +22,7 @@
 #include <optional>
 #include <string>
 
+#include "quadtrack/common/fields.hpp"
 #include "quadtrack/control/controller.hpp"
 #include "quadtrack/leg/leg.hpp"
 
@@ -38,6 +39,18 @@ struct LyapunovRegion {
 
   /// Errors smaller than this fraction of the radius are left out: V = 0 at e = 0.
   static constexpr double kMinErrorFraction = 1e-4;
+
+  template <typename Archive>
+  static void Describe(Archive& a) {
+    using fields::field;
+    using P = LyapunovRegion;
+    a(field("radius", &P::radius_m).unit("m").positive().optional().flag("--radius")
+          .doc("targets within this distance of the foot"));
+    a(field("sigma_min", &P::sigma_min_m).unit("m/rad").nonNegative().optional().flag("--sigma-min")
+          .doc("only joint configurations with sigma_min(J) >= this"));
+    a(field("exclude_clamped", &P::exclude_clamped).optional().flag("--exclude-clamped")
+          .doc("leave states whose step clamps a joint out of the verdict"));
+  }
 };
 
 struct LyapunovSearch {
@@ -46,10 +59,27 @@ struct LyapunovSearch {
   std::uint64_t seed = 1;
   int jobs = 1;                // threads (0: one per hardware thread)
   int max_evaluations = 2000;  // per optimisation start
+
+  // Upper bounds: beyond them a typo asks for hours of work or a thread
+  // count the system refuses, not a result.
+  template <typename Archive>
+  static void Describe(Archive& a) {
+    using fields::field;
+    using P = LyapunovSearch;
+    a(field("samples", &P::samples).in(1, 1e9).expect("an integer in [1, 1e9]").optional()
+          .flag("--samples").doc("random states"));
+    a(field("starts", &P::starts).in(0, 100000).optional().flag("--starts")
+          .doc("optimisation starts (half from the worst samples)"));
+    a(field("seed", &P::seed).optional().flag("--seed").doc("random seed"));
+    a(field("jobs", &P::jobs).in(0, 256).expect("an integer in [0, 256] (0: one per hardware thread)")
+          .optional().flag("--jobs").doc("threads (0: one per hardware thread)"));
+    a(field("max_evaluations", &P::max_evaluations).in(1, 1e9).expect("an integer >= 1").optional()
+          .doc("NLopt evaluations per optimisation start"));
+  }
 };
 
-/// Throws ParamError ("radius_m", "sigma_min_m", "samples", "starts", "jobs": the
-/// fields) for out-of-range values.
+/// Throws ParamError keyed by the field (the Describe keys: "radius",
+/// "sigma_min", "samples", "starts", "jobs", ...) for out-of-range values.
 void validate(const LyapunovRegion& region);
 void validate(const LyapunovSearch& search);
 
@@ -57,9 +87,23 @@ void validate(const LyapunovSearch& search);
 /// clamped at its limit, a singular (damped) Jacobian, the joint-speed limit;
 /// otherwise the discrete step itself.
 enum class DecreaseCause { kJointLimit, kSingularJacobian, kSpeedLimit, kIntegration };
-constexpr int kCauseCount = 4;
-/// "joint_limit", "singular_jacobian", "speed_limit", "integration".
+inline constexpr std::array<fields::EnumName<DecreaseCause>, 4> kDecreaseCauseNames{{
+    {DecreaseCause::kJointLimit, "joint_limit"},
+    {DecreaseCause::kSingularJacobian, "singular_jacobian"},
+    {DecreaseCause::kSpeedLimit, "speed_limit"},
+    {DecreaseCause::kIntegration, "integration"}}};
+constexpr const auto& enumNames(DecreaseCause) { return kDecreaseCauseNames; }
+/// Its name in kDecreaseCauseNames.
 const char* causeName(DecreaseCause cause);
+
+/// Which part of a search found a state.
+enum class FoundBy { kSampling, kProbe, kOptimisation, kCertify };
+inline constexpr std::array<fields::EnumName<FoundBy>, 4> kFoundByNames{{
+    {FoundBy::kSampling, "sampling"},
+    {FoundBy::kProbe, "probe"},
+    {FoundBy::kOptimisation, "optimisation"},
+    {FoundBy::kCertify, "certify"}}};
+constexpr const auto& enumNames(FoundBy) { return kFoundByNames; }
 
 struct LyapunovState {
   Eigen::Vector3d q_rad = Eigen::Vector3d::Zero();
@@ -76,7 +120,7 @@ struct LyapunovState {
   bool clamped = false;        // the step clamped a joint
   bool speed_limited = false;  // the command at q was scaled to the speed limit
   DecreaseCause cause = DecreaseCause::kIntegration;
-  std::string found_by;  // "sampling", "probe" or "optimisation"
+  FoundBy found_by = FoundBy::kSampling;
 };
 
 /// The step from (q, p_d) with the controller as implemented, with the
@@ -94,7 +138,7 @@ struct LyapunovReport {
 
   double sampling_worst_ratio = 0.0;
   long sampling_violations = 0;                         // sampled states with V_after >= V_before
-  std::array<long, kCauseCount> violations_by_cause{};  // of those, by DecreaseCause
+  fields::EnumCounts<DecreaseCause> violations_by_cause;  // of those, by cause
   /// Largest dV/dt / V over the samples [1/s] for the continuous law
   /// qdot = J^+ K e (no clamp): negative when it decreased V at every sample.
   double continuous_worst_rate = 0.0;
