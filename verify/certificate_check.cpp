@@ -84,12 +84,7 @@ std::string certificateHeader(const LegParams& leg, const ControllerParams& cont
 
 // Beside the checker, which validates the region a certificate states
 // (the search validates its own with it too).
-void validate(const CertifyRegion& region) {
-  requirePositive("radius_m", region.radius_m);
-  requireNonNegative("sigma_min_m", region.sigma_min_m);
-  if (!(region.margin >= 0.0 && region.margin < 1.0))
-    throw ParamError("margin", "a number in [0, 1)", formatNumber(region.margin));
-}
+void validate(const CertifyRegion& region) { fields::validate(region, ""); }
 
 CertificateCheck checkCertificate(const LegParams& leg, const ControllerParams& controller,
                                   const std::string& text) {

@@ -612,8 +612,6 @@ std::string certificateTree(const Frontier& f, const std::vector<PackedSubtree>&
 
 const char* verdictName(Verdict verdict) { return fields::nameOf(verdict); }
 
-void validate(const CertifyRegion& region) { fields::validate(region, ""); }
-
 void validate(const CertifySearch& search) { fields::validate(search, ""); }
 
 CertifyReport certifyLyapunov(const LegParams& leg, const ControllerParams& controller,
