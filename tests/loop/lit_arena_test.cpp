@@ -182,14 +182,16 @@ TEST_CASE("the same seed gives the same frame; the next frame has fresh noise") 
   CHECK(cv::mean(diff)[1] < 4.0);  // noise only: sigma 2 twice gives a mean |d| of 2.26
 }
 
-TEST_CASE("bad parameters name the flag") {
+// The library names the field (docs/CONTRIBUTING.md, "Adding a configuration
+// field"); the CLI turns it into the flag that set it.
+TEST_CASE("bad parameters name the field") {
   LitArenaParams p;
   p.colour_temperature_K = 100;
-  CHECK_THROWS_WITH_AS(validate(p), doctest::Contains("--colour-temperature"), ParamError);
+  CHECK_THROWS_WITH_AS(validate(p), doctest::Contains("key 'colour_temperature'"), ParamError);
   p = LitArenaParams();
   p.white_balance = 2;
-  CHECK_THROWS_WITH_AS(validate(p), doctest::Contains("--white-balance"), ParamError);
+  CHECK_THROWS_WITH_AS(validate(p), doctest::Contains("key 'white_balance'"), ParamError);
   p = LitArenaParams();
   p.light_height_m = -1;
-  CHECK_THROWS_WITH_AS(validate(p), doctest::Contains("--light-height"), ParamError);
+  CHECK_THROWS_WITH_AS(validate(p), doctest::Contains("key 'light_height'"), ParamError);
 }
