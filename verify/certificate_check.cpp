@@ -70,13 +70,17 @@ std::string certificateHeader(const LegParams& leg, const ControllerParams& cont
                               const CertifyRegion& region, long leaves, double worst_bound) {
   checker::json ctl = checker::controllerJson(controller);
   ctl["dt"] = controller.dt_s;
+  checker::json r = {{"radius", region.radius_m},
+                     {"sigma_min", region.sigma_min_m},
+                     {"margin", region.margin},
+                     {"exclude_clamped", region.exclude_clamped}};
+  // A fixed target's claim keeps the first format's bytes (no new keys).
+  const double error_min = region.error_min_m.value_or(0.0);
+  if (region.target_speed_m_s > 0.0) r["target_speed"] = region.target_speed_m_s;
+  if (region.target_speed_m_s > 0.0 || error_min > 0.0) r["error_min"] = error_min;
   const checker::json header = {{"leg", checker::legJson(leg)},
                                 {"controller", ctl},
-                                {"region",
-                                 {{"radius", region.radius_m},
-                                  {"sigma_min", region.sigma_min_m},
-                                  {"margin", region.margin},
-                                  {"exclude_clamped", region.exclude_clamped}}},
+                                {"region", r},
                                 {"leaves", leaves},
                                 {"worst_bound", worst_bound}};
   return std::string(kCertificateMagic) + "\n" + header.dump() + "\n";
@@ -84,7 +88,20 @@ std::string certificateHeader(const LegParams& leg, const ControllerParams& cont
 
 // Beside the checker, which validates the region a certificate states
 // (the search validates its own with it too).
-void validate(const CertifyRegion& region) { fields::validate(region, ""); }
+void validate(const CertifyRegion& region) {
+  fields::validate(region, "");
+  using R = CertifyRegion;
+  if (region.error_min_m && !(*region.error_min_m < region.radius_m))
+    throw ParamError(fields::keyOf(&R::error_min_m),
+                     "a number below " + std::string(fields::keyOf(&R::radius_m)) + " = " +
+                         formatNumber(region.radius_m) + " m",
+                     formatNumber(*region.error_min_m));
+  if (region.error_min_m && region.target_speed_m_s > 0.0 && !(*region.error_min_m > 0.0))
+    throw ParamError(fields::keyOf(&R::error_min_m),
+                     "a number > 0 with a moving target (the step's curvature leaves a moving "
+                     "target behind near e = 0: docs/verification.md, \"A moving target\")",
+                     formatNumber(*region.error_min_m));
+}
 
 CertificateCheck checkCertificate(const LegParams& leg, const ControllerParams& controller,
                                   const std::string& text) {

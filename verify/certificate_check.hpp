@@ -78,6 +78,10 @@ double mag(const V<I>& v) {
   return m;
 }
 
+// A box's coordinates: q[0..2], the face's two free coordinates, rho = |e|_inf,
+// u[0..2] = v / target_speed (the target's velocity; [0, 0] for a fixed target).
+using Coords = std::array<double, 9>;
+
 template <class I>
 struct Claim {
   LegParams leg;
@@ -334,9 +338,11 @@ I rangeOf(const Aff<I>& a) { return a.range(); }
 // form with the plain inverse at q and every stage point; false where that is
 // not every state's map (a stage may be damped or speed-limited, a division
 // fails, or without exclude_clamped a joint may reach a limit).
+// A moving target: nu = v / rho (intervals, constants of the form) joins every
+// stage's law, tau_i nu its error, and w loses h nu.
 template <class I>
 bool affineChord(const Claim<I>& cl, const V<Aff<I>>& Q, const V<Aff<I>>& c, const Aff<I>& rho,
-                 V<Aff<I>>* w) {
+                 const V<I>* nu, V<Aff<I>>* w) {
   using T = Aff<I>;
   const LegParams& leg = cl.leg;
   const ControllerParams& k = cl.controller;
@@ -353,7 +359,9 @@ bool affineChord(const Claim<I>& cl, const V<Aff<I>>& Q, const V<Aff<I>>& c, con
                      rangeOf(t.c23), rangeOf(t.c3), rangeOf(t.reach), rangeOf(t.du2), rangeOf(t.du3),
                      rangeOf(t.dw2), rangeOf(t.dw3), rangeOf(t.det)};
     if (!(sigmaMin(leg, tv).lower() >= threshold)) return false;
-    *rate = Jinv(t, Kx(eps));
+    V<T> law = Kx(eps);
+    if (nu != nullptr) law = law + V<T>{T((*nu)[0]), T((*nu)[1]), T((*nu)[2])};
+    *rate = Jinv(t, law);
     for (const T& r : *rate) {
       if (!finiteAll(r)) return false;
       const I speed = rho.range() * r.range();
@@ -365,12 +373,15 @@ bool affineChord(const Claim<I>& cl, const V<Aff<I>>& Q, const V<Aff<I>>& c, con
   const T h(k.dt_s), h2 = T(I(k.dt_s) / I(2.0)), h6 = T(I(k.dt_s) / I(6.0));
   V<T> k1, delta;
   if (!rates(Q, c, &k1)) return false;
-  const auto stage = [&](const V<T>& s, V<T>* rate) {
-    return rates(Q + rho * s, c - chord(leg, tq, Q, rho, s), rate);
+  const auto stage = [&](const V<T>& s, const I& tau, V<T>* rate) {
+    V<T> eps = c - chord(leg, tq, Q, rho, s);
+    if (nu != nullptr) eps = eps + V<T>{T(tau * (*nu)[0]), T(tau * (*nu)[1]), T(tau * (*nu)[2])};
+    return rates(Q + rho * s, eps, rate);
   };
   if (k.integrator == Integrator::kRk4) {
     V<T> k2, k3, k4;
-    if (!stage(h2 * k1, &k2) || !stage(h2 * k2, &k3) || !stage(h * k3, &k4)) return false;
+    const I hi(k.dt_s), hi2 = hi / 2.0;
+    if (!stage(h2 * k1, hi2, &k2) || !stage(h2 * k2, hi2, &k3) || !stage(h * k3, hi, &k4)) return false;
     delta = h6 * (k1 + T(2.0) * (k2 + k3) + k4);
   } else {
     delta = h * k1;
@@ -382,14 +393,18 @@ bool affineChord(const Claim<I>& cl, const V<Aff<I>>& Q, const V<Aff<I>>& c, con
     }
   }
   *w = chord(leg, tq, Q, rho, delta);
+  if (nu != nullptr) {
+    const I hi(k.dt_s);
+    *w = *w - V<T>{T(hi * (*nu)[0]), T(hi * (*nu)[1]), T(hi * (*nu)[2])};
+  }
   return finiteAll((*w)[0]) && finiteAll((*w)[1]) && finiteAll((*w)[2]);
 }
 
 // N' = c^T T c + S, S = 2 c^T Z R - R^T K R with R = w - M c as an affine form
 // over the box (rho: its range cut at the ball); NaN where the form does not apply.
 template <class I>
-I affineDecrease(const Claim<I>& cl, const std::array<double, 6>& lo, const std::array<double, 6>& hi,
-                 int face, const I& rho, const V<I>& c_iv) {
+I affineDecrease(const Claim<I>& cl, const Coords& lo, const Coords& hi, int face, const I& rho,
+                 const V<I>& c_iv, const V<I>* nu) {
   using T = Aff<I>;
   const auto variable = [](const I& range, int i) {
     const double mid = middle(range);
@@ -409,7 +424,7 @@ I affineDecrease(const Claim<I>& cl, const std::array<double, 6>& lo, const std:
     }
   }
   V<T> w;
-  if (!affineChord(cl, Q, c, variable(rho, 5), &w)) return I(std::numeric_limits<double>::quiet_NaN());
+  if (!affineChord(cl, Q, c, variable(rho, 5), nu, &w)) return I(std::numeric_limits<double>::quiet_NaN());
   M<T> MT, ZT, KT;
   for (int i = 0; i < 3; ++i)
     for (int j = 0; j < 3; ++j) {
@@ -436,8 +451,7 @@ struct LeafCheck {
 // alone does not prove the box: the two interval libraries may take different
 // paths on a box whose enclosures are that close).
 template <class I>
-LeafCheck enclose(const Claim<I>& cl, const std::array<double, 6>& lo,
-                  const std::array<double, 6>& hi, int face,
+LeafCheck enclose(const Claim<I>& cl, const Coords& lo, const Coords& hi, int face,
                   double wanted = std::numeric_limits<double>::infinity(), bool affine = true) {
   const LegParams& leg = cl.leg;
   const ControllerParams& k = cl.controller;
@@ -453,7 +467,8 @@ LeafCheck enclose(const Claim<I>& cl, const std::array<double, 6>& lo,
       ++free;
     }
   }
-  // Only rho <= radius / min |c| is in the ball.
+  // Only rho <= radius / min |c| is in the ball, only rho >= error_min / max |c|
+  // in the annulus, and only |u| <= 1 in the velocities' ball.
   const I c2 = square(c[0]) + square(c[1]) + square(c[2]);
   const double rho_max = (I(cl.region.radius_m) / sqrt(I(c2.lower()))).upper();
   if (lo[5] > rho_max || (square(I(lo[5])) * c2).lower() >
@@ -461,7 +476,31 @@ LeafCheck enclose(const Claim<I>& cl, const std::array<double, 6>& lo,
     out.leaf = Leaf::kBall;
     return out;
   }
-  const I rho(lo[5], std::min(hi[5], rho_max));
+  const double error_min = cl.region.error_min_m.value_or(0.0);
+  double rho_min = lo[5];
+  if (error_min > 0.0) {
+    if ((square(I(hi[5])) * c2).upper() < (I(error_min) * error_min).lower()) {
+      out.leaf = Leaf::kBall;
+      return out;
+    }
+    rho_min = std::max(rho_min, (I(error_min) / sqrt(I(c2.upper()))).lower());
+  }
+  const bool moving = cl.region.target_speed_m_s > 0.0;
+  V<I> u;
+  if (moving) {
+    for (int i = 0; i < 3; ++i) u[i] = I(lo[6 + i], hi[6 + i]);
+    const I u2 = square(u[0]) + square(u[1]) + square(u[2]);
+    if (u2.lower() > 1.0) {
+      out.leaf = Leaf::kBall;
+      return out;
+    }
+  }
+  const I rho(rho_min, std::min(hi[5], rho_max));
+  // nu = v / rho, with no terms at all for a fixed target (a zero would still round).
+  V<I> nu_value;
+  if (moving) nu_value = (I(cl.region.target_speed_m_s) / rho) * u;
+  const V<I>* nu = moving ? &nu_value : nullptr;
+  const auto law = [&](const V<I>& eps) { return nu ? *nu + cl.K * eps : cl.K * eps; };
   const Trig<I> tq = trig(leg, Q);
   const I sigma_q = sigmaMin(leg, tq);
   if (cl.region.sigma_min_m > 0.0 && sigma_q.upper() < cl.region.sigma_min_m) {
@@ -477,7 +516,7 @@ LeafCheck enclose(const Claim<I>& cl, const std::array<double, 6>& lo,
     return std::isfinite(k.max_joint_speed_rad_s) && !(mag(rho * rate) <= vmax);
   };
   const bool plain_at_q = sigma_q.lower() >= threshold;
-  const V<I> k1 = lawRates(k.damping, tq, sigma_q, cl.K * c);
+  const V<I> k1 = lawRates(k.damping, tq, sigma_q, law(c));
   if (!finite(k1) || tooFast(k1)) return out;
 
   // The mean-value form, when the plain inverse holds at q and every stage:
@@ -508,7 +547,7 @@ LeafCheck enclose(const Claim<I>& cl, const std::array<double, 6>& lo,
     const auto plain = [&](const V<I>& D, const V<I>& eps, V<I>* rate) {
       const Trig<I> ts = trig(leg, Q + D);
       if (!(sigmaMin(leg, ts).lower() >= threshold)) return false;
-      *rate = Jinv(ts, cl.K * eps);
+      *rate = Jinv(ts, law(eps));
       return finite(*rate);
     };
     bool applies = true;
@@ -583,13 +622,14 @@ LeafCheck enclose(const Claim<I>& cl, const std::array<double, 6>& lo,
   // the control law as implemented (damped or not).
   V<I> ak2, ak3, ak4, adelta;
   bool a_ok = true;
-  const auto stage = [&](const V<I>& si, V<I>* rate) {
+  const auto stage = [&](const V<I>& si, const I& tau, V<I>* rate) {
     const Trig<I> ts = trig(leg, Q + rho * si);
-    *rate = lawRates(k.damping, ts, sigmaMin(leg, ts), cl.K * (c - chord(leg, tq, Q, rho, si)));
+    const V<I> eps = c - chord(leg, tq, Q, rho, si);
+    *rate = lawRates(k.damping, ts, sigmaMin(leg, ts), law(nu ? eps + tau * *nu : eps));
     return finite(*rate);
   };
   if (rk4) {
-    a_ok = stage(h2 * k1, &ak2) && stage(h2 * ak2, &ak3) && stage(h * ak3, &ak4);
+    a_ok = stage(h2 * k1, h2, &ak2) && stage(h2 * ak2, h2, &ak3) && stage(h * ak3, h, &ak4);
     if (a_ok) adelta = h6 * (k1 + I(2.0) * (ak2 + ak3) + ak4);
   } else {
     adelta = h * k1;
@@ -607,12 +647,12 @@ LeafCheck enclose(const Claim<I>& cl, const std::array<double, 6>& lo,
     return out;
   }
   V<I> R;
-  if (a_ok) R = chord(leg, tq, Q, rho, seg) - cl.Mw * c;
+  if (a_ok) R = (nu ? chord(leg, tq, Q, rho, seg) - h * *nu : chord(leg, tq, Q, rho, seg)) - cl.Mw * c;
   if (b_ok) R = a_ok ? both(R, meanValue(delta)) : meanValue(delta);
   proves(R);
   if (affine && (out.leaf != Leaf::kProved || out.bound > wanted + 1e-9)) {
     // The affine form, where the others do not reach the certificate's bound.
-    const I n = affineDecrease(cl, lo, hi, face, rho, c);
+    const I n = affineDecrease(cl, lo, hi, face, rho, c, nu);
     const I v = form(cl.K, c);
     if (!undecided(n) && !undecided(v) && n.lower() > 0.0 && v.lower() > 0.0) {
       const double bound = (I(1.0) - I(cl.region.margin) - I(n.lower()) / I(v.upper())).upper();
@@ -703,6 +743,12 @@ CertificateCheck checkCertificateWith(const LegParams& leg, const ControllerPara
     result.region.sigma_min_m = r.at("sigma_min").get<double>();
     result.region.margin = r.at("margin").get<double>();
     result.region.exclude_clamped = r.at("exclude_clamped").get<bool>();
+    // A moving target's keys (a fixed target's certificate, of the first
+    // format, has none: target_speed 0, error_min 0).
+    result.region.target_speed_m_s = r.contains("target_speed") ? r.at("target_speed").get<double>() : 0.0;
+    result.region.error_min_m = r.contains("error_min") ? r.at("error_min").get<double>() : 0.0;
+    if (result.region.target_speed_m_s > 0.0 && !r.contains("error_min"))
+      throw CertificateError(2, "a moving target's claim without error_min");
     result.leaves = header.at("leaves").get<long>();
     result.worst_bound = header.at("worst_bound").get<double>();
     // Another leg or controller: name the first field that differs.
@@ -732,9 +778,10 @@ CertificateCheck checkCertificateWith(const LegParams& leg, const ControllerPara
   const Claim<I> claim = makeClaim<I>(leg, claimed, result.region);
 
   struct Box {
-    std::array<double, 6> lo, hi;
+    Coords lo, hi;
     int face;
   };
+  const bool moving = result.region.target_speed_m_s > 0.0;
   double worst = 0.0;
   long leaves = 0;
   for (int face = 0; face < 6; ++face) {
@@ -748,6 +795,10 @@ CertificateCheck checkCertificateWith(const LegParams& leg, const ControllerPara
     root.hi[3] = root.hi[4] = 1.0;
     root.lo[5] = 0.0;
     root.hi[5] = result.region.radius_m;
+    for (int i = 6; i < 9; ++i) {
+      root.lo[static_cast<std::size_t>(i)] = moving ? -1.0 : 0.0;
+      root.hi[static_cast<std::size_t>(i)] = moving ? 1.0 : 0.0;
+    }
     std::vector<Box> stack = {root};
     while (!stack.empty()) {
       const Box b = stack.back();
@@ -759,8 +810,9 @@ CertificateCheck checkCertificateWith(const LegParams& leg, const ControllerPara
       if (kind.empty() || value.empty() || (fields >> extra))
         throw CertificateError(number, "expected 's D', 'p B' or 'x R', found '" + line + "'");
       if (kind == "s") {
-        if (value.size() != 1 || value[0] < '0' || value[0] > '5')
-          throw CertificateError(number, "expected a split coordinate 0..5, found '" + value + "'");
+        if (value.size() != 1 || value[0] < '0' || value[0] > (moving ? '8' : '5'))
+          throw CertificateError(number, std::string("expected a split coordinate 0..") +
+                                             (moving ? "8" : "5") + ", found '" + value + "'");
         const std::size_t d = static_cast<std::size_t>(value[0] - '0');
         const double m = splitPoint(b.lo[d], b.hi[d]);
         if (!(b.lo[d] < m && m < b.hi[d]))

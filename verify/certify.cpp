@@ -1,5 +1,6 @@
 #include "quadtrack/verify/certify.hpp"
 
+#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -144,14 +145,18 @@ std::optional<Counterexample> probeCentre(const StepModel& model, const StateBox
     const double m = 0.5 * box.lo[static_cast<std::size_t>(d)] + 0.5 * box.hi[static_cast<std::size_t>(d)];
     point.lo[static_cast<std::size_t>(d)] = point.hi[static_cast<std::size_t>(d)] = m;
   }
-  const double rho = point.lo[5];
+  const double rho = point.lo[kRhoDim];
   if (!(rho > 0.0)) return std::nullopt;
   const std::array<Interval, 3> c = faceVector(point);
   const Eigen::Vector3d q(point.lo[0], point.lo[1], point.lo[2]);
   const Eigen::Vector3d e = rho * Eigen::Vector3d(c[0].lo, c[1].lo, c[2].lo);
-  if (e.norm() > model.radius_m) return std::nullopt;
+  if (e.norm() > model.radius_m || e.norm() < model.error_min_m) return std::nullopt;
+  const std::array<Interval, 3> u = velocityVector(point);
+  const Eigen::Vector3d u_point(u[0].lo, u[1].lo, u[2].lo);
+  if (u_point.norm() > 1.0) return std::nullopt;
   if (legKinematics(model.leg, q).sigmaMin() < model.sigma_min_m) return std::nullopt;
-  const LyapunovState s = evaluateState(model.leg, model.controller, q, footPosition(model.leg, q) + e);
+  const LyapunovState s = evaluateState(model.leg, model.controller, q, footPosition(model.leg, q) + e,
+                                        model.target_speed_m_s * u_point);
   if (model.exclude_clamped && s.clamped) return std::nullopt;
   if (!(s.ratio > 1.0 - model.margin)) return std::nullopt;
   Counterexample ce;
@@ -171,7 +176,9 @@ std::optional<Counterexample> probeCentre(const StepModel& model, const StateBox
   return ce;
 }
 
-std::array<StateBox, 6> rootBoxes(const LegParams& leg, double radius) {
+// u spans the cube around the unit ball for a moving target, else [0, 0]:
+// never split, so a fixed target's tree is the one without these coordinates.
+std::array<StateBox, 6> rootBoxes(const LegParams& leg, double radius, bool moving) {
   std::array<StateBox, 6> roots;
   for (int f = 0; f < 6; ++f) {
     StateBox& b = roots[static_cast<std::size_t>(f)];
@@ -182,8 +189,12 @@ std::array<StateBox, 6> rootBoxes(const LegParams& leg, double radius) {
     }
     b.lo[3] = b.lo[4] = -1.0;
     b.hi[3] = b.hi[4] = 1.0;
-    b.lo[5] = 0.0;
-    b.hi[5] = radius;
+    b.lo[kRhoDim] = 0.0;
+    b.hi[kRhoDim] = radius;
+    for (int i = 0; i < 3; ++i) {
+      b.lo[static_cast<std::size_t>(kVelocityDim + i)] = moving ? -1.0 : 0.0;
+      b.hi[static_cast<std::size_t>(kVelocityDim + i)] = moving ? 1.0 : 0.0;
+    }
   }
   return roots;
 }
@@ -612,10 +623,96 @@ std::string certificateTree(const Frontier& f, const std::vector<PackedSubtree>&
 
 const char* verdictName(Verdict verdict) { return fields::nameOf(verdict); }
 
+namespace {
+
+// sup |d^2 FK(q)[u, u]| over the joint box and |u| = 1. In the hip frame turned
+// by theta1 (radial b2, tangential b1, z; FK = reach b2 + w b3, the frame of
+// enclosure_detail::jacobianTimes) d^2 FK[u, u] = b2 u^T A_r u + b1 u^T A_t u +
+// b3 u^T A_z u with
+//   A_r = [[-reach, 0, 0], [0, -u, -L3 c23], [0, -L3 c23, -L3 c23]],
+//   A_t = [[0, du2, du3], [du2, 0, 0], [du3, 0, 0]],
+//   A_z = [[0, 0, 0], [0, L2 s2 + L3 s23, L3 s23], [0, L3 s23, L3 s23]],
+// so its norm is at most sqrt(|A_r|^2 + |A_t|^2 + |A_z|^2) (spectral norms, in
+// closed form: |A_t| = sqrt(du2^2 + du3^2), a 2x2 block [[p, r], [r, r]] has
+// |p + r| / 2 + sqrt(((p - r) / 2)^2 + r^2)). They depend on theta2, theta3
+// only; the maximum is enclosed over a grid of kCurvatureCells^2 boxes of q2, q3.
+constexpr int kCurvatureCells = 128;
+
+double curvatureBound(const LegParams& leg) {
+  const double L2 = leg.a_m(1), L3 = leg.a_m(2);
+  const auto block = [](Interval p, Interval r) {
+    return abs(p + r) * 0.5 + sqrt(sqr((p - r) * 0.5) + sqr(r));
+  };
+  double bound = 0.0;
+  const double w2 = (leg.q_max_rad(1) - leg.q_min_rad(1)) / kCurvatureCells;
+  const double w3 = (leg.q_max_rad(2) - leg.q_min_rad(2)) / kCurvatureCells;
+  for (int i = 0; i < kCurvatureCells; ++i) {
+    for (int j = 0; j < kCurvatureCells; ++j) {
+      const double lo2 = leg.q_min_rad(1) + i * w2, lo3 = leg.q_min_rad(2) + j * w3;
+      const enclosure_detail::Kin k = enclosure_detail::kinematics(
+          leg, {Interval(0.0), Interval(lo2, i + 1 == kCurvatureCells ? leg.q_max_rad(1) : lo2 + w2),
+                Interval(lo3, j + 1 == kCurvatureCells ? leg.q_max_rad(2) : lo3 + w3)});
+      const Interval m = L3 * k.c23;
+      const double r_norm = std::max(abs(k.reach).hi, block(k.dw2, -m).hi);  // -u = dw2
+      const double t_norm = sqrt(sqr(k.du2) + sqr(k.du3)).hi;
+      const double z_norm = block(L2 * k.s2 + L3 * k.s23, L3 * k.s23).hi;
+      bound = std::max(bound, sqrt(sqr(Interval(r_norm)) + sqr(Interval(t_norm)) + sqr(Interval(z_norm))).hi);
+    }
+  }
+  return bound;
+}
+
+}  // namespace
+
+std::optional<double> errorMinBound(const LegParams& leg, const ControllerParams& controller,
+                                    double sigma_min_m, double target_speed_m_s, double margin) {
+  if (!(target_speed_m_s > 0.0)) return 0.0;
+  if (!(sigma_min_m > 0.0)) return std::nullopt;
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(controller.K, Eigen::EigenvaluesOnly);
+  const double l_min = eig.eigenvalues()(0), l_max = eig.eigenvalues()(2);
+  const double h = controller.dt_s;
+  // The step's linear part P(-h K): Euler 1 - x, RK4 the Taylor polynomial of e^-x to x^4.
+  double linear = 0.0;
+  for (int i = 0; i < 3; ++i) {
+    const double x = h * eig.eigenvalues()(i);
+    const double p = controller.integrator == Integrator::kEuler
+                         ? 1.0 - x
+                         : 1.0 - x + x * x / 2.0 - x * x * x / 6.0 + x * x * x * x / 24.0;
+    linear = std::max(linear, std::abs(p));
+  }
+  const double b = std::sqrt(1.0 - margin) - linear;
+  const double a = std::sqrt(l_max / l_min) * h * h * curvatureBound(leg) /
+                   (2.0 * sigma_min_m * sigma_min_m);
+  const double V = target_speed_m_s;
+  // a (V + l_max r)^2 <= b r: roots of a l_max^2 r^2 + (2 a V l_max - b) r + a V^2;
+  // the smaller as 2 C / (-B + sqrt(B^2 - 4 A C)) (no cancellation), B^2 - 4 A C = b (b - 4 a V l_max).
+  const double disc = b * (b - 4.0 * a * V * l_max);
+  if (!(b > 0.0) || !(disc >= 0.0)) return std::nullopt;
+  return 2.0 * a * V * V / (b - 2.0 * a * V * l_max + std::sqrt(disc));
+}
+
+CertifyRegion resolveRegion(const LegParams& leg, const ControllerParams& controller,
+                            const CertifyRegion& region) {
+  CertifyRegion r = region;
+  if (r.error_min_m) return r;
+  const std::optional<double> bound = errorMinBound(leg, controller, region.sigma_min_m,
+                                                    region.target_speed_m_s, region.margin);
+  if (!bound)
+    throw ParamError(fields::keyOf(&CertifyRegion::error_min_m),
+                     "a stated error_min: with sigma_min = " + formatNumber(region.sigma_min_m) +
+                         " m/rad, dt = " + formatNumber(controller.dt_s) + " s and margin " +
+                         formatNumber(region.margin) +
+                         " the step's second-order bound leaves no annulus for target_speed " +
+                         formatNumber(region.target_speed_m_s) + " m/s (docs/verification.md)",
+                     "none");
+  r.error_min_m = *bound;
+  return r;
+}
+
 void validate(const CertifySearch& search) { fields::validate(search, ""); }
 
 CertifyReport certifyLyapunov(const LegParams& leg, const ControllerParams& controller,
-                              const CertifyRegion& region, const CertifySearch& search) {
+                              const CertifyRegion& stated, const CertifySearch& search) {
   const auto start = std::chrono::steady_clock::now();
   validate(leg);
   {
@@ -623,11 +720,13 @@ CertifyReport certifyLyapunov(const LegParams& leg, const ControllerParams& cont
     one_step.duration_s = controller.dt_s;
     validate(one_step);
   }
-  validate(region);
+  validate(stated);
   validate(search);
-  requireSigmaReachable(leg, region.sigma_min_m);
+  requireSigmaReachable(leg, stated.sigma_min_m);
+  const CertifyRegion region = resolveRegion(leg, controller, stated);
   StepModel model = makeStepModel(leg, controller, region.radius_m, region.sigma_min_m,
-                                  region.margin, region.exclude_clamped);
+                                  region.margin, region.exclude_clamped, region.target_speed_m_s,
+                                  *region.error_min_m);
   model.affine_form = search.affine_form;
   const int threads = threadCount(search.jobs);
   const auto elapsed = [&] {
@@ -636,7 +735,7 @@ CertifyReport certifyLyapunov(const LegParams& leg, const ControllerParams& cont
 
   // The frontier, on every rank alike (not interrupted by the deadline: it
   // encloses at most kFrontierBoxes plus one level).
-  Frontier frontier = searchFrontier(model, rootBoxes(leg, region.radius_m), threads,
+  Frontier frontier = searchFrontier(model, rootBoxes(leg, region.radius_m, region.target_speed_m_s > 0.0), threads,
                                      static_cast<std::size_t>(search.frontier), search.max_boxes);
   const bool refuted_above = frontier.tally.counterexample_box.has_value();
   const int n = refuted_above ? 0 : static_cast<int>(frontier.pending.size());
@@ -733,7 +832,7 @@ CertifyReport certifyLyapunov(const LegParams& leg, const ControllerParams& cont
   report.undecided_by_reason = tally.undecided_by_reason;
   report.worst_proved_bound = tally.worst_proved_bound;
   for (const auto& [box, reason] : tally.listed)
-    report.undecided_boxes.push_back(UndecidedBox{box.lo, box.hi, box.face, reason});
+    report.undecided_boxes.push_back(UndecidedBox{box.lo, box.hi, box.face, reason});  // the nine coordinates
   if (tally.counterexample_box) {
     report.counterexample = probeCentre(model, *tally.counterexample_box);
     if (!report.counterexample)
@@ -808,6 +907,8 @@ CertifiedMaxDt findMaxCertifiedDt(const LegParams& leg, const ControllerParams& 
   falsified_region.radius_m = region.radius_m;
   falsified_region.sigma_min_m = region.sigma_min_m;
   falsified_region.exclude_clamped = region.exclude_clamped;
+  falsified_region.target_speed_m_s = region.target_speed_m_s;
+  falsified_region.error_min_m = region.error_min_m;
   const MaxDtResult f = findMaxDt(leg, controller, falsified_region, falsifier);
   result.falsified_max_dt_s = f.max_dt_s;
   return result;

@@ -13,6 +13,7 @@
 #include "quadtrack/common/parallel.hpp"
 #include "quadtrack/common/param_error.hpp"
 #include "quadtrack/mpi/mpi.hpp"
+#include "quadtrack/verify/certify.hpp"
 
 namespace quadtrack::verify {
 
@@ -62,7 +63,9 @@ class RegionSampler {
   RegionSampler(const LegParams& leg, const LyapunovRegion& region, std::uint64_t seed)
       : leg_(leg), region_(region), rng_(seed) {}
 
-  void draw(Eigen::Vector3d* q, Eigen::Vector3d* p_d) {
+  // v is drawn (uniform in the ball of radius target_speed) only for a moving
+  // target: a fixed target's stream, and so its samples, stay as they were.
+  void draw(Eigen::Vector3d* q, Eigen::Vector3d* p_d, Eigen::Vector3d* v) {
     std::uniform_real_distribution<double> unit(0.0, 1.0);
     double best_sigma = 0.0;
     for (int attempt = 0;; ++attempt) {
@@ -78,9 +81,16 @@ class RegionSampler {
     std::normal_distribution<double> normal;
     Eigen::Vector3d u(normal(rng_), normal(rng_), normal(rng_));
     while (u.norm() == 0.0) u = Eigen::Vector3d(normal(rng_), normal(rng_), normal(rng_));
-    const double rho =
-        std::max(LyapunovRegion::kMinErrorFraction, std::cbrt(unit(rng_))) * region_.radius_m;
+    const double rho = std::max({LyapunovRegion::kMinErrorFraction * region_.radius_m,
+                                 region_.error_min_m.value_or(0.0),
+                                 std::cbrt(unit(rng_)) * region_.radius_m});
     *p_d = footPosition(leg_, *q) + rho * u.normalized();
+    *v = Eigen::Vector3d::Zero();
+    if (region_.target_speed_m_s > 0.0) {
+      Eigen::Vector3d w(normal(rng_), normal(rng_), normal(rng_));
+      while (w.norm() == 0.0) w = Eigen::Vector3d(normal(rng_), normal(rng_), normal(rng_));
+      *v = std::cbrt(unit(rng_)) * region_.target_speed_m_s * w.normalized();
+    }
   }
 
  private:
@@ -92,7 +102,7 @@ class RegionSampler {
 struct Candidate {
   double ratio;
   long index;
-  Eigen::Vector3d q, p_d;
+  Eigen::Vector3d q, p_d, v = Eigen::Vector3d::Zero();
 };
 
 bool better(const Candidate& a, const Candidate& b) {
@@ -117,7 +127,7 @@ std::vector<double> pack(const ChunkResult& r) {
   v.push_back(r.continuous_worst_rate);
   for (const Candidate& c : r.top) {
     v.insert(v.end(), {c.ratio, static_cast<double>(c.index), c.q(0), c.q(1), c.q(2), c.p_d(0),
-                       c.p_d(1), c.p_d(2)});
+                       c.p_d(1), c.p_d(2), c.v(0), c.v(1), c.v(2)});
   }
   return v;
 }
@@ -130,10 +140,11 @@ ChunkResult unpackChunk(const std::vector<double>& v) {
   std::size_t at = 4;
   for (long& count : r.by_cause.counts) count = static_cast<long>(v[at++]);
   r.continuous_worst_rate = v[at++];
-  for (; at + 8 <= v.size(); at += 8) {
+  for (; at + 11 <= v.size(); at += 11) {
     r.top.push_back(Candidate{v[at], static_cast<long>(v[at + 1]),
                               Eigen::Vector3d(v[at + 2], v[at + 3], v[at + 4]),
-                              Eigen::Vector3d(v[at + 5], v[at + 6], v[at + 7])});
+                              Eigen::Vector3d(v[at + 5], v[at + 6], v[at + 7]),
+                              Eigen::Vector3d(v[at + 8], v[at + 9], v[at + 10])});
   }
   return r;
 }
@@ -147,7 +158,9 @@ void keepTop(std::vector<Candidate>* top, const Candidate& c, std::size_t keep) 
 
 // ---------------------------------------------------------------------------
 // Optimisation: maximise the ratio over x = (q, v), v in [-1, 1]^3 mapped into
-// the error ball (v / max(1, |v|), at least kMinErrorFraction of the radius).
+// the error ball (v / max(1, |v|), at least kMinErrorFraction of the radius and
+// error_min), and for a moving target x[6..8] in [-1, 1]^3 mapped into the ball
+// of velocities the same way.
 struct Objective {
   const LegParams& leg;
   const ControllerParams& params;
@@ -157,16 +170,23 @@ struct Objective {
   Eigen::Vector3d target(const double* x) const {
     Eigen::Vector3d v(x[3], x[4], x[5]);
     const double n = v.norm();
-    const double rho_min = LyapunovRegion::kMinErrorFraction;
+    const double rho_min = std::max(LyapunovRegion::kMinErrorFraction,
+                                    region.error_min_m.value_or(0.0) / region.radius_m);
     if (n < rho_min)
       v = n > 0.0 ? Eigen::Vector3d(rho_min * v / n) : Eigen::Vector3d(rho_min, 0, 0);
     if (n > 1.0) v /= n;
     return footPosition(leg, Eigen::Vector3d(x[0], x[1], x[2])) + region.radius_m * v;
   }
+  Eigen::Vector3d velocity(const double* x) const {
+    if (!(region.target_speed_m_s > 0.0)) return Eigen::Vector3d::Zero();
+    Eigen::Vector3d u(x[6], x[7], x[8]);
+    if (u.norm() > 1.0) u /= u.norm();
+    return region.target_speed_m_s * u;
+  }
 
   double operator()(const double* x) {
     const LyapunovState s =
-        evaluateState(leg, params, Eigen::Vector3d(x[0], x[1], x[2]), target(x));
+        evaluateState(leg, params, Eigen::Vector3d(x[0], x[1], x[2]), target(x), velocity(x));
     const bool feasible =
         inRegion(region, s) && (region.sigma_min_m <= 0.0 || s.sigma_min_m >= region.sigma_min_m);
     if (!feasible) return region.exclude_clamped && s.clamped ? -1.0 : s.ratio;
@@ -190,10 +210,11 @@ double sigmaCallback(unsigned, const double* x, double*, void* data) {
 std::optional<LyapunovState> localSearch(const LegParams& leg, const ControllerParams& params,
                                          const LyapunovRegion& region, int max_evaluations,
                                          const Eigen::Vector3d& q0, const Eigen::Vector3d& p_d0,
-                                         bool* failed) {
+                                         const Eigen::Vector3d& v0, bool* failed) {
   Objective objective{leg, params, region, std::nullopt};
-  nlopt::opt opt(nlopt::LN_COBYLA, 6);
-  std::vector<double> lower(6, -1.0), upper(6, 1.0), step(6, kInitialStepFraction * 2.0);
+  const unsigned dims = region.target_speed_m_s > 0.0 ? 9 : 6;
+  nlopt::opt opt(nlopt::LN_COBYLA, dims);
+  std::vector<double> lower(dims, -1.0), upper(dims, 1.0), step(dims, kInitialStepFraction * 2.0);
   for (int i = 0; i < 3; ++i) {
     lower[i] = leg.q_min_rad(i);
     upper[i] = leg.q_max_rad(i);
@@ -208,7 +229,11 @@ std::optional<LyapunovState> localSearch(const LegParams& leg, const ControllerP
   opt.set_xtol_rel(1e-10);
   const Eigen::Vector3d v = (p_d0 - footPosition(leg, q0)) / region.radius_m;
   std::vector<double> x = {q0(0), q0(1), q0(2), v(0), v(1), v(2)};
-  for (int i = 0; i < 6; ++i) x[i] = std::clamp(x[i], lower[i], upper[i]);
+  if (dims == 9) {
+    const Eigen::Vector3d u = v0 / region.target_speed_m_s;
+    x.insert(x.end(), {u(0), u(1), u(2)});
+  }
+  for (unsigned i = 0; i < dims; ++i) x[i] = std::clamp(x[i], lower[i], upper[i]);
   double value = 0.0;
   *failed = false;
   try {
@@ -263,23 +288,50 @@ std::vector<Candidate> probeStates(const LegParams& leg, const LyapunovRegion& r
 
 const char* causeName(DecreaseCause cause) { return fields::nameOf(cause); }
 
-void validate(const LyapunovRegion& region) { fields::validate(region, ""); }
+void validate(const LyapunovRegion& region) {
+  fields::validate(region, "");
+  // The same cross-field checks as the certifier's region (certify.hpp).
+  CertifyRegion c;
+  c.radius_m = region.radius_m;
+  c.sigma_min_m = region.sigma_min_m;
+  c.target_speed_m_s = region.target_speed_m_s;
+  c.error_min_m = region.error_min_m;
+  validate(c);
+}
+
+LyapunovRegion resolveRegion(const LegParams& leg, const ControllerParams& params,
+                             const LyapunovRegion& region) {
+  LyapunovRegion r = region;
+  if (r.error_min_m) return r;
+  CertifyRegion c;
+  c.radius_m = region.radius_m;
+  c.sigma_min_m = region.sigma_min_m;
+  c.target_speed_m_s = region.target_speed_m_s;
+  r.error_min_m = resolveRegion(leg, params, c).error_min_m;
+  return r;
+}
 
 void validate(const LyapunovSearch& search) { fields::validate(search, ""); }
 
 LyapunovState evaluateState(const LegParams& leg, const ControllerParams& params,
-                            const Eigen::Vector3d& q_rad, const Eigen::Vector3d& p_d_H) {
+                            const Eigen::Vector3d& q_rad, const Eigen::Vector3d& p_d_H,
+                            const Eigen::Vector3d& pdot_d_H) {
   LyapunovState s;
   s.q_rad = q_rad;
   s.p_d_H = p_d_H;
+  s.pdot_d_H = pdot_d_H;
   const LegKinematics kin = legKinematics(leg, q_rad);
   s.e_H = p_d_H - kin.p_HF;
   s.V_before = lyapunov(params.K, s.e_H);
-  const ControlCommand cmd =
-      controlLaw(params, kin.J_HF_q, kin.sigmaMin(), s.e_H, Eigen::Vector3d::Zero());
-  s.vdot = s.e_H.dot(params.K * (-kin.J_HF_q * cmd.qdot_rad_s));  // eq. (15), pdot_d = 0
-  s.q_next_rad = integrateStep(leg, params, q_rad, 0.0, fixedTarget(p_d_H), &s.clamped);
-  s.e_next_H = p_d_H - footPosition(leg, s.q_next_rad);
+  const ControlCommand cmd = controlLaw(params, kin.J_HF_q, kin.sigmaMin(), s.e_H, pdot_d_H);
+  s.vdot = s.e_H.dot(params.K * (pdot_d_H - kin.J_HF_q * cmd.qdot_rad_s));  // eq. (15)
+  // The walk's target: p_d + t pdot_d from t = 0 (a fixed one: fixedTarget).
+  const FootTrajectory target =
+      pdot_d_H.isZero(0.0) ? fixedTarget(p_d_H) : FootTrajectory([p_d_H, pdot_d_H](double t) {
+        return FootTarget{p_d_H + t * pdot_d_H, pdot_d_H};
+      });
+  s.q_next_rad = integrateStep(leg, params, q_rad, 0.0, target, &s.clamped);
+  s.e_next_H = p_d_H + params.dt_s * pdot_d_H - footPosition(leg, s.q_next_rad);
   s.V_after = lyapunov(params.K, s.e_next_H);
   s.ratio = s.V_after / s.V_before;
   s.sigma_min_m = kin.sigmaMin();
@@ -298,7 +350,7 @@ LyapunovState evaluateState(const LegParams& leg, const ControllerParams& params
 }
 
 LyapunovReport verifyLyapunov(const LegParams& leg, const ControllerParams& params,
-                              const LyapunovRegion& region, const LyapunovSearch& search) {
+                              const LyapunovRegion& stated, const LyapunovSearch& search) {
   validate(leg);
   {
     // One step is checked: the simulated duration does not matter.
@@ -306,8 +358,9 @@ LyapunovReport verifyLyapunov(const LegParams& leg, const ControllerParams& para
     one_step.duration_s = params.dt_s;
     validate(one_step);
   }
-  validate(region);
+  validate(stated);
   validate(search);
+  const LyapunovRegion region = resolveRegion(leg, params, stated);
   const int threads = threadCount(search);
   const std::size_t from_samples = static_cast<std::size_t>(search.starts + 1) / 2;
 
@@ -332,9 +385,9 @@ LyapunovReport verifyLyapunov(const LegParams& leg, const ControllerParams& para
     const std::size_t keep = std::max<std::size_t>(from_samples, 1);
     try {
       for (long i = c * kChunkSize; i < end; ++i) {
-        Eigen::Vector3d q, p_d;
-        sampler.draw(&q, &p_d);
-        const LyapunovState s = evaluateState(leg, params, q, p_d);
+        Eigen::Vector3d q, p_d, v;
+        sampler.draw(&q, &p_d, &v);
+        const LyapunovState s = evaluateState(leg, params, q, p_d, v);
         if (!inRegion(region, s)) {
           ++r.excluded;
           continue;
@@ -344,7 +397,7 @@ LyapunovReport verifyLyapunov(const LegParams& leg, const ControllerParams& para
           ++r.violations;
           ++r.by_cause[s.cause];
         }
-        keepTop(&r.top, Candidate{s.ratio, i, q, p_d}, keep);
+        keepTop(&r.top, Candidate{s.ratio, i, q, p_d, v}, keep);
       }
     } catch (const SigmaUnreachable& e) {
       r = ChunkResult{};
@@ -372,7 +425,7 @@ LyapunovReport verifyLyapunov(const LegParams& leg, const ControllerParams& para
     for (const Candidate& c : r.top) keepTop(&top, c, std::max<std::size_t>(from_samples, 1));
   }
   if (!top.empty()) {
-    LyapunovState s = evaluateState(leg, params, top.front().q, top.front().p_d);
+    LyapunovState s = evaluateState(leg, params, top.front().q, top.front().p_d, top.front().v);
     s.found_by = FoundBy::kSampling;
     report.sampling_worst_ratio = s.ratio;
     report.worst = s;
@@ -402,7 +455,7 @@ LyapunovReport verifyLyapunov(const LegParams& leg, const ControllerParams& para
   parallelFor(static_cast<int>(tasks), threads, [&](int task) {
     if (!mpi::owns(task)) return;
     const long k = task;
-    Eigen::Vector3d q0, p_d0;
+    Eigen::Vector3d q0, p_d0, v0 = Eigen::Vector3d::Zero();
     std::vector<double>& out = started[static_cast<std::size_t>(k)];
     if (k >= search.starts) {
       q0 = probes[static_cast<std::size_t>(k - search.starts)].q;
@@ -410,10 +463,11 @@ LyapunovReport verifyLyapunov(const LegParams& leg, const ControllerParams& para
     } else if (static_cast<std::size_t>(k) < std::min(from_samples, top.size())) {
       q0 = top[static_cast<std::size_t>(k)].q;
       p_d0 = top[static_cast<std::size_t>(k)].p_d;
+      v0 = top[static_cast<std::size_t>(k)].v;
     } else {
       RegionSampler sampler(leg, region, mixSeed(~search.seed, static_cast<std::uint64_t>(k)));
       try {
-        sampler.draw(&q0, &p_d0);
+        sampler.draw(&q0, &p_d0, &v0);
       } catch (const SigmaUnreachable& e) {
         out = {1.0, e.best_sigma_m, 0.0, 0.0};
         return;
@@ -421,11 +475,12 @@ LyapunovReport verifyLyapunov(const LegParams& leg, const ControllerParams& para
     }
     bool start_failed = false;
     const std::optional<LyapunovState> best =
-        localSearch(leg, params, region, search.max_evaluations, q0, p_d0, &start_failed);
+        localSearch(leg, params, region, search.max_evaluations, q0, p_d0, v0, &start_failed);
     out = {0.0, 0.0, start_failed ? 1.0 : 0.0, best ? 1.0 : 0.0};
     if (best) {
       out.insert(out.end(), {best->q_rad(0), best->q_rad(1), best->q_rad(2), best->p_d_H(0),
-                             best->p_d_H(1), best->p_d_H(2)});
+                             best->p_d_H(1), best->p_d_H(2), best->pdot_d_H(0), best->pdot_d_H(1),
+                             best->pdot_d_H(2)});
     }
   });
   const std::vector<std::vector<double>> all = mpi::allGather(static_cast<int>(tasks), started);
@@ -435,7 +490,7 @@ LyapunovReport verifyLyapunov(const LegParams& leg, const ControllerParams& para
     report.optimisation_failures += v[2] != 0.0 ? 1 : 0;
     if (v[3] == 0.0) continue;
     LyapunovState s = evaluateState(leg, params, Eigen::Vector3d(v[4], v[5], v[6]),
-                                    Eigen::Vector3d(v[7], v[8], v[9]));
+                                    Eigen::Vector3d(v[7], v[8], v[9]), Eigen::Vector3d(v[10], v[11], v[12]));
     s.found_by = FoundBy::kOptimisation;
     report.optimisation_worst_ratio = std::max(report.optimisation_worst_ratio, s.ratio);
     if (!report.worst || s.ratio > report.worst->ratio) {

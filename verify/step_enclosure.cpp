@@ -65,6 +65,44 @@ M3 identity() {
 }
 double mag(const V3& v) { return std::max({v[0].mag(), v[1].mag(), v[2].mag()}); }
 
+// The box's rho range within the region: |e|_2 = rho |c| in [error_min, radius]
+// cuts rho to [error_min / max |c|, radius / min |c|] (rounded outward, so every
+// state of the region in the box keeps its rho), and u within the unit ball;
+// none when no state of the box is in the region (kExcludedBall).
+std::optional<Interval> regionRho(const StepModel& model, const StateBox& box, const V3& c) {
+  const Interval c2 = sqr(c[0]) + sqr(c[1]) + sqr(c[2]);
+  const double rho_in_ball = (Interval(model.radius_m) / sqrt(Interval(c2.lo))).hi;
+  if (box.lo[kRhoDim] > rho_in_ball ||
+      (sqr(Interval(box.lo[kRhoDim])) * c2).lo > (Interval(model.radius_m) * model.radius_m).hi)
+    return std::nullopt;
+  double rho_lo = box.lo[kRhoDim];
+  if (model.error_min_m > 0.0) {
+    if ((sqr(Interval(box.hi[kRhoDim])) * c2).hi < (Interval(model.error_min_m) * model.error_min_m).lo)
+      return std::nullopt;
+    rho_lo = std::max(rho_lo, (Interval(model.error_min_m) / sqrt(Interval(c2.hi))).lo);
+  }
+  if (model.target_speed_m_s > 0.0) {
+    const V3 u = velocityVector(box);
+    double u2_lo = 0.0;
+    for (const Interval& x : u) {
+      const double mig = x.containsZero() ? 0.0 : std::min(std::abs(x.lo), std::abs(x.hi));
+      u2_lo = (Interval(u2_lo) + sqr(Interval(mig))).lo;
+    }
+    if (u2_lo > 1.0) return std::nullopt;
+  }
+  return Interval(rho_lo, std::min(box.hi[kRhoDim], rho_in_ball));
+}
+
+// nu = v / rho = (V / rho) u over the box (rho: regionRho's, > 0 with a moving
+// target since error_min > 0); none for a fixed target, whose forms then have
+// no nu terms at all (not zeros: adding a zero interval still rounds outward).
+std::optional<V3> targetVelocityOverRho(const StepModel& model, const StateBox& box, Interval rho) {
+  if (!(model.target_speed_m_s > 0.0)) return std::nullopt;
+  const Interval scale = Interval(model.target_speed_m_s) / rho;
+  const V3 u = velocityVector(box);
+  return V3{scale * u[0], scale * u[1], scale * u[2]};
+}
+
 // --- the affine form (docs/verification.md, "The affine form") ------------
 //
 // The direct form once more, written on a scalar type T (an Interval, or an
@@ -154,8 +192,11 @@ T quadraticT(const M3& A, const TV<T>& c) {
 // or sinc's derivative bound fails, or (without exclude_clamped) a joint may
 // reach a limit. With exclude_clamped the unclamped step is the map of every
 // state of the region, which is all the claim is about.
+// With a moving target (nu: the target's velocity / rho, a constant of the
+// form) the stage errors gain tau_i nu and w loses h nu (the target moved).
 template <class T>
-bool plainStepChord(const StepModel& model, const TV<T>& Q, const TV<T>& c, const T& rho, TV<T>* w) {
+bool plainStepChord(const StepModel& model, const TV<T>& Q, const TV<T>& c, const T& rho,
+                    const V3* nu, TV<T>* w) {
   const LegParams& leg = model.leg;
   const ControllerParams& ctl = model.controller;
   const double threshold = ctl.damping.sigma_threshold_m * (1.0 + kBranchSlack);
@@ -170,7 +211,10 @@ bool plainStepChord(const StepModel& model, const TV<T>& Q, const TV<T>& c, cons
   };
   const auto rates = [&](const KinT<T>& k, const TV<T>& eps, TV<T>* out) {
     if (!plain(k)) return false;
-    *out = jacobianInverseT(k, mulT(model.K, eps));
+    TV<T> v = mulT(model.K, eps);
+    if (nu != nullptr)
+      for (int j = 0; j < 3; ++j) v[j] = v[j] + T((*nu)[j]);
+    *out = jacobianInverseT(k, v);
     if (!finiteT(*out)) return false;
     if (speed_limited) {
       const Interval r = iv::valueOf(rho);
@@ -184,16 +228,19 @@ bool plainStepChord(const StepModel& model, const TV<T>& Q, const TV<T>& c, cons
   const KinT<T> kq = kinT(leg, Q);
   TV<T> k1, delta;
   if (!rates(kq, c, &k1)) return false;
-  const auto stage = [&](const TV<T>& s, TV<T>* out) {
+  const auto stage = [&](const TV<T>& s, Interval tau, TV<T>* out) {
     const TV<T> moved = {Q[0] + rho * s[0], Q[1] + rho * s[1], Q[2] + rho * s[2]};
     const TV<T> w = chordT(leg, kq.reach, Q, rho, s);
-    return rates(kinT(leg, moved), TV<T>{c[0] - w[0], c[1] - w[1], c[2] - w[2]}, out);
+    TV<T> eps = {c[0] - w[0], c[1] - w[1], c[2] - w[2]};
+    if (nu != nullptr)
+      for (int j = 0; j < 3; ++j) eps[j] = eps[j] + T(tau * (*nu)[j]);
+    return rates(kinT(leg, moved), eps, out);
   };
   if (ctl.integrator == Integrator::kRk4) {
     TV<T> k2, k3, k4;
-    if (!stage({half * k1[0], half * k1[1], half * k1[2]}, &k2)) return false;
-    if (!stage({half * k2[0], half * k2[1], half * k2[2]}, &k3)) return false;
-    if (!stage({h * k3[0], h * k3[1], h * k3[2]}, &k4)) return false;
+    if (!stage({half * k1[0], half * k1[1], half * k1[2]}, half, &k2)) return false;
+    if (!stage({half * k2[0], half * k2[1], half * k2[2]}, half, &k3)) return false;
+    if (!stage({h * k3[0], h * k3[1], h * k3[2]}, h, &k4)) return false;
     const Interval h6 = h / 6.0;
     for (int j = 0; j < 3; ++j) delta[j] = h6 * (k1[j] + 2.0 * (k2[j] + k3[j]) + k4[j]);
   } else {
@@ -206,6 +253,8 @@ bool plainStepChord(const StepModel& model, const TV<T>& Q, const TV<T>& c, cons
     }
   }
   *w = chordT(leg, kq.reach, Q, rho, delta);
+  if (nu != nullptr)
+    for (int j = 0; j < 3; ++j) (*w)[j] = (*w)[j] - T(h * (*nu)[j]);
   return finiteT(*w);
 }
 
@@ -215,7 +264,7 @@ namespace enclosure_detail {
 
 std::optional<AffineDecrease> affineDecrease(const StepModel& model, const StateBox& box,
                                              Interval rho) {
-  using A = iv::Affine<kBoxDims>;
+  using A = iv::Affine<kStateDims>;
   TV<A> Q, c;
   V3 c_iv = faceVector(box);
   for (int i = 0; i < 3; ++i)
@@ -229,7 +278,9 @@ std::optional<AffineDecrease> affineDecrease(const StepModel& model, const State
     }
   }
   TV<A> w;
-  if (!plainStepChord(model, Q, c, A::variable(rho, 5), &w)) return std::nullopt;
+  const std::optional<V3> nu = targetVelocityOverRho(model, box, rho);
+  if (!plainStepChord(model, Q, c, A::variable(rho, kRhoDim), nu ? &*nu : nullptr, &w))
+    return std::nullopt;
   // R = w - M c; N' = c^T T c + S, S = 2 c^T Z R - R^T K R: c^T T c in
   // intervals (its squares tight), S as an affine form (R small, its
   // dependence on the coordinates kept).
@@ -361,12 +412,11 @@ V3 footDifference(const LegParams& leg, const Kin& k, const V3& Q, Interval rho,
 void refineWithAffine(const StepModel& model, const StateBox& box, BoxEnclosure* e) {
   if (!e->affine_applies || e->outcome != BoxOutcome::kUndecidedBound) return;
   const V3 c = faceVector(box);
-  const Interval c2 = sqr(c[0]) + sqr(c[1]) + sqr(c[2]);
-  const double rho_in_ball = (Interval(model.radius_m) / sqrt(Interval(c2.lo))).hi;
-  const Interval rho(box.lo[5], std::min(box.hi[5], rho_in_ball));
+  const std::optional<Interval> rho = regionRho(model, box, c);
   e->affine_applies = false;  // tried
+  if (!rho) return;
   const std::optional<enclosure_detail::AffineDecrease> affine =
-      enclosure_detail::affineDecrease(model, box, rho);
+      enclosure_detail::affineDecrease(model, box, *rho);
   if (!affine) return;
   const Interval v = quadratic(model.K, c);
   e->decrease = intersect(e->decrease, affine->n / v);
@@ -393,6 +443,12 @@ std::array<Interval, 3> faceVector(const StateBox& box) {
   return c;
 }
 
+std::array<Interval, 3> velocityVector(const StateBox& box) {
+  return {Interval(box.lo[kVelocityDim], box.hi[kVelocityDim]),
+          Interval(box.lo[kVelocityDim + 1], box.hi[kVelocityDim + 1]),
+          Interval(box.lo[kVelocityDim + 2], box.hi[kVelocityDim + 2])};
+}
+
 const char* outcomeName(BoxOutcome outcome) {
   switch (outcome) {
     case BoxOutcome::kProved: return "proved";
@@ -407,8 +463,11 @@ const char* outcomeName(BoxOutcome outcome) {
 }
 
 StepModel makeStepModel(const LegParams& leg, const ControllerParams& controller,
-                        double radius_m, double sigma_min_m, double margin, bool exclude_clamped) {
+                        double radius_m, double sigma_min_m, double margin, bool exclude_clamped,
+                        double target_speed_m_s, double error_min_m) {
   StepModel m;
+  m.target_speed_m_s = target_speed_m_s;
+  m.error_min_m = error_min_m;
   m.leg = leg;
   m.controller = controller;
   m.radius_m = radius_m;
@@ -445,16 +504,18 @@ BoxEnclosure encloseStep(const StepModel& model, const StateBox& box) {
   const V3 Q = {Interval(box.lo[0], box.hi[0]), Interval(box.lo[1], box.hi[1]),
                 Interval(box.lo[2], box.hi[2])};
   const V3 c = faceVector(box);
-  // The region: |e|_2 = rho |c| <= radius, sigma_min(J(q)) >= S. The states of
-  // the box in the ball have rho <= radius / min |c|: rho is cut there.
-  const Interval c2 = sqr(c[0]) + sqr(c[1]) + sqr(c[2]);
-  const double rho_in_ball = (Interval(model.radius_m) / sqrt(Interval(c2.lo))).hi;
-  if (box.lo[5] > rho_in_ball ||
-      (sqr(Interval(box.lo[5])) * c2).lo > (Interval(model.radius_m) * model.radius_m).hi) {
+  // The region: error_min <= |e|_2 = rho |c| <= radius, |u| <= 1, sigma_min(J(q)) >= S;
+  // rho is cut to the states of the box in the annulus.
+  const std::optional<Interval> rho_cut = regionRho(model, box, c);
+  if (!rho_cut) {
     out.outcome = BoxOutcome::kExcludedBall;
     return out;
   }
-  const Interval rho(box.lo[5], std::min(box.hi[5], rho_in_ball));
+  const Interval rho = *rho_cut;
+  // A moving target: every stage's rates are J^+(nu + K eps_i) and its error
+  // eps_i = c + tau_i nu - (FK(q + D_i) - FK(q)) / rho (tau = 0, h/2, h/2, h).
+  const std::optional<V3> nu = targetVelocityOverRho(model, box, rho);
+  const auto law = [&](const V3& eps) { return nu ? add(*nu, mul(model.K, eps)) : mul(model.K, eps); };
   const Kin kq = kinematics(leg, Q);
   const Interval sigma_q = sigmaMin(leg, kq);
   if (model.sigma_min_m > 0.0 && sigma_q.hi < model.sigma_min_m) {
@@ -464,7 +525,7 @@ BoxEnclosure encloseStep(const StepModel& model, const StateBox& box) {
 
   const Interval h(ctl.dt_s);
   const Interval half = h * 0.5;
-  const V3 Kc = mul(model.K, c);
+  const V3 Kc = law(c);
   const bool rk4 = ctl.integrator == Integrator::kRk4;
   const double threshold = ctl.damping.sigma_threshold_m * (1.0 + kBranchSlack);
   const bool speed_limited = std::isfinite(ctl.max_joint_speed_rad_s);
@@ -535,7 +596,7 @@ BoxEnclosure encloseStep(const StepModel& model, const StateBox& box) {
     const auto stageRates = [&](const V3& D, const V3& eps, V3* k) {
       const Kin ks = kinematics(leg, add(Q, D));
       if (!(sigmaMin(leg, ks).lo >= threshold)) return false;
-      *k = jacobianInverseTimes(ks, mul(model.K, eps));
+      *k = jacobianInverseTimes(ks, law(eps));
       return finite(*k);
     };
     bool applies = true;
@@ -593,7 +654,10 @@ BoxEnclosure encloseStep(const StepModel& model, const StateBox& box) {
     }
     return cl;
   };
-  // R = w - M c, w = (FK(q_next) - FK(q)) / rho, by the mean-value form:
+  // R = w - M c, w = (FK(q_next) - FK(q)) / rho - h nu, by the mean-value form
+  // (a moving target's nu cancels exactly: J(q_i) k_i = nu + K eps_i at every
+  // stage and sum_i (h/6) b_i nu = h nu, the target's own motion; nu enters
+  // only through the rates k_i, docs/verification.md "A moving target"):
   // w = (h/6) sum b_i (K eps_i + F_i), F_i in H(B) ([0,1] Dstep - D_i) k_i
   // (F_1 with Dstep / 2); Euler: w = h (K c + F_1).
   const auto meanValueRemainder = [&](const V3& delta, const Clamp& cl) {
@@ -666,17 +730,20 @@ BoxEnclosure encloseStep(const StepModel& model, const StateBox& box) {
       const Kin ks = kinematics(leg, add(Q, scale(rho, si)));
       const Interval sigma = sigmaMin(leg, ks);
       if (!(sigma.lo >= threshold)) damping_seen = true;
-      *k = controlRates(ctl.damping, ks, sigma, mul(model.K, eps));
+      *k = controlRates(ctl.damping, ks, sigma, law(eps));
       return finite(*k);
     };
-    const auto stageError = [&](const V3& si) { return sub(c, footDifference(leg, kq, Q, rho, si)); };
+    const auto stageError = [&](const V3& si, Interval tau) {
+      const V3 eps = sub(c, footDifference(leg, kq, Q, rho, si));
+      return nu ? add(eps, scale(tau, *nu)) : eps;
+    };
     if (rk4) {
       const V3 s2 = scale(half, k1);
-      A.ok = rates(s2, stageError(s2), &A.k2);
+      A.ok = rates(s2, stageError(s2, half), &A.k2);
       const V3 s3 = scale(half, A.k2);
-      A.ok = A.ok && rates(s3, stageError(s3), &A.k3);
+      A.ok = A.ok && rates(s3, stageError(s3, half), &A.k3);
       const V3 s4 = scale(h, A.k3);
-      A.ok = A.ok && rates(s4, stageError(s4), &A.k4);
+      A.ok = A.ok && rates(s4, stageError(s4, h), &A.k4);
       if (A.ok) A.delta = scale(h / 6.0, add(add(k1, scale(2.0, add(A.k2, A.k3))), A.k4));
     } else {
       A.ok = true;
@@ -709,7 +776,11 @@ BoxEnclosure encloseStep(const StepModel& model, const StateBox& box) {
   }
   out.growth_23 = std::max(rho.hi * S.delta[1].mag(), rho.hi * S.delta[2].mag());
   V3 R;
-  if (A.ok) R = sub(footDifference(leg, kq, Q, rho, cl.delta_seg), mul(model.M, c));
+  if (A.ok) {
+    // w = (FK(q_next) - FK(q)) / rho - h nu: the target moved by h v.
+    const V3 chord = footDifference(leg, kq, Q, rho, cl.delta_seg);
+    R = sub(nu ? sub(chord, scale(h, *nu)) : chord, mul(model.M, c));
+  }
   if (Bm.ok) {
     const V3 Rb = meanValueRemainder(S.delta, cl);
     R = A.ok ? V3{intersect(R[0], Rb[0]), intersect(R[1], Rb[1]), intersect(R[2], Rb[2])} : Rb;

@@ -20,8 +20,14 @@
 
 namespace quadtrack::verify {
 
-/// Box coordinates: q[0..2], the face's two free coordinates, rho.
-constexpr int kBoxDims = 6;
+/// Box coordinates: q[0..2], the face's two free coordinates, rho, and the
+/// target's velocity u[0..2] in units of the region's target speed (v = V u,
+/// |u| <= 1; [0, 0] and never split when the target is fixed).
+constexpr int kBoxDims = 9;
+/// The coordinates of a fixed target's state (the affine form's symbols).
+constexpr int kStateDims = 6;
+constexpr int kRhoDim = 5;
+constexpr int kVelocityDim = 6;  // the first of the three
 
 struct StateBox {
   std::array<double, kBoxDims> lo{}, hi{};
@@ -30,6 +36,8 @@ struct StateBox {
 
 /// The three components of c: the fixed one is exact.
 std::array<iv::Interval, 3> faceVector(const StateBox& box);
+/// The box's u (the target's velocity over the region's target speed).
+std::array<iv::Interval, 3> velocityVector(const StateBox& box);
 
 /// The claim's constants.
 struct StepModel {
@@ -39,6 +47,8 @@ struct StepModel {
   double sigma_min_m = 0.0;  // sigma_min(J(q)) >= this
   double margin = 0.0;       // G: V(e_{k+1}) <= (1 - G) V(e_k)
   bool exclude_clamped = false;
+  double target_speed_m_s = 0.0;  // V: the target moves at v = V u, |u| <= 1, during the step
+  double error_min_m = 0.0;       // |e|_2 >= this (> 0 when V > 0)
   bool affine_form = true;  // the search tries refineWithAffine on the boxes the other forms leave open
 
   // Derived (makeStepModel): the step's linear part w = M c + R and the forms
@@ -46,13 +56,15 @@ struct StepModel {
   std::array<std::array<iv::Interval, 3>, 3> K{}, A2{}, A3{}, A4{}, M{}, T{}, Z{};
 };
 
+/// error_min_m > 0 when target_speed_m_s > 0 (resolveRegion states it).
 StepModel makeStepModel(const LegParams& leg, const ControllerParams& controller,
-                        double radius_m, double sigma_min_m, double margin, bool exclude_clamped);
+                        double radius_m, double sigma_min_m, double margin, bool exclude_clamped,
+                        double target_speed_m_s = 0.0, double error_min_m = 0.0);
 
 enum class BoxOutcome {
   kProved,
   kExcludedSigma,    // sigma_min(J) < S on the whole box
-  kExcludedBall,     // |e| > radius on the whole box
+  kExcludedBall,     // |e| outside [error_min, radius], or |u| > 1, on the whole box
   kExcludedClamped,  // (--exclude-clamped) every step of the box clamps a joint
   kUndecidedDamping,  // a stage of the step may use the damped inverse
   kUndecidedSpeed,    // a stage may be scaled by the joint-speed limit

@@ -41,6 +41,9 @@ std::string LyapunovSummary::briefReport() const {
     << "): worst V(e_k+1)/V(e_k) = " << report.worst_ratio << " over " << report.samples
     << " samples and " << report.starts << " optimisation starts";
   if (report.excluded > 0) s << " (" << report.excluded << " clamped samples left out)";
+  if (region.target_speed_m_s > 0.0 || region.error_min_m.value_or(0.0) > 0.0)
+    s << "; target speed <= " << formatNumber(region.target_speed_m_s) << " m/s, "
+      << formatNumber(region.error_min_m.value_or(0.0)) << " m <= |e| <= " << formatNumber(region.radius_m) << " m";
   return s.str();
 }
 
@@ -54,8 +57,11 @@ std::string LyapunovSummary::fullReport() const {
   if (!report.holds && report.worst) {
     const LyapunovState& c = *report.worst;
     s << "  counterexample (" << fields::nameOf(c.found_by) << ", cause " << causeName(c.cause)
-      << "): q = " << vec(c.q_rad) << ", target " << vec(c.p_d_H) << ", e = " << vec(c.e_H)
-      << ", V " << c.V_before << " -> " << c.V_after << "\n";
+      << "): q = " << vec(c.q_rad) << ", target " << vec(c.p_d_H);
+    if (region.target_speed_m_s > 0.0) s << " moving at " << vec(c.pdot_d_H) << " m/s";
+    s << ", e = " << vec(c.e_H);
+    if (region.target_speed_m_s > 0.0) s << " (|e| = " << c.e_H.norm() << " m)";
+    s << ", V " << c.V_before << " -> " << c.V_after << "\n";
   }
   if (max_dt)
     s << "  max dt: " << secondsOrNone(max_dt->max_dt_s) << " (" << max_dt->note << ", "
@@ -71,8 +77,9 @@ LyapunovSummary falsifyLyapunov(const io::LegConfig& config, const LyapunovRegio
                                 const LyapunovSearch& search, bool find_max_dt) {
   LyapunovSummary s;
   s.controller = config.controller;
-  s.region = region;
-  s.report = verifyLyapunov(config.leg, config.controller, region, search);
+  validate(region);
+  s.region = resolveRegion(config.leg, config.controller, region);  // error_min as checked
+  s.report = verifyLyapunov(config.leg, config.controller, s.region, search);
   if (find_max_dt) s.max_dt = findMaxDt(config.leg, config.controller, region, search);
   return s;
 }
@@ -107,7 +114,9 @@ std::string CertifySummary::fullReport() const {
       << "; proved " << percent(r.proved_volume_fraction) << " of the region's volume\n";
   if (r.counterexample) {
     const LyapunovState& x = r.counterexample->state;
-    s << "  counterexample: q = " << vec(x.q_rad) << ", e = " << vec(x.e_H) << ", V "
+    s << "  counterexample: q = " << vec(x.q_rad) << ", e = " << vec(x.e_H);
+    if (region.target_speed_m_s > 0.0) s << ", target velocity " << vec(x.pdot_d_H) << " m/s";
+    s << ", V "
       << x.V_before << " -> " << x.V_after << " (ratio " << formatNumber(x.ratio)
       << " in double precision, ";
     if (std::isnan(r.counterexample->ratio_lower_bound))
@@ -136,6 +145,8 @@ CertifyRegion certifyRegion(const LyapunovRegion& region, double margin) {
   c.sigma_min_m = region.sigma_min_m;
   c.exclude_clamped = region.exclude_clamped;
   c.margin = margin;
+  c.target_speed_m_s = region.target_speed_m_s;
+  c.error_min_m = region.error_min_m;
   return c;
 }
 
@@ -143,11 +154,14 @@ CertifySummary certify(const io::LegConfig& config, const LyapunovRegion& region
                        CertifySearch search, const LyapunovSearch& falsifier, bool find_max_dt) {
   CertifySummary s;
   s.controller = config.controller;
-  s.region = certifyRegion(region, margin);
+  const CertifyRegion stated = certifyRegion(region, margin);
+  validate(stated);
+  s.region = resolveRegion(config.leg, config.controller, stated);  // error_min as proved
   search.jobs = falsifier.jobs;
   s.report = certifyLyapunov(config.leg, config.controller, s.region, search);
+  // Each dt has its own second-order error_min when it is not stated.
   if (find_max_dt)
-    s.max_dt = findMaxCertifiedDt(config.leg, config.controller, s.region, search, falsifier);
+    s.max_dt = findMaxCertifiedDt(config.leg, config.controller, stated, search, falsifier);
   return s;
 }
 

@@ -31,6 +31,7 @@ json stateJson(const LyapunovState& s) {
   json j;
   j["q"] = jsonArray(s.q_rad);
   j["target"] = jsonArray(s.p_d_H);
+  j["target_velocity"] = jsonArray(s.pdot_d_H);
   j["e"] = jsonArray(s.e_H);
   j["V_before"] = s.V_before;
   j["V_after"] = s.V_after;
@@ -157,7 +158,9 @@ json lyapunovJson(const LyapunovReport& r, const std::optional<MaxDtResult>& max
                        {"probe_worst_ratio", r.probe_worst_ratio}};
   j["region"] = {{"radius", region.radius_m},
                  {"sigma_min", region.sigma_min_m},
-                 {"exclude_clamped", region.exclude_clamped}};
+                 {"exclude_clamped", region.exclude_clamped},
+                 {"target_speed", region.target_speed_m_s},
+                 {"error_min", region.error_min_m.value_or(0.0)}};
   j["controller"] = {{"dt", params.dt_s},
                      {"integrator", integratorName(params.integrator)},
                      {"max_joint_speed", finiteOrNull(params.max_joint_speed_rad_s)}};
@@ -244,6 +247,8 @@ json claimJson(const ControllerParams& controller, const CertifyRegion& region) 
   j["sigma_min"] = region.sigma_min_m;
   j["margin"] = region.margin;
   j["exclude_clamped"] = region.exclude_clamped;
+  j["target_speed"] = region.target_speed_m_s;
+  j["error_min"] = region.error_min_m.value_or(0.0);
   return j;
 }
 
@@ -251,12 +256,20 @@ json claimJson(const ControllerParams& controller, const CertifyRegion& region) 
 
 std::string claimStatement(const ControllerParams& controller, const CertifyRegion& region) {
   std::ostringstream s;
+  const double error_min = region.error_min_m.value_or(0.0);
+  const bool moving = region.target_speed_m_s > 0.0;
   s << "for every q within the joint limits with sigma_min(J(q)) >= " << formatNumber(region.sigma_min_m)
-    << " m/rad and every e with 0 < |e| <= " << formatNumber(region.radius_m)
-    << " m (target FK(q) + e, held fixed), one " << integratorName(controller.integrator)
+    << " m/rad and every e with "
+    << (error_min > 0.0 ? formatNumber(error_min) + " m <=" : std::string("0 <")) << " |e| <= "
+    << formatNumber(region.radius_m) << " m (target FK(q) + e, "
+    << (moving ? "moving at a constant velocity v, |v| <= " + formatNumber(region.target_speed_m_s) +
+                     " m/s, during the step"
+               : std::string("held fixed"))
+    << "), one " << integratorName(controller.integrator)
     << " step of dt = " << formatNumber(controller.dt_s) << " s of the implemented controller "
     << (region.exclude_clamped ? "that stays within the joint limits " : "(joints clamped) ")
-    << "gives V(e_k+1) <= " << formatNumber(1.0 - region.margin) << " V(e_k)";
+    << "gives V(e_k+1) <= " << formatNumber(1.0 - region.margin) << " V(e_k)"
+    << (moving ? ", e_k+1 = FK(q) + e + dt v - FK(q_k+1)" : "");
   return s.str();
 }
 
@@ -274,6 +287,8 @@ json certifyJson(const CertifyReport& r, const ControllerParams& controller,
     box["c_lo"] = json::array({b.lo[3], b.lo[4]});
     box["c_hi"] = json::array({b.hi[3], b.hi[4]});
     box["e_inf"] = json::array({b.lo[5], b.hi[5]});
+    box["u_lo"] = json::array({b.lo[6], b.lo[7], b.lo[8]});
+    box["u_hi"] = json::array({b.hi[6], b.hi[7], b.hi[8]});
     box["reason"] = fields::nameOf(b.reason);
     undecided.push_back(box);
   }

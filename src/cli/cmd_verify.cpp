@@ -151,6 +151,7 @@ void registerReach(Registry& registry) {
 struct LyapunovOpts {
   std::string leg, certificate;
   double dt = 0.0, margin = verify::CertifyRegion{}.margin;
+  double error_min = 0.0;  // the region's error_min when --error-min is given
   verify::LyapunovRegion region;
   verify::LyapunovSearch search;
   verify::CertifySearch certify_search;
@@ -196,13 +197,15 @@ int runLyapunov(const LyapunovOpts& o, const CLI::App& cmd, Streams& s) {
     requirePositive("--dt", o.dt);
     config.controller.dt_s = o.dt;
   }
+  LyapunovOpts stated = o;
+  if (cmd.count(flagName(&verify::LyapunovRegion::error_min_m)) > 0) stated.region.error_min_m = o.error_min;
   if (!o.certify) {
     for (const char* flag : {"--margin", "--max-boxes", "--time-limit", "--certificate"})
       if (cmd.count(flag) > 0) throw ParamError(flag, "--certify with it", "no --certify");
   }
-  if (o.certify) return runCertify(o, config, s);
+  if (o.certify) return runCertify(stated, config, s);
   const verify::LyapunovSummary r = withFlags(lyapunovFlags(), [&] {
-    return verify::falsifyLyapunov(config, o.region, o.search, o.find_max_dt);
+    return verify::falsifyLyapunov(config, stated.region, o.search, o.find_max_dt);
   });
   s.out << (o.json ? r.toJson().dump() + "\n" : r.fullReport());
   return kExitOk;
@@ -244,6 +247,12 @@ void registerVerifyLyapunov(Registry& registry, CLI::App* group) {
       ->capture_default_str();
   cmd->add_flag(flagName(&R::exclude_clamped), o->region.exclude_clamped,
                 "Leave states whose step clamps a joint out of the verdict");
+  cmd->add_option(flagName(&R::target_speed_m_s), o->region.target_speed_m_s,
+                  "The target moves at a constant velocity of norm <= V during the step [m/s]")
+      ->capture_default_str();
+  cmd->add_option(flagName(&R::error_min_m), o->error_min,
+                  "Only errors |e| >= this [m] (default: 0, or with --target-speed the "
+                  "second-order bound)");
   cmd->add_option(flagName(&S::seed), o->search.seed, "Random seed")->capture_default_str();
   cmd->add_option("--jobs,--threads", o->search.jobs,
                   "Threads (0: one per hardware thread; --threads is the old name)")

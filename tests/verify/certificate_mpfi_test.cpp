@@ -104,8 +104,11 @@ LegParams patchLeg() {  // tests/data/verify/leg_patch.yaml
   return leg;
 }
 
-CertifyReport patchCertificate(const ControllerParams& controller, double margin) {
+CertifyReport patchCertificate(const ControllerParams& controller, double margin,
+                               double target_speed = 0.0) {
   CertifyRegion region;
+  region.target_speed_m_s = target_speed;
+  if (target_speed > 0.0) region.error_min_m = 0.008;  // a wider annulus than the default: a small tree
   region.sigma_min_m = 0.01;
   region.margin = margin;
   region.exclude_clamped = true;
@@ -120,7 +123,7 @@ CertifyReport patchCertificate(const ControllerParams& controller, double margin
 struct SampledLeaf {
   int line = 0;
   int face = 0;
-  std::array<double, 6> lo{}, hi{};
+  checker::Coords lo{}, hi{};  // u = [0, 0]: these certificates' targets are fixed
   std::string kind, value;  // "p" and the bound, or "x" and sigma/ball/clamped
 };
 
@@ -214,6 +217,19 @@ TEST_CASE("MPFI confirms every box of a patch certificate, RK4 and Euler, as Boo
     CHECK(mpfi.proved > 1);
     CHECK(mpfi.worst_bound == boost.worst_bound);
   }
+}
+
+TEST_CASE("MPFI confirms every box of a moving target's patch certificate") {
+  const CertifyReport r = patchCertificate(paper::controller(), 0.0, 0.1);
+  REQUIRE(r.verdict == Verdict::kCertified);
+  const CertificateCheck boost = checkCertificate(patchLeg(), paper::controller(), r.certificate);
+  const CertificateCheck mpfi =
+      checker::checkCertificateWith<mp::Interval>(patchLeg(), paper::controller(), r.certificate);
+  CHECK(mpfi.region.target_speed_m_s == 0.1);
+  CHECK(mpfi.proved == boost.proved);
+  CHECK(mpfi.excluded == boost.excluded);
+  CHECK(mpfi.proved > 1);
+  CHECK(mpfi.worst_bound == boost.worst_bound);
 }
 
 TEST_CASE("MPFI confirms a sample of the paper leg's whole-box certificate") {

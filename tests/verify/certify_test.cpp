@@ -6,6 +6,7 @@
 
 #include <doctest/doctest.h>
 
+#include <optional>
 #include <random>
 #include <sstream>
 
@@ -300,4 +301,150 @@ TEST_CASE("a patch at a large step is certified with the affine form, and the ch
   REQUIRE(leaf_line > 0);
   CHECK_THROWS_WITH_AS(checkCertificate(leg, ctl, replaceLine(r.certificate, leaf_line, "p 0.01")),
                        doctest::Contains("below the enclosure"), CertificateError);
+}
+
+// --- a moving target (docs/verification.md, "A moving target") ---------------
+
+namespace {
+constexpr double kTargetSpeed_m_s = 0.1;
+// Wider than the second-order e_min (3.1 mm on the patch) so that the proof
+// takes a thousand boxes, not the 2.6e5 of the default annulus (a figure of
+// docs/verification.md, not a CI test).
+constexpr double kTestErrorMin_m = 0.008;
+
+CertifyRegion movingRegion(std::optional<double> error_min = kTestErrorMin_m) {
+  CertifyRegion r = patchRegion(0.0);
+  r.target_speed_m_s = kTargetSpeed_m_s;
+  r.error_min_m = error_min;
+  return r;
+}
+
+// A state of the patch with |e| in [e_min, radius] and |v| <= V, or none.
+std::optional<LyapunovState> movingState(const LegParams& leg, const ControllerParams& ctl,
+                                         double error_min, std::mt19937_64* rng) {
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  Vector3d q, e, u;
+  for (int i = 0; i < 3; ++i) q(i) = leg.q_min_rad(i) + (leg.q_max_rad(i) - leg.q_min_rad(i)) * unit(*rng);
+  for (int i = 0; i < 3; ++i) e(i) = 2 * unit(*rng) - 1;
+  for (int i = 0; i < 3; ++i) u(i) = 2 * unit(*rng) - 1;
+  e *= 0.02;
+  if (e.norm() > 0.02 || e.norm() < error_min || u.norm() > 1.0) return std::nullopt;
+  const LyapunovState s = evaluateState(leg, ctl, q, footPosition(leg, q) + e, kTargetSpeed_m_s * u);
+  if (s.clamped || s.sigma_min_m < 0.01) return std::nullopt;
+  return s;
+}
+}  // namespace
+
+TEST_CASE("errorMinBound: 0 for a fixed target, grows with the speed and dt, none when too fast") {
+  const LegParams leg = patchLeg();
+  ControllerParams ctl = paper::controller();
+  CHECK(*errorMinBound(leg, ctl, 0.01, 0.0, 0.0) == 0.0);
+  const double slow = *errorMinBound(leg, ctl, 0.01, 0.05, 0.0);
+  const double fast = *errorMinBound(leg, ctl, 0.01, 0.1, 0.0);
+  CHECK(slow > 0.0);
+  CHECK(fast > 3.9 * slow);  // about V^2 at small V
+  CHECK(fast < 0.02);
+  ctl.dt_s = 0.002;
+  CHECK(*errorMinBound(leg, ctl, 0.01, 0.1, 0.0) > fast);
+  CHECK(!errorMinBound(leg, ctl, 0.01, 10.0, 0.0));  // no annulus
+  CHECK(!errorMinBound(leg, ctl, 0.0, 0.1, 0.0));    // J^-1 unbounded
+  CHECK(*resolveRegion(leg, paper::controller(), movingRegion(std::nullopt)).error_min_m == fast);
+  CHECK(*resolveRegion(leg, paper::controller(), movingRegion()).error_min_m == kTestErrorMin_m);
+  CertifyRegion too_fast = movingRegion(std::nullopt);
+  too_fast.target_speed_m_s = 10.0;
+  CHECK_THROWS_WITH(resolveRegion(leg, paper::controller(), too_fast), doctest::Contains("error_min"));
+}
+
+TEST_CASE("a moving target: the patch is certified on the annulus, and no sampled state exceeds the bound") {
+  const LegParams leg = patchLeg();
+  const ControllerParams ctl = paper::controller();
+  const CertifyReport r = certifyLyapunov(leg, ctl, movingRegion(), fastSearch());
+  REQUIRE(r.verdict == Verdict::kCertified);
+  const double error_min = kTestErrorMin_m;
+  std::mt19937_64 rng(5);
+  double worst = 0.0;
+  int states = 0;
+  for (int k = 0; k < kSampledStates; ++k) {
+    if (const std::optional<LyapunovState> s = movingState(leg, ctl, error_min, &rng)) {
+      worst = std::max(worst, s->ratio);
+      ++states;
+    }
+  }
+  CHECK(states > 500);
+  CHECK(worst > 0.98);
+  CHECK(worst <= r.worst_proved_bound);
+
+  // The certificate states the target and the annulus, and re-checks.
+  CHECK(r.certificate.find("\"target_speed\":0.1") != std::string::npos);
+  const CertificateCheck check = checkCertificate(leg, ctl, r.certificate);
+  CHECK(check.proved == r.proved);
+  CHECK(check.worst_bound == r.worst_proved_bound);
+  CHECK(check.region.target_speed_m_s == kTargetSpeed_m_s);
+  CHECK(*check.region.error_min_m == error_min);
+}
+
+TEST_CASE("a moving target's certificate fails when tampered: a faster target, a smaller annulus") {
+  const LegParams leg = patchLeg();
+  const ControllerParams ctl = paper::controller();
+  const CertifyReport r = certifyLyapunov(leg, ctl, movingRegion(), fastSearch());
+  REQUIRE(r.verdict == Verdict::kCertified);
+  REQUIRE(checkCertificate(leg, ctl, r.certificate).proved == r.proved);
+  const auto fails = [&](std::string text, const std::string& from, const std::string& to) {
+    const std::size_t at = text.find(from);
+    REQUIRE(at != std::string::npos);
+    text.replace(at, from.size(), to);
+    CHECK_THROWS_AS(checkCertificate(leg, ctl, text), CertificateError);
+  };
+  fails(r.certificate, "\"target_speed\":0.1", "\"target_speed\":1.0");
+  std::ostringstream em;
+  em.precision(17);
+  em << "\"error_min\":";
+  const std::size_t at = r.certificate.find(em.str());
+  REQUIRE(at != std::string::npos);
+  const std::size_t end = r.certificate.find_first_of(",}", at);
+  fails(r.certificate, r.certificate.substr(at, end - at), "\"error_min\":1e-05");
+  fails(r.certificate, r.certificate.substr(at, end - at) + ",", "");  // no error_min at all
+}
+
+TEST_CASE("the falsifier with the same target: holds on the annulus, violated where e_min is too small") {
+  // Explicit Euler, for which e_min is a theorem (docs/verification.md): with
+  // the computed e_min the falsifier finds no violation; at 1e-5 m it does,
+  // with the target moving and the error below e_min.
+  const LegParams leg = patchLeg();
+  ControllerParams ctl = paper::controller();
+  ctl.integrator = Integrator::kEuler;
+  LyapunovRegion region;
+  region.radius_m = 0.02;
+  region.sigma_min_m = 0.01;
+  region.exclude_clamped = true;
+  region.target_speed_m_s = kTargetSpeed_m_s;
+  LyapunovSearch search;
+  search.samples = 20000;
+  search.starts = 8;
+  search.max_evaluations = 600;
+  const double error_min = *resolveRegion(leg, ctl, region).error_min_m;
+  const LyapunovReport holds = verifyLyapunov(leg, ctl, region, search);
+  CHECK(holds.holds);
+  region.error_min_m = 1e-5;
+  const LyapunovReport violated = verifyLyapunov(leg, ctl, region, search);
+  CHECK(!violated.holds);
+  REQUIRE(violated.worst);
+  CHECK(violated.worst->e_H.norm() < error_min);
+  CHECK(violated.worst->pdot_d_H.norm() > 0.0);
+  CHECK(violated.worst->cause == DecreaseCause::kIntegration);
+}
+
+TEST_CASE("the moving target's step is the walk's: integrateStep on p_d + t v, as simulateStep runs it") {
+  const LegParams leg = patchLeg();
+  ControllerParams ctl = paper::controller();
+  ctl.duration_s = ctl.dt_s;  // one step
+  const Vector3d q = leg.home_rad + Vector3d(0.05, -0.1, 0.07);
+  const Vector3d p_d = footPosition(leg, q) + Vector3d(0.004, -0.003, 0.002);
+  const Vector3d v(0.06, 0.05, -0.04);
+  const LyapunovState s = evaluateState(leg, ctl, q, p_d, v);
+  const TrackResult run = simulateStep(leg, ctl, q, [&](double t) { return FootTarget{p_d + t * v, v}; });
+  REQUIRE(run.samples.size() == 2);
+  CHECK(s.q_next_rad == run.samples[1].q_rad);
+  CHECK((s.e_next_H - run.samples[1].e_H).norm() < 1e-15);
+  CHECK(s.ratio < 1.0);
 }

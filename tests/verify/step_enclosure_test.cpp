@@ -101,10 +101,15 @@ namespace {
 // Encloses the step over random boxes of the leg's joint space (faces, c and
 // rho random too) and checks that every sampled state's decrease, by
 // integrateStep, lies in the enclosure; returns how many states were compared.
+// With target_speed > 0 the target moves (u random in a sub-box of the cube,
+// |e| >= kErrorMin).
+constexpr double kErrorMin_m = 0.001;
 int compareSteps(const LegParams& leg, const ControllerParams& ctl, double sigma_min,
-                 bool exclude, RandomBox& r) {
+                 bool exclude, RandomBox& r, double target_speed = 0.0) {
   const double margin = 0.001;
-  const StepModel model = makeStepModel(leg, ctl, 0.02, sigma_min, margin, exclude);
+  const bool moving = target_speed > 0.0;
+  const StepModel model = makeStepModel(leg, ctl, 0.02, sigma_min, margin, exclude, target_speed,
+                                        moving ? kErrorMin_m : 0.0);
   int compared = 0;
   for (int b = 0; b < kBoxes; ++b) {
     Vector3d lo, hi;
@@ -121,6 +126,12 @@ int compareSteps(const LegParams& leg, const ControllerParams& ctl, double sigma
     }
     box.lo[5] = 0.001 + 0.01 * r.unit(r.rng);
     box.hi[5] = box.lo[5] + 0.005 * r.unit(r.rng);
+    if (moving) {
+      for (int i = kVelocityDim; i < kBoxDims; ++i) {
+        box.lo[static_cast<std::size_t>(i)] = -1.0 + 1.6 * r.unit(r.rng);
+        box.hi[static_cast<std::size_t>(i)] = box.lo[static_cast<std::size_t>(i)] + 0.4 * r.unit(r.rng);
+      }
+    }
     const BoxEnclosure e = encloseStep(model, box);
     if (e.outcome != BoxOutcome::kProved && e.outcome != BoxOutcome::kUndecidedBound) continue;
     for (int p = 0; p < kPointsPerBox; ++p) {
@@ -139,7 +150,14 @@ int compareSteps(const LegParams& leg, const ControllerParams& ctl, double sigma
       const double rho = box.lo[5] + (box.hi[5] - box.lo[5]) * r.unit(r.rng);
       const Vector3d ev = rho * Vector3d(c[0], c[1], c[2]);
       if (ev.norm() > 0.02) continue;  // outside the ball: the enclosure cuts rho there
-      const LyapunovState s = evaluateState(leg, ctl, q, footPosition(leg, q) + ev);
+      Vector3d u = Vector3d::Zero();
+      for (int i = 0; i < 3 && moving; ++i) {
+        const std::size_t d = static_cast<std::size_t>(kVelocityDim + i);
+        u(i) = box.lo[d] + (box.hi[d] - box.lo[d]) * r.unit(r.rng);
+      }
+      if (moving && (u.norm() > 1.0 || ev.norm() < kErrorMin_m)) continue;  // outside the region
+      const LyapunovState s =
+          evaluateState(leg, ctl, q, footPosition(leg, q) + ev, target_speed * u);
       if (exclude && s.clamped) continue;
       // decrease = 1 - ratio - G; the double evaluation's own rounding is
       // ~1e-16 / rho relative.
@@ -161,6 +179,21 @@ TEST_CASE("the step enclosure contains the decrease of integrateStep at sampled 
       ctl.integrator = integrator;
       ctl.dt_s = integrator == Integrator::kEuler ? 0.02 : 0.05;  // larger steps, larger remainders
       CHECK(compareSteps(leg, ctl, 0.01, exclude, r) > 500);
+    }
+  }
+}
+
+TEST_CASE("the step enclosure contains the decrease with a moving target") {
+  // 0.3 m/s: nu = v / rho up to 300 /s at the boxes' smallest rho, so the
+  // target's motion is the larger part of the stages' rates.
+  const LegParams leg = paper::leg();
+  RandomBox r;
+  for (Integrator integrator : {Integrator::kRk4, Integrator::kEuler}) {
+    for (bool exclude : {true, false}) {
+      ControllerParams ctl = paper::controller();
+      ctl.integrator = integrator;
+      ctl.dt_s = integrator == Integrator::kEuler ? 0.01 : 0.02;
+      CHECK(compareSteps(leg, ctl, 0.01, exclude, r, 0.3) > 300);
     }
   }
 }

@@ -267,3 +267,45 @@ TEST_CASE("bad --certify input exits 2 naming the flag") {
   checkBadInput({"verify", "lyapunov", "--leg", kPatch, "--margin", "0.1"}, "--margin");
   checkBadInput({"verify", "lyapunov", "--leg", kPatch, "--jobs", "-1"}, "--jobs");
 }
+
+TEST_CASE("verify lyapunov --target-speed: the certificate states the moving target and re-checks; bad speeds exit 2") {
+  const fs::path dir = freshDir("moving");
+  fs::create_directories(dir);
+  const std::string cert = (dir / "moving.cert").string();
+  Outcome o = cli({"verify", "lyapunov", "--leg", kPatch, "--certify", "--sigma-min", "0.01",
+                   "--exclude-clamped", "--target-speed", "0.1", "--error-min", "0.008",
+                   "--certificate", cert, "--json"});
+  REQUIRE_MESSAGE(o.code == 0, o.err);
+  const nlohmann::json j = nlohmann::json::parse(o.out);
+  CHECK(j["verdict"] == "certified");
+  CHECK(j["claim"]["target_speed"].get<double>() == 0.1);
+  CHECK(j["claim"]["error_min"].get<double>() == 0.008);
+  CHECK(j["claim"]["statement"].get<std::string>().find("|v| <= 0.1 m/s") != std::string::npos);
+  o = cli({"verify", "check-certificate", "--leg", kPatch, "--certificate", cert, "--json"});
+  REQUIRE_MESSAGE(o.code == 0, o.err);
+  const nlohmann::json c = nlohmann::json::parse(o.out);
+  CHECK(c["claim"] == j["claim"]);
+  CHECK(c["proved"] == j["boxes"]["proved"]);
+  // The falsifier: the same annulus when stated, the second-order e_min when not.
+  o = cli({"verify", "lyapunov", "--leg", kPatch, "--sigma-min", "0.01", "--exclude-clamped",
+           "--target-speed", "0.1", "--error-min", "0.008", "--samples", "2000", "--starts", "2",
+           "--json"});
+  REQUIRE_MESSAGE(o.code == 0, o.err);
+  nlohmann::json f = nlohmann::json::parse(o.out);
+  CHECK(f["region"]["error_min"] == j["claim"]["error_min"]);
+  CHECK(f["verdict"] == "holds");
+  o = cli({"verify", "lyapunov", "--leg", kPatch, "--sigma-min", "0.01", "--exclude-clamped",
+           "--target-speed", "0.1", "--samples", "2000", "--starts", "2", "--json"});
+  REQUIRE_MESSAGE(o.code == 0, o.err);
+  f = nlohmann::json::parse(o.out);
+  CHECK(f["region"]["error_min"].get<double>() == doctest::Approx(0.0031316).epsilon(1e-3));
+  CHECK(f["region"]["target_speed"].get<double>() == 0.1);
+  CHECK(f["verdict"] == "holds");
+  checkBadInput({"verify", "lyapunov", "--leg", kPatch, "--target-speed", "-1"}, "--target-speed");
+  checkBadInput({"verify", "lyapunov", "--leg", kPatch, "--certify", "--sigma-min", "0.01",
+                 "--target-speed", "0.1", "--error-min", "0"},
+                "--error-min");
+  checkBadInput({"verify", "lyapunov", "--leg", kPatch, "--certify", "--target-speed", "0.1"},
+                "--error-min");  // sigma_min 0: no second-order bound
+  checkBadInput({"verify", "lyapunov", "--leg", kPatch, "--error-min", "0.03"}, "--error-min");
+}

@@ -7,9 +7,11 @@
 // with an independent enclosure.
 //
 // The claim, for the map q_k -> q_{k+1} = integrateStep(leg, controller, q_k)
-// with the target fixed (pdot_d = 0): for every q in the joint box with
-// sigma_min(J(q)) >= sigma_min_m and every e with 0 < |e| <= radius_m
-// (target p_d = FK(q) + e), V(e_{k+1}) <= (1 - margin) V(e_k). With
+// with the target p_d(t_k + s) = p_d + s v moving at a constant velocity v,
+// |v| <= target_speed_m_s, during the step (v = 0: fixed): for every q in the
+// joint box with sigma_min(J(q)) >= sigma_min_m and every e with
+// error_min_m <= |e| <= radius_m, e != 0 (target p_d = FK(q) + e),
+// V(e_{k+1}) <= (1 - margin) V(e_k), e_{k+1} = p_d + dt v - FK(q_{k+1}). With
 // exclude_clamped the states whose step reaches beyond a joint limit (where
 // integrateStep clamps) are cut out of the region; without it the clamp is
 // part of the map.
@@ -33,6 +35,12 @@ struct CertifyRegion {
   double sigma_min_m = 0.0;   // sigma_min(J(q)) >= this [m/rad], >= 0
   double margin = 0.0;        // G in [0, 1): V(e_{k+1}) <= (1 - G) V(e_k)
   bool exclude_clamped = false;
+  double target_speed_m_s = 0.0;  // |v| <= this [m/s], v the target's velocity over the step
+  /// |e| >= this [m]; not stated: 0 for a fixed target, else errorMinBound's
+  /// (resolveRegion). A moving target is left behind near e = 0 by the
+  /// step's curvature, so V cannot decrease there (docs/verification.md,
+  /// "A moving target").
+  std::optional<double> error_min_m;
 
   template <typename Archive>
   static void Describe(Archive& a) {
@@ -46,6 +54,10 @@ struct CertifyRegion {
           .optional().flag("--margin").doc("G: prove V(e_k+1) <= (1 - G) V(e_k)"));
     a(field("exclude_clamped", &P::exclude_clamped).optional().flag("--exclude-clamped")
           .doc("leave states whose step clamps a joint out of the verdict"));
+    a(field("target_speed", &P::target_speed_m_s).unit("m/s").nonNegative().optional()
+          .flag("--target-speed").doc("the target moves at a constant velocity of at most this norm"));
+    a(field("error_min", &P::error_min_m).unit("m").nonNegative().optional().flag("--error-min")
+          .doc("only errors |e| >= this (not stated: 0, or the second-order bound with a moving target)"));
   }
 };
 
@@ -82,9 +94,29 @@ struct CertifySearch {
   }
 };
 
-/// Throws ParamError keyed by the field ("radius_m", "sigma_min_m", "margin",
-/// "max_boxes", "time_limit_s", "jobs").
+/// Throws ParamError keyed by the field ("radius", "sigma_min", "margin",
+/// "target_speed", "error_min", "max_boxes", "time_limit", "jobs"); error_min
+/// below radius, and > 0 when stated with target_speed > 0.
 void validate(const CertifyRegion& region);
+
+/// The smallest |e| at which one step decreases V by the factor 1 - margin with
+/// a target moving at up to target_speed, by the step's second-order bound
+/// (docs/verification.md, "A moving target"): with |qdot| <= (V + lambda_max(K)
+/// |e|) / sigma_min and |d^2 FK[u, u]| <= H |u|^2 over the joint box,
+/// |e_{k+1} - P(-dt K) e| <= dt^2 H |qdot|^2 / 2 (P the integrator's polynomial,
+/// Euler's exact second-order term), and the decrease holds where
+/// sqrt(lambda_max / lambda_min) dt^2 H (V + lambda_max r)^2 / (2 sigma_min^2)
+/// <= (sqrt(1 - margin) - max_i |P(-dt lambda_i)|) r: the smaller root r of
+/// that quadratic. 0 for target_speed 0; none when the quadratic has no root
+/// (the target too fast for sigma_min and dt) or sigma_min is 0.
+std::optional<double> errorMinBound(const LegParams& leg, const ControllerParams& controller,
+                                    double sigma_min_m, double target_speed_m_s, double margin);
+
+/// The region with error_min_m stated: 0 for a fixed target, errorMinBound's
+/// for a moving one. Throws ParamError ("error_min") when it is not stated and
+/// errorMinBound has none.
+CertifyRegion resolveRegion(const LegParams& leg, const ControllerParams& controller,
+                            const CertifyRegion& region);
 void validate(const CertifySearch& search);
 
 enum class Verdict { kCertified, kRefuted, kUnknown };
@@ -124,7 +156,7 @@ constexpr const auto& enumNames(ExcludedReason) { return kExcludedReasonNames; }
 /// A box of states the budget left undecided: q, the cube face of the error
 /// direction with its two free coordinates, and |e|_inf.
 struct UndecidedBox {
-  std::array<double, 6> lo{}, hi{};
+  std::array<double, 9> lo{}, hi{};  // and [6..8]: u = v / target_speed ([0, 0]: fixed target)
   int face = 0;          // error direction e / |e|_inf on face (axis face/2, sign + for even)
   UndecidedReason reason = UndecidedReason::kBudget;
 };

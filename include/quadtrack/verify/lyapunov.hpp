@@ -5,7 +5,9 @@
 // is the discrete map q_k -> q_{k+1} = integrateStep(...) (controller.hpp),
 // and with it e_k -> e_{k+1}. The check is V(e_{k+1}) < V(e_k), V = 1/2 e^T K e
 // (eq. 14), over a region of states (q, p_d) with the target fixed during the
-// step (pdot_d = 0) as in Fig. 10.
+// step (pdot_d = 0) as in Fig. 10, or (target_speed > 0) moving at a constant
+// velocity v, |v| <= target_speed, as the walk's targets move: p_d(t_k + s) =
+// p_d + s v, pdot_d = v, e_{k+1} = p_d + dt v - FK(q_{k+1}).
 //
 // Two methods, reported together: a large seeded sample of the region, and a
 // multi-start local maximisation of V(e_{k+1}) / V(e_k) over the region (NLopt
@@ -28,14 +30,19 @@
 
 namespace quadtrack::verify {
 
-/// States (q, p_d): q within the joint limits with sigma_min(J(q)) >= sigma_min_m,
-/// p_d with kMinErrorFraction radius_m <= |p_d - FK(q)| <= radius_m.
+/// States (q, p_d, v): q within the joint limits with sigma_min(J(q)) >= sigma_min_m,
+/// p_d with max(kMinErrorFraction radius_m, error_min_m) <= |p_d - FK(q)| <= radius_m,
+/// the target's velocity |v| <= target_speed_m_s.
 struct LyapunovRegion {
   double radius_m = 0.02;
   double sigma_min_m = 0.0;
   /// Leave the states whose step clamps a joint at its limit out of the verdict
   /// (they are counted in LyapunovReport::excluded).
   bool exclude_clamped = false;
+  double target_speed_m_s = 0.0;
+  /// Not stated: 0 for a fixed target, else errorMinBound's (certify.hpp) with
+  /// margin 0, as `--certify` states it for the same flags.
+  std::optional<double> error_min_m;
 
   /// Errors smaller than this fraction of the radius are left out: V = 0 at e = 0.
   static constexpr double kMinErrorFraction = 1e-4;
@@ -50,6 +57,10 @@ struct LyapunovRegion {
           .doc("only joint configurations with sigma_min(J) >= this"));
     a(field("exclude_clamped", &P::exclude_clamped).optional().flag("--exclude-clamped")
           .doc("leave states whose step clamps a joint out of the verdict"));
+    a(field("target_speed", &P::target_speed_m_s).unit("m/s").nonNegative().optional()
+          .flag("--target-speed").doc("the target moves at a constant velocity of at most this norm"));
+    a(field("error_min", &P::error_min_m).unit("m").nonNegative().optional().flag("--error-min")
+          .doc("only errors |e| >= this (not stated: 0, or the second-order bound with a moving target)"));
   }
 };
 
@@ -108,9 +119,10 @@ constexpr const auto& enumNames(FoundBy) { return kFoundByNames; }
 struct LyapunovState {
   Eigen::Vector3d q_rad = Eigen::Vector3d::Zero();
   Eigen::Vector3d p_d_H = Eigen::Vector3d::Zero();
+  Eigen::Vector3d pdot_d_H = Eigen::Vector3d::Zero();  // the target's velocity over the step [m/s]
   Eigen::Vector3d e_H = Eigen::Vector3d::Zero();  // p_d - FK(q)
   Eigen::Vector3d q_next_rad = Eigen::Vector3d::Zero();
-  Eigen::Vector3d e_next_H = Eigen::Vector3d::Zero();
+  Eigen::Vector3d e_next_H = Eigen::Vector3d::Zero();  // p_d + dt pdot_d - FK(q_next)
   double V_before = 0.0;
   double V_after = 0.0;
   double ratio = 0.0;          // V_after / V_before
@@ -123,10 +135,17 @@ struct LyapunovState {
   FoundBy found_by = FoundBy::kSampling;
 };
 
-/// The step from (q, p_d) with the controller as implemented, with the
-/// quantities above. Does not validate.
+/// The step from (q, p_d) with the controller as implemented (integrateStep
+/// on the target p_d + t pdot_d, the walk's code path), with the quantities
+/// above. Does not validate.
 LyapunovState evaluateState(const LegParams& leg, const ControllerParams& params,
-                            const Eigen::Vector3d& q_rad, const Eigen::Vector3d& p_d_H);
+                            const Eigen::Vector3d& q_rad, const Eigen::Vector3d& p_d_H,
+                            const Eigen::Vector3d& pdot_d_H = Eigen::Vector3d::Zero());
+
+/// The region with error_min_m stated (0 for a fixed target, else
+/// errorMinBound's with margin 0). Throws ParamError ("error_min") when it has none.
+LyapunovRegion resolveRegion(const LegParams& leg, const ControllerParams& params,
+                             const LyapunovRegion& region);
 
 struct LyapunovReport {
   bool holds = true;                   // no state with V_after >= V_before found
