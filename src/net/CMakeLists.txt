@@ -34,6 +34,7 @@ if(TARGET quadtrack_loop)
   quadtrack_library(net SOURCES
     link_config.cpp
     frame_renderer.cpp
+    latency.cpp
     sim.cpp
     pilot.cpp
     serve.cpp)

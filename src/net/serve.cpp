@@ -15,6 +15,7 @@
 #include "quadtrack/common/param_error.hpp"
 #include "quadtrack/io/files.hpp"
 #include "quadtrack/io/input_error.hpp"
+#include "quadtrack/net/latency.hpp"
 #include "quadtrack/net/transport.hpp"
 
 namespace quadtrack::net {
@@ -24,41 +25,6 @@ using Clock = std::chrono::steady_clock;
 double msBetween(Clock::time_point a, Clock::time_point b) {
   return std::chrono::duration<double, std::milli>(b - a).count();
 }
-
-// A fixed histogram (10 us bins up to 1 s): the latency percentiles of a run
-// of any length in constant memory.
-class LatencyHistogram {
- public:
-  void add(double ms) {
-    const auto bin = static_cast<std::size_t>(std::min(std::max(ms, 0.0) / kBinMs, double(kBins - 1)));
-    ++bins_[bin];
-    ++count_;
-    max_ = std::max(max_, ms);
-  }
-  LatencyStats stats() const {
-    LatencyStats s;
-    s.count = count_;
-    s.max_ms = max_;
-    s.p50_ms = quantile(0.5);
-    s.p99_ms = quantile(0.99);
-    return s;
-  }
-
- private:
-  static constexpr double kBinMs = 0.01;
-  static constexpr std::size_t kBins = 100000;
-  double quantile(double q) const {
-    if (count_ == 0) return 0.0;
-    const auto rank = static_cast<std::uint64_t>(std::ceil(q * static_cast<double>(count_)));
-    std::uint64_t seen = 0;
-    for (std::size_t i = 0; i < kBins; ++i)
-      if ((seen += bins_[i]) >= rank) return (static_cast<double>(i) + 1) * kBinMs;  // the bin's upper edge
-    return max_;
-  }
-  std::vector<std::uint64_t> bins_ = std::vector<std::uint64_t>(kBins, 0);
-  std::uint64_t count_ = 0;
-  double max_ = 0.0;
-};
 
 struct Frame {
   cv::Mat image;

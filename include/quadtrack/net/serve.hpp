@@ -14,6 +14,7 @@
 #include <string>
 
 #include "quadtrack/io/files.hpp"
+#include "quadtrack/net/latency.hpp"
 #include "quadtrack/net/pilot.hpp"
 #include "quadtrack/net/wire.hpp"
 
@@ -38,11 +39,6 @@ struct ServeParams {
 
 /// Throws ParamError naming the flag for a missing or contradictory source.
 void validate(const ServeParams& params);
-
-struct LatencyStats {
-  double p50_ms = 0.0, p99_ms = 0.0, max_ms = 0.0;
-  std::uint64_t count = 0;
-};
 
 /// `serve --json` (docs/schemas/serve.schema.json).
 struct ServeSummary {
