@@ -145,19 +145,49 @@ struct Pilot::Impl {
     return true;
   }
 
-  JointCommandMsg command(double stamp_s, std::uint64_t frame_sequence) {
+  JointCommandMsg command(const Walker& w, bool standing, double stamp_s, std::uint64_t frame_sequence) {
     JointCommandMsg c;
     c.header = Header{session, ++sequence, stamp_s};
-    const WalkSample& s = walker->sample();
+    const WalkSample& s = w.sample();
     for (std::size_t i = 0; i < description.robot.legs.size(); ++i) {
       for (int j = 0; j < 3; ++j) {
         c.q_rad.push_back(s.legs[i].q_rad(j));
-        c.qdot_rad_s.push_back(stand ? 0.0 : s.legs[i].qdot_rad_s(j));
+        c.qdot_rad_s.push_back(standing ? 0.0 : s.legs[i].qdot_rad_s(j));
       }
-      c.stance.push_back(stand || s.legs[i].stance);
+      c.stance.push_back(standing || s.legs[i].stance);
     }
     c.frame_sequence = frame_sequence;
     return c;
+  }
+
+  // One control tick of a walker (the segment's, or a copy predicting further).
+  void advance(Walker& w, bool standing, long& standing_left) const {
+    for (int k = 0; k < steps_per_tick; ++k) {
+      if (standing) {
+        --standing_left;
+      } else if (!w.finished()) {
+        w.step();
+      }
+    }
+  }
+
+  // The walk predicted one frame period beyond the next frame, on a copy of
+  // the walker: a robot whose next batch comes late (the frame drawn, sent,
+  // worked on, the commands' way back) still has a command for now, and the
+  // next frame's batch replaces these from its stamp on. The prediction stops
+  // at the segment's end (the next segment is planned from the next frame's
+  // estimate) and before a command outside the limits (none is ever sent).
+  void predict(double until_s, std::uint64_t frame_sequence, std::vector<JointCommandMsg>& out) {
+    Walker w = *walker;
+    bool standing = stand;
+    long standing_left = stand_left;
+    for (long n = tick; tickTime(n) < until_s - 1e-9; ++n) {
+      if (standing ? standing_left <= 0 : w.finished()) break;
+      JointCommandMsg c = command(w, standing, tickTime(n), frame_sequence);
+      if (!withinLimits(c)) break;
+      out.push_back(std::move(c));
+      advance(w, standing, standing_left);
+    }
   }
 
   void updateFilter(const cv::Mat& bgr, double stamp_s, FrameOutcome& out) {
@@ -259,7 +289,7 @@ FrameOutcome Pilot::onFrame(const cv::Mat& bgr, std::uint64_t frame_sequence, do
     }
     const double t = m.tickTime(m.tick);
     if (t >= stamp_s - 1e-9) {
-      JointCommandMsg c = m.command(t, frame_sequence);
+      JointCommandMsg c = m.command(*m.walker, m.stand, t, frame_sequence);
       if (!m.withinLimits(c)) {
         m.ended = StopReason::kLimits;
         break;
@@ -267,15 +297,10 @@ FrameOutcome Pilot::onFrame(const cv::Mat& bgr, std::uint64_t frame_sequence, do
       m.last_command = c;
       out.commands.push_back(std::move(c));
     }
-    for (int k = 0; k < m.steps_per_tick; ++k) {
-      if (m.stand) {
-        --m.stand_left;
-      } else if (!m.walker->finished()) {
-        m.walker->step();
-      }
-    }
+    m.advance(*m.walker, m.stand, m.stand_left);
     ++m.tick;
   }
+  if (!m.ended && m.walker && !out.commands.empty()) m.predict(stamp_s + 2.0 * period_s, frame_sequence, out.commands);
   if (!out.commands.empty()) out.commands.back().last_for_frame = true;
   m.summary.commands += out.commands.size();
   m.summary.pose_known = true;

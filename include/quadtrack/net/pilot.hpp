@@ -50,7 +50,9 @@ struct PilotParams {
 
 /// What one frame gave.
 struct FrameOutcome {
-  std::vector<JointCommandMsg> commands;  // for the control ticks up to the next frame
+  // For the control ticks up to the next frame, then the walk predicted one
+  // frame period further (superseded by the next frame's from its stamp on).
+  std::vector<JointCommandMsg> commands;
   bool world_known = false;   // the goal and robot have been found
   bool robot_seen = false;
   Eigen::Vector2d robot_W_m = Eigen::Vector2d::Zero();  // the detection, when robot_seen
