@@ -12,6 +12,7 @@
 #include "quadtrack/common/bounds.hpp"
 #include "quadtrack/common/param_error.hpp"
 #include "quadtrack/io/files.hpp"
+#include "quadtrack/net/latency.hpp"
 #include "quadtrack/net/transport.hpp"
 #include "quadtrack/physics/walk_replay.hpp"
 #include "quadtrack/physics/simulation.hpp"
@@ -84,12 +85,37 @@ void validate(const SimParams& p) {
   validate(p.link);
   if (p.renderer != "synthetic" && p.renderer != "mujoco")
     throw ParamError("--renderer", "synthetic or mujoco", "'" + p.renderer + "'");
+  loop::LitArenaParams lit;
+  lit.supersample = p.lit_supersample;
+  try {
+    loop::validate(lit);
+  } catch (const ParamError& e) {  // its key is the field's ("supersample"): sim's flag is --supersample
+    throw ParamError("--" + e.key(), e.expected(), e.found());
+  }
 }
+
+namespace {
+// The server answers each frame with one batch of commands: paced, a batch
+// comes a frame period after the last one plus however much later its frame
+// was answered, so a frame period of a watchdog or more holds the robot at
+// almost every frame (lockstep waits for each batch at the frame's instant).
+std::vector<std::string> pacingWarnings(const SimParams& params) {
+  const double period_s = 1.0 / params.frame_rate_hz;
+  if (params.lockstep || period_s < params.link.watchdog_s) return {};
+  return {"a frame every " + formatNumber(period_s) + " s is no sooner than the robot file's link.watchdog (" +
+          formatNumber(params.link.watchdog_s) +
+          " s): the server's commands come once a frame, so the robot holds whenever a batch comes later than "
+          "the last one did (give --frame-rate above " + formatNumber(1.0 / params.link.watchdog_s) + " Hz)"};
+}
+}  // namespace
 
 std::vector<std::string> simWarnings(const Scenario& scenario, const vision::Palette& palette,
                                      const SimParams& params) {
-  if (params.renderer != "mujoco") return loop::obstaclesDrawnLarger(scenario.obstacles, params.camera);
-  std::vector<std::string> lines;
+  std::vector<std::string> lines = pacingWarnings(params);
+  if (params.renderer != "mujoco") {
+    for (std::string& l : loop::obstaclesDrawnLarger(scenario.obstacles, params.camera)) lines.push_back(std::move(l));
+    return lines;
+  }
   for (const vision::ColorClass& c : palette.classes)
     if (c.role == vision::Role::kObstacle && c.shape != vision::ObjectShape::kBall && !scenario.obstacles.empty())
       lines.push_back("the lit arena draws obstacles as balls, and the palette's obstacle class '" + c.name +
@@ -110,7 +136,7 @@ SimSummary runSim(const RobotDescription& description, const physics::PhysicsPar
   std::unique_ptr<FrameRenderer> own;
   if (!renderer) {
     own = params.renderer == "mujoco"
-              ? mujocoRenderer(camera, palette, scenario, params.camera)
+              ? mujocoRenderer(camera, palette, scenario, params.camera, params.lit_supersample)
               : syntheticRenderer(camera, palette, scenario, params.camera);
     renderer = own.get();
   }
@@ -138,6 +164,16 @@ SimSummary runSim(const RobotDescription& description, const physics::PhysicsPar
   const double control_dt = 1.0 / params.link.control_rate_hz;
   std::deque<JointCommandMsg> pending;
   std::optional<JointCommandMsg> current;
+  // The link as the robot sees it: when each of the last frames was taken
+  // (a ring: the server answers frames a few late at most, or skips them),
+  // the command stream's numbering (a gap is commands lost on the way), the
+  // wall time of the last command taken up (its period's jitter).
+  constexpr std::size_t kSentRing = 16;
+  std::vector<std::pair<std::uint64_t, Clock::time_point>> sent(kSentRing, {0, Clock::time_point()});
+  std::uint64_t frames_answered = 0, command_session = 0, command_sequence = 0;
+  bool any_command = false;
+  LatencyHistogram answer_ms, jitter_ms;
+  std::optional<std::pair<double, Clock::time_point>> last_taken;  // stamp, wall
   double last_command_t = -1e300;  // sim time of the last command received
   bool holding = true, answered = false;
   std::vector<Eigen::Vector3d> hold_q = home, q(legs), qdot(legs, Eigen::Vector3d::Zero());
@@ -150,6 +186,19 @@ SimSummary runSim(const RobotDescription& description, const physics::PhysicsPar
     if (const auto* c = std::get_if<JointCommandMsg>(&*m)) {
       ++out.commands_received;
       last_command_t = t;
+      if (any_command && c->header.session == command_session && c->header.sequence > command_sequence + 1)
+        out.commands_lost += c->header.sequence - command_sequence - 1;
+      any_command = true;
+      command_session = c->header.session;
+      command_sequence = c->header.sequence;
+      if (c->last_for_frame) {
+        auto& slot = sent[c->frame_sequence % kSentRing];
+        if (slot.first == c->frame_sequence && c->frame_sequence != 0) {
+          answer_ms.add(std::chrono::duration<double, std::milli>(Clock::now() - slot.second).count());
+          ++frames_answered;
+          slot.first = 0;  // answered once
+        }
+      }
       if (c->header.stamp_s < t - control_dt) ++out.commands_late;
       if (c->frame_sequence == frame_sequence && c->last_for_frame) answered = true;
       // A newer computation replaces what was pending from the stamp on.
@@ -179,6 +228,7 @@ SimSummary runSim(const RobotDescription& description, const physics::PhysicsPar
       break;
     }
     if (t >= next_frame - 1e-9) {
+      const Clock::time_point captured = Clock::now();  // the frame's instant: drawing it is part of its delay
       const physics::SimState s = sim.state();
       const cv::Mat image = renderer->render(t, sim);
       recorder.frame(t, image, s, holding, current ? std::optional<double>(last_command_t) : std::nullopt);
@@ -203,6 +253,7 @@ SimSummary runSim(const RobotDescription& description, const physics::PhysicsPar
       frame.pixels.assign(reinterpret_cast<const char*>(image.data), image.total() * image.elemSize());
       answered = false;
       port.sendToLast(MessageKind::kCameraFrame, encode(frame));
+      sent[frame_sequence % kSentRing] = {frame_sequence, captured};
       next_frame = frame_sequence * frame_dt;
       if (params.lockstep) {
         const Clock::time_point w0 = Clock::now();
@@ -215,6 +266,17 @@ SimSummary runSim(const RobotDescription& description, const physics::PhysicsPar
     while (!pending.empty() && pending.front().header.stamp_s <= t + 1e-9) {
       current = pending.front();
       pending.pop_front();
+      // Paced, a command taken up at the step it came due, one control period
+      // after the last one so taken up, comes a period / speed of wall time
+      // after it. (One that came late is taken up at once: commands_late's.)
+      if (current->header.stamp_s > t - dt - 1e-9) {
+        const Clock::time_point now = Clock::now();
+        if (!params.lockstep && last_taken &&
+            std::abs(current->header.stamp_s - last_taken->first - control_dt) < 1e-6 * control_dt)
+          jitter_ms.add(std::abs(std::chrono::duration<double, std::milli>(now - last_taken->second).count() -
+                                 1e3 * control_dt / params.speed));
+        last_taken = std::make_pair(current->header.stamp_s, now);
+      }
     }
     const bool fresh = current && t - last_command_t <= params.link.watchdog_s;
     if (!fresh && !holding) {
@@ -251,6 +313,9 @@ SimSummary runSim(const RobotDescription& description, const physics::PhysicsPar
   out.final_com_W_m = s.com_body_W_m;
   out.final_distance_m = (s.com_body_W_m.head<2>() - scenario.goal_W).norm();
   out.bad_messages = decoder.drops();
+  out.frames_unanswered = out.frames - frames_answered;
+  if (answer_ms.count() > 0) out.frame_to_command = answer_ms.stats();
+  if (jitter_ms.count() > 0) out.command_jitter = jitter_ms.stats();
   out.simulated_time_s = t;
   const double wall = secondsSince(wall0);
   out.real_time_factor = wall > 0 ? t / wall : 0.0;
@@ -258,6 +323,19 @@ SimSummary runSim(const RobotDescription& description, const physics::PhysicsPar
   out.out_error = recorder.error();
   return out;
 }
+
+namespace {
+// null: no sample (no frame answered; lockstep or no two consecutive commands for the jitter).
+nlohmann::json statsJson(const std::optional<LatencyStats>& s) {
+  if (!s) return nullptr;
+  return {{"p50", s->p50_ms}, {"p99", s->p99_ms}, {"max", s->max_ms}};
+}
+std::string statsText(const std::optional<LatencyStats>& s) {
+  if (!s) return "none";
+  return "p50 " + formatNumber(s->p50_ms) + " ms, p99 " + formatNumber(s->p99_ms) + " ms, max " +
+         formatNumber(s->max_ms) + " ms";
+}
+}  // namespace
 
 nlohmann::json toJson(const SimSummary& s) {
   const DropCounts& b = s.bad_messages;
@@ -278,7 +356,11 @@ nlohmann::json toJson(const SimSummary& s) {
           {"simulated_time", s.simulated_time_s},
           {"real_time_factor", s.real_time_factor},
           {"ended_by", s.ended_by},
-          {"stop_reason", s.stop_reason.empty() ? nlohmann::json(nullptr) : nlohmann::json(s.stop_reason)}};
+          {"stop_reason", s.stop_reason.empty() ? nlohmann::json(nullptr) : nlohmann::json(s.stop_reason)},
+          {"frames_unanswered", s.frames_unanswered},
+          {"commands_lost", s.commands_lost},
+          {"frame_to_command_ms", statsJson(s.frame_to_command)},
+          {"command_jitter_ms", statsJson(s.command_jitter)}};
 }
 
 std::string simReport(const SimSummary& s) {
@@ -287,7 +369,10 @@ std::string simReport(const SimSummary& s) {
     << s.watchdog_stops << " watchdog stops, " << s.bad_messages.total() << " bad messages\n"
     << "robot: " << (s.fell ? "fell" : "standing") << ", CoM " << formatNumber(s.final_distance_m)
     << " m from the goal after " << formatNumber(s.simulated_time_s) << " s (" << formatNumber(s.real_time_factor)
-    << "x real time), ended by " << s.ended_by << (s.stop_reason.empty() ? "" : " (" + s.stop_reason + ")") << "\n";
+    << "x real time), ended by " << s.ended_by << (s.stop_reason.empty() ? "" : " (" + s.stop_reason + ")") << "\n"
+    << "link: " << s.frames_unanswered << " frames unanswered, " << s.commands_lost
+    << " commands lost; frame taken -> its commands in: " << statsText(s.frame_to_command)
+    << "; command period jitter: " << statsText(s.command_jitter) << "\n";
   return o.str();
 }
 

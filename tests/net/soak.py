@@ -1,15 +1,22 @@
 #!/usr/bin/python3
 """Soak: `quadtrack sim` and `quadtrack serve --status` as two processes over
 ipc:// for SIM_SECONDS of simulated time on a walk that does not end sooner
-(the paper's world, 8 m to the goal), while each process's resident set size
+(the paper's world, 11 m to the goal), while each process's resident set size
 (VmRSS of /proc/PID/status) is sampled; memory must not grow with the length
 of a run (docs/commands/serve.md, "Queues"). The baseline is each process's
 RSS once the robot's clock passed BASELINE_SECONDS; afterwards neither may go
 more than --bound-mb above it. A status client (as docs/examples/status_client.py)
 reads the robot time and sends stop at SIM_SECONDS; serve must end by stop.
 
+Paced (--speed X) the sim runs on its own clock and the server keeps up or
+drops frames; the robot side's link figures (frames unanswered, commands
+late and lost, frame-to-command delay, command period jitter) are printed
+with the server's. --expect-dropped fails a run in which the server dropped
+no frame (a run meant to outpace it).
+
 Usage: soak.py QUADTRACK PROTOC REPO_ROOT [--sim-seconds S] [--baseline-seconds S]
-               [--bound-mb MB] [--speed X | --lockstep] [--limit-s S]
+               [--bound-mb MB] [--speed X] [--frame-rate HZ] [--trace-every S]
+               [--limit-s S] [--expect-dropped]
 CI runs a short one (tests/CMakeLists.txt); the 10-minute run and its figures
 are in docs/commands/serve.md ("Soak").
 """
@@ -48,6 +55,8 @@ def main():
     ap.add_argument("--frame-rate", default="5", help="camera frames per robot second")
     ap.add_argument("--trace-every", type=float, default=60.0, help="print both RSS every this much robot time [s]")
     ap.add_argument("--limit-s", type=float, default=1800.0, help="wall-clock limit of the whole run")
+    ap.add_argument("--expect-dropped", action="store_true",
+                    help="fail unless serve dropped frames (the camera outpaced it, so its queue was full)")
     args = ap.parse_args()
 
     config = os.path.join(args.root, "examples", "config")
@@ -146,6 +155,8 @@ def main():
                   f"peak {peak[name]:.1f} MB after it (+{growth:.1f} MB), last {last[name]:.1f} MB")
             if growth > args.bound_mb:
                 problems.append(f"{name}: RSS grew {growth:.1f} MB after the baseline (bound {args.bound_mb:.0f} MB)")
+        def stats(s):
+            return "none" if s is None else f"p50 {s['p50']:.2f} ms, p99 {s['p99']:.2f} ms, max {s['max']:.2f} ms"
         try:
             serve_json = json.loads(outputs["serve"][0])
             sim_json = json.loads(outputs["sim"][0])
@@ -153,8 +164,16 @@ def main():
                   f"{samples} RSS samples; serve: {serve_json['frames']} frames, "
                   f"{serve_json['frames_dropped']} dropped, {serve_json['commands']} commands, "
                   f"{serve_json['replans']} replans, latency p50 {serve_json['latency_ms']['p50']:.2f} ms "
-                  f"p99 {serve_json['latency_ms']['p99']:.2f} ms; sim: fell {sim_json['fell']}, "
-                  f"{sim_json['commands_late']} late, {sim_json['watchdog_stops']} watchdog stops")
+                  f"p99 {serve_json['latency_ms']['p99']:.2f} ms max {serve_json['latency_ms']['max']:.2f} ms; "
+                  f"sim: fell {sim_json['fell']}, {sim_json['frames']} frames, "
+                  f"{sim_json['frames_unanswered']} unanswered, {sim_json['commands_received']} commands, "
+                  f"{sim_json['commands_late']} late, {sim_json['commands_lost']} lost, "
+                  f"{sim_json['watchdog_stops']} watchdog stops, "
+                  f"real time factor {sim_json['real_time_factor']:.3f}; "
+                  f"frame taken -> its commands in: {stats(sim_json['frame_to_command_ms'])}; "
+                  f"command period jitter: {stats(sim_json['command_jitter_ms'])}")
+            if args.expect_dropped and serve_json["frames_dropped"] == 0:
+                problems.append("serve dropped no frame: the camera did not outpace it, so no queue was full")
         except (ValueError, KeyError) as e:
             problems.append(f"no summary JSON: {e}")
         for p in problems:

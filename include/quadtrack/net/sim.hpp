@@ -14,11 +14,14 @@
 #include <atomic>
 #include <cstdint>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 
 #include "quadtrack/io/files.hpp"
 #include "quadtrack/loop/ceiling_camera.hpp"
+#include "quadtrack/loop/lit_arena.hpp"
 #include "quadtrack/net/frame_renderer.hpp"
+#include "quadtrack/net/latency.hpp"
 #include "quadtrack/net/link_config.hpp"
 #include "quadtrack/net/wire.hpp"
 #include "quadtrack/physics/model.hpp"
@@ -46,6 +49,9 @@ struct SimParams {
   std::vector<io::PathArg> inputs;
   /// --renderer: "synthetic" (the vision renderer) or "mujoco" (the lit arena).
   std::string renderer = "synthetic";
+  /// --supersample: the lit arena's MuJoCo pixels per camera pixel (per side);
+  /// its cost per frame goes with their number (docs/commands/serve.md).
+  double lit_supersample = loop::LitArenaParams{}.supersample;
   loop::CeilingCameraParams camera;
   LinkParams link;
 };
@@ -56,8 +62,10 @@ constexpr const char* kSimCommand = "quadtrack sim";
 /// Throws ParamError ("--frame-rate", "--speed", "--duration", "--noise").
 void validate(const SimParams& params);
 
-/// What the sim's camera will show otherwise than the scenario has it, one line
-/// each (empty when nothing): an obstacle smaller than the synthetic camera
+/// What will not go as asked, one line each (empty when nothing): paced, a
+/// frame period no shorter than link.watchdog (the robot would hold between
+/// the server's batches); what the sim's camera will show otherwise than the
+/// scenario has it: an obstacle smaller than the synthetic camera
 /// draws it (loop::obstaclesDrawnLarger); in the lit arena, an obstacle of
 /// radius 0 (drawn at the marker's radius) or obstacles (balls) with a palette
 /// whose obstacle class is a disc. The server then plans another world than an
@@ -76,6 +84,20 @@ struct SimSummary {
   std::string ended_by;  // "stop" (the server's), "duration", "signal"
   std::string stop_reason;  // the server's stop reason when ended_by is "stop"
   std::string out_error;    // why --out's files were not written ("" when they were)
+  /// Frames whose last command never came (the server skipped them for a
+  /// newer one, or the run ended first).
+  std::uint64_t frames_unanswered = 0;
+  /// Gaps in the server's command numbering: commands lost on the way.
+  std::uint64_t commands_lost = 0;
+  /// Wall time from a frame taken (before it is drawn: drawing, sending, the
+  /// server's work and the way back) to the last command computed from it
+  /// received; empty when no frame was answered.
+  std::optional<LatencyStats> frame_to_command;
+  /// Paced runs: |wall time between taking up two consecutive commands (one
+  /// control period apart, each at the step it came due) - the period /
+  /// speed|; empty in lockstep (robot time is not paced to the wall clock)
+  /// or without two such commands.
+  std::optional<LatencyStats> command_jitter;
 };
 nlohmann::json toJson(const SimSummary& summary);
 std::string simReport(const SimSummary& summary);
