@@ -77,8 +77,14 @@ void registerSim(Registry& registry) {
   }
   c->add_option("--renderer", o->p.renderer,
                 "The camera: synthetic (the vision renderer) or mujoco (MuJoCo's lit arena)")->capture_default_str();
-  c->callback([o, &registry] {
-    registry.select([o](Streams& s) {
+  CLI::Option* supersample =
+      c->add_option("--supersample", o->p.lit_supersample, "mujoco renderer: MuJoCo pixels per camera pixel (per side)")
+          ->capture_default_str();
+  c->callback([o, supersample, &registry] {
+    registry.select([o, supersample](Streams& s) {
+      // The synthetic camera has no MuJoCo pixels: the flag would be silently ignored.
+      if (supersample->count() > 0 && o->p.renderer != "mujoco")
+        throw ParamError("--supersample", "no --supersample with --renderer " + o->p.renderer, "it given");
       const RobotDescription d = o->description();
       const physics::PhysicsParams physics = o->robot.empty() ? physics::PhysicsParams{} : physics::loadPhysicsParams(o->robot);
       o->p.link = o->link();

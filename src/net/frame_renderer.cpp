@@ -37,10 +37,12 @@ class MujocoRenderer final : public FrameRenderer {
 }  // namespace
 
 std::unique_ptr<FrameRenderer> mujocoRenderer(const vision::CameraModel& camera, const vision::Palette& palette,
-                                              const Scenario& scenario, const loop::CeilingCameraParams& params) {
+                                              const Scenario& scenario, const loop::CeilingCameraParams& params,
+                                              double supersample) {
   loop::LitArenaParams lit;
   lit.noise_sigma = params.noise_sigma;
   lit.seed = params.seed;
+  lit.supersample = supersample;
   loop::LitScene scene =
       loop::litScenarioScene(scenario, palette, params.robot_marker_radius_m, 0.0, physics::ArenaShape::kBall);
   // The goal a marker disc on the floor as large as the synthetic camera draws

@@ -12,6 +12,7 @@
 #include <opencv2/core/mat.hpp>
 
 #include "quadtrack/loop/ceiling_camera.hpp"
+#include "quadtrack/loop/lit_arena.hpp"
 #include "quadtrack/physics/simulation.hpp"
 #include "quadtrack/plan/scenario.hpp"
 #include "quadtrack/vision/camera.hpp"
@@ -38,7 +39,9 @@ std::unique_ptr<FrameRenderer> syntheticRenderer(const vision::CameraModel& came
 /// noise and its seed). A detector needs a palette whose obstacle classes are
 /// `shape: ball` to place the balls (simWarnings says so). Throws ParamError as LitArenaRenderer does,
 /// std::runtime_error without offscreen rendering.
+/// `supersample` is LitArenaParams::supersample (MuJoCo pixels per camera pixel).
 std::unique_ptr<FrameRenderer> mujocoRenderer(const vision::CameraModel& camera, const vision::Palette& palette,
-                                              const Scenario& scenario, const loop::CeilingCameraParams& params);
+                                              const Scenario& scenario, const loop::CeilingCameraParams& params,
+                                              double supersample = loop::LitArenaParams{}.supersample);
 
 }  // namespace quadtrack::net
