@@ -1,7 +1,7 @@
 # quadtrack::net: the paper's Fig. 1 across processes (docs/commands/serve.md).
-# The wire format (wire.proto, Protocol Buffers) and its ZeroMQ transport are
-# quadtrack_net_wire, which needs nothing of quadtrack (the fuzzers link it
-# alone); `quadtrack sim` (the robot: physics and a camera renderer) and
+# The wire format (wire.proto, Protocol Buffers), its ZeroMQ transport and the
+# link's latency histogram are quadtrack_net_wire, which needs nothing of
+# quadtrack (the fuzzers link it alone); `quadtrack sim` (the robot: physics and a camera renderer) and
 # `quadtrack serve` (the server: detect, filter, plan, walk) are quadtrack::net
 # on top, when physics and vision are built.
 find_package(Protobuf 3.21 REQUIRED)
@@ -18,7 +18,7 @@ add_custom_command(
   DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/wire.proto protobuf::protoc
   COMMENT "protoc wire.proto")
 
-add_library(quadtrack_net_wire STATIC wire.cpp transport.cpp ${QUADTRACK_WIRE_GEN}/wire.pb.cc)
+add_library(quadtrack_net_wire STATIC wire.cpp transport.cpp latency.cpp ${QUADTRACK_WIRE_GEN}/wire.pb.cc)
 add_library(quadtrack::net_wire ALIAS quadtrack_net_wire)
 target_compile_options(quadtrack_net_wire PRIVATE ${QUADTRACK_WARNINGS})
 # protoc's code is not ours to warn about.
@@ -34,7 +34,6 @@ if(TARGET quadtrack_loop)
   quadtrack_library(net SOURCES
     link_config.cpp
     frame_renderer.cpp
-    latency.cpp
     sim.cpp
     pilot.cpp
     serve.cpp)

@@ -5,9 +5,20 @@
 
 namespace quadtrack::net {
 
+std::size_t LatencyHistogram::binOf(double ms) {
+  ms = std::max(ms, 0.0);
+  if (ms < kFineEndMs) return std::min(static_cast<std::size_t>(ms / kFineBinMs), kFineBins - 1);
+  return std::min(kFineBins + static_cast<std::size_t>(std::min(ms - kFineEndMs, kCoarseEndMs) / kCoarseBinMs),
+                  kBins - 1);
+}
+
+double LatencyHistogram::upperEdge(std::size_t bin) {
+  if (bin < kFineBins) return (static_cast<double>(bin) + 1) * kFineBinMs;
+  return kFineEndMs + (static_cast<double>(bin - kFineBins) + 1) * kCoarseBinMs;
+}
+
 void LatencyHistogram::add(double ms) {
-  const auto bin = static_cast<std::size_t>(std::min(std::max(ms, 0.0) / kBinMs, double(kBins - 1)));
-  ++bins_[bin];
+  ++bins_[binOf(ms)];
   ++count_;
   max_ = std::max(max_, ms);
 }
@@ -26,7 +37,7 @@ double LatencyHistogram::quantile(double q) const {
   const auto rank = static_cast<std::uint64_t>(std::ceil(q * static_cast<double>(count_)));
   std::uint64_t seen = 0;
   for (std::size_t i = 0; i < kBins; ++i)
-    if ((seen += bins_[i]) >= rank) return std::min((static_cast<double>(i) + 1) * kBinMs, max_);  // the bin's upper edge
+    if ((seen += bins_[i]) >= rank) return std::min(upperEdge(i), max_);
   return max_;
 }
 
