@@ -49,10 +49,16 @@ std::unique_ptr<FrameRenderer> mujocoRenderer(const vision::CameraModel& camera,
   // it: a ball's silhouette lies a radius or more beyond its contact point
   // through a tilted camera, where a palette's disc class (the goal's in the
   // built-in palette) puts it, 10 cm off at short_walk.yaml's goal.
+  // Its top under the robot's marker discs' (LitRobot::marker_height_m): the
+  // robot walks over the goal, and the marker on its body covers the goal's
+  // disc, not the other way round (the goal's 4 mm over the marker's 2 mm hid
+  // the robot wherever its disc reached over the goal's: pose_lost 0.2 m short
+  // of the goal of tests/data/net/obstacle_walk.yaml).
   for (loop::LitObject& o : scene.objects)
     if (o.role == vision::Role::kGoal) {
       o.shape = physics::ArenaShape::kCylinder;
       o.radius_m = params.goal_marker_radius_m;
+      o.height_m = 0.5 * loop::LitRobot{}.marker_height_m;
     }
   return std::make_unique<MujocoRenderer>(camera, palette, scene, lit);
 }
