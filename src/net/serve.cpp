@@ -28,6 +28,14 @@ double msBetween(Clock::time_point a, Clock::time_point b) {
 
 struct Frame {
   cv::Mat image;
+  // A frame off the wire: the decoded message's bytes, which `image` wraps
+  // (a frame is 3.7 MB at 1280 x 960, and most of a paced run's CPU went to
+  // copying and faulting in its copies). Moved, never copied.
+  std::string pixels;
+  Frame() = default;
+  Frame(Frame&&) = default;
+  Frame& operator=(Frame&&) = default;
+  Frame(const Frame&) = delete;
   std::uint64_t sequence = 0;
   double stamp_s = 0.0, period_s = 0.0;
   Clock::time_point received;
@@ -292,8 +300,8 @@ ServeSummary runServe(const RobotDescription& description, const vision::CameraM
             continue;
           }
           frame.emplace();
-          frame->image = cv::Mat(camera.height_px, camera.width_px, CV_8UC3);
-          std::copy(f->pixels.begin(), f->pixels.end(), reinterpret_cast<char*>(frame->image.data));
+          frame->pixels = std::move(f->pixels);
+          frame->image = cv::Mat(camera.height_px, camera.width_px, CV_8UC3, frame->pixels.data());
           frame->sequence = f->header.sequence;
           frame->stamp_s = f->header.stamp_s;
           frame->period_s = f->period_s;
