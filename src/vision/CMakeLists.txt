@@ -9,6 +9,8 @@ quadtrack_library(vision SOURCES
   vision_config.cpp
   image_io.cpp
   circle_fit.cpp
+  blobs.cpp
+  hsv.cpp
   detect.cpp
   robot_pose.cpp
   homography.cpp

@@ -20,14 +20,72 @@ constexpr double kConverged = 5e-4;
 constexpr int kSectors = 8;           // of the restarts, around the circle
 constexpr double kRestartRms = 10.0;  // restarts when the rms exceeds this many min_scale
 
-// Robust scale of the residuals: 1.4826 MAD about zero (the circle is the model).
+// The k-th smallest of a[0, n) (what std::nth_element puts at k), by
+// quickselect with a three-way partition that does not branch on the data:
+// each element is written to both sides and only the count of its side
+// advances. nth_element's comparisons mispredict half the time on residuals,
+// which made it most of the robust scale's cost. `lo` and `hi` hold n each.
+double selectKth(double* a, std::size_t n, std::size_t k, double* lo, double* hi) {
+  constexpr std::size_t kSmall = 16;
+  std::size_t begin = 0, end = n;  // the k-th lies in [begin, end)
+  while (end - begin > kSmall) {
+    const double x = a[begin], y = a[begin + (end - begin) / 2], z = a[end - 1];
+    const double pivot = std::max(std::min(x, y), std::min(std::max(x, y), z));  // median of three
+    std::size_t below = 0, above = 0;
+    for (std::size_t i = begin; i < end; ++i) {
+      const double v = a[i];
+      lo[below] = v;
+      hi[above] = v;
+      below += v < pivot;
+      above += v > pivot;
+    }
+    const std::size_t equal = end - begin - below - above;
+    if (k < begin + below) {
+      std::copy(lo, lo + below, a + begin);
+      end = begin + below;
+    } else if (k < begin + below + equal) {
+      return pivot;
+    } else {
+      std::copy(hi, hi + above, a + end - above);
+      begin = end - above;
+    }
+  }
+  std::sort(a + begin, a + end);
+  return a[k];
+}
+
+// The median of |r| (its element n / 2 in increasing order). With a guess
+// (the previous iteration's median: the model moves little between steps),
+// one pass counts the values below 0.9 of it and gathers those within
+// [0.9, 1.1] of it; when the median is among those, only they are searched.
 // `scratch` is reused to keep the fit free of allocations per iteration.
-double robustScale(const std::vector<double>& r, double min_scale, std::vector<double>* scratch) {
-  scratch->resize(r.size());
-  for (std::size_t i = 0; i < r.size(); ++i) (*scratch)[i] = std::abs(r[i]);
-  const auto mid = scratch->begin() + static_cast<std::ptrdiff_t>(scratch->size() / 2);
-  std::nth_element(scratch->begin(), mid, scratch->end());
-  return std::max(min_scale, 1.4826 * *mid);
+double medianAbs(const std::vector<double>& r, std::vector<double>* scratch, double guess = NAN) {
+  const std::size_t n = r.size(), k = n / 2;
+  scratch->resize(3 * n);
+  double* a = scratch->data();
+  if (guess > 0.0) {
+    const double lo = 0.9 * guess, hi = 1.1 * guess;
+    std::size_t below = 0, near = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+      const double v = std::abs(r[i]);
+      a[near] = v;
+      below += v < lo;
+      near += (v >= lo) & (v <= hi);
+    }
+    if (below <= k && k < below + near) return selectKth(a, near, k - below, a + n, a + 2 * n);
+  }
+  for (std::size_t i = 0; i < n; ++i) a[i] = std::abs(r[i]);
+  return selectKth(a, n, k, a + n, a + 2 * n);
+}
+
+// Robust scale of the residuals: 1.4826 MAD about zero (the circle is the
+// model), from the median of |r| (`median`, which gets it; its value in, a guess).
+double robustScale(const std::vector<double>& r, double min_scale, std::vector<double>* scratch,
+                   double* median = nullptr) {
+  if (r.empty()) return min_scale;
+  const double m = medianAbs(r, scratch, median ? *median : NAN);
+  if (median) *median = m;
+  return std::max(min_scale, 1.4826 * m);
 }
 
 double medianDistance(const std::vector<Eigen::Vector2d>& points, const Eigen::Vector3d& circle,
@@ -99,79 +157,101 @@ CircleFit solveKasa(const KasaSums& s, const Frame& frame, double* rms_algebraic
 
 Eigen::Vector3d asVector(const CircleFit& f) { return {f.center.x(), f.center.y(), f.radius}; }
 
-// Scratch of one thread's fits, reused so that a fit allocates nothing.
+// Scratch of one thread's fits, reused so that a fit allocates nothing: per
+// point its residual r and the residual's gradient (g0, g1, g2) with respect
+// to the model (x, y, r), as arrays, so that the passes over the points run
+// in SIMD lanes; the points themselves (p0, p1, p2: the fit's data).
 struct FitScratch {
-  std::vector<double> r, abs;
-  std::vector<Eigen::Vector3d> gradient;
+  std::vector<double> r, g0, g1, g2, p0, p1, p2, select;
 };
 
 FitScratch& fitScratch(std::size_t n) {
   thread_local FitScratch s;
-  s.r.resize(n);
-  s.abs.resize(n);
-  s.gradient.resize(n);
+  for (std::vector<double>* v : {&s.r, &s.g0, &s.g1, &s.g2, &s.p0, &s.p1, &s.p2}) v->resize(n);
   return s;
+}
+
+// The weighted normal equations' nine sums (J'WJ upper triangle, J'Wr), in
+// four interleaved partial sums so that the compiler keeps them in SIMD lanes.
+struct NormalSums {
+  double a00 = 0, a01 = 0, a02 = 0, a11 = 0, a12 = 0, a22 = 0, b0 = 0, b1 = 0, b2 = 0;
+};
+
+template <bool kHuber>
+NormalSums weightedSums(const FitScratch& s, std::size_t n, double inv_scale) {
+  constexpr std::size_t kLanes = 4;
+  double acc[9][kLanes] = {};
+  const double* r = s.r.data();
+  const double* g0 = s.g0.data();
+  const double* g1 = s.g1.data();
+  const double* g2 = s.g2.data();
+  const auto add = [&](std::size_t i, std::size_t l) {
+    const double a = std::abs(r[i]) * inv_scale;
+    double w;
+    if constexpr (kHuber) {
+      w = std::min(1.0, kHuberK / a);  // 1 up to k, then k / a
+    } else {
+      const double t = a / kTukeyC;
+      w = t < 1.0 ? (1.0 - t * t) * (1.0 - t * t) : 0.0;
+    }
+    const double wg0 = w * g0[i], wg1 = w * g1[i], wg2 = w * g2[i];
+    acc[0][l] += wg0 * g0[i];
+    acc[1][l] += wg0 * g1[i];
+    acc[2][l] += wg0 * g2[i];
+    acc[3][l] += wg1 * g1[i];
+    acc[4][l] += wg1 * g2[i];
+    acc[5][l] += wg2 * g2[i];
+    acc[6][l] += wg0 * r[i];
+    acc[7][l] += wg1 * r[i];
+    acc[8][l] += wg2 * r[i];
+  };
+  std::size_t i = 0;
+  for (; i + kLanes <= n; i += kLanes)
+    for (std::size_t l = 0; l < kLanes; ++l) add(i + l, l);
+  for (std::size_t l = 0; i < n; ++i, ++l) add(i, l);
+  double total[9];
+  for (int k = 0; k < 9; ++k) {
+    total[k] = 0.0;
+    for (std::size_t l = 0; l < kLanes; ++l) total[k] += acc[k][l];
+  }
+  return {total[0], total[1], total[2], total[3], total[4], total[5], total[6], total[7], total[8]};
 }
 
 // Robust Gauss-Newton on (x, y, r) from `x`: Huber (convex, so it cannot be
 // lured by the outliers) with the scale re-estimated as the model moves, then
 // Tukey at the final Huber scale, which rejects the outliers outright.
-// `residuals(x, r, gradient)` writes each point's residual and its gradient
-// with respect to x, together: a step needs both at the same x. The fit's
-// rms, scale and inliers are of the final residuals; ok when x is finite,
-// x.z() > 0 and at least 3 points are inliers (the caller may ask more).
+// `residuals(x, s)` writes each point's residual and its gradient with
+// respect to x into the scratch, together: a step needs both at the same x.
+// The fit's rms, scale and inliers are of the final residuals; ok when x is
+// finite, x.z() > 0 and at least 3 points are inliers (the caller may ask more).
 template <class Residuals>
 CircleFit robustFit(Eigen::Vector3d x, std::size_t n, const Residuals& residuals, int huber_iterations,
-                    const CircleFitParams& params) {
-  FitScratch& s = fitScratch(n);
+                    const CircleFitParams& params, FitScratch& s) {
   std::vector<double>& r = s.r;
-  residuals(x, &r, &s.gradient);
+  residuals(x, s);
   // One weighted Gauss-Newton step; false when it cannot be taken or has converged.
-  // The normal equations are symmetric: six sums.
   const auto step = [&](bool huber, double scale) {
-    double a00 = 0, a01 = 0, a02 = 0, a11 = 0, a12 = 0, a22 = 0, b0 = 0, b1 = 0, b2 = 0;
-    const double inv_scale = 1.0 / scale;
-    for (std::size_t i = 0; i < n; ++i) {
-      const double a = std::abs(r[i]) * inv_scale;
-      double w;
-      if (huber) {
-        w = a <= kHuberK ? 1.0 : kHuberK / a;
-      } else {
-        const double t = a / kTukeyC;
-        w = t < 1.0 ? (1.0 - t * t) * (1.0 - t * t) : 0.0;
-      }
-      if (w == 0.0) continue;
-      const Eigen::Vector3d& g = s.gradient[i];
-      const double wg0 = w * g.x(), wg1 = w * g.y(), wg2 = w * g.z();
-      a00 += wg0 * g.x();
-      a01 += wg0 * g.y();
-      a02 += wg0 * g.z();
-      a11 += wg1 * g.y();
-      a12 += wg1 * g.z();
-      a22 += wg2 * g.z();
-      b0 += wg0 * r[i];
-      b1 += wg1 * r[i];
-      b2 += wg2 * r[i];
-    }
+    const NormalSums m = huber ? weightedSums<true>(s, n, 1.0 / scale) : weightedSums<false>(s, n, 1.0 / scale);
     Eigen::Matrix3d JtWJ;
-    JtWJ << a00, a01, a02, a01, a11, a12, a02, a12, a22;
+    JtWJ << m.a00, m.a01, m.a02, m.a01, m.a11, m.a12, m.a02, m.a12, m.a22;
     const Eigen::LDLT<Eigen::Matrix3d> ldlt(JtWJ);
     if (ldlt.info() != Eigen::Success || !ldlt.isPositive()) return false;
-    const Eigen::Vector3d dx = ldlt.solve(-Eigen::Vector3d(b0, b1, b2));
+    const Eigen::Vector3d dx = ldlt.solve(-Eigen::Vector3d(m.b0, m.b1, m.b2));
     if (!dx.allFinite()) return false;
     x += dx;
-    residuals(x, &r, &s.gradient);
+    residuals(x, s);
     return dx.norm() >= kConverged * params.min_scale;
   };
+  double median = NAN;  // of |r|, the last one found
   for (int it = 0; it < huber_iterations; ++it) {
-    if (!step(true, robustScale(r, params.min_scale, &s.abs))) break;
+    if (!step(true, robustScale(r, params.min_scale, &s.select, &median))) break;
   }
-  const double tukey_scale = robustScale(r, params.min_scale, &s.abs);
+  const double tukey_scale = robustScale(r, params.min_scale, &s.select, &median);
   for (int it = 0; it < params.tukey_iterations; ++it) {
     if (!step(false, tukey_scale)) break;
   }
   CircleFit fit;
-  const double scale = robustScale(r, params.min_scale, &s.abs);
+  const double scale = robustScale(r, params.min_scale, &s.select, &median);
   double sum = 0.0;
   int inliers = 0;
   for (std::size_t i = 0; i < n; ++i) {
@@ -189,14 +269,30 @@ CircleFit robustFit(Eigen::Vector3d x, std::size_t n, const Residuals& residuals
   return fit;
 }
 
-// The circle through `points` from `start`: distances |p - c| - R.
+// The circle through `points` from `start`: distances |p - c| - R, and their
+// gradients (-u, -1) with u the unit vector from the centre (circleResidual's).
 CircleFit refine(const std::vector<Eigen::Vector2d>& points, const Eigen::Vector3d& start,
                  const CircleFitParams& params) {
-  const auto residuals = [&](const Eigen::Vector3d& x, std::vector<double>* r,
-                             std::vector<Eigen::Vector3d>* gradient) {
-    for (std::size_t i = 0; i < points.size(); ++i) (*r)[i] = circleResidual(points[i], x, &(*gradient)[i]);
+  const std::size_t n = points.size();
+  FitScratch& s = fitScratch(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    s.p0[i] = points[i].x();
+    s.p1[i] = points[i].y();
+  }
+  const auto residuals = [n](const Eigen::Vector3d& x, FitScratch& f) {
+    const double cx = x.x(), cy = x.y(), radius = x.z();
+    for (std::size_t i = 0; i < n; ++i) {
+      const double dx = f.p0[i] - cx, dy = f.p1[i] - cy;
+      const double rho = std::sqrt(dx * dx + dy * dy);
+      // At the centre itself the direction is undefined; any unit vector will do.
+      const bool away = rho > 0.0;
+      f.r[i] = rho - radius;
+      f.g0[i] = away ? -(dx / rho) : -1.0;
+      f.g1[i] = away ? -(dy / rho) : -0.0;
+      f.g2[i] = -1.0;
+    }
   };
-  return robustFit(start, points.size(), residuals, params.huber_iterations, params);
+  return robustFit(start, n, residuals, params.huber_iterations, params, s);
 }
 
 }  // namespace
@@ -266,25 +362,35 @@ CircleFit fitBallOnFloor(const std::vector<Eigen::Vector2d>& floor_points,
   const CircleFit circle = fitCircle(floor_points, circle_params);
   if (!circle.ok || !(p_W_camera.z() > 0.0)) return {};
   const std::size_t n = floor_points.size();
-  std::vector<Eigen::Vector3d> u(n);  // unit rays from the camera
-  for (std::size_t i = 0; i < n; ++i)
-    u[i] = (Eigen::Vector3d(floor_points[i].x(), floor_points[i].y(), 0.0) - p_W_camera).normalized();
-  // (x, y, r): the ball's centre is (x, y, r), its contact point (x, y).
-  const auto residuals = [&](const Eigen::Vector3d& x, std::vector<double>* r,
-                             std::vector<Eigen::Vector3d>* gradient) {
+  FitScratch& s = fitScratch(n);
+  for (std::size_t i = 0; i < n; ++i) {  // unit rays from the camera
+    const Eigen::Vector3d u =
+        (Eigen::Vector3d(floor_points[i].x(), floor_points[i].y(), 0.0) - p_W_camera).normalized();
+    s.p0[i] = u.x();
+    s.p1[i] = u.y();
+    s.p2[i] = u.z();
+  }
+  // (x, y, r): the ball's centre is (x, y, r), its contact point (x, y). The
+  // residual is the ray's distance from the centre less r; its gradient the
+  // unit normal from the ray to the centre, less (0, 0, 1).
+  const auto residuals = [n, &p_W_camera](const Eigen::Vector3d& x, FitScratch& f) {
+    const double w0 = x.x() - p_W_camera.x(), w1 = x.y() - p_W_camera.y(), w2 = x.z() - p_W_camera.z();
     for (std::size_t i = 0; i < n; ++i) {
-      const Eigen::Vector3d w = x - p_W_camera;
-      const Eigen::Vector3d d = w - w.dot(u[i]) * u[i];  // perpendicular from the ray
-      const double distance = d.norm();
-      const Eigen::Vector3d normal = distance > 0.0 ? Eigen::Vector3d(d / distance) : Eigen::Vector3d::UnitX();
-      (*r)[i] = distance - x.z();
-      (*gradient)[i] = Eigen::Vector3d(normal.x(), normal.y(), normal.z() - 1.0);
+      const double u0 = f.p0[i], u1 = f.p1[i], u2 = f.p2[i];
+      const double along = w0 * u0 + w1 * u1 + w2 * u2;
+      const double d0 = w0 - along * u0, d1 = w1 - along * u1, d2 = w2 - along * u2;
+      const double distance = std::sqrt(d0 * d0 + d1 * d1 + d2 * d2);
+      const bool off = distance > 0.0;
+      f.r[i] = distance - x.z();
+      f.g0[i] = off ? d0 / distance : 1.0;
+      f.g1[i] = off ? d1 / distance : 0.0;
+      f.g2[i] = (off ? d2 / distance : 0.0) - 1.0;
     }
   };
   // More Huber steps than a circle needs: the start (the floor circle) is a
   // ball's radius or more off when the camera looks at it obliquely.
   CircleFit fit = robustFit(Eigen::Vector3d(circle.center.x(), circle.center.y(), circle.radius), n, residuals,
-                            2 * params.huber_iterations + 4, params);
+                            2 * params.huber_iterations + 4, params, s);
   fit.ok = fit.ok && fit.radius < p_W_camera.z();
   return fit;
 }

@@ -1,10 +1,12 @@
 #include "quadtrack/vision/detect.hpp"
 
+#include <Eigen/Geometry>
 #include <Eigen/LU>
 #include <algorithm>
 #include <array>
 #include <climits>
 #include <cmath>
+#include <cstring>
 #include <numeric>
 #include <opencv2/core.hpp>
 #include <opencv2/core/hal/intrin.hpp>
@@ -15,7 +17,9 @@
 #endif
 
 #include "quadtrack/common/param_error.hpp"
+#include "quadtrack/vision/blobs.hpp"
 #include "quadtrack/vision/circle_fit.hpp"
+#include "quadtrack/vision/hsv.hpp"
 
 namespace quadtrack::vision {
 
@@ -77,6 +81,13 @@ constexpr float kCertainEdge = 2.0f;
 
 using ClassBits = std::uint32_t;
 
+// Eight mask bytes at once: 0 when all are clear, ~0 when all are 255.
+std::uint64_t word8(const std::uint8_t* p) {
+  std::uint64_t w;
+  std::memcpy(&w, p, sizeof w);
+  return w;
+}
+
 // Bit k set when class k admits the channel value (8-bit HSV_FULL, hue 0-255).
 struct ClassTables {
   std::array<ClassBits, 256> hue{}, saturation{}, value{};
@@ -102,8 +113,10 @@ ClassTables classTables(const Palette& palette) {
 // (chosen at run time: the library's baseline is SSE2, whose 3-channel
 // deinterleave takes most of the SSE pass). Returns the pixels done, a
 // multiple of 32; the caller finishes the row.
+// `bits` gets the row's mask as bits (pixel x: bit x % 64 of word x / 64),
+// for the runs.
 __attribute__((target("avx2"))) int foregroundRowAvx2(const std::uint8_t* p, std::uint8_t* out, int cols,
-                                                      int k, int v_lo) {
+                                                      int k, int v_lo, std::uint64_t* bits) {
   // Per 128-bit lane: 16 pixels' B, G and R bytes gathered from the three
   // 16-byte thirds of their 48 bytes (-1: a zero byte).
   struct Masks {
@@ -149,9 +162,32 @@ __attribute__((target("avx2"))) int foregroundRowAvx2(const std::uint8_t* p, std
     const __m256i t1 = _mm256_srli_epi16(_mm256_mullo_epi16(vk, v1), 8);
     const __m256i m0 = _mm256_andnot_si256(_mm256_cmpgt_epi16(t0, c0), _mm256_cmpgt_epi16(v0, vlo));
     const __m256i m1 = _mm256_andnot_si256(_mm256_cmpgt_epi16(t1, c1), _mm256_cmpgt_epi16(v1, vlo));
-    _mm256_storeu_si256(reinterpret_cast<__m256i*>(out + x), _mm256_packs_epi16(m0, m1));
+    const __m256i mask = _mm256_packs_epi16(m0, m1);
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(out + x), mask);
+    bits[x >> 6] |= std::uint64_t{static_cast<std::uint32_t>(_mm256_movemask_epi8(mask))} << (x & 63);
   }
   return x;
+}
+
+// The runs of a row from its mask bits (cols bits; none set beyond).
+void appendBitRuns(const std::uint64_t* bits, int cols, int y, std::vector<MaskRun>* runs) {
+  bool in_run = false;
+  int start = 0;
+  for (int w = 0; 64 * w < cols; ++w) {
+    const std::uint64_t word = bits[w];
+    std::uint64_t look = in_run ? ~word : word;  // the next bit that ends the current state
+    while (look) {
+      const int t = __builtin_ctzll(look);
+      if (in_run) {
+        runs->push_back({y, start, 64 * w + t});
+      } else {
+        start = 64 * w + t;
+      }
+      in_run = !in_run;
+      look = (in_run ? ~word : word) & (~std::uint64_t{0} << t);
+    }
+  }
+  if (in_run) runs->push_back({y, start, cols});
 }
 #endif
 
@@ -162,7 +198,7 @@ __attribute__((target("avx2"))) int foregroundRowAvx2(const std::uint8_t* p, std
 // that test, with V >= v_min, admits all such pixels and a sliver more. One
 // pass of OpenCV's universal intrinsics (AVX2 where the CPU has it), the only
 // work on the whole image.
-void foregroundMask(const cv::Mat& bgr, const Palette& palette, cv::Mat* mask) {
+void foregroundMask(const cv::Mat& bgr, const Palette& palette, cv::Mat* mask, std::vector<MaskRun>* runs) {
   double s_min = 255.0, v_min = 255.0;
   for (const ColorClass& c : palette.classes) {
     s_min = std::min(s_min, c.saturation[0]);
@@ -171,15 +207,21 @@ void foregroundMask(const cv::Mat& bgr, const Palette& palette, cv::Mat* mask) {
   const int k = static_cast<int>(std::floor(std::max(0.0, s_min - 1.0)));  // <= 254
   const int v_lo = static_cast<int>(std::ceil(v_min));
   mask->create(bgr.size(), CV_8U);
+  runs->clear();
 #if defined(__x86_64__) && defined(__GNUC__)
   static const bool avx2 = __builtin_cpu_supports("avx2");
 #endif
+  std::vector<std::uint64_t> bits(static_cast<std::size_t>((bgr.cols + 63) / 64));
   for (int y = 0; y < bgr.rows; ++y) {
     const std::uint8_t* p = bgr.ptr<std::uint8_t>(y);
     std::uint8_t* out = mask->ptr<std::uint8_t>(y);
     int x = 0;
 #if defined(__x86_64__) && defined(__GNUC__)
-    if (avx2) x = foregroundRowAvx2(p, out, bgr.cols, k, v_lo);
+    if (avx2) {
+      std::fill(bits.begin(), bits.end(), 0);
+      x = foregroundRowAvx2(p, out, bgr.cols, k, v_lo, bits.data());
+    }
+    const int avx2_end = x;
 #endif
 #if CV_SIMD
     const cv::v_uint16 vk = cv::vx_setall_u16(static_cast<std::uint16_t>(k));
@@ -203,6 +245,15 @@ void foregroundMask(const cv::Mat& bgr, const Palette& palette, cv::Mat* mask) {
       const int v = std::max({b, g, r}), c = v - std::min({b, g, r});
       out[x] = c >= (k * v) >> 8 && v >= v_lo ? 255 : 0;
     }
+#if defined(__x86_64__) && defined(__GNUC__)
+    if (avx2) {
+      for (int i = avx2_end; i < bgr.cols; ++i)
+        if (out[i]) bits[static_cast<std::size_t>(i >> 6)] |= std::uint64_t{1} << (i & 63);
+      appendBitRuns(bits.data(), bgr.cols, y, runs);
+      continue;
+    }
+#endif
+    appendRowRuns(out, bgr.cols, y, runs);  // while the row is in cache
   }
 }
 
@@ -263,12 +314,14 @@ struct SharedPoint {
 // A pixel of the ROI that the object's class would claim but for being too
 // dark: its hue and saturation in the class's ranges, its value below.
 struct DarkLimb {
-  const cv::Mat& hsv;
+  const cv::Mat& bgr;  // the blob's ROI of the image
+  const HsvFull& hsv;
   ClassBits class_bit;
   const ClassTables& tables;
   bool dark(int y, int x) const {
-    const cv::Vec3b& c = hsv.at<cv::Vec3b>(y, x);
-    return (tables.hue[c[0]] & tables.saturation[c[1]] & class_bit) && c[2] < value_min;
+    const cv::Vec3b& p = bgr.at<cv::Vec3b>(y, x);
+    const Hsv8 c = hsv(p[0], p[1], p[2]);
+    return (tables.hue[c.h] & tables.saturation[c.s] & class_bit) && c.v < value_min;
   }
   int value_min;
 };
@@ -293,9 +346,17 @@ std::vector<Eigen::Vector2d> floorFacingEdges(const Image& im, const cv::Mat& pa
     const std::uint8_t* up = y > 0 ? part.ptr<std::uint8_t>(y - 1) : nullptr;
     const std::uint8_t* down = y + 1 < part.rows ? part.ptr<std::uint8_t>(y + 1) : nullptr;
     for (int x = 0; x < part.cols; ++x) {
-      if (!row[x]) continue;
       // Most pixels have all four neighbours in the part (so not on the ROI's
-      // edge, hence not on the image's): they face nothing.
+      // edge, hence not on the image's): they face nothing. Eight at a time
+      // inside the part and over the floor.
+      if (up && down && x > 0 && x + 9 <= part.cols) {
+        if (word8(row + x) == 0 || (word8(row + x - 1) & word8(row + x) & word8(row + x + 1) & word8(up + x) &
+                                    word8(down + x)) == ~std::uint64_t{0}) {
+          x += 7;
+          continue;
+        }
+      }
+      if (!row[x]) continue;
       if (up && down && x > 0 && x + 1 < part.cols && row[x - 1] && row[x + 1] && up[x] && down[x])
         continue;
       const int gx = x + origin.x, gy = y + origin.y;
@@ -345,43 +406,6 @@ std::vector<Eigen::Vector2d> floorFacingEdges(const Image& im, const cv::Mat& pa
     }
   }
   return edges;
-}
-
-// The region with its holes filled (highlights, a ring's inside): all but
-// the background that 4-connected background paths link to the ROI's border
-// (findContours' holes are 4-connected), which is what filling the outer
-// contours gave. A flood fill from the border: no contour tracing, no polygon.
-cv::Mat fillHoles(const cv::Mat& region) {
-  cv::Mat filled(region.size(), CV_8U, cv::Scalar(255));
-  CV_Assert(region.isContinuous() && filled.isContinuous());
-  const std::uint8_t* in = region.ptr<std::uint8_t>();
-  std::uint8_t* out = filled.ptr<std::uint8_t>();
-  const int cols = region.cols, n = region.rows * region.cols;
-  std::vector<int> open;  // pixels reached from the border, neighbours not yet seen
-  const auto reach = [&](int i) {
-    if (out[i] && !in[i]) {
-      out[i] = 0;
-      open.push_back(i);
-    }
-  };
-  for (int x = 0; x < cols; ++x) {
-    reach(x);
-    reach(n - cols + x);
-  }
-  for (int i = 0; i < n; i += cols) {
-    reach(i);
-    reach(i + cols - 1);
-  }
-  while (!open.empty()) {
-    const int i = open.back();
-    open.pop_back();
-    const int x = i % cols;
-    if (x > 0) reach(i - 1);
-    if (x + 1 < cols) reach(i + 1);
-    if (i >= cols) reach(i - cols);
-    if (i + cols < n) reach(i + cols);
-  }
-  return filled;
 }
 
 // Whether edges fit one circle well: most of them inliers, a small spread, and
@@ -529,12 +553,29 @@ std::vector<cv::Mat> splitAtNecks(const cv::Mat& part, int min_area) {
   }
 }
 
+// pixelToFloor with H's inverse taken once, not per point (the same arithmetic).
+class FloorMap {
+ public:
+  explicit FloorMap(const CameraModel& camera) : camera_(camera), floor_H_image_(camera.H_image_floor.inverse()) {}
+  std::optional<Eigen::Vector2d> operator()(const Eigen::Vector2d& pixel) const {
+    const std::optional<Eigen::Vector2d> ideal = undistortPixel(camera_, pixel);
+    if (!ideal) return std::nullopt;
+    const Eigen::Vector3d f = floor_H_image_ * ideal->homogeneous();
+    if (!(f.z() > 0.0)) return std::nullopt;
+    return f.hnormalized();
+  }
+
+ private:
+  const CameraModel& camera_;
+  Eigen::Matrix3d floor_H_image_;
+};
+
 // Metres per pixel near `pixel` (square root of the Jacobian determinant of
 // the pixel -> floor map), for scaling pixel tolerances to the floor.
-double metresPerPixel(const CameraModel& camera, const Eigen::Vector2d& pixel) {
-  const auto f0 = pixelToFloor(camera, pixel);
-  const auto fu = pixelToFloor(camera, pixel + Eigen::Vector2d(1.0, 0.0));
-  const auto fv = pixelToFloor(camera, pixel + Eigen::Vector2d(0.0, 1.0));
+double metresPerPixel(const FloorMap& toFloor, const Eigen::Vector2d& pixel) {
+  const auto f0 = toFloor(pixel);
+  const auto fu = toFloor(pixel + Eigen::Vector2d(1.0, 0.0));
+  const auto fv = toFloor(pixel + Eigen::Vector2d(0.0, 1.0));
   if (!f0 || !fu || !fv) return 0.0;
   Eigen::Matrix2d J;
   J.col(0) = *fu - *f0;
@@ -656,11 +697,12 @@ class BlobMeasurer {
     const bool balls = std::any_of(palette.classes.begin(), palette.classes.end(),
                                    [](const ColorClass& c) { return c.shape == ObjectShape::kBall; });
     if (camera && balls) camera_W_ = pinholePose(*camera).p_W_camera;
+    if (camera) floor_.emplace(*camera);
   }
 
   // Measures one filled region of the vote's class, splitting it at necks
   // when one circle does not explain it. `labels` holds 1 (no class) or
-  // 2 + class per ROI pixel and `hsv` the ROI's colours (for the colour statistics).
+  // 2 + class per ROI pixel and `hsv` the colours of its labelled pixels (for the colour statistics).
   // `contact`, for a region measured whole, gets how deep (median, px) its
   // outline against each other object of the blob runs inside its circle.
   void measure(const cv::Mat& region, const Vote& k, const cv::Mat& labels, const cv::Mat& hsv,
@@ -710,6 +752,10 @@ class BlobMeasurer {
       const std::uint8_t* l = labels.ptr<std::uint8_t>(y);
       const cv::Vec3b* c = hsv.ptr<cv::Vec3b>(y);
       for (int x = 0; x < part.cols; ++x) {
+        if (x + 8 <= part.cols && word8(in + x) == 0) {
+          x += 7;
+          continue;
+        }
         if (!in[x] || l[x] != label) continue;
         hue.add(c[x][0]);
         sat.add(c[x][1]);
@@ -723,7 +769,8 @@ class BlobMeasurer {
     std::vector<SharedPoint> shared;
     int facing = 0;
     const bool ball_class = !vote.unknown() && palette_.classes[vote.k].shape == ObjectShape::kBall;
-    const DarkLimb limb{hsv, ball_class ? ClassBits{1} << vote.k : 0, tables_,
+    const cv::Mat roi_bgr = im_.bgr(cv::Rect(origin, part.size()));
+    const DarkLimb limb{roi_bgr, hsv_, ball_class ? ClassBits{1} << vote.k : 0, tables_,
                         ball_class ? static_cast<int>(std::ceil(palette_.classes[vote.k].value[0])) : 0};
     const std::vector<Eigen::Vector2d> edges = floorFacingEdges(
         im_, part, siblings, owners, ball_class ? &limb : nullptr, origin, &o.partial, &shared, &facing);
@@ -750,7 +797,7 @@ class BlobMeasurer {
         !vote.unknown() && palette_.classes[vote.k].shape == ObjectShape::kBall && camera_W_;
     if (camera_ && fit.ok) floor_circle = floorCircle(edges, fit.center, ball);
     if (camera_) {
-      const double m_per_px = fit.ok ? metresPerPixel(*camera_, fit.center) : 0.0;
+      const double m_per_px = fit.ok ? metresPerPixel(*floor_, fit.center) : 0.0;
       // A ball's area is its silhouette's, not its circle's: no area test.
       o.circular =
           floor_circle && goodSingleCircle(*floor_circle, edges.size(),
@@ -782,10 +829,10 @@ class BlobMeasurer {
     o.center_px = pixel.center;
     o.radius_px = pixel.radius;
     if (camera_) {
-      const double m_per_px = metresPerPixel(*camera_, o.center_px);
+      const double m_per_px = metresPerPixel(*floor_, o.center_px);
       std::vector<Eigen::Vector2d> floor;
       for (const Eigen::Vector2d& p : outline) {
-        if (const auto f = pixelToFloor(*camera_, p)) floor.push_back(*f);
+        if (const auto f = (*floor_)(p)) floor.push_back(*f);
       }
       if (m_per_px > 0.0 && !floor.empty()) {
         const Extent world = outlineExtent(floor, 0.5 * m_per_px);
@@ -799,12 +846,12 @@ class BlobMeasurer {
   // With `ball`, the ball resting on the floor that the edges' rays touch.
   std::optional<CircleFit> floorCircle(const std::vector<Eigen::Vector2d>& edges,
                                        const Eigen::Vector2d& near_px, bool ball) const {
-    const double m_per_px = metresPerPixel(*camera_, near_px);
+    const double m_per_px = metresPerPixel(*floor_, near_px);
     if (!(m_per_px > 0.0)) return std::nullopt;
     std::vector<Eigen::Vector2d> floor;
     floor.reserve(edges.size());
     for (const Eigen::Vector2d& e : edges) {
-      if (const auto p = pixelToFloor(*camera_, e)) floor.push_back(*p);
+      if (const auto p = (*floor_)(e)) floor.push_back(*p);
     }
     if (floor.size() != edges.size()) return std::nullopt;  // part of it off the floor
     CircleFitParams params;
@@ -818,6 +865,8 @@ class BlobMeasurer {
   const Palette& palette_;
   const CameraModel* camera_;
   const ClassTables& tables_;
+  const HsvFull hsv_;
+  std::optional<FloorMap> floor_;            // with a camera
   std::optional<Eigen::Vector3d> camera_W_;  // the camera's centre, when the palette has balls
 };
 
@@ -830,10 +879,17 @@ struct Chroma {
 };
 
 Chroma chromaAt(const cv::Mat& bgr, int x, int y) {
+  // The sum is an integer from 3 to 768: its logarithm from a table.
+  static const std::array<float, 769> kLog = [] {
+    std::array<float, 769> t{};
+    for (std::size_t i = 1; i < t.size(); ++i) t[i] = std::log(static_cast<float>(i));
+    return t;
+  }();
   const cv::Vec3b& c =
       bgr.at<cv::Vec3b>(std::clamp(y, 0, bgr.rows - 1), std::clamp(x, 0, bgr.cols - 1));
-  const float sum = static_cast<float>(c[0] + c[1] + c[2]) + 3.0f;
-  return {(c[0] + 1.0f) / sum, (c[1] + 1.0f) / sum, (c[2] + 1.0f) / sum, std::log(sum)};
+  const int total = c[0] + c[1] + c[2] + 3;
+  const float sum = static_cast<float>(total);
+  return {(c[0] + 1.0f) / sum, (c[1] + 1.0f) / sum, (c[2] + 1.0f) / sum, kLog[static_cast<std::size_t>(total)]};
 }
 
 // Colour step between two pixels, in units of the thresholds: >= 1 is an edge.
@@ -1149,9 +1205,8 @@ DetectionResult detectObjects(const cv::Mat& bgr, const Palette& palette, const 
   DetectionWorkspace local;
   DetectionWorkspace& ws = workspace ? *workspace : local;
 
-  foregroundMask(bgr, palette, &ws.foreground);
-  std::vector<std::vector<cv::Point>> blobs;
-  cv::findContours(ws.foreground, blobs, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_SIMPLE);
+  foregroundMask(bgr, palette, &ws.foreground, &ws.runs);
+  const std::vector<OuterBlob> blobs = outerBlobs(ws.runs, palette.min_area_px);
 
   const ClassTables tables = classTables(palette);
   const Image im{bgr, bgr.cols, bgr.rows};
@@ -1159,34 +1214,40 @@ DetectionResult detectObjects(const cv::Mat& bgr, const Palette& palette, const 
   const cv::Rect frame(0, 0, bgr.cols, bgr.rows);
   const std::size_t classes = palette.classes.size();
   std::vector<std::vector<DetectedObject>> found(classes + 1);  // the last: unknown
+  const HsvFull to_hsv;
   cv::Mat hsv, blob, labels, votes;
-  for (std::size_t b = 0; b < blobs.size(); ++b) {
-    const cv::Rect box = cv::boundingRect(blobs[b]);
-    if (box.area() < palette.min_area_px) continue;
+  for (const OuterBlob& b : blobs) {
+    const cv::Rect& box = b.box;
     const cv::Rect roi =
         cv::Rect(box.x - kPad, box.y - kPad, box.width + 2 * kPad, box.height + 2 * kPad) & frame;
-    blob = cv::Mat::zeros(roi.size(), CV_8U);
-    cv::drawContours(blob, blobs, static_cast<int>(b), cv::Scalar(255), cv::FILLED, cv::LINE_8,
-                     cv::noArray(), INT_MAX, -roi.tl());
-    cv::cvtColor(bgr(roi), hsv, cv::COLOR_BGR2HSV_FULL);
+    fillBlob(b, roi, &blob);
+    // HSV only where it is read: the blob's coloured pixels (the ROI's others
+    // are left unset).
+    hsv.create(roi.size(), CV_8UC3);
     labels = cv::Mat::zeros(roi.size(), CV_8U);
     votes = cv::Mat::zeros(roi.size(), CV_8U);
     for (int y = 0; y < roi.height; ++y) {
       const std::uint8_t* in = blob.ptr<std::uint8_t>(y);
       // The blob's holes (a ring's inside, a highlight) are not coloured: no label.
       const std::uint8_t* coloured = ws.foreground.ptr<std::uint8_t>(y + roi.y) + roi.x;
-      const cv::Vec3b* c = hsv.ptr<cv::Vec3b>(y);
+      const cv::Vec3b* p = bgr.ptr<cv::Vec3b>(y + roi.y) + roi.x;
+      cv::Vec3b* c = hsv.ptr<cv::Vec3b>(y);
       std::uint8_t* out = labels.ptr<std::uint8_t>(y);
       std::uint8_t* vote = votes.ptr<std::uint8_t>(y);
       for (int x = 0; x < roi.width; ++x) {
+        if (x + 8 <= roi.width && word8(in + x) == 0) {
+          x += 7;
+          continue;
+        }
         if (!in[x] || !coloured[x]) continue;
-        const ClassBits bits =
-            tables.hue[c[x][0]] & tables.saturation[c[x][1]] & tables.value[c[x][2]];
+        const Hsv8 h = to_hsv(p[x][0], p[x][1], p[x][2]);
+        c[x] = cv::Vec3b(h.h, h.s, h.v);
+        const ClassBits bits = tables.hue[h.h] & tables.saturation[h.s] & tables.value[h.v];
         if (!bits) {
           out[x] = 1;
           // A pixel no class claims still votes for a class of its hue (the
           // shade or the highlight of that colour).
-          const ClassBits hue_bits = tables.hue[c[x][0]];
+          const ClassBits hue_bits = tables.hue[h.h];
           vote[x] = hue_bits ? static_cast<std::uint8_t>(2 + __builtin_ctz(hue_bits)) : 1;
           continue;
         }

@@ -20,6 +20,7 @@
 #include <string>
 #include <vector>
 
+#include "quadtrack/vision/blobs.hpp"
 #include "quadtrack/vision/camera.hpp"
 #include "quadtrack/vision/palette.hpp"
 #include "quadtrack/vision/robot_pose.hpp"
@@ -73,6 +74,7 @@ struct SegmentScratch {
 
 struct DetectionWorkspace {
   cv::Mat foreground;
+  std::vector<MaskRun> runs;  // of the foreground, row by row
   SegmentScratch segments;
 };
 

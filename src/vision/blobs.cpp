@@ -1,0 +1,191 @@
+#include "quadtrack/vision/blobs.hpp"
+
+#include <algorithm>
+#include <cstdint>
+#include <cstring>
+#include <numeric>
+#include <opencv2/core.hpp>
+
+namespace quadtrack::vision {
+
+namespace {
+
+std::uint64_t word(const std::uint8_t* p) {
+  std::uint64_t w;
+  std::memcpy(&w, p, sizeof w);
+  return w;
+}
+
+int findRoot(std::vector<int>& parent, int i) {
+  while (parent[static_cast<std::size_t>(i)] != i) {
+    i = parent[static_cast<std::size_t>(i)] =
+        parent[static_cast<std::size_t>(parent[static_cast<std::size_t>(i)])];
+  }
+  return i;
+}
+
+// Joins two sets under the smaller run index, so that a component's root is
+// its first run in raster order.
+void join(std::vector<int>& parent, int a, int b) {
+  a = findRoot(parent, a);
+  b = findRoot(parent, b);
+  if (a < b) std::swap(a, b);
+  parent[static_cast<std::size_t>(a)] = b;
+}
+
+}  // namespace
+
+void appendRowRuns(const std::uint8_t* row, int cols, int y, std::vector<MaskRun>* runs) {
+  int x = 0;
+  while (x < cols) {
+    // Eight bytes at a time over the empty floor and across a blob's inside.
+    while (x + 8 <= cols && word(row + x) == 0) x += 8;
+    while (x < cols && !row[x]) ++x;
+    if (x == cols) return;
+    const int x0 = x;
+    while (x + 8 <= cols && word(row + x) == ~std::uint64_t{0}) x += 8;
+    while (x < cols && row[x]) ++x;
+    runs->push_back({y, x0, x});
+  }
+}
+
+std::vector<MaskRun> maskRuns(const cv::Mat& mask) {
+  CV_Assert(mask.type() == CV_8U);
+  std::vector<MaskRun> runs;
+  for (int y = 0; y < mask.rows; ++y) appendRowRuns(mask.ptr<std::uint8_t>(y), mask.cols, y, &runs);
+  return runs;
+}
+
+std::vector<OuterBlob> outerBlobs(const std::vector<MaskRun>& runs, int min_box_area) {
+  const int n = static_cast<int>(runs.size());
+  std::vector<int> parent(runs.size());
+  std::iota(parent.begin(), parent.end(), 0);
+  // Runs of adjacent rows touch (8-neighbours) when a.x0 <= b.x1 and b.x0 <= a.x1.
+  int previous = 0, current = 0;  // first runs of the previous and the current row
+  for (int i = 0; i < n; ++i) {
+    if (i == 0 || runs[static_cast<std::size_t>(i)].y != runs[static_cast<std::size_t>(i - 1)].y) {
+      previous = i > 0 && runs[static_cast<std::size_t>(i - 1)].y + 1 == runs[static_cast<std::size_t>(i)].y
+                     ? current
+                     : i;
+      current = i;
+    }
+    const MaskRun& r = runs[static_cast<std::size_t>(i)];
+    for (int k = previous; k < current; ++k) {
+      const MaskRun& q = runs[static_cast<std::size_t>(k)];
+      if (q.x1 < r.x0) continue;
+      if (q.x0 > r.x1) break;
+      join(parent, k, i);
+    }
+  }
+  // Components in raster order of their first pixel (their root run).
+  std::vector<int> component(runs.size(), -1);
+  std::vector<OuterBlob> all;
+  for (int i = 0; i < n; ++i) {
+    const int root = findRoot(parent, i);
+    const MaskRun& r = runs[static_cast<std::size_t>(i)];
+    if (root == i) {
+      component[static_cast<std::size_t>(i)] = static_cast<int>(all.size());
+      all.push_back({cv::Rect(r.x0, r.y, r.x1 - r.x0, 1), {}});
+    }
+    OuterBlob& b = all[static_cast<std::size_t>(component[static_cast<std::size_t>(root)])];
+    const int x0 = std::min(b.box.x, r.x0), x1 = std::max(b.box.x + b.box.width, r.x1);
+    b.box = cv::Rect(x0, b.box.y, x1 - x0, r.y + 1 - b.box.y);
+    b.runs.push_back(r);
+  }
+  std::vector<OuterBlob> kept;
+  for (OuterBlob& b : all) {
+    if (b.box.area() >= min_box_area) kept.push_back(std::move(b));
+  }
+  // A blob in another's hole has no outer contour of its own: it is part of
+  // that one's filled blob. Its box lies strictly inside the other's.
+  std::vector<char> nested(kept.size(), 0);
+  cv::Mat filled;
+  for (std::size_t e = 0; e < kept.size(); ++e) {
+    const cv::Rect& outer = kept[e].box;
+    bool filled_ready = false;
+    for (std::size_t c = 0; c < kept.size(); ++c) {
+      const cv::Rect& inner = kept[c].box;
+      if (c == e || nested[c] || inner.x <= outer.x || inner.y <= outer.y || inner.br().x >= outer.br().x ||
+          inner.br().y >= outer.br().y)
+        continue;
+      if (!filled_ready) {
+        fillBlob(kept[e], outer, &filled);
+        filled_ready = true;
+      }
+      const MaskRun& first = kept[c].runs.front();
+      if (filled.at<std::uint8_t>(first.y - outer.y, first.x0 - outer.x)) nested[c] = 1;
+    }
+  }
+  std::vector<OuterBlob> blobs;
+  for (std::size_t i = kept.size(); i-- > 0;) {
+    if (!nested[i]) blobs.push_back(std::move(kept[i]));
+  }
+  return blobs;
+}
+
+void fillBlob(const OuterBlob& blob, const cv::Rect& roi, cv::Mat* filled) {
+  cv::Mat own = cv::Mat::zeros(roi.size(), CV_8U);
+  for (const MaskRun& r : blob.runs) {
+    std::uint8_t* row = own.ptr<std::uint8_t>(r.y - roi.y);
+    std::fill(row + (r.x0 - roi.x), row + (r.x1 - roi.x), std::uint8_t{255});
+  }
+  *filled = fillHoles(own);
+}
+
+cv::Mat fillHoles(const cv::Mat& region) {
+  // The zero pixels as runs per row; zero runs of adjacent rows that share a
+  // column are 4-connected. Those linked to a run on the border are outside.
+  struct Gap {
+    int x0, x1;
+  };
+  thread_local std::vector<Gap> gaps;
+  thread_local std::vector<int> row_start, parent;
+  const int rows = region.rows, cols = region.cols;
+  gaps.clear();
+  row_start.assign(static_cast<std::size_t>(rows) + 1, 0);
+  for (int y = 0; y < rows; ++y) {
+    row_start[static_cast<std::size_t>(y)] = static_cast<int>(gaps.size());
+    const std::uint8_t* row = region.ptr<std::uint8_t>(y);
+    for (int x = 0; x < cols;) {
+      while (x + 8 <= cols && word(row + x) == ~std::uint64_t{0}) x += 8;  // 255s: set
+      while (x < cols && row[x]) ++x;
+      if (x == cols) break;
+      const int x0 = x;
+      while (x + 8 <= cols && word(row + x) == 0) x += 8;
+      while (x < cols && !row[x]) ++x;
+      gaps.push_back({x0, x});
+    }
+  }
+  row_start[static_cast<std::size_t>(rows)] = static_cast<int>(gaps.size());
+  const int n = static_cast<int>(gaps.size());
+  parent.resize(gaps.size());
+  std::iota(parent.begin(), parent.end(), 0);
+  for (int y = 1; y < rows; ++y) {
+    int j = row_start[static_cast<std::size_t>(y - 1)];
+    const int j_end = row_start[static_cast<std::size_t>(y)], i_end = row_start[static_cast<std::size_t>(y) + 1];
+    for (int i = j_end; i < i_end; ++i) {
+      const Gap& b = gaps[static_cast<std::size_t>(i)];
+      while (j < j_end && gaps[static_cast<std::size_t>(j)].x1 <= b.x0) ++j;
+      for (int k = j; k < j_end && gaps[static_cast<std::size_t>(k)].x0 < b.x1; ++k) join(parent, k, i);
+    }
+  }
+  thread_local std::vector<char> outside;
+  outside.assign(gaps.size(), 0);
+  for (int i = 0; i < n; ++i) {
+    const Gap& g = gaps[static_cast<std::size_t>(i)];
+    const bool border = i < row_start[1] || i >= row_start[static_cast<std::size_t>(rows) - 1] || g.x0 == 0 || g.x1 == cols;
+    if (border) outside[static_cast<std::size_t>(findRoot(parent, i))] = 1;
+  }
+  cv::Mat filled(region.size(), CV_8U, cv::Scalar(255));
+  for (int y = 0; y < rows; ++y) {
+    std::uint8_t* out = filled.ptr<std::uint8_t>(y);
+    for (int i = row_start[static_cast<std::size_t>(y)]; i < row_start[static_cast<std::size_t>(y) + 1]; ++i) {
+      if (!outside[static_cast<std::size_t>(findRoot(parent, i))]) continue;
+      const Gap& g = gaps[static_cast<std::size_t>(i)];
+      std::fill(out + g.x0, out + g.x1, std::uint8_t{0});
+    }
+  }
+  return filled;
+}
+
+}  // namespace quadtrack::vision
