@@ -495,6 +495,10 @@ LeafCheck enclose(const Claim<I>& cl, const Coords& lo, const Coords& hi, int fa
       return out;
     }
   }
+  if (rho_min > std::min(hi[5], rho_max)) {  // below error_min / |c| for every c of the box
+    out.leaf = Leaf::kBall;
+    return out;
+  }
   const I rho(rho_min, std::min(hi[5], rho_max));
   // nu = v / rho, with no terms at all for a fixed target (a zero would still round).
   V<I> nu_value;

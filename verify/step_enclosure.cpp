@@ -90,7 +90,11 @@ std::optional<Interval> regionRho(const StepModel& model, const StateBox& box, c
     }
     if (u2_lo > 1.0) return std::nullopt;
   }
-  return Interval(rho_lo, std::min(box.hi[kRhoDim], rho_in_ball));
+  // rho_lo is below error_min / |c| for every c of the box: above the box's
+  // rho (by rounding at the inner edge) no state of the box is in the annulus.
+  const double rho_hi = std::min(box.hi[kRhoDim], rho_in_ball);
+  if (rho_lo > rho_hi) return std::nullopt;
+  return Interval(rho_lo, rho_hi);
 }
 
 // nu = v / rho = (V / rho) u over the box (rho: regionRho's, > 0 with a moving
