@@ -648,10 +648,13 @@ double curvatureBound(const LegParams& leg) {
   const double w3 = (leg.q_max_rad(2) - leg.q_min_rad(2)) / kCurvatureCells;
   for (int i = 0; i < kCurvatureCells; ++i) {
     for (int j = 0; j < kCurvatureCells; ++j) {
-      const double lo2 = leg.q_min_rad(1) + i * w2, lo3 = leg.q_min_rad(2) + j * w3;
+      // Each cell ends where the next begins (the same expression): no gaps.
+      const auto edge = [&](int n, int d, double w) {
+        return n == kCurvatureCells ? leg.q_max_rad(d) : leg.q_min_rad(d) + n * w;
+      };
       const enclosure_detail::Kin k = enclosure_detail::kinematics(
-          leg, {Interval(0.0), Interval(lo2, i + 1 == kCurvatureCells ? leg.q_max_rad(1) : lo2 + w2),
-                Interval(lo3, j + 1 == kCurvatureCells ? leg.q_max_rad(2) : lo3 + w3)});
+          leg, {Interval(0.0), Interval(edge(i, 1, w2), edge(i + 1, 1, w2)),
+                Interval(edge(j, 2, w3), edge(j + 1, 2, w3))});
       const Interval m = L3 * k.c23;
       const double r_norm = std::max(abs(k.reach).hi, block(k.dw2, -m).hi);  // -u = dw2
       const double t_norm = sqrt(sqr(k.du2) + sqr(k.du3)).hi;
