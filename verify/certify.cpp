@@ -877,6 +877,10 @@ CertifiedMaxDt findMaxCertifiedDt(const LegParams& leg, const ControllerParams& 
   const auto certifiedAt = [&](double dt) {
     at.dt_s = dt;
     ++result.runs;
+    // Not stated, a moving target's annulus is dt's own (none: nothing to certify).
+    if (region.target_speed_m_s > 0.0 && !region.error_min_m &&
+        !errorMinBound(leg, at, region.sigma_min_m, region.target_speed_m_s, region.margin))
+      return false;
     return certifyLyapunov(leg, at, region, quiet).verdict == Verdict::kCertified;
   };
   double good = 0.0, bad = 0.0;

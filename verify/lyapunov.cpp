@@ -518,6 +518,14 @@ MaxDtResult findMaxDt(const LegParams& leg, const ControllerParams& params,
   ControllerParams at = params;
   const auto holdsAt = [&](double dt) {
     at.dt_s = dt;
+    // A moving target's annulus is dt's own when not stated; a dt whose
+    // second-order bound leaves none has no claim that could hold.
+    if (region.target_speed_m_s > 0.0 && !region.error_min_m &&
+        !errorMinBound(leg, at, region.sigma_min_m, region.target_speed_m_s, 0.0)) {
+      ++result.runs;
+      if (std::isnan(result.violated_dt_s) || dt < result.violated_dt_s) result.violated_dt_s = dt;
+      return false;
+    }
     const LyapunovReport r = verifyLyapunov(leg, at, region, search);
     ++result.runs;
     if (!r.holds && (std::isnan(result.violated_dt_s) || dt < result.violated_dt_s)) {

@@ -448,3 +448,23 @@ TEST_CASE("the moving target's step is the walk's: integrateStep on p_d + t v, a
   CHECK((s.e_next_H - run.samples[1].e_H).norm() < 1e-15);
   CHECK(s.ratio < 1.0);
 }
+
+TEST_CASE("--find-max-dt with a moving target: a dt whose second-order bound leaves no annulus is not a decrease") {
+  const LegParams leg = patchLeg();
+  ControllerParams ctl = paper::controller();
+  ctl.integrator = Integrator::kEuler;
+  LyapunovRegion region;
+  region.sigma_min_m = 0.01;
+  region.exclude_clamped = true;
+  region.target_speed_m_s = kTargetSpeed_m_s;
+  LyapunovSearch search;
+  search.samples = 2000;
+  search.starts = 2;
+  search.max_evaluations = 200;
+  const MaxDtResult m = findMaxDt(leg, ctl, region, search);  // does not throw
+  REQUIRE(m.max_dt_s);
+  ControllerParams at = ctl;
+  at.dt_s = *m.max_dt_s;
+  CHECK(errorMinBound(leg, at, 0.01, kTargetSpeed_m_s, 0.0));
+  CHECK(m.violated_dt_s > *m.max_dt_s);
+}
