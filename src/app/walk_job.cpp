@@ -358,8 +358,12 @@ std::string walkGaitReport(const WalkInputs& in, const WalkOutcome& o) {
   out << std::setprecision(6);
   out << "gait:  order " << joined(g.order) << (w.schedule.order_chosen ? " (auto)" : "")
       << "; duty factor " << g.duty_factor << "; cycle " << g.cycle_time_s << " s; swing height "
-      << g.swing_height_m << " m; sway " << (g.sway ? "on" : "off") << "; pdot_d feed-forward "
-      << (in.options.feed_forward ? "on" : "off") << "\n";
+      << g.swing_height_m << " m; sway " << (g.sway ? "on" : "off");
+  // What a robot file states beyond the defaults: the body height, the sway's amplitude and timing.
+  if (g.body_height_m) out << "; body height " << *g.body_height_m << " m";
+  if (g.sway && (g.sway_slack_m != kSwaySlack_m || g.sway_spread > 0.0))
+    out << " (slack " << g.sway_slack_m << " m, spread " << g.sway_spread << ")";
+  out << "; pdot_d feed-forward " << (in.options.feed_forward ? "on" : "off") << "\n";
   if (!w.schedule.order_changes.empty()) {
     const std::size_t turns = w.schedule.order_changes.size();
     out << "turns: order re-chosen at " << turns << (turns == 1 ? " turn" : " turns")

@@ -1,6 +1,7 @@
 // quadtrack tune gait: the walking robot's gait tuned with NLopt under the
 // walk's constraints and MuJoCo (quadtrack::gaittune; docs/commands/tune.md#gait-tuning).
 
+#include <array>
 #include <chrono>
 #include <optional>
 #include <cmath>
@@ -26,9 +27,23 @@ const FlagMap kWorldFlags = {{"worlds", "--scenarios"}, {"paths", "--scenarios"}
 // A progress line on stderr at most this often (and the last one).
 constexpr std::chrono::seconds kProgressInterval{2};
 
+using P = gaittune::GaitTuningParams;
+
+// The tuned values' bounds, each a MIN:MAX flag (its name and key from P's Describe).
+struct RangeFlag {
+  gaittune::Range P::*bounds;
+  const char* unit;  // " [s]" in the help
+};
+const RangeFlag kRangeFlags[] = {
+    {&P::cycle_time_s, " [s]"},   {&P::duty_factor, ""},   {&P::swing_height_m, " [m]"},
+    {&P::body_height_m, " [m]"},  {&P::sway_slack_m, " [m]"}, {&P::sway_spread, ""},
+};
+constexpr std::size_t kRanges = sizeof kRangeFlags / sizeof kRangeFlags[0];
+
 struct GaitOpts {
   std::vector<std::string> scenarios;
-  std::string robot, out, checkpoint, cycle, duty, swing;
+  std::string robot, out, checkpoint;
+  std::array<std::string, kRanges> ranges;  // the text of each kRangeFlags flag
   std::string algorithm = gaittune::GaitTuningParams{}.algorithm.name();
   gaittune::GaitTuningParams params;
   bool json = false;
@@ -50,10 +65,8 @@ void readRange(const std::string& flag, const std::string& text, gaittune::Range
 
 int runTuneGait(Streams& s, GaitOpts& o) {
   gaittune::GaitTuningParams p = o.params;
-  using P = gaittune::GaitTuningParams;
-  readRange(flagName(&P::cycle_time_s), o.cycle, &p.cycle_time_s);
-  readRange(flagName(&P::duty_factor), o.duty, &p.duty_factor);
-  readRange(flagName(&P::swing_height_m), o.swing, &p.swing_height_m);
+  for (std::size_t k = 0; k < kRanges; ++k)
+    readRange(flagName(kRangeFlags[k].bounds), o.ranges[k], &(p.*kRangeFlags[k].bounds));
   p.algorithm = tune::parseOptimizerSpec(o.algorithm, tune::ProblemKind::kConstrained);
   gaittune::validate(p);
   if (!o.out.empty() && o.robot.empty())
@@ -114,8 +127,8 @@ void registerGaitTuneCommands(Registry& registry) {
   auto o = std::make_shared<GaitOpts>();
   CLI::App* group = commandGroup(registry.app, "tune", "Gain tuning with NLopt over simulations");
   CLI::App* cmd = group->add_subcommand(
-      "gait", "Tune the gait's cycle time, duty factor and swing height for speed, under the "
-              "walk's constraints and MuJoCo");
+      "gait", "Tune the gait's cycle time, duty factor, swing height, body height and sway for "
+              "speed, under the walk's constraints and MuJoCo");
   cmd->add_option("--scenarios", o->scenarios, "Scenario folders (every *.yaml) and files")
       ->required()
       ->expected(1, -1);
@@ -131,9 +144,13 @@ void registerGaitTuneCommands(Registry& registry) {
       ->capture_default_str();
   cmd->add_option("--perturbation", o->params.perturbation_m, "Their start, goal, obstacles moved by up to this [m]")
       ->capture_default_str();
-  cmd->add_option("--cycle-time", o->cycle, "Bounds MIN:MAX of gait.cycle_time [s] (default 0.8:3)");
-  cmd->add_option("--duty-factor", o->duty, "Bounds MIN:MAX of gait.duty_factor (default 0.78:0.95)");
-  cmd->add_option("--swing-height", o->swing, "Bounds MIN:MAX of gait.swing_height [m] (default 0.008:0.026)");
+  for (std::size_t k = 0; k < kRanges; ++k) {
+    const RangeFlag& f = kRangeFlags[k];
+    const gaittune::Range d = P{}.*f.bounds;
+    cmd->add_option(flagName(f.bounds), o->ranges[k],
+                    std::string("Bounds MIN:MAX of gait.") + fields::keyOf(f.bounds) + f.unit +
+                        " (default " + formatNumber(d.min) + ":" + formatNumber(d.max) + ")");
+  }
   cmd->add_option("--max-slip", o->params.max_mean_slip_m, "Mean slip per stance allowed under MuJoCo [m]")
       ->capture_default_str();
   {

@@ -125,18 +125,33 @@ GaitWorldOutcome walkOne(const WalkPlan& plan, const RobotDescription& robot,
   return o;
 }
 
+// The tuned values, in the order of the optimizer's point x.
+std::vector<double> gaitPoint(const RobotDescription& robot) {
+  const GaitParams& g = robot.gait;
+  return {g.cycle_time_s, g.duty_factor, g.swing_height_m, walkBodyHeight(robot), g.sway_slack_m,
+          g.sway_spread};
+}
+
 RobotDescription withGait(const RobotDescription& robot, const std::vector<double>& x) {
   RobotDescription d = robot;
   d.gait.cycle_time_s = x[0];
   d.gait.duty_factor = x[1];
   d.gait.swing_height_m = x[2];
+  // A robot file without body_height stands at home: the same height is the
+  // same walk (its legs at their home readings, not their IK's round-off).
+  if (robot.gait.body_height_m || x[3] != walkBodyHeight(robot)) d.gait.body_height_m = x[3];
+  d.gait.sway_slack_m = x[4];
+  d.gait.sway_spread = x[5];
   return d;
 }
 
-nlohmann::json gaitJson(const GaitParams& g) {
+nlohmann::json gaitJson(const GaitParams& g, double standing_height_m) {
   return {{"cycle_time", g.cycle_time_s},
           {"duty_factor", g.duty_factor},
-          {"swing_height", g.swing_height_m}};
+          {"swing_height", g.swing_height_m},
+          {"body_height", g.body_height_m.value_or(standing_height_m)},
+          {"sway_slack", g.sway_slack_m},
+          {"sway_spread", g.sway_spread}};
 }
 
 nlohmann::json statsJson(const GaitSetStats& s, const GaitTuningParams& p) {
@@ -174,6 +189,9 @@ void validate(const GaitTuningParams& p) {
                      "MIN:MAX with 0.75 < MIN < MAX < 1 (sway needs a four-foot phase)",
                      formatNumber(p.duty_factor.min) + ":" + formatNumber(p.duty_factor.max));
   requireRange(fields::keyOf(&P::swing_height_m), p.swing_height_m, 1e-4, 1.0, " m");
+  requireRange(fields::keyOf(&P::body_height_m), p.body_height_m, 1e-4, kMaxHipOffset_m, " m");
+  requireRange(fields::keyOf(&P::sway_slack_m), p.sway_slack_m, 0.0, kMaxSwingHeight_m, " m");
+  requireRange(fields::keyOf(&P::sway_spread), p.sway_spread, 0.0, 1.0, "");
 }
 
 std::vector<GaitWorldOutcome> walkWorlds(const std::vector<WalkPlan>& plans,
@@ -251,7 +269,9 @@ std::string gaitTuningJob(const std::vector<tune::TuningWorld>& worlds,
       << " " << vec(robot.robot.servos.max_torque_N_m) << "\ngait";
   for (const std::string& name : g.order) job << " " << name;
   job << " " << exactNumber(g.duty_factor) << " " << exactNumber(g.swing_height_m) << " "
-      << exactNumber(g.cycle_time_s) << " " << g.sway << " " << exactNumber(g.min_margin_m)
+      << exactNumber(g.cycle_time_s) << " " << g.sway << " " << exactNumber(g.min_margin_m) << " "
+      << exactNumber(walkBodyHeight(robot)) << " " << g.body_height_m.has_value() << " "
+      << exactNumber(g.sway_slack_m) << " " << exactNumber(g.sway_spread)
       << "\ncontroller " << vec(robot.controller.K.diagonal()) << " "
       << exactNumber(robot.controller.dt_s) << "\nphysics " << vec(physics.link_mass_kg) << " "
       << exactNumber(physics.link_radius_m) << " " << exactNumber(physics.foot_radius_m) << " "
@@ -261,7 +281,10 @@ std::string gaitTuningJob(const std::vector<tune::TuningWorld>& worlds,
       << physics.noslip_iterations << "\nbounds " << exactNumber(p.cycle_time_s.min) << ":"
       << exactNumber(p.cycle_time_s.max) << " " << exactNumber(p.duty_factor.min) << ":"
       << exactNumber(p.duty_factor.max) << " " << exactNumber(p.swing_height_m.min) << ":"
-      << exactNumber(p.swing_height_m.max) << "\nsteps " << p.walk_steps << "\nevaluations "
+      << exactNumber(p.swing_height_m.max) << " " << exactNumber(p.body_height_m.min) << ":"
+      << exactNumber(p.body_height_m.max) << " " << exactNumber(p.sway_slack_m.min) << ":"
+      << exactNumber(p.sway_slack_m.max) << " " << exactNumber(p.sway_spread.min) << ":"
+      << exactNumber(p.sway_spread.max) << "\nsteps " << p.walk_steps << "\nevaluations "
       << p.max_evaluations << "\nslip " << exactNumber(p.max_mean_slip_m) << "\nwindow "
       << exactNumber(p.unloading_window_s) << "\nholdout " << exactNumber(p.holdout_fraction)
       << "\ncopies " << p.perturbed_copies << " " << exactNumber(p.perturbation_m) << "\nalgorithm "
@@ -278,16 +301,23 @@ GaitTuningResult tuneGait(const std::vector<tune::TuningWorld>& worlds,
   physics::validate(physics);
   if (worlds.empty()) throw ParamError("worlds", "at least one world", "none");
   const GaitParams& g = robot.gait;
-  const auto inside = [](double v, const Range& r) { return v >= r.min && v <= r.max; };
-  if (!inside(g.cycle_time_s, p.cycle_time_s))
-    throw ParamError(fields::keyOf(&GaitTuningParams::cycle_time_s), "bounds that hold the robot's gait.cycle_time " + formatNumber(g.cycle_time_s) + " s",
-                     formatNumber(p.cycle_time_s.min) + ":" + formatNumber(p.cycle_time_s.max));
-  if (!inside(g.duty_factor, p.duty_factor))
-    throw ParamError(fields::keyOf(&GaitTuningParams::duty_factor), "bounds that hold the robot's gait.duty_factor " + formatNumber(g.duty_factor),
-                     formatNumber(p.duty_factor.min) + ":" + formatNumber(p.duty_factor.max));
-  if (!inside(g.swing_height_m, p.swing_height_m))
-    throw ParamError(fields::keyOf(&GaitTuningParams::swing_height_m), "bounds that hold the robot's gait.swing_height " + formatNumber(g.swing_height_m) + " m",
-                     formatNumber(p.swing_height_m.min) + ":" + formatNumber(p.swing_height_m.max));
+  // Each tuned value's bounds must hold the robot file's value (the start).
+  using P = GaitTuningParams;
+  const auto requireInside = [&](Range P::*bounds, double value, const std::string& unit) {
+    const Range& r = p.*bounds;
+    if (!(value >= r.min && value <= r.max))
+      throw ParamError(fields::keyOf(bounds),
+                       std::string("bounds that hold the robot's gait.") + fields::keyOf(bounds) +
+                           " " + formatNumber(value) + unit,
+                       formatNumber(r.min) + ":" + formatNumber(r.max));
+  };
+  const std::vector<double> start = gaitPoint(robot);
+  requireInside(&P::cycle_time_s, start[0], " s");
+  requireInside(&P::duty_factor, start[1], "");
+  requireInside(&P::swing_height_m, start[2], " m");
+  requireInside(&P::body_height_m, start[3], " m");
+  requireInside(&P::sway_slack_m, start[4], " m");
+  requireInside(&P::sway_spread, start[5], "");
   if (!g.sway)
     throw ParamError("gait.sway", "sway: true (tune gait tunes the statically stable crab gait with sway)",
                      "sway: false");
@@ -322,9 +352,11 @@ GaitTuningResult tuneGait(const std::vector<tune::TuningWorld>& worlds,
                      std::to_string(mpi::size()) + " ranks");
 
   tune::OptimizationProblem problem;
-  problem.lower = {p.cycle_time_s.min, p.duty_factor.min, p.swing_height_m.min};
-  problem.upper = {p.cycle_time_s.max, p.duty_factor.max, p.swing_height_m.max};
-  problem.start = {g.cycle_time_s, g.duty_factor, g.swing_height_m};
+  problem.lower = {p.cycle_time_s.min, p.duty_factor.min,   p.swing_height_m.min,
+                   p.body_height_m.min, p.sway_slack_m.min, p.sway_spread.min};
+  problem.upper = {p.cycle_time_s.max, p.duty_factor.max,   p.swing_height_m.max,
+                   p.body_height_m.max, p.sway_slack_m.max, p.sway_spread.max};
+  problem.start = start;
   problem.kind = tune::ProblemKind::kConstrained;
   problem.spec = p.algorithm;
   problem.max_evaluations = p.max_evaluations;
@@ -350,6 +382,7 @@ GaitTuningResult tuneGait(const std::vector<tune::TuningWorld>& worlds,
   for (int i : split.training) r.training.push_back(worlds[static_cast<std::size_t>(i)].name);
   for (int i : split.holdout) r.holdout.push_back(worlds[static_cast<std::size_t>(i)].name);
   r.start = g;
+  r.standing_height_m = walkBodyHeight(robot);
   const auto statsOn = [&](const std::vector<WalkPlan>& set, const GaitParams& gait) {
     RobotDescription d = robot;
     d.gait = gait;
@@ -405,8 +438,13 @@ std::string GaitTuningSummary::fullReport() const {
     return "cycle " + num(g.cycle_time_s, 4) + " s, duty factor " + num(g.duty_factor, 4) +
            ", swing height " + num(g.swing_height_m, 4) + " m";
   };
-  os << "  start: " << gait(r.start) << "\n  tuned: " << gait(r.tuned)
-      << (r.kept_start ? " (kept)" : "") << "\n";
+  const auto body = [&](const GaitParams& g) {
+    return "         body height " + num(g.body_height_m.value_or(r.standing_height_m), 4) +
+           " m, sway slack " + num(g.sway_slack_m, 4) + " m, sway spread " + num(g.sway_spread, 4) +
+           "\n";
+  };
+  os << "  start: " << gait(r.start) << "\n" << body(r.start) << "  tuned: " << gait(r.tuned)
+     << (r.kept_start ? " (kept)" : "") << "\n" << body(r.tuned);
   const GaitSetStats* cols[4] = {&r.training_start, &r.training_tuned, &r.holdout_start,
                                  &r.holdout_tuned};
   const auto cell = [](double v, int precision) {
@@ -450,7 +488,7 @@ nlohmann::json GaitTuningSummary::toJson() const {
   const bool held = r.holdout_start.worlds > 0;
   const auto side = [&](const GaitParams& g, const GaitSetStats& held_out, const GaitSetStats& tuning) {
     nlohmann::json j = statsJson(held ? held_out : tuning, params);
-    j["gait"] = gaitJson(g);
+    j["gait"] = gaitJson(g, r.standing_height_m);
     return j;
   };
   nlohmann::json j;
@@ -473,7 +511,10 @@ nlohmann::json GaitTuningSummary::toJson() const {
   j["walk_steps"] = params.walk_steps;
   j["bounds"] = {{"cycle_time", {params.cycle_time_s.min, params.cycle_time_s.max}},
                  {"duty_factor", {params.duty_factor.min, params.duty_factor.max}},
-                 {"swing_height", {params.swing_height_m.min, params.swing_height_m.max}}};
+                 {"swing_height", {params.swing_height_m.min, params.swing_height_m.max}},
+                 {"body_height", {params.body_height_m.min, params.body_height_m.max}},
+                 {"sway_slack", {params.sway_slack_m.min, params.sway_slack_m.max}},
+                 {"sway_spread", {params.sway_spread.min, params.sway_spread.max}}};
   j["worlds"] = {{"tuning", r.training}, {"held_out", r.holdout}};
   j["robot"] = robot_source;
   j["out"] = out.empty() ? nlohmann::json() : nlohmann::json(out);
@@ -489,17 +530,23 @@ std::string tunedRobotYaml(const std::string& robot_yaml, const std::string& sou
   } catch (const YAML::Exception& e) {
     throw io::InputError(source, "gait", "a robot file", e.what());
   }
-  if (!root.IsMap() || !root["gait"] || !root["gait"].IsMap())
-    throw io::InputError(source, "gait", "a robot file with a gait section", "none");
-  YAML::Node g = root["gait"];
-  g["duty_factor"] = io::exactNumber(gait.duty_factor);
-  g["swing_height"] = io::exactNumber(gait.swing_height_m);
-  g["cycle_time"] = io::exactNumber(gait.cycle_time_s);
+  if (!root.IsMap() || !root[kGaitSection] || !root[kGaitSection].IsMap())
+    throw io::InputError(source, kGaitSection, "a robot file with a gait section", "none");
+  YAML::Node g = root[kGaitSection];
+  using G = GaitParams;
+  const auto set = [&](auto G::*member, double value) {
+    g[fields::keyOf(member)] = io::exactNumber(value);
+  };
+  set(&G::duty_factor, gait.duty_factor);
+  set(&G::swing_height_m, gait.swing_height_m);
+  set(&G::cycle_time_s, gait.cycle_time_s);
+  if (gait.body_height_m) set(&G::body_height_m, *gait.body_height_m);
+  set(&G::sway_slack_m, gait.sway_slack_m);
+  set(&G::sway_spread, gait.sway_spread);
   YAML::Emitter e;
   e << root;
   return std::string("# Written by quadtrack tune gait from ") + source +
-         ": its gait's cycle_time, duty_factor and swing_height tuned (docs/commands/tune.md#gait-tuning).\n" +
-         e.c_str() + "\n";
+         ": its gait tuned (docs/commands/tune.md#gait-tuning).\n" + e.c_str() + "\n";
 }
 
 }  // namespace quadtrack::gaittune

@@ -77,7 +77,10 @@ nlohmann::json walkJson(const RobotDescription& robot, const WalkResult& w) {
                {fields::keyOf(&G::duty_factor), g.duty_factor},
                {fields::keyOf(&G::cycle_time_s), g.cycle_time_s},
                {fields::keyOf(&G::swing_height_m), g.swing_height_m},
-               {fields::keyOf(&G::sway), g.sway}};
+               {fields::keyOf(&G::sway), g.sway},
+               {fields::keyOf(&G::body_height_m), sc.body_height_m},
+               {fields::keyOf(&G::sway_slack_m), g.sway_slack_m},
+               {fields::keyOf(&G::sway_spread), g.sway_spread}};
   return j;
 }
 

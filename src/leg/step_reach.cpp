@@ -24,6 +24,13 @@ bool onBranch(const IkSolution& solution, const IkBranch& branch) {
   return reach_ok && elbow_ok;
 }
 
+std::optional<Eigen::Vector3d> homeBranchIk(const LegParams& leg, const Eigen::Vector3d& p_HF) {
+  const IkBranch branch = branchOf(leg, leg.home_rad);
+  for (const IkSolution& s : inverseKinematics(leg, p_HF))
+    if (s.within_limits && onBranch(s, branch)) return s.q_rad;
+  return std::nullopt;
+}
+
 bool reachableOnHomeBranch(const LegParams& leg, const Eigen::Vector3d& p_HF, double sigma_min_m) {
   const IkBranch branch = branchOf(leg, leg.home_rad);
   for (const IkSolution& s : inverseKinematics(leg, p_HF)) {

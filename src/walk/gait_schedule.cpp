@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <optional>
 #include <set>
 
 #include "quadtrack/common/geometry.hpp"
@@ -98,6 +99,67 @@ Eigen::Vector2d swayTarget(const std::array<Eigen::Vector2d, 3>& tri, const Eige
   return projectToTriangle(shrink(tri[0]), shrink(tri[1]), shrink(tri[2]), p);
 }
 
+// The points of triangle `tri` with a margin of at least m, as swayTarget
+// shrinks it (counter-clockwise), or the incentre alone when no point has that
+// margin.
+std::vector<Eigen::Vector2d> shrunkTriangle(const std::array<Eigen::Vector2d, 3>& tri, double m) {
+  const double la = (tri[1] - tri[2]).norm(), lb = (tri[2] - tri[0]).norm(),
+               lc = (tri[0] - tri[1]).norm();
+  const double perimeter = la + lb + lc;
+  if (perimeter <= 0.0) return {tri[0]};
+  const Eigen::Vector2d incentre = (la * tri[0] + lb * tri[1] + lc * tri[2]) / perimeter;
+  const Eigen::Vector2d e1 = tri[1] - tri[0], e2 = tri[2] - tri[0];
+  const double inradius = 0.5 * std::abs(e1.x() * e2.y() - e1.y() * e2.x()) * 2.0 / perimeter;
+  if (inradius <= m) return {incentre};
+  const double k = (inradius - m) / inradius;
+  const auto shrink = [&](const Eigen::Vector2d& v) { return incentre + k * (v - incentre); };
+  return supportPolygon({shrink(tri[0]), shrink(tri[1]), shrink(tri[2])});
+}
+
+// Nearest point to p of a convex polygon (counter-clockwise; or a segment, a point).
+Eigen::Vector2d closestPoint(const std::vector<Eigen::Vector2d>& hull, const Eigen::Vector2d& p) {
+  if (hull.size() >= 3 && stabilityMargin(hull, p) >= 0.0) return p;
+  Eigen::Vector2d best = hull.front();
+  double best_d = (best - p).norm();
+  const std::size_t edges = hull.size() == 2 ? 1 : hull.size() >= 3 ? hull.size() : 0;
+  for (std::size_t i = 0; i < edges; ++i) {
+    const Eigen::Vector2d& u = hull[i];
+    const Eigen::Vector2d uv = hull[(i + 1) % hull.size()] - u;
+    const double len2 = uv.squaredNorm();
+    const double t = len2 > 0.0 ? std::clamp((p - u).dot(uv) / len2, 0.0, 1.0) : 0.0;
+    const Eigen::Vector2d q = u + t * uv;
+    if ((q - p).norm() < best_d) {
+      best_d = (q - p).norm();
+      best = q;
+    }
+  }
+  return best;
+}
+
+// The intersection of two convex polygons of three or more vertices, both
+// counter-clockwise (Sutherland and Hodgman's clipping); empty when they do not meet.
+std::vector<Eigen::Vector2d> intersectConvex(std::vector<Eigen::Vector2d> a,
+                                             const std::vector<Eigen::Vector2d>& b) {
+  for (std::size_t e = 0; e < b.size() && !a.empty(); ++e) {
+    const Eigen::Vector2d& u = b[e];
+    const Eigen::Vector2d uv = b[(e + 1) % b.size()] - u;
+    const auto side = [&](const Eigen::Vector2d& q) {
+      const Eigen::Vector2d uq = q - u;
+      return uv.x() * uq.y() - uv.y() * uq.x();  // >= 0: left of the edge, inside
+    };
+    std::vector<Eigen::Vector2d> kept;
+    for (std::size_t i = 0; i < a.size(); ++i) {
+      const Eigen::Vector2d& p = a[i];
+      const Eigen::Vector2d& q = a[(i + 1) % a.size()];
+      const double sp = side(p), sq = side(q);
+      if (sp >= 0.0) kept.push_back(p);
+      if ((sp >= 0.0) != (sq >= 0.0)) kept.push_back(p + sp / (sp - sq) * (q - p));
+    }
+    a = std::move(kept);
+  }
+  return a.size() >= 3 ? supportPolygon(a) : a;
+}
+
 std::array<int, kWalkLegs> resolveOrder(const RobotDescription& d) {
   std::array<int, kWalkLegs> order{};
   for (int j = 0; j < kWalkLegs; ++j) {
@@ -124,11 +186,15 @@ GaitSchedule planWithOrders(const RobotDescription& d, const WalkPlan& plan,
   const double slot = T / kWalkLegs;
   s.swing_s = (1.0 - g.duty_factor) * T;
   s.shift_s = slot - s.swing_s;
-  s.lead_s = std::max(0.0, -s.shift_s);
-  s.body_height_m = standingBodyHeight(d.robot);
+  // With sway_spread the body also gets w T_sw more before the first lift-off
+  // and after the last touch-down: the first and last shifts (from and to the
+  // path, a margin's length) then take w of a quarter cycle more, at the pace of the others.
+  const double spread_lead_s = g.sway ? g.sway_spread * s.swing_s : 0.0;
+  s.lead_s = g.sway ? spread_lead_s : std::max(0.0, -s.shift_s);
+  s.body_height_m = walkBodyHeight(d);
   s.com_B_m = d.robot.body.com_B_m;
   s.steps = static_cast<int>(plan.steps.size());
-  for (int i = 0; i < kWalkLegs; ++i) s.home_B[i] = homeFootInBody(d.robot.legs[i]);
+  for (int i = 0; i < kWalkLegs; ++i) s.home_B[i] = standingFootInBody(d, i);
 
   std::vector<Eigen::Vector2d> P = pathPoints(plan);
   if (P.empty()) P.push_back(plan.goal_W);  // no crab steps: the robot stands at the goal
@@ -259,12 +325,17 @@ GaitSchedule planWithOrders(const RobotDescription& d, const WalkPlan& plan,
 
   // Sway: in slot (k, j) the CoM shifts (all four feet down) to the target of
   // the triangle that carries the robot while order[j] swings, then stands.
-  const double m = g.min_margin_m + kSwayMarginSlack_m;
+  const double m = g.min_margin_m + g.sway_slack_m;
   std::array<std::size_t, kWalkLegs> landed{};  // footholds[i][landed[i]] is down
+  // Each slot's target and, when its leg swings, the triangle's points with margin m.
+  std::vector<Eigen::Vector2d> targets;
+  std::vector<std::vector<Eigen::Vector2d>> regions;
   Eigen::Vector2d c = P[0];
+  if (s.lead_s > 0.0) s.body.push_back(BodySegment{0.0, s.lead_s, P[0], P[0], false});
   for (const Slot& sl : slots) {
     const Eigen::Vector2d aim = nominal(P, s.lead_s, T, sl.t1, pauses);
     Eigen::Vector2d target = aim;
+    std::vector<Eigen::Vector2d> region;
     if (sl.swings) {
       std::array<Eigen::Vector2d, 3> tri;
       int v = 0;
@@ -272,15 +343,51 @@ GaitSchedule planWithOrders(const RobotDescription& d, const WalkPlan& plan,
         if (i != sl.leg) tri[v++] = s.footholds[i][landed[i]].p_W.head<2>();
       }
       target = swayTarget(tri, aim, m);
+      if (g.sway_spread > 0.0) region = shrunkTriangle(tri, m);
     }
     s.body.push_back(BodySegment{sl.t0, sl.t0 + s.shift_s, c, target, true});
     s.body.push_back(BodySegment{sl.t0 + s.shift_s, sl.t1, target, target, false});
     c = target;
+    targets.push_back(target);
+    regions.push_back(std::move(region));
     if (sl.swings) ++landed[sl.leg];
   }
   const double t_end = s.body.back().t1_s;
   s.body.push_back(BodySegment{t_end, t_end + s.shift_s, c, P[n], true});
-  s.duration_s = t_end + s.shift_s;
+  s.duration_s = t_end + s.shift_s + spread_lead_s;
+  if (spread_lead_s > 0.0)
+    s.body.push_back(BodySegment{t_end + s.shift_s, s.duration_s, P[n], P[n], false});
+  if (g.sway_spread <= 0.0) return s;
+
+  // sway_spread: rest-to-rest moves between waypoints, a corner (the point
+  // of both triangles closest to the path) in the middle of each four-foot
+  // phase that joins two swings whose triangles meet; elsewhere the first
+  // way's target at the lift-off, reached from the point of the previous
+  // swing's triangle closest to it at the touch-down. Each move during a
+  // swing joins two points of that swing's triangle.
+  std::vector<std::pair<double, Eigen::Vector2d>> way = {{0.0, P[0]}};
+  for (std::size_t k = 0; k < slots.size(); ++k) {
+    const Slot& sl = slots[k];
+    const bool after_swing = k > 0 && slots[k - 1].swings;
+    if (after_swing && sl.swings && regions[k - 1].size() >= 3 && regions[k].size() >= 3) {
+      const std::vector<Eigen::Vector2d> both = intersectConvex(regions[k - 1], regions[k]);
+      if (!both.empty()) {
+        const double t_corner = sl.t0 + 0.5 * s.shift_s;
+        way.emplace_back(t_corner, closestPoint(both, nominal(P, s.lead_s, T, t_corner, pauses)));
+        continue;
+      }
+    }
+    if (after_swing) way.emplace_back(sl.t0, closestPoint(regions[k - 1], targets[k]));
+    way.emplace_back(sl.t0 + s.shift_s, targets[k]);
+  }
+  if (!slots.empty() && slots.back().swings)
+    way.emplace_back(t_end, closestPoint(regions.back(), P[n]));
+  way.emplace_back(s.duration_s, P[n]);
+  for (std::size_t i = 0; i + 1 < way.size(); ++i) {
+    if (!(way[i + 1].first > way[i].first)) continue;
+    s.body_spread.push_back(
+        BodySegment{way[i].first, way[i + 1].first, way[i].second, way[i + 1].second, true});
+  }
   return s;
 }
 
@@ -293,6 +400,26 @@ namespace {
 constexpr double kMinWalkDt_s = 1e-4;
 constexpr double kMaxWalkDt_s = 1.0;
 }  // namespace
+
+double walkBodyHeight(const RobotDescription& d) {
+  return d.gait.body_height_m ? *d.gait.body_height_m : standingBodyHeight(d.robot);
+}
+
+Eigen::Vector3d standingFootInBody(const RobotDescription& d, int leg) {
+  Eigen::Vector3d p_B = homeFootInBody(d.robot.legs.at(static_cast<std::size_t>(leg)));
+  if (d.gait.body_height_m) p_B.z() = -*d.gait.body_height_m;
+  return p_B;
+}
+
+Eigen::Vector3d standingJoints(const RobotDescription& d, int leg) {
+  const RobotLeg& l = d.robot.legs.at(static_cast<std::size_t>(leg));
+  if (!d.gait.body_height_m) return l.leg.home_rad;
+  if (const std::optional<Eigen::Vector3d> q = homeBranchIk(l.leg, bodyToHip(l, standingFootInBody(d, leg))))
+    return *q;
+  throw ParamError(fields::join(kGaitSection, fields::keyOf(&GaitParams::body_height_m)),
+                   "a body height at which " + l.name + " reaches its standing foot on its home IK branch",
+                   formatNumber(*d.gait.body_height_m) + " m");
+}
 
 void validate(const RobotDescription& d, bool allow_unstable) {
   using G = GaitParams;
@@ -346,16 +473,32 @@ void validate(const RobotDescription& d, bool allow_unstable) {
                      "sway: false with a duty factor <= 0.75 (sway shifts the body while all four "
                      "feet are down, and then they never are)",
                      "sway: true with duty_factor " + formatNumber(duty));
-  for (const RobotLeg& leg : d.robot.legs) {
-    const Eigen::Vector3d apex_B = homeFootInBody(leg) + Eigen::Vector3d(0.0, 0.0, g.swing_height_m);
-    if (!reachableOnHomeBranch(leg.leg, bodyToHip(leg, apex_B))) {
+  for (int i = 0; i < kWalkLegs; ++i) {
+    const RobotLeg& leg = d.robot.legs[static_cast<std::size_t>(i)];
+    const Eigen::Vector3d stand_B = standingFootInBody(d, i);
+    const auto reaches = [&](double dz) {
+      return reachableOnHomeBranch(leg.leg, bodyToHip(leg, stand_B + Eigen::Vector3d(0.0, 0.0, dz)));
+    };
+    if (g.body_height_m && !reaches(0.0)) {
+      // The heights this leg stands at, to 0.1 mm, around its home's.
+      const double home_m = -homeFootInBody(leg).z();
+      const auto standsAt = [&](double h) {
+        return reachableOnHomeBranch(leg.leg, bodyToHip(leg, homeFootInBody(leg) +
+                                                                 Eigen::Vector3d(0.0, 0.0, home_m - h)));
+      };
+      double lo = home_m, hi = home_m;
+      while (lo > 1e-4 && standsAt(lo - 1e-4)) lo -= 1e-4;
+      while (hi < kMaxHipOffset_m && standsAt(hi + 1e-4)) hi += 1e-4;
+      throw ParamError(gaitKey(fields::keyOf(&G::body_height_m)),
+                       "a body height every leg stands at on its home IK branch (" + leg.name +
+                           ": " + formatNumber(lo) + " to " + formatNumber(hi) + " m)",
+                       formatNumber(*g.body_height_m) + " m");
+    }
+    if (!reaches(g.swing_height_m)) {
       double h = 0.0;  // the highest apex this leg reaches, to 0.1 mm
-      while (h < g.swing_height_m &&
-             reachableOnHomeBranch(leg.leg, bodyToHip(leg, homeFootInBody(leg) +
-                                                                Eigen::Vector3d(0, 0, h + 1e-4))))
-        h += 1e-4;
+      while (h < g.swing_height_m && reaches(h + 1e-4)) h += 1e-4;
       throw ParamError(gaitKey(fields::keyOf(&G::swing_height_m)),
-                       "a swing apex every leg reaches above its home foot (" + leg.name +
+                       "a swing apex every leg reaches above its standing foot (" + leg.name +
                            " reaches " + formatNumber(h) + " m)",
                        formatNumber(g.swing_height_m) + " m");
     }
@@ -374,7 +517,13 @@ struct OrderScore {
 OrderScore orderScore(const RobotDescription& d, const std::array<int, kWalkLegs>& order,
                       double beta_rad, double r_m) {
   const WalkPlan trial = straightWalkPlan(kOrderTrialCycles, r_m, beta_rad);
-  const GaitSchedule s = planWithOrders(d, trial, {OrderChange{0, order, beta_rad}});
+  // Scored as the sway that waits while a leg swings: the order whose CoM
+  // travels least then goes round the feet, and with sway_spread each of its
+  // four-foot phases joins two triangles that meet (a diagonal order's CoM
+  // travels less, but crosses the body in two four-foot phases a cycle).
+  RobotDescription still = d;
+  still.gait.sway_spread = 0.0;
+  const GaitSchedule s = planWithOrders(still, trial, {OrderChange{0, order, beta_rad}});
   OrderScore score;
   score.margin_m = std::numeric_limits<double>::infinity();
   score.travel_m = 0.0;
@@ -528,23 +677,42 @@ std::array<int, kWalkLegs> chooseLegOrder(const RobotDescription& d, double beta
   return best;
 }
 
-BodyState evaluateBody(const GaitSchedule& s, double t_s) {
-  const double t = std::clamp(t_s, 0.0, s.duration_s);
+namespace {
+
+// The CoM's floor point and velocity on a body path at t.
+void onPath(const std::vector<BodySegment>& path, double t, Eigen::Vector2d* c, Eigen::Vector2d* v) {
   // The body segment holding t: the last one starting at or before it.
-  auto seg = std::upper_bound(s.body.begin(), s.body.end(), t,
-                              [](double v, const BodySegment& b) { return v < b.t0_s; });
-  if (seg != s.body.begin()) --seg;
-  Eigen::Vector2d c = seg->c0_W, v = Eigen::Vector2d::Zero();
+  auto seg = std::upper_bound(path.begin(), path.end(), t,
+                              [](double x, const BodySegment& b) { return x < b.t0_s; });
+  if (seg != path.begin()) --seg;
+  *c = seg->c0_W;
+  *v = Eigen::Vector2d::Zero();
   const double len = seg->t1_s - seg->t0_s;
   if (len > 0.0) {
     const double u = std::clamp((t - seg->t0_s) / len, 0.0, 1.0);
     if (seg->smooth) {
-      c = seg->c0_W + smoothStep(u) * (seg->c1_W - seg->c0_W);
-      v = smoothStepDerivative(u) / len * (seg->c1_W - seg->c0_W);
+      *c = seg->c0_W + smoothStep(u) * (seg->c1_W - seg->c0_W);
+      *v = smoothStepDerivative(u) / len * (seg->c1_W - seg->c0_W);
     } else {
-      c = seg->c0_W + u * (seg->c1_W - seg->c0_W);
-      v = (seg->c1_W - seg->c0_W) / len;
+      *c = seg->c0_W + u * (seg->c1_W - seg->c0_W);
+      *v = (seg->c1_W - seg->c0_W) / len;
     }
+  }
+}
+
+}  // namespace
+
+BodyState evaluateBody(const GaitSchedule& s, double t_s) {
+  const double t = std::clamp(t_s, 0.0, s.duration_s);
+  Eigen::Vector2d c, v;
+  onPath(s.body, t, &c, &v);
+  if (!s.body_spread.empty()) {
+    // Both paths keep the margin at every time, in convex sets: so does the blend.
+    const double w = s.gait.sway_spread;
+    Eigen::Vector2d c1, v1;
+    onPath(s.body_spread, t, &c1, &v1);
+    c = (1.0 - w) * c + w * c1;
+    v = (1.0 - w) * v + w * v1;
   }
   BodyState b;
   b.com_W = Eigen::Vector3d(c.x(), c.y(), s.body_height_m + s.com_B_m.z());

@@ -17,14 +17,6 @@ namespace {
 
 constexpr double kTimeEps_s = 1e-9;
 
-// The joint readings of a hip-frame target on the leg's home IK branch.
-std::optional<Eigen::Vector3d> homeBranchIk(const LegParams& leg, const Eigen::Vector3d& p_H) {
-  const IkBranch branch = branchOf(leg, leg.home_rad);
-  for (const IkSolution& s : inverseKinematics(leg, p_H))
-    if (s.within_limits && onBranch(s, branch)) return s.q_rad;
-  return std::nullopt;
-}
-
 // Four significant digits: a message to read.
 std::string brief(double v) {
   char b[32];

@@ -47,7 +47,7 @@ Walker::Walker(const RobotDescription& description, const GaitSchedule& schedule
   validate(description_, options_.allow_unstable);
   description_.controller = walkController(description_);
   for (int i = 0; i < kWalkLegs; ++i) {
-    q_[i] = description_.robot.legs[i].leg.home_rad;
+    q_[i] = standingJoints(description_, i);
     R_HB_[i] = hipRotation(description_.robot.legs[i]).transpose();
   }
   fillSample();

@@ -87,6 +87,20 @@ TEST_CASE("tune gait walks faster than the robot file's gait, every constraint h
   // Speed along the path is the crab steps' length over the walk's duration:
   // with the order and footholds fixed, a shorter cycle walks faster.
   CHECK(first.tuned.cycle_time_s < robot.gait.cycle_time_s);
+  // Every tuned value within its bounds, and the body height one the legs stand at.
+  const auto within = [](double v, const gaittune::Range& r) { return v >= r.min && v <= r.max; };
+  RobotDescription tuned = robot;
+  tuned.gait = first.tuned;
+  CHECK(within(first.tuned.cycle_time_s, p.cycle_time_s));
+  CHECK(within(first.tuned.duty_factor, p.duty_factor));
+  CHECK(within(first.tuned.swing_height_m, p.swing_height_m));
+  CHECK(within(walkBodyHeight(tuned), p.body_height_m));
+  CHECK(within(first.tuned.sway_slack_m, p.sway_slack_m));
+  CHECK(within(first.tuned.sway_spread, p.sway_spread));
+  CHECK_NOTHROW(validate(tuned));
+  CHECK(first.holdout_tuned.beyond_reach == 0);
+  CHECK(first.holdout_tuned.torque_ratio <= 1.0);
+  CHECK(first.holdout_tuned.stance_contact_losses == 0);
 
   tune::EvaluationJournal journal(ckpt.string(), job);
   CHECK(journal.loaded() == static_cast<std::size_t>(kEvaluations));
@@ -96,6 +110,9 @@ TEST_CASE("tune gait walks faster than the robot file's gait, every constraint h
   CHECK(again.tuned.cycle_time_s == first.tuned.cycle_time_s);
   CHECK(again.tuned.duty_factor == first.tuned.duty_factor);
   CHECK(again.tuned.swing_height_m == first.tuned.swing_height_m);
+  CHECK(again.tuned.body_height_m == first.tuned.body_height_m);
+  CHECK(again.tuned.sway_slack_m == first.tuned.sway_slack_m);
+  CHECK(again.tuned.sway_spread == first.tuned.sway_spread);
   CHECK(std::isnan(again.evaluations_per_s));  // nothing computed
   fs::remove(ckpt);
 }
@@ -148,15 +165,27 @@ TEST_CASE("tune gait's bad parameters name the field") {
   p = shortParams();
   p.max_mean_slip_m = 0.0;
   CHECK(key(p) == "max_mean_slip");
+  p = shortParams();
+  p.body_height_m = {0.06, 0.07};  // the default robot stands at 0.0576 m
+  CHECK(key(p) == "body_height");
+  p = shortParams();
+  p.sway_spread = {0.0, 1.5};
+  CHECK(key(p) == "sway_spread");
+  p = shortParams();
+  p.sway_slack_m = {0.003, 0.01};  // the default 0.002 m outside
+  CHECK(key(p) == "sway_slack");
 }
 
-TEST_CASE("the tuned robot file is the input with the gait's three values changed") {
+TEST_CASE("the tuned robot file is the input with the gait's tuned values changed") {
   const std::string path = std::string(QUADTRACK_SOURCE_DIR) + "/examples/config/robot.yaml";
   const std::string text = io::readInputFile(path, "a robot file");
   GaitParams g = defaultRobot().gait;
   g.cycle_time_s = 1.8123456789012345;
   g.duty_factor = 0.8712345;
   g.swing_height_m = 0.0151;
+  g.body_height_m = 0.0523456789;
+  g.sway_slack_m = 0.0037;
+  g.sway_spread = 0.8125;
   const fs::path out = test::scratchPath("tuned_robot.yaml");
   io::writeFileAtomic(out.string(), gaittune::tunedRobotYaml(text, path, g));
   const RobotDescription tuned = io::loadWalkingRobot(out.string());
@@ -164,6 +193,9 @@ TEST_CASE("the tuned robot file is the input with the gait's three values change
   CHECK(tuned.gait.cycle_time_s == g.cycle_time_s);
   CHECK(tuned.gait.duty_factor == g.duty_factor);
   CHECK(tuned.gait.swing_height_m == g.swing_height_m);
+  CHECK(tuned.gait.body_height_m == g.body_height_m);
+  CHECK(tuned.gait.sway_slack_m == g.sway_slack_m);
+  CHECK(tuned.gait.sway_spread == g.sway_spread);
   CHECK(tuned.gait.min_margin_m == original.gait.min_margin_m);
   CHECK(tuned.gait.sway == original.gait.sway);
   REQUIRE(tuned.robot.legs.size() == original.robot.legs.size());

@@ -187,3 +187,23 @@ TEST_CASE("a walking robot written by its field descriptions reads back to the s
   CHECK(text.find("order: auto") != std::string::npos);
   CHECK(text.find("duration") == std::string::npos);  // the robot file's controller has none
 }
+
+TEST_CASE("the gait's body height and sway keys read back as written") {
+  RobotDescription d = io::parseWalkingRobot(exampleText(), "robot.yaml");
+  CHECK_FALSE(d.gait.body_height_m);  // standing at home
+  d.gait.body_height_m = 0.0512345678901234;
+  d.gait.sway_slack_m = 0.0031;
+  d.gait.sway_spread = 0.625;
+  const std::string text = io::toYaml(d);
+  const RobotDescription back = io::parseWalkingRobot(text, "written.yaml");
+  const auto difference = fields::firstDifference(d, back, "");
+  CHECK_MESSAGE(!difference, (difference ? difference->key : std::string()));
+  CHECK(back.gait.body_height_m == d.gait.body_height_m);
+  d.gait.sway_spread = 1.5;
+  try {
+    validate(d);
+    FAIL("accepted");
+  } catch (const ParamError& e) {
+    CHECK(e.key() == "gait.sway_spread");
+  }
+}

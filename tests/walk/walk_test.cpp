@@ -282,3 +282,97 @@ TEST_CASE("the paper path's turn near (3.5, 4) is found; the first order stays (
   const double t = w.schedule.lead_s + segments[1].first * T;
   CHECK(plannedMarginOver(w.schedule, t - 4 * T, t + 8 * T) >= defaultRobot().gait.min_margin_m);
 }
+
+TEST_CASE("with sway_spread the CoM moves on while a leg swings, and the margin holds at every sample, through a turn too") {
+  RobotDescription d = defaultRobot();
+  // A short four-foot phase (0.07 T) and a slow cycle: the shift sets the
+  // peak joint speed, and stays within the servos.
+  d.gait.duty_factor = 0.82;
+  d.gait.cycle_time_s = 4.0;
+  const WalkPlan plan = test::turnPlan(8, 0.0, 8, M_PI / 2);
+  const WalkResult still = simulateWalk(d, plan);
+  REQUIRE(still.status == WalkStatus::kCompleted);
+  for (const double spread : {0.5, 1.0}) {
+    CAPTURE(spread);
+    d.gait.sway_spread = spread;
+    const WalkResult w = simulateWalk(d, plan);
+    REQUIRE(w.status == WalkStatus::kCompleted);
+    CHECK(w.stable);
+    CHECK(w.reached);
+    CHECK(w.min_stability_margin_m >= d.gait.min_margin_m);
+    CHECK(plannedMarginOver(w.schedule, 0.0, w.schedule.duration_s) >= d.gait.min_margin_m);
+    // The legs' timing is the same, w T_sw later, and the walk w T_sw longer at its end.
+    CHECK(w.duration_s == doctest::Approx(still.duration_s + 2 * spread * still.schedule.swing_s));
+    CHECK(w.schedule.lead_s == doctest::Approx(spread * still.schedule.swing_s));
+    CHECK(stanceDrift(w) <= kStanceFixed_m);
+    // The body moves while a leg is in the air (with sway_spread 0 it stands).
+    double swing_speed = 0.0;
+    for (const WalkSample& s : w.samples)
+      if (s.swing_leg >= 0) swing_speed = std::max(swing_speed, s.v_WB.head<2>().norm());
+    CHECK(swing_speed > 0.01);
+    // On a straight walk the shift has a quarter cycle instead of the
+    // four-foot phase: the planned peak joint speed falls (by more than a
+    // third here). At the turn a change of order can put two diagonal legs'
+    // swings one after the other, whose triangles do not meet: that phase
+    // shifts as with sway_spread 0.
+    const WalkPlan straight = straightWalkPlan(8, 0.02, 0.3);
+    RobotDescription d0 = d;
+    d0.gait.sway_spread = 0.0;
+    const double ratio0 = simulateWalk(d0, straight).servo_demand.speed.ratio;
+    const double ratio = simulateWalk(d, straight).servo_demand.speed.ratio;
+    MESSAGE("planned joint speed / servo: " << ratio << " (spread 0: " << ratio0 << ")");
+    CHECK(ratio < 0.67 * ratio0);
+  }
+  double still_swing_speed = 0.0;
+  for (const WalkSample& s : still.samples)
+    if (s.swing_leg >= 0) still_swing_speed = std::max(still_swing_speed, s.v_WB.head<2>().norm());
+  CHECK(still_swing_speed == 0.0);
+}
+
+TEST_CASE("a larger sway_slack aims the CoM deeper into the triangle: a larger minimum margin") {
+  RobotDescription d = defaultRobot();
+  const WalkPlan plan = straightWalkPlan(6, 0.02, M_PI / 4);
+  const WalkResult base = simulateWalk(d, plan);
+  d.gait.sway_slack_m = 0.006;
+  const WalkResult deep = simulateWalk(d, plan);
+  CHECK(base.min_stability_margin_m == doctest::Approx(d.gait.min_margin_m + kSwaySlack_m).epsilon(1e-3));
+  CHECK(deep.min_stability_margin_m == doctest::Approx(d.gait.min_margin_m + 0.006).epsilon(1e-3));
+  CHECK(deep.body_path_length_m > base.body_path_length_m);
+}
+
+TEST_CASE("a body height walks the body there, the stance feet on the floor, from the legs' IK there") {
+  RobotDescription d = defaultRobot();
+  const double home_m = standingBodyHeight(d.robot);
+  d.gait.swing_height_m = 0.012;  // a crouched leg lifts its foot less far
+  for (const double h : {home_m - 0.008, home_m + 0.006}) {
+    CAPTURE(h);
+    d.gait.body_height_m = h;
+    const WalkResult w = simulateWalk(d, straightWalkPlan(4, 0.02, 0.3));
+    REQUIRE(w.status == WalkStatus::kCompleted);
+    CHECK(w.schedule.body_height_m == h);
+    CHECK(w.reached);
+    CHECK(w.stable);
+    CHECK(stanceDrift(w) <= kStanceFixed_m);
+    const WalkSample& first = w.samples.front();
+    CHECK(first.p_WB.z() == doctest::Approx(h));
+    for (int i = 0; i < kWalkLegs; ++i) {
+      CHECK(std::abs(first.legs[i].p_W.z()) < 1e-9);  // standing on the floor
+      CHECK(first.legs[i].q_rad == standingJoints(d, i));
+      CHECK((first.legs[i].q_rad - d.robot.legs[i].leg.home_rad).norm() > 1e-3);
+    }
+  }
+  d.gait.body_height_m.reset();
+  CHECK(standingJoints(d, 0) == d.robot.legs[0].leg.home_rad);
+}
+
+TEST_CASE("a body height the legs cannot stand at is refused naming gait.body_height") {
+  RobotDescription d = defaultRobot();
+  d.gait.body_height_m = 0.3;  // above the stretched leg (a = 2, 6, 10 cm)
+  try {
+    validate(d);
+    FAIL("accepted");
+  } catch (const ParamError& e) {
+    CHECK(e.key() == "gait.body_height");
+    MESSAGE(std::string(e.what()));
+  }
+}

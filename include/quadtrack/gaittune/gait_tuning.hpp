@@ -1,6 +1,7 @@
 #pragma once
 // Gait tuning (`tune gait`, docs/commands/tune.md#gait-tuning): the walking
-// robot's cycle time, duty factor and swing height that maximise walking speed
+// robot's cycle time, duty factor, swing height, body height and the sway's
+// amplitude (sway_slack) and timing (sway_spread) that maximise walking speed
 // (m/s along the path) over a set of worlds, subject to the kinematic walk's
 // constraints (static stability margin >= gait.min_margin, planned joint speed
 // and quasi-static torque within the servos, every foot target within reach)
@@ -33,6 +34,11 @@ struct GaitTuningParams {
   Range cycle_time_s{0.8, 3.0};    // [s]
   Range duty_factor{0.78, 0.95};   // statically stable crab gaits with sway (> 3/4)
   Range swing_height_m{0.008, 0.026};  // [m]; the apex must also be within reach
+  /// [m]; every leg must stand there on its home IK branch (the default
+  /// robot's legs stand from BODY_LO to BODY_HI m; at home 0.0576 m).
+  Range body_height_m{0.045, 0.07};
+  Range sway_slack_m{0.001, 0.01};  // [m]
+  Range sway_spread{0.0, 1.0};
   int walk_steps = 8;              // crab steps of each world's plan walked, [1, 1000]
   int max_evaluations = 40;
   double max_mean_slip_m = 0.002;  // mean slip per stance under MuJoCo [m]
@@ -59,6 +65,12 @@ struct GaitTuningParams {
           .doc("bounds of gait.duty_factor"));
     a(field("swing_height", &P::swing_height_m).unit("m").optional().flag("--swing-height")
           .doc("bounds of gait.swing_height"));
+    a(field("body_height", &P::body_height_m).unit("m").optional().flag("--body-height")
+          .doc("bounds of gait.body_height"));
+    a(field("sway_slack", &P::sway_slack_m).unit("m").optional().flag("--sway-slack")
+          .doc("bounds of gait.sway_slack (the sway's amplitude)"));
+    a(field("sway_spread", &P::sway_spread).optional().flag("--sway-spread")
+          .doc("bounds of gait.sway_spread (the sway's timing)"));
     a(field("walk_steps", &P::walk_steps).in(1, 1000).optional().flag("--walk-steps")
           .doc("crab steps of each world walked"));
     a(field("max_evaluations", &P::max_evaluations).in(1, 1e9).expect("a positive integer")
@@ -126,6 +138,7 @@ struct GaitSetStats {
 
 struct GaitTuningResult {
   GaitParams start, tuned;
+  double standing_height_m = 0.0;  // the body height of a gait that states none (walkBodyHeight)
   GaitSetStats training_start, training_tuned;  // the objective's worlds
   GaitSetStats holdout_start, holdout_tuned;    // held out
   std::vector<std::string> training, holdout;   // world names
@@ -182,7 +195,8 @@ struct GaitTuningSummary {
 std::string gaitBestReport(const tune::Evaluation& best, bool feasible);
 
 /// The robot file `robot_yaml` (its text, as read) with the gait section's
-/// duty_factor, swing_height and cycle_time set to `gait`'s; every other key
+/// tuned keys (duty_factor, swing_height, cycle_time, sway_slack, sway_spread,
+/// and body_height when `gait` states it) set to `gait`'s; every other key
 /// and section kept. Throws io::InputError naming `source` for text that is
 /// not a robot file with a gait section.
 std::string tunedRobotYaml(const std::string& robot_yaml, const std::string& source,

@@ -6,6 +6,7 @@
 // elbow flipped through a singular pose.
 
 #include <Eigen/Core>
+#include <optional>
 
 #include "quadtrack/leg/leg.hpp"
 
@@ -25,6 +26,9 @@ IkBranch branchOf(const LegParams& leg, const Eigen::Vector3d& q_rad);
 
 /// Whether an IK solution lies on `branch` (a 0 sign accepts either side).
 bool onBranch(const IkSolution& solution, const IkBranch& branch);
+
+/// The joint readings of p_HF on home's IK branch within the joint limits, or none.
+std::optional<Eigen::Vector3d> homeBranchIk(const LegParams& leg, const Eigen::Vector3d& p_HF);
 
 /// Whether the analytic IK solution of p_HF on home's branch is within the
 /// joint limits and has sigma_min(J) >= sigma_min_m.

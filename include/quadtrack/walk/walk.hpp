@@ -12,12 +12,22 @@
 // T_shift = T/4 - T_sw has all four feet down. duty < 3/4 overlaps the swings
 // (two feet up: no support polygon, statically unstable).
 //
-// Body. Without sway the CoM moves along the crab steps at r per cycle
-// (continuous wave gait). With sway (a discontinuous gait, the paper's
-// reference [4]) the CoM moves only in the four-foot phases: in the shift
-// phase of slot j it goes, on a quintic (rest to rest), to the point of the
-// next support triangle closest to its place on the path that keeps a margin
-// of min_margin + kSwayMarginSlack_m, and stands still while the leg swings.
+// Body. It walks at gait.body_height above the floor (default: standing at
+// home), the stance feet that far below it. Without sway the CoM moves along
+// the crab steps at r per cycle (continuous wave gait). With sway (a
+// discontinuous gait, the paper's reference [4]) and sway_spread = 0 the CoM
+// moves only in the four-foot phases: in the shift phase of slot j it goes,
+// on a quintic (rest to rest), to the point of the next support triangle
+// closest to its place on the path that keeps a margin of min_margin +
+// sway_slack, and stands still while the leg swings. With sway_spread = 1 it
+// goes, rest to rest, from the middle of one four-foot phase to the middle of
+// the next, each time to the point closest to its place on the path of the
+// two support triangles (shrunk by that margin) that the phase joins: the
+// segment lies in the triangle of the leg that swings on it (a convex set),
+// so the margin holds, and the shift has a whole slot instead of the
+// four-foot phase (where the two triangles do not meet, it falls back to
+// the first way for that phase). Between 0 and 1 the CoM is the blend of the
+// two, inside the same convex sets at every time.
 //
 // Footholds. A leg lands where its foot will be at home under the body's path
 // position at mid-stance (half a duty cycle after touch-down); successive
@@ -56,6 +66,9 @@ constexpr double kMaxCycleTime_s = 60.0;
 /// The highest swing apex and the largest margin a robot file may ask for [m].
 constexpr double kMaxSwingHeight_m = 1.0;
 
+/// The default of gait.sway_slack [m].
+constexpr double kSwaySlack_m = 0.002;
+
 struct GaitParams {
   /// Leg names in swing order; empty = auto (chooseLegOrder).
   std::vector<std::string> order;
@@ -70,6 +83,19 @@ struct GaitParams {
   double cycle_time_s = 2.2;
   bool sway = true;            // shift the CoM into the next support triangle
   double min_margin_m = 0.02;  // required static stability margin [m]
+  /// The body origin's height above the floor while walking [m]; not stated:
+  /// its height standing at home (standingBodyHeight). The stance feet stand
+  /// that far below the body, under their home feet, on the home IK branch.
+  std::optional<double> body_height_m;
+  /// The sway's amplitude: it aims the CoM this far beyond min_margin inside
+  /// the next support triangle, so that tracking errors and round-off do not
+  /// take the margin below it [m].
+  double sway_slack_m = kSwaySlack_m;
+  /// The sway's timing, in [0, 1]: 0 shifts the CoM only while all four feet
+  /// are down and holds it while a leg swings; 1 moves it on all along, from
+  /// corner to corner of successive support triangles (docs/commands/walk.md#the-gait,
+  /// "Sway"); between, the two blended.
+  double sway_spread = 0.0;
 
   template <typename Archive>
   static void Describe(Archive& a) {
@@ -88,6 +114,16 @@ struct GaitParams {
     a(field("sway", &G::sway).doc("shift the centre of mass into the next support triangle"));
     a(field("min_margin", &G::min_margin_m).unit("m").in(0.0, kMaxSwingHeight_m)
           .noun("a margin").doc("required static stability margin"));
+    a(field("body_height", &G::body_height_m).unit("m")
+          .interval(0.0, kMaxHipOffset_m, true, false).noun("a height").optional()
+          .doc("body origin above the floor while walking, within every leg's reach (default: "
+               "standing at home)"));
+    a(field("sway_slack", &G::sway_slack_m).unit("m").in(0.0, kMaxSwingHeight_m).noun("a margin")
+          .optional().doc("sway amplitude: the CoM aimed this far beyond min_margin inside the "
+                          "support triangle"));
+    a(field("sway_spread", &G::sway_spread).in(0.0, 1.0).noun("a fraction").optional()
+          .doc("sway timing: 0 shifts only while four feet are down, 1 all along through the "
+               "triangles' corners (docs/commands/walk.md#the-gait)"));
   }
 };
 
@@ -114,9 +150,6 @@ struct RobotDescription {
   }
 };
 
-/// Sway aims this far above min_margin so that tracking errors and round-off
-/// do not take the margin below it [m].
-constexpr double kSwayMarginSlack_m = 0.002;
 /// A foothold that moves less than this does not need a swing [m].
 constexpr double kNoSwing_m = 1e-9;
 
@@ -129,8 +162,19 @@ constexpr double kNoSwing_m = 1e-9;
 /// in), a non-positive swing height or cycle time, a negative min margin;
 /// then validate(robot), validateStance(robot) and validate(controller)
 /// (duration aside); and ("gait.swing_height") a swing apex above home that
-/// some leg cannot reach.
+/// some leg cannot reach; ("gait.body_height") a body height at which some
+/// leg cannot stand on its home IK branch.
 void validate(const RobotDescription& description, bool allow_unstable = false);
+
+/// The body origin's height above the floor while walking: gait.body_height,
+/// or its height standing at home (standingBodyHeight) when not stated [m].
+double walkBodyHeight(const RobotDescription& description);
+/// Leg `leg`'s standing foot in B at that height: its home foot moved along z.
+Eigen::Vector3d standingFootInBody(const RobotDescription& description, int leg);
+/// The leg's joints there: its home readings when gait.body_height is not
+/// stated, else the IK solution on the home branch (ParamError
+/// "gait.body_height" when there is none within the joint limits).
+Eigen::Vector3d standingJoints(const RobotDescription& description, int leg);
 
 /// What to walk: the crab steps of a planned path (discretizePath) and the goal.
 struct WalkPlan {
@@ -191,11 +235,16 @@ struct GaitSchedule {
   int cycles = 0;                      // including the final one
   int steps = 0;                       // crab steps of the plan
   double lead_s = 0.0;                 // before cycle 0 (duty < 3/4: the first swing's start)
-  double body_height_m = 0.0;          // body origin above the floor
+  double body_height_m = 0.0;          // body origin above the floor (gait.body_height)
   Eigen::Vector3d com_B_m = Eigen::Vector3d::Zero();
-  std::vector<BodySegment> body;       // CoM floor path, consecutive in time
+  /// CoM floor path, consecutive in time; with 0 < sway_spread < 1 the CoM is
+  /// (1 - sway_spread) body + sway_spread body_spread.
+  std::vector<BodySegment> body;
+  std::vector<BodySegment> body_spread;  // the sway_spread = 1 path (empty when unused)
   std::array<std::vector<Foothold>, kWalkLegs> footholds;  // per leg, in time
-  std::array<Eigen::Vector3d, kWalkLegs> home_B{};         // home feet in B
+  /// The standing feet in B (standingFootInBody): under the home feet,
+  /// body_height below the body.
+  std::array<Eigen::Vector3d, kWalkLegs> home_B{};
 };
 
 /// The state the schedule asks for at one time.
@@ -324,8 +373,8 @@ struct WalkOptions {
 /// command() with its measured joint readings.
 class Walker {
  public:
-  /// Starts at t = 0 with every leg at home. Throws ParamError for an invalid
-  /// description.
+  /// Starts at t = 0 with every leg standing (standingJoints: at home unless
+  /// gait.body_height moves the body). Throws ParamError for an invalid description.
   Walker(const RobotDescription& description, const GaitSchedule& schedule,
          const WalkOptions& options = {});
 
