@@ -35,7 +35,8 @@ struct GaitTuningParams {
   Range duty_factor{0.78, 0.95};   // statically stable crab gaits with sway (> 3/4)
   Range swing_height_m{0.008, 0.026};  // [m]; the apex must also be within reach
   /// [m]; every leg must stand there on its home IK branch (the default
-  /// robot's legs stand from BODY_LO to BODY_HI m; at home 0.0576 m).
+  /// robot's legs stand from 0.031 to 0.154 m, at home 0.0576 m; at 0.045 m
+  /// the swing apex reaches 1.44 cm).
   Range body_height_m{0.045, 0.07};
   Range sway_slack_m{0.001, 0.01};  // [m]
   Range sway_spread{0.0, 1.0};
