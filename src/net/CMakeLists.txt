@@ -1,9 +1,9 @@
 # quadtrack::net: the paper's Fig. 1 across processes (docs/commands/serve.md).
 # The wire format (wire.proto, Protocol Buffers), its ZeroMQ transport and the
 # link's latency histogram are quadtrack_net_wire, which needs nothing of
-# quadtrack (the fuzzers link it alone); `quadtrack sim` (the robot: physics and a camera renderer) and
-# `quadtrack serve` (the server: detect, filter, plan, walk) are quadtrack::net
-# on top, when physics and vision are built.
+# quadtrack (the fuzzers link it alone); `quadtrack sim` (the robot: physics
+# and a camera renderer) and `quadtrack serve` (the server: detect, filter,
+# plan, walk) are quadtrack::net on top, when physics and vision are built.
 find_package(Protobuf 3.21 REQUIRED)
 find_package(cppzmq REQUIRED)
 
