@@ -22,6 +22,9 @@ quadtrack_library(vision SOURCES
   walk_animation.cpp
   video.cpp
   summary.cpp)
+# The fits' square roots take sums of squares and no floating-point trap is
+# enabled: without errno and trapping math their loops vectorise (the same numbers).
+set_source_files_properties(circle_fit.cpp PROPERTIES COMPILE_OPTIONS "-fno-math-errno;-fno-trapping-math")
 # Public headers use cv::Mat (opencv_core); imgproc, codecs, calib3d, aruco,
 # videoio and Ceres stay inside.
 target_link_libraries(quadtrack_vision

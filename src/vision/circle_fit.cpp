@@ -171,6 +171,18 @@ FitScratch& fitScratch(std::size_t n) {
   return s;
 }
 
+// The passes over the points below run in 4 SIMD lanes (AVX2) where the CPU
+// has them, in 2 (SSE2, the library's baseline) otherwise: the compiler makes
+// both and the loader picks one. Neither contracts to FMA, so both give the
+// same numbers. (circle_fit.cpp is compiled without errno for sqrt and
+// without trapping floating point, so that its square roots and divisions
+// vectorise: the arguments are sums of squares, and no trap is ever enabled.)
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__)
+#define QUADTRACK_SIMD_CLONES __attribute__((target_clones("avx2", "default")))
+#else
+#define QUADTRACK_SIMD_CLONES
+#endif
+
 // The weighted normal equations' nine sums (J'WJ upper triangle, J'Wr), in
 // four interleaved partial sums so that the compiler keeps them in SIMD lanes.
 struct NormalSums {
@@ -178,21 +190,21 @@ struct NormalSums {
 };
 
 template <bool kHuber>
-NormalSums weightedSums(const FitScratch& s, std::size_t n, double inv_scale) {
+inline __attribute__((always_inline)) NormalSums weightedSums(const FitScratch& s, std::size_t n, double inv_scale) {
   constexpr std::size_t kLanes = 4;
   double acc[9][kLanes] = {};
-  const double* r = s.r.data();
-  const double* g0 = s.g0.data();
-  const double* g1 = s.g1.data();
-  const double* g2 = s.g2.data();
+  const double* __restrict r = s.r.data();
+  const double* __restrict g0 = s.g0.data();
+  const double* __restrict g1 = s.g1.data();
+  const double* __restrict g2 = s.g2.data();
   const auto add = [&](std::size_t i, std::size_t l) {
     const double a = std::abs(r[i]) * inv_scale;
     double w;
     if constexpr (kHuber) {
       w = std::min(1.0, kHuberK / a);  // 1 up to k, then k / a
     } else {
-      const double t = a / kTukeyC;
-      w = t < 1.0 ? (1.0 - t * t) * (1.0 - t * t) : 0.0;
+      const double t = a / kTukeyC, q = 1.0 - t * t;
+      w = t < 1.0 ? q * q : 0.0;
     }
     const double wg0 = w * g0[i], wg1 = w * g1[i], wg2 = w * g2[i];
     acc[0][l] += wg0 * g0[i];
@@ -217,6 +229,55 @@ NormalSums weightedSums(const FitScratch& s, std::size_t n, double inv_scale) {
   return {total[0], total[1], total[2], total[3], total[4], total[5], total[6], total[7], total[8]};
 }
 
+QUADTRACK_SIMD_CLONES NormalSums huberSums(const FitScratch& s, std::size_t n, double inv_scale) {
+  return weightedSums<true>(s, n, inv_scale);
+}
+
+QUADTRACK_SIMD_CLONES NormalSums tukeySums(const FitScratch& s, std::size_t n, double inv_scale) {
+  return weightedSums<false>(s, n, inv_scale);
+}
+
+// Distances of the points (p0, p1) to the circle (cx, cy, radius), |p - c| - R,
+// and their gradients (-u, -1), u the unit vector from the centre (circleResidual's).
+// (Arrays as restrict parameters: GCC 12 vectorises the loop only so.)
+QUADTRACK_SIMD_CLONES void circleResiduals(const double* __restrict p0, const double* __restrict p1,
+                                           double* __restrict r, double* __restrict g0, double* __restrict g1,
+                                           double* __restrict g2, std::size_t n, double cx, double cy,
+                                           double radius) {
+  for (std::size_t i = 0; i < n; ++i) {
+    const double dx = p0[i] - cx, dy = p1[i] - cy;
+    const double rho = std::sqrt(dx * dx + dy * dy);
+    // At the centre itself the direction is undefined; any unit vector will do.
+    const bool away = rho > 0.0;
+    r[i] = rho - radius;
+    const double ux = dx / rho, uy = dy / rho;  // taken either way, so that the loop has no branch
+    g0[i] = away ? -ux : -1.0;
+    g1[i] = away ? -uy : -0.0;
+    g2[i] = -1.0;
+  }
+}
+
+// The ball (centre (x, y, ball_r), w = centre - camera) against unit rays
+// (p0, p1, p2) from the camera: each ray's distance from the centre less the
+// radius, and its gradient, the unit normal from the ray to the centre less (0, 0, 1).
+QUADTRACK_SIMD_CLONES void rayResiduals(const double* __restrict p0, const double* __restrict p1,
+                                        const double* __restrict p2, double* __restrict r, double* __restrict g0,
+                                        double* __restrict g1, double* __restrict g2, std::size_t n, double w0,
+                                        double w1, double w2, double ball_r) {
+  for (std::size_t i = 0; i < n; ++i) {
+    const double u0 = p0[i], u1 = p1[i], u2 = p2[i];
+    const double along = w0 * u0 + w1 * u1 + w2 * u2;
+    const double d0 = w0 - along * u0, d1 = w1 - along * u1, d2 = w2 - along * u2;
+    const double distance = std::sqrt(d0 * d0 + d1 * d1 + d2 * d2);
+    const bool off = distance > 0.0;
+    r[i] = distance - ball_r;
+    const double n0 = d0 / distance, n1 = d1 / distance, n2 = d2 / distance;  // taken either way
+    g0[i] = off ? n0 : 1.0;
+    g1[i] = off ? n1 : 0.0;
+    g2[i] = (off ? n2 : 0.0) - 1.0;
+  }
+}
+
 // Robust Gauss-Newton on (x, y, r) from `x`: Huber (convex, so it cannot be
 // lured by the outliers) with the scale re-estimated as the model moves, then
 // Tukey at the final Huber scale, which rejects the outliers outright.
@@ -231,7 +292,7 @@ CircleFit robustFit(Eigen::Vector3d x, std::size_t n, const Residuals& residuals
   residuals(x, s);
   // One weighted Gauss-Newton step; false when it cannot be taken or has converged.
   const auto step = [&](bool huber, double scale) {
-    const NormalSums m = huber ? weightedSums<true>(s, n, 1.0 / scale) : weightedSums<false>(s, n, 1.0 / scale);
+    const NormalSums m = huber ? huberSums(s, n, 1.0 / scale) : tukeySums(s, n, 1.0 / scale);
     Eigen::Matrix3d JtWJ;
     JtWJ << m.a00, m.a01, m.a02, m.a01, m.a11, m.a12, m.a02, m.a12, m.a22;
     const Eigen::LDLT<Eigen::Matrix3d> ldlt(JtWJ);
@@ -269,8 +330,7 @@ CircleFit robustFit(Eigen::Vector3d x, std::size_t n, const Residuals& residuals
   return fit;
 }
 
-// The circle through `points` from `start`: distances |p - c| - R, and their
-// gradients (-u, -1) with u the unit vector from the centre (circleResidual's).
+// The circle through `points` from `start` (circleResiduals).
 CircleFit refine(const std::vector<Eigen::Vector2d>& points, const Eigen::Vector3d& start,
                  const CircleFitParams& params) {
   const std::size_t n = points.size();
@@ -280,17 +340,8 @@ CircleFit refine(const std::vector<Eigen::Vector2d>& points, const Eigen::Vector
     s.p1[i] = points[i].y();
   }
   const auto residuals = [n](const Eigen::Vector3d& x, FitScratch& f) {
-    const double cx = x.x(), cy = x.y(), radius = x.z();
-    for (std::size_t i = 0; i < n; ++i) {
-      const double dx = f.p0[i] - cx, dy = f.p1[i] - cy;
-      const double rho = std::sqrt(dx * dx + dy * dy);
-      // At the centre itself the direction is undefined; any unit vector will do.
-      const bool away = rho > 0.0;
-      f.r[i] = rho - radius;
-      f.g0[i] = away ? -(dx / rho) : -1.0;
-      f.g1[i] = away ? -(dy / rho) : -0.0;
-      f.g2[i] = -1.0;
-    }
+    circleResiduals(f.p0.data(), f.p1.data(), f.r.data(), f.g0.data(), f.g1.data(), f.g2.data(), n, x.x(), x.y(),
+                    x.z());
   };
   return robustFit(start, n, residuals, params.huber_iterations, params, s);
 }
@@ -370,22 +421,10 @@ CircleFit fitBallOnFloor(const std::vector<Eigen::Vector2d>& floor_points,
     s.p1[i] = u.y();
     s.p2[i] = u.z();
   }
-  // (x, y, r): the ball's centre is (x, y, r), its contact point (x, y). The
-  // residual is the ray's distance from the centre less r; its gradient the
-  // unit normal from the ray to the centre, less (0, 0, 1).
+  // (x, y, r): the ball's centre is (x, y, r), its contact point (x, y).
   const auto residuals = [n, &p_W_camera](const Eigen::Vector3d& x, FitScratch& f) {
-    const double w0 = x.x() - p_W_camera.x(), w1 = x.y() - p_W_camera.y(), w2 = x.z() - p_W_camera.z();
-    for (std::size_t i = 0; i < n; ++i) {
-      const double u0 = f.p0[i], u1 = f.p1[i], u2 = f.p2[i];
-      const double along = w0 * u0 + w1 * u1 + w2 * u2;
-      const double d0 = w0 - along * u0, d1 = w1 - along * u1, d2 = w2 - along * u2;
-      const double distance = std::sqrt(d0 * d0 + d1 * d1 + d2 * d2);
-      const bool off = distance > 0.0;
-      f.r[i] = distance - x.z();
-      f.g0[i] = off ? d0 / distance : 1.0;
-      f.g1[i] = off ? d1 / distance : 0.0;
-      f.g2[i] = (off ? d2 / distance : 0.0) - 1.0;
-    }
+    rayResiduals(f.p0.data(), f.p1.data(), f.p2.data(), f.r.data(), f.g0.data(), f.g1.data(), f.g2.data(), n,
+                 x.x() - p_W_camera.x(), x.y() - p_W_camera.y(), x.z() - p_W_camera.z(), x.z());
   };
   // More Huber steps than a circle needs: the start (the floor circle) is a
   // ball's radius or more off when the camera looks at it obliquely.

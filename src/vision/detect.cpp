@@ -113,10 +113,10 @@ ClassTables classTables(const Palette& palette) {
 // (chosen at run time: the library's baseline is SSE2, whose 3-channel
 // deinterleave takes most of the SSE pass). Returns the pixels done, a
 // multiple of 32; the caller finishes the row.
-// `bits` gets the row's mask as bits (pixel x: bit x % 64 of word x / 64),
-// for the runs.
-__attribute__((target("avx2"))) int foregroundRowAvx2(const std::uint8_t* p, std::uint8_t* out, int cols,
-                                                      int k, int v_lo, std::uint64_t* bits) {
+// The row's mask goes to `bits` (pixel x: bit x % 64 of word x / 64), for
+// the runs: no mask image is written.
+__attribute__((target("avx2"))) int foregroundRowAvx2(const std::uint8_t* p, int cols, int k, int v_lo,
+                                                      std::uint64_t* bits) {
   // Per 128-bit lane: 16 pixels' B, G and R bytes gathered from the three
   // 16-byte thirds of their 48 bytes (-1: a zero byte).
   struct Masks {
@@ -163,7 +163,6 @@ __attribute__((target("avx2"))) int foregroundRowAvx2(const std::uint8_t* p, std
     const __m256i m0 = _mm256_andnot_si256(_mm256_cmpgt_epi16(t0, c0), _mm256_cmpgt_epi16(v0, vlo));
     const __m256i m1 = _mm256_andnot_si256(_mm256_cmpgt_epi16(t1, c1), _mm256_cmpgt_epi16(v1, vlo));
     const __m256i mask = _mm256_packs_epi16(m0, m1);
-    _mm256_storeu_si256(reinterpret_cast<__m256i*>(out + x), mask);
     bits[x >> 6] |= std::uint64_t{static_cast<std::uint32_t>(_mm256_movemask_epi8(mask))} << (x & 63);
   }
   return x;
@@ -198,7 +197,8 @@ void appendBitRuns(const std::uint64_t* bits, int cols, int y, std::vector<MaskR
 // that test, with V >= v_min, admits all such pixels and a sliver more. One
 // pass of OpenCV's universal intrinsics (AVX2 where the CPU has it), the only
 // work on the whole image.
-void foregroundMask(const cv::Mat& bgr, const Palette& palette, cv::Mat* mask, std::vector<MaskRun>* runs) {
+void foregroundRuns(const cv::Mat& bgr, const Palette& palette, cv::Mat* row_mask, std::vector<MaskRun>* runs,
+                    std::vector<int>* row_start) {
   double s_min = 255.0, v_min = 255.0;
   for (const ColorClass& c : palette.classes) {
     s_min = std::min(s_min, c.saturation[0]);
@@ -206,20 +206,22 @@ void foregroundMask(const cv::Mat& bgr, const Palette& palette, cv::Mat* mask, s
   }
   const int k = static_cast<int>(std::floor(std::max(0.0, s_min - 1.0)));  // <= 254
   const int v_lo = static_cast<int>(std::ceil(v_min));
-  mask->create(bgr.size(), CV_8U);
+  row_mask->create(1, bgr.cols, CV_8U);
   runs->clear();
+  row_start->resize(static_cast<std::size_t>(bgr.rows) + 1);
 #if defined(__x86_64__) && defined(__GNUC__)
   static const bool avx2 = __builtin_cpu_supports("avx2");
 #endif
   std::vector<std::uint64_t> bits(static_cast<std::size_t>((bgr.cols + 63) / 64));
   for (int y = 0; y < bgr.rows; ++y) {
     const std::uint8_t* p = bgr.ptr<std::uint8_t>(y);
-    std::uint8_t* out = mask->ptr<std::uint8_t>(y);
+    std::uint8_t* out = row_mask->ptr<std::uint8_t>();
+    (*row_start)[static_cast<std::size_t>(y)] = static_cast<int>(runs->size());
     int x = 0;
 #if defined(__x86_64__) && defined(__GNUC__)
     if (avx2) {
       std::fill(bits.begin(), bits.end(), 0);
-      x = foregroundRowAvx2(p, out, bgr.cols, k, v_lo, bits.data());
+      x = foregroundRowAvx2(p, bgr.cols, k, v_lo, bits.data());
     }
     const int avx2_end = x;
 #endif
@@ -255,6 +257,7 @@ void foregroundMask(const cv::Mat& bgr, const Palette& palette, cv::Mat* mask, s
 #endif
     appendRowRuns(out, bgr.cols, y, runs);  // while the row is in cache
   }
+  row_start->back() = static_cast<int>(runs->size());
 }
 
 struct Image {
@@ -1205,7 +1208,7 @@ DetectionResult detectObjects(const cv::Mat& bgr, const Palette& palette, const 
   DetectionWorkspace local;
   DetectionWorkspace& ws = workspace ? *workspace : local;
 
-  foregroundMask(bgr, palette, &ws.foreground, &ws.runs);
+  foregroundRuns(bgr, palette, &ws.foreground, &ws.runs, &ws.row_start);
   const std::vector<OuterBlob> blobs = outerBlobs(ws.runs, palette.min_area_px);
 
   const ClassTables tables = classTables(palette);
@@ -1215,12 +1218,23 @@ DetectionResult detectObjects(const cv::Mat& bgr, const Palette& palette, const 
   const std::size_t classes = palette.classes.size();
   std::vector<std::vector<DetectedObject>> found(classes + 1);  // the last: unknown
   const HsvFull to_hsv;
-  cv::Mat hsv, blob, labels, votes;
+  cv::Mat hsv, blob, coloured, labels, votes;
   for (const OuterBlob& b : blobs) {
     const cv::Rect& box = b.box;
     const cv::Rect roi =
         cv::Rect(box.x - kPad, box.y - kPad, box.width + 2 * kPad, box.height + 2 * kPad) & frame;
     fillBlob(b, roi, &blob);
+    // The foreground in the ROI, from its runs: within the blob, its own
+    // pixels and those of blobs in its holes.
+    coloured = cv::Mat::zeros(roi.size(), CV_8U);
+    for (int y = roi.y; y < roi.y + roi.height; ++y) {
+      std::uint8_t* row = coloured.ptr<std::uint8_t>(y - roi.y);
+      for (int i = ws.row_start[static_cast<std::size_t>(y)]; i < ws.row_start[static_cast<std::size_t>(y) + 1]; ++i) {
+        const MaskRun& r = ws.runs[static_cast<std::size_t>(i)];
+        const int x0 = std::max(r.x0, roi.x), x1 = std::min(r.x1, roi.x + roi.width);
+        if (x0 < x1) std::fill(row + (x0 - roi.x), row + (x1 - roi.x), std::uint8_t{255});
+      }
+    }
     // HSV only where it is read: the blob's coloured pixels (the ROI's others
     // are left unset).
     hsv.create(roi.size(), CV_8UC3);
@@ -1229,7 +1243,7 @@ DetectionResult detectObjects(const cv::Mat& bgr, const Palette& palette, const 
     for (int y = 0; y < roi.height; ++y) {
       const std::uint8_t* in = blob.ptr<std::uint8_t>(y);
       // The blob's holes (a ring's inside, a highlight) are not coloured: no label.
-      const std::uint8_t* coloured = ws.foreground.ptr<std::uint8_t>(y + roi.y) + roi.x;
+      const std::uint8_t* in_foreground = coloured.ptr<std::uint8_t>(y);
       const cv::Vec3b* p = bgr.ptr<cv::Vec3b>(y + roi.y) + roi.x;
       cv::Vec3b* c = hsv.ptr<cv::Vec3b>(y);
       std::uint8_t* out = labels.ptr<std::uint8_t>(y);
@@ -1239,7 +1253,7 @@ DetectionResult detectObjects(const cv::Mat& bgr, const Palette& palette, const 
           x += 7;
           continue;
         }
-        if (!in[x] || !coloured[x]) continue;
+        if (!in[x] || !in_foreground[x]) continue;
         const Hsv8 h = to_hsv(p[x][0], p[x][1], p[x][2]);
         c[x] = cv::Vec3b(h.h, h.s, h.v);
         const ClassBits bits = tables.hue[h.h] & tables.saturation[h.s] & tables.value[h.v];

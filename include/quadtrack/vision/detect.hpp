@@ -73,8 +73,9 @@ struct SegmentScratch {
 };
 
 struct DetectionWorkspace {
-  cv::Mat foreground;
-  std::vector<MaskRun> runs;  // of the foreground, row by row
+  cv::Mat foreground;            // one row of the foreground mask
+  std::vector<MaskRun> runs;     // of the foreground, row by row
+  std::vector<int> row_start;    // runs of row y: [row_start[y], row_start[y + 1])
   SegmentScratch segments;
 };
 
