@@ -5,9 +5,9 @@
 // "unknown"), split where a narrow neck shows touching objects of one colour,
 // and fitted with a circle in pixels and, with a camera, on the floor.
 //
-// How (docs/commands/vision.md "quadtrack detect"): a coloured-foreground mask
-// from chroma and value (one SIMD pass), its outer contours, then per blob
-// only: HSV, per-pixel classes, regions of one class (or of no class) merged
+// How (docs/commands/vision.md "quadtrack detect"): the coloured foreground
+// from chroma and value (one SIMD pass) as runs, joined into filled blobs
+// (blobs.hpp), then per blob only: HSV of its coloured pixels, per-pixel classes, regions of one class (or of no class) merged
 // across gradual boundaries, holes filled (highlights), sub-pixel edges at
 // half the local chroma contrast, and a robust circle through the edges that
 // face the floor (edges against the image border or a split line are left out,
