@@ -59,11 +59,15 @@ void registerSim(Registry& registry) {
   c->add_option("--scenario", o->scenario, "Scenario YAML: the arena (start, goal, obstacles)")->required();
   c->add_option("--bind", o->p.bind, "Endpoint to bind (tcp://127.0.0.1:PORT or ipc://PATH)")->required();
   c->add_flag("--lockstep", o->p.lockstep, "Advance only when the server has answered each frame");
-  c->add_option("--noise", o->p.camera.noise_sigma, "Camera pixel noise, sigma in grey levels")->capture_default_str();
+  c->add_option(flagName(&loop::CeilingCameraParams::noise_sigma), o->p.camera.noise_sigma,
+                "Camera pixel noise, sigma in grey levels")->capture_default_str();
   c->add_option("--seed", o->seed, "Seed of the camera noise")->capture_default_str();
-  c->add_option("--frame-rate", o->p.frame_rate_hz, "Camera frames per simulated second [Hz]")->capture_default_str();
-  c->add_option("--speed", o->p.speed, "Simulated seconds per real second (paced runs)")->capture_default_str();
-  c->add_option("--duration", o->p.duration_s, "Simulated walk time at most [s]")->capture_default_str();
+  c->add_option(flagName(&net::SimParams::frame_rate_hz), o->p.frame_rate_hz, "Camera frames per simulated second [Hz]")
+      ->capture_default_str();
+  c->add_option(flagName(&net::SimParams::speed), o->p.speed, "Simulated seconds per real second (paced runs)")
+      ->capture_default_str();
+  c->add_option(flagName(&net::SimParams::duration_s), o->p.duration_s, "Simulated walk time at most [s]")
+      ->capture_default_str();
   const std::vector<std::string> sim_quick = {
       "--scenario", "@examples/config/short_walk.yaml", "--camera",
       "@examples/config/ceiling_camera.yaml", "--bind", "{ipc}", "--duration", "0.3", "--speed", "100"};
@@ -75,7 +79,7 @@ void registerSim(Registry& registry) {
     f.kill_test = true;
     addOutput(registry, c, "--out", o->p.out_dir, "Folder for camera.mp4 and poses.csv (the true poses)", f);
   }
-  c->add_option("--renderer", o->p.renderer,
+  c->add_option(flagName(&net::SimParams::renderer), o->p.renderer,
                 "The camera: synthetic (the vision renderer) or mujoco (MuJoCo's lit arena)")->capture_default_str();
   c->callback([o, &registry] {
     registry.select([o](Streams& s) {
@@ -88,9 +92,11 @@ void registerSim(Registry& registry) {
       const Scenario scenario = io::loadScenario(o->scenario);
       const vision::CameraModel camera = vision::loadCamera(o->camera);
       const vision::Palette palette = o->loadPalette();
-      for (const std::string& w : net::simWarnings(scenario, palette, o->p)) s.err << "quadtrack sim: warning: " << w << "\n";
-      catchSignals();
-      const net::SimSummary r = net::runSim(d, physics, scenario, camera, palette, o->p, nullptr, &g_interrupted);
+      const net::SimSummary r = withFlags(flagsOf<net::SimParams>(), [&] {
+        for (const std::string& w : net::simWarnings(scenario, palette, o->p)) s.err << "quadtrack sim: warning: " << w << "\n";
+        catchSignals();
+        return net::runSim(d, physics, scenario, camera, palette, o->p, nullptr, &g_interrupted);
+      });
       if (!r.out_error.empty()) s.err << "quadtrack sim: " << r.out_error << "\n";
       print(s, o->json, net::toJson(r), net::simReport(r));
       return r.out_error.empty() ? kExitOk : kExitFailure;
@@ -101,7 +107,7 @@ void registerSim(Registry& registry) {
 void addPilot(CLI::App* c, std::string& planner, double& step_r, int& replan_every) {
   c->add_option("--planner", planner, "Planner YAML (field and planner sections; default: the paper's)");
   c->add_option("--step", step_r, "Crab step length r [m]")->capture_default_str();
-  c->add_option("--replan-every", replan_every, "Crab steps walked between replans")->capture_default_str();
+  c->add_option(flagName(&net::PilotParams::replan_every), replan_every, "Crab steps walked between replans")->capture_default_str();
 }
 
 net::PilotParams pilotParams(const Common& o, const std::string& planner, double step_r, int replan_every) {
@@ -156,7 +162,8 @@ void registerServe(Registry& registry) {
       const vision::CameraModel camera = vision::loadCamera(o->camera);
       const vision::Palette palette = o->loadPalette();
       catchSignals();
-      const net::ServeSummary r = net::runServe(d, camera, palette, o->p, &g_interrupted);
+      const net::ServeSummary r =
+          withFlags(flagsOf<net::PilotParams>(), [&] { return net::runServe(d, camera, palette, o->p, &g_interrupted); });
       if (!r.log_error.empty()) s.err << "quadtrack serve: " << r.log_error << "\n";
       print(s, o->json, net::toJson(r), net::serveReport(r));
       return r.log_error.empty() ? net::exitCode(r.stopped_by) : kExitFailure;
@@ -193,9 +200,13 @@ void registerReplay(Registry& registry) {
     registry.select([o](Streams& s) {
       const RobotDescription d = o->description();
       const net::PilotParams p = pilotParams(*o, o->planner, o->step_r, o->replan_every);
-      const net::ServeSummary r = net::runReplay(d, vision::loadCamera(o->camera), o->loadPalette(), p, o->dir, o->commands,
-                                                 {{"--camera", o->camera}, {"--robot", o->robot},
-                                                  {"--palette", o->palette}, {"--planner", o->planner}});
+      const vision::CameraModel camera = vision::loadCamera(o->camera);
+      const vision::Palette palette = o->loadPalette();
+      const net::ServeSummary r = withFlags(flagsOf<net::PilotParams>(), [&] {
+        return net::runReplay(d, camera, palette, p, o->dir, o->commands,
+                              {{"--camera", o->camera}, {"--robot", o->robot}, {"--palette", o->palette},
+                               {"--planner", o->planner}});
+      });
       // The log replayed: its commands are the result, however its walk ended.
       return print(s, o->json, net::toJson(r), net::serveReport(r));
     });

@@ -205,8 +205,7 @@ Pilot::Pilot(const RobotDescription& description, const vision::CameraModel& cam
   validate(params.link);
   vision::validate(camera);
   vision::validate(palette);
-  if (params.replan_every <= 0)
-    throw ParamError("--replan-every", "a number of crab steps > 0", std::to_string(params.replan_every));
+  fields::validate(params, "");
   Impl& m = *impl_;
   m.description = description;
   m.camera = camera;

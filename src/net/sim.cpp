@@ -77,13 +77,10 @@ class Recorder {
 }  // namespace
 
 void validate(const SimParams& p) {
-  requireFrameRate("--frame-rate", p.frame_rate_hz);
-  requirePositive("--speed", p.speed);
-  requirePositive("--duration", p.duration_s);
-  requireNonNegative("--noise", p.camera.noise_sigma);
+  fields::validate(p, "");
   validate(p.link);
   if (p.renderer != "synthetic" && p.renderer != "mujoco")
-    throw ParamError("--renderer", "synthetic or mujoco", "'" + p.renderer + "'");
+    throw ParamError(fields::keyOf(&SimParams::renderer), "synthetic or mujoco", "'" + p.renderer + "'");
 }
 
 std::vector<std::string> simWarnings(const Scenario& scenario, const vision::Palette& palette,

@@ -18,6 +18,7 @@
 #include <string>
 #include <vector>
 
+#include "quadtrack/common/fields.hpp"
 #include "quadtrack/io/config.hpp"
 #include "quadtrack/loop/pose_filter.hpp"
 #include "quadtrack/net/link_config.hpp"
@@ -46,6 +47,15 @@ struct PilotParams {
   double search_radius_m = 0.3;         // the tracking window around the prediction [m]
   io::PlannerConfig planner;
   double step_r_m = 0.02;
+
+  /// The settings a flag gives that the pilot checks (the planner and the
+  /// link are their files'; the step is the gait's).
+  template <typename Archive>
+  static void Describe(Archive& a) {
+    a(fields::field("replan_every", &PilotParams::replan_every).in(1, 1e9)
+          .expect("a number of crab steps > 0").optional().flag("--replan-every")
+          .doc("crab steps walked between replans"));
+  }
 };
 
 /// What one frame gave.

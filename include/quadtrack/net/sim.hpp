@@ -16,6 +16,8 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
+#include "quadtrack/common/bounds.hpp"
+#include "quadtrack/common/fields.hpp"
 #include "quadtrack/io/files.hpp"
 #include "quadtrack/loop/ceiling_camera.hpp"
 #include "quadtrack/net/frame_renderer.hpp"
@@ -32,9 +34,9 @@ namespace quadtrack::net {
 struct SimParams {
   std::string bind;            // --bind ENDPOINT
   bool lockstep = false;
-  double frame_rate_hz = 30.0; // > 0
-  double speed = 1.0;          // times real time, > 0 (paced runs)
-  double duration_s = 120.0;   // simulated walk time at most [s], > 0
+  double frame_rate_hz = 30.0;
+  double speed = 1.0;          // times real time (paced runs)
+  double duration_s = 120.0;   // simulated walk time at most [s]
   /// Lockstep: how long a frame waits for its answer before the robot goes
   /// on holding (the server has gone) [s, wall]; long, because a loaded
   /// machine's server can take seconds, and a frame given up on is one the
@@ -48,12 +50,32 @@ struct SimParams {
   std::string renderer = "synthetic";
   loop::CeilingCameraParams camera;
   LinkParams link;
+
+  /// The settings sim's flags give; the endpoint, the folders and the link (the
+  /// robot file's) are not fields.
+  template <typename Archive>
+  static void Describe(Archive& a) {
+    using fields::field;
+    using P = SimParams;
+    a(field("frame_rate", &P::frame_rate_hz).unit("Hz").in(kMinFrameRate_Hz, kMaxFrameRate_Hz)
+          .expect(kFrameRateText).optional().flag("--frame-rate")
+          .doc("camera frames per simulated second"));
+    a(field("speed", &P::speed).positive().optional().flag("--speed")
+          .doc("simulated seconds per real second (paced runs)"));
+    a(field("duration", &P::duration_s).unit("s").positive().optional().flag("--duration")
+          .doc("simulated walk time at most"));
+    a(field("renderer", &P::renderer).optional().flag("--renderer")
+          .doc("the camera: synthetic (the vision renderer) or mujoco (MuJoCo's lit arena)"));
+    a(field("camera", &P::camera).optional().doc("the ceiling camera's noise and markers"));
+  }
 };
 
 /// The command whose results folder sim --out writes.
 constexpr const char* kSimCommand = "quadtrack sim";
 
-/// Throws ParamError ("--frame-rate", "--speed", "--duration", "--noise").
+/// Throws ParamError keyed by the field ("frame_rate", "speed", "duration",
+/// "camera.noise", "renderer"; the CLI names their flags) for values out of
+/// their domains.
 void validate(const SimParams& params);
 
 /// What the sim's camera will show otherwise than the scenario has it, one line
