@@ -4,7 +4,8 @@
 quadtrack-bench's BM_Detect_720p and `plan` on the paper scenario of
 BM_PlanPaper, timed from Python with timeit, beside quadtrack-bench's own
 figures. Prints each pair and its ratio (Python / C++), of wall and of CPU
-time (means per call on both sides); the issue asks for at most 1.05.
+time (means per call on both sides); the bar is at most 1.05, within 5 % of
+C++ (docs/benchmarks.md, "Python against C++", has the figures).
 Alternates C++ and Python rounds so that both see the same load.
 
 Usage: python_bench.py BUILD_DIR [--rounds N] [--min-time S] [--json OUT]

@@ -17,7 +17,7 @@ namespace {
 using namespace quadtrack;
 using namespace quadtrack::tune;
 
-// The data set: 300 measurements, 0.3 mm noise, 5 % gross outliers, a
+// The data set of docs/commands/tune.md, "Leg calibration": 300 measurements, 0.3 mm noise, 5 % gross outliers, a
 // leg off its drawing; the fit starts from the drawing (the paper's leg).
 std::vector<LegMeasurement> calibrationData() {
   LegParams truth = paper::leg();

@@ -101,7 +101,7 @@ void BM_CertifyBoxes_2e4(benchmark::State& state) {
 }
 BENCHMARK(BM_CertifyBoxes_2e4)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
 
-// The case end to end: the paper leg on its whole joint box (sigma_min
+// The reference case end to end (docs/benchmarks.md, BM_Certify_paper_leg): the paper leg on its whole joint box (sigma_min
 // >= 0.01, |e| <= 2 cm, clamped states excluded, K = 5 I, RK4, dt = 1 ms),
 // `arg` threads, once. An error unless the verdict is certified.
 void BM_Certify_paper_leg(benchmark::State& state) {

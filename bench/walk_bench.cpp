@@ -1,4 +1,4 @@
-// The whole robot walks (issue 9): the paper walk, four legs at 1 kHz,
+// The whole robot walks (docs/commands/walk.md): the paper walk, four legs at 1 kHz,
 // against the same closed loops run leg by leg through the single-leg
 // tracker's integrateStep (no stance bookkeeping, no margin, no recording).
 

@@ -119,7 +119,8 @@ if(QUADTRACK_WITH_TUNE)
 endif()
 
 # Outputs that never destroy data, bounds at the libraries, the kill test
-# (issue 13): the commands of every component, in-process and as processes.
+# (docs/commands/outputs.md): the commands of every component, in-process and as
+# processes.
 if(QUADTRACK_WITH_VISION AND QUADTRACK_WITH_TUNE AND QUADTRACK_WITH_VERIFY)
   quadtrack_test_binary(robust_cli_tests
     SOURCES cli/outputs_test.cpp cli/bounds_test.cpp cli/kill_test.cpp
@@ -195,7 +196,7 @@ add_test(NAME docs_schemas_check_fails_on_a_stale_schema
                  --expect-problem "against plan.schema.json: (top): Additional properties are not allowed ('method', 'steps' were unexpected)"
                  --expect-problem "against plan.schema.json: iterations: 753 is not of type 'string'")
 
-# The whole robot walks (issue 9): the core walk library and the robot file.
+# The whole robot walks (docs/commands/walk.md): the core walk library and the robot file.
 quadtrack_test_binary(walk_tests
   SOURCES walk/stability_test.cpp walk/swing_test.cpp walk/walk_test.cpp walk/robot_file_test.cpp
           walk/servo_test.cpp walk/stop_test.cpp

@@ -1,4 +1,4 @@
-# A ceiling camera over the paper's 10 m x 10 m arena (issue 3): 1280 x 960
+# A ceiling camera over the paper's 10 m x 10 m arena (docs/formats.md#camera): 1280 x 960
 # pixels, tilted, so that the floor origin is near the bottom-left corner.
 # H_image_floor maps floor metres (x, y, 1) to image pixels.
 camera:

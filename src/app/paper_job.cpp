@@ -6,33 +6,25 @@
 
 namespace quadtrack::app {
 
-WalkInputs walkInputs(const RunInputs& inputs) {
-  WalkInputs w;
-  w.scenario = inputs.scenario;
-  w.robot = inputs.robot;
-  w.options = inputs.walk_options;
-  w.scenario_source = inputs.scenario_source;
-  w.robot_source = inputs.robot_source;
-  return w;
-}
-
 RunOutcome computeRun(const RunInputs& inputs) {
-  validate(inputs.scenario);
+  const Scenario& scenario = inputs.walk_inputs.scenario;
+  validate(scenario);
   RunOutcome outcome;
-  const PotentialField field = makeField(inputs.scenario);
-  outcome.plan = plan(field, inputs.scenario.planner, inputs.scenario.start_W);
-  outcome.steps = discretizePath(outcome.plan.path_W, inputs.scenario.step_r_m);
+  const PotentialField field = makeField(scenario);
+  outcome.plan = plan(field, scenario.planner, scenario.start_W);
+  outcome.steps = discretizePath(outcome.plan.path_W, scenario.step_r_m);
   outcome.track = simulateCrabStep(inputs.leg.leg, inputs.leg.controller, inputs.step_r_m,
                                    inputs.step_beta_rad);
-  outcome.checks = paper::checkPaper(inputs.scenario, inputs.leg.leg, inputs.leg.controller,
+  outcome.checks = paper::checkPaper(scenario, inputs.leg.leg, inputs.leg.controller,
                                      outcome.track);
   // The walk's plan is the run's: the same field, planner and steps.
-  if (inputs.walk) outcome.walk = walkPlanned(walkInputs(inputs), outcome.plan, outcome.steps);
+  if (inputs.walk) outcome.walk = walkPlanned(inputs.walk_inputs, outcome.plan, outcome.steps);
   return outcome;
 }
 
 nlohmann::json runSummary(const RunInputs& inputs, const RunOutcome& outcome,
                           const FigureReport* figures, const AnimationReport* animation) {
+  const Scenario& scenario = inputs.walk_inputs.scenario;
   nlohmann::json summary;
   summary["plan"] = io::planJson(outcome.plan, outcome.steps.size());
   summary["track"] = io::trackJson(outcome.track);
@@ -40,19 +32,19 @@ nlohmann::json runSummary(const RunInputs& inputs, const RunOutcome& outcome,
   summary["track"]["r"] = inputs.step_r_m;
   summary["paper_checks"] = io::paperChecksJson(outcome.checks);
   nlohmann::json obstacles = nlohmann::json::array();
-  for (const CircleObstacle& o : inputs.scenario.obstacles)
+  for (const CircleObstacle& o : scenario.obstacles)
     obstacles.push_back({{"center", {o.center_W.x(), o.center_W.y()}}, {"radius", o.radius_m}});
   summary["inputs"] = {
-      {"scenario", inputs.scenario_source},
+      {"scenario", inputs.walk_inputs.scenario_source},
       {"leg", inputs.leg_source},
-      {"start", {inputs.scenario.start_W.x(), inputs.scenario.start_W.y()}},
-      {"goal", {inputs.scenario.goal_W.x(), inputs.scenario.goal_W.y()}},
+      {"start", {scenario.start_W.x(), scenario.start_W.y()}},
+      {"goal", {scenario.goal_W.x(), scenario.goal_W.y()}},
       {"obstacles", obstacles},
-      {"robot", inputs.walk ? nlohmann::json(inputs.robot_source) : nlohmann::json(nullptr)},
+      {"robot", inputs.walk ? nlohmann::json(inputs.walk_inputs.robot_source) : nlohmann::json(nullptr)},
   };
   if (outcome.walk) {
     // The objects of walk's summary.json, so that a run's walk reads as a walk's.
-    const nlohmann::json w = walkSummary(walkInputs(inputs), *outcome.walk, nullptr, animation);
+    const nlohmann::json w = walkSummary(inputs.walk_inputs, *outcome.walk, nullptr, animation);
     summary["walk"] = w["walk"];
     if (animation != nullptr) summary["animation"] = w["animation"];
   }
@@ -84,7 +76,7 @@ WrittenRun writeRun(const RunInputs& inputs, const RunOutcome& outcome, io::Resu
   put("leg_step.csv", io::trackCsv(outcome.track));
   const bool walked = outcome.walk && outcome.walk->walk.status == WalkStatus::kCompleted;
   if (draw_figures) {
-    written.figures = drawFigures(folder.dir(), inputs.scenario, outcome.plan.path_W,
+    written.figures = drawFigures(folder.dir(), inputs.walk_inputs.scenario, outcome.plan.path_W,
                                   inputs.leg.leg, outcome.track, out_dir);
     written.files.insert(written.files.end(), written.figures.files.begin(),
                          written.figures.files.end());
@@ -93,7 +85,7 @@ WrittenRun writeRun(const RunInputs& inputs, const RunOutcome& outcome, io::Resu
   }
   WrittenWalk walk;
   if (walked) {
-    walk = writeWalkFiles(walkInputs(inputs), *outcome.walk, folder, draw_figures,
+    walk = writeWalkFiles(inputs.walk_inputs, *outcome.walk, folder, draw_figures,
                           extras.walk_animator);
     written.files.insert(written.files.end(), walk.files.begin(), walk.files.end());
     written.figures.files.insert(written.figures.files.end(), walk.figures.files.begin(),
@@ -115,8 +107,8 @@ WrittenRun writeRun(const RunInputs& inputs, const RunOutcome& outcome, io::Resu
 
 std::string runWalkReport(const RunInputs& inputs, const RunOutcome& outcome) {
   if (!outcome.walk) return "";
-  return "robot: " + inputs.robot_source + "\n" +
-         walkGaitReport(walkInputs(inputs), *outcome.walk);
+  return "robot: " + inputs.walk_inputs.robot_source + "\n" +
+         walkGaitReport(inputs.walk_inputs, *outcome.walk);
 }
 
 }  // namespace quadtrack::app

@@ -49,12 +49,12 @@ app::RunInputs runInputs(const RunOpts& o) {
   requireFlag("--r", o.r, true);
   app::RunInputs inputs;
   if (!o.scenario.empty()) {
-    inputs.scenario = io::loadScenario(o.scenario);
-    inputs.scenario_source = o.scenario;
+    inputs.walk_inputs.scenario = io::loadScenario(o.scenario);
+    inputs.walk_inputs.scenario_source = o.scenario;
   }
   if (!o.planner.empty()) {
-    usePlanner(io::loadPlannerConfig(o.planner), &inputs.scenario);
-    inputs.scenario_source += ", planner from " + o.planner;
+    usePlanner(io::loadPlannerConfig(o.planner), &inputs.walk_inputs.scenario);
+    inputs.walk_inputs.scenario_source += ", planner from " + o.planner;
   }
   if (!o.leg.empty()) {
     inputs.leg = io::loadLegConfig(o.leg);
@@ -67,8 +67,8 @@ app::RunInputs runInputs(const RunOpts& o) {
     if (o.no_walk)
       throw ParamError("--robot", "no --no-walk with it (the robot file is for the walk)",
                        "--no-walk");
-    inputs.robot = io::loadWalkingRobot(o.robot);
-    inputs.robot_source = o.robot;
+    inputs.walk_inputs.robot = io::loadWalkingRobot(o.robot);
+    inputs.walk_inputs.robot_source = o.robot;
   }
   return inputs;
 }
@@ -78,8 +78,8 @@ std::optional<std::string> walkRefusal(const app::RunInputs& inputs,
                                        const app::RunOutcome& outcome) {
   if (!outcome.walk) return std::nullopt;
   const WalkResult& w = outcome.walk->walk;
-  if (w.beyond_reach) return app::beyondReachReport(app::walkInputs(inputs), *w.beyond_reach);
-  if (w.beyond_servos) return app::beyondServosReport(app::walkInputs(inputs), *w.beyond_servos);
+  if (w.beyond_reach) return app::beyondReachReport(inputs.walk_inputs, *w.beyond_reach);
+  if (w.beyond_servos) return app::beyondServosReport(inputs.walk_inputs, *w.beyond_servos);
   return std::nullopt;
 }
 
@@ -100,10 +100,10 @@ int runExit(const RunOpts& o, const app::WrittenRun& written, bool animator, Str
 
 void printRun(std::ostream& out, const app::RunInputs& inputs, const app::RunOutcome& outcome,
               const std::optional<RunWorld>& world) {
-  out << "quadtrack run: scenario " << inputs.scenario_source << "; leg " << inputs.leg_source
+  out << "quadtrack run: scenario " << inputs.walk_inputs.scenario_source << "; leg " << inputs.leg_source
       << "\n";
   if (world) out << world->line << "\n";
-  out << io::planReport(outcome.plan, outcome.steps.size(), inputs.scenario.step_r_m)
+  out << io::planReport(outcome.plan, outcome.steps.size(), inputs.walk_inputs.scenario.step_r_m)
       << io::trackReport(outcome.track, inputs.step_beta_rad, inputs.step_r_m)
       << app::runWalkReport(inputs, outcome) << "paper vs its equations (values in SI units; computed from the equations):\n"
       << io::paperChecksReport(outcome.checks);
@@ -123,10 +123,10 @@ int runRun(const RunOpts& o, const std::vector<RunExtension>& extensions,
   io::ResultFolder folder({"--out", o.out}, app::kRunCommand, input_paths);
   std::optional<RunWorld> world;
   for (const RunExtension& extension : extensions)
-    if (!world) world = extension.world(inputs.scenario);
+    if (!world) world = extension.world(inputs.walk_inputs.scenario);
   if (world) {
-    inputs.scenario = world->scenario;
-    inputs.scenario_source = world->source + "; settings " + inputs.scenario_source;
+    inputs.walk_inputs.scenario = world->scenario;
+    inputs.walk_inputs.scenario_source = world->source + "; settings " + inputs.walk_inputs.scenario_source;
   }
   const app::RunOutcome outcome = app::computeRun(inputs);
   if (const std::optional<std::string> refusal = walkRefusal(inputs, outcome)) {

@@ -1,5 +1,5 @@
-// Bounds where input meets the libraries (issue 13): each reproducer of the
-// issue is bad input (exit 2, one line) found before OpenCV, Ipopt or Ceres
+// Bounds where input meets the libraries: each reproducer of a crash or a
+// hang is bad input (exit 2, one line) found before OpenCV, Ipopt or Ceres
 // is handed it, or is bounded; docs/formats.md "Limits" lists the bounds.
 
 #include <doctest/doctest.h>

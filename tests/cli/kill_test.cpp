@@ -1,4 +1,4 @@
-// The kill test (issue 13): `run`, `tune planner --checkpoint` and `calibrate
+// The kill test (docs/commands/outputs.md): `run`, `tune planner --checkpoint` and `calibrate
 // leg --out` killed with SIGKILL at seeded random instants. After every kill
 // the output holds the earlier result whole or the new one whole (nothing
 // half-written under a final name), and a rerun ends with the result of an

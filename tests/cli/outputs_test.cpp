@@ -1,4 +1,4 @@
-// How results are written (issue 13): outputs never destroy data. Output paths
+// How results are written (docs/commands/outputs.md): outputs never destroy data. Output paths
 // that are links, devices, FIFOs or folders are refused; an output that is an
 // input is refused before any work; a tune checkpoint is held by one job;
 // input files are regular and bounded.

@@ -16,7 +16,7 @@ using Eigen::Vector2d;
 
 namespace {
 
-constexpr double kRequiredClearance_m = 0.10;  // the bar for escape and navigation
+constexpr double kRequiredClearance_m = 0.10;  // docs/commands/planners.md's bar for escape and navigation
 
 // A disc exactly on the start-goal line: gradient descent ends at a saddle.
 Scenario onTheLine() {

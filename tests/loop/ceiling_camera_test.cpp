@@ -21,7 +21,7 @@ using namespace quadtrack::loop;
 namespace {
 const std::string kCamera = std::string(QUADTRACK_TEST_DATA_DIR) + "/../../examples/config/ceiling_camera.yaml";
 constexpr double kPositionTol_m = 0.003;
-constexpr double kHeadingTol_rad = 0.005;  // the vision issue's worst is 0.9 mrad (0.05 deg)
+constexpr double kHeadingTol_rad = 0.005;  // the detector's worst is 0.9 mrad (0.05 deg)
 constexpr int kTrials = 20;
 }  // namespace
 

@@ -1,5 +1,5 @@
-// The closed loop with the robot's heading from its pose marker (issue 10
-// §2): the filter takes the marker's heading, so its heading follows the
+// The closed loop with the robot's heading from its pose marker
+// (docs/commands/physics.md, "quadtrack walk --camera"): the filter takes the marker's heading, so its heading follows the
 // body's yaw under physics; from motion alone it lags behind.
 #include <doctest/doctest.h>
 

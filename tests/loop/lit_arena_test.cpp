@@ -17,7 +17,7 @@ using namespace quadtrack::loop;
 
 namespace {
 
-constexpr double kCentreTol_m = 0.0015;  // the issue's, for objects on the floor
+constexpr double kCentreTol_m = 0.0015;  // docs/commands/vision.md, "The lit corpus": objects on the floor
 constexpr double kPoseTol_m = 0.003;
 constexpr double kHeadingTol_rad = 0.5 * M_PI / 180.0;
 

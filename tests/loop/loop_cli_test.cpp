@@ -1,4 +1,5 @@
-// walk --camera [--closed-loop]: the three runs of issue 10 on a short scenario.
+// walk --camera [--closed-loop]: the three runs of docs/commands/physics.md
+// ("quadtrack walk --camera C.yaml [--closed-loop]") on a short scenario.
 #include <doctest/doctest.h>
 
 #include <filesystem>

@@ -32,7 +32,7 @@ Vector6d parameters(const LegParams& leg) {
   return (Vector6d() << leg.a_m, leg.theta_offset_rad).finished();
 }
 
-SimulatedMeasurements issueData(std::uint64_t seed) {
+SimulatedMeasurements simulatedData(std::uint64_t seed) {
   MeasurementSimParams sim;
   sim.count = 300;
   sim.noise_m = 3e-4;
@@ -41,8 +41,9 @@ SimulatedMeasurements issueData(std::uint64_t seed) {
   return simulateMeasurements(trueLeg(), sim);
 }
 
-constexpr double kLengthTolerance_m = 1e-4;    // the issue: 0.1 mm
-constexpr double kOffsetTolerance_rad = 2e-3;  // the issue: 2 mrad
+// docs/CONTRIBUTING.md, "Tests" (tune_tests): within 0.1 mm and 2 mrad.
+constexpr double kLengthTolerance_m = 1e-4;
+constexpr double kOffsetTolerance_rad = 2e-3;
 
 }  // namespace
 
@@ -50,7 +51,7 @@ TEST_CASE(
     "calibration recovers a known leg within 0.1 mm and 2 mrad from 300 samples at 0.3 mm noise "
     "with 5 % outliers") {
   for (std::uint64_t seed : {1u, 2u, 3u}) {
-    const SimulatedMeasurements data = issueData(seed);
+    const SimulatedMeasurements data = simulatedData(seed);
     const CalibrationResult r = calibrateLeg(data.measurements, paper::leg());
     CHECK(r.usable);
     CHECK(r.converged);
@@ -65,7 +66,7 @@ TEST_CASE(
 }
 
 TEST_CASE("the measurements flagged as outliers are exactly those given gross errors") {
-  const SimulatedMeasurements data = issueData(11);
+  const SimulatedMeasurements data = simulatedData(11);
   const CalibrationResult r = calibrateLeg(data.measurements, paper::leg());
   CHECK(r.outliers == data.outliers);
   CHECK(r.inliers() == 300 - 15);
@@ -81,7 +82,7 @@ TEST_CASE(
   Vector6d z2 = Vector6d::Zero();
   for (int seed = 100; seed < 100 + kSeeds; ++seed) {
     const CalibrationResult r =
-        calibrateLeg(issueData(static_cast<std::uint64_t>(seed)).measurements, paper::leg());
+        calibrateLeg(simulatedData(static_cast<std::uint64_t>(seed)).measurements, paper::leg());
     const Vector6d e = r.estimate - parameters(trueLeg());
     const Eigen::Matrix<double, 6, 6> C =
         r.std_dev.asDiagonal() * r.correlation * r.std_dev.asDiagonal();
@@ -143,7 +144,7 @@ TEST_CASE("noise-free data give the true leg to round-off and no outliers") {
 TEST_CASE(
     "a joint whose readings are all equal: the combination it hides is warned about, held at the "
     "start, and has no std") {
-  SimulatedMeasurements data = issueData(5);
+  SimulatedMeasurements data = simulatedData(5);
   for (LegMeasurement& m : data.measurements) {
     m.q_rad(2) = -1.0;  // joint 3 never moves
     m.p_HF_m = footPositionDh<double>(trueLeg().a_m, m.q_rad + trueLeg().theta_offset_rad);
@@ -175,7 +176,7 @@ TEST_CASE("with joint 2 fixed one parameter is undetermined, with joint 1 fixed 
   // two coordinates cannot give a1, a2 and delta2. Joint 1 fixed: its offset still
   // shows in the bearing atan2(y, x) of every foot position.
   for (int joint : {0, 1}) {
-    SimulatedMeasurements data = issueData(6);
+    SimulatedMeasurements data = simulatedData(6);
     for (LegMeasurement& m : data.measurements) {
       m.q_rad(joint) = 0.4;
       m.p_HF_m = footPositionDh<double>(trueLeg().a_m, m.q_rad + trueLeg().theta_offset_rad);
@@ -189,7 +190,7 @@ TEST_CASE("with joint 2 fixed one parameter is undetermined, with joint 1 fixed 
 }
 
 TEST_CASE("too few or non-finite measurements are errors naming the measurements") {
-  const SimulatedMeasurements data = issueData(1);
+  const SimulatedMeasurements data = simulatedData(1);
   std::vector<LegMeasurement> five(data.measurements.begin(), data.measurements.begin() + 5);
   CHECK_THROWS_WITH_AS(calibrateLeg(five, paper::leg()),
                        doctest::Contains("key 'measurements': expected at least 6 rows"),
@@ -206,7 +207,7 @@ TEST_CASE("too few or non-finite measurements are errors naming the measurements
 }
 
 TEST_CASE("every robust loss and numeric differentiation reach the same fit") {
-  const SimulatedMeasurements data = issueData(21);
+  const SimulatedMeasurements data = simulatedData(21);
   const CalibrationResult reference = calibrateLeg(data.measurements, paper::leg());
   for (RobustLoss loss : {RobustLoss::kCauchy, RobustLoss::kNone}) {
     CalibrationOptions options;

@@ -1,5 +1,5 @@
 // Gains tuned on the generator's worlds, tried on worlds of another
-// distribution (issue 11 section 2): larger and more obstacles, start and goal
+// distribution (docs/commands/tune.md, "Tuning that generalises"): larger and more obstacles, start and goal
 // near opposite walls, obstacles crowding the start-goal corridor.
 
 #include <doctest/doctest.h>
@@ -108,7 +108,7 @@ WorldSetStats on(const std::vector<Scenario>& worlds, const PlannerGains& gains)
 
 }  // namespace
 
-// The issue's target. One evaluation plans 100 worlds and 400 perturbed
+// The target of docs/commands/tune.md, "Tuning that generalises". One evaluation plans 100 worlds and 400 perturbed
 // copies (about 25 ms on one core here); 200 evaluations, the default.
 TEST_CASE(
     "gains tuned on 100 generated worlds beat Table I by 10 points of success on 100 unseen "

@@ -1,5 +1,6 @@
-// escape and navigation on generated solvable worlds: the bar is
-// >= 97 % reached with clearance >= 0.10 m, while gradient reports its stalls.
+// escape and navigation on generated solvable worlds: the bar is >= 97 %
+// reached with clearance >= 0.10 m (docs/commands/planners.md, the comparison
+// table), while gradient reports its stalls.
 
 #include <doctest/doctest.h>
 

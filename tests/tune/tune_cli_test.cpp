@@ -1,5 +1,5 @@
 // The command-line contract of calibrate leg, simulate measurements, scenarios
-// generate, tune planner and tune controller (issue 4), bad input included.
+// generate, tune planner and tune controller (docs/commands/tune.md), bad input included.
 
 #include <doctest/doctest.h>
 #include <signal.h>

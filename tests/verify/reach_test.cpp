@@ -13,7 +13,7 @@ using namespace quadtrack::verify;
 using Eigen::Vector3d;
 
 namespace {
-constexpr double kMarchAgreement_m = 1e-4;  // the cross-check: 0.1 mm
+constexpr double kMarchAgreement_m = 1e-4;  // docs/verification.md, "Crab-step reach": 0.1 mm
 constexpr double kSolverAgreement_m = 1e-7; // two Ipopt runs of the same problem
 constexpr int kRandomLegs = 6;
 

@@ -136,7 +136,7 @@ TEST_CASE("camera YAML reads back exactly what was written, lens included") {
   CHECK(back.lens->coeffs == c.lens->coeffs);
 }
 
-TEST_CASE("the issue's example camera file reads as given") {
+TEST_CASE("the example camera file reads as given") {
   const CameraModel c = loadCamera(std::string(QUADTRACK_TEST_DATA_DIR) +
                                    "/../../examples/config/ceiling_camera.yaml");
   CHECK(c.width_px == 1280);

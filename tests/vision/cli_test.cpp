@@ -1,4 +1,4 @@
-// The CLI contract of issue 3: detect, calibrate camera, render, run --image.
+// The CLI contract of docs/commands/vision.md: detect, calibrate camera, render, run --image.
 
 #include <doctest/doctest.h>
 

@@ -19,7 +19,8 @@ using namespace quadtrack::vision;
 
 namespace {
 
-// The round-trip tolerance at sigma = 2 grey levels.
+// The round-trip tolerance at sigma = 2 grey levels (docs/CONTRIBUTING.md, "Tests":
+// vision_tests).
 constexpr double kRoundTripM = 0.01;
 constexpr double kNoiseSigma = 2.0;
 constexpr int kRandomWorlds = 10;

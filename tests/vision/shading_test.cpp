@@ -1,4 +1,5 @@
-// Shading must not split an object (issue 12 §1): a ball whose shadowed side
+// Shading must not split an object (docs/commands/vision.md, "Shading and real
+// images"): a ball whose shadowed side
 // reads as another palette class is one object of its dominant colour, a
 // colour outside the palette is "unknown", and a ball with a highlight and a
 // cast shadow is still a disc.
@@ -17,7 +18,8 @@ using namespace quadtrack::vision;
 
 namespace {
 
-// The issue's tolerance for rendered scenes under strong shading at sigma 2.
+// The tolerance for rendered scenes under strong shading at sigma 2
+// (docs/commands/vision.md, "Shading and real images").
 constexpr double kCentreToleranceM = 0.001;
 constexpr double kRadiusToleranceM = 0.002;
 constexpr int kRandomWorlds = 6;

@@ -15,7 +15,7 @@ using namespace quadtrack;
 
 namespace {
 
-constexpr double kGoalWithin_m = 0.02;         // the "within 2 cm"
+constexpr double kGoalWithin_m = 0.02;         // reached: within 2 cm of the goal
 constexpr double kStanceFixed_m = 1e-4;        // stance feet fixed in W within 0.1 mm
 constexpr double kTrackingBound_m = 1e-6;      // with pdot_d at 1 kHz, RK4
 

@@ -19,21 +19,16 @@
 namespace quadtrack::app {
 
 struct RunInputs {
-  Scenario scenario = paper::scenario();
+  /// The scenario (the run plans it), the robot and the walk's options: the
+  /// inputs of the run's walk as they are.
+  WalkInputs walk_inputs;
   io::LegConfig leg{paper::leg(), paper::controller()};
   double step_beta_rad = paper::kStepBeta_rad;  // direction of the simulated leg step
   double step_r_m = paper::kStepR_m;            // its length
-  std::string scenario_source = "built-in: paper section V";
   std::string leg_source = "built-in: paper Tables II/III";
   /// The four-legged robot walks the planned path too (`run --no-walk`: not).
   bool walk = true;
-  RobotDescription robot = defaultRobot();
-  WalkOptions walk_options;
-  std::string robot_source = WalkInputs{}.robot_source;
 };
-
-/// The walk's inputs of a run: its scenario, robot and options.
-WalkInputs walkInputs(const RunInputs& inputs);
 
 struct RunOutcome {
   PlanResult plan;
