@@ -446,6 +446,14 @@ void registerVisionCommands(Registry& registry) {
        "and, optionally, the lens. The program also checks that H is invertible, that K has the "
        "form [[fx, 0, cx], [0, fy, cy], [0, 0, 1]], and that the image has at most 25 megapixels.",
        fields::describeTree<CameraModel>()});
+  registry.input_formats.push_back(
+      {"palette", "palette YAML",
+       "The colour classes of detect and render and the robot's pose marker (docs/formats.md#palette): "
+       "hue in degrees (a range wraps through 0 when the first is larger), saturation and value 0-255 as "
+       "in OpenCV's HSV. The program also checks that names are unique, that ranges have non-zero width "
+       "in order, that classes do not overlap, that a heading class has a robot class beside it, and that "
+       "an ArUco id is in its dictionary.",
+       fields::describeTree<Palette>()});
   registerRunImage(registry);
   registerDetect(registry);
   registerCalibrateCamera(registry);

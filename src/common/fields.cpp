@@ -29,6 +29,7 @@ std::string typeText(const FieldInfo& f) {
     case T::kObject: return "mapping";
     case T::kList: return f.empty_name.empty() ? "list" : "list or " + f.empty_name;
     case T::kLimits: return std::to_string(f.rows) + " [min, max]";
+    case T::kVariant: return "name";
   }
   return "?";
 }
@@ -43,7 +44,47 @@ std::string cell(const std::string& text) {
   return out;
 }
 
+// The rows of a key table: each leaf with its path and, for a variant's
+// fields, the alternative they belong to ("type: aruco").
+struct Row {
+  std::string path;
+  const FieldInfo* field;
+  std::string when;
+};
+
+void tableRows(const std::vector<FieldInfo>& tree, const std::string& prefix, const std::string& when,
+               std::vector<Row>* out) {
+  for (const FieldInfo& f : tree) {
+    const std::string path = join(prefix, f.key);
+    if (f.type == FieldInfo::Type::kVariant) {
+      out->push_back({path, &f, when});
+      for (const FieldInfo& alt : f.children)
+        tableRows(alt.children, prefix, f.key + ": " + alt.key, out);
+    } else if (f.type == FieldInfo::Type::kObject && !(f.external && f.children.empty())) {
+      tableRows(f.children, path, when, out);
+    } else if (f.type == FieldInfo::Type::kList && !f.children.empty()) {
+      out->push_back({path, &f, when});
+      tableRows(f.children, path + "[i]", when, out);
+    } else {
+      out->push_back({path, &f, when});
+    }
+  }
+}
+
 }  // namespace
+
+std::string expectedName(const std::vector<std::string>& names, const Domain& d) {
+  if (d.text != nullptr) return d.text;
+  const bool quoted = d.quoted && d.noun == nullptr;
+  std::string out;
+  for (std::size_t i = 0; i < names.size(); ++i) {
+    const std::string name = quoted ? "'" + names[i] + "'" : names[i];
+    if (i > 0) out += names.size() == 2 && quoted ? " or " : ", ";
+    out += name;
+  }
+  if (d.noun != nullptr) return std::string("one of ") + d.noun + ": " + out;
+  return names.size() == 2 && quoted ? out : "one of " + out;
+}
 
 std::string Domain::expected(bool integer, bool read, const char* unit) const {
   if (text != nullptr) return text;
@@ -71,6 +112,9 @@ void flattenPaths(const std::vector<FieldInfo>& tree, const std::string& prefix,
     const std::string path = join(prefix, f.key);
     if (f.type == FieldInfo::Type::kObject && f.external && f.children.empty()) {
       out->emplace_back(path, &f);
+    } else if (f.type == FieldInfo::Type::kVariant) {
+      out->emplace_back(path, &f);  // the tag; the alternatives' fields sit beside it
+      for (const FieldInfo& alt : f.children) flattenPaths(alt.children, prefix, out);
     } else if (f.type == FieldInfo::Type::kObject) {
       flattenPaths(f.children, path, out);
     } else if (f.type == FieldInfo::Type::kList && !f.children.empty()) {
@@ -114,15 +158,17 @@ std::optional<std::string> flagOf(const std::vector<FieldInfo>& tree, const std:
 }
 
 std::string keyTable(const std::vector<FieldInfo>& tree, const std::string& prefix) {
-  std::vector<std::pair<std::string, const FieldInfo*>> rows;
-  flattenPaths(tree, prefix, &rows);
+  std::vector<Row> rows;
+  tableRows(tree, prefix, "", &rows);
   std::string out =
       "| key | type | unit | default | allowed | description |\n"
       "|---|---|---|---|---|---|\n";
-  for (const auto& [path, f] : rows) {
+  for (const auto& [path, f, when] : rows) {
     std::string allowed;
-    if (f->type == FieldInfo::Type::kEnum) {
+    if (f->type == FieldInfo::Type::kEnum || f->type == FieldInfo::Type::kVariant) {
       for (const std::string& n : f->names) allowed += (allowed.empty() ? "" : ", ") + n;
+    } else if (f->type == FieldInfo::Type::kString) {
+      if (f->domain.non_empty) allowed = "non-empty";
     } else if (f->type == FieldInfo::Type::kList) {
       if (f->domain.kind == Domain::Kind::kInterval) allowed = f->domain.expected(true, true, "");
     } else if (f->type == FieldInfo::Type::kNumber || f->type == FieldInfo::Type::kInteger ||
@@ -132,8 +178,9 @@ std::string keyTable(const std::vector<FieldInfo>& tree, const std::string& pref
     }
     const std::string def = f->optional ? (f->default_text.empty() ? "—" : f->default_text)
                                         : "required";
+    const std::string doc = when.empty() ? f->doc : "(" + when + ") " + f->doc;
     out += "| `" + cell(path) + "` | " + typeText(*f) + " | " + cell(f->unit) + " | " +
-           cell(def) + " | " + cell(allowed) + " | " + cell(f->doc) + " |\n";
+           cell(def) + " | " + cell(allowed) + " | " + cell(doc) + " |\n";
   }
   return out;
 }

@@ -83,7 +83,10 @@ json fieldSchema(const FieldInfo& f) {
       addBounds(s, f.domain, integer);
       break;
     case FieldInfo::Type::kBool: s["type"] = "boolean"; break;
-    case FieldInfo::Type::kString: s["type"] = "string"; break;
+    case FieldInfo::Type::kString:
+      s["type"] = "string";
+      if (f.domain.non_empty) s["minLength"] = 1;
+      break;
     case FieldInfo::Type::kEnum:
       s["type"] = "string";
       s["enum"] = f.names;
@@ -108,6 +111,8 @@ json fieldSchema(const FieldInfo& f) {
       else s["oneOf"] = json::array({row, rows});
       break;
     }
+    case FieldInfo::Type::kVariant:  // schemaOf makes the mapping a oneOf of its alternatives
+      break;
     case FieldInfo::Type::kLimits: {
       const json pair{{"type", "array"}, {"items", {{"type", "number"}}}, {"minItems", 2},
                       {"maxItems", 2}};
@@ -143,6 +148,25 @@ json fieldSchema(const FieldInfo& f) {
 }  // namespace
 
 json schemaOf(const std::vector<FieldInfo>& tree) {
+  // A variant is the whole of its mapping (fields.hpp): one object schema per
+  // alternative, its tag a constant.
+  for (const FieldInfo& v : tree) {
+    if (v.type != FieldInfo::Type::kVariant) continue;
+    json branches = json::array();
+    for (const FieldInfo& alt : v.children) {
+      json tag{{"const", alt.key}};
+      if (!alt.doc.empty()) tag["description"] = alt.doc;
+      const json fields = schemaOf(alt.children);
+      json properties{{v.key, tag}};
+      properties.update(fields["properties"]);
+      json required = json::array({v.key});
+      if (fields.contains("required"))
+        for (const auto& k : fields["required"]) required.push_back(k);
+      branches.push_back(json{{"type", "object"}, {"properties", properties}, {"required", required},
+                              {"additionalProperties", false}});
+    }
+    return json{{"oneOf", branches}};
+  }
   json properties = json::object();
   json required = json::array();
   for (const FieldInfo& f : tree) {

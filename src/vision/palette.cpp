@@ -10,9 +10,7 @@ namespace quadtrack::vision {
 
 namespace {
 
-std::string rangeText(const double (&r)[2]) {
-  return "[" + formatNumber(r[0]) + ", " + formatNumber(r[1]) + "]";
-}
+std::string rangeText(const std::array<double, 2>& r) { return fields::formatValue(r); }
 
 // The hue range as one or two non-wrapping intervals.
 std::vector<std::pair<double, double>> hueIntervals(const ColorClass& c) {
@@ -20,9 +18,9 @@ std::vector<std::pair<double, double>> hueIntervals(const ColorClass& c) {
   return {{c.hue_deg[0], 360.0}, {0.0, c.hue_deg[1]}};
 }
 
-// Marker count of predefined dictionary `index` (cv::aruco::Dictionary::bytesList rows).
-int arucoDictionarySize(int index) {
-  return cv::aruco::getPredefinedDictionary(index)->bytesList.rows;
+// Marker count of a predefined dictionary (cv::aruco::Dictionary::bytesList rows).
+int arucoDictionarySize(ArucoDictionary dictionary) {
+  return cv::aruco::getPredefinedDictionary(static_cast<int>(dictionary))->bytesList.rows;
 }
 
 bool overlaps(double a0, double a1, double b0, double b1) { return a0 <= b1 && b0 <= a1; }
@@ -36,41 +34,57 @@ bool hueOverlaps(const ColorClass& a, const ColorClass& b) {
   return false;
 }
 
+// The checks of one class that its fields cannot make alone: a unique name,
+// a hue range of non-zero width, saturation and value ranges in order, and
+// colours no earlier class claims.
+void validateClass(const Palette& palette, std::size_t i) {
+  const ColorClass& c = palette.classes[i];
+  const std::string key = std::string(fields::keyOf(&Palette::classes)) + "[" + std::to_string(i) + "]";
+  const auto at = [&](auto member) { return fields::join(key, fields::keyOf(member)); };
+  for (std::size_t j = 0; j < i; ++j) {
+    if (palette.classes[j].name == c.name) {
+      throw ParamError(at(&ColorClass::name), "a name not used by another class",
+                       "'" + c.name + "', also palette[" + std::to_string(j) + "]");
+    }
+  }
+  if (c.hue_deg[0] == c.hue_deg[1]) {
+    throw ParamError(at(&ColorClass::hue_deg),
+                     "a hue range of non-zero width (a range wraps through 0 when the first "
+                     "is larger)",
+                     "the empty range " + rangeText(c.hue_deg));
+  }
+  for (const auto member : {&ColorClass::saturation, &ColorClass::value}) {
+    const std::array<double, 2>& range = c.*member;
+    if (!(range[0] < range[1])) {
+      throw ParamError(at(member), "[min, max] with min < max",
+                       std::string(range[0] == range[1] ? "the empty range " : "the inverted range ") +
+                           rangeText(range));
+    }
+  }
+  for (std::size_t j = 0; j < i; ++j) {
+    const ColorClass& o = palette.classes[j];
+    if (hueOverlaps(c, o) &&
+        overlaps(c.saturation[0], c.saturation[1], o.saturation[0], o.saturation[1]) &&
+        overlaps(c.value[0], c.value[1], o.value[0], o.value[1])) {
+      throw ParamError(at(&ColorClass::hue_deg),
+                       "colours that no other class claims (hue, saturation and value ranges "
+                       "overlap palette[" +
+                           std::to_string(j) + "] '" + o.name + "')",
+                       rangeText(c.hue_deg));
+    }
+  }
+}
+
 }  // namespace
 
-const char* roleName(Role role) {
-  switch (role) {
-    case Role::kObstacle:
-      return "obstacle";
-    case Role::kGoal:
-      return "goal";
-    case Role::kRobot:
-      return "robot";
-    case Role::kHeading:
-      return "heading";
-    case Role::kUnknown:
-      return "unknown";
-  }
-  return "?";
-}
+const char* roleName(Role role) { return fields::nameOf(role); }
 
-const char* objectShapeName(ObjectShape shape) {
-  return shape == ObjectShape::kBall ? "ball" : "disc";
-}
+const char* objectShapeName(ObjectShape shape) { return fields::nameOf(shape); }
 
-const char* markerKindName(MarkerKind kind) {
-  return kind == MarkerKind::kAruco ? "aruco" : "discs";
-}
+const char* markerKindName(MarkerKind kind) { return fields::nameOf(kind); }
 
 const std::vector<std::string>& arucoDictionaryNames() {
-  // cv::aruco::PREDEFINED_DICTIONARY_NAME, OpenCV 4.6, in its order.
-  static const std::vector<std::string> names = {
-      "DICT_4X4_50",         "DICT_4X4_100",       "DICT_4X4_250",        "DICT_4X4_1000",
-      "DICT_5X5_50",         "DICT_5X5_100",       "DICT_5X5_250",        "DICT_5X5_1000",
-      "DICT_6X6_50",         "DICT_6X6_100",       "DICT_6X6_250",        "DICT_6X6_1000",
-      "DICT_7X7_50",         "DICT_7X7_100",       "DICT_7X7_250",        "DICT_7X7_1000",
-      "DICT_ARUCO_ORIGINAL", "DICT_APRILTAG_16h5", "DICT_APRILTAG_25h9",  "DICT_APRILTAG_36h10",
-      "DICT_APRILTAG_36h11"};
+  static const std::vector<std::string> names = fields::namesOf<ArucoDictionary>();
   return names;
 }
 
@@ -97,99 +111,27 @@ Palette defaultPalette() {
 }
 
 void validate(const Palette& palette) {
-  if (palette.classes.empty()) {
-    throw ParamError("palette", "a list of at least one colour class", "an empty list");
-  }
-  if (palette.classes.size() > kMaxColorClasses) {
-    throw ParamError("palette", "at most " + std::to_string(kMaxColorClasses) + " colour classes",
-                     std::to_string(palette.classes.size()));
-  }
-  for (std::size_t i = 0; i < palette.classes.size(); ++i) {
-    const ColorClass& c = palette.classes[i];
-    const std::string key = "palette[" + std::to_string(i) + "]";
-    if (c.name.empty()) throw ParamError(key + ".name", "a non-empty name", "''");
-    for (std::size_t j = 0; j < i; ++j) {
-      if (palette.classes[j].name == c.name) {
-        throw ParamError(key + ".name", "a name not used by another class",
-                         "'" + c.name + "', also palette[" + std::to_string(j) + "]");
-      }
-    }
-    for (double h : c.hue_deg) {
-      if (!std::isfinite(h) || h < 0.0 || h > 360.0) {
-        throw ParamError(key + ".hue", "[first, last] in degrees within [0, 360]",
-                         rangeText(c.hue_deg));
-      }
-    }
-    if (c.hue_deg[0] == c.hue_deg[1]) {
-      throw ParamError(key + ".hue",
-                       "a hue range of non-zero width (a range wraps through 0 when the first "
-                       "is larger)",
-                       "the empty range " + rangeText(c.hue_deg));
-    }
-    const struct {
-      const char* name;
-      const double (&range)[2];
-    } channels[] = {{"saturation", c.saturation}, {"value", c.value}};
-    for (const auto& ch : channels) {
-      for (double v : ch.range) {
-        if (!std::isfinite(v) || v < 0.0 || v > 255.0) {
-          throw ParamError(key + "." + ch.name, "[min, max] within [0, 255]", rangeText(ch.range));
-        }
-      }
-      if (!(ch.range[0] < ch.range[1])) {
-        throw ParamError(
-            key + "." + ch.name, "[min, max] with min < max",
-            std::string(ch.range[0] == ch.range[1] ? "the empty range " : "the inverted range ") +
-                rangeText(ch.range));
-      }
-    }
-    for (std::size_t j = 0; j < i; ++j) {
-      const ColorClass& o = palette.classes[j];
-      if (hueOverlaps(c, o) &&
-          overlaps(c.saturation[0], c.saturation[1], o.saturation[0], o.saturation[1]) &&
-          overlaps(c.value[0], c.value[1], o.value[0], o.value[1])) {
-        throw ParamError(key + ".hue",
-                         "colours that no other class claims (hue, saturation and value ranges "
-                         "overlap palette[" +
-                             std::to_string(j) + "] '" + o.name + "')",
-                         rangeText(c.hue_deg));
-      }
-    }
-  }
+  fields::validate(palette, "");
+  for (std::size_t i = 0; i < palette.classes.size(); ++i) validateClass(palette, i);
   const auto has = [&](Role role) {
     return std::any_of(palette.classes.begin(), palette.classes.end(),
                        [&](const ColorClass& c) { return c.role == role; });
   };
   if (has(Role::kHeading) && !has(Role::kRobot)) {
-    throw ParamError("palette",
+    throw ParamError(fields::keyOf(&Palette::classes),
                      "a class of role 'robot' beside the 'heading' class (the heading disc marks "
                      "the robot's front)",
                      "a heading class and no robot class");
   }
   const RobotMarker& m = palette.robot_marker;
-  if (m.kind == MarkerKind::kDiscs) {
-    requirePositive("robot_marker.heading_offset_m", m.heading_offset_m);
-  } else {
-    const std::vector<std::string>& names = arucoDictionaryNames();
-    const auto it = std::find(names.begin(), names.end(), m.aruco_dictionary);
-    if (it == names.end()) {
-      std::string list;
-      for (const std::string& n : names) list += (list.empty() ? "" : ", ") + n;
-      throw ParamError("robot_marker.dictionary", "one of OpenCV's ArUco dictionaries: " + list,
-                       "'" + m.aruco_dictionary + "'");
-    }
-    const int size = arucoDictionarySize(static_cast<int>(it - names.begin()));
-    if (m.aruco_id < 0 || m.aruco_id >= size) {
-      throw ParamError("robot_marker.id",
-                       "a marker id of " + m.aruco_dictionary + " in [0, " +
+  if (m.kind == MarkerKind::kAruco) {
+    const int size = arucoDictionarySize(m.aruco_dictionary);
+    if (m.aruco_id >= size) {
+      throw ParamError(fields::join(fields::keyOf(&Palette::robot_marker), fields::keyOf(&RobotMarker::aruco_id)),
+                       std::string("a marker id of ") + fields::nameOf(m.aruco_dictionary) + " in [0, " +
                            std::to_string(size - 1) + "]",
                        std::to_string(m.aruco_id));
     }
-    requirePositive("robot_marker.side_m", m.aruco_side_m);
-  }
-  if (palette.min_area_px < 1) {
-    throw ParamError("detection.min_area_px", "an integer >= 1",
-                     std::to_string(palette.min_area_px));
   }
 }
 

@@ -96,7 +96,7 @@ const ColorClass& firstOfRole(const Palette& palette, Role role) {
   for (const ColorClass& c : palette.classes) {
     if (c.role == role) return c;
   }
-  throw ParamError("palette", std::string("a class with role '") + roleName(role) + "'", "none");
+  throw ParamError(fields::keyOf(&Palette::classes), std::string("a class with role '") + roleName(role) + "'", "none");
 }
 
 // The marker's cells, one pixel each (255 white, 0 black), black border included.
@@ -186,7 +186,7 @@ Scene robotMarkerScene(const Eigen::Vector2d& p_W, double heading_rad, const Pal
   Scene scene;
   const Eigen::Vector2d ahead(std::cos(heading_rad), std::sin(heading_rad));
   if (m.kind == MarkerKind::kAruco) {
-    scene.arucos.push_back({p_W, heading_rad, m.aruco_side_m, m.aruco_dictionary, m.aruco_id});
+    scene.arucos.push_back({p_W, heading_rad, m.aruco_side_m, fields::nameOf(m.aruco_dictionary), m.aruco_id});
     return scene;
   }
   requirePositive(fields::keyOf(&MarkerParams::radius_m), marker_radius_m);

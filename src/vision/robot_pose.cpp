@@ -15,9 +15,6 @@ namespace quadtrack::vision {
 
 namespace {
 
-// A heading disc belongs to a robot disc when their floor distance is within
-// this fraction of heading_offset_m of it.
-constexpr double kOffsetTolerance = 0.25;
 // Without a camera (no metres): within this many times the two pixel radii.
 constexpr double kPixelReach = 3.0;
 
@@ -75,7 +72,7 @@ RobotPose discPose(const DetectionResult& d, const Palette& palette, const Camer
       double miss;
       if (camera) {
         miss = std::abs((h->world->center_W - r->world->center_W).norm() - offset);
-        if (miss > kOffsetTolerance * offset) continue;
+        if (miss > palette.robot_marker.offset_tolerance * offset) continue;
       } else {
         miss = (h->center_px - r->center_px).norm();
         if (miss > kPixelReach * (r->radius_px + h->radius_px)) continue;
@@ -93,7 +90,7 @@ RobotPose discPose(const DetectionResult& d, const Palette& palette, const Camer
       s << "no robot disc in view";
     } else {
       s << "no heading disc ";
-      if (camera) s << formatNumber(offset) << " m (+-" << 100 * kOffsetTolerance << " %) ";
+      if (camera) s << formatNumber(offset) << " m (+-" << 100 * palette.robot_marker.offset_tolerance << " %) ";
       s << "from the robot disc '" << robots.front()->name << "' at "
         << where(camera ? robots.front()->world->center_W : robots.front()->center_px,
                  pose.on_floor);
@@ -284,10 +281,9 @@ RobotPose arucoPose(const cv::Mat& bgr, const Palette& palette, const CameraMode
   RobotPose pose;
   pose.marker = MarkerKind::kAruco;
   pose.on_floor = camera != nullptr;
-  const std::vector<std::string>& names = arucoDictionaryNames();
-  const int index =
-      static_cast<int>(std::find(names.begin(), names.end(), m.aruco_dictionary) - names.begin());
-  const cv::Ptr<cv::aruco::Dictionary> dictionary = cv::aruco::getPredefinedDictionary(index);
+  // ArucoDictionary's values are OpenCV's PREDEFINED_DICTIONARY_NAME.
+  const cv::Ptr<cv::aruco::Dictionary> dictionary =
+      cv::aruco::getPredefinedDictionary(static_cast<int>(m.aruco_dictionary));
   cv::Ptr<cv::aruco::DetectorParameters> params = cv::aruco::DetectorParameters::create();
   params->cornerRefinementMethod = cv::aruco::CORNER_REFINE_SUBPIX;
   cv::Mat grey;
@@ -322,7 +318,7 @@ RobotPose arucoPose(const cv::Mat& bgr, const Palette& palette, const CameraMode
       ++off_floor;
     }
   }
-  const std::string name = m.aruco_dictionary + " id " + std::to_string(m.aruco_id);
+  const std::string name = std::string(fields::nameOf(m.aruco_dictionary)) + " id " + std::to_string(m.aruco_id);
   const auto centre = [](const std::array<Eigen::Vector2d, 4>& q) {
     return Eigen::Vector2d(0.25 * (q[0] + q[1] + q[2] + q[3]));
   };

@@ -17,7 +17,7 @@ void bad(const std::string& yaml, const char* message) {
                        quadtrack::io::InputError);
 }
 
-const char* kIssuePalette = R"(palette:
+const char* kBuiltinPalette = R"(palette:
   - {name: red, role: obstacle, hue: [344, 8], saturation: [150, 255], value: [120, 255]}
   - {name: green, role: goal, hue: [100, 170], saturation: [120, 255], value: [80, 255]}
   - {name: blue, role: robot, hue: [190, 250], saturation: [120, 255], value: [80, 255]}
@@ -28,14 +28,14 @@ robot_marker: {type: discs, heading_offset_m: 0.3}
 
 }  // namespace
 
-TEST_CASE("the issue's palette file, and examples/config/palette.yaml, are the built-in default") {
+TEST_CASE("the palette of docs/formats.md, and examples/config/palette.yaml, are the built-in default") {
   const Palette example =
       loadPalette(std::string(QUADTRACK_TEST_DATA_DIR) + "/../../examples/config/palette.yaml");
   CHECK(example.classes.size() == 4);
   CHECK(example.robot_marker.kind == MarkerKind::kDiscs);
   CHECK(example.robot_marker.heading_offset_m == 0.3);
   CHECK(example.classes[0].hue_deg[0] == 344.0);
-  const Palette file = parsePalette(kIssuePalette, "P.yaml");
+  const Palette file = parsePalette(kBuiltinPalette, "P.yaml");
   const Palette builtin = defaultPalette();
   REQUIRE(file.classes.size() == builtin.classes.size());
   for (std::size_t i = 0; i < file.classes.size(); ++i) {
@@ -59,7 +59,7 @@ TEST_CASE("robot marker: discs or an ArUco marker, and its bad input named") {
       classes + "robot_marker: {type: aruco, dictionary: DICT_5X5_100, id: 7, side_m: 0.25}\n",
       "P.yaml");
   CHECK(aruco.robot_marker.kind == MarkerKind::kAruco);
-  CHECK(aruco.robot_marker.aruco_dictionary == "DICT_5X5_100");
+  CHECK(aruco.robot_marker.aruco_dictionary == ArucoDictionary::k5X5_100);
   CHECK(aruco.robot_marker.aruco_id == 7);
   CHECK(aruco.robot_marker.aruco_side_m == 0.25);
   bad(classes + "robot_marker: {type: aruco, dictionary: DICT_9X9_50, id: 0, side_m: 0.2}\n",
@@ -75,6 +75,10 @@ TEST_CASE("robot marker: discs or an ArUco marker, and its bad input named") {
   bad(classes + "robot_marker: {type: discs, heading_offset_m: 0}\n",
       "key 'robot_marker.heading_offset_m'");
   bad(classes + "robot_marker: {type: discs, side_m: 0.2}\n", "side_m");
+  bad(classes + "robot_marker: {type: discs, offset_tolerance: 1}\n",
+      "key 'robot_marker.offset_tolerance': expected a fraction in (0, 1), found '1'");
+  CHECK(parsePalette(classes + "robot_marker: {type: discs, offset_tolerance: 0.1}\n", "P.yaml")
+            .robot_marker.offset_tolerance == 0.1);
   bad(classes + "robot_marker: {type: square}\n", "'discs' or 'aruco'");
   // A heading disc needs a robot disc to be ahead of.
   bad(R"(palette:
@@ -146,4 +150,70 @@ TEST_CASE("classes that share a hue but not their saturation or value ranges are
       "  - {name: brown, role: obstacle, hue: [15, 40], saturation: [150, 255], value: [60, "
       "150]}\n";
   CHECK_NOTHROW(parsePalette(yaml, "P.yaml"));
+}
+
+TEST_CASE("a palette written by paletteYaml reads back to the same palette") {
+  Palette p = defaultPalette();
+  CHECK(quadtrack::fields::equal(parsePalette(paletteYaml(p), "P.yaml"), p));
+  // The built-in writes as the format's minimal file: no detection or marker
+  // section while they hold their defaults.
+  CHECK(paletteYaml(p).find("detection") == std::string::npos);
+  CHECK(paletteYaml(p).find("robot_marker") == std::string::npos);
+  p.min_area_px = 90;
+  p.classes[0].shape = ObjectShape::kBall;
+  p.classes[1].hue_deg = {100.25, 170.125};
+  p.robot_marker.kind = MarkerKind::kAruco;
+  p.robot_marker.aruco_dictionary = ArucoDictionary::kApriltag36h11;
+  p.robot_marker.aruco_id = 29;
+  p.robot_marker.aruco_side_m = 0.1 + 1e-12;
+  const std::string text = paletteYaml(p);
+  CHECK(text.find("detection: {min_area_px: 90}") != std::string::npos);
+  CHECK(text.find("type: aruco, dictionary: DICT_APRILTAG_36h11, id: 29") != std::string::npos);
+  const Palette back = parsePalette(text, "P.yaml");
+  CHECK(quadtrack::fields::equal(back, p));
+  CHECK(back.robot_marker.aruco_side_m == p.robot_marker.aruco_side_m);
+  CHECK_FALSE(quadtrack::fields::equal(back, defaultPalette()));
+}
+
+TEST_CASE("the robot marker's keys are its type's") {
+  const std::string classes = R"(palette:
+  - {name: blue, role: robot, hue: [190, 250], saturation: [120, 255], value: [80, 255]}
+)";
+  bad(classes + "robot_marker: {type: discs, heading_offset_m: 0.3, id: 2}\n",
+      "P.yaml:3: key 'robot_marker.id': expected one of the keys {type, heading_offset_m}, found "
+      "unknown key 'id'");
+  bad(classes + "robot_marker: {heading_offset_m: 0.3}\n",
+      "key 'robot_marker.type': expected a value (the key is required)");
+  bad(classes + "robot_marker: [discs]\n", "key 'robot_marker': expected a mapping containing 'type'");
+  bad(classes + "robot_marker: {type: square}\n",
+      "key 'robot_marker.type': expected 'discs' or 'aruco', found 'square'");
+  // A detection's role `unknown` is not a palette's.
+  bad("palette:\n  - {name: g, role: unknown, hue: [100, 170], saturation: [120, 255], value: [80, 255]}\n",
+      "key 'palette[0].role': expected one of 'obstacle', 'goal', 'robot', 'heading', found 'unknown'");
+  bad("palette:\n  - {name: g, role: goal, hue: [100, 170], saturation: [120, 255], value: [80, 255], "
+      "shape: cube}\n",
+      "key 'palette[0].shape': expected 'disc' or 'ball', found 'cube'");
+  bad("palette:\n  - {name: '', role: goal, hue: [100, 170], saturation: [120, 255], value: [80, 255]}\n",
+      "key 'palette[0].name': expected a non-empty name, found ''");
+  // In C++ too: validate() holds a palette built in code to its description.
+  Palette p = defaultPalette();
+  p.classes[0].role = Role::kUnknown;
+  CHECK_THROWS_WITH_AS(validate(p), doctest::Contains("key 'palette[0].role'"), quadtrack::ParamError);
+  p = defaultPalette();
+  p.classes[2].saturation = {120, 300};
+  CHECK_THROWS_WITH_AS(validate(p),
+                       "key 'palette[2].saturation': expected [min, max] within [0, 255], found [120, 300]",
+                       quadtrack::ParamError);
+}
+
+TEST_CASE("keyword arguments read over the built-in palette") {
+  const Palette p = parsePaletteOver(defaultPalette(), "{detection: {min_area_px: 90}}", "kw");
+  CHECK(p.min_area_px == 90);
+  CHECK(p.classes.size() == 4);
+  const Palette aruco = parsePaletteOver(
+      defaultPalette(), "{robot_marker: {type: aruco, dictionary: DICT_4X4_50, id: 3, side_m: 0.2}}", "kw");
+  CHECK(aruco.robot_marker.kind == MarkerKind::kAruco);
+  // A marker's keys without its type keep the base's type.
+  const Palette offset = parsePaletteOver(defaultPalette(), "{robot_marker: {heading_offset_m: 0.4}}", "kw");
+  CHECK(offset.robot_marker.heading_offset_m == 0.4);
 }

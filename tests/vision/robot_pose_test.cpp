@@ -15,7 +15,7 @@ using namespace quadtrack::vision;
 
 namespace {
 
-// The pose tolerances at 2 grey levels of noise under strong shading.
+// The pose tolerances (docs/commands/vision.md, "The robot's pose") at 2 grey levels of noise under strong shading.
 constexpr double kPositionToleranceM = 0.003;
 constexpr double kHeadingToleranceRad = 0.5 * M_PI / 180.0;
 constexpr int kHeadings = 16;  // every 22.5 degrees of the turn
@@ -35,7 +35,7 @@ RenderParams shaded(std::uint64_t seed) {
 Palette arucoPalette() {
   Palette p = defaultPalette();
   p.robot_marker.kind = MarkerKind::kAruco;
-  p.robot_marker.aruco_dictionary = "DICT_4X4_50";
+  p.robot_marker.aruco_dictionary = ArucoDictionary::k4X4_50;
   p.robot_marker.aruco_id = 7;
   p.robot_marker.aruco_side_m = 0.3;
   return p;
@@ -156,4 +156,18 @@ TEST_CASE("render refuses an ArUco marker OpenCV does not have") {
   scene.arucos[0] = {{5.0, 5.0}, 0.0, -0.2, "DICT_4X4_50", 0};
   CHECK_THROWS_WITH_AS(renderScene(camera, scene, shaded(0)), doctest::Contains("arucos[0].side"),
                        ParamError);
+}
+
+TEST_CASE("a heading disc belongs to the robot disc within the marker's offset_tolerance") {
+  const CameraModel camera = test::ceilingCamera(1280, 960, 1000.0, 8.0, 0.0, 0.0);
+  Palette drawn = defaultPalette();
+  drawn.robot_marker.heading_offset_m = 0.36;  // 20 % farther than the palette says
+  const cv::Mat image =
+      renderScene(camera, robotMarkerScene({5.0, 5.0}, 0.4, drawn, kMarkerRadiusM), shaded(4));
+  Palette palette = defaultPalette();
+  CHECK(detectObjects(image, palette, &camera).robot.found());  // within 25 %
+  palette.robot_marker.offset_tolerance = 0.1;
+  const RobotPose strict = detectObjects(image, palette, &camera).robot;
+  CHECK_FALSE(strict.found());
+  CHECK(strict.message.find("no heading disc 0.3 m (+-10 %)") != std::string::npos);
 }

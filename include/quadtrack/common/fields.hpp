@@ -65,9 +65,10 @@ std::string joinNames() {
 }
 
 template <typename E>
-std::vector<std::string> namesOf() {
+std::vector<std::string> namesOf(const char* except = nullptr) {
   std::vector<std::string> out;
-  for (const auto& entry : enumNames(E{})) out.emplace_back(entry.name);
+  for (const auto& entry : enumNames(E{}))
+    if (except == nullptr || std::string_view(entry.name) != except) out.emplace_back(entry.name);
   return out;
 }
 
@@ -106,6 +107,11 @@ struct Domain {
   bool or_zero = false;          // 0 also allowed ("0 (automatic) or ...")
   const char* noun = nullptr;    // "a fraction" in "a fraction in (0, 1)"
   const char* text = nullptr;    // the whole expected text, when given
+  bool non_empty = false;        // a string: not ""
+  // An enum: a name of its table this file may not give (a detection's role
+  // `unknown` in a palette), and whether messages quote the names.
+  const char* except = nullptr;
+  bool quoted = false;
 
   bool contains(double v) const {
     if (std::isnan(v)) return false;
@@ -123,6 +129,11 @@ struct Domain {
   /// `read`: a reader already found a finite number, so "finite" goes unsaid.
   std::string expected(bool integer, bool read, const char* unit) const;
 };
+
+/// What a message expects of an enum's name: the domain's text when given;
+/// with a noun, "one of <noun>: a, b, c"; quoted, "'a' or 'b'" for two names
+/// and "one of 'a', 'b', 'c'" for more; else "one of a, b, c".
+std::string expectedName(const std::vector<std::string>& names, const Domain& d);
 
 // ---------------------------------------------------------------- descriptors
 /// A field of struct S: its YAML key, member, unit, domain, doc.
@@ -164,6 +175,18 @@ struct Field {
   Field& expect(const char* text) { domain.text = text; return *this; }
   Field& optional() { optional_ = true; return *this; }
   Field& flag(const char* f) { flag_ = f; return *this; }
+  /// A string that may not be empty.
+  Field& nonEmpty() { domain.non_empty = true; return *this; }
+  /// An enum whose names messages quote ("'disc' or 'ball'").
+  Field& quoted() { domain.quoted = true; return *this; }
+  /// An enum value this file may not give (its name stays in the table for
+  /// the other formats that print it).
+  template <typename E = T>
+  Field& except(E value) {
+    static_assert(std::is_enum_v<E>, "except() is for enums");
+    domain.except = nameOf(value);
+    return *this;
+  }
   /// A described struct whose key `key` this file leaves out (the robot
   /// file's controller has no duration): unknown there, not read or written.
   Field& without(const char* key) { without_ = key; return *this; }
@@ -288,7 +311,9 @@ struct Group {
   const char* doc = nullptr;
   std::tuple<C...> children;
   bool block_ = false;  // written as a block mapping (a file's one section), not in flow style
+  bool optional_ = false;  // the file may leave the whole mapping out (its fields keep their values)
   Group& block() { block_ = true; return *this; }
+  Group& optional() { optional_ = true; return *this; }
 };
 template <typename S, typename... C>
 Group<S, C...> group(const char* key, const char* doc, C... children) {
@@ -297,6 +322,43 @@ Group<S, C...> group(const char* key, const char* doc, C... children) {
   g.doc = doc;
   g.children = std::tuple<C...>(children...);
   return g;
+}
+
+/// One alternative of a variant: the tag's value that selects it and the
+/// fields (Field<S, ...>) it has.
+template <typename E, typename... C>
+struct Alternative {
+  E value;
+  const char* doc = nullptr;
+  std::tuple<C...> children;
+};
+template <typename E, typename... C>
+Alternative<E, C...> alternative(E value, const char* doc, C... children) {
+  return {value, doc, std::tuple<C...>(children...)};
+}
+
+/// A mapping whose key `tag` names one of the alternatives, whose fields are
+/// the only other keys it may have (the palette's robot_marker:
+/// `{type: discs, heading_offset_m}` or `{type: aruco, dictionary, id,
+/// side_m}`): the tag is an enum member of S; the tag's messages quote its
+/// names. A Variant is the whole of its struct's description.
+template <typename S, typename E, typename... A>
+struct Variant {
+  using Owner = S;
+  using Type = E;
+  const char* tag = nullptr;
+  E S::*member = nullptr;
+  const char* doc_ = "";
+  std::tuple<A...> alternatives;
+  Variant& doc(const char* d) { doc_ = d; return *this; }
+};
+template <typename S, typename E, typename... A>
+Variant<S, E, A...> variant(const char* tag, E S::*member, A... alternatives) {
+  Variant<S, E, A...> v;
+  v.tag = tag;
+  v.member = member;
+  v.alternatives = std::tuple<A...>(alternatives...);
+  return v;
 }
 
 // ---------------------------------------------------------------- traits
@@ -345,6 +407,10 @@ struct IsOptionalFlatten : std::false_type {};
 template <typename S, typename T>
 struct IsOptionalFlatten<OptionalFlatten<S, T>> : std::true_type {};
 template <typename T>
+struct IsVariant : std::false_type {};
+template <typename S, typename E, typename... A>
+struct IsVariant<Variant<S, E, A...>> : std::true_type {};
+template <typename T>
 struct IsStdArray : std::false_type {};
 template <typename T, std::size_t N>
 struct IsStdArray<std::array<T, N>> : std::true_type {};
@@ -376,24 +442,34 @@ void forEachChild(const Tuple& children, Fn&& fn) {
   std::apply([&](const auto&... c) { (fn(c), ...); }, children);
 }
 
+namespace detail {
+template <typename S, typename T, typename D>
+void keyIn(const D& d, T S::*member, const char** key) {
+  if constexpr (IsField<D>::value) {
+    if constexpr (std::is_same_v<typename D::Type, T> && std::is_same_v<typename D::Owner, S>)
+      if (d.member == member) *key = d.key;
+  } else if constexpr (IsLimits<D>::value) {
+    if constexpr (std::is_same_v<typename D::Type, T>)
+      if (d.lo == member || d.hi == member) *key = d.key;
+  } else if constexpr (IsPair<D>::value) {
+    if constexpr (std::is_same_v<typename D::Type, T>)
+      if (d.first == member || d.second == member) *key = d.key;
+  } else if constexpr (IsVariant<D>::value) {
+    if constexpr (std::is_same_v<typename D::Type, T>)
+      if (d.member == member) *key = d.tag;
+    forEachChild(d.alternatives, [&](const auto& alt) {
+      forEachChild(alt.children, [&](const auto& c) { keyIn(c, member, key); });
+    });
+  }
+}
+}  // namespace detail
+
 /// The YAML key of S's member `member` (as its description names it), for
 /// messages about more than one field; nullptr for a member S does not list.
 template <typename S, typename T>
 const char* keyOf(T S::*member) {
   const char* key = nullptr;
-  forEach<S>([&](const auto& d) {
-    using D = std::decay_t<decltype(d)>;
-    if constexpr (detail::IsField<D>::value) {
-      if constexpr (std::is_same_v<typename D::Type, T>)
-        if (d.member == member) key = d.key;
-    } else if constexpr (detail::IsLimits<D>::value) {
-      if constexpr (std::is_same_v<typename D::Type, T>)
-        if (d.lo == member || d.hi == member) key = d.key;
-    } else if constexpr (detail::IsPair<D>::value) {
-      if constexpr (std::is_same_v<typename D::Type, T>)
-        if (d.first == member || d.second == member) key = d.key;
-    }
-  });
+  forEach<S>([&](const auto& d) { detail::keyIn(d, member, &key); });
   return key;
 }
 
@@ -454,6 +530,10 @@ void pathIn(const D& d, T S::*member, const std::string& prefix, std::string* ou
         if (d.lo == member || d.hi == member) *out = join(prefix, d.key);
       }
     }
+  } else if constexpr (IsVariant<D>::value) {
+    const char* key = nullptr;
+    keyIn(d, member, &key);
+    if (key != nullptr) *out = join(prefix, key);
   } else if constexpr (IsFlatten<D>::value || IsOptionalFlatten<D>::value || IsExternal<D>::value) {
   } else {
     const std::string inner = join(prefix, d.key);
@@ -523,9 +603,15 @@ void checkValue(const Path& key, const T& v, const Domain& d, const char* unit) 
       }
     }
   } else if constexpr (kIsArray<T>) {
+    // The list as a whole: "[first, last] within [0, 360]", found "[100, 400]".
     for (std::size_t i = 0; i < v.size(); ++i)
-      if (!d.contains(v[i]))
-        throw ParamError(Path(key, i).str(), d.expected(false, false, unit), formatNumber(v[i]));
+      if (!d.contains(v[i])) throw ParamError(key.str(), d.expected(false, false, unit), formatValue(v));
+  } else if constexpr (std::is_same_v<T, std::string>) {
+    if (d.non_empty && v.empty())
+      throw ParamError(key.str(), d.text != nullptr ? d.text : "a non-empty string", "''");
+  } else if constexpr (std::is_enum_v<T>) {
+    if (d.except != nullptr && std::string_view(nameOf(v)) == d.except)
+      throw ParamError(key.str(), expectedName(namesOf<T>(d.except), d), std::string("'") + d.except + "'");
   } else if constexpr (kIsOptional<T>) {
     if (v) checkValue(key, *v, d, unit);
   } else if constexpr (kDescribed<T>) {
@@ -567,6 +653,11 @@ void validateDescriptor(const S& s, const Path& prefix, const D& d) {
                        "[" + formatValue(a) + ", " + formatValue(b) + "]");
   } else if constexpr (IsExternal<D>::value) {
     // Checked by the layer that reads it.
+  } else if constexpr (IsVariant<D>::value) {
+    forEachChild(d.alternatives, [&](const auto& alt) {
+      if (alt.value != s.*(d.member)) return;
+      forEachChild(alt.children, [&](const auto& c) { validateDescriptor(s, prefix, c); });
+    });
   } else {
     const Path inner(prefix, d.key);
     forEachChild(d.children, [&](const auto& c) { validateDescriptor(s, inner, c); });
@@ -637,6 +728,16 @@ std::optional<Difference> compareDescriptor(const S& a, const S& b, std::string_
     return compareValue(join(prefix, d.key) + "[1]", a.*(d.second), b.*(d.second));
   } else if constexpr (IsExternal<D>::value) {
     return std::nullopt;
+  } else if constexpr (IsVariant<D>::value) {
+    if (auto diff = compareValue(join(prefix, d.tag), a.*(d.member), b.*(d.member))) return diff;
+    std::optional<Difference> out;  // the same alternative: its fields
+    forEachChild(d.alternatives, [&](const auto& alt) {
+      if (alt.value != a.*(d.member)) return;
+      forEachChild(alt.children, [&](const auto& c) {
+        if (!out) out = compareDescriptor(a, b, prefix, c);
+      });
+    });
+    return out;
   } else {
     const std::string inner = join(prefix, d.key);
     std::optional<Difference> out;
@@ -666,7 +767,10 @@ bool equal(const S& a, const S& b) {
 /// A field as data, for the JSON Schema, the docs' key tables and the CLI's
 /// flag mapping (io/, src/cli): built from the descriptions by describeTree.
 struct FieldInfo {
-  enum class Type { kNumber, kInteger, kBool, kString, kEnum, kVector, kMatrix, kObject, kList, kLimits };
+  // kVariant: the tag of a Variant (key, names); its children are the
+  // alternatives, each a kObject keyed by its tag name holding its fields.
+  enum class Type { kNumber, kInteger, kBool, kString, kEnum, kVector, kMatrix, kObject, kList, kLimits,
+                    kVariant };
   std::string key;
   Type type = Type::kNumber;
   std::string unit;
@@ -751,6 +855,8 @@ void treeDescriptor(const S& def, const D& d, std::vector<FieldInfo>* out) {
     f.domain = d.domain;
     f.optional = d.optional_;
     if (d.flag_ != nullptr) f.flag = d.flag_;
+    if (d.domain.except != nullptr)
+      f.names.erase(std::remove(f.names.begin(), f.names.end(), d.domain.except), f.names.end());
     f.broadcast = d.broadcast_;
     if constexpr (kIsEigen<typename D::Type>) {
       const auto& v = def.*(d.member);
@@ -815,10 +921,28 @@ void treeDescriptor(const S& def, const D& d, std::vector<FieldInfo>* out) {
     f.optional = true;
     f.external = true;
     out->push_back(std::move(f));
+  } else if constexpr (IsVariant<D>::value) {
+    FieldInfo v;
+    v.type = FieldInfo::Type::kVariant;
+    v.key = d.tag;
+    v.doc = d.doc_;
+    v.default_text = nameOf(def.*(d.member));
+    v.domain.quoted = true;
+    forEachChild(d.alternatives, [&](const auto& alt) {
+      FieldInfo a;
+      a.type = FieldInfo::Type::kObject;
+      a.key = nameOf(alt.value);
+      if (alt.doc != nullptr) a.doc = alt.doc;
+      forEachChild(alt.children, [&](const auto& c) { treeDescriptor(def, c, &a.children); });
+      v.names.push_back(a.key);
+      v.children.push_back(std::move(a));
+    });
+    out->push_back(std::move(v));
   } else {
     FieldInfo g;
     g.key = d.key;
     g.doc = d.doc;
+    g.optional = d.optional_;
     g.type = FieldInfo::Type::kObject;
     forEachChild(d.children, [&](const auto& c) { treeDescriptor(def, c, &g.children); });
     out->push_back(std::move(g));

@@ -22,18 +22,37 @@
 
 namespace quadtrack::io {
 
+/// What readFields does with a key the format requires that the mapping leaves out.
+enum class Missing {
+  kError,  // a file: the key is required
+  kKeep,   // keyword arguments (Python's): the value in *s stays, the default they start from
+};
+
 /// Reads the mapping `node` into *s: unknown keys are errors, required fields
-/// must be there, optional ones keep *s's value when absent; each value is
-/// checked for its type and its domain (the message quotes the file's text).
-/// Validation across fields is the caller's (the core's validate()).
+/// must be there (or keep *s's value, `Missing::kKeep`), optional ones keep
+/// *s's value when absent; each value is checked for its type and its domain
+/// (the message quotes the file's text). Validation across fields is the
+/// caller's (the core's validate()).
 template <typename S>
-void readFields(const YamlNode& node, S* s, const char* omit = nullptr);
+void readFields(const YamlNode& node, S* s, const char* omit = nullptr, Missing missing = Missing::kError);
 
 /// Writes S's fields as keys of the map being emitted: required fields always,
 /// optional ones when they differ from the default (so a file written from
 /// defaults reads as the format's minimal file); nested maps in flow style.
 template <typename S>
 void writeFields(YAML::Emitter& out, const S& s, const char* omit = nullptr);
+
+/// A whole file of S's fields, as writeFields writes them, each number with
+/// 17 significant digits so that readFields reads the same value back.
+template <typename S>
+std::string fieldsYaml(const S& s) {
+  YAML::Emitter out;
+  out.SetDoublePrecision(17);
+  out << YAML::BeginMap;
+  writeFields(out, s);
+  out << YAML::EndMap;
+  return std::string(out.c_str()) + "\n";
+}
 
 /// The same fields as JSON (a results file that holds a params section, as
 /// its YAML would): the writer's rule for optional fields, NaN as null.
@@ -52,6 +71,13 @@ namespace detail {
 template <typename S>
 void collectKeys(std::vector<std::string>* keys);
 
+/// Whether a descriptor has a key of its own (Flatten, OptionalFlatten and
+/// Variant put their fields at their parent's level).
+template <typename D>
+struct HasKey
+    : std::bool_constant<!fields::detail::IsFlatten<D>::value && !fields::detail::IsOptionalFlatten<D>::value &&
+                         !fields::detail::IsVariant<D>::value> {};
+
 template <typename M>
 struct MemberType;
 template <typename S, typename T>
@@ -65,9 +91,22 @@ void collectKey(const D& d, std::vector<std::string>* keys) {
     collectKeys<typename MemberType<decltype(d.member)>::type>(keys);
   } else if constexpr (fields::detail::IsOptionalFlatten<D>::value) {
     collectKeys<typename MemberType<decltype(d.member)>::type::value_type>(keys);
+  } else if constexpr (fields::detail::IsVariant<D>::value) {
+    keys->push_back(d.tag);
+    fields::forEachChild(d.alternatives, [&](const auto& alt) {
+      fields::forEachChild(alt.children, [&](const auto& c) { collectKey(c, keys); });
+    });
   } else {
     keys->push_back(d.key);
   }
+}
+
+/// The tag's names of a Variant's alternatives, in their order.
+template <typename D>
+std::vector<std::string> alternativeNames(const D& d) {
+  std::vector<std::string> names;
+  fields::forEachChild(d.alternatives, [&](const auto& alt) { names.emplace_back(fields::nameOf(alt.value)); });
+  return names;
 }
 
 template <typename S>
@@ -104,6 +143,7 @@ struct ReadHints {
   bool square = false;
   const std::array<int, 4>* sizes = nullptr;
   int size_count = 0;
+  Missing missing = Missing::kError;
 };
 
 template <typename T>
@@ -134,11 +174,15 @@ T readValue(const YamlNode& node, const fields::Domain& d, const char* unit, con
     checkRead(node, v, d, unit);
     return v;
   } else if constexpr (std::is_same_v<T, std::string>) {
-    return node.asString();
+    std::string text = node.asString();
+    if (d.non_empty && text.empty()) node.fail(d.text != nullptr ? d.text : "a non-empty string", "''");
+    return text;
   } else if constexpr (std::is_enum_v<T>) {
     const std::string name = node.asString();
-    const std::optional<T> v = fields::parseName<T>(name);
-    if (!v) node.fail("one of " + fields::joinNames<T>(), "'" + name + "'");
+    std::optional<T> v = fields::parseName<T>(name);
+    if (v && d.except != nullptr && name == d.except) v.reset();
+    if (!v)
+      node.fail(fields::expectedName(fields::namesOf<T>(d.except), d), "'" + name + "'");
     return *v;
   } else if constexpr (fields::kIsEigen<T>) {
     if constexpr (T::ColsAtCompileTime == 1) {
@@ -158,7 +202,7 @@ T readValue(const YamlNode& node, const fields::Domain& d, const char* unit, con
       return readGainMatrix(node, hints.square);
     }
   } else if constexpr (fields::kIsArray<T>) {
-    node.requireSequence();
+    node.requireSequence(hints.size_count == 0 ? static_cast<long>(std::tuple_size_v<T>) : -1);
     const std::size_t count = node.size();
     bool allowed = hints.size_count == 0 && count == std::tuple_size_v<T>;
     for (int i = 0; i < hints.size_count; ++i)
@@ -172,10 +216,13 @@ T readValue(const YamlNode& node, const fields::Domain& d, const char* unit, con
     }
     T v{};
     for (std::size_t i = 0; i < count; ++i) v[i] = node.at(i).asDouble();
+    // The list as a whole, as validate() names it: "found [100, 400]".
+    for (std::size_t i = 0; i < count; ++i)
+      if (!d.contains(v[i])) node.fail(d.expected(false, true, unit), fields::formatValue(v));
     return v;
   } else if constexpr (fields::kDescribed<T>) {
     T v = current;
-    readFields(node, &v, hints.without);
+    readFields(node, &v, hints.without, hints.missing);
     return v;
   } else if constexpr (fields::kIsList<T>) {
     using Item = typename T::value_type;
@@ -192,7 +239,7 @@ T readValue(const YamlNode& node, const fields::Domain& d, const char* unit, con
     for (std::size_t i = 0; i < count; ++i) {
       if constexpr (fields::kDescribed<Item>) {
         Item item{};
-        readFields(node.at(i), &item);
+        readFields(node.at(i), &item, nullptr, hints.missing);
         out.push_back(item);
       } else {
         out.push_back(readValue<Item>(node.at(i), fields::Domain{}, "", Item{}));
@@ -205,18 +252,20 @@ T readValue(const YamlNode& node, const fields::Domain& d, const char* unit, con
 }
 
 template <typename S, typename D>
-void readDescriptor(const YamlNode& node, S* s, const D& d) {
+void readDescriptor(const YamlNode& node, S* s, const D& d, Missing missing) {
+  const bool keep = missing == Missing::kKeep;
   if constexpr (fields::detail::IsField<D>::value) {
     auto& value = s->*(d.member);
     const ReadHints hints{d.without_, d.broadcast_, d.empty_name_, d.square_, &d.sizes_,
-                          d.size_count_};
-    if (d.optional_) {
+                          d.size_count_, missing};
+    if (d.optional_ || keep) {
       if (auto child = node.optionalChild(d.key))
         value = readValue(*child, d.domain, d.unit_, value, hints);
     } else {
       value = readValue(node.child(d.key), d.domain, d.unit_, value, hints);
     }
   } else if constexpr (fields::detail::IsLimits<D>::value) {
+    if (keep && !node.has(d.key)) return;
     const YamlNode list = node.child(d.key);
     auto& lo = s->*(d.lo);
     auto& hi = s->*(d.hi);
@@ -228,7 +277,7 @@ void readDescriptor(const YamlNode& node, S* s, const D& d) {
     }
   } else if constexpr (fields::detail::IsFlatten<D>::value) {
     using T = typename MemberType<decltype(d.member)>::type;
-    fields::forEach<T>([&](const auto& inner) { readDescriptor(node, &(s->*(d.member)), inner); });
+    fields::forEach<T>([&](const auto& inner) { readDescriptor(node, &(s->*(d.member)), inner, missing); });
   } else if constexpr (fields::detail::IsOptionalFlatten<D>::value) {
     using T = typename MemberType<decltype(d.member)>::type::value_type;
     auto& value = s->*(d.member);
@@ -245,11 +294,12 @@ void readDescriptor(const YamlNode& node, S* s, const D& d) {
         v.*(inner.member) = readValue(node.child(inner.key), inner.domain, inner.unit_,
                                       v.*(inner.member), hints);
       } else {
-        readDescriptor(node, &v, inner);
+        readDescriptor(node, &v, inner, missing);
       }
     });
     value = v;
   } else if constexpr (fields::detail::IsPair<D>::value) {
+    if (keep && !node.has(d.key)) return;
     const YamlNode list = node.child(d.key);
     list.requireSequence(2);
     using T = typename D::Type;
@@ -262,12 +312,34 @@ void readDescriptor(const YamlNode& node, S* s, const D& d) {
     s->*(d.second) = b;
   } else if constexpr (fields::detail::IsExternal<D>::value) {
     // Read by the layer that describes it.
+  } else if constexpr (fields::detail::IsVariant<D>::value) {
+    // The tag first: it says which keys the mapping may have (kept, it is *s's).
+    const std::optional<YamlNode> given =
+        keep ? node.optionalChild(d.tag) : std::optional<YamlNode>(node.child(d.tag));
+    const YamlNode tag = given ? *given : node;
+    const std::string name = given ? tag.asString() : std::string(fields::nameOf(s->*(d.member)));
+    bool known = false;
+    fields::forEachChild(d.alternatives, [&](const auto& alt) {
+      if (name != fields::nameOf(alt.value)) return;
+      known = true;
+      std::vector<std::string> keys{d.tag};
+      fields::forEachChild(alt.children, [&](const auto& c) { collectKey(c, &keys); });
+      node.requireMap(keys);
+      s->*(d.member) = alt.value;
+      fields::forEachChild(alt.children, [&](const auto& c) { readDescriptor(node, s, c, missing); });
+    });
+    if (!known) {
+      fields::Domain quoted;
+      quoted.quoted = true;
+      tag.fail(fields::expectedName(alternativeNames(d), quoted));
+    }
   } else {
+    if ((d.optional_ || keep) && !node.has(d.key)) return;
     const YamlNode group = node.child(d.key);
     std::vector<std::string> keys;
     fields::forEachChild(d.children, [&](const auto& c) { collectKey(c, &keys); });
     group.requireMap(keys);
-    fields::forEachChild(d.children, [&](const auto& c) { readDescriptor(group, s, c); });
+    fields::forEachChild(d.children, [&](const auto& c) { readDescriptor(group, s, c, missing); });
   }
 }
 
@@ -373,7 +445,15 @@ void writeDescriptor(YAML::Emitter& out, const S& s, const S& defaults, const D&
     out << YAML::EndSeq;
   } else if constexpr (fields::detail::IsExternal<D>::value) {
     // Written by the layer that describes it.
+  } else if constexpr (fields::detail::IsVariant<D>::value) {
+    out << YAML::Key << d.tag << YAML::Value << fields::nameOf(s.*(d.member));
+    fields::forEachChild(d.alternatives, [&](const auto& alt) {
+      if (alt.value != s.*(d.member)) return;
+      fields::forEachChild(alt.children, [&](const auto& c) { writeDescriptor(out, s, defaults, c); });
+    });
   } else {
+    // An optional section that holds its defaults is left out, as an optional field is.
+    if (d.optional_ && !fields::detail::compareDescriptor(s, defaults, "", d)) return;
     out << YAML::Key << d.key << YAML::Value;
     if (!d.block_) out << YAML::Flow;
     out << YAML::BeginMap;
@@ -445,7 +525,14 @@ void jsonDescriptor(nlohmann::json& out, const S& s, const S& defaults, const D&
   } else if constexpr (fields::detail::IsPair<D>::value) {
     out[d.key] = nlohmann::json::array({jsonValue(s.*(d.first)), jsonValue(s.*(d.second))});
   } else if constexpr (fields::detail::IsExternal<D>::value) {
+  } else if constexpr (fields::detail::IsVariant<D>::value) {
+    out[d.tag] = fields::nameOf(s.*(d.member));
+    fields::forEachChild(d.alternatives, [&](const auto& alt) {
+      if (alt.value != s.*(d.member)) return;
+      fields::forEachChild(alt.children, [&](const auto& c) { jsonDescriptor(out, s, defaults, c); });
+    });
   } else {
+    if (d.optional_ && !fields::detail::compareDescriptor(s, defaults, "", d)) return;
     nlohmann::json& group = out[d.key];
     group = nlohmann::json::object();
     fields::forEachChild(d.children, [&](const auto& c) { jsonDescriptor(group, s, defaults, c); });
@@ -465,16 +552,20 @@ nlohmann::json fieldsJson(const S& s) {
 /// `omit`: a key of S this file does not have (the robot file's controller
 /// has no duration): unknown there, and not read.
 template <typename S>
-void readFields(const YamlNode& node, S* s, const char* omit) {
+void readFields(const YamlNode& node, S* s, const char* omit, Missing missing) {
   std::vector<std::string> keys;
   detail::collectKeys<S>(&keys);
   if (omit != nullptr) keys.erase(std::remove(keys.begin(), keys.end(), omit), keys.end());
-  node.requireMap(keys);
+  bool variant = false;  // a Variant checks its keys itself, once its tag is known
+  fields::forEach<S>([&](const auto& d) {
+    variant = variant || fields::detail::IsVariant<std::decay_t<decltype(d)>>::value;
+  });
+  if (!variant) node.requireMap(keys);
   fields::forEach<S>([&](const auto& d) {
     using D = std::decay_t<decltype(d)>;
-    if constexpr (!fields::detail::IsFlatten<D>::value && !fields::detail::IsOptionalFlatten<D>::value)
+    if constexpr (detail::HasKey<D>::value)
       if (omit != nullptr && std::string_view(d.key) == omit) return;
-    detail::readDescriptor(node, s, d);
+    detail::readDescriptor(node, s, d, missing);
   });
 }
 
@@ -483,7 +574,7 @@ void writeFields(YAML::Emitter& out, const S& s, const char* omit) {
   const S defaults{};
   fields::forEach<S>([&](const auto& d) {
     using D = std::decay_t<decltype(d)>;
-    if constexpr (!fields::detail::IsFlatten<D>::value && !fields::detail::IsOptionalFlatten<D>::value)
+    if constexpr (detail::HasKey<D>::value)
       if (omit != nullptr && std::string_view(d.key) == omit) return;
     detail::writeDescriptor(out, s, defaults, d);
   });

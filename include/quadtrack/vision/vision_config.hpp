@@ -19,9 +19,15 @@ CameraModel parseCamera(const std::string& yaml_text, const std::string& source)
 /// A file that loadCamera reads back to the same values (17 significant digits).
 std::string cameraYaml(const CameraModel& camera);
 
-/// palette: [{name, role, hue, saturation, value}, ...], detection: {min_area_px} (optional).
+/// palette: [{name, role, hue, saturation, value, shape}, ...], detection: {min_area_px}
+/// and robot_marker (both optional): read by Palette's description, then validate().
 Palette loadPalette(const std::string& path);
 Palette parsePalette(const std::string& yaml_text, const std::string& source);
+/// Keyword arguments (docs/python.md): the text's keys over `base` (the
+/// built-in palette), a key it leaves out keeping base's value.
+Palette parsePaletteOver(const Palette& base, const std::string& yaml_text, const std::string& source);
+/// A file that loadPalette reads back to the same values (17 significant digits).
+std::string paletteYaml(const Palette& palette);
 
 /// Correspondences (`calibrate camera --points`): a CSV with header u,v,x,y,
 /// pixels within +-kMaxPixelCoordinate_px and floor metres within
