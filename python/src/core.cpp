@@ -116,14 +116,16 @@ const char* const kScenarioDoc =
     "A world to plan in (the scenario YAML): start, goal, obstacles, field and planner settings, "
     "crab step length. Scenario(**keys) takes the YAML's keys "
     "(start=[0, 0], goal=[8, 8], obstacles=[{'center': [1, 3], 'radius': 0.25}], "
-    "planner={...}, steps={'r': 0.02}) and checks them as the file reader does.";
+    "planner={...}, steps={'r': 0.02}) and checks them as the file reader does; a key left out "
+    "takes its default (Scenario().to_yaml() shows them all).";
 
 void bindScenario(py::module_& m) {
   py::class_<Scenario>(m, "Scenario", kScenarioDoc)
       .def(py::init([](const py::kwargs& kw) {
-             return io::parseScenario(yamlOfKwargs(kw), "Scenario(keyword arguments)");
+             return io::parseScenarioOver(Scenario{}, yamlOfKwargs(kw), "Scenario(keyword arguments)");
            }),
-           "Scenario(**keys): the scenario YAML's keys as keyword arguments.")
+           "Scenario(**keys): the scenario YAML's keys as keyword arguments; those left out take "
+           "their defaults.")
       .def_static("from_yaml", &io::loadScenario, py::arg("path"), "Reads a scenario YAML file.")
       .def_static("from_text", &io::parseScenario, py::arg("text"), py::arg("source") = "<text>",
                   "Parses scenario YAML text; `source` names it in messages.")
@@ -167,12 +169,12 @@ void bindScenario(py::module_& m) {
       m, "PlannerParams",
       "The planner section (field gains and descent settings), as `tune planner --out` writes "
       "it. PlannerParams(**keys) takes the section's keys (eta=0.1, zeta=1.0, q_star=1.5, "
-      "alpha=0.01, method='gradient', ...).")
+      "alpha=0.01, method='gradient', ...); a key left out takes its default, as shown.")
       .def(py::init([](const py::kwargs& kw) {
              py::dict file;
-             file["planner"] = kw;
-             return io::parsePlannerConfig(yamlOfKwargs(py::kwargs(file)),
-                                           "PlannerParams(keyword arguments)");
+             file[kPlannerSection] = kw;
+             return io::parsePlannerConfigOver(io::PlannerConfig{}, yamlOfKwargs(py::kwargs(file)),
+                                               "PlannerParams(keyword arguments)");
            }))
       .def_static("from_yaml", &io::loadPlannerConfig, py::arg("path"))
       .def("to_yaml", [](const io::PlannerConfig& c) { return io::toYaml(c); })
@@ -245,13 +247,14 @@ void bindPlan(py::module_& m) {
 const char* const kLegDoc =
     "A leg and its controller (the leg YAML: `leg` and `controller` sections). "
     "Leg(leg={'a': [...], 'joint_limits': [...], 'home': [...]}, controller={'K': [5, 5, 5], "
-    "...}) takes the YAML's sections.";
+    "...}) takes the YAML's sections; a key left out takes its default (the paper's leg, "
+    "Leg().to_yaml()).";
 
 void bindLeg(py::module_& m) {
   using io::LegConfig;
   py::class_<LegConfig>(m, "Leg", kLegDoc)
       .def(py::init([](const py::kwargs& kw) {
-        return io::parseLegConfig(yamlOfKwargs(kw), "Leg(keyword arguments)");
+        return io::parseLegConfigOver(io::LegConfig{}, yamlOfKwargs(kw), "Leg(keyword arguments)");
       }))
       .def_static("from_yaml", &io::loadLegConfig, py::arg("path"))
       .def_static("from_text", &io::parseLegConfig, py::arg("text"), py::arg("source") = "<text>")

@@ -8,6 +8,7 @@
 
 #include "python/src/common.hpp"
 #include "quadtrack/app/walk_job.hpp"
+#include "quadtrack/io/config.hpp"
 #include "quadtrack/physics/physics_config.hpp"
 #include "quadtrack/physics/summary.hpp"
 
@@ -27,8 +28,13 @@ void bindPhysics(py::module_& m) {
   py::class_<physics::PhysicsParams>(
       m, "Params",
       "The robot file's physics section (link masses, foot radius, friction, servo gains, "
-      "time step; docs/commands/physics.md); Params() is the section's defaults.")
-      .def(py::init<>())
+      "time step; docs/commands/physics.md); Params(**keys) takes the section's keys (kp=, kv=, "
+      "friction=, timestep=, ...), those left out their defaults.")
+      .def(py::init([](const py::kwargs& kw) {
+        py::dict file;
+        file[io::kPhysicsSection] = kw;
+        return physics::parsePhysicsParams(yamlOfKwargs(py::kwargs(file)), "Params(keyword arguments)");
+      }))
       .def_static("from_yaml", &physics::loadPhysicsParams, py::arg("path"),
                   "The physics section of a robot YAML (its defaults where the file has none).")
       .def_readonly("friction", &physics::PhysicsParams::friction)

@@ -80,14 +80,21 @@ void bindVision(py::module_& m) {
 
   py::class_<Palette>(m, "Palette",
                       "The colours of obstacles, goal and robot (the palette YAML). "
-                      "Palette(**keys) takes the YAML's keys; Palette.default() is the built-in.")
+                      "Palette(**keys) takes the YAML's keys (palette=[{'name': ..., 'role': ..., "
+                      "'hue': [first, last], ...}], detection={'min_area_px': 150}, "
+                      "robot_marker={'type': 'discs', ...}); a key left out keeps the built-in "
+                      "palette's (Palette.default()).")
       .def(py::init([](const py::kwargs& kw) {
-        return parsePalette(yamlOfKwargs(kw), "Palette(keyword arguments)");
+        return parsePaletteOver(defaultPalette(), yamlOfKwargs(kw), "Palette(keyword arguments)");
       }))
       .def_static("from_yaml", &loadPalette, py::arg("path"))
       .def_static("from_text", &parsePalette, py::arg("text"), py::arg("source") = "<text>")
       .def_static("default", &defaultPalette,
-                  "Red obstacles, green goal, blue robot, yellow heading disc.");
+                  "Red obstacles, green goal, blue robot, yellow heading disc.")
+      .def("to_yaml", &paletteYaml, "The palette YAML that from_text reads back to the same palette.")
+      .def("__eq__", [](const Palette& a, const Palette& b) { return fields::equal(a, b); },
+           "Every field equal (the description's equality).")
+      .def("__repr__", [](const Palette& p) { return "Palette(\n" + paletteYaml(p) + ")"; });
 
   m.def("read_image", [](const std::string& path) { return arrayOf(readColorImage(path)); },
         py::arg("path"), "An image file as an (H, W, 3) uint8 BGR array (ValueError if unreadable).");

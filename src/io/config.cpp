@@ -16,9 +16,8 @@ namespace quadtrack::io {
 
 namespace {
 
-Scenario readScenario(const YamlNode& root) {
-  Scenario s;
-  readFields(root, &s);
+Scenario readScenario(const YamlNode& root, Scenario s = {}, Missing missing = Missing::kError) {
+  readFields(root, &s, nullptr, missing);
   try {
     validate(s);
   } catch (const ParamError& e) {
@@ -27,9 +26,8 @@ Scenario readScenario(const YamlNode& root) {
   return s;
 }
 
-LegConfig readLegConfig(const YamlNode& root) {
-  LegConfig c;
-  readFields(root, &c);
+LegConfig readLegConfig(const YamlNode& root, LegConfig c = {}, Missing missing = Missing::kError) {
+  readFields(root, &c, nullptr, missing);
   try {
     validate(c.leg);
     validate(c.controller);
@@ -86,9 +84,9 @@ RobotParams readRobot(const YamlNode& root) {
 }
 
 
-PlannerConfig readPlannerConfig(const YamlNode& root) {
-  PlannerConfig c;
-  readFields(root, &c);
+PlannerConfig readPlannerConfig(const YamlNode& root, PlannerConfig c = {},
+                                Missing missing = Missing::kError) {
+  readFields(root, &c, nullptr, missing);
   try {
     validate(c.field);
     validate(c.planner);
@@ -105,21 +103,23 @@ PlannerConfig parsePlannerConfig(const std::string& yaml_text, const std::string
   return readPlannerConfig(YamlNode::parse(yaml_text, source));
 }
 
+PlannerConfig parsePlannerConfigOver(const PlannerConfig& base, const std::string& yaml_text,
+                                     const std::string& source) {
+  return readPlannerConfig(YamlNode::parse(yaml_text, source), base, Missing::kKeep);
+}
+
 PlannerConfig loadPlannerConfig(const std::string& path) {
   return readPlannerConfig(YamlNode::loadFile(path));
 }
 
-std::string toYaml(const PlannerConfig& c) {
-  YAML::Emitter out;
-  out.SetDoublePrecision(17);
-  out << YAML::BeginMap;
-  writeFields(out, c);
-  out << YAML::EndMap;
-  return std::string(out.c_str()) + "\n";
-}
+std::string toYaml(const PlannerConfig& c) { return fieldsYaml(c); }
 
 Scenario parseScenario(const std::string& yaml_text, const std::string& source) {
   return readScenario(YamlNode::parse(yaml_text, source));
+}
+
+Scenario parseScenarioOver(const Scenario& base, const std::string& yaml_text, const std::string& source) {
+  return readScenario(YamlNode::parse(yaml_text, source), base, Missing::kKeep);
 }
 
 std::vector<std::string> scenarioFiles(const std::string& path) {
@@ -143,6 +143,10 @@ LegConfig parseLegConfig(const std::string& yaml_text, const std::string& source
   return readLegConfig(YamlNode::parse(yaml_text, source));
 }
 
+LegConfig parseLegConfigOver(const LegConfig& base, const std::string& yaml_text, const std::string& source) {
+  return readLegConfig(YamlNode::parse(yaml_text, source), base, Missing::kKeep);
+}
+
 LegConfig loadLegConfig(const std::string& path) {
   return readLegConfig(YamlNode::loadFile(path));
 }
@@ -164,14 +168,7 @@ RobotDescription loadWalkingRobot(const std::string& path, bool allow_unstable) 
   return readRobotDescription(YamlNode::loadFile(path), true, allow_unstable);
 }
 
-std::string toYaml(const Scenario& s) {
-  YAML::Emitter out;
-  out.SetDoublePrecision(17);
-  out << YAML::BeginMap;
-  writeFields(out, s);
-  out << YAML::EndMap;
-  return std::string(out.c_str()) + "\n";
-}
+std::string toYaml(const Scenario& s) { return fieldsYaml(s); }
 
 std::string toYaml(const RobotDescription& d) {
   YAML::Emitter out;
@@ -202,13 +199,6 @@ std::string toYaml(const RobotDescription& d) {
   return std::string(out.c_str()) + "\n";
 }
 
-std::string toYaml(const LegConfig& c) {
-  YAML::Emitter out;
-  out.SetDoublePrecision(17);
-  out << YAML::BeginMap;
-  writeFields(out, c);
-  out << YAML::EndMap;
-  return std::string(out.c_str()) + "\n";
-}
+std::string toYaml(const LegConfig& c) { return fieldsYaml(c); }
 
 }  // namespace quadtrack::io

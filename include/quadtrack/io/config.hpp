@@ -74,9 +74,14 @@ Scenario loadScenario(const std::string& path);
 /// unreadable folder or one without scenarios.
 std::vector<std::string> scenarioFiles(const std::string& path);
 Scenario parseScenario(const std::string& yaml_text, const std::string& source);
+/// Keyword arguments (docs/python.md, "Keyword arguments"): the text's keys
+/// read over `base`, checked as a file's; a key the text leaves out keeps
+/// base's value, even one a file must give.
+Scenario parseScenarioOver(const Scenario& base, const std::string& yaml_text, const std::string& source);
 
 LegConfig loadLegConfig(const std::string& path);
 LegConfig parseLegConfig(const std::string& yaml_text, const std::string& source);
+LegConfig parseLegConfigOver(const LegConfig& base, const std::string& yaml_text, const std::string& source);
 
 /// The robot YAML (docs/commands/walk.md): `hips`, each {name, position [m]
 /// in the body frame, yaw [rad], mounting (z_up, the default, or z_down),
@@ -94,6 +99,8 @@ RobotDescription parseWalkingRobot(const std::string& yaml_text, const std::stri
 
 PlannerConfig loadPlannerConfig(const std::string& path);
 PlannerConfig parsePlannerConfig(const std::string& yaml_text, const std::string& source);
+PlannerConfig parsePlannerConfigOver(const PlannerConfig& base, const std::string& yaml_text,
+                                     const std::string& source);
 
 /// Writes a file that load*() reads back to the same values (every double
 /// printed round-trip exact).
