@@ -300,7 +300,7 @@ GaitTuningResult tuneGait(const std::vector<tune::TuningWorld>& worlds,
     const PlanResult plan = quadtrack::plan(makeField(world), world.planner, world.start_W);
     std::vector<CrabStep> steps = discretizePath(plan.path_W, world.step_r_m);
     if (steps.empty())
-      throw io::InputError(name, "start", "a world whose plan has at least one crab step", "none");
+      throw io::InputError(name, kStartKey, "a world whose plan has at least one crab step", "none");
     if (static_cast<int>(steps.size()) > p.walk_steps) steps.resize(static_cast<std::size_t>(p.walk_steps));
     return WalkPlan{steps, steps.back().end_W, world.planner.goal_tolerance_m};
   };
@@ -483,18 +483,21 @@ nlohmann::json GaitTuningSummary::toJson() const {
 
 std::string tunedRobotYaml(const std::string& robot_yaml, const std::string& source,
                            const GaitParams& gait) {
+  // The file's own text but for the three tuned keys: its other sections
+  // (physics, link) belong to other layers, which this one does not write.
+  const char* section = fields::keyOf(&RobotDescription::gait);
   YAML::Node root;
   try {
     root = YAML::Load(robot_yaml);
   } catch (const YAML::Exception& e) {
-    throw io::InputError(source, "gait", "a robot file", e.what());
+    throw io::InputError(source, section, "a robot file", e.what());
   }
-  if (!root.IsMap() || !root["gait"] || !root["gait"].IsMap())
-    throw io::InputError(source, "gait", "a robot file with a gait section", "none");
-  YAML::Node g = root["gait"];
-  g["duty_factor"] = io::exactNumber(gait.duty_factor);
-  g["swing_height"] = io::exactNumber(gait.swing_height_m);
-  g["cycle_time"] = io::exactNumber(gait.cycle_time_s);
+  if (!root.IsMap() || !root[section] || !root[section].IsMap())
+    throw io::InputError(source, section, "a robot file with a gait section", "none");
+  YAML::Node g = root[section];
+  g[fields::keyOf(&GaitParams::duty_factor)] = io::exactNumber(gait.duty_factor);
+  g[fields::keyOf(&GaitParams::swing_height_m)] = io::exactNumber(gait.swing_height_m);
+  g[fields::keyOf(&GaitParams::cycle_time_s)] = io::exactNumber(gait.cycle_time_s);
   YAML::Emitter e;
   e << root;
   return std::string("# Written by quadtrack tune gait from ") + source +

@@ -27,7 +27,7 @@ using vision::windowCamera;
 int roleIndex(const vision::Palette& palette, vision::Role role) {
   for (std::size_t i = 0; i < palette.classes.size(); ++i)
     if (palette.classes[i].role == role) return static_cast<int>(i);
-  throw ParamError("palette", std::string("a class with role ") + vision::roleName(role), "none");
+  throw ParamError(fields::keyOf(&vision::Palette::classes), std::string("a class with role ") + vision::roleName(role), "none");
 }
 
 }  // namespace

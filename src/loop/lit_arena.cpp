@@ -31,7 +31,7 @@ const vision::ColorClass* firstOfRole(const vision::Palette& palette, vision::Ro
 
 const vision::ColorClass& requireRole(const vision::Palette& palette, vision::Role role) {
   const vision::ColorClass* c = firstOfRole(palette, role);
-  if (!c) throw ParamError("palette", std::string("a class with role ") + vision::roleName(role), "none");
+  if (!c) throw ParamError(fields::keyOf(&vision::Palette::classes), std::string("a class with role ") + vision::roleName(role), "none");
   return *c;
 }
 
@@ -66,7 +66,7 @@ LitScene litScenarioScene(const Scenario& scenario, const vision::Palette& palet
   requirePositive(fields::keyOf(&vision::MarkerParams::radius_m), marker_radius_m);
   requireFinite(fields::keyOf(&vision::MarkerParams::robot_heading_rad), robot_heading_rad);
   if (palette.robot_marker.kind != vision::MarkerKind::kDiscs)
-    throw ParamError("palette", "robot_marker: discs (the mujoco engine draws no ArUco marker)",
+    throw ParamError(fields::keyOf(&vision::Palette::classes), "robot_marker: discs (the mujoco engine draws no ArUco marker)",
                      vision::markerKindName(palette.robot_marker.kind));
   const vision::ColorClass& obstacle = requireRole(palette, vision::Role::kObstacle);
   const vision::ColorClass& goal = requireRole(palette, vision::Role::kGoal);
@@ -271,7 +271,7 @@ LitArenaRenderer::LitArenaRenderer(const vision::CameraModel& camera, const visi
   m.robot = scene.robot;
   if (scene.robot) {
     if (palette.robot_marker.kind != vision::MarkerKind::kDiscs)
-      throw ParamError("palette", "robot_marker: discs (the mujoco engine draws no ArUco marker)",
+      throw ParamError(fields::keyOf(&vision::Palette::classes), "robot_marker: discs (the mujoco engine draws no ArUco marker)",
                        vision::markerKindName(palette.robot_marker.kind));
     requirePositive("robot.marker_height", scene.robot->marker_height_m);
     for (const LitObject& o : m.markerDiscs(*scene.robot)) m.objects.push_back(o);

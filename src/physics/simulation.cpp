@@ -12,6 +12,7 @@
 
 #include "quadtrack/common/format.hpp"
 #include "quadtrack/common/param_error.hpp"
+#include "quadtrack/io/config.hpp"
 
 namespace quadtrack::physics {
 namespace {
@@ -172,7 +173,7 @@ void Simulation::advanceTo(double t_end_s) {
     // can still be too stiff together for MuJoCo's explicit step (a servo of
     // kp 1e6 N m/rad at 1e4 N m on a link of grams): the input's, exit 2.
     if (impl_->d->warning[mjWARN_BADQACC].number > 0)
-      throw ParamError("physics",
+      throw ParamError(io::kPhysicsSection,
                        "masses, servo gains (physics.kp, physics.kv, servos.max_torque) and a "
                        "physics.timestep that MuJoCo can integrate together",
                        "a simulation that diverged at t = " + formatSignificant(before_s, 6) +

@@ -386,7 +386,7 @@ HomographyFitResult fitFloorHomography(const FloorCalibrationData& data,
         "fitFloorHomography: a radial fit and a fixed lens exclude each other");
   }
   if (params.fit_radial_distortion && (data.width_px <= 0 || data.height_px <= 0)) {
-    throw ParamError("image_size", "the image size (the lens fit is centred on the image)", "none");
+    throw ParamError(fields::keyOf(&CameraModel::width_px), "the image size (the lens fit is centred on the image)", "none");
   }
   FitProblem problem(data, params);
   HomographyFitResult result;

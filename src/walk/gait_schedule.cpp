@@ -410,7 +410,7 @@ GaitSchedule planGait(const RobotDescription& d, const WalkPlan& plan, bool allo
   if (!(plan.goal_tolerance_m >= 0.0 && std::isfinite(plan.goal_tolerance_m)))
     requireNonNegative(fields::join(kPlannerSection, fields::keyOf(&PlannerParams::goal_tolerance_m)),
                        plan.goal_tolerance_m);
-  for (int k = 0; k < 2; ++k) requireFinite("goal", plan.goal_W(k));
+  for (int k = 0; k < 2; ++k) requireFinite(kGoalKey, plan.goal_W(k));
   if (!d.gait.order.empty()) return planWithOrders(d, plan, {OrderChange{0, resolveOrder(d), 0.0}});
   const double r = plan.steps.empty() || !(plan.steps.front().r_m > 0.0) ? 0.02
                                                                           : plan.steps.front().r_m;

@@ -90,7 +90,7 @@ ServoDemand servoDemand(const RobotDescription& d, const GaitSchedule& s, double
       const Eigen::Vector3d v_H = R_HB * (g.feet[i].v_W - g.v_WB);
       const std::optional<Eigen::Vector3d> qi = homeBranchIk(leg.leg, p_H);
       if (!qi)
-        throw ParamError("gait", "foot targets within reach (checkReach before servoDemand)",
+        throw ParamError(kGaitSection, "foot targets within reach (checkReach before servoDemand)",
                          leg.name + " out of reach at t = " + formatNumber(t) + " s");
       q[i] = *qi;
       const Eigen::Vector3d qdot = legKinematics(leg.leg, q[i]).J_HF_q.inverse() * v_H;
