@@ -675,6 +675,70 @@ inline json controllerJson(const ControllerParams& c) {
 }
 
 
+/// A box of a certificate's tree: the joint angles (0-2), the error's
+/// direction on a face of the cube (3-4) and its length (5).
+struct TreeBox {
+  std::array<double, 6> lo, hi;
+  int face;
+};
+
+/// Walks a certificate's tree (docs/verification.md, "Certificate") from the
+/// six root boxes of the region (the leg's joint box, each face of the
+/// direction cube, |e| in [0, radius_m]), depth first as the prover wrote it:
+/// `next()` reads the tree's next line into `line` (counting it in `number`)
+/// and is false at the end. A split line splits the box at splitPoint; every
+/// other line is a leaf, handed to on_leaf(box, kind, value) with kind "p"
+/// (value: the bound) or "x" (value: the exclusion), which checks it and may
+/// stop the walk by returning false. Returns the leaves visited. Throws
+/// CertificateError for a line that is neither, or a tree that ends early.
+template <class Next, class OnLeaf>
+long walkTree(const LegParams& leg, double radius_m, const Next& next, const std::string& line,
+              const int& number, const OnLeaf& on_leaf) {
+  long leaves = 0;
+  for (int face = 0; face < 6; ++face) {
+    TreeBox root;
+    root.face = face;
+    for (int i = 0; i < 3; ++i) {
+      root.lo[static_cast<std::size_t>(i)] = leg.q_min_rad(i);
+      root.hi[static_cast<std::size_t>(i)] = leg.q_max_rad(i);
+    }
+    root.lo[3] = root.lo[4] = -1.0;
+    root.hi[3] = root.hi[4] = 1.0;
+    root.lo[5] = 0.0;
+    root.hi[5] = radius_m;
+    std::vector<TreeBox> stack = {root};
+    while (!stack.empty()) {
+      const TreeBox b = stack.back();
+      stack.pop_back();
+      if (!next()) throw CertificateError(number, "the tree ends before every box is covered");
+      std::istringstream fields(line);
+      std::string kind, value, extra;
+      fields >> kind >> value;
+      if (kind.empty() || value.empty() || (fields >> extra))
+        throw CertificateError(number, "expected 's D', 'p B' or 'x R', found '" + line + "'");
+      if (kind == "s") {
+        if (value.size() != 1 || value[0] < '0' || value[0] > '5')
+          throw CertificateError(number, "expected a split coordinate 0..5, found '" + value + "'");
+        const std::size_t d = static_cast<std::size_t>(value[0] - '0');
+        const double m = splitPoint(b.lo[d], b.hi[d]);
+        if (!(b.lo[d] < m && m < b.hi[d]))
+          throw CertificateError(number, "a split of a box too narrow to split");
+        TreeBox left = b, right = b;
+        left.hi[d] = m;
+        right.lo[d] = m;
+        stack.push_back(right);
+        stack.push_back(left);
+        continue;
+      }
+      if (kind != "p" && kind != "x")
+        throw CertificateError(number, "expected 's', 'p' or 'x', found '" + kind + "'");
+      ++leaves;
+      if (!on_leaf(b, kind, value)) return leaves;
+    }
+  }
+  return leaves;
+}
+
 template <class I>
 CertificateCheck checkCertificateWith(const LegParams& leg, const ControllerParams& controller,
                                   const std::string& text) {
@@ -731,79 +795,38 @@ CertificateCheck checkCertificateWith(const LegParams& leg, const ControllerPara
   result.dt_s = claimed.dt_s;
   const Claim<I> claim = makeClaim<I>(leg, claimed, result.region);
 
-  struct Box {
-    std::array<double, 6> lo, hi;
-    int face;
-  };
   double worst = 0.0;
-  long leaves = 0;
-  for (int face = 0; face < 6; ++face) {
-    Box root;
-    root.face = face;
-    for (int i = 0; i < 3; ++i) {
-      root.lo[static_cast<std::size_t>(i)] = leg.q_min_rad(i);
-      root.hi[static_cast<std::size_t>(i)] = leg.q_max_rad(i);
+  const long leaves = walkTree(leg, result.region.radius_m, next, line, number,
+                               [&](const TreeBox& b, const std::string& kind, const std::string& value) {
+    if (kind == "p") {
+      char* end = nullptr;
+      const double bound = std::strtod(value.c_str(), &end);
+      if (*end != '\0' || !std::isfinite(bound))
+        throw CertificateError(number, "expected a bound, found '" + value + "'");
+      const LeafCheck found = enclose(claim, b.lo, b.hi, b.face, bound);
+      if (found.leaf != Leaf::kProved)
+        throw CertificateError(number, "the enclosure does not prove this box");
+      if (!(bound < 1.0 - result.region.margin) || bound < found.bound - 1e-9)
+        throw CertificateError(number, "leaf bound " + formatNumber(bound) +
+                                           " is below the enclosure's " + formatNumber(found.bound) +
+                                           " or not below 1 - margin");
+      worst = std::max(worst, bound);
+      ++result.proved;
+    } else {
+      const LeafCheck found = enclose(claim, b.lo, b.hi, b.face);
+      const Leaf expected = value == "sigma" ? Leaf::kSigma
+                            : value == "ball" ? Leaf::kBall
+                            : value == "clamped" ? Leaf::kClamped
+                                                 : Leaf::kFails;
+      if (expected == Leaf::kFails)
+        throw CertificateError(number, "expected an exclusion sigma, ball or clamped, found '" +
+                                           value + "'");
+      if (found.leaf != expected)
+        throw CertificateError(number, "the box is not outside the region (" + value + ")");
+      ++result.excluded;
     }
-    root.lo[3] = root.lo[4] = -1.0;
-    root.hi[3] = root.hi[4] = 1.0;
-    root.lo[5] = 0.0;
-    root.hi[5] = result.region.radius_m;
-    std::vector<Box> stack = {root};
-    while (!stack.empty()) {
-      const Box b = stack.back();
-      stack.pop_back();
-      if (!next()) throw CertificateError(number, "the tree ends before every box is covered");
-      std::istringstream fields(line);
-      std::string kind, value, extra;
-      fields >> kind >> value;
-      if (kind.empty() || value.empty() || (fields >> extra))
-        throw CertificateError(number, "expected 's D', 'p B' or 'x R', found '" + line + "'");
-      if (kind == "s") {
-        if (value.size() != 1 || value[0] < '0' || value[0] > '5')
-          throw CertificateError(number, "expected a split coordinate 0..5, found '" + value + "'");
-        const std::size_t d = static_cast<std::size_t>(value[0] - '0');
-        const double m = splitPoint(b.lo[d], b.hi[d]);
-        if (!(b.lo[d] < m && m < b.hi[d]))
-          throw CertificateError(number, "a split of a box too narrow to split");
-        Box left = b, right = b;
-        left.hi[d] = m;
-        right.lo[d] = m;
-        stack.push_back(right);
-        stack.push_back(left);
-        continue;
-      }
-      ++leaves;
-      if (kind == "p") {
-        char* end = nullptr;
-        const double bound = std::strtod(value.c_str(), &end);
-        if (*end != '\0' || !std::isfinite(bound))
-          throw CertificateError(number, "expected a bound, found '" + value + "'");
-        const LeafCheck found = enclose(claim, b.lo, b.hi, b.face, bound);
-        if (found.leaf != Leaf::kProved)
-          throw CertificateError(number, "the enclosure does not prove this box");
-        if (!(bound < 1.0 - result.region.margin) || bound < found.bound - 1e-9)
-          throw CertificateError(number, "leaf bound " + formatNumber(bound) +
-                                             " is below the enclosure's " + formatNumber(found.bound) +
-                                             " or not below 1 - margin");
-        worst = std::max(worst, bound);
-        ++result.proved;
-      } else if (kind == "x") {
-        const LeafCheck found = enclose(claim, b.lo, b.hi, b.face);
-        const Leaf expected = value == "sigma" ? Leaf::kSigma
-                              : value == "ball" ? Leaf::kBall
-                              : value == "clamped" ? Leaf::kClamped
-                                                   : Leaf::kFails;
-        if (expected == Leaf::kFails)
-          throw CertificateError(number, "expected an exclusion sigma, ball or clamped, found '" +
-                                             value + "'");
-        if (found.leaf != expected)
-          throw CertificateError(number, "the box is not outside the region (" + value + ")");
-        ++result.excluded;
-      } else {
-        throw CertificateError(number, "expected 's', 'p' or 'x', found '" + kind + "'");
-      }
-    }
-  }
+    return true;
+  });
   if (next()) throw CertificateError(number, "lines after the last box of the tree");
   if (leaves != result.leaves)
     throw CertificateError(2, "the claim says " + std::to_string(result.leaves) + " leaves, the tree has " +

@@ -260,9 +260,9 @@ TEST_CASE("MPFI does not confirm a box the certificate's claim does not hold on"
 
 TEST_CASE("MPFI confirms the leaves that only the affine form proves") {
   // The certificate of a small patch at dt = 0.09 s (certify_test.cpp's
-  // affine case): its tree rebuilt from the splits, and each proved leaf that
-  // the mean-value and direct forms do not prove re-checked on MPFI with the
-  // affine form.
+  // affine case): its tree walked as the checker walks it (checker::walkTree),
+  // and each proved leaf that the mean-value and direct forms do not prove
+  // re-checked on MPFI with the affine form.
   LegParams leg = paper::leg();
   leg.q_min_rad = leg.home_rad - Eigen::Vector3d::Constant(0.01);
   leg.q_max_rad = leg.home_rad + Eigen::Vector3d::Constant(0.01);
@@ -279,44 +279,33 @@ TEST_CASE("MPFI confirms the leaves that only the affine form proves") {
   const checker::Claim<mp::Interval> claim = checker::makeClaim<mp::Interval>(leg, ctl, region);
   std::istringstream in(r.certificate);
   std::string line;
-  std::getline(in, line);
-  std::getline(in, line);
+  int number = 0;
+  const auto next = [&] {
+    if (!std::getline(in, line)) return false;
+    ++number;
+    return true;
+  };
+  REQUIRE((next() && next()));  // the first line and the claim
   constexpr int kAffineLeaves = 20;
-  int affine_only = 0, leaves = 0;
-  for (int face = 0; face < 6 && affine_only < kAffineLeaves; ++face) {
-    SampledLeaf root;
-    root.face = face;
-    for (int i = 0; i < 3; ++i) {
-      root.lo[static_cast<std::size_t>(i)] = leg.q_min_rad(i);
-      root.hi[static_cast<std::size_t>(i)] = leg.q_max_rad(i);
-    }
-    root.lo[3] = root.lo[4] = -1.0;
-    root.hi[3] = root.hi[4] = 1.0;
-    root.hi[5] = region.radius_m;
-    std::vector<SampledLeaf> stack = {root};
-    while (!stack.empty() && affine_only < kAffineLeaves) {
-      SampledLeaf b = stack.back();
-      stack.pop_back();
-      REQUIRE(std::getline(in, line));
-      std::istringstream fields(line);
-      fields >> b.kind >> b.value;
-      if (b.kind == "s") {
-        const std::size_t d = static_cast<std::size_t>(std::stoi(b.value));
-        SampledLeaf left = b, right = b;
-        left.hi[d] = right.lo[d] = splitPoint(b.lo[d], b.hi[d]);
-        stack.push_back(right);
-        stack.push_back(left);
-        continue;
-      }
-      ++leaves;
-      if (b.kind != "p") continue;
-      const double bound = std::stod(b.value);
-      const checker::LeafCheck without = checker::enclose(claim, b.lo, b.hi, b.face, bound, false);
-      if (without.leaf == checker::Leaf::kProved && without.bound <= bound + 1e-9) continue;
-      ++affine_only;
-      CHECK(confirm(claim, b, region.margin) == "");
-    }
-  }
+  int affine_only = 0;
+  const long leaves = checker::walkTree(
+      leg, region.radius_m, next, line, number,
+      [&](const checker::TreeBox& b, const std::string& kind, const std::string& value) {
+        if (kind != "p") return true;
+        const double bound = std::stod(value);
+        const checker::LeafCheck without = checker::enclose(claim, b.lo, b.hi, b.face, bound, false);
+        if (without.leaf == checker::Leaf::kProved && without.bound <= bound + 1e-9) return true;
+        ++affine_only;
+        SampledLeaf leaf;
+        leaf.line = number;
+        leaf.face = b.face;
+        leaf.lo = b.lo;
+        leaf.hi = b.hi;
+        leaf.kind = kind;
+        leaf.value = value;
+        CHECK(confirm(claim, leaf, region.margin) == "");
+        return affine_only < kAffineLeaves;
+      });
   MESSAGE(affine_only << " affine leaves re-checked among the first " << leaves);
   CHECK(affine_only == kAffineLeaves);
 }
