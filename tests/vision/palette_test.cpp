@@ -180,8 +180,8 @@ TEST_CASE("the robot marker's keys are its type's") {
   - {name: blue, role: robot, hue: [190, 250], saturation: [120, 255], value: [80, 255]}
 )";
   bad(classes + "robot_marker: {type: discs, heading_offset_m: 0.3, id: 2}\n",
-      "P.yaml:3: key 'robot_marker.id': expected one of the keys {type, heading_offset_m}, found "
-      "unknown key 'id'");
+      "P.yaml:3: key 'robot_marker.id': expected one of the keys {type, heading_offset_m, "
+      "offset_tolerance}, found unknown key 'id'");
   bad(classes + "robot_marker: {heading_offset_m: 0.3}\n",
       "key 'robot_marker.type': expected a value (the key is required)");
   bad(classes + "robot_marker: [discs]\n", "key 'robot_marker': expected a mapping containing 'type'");
