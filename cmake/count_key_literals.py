@@ -18,8 +18,10 @@ the code (not the comments) of src/, include/, tune/, verify/ and python/src/
                .value("key", ...), .contains("key") on a json value
   api          another contract's name of the same spelling: a CSV column
                (CsvWriter({...})), a Python keyword or attribute (py::arg,
-               def_property_readonly, withKeys), a CLI subcommand, an enum's
-               or a result's name (return "goal", x = "duration", a ? "b" : "c")
+               def_property_readonly, withKeys, and the keyword a python/src
+               error names: requirePositive("r", r) of crab_steps(path, r)), a
+               CLI subcommand, an enum's or a result's name (return "goal",
+               x = "duration", a ? "b" : "c")
   other        none of these (--show KIND lists a kind's literals with file and line)
 
 The YAML side is declaration + yaml-read + error-key: a field declared once
@@ -156,6 +158,8 @@ def main():
     for path, text in texts.items():
         for m in needle.finditer(text):
             kind = kind_of(text[max(0, m.start() - 300):m.start()], text[m.end():m.end() + 40], text)
+            if kind == "error-key" and path.startswith(os.path.join("python", "src")):
+                kind = "api"  # the module's messages name its functions' keywords
             counts[m.group(1)][kind] += 1
             if kind in args.show:
                 number = text.count("\n", 0, m.start()) + 1

@@ -256,7 +256,7 @@ std::vector<Eigen::Vector2d> loadStepsCsv(const std::string& path, std::vector<i
   for (std::size_t i = 0; i < csv.rows.size(); ++i) {
     const double r = csv.rows[i][0];
     if (r < 0.0 || r > kMaxLength_m)
-      throw io::InputError(path, "r", "a step length in [0, 1000] m", formatNumber(r),
+      throw io::InputError(path, csv.columns[0], "a step length in [0, 1000] m", formatNumber(r),
                            csv.lines[i]);
     r_beta.emplace_back(r, csv.rows[i][1]);
     lines->push_back(csv.lines[i]);

@@ -92,6 +92,10 @@ auto withKeys(const KeyMap& keys, const Body& body) -> decltype(body()) {
   }
 }
 
+/// The controller section's YAML paths (controller.K, controller.dt) and the
+/// keywords that set them (K=, dt=).
+KeyMap controllerKeywords();
+
 /// Runs `work` in a thread of its own with the GIL released, while this
 /// (Python's) thread checks for signals every kSignalPoll. On Ctrl-C it asks
 /// the library to stop (requestStop: its next stop point throws Stopped),

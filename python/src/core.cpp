@@ -276,8 +276,7 @@ void bindLeg(py::module_& m) {
           [](LegConfig c, std::optional<Eigen::Matrix3d> K, std::optional<double> dt) {
             if (K) c.controller.K = *K;
             if (dt) c.controller.dt_s = *dt;
-            withKeys({{"controller.K", "K"}, {"controller.dt", "dt"}},
-                     [&] { validate(c.controller); });
+            withKeys(controllerKeywords(), [&] { validate(c.controller); });
             return c;
           },
           py::kw_only(), py::arg("K") = py::none(), py::arg("dt") = py::none(),

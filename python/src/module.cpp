@@ -2,6 +2,7 @@
 // optional component that was built (vision, verify, tune, physics).
 
 #include "python/src/common.hpp"
+#include "quadtrack/control/controller.hpp"
 
 #include "quadtrack/common/printable.hpp"
 #include "quadtrack/io/input_error.hpp"
@@ -23,6 +24,13 @@ std::string shapeText(const py::array& a) {
 
 std::string yamlOfKwargs(const py::kwargs& kwargs) {
   return py::module_::import("quadtrack._results").attr("flow_text")(kwargs).cast<std::string>();
+}
+
+KeyMap controllerKeywords() {
+  const auto keyword = [](auto member) {
+    return KeyMap::value_type(fields::join(kControllerSection, fields::keyOf(member)), fields::keyOf(member));
+  };
+  return {keyword(&ControllerParams::K), keyword(&ControllerParams::dt_s)};
 }
 
 py::object wrapValue(const py::handle& value) {

@@ -49,8 +49,9 @@ struct CheckData {
 
 io::LegConfig atDt(io::LegConfig leg, std::optional<double> dt) {
   if (dt) {
-    requirePositive("dt", *dt);
     leg.controller.dt_s = *dt;
+    // The dt field's domain checks it; the message names the keyword.
+    withKeys(controllerKeywords(), [&] { fields::validate(leg.controller, kControllerSection); });
   }
   return leg;
 }
