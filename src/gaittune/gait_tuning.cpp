@@ -330,7 +330,7 @@ GaitTuningResult tuneGait(const std::vector<tune::TuningWorld>& worlds,
     const PlanResult plan = quadtrack::plan(makeField(world), world.planner, world.start_W);
     std::vector<CrabStep> steps = discretizePath(plan.path_W, world.step_r_m);
     if (steps.empty())
-      throw io::InputError(name, "start", "a world whose plan has at least one crab step", "none");
+      throw io::InputError(name, kStartKey, "a world whose plan has at least one crab step", "none");
     if (static_cast<int>(steps.size()) > p.walk_steps) steps.resize(static_cast<std::size_t>(p.walk_steps));
     return WalkPlan{steps, steps.back().end_W, world.planner.goal_tolerance_m};
   };
@@ -524,15 +524,18 @@ nlohmann::json GaitTuningSummary::toJson() const {
 
 std::string tunedRobotYaml(const std::string& robot_yaml, const std::string& source,
                            const GaitParams& gait) {
+  // The file's own text but for the tuned keys: its other sections
+  // (physics, link) belong to other layers, which this one does not write.
+  const char* section = fields::keyOf(&RobotDescription::gait);
   YAML::Node root;
   try {
     root = YAML::Load(robot_yaml);
   } catch (const YAML::Exception& e) {
-    throw io::InputError(source, "gait", "a robot file", e.what());
+    throw io::InputError(source, section, "a robot file", e.what());
   }
-  if (!root.IsMap() || !root[kGaitSection] || !root[kGaitSection].IsMap())
-    throw io::InputError(source, kGaitSection, "a robot file with a gait section", "none");
-  YAML::Node g = root[kGaitSection];
+  if (!root.IsMap() || !root[section] || !root[section].IsMap())
+    throw io::InputError(source, section, "a robot file with a gait section", "none");
+  YAML::Node g = root[section];
   using G = GaitParams;
   const auto set = [&](auto G::*member, double value) {
     g[fields::keyOf(member)] = io::exactNumber(value);

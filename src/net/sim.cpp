@@ -78,19 +78,17 @@ class Recorder {
 }  // namespace
 
 void validate(const SimParams& p) {
-  requireFrameRate("--frame-rate", p.frame_rate_hz);
-  requirePositive("--speed", p.speed);
-  requirePositive("--duration", p.duration_s);
-  requireNonNegative("--noise", p.camera.noise_sigma);
+  fields::validate(p, "");
   validate(p.link);
   if (p.renderer != "synthetic" && p.renderer != "mujoco")
-    throw ParamError("--renderer", "synthetic or mujoco", "'" + p.renderer + "'");
+    throw ParamError(fields::keyOf(&SimParams::renderer), "synthetic or mujoco", "'" + p.renderer + "'");
+  // The range is the lit arena's own declaration (loop::LitArenaParams).
   loop::LitArenaParams lit;
   lit.supersample = p.lit_supersample;
   try {
     loop::validate(lit);
-  } catch (const ParamError& e) {  // its key is the field's ("supersample"): sim's flag is --supersample
-    throw ParamError("--" + e.key(), e.expected(), e.found());
+  } catch (const ParamError& e) {
+    throw ParamError(fields::keyOf(&SimParams::lit_supersample), e.expected(), e.found());
   }
 }
 
