@@ -92,20 +92,24 @@ void bindVerify(py::module_& m) {
   m.def(
       "lyapunov",
       [](const io::LegConfig& leg, double radius, double sigma_min, bool exclude_clamped,
-         long samples, int starts, std::uint64_t seed, int jobs, std::optional<double> dt,
-         bool find_max_dt) {
+         double target_speed, std::optional<double> error_min, long samples, int starts,
+         std::uint64_t seed, int jobs, std::optional<double> dt, bool find_max_dt) {
         const io::LegConfig config = atDt(leg, dt);
         Result<LyapunovData> r;
         r.value.controller = config.controller;
         r.value.region.radius_m = radius;
         r.value.region.sigma_min_m = sigma_min;
         r.value.region.exclude_clamped = exclude_clamped;
+        r.value.region.target_speed_m_s = target_speed;
+        r.value.region.error_min_m = error_min;
         verify::LyapunovSearch search;
         search.samples = samples;
         search.starts = starts;
         search.seed = seed;
         search.jobs = jobs;
         withKeys(kLyapunovKeys, [&] {
+          // error_min as the search uses it, as the CLI's JSON reports it
+          r.value.region = verify::resolveRegion(config.leg, config.controller, r.value.region);
           r.value.report = interruptible([&] {
             return verify::verifyLyapunov(config.leg, config.controller, r.value.region, search);
           });
@@ -120,7 +124,8 @@ void bindVerify(py::module_& m) {
         return r;
       },
       py::arg("leg"), py::kw_only(), py::arg("radius") = 0.02, py::arg("sigma_min") = 0.0,
-      py::arg("exclude_clamped") = false, py::arg("samples") = 100000, py::arg("starts") = 32,
+      py::arg("exclude_clamped") = false, py::arg("target_speed") = 0.0,
+      py::arg("error_min") = py::none(), py::arg("samples") = 100000, py::arg("starts") = 32,
       py::arg("seed") = 1, py::arg("jobs") = 1, py::arg("dt") = py::none(),
       py::arg("find_max_dt") = false,
       "Searches for a state where one controller step does not decrease V = 1/2 e'Ke "
@@ -142,8 +147,8 @@ void bindVerify(py::module_& m) {
   m.def(
       "certify",
       [](const io::LegConfig& leg, double radius, double sigma_min, bool exclude_clamped,
-         double margin, long max_boxes, double time_limit, int jobs, std::optional<double> dt,
-         const std::string& certificate) {
+         double margin, double target_speed, std::optional<double> error_min, long max_boxes,
+         double time_limit, int jobs, std::optional<double> dt, const std::string& certificate) {
         const io::LegConfig config = atDt(leg, dt);
         Result<CertifyData> r;
         r.value.controller = config.controller;
@@ -151,6 +156,8 @@ void bindVerify(py::module_& m) {
         r.value.region.sigma_min_m = sigma_min;
         r.value.region.exclude_clamped = exclude_clamped;
         r.value.region.margin = margin;
+        r.value.region.target_speed_m_s = target_speed;
+        r.value.region.error_min_m = error_min;
         verify::CertifySearch search;
         search.max_boxes = max_boxes;
         search.time_limit_s = time_limit;
@@ -158,6 +165,8 @@ void bindVerify(py::module_& m) {
         search.keep_certificate = !certificate.empty();
         if (!certificate.empty()) io::requireWritableFile(certificate);
         withKeys(kLyapunovKeys, [&] {
+          // error_min as proved, as the CLI's JSON reports it
+          r.value.region = verify::resolveRegion(config.leg, config.controller, r.value.region);
           r.value.report = interruptible([&] {
             return verify::certifyLyapunov(config.leg, config.controller, r.value.region, search);
           });
@@ -170,8 +179,8 @@ void bindVerify(py::module_& m) {
         return r;
       },
       py::arg("leg"), py::kw_only(), py::arg("radius") = 0.02, py::arg("sigma_min") = 0.0,
-      py::arg("exclude_clamped") = false, py::arg("margin") = 0.0,
-      py::arg("max_boxes") = 20000000L, py::arg("time_limit") = 600.0, py::arg("jobs") = 1,
+      py::arg("exclude_clamped") = false, py::arg("margin") = 0.0, py::arg("target_speed") = 0.0,
+      py::arg("error_min") = py::none(), py::arg("max_boxes") = 20000000L, py::arg("time_limit") = 600.0, py::arg("jobs") = 1,
       py::arg("dt") = py::none(), py::arg("certificate") = "",
       "Proves the decrease by interval branch and bound (`verify lyapunov --certify`); with "
       "certificate=PATH writes the box tree when certified. Ctrl-C stops it (KeyboardInterrupt).");

@@ -77,6 +77,27 @@ def test_ctrl_c_stops_a_long_verification_within_a_second():
                               sigma_min=0.01).verdict == "holds"
 
 
+def test_moving_target_to_dict_is_what_the_cli_prints():
+    # docs/verification.md, "A moving target": the falsifier draws the target's velocity in
+    # the ball of radius target_speed, and the annulus's inner radius is the computed e_min.
+    leg = qt.Leg.from_yaml(LEG)
+    r = qt.verify.lyapunov(leg, exclude_clamped=True, sigma_min=0.01, target_speed=0.1,
+                           samples=2000, starts=2)
+    assert r.to_dict() == cli("verify", "lyapunov", "--leg", LEG, "--exclude-clamped",
+                              "--sigma-min", 0.01, "--target-speed", 0.1, "--samples", 2000,
+                              "--starts", 2, "--json").json()
+    assert r.to_dict()["region"]["error_min"] > 0
+
+
+def test_a_target_too_fast_for_the_region_names_the_keyword_as_the_cli_names_the_flag():
+    leg = qt.Leg.from_yaml(LEG)
+    with pytest.raises(ValueError) as e:
+        qt.verify.certify(leg, exclude_clamped=True, sigma_min=0.01, target_speed=100.0)
+    line = bad_input_line(cli("verify", "lyapunov", "--leg", LEG, "--certify",
+                              "--exclude-clamped", "--sigma-min", 0.01, "--target-speed", 100))
+    assert str(e.value) == line.replace("key '--error-min'", "key 'error_min'")
+
+
 def test_certificate_written_and_checked(tmp_path):
     # A narrow region that certifies in a moment: the paper's leg, tiny radius, far from
     # singular poses, clamped states left out.
