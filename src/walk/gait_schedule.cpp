@@ -58,50 +58,10 @@ Eigen::Vector2d nominal(const std::vector<Eigen::Vector2d>& P, double lead, doub
   return P[k] + (u - k) * (P[k + 1] - P[k]);
 }
 
-// Nearest point of triangle abc to p (p itself when inside).
-Eigen::Vector2d projectToTriangle(const Eigen::Vector2d& a, const Eigen::Vector2d& b,
-                                  const Eigen::Vector2d& c, const Eigen::Vector2d& p) {
-  const std::vector<Eigen::Vector2d> hull = supportPolygon({a, b, c});
-  if (hull.size() == 3 && stabilityMargin(hull, p) >= 0.0) return p;
-  Eigen::Vector2d best = hull.front();
-  double best_d = std::numeric_limits<double>::infinity();
-  for (std::size_t i = 0; i < hull.size(); ++i) {
-    const Eigen::Vector2d& u = hull[i];
-    const Eigen::Vector2d& v = hull[(i + 1) % hull.size()];
-    const Eigen::Vector2d uv = v - u;
-    const double len2 = uv.squaredNorm();
-    const double t = len2 > 0.0 ? std::clamp((p - u).dot(uv) / len2, 0.0, 1.0) : 0.0;
-    const Eigen::Vector2d q = u + t * uv;
-    if ((q - p).norm() < best_d) {
-      best_d = (q - p).norm();
-      best = q;
-    }
-  }
-  return best;
-}
-
-// The point closest to p of the triangle's points with a margin of at least m
-// (the triangle shrunk by m, homothetic about its incentre), or the incentre
-// when no point has that margin.
-Eigen::Vector2d swayTarget(const std::array<Eigen::Vector2d, 3>& tri, const Eigen::Vector2d& p,
-                           double m) {
-  const double la = (tri[1] - tri[2]).norm(), lb = (tri[2] - tri[0]).norm(),
-               lc = (tri[0] - tri[1]).norm();
-  const double perimeter = la + lb + lc;
-  if (perimeter <= 0.0) return tri[0];
-  const Eigen::Vector2d incentre = (la * tri[0] + lb * tri[1] + lc * tri[2]) / perimeter;
-  const Eigen::Vector2d e1 = tri[1] - tri[0], e2 = tri[2] - tri[0];
-  const double area = 0.5 * std::abs(e1.x() * e2.y() - e1.y() * e2.x());
-  const double inradius = 2.0 * area / perimeter;
-  if (inradius <= m) return incentre;
-  const double k = (inradius - m) / inradius;
-  const auto shrink = [&](const Eigen::Vector2d& v) { return incentre + k * (v - incentre); };
-  return projectToTriangle(shrink(tri[0]), shrink(tri[1]), shrink(tri[2]), p);
-}
-
-// The points of triangle `tri` with a margin of at least m, as swayTarget
-// shrinks it (counter-clockwise), or the incentre alone when no point has that
-// margin.
+// The points of triangle `tri` with a margin of at least m (the triangle
+// shrunk by m, homothetic about its incentre; counter-clockwise), or the
+// incentre alone when no point has that margin. The sway's target is the point
+// of it closest to the aim (closestPoint).
 std::vector<Eigen::Vector2d> shrunkTriangle(const std::array<Eigen::Vector2d, 3>& tri, double m) {
   const double la = (tri[1] - tri[2]).norm(), lb = (tri[2] - tri[0]).norm(),
                lc = (tri[0] - tri[1]).norm();
@@ -342,8 +302,9 @@ GaitSchedule planWithOrders(const RobotDescription& d, const WalkPlan& plan,
       for (int i = 0; i < kWalkLegs; ++i) {
         if (i != sl.leg) tri[v++] = s.footholds[i][landed[i]].p_W.head<2>();
       }
-      target = swayTarget(tri, aim, m);
-      if (g.sway_spread > 0.0) region = shrunkTriangle(tri, m);
+      std::vector<Eigen::Vector2d> shrunk = shrunkTriangle(tri, m);
+      target = closestPoint(shrunk, aim);
+      if (g.sway_spread > 0.0) region = std::move(shrunk);
     }
     s.body.push_back(BodySegment{sl.t0, sl.t0 + s.shift_s, c, target, true});
     s.body.push_back(BodySegment{sl.t0 + s.shift_s, sl.t1, target, target, false});
