@@ -6,6 +6,8 @@
 #include <numeric>
 #include <opencv2/core.hpp>
 
+#include "src/vision/union_find.hpp"
+
 namespace quadtrack::vision {
 
 namespace {
@@ -14,14 +16,6 @@ std::uint64_t word(const std::uint8_t* p) {
   std::uint64_t w;
   std::memcpy(&w, p, sizeof w);
   return w;
-}
-
-int findRoot(std::vector<int>& parent, int i) {
-  while (parent[static_cast<std::size_t>(i)] != i) {
-    i = parent[static_cast<std::size_t>(i)] =
-        parent[static_cast<std::size_t>(parent[static_cast<std::size_t>(i)])];
-  }
-  return i;
 }
 
 // Joins two sets under the smaller run index, so that a component's root is

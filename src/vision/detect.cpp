@@ -20,6 +20,7 @@
 #include "quadtrack/vision/blobs.hpp"
 #include "quadtrack/vision/circle_fit.hpp"
 #include "quadtrack/vision/hsv.hpp"
+#include "src/vision/union_find.hpp"
 
 namespace quadtrack::vision {
 
@@ -456,11 +457,6 @@ std::vector<Peak> inscribedPeaks(const cv::Mat& dt, float r_min) {
     if (peaks.size() == kMaxPeaks) break;
   }
   return peaks;
-}
-
-std::size_t findRoot(std::vector<std::size_t>& parent, std::size_t i) {
-  while (parent[i] != i) i = parent[i] = parent[parent[i]];
-  return i;
 }
 
 // The group (a representative peak index) of each peak. Kruskal-like: links
@@ -906,14 +902,6 @@ struct Segment {
   Vote vote;
 };
 
-int findSet(std::vector<int>& parent, int i) {
-  while (parent[static_cast<std::size_t>(i)] != i) {
-    i = parent[static_cast<std::size_t>(i)] =
-        parent[static_cast<std::size_t>(parent[static_cast<std::size_t>(i)])];
-  }
-  return i;
-}
-
 // The blob's labels without the thin parts of "no class" (1): those pixels
 // kept only where an opening by a 5x5 disc keeps them (erosion counting
 // pixels beyond the ROI as set, then dilation, as cv::morphologyEx does). By
@@ -991,8 +979,8 @@ int labelRegions(const cv::Mat& labels, cv::Mat* region) {
       while (j < first && runs[j].x1 < runs[i].x0) ++j;
       for (std::size_t k = j; k < first && runs[k].x0 <= runs[i].x1; ++k) {
         if (runs[k].label != runs[i].label) continue;
-        parent[static_cast<std::size_t>(findSet(parent, static_cast<int>(k)))] =
-            findSet(parent, static_cast<int>(i));
+        parent[static_cast<std::size_t>(findRoot(parent, static_cast<int>(k)))] =
+            findRoot(parent, static_cast<int>(i));
       }
     }
     previous = first;
@@ -1001,7 +989,7 @@ int labelRegions(const cv::Mat& labels, cv::Mat* region) {
   const int blocks_per_row = (labels.cols + 1) / 2;
   std::vector<long> first_block(runs.size(), LONG_MAX);
   for (std::size_t i = 0; i < runs.size(); ++i) {
-    const std::size_t root = static_cast<std::size_t>(findSet(parent, static_cast<int>(i)));
+    const std::size_t root = static_cast<std::size_t>(findRoot(parent, static_cast<int>(i)));
     const long block = static_cast<long>(runs[i].y / 2) * blocks_per_row + runs[i].x0 / 2;
     first_block[root] = std::min(first_block[root], block);
   }
@@ -1020,7 +1008,7 @@ int labelRegions(const cv::Mat& labels, cv::Mat* region) {
   for (std::size_t i = 0; i < runs.size(); ++i) {
     int* out = region->ptr<int>(runs[i].y);
     std::fill(out + runs[i].x0, out + runs[i].x1,
-              number[static_cast<std::size_t>(findSet(parent, static_cast<int>(i)))]);
+              number[static_cast<std::size_t>(findRoot(parent, static_cast<int>(i)))]);
   }
   return static_cast<int>(order.size());
 }
@@ -1092,7 +1080,7 @@ std::vector<Segment> segmentBlob(const cv::Mat& labels, const cv::Mat& votes, co
     if (*middle < 1.0f) {
       const int a = static_cast<int>(steps[i].first / (regions + 1));
       const int b = static_cast<int>(steps[i].first % (regions + 1));
-      parent[static_cast<std::size_t>(findSet(parent, a))] = findSet(parent, b);
+      parent[static_cast<std::size_t>(findRoot(parent, a))] = findRoot(parent, b);
     }
     i = end;
   }
@@ -1101,11 +1089,11 @@ std::vector<Segment> segmentBlob(const cv::Mat& labels, const cv::Mat& votes, co
   // (1: no class's hue, 2 + k: class k).
   std::vector<int> object_of(static_cast<std::size_t>(regions) + 1, -1);
   std::vector<int> roots;
-  for (int r = 1; r <= regions; ++r) roots.push_back(findSet(parent, r));
+  for (int r = 1; r <= regions; ++r) roots.push_back(findRoot(parent, r));
   std::sort(roots.begin(), roots.end());
   roots.erase(std::unique(roots.begin(), roots.end()), roots.end());
   for (int r = 1; r <= regions; ++r) {
-    const int root = findSet(parent, r);
+    const int root = findRoot(parent, r);
     object_of[static_cast<std::size_t>(r)] =
         static_cast<int>(std::lower_bound(roots.begin(), roots.end(), root) - roots.begin());
   }
