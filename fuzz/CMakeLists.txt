@@ -63,7 +63,7 @@ quadtrack_fuzzer(fuzz_certificate quadtrack_fuzz_verify)
 
 # The wire format's decoders, one target per message kind (src/net/).
 if(TARGET quadtrack_net_wire)
-  foreach(kind command state frame status stop)
+  foreach(kind command state frame status stop redetect)
     quadtrack_fuzzer(fuzz_wire_${kind} quadtrack_net_wire)
   endforeach()
 endif()

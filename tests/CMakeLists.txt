@@ -137,7 +137,7 @@ if(TARGET quadtrack_net_wire)
 endif()
 if(TARGET quadtrack_net)
   quadtrack_test_binary(net_cli_tests
-    SOURCES net/serve_sim_test.cpp
+    SOURCES net/serve_sim_test.cpp net/pilot_test.cpp
     LIBS quadtrack_net quadtrack_net_wire quadtrack_cli)
   add_dependencies(net_cli_tests quadtrack)
 endif()

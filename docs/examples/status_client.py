@@ -1,8 +1,9 @@
 #!/usr/bin/python3
 """A status client of `quadtrack serve --status ENDPOINT` (docs/commands/serve.md).
 
-Connects, says hello, prints the robot's pose from each status message, and
-after --stop-after messages sends stop; exits when the server reports the walk
+Connects, says hello, prints the robot's pose from each status message, after
+--redetect-after messages asks the server to find the goal and obstacles
+again, and after --stop-after messages sends stop; exits when the server reports the walk
 stopped (or after --timeout seconds without a message). Needs Debian's
 python3-zmq and python3-protobuf, and wire_pb2.py generated from
 src/net/wire.proto:
@@ -28,6 +29,8 @@ def main():
     parser.add_argument("endpoint")
     parser.add_argument("--stop-after", type=int, default=0,
                         help="send stop after this many status messages (0: never)")
+    parser.add_argument("--redetect-after", type=int, default=0,
+                        help="ask the server to find the world again after this many status messages (0: never)")
     parser.add_argument("--timeout", type=float, default=30.0, help="seconds without a message before giving up")
     args = parser.parse_args()
 
@@ -62,6 +65,11 @@ def main():
         if status.state == wire_pb2.Status.STOPPED:
             print(f"stopped by {status.stopped_by}")
             return 0
+        if args.redetect_after and received == args.redetect_after:
+            sequence += 1
+            redetect = wire_pb2.Redetect(version=WIRE_VERSION, session=session, sequence=sequence)
+            socket.send_multipart([b"redetect", redetect.SerializeToString()])
+            print("sent redetect", flush=True)
         if args.stop_after and received == args.stop_after:
             sequence += 1
             stop = wire_pb2.Stop(version=WIRE_VERSION, session=session, sequence=sequence, reason="stop")

@@ -74,6 +74,7 @@ struct Pilot::Impl {
   PilotParams params;
   Scenario world;  // goal and obstacles as detected
   bool world_known = false;
+  bool redetect_asked = false;
   std::optional<loop::PoseFilter> filter;
   bool use_heading = false;
   std::optional<Walker> walker;
@@ -205,19 +206,42 @@ struct Pilot::Impl {
     if (fix.seen) last_seen_s = stamp_s;
   }
 
-  // The first frame that shows the goal and the robot: the world, the filter's start.
-  bool findWorld(const cv::Mat& bgr, double stamp_s) {
-    const vision::DetectionResult d = vision::detectObjects(bgr, palette, &camera);
+  // The world as run --image reads it, when the frame shows the goal and the robot.
+  std::optional<Scenario> detectWorld(const cv::Mat& bgr, vision::DetectionResult& d) const {
+    d = vision::detectObjects(bgr, palette, &camera);
     Scenario base;
     base.field = params.planner.field;
     base.planner = params.planner.planner;
     base.step_r_m = params.step_r_m;
     try {
-      world = vision::scenarioFromDetections(d, base);
+      return vision::scenarioFromDetections(d, base);
     } catch (const ParamError&) {
-      return false;  // not yet: the goal or the robot is not in view
+      return std::nullopt;  // not yet: the goal or the robot is not in view
     }
-    use_heading = d.robot.found() && d.robot.on_floor;
+  }
+
+  // redetect(): the goal and obstacles of this frame, if it shows them; the
+  // estimate and the segment under way are kept, and the next segment starts
+  // from the estimate (startSegment) in this world.
+  bool redetectWorld(const cv::Mat& bgr) {
+    vision::DetectionResult d;
+    const std::optional<Scenario> found = detectWorld(bgr, d);
+    if (!found) return false;
+    world.goal_W = found->goal_W;
+    world.obstacles = found->obstacles;
+    summary.goal_W = world.goal_W;
+    summary.obstacles = world.obstacles;
+    ++summary.redetections;
+    return true;
+  }
+
+  // The first frame that shows the goal and the robot: the world, the filter's start.
+  bool findWorld(const cv::Mat& bgr, double stamp_s) {
+    vision::DetectionResult d;
+    const std::optional<Scenario> found = detectWorld(bgr, d);
+    if (!found) return false;
+    world = *found;
+    redetect_asked = false;  // this is a first look    use_heading = d.robot.found() && d.robot.on_floor;
     const double heading = use_heading ? d.robot.heading_rad : 0.0;
     // start_W is the marker's centre: the body origin.
     filter.emplace(loop::PoseFilter::Pose(world.start_W.x(), world.start_W.y(), heading), params.filter);
@@ -274,6 +298,10 @@ FrameOutcome Pilot::onFrame(const cv::Mat& bgr, std::uint64_t frame_sequence, do
   } else {
     m.updateFilter(bgr, stamp_s, out);
     if (!out.robot_seen) ++m.summary.frames_without_robot;
+    if (m.redetect_asked && m.redetectWorld(bgr)) {
+      m.redetect_asked = false;
+      out.world_redetected = true;
+    }
     if (stamp_s - m.last_seen_s > m.params.link.pose_timeout_s) m.ended = StopReason::kPoseLost;
   }
   out.world_known = true;
@@ -312,6 +340,7 @@ FrameOutcome Pilot::onFrame(const cv::Mat& bgr, std::uint64_t frame_sequence, do
 void Pilot::resume() {
   Impl& m = *impl_;
   m.world_known = false;
+  m.redetect_asked = false;  // the world is looked for afresh anyway
   m.any_frame = false;
   m.filter.reset();
   m.walker.reset();
@@ -319,6 +348,8 @@ void Pilot::resume() {
   m.tick = 0;
   m.steps_per_segment = m.params.replan_every;
 }
+
+void Pilot::redetect() { impl_->redetect_asked = true; }
 
 void Pilot::end(StopReason reason) {
   if (!impl_->ended) impl_->ended = reason;

@@ -176,6 +176,30 @@ class CaptureSource {
   Clock::time_point wall0_;
 };
 
+// events.csv's line for a status client's redetect, at the frame it was given before.
+constexpr const char* kRedetectEvent = "redetect";
+
+// The stamps of the frames a redetect was given before (events.csv).
+std::vector<double> redetectStamps(const std::string& events_csv) {
+  std::istringstream in(io::readInputFile(events_csv, "a serve log's events.csv"));
+  std::vector<double> stamps;
+  std::string line;
+  std::getline(in, line);  // header
+  for (int row = 2; std::getline(in, line); ++row) {
+    const std::size_t comma = line.find(',');
+    if (comma == std::string::npos)
+      throw io::InputError(events_csv, "line " + std::to_string(row), "stamp_s,event", "'" + line + "'");
+    if (line.substr(comma + 1) != kRedetectEvent) continue;
+    char* end = nullptr;
+    const std::string stamp = line.substr(0, comma);
+    const double t = std::strtod(stamp.c_str(), &end);
+    if (stamp.empty() || *end != '\0' || !std::isfinite(t))
+      throw io::InputError(events_csv, "line " + std::to_string(row), "a stamp in seconds", "'" + stamp + "'");
+    stamps.push_back(t);
+  }
+  return stamps;
+}
+
 StatusMsg statusOf(const Pilot& pilot, std::uint64_t session, std::uint64_t sequence, double stamp_s) {
   StatusMsg s;
   s.header = Header{session, sequence, stamp_s};
@@ -210,6 +234,7 @@ void finishSummary(ServeSummary& out, const Pilot& pilot, double stop_distance_m
   out.frames = p.frames;
   out.commands = p.commands;
   out.replans = p.replans;
+  out.redetections = p.redetections;
   if (p.pose_known) out.final_distance_m = p.distance_to_goal_m;
   out.stopped_by = pilot.ended() ? *pilot.ended() : StopReason::kCameraEnded;
   out.reached = out.stopped_by == StopReason::kGoal && p.pose_known && p.distance_to_goal_m <= stop_distance_m;
@@ -254,6 +279,7 @@ ServeSummary runServe(const RobotDescription& description, const vision::CameraM
   Clock::time_point last_robot = Clock::now(), last_hello = Clock::now() - std::chrono::hours(1);
   double last_stamp = 0.0;
   std::uint64_t restarts = 0;
+  bool redetect_asked = false;  // by a status client, for the next frame
 
   auto sendCommands = [&](std::vector<JointCommandMsg> cs) {
     if (!robot || params.dry_run) return;
@@ -272,9 +298,11 @@ ServeSummary runServe(const RobotDescription& description, const vision::CameraM
       break;
     }
     if (status)
-      while (const auto r = status->receive(0))
-        if (const auto m = status_decoder.decode(r->kind, r->bytes); m && std::holds_alternative<StopMsg>(*m))
-          pilot.end(StopReason::kStop);
+      while (const auto r = status->receive(0)) {
+        const auto m = status_decoder.decode(r->kind, r->bytes);
+        if (m && std::holds_alternative<StopMsg>(*m)) pilot.end(StopReason::kStop);
+        if (m && std::holds_alternative<RedetectMsg>(*m)) redetect_asked = true;
+      }
     if (pilot.ended()) break;
     std::optional<Frame> frame;
     if (robot) {
@@ -338,12 +366,19 @@ ServeSummary runServe(const RobotDescription& description, const vision::CameraM
     }
     if (!frame) continue;
     last_stamp = frame->stamp_s;
+    if (redetect_asked) {
+      // Logged at the frame it is given before, so that replay asks at the same one.
+      pilot.redetect();
+      log.event(frame->stamp_s, kRedetectEvent);
+      redetect_asked = false;
+    }
     const FrameOutcome o = answer(pilot, *frame);
     sendCommands(o.commands);
     latency.add(msBetween(frame->received, Clock::now()));
     log.frame(*frame);
     log.commands(o.commands);
     log.estimate(*frame, o, pilot);
+    if (o.world_redetected) log.event(frame->stamp_s, "world_redetected");
     if (o.replanned) log.event(frame->stamp_s, "plan");
     publishStatus();
   }
@@ -383,6 +418,8 @@ ServeSummary runReplay(const RobotDescription& description, const vision::Camera
   read.push_back({"dir", log_dir});
   io::OutputFile commands_file({"--commands", commands_out}, kReplayCommand, read);
   std::istringstream csv(io::readInputFile(frames_csv, "a serve log's frames.csv"));
+  const std::vector<double> redetects = redetectStamps(io::joinPath(log_dir, "events.csv"));
+  std::size_t next_redetect = 0;  // in the log's order: a restarted robot's clock repeats stamps
   cv::VideoCapture video;
   struct stat st {};
   if (::stat(video_path.c_str(), &st) == 0 && !S_ISREG(st.st_mode))  // a FIFO would block OpenCV
@@ -407,6 +444,10 @@ ServeSummary runReplay(const RobotDescription& description, const vision::Camera
     if (!video.read(f.image))
       throw io::InputError(video_path, "", "a frame for every row of frames.csv", "the video ends at row " + std::to_string(row));
     const Clock::time_point t0 = Clock::now();
+    if (next_redetect < redetects.size() && redetects[next_redetect] == f.stamp_s) {
+      pilot.redetect();
+      ++next_redetect;
+    }
     const FrameOutcome o = answer(pilot, f);
     Log::writeCommands(commands, o.commands);
     latency.add(msBetween(t0, Clock::now()));
@@ -425,6 +466,7 @@ nlohmann::json toJson(const ServeSummary& s) {
           {"frames_dropped", s.frames_dropped},
           {"commands", s.commands},
           {"replans", s.replans},
+          {"redetections", s.redetections},
           {"reached", s.reached},
           // null: the camera never showed the world, so there is no distance it saw
           {"final_distance", s.final_distance_m ? nlohmann::json(*s.final_distance_m) : nlohmann::json(nullptr)},
@@ -443,7 +485,9 @@ nlohmann::json toJson(const ServeSummary& s) {
 std::string serveReport(const ServeSummary& s) {
   std::ostringstream o;
   o << "serve: " << s.frames << " frames (" << s.frames_dropped << " dropped), " << s.commands << " commands, "
-    << s.replans << " replans, " << s.bad_messages.total() << " bad messages\n"
+    << s.replans << " replans, "
+    << (s.redetections > 0 ? std::to_string(s.redetections) + " redetections, " : "") << s.bad_messages.total()
+    << " bad messages\n"
     << "walk: stopped by " << stopReasonName(s.stopped_by) << ", "
     << (s.final_distance_m ? formatNumber(*s.final_distance_m) + " m from the goal (camera)" : "world never seen")
     << (s.reached ? ", reached" : "") << "\n"

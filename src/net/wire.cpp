@@ -9,7 +9,7 @@
 namespace quadtrack::net {
 namespace {
 
-constexpr const char* kKindNames[] = {"command", "state", "frame", "status", "stop"};
+constexpr const char* kKindNames[kMessageKinds] = {"command", "state", "frame", "status", "stop", "redetect"};
 
 template <typename Proto>
 void putHeader(Proto& p, const Header& h) {
@@ -52,7 +52,7 @@ wire::Status::State toProto(WalkState s) {
 const char* kindName(MessageKind kind) { return kKindNames[static_cast<int>(kind)]; }
 
 std::optional<MessageKind> kindFromName(std::string_view name) {
-  for (int i = 0; i < 5; ++i)
+  for (int i = 0; i < kMessageKinds; ++i)
     if (name == kKindNames[i]) return static_cast<MessageKind>(i);
   return std::nullopt;
 }
@@ -77,6 +77,10 @@ std::string encode(const RobotStateMsg& m) {
   for (double v : m.qdot_rad_s) p.add_qdot_rad_s(v);
   for (bool v : m.contact) p.add_contact(v);
   p.set_holding(m.holding);
+  if (m.clock_s) {
+    p.set_clock_s(*m.clock_s);
+    p.set_clock_rate(m.clock_rate);
+  }
   return serialized(p);
 }
 
@@ -111,6 +115,12 @@ std::string encode(const StopMsg& m) {
   wire::Stop p;
   putHeader(p, m.header);
   p.set_reason(m.reason);
+  return serialized(p);
+}
+
+std::string encode(const RedetectMsg& m) {
+  wire::Redetect p;
+  putHeader(p, m.header);
   return serialized(p);
 }
 
@@ -172,7 +182,8 @@ std::optional<Message> Decoder::decode(std::string_view kind_name, std::string_v
       wire::RobotState p;
       if (!parse(p)) return std::nullopt;
       if (!jointsOk(p.q_rad_size(), p.qdot_rad_s_size(), p.contact_size()) || !allFinite(p.q_rad()) ||
-          !allFinite(p.qdot_rad_s()) || !std::isfinite(p.stamp_s()))
+          !allFinite(p.qdot_rad_s()) || !std::isfinite(p.stamp_s()) ||
+          (p.has_clock_s() && (!std::isfinite(p.clock_s()) || !(p.clock_rate() > 0) || !std::isfinite(p.clock_rate()))))
         return ++drops_.malformed, std::nullopt;
       if (!accept(*kind, getHeader(p))) return std::nullopt;
       RobotStateMsg m;
@@ -181,6 +192,10 @@ std::optional<Message> Decoder::decode(std::string_view kind_name, std::string_v
       m.qdot_rad_s.assign(p.qdot_rad_s().begin(), p.qdot_rad_s().end());
       m.contact.assign(p.contact().begin(), p.contact().end());
       m.holding = p.holding();
+      if (p.has_clock_s()) {
+        m.clock_s = p.clock_s();
+        m.clock_rate = p.clock_rate();
+      }
       return Message(std::move(m));
     }
     case MessageKind::kCameraFrame: {
@@ -227,6 +242,12 @@ std::optional<Message> Decoder::decode(std::string_view kind_name, std::string_v
       if (!parse(p)) return std::nullopt;
       if (!accept(*kind, getHeader(p))) return std::nullopt;
       return Message(StopMsg{getHeader(p), p.reason()});
+    }
+    case MessageKind::kRedetect: {
+      wire::Redetect p;
+      if (!parse(p)) return std::nullopt;
+      if (!accept(*kind, getHeader(p))) return std::nullopt;
+      return Message(RedetectMsg{getHeader(p)});
     }
   }
   return ++drops_.malformed, std::nullopt;

@@ -68,6 +68,14 @@ TEST_CASE("every message decodes to what was encoded") {
   REQUIRE(sm);
   CHECK(std::get<RobotStateMsg>(*sm).q_rad == s.q_rad);
   CHECK(std::get<RobotStateMsg>(*sm).holding);
+  CHECK_FALSE(std::get<RobotStateMsg>(*sm).clock_s);  // a lockstep robot's: no clock
+  s.header.sequence = 2;
+  s.clock_s = 0.25;
+  s.clock_rate = 4.0;
+  const auto paced = d.decode("state", encode(s));
+  REQUIRE(paced);
+  CHECK(std::get<RobotStateMsg>(*paced).clock_s == 0.25);
+  CHECK(std::get<RobotStateMsg>(*paced).clock_rate == 4.0);
 
   StatusMsg st;
   st.header = Header{7, 1, 0.3};
@@ -78,6 +86,10 @@ TEST_CASE("every message decodes to what was encoded") {
   REQUIRE(stm);
   CHECK(std::get<StatusMsg>(*stm).state == WalkState::kStopped);
   CHECK(std::get<StatusMsg>(*stm).stopped_by == "goal");
+
+  const auto rd = d.decode("redetect", encode(RedetectMsg{Header{7, 1, 0.6}}));
+  REQUIRE(rd);
+  CHECK(std::get<RedetectMsg>(*rd).header.stamp_s == 0.6);
   CHECK(std::get<StatusMsg>(*stm).x_m == 0.25);
 
   const auto stop = d.decode("stop", encode(StopMsg{Header{7, 1, 0.4}, "stop"}));
@@ -140,12 +152,12 @@ TEST_CASE("malformed messages are dropped: garbage, unknown kinds, inconsistent 
   for (int k = 0; k < 200; ++k) {
     std::string junk(static_cast<std::size_t>(rng() % 200), '\0');
     for (char& c : junk) c = static_cast<char>(rng());
-    for (const char* kind : {"command", "state", "frame", "status", "stop"}) dropped += d.decode(kind, junk) ? 0 : 1;
+    for (const char* kind : {"command", "state", "frame", "status", "stop", "redetect"}) dropped += d.decode(kind, junk) ? 0 : 1;
   }
   // Random bytes may parse as some proto3 message, but never with version 1
   // and consistent fields by chance often; every one that was not dropped is
   // a valid message (checked by the decoder) and none threw.
-  CHECK(dropped > 900);
+  CHECK(dropped > 1080);
   const std::uint64_t before = d.drops().malformed;
   CHECK_FALSE(d.decode("nonsense", encode(command(1))));
   CHECK_FALSE(d.decode("", ""));
@@ -162,12 +174,17 @@ TEST_CASE("malformed messages are dropped: garbage, unknown kinds, inconsistent 
   f = frame(2);
   f.period_s = 0;
   CHECK_FALSE(d.decode("frame", encode(f)));
-  CHECK(d.drops().malformed == before + 7);
+  RobotStateMsg s;
+  s.header = Header{7, 1, 0.2};
+  s.clock_s = 0.2;
+  s.clock_rate = 0.0;  // a clock that does not run
+  CHECK_FALSE(d.decode("state", encode(s)));
+  CHECK(d.drops().malformed == before + 8);
 }
 
 TEST_CASE("message kinds have one name each") {
   for (MessageKind k : {MessageKind::kJointCommand, MessageKind::kRobotState, MessageKind::kCameraFrame,
-                        MessageKind::kStatus, MessageKind::kStop})
+                        MessageKind::kStatus, MessageKind::kStop, MessageKind::kRedetect})
     CHECK(kindFromName(kindName(k)) == k);
   CHECK_FALSE(kindFromName("hello"));
   CHECK(newSession() != 0);

@@ -67,12 +67,15 @@ struct FrameOutcome {
   bool robot_seen = false;
   Eigen::Vector2d robot_W_m = Eigen::Vector2d::Zero();  // the detection, when robot_seen
   bool replanned = false;
+  /// The goal and obstacles were found again in this frame (after redetect()).
+  bool world_redetected = false;
   std::optional<StopReason> ended;  // the walk ended at this frame
 };
 
 struct PilotSummary {
   std::uint64_t frames = 0, frames_without_robot = 0, commands = 0;
   int replans = 0, segments = 0;
+  int redetections = 0;  // the world found again on request (redetect())
   Eigen::Vector3d pose_W = Eigen::Vector3d::Zero();  // the filter's last (x, y, psi)
   bool pose_known = false;
   double distance_to_goal_m = 0.0;  // of the estimated CoM, as the camera sees it
@@ -98,6 +101,13 @@ class Pilot {
   /// forget the world, the estimate and the walk; the next frames find them
   /// again and the walk resumes from the pose the camera sees.
   void resume();
+
+  /// Look for the goal and the obstacles again, in the next frame that shows
+  /// the goal and the robot (as the first look did), and walk on in the world
+  /// found: the pose estimate and the walk's segment go on, and the next
+  /// segment (at most replan_every crab steps later) is planned in the new
+  /// world. Until such a frame comes, the old world stands.
+  void redetect();
 
   /// Ends the walk from outside (stop, signal, camera or robot gone).
   void end(StopReason reason);

@@ -44,6 +44,7 @@ void validate(const ServeParams& params);
 struct ServeSummary {
   std::uint64_t frames = 0, frames_dropped = 0, commands = 0;
   int replans = 0;
+  int redetections = 0;  // the world found again on a status client's request
   bool reached = false;
   std::optional<double> final_distance_m;  // as the camera saw it; null before the world was seen
   StopReason stopped_by = StopReason::kCameraEnded;

@@ -1,10 +1,10 @@
 #pragma once
 // The wire format between the server (`quadtrack serve`) and the robot
-// (`quadtrack sim`, or a real one): five messages (joint command, robot
-// state, camera frame, status, stop) encoded with Protocol Buffers
+// (`quadtrack sim`, or a real one): six messages (joint command, robot
+// state, camera frame, status, stop, redetect) encoded with Protocol Buffers
 // (src/net/wire.proto; docs/formats.md "Wire format"). On the socket each
 // message is two ZeroMQ frames: its kind's name ("command", "state", "frame",
-// "status", "stop") and the encoded message. This header is plain C++: the
+// "status", "stop", "redetect") and the encoded message. This header is plain C++: the
 // generated protobuf code stays inside src/net/.
 //
 // Decoding never trusts the bytes: a message that does not parse, is larger
@@ -24,8 +24,9 @@ namespace quadtrack::net {
 /// The version every message carries; a message with another is dropped.
 constexpr std::uint32_t kWireVersion = 1;
 
-enum class MessageKind { kJointCommand, kRobotState, kCameraFrame, kStatus, kStop };
-/// "command", "state", "frame", "status", "stop": the first ZeroMQ frame.
+enum class MessageKind { kJointCommand, kRobotState, kCameraFrame, kStatus, kStop, kRedetect };
+constexpr int kMessageKinds = 6;
+/// "command", "state", "frame", "status", "stop", "redetect": the first ZeroMQ frame.
 const char* kindName(MessageKind kind);
 std::optional<MessageKind> kindFromName(std::string_view name);
 
@@ -51,6 +52,10 @@ struct RobotStateMsg {
   std::vector<double> q_rad, qdot_rad_s;  // 3 per leg
   std::vector<bool> contact;              // per leg
   bool holding = false;                   // the watchdog holds the posture
+  /// A paced robot's clock when it sent this [s]; nullopt: its clock waits
+  /// for the server (lockstep), which sends each frame's commands at once.
+  std::optional<double> clock_s;
+  double clock_rate = 1.0;  // robot seconds per wall second, when clock_s is given
 };
 
 struct CameraFrameMsg {
@@ -78,7 +83,12 @@ struct StopMsg {
   std::string reason;
 };
 
-using Message = std::variant<JointCommandMsg, RobotStateMsg, CameraFrameMsg, StatusMsg, StopMsg>;
+/// A status client asks the server to find the goal and obstacles again.
+struct RedetectMsg {
+  Header header;
+};
+
+using Message = std::variant<JointCommandMsg, RobotStateMsg, CameraFrameMsg, StatusMsg, StopMsg, RedetectMsg>;
 MessageKind kindOf(const Message& message);
 
 /// The encoded message (version kWireVersion), ready for the second frame.
@@ -87,6 +97,7 @@ std::string encode(const RobotStateMsg& m);
 std::string encode(const CameraFrameMsg& m);
 std::string encode(const StatusMsg& m);
 std::string encode(const StopMsg& m);
+std::string encode(const RedetectMsg& m);
 std::string encode(const Message& m);
 
 /// Why a message was dropped.
@@ -124,8 +135,8 @@ class Decoder {
   DropCounts drops_;
   std::uint64_t session_ = 0, restarts_ = 0;
   bool have_session_ = false;
-  std::uint64_t last_[5] = {0, 0, 0, 0, 0};
-  bool seen_[5] = {false, false, false, false, false};
+  std::uint64_t last_[kMessageKinds] = {};
+  bool seen_[kMessageKinds] = {};
 };
 
 /// A session number for a process that starts now (time and pid mixed).

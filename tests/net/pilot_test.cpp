@@ -1,0 +1,80 @@
+// The server's pipeline on frames drawn here (net::Pilot, include/quadtrack/net/pilot.hpp):
+// the world is found in the first frame and kept, and found again in the next
+// frame that shows it after redetect() (docs/commands/serve.md "Redetect").
+#include <doctest/doctest.h>
+
+#include "quadtrack/io/config.hpp"
+#include "quadtrack/loop/ceiling_camera.hpp"
+#include "quadtrack/net/pilot.hpp"
+#include "quadtrack/vision/palette.hpp"
+#include "quadtrack/vision/vision_config.hpp"
+
+using namespace quadtrack;
+
+namespace {
+
+const std::string kConfig = std::string(QUADTRACK_TEST_DATA_DIR) + "/../../examples/config/";
+constexpr double kPlaceTol_m = 0.01;  // the synthetic camera's worlds are detected within 1 cm (vision tests)
+constexpr double kPeriod_s = 0.1;
+
+// A frame of the ceiling camera with the robot standing at the origin.
+cv::Mat frameOf(const vision::CameraModel& camera, const vision::Palette& palette, const Eigen::Vector2d& goal_W,
+                const std::vector<CircleObstacle>& obstacles) {
+  loop::CeilingCameraParams params;
+  params.noise_sigma = 0.0;
+  loop::CeilingCamera c(camera, palette, obstacles, goal_W, {}, params);
+  return c.render(0.0, Eigen::Vector2d::Zero(), 0.0);
+}
+
+}  // namespace
+
+TEST_CASE("the world stays as first found until redetect(), then comes from the next frame that shows it") {
+  const RobotDescription robot = io::loadWalkingRobot(kConfig + "robot_physics.yaml");
+  const vision::CameraModel camera = vision::loadCamera(kConfig + "ceiling_camera.yaml");
+  const vision::Palette palette = vision::defaultPalette();
+  net::Pilot pilot(robot, camera, palette, net::PilotParams{});
+  const Eigen::Vector2d goal_a(0.4, 0.2), goal_b(-0.3, 0.35);
+  const CircleObstacle ball{Eigen::Vector2d(0.2, -0.3), 0.1};
+  const cv::Mat a = frameOf(camera, palette, goal_a, {});
+  const cv::Mat b = frameOf(camera, palette, goal_b, {ball});
+  const cv::Mat no_goal = frameOf(camera, palette, Eigen::Vector2d(50.0, 50.0), {});  // out of view
+
+  std::uint64_t n = 0;
+  auto feed = [&](const cv::Mat& image) {
+    ++n;
+    return pilot.onFrame(image, n, static_cast<double>(n - 1) * kPeriod_s, kPeriod_s);
+  };
+  net::FrameOutcome o = feed(a);
+  REQUIRE(o.world_known);
+  CHECK_FALSE(o.world_redetected);
+  CHECK((pilot.summary().goal_W - goal_a).norm() < kPlaceTol_m);
+  CHECK(pilot.summary().obstacles.empty());
+
+  // The world moved, but nobody asked: the first look stands.
+  o = feed(b);
+  CHECK_FALSE(o.world_redetected);
+  CHECK((pilot.summary().goal_W - goal_a).norm() < kPlaceTol_m);
+  CHECK(pilot.summary().redetections == 0);
+
+  // Asked while the goal is out of view: the old world stands until a frame shows it.
+  pilot.redetect();
+  o = feed(no_goal);
+  CHECK_FALSE(o.world_redetected);
+  CHECK((pilot.summary().goal_W - goal_a).norm() < kPlaceTol_m);
+  o = feed(b);
+  CHECK(o.world_redetected);
+  CHECK(pilot.summary().redetections == 1);
+  CHECK((pilot.summary().goal_W - goal_b).norm() < kPlaceTol_m);
+  REQUIRE(pilot.summary().obstacles.size() == 1);
+  CHECK((pilot.summary().obstacles[0].center_W - ball.center_W).norm() < kPlaceTol_m);
+  CHECK(pilot.summary().obstacles[0].radius_m == doctest::Approx(ball.radius_m).epsilon(0.1));
+  // The distance the walk ends by is to the new goal.
+  CHECK(pilot.summary().distance_to_goal_m == doctest::Approx(goal_b.norm()).epsilon(0.1));
+  CHECK(pilot.pose());  // the estimate went on
+
+  // Once found, not looked for again.
+  o = feed(a);
+  CHECK_FALSE(o.world_redetected);
+  CHECK((pilot.summary().goal_W - goal_b).norm() < kPlaceTol_m);
+  CHECK(pilot.summary().redetections == 1);
+}
