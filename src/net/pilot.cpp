@@ -241,7 +241,8 @@ struct Pilot::Impl {
     const std::optional<Scenario> found = detectWorld(bgr, d);
     if (!found) return false;
     world = *found;
-    redetect_asked = false;  // this is a first look    use_heading = d.robot.found() && d.robot.on_floor;
+    redetect_asked = false;  // this is a first look
+    use_heading = d.robot.found() && d.robot.on_floor;
     const double heading = use_heading ? d.robot.heading_rad : 0.0;
     // start_W is the marker's centre: the body origin.
     filter.emplace(loop::PoseFilter::Pose(world.start_W.x(), world.start_W.y(), heading), params.filter);
