@@ -27,7 +27,12 @@ namespace quadtrack::vision {
 namespace {
 
 constexpr int kPad = 3;                // ROI margin: the sub-pixel edge search looks 2 px out
-constexpr double kMinContrast = 20.0;  // chroma levels; below it a crossing is no edge
+constexpr double kMinContrast = 20.0;  // grey levels; below it a crossing is no edge
+// A ball's rim is a step blurred by the lens: its least channel makes at
+// least this share of its rise within the pixel of the crossing. A slower rise
+// is a shadow's penumbra or the sheen of the lit limb beside the rim, whose
+// half-way point is not the rim (docs/commands/vision.md, "The lit corpus").
+constexpr double kSharpRim = 0.2;
 constexpr double kEdgeScalePx = 0.05;  // floor on the circle fit's robust scale [px]
 // A blob is one circle when its edges fit one this well; otherwise a split is tried.
 constexpr double kGoodFitInliers = 0.6;  // a notch or a dark side of up to 40 % of the rim
@@ -267,9 +272,16 @@ struct Image {
   bool inside(int x, int y) const { return x >= 0 && y >= 0 && x < width && y < height; }
   // max - min of B, G, R at the nearest pixel inside the image.
   double chromaAt(int x, int y) const {
-    const cv::Vec3b& c =
-        bgr.at<cv::Vec3b>(std::clamp(y, 0, height - 1), std::clamp(x, 0, width - 1));
+    const cv::Vec3b& c = at(x, y);
     return std::max({c[0], c[1], c[2]}) - std::min({c[0], c[1], c[2]});
+  }
+  // min of B, G, R at the nearest pixel inside the image.
+  double leastAt(int x, int y) const {
+    const cv::Vec3b& c = at(x, y);
+    return std::min({c[0], c[1], c[2]});
+  }
+  const cv::Vec3b& at(int x, int y) const {
+    return bgr.at<cv::Vec3b>(std::clamp(y, 0, height - 1), std::clamp(x, 0, width - 1));
   }
 };
 
@@ -300,6 +312,36 @@ double edgeCrossing(const Image& im, int x, int y, int dx, int dy) {
     }
   }
   return best;
+}
+
+// A ball's edge along the line from its region's boundary pixel (x, y)
+// through (x + dx, y + dy), `limb` px of dark limb beyond it, as an offset
+// from (x, y) in steps. Not the chroma's crossing: a ball's chroma fades over
+// its limb and, in the shadow it casts, JPEG's 4:2:0 chroma carries it a
+// pixel or more onto the floor. Its least channel (min of B, G, R) does not
+// shade: a saturated colour's least channel is near zero on the lit side and
+// on the limb alike, while the floor beside it, lit or in shadow, is grey. So
+// the rim is where that channel crosses half-way between the ball's (the
+// region's last pixels) and the floor's (the pixels beyond the limb).
+double ballEdgeCrossing(const Image& im, int x, int y, int dx, int dy, int limb) {
+  const auto m = [&](int k) { return im.leastAt(x + k * dx, y + k * dy); };
+  const double inner = std::min({m(-2), m(-1), m(0)});
+  const double outer = std::max({m(limb + 1), m(limb + 2), m(limb + 3)});
+  if (outer - inner < kMinContrast) return NAN;
+  const double level = 0.5 * (inner + outer);
+  double best = NAN, best_distance = INFINITY, best_rise = 0.0;
+  for (int i = -2; i <= limb + 2; ++i) {
+    const double a = m(i), b = m(i + 1);
+    if (a < level && b >= level) {
+      const double t = i + (level - a) / (b - a);
+      if (std::abs(t - (limb + 0.5)) < best_distance) {
+        best_distance = std::abs(t - (limb + 0.5));
+        best = t;
+        best_rise = b - a;
+      }
+    }
+  }
+  return best_rise >= kSharpRim * (outer - inner) ? best : NAN;
 }
 
 // The outline of `part` (ROI coordinates, offset `origin` in the image) where
@@ -391,7 +433,7 @@ std::vector<Eigen::Vector2d> floorFacingEdges(const Image& im, const cv::Mat& pa
         }
         // A ball's dark limb: coloured pixels of no class, too dark for the
         // class's value range, in a thin band outside the region, which left
-        // them out as a rim. The ball ends where they meet the floor. (Not the
+        // them out as a rim. The floor's level is read beyond them. (Not the
         // blended rim against a bright floor: that is pale, not dark.)
         int start = 0;
         for (int k = 1; limb && !seam && k <= kSeamPx; ++k) {
@@ -403,9 +445,10 @@ std::vector<Eigen::Vector2d> floorFacingEdges(const Image& im, const cv::Mat& pa
         // Across a seam a ball's chroma crossing lies in the blend of the two
         // colours, inside its rim (1.5 px for a red ball over the green goal).
         if (seam && limb) continue;
-        const double t = edgeCrossing(im, gx + start * kDx[d], gy + start * kDy[d], kDx[d], kDy[d]);
+        const double t = limb ? ballEdgeCrossing(im, gx, gy, kDx[d], kDy[d], start)
+                              : edgeCrossing(im, gx, gy, kDx[d], kDy[d]);
         if (std::isnan(t)) continue;
-        edges.emplace_back(gx + (start + t) * kDx[d], gy + (start + t) * kDy[d]);
+        edges.emplace_back(gx + t * kDx[d], gy + t * kDy[d]);
       }
     }
   }

@@ -23,13 +23,11 @@ std::string litPath(const std::string& file) { return test::kVisionData + "/lit/
 const char* const kFrames[] = {"high_neutral", "low_warm",  "low_cool", "touching_warm",
                                "touching_cool_low", "marker_in_shadow", "off_palette", "covered_goal",
                                "random_a",     "random_b",  "random_c", "random_d"};
-constexpr double kDiscCentreTol_m = 0.0015;  // docs/commands/vision.md, "The lit corpus"
+// Discs' and balls' floor centres (a ball's: its contact point), docs/commands/vision.md, "The lit corpus".
+constexpr double kDiscCentreTol_m = 0.0015;
+constexpr double kBallCentreTol_m = 0.0015;
 constexpr double kPoseTol_m = 0.003;
 constexpr double kHeadingTol_rad = 0.5 * M_PI / 180.0;
-// Balls: the target is 1.5 mm; where a low lamp leaves a long soft limb
-// against the ball's own shadow the edges still sit up to 1.6 px off the rim
-// (docs/commands/vision.md "The lit corpus"): the worst today is 2.07 mm.
-constexpr double kBallCentreTol_m = 0.0025;
 
 nlohmann::json truthOf(const std::string& frame) {
   std::ifstream in(litPath(frame + ".json"));
