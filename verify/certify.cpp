@@ -911,11 +911,7 @@ CertifiedMaxDt findMaxCertifiedDt(const LegParams& leg, const ControllerParams& 
   if (good > 0.0) result.certified_max_dt_s = good;
 
   LyapunovRegion falsified_region;
-  falsified_region.radius_m = region.radius_m;
-  falsified_region.sigma_min_m = region.sigma_min_m;
-  falsified_region.exclude_clamped = region.exclude_clamped;
-  falsified_region.target_speed_m_s = region.target_speed_m_s;
-  falsified_region.error_min_m = region.error_min_m;
+  static_cast<StateRegion&>(falsified_region) = region;
   const MaxDtResult f = findMaxDt(leg, controller, falsified_region, falsifier);
   result.falsified_max_dt_s = f.max_dt_s;
   return result;

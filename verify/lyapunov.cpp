@@ -292,10 +292,7 @@ void validate(const LyapunovRegion& region) {
   fields::validate(region, "");
   // The same cross-field checks as the certifier's region (certify.hpp).
   CertifyRegion c;
-  c.radius_m = region.radius_m;
-  c.sigma_min_m = region.sigma_min_m;
-  c.target_speed_m_s = region.target_speed_m_s;
-  c.error_min_m = region.error_min_m;
+  static_cast<StateRegion&>(c) = region;
   validate(c);
 }
 
@@ -304,9 +301,7 @@ LyapunovRegion resolveRegion(const LegParams& leg, const ControllerParams& param
   LyapunovRegion r = region;
   if (r.error_min_m) return r;
   CertifyRegion c;
-  c.radius_m = region.radius_m;
-  c.sigma_min_m = region.sigma_min_m;
-  c.target_speed_m_s = region.target_speed_m_s;
+  static_cast<StateRegion&>(c) = region;
   r.error_min_m = resolveRegion(leg, params, c).error_min_m;
   return r;
 }

@@ -141,12 +141,8 @@ nlohmann::json CertifySummary::toJson() const {
 
 CertifyRegion certifyRegion(const LyapunovRegion& region, double margin) {
   CertifyRegion c;
-  c.radius_m = region.radius_m;
-  c.sigma_min_m = region.sigma_min_m;
-  c.exclude_clamped = region.exclude_clamped;
+  static_cast<StateRegion&>(c) = region;
   c.margin = margin;
-  c.target_speed_m_s = region.target_speed_m_s;
-  c.error_min_m = region.error_min_m;
   return c;
 }
 
@@ -180,14 +176,15 @@ nlohmann::json CertificateCheckSummary::toJson() const {
   return certificateCheckJson(check, controller);
 }
 
-CertificateCheckSummary checkCertificateFile(const io::LegConfig& config, const std::string& path) {
+CertificateCheckSummary checkCertificateFile(const io::LegConfig& config, const std::string& path,
+                                             const CertificateCheckSettings& settings) {
   // A regular file of at most 64 MiB, as every input (a FIFO would block,
   // /dev/zero never end): docs/commands/outputs.md.
   const std::string text = io::readInputFile(path, "a certificate file");
   CertificateCheckSummary s;
   s.controller = config.controller;
   try {
-    s.check = checkCertificate(config.leg, config.controller, text);
+    s.check = checkCertificate(config.leg, config.controller, text, settings);
   } catch (const CertificateError& e) {
     throw io::InputError(path + (e.line() > 0 ? ":" + std::to_string(e.line()) : ""),
                          std::string("not a valid certificate: ") + e.what());

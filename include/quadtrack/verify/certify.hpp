@@ -30,34 +30,18 @@
 
 namespace quadtrack::verify {
 
-struct CertifyRegion {
-  double radius_m = 0.02;     // |e| <= radius [m], > 0
-  double sigma_min_m = 0.0;   // sigma_min(J(q)) >= this [m/rad], >= 0
+/// The certifier's region: StateRegion's states (lyapunov.hpp, the same
+/// description as the falsifier's) and the margin of the claim.
+struct CertifyRegion : StateRegion {
   double margin = 0.0;        // G in [0, 1): V(e_{k+1}) <= (1 - G) V(e_k)
-  bool exclude_clamped = false;
-  double target_speed_m_s = 0.0;  // |v| <= this [m/s], v the target's velocity over the step
-  /// |e| >= this [m]; not stated: 0 for a fixed target, else errorMinBound's
-  /// (resolveRegion). A moving target is left behind near e = 0 by the
-  /// step's curvature, so V cannot decrease there (docs/verification.md,
-  /// "A moving target").
-  std::optional<double> error_min_m;
 
   template <typename Archive>
   static void Describe(Archive& a) {
     using fields::field;
     using P = CertifyRegion;
-    a(field("radius", &P::radius_m).unit("m").positive().optional().flag("--radius")
-          .doc("|e| <= radius"));
-    a(field("sigma_min", &P::sigma_min_m).unit("m/rad").nonNegative().optional().flag("--sigma-min")
-          .doc("only joint configurations with sigma_min(J) >= this"));
+    StateRegion::Describe(a);
     a(field("margin", &P::margin).interval(0.0, 1.0, false, true).expect("a number in [0, 1)")
           .optional().flag("--margin").doc("G: prove V(e_k+1) <= (1 - G) V(e_k)"));
-    a(field("exclude_clamped", &P::exclude_clamped).optional().flag("--exclude-clamped")
-          .doc("leave states whose step clamps a joint out of the verdict"));
-    a(field("target_speed", &P::target_speed_m_s).unit("m/s").nonNegative().optional()
-          .flag("--target-speed").doc("the target moves at a constant velocity of at most this norm"));
-    a(field("error_min", &P::error_min_m).unit("m").nonNegative().optional().flag("--error-min")
-          .doc("only errors |e| >= this (not stated: 0, or the second-order bound with a moving target)"));
   }
 };
 

@@ -30,29 +30,30 @@
 
 namespace quadtrack::verify {
 
-/// States (q, p_d, v): q within the joint limits with sigma_min(J(q)) >= sigma_min_m,
-/// p_d with max(kMinErrorFraction radius_m, error_min_m) <= |p_d - FK(q)| <= radius_m,
-/// the target's velocity |v| <= target_speed_m_s.
-struct LyapunovRegion {
-  double radius_m = 0.02;
-  double sigma_min_m = 0.0;
+/// The states both searches cover, the falsifier's (LyapunovRegion) and the
+/// certifier's (CertifyRegion, certify.hpp), described once: q within the joint
+/// limits with sigma_min(J(q)) >= sigma_min_m, errors e = p_d - FK(q) with
+/// error_min_m <= |e| <= radius_m, the target's velocity |v| <= target_speed_m_s.
+struct StateRegion {
+  double radius_m = 0.02;     // |e| <= radius [m], > 0
+  double sigma_min_m = 0.0;   // sigma_min(J(q)) >= this [m/rad], >= 0
   /// Leave the states whose step clamps a joint at its limit out of the verdict
-  /// (they are counted in LyapunovReport::excluded).
+  /// (the falsifier counts them in LyapunovReport::excluded; the certifier cuts
+  /// them out of the claim).
   bool exclude_clamped = false;
-  double target_speed_m_s = 0.0;
-  /// Not stated: 0 for a fixed target, else errorMinBound's (certify.hpp) with
-  /// margin 0, as `--certify` states it for the same flags.
+  double target_speed_m_s = 0.0;  // |v| <= this [m/s], v the target's velocity over the step
+  /// |e| >= this [m]; not stated: 0 for a fixed target, else errorMinBound's
+  /// (certify.hpp; resolveRegion), with the certifier's margin (the falsifier's:
+  /// margin 0). A moving target is left behind near e = 0 by the step's
+  /// curvature, so V cannot decrease there (docs/verification.md, "A moving target").
   std::optional<double> error_min_m;
-
-  /// Errors smaller than this fraction of the radius are left out: V = 0 at e = 0.
-  static constexpr double kMinErrorFraction = 1e-4;
 
   template <typename Archive>
   static void Describe(Archive& a) {
     using fields::field;
-    using P = LyapunovRegion;
+    using P = StateRegion;
     a(field("radius", &P::radius_m).unit("m").positive().optional().flag("--radius")
-          .doc("targets within this distance of the foot"));
+          .doc("|e| <= radius: targets within this distance of the foot"));
     a(field("sigma_min", &P::sigma_min_m).unit("m/rad").nonNegative().optional().flag("--sigma-min")
           .doc("only joint configurations with sigma_min(J) >= this"));
     a(field("exclude_clamped", &P::exclude_clamped).optional().flag("--exclude-clamped")
@@ -62,6 +63,13 @@ struct LyapunovRegion {
     a(field("error_min", &P::error_min_m).unit("m").nonNegative().optional().flag("--error-min")
           .doc("only errors |e| >= this (not stated: 0, or the second-order bound with a moving target)"));
   }
+};
+
+/// The falsifier's region: StateRegion's states, with errors also at least
+/// kMinErrorFraction radius_m.
+struct LyapunovRegion : StateRegion {
+  /// Errors smaller than this fraction of the radius are left out: V = 0 at e = 0.
+  static constexpr double kMinErrorFraction = 1e-4;
 };
 
 struct LyapunovSearch {
