@@ -31,11 +31,12 @@ add_library(quadtrack_fuzz_physics STATIC
 target_include_directories(quadtrack_fuzz_physics PUBLIC ${PROJECT_SOURCE_DIR}/include)
 target_link_libraries(quadtrack_fuzz_physics PUBLIC quadtrack_io)
 
-# The certificate checker (verify/certificate_check.cpp): Boost.Interval,
+# The certificate checker (verify/certificate_check.cpp, its leaves checked in
+# parallel: quadtrack_parallel): Boost.Interval,
 # header-only, from the system's include folder as in verify/.
 add_library(quadtrack_fuzz_verify STATIC ${PROJECT_SOURCE_DIR}/verify/certificate_check.cpp)
 target_include_directories(quadtrack_fuzz_verify PUBLIC ${PROJECT_SOURCE_DIR}/include ${PROJECT_SOURCE_DIR})
-target_link_libraries(quadtrack_fuzz_verify PUBLIC quadtrack_io)
+target_link_libraries(quadtrack_fuzz_verify PUBLIC quadtrack_io quadtrack_parallel)
 # As in verify/: the checker's rounding assumes no fused multiply-add.
 target_compile_options(quadtrack_fuzz_verify PRIVATE -ffp-contract=off)
 

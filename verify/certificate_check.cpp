@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <cstring>
 #include <limits>
+#include <thread>
 
 #include "verify/certificate_check.hpp"
 
@@ -104,8 +105,11 @@ void validate(const CertifyRegion& region) {
 }
 
 CertificateCheck checkCertificate(const LegParams& leg, const ControllerParams& controller,
-                                  const std::string& text) {
-  return checker::checkCertificateWith<BoostInterval>(leg, controller, text);
+                                  const std::string& text, const CertificateCheckSettings& settings) {
+  fields::validate(settings, "");
+  const int jobs = settings.jobs > 0 ? settings.jobs
+                                     : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  return checker::checkCertificateWith<BoostInterval>(leg, controller, text, jobs, settings.batch);
 }
 
 }  // namespace quadtrack::verify

@@ -18,10 +18,12 @@
 #include <cstdlib>
 #include <limits>
 #include <nlohmann/json.hpp>
-#include <sstream>
+#include <cctype>
 #include <string>
+#include <string_view>
 #include <vector>
 
+#include "quadtrack/common/parallel.hpp"
 #include "quadtrack/common/param_error.hpp"
 #include "quadtrack/common/stop.hpp"
 #include "quadtrack/verify/certify.hpp"
@@ -719,27 +721,84 @@ inline json controllerJson(const ControllerParams& c) {
 }
 
 
+// One leaf of a certificate's tree: its line, its box (rebuilt from the
+// splits) and what the certificate says of it.
+struct CertificateLeaf {
+  int line = 0;
+  int face = 0;
+  Coords lo{}, hi{};
+  Leaf stated = Leaf::kFails;  // kProved, or the exclusion the line names
+  double bound = 0.0;          // kProved: the line's bound B
+};
+
+inline const char* exclusionName(Leaf leaf) {
+  return leaf == Leaf::kSigma ? "sigma" : leaf == Leaf::kBall ? "ball" : "clamped";
+}
+
+// Empty when the claim's enclosure confirms what the certificate says of the
+// leaf, else why not: a proved leaf must be proved with a bound not above the
+// leaf's by more than 1e-9 (and below 1 - margin), an excluded one must be
+// outside the region for the reason it names.
 template <class I>
-CertificateCheck checkCertificateWith(const LegParams& leg, const ControllerParams& controller,
-                                  const std::string& text) {
-  std::istringstream in(text);
-  std::string line;
-  int number = 0;
+std::string checkLeaf(const Claim<I>& claim, const CertificateLeaf& leaf) {
+  if (leaf.stated == Leaf::kProved) {
+    const LeafCheck found = enclose(claim, leaf.lo, leaf.hi, leaf.face, leaf.bound);
+    if (found.leaf != Leaf::kProved) return "the enclosure does not prove this box";
+    if (!(leaf.bound < 1.0 - claim.region.margin) || leaf.bound < found.bound - 1e-9)
+      return "leaf bound " + formatNumber(leaf.bound) + " is below the enclosure's " +
+             formatNumber(found.bound) + " or not below 1 - margin";
+    return "";
+  }
+  const LeafCheck found = enclose(claim, leaf.lo, leaf.hi, leaf.face);
+  if (found.leaf != leaf.stated)
+    return std::string("the box is not outside the region (") + exclusionName(leaf.stated) + ")";
+  return "";
+}
+
+// The certificate's first two lines: the claim (its region, leaf count, worst
+// bound and dt in `check`), checked against the leg file's leg and controller.
+struct CertificateClaim {
+  CertificateCheck check;  // leaves and worst_bound as the header states them
+  ControllerParams controller;  // the leg file's, with the certificate's dt
+  std::size_t tree_offset = 0;  // where the tree's first line starts in the text
+};
+
+// The text's lines as std::getline reads them (split at '\n'; no line after a final '\n').
+class Lines {
+ public:
+  explicit Lines(std::string_view text, std::size_t offset = 0, int number = 0)
+      : text_(text), pos_(offset), number_(number) {}
   // A stop point per line (docs/python.md, Ctrl-C): every box of the tree is one.
-  const auto next = [&]() -> bool {
+  bool next(std::string_view* line) {
     throwIfStopRequested();
-    if (!std::getline(in, line)) return false;
-    ++number;
+    if (pos_ >= text_.size()) return false;
+    const std::size_t end = std::min(text_.find('\n', pos_), text_.size());
+    *line = text_.substr(pos_, end - pos_);
+    pos_ = end + 1;
+    ++number_;
     return true;
-  };
-  if (!next() || line != kCertificateMagic)
+  }
+  int number() const { return number_; }
+  std::size_t offset() const { return pos_; }
+
+ private:
+  std::string_view text_;
+  std::size_t pos_;
+  int number_;
+};
+
+inline CertificateClaim readClaim(const LegParams& leg, const ControllerParams& controller,
+                                  std::string_view text) {
+  Lines lines(text);
+  std::string_view line;
+  if (!lines.next(&line) || line != kCertificateMagic)
     throw CertificateError(1, std::string("expected the first line '") + kCertificateMagic + "'");
-  if (!next()) throw CertificateError(2, "expected the claim (a JSON object)");
-  json header;
-  CertificateCheck result;
+  if (!lines.next(&line)) throw CertificateError(2, "expected the claim (a JSON object)");
+  CertificateClaim out;
+  CertificateCheck& result = out.check;
   ControllerParams claimed = controller;
   try {
-    header = json::parse(line);
+    const json header = json::parse(line);
     const json& ctl = header.at("controller");
     claimed.dt_s = ctl.at("dt").get<double>();
     const json& r = header.at("region");
@@ -779,18 +838,41 @@ CertificateCheck checkCertificateWith(const LegParams& leg, const ControllerPara
     throw CertificateError(2, std::string("invalid claim: ") + e.what());
   }
   result.dt_s = claimed.dt_s;
-  const Claim<I> claim = makeClaim<I>(leg, claimed, result.region);
+  out.controller = claimed;
+  out.tree_offset = lines.offset();
+  return out;
+}
 
+// Rebuilds every box of the tree from its splits and calls onLeaf(leaf) for
+// each leaf in preorder (so the leaves cover the region by construction).
+// Throws CertificateError at the first malformed line, a tree cut short or
+// lines after its last box.
+template <class OnLeaf>
+void walkTree(const LegParams& leg, const CertificateClaim& claim, std::string_view text,
+              OnLeaf&& onLeaf) {
+  const CertifyRegion& region = claim.check.region;
+  Lines lines(text, claim.tree_offset, 2);
+  std::string_view line;
+  // istream's words: split at whitespace.
+  const auto word = [](std::string_view* rest) {
+    const auto space = [](char ch) { return std::isspace(static_cast<unsigned char>(ch)) != 0; };
+    std::size_t i = 0;
+    while (i < rest->size() && space((*rest)[i])) ++i;
+    std::size_t j = i;
+    while (j < rest->size() && !space((*rest)[j])) ++j;
+    const std::string_view w = rest->substr(i, j - i);
+    rest->remove_prefix(j);
+    return w;
+  };
   struct Box {
     Coords lo, hi;
-    int face;
   };
-  const bool moving = result.region.target_speed_m_s > 0.0;
-  double worst = 0.0;
-  long leaves = 0;
+  const bool moving = region.target_speed_m_s > 0.0;
+  const char last_coordinate = moving ? '8' : '5';
+  std::vector<Box> stack;
+  CertificateLeaf leaf;
   for (int face = 0; face < 6; ++face) {
     Box root;
-    root.face = face;
     for (int i = 0; i < 3; ++i) {
       root.lo[static_cast<std::size_t>(i)] = leg.q_min_rad(i);
       root.hi[static_cast<std::size_t>(i)] = leg.q_max_rad(i);
@@ -798,69 +880,114 @@ CertificateCheck checkCertificateWith(const LegParams& leg, const ControllerPara
     root.lo[3] = root.lo[4] = -1.0;
     root.hi[3] = root.hi[4] = 1.0;
     root.lo[5] = 0.0;
-    root.hi[5] = result.region.radius_m;
+    root.hi[5] = region.radius_m;
     for (int i = 6; i < 9; ++i) {
       root.lo[static_cast<std::size_t>(i)] = moving ? -1.0 : 0.0;
       root.hi[static_cast<std::size_t>(i)] = moving ? 1.0 : 0.0;
     }
-    std::vector<Box> stack = {root};
+    stack.assign(1, root);
     while (!stack.empty()) {
       const Box b = stack.back();
       stack.pop_back();
-      if (!next()) throw CertificateError(number, "the tree ends before every box is covered");
-      std::istringstream fields(line);
-      std::string kind, value, extra;
-      fields >> kind >> value;
-      if (kind.empty() || value.empty() || (fields >> extra))
-        throw CertificateError(number, "expected 's D', 'p B' or 'x R', found '" + line + "'");
+      if (!lines.next(&line)) throw CertificateError(lines.number(), "the tree ends before every box is covered");
+      const int number = lines.number();
+      std::string_view rest = line;
+      const std::string_view kind = word(&rest), value = word(&rest);
+      if (kind.empty() || value.empty() || !word(&rest).empty())
+        throw CertificateError(number, "expected 's D', 'p B' or 'x R', found '" + std::string(line) + "'");
       if (kind == "s") {
-        if (value.size() != 1 || value[0] < '0' || value[0] > (moving ? '8' : '5'))
-          throw CertificateError(number, std::string("expected a split coordinate 0..") +
-                                             (moving ? "8" : "5") + ", found '" + value + "'");
+        if (value.size() != 1 || value[0] < '0' || value[0] > last_coordinate)
+          throw CertificateError(number, std::string("expected a split coordinate 0..") + last_coordinate +
+                                             ", found '" + std::string(value) + "'");
         const std::size_t d = static_cast<std::size_t>(value[0] - '0');
         const double m = splitPoint(b.lo[d], b.hi[d]);
-        if (!(b.lo[d] < m && m < b.hi[d]))
-          throw CertificateError(number, "a split of a box too narrow to split");
-        Box left = b, right = b;
-        left.hi[d] = m;
-        right.lo[d] = m;
-        stack.push_back(right);
-        stack.push_back(left);
+        if (!(b.lo[d] < m && m < b.hi[d])) throw CertificateError(number, "a split of a box too narrow to split");
+        stack.push_back(b);
+        stack.back().lo[d] = m;  // the upper half, after the lower
+        stack.push_back(b);
+        stack.back().hi[d] = m;
         continue;
       }
-      ++leaves;
+      leaf.line = number;
+      leaf.face = face;
+      leaf.lo = b.lo;
+      leaf.hi = b.hi;
       if (kind == "p") {
+        const std::string number_text(value);
         char* end = nullptr;
-        const double bound = std::strtod(value.c_str(), &end);
-        if (*end != '\0' || !std::isfinite(bound))
-          throw CertificateError(number, "expected a bound, found '" + value + "'");
-        const LeafCheck found = enclose(claim, b.lo, b.hi, b.face, bound);
-        if (found.leaf != Leaf::kProved)
-          throw CertificateError(number, "the enclosure does not prove this box");
-        if (!(bound < 1.0 - result.region.margin) || bound < found.bound - 1e-9)
-          throw CertificateError(number, "leaf bound " + formatNumber(bound) +
-                                             " is below the enclosure's " + formatNumber(found.bound) +
-                                             " or not below 1 - margin");
-        worst = std::max(worst, bound);
-        ++result.proved;
+        leaf.bound = std::strtod(number_text.c_str(), &end);
+        if (*end != '\0' || !std::isfinite(leaf.bound))
+          throw CertificateError(number, "expected a bound, found '" + number_text + "'");
+        leaf.stated = Leaf::kProved;
       } else if (kind == "x") {
-        const LeafCheck found = enclose(claim, b.lo, b.hi, b.face);
-        const Leaf expected = value == "sigma" ? Leaf::kSigma
-                              : value == "ball" ? Leaf::kBall
-                              : value == "clamped" ? Leaf::kClamped
-                                                   : Leaf::kFails;
-        if (expected == Leaf::kFails)
+        leaf.stated = value == "sigma" ? Leaf::kSigma
+                      : value == "ball" ? Leaf::kBall
+                      : value == "clamped" ? Leaf::kClamped
+                                           : Leaf::kFails;
+        if (leaf.stated == Leaf::kFails)
           throw CertificateError(number, "expected an exclusion sigma, ball or clamped, found '" +
-                                             value + "'");
-        if (found.leaf != expected)
-          throw CertificateError(number, "the box is not outside the region (" + value + ")");
-        ++result.excluded;
+                                             std::string(value) + "'");
       } else {
-        throw CertificateError(number, "expected 's', 'p' or 'x', found '" + kind + "'");
+        throw CertificateError(number, "expected 's', 'p' or 'x', found '" + std::string(kind) + "'");
       }
+      onLeaf(static_cast<const CertificateLeaf&>(leaf));
     }
   }
-  if (next()) throw CertificateError(number, "lines after the last box of the tree");
+  if (lines.next(&line)) throw CertificateError(lines.number(), "lines after the last box of the tree");
+}
+
+// The checker: the claim read, the tree walked once, its leaves checked in
+// batches of `batch` on `jobs` threads (checkLeaf, kCheckChunk leaves a
+// parallelFor index); a failure is reported at the first failing line, as a
+// walk that checks each leaf as it reads it would report it.
+constexpr int kCheckChunk = 64;
+
+template <class I>
+CertificateCheck checkCertificateWith(const LegParams& leg, const ControllerParams& controller,
+                                      const std::string& text, int jobs = 1,
+                                      int batch_leaves = CertificateCheckSettings{}.batch) {
+  const std::size_t batch_size = static_cast<std::size_t>(std::max(1, batch_leaves));
+  const CertificateClaim header = readClaim(leg, controller, text);
+  CertificateCheck result = header.check;
+  const Claim<I> claim = makeClaim<I>(leg, header.controller, result.region);
+  std::vector<CertificateLeaf> batch;
+  batch.reserve(batch_size);
+  std::vector<std::string> why;
+  double worst = 0.0;
+  long leaves = 0;
+  const auto checkBatch = [&] {
+    const int n = static_cast<int>(batch.size());
+    why.assign(batch.size(), std::string());
+    parallelFor((n + kCheckChunk - 1) / kCheckChunk, jobs, [&](int chunk) {
+      const int end = std::min(n, (chunk + 1) * kCheckChunk);
+      for (int i = chunk * kCheckChunk; i < end; ++i) {
+        const std::size_t k = static_cast<std::size_t>(i);
+        why[k] = checkLeaf(claim, batch[k]);
+      }
+    });
+    for (std::size_t k = 0; k < batch.size(); ++k)
+      if (!why[k].empty()) throw CertificateError(batch[k].line, why[k]);
+    for (const CertificateLeaf& leaf : batch) {
+      if (leaf.stated == Leaf::kProved) {
+        worst = std::max(worst, leaf.bound);
+        ++result.proved;
+      } else {
+        ++result.excluded;
+      }
+    }
+    leaves += static_cast<long>(batch.size());
+    batch.clear();
+  };
+  try {
+    walkTree(leg, header, text, [&](const CertificateLeaf& leaf) {
+      batch.push_back(leaf);
+      if (batch.size() == batch_size) checkBatch();
+    });
+  } catch (const CertificateError&) {
+    checkBatch();  // a leaf before the malformed line fails first
+    throw;
+  }
+  checkBatch();
   if (leaves != result.leaves)
     throw CertificateError(2, "the claim says " + std::to_string(result.leaves) + " leaves, the tree has " +
                                   std::to_string(leaves));
@@ -870,7 +997,5 @@ CertificateCheck checkCertificateWith(const LegParams& leg, const ControllerPara
   if (result.proved == 0) throw CertificateError(0, "no box of the region is proved");
   return result;
 }
-
-
 
 }  // namespace quadtrack::verify::checker

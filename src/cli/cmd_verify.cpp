@@ -279,6 +279,7 @@ void registerVerifyLyapunov(Registry& registry, CLI::App* group) {
 void registerCheckCertificate(Registry& registry, CLI::App* group) {
   struct CheckOpts {
     std::string leg, certificate;
+    verify::CertificateCheckSettings settings;
     bool json = false;
   };
   auto o = std::make_shared<CheckOpts>();
@@ -287,11 +288,16 @@ void registerCheckCertificate(Registry& registry, CLI::App* group) {
       "Re-check a `verify lyapunov --certify --certificate` file with an independent enclosure");
   cmd->add_option("--leg", o->leg, "Leg YAML the certificate is for")->required();
   cmd->add_option("--certificate", o->certificate, "Certificate file")->required();
+  using C = verify::CertificateCheckSettings;
+  cmd->add_option(flagName(&C::jobs), o->settings.jobs,
+                  "Threads (1; 0: one per hardware thread; the result does not depend on it)");
   cmd->add_flag("--json", o->json, "Print one JSON object on stdout");
   cmd->callback([&registry, o] {
     registry.select([o](Streams& s) {
-      const verify::CertificateCheckSummary r =
-          verify::checkCertificateFile(io::loadLegConfig(o->leg), o->certificate);
+      const io::LegConfig leg = io::loadLegConfig(o->leg);
+      const verify::CertificateCheckSummary r = withFlags(flagsOf<C>(), [&] {
+        return verify::checkCertificateFile(leg, o->certificate, o->settings);
+      });
       s.out << (o->json ? r.toJson().dump() + "\n" : r.fullReport());
       return kExitOk;
     });

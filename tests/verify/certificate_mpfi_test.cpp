@@ -118,33 +118,10 @@ CertifyReport patchCertificate(const ControllerParams& controller, double margin
   return certifyLyapunov(patchLeg(), controller, region, search);
 }
 
-// One leaf of a certificate as the sample file writes it: the box, its face and
-// what the certificate says about it.
-struct SampledLeaf {
-  int line = 0;
-  int face = 0;
-  checker::Coords lo{}, hi{};  // u = [0, 0]: these certificates' targets are fixed
-  std::string kind, value;  // "p" and the bound, or "x" and sigma/ball/clamped
-};
-
-// Empty when MPFI confirms the leaf, else why not (the checker's own rule:
-// a proved leaf's bound may not be below the enclosure's by more than 1e-9).
-std::string confirm(const checker::Claim<mp::Interval>& claim, const SampledLeaf& leaf,
-                    double margin) {
-  if (leaf.kind == "p") {
-    const double bound = std::stod(leaf.value);
-    const checker::LeafCheck found = checker::enclose(claim, leaf.lo, leaf.hi, leaf.face, bound);
-    if (found.leaf != checker::Leaf::kProved) return "not proved by MPFI";
-    if (!(bound < 1.0 - margin) || bound < found.bound - 1e-9)
-      return "bound " + leaf.value + " below MPFI's " + formatNumber(found.bound);
-    return "";
-  }
-  const checker::LeafCheck found = checker::enclose(claim, leaf.lo, leaf.hi, leaf.face);
-  const checker::Leaf expected = leaf.value == "sigma"   ? checker::Leaf::kSigma
-                                 : leaf.value == "ball"  ? checker::Leaf::kBall
-                                 : leaf.value == "clamped" ? checker::Leaf::kClamped
-                                                         : checker::Leaf::kFails;
-  return found.leaf == expected ? "" : "not outside the region (" + leaf.value + ") by MPFI";
+// Empty when MPFI confirms the leaf, else why not: the checker's own rule
+// (checker::checkLeaf) on MPFI.
+std::string confirm(const checker::Claim<mp::Interval>& claim, const checker::CertificateLeaf& leaf) {
+  return checker::checkLeaf(claim, leaf);
 }
 
 struct Sample {
@@ -152,7 +129,7 @@ struct Sample {
   ControllerParams controller;
   CertifyRegion region;
   std::string sha256;
-  std::vector<SampledLeaf> leaves;
+  std::vector<checker::CertificateLeaf> leaves;
 };
 
 // tests/data/verify/paper_certificate_sample.txt: comment lines, the
@@ -188,11 +165,22 @@ Sample readSample(const std::string& path) {
   s.region.exclude_clamped = r.at("exclude_clamped").get<bool>();
   while (std::getline(in, line)) {
     std::istringstream fields(line);
-    SampledLeaf leaf;
+    checker::CertificateLeaf leaf;  // u = [0, 0]: this certificate's target is fixed
+    std::string kind, value;
     fields >> leaf.line >> leaf.face;
     for (int d = 0; d < 6; ++d) fields >> leaf.lo[static_cast<std::size_t>(d)] >> leaf.hi[static_cast<std::size_t>(d)];
-    fields >> leaf.kind >> leaf.value;
+    fields >> kind >> value;
     REQUIRE_MESSAGE(!fields.fail(), line);
+    REQUIRE_MESSAGE((kind == "p" || kind == "x"), line);
+    if (kind == "p") {
+      leaf.stated = checker::Leaf::kProved;
+      leaf.bound = std::stod(value);
+    } else {
+      leaf.stated = value == "sigma" ? checker::Leaf::kSigma
+                    : value == "ball" ? checker::Leaf::kBall
+                                      : checker::Leaf::kClamped;
+      REQUIRE_MESSAGE(value == checker::exclusionName(leaf.stated), line);
+    }
     s.leaves.push_back(leaf);
   }
   return s;
@@ -238,10 +226,10 @@ TEST_CASE("MPFI confirms a sample of the paper leg's whole-box certificate") {
   const checker::Claim<mp::Interval> claim =
       checker::makeClaim<mp::Interval>(s.leg, s.controller, s.region);
   std::map<std::string, int> kinds;
-  for (const SampledLeaf& leaf : s.leaves) {
+  for (const checker::CertificateLeaf& leaf : s.leaves) {
     CAPTURE(leaf.line);
-    CHECK(confirm(claim, leaf, s.region.margin) == "");
-    ++kinds[leaf.kind == "p" ? "proved" : leaf.value];
+    CHECK(confirm(claim, leaf) == "");
+    ++kinds[leaf.stated == checker::Leaf::kProved ? "proved" : checker::exclusionName(leaf.stated)];
   }
   // Not a vacuous sample: proved leaves and the certificate's exclusions (at
   // 1 ms no box of the paper's region is wholly clamped or outside the ball).
@@ -254,22 +242,21 @@ TEST_CASE("MPFI does not confirm a box the certificate's claim does not hold on"
   const checker::Claim<mp::Interval> claim =
       checker::makeClaim<mp::Interval>(s.leg, s.controller, s.region);
   int tampered = 0;
-  for (const SampledLeaf& leaf : s.leaves) {
-    if (leaf.kind != "p" || tampered >= 20) continue;
+  for (const checker::CertificateLeaf& leaf : s.leaves) {
+    if (leaf.stated != checker::Leaf::kProved || tampered >= 20) continue;
     ++tampered;
-    SampledLeaf lower = leaf;  // a bound below what the box allows
-    lower.value = "0.98";
-    CHECK(confirm(claim, lower, s.region.margin).find("below MPFI's") != std::string::npos);
-    SampledLeaf wide = leaf;  // the box stretched over the whole error range and joint 3
+    checker::CertificateLeaf lower = leaf;  // a bound below what the box allows
+    lower.bound = 0.98;
+    CHECK(confirm(claim, lower).find("is below the enclosure's") != std::string::npos);
+    checker::CertificateLeaf wide = leaf;  // the box stretched over the whole error range and joint 3
     wide.lo[5] = 0.0;
     wide.hi[5] = s.region.radius_m;
     wide.lo[2] = s.leg.q_min_rad(2);
     wide.hi[2] = s.leg.q_max_rad(2);
-    CHECK(confirm(claim, wide, s.region.margin) != "");
-    SampledLeaf excluded = leaf;  // a proved box claimed outside the region
-    excluded.kind = "x";
-    excluded.value = "sigma";
-    CHECK(confirm(claim, excluded, s.region.margin) != "");
+    CHECK(confirm(claim, wide) != "");
+    checker::CertificateLeaf excluded = leaf;  // a proved box claimed outside the region
+    excluded.stated = checker::Leaf::kSigma;
+    CHECK(confirm(claim, excluded) != "");
   }
   CHECK(tampered == 20);
 }
@@ -293,46 +280,20 @@ TEST_CASE("MPFI confirms the leaves that only the affine form proves") {
   const CertifyReport r = certifyLyapunov(leg, ctl, region, search);
   REQUIRE(r.verdict == Verdict::kCertified);
   const checker::Claim<mp::Interval> claim = checker::makeClaim<mp::Interval>(leg, ctl, region);
-  std::istringstream in(r.certificate);
-  std::string line;
-  std::getline(in, line);
-  std::getline(in, line);
+  // The checker's own walk of the tree (the boxes rebuilt from the splits).
+  const checker::CertificateClaim header = checker::readClaim(leg, ctl, r.certificate);
   constexpr int kAffineLeaves = 20;
   int affine_only = 0, leaves = 0;
-  for (int face = 0; face < 6 && affine_only < kAffineLeaves; ++face) {
-    SampledLeaf root;
-    root.face = face;
-    for (int i = 0; i < 3; ++i) {
-      root.lo[static_cast<std::size_t>(i)] = leg.q_min_rad(i);
-      root.hi[static_cast<std::size_t>(i)] = leg.q_max_rad(i);
-    }
-    root.lo[3] = root.lo[4] = -1.0;
-    root.hi[3] = root.hi[4] = 1.0;
-    root.hi[5] = region.radius_m;
-    std::vector<SampledLeaf> stack = {root};
-    while (!stack.empty() && affine_only < kAffineLeaves) {
-      SampledLeaf b = stack.back();
-      stack.pop_back();
-      REQUIRE(std::getline(in, line));
-      std::istringstream fields(line);
-      fields >> b.kind >> b.value;
-      if (b.kind == "s") {
-        const std::size_t d = static_cast<std::size_t>(std::stoi(b.value));
-        SampledLeaf left = b, right = b;
-        left.hi[d] = right.lo[d] = splitPoint(b.lo[d], b.hi[d]);
-        stack.push_back(right);
-        stack.push_back(left);
-        continue;
-      }
-      ++leaves;
-      if (b.kind != "p") continue;
-      const double bound = std::stod(b.value);
-      const checker::LeafCheck without = checker::enclose(claim, b.lo, b.hi, b.face, bound, false);
-      if (without.leaf == checker::Leaf::kProved && without.bound <= bound + 1e-9) continue;
-      ++affine_only;
-      CHECK(confirm(claim, b, region.margin) == "");
-    }
-  }
+  checker::walkTree(leg, header, r.certificate, [&](const checker::CertificateLeaf& leaf) {
+    if (affine_only >= kAffineLeaves) return;
+    ++leaves;
+    if (leaf.stated != checker::Leaf::kProved) return;
+    const checker::LeafCheck without =
+        checker::enclose(claim, leaf.lo, leaf.hi, leaf.face, leaf.bound, false);
+    if (without.leaf == checker::Leaf::kProved && without.bound <= leaf.bound + 1e-9) return;
+    ++affine_only;
+    CHECK(confirm(claim, leaf) == "");
+  });
   MESSAGE(affine_only << " affine leaves re-checked among the first " << leaves);
   CHECK(affine_only == kAffineLeaves);
 }

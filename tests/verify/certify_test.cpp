@@ -6,6 +6,7 @@
 
 #include <doctest/doctest.h>
 
+#include <algorithm>
 #include <optional>
 #include <random>
 #include <sstream>
@@ -54,6 +55,44 @@ std::string replaceLine(const std::string& text, int line, const std::string& by
   std::string l;
   for (int n = 1; std::getline(in, l); ++n) out << (n == line ? by : l) << "\n";
   return out.str();
+}
+
+// The text with the first `from` replaced by `to` (which must be there).
+std::string replaceFirst(std::string text, const std::string& from, const std::string& to) {
+  const std::size_t at = text.find(from);
+  REQUIRE_MESSAGE(at != std::string::npos, from);
+  return text.replace(at, from.size(), to);
+}
+
+// The line number of the tree's first node of this kind ('s' a split, 'p' a
+// proved leaf, 'x' an excluded one).
+int firstNode(const std::string& certificate, char kind) {
+  std::istringstream in(certificate);
+  std::string l;
+  for (int n = 1; std::getline(in, l); ++n)
+    if (n > 2 && !l.empty() && l[0] == kind) return n;
+  FAIL("no node '" << kind << "' in the certificate");
+  return 0;
+}
+
+// The checker rejects the text with a message holding `what`, at line `line`
+// when one is given; on 1 thread and on 2 threads checking batches of 5 leaves
+// (the report does not depend on how the leaves are checked).
+void checkFails(const LegParams& leg, const ControllerParams& ctl, const std::string& text,
+                const std::string& what, int line = -1) {
+  CertificateCheckSettings two;
+  two.jobs = 2;
+  two.batch = 5;
+  for (const CertificateCheckSettings& settings : {CertificateCheckSettings{}, two}) {
+    CAPTURE(settings.jobs);
+    try {
+      checkCertificate(leg, ctl, text, settings);
+      FAIL("accepted: " << what);
+    } catch (const CertificateError& e) {
+      CHECK_MESSAGE(std::string(e.what()).find(what) != std::string::npos, e.what());
+      if (line >= 0) CHECK(e.line() == line);
+    }
+  }
 }
 }  // namespace
 
@@ -210,36 +249,36 @@ TEST_CASE("a certificate re-checks, and a tampered one fails naming the line") {
   CHECK(ok.excluded == r.excluded);
   CHECK(ok.worst_bound == r.worst_proved_bound);
   CHECK(ok.region.margin == 0.009);
+  CertificateCheckSettings two;  // 2 threads, batches of 5 leaves: the same report
+  two.jobs = 2;
+  two.batch = 5;
+  const CertificateCheck parallel = checkCertificate(leg, ctl, r.certificate, two);
+  CHECK(parallel.proved == ok.proved);
+  CHECK(parallel.excluded == ok.excluded);
+  CHECK(parallel.worst_bound == ok.worst_bound);
+  two.jobs = 257;
+  CHECK_THROWS_WITH_AS(checkCertificate(leg, ctl, r.certificate, two), doctest::Contains("jobs"), ParamError);
 
-  // Find a split and a proved leaf.
-  std::istringstream in(r.certificate);
-  std::string l;
-  int split_line = 0, leaf_line = 0;
-  for (int n = 1; std::getline(in, l); ++n) {
-    if (n > 2 && l[0] == 's' && split_line == 0) split_line = n;
-    if (n > 2 && l[0] == 'p' && leaf_line == 0) leaf_line = n;
-  }
-  REQUIRE(split_line > 0);
-  REQUIRE(leaf_line > 0);
-  const auto fails = [&](const std::string& text, const std::string& what) {
-    try {
-      checkCertificate(leg, ctl, text);
-      FAIL("accepted: " << what);
-    } catch (const CertificateError& e) {
-      CHECK_MESSAGE(std::string(e.what()).find(what) != std::string::npos, e.what());
-    }
+  const int split_line = firstNode(r.certificate, 's'), leaf_line = firstNode(r.certificate, 'p');
+  const auto fails = [&](const std::string& text, const std::string& what, int line = -1) {
+    checkFails(leg, ctl, text, what, line);
   };
-  fails(replaceLine(r.certificate, leaf_line, "p 0.5"), "below the enclosure");
-  fails(replaceLine(r.certificate, leaf_line, "p 1.5"), "not below 1 - margin");
+  fails(replaceLine(r.certificate, leaf_line, "p 0.5"), "below the enclosure", leaf_line);
+  fails(replaceLine(r.certificate, leaf_line, "p 1.5"), "not below 1 - margin", leaf_line);
   fails(replaceLine(r.certificate, split_line, "p 0.99"), "");  // a subtree becomes one leaf
-  fails(replaceLine(r.certificate, split_line, "s 9"), "split coordinate");
-  fails(replaceLine(r.certificate, leaf_line, "x sigma"), "not outside the region");
-  fails(r.certificate + "p 0.9\n", "lines after the last box");
+  fails(replaceLine(r.certificate, split_line, "s 9"), "split coordinate", split_line);
+  fails(replaceLine(r.certificate, leaf_line, "x sigma"), "not outside the region", leaf_line);
+  // A failing leaf is reported before a malformed line after it, however the
+  // leaves are batched.
+  const int last_line = static_cast<int>(std::count(r.certificate.begin(), r.certificate.end(), '\n'));
+  REQUIRE(last_line > leaf_line + 10);
+  fails(replaceLine(replaceLine(r.certificate, leaf_line, "p 0.5"), last_line, "q 1"), "below the enclosure",
+        leaf_line);
+  fails(replaceLine(r.certificate, last_line, "q 1"), "expected 's', 'p' or 'x'", last_line);
+  fails(r.certificate + "p 0.9\n", "lines after the last box", last_line + 1);
   fails(r.certificate.substr(0, r.certificate.rfind('p')), "ends before every box");
-  std::string stricter = r.certificate;
-  stricter.replace(stricter.find("\"margin\":0.009"), 14, "\"margin\":0.012");
-  fails(stricter, "");
-  fails("not a certificate\n", "first line");
+  fails(replaceFirst(r.certificate, "\"margin\":0.009", "\"margin\":0.012"), "");
+  fails("not a certificate\n", "first line", 1);
 
   ControllerParams other = ctl;
   other.K(2, 2) = 6.0;
@@ -293,14 +332,8 @@ TEST_CASE("a patch at a large step is certified with the affine form, and the ch
   CHECK(check.proved == r.proved);
   CHECK(check.worst_bound == r.worst_proved_bound);
   // A leaf bound lowered below what the affine form gives is refused.
-  std::istringstream in(r.certificate);
-  std::string l;
-  int leaf_line = 0;
-  for (int n = 1; std::getline(in, l) && leaf_line == 0; ++n)
-    if (n > 2 && l[0] == 'p') leaf_line = n;
-  REQUIRE(leaf_line > 0);
-  CHECK_THROWS_WITH_AS(checkCertificate(leg, ctl, replaceLine(r.certificate, leaf_line, "p 0.01")),
-                       doctest::Contains("below the enclosure"), CertificateError);
+  const int leaf_line = firstNode(r.certificate, 'p');
+  checkFails(leg, ctl, replaceLine(r.certificate, leaf_line, "p 0.01"), "below the enclosure", leaf_line);
 }
 
 // --- a moving target (docs/verification.md, "A moving target") ---------------
@@ -389,11 +422,8 @@ TEST_CASE("a moving target's certificate fails when tampered: a faster target, a
   const CertifyReport r = certifyLyapunov(leg, ctl, movingRegion(), fastSearch());
   REQUIRE(r.verdict == Verdict::kCertified);
   REQUIRE(checkCertificate(leg, ctl, r.certificate).proved == r.proved);
-  const auto fails = [&](std::string text, const std::string& from, const std::string& to) {
-    const std::size_t at = text.find(from);
-    REQUIRE(at != std::string::npos);
-    text.replace(at, from.size(), to);
-    CHECK_THROWS_AS(checkCertificate(leg, ctl, text), CertificateError);
+  const auto fails = [&](const std::string& text, const std::string& from, const std::string& to) {
+    checkFails(leg, ctl, replaceFirst(text, from, to), "");
   };
   fails(r.certificate, "\"target_speed\":0.1", "\"target_speed\":1.0");
   std::ostringstream em;

@@ -208,7 +208,27 @@ class CertificateError : public std::runtime_error {
   int line_;
 };
 
+/// How checkCertificate runs; the result does not depend on it.
+struct CertificateCheckSettings {
+  int jobs = 1;  // threads (0: one per hardware thread)
+  // Leaves read from the tree before they are checked together on the
+  // threads (about 170 bytes each); a failure is reported at the first failing
+  // line whatever the batch.
+  int batch = 16384;
+
+  template <typename Archive>
+  static void Describe(Archive& a) {
+    using fields::field;
+    using P = CertificateCheckSettings;
+    a(field("jobs", &P::jobs).in(0, 256).expect("an integer in [0, 256] (0: one per hardware thread)")
+          .optional().flag("--jobs").doc("threads (0: one per hardware thread)"));
+    a(field("batch", &P::batch).in(1, 1e7).expect("an integer in [1, 1e7]").optional()
+          .doc("leaves read before they are checked together on the threads"));
+  }
+};
+
+/// Throws ParamError ("jobs", "batch") for a thread count out of range.
 CertificateCheck checkCertificate(const LegParams& leg, const ControllerParams& controller,
-                                  const std::string& text);
+                                  const std::string& text, const CertificateCheckSettings& settings = {});
 
 }  // namespace quadtrack::verify

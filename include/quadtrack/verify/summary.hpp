@@ -69,7 +69,8 @@ struct CertificateCheckSummary {
 /// Reads the certificate file and re-checks it (checkCertificate). Throws
 /// io::InputError naming the file (and the line) when it cannot be read or is
 /// not a valid certificate for the leg file's leg and controller.
-CertificateCheckSummary checkCertificateFile(const io::LegConfig& config, const std::string& path);
+CertificateCheckSummary checkCertificateFile(const io::LegConfig& config, const std::string& path,
+                                             const CertificateCheckSettings& settings = {});
 
 /// `verify descent`.
 struct DescentSummary {
