@@ -47,6 +47,52 @@ struct RandomBox {
   Vector3d point(const Vector3d& lo, const Vector3d& hi) {
     return lo + (hi - lo).cwiseProduct(Vector3d(unit(rng), unit(rng), unit(rng)));
   }
+
+  // A box of states: q within the leg's limits (widths up to q_width), c on
+  // `face` (a random one when face < 0) in a square of side up to 0.2, rho from
+  // rho_min + [0, 0.01] over a width up to rho_width, and with `moving` u in a
+  // cube of side up to 0.4 (else u = [0, 0]).
+  StateBox stateBox(const LegParams& leg, double q_width, int face, double rho_min, double rho_width,
+                    bool moving) {
+    Vector3d lo, hi;
+    qBox(leg, q_width, &lo, &hi);
+    StateBox box;
+    box.face = face >= 0 ? face : static_cast<int>(unit(rng) * 6.0) % 6;
+    for (int i = 0; i < 3; ++i) {
+      box.lo[static_cast<std::size_t>(i)] = lo(i);
+      box.hi[static_cast<std::size_t>(i)] = hi(i);
+    }
+    for (std::size_t i = 3; i < 5; ++i) {
+      box.lo[i] = -1.0 + 1.8 * unit(rng);
+      box.hi[i] = box.lo[i] + 0.2 * unit(rng);
+    }
+    box.lo[kRhoDim] = rho_min + 0.01 * unit(rng);
+    box.hi[kRhoDim] = box.lo[kRhoDim] + rho_width * unit(rng);
+    for (std::size_t i = kVelocityDim; i < kBoxDims && moving; ++i) {
+      box.lo[i] = -1.0 + 1.6 * unit(rng);
+      box.hi[i] = box.lo[i] + 0.4 * unit(rng);
+    }
+    return box;
+  }
+
+  // A state of the box: q, e = rho c (c on the box's face) and u.
+  struct State {
+    Vector3d q, c, u;
+    double rho = 0.0;
+  };
+  State state(const StateBox& box) {
+    State s;
+    const auto at = [&](std::size_t d) { return box.lo[d] + (box.hi[d] - box.lo[d]) * unit(rng); };
+    s.q = point(Vector3d(box.lo[0], box.lo[1], box.lo[2]), Vector3d(box.hi[0], box.hi[1], box.hi[2]));
+    for (int i = 0, free = 3; i < 3; ++i)
+      s.c(i) = i == box.face / 2 ? (box.face % 2 == 0 ? 1.0 : -1.0) : at(static_cast<std::size_t>(free++));
+    s.rho = at(kRhoDim);
+    for (int i = 0; i < 3; ++i) {
+      const std::size_t d = static_cast<std::size_t>(kVelocityDim + i);
+      s.u(i) = box.lo[d] == box.hi[d] ? box.lo[d] : at(d);
+    }
+    return s;
+  }
 };
 }  // namespace
 
@@ -112,52 +158,16 @@ int compareSteps(const LegParams& leg, const ControllerParams& ctl, double sigma
                                         moving ? kErrorMin_m : 0.0);
   int compared = 0;
   for (int b = 0; b < kBoxes; ++b) {
-    Vector3d lo, hi;
-    r.qBox(leg, 0.05, &lo, &hi);
-    StateBox box;
-    box.face = static_cast<int>(r.unit(r.rng) * 6.0) % 6;
-    for (int i = 0; i < 3; ++i) {
-      box.lo[static_cast<std::size_t>(i)] = lo(i);
-      box.hi[static_cast<std::size_t>(i)] = hi(i);
-    }
-    for (int i = 3; i < 5; ++i) {
-      box.lo[static_cast<std::size_t>(i)] = -1.0 + 1.8 * r.unit(r.rng);
-      box.hi[static_cast<std::size_t>(i)] = box.lo[static_cast<std::size_t>(i)] + 0.2 * r.unit(r.rng);
-    }
-    box.lo[5] = 0.001 + 0.01 * r.unit(r.rng);
-    box.hi[5] = box.lo[5] + 0.005 * r.unit(r.rng);
-    if (moving) {
-      for (int i = kVelocityDim; i < kBoxDims; ++i) {
-        box.lo[static_cast<std::size_t>(i)] = -1.0 + 1.6 * r.unit(r.rng);
-        box.hi[static_cast<std::size_t>(i)] = box.lo[static_cast<std::size_t>(i)] + 0.4 * r.unit(r.rng);
-      }
-    }
+    const StateBox box = r.stateBox(leg, 0.05, -1, 0.001, 0.005, moving);
     const BoxEnclosure e = encloseStep(model, box);
     if (e.outcome != BoxOutcome::kProved && e.outcome != BoxOutcome::kUndecidedBound) continue;
     for (int p = 0; p < kPointsPerBox; ++p) {
-      const Vector3d q = r.point(lo, hi);
-      std::array<double, 3> c{};
-      for (int i = 0, free = 3; i < 3; ++i) {
-        if (i == box.face / 2) {
-          c[static_cast<std::size_t>(i)] = box.face % 2 == 0 ? 1.0 : -1.0;
-        } else {
-          c[static_cast<std::size_t>(i)] =
-              box.lo[static_cast<std::size_t>(free)] +
-              (box.hi[static_cast<std::size_t>(free)] - box.lo[static_cast<std::size_t>(free)]) * r.unit(r.rng);
-          ++free;
-        }
-      }
-      const double rho = box.lo[5] + (box.hi[5] - box.lo[5]) * r.unit(r.rng);
-      const Vector3d ev = rho * Vector3d(c[0], c[1], c[2]);
+      const RandomBox::State st = r.state(box);
+      const Vector3d ev = st.rho * st.c;
       if (ev.norm() > 0.02) continue;  // outside the ball: the enclosure cuts rho there
-      Vector3d u = Vector3d::Zero();
-      for (int i = 0; i < 3 && moving; ++i) {
-        const std::size_t d = static_cast<std::size_t>(kVelocityDim + i);
-        u(i) = box.lo[d] + (box.hi[d] - box.lo[d]) * r.unit(r.rng);
-      }
-      if (moving && (u.norm() > 1.0 || ev.norm() < kErrorMin_m)) continue;  // outside the region
+      if (moving && (st.u.norm() > 1.0 || ev.norm() < kErrorMin_m)) continue;  // outside the region
       const LyapunovState s =
-          evaluateState(leg, ctl, q, footPosition(leg, q) + ev, target_speed * u);
+          evaluateState(leg, ctl, st.q, footPosition(leg, st.q) + ev, target_speed * st.u);
       if (exclude && s.clamped) continue;
       // decrease = 1 - ratio - G; the double evaluation's own rounding is
       // ~1e-16 / rho relative.
@@ -335,20 +345,7 @@ TEST_CASE("the affine form of the step contains the decrease of integrateStep an
       StepModel model = makeStepModel(leg, ctl, 0.02, 0.01, margin, exclude);
       int compared = 0, only_affine = 0;
       for (int b = 0; b < kBoxes; ++b) {
-        Vector3d lo, hi;
-        r.qBox(leg, 0.04, &lo, &hi);
-        StateBox box;
-        box.face = b % 6;
-        for (int i = 0; i < 3; ++i) {
-          box.lo[static_cast<std::size_t>(i)] = lo(i);
-          box.hi[static_cast<std::size_t>(i)] = hi(i);
-        }
-        for (std::size_t i = 3; i < 5; ++i) {
-          box.lo[i] = -1.0 + 1.8 * r.unit(r.rng);
-          box.hi[i] = box.lo[i] + 0.2 * r.unit(r.rng);
-        }
-        box.lo[5] = 0.005 + 0.01 * r.unit(r.rng);
-        box.hi[5] = box.lo[5] + 0.004 * r.unit(r.rng);
+        const StateBox box = r.stateBox(leg, 0.04, b % 6, 0.005, 0.004, false);
         const std::optional<ed::AffineDecrease> affine = ed::affineDecrease(model, box, Interval(box.lo[5], box.hi[5]));
         if (!affine) continue;
         BoxEnclosure e = encloseStep(model, box);
@@ -356,18 +353,9 @@ TEST_CASE("the affine form of the step contains the decrease of integrateStep an
         refineWithAffine(model, box, &e);
         if (!before && e.outcome == BoxOutcome::kProved) ++only_affine;
         for (int p = 0; p < kPointsPerBox; ++p) {
-          const Vector3d q = r.point(lo, hi);
-          Vector3d c;
-          for (int i = 0, free = 3; i < 3; ++i) {
-            if (i == box.face / 2) {
-              c(i) = box.face % 2 == 0 ? 1.0 : -1.0;
-            } else {
-              const std::size_t f = static_cast<std::size_t>(free++);
-              c(i) = box.lo[f] + (box.hi[f] - box.lo[f]) * r.unit(r.rng);
-            }
-          }
-          const double rho = box.lo[5] + (box.hi[5] - box.lo[5]) * r.unit(r.rng);
-          const LyapunovState s = evaluateState(leg, ctl, q, footPosition(leg, q) + rho * c);
+          const RandomBox::State st = r.state(box);
+          const Vector3d& c = st.c;
+          const LyapunovState s = evaluateState(leg, ctl, st.q, footPosition(leg, st.q) + st.rho * c);
           if (exclude && s.clamped) continue;
           // N' = (1 - ratio - G) c^T K c.
           const double v = c.dot(ctl.K * c);

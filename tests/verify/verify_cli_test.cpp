@@ -201,6 +201,12 @@ TEST_CASE("verify lyapunov --certify --json gives the verdict, the claim and the
   o = cli({"verify", "check-certificate", "--leg", kPatch, "--certificate", cert});
   CHECK(o.code == 0);
   CHECK(o.out.find("verify check-certificate: valid") == 0);
+  // On two threads: the same report, byte for byte.
+  const Outcome two = cli({"verify", "check-certificate", "--leg", kPatch, "--certificate", cert, "--jobs", "2"});
+  CHECK(two.code == 0);
+  CHECK(two.out == o.out);
+  checkBadInput({"verify", "check-certificate", "--leg", kPatch, "--certificate", cert, "--jobs", "300"},
+                "--jobs");
 
   // The old flag name still works, with the same result.
   o = cli({"verify", "lyapunov", "--leg", kPatch, "--certify", "--sigma-min", "0.01",
