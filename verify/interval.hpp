@@ -74,6 +74,19 @@ inline Interval operator*(Interval a, Interval b) {
   return {nextDown(lo), nextUp(hi)};
 }
 
+/// A by a point: the same bounds, bit for bit, as a * Interval(s) (whose four
+/// products are two pairs of equal ones), in half the products.
+inline Interval operator*(Interval a, double s) {
+  const double p1 = a.lo * s, p3 = a.hi * s;
+  const double lo = std::min(p1, p3), hi = std::max(p1, p3);
+  if (std::isnan(lo) || std::isnan(hi)) return entire();  // 0 * inf
+  return {nextDown(lo), nextUp(hi)};
+}
+inline Interval operator*(double s, Interval a) {
+  // Interval(s) * a: products s * a.lo and s * a.hi, the same values as a.lo * s and a.hi * s.
+  return a * s;
+}
+
 /// The whole line when b contains 0 (no proof goes through such a box).
 inline Interval operator/(Interval a, Interval b) {
   if (b.containsZero()) return entire();

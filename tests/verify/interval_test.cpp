@@ -9,7 +9,10 @@
 
 #include <cfloat>
 #include <cmath>
+#include <cstring>
 #include <random>
+#include <utility>
+#include <vector>
 
 using quadtrack::verify::iv::Interval;
 using quadtrack::verify::iv::nextDown;
@@ -132,4 +135,31 @@ TEST_CASE("intersect keeps the common part of two enclosures of one value") {
   CHECK(a.hi == 2.0);
   const Interval disjoint = intersect(Interval(0.0, 1.0), Interval(2.0, 3.0));
   CHECK_FALSE(disjoint.lo <= disjoint.hi);  // the caller's signal that they cannot both hold
+}
+
+TEST_CASE("an interval times a point has the bounds, bit for bit, of the product with the point as an interval") {
+  // The enclosures' trees (and so the certificates) must not depend on which
+  // of the two products a line calls.
+  constexpr int kTrials = 20000;
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> unit(-1.0, 1.0);
+  const double inf = std::numeric_limits<double>::infinity();
+  const auto same = [](Interval x, Interval y) {
+    return std::memcmp(&x.lo, &y.lo, sizeof x.lo) == 0 && std::memcmp(&x.hi, &y.hi, sizeof x.hi) == 0;
+  };
+  std::vector<std::pair<Interval, double>> cases = {
+      {Interval(-1.0, 1.0), 0.0}, {Interval(-1.0, 1.0), -0.0}, {Interval(0.0, 0.0), -3.0},
+      {Interval(-inf, 1.0), 0.0}, {Interval(1.0, inf), -2.0},  {Interval(-0.0, 0.0), 0.1}};
+  for (int k = 0; k < kTrials; ++k) {
+    const double a = std::ldexp(unit(rng), static_cast<int>(40.0 * unit(rng)));
+    const double b = a + std::abs(std::ldexp(unit(rng), static_cast<int>(40.0 * unit(rng))));
+    cases.push_back({Interval(a, b), std::ldexp(unit(rng), static_cast<int>(40.0 * unit(rng)))});
+  }
+  for (const auto& [x, s] : cases) {
+    CAPTURE(x.lo);
+    CAPTURE(x.hi);
+    CAPTURE(s);
+    CHECK(same(x * s, x * Interval(s)));
+    CHECK(same(s * x, Interval(s) * x));
+  }
 }
