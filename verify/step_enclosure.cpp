@@ -26,9 +26,23 @@ constexpr double kAffineMinStep_rad = 0.05;
 V3 add(const V3& a, const V3& b) { return {a[0] + b[0], a[1] + b[1], a[2] + b[2]}; }
 V3 sub(const V3& a, const V3& b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }
 V3 scale(Interval s, const V3& a) { return {s * a[0], s * a[1], s * a[2]}; }
+// A matrix entry that is exactly 0 (K's off-diagonal ones, and so those of
+// every matrix of the model when K is diagonal) contributes exactly 0 to a
+// product whatever the other factor's value: it is left out of the sums below
+// instead of adding [-4.9e-324, 4.9e-324] (the rounding of 0 times it) and an
+// ulp of widening to each.
+bool exactZero(const Interval& x) { return x.lo == 0.0 && x.hi == 0.0; }
 V3 mul(const M3& m, const V3& v) {
   V3 r;
-  for (int i = 0; i < 3; ++i) r[i] = m[i][0] * v[0] + m[i][1] * v[1] + m[i][2] * v[2];
+  for (int i = 0; i < 3; ++i) {
+    bool any = false;
+    for (int j = 0; j < 3; ++j) {
+      if (exactZero(m[i][j])) continue;
+      r[i] = any ? r[i] + m[i][j] * v[j] : m[i][j] * v[j];
+      any = true;
+    }
+    if (!any) r[i] = Interval(0.0);
+  }
   return r;
 }
 Interval dot(const V3& a, const V3& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
@@ -36,19 +50,30 @@ Interval dot(const V3& a, const V3& b) { return a[0] * b[0] + a[1] * b[1] + a[2]
 Interval quadratic(const M3& A, const V3& c) {
   Interval r = A[0][0] * sqr(c[0]) + A[1][1] * sqr(c[1]) + A[2][2] * sqr(c[2]);
   for (int i = 0; i < 3; ++i)
-    for (int j = i + 1; j < 3; ++j) r += (A[i][j] + A[j][i]) * (c[i] * c[j]);
+    for (int j = i + 1; j < 3; ++j)
+      if (!exactZero(A[i][j]) || !exactZero(A[j][i])) r += (A[i][j] + A[j][i]) * (c[i] * c[j]);
   return r;
 }
+// The model's matrices, exact zeros kept exact (mul above).
 M3 mmul(const M3& a, const M3& b) {
   M3 r;
   for (int i = 0; i < 3; ++i)
-    for (int j = 0; j < 3; ++j) r[i][j] = a[i][0] * b[0][j] + a[i][1] * b[1][j] + a[i][2] * b[2][j];
+    for (int j = 0; j < 3; ++j) {
+      bool any = false;
+      for (int k = 0; k < 3; ++k) {
+        if (exactZero(a[i][k]) || exactZero(b[k][j])) continue;
+        r[i][j] = any ? r[i][j] + a[i][k] * b[k][j] : a[i][k] * b[k][j];
+        any = true;
+      }
+      if (!any) r[i][j] = Interval(0.0);
+    }
   return r;
 }
 M3 madd(const M3& a, const M3& b, Interval sb) {
   M3 r;
   for (int i = 0; i < 3; ++i)
-    for (int j = 0; j < 3; ++j) r[i][j] = a[i][j] + sb * b[i][j];
+    for (int j = 0; j < 3; ++j)
+      r[i][j] = exactZero(b[i][j]) ? a[i][j] : exactZero(a[i][j]) ? sb * b[i][j] : a[i][j] + sb * b[i][j];
   return r;
 }
 M3 transpose(const M3& a) {
@@ -179,14 +204,15 @@ bool finiteT(const TV<T>& v) { return finiteT(v[0]) && finiteT(v[1]) && finiteT(
 template <class T>
 TV<T> mulT(const M3& m, const TV<T>& v) {
   TV<T> r;
-  for (int i = 0; i < 3; ++i) r[i] = m[i][0] * v[0] + m[i][1] * v[1] + m[i][2] * v[2];
-  return r;
-}
-template <class T>
-T quadraticT(const M3& A, const TV<T>& c) {
-  T r = A[0][0] * sqr(c[0]) + A[1][1] * sqr(c[1]) + A[2][2] * sqr(c[2]);
-  for (int i = 0; i < 3; ++i)
-    for (int j = i + 1; j < 3; ++j) r += (A[i][j] + A[j][i]) * (c[i] * c[j]);
+  for (int i = 0; i < 3; ++i) {
+    bool any = false;
+    for (int j = 0; j < 3; ++j) {
+      if (exactZero(m[i][j])) continue;
+      r[i] = any ? r[i] + m[i][j] * v[j] : m[i][j] * v[j];
+      any = true;
+    }
+    if (!any) r[i] = T(Interval(0.0));
+  }
   return r;
 }
 
