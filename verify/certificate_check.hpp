@@ -44,24 +44,46 @@ template <class I>
 V<I> operator-(const V<I>& a, const V<I>& b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }
 template <class I>
 V<I> operator*(const I& s, const V<I>& a) { return {s * a[0], s * a[1], s * a[2]}; }
+// A matrix entry that is exactly 0 (K's off-diagonal ones, and those of the
+// claim's matrices made from a diagonal K) contributes exactly 0 to a product,
+// whatever the other factor's value: the sums below leave it out rather than
+// add the rounding of 0 times it.
+template <class I>
+bool exactZero(const I& x) { return x.lower() == 0.0 && x.upper() == 0.0; }
+// sum_k a_k b_k over the k with a_k not exactly 0 (0 when there is none).
+template <class I, class A, class B>
+I sparseSum(const A& a, const B& b) {
+  I r(0.0);
+  bool any = false;
+  for (int k = 0; k < 3; ++k) {
+    if (exactZero(a(k))) continue;
+    r = any ? r + a(k) * b(k) : a(k) * b(k);
+    any = true;
+  }
+  return r;
+}
 template <class I>
 V<I> operator*(const M<I>& m, const V<I>& v) {
   V<I> r;
-  for (int i = 0; i < 3; ++i) r[i] = m[i][0] * v[0] + m[i][1] * v[1] + m[i][2] * v[2];
+  for (int i = 0; i < 3; ++i)
+    r[i] = sparseSum<I>([&](int k) -> const I& { return m[i][k]; }, [&](int k) -> const I& { return v[k]; });
   return r;
 }
 template <class I>
 M<I> operator*(const M<I>& a, const M<I>& b) {
   M<I> r;
   for (int i = 0; i < 3; ++i)
-    for (int j = 0; j < 3; ++j) r[i][j] = a[i][0] * b[0][j] + a[i][1] * b[1][j] + a[i][2] * b[2][j];
+    for (int j = 0; j < 3; ++j)
+      r[i][j] = sparseSum<I>([&](int k) -> I { return exactZero(b[k][j]) ? I(0.0) : a[i][k]; },
+                             [&](int k) -> const I& { return b[k][j]; });
   return r;
 }
 template <class I>
 M<I> lin(const M<I>& a, const I& s, const M<I>& b) {  // a + s b
   M<I> r;
   for (int i = 0; i < 3; ++i)
-    for (int j = 0; j < 3; ++j) r[i][j] = a[i][j] + s * b[i][j];
+    for (int j = 0; j < 3; ++j)
+      r[i][j] = exactZero(b[i][j]) ? a[i][j] : exactZero(a[i][j]) ? s * b[i][j] : a[i][j] + s * b[i][j];
   return r;
 }
 template <class I>
@@ -70,7 +92,8 @@ template <class I>
 I form(const M<I>& A, const V<I>& c) {  // c^T A c, squares tight
   I r = A[0][0] * square(c[0]) + A[1][1] * square(c[1]) + A[2][2] * square(c[2]);
   for (int i = 0; i < 3; ++i)
-    for (int j = i + 1; j < 3; ++j) r += (A[i][j] + A[j][i]) * (c[i] * c[j]);
+    for (int j = i + 1; j < 3; ++j)
+      if (!exactZero(A[i][j]) || !exactZero(A[j][i])) r += (A[i][j] + A[j][i]) * (c[i] * c[j]);
   return r;
 }
 template <class I>
@@ -253,6 +276,13 @@ Aff<I> operator-(const Aff<I>& a) {
 template <class I>
 Aff<I> operator-(const Aff<I>& a, const Aff<I>& b) { return a + (-b); }
 template <class I>
+bool exactZero(const Aff<I>& a) {
+  if (a.err != 0.0 || !exactZero(a.x0)) return false;
+  for (const I& c : a.x)
+    if (!exactZero(c)) return false;
+  return true;
+}
+template <class I>
 Aff<I> operator*(const Aff<I>& a, const Aff<I>& b) {
   Aff<I> r(a.x0 * b.x0);
   for (int i = 0; i < 6; ++i) r.x[i] = a.x0 * b.x[i] + b.x0 * a.x[i];
@@ -352,7 +382,8 @@ bool affineChord(const Claim<I>& cl, const V<Aff<I>>& Q, const V<Aff<I>>& c, con
   const double vmax = k.max_joint_speed_rad_s * (1.0 - 1e-9);
   const auto Kx = [&](const V<T>& x) {
     V<T> r;
-    for (int i = 0; i < 3; ++i) r[i] = T(cl.K[i][0]) * x[0] + T(cl.K[i][1]) * x[1] + T(cl.K[i][2]) * x[2];
+    for (int i = 0; i < 3; ++i)
+      r[i] = sparseSum<T>([&](int j) { return T(cl.K[i][j]); }, [&](int j) -> const T& { return x[j]; });
     return r;
   };
   const auto rates = [&](const V<T>& x, const V<T>& eps, V<T>* rate) {
@@ -695,7 +726,8 @@ Claim<I> makeClaim(const LegParams& leg, const ControllerParams& controller,
   M<I> MtK;
   for (int i = 0; i < 3; ++i)
     for (int j = 0; j < 3; ++j)
-      MtK[i][j] = cl.Mw[0][i] * cl.K[0][j] + cl.Mw[1][i] * cl.K[1][j] + cl.Mw[2][i] * cl.K[2][j];
+      MtK[i][j] = sparseSum<I>([&](int k) { return exactZero(cl.K[k][j]) ? I(0.0) : cl.Mw[k][i]; },
+                               [&](int k) -> const I& { return cl.K[k][j]; });
   cl.T = lin(lin(lin(Zero, I(2.0), cl.K * cl.Mw), I(-1.0), MtK * cl.Mw), -I(region.margin), cl.K);
   cl.Z = lin(cl.K, I(-1.0), MtK);
   return cl;
