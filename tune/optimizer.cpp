@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cmath>
 #include <exception>
+#include <stdexcept>
 #include <nlopt.hpp>
 
 #include "quadtrack/common/param_error.hpp"
@@ -89,6 +90,22 @@ class Runner {
       status = "FAILURE";  // NLopt's generic failure; the best point so far stands
     }
     result_.stages.push_back(name + ": " + status);
+  }
+
+  void runOwnStage(const OwnStage& stage, int budget, const std::vector<double>& x0) {
+    const int first = result_.evaluations;
+    const StageEvaluator evaluate = [&](const std::vector<double>& x) -> std::optional<Evaluation> {
+      if (x.size() != p_.lower.size())
+        throw std::logic_error(stage.name + ": a point of " + std::to_string(x.size()) +
+                               " values for " + std::to_string(p_.lower.size()) + " variables");
+      if (result_.evaluations - first >= budget || result_.evaluations >= p_.max_evaluations)
+        return std::nullopt;
+      std::vector<double> inside = x;
+      for (std::size_t i = 0; i < x.size(); ++i)
+        inside[i] = std::clamp(x[i], p_.lower[i], p_.upper[i]);
+      return this->evaluate(inside);
+    };
+    result_.stages.push_back(stage.name + ": " + stage.run(x0, budget, evaluate));
   }
 
   OptimizationResult finish() { return result_; }
@@ -195,9 +212,11 @@ std::vector<std::string> localAlgorithms(ProblemKind kind) {
   return {"LN_SBPLX", "LN_BOBYQA", "LN_NELDERMEAD", "LN_COBYLA", "LN_PRAXIS", "LN_NEWUOA_BOUND"};
 }
 
-OptimizerSpec parseOptimizerSpec(const std::string& text, ProblemKind kind,
-                                 const std::string& key) {
-  const std::vector<std::string> globals = globalAlgorithms(kind), locals = localAlgorithms(kind);
+OptimizerSpec parseOptimizerSpec(const std::string& text, ProblemKind kind, const std::string& key,
+                                 const std::vector<std::string>& own_globals) {
+  std::vector<std::string> globals = globalAlgorithms(kind);
+  globals.insert(globals.end(), own_globals.begin(), own_globals.end());
+  const std::vector<std::string> locals = localAlgorithms(kind);
   const std::string name = upper(text);
   const std::size_t plus = name.find('+');
   OptimizerSpec spec;
@@ -250,7 +269,13 @@ OptimizationResult minimize(const OptimizationProblem& p, EvaluationJournal* jou
         p.spec.local.empty()
             ? p.max_evaluations
             : std::max(1, static_cast<int>(std::lround(p.global_share * p.max_evaluations)));
-    runner.runStage(p.spec.global, global_budget, start, false);
+    if (p.own_global && p.own_global->name == p.spec.global)
+      runner.runOwnStage(*p.own_global, global_budget, start);
+    else if (contains(globalAlgorithms(p.kind), p.spec.global))
+      runner.runStage(p.spec.global, global_budget, start, false);
+    else
+      throw ParamError("algorithm", "a global stage of NLopt's or of the problem's own",
+                       "'" + p.spec.global + "'");
   }
   if (!p.spec.local.empty()) {
     const int used = runner.finish().evaluations;

@@ -67,7 +67,8 @@ int runTuneGait(Streams& s, GaitOpts& o) {
   gaittune::GaitTuningParams p = o.params;
   for (std::size_t k = 0; k < kRanges; ++k)
     readRange(flagName(kRangeFlags[k].bounds), o.ranges[k], &(p.*kRangeFlags[k].bounds));
-  p.algorithm = tune::parseOptimizerSpec(o.algorithm, tune::ProblemKind::kConstrained);
+  p.algorithm = tune::parseOptimizerSpec(o.algorithm, tune::ProblemKind::kConstrained, "algorithm",
+                                         {gaittune::kCycleSearch});
   gaittune::validate(p);
   if (!o.out.empty() && o.robot.empty())
     throw ParamError("--out", "--robot R.yaml too (the tuned file is that robot file with the tuned gait)",
@@ -135,7 +136,11 @@ void registerGaitTuneCommands(Registry& registry) {
   cmd->add_option("--robot", o->robot, "Robot YAML (default: the built-in robot)");
   cmd->add_option("--walk-steps", o->params.walk_steps, "Crab steps of each world walked")->capture_default_str();
   cmd->add_option("--max-evals", o->params.max_evaluations, "Objective evaluations")->capture_default_str();
-  cmd->add_option("--algorithm", o->algorithm, "NLopt GLOBAL+LOCAL, GLOBAL or LOCAL (constrained)")
+  cmd->add_option("--algorithm", o->algorithm,
+                  "GLOBAL+LOCAL, GLOBAL or LOCAL (constrained; GLOBAL CYCLE_SEARCH or NLopt's)")
+      ->capture_default_str();
+  cmd->add_option("--screen-shapes", o->params.screen_shapes,
+                  "Gait shapes CYCLE_SEARCH screens for their servo-limited cycle")
       ->capture_default_str();
   cmd->add_option("--seed", o->params.seed, "Seed of the held-out split and of NLopt")->capture_default_str();
   cmd->add_option("--jobs", o->params.jobs, "Threads walking worlds in parallel")->capture_default_str();

@@ -7,6 +7,9 @@
 #include <cmath>
 #include <iomanip>
 #include <limits>
+#include <numeric>
+#include <optional>
+#include <random>
 #include <sstream>
 
 #include "quadtrack/common/parallel.hpp"
@@ -145,6 +148,28 @@ RobotDescription withGait(const RobotDescription& robot, const std::vector<doubl
   return d;
 }
 
+// The servo-limited shortest cycle of one shape on one walk, +inf where no
+// cycle time would do (docs/commands/walk.md#servos).
+double servoCycleOne(const WalkPlan& plan, const RobotDescription& robot) {
+  try {
+    validate(robot);
+    const GaitSchedule schedule = planGait(robot, plan);
+    const double interval_s = WalkOptions{}.reach_check_interval_s;
+    if (checkReach(robot, schedule, interval_s)) return kInf;
+    const ServoDemand demand = servoDemand(robot, schedule, interval_s);
+    return demand.torque.ratio > 1.0 ? kInf : demand.min_cycle_time_s;
+  } catch (const ParamError&) {
+    return kInf;  // a gait the robot file's rules refuse
+  }
+}
+
+// The cycle search's settings (cycleSearch's comment in the header says why each).
+constexpr int kMaxProbedShapes = 5;
+constexpr int kEvaluationsPerShape = 3;
+constexpr double kCycleTarget = -0.05;     // normalised violation aimed at
+constexpr double kCycleTolerance = 0.01;   // bracket width relative to its feasible end
+constexpr double kSafeguard = 0.2;         // a regula falsi point stays this share of the bracket inside it
+
 nlohmann::json gaitJson(const GaitParams& g, double standing_height_m) {
   return {{"cycle_time", g.cycle_time_s},
           {"duty_factor", g.duty_factor},
@@ -248,6 +273,161 @@ GaitSetStats summarize(const std::vector<GaitWorldOutcome>& outcomes) {
   return s;
 }
 
+std::vector<double> servoCycles(const std::vector<std::vector<double>>& shapes,
+                                const std::vector<WalkPlan>& plans, const RobotDescription& robot,
+                                int jobs) {
+  // Every (shape, walk) pair is dealt like walkWorlds' walks and gathered in order.
+  const int walks = static_cast<int>(plans.size());
+  const int n = static_cast<int>(shapes.size()) * walks;
+  std::vector<std::vector<double>> mine(static_cast<std::size_t>(n));
+  parallelFor(n, jobs, [&](int k) {
+    if (!mpi::owns(k)) return;
+    const auto& shape = shapes[static_cast<std::size_t>(k / walks)];
+    mine[static_cast<std::size_t>(k)] = {
+        servoCycleOne(plans[static_cast<std::size_t>(k % walks)], withGait(robot, shape))};
+  });
+  const std::vector<std::vector<double>> all = mpi::allGather(n, mine);
+  std::vector<double> cycles(shapes.size(), walks > 0 ? 0.0 : kInf);
+  for (int k = 0; k < n; ++k) {
+    double& c = cycles[static_cast<std::size_t>(k / walks)];
+    c = std::max(c, all[static_cast<std::size_t>(k)].at(0));
+  }
+  return cycles;
+}
+
+std::vector<std::vector<double>> shapeDesign(const std::vector<double>& x,
+                                             const std::vector<double>& lower,
+                                             const std::vector<double>& upper, int count,
+                                             std::uint64_t seed) {
+  constexpr int kBases[] = {2, 3, 5, 7, 11};
+  constexpr std::size_t kShape = sizeof kBases / sizeof kBases[0];
+  if (x.size() != kShape + 1 || lower.size() != x.size() || upper.size() != x.size())
+    throw std::invalid_argument("shapeDesign: the tuner's six values");
+  // The shift is drawn from the seed's own stream (portable: the generator's
+  // bits, not a distribution's), so the design is the same on every rank.
+  std::mt19937_64 draw(seed ^ 0x6379636c65ULL);
+  double shift[kShape];
+  for (double& u : shift) u = static_cast<double>(draw() >> 11) * 0x1.0p-53;
+  std::vector<std::vector<double>> shapes{x};
+  for (int i = 1; i < count; ++i) {
+    std::vector<double> p = x;
+    for (std::size_t d = 0; d < kShape; ++d) {
+      double f = 1.0, r = 0.0;
+      for (int k = i; k > 0; k /= kBases[d]) {
+        f /= kBases[d];
+        r += f * (k % kBases[d]);
+      }
+      const double u = r + shift[d] - std::floor(r + shift[d]);
+      p[d + 1] = lower[d + 1] + u * (upper[d + 1] - lower[d + 1]);
+    }
+    shapes.push_back(p);
+  }
+  return shapes;
+}
+
+std::string cycleSearch(const std::vector<std::vector<double>>& shapes,
+                        const std::vector<double>& servo_cycle_s, const std::vector<double>& lower,
+                        const std::vector<double>& upper, double start_cycle_s, int budget,
+                        const tune::StageEvaluator& evaluate) {
+  // The fastest each shape may go: its servos' cycle, or the bound.
+  std::vector<int> order;
+  std::vector<double> fastest(shapes.size(), kInf);
+  for (std::size_t i = 0; i < shapes.size(); ++i) {
+    fastest[i] = std::max(lower[0], servo_cycle_s[i]);
+    if (fastest[i] <= upper[0]) order.push_back(static_cast<int>(i));
+  }
+  std::ostringstream words;
+  words << shapes.size() << " shapes screened, " << order.size()
+        << " within reach and torque at a cycle time within the bounds";
+  if (order.empty()) return words.str();
+  std::stable_sort(order.begin(), order.end(),
+                   [&](int a, int b) { return fastest[std::size_t(a)] < fastest[std::size_t(b)]; });
+  // The probe cycle: where the fastest shape's servo limit and the start's
+  // cycle meet halfway. The shapes probed there are spread evenly (by servo
+  // cycle) over those its servos allow: slip grows with 1/T but falls with a
+  // longer stance, which lengthens the servo-limited cycle, so the fastest
+  // shape for the servos need not be the fastest for the slip.
+  const double fastest0 = fastest[std::size_t(order[0])];
+  const double probe_cycle = std::min(upper[0], std::max(fastest0, std::sqrt(fastest0 * start_cycle_s)));
+  std::vector<int> eligible;
+  for (int i : order)
+    if (fastest[std::size_t(i)] <= probe_cycle) eligible.push_back(i);
+  const int e = static_cast<int>(eligible.size());
+  const int probed = std::min(std::clamp(budget / kEvaluationsPerShape, 1, kMaxProbedShapes), e);
+  std::vector<int> chosen;
+  for (int k = 0; k < probed; ++k)
+    chosen.push_back(eligible[std::size_t(probed == 1 ? 0 : std::lround(double(k) * (e - 1) / (probed - 1)))]);
+  words << ", servo-limited cycles from " << num(fastest0, 4) << " s; " << probed << " of the " << e
+        << " within the servos at " << num(probe_cycle, 4) << " s probed there";
+
+  const auto at = [&](int shape, double cycle) {
+    std::vector<double> x = shapes[static_cast<std::size_t>(shape)];
+    x[0] = cycle;
+    return evaluate(x);
+  };
+  struct Probe {
+    int shape;
+    double c;
+  };
+  std::vector<Probe> probes;
+  for (int shape : chosen) {
+    const std::optional<tune::Evaluation> v = at(shape, probe_cycle);
+    if (!v) return words.str() + "; budget spent";
+    probes.push_back({shape, v->constraint});
+  }
+  std::stable_sort(probes.begin(), probes.end(), [](const Probe& a, const Probe& b) { return a.c < b.c; });
+
+  double best_cycle = kInf;
+  int best_shape = -1;
+  bool spent = false;
+  for (const Probe& pr : probes) {
+    if (spent) break;
+    const double fast = fastest[std::size_t(pr.shape)];
+    if (fast >= best_cycle) continue;  // cannot walk faster than the best found
+    // The bracket: the feasible cycle tf (c <= 0) and the infeasible ti < tf.
+    double tf = kNaN, cf = kNaN, ti = kNaN, ci = kNaN;
+    (pr.c <= 0.0 ? tf : ti) = probe_cycle;
+    (pr.c <= 0.0 ? cf : ci) = pr.c;
+    const auto step = [&](double cycle) {
+      const std::optional<tune::Evaluation> e = at(pr.shape, cycle);
+      if (!e) return spent = true, false;
+      if (e->constraint <= 0.0) tf = cycle, cf = e->constraint;
+      else ti = cycle, ci = e->constraint;
+      return true;
+    };
+    // The other end: as fast as its servos allow, or as slow as the start (or the bound).
+    if (std::isnan(ti)) {
+      if (fast < tf * (1.0 - kCycleTolerance)) step(fast);
+      if (std::isnan(ti)) {  // feasible at its servo limit (or the budget ran out)
+        if (tf < best_cycle) best_cycle = tf, best_shape = pr.shape;
+        continue;
+      }
+    } else {
+      const double slow = probe_cycle < start_cycle_s ? start_cycle_s : upper[0];
+      if (slow > probe_cycle) step(slow);
+      if (std::isnan(tf)) continue;  // infeasible even slow
+    }
+    // The margin and torque do not change with T: below the slip's share,
+    // c(1/T) is flat, and a step that did not halve the bracket is followed by
+    // a bisection.
+    bool bisect = false;
+    while ((tf - ti) / tf > kCycleTolerance) {
+      const double uf = 1.0 / tf, ui = 1.0 / ti, du = ui - uf;
+      double u = uf + 0.5 * du;
+      if (!bisect) u = std::clamp(uf + (kCycleTarget - cf) * du / (ci - cf), uf + kSafeguard * du,
+                                  ui - kSafeguard * du);
+      if (!step(1.0 / u)) break;
+      bisect = !bisect && 1.0 / ti - 1.0 / tf > 0.5 * du;
+    }
+    if (spent && std::isnan(tf)) break;
+    if (tf < best_cycle) best_cycle = tf, best_shape = pr.shape;
+  }
+  if (best_shape < 0) return words.str() + (spent ? "; budget spent" : "") + "; none feasible";
+  words << "; fastest feasible cycle " << num(best_cycle, 4) << " s (shape " << best_shape << ")";
+  if (spent) words << "; budget spent";
+  return words.str();
+}
+
 std::string gaitTuningJob(const std::vector<tune::TuningWorld>& worlds,
                           const RobotDescription& robot, const physics::PhysicsParams& physics,
                           const GaitTuningParams& p) {
@@ -289,6 +469,8 @@ std::string gaitTuningJob(const std::vector<tune::TuningWorld>& worlds,
       << exactNumber(p.unloading_window_s) << "\nholdout " << exactNumber(p.holdout_fraction)
       << "\ncopies " << p.perturbed_copies << " " << exactNumber(p.perturbation_m) << "\nalgorithm "
       << p.algorithm.name() << "\nseed " << p.seed << "\n";
+  // Only the cycle search reads it: other algorithms' checkpoints stay as they were.
+  if (p.algorithm.global == kCycleSearch) job << "screen " << p.screen_shapes << "\n";
   return job.str();
 }
 
@@ -361,6 +543,13 @@ GaitTuningResult tuneGait(const std::vector<tune::TuningWorld>& worlds,
   problem.spec = p.algorithm;
   problem.max_evaluations = p.max_evaluations;
   problem.seed = p.seed;
+  problem.own_global = tune::OwnStage{
+      kCycleSearch, [&](const std::vector<double>& x, int budget, const tune::StageEvaluator& evaluate) {
+        const std::vector<std::vector<double>> shapes =
+            shapeDesign(x, problem.lower, problem.upper, p.screen_shapes, p.seed);
+        return cycleSearch(shapes, servoCycles(shapes, training, robot, p.jobs), problem.lower,
+                           problem.upper, x[0], budget, evaluate);
+      }};
   int computed = 0;
   double compute_s = 0.0;
   problem.evaluate = [&](const std::vector<double>& x) {
@@ -509,6 +698,7 @@ nlohmann::json GaitTuningSummary::toJson() const {
   j["algorithm"] = params.algorithm.name();
   j["stages"] = r.stages;
   j["walk_steps"] = params.walk_steps;
+  j["screen_shapes"] = params.screen_shapes;
   j["bounds"] = {{"cycle_time", {params.cycle_time_s.min, params.cycle_time_s.max}},
                  {"duty_factor", {params.duty_factor.min, params.duty_factor.max}},
                  {"swing_height", {params.swing_height_m.min, params.swing_height_m.max}},

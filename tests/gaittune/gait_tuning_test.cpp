@@ -5,6 +5,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <optional>
 
 #include "quadtrack/common/param_error.hpp"
 #include "quadtrack/io/config.hpp"
@@ -103,7 +104,8 @@ TEST_CASE("tune gait walks faster than the robot file's gait, every constraint h
   CHECK(first.holdout_tuned.stance_contact_losses == 0);
 
   tune::EvaluationJournal journal(ckpt.string(), job);
-  CHECK(journal.loaded() == static_cast<std::size_t>(kEvaluations));
+  // A point asked for twice (COBYLA starts at the cycle search's best) is recorded once.
+  CHECK(journal.loaded() == static_cast<std::size_t>(kEvaluations - first.replayed));
   const gaittune::GaitTuningResult again =
       gaittune::tuneGait(worlds(), robot, physics::PhysicsParams{}, p, &journal);
   CHECK(again.replayed == kEvaluations);
@@ -208,4 +210,114 @@ TEST_CASE("the tuned robot file is the input with the gait's tuned values change
   CHECK(tuned.controller.K == original.controller.K);
   fs::remove(out);
   CHECK_THROWS_AS(gaittune::tunedRobotYaml("leg: {a: [1, 2, 3]}\n", "L.yaml", g), io::InputError);
+}
+
+namespace {
+
+// A gait problem without walks: shape s walks at cycle T when T >= servo[s]
+// (its servos) and T >= slip[s] (the slip bound), each violation linear in
+// 1/T as the measured slip is (docs/commands/tune.md#gait-tuning).
+struct ModelGaits {
+  std::vector<double> servo, slip;
+  tune::Evaluation at(const std::vector<double>& x) const {
+    const auto s = static_cast<std::size_t>(std::lround(x[1]));
+    return {-1.0 / x[0], std::max(servo[s] / x[0] - 1.0, slip[s] / x[0] - 1.0)};
+  }
+};
+
+}  // namespace
+
+TEST_CASE("the cycle search finds the fastest feasible cycle of the model's shapes within its budget") {
+  // Shape index in x[1]; the fastest for the servos (0) is not the fastest
+  // for the slip: shape 2 walks at 1.4 s, the others at 1.5 s or slower.
+  const ModelGaits model{{1.1, 1.3, 1.2, 1.5, 1.25, 2.6}, {1.8, 1.6, 1.4, 1.3, 1.7, 1.0}};
+  std::vector<std::vector<double>> shapes;
+  for (std::size_t s = 0; s < model.servo.size(); ++s) shapes.push_back({2.2, double(s), 0, 0, 0, 0});
+  const std::vector<double> lower{0.8, 0, 0, 0, 0, 0}, upper{3, 6, 1, 1, 1, 1};
+  const auto run = [&](int budget, std::vector<std::vector<double>>* asked) {
+    const tune::StageEvaluator evaluate = [&](const std::vector<double>& x) -> std::optional<tune::Evaluation> {
+      if (static_cast<int>(asked->size()) >= budget) return std::nullopt;
+      asked->push_back(x);
+      return model.at(x);
+    };
+    return gaittune::cycleSearch(shapes, model.servo, lower, upper, 2.2, budget, evaluate);
+  };
+  std::vector<std::vector<double>> asked;
+  const std::string words = run(28, &asked);
+  MESSAGE(words << " in " << asked.size() << " evaluations");
+  double best = 1e9, best_shape = -1;
+  for (const auto& x : asked)
+    if (model.at(x).constraint <= 0.0 && x[0] < best) best = x[0], best_shape = x[1];
+  CHECK(best_shape == 2);
+  CHECK(best >= 1.4);
+  CHECK(best <= 1.4 * 1.01);
+  CHECK(asked.size() <= 28);
+  CHECK(words.find("fastest feasible cycle") != std::string::npos);
+  // Five shapes are within the servos at the probe cycle sqrt(1.1 * 2.2) s.
+  CHECK(words.find("5 of the 5 within the servos at 1.556 s") != std::string::npos);
+  // The same inputs, the same points (MPI ranks run it side by side).
+  std::vector<std::vector<double>> again;
+  CHECK(run(28, &again) == words);
+  CHECK(again == asked);
+  // A small budget still ends with a feasible point faster than the start.
+  std::vector<std::vector<double>> few;
+  run(4, &few);
+  CHECK(few.size() == 4);
+  bool faster = false;
+  for (const auto& x : few) faster = faster || (model.at(x).constraint <= 0.0 && x[0] < 2.2);
+  CHECK(faster);
+}
+
+TEST_CASE("the shape design keeps the start first, lies within the bounds and follows the seed") {
+  const std::vector<double> x{2.2, 0.86, 0.02, 0.0576, 0.002, 0.0};
+  const GaitTuningParams p;
+  const std::vector<double> lower{p.cycle_time_s.min, p.duty_factor.min, p.swing_height_m.min,
+                                  p.body_height_m.min, p.sway_slack_m.min, p.sway_spread.min};
+  const std::vector<double> upper{p.cycle_time_s.max, p.duty_factor.max, p.swing_height_m.max,
+                                  p.body_height_m.max, p.sway_slack_m.max, p.sway_spread.max};
+  const auto a = gaittune::shapeDesign(x, lower, upper, 32, 1);
+  REQUIRE(a.size() == 32);
+  CHECK(a[0] == x);
+  for (const auto& s : a) {
+    CHECK(s[0] == x[0]);
+    for (std::size_t d = 1; d < 6; ++d) {
+      CHECK(s[d] >= lower[d]);
+      CHECK(s[d] <= upper[d]);
+    }
+  }
+  CHECK(gaittune::shapeDesign(x, lower, upper, 32, 1) == a);
+  CHECK(gaittune::shapeDesign(x, lower, upper, 32, 2) != a);
+  // A low-discrepancy design: every fifth of every value's range is visited.
+  for (std::size_t d = 1; d < 6; ++d)
+    for (int bin = 0; bin < 5; ++bin) {
+      int n = 0;
+      for (std::size_t i = 1; i < a.size(); ++i)
+        n += std::floor(5 * (a[i][d] - lower[d]) / (upper[d] - lower[d])) == bin;
+      CHECK(n >= 4);
+    }
+}
+
+TEST_CASE("a shape's servo-limited cycle is the walk's shortest cycle within the servos, at any cycle") {
+  const std::vector<WalkPlan> ps = plans();
+  const RobotDescription robot = defaultRobot();
+  const std::vector<double> x{2.2, 0.84, 0.012, walkBodyHeight(robot), 0.002, 0.5};
+  std::vector<double> slower = x;
+  slower[0] = 2.9;
+  const std::vector<double> one = gaittune::servoCycles({x, slower}, ps, robot, 1);
+  const std::vector<double> two = gaittune::servoCycles({x, slower}, ps, robot, 2);
+  CHECK(one == two);
+  // The planned rates scale as 1/T: the same shape's limit at 2.2 s and 2.9 s
+  // differs only by where the 5 ms samples fall.
+  CHECK(one[1] == doctest::Approx(one[0]).epsilon(0.01));
+  double walked = 0.0;
+  RobotDescription d = robot;
+  d.gait.duty_factor = x[1];
+  d.gait.swing_height_m = x[2];
+  d.gait.sway_spread = x[5];
+  for (const WalkPlan& plan : ps) walked = std::max(walked, simulateWalk(d, plan).servo_demand.min_cycle_time_s);
+  CHECK(one[0] == walked);
+  // Beyond reach at any cycle: a swing apex the legs cannot lift to.
+  std::vector<double> high = x;
+  high[2] = 0.2;
+  CHECK(std::isinf(gaittune::servoCycles({high}, ps, robot, 1)[0]));
 }

@@ -127,3 +127,53 @@ TEST_CASE("unknown algorithms and bad bounds are ParamErrors that list what is v
   p.lower[1] = 3.0;
   CHECK_THROWS_WITH_AS(minimize(p, nullptr), doctest::Contains("bounds[1]"), ParamError);
 }
+
+TEST_CASE("a problem's own global stage is budgeted and journaled, and the local stage starts from its best point") {
+  const fs::path f = quadtrack::test::scratchPath("optimizer_own_stage");
+  fs::remove(f);
+  // A grid walk along x0 that would go on forever: the budget stops it.
+  const auto grid = [](const std::vector<double>& start, int, const StageEvaluator& evaluate) {
+    int asked = 0;
+    for (double x = -1.9; evaluate({x, start[1]}); x += 0.125) ++asked;
+    return std::to_string(asked) + " points";
+  };
+  const auto problem = [&] {
+    OptimizationProblem p = bumpyProblem("LN_SBPLX");
+    p.spec = parseOptimizerSpec("grid+ln_sbplx", ProblemKind::kBounds, "algorithm", {"GRID"});
+    p.own_global = OwnStage{"GRID", grid};
+    p.max_evaluations = 40;
+    return p;
+  };
+  std::vector<std::vector<double>> seen;
+  OptimizationProblem p = problem();
+  p.evaluate = [&](const std::vector<double>& x) {
+    seen.push_back(x);
+    return bumpy(x);
+  };
+  const OptimizationResult first = minimize(p, nullptr);
+  REQUIRE(first.stages.size() == 2);
+  CHECK(first.stages[0] == "GRID: 28 points");  // 70 % of 40
+  CHECK(first.evaluations == 40);
+  // The grid's best is x0 = 0.35 (bumpy's minimum in x0 is 0.3); SBPLX begins there.
+  const std::vector<double> grid_best{-1.9 + 18 * 0.125, 1.5};
+  REQUIRE(seen.size() == 40);
+  CHECK(seen[28] == grid_best);
+  CHECK(first.best.objective < bumpy(grid_best).objective);
+  // Recorded, then replayed from the journal: the same run.
+  {
+    EvaluationJournal journal(f.string(), "own stage");
+    CHECK(minimize(problem(), &journal).x == first.x);
+  }
+  EvaluationJournal journal(f.string(), "own stage");
+  const OptimizationResult again = minimize(problem(), &journal);
+  CHECK(again.replayed == 40);
+  CHECK(again.x == first.x);
+  CHECK(again.stages == first.stages);
+  // Its name is an algorithm only where the problem has the stage.
+  CHECK_THROWS_WITH_AS(parseOptimizerSpec("GRID", ProblemKind::kBounds), doctest::Contains("GN_DIRECT_L"),
+                       ParamError);
+  OptimizationProblem without = problem();
+  without.own_global.reset();
+  CHECK_THROWS_AS(minimize(without, nullptr), ParamError);
+  fs::remove(f);
+}

@@ -7,8 +7,10 @@
 // and quasi-static torque within the servos, every foot target within reach)
 // and a physics check under MuJoCo on the same short walks (no fall, no stance
 // contact lost outside the unloading window before a lift-off, mean slip per
-// stance <= a bound). NLopt's constrained algorithms (COBYLA by default, from
-// the robot file's gait) through quadtrack::tune's staged optimizer, its
+// stance <= a bound). A cycle search of the problem's own (kCycleSearch:
+// shapes screened for their servo-limited cycle, then the cycle time searched
+// under MuJoCo) and NLopt's constrained algorithms (COBYLA from its best
+// point) through quadtrack::tune's staged optimizer, its
 // checkpoint journal and its held-out split; worlds are dealt over MPI ranks
 // and threads, so that 1, 2 and 4 ranks give the same result.
 
@@ -23,6 +25,12 @@
 #include "quadtrack/walk/walk.hpp"
 
 namespace quadtrack::gaittune {
+
+/// The global stage of `tune gait`'s own (docs/commands/tune.md#gait-tuning):
+/// the gait's shape (every tuned value but the cycle time) screened for its
+/// servo-limited shortest cycle without physics, then the cycle time of the
+/// best shapes searched under MuJoCo.
+inline constexpr const char* kCycleSearch = "CYCLE_SEARCH";
 
 struct Range {
   double min = 0.0;
@@ -51,7 +59,10 @@ struct GaitTuningParams {
   /// start, goal and obstacles moved by up to perturbation_m [m], [0, 1].
   int perturbed_copies = 0;
   double perturbation_m = 0.1;
-  tune::OptimizerSpec algorithm{"", "LN_COBYLA"};
+  tune::OptimizerSpec algorithm{kCycleSearch, "LN_COBYLA"};
+  /// Shapes kCycleSearch screens (the robot file's and a seeded Halton
+  /// design in the other five values' bounds), [1, 4096].
+  int screen_shapes = 64;
   std::uint64_t seed = 1;  // split, perturbed copies and NLopt's random algorithms
   int jobs = 1;            // threads walking worlds in parallel
 
@@ -88,6 +99,8 @@ struct GaitTuningParams {
           .flag("--perturbation").doc("their start, goal and obstacles moved by up to this"));
     a(field("algorithm", &P::algorithm).optional().flag("--algorithm")
           .doc("NLopt GLOBAL+LOCAL, GLOBAL or LOCAL (constrained)"));
+    a(field("screen_shapes", &P::screen_shapes).in(1, 4096).optional().flag("--screen-shapes")
+          .doc("gait shapes the cycle search screens for their servo-limited cycle"));
     a(field("seed", &P::seed).optional().flag("--seed")
           .doc("seed of the split, the perturbed copies and NLopt"));
     a(field("jobs", &P::jobs).in(1, 256).optional().flag("--jobs")
@@ -175,6 +188,40 @@ std::vector<GaitWorldOutcome> walkWorlds(const std::vector<WalkPlan>& plans,
                                          const physics::PhysicsParams& physics,
                                          const GaitTuningParams& params, int jobs);
 GaitSetStats summarize(const std::vector<GaitWorldOutcome>& outcomes);
+
+/// The shortest cycle time [s] at which each shape's planned joint speeds fit
+/// the servos on every walk (docs/commands/walk.md#servos: the speeds scale
+/// as 1/T), without walking: +inf for a shape beyond reach, beyond the
+/// servos' torque or refused by the robot file's rules at any cycle. A
+/// shape is a point of the tuner's six values (its cycle time is ignored);
+/// shapes and walks are dealt over threads and MPI ranks.
+std::vector<double> servoCycles(const std::vector<std::vector<double>>& shapes,
+                                const std::vector<WalkPlan>& plans, const RobotDescription& robot,
+                                int jobs);
+
+/// The robot file's shape (x, index 0) and count - 1 more from a Halton
+/// design (bases 2, 3, 5, 7, 11, shifted by a draw from `seed`) in the
+/// bounds of values 1..5; every point's cycle time is x's.
+std::vector<std::vector<double>> shapeDesign(const std::vector<double>& x,
+                                             const std::vector<double>& lower,
+                                             const std::vector<double>& upper, int count,
+                                             std::uint64_t seed);
+
+/// kCycleSearch's search, given the shapes and their servo-limited cycles
+/// (servoCycles): the `budget / 3` (1 to 5) shapes with the shortest cycle
+/// within the bounds are each walked at one probe cycle (where the fastest
+/// one's servo limit and `start_cycle_s` meet halfway, geometrically; every
+/// probed shape within its servos there); then, best probe first, each
+/// shape's cycle is bracketed between a feasible and an infeasible one and
+/// narrowed by regula falsi in 1/T aiming 5 % inside the constraints (the
+/// slip's normalised violation is close to linear in 1/T), a bisection after
+/// a step that did not halve it, until the bracket is 1 % wide; a shape that cannot beat
+/// the fastest feasible cycle found is skipped. Returns the stage's outcome
+/// in words.
+std::string cycleSearch(const std::vector<std::vector<double>>& shapes,
+                        const std::vector<double>& servo_cycle_s, const std::vector<double>& lower,
+                        const std::vector<double>& upper, double start_cycle_s, int budget,
+                        const tune::StageEvaluator& evaluate);
 
 /// What `tune gait` prints: the run with its parameters (Ceres'
 /// Solver::Summary manner: the library's words and JSON).

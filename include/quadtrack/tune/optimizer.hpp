@@ -6,6 +6,7 @@
 
 #include <cstdint>
 #include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -34,14 +35,34 @@ std::vector<std::string> globalAlgorithms(ProblemKind kind);
 std::vector<std::string> localAlgorithms(ProblemKind kind);
 
 /// Parses "GLOBAL+LOCAL", "GLOBAL" or "LOCAL" (case-insensitive). Throws
-/// ParamError(key, "one of ...", text) listing the valid names.
+/// ParamError(key, "one of ...", text) listing the valid names. `own_globals`
+/// are global stages of the caller's problem (OptimizationProblem::own_global),
+/// accepted and listed after NLopt's.
 OptimizerSpec parseOptimizerSpec(const std::string& text, ProblemKind kind,
-                                 const std::string& key = "algorithm");
+                                 const std::string& key = "algorithm",
+                                 const std::vector<std::string>& own_globals = {});
 
 /// One evaluation: the objective and, for constrained problems, c(x) (<= 0 feasible).
 struct Evaluation {
   double objective = 0.0;
   double constraint = 0.0;
+};
+
+/// What a problem's own stage evaluates through: counted, replayed from and
+/// recorded in the journal, and best-tracked like NLopt's stages' points;
+/// nullopt once the stage's budget is spent.
+using StageEvaluator = std::function<std::optional<Evaluation>(const std::vector<double>&)>;
+
+/// A global stage that knows the problem (a structured search NLopt's
+/// general-purpose algorithms cannot make), run when spec.global is its name.
+/// Deterministic like the objective, so that a checkpoint replays it.
+struct OwnStage {
+  std::string name;  // as --algorithm spells it, upper case
+  /// From `start`, at most `budget` evaluations; returns its outcome in words
+  /// (the stage's line in OptimizationResult::stages after "NAME: ").
+  std::function<std::string(const std::vector<double>& start, int budget,
+                            const StageEvaluator& evaluate)>
+      run;
 };
 
 struct OptimizationProblem {
@@ -56,6 +77,7 @@ struct OptimizationProblem {
   double local_xtol_rel = 1e-4;  // local stage stops when steps are this small (relative)
   std::uint64_t seed = 1;        // NLopt's random algorithms (CRS2, ISRES, ...)
   double constraint_tolerance = 0.0;
+  std::optional<OwnStage> own_global;  // used when spec.global == own_global->name
 };
 
 struct OptimizationProgress {
