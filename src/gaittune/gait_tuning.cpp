@@ -343,10 +343,11 @@ std::string cycleSearch(const std::vector<std::vector<double>>& shapes,
   std::stable_sort(order.begin(), order.end(),
                    [&](int a, int b) { return fastest[std::size_t(a)] < fastest[std::size_t(b)]; });
   // The probe cycle: where the fastest shape's servo limit and the start's
-  // cycle meet halfway. The shapes probed there are spread evenly (by servo
-  // cycle) over those its servos allow: slip grows with 1/T but falls with a
-  // longer stance, which lengthens the servo-limited cycle, so the fastest
-  // shape for the servos need not be the fastest for the slip.
+  // cycle meet halfway. The shapes probed there are one from the middle of
+  // each of `probed` equal strata (by servo cycle) of those its servos allow:
+  // slip grows with 1/T but falls with a longer stance, which lengthens the
+  // servo-limited cycle, so the fastest shape for the servos is the one the
+  // slip stops soonest, and the last one is barely within them.
   const double fastest0 = fastest[std::size_t(order[0])];
   const double probe_cycle = std::min(upper[0], std::max(fastest0, std::sqrt(fastest0 * start_cycle_s)));
   std::vector<int> eligible;
@@ -356,7 +357,7 @@ std::string cycleSearch(const std::vector<std::vector<double>>& shapes,
   const int probed = std::min(std::clamp(budget / kEvaluationsPerShape, 1, kMaxProbedShapes), e);
   std::vector<int> chosen;
   for (int k = 0; k < probed; ++k)
-    chosen.push_back(eligible[std::size_t(probed == 1 ? 0 : std::lround(double(k) * (e - 1) / (probed - 1)))]);
+    chosen.push_back(eligible[std::size_t((2 * k + 1) * e / (2 * probed))]);
   words << ", servo-limited cycles from " << num(fastest0, 4) << " s; " << probed << " of the " << e
         << " within the servos at " << num(probe_cycle, 4) << " s probed there";
 

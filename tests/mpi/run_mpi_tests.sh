@@ -120,7 +120,7 @@ grep -q '"certified_max_dt":0' "$T/maxdt.one" || { echo "mpi: certify --find-max
 # second) and the same tuned robot file on 1, 2 and 4 ranks.
 if "$Q" tune gait --help > /dev/null 2>&1; then
   G="tune gait --scenarios $T/w --walk-steps 2 --max-evals 4 --robot examples/config/robot.yaml --json"
-  strip() { sed 's/"evaluations_per_second":[^,}]*//; s/"ranks":[0-9]*//; s#"out":"[^"]*"##'; }
+  strip() { sed 's/"evaluations_per_second":[^,}]*//; s/"ranks":[0-9]*//; s#"out":"[^"]*"##; s#"out":null##'; }
   "$Q" $G --out "$T/gait.one.yaml" 2> /dev/null | strip > "$T/gait.one"
   for np in 2 4; do
     $MPIRUN -np $np "$Q" $G --out "$T/gait.np$np.yaml" 2> /dev/null | strip > "$T/gait.np$np"
@@ -128,6 +128,11 @@ if "$Q" tune gait --help > /dev/null 2>&1; then
     sed 1d "$T/gait.one.yaml" > "$T/a" && sed 1d "$T/gait.np$np.yaml" > "$T/b" && cmp "$T/a" "$T/b" ||
       { echo "mpi: tune gait: -np $np tuned robot file differs" >&2; exit 1; }
   done
+  # The cycle search killed part-way under 2 ranks, resumed under 4.
+  timeout -s KILL 4 $MPIRUN -np 2 "$Q" $G --checkpoint "$T/gait.ck" > /dev/null 2>&1 || true
+  $MPIRUN -np 4 "$Q" $G --checkpoint "$T/gait.ck" 2> /dev/null | strip | sed 's/"replayed":[0-9]*//' > "$T/gait.resumed"
+  sed 's/"replayed":[0-9]*//' "$T/gait.one" | cmp - "$T/gait.resumed" ||
+    { echo "mpi: tune gait: resumed run differs" >&2; exit 1; }
   refused_on 12 $G
   gait=", tune gait"
 fi

@@ -208,10 +208,10 @@ std::vector<std::vector<double>> shapeDesign(const std::vector<double>& x,
                                              std::uint64_t seed);
 
 /// kCycleSearch's search, given the shapes and their servo-limited cycles
-/// (servoCycles): the `budget / 3` (1 to 5) shapes with the shortest cycle
-/// within the bounds are each walked at one probe cycle (where the fastest
-/// one's servo limit and `start_cycle_s` meet halfway, geometrically; every
-/// probed shape within its servos there); then, best probe first, each
+/// (servoCycles): `budget / 3` (1 to 5) shapes are walked at one probe
+/// cycle (where the fastest shape's servo limit and `start_cycle_s` meet
+/// halfway, geometrically), one from the middle of each of as many equal
+/// strata (by servo cycle) of the shapes within their servos there; then, best probe first, each
 /// shape's cycle is bracketed between a feasible and an infeasible one and
 /// narrowed by regula falsi in 1/T aiming 5 % inside the constraints (the
 /// slip's normalised violation is close to linear in 1/T), a bisection after
