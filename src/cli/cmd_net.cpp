@@ -160,6 +160,8 @@ void registerServe(Registry& registry) {
   }
   c->add_flag("--dry-run", o->p.dry_run, "No robot: commands only logged (with --video or --camera-device)");
   c->add_option("--robot-timeout", o->p.robot_timeout_s, "Wait this long for a silent robot [s]")->capture_default_str();
+  c->add_flag("--send-at-once", o->p.send_at_once,
+              "Send each frame's commands at once, not each at its due time (a robot that buffers them)");
   c->callback([o, &registry] {
     registry.select([o](Streams& s) {
       const RobotDescription d = o->description();

@@ -2,10 +2,13 @@
 
 #include <sys/stat.h>
 
+#include <algorithm>
 #include <array>
 #include <chrono>
 #include <cmath>
+#include <deque>
 #include <fstream>
+#include <future>
 #include <memory>
 #include <opencv2/videoio.hpp>
 #include <optional>
@@ -200,6 +203,34 @@ std::vector<double> redetectStamps(const std::string& events_csv) {
   return stamps;
 }
 
+// The robot's clock as the server reads it off a paced robot's state messages
+// (the clock when each left, and its rate): robot time = (wall - offset) x
+// rate, the offset the smallest of the last few messages' (a message's delay
+// on the way only ever makes the clock look behind).
+class RobotClock {
+ public:
+  void add(Clock::time_point received, double clock_s, double rate) {
+    if (rate != rate_) offsets_.clear();
+    rate_ = rate;
+    offsets_.push_back(secondsOf(received) - clock_s / rate);
+    if (offsets_.size() > kWindow) offsets_.pop_front();
+    offset_ = *std::min_element(offsets_.begin(), offsets_.end());
+  }
+  void reset() { offsets_.clear(); }
+  bool known() const { return !offsets_.empty(); }
+  double now(Clock::time_point wall) const { return (secondsOf(wall) - offset_) * rate_; }
+  Clock::time_point wallOf(double robot_s) const {
+    return epoch_ + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(robot_s / rate_ + offset_));
+  }
+
+ private:
+  static constexpr std::size_t kWindow = 8;  // about a second of frames
+  double secondsOf(Clock::time_point t) const { return std::chrono::duration<double>(t - epoch_).count(); }
+  Clock::time_point epoch_ = Clock::now();
+  std::deque<double> offsets_;
+  double offset_ = 0.0, rate_ = 1.0;
+};
+
 StatusMsg statusOf(const Pilot& pilot, std::uint64_t session, std::uint64_t sequence, double stamp_s) {
   StatusMsg s;
   s.header = Header{session, sequence, stamp_s};
@@ -268,10 +299,10 @@ ServeSummary runServe(const RobotDescription& description, const vision::CameraM
   limits.legs = description.robot.legs.size();
   Decoder robot_decoder(limits), status_decoder;
   Log log(params.log_dir, {{"--video", params.video}});
-  LatencyHistogram latency;
+  LatencyHistogram latency, send_after_due;
   ServeSummary out;
   const std::uint64_t session = newSession();
-  std::uint64_t status_sequence = 0, stop_sequence = 0;
+  std::uint64_t status_sequence = 0, stop_sequence = 0, command_sequence = 0;
   // The robot's silence is counted from its last message, or from when its
   // endpoint first took a hello (ZeroMQ's immediate mode: a robot that has
   // not bound yet takes none), so that a robot still starting is waited for.
@@ -280,34 +311,107 @@ ServeSummary runServe(const RobotDescription& description, const vision::CameraM
   double last_stamp = 0.0;
   std::uint64_t restarts = 0;
   bool redetect_asked = false;  // by a status client, for the next frame
+  // A frame's work (the Pilot, the log's video) runs on a worker thread, so
+  // that this one sends the commands at their due times meanwhile; the Pilot
+  // is touched here only while no work is under way. What asks the walk to
+  // end, or the Pilot to resume, while it is waits for it.
+  std::optional<Frame> frame, working;
+  std::future<FrameOutcome> work;
+  std::optional<StopReason> end_asked;
+  bool resume_asked = false;
+  // A paced robot's (frames from the robot, its state with a clock): the
+  // commands not yet sent, in stamp order, each sent at its due time.
+  RobotClock robot_clock;
+  std::deque<JointCommandMsg> schedule;
+  const double lead_s = params.pilot.link.send_lead_s;
 
-  auto sendCommands = [&](std::vector<JointCommandMsg> cs) {
-    if (!robot || params.dry_run) return;
-    for (JointCommandMsg& c : cs) {
-      c.header.session = session;
-      robot->send(MessageKind::kJointCommand, encode(c));
+  // Numbered as they are sent: a command computed but never sent (replaced
+  // by a newer frame's, past its time, or outside the limits) leaves no gap,
+  // so that the robot's commands_lost counts the ones lost on the way.
+  auto sendOne = [&](JointCommandMsg c) {
+    c.header.session = session;
+    c.header.sequence = ++command_sequence;
+    if (robot->send(MessageKind::kJointCommand, encode(c)))
+      ++out.commands_sent;
+    else
+      --command_sequence;  // nothing connected: not sent, not numbered
+  };
+  auto sendDue = [&]() {
+    while (!schedule.empty() && robot_clock.known()) {
+      const Clock::time_point due = robot_clock.wallOf(schedule.front().header.stamp_s - lead_s);
+      if (due > Clock::now() + std::chrono::milliseconds(1)) return;
+      std::this_thread::sleep_until(due);  // within the poll's millisecond
+      send_after_due.add(std::max(0.0, msBetween(due, Clock::now())));
+      sendOne(std::move(schedule.front()));
+      schedule.pop_front();
     }
+  };
+  auto sendCommands = [&](const std::vector<JointCommandMsg>& cs) {
+    if (!robot || params.dry_run || cs.empty()) return;
+    if (capture || params.send_at_once || !robot_clock.known()) {
+      for (const JointCommandMsg& c : cs) sendOne(c);  // lockstep (or a camera's clock): all at once
+      return;
+    }
+    // A newer computation replaces what was scheduled from its first stamp
+    // on; of its commands already due only the newest (the one that holds
+    // now) is sent at once, the others' ticks have passed.
+    while (!schedule.empty() && schedule.back().header.stamp_s >= cs.front().header.stamp_s) schedule.pop_back();
+    const double now_s = robot_clock.now(Clock::now()) + lead_s;
+    std::size_t first = 0;
+    while (first + 1 < cs.size() && cs[first + 1].header.stamp_s <= now_s) ++first;
+    if (cs[first].header.stamp_s <= now_s) sendOne(cs[first++]);
+    schedule.insert(schedule.end(), cs.begin() + static_cast<long>(first), cs.end());
+    sendDue();
   };
   auto publishStatus = [&]() {
     if (status) status->sendToAll(MessageKind::kStatus, encode(statusOf(pilot, session, ++status_sequence, last_stamp)));
   };
+  // On the worker (or here, for a capture source): the frame's commands.
+  auto frameWork = [&](const Frame& f) {
+    FrameOutcome o = answer(pilot, f);
+    log.frame(f);
+    return o;
+  };
+  auto finishFrame = [&](const Frame& f, const FrameOutcome& o) {
+    if (!resume_asked) sendCommands(o.commands);  // a robot restarted meanwhile has another clock
+    latency.add(msBetween(f.received, Clock::now()));
+    log.commands(o.commands);
+    log.estimate(f, o, pilot);
+    if (o.world_redetected) log.event(f.stamp_s, "world_redetected");
+    if (o.replanned) log.event(f.stamp_s, "plan");
+    publishStatus();
+  };
+  auto askEnd = [&](StopReason r) {
+    if (!end_asked) end_asked = r;
+  };
 
-  while (!pilot.ended()) {
-    if (interrupt && interrupt->load()) {
-      pilot.end(StopReason::kSignal);
-      break;
-    }
+  for (;;) {
+    if (interrupt && interrupt->load()) askEnd(StopReason::kSignal);
     if (status)
       while (const auto r = status->receive(0)) {
         const auto m = status_decoder.decode(r->kind, r->bytes);
-        if (m && std::holds_alternative<StopMsg>(*m)) pilot.end(StopReason::kStop);
+        if (m && std::holds_alternative<StopMsg>(*m)) askEnd(StopReason::kStop);
         if (m && std::holds_alternative<RedetectMsg>(*m)) redetect_asked = true;
       }
-    if (pilot.ended()) break;
-    std::optional<Frame> frame;
+    if (working && work.wait_for(std::chrono::seconds(0)) == std::future_status::ready) {
+      finishFrame(*working, work.get());
+      working.reset();
+    }
+    if (!working) {
+      if (resume_asked) {
+        pilot.resume();
+        resume_asked = false;
+      }
+      if (end_asked) pilot.end(*end_asked);
+      if (pilot.ended()) break;
+    }
     if (robot) {
       // Everything that has arrived; of the frames only the newest is kept.
-      int wait_ms = capture ? 0 : 20;
+      int wait_ms = capture ? 0 : working ? 1 : 20;
+      if (!schedule.empty() && robot_clock.known()) {
+        const double until_ms = msBetween(Clock::now(), robot_clock.wallOf(schedule.front().header.stamp_s - lead_s));
+        wait_ms = std::min(wait_ms, std::max(0, static_cast<int>(until_ms)));
+      }
       while (const auto r = robot->receive(wait_ms)) {
         wait_ms = 0;
         std::optional<Message> m = robot_decoder.decode(r->kind, r->bytes);
@@ -316,11 +420,18 @@ ServeSummary runServe(const RobotDescription& description, const vision::CameraM
         contact = true;
         if (robot_decoder.restarts() != restarts) {
           restarts = robot_decoder.restarts();
-          pilot.resume();
+          resume_asked = true;
+          robot_clock.reset();
+          schedule.clear();
           log.event(last_stamp, "robot_restarted");
           if (frame) frame.reset();
         }
-        if (auto* f = std::get_if<CameraFrameMsg>(&*m); f && !capture) {
+        if (const auto* st = std::get_if<RobotStateMsg>(&*m)) {
+          if (st->clock_s)
+            robot_clock.add(last_robot, *st->clock_s, st->clock_rate);
+          else
+            robot_clock.reset();  // a lockstep robot: its clock waits for the answers
+        } else if (auto* f = std::get_if<CameraFrameMsg>(&*m); f && !capture) {
           if (frame) ++out.frames_dropped;
           if (f->width != static_cast<std::uint32_t>(camera.width_px) ||
               f->height != static_cast<std::uint32_t>(camera.height_px)) {
@@ -335,14 +446,12 @@ ServeSummary runServe(const RobotDescription& description, const vision::CameraM
           frame->period_s = f->period_s;
           frame->received = Clock::now();
         } else if (std::holds_alternative<StopMsg>(*m)) {
-          pilot.end(StopReason::kStop);
+          askEnd(StopReason::kStop);
         }
       }
+      if (!params.dry_run) sendDue();
       const double silent_s = std::chrono::duration<double>(Clock::now() - last_robot).count();
-      if (contact && silent_s > params.robot_timeout_s) {
-        pilot.end(StopReason::kRobotLost);
-        break;
-      }
+      if (contact && silent_s > params.robot_timeout_s) askEnd(StopReason::kRobotLost);
       // Say hello while the robot is silent: a robot that (re)started learns where to send.
       if ((!contact || silent_s > 0.25) && std::chrono::duration<double>(Clock::now() - last_hello).count() > 0.25) {
         if (robot->sendRaw(kHelloKind, "") && !contact) {
@@ -352,11 +461,12 @@ ServeSummary runServe(const RobotDescription& description, const vision::CameraM
         last_hello = Clock::now();
       }
     }
+    if (working || end_asked || resume_asked) continue;
     if (capture) {
       frame = capture->next();
       if (!frame) {
-        pilot.end(StopReason::kCameraEnded);
-        break;
+        askEnd(StopReason::kCameraEnded);
+        continue;
       }
       if (frame->image.cols != camera.width_px || frame->image.rows != camera.height_px)
         throw ParamError(params.video.empty() ? "--camera-device" : "--video",
@@ -372,21 +482,20 @@ ServeSummary runServe(const RobotDescription& description, const vision::CameraM
       log.event(frame->stamp_s, kRedetectEvent);
       redetect_asked = false;
     }
-    const FrameOutcome o = answer(pilot, *frame);
-    sendCommands(o.commands);
-    latency.add(msBetween(frame->received, Clock::now()));
-    log.frame(*frame);
-    log.commands(o.commands);
-    log.estimate(*frame, o, pilot);
-    if (o.world_redetected) log.event(frame->stamp_s, "world_redetected");
-    if (o.replanned) log.event(frame->stamp_s, "plan");
-    publishStatus();
+    working = std::move(frame);
+    frame.reset();
+    if (capture) {
+      finishFrame(*working, frameWork(*working));
+      working.reset();
+    } else {
+      work = std::async(std::launch::async, [&frameWork, &working] { return frameWork(*working); });
+    }
   }
   // The end: the robot told to stand and to stop.
+  schedule.clear();
   if (robot && !params.dry_run) {
     JointCommandMsg hold = pilot.holdCommand(last_stamp);
-    hold.header.session = session;
-    robot->send(MessageKind::kJointCommand, encode(hold));
+    sendOne(hold);
     StopMsg stop{Header{session, ++stop_sequence, last_stamp}, stopReasonName(*pilot.ended())};
     robot->send(MessageKind::kStop, encode(stop));
     // ZeroMQ sends in the background: give the messages their way out.
@@ -396,6 +505,7 @@ ServeSummary runServe(const RobotDescription& description, const vision::CameraM
   publishStatus();
   finishSummary(out, pilot, params.pilot.stop_distance_m);
   out.latency = latency.stats();
+  if (send_after_due.count() > 0) out.send_after_due = send_after_due.stats();
   out.bad_messages = robot_decoder.drops();
   const DropCounts& sd = status_decoder.drops();
   out.bad_messages.malformed += sd.malformed;
@@ -479,7 +589,13 @@ nlohmann::json toJson(const ServeSummary& s) {
             {"wrong_version", b.wrong_version},
             {"duplicated", b.duplicated},
             {"out_of_order", b.out_of_order}}},
-          {"robot_restarts", s.robot_restarts}};
+          {"robot_restarts", s.robot_restarts},
+          {"commands_sent", s.commands_sent},
+          // null: no command was sent at its due time (a lockstep robot, --dry-run, a camera's clock)
+          {"send_after_due_ms", s.send_after_due ? nlohmann::json{{"p50", s.send_after_due->p50_ms},
+                                                                  {"p99", s.send_after_due->p99_ms},
+                                                                  {"max", s.send_after_due->max_ms}}
+                                                 : nlohmann::json(nullptr)}};
 }
 
 std::string serveReport(const ServeSummary& s) {
@@ -493,6 +609,10 @@ std::string serveReport(const ServeSummary& s) {
     << (s.reached ? ", reached" : "") << "\n"
     << "latency: p50 " << formatNumber(s.latency.p50_ms) << " ms, p99 " << formatNumber(s.latency.p99_ms)
     << " ms, max " << formatNumber(s.latency.max_ms) << " ms (frame received -> commands sent)\n";
+  if (s.send_after_due)
+    o << "commands at their due time: " << s.commands_sent << " sent, p50 " << formatNumber(s.send_after_due->p50_ms)
+      << " ms, p99 " << formatNumber(s.send_after_due->p99_ms) << " ms, max " << formatNumber(s.send_after_due->max_ms)
+      << " ms after it\n";
   return o.str();
 }
 

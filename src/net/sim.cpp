@@ -170,8 +170,9 @@ SimSummary runSim(const RobotDescription& description, const physics::PhysicsPar
   std::vector<std::pair<std::uint64_t, Clock::time_point>> sent(kSentRing, {0, Clock::time_point()});
   std::uint64_t frames_answered = 0, command_session = 0, command_sequence = 0;
   bool any_command = false;
-  LatencyHistogram answer_ms, jitter_ms;
+  LatencyHistogram answer_ms, jitter_ms, arrival_jitter_ms;
   std::optional<std::pair<double, Clock::time_point>> last_taken;  // stamp, wall
+  std::optional<std::pair<double, Clock::time_point>> last_arrival;  // stamp, wall
   double last_command_t = -1e300;  // sim time of the last command received
   bool holding = true, answered = false;
   std::vector<Eigen::Vector3d> hold_q = home, q(legs), qdot(legs, Eigen::Vector3d::Zero());
@@ -184,18 +185,26 @@ SimSummary runSim(const RobotDescription& description, const physics::PhysicsPar
     if (const auto* c = std::get_if<JointCommandMsg>(&*m)) {
       ++out.commands_received;
       last_command_t = t;
+      const Clock::time_point now = Clock::now();
+      const bool next_in_stream =
+          any_command && c->header.session == command_session && c->header.sequence == command_sequence + 1;
       if (any_command && c->header.session == command_session && c->header.sequence > command_sequence + 1)
         out.commands_lost += c->header.sequence - command_sequence - 1;
+      if (!params.lockstep && next_in_stream && last_arrival &&
+          std::abs(c->header.stamp_s - last_arrival->first - control_dt) < 1e-6 * control_dt)
+        arrival_jitter_ms.add(std::abs(std::chrono::duration<double, std::milli>(now - last_arrival->second).count() -
+                                       1e3 * control_dt / params.speed));
+      last_arrival = std::make_pair(c->header.stamp_s, now);
       any_command = true;
       command_session = c->header.session;
       command_sequence = c->header.sequence;
-      if (c->last_for_frame) {
-        auto& slot = sent[c->frame_sequence % kSentRing];
-        if (slot.first == c->frame_sequence && c->frame_sequence != 0) {
-          answer_ms.add(std::chrono::duration<double, std::milli>(Clock::now() - slot.second).count());
-          ++frames_answered;
-          slot.first = 0;  // answered once
-        }
+      // The first command computed from a frame answers it (a server that
+      // sends at due times sends the rest later, or replaces them).
+      auto& slot = sent[c->frame_sequence % kSentRing];
+      if (slot.first == c->frame_sequence && c->frame_sequence != 0) {
+        answer_ms.add(std::chrono::duration<double, std::milli>(now - slot.second).count());
+        ++frames_answered;
+        slot.first = 0;  // answered once
       }
       if (c->header.stamp_s < t - control_dt) ++out.commands_late;
       if (c->frame_sequence == frame_sequence && c->last_for_frame) answered = true;
@@ -242,6 +251,12 @@ SimSummary runSim(const RobotDescription& description, const physics::PhysicsPar
         state.contact.push_back(s.in_contact[i]);
       }
       state.holding = holding;
+      if (!params.lockstep) {
+        // The paced clock (robot time runs at `speed` from wall0): the server
+        // sends each command at its due time by it.
+        state.clock_s = secondsSince(wall0) * params.speed;
+        state.clock_rate = params.speed;
+      }
       port.sendToLast(MessageKind::kRobotState, encode(state));
       CameraFrameMsg frame;
       frame.header = Header{session, frame_sequence, t};
@@ -314,6 +329,7 @@ SimSummary runSim(const RobotDescription& description, const physics::PhysicsPar
   out.frames_unanswered = out.frames - frames_answered;
   if (answer_ms.count() > 0) out.frame_to_command = answer_ms.stats();
   if (jitter_ms.count() > 0) out.command_jitter = jitter_ms.stats();
+  if (arrival_jitter_ms.count() > 0) out.command_arrival_jitter = arrival_jitter_ms.stats();
   out.simulated_time_s = t;
   const double wall = secondsSince(wall0);
   out.real_time_factor = wall > 0 ? t / wall : 0.0;
@@ -358,7 +374,8 @@ nlohmann::json toJson(const SimSummary& s) {
           {"frames_unanswered", s.frames_unanswered},
           {"commands_lost", s.commands_lost},
           {"frame_to_command_ms", statsJson(s.frame_to_command)},
-          {"command_jitter_ms", statsJson(s.command_jitter)}};
+          {"command_jitter_ms", statsJson(s.command_jitter)},
+          {"command_arrival_jitter_ms", statsJson(s.command_arrival_jitter)}};
 }
 
 std::string simReport(const SimSummary& s) {
@@ -370,7 +387,8 @@ std::string simReport(const SimSummary& s) {
     << "x real time), ended by " << s.ended_by << (s.stop_reason.empty() ? "" : " (" + s.stop_reason + ")") << "\n"
     << "link: " << s.frames_unanswered << " frames unanswered, " << s.commands_lost
     << " commands lost; frame taken -> its commands in: " << statsText(s.frame_to_command)
-    << "; command period jitter: " << statsText(s.command_jitter) << "\n";
+    << "; command period jitter: " << statsText(s.command_jitter)
+    << "; arrival jitter: " << statsText(s.command_arrival_jitter) << "\n";
   return o.str();
 }
 

@@ -172,6 +172,10 @@ TEST_CASE("two lockstep runs over ipc walk the short walk to within 2 cm and giv
   CHECK(c1 == test::slurpFile((log2 / "commands.csv").string()));
   CHECK(a.serve["commands"] == b.serve["commands"]);
   CHECK(a.serve["frames_dropped"] == 0);
+  // Lockstep: the robot's clock waits for each frame's commands, all sent at once, numbered without a gap.
+  CHECK(a.serve["send_after_due_ms"].is_null());
+  CHECK(a.sim["commands_lost"] == 0);
+  CHECK(a.sim["commands_received"] == a.serve["commands_sent"]);
 
   // replay: the same commands byte for byte from the log alone.
   const std::string replayed = test::scratchPath("net_replay_commands.csv").string();
@@ -180,6 +184,39 @@ TEST_CASE("two lockstep runs over ipc walk the short walk to within 2 cm and giv
   REQUIRE_MESSAGE(r.code == 0, r.err);
   CHECK(test::slurpFile(replayed) == c1);
   CHECK(nlohmann::json::parse(r.out)["stopped_by"] == "goal");
+}
+
+// Paced (the sim's clock at real time, which it says in its state messages),
+// the server sends each command at its due time on that clock instead of a
+// frame's at once (docs/commands/serve.md "Commands at their due time"): a
+// newer frame's replace the rest, so fewer are sent than computed, and they
+// are numbered as sent (no gap for the robot to count as lost). How close to
+// their due times they leave is the machine's load (benchmarks, not here);
+// the log replays byte for byte all the same. 3 s of robot time.
+TEST_CASE("paced, the server sends each command at its due time, numbered as sent, and its log replays byte for byte") {
+  const std::string scenario = kConfig + "short_walk.yaml";
+  const auto log = test::freshDir("net_due");
+  const Walk w = walk(scenario, ipc("due"), "due", {"--speed", "1", "--duration", "3"},
+                      {"--log", log.string(), "--robot-timeout", "1"}, "0");
+  INFO(w.serve.dump() << "\n" << w.sim.dump());
+  CHECK(w.sim_code == 0);
+  CHECK(w.sim["ended_by"] == "duration");
+  CHECK(w.sim["fell"] == false);
+  CHECK(w.serve_code == 1);  // the sim ended first: robot_lost after --robot-timeout
+  CHECK(w.serve["stopped_by"] == "robot_lost");
+  REQUIRE(w.serve["send_after_due_ms"].is_object());
+  CHECK(w.serve["commands_sent"].get<int>() > 0);
+  CHECK(w.serve["commands_sent"].get<int>() < w.serve["commands"].get<int>());
+  CHECK(w.sim["commands_lost"] == 0);
+  CHECK(w.sim["commands_received"].get<int>() <= w.serve["commands_sent"].get<int>());
+  CHECK(w.sim["command_arrival_jitter_ms"].is_object());
+  const std::string replayed = test::scratchPath("net_due_replayed.csv").string();
+  const test::CliOutcome r = test::cli({"replay", log.string(), "--camera", kCamera, "--robot", kRobot, "--commands",
+                                        replayed, "--json"});
+  REQUIRE_MESSAGE(r.code == 0, r.err);
+  const std::string logged = test::slurpFile((log / "commands.csv").string());
+  CHECK(logged.size() > 1000);
+  CHECK(test::slurpFile(replayed) == logged);
 }
 
 // The sim's camera drawn by MuJoCo's lit arena (a lamp, shadows, specular

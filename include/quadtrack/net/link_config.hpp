@@ -5,6 +5,7 @@
 //     control_rate: 100   # joint commands per second the server sends [Hz]
 //     watchdog: 0.2       # the robot holds its posture after this long without a command [s]
 //     pose_timeout: 1.0   # the server stops the walk when the camera has lost the robot this long [s]
+//     send_lead: 0.002    # a paced robot's commands leave the server this long before they are due [s]
 //
 // The keys are declared once, in LinkParams::Describe: the reader, the
 // validation, the schema and the docs table come from it.
@@ -24,6 +25,7 @@ struct LinkParams {
   double control_rate_hz = 100.0;
   double watchdog_s = 0.2;
   double pose_timeout_s = 1.0;
+  double send_lead_s = 0.002;
 
   template <typename Archive>
   static void Describe(Archive& a) {
@@ -38,6 +40,9 @@ struct LinkParams {
     a(field("pose_timeout", &L::pose_timeout_s).unit("s")
           .interval(0.0, kMaxLinkTimeout_s, true, false).noun("a time").optional()
           .doc("the server stops the walk when the camera has lost the robot this long"));
+    a(field("send_lead", &L::send_lead_s).unit("s").in(0.0, 1.0).noun("a time").optional()
+          .doc("a paced robot's commands leave the server this long before they are due on its clock "
+               "(its way over the link; 0 for a robot that applies each command as it comes)"));
   }
 };
 

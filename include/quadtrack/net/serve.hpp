@@ -11,6 +11,7 @@
 #include <atomic>
 #include <cstdint>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 
 #include "quadtrack/io/files.hpp"
@@ -34,6 +35,9 @@ struct ServeParams {
   /// answered, or its endpoint has taken a hello: a robot still starting up
   /// is waited for) [s].
   double robot_timeout_s = 5.0;
+  /// --send-at-once: a paced robot too gets each frame's commands at once (it
+  /// buffers them) instead of each at its due time.
+  bool send_at_once = false;
   PilotParams pilot;
 };
 
@@ -49,6 +53,13 @@ struct ServeSummary {
   std::optional<double> final_distance_m;  // as the camera saw it; null before the world was seen
   StopReason stopped_by = StopReason::kCameraEnded;
   LatencyStats latency;  // frame received -> its commands sent
+  /// Commands handed to the link (a paced robot's: each at its due time,
+  /// fewer than computed: a newer frame's replace the rest).
+  std::uint64_t commands_sent = 0;
+  /// A paced robot's: wall time from a command's due time (its stamp on the
+  /// robot's clock less link.send_lead) to its sending; empty when no command
+  /// was sent at its due time (a lockstep robot, --dry-run, a camera's clock).
+  std::optional<LatencyStats> send_after_due;
   DropCounts bad_messages;
   std::uint64_t robot_restarts = 0;
   std::string log_error;  // why --log was not complete ("" when it was)

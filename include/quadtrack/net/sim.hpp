@@ -108,13 +108,13 @@ struct SimSummary {
   std::string ended_by;  // "stop" (the server's), "duration", "signal"
   std::string stop_reason;  // the server's stop reason when ended_by is "stop"
   std::string out_error;    // why --out's files were not written ("" when they were)
-  /// Frames whose last command never came (the server skipped them for a
+  /// Frames from which no command came (the server skipped them for a
   /// newer one, or the run ended first).
   std::uint64_t frames_unanswered = 0;
   /// Gaps in the server's command numbering: commands lost on the way.
   std::uint64_t commands_lost = 0;
   /// Wall time from a frame taken (before it is drawn: drawing, sending, the
-  /// server's work and the way back) to the last command computed from it
+  /// server's work and the way back) to the first command computed from it
   /// received; empty when no frame was answered.
   std::optional<LatencyStats> frame_to_command;
   /// Paced runs: |wall time between taking up two consecutive commands (one
@@ -122,6 +122,12 @@ struct SimSummary {
   /// speed|; empty in lockstep (robot time is not paced to the wall clock)
   /// or without two such commands.
   std::optional<LatencyStats> command_jitter;
+  /// Paced runs: |wall time between the arrivals of two consecutive commands
+  /// (numbered one after the other, stamped one control period apart) - the
+  /// period / speed|: a server that sends each at its due time keeps this
+  /// small; one that sends a frame's commands at once puts them microseconds
+  /// apart (about a period off). Empty in lockstep or without two such commands.
+  std::optional<LatencyStats> command_arrival_jitter;
 };
 nlohmann::json toJson(const SimSummary& summary);
 std::string simReport(const SimSummary& summary);
