@@ -1,6 +1,11 @@
 #include "quadtrack/net/serve.hpp"
 
+#include <sys/resource.h>
 #include <sys/stat.h>
+#include <sys/syscall.h>
+#include <unistd.h>
+
+#include <cerrno>
 
 #include <algorithm>
 #include <array>
@@ -230,6 +235,19 @@ class RobotClock {
   std::deque<double> offsets_;
   double offset_ = 0.0, rate_ = 1.0;
 };
+
+// The frame's worker thread a few nice levels below the thread that sends the
+// commands: on a loaded machine the sender's wake-ups at the due times are
+// what a robot without a buffer feels; the frame's work can take a little
+// longer (a newer frame then waits, or is dropped). Best effort: a thread
+// that may not lower its priority runs as it is.
+void yieldToSender() {
+  constexpr int kNiceBelowSender = 5;
+  const auto tid = static_cast<id_t>(::syscall(SYS_gettid));
+  errno = 0;
+  const int nice = ::getpriority(PRIO_PROCESS, tid);
+  if (errno == 0) ::setpriority(PRIO_PROCESS, tid, std::min(nice + kNiceBelowSender, 19));
+}
 
 StatusMsg statusOf(const Pilot& pilot, std::uint64_t session, std::uint64_t sequence, double stamp_s) {
   StatusMsg s;
@@ -488,7 +506,12 @@ ServeSummary runServe(const RobotDescription& description, const vision::CameraM
       finishFrame(*working, frameWork(*working));
       working.reset();
     } else {
-      work = std::async(std::launch::async, [&frameWork, &working] { return frameWork(*working); });
+      // Only a paced robot's commands wait on the sender's wake-ups; a lockstep run's work is all there is.
+      const bool sending_at_due_times = robot_clock.known() && !params.send_at_once;
+      work = std::async(std::launch::async, [&frameWork, &working, sending_at_due_times] {
+        if (sending_at_due_times) yieldToSender();
+        return frameWork(*working);
+      });
     }
   }
   // The end: the robot told to stand and to stop.
