@@ -16,14 +16,15 @@ namespace {
 const std::string kConfig = std::string(QUADTRACK_TEST_DATA_DIR) + "/../../examples/config/";
 constexpr double kPlaceTol_m = 0.01;  // the synthetic camera's worlds are detected within 1 cm (vision tests)
 constexpr double kPeriod_s = 0.1;
+constexpr double kHeadingTol_rad = 0.05;  // the marker's heading disc, noise-free
 
 // A frame of the ceiling camera with the robot standing at the origin.
 cv::Mat frameOf(const vision::CameraModel& camera, const vision::Palette& palette, const Eigen::Vector2d& goal_W,
-                const std::vector<CircleObstacle>& obstacles) {
+                const std::vector<CircleObstacle>& obstacles, double robot_heading_rad = 0.0) {
   loop::CeilingCameraParams params;
   params.noise_sigma = 0.0;
   loop::CeilingCamera c(camera, palette, obstacles, goal_W, {}, params);
-  return c.render(0.0, Eigen::Vector2d::Zero(), 0.0);
+  return c.render(0.0, Eigen::Vector2d::Zero(), robot_heading_rad);
 }
 
 }  // namespace
@@ -72,9 +73,28 @@ TEST_CASE("the world stays as first found until redetect(), then comes from the 
   CHECK(pilot.summary().distance_to_goal_m == doctest::Approx(goal_b.norm()).epsilon(0.1));
   CHECK(pilot.pose());  // the estimate went on
 
+  // Found again, the heading too is the marker's (the robot was drawn at 0 rad).
+  CHECK(std::abs((*pilot.pose())(2)) < kHeadingTol_rad);
+
   // Once found, not looked for again.
   o = feed(a);
   CHECK_FALSE(o.world_redetected);
   CHECK((pilot.summary().goal_W - goal_b).norm() < kPlaceTol_m);
   CHECK(pilot.summary().redetections == 1);
+}
+
+TEST_CASE("the first look starts the filter at the marker's position and heading") {
+  const RobotDescription robot = io::loadWalkingRobot(kConfig + "robot_physics.yaml");
+  const vision::CameraModel camera = vision::loadCamera(kConfig + "ceiling_camera.yaml");
+  const vision::Palette palette = vision::defaultPalette();
+  for (const double heading_rad : {0.6, -1.2}) {
+    CAPTURE(heading_rad);
+    net::Pilot pilot(robot, camera, palette, net::PilotParams{});
+    const net::FrameOutcome o = pilot.onFrame(frameOf(camera, palette, Eigen::Vector2d(0.4, 0.2), {}, heading_rad), 1,
+                                              0.0, kPeriod_s);
+    REQUIRE(o.world_known);
+    REQUIRE(pilot.pose());
+    CHECK(pilot.pose()->head<2>().norm() < kPlaceTol_m);
+    CHECK(std::abs((*pilot.pose())(2) - heading_rad) < kHeadingTol_rad);
+  }
 }
