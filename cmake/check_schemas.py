@@ -79,6 +79,7 @@ COMMANDS = [
     # validated as a file) while B runs; both must exit 0.
     ("quadtrack sim --scenario examples/config/short_walk.yaml --camera examples/config/ceiling_camera.yaml"
      " --robot examples/config/robot_physics.yaml --bind ipc://sim.ipc --lockstep --noise 0 --frame-rate 10"
+     " --renderer synthetic"
      " --json > sim.json & quadtrack serve --connect ipc://sim.ipc --camera examples/config/ceiling_camera.yaml"
      " --robot examples/config/robot_physics.yaml --log lg --json", "serve", {"sim.json": "sim"}),
     ("quadtrack replay lg --camera examples/config/ceiling_camera.yaml --robot examples/config/robot_physics.yaml"

@@ -70,7 +70,8 @@ void registerSim(Registry& registry) {
       ->capture_default_str();
   const std::vector<std::string> sim_quick = {
       "--scenario", "@examples/config/short_walk.yaml", "--camera",
-      "@examples/config/ceiling_camera.yaml", "--bind", "{ipc}", "--duration", "0.3", "--speed", "100"};
+      "@examples/config/ceiling_camera.yaml", "--bind", "{ipc}", "--duration", "0.3", "--speed", "100",
+      "--renderer", "synthetic"};
   {
     OutputFlag f;
     f.example = sim_quick;
@@ -80,7 +81,8 @@ void registerSim(Registry& registry) {
     addOutput(registry, c, "--out", o->p.out_dir, "Folder for camera.mp4 and poses.csv (the true poses)", f);
   }
   c->add_option(flagName(&net::SimParams::renderer), o->p.renderer,
-                "The camera: synthetic (the vision renderer) or mujoco (MuJoCo's lit arena)")->capture_default_str();
+                "The camera: mujoco (MuJoCo's lit arena) or synthetic (the vision renderer, far cheaper)")
+      ->capture_default_str();
   CLI::Option* supersample =
       c->add_option(flagName(&net::SimParams::lit_supersample), o->p.lit_supersample, "mujoco renderer: MuJoCo pixels per camera pixel (per side)")
           ->capture_default_str();
@@ -150,7 +152,7 @@ void registerServe(Registry& registry) {
     OutputFlag f;
     f.prepare = {{"sim", "--scenario", "@examples/config/short_walk.yaml", "--camera",
                   "@examples/config/ceiling_camera.yaml", "--bind", "{ipc}", "--duration", "0.3",
-                  "--speed", "100", "--out", "{prep}/rec"}};
+                  "--speed", "100", "--renderer", "synthetic", "--out", "{prep}/rec"}};
     f.example = {"--video", "@{prep}/rec/camera.mp4", "--camera", "@examples/config/ceiling_camera.yaml",
                  "--dry-run", "--as-fast-as-possible", "--log", "{out}"};
     f.variant = {"--step", "0.03"};
@@ -196,7 +198,7 @@ void registerReplay(Registry& registry) {
     f.extension = ".csv";
     f.prepare = {{"sim", "--scenario", "@examples/config/short_walk.yaml", "--camera",
                   "@examples/config/ceiling_camera.yaml", "--bind", "{ipc}", "--duration", "0.3",
-                  "--speed", "100", "--out", "{prep}/rec"},
+                  "--speed", "100", "--renderer", "synthetic", "--out", "{prep}/rec"},
                  {"serve", "--video", "{prep}/rec/camera.mp4", "--camera",
                   "@examples/config/ceiling_camera.yaml", "--dry-run", "--as-fast-as-possible",
                   "--log", "{prep}/log"}};

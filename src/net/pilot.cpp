@@ -89,7 +89,7 @@ struct Pilot::Impl {
   Eigen::Vector2d body_F_at_frame = Eigen::Vector2d::Zero();
   std::optional<StopReason> ended;
   std::optional<JointCommandMsg> last_command;
-  std::uint64_t session = 0, sequence = 0;  // the server stamps its own session on sending
+  std::uint64_t session = 0, sequence = 0;  // the server stamps its own session and numbering on sending
   PilotSummary summary;
 
   double tickTime(long n) const { return t_start_s + static_cast<double>(n) / params.link.control_rate_hz; }

@@ -229,7 +229,9 @@ class RobotClock {
   }
 
  private:
-  static constexpr std::size_t kWindow = 8;  // about a second of frames
+  // A few frames: enough to pass over one message's delay, short enough to
+  // follow a robot whose clock runs slower than it says (a sim behind real time).
+  static constexpr std::size_t kWindow = 4;
   double secondsOf(Clock::time_point t) const { return std::chrono::duration<double>(t - epoch_).count(); }
   Clock::time_point epoch_ = Clock::now();
   std::deque<double> offsets_;
@@ -371,13 +373,13 @@ ServeSummary runServe(const RobotDescription& description, const vision::CameraM
       return;
     }
     // A newer computation replaces what was scheduled from its first stamp
-    // on; of its commands already due only the newest (the one that holds
-    // now) is sent at once, the others' ticks have passed.
+    // on; its commands already due (the ticks since the frame was taken) go
+    // at once, the robot taking the one that holds by their stamps: a robot
+    // whose clock is behind the server's reading of it still gets them all.
     while (!schedule.empty() && schedule.back().header.stamp_s >= cs.front().header.stamp_s) schedule.pop_back();
     const double now_s = robot_clock.now(Clock::now()) + lead_s;
     std::size_t first = 0;
-    while (first + 1 < cs.size() && cs[first + 1].header.stamp_s <= now_s) ++first;
-    if (cs[first].header.stamp_s <= now_s) sendOne(cs[first++]);
+    for (; first < cs.size() && cs[first].header.stamp_s <= now_s; ++first) sendOne(cs[first]);
     schedule.insert(schedule.end(), cs.begin() + static_cast<long>(first), cs.end());
     sendDue();
   };

@@ -237,8 +237,6 @@ SimSummary runSim(const RobotDescription& description, const physics::PhysicsPar
     if (t >= next_frame - 1e-9) {
       const Clock::time_point captured = Clock::now();  // the frame's instant: drawing it is part of its delay
       const physics::SimState s = sim.state();
-      const cv::Mat image = renderer->render(t, sim);
-      recorder.frame(t, image, s, holding, current ? std::optional<double>(last_command_t) : std::nullopt);
       ++frame_sequence;
       ++out.frames;
       RobotStateMsg state;
@@ -252,12 +250,17 @@ SimSummary runSim(const RobotDescription& description, const physics::PhysicsPar
       }
       state.holding = holding;
       if (!params.lockstep) {
-        // The paced clock (robot time runs at `speed` from wall0): the server
-        // sends each command at its due time by it.
-        state.clock_s = secondsSince(wall0) * params.speed;
+        // The robot's clock as it leaves, before the frame is drawn (drawing
+        // stalls the simulated clock, which then catches up): the server sends
+        // each command at its due time by it. It is the simulated time, not
+        // the wall clock's schedule, so that a sim that falls behind real
+        // time (a frame that takes longer to draw than its period) says so.
+        state.clock_s = t;
         state.clock_rate = params.speed;
       }
       port.sendToLast(MessageKind::kRobotState, encode(state));
+      const cv::Mat image = renderer->render(t, sim);
+      recorder.frame(t, image, s, holding, current ? std::optional<double>(last_command_t) : std::nullopt);
       CameraFrameMsg frame;
       frame.header = Header{session, frame_sequence, t};
       frame.period_s = frame_dt;

@@ -25,7 +25,7 @@ def main():
         robot, status = f"ipc://{tmp}/robot", f"ipc://{tmp}/status"
         common = ["--camera", f"{config}/ceiling_camera.yaml", "--robot", f"{config}/robot_physics.yaml", "--json"]
         sim = subprocess.Popen([binary, "sim", "--scenario", f"{config}/short_walk.yaml", "--bind", robot,
-                                "--lockstep", "--frame-rate", "15"] + common, stdout=subprocess.PIPE, text=True)
+                                "--lockstep", "--frame-rate", "15", "--renderer", "synthetic"] + common, stdout=subprocess.PIPE, text=True)
         log = os.path.join(tmp, "log")
         serve = subprocess.Popen([binary, "serve", "--connect", robot, "--status", status, "--log", log] + common,
                                  stdout=subprocess.PIPE, text=True)

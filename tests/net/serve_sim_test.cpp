@@ -77,7 +77,7 @@ nlohmann::json jsonOf(const Proc& p) {
 std::vector<std::string> simArgs(const std::string& scenario, const std::string& endpoint,
                                  const std::string& noise = "2") {
   return {"sim", "--scenario", scenario, "--camera", kCamera, "--robot", kRobot, "--bind", endpoint,
-          "--noise", noise, "--seed", "1", "--frame-rate", kFrameRate, "--json"};
+          "--noise", noise, "--seed", "1", "--frame-rate", kFrameRate, "--renderer", "synthetic", "--json"};
 }
 
 // The scenarios' planner sections are the defaults: serve needs no --planner.
@@ -232,7 +232,8 @@ TEST_CASE("with the sim's camera drawn by MuJoCo's lit arena the server sees the
   const auto out = test::freshDir("net_lit"), log = test::freshDir("net_lit_log");
   std::vector<std::string> sim_args = simArgs(scenario, endpoint);
   sim_args[std::find(sim_args.begin(), sim_args.end(), "--frame-rate") - sim_args.begin() + 1] = "5";
-  const Proc sim = start(plus(sim_args, {"--lockstep", "--renderer", "mujoco", "--duration", "2", "--out", out.string()}),
+  sim_args[std::find(sim_args.begin(), sim_args.end(), "--renderer") - sim_args.begin() + 1] = "mujoco";
+  const Proc sim = start(plus(sim_args, {"--lockstep", "--duration", "2", "--out", out.string()}),
                          "lit_sim");
   const Proc serve = start(plus(serveArgs(endpoint), {"--robot-timeout", "120", "--log", log.string()}), "lit_serve");
   REQUIRE(finish(sim) == 0);
@@ -500,8 +501,8 @@ TEST_CASE("a camera device that does not exist is exit 2 with one line") {
   const test::CliOutcome r = test::cli({"serve", "--camera-device", "/dev/video99", "--dry-run", "--camera", kCamera});
   test::checkBadInput(r, "--camera-device");
   test::checkBadInput(test::cli({"serve", "--video", "/nonexistent.mp4", "--dry-run", "--camera", kCamera}), "--video");
-  test::checkBadInput(test::cli({"sim", "--scenario", kConfig + "short_walk.yaml", "--camera", kCamera, "--bind",
-                                 "tcp://192.0.2.1:5555"}),
+  test::checkBadInput(test::cli({"sim", "--scenario", kConfig + "short_walk.yaml", "--camera", kCamera, "--renderer",
+                                 "synthetic", "--bind", "tcp://192.0.2.1:5555"}),
                       "--bind");
   test::checkBadInput(test::cli({"serve", "--camera", kCamera}), "--connect");
 }

@@ -73,7 +73,7 @@ def main():
         # --duration beyond the soak: the stop below ends it, not the sim's clock.
         sim = subprocess.Popen([args.binary, "sim", "--scenario", f"{config}/paper_scenario.yaml",
                                 "--bind", robot, "--frame-rate", args.frame_rate, "--noise", "2", "--seed", "1",
-                                "--duration", str(args.sim_seconds + 60)] + pacing + common,
+                                "--duration", str(args.sim_seconds + 60), "--renderer", "synthetic"] + pacing + common,
                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
         serve = subprocess.Popen([args.binary, "serve", "--connect", robot, "--status", status_endpoint] + common,
                                  stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)

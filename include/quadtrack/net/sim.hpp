@@ -49,8 +49,10 @@ struct SimParams {
   std::string out_dir;         // --out: camera.mp4 and poses.csv ("" for none)
   /// The run's input files, kept apart from out_dir (docs/commands/outputs.md).
   std::vector<io::PathArg> inputs;
-  /// --renderer: "synthetic" (the vision renderer) or "mujoco" (the lit arena).
-  std::string renderer = "synthetic";
+  /// --renderer: "mujoco" (MuJoCo's lit arena, the ceiling camera the robot
+  /// side has) or "synthetic" (the vision renderer: a fraction of the cost,
+  /// for tests and for pacing at real time without a GPU, docs/commands/serve.md).
+  std::string renderer = "mujoco";
   /// --supersample: the lit arena's MuJoCo pixels per camera pixel (per side);
   /// its cost per frame goes with their number (docs/commands/serve.md).
   double lit_supersample = loop::LitArenaParams{}.supersample;
@@ -71,7 +73,7 @@ struct SimParams {
     a(field("duration", &P::duration_s).unit("s").positive().optional().flag("--duration")
           .doc("simulated walk time at most"));
     a(field("renderer", &P::renderer).optional().flag("--renderer")
-          .doc("the camera: synthetic (the vision renderer) or mujoco (MuJoCo's lit arena)"));
+          .doc("the camera: mujoco (MuJoCo's lit arena) or synthetic (the vision renderer, far cheaper)"));
     a(field("supersample", &P::lit_supersample).optional().flag("--supersample")
           .doc("mujoco renderer: MuJoCo pixels per camera pixel (per side); range as the lit arena's"));
     a(field("camera", &P::camera).optional().doc("the ceiling camera's noise and markers"));
