@@ -217,9 +217,12 @@ class RobotClock {
   void add(Clock::time_point received, double clock_s, double rate) {
     if (rate != rate_) offsets_.clear();
     rate_ = rate;
-    offsets_.push_back(secondsOf(received) - clock_s / rate);
-    if (offsets_.size() > kWindow) offsets_.pop_front();
-    offset_ = *std::min_element(offsets_.begin(), offsets_.end());
+    const double at_s = secondsOf(received);
+    offsets_.emplace_back(at_s, at_s - clock_s / rate);
+    while (offsets_.front().first < at_s - kWindow_s) offsets_.pop_front();
+    offset_ = std::min_element(offsets_.begin(), offsets_.end(),
+                               [](const auto& a, const auto& b) { return a.second < b.second; })
+                  ->second;
   }
   void reset() { offsets_.clear(); }
   bool known() const { return !offsets_.empty(); }
@@ -229,12 +232,14 @@ class RobotClock {
   }
 
  private:
-  // A few frames: enough to pass over one message's delay, short enough to
-  // follow a robot whose clock runs slower than it says (a sim behind real time).
-  static constexpr std::size_t kWindow = 4;
+  // Seconds of messages: long enough to pass over a few late ones (a loaded
+  // server reads its socket late), short enough to follow a clock that drifts.
+  // A robot whose clock runs slower than it says (a sim behind real time)
+  // then looks ahead, and gets its commands early: the due ones go at once.
+  static constexpr double kWindow_s = 5.0;
   double secondsOf(Clock::time_point t) const { return std::chrono::duration<double>(t - epoch_).count(); }
   Clock::time_point epoch_ = Clock::now();
-  std::deque<double> offsets_;
+  std::deque<std::pair<double, double>> offsets_;  // received at [s since epoch_], offset [s]
   double offset_ = 0.0, rate_ = 1.0;
 };
 

@@ -102,8 +102,8 @@ std::vector<std::string> pacingWarnings(const SimParams& params) {
   if (params.lockstep || period_s < params.link.watchdog_s) return {};
   return {"a frame every " + formatNumber(period_s) + " s is no sooner than the robot file's link.watchdog (" +
           formatNumber(params.link.watchdog_s) +
-          " s): the server's commands come once a frame, so the robot holds whenever a batch comes later than "
-          "the last one did (give --frame-rate above " + formatNumber(1.0 / params.link.watchdog_s) + " Hz)"};
+          " s): a server that sends a frame's commands at once (serve --send-at-once) leaves the robot holding "
+          "whenever a batch comes later than the last one did (give --frame-rate above " + formatNumber(1.0 / params.link.watchdog_s) + " Hz)"};
 }
 }  // namespace
 

@@ -192,12 +192,21 @@ TEST_CASE("two lockstep runs over ipc walk the short walk to within 2 cm and giv
 // newer frame's replace the rest, so fewer are sent than computed, and they
 // are numbered as sent (no gap for the robot to count as lost). How close to
 // their due times they leave is the machine's load (benchmarks, not here);
-// the log replays byte for byte all the same. 3 s of robot time.
+// the log replays byte for byte all the same. 4 s of robot time at 4 frames/s,
+// so that a frame's commands reach 0.5 s beyond it: a loaded machine's
+// second-long frame work still leaves some of them to be sent when due.
 TEST_CASE("paced, the server sends each command at its due time, numbered as sent, and its log replays byte for byte") {
   const std::string scenario = kConfig + "short_walk.yaml";
   const auto log = test::freshDir("net_due");
-  const Walk w = walk(scenario, ipc("due"), "due", {"--speed", "1", "--duration", "3"},
-                      {"--log", log.string(), "--robot-timeout", "1"}, "0");
+  std::vector<std::string> sim_args = simArgs(scenario, ipc("due"), "0");
+  sim_args[std::find(sim_args.begin(), sim_args.end(), "--frame-rate") - sim_args.begin() + 1] = "4";
+  const Proc sim = start(plus(sim_args, {"--speed", "1", "--duration", "4"}), "due_sim");
+  const Proc serve = start(plus(serveArgs(ipc("due")), {"--log", log.string(), "--robot-timeout", "1"}), "due_serve");
+  Walk w;
+  w.serve_code = finish(serve);
+  w.sim_code = finish(sim);
+  w.serve = jsonOf(serve);
+  w.sim = jsonOf(sim);
   INFO(w.serve.dump() << "\n" << w.sim.dump());
   CHECK(w.sim_code == 0);
   CHECK(w.sim["ended_by"] == "duration");
