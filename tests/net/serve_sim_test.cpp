@@ -77,7 +77,7 @@ nlohmann::json jsonOf(const Proc& p) {
 std::vector<std::string> simArgs(const std::string& scenario, const std::string& endpoint,
                                  const std::string& noise = "2") {
   return {"sim", "--scenario", scenario, "--camera", kCamera, "--robot", kRobot, "--bind", endpoint,
-          "--noise", noise, "--seed", "1", "--frame-rate", kFrameRate, "--json"};
+          "--noise", noise, "--seed", "1", "--frame-rate", kFrameRate, "--renderer", "synthetic", "--json"};
 }
 
 // The scenarios' planner sections are the defaults: serve needs no --planner.
@@ -172,6 +172,10 @@ TEST_CASE("two lockstep runs over ipc walk the short walk to within 2 cm and giv
   CHECK(c1 == test::slurpFile((log2 / "commands.csv").string()));
   CHECK(a.serve["commands"] == b.serve["commands"]);
   CHECK(a.serve["frames_dropped"] == 0);
+  // Lockstep: the robot's clock waits for each frame's commands, all sent at once, numbered without a gap.
+  CHECK(a.serve["send_after_due_ms"].is_null());
+  CHECK(a.sim["commands_lost"] == 0);
+  CHECK(a.sim["commands_received"] == a.serve["commands_sent"]);
 
   // replay: the same commands byte for byte from the log alone.
   const std::string replayed = test::scratchPath("net_replay_commands.csv").string();
@@ -180,6 +184,48 @@ TEST_CASE("two lockstep runs over ipc walk the short walk to within 2 cm and giv
   REQUIRE_MESSAGE(r.code == 0, r.err);
   CHECK(test::slurpFile(replayed) == c1);
   CHECK(nlohmann::json::parse(r.out)["stopped_by"] == "goal");
+}
+
+// Paced (the sim's clock at real time, which it says in its state messages),
+// the server sends each command at its due time on that clock instead of a
+// frame's at once (docs/commands/serve.md "Commands at their due time"): a
+// newer frame's replace the rest, so fewer are sent than computed, and they
+// are numbered as sent (no gap for the robot to count as lost). How close to
+// their due times they leave is the machine's load (benchmarks, not here);
+// the log replays byte for byte all the same. 4 s of robot time at 4 frames/s,
+// so that a frame's commands reach 0.5 s beyond it: a loaded machine's
+// second-long frame work still leaves some of them to be sent when due.
+TEST_CASE("paced, the server sends each command at its due time, numbered as sent, and its log replays byte for byte") {
+  const std::string scenario = kConfig + "short_walk.yaml";
+  const auto log = test::freshDir("net_due");
+  std::vector<std::string> sim_args = simArgs(scenario, ipc("due"), "0");
+  sim_args[std::find(sim_args.begin(), sim_args.end(), "--frame-rate") - sim_args.begin() + 1] = "4";
+  const Proc sim = start(plus(sim_args, {"--speed", "1", "--duration", "4"}), "due_sim");
+  const Proc serve = start(plus(serveArgs(ipc("due")), {"--log", log.string(), "--robot-timeout", "1"}), "due_serve");
+  Walk w;
+  w.serve_code = finish(serve);
+  w.sim_code = finish(sim);
+  w.serve = jsonOf(serve);
+  w.sim = jsonOf(sim);
+  INFO(w.serve.dump() << "\n" << w.sim.dump());
+  CHECK(w.sim_code == 0);
+  CHECK(w.sim["ended_by"] == "duration");
+  CHECK(w.sim["fell"] == false);
+  CHECK(w.serve_code == 1);  // the sim ended first: robot_lost after --robot-timeout
+  CHECK(w.serve["stopped_by"] == "robot_lost");
+  REQUIRE(w.serve["send_after_due_ms"].is_object());
+  CHECK(w.serve["commands_sent"].get<int>() > 0);
+  CHECK(w.serve["commands_sent"].get<int>() < w.serve["commands"].get<int>());
+  CHECK(w.sim["commands_lost"] == 0);
+  CHECK(w.sim["commands_received"].get<int>() <= w.serve["commands_sent"].get<int>());
+  CHECK(w.sim["command_arrival_jitter_ms"].is_object());
+  const std::string replayed = test::scratchPath("net_due_replayed.csv").string();
+  const test::CliOutcome r = test::cli({"replay", log.string(), "--camera", kCamera, "--robot", kRobot, "--commands",
+                                        replayed, "--json"});
+  REQUIRE_MESSAGE(r.code == 0, r.err);
+  const std::string logged = test::slurpFile((log / "commands.csv").string());
+  CHECK(logged.size() > 1000);
+  CHECK(test::slurpFile(replayed) == logged);
 }
 
 // The sim's camera drawn by MuJoCo's lit arena (a lamp, shadows, specular
@@ -195,7 +241,8 @@ TEST_CASE("with the sim's camera drawn by MuJoCo's lit arena the server sees the
   const auto out = test::freshDir("net_lit"), log = test::freshDir("net_lit_log");
   std::vector<std::string> sim_args = simArgs(scenario, endpoint);
   sim_args[std::find(sim_args.begin(), sim_args.end(), "--frame-rate") - sim_args.begin() + 1] = "5";
-  const Proc sim = start(plus(sim_args, {"--lockstep", "--renderer", "mujoco", "--duration", "2", "--out", out.string()}),
+  sim_args[std::find(sim_args.begin(), sim_args.end(), "--renderer") - sim_args.begin() + 1] = "mujoco";
+  const Proc sim = start(plus(sim_args, {"--lockstep", "--duration", "2", "--out", out.string()}),
                          "lit_sim");
   const Proc serve = start(plus(serveArgs(endpoint), {"--robot-timeout", "120", "--log", log.string()}), "lit_serve");
   REQUIRE(finish(sim) == 0);
@@ -463,8 +510,8 @@ TEST_CASE("a camera device that does not exist is exit 2 with one line") {
   const test::CliOutcome r = test::cli({"serve", "--camera-device", "/dev/video99", "--dry-run", "--camera", kCamera});
   test::checkBadInput(r, "--camera-device");
   test::checkBadInput(test::cli({"serve", "--video", "/nonexistent.mp4", "--dry-run", "--camera", kCamera}), "--video");
-  test::checkBadInput(test::cli({"sim", "--scenario", kConfig + "short_walk.yaml", "--camera", kCamera, "--bind",
-                                 "tcp://192.0.2.1:5555"}),
+  test::checkBadInput(test::cli({"sim", "--scenario", kConfig + "short_walk.yaml", "--camera", kCamera, "--renderer",
+                                 "synthetic", "--bind", "tcp://192.0.2.1:5555"}),
                       "--bind");
   test::checkBadInput(test::cli({"serve", "--camera", kCamera}), "--connect");
 }

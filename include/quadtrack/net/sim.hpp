@@ -49,8 +49,10 @@ struct SimParams {
   std::string out_dir;         // --out: camera.mp4 and poses.csv ("" for none)
   /// The run's input files, kept apart from out_dir (docs/commands/outputs.md).
   std::vector<io::PathArg> inputs;
-  /// --renderer: "synthetic" (the vision renderer) or "mujoco" (the lit arena).
-  std::string renderer = "synthetic";
+  /// --renderer: "mujoco" (MuJoCo's lit arena, the ceiling camera the robot
+  /// side has) or "synthetic" (the vision renderer: a fraction of the cost,
+  /// for tests and for pacing at real time without a GPU, docs/commands/serve.md).
+  std::string renderer = "mujoco";
   /// --supersample: the lit arena's MuJoCo pixels per camera pixel (per side);
   /// its cost per frame goes with their number (docs/commands/serve.md).
   double lit_supersample = loop::LitArenaParams{}.supersample;
@@ -71,7 +73,7 @@ struct SimParams {
     a(field("duration", &P::duration_s).unit("s").positive().optional().flag("--duration")
           .doc("simulated walk time at most"));
     a(field("renderer", &P::renderer).optional().flag("--renderer")
-          .doc("the camera: synthetic (the vision renderer) or mujoco (MuJoCo's lit arena)"));
+          .doc("the camera: mujoco (MuJoCo's lit arena) or synthetic (the vision renderer, far cheaper)"));
     a(field("supersample", &P::lit_supersample).optional().flag("--supersample")
           .doc("mujoco renderer: MuJoCo pixels per camera pixel (per side); range as the lit arena's"));
     a(field("camera", &P::camera).optional().doc("the ceiling camera's noise and markers"));
@@ -108,13 +110,13 @@ struct SimSummary {
   std::string ended_by;  // "stop" (the server's), "duration", "signal"
   std::string stop_reason;  // the server's stop reason when ended_by is "stop"
   std::string out_error;    // why --out's files were not written ("" when they were)
-  /// Frames whose last command never came (the server skipped them for a
+  /// Frames from which no command came (the server skipped them for a
   /// newer one, or the run ended first).
   std::uint64_t frames_unanswered = 0;
   /// Gaps in the server's command numbering: commands lost on the way.
   std::uint64_t commands_lost = 0;
   /// Wall time from a frame taken (before it is drawn: drawing, sending, the
-  /// server's work and the way back) to the last command computed from it
+  /// server's work and the way back) to the first command computed from it
   /// received; empty when no frame was answered.
   std::optional<LatencyStats> frame_to_command;
   /// Paced runs: |wall time between taking up two consecutive commands (one
@@ -122,6 +124,12 @@ struct SimSummary {
   /// speed|; empty in lockstep (robot time is not paced to the wall clock)
   /// or without two such commands.
   std::optional<LatencyStats> command_jitter;
+  /// Paced runs: |wall time between the arrivals of two consecutive commands
+  /// (numbered one after the other, stamped one control period apart) - the
+  /// period / speed|: a server that sends each at its due time keeps this
+  /// small; one that sends a frame's commands at once puts them microseconds
+  /// apart (about a period off). Empty in lockstep or without two such commands.
+  std::optional<LatencyStats> command_arrival_jitter;
 };
 nlohmann::json toJson(const SimSummary& summary);
 std::string simReport(const SimSummary& summary);
