@@ -14,11 +14,11 @@
 
 #include <algorithm>
 #include <array>
+#include <cctype>
 #include <cmath>
 #include <cstdlib>
 #include <limits>
 #include <nlohmann/json.hpp>
-#include <cctype>
 #include <string>
 #include <string_view>
 #include <vector>

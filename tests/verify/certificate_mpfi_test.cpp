@@ -192,8 +192,11 @@ TEST_CASE("MPFI confirms every box of a patch certificate, RK4 and Euler, as Boo
   ControllerParams euler = paper::controller();
   euler.integrator = Integrator::kEuler;
   euler.dt_s = 0.01;
-  for (const auto& [controller, margin] :
+  for (const std::pair<ControllerParams, double>& c :
        {std::pair{paper::controller(), 0.009}, std::pair{euler, 0.05}}) {
+    // Not a structured binding: clang's CAPTURE lambdas cannot capture one.
+    const ControllerParams& controller = c.first;
+    const double margin = c.second;
     CAPTURE(integratorName(controller.integrator));
     const CertifyReport r = patchCertificate(controller, margin);
     REQUIRE(r.verdict == Verdict::kCertified);

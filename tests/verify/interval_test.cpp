@@ -155,7 +155,9 @@ TEST_CASE("an interval times a point has the bounds, bit for bit, of the product
     const double b = a + std::abs(std::ldexp(unit(rng), static_cast<int>(40.0 * unit(rng))));
     cases.push_back({Interval(a, b), std::ldexp(unit(rng), static_cast<int>(40.0 * unit(rng)))});
   }
-  for (const auto& [x, s] : cases) {
+  for (const std::pair<Interval, double>& c : cases) {
+    const Interval x = c.first;  // not a structured binding: CAPTURE's lambdas (clang) cannot capture one
+    const double s = c.second;
     CAPTURE(x.lo);
     CAPTURE(x.hi);
     CAPTURE(s);
