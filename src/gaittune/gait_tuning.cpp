@@ -7,7 +7,6 @@
 #include <cmath>
 #include <iomanip>
 #include <limits>
-#include <numeric>
 #include <optional>
 #include <random>
 #include <sstream>
@@ -169,6 +168,9 @@ constexpr int kEvaluationsPerShape = 3;
 constexpr double kCycleTarget = -0.05;     // normalised violation aimed at
 constexpr double kCycleTolerance = 0.01;   // bracket width relative to its feasible end
 constexpr double kSafeguard = 0.2;         // a regula falsi point stays this share of the bracket inside it
+constexpr double kMoveStep = 0.15;         // first coordinate move, of the value's range
+constexpr double kMinMoveStep = 0.02;
+constexpr double kMoveGain = 0.03;         // a move is walked this much faster than the best
 
 nlohmann::json gaitJson(const GaitParams& g, double standing_height_m) {
   return {{"cycle_time", g.cycle_time_s},
@@ -328,7 +330,7 @@ std::vector<std::vector<double>> shapeDesign(const std::vector<double>& x,
 std::string cycleSearch(const std::vector<std::vector<double>>& shapes,
                         const std::vector<double>& servo_cycle_s, const std::vector<double>& lower,
                         const std::vector<double>& upper, double start_cycle_s, int budget,
-                        const tune::StageEvaluator& evaluate) {
+                        const tune::StageEvaluator& evaluate, const ServoCycleOf& servo_cycle) {
   // The fastest each shape may go: its servos' cycle, or the bound.
   std::vector<int> order;
   std::vector<double> fastest(shapes.size(), kInf);
@@ -361,10 +363,12 @@ std::string cycleSearch(const std::vector<std::vector<double>>& shapes,
   words << ", servo-limited cycles from " << num(fastest0, 4) << " s; " << probed << " of the " << e
         << " within the servos at " << num(probe_cycle, 4) << " s probed there";
 
-  const auto at = [&](int shape, double cycle) {
-    std::vector<double> x = shapes[static_cast<std::size_t>(shape)];
+  bool spent = false;
+  const auto at = [&](std::vector<double> x, double cycle) -> std::optional<double> {
     x[0] = cycle;
-    return evaluate(x);
+    const std::optional<tune::Evaluation> v = evaluate(x);
+    if (!v) spent = true;
+    return v ? std::optional<double>(v->constraint) : std::nullopt;
   };
   struct Probe {
     int shape;
@@ -372,59 +376,96 @@ std::string cycleSearch(const std::vector<std::vector<double>>& shapes,
   };
   std::vector<Probe> probes;
   for (int shape : chosen) {
-    const std::optional<tune::Evaluation> v = at(shape, probe_cycle);
-    if (!v) return words.str() + "; budget spent";
-    probes.push_back({shape, v->constraint});
+    const std::optional<double> c = at(shapes[std::size_t(shape)], probe_cycle);
+    if (!c) return words.str() + "; budget spent";
+    probes.push_back({shape, *c});
   }
   std::stable_sort(probes.begin(), probes.end(), [](const Probe& a, const Probe& b) { return a.c < b.c; });
 
-  double best_cycle = kInf;
-  int best_shape = -1;
-  bool spent = false;
-  for (const Probe& pr : probes) {
-    if (spent) break;
-    const double fast = fastest[std::size_t(pr.shape)];
-    if (fast >= best_cycle) continue;  // cannot walk faster than the best found
-    // The bracket: the feasible cycle tf (c <= 0) and the infeasible ti < tf.
-    double tf = kNaN, cf = kNaN, ti = kNaN, ci = kNaN;
-    (pr.c <= 0.0 ? tf : ti) = probe_cycle;
-    (pr.c <= 0.0 ? cf : ci) = pr.c;
-    const auto step = [&](double cycle) {
-      const std::optional<tune::Evaluation> e = at(pr.shape, cycle);
-      if (!e) return spent = true, false;
-      if (e->constraint <= 0.0) tf = cycle, cf = e->constraint;
-      else ti = cycle, ci = e->constraint;
-      return true;
-    };
-    // The other end: as fast as its servos allow, or as slow as the start (or the bound).
-    if (std::isnan(ti)) {
-      if (fast < tf * (1.0 - kCycleTolerance)) step(fast);
-      if (std::isnan(ti)) {  // feasible at its servo limit (or the budget ran out)
-        if (tf < best_cycle) best_cycle = tf, best_shape = pr.shape;
-        continue;
-      }
-    } else {
-      const double slow = probe_cycle < start_cycle_s ? start_cycle_s : upper[0];
-      if (slow > probe_cycle) step(slow);
-      if (std::isnan(tf)) continue;  // infeasible even slow
-    }
+  // One shape's cycle between a feasible tf (c <= 0) and an infeasible ti < tf,
+  // narrowed to kCycleTolerance: its fastest feasible cycle found (NaN: none).
+  const auto narrow = [&](const std::vector<double>& x, double tf, double cf, double ti, double ci) {
     // The margin and torque do not change with T: below the slip's share,
     // c(1/T) is flat, and a step that did not halve the bracket is followed by
     // a bisection.
     bool bisect = false;
-    while ((tf - ti) / tf > kCycleTolerance) {
+    while (!spent && (tf - ti) / tf > kCycleTolerance) {
       const double uf = 1.0 / tf, ui = 1.0 / ti, du = ui - uf;
       double u = uf + 0.5 * du;
       if (!bisect) u = std::clamp(uf + (kCycleTarget - cf) * du / (ci - cf), uf + kSafeguard * du,
                                   ui - kSafeguard * du);
-      if (!step(1.0 / u)) break;
+      const std::optional<double> c = at(x, 1.0 / u);
+      if (!c) break;
+      if (*c <= 0.0) tf = 1.0 / u, cf = *c;
+      else ti = 1.0 / u, ci = *c;
       bisect = !bisect && 1.0 / ti - 1.0 / tf > 0.5 * du;
     }
-    if (spent && std::isnan(tf)) break;
-    if (tf < best_cycle) best_cycle = tf, best_shape = pr.shape;
+    return tf;
+  };
+  // A shape known feasible at tf (with cf): down to its servo limit `fast`, then narrowed.
+  const auto downFrom = [&](const std::vector<double>& x, double tf, double cf, double fast) {
+    if (fast >= tf * (1.0 - kCycleTolerance)) return tf;
+    const std::optional<double> c = at(x, fast);
+    if (!c) return tf;
+    return *c <= 0.0 ? fast : narrow(x, tf, cf, fast, *c);
+  };
+
+  // The best probe's cycle, searched whole: down from the probe, or up to the start's cycle.
+  std::vector<double> best_x;
+  double best_cycle = kInf;
+  int searched = 0;
+  for (const Probe& pr : probes) {
+    const std::vector<double>& x = shapes[std::size_t(pr.shape)];
+    const double fast = fastest[std::size_t(pr.shape)];
+    double found = kNaN;
+    if (best_x.empty()) {
+      if (pr.c <= 0.0) {
+        found = downFrom(x, probe_cycle, pr.c, fast);
+      } else {
+        const double slow = probe_cycle < start_cycle_s ? start_cycle_s : upper[0];
+        const std::optional<double> c = slow > probe_cycle ? at(x, slow) : std::nullopt;
+        if (c && *c <= 0.0) found = narrow(x, slow, *c, probe_cycle, pr.c);
+      }
+    } else if (fast < best_cycle * (1.0 - kCycleTolerance)) {
+      // The others only where they beat the best found: one walk at its cycle.
+      const double t = best_cycle * (1.0 - kCycleTolerance);
+      const std::optional<double> c = at(x, t);
+      if (c && *c <= 0.0) found = downFrom(x, t, *c, fast);
+    }
+    ++searched;
+    if (found < best_cycle) best_cycle = found, best_x = x, best_x[0] = found;
+    if (spent) break;
   }
-  if (best_shape < 0) return words.str() + (spent ? "; budget spent" : "") + "; none feasible";
-  words << "; fastest feasible cycle " << num(best_cycle, 4) << " s (shape " << best_shape << ")";
+  // Then coordinate moves of the best shape, each walked at a cycle kMoveGain
+  // faster than the best's (a move that does not walk faster is no use), and
+  // searched down where it holds; the step halves after a round without gain.
+  int moves = 0, gains = 0;
+  for (double step = kMoveStep; !best_x.empty() && !spent && step >= kMinMoveStep; step /= 2.0) {
+    bool gained = false;
+    for (std::size_t d = 1; d < best_x.size() && !spent; ++d)
+      for (const double sign : {-1.0, 1.0}) {
+        if (spent) break;
+        std::vector<double> x = best_x;
+        x[d] = std::clamp(x[d] + sign * step * (upper[d] - lower[d]), lower[d], upper[d]);
+        if (x[d] == best_x[d]) continue;
+        const double fast = std::max(lower[0], servo_cycle(x));
+        const double t = std::max(fast, best_cycle * (1.0 - kMoveGain));
+        if (!(t < best_cycle * (1.0 - kCycleTolerance))) continue;
+        ++moves;
+        const std::optional<double> c = at(x, t);
+        if (!c || *c > 0.0) continue;
+        const double found = downFrom(x, t, *c, fast);
+        ++gains;
+        gained = true;
+        best_cycle = found;
+        best_x = x;
+        best_x[0] = found;
+      }
+    if (gained) step *= 2.0;  // the same step again around the new best
+  }
+  if (best_x.empty()) return words.str() + (spent ? "; budget spent" : "") + "; none feasible";
+  words << "; " << searched << " searched, fastest feasible cycle " << num(best_cycle, 4) << " s; "
+        << moves << (moves == 1 ? " move, " : " moves, ") << gains << " faster";
   if (spent) words << "; budget spent";
   return words.str();
 }
@@ -549,7 +590,9 @@ GaitTuningResult tuneGait(const std::vector<tune::TuningWorld>& worlds,
         const std::vector<std::vector<double>> shapes =
             shapeDesign(x, problem.lower, problem.upper, p.screen_shapes, p.seed);
         return cycleSearch(shapes, servoCycles(shapes, training, robot, p.jobs), problem.lower,
-                           problem.upper, x[0], budget, evaluate);
+                           problem.upper, x[0], budget, evaluate, [&](const std::vector<double>& shape) {
+                             return servoCycles({shape}, training, robot, p.jobs).at(0);
+                           });
       }};
   int computed = 0;
   double compute_s = 0.0;

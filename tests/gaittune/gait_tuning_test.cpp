@@ -233,14 +233,17 @@ TEST_CASE("the cycle search finds the fastest feasible cycle of the model's shap
   const ModelGaits model{{1.1, 1.3, 1.2, 1.5, 1.25, 2.6}, {1.8, 1.6, 1.4, 1.3, 1.7, 1.0}};
   std::vector<std::vector<double>> shapes;
   for (std::size_t s = 0; s < model.servo.size(); ++s) shapes.push_back({2.2, double(s), 0, 0, 0, 0});
-  const std::vector<double> lower{0.8, 0, 0, 0, 0, 0}, upper{3, 6, 1, 1, 1, 1};
+  const std::vector<double> lower{0.8, 0, 0, 0, 0, 0}, upper{3, 5, 1, 1, 1, 1};
   const auto run = [&](int budget, std::vector<std::vector<double>>* asked) {
     const tune::StageEvaluator evaluate = [&](const std::vector<double>& x) -> std::optional<tune::Evaluation> {
       if (static_cast<int>(asked->size()) >= budget) return std::nullopt;
       asked->push_back(x);
       return model.at(x);
     };
-    return gaittune::cycleSearch(shapes, model.servo, lower, upper, 2.2, budget, evaluate);
+    const gaittune::ServoCycleOf servo = [&](const std::vector<double>& x) {
+      return model.servo[static_cast<std::size_t>(std::lround(x[1]))];
+    };
+    return gaittune::cycleSearch(shapes, model.servo, lower, upper, 2.2, budget, evaluate, servo);
   };
   std::vector<std::vector<double>> asked;
   const std::string words = run(28, &asked);

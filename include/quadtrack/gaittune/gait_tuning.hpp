@@ -15,6 +15,7 @@
 // and threads, so that 1, 2 and 4 ranks give the same result.
 
 #include <cstdint>
+#include <functional>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
@@ -98,7 +99,7 @@ struct GaitTuningParams {
     a(field("perturbation", &P::perturbation_m).unit("m").in(0.0, 1.0).noun("a length").optional()
           .flag("--perturbation").doc("their start, goal and obstacles moved by up to this"));
     a(field("algorithm", &P::algorithm).optional().flag("--algorithm")
-          .doc("NLopt GLOBAL+LOCAL, GLOBAL or LOCAL (constrained)"));
+          .doc("GLOBAL+LOCAL, GLOBAL or LOCAL (constrained; GLOBAL CYCLE_SEARCH or NLopt's)"));
     a(field("screen_shapes", &P::screen_shapes).in(1, 4096).optional().flag("--screen-shapes")
           .doc("gait shapes the cycle search screens for their servo-limited cycle"));
     a(field("seed", &P::seed).optional().flag("--seed")
@@ -207,21 +208,28 @@ std::vector<std::vector<double>> shapeDesign(const std::vector<double>& x,
                                              const std::vector<double>& upper, int count,
                                              std::uint64_t seed);
 
+/// A shape's servo-limited cycle (servoCycles of one shape, on the tuning walks).
+using ServoCycleOf = std::function<double(const std::vector<double>&)>;
+
 /// kCycleSearch's search, given the shapes and their servo-limited cycles
 /// (servoCycles): `budget / 3` (1 to 5) shapes are walked at one probe
 /// cycle (where the fastest shape's servo limit and `start_cycle_s` meet
 /// halfway, geometrically), one from the middle of each of as many equal
-/// strata (by servo cycle) of the shapes within their servos there; then, best probe first, each
-/// shape's cycle is bracketed between a feasible and an infeasible one and
-/// narrowed by regula falsi in 1/T aiming 5 % inside the constraints (the
-/// slip's normalised violation is close to linear in 1/T), a bisection after
-/// a step that did not halve it, until the bracket is 1 % wide; a shape that cannot beat
-/// the fastest feasible cycle found is skipped. Returns the stage's outcome
-/// in words.
+/// strata (by servo cycle) of the shapes within their servos there. The best
+/// probe's cycle is bracketed between a feasible and an infeasible one (its
+/// servo limit or the start's cycle) and narrowed by regula falsi in 1/T
+/// aiming 5 % inside the constraints (the slip's normalised violation is
+/// close to linear in 1/T), a bisection after a step that did not halve it,
+/// until the bracket is 1 % wide; each other probed shape is walked once at
+/// the best cycle (searched down where it holds). Then coordinate moves of
+/// the best shape (15 % of each value's range, halved after a round without
+/// gain down to 2 %) are walked 3 % faster than the best cycle (or at their
+/// servo limit) and searched down where they hold, until the budget is spent.
+/// Returns the stage's outcome in words.
 std::string cycleSearch(const std::vector<std::vector<double>>& shapes,
                         const std::vector<double>& servo_cycle_s, const std::vector<double>& lower,
                         const std::vector<double>& upper, double start_cycle_s, int budget,
-                        const tune::StageEvaluator& evaluate);
+                        const tune::StageEvaluator& evaluate, const ServoCycleOf& servo_cycle);
 
 /// What `tune gait` prints: the run with its parameters (Ceres'
 /// Solver::Summary manner: the library's words and JSON).
