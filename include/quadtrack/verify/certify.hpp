@@ -30,34 +30,18 @@
 
 namespace quadtrack::verify {
 
-struct CertifyRegion {
-  double radius_m = 0.02;     // |e| <= radius [m], > 0
-  double sigma_min_m = 0.0;   // sigma_min(J(q)) >= this [m/rad], >= 0
+/// The certifier's region: StateRegion's states (lyapunov.hpp, the same
+/// description as the falsifier's) and the margin of the claim.
+struct CertifyRegion : StateRegion {
   double margin = 0.0;        // G in [0, 1): V(e_{k+1}) <= (1 - G) V(e_k)
-  bool exclude_clamped = false;
-  double target_speed_m_s = 0.0;  // |v| <= this [m/s], v the target's velocity over the step
-  /// |e| >= this [m]; not stated: 0 for a fixed target, else errorMinBound's
-  /// (resolveRegion). A moving target is left behind near e = 0 by the
-  /// step's curvature, so V cannot decrease there (docs/verification.md,
-  /// "A moving target").
-  std::optional<double> error_min_m;
 
   template <typename Archive>
   static void Describe(Archive& a) {
     using fields::field;
     using P = CertifyRegion;
-    a(field("radius", &P::radius_m).unit("m").positive().optional().flag("--radius")
-          .doc("|e| <= radius"));
-    a(field("sigma_min", &P::sigma_min_m).unit("m/rad").nonNegative().optional().flag("--sigma-min")
-          .doc("only joint configurations with sigma_min(J) >= this"));
+    StateRegion::Describe(a);
     a(field("margin", &P::margin).interval(0.0, 1.0, false, true).expect("a number in [0, 1)")
           .optional().flag("--margin").doc("G: prove V(e_k+1) <= (1 - G) V(e_k)"));
-    a(field("exclude_clamped", &P::exclude_clamped).optional().flag("--exclude-clamped")
-          .doc("leave states whose step clamps a joint out of the verdict"));
-    a(field("target_speed", &P::target_speed_m_s).unit("m/s").nonNegative().optional()
-          .flag("--target-speed").doc("the target moves at a constant velocity of at most this norm"));
-    a(field("error_min", &P::error_min_m).unit("m").nonNegative().optional().flag("--error-min")
-          .doc("only errors |e| >= this (not stated: 0, or the second-order bound with a moving target)"));
   }
 };
 
@@ -224,7 +208,27 @@ class CertificateError : public std::runtime_error {
   int line_;
 };
 
+/// How checkCertificate runs; the result does not depend on it.
+struct CertificateCheckSettings {
+  int jobs = 1;  // threads (0: one per hardware thread)
+  // Leaves read from the tree before they are checked together on the
+  // threads (about 170 bytes each); a failure is reported at the first failing
+  // line whatever the batch.
+  int batch = 16384;
+
+  template <typename Archive>
+  static void Describe(Archive& a) {
+    using fields::field;
+    using P = CertificateCheckSettings;
+    a(field("jobs", &P::jobs).in(0, 256).expect("an integer in [0, 256] (0: one per hardware thread)")
+          .optional().flag("--jobs").doc("threads (0: one per hardware thread)"));
+    a(field("batch", &P::batch).in(1, 1e7).expect("an integer in [1, 1e7]").optional()
+          .doc("leaves read before they are checked together on the threads"));
+  }
+};
+
+/// Throws ParamError ("jobs", "batch") for a thread count out of range.
 CertificateCheck checkCertificate(const LegParams& leg, const ControllerParams& controller,
-                                  const std::string& text);
+                                  const std::string& text, const CertificateCheckSettings& settings = {});
 
 }  // namespace quadtrack::verify
