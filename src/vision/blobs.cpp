@@ -118,7 +118,10 @@ std::vector<OuterBlob> outerBlobs(const std::vector<MaskRun>& runs, int min_box_
 }
 
 void fillBlob(const OuterBlob& blob, const cv::Rect& roi, cv::Mat* filled) {
-  cv::Mat own = cv::Mat::zeros(roi.size(), CV_8U);
+  // Set by memset: cv::Mat's constructors set through cv::Scalar's general
+  // path, slower on these small images.
+  cv::Mat own(roi.size(), CV_8U);
+  std::memset(own.data, 0, own.total());
   for (const MaskRun& r : blob.runs) {
     std::uint8_t* row = own.ptr<std::uint8_t>(r.y - roi.y);
     std::fill(row + (r.x0 - roi.x), row + (r.x1 - roi.x), std::uint8_t{255});
@@ -170,7 +173,8 @@ cv::Mat fillHoles(const cv::Mat& region) {
     const bool border = i < row_start[1] || i >= row_start[static_cast<std::size_t>(rows) - 1] || g.x0 == 0 || g.x1 == cols;
     if (border) outside[static_cast<std::size_t>(findRoot(parent, i))] = 1;
   }
-  cv::Mat filled(region.size(), CV_8U, cv::Scalar(255));
+  cv::Mat filled(region.size(), CV_8U);  // continuous: just allocated
+  std::memset(filled.data, 255, filled.total());
   for (int y = 0; y < rows; ++y) {
     std::uint8_t* out = filled.ptr<std::uint8_t>(y);
     for (int i = row_start[static_cast<std::size_t>(y)]; i < row_start[static_cast<std::size_t>(y) + 1]; ++i) {

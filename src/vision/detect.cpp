@@ -87,6 +87,18 @@ constexpr float kCertainEdge = 2.0f;
 
 using ClassBits = std::uint32_t;
 
+// An image of `size` and `type` set to 0, reusing m's buffer when it has
+// that size: cv::Mat::zeros allocates each time and sets it through
+// cv::Scalar's general path, slower than memset on these small images.
+void zeros(cv::Size size, cv::Mat* m, int type = CV_8U) {
+  m->create(size, type);
+  if (m->isContinuous()) {
+    std::memset(m->data, 0, m->total() * m->elemSize());
+  } else {
+    m->setTo(0);
+  }
+}
+
 // Eight mask bytes at once: 0 when all are clear, ~0 when all are 255.
 std::uint64_t word8(const std::uint8_t* p) {
   std::uint64_t w;
@@ -294,8 +306,16 @@ struct Image {
 // palette's value range, a highlight reaching the rim).
 double edgeCrossing(const Image& im, int x, int y, int dx, int dy) {
   std::array<double, 6> s;  // positions -2 ... 3
-  for (int k = -2; k <= 3; ++k)
-    s[static_cast<std::size_t>(k + 2)] = im.chromaAt(x + k * dx, y + k * dy);
+  if (im.inside(x - 2 * dx, y - 2 * dy) && im.inside(x + 3 * dx, y + 3 * dy)) {
+    // All six in the image (most edges): along the line without clamping.
+    const std::ptrdiff_t step = dy * static_cast<std::ptrdiff_t>(im.bgr.step[0]) + 3 * dx;
+    const std::uint8_t* c = im.bgr.ptr<std::uint8_t>(y - 2 * dy) + 3 * (x - 2 * dx);
+    for (std::size_t k = 0; k < 6; ++k, c += step)
+      s[k] = std::max({c[0], c[1], c[2]}) - std::min({c[0], c[1], c[2]});
+  } else {
+    for (int k = -2; k <= 3; ++k)
+      s[static_cast<std::size_t>(k + 2)] = im.chromaAt(x + k * dx, y + k * dy);
+  }
   const double inner = std::max({s[0], s[1], s[2]});
   const double outer = std::min({s[3], s[4], s[5]});
   if (inner - outer < kMinContrast) return NAN;
@@ -798,6 +818,17 @@ class BlobMeasurer {
           x += 7;
           continue;
         }
+        // Eight at once inside the part, all of its label.
+        if (x + 8 <= part.cols && word8(in + x) == ~std::uint64_t{0} &&
+            word8(l + x) == label * 0x0101010101010101ULL) {
+          for (int k = x; k < x + 8; ++k) {
+            hue.add(c[k][0]);
+            sat.add(c[k][1]);
+            val.add(c[k][2]);
+          }
+          x += 7;
+          continue;
+        }
         if (!in[x] || l[x] != label) continue;
         hue.add(c[x][0]);
         sat.add(c[x][1]);
@@ -967,6 +998,14 @@ void withoutThinNoClass(const cv::Mat& labels, cv::Mat* kept) {
     const std::uint8_t* row = labels.ptr<std::uint8_t>(y);
     std::uint8_t* out = kept->ptr<std::uint8_t>(y);
     for (int x = 0; x < labels.cols; ++x) {
+      // Eight labels at once when none of them is 1 (no byte of w ^ 0x01... is zero).
+      if (x + 8 <= labels.cols) {
+        const std::uint64_t w = word8(row + x) ^ 0x0101010101010101ULL;
+        if (((w - 0x0101010101010101ULL) & ~w & 0x8080808080808080ULL) == 0) {
+          x += 7;
+          continue;
+        }
+      }
       if (row[x] != 1) continue;
       out[x] = 0;
       const bool core = std::all_of(kDisc.begin(), kDisc.end(), [&](const cv::Point& o) {
@@ -988,13 +1027,21 @@ void withoutThinNoClass(const cv::Mat& labels, cv::Mat* kept) {
   }
 }
 
-// The connected regions (8-neighbours) of each nonzero label, written to
-// `region` as 1 ... n: label by label, and of one label in the order of the
-// first 2x2 block, in raster order, that holds a pixel of them. That is the
-// numbering cv::connectedComponents gives each label's mask, which the
-// objects' order (among equal areas) has always followed. Found as runs:
-// a blob's regions are a few runs per row. Returns n.
-int labelRegions(const cv::Mat& labels, cv::Mat* region) {
+// A run of one region's pixels.
+struct RegionRun {
+  int y, x0, x1;  // pixels [x0, x1) of row y
+  int region;     // 1 ... n
+};
+
+// The connected regions (8-neighbours) of each nonzero label, numbered
+// 1 ... n: label by label, and of one label in the order of the first 2x2
+// block, in raster order, that holds a pixel of them. That is the numbering
+// cv::connectedComponents gives each label's mask, which the objects' order
+// (among equal areas) has always followed. Found as runs: a blob's regions
+// are a few runs per row. Returns n; `numbered` gets the runs, in raster
+// order, with their region's number.
+
+int labelRegions(const cv::Mat& labels, std::vector<RegionRun>* numbered) {
   struct Run {
     int y, x0, x1;  // pixels [x0, x1) of row y
     std::uint8_t label;
@@ -1008,10 +1055,12 @@ int labelRegions(const cv::Mat& labels, cv::Mat* region) {
     for (int x = 0; x < labels.cols;) {
       const std::uint8_t v = row[x];
       if (!v) {
-        ++x;
+        x += x + 8 <= labels.cols && word8(row + x) == 0 ? 8 : 1;
         continue;
       }
       const int x0 = x;
+      const std::uint64_t same = v * 0x0101010101010101ULL;  // eight labels v
+      while (x + 8 <= labels.cols && word8(row + x) == same) x += 8;
       while (x < labels.cols && row[x] == v) ++x;
       runs.push_back({y, x0, x, v});
       parent.push_back(static_cast<int>(parent.size()));
@@ -1046,12 +1095,10 @@ int labelRegions(const cv::Mat& labels, cv::Mat* region) {
   std::vector<int> number(runs.size(), 0);  // per root run
   for (std::size_t n = 0; n < order.size(); ++n)
     number[static_cast<std::size_t>(order[n].second)] = static_cast<int>(n) + 1;
-  region->create(labels.size(), CV_32S);
-  region->setTo(0);
+  numbered->clear();
   for (std::size_t i = 0; i < runs.size(); ++i) {
-    int* out = region->ptr<int>(runs[i].y);
-    std::fill(out + runs[i].x0, out + runs[i].x1,
-              number[static_cast<std::size_t>(findRoot(parent, static_cast<int>(i)))]);
+    numbered->push_back({runs[i].y, runs[i].x0, runs[i].x1,
+                         number[static_cast<std::size_t>(findRoot(parent, static_cast<int>(i)))]});
   }
   return static_cast<int>(order.size());
 }
@@ -1069,8 +1116,14 @@ std::vector<Segment> segmentBlob(const cv::Mat& labels, const cv::Mat& votes, co
   const std::size_t classes = palette.classes.size();
   withoutThinNoClass(labels, &scratch->kept);
   cv::Mat& region = scratch->region;
-  const int regions = labelRegions(scratch->kept, &region);
+  thread_local std::vector<RegionRun> runs;
+  const int regions = labelRegions(scratch->kept, &runs);
   if (regions == 0) return {};
+  // The regions' image, for the steps between them (one region has none).
+  if (regions > 1) {
+    zeros(labels.size(), &region, CV_32S);
+    for (const RegionRun& r : runs) std::fill(region.ptr<int>(r.y) + r.x0, region.ptr<int>(r.y) + r.x1, r.region);
+  }
 
   // Colour steps across each pair's common boundary (4-neighbours, and
   // across a 1-pixel gap), keyed by the pair; one region has no boundary.
@@ -1144,16 +1197,14 @@ std::vector<Segment> segmentBlob(const cv::Mat& labels, const cv::Mat& votes, co
   const std::size_t vote_labels = classes + 2;
   std::vector<int> counts(roots.size() * vote_labels, 0);
   std::vector<cv::Mat> masks(roots.size());
-  for (cv::Mat& m : masks) m = cv::Mat::zeros(labels.size(), CV_8U);
-  for (int y = 0; y < labels.rows; ++y) {
-    const int* in = region.ptr<int>(y);
-    const std::uint8_t* v = votes.ptr<std::uint8_t>(y);
-    for (int x = 0; x < labels.cols; ++x) {
-      if (!in[x]) continue;
-      const std::size_t object = static_cast<std::size_t>(object_of[static_cast<std::size_t>(in[x])]);
-      ++counts[object * vote_labels + v[x]];
-      masks[object].ptr<std::uint8_t>(y)[x] = 255;
-    }
+  for (cv::Mat& m : masks) zeros(labels.size(), &m);
+  for (const RegionRun& r : runs) {
+    const std::size_t object = static_cast<std::size_t>(object_of[static_cast<std::size_t>(r.region)]);
+    std::uint8_t* mask = masks[object].ptr<std::uint8_t>(r.y);
+    std::fill(mask + r.x0, mask + r.x1, std::uint8_t{255});
+    const std::uint8_t* v = votes.ptr<std::uint8_t>(r.y);
+    int* c = counts.data() + object * vote_labels;
+    for (int x = r.x0; x < r.x1; ++x) ++c[v[x]];
   }
   std::vector<Segment> segments;
   for (std::size_t object = 0; object < roots.size(); ++object) {
@@ -1249,56 +1300,48 @@ DetectionResult detectObjects(const cv::Mat& bgr, const Palette& palette, const 
   const std::size_t classes = palette.classes.size();
   std::vector<std::vector<DetectedObject>> found(classes + 1);  // the last: unknown
   const HsvFull to_hsv;
-  cv::Mat hsv, blob, coloured, labels, votes;
+  cv::Mat hsv, blob, labels, votes;
   for (const OuterBlob& b : blobs) {
     const cv::Rect& box = b.box;
     const cv::Rect roi =
         cv::Rect(box.x - kPad, box.y - kPad, box.width + 2 * kPad, box.height + 2 * kPad) & frame;
     fillBlob(b, roi, &blob);
-    // The foreground in the ROI, from its runs: within the blob, its own
-    // pixels and those of blobs in its holes.
-    coloured = cv::Mat::zeros(roi.size(), CV_8U);
-    for (int y = roi.y; y < roi.y + roi.height; ++y) {
-      std::uint8_t* row = coloured.ptr<std::uint8_t>(y - roi.y);
-      for (int i = ws.row_start[static_cast<std::size_t>(y)]; i < ws.row_start[static_cast<std::size_t>(y) + 1]; ++i) {
-        const MaskRun& r = ws.runs[static_cast<std::size_t>(i)];
-        const int x0 = std::max(r.x0, roi.x), x1 = std::min(r.x1, roi.x + roi.width);
-        if (x0 < x1) std::fill(row + (x0 - roi.x), row + (x1 - roi.x), std::uint8_t{255});
-      }
-    }
-    // HSV only where it is read: the blob's coloured pixels (the ROI's others
-    // are left unset).
+    // HSV only where it is read: the blob's coloured pixels, its own and
+    // those of blobs in its holes (the ROI's others are left unset; its holes
+    // are not coloured: no label). They are the foreground's runs in the ROI
+    // that lie in the filled blob; a run lies in it whole or not at all (a
+    // run of another blob is in one of its holes or outside it), so its first
+    // pixel tells.
     hsv.create(roi.size(), CV_8UC3);
-    labels = cv::Mat::zeros(roi.size(), CV_8U);
-    votes = cv::Mat::zeros(roi.size(), CV_8U);
+    zeros(roi.size(), &labels);
+    zeros(roi.size(), &votes);
     for (int y = 0; y < roi.height; ++y) {
       const std::uint8_t* in = blob.ptr<std::uint8_t>(y);
-      // The blob's holes (a ring's inside, a highlight) are not coloured: no label.
-      const std::uint8_t* in_foreground = coloured.ptr<std::uint8_t>(y);
       const cv::Vec3b* p = bgr.ptr<cv::Vec3b>(y + roi.y) + roi.x;
       cv::Vec3b* c = hsv.ptr<cv::Vec3b>(y);
       std::uint8_t* out = labels.ptr<std::uint8_t>(y);
       std::uint8_t* vote = votes.ptr<std::uint8_t>(y);
-      for (int x = 0; x < roi.width; ++x) {
-        if (x + 8 <= roi.width && word8(in + x) == 0) {
-          x += 7;
-          continue;
+      const std::size_t image_row = static_cast<std::size_t>(y + roi.y);
+      for (int i = ws.row_start[image_row]; i < ws.row_start[image_row + 1]; ++i) {
+        const MaskRun& r = ws.runs[static_cast<std::size_t>(i)];
+        const int x0 = std::max(r.x0, roi.x) - roi.x, x1 = std::min(r.x1, roi.x + roi.width) - roi.x;
+        if (x0 >= x1 || !in[x0]) continue;
+        for (int x = x0; x < x1; ++x) {
+          const Hsv8 h = to_hsv(p[x][0], p[x][1], p[x][2]);
+          c[x] = cv::Vec3b(h.h, h.s, h.v);
+          const ClassBits bits = tables.hue[h.h] & tables.saturation[h.s] & tables.value[h.v];
+          if (!bits) {
+            out[x] = 1;
+            // A pixel no class claims still votes for a class of its hue (the
+            // shade or the highlight of that colour).
+            const ClassBits hue_bits = tables.hue[h.h];
+            vote[x] = hue_bits ? static_cast<std::uint8_t>(2 + __builtin_ctz(hue_bits)) : 1;
+            continue;
+          }
+          const int k = __builtin_ctz(bits);  // classes do not overlap (validate)
+          out[x] = static_cast<std::uint8_t>(2 + k);
+          vote[x] = out[x];
         }
-        if (!in[x] || !in_foreground[x]) continue;
-        const Hsv8 h = to_hsv(p[x][0], p[x][1], p[x][2]);
-        c[x] = cv::Vec3b(h.h, h.s, h.v);
-        const ClassBits bits = tables.hue[h.h] & tables.saturation[h.s] & tables.value[h.v];
-        if (!bits) {
-          out[x] = 1;
-          // A pixel no class claims still votes for a class of its hue (the
-          // shade or the highlight of that colour).
-          const ClassBits hue_bits = tables.hue[h.h];
-          vote[x] = hue_bits ? static_cast<std::uint8_t>(2 + __builtin_ctz(hue_bits)) : 1;
-          continue;
-        }
-        const int k = __builtin_ctz(bits);  // classes do not overlap (validate)
-        out[x] = static_cast<std::uint8_t>(2 + k);
-        vote[x] = out[x];
       }
     }
     const std::vector<Segment> segments = segmentBlob(labels, votes, bgr(roi), palette, &ws.segments);
@@ -1311,7 +1354,7 @@ DetectionResult detectObjects(const cv::Mat& bgr, const Palette& palette, const 
     for (std::size_t i = 0; i < segments.size(); ++i) {
       if (cv::countNonZero(regions[i]) < palette.min_area_px) continue;
       if (segments.size() > 1) {
-        owners = cv::Mat::zeros(roi.size(), CV_16U);
+        zeros(roi.size(), &owners, CV_16U);
         for (std::size_t j = 0; j < segments.size(); ++j) {
           if (j != i) owners.setTo(cv::Scalar(static_cast<double>(j + 1)), regions[j] & ~regions[i]);
         }
