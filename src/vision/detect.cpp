@@ -653,6 +653,17 @@ struct Histogram256 {
     ++count[static_cast<std::size_t>(v)];
     ++n;
   }
+  // Every other pixel into a second count, merged by close(): an object's
+  // pixels mostly repeat a few values, and increments of one count wait on
+  // each other.
+  std::array<int, 256> other{};
+  void addOther(int v) {
+    ++other[static_cast<std::size_t>(v)];
+    ++n;
+  }
+  void close() {
+    for (std::size_t i = 0; i < 256; ++i) count[i] += other[i];
+  }
   double median() const {
     int seen = 0;
     for (int i = 0; i < 256; ++i) {
@@ -821,10 +832,13 @@ class BlobMeasurer {
         // Eight at once inside the part, all of its label.
         if (x + 8 <= part.cols && word8(in + x) == ~std::uint64_t{0} &&
             word8(l + x) == label * 0x0101010101010101ULL) {
-          for (int k = x; k < x + 8; ++k) {
+          for (int k = x; k < x + 8; k += 2) {
             hue.add(c[k][0]);
             sat.add(c[k][1]);
             val.add(c[k][2]);
+            hue.addOther(c[k + 1][0]);
+            sat.addOther(c[k + 1][1]);
+            val.addOther(c[k + 1][2]);
           }
           x += 7;
           continue;
@@ -835,6 +849,9 @@ class BlobMeasurer {
         val.add(c[x][2]);
       }
     }
+    hue.close();
+    sat.close();
+    val.close();
     o.hue_deg = hue.circularMean() * 360.0 / 256.0;
     o.saturation = sat.median();
     o.value = val.median();
