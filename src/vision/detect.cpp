@@ -653,9 +653,9 @@ struct Histogram256 {
     ++count[static_cast<std::size_t>(v)];
     ++n;
   }
-  // Every other pixel into a second count, merged by close(): an object's
-  // pixels mostly repeat a few values, and increments of one count wait on
-  // each other.
+  // Every other pixel into a second count, merged by close() before the
+  // median or the mean is read: an object's pixels mostly repeat a few
+  // values, and increments of one count wait on each other.
   std::array<int, 256> other{};
   void addOther(int v) {
     ++other[static_cast<std::size_t>(v)];
@@ -1057,7 +1057,6 @@ struct RegionRun {
 // (among equal areas) has always followed. Found as runs: a blob's regions
 // are a few runs per row. Returns n; `numbered` gets the runs, in raster
 // order, with their region's number.
-
 int labelRegions(const cv::Mat& labels, std::vector<RegionRun>* numbered) {
   struct Run {
     int y, x0, x1;  // pixels [x0, x1) of row y
