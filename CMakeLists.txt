@@ -55,15 +55,11 @@ if(NOT QUADTRACK_TOP_LEVEL)
   set(QUADTRACK_BUILD_FUZZ OFF)
 endif()
 
-if(QUADTRACK_BUILD_FUZZ)
-  # Everything the fuzzers link is built with coverage for libFuzzer and the
-  # sanitizers (fuzz/CMakeLists.txt links the fuzzers themselves).
-  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer
-                      -fno-sanitize-recover=undefined)
-  add_compile_definitions(EIGEN_MALLOC_ALREADY_ALIGNED=1)
-endif()
-
-if(QUADTRACK_SANITIZE)
+# The fuzzers (QUADTRACK_BUILD_FUZZ) run under ASan + UBSan too, so a build
+# with both options (CI's sanitizer stage, clang) compiles the libraries once
+# for the tests and the fuzzers; fuzz/CMakeLists.txt adds libFuzzer's coverage
+# to the libraries the fuzzers link.
+if(QUADTRACK_SANITIZE OR QUADTRACK_BUILD_FUZZ)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer
                       -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)

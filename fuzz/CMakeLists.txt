@@ -1,8 +1,9 @@
 # libFuzzer targets: every file a user can feed quadtrack (docs/CONTRIBUTING.md,
-# "Fuzzing"). The top level compiles the core and io libraries with coverage
-# and ASan + UBSan when QUADTRACK_BUILD_FUZZ is on; the vision and tune parsers
-# are compiled here from their sources, so that no Ceres, NLopt or Ipopt code
-# (Debian's are built with GCC) is linked into a fuzzer.
+# "Fuzzing"). The top level compiles everything with ASan + UBSan when
+# QUADTRACK_BUILD_FUZZ is on; libFuzzer's coverage goes to each quadtrack
+# target a fuzzer links (below). The vision and tune parsers are compiled here
+# from their sources, so that no Ceres, NLopt or Ipopt code (Debian's are
+# built with GCC) is linked into a fuzzer.
 if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
   message(FATAL_ERROR "QUADTRACK_BUILD_FUZZ needs clang's libFuzzer: configure with "
                       "-DCMAKE_CXX_COMPILER=clang++ (Debian: clang, libfuzzer-14-dev)")
@@ -39,12 +40,38 @@ target_link_libraries(quadtrack_fuzz_verify PUBLIC quadtrack_io)
 # As in verify/: the checker's rounding assumes no fused multiply-add.
 target_compile_options(quadtrack_fuzz_verify PRIVATE -ffp-contract=off)
 
+# libFuzzer's coverage (edge counters, comparison hooks) on `target` and on
+# every quadtrack target it links, each once: only the code a fuzzer runs.
+# In a build with the tests too (QUADTRACK_SANITIZE, CI's sanitizer stage) the
+# tests link the same core and io, whose counters then run unread.
+function(quadtrack_fuzz_coverage target)
+  if(NOT TARGET ${target})
+    return()
+  endif()
+  get_target_property(aliased ${target} ALIASED_TARGET)
+  if(aliased)
+    set(target ${aliased})
+  endif()
+  get_target_property(imported ${target} IMPORTED)
+  get_property(covered GLOBAL PROPERTY QUADTRACK_FUZZ_COVERED)
+  if(imported OR target IN_LIST covered)
+    return()
+  endif()
+  set_property(GLOBAL APPEND PROPERTY QUADTRACK_FUZZ_COVERED ${target})
+  target_compile_options(${target} PRIVATE -fsanitize=fuzzer-no-link)
+  get_target_property(libraries ${target} LINK_LIBRARIES)
+  foreach(library IN LISTS libraries)
+    quadtrack_fuzz_coverage(${library})
+  endforeach()
+endfunction()
+
 set(QUADTRACK_FUZZERS)
 function(quadtrack_fuzzer name)
   add_executable(${name} ${name}.cpp)
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR})
   target_link_libraries(${name} PRIVATE ${ARGN})
   target_link_options(${name} PRIVATE -fsanitize=fuzzer,address,undefined)
+  quadtrack_fuzz_coverage(${name})
   set(QUADTRACK_FUZZERS ${QUADTRACK_FUZZERS} ${name} PARENT_SCOPE)
 endfunction()
 
