@@ -15,6 +15,7 @@
 #include "quadtrack/common/param_error.hpp"
 #include "quadtrack/io/files.hpp"
 #include "quadtrack/io/input_error.hpp"
+#include "quadtrack/net/latency.hpp"
 #include "quadtrack/net/transport.hpp"
 
 namespace quadtrack::net {
@@ -25,43 +26,16 @@ double msBetween(Clock::time_point a, Clock::time_point b) {
   return std::chrono::duration<double, std::milli>(b - a).count();
 }
 
-// A fixed histogram (10 us bins up to 1 s): the latency percentiles of a run
-// of any length in constant memory.
-class LatencyHistogram {
- public:
-  void add(double ms) {
-    const auto bin = static_cast<std::size_t>(std::min(std::max(ms, 0.0) / kBinMs, double(kBins - 1)));
-    ++bins_[bin];
-    ++count_;
-    max_ = std::max(max_, ms);
-  }
-  LatencyStats stats() const {
-    LatencyStats s;
-    s.count = count_;
-    s.max_ms = max_;
-    s.p50_ms = quantile(0.5);
-    s.p99_ms = quantile(0.99);
-    return s;
-  }
-
- private:
-  static constexpr double kBinMs = 0.01;
-  static constexpr std::size_t kBins = 100000;
-  double quantile(double q) const {
-    if (count_ == 0) return 0.0;
-    const auto rank = static_cast<std::uint64_t>(std::ceil(q * static_cast<double>(count_)));
-    std::uint64_t seen = 0;
-    for (std::size_t i = 0; i < kBins; ++i)
-      if ((seen += bins_[i]) >= rank) return (static_cast<double>(i) + 1) * kBinMs;  // the bin's upper edge
-    return max_;
-  }
-  std::vector<std::uint64_t> bins_ = std::vector<std::uint64_t>(kBins, 0);
-  std::uint64_t count_ = 0;
-  double max_ = 0.0;
-};
-
 struct Frame {
   cv::Mat image;
+  // A frame off the wire: the decoded message's bytes, which `image` wraps
+  // (a frame is 3.7 MB at 1280 x 960, and most of a paced run's CPU went to
+  // copying and faulting in its copies). Moved, never copied.
+  std::string pixels;
+  Frame() = default;
+  Frame(Frame&&) = default;
+  Frame& operator=(Frame&&) = default;
+  Frame(const Frame&) = delete;
   std::uint64_t sequence = 0;
   double stamp_s = 0.0, period_s = 0.0;
   Clock::time_point received;
@@ -326,8 +300,8 @@ ServeSummary runServe(const RobotDescription& description, const vision::CameraM
             continue;
           }
           frame.emplace();
-          frame->image = cv::Mat(camera.height_px, camera.width_px, CV_8UC3);
-          std::copy(f->pixels.begin(), f->pixels.end(), reinterpret_cast<char*>(frame->image.data));
+          frame->pixels = std::move(f->pixels);
+          frame->image = cv::Mat(camera.height_px, camera.width_px, CV_8UC3, frame->pixels.data());
           frame->sequence = f->header.sequence;
           frame->stamp_s = f->header.stamp_s;
           frame->period_s = f->period_s;
