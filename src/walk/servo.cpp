@@ -17,14 +17,6 @@ namespace {
 
 constexpr double kTimeEps_s = 1e-9;
 
-// The joint readings of a hip-frame target on the leg's home IK branch.
-std::optional<Eigen::Vector3d> homeBranchIk(const LegParams& leg, const Eigen::Vector3d& p_H) {
-  const IkBranch branch = branchOf(leg, leg.home_rad);
-  for (const IkSolution& s : inverseKinematics(leg, p_H))
-    if (s.within_limits && onBranch(s, branch)) return s.q_rad;
-  return std::nullopt;
-}
-
 // Four significant digits: a message to read.
 std::string brief(double v) {
   char b[32];
@@ -90,7 +82,7 @@ ServoDemand servoDemand(const RobotDescription& d, const GaitSchedule& s, double
       const Eigen::Vector3d v_H = R_HB * (g.feet[i].v_W - g.v_WB);
       const std::optional<Eigen::Vector3d> qi = homeBranchIk(leg.leg, p_H);
       if (!qi)
-        throw ParamError("gait", "foot targets within reach (checkReach before servoDemand)",
+        throw ParamError(kGaitSection, "foot targets within reach (checkReach before servoDemand)",
                          leg.name + " out of reach at t = " + formatNumber(t) + " s");
       q[i] = *qi;
       const Eigen::Vector3d qdot = legKinematics(leg.leg, q[i]).J_HF_q.inverse() * v_H;

@@ -17,6 +17,8 @@
 #include <optional>
 #include <string>
 
+#include "quadtrack/common/bounds.hpp"
+#include "quadtrack/common/fields.hpp"
 #include "quadtrack/io/files.hpp"
 #include "quadtrack/loop/ceiling_camera.hpp"
 #include "quadtrack/loop/lit_arena.hpp"
@@ -35,9 +37,9 @@ namespace quadtrack::net {
 struct SimParams {
   std::string bind;            // --bind ENDPOINT
   bool lockstep = false;
-  double frame_rate_hz = 30.0; // > 0
-  double speed = 1.0;          // times real time, > 0 (paced runs)
-  double duration_s = 120.0;   // simulated walk time at most [s], > 0
+  double frame_rate_hz = 30.0;
+  double speed = 1.0;          // times real time (paced runs)
+  double duration_s = 120.0;   // simulated walk time at most [s]
   /// Lockstep: how long a frame waits for its answer before the robot goes
   /// on holding (the server has gone) [s, wall]; long, because a loaded
   /// machine's server can take seconds, and a frame given up on is one the
@@ -54,12 +56,34 @@ struct SimParams {
   double lit_supersample = loop::LitArenaParams{}.supersample;
   loop::CeilingCameraParams camera;
   LinkParams link;
+
+  /// The settings sim's flags give; the endpoint, the folders and the link (the
+  /// robot file's) are not fields.
+  template <typename Archive>
+  static void Describe(Archive& a) {
+    using fields::field;
+    using P = SimParams;
+    a(field("frame_rate", &P::frame_rate_hz).unit("Hz").in(kMinFrameRate_Hz, kMaxFrameRate_Hz)
+          .expect(kFrameRateText).optional().flag("--frame-rate")
+          .doc("camera frames per simulated second"));
+    a(field("speed", &P::speed).positive().optional().flag("--speed")
+          .doc("simulated seconds per real second (paced runs)"));
+    a(field("duration", &P::duration_s).unit("s").positive().optional().flag("--duration")
+          .doc("simulated walk time at most"));
+    a(field("renderer", &P::renderer).optional().flag("--renderer")
+          .doc("the camera: synthetic (the vision renderer) or mujoco (MuJoCo's lit arena)"));
+    a(field("supersample", &P::lit_supersample).optional().flag("--supersample")
+          .doc("mujoco renderer: MuJoCo pixels per camera pixel (per side); range as the lit arena's"));
+    a(field("camera", &P::camera).optional().doc("the ceiling camera's noise and markers"));
+  }
 };
 
 /// The command whose results folder sim --out writes.
 constexpr const char* kSimCommand = "quadtrack sim";
 
-/// Throws ParamError ("--frame-rate", "--speed", "--duration", "--noise").
+/// Throws ParamError keyed by the field ("frame_rate", "speed", "duration",
+/// "camera.noise", "renderer", "supersample"; the CLI names their flags) for values out of
+/// their domains.
 void validate(const SimParams& params);
 
 /// What will not go as asked, one line each (empty when nothing): paced, a

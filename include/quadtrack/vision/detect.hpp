@@ -5,9 +5,9 @@
 // "unknown"), split where a narrow neck shows touching objects of one colour,
 // and fitted with a circle in pixels and, with a camera, on the floor.
 //
-// How (docs/commands/vision.md "quadtrack detect"): a coloured-foreground mask
-// from chroma and value (one SIMD pass), its outer contours, then per blob
-// only: HSV, per-pixel classes, regions of one class (or of no class) merged
+// How (docs/commands/vision.md "quadtrack detect"): the coloured foreground
+// from chroma and value (one SIMD pass) as runs, joined into filled blobs
+// (blobs.hpp), then per blob only: HSV of its coloured pixels, per-pixel classes, regions of one class (or of no class) merged
 // across gradual boundaries, holes filled (highlights), sub-pixel edges at
 // half the local chroma contrast, and a robust circle through the edges that
 // face the floor (edges against the image border or a split line are left out,
@@ -73,8 +73,9 @@ struct SegmentScratch {
 };
 
 struct DetectionWorkspace {
-  cv::Mat foreground;
-  std::vector<MaskRun> runs;  // of the foreground, row by row
+  cv::Mat foreground;            // one row of the foreground mask
+  std::vector<MaskRun> runs;     // of the foreground, row by row
+  std::vector<int> row_start;    // runs of row y: [row_start[y], row_start[y + 1])
   SegmentScratch segments;
 };
 
