@@ -116,33 +116,37 @@ bool sameOutputs(benchmark::State& state, const LegParams& leg, const Controller
   return same;
 }
 
+// The pair's set-up: the paper leg at benchPose(range(0)) stepping towards the
+// paper's crab step target, both sides checked to agree there.
+struct LegStepCase {
+  LegParams leg = paper::leg();
+  ControllerParams params = paper::controller();
+  Eigen::Vector3d q0;
+  Eigen::Vector3d p_d;
+  KdlLeg kdl{leg};
+  explicit LegStepCase(int64_t pose)
+      : q0(benchPose(leg, pose)),
+        p_d(crabStepTarget(footPosition(leg, q0), paper::kStepR_m, paper::kStepBeta_rad)) {}
+  bool agrees(benchmark::State& state) { return sameOutputs(state, leg, params, kdl, q0, p_d); }
+};
+
 void BM_LegStep_quadtrack(benchmark::State& state) {
-  const LegParams leg = paper::leg();
-  const ControllerParams params = paper::controller();
-  const Eigen::Vector3d q0 = benchPose(leg, state.range(0));
-  const Eigen::Vector3d p_d =
-      crabStepTarget(footPosition(leg, q0), paper::kStepR_m, paper::kStepBeta_rad);
-  KdlLeg kdl(leg);
-  if (!sameOutputs(state, leg, params, kdl, q0, p_d)) return;
+  LegStepCase c(state.range(0));
+  if (!c.agrees(state)) return;
   int i = 0;
   for (auto _ : state) {
-    const StepOutput out = quadtrackStep(leg, params, jiggle(q0, i++), p_d);
+    const StepOutput out = quadtrackStep(c.leg, c.params, jiggle(c.q0, i++), c.p_d);
     benchmark::DoNotOptimize(out);
   }
 }
 BENCHMARK(BM_LegStep_quadtrack)->ArgName("near_singular")->Arg(0)->Arg(1);
 
 void BM_LegStep_kdl(benchmark::State& state) {
-  const LegParams leg = paper::leg();
-  const ControllerParams params = paper::controller();
-  const Eigen::Vector3d q0 = benchPose(leg, state.range(0));
-  const Eigen::Vector3d p_d =
-      crabStepTarget(footPosition(leg, q0), paper::kStepR_m, paper::kStepBeta_rad);
-  KdlLeg kdl(leg);
-  if (!sameOutputs(state, leg, params, kdl, q0, p_d)) return;
+  LegStepCase c(state.range(0));
+  if (!c.agrees(state)) return;
   int i = 0;
   for (auto _ : state) {
-    const StepOutput out = kdlStep(kdl, params, jiggle(q0, i++), p_d);
+    const StepOutput out = kdlStep(c.kdl, c.params, jiggle(c.q0, i++), c.p_d);
     benchmark::DoNotOptimize(out);
   }
 }

@@ -42,7 +42,7 @@ double quantile(std::vector<double> v, double q) {
   return v[std::min(v.size() - 1, static_cast<std::size_t>(std::ceil(q * static_cast<double>(v.size())) - 1))];
 }
 
-struct Arena {
+struct LinkArena {
   vision::CameraModel camera = vision::loadCamera(kCameraFile);
   Scenario scenario = io::loadScenario(kScenarioFile);
   loop::CeilingCamera ceiling{camera, vision::defaultPalette(), scenario.obstacles, scenario.goal_W, {}, [] {
@@ -66,7 +66,7 @@ struct Arena {
 std::string endpoint(int offset) { return "tcp://127.0.0.1:" + std::to_string(39000 + offset); }
 
 void BM_Net_frame_to_commands(benchmark::State& state) {
-  Arena arena;
+  LinkArena arena;
   const RobotDescription d = io::loadWalkingRobot(kRobotFile);
   net::Pilot pilot(d, arena.camera, vision::defaultPalette(), net::PilotParams{});
   net::Port robot("--bind", endpoint(1));
@@ -99,7 +99,7 @@ void BM_Net_frame_to_commands(benchmark::State& state) {
 BENCHMARK(BM_Net_frame_to_commands)->Unit(benchmark::kMillisecond)->Iterations(200);
 
 void BM_Net_bare_round_trip(benchmark::State& state) {
-  Arena arena;
+  LinkArena arena;
   const std::string out = encode(arena.frame(1, 0.0));
   const std::string back(4 * 250, 'c');  // about four commands' bytes
   net::Port robot("--bind", endpoint(2));
@@ -122,7 +122,7 @@ void BM_Net_bare_round_trip(benchmark::State& state) {
 BENCHMARK(BM_Net_bare_round_trip)->Unit(benchmark::kMillisecond)->Iterations(200);
 
 void BM_Net_wire_frame(benchmark::State& state) {
-  Arena arena;
+  LinkArena arena;
   const net::CameraFrameMsg f = arena.frame(1, 0.0);
   std::uint64_t sequence = 0;
   for (auto _ : state) {
@@ -136,7 +136,7 @@ void BM_Net_wire_frame(benchmark::State& state) {
 BENCHMARK(BM_Net_wire_frame)->Unit(benchmark::kMillisecond);
 
 void BM_Net_inprocess_frame(benchmark::State& state) {
-  Arena arena;
+  LinkArena arena;
   double t = 0.0;
   for (auto _ : state) {
     t += 1.0 / 30;

@@ -28,17 +28,17 @@ using namespace quadtrack;
 // The inputs of the CLI's loop test (tests/loop/loop_cli_test.cpp), read by
 // the CLI's own loaders: the robot file's physics section (gains, masses,
 // friction) and the scenario's planner are the ones `walk` uses.
-const std::string kRobotFile = QUADTRACK_SOURCE_DIR "/tests/data/physics/robot_physics.yaml";
-const std::string kScenarioFile = QUADTRACK_SOURCE_DIR "/tests/data/physics/short.yaml";
-const std::string kCameraFile = QUADTRACK_SOURCE_DIR "/examples/config/ceiling_camera.yaml";
+const std::string kTestRobotFile = QUADTRACK_SOURCE_DIR "/tests/data/physics/robot_physics.yaml";
+const std::string kShortScenarioFile = QUADTRACK_SOURCE_DIR "/tests/data/physics/short.yaml";
+const std::string kCeilingCameraFile = QUADTRACK_SOURCE_DIR "/examples/config/ceiling_camera.yaml";
 constexpr double kNoise = 2.0;        // walk --noise 2 --seed 1
 constexpr std::uint64_t kSeed = 1;
 
-RobotDescription physicsRobotDescription() { return io::loadWalkingRobot(kRobotFile); }
-physics::PhysicsParams physicsParams() { return physics::loadPhysicsParams(kRobotFile); }
+RobotDescription physicsRobotDescription() { return io::loadWalkingRobot(kTestRobotFile); }
+physics::PhysicsParams physicsParams() { return physics::loadPhysicsParams(kTestRobotFile); }
 
 WalkPlan shortPlan() {
-  const Scenario s = io::loadScenario(kScenarioFile);
+  const Scenario s = io::loadScenario(kShortScenarioFile);
   const PlanResult p = plan(makeField(s), s.planner, s.start_W);
   return WalkPlan{discretizePath(p.path_W, s.step_r_m), s.goal_W, s.planner.goal_tolerance_m};
 }
@@ -95,8 +95,8 @@ BENCHMARK(BM_Physics_walkerOnly)->Unit(benchmark::kMillisecond)->Iterations(2)->
 void closedLoop(benchmark::State& state, bool closed) {
   const RobotDescription d = physicsRobotDescription();
   const physics::PhysicsParams physics = physicsParams();
-  const Scenario scenario = io::loadScenario(kScenarioFile);
-  const vision::CameraModel camera = vision::loadCamera(kCameraFile);
+  const Scenario scenario = io::loadScenario(kShortScenarioFile);
+  const vision::CameraModel camera = vision::loadCamera(kCeilingCameraFile);
   loop::ClosedLoopParams p;
   p.closed = closed;
   p.camera.noise_sigma = kNoise;

@@ -55,6 +55,19 @@ struct CalibrationData {
   std::string source;
 };
 
+// The renderer's settings from the keyword arguments of the same names,
+// validated (the errors are keyed by the fields, which are these names).
+RenderParams renderParams(double noise, std::uint64_t seed, double blur, double lighting, double shading) {
+  RenderParams params;
+  params.noise_sigma = noise;
+  params.seed = seed;
+  params.blur_px = blur;
+  params.lighting = lighting;
+  params.shading = shading;
+  validate(params);
+  return params;
+}
+
 }  // namespace
 
 void bindVision(py::module_& m) {
@@ -135,13 +148,7 @@ void bindVision(py::module_& m) {
       [](const Scenario& scenario, const CameraModel& camera, std::optional<Palette> palette,
          double noise, std::uint64_t seed, double blur, double lighting, double shading,
          double marker_radius, double robot_heading) {
-        RenderParams params;
-        params.noise_sigma = noise;
-        params.seed = seed;
-        params.blur_px = blur;
-        params.lighting = lighting;
-        params.shading = shading;
-        validate(params);  // keyed by the fields, which are these arguments' names
+        const RenderParams params = renderParams(noise, seed, blur, lighting, shading);
         fields::validate(MarkerParams{marker_radius, robot_heading}, "");
         const Palette p = palette ? *palette : defaultPalette();
         cv::Mat image;
@@ -184,13 +191,7 @@ void bindVision(py::module_& m) {
                              "'" + name + "'");
           scene.discs.push_back({{x, y}, r, classColor(*c)});
         }
-        RenderParams params;
-        params.noise_sigma = noise;
-        params.seed = seed;
-        params.blur_px = blur;
-        params.lighting = lighting;
-        params.shading = shading;
-        validate(params);  // keyed by the fields, which are these arguments' names
+        const RenderParams params = renderParams(noise, seed, blur, lighting, shading);
         cv::Mat image;
         {
           py::gil_scoped_release release;

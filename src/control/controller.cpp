@@ -247,8 +247,11 @@ TrackResult simulateStep(const LegParams& leg, const ControllerParams& params,
 TrackResult simulateCrabStep(const LegParams& leg, const ControllerParams& params, double r_m,
                              double beta_rad) {
   validate(leg);
-  requireNonNegative("r", r_m);
-  requireFinite("beta", beta_rad);
+  // Keyed by the arguments' own names: this is a C++ call, not a file (the
+  // callers check their keys and flags first: run's --r, Python's r, tune
+  // controller's r).
+  requireNonNegative("r_m", r_m);
+  requireFinite("beta_rad", beta_rad);
   const Eigen::Vector3d p_e0 = footPosition(leg, leg.home_rad);
   return simulateStep(leg, params, leg.home_rad, fixedTarget(crabStepTarget(p_e0, r_m, beta_rad)));
 }

@@ -18,22 +18,16 @@ namespace {
 
 Scenario readScenario(const YamlNode& root, Scenario s = {}, Missing missing = Missing::kError) {
   readFields(root, &s, nullptr, missing);
-  try {
-    validate(s);
-  } catch (const ParamError& e) {
-    rethrowWithLine(root, e);
-  }
+  withLines(root, [&] { validate(s); });
   return s;
 }
 
 LegConfig readLegConfig(const YamlNode& root, LegConfig c = {}, Missing missing = Missing::kError) {
   readFields(root, &c, nullptr, missing);
-  try {
+  withLines(root, [&] {
     validate(c.leg);
     validate(c.controller);
-  } catch (const ParamError& e) {
-    rethrowWithLine(root, e);
-  }
+  });
   return c;
 }
 
@@ -61,7 +55,7 @@ RobotDescription readRobotDescription(const YamlNode& root, bool walk, bool allo
       hips.at(i).fail("a 'leg' of its own, or a top-level 'leg' shared by all hips", "neither");
     d.robot.legs[i].leg = *file.leg;
   }
-  try {
+  withLines(root, [&] {
     if (file.leg) validate(*file.leg);
     for (std::size_t i = 0; i < d.robot.legs.size(); ++i) {
       if (!own[i]) continue;
@@ -73,9 +67,7 @@ RobotDescription readRobotDescription(const YamlNode& root, bool walk, bool allo
     }
     validate(d.robot);
     if (walk) validate(d, allow_unstable);
-  } catch (const ParamError& e) {
-    rethrowWithLine(root, e);
-  }
+  });
   return d;
 }
 
@@ -87,13 +79,11 @@ RobotParams readRobot(const YamlNode& root) {
 PlannerConfig readPlannerConfig(const YamlNode& root, PlannerConfig c = {},
                                 Missing missing = Missing::kError) {
   readFields(root, &c, nullptr, missing);
-  try {
+  withLines(root, [&] {
     validate(c.field);
     validate(c.planner);
     validateGoalTolerance(c.field, c.planner);
-  } catch (const ParamError& e) {
-    rethrowWithLine(root, e);
-  }
+  });
   return c;
 }
 

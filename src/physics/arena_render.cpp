@@ -8,27 +8,26 @@
 #include <array>
 #include <cmath>
 #include <cstring>
-#include <iomanip>
 #include <sstream>
 #include <stdexcept>
 
+#include "quadtrack/common/format.hpp"
 #include "src/physics/egl_context.hpp"
 
 namespace quadtrack::physics {
 namespace {
 
-std::string num(double v) {
-  std::ostringstream s;
-  s << std::setprecision(10) << v;
-  return s.str();
+// The arena's MJCF numbers, at 10 significant digits (the robot's model.cpp writes 12).
+std::string arenaNumber(double v) { return formatSignificant(v, 10); }
+std::string arenaVector(const Eigen::Vector3d& v) {
+  return arenaNumber(v.x()) + " " + arenaNumber(v.y()) + " " + arenaNumber(v.z());
 }
-std::string vec(const Eigen::Vector3d& v) { return num(v.x()) + " " + num(v.y()) + " " + num(v.z()); }
 
 void require(bool ok, const std::string& field, const std::string& expected) {
   if (!ok) throw std::invalid_argument("arena: " + field + ": expected " + expected);
 }
 void requireUnit(double v, const std::string& field) {
-  require(std::isfinite(v) && v >= 0.0 && v <= 1.0, field, "a value in [0, 1], found " + num(v));
+  require(std::isfinite(v) && v >= 0.0 && v <= 1.0, field, "a value in [0, 1], found " + arenaNumber(v));
 }
 void requireColour(const Eigen::Vector3d& c, const std::string& field) {
   for (int k = 0; k < 3; ++k) requireUnit(c(k), field + "[" + std::to_string(k) + "]");
@@ -99,9 +98,9 @@ void validate(const ArenaSpec& spec) {
     const ArenaObject& o = spec.objects[i];
     const std::string key = "objects[" + std::to_string(i) + "].";
     require(o.center_W_m.allFinite(), key + "center_W_m", "finite numbers");
-    require(std::isfinite(o.radius_m) && o.radius_m > 0.0, key + "radius_m", "> 0, found " + num(o.radius_m));
+    require(std::isfinite(o.radius_m) && o.radius_m > 0.0, key + "radius_m", "> 0, found " + arenaNumber(o.radius_m));
     require(o.shape == ArenaShape::kBall || (std::isfinite(o.height_m) && o.height_m > 0.0),
-            key + "height_m", "> 0, found " + num(o.height_m));
+            key + "height_m", "> 0, found " + arenaNumber(o.height_m));
     requireColour(o.rgb, key + "rgb");
     requireUnit(o.specular, key + "specular");
     requireUnit(o.shininess, key + "shininess");
@@ -109,11 +108,11 @@ void validate(const ArenaSpec& spec) {
   const ArenaLight& l = spec.light;
   requireFinite(l.p_W_m, "light.p_W_m");
   requireFinite(l.aim_W_m, "light.aim_W_m");
-  require(l.p_W_m.z() > 0.0, "light.p_W_m", "a lamp above the floor (z > 0), found z = " + num(l.p_W_m.z()));
+  require(l.p_W_m.z() > 0.0, "light.p_W_m", "a lamp above the floor (z > 0), found z = " + arenaNumber(l.p_W_m.z()));
   require((l.aim_W_m - l.p_W_m).norm() > 1e-6, "light.aim_W_m", "a point away from the lamp");
   for (int k = 0; k < 3; ++k)
     require(std::isfinite(l.rgb(k)) && l.rgb(k) >= 0.0 && l.rgb(k) <= 4.0, "light.rgb",
-            "values in [0, 4], found " + num(l.rgb(k)));
+            "values in [0, 4], found " + arenaNumber(l.rgb(k)));
   requireColour(l.ambient_rgb, "light.ambient_rgb");
   requireUnit(l.specular, "light.specular");
   require(std::isfinite(l.radius_m) && l.radius_m >= 0.0, "light.radius_m", ">= 0");
@@ -150,30 +149,30 @@ std::string arenaMjcf(const ArenaSpec& spec) {
   std::ostringstream x;
   x << "<mujoco model=\"quadtrack arena\">\n"
     << "  <compiler angle=\"radian\"/>\n"
-    << "  <statistic center=\"" << vec(l.aim_W_m) << "\" extent=\"" << num(extent) << "\"/>\n"
+    << "  <statistic center=\"" << arenaVector(l.aim_W_m) << "\" extent=\"" << arenaNumber(extent) << "\"/>\n"
     << "  <visual>\n"
     << "    <global offwidth=\"" << kMaxArenaView << "\" offheight=\"" << kMaxArenaView << "\" fovy=\""
-    << num(fovy_deg) << "\"/>\n"
+    << arenaNumber(fovy_deg) << "\"/>\n"
     << "    <quality shadowsize=\"4096\" offsamples=\"8\"/>\n"
     // The headlight only as the ambient term: the lamp is the light.
-    << "    <headlight ambient=\"" << vec(l.ambient_rgb) << "\" diffuse=\"0 0 0\" specular=\"0 0 0\"/>\n"
+    << "    <headlight ambient=\"" << arenaVector(l.ambient_rgb) << "\" diffuse=\"0 0 0\" specular=\"0 0 0\"/>\n"
     // znear and zfar are in units of the extent; the shadow map spans the whole cone (scale 1).
-    << "    <map znear=\"" << num(near / extent) << "\" zfar=\"" << num(far / extent)
+    << "    <map znear=\"" << arenaNumber(near / extent) << "\" zfar=\"" << arenaNumber(far / extent)
     << "\" shadowscale=\"1\"/>\n"
     << "  </visual>\n"
     << "  <asset>\n";
   const Eigen::Vector3d dark = f.rgb * (1.0 - f.tile_contrast);
   x << "    <texture name=\"floor\" type=\"2d\" builtin=\"checker\" width=\"1024\" height=\"1024\" rgb1=\""
-    << vec(f.rgb) << "\" rgb2=\"" << vec(dark) << "\" mark=\"random\" random=\"" << num(f.speckle)
-    << "\" markrgb=\"" << vec(f.rgb * 0.9) << "\"/>\n"
+    << arenaVector(f.rgb) << "\" rgb2=\"" << arenaVector(dark) << "\" mark=\"random\" random=\"" << arenaNumber(f.speckle)
+    << "\" markrgb=\"" << arenaVector(f.rgb * 0.9) << "\"/>\n"
     // A 2x2 checker per texture: it repeats once every two tiles.
     << "    <material name=\"floor\" texture=\"floor\" texuniform=\"true\" texrepeat=\""
-    << num(0.5 / f.tile_m) << " " << num(0.5 / f.tile_m)
+    << arenaNumber(0.5 / f.tile_m) << " " << arenaNumber(0.5 / f.tile_m)
     << "\" specular=\"0.05\" shininess=\"0.1\" reflectance=\"0\"/>\n";
   for (std::size_t i = 0; i < spec.objects.size(); ++i) {
     const ArenaObject& o = spec.objects[i];
-    x << "    <material name=\"object" << i << "\" rgba=\"" << vec(o.rgb) << " 1\" specular=\""
-      << num(o.specular) << "\" shininess=\"" << num(o.shininess) << "\" reflectance=\"0\"/>\n";
+    x << "    <material name=\"object" << i << "\" rgba=\"" << arenaVector(o.rgb) << " 1\" specular=\""
+      << arenaNumber(o.specular) << "\" shininess=\"" << arenaNumber(o.shininess) << "\" reflectance=\"0\"/>\n";
   }
   x << "  </asset>\n  <worldbody>\n";
   const double distance = (l.aim_W_m - l.p_W_m).norm();
@@ -183,28 +182,28 @@ std::string arenaMjcf(const ArenaSpec& spec) {
   const double a2 = 1.0 / (distance * distance);
   const double cutoff_deg = lampCutoffDeg(spec);
   for (const Eigen::Vector3d& p : lampPoints(l)) {
-    x << "    <light pos=\"" << vec(p) << "\" dir=\"" << vec(dir) << "\" diffuse=\"" << vec(each)
-      << "\" specular=\"" << vec(Eigen::Vector3d::Constant(l.specular / kLampPoints))
+    x << "    <light pos=\"" << arenaVector(p) << "\" dir=\"" << arenaVector(dir) << "\" diffuse=\"" << arenaVector(each)
+      << "\" specular=\"" << arenaVector(Eigen::Vector3d::Constant(l.specular / kLampPoints))
       << "\" ambient=\"0 0 0\" castshadow=\"" << (l.shadows ? "true" : "false")
-      << "\" cutoff=\"" << num(cutoff_deg) << "\" exponent=\"0\" attenuation=\"0 0 " << num(a2)
+      << "\" cutoff=\"" << arenaNumber(cutoff_deg) << "\" exponent=\"0\" attenuation=\"0 0 " << arenaNumber(a2)
       << "\"/>\n";
   }
-  x << "    <geom name=\"floor\" type=\"plane\" size=\"" << num(f.half_size_m) << " " << num(f.half_size_m)
+  x << "    <geom name=\"floor\" type=\"plane\" size=\"" << arenaNumber(f.half_size_m) << " " << arenaNumber(f.half_size_m)
     << " 0.1\" material=\"floor\"/>\n";
   for (std::size_t i = 0; i < spec.objects.size(); ++i) {
     const ArenaObject& o = spec.objects[i];
     const bool ball = o.shape == ArenaShape::kBall;
     const double z = ball ? o.radius_m : drawnCylinder(o).first;
-    x << "    <body name=\"object" << i << "\" mocap=\"true\" pos=\"" << num(o.center_W_m.x()) << " "
-      << num(o.center_W_m.y()) << " " << num(z) << "\">\n      <geom type=\""
-      << (ball ? "sphere" : "cylinder") << "\" size=\"" << num(o.radius_m);
-    if (!ball) x << " " << num(drawnCylinder(o).second);
+    x << "    <body name=\"object" << i << "\" mocap=\"true\" pos=\"" << arenaNumber(o.center_W_m.x()) << " "
+      << arenaNumber(o.center_W_m.y()) << " " << arenaNumber(z) << "\">\n      <geom type=\""
+      << (ball ? "sphere" : "cylinder") << "\" size=\"" << arenaNumber(o.radius_m);
+    if (!ball) x << " " << arenaNumber(drawnCylinder(o).second);
     x << "\" material=\"object" << i << "\" contype=\"0\" conaffinity=\"0\"/>\n    </body>\n";
   }
   // MuJoCo's camera looks along its -z with y up: x = C's x, y = -C's y.
   const Eigen::Vector3d cx = v.R_CW.row(0).transpose(), cy = -v.R_CW.row(1).transpose();
-  x << "    <camera name=\"ceiling\" pos=\"" << vec(v.p_W_camera_m) << "\" xyaxes=\"" << vec(cx) << " "
-    << vec(cy) << "\" fovy=\"" << num(fovy_deg) << "\"/>\n";
+  x << "    <camera name=\"ceiling\" pos=\"" << arenaVector(v.p_W_camera_m) << "\" xyaxes=\"" << arenaVector(cx) << " "
+    << arenaVector(cy) << "\" fovy=\"" << arenaNumber(fovy_deg) << "\"/>\n";
   x << "  </worldbody>\n</mujoco>\n";
   return x.str();
 }

@@ -18,11 +18,7 @@ PhysicsParams readPhysics(const io::YamlNode& root) {
                     servos + " (one number for the walk and MuJoCo)",
                 fields::join(io::kPhysicsSection, torque));
   io::readFields(*section, &p);
-  try {
-    validate(p);
-  } catch (const ParamError& e) {
-    io::rethrowWithLine(root, e);
-  }
+  io::withLines(root, [&] { validate(p); });
   return p;
 }
 

@@ -12,7 +12,7 @@ namespace {
 
 constexpr int kShift = 4;  // fractional bits of the drawing coordinates
 constexpr double kSubpixel = 1 << kShift;
-constexpr int kRimSamples = 96;
+constexpr int kOutlineSamples = 96;  // vertices of a drawn disc outline
 
 cv::Point fixedPoint(const Eigen::Vector2d& p) {
   return {cvRound(p.x() * kSubpixel), cvRound(p.y() * kSubpixel)};
@@ -45,8 +45,8 @@ void label(cv::Mat& image, const std::string& text, cv::Point at, const cv::Scal
 std::vector<cv::Point> projectedCircle(const CameraModel& camera, const Eigen::Vector2d& c,
                                        double r) {
   std::vector<cv::Point> poly;
-  for (int k = 0; k < kRimSamples; ++k) {
-    const double a = 2.0 * M_PI * k / kRimSamples;
+  for (int k = 0; k < kOutlineSamples; ++k) {
+    const double a = 2.0 * M_PI * k / kOutlineSamples;
     const auto p = floorToPixel(camera, c + r * Eigen::Vector2d(std::cos(a), std::sin(a)));
     if (!p) return {};
     poly.push_back(fixedPoint(*p));

@@ -22,7 +22,7 @@ constexpr double kWarmGamma[3] = {2.0, 1.6, 0.4};  // B, G, R: the shade's expon
 constexpr double kHighlight = 0.5;            // peak blend towards white
 constexpr double kHighlightOffset = 0.35;     // of the radius, towards the light
 constexpr double kHighlightSigma = 0.22;      // of the radius
-constexpr int kRimSamples = 72;
+constexpr int kBoxRimSamples = 72;  // points of a disc's rim that bound its pixel box
 constexpr int kBoxMargin = 3;  // px around a disc's projected rim
 constexpr double kMarkerGap_m = 0.02;  // between the robot's disc and its heading disc
 constexpr double kHeadingDiscScale = 0.7;  // heading disc radius / robot disc radius
@@ -62,8 +62,8 @@ FloorMap floorMap(const CameraModel& camera) {
 cv::Rect discBox(const CameraModel& camera, const SceneDisc& disc) {
   const cv::Rect frame(0, 0, camera.width_px, camera.height_px);
   double u0 = INFINITY, v0 = INFINITY, u1 = -INFINITY, v1 = -INFINITY;
-  for (int k = 0; k < kRimSamples; ++k) {
-    const double a = 2.0 * M_PI * k / kRimSamples;
+  for (int k = 0; k < kBoxRimSamples; ++k) {
+    const double a = 2.0 * M_PI * k / kBoxRimSamples;
     const auto p = floorToPixel(
         camera, disc.center_W + disc.radius_m * Eigen::Vector2d(std::cos(a), std::sin(a)));
     if (!p) return frame;  // part of it behind the camera: search everywhere

@@ -19,22 +19,16 @@ namespace {
 CameraModel readCamera(const io::YamlNode& root) {
   CameraModel c;
   io::readFields(root, &c);
-  try {
+  io::withLines(root, [&] {
     validate(c);
     c.H_image_floor = normalizedHomography(c.H_image_floor, c.width_px, c.height_px);
-  } catch (const ParamError& e) {
-    io::rethrowWithLine(root, e);
-  }
+  });
   return c;
 }
 
 Palette readPalette(const io::YamlNode& root, Palette p = {}, io::Missing missing = io::Missing::kError) {
   io::readFields(root, &p, nullptr, missing);
-  try {
-    validate(p);
-  } catch (const ParamError& e) {
-    io::rethrowWithLine(root, e);
-  }
+  io::withLines(root, [&] { validate(p); });
   return p;
 }
 

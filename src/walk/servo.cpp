@@ -10,12 +10,11 @@
 #include "quadtrack/common/stop.hpp"
 #include "quadtrack/leg/step_reach.hpp"
 #include "quadtrack/walk/walk.hpp"
+#include "src/walk/check_times.hpp"
 
 namespace quadtrack {
 
 namespace {
-
-constexpr double kTimeEps_s = 1e-9;
 
 // Four significant digits: a message to read.
 std::string brief(double v) {
@@ -51,19 +50,7 @@ std::vector<double> stanceForces(const std::vector<Eigen::Vector2d>& feet, const
 }
 
 ServoDemand servoDemand(const RobotDescription& d, const GaitSchedule& s, double interval_s) {
-  requirePositive("reach_check_interval", interval_s);
-  std::vector<double> times;
-  const long n = static_cast<long>(std::ceil(s.duration_s / interval_s - kTimeEps_s));
-  for (long k = 0; k <= n; ++k) times.push_back(std::min(k * interval_s, s.duration_s));
-  for (const std::vector<Foothold>& fs : s.footholds)
-    for (const Foothold& f : fs) {
-      times.push_back(f.t_land_s);
-      if (std::isfinite(f.t_lift_s)) {
-        times.push_back(f.t_lift_s);
-        times.push_back(f.t_lift_s + 0.5 * s.swing_s);
-      }
-    }
-  std::sort(times.begin(), times.end());
+  const std::vector<double> times = checkTimes(s, interval_s);
   const ServoParams& servo = d.robot.servos;
   const double weight_N = d.robot.body.mass_kg * kGravity_m_s2;
   ServoDemand demand;

@@ -9,6 +9,7 @@
 #include "quadtrack/common/stop.hpp"
 #include "quadtrack/leg/step_reach.hpp"
 #include "quadtrack/walk/stability.hpp"
+#include "src/walk/check_times.hpp"
 
 namespace quadtrack {
 
@@ -134,8 +135,7 @@ void Walker::fillSample() {
   sample_.margin_m = stabilityMargin(stance, g.com_W.head<2>(), false);
 }
 
-std::optional<ReachViolation> checkReach(const RobotDescription& d, const GaitSchedule& s,
-                                         double interval_s) {
+std::vector<double> checkTimes(const GaitSchedule& s, double interval_s) {
   requirePositive("reach_check_interval", interval_s);
   std::vector<double> times;
   const long n = static_cast<long>(std::ceil(s.duration_s / interval_s - kTimeEps_s));
@@ -150,7 +150,12 @@ std::optional<ReachViolation> checkReach(const RobotDescription& d, const GaitSc
     }
   }
   std::sort(times.begin(), times.end());
-  for (double t : times) {
+  return times;
+}
+
+std::optional<ReachViolation> checkReach(const RobotDescription& d, const GaitSchedule& s,
+                                         double interval_s) {
+  for (double t : checkTimes(s, interval_s)) {
     throwIfStopRequested();
     const GaitState g = evaluate(s, t);
     for (int i = 0; i < kWalkLegs; ++i) {

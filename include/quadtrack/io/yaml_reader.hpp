@@ -85,6 +85,11 @@ class YamlNode {
 template <typename Fn>
 auto withFile(const std::string& file, Fn&& fn) -> decltype(fn());
 
+/// Runs `fn` (a document's validation), turning a core ParamError into
+/// root's InputError with the key's line (rethrowWithLine).
+template <typename Fn>
+void withLines(const YamlNode& root, Fn&& fn);
+
 }  // namespace quadtrack::io
 
 namespace quadtrack::io {
@@ -94,6 +99,15 @@ auto withFile(const std::string& file, Fn&& fn) -> decltype(fn()) {
     return fn();
   } catch (const ParamError& e) {
     throw InputError(file, e.key(), e.expected(), e.found());
+  }
+}
+
+template <typename Fn>
+void withLines(const YamlNode& root, Fn&& fn) {
+  try {
+    fn();
+  } catch (const ParamError& e) {
+    rethrowWithLine(root, e);
   }
 }
 }  // namespace quadtrack::io

@@ -106,7 +106,7 @@ struct CalibrationResult {
   int inliers() const { return measurements - static_cast<int>(outliers.size()); }
 };
 
-/// Names of the fitted parameters as in the issue and README: "a1", ..., "delta3".
+/// Names of the fitted parameters as docs/commands/tune.md prints them: "a1", ..., "delta3".
 const char* legParameterName(int index);
 
 /// Fits a and theta_offset starting from `init` (whose limits and home are kept).
