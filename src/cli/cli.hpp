@@ -151,6 +151,11 @@ void declareOutput(Registry& registry, CLI::App* cmd, const std::string& flag,
 /// of its own; tests/cli/kill_test.cpp kills and resumes it.
 void declareCheckpoint(Registry& registry, CLI::App* cmd, OutputFlag out);
 
+/// A tuner's two outputs: --out, the tuned YAML file (`help`), kill-tested on
+/// `run` (its example ends "--out", "{out}"), and its --checkpoint on the same run.
+void addTunerOutputs(Registry& registry, CLI::App* cmd, std::string& out, const std::string& help,
+                     OutputFlag run);
+
 /// Every output flag of the commands this build registers.
 std::vector<OutputFlag> registeredOutputs();
 /// The options of this build named as outputs are (--out, --log, --overlay,
@@ -193,6 +198,10 @@ FlagMap flagsOf(const std::string& prefix = "", FlagMap extra = {}) {
     if (!f->flag.empty()) out[path] = f->flag;
   return out;
 }
+
+/// The tuners' argument beside their settings (tune planner, tune gait): the
+/// worlds of --scenarios, which the libraries name `worlds` or `paths`.
+inline const FlagMap kScenarioWorldFlags = {{"worlds", "--scenarios"}, {"paths", "--scenarios"}};
 
 /// The flag S's description gives `member` (the option's name, written once).
 template <typename S, typename T>

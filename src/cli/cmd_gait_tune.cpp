@@ -21,9 +21,6 @@ namespace quadtrack::cli {
 
 namespace {
 
-// The tuner's arguments beside its settings: the worlds of --scenarios.
-const FlagMap kWorldFlags = {{"worlds", "--scenarios"}, {"paths", "--scenarios"}};
-
 // A progress line on stderr at most this often (and the last one).
 constexpr std::chrono::seconds kProgressInterval{2};
 
@@ -169,7 +166,7 @@ void registerGaitTuneCommands(Registry& registry) {
   }
   cmd->add_flag("--json", o->json, "Print one JSON object on stdout");
   cmd->callback([&registry, o] {
-    registry.select([o](Streams& s) { return withFlags(flagsOf<gaittune::GaitTuningParams>("", kWorldFlags), [&] { return runTuneGait(s, *o); }); });
+    registry.select([o](Streams& s) { return withFlags(flagsOf<gaittune::GaitTuningParams>("", kScenarioWorldFlags), [&] { return runTuneGait(s, *o); }); });
   });
 }
 

@@ -323,9 +323,6 @@ void registerScenariosGenerate(Registry& registry) {
 
 // --- tune planner ------------------------------------------------------------
 
-// The tuner's arguments beside its settings: the worlds of --scenarios.
-const FlagMap kWorldFlags = {{"worlds", "--scenarios"}, {"paths", "--scenarios"}};
-
 struct PlannerOpts {
   std::vector<std::string> scenarios;
   tune::PlannerTuningParams params;
@@ -438,22 +435,16 @@ void registerTunePlanner(Registry& registry) {
                   "Perturbed copies of each tuning world, [0, 100]")
       ->capture_default_str();
   addPlannerBoundOptions(cmd, o.get());
-  {
-    OutputFlag f;
-    f.kind = OutputKind::kFile;
-    f.extension = ".yaml";
-    f.prepare = {{"scenarios", "generate", "--count", "3", "--seed", "9", "--out", "{prep}/w"}};
-    f.example = {"--scenarios", "@{prep}/w", "--min-clearance", "0.1", "--max-evals", "8", "--jobs", "1",
+  OutputFlag run;
+  run.prepare = {{"scenarios", "generate", "--count", "3", "--seed", "9", "--out", "{prep}/w"}};
+  run.example = {"--scenarios", "@{prep}/w", "--min-clearance", "0.1", "--max-evals", "8", "--jobs", "1",
                  "--out", "{out}"};
-    f.variant = {"--holdout", "0.5"};
-    f.kill_test = true;
-    addOutput(registry, cmd, "--out", o->out, "Write the tuned planner section (YAML)", f);
-    declareCheckpoint(registry, cmd, f);
-  }
+  run.variant = {"--holdout", "0.5"};
+  addTunerOutputs(registry, cmd, o->out, "Write the tuned planner section (YAML)", run);
   cmd->add_flag("--json", o->json, "Print one JSON object on stdout");
   cmd->callback([&registry, o] {
     registry.select([o](Streams& s) {
-      return withFlags(flagsOf<tune::PlannerTuningParams>("", kWorldFlags), [&] { return runTunePlanner(*o, s); });
+      return withFlags(flagsOf<tune::PlannerTuningParams>("", kScenarioWorldFlags), [&] { return runTunePlanner(*o, s); });
     });
   });
 }
@@ -528,17 +519,11 @@ void registerTuneController(Registry& registry) {
                 algorithmHelp("NLopt GLOBAL+LOCAL, GLOBAL or LOCAL (constrained)",
                               tune::ProblemKind::kConstrained),
                 "Seed of NLopt's random algorithms", "Threads simulating directions in parallel");
-  {
-    OutputFlag f;
-    f.kind = OutputKind::kFile;
-    f.extension = ".yaml";
-    f.example = {"--leg", "@tests/data/leg_ok.yaml", "--max-joint-speed", "3", "--directions", "4",
+  OutputFlag run;
+  run.example = {"--leg", "@tests/data/leg_ok.yaml", "--max-joint-speed", "3", "--directions", "4",
                  "--max-evals", "6", "--jobs", "1", "--out", "{out}"};
-    f.variant = {"--form", "full"};
-    f.kill_test = true;
-    addOutput(registry, cmd, "--out", o->out, "Write the leg YAML with the tuned K and the speed limit", f);
-    declareCheckpoint(registry, cmd, f);
-  }
+  run.variant = {"--form", "full"};
+  addTunerOutputs(registry, cmd, o->out, "Write the leg YAML with the tuned K and the speed limit", run);
   cmd->add_flag("--json", o->json, "Print one JSON object on stdout");
   cmd->callback([&registry, o] {
     registry.select([o](Streams& s) {

@@ -57,6 +57,15 @@ void declareCheckpoint(Registry& registry, CLI::App* cmd, OutputFlag out) {
   declareOutput(registry, cmd, "--checkpoint", std::move(out));
 }
 
+void addTunerOutputs(Registry& registry, CLI::App* cmd, std::string& out, const std::string& help,
+                     OutputFlag run) {
+  run.kind = OutputKind::kFile;
+  run.extension = ".yaml";
+  run.kill_test = true;
+  addOutput(registry, cmd, "--out", out, help, run);
+  declareCheckpoint(registry, cmd, std::move(run));
+}
+
 CLI::Option* addOutput(Registry& registry, CLI::App* cmd, const std::string& flag,
                        std::string& value, const std::string& help, OutputFlag declared) {
   CLI::Option* option = cmd->add_option(flag, value, help);
