@@ -6,12 +6,9 @@
 #include <filesystem>
 
 #include "support/cli_runner.hpp"
+#include "support/test_data.hpp"
 
 using namespace quadtrack::test;
-
-namespace {
-const std::string kData = QUADTRACK_TEST_DATA_DIR;
-}
 
 TEST_CASE("bench planners --json compares every method on the same worlds") {
   const CliOutcome r = cli({"bench", "planners", "--scenarios", kData + "/scenario_saddle.yaml",

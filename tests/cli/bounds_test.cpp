@@ -10,6 +10,7 @@
 
 #include "support/cli_runner.hpp"
 #include "support/process.hpp"
+#include "support/test_data.hpp"
 
 using quadtrack::test::cli;
 using quadtrack::test::checkBadInput;
@@ -17,18 +18,17 @@ using quadtrack::test::contains;
 using quadtrack::test::oneLine;
 using Outcome = quadtrack::test::CliOutcome;
 namespace fs = std::filesystem;
+using quadtrack::test::kData;
+using quadtrack::test::kExamples;
+using quadtrack::test::kLeg;
+using quadtrack::test::kScenario;
+using quadtrack::test::madeDir;
+using quadtrack::test::slurpFile;
 
 namespace {
 
-const std::string kData = QUADTRACK_TEST_DATA_DIR;
-const std::string kExamples = QUADTRACK_TEST_DATA_DIR "/../../examples/config";
-const std::string kLeg = kData + "/leg_ok.yaml";
 const std::string kCamera = kExamples + "/ceiling_camera.yaml";
-const std::string kScenario = kData + "/scenario_ok.yaml";
 
-fs::path freshDir(const std::string& name) { return quadtrack::test::madeDir("bounds_" + name); }
-
-std::string read(const fs::path& f) { return quadtrack::test::slurpFile(f.string()); }
 using quadtrack::test::writeFile;
 
 std::string replaced(std::string text, const std::string& from, const std::string& to) {
@@ -39,7 +39,7 @@ std::string replaced(std::string text, const std::string& from, const std::strin
 
 // A scenario of the test data with its start or goal moved.
 std::string scenarioWith(const fs::path& dir, const std::string& key, const std::string& value) {
-  std::string text = read(kScenario);
+  std::string text = slurpFile(kScenario);
   const std::size_t at = text.find(key + ":");
   REQUIRE(at != std::string::npos);
   const std::size_t end = text.find('\n', at);
@@ -59,7 +59,7 @@ std::string pngHeader(std::uint32_t w, std::uint32_t h) {
 }  // namespace
 
 TEST_CASE("render --blur is bounded: huge, overflowing and slow sigmas are bad input") {
-  const fs::path dir = freshDir("blur");
+  const fs::path dir = madeDir("bounds_blur");
   for (const char* blur : {"9223372036854775808", "1e6", "5000", "20.5"}) {
     checkBadInput(cli({"render", "--scenario", kScenario, "--camera", kCamera, "--out",
                        (dir / "x.png").string(), "--blur", blur}),
@@ -69,9 +69,9 @@ TEST_CASE("render --blur is bounded: huge, overflowing and slow sigmas are bad i
 }
 
 TEST_CASE("camera image sizes and image files are bounded in pixels before anything is allocated or decoded") {
-  const fs::path dir = freshDir("pixels");
+  const fs::path dir = madeDir("bounds_pixels");
   const std::string big =
-      writeFile(dir / "big.yaml", replaced(read(kCamera), "[1280, 960]", "[50000, 50000]"));
+      writeFile(dir / "big.yaml", replaced(slurpFile(kCamera), "[1280, 960]", "[50000, 50000]"));
   checkBadInput(cli({"render", "--scenario", kScenario, "--camera", big, "--out",
                      (dir / "x.png").string()}),
                 "at most 25 megapixels");
@@ -83,7 +83,7 @@ TEST_CASE("camera image sizes and image files are bounded in pixels before anyth
 }
 
 TEST_CASE("a floating-point TIFF is refused from its header instead of a slow search for a chessboard") {
-  const fs::path dir = freshDir("tiff");
+  const fs::path dir = madeDir("bounds_tiff");
   const std::string tif = (fs::path(QUADTRACK_TEST_DATA_DIR) / "../../fuzz/seeds/image/float32.tif").string();
   checkBadInput(cli({"calibrate", "camera", "--image", tif, "--square", "0.03"}),
                 "found a TIFF of floating-point samples");
@@ -91,9 +91,9 @@ TEST_CASE("a floating-point TIFF is refused from its header instead of a slow se
 }
 
 TEST_CASE("a corrupt PNG or JPEG prints the tool's one line only, not libpng's or libjpeg's") {
-  const fs::path dir = freshDir("codecs");
-  const std::string png = read(kData + "/vision/detect_blob.png");
-  const std::string jpg = read(kData + "/vision/left01.jpg");
+  const fs::path dir = madeDir("bounds_codecs");
+  const std::string png = slurpFile(kData + "/vision/detect_blob.png");
+  const std::string jpg = slurpFile(kData + "/vision/left01.jpg");
   const std::string cut_png = writeFile(dir / "cut.png", png.substr(0, png.size() / 2));
   const std::string cut_jpg = writeFile(dir / "cut.jpg", jpg.substr(0, jpg.size() / 2));
   const std::string bad_png = writeFile(dir / "bad.png", pngHeader(64, 64) + std::string(100, 'x'));
@@ -114,7 +114,7 @@ TEST_CASE("calibrate camera --board below 3x3 is bad input, not OpenCV's excepti
 }
 
 TEST_CASE("--points scaled by 1e150 is bad input naming the line, not a failure of Ceres") {
-  const fs::path dir = freshDir("points");
+  const fs::path dir = madeDir("bounds_points");
   const std::string points =
       writeFile(dir / "p.csv", "u,v,x,y\n100,120,0,0\n500,118,2e150,0\n505,400,2,1.5\n98,405,0,1.5\n");
   checkBadInput(cli({"calibrate", "camera", "--points", points}),
@@ -124,10 +124,10 @@ TEST_CASE("--points scaled by 1e150 is bad input naming the line, not a failure 
 }
 
 TEST_CASE("reach: a point at 1e308 and a link of 1e200 m are bad input, not Ipopt's Invalid_Number_Detected") {
-  const fs::path dir = freshDir("reach");
+  const fs::path dir = madeDir("bounds_reach");
   checkBadInput(cli({"reach", "--leg", kLeg, "--point", "1e308,1e308,1e308"}),
                 "key '--point': expected x,y,z each within +-10000 m");
-  const std::string leg = replaced(read(kLeg), "a: [0.02,", "a: [1e200,");
+  const std::string leg = replaced(slurpFile(kLeg), "a: [0.02,", "a: [1e200,");
   checkBadInput(cli({"reach", "--leg", writeFile(dir / "leg.yaml", leg), "--directions", "4"}),
                 "key 'leg.a[0]': expected a length in (0, 1000] m");
 }
@@ -139,7 +139,7 @@ TEST_CASE("tune controller --gain-bounds 1e-300:1e300 is bad input on one line")
 }
 
 TEST_CASE("tune planner --max-evals 1 evaluates once and says 1/1") {
-  const fs::path dir = freshDir("maxevals");
+  const fs::path dir = madeDir("bounds_maxevals");
   REQUIRE(cli({"scenarios", "generate", "--count", "3", "--out", (dir / "w").string()}).code == 0);
   const Outcome o = cli({"tune", "planner", "--scenarios", (dir / "w").string(),
                          "--min-clearance", "0.1", "--max-evals", "1", "--json"});
@@ -150,7 +150,7 @@ TEST_CASE("tune planner --max-evals 1 evaluates once and says 1/1") {
 }
 
 TEST_CASE("a goal at 1e300 and a start at 1e154 are bad input, not a saddle or a path that never moves") {
-  const fs::path dir = freshDir("coords");
+  const fs::path dir = madeDir("bounds_coords");
   checkBadInput(cli({"plan", "--scenario", scenarioWith(dir, "goal", "[1e300, 1e300]")}),
                 "key 'goal[0]': expected a coordinate within +-10000 m");
   checkBadInput(cli({"plan", "--scenario", scenarioWith(dir, "start", "[1e154, 0]")}),
@@ -158,13 +158,13 @@ TEST_CASE("a goal at 1e300 and a start at 1e154 are bad input, not a saddle or a
 }
 
 TEST_CASE("more than 10000 obstacles are bad input; 10000 plan") {
-  const fs::path dir = freshDir("obstacles");
+  const fs::path dir = madeDir("bounds_obstacles");
   const auto world = [&](int n) {
     std::string text = "start: [0, 0]\ngoal: [8, 8]\nobstacles:\n";
     for (int i = 0; i < n; ++i)
       text += "  - {center: [" + std::to_string(20 + (i % 100)) + ", " + std::to_string(20 + i / 100) +
               "], radius: 0.1}\n";
-    text += read(kScenario).substr(read(kScenario).find("planner:"));
+    text += slurpFile(kScenario).substr(slurpFile(kScenario).find("planner:"));
     return writeFile(dir / ("w" + std::to_string(n) + ".yaml"), text);
   };
   checkBadInput(cli({"plan", "--scenario", world(10001)}),

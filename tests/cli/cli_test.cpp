@@ -9,16 +9,17 @@
 
 #include "support/cli_runner.hpp"
 #include "support/scratch.hpp"
+#include "support/test_data.hpp"
 
 using quadtrack::test::cli;
 using quadtrack::test::freshDir;
 using quadtrack::test::oneLine;
 using Outcome = quadtrack::test::CliOutcome;
 namespace fs = std::filesystem;
+using quadtrack::test::kData;
+using quadtrack::test::kExamples;
 
 namespace {
-const std::string kData = QUADTRACK_TEST_DATA_DIR;
-const std::string kExamples = QUADTRACK_TEST_DATA_DIR "/../../examples/config";
 const std::string kShortWalk = kExamples + "/short_walk.yaml";
 }  // namespace
 

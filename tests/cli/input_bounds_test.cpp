@@ -12,25 +12,24 @@
 
 #include "support/cli_runner.hpp"
 #include "support/process.hpp"
+#include "support/test_data.hpp"
 
 using quadtrack::test::checkBadInput;
 using quadtrack::test::cli;
 using Outcome = quadtrack::test::CliOutcome;
 namespace fs = std::filesystem;
+using quadtrack::test::kData;
+using quadtrack::test::kExamples;
+using quadtrack::test::madeDir;
+using quadtrack::test::slurpFile;
 
 namespace {
 
-const std::string kData = QUADTRACK_TEST_DATA_DIR;
-const std::string kExamples = QUADTRACK_TEST_DATA_DIR "/../../examples/config";
-
-fs::path freshDir(const std::string& name) { return quadtrack::test::madeDir("input_bounds_" + name); }
-
-std::string read(const fs::path& f) { return quadtrack::test::slurpFile(f.string()); }
 using quadtrack::test::writeFile;
 
 // examples/config/robot.yaml with hip `from`'s name replaced by `to` (YAML text).
 std::string robotWithName(const std::string& from, const std::string& to) {
-  std::string text = read(kExamples + "/robot.yaml");
+  std::string text = slurpFile(kExamples + "/robot.yaml");
   const std::string key = "name: " + from + ",";
   const std::size_t at = text.find(key);
   REQUIRE(at != std::string::npos);
@@ -62,7 +61,7 @@ std::vector<std::string> csvCells(const std::string& row) {
 }  // namespace
 
 TEST_CASE("a walk longer than --max-duration is refused before a step is walked") {
-  const fs::path dir = freshDir("max_duration");
+  const fs::path dir = madeDir("input_bounds_max_duration");
   // 1414 m to the goal: 70 711 crab steps, hours of walking.
   const std::string far = writeFile(dir / "far.yaml",
                                 "start: [0, 0]\ngoal: [1000, 1000]\nobstacles: []\n"
@@ -86,7 +85,7 @@ TEST_CASE("a walk longer than --max-duration is refused before a step is walked"
 
 #ifdef QUADTRACK_WITH_TUNE
 TEST_CASE("an integer flag that does not fit is refused, not clamped") {
-  const fs::path dir = freshDir("seed");
+  const fs::path dir = madeDir("input_bounds_seed");
   checkBadInput(cli({"scenarios", "generate", "--count", "1", "--seed", "18446744073709551616",
                      "--out", (dir / "w").string()}),
                 "option '--seed': expected an integer in [0, 2^64 - 1], found '18446744073709551616'");
@@ -100,7 +99,7 @@ TEST_CASE("an integer flag that does not fit is refused, not clamped") {
 
 #ifdef QUADTRACK_WITH_VERIFY
 TEST_CASE("check-certificate reads a regular file of bounded size: a FIFO, /dev/zero and 200 MB are refused at once") {
-  const fs::path dir = freshDir("certificate");
+  const fs::path dir = madeDir("input_bounds_certificate");
   const std::string leg = kData + "/verify/leg_patch.yaml";
   const fs::path fifo = dir / "fifo.cert";
   REQUIRE(::mkfifo(fifo.c_str(), 0644) == 0);
@@ -118,7 +117,7 @@ TEST_CASE("check-certificate reads a regular file of bounded size: a FIFO, /dev/
   const Outcome certified = cli({"verify", "lyapunov", "--leg", leg, "--certify", "--sigma-min", "0.01",
                                  "--exclude-clamped", "--margin", "0.009", "--certificate", cert.string()});
   REQUIRE_MESSAGE(certified.code == 0, certified.err);
-  std::string text = read(cert);
+  std::string text = slurpFile(cert);
   const std::size_t third = text.find('\n', text.find('\n') + 1) + 1;
   text.insert(third, std::string("q\0x\n", 4));
   const Outcome o = cli({"verify", "check-certificate", "--leg", leg, "--certificate",
@@ -129,7 +128,7 @@ TEST_CASE("check-certificate reads a regular file of bounded size: a FIFO, /dev/
 #endif
 
 TEST_CASE("hip names are data: a comma or a quote stays one CSV cell, a byte that is not UTF-8 is bad input") {
-  const fs::path dir = freshDir("names");
+  const fs::path dir = madeDir("input_bounds_names");
   const std::string robot =
       writeFile(dir / "robot.yaml", robotWithName("front_right", "'front,\"right\"'"));
   const fs::path W = dir / "W";
@@ -152,16 +151,16 @@ TEST_CASE("hip names are data: a comma or a quote stays one CSV cell, a byte tha
   for (; std::getline(footholds, row);) CHECK(csvCells(row).size() == width);
 
   // Not UTF-8: refused naming the key, and the earlier result left whole.
-  const std::string before = read(W / "summary.json");
+  const std::string before = slurpFile(W / "summary.json");
   const std::string bad = writeFile(dir / "bad.yaml", robotWithName("front_right", "fr\xFF"));
   checkBadInput(cli({"walk", "--scenario", kExamples + "/short_walk.yaml", "--robot", bad,
                      "--no-figures", "--out", W.string()}),
                 "expected UTF-8 text, found byte 0xFF at offset 2");
-  CHECK(read(W / "summary.json") == before);
+  CHECK(slurpFile(W / "summary.json") == before);
 }
 
 TEST_CASE("a command-line path that is not UTF-8 is bad input naming its flag, before any work") {
-  const fs::path dir = freshDir("utf8_paths");
+  const fs::path dir = madeDir("input_bounds_utf8_paths");
   const std::string bad = "w\xFF.yaml";
   checkBadInput(cli({"plan", "--scenario", (dir / bad).string()}), "option '--scenario': expected a path or text in UTF-8, found byte 0xFF");
   // An output: nothing is made under the name, or beside it.
@@ -178,7 +177,7 @@ TEST_CASE("a command-line path that is not UTF-8 is bad input naming its flag, b
 
 #ifdef QUADTRACK_WITH_NET
 TEST_CASE("a video input that is a FIFO is refused at once, never opened (OpenCV would block)") {
-  const fs::path dir = freshDir("video_fifo");
+  const fs::path dir = madeDir("input_bounds_video_fifo");
   const fs::path fifo = dir / "camera.mp4";
   REQUIRE(::mkfifo(fifo.c_str(), 0644) == 0);
   checkBadInput(cli({"serve", "--video", fifo.string(), "--camera", kExamples + "/ceiling_camera.yaml",

@@ -23,15 +23,17 @@
 
 #include "support/cli_runner.hpp"
 #include "support/kill_loop.hpp"
+#include "support/test_data.hpp"
 
 namespace fs = std::filesystem;
+using quadtrack::test::kData;
+using quadtrack::test::madeDir;
 using quadtrack::test::cli;
 using quadtrack::test::Snapshot;
 using quadtrack::test::snapshot;
 
 namespace {
 
-const std::string kData = QUADTRACK_TEST_DATA_DIR;
 constexpr unsigned kSeed = 20261216;
 
 int killCount() {
@@ -42,8 +44,6 @@ int killCount() {
   return 50;
 #endif
 }
-
-fs::path freshDir(const std::string& name) { return quadtrack::test::madeDir("kill_" + name); }
 
 double secondsOf(const std::vector<std::string>& args) {
   const auto t0 = std::chrono::steady_clock::now();
@@ -109,7 +109,7 @@ std::vector<Snapshot> killAlternating(const std::vector<std::vector<std::string>
 }  // namespace
 
 TEST_CASE("quadtrack run killed at random instants leaves the earlier results folder whole or the new one complete") {
-  const fs::path dir = freshDir("run");
+  const fs::path dir = madeDir("kill_run");
   const fs::path out = dir / "R";
   const std::vector<std::vector<std::string>> args = {
       {"run", "--no-walk", "--out", out.string(), "--r", "0.02"},
@@ -121,7 +121,7 @@ TEST_CASE("quadtrack run killed at random instants leaves the earlier results fo
 TEST_CASE("a run killed while gnuplot draws leaves no gnuplot drawing into its staging folder") {
   // The flaky leftover of the kill test above: a gnuplot orphan went on writing
   // figures into the killed job's staging folder while the next job removed it.
-  const fs::path dir = freshDir("gnuplot");
+  const fs::path dir = madeDir("kill_gnuplot");
   const std::vector<std::string> args = {"run", "--no-walk", "--out", (dir / "R").string()};
   bool seen = false;
   for (int attempt = 0; attempt < 5 && !seen; ++attempt) {
@@ -147,7 +147,7 @@ TEST_CASE("a run killed while gnuplot draws leaves no gnuplot drawing into its s
 }
 
 TEST_CASE("calibrate leg --out killed at random instants leaves the earlier leg file or the new one") {
-  const fs::path dir = freshDir("calibrate");
+  const fs::path dir = madeDir("kill_calibrate");
   const std::string m = (dir / "m.csv").string();
   REQUIRE(cli({"simulate", "measurements", "--leg", kData + "/leg_ok.yaml", "--count", "400",
                "--noise", "0.0003", "--outliers", "0.05", "--seed", "5", "--out", m})
@@ -162,7 +162,7 @@ TEST_CASE("calibrate leg --out killed at random instants leaves the earlier leg 
 }
 
 TEST_CASE("tune planner --checkpoint killed at random instants resumes to the uninterrupted result") {
-  const fs::path dir = freshDir("tune");
+  const fs::path dir = madeDir("kill_tune");
   REQUIRE(cli({"scenarios", "generate", "--count", "6", "--seed", "9", "--out",
                (dir / "worlds").string()})
               .code == 0);

@@ -57,7 +57,7 @@ std::string name(const OutputFlag& f) {
   return f.command + " " + f.flag + (f.label.empty() ? "" : " (" + f.label + ")");
 }
 
-fs::path freshDir(const std::string& tag) {
+fs::path contractDir(const std::string& tag) {
   std::string safe;
   for (char c : tag) safe += std::isalnum(static_cast<unsigned char>(c)) ? c : '_';
   const fs::path dir = quadtrack::test::scratchPath("contract_" + safe);
@@ -156,7 +156,7 @@ fs::path prepared(const OutputFlag& f) {
   static std::map<std::string, fs::path> made;
   const std::string key = name(f);
   if (made.count(key)) return made[key];
-  const fs::path dir = freshDir("prep " + key);
+  const fs::path dir = contractDir("prep " + key);
   const fs::path prep = dir / "prep";
   fs::create_directories(prep);
   for (const std::vector<std::string>& run : f.prepare) {
@@ -227,7 +227,7 @@ std::optional<fs::path> deviceNode(const fs::path& dir) {
 
 void matrix(const OutputFlag& f, Tally& tally) {
   const std::string key = name(f);
-  const fs::path dir = freshDir("matrix " + key);
+  const fs::path dir = contractDir("matrix " + key);
   const fs::path prep = prepared(f);
   const bool folder = f.kind == OutputKind::kFolder;
   const auto args = [&](const std::string& out, std::vector<fs::path>* inputs = nullptr) {
@@ -351,7 +351,7 @@ void matrix(const OutputFlag& f, Tally& tally) {
 
 KillCount kills(const OutputFlag& f) {
   const std::string key = name(f);
-  const fs::path dir = freshDir("kill " + key);
+  const fs::path dir = contractDir("kill " + key);
   const fs::path prep = prepared(f);
   quadtrack::test::KillJob job;
   job.name = key;

@@ -16,27 +16,21 @@
 
 #include "support/cli_runner.hpp"
 #include "support/process.hpp"
+#include "support/test_data.hpp"
 
 using quadtrack::test::cli;
 using quadtrack::test::checkBadInput;
 using quadtrack::test::contains;
 using Outcome = quadtrack::test::CliOutcome;
 namespace fs = std::filesystem;
-
-namespace {
-
-const std::string kData = QUADTRACK_TEST_DATA_DIR;
-const std::string kLeg = kData + "/leg_ok.yaml";
-const std::string kScenario = kData + "/scenario_ok.yaml";
-
-fs::path freshDir(const std::string& name) { return quadtrack::test::madeDir("outputs_" + name); }
-
-std::string read(const fs::path& f) { return quadtrack::test::slurpFile(f.string()); }
-
-}  // namespace
+using quadtrack::test::kData;
+using quadtrack::test::kLeg;
+using quadtrack::test::kScenario;
+using quadtrack::test::madeDir;
+using quadtrack::test::slurpFile;
 
 TEST_CASE("an output path that is a FIFO, a folder, a device or a symbolic link is refused and left as it was") {
-  const fs::path dir = freshDir("kinds");
+  const fs::path dir = madeDir("outputs_kinds");
   const fs::path fifo = dir / "fifo", folder = dir / "folder", target = dir / "target.csv",
                  link = dir / "link.csv";
   REQUIRE(::mkfifo(fifo.c_str(), 0644) == 0);
@@ -52,7 +46,7 @@ TEST_CASE("an output path that is a FIFO, a folder, a device or a symbolic link 
   checkBadInput(simulate(link), "symbolic link");
   CHECK(fs::is_fifo(fifo));
   CHECK(fs::is_symlink(link));
-  CHECK(read(target) == "keep\n");
+  CHECK(slurpFile(target) == "keep\n");
   // Results folders too: a link to a folder is not replaced by the folder.
   fs::create_directory_symlink(folder, dir / "folder_link");
   checkBadInput(cli({"plan", "--scenario", kScenario, "--out", (dir / "folder_link").string()}),
@@ -62,16 +56,16 @@ TEST_CASE("an output path that is a FIFO, a folder, a device or a symbolic link 
 }
 
 TEST_CASE("an output that is also an input is refused before any work, by device and inode") {
-  const fs::path dir = freshDir("same");
+  const fs::path dir = madeDir("outputs_same");
   const fs::path m = dir / "m.csv", alias = dir / "alias.csv";
   REQUIRE(cli({"simulate", "measurements", "--leg", kLeg, "--count", "40", "--out", m.string()})
               .code == 0);
   fs::create_hard_link(m, alias);  // another name, the same file
-  const std::string before = read(m);
+  const std::string before = slurpFile(m);
   checkBadInput(cli({"calibrate", "leg", "--measurements", m.string(), "--init", kLeg, "--out",
                      alias.string()}),
                 "the same file as the input --measurements");
-  CHECK(read(m) == before);
+  CHECK(slurpFile(m) == before);
 
   // tune planner: --out equal to --checkpoint, a checkpoint inside --scenarios.
   REQUIRE(cli({"scenarios", "generate", "--count", "3", "--out", (dir / "worlds").string()}).code ==
@@ -100,7 +94,7 @@ TEST_CASE("an output that is also an input is refused before any work, by device
 }
 
 TEST_CASE("a second tune job on a checkpoint in use is refused, naming the holder's pid") {
-  const fs::path dir = freshDir("lock");
+  const fs::path dir = madeDir("outputs_lock");
   REQUIRE(cli({"scenarios", "generate", "--count", "6", "--out", (dir / "worlds").string()}).code ==
           0);
   const fs::path ck = dir / "job.ck";
@@ -127,7 +121,7 @@ TEST_CASE("a second tune job on a checkpoint in use is refused, naming the holde
 }
 
 TEST_CASE("input files are regular files of bounded size: /dev/zero, a FIFO and a huge file are refused at once") {
-  const fs::path dir = freshDir("inputs");
+  const fs::path dir = madeDir("outputs_inputs");
   checkBadInput(cli({"plan", "--scenario", "/dev/zero"}), "expected a YAML file, found a character device");
   const fs::path fifo = dir / "fifo.yaml";
   REQUIRE(::mkfifo(fifo.c_str(), 0644) == 0);  // no writer: a read would block forever

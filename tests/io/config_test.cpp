@@ -7,12 +7,14 @@
 #include "quadtrack/io/input_error.hpp"
 #include "quadtrack/paper/paper.hpp"
 #include "support/printers.hpp"
+#include "support/test_data.hpp"
 
 using namespace quadtrack;
 using quadtrack::io::InputError;
 
+using quadtrack::test::kData;
+
 namespace {
-const std::string kData = QUADTRACK_TEST_DATA_DIR;
 
 const char* kScenario = R"(start: [0, 0]
 goal: [8, 8]

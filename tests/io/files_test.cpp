@@ -14,18 +14,15 @@
 using namespace quadtrack;
 namespace fs = std::filesystem;
 
-namespace {
-fs::path freshDir(const std::string& name) { return quadtrack::test::madeDir("files_test_" + name); }
-
-std::string slurp(const fs::path& p) { return quadtrack::test::slurpFile(p.string()); }
-}  // namespace
+using quadtrack::test::madeDir;
+using quadtrack::test::slurpFile;
 
 TEST_CASE("atomic writes replace the file whole and leave no temporary behind") {
-  const fs::path dir = freshDir("atomic");
+  const fs::path dir = madeDir("files_test_atomic");
   const std::string target = (dir / "out.csv").string();
   io::writeFileAtomic(target, "old\n");
   io::writeFileAtomic(target, "new content\n");
-  CHECK(slurp(target) == "new content\n");
+  CHECK(slurpFile(target) == "new content\n");
   int entries = 0;
   for ([[maybe_unused]] const auto& e : fs::directory_iterator(dir)) ++entries;
   CHECK(entries == 1);
@@ -33,14 +30,14 @@ TEST_CASE("atomic writes replace the file whole and leave no temporary behind") 
 }
 
 TEST_CASE("an output folder that is a file is bad input") {
-  const fs::path dir = freshDir("notdir");
+  const fs::path dir = madeDir("files_test_notdir");
   io::writeFileAtomic((dir / "f").string(), "x");
   CHECK_THROWS_WITH_AS(io::ensureDirectory((dir / "f").string()),
                        doctest::Contains("not a folder"), io::InputError);
 }
 
 TEST_CASE("numeric CSV reading checks header, row length and every number") {
-  const fs::path dir = freshDir("csv");
+  const fs::path dir = madeDir("files_test_csv");
   const auto write = [&dir](const std::string& text) {
     const std::string path = (dir / "t.csv").string();
     io::writeFileAtomic(path, text);
@@ -70,7 +67,7 @@ TEST_CASE("numeric CSV reading checks header, row length and every number") {
 TEST_CASE("steps.csv written by the results layer reads back exactly") {
   const std::vector<CrabStep> steps = {
       CrabStep{0.02, 0.7853981633974483, Eigen::Vector2d(0, 0), Eigen::Vector2d(0.1 + 1e-17, 1.0 / 3.0)}};
-  const fs::path dir = freshDir("steps");
+  const fs::path dir = madeDir("files_test_steps");
   const std::string path = (dir / "steps.csv").string();
   io::writeFileAtomic(path, io::stepsCsv(steps));
   const io::NumericCsv back = io::readNumericCsv(path, {"r", "beta", "x", "y"});
@@ -94,7 +91,7 @@ TEST_CASE("plan JSON carries the contract's fields and infinity becomes null") {
 }
 
 TEST_CASE("a results folder is written beside the old one and swapped in whole on commit") {
-  const fs::path dir = freshDir("result_folder");
+  const fs::path dir = madeDir("files_test_result_folder");
   const std::string R = (dir / "R").string();
   {
     io::ResultFolder first(R, "quadtrack test");
@@ -102,13 +99,13 @@ TEST_CASE("a results folder is written beside the old one and swapped in whole o
     CHECK_FALSE(fs::exists(dir / "R"));  // nothing under the final name before the commit
     first.commit();
   }
-  CHECK(slurp(dir / "R" / "a.csv") == "one\n");
-  CHECK(slurp(dir / "R" / io::kResultMarker) == "quadtrack test\na.csv\n");
+  CHECK(slurpFile(dir / "R" / "a.csv") == "one\n");
+  CHECK(slurpFile(dir / "R" / io::kResultMarker) == "quadtrack test\na.csv\n");
   {
     io::ResultFolder abandoned(R, "quadtrack test");
     io::writeFileAtomic(abandoned.file("b.csv"), "two\n");
   }  // destroyed without commit: an error or an exception on the way
-  CHECK(slurp(dir / "R" / "a.csv") == "one\n");
+  CHECK(slurpFile(dir / "R" / "a.csv") == "one\n");
   CHECK_FALSE(fs::exists(dir / "R" / "b.csv"));
   {
     io::ResultFolder second(R, "quadtrack test");
@@ -116,7 +113,7 @@ TEST_CASE("a results folder is written beside the old one and swapped in whole o
     second.commit();
   }
   CHECK_FALSE(fs::exists(dir / "R" / "a.csv"));  // replaced whole
-  CHECK(slurp(dir / "R" / "b.csv") == "two\n");
+  CHECK(slurpFile(dir / "R" / "b.csv") == "two\n");
   int entries = 0;
   for ([[maybe_unused]] const auto& e : fs::directory_iterator(dir)) ++entries;
   CHECK(entries == 1);  // no staging folder left beside it
@@ -129,7 +126,7 @@ TEST_CASE("a results folder is written beside the old one and swapped in whole o
 }
 
 TEST_CASE("what a killed job left beside a result is removed by the next job, not what a live one writes") {
-  const fs::path dir = freshDir("leftovers");
+  const fs::path dir = madeDir("files_test_leftovers");
   constexpr const char* kDeadPid = "999999999";  // above Linux's pid_max
   fs::create_directories(dir / (std::string(".R.quadtrack-") + kDeadPid + "-abc"));
   std::ofstream(dir / (std::string(".f.csv.tmp-") + kDeadPid + "-abc")) << "torn";
@@ -144,7 +141,7 @@ TEST_CASE("what a killed job left beside a result is removed by the next job, no
 }
 
 TEST_CASE("outputs are compared with inputs by device and inode, folders included") {
-  const fs::path dir = freshDir("apart");
+  const fs::path dir = madeDir("files_test_apart");
   io::writeFileAtomic((dir / "in.csv").string(), "x\n");
   fs::create_hard_link(dir / "in.csv", dir / "link.csv");
   fs::create_directories(dir / "worlds");
@@ -163,7 +160,7 @@ TEST_CASE("outputs are compared with inputs by device and inode, folders include
 }
 
 TEST_CASE("input files are read only when regular and at most 64 MiB") {
-  const fs::path dir = freshDir("input_files");
+  const fs::path dir = madeDir("files_test_input_files");
   io::writeFileAtomic((dir / "ok.yaml").string(), "a: 1\n");
   CHECK(io::readInputFile((dir / "ok.yaml").string(), "a YAML file") == "a: 1\n");
   CHECK_THROWS_WITH_AS(io::readInputFile((dir / "missing").string(), "a YAML file"),

@@ -18,12 +18,10 @@
 
 using namespace quadtrack;
 namespace fs = std::filesystem;
+using quadtrack::test::madeDir;
+using quadtrack::test::slurpFile;
 
 namespace {
-
-fs::path freshDir(const std::string& name) { return quadtrack::test::madeDir("outputs_test_" + name); }
-
-std::string slurp(const fs::path& p) { return quadtrack::test::slurpFile(p.string()); }
 
 int entries(const fs::path& dir) { return static_cast<int>(quadtrack::test::entryNames(dir).size()); }
 
@@ -70,7 +68,7 @@ struct ForeignHolder {
 }  // namespace
 
 TEST_CASE("a results folder held by another job is refused naming its pid and command, and taken over once that job is gone") {
-  const fs::path dir = freshDir("folder_lock");
+  const fs::path dir = madeDir("outputs_test_folder_lock");
   const std::string R = (dir / "R").string();
   {
     ForeignHolder holder(R, "quadtrack walk");
@@ -92,12 +90,12 @@ TEST_CASE("a results folder held by another job is refused naming its pid and co
                          io::InputError);
     folder.commit();
   }
-  CHECK(slurp(dir / "R" / "a.csv") == "a\n");
+  CHECK(slurpFile(dir / "R" / "a.csv") == "a\n");
   CHECK(entries(dir) == 1);  // the lock file went with the job
 }
 
 TEST_CASE("a results folder refuses an input inside it and an output inside an input folder") {
-  const fs::path dir = freshDir("folder_apart");
+  const fs::path dir = madeDir("outputs_test_folder_apart");
   fs::create_directories(dir / "W");
   std::ofstream(dir / "W" / "world.yaml") << "start: [0, 0]\n";
   CHECK_THROWS_WITH_AS(
@@ -112,7 +110,7 @@ TEST_CASE("a results folder refuses an input inside it and an output inside an i
 }
 
 TEST_CASE("an output file is written beside its target with the target's extension and renamed over it") {
-  const fs::path dir = freshDir("file");
+  const fs::path dir = madeDir("outputs_test_file");
   const fs::path target = dir / "model.xml";
   std::ofstream(target) << "old\n";
   ::chmod(target.c_str(), 0640);
@@ -122,10 +120,10 @@ TEST_CASE("an output file is written beside its target with the target's extensi
     CHECK(fs::path(out.stagingPath()).extension() == ".xml");
     out.write("<mujoco");
     out.write("/>\n");
-    CHECK(slurp(target) == "old\n");  // untouched until the commit
+    CHECK(slurpFile(target) == "old\n");  // untouched until the commit
     out.commit();
   }
-  CHECK(slurp(target) == "<mujoco/>\n");
+  CHECK(slurpFile(target) == "<mujoco/>\n");
   CHECK((fs::status(target).permissions() & fs::perms::all) ==
         (fs::perms::owner_read | fs::perms::owner_write | fs::perms::group_read));
   CHECK(entries(dir) == 1);
@@ -133,7 +131,7 @@ TEST_CASE("an output file is written beside its target with the target's extensi
     io::OutputFile abandoned({"--out", target.string()}, "quadtrack export mjcf");
     abandoned.write("torn");
   }  // an error on the way
-  CHECK(slurp(target) == "<mujoco/>\n");
+  CHECK(slurpFile(target) == "<mujoco/>\n");
   CHECK(entries(dir) == 1);
   {
     // Written by a library through the temporary's name.
@@ -141,11 +139,11 @@ TEST_CASE("an output file is written beside its target with the target's extensi
     std::ofstream(byName.stagingPath()) << "by name\n";
     byName.commit();
   }
-  CHECK(slurp(target) == "by name\n");
+  CHECK(slurpFile(target) == "by name\n");
 }
 
 TEST_CASE("an output file refuses links, dangling links, FIFOs, devices, folders, its inputs and a second job") {
-  const fs::path dir = freshDir("file_refusals");
+  const fs::path dir = madeDir("outputs_test_file_refusals");
   const fs::path in = dir / "robot.yaml";
   std::ofstream(in) << "body: {}\n";
   std::ofstream(dir / "other.yaml") << "mine\n";
@@ -174,14 +172,14 @@ TEST_CASE("an output file refuses links, dangling links, FIFOs, devices, folders
     ForeignHolder holder(target, "quadtrack export mjcf");
     refuses(target, "in use by another quadtrack job (pid " + std::to_string(holder.pid));
   }
-  CHECK(slurp(in) == "body: {}\n");
-  CHECK(slurp(dir / "other.yaml") == "mine\n");
+  CHECK(slurpFile(in) == "body: {}\n");
+  CHECK(slurpFile(dir / "other.yaml") == "mine\n");
   CHECK(fs::is_symlink(dir / "dangling.yaml"));
   CHECK(fs::is_fifo(dir / "fifo"));
 }
 
 TEST_CASE("a lock file replaced by a link or a FIFO is refused, not followed") {
-  const fs::path dir = freshDir("lock_kinds");
+  const fs::path dir = madeDir("outputs_test_lock_kinds");
   const std::string target = (dir / "out.csv").string();
   fs::create_symlink(dir / "elsewhere", io::outputLockPath(target));
   CHECK_THROWS_WITH_AS(io::OutputLock(target, "quadtrack test"),
@@ -194,14 +192,14 @@ TEST_CASE("a lock file replaced by a link or a FIFO is refused, not followed") {
 }
 
 TEST_CASE("a staged path is named by its final path in messages") {
-  const fs::path dir = freshDir("final_name");
+  const fs::path dir = madeDir("outputs_test_final_name");
   io::ResultFolder folder((dir / "R").string(), "quadtrack test");
   CHECK(folder.finalName(folder.file("plot/a.dat")) == (dir / "R" / "plot/a.dat").string());
   CHECK(folder.finalName("/elsewhere/b.csv") == "/elsewhere/b.csv");
 }
 
 TEST_CASE("a result marker that is a FIFO, a link or a device is refused, not read") {
-  const fs::path dir = freshDir("marker_kinds");
+  const fs::path dir = madeDir("outputs_test_marker_kinds");
   const fs::path fifo_folder = dir / "F", link_folder = dir / "L";
   fs::create_directories(fifo_folder);
   fs::create_directories(link_folder);

@@ -6,11 +6,13 @@
 #include "quadtrack/io/config.hpp"
 #include "quadtrack/io/input_error.hpp"
 #include "quadtrack/leg/robot.hpp"
+#include "support/test_data.hpp"
 
 using namespace quadtrack;
 
+using quadtrack::test::kData;
+
 namespace {
-const std::string kData = QUADTRACK_TEST_DATA_DIR;
 
 const char* kRobot = R"(leg: {a: [0.02, 0.06, 0.10], joint_limits: [[-1.5708, 1.5708], [-1.5708, 1.5708], [-3.1416, 3.1416]], home: [0.0, 0.7854, -2.3562]}
 hips:

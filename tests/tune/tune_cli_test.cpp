@@ -18,6 +18,7 @@
 #include "quadtrack/io/files.hpp"
 #include "support/cli_runner.hpp"
 #include "support/process.hpp"
+#include "support/test_data.hpp"
 
 using nlohmann::json;
 using quadtrack::test::checkBadInput;
@@ -26,31 +27,17 @@ using quadtrack::test::contains;
 using quadtrack::test::oneLine;
 using Outcome = quadtrack::test::CliOutcome;
 namespace fs = std::filesystem;
+using quadtrack::test::kData;
+using quadtrack::test::kLeg;
+using quadtrack::test::madeDir;
+using quadtrack::test::slurpFile;
+using quadtrack::test::writeFile;
 
 namespace {
 
-const std::string kData = QUADTRACK_TEST_DATA_DIR;
-const std::string kLeg = kData + "/leg_ok.yaml";
-
-// An empty folder of these tests (the names do not meet the other CLI tests').
-fs::path freshDir(const std::string& name) {
-  const fs::path dir = quadtrack::test::freshDir("tune_" + name);
-  fs::create_directories(dir);
-  return dir;
-}
-
-std::string read(const fs::path& f) {
-  std::ifstream in(f);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
-void write(const fs::path& f, const std::string& text) { std::ofstream(f) << text; }
-
 // A folder of generated worlds.
 fs::path worlds(const std::string& name, int count, int seed) {
-  const fs::path dir = freshDir(name);
+  const fs::path dir = madeDir("tune_" + name);
   const Outcome o = cli({"scenarios", "generate", "--count", std::to_string(count), "--seed",
                          std::to_string(seed), "--out", (dir / "worlds").string()});
   REQUIRE(o.code == 0);
@@ -70,14 +57,14 @@ int records(const fs::path& checkpoint) {
 TEST_CASE(
     "simulate measurements then calibrate leg: the JSON contract, the outliers and a leg YAML that "
     "loads") {
-  const fs::path dir = freshDir("calibrate");
+  const fs::path dir = madeDir("tune_calibrate");
   const std::string csv = (dir / "m.csv").string(), out = (dir / "cal.yaml").string();
   Outcome o = cli({"simulate", "measurements", "--leg", kLeg, "--count", "300", "--noise", "0.0003",
                    "--outliers", "0.05", "--seed", "7", "--out", csv, "--json"});
   REQUIRE(o.code == 0);
   const json sim = json::parse(o.out);
   CHECK(sim["outliers"].size() == 15);
-  CHECK(read(csv).rfind("q1,q2,q3,x,y,z\n", 0) == 0);
+  CHECK(slurpFile(csv).rfind("q1,q2,q3,x,y,z\n", 0) == 0);
 
   o = cli({"calibrate", "leg", "--measurements", csv, "--init", kLeg, "--out", out, "--json"});
   REQUIRE(o.code == 0);
@@ -110,7 +97,7 @@ TEST_CASE(
 TEST_CASE(
     "calibrate leg: data that cannot determine a parameter give a warning and null std, not a "
     "number") {
-  const fs::path dir = freshDir("degenerate");
+  const fs::path dir = madeDir("tune_degenerate");
   std::string text = "q1,q2,q3,x,y,z\n";
   // Joint 3 never moves; positions from eq. (9) of the paper leg.
   for (int i = 0; i < 40; ++i) {
@@ -122,7 +109,7 @@ TEST_CASE(
         << std::sin(q1) * reach << "," << -0.10 * std::sin(q2 + q3) - 0.06 * std::sin(q2) << "\n";
     text += row.str();
   }
-  write(dir / "m.csv", text);
+  writeFile(dir / "m.csv", text);
   const Outcome o = cli(
       {"calibrate", "leg", "--measurements", (dir / "m.csv").string(), "--init", kLeg, "--json"});
   REQUIRE(o.code == 0);
@@ -137,13 +124,13 @@ TEST_CASE(
 }
 
 TEST_CASE("calibrate leg: bad measurement files exit 2 with one line naming the file") {
-  const fs::path dir = freshDir("badcsv");
-  write(dir / "empty.csv", "");
-  write(dir / "nan.csv", "q1,q2,q3,x,y,z\n0,0.5,-1,0.1,0,0.02\n0,0.5,nan,0.1,0,0.02\n");
+  const fs::path dir = madeDir("tune_badcsv");
+  writeFile(dir / "empty.csv", "");
+  writeFile(dir / "nan.csv", "q1,q2,q3,x,y,z\n0,0.5,-1,0.1,0,0.02\n0,0.5,nan,0.1,0,0.02\n");
   std::string five = "q1,q2,q3,x,y,z\n";
   for (int i = 0; i < 5; ++i) five += "0," + std::to_string(0.1 * i) + ",-1,0.1,0,0.02\n";
-  write(dir / "five.csv", five);
-  write(dir / "header.csv", "q1,q2,q3,x,y\n0,0,0,0,0\n");
+  writeFile(dir / "five.csv", five);
+  writeFile(dir / "header.csv", "q1,q2,q3,x,y\n0,0,0,0,0\n");
   const auto run = [&](const std::string& file) {
     return cli({"calibrate", "leg", "--measurements", (dir / file).string(), "--init", kLeg,
                 "--out", (dir / "never.yaml").string()});
@@ -181,7 +168,7 @@ TEST_CASE("calibrate leg: bad measurement files exit 2 with one line naming the 
 }
 
 TEST_CASE("scenarios generate writes loadable worlds in the core's scenario format") {
-  const fs::path dir = freshDir("generate");
+  const fs::path dir = madeDir("tune_generate");
   Outcome o = cli({"scenarios", "generate", "--count", "4", "--seed", "3", "--obstacles", "2:5",
                    "--out", (dir / "w").string(), "--json"});
   REQUIRE(o.code == 0);
@@ -194,7 +181,7 @@ TEST_CASE("scenarios generate writes loadable worlds in the core's scenario form
     CHECK(w["obstacles"].get<int>() <= 5);
     CHECK(w["across_line"].get<int>() >= 1);
     CHECK(cli({"plan", "--scenario", file, "--json"}).code == 0);
-    CHECK(quadtrack::io::toYaml(quadtrack::io::loadScenario(file)) == read(file));
+    CHECK(quadtrack::io::toYaml(quadtrack::io::loadScenario(file)) == slurpFile(file));
   }
   // A smaller set written over a larger one leaves only its own worlds.
   o = cli({"scenarios", "generate", "--count", "2", "--seed", "3", "--out", (dir / "w").string()});
@@ -209,7 +196,7 @@ TEST_CASE("scenarios generate writes loadable worlds in the core's scenario form
 }
 
 TEST_CASE("scenarios generate takes its folder before the work: a busy folder is refused before a world is drawn") {
-  const fs::path dir = freshDir("generate_busy");
+  const fs::path dir = madeDir("tune_generate_busy");
   const std::string out = (dir / "w").string();
   // Settings that pass validation but admit no world: the generator would
   // fail only after trying (exit 2 naming --obstacles).
@@ -287,14 +274,14 @@ TEST_CASE(
 
 TEST_CASE("tune planner: bad inputs exit 2 with one line naming the file, flag or valid choices") {
   const fs::path w = worlds("planner_bad", 3, 5);
-  const fs::path empty = freshDir("planner_empty");
+  const fs::path empty = madeDir("tune_planner_empty");
   Outcome o = cli({"tune", "planner", "--scenarios", empty.string(), "--min-clearance", "0.1"});
   CHECK(o.code == 2);
   CHECK(oneLine(o.err));
   CHECK(contains(o.err,
                  empty.string() + ": expected scenario files (*.yaml) in this folder, found none"));
 
-  write(w / "world_0003.yaml", "start: [0, 0]\ngoal: [1, 1]\nobstacles: []\nplanner: {eta: nan}\n");
+  writeFile(w / "world_0003.yaml", "start: [0, 0]\ngoal: [1, 1]\nobstacles: []\nplanner: {eta: nan}\n");
   checkBadInput(cli({"tune", "planner", "--scenarios", w.string(), "--min-clearance", "0.1"}),
                 "world_0003.yaml");
   fs::remove(w / "world_0003.yaml");
@@ -393,13 +380,13 @@ TEST_CASE(
   REQUIRE(resumed.code == 0);
   CHECK(contains(resumed.err, "resuming from " + ck.string()));
   CHECK(json::parse(resumed.out) == expected);
-  CHECK(read(out) == read(out_ref));
+  CHECK(slurpFile(out) == slurpFile(out_ref));
 }
 
 TEST_CASE(
     "tune controller --json: K, settle times and peak joint speeds per direction, and a leg YAML "
     "that loads") {
-  const fs::path dir = freshDir("controller");
+  const fs::path dir = madeDir("tune_controller");
   const fs::path out = dir / "tuned_leg.yaml";
   std::vector<std::string> args = {"tune", "controller", "--leg", kLeg, "--max-joint-speed", "3"};
   args.insert(args.end(), {"--directions", "4", "--out", out.string(), "--checkpoint",
