@@ -8,12 +8,13 @@
 #include "quadtrack/net/pilot.hpp"
 #include "quadtrack/vision/palette.hpp"
 #include "quadtrack/vision/vision_config.hpp"
+#include "support/test_data.hpp"
 
 using namespace quadtrack;
+using quadtrack::test::kExamples;
 
 namespace {
 
-const std::string kConfig = std::string(QUADTRACK_TEST_DATA_DIR) + "/../../examples/config/";
 constexpr double kPlaceTol_m = 0.01;  // the synthetic camera's worlds are detected within 1 cm (vision tests)
 constexpr double kPeriod_s = 0.1;
 
@@ -29,8 +30,8 @@ cv::Mat frameOf(const vision::CameraModel& camera, const vision::Palette& palett
 }  // namespace
 
 TEST_CASE("the world stays as first found until redetect(), then comes from the next frame that shows it") {
-  const RobotDescription robot = io::loadWalkingRobot(kConfig + "robot_physics.yaml");
-  const vision::CameraModel camera = vision::loadCamera(kConfig + "ceiling_camera.yaml");
+  const RobotDescription robot = io::loadWalkingRobot(kExamples + "/robot_physics.yaml");
+  const vision::CameraModel camera = vision::loadCamera(kExamples + "/ceiling_camera.yaml");
   const vision::Palette palette = vision::defaultPalette();
   net::Pilot pilot(robot, camera, palette, net::PilotParams{});
   const Eigen::Vector2d goal_a(0.4, 0.2), goal_b(-0.3, 0.35);
