@@ -228,7 +228,10 @@ TEST_CASE("at a sharp turn the leg order is re-chosen for the new direction, and
   const RobotDescription d = defaultRobot();
   // 90 degrees, north then east and east then north: with sway the default
   // robot's best order for one is 1 % longer in CoM travel for the other.
-  for (const auto& [beta1, beta2] : {std::pair{0.0, M_PI / 2}, std::pair{M_PI / 2, 0.0}}) {
+  for (const std::pair<double, double>& betas : {std::pair{0.0, M_PI / 2}, std::pair{M_PI / 2, 0.0}}) {
+    // Not a structured binding: C++17 lambdas (CAPTURE's) cannot capture one, and clang says so.
+    const double beta1 = betas.first;
+    const double beta2 = betas.second;
     CAPTURE(beta1);
     const WalkPlan plan = turnPlan(10, beta1, 10, beta2);
     const std::vector<std::pair<int, double>> segments = turnSegments(plan);
