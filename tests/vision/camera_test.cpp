@@ -19,7 +19,7 @@ namespace {
 
 constexpr double kJacobianTolerance = 1e-6;
 constexpr double kRoundTripPx = 1e-7;
-constexpr double kRoundTripM = 1e-9;
+constexpr double kFloorRoundTripM = 1e-9;
 
 // A wide-angle lens like the OpenCV sample camera's (strong barrel distortion).
 LensDistortion sampleLens() {
@@ -87,7 +87,7 @@ TEST_CASE("floor to pixel and back is the identity for random tilted cameras wit
     RC_ASSERT(back.has_value());
     RC_ASSERT((*back - pixel).norm() < kRoundTripPx);
     const auto again = pixelToFloor(camera, *back);
-    RC_ASSERT((*again - *floor).norm() < kRoundTripM);
+    RC_ASSERT((*again - *floor).norm() < kFloorRoundTripM);
   });
 }
 

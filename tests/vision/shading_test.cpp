@@ -22,7 +22,7 @@ namespace {
 // (docs/commands/vision.md, "Shading and real images").
 constexpr double kCentreToleranceM = 0.001;
 constexpr double kRadiusToleranceM = 0.002;
-constexpr int kRandomWorlds = 6;
+constexpr int kShadedWorlds = 6;
 
 const Bgr kOrange{30, 120, 235};  // hue ~26 deg: between red and yellow
 
@@ -86,7 +86,7 @@ TEST_CASE("under strong coloured shading and cast shadows every object is found 
                                     classColor(palette.classes[0]), classColor(palette.classes[1]),
                                     classColor(palette.classes[2])};
   const std::vector<std::string> names = {"red", "orange", "orange", "red", "green", "blue"};
-  for (int world = 0; world < kRandomWorlds; ++world) {
+  for (int world = 0; world < kShadedWorlds; ++world) {
     CAPTURE(world);
     std::mt19937 rng(3000 + world);
     const CameraModel camera = test::randomCeilingCamera(rng);
