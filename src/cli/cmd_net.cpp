@@ -47,13 +47,37 @@ int print(Streams& s, bool json, const nlohmann::json& j, const std::string& tex
   return kExitOk;
 }
 
+struct SimOpts : Common {
+  std::string scenario;
+  net::SimParams p;
+  unsigned long seed = 0;
+};
+
+// sim's run once its flags are parsed: the files read, one runSim, its report.
+int runSimCommand(SimOpts& o, bool supersample_given, Streams& s) {
+  // The synthetic camera has no MuJoCo pixels: the flag would be silently ignored.
+  if (supersample_given && o.p.renderer != "mujoco")
+    throw ParamError("--supersample", "no --supersample with --renderer " + o.p.renderer, "it given");
+  const RobotDescription d = o.description();
+  const physics::PhysicsParams physics = o.robot.empty() ? physics::PhysicsParams{} : physics::loadPhysicsParams(o.robot);
+  o.p.link = o.link();
+  o.p.camera.seed = o.seed;
+  o.p.inputs = {{"--scenario", o.scenario}, {"--camera", o.camera}, {"--robot", o.robot}, {"--palette", o.palette}};
+  const Scenario scenario = io::loadScenario(o.scenario);
+  const vision::CameraModel camera = vision::loadCamera(o.camera);
+  const vision::Palette palette = o.loadPalette();
+  const net::SimSummary r = withFlags(flagsOf<net::SimParams>(), [&] {
+    for (const std::string& w : net::simWarnings(scenario, palette, o.p)) s.err << "quadtrack sim: warning: " << w << "\n";
+    catchSignals();
+    return net::runSim(d, physics, scenario, camera, palette, o.p, nullptr, &g_interrupted);
+  });
+  if (!r.out_error.empty()) s.err << "quadtrack sim: " << r.out_error << "\n";
+  print(s, o.json, net::toJson(r), net::simReport(r));
+  return r.out_error.empty() ? kExitOk : kExitFailure;
+}
+
 void registerSim(Registry& registry) {
-  struct Opts : Common {
-    std::string scenario;
-    net::SimParams p;
-    unsigned long seed = 0;
-  };
-  auto o = std::make_shared<Opts>();
+  auto o = std::make_shared<SimOpts>();
   CLI::App* c = registry.app.add_subcommand("sim", "The robot under MuJoCo and its ceiling camera, on the wire");
   addCommon(c, *o);
   c->add_option("--scenario", o->scenario, "Scenario YAML: the arena (start, goal, obstacles)")->required();
@@ -87,28 +111,7 @@ void registerSim(Registry& registry) {
       c->add_option(flagName(&net::SimParams::lit_supersample), o->p.lit_supersample, "mujoco renderer: MuJoCo pixels per camera pixel (per side)")
           ->capture_default_str();
   c->callback([o, supersample, &registry] {
-    registry.select([o, supersample](Streams& s) {
-      // The synthetic camera has no MuJoCo pixels: the flag would be silently ignored.
-      if (supersample->count() > 0 && o->p.renderer != "mujoco")
-        throw ParamError("--supersample", "no --supersample with --renderer " + o->p.renderer, "it given");
-      const RobotDescription d = o->description();
-      const physics::PhysicsParams physics = o->robot.empty() ? physics::PhysicsParams{} : physics::loadPhysicsParams(o->robot);
-      o->p.link = o->link();
-      o->p.camera.seed = o->seed;
-      o->p.inputs = {{"--scenario", o->scenario}, {"--camera", o->camera}, {"--robot", o->robot},
-                     {"--palette", o->palette}};
-      const Scenario scenario = io::loadScenario(o->scenario);
-      const vision::CameraModel camera = vision::loadCamera(o->camera);
-      const vision::Palette palette = o->loadPalette();
-      const net::SimSummary r = withFlags(flagsOf<net::SimParams>(), [&] {
-        for (const std::string& w : net::simWarnings(scenario, palette, o->p)) s.err << "quadtrack sim: warning: " << w << "\n";
-        catchSignals();
-        return net::runSim(d, physics, scenario, camera, palette, o->p, nullptr, &g_interrupted);
-      });
-      if (!r.out_error.empty()) s.err << "quadtrack sim: " << r.out_error << "\n";
-      print(s, o->json, net::toJson(r), net::simReport(r));
-      return r.out_error.empty() ? kExitOk : kExitFailure;
-    });
+    registry.select([o, supersample](Streams& s) { return runSimCommand(*o, supersample->count() > 0, s); });
   });
 }
 
