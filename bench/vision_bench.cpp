@@ -24,6 +24,7 @@
 #include <string>
 
 #include "quadtrack/vision/calibration.hpp"
+#include "quadtrack/common/random.hpp"
 #include "quadtrack/vision/detect.hpp"
 #include "quadtrack/vision/homography.hpp"
 #include "quadtrack/vision/image_io.hpp"
@@ -292,7 +293,7 @@ std::vector<PointCorrespondence> boardPoints() {
   std::mt19937 rng(3);
   std::normal_distribution<double> noise(0.0, 0.3);
   std::vector<PointCorrespondence> points = boardCorrespondences(ideal, board);
-  for (PointCorrespondence& p : points) p.pixel += Eigen::Vector2d(noise(rng), noise(rng));
+  for (PointCorrespondence& p : points) p.pixel += drawVector<2>(noise, rng);
   return points;
 }
 

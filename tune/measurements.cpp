@@ -1,4 +1,5 @@
 #include "quadtrack/tune/measurements.hpp"
+#include "quadtrack/common/random.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -40,7 +41,7 @@ SimulatedMeasurements simulateMeasurements(const LegParams& leg,
   for (int r : out.outliers) {
     Eigen::Vector3d direction;
     do {
-      direction = Eigen::Vector3d(noise(rng), noise(rng), noise(rng));
+      direction = drawVector<3>(noise, rng);
     } while (direction.norm() < 1e-6);
     const double length =
         MeasurementSimParams::kOutlierMin_m +

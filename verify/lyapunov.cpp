@@ -1,4 +1,5 @@
 #include "quadtrack/verify/lyapunov.hpp"
+#include "quadtrack/common/random.hpp"
 
 #include <Eigen/SVD>
 #include <algorithm>
@@ -79,16 +80,16 @@ class RegionSampler {
     }
     // Uniform in the ball, away from e = 0.
     std::normal_distribution<double> normal;
-    Eigen::Vector3d u(normal(rng_), normal(rng_), normal(rng_));
-    while (u.norm() == 0.0) u = Eigen::Vector3d(normal(rng_), normal(rng_), normal(rng_));
+    Eigen::Vector3d u = drawVector<3>(normal, rng_);
+    while (u.norm() == 0.0) u = drawVector<3>(normal, rng_);
     const double rho = std::max({LyapunovRegion::kMinErrorFraction * region_.radius_m,
                                  region_.error_min_m.value_or(0.0),
                                  std::cbrt(unit(rng_)) * region_.radius_m});
     *p_d = footPosition(leg_, *q) + rho * u.normalized();
     *v = Eigen::Vector3d::Zero();
     if (region_.target_speed_m_s > 0.0) {
-      Eigen::Vector3d w(normal(rng_), normal(rng_), normal(rng_));
-      while (w.norm() == 0.0) w = Eigen::Vector3d(normal(rng_), normal(rng_), normal(rng_));
+      Eigen::Vector3d w = drawVector<3>(normal, rng_);
+      while (w.norm() == 0.0) w = drawVector<3>(normal, rng_);
       *v = std::cbrt(unit(rng_)) * region_.target_speed_m_s * w.normalized();
     }
   }

@@ -103,7 +103,9 @@ struct CeilingCamera::Impl {
     std::uniform_int_distribution<int> ox(0, noise.cols - window.width), oy(0, noise.rows - window.height);
     cv::Mat shaped;
     frame(window).convertTo(shaped, CV_16SC3);
-    shaped += noise(cv::Rect(ox(rng), oy(rng), window.width, window.height));
+    const int oy_px = oy(rng);  // drawn before ox, as gcc's right-to-left arguments did (common/random.hpp)
+    const int ox_px = ox(rng);
+    shaped += noise(cv::Rect(ox_px, oy_px, window.width, window.height));
     shaped.convertTo(out, CV_8UC3);  // saturates to 0..255
     return out;
   }

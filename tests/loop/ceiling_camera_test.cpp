@@ -9,6 +9,7 @@
 #include <random>
 
 #include "quadtrack/common/geometry.hpp"
+#include "quadtrack/common/random.hpp"
 #include "quadtrack/loop/ceiling_camera.hpp"
 #include "quadtrack/loop/pose_filter.hpp"
 #include "quadtrack/vision/detect.hpp"
@@ -64,9 +65,9 @@ TEST_CASE("with 2 grey levels of noise the robot is found within 3 mm wherever i
   std::mt19937 rng(3);
   std::uniform_real_distribution<double> where(0.5, 8.5), off(-0.05, 0.05);
   for (int k = 0; k < kTrials; ++k) {
-    const Eigen::Vector2d truth(where(rng), where(rng));
+    const Eigen::Vector2d truth = drawVector<2>(where, rng);
     if (!cam.sees(truth, 40)) continue;
-    const FrameMeasurement m = cam.capture(0.0, truth, 0.0, truth + Eigen::Vector2d(off(rng), off(rng)), 0.0, {});
+    const FrameMeasurement m = cam.capture(0.0, truth, 0.0, truth + drawVector<2>(off, rng), 0.0, {});
     REQUIRE(m.robot_seen);
     CHECK((m.robot_W_m - truth).norm() < kPositionTol_m);
     CHECK(m.robot_sigma_m > 0.0);
@@ -114,7 +115,7 @@ TEST_CASE("with a heading disc in the palette a frame measures the body's headin
   std::uniform_real_distribution<double> where(0.5, 8.0), turn(-M_PI, M_PI), off(-0.05, 0.05);
   int measured = 0;
   for (int k = 0; k < kTrials; ++k) {
-    const Eigen::Vector2d truth(where(rng), where(rng));
+    const Eigen::Vector2d truth = drawVector<2>(where, rng);
     const double heading = turn(rng);
     if (!cam.sees(truth, 80)) continue;
     const FrameMeasurement m =

@@ -6,6 +6,7 @@
 #include <random>
 
 #include "quadtrack/common/geometry.hpp"
+#include "quadtrack/common/random.hpp"
 #include "quadtrack/loop/pose_filter.hpp"
 #include "support/finite_diff.hpp"
 
@@ -47,7 +48,7 @@ TEST_CASE("camera positions of a walk turn a wrong heading into the true one") {
   for (int k = 0; k < kSteps; ++k) {
     p += Eigen::Vector2d(std::cos(true_heading), std::sin(true_heading)) * d_B.x();
     filter.predict(d_B);
-    filter.updatePosition(p + Eigen::Vector2d(noise(rng), noise(rng)), 0.001);
+    filter.updatePosition(p + drawVector<2>(noise, rng), 0.001);
   }
   CHECK(std::abs(filter.pose()(2) - true_heading) < 0.01);
   CHECK((filter.pose().head<2>() - p).norm() < 0.002);

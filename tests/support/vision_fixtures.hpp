@@ -61,7 +61,12 @@ inline vision::CameraModel randomCeilingCamera(std::mt19937& rng, int width = 12
                                                int height = 960) {
   std::uniform_real_distribution<double> tilt(0.0, 0.44), yaw(-M_PI, M_PI), up(7.0, 9.0),
       focal(950.0, 1150.0);
-  return ceilingCamera(width, height, focal(rng), up(rng), tilt(rng), yaw(rng));
+  // Drawn last argument first, as gcc's right-to-left arguments did (common/random.hpp).
+  const double yaw_rad = yaw(rng);
+  const double tilt_rad = tilt(rng);
+  const double up_m = up(rng);
+  const double focal_px = focal(rng);
+  return ceilingCamera(width, height, focal_px, up_m, tilt_rad, yaw_rad);
 }
 
 /// Random discs the camera sees whole (centres at least `margin_px` inside the
@@ -76,7 +81,9 @@ inline std::vector<vision::SceneDisc> randomDiscs(std::mt19937& rng,
   std::vector<vision::SceneDisc> discs;
   for (const vision::Bgr& color : colors) {
     for (int attempt = 0; attempt < 200; ++attempt) {
-      const auto c = vision::pixelToFloor(camera, Eigen::Vector2d(u(rng), v(rng)));
+      const double v_px = v(rng);  // before u, as gcc's right-to-left arguments did
+      const double u_px = u(rng);
+      const auto c = vision::pixelToFloor(camera, Eigen::Vector2d(u_px, v_px));
       if (!c) continue;
       const double r = radius(rng);
       bool ok = true;

@@ -1,4 +1,5 @@
 #include "quadtrack/vision/circle_fit.hpp"
+#include "quadtrack/common/random.hpp"
 
 #include <doctest/doctest.h>
 
@@ -21,7 +22,7 @@ std::vector<Eigen::Vector2d> arc(const Eigen::Vector2d& c, double r, double from
   for (int k = 0; k < n; ++k) {
     const double a = from + (to - from) * k / n;
     pts.push_back(c + r * Eigen::Vector2d(std::cos(a), std::sin(a)) +
-                  Eigen::Vector2d(e(rng), e(rng)));
+                  drawVector<2>(e, rng));
   }
   return pts;
 }

@@ -1,4 +1,5 @@
 #include "quadtrack/vision/homography.hpp"
+#include "quadtrack/common/random.hpp"
 
 #include <doctest/doctest.h>
 
@@ -33,7 +34,7 @@ std::vector<PointCorrespondence> gridPoints(const CameraModel& camera, double no
       const Eigen::Vector2d pixel((0.05 + 0.9 * j / 8.0) * camera.width_px,
                                   (0.05 + 0.9 * i / 5.0) * camera.height_px);
       const Eigen::Vector2d p_W = *pixelToFloor(camera, pixel);
-      points.push_back({pixel + Eigen::Vector2d(e(rng), e(rng)), p_W});
+      points.push_back({pixel + drawVector<2>(e, rng), p_W});
     }
   }
   return points;
@@ -86,7 +87,7 @@ TEST_CASE("noisy correspondences: the fit recovers H to within the noise") {
   const std::vector<PointCorrespondence> exact = gridPoints(camera, 0.0, rng);
   std::vector<PointCorrespondence> noisy = exact;
   std::normal_distribution<double> e(0.0, kNoisePx);
-  for (PointCorrespondence& p : noisy) p.pixel += Eigen::Vector2d(e(rng), e(rng));
+  for (PointCorrespondence& p : noisy) p.pixel += drawVector<2>(e, rng);
   const HomographyFitResult fit = fitFloorHomography({noisy, 1280, 960, std::nullopt});
   CHECK(fit.outliers.empty());
   CHECK(fit.usable);

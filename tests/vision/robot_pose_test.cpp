@@ -64,7 +64,9 @@ Worst poseErrors(const Palette& palette, std::uint32_t seed, bool lens) {
       camera.lens = l;
     }
     std::uniform_real_distribution<double> u(300.0, 980.0), v(250.0, 710.0);
-    const Eigen::Vector2d p_W = *pixelToFloor(camera, Eigen::Vector2d(u(rng), v(rng)));
+    const double v_px = v(rng);  // before u, as gcc's right-to-left arguments did (common/random.hpp)
+    const double u_px = u(rng);
+    const Eigen::Vector2d p_W = *pixelToFloor(camera, Eigen::Vector2d(u_px, v_px));
     const double heading = 2.0 * M_PI * k / kHeadings;
     Scene scene = robotMarkerScene(p_W, heading, palette, kMarkerRadiusM);
     scene.discs.insert(scene.discs.begin(),
