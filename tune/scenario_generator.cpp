@@ -138,11 +138,17 @@ Scenario generateScenario(const ScenarioGenParams& p, int index) {
   for (int attempt = 0; attempt < kWorldAttempts; ++attempt) {
     Scenario s = p.base;
     s.obstacles.clear();
+    // Each draw is a statement of its own, in the order gcc's right-to-left
+    // evaluation of arguments and operands gave (y before x, the offset before
+    // the point along the line), so that one seed is one world on every
+    // compiler (common/random.hpp).
     do {
-      s.start_W =
-          Eigen::Vector2d(uniform(margin, p.arena_m - margin), uniform(margin, p.arena_m - margin));
-      s.goal_W =
-          Eigen::Vector2d(uniform(margin, p.arena_m - margin), uniform(margin, p.arena_m - margin));
+      const double start_y = uniform(margin, p.arena_m - margin);
+      const double start_x = uniform(margin, p.arena_m - margin);
+      s.start_W = Eigen::Vector2d(start_x, start_y);
+      const double goal_y = uniform(margin, p.arena_m - margin);
+      const double goal_x = uniform(margin, p.arena_m - margin);
+      s.goal_W = Eigen::Vector2d(goal_x, goal_y);
     } while ((s.goal_W - s.start_W).norm() < p.min_start_goal_m);
     const Eigen::Vector2d line = s.goal_W - s.start_W;
     const Eigen::Vector2d normal = Eigen::Vector2d(-line.y(), line.x()).normalized();
@@ -159,10 +165,13 @@ Scenario generateScenario(const ScenarioGenParams& p, int index) {
         if (k < across) {
           // Across the line: the segment passes through the disc, off its centre
           // so the detour side does not hinge on rounding.
-          o.center_W = s.start_W + uniform(0.25, 0.75) * line +
-                       uniform(-kAcrossOffset, kAcrossOffset) * o.radius_m * normal;
+          const double offset = uniform(-kAcrossOffset, kAcrossOffset);
+          const double along = uniform(0.25, 0.75);
+          o.center_W = s.start_W + along * line + offset * o.radius_m * normal;
         } else {
-          o.center_W = Eigen::Vector2d(uniform(0.0, p.arena_m), uniform(0.0, p.arena_m));
+          const double y = uniform(0.0, p.arena_m);
+          const double x = uniform(0.0, p.arena_m);
+          o.center_W = Eigen::Vector2d(x, y);
         }
         const std::vector<CircleObstacle> one{o};
         placed = clearanceTo(one, s.start_W) >= start_goal_clear &&
