@@ -558,12 +558,13 @@ ServeSummary runReplay(const RobotDescription& description, const vision::Camera
   read.push_back({"dir", log_dir});
   io::OutputFile commands_file({"--commands", commands_out}, kReplayCommand, read);
   std::istringstream csv(io::readInputFile(frames_csv, "a serve log's frames.csv"));
-  const std::vector<double> redetects = redetectStamps(io::joinPath(log_dir, "events.csv"));
-  std::size_t next_redetect = 0;  // in the log's order: a restarted robot's clock repeats stamps
   cv::VideoCapture video;
   struct stat st {};
   if (::stat(video_path.c_str(), &st) == 0 && !S_ISREG(st.st_mode))  // a FIFO would block OpenCV
     throw io::InputError(video_path, "", "a serve log's frames.mkv", "not a regular file");
+  // events.csv after the FIFO check: a FIFO frames.mkv is refused whatever else the log lacks.
+  const std::vector<double> redetects = redetectStamps(io::joinPath(log_dir, "events.csv"));
+  std::size_t next_redetect = 0;  // in the log's order: a restarted robot's clock repeats stamps
   if (::stat(video_path.c_str(), &st) != 0 || !video.open(video_path))
     throw io::InputError(video_path, "", "a serve log's frames.mkv", "no readable video");
   Pilot pilot(description, camera, palette, params);
