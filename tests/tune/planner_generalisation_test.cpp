@@ -54,9 +54,17 @@ Scenario wallToWallWorld(std::uint64_t seed, int index) {
       for (int tries = 0; tries < 200; ++tries) {
         CircleObstacle o;
         o.radius_m = uniform(kMinRadius, kMaxRadius);
-        o.center_W = k < (n + 2) / 3 ? Vector2d(start + uniform(0.15, 0.85) * line +
-                                          uniform(-1.0, 1.0) * (o.radius_m + 0.5) * normal)
-                               : Vector2d(uniform(0.0, kArena), uniform(0.0, kArena));
+        // One draw per statement, in gcc's right-to-left order, so that the
+        // worlds are the same under every compiler (common/random.hpp).
+        if (k < (n + 2) / 3) {
+          const double offset = uniform(-1.0, 1.0);
+          const double along = uniform(0.15, 0.85);
+          o.center_W = start + along * line + offset * (o.radius_m + 0.5) * normal;
+        } else {
+          const double y = uniform(0.0, kArena);
+          const double x = uniform(0.0, kArena);
+          o.center_W = Vector2d(x, y);
+        }
         if ((o.center_W - start).norm() - o.radius_m >= kStartGoalClear &&
             (o.center_W - goal).norm() - o.radius_m >= kStartGoalClear) {
           s.obstacles.push_back(o);
