@@ -32,19 +32,6 @@ V3 scale(Interval s, const V3& a) { return {s * a[0], s * a[1], s * a[2]}; }
 // instead of adding [-4.9e-324, 4.9e-324] (the rounding of 0 times it) and an
 // ulp of widening to each.
 bool exactZero(const Interval& x) { return x.lo == 0.0 && x.hi == 0.0; }
-V3 mul(const M3& m, const V3& v) {
-  V3 r;
-  for (int i = 0; i < 3; ++i) {
-    bool any = false;
-    for (int j = 0; j < 3; ++j) {
-      if (exactZero(m[i][j])) continue;
-      r[i] = any ? r[i] + m[i][j] * v[j] : m[i][j] * v[j];
-      any = true;
-    }
-    if (!any) r[i] = Interval(0.0);
-  }
-  return r;
-}
 Interval dot(const V3& a, const V3& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
 // c^T A c with the squares taken tight.
 Interval quadratic(const M3& A, const V3& c) {
@@ -215,6 +202,8 @@ TV<T> mulT(const M3& m, const TV<T>& v) {
   }
   return r;
 }
+// M v over intervals: the same rule as mulT's (TV<Interval> is V3).
+V3 mul(const M3& m, const V3& v) { return mulT(m, v); }
 
 // w = (FK(q_{k+1}) - FK(q)) / rho over (Q, c, rho) by the direct form with the plain
 // inverse at q and at every stage point; false where that is not the map of
