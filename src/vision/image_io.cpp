@@ -3,9 +3,9 @@
 #include <fcntl.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cctype>
 #include <cstdio>
-#include <cstdlib>
 #include <filesystem>
 #include <iostream>
 #include <mutex>
@@ -115,14 +115,19 @@ std::optional<ImageHeader> pnmHeader(const std::string& b) {
   return ImageHeader{"PNM", dims[0], dims[1], false};
 }
 
-// OpenCV's decoders check their own limit before allocating; set to ours (unless
-// the user set it) for the formats whose header quadtrack does not read.
-void limitOpenCvDecoders() {
-  static const bool once = [] {
-    ::setenv("OPENCV_IO_MAX_IMAGE_PIXELS", std::to_string(kMaxImagePixels).c_str(), 0);
-    return true;
-  }();
-  (void)once;
+// The format whose signature (magic bytes) the file starts with, whether or not
+// its header can be read.
+std::optional<std::string> signatureFormat(const std::string& b) {
+  if (b.compare(0, 8, "\x89PNG\r\n\x1a\n") == 0) return "PNG";
+  if (b.size() >= 2 && static_cast<unsigned char>(b[0]) == 0xFF &&
+      static_cast<unsigned char>(b[1]) == 0xD8)
+    return "JPEG";
+  if (b.compare(0, 2, "BM") == 0) return "BMP";
+  if (b.compare(0, 4, std::string("II*\0", 4)) == 0 ||
+      b.compare(0, 4, std::string("MM\0*", 4)) == 0)
+    return "TIFF";
+  if (b.size() >= 2 && b[0] == 'P' && b[1] >= '1' && b[1] <= '6') return "PNM";
+  return std::nullopt;
 }
 
 // The codecs print their warnings and errors (libpng, libjpeg, OpenCV's
@@ -176,17 +181,28 @@ std::optional<ImageHeader> readImageHeader(const std::string& bytes) {
 
 cv::Mat decodeImage(const std::string& bytes, const std::string& source, bool gray) {
   if (bytes.empty()) throw io::InputError(source, "cannot read image: the file is empty");
-  if (const std::optional<ImageHeader> h = readImageHeader(bytes)) {
-    if (h->width_px < 1 || h->height_px < 1 || h->width_px > kMaxImagePixels ||
-        h->height_px > kMaxImagePixels || h->width_px * h->height_px > kMaxImagePixels)
-      throw io::InputError(source, "expected an image of at most 25 megapixels, found a " +
-                                       h->format + " of " + std::to_string(h->width_px) + "x" +
-                                       std::to_string(h->height_px) + " pixels");
-    if (h->float_samples)
-      throw io::InputError(source, "expected an image of 8- or 16-bit samples, found a TIFF of "
-                                   "floating-point samples (save it as PNG)");
+  // Only the formats whose header is read and bounded here reach a decoder.
+  // OpenCV's own pixel limit (OPENCV_IO_MAX_IMAGE_PIXELS, 2^30 by default) is
+  // read once when the library loads, so it cannot be lowered from here; the
+  // other formats OpenCV 4.6 links (WebP, JPEG 2000, Radiance HDR, Sun raster,
+  // PFM, PAM) would decode 36 megapixels and more (docs/formats.md, "Limits").
+  const std::optional<ImageHeader> h = readImageHeader(bytes);
+  if (!h) {
+    if (const std::optional<std::string> format = signatureFormat(bytes))
+      throw io::InputError(source, "cannot decode image: a corrupt or truncated " + *format +
+                                       " file (its header gives no image size)");
+    throw io::InputError(source,
+                         "cannot decode image: expected a PNG, JPEG, BMP, TIFF or PNM (PBM, PGM, "
+                         "PPM) file, found none of their signatures");
   }
-  limitOpenCvDecoders();
+  if (h->width_px < 1 || h->height_px < 1 || h->width_px > kMaxImagePixels ||
+      h->height_px > kMaxImagePixels || h->width_px * h->height_px > kMaxImagePixels)
+    throw io::InputError(source, "expected an image of at most 25 megapixels, found a " +
+                                     h->format + " of " + std::to_string(h->width_px) + "x" +
+                                     std::to_string(h->height_px) + " pixels");
+  if (h->float_samples)
+    throw io::InputError(source, "expected an image of 8- or 16-bit samples, found a TIFF of "
+                                 "floating-point samples (save it as PNG)");
   cv::Mat image;
   {
     QuietStderr quiet;
@@ -194,14 +210,13 @@ cv::Mat decodeImage(const std::string& bytes, const std::string& source, bool gr
       const cv::Mat raw(1, static_cast<int>(bytes.size()), CV_8U,
                         const_cast<char*>(bytes.data()));
       image = cv::imdecode(raw, gray ? cv::IMREAD_GRAYSCALE : cv::IMREAD_COLOR);
-    } catch (const cv::Exception&) {
+    } catch (const std::exception&) {  // cv::Exception, and std::bad_alloc from a codec
       image.release();
     }
   }
   if (image.empty()) {
     throw io::InputError(source,
-                         "cannot decode image: not an image format OpenCV reads, corrupt, or "
-                         "larger than 25 megapixels");
+                         "cannot decode image: a corrupt or truncated " + h->format + " file");
   }
   return image;
 }
@@ -212,17 +227,24 @@ cv::Mat readGrayImage(const std::string& path) { return readImage(path, true); }
 
 void writeImage(const std::string& path, const cv::Mat& image) {
   const std::string ext = std::filesystem::path(path).extension().string();
+  // The formats decodeImage reads back, so that what quadtrack writes it reads.
+  static const char* const kReadable[] = {".png", ".jpg", ".jpeg", ".bmp", ".tif",
+                                          ".tiff", ".pbm", ".pgm", ".ppm", ".pnm"};
+  std::string lower = ext;
+  for (char& c : lower) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  const bool readable = std::find(std::begin(kReadable), std::end(kReadable), lower) !=
+                        std::end(kReadable);
   std::vector<unsigned char> bytes;
   bool ok = false;
   try {
-    ok = !ext.empty() && cv::haveImageWriter(path) && cv::imencode(ext, image, bytes);
+    ok = readable && cv::haveImageWriter(path) && cv::imencode(ext, image, bytes);
   } catch (const cv::Exception&) {
     ok = false;
   }
   if (!ok) {
     throw io::InputError(path,
-                         "cannot write image: expected a file name ending in an image "
-                         "format OpenCV writes (.png, .jpg, .bmp, ...), found '" +
+                         "cannot write image: expected a file name ending in .png, .jpg, "
+                         ".jpeg, .bmp, .tif, .tiff, .pbm, .pgm, .ppm or .pnm, found '" +
                              ext + "'");
   }
   io::writeFileAtomic(path, std::string(bytes.begin(), bytes.end()));

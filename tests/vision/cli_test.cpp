@@ -358,6 +358,44 @@ TEST_CASE("unreadable, empty and wrong-sized images are bad input naming the fil
   checkBadInput(test::cli({"render", "--scenario", kScenario, "--camera", kCamera, "--out",
                            (dir / "arena.tiff2").string()}),
                 "arena.tiff2: cannot write image");
+  // What quadtrack writes it reads back, and no other format reaches a decoder:
+  // a whole WebP and a whole Radiance HDR file, both of which OpenCV decodes, are
+  // refused by their signature (docs/formats.md, "Limits").
+  checkBadInput(test::cli({"render", "--scenario", kScenario, "--camera", kCamera, "--out",
+                           (dir / "arena.webp").string()}),
+                "arena.webp: cannot write image: expected a file name ending in .png, .jpg");
+  const cv::Mat small(8, 8, CV_8UC3, cv::Scalar(40, 80, 160));
+  for (const char* ext : {".webp", ".hdr"}) {
+    CAPTURE(ext);
+    std::vector<unsigned char> bytes;
+    REQUIRE(cv::imencode(ext, small, bytes));
+    REQUIRE_FALSE(cv::imdecode(bytes, cv::IMREAD_COLOR).empty());
+    const std::string file = write(dir / (std::string("image") + ext),
+                                   std::string(bytes.begin(), bytes.end()));
+    checkBadInput(test::cli({"detect", "--image", file}),
+                  "cannot decode image: expected a PNG, JPEG, BMP, TIFF or PNM (PBM, PGM, PPM) "
+                  "file, found none of their signatures");
+  }
+  // One byte before a JPEG's frame header: libjpeg skips it ("extraneous bytes
+  // before marker") and would decode the frame's 6000 x 5000 pixels from 28 kB of
+  // left01.jpg, where the header check sees no size; such a file is refused.
+  std::string jpeg = test::slurpFile(kBoard);
+  std::size_t sof = 2;
+  while (static_cast<unsigned char>(jpeg[sof + 1]) < 0xC0 ||
+         static_cast<unsigned char>(jpeg[sof + 1]) > 0xC3)
+    sof += 2 + ((static_cast<unsigned char>(jpeg[sof + 2]) << 8) |
+                static_cast<unsigned char>(jpeg[sof + 3]));
+  jpeg.replace(sof + 5, 4, std::string("\x13\x88\x17\x70", 4));  // height 5000, width 6000
+  jpeg.insert(sof, 1, '\0');
+  checkBadInput(test::cli({"detect", "--image", write(dir / "byte_before_sof.jpg", jpeg)}),
+                "byte_before_sof.jpg: cannot decode image: a corrupt or truncated JPEG file "
+                "(its header gives no image size)");
+  // A file with a PNG's signature and header but no image data names its format.
+  std::vector<unsigned char> png;
+  REQUIRE(cv::imencode(".png", small, png));
+  checkBadInput(test::cli({"detect", "--image",
+                           write(dir / "cut.png", std::string(png.begin(), png.begin() + 40))}),
+                "cut.png: cannot decode image: a corrupt or truncated PNG file");
 }
 
 TEST_CASE("calibration bad input: no board, too few or collinear points, missing flags") {

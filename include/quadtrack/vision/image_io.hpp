@@ -4,8 +4,8 @@
 // are written whole or not at all (io::writeFileAtomic).
 //
 // An image is read as bytes (io::readInputFile: a regular file of at most
-// 64 MiB), its size is read from its header (PNG, JPEG, BMP, TIFF, PNM) and
-// bounded before anything is decoded, and the codecs' own messages (libpng's
+// 64 MiB), its size is read from its header (PNG, JPEG, BMP, TIFF, PNM; no
+// other format is decoded) and bounded before anything is decoded, and the codecs' own messages (libpng's
 // "Read Error", libjpeg's "Premature end of JPEG file") are kept off stderr
 // while decoding, so that a bad image gives the one line of its InputError.
 
@@ -34,13 +34,13 @@ struct ImageHeader {
 };
 
 /// The header of an encoded image, or nothing for a format it does not read
-/// (OpenCV's own limit, set to kMaxImagePixels, then guards the decoder).
+/// (which decodeImage then refuses) or a header cut short.
 std::optional<ImageHeader> readImageHeader(const std::string& bytes);
 
 /// Decodes encoded image bytes (`source` names them in errors) as 8-bit BGR
 /// (`gray` false) or grey: the path of readColorImage and readGrayImage.
 /// Throws io::InputError for an empty, corrupt, too large (kMaxImagePixels)
-/// or floating-point image.
+/// or floating-point image, and for any format readImageHeader does not read.
 cv::Mat decodeImage(const std::string& bytes, const std::string& source, bool gray);
 
 /// 8-bit BGR (grey images are expanded, alpha is dropped).
