@@ -155,6 +155,12 @@ add_test(NAME layers_planted_violations_are_caught
                  --expect-violation "public headers may not include <nlopt.hpp>"
                  --expect-violation "unused edge: tune may use mpi, but no file of tune includes")
 
+# Every test case reaches ctest whole: a ';' in a TEST_CASE name splits it into
+# two ctest tests that run nothing (cmake/check_test_names.py).
+add_test(NAME layers_every_test_case_name_is_one_ctest_test
+         COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/cmake/check_test_names.py
+                 ${CMAKE_CURRENT_SOURCE_DIR})
+
 # The docs: every `$ quadtrack ...` example of README.md and docs/ run and its
 # output compared with the page (cmake/check_docs_examples.py), and the checker
 # itself on a page that matches and on one whose examples went stale. Debian's

@@ -157,7 +157,7 @@ TEST_CASE("a goal at 1e300 and a start at 1e154 are bad input, not a saddle or a
                 "key 'start[0]': expected a coordinate within +-10000 m");
 }
 
-TEST_CASE("more than 10000 obstacles are bad input; 10000 plan") {
+TEST_CASE("more than 10000 obstacles are bad input, 10000 plan") {
   const fs::path dir = madeDir("bounds_obstacles");
   const auto world = [&](int n) {
     std::string text = "start: [0, 0]\ngoal: [8, 8]\nobstacles:\n";

@@ -165,7 +165,7 @@ TEST_CASE("ground truth: an object cut by the border or hidden in part behind an
   CHECK(truth["robot"].is_null());
 }
 
-TEST_CASE("the same seed gives the same frame; the next frame has fresh noise") {
+TEST_CASE("the same seed gives the same frame, the next frame has fresh noise") {
   const vision::CameraModel camera = smallCamera();
   const vision::Palette palette = vision::defaultPalette();
   LitScene scene;

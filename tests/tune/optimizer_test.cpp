@@ -52,7 +52,7 @@ TEST_CASE("global then local stages find the global minimum of a function with m
   }
 }
 
-TEST_CASE("the same seed gives the same run; the constrained solver respects c(x) <= 0") {
+TEST_CASE("the same seed gives the same run, the constrained solver respects c(x) <= 0") {
   const OptimizationResult a = minimize(bumpyProblem("GN_CRS2_LM"), nullptr);
   const OptimizationResult b = minimize(bumpyProblem("GN_CRS2_LM"), nullptr);
   CHECK(a.x == b.x);

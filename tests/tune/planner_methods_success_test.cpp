@@ -34,7 +34,7 @@ Tally run(const std::vector<Scenario>& worlds, PlannerMethod method, Repulsion r
 }
 }  // namespace
 
-TEST_CASE("escape (Ge-Cui) and navigation reach >= 97 % of generated worlds with 0.10 m clearance; "
+TEST_CASE("escape (Ge-Cui) and navigation reach >= 97 % of generated worlds with 0.10 m clearance, "
           "gradient stalls honestly") {
   ScenarioGenParams gen;
   gen.count = kWorlds;

@@ -139,7 +139,7 @@ TEST_CASE("explicit Euler with dt lambda_max(K) > 2 is refuted with a state the 
   CHECK(r.certificate.empty());
 }
 
-TEST_CASE("dt well above the falsifier's largest dt is refuted; the certified max dt is below it") {
+TEST_CASE("dt well above the falsifier's largest dt is refuted, the certified max dt is below it") {
   const LegParams leg = patchLeg();
   const ControllerParams ctl = paper::controller();
   LyapunovSearch falsifier;

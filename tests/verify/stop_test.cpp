@@ -13,7 +13,7 @@
 using namespace quadtrack;
 using namespace quadtrack::verify;
 
-TEST_CASE("a stop request ends a reach envelope with Stopped; cleared, the envelope is whole") {
+TEST_CASE("a stop request ends a reach envelope with Stopped, cleared, the envelope is whole") {
   ReachParams params;
   params.directions = 8;
   requestStop();
@@ -22,7 +22,7 @@ TEST_CASE("a stop request ends a reach envelope with Stopped; cleared, the envel
   CHECK(reachEnvelope(paper::leg(), params).directions.size() == 8);
 }
 
-TEST_CASE("a stop request ends a certificate check with Stopped; cleared, the certificate checks") {
+TEST_CASE("a stop request ends a certificate check with Stopped, cleared, the certificate checks") {
   // A small patch around the paper leg's home (tests/data/verify/leg_patch.yaml), certified in a moment.
   LegParams leg = paper::leg();
   leg.q_min_rad = Eigen::Vector3d(-0.2, 0.55, -2.5);

@@ -169,7 +169,7 @@ TEST_CASE("bad input to reach and verify exits 2 with one line naming the file, 
   checkBadInput({"verify"}, "subcommand is required");
 }
 
-TEST_CASE("verify lyapunov --certify --json gives the verdict, the claim and the boxes; --certificate re-checks") {
+TEST_CASE("verify lyapunov --certify --json gives the verdict, the claim and the boxes, --certificate re-checks") {
   const fs::path dir = freshDir("certify");
   fs::create_directories(dir);
   const std::string cert = (dir / "patch.cert").string();
@@ -274,7 +274,7 @@ TEST_CASE("bad --certify input exits 2 naming the flag") {
   checkBadInput({"verify", "lyapunov", "--leg", kPatch, "--jobs", "-1"}, "--jobs");
 }
 
-TEST_CASE("verify lyapunov --target-speed: the certificate states the moving target and re-checks; bad speeds exit 2") {
+TEST_CASE("verify lyapunov --target-speed: the certificate states the moving target and re-checks, bad speeds exit 2") {
   const fs::path dir = freshDir("moving");
   fs::create_directories(dir);
   const std::string cert = (dir / "moving.cert").string();

@@ -190,7 +190,7 @@ TEST_CASE("two touching discs of one colour are split and each keeps its circle"
   }
 }
 
-TEST_CASE("a disc lying over another is whole and the one below partial; a disc that only touches is whole") {
+TEST_CASE("a disc lying over another is whole and the one below partial, a disc that only touches is whole") {
   const CameraModel camera = test::ceilingCamera(1280, 960, 1000.0, 8.0, 0.2, 0.3);
   // Drawn in order: the blue disc over the red one (0.1 m of overlap), the
   // green one touching the red one.

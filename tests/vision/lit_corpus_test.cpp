@@ -99,7 +99,7 @@ void checkFrame(const std::string& frame, Worst* worst) {
 
 }  // namespace
 
-TEST_CASE("lit corpus: every object once with its class, where it is; the robot's pose") {
+TEST_CASE("lit corpus: every object once with its class, where it is, the robot's pose") {
   Worst worst;
   for (const char* frame : kFrames) checkFrame(frame, &worst);
   MESSAGE("worst centre error: discs " << worst.disc * 1e3 << " mm, balls " << worst.ball * 1e3

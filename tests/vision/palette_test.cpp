@@ -101,7 +101,7 @@ TEST_CASE("a hue range wraps through 0 when its first value is larger") {
   CHECK(green.hueCenter() == doctest::Approx(135.0));
 }
 
-TEST_CASE("the detection section is optional; its minimum area defaults to 150 px") {
+TEST_CASE("the detection section is optional, its minimum area defaults to 150 px") {
   const Palette p = parsePalette(
       "palette:\n  - {name: lime, role: goal, hue: [60, 100], "
       "saturation: [100, 255], value: [80, 255]}\n",

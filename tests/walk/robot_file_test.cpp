@@ -120,7 +120,7 @@ TEST_CASE("bad walking robot files are one line naming file, line, key, expectat
             .find("controller") != std::string::npos);
 }
 
-TEST_CASE("the servos section: one number for the three joints or three, each > 0; the controller has no rate limit of its own") {
+TEST_CASE("the servos section: one number for the three joints or three, each > 0, the controller has no rate limit of its own") {
   std::string text = exampleText();
   text.replace(text.find("max_speed: 6.16"), 15, "max_speed: [7, 6, 5]");
   const RobotDescription d = io::parseWalkingRobot(text, "R.yaml");
