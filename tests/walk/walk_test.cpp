@@ -45,54 +45,90 @@ double stanceDrift(const WalkResult& w) {
   return drift;
 }
 
+// The smallest planned margin over a time window, sampled finely.
+double plannedMarginOver(const GaitSchedule& s, double t0_s, double t1_s) {
+  constexpr int kSamples = 4000;
+  double m = std::numeric_limits<double>::infinity();
+  for (int k = 0; k <= kSamples; ++k)
+    m = std::min(m, plannedMargin(evaluate(s, t0_s + (t1_s - t0_s) * k / kSamples)));
+  return m;
+}
+
+using test::turnPlan;
+
 }  // namespace
 
-TEST_CASE("the paper walk reaches (8, 8) with a margin above the minimum at every sample") {
-  const WalkResult& w = paperWalk();
-  REQUIRE(w.status == WalkStatus::kCompleted);
-  CHECK(w.reached);
-  CHECK(w.stable);
-  CHECK(w.final_distance_m <= kGoalWithin_m);
-  CHECK((w.samples.back().com_W.head<2>() - Eigen::Vector2d(8, 8)).norm() <= kGoalWithin_m);
-  CHECK(w.min_stability_margin_m >= defaultRobot().gait.min_margin_m);
-  CHECK(w.min_stability_margin_m > 0.0);
-  for (const WalkSample& s : w.samples) REQUIRE(s.margin_m > 0.0);
-  CHECK(w.max_tracking_error_m <= kTrackingBound_m);
-  CHECK(w.joint_limit_hits == 0);
-  CHECK(w.steps == static_cast<int>(paperPlan().steps.size()));
-  CHECK(w.cycles >= w.steps);
-  CHECK(w.control_samples == std::lround(w.duration_s / 1e-3) + 1);
-}
-
-TEST_CASE("stance feet stay where they landed in the world within 0.1 mm") {
-  CHECK(stanceDrift(paperWalk()) <= kStanceFixed_m);
-}
-
-TEST_CASE("footholds follow eq. (11): each is the last plus the body's crab step") {
-  const WalkResult& w = paperWalk();
-  for (const std::vector<Foothold>& fs : w.schedule.footholds) {
-    REQUIRE(fs.size() >= 2);
-    for (std::size_t k = 1; k < fs.size(); ++k) {
-      CHECK((fs[k].p_W - crabStepTarget(fs[k - 1].p_W, fs[k].r_m, fs[k].beta_rad)).norm() < 1e-15);
-      CHECK(fs[k].p_W.z() == 0.0);
-      // One crab step (the body's travel in a cycle), except the first from the
-      // standing start: up to (1 + duty / 2) steps ahead.
-      CHECK(fs[k].r_m <= (k == 1 ? 1.0 + defaultRobot().gait.duty_factor / 2 : 1.0) * 0.02 + 1e-9);
+// The paper walk is long (576 s of walk at 1 kHz): one test case walks it once
+// and checks it in subcases (a ctest test is a process of its own).
+TEST_CASE("the paper walk, walked once") {
+  SUBCASE("the paper walk reaches (8, 8) with a margin above the minimum at every sample") {
+    const WalkResult& w = paperWalk();
+    REQUIRE(w.status == WalkStatus::kCompleted);
+    CHECK(w.reached);
+    CHECK(w.stable);
+    CHECK(w.final_distance_m <= kGoalWithin_m);
+    CHECK((w.samples.back().com_W.head<2>() - Eigen::Vector2d(8, 8)).norm() <= kGoalWithin_m);
+    CHECK(w.min_stability_margin_m >= defaultRobot().gait.min_margin_m);
+    CHECK(w.min_stability_margin_m > 0.0);
+    for (const WalkSample& s : w.samples) REQUIRE(s.margin_m > 0.0);
+    CHECK(w.max_tracking_error_m <= kTrackingBound_m);
+    CHECK(w.joint_limit_hits == 0);
+    CHECK(w.steps == static_cast<int>(paperPlan().steps.size()));
+    CHECK(w.cycles >= w.steps);
+    CHECK(w.control_samples == std::lround(w.duration_s / 1e-3) + 1);
+  }
+  SUBCASE("stance feet stay where they landed in the world within 0.1 mm") {
+    CHECK(stanceDrift(paperWalk()) <= kStanceFixed_m);
+  }
+  SUBCASE("footholds follow eq. (11): each is the last plus the body's crab step") {
+    const WalkResult& w = paperWalk();
+    for (const std::vector<Foothold>& fs : w.schedule.footholds) {
+      REQUIRE(fs.size() >= 2);
+      for (std::size_t k = 1; k < fs.size(); ++k) {
+        const Eigen::Vector3d target_W =
+            crabStepTarget(fs[k - 1].p_W, fs[k].r_m, fs[k].beta_rad);
+        CHECK((fs[k].p_W - target_W).norm() < 1e-15);
+        CHECK(fs[k].p_W.z() == 0.0);
+        // One crab step (the body's travel in a cycle), except the first from the
+        // standing start: up to (1 + duty / 2) steps ahead.
+        const double steps_ahead = k == 1 ? 1.0 + defaultRobot().gait.duty_factor / 2 : 1.0;
+        CHECK(fs[k].r_m <= steps_ahead * 0.02 + 1e-9);
+      }
+    }
+    // The walk ends with every foot home under the goal.
+    const RobotDescription d = defaultRobot();
+    for (int i = 0; i < kWalkLegs; ++i) {
+      const Eigen::Vector3d home_W = w.samples.back().p_WB + homeFootInBody(d.robot.legs[i]);
+      CHECK((w.schedule.footholds[i].back().p_W - home_W).norm() < 1e-9);
     }
   }
-  // The walk ends with every foot home under the goal.
-  const RobotDescription d = defaultRobot();
-  for (int i = 0; i < kWalkLegs; ++i) {
-    const Eigen::Vector3d home_W = w.samples.back().p_WB + homeFootInBody(d.robot.legs[i]);
-    CHECK((w.schedule.footholds[i].back().p_W - home_W).norm() < 1e-9);
+  SUBCASE("the paper path's turn near (3.5, 4) is found, the first order stays (no better one for the new directions), and the margin stays above the minimum through it") {
+    const WalkResult& w = paperWalk();
+    const std::vector<std::pair<int, double>> segments = turnSegments(paperPlan());
+    REQUIRE(segments.size() >= 2);
+    const CrabStep& turn = paperPlan().steps[static_cast<std::size_t>(segments[1].first)];
+    MESSAGE("first turn at step " << segments[1].first << ", (" << turn.start_W.x() << ", "
+                                  << turn.start_W.y() << "), new direction " << segments[1].second);
+    CHECK((turn.start_W - Eigen::Vector2d(3.5, 3.6)).norm() < 0.2);
+    // With sway every order keeps the margin; the one chosen for 45 degrees is
+    // within 0.5 % of the best CoM travel in each later stretch's direction.
+    CHECK(w.schedule.order_changes.empty());
+    const double T = defaultRobot().gait.cycle_time_s;
+    const double t = w.schedule.lead_s + segments[1].first * T;
+    CHECK(plannedMarginOver(w.schedule, t - 4 * T, t + 8 * T) >= defaultRobot().gait.min_margin_m);
   }
 }
 
 TEST_CASE("with the feed-forward pdot_d the tracking error is smaller than without") {
+  // Sixteen crab steps with a right-angle turn: every phase of the paper walk's
+  // cycles, and a turn, without walking its whole path twice more.
+  const WalkPlan plan = test::turnPlan(8, 0.0, 8, M_PI / 2);
   WalkOptions without;
   without.feed_forward = false;
-  const WalkResult& with_ff = paperWalk();
-  const WalkResult no_ff = simulateWalk(defaultRobot(), paperPlan(), without);
+  const WalkResult with_ff = simulateWalk(defaultRobot(), plan);
+  const WalkResult no_ff = simulateWalk(defaultRobot(), plan, without);
+  REQUIRE(with_ff.status == WalkStatus::kCompleted);
+  CHECK(with_ff.max_tracking_error_m <= kTrackingBound_m);
   MESSAGE("max tracking error: with pdot_d " << with_ff.max_tracking_error_m << " m, without "
                                              << no_ff.max_tracking_error_m << " m");
   CHECK(with_ff.max_tracking_error_m * 1000.0 < no_ff.max_tracking_error_m);
@@ -200,20 +236,6 @@ TEST_CASE("auto order picks, for the walking direction, the order with the large
   CHECK(chosen >= best - 1e-4);  // the trial samples 400 per cycle, this 1000
 }
 
-namespace {
-
-// The smallest planned margin over a time window, sampled finely.
-double plannedMarginOver(const GaitSchedule& s, double t0_s, double t1_s) {
-  constexpr int kSamples = 4000;
-  double m = std::numeric_limits<double>::infinity();
-  for (int k = 0; k <= kSamples; ++k)
-    m = std::min(m, plannedMargin(evaluate(s, t0_s + (t1_s - t0_s) * k / kSamples)));
-  return m;
-}
-
-using test::turnPlan;
-
-}  // namespace
 
 TEST_CASE("a path without turns walks one order, the one chosen for its whole direction") {
   const WalkPlan plan = straightWalkPlan(12, 0.02, 0.3);
@@ -268,22 +290,6 @@ TEST_CASE("at a sharp turn the leg order is re-chosen for the new direction, and
     CHECK(w.joint_limit_hits == 0);
     CHECK(!w.beyond_servos);
   }
-}
-
-TEST_CASE("the paper path's turn near (3.5, 4) is found; the first order stays (no better one for the new directions), and the margin stays above the minimum through it") {
-  const WalkResult& w = paperWalk();
-  const std::vector<std::pair<int, double>> segments = turnSegments(paperPlan());
-  REQUIRE(segments.size() >= 2);
-  const CrabStep& turn = paperPlan().steps[static_cast<std::size_t>(segments[1].first)];
-  MESSAGE("first turn at step " << segments[1].first << ", (" << turn.start_W.x() << ", "
-                                << turn.start_W.y() << "), new direction " << segments[1].second);
-  CHECK((turn.start_W - Eigen::Vector2d(3.5, 3.6)).norm() < 0.2);
-  // With sway every order keeps the margin; the one chosen for 45 degrees is
-  // within 0.5 % of the best CoM travel in each later stretch's direction.
-  CHECK(w.schedule.order_changes.empty());
-  const double T = defaultRobot().gait.cycle_time_s;
-  const double t = w.schedule.lead_s + segments[1].first * T;
-  CHECK(plannedMarginOver(w.schedule, t - 4 * T, t + 8 * T) >= defaultRobot().gait.min_margin_m);
 }
 
 TEST_CASE("with sway_spread the CoM moves on while a leg swings, and the margin holds at every sample, through a turn too") {
