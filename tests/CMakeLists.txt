@@ -12,8 +12,15 @@ target_compile_definitions(quadtrack_test_support PUBLIC
 
 # One test binary per library; one source file per concept. Every doctest
 # TEST_CASE becomes its own CTest test, so `ctest -j2` runs them in parallel.
+# COST: CTest starts the costliest tests first in a parallel run (-j2 in CI),
+# so a long test is not left to run alone on one core at the end. Each binary's
+# is about the seconds of its longest case in Release on 2 cores (CTest keeps
+# no history in CI's fresh build trees); unset, 0.
 function(quadtrack_test_binary name)
-  cmake_parse_arguments(ARG "" "" "SOURCES;LIBS" ${ARGN})
+  cmake_parse_arguments(ARG "" "COST" "SOURCES;LIBS" ${ARGN})
+  if(NOT DEFINED ARG_COST)
+    set(ARG_COST 0)
+  endif()
   add_executable(${name} ${ARG_SOURCES})
   target_compile_options(${name} PRIVATE ${QUADTRACK_WARNINGS})
   target_link_libraries(${name} PRIVATE quadtrack_test_support ${ARG_LIBS})
@@ -25,7 +32,8 @@ function(quadtrack_test_binary name)
   # A fixed rapidcheck seed keeps CI reproducible; override RC_PARAMS to explore.
   doctest_discover_tests(${name} TEST_PREFIX "${name}: "
                          WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}
-                         PROPERTIES ENVIRONMENT "RC_PARAMS=seed=20261212 max_success=200")
+                         PROPERTIES ENVIRONMENT "RC_PARAMS=seed=20261212 max_success=200"
+                                    COST ${ARG_COST})
 endfunction()
 
 
@@ -58,7 +66,7 @@ endforeach()
 # The output contract over the command registry (docs/commands/outputs.md):
 # every declared output flag gets the hostile-output matrix, every
 # results-writing one 20 kills; whatever components are built.
-quadtrack_test_binary(contract_tests
+quadtrack_test_binary(contract_tests COST 400
   SOURCES cli/output_contract_test.cpp cli/input_bounds_test.cpp
   LIBS quadtrack_cli)
 add_dependencies(contract_tests quadtrack)
@@ -81,7 +89,7 @@ if(QUADTRACK_WITH_VISION)
 endif()
 
 if(QUADTRACK_WITH_VERIFY)
-  quadtrack_test_binary(verify_tests
+  quadtrack_test_binary(verify_tests COST 60
     SOURCES verify/leg_derivatives_test.cpp verify/reach_test.cpp verify/lyapunov_test.cpp
             verify/descent_test.cpp verify/interval_test.cpp verify/step_enclosure_test.cpp
             verify/certify_test.cpp verify/certificate_mpfi_test.cpp verify/stop_test.cpp
@@ -105,7 +113,7 @@ endif()
 if(QUADTRACK_WITH_TUNE)
   # quadtrack::tune; the residual test evaluates Ceres cost functions itself.
   find_package(Ceres 2.1 REQUIRED)
-  quadtrack_test_binary(tune_tests
+  quadtrack_test_binary(tune_tests COST 30
     SOURCES tune/leg_calibration_test.cpp tune/measurements_test.cpp tune/checkpoint_test.cpp
             tune/optimizer_test.cpp tune/scenario_generator_test.cpp tune/planner_tuning_test.cpp
             tune/controller_tuning_test.cpp tune/planner_methods_success_test.cpp
@@ -122,7 +130,7 @@ endif()
 # (docs/commands/outputs.md): the commands of every component, in-process and as
 # processes.
 if(QUADTRACK_WITH_VISION AND QUADTRACK_WITH_TUNE AND QUADTRACK_WITH_VERIFY)
-  quadtrack_test_binary(robust_cli_tests
+  quadtrack_test_binary(robust_cli_tests COST 200
     SOURCES cli/outputs_test.cpp cli/bounds_test.cpp cli/kill_test.cpp
     LIBS quadtrack_cli)
   add_dependencies(robust_cli_tests quadtrack)
@@ -191,6 +199,10 @@ add_test(NAME docs_schemas_every_output_and_input_validates
 add_test(NAME docs_generated_schemas_and_key_tables_match_the_fields
          COMMAND ${QUADTRACK_DOCS_PYTHON} ${PROJECT_SOURCE_DIR}/cmake/check_generated.py
                  --bin $<TARGET_FILE_DIR:quadtrack> --root ${PROJECT_SOURCE_DIR})
+# The two longest of the suite (every documented command, every --json output):
+# started first (COST, above).
+set_tests_properties(docs_schemas_every_output_and_input_validates PROPERTIES COST 180)
+set_tests_properties(docs_every_example_matches_its_page PROPERTIES COST 110)
 add_test(NAME docs_architecture_shows_the_layers
          COMMAND ${QUADTRACK_DOCS_PYTHON} ${PROJECT_SOURCE_DIR}/cmake/check_docs_layers.py
                  ${PROJECT_SOURCE_DIR})
@@ -203,7 +215,7 @@ add_test(NAME docs_schemas_check_fails_on_a_stale_schema
                  --expect-problem "against plan.schema.json: iterations: 753 is not of type 'string'")
 
 # The whole robot walks (docs/commands/walk.md): the core walk library and the robot file.
-quadtrack_test_binary(walk_tests
+quadtrack_test_binary(walk_tests COST 40
   SOURCES walk/stability_test.cpp walk/swing_test.cpp walk/walk_test.cpp walk/robot_file_test.cpp
           walk/servo_test.cpp walk/stop_test.cpp
   LIBS quadtrack::io)
@@ -264,5 +276,5 @@ if(TARGET quadtrack_net)
            COMMAND ${QUADTRACK_DOCS_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/net/soak.py
                    $<TARGET_FILE:quadtrack> ${QUADTRACK_PROTOC} ${PROJECT_SOURCE_DIR}
                    --sim-seconds 30 --baseline-seconds 10 --bound-mb 20 --trace-every 10 --limit-s 500)
-  set_tests_properties(net_soak_rss_stays_within_20_mb PROPERTIES TIMEOUT 600)
+  set_tests_properties(net_soak_rss_stays_within_20_mb PROPERTIES TIMEOUT 600 COST 60)
 endif()
