@@ -185,7 +185,9 @@ cv::Mat decodeImage(const std::string& bytes, const std::string& source, bool gr
   // OpenCV's own pixel limit (OPENCV_IO_MAX_IMAGE_PIXELS, 2^30 by default) is
   // read once when the library loads, so it cannot be lowered from here; the
   // other formats OpenCV 4.6 links (WebP, JPEG 2000, Radiance HDR, Sun raster,
-  // PFM, PAM) would decode 36 megapixels and more (docs/formats.md, "Limits").
+  // PFM, PAM) went into their decoders at any size up to 2^30 pixels, and so
+  // did a JPEG whose frame header the walk above did not reach
+  // (docs/formats.md, "Limits").
   const std::optional<ImageHeader> h = readImageHeader(bytes);
   if (!h) {
     if (const std::optional<std::string> format = signatureFormat(bytes))

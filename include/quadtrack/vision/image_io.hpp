@@ -5,9 +5,10 @@
 //
 // An image is read as bytes (io::readInputFile: a regular file of at most
 // 64 MiB), its size is read from its header (PNG, JPEG, BMP, TIFF, PNM; no
-// other format is decoded) and bounded before anything is decoded, and the codecs' own messages (libpng's
-// "Read Error", libjpeg's "Premature end of JPEG file") are kept off stderr
-// while decoding, so that a bad image gives the one line of its InputError.
+// other format is decoded) and bounded before anything is decoded, and the
+// codecs' own messages (libpng's "Read Error", libjpeg's "Premature end of
+// JPEG file") are kept off stderr while decoding, so that a bad image gives
+// the one line of its InputError.
 
 #include <cstdint>
 #include <opencv2/core/mat.hpp>
