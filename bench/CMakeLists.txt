@@ -30,6 +30,8 @@ endif()
 if(TARGET quadtrack_net)
   target_sources(quadtrack-bench PRIVATE net_bench.cpp)
   target_link_libraries(quadtrack-bench PRIVATE quadtrack::net quadtrack_net_wire)
+  # src/net/realtime.hpp: the link's real-time waits, timed beside a plain sleep.
+  target_include_directories(quadtrack-bench PRIVATE ${PROJECT_SOURCE_DIR})
   target_compile_definitions(quadtrack-bench PRIVATE QUADTRACK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 endif()
 set_target_properties(quadtrack-bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})

@@ -3,7 +3,8 @@
 //   Net_frame_to_commands  a camera frame sent by the robot's Port, received,
 //                          decoded, through the Pilot (detect, EKF, walker) and
 //                          its commands encoded and sent back; counters p50_ms
-//                          and p99_ms of "frame received -> commands sent"
+//                          and p99_ms of "frame received -> commands sent", and
+//                          the p99 of each stage: decode, Pilot, encode + send
 //   Net_bare_round_trip    the peer: ZeroMQ alone, the same bytes out and the
 //                          same command bytes back, no encoding, no Pilot
 //   Net_wire_frame         the wire format's share: encode + decode of the frame
@@ -11,6 +12,10 @@
 //                          (CeilingCamera::capture: render + detect) for scale
 //   Net_pacing_jitter      the robot side's 100 Hz pacing (sleep to each
 //                          period's end): p99 of |period - 10 ms| in ms
+//   Net_pacing_jitter_realtime  its peer: the same loop as the link's threads
+//                          wait (src/net/realtime.hpp: SCHED_FIFO when the
+//                          process may, an absolute clock_nanosleep); skipped
+//                          without the privilege
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
@@ -24,6 +29,7 @@
 #include "quadtrack/net/pilot.hpp"
 #include "quadtrack/net/transport.hpp"
 #include "quadtrack/vision/vision_config.hpp"
+#include "src/net/realtime.hpp"
 
 namespace {
 
@@ -74,26 +80,35 @@ void BM_Net_frame_to_commands(benchmark::State& state) {
   while (!server.sendRaw(net::kHelloKind, "")) std::this_thread::sleep_for(std::chrono::milliseconds(5));
   while (!robot.hasPeer()) robot.receive(10);
   net::Decoder decoder;
-  std::vector<double> latency_ms;
+  std::vector<double> latency_ms, decode_ms, pilot_ms, send_ms;
   std::uint64_t sequence = 0;
   std::size_t commands = 0;
   for (auto _ : state) {
     ++sequence;
     robot.sendToLast(net::MessageKind::kCameraFrame, encode(arena.frame(sequence, (sequence - 1) / 30.0)));
     const auto r = server.receive(5000);
-    const Clock::time_point received = Clock::now();
+    const Clock::time_point received = r->arrived;
     const auto m = decoder.decode(r->kind, r->bytes);
     const auto& f = std::get<net::CameraFrameMsg>(*m);
     cv::Mat image(static_cast<int>(f.height), static_cast<int>(f.width), CV_8UC3,
                   const_cast<char*>(f.pixels.data()));
+    const Clock::time_point decoded = Clock::now();
     const net::FrameOutcome o = pilot.onFrame(image, f.header.sequence, f.header.stamp_s, f.period_s);
+    const Clock::time_point computed = Clock::now();
     for (const net::JointCommandMsg& c : o.commands) server.send(net::MessageKind::kJointCommand, encode(c));
-    latency_ms.push_back(ms(Clock::now() - received));
+    const Clock::time_point sent = Clock::now();
+    latency_ms.push_back(ms(sent - received));
+    decode_ms.push_back(ms(decoded - received));
+    pilot_ms.push_back(ms(computed - decoded));
+    send_ms.push_back(ms(sent - computed));
     for (std::size_t k = 0; k < o.commands.size(); ++k) robot.receive(5000);
     commands += o.commands.size();
   }
   state.counters["p50_ms"] = quantile(latency_ms, 0.5);
   state.counters["p99_ms"] = quantile(latency_ms, 0.99);
+  state.counters["decode_p99_ms"] = quantile(decode_ms, 0.99);
+  state.counters["pilot_p99_ms"] = quantile(pilot_ms, 0.99);
+  state.counters["send_p99_ms"] = quantile(send_ms, 0.99);
   state.counters["commands_per_frame"] = static_cast<double>(commands) / static_cast<double>(state.iterations());
 }
 BENCHMARK(BM_Net_frame_to_commands)->Unit(benchmark::kMillisecond)->Iterations(200);
@@ -163,5 +178,34 @@ void BM_Net_pacing_jitter(benchmark::State& state) {
   state.counters["p50_jitter_ms"] = quantile(jitter_ms, 0.5);
 }
 BENCHMARK(BM_Net_pacing_jitter)->Unit(benchmark::kMillisecond)->Iterations(3);
+
+// The peer of BM_Net_pacing_jitter in the same run: the loop on a thread
+// under SCHED_FIFO at the server's link priority, waiting with the link's
+// absolute sleep.
+void BM_Net_pacing_jitter_realtime(benchmark::State& state) {
+  if (!net::realtimeAllowed()) {
+    state.SkipWithError("SCHED_FIFO is not allowed to this process");
+    return;
+  }
+  constexpr auto kPeriod = std::chrono::milliseconds(10);
+  std::vector<double> jitter_ms;
+  for (auto _ : state) {
+    std::thread loop([&jitter_ms] {
+      net::makeThisThreadRealtime(net::kServerLinkPriority);
+      Clock::time_point next = Clock::now() + kPeriod, last = Clock::now();
+      for (int k = 0; k < 100; ++k) {
+        net::sleepUntil(next);
+        const Clock::time_point now = Clock::now();
+        jitter_ms.push_back(std::abs(ms(now - last) - 10.0));
+        last = now;
+        next += kPeriod;
+      }
+    });
+    loop.join();
+  }
+  state.counters["p99_jitter_ms"] = quantile(jitter_ms, 0.99);
+  state.counters["p50_jitter_ms"] = quantile(jitter_ms, 0.5);
+}
+BENCHMARK(BM_Net_pacing_jitter_realtime)->Unit(benchmark::kMillisecond)->Iterations(3);
 
 }  // namespace

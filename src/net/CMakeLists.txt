@@ -18,7 +18,7 @@ add_custom_command(
   DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/wire.proto protobuf::protoc
   COMMENT "protoc wire.proto")
 
-add_library(quadtrack_net_wire STATIC wire.cpp transport.cpp latency.cpp ${QUADTRACK_WIRE_GEN}/wire.pb.cc)
+add_library(quadtrack_net_wire STATIC wire.cpp transport.cpp latency.cpp realtime.cpp ${QUADTRACK_WIRE_GEN}/wire.pb.cc)
 add_library(quadtrack::net_wire ALIAS quadtrack_net_wire)
 target_compile_options(quadtrack_net_wire PRIVATE ${QUADTRACK_WARNINGS})
 # protoc's code is not ours to warn about.
@@ -28,7 +28,7 @@ target_include_directories(quadtrack_net_wire
   # The tests and fuzzers build messages of other versions with the generated classes.
          $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/gen>
   PRIVATE ${PROJECT_SOURCE_DIR})
-target_link_libraries(quadtrack_net_wire PUBLIC protobuf::libprotobuf PRIVATE cppzmq)
+target_link_libraries(quadtrack_net_wire PUBLIC protobuf::libprotobuf Threads::Threads PRIVATE cppzmq)
 
 if(TARGET quadtrack_loop)
   quadtrack_library(net SOURCES

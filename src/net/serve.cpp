@@ -9,12 +9,16 @@
 
 #include <algorithm>
 #include <array>
+#include <atomic>
 #include <chrono>
 #include <cmath>
+#include <condition_variable>
 #include <deque>
+#include <functional>
 #include <fstream>
 #include <future>
 #include <memory>
+#include <mutex>
 #include <opencv2/videoio.hpp>
 #include <optional>
 #include <sstream>
@@ -25,6 +29,7 @@
 #include "quadtrack/io/input_error.hpp"
 #include "quadtrack/net/latency.hpp"
 #include "quadtrack/net/transport.hpp"
+#include "src/net/realtime.hpp"
 
 namespace quadtrack::net {
 namespace {
@@ -184,6 +189,206 @@ class CaptureSource {
   Clock::time_point wall0_;
 };
 
+// The server's end of the robot link on a thread of its own
+// (src/net/realtime.hpp): it owns the socket, takes what the robot sends off
+// it as it arrives (stamped then; queued for the main thread), and sends the
+// commands, at once or each at its due time. It waits for a due time on the
+// clock (an absolute clock_nanosleep), not in the socket's poll, whose
+// timeout is whole milliseconds; in the last 2 ms before one it looks at the
+// socket every 0.25 ms. So neither a frame's decoding on the main thread nor
+// the frame's work on the worker delays a command. The main thread hands it
+// work as functions run on it in order (a ZeroMQ socket is one thread's).
+// Commands are numbered as they are sent: a command computed but never sent
+// (replaced by a newer frame's, past its time, outside the limits) leaves no
+// gap, so that the robot's commands_lost counts the ones lost on the way.
+class RobotLink {
+ public:
+  struct Timed {
+    Clock::time_point due;
+    JointCommandMsg command;
+  };
+  RobotLink(const std::string& endpoint, std::uint64_t session) : link_("--connect", endpoint), session_(session) {
+    thread_ = std::thread([this] { run(); });
+  }
+  ~RobotLink() {
+    stop_ = true;
+    wake_.signal();
+    if (thread_.joinable()) thread_.join();
+  }
+  RobotLink(const RobotLink&) = delete;
+  RobotLink& operator=(const RobotLink&) = delete;
+
+  /// The next message from the robot, waiting up to timeout_ms; nullopt
+  /// early after notify() (the frame's work is done).
+  std::optional<Received> receive(int timeout_ms) {
+    std::unique_lock<std::mutex> lock(mutex_);
+    if (inbox_.empty() && !notified_ && timeout_ms > 0)
+      event_.wait_for(lock, std::chrono::milliseconds(timeout_ms), [this] { return !inbox_.empty() || notified_; });
+    notified_ = false;
+    if (inbox_.empty()) return std::nullopt;
+    Received r = std::move(inbox_.front());
+    inbox_.pop_front();
+    if (r.kind == kindName(MessageKind::kCameraFrame)) --frames_queued_;
+    return r;
+  }
+  /// Frames the thread let go for a newer one before the main thread took them.
+  std::uint64_t framesReplaced() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return frames_replaced_;
+  }
+  void notify() {
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      notified_ = true;
+    }
+    event_.notify_one();
+  }
+  /// Sends them at once, in order.
+  void sendNow(std::vector<JointCommandMsg> cs) {
+    post([this, cs = std::move(cs)] {
+      for (const JointCommandMsg& c : cs) sendOne(c);
+    });
+  }
+  /// A paced robot's: what is scheduled from `from_stamp_s` on is replaced;
+  /// of `due` (already due), those stamped after every command sent go at
+  /// once (the robot has none for those ticks), the others not (it has the
+  /// previous computation's: the stream stays one command a period, each at
+  /// its due time); `later` each at its due time.
+  void schedule(double from_stamp_s, std::vector<JointCommandMsg> due, std::vector<Timed> later) {
+    post([this, from_stamp_s, due = std::move(due), later = std::move(later)] {
+      while (!schedule_.empty() && schedule_.back().command.header.stamp_s >= from_stamp_s) schedule_.pop_back();
+      for (const JointCommandMsg& c : due)
+        if (!last_sent_stamp_s_ || c.header.stamp_s > *last_sent_stamp_s_) sendOne(c);
+      schedule_.insert(schedule_.end(), later.begin(), later.end());
+    });
+  }
+  /// Forgets the schedule and what was sent (a restarted robot has another clock).
+  void clearSchedule() {
+    post([this] {
+      schedule_.clear();
+      last_sent_stamp_s_.reset();
+    });
+  }
+  void send(MessageKind kind, std::string bytes) {
+    post([this, kind, bytes = std::move(bytes)] { link_.send(kind, bytes); });
+  }
+  /// Whether ZeroMQ took it (false: no connection yet); waits for the thread.
+  bool sendRaw(const std::string& kind, const std::string& bytes) {
+    std::promise<bool> taken;
+    std::future<bool> answer = taken.get_future();
+    post([this, &taken, &kind, &bytes] { taken.set_value(link_.sendRaw(kind, bytes)); });
+    return answer.get();
+  }
+  /// What was sent, once everything handed over has been.
+  std::uint64_t sent() {
+    std::promise<std::uint64_t> n;
+    std::future<std::uint64_t> answer = n.get_future();
+    post([this, &n] { n.set_value(sent_); });
+    return answer.get();
+  }
+  /// How long after their due time the scheduled commands left (read once the thread has stopped).
+  const LatencyHistogram& sendAfterDue() {
+    stop_ = true;
+    wake_.signal();
+    if (thread_.joinable()) thread_.join();
+    return send_after_due_;
+  }
+
+ private:
+  // Bounded as the socket's queues were: the main thread keeps only the
+  // newest frame, so of the frames only the newest two wait here (a frame is
+  // 3.7 MB at 1280 x 960), and of the rest a thousand (then the oldest go).
+  static constexpr std::size_t kMaxInbox = 1000, kMaxFrames = 2;
+  void queue(Received r) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (r.kind == kindName(MessageKind::kCameraFrame)) {
+      if (frames_queued_ >= kMaxFrames) {
+        const auto oldest = std::find_if(inbox_.begin(), inbox_.end(), [](const Received& q) {
+          return q.kind == kindName(MessageKind::kCameraFrame);
+        });
+        inbox_.erase(oldest);
+        --frames_queued_;
+        ++frames_replaced_;
+      }
+      ++frames_queued_;
+    }
+    if (inbox_.size() >= kMaxInbox) {
+      if (inbox_.front().kind == kindName(MessageKind::kCameraFrame)) --frames_queued_;
+      inbox_.pop_front();
+    }
+    inbox_.push_back(std::move(r));
+  }
+  void post(std::function<void()> f) {
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      tasks_.push_back(std::move(f));
+    }
+    wake_.signal();
+  }
+  void sendOne(JointCommandMsg c) {
+    c.header.session = session_;
+    c.header.sequence = sequence_ + 1;
+    if (link_.send(MessageKind::kJointCommand, encode(c))) {
+      ++sequence_;
+      ++sent_;
+      last_sent_stamp_s_ = std::max(last_sent_stamp_s_.value_or(c.header.stamp_s), c.header.stamp_s);
+    }  // else nothing connected: not sent, not numbered
+  }
+  void run() {
+    makeThisThreadRealtime(kServerLinkPriority);
+    constexpr auto kNear = std::chrono::milliseconds(2);
+    constexpr auto kLook = std::chrono::microseconds(250);
+    while (!stop_) {
+      wake_.clear();
+      std::deque<std::function<void()>> tasks;
+      {
+        std::lock_guard<std::mutex> lock(mutex_);
+        tasks.swap(tasks_);
+      }
+      for (const auto& f : tasks) f();
+      int wait_ms = 50;
+      if (!schedule_.empty()) {
+        const Clock::time_point due = schedule_.front().due;
+        const Clock::time_point now = Clock::now();
+        if (due - now <= kLook) {
+          sleepUntil(due);
+          send_after_due_.add(std::max(0.0, msBetween(due, Clock::now())));
+          sendOne(std::move(schedule_.front().command));
+          schedule_.pop_front();
+          continue;
+        }
+        if (due - now <= kNear) {
+          sleepUntil(std::min(due - kLook, now + kLook));
+          wait_ms = 0;
+        } else {
+          wait_ms = static_cast<int>(std::chrono::duration_cast<std::chrono::milliseconds>(due - now - kNear).count()) + 1;
+        }
+      }
+      while (std::optional<Received> r = link_.receive(wait_ms, wake_.fd())) {
+        wait_ms = 0;
+        queue(std::move(*r));
+        event_.notify_one();
+      }
+    }
+  }
+  Link link_;
+  const std::uint64_t session_;
+  std::uint64_t sequence_ = 0, sent_ = 0;          // the thread's
+  std::deque<Timed> schedule_;                    // the thread's, in stamp order
+  std::optional<double> last_sent_stamp_s_;       // the thread's: the latest stamp sent (none yet)
+  LatencyHistogram send_after_due_;               // the thread's
+  Wakeup wake_;
+  std::mutex mutex_;
+  std::condition_variable event_;
+  std::deque<Received> inbox_;
+  std::size_t frames_queued_ = 0;
+  std::uint64_t frames_replaced_ = 0;
+  std::deque<std::function<void()>> tasks_;
+  bool notified_ = false;
+  std::atomic<bool> stop_{false};
+  std::thread thread_;
+};
+
 // events.csv's line for a status client's redetect, at the frame it was given before.
 constexpr const char* kRedetectEvent = "redetect";
 
@@ -316,18 +521,18 @@ ServeSummary runServe(const RobotDescription& description, const vision::CameraM
   Pilot pilot(description, camera, palette, params.pilot);
   std::optional<CaptureSource> capture;
   if (!params.video.empty() || !params.device.empty()) capture.emplace(params);
-  std::optional<Link> robot;
-  if (!params.connect.empty()) robot.emplace("--connect", params.connect);
+  const std::uint64_t session = newSession();
+  std::optional<RobotLink> robot;
+  if (!params.connect.empty()) robot.emplace(params.connect, session);
   std::optional<Port> status;
   if (!params.status.empty()) status.emplace("--status", params.status);
   DecoderLimits limits;
   limits.legs = description.robot.legs.size();
   Decoder robot_decoder(limits), status_decoder;
   Log log(params.log_dir, {{"--video", params.video}});
-  LatencyHistogram latency, send_after_due;
+  LatencyHistogram latency;
   ServeSummary out;
-  const std::uint64_t session = newSession();
-  std::uint64_t status_sequence = 0, stop_sequence = 0, command_sequence = 0;
+  std::uint64_t status_sequence = 0, stop_sequence = 0;
   // The robot's silence is counted from its last message, or from when its
   // endpoint first took a hello (ZeroMQ's immediate mode: a robot that has
   // not bound yet takes none), so that a robot still starting is waited for.
@@ -336,67 +541,48 @@ ServeSummary runServe(const RobotDescription& description, const vision::CameraM
   double last_stamp = 0.0;
   std::uint64_t restarts = 0;
   bool redetect_asked = false;  // by a status client, for the next frame
-  // A frame's work (the Pilot, the log's video) runs on a worker thread, so
-  // that this one sends the commands at their due times meanwhile; the Pilot
-  // is touched here only while no work is under way. What asks the walk to
-  // end, or the Pilot to resume, while it is waits for it.
+  // A frame's work (the Pilot, then the log's video) runs on a worker thread,
+  // so that this one takes the robot's messages meanwhile (the link's thread
+  // sends the commands); the Pilot is touched here only once the frame's
+  // outcome is in, and a new frame's work starts once the video has its
+  // frame. What asks the walk to end, or the Pilot to resume, while it is
+  // waits for it.
   std::optional<Frame> frame, working;
-  std::future<FrameOutcome> work;
+  std::future<FrameOutcome> outcome;  // the frame's commands
+  std::future<void> work;             // the whole of the frame's work
+  bool outcome_taken = false;
+  bool main_paced = false;  // this thread under SCHED_FIFO (asked) for a paced robot
   std::optional<StopReason> end_asked;
   bool resume_asked = false;
   // A paced robot's (frames from the robot, its state with a clock): the
-  // commands not yet sent, in stamp order, each sent at its due time.
+  // link's thread sends each command at its due time by the robot's clock.
   RobotClock robot_clock;
-  std::deque<JointCommandMsg> schedule;
   const double lead_s = params.pilot.link.send_lead_s;
 
-  // Numbered as they are sent: a command computed but never sent (replaced
-  // by a newer frame's, past its time, or outside the limits) leaves no gap,
-  // so that the robot's commands_lost counts the ones lost on the way.
-  auto sendOne = [&](JointCommandMsg c) {
-    c.header.session = session;
-    c.header.sequence = ++command_sequence;
-    if (robot->send(MessageKind::kJointCommand, encode(c)))
-      ++out.commands_sent;
-    else
-      --command_sequence;  // nothing connected: not sent, not numbered
-  };
-  auto sendDue = [&]() {
-    while (!schedule.empty() && robot_clock.known()) {
-      const Clock::time_point due = robot_clock.wallOf(schedule.front().header.stamp_s - lead_s);
-      if (due > Clock::now() + std::chrono::milliseconds(1)) return;
-      std::this_thread::sleep_until(due);  // within the poll's millisecond
-      send_after_due.add(std::max(0.0, msBetween(due, Clock::now())));
-      sendOne(std::move(schedule.front()));
-      schedule.pop_front();
-    }
-  };
   auto sendCommands = [&](const std::vector<JointCommandMsg>& cs) {
     if (!robot || params.dry_run || cs.empty()) return;
     if (capture || params.send_at_once || !robot_clock.known()) {
-      for (const JointCommandMsg& c : cs) sendOne(c);  // lockstep (or a camera's clock): all at once
+      robot->sendNow(cs);  // lockstep (or a camera's clock): all at once
       return;
     }
     // A newer computation replaces what was scheduled from its first stamp
     // on; its commands already due (the ticks since the frame was taken) go
     // at once, the robot taking the one that holds by their stamps: a robot
     // whose clock is behind the server's reading of it still gets them all.
-    while (!schedule.empty() && schedule.back().header.stamp_s >= cs.front().header.stamp_s) schedule.pop_back();
     const double now_s = robot_clock.now(Clock::now()) + lead_s;
-    std::size_t first = 0;
-    for (; first < cs.size() && cs[first].header.stamp_s <= now_s; ++first) sendOne(cs[first]);
-    schedule.insert(schedule.end(), cs.begin() + static_cast<long>(first), cs.end());
-    sendDue();
+    std::vector<JointCommandMsg> now;
+    std::vector<RobotLink::Timed> later;
+    for (const JointCommandMsg& c : cs)
+      if (c.header.stamp_s <= now_s)
+        now.push_back(c);
+      else
+        later.push_back({robot_clock.wallOf(c.header.stamp_s - lead_s), c});
+    robot->schedule(cs.front().header.stamp_s, std::move(now), std::move(later));
   };
   auto publishStatus = [&]() {
     if (status) status->sendToAll(MessageKind::kStatus, encode(statusOf(pilot, session, ++status_sequence, last_stamp)));
   };
-  // On the worker (or here, for a capture source): the frame's commands.
-  auto frameWork = [&](const Frame& f) {
-    FrameOutcome o = answer(pilot, f);
-    log.frame(f);
-    return o;
-  };
+
   auto finishFrame = [&](const Frame& f, const FrameOutcome& o) {
     if (!resume_asked) sendCommands(o.commands);  // a robot restarted meanwhile has another clock
     latency.add(msBetween(f.received, Clock::now()));
@@ -418,8 +604,12 @@ ServeSummary runServe(const RobotDescription& description, const vision::CameraM
         if (m && std::holds_alternative<StopMsg>(*m)) askEnd(StopReason::kStop);
         if (m && std::holds_alternative<RedetectMsg>(*m)) redetect_asked = true;
       }
-    if (working && work.wait_for(std::chrono::seconds(0)) == std::future_status::ready) {
-      finishFrame(*working, work.get());
+    if (working && !outcome_taken && outcome.wait_for(std::chrono::seconds(0)) == std::future_status::ready) {
+      finishFrame(*working, outcome.get());
+      outcome_taken = true;
+    }
+    if (working && outcome_taken && work.wait_for(std::chrono::seconds(0)) == std::future_status::ready) {
+      work.get();
       working.reset();
     }
     if (!working) {
@@ -432,22 +622,19 @@ ServeSummary runServe(const RobotDescription& description, const vision::CameraM
     }
     if (robot) {
       // Everything that has arrived; of the frames only the newest is kept.
-      int wait_ms = capture ? 0 : working ? 1 : 20;
-      if (!schedule.empty() && robot_clock.known()) {
-        const double until_ms = msBetween(Clock::now(), robot_clock.wallOf(schedule.front().header.stamp_s - lead_s));
-        wait_ms = std::min(wait_ms, std::max(0, static_cast<int>(until_ms)));
-      }
-      while (const auto r = robot->receive(wait_ms)) {
+      // The worker's outcome, and the end of its work, wake this wait (RobotLink::notify).
+      int wait_ms = capture ? 0 : 20;
+      while (auto r = robot->receive(wait_ms)) {
         wait_ms = 0;
         std::optional<Message> m = robot_decoder.decode(r->kind, r->bytes);
         if (!m) continue;
-        last_robot = Clock::now();
+        last_robot = r->arrived;
         contact = true;
         if (robot_decoder.restarts() != restarts) {
           restarts = robot_decoder.restarts();
           resume_asked = true;
           robot_clock.reset();
-          schedule.clear();
+          robot->clearSchedule();
           log.event(last_stamp, "robot_restarted");
           if (frame) frame.reset();
         }
@@ -469,12 +656,23 @@ ServeSummary runServe(const RobotDescription& description, const vision::CameraM
           frame->sequence = f->header.sequence;
           frame->stamp_s = f->header.stamp_s;
           frame->period_s = f->period_s;
-          frame->received = Clock::now();
+          frame->received = r->arrived;  // by the link's thread: the decoding is part of the delay
         } else if (std::holds_alternative<StopMsg>(*m)) {
           askEnd(StopReason::kStop);
         }
       }
-      if (!params.dry_run) sendDue();
+      // A paced robot waits for the commands: this thread (a frame's
+      // decoding, its hand-over to the worker, the commands' to the link's
+      // thread) runs under SCHED_FIFO too when the process may, at the
+      // frame's work's priority (src/net/realtime.hpp).
+      const bool paced = robot_clock.known() && !params.send_at_once && !capture;
+      if (paced != main_paced) {
+        main_paced = paced;
+        if (paced)
+          makeThisThreadRealtime(kFrameWorkPriority);
+        else
+          makeThisThreadNormal();
+      }
       const double silent_s = std::chrono::duration<double>(Clock::now() - last_robot).count();
       if (contact && silent_s > params.robot_timeout_s) askEnd(StopReason::kRobotLost);
       // Say hello while the robot is silent: a robot that (re)started learns where to send.
@@ -510,24 +708,45 @@ ServeSummary runServe(const RobotDescription& description, const vision::CameraM
     working = std::move(frame);
     frame.reset();
     if (capture) {
-      finishFrame(*working, frameWork(*working));
+      const FrameOutcome o = answer(pilot, *working);
+      log.frame(*working);
+      finishFrame(*working, o);
       working.reset();
     } else {
-      // Only a paced robot's commands wait on the sender's wake-ups; a lockstep run's work is all there is.
-      const bool sending_at_due_times = robot_clock.known() && !params.send_at_once;
-      work = std::async(std::launch::async, [&frameWork, &working, sending_at_due_times] {
-        if (sending_at_due_times) yieldToSender();
-        return frameWork(*working);
+      // A paced robot waits for the commands: the frame's work up to them
+      // runs under SCHED_FIFO when the process may (below the link's thread;
+      // src/net/realtime.hpp), or else a few nice levels below the link's
+      // thread. The log's video then runs as the process does. A lockstep
+      // run's work is all there is: as the process does.
+      const bool paced = robot_clock.known() && !params.send_at_once;
+      std::promise<FrameOutcome> promise;
+      outcome = promise.get_future();
+      outcome_taken = false;
+      work = std::async(std::launch::async, [&, paced, promise = std::move(promise)]() mutable {
+        const bool realtime = paced && makeThisThreadRealtime(kFrameWorkPriority);
+        if (paced && !realtime) yieldToSender();
+        try {
+          promise.set_value(answer(pilot, *working));
+        } catch (...) {
+          promise.set_exception(std::current_exception());
+          robot->notify();
+          return;
+        }
+        robot->notify();  // before the priority drops: a loaded machine would hold this thread there
+        if (realtime) makeThisThreadNormal();
+        log.frame(*working);
+        robot->notify();
       });
     }
   }
+  if (main_paced) makeThisThreadNormal();  // the log's closing is no part of the link
   // The end: the robot told to stand and to stop.
-  schedule.clear();
   if (robot && !params.dry_run) {
-    JointCommandMsg hold = pilot.holdCommand(last_stamp);
-    sendOne(hold);
+    robot->clearSchedule();
+    robot->sendNow({pilot.holdCommand(last_stamp)});
     StopMsg stop{Header{session, ++stop_sequence, last_stamp}, stopReasonName(*pilot.ended())};
     robot->send(MessageKind::kStop, encode(stop));
+    out.commands_sent = robot->sent();
     // ZeroMQ sends in the background: give the messages their way out.
     std::this_thread::sleep_for(std::chrono::milliseconds(50));
   }
@@ -535,7 +754,10 @@ ServeSummary runServe(const RobotDescription& description, const vision::CameraM
   publishStatus();
   finishSummary(out, pilot, params.pilot.stop_distance_m);
   out.latency = latency.stats();
-  if (send_after_due.count() > 0) out.send_after_due = send_after_due.stats();
+  if (robot) {
+    out.frames_dropped += robot->framesReplaced();
+    if (robot->sendAfterDue().count() > 0) out.send_after_due = robot->sendAfterDue().stats();
+  }
   out.bad_messages = robot_decoder.drops();
   const DropCounts& sd = status_decoder.drops();
   out.bad_messages.malformed += sd.malformed;

@@ -1,11 +1,14 @@
 #include "quadtrack/net/sim.hpp"
 
+#include <atomic>
 #include <chrono>
 #include <cmath>
+#include <condition_variable>
 #include <deque>
 #include <fstream>
 #include <memory>
 #include <opencv2/videoio.hpp>
+#include <mutex>
 #include <sstream>
 #include <thread>
 
@@ -17,6 +20,7 @@
 #include "quadtrack/physics/walk_replay.hpp"
 #include "quadtrack/physics/simulation.hpp"
 #include "quadtrack/physics/walking_robot.hpp"
+#include "src/net/realtime.hpp"
 
 namespace quadtrack::net {
 namespace {
@@ -73,6 +77,81 @@ class Recorder {
   std::string video_path_, error_;
   cv::VideoWriter video_;
   std::ofstream poses_;
+};
+
+// The robot's end of the link on a thread of its own (src/net/realtime.hpp):
+// what the server sends is taken off the socket as it arrives and stamped
+// then, whatever the simulation is doing (a step, the pacing sleep, a frame
+// being drawn), and waits in a queue for the simulation to take it between
+// two steps; the state and the frames leave from the same thread (a ZeroMQ
+// socket is one thread's). A robot's link is this: commands come at their
+// own times, not at the control loop's.
+class RobotEnd {
+ public:
+  explicit RobotEnd(const std::string& endpoint) : port_("--bind", endpoint) {
+    thread_ = std::thread([this] { run(); });
+  }
+  ~RobotEnd() {
+    stop_ = true;
+    wake_.signal();
+    thread_.join();
+  }
+  RobotEnd(const RobotEnd&) = delete;
+  RobotEnd& operator=(const RobotEnd&) = delete;
+
+  /// The next message that has arrived, waiting up to timeout_ms for one.
+  std::optional<Received> receive(int timeout_ms) {
+    std::unique_lock<std::mutex> lock(mutex_);
+    if (inbox_.empty() && timeout_ms > 0)
+      arrived_.wait_for(lock, std::chrono::milliseconds(timeout_ms), [this] { return !inbox_.empty(); });
+    if (inbox_.empty()) return std::nullopt;
+    Received r = std::move(inbox_.front());
+    inbox_.pop_front();
+    return r;
+  }
+  void sendToLast(MessageKind kind, std::string bytes) {
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      outbox_.emplace_back(kind, std::move(bytes));
+    }
+    wake_.signal();
+  }
+  bool hasPeer() const { return has_peer_; }
+
+ private:
+  // More than the socket's own queue (Port::robotSide): the simulation takes
+  // them every step, so this fills only if it stalls; then the oldest go
+  // (the server's numbering shows them as commands_lost).
+  static constexpr std::size_t kMaxInbox = 2000;
+  void run() {
+    makeThisThreadRealtime(kRobotLinkPriority);
+    while (!stop_) {
+      wake_.clear();
+      std::deque<std::pair<MessageKind, std::string>> out;
+      {
+        std::lock_guard<std::mutex> lock(mutex_);
+        out.swap(outbox_);
+      }
+      for (auto& m : out) port_.sendToLast(m.first, std::move(m.second));
+      std::optional<Received> r = port_.receive(50, wake_.fd());
+      has_peer_ = port_.hasPeer();
+      if (!r) continue;
+      {
+        std::lock_guard<std::mutex> lock(mutex_);
+        if (inbox_.size() >= kMaxInbox) inbox_.pop_front();
+        inbox_.push_back(std::move(*r));
+      }
+      arrived_.notify_one();
+    }
+  }
+  Port port_;
+  Wakeup wake_;
+  std::mutex mutex_;
+  std::condition_variable arrived_;
+  std::deque<Received> inbox_;
+  std::deque<std::pair<MessageKind, std::string>> outbox_;
+  std::atomic<bool> stop_{false}, has_peer_{false};
+  std::thread thread_;
 };
 
 }  // namespace
@@ -147,7 +226,7 @@ SimSummary runSim(const RobotDescription& description, const physics::PhysicsPar
   const double t0 = sim.time();
   const std::size_t legs = robot.legs.size();
 
-  Port port("--bind", params.bind);
+  RobotEnd port(params.bind);
   DecoderLimits limits;
   limits.legs = legs;
   Decoder decoder(limits);
@@ -185,7 +264,7 @@ SimSummary runSim(const RobotDescription& description, const physics::PhysicsPar
     if (const auto* c = std::get_if<JointCommandMsg>(&*m)) {
       ++out.commands_received;
       last_command_t = t;
-      const Clock::time_point now = Clock::now();
+      const Clock::time_point now = r.arrived;  // taken off the socket by the link's thread
       const bool next_in_stream =
           any_command && c->header.session == command_session && c->header.sequence == command_sequence + 1;
       if (any_command && c->header.session == command_session && c->header.sequence > command_sequence + 1)
@@ -320,10 +399,8 @@ SimSummary runSim(const RobotDescription& description, const physics::PhysicsPar
     sim.advanceTo(t0 + t);
     const physics::SimState s = sim.state();
     if (physics::hasFallen(robot, s.p_WB_m.z(), s.roll_rad(), s.pitch_rad())) out.fell = true;
-    if (!params.lockstep) {
-      const double ahead = t / params.speed - secondsSince(wall0);
-      if (ahead > 0) std::this_thread::sleep_for(std::chrono::duration<double>(ahead));
-    }
+    if (!params.lockstep)
+      sleepUntil(wall0 + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(t / params.speed)));
   }
   const physics::SimState s = sim.state();
   out.final_com_W_m = s.com_body_W_m;

@@ -7,6 +7,7 @@
 #include <zmq.hpp>
 
 #include "quadtrack/common/param_error.hpp"
+#include "src/net/realtime.hpp"
 
 namespace quadtrack::net {
 namespace {
@@ -14,9 +15,19 @@ namespace {
 using Clock = std::chrono::steady_clock;
 
 // One ZeroMQ context for the process (a context per socket would start I/O
-// threads for each).
+// threads for each). Its I/O thread moves every command between the sockets
+// and the wire, so it runs under SCHED_FIFO when the process may
+// (src/net/realtime.hpp); only then is it asked, as ZeroMQ aborts when the
+// policy it is given cannot be set.
 zmq::context_t& context() {
-  static zmq::context_t ctx(1);
+  static zmq::context_t ctx = [] {
+    zmq::context_t c(1);
+    if (realtimeAllowed()) {
+      c.set(zmq::ctxopt::thread_sched_policy, SCHED_FIFO);
+      c.set(zmq::ctxopt::thread_priority, kIoPriority);
+    }
+    return c;
+  }();
   return ctx;
 }
 
@@ -29,14 +40,18 @@ void configure(zmq::socket_t& s, const SocketParams& p) {
 
 // Receives every frame of one message (at most `keep` kept: a sender of more
 // frames gets the message reported malformed, with an empty kind).
-bool receiveParts(zmq::socket_t& s, int timeout_ms, std::vector<std::string>& parts, std::size_t keep) {
-  zmq::pollitem_t item{static_cast<void*>(s), 0, ZMQ_POLLIN, 0};
+// With wake_fd >= 0, false as soon as that descriptor is readable.
+bool receiveParts(zmq::socket_t& s, int timeout_ms, std::vector<std::string>& parts, std::size_t keep,
+                  Clock::time_point& arrived, int wake_fd = -1) {
+  zmq::pollitem_t items[2] = {{static_cast<void*>(s), 0, ZMQ_POLLIN, 0}, {nullptr, wake_fd, ZMQ_POLLIN, 0}};
   try {
-    if (zmq::poll(&item, 1, std::chrono::milliseconds(timeout_ms)) <= 0) return false;
+    if (zmq::poll(items, wake_fd >= 0 ? 2 : 1, std::chrono::milliseconds(timeout_ms)) <= 0) return false;
   } catch (const zmq::error_t& e) {
     if (e.num() == EINTR) return false;  // a signal (SIGINT/SIGTERM ends the run): the caller looks at its flag
     throw;
   }
+  if (!(items[0].revents & ZMQ_POLLIN)) return false;  // woken
+  arrived = Clock::now();
   parts.clear();
   bool more = true;
   while (more) {
@@ -58,6 +73,26 @@ bool sendParts(zmq::socket_t& s, const std::vector<const std::string*>& parts) {
     }
   }
   return true;
+}
+
+// As sendParts, the last part's bytes handed to ZeroMQ as they are (freed
+// by its I/O thread once sent): a 3.7 MB frame is not copied again.
+bool sendPartsOwningLast(zmq::socket_t& s, const std::vector<const std::string*>& head, std::string&& last) {
+  auto* owned = new std::string(std::move(last));
+  zmq::message_t m(owned->data(), owned->size(), [](void*, void* hint) { delete static_cast<std::string*>(hint); },
+                   owned);
+  for (const std::string* part : head) {
+    try {
+      if (!s.send(zmq::buffer(*part), zmq::send_flags::dontwait | zmq::send_flags::sndmore)) return false;
+    } catch (const zmq::error_t&) {
+      return false;
+    }
+  }
+  try {
+    return static_cast<bool>(s.send(m, zmq::send_flags::dontwait));
+  } catch (const zmq::error_t&) {
+    return false;
+  }
 }
 
 }  // namespace
@@ -117,14 +152,17 @@ Port::~Port() = default;
 
 const std::string& Port::endpoint() const { return impl_->endpoint; }
 
-std::optional<Received> Port::receive(int timeout_ms) {
+std::optional<Received> Port::receive(int timeout_ms) { return receive(timeout_ms, -1); }
+
+std::optional<Received> Port::receive(int timeout_ms, int wake_fd) {
   std::vector<std::string> parts;
+  Clock::time_point arrived;
   const Clock::time_point deadline = Clock::now() + std::chrono::milliseconds(std::max(timeout_ms, 0));
   for (;;) {
     const int left = timeout_ms < 0 ? -1
                                     : static_cast<int>(std::max<long>(0, std::chrono::duration_cast<std::chrono::milliseconds>(
                                                                              deadline - Clock::now()).count()));
-    if (!receiveParts(impl_->socket, left, parts, 3)) return std::nullopt;
+    if (!receiveParts(impl_->socket, left, parts, 3, arrived, wake_fd)) return std::nullopt;
     if (parts.empty()) continue;
     impl_->last_peer = parts[0];
     impl_->peers[parts[0]] = Clock::now();
@@ -137,8 +175,8 @@ std::optional<Received> Port::receive(int timeout_ms) {
       if (timeout_ms == 0) return std::nullopt;
       continue;
     }
-    if (parts.size() != 3) return Received{"", ""};
-    return Received{std::move(parts[1]), std::move(parts[2])};
+    if (parts.size() != 3) return Received{"", "", arrived};
+    return Received{std::move(parts[1]), std::move(parts[2]), arrived};
   }
 }
 
@@ -148,6 +186,12 @@ bool Port::sendToLast(MessageKind kind, const std::string& bytes) {
   if (impl_->last_peer.empty()) return false;
   const std::string name = kindName(kind);
   return sendParts(impl_->socket, {&impl_->last_peer, &name, &bytes});
+}
+
+bool Port::sendToLast(MessageKind kind, std::string&& bytes) {
+  if (impl_->last_peer.empty()) return false;
+  const std::string name = kindName(kind);
+  return sendPartsOwningLast(impl_->socket, {&impl_->last_peer, &name}, std::move(bytes));
 }
 
 int Port::sendToAll(MessageKind kind, const std::string& bytes) {
@@ -184,11 +228,14 @@ Link::Link(const std::string& flag, const std::string& endpoint, const SocketPar
 
 Link::~Link() = default;
 
-std::optional<Received> Link::receive(int timeout_ms) {
+std::optional<Received> Link::receive(int timeout_ms) { return receive(timeout_ms, -1); }
+
+std::optional<Received> Link::receive(int timeout_ms, int wake_fd) {
   std::vector<std::string> parts;
-  if (!receiveParts(impl_->socket, timeout_ms, parts, 2)) return std::nullopt;
-  if (parts.size() != 2) return Received{"", ""};
-  return Received{std::move(parts[0]), std::move(parts[1])};
+  Clock::time_point arrived;
+  if (!receiveParts(impl_->socket, timeout_ms, parts, 2, arrived, wake_fd)) return std::nullopt;
+  if (parts.size() != 2) return Received{"", "", arrived};
+  return Received{std::move(parts[0]), std::move(parts[1]), arrived};
 }
 
 bool Link::send(MessageKind kind, const std::string& bytes) { return sendRaw(kindName(kind), bytes); }

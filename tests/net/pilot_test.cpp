@@ -85,8 +85,8 @@ TEST_CASE("the world stays as first found until redetect(), then comes from the 
 }
 
 TEST_CASE("the first look starts the filter at the marker's position and heading") {
-  const RobotDescription robot = io::loadWalkingRobot(kConfig + "robot_physics.yaml");
-  const vision::CameraModel camera = vision::loadCamera(kConfig + "ceiling_camera.yaml");
+  const RobotDescription robot = io::loadWalkingRobot(kExamples + "/robot_physics.yaml");
+  const vision::CameraModel camera = vision::loadCamera(kExamples + "/ceiling_camera.yaml");
   const vision::Palette palette = vision::defaultPalette();
   for (const double heading_rad : {0.6, -1.2}) {
     CAPTURE(heading_rad);

@@ -30,6 +30,8 @@ void validateEndpoint(const std::string& flag, const std::string& endpoint);
 struct Received {
   std::string kind;
   std::string bytes;
+  /// When it was taken off the socket (before it was copied out).
+  std::chrono::steady_clock::time_point arrived{};
 };
 
 struct SocketParams {
@@ -57,8 +59,13 @@ class Port {
 
   /// The next message within timeout_ms (0: only what has arrived; -1: wait).
   std::optional<Received> receive(int timeout_ms);
+  /// The same, returning nullopt early when the file descriptor wake_fd
+  /// becomes readable (another thread's Wakeup; the caller clears it).
+  std::optional<Received> receive(int timeout_ms, int wake_fd);
   /// To the peer that spoke last; false when there is none (or its queue is full).
   bool sendToLast(MessageKind kind, const std::string& bytes);
+  /// The same, handing the bytes to ZeroMQ without a copy (a camera frame).
+  bool sendToLast(MessageKind kind, std::string&& bytes);
   /// To every peer heard within peer_timeout_s; how many it went to.
   int sendToAll(MessageKind kind, const std::string& bytes);
   bool hasPeer() const;
@@ -82,6 +89,8 @@ class Link {
   Link& operator=(const Link&) = delete;
 
   std::optional<Received> receive(int timeout_ms);
+  /// As Port's: nullopt early when wake_fd becomes readable.
+  std::optional<Received> receive(int timeout_ms, int wake_fd);
   /// false when the queue towards the peer is full (nothing connected).
   bool send(MessageKind kind, const std::string& bytes);
   /// A raw two-frame message (the fault tests send garbage through it).

@@ -1,0 +1,62 @@
+#pragma once
+// The robot link's timing (docs/commands/serve.md "Timing"): the threads that
+// move commands (serve's sender, sim's receiver, ZeroMQ's I/O thread) and the
+// frame's work of a paced walk run under SCHED_FIFO when the process may, so
+// that a loaded machine's other work does not delay their wake-ups by a
+// scheduler tick (a lone 100 Hz sleep loop at normal priority overshoots by
+// 3-4 ms at p99 on the shared 2-core machine, under SCHED_FIFO by under 1 ms:
+// bench/net_bench.cpp's BM_Net_pacing_jitter). They only ever wait on a
+// socket or the clock, and do a frame's or a command's work at a time, so
+// they cannot hold a core. Without the privilege (CAP_SYS_NICE or an
+// RLIMIT_RTPRIO) they run as the process does.
+//
+// Internal to src/net (a plain C++ header; no ZeroMQ here).
+
+#include <chrono>
+
+namespace quadtrack::net {
+
+/// SCHED_FIFO priorities (1-99), all far below the kernel's own (50 and up):
+/// the server's link thread (it sends each command at its due time) above
+/// the robot's (it takes the commands off the wire; on one machine it also
+/// moves the camera's frames, 3.7 MB each, which must not hold the server's
+/// sender off both cores) above ZeroMQ's I/O thread above the frame's work.
+constexpr int kServerLinkPriority = 30;
+constexpr int kRobotLinkPriority = 20;
+constexpr int kIoPriority = 19;
+constexpr int kFrameWorkPriority = 10;
+
+/// Whether this process may run threads under SCHED_FIFO: probed once, on a
+/// thread of its own (nothing of the caller's changes).
+bool realtimeAllowed();
+
+/// Puts the calling thread under SCHED_FIFO at `priority` when allowed;
+/// false, and nothing changed, otherwise.
+bool makeThisThreadRealtime(int priority);
+
+/// Back to the normal policy (SCHED_OTHER) for the calling thread.
+void makeThisThreadNormal();
+
+/// Sleeps until `t` on the monotonic clock (steady_clock's on Linux) with an
+/// absolute clock_nanosleep: no drift from relative sleeps, and a signal only
+/// shortens the wait (the caller looks at the clock).
+void sleepUntil(std::chrono::steady_clock::time_point t);
+
+/// An eventfd: a thread waiting in a socket's poll (also on fd()) is woken
+/// by signal() from another thread.
+class Wakeup {
+ public:
+  Wakeup();
+  ~Wakeup();
+  Wakeup(const Wakeup&) = delete;
+  Wakeup& operator=(const Wakeup&) = delete;
+  int fd() const { return fd_; }
+  void signal();
+  /// Takes the signals given since the last clear().
+  void clear();
+
+ private:
+  int fd_ = -1;
+};
+
+}  // namespace quadtrack::net

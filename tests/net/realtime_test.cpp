@@ -1,0 +1,112 @@
+// The robot link's timing primitives (src/net/realtime.hpp) and what the
+// transport gives the link's threads (net/transport.hpp): an absolute sleep
+// never returns early, a Wakeup ends a socket's wait, a message carries when
+// it was taken off the socket, a frame's bytes handed over without a copy
+// arrive whole, and SCHED_FIFO is asked only where it is allowed. No test
+// times anything (bench/net_bench.cpp does): the bounds are orderings.
+#include <doctest/doctest.h>
+#include <pthread.h>
+#include <sched.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <string>
+#include <thread>
+
+#include "quadtrack/net/transport.hpp"
+#include "src/net/realtime.hpp"
+#include "support/scratch.hpp"
+
+namespace quadtrack::net {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+std::string ipcEndpoint(const std::string& name) {
+  return "ipc://" + test::scratchPath(name + "-" + std::to_string(::getpid())).string();
+}
+
+// A port and a link that has said hello (its connection completes in the background).
+void connect(Port& port, Link& link) {
+  bool sent = false;
+  for (int k = 0; k < 200 && !sent; ++k) {
+    sent = link.sendRaw(kHelloKind, "");
+    if (!sent) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  REQUIRE(sent);
+  for (int k = 0; k < 100 && !port.hasPeer(); ++k) port.receive(20);
+  REQUIRE(port.hasPeer());
+}
+
+}  // namespace
+
+TEST_CASE("sleepUntil returns at or after its time, and at once for a time past") {
+  for (const auto wait : {std::chrono::microseconds(300), std::chrono::microseconds(2500)}) {
+    const Clock::time_point until = Clock::now() + wait;
+    sleepUntil(until);
+    CHECK(Clock::now() >= until);
+  }
+  const Clock::time_point before = Clock::now();
+  sleepUntil(before - std::chrono::seconds(1));
+  CHECK(Clock::now() - before < std::chrono::seconds(1));
+}
+
+TEST_CASE("a Wakeup ends a socket's wait early, and a message carries when it was taken off the socket") {
+  const std::string endpoint = ipcEndpoint("wake");
+  Port port("--bind", endpoint);
+  Link link("--connect", endpoint);
+  connect(port, link);
+  Wakeup wake;
+  std::thread waker([&wake] {
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    wake.signal();
+  });
+  const Clock::time_point t0 = Clock::now();
+  CHECK_FALSE(link.receive(30000, wake.fd()));  // woken, long before the timeout
+  CHECK(Clock::now() - t0 < std::chrono::seconds(30));
+  waker.join();
+  wake.clear();
+  CHECK_FALSE(link.receive(0, wake.fd()));  // cleared: nothing to wake it, nothing arrived
+
+  const Clock::time_point sent_at = Clock::now();
+  REQUIRE(port.sendToLast(MessageKind::kStop, encode(StopMsg{Header{1, 1, 0.0}, "goal"})));
+  const std::optional<Received> r = link.receive(2000, wake.fd());
+  const Clock::time_point returned = Clock::now();
+  REQUIRE(r);
+  CHECK(r->kind == "stop");
+  CHECK(r->arrived >= sent_at);
+  CHECK(r->arrived <= returned);
+}
+
+TEST_CASE("bytes handed to the port without a copy arrive whole") {
+  const std::string endpoint = ipcEndpoint("owned");
+  Port port("--bind", endpoint);
+  Link link("--connect", endpoint);
+  connect(port, link);
+  std::string frame(3 << 20, '\0');
+  for (std::size_t i = 0; i < frame.size(); ++i) frame[i] = static_cast<char>((i * 131) % 251);
+  const std::string expected = frame;
+  REQUIRE(port.sendToLast(MessageKind::kCameraFrame, std::move(frame)));
+  const std::optional<Received> r = link.receive(5000);
+  REQUIRE(r);
+  CHECK(r->kind == "frame");
+  CHECK(r->bytes == expected);
+}
+
+TEST_CASE("SCHED_FIFO is taken exactly when the process may, and given back") {
+  std::thread t([] {
+    const bool realtime = makeThisThreadRealtime(kRobotLinkPriority);
+    CHECK(realtime == realtimeAllowed());
+    int policy = -1;
+    sched_param p{};
+    REQUIRE(pthread_getschedparam(pthread_self(), &policy, &p) == 0);
+    CHECK(policy == (realtime ? SCHED_FIFO : SCHED_OTHER));
+    if (realtime) CHECK(p.sched_priority == kRobotLinkPriority);
+    makeThisThreadNormal();
+    REQUIRE(pthread_getschedparam(pthread_self(), &policy, &p) == 0);
+    CHECK(policy == SCHED_OTHER);
+  });
+  t.join();
+}
+
+}  // namespace quadtrack::net
