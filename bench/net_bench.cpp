@@ -4,7 +4,9 @@
 //                          decoded, through the Pilot (detect, EKF, walker) and
 //                          its commands encoded and sent back; counters p50_ms
 //                          and p99_ms of "frame received -> commands sent", and
-//                          the p99 of each stage: decode, Pilot, encode + send
+//                          the p99 of each stage: decode, Pilot, encode + send;
+//                          /1: the server's side under SCHED_FIFO (serve's, for
+//                          a paced robot), /0 at normal priority
 //   Net_bare_round_trip    the peer: ZeroMQ alone, the same bytes out and the
 //                          same command bytes back, no encoding, no Pilot
 //   Net_wire_frame         the wire format's share: encode + decode of the frame
@@ -80,6 +82,12 @@ void BM_Net_frame_to_commands(benchmark::State& state) {
   while (!server.sendRaw(net::kHelloKind, "")) std::this_thread::sleep_for(std::chrono::milliseconds(5));
   while (!robot.hasPeer()) robot.receive(10);
   net::Decoder decoder;
+  // Arg 1: the server's side under SCHED_FIFO at the frame work's priority, as serve runs it for a paced robot.
+  const bool realtime = state.range(0) == 1;
+  if (realtime && !net::makeThisThreadRealtime(net::kFrameWorkPriority)) {
+    state.SkipWithError("SCHED_FIFO is not allowed to this process");
+    return;
+  }
   std::vector<double> latency_ms, decode_ms, pilot_ms, send_ms;
   std::uint64_t sequence = 0;
   std::size_t commands = 0;
@@ -109,9 +117,10 @@ void BM_Net_frame_to_commands(benchmark::State& state) {
   state.counters["decode_p99_ms"] = quantile(decode_ms, 0.99);
   state.counters["pilot_p99_ms"] = quantile(pilot_ms, 0.99);
   state.counters["send_p99_ms"] = quantile(send_ms, 0.99);
+  if (realtime) net::makeThisThreadNormal();
   state.counters["commands_per_frame"] = static_cast<double>(commands) / static_cast<double>(state.iterations());
 }
-BENCHMARK(BM_Net_frame_to_commands)->Unit(benchmark::kMillisecond)->Iterations(200);
+BENCHMARK(BM_Net_frame_to_commands)->Unit(benchmark::kMillisecond)->Iterations(200)->Arg(0)->Arg(1);
 
 void BM_Net_bare_round_trip(benchmark::State& state) {
   LinkArena arena;
@@ -187,10 +196,10 @@ void BM_Net_pacing_jitter_realtime(benchmark::State& state) {
     state.SkipWithError("SCHED_FIFO is not allowed to this process");
     return;
   }
-  constexpr auto kPeriod = std::chrono::milliseconds(10);
   std::vector<double> jitter_ms;
   for (auto _ : state) {
     std::thread loop([&jitter_ms] {
+      const auto kPeriod = std::chrono::milliseconds(10);
       net::makeThisThreadRealtime(net::kServerLinkPriority);
       Clock::time_point next = Clock::now() + kPeriod, last = Clock::now();
       for (int k = 0; k < 100; ++k) {
