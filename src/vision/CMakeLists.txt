@@ -11,6 +11,7 @@ quadtrack_library(vision SOURCES
   circle_fit.cpp
   blobs.cpp
   hsv.cpp
+  classify.cpp
   detect.cpp
   robot_pose.cpp
   homography.cpp

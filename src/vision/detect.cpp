@@ -20,6 +20,7 @@
 #include "quadtrack/vision/blobs.hpp"
 #include "quadtrack/vision/circle_fit.hpp"
 #include "quadtrack/vision/hsv.hpp"
+#include "src/vision/classify.hpp"
 #include "src/vision/union_find.hpp"
 
 namespace quadtrack::vision {
@@ -85,8 +86,6 @@ constexpr int kWideBaseline = 3;
 // docs/commands/vision.md "How the detector decides").
 constexpr float kCertainEdge = 2.0f;
 
-using ClassBits = std::uint32_t;
-
 // An image of `size` and `type` set to 0, reusing m's buffer when it has
 // that size: cv::Mat::zeros allocates each time and sets it through
 // cv::Scalar's general path, slower than memset on these small images.
@@ -104,26 +103,6 @@ std::uint64_t word8(const std::uint8_t* p) {
   std::uint64_t w;
   std::memcpy(&w, p, sizeof w);
   return w;
-}
-
-// Bit k set when class k admits the channel value (8-bit HSV_FULL, hue 0-255).
-struct ClassTables {
-  std::array<ClassBits, 256> hue{}, saturation{}, value{};
-};
-
-ClassTables classTables(const Palette& palette) {
-  ClassTables t;
-  for (std::size_t k = 0; k < palette.classes.size(); ++k) {
-    const ColorClass& c = palette.classes[k];
-    const ClassBits bit = ClassBits{1} << k;
-    for (int i = 0; i < 256; ++i) {
-      if (c.hueContains(i * 360.0 / 256.0)) t.hue[static_cast<std::size_t>(i)] |= bit;
-      if (i >= c.saturation[0] && i <= c.saturation[1])
-        t.saturation[static_cast<std::size_t>(i)] |= bit;
-      if (i >= c.value[0] && i <= c.value[1]) t.value[static_cast<std::size_t>(i)] |= bit;
-    }
-  }
-  return t;
 }
 
 #if defined(__x86_64__) && defined(__GNUC__)
@@ -1342,22 +1321,7 @@ DetectionResult detectObjects(const cv::Mat& bgr, const Palette& palette, const 
         const MaskRun& r = ws.runs[static_cast<std::size_t>(i)];
         const int x0 = std::max(r.x0, roi.x) - roi.x, x1 = std::min(r.x1, roi.x + roi.width) - roi.x;
         if (x0 >= x1 || !in[x0]) continue;
-        for (int x = x0; x < x1; ++x) {
-          const Hsv8 h = to_hsv(p[x][0], p[x][1], p[x][2]);
-          c[x] = cv::Vec3b(h.h, h.s, h.v);
-          const ClassBits bits = tables.hue[h.h] & tables.saturation[h.s] & tables.value[h.v];
-          if (!bits) {
-            out[x] = 1;
-            // A pixel no class claims still votes for a class of its hue (the
-            // shade or the highlight of that colour).
-            const ClassBits hue_bits = tables.hue[h.h];
-            vote[x] = hue_bits ? static_cast<std::uint8_t>(2 + __builtin_ctz(hue_bits)) : 1;
-            continue;
-          }
-          const int k = __builtin_ctz(bits);  // classes do not overlap (validate)
-          out[x] = static_cast<std::uint8_t>(2 + k);
-          vote[x] = out[x];
-        }
+        classifyRun(p[x0].val, x1 - x0, bgr.dataend, to_hsv, tables, c[x0].val, out + x0, vote + x0);
       }
     }
     const std::vector<Segment> segments = segmentBlob(labels, votes, bgr(roi), palette, &ws.segments);

@@ -1,8 +1,11 @@
 // The detector's own versions of OpenCV steps give OpenCV's results: blobs
 // from runs are findContours' outer contours filled by drawContours, blob for
-// blob, in the same order; one pixel's HSV is cvtColor's.
+// blob, in the same order; one pixel's HSV is cvtColor's, and the vector
+// path of the pixels' HSV, labels and votes gives the scalar path's bytes.
 #include "quadtrack/vision/blobs.hpp"
 #include "quadtrack/vision/hsv.hpp"
+#include "quadtrack/vision/vision_config.hpp"
+#include "src/vision/classify.hpp"
 
 #include <doctest/doctest.h>
 
@@ -102,4 +105,45 @@ TEST_CASE("HsvFull is cvtColor(COLOR_BGR2HSV_FULL) on every 8-bit colour") {
     }
   }
   CHECK(different == 0);
+}
+
+TEST_CASE("classifyRun's vector path gives the scalar path's HSV, labels and votes on every 8-bit colour") {
+  // Every colour once, in a 4096 x 4096 image; each row classified as runs of
+  // 1 to 40 pixels, so that every tail length and the image's last bytes
+  // (where the vector path must stop short of `end`) are taken.
+  cv::Mat bgr(4096, 4096, CV_8UC3);
+  for (int y = 0; y < bgr.rows; ++y) {
+    cv::Vec3b* row = bgr.ptr<cv::Vec3b>(y);
+    for (int x = 0; x < bgr.cols; ++x) {
+      const int c = y * bgr.cols + x;
+      row[x] = cv::Vec3b(static_cast<uchar>(c & 255), static_cast<uchar>((c >> 8) & 255),
+                         static_cast<uchar>(c >> 16));
+    }
+  }
+  const HsvFull convert;
+  for (const Palette& palette : {defaultPalette(), loadPalette(QUADTRACK_TEST_DATA_DIR "/vision/lit/palette.yaml")}) {
+    CAPTURE(palette.classes.size());
+    const ClassTables tables = classTables(palette);
+    std::vector<std::uint8_t> hsv[2], labels[2], votes[2];
+    for (int k = 0; k < 2; ++k) {
+      hsv[k].resize(3 * bgr.cols);
+      labels[k].resize(bgr.cols);
+      votes[k].resize(bgr.cols);
+    }
+    long different = 0, classified = 0;
+    for (int y = 0; y < bgr.rows; ++y) {
+      const std::uint8_t* row = bgr.ptr<std::uint8_t>(y);
+      for (int k = 0; k < 2; ++k) {
+        for (int x = 0, n = 1 + y % 40; x < bgr.cols; x += n, n = n % 40 + 1) {
+          const int length = std::min(n, bgr.cols - x);
+          classifyRun(row + 3 * x, length, bgr.dataend, convert, tables, hsv[k].data() + 3 * x,
+                      labels[k].data() + x, votes[k].data() + x, k == 0);
+        }
+      }
+      different += hsv[0] != hsv[1] || labels[0] != labels[1] || votes[0] != votes[1];
+      classified += std::count_if(labels[1].begin(), labels[1].end(), [](std::uint8_t l) { return l >= 2; });
+    }
+    CHECK(different == 0);
+    CHECK(classified > 0);  // the palette's classes are taken, not only "no class"
+  }
 }

@@ -29,6 +29,11 @@ class HsvFull {
             static_cast<std::uint8_t>(v)};
   }
 
+  // OpenCV's division tables (255 << 12) / v and (256 << 12) / (6 diff),
+  // rounded; entry 0 is 0. For a vectorised conversion with the same bytes.
+  const int* saturationDivisors() const { return sdiv_.data(); }
+  const int* hueDivisors() const { return hdiv_.data(); }
+
  private:
   static constexpr int kShift = 12;
   std::array<int, 256> sdiv_{}, hdiv_{};
