@@ -117,43 +117,19 @@ std::vector<OuterBlob> outerBlobs(const std::vector<MaskRun>& runs, int min_box_
   return blobs;
 }
 
-void fillBlob(const OuterBlob& blob, const cv::Rect& roi, cv::Mat* filled) {
-  // Set by memset: cv::Mat's constructors set through cv::Scalar's general
-  // path, slower on these small images.
-  cv::Mat own(roi.size(), CV_8U);
-  std::memset(own.data, 0, own.total());
-  for (const MaskRun& r : blob.runs) {
-    std::uint8_t* row = own.ptr<std::uint8_t>(r.y - roi.y);
-    std::fill(row + (r.x0 - roi.x), row + (r.x1 - roi.x), std::uint8_t{255});
-  }
-  *filled = fillHoles(own);
-}
+namespace {
 
-cv::Mat fillHoles(const cv::Mat& region) {
-  // The zero pixels as runs per row; zero runs of adjacent rows that share a
-  // column are 4-connected. Those linked to a run on the border are outside.
-  struct Gap {
-    int x0, x1;
-  };
-  thread_local std::vector<Gap> gaps;
-  thread_local std::vector<int> row_start, parent;
-  const int rows = region.rows, cols = region.cols;
-  gaps.clear();
-  row_start.assign(static_cast<std::size_t>(rows) + 1, 0);
-  for (int y = 0; y < rows; ++y) {
-    row_start[static_cast<std::size_t>(y)] = static_cast<int>(gaps.size());
-    const std::uint8_t* row = region.ptr<std::uint8_t>(y);
-    for (int x = 0; x < cols;) {
-      while (x + 8 <= cols && word(row + x) == ~std::uint64_t{0}) x += 8;  // 255s: set
-      while (x < cols && row[x]) ++x;
-      if (x == cols) break;
-      const int x0 = x;
-      while (x + 8 <= cols && word(row + x) == 0) x += 8;
-      while (x < cols && !row[x]) ++x;
-      gaps.push_back({x0, x});
-    }
-  }
-  row_start[static_cast<std::size_t>(rows)] = static_cast<int>(gaps.size());
+// A row's stretch of empty pixels [x0, x1).
+struct Gap {
+  int x0, x1;
+};
+
+// The filled image of `rows` x `cols` whose empty pixels are `gaps` (row y's
+// are [row_start[y], row_start[y + 1])): gaps of adjacent rows that share a
+// column are 4-connected, and those linked to one on the border are outside;
+// the others are holes, and are set.
+cv::Mat fillGaps(int rows, int cols, const std::vector<Gap>& gaps, const std::vector<int>& row_start) {
+  thread_local std::vector<int> parent;
   const int n = static_cast<int>(gaps.size());
   parent.resize(gaps.size());
   std::iota(parent.begin(), parent.end(), 0);
@@ -173,7 +149,7 @@ cv::Mat fillHoles(const cv::Mat& region) {
     const bool border = i < row_start[1] || i >= row_start[static_cast<std::size_t>(rows) - 1] || g.x0 == 0 || g.x1 == cols;
     if (border) outside[static_cast<std::size_t>(findRoot(parent, i))] = 1;
   }
-  cv::Mat filled(region.size(), CV_8U);  // continuous: just allocated
+  cv::Mat filled(rows, cols, CV_8U);  // continuous: just allocated
   std::memset(filled.data, 255, filled.total());
   for (int y = 0; y < rows; ++y) {
     std::uint8_t* out = filled.ptr<std::uint8_t>(y);
@@ -184,6 +160,59 @@ cv::Mat fillHoles(const cv::Mat& region) {
     }
   }
   return filled;
+}
+
+}  // namespace
+
+void fillRuns(const std::vector<MaskRun>& runs, const cv::Rect& roi, cv::Mat* filled) {
+  // The empty pixels of each row are the stretches between its runs (which
+  // may touch: an empty stretch is left out), read off the runs rather than
+  // off a mask image.
+  thread_local std::vector<Gap> gaps;
+  thread_local std::vector<int> row_start;
+  const int rows = roi.height, cols = roi.width;
+  gaps.clear();
+  row_start.assign(static_cast<std::size_t>(rows) + 1, 0);
+  std::size_t r = 0;
+  while (r < runs.size() && runs[r].y < roi.y) ++r;
+  for (int y = 0; y < rows; ++y) {
+    row_start[static_cast<std::size_t>(y)] = static_cast<int>(gaps.size());
+    int cursor = 0;
+    for (; r < runs.size() && runs[r].y == y + roi.y; ++r) {
+      const int x0 = std::max(runs[r].x0 - roi.x, 0), x1 = std::min(runs[r].x1 - roi.x, cols);
+      if (x0 > cursor) gaps.push_back({cursor, x0});
+      cursor = std::max(cursor, x1);
+    }
+    if (cursor < cols) gaps.push_back({cursor, cols});
+  }
+  row_start[static_cast<std::size_t>(rows)] = static_cast<int>(gaps.size());
+  *filled = fillGaps(rows, cols, gaps, row_start);
+}
+
+void fillBlob(const OuterBlob& blob, const cv::Rect& roi, cv::Mat* filled) { fillRuns(blob.runs, roi, filled); }
+
+cv::Mat fillHoles(const cv::Mat& region) {
+  // The zero pixels as runs per row.
+  thread_local std::vector<Gap> gaps;
+  thread_local std::vector<int> row_start;
+  const int rows = region.rows, cols = region.cols;
+  gaps.clear();
+  row_start.assign(static_cast<std::size_t>(rows) + 1, 0);
+  for (int y = 0; y < rows; ++y) {
+    row_start[static_cast<std::size_t>(y)] = static_cast<int>(gaps.size());
+    const std::uint8_t* row = region.ptr<std::uint8_t>(y);
+    for (int x = 0; x < cols;) {
+      while (x + 8 <= cols && word(row + x) == ~std::uint64_t{0}) x += 8;  // 255s: set
+      while (x < cols && row[x]) ++x;
+      if (x == cols) break;
+      const int x0 = x;
+      while (x + 8 <= cols && word(row + x) == 0) x += 8;
+      while (x < cols && !row[x]) ++x;
+      gaps.push_back({x0, x});
+    }
+  }
+  row_start[static_cast<std::size_t>(rows)] = static_cast<int>(gaps.size());
+  return fillGaps(rows, cols, gaps, row_start);
 }
 
 }  // namespace quadtrack::vision

@@ -968,7 +968,7 @@ float colourStep(const Chroma& a, const Chroma& b) {
 }
 
 struct Segment {
-  cv::Mat mask;  // ROI-sized, 255 on the object's pixels
+  std::vector<MaskRun> runs;  // the object's pixels (ROI coordinates, raster order)
   Vote vote;
 };
 
@@ -1191,12 +1191,10 @@ std::vector<Segment> segmentBlob(const cv::Mat& labels, const cv::Mat& votes, co
   // One pass for every object's votes and mask; the small ones are dropped after.
   const std::size_t vote_labels = classes + 2;
   std::vector<int> counts(roots.size() * vote_labels, 0);
-  std::vector<cv::Mat> masks(roots.size());
-  for (cv::Mat& m : masks) zeros(labels.size(), &m);
+  std::vector<std::vector<MaskRun>> object_runs(roots.size());
   for (const RegionRun& r : runs) {
     const std::size_t object = static_cast<std::size_t>(object_of[static_cast<std::size_t>(r.region)]);
-    std::uint8_t* mask = masks[object].ptr<std::uint8_t>(r.y);
-    std::fill(mask + r.x0, mask + r.x1, std::uint8_t{255});
+    object_runs[object].push_back({r.y, r.x0, r.x1});
     const std::uint8_t* v = votes.ptr<std::uint8_t>(r.y);
     int* c = counts.data() + object * vote_labels;
     for (int x = r.x0; x < r.x1; ++x) ++c[v[x]];
@@ -1217,7 +1215,7 @@ std::vector<Segment> segmentBlob(const cv::Mat& labels, const cv::Mat& votes, co
       if (c[k + 2]) seg.vote.shares.emplace_back(palette.classes[k].name, double(c[k + 2]) / total);
     }
     if (c[1]) seg.vote.shares.emplace_back(roleName(Role::kUnknown), double(c[1]) / total);
-    seg.mask = std::move(masks[object]);
+    seg.runs = std::move(object_runs[object]);
     segments.push_back(std::move(seg));
   }
   return segments;
@@ -1326,7 +1324,10 @@ DetectionResult detectObjects(const cv::Mat& bgr, const Palette& palette, const 
     }
     const std::vector<Segment> segments = segmentBlob(labels, votes, bgr(roi), palette, &ws.segments);
     std::vector<cv::Mat> regions;
-    for (const Segment& seg : segments) regions.push_back(fillHoles(seg.mask));
+    for (const Segment& seg : segments) {
+      regions.emplace_back();
+      fillRuns(seg.runs, cv::Rect(cv::Point(0, 0), roi.size()), &regions.back());
+    }
     cv::Mat owners;
     // Per segment measured whole: where its object went, and its contacts.
     std::vector<std::pair<std::size_t, std::size_t>> placed(segments.size(), {SIZE_MAX, 0});

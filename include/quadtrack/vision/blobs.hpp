@@ -32,6 +32,11 @@ struct OuterBlob {
 /// raster order comes last, first). `runs` in raster order, as maskRuns gives them.
 std::vector<OuterBlob> outerBlobs(const std::vector<MaskRun>& runs, int min_box_area);
 
+/// The set of `runs` (raster order; runs of a row may touch) filled, its holes
+/// and whatever lies in them, 255 in a mask of `roi` (which holds them):
+/// fillHoles of the mask the runs draw, from the runs (no pass over a mask).
+void fillRuns(const std::vector<MaskRun>& runs, const cv::Rect& roi, cv::Mat* filled);
+
 /// The blob filled (its holes and whatever lies in them), 255 in a mask of
 /// `roi` (which holds its box), as drawContours(FILLED) of its outer contour.
 void fillBlob(const OuterBlob& blob, const cv::Rect& roi, cv::Mat* filled);
