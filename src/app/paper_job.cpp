@@ -17,8 +17,15 @@ RunOutcome computeRun(const RunInputs& inputs) {
                                    inputs.step_beta_rad);
   outcome.checks = paper::checkPaper(scenario, inputs.leg.leg, inputs.leg.controller,
                                      outcome.track);
-  // The walk's plan is the run's: the same field, planner and steps.
-  if (inputs.walk) outcome.walk = walkPlanned(inputs.walk_inputs, outcome.plan, outcome.steps);
+  // The walk's plan is the run's: the same field and planner, and the same
+  // crab steps unless the robot file states a step length of its own.
+  if (inputs.walk) {
+    const double step_m = walkStepLength(inputs.walk_inputs.robot, scenario.step_r_m);
+    outcome.walk = walkPlanned(inputs.walk_inputs, outcome.plan,
+                               step_m == scenario.step_r_m
+                                   ? outcome.steps
+                                   : discretizePath(outcome.plan.path_W, step_m));
+  }
   return outcome;
 }
 

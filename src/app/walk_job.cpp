@@ -157,7 +157,8 @@ std::string script(const WalkInputs& in, const WalkOutcome& o) {
 WalkOutcome computeWalk(const WalkInputs& inputs) {
   validate(inputs.scenario);
   PlanResult p = plan(makeField(inputs.scenario), inputs.scenario.planner, inputs.scenario.start_W);
-  std::vector<CrabStep> steps = discretizePath(p.path_W, inputs.scenario.step_r_m);
+  std::vector<CrabStep> steps =
+      discretizePath(p.path_W, walkStepLength(inputs.robot, inputs.scenario.step_r_m));
   return walkPlanned(inputs, std::move(p), std::move(steps));
 }
 
@@ -206,7 +207,7 @@ const std::vector<std::string>& walkFileNames() {
 nlohmann::json walkSummary(const WalkInputs& inputs, const WalkOutcome& o,
                            const FigureReport* figures, const AnimationReport* animation) {
   nlohmann::json s;
-  s["walk"] = io::walkJson(inputs.robot, o.walk);
+  s["walk"] = io::walkJson(inputs.robot, o.walk, walkStepLength(inputs.robot, inputs.scenario.step_r_m));
   s["plan"] = io::planJson(o.plan, o.steps.size());
   s["inputs"] = {{"scenario", inputs.scenario_source},
                  {"robot", inputs.robot_source},
@@ -347,7 +348,9 @@ std::string walkReport(const WalkInputs& in, const WalkOutcome& o) {
   out << "quadtrack walk: scenario " << in.scenario_source << "; robot " << in.robot_source << "\n";
   out << "plan:  " << statusName(o.plan.status) << " after " << o.plan.iterations
       << " iterations; path " << o.plan.path_length_m << " m; " << o.steps.size()
-      << " crab steps of r = " << in.scenario.step_r_m << " m\n";
+      << " crab steps of r = " << walkStepLength(in.robot, in.scenario.step_r_m) << " m";
+  if (in.robot.gait.step_length_m) out << " (gait.step_length; the scenario's r is " << in.scenario.step_r_m << " m)";
+  out << "\n";
   return out.str() + walkGaitReport(in, o);
 }
 

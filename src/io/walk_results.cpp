@@ -14,7 +14,7 @@ constexpr int kCsvDigits = 10;
 
 }  // namespace
 
-nlohmann::json walkJson(const RobotDescription& robot, const WalkResult& w) {
+nlohmann::json walkJson(const RobotDescription& robot, const WalkResult& w, double step_length_m) {
   nlohmann::json j;
   j["reached"] = w.reached;
   j["stable"] = w.stable;
@@ -80,7 +80,8 @@ nlohmann::json walkJson(const RobotDescription& robot, const WalkResult& w) {
                {fields::keyOf(&G::sway), g.sway},
                {fields::keyOf(&G::body_height_m), sc.body_height_m},
                {fields::keyOf(&G::sway_slack_m), g.sway_slack_m},
-               {fields::keyOf(&G::sway_spread), g.sway_spread}};
+               {fields::keyOf(&G::sway_spread), g.sway_spread},
+               {fields::keyOf(&G::step_length_m), step_length_m}};
   return j;
 }
 

@@ -200,6 +200,7 @@ ClosedLoopResult runClosedLoop(const RobotDescription& description, const physic
     if (segment > 0 && (!params.closed || (com_est - scenario.goal_W).norm() <= params.stop_distance_m)) break;
     // Plan from the estimate (the moving obstacles where they will be halfway through the segment).
     Scenario world = scenario;
+    world.step_r_m = walkStepLength(description, scenario.step_r_m);
     // Open loop: the scenario's start, the camera never used.
     world.start_W = params.closed ? com_est : scenario.start_W;
     world.obstacles = fixed;

@@ -107,6 +107,7 @@ struct Pilot::Impl {
       return;
     }
     Scenario w = world;
+    w.step_r_m = walkStepLength(description, world.step_r_m);
     w.start_W = com_est;
     const bool blocked = loop::startInsideObstacle(w);
     std::vector<CrabStep> steps;

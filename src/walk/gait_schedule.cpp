@@ -366,6 +366,10 @@ double walkBodyHeight(const RobotDescription& d) {
   return d.gait.body_height_m ? *d.gait.body_height_m : standingBodyHeight(d.robot);
 }
 
+double walkStepLength(const RobotDescription& d, double scenario_r_m) {
+  return d.gait.step_length_m.value_or(scenario_r_m);
+}
+
 Eigen::Vector3d standingFootInBody(const RobotDescription& d, int leg) {
   Eigen::Vector3d p_B = homeFootInBody(d.robot.legs.at(static_cast<std::size_t>(leg)));
   if (d.gait.body_height_m) p_B.z() = -*d.gait.body_height_m;

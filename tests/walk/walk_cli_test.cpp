@@ -63,7 +63,7 @@ TEST_CASE("walk --json prints exactly the documented fields, and summary.json ho
   std::vector<std::string> gait_keys;
   for (const auto& [k, v] : j["gait"].items()) gait_keys.push_back(k);
   CHECK(gait_keys ==
-        std::vector<std::string>{"body_height", "cycle_time", "duty_factor", "order", "sway", "sway_slack", "sway_spread", "swing_height"});
+        std::vector<std::string>{"body_height", "cycle_time", "duty_factor", "order", "step_length", "sway", "sway_slack", "sway_spread", "swing_height"});
   CHECK(j["reached"] == true);
   CHECK(j["stable"] == true);
   CHECK(j["first_unstable"].is_null());
@@ -169,4 +169,46 @@ TEST_CASE("walk refuses a gait faster than the servos: exit 2, one line naming t
   CHECK(test::oneLine(r.err));
   CHECK(r.err.find("robot_fast.yaml: gait.cycle_time: expected a cycle time >= 1.91") != std::string::npos);
   CHECK_FALSE(fs::exists(dir / "summary.json"));
+}
+
+TEST_CASE("the robot file's step_length cuts the same path into its own crab steps, within reach and the servos") {
+  const auto walk = [](const std::string& robot, const std::string& dir) {
+    const test::CliOutcome r = cli({"walk", "--scenario", kShort, "--robot", robot, "--out",
+                                    test::freshDir(dir).string(), "--no-figures", "--json"});
+    REQUIRE_MESSAGE(r.code == 0, r.err);
+    return nlohmann::json::parse(r.out);
+  };
+  const nlohmann::json base = walk(kExamples + "robot.yaml", "walk_step_base");
+  // Twice the scenario's r at a cycle its longer swing fits the servos in.
+  const std::string longer = robotWith("robot_step", {{"cycle_time: 2.2", "cycle_time: 3.0"},
+                                                      {"  sway: true", "  step_length: 0.04\n  sway: true"}});
+  const nlohmann::json j = walk(longer, "walk_step_long");
+  CHECK(base["gait"]["step_length"] == 0.02);  // the scenario's r
+  CHECK(j["gait"]["step_length"] == 0.04);
+  // 0.214 m of path (the plan stops 1 cm from the goal): 11 steps of 2 cm,
+  // 6 of 4 cm (the last of each the remainder).
+  CHECK(base["steps"] == 11);
+  CHECK(j["steps"] == 6);
+  CHECK(j["reached"] == true);
+  CHECK(j["stable"] == true);
+  CHECK(j["servos"]["planned_speed"]["ratio"].get<double>() <= 1.0);
+  CHECK(j["duration"].get<double>() < base["duration"].get<double>());
+  const test::CliOutcome text = cli({"walk", "--scenario", kShort, "--robot", longer, "--out",
+                                     test::freshDir("walk_step_text").string(), "--no-figures"});
+  CHECK(text.out.find("6 crab steps of r = 0.04 m (gait.step_length; the scenario's r is 0.02 m)") !=
+        std::string::npos);
+  // A stride beyond the legs' reach: one line naming leg, beta, r and r_max, as a long scenario r.
+  const std::string far = robotWith("robot_step_far", {{"cycle_time: 2.2", "cycle_time: 20"},
+                                                       {"  sway: true", "  step_length: 0.2\n  sway: true"}});
+  const test::CliOutcome r = cli({"walk", "--scenario", kShort, "--robot", far, "--out",
+                                  test::freshDir("walk_step_far").string(), "--no-figures"});
+  CHECK(r.code == 2);
+  CHECK(test::oneLine(r.err));
+  CHECK_MESSAGE(r.err.find("r_max = ") != std::string::npos, r.err);
+  // Not a length: exit 2 naming the key.
+  const std::string zero = robotWith("robot_step_zero", {{"  sway: true", "  step_length: 0\n  sway: true"}});
+  const test::CliOutcome z = cli({"walk", "--scenario", kShort, "--robot", zero, "--out",
+                                  test::freshDir("walk_step_zero").string(), "--no-figures"});
+  CHECK(z.code == 2);
+  CHECK_MESSAGE(z.err.find("gait.step_length") != std::string::npos, z.err);
 }

@@ -13,9 +13,10 @@ namespace quadtrack::io {
 ///  "min_stability_margin", "min_margin_time", "first_unstable": {"t", "leg",
 ///  "margin"} | null, "max_tracking_error", "max_joint_speed",
 ///  "joint_limit_hits", "body_path_length", "gait": {"order", "duty_factor",
-///  "cycle_time", "swing_height", "sway"}} (SI units; "leg" a hip name, null
-/// with four feet down).
-nlohmann::json walkJson(const RobotDescription& robot, const WalkResult& walk);
+///  "cycle_time", "swing_height", "sway", ..., "step_length"}} (SI units; "leg"
+/// a hip name, null with four feet down); step_length_m: the crab step length
+/// the path was cut into (walkStepLength).
+nlohmann::json walkJson(const RobotDescription& robot, const WalkResult& walk, double step_length_m);
 
 /// t, com_x, com_y, com_z, stance (the stance legs' names joined by '+'),
 /// stance_count, margin.

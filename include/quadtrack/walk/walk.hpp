@@ -65,6 +65,10 @@ constexpr int kWalkLegs = 4;
 constexpr double kMaxCycleTime_s = 60.0;
 /// The highest swing apex and the largest margin a robot file may ask for [m].
 constexpr double kMaxSwingHeight_m = 1.0;
+/// The longest crab step a robot file may ask for [m]: far beyond any leg's
+/// reach here, which checkReach then names; the file's bound only keeps
+/// the number sane.
+constexpr double kMaxStepLength_m = 1.0;
 
 /// The default of gait.sway_slack [m].
 constexpr double kSwaySlack_m = 0.002;
@@ -96,6 +100,12 @@ struct GaitParams {
   /// corner to corner of successive support triangles (docs/commands/walk.md#the-gait,
   /// "Sway"); between, the two blended.
   double sway_spread = 0.0;
+  /// The crab step length r the walk cuts the planned path into (IV.A) [m];
+  /// not stated: the scenario's `steps.r`. The path is the planner's either
+  /// way; a longer step moves every foothold further from home, which the
+  /// reach check (checkReach) and the servos' timing (docs/commands/walk.md#servos)
+  /// then hold to the leg (docs/commands/walk.md#the-gait, "Step length").
+  std::optional<double> step_length_m;
 
   template <typename Archive>
   static void Describe(Archive& a) {
@@ -124,6 +134,10 @@ struct GaitParams {
     a(field("sway_spread", &G::sway_spread).in(0.0, 1.0).noun("a fraction").optional()
           .doc("sway timing: 0 shifts only while four feet are down, 1 all along through the "
                "triangles' corners (docs/commands/walk.md#the-gait)"));
+    a(field("step_length", &G::step_length_m).unit("m")
+          .interval(0.0, kMaxStepLength_m, true, false).noun("a length").optional()
+          .doc("crab step length the planned path is cut into, within every leg's reach "
+               "(default: the scenario's r)"));
   }
 };
 
@@ -169,6 +183,9 @@ void validate(const RobotDescription& description, bool allow_unstable = false);
 /// The body origin's height above the floor while walking: gait.body_height,
 /// or its height standing at home (standingBodyHeight) when not stated [m].
 double walkBodyHeight(const RobotDescription& description);
+/// The crab step length the walk cuts a planned path into: gait.step_length,
+/// or the scenario's r (`scenario_r_m`, IV.A) when the robot file states none [m].
+double walkStepLength(const RobotDescription& description, double scenario_r_m);
 /// Leg `leg`'s standing foot in B at that height: its home foot moved along z.
 Eigen::Vector3d standingFootInBody(const RobotDescription& description, int leg);
 /// The leg's joints there: its home readings when gait.body_height is not
