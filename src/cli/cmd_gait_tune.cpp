@@ -41,6 +41,7 @@ struct GaitOpts {
   std::vector<std::string> scenarios;
   std::string robot, out, checkpoint;
   std::array<std::string, kRanges> ranges;  // the text of each kRangeFlags flag
+  std::string step_length;                  // --step-length's (empty: not tuned)
   std::string algorithm = gaittune::GaitTuningParams{}.algorithm.name();
   gaittune::GaitTuningParams params;
   bool json = false;
@@ -64,6 +65,7 @@ int runTuneGait(Streams& s, GaitOpts& o) {
   gaittune::GaitTuningParams p = o.params;
   for (std::size_t k = 0; k < kRanges; ++k)
     readRange(flagName(kRangeFlags[k].bounds), o.ranges[k], &(p.*kRangeFlags[k].bounds));
+  if (!o.step_length.empty()) readRange(flagName(&P::step_length_m), o.step_length, &p.step_length_m.emplace());
   p.algorithm = tune::parseOptimizerSpec(o.algorithm, tune::ProblemKind::kConstrained, "algorithm",
                                          {gaittune::kCycleSearch});
   gaittune::validate(p);
@@ -153,6 +155,8 @@ void registerGaitTuneCommands(Registry& registry) {
                     std::string("Bounds MIN:MAX of gait.") + fields::keyOf(f.bounds) + f.unit +
                         " (default " + formatNumber(d.min) + ":" + formatNumber(d.max) + ")");
   }
+  cmd->add_option(flagName(&P::step_length_m), o->step_length,
+                  "Bounds MIN:MAX of gait.step_length [m], the crab step length: tuned only when given");
   cmd->add_option("--max-slip", o->params.max_mean_slip_m, "Mean slip per stance allowed under MuJoCo [m]")
       ->capture_default_str();
   {

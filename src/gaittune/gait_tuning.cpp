@@ -72,7 +72,7 @@ GaitWorldOutcome unpack(const std::vector<double>& v) {
   return o;
 }
 
-GaitWorldOutcome walkOne(const WalkPlan& plan, const RobotDescription& robot,
+GaitWorldOutcome walkOne(const TuningWalk& tuning_walk, const RobotDescription& robot,
                          const physics::PhysicsParams& physics, const GaitTuningParams& p) {
   GaitWorldOutcome o;
   o.min_margin_m = kNaN;
@@ -84,6 +84,7 @@ GaitWorldOutcome walkOne(const WalkPlan& plan, const RobotDescription& robot,
     o.constraint = kHardViolation;
     return o;
   }
+  const WalkPlan plan = walkPlanOf(tuning_walk, robot);
   WalkOptions options;
   options.record_interval_s = kRecordInterval_s;
   const WalkResult walk = simulateWalk(robot, plan, options);
@@ -127,14 +128,20 @@ GaitWorldOutcome walkOne(const WalkPlan& plan, const RobotDescription& robot,
   return o;
 }
 
-// The tuned values, in the order of the optimizer's point x.
-std::vector<double> gaitPoint(const RobotDescription& robot) {
+// The tuned values, in the order of the optimizer's point x; the step length
+// last, when it is tuned (`step_m`: the start's).
+std::vector<double> gaitPoint(const RobotDescription& robot, std::optional<double> step_m) {
   const GaitParams& g = robot.gait;
-  return {g.cycle_time_s, g.duty_factor, g.swing_height_m, walkBodyHeight(robot), g.sway_slack_m,
-          g.sway_spread};
+  std::vector<double> x{g.cycle_time_s, g.duty_factor, g.swing_height_m, walkBodyHeight(robot),
+                        g.sway_slack_m, g.sway_spread};
+  if (step_m) x.push_back(*step_m);
+  return x;
 }
 
-RobotDescription withGait(const RobotDescription& robot, const std::vector<double>& x) {
+// `worlds_r_m`: the worlds' common r, which a robot file without step_length
+// walks (none: set the step length whenever x has one).
+RobotDescription withGait(const RobotDescription& robot, const std::vector<double>& x,
+                          std::optional<double> worlds_r_m = std::nullopt) {
   RobotDescription d = robot;
   d.gait.cycle_time_s = x[0];
   d.gait.duty_factor = x[1];
@@ -144,15 +151,17 @@ RobotDescription withGait(const RobotDescription& robot, const std::vector<doubl
   if (robot.gait.body_height_m || x[3] != walkBodyHeight(robot)) d.gait.body_height_m = x[3];
   d.gait.sway_slack_m = x[4];
   d.gait.sway_spread = x[5];
+  if (x.size() > 6 && (robot.gait.step_length_m || !worlds_r_m || x[6] != *worlds_r_m))
+    d.gait.step_length_m = x[6];
   return d;
 }
 
 // The servo-limited shortest cycle of one shape on one walk, +inf where no
 // cycle time would do (docs/commands/walk.md#servos).
-double servoCycleOne(const WalkPlan& plan, const RobotDescription& robot) {
+double servoCycleOne(const TuningWalk& walk, const RobotDescription& robot) {
   try {
     validate(robot);
-    const GaitSchedule schedule = planGait(robot, plan);
+    const GaitSchedule schedule = planGait(robot, walkPlanOf(walk, robot));
     const double interval_s = WalkOptions{}.reach_check_interval_s;
     if (checkReach(robot, schedule, interval_s)) return kInf;
     const ServoDemand demand = servoDemand(robot, schedule, interval_s);
@@ -172,13 +181,17 @@ constexpr double kMoveStep = 0.15;         // first coordinate move, of the valu
 constexpr double kMinMoveStep = 0.02;
 constexpr double kMoveGain = 0.03;         // a move is walked this much faster than the best
 
-nlohmann::json gaitJson(const GaitParams& g, double standing_height_m) {
+nlohmann::json gaitJson(const GaitParams& g, double standing_height_m,
+                        std::optional<double> worlds_r_m) {
+  const std::optional<double> step = g.step_length_m ? g.step_length_m : worlds_r_m;
   return {{"cycle_time", g.cycle_time_s},
           {"duty_factor", g.duty_factor},
           {"swing_height", g.swing_height_m},
           {"body_height", g.body_height_m.value_or(standing_height_m)},
           {"sway_slack", g.sway_slack_m},
-          {"sway_spread", g.sway_spread}};
+          {"sway_spread", g.sway_spread},
+          // null: each world walks its own r (they differ, and the gait states none)
+          {"step_length", step ? nlohmann::json(*step) : nlohmann::json()}};
 }
 
 nlohmann::json statsJson(const GaitSetStats& s, const GaitTuningParams& p) {
@@ -219,9 +232,18 @@ void validate(const GaitTuningParams& p) {
   requireRange(fields::keyOf(&P::body_height_m), p.body_height_m, 1e-4, kMaxHipOffset_m, " m");
   requireRange(fields::keyOf(&P::sway_slack_m), p.sway_slack_m, 0.0, kMaxSwingHeight_m, " m");
   requireRange(fields::keyOf(&P::sway_spread), p.sway_spread, 0.0, 1.0, "");
+  if (p.step_length_m)
+    requireRange(fields::keyOf(&P::step_length_m), *p.step_length_m, 1e-4, kMaxStepLength_m, " m");
 }
 
-std::vector<GaitWorldOutcome> walkWorlds(const std::vector<WalkPlan>& plans,
+WalkPlan walkPlanOf(const TuningWalk& walk, const RobotDescription& robot) {
+  std::vector<CrabStep> steps = discretizePath(walk.path_W, walkStepLength(robot, walk.step_r_m));
+  if (static_cast<int>(steps.size()) > walk.max_steps) steps.resize(static_cast<std::size_t>(walk.max_steps));
+  const Eigen::Vector2d goal = steps.empty() ? Eigen::Vector2d::Zero() : steps.back().end_W;
+  return WalkPlan{steps, goal, walk.goal_tolerance_m};
+}
+
+std::vector<GaitWorldOutcome> walkWorlds(const std::vector<TuningWalk>& plans,
                                          const RobotDescription& robot,
                                          const physics::PhysicsParams& physics,
                                          const GaitTuningParams& params, int jobs) {
@@ -276,7 +298,7 @@ GaitSetStats summarize(const std::vector<GaitWorldOutcome>& outcomes) {
 }
 
 std::vector<double> servoCycles(const std::vector<std::vector<double>>& shapes,
-                                const std::vector<WalkPlan>& plans, const RobotDescription& robot,
+                                const std::vector<TuningWalk>& plans, const RobotDescription& robot,
                                 int jobs) {
   // Every (shape, walk) pair is dealt like walkWorlds' walks and gathered in order.
   const int walks = static_cast<int>(plans.size());
@@ -301,19 +323,22 @@ std::vector<std::vector<double>> shapeDesign(const std::vector<double>& x,
                                              const std::vector<double>& lower,
                                              const std::vector<double>& upper, int count,
                                              std::uint64_t seed) {
-  constexpr int kBases[] = {2, 3, 5, 7, 11};
-  constexpr std::size_t kShape = sizeof kBases / sizeof kBases[0];
-  if (x.size() != kShape + 1 || lower.size() != x.size() || upper.size() != x.size())
-    throw std::invalid_argument("shapeDesign: the tuner's six values");
+  constexpr int kBases[] = {2, 3, 5, 7, 11, 13};
+  constexpr std::size_t kMaxShape = sizeof kBases / sizeof kBases[0];
+  const std::size_t shape_size = x.size() - 1;
+  if (x.size() < kMaxShape || x.size() > kMaxShape + 1 || lower.size() != x.size() ||
+      upper.size() != x.size())
+    throw std::invalid_argument("shapeDesign: the tuner's six or seven values");
   // The shift is drawn from the seed's own stream (portable: the generator's
-  // bits, not a distribution's), so the design is the same on every rank.
+  // bits, not a distribution's), so the design is the same on every rank;
+  // the step length's comes last, so the other five are those of six values.
   std::mt19937_64 draw(seed ^ 0x6379636c65ULL);
-  double shift[kShape];
-  for (double& u : shift) u = static_cast<double>(draw() >> 11) * 0x1.0p-53;
+  double shift[kMaxShape];
+  for (std::size_t d = 0; d < shape_size; ++d) shift[d] = static_cast<double>(draw() >> 11) * 0x1.0p-53;
   std::vector<std::vector<double>> shapes{x};
   for (int i = 1; i < count; ++i) {
     std::vector<double> p = x;
-    for (std::size_t d = 0; d < kShape; ++d) {
+    for (std::size_t d = 0; d < shape_size; ++d) {
       double f = 1.0, r = 0.0;
       for (int k = i; k > 0; k /= kBases[d]) {
         f /= kBases[d];
@@ -331,16 +356,23 @@ std::string cycleSearch(const std::vector<std::vector<double>>& shapes,
                         const std::vector<double>& servo_cycle_s, const std::vector<double>& lower,
                         const std::vector<double>& upper, double start_cycle_s, int budget,
                         const tune::StageEvaluator& evaluate, const ServoCycleOf& servo_cycle) {
+  // With the step length L tuned the speed is L / T: every cycle below is
+  // one at shapes[0]'s step length L0, T L0 / L (exactly T without it).
+  const bool stride = !shapes.empty() && shapes[0].size() > 6;
+  const double step0_m = stride ? shapes[0][6] : 1.0;
+  const auto scale = [&](const std::vector<double>& x) { return stride ? x[6] / step0_m : 1.0; };
   // The fastest each shape may go: its servos' cycle, or the bound.
   std::vector<int> order;
   std::vector<double> fastest(shapes.size(), kInf);
   for (std::size_t i = 0; i < shapes.size(); ++i) {
-    fastest[i] = std::max(lower[0], servo_cycle_s[i]);
-    if (fastest[i] <= upper[0]) order.push_back(static_cast<int>(i));
+    const double t = std::max(lower[0], servo_cycle_s[i]);
+    fastest[i] = t / scale(shapes[i]);
+    if (t <= upper[0]) order.push_back(static_cast<int>(i));
   }
   std::ostringstream words;
   words << shapes.size() << " shapes screened, " << order.size()
         << " within reach and torque at a cycle time within the bounds";
+  if (stride) words << " (cycles at a step length of " << num(step0_m, 4) << " m: T " << num(step0_m, 4) << " / L)";
   if (order.empty()) return words.str();
   std::stable_sort(order.begin(), order.end(),
                    [&](int a, int b) { return fastest[std::size_t(a)] < fastest[std::size_t(b)]; });
@@ -365,7 +397,7 @@ std::string cycleSearch(const std::vector<std::vector<double>>& shapes,
 
   bool spent = false;
   const auto at = [&](std::vector<double> x, double cycle) -> std::optional<double> {
-    x[0] = cycle;
+    x[0] = std::clamp(cycle * scale(x), lower[0], upper[0]);
     const std::optional<tune::Evaluation> v = evaluate(x);
     if (!v) spent = true;
     return v ? std::optional<double>(v->constraint) : std::nullopt;
@@ -422,7 +454,7 @@ std::string cycleSearch(const std::vector<std::vector<double>>& shapes,
       if (pr.c <= 0.0) {
         found = downFrom(x, probe_cycle, pr.c, fast);
       } else {
-        const double slow = probe_cycle < start_cycle_s ? start_cycle_s : upper[0];
+        const double slow = probe_cycle < start_cycle_s ? start_cycle_s : upper[0] / scale(x);
         const std::optional<double> c = slow > probe_cycle ? at(x, slow) : std::nullopt;
         if (c && *c <= 0.0) found = narrow(x, slow, *c, probe_cycle, pr.c);
       }
@@ -448,7 +480,7 @@ std::string cycleSearch(const std::vector<std::vector<double>>& shapes,
         std::vector<double> x = best_x;
         x[d] = std::clamp(x[d] + sign * step * (upper[d] - lower[d]), lower[d], upper[d]);
         if (x[d] == best_x[d]) continue;
-        const double fast = std::max(lower[0], servo_cycle(x));
+        const double fast = std::max(lower[0], servo_cycle(x)) / scale(x);
         const double t = std::max(fast, best_cycle * (1.0 - kMoveGain));
         if (!(t < best_cycle * (1.0 - kCycleTolerance))) continue;
         ++moves;
@@ -494,6 +526,8 @@ std::string gaitTuningJob(const std::vector<tune::TuningWorld>& worlds,
       << exactNumber(g.cycle_time_s) << " " << g.sway << " " << exactNumber(g.min_margin_m) << " "
       << exactNumber(walkBodyHeight(robot)) << " " << g.body_height_m.has_value() << " "
       << exactNumber(g.sway_slack_m) << " " << exactNumber(g.sway_spread)
+      // Only what was added later is written only when stated: earlier checkpoints stay valid.
+      << (g.step_length_m ? " step " + exactNumber(*g.step_length_m) : std::string())
       << "\ncontroller " << vec(robot.controller.K.diagonal()) << " "
       << exactNumber(robot.controller.dt_s) << "\nphysics " << vec(physics.link_mass_kg) << " "
       << exactNumber(physics.link_radius_m) << " " << exactNumber(physics.foot_radius_m) << " "
@@ -513,6 +547,8 @@ std::string gaitTuningJob(const std::vector<tune::TuningWorld>& worlds,
       << p.algorithm.name() << "\nseed " << p.seed << "\n";
   // Only the cycle search reads it: other algorithms' checkpoints stay as they were.
   if (p.algorithm.global == kCycleSearch) job << "screen " << p.screen_shapes << "\n";
+  if (p.step_length_m)
+    job << "step length " << exactNumber(p.step_length_m->min) << ":" << exactNumber(p.step_length_m->max) << "\n";
   return job.str();
 }
 
@@ -535,13 +571,35 @@ GaitTuningResult tuneGait(const std::vector<tune::TuningWorld>& worlds,
                            " " + formatNumber(value) + unit,
                        formatNumber(r.min) + ":" + formatNumber(r.max));
   };
-  const std::vector<double> start = gaitPoint(robot);
+  // The worlds' r: what a robot file without step_length walks, and the
+  // tuned step length's start.
+  std::optional<double> worlds_r_m = worlds.front().scenario.step_r_m;
+  for (const tune::TuningWorld& w : worlds)
+    if (w.scenario.step_r_m != *worlds_r_m) worlds_r_m.reset();
+  std::optional<double> start_step_m;
+  if (p.step_length_m) {
+    start_step_m = g.step_length_m ? g.step_length_m : worlds_r_m;
+    if (!start_step_m)
+      throw ParamError(fields::keyOf(&P::step_length_m),
+                       "worlds of one r, or a robot file with gait.step_length (the tuned step "
+                       "length's start)",
+                       "worlds whose r differ and no gait.step_length");
+  }
+  const std::vector<double> start = gaitPoint(robot, start_step_m);
   requireInside(&P::cycle_time_s, start[0], " s");
   requireInside(&P::duty_factor, start[1], "");
   requireInside(&P::swing_height_m, start[2], " m");
   requireInside(&P::body_height_m, start[3], " m");
   requireInside(&P::sway_slack_m, start[4], " m");
   requireInside(&P::sway_spread, start[5], "");
+  if (p.step_length_m) {
+    const Range& r = *p.step_length_m;
+    if (!(start[6] >= r.min && start[6] <= r.max))
+      throw ParamError(fields::keyOf(&P::step_length_m),
+                       std::string("bounds that hold the start's step length ") + formatNumber(start[6]) +
+                           " m (" + (g.step_length_m ? "gait.step_length" : "the worlds' r") + ")",
+                       formatNumber(r.min) + ":" + formatNumber(r.max));
+  }
   if (!g.sway)
     throw ParamError("gait.sway", "sway: true (tune gait tunes the statically stable crab gait with sway)",
                      "sway: false");
@@ -550,15 +608,14 @@ GaitTuningResult tuneGait(const std::vector<tune::TuningWorld>& worlds,
   // steps are what each candidate gait walks.
   const tune::WorldSplit split =
       tune::splitWorlds(static_cast<int>(worlds.size()), p.holdout_fraction, p.seed);
+  // The planner's path is kept whole: each gait cuts it at its own step length.
   const auto walkPlan = [&](const Scenario& world, const std::string& name) {
     const PlanResult plan = quadtrack::plan(makeField(world), world.planner, world.start_W);
-    std::vector<CrabStep> steps = discretizePath(plan.path_W, world.step_r_m);
-    if (steps.empty())
+    if (discretizePath(plan.path_W, world.step_r_m).empty())
       throw io::InputError(name, kStartKey, "a world whose plan has at least one crab step", "none");
-    if (static_cast<int>(steps.size()) > p.walk_steps) steps.resize(static_cast<std::size_t>(p.walk_steps));
-    return WalkPlan{steps, steps.back().end_W, world.planner.goal_tolerance_m};
+    return TuningWalk{plan.path_W, world.step_r_m, world.planner.goal_tolerance_m, p.walk_steps};
   };
-  std::vector<WalkPlan> training, holdout;
+  std::vector<TuningWalk> training, holdout;
   for (int i : split.training) {
     const tune::TuningWorld& w = worlds[static_cast<std::size_t>(i)];
     training.push_back(walkPlan(w.scenario, w.name));
@@ -580,6 +637,10 @@ GaitTuningResult tuneGait(const std::vector<tune::TuningWorld>& worlds,
                    p.body_height_m.min, p.sway_slack_m.min, p.sway_spread.min};
   problem.upper = {p.cycle_time_s.max, p.duty_factor.max,   p.swing_height_m.max,
                    p.body_height_m.max, p.sway_slack_m.max, p.sway_spread.max};
+  if (p.step_length_m) {
+    problem.lower.push_back(p.step_length_m->min);
+    problem.upper.push_back(p.step_length_m->max);
+  }
   problem.start = start;
   problem.kind = tune::ProblemKind::kConstrained;
   problem.spec = p.algorithm;
@@ -598,7 +659,7 @@ GaitTuningResult tuneGait(const std::vector<tune::TuningWorld>& worlds,
   double compute_s = 0.0;
   problem.evaluate = [&](const std::vector<double>& x) {
     const auto t0 = std::chrono::steady_clock::now();
-    const GaitSetStats s = summarize(walkWorlds(training, withGait(robot, x), physics, p, p.jobs));
+    const GaitSetStats s = summarize(walkWorlds(training, withGait(robot, x, worlds_r_m), physics, p, p.jobs));
     compute_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     ++computed;
     // Minimised: minus the mean speed [m/s]; c <= 0 when every constraint holds.
@@ -616,13 +677,14 @@ GaitTuningResult tuneGait(const std::vector<tune::TuningWorld>& worlds,
   for (int i : split.holdout) r.holdout.push_back(worlds[static_cast<std::size_t>(i)].name);
   r.start = g;
   r.standing_height_m = walkBodyHeight(robot);
-  const auto statsOn = [&](const std::vector<WalkPlan>& set, const GaitParams& gait) {
+  r.worlds_step_r_m = worlds_r_m;
+  const auto statsOn = [&](const std::vector<TuningWalk>& set, const GaitParams& gait) {
     RobotDescription d = robot;
     d.gait = gait;
     return summarize(walkWorlds(set, d, physics, p, p.jobs));
   };
   r.training_start = statsOn(training, g);
-  r.tuned = withGait(robot, opt.x).gait;
+  r.tuned = withGait(robot, opt.x, worlds_r_m).gait;
   r.training_tuned = statsOn(training, r.tuned);
   // A start that is feasible and no slower wins: the tuner found nothing better.
   if (!(opt.feasible && r.training_tuned.feasible() &&
@@ -671,10 +733,18 @@ std::string GaitTuningSummary::fullReport() const {
     return "cycle " + num(g.cycle_time_s, 4) + " s, duty factor " + num(g.duty_factor, 4) +
            ", swing height " + num(g.swing_height_m, 4) + " m";
   };
+  // The step length only where it is tuned or stated: the report of a run
+  // without it stays as it was.
+  const bool show_step = params.step_length_m || r.start.step_length_m || r.tuned.step_length_m;
   const auto body = [&](const GaitParams& g) {
+    std::string step;
+    if (show_step) {
+      const std::optional<double> l = g.step_length_m ? g.step_length_m : r.worlds_step_r_m;
+      step = ", step length " + (l ? num(*l, 4) + " m" : std::string("each world's r"));
+    }
     return "         body height " + num(g.body_height_m.value_or(r.standing_height_m), 4) +
            " m, sway slack " + num(g.sway_slack_m, 4) + " m, sway spread " + num(g.sway_spread, 4) +
-           "\n";
+           step + "\n";
   };
   os << "  start: " << gait(r.start) << "\n" << body(r.start) << "  tuned: " << gait(r.tuned)
      << (r.kept_start ? " (kept)" : "") << "\n" << body(r.tuned);
@@ -721,7 +791,7 @@ nlohmann::json GaitTuningSummary::toJson() const {
   const bool held = r.holdout_start.worlds > 0;
   const auto side = [&](const GaitParams& g, const GaitSetStats& held_out, const GaitSetStats& tuning) {
     nlohmann::json j = statsJson(held ? held_out : tuning, params);
-    j["gait"] = gaitJson(g, r.standing_height_m);
+    j["gait"] = gaitJson(g, r.standing_height_m, r.worlds_step_r_m);
     return j;
   };
   nlohmann::json j;
@@ -748,7 +818,11 @@ nlohmann::json GaitTuningSummary::toJson() const {
                  {"swing_height", {params.swing_height_m.min, params.swing_height_m.max}},
                  {"body_height", {params.body_height_m.min, params.body_height_m.max}},
                  {"sway_slack", {params.sway_slack_m.min, params.sway_slack_m.max}},
-                 {"sway_spread", {params.sway_spread.min, params.sway_spread.max}}};
+                 {"sway_spread", {params.sway_spread.min, params.sway_spread.max}},
+                 // null: the step length is not tuned
+                 {"step_length", params.step_length_m
+                                     ? nlohmann::json{params.step_length_m->min, params.step_length_m->max}
+                                     : nlohmann::json()}};
   j["worlds"] = {{"tuning", r.training}, {"held_out", r.holdout}};
   j["robot"] = robot_source;
   j["out"] = out.empty() ? nlohmann::json() : nlohmann::json(out);
@@ -780,6 +854,7 @@ std::string tunedRobotYaml(const std::string& robot_yaml, const std::string& sou
   if (gait.body_height_m) set(&G::body_height_m, *gait.body_height_m);
   set(&G::sway_slack_m, gait.sway_slack_m);
   set(&G::sway_spread, gait.sway_spread);
+  if (gait.step_length_m) set(&G::step_length_m, *gait.step_length_m);
   YAML::Emitter e;
   e << root;
   return std::string("# Written by quadtrack tune gait from ") + source +

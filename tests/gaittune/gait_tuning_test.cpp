@@ -45,13 +45,11 @@ GaitTuningParams shortParams() {
   return p;
 }
 
-std::vector<WalkPlan> plans() {
-  std::vector<WalkPlan> out;
+std::vector<gaittune::TuningWalk> plans() {
+  std::vector<gaittune::TuningWalk> out;
   for (const tune::TuningWorld& w : worlds()) {
     const PlanResult r = plan(makeField(w.scenario), w.scenario.planner, w.scenario.start_W);
-    std::vector<CrabStep> steps = discretizePath(r.path_W, w.scenario.step_r_m);
-    steps.resize(kWalkSteps);
-    out.push_back(WalkPlan{steps, steps.back().end_W, 0.02});
+    out.push_back(gaittune::TuningWalk{r.path_W, w.scenario.step_r_m, 0.02, kWalkSteps});
   }
   return out;
 }
@@ -120,7 +118,7 @@ TEST_CASE("tune gait walks faster than the robot file's gait, every constraint h
 }
 
 TEST_CASE("the worlds' outcomes are the same on one and on two threads") {
-  const std::vector<WalkPlan> ps = plans();
+  const std::vector<gaittune::TuningWalk> ps = plans();
   const RobotDescription robot = defaultRobot();
   const auto one = gaittune::walkWorlds(ps, robot, physics::PhysicsParams{}, shortParams(), 1);
   const auto two = gaittune::walkWorlds(ps, robot, physics::PhysicsParams{}, shortParams(), 2);
@@ -301,7 +299,7 @@ TEST_CASE("the shape design keeps the start first, lies within the bounds and fo
 }
 
 TEST_CASE("a shape's servo-limited cycle is the walk's shortest cycle within the servos, at any cycle") {
-  const std::vector<WalkPlan> ps = plans();
+  const std::vector<gaittune::TuningWalk> ps = plans();
   const RobotDescription robot = defaultRobot();
   const std::vector<double> x{2.2, 0.84, 0.012, walkBodyHeight(robot), 0.002, 0.5};
   std::vector<double> slower = x;
@@ -317,10 +315,175 @@ TEST_CASE("a shape's servo-limited cycle is the walk's shortest cycle within the
   d.gait.duty_factor = x[1];
   d.gait.swing_height_m = x[2];
   d.gait.sway_spread = x[5];
-  for (const WalkPlan& plan : ps) walked = std::max(walked, simulateWalk(d, plan).servo_demand.min_cycle_time_s);
+  for (const gaittune::TuningWalk& w : ps)
+    walked = std::max(walked, simulateWalk(d, gaittune::walkPlanOf(w, d)).servo_demand.min_cycle_time_s);
   CHECK(one[0] == walked);
   // Beyond reach at any cycle: a swing apex the legs cannot lift to.
   std::vector<double> high = x;
   high[2] = 0.2;
   CHECK(std::isinf(gaittune::servoCycles({high}, ps, robot, 1)[0]));
+}
+
+TEST_CASE("a longer step length cuts the same path into longer crab steps and walks it faster at the same pace of cycles") {
+  const gaittune::TuningWalk w = plans().front();  // straight, 0.32 m
+  RobotDescription robot = defaultRobot();
+  const WalkPlan base = gaittune::walkPlanOf(w, robot);
+  REQUIRE(base.steps.size() == kWalkSteps);
+  robot.gait.step_length_m = 2.0 * w.step_r_m;
+  const WalkPlan longer = gaittune::walkPlanOf(w, robot);
+  REQUIRE(longer.steps.size() == kWalkSteps);
+  for (std::size_t i = 0; i < longer.steps.size(); ++i) {
+    CHECK(longer.steps[i].r_m == doctest::Approx(2.0 * w.step_r_m));
+    CHECK(longer.steps[i].beta_rad == doctest::Approx(base.steps[i].beta_rad));
+  }
+  // The same path, twice as far along it.
+  CHECK((longer.goal_W - longer.steps.front().start_W).norm() ==
+        doctest::Approx(2.0 * (base.goal_W - base.steps.front().start_W).norm()));
+  // Walked at a cycle within the servos for the longer swing, every constraint
+  // held: the speed is the steps' length over the walk's duration.
+  robot.gait.cycle_time_s = 3.0;
+  const auto out = gaittune::walkWorlds({w}, robot, physics::PhysicsParams{}, shortParams(), 1);
+  REQUIRE(out.size() == 1);
+  const auto def = gaittune::walkWorlds({w}, defaultRobot(), physics::PhysicsParams{}, shortParams(), 1);
+  MESSAGE("speed " << def[0].speed_m_s << " -> " << out[0].speed_m_s << " m/s; slip " << out[0].mean_slip_m
+                   << " m; joint speed / servo " << out[0].speed_ratio << "; violation " << out[0].constraint);
+  CHECK_FALSE(out[0].beyond_reach);
+  CHECK(out[0].physics);
+  CHECK(out[0].constraint <= 0.0);
+  CHECK(out[0].speed_m_s > 1.3 * def[0].speed_m_s);
+  // Far beyond the legs' reach: refused before MuJoCo, not walked.
+  robot.gait.step_length_m = 0.3;
+  robot.gait.cycle_time_s = 20.0;
+  const auto far = gaittune::walkWorlds({w}, robot, physics::PhysicsParams{}, shortParams(), 1);
+  CHECK(far[0].beyond_reach);
+  CHECK_FALSE(far[0].physics);
+  CHECK(far[0].constraint == 1.0);
+}
+
+TEST_CASE("with --step-length the tuner tunes the stride from the worlds' r, and resumes to the same gait") {
+  const fs::path ckpt = test::scratchPath("gait_tuning_step_ckpt");
+  fs::remove(ckpt);
+  const RobotDescription robot = defaultRobot();
+  GaitTuningParams p = shortParams();
+  p.step_length_m = gaittune::Range{0.02, 0.05};
+  p.cycle_time_s = gaittune::Range{0.8, 4.0};  // a longer step wants a longer cycle
+  const std::string job = gaittune::gaitTuningJob(worlds(), robot, physics::PhysicsParams{}, p);
+  CHECK(job != gaittune::gaitTuningJob(worlds(), robot, physics::PhysicsParams{}, shortParams()));
+  gaittune::GaitTuningResult first;
+  {
+    tune::EvaluationJournal journal(ckpt.string(), job);
+    first = gaittune::tuneGait(worlds(), robot, physics::PhysicsParams{}, p, &journal);
+  }
+  MESSAGE("speed " << first.holdout_start.speed_m_s << " -> " << first.holdout_tuned.speed_m_s
+                   << " m/s held out; step " << first.tuned.step_length_m.value_or(0.0) << " m, cycle "
+                   << first.tuned.cycle_time_s << " s; kept " << first.kept_start << "; "
+                   << first.stages.front());
+  REQUIRE(first.tuned.step_length_m.has_value());
+  const double step = *first.tuned.step_length_m;
+  REQUIRE(first.worlds_step_r_m.has_value());
+  CHECK(*first.worlds_step_r_m == 0.02);
+  CHECK_FALSE(first.start.step_length_m.has_value());
+  CHECK(step >= 0.02);
+  CHECK(step <= 0.05);
+  CHECK_FALSE(first.kept_start);
+  CHECK(first.training_tuned.feasible());
+  CHECK(first.holdout_tuned.feasible());
+  CHECK(first.holdout_tuned.beyond_reach == 0);
+  CHECK(first.holdout_tuned.speed_m_s > first.holdout_start.speed_m_s);
+  gaittune::GaitTuningSummary summary{first, p, "built-in", ""};
+  const nlohmann::json j = summary.toJson();
+  CHECK(j["tuned"]["gait"]["step_length"] == step);
+  CHECK(j["start"]["gait"]["step_length"] == 0.02);
+  CHECK(j["bounds"]["step_length"] == nlohmann::json{0.02, 0.05});
+  CHECK(summary.fullReport().find("step length 0.02 m") != std::string::npos);
+
+  tune::EvaluationJournal journal(ckpt.string(), job);
+  const gaittune::GaitTuningResult again =
+      gaittune::tuneGait(worlds(), robot, physics::PhysicsParams{}, p, &journal);
+  CHECK(again.replayed == again.evaluations);
+  CHECK(again.tuned.step_length_m == first.tuned.step_length_m);
+  CHECK(again.tuned.cycle_time_s == first.tuned.cycle_time_s);
+  CHECK(again.holdout_tuned.speed_m_s == first.holdout_tuned.speed_m_s);
+  fs::remove(ckpt);
+
+  // Bounds that do not hold the start's step, and worlds of two r without a
+  // gait.step_length to start from, are bad input naming the bounds.
+  const auto key = [&](const GaitTuningParams& q, const std::vector<tune::TuningWorld>& ws) {
+    try {
+      gaittune::tuneGait(ws, robot, physics::PhysicsParams{}, q, nullptr);
+    } catch (const ParamError& e) {
+      return e.key();
+    }
+    return std::string("none");
+  };
+  GaitTuningParams q = p;
+  q.step_length_m = gaittune::Range{0.03, 0.05};
+  CHECK(key(q, worlds()) == "step_length");
+  std::vector<tune::TuningWorld> mixed = worlds();
+  mixed[1].scenario.step_r_m = 0.025;
+  CHECK(key(p, mixed) == "step_length");
+  q.step_length_m = gaittune::Range{0.05, 0.03};
+  CHECK(key(q, worlds()) == "step_length");
+}
+
+TEST_CASE("the shape design with the step length keeps the other five values of the six-value design") {
+  const GaitTuningParams p;
+  const std::vector<double> x6{2.2, 0.86, 0.02, 0.0576, 0.002, 0.0};
+  std::vector<double> lower{p.cycle_time_s.min, p.duty_factor.min, p.swing_height_m.min,
+                            p.body_height_m.min, p.sway_slack_m.min, p.sway_spread.min};
+  std::vector<double> upper{p.cycle_time_s.max, p.duty_factor.max, p.swing_height_m.max,
+                            p.body_height_m.max, p.sway_slack_m.max, p.sway_spread.max};
+  const auto six = gaittune::shapeDesign(x6, lower, upper, 32, 1);
+  std::vector<double> x7 = x6;
+  x7.push_back(0.02);
+  lower.push_back(0.01);
+  upper.push_back(0.06);
+  const auto seven = gaittune::shapeDesign(x7, lower, upper, 32, 1);
+  REQUIRE(seven.size() == six.size());
+  CHECK(seven[0] == x7);
+  int bins[5] = {0, 0, 0, 0, 0};
+  for (std::size_t i = 1; i < seven.size(); ++i) {
+    CHECK(std::vector<double>(seven[i].begin(), seven[i].begin() + 6) == six[i]);
+    CHECK(seven[i][6] >= 0.01);
+    CHECK(seven[i][6] <= 0.06);
+    ++bins[static_cast<int>(std::floor(5 * (seven[i][6] - 0.01) / 0.05))];
+  }
+  for (int n : bins) CHECK(n >= 4);
+}
+
+TEST_CASE("with the step length the cycle search compares shapes by speed, step over cycle, not by cycle") {
+  // Shape s (index in x[1]) of step x[6] walks at T when T >= servo[s] and
+  // T >= slip[s]; the fastest is shape 2 (0.03 m in 1.4 s), not the shortest
+  // cycle (shape 4, 0.02 m in 1.3 s) nor the longest step (shape 3).
+  const std::vector<double> step{0.02, 0.04, 0.03, 0.05, 0.02}, servo{1.1, 2.0, 1.3, 2.6, 1.0},
+      slip{1.8, 2.2, 1.4, 2.5, 1.3};
+  std::vector<std::vector<double>> shapes;
+  for (std::size_t s = 0; s < step.size(); ++s) shapes.push_back({2.2, double(s), 0, 0, 0, 0, step[s]});
+  const std::vector<double> lower{0.8, 0, 0, 0, 0, 0, 0.02}, upper{4, 5, 1, 1, 1, 1, 0.05};
+  std::vector<std::vector<double>> asked;
+  const tune::StageEvaluator evaluate = [&](const std::vector<double>& x) -> std::optional<tune::Evaluation> {
+    if (asked.size() >= 28) return std::nullopt;
+    asked.push_back(x);
+    const auto s = static_cast<std::size_t>(std::lround(x[1]));
+    return tune::Evaluation{-x[6] / x[0], std::max(servo[s] / x[0] - 1.0, slip[s] / x[0] - 1.0)};
+  };
+  // Coordinate moves are of values 1..6: the model's shape index stays an index.
+  const gaittune::ServoCycleOf servo_of = [&](const std::vector<double>& x) {
+    const double s = x[1];
+    return s == std::round(s) && x[6] == step[static_cast<std::size_t>(s)] ? servo[static_cast<std::size_t>(s)]
+                                                                           : 1e9;
+  };
+  const std::string words = gaittune::cycleSearch(shapes, servo, lower, upper, 2.2, 28, evaluate, servo_of);
+  MESSAGE(words << " in " << asked.size() << " evaluations");
+  double best = 0.0, best_shape = -1;
+  for (const auto& x : asked) {
+    CHECK(x[0] >= lower[0]);
+    CHECK(x[0] <= upper[0]);
+    const auto s = static_cast<std::size_t>(std::lround(x[1]));
+    const bool feasible = x[0] >= servo[s] && x[0] >= slip[s];
+    if (feasible && x[6] / x[0] > best) best = x[6] / x[0], best_shape = x[1];
+  }
+  CHECK(best_shape == 2);
+  CHECK(best >= 0.03 / 1.4 / 1.01);
+  CHECK(words.find("cycles at a step length of 0.02 m") != std::string::npos);
 }

@@ -117,9 +117,10 @@ grep -q '"certified_max_dt":0' "$T/maxdt.one" || { echo "mpi: certify --find-max
 
 # tune gait (when built: physics and tune): the 9 tuning worlds' short walks
 # over the ranks. The same JSON (but the rank count and the evaluations per
-# second) and the same tuned robot file on 1, 2 and 4 ranks.
+# second) and the same tuned robot file on 1, 2 and 4 ranks, the stride tuned
+# too (each gait cuts the walks at its own step length).
 if "$Q" tune gait --help > /dev/null 2>&1; then
-  G="tune gait --scenarios $T/w --walk-steps 2 --max-evals 4 --robot examples/config/robot.yaml --json"
+  G="tune gait --scenarios $T/w --walk-steps 2 --max-evals 4 --robot examples/config/robot.yaml --step-length 0.02:0.04 --json"
   strip() { sed 's/"evaluations_per_second":[^,}]*//; s/"ranks":[0-9]*//; s#"out":"[^"]*"##; s#"out":null##'; }
   "$Q" $G --out "$T/gait.one.yaml" 2> /dev/null | strip > "$T/gait.one"
   for np in 2 4; do

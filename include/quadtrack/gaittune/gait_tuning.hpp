@@ -17,6 +17,7 @@
 #include <cstdint>
 #include <functional>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -49,6 +50,10 @@ struct GaitTuningParams {
   Range body_height_m{0.045, 0.07};
   Range sway_slack_m{0.001, 0.01};  // [m]
   Range sway_spread{0.0, 1.0};
+  /// [m] bounds of gait.step_length, the crab step length the path is cut
+  /// into; not given: the step length is not tuned (the robot file's, or the
+  /// worlds' r). The start's must lie inside them.
+  std::optional<Range> step_length_m;
   int walk_steps = 8;              // crab steps of each world's plan walked, [1, 1000]
   int max_evaluations = 40;
   double max_mean_slip_m = 0.002;  // mean slip per stance under MuJoCo [m]
@@ -84,6 +89,8 @@ struct GaitTuningParams {
           .doc("bounds of gait.sway_slack (the sway's amplitude)"));
     a(field("sway_spread", &P::sway_spread).optional().flag("--sway-spread")
           .doc("bounds of gait.sway_spread (the sway's timing)"));
+    a(field("step_length", &P::step_length_m).unit("m").optional().flag("--step-length")
+          .doc("bounds of gait.step_length (the stride; not given: not tuned)"));
     a(field("walk_steps", &P::walk_steps).in(1, 1000).optional().flag("--walk-steps")
           .doc("crab steps of each world walked"));
     a(field("max_evaluations", &P::max_evaluations).in(1, 1e9).expect("a positive integer")
@@ -112,6 +119,19 @@ struct GaitTuningParams {
 /// Throws ParamError keyed by the field (the Describe keys: "cycle_time",
 /// "duty_factor", "walk_steps", ...) for values out of range or min >= max.
 void validate(const GaitTuningParams& params);
+
+/// One world as the tuner walks it: its planned path, cut into crab steps of
+/// the gait's step length (walkStepLength: the world's r unless the gait
+/// states one), of which the first max_steps are walked (walkPlanOf).
+struct TuningWalk {
+  std::vector<Eigen::Vector2d> path_W;  // the planner's path
+  double step_r_m = 0.02;               // the scenario's r [m]
+  double goal_tolerance_m = 0.02;
+  int max_steps = 8;
+};
+/// The walk plan of `walk` with `robot`'s step length: the first max_steps
+/// crab steps, the goal at the last one's end (no steps: an empty plan).
+WalkPlan walkPlanOf(const TuningWalk& walk, const RobotDescription& robot);
 
 /// One world walked (walk_steps crab steps) with one gait.
 struct GaitWorldOutcome {
@@ -154,6 +174,9 @@ struct GaitSetStats {
 struct GaitTuningResult {
   GaitParams start, tuned;
   double standing_height_m = 0.0;  // the body height of a gait that states none (walkBodyHeight)
+  /// The worlds' r, the step length of a gait that states none; none when
+  /// the worlds' r differ (each world then walks its own).
+  std::optional<double> worlds_step_r_m;
   GaitSetStats training_start, training_tuned;  // the objective's worlds
   GaitSetStats holdout_start, holdout_tuned;    // held out
   std::vector<std::string> training, holdout;   // world names
@@ -184,7 +207,7 @@ GaitTuningResult tuneGait(const std::vector<tune::TuningWorld>& worlds,
                           const tune::ProgressCallback& progress = nullptr);
 
 /// The worlds walked with one gait (threads and MPI ranks).
-std::vector<GaitWorldOutcome> walkWorlds(const std::vector<WalkPlan>& plans,
+std::vector<GaitWorldOutcome> walkWorlds(const std::vector<TuningWalk>& walks,
                                          const RobotDescription& robot,
                                          const physics::PhysicsParams& physics,
                                          const GaitTuningParams& params, int jobs);
@@ -194,15 +217,17 @@ GaitSetStats summarize(const std::vector<GaitWorldOutcome>& outcomes);
 /// the servos on every walk (docs/commands/walk.md#servos: the speeds scale
 /// as 1/T), without walking: +inf for a shape beyond reach, beyond the
 /// servos' torque or refused by the robot file's rules at any cycle. A
-/// shape is a point of the tuner's six values (its cycle time is ignored);
-/// shapes and walks are dealt over threads and MPI ranks.
+/// shape is a point of the tuner's six values, or seven with the step
+/// length (its cycle time is ignored; each walk is cut at the shape's step
+/// length); shapes and walks are dealt over threads and MPI ranks.
 std::vector<double> servoCycles(const std::vector<std::vector<double>>& shapes,
-                                const std::vector<WalkPlan>& plans, const RobotDescription& robot,
+                                const std::vector<TuningWalk>& walks, const RobotDescription& robot,
                                 int jobs);
 
 /// The robot file's shape (x, index 0) and count - 1 more from a Halton
-/// design (bases 2, 3, 5, 7, 11, shifted by a draw from `seed`) in the
-/// bounds of values 1..5; every point's cycle time is x's.
+/// design (bases 2, 3, 5, 7, 11 and, with a seventh value, the step length,
+/// 13, shifted by a draw from `seed`) in the bounds of values 1..5 (or 1..6);
+/// every point's cycle time is x's.
 std::vector<std::vector<double>> shapeDesign(const std::vector<double>& x,
                                              const std::vector<double>& lower,
                                              const std::vector<double>& upper, int count,
@@ -225,7 +250,10 @@ using ServoCycleOf = std::function<double(const std::vector<double>&)>;
 /// the best shape (15 % of each value's range, halved after a round without
 /// gain down to 2 %) are walked 3 % faster than the best cycle (or at their
 /// servo limit) and searched down where they hold, until the budget is spent.
-/// Returns the stage's outcome in words.
+/// With a seventh value (the step length L) the speed is L / T, not 1 / T:
+/// every cycle above is then one at shapes[0]'s step length L0, the cycle
+/// T L0 / L of the same speed (each shape walked at that cycle's T), and the
+/// coordinate moves include the step length. Returns the stage's outcome in words.
 std::string cycleSearch(const std::vector<std::vector<double>>& shapes,
                         const std::vector<double>& servo_cycle_s, const std::vector<double>& lower,
                         const std::vector<double>& upper, double start_cycle_s, int budget,
@@ -252,7 +280,7 @@ std::string gaitBestReport(const tune::Evaluation& best, bool feasible);
 
 /// The robot file `robot_yaml` (its text, as read) with the gait section's
 /// tuned keys (duty_factor, swing_height, cycle_time, sway_slack, sway_spread,
-/// and body_height when `gait` states it) set to `gait`'s; every other key
+/// and body_height and step_length when `gait` states them) set to `gait`'s; every other key
 /// and section kept. Throws io::InputError naming `source` for text that is
 /// not a robot file with a gait section.
 std::string tunedRobotYaml(const std::string& robot_yaml, const std::string& source,
