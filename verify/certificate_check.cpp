@@ -68,7 +68,8 @@ using BoostInterval = boost::numeric::interval<
 }  // namespace
 
 std::string certificateHeader(const LegParams& leg, const ControllerParams& controller,
-                              const CertifyRegion& region, long leaves, double worst_bound) {
+                              const CertifyRegion& region, long leaves, double worst_bound,
+                              bool rotation_symmetry) {
   checker::json ctl = checker::controllerJson(controller);
   ctl["dt"] = controller.dt_s;
   checker::json r = {{"radius", region.radius_m},
@@ -79,11 +80,13 @@ std::string certificateHeader(const LegParams& leg, const ControllerParams& cont
   const double error_min = region.error_min_m.value_or(0.0);
   if (region.target_speed_m_s > 0.0) r["target_speed"] = region.target_speed_m_s;
   if (region.target_speed_m_s > 0.0 || error_min > 0.0) r["error_min"] = error_min;
-  const checker::json header = {{"leg", checker::legJson(leg)},
+  checker::json header = {{"leg", checker::legJson(leg)},
                                 {"controller", ctl},
                                 {"region", r},
                                 {"leaves", leaves},
                                 {"worst_bound", worst_bound}};
+  // Written only when used: other certificates keep the first format's bytes.
+  if (rotation_symmetry) header["rotation_symmetry"] = true;
   return std::string(kCertificateMagic) + "\n" + header.dump() + "\n";
 }
 

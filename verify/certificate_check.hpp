@@ -113,6 +113,8 @@ struct Claim {
   ControllerParams controller;
   CertifyRegion region;
   M<I> K, A2, A3, A4, Mw, T, Z;
+  // The first joint held at one reading (rotation symmetry): its limits bound no step.
+  bool symmetric = false;
 };
 
 // The leg's trigonometry and planar Jacobian P = [[du2, du3], [dw2, dw3]] over a box.
@@ -420,7 +422,7 @@ bool affineChord(const Claim<I>& cl, const V<Aff<I>>& Q, const V<Aff<I>>& c, con
     delta = h * k1;
   }
   if (!cl.region.exclude_clamped) {
-    for (int j = 0; j < 3; ++j) {
+    for (int j = cl.symmetric ? 1 : 0; j < 3; ++j) {
       const I next = (Q[j] + rho * delta[j]).range();
       if (!(next.upper() <= leg.q_max_rad(j) && next.lower() >= leg.q_min_rad(j))) return false;
     }
@@ -619,8 +621,10 @@ LeafCheck enclose(const Claim<I>& cl, const Coords& lo, const Coords& hi, int fa
     bool excluded = false;
     for (int j = 0; j < 3; ++j) {
       const I next = Q[j] + rho * delta[j];
-      const bool certainly = next.lower() > leg.q_max_rad(j) || next.upper() < leg.q_min_rad(j);
-      const bool possibly = next.upper() > leg.q_max_rad(j) || next.lower() < leg.q_min_rad(j);
+      // Held at one reading by the symmetry, the first joint has no limit to reach.
+      const bool free = cl.symmetric && j == 0;
+      const bool certainly = !free && (next.lower() > leg.q_max_rad(j) || next.upper() < leg.q_min_rad(j));
+      const bool possibly = !free && (next.upper() > leg.q_max_rad(j) || next.lower() < leg.q_min_rad(j));
       excluded = excluded || (cl.region.exclude_clamped && certainly);
       const bool acts = !cl.region.exclude_clamped && possibly;
       blocked[j] = acts ? unit : I(0.0);
@@ -844,6 +848,7 @@ inline CertificateClaim readClaim(const LegParams& leg, const ControllerParams& 
     result.region.error_min_m = r.contains("error_min") ? r.at("error_min").get<double>() : 0.0;
     if (result.region.target_speed_m_s > 0.0 && !r.contains("error_min"))
       throw CertificateError(2, "a moving target's claim without error_min");
+    result.rotation_symmetry = header.contains("rotation_symmetry") && header.at("rotation_symmetry").get<bool>();
     result.leaves = header.at("leaves").get<long>();
     result.worst_bound = header.at("worst_bound").get<double>();
     // Another leg or controller: name the first field that differs.
@@ -868,6 +873,17 @@ inline CertificateClaim readClaim(const LegParams& leg, const ControllerParams& 
     validate(result.region);
   } catch (const ParamError& e) {
     throw CertificateError(2, std::string("invalid claim: ") + e.what());
+  }
+  if (result.rotation_symmetry) {
+    // The rotation about the first joint's axis maps the step of (q, e) to that
+    // of (q + a e_1, Rz(a) e) only when K commutes with Rz and no clamp of the
+    // first joint is in the claim.
+    const Eigen::Matrix3d& K = claimed.K;
+    if (!(K(0, 0) == K(1, 1) && K(0, 1) == 0.0 && K(1, 0) == 0.0 && K(0, 2) == 0.0 && K(2, 0) == 0.0 &&
+          K(1, 2) == 0.0 && K(2, 1) == 0.0))
+      throw CertificateError(2, "rotation_symmetry with a K that does not commute with the rotation about the first joint's axis");
+    if (!result.region.exclude_clamped)
+      throw CertificateError(2, "rotation_symmetry without exclude_clamped");
   }
   result.dt_s = claimed.dt_s;
   out.controller = claimed;
@@ -911,6 +927,7 @@ void walkTree(const LegParams& leg, const CertificateClaim& claim, std::string_v
     }
     root.lo[3] = root.lo[4] = -1.0;
     root.hi[3] = root.hi[4] = 1.0;
+    if (claim.check.rotation_symmetry) root.lo[0] = root.hi[0] = 0.5 * leg.q_min_rad(0) + 0.5 * leg.q_max_rad(0);
     root.lo[5] = 0.0;
     root.hi[5] = region.radius_m;
     for (int i = 6; i < 9; ++i) {
@@ -981,7 +998,8 @@ CertificateCheck checkCertificateWith(const LegParams& leg, const ControllerPara
   const std::size_t batch_size = static_cast<std::size_t>(std::max(1, batch_leaves));
   const CertificateClaim header = readClaim(leg, controller, text);
   CertificateCheck result = header.check;
-  const Claim<I> claim = makeClaim<I>(leg, header.controller, result.region);
+  Claim<I> claim = makeClaim<I>(leg, header.controller, result.region);
+  claim.symmetric = result.rotation_symmetry;
   std::vector<CertificateLeaf> batch;
   batch.reserve(batch_size);
   std::vector<std::string> why;

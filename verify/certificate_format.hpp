@@ -9,6 +9,10 @@
 //   order 0..5: "s D" (bisected in coordinate D at splitPoint, lower half
 //   first), "p B" (proved: V_after / V_before <= B on the box), "x R" (outside
 //   the region: R = sigma, ball or clamped).
+//   With "rotation_symmetry": true in the claim's line the first joint is held
+//   at rotationReading(leg) in every box (its coordinate is never split), and
+//   the claim for its other readings follows by the rotation about its axis
+//   (docs/verification.md, "Rotational symmetry").
 
 #include <string>
 
@@ -23,8 +27,12 @@ constexpr const char* kCertificateMagic = "quadtrack-lyapunov-certificate 1";
 /// Where a box [lo, hi] is bisected.
 inline double splitPoint(double lo, double hi) { return 0.5 * lo + 0.5 * hi; }
 
+/// The first joint's reading at which a rotation-symmetric certificate's boxes hold it.
+inline double rotationReading(const LegParams& leg) { return 0.5 * leg.q_min_rad(0) + 0.5 * leg.q_max_rad(0); }
+
 /// The first two lines (ending in a newline).
 std::string certificateHeader(const LegParams& leg, const ControllerParams& controller,
-                              const CertifyRegion& region, long leaves, double worst_bound);
+                              const CertifyRegion& region, long leaves, double worst_bound,
+                              bool rotation_symmetry = false);
 
 }  // namespace quadtrack::verify

@@ -178,7 +178,9 @@ std::optional<Counterexample> probeCentre(const StepModel& model, const StateBox
 
 // u spans the cube around the unit ball for a moving target, else [0, 0]:
 // never split, so a fixed target's tree is the one without these coordinates.
-std::array<StateBox, 6> rootBoxes(const LegParams& leg, double radius, bool moving) {
+// With the rotation symmetry the first joint is held at rotationReading (a
+// zero width: never split).
+std::array<StateBox, 6> rootBoxes(const LegParams& leg, double radius, bool moving, bool symmetric) {
   std::array<StateBox, 6> roots;
   for (int f = 0; f < 6; ++f) {
     StateBox& b = roots[static_cast<std::size_t>(f)];
@@ -187,6 +189,7 @@ std::array<StateBox, 6> rootBoxes(const LegParams& leg, double radius, bool movi
       b.lo[static_cast<std::size_t>(i)] = leg.q_min_rad(i);
       b.hi[static_cast<std::size_t>(i)] = leg.q_max_rad(i);
     }
+    if (symmetric) b.lo[0] = b.hi[0] = rotationReading(leg);
     b.lo[3] = b.lo[4] = -1.0;
     b.hi[3] = b.hi[4] = 1.0;
     b.lo[kRhoDim] = 0.0;
@@ -197,6 +200,32 @@ std::array<StateBox, 6> rootBoxes(const LegParams& leg, double radius, bool movi
     }
   }
   return roots;
+}
+
+// The rotation about the first joint's axis (the hip's z axis) maps the
+// step of (q, e) to that of (q + alpha e_1, Rz(alpha) e) (docs/verification.md,
+// "Rotational symmetry") when K commutes with Rz, i.e. K_xx = K_yy and its
+// entries coupling x or y to another axis are 0, and the first joint's limits
+// do not enter the claim: with exclude_clamped the claim is about unclamped
+// steps only. Throws when either fails.
+void requireRotationSymmetric(const ControllerParams& controller, const CertifyRegion& region) {
+  const Eigen::Matrix3d& K = controller.K;
+  const bool commutes = K(0, 0) == K(1, 1) && K(0, 1) == 0.0 && K(1, 0) == 0.0 && K(0, 2) == 0.0 &&
+                        K(2, 0) == 0.0 && K(1, 2) == 0.0 && K(2, 1) == 0.0;
+  if (!commutes)
+    throw ParamError(fields::keyOf(&CertifySearch::rotation_symmetry),
+                     "a gain K that commutes with the rotation about the first joint's axis "
+                     "(K_xx = K_yy, no coupling of x or y to another axis)",
+                     "K = [" + formatNumber(K(0, 0)) + ", " + formatNumber(K(0, 1)) + ", " +
+                         formatNumber(K(0, 2)) + "; " + formatNumber(K(1, 0)) + ", " +
+                         formatNumber(K(1, 1)) + ", " + formatNumber(K(1, 2)) + "; " +
+                         formatNumber(K(2, 0)) + ", " + formatNumber(K(2, 1)) + ", " +
+                         formatNumber(K(2, 2)) + "]");
+  if (!region.exclude_clamped)
+    throw ParamError(fields::keyOf(&CertifySearch::rotation_symmetry),
+                     std::string(fields::keyOf(&CertifyRegion::exclude_clamped)) +
+                         " (a clamp of the first joint does not commute with the rotation)",
+                     "clamped states in the region");
 }
 
 // Throws when sigma_min(J(q)) < S on the whole joint box (an empty region).
@@ -731,6 +760,8 @@ CertifyReport certifyLyapunov(const LegParams& leg, const ControllerParams& cont
                                   region.margin, region.exclude_clamped, region.target_speed_m_s,
                                   *region.error_min_m);
   model.affine_form = search.affine_form;
+  if (search.rotation_symmetry) requireRotationSymmetric(controller, region);
+  model.rotation_symmetric = search.rotation_symmetry;
   const int threads = threadCount(search.jobs);
   const auto elapsed = [&] {
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
@@ -738,7 +769,7 @@ CertifyReport certifyLyapunov(const LegParams& leg, const ControllerParams& cont
 
   // The frontier, on every rank alike (not interrupted by the deadline: it
   // encloses at most kFrontierBoxes plus one level).
-  Frontier frontier = searchFrontier(model, rootBoxes(leg, region.radius_m, region.target_speed_m_s > 0.0), threads,
+  Frontier frontier = searchFrontier(model, rootBoxes(leg, region.radius_m, region.target_speed_m_s > 0.0, search.rotation_symmetry), threads,
                                      static_cast<std::size_t>(search.frontier), search.max_boxes);
   const bool refuted_above = frontier.tally.counterexample_box.has_value();
   const int n = refuted_above ? 0 : static_cast<int>(frontier.pending.size());
@@ -860,9 +891,10 @@ CertifyReport certifyLyapunov(const LegParams& leg, const ControllerParams& cont
 
   if (search.keep_certificate && report.verdict == Verdict::kCertified) {
     report.certificate = certificateHeader(leg, controller, region, report.proved + report.excluded,
-                                           report.worst_proved_bound) +
+                                           report.worst_proved_bound, search.rotation_symmetry) +
                          certificateTree(frontier, subtrees);
   }
+  report.rotation_symmetry = search.rotation_symmetry;
   report.time_s = elapsed();
   return report;
 }

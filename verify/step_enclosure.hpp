@@ -50,6 +50,10 @@ struct StepModel {
   double target_speed_m_s = 0.0;  // V: the target moves at v = V u, |u| <= 1, during the step
   double error_min_m = 0.0;       // |e|_2 >= this (> 0 when V > 0)
   bool affine_form = true;  // the search tries refineWithAffine on the boxes the other forms leave open
+  // The first joint is held at one reading (docs/verification.md, "Rotational
+  // symmetry"): the region's exclusion is then a clamp of joints 2 or 3 only
+  // (the first joint's limits do not bound the reduced state's step).
+  bool rotation_symmetric = false;
 
   // Derived (makeStepModel): the step's linear part w = M c + R and the forms
   // of N' = c^T T c + 2 c^T Z R - R^T K R = c^T K c - (c - w)^T K (c - w) - G c^T K c.
@@ -135,6 +139,17 @@ struct AffineDecrease {
   iv::Interval n;
 };
 std::optional<AffineDecrease> affineDecrease(const StepModel& model, const StateBox& box, iv::Interval rho);
+/// N' over the box by the centred form (verify/gradient_form.hpp): the rest S
+/// = 2 c^T Z R - R^T K R at the box's centre plus its gradient over the box
+/// (forward-mode intervals through the direct form's stages) times the
+/// half-widths, intersected with S's own range. Applies where affineDecrease
+/// does. `smear`: each coordinate's term |S_i'(X)| r_i (the split heuristic's
+/// measure of how much of the width each coordinate contributes).
+struct CentredDecrease {
+  iv::Interval n;
+  std::array<double, kStateDims> smear{};
+};
+std::optional<CentredDecrease> centredDecrease(const StepModel& model, const StateBox& box, iv::Interval rho);
 }  // namespace enclosure_detail
 
 }  // namespace quadtrack::verify

@@ -126,6 +126,9 @@ std::string CertifySummary::fullReport() const {
   }
   if (r.verdict == Verdict::kUnknown)
     s << "  undecided: " << byReason(r.undecided_by_reason) << "\n";
+  if (r.rotation_symmetry)
+    s << "  proof: every box holds the first joint at one reading; the other readings by the "
+         "rotation about its axis\n";
   if (max_dt)
     s << "  max dt: certified " << secondsOrNone(max_dt->certified_max_dt_s) << " ("
       << max_dt->note << ", " << max_dt->runs << " runs); falsifier "
@@ -169,7 +172,10 @@ std::string CertificateCheckSummary::fullReport() const {
   return "verify check-certificate: valid: " + std::to_string(check.proved) +
          " boxes proved and " + std::to_string(check.excluded) +
          " outside the region re-checked, worst bound " + formatNumber(check.worst_bound) +
-         "\n  claim: " + claimStatement(at, check.region) + "\n";
+         "\n  claim: " + claimStatement(at, check.region) + "\n" +
+         (check.rotation_symmetry ? "  proof: every box holds the first joint at one reading; the other "
+                                    "readings by the rotation about its axis\n"
+                                  : "");
 }
 
 nlohmann::json CertificateCheckSummary::toJson() const {

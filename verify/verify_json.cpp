@@ -310,18 +310,21 @@ json certifyJson(const CertifyReport& r, const ControllerParams& controller,
   j["certified_max_dt"] = max_dt && max_dt->certified_max_dt_s ? json(*max_dt->certified_max_dt_s) : json(nullptr);
   j["falsified_max_dt"] = max_dt && max_dt->falsified_max_dt_s ? json(*max_dt->falsified_max_dt_s) : json(nullptr);
   j["time"] = r.time_s;
+  if (r.rotation_symmetry) j["rotation_symmetry"] = true;  // only when used: the first format's keys else
   return j;
 }
 
 json certificateCheckJson(const CertificateCheck& check, const ControllerParams& controller) {
   ControllerParams at = controller;
   at.dt_s = check.dt_s;
-  return {{"valid", true},
-          {"leaves", check.leaves},
-          {"proved", check.proved},
-          {"excluded", check.excluded},
-          {"worst_bound", check.worst_bound},
-          {"claim", claimJson(at, check.region)}};
+  json j = {{"valid", true},
+            {"leaves", check.leaves},
+            {"proved", check.proved},
+            {"excluded", check.excluded},
+            {"worst_bound", check.worst_bound},
+            {"claim", claimJson(at, check.region)}};
+  if (check.rotation_symmetry) j["rotation_symmetry"] = true;  // only when the certificate says so
+  return j;
 }
 
 }  // namespace quadtrack::verify

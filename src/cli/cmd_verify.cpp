@@ -200,7 +200,7 @@ int runLyapunov(const LyapunovOpts& o, const CLI::App& cmd, Streams& s) {
   LyapunovOpts stated = o;
   if (cmd.count(flagName(&verify::LyapunovRegion::error_min_m)) > 0) stated.region.error_min_m = o.error_min;
   if (!o.certify) {
-    for (const char* flag : {"--margin", "--max-boxes", "--time-limit", "--certificate"})
+    for (const char* flag : {"--margin", "--max-boxes", "--time-limit", "--certificate", "--rotation-symmetry"})
       if (cmd.count(flag) > 0) throw ParamError(flag, "--certify with it", "no --certify");
   }
   if (o.certify) return runCertify(stated, config, s);
@@ -224,6 +224,9 @@ void addCertifyOptions(CLI::App* cmd, LyapunovOpts* o) {
   cmd->add_option(flagName(&C::time_limit_s), o->certify_search.time_limit_s,
                   "--certify: wall-clock budget [s] (per run with --find-max-dt)")
       ->capture_default_str();
+  cmd->add_flag(flagName(&C::rotation_symmetry), o->certify_search.rotation_symmetry,
+                "--certify: prove at one first-joint reading and carry it to the others by the "
+                "rotation about that joint's axis");
   cmd->add_option("--certificate", o->certificate,
                   "--certify: write the box tree with each leaf's bound to this file");
 }

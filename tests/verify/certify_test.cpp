@@ -12,6 +12,7 @@
 #include <sstream>
 
 #include "quadtrack/common/param_error.hpp"
+#include "quadtrack/common/random.hpp"
 #include "quadtrack/paper/paper.hpp"
 
 using namespace quadtrack;
@@ -497,4 +498,116 @@ TEST_CASE("--find-max-dt with a moving target: a dt whose second-order bound lea
   at.dt_s = *m.max_dt_s;
   CHECK(errorMinBound(leg, at, 0.01, kTargetSpeed_m_s, 0.0));
   CHECK(m.violated_dt_s > *m.max_dt_s);
+}
+
+namespace {
+// Rz(a) x: the rotation about the first joint's axis (the hip's z axis).
+Vector3d rotateZ(double a, const Vector3d& x) {
+  return Vector3d(std::cos(a) * x(0) - std::sin(a) * x(1), std::sin(a) * x(0) + std::cos(a) * x(1), x(2));
+}
+}  // namespace
+
+TEST_CASE("the step is equivariant under the rotation about the first joint's axis, which --rotation-symmetry uses") {
+  // docs/verification.md, "Rotational symmetry": the step of (q, e, v) is that of
+  // (q + a e_1, Rz(a) e, Rz(a) v) rotated, for a K that commutes with Rz: the
+  // same joint motion and the same V ratio. Sampled over the whole joint box,
+  // both integrators, a large step, a moving target, the damped branch (small
+  // sigma) and a finite speed limit; a K with K_xx != K_yy breaks it.
+  const LegParams leg = paper::leg();
+  const double reading = 0.5 * leg.q_min_rad(0) + 0.5 * leg.q_max_rad(0);
+  std::mt19937_64 rng(17);
+  std::uniform_real_distribution<double> unit(0.0, 1.0), sym(-1.0, 1.0);
+  double worst_anisotropic = 0.0;
+  int compared = 0;
+  for (Integrator integrator : {Integrator::kRk4, Integrator::kEuler}) {
+    for (double dt : {0.001, 0.05}) {
+      for (bool limited : {false, true}) {
+        ControllerParams ctl = paper::controller();
+        ctl.integrator = integrator;
+        ctl.dt_s = dt;
+        if (limited) ctl.max_joint_speed_rad_s = 2.0;
+        ControllerParams skew = ctl;
+        skew.K(1, 1) = 6.0;
+        for (int k = 0; k < 300; ++k) {
+          const Vector3d box = drawVector<3>(unit, rng);
+          const Vector3d q = leg.q_min_rad + (leg.q_max_rad - leg.q_min_rad).cwiseProduct(box);
+          const Vector3d e = 0.02 * drawVector<3>(sym, rng);
+          const Vector3d v = k % 2 == 0 ? Vector3d::Zero() : Vector3d(0.1 * drawVector<3>(sym, rng));
+          const double a = reading - q(0);
+          const Vector3d q_reduced(reading, q(1), q(2));
+          const LyapunovState s = evaluateState(leg, ctl, q, footPosition(leg, q) + e, v);
+          const LyapunovState r = evaluateState(leg, ctl, q_reduced, footPosition(leg, q_reduced) + rotateZ(a, e),
+                                                rotateZ(a, v));
+          if (s.clamped || r.clamped) continue;
+          CAPTURE(k);
+          CHECK(std::abs(s.ratio - r.ratio) <= 1e-9 * (1.0 + s.ratio));
+          CHECK(((s.q_next_rad - s.q_rad) - (r.q_next_rad - r.q_rad)).norm() <= 1e-9);
+          CHECK((rotateZ(a, s.e_next_H) - r.e_next_H).norm() <= 1e-12);
+          CHECK(s.speed_limited == r.speed_limited);
+          const LyapunovState sk = evaluateState(leg, skew, q, footPosition(leg, q) + e, v);
+          const LyapunovState rk = evaluateState(leg, skew, q_reduced, footPosition(leg, q_reduced) + rotateZ(a, e),
+                                                 rotateZ(a, v));
+          if (!sk.clamped && !rk.clamped) worst_anisotropic = std::max(worst_anisotropic, std::abs(sk.ratio - rk.ratio));
+          ++compared;
+        }
+      }
+    }
+  }
+  CHECK(compared > 1500);
+  CHECK(worst_anisotropic > 1e-3);
+}
+
+TEST_CASE("--rotation-symmetry: the patch is certified at one first-joint reading and the checker re-checks it") {
+  const LegParams leg = patchLeg();
+  const ControllerParams ctl = paper::controller();
+  CertifySearch search = fastSearch();
+  const CertifyReport full = certifyLyapunov(leg, ctl, patchRegion(0.009), search);
+  search.rotation_symmetry = true;
+  const CertifyReport r = certifyLyapunov(leg, ctl, patchRegion(0.009), search);
+  REQUIRE(r.verdict == Verdict::kCertified);
+  CHECK(r.rotation_symmetry);
+  CHECK(r.total < full.total);
+  MESSAGE("patch at G = 0.009: " << r.total << " boxes with the symmetry, " << full.total << " without");
+  const CertificateCheck ok = checkCertificate(leg, ctl, r.certificate);
+  CHECK(ok.rotation_symmetry);
+  CHECK(ok.proved == r.proved);
+  CHECK(ok.worst_bound == r.worst_proved_bound);
+  CHECK(!checkCertificate(leg, ctl, full.certificate).rotation_symmetry);
+  // The header's key is what makes the checker hold the first joint: without it the
+  // boxes span the joint's limits again and the tree no longer proves them.
+  const std::string without = replaceFirst(r.certificate, ",\"rotation_symmetry\":true", "");
+  checkFails(leg, ctl, without, "the enclosure does not prove this box");
+  // The symmetry needs a K that commutes with the rotation and a region without clamped states.
+  checkFails(leg, ctl, replaceFirst(r.certificate, "\"exclude_clamped\":true", "\"exclude_clamped\":false"),
+             "rotation_symmetry without exclude_clamped", 2);
+  ControllerParams skew = ctl;
+  skew.K(1, 1) = 6.0;
+  const std::string skewed_header = replaceFirst(r.certificate, "[0.0,5.0,0.0]", "[0.0,6.0,0.0]");
+  checkFails(leg, skew, skewed_header, "does not commute with the rotation", 2);
+  // A split of the held joint is a split of a zero-width box.
+  checkFails(leg, ctl, replaceLine(r.certificate, firstNode(r.certificate, 's'), "s 0"),
+             "a split of a box too narrow to split", firstNode(r.certificate, 's'));
+}
+
+TEST_CASE("--rotation-symmetry is refused for a K that does not commute with the rotation, and with clamped states") {
+  const LegParams leg = patchLeg();
+  ControllerParams skew = paper::controller();
+  skew.K(0, 0) = 4.0;
+  CertifySearch search = fastSearch();
+  search.rotation_symmetry = true;
+  try {
+    certifyLyapunov(leg, skew, patchRegion(0.0), search);
+    FAIL("accepted an anisotropic K");
+  } catch (const ParamError& e) {
+    CHECK(std::string(e.what()).find("rotation_symmetry") != std::string::npos);
+    CHECK(std::string(e.what()).find("K_xx = K_yy") != std::string::npos);
+  }
+  CertifyRegion clamped = patchRegion(0.0);
+  clamped.exclude_clamped = false;
+  try {
+    certifyLyapunov(leg, paper::controller(), clamped, search);
+    FAIL("accepted clamped states");
+  } catch (const ParamError& e) {
+    CHECK(std::string(e.what()).find("exclude_clamped") != std::string::npos);
+  }
 }

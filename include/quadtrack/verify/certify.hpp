@@ -58,6 +58,12 @@ struct CertifySearch {
   // on the boxes the mean-value and direct forms leave open; the claim and the
   // certificate's format do not depend on it.
   bool affine_form = true;
+  // Prove the claim at one reading of the first joint (the midpoint of its
+  // limits) for every error, and carry it to every other reading by the
+  // rotation about the first joint's axis (docs/verification.md, "Rotational
+  // symmetry"): needs a K that commutes with that rotation and
+  // exclude_clamped; the claim does not change, the certificate records it.
+  bool rotation_symmetry = false;
 
   template <typename Archive>
   static void Describe(Archive& a) {
@@ -75,6 +81,9 @@ struct CertifySearch {
           .doc("boxes pending after the breadth-first start, dealt over the MPI ranks"));
     a(field("affine_form", &P::affine_form).optional()
           .doc("try the affine form of the step on the boxes the other forms leave open"));
+    a(field("rotation_symmetry", &P::rotation_symmetry).optional().flag("--rotation-symmetry")
+          .doc("prove at one first-joint reading and carry the proof to the others by the rotation "
+               "about its axis (needs K_xx = K_yy, no z coupling, and exclude_clamped)"));
   }
 };
 
@@ -157,6 +166,8 @@ struct CertifyReport {
   fields::EnumCounts<ExcludedReason> excluded_by_reason;
   double time_s = 0.0;
   std::string certificate;  // the certificate text (keep_certificate and kCertified)
+  // The boxes held the first joint at one reading (CertifySearch::rotation_symmetry).
+  bool rotation_symmetry = false;
 
   static constexpr std::size_t kMaxListed = 20;
 };
@@ -191,6 +202,9 @@ struct CertificateCheck {
   double worst_bound = 0.0;
   double dt_s = 0.0;
   CertifyRegion region;
+  // The boxes hold the first joint at one reading, the rest by the rotation
+  // (docs/verification.md, "Rotational symmetry").
+  bool rotation_symmetry = false;
 };
 
 /// Re-checks a certificate's every leaf with an enclosure of its own
