@@ -120,9 +120,6 @@ inline Interval abs(Interval a) {
   return {0.0, a.mag()};
 }
 
-/// An interval's range (the affine and gradient forms have their own).
-inline Interval valueOf(Interval a) { return a; }
-
 inline Interval hull(Interval a, Interval b) {
   return {std::min(a.lo, b.lo), std::max(a.hi, b.hi)};
 }

@@ -2,10 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdlib>
 
 #include "verify/affine_form.hpp"
-#include "verify/gradient_form.hpp"
 
 namespace quadtrack::verify {
 
@@ -23,7 +21,7 @@ constexpr double kBranchSlack = 1e-9;
 // B (the box holding every point of the step) is grown at most this often.
 constexpr int kMaxGrowths = 6;
 // The affine form is tried on boxes whose step may move q2 or q3 this far [rad].
-static const double kAffineMinStep_rad = std::getenv("QT_EXP_MINSTEP") ? std::atof(std::getenv("QT_EXP_MINSTEP")) : 0.05;
+constexpr double kAffineMinStep_rad = 0.05;
 
 V3 add(const V3& a, const V3& b) { return {a[0] + b[0], a[1] + b[1], a[2] + b[2]}; }
 V3 sub(const V3& a, const V3& b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }
@@ -187,8 +185,6 @@ TV<T> chordT(const LegParams& leg, const T& reach_q, const TV<T>& Q, const T& rh
 bool finiteT(const Interval& x) { return x.isFinite(); }
 template <int N>
 bool finiteT(const iv::Affine<N>& x) { return iv::isFinite(x); }
-template <int N>
-bool finiteT(const iv::Gradient<N>& x) { return iv::isFinite(x); }
 template <class T>
 bool finiteT(const TV<T>& v) { return finiteT(v[0]) && finiteT(v[1]) && finiteT(v[2]); }
 
@@ -317,72 +313,6 @@ std::optional<AffineDecrease> affineDecrease(const StepModel& model, const State
   return out;
 }
 
-std::optional<CentredDecrease> centredDecrease(const StepModel& model, const StateBox& box,
-                                               Interval rho) {
-  using G = iv::Gradient<kStateDims>;
-  // The six coordinates' ranges (rho: the region's cut), their centres m and
-  // half-widths r (rounded up: m + [-r, r] holds the range).
-  const V3 c_iv = faceVector(box);
-  std::array<Interval, kStateDims> range;
-  for (int i = 0; i < 3; ++i)
-    range[static_cast<std::size_t>(i)] = Interval(box.lo[static_cast<std::size_t>(i)], box.hi[static_cast<std::size_t>(i)]);
-  range[3] = Interval(box.lo[3], box.hi[3]);
-  range[4] = Interval(box.lo[4], box.hi[4]);
-  range[kRhoDim] = rho;
-  std::array<double, kStateDims> mid{}, half{};
-  for (std::size_t i = 0; i < kStateDims; ++i) {
-    mid[i] = range[i].mid();
-    half[i] = iv::nextUp(std::max(range[i].hi - mid[i], mid[i] - range[i].lo));
-  }
-  // The same coordinates as gradients over the box, and as the centre's points.
-  TV<G> Q, c;
-  V3 Qm, cm;
-  for (int i = 0, free = 3; i < 3; ++i) {
-    const std::size_t k = static_cast<std::size_t>(i);
-    Q[k] = G::variable(range[k], i);
-    Qm[k] = Interval(mid[k]);
-    if (i == box.face / 2) {
-      c[k] = G(c_iv[k]);
-      cm[k] = c_iv[k];
-    } else {
-      c[k] = G::variable(range[static_cast<std::size_t>(free)], free);
-      cm[k] = Interval(mid[static_cast<std::size_t>(free)]);
-      ++free;
-    }
-  }
-  // A moving target's nu = v / rho enters both as the box's interval (a
-  // parameter of the map, held fixed along the mean-value segment).
-  const std::optional<V3> nu = targetVelocityOverRho(model, box, rho);
-  const V3* nu_p = nu ? &*nu : nullptr;
-  // S = 2 c^T Z R - R^T K R, R = w - M c, over the box (value and gradient)
-  // and at the centre.
-  const auto decreaseRest = [&](const auto& cc, const auto& w) {
-    const auto Mc = mulT(model.M, cc);
-    const auto R = decltype(Mc){w[0] - Mc[0], w[1] - Mc[1], w[2] - Mc[2]};
-    const auto ZR = mulT(model.Z, R), KR = mulT(model.K, R);
-    return 2.0 * (cc[0] * ZR[0] + cc[1] * ZR[1] + cc[2] * ZR[2]) -
-           (R[0] * KR[0] + R[1] * KR[1] + R[2] * KR[2]);
-  };
-  TV<G> w;
-  if (!plainStepChord(model, Q, c, G::variable(rho, kRhoDim), nu_p, &w)) return std::nullopt;
-  const G S = decreaseRest(c, w);
-  if (!iv::isFinite(S)) return std::nullopt;
-  V3 wm;
-  if (!plainStepChord(model, Qm, cm, Interval(mid[kRhoDim]), nu_p, &wm)) return std::nullopt;
-  const Interval Sm = decreaseRest(cm, wm);
-  // S(x) in S(m) + sum_i S_i'(X) (x_i - m_i) (the mean-value theorem on the
-  // box, which is convex), and in S(X).
-  Interval centred = Sm;
-  CentredDecrease out;
-  for (std::size_t i = 0; i < kStateDims; ++i) {
-    const Interval term = S.d[i] * Interval(-half[i], half[i]);
-    centred += term;
-    out.smear[i] = term.mag();
-  }
-  out.n = quadratic(model.T, c_iv) + intersect(centred, S.v);
-  return out;
-}
-
 }  // namespace enclosure_detail
 
 namespace enclosure_detail {
@@ -504,25 +434,14 @@ void refineWithAffine(const StepModel& model, const StateBox& box, BoxEnclosure*
   const std::optional<Interval> rho = regionRho(model, box, c);
   e->affine_applies = false;  // tried
   if (!rho) return;
-  static const bool exp_aff = std::getenv("QT_EXP_AFFINE") == nullptr || std::getenv("QT_EXP_AFFINE")[0] == '1';
-  static const bool exp_cen = std::getenv("QT_EXP_CENTRED") != nullptr && std::getenv("QT_EXP_CENTRED")[0] == '1';
+  const std::optional<enclosure_detail::AffineDecrease> affine =
+      enclosure_detail::affineDecrease(model, box, *rho);
+  if (!affine) return;
   const Interval v = quadratic(model.K, c);
-  const auto take = [&](Interval n) {
-    e->decrease = intersect(e->decrease, n / v);
-    if (n.lo > 0.0 && v.lo > 0.0 && e->outcome != BoxOutcome::kProved) {
-      e->outcome = BoxOutcome::kProved;
-      e->ratio_bound = (Interval(1.0) - Interval(model.margin) - Interval(n.lo) / Interval(v.hi)).hi;
-    }
-  };
-  if (exp_aff) {
-    const std::optional<enclosure_detail::AffineDecrease> affine =
-        enclosure_detail::affineDecrease(model, box, *rho);
-    if (affine) take(affine->n);
-  }
-  if (exp_cen && e->outcome != BoxOutcome::kProved) {
-    const std::optional<enclosure_detail::CentredDecrease> centred =
-        enclosure_detail::centredDecrease(model, box, *rho);
-    if (centred) take(centred->n);
+  e->decrease = intersect(e->decrease, affine->n / v);
+  if (affine->n.lo > 0.0 && v.lo > 0.0) {
+    e->outcome = BoxOutcome::kProved;
+    e->ratio_bound = (Interval(1.0) - Interval(model.margin) - Interval(affine->n.lo) / Interval(v.hi)).hi;
   }
 }
 

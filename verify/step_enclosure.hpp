@@ -139,17 +139,6 @@ struct AffineDecrease {
   iv::Interval n;
 };
 std::optional<AffineDecrease> affineDecrease(const StepModel& model, const StateBox& box, iv::Interval rho);
-/// N' over the box by the centred form (verify/gradient_form.hpp): the rest S
-/// = 2 c^T Z R - R^T K R at the box's centre plus its gradient over the box
-/// (forward-mode intervals through the direct form's stages) times the
-/// half-widths, intersected with S's own range. Applies where affineDecrease
-/// does. `smear`: each coordinate's term |S_i'(X)| r_i (the split heuristic's
-/// measure of how much of the width each coordinate contributes).
-struct CentredDecrease {
-  iv::Interval n;
-  std::array<double, kStateDims> smear{};
-};
-std::optional<CentredDecrease> centredDecrease(const StepModel& model, const StateBox& box, iv::Interval rho);
 }  // namespace enclosure_detail
 
 }  // namespace quadtrack::verify

@@ -272,6 +272,10 @@ TEST_CASE("bad --certify input exits 2 naming the flag") {
   checkBadInput({"verify", "lyapunov", "--leg", kPatch, "--certify", "--jobs", "300"}, "--jobs");
   checkBadInput({"verify", "lyapunov", "--leg", kPatch, "--margin", "0.1"}, "--margin");
   checkBadInput({"verify", "lyapunov", "--leg", kPatch, "--jobs", "-1"}, "--jobs");
+  // The rotation symmetry needs exclude_clamped (a clamp of the first joint does not commute with it).
+  checkBadInput({"verify", "lyapunov", "--leg", kPatch, "--certify", "--rotation-symmetry"},
+                "--rotation-symmetry");
+  checkBadInput({"verify", "lyapunov", "--leg", kPatch, "--rotation-symmetry"}, "--rotation-symmetry");
 }
 
 TEST_CASE("verify lyapunov --target-speed: the certificate states the moving target and re-checks; bad speeds exit 2") {
