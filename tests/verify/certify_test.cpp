@@ -159,9 +159,13 @@ TEST_CASE("dt well above the falsifier's largest dt is refuted, the certified ma
   REQUIRE(r.verdict == Verdict::kRefuted);
   CHECK(evaluateState(leg, big, r.counterexample->state.q_rad, r.counterexample->state.p_d_H).ratio >= 1.0);
 
+  // A budget of 4000 boxes a run from dt = 8 ms: a certified max dt in a few
+  // seconds (the runs above it spend the whole budget), still below the falsifier's.
   CertifySearch quick = fastSearch();
-  quick.max_boxes = 20000;
-  const CertifiedMaxDt m = findMaxCertifiedDt(leg, ctl, patchRegion(0.0), quick, falsifier);
+  quick.max_boxes = 4000;
+  ControllerParams from = ctl;
+  from.dt_s = 0.008;
+  const CertifiedMaxDt m = findMaxCertifiedDt(leg, from, patchRegion(0.0), quick, falsifier);
   REQUIRE(m.certified_max_dt_s);
   REQUIRE(m.falsified_max_dt_s);
   CHECK(*m.certified_max_dt_s <= *m.falsified_max_dt_s * (1.0 + 1e-3));
