@@ -266,7 +266,7 @@ bool plainStepChord(const StepModel& model, const TV<T>& Q, const TV<T>& c, cons
     for (int j = 0; j < 3; ++j) delta[j] = h * k1[j];
   }
   if (!model.exclude_clamped) {
-    for (int j = 0; j < 3; ++j) {
+    for (int j = model.rotation_symmetric ? 1 : 0; j < 3; ++j) {
       const Interval next = iv::valueOf(Q[j]) + iv::valueOf(rho) * iv::valueOf(delta[j]);
       if (next.hi > leg.q_max_rad(j) || next.lo < leg.q_min_rad(j)) return false;
     }
@@ -659,7 +659,7 @@ BoxEnclosure encloseStep(const StepModel& model, const StateBox& box) {
   const auto clampOf = [&](const V3& delta) {
     Clamp cl;
     cl.delta_seg = delta;
-    for (int j = 0; j < 3; ++j) {
+    for (int j = model.rotation_symmetric ? 1 : 0; j < 3; ++j) {
       const Interval next = Q[j] + rho * delta[j];
       const bool certainly = next.lo > leg.q_max_rad(j) || next.hi < leg.q_min_rad(j);
       const bool possibly = next.hi > leg.q_max_rad(j) || next.lo < leg.q_min_rad(j);
