@@ -54,10 +54,11 @@ struct SimOpts : Common {
 };
 
 // sim's run once its flags are parsed: the files read, one runSim, its report.
-int runSimCommand(SimOpts& o, bool supersample_given, Streams& s) {
+int runSimCommand(SimOpts& o, bool supersample_given, bool out_video_given, Streams& s) {
   // The synthetic camera has no MuJoCo pixels: the flag would be silently ignored.
   if (supersample_given && o.p.renderer != "mujoco")
     throw ParamError("--supersample", "no --supersample with --renderer " + o.p.renderer, "it given");
+  if (out_video_given && o.p.out_dir.empty()) throw ParamError("--out-video", "--out DIR with --out-video", "no --out");
   const RobotDescription d = o.description();
   const physics::PhysicsParams physics = o.robot.empty() ? physics::PhysicsParams{} : physics::loadPhysicsParams(o.robot);
   o.p.link = o.link();
@@ -110,8 +111,14 @@ void registerSim(Registry& registry) {
   CLI::Option* supersample =
       c->add_option(flagName(&net::SimParams::lit_supersample), o->p.lit_supersample, "mujoco renderer: MuJoCo pixels per camera pixel (per side)")
           ->capture_default_str();
-  c->callback([o, supersample, &registry] {
-    registry.select([o, supersample](Streams& s) { return runSimCommand(*o, supersample->count() > 0, s); });
+  CLI::Option* out_video =
+      c->add_option(flagName(&net::SimParams::out_video), o->p.out_video,
+                    "--out's camera.mp4: mpeg4 (4:2:0, small) or png (lossless PNG frames)")
+          ->capture_default_str();
+  c->callback([o, supersample, out_video, &registry] {
+    registry.select([o, supersample, out_video](Streams& s) {
+      return runSimCommand(*o, supersample->count() > 0, out_video->count() > 0, s);
+    });
   });
 }
 

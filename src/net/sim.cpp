@@ -37,13 +37,17 @@ constexpr std::size_t kMaxPending = 1000;
 class Recorder {
  public:
   Recorder(const std::string& dir, const std::vector<io::PathArg>& inputs, double fps,
-           const cv::Size& size, std::size_t legs) {
+           const cv::Size& size, std::size_t legs, const std::string& coding) {
     if (dir.empty()) return;
     folder_ = std::make_unique<io::ResultFolder>(io::PathArg{"--out", dir}, kSimCommand, inputs);
     video_path_ = folder_->file("camera.mp4");
-    video_.open(video_path_, cv::VideoWriter::fourcc('m', 'p', '4', 'v'), fps, size);
+    // PNG frames are an MP4 object type of their own (0x6D), which FFmpeg
+    // writes under the 'mp4v' sample entry and reads back losslessly.
+    const bool png = coding == "png";
+    video_.open(video_path_, png ? cv::VideoWriter::fourcc('p', 'n', 'g', ' ') : cv::VideoWriter::fourcc('m', 'p', '4', 'v'),
+                fps, size);
     if (!video_.isOpened())
-      error_ = "OpenCV's VideoWriter cannot open " + folder_->finalFile("camera.mp4") + " (mp4v)";
+      error_ = "OpenCV's VideoWriter cannot open " + folder_->finalFile("camera.mp4") + (png ? " (png)" : " (mp4v)");
     poses_.open(folder_->file("poses.csv"));
     // last_command_s: when the last command arrived (sim time), empty before the first.
     poses_ << "t_s,x_m,y_m,yaw_rad,com_x_m,com_y_m,com_z_m,holding,last_command_s";
@@ -161,6 +165,8 @@ void validate(const SimParams& p) {
   validate(p.link);
   if (p.renderer != "synthetic" && p.renderer != "mujoco")
     throw ParamError(fields::keyOf(&SimParams::renderer), "synthetic or mujoco", "'" + p.renderer + "'");
+  if (p.out_video != "mpeg4" && p.out_video != "png")
+    throw ParamError(fields::keyOf(&SimParams::out_video), "mpeg4 or png", "'" + p.out_video + "'");
   // The range is the lit arena's own declaration (loop::LitArenaParams).
   loop::LitArenaParams lit;
   lit.supersample = p.lit_supersample;
@@ -231,7 +237,7 @@ SimSummary runSim(const RobotDescription& description, const physics::PhysicsPar
   limits.legs = legs;
   Decoder decoder(limits);
   Recorder recorder(params.out_dir, params.inputs, params.frame_rate_hz,
-                    cv::Size(camera.width_px, camera.height_px), legs);
+                    cv::Size(camera.width_px, camera.height_px), legs, params.out_video);
 
   SimSummary out;
   const std::uint64_t session = newSession();

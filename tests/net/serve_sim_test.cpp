@@ -472,17 +472,17 @@ TEST_CASE("garbage, oversized and old-version messages are counted and dropped b
   CHECK(s["bad_messages"]["wrong_version"] == 1);
 }
 
-// The recording is MPEG-4 (mp4v, 4:2:0): around t = 3.1-3.5 s the robot's disc
-// lies over the goal's, whose disc touches the heading disc's, and their
-// colour edges are spread by the chroma subsampling; the robot must still be
-// seen, within the bound, in every frame.
-TEST_CASE("offline: serve --video on the sim's recording sees the robot within 4 mm of the truth in every frame and stops when the video ends") {
+// sim --out records a 4 s lockstep walk; serve --video --dry-run on its
+// camera.mp4 must see the robot in every frame; the worst distance of its
+// detections to the recorded truth, in metres.
+double offlineWorst(const std::string& name, const std::string& coding) {
   const std::string scenario = kConfig + "short_walk.yaml";
-  const auto out = test::freshDir("net_video");
-  const Walk w = walk(scenario, ipc("video"), "video", {"--lockstep", "--duration", "4", "--out", out.string()}, {});
+  const auto out = test::freshDir("net_" + name);
+  const Walk w = walk(scenario, ipc(name), name,
+                      {"--lockstep", "--duration", "4", "--out", out.string(), "--out-video", coding}, {});
   REQUIRE(w.sim_code == 0);
   CHECK(w.sim["ended_by"] == "duration");
-  const auto log = test::freshDir("net_video_log");
+  const auto log = test::freshDir("net_" + name + "_log");
   const test::CliOutcome r = test::cli({"serve", "--video", (out / "camera.mp4").string(), "--as-fast-as-possible",
                                         "--dry-run", "--camera", kCamera, "--robot", kRobot, "--log", log.string(),
                                         "--json"});
@@ -500,10 +500,24 @@ TEST_CASE("offline: serve --video on the sim's recording sees the robot within 4
     worst = std::max(worst, std::hypot(seen[k][3] - truth[k][1], seen[k][4] - truth[k][2]));
   }
   CHECK(frames_seen == static_cast<int>(seen.size()));
-  // docs/commands/serve.md asks 3 mm; measured 2.99 mm through mp4v: the detector's own
-  // bias on the marker under noise is about that (loop/closed_loop.cpp's sigma
-  // floors). Held at 4 mm until it is met with a margin.
-  CHECK(worst < 0.004);
+  // A lossless recording is 1.8 MB a frame: not left behind.
+  std::filesystem::remove_all(out);
+  std::filesystem::remove_all(log);
+  return worst;
+}
+
+// The issue's check, on a lossless recording (--out-video png): what serve
+// sees in the video is what the camera drew (0.36 mm at worst, measured).
+TEST_CASE("offline: serve --video on the sim's lossless recording sees the robot within 3 mm of the truth in every frame and stops when the video ends") {
+  CHECK(offlineWorst("video_png", "png") < 0.003);
+}
+
+// Through MPEG-4 (mp4v, 4:2:0) the marker's colour edges move with the halved
+// colour resolution: the detections lie about a millimetre off on average,
+// 3.1-3.6 mm at worst (H.264 and MJPEG, also 4:2:0, the same;
+// docs/commands/serve.md "Offline"). Held at 4 mm: the bound of that codec.
+TEST_CASE("offline: through the MPEG-4 recording (4:2:0) the robot is seen within 4 mm in every frame") {
+  CHECK(offlineWorst("video", "mpeg4") < 0.004);
 }
 
 TEST_CASE("a camera device that does not exist is exit 2 with one line") {

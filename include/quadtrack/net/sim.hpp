@@ -56,6 +56,11 @@ struct SimParams {
   /// --supersample: the lit arena's MuJoCo pixels per camera pixel (per side);
   /// its cost per frame goes with their number (docs/commands/serve.md).
   double lit_supersample = loop::LitArenaParams{}.supersample;
+  /// --out-video: how --out's camera.mp4 is coded: "mpeg4" (MPEG-4 part 2,
+  /// 4:2:0: small, but its halved colour resolution moves the marker's colour
+  /// edges by about half a pixel, docs/commands/serve.md "Offline") or "png"
+  /// (each frame a PNG in the MP4: lossless, about 1.8 MB a frame with noise).
+  std::string out_video = "mpeg4";
   loop::CeilingCameraParams camera;
   LinkParams link;
 
@@ -76,6 +81,8 @@ struct SimParams {
           .doc("the camera: mujoco (MuJoCo's lit arena) or synthetic (the vision renderer, far cheaper)"));
     a(field("supersample", &P::lit_supersample).optional().flag("--supersample")
           .doc("mujoco renderer: MuJoCo pixels per camera pixel (per side); range as the lit arena's"));
+    a(field("out_video", &P::out_video).optional().flag("--out-video")
+          .doc("--out's camera.mp4: mpeg4 (4:2:0, small) or png (lossless PNG frames)"));
     a(field("camera", &P::camera).optional().doc("the ceiling camera's noise and markers"));
   }
 };
@@ -84,7 +91,7 @@ struct SimParams {
 constexpr const char* kSimCommand = "quadtrack sim";
 
 /// Throws ParamError keyed by the field ("frame_rate", "speed", "duration",
-/// "camera.noise", "renderer", "supersample"; the CLI names their flags) for values out of
+/// "camera.noise", "renderer", "supersample", "out_video"; the CLI names their flags) for values out of
 /// their domains.
 void validate(const SimParams& params);
 
