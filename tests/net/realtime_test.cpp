@@ -22,12 +22,12 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
-std::string ipcEndpoint(const std::string& name) {
+std::string realtimeTestEndpoint(const std::string& name) {
   return "ipc://" + test::scratchPath(name + "-" + std::to_string(::getpid())).string();
 }
 
 // A port and a link that has said hello (its connection completes in the background).
-void connect(Port& port, Link& link) {
+void connectLinkToPort(Port& port, Link& link) {
   bool sent = false;
   for (int k = 0; k < 200 && !sent; ++k) {
     sent = link.sendRaw(kHelloKind, "");
@@ -52,10 +52,10 @@ TEST_CASE("sleepUntil returns at or after its time, and at once for a time past"
 }
 
 TEST_CASE("a Wakeup ends a socket's wait early, and a message carries when it was taken off the socket") {
-  const std::string endpoint = ipcEndpoint("wake");
+  const std::string endpoint = realtimeTestEndpoint("wake");
   Port port("--bind", endpoint);
   Link link("--connect", endpoint);
-  connect(port, link);
+  connectLinkToPort(port, link);
   Wakeup wake;
   std::thread waker([&wake] {
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
@@ -79,10 +79,10 @@ TEST_CASE("a Wakeup ends a socket's wait early, and a message carries when it wa
 }
 
 TEST_CASE("bytes handed to the port without a copy arrive whole") {
-  const std::string endpoint = ipcEndpoint("owned");
+  const std::string endpoint = realtimeTestEndpoint("owned");
   Port port("--bind", endpoint);
   Link link("--connect", endpoint);
-  connect(port, link);
+  connectLinkToPort(port, link);
   std::string frame(3 << 20, '\0');
   for (std::size_t i = 0; i < frame.size(); ++i) frame[i] = static_cast<char>((i * 131) % 251);
   const std::string expected = frame;
