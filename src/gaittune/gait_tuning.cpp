@@ -526,7 +526,7 @@ std::string gaitTuningJob(const std::vector<tune::TuningWorld>& worlds,
       << exactNumber(g.cycle_time_s) << " " << g.sway << " " << exactNumber(g.min_margin_m) << " "
       << exactNumber(walkBodyHeight(robot)) << " " << g.body_height_m.has_value() << " "
       << exactNumber(g.sway_slack_m) << " " << exactNumber(g.sway_spread)
-      // Only what was added later is written only when stated: earlier checkpoints stay valid.
+      // written only when stated: earlier checkpoints keep their fingerprint
       << (g.step_length_m ? " step " + exactNumber(*g.step_length_m) : std::string())
       << "\ncontroller " << vec(robot.controller.K.diagonal()) << " "
       << exactNumber(robot.controller.dt_s) << "\nphysics " << vec(physics.link_mass_kg) << " "
