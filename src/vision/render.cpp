@@ -31,13 +31,13 @@ constexpr double kArucoWhite = 235.0, kArucoBlack = 25.0;  // grey levels of the
 const Eigen::Vector2d kLightDirection_W = Eigen::Vector2d(-1.0, 1.0).normalized();
 
 // Floor point of every pixel centre; false where the pixel does not see the floor.
-struct FloorMap {
+struct PixelFloorMap {
   cv::Mat xy;     // CV_64FC2
   cv::Mat valid;  // CV_8U
 };
 
-FloorMap floorMap(const CameraModel& camera) {
-  FloorMap m{cv::Mat(camera.height_px, camera.width_px, CV_64FC2),
+PixelFloorMap floorMap(const CameraModel& camera) {
+  PixelFloorMap m{cv::Mat(camera.height_px, camera.width_px, CV_64FC2),
              cv::Mat(camera.height_px, camera.width_px, CV_8U)};
   const Eigen::Matrix3d H_inv = camera.H_image_floor.inverse();
   for (int v = 0; v < camera.height_px; ++v) {
@@ -81,7 +81,7 @@ cv::Rect discBox(const CameraModel& camera, const SceneDisc& disc) {
 }
 
 // d(floor)/d(pixel) by differences of neighbouring pixel centres.
-Eigen::Matrix2d pixelJacobian(const FloorMap& m, int u, int v) {
+Eigen::Matrix2d pixelJacobian(const PixelFloorMap& m, int u, int v) {
   const int u1 = u + 1 < m.xy.cols ? u + 1 : u - 1;
   const int v1 = v + 1 < m.xy.rows ? v + 1 : v - 1;
   const cv::Vec2d p = m.xy.at<cv::Vec2d>(v, u);
@@ -122,7 +122,7 @@ cv::Mat arucoBitmap(const SceneAruco& a, const std::string& key) {
 
 // The marker with its white margin, anti-aliased by 4 x 4 samples per pixel
 // (each mapped to the floor through the local pixel -> floor Jacobian).
-void drawAruco(const CameraModel& camera, const FloorMap& map, const SceneAruco& a,
+void drawAruco(const CameraModel& camera, const PixelFloorMap& map, const SceneAruco& a,
                const cv::Mat& bitmap, cv::Mat* image) {
   constexpr int kSamples = 4;
   const int cells = bitmap.cols;
@@ -246,7 +246,7 @@ cv::Mat renderScene(const CameraModel& camera, const Scene& scene, const RenderP
   for (std::size_t i = 0; i < scene.arucos.size(); ++i) {
     bitmaps.push_back(arucoBitmap(scene.arucos[i], "arucos[" + std::to_string(i) + "]"));
   }
-  const FloorMap map = floorMap(camera);
+  const PixelFloorMap map = floorMap(camera);
   cv::Mat image(camera.height_px, camera.width_px, CV_32FC3,
                 cv::Scalar(params.floor_color[0], params.floor_color[1], params.floor_color[2]));
   const double effects = std::min(1.0, params.lighting / kFullEffectsLighting);
