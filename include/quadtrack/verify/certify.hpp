@@ -83,7 +83,8 @@ struct CertifySearch {
           .doc("try the affine form of the step on the boxes the other forms leave open"));
     a(field("rotation_symmetry", &P::rotation_symmetry).optional().flag("--rotation-symmetry")
           .doc("prove at one first-joint reading and carry the proof to the others by the rotation "
-               "about its axis (needs K_xx = K_yy, no z coupling, and exclude_clamped)"));
+               "about its axis (needs K_xx = K_yy, no coupling of x or y to another axis, and "
+               "exclude_clamped)"));
   }
 };
 
