@@ -566,9 +566,8 @@ ServeSummary runServe(const RobotDescription& description, const vision::CameraM
       return;
     }
     // A newer computation replaces what was scheduled from its first stamp
-    // on; its commands already due (the ticks since the frame was taken) go
-    // at once, the robot taking the one that holds by their stamps: a robot
-    // whose clock is behind the server's reading of it still gets them all.
+    // on; of its commands already due (the ticks since the frame was taken)
+    // the link sends those the robot has none for (RobotLink::schedule).
     const double now_s = robot_clock.now(Clock::now()) + lead_s;
     std::vector<JointCommandMsg> now;
     std::vector<RobotLink::Timed> later;
