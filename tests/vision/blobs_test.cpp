@@ -147,3 +147,58 @@ TEST_CASE("classifyRun's vector path gives the scalar path's HSV, labels and vot
     CHECK(classified > 0);  // the palette's classes are taken, not only "no class"
   }
 }
+
+TEST_CASE("the sparse first pass gives the kept blobs, and what lies in their holes, the whole pass's runs") {
+  // Random masks as red on grey, with 1-pixel-high lines (blobs of one run,
+  // kept from min_area_px pixels on) on random rows, some beside or inside
+  // the shapes; min_area_px 40, so that the sparse pass samples every 40th pixel.
+  std::mt19937 rng(29);
+  Palette palette = defaultPalette();
+  palette.min_area_px = 40;
+  cv::Mat row_mask;
+  std::vector<MaskRun> full, sparse;
+  std::vector<int> full_start, sparse_start;
+  int compared = 0, lines_kept = 0;
+  for (int trial = 0; trial < kTrials; ++trial) {
+    CAPTURE(trial);
+    cv::Mat mask = randomMask(rng);
+    for (int k = std::uniform_int_distribution<int>(0, 4)(rng); k > 0; --k) {
+      const int y = std::uniform_int_distribution<int>(0, mask.rows - 1)(rng);
+      const int length = std::uniform_int_distribution<int>(20, 60)(rng);
+      const int x = std::uniform_int_distribution<int>(-length / 2, mask.cols - length / 2)(rng);
+      mask(cv::Rect(x, y, length, 1) & cv::Rect(0, 0, mask.cols, mask.rows)).setTo(255);
+    }
+    cv::Mat bgr(mask.size(), CV_8UC3, cv::Scalar(128, 128, 128));
+    bgr.setTo(cv::Scalar(30, 30, 220), mask);
+    foregroundRuns(bgr, palette, &row_mask, &full, &full_start, false);
+    foregroundRuns(bgr, palette, &row_mask, &sparse, &sparse_start, true);
+    REQUIRE(full == maskRuns(mask));
+    const std::vector<OuterBlob> want = outerBlobs(full, palette.min_area_px);
+    const std::vector<OuterBlob> got = outerBlobs(sparse, palette.min_area_px);
+    REQUIRE(got.size() == want.size());
+    const cv::Rect frame(0, 0, mask.cols, mask.rows);
+    for (std::size_t i = 0; i < want.size(); ++i) {
+      CHECK(got[i].box == want[i].box);
+      CHECK(got[i].runs == want[i].runs);
+      lines_kept += want[i].box.height == 1;
+      // The runs of the filled blob's ROI that lie in it: the pixels detect classifies.
+      const cv::Rect& box = want[i].box;
+      const cv::Rect roi = cv::Rect(box.x - kPad, box.y - kPad, box.width + 2 * kPad, box.height + 2 * kPad) & frame;
+      cv::Mat filled;
+      fillBlob(want[i], roi, &filled);
+      const auto inside = [&](const std::vector<MaskRun>& runs) {
+        std::vector<MaskRun> in;
+        for (const MaskRun& r : runs) {
+          const int x0 = std::max(r.x0, roi.x), x1 = std::min(r.x1, roi.x + roi.width);
+          if (r.y >= roi.y && r.y < roi.y + roi.height && x0 < x1 && filled.at<std::uint8_t>(r.y - roi.y, x0 - roi.x))
+            in.push_back({r.y, x0, x1});
+        }
+        return in;
+      };
+      CHECK(inside(sparse) == inside(full));
+      ++compared;
+    }
+  }
+  MESSAGE(compared << " kept blobs compared, " << lines_kept << " of them one run long");
+  CHECK(lines_kept > 0);
+}
