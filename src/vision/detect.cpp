@@ -15,6 +15,9 @@
 #if defined(__x86_64__) && defined(__GNUC__)
 #include <immintrin.h>
 #endif
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 
 #include "quadtrack/common/param_error.hpp"
 #include "quadtrack/vision/blobs.hpp"
@@ -238,20 +241,9 @@ std::vector<Eigen::Vector2d> floorFacingEdges(const Image& im, const cv::Mat& pa
     const std::uint8_t* row = part.ptr<std::uint8_t>(y);
     const std::uint8_t* up = y > 0 ? part.ptr<std::uint8_t>(y - 1) : nullptr;
     const std::uint8_t* down = y + 1 < part.rows ? part.ptr<std::uint8_t>(y + 1) : nullptr;
-    for (int x = 0; x < part.cols; ++x) {
-      // Most pixels have all four neighbours in the part (so not on the ROI's
-      // edge, hence not on the image's): they face nothing. Eight at a time
-      // inside the part and over the floor.
-      if (up && down && x > 0 && x + 9 <= part.cols) {
-        if (word8(row + x) == 0 || (word8(row + x - 1) & word8(row + x) & word8(row + x + 1) & word8(up + x) &
-                                    word8(down + x)) == ~std::uint64_t{0}) {
-          x += 7;
-          continue;
-        }
-      }
-      if (!row[x]) continue;
-      if (up && down && x > 0 && x + 1 < part.cols && row[x - 1] && row[x + 1] && up[x] && down[x])
-        continue;
+    // A pixel of the part with a 4-neighbour outside it: its steps onto the
+    // floor or another object, in raster order.
+    const auto face = [&](int x) {
       const int gx = x + origin.x, gy = y + origin.y;
       if (gx == 0 || gy == 0 || gx == im.width - 1 || gy == im.height - 1) *partial = true;
       for (int d = 0; d < 4; ++d) {
@@ -297,6 +289,24 @@ std::vector<Eigen::Vector2d> floorFacingEdges(const Image& im, const cv::Mat& pa
         if (std::isnan(t)) continue;
         edges.emplace_back(gx + t * kDx[d], gy + t * kDy[d]);
       }
+    };
+    for (int x = 0; x < part.cols; ++x) {
+      // Away from the ROI's edge (hence from the image's), eight at a time:
+      // the part's pixels among them that have a neighbour outside it.
+      if (up && down && x > 0 && x + 9 <= part.cols) {
+        std::uint64_t outline = word8(row + x) & ~(word8(row + x - 1) & word8(row + x + 1) & word8(up + x) & word8(down + x));
+        while (outline) {
+          const int i = __builtin_ctzll(outline) >> 3;
+          face(x + i);
+          outline &= ~(std::uint64_t{0xff} << (8 * i));
+        }
+        x += 7;
+        continue;
+      }
+      if (!row[x]) continue;
+      if (up && down && x > 0 && x + 1 < part.cols && row[x - 1] && row[x + 1] && up[x] && down[x])
+        continue;
+      face(x);
     }
   }
   return edges;
@@ -978,6 +988,21 @@ std::vector<Segment> segmentBlob(const cv::Mat& labels, const cv::Mat& votes, co
     const int* down = y + 1 < labels.rows ? region.ptr<int>(y + 1) : nullptr;
     const int* down2 = y + 2 < labels.rows ? region.ptr<int>(y + 2) : nullptr;
     for (int x = 0; x < labels.cols; ++x) {
+#if defined(__SSE2__)
+      // Four at a time where none is on a boundary.
+      if (down2 && x + 6 <= labels.cols) {
+        const auto load = [](const int* p) { return _mm_loadu_si128(reinterpret_cast<const __m128i*>(p)); };
+        const __m128i a4 = load(row + x);
+        const __m128i same = _mm_and_si128(
+            _mm_and_si128(_mm_cmpeq_epi32(a4, load(row + x + 1)), _mm_cmpeq_epi32(a4, load(row + x + 2))),
+            _mm_and_si128(_mm_cmpeq_epi32(a4, load(down + x)), _mm_cmpeq_epi32(a4, load(down2 + x))));
+        const __m128i skip = _mm_or_si128(same, _mm_cmpeq_epi32(a4, _mm_setzero_si128()));
+        if (_mm_movemask_epi8(skip) == 0xffff) {
+          x += 3;
+          continue;
+        }
+      }
+#endif
       const int a = row[x];
       if (!a) continue;
       // Inside a region (the steps' neighbours all of it) there is no boundary.
