@@ -5,10 +5,6 @@
 
 #include <array>
 #include <cstdint>
-#include <opencv2/core/mat.hpp>
-#include <vector>
-
-#include "quadtrack/vision/blobs.hpp"
 
 #include "quadtrack/vision/hsv.hpp"
 #include "quadtrack/vision/palette.hpp"
@@ -33,14 +29,5 @@ ClassTables classTables(const Palette& palette);
 void classifyRun(const std::uint8_t* bgr, int n, const std::uint8_t* end, const HsvFull& to_hsv,
                  const ClassTables& tables, std::uint8_t* hsv, std::uint8_t* labels, std::uint8_t* votes,
                  bool vector = true);
-
-// The coloured foreground's runs, row by row (row y's: [row_start[y],
-// row_start[y + 1])): every pixel that some class of the palette may claim.
-// `row_mask` is one row of scratch. With `sparse`, rows between two rows are
-// looked at only near those rows' runs (and at every min_area_px-th pixel):
-// the blobs outerBlobs keeps, and everything in their holes, have the same
-// runs as without (detect.cpp's first pass; blobs_test compares the two).
-void foregroundRuns(const cv::Mat& bgr, const Palette& palette, cv::Mat* row_mask, std::vector<MaskRun>* runs,
-                    std::vector<int>* row_start, bool sparse = true);
 
 }  // namespace quadtrack::vision

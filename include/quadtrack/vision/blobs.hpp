@@ -13,7 +13,6 @@ namespace quadtrack::vision {
 /// A row's stretch of set pixels: [x0, x1) of row y.
 struct MaskRun {
   int y, x0, x1;
-  bool operator==(const MaskRun& o) const { return y == o.y && x0 == o.x0 && x1 == o.x1; }
 };
 
 /// Appends the runs of one mask row (nonzero bytes) to `runs`.
