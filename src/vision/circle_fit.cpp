@@ -5,6 +5,9 @@
 #include <array>
 #include <cmath>
 #include <optional>
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__)
+#include <immintrin.h>
+#endif
 
 namespace quadtrack::vision {
 
@@ -59,14 +62,42 @@ double selectKth(double* a, std::size_t n, std::size_t k, double* lo, double* hi
 // one pass counts the values below 0.9 of it and gathers those within
 // [0.9, 1.1] of it; when the median is among those, only they are searched.
 // `scratch` is reused to keep the fit free of allocations per iteration.
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__)
+// medianAbs's window pass on eight values at a time where the CPU has
+// AVX-512: |r| of those within [lo, hi] packed into a in their order (the
+// same array as the scalar pass), the count below lo into *below. Returns the
+// values done (a multiple of 8, n >= 8 only: a store writes 8 values at
+// a + near, within the n of `a`), and how many are near in *near.
+__attribute__((target("avx512f"))) std::size_t windowAvx512(const double* r, std::size_t n, double lo, double hi,
+                                                             double* a, std::size_t* below, std::size_t* near) {
+  std::size_t i = 0;
+  if (n < 8) return 0;
+  const __m512d vlo = _mm512_set1_pd(lo), vhi = _mm512_set1_pd(hi);
+  for (; i + 8 <= n; i += 8) {
+    const __m512d v = _mm512_abs_pd(_mm512_loadu_pd(r + i));
+    const __mmask8 under = _mm512_cmp_pd_mask(v, vlo, _CMP_LT_OQ);
+    const __mmask8 in = _mm512_cmp_pd_mask(v, vlo, _CMP_GE_OQ) & _mm512_cmp_pd_mask(v, vhi, _CMP_LE_OQ);
+    // Compressed in a register, then stored: a compressing store is slow on some CPUs.
+    _mm512_storeu_pd(a + *near, _mm512_maskz_compress_pd(in, v));
+    *below += static_cast<std::size_t>(__builtin_popcount(under));
+    *near += static_cast<std::size_t>(__builtin_popcount(in));
+  }
+  return i;
+}
+#endif
+
 double medianAbs(const std::vector<double>& r, std::vector<double>* scratch, double guess = NAN) {
   const std::size_t n = r.size(), k = n / 2;
   scratch->resize(3 * n);
   double* a = scratch->data();
   if (guess > 0.0) {
     const double lo = 0.9 * guess, hi = 1.1 * guess;
-    std::size_t below = 0, near = 0;
-    for (std::size_t i = 0; i < n; ++i) {
+    std::size_t below = 0, near = 0, i = 0;
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__)
+    static const bool avx512 = __builtin_cpu_supports("avx512f");
+    if (avx512) i = windowAvx512(r.data(), n, lo, hi, a, &below, &near);
+#endif
+    for (; i < n; ++i) {
       const double v = std::abs(r[i]);
       a[near] = v;
       below += v < lo;
