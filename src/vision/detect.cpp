@@ -446,7 +446,8 @@ std::vector<Eigen::Vector2d> floorFacingEdges(const Image& im, const cv::Mat& pa
       // Away from the ROI's edge (hence from the image's), eight at a time:
       // the part's pixels among them that have a neighbour outside it.
       if (up && down && x > 0 && x + 9 <= part.cols) {
-        std::uint64_t outline = word8(row + x) & ~(word8(row + x - 1) & word8(row + x + 1) & word8(up + x) & word8(down + x));
+        std::uint64_t outline =
+            word8(row + x) & ~(word8(row + x - 1) & word8(row + x + 1) & word8(up + x) & word8(down + x));
         while (outline) {
           const int i = __builtin_ctzll(outline) >> 3;
           face(x + i);
@@ -1213,7 +1214,7 @@ std::vector<Segment> segmentBlob(const cv::Mat& labels, const cv::Mat& votes, co
     object_of[static_cast<std::size_t>(r)] =
         static_cast<int>(std::lower_bound(roots.begin(), roots.end(), root) - roots.begin());
   }
-  // One pass for every object's votes and mask; the small ones are dropped after.
+  // One pass for every object's votes and runs; the small ones are dropped after.
   const std::size_t vote_labels = classes + 2;
   std::vector<int> counts(roots.size() * vote_labels, 0);
   std::vector<std::vector<MaskRun>> object_runs(roots.size());
