@@ -39,6 +39,20 @@ cv::Mat randomMask(std::mt19937& rng) {
   return mask;
 }
 
+// Every 8-bit BGR colour once, in raster order: a 4096 x 4096 image.
+cv::Mat everyColour() {
+  cv::Mat bgr(4096, 4096, CV_8UC3);
+  for (int y = 0; y < bgr.rows; ++y) {
+    cv::Vec3b* row = bgr.ptr<cv::Vec3b>(y);
+    for (int x = 0; x < bgr.cols; ++x) {
+      const int c = y * bgr.cols + x;
+      row[x] = cv::Vec3b(static_cast<uchar>(c & 255), static_cast<uchar>((c >> 8) & 255),
+                         static_cast<uchar>(c >> 16));
+    }
+  }
+  return bgr;
+}
+
 }  // namespace
 
 TEST_CASE("blobs from runs are findContours' outer contours, filled, in its order") {
@@ -84,15 +98,8 @@ TEST_CASE("outerBlobs leaves out boxes below the minimum area and keeps the orde
 }
 
 TEST_CASE("HsvFull is cvtColor(COLOR_BGR2HSV_FULL) on every 8-bit colour") {
-  cv::Mat bgr(4096, 4096, CV_8UC3), hsv;
-  for (int y = 0; y < bgr.rows; ++y) {
-    cv::Vec3b* row = bgr.ptr<cv::Vec3b>(y);
-    for (int x = 0; x < bgr.cols; ++x) {
-      const int c = y * bgr.cols + x;
-      row[x] = cv::Vec3b(static_cast<uchar>(c & 255), static_cast<uchar>((c >> 8) & 255),
-                         static_cast<uchar>(c >> 16));
-    }
-  }
+  const cv::Mat bgr = everyColour();
+  cv::Mat hsv;
   cv::cvtColor(bgr, hsv, cv::COLOR_BGR2HSV_FULL);
   const HsvFull convert;
   long different = 0;
@@ -111,15 +118,7 @@ TEST_CASE("classifyRun's vector path gives the scalar path's HSV, labels and vot
   // Every colour once, in a 4096 x 4096 image; each row classified as runs of
   // 1 to 40 pixels, so that every tail length and the image's last bytes
   // (where the vector path must stop short of `end`) are taken.
-  cv::Mat bgr(4096, 4096, CV_8UC3);
-  for (int y = 0; y < bgr.rows; ++y) {
-    cv::Vec3b* row = bgr.ptr<cv::Vec3b>(y);
-    for (int x = 0; x < bgr.cols; ++x) {
-      const int c = y * bgr.cols + x;
-      row[x] = cv::Vec3b(static_cast<uchar>(c & 255), static_cast<uchar>((c >> 8) & 255),
-                         static_cast<uchar>(c >> 16));
-    }
-  }
+  const cv::Mat bgr = everyColour();
   const HsvFull convert;
   for (const Palette& palette : {defaultPalette(), loadPalette(QUADTRACK_TEST_DATA_DIR "/vision/lit/palette.yaml")}) {
     CAPTURE(palette.classes.size());
