@@ -31,15 +31,12 @@ std::uint32_t le16(const std::string& b, std::size_t i) {
 std::uint32_t le32(const std::string& b, std::size_t i) { return (le16(b, i + 2) << 16) | le16(b, i); }
 
 std::optional<ImageHeader> pngHeader(const std::string& b) {
-  if (b.size() < 24 || b.compare(0, 8, "\x89PNG\r\n\x1a\n") != 0 || b.compare(12, 4, "IHDR") != 0)
-    return std::nullopt;
+  if (b.size() < 24 || b.compare(12, 4, "IHDR") != 0) return std::nullopt;
   return ImageHeader{"PNG", be32(b, 16), be32(b, 20), false};
 }
 
 std::optional<ImageHeader> jpegHeader(const std::string& b) {
-  if (b.size() < 4 || static_cast<unsigned char>(b[0]) != 0xFF ||
-      static_cast<unsigned char>(b[1]) != 0xD8)
-    return std::nullopt;
+  if (b.size() < 4) return std::nullopt;
   std::size_t i = 2;
   while (i + 9 < b.size()) {
     if (static_cast<unsigned char>(b[i]) != 0xFF) return std::nullopt;
@@ -62,7 +59,7 @@ std::optional<ImageHeader> jpegHeader(const std::string& b) {
 }
 
 std::optional<ImageHeader> bmpHeader(const std::string& b) {
-  if (b.size() < 26 || b.compare(0, 2, "BM") != 0) return std::nullopt;
+  if (b.size() < 26) return std::nullopt;
   const std::int64_t w = static_cast<std::int32_t>(le32(b, 18));
   const std::int64_t h = static_cast<std::int32_t>(le32(b, 22));
   return ImageHeader{"BMP", w < 0 ? -w : w, h < 0 ? -h : h, false};
@@ -70,9 +67,7 @@ std::optional<ImageHeader> bmpHeader(const std::string& b) {
 
 std::optional<ImageHeader> tiffHeader(const std::string& b) {
   if (b.size() < 8) return std::nullopt;
-  const bool little = b.compare(0, 4, std::string("II*\0", 4)) == 0;
-  const bool big = b.compare(0, 4, std::string("MM\0*", 4)) == 0;
-  if (!little && !big) return std::nullopt;
+  const bool little = b[0] == 'I';  // "II*\0"; "MM\0*" is big-endian
   const auto u16 = [&](std::size_t i) { return little ? le16(b, i) : be16(b, i); };
   const auto u32 = [&](std::size_t i) { return little ? le32(b, i) : be32(b, i); };
   const std::size_t ifd = u32(4);
@@ -96,7 +91,7 @@ std::optional<ImageHeader> tiffHeader(const std::string& b) {
 }
 
 std::optional<ImageHeader> pnmHeader(const std::string& b) {
-  if (b.size() < 3 || b[0] != 'P' || b[1] < '1' || b[1] > '6') return std::nullopt;
+  if (b.size() < 3) return std::nullopt;
   std::int64_t dims[2] = {0, 0};
   std::size_t i = 2;
   for (std::int64_t& d : dims) {
@@ -115,19 +110,43 @@ std::optional<ImageHeader> pnmHeader(const std::string& b) {
   return ImageHeader{"PNM", dims[0], dims[1], false};
 }
 
-// The format whose signature (magic bytes) the file starts with, whether or not
-// its header can be read.
-std::optional<std::string> signatureFormat(const std::string& b) {
-  if (b.compare(0, 8, "\x89PNG\r\n\x1a\n") == 0) return "PNG";
-  if (b.size() >= 2 && static_cast<unsigned char>(b[0]) == 0xFF &&
-      static_cast<unsigned char>(b[1]) == 0xD8)
-    return "JPEG";
-  if (b.compare(0, 2, "BM") == 0) return "BMP";
-  if (b.compare(0, 4, std::string("II*\0", 4)) == 0 ||
-      b.compare(0, 4, std::string("MM\0*", 4)) == 0)
-    return "TIFF";
-  if (b.size() >= 2 && b[0] == 'P' && b[1] >= '1' && b[1] <= '6') return "PNM";
-  return std::nullopt;
+// The formats whose header is read, each by its signature (magic bytes); the
+// signatures exclude each other, and each parser reads a file that has its own.
+struct HeaderFormat {
+  const char* name;
+  bool (*has_signature)(const std::string&);
+  std::optional<ImageHeader> (*header)(const std::string&);
+};
+
+bool hasByteAt(const std::string& b, std::size_t i, unsigned char c) {
+  return b.size() > i && static_cast<unsigned char>(b[i]) == c;
+}
+
+const HeaderFormat kHeaderFormats[] = {
+    {"PNG", [](const std::string& b) { return b.compare(0, 8, "\x89PNG\r\n\x1a\n") == 0; },
+     pngHeader},
+    {"JPEG", [](const std::string& b) { return hasByteAt(b, 0, 0xFF) && hasByteAt(b, 1, 0xD8); },
+     jpegHeader},
+    {"BMP", [](const std::string& b) { return b.compare(0, 2, "BM") == 0; }, bmpHeader},
+    {"TIFF",
+     [](const std::string& b) {
+       return b.compare(0, 4, std::string("II*\0", 4)) == 0 ||
+              b.compare(0, 4, std::string("MM\0*", 4)) == 0;
+     },
+     tiffHeader},
+    {"PNM",
+     [](const std::string& b) {
+       return b.size() >= 2 && b[0] == 'P' && b[1] >= '1' && b[1] <= '6';
+     },
+     pnmHeader},
+};
+
+// The format whose signature the file starts with, whether or not its header
+// can be read.
+const HeaderFormat* signatureFormat(const std::string& b) {
+  for (const HeaderFormat& f : kHeaderFormats)
+    if (f.has_signature(b)) return &f;
+  return nullptr;
 }
 
 // The codecs print their warnings and errors (libpng, libjpeg, OpenCV's
@@ -173,10 +192,8 @@ cv::Mat readImage(const std::string& path, bool gray) {
 }  // namespace
 
 std::optional<ImageHeader> readImageHeader(const std::string& bytes) {
-  for (const auto parse : {pngHeader, jpegHeader, bmpHeader, tiffHeader, pnmHeader}) {
-    if (auto h = parse(bytes)) return h;
-  }
-  return std::nullopt;
+  const HeaderFormat* format = signatureFormat(bytes);
+  return format != nullptr ? format->header(bytes) : std::nullopt;
 }
 
 cv::Mat decodeImage(const std::string& bytes, const std::string& source, bool gray) {
@@ -190,9 +207,9 @@ cv::Mat decodeImage(const std::string& bytes, const std::string& source, bool gr
   // (docs/formats.md, "Limits").
   const std::optional<ImageHeader> h = readImageHeader(bytes);
   if (!h) {
-    if (const std::optional<std::string> format = signatureFormat(bytes))
-      throw io::InputError(source, "cannot decode image: a corrupt or truncated " + *format +
-                                       " file (its header gives no image size)");
+    if (const HeaderFormat* format = signatureFormat(bytes))
+      throw io::InputError(source, std::string("cannot decode image: a corrupt or truncated ") +
+                                       format->name + " file (its header gives no image size)");
     throw io::InputError(source,
                          "cannot decode image: expected a PNG, JPEG, BMP, TIFF or PNM (PBM, PGM, "
                          "PPM) file, found none of their signatures");
