@@ -19,10 +19,14 @@ constexpr double kGoalWithin_m = 0.02;         // reached: within 2 cm of the go
 constexpr double kStanceFixed_m = 1e-4;        // stance feet fixed in W within 0.1 mm
 constexpr double kTrackingBound_m = 1e-6;      // with pdot_d at 1 kHz, RK4
 
-WalkPlan paperPlan() {
-  const Scenario s = paper::scenario();
-  const PlanResult p = plan(makeField(s), s.planner, s.start_W);
-  return WalkPlan{discretizePath(p.path_W, s.step_r_m), s.goal_W, s.planner.goal_tolerance_m};
+// Planned once: the walk and the checks below read the same plan.
+const WalkPlan& paperPlan() {
+  static const WalkPlan walk_plan = [] {
+    const Scenario s = paper::scenario();
+    const PlanResult p = plan(makeField(s), s.planner, s.start_W);
+    return WalkPlan{discretizePath(p.path_W, s.step_r_m), s.goal_W, s.planner.goal_tolerance_m};
+  }();
+  return walk_plan;
 }
 
 
