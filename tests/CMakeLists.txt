@@ -169,6 +169,18 @@ add_test(NAME layers_every_test_case_name_is_one_ctest_test
          COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/cmake/check_test_names.py
                  ${CMAKE_CURRENT_SOURCE_DIR})
 
+# One seed, one sample on every compiler: no call takes two random draws as
+# arguments (cmake/check_draw_order.py; the Release suite is gcc's, the
+# sanitizer build clang's), and the check finds the planted ones.
+add_test(NAME layers_random_draws_are_sequenced
+         COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/cmake/check_draw_order.py
+                 ${PROJECT_SOURCE_DIR}/src ${PROJECT_SOURCE_DIR}/include ${PROJECT_SOURCE_DIR}/tune
+                 ${PROJECT_SOURCE_DIR}/verify ${PROJECT_SOURCE_DIR}/tests ${PROJECT_SOURCE_DIR}/bench
+                 ${PROJECT_SOURCE_DIR}/fuzz ${PROJECT_SOURCE_DIR}/examples ${PROJECT_SOURCE_DIR}/python)
+add_test(NAME layers_planted_unsequenced_draws_are_caught
+         COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/cmake/check_draw_order.py --expect 4
+                 ${CMAKE_CURRENT_SOURCE_DIR}/data/draw_order)
+
 # The docs: every `$ quadtrack ...` example of README.md and docs/ run and its
 # output compared with the page (cmake/check_docs_examples.py), and the checker
 # itself on a page that matches and on one whose examples went stale. Debian's

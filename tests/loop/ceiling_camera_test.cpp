@@ -118,8 +118,12 @@ TEST_CASE("with a heading disc in the palette a frame measures the body's headin
     const Eigen::Vector2d truth = drawVector<2>(where, rng);
     const double heading = turn(rng);
     if (!cam.sees(truth, 80)) continue;
+    // The heading's error before the position's, as gcc's right-to-left
+    // arguments drew them (common/random.hpp).
+    const double heading_error_rad = off(rng);
+    const Eigen::Vector2d position_error_m = drawVector<2>(off, rng);
     const FrameMeasurement m =
-        cam.capture(0.0, truth, heading, truth + Eigen::Vector2d(off(rng), off(rng)), heading + off(rng), {});
+        cam.capture(0.0, truth, heading, truth + position_error_m, heading + heading_error_rad, {});
     REQUIRE(m.robot_seen);
     REQUIRE(m.heading_seen);
     ++measured;

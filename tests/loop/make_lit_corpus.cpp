@@ -113,11 +113,17 @@ std::vector<Frame> frames(const vision::Palette& p) {
   for (int k = 0; k < 4; ++k) {
     LitScene s;
     std::vector<std::pair<Eigen::Vector2d, double>> placed;
-    s.robot = robot({x(rng), y(rng)}, std::uniform_real_distribution<double>(-M_PI, M_PI)(rng));
+    // The draws in the order that made the committed corpus (gcc's right-to-left
+    // arguments, common/random.hpp): the heading, then x and y; a ball's y before its x.
+    const double heading_rad = std::uniform_real_distribution<double>(-M_PI, M_PI)(rng);
+    const double robot_x_m = x(rng);
+    const double robot_y_m = y(rng);
+    s.robot = robot({robot_x_m, robot_y_m}, heading_rad);
     placed.emplace_back(s.robot->p_W_m, 0.4);
     for (const std::string& c : classes) {
       for (int attempt = 0; attempt < 100; ++attempt) {
-        const Eigen::Vector2d at(x(rng), y(rng));
+        const double at_y_m = y(rng);
+        const Eigen::Vector2d at(x(rng), at_y_m);
         const double radius = r(rng);
         bool clear = true;
         for (const auto& [q, rq] : placed) clear = clear && (q - at).norm() > rq + radius + 0.05;

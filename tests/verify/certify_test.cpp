@@ -113,7 +113,7 @@ TEST_CASE("a patch of the paper leg is certified, and no sampled state exceeds t
   for (int k = 0; k < kSampledStates; ++k) {
     Vector3d q;
     for (int i = 0; i < 3; ++i) q(i) = leg.q_min_rad(i) + (leg.q_max_rad(i) - leg.q_min_rad(i)) * unit(rng);
-    Vector3d e(2 * unit(rng) - 1, 2 * unit(rng) - 1, 2 * unit(rng) - 1);
+    const Vector3d e = 2 * drawVector<3>(unit, rng) - Vector3d::Ones();
     if (e.norm() > 1.0 || e.norm() < 1e-3) continue;
     const LyapunovState s = evaluateState(leg, ctl, q, footPosition(leg, q) + 0.02 * e);
     if (s.clamped || s.sigma_min_m < 0.01) continue;

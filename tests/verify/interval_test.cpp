@@ -13,6 +13,7 @@
 #include <random>
 #include <utility>
 #include <vector>
+#include "quadtrack/common/random.hpp"
 
 using quadtrack::verify::iv::Interval;
 using quadtrack::verify::iv::nextDown;
@@ -91,7 +92,9 @@ TEST_CASE("sin and cos contain the values at hard arguments and at their extrema
   std::mt19937_64 rng(7);
   std::uniform_real_distribution<double> centre(-20.0, 20.0), width(0.0, 3.0), unit(0.0, 1.0);
   for (int k = 0; k < 20000; ++k) {
-    const double lo = centre(rng), hi = lo + width(rng) * unit(rng);
+    const double lo = centre(rng);
+    const double w = width(rng);  // before its fraction: one order on every compiler (common/random.hpp)
+    const double hi = lo + w * unit(rng);
     const Interval si = sin(Interval(lo, hi)), ci = cos(Interval(lo, hi));
     for (int j = 0; j < 4; ++j) {
       const double x = j == 0 ? lo : j == 1 ? hi : lo + (hi - lo) * unit(rng);
@@ -150,10 +153,16 @@ TEST_CASE("an interval times a point has the bounds, bit for bit, of the product
   std::vector<std::pair<Interval, double>> cases = {
       {Interval(-1.0, 1.0), 0.0}, {Interval(-1.0, 1.0), -0.0}, {Interval(0.0, 0.0), -3.0},
       {Interval(-inf, 1.0), 0.0}, {Interval(1.0, inf), -2.0},  {Interval(-0.0, 0.0), 0.1}};
+  // A mantissa in [0, 1) times 2^0..2^39; the exponent drawn first, as gcc's
+  // right-to-left arguments did (common/random.hpp).
+  const auto magnitude = [&] {
+    const int exponent = static_cast<int>(40.0 * unit(rng));
+    return std::ldexp(unit(rng), exponent);
+  };
   for (int k = 0; k < kTrials; ++k) {
-    const double a = std::ldexp(unit(rng), static_cast<int>(40.0 * unit(rng)));
-    const double b = a + std::abs(std::ldexp(unit(rng), static_cast<int>(40.0 * unit(rng))));
-    cases.push_back({Interval(a, b), std::ldexp(unit(rng), static_cast<int>(40.0 * unit(rng)))});
+    const double a = magnitude();
+    const double b = a + std::abs(magnitude());
+    cases.push_back({Interval(a, b), magnitude()});
   }
   for (const std::pair<Interval, double>& c : cases) {
     const Interval x = c.first;  // not a structured binding: CAPTURE's lambdas (clang) cannot capture one

@@ -5,6 +5,7 @@
 #include <Eigen/Eigenvalues>
 #include <cmath>
 #include <random>
+#include "quadtrack/common/random.hpp"
 
 #include "quadtrack/common/param_error.hpp"
 #include "quadtrack/paper/paper.hpp"
@@ -51,7 +52,7 @@ void randomState(const LegParams& leg, const LyapunovRegion& region, std::mt1993
   } while (legKinematics(leg, *q).sigmaMin() < region.sigma_min_m);
   Vector3d e;
   do {
-    e = Vector3d(2.0 * unit(rng) - 1.0, 2.0 * unit(rng) - 1.0, 2.0 * unit(rng) - 1.0);
+    e = 2.0 * drawVector<3>(unit, rng) - Vector3d::Ones();
   } while (e.norm() > 1.0 || e.norm() < 1e-3);
   *p_d = footPosition(leg, *q) + region.radius_m * e;
 }

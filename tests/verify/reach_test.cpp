@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <random>
+#include "quadtrack/common/random.hpp"
 
 #include "quadtrack/common/param_error.hpp"
 #include "quadtrack/paper/paper.hpp"
@@ -21,14 +22,15 @@ constexpr int kRandomLegs = 6;
 LegParams randomLeg(std::mt19937_64& rng) {
   std::uniform_real_distribution<double> unit(0.0, 1.0);
   LegParams leg;
-  leg.a_m = Vector3d(0.01 + 0.03 * unit(rng), 0.04 + 0.06 * unit(rng), 0.06 + 0.08 * unit(rng));
+  leg.a_m = Vector3d(0.01, 0.04, 0.06) + Vector3d(0.03, 0.06, 0.08).cwiseProduct(drawVector<3>(unit, rng));
   for (int i = 0; i < 3; ++i) {
     const double half = (i == 2 ? 2.0 : 1.2) + 0.5 * unit(rng);
     leg.q_min_rad(i) = -half;
     leg.q_max_rad(i) = half;
   }
   // Home with the foot well inside the workspace and a bent knee.
-  leg.home_rad = Vector3d(0.4 * (unit(rng) - 0.5), 0.3 + 0.6 * unit(rng), -1.2 - 0.8 * unit(rng));
+  const Vector3d u = drawVector<3>(unit, rng);
+  leg.home_rad = Vector3d(0.4 * (u(0) - 0.5), 0.3 + 0.6 * u(1), -1.2 - 0.8 * u(2));
   return leg;
 }
 

@@ -11,6 +11,7 @@
 
 #include <Eigen/LU>
 #include <random>
+#include "quadtrack/common/random.hpp"
 
 #include "quadtrack/paper/paper.hpp"
 #include "quadtrack/verify/lyapunov.hpp"
@@ -45,7 +46,7 @@ struct RandomBox {
     return Q;
   }
   Vector3d point(const Vector3d& lo, const Vector3d& hi) {
-    return lo + (hi - lo).cwiseProduct(Vector3d(unit(rng), unit(rng), unit(rng)));
+    return lo + (hi - lo).cwiseProduct(drawVector<3>(unit, rng));
   }
 
   // A box of states: q within the leg's limits (widths up to q_width), c on
@@ -128,7 +129,7 @@ TEST_CASE("the second-derivative enclosure contains d/dt J(q + t d) b by finite 
   for (int b = 0; b < kBoxes; ++b) {
     Vector3d lo, hi;
     const ed::V3 Q = r.qBox(leg, 0.2, &lo, &hi);
-    const Vector3d d(r.unit(r.rng) - 0.5, r.unit(r.rng) - 0.5, r.unit(r.rng) - 0.5);
+    const Vector3d d = drawVector<3>(r.unit, r.rng) - Vector3d::Constant(0.5);
     const Vector3d bv(2.0 * r.unit(r.rng) - 1.0, 3.0, -1.0);
     const ed::V3 D = {Interval(d(0)), Interval(d(1)), Interval(d(2))};
     const ed::V3 B = {Interval(bv(0)), Interval(bv(1)), Interval(bv(2))};

@@ -23,15 +23,18 @@ constexpr int kPad = 3;  // the detector's margin around a blob's box
 // bridges and spurs) with rings, a dot inside some of them, drawn over it.
 cv::Mat randomMask(std::mt19937& rng) {
   std::uniform_int_distribution<int> size(8, 90), coin(0, 1);
-  cv::Mat noise(size(rng) + 10, size(rng) + 10, CV_8U);
+  // Columns drawn before rows, as gcc's right-to-left arguments did (common/random.hpp).
+  const int cols = size(rng) + 10;
+  const int rows = size(rng) + 10;
+  cv::Mat noise(rows, cols, CV_8U);
   cv::randu(noise, 0, 256);
   const double blur = std::uniform_real_distribution<double>(0.0, 2.5)(rng);
   if (blur > 0.3) cv::GaussianBlur(noise, noise, cv::Size(), blur);
   cv::Mat mask;
   cv::threshold(noise, mask, std::uniform_int_distribution<int>(110, 200)(rng), 255, cv::THRESH_BINARY);
   for (int k = std::uniform_int_distribution<int>(0, 3)(rng); k > 0; --k) {
-    const cv::Point c(std::uniform_int_distribution<int>(0, mask.cols - 1)(rng),
-                      std::uniform_int_distribution<int>(0, mask.rows - 1)(rng));
+    const int cy = std::uniform_int_distribution<int>(0, mask.rows - 1)(rng);  // before x, as gcc did
+    const cv::Point c(std::uniform_int_distribution<int>(0, mask.cols - 1)(rng), cy);
     const int r = std::uniform_int_distribution<int>(3, 20)(rng);
     cv::circle(mask, c, r, cv::Scalar(255), std::uniform_int_distribution<int>(1, 3)(rng), cv::LINE_8);
     if (coin(rng)) cv::circle(mask, c, r / 3, cv::Scalar(255), cv::FILLED);
