@@ -233,6 +233,17 @@ struct ArenaRenderer::Impl {
 
   void makeCurrent() const { egl.makeCurrent(); }
 
+  // The scene at the current state, in colours or (segmented) in the ids
+  // MuJoCo gives each scene geom; the hidden group 5 is not drawn.
+  mjrRect updateScene(bool segmented) {
+    makeCurrent();
+    mj_kinematics(m, d);
+    option.geomgroup[5] = 0;
+    scene.flags[mjRND_SEGMENT] = scene.flags[mjRND_IDCOLOR] = segmented ? 1 : 0;
+    mjv_updateScene(m, d, &option, nullptr, &camera, mjCAT_ALL, &scene);
+    return mjrRect{0, 0, spec.view.width, spec.view.height};
+  }
+
   void readBack(const mjrRect& viewport) {
     buffer.resize(static_cast<std::size_t>(3 * viewport.width * viewport.height));
     mjr_readPixels(buffer.data(), nullptr, viewport, &gl);
@@ -316,13 +327,8 @@ void ArenaRenderer::setObjectVisible(std::size_t i, bool visible) {
 
 RgbImage ArenaRenderer::render() {
   Impl& r = *impl_;
-  r.makeCurrent();
-  mj_kinematics(r.m, r.d);
+  const mjrRect viewport = r.updateScene(false);
   const ArenaView& v = r.spec.view;
-  const mjrRect viewport{0, 0, v.width, v.height};
-  r.option.geomgroup[5] = 0;
-  r.scene.flags[mjRND_SEGMENT] = r.scene.flags[mjRND_IDCOLOR] = 0;
-  mjv_updateScene(r.m, r.d, &r.option, nullptr, &r.camera, mjCAT_ALL, &r.scene);
   mjr_render(viewport, &r.scene, &r.gl);
   r.readBack(viewport);
   RgbImage image;
@@ -338,13 +344,8 @@ RgbImage ArenaRenderer::render() {
 
 std::vector<int> ArenaRenderer::renderObjectLabels() {
   Impl& r = *impl_;
-  r.makeCurrent();
-  mj_kinematics(r.m, r.d);
+  const mjrRect viewport = r.updateScene(true);
   const ArenaView& v = r.spec.view;
-  const mjrRect viewport{0, 0, v.width, v.height};
-  r.option.geomgroup[5] = 0;
-  r.scene.flags[mjRND_SEGMENT] = r.scene.flags[mjRND_IDCOLOR] = 1;
-  mjv_updateScene(r.m, r.d, &r.option, nullptr, &r.camera, mjCAT_ALL, &r.scene);
   // segid + 1 is the colour of scene geom segid; its model geom tells the object.
   std::vector<int> label_of_segid(static_cast<std::size_t>(r.scene.ngeom) + 1, 0);
   for (int g = 0; g < r.scene.ngeom; ++g) {
