@@ -12,13 +12,10 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
-#include <condition_variable>
 #include <deque>
-#include <functional>
 #include <fstream>
 #include <future>
 #include <memory>
-#include <mutex>
 #include <opencv2/videoio.hpp>
 #include <optional>
 #include <sstream>
@@ -30,6 +27,7 @@
 #include "quadtrack/net/latency.hpp"
 #include "quadtrack/net/transport.hpp"
 #include "src/net/realtime.hpp"
+#include "src/net/socket_thread.hpp"
 
 namespace quadtrack::net {
 namespace {
@@ -189,15 +187,13 @@ class CaptureSource {
   Clock::time_point wall0_;
 };
 
-// The server's end of the robot link on a thread of its own
-// (src/net/realtime.hpp): it owns the socket, takes what the robot sends off
-// it as it arrives (stamped then; queued for the main thread), and sends the
-// commands, at once or each at its due time. It waits for a due time on the
-// clock (an absolute clock_nanosleep), not in the socket's poll, whose
-// timeout is whole milliseconds; in the last 2 ms before one it looks at the
-// socket every 0.25 ms. So neither a frame's decoding on the main thread nor
-// the frame's work on the worker delays a command. The main thread hands it
-// work as functions run on it in order (a ZeroMQ socket is one thread's).
+// The server's end of the robot link: a Link on a thread of its own
+// (src/net/socket_thread.hpp), which takes what the robot sends off the socket
+// as it arrives and sends the commands, at once or each at its due time. It
+// waits for a due time on the clock (an absolute clock_nanosleep), not in the
+// socket's poll, whose timeout is whole milliseconds; in the last 2 ms before
+// one it looks at the socket every 0.25 ms. So neither a frame's decoding on
+// the main thread nor the frame's work on the worker delays a command.
 // Commands are numbered as they are sent: a command computed but never sent
 // (replaced by a newer frame's, past its time, outside the limits) leaves no
 // gap, so that the robot's commands_lost counts the ones lost on the way.
@@ -207,46 +203,21 @@ class RobotLink {
     Clock::time_point due;
     JointCommandMsg command;
   };
-  RobotLink(const std::string& endpoint, std::uint64_t session) : link_("--connect", endpoint), session_(session) {
-    thread_ = std::thread([this] { run(); });
-  }
-  ~RobotLink() {
-    stop_ = true;
-    wake_.signal();
-    if (thread_.joinable()) thread_.join();
-  }
-  RobotLink(const RobotLink&) = delete;
-  RobotLink& operator=(const RobotLink&) = delete;
+  RobotLink(const std::string& endpoint, std::uint64_t session)
+      : session_(session),
+        thread_(kServerLinkPriority, InboxLimits{kMaxInbox, kMaxFrames}, [this](Link& link) { return sendDue(link); },
+                {}, "--connect", endpoint) {}
 
   /// The next message from the robot, waiting up to timeout_ms; nullopt
   /// early after notify() (the frame's work is done).
-  std::optional<Received> receive(int timeout_ms) {
-    std::unique_lock<std::mutex> lock(mutex_);
-    if (inbox_.empty() && !notified_ && timeout_ms > 0)
-      event_.wait_for(lock, std::chrono::milliseconds(timeout_ms), [this] { return !inbox_.empty() || notified_; });
-    notified_ = false;
-    if (inbox_.empty()) return std::nullopt;
-    Received r = std::move(inbox_.front());
-    inbox_.pop_front();
-    if (r.kind == kindName(MessageKind::kCameraFrame)) --frames_queued_;
-    return r;
-  }
+  std::optional<Received> receive(int timeout_ms) { return thread_.receive(timeout_ms); }
   /// Frames the thread let go for a newer one before the main thread took them.
-  std::uint64_t framesReplaced() {
-    std::lock_guard<std::mutex> lock(mutex_);
-    return frames_replaced_;
-  }
-  void notify() {
-    {
-      std::lock_guard<std::mutex> lock(mutex_);
-      notified_ = true;
-    }
-    event_.notify_one();
-  }
+  std::uint64_t framesReplaced() { return thread_.framesReplaced(); }
+  void notify() { thread_.notify(); }
   /// Sends them at once, in order.
   void sendNow(std::vector<JointCommandMsg> cs) {
-    post([this, cs = std::move(cs)] {
-      for (const JointCommandMsg& c : cs) sendOne(c);
+    thread_.post([this, cs = std::move(cs)](Link& link) {
+      for (const JointCommandMsg& c : cs) sendOne(link, c);
     });
   }
   /// A paced robot's: what is scheduled from `from_stamp_s` on is replaced;
@@ -255,138 +226,79 @@ class RobotLink {
   /// previous computation's: the stream stays one command a period, each at
   /// its due time); `later` each at its due time.
   void schedule(double from_stamp_s, std::vector<JointCommandMsg> due, std::vector<Timed> later) {
-    post([this, from_stamp_s, due = std::move(due), later = std::move(later)] {
+    thread_.post([this, from_stamp_s, due = std::move(due), later = std::move(later)](Link& link) {
       while (!schedule_.empty() && schedule_.back().command.header.stamp_s >= from_stamp_s) schedule_.pop_back();
       for (const JointCommandMsg& c : due)
-        if (!last_sent_stamp_s_ || c.header.stamp_s > *last_sent_stamp_s_) sendOne(c);
+        if (!last_sent_stamp_s_ || c.header.stamp_s > *last_sent_stamp_s_) sendOne(link, c);
       schedule_.insert(schedule_.end(), later.begin(), later.end());
     });
   }
   /// Forgets the schedule and what was sent (a restarted robot has another clock).
   void clearSchedule() {
-    post([this] {
+    thread_.post([this](Link&) {
       schedule_.clear();
       last_sent_stamp_s_.reset();
     });
   }
   void send(MessageKind kind, std::string bytes) {
-    post([this, kind, bytes = std::move(bytes)] { link_.send(kind, bytes); });
+    thread_.post([kind, bytes = std::move(bytes)](Link& link) { link.send(kind, bytes); });
   }
   /// Whether ZeroMQ took it (false: no connection yet); waits for the thread.
   bool sendRaw(const std::string& kind, const std::string& bytes) {
-    std::promise<bool> taken;
-    std::future<bool> answer = taken.get_future();
-    post([this, &taken, &kind, &bytes] { taken.set_value(link_.sendRaw(kind, bytes)); });
-    return answer.get();
+    return thread_.call([&kind, &bytes](Link& link) { return link.sendRaw(kind, bytes); });
   }
   /// What was sent, once everything handed over has been.
   std::uint64_t sent() {
-    std::promise<std::uint64_t> n;
-    std::future<std::uint64_t> answer = n.get_future();
-    post([this, &n] { n.set_value(sent_); });
-    return answer.get();
+    return thread_.call([this](Link&) { return sent_; });
   }
-  /// How long after their due time the scheduled commands left (read once the thread has stopped).
+  /// How long after their due time the scheduled commands left (stops the thread).
   const LatencyHistogram& sendAfterDue() {
-    stop_ = true;
-    wake_.signal();
-    if (thread_.joinable()) thread_.join();
+    thread_.stop();
     return send_after_due_;
   }
 
  private:
   // Bounded as the socket's queues were: the main thread keeps only the
-  // newest frame, so of the frames only the newest two wait here (a frame is
-  // 3.7 MB at 1280 x 960), and of the rest a thousand (then the oldest go).
+  // newest frame, so of the frames only the newest two wait for it (a frame
+  // is 3.7 MB at 1280 x 960), and of the rest a thousand (then the oldest go).
   static constexpr std::size_t kMaxInbox = 1000, kMaxFrames = 2;
-  void queue(Received r) {
-    std::lock_guard<std::mutex> lock(mutex_);
-    if (r.kind == kindName(MessageKind::kCameraFrame)) {
-      if (frames_queued_ >= kMaxFrames) {
-        const auto oldest = std::find_if(inbox_.begin(), inbox_.end(), [](const Received& q) {
-          return q.kind == kindName(MessageKind::kCameraFrame);
-        });
-        inbox_.erase(oldest);
-        --frames_queued_;
-        ++frames_replaced_;
-      }
-      ++frames_queued_;
-    }
-    if (inbox_.size() >= kMaxInbox) {
-      if (inbox_.front().kind == kindName(MessageKind::kCameraFrame)) --frames_queued_;
-      inbox_.pop_front();
-    }
-    inbox_.push_back(std::move(r));
-  }
-  void post(std::function<void()> f) {
-    {
-      std::lock_guard<std::mutex> lock(mutex_);
-      tasks_.push_back(std::move(f));
-    }
-    wake_.signal();
-  }
-  void sendOne(JointCommandMsg c) {
+  void sendOne(Link& link, JointCommandMsg c) {
     c.header.session = session_;
     c.header.sequence = sequence_ + 1;
-    if (link_.send(MessageKind::kJointCommand, encode(c))) {
+    if (link.send(MessageKind::kJointCommand, encode(c))) {
       ++sequence_;
       ++sent_;
       last_sent_stamp_s_ = std::max(last_sent_stamp_s_.value_or(c.header.stamp_s), c.header.stamp_s);
     }  // else nothing connected: not sent, not numbered
   }
-  void run() {
-    makeThisThreadRealtime(kServerLinkPriority);
+  // The thread's, before each wait on the socket: the next scheduled command
+  // if it is due within 0.25 ms (nullopt: look again at once); else how long
+  // the socket may be waited on.
+  std::optional<int> sendDue(Link& link) {
     constexpr auto kNear = std::chrono::milliseconds(2);
     constexpr auto kLook = std::chrono::microseconds(250);
-    while (!stop_) {
-      wake_.clear();
-      std::deque<std::function<void()>> tasks;
-      {
-        std::lock_guard<std::mutex> lock(mutex_);
-        tasks.swap(tasks_);
-      }
-      for (const auto& f : tasks) f();
-      int wait_ms = 50;
-      if (!schedule_.empty()) {
-        const Clock::time_point due = schedule_.front().due;
-        const Clock::time_point now = Clock::now();
-        if (due - now <= kLook) {
-          sleepUntil(due);
-          send_after_due_.add(std::max(0.0, msBetween(due, Clock::now())));
-          sendOne(std::move(schedule_.front().command));
-          schedule_.pop_front();
-          continue;
-        }
-        if (due - now <= kNear) {
-          sleepUntil(std::min(due - kLook, now + kLook));
-          wait_ms = 0;
-        } else {
-          wait_ms = static_cast<int>(std::chrono::duration_cast<std::chrono::milliseconds>(due - now - kNear).count()) + 1;
-        }
-      }
-      while (std::optional<Received> r = link_.receive(wait_ms, wake_.fd())) {
-        wait_ms = 0;
-        queue(std::move(*r));
-        event_.notify_one();
-      }
+    if (schedule_.empty()) return SocketThread<Link>::kIdleWaitMs;
+    const Clock::time_point due = schedule_.front().due;
+    const Clock::time_point now = Clock::now();
+    if (due - now <= kLook) {
+      sleepUntil(due);
+      send_after_due_.add(std::max(0.0, msBetween(due, Clock::now())));
+      sendOne(link, std::move(schedule_.front().command));
+      schedule_.pop_front();
+      return std::nullopt;
     }
+    if (due - now <= kNear) {
+      sleepUntil(std::min(due - kLook, now + kLook));
+      return 0;
+    }
+    return static_cast<int>(std::chrono::duration_cast<std::chrono::milliseconds>(due - now - kNear).count()) + 1;
   }
-  Link link_;
   const std::uint64_t session_;
   std::uint64_t sequence_ = 0, sent_ = 0;          // the thread's
   std::deque<Timed> schedule_;                    // the thread's, in stamp order
   std::optional<double> last_sent_stamp_s_;       // the thread's: the latest stamp sent (none yet)
   LatencyHistogram send_after_due_;               // the thread's
-  Wakeup wake_;
-  std::mutex mutex_;
-  std::condition_variable event_;
-  std::deque<Received> inbox_;
-  std::size_t frames_queued_ = 0;
-  std::uint64_t frames_replaced_ = 0;
-  std::deque<std::function<void()>> tasks_;
-  bool notified_ = false;
-  std::atomic<bool> stop_{false};
-  std::thread thread_;
+  SocketThread<Link> thread_;                     // last: its thread sees the members above made
 };
 
 // events.csv's line for a status client's redetect, at the frame it was given before.

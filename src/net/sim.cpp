@@ -3,14 +3,11 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
-#include <condition_variable>
 #include <deque>
 #include <fstream>
 #include <memory>
 #include <opencv2/videoio.hpp>
-#include <mutex>
 #include <sstream>
-#include <thread>
 
 #include "quadtrack/common/bounds.hpp"
 #include "quadtrack/common/param_error.hpp"
@@ -21,6 +18,7 @@
 #include "quadtrack/physics/simulation.hpp"
 #include "quadtrack/physics/walking_robot.hpp"
 #include "src/net/realtime.hpp"
+#include "src/net/socket_thread.hpp"
 
 namespace quadtrack::net {
 namespace {
@@ -83,42 +81,23 @@ class Recorder {
   std::ofstream poses_;
 };
 
-// The robot's end of the link on a thread of its own (src/net/realtime.hpp):
-// what the server sends is taken off the socket as it arrives and stamped
-// then, whatever the simulation is doing (a step, the pacing sleep, a frame
-// being drawn), and waits in a queue for the simulation to take it between
-// two steps; the state and the frames leave from the same thread (a ZeroMQ
-// socket is one thread's). A robot's link is this: commands come at their
-// own times, not at the control loop's.
+// The robot's end of the link: the bound Port on a thread of its own
+// (src/net/socket_thread.hpp), which takes what the server sends off the socket
+// as it arrives, whatever the simulation is doing (a step, the pacing sleep, a
+// frame being drawn), for the simulation to take between two steps; the state
+// and the frames leave from the same thread. A robot's link is this: commands
+// come at their own times, not at the control loop's.
 class RobotEnd {
  public:
-  explicit RobotEnd(const std::string& endpoint) : port_("--bind", endpoint) {
-    thread_ = std::thread([this] { run(); });
-  }
-  ~RobotEnd() {
-    stop_ = true;
-    wake_.signal();
-    thread_.join();
-  }
-  RobotEnd(const RobotEnd&) = delete;
-  RobotEnd& operator=(const RobotEnd&) = delete;
+  explicit RobotEnd(const std::string& endpoint)
+      : thread_(kRobotLinkPriority, InboxLimits{kMaxInbox, 0}, {}, [this](Port& port) { has_peer_ = port.hasPeer(); },
+                "--bind", endpoint) {}
 
   /// The next message that has arrived, waiting up to timeout_ms for one.
-  std::optional<Received> receive(int timeout_ms) {
-    std::unique_lock<std::mutex> lock(mutex_);
-    if (inbox_.empty() && timeout_ms > 0)
-      arrived_.wait_for(lock, std::chrono::milliseconds(timeout_ms), [this] { return !inbox_.empty(); });
-    if (inbox_.empty()) return std::nullopt;
-    Received r = std::move(inbox_.front());
-    inbox_.pop_front();
-    return r;
-  }
+  std::optional<Received> receive(int timeout_ms) { return thread_.receive(timeout_ms); }
   void sendToLast(MessageKind kind, std::string bytes) {
-    {
-      std::lock_guard<std::mutex> lock(mutex_);
-      outbox_.emplace_back(kind, std::move(bytes));
-    }
-    wake_.signal();
+    // Handed to ZeroMQ without a copy (a camera frame is 3.7 MB).
+    thread_.post([kind, bytes = std::move(bytes)](Port& port) mutable { port.sendToLast(kind, std::move(bytes)); });
   }
   bool hasPeer() const { return has_peer_; }
 
@@ -127,35 +106,8 @@ class RobotEnd {
   // them every step, so this fills only if it stalls; then the oldest go
   // (the server's numbering shows them as commands_lost).
   static constexpr std::size_t kMaxInbox = 2000;
-  void run() {
-    makeThisThreadRealtime(kRobotLinkPriority);
-    while (!stop_) {
-      wake_.clear();
-      std::deque<std::pair<MessageKind, std::string>> out;
-      {
-        std::lock_guard<std::mutex> lock(mutex_);
-        out.swap(outbox_);
-      }
-      for (auto& m : out) port_.sendToLast(m.first, std::move(m.second));
-      std::optional<Received> r = port_.receive(50, wake_.fd());
-      has_peer_ = port_.hasPeer();
-      if (!r) continue;
-      {
-        std::lock_guard<std::mutex> lock(mutex_);
-        if (inbox_.size() >= kMaxInbox) inbox_.pop_front();
-        inbox_.push_back(std::move(*r));
-      }
-      arrived_.notify_one();
-    }
-  }
-  Port port_;
-  Wakeup wake_;
-  std::mutex mutex_;
-  std::condition_variable arrived_;
-  std::deque<Received> inbox_;
-  std::deque<std::pair<MessageKind, std::string>> outbox_;
-  std::atomic<bool> stop_{false}, has_peer_{false};
-  std::thread thread_;
+  std::atomic<bool> has_peer_{false};  // the thread's Port's, after each wait
+  SocketThread<Port> thread_;          // last: its thread sees has_peer_ made
 };
 
 }  // namespace
