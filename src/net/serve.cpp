@@ -28,6 +28,7 @@
 #include "quadtrack/net/transport.hpp"
 #include "src/net/realtime.hpp"
 #include "src/net/socket_thread.hpp"
+#include "src/net/summary_json.hpp"
 
 namespace quadtrack::net {
 namespace {
@@ -735,7 +736,6 @@ ServeSummary runReplay(const RobotDescription& description, const vision::Camera
 }
 
 nlohmann::json toJson(const ServeSummary& s) {
-  const DropCounts& b = s.bad_messages;
   return {{"frames", s.frames},
           {"frames_dropped", s.frames_dropped},
           {"commands", s.commands},
@@ -745,21 +745,12 @@ nlohmann::json toJson(const ServeSummary& s) {
           // null: the camera never showed the world, so there is no distance it saw
           {"final_distance", s.final_distance_m ? nlohmann::json(*s.final_distance_m) : nlohmann::json(nullptr)},
           {"stopped_by", stopReasonName(s.stopped_by)},
-          {"latency_ms", {{"p50", s.latency.p50_ms}, {"p99", s.latency.p99_ms}, {"max", s.latency.max_ms}}},
-          {"bad_messages",
-           {{"total", b.total()},
-            {"malformed", b.malformed},
-            {"oversized", b.oversized},
-            {"wrong_version", b.wrong_version},
-            {"duplicated", b.duplicated},
-            {"out_of_order", b.out_of_order}}},
+          {"latency_ms", latencyJson(s.latency)},
+          {"bad_messages", dropsJson(s.bad_messages)},
           {"robot_restarts", s.robot_restarts},
           {"commands_sent", s.commands_sent},
           // null: no command was sent at its due time (a lockstep robot, --dry-run, a camera's clock)
-          {"send_after_due_ms", s.send_after_due ? nlohmann::json{{"p50", s.send_after_due->p50_ms},
-                                                                  {"p99", s.send_after_due->p99_ms},
-                                                                  {"max", s.send_after_due->max_ms}}
-                                                 : nlohmann::json(nullptr)}};
+          {"send_after_due_ms", latencyJson(s.send_after_due)}};
 }
 
 std::string serveReport(const ServeSummary& s) {

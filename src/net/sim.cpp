@@ -19,6 +19,7 @@
 #include "quadtrack/physics/walking_robot.hpp"
 #include "src/net/realtime.hpp"
 #include "src/net/socket_thread.hpp"
+#include "src/net/summary_json.hpp"
 
 namespace quadtrack::net {
 namespace {
@@ -377,11 +378,6 @@ SimSummary runSim(const RobotDescription& description, const physics::PhysicsPar
 }
 
 namespace {
-// null: no sample (no frame answered; lockstep or no two consecutive commands for the jitter).
-nlohmann::json statsJson(const std::optional<LatencyStats>& s) {
-  if (!s) return nullptr;
-  return {{"p50", s->p50_ms}, {"p99", s->p99_ms}, {"max", s->max_ms}};
-}
 std::string statsText(const std::optional<LatencyStats>& s) {
   if (!s) return "none";
   return "p50 " + formatNumber(s->p50_ms) + " ms, p99 " + formatNumber(s->p99_ms) + " ms, max " +
@@ -390,7 +386,6 @@ std::string statsText(const std::optional<LatencyStats>& s) {
 }  // namespace
 
 nlohmann::json toJson(const SimSummary& s) {
-  const DropCounts& b = s.bad_messages;
   return {{"fell", s.fell},
           {"final_com", {s.final_com_W_m.x(), s.final_com_W_m.y(), s.final_com_W_m.z()}},
           {"final_distance", s.final_distance_m},
@@ -398,22 +393,17 @@ nlohmann::json toJson(const SimSummary& s) {
           {"commands_received", s.commands_received},
           {"commands_late", s.commands_late},
           {"watchdog_stops", s.watchdog_stops},
-          {"bad_messages",
-           {{"total", b.total()},
-            {"malformed", b.malformed},
-            {"oversized", b.oversized},
-            {"wrong_version", b.wrong_version},
-            {"duplicated", b.duplicated},
-            {"out_of_order", b.out_of_order}}},
+          {"bad_messages", dropsJson(s.bad_messages)},
           {"simulated_time", s.simulated_time_s},
           {"real_time_factor", s.real_time_factor},
           {"ended_by", s.ended_by},
           {"stop_reason", s.stop_reason.empty() ? nlohmann::json(nullptr) : nlohmann::json(s.stop_reason)},
           {"frames_unanswered", s.frames_unanswered},
           {"commands_lost", s.commands_lost},
-          {"frame_to_command_ms", statsJson(s.frame_to_command)},
-          {"command_jitter_ms", statsJson(s.command_jitter)},
-          {"command_arrival_jitter_ms", statsJson(s.command_arrival_jitter)}};
+          // null: no sample (no frame answered; lockstep or no two consecutive commands for the jitter)
+          {"frame_to_command_ms", latencyJson(s.frame_to_command)},
+          {"command_jitter_ms", latencyJson(s.command_jitter)},
+          {"command_arrival_jitter_ms", latencyJson(s.command_arrival_jitter)}};
 }
 
 std::string simReport(const SimSummary& s) {
