@@ -1,5 +1,6 @@
 #include "src/net/realtime.hpp"
 
+#include <malloc.h>
 #include <pthread.h>
 #include <sched.h>
 #include <sys/eventfd.h>
@@ -8,8 +9,12 @@
 
 #include <cerrno>
 #include <cstdint>
+#include <cstdlib>
+#include <limits>
+#include <algorithm>
 #include <stdexcept>
 #include <thread>
+#include <vector>
 
 namespace quadtrack::net {
 
@@ -49,6 +54,26 @@ void sleepUntil(std::chrono::steady_clock::time_point t) {
   while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &at, nullptr) == EINTR) {
     if (std::chrono::steady_clock::now() >= t) return;
   }
+}
+
+void keepFrameMemory(std::size_t frame_bytes, int frames) {
+  // glibc's largest mmap threshold (32 MB on 64 bits): a frame below it comes
+  // from the heap. Best effort: a malloc without these options runs as it is.
+  constexpr int kLargestMmapThreshold = 32 << 20;
+  mallopt(M_MMAP_THRESHOLD, kLargestMmapThreshold);
+  mallopt(M_TRIM_THRESHOLD, std::numeric_limits<int>::max());
+  mallopt(M_ARENA_MAX, 1);
+  std::vector<void*> blocks;
+  const long page = std::max(1L, ::sysconf(_SC_PAGESIZE));
+  for (int i = 0; i < frames; ++i) {
+    void* b = std::malloc(frame_bytes);
+    if (!b) break;
+    // Through a volatile pointer: the stores (one a page) are not elided.
+    volatile char* bytes = static_cast<volatile char*>(b);
+    for (std::size_t k = 0; k < frame_bytes; k += static_cast<std::size_t>(page)) bytes[k] = 0;
+    blocks.push_back(b);
+  }
+  for (void* b : blocks) std::free(b);
 }
 
 Wakeup::Wakeup() : fd_(::eventfd(0, EFD_NONBLOCK | EFD_CLOEXEC)) {

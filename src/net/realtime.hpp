@@ -13,6 +13,7 @@
 // Internal to src/net (a plain C++ header; no ZeroMQ here).
 
 #include <chrono>
+#include <cstddef>
 
 namespace quadtrack::net {
 
@@ -41,6 +42,18 @@ void makeThisThreadNormal();
 /// absolute clock_nanosleep: no drift from relative sleeps, and a signal only
 /// shortens the wait (the caller looks at the clock).
 void sleepUntil(std::chrono::steady_clock::time_point t);
+
+/// Makes `frames` blocks of `frame_bytes` (camera frames and their copies)
+/// ready before the first frame, and keeps them: large blocks come from the
+/// heap (glibc's malloc would map each afresh and unmap it at its free), the
+/// heap is not given back, all threads share it (one arena, as the blocks
+/// move between threads: taken off the socket on one, decoded on another),
+/// and its pages are faulted in now. Otherwise every copy of a frame faulted
+/// in its 900 pages again (3.7 MB at 1280 x 960): on the shared development
+/// VM 10-20 ms a copy for the first frames of a walk, and again whenever
+/// malloc's threshold moved (docs/commands/serve.md "Timing"). For the
+/// process: call it once, before the link's threads start.
+void keepFrameMemory(std::size_t frame_bytes, int frames);
 
 /// An eventfd: a thread waiting in a socket's poll (also on fd()) is woken
 /// by signal() from another thread.

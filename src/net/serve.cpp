@@ -436,7 +436,14 @@ ServeSummary runServe(const RobotDescription& description, const vision::CameraM
   if (!params.video.empty() || !params.device.empty()) capture.emplace(params);
   const std::uint64_t session = newSession();
   std::optional<RobotLink> robot;
-  if (!params.connect.empty()) robot.emplace(params.connect, session);
+  // The robot's frames, their copies on the way (ZeroMQ's, the link thread's,
+  // the decoded one, the one worked on) and the inbox's: their memory ready.
+  constexpr int kFramesInFlight = 8;
+  if (!params.connect.empty()) {
+    keepFrameMemory(static_cast<std::size_t>(camera.width_px) * static_cast<std::size_t>(camera.height_px) * 3,
+                    kFramesInFlight);
+    robot.emplace(params.connect, session);
+  }
   std::optional<Port> status;
   if (!params.status.empty()) status.emplace("--status", params.status);
   DecoderLimits limits;

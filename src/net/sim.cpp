@@ -185,6 +185,10 @@ SimSummary runSim(const RobotDescription& description, const physics::PhysicsPar
   const double t0 = sim.time();
   const std::size_t legs = robot.legs.size();
 
+  // A frame drawn, its message, its encoding and ZeroMQ's copy: their memory ready.
+  constexpr int kFramesInFlight = 8;
+  keepFrameMemory(static_cast<std::size_t>(camera.width_px) * static_cast<std::size_t>(camera.height_px) * 3,
+                  kFramesInFlight);
   RobotEnd port(params.bind);
   DecoderLimits limits;
   limits.legs = legs;

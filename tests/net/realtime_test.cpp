@@ -2,14 +2,18 @@
 // transport gives the link's threads (net/transport.hpp): an absolute sleep
 // never returns early, a Wakeup ends a socket's wait, a message carries when
 // it was taken off the socket, a frame's bytes handed over without a copy
-// arrive whole, and SCHED_FIFO is asked only where it is allowed. No test
+// arrive whole, SCHED_FIFO is asked only where it is allowed, and a frame's
+// memory, once kept, is neither mapped afresh nor faulted in again. No test
 // times anything (bench/net_bench.cpp does): the bounds are orderings.
 #include <doctest/doctest.h>
+#include <malloc.h>
 #include <pthread.h>
+#include <sys/resource.h>
 #include <sched.h>
 #include <unistd.h>
 
 #include <chrono>
+#include <cstdlib>
 #include <string>
 #include <thread>
 
@@ -36,6 +40,25 @@ void connectLinkToPort(Port& port, Link& link) {
   REQUIRE(sent);
   for (int k = 0; k < 100 && !port.hasPeer(); ++k) port.receive(20);
   REQUIRE(port.hasPeer());
+}
+
+// AddressSanitizer's allocator is not glibc's: its mallopt options do nothing there.
+#if defined(__SANITIZE_ADDRESS__)
+constexpr bool kGlibcMalloc = false;
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+constexpr bool kGlibcMalloc = false;
+#else
+constexpr bool kGlibcMalloc = true;
+#endif
+#else
+constexpr bool kGlibcMalloc = true;
+#endif
+
+long minorFaultsOfThisThread() {
+  rusage u{};
+  getrusage(RUSAGE_THREAD, &u);
+  return u.ru_minflt;
 }
 
 }  // namespace
@@ -107,6 +130,25 @@ TEST_CASE("SCHED_FIFO is taken exactly when the process may, and given back") {
     CHECK(policy == SCHED_OTHER);
   });
   t.join();
+}
+
+TEST_CASE("kept frame memory: a frame's block comes from the heap, its pages already there, and stays after its free") {
+  if (!kGlibcMalloc) return;
+  constexpr std::size_t kFrameBytes = 1280 * 960 * 3;
+  keepFrameMemory(kFrameBytes, 2);
+  const struct mallinfo2 before = mallinfo2();
+  const long faults_before = minorFaultsOfThisThread();
+  // Through a volatile pointer, a store a page: as a frame's copy touches them.
+  volatile char* block = static_cast<volatile char*>(std::malloc(kFrameBytes));
+  REQUIRE(const_cast<char*>(block) != nullptr);
+  for (std::size_t k = 0; k < kFrameBytes; k += 4096) block[k] = 1;
+  const long faults = minorFaultsOfThisThread() - faults_before;
+  const struct mallinfo2 during = mallinfo2();
+  std::free(const_cast<char*>(block));
+  const struct mallinfo2 after = mallinfo2();
+  CHECK(during.hblks == before.hblks);  // not a mapping of its own
+  CHECK(faults < static_cast<long>(kFrameBytes / 4096 / 10));  // 900 pages, nearly none faulted in again
+  CHECK(after.arena == during.arena);  // the heap is not given back
 }
 
 }  // namespace quadtrack::net
