@@ -80,7 +80,7 @@ class SocketThread {
     if (inbox_.empty()) return std::nullopt;
     Received r = std::move(inbox_.front());
     inbox_.pop_front();
-    if (isFrame(r)) --frames_queued_;
+    if (countsFrames(r)) --frames_queued_;
     return r;
   }
   /// Ends the owner's receive() wait early (another of its threads has news).
@@ -123,9 +123,10 @@ class SocketThread {
 
  private:
   static bool isFrame(const Received& r) { return r.kind == kindName(MessageKind::kCameraFrame); }
+  bool countsFrames(const Received& r) const { return limits_.frames > 0 && isFrame(r); }
   void queue(Received r) {
     std::lock_guard<std::mutex> lock(mutex_);
-    if (limits_.frames > 0 && isFrame(r)) {
+    if (countsFrames(r)) {
       if (frames_queued_ >= limits_.frames) {
         inbox_.erase(std::find_if(inbox_.begin(), inbox_.end(), isFrame));
         --frames_queued_;
@@ -134,7 +135,7 @@ class SocketThread {
       ++frames_queued_;
     }
     if (inbox_.size() >= limits_.messages) {
-      if (limits_.frames > 0 && isFrame(inbox_.front())) --frames_queued_;
+      if (countsFrames(inbox_.front())) --frames_queued_;
       inbox_.pop_front();
     }
     inbox_.push_back(std::move(r));
