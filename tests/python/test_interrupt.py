@@ -8,6 +8,7 @@ import os
 import signal
 import subprocess
 import sys
+import tempfile
 import textwrap
 import time
 
@@ -114,21 +115,32 @@ def interrupt(code, after_s):
     """Runs the child on `code`, sends SIGINT after_s into the call; the
     child's lines and the seconds from the signal to its answer."""
     env = dict(os.environ, PYTHONUNBUFFERED="1")
-    child = subprocess.Popen([sys.executable, "-c", CHILD, code], stdout=subprocess.PIPE,
-                             stderr=subprocess.PIPE, text=True, env=env)
-    try:
-        assert child.stdout.readline().strip() == "calling", child.stderr.read()
-        time.sleep(after_s)
-        sent = time.monotonic()
-        child.send_signal(signal.SIGINT)
-        answer = child.stdout.readline().split()
-        answered = time.monotonic() - sent
-        rest, err = child.communicate(timeout=120)
-    finally:
-        if child.poll() is None:
-            child.kill()
-            child.wait()
-    assert child.returncode == 0, err
+    # stderr to a file: the child's stdout is read line by line below, and all
+    # of it through the same buffered reader (communicate() reads the raw pipe,
+    # and misses the lines readline() has already taken into its buffer when
+    # the child wrote them together).
+    with tempfile.TemporaryFile(mode="w+") as errors:
+        child = subprocess.Popen([sys.executable, "-c", CHILD, code], stdout=subprocess.PIPE,
+                                 stderr=errors, text=True, env=env)
+        try:
+            started = child.stdout.readline().strip()
+            if started != "calling":
+                child.wait(timeout=120)
+                errors.seek(0)
+                pytest.fail(f"the child did not start the call: {started!r}; {errors.read()}")
+            time.sleep(after_s)
+            sent = time.monotonic()
+            child.send_signal(signal.SIGINT)
+            answer = child.stdout.readline().split()
+            answered = time.monotonic() - sent
+            rest = child.stdout.read()
+            child.wait(timeout=120)
+        finally:
+            if child.poll() is None:
+                child.kill()
+                child.wait()
+        errors.seek(0)
+        assert child.returncode == 0, errors.read()
     return answer, answered, rest.split("\n")
 
 
