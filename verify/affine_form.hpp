@@ -165,6 +165,38 @@ Affine<N> operator/(const Affine<N>& a, Interval s) { return a * (Interval(1.0) 
 template <int N>
 Affine<N> operator/(const Affine<N>& a, double s) { return a / Interval(s); }
 
+/// sqrt(b) for b > 0 over the box: f'' = -1/(4 b^(3/2)), largest in magnitude at
+/// the range's lower end; the whole line where that end is not > 0.
+template <int N>
+Affine<N> sqrt(const Affine<N>& b) {
+  const Interval range = b.range();
+  if (!(range.lo > 0.0) || !range.isFinite()) {
+    Affine<N> r(entire());
+    return r;
+  }
+  const double m = b.x0.mid();
+  const Interval root = sqrt(Interval(m));
+  const Interval low = Interval(range.lo);
+  const double f2 = (Interval(0.25) / (low * sqrt(low))).hi;
+  return applyUnary(b, m, root, Interval(0.5) / root, f2);
+}
+
+/// max(0, x) over the box: for x's range [l, u] with l < 0 < u, the chord
+/// slope s = u / (u - l) (any s in [0, 1] would do) gives s x <= max(0, x) <=
+/// s x + max(-s l, (1 - s) u) on [l, u], so max(0, x) = s x + b / 2 + [-b/2, b/2].
+template <int N>
+Affine<N> positivePart(const Affine<N>& x) {
+  const Interval range = x.range();
+  if (range.lo >= 0.0) return x;
+  if (range.hi <= 0.0) return Affine<N>(0.0);
+  const double s = std::min(1.0, std::max(0.0, range.hi / (range.hi - range.lo)));
+  const double b = std::max((Interval(-s) * range.lo).hi, ((Interval(1.0) - Interval(s)) * range.hi).hi);
+  const double half = nextUp(0.5 * b);
+  Affine<N> r = Interval(s) * x + Interval(half);
+  r.err = addUp(r.err, half);
+  return r;
+}
+
 /// sinc'(m) at a point: (m cos m - sin m) / m^2 for |m| >= 0.5; below, the
 /// alternating series -m/3 + m^3/30 - m^5/840 with the next term m^7/45360 as
 /// its error bound (the terms decrease for |m| < 1).

@@ -339,6 +339,30 @@ Aff<I> operator/(const Aff<I>& a, const Aff<I>& b) {
   const I low(std::min(std::abs(range.lower()), std::abs(range.upper())));
   return a * unary(b, m, inv, -(inv * inv), (I(2.0) / (low * low * low)).upper());
 }
+// sqrt(b), b > 0: f'' = -1 / (4 b^(3/2)), largest in magnitude at the range's
+// lower end; not finite where that end is not > 0.
+template <class I>
+Aff<I> sqrt(const Aff<I>& b) {
+  const I range = b.range();
+  if (!(range.lower() > 0.0)) return Aff<I>(I(std::numeric_limits<double>::quiet_NaN()));
+  const double m = middle(b.x0);
+  const I root = sqrt(I(m)), low(range.lower());
+  return unary(b, m, root, I(0.5) / root, (I(0.25) / (low * sqrt(low))).upper());
+}
+// max(0, x) for x's range [l, u], l < 0 < u: with s = u / (u - l) (any s in
+// [0, 1] is sound), s x <= max(0, x) <= s x + max(-s l, (1 - s) u) on [l, u].
+template <class I>
+Aff<I> positivePart(const Aff<I>& x) {
+  const I range = x.range();
+  if (range.lower() >= 0.0) return x;
+  if (range.upper() <= 0.0) return Aff<I>(0.0);
+  const double s = std::min(1.0, std::max(0.0, range.upper() / (range.upper() - range.lower())));
+  const double band = std::max((I(-s) * I(range.lower())).upper(), ((I(1.0) - I(s)) * I(range.upper())).upper());
+  const double half = upProduct(0.5, band);
+  Aff<I> r = Aff<I>(I(s)) * x + Aff<I>(I(half));
+  r.err = upSum(r.err, half);
+  return r;
+}
 // sinc = int_0^1 cos(x t) dt: |sinc''| <= 1/3; sinc'(m) = (m cos m - sin m) / m^2,
 // below |m| = 0.5 by its alternating series -m/3 + m^3/30 - m^5/840 (+- m^7/45360).
 template <class I>
@@ -368,6 +392,46 @@ bool finiteAll(const Aff<I>& a) {
 template <class I>
 I rangeOf(const Aff<I>& a) { return a.range(); }
 
+// The damped law on affine forms (t: the forms, tv: their ranges): sigma =
+// min(|reach|, sigma_min(P)) with the signs of reach and det fixed over the box
+// and one of the two surely the smaller (else false), l2 = max(0, 1 - (sigma /
+// threshold)^2) lambda_max^2 widened below 0 by what the implementation's
+// branch slack allows (a box across the threshold: l2 = 0 is the plain inverse,
+// so the one formula covers both branches), J^T (J J^T + l2 I)^-1 v block-wise.
+template <class I>
+bool dampedRates(const LegParams& leg, const DampingParams& d, const Trig<Aff<I>>& t,
+                 const Trig<I>& tv, const V<Aff<I>>& v, V<Aff<I>>* rate) {
+  using T = Aff<I>;
+  if (zero_in(tv.det) || zero_in(tv.reach)) return false;
+  const T adet = tv.det.lower() > 0.0 ? t.det : -t.det;
+  const T areach = tv.reach.lower() > 0.0 ? t.reach : -t.reach;
+  const I L2(leg.a_m(1)), L3(leg.a_m(2));
+  const T F = T(L2 * L2 + I(2.0) * L3 * L3) + T(I(2.0) * L2 * L3) * t.c3;
+  const T d2 = T(2.0) * adet;
+  const T p = d2 / (sqrt(F + d2) + sqrt(F - d2));
+  if (!finiteAll(p)) return false;
+  const I pr = p.range(), rr = areach.range();
+  T sigma;
+  if (rr.lower() > pr.upper()) {
+    sigma = p;
+  } else if (pr.lower() > rr.upper()) {
+    sigma = areach;
+  } else {
+    return false;
+  }
+  const T ratio = sigma * T(I(1.0) / I(d.sigma_threshold_m));
+  const I lm2 = square(I(d.lambda_max_m));
+  const T l2 = positivePart(T(1.0) - ratio * ratio) * T(lm2) +
+               T(I(-((I(2e-9) + I(1e-18)) * lm2).upper(), 0.0));
+  const T a = t.c1 * v[1] - t.s1 * v[0], b = t.c1 * v[0] + t.s1 * v[1];
+  const T den = square(t.det) + l2 * (square(t.du2) + square(t.du3) + square(t.dw2) + square(t.dw3)) +
+                square(l2);
+  *rate = {t.reach * a / (square(t.reach) + l2),
+           (t.det * (t.dw3 * b - t.du3 * v[2]) + l2 * (t.du2 * b + t.dw2 * v[2])) / den,
+           (t.det * (t.du2 * v[2] - t.dw2 * b) + l2 * (t.du3 * b + t.dw3 * v[2])) / den};
+  return finiteAll((*rate)[0]) && finiteAll((*rate)[1]) && finiteAll((*rate)[2]);
+}
+
 // w = (FK(q_{k+1}) - FK(q)) / rho over the box on affine forms, by the direct
 // form with the plain inverse at q and every stage point; false where that is
 // not every state's map (a stage may be damped or speed-limited, a division
@@ -393,10 +457,13 @@ bool affineChord(const Claim<I>& cl, const V<Aff<I>>& Q, const V<Aff<I>>& c, con
     const Trig<I> tv{rangeOf(t.s1), rangeOf(t.c1), rangeOf(t.s2), rangeOf(t.c2), rangeOf(t.s23),
                      rangeOf(t.c23), rangeOf(t.c3), rangeOf(t.reach), rangeOf(t.du2), rangeOf(t.du3),
                      rangeOf(t.dw2), rangeOf(t.dw3), rangeOf(t.det)};
-    if (!(sigmaMin(leg, tv).lower() >= threshold)) return false;
     V<T> law = Kx(eps);
     if (nu != nullptr) law = law + V<T>{T((*nu)[0]), T((*nu)[1]), T((*nu)[2])};
-    *rate = Jinv(t, law);
+    if (sigmaMin(leg, tv).lower() >= threshold) {
+      *rate = Jinv(t, law);
+    } else if (!dampedRates(leg, k.damping, t, tv, law, rate)) {
+      return false;
+    }
     for (const T& r : *rate) {
       if (!finiteAll(r)) return false;
       const I speed = rho.range() * r.range();
@@ -470,7 +537,17 @@ I affineDecrease(const Claim<I>& cl, const Coords& lo, const Coords& hi, int fac
   const V<T> R = w - MT * c;
   const T S = T(2.0) * dot(c, ZT * R) - dot(R, KT * R);
   if (!finiteAll(S)) return I(std::numeric_limits<double>::quiet_NaN());
-  return form(cl.T, c_iv) + S.range();
+  // And N' = c^T (K + K^T) w - w^T K w - G c^T K c whole: where a stage is
+  // damped, S holds the damping's share of the linear part, as large as c^T T c.
+  M<T> KsT;
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j)
+      KsT[i][j] = exactZero(cl.K[i][j]) && exactZero(cl.K[j][i]) ? T(0.0) : T(cl.K[i][j] + cl.K[j][i]);
+  T whole = dot(c, KsT * w) - dot(w, KT * w);
+  if (cl.region.margin != 0.0) whole = whole - T(I(cl.region.margin) * form(cl.K, c_iv));
+  const I n = form(cl.T, c_iv) + S.range();
+  if (!finiteAll(whole)) return n;
+  return meet(n, whole.range());
 }
 
 enum class Leaf { kProved, kSigma, kBall, kClamped, kFails };

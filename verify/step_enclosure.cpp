@@ -163,6 +163,50 @@ TV<T> jacobianInverseT(const KinT<T>& k, const TV<T>& v) {
   return {t1 / k.reach, (k.dw3 * t2 - k.du3 * v[2]) / k.det, (k.du2 * v[2] - k.dw2 * t2) / k.det};
 }
 
+template <int N>
+bool finiteT(const iv::Affine<N>& x) { return iv::isFinite(x); }
+template <class T>
+bool finiteT(const TV<T>& v) { return finiteT(v[0]) && finiteT(v[1]) && finiteT(v[2]); }
+
+// The damped law J^T (J J^T + l2 I)^-1 v on T, block-wise as controlRates
+// writes it, with l2 = max(0, 1 - (sigma / threshold)^2) lambda_max^2 and
+// sigma = min(|reach|, sigma_min(P)) as smooth functions of the box: the signs
+// of reach and det P fixed over it and one of the two surely the smaller (else
+// false). The positive part (positivePart) covers a box across the threshold:
+// l2 = 0 there is the plain inverse, so one formula holds on both branches; the
+// exact sigma within kBranchSlack of the threshold, where the implementation
+// may take either branch, is covered by widening l2 by that much below 0 too.
+template <class T>
+bool dampedRatesT(const LegParams& leg, const DampingParams& damping, const KinT<T>& k,
+                  const TV<T>& v, TV<T>* out) {
+  const double L2 = leg.a_m(1), L3 = leg.a_m(2);
+  const Interval det_r = iv::valueOf(k.det), reach_r = iv::valueOf(k.reach);
+  if (det_r.containsZero() || reach_r.containsZero()) return false;
+  const T adet = det_r.lo > 0.0 ? k.det : -k.det;
+  const T areach = reach_r.lo > 0.0 ? k.reach : -k.reach;
+  const T F = (Interval(L2) * L2 + 2.0 * (Interval(L3) * L3)) + (2.0 * (Interval(L2) * L3)) * k.c3;
+  const T d2 = 2.0 * adet;
+  const T sigma_p = d2 / (sqrt(F + d2) + sqrt(F - d2));
+  const Interval sp = iv::valueOf(sigma_p), ar = iv::valueOf(areach);
+  if (!sp.isFinite()) return false;
+  const T sigma = ar.lo > sp.hi ? sigma_p : sp.lo > ar.hi ? areach : T(Interval(0.0));
+  if (!(ar.lo > sp.hi) && !(sp.lo > ar.hi)) return false;
+  const T ratio = sigma * (Interval(1.0) / Interval(damping.sigma_threshold_m));
+  const Interval lm2 = sqr(Interval(damping.lambda_max_m));
+  T l2 = positivePart(1.0 - ratio * ratio) * lm2;
+  // 1 - (sigma / threshold)^2 >= -(2 + kBranchSlack) kBranchSlack where either branch may be taken.
+  l2 = l2 - Interval(0.0, (Interval(2.0 * kBranchSlack + kBranchSlack * kBranchSlack) * lm2).hi);
+  const T t1 = k.c1 * v[1] - k.s1 * v[0];
+  const T t2 = k.c1 * v[0] + k.s1 * v[1];
+  const T& t3 = v[2];
+  const T Fp = sqr(k.du2) + sqr(k.du3) + sqr(k.dw2) + sqr(k.dw3);
+  const T den = sqr(k.det) + l2 * Fp + sqr(l2);
+  *out = {k.reach * t1 / (sqr(k.reach) + l2),
+          (k.det * (k.dw3 * t2 - k.du3 * t3) + l2 * (k.du2 * t2 + k.dw2 * t3)) / den,
+          (k.det * (k.du2 * t3 - k.dw2 * t2) + l2 * (k.du3 * t2 + k.dw3 * t3)) / den};
+  return finiteT(*out);
+}
+
 // footDifference on T.
 template <class T>
 TV<T> chordT(const LegParams& leg, const T& reach_q, const TV<T>& Q, const T& rho, const TV<T>& s) {
@@ -182,11 +226,6 @@ TV<T> chordT(const LegParams& leg, const T& reach_q, const TV<T>& Q, const T& rh
           dz};
 }
 
-bool finiteT(const Interval& x) { return x.isFinite(); }
-template <int N>
-bool finiteT(const iv::Affine<N>& x) { return iv::isFinite(x); }
-template <class T>
-bool finiteT(const TV<T>& v) { return finiteT(v[0]) && finiteT(v[1]) && finiteT(v[2]); }
 
 template <class T>
 TV<T> mulT(const M3& m, const TV<T>& v) {
@@ -215,7 +254,7 @@ V3 mul(const M3& m, const V3& v) { return mulT(m, v); }
 // form) the stage errors gain tau_i nu and w loses h nu (the target moved).
 template <class T>
 bool plainStepChord(const StepModel& model, const TV<T>& Q, const TV<T>& c, const T& rho,
-                    const V3* nu, TV<T>* w) {
+                    const V3* nu, TV<T>* w, bool damped = false) {
   const LegParams& leg = model.leg;
   const ControllerParams& ctl = model.controller;
   const double threshold = ctl.damping.sigma_threshold_m * (1.0 + kBranchSlack);
@@ -229,11 +268,14 @@ bool plainStepChord(const StepModel& model, const TV<T>& Q, const TV<T>& c, cons
     return enclosure_detail::sigmaMin(leg, v).lo >= threshold;
   };
   const auto rates = [&](const KinT<T>& k, const TV<T>& eps, TV<T>* out) {
-    if (!plain(k)) return false;
     TV<T> v = mulT(model.K, eps);
     if (nu != nullptr)
       for (int j = 0; j < 3; ++j) v[j] = v[j] + T((*nu)[j]);
-    *out = jacobianInverseT(k, v);
+    if (plain(k)) {
+      *out = jacobianInverseT(k, v);
+    } else if (!damped || !dampedRatesT(leg, ctl.damping, k, v, out)) {
+      return false;
+    }
     if (!finiteT(*out)) return false;
     if (speed_limited) {
       const Interval r = iv::valueOf(rho);
@@ -298,7 +340,7 @@ std::optional<AffineDecrease> affineDecrease(const StepModel& model, const State
   }
   TV<A> w;
   const std::optional<V3> nu = targetVelocityOverRho(model, box, rho);
-  if (!plainStepChord(model, Q, c, A::variable(rho, kRhoDim), nu ? &*nu : nullptr, &w))
+  if (!plainStepChord(model, Q, c, A::variable(rho, kRhoDim), nu ? &*nu : nullptr, &w, true))
     return std::nullopt;
   // R = w - M c; N' = c^T T c + S, S = 2 c^T Z R - R^T K R: c^T T c in
   // intervals (its squares tight), S as an affine form (R small, its
@@ -310,6 +352,18 @@ std::optional<AffineDecrease> affineDecrease(const StepModel& model, const State
   if (!iv::isFinite(S)) return std::nullopt;
   AffineDecrease out;
   out.n = quadratic(model.T, c_iv) + S.range();
+  // N' = c^T (K + K^T) w - w^T K w - G c^T K c as one affine form: where a
+  // stage is damped, R holds the damping's share of the linear part (as large
+  // as c^T T c), and only the whole expression keeps the two from being
+  // bounded apart.
+  M3 Ks;
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j)
+      Ks[i][j] = exactZero(model.K[i][j]) && exactZero(model.K[j][i]) ? Interval(0.0) : model.K[i][j] + model.K[j][i];
+  const TV<A> Ksw = mulT(Ks, w), Kw = mulT(model.K, w);
+  A whole = (c[0] * Ksw[0] + c[1] * Ksw[1] + c[2] * Ksw[2]) - (w[0] * Kw[0] + w[1] * Kw[1] + w[2] * Kw[2]);
+  if (model.margin != 0.0) whole = whole - quadratic(model.K, c_iv) * Interval(model.margin);
+  if (iv::isFinite(whole)) out.n = intersect(out.n, whole.range());
   return out;
 }
 
@@ -702,7 +756,9 @@ BoxEnclosure encloseStep(const StepModel& model, const StateBox& box) {
   };
   // N' = c^T T c + 2 c^T Z R - R^T K R > 0 proves the box; else, after the
   // last try, refineWithAffine may.
+  bool damping_seen = !undamped_at_q;  // the direct form below met the damped law
   const auto decide = [&](const V3& R, bool last) {
+    out.damped = damping_seen;
     for (const Interval& x : R) {
       if (!(x.lo <= x.hi)) {  // two sound enclosures always meet: never taken
         out.outcome = BoxOutcome::kUndecidedBound;
@@ -722,7 +778,7 @@ BoxEnclosure encloseStep(const StepModel& model, const StateBox& box) {
     // The affine form pays where the step moves the joints far (its gain is
     // the stages' compounding, which grows with the step); below, the
     // mean-value form's remainders are already second order.
-    if (last && out.growth_23 >= kAffineMinStep_rad) out.affine_applies = true;
+    if (last && (out.growth_23 >= kAffineMinStep_rad || damping_seen)) out.affine_applies = true;
   };
   const auto speedLimited = [&](const Stages& st) {
     return rk4 && (tooFast(st.k2) || tooFast(st.k3) || tooFast(st.k4));
@@ -743,7 +799,6 @@ BoxEnclosure encloseStep(const StepModel& model, const StateBox& box) {
 
   // A: the stages.
   Stages A;
-  bool damping_seen = false;
   {
     const auto rates = [&](const V3& si, const V3& eps, V3* k) {
       const Kin ks = kinematics(leg, add(Q, scale(rho, si)));

@@ -98,6 +98,8 @@ struct BoxEnclosure {
   double growth_23 = 0.0;  // how far B reaches beyond the box in q2, q3 [rad]
   /// The other forms were computed and left the bound open: refineWithAffine may prove it.
   bool affine_applies = false;
+  /// Some stage of the box's step may use the damped inverse.
+  bool damped = false;
 };
 
 /// Encloses the step over the box. Sound: every state of the box in the

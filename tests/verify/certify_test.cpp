@@ -341,6 +341,32 @@ TEST_CASE("a patch at a large step is certified with the affine form, and the ch
   checkFails(leg, ctl, replaceLine(r.certificate, leaf_line, "p 0.01"), "below the enclosure", leaf_line);
 }
 
+TEST_CASE("a patch of the damped band is certified with the affine form of the damped law, and the checker re-checks it") {
+  // sigma_min(J) in [0.002, 0.005) on the whole patch (the elbow near
+  // stretched): every stage uses the damped inverse, where the mean-value form
+  // does not apply and the direct form alone leaves the patch open.
+  LegParams leg = paper::leg();
+  leg.q_min_rad = Vector3d(-0.01, -0.37, -0.115);
+  leg.q_max_rad = Vector3d(0.01, -0.33, -0.095);
+  leg.home_rad = Vector3d(0.0, -0.35, -0.105);
+  const ControllerParams ctl = paper::controller();
+  CertifyRegion region = patchRegion(0.0);
+  region.sigma_min_m = 0.002;
+  const CertifyReport r = certifyLyapunov(leg, ctl, region, fastSearch());
+  REQUIRE(r.verdict == Verdict::kCertified);
+  CHECK(r.total < 4000);
+  CHECK(r.excluded_by_reason[ExcludedReason::kSigma] == 0);
+  CertifySearch without = fastSearch();
+  without.affine_form = false;
+  without.max_boxes = 20000;
+  CHECK(certifyLyapunov(leg, ctl, region, without).verdict == Verdict::kUnknown);
+  const CertificateCheck check = checkCertificate(leg, ctl, r.certificate);
+  CHECK(check.proved == r.proved);
+  CHECK(check.worst_bound == r.worst_proved_bound);
+  const int leaf_line = firstNode(r.certificate, 'p');
+  checkFails(leg, ctl, replaceLine(r.certificate, leaf_line, "p 0.01"), "below the enclosure", leaf_line);
+}
+
 // --- a moving target (docs/verification.md, "A moving target") ---------------
 
 namespace {

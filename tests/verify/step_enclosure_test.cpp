@@ -305,7 +305,8 @@ TEST_CASE("affine forms contain products, quotients, sin, cos and sinc at sample
     const double x_lo = 6.0 * unit(rng) - 3.0, y_lo = 0.5 + 2.0 * unit(rng);
     const double x_hi = x_lo + (b % 2 == 0 ? 0.5 : 1e-6) * unit(rng), y_hi = y_lo + 0.3 * unit(rng);
     const A x = A::variable(Interval(x_lo, x_hi), 0), y = A::variable(Interval(y_lo, y_hi), 1);
-    const std::array<A, 6> forms = {x * y, x / y, sin(x * y), cos(x - y), sinc(x), sqr(x) - 2.0 * y};
+    const std::array<A, 8> forms = {x * y, x / y, sin(x * y), cos(x - y), sinc(x), sqr(x) - 2.0 * y,
+                                    sqrt(y), positivePart(x - 0.1 * y)};
     for (int p = 0; p < kPointsPerBox; ++p) {
       const double xv = x_lo + (x_hi - x_lo) * unit(rng), yv = y_lo + (y_hi - y_lo) * unit(rng);
       // The point's symbols: coordinate = mid + rad eps.
@@ -313,8 +314,9 @@ TEST_CASE("affine forms contain products, quotients, sin, cos and sinc at sample
       REQUIRE(std::abs(ex) <= 1.0);
       REQUIRE(std::abs(ey) <= 1.0);
       const long double X = xv, Y = yv;
-      const std::array<long double, 6> exact = {X * Y, X / Y, std::sin(X * Y), std::cos(X - Y),
-                                                X == 0 ? 1.0L : std::sin(X) / X, X * X - 2 * Y};
+      const std::array<long double, 8> exact = {X * Y, X / Y, std::sin(X * Y), std::cos(X - Y),
+                                                X == 0 ? 1.0L : std::sin(X) / X, X * X - 2 * Y,
+                                                std::sqrt(Y), std::max(0.0L, X - 0.1L * Y)};
       for (std::size_t k = 0; k < forms.size(); ++k) {
         const A& f = forms[k];
         const Interval at = f.x0 + f.x[0] * Interval(ex) + f.x[1] * Interval(ey);
@@ -331,6 +333,13 @@ TEST_CASE("affine forms contain products, quotients, sin, cos and sinc at sample
   CHECK(sin(x * y).err < 1e-11);
   CHECK(sinc(x).err < 1e-11);
   CHECK((x / y).err < 1e-11);
+  CHECK(sqrt(y).err < 1e-11);
+  // The positive part across 0 is a band as wide as the chord's gap, and exact away from 0.
+  const A z = A::variable(Interval(-1.0, 3.0), 0);
+  CHECK(positivePart(z).range().lo <= 0.0);
+  CHECK(positivePart(z).range().hi >= 3.0);
+  CHECK(positivePart(z).radius() <= 2.0);  // s = 3/4: 3/4 * 2 + 3/8 + 3/8
+  CHECK(positivePart(z + 2.0).err == (z + 2.0).err);
 }
 
 TEST_CASE("the affine form of the step contains the decrease of integrateStep and proves boxes the other forms do not") {
@@ -369,4 +378,68 @@ TEST_CASE("the affine form of the step contains the decrease of integrateStep an
       MESSAGE("affine form: " << compared << " states compared, " << only_affine << " boxes proved by it alone");
     }
   }
+}
+
+TEST_CASE("the affine form of a damped step contains integrateStep's decrease and proves boxes the other forms do not") {
+  // Boxes of the damped band sigma_min(J) in [S, threshold] = [0.002, 0.005]:
+  // the elbow near stretched (theta3 near 0), near folded (theta3 near -pi)
+  // and the foot near the first axis (reach near 0), each a small box of q and
+  // c with rho up to the radius; the mean-value form does not apply there.
+  const LegParams leg = paper::leg();
+  const ControllerParams ctl = paper::controller();
+  const StepModel model = makeStepModel(leg, ctl, 0.02, 0.002, 0.0, true);
+  struct Patch {
+    double q2, q3;
+  };
+  const std::array<Patch, 3> patches = {{{-0.35, -0.105}, {0.3, -3.1416 + 0.06}, {-1.25, -0.86}}};
+  std::mt19937_64 rng(23);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  int compared = 0, damped = 0, only_affine = 0;
+  for (int b = 0; b < kBoxes; ++b) {
+    const Patch& p = patches[static_cast<std::size_t>(b % 3)];
+    StateBox box;
+    box.face = static_cast<int>(unit(rng) * 6.0) % 6;
+    box.lo[0] = -0.1 + 0.2 * unit(rng);
+    box.hi[0] = box.lo[0] + 0.01 * unit(rng);
+    box.lo[1] = p.q2 - 0.05 + 0.1 * unit(rng);
+    box.hi[1] = box.lo[1] + 0.02 * unit(rng);
+    box.lo[2] = p.q3 - 0.02 + 0.04 * unit(rng);
+    box.hi[2] = std::min(leg.q_max_rad(2), box.lo[2] + 0.005 * unit(rng));
+    for (std::size_t i = 3; i < 5; ++i) {
+      box.lo[i] = -1.0 + 1.8 * unit(rng);
+      box.hi[i] = box.lo[i] + 0.2 * unit(rng);
+    }
+    box.lo[kRhoDim] = 0.02 * unit(rng);
+    box.hi[kRhoDim] = box.lo[kRhoDim] + 0.002;
+    const ed::Kin k = ed::kinematics(leg, {Interval(box.lo[0], box.hi[0]), Interval(box.lo[1], box.hi[1]),
+                                           Interval(box.lo[2], box.hi[2])});
+    const Interval sigma = ed::sigmaMin(leg, k);
+    if (!(sigma.lo >= 0.002 && sigma.hi < ctl.damping.sigma_threshold_m)) continue;
+    const std::optional<ed::AffineDecrease> affine = ed::affineDecrease(model, box, Interval(box.lo[5], box.hi[5]));
+    if (!affine) continue;
+    ++damped;
+    BoxEnclosure e = encloseStep(model, box);
+    const bool before = e.outcome == BoxOutcome::kProved;
+    if (!isExcluded(e.outcome)) CHECK(e.damped);
+    refineWithAffine(model, box, &e);
+    if (!before && e.outcome == BoxOutcome::kProved) ++only_affine;
+    RandomBox r;
+    for (int s_i = 0; s_i < kPointsPerBox; ++s_i) {
+      const RandomBox::State st = r.state(box);
+      const Vector3d& c = st.c;
+      if (st.rho * c.norm() > 0.02 || st.rho == 0.0) continue;
+      const LyapunovState s = evaluateState(leg, ctl, st.q, footPosition(leg, st.q) + st.rho * c);
+      if (s.clamped) continue;
+      CHECK(s.lambda_m > 0.0);
+      const double v = c.dot(ctl.K * c);
+      CHECK(inside(affine->n, (1.0 - s.ratio) * v, 1e-9 * v));
+      if (e.outcome == BoxOutcome::kProved) CHECK(s.ratio <= e.ratio_bound + 1e-9);
+      ++compared;
+    }
+  }
+  CHECK(damped > 50);
+  CHECK(compared > 500);
+  CHECK(only_affine > 0);
+  MESSAGE("damped affine form: " << damped << " boxes, " << compared << " states compared, " << only_affine
+                                 << " boxes proved by it alone");
 }
