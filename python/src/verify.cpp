@@ -148,7 +148,8 @@ void bindVerify(py::module_& m) {
       "certify",
       [](const io::LegConfig& leg, double radius, double sigma_min, bool exclude_clamped,
          double margin, double target_speed, std::optional<double> error_min, long max_boxes,
-         double time_limit, int jobs, std::optional<double> dt, const std::string& certificate) {
+         double time_limit, int jobs, std::optional<double> dt, const std::string& certificate,
+         bool rotation_symmetry) {
         const io::LegConfig config = atDt(leg, dt);
         Result<CertifyData> r;
         r.value.controller = config.controller;
@@ -162,6 +163,7 @@ void bindVerify(py::module_& m) {
         search.max_boxes = max_boxes;
         search.time_limit_s = time_limit;
         search.jobs = jobs;
+        search.rotation_symmetry = rotation_symmetry;
         search.keep_certificate = !certificate.empty();
         if (!certificate.empty()) io::requireWritableFile(certificate);
         withKeys(kLyapunovKeys, [&] {
@@ -181,9 +183,11 @@ void bindVerify(py::module_& m) {
       py::arg("leg"), py::kw_only(), py::arg("radius") = 0.02, py::arg("sigma_min") = 0.0,
       py::arg("exclude_clamped") = false, py::arg("margin") = 0.0, py::arg("target_speed") = 0.0,
       py::arg("error_min") = py::none(), py::arg("max_boxes") = 20000000L, py::arg("time_limit") = 600.0, py::arg("jobs") = 1,
-      py::arg("dt") = py::none(), py::arg("certificate") = "",
+      py::arg("dt") = py::none(), py::arg("certificate") = "", py::arg("rotation_symmetry") = false,
       "Proves the decrease by interval branch and bound (`verify lyapunov --certify`); with "
-      "certificate=PATH writes the box tree when certified. Ctrl-C stops it (KeyboardInterrupt).");
+      "certificate=PATH writes the box tree when certified; rotation_symmetry=True proves it at "
+      "one first-joint reading and carries it by the rotation (`--rotation-symmetry`). Ctrl-C "
+      "stops it (KeyboardInterrupt).");
 
   bindResult<CheckData>(m, "CertificateCheck",
                         "What `quadtrack verify check-certificate --json` prints.");

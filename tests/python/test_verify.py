@@ -119,6 +119,32 @@ def test_certificate_written_and_checked(tmp_path):
                                               "--certificate", broken))
 
 
+def test_rotation_symmetry_keyword_is_the_cli_flag(tmp_path):
+    # The same region as the CLI's --rotation-symmetry: the same JSON (but time), a
+    # certificate the checker re-checks with the symmetry recorded, and the same refusal
+    # without exclude_clamped.
+    leg = qt.Leg.from_yaml(LEG)
+    cert = tmp_path / "sym.txt"
+    r = qt.verify.certify(leg, radius=0.002, sigma_min=0.04, exclude_clamped=True,
+                          rotation_symmetry=True, max_boxes=200000, time_limit=30,
+                          certificate=str(cert))
+    out = cli("verify", "lyapunov", "--leg", LEG, "--certify", "--radius", 0.002,
+              "--sigma-min", 0.04, "--exclude-clamped", "--rotation-symmetry",
+              "--max-boxes", 200000, "--time-limit", 30, "--json").json()
+    mine = r.to_dict()
+    mine.pop("time", None)
+    out.pop("time", None)
+    assert mine == out
+    assert mine["rotation_symmetry"] is True
+    if r.verdict == "certified":
+        assert qt.verify.check_certificate(leg, str(cert)).to_dict()["rotation_symmetry"] is True
+    with pytest.raises(ValueError) as e:
+        qt.verify.certify(leg, sigma_min=0.04, rotation_symmetry=True)
+    line = bad_input_line(cli("verify", "lyapunov", "--leg", LEG, "--certify", "--sigma-min", 0.04,
+                              "--rotation-symmetry"))
+    assert str(e.value) == line.replace("key '--rotation-symmetry'", "key 'rotation_symmetry'")
+
+
 def test_a_long_call_releases_the_gil():
     # A Python thread counts while the verifier runs in the main thread: it can only
     # run if the call released the GIL.
