@@ -412,21 +412,30 @@ bool dampedRates(const LegParams& leg, const DampingParams& d, const Trig<Aff<I>
   if (!finiteAll(p)) return false;
   const I pr = p.range(), rr = areach.range();
   T sigma;
+  const bool by_reach = pr.lower() > rr.upper();
   if (rr.lower() > pr.upper()) {
     sigma = p;
-  } else if (pr.lower() > rr.upper()) {
+  } else if (by_reach) {
     sigma = areach;
   } else {
     return false;
   }
-  const T ratio = sigma * T(I(1.0) / I(d.sigma_threshold_m));
+  const I inverse = I(1.0) / I(d.sigma_threshold_m);
+  const T ratio = sigma * T(inverse);
   const I lm2 = square(I(d.lambda_max_m));
-  const T l2 = positivePart(T(1.0) - ratio * ratio) * T(lm2) +
-               T(I(-((I(2e-9) + I(1e-18)) * lm2).upper(), 0.0));
+  const T open = T(1.0) - ratio * ratio;
+  const T slack(I(-((I(2e-9) + I(1e-18)) * lm2).upper(), 0.0));
+  const T l2 = positivePart(open) * T(lm2) + slack;
   const T a = t.c1 * v[1] - t.s1 * v[0], b = t.c1 * v[0] + t.s1 * v[1];
-  const T den = square(t.det) + l2 * (square(t.du2) + square(t.du3) + square(t.dw2) + square(t.dw3)) +
-                square(l2);
-  *rate = {t.reach * a / (square(t.reach) + l2),
+  const T frob = square(t.du2) + square(t.du3) + square(t.dw2) + square(t.dw3);
+  // Wholly damped (open > 0 on the box): sigma^2 + l2 = lambda_max^2 + sigma^2
+  // (1 - lambda_max^2 / threshold^2) exactly, and P's block's determinant
+  // (sigma_1^2 + l2)(sigma^2 + l2) with sigma_1^2 = |P|_F^2 - sigma^2 when sigma is P's.
+  const bool damped = open.range().lower() > 0.0;
+  const T s2 = sigma * sigma;
+  const T own = damped ? T(lm2) + s2 * T(I(1.0) - lm2 * square(inverse)) + slack : s2 + l2;
+  const T den = by_reach || !damped ? square(t.det) + l2 * frob + square(l2) : (frob - s2 + l2) * own;
+  *rate = {t.reach * a / (by_reach ? own : square(t.reach) + l2),
            (t.det * (t.dw3 * b - t.du3 * v[2]) + l2 * (t.du2 * b + t.dw2 * v[2])) / den,
            (t.det * (t.du2 * v[2] - t.dw2 * b) + l2 * (t.du3 * b + t.dw3 * v[2])) / den};
   return finiteAll((*rate)[0]) && finiteAll((*rate)[1]) && finiteAll((*rate)[2]);

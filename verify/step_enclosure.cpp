@@ -189,19 +189,33 @@ bool dampedRatesT(const LegParams& leg, const DampingParams& damping, const KinT
   const T sigma_p = d2 / (sqrt(F + d2) + sqrt(F - d2));
   const Interval sp = iv::valueOf(sigma_p), ar = iv::valueOf(areach);
   if (!sp.isFinite()) return false;
-  const T sigma = ar.lo > sp.hi ? sigma_p : sp.lo > ar.hi ? areach : T(Interval(0.0));
-  if (!(ar.lo > sp.hi) && !(sp.lo > ar.hi)) return false;
-  const T ratio = sigma * (Interval(1.0) / Interval(damping.sigma_threshold_m));
+  const bool reach_smaller = sp.lo > ar.hi;
+  if (!(ar.lo > sp.hi) && !reach_smaller) return false;
+  const T& sigma = reach_smaller ? areach : sigma_p;
+  const Interval inv_threshold = Interval(1.0) / Interval(damping.sigma_threshold_m);
+  const T ratio = sigma * inv_threshold;
   const Interval lm2 = sqr(Interval(damping.lambda_max_m));
-  T l2 = positivePart(1.0 - ratio * ratio) * lm2;
+  const T open = 1.0 - ratio * ratio;
   // 1 - (sigma / threshold)^2 >= -(2 + kBranchSlack) kBranchSlack where either branch may be taken.
-  l2 = l2 - Interval(0.0, (Interval(2.0 * kBranchSlack + kBranchSlack * kBranchSlack) * lm2).hi);
+  const Interval slack(-(Interval(2.0 * kBranchSlack + kBranchSlack * kBranchSlack) * lm2).hi, 0.0);
+  const T l2 = positivePart(open) * lm2 + slack;
   const T t1 = k.c1 * v[1] - k.s1 * v[0];
   const T t2 = k.c1 * v[0] + k.s1 * v[1];
   const T& t3 = v[2];
   const T Fp = sqr(k.du2) + sqr(k.du3) + sqr(k.dw2) + sqr(k.dw3);
-  const T den = sqr(k.det) + l2 * Fp + sqr(l2);
-  *out = {k.reach * t1 / (sqr(k.reach) + l2),
+  // The singular value sigma that sets l2 gives sigma^2 + l2 = lambda_max^2 +
+  // sigma^2 (1 - lambda_max^2 / threshold^2) exactly where the box is wholly
+  // damped (no positive part): written so, the two terms' variation over the
+  // box cancels instead of adding (exactly, for lambda_max = threshold). On
+  // P's block, det P^2 + l2 |P|_F^2 + l2^2 = (sigma_1^2 + l2)(sigma^2 + l2) with
+  // sigma_1^2 = |P|_F^2 - sigma^2 when sigma is P's smaller singular value.
+  const bool wholly_damped = iv::valueOf(open).lo > 0.0;
+  const T sigma2 = sigma * sigma;
+  const T own = wholly_damped ? lm2 + sigma2 * (Interval(1.0) - lm2 * sqr(inv_threshold)) + slack
+                              : sigma2 + l2;
+  const T den1 = reach_smaller ? own : sqr(k.reach) + l2;
+  const T den = reach_smaller || !wholly_damped ? sqr(k.det) + l2 * Fp + sqr(l2) : (Fp - sigma2 + l2) * own;
+  *out = {k.reach * t1 / den1,
           (k.det * (k.dw3 * t2 - k.du3 * t3) + l2 * (k.du2 * t2 + k.dw2 * t3)) / den,
           (k.det * (k.du2 * t3 - k.dw2 * t2) + l2 * (k.du3 * t2 + k.dw3 * t3)) / den};
   return finiteT(*out);
