@@ -300,3 +300,39 @@ TEST_CASE("MPFI confirms the leaves that only the affine form proves") {
   MESSAGE(affine_only << " affine leaves re-checked among the first " << leaves);
   CHECK(affine_only == kAffineLeaves);
 }
+
+TEST_CASE("MPFI confirms the leaves that only the affine form of the damped law proves") {
+  // certify_test.cpp's damped patch (sigma_min(J) in [0.002, 0.005) on the
+  // whole patch, every stage damped): each proved leaf that the mean-value and
+  // direct forms do not prove is re-checked on MPFI, whose sqrt and positive
+  // part the damped form uses.
+  LegParams leg = paper::leg();
+  leg.q_min_rad = Eigen::Vector3d(-0.01, -0.37, -0.115);
+  leg.q_max_rad = Eigen::Vector3d(0.01, -0.33, -0.095);
+  leg.home_rad = Eigen::Vector3d(0.0, -0.35, -0.105);
+  const ControllerParams ctl = paper::controller();
+  CertifyRegion region;
+  region.sigma_min_m = 0.002;
+  region.exclude_clamped = true;
+  CertifySearch search;
+  search.jobs = 1;
+  search.keep_certificate = true;
+  const CertifyReport r = certifyLyapunov(leg, ctl, region, search);
+  REQUIRE(r.verdict == Verdict::kCertified);
+  const checker::Claim<mp::Interval> claim = checker::makeClaim<mp::Interval>(leg, ctl, region);
+  const checker::CertificateClaim header = checker::readClaim(leg, ctl, r.certificate);
+  constexpr int kAffineLeaves = 20;
+  int affine_only = 0, leaves = 0;
+  checker::walkTree(leg, header, r.certificate, [&](const checker::CertificateLeaf& leaf) {
+    if (affine_only >= kAffineLeaves) return;
+    ++leaves;
+    if (leaf.stated != checker::Leaf::kProved) return;
+    const checker::LeafCheck without =
+        checker::enclose(claim, leaf.lo, leaf.hi, leaf.face, leaf.bound, false);
+    if (without.leaf == checker::Leaf::kProved && without.bound <= leaf.bound + 1e-9) return;
+    ++affine_only;
+    CHECK(confirm(claim, leaf) == "");
+  });
+  MESSAGE(affine_only << " damped affine leaves re-checked among the first " << leaves);
+  CHECK(affine_only == kAffineLeaves);
+}
