@@ -10,8 +10,7 @@ class SyntheticRenderer final : public FrameRenderer {
   SyntheticRenderer(const vision::CameraModel& camera, const vision::Palette& palette, const Scenario& scenario,
                     const loop::CeilingCameraParams& params)
       : camera_(camera, palette, scenario.obstacles, scenario.goal_W, {}, params) {}
-  cv::Mat render(double t_s, const physics::Simulation& sim) override {
-    const physics::SimState s = sim.state();
+  cv::Mat render(double t_s, const physics::SimState& s) override {
     return camera_.render(t_s, s.p_WB_m.head<2>(), s.yaw_rad());
   }
 
@@ -24,8 +23,7 @@ class MujocoRenderer final : public FrameRenderer {
   MujocoRenderer(const vision::CameraModel& camera, const vision::Palette& palette, const loop::LitScene& scene,
                  const loop::LitArenaParams& params)
       : arena_(camera, palette, scene, params) {}
-  cv::Mat render(double, const physics::Simulation& sim) override {
-    const physics::SimState s = sim.state();
+  cv::Mat render(double, const physics::SimState& s) override {
     arena_.setRobotPose(s.p_WB_m.head<2>(), s.yaw_rad());
     return arena_.render(false).bgr;  // no per-object truth: the sim records the true pose itself
   }

@@ -21,10 +21,13 @@ namespace quadtrack::net {
 /// the server's link thread (it sends each command at its due time) above
 /// the robot's (it takes the commands off the wire; on one machine it also
 /// moves the camera's frames, 3.7 MB each, which must not hold the server's
-/// sender off both cores) above ZeroMQ's I/O thread above the frame's work.
+/// sender off both cores) above ZeroMQ's I/O thread above a paced sim's
+/// steps (a step's physics and the commands it takes up; the camera draws on
+/// a thread of its own at normal priority) above the frame's work.
 constexpr int kServerLinkPriority = 30;
 constexpr int kRobotLinkPriority = 20;
 constexpr int kIoPriority = 19;
+constexpr int kSimStepPriority = 15;
 constexpr int kFrameWorkPriority = 10;
 
 /// Whether this process may run threads under SCHED_FIFO: probed once, on a

@@ -3,11 +3,16 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <condition_variable>
 #include <deque>
+#include <exception>
+#include <functional>
 #include <fstream>
 #include <memory>
 #include <opencv2/videoio.hpp>
+#include <mutex>
 #include <sstream>
+#include <thread>
 
 #include "quadtrack/common/bounds.hpp"
 #include "quadtrack/common/param_error.hpp"
@@ -111,6 +116,107 @@ class RobotEnd {
   SocketThread<Port> thread_;          // last: its thread sees has_peer_ made
 };
 
+// The sim's camera on a thread of its own: each frame is drawn, recorded and
+// sent there, from the state taken at its instant, while the simulation steps
+// on. Drawn in the loop (a few milliseconds a frame with the synthetic camera,
+// 0.2-0.8 s of CPU with the lit arena) it stalled the steps, and the commands
+// taken up at them (command_jitter_ms p99 7-10 ms). One frame at a time: the
+// loop waits for the frame before (wait()) at the next frame's instant, so a
+// camera slower than its frame rate holds the simulation back as it did. The
+// renderer is made, used and destroyed on the thread (the lit arena's EGL
+// context is current on the thread that made it); ParamError from making it
+// is the constructor's.
+class CameraThread {
+ public:
+  using Make = std::function<std::unique_ptr<FrameRenderer>()>;
+  /// `given` (not owned) or, when null, what `make` makes.
+  CameraThread(FrameRenderer* given, Make make) : renderer_(given) {
+    thread_ = std::thread([this, make = std::move(make)] { run(make); });
+    try {
+      wait();
+    } catch (...) {
+      stop();
+      throw;
+    }
+  }
+  ~CameraThread() { stop(); }
+  /// Ends the thread once the frame in hand is done (what it threw is dropped).
+  void stop() {
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      stop_ = true;
+    }
+    busy_.notify_one();
+    if (thread_.joinable()) thread_.join();
+  }
+  CameraThread(const CameraThread&) = delete;
+  CameraThread& operator=(const CameraThread&) = delete;
+
+  /// Hands `draw` over once the frame before is done; rethrows what that one threw.
+  void draw(std::function<void(FrameRenderer&)> task) {
+    std::unique_lock<std::mutex> lock(mutex_);
+    idle_.wait(lock, [this] { return !task_; });
+    rethrow();
+    task_ = std::move(task);
+    busy_.notify_one();
+  }
+  /// Waits for the frame in hand; rethrows what it threw.
+  void wait() {
+    std::unique_lock<std::mutex> lock(mutex_);
+    idle_.wait(lock, [this] { return !task_ && ready_; });
+    rethrow();
+  }
+
+ private:
+  void rethrow() {
+    if (!error_) return;
+    std::exception_ptr e = error_;
+    error_ = nullptr;
+    std::rethrow_exception(e);
+  }
+  void finished(std::exception_ptr e) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (e) error_ = e;
+    task_ = nullptr;
+    ready_ = true;
+    idle_.notify_all();
+  }
+  void run(const Make& make) {
+    std::unique_ptr<FrameRenderer> own;
+    try {
+      if (!renderer_) renderer_ = (own = make()).get();
+      finished(nullptr);
+    } catch (...) {
+      finished(std::current_exception());
+      return;
+    }
+    for (;;) {
+      std::function<void(FrameRenderer&)> task;
+      {
+        std::unique_lock<std::mutex> lock(mutex_);
+        busy_.wait(lock, [this] { return task_ || stop_; });
+        if (!task_) break;
+        task = task_;  // task_ stays set while it runs: draw() and wait() wait for it
+      }
+      try {
+        task(*renderer_);
+        finished(nullptr);
+      } catch (...) {
+        finished(std::current_exception());
+      }
+    }
+    own.reset();  // on this thread, as it was made
+  }
+
+  FrameRenderer* renderer_;  // the thread's once made
+  std::mutex mutex_;
+  std::condition_variable busy_, idle_;
+  std::function<void(FrameRenderer&)> task_;
+  std::exception_ptr error_;
+  bool ready_ = false, stop_ = false;
+  std::thread thread_;
+};
+
 }  // namespace
 
 void validate(const SimParams& p) {
@@ -169,13 +275,11 @@ SimSummary runSim(const RobotDescription& description, const physics::PhysicsPar
                   const Scenario& scenario, const vision::CameraModel& camera, const vision::Palette& palette,
                   const SimParams& params, FrameRenderer* renderer, const std::atomic<bool>* interrupt) {
   validate(params);
-  std::unique_ptr<FrameRenderer> own;
-  if (!renderer) {
-    own = params.renderer == "mujoco"
-              ? mujocoRenderer(camera, palette, scenario, params.camera, params.lit_supersample)
-              : syntheticRenderer(camera, palette, scenario, params.camera);
-    renderer = own.get();
-  }
+  CameraThread camera_thread(renderer, [&] {
+    return params.renderer == "mujoco"
+               ? mujocoRenderer(camera, palette, scenario, params.camera, params.lit_supersample)
+               : syntheticRenderer(camera, palette, scenario, params.camera);
+  });
   const physics::PhysicsRobot robot = physics::physicsRobot(description, physics_params);
   physics::Simulation sim(robot);
   std::vector<Eigen::Vector3d> home;
@@ -195,6 +299,12 @@ SimSummary runSim(const RobotDescription& description, const physics::PhysicsPar
   Decoder decoder(limits);
   Recorder recorder(params.out_dir, params.inputs, params.frame_rate_hz,
                     cv::Size(camera.width_px, camera.height_px), legs, params.out_video);
+  // A frame in hand sends through the port and writes to the recorder: on
+  // every way out of here it is done before they go.
+  struct CameraStopsFirst {
+    CameraThread& camera;
+    ~CameraStopsFirst() { camera.stop(); }
+  } camera_stops_first{camera_thread};
 
   SimSummary out;
   const std::uint64_t session = newSession();
@@ -265,6 +375,12 @@ SimSummary runSim(const RobotDescription& description, const physics::PhysicsPar
     }
   };
 
+  // A paced robot's steps (its physics, the commands taken up at each) run
+  // under SCHED_FIFO when the process may (src/net/realtime.hpp), so that the
+  // machine's other work does not delay them; only at real time or slower:
+  // faster than real time is a test's or a soak's, whose steps never wait
+  // and would hold a core.
+  const bool step_realtime = !params.lockstep && params.speed <= 1.0 && makeThisThreadRealtime(kSimStepPriority);
   // Lockstep: nothing happens before the server is there (its hello).
   while (params.lockstep && !port.hasPeer() && !(interrupt && interrupt->load())) drain(50);
   while (out.ended_by.empty()) {
@@ -277,6 +393,7 @@ SimSummary runSim(const RobotDescription& description, const physics::PhysicsPar
       break;
     }
     if (t >= next_frame - 1e-9) {
+      camera_thread.wait();  // the frame before drawn and sent (a camera slower than its rate holds the sim)
       const Clock::time_point captured = Clock::now();  // the frame's instant: drawing it is part of its delay
       const physics::SimState s = sim.state();
       ++frame_sequence;
@@ -292,8 +409,9 @@ SimSummary runSim(const RobotDescription& description, const physics::PhysicsPar
       }
       state.holding = holding;
       if (!params.lockstep) {
-        // The robot's clock as it leaves, before the frame is drawn (drawing
-        // stalls the simulated clock, which then catches up): the server sends
+        // The robot's clock as it leaves, before the frame is drawn (a camera
+        // slower than its frame rate stalls the simulated clock, which then
+        // catches up): the server sends
         // each command at its due time by it. It is the simulated time, not
         // the wall clock's schedule, so that a sim that falls behind real
         // time (a frame that takes longer to draw than its period) says so.
@@ -301,17 +419,21 @@ SimSummary runSim(const RobotDescription& description, const physics::PhysicsPar
         state.clock_rate = params.speed;
       }
       port.sendToLast(MessageKind::kRobotState, encode(state));
-      const cv::Mat image = renderer->render(t, sim);
-      recorder.frame(t, image, s, holding, current ? std::optional<double>(last_command_t) : std::nullopt);
-      CameraFrameMsg frame;
-      frame.header = Header{session, frame_sequence, t};
-      frame.period_s = frame_dt;
-      frame.width = static_cast<std::uint32_t>(image.cols);
-      frame.height = static_cast<std::uint32_t>(image.rows);
-      frame.pixels.assign(reinterpret_cast<const char*>(image.data), image.total() * image.elemSize());
       answered = false;
-      port.sendToLast(MessageKind::kCameraFrame, encode(frame));
       sent[frame_sequence % kSentRing] = {frame_sequence, captured};
+      const std::optional<double> last_command_s = current ? std::optional<double>(last_command_t) : std::nullopt;
+      camera_thread.draw([&recorder, &port, s, t, holding, last_command_s, header = Header{session, frame_sequence, t},
+                          frame_dt](FrameRenderer& r) {
+        const cv::Mat image = r.render(t, s);
+        recorder.frame(t, image, s, holding, last_command_s);
+        CameraFrameMsg frame;
+        frame.header = header;
+        frame.period_s = frame_dt;
+        frame.width = static_cast<std::uint32_t>(image.cols);
+        frame.height = static_cast<std::uint32_t>(image.rows);
+        frame.pixels.assign(reinterpret_cast<const char*>(image.data), image.total() * image.elemSize());
+        port.sendToLast(MessageKind::kCameraFrame, encode(frame));
+      });
       next_frame = frame_sequence * frame_dt;
       if (params.lockstep) {
         const Clock::time_point w0 = Clock::now();
@@ -365,6 +487,8 @@ SimSummary runSim(const RobotDescription& description, const physics::PhysicsPar
     if (!params.lockstep)
       sleepUntil(wall0 + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(t / params.speed)));
   }
+  if (step_realtime) makeThisThreadNormal();
+  camera_thread.wait();  // the last frame drawn, recorded and sent
   const physics::SimState s = sim.state();
   out.final_com_W_m = s.com_body_W_m;
   out.final_distance_m = (s.com_body_W_m.head<2>() - scenario.goal_W).norm();

@@ -24,8 +24,9 @@ class FrameRenderer {
  public:
   virtual ~FrameRenderer() = default;
   /// The camera's image (8-bit BGR, the camera's size) of the simulation's
-  /// state at time t.
-  virtual cv::Mat render(double t_s, const physics::Simulation& sim) = 0;
+  /// state at time t (the sim draws on a thread of its own, from the state
+  /// taken at the frame's instant, while the simulation steps on).
+  virtual cv::Mat render(double t_s, const physics::SimState& state) = 0;
 };
 
 /// The vision renderer: the scenario's obstacles and goal, the robot's
