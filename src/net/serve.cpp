@@ -12,10 +12,12 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <condition_variable>
 #include <deque>
 #include <fstream>
 #include <future>
 #include <memory>
+#include <mutex>
 #include <opencv2/videoio.hpp>
 #include <optional>
 #include <sstream>
@@ -59,6 +61,11 @@ struct Frame {
 // The log is a results folder (docs/commands/outputs.md): its files are
 // streamed into the staging folder as the run goes and put in place whole
 // when it ends (commit), so a killed serve leaves the earlier log as it was.
+// The frames (the video and frames.csv) are written on a thread of their own
+// from copies: a frame's lossless coding (about 100 ms at 1280 x 960 on the
+// loaded development machine) no longer holds the next frame's work. At most
+// kQueued frames wait for it (3.7 MB each); a frame that finds them all
+// waiting waits for the oldest to be written.
 class Log {
  public:
   Log(const std::string& dir, const std::vector<io::PathArg>& inputs) {
@@ -73,18 +80,20 @@ class Log {
     estimates_ << "sequence,stamp_s,seen,detected_x_m,detected_y_m,x_m,y_m,heading_rad,distance_to_goal_m\n";
     events_.open(io::joinPath(dir_, "events.csv"));
     events_ << "stamp_s,event\n";
+    writer_ = std::thread([this] { writeFrames(); });
   }
+  ~Log() { endWriter(); }
+  Log(const Log&) = delete;
+  Log& operator=(const Log&) = delete;
   bool on() const { return !dir_.empty(); }
+  /// A copy of the frame for the writer (waiting while kQueued frames wait).
   void frame(const Frame& f) {
     if (!on()) return;
-    if (!video_.isOpened() && error_.empty()) {
-      const std::string path = io::joinPath(dir_, "frames.mkv");
-      video_.open(path, cv::VideoWriter::fourcc('F', 'F', 'V', '1'), f.period_s > 0 ? 1.0 / f.period_s : 30.0,
-                  f.image.size());
-      if (!video_.isOpened()) error_ = "OpenCV's VideoWriter cannot open " + path + " (FFV1)";
-    }
-    if (video_.isOpened()) video_.write(f.image);
-    frames_ << f.sequence << ',' << io::exactNumber(f.stamp_s) << ',' << io::exactNumber(f.period_s) << '\n';
+    Queued q{f.image.clone(), f.sequence, f.stamp_s, f.period_s};
+    std::unique_lock<std::mutex> lock(mutex_);
+    room_.wait(lock, [this] { return queue_.size() < kQueued; });
+    queue_.push_back(std::move(q));
+    work_.notify_one();
   }
   void commands(const std::vector<JointCommandMsg>& cs) { writeCommands(commands_, cs); }
   void estimate(const Frame& f, const FrameOutcome& o, const Pilot& pilot) {
@@ -104,10 +113,12 @@ class Log {
   void event(double stamp_s, const std::string& what) {
     if (on()) events_ << io::exactNumber(stamp_s) << ',' << what << '\n' << std::flush;
   }
+  /// Read after commit().
   const std::string& error() const { return error_; }
-  /// Closes the streams and puts the log in place.
+  /// Writes the frames still waiting, closes the streams and puts the log in place.
   void commit() {
     if (!folder_) return;
+    endWriter();
     if (video_.isOpened()) video_.release();
     for (std::ofstream* f : {&frames_, &commands_, &estimates_, &events_}) {
       f->close();
@@ -128,10 +139,53 @@ class Log {
   }
 
  private:
+  static constexpr std::size_t kQueued = 4;
+  struct Queued {
+    cv::Mat image;
+    std::uint64_t sequence;
+    double stamp_s, period_s;
+  };
+  // The writer's: the video and frames.csv, in the frames' order; error_ its until it ends.
+  void writeFrames() {
+    for (;;) {
+      Queued q;
+      {
+        std::unique_lock<std::mutex> lock(mutex_);
+        work_.wait(lock, [this] { return !queue_.empty() || end_; });
+        if (queue_.empty()) return;
+        q = std::move(queue_.front());
+        queue_.pop_front();
+      }
+      room_.notify_one();
+      if (!video_.isOpened() && error_.empty()) {
+        const std::string path = io::joinPath(dir_, "frames.mkv");
+        video_.open(path, cv::VideoWriter::fourcc('F', 'F', 'V', '1'), q.period_s > 0 ? 1.0 / q.period_s : 30.0,
+                    q.image.size());
+        if (!video_.isOpened()) error_ = "OpenCV's VideoWriter cannot open " + path + " (FFV1)";
+      }
+      if (video_.isOpened()) video_.write(q.image);
+      frames_ << q.sequence << ',' << io::exactNumber(q.stamp_s) << ',' << io::exactNumber(q.period_s) << '\n';
+    }
+  }
+  void endWriter() {
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      end_ = true;
+    }
+    work_.notify_one();
+    if (writer_.joinable()) writer_.join();
+  }
+
   std::unique_ptr<io::ResultFolder> folder_;
   std::string dir_, error_;
-  cv::VideoWriter video_;
-  std::ofstream frames_, commands_, estimates_, events_;
+  cv::VideoWriter video_;  // the writer's
+  std::ofstream frames_;   // the writer's
+  std::ofstream commands_, estimates_, events_;
+  std::mutex mutex_;
+  std::condition_variable work_, room_;
+  std::deque<Queued> queue_;
+  bool end_ = false;
+  std::thread writer_;
 };
 
 // Frames from a video file or a V4L2 device.
@@ -437,8 +491,9 @@ ServeSummary runServe(const RobotDescription& description, const vision::CameraM
   const std::uint64_t session = newSession();
   std::optional<RobotLink> robot;
   // The robot's frames, their copies on the way (ZeroMQ's, the link thread's,
-  // the decoded one, the one worked on) and the inbox's: their memory ready.
-  constexpr int kFramesInFlight = 8;
+  // the decoded one, the one worked on), the inbox's and the log's four
+  // waiting copies: their memory ready.
+  constexpr int kFramesInFlight = 12;
   if (!params.connect.empty()) {
     keepFrameMemory(static_cast<std::size_t>(camera.width_px) * static_cast<std::size_t>(camera.height_px) * 3,
                     kFramesInFlight);
