@@ -16,7 +16,9 @@
 #include <array>
 #include <cctype>
 #include <cmath>
+#include <cstdint>
 #include <cstdlib>
+#include <cstring>
 #include <limits>
 #include <nlohmann/json.hpp>
 #include <string>
@@ -237,8 +239,21 @@ V<I> lawRates(const DampingParams& d, const Trig<I>& t, const I& sigma, const V<
 // coordinate (q, the face's two free coordinates, rho), the coefficients in I,
 // err a double rounded up: for every state of the box there is one eps with
 // every quantity's exact value in its form.
-inline double upSum(double a, double b) { return std::nextafter(a + b, std::numeric_limits<double>::infinity()); }
-inline double upProduct(double a, double b) { return std::nextafter(a * b, std::numeric_limits<double>::infinity()); }
+// The next double above x (std::nextafter towards +inf), by one step of its
+// bit pattern instead of the library call: the affine form rounds every
+// coefficient's error up, and the call was a large share of its time.
+inline double stepUp(double x) {
+  if (!(x < std::numeric_limits<double>::infinity())) return x;
+  if (x == 0.0) return std::numeric_limits<double>::denorm_min();
+  std::uint64_t bits;
+  std::memcpy(&bits, &x, sizeof bits);
+  bits = x > 0.0 ? bits + 1 : bits - 1;
+  std::memcpy(&x, &bits, sizeof bits);
+  return x;
+}
+inline double stepDown(double x) { return -stepUp(-x); }
+inline double upSum(double a, double b) { return stepUp(a + b); }
+inline double upProduct(double a, double b) { return stepUp(a * b); }
 template <class I>
 double magnitude(const I& x) { return std::max(std::abs(x.lower()), std::abs(x.upper())); }
 
@@ -257,8 +272,7 @@ struct Aff {
   }
   I range() const {
     const double r = radius();
-    return I(std::nextafter(x0.lower() - r, -std::numeric_limits<double>::infinity()),
-             std::nextafter(x0.upper() + r, std::numeric_limits<double>::infinity()));
+    return I(stepDown(x0.lower() - r), stepUp(x0.upper() + r));
   }
 };
 template <class I>
@@ -745,6 +759,26 @@ LeafCheck enclose(const Claim<I>& cl, const Coords& lo, const Coords& hi, int fa
     if (proves(meanValue(bdelta)) && out.bound <= wanted + 1e-9) return out;
   }
 
+  // The affine form: tried first where the law is damped at q (the
+  // mean-value form does not apply there and the direct form alone rarely
+  // proves a leaf; the search's bound for a leaf the affine form proves is the
+  // affine form's), then after the others where they do not reach the bound.
+  bool affine_tried = false;
+  const auto affineProves = [&] {
+    affine_tried = true;
+    const I n = affineDecrease(cl, lo, hi, face, rho, c, nu);
+    const I v = form(cl.K, c);
+    if (undecided(n) || undecided(v) || !(n.lower() > 0.0) || !(v.lower() > 0.0)) return;
+    const double bound = (I(1.0) - I(cl.region.margin) - I(n.lower()) / I(v.upper())).upper();
+    out.bound = out.leaf == Leaf::kProved ? std::min(out.bound, bound) : bound;
+    out.leaf = Leaf::kProved;
+  };
+  // Only for a leaf stated proved (a finite `wanted`): an exclusion is decided below.
+  if (affine && !plain_at_q && wanted < std::numeric_limits<double>::infinity()) {
+    affineProves();
+    if (out.leaf == Leaf::kProved && out.bound <= wanted + 1e-9) return out;
+  }
+
   // The direct form: stage errors c - (FK(q + rho s_i) - FK(q)) / rho, rates by
   // the control law as implemented (damped or not).
   V<I> ak2, ak3, ak4, adelta;
@@ -777,16 +811,7 @@ LeafCheck enclose(const Claim<I>& cl, const Coords& lo, const Coords& hi, int fa
   if (a_ok) R = (nu ? chord(leg, tq, Q, rho, seg) - h * *nu : chord(leg, tq, Q, rho, seg)) - cl.Mw * c;
   if (b_ok) R = a_ok ? both(R, meanValue(delta)) : meanValue(delta);
   proves(R);
-  if (affine && (out.leaf != Leaf::kProved || out.bound > wanted + 1e-9)) {
-    // The affine form, where the others do not reach the certificate's bound.
-    const I n = affineDecrease(cl, lo, hi, face, rho, c, nu);
-    const I v = form(cl.K, c);
-    if (!undecided(n) && !undecided(v) && n.lower() > 0.0 && v.lower() > 0.0) {
-      const double bound = (I(1.0) - I(cl.region.margin) - I(n.lower()) / I(v.upper())).upper();
-      out.bound = out.leaf == Leaf::kProved ? std::min(out.bound, bound) : bound;
-      out.leaf = Leaf::kProved;
-    }
-  }
+  if (affine && !affine_tried && (out.leaf != Leaf::kProved || out.bound > wanted + 1e-9)) affineProves();
   return out;
 }
 
