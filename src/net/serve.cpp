@@ -62,10 +62,11 @@ struct Frame {
 // streamed into the staging folder as the run goes and put in place whole
 // when it ends (commit), so a killed serve leaves the earlier log as it was.
 // The frames (the video and frames.csv) are written on a thread of their own
-// from copies: a frame's lossless coding (about 100 ms at 1280 x 960 on the
-// loaded development machine) no longer holds the next frame's work. At most
-// kQueued frames wait for it (3.7 MB each); a frame that finds them all
-// waiting waits for the oldest to be written.
+// from copies, so that a frame's lossless coding (100-130 ms at 1280 x 960 on
+// the loaded development machine) runs beside the next frame's work instead of
+// before it. At most kQueued frames wait for it (3.7 MB each); a frame that
+// finds them all waiting waits for the oldest to be written, so a coder slower
+// than the frames still sets serve's pace (docs/commands/serve.md "Timing").
 class Log {
  public:
   Log(const std::string& dir, const std::vector<io::PathArg>& inputs) {
