@@ -159,6 +159,9 @@ void registerGaitTuneCommands(Registry& registry) {
                   "Bounds MIN:MAX of gait.step_length [m], the crab step length: tuned only when given");
   cmd->add_option("--max-slip", o->params.max_mean_slip_m, "Mean slip per stance allowed under MuJoCo [m]")
       ->capture_default_str();
+  cmd->add_option("--servo-margin", o->params.servo_margin,
+                  "Share of the servos' speed and torque the tuning walks keep in reserve [0, 0.5)")
+      ->capture_default_str();
   {
     OutputFlag f;
     f.kind = OutputKind::kFile;

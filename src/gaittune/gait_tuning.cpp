@@ -98,7 +98,9 @@ GaitWorldOutcome walkOne(const TuningWalk& tuning_walk, const RobotDescription& 
   }
   o.speed_ratio = walk.servo_demand.speed.ratio;
   o.torque_ratio = walk.servo_demand.torque.ratio;
-  double c = std::max(o.speed_ratio - 1.0, o.torque_ratio - 1.0);
+  // Against (1 - servo_margin) of the servos (the tuning walks' reserve).
+  const double servo_share = 1.0 - p.servo_margin;
+  double c = std::max(o.speed_ratio / servo_share - 1.0, o.torque_ratio / servo_share - 1.0);
   if (walk.status == WalkStatus::kCompleted) {
     o.min_margin_m = walk.min_stability_margin_m;
     const double m = robot.gait.min_margin_m;
@@ -158,14 +160,14 @@ RobotDescription withGait(const RobotDescription& robot, const std::vector<doubl
 
 // The servo-limited shortest cycle of one shape on one walk, +inf where no
 // cycle time would do (docs/commands/walk.md#servos).
-double servoCycleOne(const TuningWalk& walk, const RobotDescription& robot) {
+double servoCycleOne(const TuningWalk& walk, const RobotDescription& robot, double servo_share) {
   try {
     validate(robot);
     const GaitSchedule schedule = planGait(robot, walkPlanOf(walk, robot));
     const double interval_s = WalkOptions{}.reach_check_interval_s;
     if (checkReach(robot, schedule, interval_s)) return kInf;
     const ServoDemand demand = servoDemand(robot, schedule, interval_s);
-    return demand.torque.ratio > 1.0 ? kInf : demand.min_cycle_time_s;
+    return demand.torque.ratio > servo_share ? kInf : demand.min_cycle_time_s / servo_share;
   } catch (const ParamError&) {
     return kInf;  // a gait the robot file's rules refuse
   }
@@ -299,7 +301,7 @@ GaitSetStats summarize(const std::vector<GaitWorldOutcome>& outcomes) {
 
 std::vector<double> servoCycles(const std::vector<std::vector<double>>& shapes,
                                 const std::vector<TuningWalk>& plans, const RobotDescription& robot,
-                                int jobs) {
+                                int jobs, double servo_margin) {
   // Every (shape, walk) pair is dealt like walkWorlds' walks and gathered in order.
   const int walks = static_cast<int>(plans.size());
   const int n = static_cast<int>(shapes.size()) * walks;
@@ -308,7 +310,8 @@ std::vector<double> servoCycles(const std::vector<std::vector<double>>& shapes,
     if (!mpi::owns(k)) return;
     const auto& shape = shapes[static_cast<std::size_t>(k / walks)];
     mine[static_cast<std::size_t>(k)] = {
-        servoCycleOne(plans[static_cast<std::size_t>(k % walks)], withGait(robot, shape))};
+        servoCycleOne(plans[static_cast<std::size_t>(k % walks)], withGait(robot, shape),
+                      1.0 - servo_margin)};
   });
   const std::vector<std::vector<double>> all = mpi::allGather(n, mine);
   std::vector<double> cycles(shapes.size(), walks > 0 ? 0.0 : kInf);
@@ -534,7 +537,10 @@ std::string gaitTuningJob(const std::vector<tune::TuningWorld>& worlds,
       << exactNumber(physics.foot_mass_kg) << " " << exactNumber(physics.friction) << " "
       << exactNumber(physics.kp_N_m_rad) << " " << exactNumber(physics.kv_N_m_s_rad) << " "
       << exactNumber(physics.armature_kg_m2) << " " << exactNumber(physics.timestep_s) << " "
-      << physics.noslip_iterations << "\nbounds " << exactNumber(p.cycle_time_s.min) << ":"
+      << physics.noslip_iterations
+      // written only when not MuJoCo's default: earlier checkpoints keep their fingerprint
+      << (physics.friction_cone == physics::FrictionCone::kElliptic ? " cone elliptic" : "")
+      << "\nbounds " << exactNumber(p.cycle_time_s.min) << ":"
       << exactNumber(p.cycle_time_s.max) << " " << exactNumber(p.duty_factor.min) << ":"
       << exactNumber(p.duty_factor.max) << " " << exactNumber(p.swing_height_m.min) << ":"
       << exactNumber(p.swing_height_m.max) << " " << exactNumber(p.body_height_m.min) << ":"
@@ -549,6 +555,7 @@ std::string gaitTuningJob(const std::vector<tune::TuningWorld>& worlds,
   if (p.algorithm.global == kCycleSearch) job << "screen " << p.screen_shapes << "\n";
   if (p.step_length_m)
     job << "step length " << exactNumber(p.step_length_m->min) << ":" << exactNumber(p.step_length_m->max) << "\n";
+  if (p.servo_margin > 0.0) job << "servo margin " << exactNumber(p.servo_margin) << "\n";
   return job.str();
 }
 
@@ -650,9 +657,10 @@ GaitTuningResult tuneGait(const std::vector<tune::TuningWorld>& worlds,
       kCycleSearch, [&](const std::vector<double>& x, int budget, const tune::StageEvaluator& evaluate) {
         const std::vector<std::vector<double>> shapes =
             shapeDesign(x, problem.lower, problem.upper, p.screen_shapes, p.seed);
-        return cycleSearch(shapes, servoCycles(shapes, training, robot, p.jobs), problem.lower,
-                           problem.upper, x[0], budget, evaluate, [&](const std::vector<double>& shape) {
-                             return servoCycles({shape}, training, robot, p.jobs).at(0);
+        return cycleSearch(shapes, servoCycles(shapes, training, robot, p.jobs, p.servo_margin),
+                           problem.lower, problem.upper, x[0], budget, evaluate,
+                           [&](const std::vector<double>& shape) {
+                             return servoCycles({shape}, training, robot, p.jobs, p.servo_margin).at(0);
                            });
       }};
   int computed = 0;
@@ -678,10 +686,13 @@ GaitTuningResult tuneGait(const std::vector<tune::TuningWorld>& worlds,
   r.start = g;
   r.standing_height_m = walkBodyHeight(robot);
   r.worlds_step_r_m = worlds_r_m;
+  // The reports are against the servos themselves, not the tuning walks' reserve.
+  GaitTuningParams report_params = p;
+  report_params.servo_margin = 0.0;
   const auto statsOn = [&](const std::vector<TuningWalk>& set, const GaitParams& gait) {
     RobotDescription d = robot;
     d.gait = gait;
-    return summarize(walkWorlds(set, d, physics, p, p.jobs));
+    return summarize(walkWorlds(set, d, physics, report_params, p.jobs));
   };
   r.training_start = statsOn(training, g);
   r.tuned = withGait(robot, opt.x, worlds_r_m).gait;
@@ -813,6 +824,7 @@ nlohmann::json GaitTuningSummary::toJson() const {
   j["stages"] = r.stages;
   j["walk_steps"] = params.walk_steps;
   j["screen_shapes"] = params.screen_shapes;
+  j["servo_margin"] = params.servo_margin;
   j["bounds"] = {{"cycle_time", {params.cycle_time_s.min, params.cycle_time_s.max}},
                  {"duty_factor", {params.duty_factor.min, params.duty_factor.max}},
                  {"swing_height", {params.swing_height_m.min, params.swing_height_m.max}},

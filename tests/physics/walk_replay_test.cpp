@@ -174,3 +174,47 @@ TEST_CASE("the kinematic check and MuJoCo agree on which gaits the servos can wa
   REQUIRE(beyond.beyond_servos);
   CHECK(beyond.beyond_servos->key == "gait.cycle_time");
 }
+
+namespace {
+
+// The mean slip per stance of a schedule walked under MuJoCo with the body
+// turned by yaw_rad in the world (the same joint commands: the same walk in
+// the body's frame, only the floor's axes turned under it).
+double meanSlipTurned(const RobotDescription& d, const GaitSchedule& schedule,
+                      const PhysicsParams& physics, double yaw_rad) {
+  const PhysicsRobot robot = physicsRobot(d, physics);
+  Walker walker(d, schedule, WalkOptions{});
+  const Eigen::Vector2d start = walker.sample().p_WB.head<2>();
+  const PhysicsReport r =
+      simulateWalk(robot, walkerSource(walker), d.controller.dt_s, start, yaw_rad).report;
+  REQUIRE(!r.fell);
+  return r.mean_foot_slip_m;
+}
+
+}  // namespace
+
+TEST_CASE("with the elliptic friction cone a walk slips the same whichever way the body faces; with MuJoCo's pyramid it does not") {
+  // A gait whose stances ask much of the friction: the stride-tuned one of
+  // docs/commands/tune.md ("The stride"), 4 crab steps straight ahead.
+  RobotDescription d = defaultRobot();
+  d.gait.cycle_time_s = 2.513;
+  d.gait.duty_factor = 0.841;
+  d.gait.swing_height_m = 0.0127;
+  d.gait.body_height_m = 0.0693;
+  d.gait.sway_slack_m = 0.00858;
+  d.gait.sway_spread = 0.526;
+  const WalkResult kinematic = quadtrack::simulateWalk(d, arcPlan(4, 0.0438, 0.0, 0.0));
+  REQUIRE(kinematic.status == WalkStatus::kCompleted);
+  PhysicsParams pyramid, ellipse;
+  ellipse.friction_cone = FrictionCone::kElliptic;
+  // Turned by 45 degrees, the square pyramid's diagonals lie where its axes were.
+  const double axes_pyr = meanSlipTurned(d, kinematic.schedule, pyramid, 0.0);
+  const double diag_pyr = meanSlipTurned(d, kinematic.schedule, pyramid, M_PI / 4);
+  const double axes_ell = meanSlipTurned(d, kinematic.schedule, ellipse, 0.0);
+  const double diag_ell = meanSlipTurned(d, kinematic.schedule, ellipse, M_PI / 4);
+  MESSAGE("mean slip per stance: pyramid " << axes_pyr << " m (axes) " << diag_pyr
+                                           << " m (diagonals), ellipse " << axes_ell << " m, "
+                                           << diag_ell << " m");
+  CHECK(std::abs(diag_ell - axes_ell) < 0.01 * axes_ell);
+  CHECK(diag_pyr > 1.2 * axes_pyr);
+}

@@ -57,6 +57,12 @@ struct GaitTuningParams {
   int walk_steps = 8;              // crab steps of each world's plan walked, [1, 1000]
   int max_evaluations = 40;
   double max_mean_slip_m = 0.002;  // mean slip per stance under MuJoCo [m]
+  /// Share of the servos' speed and torque the tuning walks keep in reserve,
+  /// [0, 0.5): the objective's walks must stay within (1 - servo_margin) of
+  /// max_speed and max_torque, so that worlds it has not seen (another first
+  /// step, another turn) keep the servos themselves. The reports (training
+  /// and held out) are against the servos.
+  double servo_margin = 0.0;
   /// A stance foot may leave the floor only this long before its lift-off
   /// (the foot the sway has unloaded) [s].
   double unloading_window_s = 0.06;
@@ -97,6 +103,9 @@ struct GaitTuningParams {
           .optional().flag("--max-evals").doc("objective evaluations"));
     a(field("max_mean_slip", &P::max_mean_slip_m).unit("m").positive().optional()
           .flag("--max-slip").doc("mean slip per stance allowed under MuJoCo"));
+    a(field("servo_margin", &P::servo_margin).interval(0.0, 0.5, false, true).noun("a fraction")
+          .optional().flag("--servo-margin")
+          .doc("share of the servos' speed and torque the tuning walks keep in reserve"));
     a(field("unloading_window", &P::unloading_window_s).unit("s").positive().optional()
           .doc("a stance foot may leave the floor this long before its lift-off"));
     a(field("holdout", &P::holdout_fraction).interval(0.0, 1.0, false, true).noun("a fraction")
@@ -220,9 +229,11 @@ GaitSetStats summarize(const std::vector<GaitWorldOutcome>& outcomes);
 /// shape is a point of the tuner's six values, or seven with the step
 /// length (its cycle time is ignored; each walk is cut at the shape's step
 /// length); shapes and walks are dealt over threads and MPI ranks.
+/// With `servo_margin` m the shape must keep (1 - m) of the servos: its
+/// cycle is the one at which the peak is (1 - m) max_speed.
 std::vector<double> servoCycles(const std::vector<std::vector<double>>& shapes,
                                 const std::vector<TuningWalk>& walks, const RobotDescription& robot,
-                                int jobs);
+                                int jobs, double servo_margin = 0.0);
 
 /// The robot file's shape (x, index 0) and count - 1 more from a Halton
 /// design (bases 2, 3, 5, 7, 11 and, with a seventh value, the step length,

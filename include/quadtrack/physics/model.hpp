@@ -6,6 +6,7 @@
 // masses kg, gains N m/rad and N m s/rad.
 
 #include <Eigen/Core>
+#include <array>
 #include <string>
 #include <vector>
 
@@ -24,6 +25,17 @@ constexpr double kMinPartRadius_m = 1e-4;
 constexpr double kMaxPartRadius_m = 1.0;
 constexpr int kMaxNoslipIterations = 100;
 
+/// MuJoCo's friction cone. Its default, the pyramid, approximates the
+/// circle |f_t| <= mu f_n by a square in the floor's fixed axes: along a
+/// diagonal a foot holds 1/sqrt(2) of the friction it holds along an axis,
+/// so the slip depends on which way the body faces in the world (a body that
+/// yaws on a long walk slips more and more: docs/commands/physics.md,
+/// "Friction cone"). The elliptic cone is the isotropic circle.
+enum class FrictionCone { kPyramidal, kElliptic };
+inline constexpr std::array<fields::EnumName<FrictionCone>, 2> kFrictionConeNames{{
+    {FrictionCone::kPyramidal, "pyramidal"}, {FrictionCone::kElliptic, "elliptic"}}};
+constexpr const auto& enumNames(FrictionCone) { return kFrictionConeNames; }
+
 /// The `physics` section of the robot file.
 struct PhysicsParams {
   Eigen::Vector3d link_mass_kg = Eigen::Vector3d(0.02, 0.04, 0.05);  // links 1..3 (motors inside)
@@ -41,6 +53,7 @@ struct PhysicsParams {
   /// MuJoCo's noslip solver passes: without them its soft friction lets a
   /// loaded stance foot creep (docs/commands/physics.md).
   int noslip_iterations = 3;
+  FrictionCone friction_cone = FrictionCone::kPyramidal;
   double floor_size_m = 20.0;     // half extent of the floor plane [m]
 
   template <typename Archive>
@@ -67,6 +80,8 @@ struct PhysicsParams {
           .optional().doc("MuJoCo's step"));
     a(field("noslip_iterations", &P::noslip_iterations).in(0, kMaxNoslipIterations).optional()
           .doc("MuJoCo's noslip solver passes (a loaded stance foot creeps without them)"));
+    a(field("friction_cone", &P::friction_cone).optional()
+          .doc("MuJoCo's friction cone: pyramidal (its default, weaker along the floor's diagonals) or elliptic (the same in every direction)"));
     a(field("floor_size", &P::floor_size_m).unit("m").in(1.0, kMaxCoordinate_m).noun("a size")
           .optional().doc("half extent of the floor plane: a walk beyond it falls off"));
   }
