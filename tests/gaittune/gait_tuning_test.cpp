@@ -487,3 +487,31 @@ TEST_CASE("with the step length the cycle search compares shapes by speed, step 
   CHECK(best >= 0.03 / 1.4 / 1.01);
   CHECK(words.find("cycles at a step length of 0.02 m") != std::string::npos);
 }
+
+TEST_CASE("with a servo margin the tuning walks keep that share of the servos in reserve: the constraint and the servo-limited cycle") {
+  const std::vector<gaittune::TuningWalk> ps = plans();
+  RobotDescription robot = defaultRobot();
+  robot.gait.cycle_time_s = 1.0;  // beyond the servos: nothing walked under MuJoCo
+  GaitTuningParams p = shortParams();
+  p.servo_margin = 0.1;
+  const auto out = gaittune::walkWorlds({ps.front()}, robot, physics::PhysicsParams{}, p, 1);
+  REQUIRE(out.size() == 1);
+  // The ratio reported is against the servos; the constraint against 0.9 of them.
+  CHECK(out[0].constraint == doctest::Approx(out[0].speed_ratio / 0.9 - 1.0));
+  const std::vector<double> x{2.2, 0.84, 0.012, walkBodyHeight(robot), 0.002, 0.5};
+  const double full = gaittune::servoCycles({x}, ps, robot, 1).at(0);
+  const double kept = gaittune::servoCycles({x}, ps, robot, 1, 0.1).at(0);
+  CHECK(std::isfinite(full));
+  CHECK(kept == doctest::Approx(full / 0.9).epsilon(1e-12));
+  // A margin is a parameter of the job: validated, and in the fingerprint.
+  p.servo_margin = 0.5;
+  CHECK_THROWS_WITH_AS(gaittune::validate(p), doctest::Contains("servo_margin"), ParamError);
+  GaitTuningParams none = shortParams();
+  p.servo_margin = 0.1;
+  CHECK(gaittune::gaitTuningJob(worlds(), robot, physics::PhysicsParams{}, none) !=
+        gaittune::gaitTuningJob(worlds(), robot, physics::PhysicsParams{}, p));
+  physics::PhysicsParams ellipse;
+  ellipse.friction_cone = physics::FrictionCone::kElliptic;
+  CHECK(gaittune::gaitTuningJob(worlds(), robot, physics::PhysicsParams{}, none) !=
+        gaittune::gaitTuningJob(worlds(), robot, ellipse, none));
+}
