@@ -531,6 +531,7 @@ std::string gaitTuningJob(const std::vector<tune::TuningWorld>& worlds,
       << exactNumber(g.sway_slack_m) << " " << exactNumber(g.sway_spread)
       // written only when stated: earlier checkpoints keep their fingerprint
       << (g.step_length_m ? " step " + exactNumber(*g.step_length_m) : std::string())
+      << (g.gentle_start ? " gentle start" : "")
       << "\ncontroller " << vec(robot.controller.K.diagonal()) << " "
       << exactNumber(robot.controller.dt_s) << "\nphysics " << vec(physics.link_mass_kg) << " "
       << exactNumber(physics.link_radius_m) << " " << exactNumber(physics.foot_radius_m) << " "

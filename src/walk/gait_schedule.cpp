@@ -201,6 +201,17 @@ GaitSchedule planWithOrders(const RobotDescription& d, const WalkPlan& plan,
     pauses.push_back(Pause{lo, hi - lo});
     paused_s += hi - lo;
   }
+  // The gentle start: the body stands duty / 2 of a cycle after the first
+  // lift-off's slot begins, so that the leg of slot j, landing (j + 1) / 4
+  // of a cycle in, aims at (j + 1) / 4 of a crab step from home instead of
+  // (j + 1) / 4 + duty / 2 (its mid-stance). Last in the list: nominal()
+  // takes the order changes' pauses (at their own times) first, and every
+  // one of them comes after this one.
+  if (g.gentle_start) {
+    const double wait_s = 0.5 * g.duty_factor * T;
+    pauses.push_back(Pause{s.lead_s, wait_s});
+    paused_s += wait_s;
+  }
   const int last_cycle = n + static_cast<int>(std::ceil(paused_s / T - 1e-12));
 
   // Swings, cycle by cycle; the final cycle (k = n) brings the feet home.

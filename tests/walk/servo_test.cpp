@@ -108,3 +108,41 @@ TEST_CASE("the controller's rate limit is the servos' max_speed: one number") {
   d.controller.max_joint_speed_rad_s = std::numeric_limits<double>::infinity();
   CHECK_THROWS_WITH_AS(validate(d), doctest::Contains("servos.max_speed[1]"), ParamError);
 }
+
+TEST_CASE("with the gentle start no first swing from standing is longer than a crab step, and the peak joint speed falls to the steady walk's") {
+  // A long stride, where the first cycle's last swing (1 + duty / 2 steps)
+  // sets the peak (docs/commands/walk.md#the-gait, "Gentle start").
+  const double r = 0.044;
+  const WalkPlan plan = straightWalkPlan(8, r, 0.7);
+  RobotDescription plain = defaultRobot();
+  plain.gait.duty_factor = 0.84;
+  plain.gait.swing_height_m = 0.015;
+  plain.gait.sway_spread = 0.45;
+  plain.gait.sway_slack_m = 0.0086;
+  RobotDescription gentle = plain;
+  gentle.gait.gentle_start = true;
+  const GaitSchedule sp = planGait(plain, plan), sg = planGait(gentle, plan);
+  double first_plain = 0.0, first_gentle = 0.0, later_gentle = 0.0;
+  for (int i = 0; i < kWalkLegs; ++i) {
+    // footholds[i][0] is the standing foot; [1] ends the leg's first swing.
+    first_plain = std::max(first_plain, sp.footholds[i].at(1).r_m);
+    first_gentle = std::max(first_gentle, sg.footholds[i].at(1).r_m);
+    for (std::size_t k = 2; k + 1 < sg.footholds[i].size(); ++k)
+      later_gentle = std::max(later_gentle, sg.footholds[i][k].r_m);
+  }
+  CHECK(first_plain == doctest::Approx((1.0 + 0.5 * plain.gait.duty_factor) * r).epsilon(1e-6));
+  CHECK(first_gentle <= r + 1e-9);
+  CHECK(later_gentle == doctest::Approx(r).epsilon(1e-6));  // straight on: a crab step each
+  // The body waits duty / 2 of a cycle: the walk takes at most that much longer.
+  const double wait_s = 0.5 * plain.gait.duty_factor * plain.gait.cycle_time_s;
+  CHECK(sg.duration_s > sp.duration_s);
+  CHECK(sg.duration_s <= sp.duration_s + wait_s + 1e-9);
+  const double dt = interval(plain.gait.cycle_time_s);
+  const ServoDemand dp = servoDemand(plain, sp, dt), dg = servoDemand(gentle, sg, dt);
+  MESSAGE("peak joint speed " << dp.speed.value << " rad/s at t = " << dp.speed.t_s
+                              << " s, with the gentle start " << dg.speed.value << " rad/s at t = "
+                              << dg.speed.t_s << " s");
+  CHECK(dp.speed.t_s < plain.gait.cycle_time_s + 0.1);  // the first cycle's
+  CHECK(dg.speed.t_s > plain.gait.cycle_time_s);  // no longer the first cycle's
+  CHECK(dg.speed.value < 0.9 * dp.speed.value);
+}

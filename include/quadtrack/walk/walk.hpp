@@ -106,6 +106,12 @@ struct GaitParams {
   /// reach check (checkReach) and the servos' timing (docs/commands/walk.md#servos)
   /// then hold to the leg (docs/commands/walk.md#the-gait, "Step length").
   std::optional<double> step_length_m;
+  /// From the standing start the body waits duty_factor / 2 of a cycle
+  /// before it sets off, so that no leg's first swing is longer than a crab
+  /// step (without it the last leg of the first cycle swings 1 + duty / 2
+  /// steps, which sets the walk's peak joint speed: docs/commands/walk.md#the-gait,
+  /// "Gentle start"). The walk takes that much longer.
+  bool gentle_start = false;
 
   template <typename Archive>
   static void Describe(Archive& a) {
@@ -138,6 +144,9 @@ struct GaitParams {
           .interval(0.0, kMaxStepLength_m, true, false).noun("a length").optional()
           .doc("crab step length the planned path is cut into, within every leg's reach "
                "(default: the scenario's r)"));
+    a(field("gentle_start", &G::gentle_start).optional()
+          .doc("the body waits duty_factor / 2 of a cycle at the start: no first swing longer than a "
+               "crab step"));
   }
 };
 
