@@ -159,6 +159,8 @@ void registerGaitTuneCommands(Registry& registry) {
                   "Bounds MIN:MAX of gait.step_length [m], the crab step length: tuned only when given");
   cmd->add_option("--max-slip", o->params.max_mean_slip_m, "Mean slip per stance allowed under MuJoCo [m]")
       ->capture_default_str();
+  cmd->add_flag("--steady-slip", o->params.steady_slip,
+                "The slip constraint over the steady walk's stances (each foot's first and last left out)");
   cmd->add_option("--servo-margin", o->params.servo_margin,
                   "Share of the servos' speed and torque the tuning walks keep in reserve [0, 0.5)")
       ->capture_default_str();

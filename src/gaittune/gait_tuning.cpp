@@ -52,7 +52,7 @@ std::vector<double> pack(const GaitWorldOutcome& o) {
   return {double(o.valid),  double(o.beyond_reach), o.speed_m_s,   o.min_margin_m,
           o.speed_ratio,    o.torque_ratio,         double(o.physics), double(o.fell),
           double(o.stance_contact_losses), o.loss_lead_s, o.mean_slip_m, o.min_contact_margin_m,
-          o.constraint};
+          o.constraint, o.steady_slip_m};
 }
 GaitWorldOutcome unpack(const std::vector<double>& v) {
   GaitWorldOutcome o;
@@ -69,7 +69,27 @@ GaitWorldOutcome unpack(const std::vector<double>& v) {
   o.mean_slip_m = v[10];
   o.min_contact_margin_m = v[11];
   o.constraint = v[12];
+  o.steady_slip_m = v.at(13);
   return o;
+}
+
+// The mean slip per stance of the steady walk: each foot's stances but its
+// first (standing while the body sets off) and its last (standing at the
+// goal); NaN without such a stance.
+double steadySlip(const std::vector<physics::FootContact>& contacts) {
+  std::vector<std::vector<double>> per_leg;
+  for (const physics::FootContact& c : contacts) {
+    if (c.leg >= per_leg.size()) per_leg.resize(c.leg + 1);
+    per_leg[c.leg].push_back(c.slip_m);  // in time order (touch-downs as they come)
+  }
+  double sum = 0.0;
+  int n = 0;
+  for (const std::vector<double>& slips : per_leg)
+    for (std::size_t k = 1; k + 1 < slips.size(); ++k) {
+      sum += slips[k];
+      ++n;
+    }
+  return n > 0 ? sum / n : kNaN;
 }
 
 GaitWorldOutcome walkOne(const TuningWalk& tuning_walk, const RobotDescription& robot,
@@ -111,9 +131,11 @@ GaitWorldOutcome walkOne(const TuningWalk& tuning_walk, const RobotDescription& 
   if (c <= 0.0) {
     physics::PhysicsWalkOptions po;
     po.record_dt_s = kRecordInterval_s;
-    const physics::PhysicsReport r =
-        physics::simulateWalkPhysics(robot, walk.schedule, physics, WalkOptions{}, po).report;
+    const physics::PhysicsWalkResult result =
+        physics::simulateWalkPhysics(robot, walk.schedule, physics, WalkOptions{}, po);
+    const physics::PhysicsReport& r = result.report;
     o.physics = true;
+    o.steady_slip_m = steadySlip(result.contacts);
     o.fell = r.fell;
     o.stance_contact_losses = r.stance_contact_losses;
     o.loss_lead_s = r.stance_contact_losses > 0 ? r.stance_contact_loss_lead_s : 0.0;
@@ -124,7 +146,9 @@ GaitWorldOutcome walkOne(const TuningWalk& tuning_walk, const RobotDescription& 
       c = std::max(c, std::isfinite(o.loss_lead_s)
                           ? (o.loss_lead_s - p.unloading_window_s) / p.unloading_window_s
                           : kHardViolation);
-    c = std::max(c, (o.mean_slip_m - p.max_mean_slip_m) / p.max_mean_slip_m);
+    const double slip_m =
+        p.steady_slip && std::isfinite(o.steady_slip_m) ? o.steady_slip_m : o.mean_slip_m;
+    c = std::max(c, (slip_m - p.max_mean_slip_m) / p.max_mean_slip_m);
   }
   o.constraint = c;
   return o;
@@ -215,6 +239,8 @@ nlohmann::json statsJson(const GaitSetStats& s, const GaitTuningParams& p) {
             {"mean_slip", s.physics_walks > 0 ? nlohmann::json(s.mean_slip_m) : nlohmann::json()},
             {"worst_mean_slip",
              s.physics_walks > 0 ? nlohmann::json(s.max_mean_slip_m) : nlohmann::json()},
+            {"steady_mean_slip", finiteOrNull(s.steady_slip_m)},
+            {"worst_steady_mean_slip", finiteOrNull(s.max_steady_slip_m)},
             {"max_mean_slip", p.max_mean_slip_m},
             {"min_contact_margin", finiteOrNull(s.min_contact_margin_m)},
             {"largest_violation", s.constraint}}}};
@@ -270,11 +296,13 @@ GaitSetStats summarize(const std::vector<GaitWorldOutcome>& outcomes) {
   s.worlds = static_cast<int>(outcomes.size());
   if (outcomes.empty()) {
     s.speed_m_s = s.min_margin_m = s.mean_slip_m = s.max_mean_slip_m = s.min_contact_margin_m = kNaN;
+    s.steady_slip_m = s.max_steady_slip_m = kNaN;
     return s;
   }
   s.min_margin_m = s.min_contact_margin_m = kInf;
   s.constraint = -kInf;
-  double slip_sum = 0.0;
+  double slip_sum = 0.0, steady_sum = 0.0;
+  int steady_walks = 0;
   for (const GaitWorldOutcome& o : outcomes) {
     s.speed_m_s += o.speed_m_s / static_cast<double>(outcomes.size());
     s.min_margin_m = std::isnan(o.min_margin_m) ? kNaN : std::min(s.min_margin_m, o.min_margin_m);
@@ -290,12 +318,19 @@ GaitSetStats summarize(const std::vector<GaitWorldOutcome>& outcomes) {
     s.loss_lead_s = std::max(s.loss_lead_s, o.loss_lead_s);
     slip_sum += o.mean_slip_m;
     s.max_mean_slip_m = std::max(s.max_mean_slip_m, o.mean_slip_m);
+    if (std::isfinite(o.steady_slip_m)) {
+      steady_sum += o.steady_slip_m;
+      ++steady_walks;
+      s.max_steady_slip_m = std::max(s.max_steady_slip_m, o.steady_slip_m);
+    }
     s.min_contact_margin_m = std::min(s.min_contact_margin_m, o.min_contact_margin_m);
   }
   // A world some gait could not walk leaves the set's margins unknown.
   if (s.physics_walks < s.worlds) s.min_contact_margin_m = kNaN;
   s.mean_slip_m = s.physics_walks > 0 ? slip_sum / s.physics_walks : kNaN;
   if (s.physics_walks == 0) s.max_mean_slip_m = kNaN;
+  s.steady_slip_m = steady_walks > 0 ? steady_sum / steady_walks : kNaN;
+  if (steady_walks == 0) s.max_steady_slip_m = kNaN;
   return s;
 }
 
@@ -557,6 +592,7 @@ std::string gaitTuningJob(const std::vector<tune::TuningWorld>& worlds,
   if (p.step_length_m)
     job << "step length " << exactNumber(p.step_length_m->min) << ":" << exactNumber(p.step_length_m->max) << "\n";
   if (p.servo_margin > 0.0) job << "servo margin " << exactNumber(p.servo_margin) << "\n";
+  if (p.steady_slip) job << "steady slip\n";
   return job.str();
 }
 
@@ -783,6 +819,9 @@ std::string GaitTuningSummary::fullReport() const {
   row("falls (MuJoCo)", [&](const GaitSetStats& s) { return std::to_string(s.falls); });
   row("stance contact losses", [&](const GaitSetStats& s) { return std::to_string(s.stance_contact_losses); });
   row("mean slip [mm]", [&](const GaitSetStats& s) { return cell(s.mean_slip_m * 1e3, 3); });
+  // Only when it is the constraint: the report of a run without it stays as it was.
+  if (params.steady_slip)
+    row("steady slip [mm]", [&](const GaitSetStats& s) { return cell(s.steady_slip_m * 1e3, 3); });
   row("contact margin min [m]", [&](const GaitSetStats& s) { return cell(s.min_contact_margin_m, 3); });
   row("constraints held", [&](const GaitSetStats& s) { return s.feasible() ? "yes" : "no"; });
   const double speedup = r.holdout_start.worlds > 0
@@ -826,6 +865,7 @@ nlohmann::json GaitTuningSummary::toJson() const {
   j["walk_steps"] = params.walk_steps;
   j["screen_shapes"] = params.screen_shapes;
   j["servo_margin"] = params.servo_margin;
+  j["steady_slip"] = params.steady_slip;
   j["bounds"] = {{"cycle_time", {params.cycle_time_s.min, params.cycle_time_s.max}},
                  {"duty_factor", {params.duty_factor.min, params.duty_factor.max}},
                  {"swing_height", {params.swing_height_m.min, params.swing_height_m.max}},

@@ -515,3 +515,28 @@ TEST_CASE("with a servo margin the tuning walks keep that share of the servos in
   CHECK(gaittune::gaitTuningJob(worlds(), robot, physics::PhysicsParams{}, none) !=
         gaittune::gaitTuningJob(worlds(), robot, ellipse, none));
 }
+
+TEST_CASE("with --steady-slip the slip constraint is over the steady stances: each foot's first and last left out") {
+  const std::vector<gaittune::TuningWalk> ps = plans();
+  const RobotDescription robot = defaultRobot();
+  GaitTuningParams p = shortParams();
+  const auto all = gaittune::walkWorlds({ps.front()}, robot, physics::PhysicsParams{}, p, 1);
+  REQUIRE(all.size() == 1);
+  REQUIRE(all[0].physics);
+  const double mean = all[0].mean_slip_m, steady = all[0].steady_slip_m;
+  REQUIRE(std::isfinite(steady));
+  MESSAGE("mean slip per stance " << mean << " m, steady stances " << steady << " m");
+  // The standing stances slip least: the steady ones' mean is above the walk's.
+  CHECK(steady > mean);
+  // A bound between the two: held over every stance, broken over the steady ones.
+  p.max_mean_slip_m = 0.5 * (mean + steady);
+  const auto loose = gaittune::walkWorlds({ps.front()}, robot, physics::PhysicsParams{}, p, 1);
+  p.steady_slip = true;
+  const auto strict = gaittune::walkWorlds({ps.front()}, robot, physics::PhysicsParams{}, p, 1);
+  CHECK(loose[0].constraint < 0.0);
+  CHECK(strict[0].constraint == doctest::Approx((steady - p.max_mean_slip_m) / p.max_mean_slip_m));
+  CHECK(strict[0].constraint > 0.0);
+  const gaittune::GaitSetStats s = gaittune::summarize(strict);
+  CHECK(s.steady_slip_m == steady);
+  CHECK(s.max_steady_slip_m == steady);
+}

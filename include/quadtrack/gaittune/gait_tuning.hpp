@@ -63,6 +63,11 @@ struct GaitTuningParams {
   /// step, another turn) keep the servos themselves. The reports (training
   /// and held out) are against the servos.
   double servo_margin = 0.0;
+  /// The slip constraint over the steady walk's stances: each foot's first
+  /// (standing, before the body sets off) and last (at the goal) left out.
+  /// Those two slip least (a few crab steps' mean is below a whole path's,
+  /// docs/commands/tune.md, "Whole walks"); false: over every stance.
+  bool steady_slip = false;
   /// A stance foot may leave the floor only this long before its lift-off
   /// (the foot the sway has unloaded) [s].
   double unloading_window_s = 0.06;
@@ -106,6 +111,8 @@ struct GaitTuningParams {
     a(field("servo_margin", &P::servo_margin).interval(0.0, 0.5, false, true).noun("a fraction")
           .optional().flag("--servo-margin")
           .doc("share of the servos' speed and torque the tuning walks keep in reserve"));
+    a(field("steady_slip", &P::steady_slip).optional().flag("--steady-slip")
+          .doc("the slip constraint over the steady walk's stances (each foot's first and last left out)"));
     a(field("unloading_window", &P::unloading_window_s).unit("s").positive().optional()
           .doc("a stance foot may leave the floor this long before its lift-off"));
     a(field("holdout", &P::holdout_fraction).interval(0.0, 1.0, false, true).noun("a fraction")
@@ -155,6 +162,9 @@ struct GaitWorldOutcome {
   int stance_contact_losses = 0;
   double loss_lead_s = 0.0;     // PhysicsReport::stance_contact_loss_lead_s (inf: never lifted)
   double mean_slip_m = 0.0;
+  /// The mean slip of the steady stances (each foot's first and last left
+  /// out); NaN when the walk has none (it is then mean_slip_m's constraint).
+  double steady_slip_m = 0.0;
   double min_contact_margin_m = 0.0;
   /// The constraints' largest normalised violation (<= 0: every one held).
   double constraint = 0.0;
@@ -175,6 +185,8 @@ struct GaitSetStats {
   double loss_lead_s = 0.0;        // largest
   double mean_slip_m = 0.0;        // mean over the worlds walked under MuJoCo
   double max_mean_slip_m = 0.0;    // the worst world's mean slip
+  double steady_slip_m = 0.0;      // mean over the worlds of the steady stances' (NaN: none)
+  double max_steady_slip_m = 0.0;  // the worst world's
   double min_contact_margin_m = 0.0;
   double constraint = 0.0;         // largest over the worlds
   bool feasible() const { return worlds > 0 && constraint <= 0.0; }
