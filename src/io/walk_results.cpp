@@ -81,7 +81,8 @@ nlohmann::json walkJson(const RobotDescription& robot, const WalkResult& w, doub
                {fields::keyOf(&G::body_height_m), sc.body_height_m},
                {fields::keyOf(&G::sway_slack_m), g.sway_slack_m},
                {fields::keyOf(&G::sway_spread), g.sway_spread},
-               {fields::keyOf(&G::step_length_m), step_length_m}};
+               {fields::keyOf(&G::step_length_m), step_length_m},
+               {fields::keyOf(&G::gentle_start), g.gentle_start}};
   return j;
 }
 

@@ -63,7 +63,7 @@ TEST_CASE("walk --json prints exactly the documented fields, and summary.json ho
   std::vector<std::string> gait_keys;
   for (const auto& [k, v] : j["gait"].items()) gait_keys.push_back(k);
   CHECK(gait_keys ==
-        std::vector<std::string>{"body_height", "cycle_time", "duty_factor", "order", "step_length", "sway", "sway_slack", "sway_spread", "swing_height"});
+        std::vector<std::string>{"body_height", "cycle_time", "duty_factor", "gentle_start", "order", "step_length", "sway", "sway_slack", "sway_spread", "swing_height"});
   CHECK(j["reached"] == true);
   CHECK(j["stable"] == true);
   CHECK(j["first_unstable"].is_null());
