@@ -66,7 +66,7 @@ struct GaitTuningParams {
   /// The slip constraint over the steady walk's stances: each foot's first
   /// (standing, before the body sets off) and last (at the goal) left out.
   /// Those two slip least (a few crab steps' mean is below a whole path's,
-  /// docs/commands/tune.md, "Whole walks"); false: over every stance.
+  /// docs/commands/tune.md, "Twice as fast, and whole walks"); false: every stance.
   bool steady_slip = false;
   /// A stance foot may leave the floor only this long before its lift-off
   /// (the foot the sway has unloaded) [s].

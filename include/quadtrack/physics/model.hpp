@@ -30,7 +30,7 @@ constexpr int kMaxNoslipIterations = 100;
 /// diagonal a foot holds 1/sqrt(2) of the friction it holds along an axis,
 /// so the slip depends on which way the body faces in the world (a body that
 /// yaws on a long walk slips more and more: docs/commands/physics.md,
-/// "Friction cone"). The elliptic cone is the isotropic circle.
+/// "The friction cone"). The elliptic cone is the isotropic circle.
 enum class FrictionCone { kPyramidal, kElliptic };
 inline constexpr std::array<fields::EnumName<FrictionCone>, 2> kFrictionConeNames{{
     {FrictionCone::kPyramidal, "pyramidal"}, {FrictionCone::kElliptic, "elliptic"}}};
