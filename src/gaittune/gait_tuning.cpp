@@ -52,7 +52,7 @@ std::vector<double> pack(const GaitWorldOutcome& o) {
   return {double(o.valid),  double(o.beyond_reach), o.speed_m_s,   o.min_margin_m,
           o.speed_ratio,    o.torque_ratio,         double(o.physics), double(o.fell),
           double(o.stance_contact_losses), o.loss_lead_s, o.mean_slip_m, o.min_contact_margin_m,
-          o.constraint};
+          o.constraint, o.steady_slip_m};
 }
 GaitWorldOutcome unpack(const std::vector<double>& v) {
   GaitWorldOutcome o;
@@ -69,7 +69,27 @@ GaitWorldOutcome unpack(const std::vector<double>& v) {
   o.mean_slip_m = v[10];
   o.min_contact_margin_m = v[11];
   o.constraint = v[12];
+  o.steady_slip_m = v.at(13);
   return o;
+}
+
+// The mean slip per stance of the steady walk: each foot's stances but its
+// first (standing while the body sets off) and its last (standing at the
+// goal); NaN without such a stance.
+double steadySlip(const std::vector<physics::FootContact>& contacts) {
+  std::vector<std::vector<double>> per_leg;
+  for (const physics::FootContact& c : contacts) {
+    if (c.leg >= per_leg.size()) per_leg.resize(c.leg + 1);
+    per_leg[c.leg].push_back(c.slip_m);  // in time order (touch-downs as they come)
+  }
+  double sum = 0.0;
+  int n = 0;
+  for (const std::vector<double>& slips : per_leg)
+    for (std::size_t k = 1; k + 1 < slips.size(); ++k) {
+      sum += slips[k];
+      ++n;
+    }
+  return n > 0 ? sum / n : kNaN;
 }
 
 GaitWorldOutcome walkOne(const TuningWalk& tuning_walk, const RobotDescription& robot,
@@ -98,7 +118,9 @@ GaitWorldOutcome walkOne(const TuningWalk& tuning_walk, const RobotDescription& 
   }
   o.speed_ratio = walk.servo_demand.speed.ratio;
   o.torque_ratio = walk.servo_demand.torque.ratio;
-  double c = std::max(o.speed_ratio - 1.0, o.torque_ratio - 1.0);
+  // Against (1 - servo_margin) of the servos (the tuning walks' reserve).
+  const double servo_share = 1.0 - p.servo_margin;
+  double c = std::max(o.speed_ratio / servo_share - 1.0, o.torque_ratio / servo_share - 1.0);
   if (walk.status == WalkStatus::kCompleted) {
     o.min_margin_m = walk.min_stability_margin_m;
     const double m = robot.gait.min_margin_m;
@@ -109,9 +131,11 @@ GaitWorldOutcome walkOne(const TuningWalk& tuning_walk, const RobotDescription& 
   if (c <= 0.0) {
     physics::PhysicsWalkOptions po;
     po.record_dt_s = kRecordInterval_s;
-    const physics::PhysicsReport r =
-        physics::simulateWalkPhysics(robot, walk.schedule, physics, WalkOptions{}, po).report;
+    const physics::PhysicsWalkResult result =
+        physics::simulateWalkPhysics(robot, walk.schedule, physics, WalkOptions{}, po);
+    const physics::PhysicsReport& r = result.report;
     o.physics = true;
+    o.steady_slip_m = steadySlip(result.contacts);
     o.fell = r.fell;
     o.stance_contact_losses = r.stance_contact_losses;
     o.loss_lead_s = r.stance_contact_losses > 0 ? r.stance_contact_loss_lead_s : 0.0;
@@ -122,7 +146,9 @@ GaitWorldOutcome walkOne(const TuningWalk& tuning_walk, const RobotDescription& 
       c = std::max(c, std::isfinite(o.loss_lead_s)
                           ? (o.loss_lead_s - p.unloading_window_s) / p.unloading_window_s
                           : kHardViolation);
-    c = std::max(c, (o.mean_slip_m - p.max_mean_slip_m) / p.max_mean_slip_m);
+    const double slip_m =
+        p.steady_slip && std::isfinite(o.steady_slip_m) ? o.steady_slip_m : o.mean_slip_m;
+    c = std::max(c, (slip_m - p.max_mean_slip_m) / p.max_mean_slip_m);
   }
   o.constraint = c;
   return o;
@@ -158,14 +184,14 @@ RobotDescription withGait(const RobotDescription& robot, const std::vector<doubl
 
 // The servo-limited shortest cycle of one shape on one walk, +inf where no
 // cycle time would do (docs/commands/walk.md#servos).
-double servoCycleOne(const TuningWalk& walk, const RobotDescription& robot) {
+double servoCycleOne(const TuningWalk& walk, const RobotDescription& robot, double servo_share) {
   try {
     validate(robot);
     const GaitSchedule schedule = planGait(robot, walkPlanOf(walk, robot));
     const double interval_s = WalkOptions{}.reach_check_interval_s;
     if (checkReach(robot, schedule, interval_s)) return kInf;
     const ServoDemand demand = servoDemand(robot, schedule, interval_s);
-    return demand.torque.ratio > 1.0 ? kInf : demand.min_cycle_time_s;
+    return demand.torque.ratio > servo_share ? kInf : demand.min_cycle_time_s / servo_share;
   } catch (const ParamError&) {
     return kInf;  // a gait the robot file's rules refuse
   }
@@ -213,6 +239,8 @@ nlohmann::json statsJson(const GaitSetStats& s, const GaitTuningParams& p) {
             {"mean_slip", s.physics_walks > 0 ? nlohmann::json(s.mean_slip_m) : nlohmann::json()},
             {"worst_mean_slip",
              s.physics_walks > 0 ? nlohmann::json(s.max_mean_slip_m) : nlohmann::json()},
+            {"steady_mean_slip", finiteOrNull(s.steady_slip_m)},
+            {"worst_steady_mean_slip", finiteOrNull(s.max_steady_slip_m)},
             {"max_mean_slip", p.max_mean_slip_m},
             {"min_contact_margin", finiteOrNull(s.min_contact_margin_m)},
             {"largest_violation", s.constraint}}}};
@@ -268,11 +296,13 @@ GaitSetStats summarize(const std::vector<GaitWorldOutcome>& outcomes) {
   s.worlds = static_cast<int>(outcomes.size());
   if (outcomes.empty()) {
     s.speed_m_s = s.min_margin_m = s.mean_slip_m = s.max_mean_slip_m = s.min_contact_margin_m = kNaN;
+    s.steady_slip_m = s.max_steady_slip_m = kNaN;
     return s;
   }
   s.min_margin_m = s.min_contact_margin_m = kInf;
   s.constraint = -kInf;
-  double slip_sum = 0.0;
+  double slip_sum = 0.0, steady_sum = 0.0;
+  int steady_walks = 0;
   for (const GaitWorldOutcome& o : outcomes) {
     s.speed_m_s += o.speed_m_s / static_cast<double>(outcomes.size());
     s.min_margin_m = std::isnan(o.min_margin_m) ? kNaN : std::min(s.min_margin_m, o.min_margin_m);
@@ -288,18 +318,25 @@ GaitSetStats summarize(const std::vector<GaitWorldOutcome>& outcomes) {
     s.loss_lead_s = std::max(s.loss_lead_s, o.loss_lead_s);
     slip_sum += o.mean_slip_m;
     s.max_mean_slip_m = std::max(s.max_mean_slip_m, o.mean_slip_m);
+    if (std::isfinite(o.steady_slip_m)) {
+      steady_sum += o.steady_slip_m;
+      ++steady_walks;
+      s.max_steady_slip_m = std::max(s.max_steady_slip_m, o.steady_slip_m);
+    }
     s.min_contact_margin_m = std::min(s.min_contact_margin_m, o.min_contact_margin_m);
   }
   // A world some gait could not walk leaves the set's margins unknown.
   if (s.physics_walks < s.worlds) s.min_contact_margin_m = kNaN;
   s.mean_slip_m = s.physics_walks > 0 ? slip_sum / s.physics_walks : kNaN;
   if (s.physics_walks == 0) s.max_mean_slip_m = kNaN;
+  s.steady_slip_m = steady_walks > 0 ? steady_sum / steady_walks : kNaN;
+  if (steady_walks == 0) s.max_steady_slip_m = kNaN;
   return s;
 }
 
 std::vector<double> servoCycles(const std::vector<std::vector<double>>& shapes,
                                 const std::vector<TuningWalk>& plans, const RobotDescription& robot,
-                                int jobs) {
+                                int jobs, double servo_margin) {
   // Every (shape, walk) pair is dealt like walkWorlds' walks and gathered in order.
   const int walks = static_cast<int>(plans.size());
   const int n = static_cast<int>(shapes.size()) * walks;
@@ -308,7 +345,8 @@ std::vector<double> servoCycles(const std::vector<std::vector<double>>& shapes,
     if (!mpi::owns(k)) return;
     const auto& shape = shapes[static_cast<std::size_t>(k / walks)];
     mine[static_cast<std::size_t>(k)] = {
-        servoCycleOne(plans[static_cast<std::size_t>(k % walks)], withGait(robot, shape))};
+        servoCycleOne(plans[static_cast<std::size_t>(k % walks)], withGait(robot, shape),
+                      1.0 - servo_margin)};
   });
   const std::vector<std::vector<double>> all = mpi::allGather(n, mine);
   std::vector<double> cycles(shapes.size(), walks > 0 ? 0.0 : kInf);
@@ -528,13 +566,17 @@ std::string gaitTuningJob(const std::vector<tune::TuningWorld>& worlds,
       << exactNumber(g.sway_slack_m) << " " << exactNumber(g.sway_spread)
       // written only when stated: earlier checkpoints keep their fingerprint
       << (g.step_length_m ? " step " + exactNumber(*g.step_length_m) : std::string())
+      << (g.gentle_start ? " gentle start" : "")
       << "\ncontroller " << vec(robot.controller.K.diagonal()) << " "
       << exactNumber(robot.controller.dt_s) << "\nphysics " << vec(physics.link_mass_kg) << " "
       << exactNumber(physics.link_radius_m) << " " << exactNumber(physics.foot_radius_m) << " "
       << exactNumber(physics.foot_mass_kg) << " " << exactNumber(physics.friction) << " "
       << exactNumber(physics.kp_N_m_rad) << " " << exactNumber(physics.kv_N_m_s_rad) << " "
       << exactNumber(physics.armature_kg_m2) << " " << exactNumber(physics.timestep_s) << " "
-      << physics.noslip_iterations << "\nbounds " << exactNumber(p.cycle_time_s.min) << ":"
+      << physics.noslip_iterations
+      // written only when not MuJoCo's default: earlier checkpoints keep their fingerprint
+      << (physics.friction_cone == physics::FrictionCone::kElliptic ? " cone elliptic" : "")
+      << "\nbounds " << exactNumber(p.cycle_time_s.min) << ":"
       << exactNumber(p.cycle_time_s.max) << " " << exactNumber(p.duty_factor.min) << ":"
       << exactNumber(p.duty_factor.max) << " " << exactNumber(p.swing_height_m.min) << ":"
       << exactNumber(p.swing_height_m.max) << " " << exactNumber(p.body_height_m.min) << ":"
@@ -549,6 +591,8 @@ std::string gaitTuningJob(const std::vector<tune::TuningWorld>& worlds,
   if (p.algorithm.global == kCycleSearch) job << "screen " << p.screen_shapes << "\n";
   if (p.step_length_m)
     job << "step length " << exactNumber(p.step_length_m->min) << ":" << exactNumber(p.step_length_m->max) << "\n";
+  if (p.servo_margin > 0.0) job << "servo margin " << exactNumber(p.servo_margin) << "\n";
+  if (p.steady_slip) job << "steady slip\n";
   return job.str();
 }
 
@@ -650,9 +694,10 @@ GaitTuningResult tuneGait(const std::vector<tune::TuningWorld>& worlds,
       kCycleSearch, [&](const std::vector<double>& x, int budget, const tune::StageEvaluator& evaluate) {
         const std::vector<std::vector<double>> shapes =
             shapeDesign(x, problem.lower, problem.upper, p.screen_shapes, p.seed);
-        return cycleSearch(shapes, servoCycles(shapes, training, robot, p.jobs), problem.lower,
-                           problem.upper, x[0], budget, evaluate, [&](const std::vector<double>& shape) {
-                             return servoCycles({shape}, training, robot, p.jobs).at(0);
+        return cycleSearch(shapes, servoCycles(shapes, training, robot, p.jobs, p.servo_margin),
+                           problem.lower, problem.upper, x[0], budget, evaluate,
+                           [&](const std::vector<double>& shape) {
+                             return servoCycles({shape}, training, robot, p.jobs, p.servo_margin).at(0);
                            });
       }};
   int computed = 0;
@@ -678,10 +723,13 @@ GaitTuningResult tuneGait(const std::vector<tune::TuningWorld>& worlds,
   r.start = g;
   r.standing_height_m = walkBodyHeight(robot);
   r.worlds_step_r_m = worlds_r_m;
+  // The reports are against the servos themselves, not the tuning walks' reserve.
+  GaitTuningParams report_params = p;
+  report_params.servo_margin = 0.0;
   const auto statsOn = [&](const std::vector<TuningWalk>& set, const GaitParams& gait) {
     RobotDescription d = robot;
     d.gait = gait;
-    return summarize(walkWorlds(set, d, physics, p, p.jobs));
+    return summarize(walkWorlds(set, d, physics, report_params, p.jobs));
   };
   r.training_start = statsOn(training, g);
   r.tuned = withGait(robot, opt.x, worlds_r_m).gait;
@@ -771,6 +819,9 @@ std::string GaitTuningSummary::fullReport() const {
   row("falls (MuJoCo)", [&](const GaitSetStats& s) { return std::to_string(s.falls); });
   row("stance contact losses", [&](const GaitSetStats& s) { return std::to_string(s.stance_contact_losses); });
   row("mean slip [mm]", [&](const GaitSetStats& s) { return cell(s.mean_slip_m * 1e3, 3); });
+  // Only when it is the constraint: the report of a run without it stays as it was.
+  if (params.steady_slip)
+    row("steady slip [mm]", [&](const GaitSetStats& s) { return cell(s.steady_slip_m * 1e3, 3); });
   row("contact margin min [m]", [&](const GaitSetStats& s) { return cell(s.min_contact_margin_m, 3); });
   row("constraints held", [&](const GaitSetStats& s) { return s.feasible() ? "yes" : "no"; });
   const double speedup = r.holdout_start.worlds > 0
@@ -813,6 +864,8 @@ nlohmann::json GaitTuningSummary::toJson() const {
   j["stages"] = r.stages;
   j["walk_steps"] = params.walk_steps;
   j["screen_shapes"] = params.screen_shapes;
+  j["servo_margin"] = params.servo_margin;
+  j["steady_slip"] = params.steady_slip;
   j["bounds"] = {{"cycle_time", {params.cycle_time_s.min, params.cycle_time_s.max}},
                  {"duty_factor", {params.duty_factor.min, params.duty_factor.max}},
                  {"swing_height", {params.swing_height_m.min, params.swing_height_m.max}},

@@ -487,3 +487,56 @@ TEST_CASE("with the step length the cycle search compares shapes by speed, step 
   CHECK(best >= 0.03 / 1.4 / 1.01);
   CHECK(words.find("cycles at a step length of 0.02 m") != std::string::npos);
 }
+
+TEST_CASE("with a servo margin the tuning walks keep that share of the servos in reserve: the constraint and the servo-limited cycle") {
+  const std::vector<gaittune::TuningWalk> ps = plans();
+  RobotDescription robot = defaultRobot();
+  robot.gait.cycle_time_s = 1.0;  // beyond the servos: nothing walked under MuJoCo
+  GaitTuningParams p = shortParams();
+  p.servo_margin = 0.1;
+  const auto out = gaittune::walkWorlds({ps.front()}, robot, physics::PhysicsParams{}, p, 1);
+  REQUIRE(out.size() == 1);
+  // The ratio reported is against the servos; the constraint against 0.9 of them.
+  CHECK(out[0].constraint == doctest::Approx(out[0].speed_ratio / 0.9 - 1.0));
+  const std::vector<double> x{2.2, 0.84, 0.012, walkBodyHeight(robot), 0.002, 0.5};
+  const double full = gaittune::servoCycles({x}, ps, robot, 1).at(0);
+  const double kept = gaittune::servoCycles({x}, ps, robot, 1, 0.1).at(0);
+  CHECK(std::isfinite(full));
+  CHECK(kept == doctest::Approx(full / 0.9).epsilon(1e-12));
+  // A margin is a parameter of the job: validated, and in the fingerprint.
+  p.servo_margin = 0.5;
+  CHECK_THROWS_WITH_AS(gaittune::validate(p), doctest::Contains("servo_margin"), ParamError);
+  GaitTuningParams none = shortParams();
+  p.servo_margin = 0.1;
+  CHECK(gaittune::gaitTuningJob(worlds(), robot, physics::PhysicsParams{}, none) !=
+        gaittune::gaitTuningJob(worlds(), robot, physics::PhysicsParams{}, p));
+  physics::PhysicsParams ellipse;
+  ellipse.friction_cone = physics::FrictionCone::kElliptic;
+  CHECK(gaittune::gaitTuningJob(worlds(), robot, physics::PhysicsParams{}, none) !=
+        gaittune::gaitTuningJob(worlds(), robot, ellipse, none));
+}
+
+TEST_CASE("with --steady-slip the slip constraint is over the steady stances: each foot's first and last left out") {
+  const std::vector<gaittune::TuningWalk> ps = plans();
+  const RobotDescription robot = defaultRobot();
+  GaitTuningParams p = shortParams();
+  const auto all = gaittune::walkWorlds({ps.front()}, robot, physics::PhysicsParams{}, p, 1);
+  REQUIRE(all.size() == 1);
+  REQUIRE(all[0].physics);
+  const double mean = all[0].mean_slip_m, steady = all[0].steady_slip_m;
+  REQUIRE(std::isfinite(steady));
+  MESSAGE("mean slip per stance " << mean << " m, steady stances " << steady << " m");
+  // The standing stances slip least: the steady ones' mean is above the walk's.
+  CHECK(steady > mean);
+  // A bound between the two: held over every stance, broken over the steady ones.
+  p.max_mean_slip_m = 0.5 * (mean + steady);
+  const auto loose = gaittune::walkWorlds({ps.front()}, robot, physics::PhysicsParams{}, p, 1);
+  p.steady_slip = true;
+  const auto strict = gaittune::walkWorlds({ps.front()}, robot, physics::PhysicsParams{}, p, 1);
+  CHECK(loose[0].constraint < 0.0);
+  CHECK(strict[0].constraint == doctest::Approx((steady - p.max_mean_slip_m) / p.max_mean_slip_m));
+  CHECK(strict[0].constraint > 0.0);
+  const gaittune::GaitSetStats s = gaittune::summarize(strict);
+  CHECK(s.steady_slip_m == steady);
+  CHECK(s.max_steady_slip_m == steady);
+}
