@@ -193,7 +193,7 @@ double meanSlipTurned(const RobotDescription& d, const GaitSchedule& schedule,
 
 }  // namespace
 
-TEST_CASE("with the elliptic friction cone a walk slips the same whichever way the body faces; with MuJoCo's pyramid it does not") {
+TEST_CASE("with the elliptic friction cone a walk slips the same whichever way the body faces, with MuJoCo's pyramid it does not") {
   // A gait whose stances ask much of the friction: the stride-tuned one of
   // docs/commands/tune.md ("The stride"), 4 crab steps straight ahead.
   RobotDescription d = defaultRobot();
