@@ -15,22 +15,13 @@ namespace quadtrack::verify {
 
 namespace {
 
-// The next double above x, by one step of its bit pattern (what std::nextafter
-// towards +inf returns, without its call: the checker spends most of its time
-// here); +inf and NaN stay.
-// The prover has the same step (verify/interval.hpp, iv::nextUp); the checker
-// keeps its own so that it shares no arithmetic with what it checks
-// (docs/verification.md, "A second opinion on the arithmetic").
-inline double up(double x) {
-  if (!(x < std::numeric_limits<double>::infinity())) return x;
-  if (x == 0.0) return std::numeric_limits<double>::denorm_min();
-  std::uint64_t bits;
-  std::memcpy(&bits, &x, sizeof bits);
-  bits = x > 0.0 ? bits + 1 : bits - 1;
-  std::memcpy(&x, &bits, sizeof bits);
-  return x;
-}
-inline double down(double x) { return -up(-x); }
+// The checker's one step of a double's bit pattern outward
+// (certificate_check.hpp, checker::stepUp). The prover has the same step
+// (verify/interval.hpp, iv::nextUp); the checker keeps its own so that it
+// shares no arithmetic with what it checks (docs/verification.md, "A second
+// opinion on the arithmetic").
+inline double up(double x) { return checker::stepUp(x); }
+inline double down(double x) { return checker::stepDown(x); }
 
 // Round-to-nearest results moved one ulp outward (two for glibc's cos, whose
 // error is at most 1 ulp); Boost reduces the argument of cos with its own

@@ -186,6 +186,33 @@ Sample readSample(const std::string& path) {
   return s;
 }
 
+// Certifies the region, walks the certificate's tree as the checker does (the
+// boxes rebuilt from the splits) and re-checks on MPFI the first 20 proved
+// leaves that the mean-value and direct forms do not prove: the affine form's.
+void recheckAffineLeaves(const LegParams& leg, const ControllerParams& ctl, const CertifyRegion& region) {
+  CertifySearch search;
+  search.jobs = 1;
+  search.keep_certificate = true;
+  const CertifyReport r = certifyLyapunov(leg, ctl, region, search);
+  REQUIRE(r.verdict == Verdict::kCertified);
+  const checker::Claim<mp::Interval> claim = checker::makeClaim<mp::Interval>(leg, ctl, region);
+  const checker::CertificateClaim header = checker::readClaim(leg, ctl, r.certificate);
+  constexpr int kAffineLeaves = 20;
+  int affine_only = 0, leaves = 0;
+  checker::walkTree(leg, header, r.certificate, [&](const checker::CertificateLeaf& leaf) {
+    if (affine_only >= kAffineLeaves) return;
+    ++leaves;
+    if (leaf.stated != checker::Leaf::kProved) return;
+    const checker::LeafCheck without =
+        checker::enclose(claim, leaf.lo, leaf.hi, leaf.face, leaf.bound, false);
+    if (without.leaf == checker::Leaf::kProved && without.bound <= leaf.bound + 1e-9) return;
+    ++affine_only;
+    CHECK(confirm(claim, leaf) == "");
+  });
+  MESSAGE(affine_only << " affine leaves re-checked among the first " << leaves);
+  CHECK(affine_only == kAffineLeaves);
+}
+
 }  // namespace
 
 TEST_CASE("MPFI confirms every box of a patch certificate, RK4 and Euler, as Boost.Interval does") {
@@ -277,28 +304,7 @@ TEST_CASE("MPFI confirms the leaves that only the affine form proves") {
   CertifyRegion region;
   region.sigma_min_m = 0.01;
   region.exclude_clamped = true;
-  CertifySearch search;
-  search.jobs = 1;
-  search.keep_certificate = true;
-  const CertifyReport r = certifyLyapunov(leg, ctl, region, search);
-  REQUIRE(r.verdict == Verdict::kCertified);
-  const checker::Claim<mp::Interval> claim = checker::makeClaim<mp::Interval>(leg, ctl, region);
-  // The checker's own walk of the tree (the boxes rebuilt from the splits).
-  const checker::CertificateClaim header = checker::readClaim(leg, ctl, r.certificate);
-  constexpr int kAffineLeaves = 20;
-  int affine_only = 0, leaves = 0;
-  checker::walkTree(leg, header, r.certificate, [&](const checker::CertificateLeaf& leaf) {
-    if (affine_only >= kAffineLeaves) return;
-    ++leaves;
-    if (leaf.stated != checker::Leaf::kProved) return;
-    const checker::LeafCheck without =
-        checker::enclose(claim, leaf.lo, leaf.hi, leaf.face, leaf.bound, false);
-    if (without.leaf == checker::Leaf::kProved && without.bound <= leaf.bound + 1e-9) return;
-    ++affine_only;
-    CHECK(confirm(claim, leaf) == "");
-  });
-  MESSAGE(affine_only << " affine leaves re-checked among the first " << leaves);
-  CHECK(affine_only == kAffineLeaves);
+  recheckAffineLeaves(leg, ctl, region);
 }
 
 TEST_CASE("MPFI confirms the leaves that only the affine form of the damped law proves") {
@@ -314,25 +320,5 @@ TEST_CASE("MPFI confirms the leaves that only the affine form of the damped law 
   CertifyRegion region;
   region.sigma_min_m = 0.002;
   region.exclude_clamped = true;
-  CertifySearch search;
-  search.jobs = 1;
-  search.keep_certificate = true;
-  const CertifyReport r = certifyLyapunov(leg, ctl, region, search);
-  REQUIRE(r.verdict == Verdict::kCertified);
-  const checker::Claim<mp::Interval> claim = checker::makeClaim<mp::Interval>(leg, ctl, region);
-  const checker::CertificateClaim header = checker::readClaim(leg, ctl, r.certificate);
-  constexpr int kAffineLeaves = 20;
-  int affine_only = 0, leaves = 0;
-  checker::walkTree(leg, header, r.certificate, [&](const checker::CertificateLeaf& leaf) {
-    if (affine_only >= kAffineLeaves) return;
-    ++leaves;
-    if (leaf.stated != checker::Leaf::kProved) return;
-    const checker::LeafCheck without =
-        checker::enclose(claim, leaf.lo, leaf.hi, leaf.face, leaf.bound, false);
-    if (without.leaf == checker::Leaf::kProved && without.bound <= leaf.bound + 1e-9) return;
-    ++affine_only;
-    CHECK(confirm(claim, leaf) == "");
-  });
-  MESSAGE(affine_only << " damped affine leaves re-checked among the first " << leaves);
-  CHECK(affine_only == kAffineLeaves);
+  recheckAffineLeaves(leg, ctl, region);
 }
