@@ -19,6 +19,7 @@
 #include <condition_variable>
 #include <cstdint>
 #include <deque>
+#include <exception>
 #include <functional>
 #include <future>
 #include <mutex>
@@ -104,13 +105,21 @@ class SocketThread {
     }
     wake_.signal();
   }
-  /// Runs `f` on the thread (after what was handed over before) and waits for its result.
+  /// Runs `f` on the thread (after what was handed over before) and waits for
+  /// its result; what `f` throws is thrown here, not on the thread (where it
+  /// would end the process).
   template <class F>
   auto call(F f) -> decltype(f(std::declval<Socket&>())) {
     using Result = decltype(f(std::declval<Socket&>()));
     std::promise<Result> result;
     std::future<Result> answer = result.get_future();
-    post([&result, &f](Socket& s) { result.set_value(f(s)); });
+    post([&result, &f](Socket& s) {
+      try {
+        result.set_value(f(s));
+      } catch (...) {
+        result.set_exception(std::current_exception());
+      }
+    });
     return answer.get();
   }
   /// Ends the thread (what was handed over and not yet run is not run); the

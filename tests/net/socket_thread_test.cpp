@@ -10,6 +10,7 @@
 
 #include <atomic>
 #include <chrono>
+#include <stdexcept>
 #include <string>
 #include <thread>
 #include <vector>
@@ -76,6 +77,10 @@ TEST_CASE("a socket thread hands what arrives to its owner in order, and sends w
   // call() runs on the thread, after what was posted before, and gives its result back.
   const std::thread::id owner = std::this_thread::get_id();
   CHECK(port.call([owner](Port&) { return std::this_thread::get_id() != owner; }));
+  // What the call throws comes back to the caller; the thread runs on.
+  CHECK_THROWS_WITH(port.call([](Port&) -> bool { throw std::runtime_error("thrown on the thread"); }),
+                    "thrown on the thread");
+  CHECK(port.call([](Port&) { return true; }));
 }
 
 TEST_CASE("of the frames only the newest wait, and past the message bound the oldest message goes") {
