@@ -133,9 +133,9 @@ void registerGaitTuneCommands(Registry& registry) {
       ->required()
       ->expected(1, -1);
   cmd->add_option("--robot", o->robot, "Robot YAML (default: the built-in robot)");
-  cmd->add_option("--walk-steps", o->params.walk_steps, "Crab steps of each world walked")->capture_default_str();
-  cmd->add_option("--max-evals", o->params.max_evaluations, "Objective evaluations")->capture_default_str();
-  cmd->add_option("--algorithm", o->algorithm,
+  cmd->add_option(flagName(&P::walk_steps), o->params.walk_steps, "Crab steps of each world walked")->capture_default_str();
+  cmd->add_option(flagName(&P::max_evaluations), o->params.max_evaluations, "Objective evaluations")->capture_default_str();
+  cmd->add_option(flagName(&P::algorithm), o->algorithm,
                   "GLOBAL+LOCAL, GLOBAL or LOCAL (constrained; GLOBAL CYCLE_SEARCH or NLopt's)")
       ->capture_default_str();
   cmd->add_option("--screen-shapes", o->params.screen_shapes,
@@ -143,10 +143,10 @@ void registerGaitTuneCommands(Registry& registry) {
       ->capture_default_str();
   cmd->add_option("--seed", o->params.seed, "Seed of the held-out split and of NLopt")->capture_default_str();
   cmd->add_option("--jobs", o->params.jobs, "Threads walking worlds in parallel")->capture_default_str();
-  cmd->add_option("--holdout", o->params.holdout_fraction, "Share of the worlds held out [0, 1)")->capture_default_str();
-  cmd->add_option("--perturbed-copies", o->params.perturbed_copies, "Perturbed copies of each tuning world")
+  cmd->add_option(flagName(&P::holdout_fraction), o->params.holdout_fraction, "Share of the worlds held out [0, 1)")->capture_default_str();
+  cmd->add_option(flagName(&P::perturbed_copies), o->params.perturbed_copies, "Perturbed copies of each tuning world")
       ->capture_default_str();
-  cmd->add_option("--perturbation", o->params.perturbation_m, "Their start, goal, obstacles moved by up to this [m]")
+  cmd->add_option(flagName(&P::perturbation_m), o->params.perturbation_m, "Their start, goal, obstacles moved by up to this [m]")
       ->capture_default_str();
   for (std::size_t k = 0; k < kRanges; ++k) {
     const RangeFlag& f = kRangeFlags[k];
@@ -157,11 +157,11 @@ void registerGaitTuneCommands(Registry& registry) {
   }
   cmd->add_option(flagName(&P::step_length_m), o->step_length,
                   "Bounds MIN:MAX of gait.step_length [m], the crab step length: tuned only when given");
-  cmd->add_option("--max-slip", o->params.max_mean_slip_m, "Mean slip per stance allowed under MuJoCo [m]")
+  cmd->add_option(flagName(&P::max_mean_slip_m), o->params.max_mean_slip_m, "Mean slip per stance allowed under MuJoCo [m]")
       ->capture_default_str();
-  cmd->add_flag("--steady-slip", o->params.steady_slip,
+  cmd->add_flag(flagName(&P::steady_slip), o->params.steady_slip,
                 "The slip constraint over the steady walk's stances (each foot's first and last left out)");
-  cmd->add_option("--servo-margin", o->params.servo_margin,
+  cmd->add_option(flagName(&P::servo_margin), o->params.servo_margin,
                   "Share of the servos' speed and torque the tuning walks keep in reserve [0, 0.5)")
       ->capture_default_str();
   {
