@@ -142,7 +142,7 @@ void registerGaitTuneCommands(Registry& registry) {
                   "Gait shapes CYCLE_SEARCH screens for their servo-limited cycle")
       ->capture_default_str();
   cmd->add_option("--seed", o->params.seed, "Seed of the held-out split and of NLopt")->capture_default_str();
-  cmd->add_option("--jobs", o->params.jobs, "Threads walking worlds in parallel")->capture_default_str();
+  cmd->add_option(flagName(&P::jobs), o->params.jobs, "Threads walking worlds in parallel")->capture_default_str();
   cmd->add_option(flagName(&P::holdout_fraction), o->params.holdout_fraction, "Share of the worlds held out [0, 1)")->capture_default_str();
   cmd->add_option(flagName(&P::perturbed_copies), o->params.perturbed_copies, "Perturbed copies of each tuning world")
       ->capture_default_str();
