@@ -1,6 +1,7 @@
 // quadtrack detect | calibrate camera | render, and run --image: the ceiling camera
 // (docs/commands/vision.md; its reports: quadtrack/vision/summary.hpp).
 
+#include <optional>
 #include <ostream>
 
 #include "quadtrack/common/param_error.hpp"
@@ -29,17 +30,18 @@ namespace {
 using namespace quadtrack::vision;
 
 // "9x6" -> (9, 6); ParamError naming the flag otherwise.
-std::pair<int, int> parseSize(const char* flag, const std::string& text, const char* what) {
-  const auto number = [](const std::string& digits) {
-    const bool ok = !digits.empty() && digits.size() <= 6 &&
-                    digits.find_first_not_of("0123456789") == std::string::npos;
-    return ok ? std::stoi(digits) : -1;
+std::pair<int, int> parseSize(const std::string& flag, const std::string& text, const char* what) {
+  // Digits only (no sign, at most 6), or nothing.
+  const auto number = [](const std::string& digits) -> std::optional<int> {
+    if (digits.empty() || digits.size() > 6 || digits.find_first_not_of("0123456789") != std::string::npos)
+      return std::nullopt;
+    return std::stoi(digits);
   };
   const std::size_t x = text.find_first_of("xX");
-  const int a = x == std::string::npos ? -1 : number(text.substr(0, x));
-  const int b = x == std::string::npos ? -1 : number(text.substr(x + 1));
-  if (a < 0 || b < 0) throw ParamError(flag, what, "'" + text + "'");
-  return {a, b};
+  const std::optional<int> a = x == std::string::npos ? std::nullopt : number(text.substr(0, x));
+  const std::optional<int> b = x == std::string::npos ? std::nullopt : number(text.substr(x + 1));
+  if (!a || !b) throw ParamError(flag, what, "'" + text + "'");
+  return {*a, *b};
 }
 
 // --- run --image: the world from a ceiling-camera image ----------------------
@@ -172,8 +174,9 @@ CameraCalibration calibrateOnBoard(const CalibrateOpts& o, const HomographyFitPa
   if (o.image.empty() && o.images.empty())
     throw ParamError("--image", "one of --image IMG, --images IMG..., --points CSV", "none of them");
   BoardSpec board;
-  std::tie(board.cols, board.rows) = parseSize("--board", o.board, "COLSxROWS inner corners, e.g. 9x6");
-  if (!o.square_given) throw ParamError("--square", "the chessboard's square size in metres", "nothing");
+  std::tie(board.cols, board.rows) =
+      parseSize(flagName(&BoardSpec::cols), o.board, "COLSxROWS inner corners, e.g. 9x6");
+  if (!o.square_given) throw ParamError(flagName(&BoardSpec::square_m), "the chessboard's square size in metres", "nothing");
   board.square_m = o.square;
   withFlags(flagsOf<BoardSpec>(), [&] { validate(board); });
   const std::vector<std::string> files = o.images.empty() ? std::vector<std::string>{o.image} : o.images;
@@ -230,9 +233,11 @@ void registerCalibrateCamera(Registry& registry) {
       "--points", o->points, "CSV of correspondences with header u,v,x,y (pixels, floor metres)");
   image->excludes(images)->excludes(points);
   images->excludes(points);
-  cmd->add_option("--board", o->board, "Inner corners, COLSxROWS")->capture_default_str()->excludes(points);
+  cmd->add_option(flagName(&BoardSpec::cols), o->board, "Inner corners, COLSxROWS")
+      ->capture_default_str()
+      ->excludes(points);
   CLI::Option* square =
-      cmd->add_option("--square", o->square, "Square size of the chessboard [m] (required with --image/--images)")
+      cmd->add_option(flagName(&BoardSpec::square_m), o->square, "Square size of the chessboard [m] (required with --image/--images)")
           ->excludes(points);
   cmd->add_flag("--distortion", o->distortion,
                 "Fit radial lens distortion (k1, k2) jointly with H from the single view");
@@ -256,11 +261,16 @@ void registerCalibrateCamera(Registry& registry) {
 // --- render ------------------------------------------------------------------------
 
 // `render --engine mujoco`: the lamp, the objects' shape and the truth file.
+// The lamp's flags are bound to loop::LitArenaParams' fields (their names and
+// defaults from its description); a build without MuJoCo has none of them.
 struct LitRenderOpts {
-  std::string engine = "builtin", shape = "ball", truth;
-  double light_height = 5.0, colour_temperature = 5000.0, white_balance = 0.7, ambient = 0.3,
-         lamp_radius = 0.1, supersample = 1.25;
-  bool no_shadows = false;
+  std::string engine = "builtin";
+  std::string truth;
+#ifdef QUADTRACK_WITH_LOOP
+  std::string shape = physics::arenaShapeName(physics::ArenaShape::kBall);
+  loop::LitArenaParams lamp;
+  bool no_shadows = !loop::LitArenaParams{}.shadows;
+#endif
   std::vector<CLI::Option*> mujoco_only;
 };
 
@@ -268,26 +278,28 @@ void addLitRenderOptions(Registry& registry, CLI::App* cmd, LitRenderOpts& o) {
   cmd->add_option("--engine", o.engine,
                   "Renderer: builtin (flat discs, drawn light) or mujoco (MuJoCo under a lamp)")
       ->capture_default_str();
+#ifdef QUADTRACK_WITH_LOOP
+  using P = loop::LitArenaParams;
   o.mujoco_only = {
       cmd->add_option("--shape", o.shape, "mujoco: obstacles and goal as ball or cylinder")
           ->capture_default_str(),
-      cmd->add_option("--light-height", o.light_height, "mujoco: the lamp's height [m]")
+      cmd->add_option(flagName(&P::light_height_m), o.lamp.light_height_m, "mujoco: the lamp's height [m]")
           ->capture_default_str(),
-      cmd->add_option("--colour-temperature", o.colour_temperature,
+      cmd->add_option(flagName(&P::colour_temperature_K), o.lamp.colour_temperature_K,
                       "mujoco: the lamp's colour temperature [K]")
           ->capture_default_str(),
-      cmd->add_option("--white-balance", o.white_balance,
+      cmd->add_option(flagName(&P::white_balance), o.lamp.white_balance,
                       "mujoco: share of the lamp's colour cast the camera removes, [0, 1]")
           ->capture_default_str(),
-      cmd->add_option("--ambient", o.ambient, "mujoco: light filling the shadows, [0, 1]")
+      cmd->add_option(flagName(&P::ambient), o.lamp.ambient, "mujoco: light filling the shadows, [0, 1]")
           ->capture_default_str(),
-      cmd->add_option("--lamp-radius", o.lamp_radius, "mujoco: the lamp's size [m] (soft shadows)")
+      cmd->add_option(flagName(&P::lamp_radius_m), o.lamp.lamp_radius_m,
+                      "mujoco: the lamp's size [m] (soft shadows)")
           ->capture_default_str(),
-      cmd->add_option("--supersample", o.supersample,
+      cmd->add_option(flagName(&P::supersample), o.lamp.supersample,
                       "mujoco: MuJoCo pixels per camera pixel (per side)")
           ->capture_default_str(),
-      cmd->add_flag("--no-shadows", o.no_shadows, "mujoco: the lamp casts no shadows")};
-#ifdef QUADTRACK_WITH_LOOP
+      cmd->add_flag(flagName(&P::shadows), o.no_shadows, "mujoco: the lamp casts no shadows")};
   // A build without MuJoCo has no truth file to write, so no --truth flag.
   OutputFlag f;
   f.kind = OutputKind::kFile;
@@ -316,23 +328,16 @@ void checkEngineOptions(const LitRenderOpts& o, const std::vector<CLI::Option*>&
 int renderWithMujoco(Streams& s, const LitRenderOpts& o, const Scenario& scenario,
                      const CameraModel& camera, const Palette& palette, const RenderParams& sensor,
                      double marker_radius, double robot_heading, const std::string& out) {
-  if (o.shape != "ball" && o.shape != "cylinder")
-    throw ParamError("--shape", "ball or cylinder", "'" + o.shape + "'");
-  loop::LitArenaParams params;
-  params.light_height_m = o.light_height;
-  params.colour_temperature_K = o.colour_temperature;
-  params.white_balance = o.white_balance;
-  params.ambient = o.ambient;
-  params.lamp_radius_m = o.lamp_radius;
+  const std::optional<physics::ArenaShape> shape = fields::parseName<physics::ArenaShape>(o.shape);
+  if (!shape) throw ParamError("--shape", fields::joinNames<physics::ArenaShape>(), "'" + o.shape + "'");
+  loop::LitArenaParams params = o.lamp;
   params.shadows = !o.no_shadows;
-  params.supersample = o.supersample;
+  // The sensor's noise, seed and blur are the built-in renderer's flags too.
   params.noise_sigma = sensor.noise_sigma;
   params.seed = sensor.seed;
   params.blur_px = sensor.blur_px;
   loop::validate(params);
-  const physics::ArenaShape shape =
-      o.shape == "ball" ? physics::ArenaShape::kBall : physics::ArenaShape::kCylinder;
-  s.out << loop::renderLitScenario(scenario, camera, palette, marker_radius, robot_heading, shape,
+  s.out << loop::renderLitScenario(scenario, camera, palette, marker_radius, robot_heading, *shape,
                                    params, out, o.truth)
                .text();
   return kExitOk;
@@ -389,7 +394,7 @@ void addBuiltinLightOptions(CLI::App* cmd, RenderOpts* o) {
       cmd->add_option(flagName(&RenderParams::shading), o->params.shading,
                       "How much darker each disc's side away from the light is, in [0, 0.9]")
           ->capture_default_str(),
-      cmd->add_flag("--warm-shading", o->params.warm_shading,
+      cmd->add_flag(flagName(&RenderParams::warm_shading), o->params.warm_shading,
                     "The shade also turns the hue towards red (blue and green fall faster)"),
       cmd->add_option(flagName(&RenderParams::cast_shadow), o->params.cast_shadow,
                       "Darkness of the shadow each disc casts on the floor, in [0, 0.9]")
@@ -413,7 +418,7 @@ void registerRender(Registry& registry) {
   cmd->add_option(flagName(&RenderParams::noise_sigma), o->params.noise_sigma,
                   "Gaussian pixel noise, sigma in grey levels")
       ->capture_default_str();
-  cmd->add_option("--seed", o->params.seed, "Seed of the noise")->capture_default_str();
+  cmd->add_option(flagName(&RenderParams::seed), o->params.seed, "Seed of the noise")->capture_default_str();
   cmd->add_option("--palette", o->palette, "Palette YAML: the colours (first class of each role)");
   cmd->add_option(flagName(&RenderParams::blur_px), o->params.blur_px, "Lens blur, Gaussian sigma [px]")
       ->capture_default_str();

@@ -90,7 +90,7 @@ double lampCutoffDeg(const ArenaSpec& spec) {
 }  // namespace
 
 const char* arenaShapeName(ArenaShape shape) {
-  return shape == ArenaShape::kBall ? "ball" : "cylinder";
+  return fields::nameOf(shape);
 }
 
 void validate(const ArenaSpec& spec) {

@@ -43,7 +43,8 @@ struct LitArenaParams {
   double lamp_radius_m = 0.1;    // the lamp's size: the shadows' penumbra
   bool shadows = true;
   // Objects' surfaces (MuJoCo material), [0, 1].
-  double specular = 0.5, shininess = 0.6;
+  double specular = 0.5;
+  double shininess = 0.6;
   physics::ArenaFloor floor;
   // The sensor.
   double noise_sigma = 2.0;  // Gaussian pixel noise, grey levels per channel

@@ -13,17 +13,22 @@
 // colours linear RGB in [0, 1].
 
 #include <Eigen/Core>
+#include <array>
 #include <memory>
 #include <string>
 #include <vector>
 
+#include "quadtrack/common/fields.hpp"
 #include "quadtrack/physics/offscreen.hpp"
 
 namespace quadtrack::physics {
 
 enum class ArenaShape { kBall, kCylinder };
+inline constexpr std::array<fields::EnumName<ArenaShape>, 2> kArenaShapeNames{{
+    {ArenaShape::kBall, "ball"}, {ArenaShape::kCylinder, "cylinder"}}};
+constexpr const auto& enumNames(ArenaShape) { return kArenaShapeNames; }
 
-/// "ball", "cylinder".
+/// Its name in kArenaShapeNames: "ball", "cylinder".
 const char* arenaShapeName(ArenaShape shape);
 
 struct ArenaObject {

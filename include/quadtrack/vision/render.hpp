@@ -78,12 +78,15 @@ struct RenderParams {
     using R = RenderParams;
     a(field("noise", &R::noise_sigma).nonNegative().flag("--noise")
           .doc("Gaussian pixel noise, sigma in grey levels"));
+    a(field("seed", &R::seed).flag("--seed").doc("seed of the noise"));
     a(field("blur", &R::blur_px).unit("px").in(0.0, kMaxBlur_px).noun("a sigma").flag("--blur")
           .doc("lens blur, Gaussian sigma"));
     a(field("lighting", &R::lighting).in(0.0, kMaxLighting).noun("a number").flag("--lighting")
           .doc("uneven light: the darkest corner gets 1 - this of the light"));
     a(field("shading", &R::shading).in(0.0, kMaxLighting).noun("a number").flag("--shading")
           .doc("how much darker each disc's side away from the light is"));
+    a(field("warm_shading", &R::warm_shading).flag("--warm-shading")
+          .doc("the shade also turns the hue towards red"));
     a(field("cast_shadow", &R::cast_shadow).in(0.0, kMaxLighting).noun("a number")
           .flag("--cast-shadow").doc("darkness of the shadow each disc casts on the floor"));
   }
