@@ -92,11 +92,26 @@ void registerExportMjcf(Registry& registry) {
 // --- walk --physics / --camera / --closed-loop --------------------------------
 
 struct WalkOpts {
-  std::string physics, camera, palette;
-  bool closed_loop = false, no_heading_feedback = false;
-  double noise = 0.0, frame_rate = 30.0;
-  unsigned long seed = 0;
-  int replan_every = 10;
+  std::string physics;
+  std::string camera;
+  std::string palette;
+#ifdef QUADTRACK_WITH_LOOP
+  // The loop's settings, bound to walk's flags (each flag's name from its
+  // field's description). walk only watches unless --closed-loop is given.
+  loop::ClosedLoopParams loop = watching();
+  bool no_heading_feedback = !loop::ClosedLoopParams{}.heading_feedback;
+
+  static loop::ClosedLoopParams watching() {
+    loop::ClosedLoopParams p;
+    p.closed = false;
+    return p;
+  }
+  loop::ClosedLoopParams loopParams() const {
+    loop::ClosedLoopParams p = loop;
+    p.heading_feedback = !no_heading_feedback;
+    return p;
+  }
+#endif
 };
 
 void addWalkOptions(CLI::App* walk, WalkOpts* w) {
@@ -104,27 +119,26 @@ void addWalkOptions(CLI::App* walk, WalkOpts* w) {
   walk->add_option("--camera", w->camera,
                    "Ceiling camera YAML: watch the walk under physics (render and detect every frame), "
                    "with --closed-loop replan from its estimate");
-  walk->add_flag("--closed-loop", w->closed_loop, "Close the loop through the camera (needs --camera)");
+#ifdef QUADTRACK_WITH_LOOP
+  using P = loop::ClosedLoopParams;
+  using C = loop::CeilingCameraParams;
+  walk->add_flag(flagName(&P::closed), w->loop.closed, "Close the loop through the camera (needs --camera)");
+#endif
   walk->add_option("--palette", w->palette, "Palette YAML of the camera's renderer and detector (default: built-in)");
-  walk->add_option("--noise", w->noise, "Camera pixel noise, sigma in grey levels")->capture_default_str();
-  walk->add_option("--seed", w->seed, "Seed of the camera noise")->capture_default_str();
-  walk->add_option("--frame-rate", w->frame_rate, "Camera frames per simulated second [Hz]")->capture_default_str();
-  walk->add_option("--replan-every", w->replan_every, "Crab steps walked between replans")->capture_default_str();
-  walk->add_flag("--no-heading-feedback", w->no_heading_feedback,
+#ifdef QUADTRACK_WITH_LOOP
+  walk->add_option(flagName(&C::noise_sigma), w->loop.camera.noise_sigma, "Camera pixel noise, sigma in grey levels")
+      ->capture_default_str();
+  walk->add_option(flagName(&C::seed), w->loop.camera.seed, "Seed of the camera noise")->capture_default_str();
+  walk->add_option(flagName(&P::frame_rate_hz), w->loop.frame_rate_hz, "Camera frames per simulated second [Hz]")
+      ->capture_default_str();
+  walk->add_option(flagName(&P::replan_every), w->loop.replan_every, "Crab steps walked between replans")
+      ->capture_default_str();
+  walk->add_flag(flagName(&P::heading_feedback), w->no_heading_feedback,
                  "Camera positions only: the heading from motion even when the marker shows it (for comparison)");
+#endif
 }
 
 #ifdef QUADTRACK_WITH_LOOP
-loop::ClosedLoopParams loopParams(const WalkOpts& w) {
-  loop::ClosedLoopParams lp;
-  lp.frame_rate_hz = w.frame_rate;
-  lp.replan_every = w.replan_every;
-  lp.camera.noise_sigma = w.noise;
-  lp.camera.seed = w.seed;
-  lp.heading_feedback = !w.no_heading_feedback;
-  return lp;
-}
-
 // The loop's errors name its fields (their descriptions give the flags) or
 // the camera file's section (--camera's).
 FlagMap loopFlags() { return flagsOf<loop::ClosedLoopParams>("", {{vision::kCameraSection, "--camera"}}); }
@@ -133,23 +147,19 @@ FlagMap loopFlags() { return flagsOf<loop::ClosedLoopParams>("", {{vision::kCame
 void checkWalkOptions(const WalkOpts& w) {
   if (!w.physics.empty() && w.physics != "mujoco")
     throw ParamError("--physics", "'mujoco'", "'" + w.physics + "'");
-  if (w.closed_loop && w.camera.empty())
-    throw ParamError("--closed-loop", "a camera to close the loop through (--camera C.yaml)", "none");
 #ifdef QUADTRACK_WITH_LOOP
-  withFlags(loopFlags(), [&] { loop::validate(loopParams(w)); });
+  if (w.loop.closed && w.camera.empty())
+    throw ParamError(flagName(&loop::ClosedLoopParams::closed),
+                     "a camera to close the loop through (--camera C.yaml)", "none");
+  withFlags(loopFlags(), [&] { loop::validate(w.loopParams()); });
 #else
-  // Without the loop its settings are only checked here, as its fields would be.
-  requireFrameRate("--frame-rate", w.frame_rate);
-  if (w.replan_every <= 0)
-    throw ParamError("--replan-every", "a number of crab steps > 0", std::to_string(w.replan_every));
-  requireNonNegative("--noise", w.noise);
+  // Without the loop (no vision) walk has no camera flags but --camera,
+  // refused here with the reason.
   if (!w.camera.empty())
     throw ParamError("--camera", "a build with vision (QUADTRACK_WITH_VISION) for the camera's loop", "none");
 #endif
 }
 
-// The walk's fields, lines and files from the library's summaries; the files'
-// first failed figure or video is the walk's error.
 WalkAddition walkAddition(std::vector<std::string> lines, nlohmann::json fields,
                           app::ResultFiles files) {
   WalkAddition add;
@@ -173,8 +183,8 @@ WalkAddition physicsWalk(const WalkOpts& w, const app::WalkInputs& in, const app
   const physics::FrameEncoder encoder = loop::mp4Encoder();
   if (!w.camera.empty()) {
     const loop::CameraWalkSummary c = withFlags(loopFlags(), [&] {
-      return loop::walkWithCamera(in.robot, params, in.scenario, w.camera, w.palette, loopParams(w),
-                                  w.closed_loop, figures, in.stream_dir);
+      return loop::walkWithCamera(in.robot, params, in.scenario, w.camera, w.palette, w.loopParams(),
+                                  figures, in.stream_dir);
     });
     const physics::PhysicsWalkSummary p = c.physics();
     std::vector<std::string> lines = c.reportLines();
@@ -184,6 +194,8 @@ WalkAddition physicsWalk(const WalkOpts& w, const app::WalkInputs& in, const app
   }
 #else
   const physics::FrameEncoder encoder;  // this build cannot encode video
+  (void)w;        // no camera flags but --camera, refused before the walk
+  (void)figures;  // it asks for the camera walk's animation only
 #endif
   const physics::PhysicsWalkSummary p = physics::walkUnderPhysics(
       in.robot, outcome.walk.schedule, params, in.options, in.scenario.goal_W);

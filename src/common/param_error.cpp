@@ -42,11 +42,6 @@ void requireLength(std::string_view key, double value) {
     throw ParamError(std::string(key), kLengthText, formatNumber(value));
 }
 
-void requireFrameRate(std::string_view key, double value) {
-  if (!(value >= kMinFrameRate_Hz && value <= kMaxFrameRate_Hz))
-    throw ParamError(std::string(key), kFrameRateText, formatNumber(value));
-}
-
 void requirePositive(std::string_view key, double value) {
   if (!std::isfinite(value) || value <= 0.0)
     throw ParamError(std::string(key), "a finite number > 0", formatNumber(value));

@@ -142,7 +142,7 @@ json CameraWalkSummary::toJson() const {
 CameraWalkSummary walkWithCamera(const RobotDescription& robot, const physics::PhysicsParams& physics,
                                  const Scenario& scenario, const std::string& camera,
                                  const std::string& palette, const ClosedLoopParams& params,
-                                 bool closed, bool animate, const std::string& stream_dir) {
+                                 bool animate, const std::string& stream_dir) {
   const vision::CameraModel model = vision::loadCamera(camera);
   const vision::Palette colours = palette.empty() ? vision::defaultPalette() : vision::loadPalette(palette);
   CameraWalkSummary s;
@@ -153,6 +153,7 @@ CameraWalkSummary walkWithCamera(const RobotDescription& robot, const physics::P
   s.params = params;
   // An animation frame every fifth of a second of camera frames.
   const int every = animate ? std::max(1, static_cast<int>(std::lround(params.frame_rate_hz / 5.0))) : 0;
+  const bool closed = params.closed;
   const auto run = [&](bool close) {
     ClosedLoopParams p = params;
     p.closed = close;

@@ -45,7 +45,5 @@ inline constexpr const char kFrameRateText[] =
 void requireCoordinate(std::string_view key, double value);
 /// Throws ParamError naming `key` unless `value` is finite, >= 0 and <= kMaxLength_m.
 void requireLength(std::string_view key, double value);
-/// Throws ParamError naming `key` unless kMinFrameRate_Hz <= value <= kMaxFrameRate_Hz.
-void requireFrameRate(std::string_view key, double value);
 
 }  // namespace quadtrack

@@ -67,14 +67,14 @@ struct CameraWalkSummary {
   nlohmann::json toJson() const;
 };
 
-/// runScenarioLoop open loop, and with `closed` closed, the camera and
-/// palette read from their files (an empty palette: the built-in one).
+/// runScenarioLoop open loop, and with params.closed closed too, the camera
+/// and palette read from their files (an empty palette: the built-in one).
 /// `animate`: stream the closed loop's (or else the open loop's) camera frames
 /// (StreamedAnimation in `stream_dir`).
 CameraWalkSummary walkWithCamera(const RobotDescription& robot, const physics::PhysicsParams& physics,
                                  const Scenario& scenario, const std::string& camera,
                                  const std::string& palette, const ClosedLoopParams& params,
-                                 bool closed, bool animate, const std::string& stream_dir = "");
+                                 bool animate, const std::string& stream_dir = "");
 
 /// closed_loop.csv / open_loop.csv: t, true and estimated position and heading, seen.
 std::string estimatesCsv(const ClosedLoopResult& result);
