@@ -50,19 +50,20 @@ int print(Streams& s, bool json, const nlohmann::json& j, const std::string& tex
 struct SimOpts : Common {
   std::string scenario;
   net::SimParams p;
-  unsigned long seed = 0;
 };
 
 // sim's run once its flags are parsed: the files read, one runSim, its report.
 int runSimCommand(SimOpts& o, bool supersample_given, bool out_video_given, Streams& s) {
   // The synthetic camera has no MuJoCo pixels: the flag would be silently ignored.
   if (supersample_given && o.p.renderer != "mujoco")
-    throw ParamError("--supersample", "no --supersample with --renderer " + o.p.renderer, "it given");
-  if (out_video_given && o.p.out_dir.empty()) throw ParamError("--out-video", "--out DIR with --out-video", "no --out");
+    throw ParamError(flagName(&net::SimParams::lit_supersample),
+                     "no " + flagName(&net::SimParams::lit_supersample) + " with --renderer " + o.p.renderer, "it given");
+  if (out_video_given && o.p.out_dir.empty())
+    throw ParamError(flagName(&net::SimParams::out_video),
+                     "--out DIR with " + flagName(&net::SimParams::out_video), "no --out");
   const RobotDescription d = o.description();
   const physics::PhysicsParams physics = o.robot.empty() ? physics::PhysicsParams{} : physics::loadPhysicsParams(o.robot);
   o.p.link = o.link();
-  o.p.camera.seed = o.seed;
   o.p.inputs = {{"--scenario", o.scenario}, {"--camera", o.camera}, {"--robot", o.robot}, {"--palette", o.palette}};
   const Scenario scenario = io::loadScenario(o.scenario);
   const vision::CameraModel camera = vision::loadCamera(o.camera);
@@ -86,7 +87,8 @@ void registerSim(Registry& registry) {
   c->add_flag("--lockstep", o->p.lockstep, "Advance only when the server has answered each frame");
   c->add_option(flagName(&loop::CeilingCameraParams::noise_sigma), o->p.camera.noise_sigma,
                 "Camera pixel noise, sigma in grey levels")->capture_default_str();
-  c->add_option("--seed", o->seed, "Seed of the camera noise")->capture_default_str();
+  c->add_option(flagName(&loop::CeilingCameraParams::seed), o->p.camera.seed, "Seed of the camera noise")
+      ->capture_default_str();
   c->add_option(flagName(&net::SimParams::frame_rate_hz), o->p.frame_rate_hz, "Camera frames per simulated second [Hz]")
       ->capture_default_str();
   c->add_option(flagName(&net::SimParams::speed), o->p.speed, "Simulated seconds per real second (paced runs)")
@@ -122,33 +124,33 @@ void registerSim(Registry& registry) {
   });
 }
 
-void addPilot(CLI::App* c, std::string& planner, double& step_r, int& replan_every) {
+// The pilot's flags, bound to `pilot`'s fields (its defaults are theirs).
+void addPilot(CLI::App* c, std::string& planner, net::PilotParams& pilot) {
   c->add_option("--planner", planner, "Planner YAML (field and planner sections; default: the paper's)");
-  c->add_option("--step", step_r, "Crab step length r [m]")->capture_default_str();
-  c->add_option(flagName(&net::PilotParams::replan_every), replan_every, "Crab steps walked between replans")->capture_default_str();
+  c->add_option("--step", pilot.step_r_m, "Crab step length r [m]")->capture_default_str();
+  c->add_option(flagName(&net::PilotParams::replan_every), pilot.replan_every, "Crab steps walked between replans")
+      ->capture_default_str();
 }
 
-net::PilotParams pilotParams(const Common& o, const std::string& planner, double step_r, int replan_every) {
-  net::PilotParams p;
+// The flags' settings with the link and the planner file.
+net::PilotParams pilotParams(const Common& o, const std::string& planner, const net::PilotParams& flags) {
+  net::PilotParams p = flags;
   p.link = o.link();
   if (!planner.empty()) p.planner = io::loadPlannerConfig(planner);
-  p.step_r_m = step_r;
-  p.replan_every = replan_every;
   return p;
 }
 
 void registerServe(Registry& registry) {
   struct Opts : Common {
     std::string planner;
-    double step_r = 0.02;
-    int replan_every = 10;
+    net::PilotParams pilot;
     std::vector<int> size;
     net::ServeParams p;
   };
   auto o = std::make_shared<Opts>();
   CLI::App* c = registry.app.add_subcommand("serve", "The server: camera frames in, joint commands out");
   addCommon(c, *o);
-  addPilot(c, o->planner, o->step_r, o->replan_every);
+  addPilot(c, o->planner, o->pilot);
   c->add_option("--connect", o->p.connect, "The robot's endpoint (commands out; its state and frames in)");
   c->add_option("--video", o->p.video, "Frames from a video file (paced at its frame rate)");
   c->add_flag("--as-fast-as-possible", o->p.as_fast_as_possible, "With --video: no pacing");
@@ -177,7 +179,7 @@ void registerServe(Registry& registry) {
   c->callback([o, &registry] {
     registry.select([o](Streams& s) {
       const RobotDescription d = o->description();
-      o->p.pilot = pilotParams(*o, o->planner, o->step_r, o->replan_every);
+      o->p.pilot = pilotParams(*o, o->planner, o->pilot);
       if (o->size.size() == 2) o->p.camera_width_px = o->size[0], o->p.camera_height_px = o->size[1];
       const vision::CameraModel camera = vision::loadCamera(o->camera);
       const vision::Palette palette = o->loadPalette();
@@ -194,13 +196,12 @@ void registerServe(Registry& registry) {
 void registerReplay(Registry& registry) {
   struct Opts : Common {
     std::string planner, dir, commands;
-    double step_r = 0.02;
-    int replan_every = 10;
+    net::PilotParams pilot;
   };
   auto o = std::make_shared<Opts>();
   CLI::App* c = registry.app.add_subcommand("replay", "The server's pipeline on a serve --log folder, offline");
   addCommon(c, *o);
-  addPilot(c, o->planner, o->step_r, o->replan_every);
+  addPilot(c, o->planner, o->pilot);
   c->add_option("dir", o->dir, "The folder serve --log wrote")->required();
   {
     OutputFlag f;
@@ -219,7 +220,7 @@ void registerReplay(Registry& registry) {
   c->callback([o, &registry] {
     registry.select([o](Streams& s) {
       const RobotDescription d = o->description();
-      const net::PilotParams p = pilotParams(*o, o->planner, o->step_r, o->replan_every);
+      const net::PilotParams p = pilotParams(*o, o->planner, o->pilot);
       const vision::CameraModel camera = vision::loadCamera(o->camera);
       const vision::Palette palette = o->loadPalette();
       const net::ServeSummary r = withFlags(flagsOf<net::PilotParams>(), [&] {
