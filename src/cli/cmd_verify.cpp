@@ -156,6 +156,7 @@ struct LyapunovOpts {
   verify::LyapunovSearch search;
   verify::CertifySearch certify_search;
   bool find_max_dt = false, json = false, certify = false;
+  std::vector<const CLI::Option*> certify_only;  // refused without --certify
 };
 
 // verify lyapunov --certify. Under mpirun every rank runs the search (its
@@ -200,8 +201,8 @@ int runLyapunov(const LyapunovOpts& o, const CLI::App& cmd, Streams& s) {
   LyapunovOpts stated = o;
   if (cmd.count(flagName(&verify::LyapunovRegion::error_min_m)) > 0) stated.region.error_min_m = o.error_min;
   if (!o.certify) {
-    for (const char* flag : {"--margin", "--max-boxes", "--time-limit", "--certificate", "--rotation-symmetry"})
-      if (cmd.count(flag) > 0) throw ParamError(flag, "--certify with it", "no --certify");
+    for (const CLI::Option* option : o.certify_only)
+      if (option->count() > 0) throw ParamError(option->get_name(), "--certify with it", "no --certify");
   }
   if (o.certify) return runCertify(stated, config, s);
   const verify::LyapunovSummary r = withFlags(lyapunovFlags(), [&] {
@@ -214,21 +215,22 @@ int runLyapunov(const LyapunovOpts& o, const CLI::App& cmd, Streams& s) {
 void addCertifyOptions(CLI::App* cmd, LyapunovOpts* o) {
   cmd->add_flag("--certify", o->certify,
                 "Prove the decrease (interval branch and bound) instead of searching");
-  cmd->add_option(flagName(&verify::CertifyRegion::margin), o->margin,
-                  "--certify: prove V(e_k+1) <= (1 - G) V(e_k), G in [0, 1)")
-      ->capture_default_str();
   using C = verify::CertifySearch;
-  cmd->add_option(flagName(&C::max_boxes), o->certify_search.max_boxes,
-                  "--certify: boxes enclosed at most")
-      ->capture_default_str();
-  cmd->add_option(flagName(&C::time_limit_s), o->certify_search.time_limit_s,
-                  "--certify: wall-clock budget [s] (per run with --find-max-dt)")
-      ->capture_default_str();
-  cmd->add_flag(flagName(&C::rotation_symmetry), o->certify_search.rotation_symmetry,
-                "--certify: prove at one first-joint reading and carry it to the others by the "
-                "rotation about that joint's axis");
-  cmd->add_option("--certificate", o->certificate,
-                  "--certify: write the box tree with each leaf's bound to this file");
+  o->certify_only = {
+      cmd->add_option(flagName(&verify::CertifyRegion::margin), o->margin,
+                      "--certify: prove V(e_k+1) <= (1 - G) V(e_k), G in [0, 1)")
+          ->capture_default_str(),
+      cmd->add_option(flagName(&C::max_boxes), o->certify_search.max_boxes,
+                      "--certify: boxes enclosed at most")
+          ->capture_default_str(),
+      cmd->add_option(flagName(&C::time_limit_s), o->certify_search.time_limit_s,
+                      "--certify: wall-clock budget [s] (per run with --find-max-dt)")
+          ->capture_default_str(),
+      cmd->add_flag(flagName(&C::rotation_symmetry), o->certify_search.rotation_symmetry,
+                    "--certify: prove at one first-joint reading and carry it to the others by the "
+                    "rotation about that joint's axis"),
+      cmd->add_option("--certificate", o->certificate,
+                      "--certify: write the box tree with each leaf's bound to this file")};
 }
 
 void registerVerifyLyapunov(Registry& registry, CLI::App* group) {
@@ -257,7 +259,7 @@ void registerVerifyLyapunov(Registry& registry, CLI::App* group) {
                   "Only errors |e| >= this [m] (default: 0, or with --target-speed the "
                   "second-order bound)");
   cmd->add_option(flagName(&S::seed), o->search.seed, "Random seed")->capture_default_str();
-  cmd->add_option("--jobs,--threads", o->search.jobs,
+  cmd->add_option(flagName(&S::jobs) + ",--threads", o->search.jobs,
                   "Threads (0: one per hardware thread; --threads is the old name)")
       ->capture_default_str();
   cmd->add_flag("--find-max-dt", o->find_max_dt,
