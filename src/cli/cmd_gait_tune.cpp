@@ -138,10 +138,10 @@ void registerGaitTuneCommands(Registry& registry) {
   cmd->add_option(flagName(&P::algorithm), o->algorithm,
                   "GLOBAL+LOCAL, GLOBAL or LOCAL (constrained; GLOBAL CYCLE_SEARCH or NLopt's)")
       ->capture_default_str();
-  cmd->add_option("--screen-shapes", o->params.screen_shapes,
+  cmd->add_option(flagName(&P::screen_shapes), o->params.screen_shapes,
                   "Gait shapes CYCLE_SEARCH screens for their servo-limited cycle")
       ->capture_default_str();
-  cmd->add_option("--seed", o->params.seed, "Seed of the held-out split and of NLopt")->capture_default_str();
+  cmd->add_option(flagName(&P::seed), o->params.seed, "Seed of the held-out split and of NLopt")->capture_default_str();
   cmd->add_option(flagName(&P::jobs), o->params.jobs, "Threads walking worlds in parallel")->capture_default_str();
   cmd->add_option(flagName(&P::holdout_fraction), o->params.holdout_fraction, "Share of the worlds held out [0, 1)")->capture_default_str();
   cmd->add_option(flagName(&P::perturbed_copies), o->params.perturbed_copies, "Perturbed copies of each tuning world")

@@ -127,17 +127,19 @@ std::string algorithmHelp(const std::string& what, tune::ProblemKind kind) {
          "; LOCAL: " + join(tune::localAlgorithms(kind));
 }
 
-// The flags every tuning job has.
+// The flags every tuning job has, bound to the fields of its settings P (the
+// flags' names from their descriptions); the algorithm is parsed later.
 struct JobFlags {
   std::string algorithm, checkpoint;
 };
-void addJobOptions(CLI::App* cmd, int* max_evaluations, JobFlags* flags, std::uint64_t* seed,
-                   int* jobs, const std::string& algorithm_help, const std::string& seed_help,
-                   const std::string& jobs_help) {
-  cmd->add_option("--max-evals", *max_evaluations, "Objective evaluations")->capture_default_str();
-  cmd->add_option("--algorithm", flags->algorithm, algorithm_help)->capture_default_str();
-  cmd->add_option("--seed", *seed, seed_help)->capture_default_str();
-  cmd->add_option("--jobs", *jobs, jobs_help)->capture_default_str();
+template <typename P>
+void addJobOptions(CLI::App* cmd, P* params, JobFlags* flags, const std::string& algorithm_help,
+                   const std::string& seed_help, const std::string& jobs_help) {
+  cmd->add_option(flagName(&P::max_evaluations), params->max_evaluations, "Objective evaluations")
+      ->capture_default_str();
+  cmd->add_option(flagName(&P::algorithm), flags->algorithm, algorithm_help)->capture_default_str();
+  cmd->add_option(flagName(&P::seed), params->seed, seed_help)->capture_default_str();
+  cmd->add_option(flagName(&P::jobs), params->jobs, jobs_help)->capture_default_str();
   cmd->add_option("--checkpoint", flags->checkpoint,
                   "Journal of evaluations: a killed job started again resumes from it");
 }
@@ -420,7 +422,7 @@ void registerTunePlanner(Registry& registry) {
   cmd->add_option(flagName(&P::min_clearance_m), o->params.min_clearance_m,
                   "A successful plan keeps at least this from every obstacle [m]")
       ->required();
-  addJobOptions(cmd, &o->params.max_evaluations, &o->job, &o->params.seed, &o->params.jobs,
+  addJobOptions(cmd, &o->params, &o->job,
                 algorithmHelp("NLopt GLOBAL+LOCAL, GLOBAL or LOCAL", tune::ProblemKind::kBounds),
                 "Seed of the held-out split and of NLopt",
                 "Threads planning worlds in parallel");
@@ -515,7 +517,7 @@ void registerTuneController(Registry& registry) {
   cmd->add_option(flagName(&P::k_min), o->bounds,
                   "MIN:MAX of the diagonal gains, or of the squared Cholesky diagonal [1/s]")
       ->capture_default_str();
-  addJobOptions(cmd, &o->params.max_evaluations, &o->job, &o->params.seed, &o->params.jobs,
+  addJobOptions(cmd, &o->params, &o->job,
                 algorithmHelp("NLopt GLOBAL+LOCAL, GLOBAL or LOCAL (constrained)",
                               tune::ProblemKind::kConstrained),
                 "Seed of NLopt's random algorithms", "Threads simulating directions in parallel");
