@@ -182,6 +182,17 @@ add_test(NAME layers_planted_unsequenced_draws_are_caught
          COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/cmake/check_draw_order.py --expect 4
                  ${CMAKE_CURRENT_SOURCE_DIR}/data/draw_order)
 
+# A described field's flag is spelled once, in its description: the CLI binds
+# and names it through flagName (cmake/check_flag_literals.py), and the check
+# finds the planted literals.
+add_test(NAME layers_described_flags_are_spelled_once
+         COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/cmake/check_flag_literals.py
+                 ${PROJECT_SOURCE_DIR}/src ${PROJECT_SOURCE_DIR}/include ${PROJECT_SOURCE_DIR}/tune
+                 ${PROJECT_SOURCE_DIR}/verify)
+add_test(NAME layers_planted_flag_literals_are_caught
+         COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/cmake/check_flag_literals.py --expect 4
+                 ${CMAKE_CURRENT_SOURCE_DIR}/data/flag_literals)
+
 # The docs: every `$ quadtrack ...` example of README.md and docs/ run and its
 # output compared with the page (cmake/check_docs_examples.py), and the checker
 # itself on a page that matches and on one whose examples went stale. Debian's
