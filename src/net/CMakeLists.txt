@@ -18,7 +18,7 @@ add_custom_command(
   DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/wire.proto protobuf::protoc
   COMMENT "protoc wire.proto")
 
-add_library(quadtrack_net_wire STATIC wire.cpp transport.cpp latency.cpp realtime.cpp ${QUADTRACK_WIRE_GEN}/wire.pb.cc)
+add_library(quadtrack_net_wire STATIC wire.cpp transport.cpp latency.cpp realtime.cpp bounded_worker.cpp ${QUADTRACK_WIRE_GEN}/wire.pb.cc)
 add_library(quadtrack::net_wire ALIAS quadtrack_net_wire)
 target_compile_options(quadtrack_net_wire PRIVATE ${QUADTRACK_WARNINGS})
 # protoc's code is not ours to warn about.

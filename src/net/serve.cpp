@@ -12,15 +12,14 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
-#include <condition_variable>
 #include <deque>
 #include <fstream>
 #include <future>
 #include <memory>
-#include <mutex>
 #include <opencv2/videoio.hpp>
 #include <optional>
 #include <sstream>
+#include <stdexcept>
 #include <thread>
 
 #include "quadtrack/common/param_error.hpp"
@@ -28,6 +27,7 @@
 #include "quadtrack/io/input_error.hpp"
 #include "quadtrack/net/latency.hpp"
 #include "quadtrack/net/transport.hpp"
+#include "src/net/bounded_worker.hpp"
 #include "src/net/realtime.hpp"
 #include "src/net/socket_thread.hpp"
 #include "src/net/summary_json.hpp"
@@ -62,11 +62,12 @@ struct Frame {
 // streamed into the staging folder as the run goes and put in place whole
 // when it ends (commit), so a killed serve leaves the earlier log as it was.
 // The frames (the video and frames.csv) are written on a thread of their own
-// from copies, so that a frame's lossless coding (100-130 ms at 1280 x 960 on
-// the loaded development machine) runs beside the next frame's work instead of
-// before it. At most kQueued frames wait for it (3.7 MB each); a frame that
-// finds them all waiting waits for the oldest to be written, so a coder slower
-// than the frames still sets serve's pace (docs/commands/serve.md "Timing").
+// (a BoundedWorker) from copies, so that a frame's lossless coding (100-130
+// ms at 1280 x 960 on the loaded development machine) runs beside the next
+// frame's work instead of before it. At most kQueued frames wait for it
+// (3.7 MB each) beside the one being written; a frame that finds them all
+// waiting waits for the oldest to be written, so a coder slower than the
+// frames still sets serve's pace (docs/commands/serve.md "Timing").
 class Log {
  public:
   Log(const std::string& dir, const std::vector<io::PathArg>& inputs) {
@@ -81,20 +82,22 @@ class Log {
     estimates_ << "sequence,stamp_s,seen,detected_x_m,detected_y_m,x_m,y_m,heading_rad,distance_to_goal_m\n";
     events_.open(io::joinPath(dir_, "events.csv"));
     events_ << "stamp_s,event\n";
-    writer_ = std::thread([this] { writeFrames(); });
+    writer_.emplace(kQueued + 1);
   }
-  ~Log() { endWriter(); }
   Log(const Log&) = delete;
   Log& operator=(const Log&) = delete;
   bool on() const { return !dir_.empty(); }
   /// A copy of the frame for the writer (waiting while kQueued frames wait).
+  /// After the writer failed, the frames are not written (error() says why).
   void frame(const Frame& f) {
-    if (!on()) return;
-    Queued q{f.image.clone(), f.sequence, f.stamp_s, f.period_s};
-    std::unique_lock<std::mutex> lock(mutex_);
-    room_.wait(lock, [this] { return queue_.size() < kQueued; });
-    queue_.push_back(std::move(q));
-    work_.notify_one();
+    if (!on() || !error_.empty()) return;
+    try {
+      writer_->post([this, image = f.image.clone(), sequence = f.sequence, stamp_s = f.stamp_s, period_s = f.period_s] {
+        writeFrame(image, sequence, stamp_s, period_s);
+      });
+    } catch (const std::exception& e) {
+      error_ = e.what();
+    }
   }
   void commands(const std::vector<JointCommandMsg>& cs) { writeCommands(commands_, cs); }
   void estimate(const Frame& f, const FrameOutcome& o, const Pilot& pilot) {
@@ -119,7 +122,12 @@ class Log {
   /// Writes the frames still waiting, closes the streams and puts the log in place.
   void commit() {
     if (!folder_) return;
-    endWriter();
+    try {
+      writer_->drain();
+    } catch (const std::exception& e) {
+      if (error_.empty()) error_ = e.what();
+    }
+    writer_->stop();
     if (video_.isOpened()) video_.release();
     for (std::ofstream* f : {&frames_, &commands_, &estimates_, &events_}) {
       f->close();
@@ -141,52 +149,25 @@ class Log {
 
  private:
   static constexpr std::size_t kQueued = 4;
-  struct Queued {
-    cv::Mat image;
-    std::uint64_t sequence;
-    double stamp_s, period_s;
-  };
-  // The writer's: the video and frames.csv, in the frames' order; error_ its until it ends.
-  void writeFrames() {
-    for (;;) {
-      Queued q;
-      {
-        std::unique_lock<std::mutex> lock(mutex_);
-        work_.wait(lock, [this] { return !queue_.empty() || end_; });
-        if (queue_.empty()) return;
-        q = std::move(queue_.front());
-        queue_.pop_front();
-      }
-      room_.notify_one();
-      if (!video_.isOpened() && error_.empty()) {
-        const std::string path = io::joinPath(dir_, "frames.mkv");
-        video_.open(path, cv::VideoWriter::fourcc('F', 'F', 'V', '1'), q.period_s > 0 ? 1.0 / q.period_s : 30.0,
-                    q.image.size());
-        if (!video_.isOpened()) error_ = "OpenCV's VideoWriter cannot open " + path + " (FFV1)";
-      }
-      if (video_.isOpened()) video_.write(q.image);
-      frames_ << q.sequence << ',' << io::exactNumber(q.stamp_s) << ',' << io::exactNumber(q.period_s) << '\n';
+  // The writer's: the video and frames.csv, in the frames' order.
+  void writeFrame(const cv::Mat& image, std::uint64_t sequence, double stamp_s, double period_s) {
+    if (!video_.isOpened()) {
+      const std::string path = io::joinPath(dir_, "frames.mkv");
+      video_.open(path, cv::VideoWriter::fourcc('F', 'F', 'V', '1'), period_s > 0 ? 1.0 / period_s : 30.0,
+                  image.size());
+      if (!video_.isOpened()) throw std::runtime_error("OpenCV's VideoWriter cannot open " + path + " (FFV1)");
     }
-  }
-  void endWriter() {
-    {
-      std::lock_guard<std::mutex> lock(mutex_);
-      end_ = true;
-    }
-    work_.notify_one();
-    if (writer_.joinable()) writer_.join();
+    video_.write(image);
+    frames_ << sequence << ',' << io::exactNumber(stamp_s) << ',' << io::exactNumber(period_s) << '\n';
   }
 
   std::unique_ptr<io::ResultFolder> folder_;
-  std::string dir_, error_;
-  cv::VideoWriter video_;  // the writer's
-  std::ofstream frames_;   // the writer's
+  std::string dir_, error_;  // error_ the owner's
+  cv::VideoWriter video_;    // the writer's
+  std::ofstream frames_;     // the writer's
   std::ofstream commands_, estimates_, events_;
-  std::mutex mutex_;
-  std::condition_variable work_, room_;
-  std::deque<Queued> queue_;
-  bool end_ = false;
-  std::thread writer_;
+  // The frames' writer, with the log. Last: it stops (its frames written) before the streams close.
+  std::optional<BoundedWorker> writer_;
 };
 
 // Frames from a video file or a V4L2 device.

@@ -3,14 +3,11 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
-#include <condition_variable>
 #include <deque>
-#include <exception>
 #include <functional>
 #include <fstream>
 #include <memory>
 #include <opencv2/videoio.hpp>
-#include <mutex>
 #include <sstream>
 #include <thread>
 
@@ -22,6 +19,7 @@
 #include "quadtrack/physics/walk_replay.hpp"
 #include "quadtrack/physics/simulation.hpp"
 #include "quadtrack/physics/walking_robot.hpp"
+#include "src/net/bounded_worker.hpp"
 #include "src/net/realtime.hpp"
 #include "src/net/socket_thread.hpp"
 #include "src/net/summary_json.hpp"
@@ -116,105 +114,57 @@ class RobotEnd {
   SocketThread<Port> thread_;          // last: its thread sees has_peer_ made
 };
 
-// The sim's camera on a thread of its own: each frame is drawn, recorded and
-// sent there, from the state taken at its instant, while the simulation steps
-// on. Drawn in the loop (a few milliseconds a frame with the synthetic camera,
-// 0.2-0.8 s of CPU with the lit arena) it stalled the steps, and the commands
-// taken up at them (command_jitter_ms p99 7-10 ms). One frame at a time: the
-// loop waits for the frame before (wait()) at the next frame's instant, so a
-// camera slower than its frame rate holds the simulation back as it did. The
-// renderer is made, used and destroyed on the thread (the lit arena's EGL
-// context is current on the thread that made it); ParamError from making it
-// is the constructor's.
+// The sim's camera on a thread of its own (a BoundedWorker of one task): each
+// frame is drawn, recorded and sent there, from the state taken at its
+// instant, while the simulation steps on. Drawn in the loop (a few
+// milliseconds a frame with the synthetic camera, 0.2-0.8 s of CPU with the
+// lit arena) it stalled the steps, and the commands taken up at them
+// (command_jitter_ms p99 7-10 ms). One frame at a time: the loop waits for the
+// frame before (wait()) at the next frame's instant, so a camera slower than
+// its frame rate holds the simulation back as it did. The renderer is made,
+// used and destroyed on the thread (the lit arena's EGL context is current on
+// the thread that made it); ParamError from making it is the constructor's.
 class CameraThread {
  public:
   using Make = std::function<std::unique_ptr<FrameRenderer>()>;
   /// `given` (not owned) or, when null, what `make` makes.
-  CameraThread(FrameRenderer* given, Make make) : renderer_(given) {
-    thread_ = std::thread([this, make = std::move(make)] { run(make); });
+  CameraThread(FrameRenderer* given, const Make& make) : renderer_(given) {
+    if (renderer_) return;
+    worker_.post([this, &make] { renderer_ = (own_ = make()).get(); });
     try {
-      wait();
+      worker_.drain();
     } catch (...) {
-      stop();
+      worker_.stop();
       throw;
     }
   }
   ~CameraThread() { stop(); }
-  /// Ends the thread once the frame in hand is done (what it threw is dropped).
-  void stop() {
-    {
-      std::lock_guard<std::mutex> lock(mutex_);
-      stop_ = true;
-    }
-    busy_.notify_one();
-    if (thread_.joinable()) thread_.join();
-  }
   CameraThread(const CameraThread&) = delete;
   CameraThread& operator=(const CameraThread&) = delete;
+  /// Ends the thread once the frame in hand is done (what it threw is dropped).
+  void stop() {
+    if (stopped_) return;
+    stopped_ = true;
+    try {
+      worker_.drain();
+    } catch (...) {
+    }
+    worker_.post([this] { own_.reset(); });  // on the thread, as it was made
+    worker_.stop();
+  }
 
   /// Hands `draw` over once the frame before is done; rethrows what that one threw.
   void draw(std::function<void(FrameRenderer&)> task) {
-    std::unique_lock<std::mutex> lock(mutex_);
-    idle_.wait(lock, [this] { return !task_; });
-    rethrow();
-    task_ = std::move(task);
-    busy_.notify_one();
+    worker_.post([this, task = std::move(task)] { task(*renderer_); });
   }
   /// Waits for the frame in hand; rethrows what it threw.
-  void wait() {
-    std::unique_lock<std::mutex> lock(mutex_);
-    idle_.wait(lock, [this] { return !task_ && ready_; });
-    rethrow();
-  }
+  void wait() { worker_.drain(); }
 
  private:
-  void rethrow() {
-    if (!error_) return;
-    std::exception_ptr e = error_;
-    error_ = nullptr;
-    std::rethrow_exception(e);
-  }
-  void finished(std::exception_ptr e) {
-    std::lock_guard<std::mutex> lock(mutex_);
-    if (e) error_ = e;
-    task_ = nullptr;
-    ready_ = true;
-    idle_.notify_all();
-  }
-  void run(const Make& make) {
-    std::unique_ptr<FrameRenderer> own;
-    try {
-      if (!renderer_) renderer_ = (own = make()).get();
-      finished(nullptr);
-    } catch (...) {
-      finished(std::current_exception());
-      return;
-    }
-    for (;;) {
-      std::function<void(FrameRenderer&)> task;
-      {
-        std::unique_lock<std::mutex> lock(mutex_);
-        busy_.wait(lock, [this] { return task_ || stop_; });
-        if (!task_) break;
-        task = task_;  // task_ stays set while it runs: draw() and wait() wait for it
-      }
-      try {
-        task(*renderer_);
-        finished(nullptr);
-      } catch (...) {
-        finished(std::current_exception());
-      }
-    }
-    own.reset();  // on this thread, as it was made
-  }
-
-  FrameRenderer* renderer_;  // the thread's once made
-  std::mutex mutex_;
-  std::condition_variable busy_, idle_;
-  std::function<void(FrameRenderer&)> task_;
-  std::exception_ptr error_;
-  bool ready_ = false, stop_ = false;
-  std::thread thread_;
+  FrameRenderer* renderer_;               // the thread's once made
+  std::unique_ptr<FrameRenderer> own_;    // the thread's
+  bool stopped_ = false;
+  BoundedWorker worker_{1};  // last: its thread sees the members above made
 };
 
 }  // namespace
