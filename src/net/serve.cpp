@@ -495,6 +495,7 @@ ServeSummary runServe(const RobotDescription& description, const vision::CameraM
   // not bound yet takes none), so that a robot still starting is waited for.
   bool contact = false;
   Clock::time_point last_robot = Clock::now(), last_hello = Clock::now() - std::chrono::hours(1);
+  Clock::time_point owed_at = Clock::now();  // the last time the server owed the robot an answer
   double last_stamp = 0.0;
   std::uint64_t restarts = 0;
   bool redetect_asked = false;  // by a status client, for the next frame
@@ -630,7 +631,15 @@ ServeSummary runServe(const RobotDescription& description, const vision::CameraM
           makeThisThreadNormal();
       }
       const double silent_s = std::chrono::duration<double>(Clock::now() - last_robot).count();
-      if (contact && silent_s > params.robot_timeout_s) askEnd(StopReason::kRobotLost);
+      // While the server owes the robot an answer (a frame of its taken and
+      // its commands not yet sent) the robot's silence is the server's doing:
+      // a lockstep robot sends its next frame only after the answer. So a
+      // server held up (a frame's work, the log's coder setting the pace) never
+      // calls the robot lost; its silence counts from the last answer on.
+      if (frame || (working && !outcome_taken)) owed_at = Clock::now();
+      const double unanswered_silence_s =
+          std::chrono::duration<double>(Clock::now() - std::max(last_robot, owed_at)).count();
+      if (contact && unanswered_silence_s > params.robot_timeout_s) askEnd(StopReason::kRobotLost);
       // Say hello while the robot is silent: a robot that (re)started learns where to send.
       if ((!contact || silent_s > 0.25) && std::chrono::duration<double>(Clock::now() - last_hello).count() > 0.25) {
         if (robot->sendRaw(kHelloKind, "") && !contact) {

@@ -161,11 +161,13 @@ void checkArrived(const Walk& w) {
 TEST_CASE("two lockstep runs over ipc walk the short walk to within 2 cm and give identical command logs") {
   const std::string scenario = kConfig + "short_walk.yaml";
   const auto log1 = test::freshDir("net_lockstep_1"), log2 = test::freshDir("net_lockstep_2");
-  // Without pixel noise: the logs' lossless frames (FFV1) then compress
-  // (noise does not) and encode fast; the other walks have 2 grey levels.
-  const Walk a = walk(scenario, ipc("lockstep1"), "lockstep1", {"--lockstep"}, {"--log", log1.string()}, "0");
+  // With 2 grey levels of pixel noise, which no lossless coding compresses
+  // much: the log's coding of each frame then costs the most, and however long
+  // the server takes over a frame (its work, the log) it is never the robot
+  // that is lost (its silence counts only once the server has answered).
+  const Walk a = walk(scenario, ipc("lockstep1"), "lockstep1", {"--lockstep"}, {"--log", log1.string()});
   checkArrived(a);
-  const Walk b = walk(scenario, ipc("lockstep2"), "lockstep2", {"--lockstep"}, {"--log", log2.string()}, "0");
+  const Walk b = walk(scenario, ipc("lockstep2"), "lockstep2", {"--lockstep"}, {"--log", log2.string()});
   checkArrived(b);
   const std::string c1 = test::slurpFile((log1 / "commands.csv").string());
   CHECK(c1.size() > 1000);
@@ -184,6 +186,8 @@ TEST_CASE("two lockstep runs over ipc walk the short walk to within 2 cm and giv
   REQUIRE_MESSAGE(r.code == 0, r.err);
   CHECK(test::slurpFile(replayed) == c1);
   CHECK(nlohmann::json::parse(r.out)["stopped_by"] == "goal");
+  // About 2 MB a frame of noise: not left in the scratch folder.
+  for (const auto& dir : {log1, log2}) std::filesystem::remove_all(dir);
 }
 
 // Paced (the sim's clock at real time, which it says in its state messages),

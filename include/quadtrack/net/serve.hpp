@@ -33,7 +33,8 @@ struct ServeParams {
   bool dry_run = false; // no robot: commands only logged
   /// --robot-timeout: a robot silent this long is lost (counted once it has
   /// answered, or its endpoint has taken a hello: a robot still starting up
-  /// is waited for) [s].
+  /// is waited for; and not while the server owes it the answer to a frame:
+  /// a lockstep robot waits for it) [s].
   double robot_timeout_s = 5.0;
   /// --send-at-once: a paced robot too gets each frame's commands at once (it
   /// buffers them) instead of each at its due time.
