@@ -29,7 +29,7 @@ if(QUADTRACK_WITH_PHYSICS AND QUADTRACK_WITH_VISION)
 endif()
 if(TARGET quadtrack_net)
   target_sources(quadtrack-bench PRIVATE net_bench.cpp)
-  target_link_libraries(quadtrack-bench PRIVATE quadtrack::net quadtrack_net_wire)
+  target_link_libraries(quadtrack-bench PRIVATE quadtrack::net quadtrack_net_wire opencv_videoio opencv_imgcodecs)
   # src/net/realtime.hpp: the link's real-time waits, timed beside a plain sleep.
   target_include_directories(quadtrack-bench PRIVATE ${PROJECT_SOURCE_DIR})
   target_compile_definitions(quadtrack-bench PRIVATE QUADTRACK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

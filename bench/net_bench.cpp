@@ -18,11 +18,24 @@
 //                          wait (src/net/realtime.hpp: SCHED_FIFO when the
 //                          process may, an absolute clock_nanosleep); skipped
 //                          without the privilege
+//   Net_log_frame          serve --log's lossless coding of one frame (the
+//                          arena's, 2 grey levels of noise), the candidates
+//                          side by side, CPU of all the process's threads:
+//                          /0 FFV1 (the log's coding before), /1 HuffYUV
+//                          (serve's), /2 PNG at zlib level 1 (OpenCV's
+//                          imencode), /3 the raw pixels to a file; counter
+//                          MB_per_frame
 #include <benchmark/benchmark.h>
+
+#include <unistd.h>
 
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/videoio.hpp>
 #include <thread>
 #include <vector>
 
@@ -216,5 +229,51 @@ void BM_Net_pacing_jitter_realtime(benchmark::State& state) {
   state.counters["p50_jitter_ms"] = quantile(jitter_ms, 0.5);
 }
 BENCHMARK(BM_Net_pacing_jitter_realtime)->Unit(benchmark::kMillisecond)->Iterations(3);
+
+void BM_Net_log_frame(benchmark::State& state) {
+  LinkArena arena;
+  const std::filesystem::path path =
+      std::filesystem::temp_directory_path() / ("quadtrack-bench-log-" + std::to_string(::getpid()) + ".mkv");
+  const int coding = static_cast<int>(state.range(0));
+  cv::VideoWriter video;
+  std::ofstream raw;
+  if (coding <= 1) {
+    const int fourcc = coding == 0 ? cv::VideoWriter::fourcc('F', 'F', 'V', '1') : cv::VideoWriter::fourcc('H', 'F', 'Y', 'U');
+    if (!video.open(path.string(), fourcc, 10.0, arena.image.size())) {
+      state.SkipWithError("OpenCV's VideoWriter cannot open the codec");
+      return;
+    }
+  } else if (coding == 3) {
+    raw.open(path, std::ios::binary);
+  }
+  const std::vector<int> png_level_1{cv::IMWRITE_PNG_COMPRESSION, 1};
+  std::vector<std::uint8_t> png;
+  double bytes = 0.0;
+  for (auto _ : state) {
+    if (coding <= 1) {
+      video.write(arena.image);
+    } else if (coding == 2) {
+      cv::imencode(".png", arena.image, png, png_level_1);
+      bytes += static_cast<double>(png.size());
+    } else {
+      raw.write(reinterpret_cast<const char*>(arena.image.data),
+                static_cast<std::streamsize>(arena.image.total() * arena.image.elemSize()));
+    }
+  }
+  video.release();
+  raw.close();
+  if (coding != 2) bytes = static_cast<double>(std::filesystem::file_size(path));
+  std::filesystem::remove(path);
+  state.counters["MB_per_frame"] = bytes / 1e6 / static_cast<double>(state.iterations());
+}
+BENCHMARK(BM_Net_log_frame)
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(20)
+    ->MeasureProcessCPUTime()
+    ->UseRealTime()
+    ->Arg(0)
+    ->Arg(1)
+    ->Arg(2)
+    ->Arg(3);
 
 }  // namespace

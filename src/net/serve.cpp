@@ -55,19 +55,21 @@ struct Frame {
   Clock::time_point received;
 };
 
-// The log (--log DIR): frames.mkv (FFV1, lossless, so that replay sees the
+// The log (--log DIR): frames.mkv (HuffYUV, lossless, so that replay sees the
 // same pixels), frames.csv, commands.csv, estimates.csv, events.csv; each
 // written as the run goes.
 // The log is a results folder (docs/commands/outputs.md): its files are
 // streamed into the staging folder as the run goes and put in place whole
 // when it ends (commit), so a killed serve leaves the earlier log as it was.
-// The frames (the video and frames.csv) are written on a thread of their own
-// (a BoundedWorker) from copies, so that a frame's lossless coding (100-130
-// ms at 1280 x 960 on the loaded development machine) runs beside the next
-// frame's work instead of before it. At most kQueued frames wait for it
-// (3.7 MB each) beside the one being written; a frame that finds them all
-// waiting waits for the oldest to be written, so a coder slower than the
-// frames still sets serve's pace (docs/commands/serve.md "Timing").
+// HuffYUV, not FFV1: both lossless, but FFV1's coding took 60-130 ms a frame
+// at 1280 x 960 on the development machine (more than a frame period at 10
+// frames/s, so the log set serve's pace), HuffYUV's 8-10 ms, for about a
+// quarter more bytes on a noisy camera's frames (docs/commands/serve.md, "The
+// log's coding"). The frames (the video and frames.csv) are written on a
+// thread of their own (a BoundedWorker) from copies, beside the next frame's
+// work. At most kQueued frames wait for it (3.7 MB each) beside the one being
+// written; a frame that finds them all waiting waits for the oldest to be
+// written, so a coder slower than the frames would set serve's pace.
 class Log {
  public:
   Log(const std::string& dir, const std::vector<io::PathArg>& inputs) {
@@ -153,9 +155,9 @@ class Log {
   void writeFrame(const cv::Mat& image, std::uint64_t sequence, double stamp_s, double period_s) {
     if (!video_.isOpened()) {
       const std::string path = io::joinPath(dir_, "frames.mkv");
-      video_.open(path, cv::VideoWriter::fourcc('F', 'F', 'V', '1'), period_s > 0 ? 1.0 / period_s : 30.0,
+      video_.open(path, cv::VideoWriter::fourcc('H', 'F', 'Y', 'U'), period_s > 0 ? 1.0 / period_s : 30.0,
                   image.size());
-      if (!video_.isOpened()) throw std::runtime_error("OpenCV's VideoWriter cannot open " + path + " (FFV1)");
+      if (!video_.isOpened()) throw std::runtime_error("OpenCV's VideoWriter cannot open " + path + " (HuffYUV)");
     }
     video_.write(image);
     frames_ << sequence << ',' << io::exactNumber(stamp_s) << ',' << io::exactNumber(period_s) << '\n';
