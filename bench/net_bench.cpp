@@ -42,6 +42,7 @@
 #include "quadtrack/io/config.hpp"
 #include "quadtrack/loop/ceiling_camera.hpp"
 #include "quadtrack/net/pilot.hpp"
+#include "quadtrack/net/serve.hpp"
 #include "quadtrack/net/transport.hpp"
 #include "quadtrack/vision/vision_config.hpp"
 #include "src/net/realtime.hpp"
@@ -89,6 +90,7 @@ std::string endpoint(int offset) { return "tcp://127.0.0.1:" + std::to_string(39
 void BM_Net_frame_to_commands(benchmark::State& state) {
   LinkArena arena;
   const RobotDescription d = io::loadWalkingRobot(kRobotFile);
+  const net::SerialOpenCv serial_opencv;  // as serve runs the Pilot
   net::Pilot pilot(d, arena.camera, vision::defaultPalette(), net::PilotParams{});
   net::Port robot("--bind", endpoint(1));
   net::Link server("--connect", endpoint(1));

@@ -84,7 +84,6 @@ if(QUADTRACK_WITH_VISION)
     SOURCES vision/camera_test.cpp vision/palette_test.cpp vision/circle_fit_test.cpp
             vision/detect_test.cpp vision/homography_test.cpp vision/render_test.cpp
             vision/robot_pose_test.cpp vision/shading_test.cpp vision/lit_corpus_test.cpp vision/blobs_test.cpp
-            vision/distance_transform_test.cpp
             vision/cli_test.cpp
     LIBS quadtrack::vision quadtrack_cli opencv_imgproc opencv_imgcodecs opencv_calib3d)
 endif()

@@ -16,6 +16,7 @@
 #include <fstream>
 #include <future>
 #include <memory>
+#include <opencv2/core/utility.hpp>
 #include <opencv2/videoio.hpp>
 #include <optional>
 #include <sstream>
@@ -466,9 +467,13 @@ void validate(const ServeParams& p) {
   requirePositive("--robot-timeout", p.robot_timeout_s);
 }
 
+SerialOpenCv::SerialOpenCv() : threads_(cv::getNumThreads()) { cv::setNumThreads(0); }
+SerialOpenCv::~SerialOpenCv() { cv::setNumThreads(threads_); }
+
 ServeSummary runServe(const RobotDescription& description, const vision::CameraModel& camera,
                       const vision::Palette& palette, const ServeParams& params, const std::atomic<bool>* interrupt) {
   validate(params);
+  const SerialOpenCv serial_opencv;
   Pilot pilot(description, camera, palette, params.pilot);
   std::optional<CaptureSource> capture;
   if (!params.video.empty() || !params.device.empty()) capture.emplace(params);
@@ -756,6 +761,7 @@ ServeSummary runReplay(const RobotDescription& description, const vision::Camera
   std::size_t next_redetect = 0;  // in the log's order: a restarted robot's clock repeats stamps
   if (::stat(video_path.c_str(), &st) != 0 || !video.open(video_path))
     throw io::InputError(video_path, "", "a serve log's frames.mkv", "no readable video");
+  const SerialOpenCv serial_opencv;  // as serve runs the pipeline (its answer times the same)
   Pilot pilot(description, camera, palette, params);
   std::ofstream commands(commands_file.stagingPath());
   if (!commands) throw io::InputError(commands_out, "", "a file that can be written", "cannot open it");

@@ -12,7 +12,6 @@ quadtrack_library(vision SOURCES
   blobs.cpp
   hsv.cpp
   classify.cpp
-  distance_transform.cpp
   detect.cpp
   robot_pose.cpp
   homography.cpp

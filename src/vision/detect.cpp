@@ -24,7 +24,6 @@
 #include "quadtrack/vision/circle_fit.hpp"
 #include "quadtrack/vision/hsv.hpp"
 #include "src/vision/classify.hpp"
-#include "src/vision/distance_transform.hpp"
 #include "src/vision/union_find.hpp"
 
 namespace quadtrack::vision {
@@ -488,22 +487,16 @@ struct Peak {
   float radius;  // of the largest disc inscribed there
 };
 
-// Local maxima of the distance transform (none of its 8 neighbours larger)
-// of at least r_min, largest first, none inside another's disc. The 3 x 3
-// maximum is taken here, not by cv::dilate: OpenCV's filters may hand a
-// window's rows to its parallel framework (src/vision/distance_transform.hpp).
+// Local maxima of the distance transform of at least r_min, largest first,
+// none inside another's disc.
 std::vector<Peak> inscribedPeaks(const cv::Mat& dt, float r_min) {
+  cv::Mat dilated;
+  cv::dilate(dt, dilated, cv::Mat());
   std::vector<Peak> candidates;
   for (int y = 1; y < dt.rows - 1; ++y) {
-    const float* above = dt.ptr<float>(y - 1);
-    const float* row = dt.ptr<float>(y);
-    const float* below = dt.ptr<float>(y + 1);
     for (int x = 1; x < dt.cols - 1; ++x) {
-      const float v = row[x];
-      if (v < r_min) continue;
-      const bool peak = v >= row[x - 1] && v >= row[x + 1] && v >= above[x - 1] && v >= above[x] &&
-                        v >= above[x + 1] && v >= below[x - 1] && v >= below[x] && v >= below[x + 1];
-      if (peak) candidates.push_back({{x, y}, v});
+      const float v = dt.at<float>(y, x);
+      if (v >= r_min && v >= dilated.at<float>(y, x)) candidates.push_back({{x, y}, v});
     }
   }
   std::stable_sort(candidates.begin(), candidates.end(),
@@ -566,9 +559,9 @@ std::vector<std::size_t> groupPeaks(const std::vector<Peak>& peaks, const cv::Ma
 // min_area (a corner's spurious peak) gives its pixels to the others. Empty
 // when fewer than two groups remain: the blob has no reliable split.
 std::vector<cv::Mat> splitAtNecks(const cv::Mat& part, int min_area) {
-  cv::Mat padded;
+  cv::Mat padded, dt;
   cv::copyMakeBorder(part, padded, 1, 1, 1, 1, cv::BORDER_CONSTANT, cv::Scalar(0));
-  const cv::Mat dt = exactDistanceTransform(padded);
+  cv::distanceTransform(padded, dt, cv::DIST_L2, cv::DIST_MASK_PRECISE);
   const float r_min = static_cast<float>(std::max(3.0, 0.5 * std::sqrt(min_area / M_PI)));
   const std::vector<Peak> peaks = inscribedPeaks(dt, r_min);
   if (peaks.size() < 2) return {};

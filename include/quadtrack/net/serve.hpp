@@ -42,6 +42,27 @@ struct ServeParams {
   PilotParams pilot;
 };
 
+/// While one lives, OpenCV runs without its parallel framework: its calls run
+/// on the threads that make them. runServe and runReplay hold one around the
+/// pipeline: the detector's few parallel calls (the distance transform and the
+/// 3 x 3 maximum of a blob split at a neck) would otherwise start TBB at their
+/// first use in the process (4-7 ms on the development machine, once a walk:
+/// the tail of latency_ms) and wake its workers, at normal priority while the
+/// frame's work waits under SCHED_FIFO, at every later one
+/// (docs/commands/serve.md "Timing"). The same functions give the same values
+/// either way. OpenCV's setting is process-wide: the one before is back at
+/// the end.
+class SerialOpenCv {
+ public:
+  SerialOpenCv();
+  ~SerialOpenCv();
+  SerialOpenCv(const SerialOpenCv&) = delete;
+  SerialOpenCv& operator=(const SerialOpenCv&) = delete;
+
+ private:
+  int threads_;
+};
+
 /// Throws ParamError naming the flag for a missing or contradictory source.
 void validate(const ServeParams& params);
 
