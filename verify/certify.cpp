@@ -43,8 +43,11 @@ struct Node {
 // The order in which a box's coordinates are tried for its bisection, best
 // first (the parent's trial scores), and the box's enclosure when its parent's
 // trial already computed it.
+// Every coordinate once: a fixed target's u (and the first joint held by the
+// rotation symmetry) has width 0 and is never tried.
 using SplitOrder = std::array<std::int8_t, kBoxDims>;
-constexpr SplitOrder kNaturalOrder = {0, 1, 2, 3, 4, 5};
+constexpr SplitOrder kNaturalOrder = {0, 1, 2, 3, 4, 5, 6, 7, 8};
+static_assert(kBoxDims == 9, "kNaturalOrder names every box coordinate");
 
 struct Work {
   std::int32_t node;

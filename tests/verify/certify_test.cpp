@@ -438,6 +438,12 @@ TEST_CASE("a moving target: the patch is certified on the annulus, and no sample
   CHECK(worst > 0.98);
   CHECK(worst <= r.worst_proved_bound);
 
+  // The target's velocity is bisected like the other coordinates (a split
+  // names coordinate 6, 7 or 8).
+  const bool splits_velocity = r.certificate.find("\ns 6\n") != std::string::npos ||
+                               r.certificate.find("\ns 7\n") != std::string::npos ||
+                               r.certificate.find("\ns 8\n") != std::string::npos;
+  CHECK(splits_velocity);
   // The certificate states the target and the annulus, and re-checks.
   CHECK(r.certificate.find("\"target_speed\":0.1") != std::string::npos);
   const CertificateCheck check = checkCertificate(leg, ctl, r.certificate);
