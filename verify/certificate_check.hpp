@@ -21,6 +21,7 @@
 #include <cstring>
 #include <limits>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -267,7 +268,8 @@ struct Aff {
   explicit Aff(const I& c) : x0(c) { x.fill(I(0.0)); }
   double radius() const {
     double r = err;
-    for (const I& c : x) r = upSum(r, magnitude(c));
+    for (const I& c : x)
+      if (!exactZero(c)) r = upSum(r, magnitude(c));
     return r;
   }
   I range() const {
@@ -275,11 +277,19 @@ struct Aff {
     return I(stepDown(x0.lower() - r), stepUp(x0.upper() + r));
   }
 };
+// A coefficient or error that is exactly 0 contributes exactly 0 (the rule of
+// the matrix products above): the sums and products below leave it out rather
+// than add the rounding of 0 (a constant's symbols, the first joint's under the
+// rotation symmetry). Each result is the exact operation's, rounded outward.
+template <class I>
+I sumOf(const I& a, const I& b) { return exactZero(a) ? b : exactZero(b) ? a : a + b; }
+inline double upSumOf(double a, double b) { return a == 0.0 ? b : b == 0.0 ? a : upSum(a, b); }
+inline double upProductOf(double a, double b) { return a == 0.0 || b == 0.0 ? 0.0 : upProduct(a, b); }
 template <class I>
 Aff<I> operator+(const Aff<I>& a, const Aff<I>& b) {
-  Aff<I> r(a.x0 + b.x0);
-  for (int i = 0; i < 6; ++i) r.x[i] = a.x[i] + b.x[i];
-  r.err = upSum(a.err, b.err);
+  Aff<I> r(sumOf(a.x0, b.x0));
+  for (int i = 0; i < 6; ++i) r.x[i] = sumOf(a.x[i], b.x[i]);
+  r.err = upSumOf(a.err, b.err);
   return r;
 }
 template <class I>
@@ -301,9 +311,12 @@ bool exactZero(const Aff<I>& a) {
 template <class I>
 Aff<I> operator*(const Aff<I>& a, const Aff<I>& b) {
   Aff<I> r(a.x0 * b.x0);
-  for (int i = 0; i < 6; ++i) r.x[i] = a.x0 * b.x[i] + b.x0 * a.x[i];
-  r.err = upSum(upSum(upProduct(magnitude(a.x0), b.err), upProduct(magnitude(b.x0), a.err)),
-                upProduct(a.radius(), b.radius()));
+  for (int i = 0; i < 6; ++i) {
+    const bool za = exactZero(a.x[i]), zb = exactZero(b.x[i]);
+    r.x[i] = za && zb ? I(0.0) : za ? a.x0 * b.x[i] : zb ? b.x0 * a.x[i] : a.x0 * b.x[i] + b.x0 * a.x[i];
+  }
+  r.err = upSumOf(upSumOf(upProductOf(magnitude(a.x0), b.err), upProductOf(magnitude(b.x0), a.err)),
+                  upProductOf(a.radius(), b.radius()));
   return r;
 }
 template <class I>
@@ -322,10 +335,11 @@ Aff<I> unary(const Aff<I>& a, double m, const I& fm, const I& dfm, double f2) {
   Aff<I> r(fm + dfm * (a.x0 - I(m)));
   double dist = upSum(magnitude(a.x0 - I(m)), a.err);
   for (int i = 0; i < 6; ++i) {
+    if (exactZero(a.x[i])) continue;  // r.x[i] stays exactly 0
     r.x[i] = dfm * a.x[i];
     dist = upSum(dist, magnitude(a.x[i]));
   }
-  r.err = upSum(upProduct(magnitude(dfm), a.err), upProduct(upProduct(0.5, f2), upProduct(dist, dist)));
+  r.err = upSumOf(upProductOf(magnitude(dfm), a.err), upProduct(upProduct(0.5, f2), upProduct(dist, dist)));
   return r;
 }
 template <class I>
@@ -585,9 +599,14 @@ struct LeafCheck {
 // form is intersected with it too, as the search does when the mean-value form
 // alone does not prove the box: the two interval libraries may take different
 // paths on a box whose enclosures are that close).
+// `first`: the form the certificate names for the leaf (a hint): it is tried
+// first, and the others after it as without a hint, so the leaf is accepted on
+// the same terms whatever it names (some form's sound bound reaches `wanted`);
+// only the work differs.
 template <class I>
 LeafCheck enclose(const Claim<I>& cl, const Coords& lo, const Coords& hi, int face,
-                  double wanted = std::numeric_limits<double>::infinity(), bool affine = true) {
+                  double wanted = std::numeric_limits<double>::infinity(), bool affine = true,
+                  std::optional<ProofForm> first = std::nullopt) {
   const LegParams& leg = cl.leg;
   const ControllerParams& k = cl.controller;
   LeafCheck out;
@@ -657,6 +676,28 @@ LeafCheck enclose(const Claim<I>& cl, const Coords& lo, const Coords& hi, int fa
   const bool plain_at_q = sigma_q.lower() >= threshold;
   const V<I> k1 = lawRates(k.damping, tq, sigma_q, law(c));
   if (!finite(k1) || tooFast(k1)) return out;
+
+  // The affine form: tried first where the law is damped at q (the
+  // mean-value form does not apply there and the direct form alone rarely
+  // proves a leaf; the search's bound for a leaf the affine form proves is the
+  // affine form's), then after the others where they do not reach the bound.
+  bool affine_tried = false;
+  const auto affineProves = [&] {
+    affine_tried = true;
+    const I n = affineDecrease(cl, lo, hi, face, rho, c, nu);
+    const I v = form(cl.K, c);
+    if (undecided(n) || undecided(v) || !(n.lower() > 0.0) || !(v.lower() > 0.0)) return;
+    const double bound = (I(1.0) - I(cl.region.margin) - I(n.lower()) / I(v.upper())).upper();
+    out.bound = out.leaf == Leaf::kProved ? std::min(out.bound, bound) : bound;
+    out.leaf = Leaf::kProved;
+  };
+
+  const bool stated_proved = wanted < std::numeric_limits<double>::infinity();
+  const bool affine_first = first ? *first == ProofForm::kAffine : !plain_at_q;
+  if (affine && affine_first && stated_proved) {
+    affineProves();
+    if (out.leaf == Leaf::kProved && out.bound <= wanted + 1e-9) return out;
+  }
 
   // The mean-value form, when the plain inverse holds at q and every stage:
   // every point of the step lies in B = Q + G, G the hull of 0 and the stage
@@ -759,26 +800,6 @@ LeafCheck enclose(const Claim<I>& cl, const Coords& lo, const Coords& hi, int fa
     if (proves(meanValue(bdelta)) && out.bound <= wanted + 1e-9) return out;
   }
 
-  // The affine form: tried first where the law is damped at q (the
-  // mean-value form does not apply there and the direct form alone rarely
-  // proves a leaf; the search's bound for a leaf the affine form proves is the
-  // affine form's), then after the others where they do not reach the bound.
-  bool affine_tried = false;
-  const auto affineProves = [&] {
-    affine_tried = true;
-    const I n = affineDecrease(cl, lo, hi, face, rho, c, nu);
-    const I v = form(cl.K, c);
-    if (undecided(n) || undecided(v) || !(n.lower() > 0.0) || !(v.lower() > 0.0)) return;
-    const double bound = (I(1.0) - I(cl.region.margin) - I(n.lower()) / I(v.upper())).upper();
-    out.bound = out.leaf == Leaf::kProved ? std::min(out.bound, bound) : bound;
-    out.leaf = Leaf::kProved;
-  };
-  // Only for a leaf stated proved (a finite `wanted`): an exclusion is decided below.
-  if (affine && !plain_at_q && wanted < std::numeric_limits<double>::infinity()) {
-    affineProves();
-    if (out.leaf == Leaf::kProved && out.bound <= wanted + 1e-9) return out;
-  }
-
   // The direct form: stage errors c - (FK(q + rho s_i) - FK(q)) / rho, rates by
   // the control law as implemented (damped or not).
   V<I> ak2, ak3, ak4, adelta;
@@ -876,6 +897,7 @@ struct CertificateLeaf {
   Coords lo{}, hi{};
   Leaf stated = Leaf::kFails;  // kProved, or the exclusion the line names
   double bound = 0.0;          // kProved: the line's bound B
+  std::optional<ProofForm> hint;  // kProved: the form the line names, if any
 };
 
 inline const char* exclusionName(Leaf leaf) {
@@ -889,7 +911,7 @@ inline const char* exclusionName(Leaf leaf) {
 template <class I>
 std::string checkLeaf(const Claim<I>& claim, const CertificateLeaf& leaf) {
   if (leaf.stated == Leaf::kProved) {
-    const LeafCheck found = enclose(claim, leaf.lo, leaf.hi, leaf.face, leaf.bound);
+    const LeafCheck found = enclose(claim, leaf.lo, leaf.hi, leaf.face, leaf.bound, true, leaf.hint);
     if (found.leaf != Leaf::kProved) return "the enclosure does not prove this box";
     if (!(leaf.bound < 1.0 - claim.region.margin) || leaf.bound < found.bound - 1e-9)
       return "leaf bound " + formatNumber(leaf.bound) + " is below the enclosure's " +
@@ -1052,9 +1074,9 @@ void walkTree(const LegParams& leg, const CertificateClaim& claim, std::string_v
       if (!lines.next(&line)) throw CertificateError(lines.number(), "the tree ends before every box is covered");
       const int number = lines.number();
       std::string_view rest = line;
-      const std::string_view kind = word(&rest), value = word(&rest);
-      if (kind.empty() || value.empty() || !word(&rest).empty())
-        throw CertificateError(number, "expected 's D', 'p B' or 'x R', found '" + std::string(line) + "'");
+      const std::string_view kind = word(&rest), value = word(&rest), form = word(&rest);
+      if (kind.empty() || value.empty() || (!form.empty() && kind != "p") || !word(&rest).empty())
+        throw CertificateError(number, "expected 's D', 'p B', 'p B F' or 'x R', found '" + std::string(line) + "'");
       if (kind == "s") {
         if (value.size() != 1 || value[0] < '0' || value[0] > last_coordinate)
           throw CertificateError(number, std::string("expected a split coordinate 0..") + last_coordinate +
@@ -1079,6 +1101,10 @@ void walkTree(const LegParams& leg, const CertificateClaim& claim, std::string_v
         if (*end != '\0' || !std::isfinite(leaf.bound))
           throw CertificateError(number, "expected a bound, found '" + number_text + "'");
         leaf.stated = Leaf::kProved;
+        leaf.hint.reset();
+        if (!form.empty() && !(leaf.hint = proofFormOf(form)))
+          throw CertificateError(number, "expected a form m, d or a after the bound, found '" +
+                                             std::string(form) + "'");
       } else if (kind == "x") {
         leaf.stated = value == "sigma" ? Leaf::kSigma
                       : value == "ball" ? Leaf::kBall

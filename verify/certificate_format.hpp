@@ -9,12 +9,21 @@
 //   order 0..5: "s D" (bisected in coordinate D at splitPoint, lower half
 //   first), "p B" (proved: V_after / V_before <= B on the box), "x R" (outside
 //   the region: R = sigma, ball or clamped).
+//   A proved leaf may name the form that proved it in the search, "p B F"
+//   (F = m: the mean-value form alone, d: the direct form met with the
+//   mean-value form, a: the affine form): a hint that only orders what the
+//   checker tries, never a part of what it accepts.
 //   With "rotation_symmetry": true in the claim's line the first joint is held
 //   at rotationReading(leg) in every box (its coordinate is never split), and
 //   the claim for its other readings follows by the rotation about its axis
 //   (docs/verification.md, "Rotational symmetry").
 
+#include <array>
+#include <cstdint>
+#include <optional>
 #include <string>
+#include <string_view>
+#include <utility>
 
 #include "quadtrack/control/controller.hpp"
 #include "quadtrack/leg/leg.hpp"
@@ -23,6 +32,23 @@
 namespace quadtrack::verify {
 
 constexpr const char* kCertificateMagic = "quadtrack-lyapunov-certificate 1";
+
+/// The enclosure that proved a leaf (docs/verification.md, "Certificate"): the
+/// checker tries it first; a leaf is accepted on the same terms whatever it names.
+enum class ProofForm : std::uint8_t { kMeanValue, kDirect, kAffine };
+inline constexpr std::array<std::pair<ProofForm, char>, 3> kProofFormLetters{
+    {{ProofForm::kMeanValue, 'm'}, {ProofForm::kDirect, 'd'}, {ProofForm::kAffine, 'a'}}};
+inline char proofFormLetter(ProofForm form) {
+  for (const auto& [f, letter] : kProofFormLetters)
+    if (f == form) return letter;
+  return '?';  // unreachable: every ProofForm has its letter
+}
+/// The form a certificate's word names; none for another word.
+inline std::optional<ProofForm> proofFormOf(std::string_view word) {
+  for (const auto& [f, letter] : kProofFormLetters)
+    if (word.size() == 1 && word[0] == letter) return f;
+  return std::nullopt;
+}
 
 /// Where a box [lo, hi] is bisected.
 inline double splitPoint(double lo, double hi) { return 0.5 * lo + 0.5 * hi; }

@@ -36,7 +36,8 @@ enum NodeKind : std::uint8_t { kPending, kSplit, kProvedLeaf, kExcludedLeaf, kUn
 struct Node {
   std::int32_t first_child = -1;
   std::uint8_t kind = kPending;
-  std::uint8_t detail = 0;  // split dimension, or the BoxOutcome of a leaf
+  std::uint8_t detail = 0;  // split dimension, the BoxOutcome of an excluded or undecided
+                            // leaf, the ProofForm of a proved one
   double bound = 0.0;       // proved leaves: bound on V_after / V_before
 };
 
@@ -384,6 +385,7 @@ std::optional<std::pair<Work, Work>> settle(const Work& w, const Evaluated& r,
   const BoxOutcome o = r.enclosure.outcome;
   if (o == BoxOutcome::kProved) {
     node.kind = kProvedLeaf;
+    node.detail = static_cast<std::uint8_t>(r.enclosure.proved_by);
     node.bound = r.enclosure.ratio_bound;
     ++tally->proved;
     Tally::countAt(&tally->proved_at_depth, w.depth);
@@ -613,7 +615,7 @@ void appendNodeLine(std::string* text, int kind, int detail, double bound) {
   if (kind == kSplit)
     std::snprintf(line, sizeof line, "s %d\n", detail);
   else if (kind == kProvedLeaf)
-    std::snprintf(line, sizeof line, "p %.17g\n", bound);
+    std::snprintf(line, sizeof line, "p %.17g %c\n", bound, proofFormLetter(static_cast<ProofForm>(detail)));
   else
     std::snprintf(line, sizeof line, "x %s\n", outcomeName(static_cast<BoxOutcome>(detail)));
   *text += line;

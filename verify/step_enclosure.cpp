@@ -509,6 +509,7 @@ void refineWithAffine(const StepModel& model, const StateBox& box, BoxEnclosure*
   e->decrease = intersect(e->decrease, affine->n / v);
   if (affine->n.lo > 0.0 && v.lo > 0.0) {
     e->outcome = BoxOutcome::kProved;
+    e->proved_by = ProofForm::kAffine;
     e->ratio_bound = (Interval(1.0) - Interval(model.margin) - Interval(affine->n.lo) / Interval(v.hi)).hi;
   }
 }
@@ -785,6 +786,7 @@ BoxEnclosure encloseStep(const StepModel& model, const StateBox& box) {
     out.decrease = n / v;
     if (n.lo > 0.0 && v.lo > 0.0) {
       out.outcome = BoxOutcome::kProved;
+      out.proved_by = last ? ProofForm::kDirect : ProofForm::kMeanValue;
       out.ratio_bound = (Interval(1.0) - Interval(model.margin) - Interval(n.lo) / Interval(v.hi)).hi;
       return;
     }

@@ -16,6 +16,7 @@
 
 #include "quadtrack/control/controller.hpp"
 #include "quadtrack/leg/leg.hpp"
+#include "verify/certificate_format.hpp"
 #include "verify/interval.hpp"
 
 namespace quadtrack::verify {
@@ -100,6 +101,8 @@ struct BoxEnclosure {
   bool affine_applies = false;
   /// Some stage of the box's step may use the damped inverse.
   bool damped = false;
+  /// kProved: the form whose bound is ratio_bound (the certificate's hint).
+  ProofForm proved_by = ProofForm::kMeanValue;
 };
 
 /// Encloses the step over the box. Sound: every state of the box in the

@@ -341,6 +341,53 @@ TEST_CASE("a patch at a large step is certified with the affine form, and the ch
   checkFails(leg, ctl, replaceLine(r.certificate, leaf_line, "p 0.01"), "below the enclosure", leaf_line);
 }
 
+namespace {
+// The certificate with every proved leaf's form replaced by `form` (empty: no form).
+std::string withForm(const std::string& text, const std::string& form) {
+  std::istringstream in(text);
+  std::ostringstream out;
+  std::string l;
+  for (int n = 1; std::getline(in, l); ++n) {
+    if (n > 2 && l.size() > 2 && l[0] == 'p' && l[l.size() - 2] == ' ') l.resize(l.size() - 2);
+    out << l << (n > 2 && !l.empty() && l[0] == 'p' && !form.empty() ? " " + form : "") << "\n";
+  }
+  return out.str();
+}
+}  // namespace
+
+TEST_CASE("a leaf's form is a hint: every form named, or none, checks alike, and a lowered bound fails whatever it names") {
+  // +-0.01 rad around home at dt = 0.09 s: leaves of all three forms.
+  LegParams leg = paper::leg();
+  leg.q_min_rad = leg.home_rad - Vector3d::Constant(kAffinePatchHalfWidth_rad);
+  leg.q_max_rad = leg.home_rad + Vector3d::Constant(kAffinePatchHalfWidth_rad);
+  ControllerParams ctl = paper::controller();
+  ctl.dt_s = kAffinePatchDt_s;
+  const CertifyReport r = certifyLyapunov(leg, ctl, patchRegion(0.0), fastSearch());
+  REQUIRE(r.verdict == Verdict::kCertified);
+  for (const char* form : {"m", "d", "a"})
+    CHECK_MESSAGE(r.certificate.find(std::string(" ") + form + "\n") != std::string::npos, form);
+  const CertificateCheck ok = checkCertificate(leg, ctl, r.certificate);
+  CHECK(ok.proved == r.proved);
+  CHECK(ok.worst_bound == r.worst_proved_bound);
+  for (const std::string form : {"", "m", "d", "a"}) {
+    CAPTURE(form);
+    const std::string text = withForm(r.certificate, form);
+    const CertificateCheck check = checkCertificate(leg, ctl, text);
+    CHECK(check.proved == ok.proved);
+    CHECK(check.excluded == ok.excluded);
+    CHECK(check.worst_bound == ok.worst_bound);
+    // A planted unsound leaf (its bound lowered) fails whatever form it names.
+    const int leaf_line = firstNode(text, 'p');
+    checkFails(leg, ctl, replaceLine(text, leaf_line, "p 0.01" + (form.empty() ? "" : " " + form)),
+               "below the enclosure", leaf_line);
+  }
+  const int leaf_line = firstNode(r.certificate, 'p'), split_line = firstNode(r.certificate, 's');
+  checkFails(leg, ctl, replaceLine(r.certificate, leaf_line, "p 0.999 z"), "expected a form m, d or a",
+             leaf_line);
+  checkFails(leg, ctl, replaceLine(r.certificate, leaf_line, "p 0.999 a a"), "expected 's D'", leaf_line);
+  checkFails(leg, ctl, replaceLine(r.certificate, split_line, "s 3 a"), "expected 's D'", split_line);
+}
+
 TEST_CASE("a patch of the damped band is certified with the affine form of the damped law, and the checker re-checks it") {
   // sigma_min(J) in [0.002, 0.005) on the whole patch (the elbow near
   // stretched): every stage uses the damped inverse, where the mean-value form

@@ -23,7 +23,7 @@ def leaves(lines, header):
         while stack:
             lo, hi = stack.pop()
             number, line = next(it)
-            kind, value = line.split()
+            kind, value = line.split()[:2]  # a proved leaf may name its form after the bound
             if kind == "s":
                 d = int(value)
                 m = 0.5 * lo[d] + 0.5 * hi[d]
