@@ -56,7 +56,46 @@ using BoostInterval = boost::numeric::interval<
     double, boost::numeric::interval_lib::policies<OutwardRounding,
                                                    boost::numeric::interval_lib::checking_base<double>>>;
 
+// sin and cos over an interval of the checker's type (found by the enclosure's
+// calls through the rounding policy's namespace, ahead of Boost's templates):
+// glibc's values at the two ends (at most 1 ulp off on x86-64) moved 2 ulps
+// outward, and +-1 added wherever an extremum may lie in the interval: cos has
+// them at k pi, sin at pi/2 + k pi, the value (-1)^k. An extremum within 1e-9
+// rad of the interval counts, far beyond the rounding of (x -+ 1e-9) / pi near
+// the joint angles (|x| < 1e6 here; otherwise, and for intervals 3 rad wide or
+// more, Boost's own). Boost's reduction (fmod by an interval 2 pi, twice for
+// angles in [pi, 2 pi), and sin as cos(x - pi/2)) was a third of the checker's
+// time on the mean-value form's leaves (docs/verification.md, "Checking time").
+BoostInterval endsAndExtrema(const BoostInterval& x, bool sine) {
+  const double l = x.lower(), u = x.upper();
+  if (!(std::abs(l) < 1e6 && std::abs(u) < 1e6 && u - l < 3.0))
+    return sine ? boost::numeric::sin(x) : boost::numeric::cos(x);
+  const double fl = sine ? std::sin(l) : std::cos(l), fu = sine ? std::sin(u) : std::cos(u);
+  double lo = down(down(std::min(fl, fu))), hi = up(up(std::max(fl, fu)));
+  constexpr double kPi = 3.141592653589793;  // the double nearest pi (3.9e-17 relative below)
+  const double phase = sine ? 0.5 : 0.0;
+  const double first = std::ceil((l - 1e-9) / kPi - phase), last = std::floor((u + 1e-9) / kPi - phase);
+  for (double k = first; k <= last; k += 1.0) {
+    if (std::fmod(k, 2.0) == 0.0)
+      hi = 1.0;
+    else
+      lo = -1.0;
+  }
+  return BoostInterval(std::max(-1.0, lo), std::min(1.0, hi));
+}
+[[maybe_unused]] BoostInterval sin(const BoostInterval& x) { return endsAndExtrema(x, true); }
+[[maybe_unused]] BoostInterval cos(const BoostInterval& x) { return endsAndExtrema(x, false); }
+
 }  // namespace
+
+std::array<double, 2> checker::checkerSin(double lo, double hi) {
+  const BoostInterval r = sin(BoostInterval(lo, hi));
+  return {r.lower(), r.upper()};
+}
+std::array<double, 2> checker::checkerCos(double lo, double hi) {
+  const BoostInterval r = cos(BoostInterval(lo, hi));
+  return {r.lower(), r.upper()};
+}
 
 std::string certificateHeader(const LegParams& leg, const ControllerParams& controller,
                               const CertifyRegion& region, long leaves, double worst_bound,

@@ -36,6 +36,11 @@ namespace quadtrack::verify::checker {
 
 using nlohmann::json;
 
+// The checker's own sin and cos over [lo, hi] (certificate_check.cpp, on its
+// Boost.Interval type), as {lower, upper}: exposed for their tests.
+std::array<double, 2> checkerSin(double lo, double hi);
+std::array<double, 2> checkerCos(double lo, double hi);
+
 template <class I>
 using V = std::array<I, 3>;
 template <class I>
@@ -125,9 +130,11 @@ template <class I>
 struct Trig {
   I s1, c1, s2, c2, s23, c23, c3, reach, du2, du3, dw2, dw3, det;
 };
+// The link lengths are doubles, so that a product with one is an interval
+// times a point (two products, not four; the same bounds).
 template <class I>
 Trig<I> trig(const LegParams& leg, const V<I>& q) {
-  const I L2(leg.a_m(1)), L3(leg.a_m(2));
+  const double L2 = leg.a_m(1), L3 = leg.a_m(2);
   const I t2 = q[1] + leg.theta_offset_rad(1), t3 = q[2] + leg.theta_offset_rad(2);
   const I t1 = q[0] + leg.theta_offset_rad(0);
   Trig<I> t;
@@ -139,7 +146,7 @@ Trig<I> trig(const LegParams& leg, const V<I>& q) {
   t.du3 = -(L3 * t.s23);
   t.dw2 = -u;
   t.dw3 = -(L3 * t.c23);
-  t.det = -(L2 * L3 * sin(t3));
+  t.det = -((I(L2) * L3) * sin(t3));
   return t;
 }
 template <class I>
@@ -166,7 +173,7 @@ V<I> Jinv(const Trig<I>& t, const V<I>& v) {
 // d/dt [J(q + t d) b]: the second derivatives of FK contracted with d and b.
 template <class I>
 V<I> dJ(const LegParams& leg, const Trig<I>& t, const V<I>& d, const V<I>& b) {
-  const I L2(leg.a_m(1)), L3(leg.a_m(2));
+  const double L2 = leg.a_m(1), L3 = leg.a_m(2);
   const I m = t.reach * b[0], n = t.du2 * b[1] + t.du3 * b[2];
   const I dm = (t.du2 * d[1] + t.du3 * d[2]) * b[0];
   const I dn = (t.dw2 * d[1] - L3 * t.c23 * d[2]) * b[1] - L3 * t.c23 * (d[1] + d[2]) * b[2];

@@ -4,6 +4,7 @@
 // sin and cos at large arguments and at their extrema).
 
 #include "verify/interval.hpp"
+#include "verify/certificate_check.hpp"
 
 #include <doctest/doctest.h>
 
@@ -104,6 +105,47 @@ TEST_CASE("sin and cos contain the values at hard arguments and at their extrema
       REQUIRE(sx <= static_cast<long double>(si.hi));
       REQUIRE(static_cast<long double>(ci.lo) <= cx);
       REQUIRE(cx <= static_cast<long double>(ci.hi));
+    }
+  }
+}
+
+TEST_CASE("the certificate checker's own sin and cos contain the values at their extrema and over random intervals") {
+  using quadtrack::verify::checker::checkerCos;
+  using quadtrack::verify::checker::checkerSin;
+  // Extrema inside (or at) the interval: the bound is the extremum itself.
+  CHECK(checkerSin(1.0, 2.0)[1] == 1.0);
+  CHECK(checkerCos(3.0, 3.5)[0] == -1.0);
+  CHECK(checkerCos(-0.1, 0.1)[1] == 1.0);
+  CHECK(checkerSin(-2.0, -1.5)[0] == -1.0);
+  CHECK(checkerSin(4.0, 5.0)[0] == -1.0);  // 3 pi / 2
+  CHECK(checkerCos(M_PI, M_PI)[0] == -1.0);  // the double nearest pi, within 1e-9 rad of pi
+  CHECK(checkerSin(M_PI / 2, M_PI / 2)[1] == 1.0);
+  CHECK(checkerCos(-2 * M_PI, -2 * M_PI)[1] == 1.0);
+  // sin of the double nearest pi is 1.2246467991473532e-16 (not 0).
+  const std::array<double, 2> s_pi = checkerSin(M_PI, M_PI);
+  CHECK(s_pi[0] <= 1.2246467991473532e-16);
+  CHECK(1.2246467991473532e-16 <= s_pi[1]);
+  // Wide and far intervals: Boost's own reduction (sin(1e22), correctly rounded).
+  const std::array<double, 2> s_far = checkerSin(1e22, 1e22);
+  CHECK(s_far[0] <= -0.8522008497671888);
+  CHECK(-0.8522008497671888 <= s_far[1]);
+  CHECK(checkerCos(0.0, 4.0)[0] == -1.0);
+  // Random intervals (some through the extrema) and points against long double sinl / cosl.
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> centre(-20.0, 20.0), width(0.0, 3.5), unit(0.0, 1.0);
+  for (int k = 0; k < 20000; ++k) {
+    const double lo = centre(rng);
+    const double w = width(rng);  // before its fraction: one order on every compiler (common/random.hpp)
+    const double hi = lo + w * unit(rng);
+    const std::array<double, 2> si = checkerSin(lo, hi), ci = checkerCos(lo, hi);
+    for (int j = 0; j < 4; ++j) {
+      const double x = j == 0 ? lo : j == 1 ? hi : lo + (hi - lo) * unit(rng);
+      const long double sx = sinl(static_cast<long double>(x));
+      const long double cx = cosl(static_cast<long double>(x));
+      REQUIRE(static_cast<long double>(si[0]) <= sx);
+      REQUIRE(sx <= static_cast<long double>(si[1]));
+      REQUIRE(static_cast<long double>(ci[0]) <= cx);
+      REQUIRE(cx <= static_cast<long double>(ci[1]));
     }
   }
 }
