@@ -684,10 +684,12 @@ LeafCheck enclose(const Claim<I>& cl, const Coords& lo, const Coords& hi, int fa
   const V<I> k1 = lawRates(k.damping, tq, sigma_q, law(c));
   if (!finite(k1) || tooFast(k1)) return out;
 
-  // The affine form: tried first where the law is damped at q (the
-  // mean-value form does not apply there and the direct form alone rarely
-  // proves a leaf; the search's bound for a leaf the affine form proves is the
-  // affine form's), then after the others where they do not reach the bound.
+  // The affine form: tried first where the certificate names it, or without a
+  // name where the law may be damped at q (the mean-value form does not apply
+  // there and the direct form alone rarely proves a leaf; the search's bound for
+  // a leaf the affine form proves is the affine form's); else after the others
+  // where they do not reach the bound. First only for a leaf stated proved (a
+  // finite `wanted`): an exclusion is decided below.
   bool affine_tried = false;
   const auto affineProves = [&] {
     affine_tried = true;
