@@ -321,16 +321,28 @@ TEST_CASE("bad certify inputs name the field") {
   CHECK_THROWS_WITH(certifyLyapunov(leg, ctl, patchRegion(0.0), s), doctest::Contains("frontier"));
 }
 
+namespace {
+// +-0.01 rad around home, and the paper's controller at dt = 0.09 s.
+LegParams largeStepLeg() {
+  LegParams leg = paper::leg();
+  leg.q_min_rad = leg.home_rad - Vector3d::Constant(kAffinePatchHalfWidth_rad);
+  leg.q_max_rad = leg.home_rad + Vector3d::Constant(kAffinePatchHalfWidth_rad);
+  return leg;
+}
+ControllerParams largeStepController() {
+  ControllerParams ctl = paper::controller();
+  ctl.dt_s = kAffinePatchDt_s;
+  return ctl;
+}
+}  // namespace
+
 TEST_CASE("a patch at a large step is certified with the affine form, and the checker re-checks it") {
   // +-0.01 rad around home at dt = 0.09 s: the RK4 stages move the joints by
   // up to a few tenths of a radian, and the leaves are proved by the affine
   // form (certificate_mpfi_test.cpp re-checks them on MPFI; without the form
   // the tree is 7792 boxes instead of 4132, BM_Certify_large_step).
-  LegParams leg = paper::leg();
-  leg.q_min_rad = leg.home_rad - Vector3d::Constant(kAffinePatchHalfWidth_rad);
-  leg.q_max_rad = leg.home_rad + Vector3d::Constant(kAffinePatchHalfWidth_rad);
-  ControllerParams ctl = paper::controller();
-  ctl.dt_s = kAffinePatchDt_s;
+  const LegParams leg = largeStepLeg();
+  const ControllerParams ctl = largeStepController();
   const CertifyReport r = certifyLyapunov(leg, ctl, patchRegion(0.0), fastSearch());
   REQUIRE(r.verdict == Verdict::kCertified);
   const CertificateCheck check = checkCertificate(leg, ctl, r.certificate);
@@ -357,11 +369,8 @@ std::string withForm(const std::string& text, const std::string& form) {
 
 TEST_CASE("a leaf's form is a hint: every form named, or none, checks alike, and a lowered bound fails whatever it names") {
   // +-0.01 rad around home at dt = 0.09 s: leaves of all three forms.
-  LegParams leg = paper::leg();
-  leg.q_min_rad = leg.home_rad - Vector3d::Constant(kAffinePatchHalfWidth_rad);
-  leg.q_max_rad = leg.home_rad + Vector3d::Constant(kAffinePatchHalfWidth_rad);
-  ControllerParams ctl = paper::controller();
-  ctl.dt_s = kAffinePatchDt_s;
+  const LegParams leg = largeStepLeg();
+  const ControllerParams ctl = largeStepController();
   const CertifyReport r = certifyLyapunov(leg, ctl, patchRegion(0.0), fastSearch());
   REQUIRE(r.verdict == Verdict::kCertified);
   for (const char* form : {"m", "d", "a"})

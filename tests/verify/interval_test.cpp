@@ -8,6 +8,7 @@
 
 #include <doctest/doctest.h>
 
+#include <array>
 #include <cfloat>
 #include <cmath>
 #include <cstring>
@@ -24,6 +25,31 @@ namespace {
 // a * b - x exactly has the sign of fma(a, b, -x) (one rounding keeps the sign).
 bool productAtMost(double a, double b, double x) { return std::fma(a, b, -x) <= 0.0; }
 bool productAtLeast(double a, double b, double x) { return std::fma(a, b, -x) >= 0.0; }
+
+constexpr int kSinCosTrials = 20000;
+// sinCos(lo, hi) = {sin lower, sin upper, cos lower, cos upper} over [lo, hi]
+// must hold sinl and cosl at both ends and two points between, for random
+// intervals up to max_width wide.
+template <class SinCos>
+void requireSinCosContain(unsigned seed, double max_width, SinCos&& sinCos) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> centre(-20.0, 20.0), width(0.0, max_width), unit(0.0, 1.0);
+  for (int k = 0; k < kSinCosTrials; ++k) {
+    const double lo = centre(rng);
+    const double w = width(rng);  // before its fraction: one order on every compiler (common/random.hpp)
+    const double hi = lo + w * unit(rng);
+    const std::array<double, 4> b = sinCos(lo, hi);
+    for (int j = 0; j < 4; ++j) {
+      const double x = j == 0 ? lo : j == 1 ? hi : lo + (hi - lo) * unit(rng);
+      const long double sx = sinl(static_cast<long double>(x));
+      const long double cx = cosl(static_cast<long double>(x));
+      REQUIRE(static_cast<long double>(b[0]) <= sx);
+      REQUIRE(sx <= static_cast<long double>(b[1]));
+      REQUIRE(static_cast<long double>(b[2]) <= cx);
+      REQUIRE(cx <= static_cast<long double>(b[3]));
+    }
+  }
+}
 }  // namespace
 
 TEST_CASE("nextUp and nextDown step one double, as std::nextafter does") {
@@ -90,23 +116,10 @@ TEST_CASE("sin and cos contain the values at hard arguments and at their extrema
   CHECK(sin(Interval(-7.0, 0.0)).lo == -1.0);
   CHECK(sin(Interval(0.0, 7.0)).lo == -1.0);  // 3 pi / 2 inside
   // Random intervals and points against long double sinl / cosl.
-  std::mt19937_64 rng(7);
-  std::uniform_real_distribution<double> centre(-20.0, 20.0), width(0.0, 3.0), unit(0.0, 1.0);
-  for (int k = 0; k < 20000; ++k) {
-    const double lo = centre(rng);
-    const double w = width(rng);  // before its fraction: one order on every compiler (common/random.hpp)
-    const double hi = lo + w * unit(rng);
+  requireSinCosContain(7, 3.0, [](double lo, double hi) {
     const Interval si = sin(Interval(lo, hi)), ci = cos(Interval(lo, hi));
-    for (int j = 0; j < 4; ++j) {
-      const double x = j == 0 ? lo : j == 1 ? hi : lo + (hi - lo) * unit(rng);
-      const long double sx = sinl(static_cast<long double>(x));
-      const long double cx = cosl(static_cast<long double>(x));
-      REQUIRE(static_cast<long double>(si.lo) <= sx);
-      REQUIRE(sx <= static_cast<long double>(si.hi));
-      REQUIRE(static_cast<long double>(ci.lo) <= cx);
-      REQUIRE(cx <= static_cast<long double>(ci.hi));
-    }
-  }
+    return std::array<double, 4>{si.lo, si.hi, ci.lo, ci.hi};
+  });
 }
 
 TEST_CASE("the certificate checker's own sin and cos contain the values at their extrema and over random intervals") {
@@ -130,24 +143,11 @@ TEST_CASE("the certificate checker's own sin and cos contain the values at their
   CHECK(s_far[0] <= -0.8522008497671888);
   CHECK(-0.8522008497671888 <= s_far[1]);
   CHECK(checkerCos(0.0, 4.0)[0] == -1.0);
-  // Random intervals (some through the extrema) and points against long double sinl / cosl.
-  std::mt19937_64 rng(11);
-  std::uniform_real_distribution<double> centre(-20.0, 20.0), width(0.0, 3.5), unit(0.0, 1.0);
-  for (int k = 0; k < 20000; ++k) {
-    const double lo = centre(rng);
-    const double w = width(rng);  // before its fraction: one order on every compiler (common/random.hpp)
-    const double hi = lo + w * unit(rng);
+  // Random intervals (some wider than 3 rad: Boost's reduction) against long double sinl / cosl.
+  requireSinCosContain(11, 3.5, [](double lo, double hi) {
     const std::array<double, 2> si = checkerSin(lo, hi), ci = checkerCos(lo, hi);
-    for (int j = 0; j < 4; ++j) {
-      const double x = j == 0 ? lo : j == 1 ? hi : lo + (hi - lo) * unit(rng);
-      const long double sx = sinl(static_cast<long double>(x));
-      const long double cx = cosl(static_cast<long double>(x));
-      REQUIRE(static_cast<long double>(si[0]) <= sx);
-      REQUIRE(sx <= static_cast<long double>(si[1]));
-      REQUIRE(static_cast<long double>(ci[0]) <= cx);
-      REQUIRE(cx <= static_cast<long double>(ci[1]));
-    }
-  }
+    return std::array<double, 4>{si[0], si[1], ci[0], ci[1]};
+  });
 }
 
 TEST_CASE("sinc contains sin(x)/x over intervals through 0, near pi and beyond, and holds 1 at 0") {
