@@ -36,15 +36,19 @@ enum NodeKind : std::uint8_t { kPending, kSplit, kProvedLeaf, kExcludedLeaf, kUn
 struct Node {
   std::int32_t first_child = -1;
   std::uint8_t kind = kPending;
-  std::uint8_t detail = 0;  // split dimension, or the BoxOutcome of a leaf
+  std::uint8_t detail = 0;  // split dimension, the BoxOutcome of an excluded or undecided
+                            // leaf, the ProofForm of a proved one
   double bound = 0.0;       // proved leaves: bound on V_after / V_before
 };
 
 // The order in which a box's coordinates are tried for its bisection, best
 // first (the parent's trial scores), and the box's enclosure when its parent's
 // trial already computed it.
+// Every coordinate once: a fixed target's u (and the first joint held by the
+// rotation symmetry) has width 0 and is never tried.
 using SplitOrder = std::array<std::int8_t, kBoxDims>;
-constexpr SplitOrder kNaturalOrder = {0, 1, 2, 3, 4, 5};
+constexpr SplitOrder kNaturalOrder = {0, 1, 2, 3, 4, 5, 6, 7, 8};
+static_assert(kBoxDims == 9, "kNaturalOrder names every box coordinate");
 
 struct Work {
   std::int32_t node;
@@ -381,6 +385,7 @@ std::optional<std::pair<Work, Work>> settle(const Work& w, const Evaluated& r,
   const BoxOutcome o = r.enclosure.outcome;
   if (o == BoxOutcome::kProved) {
     node.kind = kProvedLeaf;
+    node.detail = static_cast<std::uint8_t>(r.enclosure.proved_by);
     node.bound = r.enclosure.ratio_bound;
     ++tally->proved;
     Tally::countAt(&tally->proved_at_depth, w.depth);
@@ -610,7 +615,7 @@ void appendNodeLine(std::string* text, int kind, int detail, double bound) {
   if (kind == kSplit)
     std::snprintf(line, sizeof line, "s %d\n", detail);
   else if (kind == kProvedLeaf)
-    std::snprintf(line, sizeof line, "p %.17g\n", bound);
+    std::snprintf(line, sizeof line, "p %.17g %c\n", bound, proofFormLetter(static_cast<ProofForm>(detail)));
   else
     std::snprintf(line, sizeof line, "x %s\n", outcomeName(static_cast<BoxOutcome>(detail)));
   *text += line;

@@ -321,16 +321,28 @@ TEST_CASE("bad certify inputs name the field") {
   CHECK_THROWS_WITH(certifyLyapunov(leg, ctl, patchRegion(0.0), s), doctest::Contains("frontier"));
 }
 
+namespace {
+// +-0.01 rad around home, and the paper's controller at dt = 0.09 s.
+LegParams largeStepLeg() {
+  LegParams leg = paper::leg();
+  leg.q_min_rad = leg.home_rad - Vector3d::Constant(kAffinePatchHalfWidth_rad);
+  leg.q_max_rad = leg.home_rad + Vector3d::Constant(kAffinePatchHalfWidth_rad);
+  return leg;
+}
+ControllerParams largeStepController() {
+  ControllerParams ctl = paper::controller();
+  ctl.dt_s = kAffinePatchDt_s;
+  return ctl;
+}
+}  // namespace
+
 TEST_CASE("a patch at a large step is certified with the affine form, and the checker re-checks it") {
   // +-0.01 rad around home at dt = 0.09 s: the RK4 stages move the joints by
   // up to a few tenths of a radian, and the leaves are proved by the affine
   // form (certificate_mpfi_test.cpp re-checks them on MPFI; without the form
   // the tree is 7792 boxes instead of 4132, BM_Certify_large_step).
-  LegParams leg = paper::leg();
-  leg.q_min_rad = leg.home_rad - Vector3d::Constant(kAffinePatchHalfWidth_rad);
-  leg.q_max_rad = leg.home_rad + Vector3d::Constant(kAffinePatchHalfWidth_rad);
-  ControllerParams ctl = paper::controller();
-  ctl.dt_s = kAffinePatchDt_s;
+  const LegParams leg = largeStepLeg();
+  const ControllerParams ctl = largeStepController();
   const CertifyReport r = certifyLyapunov(leg, ctl, patchRegion(0.0), fastSearch());
   REQUIRE(r.verdict == Verdict::kCertified);
   const CertificateCheck check = checkCertificate(leg, ctl, r.certificate);
@@ -339,6 +351,50 @@ TEST_CASE("a patch at a large step is certified with the affine form, and the ch
   // A leaf bound lowered below what the affine form gives is refused.
   const int leaf_line = firstNode(r.certificate, 'p');
   checkFails(leg, ctl, replaceLine(r.certificate, leaf_line, "p 0.01"), "below the enclosure", leaf_line);
+}
+
+namespace {
+// The certificate with every proved leaf's form replaced by `form` (empty: no form).
+std::string withForm(const std::string& text, const std::string& form) {
+  std::istringstream in(text);
+  std::ostringstream out;
+  std::string l;
+  for (int n = 1; std::getline(in, l); ++n) {
+    if (n > 2 && l.size() > 2 && l[0] == 'p' && l[l.size() - 2] == ' ') l.resize(l.size() - 2);
+    out << l << (n > 2 && !l.empty() && l[0] == 'p' && !form.empty() ? " " + form : "") << "\n";
+  }
+  return out.str();
+}
+}  // namespace
+
+TEST_CASE("a leaf's form is a hint: every form named, or none, checks alike, and a lowered bound fails whatever it names") {
+  // +-0.01 rad around home at dt = 0.09 s: leaves of all three forms.
+  const LegParams leg = largeStepLeg();
+  const ControllerParams ctl = largeStepController();
+  const CertifyReport r = certifyLyapunov(leg, ctl, patchRegion(0.0), fastSearch());
+  REQUIRE(r.verdict == Verdict::kCertified);
+  for (const char* form : {"m", "d", "a"})
+    CHECK_MESSAGE(r.certificate.find(std::string(" ") + form + "\n") != std::string::npos, form);
+  const CertificateCheck ok = checkCertificate(leg, ctl, r.certificate);
+  CHECK(ok.proved == r.proved);
+  CHECK(ok.worst_bound == r.worst_proved_bound);
+  for (const std::string form : {"", "m", "d", "a"}) {
+    CAPTURE(form);
+    const std::string text = withForm(r.certificate, form);
+    const CertificateCheck check = checkCertificate(leg, ctl, text);
+    CHECK(check.proved == ok.proved);
+    CHECK(check.excluded == ok.excluded);
+    CHECK(check.worst_bound == ok.worst_bound);
+    // A planted unsound leaf (its bound lowered) fails whatever form it names.
+    const int leaf_line = firstNode(text, 'p');
+    checkFails(leg, ctl, replaceLine(text, leaf_line, "p 0.01" + (form.empty() ? "" : " " + form)),
+               "below the enclosure", leaf_line);
+  }
+  const int leaf_line = firstNode(r.certificate, 'p'), split_line = firstNode(r.certificate, 's');
+  checkFails(leg, ctl, replaceLine(r.certificate, leaf_line, "p 0.999 z"), "expected a form m, d or a",
+             leaf_line);
+  checkFails(leg, ctl, replaceLine(r.certificate, leaf_line, "p 0.999 a a"), "expected 's D'", leaf_line);
+  checkFails(leg, ctl, replaceLine(r.certificate, split_line, "s 3 a"), "expected 's D'", split_line);
 }
 
 TEST_CASE("a patch of the damped band is certified with the affine form of the damped law, and the checker re-checks it") {
@@ -438,6 +494,12 @@ TEST_CASE("a moving target: the patch is certified on the annulus, and no sample
   CHECK(worst > 0.98);
   CHECK(worst <= r.worst_proved_bound);
 
+  // The target's velocity is bisected like the other coordinates (a split
+  // names coordinate 6, 7 or 8).
+  const bool splits_velocity = r.certificate.find("\ns 6\n") != std::string::npos ||
+                               r.certificate.find("\ns 7\n") != std::string::npos ||
+                               r.certificate.find("\ns 8\n") != std::string::npos;
+  CHECK(splits_velocity);
   // The certificate states the target and the annulus, and re-checks.
   CHECK(r.certificate.find("\"target_speed\":0.1") != std::string::npos);
   const CertificateCheck check = checkCertificate(leg, ctl, r.certificate);
