@@ -3,9 +3,15 @@
 // frame that shows it after redetect() (docs/commands/serve.md "Redetect").
 #include <doctest/doctest.h>
 
+#include <mutex>
+#include <opencv2/core/utility.hpp>
+#include <set>
+#include <thread>
+
 #include "quadtrack/io/config.hpp"
 #include "quadtrack/loop/ceiling_camera.hpp"
 #include "quadtrack/net/pilot.hpp"
+#include "quadtrack/net/serve.hpp"
 #include "quadtrack/vision/palette.hpp"
 #include "quadtrack/vision/vision_config.hpp"
 #include "support/test_data.hpp"
@@ -97,5 +103,52 @@ TEST_CASE("the first look starts the filter at the marker's position and heading
     REQUIRE(pilot.pose());
     CHECK(pilot.pose()->head<2>().norm() < kPlaceTol_m);
     CHECK(std::abs((*pilot.pose())(2) - heading_rad) < kHeadingTol_rad);
+  }
+}
+
+TEST_CASE("with OpenCV on the calling thread (SerialOpenCv) the pipeline gives the same world and commands, and the setting before is back after") {
+  const RobotDescription robot = io::loadWalkingRobot(kExamples + "/robot_physics.yaml");
+  const vision::CameraModel camera = vision::loadCamera(kExamples + "/ceiling_camera.yaml");
+  const vision::Palette palette = vision::defaultPalette();
+  // Two touching balls: one blob the detector splits at its neck, through the
+  // distance transform and the 3 x 3 maximum that OpenCV may run in parallel.
+  const std::vector<CircleObstacle> touching = {{Eigen::Vector2d(0.25, -0.3), 0.1},
+                                                {Eigen::Vector2d(0.44, -0.3), 0.1}};
+  const cv::Mat frame = frameOf(camera, palette, Eigen::Vector2d(0.6, 0.3), touching);
+  const auto run = [&] {
+    net::Pilot pilot(robot, camera, palette, net::PilotParams{});
+    const net::FrameOutcome o = pilot.onFrame(frame, 1, 0.0, kPeriod_s);
+    return std::make_pair(o, pilot.summary());
+  };
+  const int before = cv::getNumThreads();
+  const auto [parallel, parallel_world] = run();
+  std::pair<net::FrameOutcome, net::PilotSummary> serial;
+  {
+    const net::SerialOpenCv serial_opencv;
+    // Every stripe of a parallel loop on this thread (OpenCV still reports
+    // its pool's size through getNumThreads).
+    std::set<std::thread::id> threads;
+    std::mutex threads_mutex;
+    cv::parallel_for_(cv::Range(0, 64), [&](const cv::Range&) {
+      const std::lock_guard<std::mutex> lock(threads_mutex);
+      threads.insert(std::this_thread::get_id());
+    });
+    CHECK(threads == std::set<std::thread::id>{std::this_thread::get_id()});
+    serial = run();
+  }
+  CHECK(cv::getNumThreads() == before);
+  REQUIRE(parallel.world_known);
+  REQUIRE(serial.first.world_known);
+  REQUIRE(parallel_world.obstacles.size() == 2);
+  REQUIRE(serial.second.obstacles.size() == parallel_world.obstacles.size());
+  for (std::size_t i = 0; i < parallel_world.obstacles.size(); ++i) {
+    CHECK(serial.second.obstacles[i].center_W == parallel_world.obstacles[i].center_W);
+    CHECK(serial.second.obstacles[i].radius_m == parallel_world.obstacles[i].radius_m);
+  }
+  REQUIRE(serial.first.commands.size() == parallel.commands.size());
+  REQUIRE_FALSE(parallel.commands.empty());
+  for (std::size_t i = 0; i < parallel.commands.size(); ++i) {
+    CHECK(serial.first.commands[i].q_rad == parallel.commands[i].q_rad);
+    CHECK(serial.first.commands[i].qdot_rad_s == parallel.commands[i].qdot_rad_s);
   }
 }

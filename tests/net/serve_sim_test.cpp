@@ -310,6 +310,9 @@ TEST_CASE("the sim SIGKILLed mid-walk and restarted: the server resumes from the
   CHECK(sim_code == 0);
   CHECK(r["fell"] == false);
   CHECK(r["final_distance"].get<double>() < kGoalTol_m);
+  // About 230 MB of lossless frames: not left in the scratch folder once read
+  // (a failed REQUIRE above leaves it for a look).
+  std::filesystem::remove_all(log);
 }
 
 TEST_CASE("the server SIGKILLed mid-walk: after watchdog + one control period no joint of the sim moves") {
