@@ -77,6 +77,7 @@ quadtrack_library(io SOURCES
   io/config.cpp
   io/fields_yaml.cpp
   io/input_formats.cpp
+  io/output_json.cpp
   io/files.cpp
   io/text.cpp
   io/results.cpp

@@ -49,7 +49,7 @@ quadtrack_test_binary(alloc_tests
 
 quadtrack_test_binary(io_tests
   SOURCES io/config_test.cpp io/files_test.cpp io/outputs_test.cpp io/text_test.cpp io/robot_config_test.cpp
-          io/planner_method_config_test.cpp io/fields_test.cpp
+          io/planner_method_config_test.cpp io/fields_test.cpp io/output_json_test.cpp
   LIBS quadtrack::io)
 
 quadtrack_test_binary(cli_tests

@@ -1,0 +1,248 @@
+// Output descriptions (quadtrack/common/output_fields.hpp): the JSON that
+// io::OutputJson writes and the schema io::OutputSchema writes come from one
+// describe(), so every document written validates against the schema, and
+// the schema requires exactly the keys that are always written.
+
+#include <doctest/doctest.h>
+
+#include <Eigen/Core>
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <limits>
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "quadtrack/common/fields.hpp"
+#include "quadtrack/common/output_fields.hpp"
+#include "quadtrack/io/output_json.hpp"
+#include "quadtrack/io/results.hpp"
+
+using namespace quadtrack;
+using Schema = nlohmann::ordered_json;
+
+namespace {
+
+enum class Colour { kRed, kGreen, kBlue };
+inline constexpr std::array<fields::EnumName<Colour>, 3> kColourNames{
+    {{Colour::kRed, "red"}, {Colour::kGreen, "green"}, {Colour::kBlue, "blue"}}};
+constexpr const auto& enumNames(Colour) { return kColourNames; }
+
+struct Item {
+  int id = 0;
+  double weight_kg = 0.0;
+};
+
+// Every kind of output field.
+struct Report {
+  bool ok = false;
+  int count = 0;
+  std::size_t size = 0;
+  double length_m = 0.0;
+  double clearance_m = std::numeric_limits<double>::infinity();  // null when infinite
+  Colour colour = Colour::kRed;
+  std::string frame = "floor";
+  Eigen::Vector3d p_W = Eigen::Vector3d::Zero();
+  Eigen::Matrix2d M = Eigen::Matrix2d::Identity();
+  std::array<int, 2> size_px{640, 480};
+  std::vector<double> samples;
+  std::vector<std::string> names;
+  std::map<std::string, double> shares;
+  std::optional<double> settle_s;
+  std::optional<Item> heaviest;
+  std::vector<Item> items;
+  fields::EnumCounts<Colour> by_colour;
+  bool computed = false;  // the computed-only keys below
+};
+
+template <typename Archive>
+void describe(Archive& a, const Report& r) {
+  using outputs::field;
+  a(field("ok", r.ok).doc("a bool"));
+  a(field("count", r.count).nonNegative());
+  a(field("size", r.size));
+  a(field("length", r.length_m).unit("m"));
+  a(field("clearance", r.clearance_m).finiteOrNull().unit("m"));
+  a(field("colour", r.colour));
+  a(field("frame", r.frame).choices({"floor", "image"}));
+  a(field("p", r.p_W).unit("m"));
+  a(field("M", r.M));
+  a(field("size_px", r.size_px).in(1, 10000));
+  a(field("samples", r.samples).finiteOrNull());
+  a(field("names", r.names));
+  a(field("shares", r.shares).in(0, 1));
+  a(field("settle_time", r.settle_s).unit("s"));
+  a(outputs::maybe("heaviest", r.heaviest, [](auto& o, const Item& item) {
+    o(field("id", item.id));
+    o(field("weight", item.weight_kg).unit("kg"));
+  }));
+  a(outputs::list("items", r.items, [](auto& o, const Item& item) {
+    o(field("id", item.id));
+    o(field("weight", item.weight_kg).unit("kg"));
+  }));
+  a(field("by_colour", r.by_colour));
+  a(outputs::object("nested", [&](auto& n) {
+    n(field("count", r.count));
+    n(field("only_computed", r.count).when(r.computed));
+  }));
+  a(field("extra", r.length_m).when(r.computed).doc("only when computed"));
+  a(field("maybe_length", r.length_m).nullUnless(r.computed));
+  a(outputs::embedded("plan", "plan.schema.json", [] { return io::planJson(PlanResult{}, 0); }));
+}
+
+nlohmann::json write(const Report& r) {
+  return io::outputJson([&](auto& a) { describe(a, r); });
+}
+
+Schema schema() {
+  const Report defaults;
+  return io::OutputSchema::of([&](io::OutputSchema& a) { describe(a, defaults); });
+}
+
+// A validator for the keywords OutputSchema writes; a $ref is another
+// document's and is accepted unchecked. Returns the first problem, or "".
+std::string problem(const Schema& s, const nlohmann::json& v, const std::string& at) {
+  if (s.contains("$ref")) return "";
+  if (s.contains("anyOf")) {
+    for (const Schema& option : s["anyOf"])
+      if (problem(option, v, at).empty()) return "";
+    return at + ": none of anyOf";
+  }
+  if (s.contains("type")) {
+    std::vector<std::string> types;
+    if (s["type"].is_string()) types.push_back(s["type"]);
+    else for (const auto& t : s["type"]) types.push_back(t);
+    const auto is = [&v](const std::string& t) {
+      if (t == "null") return v.is_null();
+      if (t == "boolean") return v.is_boolean();
+      if (t == "integer") return v.is_number_integer();
+      if (t == "number") return v.is_number();
+      if (t == "string") return v.is_string();
+      if (t == "array") return v.is_array();
+      if (t == "object") return v.is_object();
+      return false;
+    };
+    bool any = false;
+    for (const std::string& t : types) any = any || is(t);
+    if (!any) return at + ": " + v.dump() + " is not of type " + s["type"].dump();
+  }
+  if (s.contains("enum")) {
+    bool found = false;
+    for (const auto& e : s["enum"]) found = found || nlohmann::json(e) == v;
+    if (!found) return at + ": " + v.dump() + " not in the enum";
+  }
+  if (v.is_number()) {
+    if (s.contains("minimum") && v.get<double>() < s["minimum"].get<double>()) return at + ": below minimum";
+    if (s.contains("maximum") && v.get<double>() > s["maximum"].get<double>()) return at + ": above maximum";
+  }
+  if (v.is_array()) {
+    if (s.contains("minItems") && v.size() < s["minItems"].get<std::size_t>()) return at + ": too few items";
+    if (s.contains("maxItems") && v.size() > s["maxItems"].get<std::size_t>()) return at + ": too many items";
+    if (s.contains("items"))
+      for (std::size_t i = 0; i < v.size(); ++i)
+        if (auto p = problem(s["items"], v[i], at + "[" + std::to_string(i) + "]"); !p.empty()) return p;
+  }
+  if (v.is_object()) {
+    if (s.contains("required"))
+      for (const auto& key : s["required"])
+        if (!v.contains(key.get<std::string>())) return at + ": misses required " + key.get<std::string>();
+    for (const auto& [key, item] : v.items()) {
+      if (s.contains("properties") && s["properties"].contains(key)) {
+        if (auto p = problem(s["properties"][key], item, at + "." + key); !p.empty()) return p;
+      } else if (s.contains("additionalProperties")) {
+        const Schema& extra = s["additionalProperties"];
+        if (extra.is_boolean() && !extra.get<bool>()) return at + ": unknown key " + key;
+        if (extra.is_object())
+          if (auto p = problem(extra, item, at + "." + key); !p.empty()) return p;
+      }
+    }
+  }
+  return "";
+}
+
+}  // namespace
+
+TEST_CASE("every kind of output field is written as its schema says") {
+  const Schema s = schema();
+  Report plain;
+  Report full;
+  full.ok = true;
+  full.count = 3;
+  full.size = 7;
+  full.length_m = 1.5;
+  full.clearance_m = 0.25;
+  full.colour = Colour::kBlue;
+  full.frame = "image";
+  full.p_W = Eigen::Vector3d(1, 2, 3);
+  full.samples = {1.0, std::nan(""), 2.0};
+  full.names = {"a", "b"};
+  full.shares = {{"red", 0.5}, {"unknown", 0.5}};
+  full.settle_s = 0.4;
+  full.heaviest = Item{2, 9.5};
+  full.items = {Item{1, 1.0}, Item{2, 9.5}};
+  full.by_colour[Colour::kGreen] = 4;
+  full.computed = true;
+  for (const Report* r : {&plain, &full}) {
+    const nlohmann::json j = write(*r);
+    CHECK(problem(s, j, "$") == "");
+    // An unknown key fails, as check_schemas.py asks of every real output.
+    nlohmann::json widened = j;
+    widened["unknown_key_of_the_test"] = 0;
+    CHECK(problem(s, widened, "$") == "$: unknown key unknown_key_of_the_test");
+  }
+  // The schema requires exactly the keys written whatever the values: all
+  // but those given when().
+  const nlohmann::json j_plain = write(plain), j_full = write(full);
+  std::vector<std::string> always;
+  for (const auto& [key, value] : j_plain.items())
+    if (j_full.contains(key)) always.push_back(key);
+  std::vector<std::string> required;
+  for (const auto& key : s["required"]) required.push_back(key);
+  std::sort(required.begin(), required.end());
+  CHECK(required == always);
+  CHECK(j_full.contains("extra"));
+  CHECK_FALSE(s["properties"].contains("unknown"));
+  CHECK(s["properties"].size() == j_full.size());
+}
+
+TEST_CASE("the writer turns each kind of value into its JSON and the schema says so") {
+  const Schema s = schema();
+  const Schema& p = s["properties"];
+  Report r;
+  r.clearance_m = std::numeric_limits<double>::infinity();
+  r.samples = {std::nan("")};
+  r.by_colour[Colour::kBlue] = 2;
+  const nlohmann::json j = write(r);
+  CHECK(j["clearance"].is_null());
+  CHECK(p["clearance"]["type"] == Schema::array({"number", "null"}));
+  CHECK(p["clearance"]["description"] == "[m]");
+  CHECK(j["colour"] == "red");
+  CHECK(p["colour"]["enum"] == Schema::array({"red", "green", "blue"}));
+  CHECK(p["frame"]["enum"] == Schema::array({"floor", "image"}));
+  CHECK(j["p"] == nlohmann::json::array({0.0, 0.0, 0.0}));
+  CHECK(p["p"]["minItems"] == 3);
+  CHECK(p["p"]["maxItems"] == 3);
+  CHECK(j["M"] == nlohmann::json::array({{1.0, 0.0}, {0.0, 1.0}}));
+  CHECK(p["M"]["items"]["maxItems"] == 2);
+  CHECK(j["size_px"] == nlohmann::json::array({640, 480}));
+  CHECK(p["size_px"]["items"]["type"] == "integer");
+  CHECK(p["size_px"]["items"]["maximum"] == 10000);
+  CHECK(j["samples"][0].is_null());
+  CHECK(p["size"]["minimum"] == 0);
+  CHECK(j["settle_time"].is_null());
+  CHECK(p["settle_time"]["type"] == Schema::array({"number", "null"}));
+  CHECK(j["heaviest"].is_null());
+  CHECK(p["heaviest"]["type"] == Schema::array({"object", "null"}));
+  CHECK(p["items"]["items"]["required"] == Schema::array({"id", "weight"}));
+  CHECK(j["by_colour"] == nlohmann::json{{"red", 0}, {"green", 0}, {"blue", 2}});
+  CHECK(p["by_colour"]["required"] == Schema::array({"red", "green", "blue"}));
+  CHECK(p["shares"]["additionalProperties"]["maximum"] == 1);
+  CHECK_FALSE(j.contains("extra"));
+  CHECK_FALSE(j["nested"].contains("only_computed"));
+  CHECK(j["maybe_length"].is_null());
+  CHECK(p["maybe_length"]["type"] == Schema::array({"number", "null"}));
+  CHECK(j["plan"]["status"] == "max_iterations");
+  CHECK(p["plan"] == Schema{{"$ref", "plan.schema.json"}});
+}
