@@ -207,11 +207,16 @@ add_test(NAME docs_checker_fails_on_stale_examples
 add_test(NAME docs_schemas_every_output_and_input_validates
          COMMAND ${QUADTRACK_DOCS_PYTHON} ${PROJECT_SOURCE_DIR}/cmake/check_schemas.py
                  --bin $<TARGET_FILE_DIR:quadtrack> --root ${PROJECT_SOURCE_DIR})
-# The schemas of the input files and the docs' key tables are generated from
-# the field descriptions (`quadtrack schema`); a stale copy fails.
+# The schemas of the input files and of the JSON outputs and the docs' key
+# tables are generated from the field and output descriptions (`quadtrack
+# schema`); a stale copy fails (the second test: the check on a stale copy).
 add_test(NAME docs_generated_schemas_and_key_tables_match_the_fields
          COMMAND ${QUADTRACK_DOCS_PYTHON} ${PROJECT_SOURCE_DIR}/cmake/check_generated.py
                  --bin $<TARGET_FILE_DIR:quadtrack> --root ${PROJECT_SOURCE_DIR})
+add_test(NAME docs_generated_check_fails_on_a_stale_schema
+         COMMAND ${QUADTRACK_DOCS_PYTHON} ${PROJECT_SOURCE_DIR}/cmake/check_generated.py
+                 --bin $<TARGET_FILE_DIR:quadtrack>
+                 --stale plan=${CMAKE_CURRENT_SOURCE_DIR}/data/docs/stale_plan.schema.json)
 # The two longest of the suite (every documented command, every --json output):
 # started first (COST, above).
 set_tests_properties(docs_schemas_every_output_and_input_validates PROPERTIES COST 180)

@@ -2,7 +2,9 @@
 
 
 #include "quadtrack/io/files.hpp"
+#include "quadtrack/io/output_json.hpp"
 #include "quadtrack/io/results.hpp"
+#include "quadtrack/io/walk_results.hpp"
 
 namespace quadtrack::app {
 
@@ -29,39 +31,71 @@ RunOutcome computeRun(const RunInputs& inputs) {
   return outcome;
 }
 
-nlohmann::json runSummary(const RunInputs& inputs, const RunOutcome& outcome,
-                          const FigureReport* figures, const AnimationReport* animation) {
+namespace {
+
+template <typename Archive>
+void describeRun(Archive& a, const RunInputs& inputs, const RunOutcome& outcome,
+                 const FigureReport& figures, const AnimationReport* animation) {
+  using outputs::field;
+  using outputs::object;
   const Scenario& scenario = inputs.walk_inputs.scenario;
-  nlohmann::json summary;
-  summary["plan"] = io::planJson(outcome.plan, outcome.steps.size());
-  summary["track"] = io::trackJson(outcome.track);
-  summary["track"]["beta"] = inputs.step_beta_rad;
-  summary["track"]["r"] = inputs.step_r_m;
-  summary["paper_checks"] = io::paperChecksJson(outcome.checks);
-  nlohmann::json obstacles = nlohmann::json::array();
-  for (const CircleObstacle& o : scenario.obstacles)
-    obstacles.push_back({{"center", {o.center_W.x(), o.center_W.y()}}, {"radius", o.radius_m}});
-  summary["inputs"] = {
-      {"scenario", inputs.walk_inputs.scenario_source},
-      {"leg", inputs.leg_source},
-      {"start", {scenario.start_W.x(), scenario.start_W.y()}},
-      {"goal", {scenario.goal_W.x(), scenario.goal_W.y()}},
-      {"obstacles", obstacles},
-      {"robot", inputs.walk ? nlohmann::json(inputs.walk_inputs.robot_source) : nlohmann::json(nullptr)},
-  };
-  if (outcome.walk) {
-    // The objects of walk's summary.json, so that a run's walk reads as a walk's.
-    const nlohmann::json w = walkSummary(inputs.walk_inputs, *outcome.walk, nullptr, animation);
-    summary["walk"] = w["walk"];
-    if (animation != nullptr) summary["animation"] = w["animation"];
-  }
-  if (figures != nullptr) {
-    summary["figures"] = {{"drawn", figures->drawn},
-                          {"files", figures->files},
-                          {"error", figures->error.empty() ? nlohmann::json(nullptr)
-                                                           : nlohmann::json(figures->error)}};
-  }
-  return summary;
+  a(outputs::embedded("plan", "plan.schema.json",
+                      [&] { return io::planJson(outcome.plan, outcome.steps.size()); }));
+  a(object("track", [&](auto& t) {
+     io::describeTrack(t, outcome.track);
+     t(field("beta", inputs.step_beta_rad).unit("rad").doc("the step's direction"));
+     t(field("r", inputs.step_r_m).unit("m").doc("the step's length"));
+   }).doc("the simulated leg step: track --json's fields without target_reachable, with the step's "
+          "beta and r"));
+  a(outputs::list("paper_checks", outcome.checks,
+                  [](auto& c, const paper::PaperCheck& check) { io::describePaperCheck(c, check); })
+        .doc("Table III and section V against the equations"));
+  a(object("inputs", [&](auto& i) {
+    i(field("scenario", inputs.walk_inputs.scenario_source));
+    i(field("leg", inputs.leg_source));
+    i(field("start", scenario.start_W).unit("m"));
+    i(field("goal", scenario.goal_W).unit("m"));
+    i(outputs::list("obstacles", scenario.obstacles, [](auto& o, const CircleObstacle& c) {
+      o(field("center", c.center_W).unit("m"));
+      o(field("radius", c.radius_m).unit("m"));
+    }));
+    i(field("robot", inputs.walk_inputs.robot_source)
+          .nullUnless(inputs.walk)
+          .doc("the walking robot's file or built-in name; null with --no-walk (no walk)"));
+  }));
+  // The objects of walk's summary.json, so that a run's walk reads as a walk's.
+  const double step_length_m = walkStepLength(inputs.walk_inputs.robot, scenario.step_r_m);
+  a(outputs::embedded("walk", "walk.schema.json",
+                      [&] { return io::walkJson(inputs.walk_inputs.robot, outcome.walk->walk, step_length_m); })
+        .when(outcome.walk.has_value())
+        .doc("the robot walking the planned path: walk --json's object (absent with --no-walk)"));
+  static const AnimationReport no_animation;  // the schema's (it describes every key)
+  const AnimationReport& walk_animation = animation != nullptr ? *animation : no_animation;
+  a(object("animation", [&](auto& r) { describeAnimation(r, walk_animation); })
+        .when(outcome.walk && animation != nullptr)
+        .doc("the walk's animation, as in walk's summary.json (absent with --no-walk)"));
+  a(object("figures", [&](auto& f) { describeFigures(f, figures); }));
+}
+
+}  // namespace
+
+nlohmann::json runSummary(const RunInputs& inputs, const RunOutcome& outcome,
+                          const FigureReport& figures, const AnimationReport* animation) {
+  return io::outputJson([&](auto& a) { describeRun(a, inputs, outcome, figures, animation); });
+}
+
+io::OutputFormat runOutputFormat() {
+  return {"run", "quadtrack run --json / results/summary.json",
+          "The paper end to end (docs/commands/run.md): plan, leg step, the paper's checks, inputs and "
+          "figures; the robot walking the path (walk, animation; not with --no-walk); with --image "
+          "also what the camera saw.",
+          [] {
+            const RunInputs inputs;
+            const RunOutcome outcome;
+            const FigureReport figures;
+            return io::OutputSchema::of(
+                [&](io::OutputSchema& a) { describeRun(a, inputs, outcome, figures, nullptr); });
+          }};
 }
 
 WrittenRun writeRun(const RunInputs& inputs, const RunOutcome& outcome,
@@ -105,7 +139,7 @@ WrittenRun writeRun(const RunInputs& inputs, const RunOutcome& outcome, io::Resu
   written.animation = walk.animation;
   for (const auto& [name, content] : extras.files) put(name, content);
   written.summary =
-      runSummary(inputs, outcome, &written.figures, walked ? &written.animation : nullptr);
+      runSummary(inputs, outcome, written.figures, walked ? &written.animation : nullptr);
   for (const auto& [key, section] : extras.summary.items()) written.summary[key] = section;
   put("summary.json", written.summary.dump(2) + "\n");
   folder.commit();

@@ -19,8 +19,6 @@ namespace fs = std::filesystem;
 
 namespace {
 
-nlohmann::json number(double v) { return io::finiteOrNull(v); }
-
 std::string fixed(double v, int digits) { return std::isnan(v) ? "-" : formatFixed(v, digits); }
 
 }  // namespace
@@ -117,29 +115,48 @@ std::string plannerBenchTable(const PlannerBench& b) {
   return t.str();
 }
 
+namespace {
+
+template <typename Archive>
+void describeBench(Archive& a, const PlannerBench& b, const std::vector<BenchWorld>& worlds) {
+  using outputs::field;
+  const auto figure = static_cast<std::size_t>(b.figure_world);
+  a(field("worlds", worlds.size()));
+  a(field("min_clearance", b.min_clearance_m).nonNegative().unit("m").doc("what a success needs"));
+  a(outputs::list("methods", b.rows, [](auto& m, const VariantStats& r) {
+     m(field("name", r.variant.name));
+     m(field("method", r.variant.method));
+     m(field("repulsion", r.variant.repulsion));
+     m(field("worlds", r.worlds));
+     m(field("reached", r.reached));
+     m(field("successes", r.successes).doc("reached with the required clearance"));
+     m(field("success_rate", r.successRate()));
+     m(field("mean_length_ratio", r.mean_length_ratio).finiteOrNull().doc("path / straight line, over successes"));
+     m(field("mean_clearance", r.mean_clearance_m).finiteOrNull().unit("m"));
+     m(field("worst_clearance", r.worst_clearance_m).finiteOrNull().unit("m"));
+     m(field("mean_time_per_plan", r.mean_time_s).unit("s").doc("wall time"));
+     m(field("worst_time_per_plan", r.worst_time_s).unit("s"));
+     m(field("statuses", r.statuses).doc("per world, in the worlds' order"));
+   }).doc("one row per planner variant"));
+  a(field("figure_world", figure < worlds.size() ? worlds[figure].name : std::string())
+        .doc("the world drawn"));
+}
+
+}  // namespace
+
 nlohmann::json plannerBenchJson(const PlannerBench& b, const std::vector<BenchWorld>& worlds) {
-  nlohmann::json j;
-  j["worlds"] = worlds.size();
-  j["min_clearance"] = b.min_clearance_m;
-  nlohmann::json rows = nlohmann::json::array();
-  for (const VariantStats& r : b.rows) {
-    rows.push_back({{"name", r.variant.name},
-                    {"method", methodName(r.variant.method)},
-                    {"repulsion", repulsionName(r.variant.repulsion)},
-                    {"worlds", r.worlds},
-                    {"reached", r.reached},
-                    {"successes", r.successes},
-                    {"success_rate", r.successRate()},
-                    {"mean_length_ratio", number(r.mean_length_ratio)},
-                    {"mean_clearance", number(r.mean_clearance_m)},
-                    {"worst_clearance", number(r.worst_clearance_m)},
-                    {"mean_time_per_plan", r.mean_time_s},
-                    {"worst_time_per_plan", r.worst_time_s},
-                    {"statuses", r.statuses}});
-  }
-  j["methods"] = rows;
-  j["figure_world"] = worlds[static_cast<std::size_t>(b.figure_world)].name;
-  return j;
+  return io::outputJson([&](auto& a) { describeBench(a, b, worlds); });
+}
+
+io::OutputFormat plannerBenchOutputFormat() {
+  return {"bench-planners", "quadtrack bench planners --json",
+          "Every planner method over a set of worlds (docs/commands/planners.md). SI units; times in "
+          "seconds.",
+          [] {
+            const PlannerBench bench;
+            const std::vector<BenchWorld> worlds;
+            return io::OutputSchema::of([&](io::OutputSchema& a) { describeBench(a, bench, worlds); });
+          }};
 }
 
 FigureReport writePlannerBench(io::ResultFolder& folder, const PlannerBench& b,

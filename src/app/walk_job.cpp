@@ -206,33 +206,25 @@ const std::vector<std::string>& walkFileNames() {
 
 nlohmann::json walkSummary(const WalkInputs& inputs, const WalkOutcome& o,
                            const FigureReport* figures, const AnimationReport* animation) {
-  nlohmann::json s;
-  s["walk"] = io::walkJson(inputs.robot, o.walk, walkStepLength(inputs.robot, inputs.scenario.step_r_m));
-  s["plan"] = io::planJson(o.plan, o.steps.size());
-  s["inputs"] = {{"scenario", inputs.scenario_source},
-                 {"robot", inputs.robot_source},
-                 {"feed_forward", inputs.options.feed_forward},
-                 {"allow_unstable", inputs.options.allow_unstable},
-                 {"control_dt", inputs.robot.controller.dt_s},
-                 {"record_interval", inputs.options.record_interval_s},
-                 {"min_margin", inputs.robot.gait.min_margin_m},
-                 {"goal", {inputs.scenario.goal_W.x(), inputs.scenario.goal_W.y()}}};
-  if (figures != nullptr) {
-    s["figures"] = {{"drawn", figures->drawn},
-                    {"files", figures->files},
-                    {"error", figures->error.empty() ? nlohmann::json(nullptr)
-                                                     : nlohmann::json(figures->error)}};
-  }
-  if (animation != nullptr) {
-    s["animation"] = {{"written", animation->written},
-                      {"file", animation->written ? nlohmann::json(animation->file)
-                                                  : nlohmann::json(nullptr)},
-                      {"frames", animation->frames},
-                      {"seconds", animation->seconds},
-                      {"error", animation->error.empty() ? nlohmann::json(nullptr)
-                                                         : nlohmann::json(animation->error)}};
-  }
-  return s;
+  using outputs::field;
+  const double step_length_m = walkStepLength(inputs.robot, inputs.scenario.step_r_m);
+  return io::outputJson([&](auto& a) {
+    a(outputs::embedded("walk", "walk.schema.json",
+                        [&] { return io::walkJson(inputs.robot, o.walk, step_length_m); }));
+    a(outputs::embedded("plan", "plan.schema.json", [&] { return io::planJson(o.plan, o.steps.size()); }));
+    a(outputs::object("inputs", [&](auto& i) {
+      i(field("scenario", inputs.scenario_source));
+      i(field("robot", inputs.robot_source));
+      i(field("feed_forward", inputs.options.feed_forward));
+      i(field("allow_unstable", inputs.options.allow_unstable));
+      i(field("control_dt", inputs.robot.controller.dt_s).unit("s"));
+      i(field("record_interval", inputs.options.record_interval_s).unit("s"));
+      i(field("min_margin", inputs.robot.gait.min_margin_m).unit("m"));
+      i(field("goal", inputs.scenario.goal_W).unit("m"));
+    }));
+    if (figures != nullptr) a(outputs::object("figures", [&](auto& f) { describeFigures(f, *figures); }));
+    if (animation != nullptr) a(outputs::object("animation", [&](auto& f) { describeAnimation(f, *animation); }));
+  });
 }
 
 WrittenWalk writeWalkFiles(const WalkInputs& inputs, const WalkOutcome& o,

@@ -167,7 +167,7 @@ int runCli(int argc, const char* const* argv, std::ostream& out, std::ostream& e
 
   std::optional<Action> chosen;
   Registry registry{app, [&chosen](Action action) { chosen = std::move(action); }, {}, {}, {},
-                    io::inputFormats()};
+                    io::inputFormats(), io::outputFormats()};
   registerCommands(registry);
 
   Streams streams{out, err};

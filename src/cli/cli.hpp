@@ -21,6 +21,7 @@
 #include "quadtrack/gait/crab_steps.hpp"
 #include "quadtrack/io/files.hpp"
 #include "quadtrack/io/input_formats.hpp"
+#include "quadtrack/io/output_json.hpp"
 #include "quadtrack/plan/planner.hpp"
 #include "quadtrack/plan/scenario.hpp"
 
@@ -130,6 +131,8 @@ struct Registry {
   std::vector<WalkExtension> walk_extensions;
   /// The YAML input formats (`quadtrack schema`): io's, and those a component adds.
   std::vector<io::InputFormat> input_formats;
+  /// The JSON outputs (`quadtrack schema`): io's, and those a component adds.
+  std::vector<io::OutputFormat> output_formats;
   /// Every output flag of the registered commands (addOutput).
   std::vector<OutputFlag> outputs = {};
 };
@@ -166,6 +169,12 @@ std::vector<std::string> undeclaredOutputOptions();
 /// section `key` (the robot file's physics and link sections).
 void describeSection(Registry& registry, const std::string& format, const std::string& key,
                      std::vector<fields::FieldInfo> children);
+
+/// Adds another layer's section `key` (its schema) to output `output`'s
+/// schema: a key that output has when that layer's options were given (run's
+/// vision, walk's physics).
+void describeOutputSection(Registry& registry, const std::string& output, const std::string& key,
+                           std::function<nlohmann::ordered_json()> schema);
 
 /// Library errors name struct fields (ParamError::key); a command's flags for them.
 using FlagMap = std::map<std::string, std::string>;

@@ -349,6 +349,8 @@ void registerBenchPlanners(Registry& registry) {
 }  // namespace
 
 void registerCoreCommands(Registry& registry) {
+  registry.output_formats.push_back(app::runOutputFormat());
+  registry.output_formats.push_back(app::plannerBenchOutputFormat());
   registerRun(registry);
   registerPlan(registry);
   registerTrack(registry);

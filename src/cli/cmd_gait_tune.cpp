@@ -124,6 +124,7 @@ int runTuneGait(Streams& s, GaitOpts& o) {
 }  // namespace
 
 void registerGaitTuneCommands(Registry& registry) {
+  registry.output_formats.push_back(gaittune::GaitTuningSummary::outputFormat());
   auto o = std::make_shared<GaitOpts>();
   CLI::App* group = commandGroup(registry.app, "tune", "Gain tuning with NLopt over simulations");
   CLI::App* cmd = group->add_subcommand(

@@ -195,6 +195,11 @@ WalkAddition physicsWalk(const WalkOpts& w, const app::WalkInputs& in, const app
 void registerPhysicsCommands(Registry& registry) {
   describeSection(registry, "robot", io::kPhysicsSection,
                   fields::describeTree<physics::PhysicsParams>());
+  registry.output_formats.push_back(physics::modelOutputFormat());
+  describeOutputSection(registry, "walk", "physics", physics::PhysicsWalkSummary::schema);
+#ifdef QUADTRACK_WITH_LOOP
+  describeOutputSection(registry, "walk", "closed_loop", loop::CameraWalkSummary::schema);
+#endif
   registerExportMjcf(registry);
   auto w = std::make_shared<WalkOpts>();
   CLI::App* walk = registry.app.get_subcommand("walk");

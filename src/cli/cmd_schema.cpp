@@ -1,5 +1,6 @@
 // `quadtrack schema NAME`: the JSON Schema of an input format, generated from
-// its field descriptions (docs/schemas/NAME.schema.json is this output), or
+// its field descriptions, or of a JSON output, generated from its output
+// description (docs/schemas/NAME.schema.json is this output); for an input,
 // with --keys its table of keys (docs/formats.md shows it between markers).
 
 #include <stdexcept>
@@ -16,6 +17,16 @@ void describeSection(Registry& registry, const std::string& format, const std::s
   throw std::logic_error("no external section " + key + " in input format " + format);
 }
 
+void describeOutputSection(Registry& registry, const std::string& output, const std::string& key,
+                           std::function<nlohmann::ordered_json()> schema) {
+  for (io::OutputFormat& f : registry.output_formats) {
+    if (f.name != output) continue;
+    f.sections.emplace_back(key, std::move(schema));
+    return;
+  }
+  throw std::logic_error("no output " + output + " for the section " + key);
+}
+
 void registerSchemaCommand(Registry& registry) {
   struct Opts {
     std::string name;
@@ -23,20 +34,31 @@ void registerSchemaCommand(Registry& registry) {
   };
   auto o = std::make_shared<Opts>();
   CLI::App* cmd = registry.app.add_subcommand(
-      "schema", "Print an input file's JSON Schema (or its keys), generated from its fields; "
-                "without NAME, the names");
-  cmd->add_option("NAME", o->name, "The input format (scenario, planner, ...)");
-  cmd->add_flag("--keys", o->keys, "Print the table of keys (markdown) instead");
+      "schema", "Print an input file's or a JSON output's JSON Schema (or an input's keys), "
+                "generated from its description; without NAME, the names");
+  cmd->add_option("NAME", o->name, "The input format (scenario, planner, ...) or output (plan, ...)");
+  cmd->add_flag("--keys", o->keys, "Print an input's table of keys (markdown) instead");
   cmd->callback([&registry, o] {
     registry.select([&registry, o](Streams& s) {
-      std::string names;
+      std::string names, inputs;
       for (const io::InputFormat& f : registry.input_formats) {
         if (o->name.empty()) s.out << f.name << "\n";
         if (f.name == o->name) {
           s.out << (o->keys ? f.keyTable() : f.schema().dump(2) + "\n");
           return kExitOk;
         }
-        names += (names.empty() ? "" : ", ") + f.name;
+        inputs += (inputs.empty() ? "" : ", ") + f.name;
+      }
+      names = inputs;
+      for (const io::OutputFormat& f : registry.output_formats) {
+        if (o->name.empty()) s.out << f.name << "\n";
+        if (f.name == o->name) {
+          if (o->keys) throw ParamError("--keys", "the name of an input format (" + inputs + ")",
+                                        "output '" + o->name + "'");
+          s.out << f.schema().dump(2) << "\n";
+          return kExitOk;
+        }
+        names += ", " + f.name;
       }
       if (o->name.empty()) return kExitOk;
       throw ParamError("NAME", "one of " + names, "'" + o->name + "'");

@@ -535,6 +535,7 @@ void registerTuneController(Registry& registry) {
 }  // namespace
 
 void registerTuneCommands(Registry& registry) {
+  for (io::OutputFormat& f : tune::outputFormats()) registry.output_formats.push_back(std::move(f));
   registerCalibrateLeg(registry);
   registerSimulateMeasurements(registry);
   registerScenariosGenerate(registry);

@@ -454,6 +454,11 @@ void registerVisionCommands(Registry& registry) {
        "in order, that classes do not overlap, that a heading class has a robot class beside it, and that "
        "an ArUco id is in its dictionary.",
        fields::describeTree<Palette>()});
+  for (io::OutputFormat& f : vision::outputFormats()) registry.output_formats.push_back(std::move(f));
+  describeOutputSection(registry, "run", "vision", vision::imageRunSchema);
+#ifdef QUADTRACK_WITH_LOOP
+  registry.output_formats.push_back(loop::truthOutputFormat());
+#endif
   registerRunImage(registry);
   registerDetect(registry);
   registerCalibrateCamera(registry);

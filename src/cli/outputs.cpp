@@ -75,14 +75,14 @@ CLI::Option* addOutput(Registry& registry, CLI::App* cmd, const std::string& fla
 
 std::vector<OutputFlag> registeredOutputs() {
   CLI::App app;
-  Registry registry{app, [](Action) {}, {}, {}, {}, io::inputFormats()};
+  Registry registry{app, [](Action) {}, {}, {}, {}, io::inputFormats(), io::outputFormats()};
   registerCommands(registry);
   return registry.outputs;
 }
 
 std::vector<std::string> undeclaredOutputOptions() {
   CLI::App app;
-  Registry registry{app, [](Action) {}, {}, {}, {}, io::inputFormats()};
+  Registry registry{app, [](Action) {}, {}, {}, {}, io::inputFormats(), io::outputFormats()};
   registerCommands(registry);
   std::vector<std::string> found;
   undeclared(app, registry.outputs, found);

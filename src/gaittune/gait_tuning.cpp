@@ -15,6 +15,7 @@
 #include "quadtrack/common/param_error.hpp"
 #include "quadtrack/io/files.hpp"
 #include "quadtrack/io/input_error.hpp"
+#include "quadtrack/io/output_json.hpp"
 #include "quadtrack/io/results.hpp"
 #include "quadtrack/mpi/mpi.hpp"
 #include "quadtrack/physics/walking_robot.hpp"
@@ -207,43 +208,55 @@ constexpr double kMoveStep = 0.15;         // first coordinate move, of the valu
 constexpr double kMinMoveStep = 0.02;
 constexpr double kMoveGain = 0.03;         // a move is walked this much faster than the best
 
-nlohmann::json gaitJson(const GaitParams& g, double standing_height_m,
-                        std::optional<double> worlds_r_m) {
+template <typename Archive>
+void describeGait(Archive& a, const GaitParams& g, double standing_height_m, std::optional<double> worlds_r_m) {
+  using outputs::field;
   const std::optional<double> step = g.step_length_m ? g.step_length_m : worlds_r_m;
-  return {{"cycle_time", g.cycle_time_s},
-          {"duty_factor", g.duty_factor},
-          {"swing_height", g.swing_height_m},
-          {"body_height", g.body_height_m.value_or(standing_height_m)},
-          {"sway_slack", g.sway_slack_m},
-          {"sway_spread", g.sway_spread},
-          // null: each world walks its own r (they differ, and the gait states none)
-          {"step_length", step ? nlohmann::json(*step) : nlohmann::json()}};
+  a(field("cycle_time", g.cycle_time_s).unit("s"));
+  a(field("duty_factor", g.duty_factor));
+  a(field("swing_height", g.swing_height_m).unit("m"));
+  a(field("body_height", g.body_height_m.value_or(standing_height_m))
+        .unit("m")
+        .doc("the body origin above the floor while walking"));
+  a(field("sway_slack", g.sway_slack_m).nonNegative().unit("m").doc("the sway's amplitude: it aims this far beyond gait.min_margin"));
+  a(field("sway_spread", g.sway_spread).in(0, 1).doc("the sway's timing (docs/commands/walk.md#the-gait)"));
+  a(field("step_length", step)
+        .unit("m")
+        .doc("the crab step length the paths are cut into: gait.step_length, or the worlds' r when the "
+             "gait states none; null: the worlds' r differ and the gait states none (each world walks "
+             "its own)"));
 }
 
-nlohmann::json statsJson(const GaitSetStats& s, const GaitTuningParams& p) {
-  using io::finiteOrNull;
-  return {{"worlds", s.worlds},
-          {"speed", s.speed_m_s},
-          {"feasible", s.feasible()},
-          {"constraints",
-           {{"min_stability_margin", finiteOrNull(s.min_margin_m)},
-            {"joint_speed_ratio", s.speed_ratio},
-            {"joint_torque_ratio", s.torque_ratio},
-            {"beyond_reach", s.beyond_reach},
-            {"refused", s.invalid},
-            {"physics_walks", s.physics_walks},
-            {"falls", s.falls},
-            {"stance_contact_losses", s.stance_contact_losses},
-            {"stance_contact_loss_lead", finiteOrNull(s.loss_lead_s)},
-            {"unloading_window", p.unloading_window_s},
-            {"mean_slip", s.physics_walks > 0 ? nlohmann::json(s.mean_slip_m) : nlohmann::json()},
-            {"worst_mean_slip",
-             s.physics_walks > 0 ? nlohmann::json(s.max_mean_slip_m) : nlohmann::json()},
-            {"steady_mean_slip", finiteOrNull(s.steady_slip_m)},
-            {"worst_steady_mean_slip", finiteOrNull(s.max_steady_slip_m)},
-            {"max_mean_slip", p.max_mean_slip_m},
-            {"min_contact_margin", finiteOrNull(s.min_contact_margin_m)},
-            {"largest_violation", s.constraint}}}};
+template <typename Archive>
+void describeStats(Archive& a, const GaitSetStats& s, const GaitTuningParams& p) {
+  using outputs::field;
+  const bool walked = s.physics_walks > 0;
+  a(field("worlds", s.worlds).nonNegative());
+  a(field("speed", s.speed_m_s).finiteOrNull().unit("m/s").doc("along the path, mean over the worlds"));
+  a(field("feasible", s.feasible()));
+  a(outputs::object("constraints", [&](auto& c) {
+     c(field("min_stability_margin", s.min_margin_m).finiteOrNull().unit("m").doc("kinematic, against gait.min_margin"));
+     c(field("joint_speed_ratio", s.speed_ratio).nonNegative().doc("planned peak joint speed / servos.max_speed"));
+     c(field("joint_torque_ratio", s.torque_ratio).nonNegative().doc("quasi-static peak torque / servos.max_torque"));
+     c(field("beyond_reach", s.beyond_reach).nonNegative());
+     c(field("refused", s.invalid).nonNegative().doc("worlds whose gait the robot file would refuse"));
+     c(field("physics_walks", s.physics_walks).nonNegative());
+     c(field("falls", s.falls).nonNegative());
+     c(field("stance_contact_losses", s.stance_contact_losses).nonNegative());
+     c(field("stance_contact_loss_lead", s.loss_lead_s).finiteOrNull().unit("s").doc("null: a loss in a stance the walk ends in"));
+     c(field("unloading_window", p.unloading_window_s).unit("s"));
+     c(field("mean_slip", s.mean_slip_m).nullUnless(walked).unit("m").doc("mean over the worlds of the mean slip per stance"));
+     c(field("worst_mean_slip", s.max_mean_slip_m).nullUnless(walked).unit("m"));
+     c(field("steady_mean_slip", s.steady_slip_m)
+           .finiteOrNull()
+           .unit("m")
+           .doc("mean over the worlds of the mean slip of the steady stances (each foot's first and last "
+                "left out); null when no world has one"));
+     c(field("worst_steady_mean_slip", s.max_steady_slip_m).finiteOrNull().unit("m"));
+     c(field("max_mean_slip", p.max_mean_slip_m).unit("m").doc("the bound"));
+     c(field("min_contact_margin", s.min_contact_margin_m).finiteOrNull().unit("m").doc("under MuJoCo"));
+     c(field("largest_violation", s.constraint).doc("<= 0: every constraint held"));
+   }).doc("The constraints' values over the worlds: the worst world's, counts summed."));
 }
 
 }  // namespace
@@ -837,50 +850,94 @@ std::string GaitTuningSummary::fullReport() const {
   return os.str();
 }
 
-nlohmann::json GaitTuningSummary::toJson() const {
-  const GaitTuningResult& r = result;
+namespace {
+
+template <typename Archive>
+void describeGaitTuning(Archive& a, const GaitTuningSummary& summary) {
+  using outputs::field;
+  using outputs::object;
+  const GaitTuningResult& r = summary.result;
+  const GaitTuningParams& params = summary.params;
   const bool held = r.holdout_start.worlds > 0;
+  // A gait measured where measured_on says, and the gait itself.
   const auto side = [&](const GaitParams& g, const GaitSetStats& held_out, const GaitSetStats& tuning) {
-    nlohmann::json j = statsJson(held ? held_out : tuning, params);
-    j["gait"] = gaitJson(g, r.standing_height_m, r.worlds_step_r_m);
-    return j;
+    const GaitSetStats* st = held ? &held_out : &tuning;
+    return [&r, &params, st, gait = &g](auto& o) {
+      describeStats(o, *st, params);
+      o(outputs::object("gait", [&](auto& j) { describeGait(j, *gait, r.standing_height_m, r.worlds_step_r_m); }));
+    };
   };
-  nlohmann::json j;
-  j["start"] = side(r.start, r.holdout_start, r.training_start);
-  j["tuned"] = side(r.tuned, r.holdout_tuned, r.training_tuned);
-  j["measured_on"] = held ? "held_out" : "tuning";
-  j["training"] = {{"start", statsJson(r.training_start, params)},
-                   {"tuned", statsJson(r.training_tuned, params)}};
-  const GaitSetStats& a = held ? r.holdout_start : r.training_start;
-  const GaitSetStats& b = held ? r.holdout_tuned : r.training_tuned;
-  j["speedup"] = io::finiteOrNull(b.speed_m_s / a.speed_m_s);
-  j["kept_start"] = r.kept_start;
-  j["evaluations"] = r.evaluations;
-  j["replayed"] = r.replayed;
-  j["evaluations_per_second"] = io::finiteOrNull(r.evaluations_per_s);
-  j["ranks"] = r.ranks;
-  j["jobs"] = r.jobs;
-  j["algorithm"] = params.algorithm.name();
-  j["stages"] = r.stages;
-  j["walk_steps"] = params.walk_steps;
-  j["screen_shapes"] = params.screen_shapes;
-  j["servo_margin"] = params.servo_margin;
-  j["steady_slip"] = params.steady_slip;
-  j["bounds"] = {{"cycle_time", {params.cycle_time_s.min, params.cycle_time_s.max}},
-                 {"duty_factor", {params.duty_factor.min, params.duty_factor.max}},
-                 {"swing_height", {params.swing_height_m.min, params.swing_height_m.max}},
-                 {"body_height", {params.body_height_m.min, params.body_height_m.max}},
-                 {"sway_slack", {params.sway_slack_m.min, params.sway_slack_m.max}},
-                 {"sway_spread", {params.sway_spread.min, params.sway_spread.max}},
-                 // null: the step length is not tuned
-                 {"step_length", params.step_length_m
-                                     ? nlohmann::json{params.step_length_m->min, params.step_length_m->max}
-                                     : nlohmann::json()}};
-  j["worlds"] = {{"tuning", r.training}, {"held_out", r.holdout}};
-  j["robot"] = robot_source;
-  j["out"] = out.empty() ? nlohmann::json() : nlohmann::json(out);
-  j["warnings"] = r.warnings;
-  return j;
+  const auto stats = [&params](const GaitSetStats& st) {
+    return [&params, &st](auto& o) { describeStats(o, st, params); };
+  };
+  const auto range = [](const Range& g) { return std::array<double, 2>{g.min, g.max}; };
+  a(object("start", side(r.start, r.holdout_start, r.training_start)).doc("the robot file's gait"));
+  a(object("tuned", side(r.tuned, r.holdout_tuned, r.training_tuned)).doc("the tuned gait"));
+  a(field("measured_on", std::string(held ? "held_out" : "tuning")).choices({"held_out", "tuning"}));
+  a(object("training", [&](auto& t) {
+     t(object("start", stats(r.training_start)));
+     t(object("tuned", stats(r.training_tuned)));
+   }).doc("both gaits on the tuning worlds"));
+  const GaitSetStats& before = held ? r.holdout_start : r.training_start;
+  const GaitSetStats& after = held ? r.holdout_tuned : r.training_tuned;
+  a(field("speedup", after.speed_m_s / before.speed_m_s)
+        .finiteOrNull()
+        .doc("tuned speed / start speed where measured_on says"));
+  a(field("kept_start", r.kept_start));
+  a(field("evaluations", r.evaluations).nonNegative());
+  a(field("replayed", r.replayed).nonNegative());
+  a(field("evaluations_per_second", r.evaluations_per_s)
+        .finiteOrNull()
+        .doc("computed (not replayed) evaluations per wall second; null when all were replayed"));
+  a(field("ranks", r.ranks).in(1, 1e9));
+  a(field("jobs", r.jobs).in(1, 1e9));
+  a(field("algorithm", params.algorithm.name()));
+  a(field("stages", r.stages).doc("each stage's outcome: \"CYCLE_SEARCH: ...\" in words, NLopt's \"NAME: RESULT\""));
+  a(field("walk_steps", params.walk_steps).in(1, 1e9));
+  a(field("screen_shapes", params.screen_shapes)
+        .in(1, 1e9)
+        .doc("gait shapes CYCLE_SEARCH screens (--screen-shapes; used only when it is the global stage)"));
+  a(field("servo_margin", params.servo_margin)
+        .nonNegative()
+        .doc("share of the servos' speed and torque the tuning walks kept in reserve (--servo-margin); "
+             "the constraints reported are against the servos themselves"));
+  a(field("steady_slip", params.steady_slip).doc("the slip constraint was over the steady stances (--steady-slip)"));
+  a(object("bounds", [&](auto& b) {
+     b(field("cycle_time", range(params.cycle_time_s)).unit("s"));
+     b(field("duty_factor", range(params.duty_factor)));
+     b(field("swing_height", range(params.swing_height_m)).unit("m"));
+     b(field("body_height", range(params.body_height_m)).unit("m"));
+     b(field("sway_slack", range(params.sway_slack_m)).unit("m"));
+     b(field("sway_spread", range(params.sway_spread)));
+     const std::optional<std::array<double, 2>> step =
+         params.step_length_m ? std::optional(range(*params.step_length_m)) : std::nullopt;
+     b(field("step_length", step).unit("m").doc("null: the step length is not tuned (no --step-length)"));
+   }).doc("[min, max] of each tuned value"));
+  a(object("worlds", [&](auto& w) {
+    w(field("tuning", r.training));
+    w(field("held_out", r.holdout));
+  }).doc("world names"));
+  a(field("robot", summary.robot_source));
+  a(field("out", summary.out).nullUnless(!summary.out.empty()).doc("the tuned robot file written; null: none (no --out)"));
+  a(field("warnings", r.warnings));
+}
+
+}  // namespace
+
+nlohmann::json GaitTuningSummary::toJson() const {
+  return io::outputJson([&](auto& a) { describeGaitTuning(a, *this); });
+}
+
+io::OutputFormat GaitTuningSummary::outputFormat() {
+  return {"tune-gait", "quadtrack tune gait --json",
+          "The walking robot's gait (cycle time, duty factor, swing height, body height, the sway's "
+          "amplitude and timing) tuned for speed under the walk's constraints and MuJoCo "
+          "(docs/commands/tune.md#gait-tuning). start and tuned are measured on the held-out worlds "
+          "(measured_on: held_out), or on the tuning worlds when none is held out.",
+          [] {
+            const GaitTuningSummary summary;
+            return io::OutputSchema::of([&](io::OutputSchema& a) { describeGaitTuning(a, summary); });
+          }};
 }
 
 std::string tunedRobotYaml(const std::string& robot_yaml, const std::string& source,

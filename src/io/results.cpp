@@ -5,6 +5,7 @@
 #include <sstream>
 
 #include "quadtrack/io/files.hpp"
+#include "quadtrack/io/walk_results.hpp"
 
 namespace quadtrack::io {
 
@@ -13,65 +14,47 @@ nlohmann::json finiteOrNull(double v) {
 }
 
 nlohmann::json planJson(const PlanResult& plan, std::size_t step_count) {
-  nlohmann::json j;
-  j["status"] = statusName(plan.status);
-  j["method"] = methodName(plan.method);
-  if (plan.method == PlannerMethod::kEscape) j["escapes"] = plan.escapes;
-  if (plan.method == PlannerMethod::kNavigation) {
-    j["navigation"] = {{"potential", potentialName(plan.potential)},
-                       {"kappa", finiteOrNull(plan.kappa)},
-                       {"inflation", finiteOrNull(plan.inflation_m)},
-                       {"grid_cell", finiteOrNull(plan.grid_cell_m)}};
-  }
-  j["iterations"] = plan.iterations;
-  j["path_length"] = plan.path_length_m;
-  j["min_clearance"] = finiteOrNull(plan.min_clearance_m);
-  j["final_position"] = jsonArray(plan.final_position_W);
-  j["final_distance"] = plan.final_distance_m;
-  j["steps"] = step_count;
-  j["final_gradient_norm"] = plan.final_gradient_norm;
-  j["collided_obstacle"] =
-      plan.collided_obstacle >= 0 ? nlohmann::json(plan.collided_obstacle) : nlohmann::json(nullptr);
-  j["critical_eigenvalues"] = std::isnan(plan.critical_eigenvalues(0))
-                                  ? nlohmann::json(nullptr)
-                                  : jsonArray(plan.critical_eigenvalues);
-  return j;
+  return outputJson([&](auto& a) { describePlan(a, plan, step_count); });
 }
 
 nlohmann::json trackJson(const TrackResult& track) {
-  nlohmann::json j;
-  j["p_initial"] = jsonArray(track.p_initial_H);
-  j["p_desired"] = jsonArray(track.p_desired_H);
-  j["converged"] = track.converged;
-  j["settle_time"] = finiteOrNull(track.settle_time_s);
-  j["final_error"] = track.final_error_m;
-  j["v_monotone"] = track.v_monotone;
-  j["max_joint_speed"] = track.max_joint_speed_rad_s;
-  j["initial_error"] = track.samples.empty() ? 0.0 : track.samples.front().e_H.norm();
-  j["min_sigma"] = finiteOrNull(track.min_sigma_m);
-  j["damping_used"] = track.damping_used;
-  j["speed_limit_hit"] = track.speed_limit_hit;
-  j["joint_limit_hit"] = track.joint_limit_hit;
-  j["samples"] = track.samples.size();
-  return j;
+  return outputJson([&](auto& a) { describeTrack(a, track); });
+}
+
+namespace {
+
+template <typename Archive>
+void describeTrackReachable(Archive& a, const TrackResult& track, bool target_reachable) {
+  describeTrack(a, track);
+  a(outputs::field("target_reachable", target_reachable)
+        .doc("the target has a joint solution within the limits"));
+}
+
+}  // namespace
+
+nlohmann::json trackJson(const TrackResult& track, bool target_reachable) {
+  return outputJson([&](auto& a) { describeTrackReachable(a, track, target_reachable); });
+}
+
+std::vector<OutputFormat> outputFormats() {
+  return {
+      {"plan", "quadtrack plan --json",
+       "One plan of the potential-field planner (docs/commands/plan-track.md). SI units.",
+       [] { return OutputSchema::of([](auto& a) { describePlan(a, PlanResult{}, 0); }); }},
+      {"track", "quadtrack track --json",
+       "One crab step of one leg with the backstepping controller (docs/commands/plan-track.md). "
+       "SI units.",
+       [] {
+         return OutputSchema::of([](auto& a) { describeTrackReachable(a, TrackResult{}, false); });
+       }},
+      walkOutputFormat(),
+  };
 }
 
 nlohmann::json paperChecksJson(const std::vector<paper::PaperCheck>& checks) {
   nlohmann::json out = nlohmann::json::array();
-  for (const paper::PaperCheck& c : checks) {
-    nlohmann::json j;
-    j["id"] = c.id;
-    j["what"] = c.what;
-    nlohmann::json paper_values = nlohmann::json::array(), computed = nlohmann::json::array();
-    for (double v : c.paper) paper_values.push_back(finiteOrNull(v));
-    for (double v : c.computed) computed.push_back(finiteOrNull(v));
-    j["paper"] = paper_values;
-    j["computed"] = computed;
-    j["unit"] = c.unit;
-    j["agrees"] = c.agrees;
-    j["note"] = c.note;
-    out.push_back(j);
-  }
+  for (const paper::PaperCheck& c : checks)
+    out.push_back(outputJson([&](auto& a) { describePaperCheck(a, c); }));
   return out;
 }
 
@@ -131,10 +114,9 @@ std::string planReport(const PlanResult& plan, std::size_t step_count, double st
   out << "; final (" << plan.final_position_W.x() << ", " << plan.final_position_W.y() << "), "
       << plan.final_distance_m << " m from the goal; " << step_count << " crab steps of r = "
       << step_r_m << " m";
-  if (!std::isnan(plan.critical_eigenvalues(0)))
-    out << "; Hessian eigenvalues at the critical point " << plan.critical_eigenvalues(0) << ", "
-        << plan.critical_eigenvalues(1);
-  if (plan.collided_obstacle >= 0) out << "; entered obstacles[" << plan.collided_obstacle << "]";
+  if (const auto& lambda = plan.critical_eigenvalues)
+    out << "; Hessian eigenvalues at the critical point " << (*lambda)(0) << ", " << (*lambda)(1);
+  if (plan.collided_obstacle) out << "; entered obstacles[" << *plan.collided_obstacle << "]";
   out << "\n";
   return out.str();
 }
@@ -167,12 +149,6 @@ std::string paperChecksReport(const std::vector<paper::PaperCheck>& checks) {
         << "\n      paper " << (c.paper.empty() ? "(no value)" : vec(c.paper)) << ", computed "
         << vec(c.computed) << " " << c.unit << "; " << c.note << "\n";
   return out.str();
-}
-
-nlohmann::json trackJson(const TrackResult& track, bool target_reachable) {
-  nlohmann::json j = trackJson(track);
-  j["target_reachable"] = target_reachable;
-  return j;
 }
 
 void writePlanFolder(ResultFolder& folder, const PlanResult& plan, const std::vector<CrabStep>& steps) {

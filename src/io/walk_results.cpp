@@ -1,8 +1,11 @@
 #include "quadtrack/io/walk_results.hpp"
 
 #include <cmath>
+#include <optional>
+#include <vector>
 
 #include "quadtrack/io/csv_writer.hpp"
+#include "quadtrack/io/output_json.hpp"
 #include "quadtrack/io/results.hpp"
 
 namespace quadtrack::io {
@@ -14,76 +17,131 @@ constexpr int kCsvDigits = 10;
 
 }  // namespace
 
-nlohmann::json walkJson(const RobotDescription& robot, const WalkResult& w, double step_length_m) {
-  nlohmann::json j;
-  j["reached"] = w.reached;
-  j["stable"] = w.stable;
-  j["steps"] = w.steps;
-  j["cycles"] = w.cycles;
-  j["duration"] = w.duration_s;
-  j["final_distance"] = w.final_distance_m;
-  j["min_stability_margin"] = finiteOrNull(w.min_stability_margin_m);
-  j["min_margin_time"] = w.min_margin_time_s;
-  if (w.first_unstable) {
-    const UnstableEvent& u = *w.first_unstable;
-    j["first_unstable"] = {
-        {"t", u.t_s},
-        {"leg", u.leg >= 0 ? nlohmann::json(robot.robot.legs[u.leg].name) : nlohmann::json()},
-        {"margin", finiteOrNull(u.margin_m)}};
-  } else {
-    j["first_unstable"] = nullptr;
-  }
-  j["max_tracking_error"] = w.max_tracking_error_m;
-  j["max_joint_speed"] = w.max_joint_speed_rad_s;
-  j["max_joint_speed_time"] = w.max_joint_speed_time_s;
+namespace {
+
+// A hip's name; "" for an index the robot lacks (the schema describes the walk
+// from a default robot, which has no hips).
+std::string hipName(const RobotDescription& robot, int leg) {
+  const auto& legs = robot.robot.legs;
+  return leg >= 0 && static_cast<std::size_t>(leg) < legs.size() ? legs[static_cast<std::size_t>(leg)].name
+                                                                 : std::string();
+}
+
+template <typename Archive>
+void describePeak(Archive& a, const RobotDescription& robot, const ServoPeak& p, const char* unit) {
+  using outputs::field;
+  a(field("value", p.value).nonNegative().unit(unit));
+  a(field("ratio", p.ratio).nonNegative().doc("value / the servo's limit"));
+  a(field("t", p.t_s).nonNegative().unit("s"));
+  a(field("leg", hipName(robot, p.leg)));
+  a(field("joint", p.joint + 1).doc("1..3"));
+}
+
+template <typename Archive>
+void describeWalk(Archive& a, const RobotDescription& robot, const WalkResult& w, double step_length_m) {
+  using outputs::field;
+  using outputs::object;
+  a(field("reached", w.reached).doc("completed with the CoM within goal_tolerance of the goal"));
+  a(field("stable", w.stable).doc("margin >= gait.min_margin at every control sample"));
+  a(field("steps", w.steps).nonNegative());
+  a(field("cycles", w.cycles).nonNegative());
+  a(field("duration", w.duration_s).nonNegative().unit("s"));
+  a(field("final_distance", w.final_distance_m).nonNegative().unit("m").doc("CoM to the goal at the end"));
+  a(field("min_stability_margin", w.min_stability_margin_m).finiteOrNull().unit("m"));
+  a(field("min_margin_time", w.min_margin_time_s).nonNegative().unit("s"));
+  a(outputs::maybe("first_unstable", w.first_unstable, [&](auto& f, const UnstableEvent& u) {
+     f(field("t", u.t_s).nonNegative().unit("s"));
+     const std::optional<std::string> leg = u.leg >= 0 ? std::optional(hipName(robot, u.leg)) : std::nullopt;
+     f(field("leg", leg).doc("the hip in the air; null with four feet down"));
+     f(field("margin", u.margin_m).finiteOrNull().unit("m"));
+   }).doc("the first control sample below gait.min_margin; null when there is none"));
+  a(field("max_tracking_error", w.max_tracking_error_m).nonNegative().unit("m"));
+  a(field("max_joint_speed", w.max_joint_speed_rad_s)
+        .nonNegative()
+        .unit("rad/s")
+        .doc("of the controller's commands (within the servos' max_speed)"));
+  a(field("max_joint_speed_time", w.max_joint_speed_time_s).nonNegative().unit("s"));
   const ServoDemand& demand = w.servo_demand;
-  const auto peak = [&robot](const ServoPeak& p) {
-    return nlohmann::json{{"value", p.value},
-                          {"ratio", p.ratio},
-                          {"t", p.t_s},
-                          {"leg", robot.robot.legs[static_cast<std::size_t>(p.leg)].name},
-                          {"joint", p.joint + 1}};
-  };
   const bool planned = demand.samples > 0;  // not computed for a walk beyond reach
-  j["max_joint_torque"] = planned ? nlohmann::json(demand.torque.value) : nlohmann::json(nullptr);
-  j["max_joint_torque_time"] = planned ? nlohmann::json(demand.torque.t_s) : nlohmann::json(nullptr);
+  a(field("max_joint_torque", demand.torque.value)
+        .nullUnless(planned)
+        .nonNegative()
+        .unit("N m")
+        .doc("the quasi-static torque of the planned stance (docs/commands/walk.md#servos); null when "
+             "the walk left the reach envelope (servos.why_null)"));
+  a(field("max_joint_torque_time", demand.torque.t_s).nullUnless(planned).nonNegative().unit("s"));
   const ServoParams& sv = robot.robot.servos;
-  j["servos"] = {
-      {"max_speed", {sv.max_speed_rad_s(0), sv.max_speed_rad_s(1), sv.max_speed_rad_s(2)}},
-      {"max_torque", {sv.max_torque_N_m(0), sv.max_torque_N_m(1), sv.max_torque_N_m(2)}},
-      {"planned_speed", planned ? peak(demand.speed) : nlohmann::json(nullptr)},
-      {"quasi_static_torque", planned ? peak(demand.torque) : nlohmann::json(nullptr)},
-      {"min_cycle_time", planned ? nlohmann::json(demand.min_cycle_time_s) : nlohmann::json(nullptr)},
-      {"why_null", planned ? nlohmann::json(nullptr)
-                           : nlohmann::json("the schedule leaves the reach envelope: not checked")}};
-  nlohmann::json changes = nlohmann::json::array();
+  a(object("servos", [&](auto& v) {
+    v(field("max_speed", sv.max_speed_rad_s).unit("rad/s").doc("joints 1..3"));
+    v(field("max_torque", sv.max_torque_N_m).unit("N m").doc("joints 1..3"));
+    v(object("planned_speed", [&](auto& p) { describePeak(p, robot, demand.speed, "rad/s"); })
+          .nullUnless(planned)
+          .doc("largest planned |qdot| (feed-forward, e = 0)"));
+    v(object("quasi_static_torque", [&](auto& p) { describePeak(p, robot, demand.torque, "N m"); })
+          .nullUnless(planned)
+          .doc("largest quasi-static |tau|"));
+    v(field("min_cycle_time", demand.min_cycle_time_s)
+          .nullUnless(planned)
+          .nonNegative()
+          .unit("s")
+          .doc("the shortest gait.cycle_time within max_speed"));
+    const std::optional<std::string> why_null =
+        planned ? std::nullopt : std::optional<std::string>("the schedule leaves the reach envelope: not checked");
+    v(field("why_null", why_null).doc("why the demand is null; null when it was checked"));
+  }));
   const GaitSchedule& sc = w.schedule;
-  for (const OrderChange& c : sc.order_changes) {
-    std::vector<std::string> names;
-    for (int i : c.order) names.push_back(robot.robot.legs[static_cast<std::size_t>(i)].name);
-    changes.push_back({{"cycle", c.cycle},
-                       {"t", sc.lead_s + c.cycle * sc.gait.cycle_time_s},
-                       {"order", names},
-                       {"beta", c.beta_rad}});
-  }
-  j["order_changes"] = changes;
-  j["joint_limit_hits"] = w.joint_limit_hits;
-  j["body_path_length"] = w.body_path_length_m;
-  // The gait as walked (its order filled in when auto): the fields the walk's
-  // JSON has always had, named by their descriptions.
+  a(outputs::list("order_changes", sc.order_changes, [&](auto& c, const OrderChange& change) {
+     std::vector<std::string> names;
+     for (int i : change.order) names.push_back(hipName(robot, i));
+     c(field("cycle", change.cycle).doc("the first cycle walked in this order"));
+     c(field("t", sc.lead_s + change.cycle * sc.gait.cycle_time_s).nonNegative().unit("s").doc("its start"));
+     c(field("order", names).doc("hip names in swing order"));
+     c(field("beta", change.beta_rad).unit("rad").doc("the crab direction it was chosen for"));
+   }).doc("order: auto re-chooses the leg order where the path turns (docs/commands/walk.md#the-gait): "
+          "each later order, from the cycle it starts; empty with one order all along"));
+  a(field("joint_limit_hits", w.joint_limit_hits).nonNegative().doc("control samples where a joint was clamped"));
+  a(field("body_path_length", w.body_path_length_m).nonNegative().unit("m"));
+  // The gait as walked (its order filled in when auto), keyed as the robot
+  // file's gait section names its fields.
   using G = GaitParams;
   const G& g = w.schedule.gait;
-  j["gait"] = {{fields::keyOf(&G::order), g.order},
-               {fields::keyOf(&G::duty_factor), g.duty_factor},
-               {fields::keyOf(&G::cycle_time_s), g.cycle_time_s},
-               {fields::keyOf(&G::swing_height_m), g.swing_height_m},
-               {fields::keyOf(&G::sway), g.sway},
-               {fields::keyOf(&G::body_height_m), sc.body_height_m},
-               {fields::keyOf(&G::sway_slack_m), g.sway_slack_m},
-               {fields::keyOf(&G::sway_spread), g.sway_spread},
-               {fields::keyOf(&G::step_length_m), step_length_m},
-               {fields::keyOf(&G::gentle_start), g.gentle_start}};
-  return j;
+  a(object("gait", [&](auto& o) {
+    o(field(fields::keyOf(&G::order), g.order).doc("hip names in swing order"));
+    o(field(fields::keyOf(&G::duty_factor), g.duty_factor));
+    o(field(fields::keyOf(&G::cycle_time_s), g.cycle_time_s).unit("s"));
+    o(field(fields::keyOf(&G::swing_height_m), g.swing_height_m).unit("m"));
+    o(field(fields::keyOf(&G::sway), g.sway));
+    o(field(fields::keyOf(&G::body_height_m), sc.body_height_m)
+          .unit("m")
+          .doc("the body origin above the floor while walking (gait.body_height, or standing at home)"));
+    o(field(fields::keyOf(&G::sway_slack_m), g.sway_slack_m)
+          .nonNegative()
+          .unit("m")
+          .doc("the sway aims this far beyond gait.min_margin (its amplitude)"));
+    o(field(fields::keyOf(&G::sway_spread), g.sway_spread).doc("the sway's timing (docs/commands/walk.md#the-gait)"));
+    o(field(fields::keyOf(&G::step_length_m), step_length_m)
+          .unit("m")
+          .doc("the crab step length the path was cut into (gait.step_length, or the scenario's r)"));
+    o(field(fields::keyOf(&G::gentle_start), g.gentle_start)
+          .doc("gait.gentle_start: the body waited duty_factor / 2 of a cycle at the start"));
+  }));
+}
+
+}  // namespace
+
+nlohmann::json walkJson(const RobotDescription& robot, const WalkResult& w, double step_length_m) {
+  return outputJson([&](auto& a) { describeWalk(a, robot, w, step_length_m); });
+}
+
+OutputFormat walkOutputFormat() {
+  return {"walk", "walk --json",
+          "quadtrack walk's result (stdout with --json, and summary.json's \"walk\"), SI units "
+          "(docs/commands/walk.md#json).",
+          [] {
+            const RobotDescription robot;
+            const WalkResult walk;
+            return OutputSchema::of([&](OutputSchema& a) { describeWalk(a, robot, walk, 0.0); });
+          }};
 }
 
 std::string bodyCsv(const RobotDescription& robot, const WalkResult& w) {

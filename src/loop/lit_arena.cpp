@@ -353,55 +353,81 @@ LitFrame LitArenaRenderer::render(bool truth) {
   return out;
 }
 
+namespace {
+
+template <typename Archive>
+void describeTruth(Archive& a, const LitFrame& frame, const vision::PinholePose& pose,
+                   const LitArenaParams& params) {
+  using outputs::field;
+  using outputs::object;
+  a(object("image", [&](auto& i) {
+    i(field("width", frame.bgr.cols).unit("px"));
+    i(field("height", frame.bgr.rows).unit("px"));
+  }));
+  a(object("pinhole", [&](auto& p) {
+     p(field("K", pose.K).unit("px"));
+     p(field("R_CW", pose.R_CW).doc("world to camera rotation"));
+     p(field("p_W_camera", pose.p_W_camera).unit("m"));
+     p(field("rms_px", pose.rms_px).unit("px").doc("of the pinhole against the homography"));
+   }).doc("the camera MuJoCo rendered with"));
+  a(object("light", [&](auto& l) {
+    l(field("height", params.light_height_m).unit("m"));
+    l(field("offset", params.light_offset_W_m).unit("m"));
+    l(field("colour_temperature", params.colour_temperature_K).unit("K"));
+    l(field("white_balance", params.white_balance));
+    l(field("intensity", params.light_intensity));
+    l(field("ambient", params.ambient));
+    l(field("lamp_radius", params.lamp_radius_m).unit("m"));
+    l(field("shadows", params.shadows));
+  }));
+  a(object("sensor", [&](auto& n) {
+    n(field("noise", params.noise_sigma).unit("grey levels"));
+    n(field("seed", params.seed));
+    n(field("blur", params.blur_px).unit("px"));
+  }));
+  a(outputs::list("objects", frame.objects, [](auto& o, const LitObjectTruth& t) {
+     const LitObject& obj = t.object;
+     o(field("name", obj.name));
+     o(field("role", obj.role));
+     o(field("shape", std::string(physics::arenaShapeName(obj.shape))).choices({"ball", "cylinder"}));
+     o(field("center", obj.center_W_m).unit("m"));
+     o(field("radius", obj.radius_m).unit("m"));
+     o(field("height", obj.shape == physics::ArenaShape::kBall ? 2.0 * obj.radius_m : obj.height_m).unit("m"));
+     o(field("color_bgr", obj.color).in(0, 255));
+     o(field("visible_px", t.visible_px).nonNegative().doc("camera pixels where it is seen"));
+     o(field("unoccluded_px", t.unoccluded_px).nonNegative().doc("pixels it would cover alone"));
+     o(field("partial", t.partial).doc("cut by the image border or covered by another object"));
+     o(field("pixel", t.center_px)
+           .unit("px")
+           .doc("null: the contact point is behind the camera or beyond the lens model's fold"));
+   }).doc("scene order; the robot's marker discs last"));
+  const LitRobot robot = frame.robot.value_or(LitRobot{});
+  a(object("robot", [&](auto& r) {
+     r(field("position", robot.p_W_m).unit("m"));
+     r(field("heading", robot.heading_rad).unit("rad"));
+     r(field("marker_radius", robot.marker_radius_m).unit("m"));
+   })
+        .nullUnless(frame.robot.has_value())
+        .doc("null: the scene has no robot"));
+}
+
+}  // namespace
+
 nlohmann::json litFrameTruthJson(const LitFrame& frame, const vision::PinholePose& pose,
                                  const LitArenaParams& params) {
-  using nlohmann::json;
-  const auto matrix = [](const Eigen::Matrix3d& M) {
-    json rows = json::array();
-    for (int r = 0; r < 3; ++r) rows.push_back({M(r, 0), M(r, 1), M(r, 2)});
-    return rows;
-  };
-  json objects = json::array();
-  for (const LitObjectTruth& t : frame.objects) {
-    const LitObject& o = t.object;
-    json j = {{"name", o.name},
-              {"role", vision::roleName(o.role)},
-              {"shape", physics::arenaShapeName(o.shape)},
-              {"center", {o.center_W_m.x(), o.center_W_m.y()}},
-              {"radius", o.radius_m},
-              {"height", o.shape == physics::ArenaShape::kBall ? 2.0 * o.radius_m : o.height_m},
-              {"color_bgr", {o.color[0], o.color[1], o.color[2]}},
-              {"visible_px", t.visible_px},
-              {"unoccluded_px", t.unoccluded_px},
-              {"partial", t.partial}};
-    // null: the contact point is behind the camera or beyond the lens model's fold.
-    j["pixel"] = t.center_px ? json{t.center_px->x(), t.center_px->y()} : json(nullptr);
-    objects.push_back(j);
-  }
-  json robot = nullptr;  // null: the scene has no robot
-  if (frame.robot) {
-    robot = {{"position", {frame.robot->p_W_m.x(), frame.robot->p_W_m.y()}},
-             {"heading", frame.robot->heading_rad},
-             {"marker_radius", frame.robot->marker_radius_m}};
-  }
-  return {{"image", {{"width", frame.bgr.cols}, {"height", frame.bgr.rows}}},
-          {"pinhole",
-           {{"K", matrix(pose.K)},
-            {"R_CW", matrix(pose.R_CW)},
-            {"p_W_camera", {pose.p_W_camera.x(), pose.p_W_camera.y(), pose.p_W_camera.z()}},
-            {"rms_px", pose.rms_px}}},
-          {"light",
-           {{"height", params.light_height_m},
-            {"offset", {params.light_offset_W_m.x(), params.light_offset_W_m.y()}},
-            {"colour_temperature", params.colour_temperature_K},
-            {"white_balance", params.white_balance},
-            {"intensity", params.light_intensity},
-            {"ambient", params.ambient},
-            {"lamp_radius", params.lamp_radius_m},
-            {"shadows", params.shadows}}},
-          {"sensor", {{"noise", params.noise_sigma}, {"seed", params.seed}, {"blur", params.blur_px}}},
-          {"objects", objects},
-          {"robot", robot}};
+  return io::outputJson([&](auto& a) { describeTruth(a, frame, pose, params); });
+}
+
+io::OutputFormat truthOutputFormat() {
+  return {"render-truth", "quadtrack render --engine mujoco --truth",
+          "The ground truth of a frame rendered by MuJoCo under a lamp (docs/commands/vision.md, "
+          "render --engine mujoco).",
+          [] {
+            const LitFrame frame;
+            const vision::PinholePose pose;
+            const LitArenaParams params;
+            return io::OutputSchema::of([&](io::OutputSchema& a) { describeTruth(a, frame, pose, params); });
+          }};
 }
 
 std::string LitRenderSummary::text() const {

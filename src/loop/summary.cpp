@@ -14,6 +14,7 @@
 #include "quadtrack/common/format.hpp"
 #include "quadtrack/common/param_error.hpp"
 #include "quadtrack/io/csv_writer.hpp"
+#include "quadtrack/io/output_json.hpp"
 #include "quadtrack/vision/video.hpp"
 #include "quadtrack/vision/vision_config.hpp"
 
@@ -104,39 +105,67 @@ std::vector<std::string> CameraWalkSummary::reportLines() const {
   return lines;
 }
 
+namespace {
+
+template <typename Archive>
+void describeCameraWalk(Archive& a, const CameraWalkSummary& summary) {
+  using outputs::field;
+  const ClosedLoopResult& m = summary.main();
+  const ClosedLoopParams& params = summary.params;
+  a(field("closed", summary.closed.has_value()).doc("the loop was closed (--closed-loop)"));
+  a(field("frames", m.frames).nonNegative());
+  a(field("replans", m.replans).nonNegative());
+  a(field("max_estimation_error", m.max_estimation_error_m).nonNegative().unit("m"));
+  a(field("mean_estimation_error", m.mean_estimation_error_m).nonNegative().unit("m"));
+  a(field("max_heading_error", m.max_heading_error_rad)
+        .nonNegative()
+        .unit("rad")
+        .doc("heading estimate against the body's yaw"));
+  a(field("mean_heading_error", m.mean_heading_error_rad).nonNegative().unit("rad"));
+  a(field("final_heading_error", m.final_heading_error_rad).nonNegative().unit("rad").doc("at the last frame"));
+  a(field("heading_source", std::string(m.heading_from_marker ? "marker" : "motion")).choices({"marker", "motion"}));
+  a(field("heading_measurements", m.heading_measurements).nonNegative());
+  a(field("max_yaw", m.max_yaw_rad).nonNegative().unit("rad").doc("the body's largest |yaw| from its start heading"));
+  a(field("final_yaw", m.final_yaw_rad).unit("rad"));
+  a(field("open_loop_final_heading_error", summary.open.final_heading_error_rad).nonNegative().unit("rad"));
+  a(field("final_distance", m.final_distance_m).nonNegative().unit("m"));
+  a(field("reached", m.reached));
+  a(field("open_loop_final_distance", summary.open.final_distance_m).nonNegative().unit("m"));
+  a(field("missed_frames", m.missed).nonNegative());
+  a(field("rejected_measurements", m.rejected).nonNegative());
+  a(outputs::list("clearances", m.clearances, [](auto& c, const ObstacleClearance& o) {
+    c(field("obstacle", o.obstacle).nonNegative().doc("index in the scenario"));
+    c(field("moving", o.moving));
+    c(field("min_clearance", o.min_clearance_m).unit("m").doc("smallest |CoM - centre(t)| - radius over the walk"));
+    c(field("t", o.t_s).nonNegative().unit("s").doc("when"));
+  }));
+  a(field("walk_time", m.walk_time_s).nonNegative().unit("s"));
+  a(field("real_time_factor", realTimeFactor(m))
+        .nullUnless(m.cpu_time_s > 0)
+        .nonNegative()
+        .doc("walk time / CPU time; null when no CPU time was measured"));
+  a(outputs::object("frame_ms", [&](auto& f) {
+    f(field("render", m.mean_render_ms).nonNegative().unit("ms"));
+    f(field("detect", m.mean_detect_ms).nonNegative().unit("ms"));
+    f(field("estimate", m.mean_estimate_ms).nonNegative().unit("ms"));
+  }).doc("mean time per camera frame"));
+  a(field("camera", summary.camera).doc("the camera file"));
+  a(field("noise", params.camera.noise_sigma).nonNegative().unit("grey levels"));
+  a(field("seed", params.camera.seed));
+  a(field("frame_rate", params.frame_rate_hz).unit("Hz"));
+  a(field("replan_every", params.replan_every).in(1, 1e9).doc("crab steps per segment"));
+}
+
+}  // namespace
+
 json CameraWalkSummary::toJson() const {
-  const ClosedLoopResult& m = main();
-  json clearances = json::array();
-  for (const ObstacleClearance& c : m.clearances)
-    clearances.push_back(
-        {{"obstacle", c.obstacle}, {"moving", c.moving}, {"min_clearance", c.min_clearance_m}, {"t", c.t_s}});
-  return {{"closed", closed.has_value()},
-          {"frames", m.frames},
-          {"replans", m.replans},
-          {"max_estimation_error", m.max_estimation_error_m},
-          {"mean_estimation_error", m.mean_estimation_error_m},
-          {"max_heading_error", m.max_heading_error_rad},
-          {"mean_heading_error", m.mean_heading_error_rad},
-          {"final_heading_error", m.final_heading_error_rad},
-          {"heading_source", m.heading_from_marker ? "marker" : "motion"},
-          {"heading_measurements", m.heading_measurements},
-          {"max_yaw", m.max_yaw_rad},
-          {"final_yaw", m.final_yaw_rad},
-          {"open_loop_final_heading_error", open.final_heading_error_rad},
-          {"final_distance", m.final_distance_m},
-          {"reached", m.reached},
-          {"open_loop_final_distance", open.final_distance_m},
-          {"missed_frames", m.missed},
-          {"rejected_measurements", m.rejected},
-          {"clearances", clearances},
-          {"walk_time", m.walk_time_s},
-          {"real_time_factor", m.cpu_time_s > 0 ? json(realTimeFactor(m)) : json(nullptr)},
-          {"frame_ms", {{"render", m.mean_render_ms}, {"detect", m.mean_detect_ms}, {"estimate", m.mean_estimate_ms}}},
-          {"camera", camera},
-          {"noise", params.camera.noise_sigma},
-          {"seed", params.camera.seed},
-          {"frame_rate", params.frame_rate_hz},
-          {"replan_every", params.replan_every}};
+  return io::outputJson([&](auto& a) { describeCameraWalk(a, *this); });
+}
+
+nlohmann::ordered_json CameraWalkSummary::schema() {
+  const CameraWalkSummary summary;
+  return io::sectionSchema("walk --camera C.yaml [--closed-loop] (docs/commands/physics.md)",
+                           [&](io::OutputSchema& a) { describeCameraWalk(a, summary); });
 }
 
 CameraWalkSummary walkWithCamera(const RobotDescription& robot, const physics::PhysicsParams& physics,

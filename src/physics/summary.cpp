@@ -4,6 +4,7 @@
 #include <cmath>
 #include <iomanip>
 #include <memory>
+#include <optional>
 #include <sstream>
 
 #include "quadtrack/common/format.hpp"
@@ -11,6 +12,7 @@
 #include "quadtrack/common/cpu_time.hpp"
 #include "quadtrack/common/param_error.hpp"
 #include "quadtrack/io/csv_writer.hpp"
+#include "quadtrack/io/output_json.hpp"
 #include "quadtrack/io/results.hpp"
 
 namespace quadtrack::physics {
@@ -23,18 +25,44 @@ std::string fixed(double v, int digits = 4) { return formatFixed(v, digits); }
 
 constexpr int kCsvDigits = 9;
 
+// A hip's name; "" for an index the robot lacks (the schema describes a
+// default robot, which has no hips).
+std::string hipName(const PhysicsRobot& robot, int leg) {
+  return leg >= 0 && static_cast<std::size_t>(leg) < robot.legs.size()
+             ? robot.legs[static_cast<std::size_t>(leg)].name
+             : std::string();
+}
+
+template <typename Archive>
+void describeModel(Archive& a, const std::string& file, const std::string& source, const PhysicsRobot& robot,
+                   int actuators) {
+  using outputs::field;
+  a(field("file", file).doc("the MJCF file written"));
+  a(field("robot", source).doc("the robot file"));
+  a(field("legs", robot.legs.size()));
+  a(field("hinge_joints", 3 * robot.legs.size()));
+  a(field("actuators", actuators).nonNegative());
+  a(field("total_mass", totalMass(robot)).nonNegative().unit("kg"));
+  a(field("standing_height", robot.body.standing_height_m).unit("m"));
+  a(field("timestep", robot.physics.timestep_s).unit("s"));
+}
+
 }  // namespace
 
 json modelJson(const std::string& file, const std::string& source, const PhysicsRobot& robot,
                const Simulation& sim) {
-  return json{{"file", file},
-              {"robot", source},
-              {"legs", robot.legs.size()},
-              {"hinge_joints", 3 * robot.legs.size()},
-              {"actuators", sim.actuatorCount()},
-              {"total_mass", totalMass(robot)},
-              {"standing_height", robot.body.standing_height_m},
-              {"timestep", robot.physics.timestep_s}};
+  const int actuators = sim.actuatorCount();
+  return io::outputJson([&](auto& a) { describeModel(a, file, source, robot, actuators); });
+}
+
+io::OutputFormat modelOutputFormat() {
+  return {"export-mjcf", "quadtrack export mjcf --json",
+          "The MJCF model written for MuJoCo (docs/commands/physics.md).", [] {
+            const std::string none;
+            const PhysicsRobot robot;
+            return io::OutputSchema::of(
+                [&](io::OutputSchema& a) { describeModel(a, none, none, robot, 0); });
+          }};
 }
 
 std::string modelReport(const std::string& file, const std::string& source,
@@ -72,57 +100,103 @@ std::string PhysicsWalkSummary::briefReport() const {
   return line.str();
 }
 
-json PhysicsWalkSummary::toJson() const {
-  const PhysicsReport& r = walk.report;
-  const auto nullable = io::finiteOrNull;
+namespace {
+
+template <typename Archive>
+void describePhysicsWalk(Archive& a, const PhysicsWalkSummary& summary) {
+  using outputs::field;
+  using outputs::object;
+  const PhysicsReport& r = summary.walk.report;
+  const PhysicsRobot& robot = summary.robot;
   // Which servo: the leg's name and the joint, 1-based as in the robot file's links.
-  const auto jointAt = [this](int leg, int joint) {
-    return json{{"leg", robot.legs[static_cast<std::size_t>(leg)].name}, {"joint", joint + 1}};
+  const auto jointAt = [&robot](int leg, int joint) {
+    return [&robot, leg, joint](auto& o) {
+      o(field("leg", hipName(robot, leg)));
+      o(field("joint", joint + 1).in(1, 3));
+    };
   };
-  const json weakest_leg =
-      r.min_stance_normal_force_leg >= 0
-          ? json(robot.legs[static_cast<std::size_t>(r.min_stance_normal_force_leg)].name)
-          : json(nullptr);
-  return json{{"engine", "mujoco"},
-              {"fell", r.fell},
-              {"fell_time", nullable(r.fell_time_s)},
-              {"max_roll", r.max_roll_rad},
-              {"max_pitch", r.max_pitch_rad},
-              {"max_foot_slip", r.max_foot_slip_m},
-              {"mean_foot_slip", r.mean_foot_slip_m},
-              {"path_deviation", r.path_deviation_m},
-              {"final_deviation", r.final_deviation_m},
-              {"min_contact_margin", nullable(r.min_contact_margin_m)},
-              {"min_contact_margin_why_null",
-               std::isfinite(r.min_contact_margin_m)
-                   ? json(nullptr)
-                   : json("no foot touched the floor at t = " + formatNumber(r.min_margin_time_s) +
-                          " s")},
-              {"min_margin_time", r.min_margin_time_s},
-              {"min_stance_normal_force", nullable(r.min_stance_normal_force_N)},
-              {"min_stance_normal_force_time", r.min_stance_normal_force_time_s},
-              {"min_stance_normal_force_leg", weakest_leg},
-              {"stance_contact_losses", r.stance_contact_losses},
-              {"longest_stance_contact_loss", r.longest_stance_contact_loss_s},
-              {"stance_contact_loss_time", r.stance_contact_loss_time_s},
-              {"stance_contact_loss_lead", nullable(r.stance_contact_loss_lead_s)},
-              {"touch_downs", r.contacts},
-              {"max_joint_torque", r.max_joint_torque_N_m},
-              {"max_joint_torque_time", r.max_joint_torque_time_s},
-              {"max_joint_torque_at", jointAt(r.max_joint_torque_leg, r.max_joint_torque_joint)},
-              {"max_joint_speed", r.max_joint_speed_rad_s},
-              {"max_joint_speed_time", r.max_joint_speed_time_s},
-              {"max_joint_speed_at", jointAt(r.max_joint_speed_leg, r.max_joint_speed_joint)},
-              {"final_distance", (r.final_com_W_m.head<2>() - goal_W).norm()},
-              {"simulated_time", r.simulated_time_s},
-              {"wall_time", wall_time_s},
-              {"cpu_time", cpu_time_s},
-              {"real_time_factor", cpu_time_s > 0 ? json(r.simulated_time_s / cpu_time_s) : json(nullptr)},
-              {"model", {{"kp", robot.physics.kp_N_m_rad},
-                         {"kv", robot.physics.kv_N_m_s_rad},
-                         {"friction", robot.physics.friction},
-                         {"timestep", robot.physics.timestep_s},
-                         {"total_mass", totalMass(robot)}}}};
+  const std::optional<std::string> weakest_leg =
+      r.min_stance_normal_force_leg >= 0 ? std::optional(hipName(robot, r.min_stance_normal_force_leg))
+                                         : std::nullopt;
+  const std::optional<std::string> no_margin =
+      std::isfinite(r.min_contact_margin_m)
+          ? std::nullopt
+          : std::optional("no foot touched the floor at t = " + formatNumber(r.min_margin_time_s) + " s");
+  a(field("engine", std::string("mujoco")).choices({"mujoco"}));
+  a(field("fell", r.fell));
+  a(field("fell_time", r.fell_time_s).finiteOrNull().unit("s").doc("null when it did not fall"));
+  a(field("max_roll", r.max_roll_rad).nonNegative().unit("rad"));
+  a(field("max_pitch", r.max_pitch_rad).nonNegative().unit("rad"));
+  a(field("max_foot_slip", r.max_foot_slip_m).nonNegative().unit("m"));
+  a(field("mean_foot_slip", r.mean_foot_slip_m).nonNegative().unit("m"));
+  a(field("path_deviation", r.path_deviation_m).nonNegative().unit("m"));
+  a(field("final_deviation", r.final_deviation_m).nonNegative().unit("m"));
+  a(field("min_contact_margin", r.min_contact_margin_m)
+        .finiteOrNull()
+        .unit("m")
+        .doc("signed distance of the robot's CoM to the hull of the feet in contact (a segment or a "
+             "point for fewer than three: negative, no inside); null when no foot touched "
+             "(min_contact_margin_why_null)"));
+  a(field("min_contact_margin_why_null", no_margin));
+  a(field("min_margin_time", r.min_margin_time_s).nonNegative().unit("s"));
+  a(field("min_stance_normal_force", r.min_stance_normal_force_N)
+        .finiteOrNull()
+        .nonNegative()
+        .unit("N")
+        .doc("null without a stance sample past its load transfer"));
+  a(field("min_stance_normal_force_time", r.min_stance_normal_force_time_s).nonNegative().unit("s"));
+  a(field("min_stance_normal_force_leg", weakest_leg).doc("hip name, null without stance samples"));
+  a(field("stance_contact_losses", r.stance_contact_losses)
+        .nonNegative()
+        .doc("runs of samples with a stance foot (past its 50 ms load transfer) off the floor"));
+  a(field("longest_stance_contact_loss", r.longest_stance_contact_loss_s).nonNegative().unit("s"));
+  a(field("stance_contact_loss_time", r.stance_contact_loss_time_s).nonNegative().unit("s").doc("all losses together"));
+  a(field("stance_contact_loss_lead", r.stance_contact_loss_lead_s)
+        .finiteOrNull()
+        .nonNegative()
+        .unit("s")
+        .doc("longest time from a stance's first loss to that foot's lift-off; null for a loss in the "
+             "stance the walk ends in"));
+  a(field("touch_downs", r.contacts).nonNegative());
+  a(field("max_joint_torque", r.max_joint_torque_N_m)
+        .nonNegative()
+        .unit("N m")
+        .doc("of MuJoCo's servos, over joints and samples"));
+  a(field("max_joint_torque_time", r.max_joint_torque_time_s).nonNegative().unit("s"));
+  a(object("max_joint_torque_at", jointAt(r.max_joint_torque_leg, r.max_joint_torque_joint)));
+  a(field("max_joint_speed", r.max_joint_speed_rad_s)
+        .nonNegative()
+        .unit("rad/s")
+        .doc("of MuJoCo's servos, over joints and samples"));
+  a(field("max_joint_speed_time", r.max_joint_speed_time_s).nonNegative().unit("s"));
+  a(object("max_joint_speed_at", jointAt(r.max_joint_speed_leg, r.max_joint_speed_joint)));
+  a(field("final_distance", (r.final_com_W_m.head<2>() - summary.goal_W).norm()).nonNegative().unit("m"));
+  a(field("simulated_time", r.simulated_time_s).nonNegative().unit("s"));
+  a(field("wall_time", summary.wall_time_s).nonNegative().unit("s"));
+  a(field("cpu_time", summary.cpu_time_s).nonNegative().unit("s"));
+  a(field("real_time_factor", r.simulated_time_s / summary.cpu_time_s)
+        .nullUnless(summary.cpu_time_s > 0)
+        .nonNegative()
+        .doc("simulated / CPU time; null when no CPU time was measured"));
+  a(object("model", [&](auto& m) {
+    m(field("kp", robot.physics.kp_N_m_rad).nonNegative().unit("N m/rad"));
+    m(field("kv", robot.physics.kv_N_m_s_rad).nonNegative().unit("N m s/rad"));
+    m(field("friction", robot.physics.friction).nonNegative());
+    m(field("timestep", robot.physics.timestep_s).nonNegative().unit("s"));
+    m(field("total_mass", totalMass(robot)).nonNegative().unit("kg"));
+  }));
+}
+
+}  // namespace
+
+json PhysicsWalkSummary::toJson() const {
+  return io::outputJson([&](auto& a) { describePhysicsWalk(a, *this); });
+}
+
+nlohmann::ordered_json PhysicsWalkSummary::schema() {
+  const PhysicsWalkSummary summary;
+  return io::sectionSchema("walk --physics mujoco or --camera (docs/commands/physics.md)",
+                           [&](io::OutputSchema& a) { describePhysicsWalk(a, summary); });
 }
 
 std::string PhysicsWalkSummary::samplesCsv() const {

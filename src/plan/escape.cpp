@@ -46,7 +46,7 @@ void finishPlan(const PotentialField& field, PlanStatus status, PlanResult* r) {
     r->final_gradient_norm = grad.norm();
   } else {
     r->final_gradient_norm = 0.0;
-    r->collided_obstacle = field.obstacleContaining(p);
+    r->collided_obstacle = obstacleEntered(field, p);
   }
 }
 
@@ -102,7 +102,7 @@ PlanResult planEscape(const PotentialField& field, const PlannerParams& params,
       if (result.escapes >= e.max_escapes || in_sight) {
         PlanStatus status = PlanStatus::kStalled;
         if (critical)
-          status = classifyCriticalPoint(field.evaluate(p).hessian, &result.critical_eigenvalues);
+          status = classifyCriticalPoint(field.evaluate(p).hessian, &result.critical_eigenvalues.emplace());
         finishPlan(field, status, &result);
         result.final_gradient_norm = grad_norm;
         return result;

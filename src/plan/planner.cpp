@@ -92,7 +92,7 @@ PlanResult planGradient(const PotentialField& field, const PlannerParams& params
     result.final_position_W = p;
     result.final_distance_m = (p - field.goal()).norm();
     result.final_gradient_norm = outside ? grad.norm() : 0.0;
-    if (!outside) result.collided_obstacle = field.obstacleContaining(p);
+    if (!outside) result.collided_obstacle = obstacleEntered(field, p);
     // Give back the untouched part of the max_iterations reservation.
     result.path_W.shrink_to_fit();
   };
@@ -109,7 +109,7 @@ PlanResult planGradient(const PotentialField& field, const PlannerParams& params
     const double grad_norm = grad.norm();
     if (grad_norm <= params.epsilon) {
       const FieldSample sample = field.evaluate(p);
-      finish(classifyCriticalPoint(sample.hessian, &result.critical_eigenvalues), i);
+      finish(classifyCriticalPoint(sample.hessian, &result.critical_eigenvalues.emplace()), i);
       return result;
     }
     takeDescentStep(params, grad, grad_norm, &p, &result);

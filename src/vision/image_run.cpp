@@ -7,6 +7,7 @@
 #include "quadtrack/common/param_error.hpp"
 #include "quadtrack/io/config.hpp"
 #include "quadtrack/io/input_error.hpp"
+#include "quadtrack/io/output_json.hpp"
 #include "quadtrack/io/yaml_reader.hpp"
 #include "quadtrack/vision/image_io.hpp"
 #include "quadtrack/vision/overlay.hpp"
@@ -141,11 +142,27 @@ const std::vector<std::string>& imageRunFileNames() {
   return names;
 }
 
+namespace {
+
+template <typename Archive>
+void describeImageRun(Archive& a, const ImageWorld& world) {
+  using outputs::field;
+  a(field("image", world.image_path).doc("the ceiling camera's image"));
+  a(field("camera", world.camera_path).doc("the camera file"));
+  a(field("palette", world.palette_source).doc("the palette file or built-in name"));
+  a(outputs::embedded("detections", "detect.schema.json", [&] { return detectionJson(world.detections); }));
+}
+
+}  // namespace
+
 nlohmann::json imageRunSummary(const ImageWorld& world) {
-  return {{"image", world.image_path},
-          {"camera", world.camera_path},
-          {"palette", world.palette_source},
-          {"detections", detectionJson(world.detections)}};
+  return io::outputJson([&](auto& a) { describeImageRun(a, world); });
+}
+
+nlohmann::ordered_json imageRunSchema() {
+  const ImageWorld world;
+  return io::sectionSchema("run --image: the image, the camera and what it saw",
+                           [&](io::OutputSchema& a) { describeImageRun(a, world); });
 }
 
 }  // namespace quadtrack::vision

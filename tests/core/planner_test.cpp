@@ -66,8 +66,9 @@ TEST_CASE("a point obstacle straight ahead on the symmetry axis stops the descen
   s.obstacles = {CircleObstacle{Vector2d(2.5, 0), 0.3}};
   const PlanResult r = plan(makeField(s), s.planner, s.start_W);
   CHECK(r.status == PlanStatus::kSaddle);
-  CHECK(r.critical_eigenvalues(0) < 0.0);
-  CHECK(r.critical_eigenvalues(1) > 0.0);
+  REQUIRE(r.critical_eigenvalues);
+  CHECK((*r.critical_eigenvalues)(0) < 0.0);
+  CHECK((*r.critical_eigenvalues)(1) > 0.0);
   CHECK(r.final_gradient_norm <= s.planner.epsilon);
   CHECK(r.final_position_W.x() < 2.2);
   CHECK(std::abs(r.final_position_W.y()) < 1e-12);
@@ -84,7 +85,8 @@ TEST_CASE("a cup of obstacles around the goal direction traps the descent in a l
   s.planner.alpha = 0.002;
   const PlanResult r = plan(makeField(s), s.planner, s.start_W + Vector2d(0, 0.05));
   CHECK(r.status == PlanStatus::kLocalMinimum);
-  CHECK(r.critical_eigenvalues(0) > 0.0);
+  REQUIRE(r.critical_eigenvalues);
+  CHECK((*r.critical_eigenvalues)(0) > 0.0);
   CHECK(r.final_position_W.x() < 2.75);  // in front of the wall's middle disc
   CHECK(r.final_gradient_norm <= s.planner.epsilon);
 }

@@ -246,3 +246,27 @@ TEST_CASE("the writer turns each kind of value into its JSON and the schema says
   CHECK(j["plan"]["status"] == "max_iterations");
   CHECK(p["plan"] == Schema{{"$ref", "plan.schema.json"}});
 }
+
+TEST_CASE("the plan's JSON and schema come from one description") {
+  io::OutputFormat plan;
+  for (const io::OutputFormat& f : io::outputFormats())
+    if (f.name == "plan") plan = f;
+  REQUIRE(plan.name == "plan");
+  const Schema s = plan.schema();
+  CHECK(s["title"] == "quadtrack plan --json");
+  PlanResult r;
+  r.status = PlanStatus::kSaddle;
+  r.method = PlannerMethod::kNavigation;
+  r.potential = NavigationPotential::kSphereWorld;
+  r.kappa = 3.0;
+  r.collided_obstacle = 1;
+  r.critical_eigenvalues = Eigen::Vector2d(-1, 2);
+  for (const PlanResult& p : {PlanResult{}, r}) CHECK(problem(s, io::planJson(p, 3), "$") == "");
+  const nlohmann::json j = io::planJson(r, 3);
+  CHECK(j["collided_obstacle"] == 1);
+  CHECK(j["navigation"]["kappa"] == 3.0);
+  CHECK(j["navigation"]["grid_cell"].is_null());
+  CHECK(io::planJson(PlanResult{}, 3)["collided_obstacle"].is_null());
+  CHECK(io::planJson(PlanResult{}, 3)["critical_eigenvalues"].is_null());
+  CHECK_FALSE(io::planJson(PlanResult{}, 3).contains("navigation"));
+}

@@ -14,6 +14,7 @@
 #include "quadtrack/gait/crab_steps.hpp"
 #include "quadtrack/io/config.hpp"
 #include "quadtrack/io/files.hpp"
+#include "quadtrack/io/output_json.hpp"
 #include "quadtrack/paper/paper.hpp"
 
 namespace quadtrack::app {
@@ -78,7 +79,10 @@ WrittenRun writeRun(const RunInputs& inputs, const RunOutcome& outcome, io::Resu
 /// The summary.json object: {"plan", "track", "paper_checks", "inputs", "figures"}
 /// and, when the run walked, "walk" (walk's summary.json "walk") and "animation".
 nlohmann::json runSummary(const RunInputs& inputs, const RunOutcome& outcome,
-                          const FigureReport* figures, const AnimationReport* animation = nullptr);
+                          const FigureReport& figures, const AnimationReport* animation = nullptr);
+
+/// `run --json` and its summary.json (runSummary; vision adds `vision`).
+io::OutputFormat runOutputFormat();
 
 /// The walk in words for a run: the robot and gait, the walk, the servos
 /// ('\n'-terminated lines; walkReport without its inputs and plan).

@@ -10,6 +10,7 @@
 
 #include "quadtrack/app/gnuplot.hpp"
 #include "quadtrack/io/files.hpp"
+#include "quadtrack/io/output_json.hpp"
 #include "quadtrack/common/fields.hpp"
 #include "quadtrack/plan/scenario.hpp"
 
@@ -81,6 +82,8 @@ std::string plannerBenchTable(const PlannerBench& bench);
 
 /// The JSON of `bench planners --json` (docs/schemas/bench-planners.schema.json).
 nlohmann::json plannerBenchJson(const PlannerBench& bench, const std::vector<BenchWorld>& worlds);
+/// Its output format (`quadtrack schema bench-planners`).
+io::OutputFormat plannerBenchOutputFormat();
 
 /// The command whose results folder `bench planners --out` writes.
 constexpr const char* kPlannerBenchCommand = "quadtrack bench planners";

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "quadtrack/app/gnuplot.hpp"
+#include "quadtrack/common/output_fields.hpp"
 #include "quadtrack/io/files.hpp"
 #include "quadtrack/paper/paper.hpp"
 #include "quadtrack/plan/planner.hpp"
@@ -118,6 +119,26 @@ WrittenWalk writeWalk(const WalkInputs& inputs, const WalkOutcome& outcome,
 WrittenWalk writeWalk(const WalkInputs& inputs, const WalkOutcome& outcome,
                       const std::string& out_dir, bool draw_figures,
                       const WalkAnimator& animator, const WalkExtras& extras = {});
+
+/// A results folder's `figures` (run's and walk's summary.json), described once.
+template <typename Archive>
+void describeFigures(Archive& a, const FigureReport& f) {
+  using outputs::field;
+  a(field("drawn", f.drawn));
+  a(field("files", f.files).doc("the PNG files written"));
+  a(field("error", f.error).nullUnless(!f.error.empty()).doc("why not drawn; null when drawn"));
+}
+
+/// A results folder's `animation` (the walk's video), described once.
+template <typename Archive>
+void describeAnimation(Archive& a, const AnimationReport& r) {
+  using outputs::field;
+  a(field("written", r.written));
+  a(field("file", r.file).nullUnless(r.written).doc("null when not written"));
+  a(field("frames", r.frames).nonNegative());
+  a(field("seconds", r.seconds).nonNegative().unit("s").doc("playing time"));
+  a(field("error", r.error).nullUnless(!r.error.empty()).doc("why not written, null when written"));
+}
 
 /// {"walk", "plan", "inputs", "figures", "animation"}.
 nlohmann::json walkSummary(const WalkInputs& inputs, const WalkOutcome& outcome,

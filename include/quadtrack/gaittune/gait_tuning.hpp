@@ -21,6 +21,7 @@
 #include <string>
 #include <vector>
 
+#include "quadtrack/io/output_json.hpp"
 #include "quadtrack/physics/physics_config.hpp"
 #include "quadtrack/tune/optimizer.hpp"
 #include "quadtrack/tune/planner_tuning.hpp"
@@ -296,6 +297,8 @@ struct GaitTuningSummary {
   /// worlds), "training", "speedup", "feasible", "evaluations", ...}
   /// (docs/schemas/tune-gait.schema.json).
   nlohmann::json toJson() const;
+  /// `tune gait --json` (toJson).
+  static io::OutputFormat outputFormat();
 };
 
 /// The best evaluation so far in words, for the progress line.

@@ -321,4 +321,7 @@ nlohmann::ordered_json sectionSchema(const char* doc, Describe&& describe) {
   return s;
 }
 
+/// io's outputs: plan, track.
+std::vector<OutputFormat> outputFormats();
+
 }  // namespace quadtrack::io

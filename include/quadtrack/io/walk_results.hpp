@@ -18,6 +18,10 @@ namespace quadtrack::io {
 /// the path was cut into (walkStepLength).
 nlohmann::json walkJson(const RobotDescription& robot, const WalkResult& walk, double step_length_m);
 
+struct OutputFormat;  // output_json.hpp
+/// `walk --json` (walkJson; a component adds its sections: physics, closed_loop).
+OutputFormat walkOutputFormat();
+
 /// t, com_x, com_y, com_z, stance (the stance legs' names joined by '+'),
 /// stance_count, margin.
 std::string bodyCsv(const RobotDescription& robot, const WalkResult& walk);

@@ -21,6 +21,7 @@
 #include <string>
 #include <vector>
 
+#include "quadtrack/io/output_json.hpp"
 #include "quadtrack/physics/arena_render.hpp"
 #include "quadtrack/plan/scenario.hpp"
 #include "quadtrack/vision/camera.hpp"
@@ -141,6 +142,8 @@ struct LitFrame {
 /// The frame's ground truth as JSON (docs/schemas/render-truth.schema.json).
 nlohmann::json litFrameTruthJson(const LitFrame& frame, const vision::PinholePose& pose,
                                  const LitArenaParams& params);
+/// `render --engine mujoco --truth`'s file (litFrameTruthJson).
+io::OutputFormat truthOutputFormat();
 
 class LitArenaRenderer {
  public:

@@ -65,6 +65,8 @@ struct CameraWalkSummary {
   std::vector<std::string> reportLines() const;
   /// summary.json's walk.closed_loop (docs/formats.md).
   nlohmann::json toJson() const;
+  /// Its schema (walk's `closed_loop` section).
+  static nlohmann::ordered_json schema();
 };
 
 /// runScenarioLoop open loop, and with `closed` closed, the camera and

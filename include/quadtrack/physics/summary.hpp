@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "quadtrack/app/result_files.hpp"
+#include "quadtrack/io/output_json.hpp"
 #include "quadtrack/physics/offscreen.hpp"
 #include "quadtrack/physics/simulation.hpp"
 #include "quadtrack/physics/walking_robot.hpp"
@@ -25,6 +26,8 @@ namespace quadtrack::physics {
 /// from the robot file `source`.
 nlohmann::json modelJson(const std::string& file, const std::string& source,
                          const PhysicsRobot& robot, const Simulation& sim);
+/// `export mjcf --json` (modelJson).
+io::OutputFormat modelOutputFormat();
 /// `export mjcf`: "quadtrack export mjcf: FILE (robot SOURCE): N legs, ...\n".
 std::string modelReport(const std::string& file, const std::string& source,
                         const PhysicsRobot& robot, const Simulation& sim);
@@ -40,6 +43,8 @@ struct PhysicsWalkSummary {
   std::string briefReport() const;
   /// summary.json's walk.physics (docs/formats.md).
   nlohmann::json toJson() const;
+  /// Its schema (walk's `physics` section).
+  static nlohmann::ordered_json schema();
   /// physics.csv: t, CoM (simulated and kinematic), roll, pitch, yaw, the
   /// contact margin (-1 without contacts), each leg's contact and normal force.
   std::string samplesCsv() const;

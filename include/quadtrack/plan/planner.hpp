@@ -216,10 +216,11 @@ struct PlanResult {
   Eigen::Vector2d final_position_W = Eigen::Vector2d::Zero();
   double final_distance_m = 0.0;        // |final_position - goal|
   double final_gradient_norm = 0.0;     // |grad U| at the last iterate (0 after a collision)
-  int collided_obstacle = -1;           // index, for kCollision
-  /// Hessian eigenvalues at a critical point (kLocalMinimum, kSaddle, kMaximum), else NaN.
-  Eigen::Vector2d critical_eigenvalues = Eigen::Vector2d::Constant(
-      std::numeric_limits<double>::quiet_NaN());
+  /// The obstacle entered (kCollision); none when no obstacle was entered.
+  std::optional<int> collided_obstacle;
+  /// Hessian eigenvalues at a critical point (kLocalMinimum, kSaddle, kMaximum);
+  /// none when the plan did not end at one.
+  std::optional<Eigen::Vector2d> critical_eigenvalues;
 
   bool reached() const { return status == PlanStatus::kReached; }
 };

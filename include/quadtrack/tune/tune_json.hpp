@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "quadtrack/io/config.hpp"
+#include "quadtrack/io/output_json.hpp"
 #include "quadtrack/plan/scenario.hpp"
 #include "quadtrack/tune/controller_tuning.hpp"
 #include "quadtrack/tune/leg_calibration.hpp"
@@ -61,5 +62,9 @@ nlohmann::json gainEvaluationJson(const GainEvaluation& evaluation);
 /// "warnings"} of a tuneController run with `params`.
 nlohmann::json controllerTuningJson(const ControllerTuningResult& result,
                                     const ControllerTuningParams& params);
+
+/// tune's outputs: calibrate-leg, simulate-measurements, scenarios-generate,
+/// tune-planner, tune-controller.
+std::vector<io::OutputFormat> outputFormats();
 
 }  // namespace quadtrack::tune

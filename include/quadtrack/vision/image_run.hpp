@@ -60,5 +60,7 @@ std::vector<std::pair<std::string, std::string>> imageRunFiles(
 
 /// summary.json's "vision" section: {"image", "camera", "palette", "detections"}.
 nlohmann::json imageRunSummary(const ImageWorld& world);
+/// Its schema (run's `vision` section).
+nlohmann::ordered_json imageRunSchema();
 
 }  // namespace quadtrack::vision

@@ -3,6 +3,10 @@
 // calibrate camera").
 
 #include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "quadtrack/io/output_json.hpp"
 
 #include "quadtrack/vision/calibration.hpp"
 #include "quadtrack/vision/detect.hpp"
@@ -26,5 +30,8 @@ nlohmann::json robotPoseJson(const RobotPose& pose);
 ///  several views, "views", "intrinsics_rms_px"; for the single-view radial fit,
 ///  "distortion_stddev").
 nlohmann::json calibrationJson(const CameraCalibration& calibration, const std::string& source);
+
+/// vision's outputs: detect, calibrate-camera.
+std::vector<io::OutputFormat> outputFormats();
 
 }  // namespace quadtrack::vision
