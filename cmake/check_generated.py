@@ -25,10 +25,8 @@ import sys
 
 # The schemas written by hand, each checked against real outputs only
 # (cmake/check_schemas.py): the JSON of serve and sim is built by hand in
-# src/net (toJson of ServeSummary and SimSummary), that of reach and verify in
-# verify/verify_json.cpp, not from a description.
-HAND_WRITTEN = {"serve", "sim", "reach", "reach-point", "reach-check", "verify-lyapunov",
-                "verify-descent", "verify-certify", "verify-check-certificate"}
+# src/net (toJson of ServeSummary and SimSummary), not from a description.
+HAND_WRITTEN = {"serve", "sim"}
 
 
 def run(binary, *args):

@@ -261,9 +261,7 @@ std::string ReachSummary::fullReport() const {
 nlohmann::json ReachSummary::toJson() const {
   if (nearest) return nearestJson(*nearest);
   if (!checked) return envelopeJson(envelope, per_leg, robot, params);
-  nlohmann::json j = stepCheckJson(*checked, step_lines, robot);
-  j["min_r_max"] = io::finiteOrNull(envelope.min_r_max_m);
-  return j;
+  return stepCheckJson(*checked, step_lines, robot, envelope.min_r_max_m);
 }
 
 std::vector<Eigen::Vector2d> loadStepsCsv(const std::string& path, std::vector<int>* lines) {

@@ -15,6 +15,7 @@
 #include "quadtrack/mpi/mpi.hpp"
 #include "quadtrack/verify/reach_figure.hpp"
 #include "quadtrack/verify/summary.hpp"
+#include "quadtrack/verify/verify_json.hpp"
 
 namespace quadtrack::cli {
 
@@ -329,6 +330,7 @@ void registerVerifyDescent(Registry& registry, CLI::App* group) {
 }  // namespace
 
 void registerVerifyCommands(Registry& registry) {
+  for (io::OutputFormat& f : verify::outputFormats()) registry.output_formats.push_back(std::move(f));
   registerReach(registry);
   CLI::App* group = commandGroup(registry.app, "verify",
                                  "Check the paper's stability claims on the "

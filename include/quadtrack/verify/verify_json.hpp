@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "quadtrack/io/output_json.hpp"
 #include "quadtrack/leg/robot.hpp"
 #include "quadtrack/verify/certify.hpp"
 #include "quadtrack/verify/descent.hpp"
@@ -25,10 +26,10 @@ nlohmann::json envelopeJson(const ReachEnvelope& envelope,
 /// {"reachable", "q" (when reachable), "q_nearest", "nearest", "distance", "sigma_min", "solver"}.
 nlohmann::json nearestJson(const NearestPoint& point);
 
-/// {"steps", "violations", "failures", "worst": {...} | null, "solver"}; `lines`
-/// are the steps' CSV lines.
+/// {"steps", "violations", "failures", "worst": {...} | null, "solver",
+/// "min_r_max"}; `lines` are the steps' CSV lines, `min_r_max_m` the envelope's.
 nlohmann::json stepCheckJson(const StepCheckResult& check, const std::vector<int>& lines,
-                             const RobotParams& robot);
+                             const RobotParams& robot, double min_r_max_m);
 
 /// {"verdict", "worst_decrease_ratio", "counterexample", "checked", "max_dt",
 ///  "worst_state", "sampling", "optimisation", "region", "controller", "max_dt_search"}.
@@ -38,6 +39,11 @@ nlohmann::json lyapunovJson(const LyapunovReport& report, const std::optional<Ma
 /// {"status", "iterations", "decreasing", "violations", "first_violation",
 ///  "max_increase", "alpha", "max_step", "alpha_max", ...}.
 nlohmann::json descentJson(const DescentReport& report, const Scenario& scenario);
+
+/// The outputs described here (quadtrack/common/output_fields.hpp): reach,
+/// reach-point, reach-check, verify-lyapunov, verify-descent, verify-certify,
+/// verify-check-certificate.
+std::vector<io::OutputFormat> outputFormats();
 
 /// reach.csv: beta,r_max,leg,iterations,warm_start,status (r_max empty where a solve failed).
 std::string envelopeCsv(const ReachEnvelope& envelope, const RobotParams& robot);
