@@ -24,12 +24,6 @@ std::string legName(const RobotParams& robot, int leg) {
   return robot.legs[static_cast<std::size_t>(leg)].name;
 }
 
-// A leg's name; "" for an index the robot lacks (the schemas describe a
-// default robot, which has no legs).
-std::string hipName(const RobotParams& robot, int leg) {
-  return leg >= 0 && static_cast<std::size_t>(leg) < robot.legs.size() ? legName(robot, leg) : std::string();
-}
-
 template <typename Archive>
 void describeState(Archive& a, const LyapunovState& s) {
   a(field("q", s.q_rad).unit("rad"));
@@ -60,7 +54,7 @@ void describeEnvelope(Archive& a, const ReachEnvelope& envelope, const std::vect
     e(field("status", d.solve.status).doc("Ipopt's"));
     e(field("iterations", d.solve.iterations));
     e(field("warm_start", d.warm_started));
-    e(field("leg", hipName(robot, d.leg)).when(several).doc("a robot's: the leg that limits this direction"));
+    e(field("leg", outputs::nameAt(robot.legs, d.leg)).when(several).doc("a robot's: the leg that limits this direction"));
   }));
   a(field("min_r_max", envelope.min_r_max_m).finiteOrNull().unit("m").doc("over the solved directions"));
   a(field("argmin_beta", envelope.argmin_beta_rad).finiteOrNull().unit("rad"));
@@ -133,7 +127,7 @@ void describeStepCheck(Archive& a, const StepCheckResult& check, const std::vect
      w(field("margin", s.margin_m).finiteOrNull().unit("m"));
      w(field("violation", s.violation));
      w(field("status", s.status));
-     w(field("leg", hipName(robot, s.leg)));
+     w(field("leg", outputs::nameAt(robot.legs, s.leg)));
    })
         .nullUnless(any)
         .doc("the step with the smallest margin (a failure first); null without steps"));

@@ -19,21 +19,13 @@ constexpr int kCsvDigits = 10;
 
 namespace {
 
-// A hip's name; "" for an index the robot lacks (the schema describes the walk
-// from a default robot, which has no hips).
-std::string hipName(const RobotDescription& robot, int leg) {
-  const auto& legs = robot.robot.legs;
-  return leg >= 0 && static_cast<std::size_t>(leg) < legs.size() ? legs[static_cast<std::size_t>(leg)].name
-                                                                 : std::string();
-}
-
 template <typename Archive>
 void describePeak(Archive& a, const RobotDescription& robot, const ServoPeak& p, const char* unit) {
   using outputs::field;
   a(field("value", p.value).nonNegative().unit(unit));
   a(field("ratio", p.ratio).nonNegative().doc("value / the servo's limit"));
   a(field("t", p.t_s).nonNegative().unit("s"));
-  a(field("leg", hipName(robot, p.leg)));
+  a(field("leg", outputs::nameAt(robot.robot.legs, p.leg)));
   a(field("joint", p.joint + 1).doc("1..3"));
 }
 
@@ -51,7 +43,7 @@ void describeWalk(Archive& a, const RobotDescription& robot, const WalkResult& w
   a(field("min_margin_time", w.min_margin_time_s).nonNegative().unit("s"));
   a(outputs::maybe("first_unstable", w.first_unstable, [&](auto& f, const UnstableEvent& u) {
      f(field("t", u.t_s).nonNegative().unit("s"));
-     const std::optional<std::string> leg = u.leg >= 0 ? std::optional(hipName(robot, u.leg)) : std::nullopt;
+     const std::optional<std::string> leg = u.leg >= 0 ? std::optional(outputs::nameAt(robot.robot.legs, u.leg)) : std::nullopt;
      f(field("leg", leg).doc("the hip in the air; null with four feet down"));
      f(field("margin", u.margin_m).finiteOrNull().unit("m"));
    }).doc("the first control sample below gait.min_margin; null when there is none"));
@@ -92,7 +84,7 @@ void describeWalk(Archive& a, const RobotDescription& robot, const WalkResult& w
   const GaitSchedule& sc = w.schedule;
   a(outputs::list("order_changes", sc.order_changes, [&](auto& c, const OrderChange& change) {
      std::vector<std::string> names;
-     for (int i : change.order) names.push_back(hipName(robot, i));
+     for (int i : change.order) names.push_back(outputs::nameAt(robot.robot.legs, i));
      c(field("cycle", change.cycle).doc("the first cycle walked in this order"));
      c(field("t", sc.lead_s + change.cycle * sc.gait.cycle_time_s).nonNegative().unit("s").doc("its start"));
      c(field("order", names).doc("hip names in swing order"));

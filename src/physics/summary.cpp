@@ -25,14 +25,6 @@ std::string fixed(double v, int digits = 4) { return formatFixed(v, digits); }
 
 constexpr int kCsvDigits = 9;
 
-// A hip's name; "" for an index the robot lacks (the schema describes a
-// default robot, which has no hips).
-std::string hipName(const PhysicsRobot& robot, int leg) {
-  return leg >= 0 && static_cast<std::size_t>(leg) < robot.legs.size()
-             ? robot.legs[static_cast<std::size_t>(leg)].name
-             : std::string();
-}
-
 template <typename Archive>
 void describeModel(Archive& a, const std::string& file, const std::string& source, const PhysicsRobot& robot,
                    int actuators) {
@@ -111,12 +103,12 @@ void describePhysicsWalk(Archive& a, const PhysicsWalkSummary& summary) {
   // Which servo: the leg's name and the joint, 1-based as in the robot file's links.
   const auto jointAt = [&robot](int leg, int joint) {
     return [&robot, leg, joint](auto& o) {
-      o(field("leg", hipName(robot, leg)));
+      o(field("leg", outputs::nameAt(robot.legs, leg)));
       o(field("joint", joint + 1).in(1, 3));
     };
   };
   const std::optional<std::string> weakest_leg =
-      r.min_stance_normal_force_leg >= 0 ? std::optional(hipName(robot, r.min_stance_normal_force_leg))
+      r.min_stance_normal_force_leg >= 0 ? std::optional(outputs::nameAt(robot.legs, r.min_stance_normal_force_leg))
                                          : std::nullopt;
   const std::optional<std::string> no_margin =
       std::isfinite(r.min_contact_margin_m)

@@ -196,6 +196,14 @@ Params<S> params(const char* key, const S& value) {
   return p;
 }
 
+/// The name of item `index` of `items` (a robot's legs), or "" for an index
+/// they lack: a schema is described from default values, whose lists are empty.
+template <typename T>
+std::string nameAt(const std::vector<T>& items, int index) {
+  return index >= 0 && static_cast<std::size_t>(index) < items.size() ? items[static_cast<std::size_t>(index)].name
+                                                                      : std::string();
+}
+
 namespace detail {
 template <typename T>
 struct IsStdMap : std::false_type {};

@@ -137,7 +137,7 @@ Schema valueSchema(const ValueHints& h) {
     // A count for each name of the enum's table.
     Schema properties = Schema::object();
     for (const std::string& name : fields::namesOf<decltype(countedEnum(T{}))>())
-      properties[name] = bounded(Schema{{"type", "integer"}});
+      properties[name] = Schema{{"type", "integer"}, {"minimum", 0}};
     return Schema{{"type", "object"},
                   {"properties", properties},
                   {"required", fields::namesOf<decltype(countedEnum(T{}))>()},
