@@ -14,8 +14,6 @@ namespace quadtrack::verify {
 
 namespace {
 
-using io::finiteOrNull;
-using io::jsonArray;
 using nlohmann::json;
 using outputs::field;
 using outputs::object;
@@ -209,11 +207,6 @@ void describeDescent(Archive& a, const DescentReport& r, const Scenario& scenari
   a(field("alpha_max_unshortened", r.alpha_max_unshortened).finiteOrNull());
   a(field("alpha_max_unshortened_iteration", index(r.alpha_max_unshortened_iteration, r.alpha_max_unshortened)));
 }
-
-json stateJson(const LyapunovState& s) {
-  return io::outputJson([&](auto& a) { describeState(a, s); });
-}
-
 }  // namespace
 
 json envelopeJson(const ReachEnvelope& envelope, const std::vector<ReachEnvelope>& per_leg,
