@@ -339,7 +339,7 @@ StepCheckResult checkSteps(const RobotParams& robot, const ReachParams& params,
     result.violations += s.violation ? 1 : 0;
     result.failures += failed ? 1 : 0;
     const double rank = failed ? -std::numeric_limits<double>::infinity() : s.margin_m;
-    if (result.worst < 0 || rank < worst_margin) {
+    if (!result.worst || rank < worst_margin) {
       worst_margin = rank;
       result.worst = static_cast<int>(i);
     }

@@ -207,7 +207,7 @@ std::string DescentSummary::fullReport() const {
     << "), U "
     << (r.violations == 0 ? "decreased at every step"
                           : "did NOT decrease at " + std::to_string(r.violations) +
-                                " steps (first at iteration " + std::to_string(r.first_violation) +
+                                " steps (first at iteration " + std::to_string(r.first_violation.value()) +
                                 ")")
     << "\n  alpha = " << scenario.planner.alpha
     << "; every iterate still descends for alpha up to "
@@ -246,10 +246,10 @@ std::string ReachSummary::fullReport() const {
     if (!d.solve.usable) s << "  beta = " << d.beta_rad << " rad: " << d.solve.status << "\n";
   if (checked) {
     s << "check: " << checked->steps.size() << " steps, " << checked->violations << " beyond r_max";
-    if (checked->worst >= 0) {
-      const auto worst = static_cast<std::size_t>(checked->worst);
+    if (checked->worst) {
+      const auto worst = static_cast<std::size_t>(*checked->worst);
       const StepCheck& w = checked->steps[worst];
-      s << "; worst: step " << checked->worst << " (line " << step_lines[worst] << ") r = " << w.r_m
+      s << "; worst: step " << *checked->worst << " (line " << step_lines[worst] << ") r = " << w.r_m
         << " m, beta = " << w.beta_rad << " rad, r_max = " << w.r_max_m << " m, margin "
         << w.margin_m << " m";
     }

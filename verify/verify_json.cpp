@@ -113,12 +113,12 @@ void describeStepCheck(Archive& a, const StepCheckResult& check, const std::vect
   a(field("steps", check.steps.size()));
   a(field("violations", check.violations));
   a(field("failures", check.failures).doc("steps whose r_max could not be computed"));
-  const bool any = check.worst >= 0 && static_cast<std::size_t>(check.worst) < check.steps.size();
-  const std::size_t worst = any ? static_cast<std::size_t>(check.worst) : 0;
-  const StepCheck s = any ? check.steps[worst] : StepCheck{};
-  a(object("worst", [&](auto& w) {
-     w(field("index", check.worst));
-     w(field("line", any && worst < lines.size() ? lines[worst] : 0).doc("of the steps file"));
+  a(outputs::maybe("worst", check.worst, [&](auto& w, int index) {
+     // (The schema is made from a report without steps.)
+     const std::size_t worst = static_cast<std::size_t>(index);
+     const StepCheck s = worst < check.steps.size() ? check.steps[worst] : StepCheck{};
+     w(field("index", index));
+     w(field("line", worst < lines.size() ? lines[worst] : 0).doc("of the steps file"));
      w(field("r", s.r_m).unit("m"));
      w(field("beta", s.beta_rad).unit("rad"));
      w(field("r_max", s.r_max_m).finiteOrNull().unit("m"));
@@ -126,9 +126,7 @@ void describeStepCheck(Archive& a, const StepCheckResult& check, const std::vect
      w(field("violation", s.violation));
      w(field("status", s.status));
      w(field("leg", outputs::nameAt(robot.legs, s.leg)));
-   })
-        .nullUnless(any)
-        .doc("the step with the smallest margin (a failure first); null without steps"));
+   }).doc("the step with the smallest margin (a failure first); null without steps"));
   a(object("solver", [&](auto& o) {
     o(field("name", std::string("ipopt")).choices({"ipopt"}));
     o(field("iterations", check.iterations));
@@ -186,26 +184,22 @@ void describeLyapunov(Archive& a, const LyapunovReport& r, const std::optional<M
 
 template <typename Archive>
 void describeDescent(Archive& a, const DescentReport& r, const Scenario& scenario) {
-  // An iteration index, or null (none: -1 in the report).
-  const auto index = [](int i, double at) {
-    return i >= 0 && std::isfinite(at) ? std::optional<int>(i) : std::nullopt;
-  };
   a(field("status", r.plan.status));
   a(field("iterations", r.plan.iterations));
   a(field("decreasing", r.violations == 0));
   a(field("violations", r.violations).doc("steps with U(p_i+1) >= U(p_i)"));
-  a(object("first_violation", [&](auto& f) {
-     f(field("iteration", r.first_violation));
+  a(outputs::maybe("first_violation", r.first_violation, [&](auto& f, int iteration) {
+     f(field("iteration", iteration));
      f(field("U_before", r.first_U_before));
      f(field("U_after", r.first_U_after).finiteOrNull().doc("null in an obstacle"));
-   }).nullUnless(r.first_violation >= 0));
+   }));
   a(field("max_increase", r.max_increase).finiteOrNull().doc("largest U(p_i+1) - U(p_i)"));
   a(field("alpha", scenario.planner.alpha));
   a(field("max_step", scenario.planner.max_step_m).unit("m"));
   a(field("alpha_max", r.alpha_max).finiteOrNull().doc("null: every iterate descends whatever alpha"));
-  a(field("alpha_max_iteration", index(r.alpha_max_iteration, r.alpha_max)));
+  a(field("alpha_max_iteration", r.alpha_max_iteration));
   a(field("alpha_max_unshortened", r.alpha_max_unshortened).finiteOrNull());
-  a(field("alpha_max_unshortened_iteration", index(r.alpha_max_unshortened_iteration, r.alpha_max_unshortened)));
+  a(field("alpha_max_unshortened_iteration", r.alpha_max_unshortened_iteration));
 }
 }  // namespace
 

@@ -382,8 +382,8 @@ std::string walkGaitReport(const WalkInputs& in, const WalkOutcome& o) {
   if (w.first_unstable) {
     const UnstableEvent& u = *w.first_unstable;
     out << "; first below it at t = " << u.t_s << " s, margin " << u.margin_m << " m, "
-        << (u.leg >= 0 ? in.robot.robot.legs[u.leg].name + " in the air"
-                       : std::string("four feet down"));
+        << (u.leg ? in.robot.robot.legs[static_cast<std::size_t>(*u.leg)].name + " in the air"
+                  : std::string("four feet down"));
   }
   out << "\n       max tracking error " << w.max_tracking_error_m << " m; max joint speed "
       << w.max_joint_speed_rad_s << " rad/s at t = " << w.max_joint_speed_time_s

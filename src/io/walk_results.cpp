@@ -43,7 +43,7 @@ void describeWalk(Archive& a, const RobotDescription& robot, const WalkResult& w
   a(field("min_margin_time", w.min_margin_time_s).nonNegative().unit("s"));
   a(outputs::maybe("first_unstable", w.first_unstable, [&](auto& f, const UnstableEvent& u) {
      f(field("t", u.t_s).nonNegative().unit("s"));
-     const std::optional<std::string> leg = u.leg >= 0 ? std::optional(outputs::nameAt(robot.robot.legs, u.leg)) : std::nullopt;
+     const std::optional<std::string> leg = u.leg ? std::optional(outputs::nameAt(robot.robot.legs, *u.leg)) : std::nullopt;
      f(field("leg", leg).doc("the hip in the air; null with four feet down"));
      f(field("margin", u.margin_m).finiteOrNull().unit("m"));
    }).doc("the first control sample below gait.min_margin; null when there is none"));

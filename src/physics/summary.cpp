@@ -108,8 +108,8 @@ void describePhysicsWalk(Archive& a, const PhysicsWalkSummary& summary) {
     };
   };
   const std::optional<std::string> weakest_leg =
-      r.min_stance_normal_force_leg >= 0 ? std::optional(outputs::nameAt(robot.legs, r.min_stance_normal_force_leg))
-                                         : std::nullopt;
+      r.min_stance_normal_force_leg ? std::optional(outputs::nameAt(robot.legs, *r.min_stance_normal_force_leg))
+                                    : std::nullopt;
   const std::optional<std::string> no_margin =
       std::isfinite(r.min_contact_margin_m)
           ? std::nullopt

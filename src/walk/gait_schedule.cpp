@@ -728,7 +728,7 @@ GaitState evaluate(const GaitSchedule& s, double t_s) {
   g.cycle = std::max(0, static_cast<int>(std::floor((g.t_s - s.lead_s) / s.gait.cycle_time_s)));
   for (int i = 0; i < kWalkLegs; ++i) {
     g.feet[i] = evaluateFoot(s, i, g.t_s);
-    if (!g.feet[i].stance && g.swing_leg < 0) g.swing_leg = i;
+    if (!g.feet[i].stance && !g.swing_leg) g.swing_leg = i;
   }
   return g;
 }

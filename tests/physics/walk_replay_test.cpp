@@ -71,7 +71,7 @@ TEST_CASE("a stance foot off the floor is a contact loss (counted, timed, at 0 N
   CHECK(r.longest_stance_contact_loss_s == doctest::Approx(0.012));
   CHECK(r.stance_contact_loss_time_s == doctest::Approx(0.017));
   CHECK(r.min_stance_normal_force_N == 0.0);
-  CHECK(r.min_stance_normal_force_leg == 0);
+  CHECK(r.min_stance_normal_force_leg == std::optional<int>(0));
   CHECK(r.min_stance_normal_force_time_s == doctest::Approx(0.101));
   CHECK(r.stance_contact_loss_lead_s == doctest::Approx(0.35 - 0.101));
 }
@@ -82,7 +82,7 @@ TEST_CASE("the wave gait under MuJoCo keeps every stance foot on the floor") {
   CHECK(r.stance_contact_losses == 0);
   CHECK(r.stance_contact_loss_time_s == 0.0);
   CHECK(r.stance_contact_loss_lead_s == 0.0);
-  CHECK(r.min_stance_normal_force_leg >= 0);
+  CHECK(r.min_stance_normal_force_leg.has_value());
 }
 
 namespace {

@@ -48,7 +48,7 @@ TEST_CASE("shortening to max_step keeps U decreasing where eq. (8) as printed wo
 TEST_CASE("an alpha above 2 / zeta makes U increase along the iterates, and the check says where") {
   const DescentReport r = verifyDescent(quadraticBowl(1.0, 2.2, 100.0));
   CHECK(r.violations > 0);
-  CHECK(r.first_violation == 0);
+  CHECK(r.first_violation == std::optional<int>(0));
   CHECK(r.first_U_after > r.first_U_before);
   CHECK(r.max_increase > 0.0);
   CHECK(r.alpha_max == doctest::Approx(2.0).epsilon(kAlphaTol));

@@ -189,7 +189,7 @@ TEST_CASE("planned steps are checked at their own direction and the worst is the
   const StepCheckResult r = checkSteps(robot, params, steps);
   REQUIRE(r.steps.size() == steps.size());
   CHECK(r.violations == 2);
-  CHECK(r.worst == 3);
+  CHECK(r.worst == std::optional<int>(3));
   CHECK(r.steps[3].margin_m == doctest::Approx(-0.02).epsilon(1e-6));
   CHECK_FALSE(r.steps[0].violation);
   CHECK(r.steps[2].r_max_m == doctest::Approx(marchReach(leg, -2.0, 0.0)).epsilon(1e-3));

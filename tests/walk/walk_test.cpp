@@ -321,7 +321,7 @@ TEST_CASE("with sway_spread the CoM moves on while a leg swings, and the margin 
     // The body moves while a leg is in the air (with sway_spread 0 it stands).
     double swing_speed = 0.0;
     for (const WalkSample& s : w.samples)
-      if (s.swing_leg >= 0) swing_speed = std::max(swing_speed, s.v_WB.head<2>().norm());
+      if (s.swing_leg) swing_speed = std::max(swing_speed, s.v_WB.head<2>().norm());
     CHECK(swing_speed > 0.01);
     // On a straight walk the shift has a quarter cycle instead of the
     // four-foot phase: the planned peak joint speed falls (by more than a
@@ -338,7 +338,7 @@ TEST_CASE("with sway_spread the CoM moves on while a leg swings, and the margin 
   }
   double still_swing_speed = 0.0;
   for (const WalkSample& s : still.samples)
-    if (s.swing_leg >= 0) still_swing_speed = std::max(still_swing_speed, s.v_WB.head<2>().norm());
+    if (s.swing_leg) still_swing_speed = std::max(still_swing_speed, s.v_WB.head<2>().norm());
   CHECK(still_swing_speed == 0.0);
 }
 

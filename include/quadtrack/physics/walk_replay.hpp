@@ -7,6 +7,7 @@
 #include <Eigen/Core>
 #include <functional>
 #include <limits>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -86,7 +87,7 @@ struct PhysicsReport {
   /// NaN without a stance sample past kLoadTransfer_s (null in the JSON).
   double min_stance_normal_force_N = 0.0;
   double min_stance_normal_force_time_s = 0.0;
-  int min_stance_normal_force_leg = -1;  // index in the robot's legs, -1 without stance samples
+  std::optional<int> min_stance_normal_force_leg;  // index in the robot's legs; none without stance samples
   /// A foot the gait has in stance (past kLoadTransfer_s) that MuJoCo has off
   /// the floor: each run of such samples is one loss; their number, the
   /// longest and all of them together [s] (the force is 0 N then).

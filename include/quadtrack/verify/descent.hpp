@@ -4,6 +4,7 @@
 // this path would no longer descend.
 
 #include <limits>
+#include <optional>
 
 #include "quadtrack/plan/planner.hpp"
 #include "quadtrack/plan/scenario.hpp"
@@ -13,7 +14,7 @@ namespace quadtrack::verify {
 struct DescentReport {
   PlanResult plan;
   int violations = 0;        // steps with U(p_{i+1}) >= U(p_i) (a step into an obstacle counts)
-  int first_violation = -1;  // i of the first such step
+  std::optional<int> first_violation;  // i of the first such step; none when U decreased at every step
   double first_U_before = 0.0, first_U_after = 0.0;  // U at it (after: +inf in an obstacle)
   double max_increase = 0.0;  // largest U(p_{i+1}) - U(p_i) (<= 0 when U decreased everywhere)
 
@@ -22,10 +23,10 @@ struct DescentReport {
   /// max_step). alpha_max = min_i alpha_i; +inf when the shortening to
   /// max_step keeps every iterate descending whatever alpha.
   double alpha_max = std::numeric_limits<double>::infinity();
-  int alpha_max_iteration = -1;
+  std::optional<int> alpha_max_iteration;  // the iterate of alpha_max; none when it is +inf
   /// The same without the shortening (eq. 8 as printed).
   double alpha_max_unshortened = std::numeric_limits<double>::infinity();
-  int alpha_max_unshortened_iteration = -1;
+  std::optional<int> alpha_max_unshortened_iteration;
 
   /// Resolution of the line search behind alpha_i: step lengths are scanned in
   /// kScanSteps equal parts of the searched range, then bisected.

@@ -18,6 +18,7 @@
 // header.
 
 #include <Eigen/Core>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -138,7 +139,7 @@ struct StepCheckResult {
   std::vector<StepCheck> steps;
   int violations = 0;
   int failures = 0;    // steps whose r_max could not be computed (counted as violations)
-  int worst = -1;      // index of the step with the smallest margin (a failure first)
+  std::optional<int> worst;  // the step with the smallest margin (a failure first); none without steps
   int iterations = 0;  // Ipopt iterations
 };
 

@@ -286,7 +286,7 @@ struct GaitState {
   Eigen::Vector3d v_WB = Eigen::Vector3d::Zero();  // [m/s]
   Eigen::Vector3d com_W = Eigen::Vector3d::Zero();
   std::array<FootState, kWalkLegs> feet{};
-  int swing_leg = -1;  // the leg in the air (-1: none; the first if two)
+  std::optional<int> swing_leg;  // the leg in the air (the first if two); none with four feet down
   int cycle = 0;
 };
 
@@ -372,7 +372,7 @@ struct WalkSample {
   Eigen::Vector3d com_W = Eigen::Vector3d::Zero();
   std::array<LegSample, kWalkLegs> legs{};
   double margin_m = 0.0;  // static stability margin of the actual stance feet
-  int swing_leg = -1;
+  std::optional<int> swing_leg;  // as GaitState's
   int cycle = 0;
 };
 
@@ -445,7 +445,7 @@ const char* walkStatusName(WalkStatus status);
 
 struct UnstableEvent {
   double t_s = 0.0;
-  int leg = -1;  // the leg in the air (-1: four feet down)
+  std::optional<int> leg;  // the leg in the air; none with four feet down
   double margin_m = 0.0;
 };
 
