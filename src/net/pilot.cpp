@@ -13,18 +13,7 @@
 
 namespace quadtrack::net {
 
-const char* stopReasonName(StopReason r) {
-  switch (r) {
-    case StopReason::kGoal: return "goal";
-    case StopReason::kStop: return "stop";
-    case StopReason::kSignal: return "signal";
-    case StopReason::kPoseLost: return "pose_lost";
-    case StopReason::kCameraEnded: return "camera_ended";
-    case StopReason::kRobotLost: return "robot_lost";
-    case StopReason::kLimits: return "limits";
-  }
-  return "goal";
-}
+const char* stopReasonName(StopReason r) { return fields::nameOf(r); }
 
 int exitCode(StopReason r) {
   return r == StopReason::kGoal || r == StopReason::kStop || r == StopReason::kSignal ? 0 : 1;

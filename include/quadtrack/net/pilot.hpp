@@ -11,6 +11,7 @@
 // socket), so that `replay` of a log gives the same commands byte for byte.
 
 #include <Eigen/Core>
+#include <array>
 #include <cstdint>
 #include <memory>
 #include <opencv2/core/mat.hpp>
@@ -32,7 +33,16 @@ namespace quadtrack::net {
 
 /// Why a walk ended (the summary's `stopped_by`).
 enum class StopReason { kGoal, kStop, kSignal, kPoseLost, kCameraEnded, kRobotLost, kLimits };
-/// "goal", "stop", "signal", "pose_lost", "camera_ended", "robot_lost", "limits".
+inline constexpr std::array<fields::EnumName<StopReason>, 7> kStopReasonNames{{
+    {StopReason::kGoal, "goal"},
+    {StopReason::kStop, "stop"},
+    {StopReason::kSignal, "signal"},
+    {StopReason::kPoseLost, "pose_lost"},
+    {StopReason::kCameraEnded, "camera_ended"},
+    {StopReason::kRobotLost, "robot_lost"},
+    {StopReason::kLimits, "limits"}}};
+constexpr const auto& enumNames(StopReason) { return kStopReasonNames; }
+/// Its name in kStopReasonNames (the stop message's reason, the summary's `stopped_by`).
 const char* stopReasonName(StopReason reason);
 /// Exit 0 for goal, stop and signal; 1 for the others.
 int exitCode(StopReason reason);
