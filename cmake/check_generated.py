@@ -24,9 +24,9 @@ import sys
 
 
 # The schemas written by hand, each checked against real outputs only
-# (cmake/check_schemas.py): the JSON of serve and sim is built by hand in
-# src/net (toJson of ServeSummary and SimSummary), not from a description.
-HAND_WRITTEN = {"serve", "sim"}
+# (cmake/check_schemas.py): none, every input and output is described (serve's
+# and sim's summaries since src/net's describeServe and describeSim).
+HAND_WRITTEN = set()
 
 
 def run(binary, *args):
@@ -108,8 +108,8 @@ def main():
     if problems:
         print("\n".join(problems), file=sys.stderr)
         return 1
-    print(f"{len(names)} schemas and {blocks} key tables match their descriptions; written by hand: "
-          f"{', '.join(sorted(HAND_WRITTEN))}")
+    by_hand = f"; written by hand: {', '.join(sorted(HAND_WRITTEN))}" if HAND_WRITTEN else ""
+    print(f"{len(names)} schemas and {blocks} key tables match their descriptions{by_hand}")
     return 0
 
 

@@ -4,6 +4,7 @@
 #include <iostream>
 
 #include "quadtrack/io/config.hpp"
+#include "quadtrack/io/output_json.hpp"
 #include "quadtrack/net/link_config.hpp"
 #include "quadtrack/net/serve.hpp"
 #include "quadtrack/net/sim.hpp"
@@ -238,6 +239,8 @@ void registerReplay(Registry& registry) {
 
 void registerNetCommands(Registry& registry) {
   describeSection(registry, "robot", io::kLinkSection, fields::describeTree<net::LinkParams>());
+  registry.output_formats.push_back(net::serveOutputFormat());
+  registry.output_formats.push_back(net::simOutputFormat());
   registerSim(registry);
   registerServe(registry);
   registerReplay(registry);

@@ -26,6 +26,7 @@
 #include "quadtrack/common/param_error.hpp"
 #include "quadtrack/io/files.hpp"
 #include "quadtrack/io/input_error.hpp"
+#include "quadtrack/io/output_json.hpp"
 #include "quadtrack/net/latency.hpp"
 #include "quadtrack/net/transport.hpp"
 #include "src/net/bounded_worker.hpp"
@@ -796,22 +797,51 @@ ServeSummary runReplay(const RobotDescription& description, const vision::Camera
   return out;
 }
 
+namespace {
+
+template <typename Archive>
+void describeServe(Archive& a, const ServeSummary& s) {
+  using outputs::field;
+  using outputs::object;
+  a(field("frames", s.frames));
+  a(field("frames_dropped", s.frames_dropped).doc("frames received but not processed (a newer one was waiting)"));
+  a(field("commands", s.commands).doc("commands computed, as commands.csv logs them"));
+  a(field("replans", s.replans).nonNegative());
+  a(field("redetections", s.redetections)
+        .nonNegative()
+        .doc("times the goal and obstacles were found again on a status client's redetect request"));
+  a(field("reached", s.reached));
+  a(field("final_distance", s.final_distance_m)
+        .nonNegative()
+        .unit("m")
+        .doc("the estimated CoM's distance to the detected goal, as the camera saw it; null when the camera never "
+             "showed the world"));
+  a(field("stopped_by", s.stopped_by));
+  a(object("latency_ms", [&](auto& l) { describeLatency(l, s.latency); })
+        .unit("ms")
+        .doc("frame received -> its commands sent"));
+  a(object("bad_messages", [&](auto& b) { describeDrops(b, s.bad_messages); })
+        .doc("messages counted and dropped (docs/formats.md#wire-format)"));
+  a(field("robot_restarts", s.robot_restarts).doc("new robot sessions seen after the first"));
+  a(field("commands_sent", s.commands_sent)
+        .doc("commands handed to the link (a paced robot's are sent each at its due time, fewer than computed: a "
+             "newer frame's replace the rest)"));
+  describeLatencyOrNull(a, "send_after_due_ms", s.send_after_due,
+                        "a paced robot's commands: wall time from a command's due time (its stamp on the robot's "
+                        "clock less link.send_lead) to its sending; null when none was sent at its due time (a "
+                        "lockstep robot, --dry-run, frames from a video or device)");
+}
+
+}  // namespace
+
 nlohmann::json toJson(const ServeSummary& s) {
-  return {{"frames", s.frames},
-          {"frames_dropped", s.frames_dropped},
-          {"commands", s.commands},
-          {"replans", s.replans},
-          {"redetections", s.redetections},
-          {"reached", s.reached},
-          // null: the camera never showed the world, so there is no distance it saw
-          {"final_distance", s.final_distance_m ? nlohmann::json(*s.final_distance_m) : nlohmann::json(nullptr)},
-          {"stopped_by", stopReasonName(s.stopped_by)},
-          {"latency_ms", latencyJson(s.latency)},
-          {"bad_messages", dropsJson(s.bad_messages)},
-          {"robot_restarts", s.robot_restarts},
-          {"commands_sent", s.commands_sent},
-          // null: no command was sent at its due time (a lockstep robot, --dry-run, a camera's clock)
-          {"send_after_due_ms", latencyJson(s.send_after_due)}};
+  return io::outputJson([&](auto& a) { describeServe(a, s); });
+}
+
+io::OutputFormat serveOutputFormat() {
+  return {"serve", "quadtrack serve --json, quadtrack replay --json",
+          "The server's summary at the end of a walk (docs/commands/serve.md#json).",
+          [] { return io::OutputSchema::of([](io::OutputSchema& a) { describeServe(a, ServeSummary{}); }); }};
 }
 
 std::string serveReport(const ServeSummary& s) {

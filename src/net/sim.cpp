@@ -14,6 +14,7 @@
 #include "quadtrack/common/bounds.hpp"
 #include "quadtrack/common/param_error.hpp"
 #include "quadtrack/io/files.hpp"
+#include "quadtrack/io/output_json.hpp"
 #include "quadtrack/net/latency.hpp"
 #include "quadtrack/net/transport.hpp"
 #include "quadtrack/physics/walk_replay.hpp"
@@ -461,27 +462,58 @@ std::string statsText(const std::optional<LatencyStats>& s) {
   return "p50 " + formatNumber(s->p50_ms) + " ms, p99 " + formatNumber(s->p99_ms) + " ms, max " +
          formatNumber(s->max_ms) + " ms";
 }
+
+template <typename Archive>
+void describeSim(Archive& a, const SimSummary& s) {
+  using outputs::field;
+  a(field("fell", s.fell));
+  a(field("final_com", s.final_com_W_m).unit("m").doc("the body's centre of mass at the end, W"));
+  a(field("final_distance", s.final_distance_m)
+        .nonNegative()
+        .unit("m")
+        .doc("the CoM's floor distance to the scenario's goal (true)"));
+  a(field("frames", s.frames));
+  a(field("commands_received", s.commands_received));
+  a(field("commands_late", s.commands_late)
+        .doc("commands that arrived more than one control period after their stamp"));
+  a(field("watchdog_stops", s.watchdog_stops).doc("times the robot went to holding for lack of commands"));
+  a(outputs::object("bad_messages", [&](auto& b) { describeDrops(b, s.bad_messages); })
+        .doc("messages counted and dropped (docs/formats.md#wire-format)"));
+  a(field("simulated_time", s.simulated_time_s).nonNegative().unit("s").doc("walk time simulated"));
+  a(field("real_time_factor", s.real_time_factor).nonNegative().doc("simulated time / wall time"));
+  a(field("ended_by", s.ended_by).choices({"stop", "duration", "signal"}).doc("the server's stop, --duration or a signal"));
+  a(field("stop_reason", s.stop_reason)
+        .nullUnless(!s.stop_reason.empty())
+        .doc("the server's stop reason; null when the run did not end by a stop"));
+  a(field("frames_unanswered", s.frames_unanswered)
+        .doc("frames from which no command came (the server skipped them for a newer frame, or the run ended "
+             "first)"));
+  a(field("commands_lost", s.commands_lost)
+        .doc("gaps in the server's command numbering within its session: commands lost on the way"));
+  describeLatencyOrNull(a, "frame_to_command_ms", s.frame_to_command,
+                        "wall time from a frame taken (before it is drawn) to the first command computed from it "
+                        "received; null when no frame was answered");
+  describeLatencyOrNull(a, "command_jitter_ms", s.command_jitter,
+                        "paced runs: |wall time between taking up two consecutive commands one control period "
+                        "apart, each at the step it came due, - the period / --speed|; null in lockstep (robot "
+                        "time is not paced to the wall clock) or without two such commands");
+  describeLatencyOrNull(a, "command_arrival_jitter_ms", s.command_arrival_jitter,
+                        "paced runs: |wall time between the arrivals of two consecutive commands (numbered one "
+                        "after the other, stamped one control period apart) - the period / --speed|: small when "
+                        "the server sends each at its due time, about a period when it sends a frame's commands "
+                        "at once; null in lockstep or without two such commands");
+}
+
 }  // namespace
 
 nlohmann::json toJson(const SimSummary& s) {
-  return {{"fell", s.fell},
-          {"final_com", {s.final_com_W_m.x(), s.final_com_W_m.y(), s.final_com_W_m.z()}},
-          {"final_distance", s.final_distance_m},
-          {"frames", s.frames},
-          {"commands_received", s.commands_received},
-          {"commands_late", s.commands_late},
-          {"watchdog_stops", s.watchdog_stops},
-          {"bad_messages", dropsJson(s.bad_messages)},
-          {"simulated_time", s.simulated_time_s},
-          {"real_time_factor", s.real_time_factor},
-          {"ended_by", s.ended_by},
-          {"stop_reason", s.stop_reason.empty() ? nlohmann::json(nullptr) : nlohmann::json(s.stop_reason)},
-          {"frames_unanswered", s.frames_unanswered},
-          {"commands_lost", s.commands_lost},
-          // null: no sample (no frame answered; lockstep or no two consecutive commands for the jitter)
-          {"frame_to_command_ms", latencyJson(s.frame_to_command)},
-          {"command_jitter_ms", latencyJson(s.command_jitter)},
-          {"command_arrival_jitter_ms", latencyJson(s.command_arrival_jitter)}};
+  return io::outputJson([&](auto& a) { describeSim(a, s); });
+}
+
+io::OutputFormat simOutputFormat() {
+  return {"sim", "quadtrack sim --json",
+          "The robot side's summary at the end of a run (docs/commands/serve.md#quadtrack-sim).",
+          [] { return io::OutputSchema::of([](io::OutputSchema& a) { describeSim(a, SimSummary{}); }); }};
 }
 
 std::string simReport(const SimSummary& s) {

@@ -1,32 +1,41 @@
 #pragma once
-// The JSON of what serve's and sim's summaries both hold (their schemas:
-// docs/schemas/serve.schema.json, sim.schema.json): the dropped messages by
+// What serve's and sim's summaries both hold, described once
+// (quadtrack/common/output_fields.hpp) for their JSON and their schemas
+// (docs/schemas/serve.schema.json, sim.schema.json): the dropped messages by
 // why, and a latency's percentiles. Internal to src/net.
 
-#include <nlohmann/json.hpp>
-#include <optional>
-
+#include "quadtrack/common/output_fields.hpp"
 #include "quadtrack/net/latency.hpp"
 #include "quadtrack/net/wire.hpp"
 
 namespace quadtrack::net {
 
-inline nlohmann::json dropsJson(const DropCounts& b) {
-  return {{"total", b.total()},
-          {"malformed", b.malformed},
-          {"oversized", b.oversized},
-          {"wrong_version", b.wrong_version},
-          {"duplicated", b.duplicated},
-          {"out_of_order", b.out_of_order}};
+/// The messages counted and dropped (docs/formats.md#wire-format), by why.
+template <typename Archive>
+void describeDrops(Archive& a, const DropCounts& b) {
+  using outputs::field;
+  a(field("total", b.total()).doc("the sum of the others"));
+  a(field("malformed", b.malformed).doc("does not parse, unknown kind, inconsistent sizes, non-finite values"));
+  a(field("oversized", b.oversized).doc("more bytes than its kind allows (not parsed)"));
+  a(field("wrong_version", b.wrong_version).doc("another wire version than this build's"));
+  a(field("duplicated", b.duplicated).doc("the last sequence number of its stream again"));
+  a(field("out_of_order", b.out_of_order).doc("an older sequence number than the last of its stream"));
 }
 
-inline nlohmann::json latencyJson(const LatencyStats& s) {
-  return {{"p50", s.p50_ms}, {"p99", s.p99_ms}, {"max", s.max_ms}};
+/// A latency's percentiles (the unit is the enclosing key's: ms).
+template <typename Archive>
+void describeLatency(Archive& a, const LatencyStats& s) {
+  using outputs::field;
+  a(field("p50", s.p50_ms).nonNegative().doc("median"));
+  a(field("p99", s.p99_ms).nonNegative().doc("99th percentile"));
+  a(field("max", s.max_ms).nonNegative().doc("largest"));
 }
 
-/// null: no sample (the caller's schema says when there is none).
-inline nlohmann::json latencyJson(const std::optional<LatencyStats>& s) {
-  return s ? latencyJson(*s) : nlohmann::json(nullptr);
+/// `key`: a latency's percentiles (describeLatency), null without a sample
+/// (the caller's doc says when there is none).
+template <typename Archive>
+void describeLatencyOrNull(Archive& a, const char* key, const std::optional<LatencyStats>& s, const char* doc) {
+  a(outputs::maybe(key, s, [](auto& l, const LatencyStats& v) { describeLatency(l, v); }).unit("ms").doc(doc));
 }
 
 }  // namespace quadtrack::net

@@ -19,6 +19,10 @@
 #include "quadtrack/net/pilot.hpp"
 #include "quadtrack/net/wire.hpp"
 
+namespace quadtrack::io {
+struct OutputFormat;  // output_json.hpp
+}  // namespace quadtrack::io
+
 namespace quadtrack::net {
 
 struct ServeParams {
@@ -86,7 +90,10 @@ struct ServeSummary {
   std::uint64_t robot_restarts = 0;
   std::string log_error;  // why --log was not complete ("" when it was)
 };
+/// `serve --json`, `replay --json` (docs/commands/serve.md#json).
 nlohmann::json toJson(const ServeSummary& summary);
+/// Their schema: docs/schemas/serve.schema.json is its `quadtrack schema serve`.
+io::OutputFormat serveOutputFormat();
 std::string serveReport(const ServeSummary& summary);
 
 /// The commands whose outputs serve --log (a results folder) and replay

@@ -32,6 +32,10 @@
 #include "quadtrack/vision/palette.hpp"
 #include "quadtrack/walk/walk.hpp"
 
+namespace quadtrack::io {
+struct OutputFormat;  // output_json.hpp
+}  // namespace quadtrack::io
+
 namespace quadtrack::net {
 
 struct SimParams {
@@ -138,7 +142,10 @@ struct SimSummary {
   /// apart (about a period off). Empty in lockstep or without two such commands.
   std::optional<LatencyStats> command_arrival_jitter;
 };
+/// `sim --json` (docs/commands/serve.md#quadtrack-sim).
 nlohmann::json toJson(const SimSummary& summary);
+/// Its schema: docs/schemas/sim.schema.json is its `quadtrack schema sim`.
+io::OutputFormat simOutputFormat();
 std::string simReport(const SimSummary& summary);
 
 /// Runs until the server's stop, duration_s of walk time, or `*interrupt`.
