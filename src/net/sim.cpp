@@ -481,7 +481,9 @@ void describeSim(Archive& a, const SimSummary& s) {
         .doc("messages counted and dropped (docs/formats.md#wire-format)"));
   a(field("simulated_time", s.simulated_time_s).nonNegative().unit("s").doc("walk time simulated"));
   a(field("real_time_factor", s.real_time_factor).nonNegative().doc("simulated time / wall time"));
-  a(field("ended_by", s.ended_by).choices({"stop", "duration", "signal"}).doc("the server's stop, --duration or a signal"));
+  a(field("ended_by", s.ended_by)
+        .choices({"stop", "duration", "signal"})
+        .doc("the server's stop, --duration or a signal"));
   a(field("stop_reason", s.stop_reason)
         .nullUnless(!s.stop_reason.empty())
         .doc("the server's stop reason; null when the run did not end by a stop"));

@@ -4,6 +4,8 @@
 // (docs/schemas/serve.schema.json, sim.schema.json): the dropped messages by
 // why, and a latency's percentiles. Internal to src/net.
 
+#include <optional>
+
 #include "quadtrack/common/output_fields.hpp"
 #include "quadtrack/net/latency.hpp"
 #include "quadtrack/net/wire.hpp"
@@ -22,13 +24,14 @@ void describeDrops(Archive& a, const DropCounts& b) {
   a(field("out_of_order", b.out_of_order).doc("an older sequence number than the last of its stream"));
 }
 
-/// A latency's percentiles (the unit is the enclosing key's: ms).
+/// A latency's percentiles (LatencyHistogram: a percentile is its bin's upper
+/// edge, never above the maximum; the unit is the enclosing key's, ms).
 template <typename Archive>
 void describeLatency(Archive& a, const LatencyStats& s) {
   using outputs::field;
-  a(field("p50", s.p50_ms).nonNegative().doc("median"));
-  a(field("p99", s.p99_ms).nonNegative().doc("99th percentile"));
-  a(field("max", s.max_ms).nonNegative().doc("largest"));
+  a(field("p50", s.p50_ms).nonNegative().doc("50th percentile (its histogram bin's upper edge)"));
+  a(field("p99", s.p99_ms).nonNegative().doc("99th percentile (its histogram bin's upper edge)"));
+  a(field("max", s.max_ms).nonNegative().doc("the largest sample, exactly"));
 }
 
 /// `key`: a latency's percentiles (describeLatency), null without a sample
