@@ -14,6 +14,10 @@ Schema nullable(Schema s) {
   else if (std::find(type.begin(), type.end(), "null") == type.end()) type.push_back("null");
   if (s.contains("enum") && std::find(s["enum"].begin(), s["enum"].end(), nullptr) == s["enum"].end())
     s["enum"].push_back(nullptr);
+  if (s.contains("const")) {  // only(): that value or null
+    s["enum"] = Schema::array({s["const"], nullptr});
+    s.erase("const");
+  }
   return s;
 }
 

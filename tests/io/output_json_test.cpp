@@ -133,9 +133,13 @@ std::string problem(const Schema& s, const nlohmann::json& v, const std::string&
     for (const auto& e : s["enum"]) found = found || nlohmann::json(e) == v;
     if (!found) return at + ": " + v.dump() + " not in the enum";
   }
+  if (s.contains("const") && nlohmann::json(s["const"]) != v) return at + ": " + v.dump() + " is not the const";
   if (v.is_number()) {
-    if (s.contains("minimum") && v.get<double>() < s["minimum"].get<double>()) return at + ": below minimum";
-    if (s.contains("maximum") && v.get<double>() > s["maximum"].get<double>()) return at + ": above maximum";
+    const double x = v.get<double>();
+    if (s.contains("minimum") && x < s["minimum"].get<double>()) return at + ": below minimum";
+    if (s.contains("maximum") && x > s["maximum"].get<double>()) return at + ": above maximum";
+    if (s.contains("exclusiveMinimum") && x <= s["exclusiveMinimum"].get<double>()) return at + ": not above exclusiveMinimum";
+    if (s.contains("exclusiveMaximum") && x >= s["exclusiveMaximum"].get<double>()) return at + ": not below exclusiveMaximum";
   }
   if (v.is_array()) {
     if (s.contains("minItems") && v.size() < s["minItems"].get<std::size_t>()) return at + ": too few items";
@@ -162,7 +166,152 @@ std::string problem(const Schema& s, const nlohmann::json& v, const std::string&
   return "";
 }
 
+// Bounds and item counts: what a value of each must be.
+struct Limited {
+  double dt_s = 0.01;
+  double duty_factor = 0.8;
+  double margin = 0.0;
+  double share = 0.5;
+  int leaves = 1;
+  std::vector<std::string> order{"lf", "rf", "lh", "rh"};
+  std::vector<std::string> stages{"GN_DIRECT: MAXEVAL_REACHED"};
+  std::optional<std::vector<double>> samples;
+  std::vector<std::vector<int>> rows;
+  Eigen::Vector3d max_speed_rad_s = Eigen::Vector3d::Ones();
+  bool valid = true;
+  bool symmetric = false;
+};
+
+template <typename Archive>
+void describe(Archive& a, const Limited& r) {
+  using outputs::field;
+  a(field("dt", r.dt_s).positive().unit("s"));
+  a(field("duty_factor", r.duty_factor).above(0.75).below(1));
+  a(field("margin", r.margin).nonNegative().below(1));
+  a(field("share", r.share).positive().atMost(1).atLeast(0));  // the last bound of a side holds
+  a(field("leaves", r.leaves).atLeast(1));
+  a(field("order", r.order).items(4));
+  a(field("stages", r.stages).items(1, 2));
+  a(field("samples", r.samples).items(1, 3).positive());
+  a(field("rows", r.rows).items(0, 2));
+  a(field("max_speed", r.max_speed_rad_s).positive().unit("rad/s"));
+  a(field("valid", r.valid).only(true));
+  a(field("symmetric", r.symmetric).when(r.symmetric).only(true));
+  a(field("maybe_valid", r.valid).nullUnless(r.symmetric).only(true));
+}
+
+Schema limitedSchema() {
+  const Limited defaults;
+  return io::OutputSchema::of([&](io::OutputSchema& a) { describe(a, defaults); });
+}
+
+nlohmann::json write(const Limited& r) {
+  return io::outputJson([&](auto& a) { describe(a, r); });
+}
+
 }  // namespace
+
+TEST_CASE("exclusive bounds and item counts are the schema's") {
+  const Schema s = limitedSchema();
+  const Schema& p = s["properties"];
+  CHECK(p["dt"] == Schema{{"type", "number"}, {"exclusiveMinimum", 0}, {"description", "[s]"}});
+  CHECK(p["duty_factor"]["exclusiveMinimum"] == 0.75);
+  CHECK(p["duty_factor"]["exclusiveMaximum"] == 1);
+  CHECK_FALSE(p["duty_factor"].contains("minimum"));
+  CHECK(p["margin"]["minimum"] == 0);
+  CHECK(p["margin"]["exclusiveMaximum"] == 1);
+  CHECK_FALSE(p["margin"].contains("maximum"));
+  CHECK(p["share"]["minimum"] == 0);
+  CHECK(p["share"]["maximum"] == 1);
+  CHECK_FALSE(p["share"].contains("exclusiveMinimum"));
+  CHECK(p["leaves"]["minimum"] == 1);
+  CHECK(p["order"]["minItems"] == 4);
+  CHECK(p["order"]["maxItems"] == 4);
+  CHECK(p["stages"]["minItems"] == 1);
+  CHECK(p["stages"]["maxItems"] == 2);
+  CHECK(p["samples"]["type"] == Schema::array({"array", "null"}));
+  CHECK(p["samples"]["maxItems"] == 3);
+  CHECK(p["samples"]["items"]["exclusiveMinimum"] == 0);
+  // The count is the list's, not its items'.
+  CHECK(p["rows"]["maxItems"] == 2);
+  CHECK_FALSE(p["rows"]["items"].contains("maxItems"));
+  CHECK(p["max_speed"]["items"]["exclusiveMinimum"] == 0);
+  CHECK(p["max_speed"]["maxItems"] == 3);
+  CHECK(p["valid"]["const"] == true);
+  CHECK(p["maybe_valid"]["enum"] == Schema::array({true, nullptr}));
+}
+
+TEST_CASE("a value beyond an exclusive bound or an item count fails the schema") {
+  const Schema s = limitedSchema();
+  Limited edge;  // every value at the edge it may take
+  edge.duty_factor = 0.750001;
+  edge.margin = 0.999;
+  edge.share = 0.0;
+  edge.stages = {"GN_DIRECT: MAXEVAL_REACHED", "LN_SBPLX: XTOL_REACHED"};
+  edge.samples = std::vector<double>{1e-9, 1.0, 2.0};
+  edge.rows = {{1, 2, 3}, {}};
+  edge.symmetric = true;
+  for (const Limited& r : {Limited{}, edge}) CHECK(problem(s, write(r), "$") == "");
+  CHECK(write(Limited{})["samples"].is_null());
+
+  // One value broken at a time, as its writer would write it.
+  const auto fails = [&s](const Limited& r) { return problem(s, write(r), "$"); };
+  Limited r;
+  r.dt_s = 0.0;
+  CHECK(fails(r) == "$.dt: not above exclusiveMinimum");
+  r = Limited{};
+  r.duty_factor = 0.75;
+  CHECK(fails(r) == "$.duty_factor: not above exclusiveMinimum");
+  r.duty_factor = 1.0;
+  CHECK(fails(r) == "$.duty_factor: not below exclusiveMaximum");
+  r = Limited{};
+  r.margin = 1.0;
+  CHECK(fails(r) == "$.margin: not below exclusiveMaximum");
+  r.margin = -1e-9;
+  CHECK(fails(r) == "$.margin: below minimum");
+  r = Limited{};
+  r.share = 1.5;
+  CHECK(fails(r) == "$.share: above maximum");
+  r = Limited{};
+  r.leaves = 0;
+  CHECK(fails(r) == "$.leaves: below minimum");
+  r = Limited{};
+  r.order.pop_back();
+  CHECK(fails(r) == "$.order: too few items");
+  r.order = {"lf", "rf", "lh", "rh", "lf"};
+  CHECK(fails(r) == "$.order: too many items");
+  r = Limited{};
+  r.stages.clear();
+  CHECK(fails(r) == "$.stages: too few items");
+  r.stages = {"a", "b", "c"};
+  CHECK(fails(r) == "$.stages: too many items");
+  r = Limited{};
+  r.samples = std::vector<double>{};
+  CHECK(fails(r) == "$.samples: too few items");
+  r.samples = std::vector<double>{1.0, 0.0};
+  CHECK(fails(r) == "$.samples[1]: not above exclusiveMinimum");
+  r = Limited{};
+  r.rows = {{}, {}, {}};
+  CHECK(fails(r) == "$.rows: too many items");
+  r = Limited{};
+  r.max_speed_rad_s(2) = 0.0;
+  CHECK(fails(r) == "$.max_speed[2]: not above exclusiveMinimum");
+  r = Limited{};
+  r.valid = false;
+  CHECK(fails(r) == "$.valid: false is not the const");
+  // A key written only when it holds, and one null unless given: only their value or null.
+  nlohmann::json j = write(edge);
+  j["symmetric"] = false;
+  CHECK(problem(s, j, "$") == "$.symmetric: false is not the const");
+  r = Limited{};
+  r.valid = false;
+  r.symmetric = true;
+  CHECK(fails(r) == "$.maybe_valid: false not in the enum");
+  j = write(Limited{});
+  CHECK(j["maybe_valid"].is_null());
+  j["maybe_valid"] = false;
+  CHECK(problem(s, j, "$") == "$.maybe_valid: false not in the enum");
+}
 
 TEST_CASE("every kind of output field is written as its schema says") {
   const Schema s = schema();

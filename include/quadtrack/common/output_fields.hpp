@@ -10,9 +10,10 @@
 //     a(outputs::object("navigation", [&](auto& n) { ... }).doc("..."));
 //   }
 //
-// naming each key, its value, unit and one-line doc, and whether the key is
-// always there (when), may be null (std::optional, nullUnless, finiteOrNull)
-// or holds a nested object or a list of objects. io's archives turn the same
+// naming each key, its value, unit and one-line doc, its bounds (in, above,
+// below, ...) and item count (items), and whether the key is always there
+// (when), may be null (std::optional, nullUnless, finiteOrNull) or holds a
+// nested object or a list of objects. io's archives turn the same
 // call into the JSON value (io::OutputJson) and into its JSON Schema
 // (io::OutputSchema): the writer and the schema cannot disagree. The types say
 // the rest: an enum gives its name table (fields::enumNames), a fixed-size
@@ -34,6 +35,20 @@
 #include "quadtrack/common/fields.hpp"
 
 namespace quadtrack::outputs {
+
+namespace detail {
+template <typename T>
+struct IsVector : std::false_type {};
+template <typename V>
+struct IsVector<std::vector<V>> : std::true_type {};
+template <typename V>
+struct IsVector<std::vector<std::pair<std::string, V>>> : std::false_type {};  // a map (kIsMap)
+template <typename V>
+struct IsVector<std::optional<V>> : IsVector<V> {};
+/// A std::vector (or an optional one) that is a list, not a map's pairs.
+template <typename T>
+constexpr bool kIsVector = IsVector<T>::value;
+}  // namespace detail
 
 /// What every descriptor carries: its key, doc, unit, and the conditions of
 /// its presence and of its null.
@@ -74,6 +89,9 @@ struct Field : Common<Field<T>> {
   const T* value = nullptr;
   bool finite_or_null_ = false;  // non-finite numbers (elements) are written null
   std::optional<double> minimum_, maximum_;  // the schema's bounds of a number (of each element)
+  bool minimum_open_ = false, maximum_open_ = false;  // a bound itself excluded (above(), below())
+  std::optional<long long> min_items_, max_items_;  // a std::vector's item count (items())
+  std::optional<bool> only_;     // a bool that is always this value where written
   const char* except_ = nullptr; // an enum name this output never gives
   std::vector<const char*> choices_;  // a string's only values
   /// A number that is null when not finite (+inf: no obstacle; NaN: not
@@ -83,11 +101,33 @@ struct Field : Common<Field<T>> {
     if constexpr (std::is_floating_point_v<T>) this->nullable_ = true;
     return *this;
   }
-  Field& nonNegative() { minimum_ = 0.0; return *this; }
+  Field& nonNegative() { return atLeast(0.0); }
+  /// Above 0 (a time step, a mass), as fields::Field::positive() for input.
+  Field& positive() { return above(0.0); }
   /// Within [lo, hi] (a fraction, an angle in (-pi, pi]).
-  Field& in(double lo, double hi) {
-    minimum_ = lo;
-    maximum_ = hi;
+  Field& in(double lo, double hi) { return atLeast(lo).atMost(hi); }
+  /// One bound of each side holds: the last given for that side.
+  Field& atLeast(double lo) { return lower(lo, false); }
+  Field& atMost(double hi) { return upper(hi, false); }
+  /// Strictly above `lo` (a duty factor above 0.75: a four-foot phase).
+  Field& above(double lo) { return lower(lo, true); }
+  /// Strictly below `hi` (a margin below 1).
+  Field& below(double hi) { return upper(hi, true); }
+  /// A std::vector of `min` to `max` items (a gait's order: one name per leg);
+  /// a fixed-size type (Eigen, std::array) has its count from the type.
+  Field& items(long long min, long long max) {
+    static_assert(detail::kIsVector<T>, "items() is for a std::vector (or an optional one)");
+    min_items_ = min;
+    max_items_ = max;
+    return *this;
+  }
+  /// Exactly `n` items.
+  Field& items(long long n) { return items(n, n); }
+  /// A bool that is `v` wherever the key is written (`valid`: an invalid
+  /// certificate is bad input; a key present only when it held).
+  Field& only(bool v) {
+    static_assert(std::is_same_v<T, bool>, "only() is for a bool");
+    only_ = v;
     return *this;
   }
   /// A string that is one of these names (a frame: "floor" or "image").
@@ -99,6 +139,18 @@ struct Field : Common<Field<T>> {
   Field& except(E v) {
     static_assert(std::is_enum_v<E>, "except() is for enums");
     except_ = fields::nameOf(v);
+    return *this;
+  }
+
+ private:
+  Field& lower(double lo, bool exclusive) {
+    minimum_ = lo;
+    minimum_open_ = exclusive;
+    return *this;
+  }
+  Field& upper(double hi, bool exclusive) {
+    maximum_ = hi;
+    maximum_open_ = exclusive;
     return *this;
   }
 };

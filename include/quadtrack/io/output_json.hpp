@@ -92,7 +92,17 @@ struct ValueHints {
   std::optional<double> minimum, maximum;
   const char* except = nullptr;
   const std::vector<const char*>* choices = nullptr;
+  bool minimum_open = false, maximum_open = false;  // exclusiveMinimum / exclusiveMaximum
+  std::optional<long long> min_items, max_items;    // a std::vector's, not its items'
+  std::optional<bool> only;                         // a bool's const
 };
+
+/// The hints of a list's item: its bounds, not the list's count.
+inline ValueHints itemHints(ValueHints h) {
+  h.min_items.reset();
+  h.max_items.reset();
+  return h;
+}
 
 /// A bound as the schema writes it: an integer when it is one.
 Schema bound(double v);
@@ -100,14 +110,16 @@ Schema bound(double v);
 template <typename T>
 Schema valueSchema(const ValueHints& h) {
   const auto bounded = [&h](Schema s) {
-    if (h.minimum) s["minimum"] = bound(*h.minimum);
-    if (h.maximum) s["maximum"] = bound(*h.maximum);
+    if (h.minimum) s[h.minimum_open ? "exclusiveMinimum" : "minimum"] = bound(*h.minimum);
+    if (h.maximum) s[h.maximum_open ? "exclusiveMaximum" : "maximum"] = bound(*h.maximum);
     return s;
   };
   if constexpr (fields::kIsOptional<T>) {
     return nullable(valueSchema<typename T::value_type>(h));
   } else if constexpr (std::is_same_v<T, bool>) {
-    return Schema{{"type", "boolean"}};
+    Schema s{{"type", "boolean"}};
+    if (h.only) s["const"] = *h.only;
+    return s;
   } else if constexpr (std::is_integral_v<T>) {
     Schema s{{"type", "integer"}};
     if (std::is_unsigned_v<T> && !h.minimum) s["minimum"] = 0;
@@ -152,7 +164,10 @@ Schema valueSchema(const ValueHints& h) {
                   {"minItems", n},
                   {"maxItems", n}};
   } else if constexpr (fields::kIsList<T>) {
-    return Schema{{"type", "array"}, {"items", valueSchema<typename T::value_type>(h)}};
+    Schema s{{"type", "array"}, {"items", valueSchema<typename T::value_type>(itemHints(h))}};
+    if (h.min_items) s["minItems"] = *h.min_items;
+    if (h.max_items) s["maxItems"] = *h.max_items;
+    return s;
   } else {
     static_assert(sizeof(T) == 0, "an output field type without a schema");
   }
@@ -248,7 +263,9 @@ class OutputSchema {
 
   template <typename T>
   void operator()(const outputs::Field<T>& f) {
-    add(f, output_detail::valueSchema<T>({f.finite_or_null_, f.minimum_, f.maximum_, f.except_, &f.choices_}));
+    add(f, output_detail::valueSchema<T>({f.finite_or_null_, f.minimum_, f.maximum_, f.except_, &f.choices_,
+                                          f.minimum_open_, f.maximum_open_, f.min_items_, f.max_items_,
+                                          f.only_}));
   }
   template <typename Fn>
   void operator()(const outputs::Object<Fn>& o) {
