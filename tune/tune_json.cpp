@@ -35,7 +35,7 @@ void describeCalibration(Archive& a, const CalibrationResult& r, const std::vect
   a(field("warnings", r.warnings));
   std::vector<std::string> names;
   for (int i = 0; i < kLegParameterCount; ++i) names.emplace_back(legParameterName(i));
-  a(field("parameters", names).doc("the order of determined and of correlation's rows"));
+  a(field("parameters", names).items(kLegParameterCount).doc("the order of determined and of correlation's rows"));
   a(field("determined", r.determined).doc("whether the measurements determine each parameter"));
   a(field("correlation", r.correlation).finiteOrNull().doc("null in rows and columns of undetermined parameters"));
   std::vector<int> outlier_lines;
@@ -92,6 +92,7 @@ void describeStats(Archive& a, const WorldSetStats& st) {
   a(field("success_rate", st.successRate()).nullUnless(any).doc("null without worlds"));
   a(field("success_ci95", std::array<double, 2>{ci.lo, ci.hi})
         .nullUnless(any)
+        .in(0, 1)
         .doc("Wilson 95 % interval [lo, hi] of the success rate; null without worlds"));
   a(field("failures", st.failures).doc("plans that failed, by reason"));
   a(field("mean_clearance", st.mean_clearance_m).finiteOrNull().unit("m"));
@@ -139,7 +140,7 @@ void describePlannerTuning(Archive& a, const PlannerTuningResult& r, const Plann
      q(object("after", stats(r.perturbed_after)));
    }).doc("The objective's plans: the tuning worlds and their perturbed copies"));
   a(field("algorithm", p.algorithm.name()));
-  a(field("stages", r.stages).doc("NLopt stages and how they ended"));
+  a(field("stages", r.stages).items(1, 2).doc("NLopt stages and how they ended"));
   a(object("worlds", [&](auto& w) {
     w(field("training", r.training));
     w(field("holdout", r.holdout));
@@ -164,7 +165,7 @@ void describeGainEvaluation(Archive& a, const GainEvaluation& ev) {
 template <typename Archive>
 void describeControllerTuning(Archive& a, const ControllerTuningResult& r, const ControllerTuningParams& p) {
   describeGainEvaluation(a, r.after);
-  a(field("form", gainFormName(p.form)));
+  a(field("form", p.form));
   a(field("max_joint_speed", p.max_joint_speed_rad_s).unit("rad/s"));
   a(field("evaluations", r.evaluations));
   a(field("algorithm", p.algorithm.name()));

@@ -318,12 +318,12 @@ namespace {
 template <typename Archive>
 void describeClaim(Archive& a, const ControllerParams& controller, const CertifyRegion& region) {
   a(field("statement", claimStatement(controller, region)).doc("the claim in words"));
-  a(field("dt", controller.dt_s).unit("s"));
+  a(field("dt", controller.dt_s).positive().unit("s"));
   a(field("integrator", controller.integrator));
   a(field("K", controller.K).unit("1/s"));
-  a(field("radius", region.radius_m).unit("m"));
+  a(field("radius", region.radius_m).positive().unit("m"));
   a(field("sigma_min", region.sigma_min_m).nonNegative().unit("m/rad"));
-  a(field("margin", region.margin).nonNegative());
+  a(field("margin", region.margin).nonNegative().below(1));
   a(field("exclude_clamped", region.exclude_clamped));
   a(field("target_speed", region.target_speed_m_s).nonNegative().unit("m/s"));
   a(field("error_min", region.error_min_m.value_or(0.0)).nonNegative().unit("m"));
@@ -367,6 +367,7 @@ void describeCertify(Archive& a, const CertifyReport& r, const ControllerParams&
   a(field("time", r.time_s).nonNegative().unit("s"));
   a(field("rotation_symmetry", r.rotation_symmetry)
         .when(r.rotation_symmetry)
+        .only(true)
         .doc("present when --rotation-symmetry proved the claim at one first-joint reading "
              "(docs/verification.md, Rotational symmetry)"));
 }
@@ -375,14 +376,15 @@ template <typename Archive>
 void describeCertificateCheck(Archive& a, const CertificateCheck& check, const ControllerParams& controller) {
   ControllerParams at = controller;
   at.dt_s = check.dt_s;
-  a(field("valid", true).doc("an invalid certificate is bad input (exit 2)"));
-  a(field("leaves", check.leaves).nonNegative());
-  a(field("proved", check.proved).nonNegative());
+  a(field("valid", true).only(true).doc("an invalid certificate is bad input (exit 2)"));
+  a(field("leaves", check.leaves).atLeast(1));
+  a(field("proved", check.proved).atLeast(1));
   a(field("excluded", check.excluded).nonNegative());
   a(field("worst_bound", check.worst_bound));
   a(object("claim", [&](auto& c) { describeClaim(c, at, check.region); }));
   a(field("rotation_symmetry", check.rotation_symmetry)
         .when(check.rotation_symmetry)
+        .only(true)
         .doc("present when the certificate's boxes hold the first joint at one reading "
              "(docs/verification.md, Rotational symmetry)"));
 }

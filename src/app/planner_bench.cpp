@@ -121,7 +121,7 @@ template <typename Archive>
 void describeBench(Archive& a, const PlannerBench& b, const std::vector<BenchWorld>& worlds) {
   using outputs::field;
   const auto figure = static_cast<std::size_t>(b.figure_world);
-  a(field("worlds", worlds.size()));
+  a(field("worlds", worlds.size()).atLeast(1));
   a(field("min_clearance", b.min_clearance_m).nonNegative().unit("m").doc("what a success needs"));
   a(outputs::list("methods", b.rows, [](auto& m, const VariantStats& r) {
      m(field("name", r.variant.name));

@@ -212,15 +212,17 @@ template <typename Archive>
 void describeGait(Archive& a, const GaitParams& g, double standing_height_m, std::optional<double> worlds_r_m) {
   using outputs::field;
   const std::optional<double> step = g.step_length_m ? g.step_length_m : worlds_r_m;
-  a(field("cycle_time", g.cycle_time_s).unit("s"));
-  a(field("duty_factor", g.duty_factor));
-  a(field("swing_height", g.swing_height_m).unit("m"));
+  a(field("cycle_time", g.cycle_time_s).positive().unit("s"));
+  a(field("duty_factor", g.duty_factor).above(0.75).below(1));
+  a(field("swing_height", g.swing_height_m).positive().unit("m"));
   a(field("body_height", g.body_height_m.value_or(standing_height_m))
+        .positive()
         .unit("m")
         .doc("the body origin above the floor while walking"));
   a(field("sway_slack", g.sway_slack_m).nonNegative().unit("m").doc("the sway's amplitude: it aims this far beyond gait.min_margin"));
   a(field("sway_spread", g.sway_spread).in(0, 1).doc("the sway's timing (docs/commands/walk.md#the-gait)"));
   a(field("step_length", step)
+        .positive()
         .unit("m")
         .doc("the crab step length the paths are cut into: gait.step_length, or the worlds' r when the "
              "gait states none; null: the worlds' r differ and the gait states none (each world walks "
@@ -244,7 +246,7 @@ void describeStats(Archive& a, const GaitSetStats& s, const GaitTuningParams& p)
      c(field("falls", s.falls).nonNegative());
      c(field("stance_contact_losses", s.stance_contact_losses).nonNegative());
      c(field("stance_contact_loss_lead", s.loss_lead_s).finiteOrNull().unit("s").doc("null: a loss in a stance the walk ends in"));
-     c(field("unloading_window", p.unloading_window_s).unit("s"));
+     c(field("unloading_window", p.unloading_window_s).positive().unit("s"));
      c(field("mean_slip", s.mean_slip_m).nullUnless(walked).unit("m").doc("mean over the worlds of the mean slip per stance"));
      c(field("worst_mean_slip", s.max_mean_slip_m).nullUnless(walked).unit("m"));
      c(field("steady_mean_slip", s.steady_slip_m)
@@ -253,7 +255,7 @@ void describeStats(Archive& a, const GaitSetStats& s, const GaitTuningParams& p)
            .doc("mean over the worlds of the mean slip of the steady stances (each foot's first and last "
                 "left out); null when no world has one"));
      c(field("worst_steady_mean_slip", s.max_steady_slip_m).finiteOrNull().unit("m"));
-     c(field("max_mean_slip", p.max_mean_slip_m).unit("m").doc("the bound"));
+     c(field("max_mean_slip", p.max_mean_slip_m).positive().unit("m").doc("the bound"));
      c(field("min_contact_margin", s.min_contact_margin_m).finiteOrNull().unit("m").doc("under MuJoCo"));
      c(field("largest_violation", s.constraint).doc("<= 0: every constraint held"));
    }).doc("The constraints' values over the worlds: the worst world's, counts summed."));
@@ -899,6 +901,7 @@ void describeGaitTuning(Archive& a, const GaitTuningSummary& summary) {
         .doc("gait shapes CYCLE_SEARCH screens (--screen-shapes; used only when it is the global stage)"));
   a(field("servo_margin", params.servo_margin)
         .nonNegative()
+        .below(0.5)
         .doc("share of the servos' speed and torque the tuning walks kept in reserve (--servo-margin); "
              "the constraints reported are against the servos themselves"));
   a(field("steady_slip", params.steady_slip).doc("the slip constraint was over the steady stances (--steady-slip)"));

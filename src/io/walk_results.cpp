@@ -26,7 +26,7 @@ void describePeak(Archive& a, const RobotDescription& robot, const ServoPeak& p,
   a(field("ratio", p.ratio).nonNegative().doc("value / the servo's limit"));
   a(field("t", p.t_s).nonNegative().unit("s"));
   a(field("leg", outputs::nameAt(robot.robot.legs, p.leg)));
-  a(field("joint", p.joint + 1).doc("1..3"));
+  a(field("joint", p.joint + 1).in(1, 3).doc("1..3"));
 }
 
 template <typename Archive>
@@ -64,8 +64,8 @@ void describeWalk(Archive& a, const RobotDescription& robot, const WalkResult& w
   a(field("max_joint_torque_time", demand.torque.t_s).nullUnless(planned).nonNegative().unit("s"));
   const ServoParams& sv = robot.robot.servos;
   a(object("servos", [&](auto& v) {
-    v(field("max_speed", sv.max_speed_rad_s).unit("rad/s").doc("joints 1..3"));
-    v(field("max_torque", sv.max_torque_N_m).unit("N m").doc("joints 1..3"));
+    v(field("max_speed", sv.max_speed_rad_s).positive().unit("rad/s").doc("joints 1..3"));
+    v(field("max_torque", sv.max_torque_N_m).positive().unit("N m").doc("joints 1..3"));
     v(object("planned_speed", [&](auto& p) { describePeak(p, robot, demand.speed, "rad/s"); })
           .nullUnless(planned)
           .doc("largest planned |qdot| (feed-forward, e = 0)"));
@@ -85,9 +85,9 @@ void describeWalk(Archive& a, const RobotDescription& robot, const WalkResult& w
   a(outputs::list("order_changes", sc.order_changes, [&](auto& c, const OrderChange& change) {
      std::vector<std::string> names;
      for (int i : change.order) names.push_back(outputs::nameAt(robot.robot.legs, i));
-     c(field("cycle", change.cycle).doc("the first cycle walked in this order"));
+     c(field("cycle", change.cycle).atLeast(1).doc("the first cycle walked in this order"));
      c(field("t", sc.lead_s + change.cycle * sc.gait.cycle_time_s).nonNegative().unit("s").doc("its start"));
-     c(field("order", names).doc("hip names in swing order"));
+     c(field("order", names).items(kWalkLegs).doc("hip names in swing order"));
      c(field("beta", change.beta_rad).unit("rad").doc("the crab direction it was chosen for"));
    }).doc("order: auto re-chooses the leg order where the path turns (docs/commands/walk.md#the-gait): "
           "each later order, from the cycle it starts; empty with one order all along"));
@@ -98,20 +98,22 @@ void describeWalk(Archive& a, const RobotDescription& robot, const WalkResult& w
   using G = GaitParams;
   const G& g = w.schedule.gait;
   a(object("gait", [&](auto& o) {
-    o(field(fields::keyOf(&G::order), g.order).doc("hip names in swing order"));
+    o(field(fields::keyOf(&G::order), g.order).items(kWalkLegs).doc("hip names in swing order"));
     o(field(fields::keyOf(&G::duty_factor), g.duty_factor));
     o(field(fields::keyOf(&G::cycle_time_s), g.cycle_time_s).unit("s"));
     o(field(fields::keyOf(&G::swing_height_m), g.swing_height_m).unit("m"));
     o(field(fields::keyOf(&G::sway), g.sway));
     o(field(fields::keyOf(&G::body_height_m), sc.body_height_m)
+          .positive()
           .unit("m")
           .doc("the body origin above the floor while walking (gait.body_height, or standing at home)"));
     o(field(fields::keyOf(&G::sway_slack_m), g.sway_slack_m)
           .nonNegative()
           .unit("m")
           .doc("the sway aims this far beyond gait.min_margin (its amplitude)"));
-    o(field(fields::keyOf(&G::sway_spread), g.sway_spread).doc("the sway's timing (docs/commands/walk.md#the-gait)"));
+    o(field(fields::keyOf(&G::sway_spread), g.sway_spread).in(0, 1).doc("the sway's timing (docs/commands/walk.md#the-gait)"));
     o(field(fields::keyOf(&G::step_length_m), step_length_m)
+          .positive()
           .unit("m")
           .doc("the crab step length the path was cut into (gait.step_length, or the scenario's r)"));
     o(field(fields::keyOf(&G::gentle_start), g.gentle_start)

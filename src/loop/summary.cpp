@@ -152,7 +152,7 @@ void describeCameraWalk(Archive& a, const CameraWalkSummary& summary) {
   a(field("camera", summary.camera).doc("the camera file"));
   a(field("noise", params.camera.noise_sigma).nonNegative().unit("grey levels"));
   a(field("seed", params.camera.seed));
-  a(field("frame_rate", params.frame_rate_hz).unit("Hz"));
+  a(field("frame_rate", params.frame_rate_hz).positive().unit("Hz"));
   a(field("replan_every", params.replan_every).in(1, 1e9).doc("crab steps per segment"));
 }
 

@@ -31,12 +31,12 @@ void describeModel(Archive& a, const std::string& file, const std::string& sourc
   using outputs::field;
   a(field("file", file).doc("the MJCF file written"));
   a(field("robot", source).doc("the robot file"));
-  a(field("legs", robot.legs.size()));
+  a(field("legs", robot.legs.size()).atLeast(1));
   a(field("hinge_joints", 3 * robot.legs.size()));
   a(field("actuators", actuators).nonNegative());
-  a(field("total_mass", totalMass(robot)).nonNegative().unit("kg"));
+  a(field("total_mass", totalMass(robot)).positive().unit("kg"));
   a(field("standing_height", robot.body.standing_height_m).unit("m"));
-  a(field("timestep", robot.physics.timestep_s).unit("s"));
+  a(field("timestep", robot.physics.timestep_s).positive().unit("s"));
 }
 
 }  // namespace
