@@ -2,7 +2,8 @@
 """Counts the quoted literals of every YAML input key in the C++ sources, by what they are.
 
 The keys are those of the input formats `quadtrack schema` knows (every
-property name of their generated JSON Schemas). Every occurrence of `"key"` in
+property name of their generated JSON Schemas; the outputs it also knows are
+not input formats). Every occurrence of `"key"` in
 the code (not the comments) of src/, include/, tune/, verify/ and python/src/
 (*.cpp, *.hpp) is put in one of these kinds by the code around it:
 
@@ -14,7 +15,9 @@ the code (not the comments) of src/, include/, tune/, verify/ and python/src/
                requireMap({...}), node["key"] on a YAML::Node
   error-key    a key named by hand in an error: ParamError("key", ...),
                require*("key", ...), InputError(file, "key", ...)
-  json         a JSON output field: {"key", value}, j["key"], .at("key"),
+  json         a JSON output field: an output description's field("key", value)
+               (a value, not a member pointer), object/list/maybe/embedded("key", ...),
+               {"key", value}, j["key"], .at("key"),
                .value("key", ...), .contains("key") on a json value
   api          another contract's name of the same spelling: a CSV column
                (CsvWriter({...})), a Python keyword or attribute (py::arg,
@@ -108,8 +111,18 @@ def variable_kind(name, text):
     return None
 
 
+# An output description's key (output_fields.hpp: field("key", value) with a
+# value, not a member pointer; object, list, maybe, embedded): a JSON name.
+OUTPUT_FIELD = re.compile(r'\b(?:outputs::)?field\(\s*$')
+OUTPUT_GROUP = re.compile(r'\b(?:outputs::)?(?:object|list|maybe|embedded)\(\s*$')
+
+
 def kind_of(before, after, text):
     """The kind of a literal from the code just before and after it."""
+    if OUTPUT_FIELD.search(before) and not re.match(r'\s*,\s*&', after):
+        return "json"
+    if OUTPUT_GROUP.search(before):
+        return "json"
     if DECLARATION.search(before):
         return "declaration"
     if YAML_READ.search(before):
@@ -140,7 +153,10 @@ def main():
     parser.add_argument("keys", nargs="*")
     args = parser.parse_args()
     binary = os.path.join(os.path.abspath(args.bin), "quadtrack")
-    names = subprocess.run([binary, "schema"], capture_output=True, text=True, check=True).stdout.split()
+    # `quadtrack schema` lists the JSON outputs too: the input formats are the
+    # names that have a table of keys (`schema NAME --keys`).
+    names = [n for n in subprocess.run([binary, "schema"], capture_output=True, text=True, check=True).stdout.split()
+             if subprocess.run([binary, "schema", n, "--keys"], capture_output=True).returncode == 0]
     keys = set(args.keys)
     if not keys:
         for name in names:
