@@ -55,9 +55,11 @@ def short():
 """
 
 # physics.walk walks kinematically first (about 5x faster than under MuJoCo):
-# 4 m, so that the signal, PHYSICS_SIGNAL_AFTER_S into the call, comes while
-# MuJoCo replays it.
-PHYSICS_WALK = WALK.replace("qt.walk(", "qt.physics.walk(").replace("goal=[20, 20]", "goal=[2.8, 2.8]")
+# 7 m, so that the signal, PHYSICS_SIGNAL_AFTER_S into the call, comes while
+# MuJoCo replays it, and long before the call would end: uninterrupted it took
+# 3.5 s kinematically and 18.4 s in all on an idle machine here (4 m took 9.6 s,
+# and then the signal came after the call, in short()).
+PHYSICS_WALK = WALK.replace("qt.walk(", "qt.physics.walk(").replace("goal=[20, 20]", "goal=[5.0, 5.0]")
 PHYSICS_SIGNAL_AFTER_S = 10.0
 
 # 20000 directions of Ipopt solves (72 take a fraction of a second).
