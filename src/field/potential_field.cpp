@@ -166,12 +166,12 @@ double PotentialField::clearance(const Eigen::Vector2d& p_W) const {
   return best;
 }
 
-int PotentialField::obstacleContaining(const Eigen::Vector2d& p_W) const {
+std::optional<int> PotentialField::obstacleContaining(const Eigen::Vector2d& p_W) const {
   for (std::size_t i = 0; i < obstacles_.size(); ++i) {
     if (!((p_W - obstacles_[i].center_W).norm() - obstacles_[i].radius_m > kContactDistance_m))
       return static_cast<int>(i);
   }
-  return -1;
+  return std::nullopt;
 }
 
 }  // namespace quadtrack

@@ -21,8 +21,7 @@ void finishPlan(const PotentialField& field, PlanStatus status, PlanResult* resu
 
 /// The obstacle containing p (a collision's), none when p is outside every one.
 inline std::optional<int> obstacleEntered(const PotentialField& field, const Eigen::Vector2d& p) {
-  const int i = field.obstacleContaining(p);
-  return i >= 0 ? std::optional<int>(i) : std::nullopt;
+  return field.obstacleContaining(p);
 }
 
 /// One descent step of eq. (8), p <- p - alpha grad U, shortened to

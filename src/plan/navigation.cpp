@@ -366,7 +366,7 @@ PlanResult planNavigation(const PotentialField& field, const PlannerParams& para
   result.path_W.push_back(start_W);
   const Eigen::Vector2d goal = field.goal();
   const double start_clearance = field.clearance(start_W);
-  if (field.obstacleContaining(start_W) >= 0) {
+  if (field.obstacleContaining(start_W)) {
     result.min_clearance_m = start_clearance;
     finishPlan(field, PlanStatus::kCollision, &result);
     return result;

@@ -15,14 +15,14 @@ std::string describePoint(const Eigen::Vector2d& p) {
 
 void requireOutside(const PotentialField& field, const std::string& key,
                     const Eigen::Vector2d& p) {
-  const int inside = field.obstacleContaining(p);
-  if (inside >= 0) {
-    const CircleObstacle& o = field.obstacles()[static_cast<std::size_t>(inside)];
+  const std::optional<int> inside = field.obstacleContaining(p);
+  if (inside) {
+    const CircleObstacle& o = field.obstacles()[static_cast<std::size_t>(*inside)];
     const bool touching = (p - o.center_W).norm() - o.radius_m > 0.0;
     throw ParamError(key, "a point outside every obstacle (by more than 1 nm)",
                      describePoint(p) +
                          (touching ? ", within 1 nm of obstacles[" : ", inside obstacles[") +
-                         std::to_string(inside) + "]");
+                         std::to_string(*inside) + "]");
   }
 }
 

@@ -108,7 +108,7 @@ TEST_CASE("inside or on an obstacle the field says so instead of returning inf o
   for (const Vector2d& p : {Vector2d(1, 3), Vector2d(1.25, 3), Vector2d(5, 7), Vector2d(4.2, 3.9)}) {
     const FieldSample s = field.evaluate(p);
     CHECK_FALSE(s.valid);
-    CHECK(s.obstacle >= 0);
+    CHECK(s.obstacle.has_value());
     CHECK(std::isfinite(s.value));
     CHECK(s.gradient.allFinite());
     CHECK(s.hessian.allFinite());

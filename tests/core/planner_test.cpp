@@ -151,7 +151,7 @@ TEST_CASE("U decreases along the planner iterates for small alpha") {
           *rc::gen::inRange(0, 500) / 1000.0});
     }
     const PotentialField field = makeField(s);
-    RC_PRE(field.obstacleContaining(s.start_W) < 0 && field.obstacleContaining(s.goal_W) < 0);
+    RC_PRE(!field.obstacleContaining(s.start_W) && !field.obstacleContaining(s.goal_W));
     // Small steps: alpha small against the curvature met along the way.
     s.planner.alpha = 1e-3;
     s.planner.max_step_m = 0.01;

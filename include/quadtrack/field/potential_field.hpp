@@ -4,6 +4,7 @@
 
 #include <Eigen/Core>
 #include <array>
+#include <optional>
 #include <vector>
 
 #include "quadtrack/common/bounds.hpp"
@@ -103,7 +104,7 @@ struct FieldSample {
   /// value, gradient and Hessian are then left at zero and `obstacle` names
   /// the obstacle. Callers must check this flag.
   bool valid = true;
-  int obstacle = -1;  // index of the containing obstacle when !valid
+  std::optional<int> obstacle;  // index of the containing obstacle when !valid; none when valid
   double value = 0.0;
   Eigen::Vector2d gradient = Eigen::Vector2d::Zero();  // dU/dp_W
   Eigen::Matrix2d hessian = Eigen::Matrix2d::Zero();   // d2U/dp_W2
@@ -137,8 +138,8 @@ class PotentialField {
   double clearance(const Eigen::Vector2d& p_W) const;
 
   /// Index of the obstacle containing p (boundary and kContactDistance_m
-  /// included, as FieldSample::valid), or -1.
-  int obstacleContaining(const Eigen::Vector2d& p_W) const;
+  /// included, as FieldSample::valid); none when p is outside every one.
+  std::optional<int> obstacleContaining(const Eigen::Vector2d& p_W) const;
 
  private:
   FieldParams params_;
