@@ -9,10 +9,6 @@
 
 namespace quadtrack::io {
 
-nlohmann::json finiteOrNull(double v) {
-  return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr);
-}
-
 nlohmann::json planJson(const PlanResult& plan, std::size_t step_count) {
   return outputJson([&](auto& a) { describePlan(a, plan, step_count); });
 }

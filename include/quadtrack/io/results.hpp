@@ -15,17 +15,6 @@
 
 namespace quadtrack::io {
 
-/// A number, or null for NaN and inf (JSON has neither).
-nlohmann::json finiteOrNull(double v);
-
-/// An Eigen vector as a JSON array (NaN and inf as null).
-template <typename Derived>
-nlohmann::json jsonArray(const Eigen::MatrixBase<Derived>& v) {
-  nlohmann::json out = nlohmann::json::array();
-  for (Eigen::Index i = 0; i < v.size(); ++i) out.push_back(finiteOrNull(v(i)));
-  return out;
-}
-
 /// `plan --json` (docs/commands/plan-track.md): the plan and its crab steps'
 /// count, described once (quadtrack/common/output_fields.hpp) for planJson
 /// and the plan schema.
