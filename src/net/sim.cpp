@@ -258,6 +258,7 @@ SimSummary runSim(const RobotDescription& description, const physics::PhysicsPar
   } camera_stops_first{camera_thread};
 
   SimSummary out;
+  std::optional<SimEnd> ended;  // none while the run goes on
   const std::uint64_t session = newSession();
   std::uint64_t frame_sequence = 0;  // the frame and state streams' sequence
   const double dt = description.controller.dt_s;
@@ -315,7 +316,7 @@ SimSummary runSim(const RobotDescription& description, const physics::PhysicsPar
       while (!pending.empty() && pending.back().header.stamp_s >= c->header.stamp_s) pending.pop_back();
       if (pending.size() < kMaxPending) pending.push_back(*c);
     } else if (const auto* s = std::get_if<StopMsg>(&*m)) {
-      out.ended_by = "stop";
+      ended = SimEnd::kStop;
       out.stop_reason = s->reason;
     }
   };
@@ -334,13 +335,13 @@ SimSummary runSim(const RobotDescription& description, const physics::PhysicsPar
   const bool step_realtime = !params.lockstep && params.speed <= 1.0 && makeThisThreadRealtime(kSimStepPriority);
   // Lockstep: nothing happens before the server is there (its hello).
   while (params.lockstep && !port.hasPeer() && !(interrupt && interrupt->load())) drain(50);
-  while (out.ended_by.empty()) {
+  while (!ended) {
     if (interrupt && interrupt->load()) {
-      out.ended_by = "signal";
+      ended = SimEnd::kSignal;
       break;
     }
     if (t >= params.duration_s - 1e-12) {
-      out.ended_by = "duration";
+      ended = SimEnd::kDuration;
       break;
     }
     if (t >= next_frame - 1e-9) {
@@ -388,7 +389,7 @@ SimSummary runSim(const RobotDescription& description, const physics::PhysicsPar
       next_frame = frame_sequence * frame_dt;
       if (params.lockstep) {
         const Clock::time_point w0 = Clock::now();
-        while (!answered && out.ended_by.empty() && secondsSince(w0) < params.lockstep_wait_s &&
+        while (!answered && !ended && secondsSince(w0) < params.lockstep_wait_s &&
                !(interrupt && interrupt->load()))
           drain(10);
       }
@@ -439,6 +440,7 @@ SimSummary runSim(const RobotDescription& description, const physics::PhysicsPar
       sleepUntil(wall0 + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(t / params.speed)));
   }
   if (step_realtime) makeThisThreadNormal();
+  out.ended_by = *ended;  // the loop ends only once it is set
   camera_thread.wait();  // the last frame drawn, recorded and sent
   const physics::SimState s = sim.state();
   out.final_com_W_m = s.com_body_W_m;
@@ -482,7 +484,6 @@ void describeSim(Archive& a, const SimSummary& s) {
   a(field("simulated_time", s.simulated_time_s).nonNegative().unit("s").doc("walk time simulated"));
   a(field("real_time_factor", s.real_time_factor).nonNegative().doc("simulated time / wall time"));
   a(field("ended_by", s.ended_by)
-        .choices({"stop", "duration", "signal"})
         .doc("the server's stop, --duration or a signal"));
   a(field("stop_reason", s.stop_reason)
         .nullUnless(!s.stop_reason.empty())
@@ -524,7 +525,7 @@ std::string simReport(const SimSummary& s) {
     << s.watchdog_stops << " watchdog stops, " << s.bad_messages.total() << " bad messages\n"
     << "robot: " << (s.fell ? "fell" : "standing") << ", CoM " << formatNumber(s.final_distance_m)
     << " m from the goal after " << formatNumber(s.simulated_time_s) << " s (" << formatNumber(s.real_time_factor)
-    << "x real time), ended by " << s.ended_by << (s.stop_reason.empty() ? "" : " (" + s.stop_reason + ")") << "\n"
+    << "x real time), ended by " << fields::nameOf(s.ended_by) << (s.stop_reason.empty() ? "" : " (" + s.stop_reason + ")") << "\n"
     << "link: " << s.frames_unanswered << " frames unanswered, " << s.commands_lost
     << " commands lost; frame taken -> its commands in: " << statsText(s.frame_to_command)
     << "; command period jitter: " << statsText(s.command_jitter)

@@ -11,6 +11,7 @@
 // return.
 
 #include <Eigen/Core>
+#include <array>
 #include <atomic>
 #include <cstdint>
 #include <nlohmann/json.hpp>
@@ -110,6 +111,13 @@ void validate(const SimParams& params);
 std::vector<std::string> simWarnings(const Scenario& scenario, const vision::Palette& palette,
                                      const SimParams& params);
 
+/// Why a sim run ended (the summary's `ended_by`): the server's stop,
+/// --duration of simulated time, or SIGINT/SIGTERM.
+enum class SimEnd { kStop, kDuration, kSignal };
+inline constexpr std::array<fields::EnumName<SimEnd>, 3> kSimEndNames{{
+    {SimEnd::kStop, "stop"}, {SimEnd::kDuration, "duration"}, {SimEnd::kSignal, "signal"}}};
+constexpr const auto& enumNames(SimEnd) { return kSimEndNames; }
+
 /// `sim --json` (docs/schemas/sim.schema.json).
 struct SimSummary {
   bool fell = false;
@@ -118,8 +126,8 @@ struct SimSummary {
   std::uint64_t frames = 0, commands_received = 0, commands_late = 0, watchdog_stops = 0;
   DropCounts bad_messages;
   double simulated_time_s = 0.0, real_time_factor = 0.0;
-  std::string ended_by;  // "stop" (the server's), "duration", "signal"
-  std::string stop_reason;  // the server's stop reason when ended_by is "stop"
+  SimEnd ended_by = SimEnd::kDuration;
+  std::string stop_reason;  // the server's stop reason when ended_by is kStop
   std::string out_error;    // why --out's files were not written ("" when they were)
   /// Frames from which no command came (the server skipped them for a
   /// newer one, or the run ended first).
