@@ -991,7 +991,12 @@ inline CertificateClaim readClaim(const LegParams& leg, const ControllerParams& 
     if (result.region.target_speed_m_s > 0.0 && !r.contains("error_min"))
       throw CertificateError(2, "a moving target's claim without error_min");
     result.rotation_symmetry = header.contains("rotation_symmetry") && header.at("rotation_symmetry").get<bool>();
-    result.leaves = header.at("leaves").get<long>();
+    // A count read as an integer: a float such as 1e300 does not convert to
+    // long (undefined behaviour), and a negative one is no count.
+    const json& leaves = header.at("leaves");
+    if (!leaves.is_number_unsigned() || leaves.get<std::uint64_t>() > static_cast<std::uint64_t>(std::numeric_limits<long>::max()))
+      throw CertificateError(2, "leaves: expected a count of leaves (an integer from 0), found " + leaves.dump());
+    result.leaves = leaves.get<long>();
     result.worst_bound = header.at("worst_bound").get<double>();
     // Another leg or controller: name the first field that differs.
     const json mine_leg = legJson(leg), mine_ctl = controllerJson(controller);

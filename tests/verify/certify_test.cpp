@@ -284,6 +284,10 @@ TEST_CASE("a certificate re-checks, and a tampered one fails naming the line") {
   fails(r.certificate.substr(0, r.certificate.rfind('p')), "ends before every box");
   fails(replaceFirst(r.certificate, "\"margin\":0.009", "\"margin\":0.012"), "");
   fails("not a certificate\n", "first line", 1);
+  const std::string leaves_key = "\"leaves\":" + std::to_string(r.proved + r.excluded);
+  REQUIRE(r.certificate.find(leaves_key) != std::string::npos);
+  for (const char* leaves : {"1e300", "-3", "2.5", "\"7\""})
+    fails(replaceFirst(r.certificate, leaves_key, std::string("\"leaves\":") + leaves), "leaves: expected a count", 2);
 
   ControllerParams other = ctl;
   other.K(2, 2) = 6.0;
