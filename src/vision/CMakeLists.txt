@@ -12,6 +12,7 @@ quadtrack_library(vision SOURCES
   blobs.cpp
   hsv.cpp
   classify.cpp
+  foreground.cpp
   detect.cpp
   robot_pose.cpp
   homography.cpp

@@ -1,11 +1,13 @@
 // The detector's own versions of OpenCV steps give OpenCV's results: blobs
 // from runs are findContours' outer contours filled by drawContours, blob for
 // blob, in the same order; one pixel's HSV is cvtColor's, and the vector
-// path of the pixels' HSV, labels and votes gives the scalar path's bytes.
+// path of the pixels' HSV, labels and votes gives the scalar path's bytes,
+// and the foreground pass gives the same runs in every SIMD lane width.
 #include "quadtrack/vision/blobs.hpp"
 #include "quadtrack/vision/hsv.hpp"
 #include "quadtrack/vision/vision_config.hpp"
 #include "src/vision/classify.hpp"
+#include "src/vision/foreground.hpp"
 
 #include <doctest/doctest.h>
 
@@ -147,5 +149,30 @@ TEST_CASE("classifyRun's vector path gives the scalar path's HSV, labels and vot
     }
     CHECK(different == 0);
     CHECK(classified > 0);  // the palette's classes are taken, not only "no class"
+  }
+}
+
+TEST_CASE("the foreground's runs are the same in every SIMD lane width on every 8-bit colour") {
+  // Every colour once, and a window of it whose rows are no multiple of any
+  // lane width and do not start at a row's start, so every path's tail is taken.
+  const cv::Mat bgr = everyColour();
+  for (const cv::Mat& image : {bgr, bgr(cv::Rect(5, 3, bgr.cols - 42, bgr.rows - 3))}) {
+    for (const Palette& palette :
+         {defaultPalette(), loadPalette(QUADTRACK_TEST_DATA_DIR "/vision/lit/palette.yaml")}) {
+      CAPTURE(image.cols);
+      cv::Mat row;
+      std::vector<MaskRun> runs[3];
+      std::vector<int> row_start[3];
+      const ForegroundLanes lanes[3] = {ForegroundLanes::kUniversal, ForegroundLanes::kAvx2,
+                                        ForegroundLanes::kAvx512};
+      for (int k = 0; k < 3; ++k) foregroundRuns(image, palette, &row, &runs[k], &row_start[k], lanes[k]);
+      CHECK(runs[0].size() > 1000);
+      for (int k = 1; k < 3; ++k) {
+        CAPTURE(k);
+        CHECK(row_start[k] == row_start[0]);
+        CHECK(std::equal(runs[k].begin(), runs[k].end(), runs[0].begin(), runs[0].end(),
+                         [](const MaskRun& a, const MaskRun& b) { return a.y == b.y && a.x0 == b.x0 && a.x1 == b.x1; }));
+      }
+    }
   }
 }
