@@ -905,14 +905,22 @@ int labelRegions(const cv::Mat& labels, std::vector<RegionRun>* numbered) {
     const std::size_t first = runs.size();
     for (int x = 0; x < labels.cols;) {
       const std::uint8_t v = row[x];
-      if (!v) {
-        x += x + 8 <= labels.cols && word8(row + x) == 0 ? 8 : 1;
-        continue;
-      }
-      const int x0 = x;
+      // The end of a stretch of label v eight bytes at a time: the first
+      // byte of the next eight that is not v is the lowest set byte of their
+      // XOR with eight v's (little-endian).
       const std::uint64_t same = v * 0x0101010101010101ULL;  // eight labels v
-      while (x + 8 <= labels.cols && word8(row + x) == same) x += 8;
-      while (x < labels.cols && row[x] == v) ++x;
+      const int x0 = x;
+      while (x + 8 <= labels.cols) {
+        const std::uint64_t other = word8(row + x) ^ same;
+        if (other) {
+          x += __builtin_ctzll(other) >> 3;
+          break;
+        }
+        x += 8;
+      }
+      if (x + 8 > labels.cols)
+        while (x < labels.cols && row[x] == v) ++x;
+      if (!v) continue;
       runs.push_back({y, x0, x, v});
       parent.push_back(static_cast<int>(parent.size()));
     }
