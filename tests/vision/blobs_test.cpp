@@ -170,8 +170,10 @@ TEST_CASE("the foreground's runs are the same in every SIMD lane width on every 
       for (int k = 1; k < 3; ++k) {
         CAPTURE(k);
         CHECK(row_start[k] == row_start[0]);
-        CHECK(std::equal(runs[k].begin(), runs[k].end(), runs[0].begin(), runs[0].end(),
-                         [](const MaskRun& a, const MaskRun& b) { return a.y == b.y && a.x0 == b.x0 && a.x1 == b.x1; }));
+        const auto same = [](const MaskRun& a, const MaskRun& b) {
+          return a.y == b.y && a.x0 == b.x0 && a.x1 == b.x1;
+        };
+        CHECK(std::equal(runs[k].begin(), runs[k].end(), runs[0].begin(), runs[0].end(), same));
       }
     }
   }
