@@ -75,9 +75,9 @@ __attribute__((target("avx2"))) int foregroundRowAvx2(const std::uint8_t* p, int
 // The same test on 64 pixels at a time with AVX-512 (BW for the byte and
 // word lanes, VBMI for the byte permutes that take each channel out of the
 // 192 bytes in two steps), for the CPUs that have it: half the AVX2 pass's
-// steps, no widening to 16 bits, and the mask comes out of the compares as
-// bits (the row function's share of BM_Detect_720p's time: 11 % in AVX2,
-// 6 % in AVX-512).
+// steps, the compares on bytes, and the mask comes out of them as bits (the
+// row function's share of BM_Detect_720p's time: 11 % in AVX2, 6 % in
+// AVX-512).
 __attribute__((target("avx512f,avx512bw,avx512vbmi"))) int foregroundRowAvx512(const std::uint8_t* p, int cols,
                                                                                 int k, int v_lo,
                                                                                 std::uint64_t* bits) {
