@@ -21,8 +21,13 @@
 
 namespace quadtrack::verify::iv {
 
+// The primitives below are forced inline: called hundreds of times per box from
+// large functions, GCC otherwise leaves them out of line, and an Interval
+// returned by value then goes through memory (docs/benchmarks.md, BM_CertifyBoxes_2e4).
+#define QT_IV_INLINE inline __attribute__((always_inline))
+
 /// The next double above x (x itself for +inf and NaN).
-inline double nextUp(double x) {
+QT_IV_INLINE double nextUp(double x) {
   if (!(x < std::numeric_limits<double>::infinity())) return x;  // +inf, NaN
   if (x == 0.0) return std::numeric_limits<double>::denorm_min();
   std::uint64_t bits;
@@ -33,7 +38,7 @@ inline double nextUp(double x) {
 }
 
 /// The next double below x (x itself for -inf and NaN).
-inline double nextDown(double x) { return -nextUp(-x); }
+QT_IV_INLINE double nextDown(double x) { return -nextUp(-x); }
 
 constexpr int kTrigUlps = 2;
 
@@ -58,15 +63,15 @@ inline Interval entire() {
   return {-std::numeric_limits<double>::infinity(), std::numeric_limits<double>::infinity()};
 }
 
-inline Interval operator+(Interval a, Interval b) {
+QT_IV_INLINE Interval operator+(Interval a, Interval b) {
   return {nextDown(a.lo + b.lo), nextUp(a.hi + b.hi)};
 }
-inline Interval operator-(Interval a, Interval b) {
+QT_IV_INLINE Interval operator-(Interval a, Interval b) {
   return {nextDown(a.lo - b.hi), nextUp(a.hi - b.lo)};
 }
-inline Interval operator-(Interval a) { return {-a.hi, -a.lo}; }  // exact
+QT_IV_INLINE Interval operator-(Interval a) { return {-a.hi, -a.lo}; }  // exact
 
-inline Interval operator*(Interval a, Interval b) {
+QT_IV_INLINE Interval operator*(Interval a, Interval b) {
   const double p1 = a.lo * b.lo, p2 = a.lo * b.hi, p3 = a.hi * b.lo, p4 = a.hi * b.hi;
   const double lo = std::min(std::min(p1, p2), std::min(p3, p4));
   const double hi = std::max(std::max(p1, p2), std::max(p3, p4));
@@ -76,19 +81,19 @@ inline Interval operator*(Interval a, Interval b) {
 
 /// A by a point: the same bounds, bit for bit, as a * Interval(s) (whose four
 /// products are two pairs of equal ones), in half the products.
-inline Interval operator*(Interval a, double s) {
+QT_IV_INLINE Interval operator*(Interval a, double s) {
   const double p1 = a.lo * s, p3 = a.hi * s;
   const double lo = std::min(p1, p3), hi = std::max(p1, p3);
   if (std::isnan(lo) || std::isnan(hi)) return entire();  // 0 * inf
   return {nextDown(lo), nextUp(hi)};
 }
-inline Interval operator*(double s, Interval a) {
+QT_IV_INLINE Interval operator*(double s, Interval a) {
   // Interval(s) * a: products s * a.lo and s * a.hi, the same values as a.lo * s and a.hi * s.
   return a * s;
 }
 
 /// The whole line when b contains 0 (no proof goes through such a box).
-inline Interval operator/(Interval a, Interval b) {
+QT_IV_INLINE Interval operator/(Interval a, Interval b) {
   if (b.containsZero()) return entire();
   const double p1 = a.lo / b.lo, p2 = a.lo / b.hi, p3 = a.hi / b.lo, p4 = a.hi / b.hi;
   const double lo = std::min(std::min(p1, p2), std::min(p3, p4));
@@ -97,11 +102,11 @@ inline Interval operator/(Interval a, Interval b) {
   return {nextDown(lo), nextUp(hi)};
 }
 
-inline Interval& operator+=(Interval& a, Interval b) { return a = a + b; }
-inline Interval& operator-=(Interval& a, Interval b) { return a = a - b; }
+QT_IV_INLINE Interval& operator+=(Interval& a, Interval b) { return a = a + b; }
+QT_IV_INLINE Interval& operator-=(Interval& a, Interval b) { return a = a - b; }
 
 /// x^2: tight (never negative), unlike x * x.
-inline Interval sqr(Interval a) {
+QT_IV_INLINE Interval sqr(Interval a) {
   const double l = std::abs(a.lo), h = std::abs(a.hi);
   const double big = std::max(l, h);
   const double small = a.containsZero() ? 0.0 : std::min(l, h);
@@ -114,24 +119,24 @@ inline Interval sqrt(Interval a) {
   return {lo, nextUp(std::sqrt(std::max(0.0, a.hi)))};
 }
 
-inline Interval abs(Interval a) {
+QT_IV_INLINE Interval abs(Interval a) {
   if (a.lo >= 0.0) return a;
   if (a.hi <= 0.0) return -a;
   return {0.0, a.mag()};
 }
 
-inline Interval hull(Interval a, Interval b) {
+QT_IV_INLINE Interval hull(Interval a, Interval b) {
   return {std::min(a.lo, b.lo), std::max(a.hi, b.hi)};
 }
 
 /// [min(a), min(b)] bounds: the range of min(x, y) over x in a, y in b.
-inline Interval min(Interval a, Interval b) {
+QT_IV_INLINE Interval min(Interval a, Interval b) {
   return {std::min(a.lo, b.lo), std::min(a.hi, b.hi)};
 }
 
 /// The common part of two enclosures of the same quantity (lo > hi: they do
 /// not meet, which two sound enclosures of one value cannot do).
-inline Interval intersect(Interval a, Interval b) {
+QT_IV_INLINE Interval intersect(Interval a, Interval b) {
   return {std::max(a.lo, b.lo), std::min(a.hi, b.hi)};
 }
 
@@ -157,22 +162,56 @@ inline bool hitsPhase(double lo, double hi, double phase) {
 
 }  // namespace detail
 
+namespace detail {
+
+// The ranges of sin and cos over [a.lo, a.hi] from their values at the ends.
+inline Interval sinRange(Interval a, double s1, double s2) {
+  Interval r{widenDown(std::min(s1, s2)), widenUp(std::max(s1, s2))};
+  if (hitsPhase(a.lo, a.hi, 0.5 * M_PI)) r.hi = 1.0;
+  if (hitsPhase(a.lo, a.hi, -0.5 * M_PI)) r.lo = -1.0;
+  return r;
+}
+inline Interval cosRange(Interval a, double c1, double c2) {
+  Interval r{widenDown(std::min(c1, c2)), widenUp(std::max(c1, c2))};
+  if (hitsPhase(a.lo, a.hi, 0.0)) r.hi = 1.0;
+  if (hitsPhase(a.lo, a.hi, M_PI)) r.lo = -1.0;
+  return r;
+}
+
+}  // namespace detail
+
+// A point interval's two ends are one argument: glibc is called once.
 inline Interval sin(Interval a) {
   if (!a.isFinite() || a.width() >= 2.0 * M_PI) return {-1.0, 1.0};
-  const double s1 = std::sin(a.lo), s2 = std::sin(a.hi);
-  Interval r{detail::widenDown(std::min(s1, s2)), detail::widenUp(std::max(s1, s2))};
-  if (detail::hitsPhase(a.lo, a.hi, 0.5 * M_PI)) r.hi = 1.0;
-  if (detail::hitsPhase(a.lo, a.hi, -0.5 * M_PI)) r.lo = -1.0;
-  return r;
+  const double s1 = std::sin(a.lo), s2 = a.hi == a.lo ? s1 : std::sin(a.hi);
+  return detail::sinRange(a, s1, s2);
 }
 
 inline Interval cos(Interval a) {
   if (!a.isFinite() || a.width() >= 2.0 * M_PI) return {-1.0, 1.0};
-  const double c1 = std::cos(a.lo), c2 = std::cos(a.hi);
-  Interval r{detail::widenDown(std::min(c1, c2)), detail::widenUp(std::max(c1, c2))};
-  if (detail::hitsPhase(a.lo, a.hi, 0.0)) r.hi = 1.0;
-  if (detail::hitsPhase(a.lo, a.hi, M_PI)) r.lo = -1.0;
-  return r;
+  const double c1 = std::cos(a.lo), c2 = a.hi == a.lo ? c1 : std::cos(a.hi);
+  return detail::cosRange(a, c1, c2);
+}
+
+struct SinCos {
+  Interval s, c;
+};
+
+/// sin(a) and cos(a), the same bounds bit for bit, with glibc's sincos at each
+/// end: it returns glibc's sin and cos values (the same code and the same
+/// documented error, at most 1 ulp on x86_64; tests/verify/interval_test.cpp
+/// compares them), at half the calls.
+inline SinCos sinCos(Interval a) {
+  if (!a.isFinite() || a.width() >= 2.0 * M_PI) return {{-1.0, 1.0}, {-1.0, 1.0}};
+  double s1, c1, s2, c2;
+  ::sincos(a.lo, &s1, &c1);
+  if (a.hi == a.lo) {
+    s2 = s1;
+    c2 = c1;
+  } else {
+    ::sincos(a.hi, &s2, &c2);
+  }
+  return {detail::sinRange(a, s1, s2), detail::cosRange(a, c1, c2)};
 }
 
 /// sin(x) / x (1 at x = 0). Everywhere sinc(x) >= 1 - x^2 / 6 and sinc(x) >=
@@ -188,5 +227,7 @@ inline Interval sinc(Interval a) {
   const double hi = mig > 0.0 ? std::min(1.0, (sin(Interval(mig)) / Interval(mig)).hi) : 1.0;
   return {lo, hi};
 }
+
+#undef QT_IV_INLINE
 
 }  // namespace quadtrack::verify::iv

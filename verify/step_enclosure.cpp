@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 
 #include "verify/affine_form.hpp"
 
@@ -23,9 +24,11 @@ constexpr int kMaxGrowths = 6;
 // The affine form is tried on boxes whose step may move q2 or q3 this far [rad].
 constexpr double kAffineMinStep_rad = 0.05;
 
-V3 add(const V3& a, const V3& b) { return {a[0] + b[0], a[1] + b[1], a[2] + b[2]}; }
-V3 sub(const V3& a, const V3& b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }
-V3 scale(Interval s, const V3& a) { return {s * a[0], s * a[1], s * a[2]}; }
+// The small vector helpers are forced inline: called dozens of times per
+// enclosure, out of line they pass every Interval through memory.
+[[gnu::always_inline]] inline V3 add(const V3& a, const V3& b) { return {a[0] + b[0], a[1] + b[1], a[2] + b[2]}; }
+[[gnu::always_inline]] inline V3 sub(const V3& a, const V3& b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }
+[[gnu::always_inline]] inline V3 scale(Interval s, const V3& a) { return {s * a[0], s * a[1], s * a[2]}; }
 // A matrix entry that is exactly 0 (K's off-diagonal ones, and so those of
 // every matrix of the model when K is diagonal) contributes exactly 0 to a
 // product whatever the other factor's value: it is left out of the sums below
@@ -392,8 +395,9 @@ Kin kinematics(const LegParams& leg, const V3& q) {
   const Interval t3 = q[2] + leg.theta_offset_rad(2);
   const Interval t23 = t2 + t3;
   Kin k;
-  k.s1 = sin(t1), k.c1 = cos(t1), k.s2 = sin(t2), k.c2 = cos(t2);
-  k.s23 = sin(t23), k.c23 = cos(t23), k.s3 = sin(t3), k.c3 = cos(t3);
+  const iv::SinCos sc1 = iv::sinCos(t1), sc2 = iv::sinCos(t2), sc23 = iv::sinCos(t23), sc3 = iv::sinCos(t3);
+  k.s1 = sc1.s, k.c1 = sc1.c, k.s2 = sc2.s, k.c2 = sc2.c;
+  k.s23 = sc23.s, k.c23 = sc23.c, k.s3 = sc3.s, k.c3 = sc3.c;
   const Interval u = L2 * k.c2 + L3 * k.c23;
   k.reach = Interval(leg.a_m(0)) + u;
   k.du2 = -(L2 * k.s2 + L3 * k.s23);
@@ -487,10 +491,11 @@ V3 footDifference(const LegParams& leg, const Kin& k, const V3& Q, Interval rho,
   const Interval h1 = 0.5 * rho * s[0], h2 = 0.5 * rho * s[1], h23 = 0.5 * rho * s23;
   const Interval S1 = halfChord(s[0]), S2 = halfChord(s[1]), S23 = halfChord(s23);
   const Interval m2 = t2 + h2, m23 = t23 + h23, m1 = t1 + h1;
-  const Interval dReach = -2.0 * (L2 * sin(m2) * S2 + L3 * sin(m23) * S23);
-  const Interval dz = -2.0 * (L3 * cos(m23) * S23 + L2 * cos(m2) * S2);
-  const Interval c1n = cos(m1 + h1), s1n = sin(m1 + h1);
-  return {c1n * dReach - k.reach * (2.0 * sin(m1) * S1), s1n * dReach + k.reach * (2.0 * cos(m1) * S1),
+  const iv::SinCos sc2 = iv::sinCos(m2), sc23 = iv::sinCos(m23), sc1 = iv::sinCos(m1),
+                   sc1n = iv::sinCos(m1 + h1);
+  const Interval dReach = -2.0 * (L2 * sc2.s * S2 + L3 * sc23.s * S23);
+  const Interval dz = -2.0 * (L3 * sc23.c * S23 + L2 * sc2.c * S2);
+  return {sc1n.c * dReach - k.reach * (2.0 * sc1.s * S1), sc1n.s * dReach + k.reach * (2.0 * sc1.c * S1),
           dz};
 }
 
@@ -802,6 +807,7 @@ BoxEnclosure encloseStep(const StepModel& model, const StateBox& box) {
 
   // The mean-value form alone proves most boxes of small steps: the direct
   // form is computed only for the others.
+  std::optional<V3> R_mean_value;  // meanValueRemainder(Bm.delta, clampOf(Bm.delta))
   if (Bm.ok && !speedLimited(Bm)) {
     const Clamp cl = clampOf(Bm.delta);
     if (cl.excluded) {
@@ -809,7 +815,8 @@ BoxEnclosure encloseStep(const StepModel& model, const StateBox& box) {
       return out;
     }
     out.growth_23 = std::max(rho.hi * Bm.delta[1].mag(), rho.hi * Bm.delta[2].mag());
-    decide(meanValueRemainder(Bm.delta, cl), false);
+    R_mean_value = meanValueRemainder(Bm.delta, cl);
+    decide(*R_mean_value, false);
     if (out.outcome == BoxOutcome::kProved) return out;
   }
 
@@ -872,7 +879,10 @@ BoxEnclosure encloseStep(const StepModel& model, const StateBox& box) {
     R = sub(nu ? sub(chord, scale(h, *nu)) : chord, mul(model.M, c));
   }
   if (Bm.ok) {
-    const V3 Rb = meanValueRemainder(S.delta, cl);
+    // Where the direct form does not narrow the step (S.delta is Bm.delta bit
+    // for bit, hence the same clamp), the remainder is the one computed above.
+    const bool same_delta = std::memcmp(S.delta.data(), Bm.delta.data(), sizeof(V3)) == 0;
+    const V3 Rb = R_mean_value && same_delta ? *R_mean_value : meanValueRemainder(S.delta, cl);
     R = A.ok ? V3{intersect(R[0], Rb[0]), intersect(R[1], Rb[1]), intersect(R[2], Rb[2])} : Rb;
   }
   decide(R, true);

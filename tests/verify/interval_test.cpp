@@ -216,3 +216,31 @@ TEST_CASE("an interval times a point has the bounds, bit for bit, of the product
     CHECK(same(s * x, Interval(s) * x));
   }
 }
+
+TEST_CASE("sinCos of an interval has the bounds of sin and cos bit for bit") {
+  // The search calls sinCos (glibc's sincos at each end) where it needs both:
+  // its trees must be those of sin and cos called apart.
+  constexpr int kTrials = 200000;
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  const double inf = std::numeric_limits<double>::infinity();
+  const auto same = [](Interval x, Interval y) {
+    return std::memcmp(&x.lo, &y.lo, sizeof x.lo) == 0 && std::memcmp(&x.hi, &y.hi, sizeof x.hi) == 0;
+  };
+  std::vector<Interval> cases = {Interval(0.0), Interval(-0.0, 0.0), Interval(M_PI), Interval(1e22),
+                                 Interval(-inf, 1.0), Interval(0.0, 7.0), Interval(-1e6, 1e6)};
+  for (int k = 0; k < kTrials; ++k) {
+    const double span = k % 3 == 0 ? 4.0 : k % 3 == 1 ? 40.0 : 1e6;
+    const double lo = span * (2.0 * unit(rng) - 1.0);
+    const int exponent = -static_cast<int>(40.0 * unit(rng));
+    const double mantissa = unit(rng);
+    cases.push_back(Interval(lo, k % 5 == 0 ? lo : lo + std::ldexp(mantissa, exponent)));
+  }
+  for (const Interval& x : cases) {
+    CAPTURE(x.lo);
+    CAPTURE(x.hi);
+    const quadtrack::verify::iv::SinCos sc = quadtrack::verify::iv::sinCos(x);
+    CHECK(same(sc.s, sin(x)));
+    CHECK(same(sc.c, cos(x)));
+  }
+}
