@@ -99,7 +99,7 @@ std::array<double, 2> checker::checkerCos(double lo, double hi) {
 
 std::string certificateHeader(const LegParams& leg, const ControllerParams& controller,
                               const CertifyRegion& region, long leaves, double worst_bound,
-                              bool rotation_symmetry) {
+                              bool rotation_symmetry, bool mirror_symmetry) {
   checker::json ctl = checker::controllerJson(controller);
   ctl["dt"] = controller.dt_s;
   checker::json r = {{"radius", region.radius_m},
@@ -117,6 +117,7 @@ std::string certificateHeader(const LegParams& leg, const ControllerParams& cont
                                 {"worst_bound", worst_bound}};
   // Written only when used: other certificates keep the first format's bytes.
   if (rotation_symmetry) header["rotation_symmetry"] = true;
+  if (mirror_symmetry) header["mirror_symmetry"] = true;
   return std::string(kCertificateMagic) + "\n" + header.dump() + "\n";
 }
 

@@ -991,6 +991,7 @@ inline CertificateClaim readClaim(const LegParams& leg, const ControllerParams& 
     if (result.region.target_speed_m_s > 0.0 && !r.contains("error_min"))
       throw CertificateError(2, "a moving target's claim without error_min");
     result.rotation_symmetry = header.contains("rotation_symmetry") && header.at("rotation_symmetry").get<bool>();
+    result.mirror_symmetry = header.contains("mirror_symmetry") && header.at("mirror_symmetry").get<bool>();
     // A count read as an integer: a float such as 1e300 does not convert to
     // long (undefined behaviour), and a negative one is no count.
     const json& leaves = header.at("leaves");
@@ -1020,6 +1021,19 @@ inline CertificateClaim readClaim(const LegParams& leg, const ControllerParams& 
     validate(result.region);
   } catch (const ParamError& e) {
     throw CertificateError(2, std::string("invalid claim: ") + e.what());
+  }
+  if (result.mirror_symmetry) {
+    // The reflections (q1, q2, q3; e) -> (q1, -q2, -q3; e_x, e_y, -e_z) and
+    // (-q1, q2, q3; e_x, -e_y, e_z) map the region and the step onto themselves
+    // only with limits symmetric about 0, no offsets and a diagonal K.
+    for (int i = 0; i < 3; ++i) {
+      if (!(leg.q_min_rad(i) == -leg.q_max_rad(i)))
+        throw CertificateError(2, "mirror_symmetry with joint limits that are not symmetric about 0");
+      if (leg.theta_offset_rad(i) != 0.0) throw CertificateError(2, "mirror_symmetry with a joint offset");
+    }
+    const Eigen::Matrix3d& K = claimed.K;
+    if (!(K(0, 1) == 0.0 && K(1, 0) == 0.0 && K(0, 2) == 0.0 && K(2, 0) == 0.0 && K(1, 2) == 0.0 && K(2, 1) == 0.0))
+      throw CertificateError(2, "mirror_symmetry with a K that is not diagonal");
   }
   if (result.rotation_symmetry) {
     // The rotation about the first joint's axis maps the step of (q, e) to that
@@ -1066,7 +1080,7 @@ void walkTree(const LegParams& leg, const CertificateClaim& claim, std::string_v
   const char last_coordinate = moving ? '8' : '5';
   std::vector<Box> stack;
   CertificateLeaf leaf;
-  for (int face = 0; face < 6; ++face) {
+  for (int r = 0; r < 6; ++r) {
     Box root;
     for (int i = 0; i < 3; ++i) {
       root.lo[static_cast<std::size_t>(i)] = leg.q_min_rad(i);
@@ -1074,6 +1088,14 @@ void walkTree(const LegParams& leg, const CertificateClaim& claim, std::string_v
     }
     root.lo[3] = root.lo[4] = -1.0;
     root.hi[3] = root.hi[4] = 1.0;
+    int face = r;
+    if (claim.check.mirror_symmetry) {
+      const MirrorRoot& m = kMirrorRoots[static_cast<std::size_t>(r)];
+      face = m.face;
+      root.lo[static_cast<std::size_t>(m.coordinate)] = m.lo;
+      root.hi[static_cast<std::size_t>(m.coordinate)] = m.hi;
+      root.lo[2] = 0.0;
+    }
     if (claim.check.rotation_symmetry) root.lo[0] = root.hi[0] = 0.5 * leg.q_min_rad(0) + 0.5 * leg.q_max_rad(0);
     root.lo[5] = 0.0;
     root.hi[5] = region.radius_m;

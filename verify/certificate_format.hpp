@@ -17,6 +17,9 @@
 //   at rotationReading(leg) in every box (its coordinate is never split), and
 //   the claim for its other readings follows by the rotation about its axis
 //   (docs/verification.md, "Rotational symmetry").
+//   With "mirror_symmetry": true the six roots are kMirrorRoots (theta3 >= 0
+//   and e_y >= 0 only), and the claim for the other states follows by two
+//   reflections (docs/verification.md, "Mirror symmetry").
 
 #include <array>
 #include <cstdint>
@@ -55,9 +58,26 @@ inline double splitPoint(double lo, double hi) { return 0.5 * lo + 0.5 * hi; }
 /// The first joint's reading at which a rotation-symmetric certificate's boxes hold it.
 inline double rotationReading(const LegParams& leg) { return 0.5 * leg.q_min_rad(0) + 0.5 * leg.q_max_rad(0); }
 
+/// A mirror-symmetric certificate's roots, in order: the faces with e_y >= 0,
+/// each box's face coordinate `coordinate` (3 or 4, the free coordinate that
+/// is c_y, or on the face e_y = +1 its c_x) cut to [lo, hi] (the other one
+/// [-1, 1]), and theta3 in [0, q_max]. The face e_y = +1 is cut in two so that
+/// every root is half a face, as without the symmetry: a leaf at depth d is
+/// 2^-d / 6 of the box space either way.
+struct MirrorRoot {
+  int face, coordinate;
+  double lo, hi;
+};
+inline constexpr std::array<MirrorRoot, 6> kMirrorRoots{{{0, 3, 0.0, 1.0},
+                                                         {1, 3, 0.0, 1.0},
+                                                         {2, 3, -1.0, 0.0},
+                                                         {2, 3, 0.0, 1.0},
+                                                         {4, 4, 0.0, 1.0},
+                                                         {5, 4, 0.0, 1.0}}};
+
 /// The first two lines (ending in a newline).
 std::string certificateHeader(const LegParams& leg, const ControllerParams& controller,
                               const CertifyRegion& region, long leaves, double worst_bound,
-                              bool rotation_symmetry = false);
+                              bool rotation_symmetry = false, bool mirror_symmetry = false);
 
 }  // namespace quadtrack::verify

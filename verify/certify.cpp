@@ -184,7 +184,9 @@ std::optional<Counterexample> probeCentre(const StepModel& model, const StateBox
 // never split, so a fixed target's tree is the one without these coordinates.
 // With the rotation symmetry the first joint is held at rotationReading (a
 // zero width: never split).
-std::array<StateBox, 6> rootBoxes(const LegParams& leg, double radius, bool moving, bool symmetric) {
+// With the mirror symmetry the roots are kMirrorRoots: theta3 >= 0, e_y >= 0.
+std::array<StateBox, 6> rootBoxes(const LegParams& leg, double radius, bool moving, bool symmetric,
+                                  bool mirrored) {
   std::array<StateBox, 6> roots;
   for (int f = 0; f < 6; ++f) {
     StateBox& b = roots[static_cast<std::size_t>(f)];
@@ -196,6 +198,13 @@ std::array<StateBox, 6> rootBoxes(const LegParams& leg, double radius, bool movi
     if (symmetric) b.lo[0] = b.hi[0] = rotationReading(leg);
     b.lo[3] = b.lo[4] = -1.0;
     b.hi[3] = b.hi[4] = 1.0;
+    if (mirrored) {
+      const MirrorRoot& m = kMirrorRoots[static_cast<std::size_t>(f)];
+      b.face = m.face;
+      b.lo[static_cast<std::size_t>(m.coordinate)] = m.lo;
+      b.hi[static_cast<std::size_t>(m.coordinate)] = m.hi;
+      b.lo[2] = 0.0;
+    }
     b.lo[kRhoDim] = 0.0;
     b.hi[kRhoDim] = radius;
     for (int i = 0; i < 3; ++i) {
@@ -230,6 +239,29 @@ void requireRotationSymmetric(const ControllerParams& controller, const CertifyR
                      std::string(fields::keyOf(&CertifyRegion::exclude_clamped)) +
                          " (a clamp of the first joint does not commute with the rotation)",
                      "clamped states in the region");
+}
+
+// The two reflections (docs/verification.md, "Mirror symmetry") map the
+// region and the step onto themselves when every joint's limits are symmetric
+// about 0, no joint has an offset (theta = q) and K is diagonal (it commutes
+// with diag(1, 1, -1) and diag(1, -1, 1)). Throws when one fails.
+void requireMirrorSymmetric(const LegParams& leg, const ControllerParams& controller) {
+  const auto key = fields::keyOf(&CertifySearch::mirror_symmetry);
+  for (int i = 0; i < 3; ++i) {
+    if (!(leg.q_min_rad(i) == -leg.q_max_rad(i)))
+      throw ParamError(key, "joint limits symmetric about 0 (q_min = -q_max)",
+                       "joint " + std::to_string(i + 1) + " in [" + formatNumber(leg.q_min_rad(i)) +
+                           ", " + formatNumber(leg.q_max_rad(i)) + "]");
+    if (leg.theta_offset_rad(i) != 0.0)
+      throw ParamError(key, "no joint offsets (theta = q)",
+                       "theta_offset " + formatNumber(leg.theta_offset_rad(i)) + " of joint " +
+                           std::to_string(i + 1));
+  }
+  const Eigen::Matrix3d& K = controller.K;
+  if (!(K(0, 1) == 0.0 && K(1, 0) == 0.0 && K(0, 2) == 0.0 && K(2, 0) == 0.0 && K(1, 2) == 0.0 &&
+        K(2, 1) == 0.0))
+    throw ParamError(key, "a diagonal gain K (it must commute with both reflections)",
+                     "K with off-diagonal entries");
 }
 
 // Throws when sigma_min(J(q)) < S on the whole joint box (an empty region).
@@ -767,6 +799,7 @@ CertifyReport certifyLyapunov(const LegParams& leg, const ControllerParams& cont
   model.affine_form = search.affine_form;
   if (search.rotation_symmetry) requireRotationSymmetric(controller, region);
   model.rotation_symmetric = search.rotation_symmetry;
+  if (search.mirror_symmetry) requireMirrorSymmetric(leg, controller);
   const int threads = threadCount(search.jobs);
   const auto elapsed = [&] {
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
@@ -774,7 +807,9 @@ CertifyReport certifyLyapunov(const LegParams& leg, const ControllerParams& cont
 
   // The frontier, on every rank alike (not interrupted by the deadline: it
   // encloses at most kFrontierBoxes plus one level).
-  Frontier frontier = searchFrontier(model, rootBoxes(leg, region.radius_m, region.target_speed_m_s > 0.0, search.rotation_symmetry), threads,
+  Frontier frontier = searchFrontier(model, rootBoxes(leg, region.radius_m, region.target_speed_m_s > 0.0, search.rotation_symmetry,
+                                               search.mirror_symmetry),
+                                     threads,
                                      static_cast<std::size_t>(search.frontier), search.max_boxes);
   const bool refuted_above = frontier.tally.counterexample_box.has_value();
   const int n = refuted_above ? 0 : static_cast<int>(frontier.pending.size());
@@ -896,10 +931,12 @@ CertifyReport certifyLyapunov(const LegParams& leg, const ControllerParams& cont
 
   if (search.keep_certificate && report.verdict == Verdict::kCertified) {
     report.certificate = certificateHeader(leg, controller, region, report.proved + report.excluded,
-                                           report.worst_proved_bound, search.rotation_symmetry) +
+                                           report.worst_proved_bound, search.rotation_symmetry,
+                                           search.mirror_symmetry) +
                          certificateTree(frontier, subtrees);
   }
   report.rotation_symmetry = search.rotation_symmetry;
+  report.mirror_symmetry = search.mirror_symmetry;
   report.time_s = elapsed();
   return report;
 }

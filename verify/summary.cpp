@@ -18,6 +18,11 @@ namespace quadtrack::verify {
 
 namespace {
 
+// The report's line for a mirror-symmetric proof (docs/verification.md, "Mirror symmetry").
+constexpr const char* kMirrorProof =
+    "every box has theta3 >= 0 and e_y >= 0; the other states by the reflections "
+    "(q2, q3, e_z) -> -(q2, q3, e_z) and (q1, e_y) -> -(q1, e_y)";
+
 std::string vec(const Eigen::Vector3d& v) {
   std::ostringstream s;
   s << std::setprecision(6) << '[' << v(0) << ", " << v(1) << ", " << v(2) << ']';
@@ -129,6 +134,7 @@ std::string CertifySummary::fullReport() const {
   if (r.rotation_symmetry)
     s << "  proof: every box holds the first joint at one reading; the other readings by the "
          "rotation about its axis\n";
+  if (r.mirror_symmetry) s << "  proof: " << kMirrorProof << "\n";
   if (max_dt)
     s << "  max dt: certified " << secondsOrNone(max_dt->certified_max_dt_s) << " ("
       << max_dt->note << ", " << max_dt->runs << " runs); falsifier "
@@ -175,7 +181,8 @@ std::string CertificateCheckSummary::fullReport() const {
          "\n  claim: " + claimStatement(at, check.region) + "\n" +
          (check.rotation_symmetry ? "  proof: every box holds the first joint at one reading; the other "
                                     "readings by the rotation about its axis\n"
-                                  : "");
+                                  : "") +
+         (check.mirror_symmetry ? std::string("  proof: ") + kMirrorProof + "\n" : "");
 }
 
 nlohmann::json CertificateCheckSummary::toJson() const {

@@ -364,6 +364,11 @@ void describeCertify(Archive& a, const CertifyReport& r, const ControllerParams&
         .only(true)
         .doc("present when --rotation-symmetry proved the claim at one first-joint reading "
              "(docs/verification.md, Rotational symmetry)"));
+  a(field("mirror_symmetry", r.mirror_symmetry)
+        .when(r.mirror_symmetry)
+        .only(true)
+        .doc("present when --mirror-symmetry proved the claim on theta3 >= 0 and e_y >= 0 "
+             "(docs/verification.md, Mirror symmetry)"));
 }
 
 template <typename Archive>
@@ -381,6 +386,11 @@ void describeCertificateCheck(Archive& a, const CertificateCheck& check, const C
         .only(true)
         .doc("present when the certificate's boxes hold the first joint at one reading "
              "(docs/verification.md, Rotational symmetry)"));
+  a(field("mirror_symmetry", check.mirror_symmetry)
+        .when(check.mirror_symmetry)
+        .only(true)
+        .doc("present when the certificate's boxes cover theta3 >= 0 and e_y >= 0 only "
+             "(docs/verification.md, Mirror symmetry)"));
 }
 
 }  // namespace

@@ -149,7 +149,7 @@ void bindVerify(py::module_& m) {
       [](const io::LegConfig& leg, double radius, double sigma_min, bool exclude_clamped,
          double margin, double target_speed, std::optional<double> error_min, long max_boxes,
          double time_limit, int jobs, std::optional<double> dt, const std::string& certificate,
-         bool rotation_symmetry) {
+         bool rotation_symmetry, bool mirror_symmetry) {
         const io::LegConfig config = atDt(leg, dt);
         Result<CertifyData> r;
         r.value.controller = config.controller;
@@ -164,6 +164,7 @@ void bindVerify(py::module_& m) {
         search.time_limit_s = time_limit;
         search.jobs = jobs;
         search.rotation_symmetry = rotation_symmetry;
+        search.mirror_symmetry = mirror_symmetry;
         search.keep_certificate = !certificate.empty();
         if (!certificate.empty()) io::requireWritableFile(certificate);
         withKeys(kLyapunovKeys, [&] {
@@ -184,9 +185,12 @@ void bindVerify(py::module_& m) {
       py::arg("exclude_clamped") = false, py::arg("margin") = 0.0, py::arg("target_speed") = 0.0,
       py::arg("error_min") = py::none(), py::arg("max_boxes") = 20000000L, py::arg("time_limit") = 600.0, py::arg("jobs") = 1,
       py::arg("dt") = py::none(), py::arg("certificate") = "", py::arg("rotation_symmetry") = false,
+      py::arg("mirror_symmetry") = false,
       "Proves the decrease by interval branch and bound (`verify lyapunov --certify`); with "
       "certificate=PATH writes the box tree when certified; rotation_symmetry=True proves it at "
-      "one first-joint reading and carries it by the rotation (`--rotation-symmetry`). Ctrl-C "
+      "one first-joint reading and carries it by the rotation (`--rotation-symmetry`); "
+      "mirror_symmetry=True proves it on theta3 >= 0, e_y >= 0 and carries it by two "
+      "reflections (`--mirror-symmetry`). Ctrl-C "
       "stops it (KeyboardInterrupt).");
 
   bindResult<CheckData>(m, "CertificateCheck",

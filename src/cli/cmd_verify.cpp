@@ -230,6 +230,9 @@ void addCertifyOptions(CLI::App* cmd, LyapunovOpts* o) {
       cmd->add_flag(flagName(&C::rotation_symmetry), o->certify_search.rotation_symmetry,
                     "--certify: prove at one first-joint reading and carry it to the others by the "
                     "rotation about that joint's axis"),
+      cmd->add_flag(flagName(&C::mirror_symmetry), o->certify_search.mirror_symmetry,
+                    "--certify: prove on theta3 >= 0 and e_y >= 0 and carry it to the other states "
+                    "by two reflections"),
       cmd->add_option("--certificate", o->certificate,
                       "--certify: write the box tree with each leaf's bound to this file")};
 }

@@ -707,3 +707,122 @@ TEST_CASE("--rotation-symmetry is refused for a K that does not commute with the
     CHECK(std::string(e.what()).find("exclude_clamped") != std::string::npos);
   }
 }
+
+TEST_CASE("the step is equivariant under the two reflections, which --mirror-symmetry uses") {
+  // docs/verification.md, "Mirror symmetry": with limits symmetric about 0, no
+  // offsets and a diagonal K, the step of (q, e, v) is that of (q1, -q2, -q3;
+  // Se; Sv), S = diag(1, 1, -1), and of (-q1, q2, q3; Me; Mv), M = diag(1, -1,
+  // 1), reflected: the same V ratio, the joints moving by D dq. Sampled over
+  // the whole joint box, both integrators, a large step, a moving target, the
+  // damped branch and a speed limit; K with K_xz != 0 breaks the first.
+  const LegParams leg = paper::leg();
+  const Vector3d S(1.0, 1.0, -1.0), M(1.0, -1.0, 1.0);
+  const Vector3d D_elbow(1.0, -1.0, -1.0), D_plane(-1.0, 1.0, 1.0);
+  std::mt19937_64 rng(23);
+  std::uniform_real_distribution<double> unit(0.0, 1.0), sym(-1.0, 1.0);
+  double worst_coupled = 0.0;
+  int compared = 0;
+  for (Integrator integrator : {Integrator::kRk4, Integrator::kEuler}) {
+    for (double dt : {0.001, 0.05}) {
+      for (bool limited : {false, true}) {
+        ControllerParams ctl = paper::controller();
+        ctl.integrator = integrator;
+        ctl.dt_s = dt;
+        if (limited) ctl.max_joint_speed_rad_s = 2.0;
+        ControllerParams coupled = ctl;
+        coupled.K(0, 2) = coupled.K(2, 0) = 2.0;
+        for (int k = 0; k < 300; ++k) {
+          const Vector3d box = drawVector<3>(unit, rng);
+          const Vector3d q = leg.q_min_rad + (leg.q_max_rad - leg.q_min_rad).cwiseProduct(box);
+          const Vector3d e = 0.02 * drawVector<3>(sym, rng);
+          const Vector3d v = k % 2 == 0 ? Vector3d::Zero() : Vector3d(0.1 * drawVector<3>(sym, rng));
+          const LyapunovState s = evaluateState(leg, ctl, q, footPosition(leg, q) + e, v);
+          if (s.clamped) continue;
+          CAPTURE(k);
+          for (const auto& [R, D] : {std::pair(S, D_elbow), std::pair(M, D_plane)}) {
+            const Vector3d qr = D.cwiseProduct(q);
+            const LyapunovState r =
+                evaluateState(leg, ctl, qr, footPosition(leg, qr) + R.cwiseProduct(e), R.cwiseProduct(v));
+            CHECK(!r.clamped);
+            CHECK(std::abs(s.ratio - r.ratio) <= 1e-9 * (1.0 + s.ratio));
+            CHECK((D.cwiseProduct(s.q_next_rad - s.q_rad) - (r.q_next_rad - r.q_rad)).norm() <= 1e-9);
+            CHECK((R.cwiseProduct(s.e_next_H) - r.e_next_H).norm() <= 1e-12);
+            CHECK(s.speed_limited == r.speed_limited);
+          }
+          const Vector3d qe = D_elbow.cwiseProduct(q);
+          const LyapunovState sc = evaluateState(leg, coupled, q, footPosition(leg, q) + e, v);
+          const LyapunovState rc =
+              evaluateState(leg, coupled, qe, footPosition(leg, qe) + S.cwiseProduct(e), S.cwiseProduct(v));
+          if (!sc.clamped && !rc.clamped) worst_coupled = std::max(worst_coupled, std::abs(sc.ratio - rc.ratio));
+          ++compared;
+        }
+      }
+    }
+  }
+  CHECK(compared > 1500);
+  CHECK(worst_coupled > 1e-3);
+}
+
+namespace {
+// The paper leg on a joint box symmetric about 0 (the elbow's stretched pose
+// q3 = 0 inside, outside the region by sigma_min).
+LegParams symmetricPatchLeg() {
+  LegParams leg = paper::leg();
+  leg.q_min_rad = Vector3d(-0.2, -0.4, -2.5);
+  leg.q_max_rad = Vector3d(0.2, 0.4, 2.5);
+  leg.home_rad = Vector3d(0.0, 0.0, 2.0);
+  return leg;
+}
+}  // namespace
+
+TEST_CASE("--mirror-symmetry: a symmetric box is certified on its half and the checker re-checks it") {
+  const LegParams leg = symmetricPatchLeg();
+  const ControllerParams ctl = paper::controller();
+  CertifySearch search = fastSearch();
+  search.rotation_symmetry = true;
+  const CertifyReport full = certifyLyapunov(leg, ctl, patchRegion(0.0), search);
+  search.mirror_symmetry = true;
+  const CertifyReport r = certifyLyapunov(leg, ctl, patchRegion(0.0), search);
+  REQUIRE(full.verdict == Verdict::kCertified);
+  REQUIRE(r.verdict == Verdict::kCertified);
+  CHECK(r.mirror_symmetry);
+  CHECK(2 * r.total < full.total);
+  MESSAGE("symmetric box: " << r.total << " boxes with the mirror symmetry, " << full.total << " without");
+  const CertificateCheck ok = checkCertificate(leg, ctl, r.certificate);
+  CHECK(ok.mirror_symmetry);
+  CHECK(ok.proved == r.proved);
+  CHECK(ok.worst_bound == r.worst_proved_bound);
+  CHECK(!checkCertificate(leg, ctl, full.certificate).mirror_symmetry);
+  // Without the header's key the roots are whole faces and the whole theta3
+  // range again: the tree no longer covers them with proved boxes.
+  checkFails(leg, ctl, replaceFirst(r.certificate, ",\"mirror_symmetry\":true", ""), "the box is not outside the region");
+  ControllerParams coupled = ctl;
+  coupled.K(0, 2) = coupled.K(2, 0) = 1.0;
+  const std::string coupled_header = replaceFirst(replaceFirst(r.certificate, "[5.0,0.0,0.0]", "[5.0,0.0,1.0]"),
+                                                  "[0.0,0.0,5.0]", "[1.0,0.0,5.0]");
+  checkFails(leg, coupled, coupled_header, "mirror_symmetry with a K that is not diagonal", 2);
+  LegParams skewed = leg;
+  skewed.q_max_rad(2) = 2.6;
+  checkFails(skewed, ctl, replaceFirst(r.certificate, "[-2.5,2.5]", "[-2.5,2.6]"),
+             "mirror_symmetry with joint limits that are not symmetric about 0", 2);
+}
+
+TEST_CASE("--mirror-symmetry is refused for limits not symmetric about 0 and for a K that is not diagonal") {
+  CertifySearch search = fastSearch();
+  search.mirror_symmetry = true;
+  try {
+    certifyLyapunov(patchLeg(), paper::controller(), patchRegion(0.0), search);
+    FAIL("accepted asymmetric limits");
+  } catch (const ParamError& e) {
+    CHECK(std::string(e.what()).find("mirror_symmetry") != std::string::npos);
+    CHECK(std::string(e.what()).find("symmetric about 0") != std::string::npos);
+  }
+  ControllerParams coupled = paper::controller();
+  coupled.K(0, 2) = coupled.K(2, 0) = 1.0;
+  try {
+    certifyLyapunov(symmetricPatchLeg(), coupled, patchRegion(0.0), search);
+    FAIL("accepted a coupled K");
+  } catch (const ParamError& e) {
+    CHECK(std::string(e.what()).find("diagonal") != std::string::npos);
+  }
+}

@@ -64,6 +64,13 @@ struct CertifySearch {
   // symmetry"): needs a K that commutes with that rotation and
   // exclude_clamped; the claim does not change, the certificate records it.
   bool rotation_symmetry = false;
+  // Prove the claim on the half of the states with theta3 >= 0 and e_y >= 0
+  // and carry it to the rest by two reflections (docs/verification.md,
+  // "Mirror symmetry"): (q1, q2, q3; e) to (q1, -q2, -q3; e_x, e_y, -e_z) and
+  // (q1, q2, q3; e) to (-q1, q2, q3; e_x, -e_y, e_z). Needs joint limits
+  // symmetric about 0, no joint offsets and a diagonal K; the claim does not
+  // change, the certificate records it.
+  bool mirror_symmetry = false;
 
   template <typename Archive>
   static void Describe(Archive& a) {
@@ -85,6 +92,10 @@ struct CertifySearch {
           .doc("prove at one first-joint reading and carry the proof to the others by the rotation "
                "about its axis (needs K_xx = K_yy, no coupling of x or y to another axis, and "
                "exclude_clamped)"));
+    a(field("mirror_symmetry", &P::mirror_symmetry).optional().flag("--mirror-symmetry")
+          .doc("prove on the states with theta3 >= 0 and e_y >= 0 and carry the proof to the others "
+               "by two reflections (needs joint limits symmetric about 0, no joint offsets and a "
+               "diagonal K)"));
   }
 };
 
@@ -169,6 +180,8 @@ struct CertifyReport {
   std::string certificate;  // the certificate text (keep_certificate and kCertified)
   // The boxes held the first joint at one reading (CertifySearch::rotation_symmetry).
   bool rotation_symmetry = false;
+  // The boxes covered theta3 >= 0 and e_y >= 0 only (CertifySearch::mirror_symmetry).
+  bool mirror_symmetry = false;
 
   static constexpr std::size_t kMaxListed = 20;
 };
@@ -206,6 +219,9 @@ struct CertificateCheck {
   // The boxes hold the first joint at one reading, the rest by the rotation
   // (docs/verification.md, "Rotational symmetry").
   bool rotation_symmetry = false;
+  // The boxes cover theta3 >= 0 and e_y >= 0, the rest by two reflections
+  // (docs/verification.md, "Mirror symmetry").
+  bool mirror_symmetry = false;
 };
 
 /// Re-checks a certificate's every leaf with an enclosure of its own
