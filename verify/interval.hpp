@@ -160,10 +160,6 @@ inline bool hitsPhase(double lo, double hi, double phase) {
   return phase + 2.0 * M_PI * k <= hi + kSlack;
 }
 
-}  // namespace detail
-
-namespace detail {
-
 // The ranges of sin and cos over [a.lo, a.hi] from their values at the ends.
 inline Interval sinRange(Interval a, double s1, double s2) {
   Interval r{widenDown(std::min(s1, s2)), widenUp(std::max(s1, s2))};
