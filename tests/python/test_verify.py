@@ -145,6 +145,32 @@ def test_rotation_symmetry_keyword_is_the_cli_flag(tmp_path):
     assert str(e.value) == line.replace("key '--rotation-symmetry'", "key 'rotation_symmetry'")
 
 
+def test_mirror_symmetry_keyword_is_the_cli_flag(tmp_path):
+    # --mirror-symmetry from Python: the CLI's JSON (but time), the checker re-checks the
+    # certificate with the symmetry recorded, and the same refusal for limits that are
+    # not symmetric about 0.
+    leg = qt.Leg.from_yaml(LEG)
+    cert = tmp_path / "mirror.txt"
+    flags = dict(radius=0.002, sigma_min=0.04, exclude_clamped=True, max_boxes=200000, time_limit=30)
+    r = qt.verify.certify(leg, rotation_symmetry=True, mirror_symmetry=True, certificate=str(cert), **flags)
+    out = cli("verify", "lyapunov", "--leg", LEG, "--certify", "--radius", 0.002, "--sigma-min", 0.04,
+              "--exclude-clamped", "--rotation-symmetry", "--mirror-symmetry", "--max-boxes", 200000,
+              "--time-limit", 30, "--json").json()
+    mine = r.to_dict()
+    mine.pop("time", None)
+    out.pop("time", None)
+    assert mine == out
+    assert mine["mirror_symmetry"] is True
+    if r.verdict == "certified":
+        assert qt.verify.check_certificate(leg, str(cert)).to_dict()["mirror_symmetry"] is True
+    patch = "tests/data/verify/leg_patch.yaml"
+    with pytest.raises(ValueError) as e:
+        qt.verify.certify(qt.Leg.from_yaml(patch), sigma_min=0.01, mirror_symmetry=True)
+    line = bad_input_line(cli("verify", "lyapunov", "--leg", patch, "--certify", "--sigma-min", 0.01,
+                              "--mirror-symmetry"))
+    assert str(e.value) == line.replace("key '--mirror-symmetry'", "key 'mirror_symmetry'")
+
+
 def test_a_long_call_releases_the_gil():
     # A Python thread counts while the verifier runs in the main thread: it can only
     # run if the call released the GIL.

@@ -708,7 +708,7 @@ TEST_CASE("--rotation-symmetry is refused for a K that does not commute with the
   }
 }
 
-TEST_CASE("the step is equivariant under the two reflections, which --mirror-symmetry uses") {
+TEST_CASE("the step is equivariant under the two reflections that --mirror-symmetry uses") {
   // docs/verification.md, "Mirror symmetry": with limits symmetric about 0, no
   // offsets and a diagonal K, the step of (q, e, v) is that of (q1, -q2, -q3;
   // Se; Sv), S = diag(1, 1, -1), and of (-q1, q2, q3; Me; Mv), M = diag(1, -1,
