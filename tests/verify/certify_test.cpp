@@ -601,6 +601,34 @@ namespace {
 Vector3d rotateZ(double a, const Vector3d& x) {
   return Vector3d(std::cos(a) * x(0) - std::sin(a) * x(1), std::sin(a) * x(0) + std::cos(a) * x(1), x(2));
 }
+
+// Calls check(controller, q, e, v) at 300 states drawn over the leg's joint box
+// (|e_i| <= 2 cm; every other state a target moving at |v_i| <= 0.1 m/s) for
+// each of RK4 and explicit Euler, dt = 1 ms and 0.05 s, without and with a
+// joint-speed limit of 2 rad/s: the symmetries' equivariance tests.
+template <class Check>
+void forSampledStates(const LegParams& leg, unsigned seed, Check&& check) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> unit(0.0, 1.0), sym(-1.0, 1.0);
+  for (Integrator integrator : {Integrator::kRk4, Integrator::kEuler}) {
+    for (double dt : {0.001, 0.05}) {
+      for (bool limited : {false, true}) {
+        ControllerParams ctl = paper::controller();
+        ctl.integrator = integrator;
+        ctl.dt_s = dt;
+        if (limited) ctl.max_joint_speed_rad_s = 2.0;
+        for (int k = 0; k < 300; ++k) {
+          const Vector3d box = drawVector<3>(unit, rng);
+          const Vector3d q = leg.q_min_rad + (leg.q_max_rad - leg.q_min_rad).cwiseProduct(box);
+          const Vector3d e = 0.02 * drawVector<3>(sym, rng);
+          const Vector3d v = k % 2 == 0 ? Vector3d::Zero() : Vector3d(0.1 * drawVector<3>(sym, rng));
+          CAPTURE(k);
+          check(ctl, q, e, v);
+        }
+      }
+    }
+  }
+}
 }  // namespace
 
 TEST_CASE("the step is equivariant under the rotation about the first joint's axis, which --rotation-symmetry uses") {
@@ -611,44 +639,27 @@ TEST_CASE("the step is equivariant under the rotation about the first joint's ax
   // sigma) and a finite speed limit; a K with K_xx != K_yy breaks it.
   const LegParams leg = paper::leg();
   const double reading = 0.5 * leg.q_min_rad(0) + 0.5 * leg.q_max_rad(0);
-  std::mt19937_64 rng(17);
-  std::uniform_real_distribution<double> unit(0.0, 1.0), sym(-1.0, 1.0);
   double worst_anisotropic = 0.0;
   int compared = 0;
-  for (Integrator integrator : {Integrator::kRk4, Integrator::kEuler}) {
-    for (double dt : {0.001, 0.05}) {
-      for (bool limited : {false, true}) {
-        ControllerParams ctl = paper::controller();
-        ctl.integrator = integrator;
-        ctl.dt_s = dt;
-        if (limited) ctl.max_joint_speed_rad_s = 2.0;
-        ControllerParams skew = ctl;
-        skew.K(1, 1) = 6.0;
-        for (int k = 0; k < 300; ++k) {
-          const Vector3d box = drawVector<3>(unit, rng);
-          const Vector3d q = leg.q_min_rad + (leg.q_max_rad - leg.q_min_rad).cwiseProduct(box);
-          const Vector3d e = 0.02 * drawVector<3>(sym, rng);
-          const Vector3d v = k % 2 == 0 ? Vector3d::Zero() : Vector3d(0.1 * drawVector<3>(sym, rng));
-          const double a = reading - q(0);
-          const Vector3d q_reduced(reading, q(1), q(2));
-          const LyapunovState s = evaluateState(leg, ctl, q, footPosition(leg, q) + e, v);
-          const LyapunovState r = evaluateState(leg, ctl, q_reduced, footPosition(leg, q_reduced) + rotateZ(a, e),
-                                                rotateZ(a, v));
-          if (s.clamped || r.clamped) continue;
-          CAPTURE(k);
-          CHECK(std::abs(s.ratio - r.ratio) <= 1e-9 * (1.0 + s.ratio));
-          CHECK(((s.q_next_rad - s.q_rad) - (r.q_next_rad - r.q_rad)).norm() <= 1e-9);
-          CHECK((rotateZ(a, s.e_next_H) - r.e_next_H).norm() <= 1e-12);
-          CHECK(s.speed_limited == r.speed_limited);
-          const LyapunovState sk = evaluateState(leg, skew, q, footPosition(leg, q) + e, v);
-          const LyapunovState rk = evaluateState(leg, skew, q_reduced, footPosition(leg, q_reduced) + rotateZ(a, e),
-                                                 rotateZ(a, v));
-          if (!sk.clamped && !rk.clamped) worst_anisotropic = std::max(worst_anisotropic, std::abs(sk.ratio - rk.ratio));
-          ++compared;
-        }
-      }
-    }
-  }
+  forSampledStates(leg, 17, [&](const ControllerParams& ctl, const Vector3d& q, const Vector3d& e, const Vector3d& v) {
+    ControllerParams skew = ctl;
+    skew.K(1, 1) = 6.0;
+    const double a = reading - q(0);
+    const Vector3d q_reduced(reading, q(1), q(2));
+    const LyapunovState s = evaluateState(leg, ctl, q, footPosition(leg, q) + e, v);
+    const LyapunovState r = evaluateState(leg, ctl, q_reduced, footPosition(leg, q_reduced) + rotateZ(a, e),
+                                          rotateZ(a, v));
+    if (s.clamped || r.clamped) return;
+    CHECK(std::abs(s.ratio - r.ratio) <= 1e-9 * (1.0 + s.ratio));
+    CHECK(((s.q_next_rad - s.q_rad) - (r.q_next_rad - r.q_rad)).norm() <= 1e-9);
+    CHECK((rotateZ(a, s.e_next_H) - r.e_next_H).norm() <= 1e-12);
+    CHECK(s.speed_limited == r.speed_limited);
+    const LyapunovState sk = evaluateState(leg, skew, q, footPosition(leg, q) + e, v);
+    const LyapunovState rk = evaluateState(leg, skew, q_reduced, footPosition(leg, q_reduced) + rotateZ(a, e),
+                                           rotateZ(a, v));
+    if (!sk.clamped && !rk.clamped) worst_anisotropic = std::max(worst_anisotropic, std::abs(sk.ratio - rk.ratio));
+    ++compared;
+  });
   CHECK(compared > 1500);
   CHECK(worst_anisotropic > 1e-3);
 }
@@ -718,47 +729,29 @@ TEST_CASE("the step is equivariant under the two reflections that --mirror-symme
   const LegParams leg = paper::leg();
   const Vector3d S(1.0, 1.0, -1.0), M(1.0, -1.0, 1.0);
   const Vector3d D_elbow(1.0, -1.0, -1.0), D_plane(-1.0, 1.0, 1.0);
-  std::mt19937_64 rng(23);
-  std::uniform_real_distribution<double> unit(0.0, 1.0), sym(-1.0, 1.0);
   double worst_coupled = 0.0;
   int compared = 0;
-  for (Integrator integrator : {Integrator::kRk4, Integrator::kEuler}) {
-    for (double dt : {0.001, 0.05}) {
-      for (bool limited : {false, true}) {
-        ControllerParams ctl = paper::controller();
-        ctl.integrator = integrator;
-        ctl.dt_s = dt;
-        if (limited) ctl.max_joint_speed_rad_s = 2.0;
-        ControllerParams coupled = ctl;
-        coupled.K(0, 2) = coupled.K(2, 0) = 2.0;
-        for (int k = 0; k < 300; ++k) {
-          const Vector3d box = drawVector<3>(unit, rng);
-          const Vector3d q = leg.q_min_rad + (leg.q_max_rad - leg.q_min_rad).cwiseProduct(box);
-          const Vector3d e = 0.02 * drawVector<3>(sym, rng);
-          const Vector3d v = k % 2 == 0 ? Vector3d::Zero() : Vector3d(0.1 * drawVector<3>(sym, rng));
-          const LyapunovState s = evaluateState(leg, ctl, q, footPosition(leg, q) + e, v);
-          if (s.clamped) continue;
-          CAPTURE(k);
-          for (const auto& [R, D] : {std::pair(S, D_elbow), std::pair(M, D_plane)}) {
-            const Vector3d qr = D.cwiseProduct(q);
-            const LyapunovState r =
-                evaluateState(leg, ctl, qr, footPosition(leg, qr) + R.cwiseProduct(e), R.cwiseProduct(v));
-            CHECK(!r.clamped);
-            CHECK(std::abs(s.ratio - r.ratio) <= 1e-9 * (1.0 + s.ratio));
-            CHECK((D.cwiseProduct(s.q_next_rad - s.q_rad) - (r.q_next_rad - r.q_rad)).norm() <= 1e-9);
-            CHECK((R.cwiseProduct(s.e_next_H) - r.e_next_H).norm() <= 1e-12);
-            CHECK(s.speed_limited == r.speed_limited);
-          }
-          const Vector3d qe = D_elbow.cwiseProduct(q);
-          const LyapunovState sc = evaluateState(leg, coupled, q, footPosition(leg, q) + e, v);
-          const LyapunovState rc =
-              evaluateState(leg, coupled, qe, footPosition(leg, qe) + S.cwiseProduct(e), S.cwiseProduct(v));
-          if (!sc.clamped && !rc.clamped) worst_coupled = std::max(worst_coupled, std::abs(sc.ratio - rc.ratio));
-          ++compared;
-        }
-      }
+  forSampledStates(leg, 23, [&](const ControllerParams& ctl, const Vector3d& q, const Vector3d& e, const Vector3d& v) {
+    ControllerParams coupled = ctl;
+    coupled.K(0, 2) = coupled.K(2, 0) = 2.0;
+    const LyapunovState s = evaluateState(leg, ctl, q, footPosition(leg, q) + e, v);
+    if (s.clamped) return;
+    for (const auto& [R, D] : {std::pair(S, D_elbow), std::pair(M, D_plane)}) {
+      const Vector3d qr = D.cwiseProduct(q);
+      const LyapunovState r = evaluateState(leg, ctl, qr, footPosition(leg, qr) + R.cwiseProduct(e), R.cwiseProduct(v));
+      CHECK(!r.clamped);
+      CHECK(std::abs(s.ratio - r.ratio) <= 1e-9 * (1.0 + s.ratio));
+      CHECK((D.cwiseProduct(s.q_next_rad - s.q_rad) - (r.q_next_rad - r.q_rad)).norm() <= 1e-9);
+      CHECK((R.cwiseProduct(s.e_next_H) - r.e_next_H).norm() <= 1e-12);
+      CHECK(s.speed_limited == r.speed_limited);
     }
-  }
+    const Vector3d qe = D_elbow.cwiseProduct(q);
+    const LyapunovState sc = evaluateState(leg, coupled, q, footPosition(leg, q) + e, v);
+    const LyapunovState rc =
+        evaluateState(leg, coupled, qe, footPosition(leg, qe) + S.cwiseProduct(e), S.cwiseProduct(v));
+    if (!sc.clamped && !rc.clamped) worst_coupled = std::max(worst_coupled, std::abs(sc.ratio - rc.ratio));
+    ++compared;
+  });
   CHECK(compared > 1500);
   CHECK(worst_coupled > 1e-3);
 }
