@@ -212,19 +212,43 @@ FlagMap flagsOf(const std::string& prefix = "", FlagMap extra = {}) {
 /// worlds of --scenarios, which the libraries name `worlds` or `paths`.
 inline const FlagMap kScenarioWorldFlags = {{"worlds", "--scenarios"}, {"paths", "--scenarios"}};
 
-/// The flag S's description gives `member` (the option's name, written once).
-template <typename S, typename T>
-std::string flagName(T S::*member) {
-  std::string flag;
+/// Calls fn(descriptor) for the Field of S's description that is `member`.
+template <typename S, typename T, typename Fn>
+void withField(T S::*member, Fn&& fn) {
   fields::forEach<S>([&](const auto& d) {
     using D = std::decay_t<decltype(d)>;
     if constexpr (fields::detail::IsField<D>::value) {
       if constexpr (std::is_same_v<typename D::Type, T>)
-        if (d.member == member && d.flag_ != nullptr) flag = d.flag_;
+        if (d.member == member) fn(d);
     }
+  });
+}
+
+/// The flag S's description gives `member` (the option's name, written once).
+template <typename S, typename T>
+std::string flagName(T S::*member) {
+  std::string flag;
+  withField(member, [&](const auto& d) {
+    if (d.flag_ != nullptr) flag = d.flag_;
   });
   if (flag.empty()) throw std::logic_error("a field without a flag in its description");
   return flag;
+}
+
+/// The value of enum field `member` that its flag gave as `name`: CLI11 reads
+/// the flag into a std::string (initialised to the default's name, which
+/// --help shows), read here by the field's name table; a name the field does
+/// not allow is bad input naming the flag and the names, as a file's would be.
+template <typename S, typename E>
+E enumFlag(E S::*member, const std::string& name) {
+  static_assert(std::is_enum_v<E>, "enumFlag is for an enum field");
+  fields::Domain domain;
+  withField(member, [&](const auto& d) { domain = d.domain; });
+  const std::optional<E> v = fields::parseAllowed<E>(name, domain);
+  if (!v)
+    throw ParamError(flagName(member), fields::expectedName(fields::namesOf<E>(domain.except), domain),
+                     "'" + name + "'");
+  return *v;
 }
 
 /// The subcommand `name` of `parent`, created (requiring one subcommand of its

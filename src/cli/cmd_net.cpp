@@ -51,14 +51,21 @@ int print(Streams& s, bool json, const nlohmann::json& j, const std::string& tex
 struct SimOpts : Common {
   std::string scenario;
   net::SimParams p;
+  // The enum fields' flags, read by enumFlag.
+  std::string renderer = fields::nameOf(net::SimParams{}.renderer);
+  std::string out_video = fields::nameOf(net::SimParams{}.out_video);
 };
 
 // sim's run once its flags are parsed: the files read, one runSim, its report.
 int runSimCommand(SimOpts& o, bool supersample_given, bool out_video_given, Streams& s) {
+  o.p.renderer = enumFlag(&net::SimParams::renderer, o.renderer);
+  o.p.out_video = enumFlag(&net::SimParams::out_video, o.out_video);
   // The synthetic camera has no MuJoCo pixels: the flag would be silently ignored.
-  if (supersample_given && o.p.renderer != "mujoco")
+  if (supersample_given && o.p.renderer != net::SimRenderer::kMujoco)
     throw ParamError(flagName(&net::SimParams::lit_supersample),
-                     "no " + flagName(&net::SimParams::lit_supersample) + " with --renderer " + o.p.renderer, "it given");
+                     "no " + flagName(&net::SimParams::lit_supersample) + " with " +
+                         flagName(&net::SimParams::renderer) + " " + o.renderer,
+                     "it given");
   if (out_video_given && o.p.out_dir.empty())
     throw ParamError(flagName(&net::SimParams::out_video),
                      "--out DIR with " + flagName(&net::SimParams::out_video), "no --out");
@@ -108,14 +115,14 @@ void registerSim(Registry& registry) {
     f.kill_test = true;
     addOutput(registry, c, "--out", o->p.out_dir, "Folder for camera.mp4 and poses.csv (the true poses)", f);
   }
-  c->add_option(flagName(&net::SimParams::renderer), o->p.renderer,
+  c->add_option(flagName(&net::SimParams::renderer), o->renderer,
                 "The camera: mujoco (MuJoCo's lit arena) or synthetic (the vision renderer, far cheaper)")
       ->capture_default_str();
   CLI::Option* supersample =
       c->add_option(flagName(&net::SimParams::lit_supersample), o->p.lit_supersample, "mujoco renderer: MuJoCo pixels per camera pixel (per side)")
           ->capture_default_str();
   CLI::Option* out_video =
-      c->add_option(flagName(&net::SimParams::out_video), o->p.out_video,
+      c->add_option(flagName(&net::SimParams::out_video), o->out_video,
                     "--out's camera.mp4: mpeg4 (4:2:0, small) or png (lossless PNG frames)")
           ->capture_default_str();
   c->callback([o, supersample, out_video, &registry] {

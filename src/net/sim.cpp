@@ -40,13 +40,13 @@ constexpr std::size_t kMaxPending = 1000;
 class Recorder {
  public:
   Recorder(const std::string& dir, const std::vector<io::PathArg>& inputs, double fps,
-           const cv::Size& size, std::size_t legs, const std::string& coding) {
+           const cv::Size& size, std::size_t legs, VideoCoding coding) {
     if (dir.empty()) return;
     folder_ = std::make_unique<io::ResultFolder>(io::PathArg{"--out", dir}, kSimCommand, inputs);
     video_path_ = folder_->file("camera.mp4");
     // PNG frames are an MP4 object type of their own (0x6D), which FFmpeg
     // writes under the 'mp4v' sample entry and reads back losslessly.
-    const bool png = coding == "png";
+    const bool png = coding == VideoCoding::kPng;
     video_.open(video_path_, png ? cv::VideoWriter::fourcc('p', 'n', 'g', ' ') : cv::VideoWriter::fourcc('m', 'p', '4', 'v'),
                 fps, size);
     if (!video_.isOpened())
@@ -173,10 +173,6 @@ class CameraThread {
 void validate(const SimParams& p) {
   fields::validate(p, "");
   validate(p.link);
-  if (p.renderer != "synthetic" && p.renderer != "mujoco")
-    throw ParamError(fields::keyOf(&SimParams::renderer), "synthetic or mujoco", "'" + p.renderer + "'");
-  if (p.out_video != "mpeg4" && p.out_video != "png")
-    throw ParamError(fields::keyOf(&SimParams::out_video), "mpeg4 or png", "'" + p.out_video + "'");
   // The range is the lit arena's own declaration (loop::LitArenaParams).
   loop::LitArenaParams lit;
   lit.supersample = p.lit_supersample;
@@ -205,7 +201,7 @@ std::vector<std::string> pacingWarnings(const SimParams& params) {
 std::vector<std::string> simWarnings(const Scenario& scenario, const vision::Palette& palette,
                                      const SimParams& params) {
   std::vector<std::string> lines = pacingWarnings(params);
-  if (params.renderer != "mujoco") {
+  if (params.renderer != SimRenderer::kMujoco) {
     for (std::string& l : loop::obstaclesDrawnLarger(scenario.obstacles, params.camera)) lines.push_back(std::move(l));
     return lines;
   }
@@ -227,7 +223,7 @@ SimSummary runSim(const RobotDescription& description, const physics::PhysicsPar
                   const SimParams& params, FrameRenderer* renderer, const std::atomic<bool>* interrupt) {
   validate(params);
   CameraThread camera_thread(renderer, [&] {
-    return params.renderer == "mujoco"
+    return params.renderer == SimRenderer::kMujoco
                ? mujocoRenderer(camera, palette, scenario, params.camera, params.lit_supersample)
                : syntheticRenderer(camera, palette, scenario, params.camera);
   });

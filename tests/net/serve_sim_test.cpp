@@ -536,3 +536,20 @@ TEST_CASE("a camera device that does not exist is exit 2 with one line") {
                       "--bind");
   test::checkBadInput(test::cli({"serve", "--camera", kCamera}), "--connect");
 }
+
+// Their values are enums (net::SimRenderer, net::VideoCoding): a name outside
+// the table is refused before any file is read, naming the flag and the names.
+TEST_CASE("sim's --renderer and --out-video take only the names of their tables") {
+  const std::vector<std::string> sim = {"sim", "--scenario", kConfig + "short_walk.yaml", "--camera", kCamera,
+                                        "--bind", "ipc://never-bound.ipc"};
+  const auto with = [&sim](std::vector<std::string> extra) {
+    std::vector<std::string> args = sim;
+    args.insert(args.end(), extra.begin(), extra.end());
+    return test::cli(args);
+  };
+  test::CliOutcome r = with({"--renderer", "Mujoco"});
+  test::checkBadInput(r, "quadtrack: key '--renderer': expected one of mujoco, synthetic, found 'Mujoco'");
+  r = with({"--renderer", "synthetic", "--out", "never-written", "--out-video", "h264"});
+  test::checkBadInput(r, "quadtrack: key '--out-video': expected one of mpeg4, png, found 'h264'");
+  CHECK_FALSE(std::filesystem::exists("never-written"));
+}

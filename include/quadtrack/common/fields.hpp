@@ -135,6 +135,15 @@ struct Domain {
 /// and "one of 'a', 'b', 'c'" for more; else "one of a, b, c".
 std::string expectedName(const std::vector<std::string>& names, const Domain& d);
 
+/// The value of E named `name` that domain `d` allows (not its except()), or
+/// nothing: then expectedName(namesOf<E>(d.except), d) says what was expected.
+/// The one reading of an enum's name, for files and flags alike.
+template <typename E>
+std::optional<E> parseAllowed(std::string_view name, const Domain& d) {
+  if (d.except != nullptr && name == d.except) return std::nullopt;
+  return parseName<E>(name);
+}
+
 // ---------------------------------------------------------------- descriptors
 /// A field of struct S: its YAML key, member, unit, domain, doc.
 template <typename S, typename T>

@@ -179,8 +179,7 @@ T readValue(const YamlNode& node, const fields::Domain& d, const char* unit, con
     return text;
   } else if constexpr (std::is_enum_v<T>) {
     const std::string name = node.asString();
-    std::optional<T> v = fields::parseName<T>(name);
-    if (v && d.except != nullptr && name == d.except) v.reset();
+    const std::optional<T> v = fields::parseAllowed<T>(name, d);
     if (!v)
       node.fail(fields::expectedName(fields::namesOf<T>(d.except), d), "'" + name + "'");
     return *v;

@@ -39,6 +39,23 @@ struct OutputFormat;  // output_json.hpp
 
 namespace quadtrack::net {
 
+/// sim's camera (--renderer): MuJoCo's lit arena, the ceiling camera the robot
+/// side has, or the vision renderer (a fraction of the cost, for tests and for
+/// pacing at real time without a GPU; docs/commands/serve.md).
+enum class SimRenderer { kMujoco, kSynthetic };
+inline constexpr std::array<fields::EnumName<SimRenderer>, 2> kSimRendererNames{{
+    {SimRenderer::kMujoco, "mujoco"}, {SimRenderer::kSynthetic, "synthetic"}}};
+constexpr const auto& enumNames(SimRenderer) { return kSimRendererNames; }
+
+/// How sim --out's camera.mp4 is coded (--out-video): MPEG-4 part 2, 4:2:0
+/// (small, but its halved colour resolution moves the marker's colour edges by
+/// about half a pixel, docs/commands/serve.md "Offline"), or each frame a PNG
+/// in the MP4 (lossless, about 1.8 MB a frame with noise).
+enum class VideoCoding { kMpeg4, kPng };
+inline constexpr std::array<fields::EnumName<VideoCoding>, 2> kVideoCodingNames{{
+    {VideoCoding::kMpeg4, "mpeg4"}, {VideoCoding::kPng, "png"}}};
+constexpr const auto& enumNames(VideoCoding) { return kVideoCodingNames; }
+
 struct SimParams {
   std::string bind;            // --bind ENDPOINT
   bool lockstep = false;
@@ -54,18 +71,11 @@ struct SimParams {
   std::string out_dir;         // --out: camera.mp4 and poses.csv ("" for none)
   /// The run's input files, kept apart from out_dir (docs/commands/outputs.md).
   std::vector<io::PathArg> inputs;
-  /// --renderer: "mujoco" (MuJoCo's lit arena, the ceiling camera the robot
-  /// side has) or "synthetic" (the vision renderer: a fraction of the cost,
-  /// for tests and for pacing at real time without a GPU, docs/commands/serve.md).
-  std::string renderer = "mujoco";
+  SimRenderer renderer = SimRenderer::kMujoco;  // --renderer
   /// --supersample: the lit arena's MuJoCo pixels per camera pixel (per side);
   /// its cost per frame goes with their number (docs/commands/serve.md).
   double lit_supersample = loop::LitArenaParams{}.supersample;
-  /// --out-video: how --out's camera.mp4 is coded: "mpeg4" (MPEG-4 part 2,
-  /// 4:2:0: small, but its halved colour resolution moves the marker's colour
-  /// edges by about half a pixel, docs/commands/serve.md "Offline") or "png"
-  /// (each frame a PNG in the MP4: lossless, about 1.8 MB a frame with noise).
-  std::string out_video = "mpeg4";
+  VideoCoding out_video = VideoCoding::kMpeg4;  // --out-video
   loop::CeilingCameraParams camera;
   LinkParams link;
 
@@ -96,7 +106,7 @@ struct SimParams {
 constexpr const char* kSimCommand = "quadtrack sim";
 
 /// Throws ParamError keyed by the field ("frame_rate", "speed", "duration",
-/// "camera.noise", "renderer", "supersample", "out_video"; the CLI names their flags) for values out of
+/// "camera.noise", "supersample"; the CLI names their flags) for values out of
 /// their domains.
 void validate(const SimParams& params);
 
