@@ -159,7 +159,7 @@ void describeGainEvaluation(Archive& a, const GainEvaluation& ev) {
     d(field("converged", o.converged));
     d(field("settle_time", o.settle_time_s).finiteOrNull().unit("s"));
     d(field("peak_joint_speed", o.peak_joint_speed_rad_s).unit("rad/s"));
-  }));
+  }).items(1, ControllerTuningParams::kMaxDirections).doc("one per step direction (--directions)"));
 }
 
 template <typename Archive>

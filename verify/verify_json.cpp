@@ -88,7 +88,7 @@ void describeEnvelope(Archive& a, const ReachEnvelope& envelope, const std::vect
      o(field("min_r_max", e.min_r_max_m).finiteOrNull().unit("m"));
      o(field("argmin_beta", e.argmin_beta_rad).finiteOrNull().unit("rad"));
      o(field("failures", e.failures));
-   }).when(several).doc("a robot's legs, each with its own envelope"));
+   }).when(several).items(2, static_cast<long long>(kMaxHips)).doc("a robot's legs, each with its own envelope"));
 }
 
 template <typename Archive>
@@ -345,7 +345,7 @@ void describeCertify(Archive& a, const CertifyReport& r, const ControllerParams&
        u(field("u_lo", Three{box.lo[6], box.lo[7], box.lo[8]}).doc("v / target_speed"));
        u(field("u_hi", Three{box.hi[6], box.hi[7], box.hi[8]}));
        u(field("reason", box.reason));
-     }).doc("the first undecided leaves"));
+     }).items(0, static_cast<long long>(CertifyReport::kMaxListed)).doc("the first undecided leaves"));
   }));
   a(field("proved_volume_fraction", r.proved_volume_fraction).in(0, 1));
   a(field("worst_proved_bound", r.worst_proved_bound)

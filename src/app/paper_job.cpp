@@ -58,7 +58,7 @@ void describeRun(Archive& a, const RunInputs& inputs, const RunOutcome& outcome,
     i(outputs::list("obstacles", scenario.obstacles, [](auto& o, const CircleObstacle& c) {
       o(field("center", c.center_W).unit("m"));
       o(field("radius", c.radius_m).unit("m"));
-    }));
+    }).items(0, static_cast<long long>(kMaxObstacles)));
     i(field("robot", inputs.walk_inputs.robot_source)
           .nullUnless(inputs.walk)
           .doc("the walking robot's file or built-in name; null with --no-walk (no walk)"));

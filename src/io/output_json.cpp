@@ -26,6 +26,13 @@ Schema bound(double v) {
   return v;
 }
 
+Schema counted(Schema items, std::optional<long long> min_items, std::optional<long long> max_items) {
+  Schema s{{"type", "array"}, {"items", std::move(items)}};
+  if (min_items) s["minItems"] = *min_items;
+  if (max_items) s["maxItems"] = *max_items;
+  return s;
+}
+
 std::string describeText(const char* doc, const char* unit) {
   std::string out = doc;
   if (*unit != '\0') out += (out.empty() ? "[" : " [") + std::string(unit) + "]";

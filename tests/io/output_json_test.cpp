@@ -167,6 +167,9 @@ std::string problem(const Schema& s, const nlohmann::json& v, const std::string&
 }
 
 // Bounds and item counts: what a value of each must be.
+struct Hip {
+  std::string name;
+};
 struct Limited {
   double dt_s = 0.01;
   double duty_factor = 0.8;
@@ -177,6 +180,7 @@ struct Limited {
   std::vector<std::string> stages{"GN_DIRECT: MAXEVAL_REACHED"};
   std::optional<std::vector<double>> samples;
   std::vector<std::vector<int>> rows;
+  std::vector<Hip> hips{{"lf"}, {"rf"}, {"lh"}, {"rh"}};  // a list of objects
   Eigen::Vector3d max_speed_rad_s = Eigen::Vector3d::Ones();
   bool valid = true;
   bool symmetric = false;
@@ -194,6 +198,7 @@ void describe(Archive& a, const Limited& r) {
   a(field("stages", r.stages).items(1, 2));
   a(field("samples", r.samples).items(1, 3).positive());
   a(field("rows", r.rows).items(0, 2));
+  a(outputs::list("hips", r.hips, [](auto& h, const Hip& hip) { h(field("name", hip.name)); }).items(2, 4));
   a(field("max_speed", r.max_speed_rad_s).positive().unit("rad/s"));
   a(field("valid", r.valid).only(true));
   a(field("symmetric", r.symmetric).when(r.symmetric).only(true));
@@ -235,6 +240,9 @@ TEST_CASE("exclusive bounds and item counts are the schema's") {
   // The count is the list's, not its items'.
   CHECK(p["rows"]["maxItems"] == 2);
   CHECK_FALSE(p["rows"]["items"].contains("maxItems"));
+  CHECK(p["hips"]["minItems"] == 2);
+  CHECK(p["hips"]["maxItems"] == 4);
+  CHECK(p["hips"]["items"]["required"] == Schema::array({"name"}));
   CHECK(p["max_speed"]["items"]["exclusiveMinimum"] == 0);
   CHECK(p["max_speed"]["maxItems"] == 3);
   CHECK(p["valid"]["const"] == true);
@@ -250,6 +258,7 @@ TEST_CASE("a value beyond an exclusive bound or an item count fails the schema")
   edge.stages = {"GN_DIRECT: MAXEVAL_REACHED", "LN_SBPLX: XTOL_REACHED"};
   edge.samples = std::vector<double>{1e-9, 1.0, 2.0};
   edge.rows = {{1, 2, 3}, {}};
+  edge.hips = {{"left"}, {"right"}};
   edge.symmetric = true;
   for (const Limited& r : {Limited{}, edge}) CHECK(problem(s, write(r), "$") == "");
   CHECK(write(Limited{})["samples"].is_null());
@@ -293,6 +302,11 @@ TEST_CASE("a value beyond an exclusive bound or an item count fails the schema")
   r = Limited{};
   r.rows = {{}, {}, {}};
   CHECK(fails(r) == "$.rows: too many items");
+  r = Limited{};
+  r.hips.resize(1);
+  CHECK(fails(r) == "$.hips: too few items");
+  r.hips.resize(5);
+  CHECK(fails(r) == "$.hips: too many items");
   r = Limited{};
   r.max_speed_rad_s(2) = 0.0;
   CHECK(fails(r) == "$.max_speed[2]: not above exclusiveMinimum");

@@ -11,11 +11,12 @@
 //   }
 //
 // naming each key, its value, unit and one-line doc, its bounds (in, above,
-// below, ...) and item count (items), and whether the key is always there
-// (when), may be null (std::optional, nullUnless, finiteOrNull) or holds a
-// nested object or a list of objects. io's archives turn the same
-// call into the JSON value (io::OutputJson) and into its JSON Schema
-// (io::OutputSchema): the writer and the schema cannot disagree. The types say
+// below, ...) and item count (items, of a vector or of a list of objects),
+// and whether the key is always there (when), may be null (std::optional,
+// nullUnless, finiteOrNull) or holds a nested object or a list of objects.
+// io's archives turn the same call into the JSON value (io::OutputJson) and
+// into its JSON Schema (io::OutputSchema): the writer and the schema cannot
+// disagree. The types say
 // the rest: an enum gives its name table (fields::enumNames), a fixed-size
 // Eigen vector or std::array its item count, std::optional its null. Eigen and
 // std only: the describing code belongs to whichever layer has the result.
@@ -79,18 +80,35 @@ struct Common {
   }
 };
 
+/// The item count of a list (items()): a std::vector field's, or a list of
+/// objects' (the schema's minItems and maxItems).
+template <typename Self>
+struct ItemCount {
+  std::optional<long long> min_items_, max_items_;
+  /// `min` to `max` items (a robot's legs: 2 to kMaxHips where listed); a
+  /// fixed-size type (Eigen, std::array) has its count from the type.
+  Self& items(long long min, long long max) {
+    static_assert(Self::kCounted, "items() is for a std::vector (or an optional one) or a list");
+    min_items_ = min;
+    max_items_ = max;
+    return static_cast<Self&>(*this);
+  }
+  /// Exactly `n` items (a gait's order: one name per leg).
+  Self& items(long long n) { return items(n, n); }
+};
+
 /// A value: bool, integer, floating point, std::string, an enum with a name
 /// table, a fixed-size Eigen vector or matrix, std::array, std::vector or
 /// std::map<std::string, T> of these (an object of those keys; also a
 /// std::vector of (name, T) pairs), std::optional of any of them (null when
 /// empty).
 template <typename T>
-struct Field : Common<Field<T>> {
+struct Field : Common<Field<T>>, ItemCount<Field<T>> {
+  static constexpr bool kCounted = detail::kIsVector<T>;
   const T* value = nullptr;
   bool finite_or_null_ = false;  // non-finite numbers (elements) are written null
   std::optional<double> minimum_, maximum_;  // the schema's bounds of a number (of each element)
   bool minimum_open_ = false, maximum_open_ = false;  // a bound itself excluded (above(), below())
-  std::optional<long long> min_items_, max_items_;  // a std::vector's item count (items())
   std::optional<bool> only_;     // a bool that is always this value where written
   const char* except_ = nullptr; // an enum name this output never gives
   std::vector<const char*> choices_;  // a string's only values
@@ -113,16 +131,6 @@ struct Field : Common<Field<T>> {
   Field& above(double lo) { return lower(lo, true); }
   /// Strictly below `hi` (a margin below 1).
   Field& below(double hi) { return upper(hi, true); }
-  /// A std::vector of `min` to `max` items (a gait's order: one name per leg);
-  /// a fixed-size type (Eigen, std::array) has its count from the type.
-  Field& items(long long min, long long max) {
-    static_assert(detail::kIsVector<T>, "items() is for a std::vector (or an optional one)");
-    min_items_ = min;
-    max_items_ = max;
-    return *this;
-  }
-  /// Exactly `n` items.
-  Field& items(long long n) { return items(n, n); }
   /// A bool that is `v` wherever the key is written (`valid`: an invalid
   /// certificate is bad input; a key present only when it held).
   Field& only(bool v) {
@@ -179,9 +187,11 @@ Object<Fn> object(const char* key, Fn fn) {
 
 /// A list of objects, one per item of `items`, each described by
 /// `fn(archive, item)`; the schema's item is described from a default item.
+/// `.items(min, max)`: how many there may be.
 template <typename T, typename Fn>
-struct List : Common<List<T, Fn>> {
-  const std::vector<T>* items = nullptr;
+struct List : Common<List<T, Fn>>, ItemCount<List<T, Fn>> {
+  static constexpr bool kCounted = true;
+  const std::vector<T>* values = nullptr;
   Fn fn;
   explicit List(Fn f) : fn(std::move(f)) {}
 };
@@ -190,7 +200,7 @@ template <typename T, typename Fn>
 List<T, Fn> list(const char* key, const std::vector<T>& items, Fn fn) {
   List<T, Fn> l(std::move(fn));
   l.key = key;
-  l.items = &items;
+  l.values = &items;
   return l;
 }
 

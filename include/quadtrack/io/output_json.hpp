@@ -107,6 +107,9 @@ inline ValueHints itemHints(ValueHints h) {
 /// A bound as the schema writes it: an integer when it is one.
 Schema bound(double v);
 
+/// An array of `items` with minItems and maxItems where given (items()).
+Schema counted(Schema items, std::optional<long long> min_items, std::optional<long long> max_items);
+
 template <typename T>
 Schema valueSchema(const ValueHints& h) {
   const auto bounded = [&h](Schema s) {
@@ -164,10 +167,7 @@ Schema valueSchema(const ValueHints& h) {
                   {"minItems", n},
                   {"maxItems", n}};
   } else if constexpr (fields::kIsList<T>) {
-    Schema s{{"type", "array"}, {"items", valueSchema<typename T::value_type>(itemHints(h))}};
-    if (h.min_items) s["minItems"] = *h.min_items;
-    if (h.max_items) s["maxItems"] = *h.max_items;
-    return s;
+    return counted(valueSchema<typename T::value_type>(itemHints(h)), h.min_items, h.max_items);
   } else {
     static_assert(sizeof(T) == 0, "an output field type without a schema");
   }
@@ -209,7 +209,7 @@ class OutputJson {
       return;
     }
     nlohmann::json items = nlohmann::json::array();
-    for (const T& item : *l.items) {
+    for (const T& item : *l.values) {
       nlohmann::json child = nlohmann::json::object();
       OutputJson a(&child);
       l.fn(a, item);
@@ -274,7 +274,7 @@ class OutputSchema {
   template <typename T, typename Fn>
   void operator()(const outputs::List<T, Fn>& l) {
     const T item{};
-    add(l, Schema{{"type", "array"}, {"items", of([&](OutputSchema& a) { l.fn(a, item); })}});
+    add(l, output_detail::counted(of([&](OutputSchema& a) { l.fn(a, item); }), l.min_items_, l.max_items_));
   }
   template <typename Make>
   void operator()(const outputs::Embedded<Make>& e) {

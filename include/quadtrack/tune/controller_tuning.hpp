@@ -36,6 +36,7 @@ struct ControllerTuningParams {
   OptimizerSpec algorithm{"", "LN_COBYLA"};
   std::uint64_t seed = 1;
   int jobs = 1;  // threads simulating directions in parallel
+  static constexpr int kMaxDirections = 3600;  // of `directions`
 
   /// The settings of `tune controller` (its flags); k_min < k_max is validate()'s.
   template <typename Archive>
@@ -44,7 +45,7 @@ struct ControllerTuningParams {
     using P = ControllerTuningParams;
     a(field("max_joint_speed", &P::max_joint_speed_rad_s).unit("rad/s").positive()
           .flag("--max-joint-speed").doc("no |qdot_i| above this in any direction"));
-    a(field("directions", &P::directions).in(1, 3600).optional().flag("--directions")
+    a(field("directions", &P::directions).in(1, kMaxDirections).optional().flag("--directions")
           .doc("step directions beta = 2 pi k / N"));
     a(field("r", &P::step_r_m).unit("m").positive().optional().flag("--r").doc("step length"));
     a(field("form", &P::form).optional().flag("--form")
