@@ -219,7 +219,7 @@ std::vector<io::OutputFormat> outputFormats() {
        [] {
          const CalibrationResult r;
          const std::vector<int> lines;
-         return OutputSchema::of([&](OutputSchema& a) { describeCalibration(a, r, lines); });
+         return OutputSchema::described([&](OutputSchema& a) { describeCalibration(a, r, lines); });
        }},
       {"simulate-measurements", "quadtrack simulate measurements --json",
        "A synthetic measurement file written from a known leg (docs/commands/tune.md).",
@@ -227,14 +227,14 @@ std::vector<io::OutputFormat> outputFormats() {
          const SimulatedMeasurements sim;
          const MeasurementSimParams params;
          const std::string file;
-         return OutputSchema::of([&](OutputSchema& a) { describeSimulated(a, sim, params, file); });
+         return OutputSchema::described([&](OutputSchema& a) { describeSimulated(a, sim, params, file); });
        }},
       {"scenarios-generate", "quadtrack scenarios generate --json",
        "A set of generated worlds (docs/commands/tune.md).",
        [] {
          const std::vector<Scenario> worlds;
          const std::vector<std::string> files;
-         return OutputSchema::of([&](OutputSchema& a) { describeScenarioSet(a, worlds, files, 0); });
+         return OutputSchema::described([&](OutputSchema& a) { describeScenarioSet(a, worlds, files, 0); });
        }},
       {"tune-planner", "quadtrack tune planner --json",
        "eta, zeta and Q* tuned over worlds, before and after, on the tuning and held-out worlds "
@@ -242,7 +242,7 @@ std::vector<io::OutputFormat> outputFormats() {
        [] {
          const PlannerTuningResult r;
          const PlannerTuningParams p;
-         return OutputSchema::of([&](OutputSchema& a) { describePlannerTuning(a, r, p); });
+         return OutputSchema::described([&](OutputSchema& a) { describePlannerTuning(a, r, p); });
        }},
       {"tune-controller", "quadtrack tune controller --json",
        "The controller gain K tuned for the worst settle time within a joint-speed limit "
@@ -250,7 +250,7 @@ std::vector<io::OutputFormat> outputFormats() {
        [] {
          const ControllerTuningResult r;
          const ControllerTuningParams p;
-         return OutputSchema::of([&](OutputSchema& a) { describeControllerTuning(a, r, p); });
+         return OutputSchema::described([&](OutputSchema& a) { describeControllerTuning(a, r, p); });
        }},
   };
 }

@@ -238,14 +238,14 @@ std::vector<io::OutputFormat> reachFormats() {
          const std::vector<ReachEnvelope> per_leg;
          const RobotParams robot;
          const ReachParams params;
-         return OutputSchema::of(
+         return OutputSchema::described(
              [&](OutputSchema& a) { describeEnvelope(a, envelope, per_leg, robot, params); });
        }},
       {"reach-point", "quadtrack reach --point --json",
        "The nearest reachable point to a foot position (docs/commands/verify.md); q only when reachable.",
        [] {
          const NearestPoint p;
-         return OutputSchema::of([&](OutputSchema& a) { describeNearest(a, p); });
+         return OutputSchema::described([&](OutputSchema& a) { describeNearest(a, p); });
        }},
       {"reach-check", "quadtrack reach --check --json",
        "Every crab step of a steps.csv against r_max at its direction (docs/commands/verify.md).",
@@ -253,7 +253,7 @@ std::vector<io::OutputFormat> reachFormats() {
          const StepCheckResult check;
          const std::vector<int> lines;
          const RobotParams robot;
-         return OutputSchema::of([&](OutputSchema& a) { describeStepCheck(a, check, lines, robot, 0.0); });
+         return OutputSchema::described([&](OutputSchema& a) { describeStepCheck(a, check, lines, robot, 0.0); });
        }},
       {"verify-lyapunov", "quadtrack verify lyapunov --json",
        "One-step Lyapunov decrease of the implemented controller over a region of states "
@@ -263,7 +263,7 @@ std::vector<io::OutputFormat> reachFormats() {
          const std::optional<MaxDtResult> max_dt;
          const ControllerParams params;
          const LyapunovRegion region;
-         return OutputSchema::of([&](OutputSchema& a) { describeLyapunov(a, r, max_dt, params, region); });
+         return OutputSchema::described([&](OutputSchema& a) { describeLyapunov(a, r, max_dt, params, region); });
        }},
       {"verify-descent", "quadtrack verify descent --json",
        "Descent of U along the planner's iterates and the largest step gain that keeps it "
@@ -271,7 +271,7 @@ std::vector<io::OutputFormat> reachFormats() {
        [] {
          const DescentReport r;
          const Scenario scenario;
-         return OutputSchema::of([&](OutputSchema& a) { describeDescent(a, r, scenario); });
+         return OutputSchema::described([&](OutputSchema& a) { describeDescent(a, r, scenario); });
        }},
   };
 }
@@ -426,7 +426,7 @@ std::vector<io::OutputFormat> certifyFormats() {
          const ControllerParams controller;
          const CertifyRegion region;
          const std::optional<CertifiedMaxDt> max_dt;
-         return OutputSchema::of([&](OutputSchema& a) { describeCertify(a, r, controller, region, max_dt); });
+         return OutputSchema::described([&](OutputSchema& a) { describeCertify(a, r, controller, region, max_dt); });
        }},
       {"verify-check-certificate", "quadtrack verify check-certificate --json",
        "A Lyapunov certificate re-checked with an independent enclosure (docs/commands/verify.md). An "
@@ -434,7 +434,7 @@ std::vector<io::OutputFormat> certifyFormats() {
        [] {
          const CertificateCheck check;
          const ControllerParams controller;
-         return OutputSchema::of([&](OutputSchema& a) { describeCertificateCheck(a, check, controller); });
+         return OutputSchema::described([&](OutputSchema& a) { describeCertificateCheck(a, check, controller); });
        }},
   };
 }

@@ -93,7 +93,7 @@ io::OutputFormat runOutputFormat() {
             const RunInputs inputs;
             const RunOutcome outcome;
             const FigureReport figures;
-            return io::OutputSchema::of(
+            return io::OutputSchema::described(
                 [&](io::OutputSchema& a) { describeRun(a, inputs, outcome, figures, nullptr); });
           }};
 }

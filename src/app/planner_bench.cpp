@@ -155,7 +155,7 @@ io::OutputFormat plannerBenchOutputFormat() {
           [] {
             const PlannerBench bench;
             const std::vector<BenchWorld> worlds;
-            return io::OutputSchema::of([&](io::OutputSchema& a) { describeBench(a, bench, worlds); });
+            return io::OutputSchema::described([&](io::OutputSchema& a) { describeBench(a, bench, worlds); });
           }};
 }
 

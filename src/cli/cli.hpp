@@ -174,7 +174,7 @@ void describeSection(Registry& registry, const std::string& format, const std::s
 /// schema: a key that output has when that layer's options were given (run's
 /// vision, walk's physics).
 void describeOutputSection(Registry& registry, const std::string& output, const std::string& key,
-                           std::function<nlohmann::ordered_json()> schema);
+                           std::function<io::OutputSection()> section);
 
 /// Library errors name struct fields (ParamError::key); a command's flags for them.
 using FlagMap = std::map<std::string, std::string>;

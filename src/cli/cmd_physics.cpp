@@ -208,9 +208,9 @@ void registerPhysicsCommands(Registry& registry) {
   describeSection(registry, "robot", io::kPhysicsSection,
                   fields::describeTree<physics::PhysicsParams>());
   registry.output_formats.push_back(physics::modelOutputFormat());
-  describeOutputSection(registry, "walk", "physics", physics::PhysicsWalkSummary::schema);
+  describeOutputSection(registry, "walk", "physics", physics::PhysicsWalkSummary::outputSection);
 #ifdef QUADTRACK_WITH_LOOP
-  describeOutputSection(registry, "walk", "closed_loop", loop::CameraWalkSummary::schema);
+  describeOutputSection(registry, "walk", "closed_loop", loop::CameraWalkSummary::outputSection);
 #endif
   registerExportMjcf(registry);
   auto w = std::make_shared<WalkOpts>();

@@ -1,7 +1,7 @@
 // `quadtrack schema NAME`: the JSON Schema of an input format, generated from
 // its field descriptions, or of a JSON output, generated from its output
-// description (docs/schemas/NAME.schema.json is this output); for an input,
-// with --keys its table of keys (docs/formats.md shows it between markers).
+// description (docs/schemas/NAME.schema.json is this output); with --keys its
+// table of keys (the docs' pages show them between markers).
 
 #include <stdexcept>
 #include <string>
@@ -18,10 +18,10 @@ void describeSection(Registry& registry, const std::string& format, const std::s
 }
 
 void describeOutputSection(Registry& registry, const std::string& output, const std::string& key,
-                           std::function<nlohmann::ordered_json()> schema) {
+                           std::function<io::OutputSection()> section) {
   for (io::OutputFormat& f : registry.output_formats) {
     if (f.name != output) continue;
-    f.sections.emplace_back(key, std::move(schema));
+    f.sections.emplace_back(key, std::move(section));
     return;
   }
   throw std::logic_error("no output " + output + " for the section " + key);
@@ -34,28 +34,25 @@ void registerSchemaCommand(Registry& registry) {
   };
   auto o = std::make_shared<Opts>();
   CLI::App* cmd = registry.app.add_subcommand(
-      "schema", "Print an input file's or a JSON output's JSON Schema (or an input's keys), "
+      "schema", "Print an input file's or a JSON output's JSON Schema (or its keys), "
                 "generated from its description; without NAME, the names");
   cmd->add_option("NAME", o->name, "The input format (scenario, planner, ...) or output (plan, ...)");
-  cmd->add_flag("--keys", o->keys, "Print an input's table of keys (markdown) instead");
+  cmd->add_flag("--keys", o->keys, "Print its table of keys (markdown) instead");
   cmd->callback([&registry, o] {
     registry.select([&registry, o](Streams& s) {
-      std::string names, inputs;
+      std::string names;
       for (const io::InputFormat& f : registry.input_formats) {
         if (o->name.empty()) s.out << f.name << "\n";
         if (f.name == o->name) {
           s.out << (o->keys ? f.keyTable() : f.schema().dump(2) + "\n");
           return kExitOk;
         }
-        inputs += (inputs.empty() ? "" : ", ") + f.name;
+        names += (names.empty() ? "" : ", ") + f.name;
       }
-      names = inputs;
       for (const io::OutputFormat& f : registry.output_formats) {
         if (o->name.empty()) s.out << f.name << "\n";
         if (f.name == o->name) {
-          if (o->keys) throw ParamError("--keys", "the name of an input format (" + inputs + ")",
-                                        "output '" + o->name + "'");
-          s.out << f.schema().dump(2) << "\n";
+          s.out << (o->keys ? f.keyTable() : f.schema().dump(2) + "\n");
           return kExitOk;
         }
         names += ", " + f.name;

@@ -460,7 +460,7 @@ void registerVisionCommands(Registry& registry) {
        "an ArUco id is in its dictionary.",
        fields::describeTree<Palette>()});
   for (io::OutputFormat& f : vision::outputFormats()) registry.output_formats.push_back(std::move(f));
-  describeOutputSection(registry, "run", "vision", vision::imageRunSchema);
+  describeOutputSection(registry, "run", "vision", vision::imageRunSection);
 #ifdef QUADTRACK_WITH_LOOP
   registry.output_formats.push_back(loop::truthOutputFormat());
 #endif

@@ -1,5 +1,7 @@
 #include "quadtrack/common/fields.hpp"
 
+#include "quadtrack/common/format.hpp"
+
 namespace quadtrack::fields {
 
 namespace {
@@ -32,16 +34,6 @@ std::string typeText(const FieldInfo& f) {
     case T::kVariant: return "name";
   }
   return "?";
-}
-
-// A table cell: pipes would end the cell.
-std::string cell(const std::string& text) {
-  std::string out;
-  for (const char c : text) {
-    if (c == '|') out += "\\|";
-    else out += c;
-  }
-  return out;
 }
 
 // The rows of a key table: each leaf with its path and, for a variant's
@@ -179,8 +171,8 @@ std::string keyTable(const std::vector<FieldInfo>& tree, const std::string& pref
     const std::string def = f->optional ? (f->default_text.empty() ? "—" : f->default_text)
                                         : "required";
     const std::string doc = when.empty() ? f->doc : "(" + when + ") " + f->doc;
-    out += "| `" + cell(path) + "` | " + typeText(*f) + " | " + cell(f->unit) + " | " +
-           cell(def) + " | " + cell(allowed) + " | " + cell(doc) + " |\n";
+    out += "| `" + markdownCell(path) + "` | " + typeText(*f) + " | " + markdownCell(f->unit) + " | " +
+           markdownCell(def) + " | " + markdownCell(allowed) + " | " + markdownCell(doc) + " |\n";
   }
   return out;
 }

@@ -17,4 +17,13 @@ std::string formatFixed(double value, int digits) {
   return s.str();
 }
 
+std::string markdownCell(const std::string& text) {
+  std::string out;
+  for (const char c : text) {
+    if (c == '|') out += "\\|";
+    else out += c;
+  }
+  return out;
+}
+
 }  // namespace quadtrack

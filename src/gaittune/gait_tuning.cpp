@@ -939,7 +939,7 @@ io::OutputFormat GaitTuningSummary::outputFormat() {
           "(measured_on: held_out), or on the tuning worlds when none is held out.",
           [] {
             const GaitTuningSummary summary;
-            return io::OutputSchema::of([&](io::OutputSchema& a) { describeGaitTuning(a, summary); });
+            return io::OutputSchema::described([&](io::OutputSchema& a) { describeGaitTuning(a, summary); });
           }};
 }
 

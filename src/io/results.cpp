@@ -36,12 +36,12 @@ std::vector<OutputFormat> outputFormats() {
   return {
       {"plan", "quadtrack plan --json",
        "One plan of the potential-field planner (docs/commands/plan-track.md). SI units.",
-       [] { return OutputSchema::of([](auto& a) { describePlan(a, PlanResult{}, 0); }); }},
+       [] { return OutputSchema::described([](auto& a) { describePlan(a, PlanResult{}, 0); }); }},
       {"track", "quadtrack track --json",
        "One crab step of one leg with the backstepping controller (docs/commands/plan-track.md). "
        "SI units.",
        [] {
-         return OutputSchema::of([](auto& a) { describeTrackReachable(a, TrackResult{}, false); });
+         return OutputSchema::described([](auto& a) { describeTrackReachable(a, TrackResult{}, false); });
        }},
       walkOutputFormat(),
   };

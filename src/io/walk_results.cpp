@@ -134,7 +134,7 @@ OutputFormat walkOutputFormat() {
           [] {
             const RobotDescription robot;
             const WalkResult walk;
-            return OutputSchema::of([&](OutputSchema& a) { describeWalk(a, robot, walk, 0.0); });
+            return OutputSchema::described([&](OutputSchema& a) { describeWalk(a, robot, walk, 0.0); });
           }};
 }
 

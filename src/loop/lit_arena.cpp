@@ -426,7 +426,7 @@ io::OutputFormat truthOutputFormat() {
             const LitFrame frame;
             const vision::PinholePose pose;
             const LitArenaParams params;
-            return io::OutputSchema::of([&](io::OutputSchema& a) { describeTruth(a, frame, pose, params); });
+            return io::OutputSchema::described([&](io::OutputSchema& a) { describeTruth(a, frame, pose, params); });
           }};
 }
 

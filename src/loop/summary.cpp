@@ -162,9 +162,9 @@ json CameraWalkSummary::toJson() const {
   return io::outputJson([&](auto& a) { describeCameraWalk(a, *this); });
 }
 
-nlohmann::ordered_json CameraWalkSummary::schema() {
+io::OutputSection CameraWalkSummary::outputSection() {
   const CameraWalkSummary summary;
-  return io::sectionSchema("walk --camera C.yaml [--closed-loop] (docs/commands/physics.md)",
+  return io::outputSection("walk --camera C.yaml [--closed-loop] (docs/commands/physics.md)",
                            [&](io::OutputSchema& a) { describeCameraWalk(a, summary); });
 }
 

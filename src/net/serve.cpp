@@ -841,7 +841,7 @@ nlohmann::json toJson(const ServeSummary& s) {
 io::OutputFormat serveOutputFormat() {
   return {"serve", "quadtrack serve --json, quadtrack replay --json",
           "The server's summary at the end of a walk (docs/commands/serve.md#json).",
-          [] { return io::OutputSchema::of([](io::OutputSchema& a) { describeServe(a, ServeSummary{}); }); }};
+          [] { return io::OutputSchema::described([](io::OutputSchema& a) { describeServe(a, ServeSummary{}); }); }};
 }
 
 std::string serveReport(const ServeSummary& s) {

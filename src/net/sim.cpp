@@ -512,7 +512,7 @@ nlohmann::json toJson(const SimSummary& s) {
 io::OutputFormat simOutputFormat() {
   return {"sim", "quadtrack sim --json",
           "The robot side's summary at the end of a run (docs/commands/serve.md#quadtrack-sim).",
-          [] { return io::OutputSchema::of([](io::OutputSchema& a) { describeSim(a, SimSummary{}); }); }};
+          [] { return io::OutputSchema::described([](io::OutputSchema& a) { describeSim(a, SimSummary{}); }); }};
 }
 
 std::string simReport(const SimSummary& s) {

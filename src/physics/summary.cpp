@@ -52,7 +52,7 @@ io::OutputFormat modelOutputFormat() {
           "The MJCF model written for MuJoCo (docs/commands/physics.md).", [] {
             const std::string none;
             const PhysicsRobot robot;
-            return io::OutputSchema::of(
+            return io::OutputSchema::described(
                 [&](io::OutputSchema& a) { describeModel(a, none, none, robot, 0); });
           }};
 }
@@ -185,9 +185,9 @@ json PhysicsWalkSummary::toJson() const {
   return io::outputJson([&](auto& a) { describePhysicsWalk(a, *this); });
 }
 
-nlohmann::ordered_json PhysicsWalkSummary::schema() {
+io::OutputSection PhysicsWalkSummary::outputSection() {
   const PhysicsWalkSummary summary;
-  return io::sectionSchema("walk --physics mujoco or --camera (docs/commands/physics.md)",
+  return io::outputSection("walk --physics mujoco or --camera (docs/commands/physics.md)",
                            [&](io::OutputSchema& a) { describePhysicsWalk(a, summary); });
 }
 

@@ -159,9 +159,9 @@ nlohmann::json imageRunSummary(const ImageWorld& world) {
   return io::outputJson([&](auto& a) { describeImageRun(a, world); });
 }
 
-nlohmann::ordered_json imageRunSchema() {
+io::OutputSection imageRunSection() {
   const ImageWorld world;
-  return io::sectionSchema("run --image: the image, the camera and what it saw",
+  return io::outputSection("run --image: the image, the camera and what it saw",
                            [&](io::OutputSchema& a) { describeImageRun(a, world); });
 }
 

@@ -134,13 +134,13 @@ std::vector<io::OutputFormat> outputFormats() {
        "--camera.",
        [] {
          const DetectionResult result;
-         return io::OutputSchema::of([&](io::OutputSchema& a) { describeDetections(a, result); });
+         return io::OutputSchema::described([&](io::OutputSchema& a) { describeDetections(a, result); });
        }},
       {"calibrate-camera", "quadtrack calibrate camera --json",
        "The floor homography fitted to chessboard corners or point pairs (docs/commands/vision.md).",
        [] {
          const CameraCalibration calibration;
-         return io::OutputSchema::of(
+         return io::OutputSchema::described(
              [&](io::OutputSchema& a) { describeCalibration(a, calibration, "image"); });
        }},
   };

@@ -433,3 +433,93 @@ TEST_CASE("the plan's JSON and schema come from one description") {
   CHECK(io::planJson(PlanResult{}, 3)["critical_eigenvalues"].is_null());
   CHECK_FALSE(io::planJson(PlanResult{}, 3).contains("navigation"));
 }
+
+namespace {
+// The rows of a key table, by key: "| `key` | type | ... |" under "`key`".
+std::map<std::string, std::string> rowsByKey(const std::string& table) {
+  std::map<std::string, std::string> rows;
+  std::size_t at = 0;
+  while (at < table.size()) {
+    const std::size_t end = table.find('\n', at);
+    const std::string line = table.substr(at, end - at);
+    const std::size_t open = line.find('`'), close = line.find('`', open + 1);
+    if (open != std::string::npos && close != std::string::npos)
+      rows[line.substr(open + 1, close - open - 1)] = line;
+    at = end == std::string::npos ? table.size() : end + 1;
+  }
+  return rows;
+}
+
+// Every property of an object schema and of the objects nested in it, as the
+// key table's paths name them (`nested.count`, `items[i].id`).
+void schemaPaths(const Schema& s, const std::string& prefix, std::vector<std::string>* out) {
+  if (!s.contains("properties")) return;
+  for (const auto& [key, value] : s["properties"].items()) {
+    const std::string path = prefix + key;
+    out->push_back(path);
+    if (value.contains("$ref") || !value.contains("type")) continue;
+    const bool list = value["type"] == "array" || (value["type"].is_array() && value["type"][0] == "array");
+    if (list && value["items"].contains("properties")) schemaPaths(value["items"], path + "[i].", out);
+    const bool object = value["type"] == "object" || (value["type"].is_array() && value["type"][0] == "object");
+    // A count per name (by_colour) is one row: its keys are the enum's names.
+    if (object && key != "by_colour") schemaPaths(value, path + ".", out);
+  }
+}
+}  // namespace
+
+TEST_CASE("an output's key table has a row for every key of its schema with type unit bounds and presence") {
+  const std::string table =
+      io::keyTable(io::OutputSchema::described([](io::OutputSchema& a) { describe(a, Report{}); }).keys());
+  const std::map<std::string, std::string> rows = rowsByKey(table);
+  std::vector<std::string> paths;
+  schemaPaths(schema(), "", &paths);
+  for (const std::string& path : paths) CHECK_MESSAGE(rows.count(path) == 1, path);
+  CHECK(rows.size() == paths.size());  // no other row
+  CHECK(table.rfind("| key | type | unit | allowed | present | description |\n|---|---|---|---|---|---|\n", 0) == 0);
+  CHECK(rows.at("ok") == "| `ok` | bool |  |  | always | a bool |");
+  CHECK(rows.at("count") == "| `count` | integer |  | >= 0 | always |  |");
+  CHECK(rows.at("clearance") == "| `clearance` | number or null | m |  | always |  |");
+  CHECK(rows.at("colour") == "| `colour` | name |  | red, green, blue | always |  |");
+  CHECK(rows.at("frame") == "| `frame` | name |  | floor, image | always |  |");
+  CHECK(rows.at("p") == "| `p` | 3 numbers | m |  | always |  |");
+  CHECK(rows.at("M") == "| `M` | 2x2 matrix |  |  | always |  |");
+  CHECK(rows.at("size_px") == "| `size_px` | 2 integers |  | each in [1, 10000] | always |  |");
+  CHECK(rows.at("samples") == "| `samples` | list of numbers (each may be null) |  |  | always |  |");
+  CHECK(rows.at("shares") == "| `shares` | map of numbers |  | each in [0, 1] | always |  |");
+  CHECK(rows.at("heaviest") == "| `heaviest` | object or null |  |  | always |  |");
+  CHECK(rows.at("heaviest.weight") == "| `heaviest.weight` | number | kg |  | always |  |");
+  CHECK(rows.at("items") == "| `items` | list of objects |  |  | always |  |");
+  CHECK(rows.at("items[i].id") == "| `items[i].id` | integer |  |  | always |  |");
+  CHECK(rows.at("by_colour") == "| `by_colour` | object |  | keys red, green, blue | always |  |");
+  CHECK(rows.at("nested.only_computed") == "| `nested.only_computed` | integer |  |  | not always |  |");
+  CHECK(rows.at("extra") == "| `extra` | number |  |  | not always | only when computed |");
+  CHECK(rows.at("plan") == "| `plan` | object (plan.schema.json) |  |  | always |  |");
+
+  const std::map<std::string, std::string> limited = rowsByKey(
+      io::keyTable(io::OutputSchema::described([](io::OutputSchema& a) { describe(a, Limited{}); }).keys()));
+  CHECK(limited.at("dt") == "| `dt` | number | s | > 0 | always |  |");
+  CHECK(limited.at("duty_factor") == "| `duty_factor` | number |  | in (0.75, 1) | always |  |");
+  CHECK(limited.at("margin") == "| `margin` | number |  | in [0, 1) | always |  |");
+  CHECK(limited.at("order") == "| `order` | 4 strings |  |  | always |  |");
+  CHECK(limited.at("stages") == "| `stages` | list of strings |  | 1 to 2 items | always |  |");
+  CHECK(limited.at("hips") == "| `hips` | list of objects |  | 2 to 4 items | always |  |");
+  CHECK(limited.at("valid") == "| `valid` | bool |  | always true | always |  |");
+  CHECK(limited.at("symmetric") == "| `symmetric` | bool |  | always true | not always |  |");
+  CHECK(limited.at("maybe_valid") == "| `maybe_valid` | bool or null |  | true | always |  |");
+}
+
+TEST_CASE("schema NAME --keys of an output lists its sections' keys after its own") {
+  io::OutputFormat f{"demo", "a demo", "for the test",
+                     [] { return io::OutputSchema::described([](io::OutputSchema& a) { describe(a, Limited{}); }); }};
+  f.sections.emplace_back("extra_section", [] {
+    return io::outputSection("a section", [](io::OutputSchema& a) { describe(a, Report{}); });
+  });
+  const std::map<std::string, std::string> rows = rowsByKey(f.keyTable());
+  CHECK(rows.at("extra_section") == "| `extra_section` | object |  |  | not always | a section |");
+  CHECK(rows.at("extra_section.items[i].weight") == "| `extra_section.items[i].weight` | number | kg |  | always |  |");
+  CHECK(rows.count("dt") == 1);
+  // The schema's section: its doc first, then its object schema (as before the tables).
+  const Schema s = f.schema();
+  CHECK(s["properties"]["extra_section"].begin().key() == "description");
+  CHECK(s["properties"]["extra_section"]["description"] == "a section");
+}

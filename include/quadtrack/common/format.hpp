@@ -13,4 +13,8 @@ std::string formatSignificant(double value, int digits = 6);
 /// `digits` decimals (std::fixed).
 std::string formatFixed(double value, int digits);
 
+/// `text` as a cell of a markdown table (the docs' key tables): a pipe would
+/// end the cell, so it is escaped.
+std::string markdownCell(const std::string& text);
+
 }  // namespace quadtrack

@@ -1,8 +1,9 @@
 #pragma once
 // The two archives of an output description (quadtrack/common/output_fields.hpp):
 // OutputJson writes the values as JSON, OutputSchema writes the JSON Schema
-// (draft 2020-12) of what OutputJson writes. Both walk the same describe()
-// call, so an output's keys, types, nulls and nesting are stated once.
+// (draft 2020-12) of what OutputJson writes and the docs' table of its keys.
+// Both walk the same describe() call, so an output's keys, types, nulls and
+// nesting are stated once.
 
 #include <Eigen/Core>
 #include <array>
@@ -254,9 +255,25 @@ nlohmann::json outputJson(Describe&& describe) {
 }
 
 // ------------------------------------------------------------------ schema
+/// A row of an output's key table (`quadtrack schema NAME --keys`): the key's
+/// path (`bad_messages.total`, `legs[i].name`), its schema (the table shows its
+/// type, null, bounds and names), unit and doc, whether the key is always
+/// there, and whether rows of its own keys follow it.
+struct OutputKey {
+  std::string path;
+  nlohmann::ordered_json schema;
+  std::string unit, doc;
+  bool always = true;
+  bool nested = false;
+};
+
+/// The markdown table of `keys`: key, type, unit, allowed, present, description.
+std::string keyTable(const std::vector<OutputKey>& keys);
+
 /// Writes the JSON Schema of what a description describes: an object schema
 /// whose properties are the keys in their order of description, every key
-/// required but those given when(), no other keys.
+/// required but those given when(), no other keys; and the rows of its key
+/// table, nested keys after their object's.
 class OutputSchema {
  public:
   using Schema = nlohmann::ordered_json;
@@ -269,12 +286,14 @@ class OutputSchema {
   }
   template <typename Fn>
   void operator()(const outputs::Object<Fn>& o) {
-    add(o, of(o.fn));
+    const OutputSchema keys = described(o.fn);
+    add(o, keys.schema(), &keys, ".");
   }
   template <typename T, typename Fn>
   void operator()(const outputs::List<T, Fn>& l) {
     const T item{};
-    add(l, output_detail::counted(of([&](OutputSchema& a) { l.fn(a, item); }), l.min_items_, l.max_items_));
+    const OutputSchema keys = described([&](OutputSchema& a) { l.fn(a, item); });
+    add(l, output_detail::counted(keys.schema(), l.min_items_, l.max_items_), &keys, "[i].");
   }
   template <typename Make>
   void operator()(const outputs::Embedded<Make>& e) {
@@ -283,7 +302,8 @@ class OutputSchema {
   template <typename T, typename Fn>
   void operator()(const outputs::Maybe<T, Fn>& m) {
     const T item{};
-    add(m, of([&](OutputSchema& a) { m.fn(a, item); }));
+    const OutputSchema keys = described([&](OutputSchema& a) { m.fn(a, item); });
+    add(m, keys.schema(), &keys, ".");
   }
   template <typename S>
   void operator()(const outputs::Params<S>& p) {
@@ -292,28 +312,59 @@ class OutputSchema {
 
   /// The object schema of the keys described so far.
   Schema schema() const;
+  /// Their key table's rows.
+  const std::vector<OutputKey>& keys() const { return keys_; }
 
+  /// The archive once `describe(archive)` has described its keys.
+  template <typename Describe>
+  static OutputSchema described(Describe&& describe) {
+    OutputSchema a;
+    describe(a);
+    return a;
+  }
   /// The object schema of the keys `describe(archive)` describes.
   template <typename Describe>
   static Schema of(Describe&& describe) {
-    OutputSchema a;
-    describe(a);
-    return a.schema();
+    return described(std::forward<Describe>(describe)).schema();
   }
 
  private:
+  // `nested`: the keys of an object or list item, their rows after its own,
+  // their paths joined to its key by `join` ("." or "[i].").
   template <typename D>
-  void add(const D& d, Schema s) {
+  void add(const D& d, Schema s, const OutputSchema* nested = nullptr, const char* join = "") {
     if (d.nullable_) s = output_detail::nullable(std::move(s));
     const std::string text = output_detail::describeText(d.doc_, d.unit_);
     if (!text.empty()) s["description"] = text;
+    keys_.push_back({d.key, s, d.unit_, d.doc_, !d.conditional_, nested != nullptr});
+    if (nested != nullptr)
+      for (OutputKey k : nested->keys_) {
+        k.path = d.key + std::string(join) + k.path;
+        keys_.push_back(std::move(k));
+      }
     properties_[d.key] = std::move(s);
     if (!d.conditional_) required_.push_back(d.key);
   }
 
   Schema properties_ = Schema::object();
   std::vector<std::string> required_;
+  std::vector<OutputKey> keys_;
 };
+
+/// A section another component adds to an output when its options were given
+/// (walk's `physics`, run's `vision`): its one-line doc and its keys.
+struct OutputSection {
+  std::string doc;
+  OutputSchema keys;
+  /// Its schema: the doc, then the object schema of its keys.
+  nlohmann::ordered_json schema() const;
+};
+
+/// The section `describe` describes, with its one-line doc.
+template <typename Describe>
+OutputSection outputSection(const char* doc, Describe&& describe) {
+  return {doc, OutputSchema::described(std::forward<Describe>(describe))};
+}
 
 /// A JSON output of the library (`plan --json`, a results folder's
 /// summary.json): docs/schemas/<name>.schema.json is `quadtrack schema <name>`,
@@ -322,21 +373,15 @@ struct OutputFormat {
   std::string name;
   std::string title;        // the schema's title: where the output comes from
   std::string description;  // the schema's description
-  std::function<nlohmann::ordered_json()> properties;  // OutputSchema::of(its describe)
+  std::function<OutputSchema()> properties;  // OutputSchema::described(its describe)
   /// The keys another component adds to the object when its options were
-  /// given (walk's `physics`, run's `vision`), each with its schema: optional.
-  std::vector<std::pair<std::string, std::function<nlohmann::ordered_json()>>> sections = {};
+  /// given (walk's `physics`, run's `vision`): optional.
+  std::vector<std::pair<std::string, std::function<OutputSection()>>> sections = {};
 
   nlohmann::ordered_json schema() const;
+  /// `quadtrack schema NAME --keys`: every key, the sections' after the rest.
+  std::string keyTable() const;
 };
-
-/// The schema of a section `describe` describes, with its one-line doc.
-template <typename Describe>
-nlohmann::ordered_json sectionSchema(const char* doc, Describe&& describe) {
-  nlohmann::ordered_json s{{"description", doc}};
-  s.update(OutputSchema::of(std::forward<Describe>(describe)));
-  return s;
-}
 
 /// io's outputs: plan, track.
 std::vector<OutputFormat> outputFormats();

@@ -65,8 +65,8 @@ struct CameraWalkSummary {
   std::vector<std::string> reportLines() const;
   /// summary.json's walk.closed_loop (docs/formats.md).
   nlohmann::json toJson() const;
-  /// Its schema (walk's `closed_loop` section).
-  static nlohmann::ordered_json schema();
+  /// Its description (walk's `closed_loop` section: its schema and keys).
+  static io::OutputSection outputSection();
 };
 
 /// runScenarioLoop open loop, and with params.closed closed too, the camera

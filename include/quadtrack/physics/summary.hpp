@@ -43,8 +43,8 @@ struct PhysicsWalkSummary {
   std::string briefReport() const;
   /// summary.json's walk.physics (docs/formats.md).
   nlohmann::json toJson() const;
-  /// Its schema (walk's `physics` section).
-  static nlohmann::ordered_json schema();
+  /// Its description (walk's `physics` section: its schema and keys).
+  static io::OutputSection outputSection();
   /// physics.csv: t, CoM (simulated and kinematic), roll, pitch, yaw, the
   /// contact margin (-1 without contacts), each leg's contact and normal force.
   std::string samplesCsv() const;

@@ -16,6 +16,10 @@
 #include "quadtrack/vision/detect.hpp"
 #include "quadtrack/vision/palette.hpp"
 
+namespace quadtrack::io {
+struct OutputSection;  // output_json.hpp
+}  // namespace quadtrack::io
+
 namespace quadtrack::vision {
 
 /// Throws io::InputError (the camera file, key "camera.image_size") unless
@@ -60,7 +64,7 @@ std::vector<std::pair<std::string, std::string>> imageRunFiles(
 
 /// summary.json's "vision" section: {"image", "camera", "palette", "detections"}.
 nlohmann::json imageRunSummary(const ImageWorld& world);
-/// Its schema (run's `vision` section).
-nlohmann::ordered_json imageRunSchema();
+/// Its description (run's `vision` section: its schema and keys).
+io::OutputSection imageRunSection();
 
 }  // namespace quadtrack::vision
