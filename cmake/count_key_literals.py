@@ -153,10 +153,11 @@ def main():
     parser.add_argument("keys", nargs="*")
     args = parser.parse_args()
     binary = os.path.join(os.path.abspath(args.bin), "quadtrack")
-    # `quadtrack schema` lists the JSON outputs too: the input formats are the
-    # names that have a table of keys (`schema NAME --keys`).
+    # `quadtrack schema` lists the JSON outputs too, and both have a table of
+    # keys (`schema NAME --keys`): an input format's has a default column.
     names = [n for n in subprocess.run([binary, "schema"], capture_output=True, text=True, check=True).stdout.split()
-             if subprocess.run([binary, "schema", n, "--keys"], capture_output=True).returncode == 0]
+             if subprocess.run([binary, "schema", n, "--keys"], capture_output=True, text=True,
+                               check=True).stdout.startswith("| key | type | unit | default |")]
     keys = set(args.keys)
     if not keys:
         for name in names:
