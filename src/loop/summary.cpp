@@ -115,7 +115,8 @@ void describeCameraWalk(Archive& a, const CameraWalkSummary& summary) {
   a(field("closed", summary.closed.has_value()).doc("the loop was closed (--closed-loop)"));
   a(field("frames", m.frames).nonNegative());
   a(field("replans", m.replans).nonNegative());
-  a(field("max_estimation_error", m.max_estimation_error_m).nonNegative().unit("m"));
+  a(field("max_estimation_error", m.max_estimation_error_m).nonNegative().unit("m")
+        .doc("position estimate against the simulated body, over the frames"));
   a(field("mean_estimation_error", m.mean_estimation_error_m).nonNegative().unit("m"));
   a(field("max_heading_error", m.max_heading_error_rad)
         .nonNegative()
@@ -124,9 +125,9 @@ void describeCameraWalk(Archive& a, const CameraWalkSummary& summary) {
   a(field("mean_heading_error", m.mean_heading_error_rad).nonNegative().unit("rad"));
   a(field("final_heading_error", m.final_heading_error_rad).nonNegative().unit("rad").doc("at the last frame"));
   a(field("heading_source", std::string(m.heading_from_marker ? "marker" : "motion")).choices({"marker", "motion"}));
-  a(field("heading_measurements", m.heading_measurements).nonNegative());
+  a(field("heading_measurements", m.heading_measurements).nonNegative().doc("frames whose heading the filter took"));
   a(field("max_yaw", m.max_yaw_rad).nonNegative().unit("rad").doc("the body's largest |yaw| from its start heading"));
-  a(field("final_yaw", m.final_yaw_rad).unit("rad"));
+  a(field("final_yaw", m.final_yaw_rad).unit("rad").doc("the body's yaw from its start heading, at the end"));
   a(field("open_loop_final_heading_error", summary.open.final_heading_error_rad).nonNegative().unit("rad"));
   a(field("final_distance", m.final_distance_m).nonNegative().unit("m"));
   a(field("reached", m.reached));
