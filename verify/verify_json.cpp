@@ -88,7 +88,7 @@ void describeEnvelope(Archive& a, const ReachEnvelope& envelope, const std::vect
      o(field("min_r_max", e.min_r_max_m).finiteOrNull().unit("m"));
      o(field("argmin_beta", e.argmin_beta_rad).finiteOrNull().unit("rad"));
      o(field("failures", e.failures));
-   }).when(several).doc("a robot's legs, each with its own envelope"));
+   }).when(several).items(2, static_cast<long long>(kMaxHips)).doc("a robot's legs, each with its own envelope"));
 }
 
 template <typename Archive>
@@ -238,14 +238,14 @@ std::vector<io::OutputFormat> reachFormats() {
          const std::vector<ReachEnvelope> per_leg;
          const RobotParams robot;
          const ReachParams params;
-         return OutputSchema::of(
+         return OutputSchema::described(
              [&](OutputSchema& a) { describeEnvelope(a, envelope, per_leg, robot, params); });
        }},
       {"reach-point", "quadtrack reach --point --json",
        "The nearest reachable point to a foot position (docs/commands/verify.md); q only when reachable.",
        [] {
          const NearestPoint p;
-         return OutputSchema::of([&](OutputSchema& a) { describeNearest(a, p); });
+         return OutputSchema::described([&](OutputSchema& a) { describeNearest(a, p); });
        }},
       {"reach-check", "quadtrack reach --check --json",
        "Every crab step of a steps.csv against r_max at its direction (docs/commands/verify.md).",
@@ -253,7 +253,7 @@ std::vector<io::OutputFormat> reachFormats() {
          const StepCheckResult check;
          const std::vector<int> lines;
          const RobotParams robot;
-         return OutputSchema::of([&](OutputSchema& a) { describeStepCheck(a, check, lines, robot, 0.0); });
+         return OutputSchema::described([&](OutputSchema& a) { describeStepCheck(a, check, lines, robot, 0.0); });
        }},
       {"verify-lyapunov", "quadtrack verify lyapunov --json",
        "One-step Lyapunov decrease of the implemented controller over a region of states "
@@ -263,7 +263,7 @@ std::vector<io::OutputFormat> reachFormats() {
          const std::optional<MaxDtResult> max_dt;
          const ControllerParams params;
          const LyapunovRegion region;
-         return OutputSchema::of([&](OutputSchema& a) { describeLyapunov(a, r, max_dt, params, region); });
+         return OutputSchema::described([&](OutputSchema& a) { describeLyapunov(a, r, max_dt, params, region); });
        }},
       {"verify-descent", "quadtrack verify descent --json",
        "Descent of U along the planner's iterates and the largest step gain that keeps it "
@@ -271,7 +271,7 @@ std::vector<io::OutputFormat> reachFormats() {
        [] {
          const DescentReport r;
          const Scenario scenario;
-         return OutputSchema::of([&](OutputSchema& a) { describeDescent(a, r, scenario); });
+         return OutputSchema::described([&](OutputSchema& a) { describeDescent(a, r, scenario); });
        }},
   };
 }
@@ -345,7 +345,7 @@ void describeCertify(Archive& a, const CertifyReport& r, const ControllerParams&
        u(field("u_lo", Three{box.lo[6], box.lo[7], box.lo[8]}).doc("v / target_speed"));
        u(field("u_hi", Three{box.hi[6], box.hi[7], box.hi[8]}));
        u(field("reason", box.reason));
-     }).doc("the first undecided leaves"));
+     }).items(0, static_cast<long long>(CertifyReport::kMaxListed)).doc("the first undecided leaves"));
   }));
   a(field("proved_volume_fraction", r.proved_volume_fraction).in(0, 1));
   a(field("worst_proved_bound", r.worst_proved_bound)
@@ -436,7 +436,7 @@ std::vector<io::OutputFormat> certifyFormats() {
          const ControllerParams controller;
          const CertifyRegion region;
          const std::optional<CertifiedMaxDt> max_dt;
-         return OutputSchema::of([&](OutputSchema& a) { describeCertify(a, r, controller, region, max_dt); });
+         return OutputSchema::described([&](OutputSchema& a) { describeCertify(a, r, controller, region, max_dt); });
        }},
       {"verify-check-certificate", "quadtrack verify check-certificate --json",
        "A Lyapunov certificate re-checked with an independent enclosure (docs/commands/verify.md). An "
@@ -444,7 +444,7 @@ std::vector<io::OutputFormat> certifyFormats() {
        [] {
          const CertificateCheck check;
          const ControllerParams controller;
-         return OutputSchema::of([&](OutputSchema& a) { describeCertificateCheck(a, check, controller); });
+         return OutputSchema::described([&](OutputSchema& a) { describeCertificateCheck(a, check, controller); });
        }},
   };
 }

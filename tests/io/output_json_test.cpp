@@ -167,6 +167,9 @@ std::string problem(const Schema& s, const nlohmann::json& v, const std::string&
 }
 
 // Bounds and item counts: what a value of each must be.
+struct Hip {
+  std::string name;
+};
 struct Limited {
   double dt_s = 0.01;
   double duty_factor = 0.8;
@@ -177,6 +180,7 @@ struct Limited {
   std::vector<std::string> stages{"GN_DIRECT: MAXEVAL_REACHED"};
   std::optional<std::vector<double>> samples;
   std::vector<std::vector<int>> rows;
+  std::vector<Hip> hips{{"lf"}, {"rf"}, {"lh"}, {"rh"}};  // a list of objects
   Eigen::Vector3d max_speed_rad_s = Eigen::Vector3d::Ones();
   bool valid = true;
   bool symmetric = false;
@@ -194,6 +198,7 @@ void describe(Archive& a, const Limited& r) {
   a(field("stages", r.stages).items(1, 2));
   a(field("samples", r.samples).items(1, 3).positive());
   a(field("rows", r.rows).items(0, 2));
+  a(outputs::list("hips", r.hips, [](auto& h, const Hip& hip) { h(field("name", hip.name)); }).items(2, 4));
   a(field("max_speed", r.max_speed_rad_s).positive().unit("rad/s"));
   a(field("valid", r.valid).only(true));
   a(field("symmetric", r.symmetric).when(r.symmetric).only(true));
@@ -235,6 +240,9 @@ TEST_CASE("exclusive bounds and item counts are the schema's") {
   // The count is the list's, not its items'.
   CHECK(p["rows"]["maxItems"] == 2);
   CHECK_FALSE(p["rows"]["items"].contains("maxItems"));
+  CHECK(p["hips"]["minItems"] == 2);
+  CHECK(p["hips"]["maxItems"] == 4);
+  CHECK(p["hips"]["items"]["required"] == Schema::array({"name"}));
   CHECK(p["max_speed"]["items"]["exclusiveMinimum"] == 0);
   CHECK(p["max_speed"]["maxItems"] == 3);
   CHECK(p["valid"]["const"] == true);
@@ -250,6 +258,7 @@ TEST_CASE("a value beyond an exclusive bound or an item count fails the schema")
   edge.stages = {"GN_DIRECT: MAXEVAL_REACHED", "LN_SBPLX: XTOL_REACHED"};
   edge.samples = std::vector<double>{1e-9, 1.0, 2.0};
   edge.rows = {{1, 2, 3}, {}};
+  edge.hips = {{"left"}, {"right"}};
   edge.symmetric = true;
   for (const Limited& r : {Limited{}, edge}) CHECK(problem(s, write(r), "$") == "");
   CHECK(write(Limited{})["samples"].is_null());
@@ -293,6 +302,11 @@ TEST_CASE("a value beyond an exclusive bound or an item count fails the schema")
   r = Limited{};
   r.rows = {{}, {}, {}};
   CHECK(fails(r) == "$.rows: too many items");
+  r = Limited{};
+  r.hips.resize(1);
+  CHECK(fails(r) == "$.hips: too few items");
+  r.hips.resize(5);
+  CHECK(fails(r) == "$.hips: too many items");
   r = Limited{};
   r.max_speed_rad_s(2) = 0.0;
   CHECK(fails(r) == "$.max_speed[2]: not above exclusiveMinimum");
@@ -418,4 +432,94 @@ TEST_CASE("the plan's JSON and schema come from one description") {
   CHECK(io::planJson(PlanResult{}, 3)["collided_obstacle"].is_null());
   CHECK(io::planJson(PlanResult{}, 3)["critical_eigenvalues"].is_null());
   CHECK_FALSE(io::planJson(PlanResult{}, 3).contains("navigation"));
+}
+
+namespace {
+// The rows of a key table, by key: "| `key` | type | ... |" under "`key`".
+std::map<std::string, std::string> rowsByKey(const std::string& table) {
+  std::map<std::string, std::string> rows;
+  std::size_t at = 0;
+  while (at < table.size()) {
+    const std::size_t end = table.find('\n', at);
+    const std::string line = table.substr(at, end - at);
+    const std::size_t open = line.find('`'), close = line.find('`', open + 1);
+    if (open != std::string::npos && close != std::string::npos)
+      rows[line.substr(open + 1, close - open - 1)] = line;
+    at = end == std::string::npos ? table.size() : end + 1;
+  }
+  return rows;
+}
+
+// Every property of an object schema and of the objects nested in it, as the
+// key table's paths name them (`nested.count`, `items[i].id`).
+void schemaPaths(const Schema& s, const std::string& prefix, std::vector<std::string>* out) {
+  if (!s.contains("properties")) return;
+  for (const auto& [key, value] : s["properties"].items()) {
+    const std::string path = prefix + key;
+    out->push_back(path);
+    if (value.contains("$ref") || !value.contains("type")) continue;
+    const bool list = value["type"] == "array" || (value["type"].is_array() && value["type"][0] == "array");
+    if (list && value["items"].contains("properties")) schemaPaths(value["items"], path + "[i].", out);
+    const bool object = value["type"] == "object" || (value["type"].is_array() && value["type"][0] == "object");
+    // A count per name (by_colour) is one row: its keys are the enum's names.
+    if (object && key != "by_colour") schemaPaths(value, path + ".", out);
+  }
+}
+}  // namespace
+
+TEST_CASE("an output's key table has a row for every key of its schema with type unit bounds and presence") {
+  const std::string table =
+      io::keyTable(io::OutputSchema::described([](io::OutputSchema& a) { describe(a, Report{}); }).keys());
+  const std::map<std::string, std::string> rows = rowsByKey(table);
+  std::vector<std::string> paths;
+  schemaPaths(schema(), "", &paths);
+  for (const std::string& path : paths) CHECK_MESSAGE(rows.count(path) == 1, path);
+  CHECK(rows.size() == paths.size());  // no other row
+  CHECK(table.rfind("| key | type | unit | allowed | present | description |\n|---|---|---|---|---|---|\n", 0) == 0);
+  CHECK(rows.at("ok") == "| `ok` | bool |  |  | always | a bool |");
+  CHECK(rows.at("count") == "| `count` | integer |  | >= 0 | always |  |");
+  CHECK(rows.at("clearance") == "| `clearance` | number or null | m |  | always |  |");
+  CHECK(rows.at("colour") == "| `colour` | name |  | red, green, blue | always |  |");
+  CHECK(rows.at("frame") == "| `frame` | name |  | floor, image | always |  |");
+  CHECK(rows.at("p") == "| `p` | 3 numbers | m |  | always |  |");
+  CHECK(rows.at("M") == "| `M` | 2x2 matrix |  |  | always |  |");
+  CHECK(rows.at("size_px") == "| `size_px` | 2 integers |  | each in [1, 10000] | always |  |");
+  CHECK(rows.at("samples") == "| `samples` | list of numbers (each may be null) |  |  | always |  |");
+  CHECK(rows.at("shares") == "| `shares` | map of numbers |  | each in [0, 1] | always |  |");
+  CHECK(rows.at("heaviest") == "| `heaviest` | object or null |  |  | always |  |");
+  CHECK(rows.at("heaviest.weight") == "| `heaviest.weight` | number | kg |  | always |  |");
+  CHECK(rows.at("items") == "| `items` | list of objects |  |  | always |  |");
+  CHECK(rows.at("items[i].id") == "| `items[i].id` | integer |  |  | always |  |");
+  CHECK(rows.at("by_colour") == "| `by_colour` | object |  | keys red, green, blue | always |  |");
+  CHECK(rows.at("nested.only_computed") == "| `nested.only_computed` | integer |  |  | not always |  |");
+  CHECK(rows.at("extra") == "| `extra` | number |  |  | not always | only when computed |");
+  CHECK(rows.at("plan") == "| `plan` | object (plan.schema.json) |  |  | always |  |");
+
+  const std::map<std::string, std::string> limited = rowsByKey(
+      io::keyTable(io::OutputSchema::described([](io::OutputSchema& a) { describe(a, Limited{}); }).keys()));
+  CHECK(limited.at("dt") == "| `dt` | number | s | > 0 | always |  |");
+  CHECK(limited.at("duty_factor") == "| `duty_factor` | number |  | in (0.75, 1) | always |  |");
+  CHECK(limited.at("margin") == "| `margin` | number |  | in [0, 1) | always |  |");
+  CHECK(limited.at("order") == "| `order` | 4 strings |  |  | always |  |");
+  CHECK(limited.at("stages") == "| `stages` | list of strings |  | 1 to 2 items | always |  |");
+  CHECK(limited.at("hips") == "| `hips` | list of objects |  | 2 to 4 items | always |  |");
+  CHECK(limited.at("valid") == "| `valid` | bool |  | always true | always |  |");
+  CHECK(limited.at("symmetric") == "| `symmetric` | bool |  | always true | not always |  |");
+  CHECK(limited.at("maybe_valid") == "| `maybe_valid` | bool or null |  | true | always |  |");
+}
+
+TEST_CASE("schema NAME --keys of an output lists its sections' keys after its own") {
+  io::OutputFormat f{"demo", "a demo", "for the test",
+                     [] { return io::OutputSchema::described([](io::OutputSchema& a) { describe(a, Limited{}); }); }};
+  f.sections.emplace_back("extra_section", [] {
+    return io::outputSection("a section", [](io::OutputSchema& a) { describe(a, Report{}); });
+  });
+  const std::map<std::string, std::string> rows = rowsByKey(f.keyTable());
+  CHECK(rows.at("extra_section") == "| `extra_section` | object |  |  | not always | a section |");
+  CHECK(rows.at("extra_section.items[i].weight") == "| `extra_section.items[i].weight` | number | kg |  | always |  |");
+  CHECK(rows.count("dt") == 1);
+  // The schema's section: its doc first, then its object schema (as before the tables).
+  const Schema s = f.schema();
+  CHECK(s["properties"]["extra_section"].begin().key() == "description");
+  CHECK(s["properties"]["extra_section"]["description"] == "a section");
 }
