@@ -4,10 +4,14 @@
 #include <pthread.h>
 #include <sched.h>
 #include <sys/eventfd.h>
+#include <sys/mman.h>
 #include <time.h>
 #include <unistd.h>
 
+#include <atomic>
 #include <cerrno>
+#include <cstring>
+#include <string>
 #include <cstdint>
 #include <cstdlib>
 #include <limits>
@@ -39,6 +43,31 @@ bool makeThisThreadRealtime(int priority) {
   return pthread_setschedparam(pthread_self(), SCHED_FIFO, &p) == 0;
 }
 
+std::optional<std::string> requestRealtime(int priority) {
+  sched_param p{};
+  p.sched_priority = priority;
+  const int e = pthread_setschedparam(pthread_self(), SCHED_FIFO, &p);
+  if (e == 0) return std::nullopt;
+  return "SCHED_FIFO at priority " + std::to_string(priority) + ": " + std::strerror(e) +
+         (e == EPERM ? " (needs root, CAP_SYS_NICE or an RLIMIT_RTPRIO of at least " + std::to_string(priority) + ")"
+                     : std::string());
+}
+
+std::optional<std::string> lockMemory() {
+  if (::mlockall(MCL_CURRENT | MCL_FUTURE) == 0) return std::nullopt;
+  const int e = errno;
+  return std::string("mlockall: ") + std::strerror(e) +
+         (e == ENOMEM || e == EPERM ? " (needs root, CAP_IPC_LOCK or an RLIMIT_MEMLOCK above the process's size)"
+                                    : std::string());
+}
+
+namespace {
+std::atomic<bool> g_io_thread_realtime{true};
+}  // namespace
+
+void setIoThreadRealtime(bool realtime) { g_io_thread_realtime = realtime; }
+bool ioThreadRealtime() { return g_io_thread_realtime; }
+
 void makeThisThreadNormal() {
   sched_param p{};
   p.sched_priority = 0;
@@ -53,6 +82,12 @@ void sleepUntil(std::chrono::steady_clock::time_point t) {
   at.tv_nsec = static_cast<long>(ns % 1000000000);
   while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &at, nullptr) == EINTR) {
     if (std::chrono::steady_clock::now() >= t) return;
+  }
+}
+
+void sleepThenSpinUntil(std::chrono::steady_clock::time_point t, std::chrono::steady_clock::duration spin) {
+  sleepUntil(t - spin);
+  while (std::chrono::steady_clock::now() < t) {
   }
 }
 

@@ -14,6 +14,8 @@
 
 #include <chrono>
 #include <cstddef>
+#include <optional>
+#include <string>
 
 namespace quadtrack::net {
 
@@ -34,6 +36,21 @@ constexpr int kFrameWorkPriority = 10;
 /// thread of its own (nothing of the caller's changes).
 bool realtimeAllowed();
 
+/// Puts the calling thread under SCHED_FIFO at `priority`: nullopt when it
+/// is, else why not in the system's words (nothing changed then).
+std::optional<std::string> requestRealtime(int priority);
+
+/// mlockall(MCL_CURRENT | MCL_FUTURE): the process's pages, and those it maps
+/// later, stay in memory (no page of a real-time thread's is swapped out and
+/// faulted back in). nullopt when locked, else why not in the system's words.
+std::optional<std::string> lockMemory();
+
+/// Whether ZeroMQ's I/O thread runs under SCHED_FIFO (at kIoPriority) when
+/// the process may: yes unless told otherwise before the process's first
+/// socket is made (it starts then); `serve` asks only with --realtime.
+void setIoThreadRealtime(bool realtime);
+bool ioThreadRealtime();
+
 /// Puts the calling thread under SCHED_FIFO at `priority` when allowed;
 /// false, and nothing changed, otherwise.
 bool makeThisThreadRealtime(int priority);
@@ -45,6 +62,11 @@ void makeThisThreadNormal();
 /// absolute clock_nanosleep: no drift from relative sleeps, and a signal only
 /// shortens the wait (the caller looks at the clock).
 void sleepUntil(std::chrono::steady_clock::time_point t);
+
+/// Sleeps as sleepUntil to `spin` before `t`, then reads the clock until `t`:
+/// a wake-up that comes late by less than `spin` still leaves on time, for
+/// `spin` of CPU (docs/commands/serve.md "Timing": BM_Net_pacing_jitter_realtime).
+void sleepThenSpinUntil(std::chrono::steady_clock::time_point t, std::chrono::steady_clock::duration spin);
 
 /// Makes `frames` blocks of `frame_bytes` (camera frames and their copies)
 /// ready before the first frame, and keeps them: large blocks come from the

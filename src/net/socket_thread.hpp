@@ -6,7 +6,7 @@
 // the owner is doing (a frame's work, a simulation step, a pacing sleep), and
 // queues it for the owner; the owner hands it work (sends) as functions run on
 // it in order. It waits on the socket and on a Wakeup (a new task ends the
-// wait), under SCHED_FIFO at its priority when the process may
+// wait), under SCHED_FIFO at the priority it is given when the process may
 // (src/net/realtime.hpp). What an end does besides (serve's commands at their
 // due times) is its `beforeWait`: run on the thread before each wait, it says
 // how long the wait may be.
@@ -24,6 +24,7 @@
 #include <future>
 #include <mutex>
 #include <optional>
+#include <string>
 #include <thread>
 #include <utility>
 
@@ -55,10 +56,11 @@ class SocketThread {
   /// bound on noticing stop() with nothing arriving (stop() wakes it anyway).
   static constexpr int kIdleWaitMs = 50;
 
-  /// The socket is made here, from socket_args (its flag and endpoint: a
+  /// `priority`: the thread's SCHED_FIFO priority (nullopt: it runs as the
+  /// process does). The socket is made here, from socket_args (its flag and endpoint: a
   /// ParamError if it cannot be bound or connected); the thread starts at once.
   template <class... SocketArgs>
-  SocketThread(int priority, InboxLimits limits, BeforeWait before_wait, AfterWait after_wait,
+  SocketThread(std::optional<int> priority, InboxLimits limits, BeforeWait before_wait, AfterWait after_wait,
                SocketArgs&&... socket_args)
       : socket_(std::forward<SocketArgs>(socket_args)...),
         priority_(priority),
@@ -91,6 +93,12 @@ class SocketThread {
       notified_ = true;
     }
     event_.notify_one();
+  }
+  /// Why the thread is not under SCHED_FIFO at the priority it was given, in
+  /// the system's words; nullopt when it is (or was given none). Waits for the
+  /// thread to have asked.
+  std::optional<std::string> realtimeRefused() {
+    return call([this](Socket&) { return realtime_refused_; });
   }
   /// Frames let go for a newer one before the owner took them (InboxLimits::frames).
   std::uint64_t framesReplaced() {
@@ -150,7 +158,7 @@ class SocketThread {
     inbox_.push_back(std::move(r));
   }
   void run() {
-    makeThisThreadRealtime(priority_);
+    if (priority_) realtime_refused_ = requestRealtime(*priority_);
     while (!stop_) {
       wake_.clear();
       std::deque<std::function<void(Socket&)>> tasks;
@@ -172,7 +180,8 @@ class SocketThread {
   }
 
   Socket socket_;  // the thread's
-  const int priority_;
+  const std::optional<int> priority_;
+  std::optional<std::string> realtime_refused_;  // the thread's
   const InboxLimits limits_;
   const BeforeWait before_wait_;
   const AfterWait after_wait_;

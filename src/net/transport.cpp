@@ -17,12 +17,13 @@ using Clock = std::chrono::steady_clock;
 // One ZeroMQ context for the process (a context per socket would start I/O
 // threads for each). Its I/O thread moves every command between the sockets
 // and the wire, so it runs under SCHED_FIFO when the process may
-// (src/net/realtime.hpp); only then is it asked, as ZeroMQ aborts when the
-// policy it is given cannot be set.
+// (src/net/realtime.hpp) unless the process said otherwise before its first
+// socket (serve without --realtime); only then is it asked, as ZeroMQ aborts
+// when the policy it is given cannot be set.
 zmq::context_t& context() {
   static zmq::context_t ctx = [] {
     zmq::context_t c(1);
-    if (realtimeAllowed()) {
+    if (ioThreadRealtime() && realtimeAllowed()) {
       c.set(zmq::ctxopt::thread_sched_policy, SCHED_FIFO);
       c.set(zmq::ctxopt::thread_priority, kIoPriority);
     }

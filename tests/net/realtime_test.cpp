@@ -2,23 +2,27 @@
 // transport gives the link's threads (net/transport.hpp): an absolute sleep
 // never returns early, a Wakeup ends a socket's wait, a message carries when
 // it was taken off the socket, a frame's bytes handed over without a copy
-// arrive whole, SCHED_FIFO is asked only where it is allowed, and a frame's
+// arrive whole, SCHED_FIFO is asked only where it is allowed (a request says
+// why it was refused, as does a memory lock), a spun sleep ends at its time, and a frame's
 // memory, once kept, is neither mapped afresh nor faulted in again. No test
 // times anything (bench/net_bench.cpp does): the bounds are orderings.
 #include <doctest/doctest.h>
 #include <malloc.h>
 #include <pthread.h>
 #include <sys/resource.h>
+#include <sys/wait.h>
 #include <sched.h>
 #include <unistd.h>
 
 #include <chrono>
 #include <cstdlib>
+#include <optional>
 #include <string>
 #include <thread>
 
 #include "quadtrack/net/transport.hpp"
 #include "src/net/realtime.hpp"
+#include "src/net/socket_thread.hpp"
 #include "support/scratch.hpp"
 
 namespace quadtrack::net {
@@ -130,6 +134,64 @@ TEST_CASE("SCHED_FIFO is taken exactly when the process may, and given back") {
     CHECK(policy == SCHED_OTHER);
   });
   t.join();
+}
+
+TEST_CASE("a real-time request is granted exactly when the process may and says why not otherwise") {
+  std::thread t([] {
+    const std::optional<std::string> refused = requestRealtime(kServerLinkPriority);
+    CHECK(!refused == realtimeAllowed());
+    int policy = -1;
+    sched_param p{};
+    REQUIRE(pthread_getschedparam(pthread_self(), &policy, &p) == 0);
+    CHECK(policy == (refused ? SCHED_OTHER : SCHED_FIFO));
+    if (refused) CHECK(refused->find("SCHED_FIFO at priority 30: ") == 0);
+    makeThisThreadNormal();
+    // A priority SCHED_FIFO does not have: refused whatever the privilege, nothing changed.
+    const std::optional<std::string> invalid = requestRealtime(0);
+    REQUIRE(invalid);
+    CHECK(invalid->find("SCHED_FIFO at priority 0: ") == 0);
+    REQUIRE(pthread_getschedparam(pthread_self(), &policy, &p) == 0);
+    CHECK(policy == SCHED_OTHER);
+  });
+  t.join();
+}
+
+TEST_CASE("a socket thread without a priority runs as the process does and one with an invalid priority says why") {
+  const std::string endpoint = realtimeTestEndpoint("norealtime");
+  SocketThread<Port> none(std::nullopt, InboxLimits{}, {}, {}, "--bind", endpoint);
+  CHECK_FALSE(none.realtimeRefused());
+  CHECK(none.call([](Port&) {
+    int policy = -1;
+    sched_param p{};
+    pthread_getschedparam(pthread_self(), &policy, &p);
+    return policy;
+  }) == SCHED_OTHER);
+  SocketThread<Port> invalid(0, InboxLimits{}, {}, {}, "--bind", endpoint + "-0");
+  const std::optional<std::string> why = invalid.realtimeRefused();
+  REQUIRE(why);
+  CHECK(why->find("SCHED_FIFO at priority 0: ") == 0);
+}
+
+TEST_CASE("locking the memory is granted or refused with the system's reason") {
+  // In a child: the lock (current and future pages) is the whole process's.
+  const pid_t child = ::fork();
+  REQUIRE(child >= 0);
+  if (child == 0) {
+    const std::optional<std::string> refused = lockMemory();
+    ::_exit(!refused ? 0 : refused->find("mlockall: ") == 0 ? 1 : 2);
+  }
+  int status = 0;
+  REQUIRE(::waitpid(child, &status, 0) == child);
+  REQUIRE(WIFEXITED(status));
+  CHECK(WEXITSTATUS(status) != 2);
+}
+
+TEST_CASE("a sleep with a final spin never returns before its time") {
+  for (int k = 0; k < 20; ++k) {
+    const Clock::time_point t = Clock::now() + std::chrono::microseconds(300 + 50 * k);
+    sleepThenSpinUntil(t, std::chrono::microseconds(250));
+    CHECK(Clock::now() >= t);
+  }
 }
 
 TEST_CASE("kept frame memory: a frame's block comes from the heap, its pages already there, and stays after its free") {
