@@ -177,6 +177,8 @@ void registerServe(Registry& registry) {
   c->add_option("--robot-timeout", o->p.robot_timeout_s, "Wait this long for a silent robot [s]")->capture_default_str();
   c->add_flag("--send-at-once", o->p.send_at_once,
               "Send each frame's commands at once, not each at its due time (a robot that buffers them)");
+  c->add_flag(flagName(&net::ServeParams::realtime), o->p.realtime,
+              "Ask for real time (SCHED_FIFO for the command sender, memory locked); --json says what was granted");
   c->callback([o, &registry] {
     registry.select([o](Streams& s) {
       const RobotDescription d = o->description();
@@ -186,7 +188,8 @@ void registerServe(Registry& registry) {
       const vision::Palette palette = o->loadPalette();
       catchSignals();
       const net::ServeSummary r =
-          withFlags(flagsOf<net::PilotParams>(), [&] { return net::runServe(d, camera, palette, o->p, &g_interrupted); });
+          withFlags(flagsOf<net::ServeParams>("", flagsOf<net::PilotParams>()),
+                    [&] { return net::runServe(d, camera, palette, o->p, &g_interrupted); });
       if (!r.log_error.empty()) s.err << "quadtrack serve: " << r.log_error << "\n";
       print(s, o->json, net::toJson(r), net::serveReport(r));
       return r.log_error.empty() ? net::exitCode(r.stopped_by) : kExitFailure;

@@ -14,6 +14,7 @@
 #include <cmath>
 #include <deque>
 #include <fstream>
+#include <functional>
 #include <future>
 #include <memory>
 #include <opencv2/core/utility.hpp>
@@ -233,7 +234,8 @@ class CaptureSource {
 // as it arrives and sends the commands, at once or each at its due time. It
 // waits for a due time on the clock (an absolute clock_nanosleep), not in the
 // socket's poll, whose timeout is whole milliseconds; in the last 2 ms before
-// one it looks at the socket every 0.25 ms. So neither a frame's decoding on
+// one it looks at the socket every 0.25 ms, and the last 0.25 ms it spins on
+// the clock (a wake-up a little late still leaves on time). So neither a frame's decoding on
 // the main thread nor the frame's work on the worker delays a command.
 // Commands are numbered as they are sent: a command computed but never sent
 // (replaced by a newer frame's, past its time, outside the limits) leaves no
@@ -244,9 +246,10 @@ class RobotLink {
     Clock::time_point due;
     JointCommandMsg command;
   };
-  RobotLink(const std::string& endpoint, std::uint64_t session)
+  /// realtime: the link's thread under SCHED_FIFO (serve --realtime).
+  RobotLink(const std::string& endpoint, std::uint64_t session, bool realtime)
       : session_(session),
-        thread_(kServerLinkPriority, InboxLimits{kMaxInbox, kMaxFrames}, [this](Link& link) { return sendDue(link); },
+        thread_(realtime ? std::optional<int>(kServerLinkPriority) : std::nullopt, InboxLimits{kMaxInbox, kMaxFrames}, [this](Link& link) { return sendDue(link); },
                 {}, "--connect", endpoint) {}
 
   /// The next message from the robot, waiting up to timeout_ms; nullopt
@@ -254,6 +257,8 @@ class RobotLink {
   std::optional<Received> receive(int timeout_ms) { return thread_.receive(timeout_ms); }
   /// Frames the thread let go for a newer one before the main thread took them.
   std::uint64_t framesReplaced() { return thread_.framesReplaced(); }
+  /// Why the link's thread is not under SCHED_FIFO (nullopt: it is, or was not asked to be).
+  std::optional<std::string> realtimeRefused() { return thread_.realtimeRefused(); }
   void notify() { thread_.notify(); }
   /// Sends them at once, in order.
   void sendNow(std::vector<JointCommandMsg> cs) {
@@ -322,7 +327,7 @@ class RobotLink {
     const Clock::time_point due = schedule_.front().due;
     const Clock::time_point now = Clock::now();
     if (due - now <= kLook) {
-      sleepUntil(due);
+      sleepThenSpinUntil(due, kLook);
       send_after_due_.add(std::max(0.0, msBetween(due, Clock::now())));
       sendOne(link, std::move(schedule_.front().command));
       schedule_.pop_front();
@@ -401,18 +406,77 @@ class RobotClock {
   double offset_ = 0.0, rate_ = 1.0;
 };
 
-// The frame's worker thread a few nice levels below the thread that sends the
-// commands: on a loaded machine the sender's wake-ups at the due times are
+// The frame's worker: one thread for the whole run (BoundedWorker), handed
+// one frame at a time. For a paced robot the frame's work up to its commands
+// runs under SCHED_FIFO with --realtime when the process may (below the
+// link's thread; src/net/realtime.hpp), or else a few nice levels below the thread that sends
+// the commands: on a loaded machine the sender's wake-ups at the due times are
 // what a robot without a buffer feels; the frame's work can take a little
-// longer (a newer frame then waits, or is dropped). Best effort: a thread
-// that may not lower its priority runs as it is.
-void yieldToSender() {
-  constexpr int kNiceBelowSender = 5;
-  const auto tid = static_cast<id_t>(::syscall(SYS_gettid));
-  errno = 0;
-  const int nice = ::getpriority(PRIO_PROCESS, tid);
-  if (errno == 0) ::setpriority(PRIO_PROCESS, tid, std::min(nice + kNiceBelowSender, 19));
-}
+// longer (a newer frame then waits, or is dropped). What follows the commands
+// (the log's video) runs as the process does. A lockstep run's work is all
+// there is: as the process does. A thread made per frame (as std::async did)
+// cost a clone, a new stack's page faults and the scheduler's placing of a new
+// thread on every frame (docs/commands/serve.md "Timing").
+class FrameWorker {
+ public:
+  struct Job {
+    std::promise<FrameOutcome> outcome;  // the frame's commands
+    std::promise<void> done;             // the whole of the frame's work
+  };
+  /// answer: the frame's commands; after: the rest of its work (the log).
+  /// notify: called once the outcome is in and once the work is done.
+  FrameWorker(std::function<FrameOutcome()> answer, std::function<void()> after, std::function<void()> notify)
+      : answer_(std::move(answer)), after_(std::move(after)), notify_(std::move(notify)) {}
+  /// Starts the work on the frame the answer and after functions look at.
+  /// realtime: under SCHED_FIFO up to the commands (serve --realtime).
+  std::shared_ptr<Job> start(bool paced, bool realtime) {
+    auto job = std::make_shared<Job>();
+    worker_.post([this, job, paced, realtime] { run(*job, paced, realtime); });
+    return job;
+  }
+
+ private:
+  void run(Job& job, bool paced, bool ask_realtime) {
+    const bool realtime = paced && ask_realtime && makeThisThreadRealtime(kFrameWorkPriority);
+    lowerNice(paced && !realtime);
+    try {
+      job.outcome.set_value(answer_());
+    } catch (...) {
+      job.outcome.set_exception(std::current_exception());
+      job.done.set_value();
+      notify_();
+      return;
+    }
+    notify_();  // before the priority drops: a loaded machine would hold this thread there
+    if (realtime) makeThisThreadNormal();
+    after_();
+    // Back under SCHED_FIFO to wait for the next frame: a thread at normal
+    // priority (nice 15 in the paced walks of the docs) that a frame wakes
+    // waits for a core before it could raise its priority (latency_ms p99
+    // 6-30 ms, against 2-4 ms for a thread started by the main thread, which
+    // inherited its SCHED_FIFO).
+    if (realtime) makeThisThreadRealtime(kFrameWorkPriority);
+    job.done.set_value();
+    notify_();
+  }
+  // Best effort: a thread that may not change its nice level runs as it is.
+  void lowerNice(bool lower) {
+    constexpr int kNiceBelowSender = 5;
+    if (lower == lowered_) return;
+    const auto tid = static_cast<id_t>(::syscall(SYS_gettid));
+    errno = 0;
+    const int nice = ::getpriority(PRIO_PROCESS, tid);
+    if (errno != 0) return;
+    if (lower) base_nice_ = nice;
+    if (::setpriority(PRIO_PROCESS, tid, lower ? std::min(nice + kNiceBelowSender, 19) : base_nice_) == 0)
+      lowered_ = lower;
+  }
+  const std::function<FrameOutcome()> answer_;
+  const std::function<void()> after_, notify_;
+  bool lowered_ = false;  // the worker's
+  int base_nice_ = 0;     // the worker's: its nice level before it was lowered
+  BoundedWorker worker_{1};  // last: its thread sees the members above made
+};
 
 StatusMsg statusOf(const Pilot& pilot, std::uint64_t session, std::uint64_t sequence, double stamp_s) {
   StatusMsg s;
@@ -466,6 +530,9 @@ void validate(const ServeParams& p) {
   if (!p.connect.empty()) validateEndpoint("--connect", p.connect);
   if (!p.status.empty()) validateEndpoint("--status", p.status);
   requirePositive("--robot-timeout", p.robot_timeout_s);
+  if (p.realtime && p.connect.empty())
+    throw ParamError("realtime", "a robot (--connect): real time is asked for the thread that sends its commands",
+                     "no --connect");
 }
 
 SerialOpenCv::SerialOpenCv() : threads_(cv::getNumThreads()) { cv::setNumThreads(0); }
@@ -474,6 +541,14 @@ SerialOpenCv::~SerialOpenCv() { cv::setNumThreads(threads_); }
 ServeSummary runServe(const RobotDescription& description, const vision::CameraModel& camera,
                       const vision::Palette& palette, const ServeParams& params, const std::atomic<bool>* interrupt) {
   validate(params);
+  ServeSummary out;
+  // Before the first socket (ZeroMQ's I/O thread starts with it).
+  setIoThreadRealtime(params.realtime);
+  if (params.realtime) {
+    out.realtime.emplace();
+    out.realtime->memory_lock_refused = lockMemory();
+    out.realtime->memory_locked = !out.realtime->memory_lock_refused;
+  }
   const SerialOpenCv serial_opencv;
   Pilot pilot(description, camera, palette, params.pilot);
   std::optional<CaptureSource> capture;
@@ -487,7 +562,11 @@ ServeSummary runServe(const RobotDescription& description, const vision::CameraM
   if (!params.connect.empty()) {
     keepFrameMemory(static_cast<std::size_t>(camera.width_px) * static_cast<std::size_t>(camera.height_px) * 3,
                     kFramesInFlight);
-    robot.emplace(params.connect, session);
+    robot.emplace(params.connect, session, params.realtime);
+    if (out.realtime) {
+      out.realtime->sched_fifo_refused = robot->realtimeRefused();
+      out.realtime->sched_fifo = !out.realtime->sched_fifo_refused;
+    }
   }
   std::optional<Port> status;
   if (!params.status.empty()) status.emplace("--status", params.status);
@@ -496,7 +575,6 @@ ServeSummary runServe(const RobotDescription& description, const vision::CameraM
   Decoder robot_decoder(limits), status_decoder;
   Log log(params.log_dir, {{"--video", params.video}});
   LatencyHistogram latency;
-  ServeSummary out;
   std::uint64_t status_sequence = 0, stop_sequence = 0;
   // The robot's silence is counted from its last message, or from when its
   // endpoint first took a hello (ZeroMQ's immediate mode: a robot that has
@@ -507,8 +585,8 @@ ServeSummary runServe(const RobotDescription& description, const vision::CameraM
   double last_stamp = 0.0;
   std::uint64_t restarts = 0;
   bool redetect_asked = false;  // by a status client, for the next frame
-  // A frame's work (the Pilot, then the log's video) runs on a worker thread,
-  // so that this one takes the robot's messages meanwhile (the link's thread
+  // A frame's work (the Pilot, then the log's video) runs on the frame
+  // worker's thread (one for the run, below), so that this one takes the robot's messages meanwhile (the link's thread
   // sends the commands); the Pilot is touched here only once the frame's
   // outcome is in, and a new frame's work starts once the video has its
   // frame. What asks the walk to end, or the Pilot to resume, while it is
@@ -560,6 +638,11 @@ ServeSummary runServe(const RobotDescription& description, const vision::CameraM
   auto askEnd = [&](StopReason r) {
     if (!end_asked) end_asked = r;
   };
+  // Made once, after everything its work touches (it ends first).
+  std::optional<FrameWorker> frame_worker;
+  if (robot)
+    frame_worker.emplace([&] { return answer(pilot, *working); }, [&] { log.frame(*working); },
+                         [&] { robot->notify(); });
 
   for (;;) {
     if (interrupt && interrupt->load()) askEnd(StopReason::kSignal);
@@ -626,11 +709,11 @@ ServeSummary runServe(const RobotDescription& description, const vision::CameraM
           askEnd(StopReason::kStop);
         }
       }
-      // A paced robot waits for the commands: this thread (a frame's
-      // decoding, its hand-over to the worker, the commands' to the link's
-      // thread) runs under SCHED_FIFO too when the process may, at the
+      // A paced robot waits for the commands: with --realtime this thread (a
+      // frame's decoding, its hand-over to the worker, the commands' to the
+      // link's thread) runs under SCHED_FIFO too when the process may, at the
       // frame's work's priority (src/net/realtime.hpp).
-      const bool paced = robot_clock.known() && !params.send_at_once && !capture;
+      const bool paced = params.realtime && robot_clock.known() && !params.send_at_once && !capture;
       if (paced != main_paced) {
         main_paced = paced;
         if (paced)
@@ -686,30 +769,11 @@ ServeSummary runServe(const RobotDescription& description, const vision::CameraM
       finishFrame(*working, o);
       working.reset();
     } else {
-      // A paced robot waits for the commands: the frame's work up to them
-      // runs under SCHED_FIFO when the process may (below the link's thread;
-      // src/net/realtime.hpp), or else a few nice levels below the link's
-      // thread. The log's video then runs as the process does. A lockstep
-      // run's work is all there is: as the process does.
-      const bool paced = robot_clock.known() && !params.send_at_once;
-      std::promise<FrameOutcome> promise;
-      outcome = promise.get_future();
+      const std::shared_ptr<FrameWorker::Job> job =
+          frame_worker->start(robot_clock.known() && !params.send_at_once, params.realtime);
+      outcome = job->outcome.get_future();
+      work = job->done.get_future();
       outcome_taken = false;
-      work = std::async(std::launch::async, [&, paced, promise = std::move(promise)]() mutable {
-        const bool realtime = paced && makeThisThreadRealtime(kFrameWorkPriority);
-        if (paced && !realtime) yieldToSender();
-        try {
-          promise.set_value(answer(pilot, *working));
-        } catch (...) {
-          promise.set_exception(std::current_exception());
-          robot->notify();
-          return;
-        }
-        robot->notify();  // before the priority drops: a loaded machine would hold this thread there
-        if (realtime) makeThisThreadNormal();
-        log.frame(*working);
-        robot->notify();
-      });
     }
   }
   if (main_paced) makeThisThreadNormal();  // the log's closing is no part of the link
@@ -826,6 +890,18 @@ void describeServe(Archive& a, const ServeSummary& s) {
   a(field("commands_sent", s.commands_sent)
         .doc("commands handed to the link (a paced robot's are sent each at its due time, fewer than computed: a "
              "newer frame's replace the rest)"));
+  a(outputs::maybe("realtime", s.realtime,
+                   [](auto& r, const RealtimeGrant& g) {
+                     using outputs::field;
+                     r(field("sched_fifo", g.sched_fifo).doc("the thread that sends the commands runs under SCHED_FIFO"));
+                     r(field("sched_fifo_refused", g.sched_fifo_refused)
+                           .doc("why not, in the system's words; null when it does"));
+                     r(field("memory_locked", g.memory_locked)
+                           .doc("the process's memory is locked (mlockall, current and future pages)"));
+                     r(field("memory_lock_refused", g.memory_lock_refused)
+                           .doc("why not, in the system's words; null when it is"));
+                   })
+        .doc("what --realtime was granted (docs/commands/serve.md#real-time); null without --realtime"));
   describeLatencyOrNull(a, "send_after_due_ms", s.send_after_due,
                         "a paced robot's commands: wall time from a command's due time (its stamp on the robot's "
                         "clock less link.send_lead) to its sending; null when none was sent at its due time (a "
@@ -855,6 +931,9 @@ std::string serveReport(const ServeSummary& s) {
     << (s.reached ? ", reached" : "") << "\n"
     << "latency: p50 " << formatNumber(s.latency.p50_ms) << " ms, p99 " << formatNumber(s.latency.p99_ms)
     << " ms, max " << formatNumber(s.latency.max_ms) << " ms (frame received -> commands sent)\n";
+  if (s.realtime)
+    o << "real time: SCHED_FIFO " << (s.realtime->sched_fifo ? "granted" : "refused: " + *s.realtime->sched_fifo_refused)
+      << ", memory " << (s.realtime->memory_locked ? "locked" : "not locked: " + *s.realtime->memory_lock_refused) << "\n";
   if (s.send_after_due)
     o << "commands at their due time: " << s.commands_sent << " sent, p50 " << formatNumber(s.send_after_due->p50_ms)
       << " ms, p99 " << formatNumber(s.send_after_due->p99_ms) << " ms, max " << formatNumber(s.send_after_due->max_ms)

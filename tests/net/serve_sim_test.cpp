@@ -176,6 +176,7 @@ TEST_CASE("two lockstep runs over ipc walk the short walk to within 2 cm and giv
   CHECK(a.serve["frames_dropped"] == 0);
   // Lockstep: the robot's clock waits for each frame's commands, all sent at once, numbered without a gap.
   CHECK(a.serve["send_after_due_ms"].is_null());
+  CHECK(a.serve["realtime"].is_null());  // not asked
   CHECK(a.sim["commands_lost"] == 0);
   CHECK(a.sim["commands_received"] == a.serve["commands_sent"]);
 
@@ -196,7 +197,8 @@ TEST_CASE("two lockstep runs over ipc walk the short walk to within 2 cm and giv
 // newer frame's replace the rest, so fewer are sent than computed, and they
 // are numbered as sent (no gap for the robot to count as lost). How close to
 // their due times they leave is the machine's load (benchmarks, not here);
-// the log replays byte for byte all the same. 4 s of robot time at 4 frames/s,
+// the log replays byte for byte all the same, and what --realtime was granted
+// is said, each part with the system's reason when refused. 4 s of robot time at 4 frames/s,
 // so that a frame's commands reach 0.5 s beyond it: a loaded machine's
 // second-long frame work still leaves some of them to be sent when due.
 TEST_CASE("paced, the server sends each command at its due time, numbered as sent, and its log replays byte for byte") {
@@ -205,7 +207,8 @@ TEST_CASE("paced, the server sends each command at its due time, numbered as sen
   std::vector<std::string> sim_args = simArgs(scenario, ipc("due"), "0");
   sim_args[std::find(sim_args.begin(), sim_args.end(), "--frame-rate") - sim_args.begin() + 1] = "4";
   const Proc sim = start(plus(sim_args, {"--speed", "1", "--duration", "4"}), "due_sim");
-  const Proc serve = start(plus(serveArgs(ipc("due")), {"--log", log.string(), "--robot-timeout", "1"}), "due_serve");
+  const Proc serve =
+      start(plus(serveArgs(ipc("due")), {"--log", log.string(), "--robot-timeout", "1", "--realtime"}), "due_serve");
   Walk w;
   w.serve_code = finish(serve);
   w.sim_code = finish(sim);
@@ -223,6 +226,14 @@ TEST_CASE("paced, the server sends each command at its due time, numbered as sen
   CHECK(w.sim["commands_lost"] == 0);
   CHECK(w.sim["commands_received"].get<int>() <= w.serve["commands_sent"].get<int>());
   CHECK(w.sim["command_arrival_jitter_ms"].is_object());
+  // --realtime: each part granted, or refused with the system's reason (whether
+  // it is granted is the machine's privilege, not this test's).
+  const nlohmann::json& rt = w.serve["realtime"];
+  REQUIRE(rt.is_object());
+  CHECK(rt["sched_fifo"].get<bool>() == rt["sched_fifo_refused"].is_null());
+  if (rt["sched_fifo_refused"].is_string()) CHECK(rt["sched_fifo_refused"].get<std::string>().find("SCHED_FIFO") == 0);
+  CHECK(rt["memory_locked"].get<bool>() == rt["memory_lock_refused"].is_null());
+  if (rt["memory_lock_refused"].is_string()) CHECK(rt["memory_lock_refused"].get<std::string>().find("mlockall") == 0);
   const std::string replayed = test::scratchPath("net_due_replayed.csv").string();
   const test::CliOutcome r = test::cli({"replay", log.string(), "--camera", kCamera, "--robot", kRobot, "--commands",
                                         replayed, "--json"});

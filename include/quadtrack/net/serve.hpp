@@ -14,6 +14,7 @@
 #include <optional>
 #include <string>
 
+#include "quadtrack/common/fields.hpp"
 #include "quadtrack/io/files.hpp"
 #include "quadtrack/net/latency.hpp"
 #include "quadtrack/net/pilot.hpp"
@@ -43,7 +44,36 @@ struct ServeParams {
   /// --send-at-once: a paced robot too gets each frame's commands at once (it
   /// buffers them) instead of each at its due time.
   bool send_at_once = false;
+  /// --realtime: ask for real time (docs/commands/serve.md "Real time"): the
+  /// thread that sends the commands, ZeroMQ's I/O thread and, for a paced
+  /// robot, a frame's work up to its commands under SCHED_FIFO, and the
+  /// process's memory locked (mlockall). Without it they run as the process
+  /// does. What was granted is ServeSummary::realtime.
+  bool realtime = false;
   PilotParams pilot;
+
+  /// The settings serve's flags give that have a description (the rest are
+  /// the endpoints, the sources and the files).
+  template <typename Archive>
+  static void Describe(Archive& a) {
+    a(fields::field("realtime", &ServeParams::realtime).optional().flag("--realtime")
+          .doc("ask for real time: the command sender, ZeroMQ's I/O thread and a paced robot's frame work under "
+               "SCHED_FIFO, the process's memory locked (mlockall); needs --connect, and root, CAP_SYS_NICE + "
+               "CAP_IPC_LOCK or the rlimits (RLIMIT_RTPRIO, RLIMIT_MEMLOCK); serve --json's realtime says what was "
+               "granted"));
+  }
+};
+
+/// What serve --realtime got (serve --json's `realtime`).
+struct RealtimeGrant {
+  /// The thread that sends the commands runs under SCHED_FIFO.
+  bool sched_fifo = false;
+  /// Why not, in the system's words; nullopt when it does.
+  std::optional<std::string> sched_fifo_refused;
+  /// The process's memory is locked (mlockall, current and future pages).
+  bool memory_locked = false;
+  /// Why not, in the system's words; nullopt when it is.
+  std::optional<std::string> memory_lock_refused;
 };
 
 /// While one lives, OpenCV runs without its parallel framework: its calls run
@@ -88,6 +118,8 @@ struct ServeSummary {
   std::optional<LatencyStats> send_after_due;
   DropCounts bad_messages;
   std::uint64_t robot_restarts = 0;
+  /// What --realtime got; nullopt without --realtime.
+  std::optional<RealtimeGrant> realtime;
   std::string log_error;  // why --log was not complete ("" when it was)
 };
 /// `serve --json`, `replay --json` (docs/commands/serve.md#json).
