@@ -17,7 +17,13 @@
 //   Net_pacing_jitter_realtime  its peer: the same loop as the link's threads
 //                          wait (src/net/realtime.hpp: SCHED_FIFO when the
 //                          process may, an absolute clock_nanosleep); skipped
-//                          without the privilege
+//                          without the privilege; /1: the last 0.25 ms spun
+//                          on the clock (serve's sender), /0 slept
+//   Net_frame_handover     handing a frame's work to another thread and its
+//                          result back (the work itself nothing): /0 a thread
+//                          started per frame (std::async, serve's before), /1
+//                          a persistent BoundedWorker (serve's frame worker);
+//                          counters p50_us, p99_us of hand-over + result back
 //   Net_log_frame          serve --log's lossless coding of one frame (the
 //                          arena's, 2 grey levels of noise), the candidates
 //                          side by side, CPU of all the process's threads:
@@ -33,6 +39,8 @@
 #include <chrono>
 #include <cmath>
 #include <filesystem>
+#include <future>
+#include <memory>
 #include <fstream>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/videoio.hpp>
@@ -45,6 +53,7 @@
 #include "quadtrack/net/serve.hpp"
 #include "quadtrack/net/transport.hpp"
 #include "quadtrack/vision/vision_config.hpp"
+#include "src/net/bounded_worker.hpp"
 #include "src/net/realtime.hpp"
 
 namespace {
@@ -211,14 +220,18 @@ void BM_Net_pacing_jitter_realtime(benchmark::State& state) {
     state.SkipWithError("SCHED_FIFO is not allowed to this process");
     return;
   }
+  const bool spin = state.range(0) == 1;
   std::vector<double> jitter_ms;
   for (auto _ : state) {
-    std::thread loop([&jitter_ms] {
+    std::thread loop([&jitter_ms, spin] {
       const auto kPeriod = std::chrono::milliseconds(10);
       net::makeThisThreadRealtime(net::kServerLinkPriority);
       Clock::time_point next = Clock::now() + kPeriod, last = Clock::now();
       for (int k = 0; k < 100; ++k) {
-        net::sleepUntil(next);
+        if (spin)
+          net::sleepThenSpinUntil(next, std::chrono::microseconds(250));
+        else
+          net::sleepUntil(next);
         const Clock::time_point now = Clock::now();
         jitter_ms.push_back(std::abs(ms(now - last) - 10.0));
         last = now;
@@ -230,7 +243,32 @@ void BM_Net_pacing_jitter_realtime(benchmark::State& state) {
   state.counters["p99_jitter_ms"] = quantile(jitter_ms, 0.99);
   state.counters["p50_jitter_ms"] = quantile(jitter_ms, 0.5);
 }
-BENCHMARK(BM_Net_pacing_jitter_realtime)->Unit(benchmark::kMillisecond)->Iterations(3);
+BENCHMARK(BM_Net_pacing_jitter_realtime)->Unit(benchmark::kMillisecond)->Iterations(3)->Arg(0)->Arg(1);
+
+void BM_Net_frame_handover(benchmark::State& state) {
+  const bool persistent = state.range(0) == 1;
+  net::BoundedWorker worker(1);
+  std::vector<double> trip_us;
+  int frame = 0;
+  for (auto _ : state) {
+    ++frame;
+    const Clock::time_point t0 = Clock::now();
+    int answer = 0;
+    if (persistent) {
+      auto result = std::make_shared<std::promise<int>>();
+      std::future<int> f = result->get_future();
+      worker.post([result, frame] { result->set_value(frame); });
+      answer = f.get();
+    } else {
+      answer = std::async(std::launch::async, [frame] { return frame; }).get();
+    }
+    trip_us.push_back(1e3 * ms(Clock::now() - t0));
+    benchmark::DoNotOptimize(answer);
+  }
+  state.counters["p50_us"] = quantile(trip_us, 0.5);
+  state.counters["p99_us"] = quantile(trip_us, 0.99);
+}
+BENCHMARK(BM_Net_frame_handover)->Unit(benchmark::kMicrosecond)->Iterations(2000)->Arg(0)->Arg(1);
 
 void BM_Net_log_frame(benchmark::State& state) {
   LinkArena arena;
