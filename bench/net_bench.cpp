@@ -49,9 +49,12 @@
 
 #include "quadtrack/io/config.hpp"
 #include "quadtrack/loop/ceiling_camera.hpp"
+#include "quadtrack/loop/segment.hpp"
+#include "quadtrack/walk/walk.hpp"
 #include "quadtrack/net/pilot.hpp"
 #include "quadtrack/net/serve.hpp"
 #include "quadtrack/net/transport.hpp"
+#include "quadtrack/vision/detect.hpp"
 #include "quadtrack/vision/vision_config.hpp"
 #include "src/net/bounded_worker.hpp"
 #include "src/net/realtime.hpp"
@@ -269,6 +272,56 @@ void BM_Net_frame_handover(benchmark::State& state) {
   state.counters["p99_us"] = quantile(trip_us, 0.99);
 }
 BENCHMARK(BM_Net_frame_handover)->Unit(benchmark::kMicrosecond)->Iterations(2000)->Arg(0)->Arg(1);
+
+// The first look (the world's detection on the whole frame, the filter's
+// start, the first plan and its commands) of a fresh Pilot on the arena's
+// frame: first_ms the process's first (run it alone: --benchmark_filter=
+// 'Net_first_look/0' and '/1' in processes of their own), again_ms the same
+// look by a second fresh Pilot right after, and its parts timed apart:
+// detect_ms the whole frame's detection, steps_ms the first segment's crab
+// steps, gait_ms their gait (planGait: the leg order chosen by its planned
+// stability margins, most of the look). /1: a throwaway Pilot first looks
+// at a blank frame of the camera's size (nothing to find), as a warm-up.
+void BM_Net_first_look(benchmark::State& state) {
+  LinkArena arena;
+  const RobotDescription d = io::loadWalkingRobot(kRobotFile);
+  const net::SerialOpenCv serial_opencv;
+  double first_ms = 0.0, again_ms = 0.0;
+  for (auto _ : state) {
+    if (state.range(0) == 1) {
+      net::Pilot warm(d, arena.camera, vision::defaultPalette(), net::PilotParams{});
+      const cv::Mat blank = cv::Mat::zeros(arena.image.size(), arena.image.type());
+      benchmark::DoNotOptimize(warm.onFrame(blank, 1, 0.0, 0.1));
+    }
+    for (double* out : {&first_ms, &again_ms}) {
+      net::Pilot pilot(d, arena.camera, vision::defaultPalette(), net::PilotParams{});
+      const Clock::time_point t0 = Clock::now();
+      const net::FrameOutcome o = pilot.onFrame(arena.image, 1, 0.0, 0.1);
+      *out = ms(Clock::now() - t0);
+      if (o.commands.empty()) state.SkipWithError("the first look gave no commands");
+    }
+  }
+  state.counters["first_ms"] = first_ms;
+  state.counters["again_ms"] = again_ms;
+  // Its two largest parts, each once more on its own: the detection on the
+  // whole frame, and the first segment's plan (10 crab steps) in the world.
+  Clock::time_point t0 = Clock::now();
+  const vision::DetectionResult found = vision::detectObjects(arena.image, vision::defaultPalette(), &arena.camera);
+  state.counters["detect_ms"] = ms(Clock::now() - t0);
+  benchmark::DoNotOptimize(found);
+  Scenario w = arena.scenario;
+  w.step_r_m = walkStepLength(d, w.step_r_m);
+  t0 = Clock::now();
+  const auto steps = loop::segmentSteps(w, net::PilotParams{}.stop_distance_m, 10);
+  state.counters["steps_ms"] = ms(Clock::now() - t0);
+  const WalkPlan plan =
+      loop::segmentWalkPlan(steps, loop::SegmentFrame{w.start_W, 0.0}, d.robot.body.com_B_m.head<2>());
+  t0 = Clock::now();
+  const GaitSchedule gait = planGait(d, plan);
+  state.counters["gait_ms"] = ms(Clock::now() - t0);
+  benchmark::DoNotOptimize(gait);
+}
+BENCHMARK(BM_Net_first_look)->Unit(benchmark::kMillisecond)->Iterations(1)->Arg(0)->Arg(1);
 
 void BM_Net_log_frame(benchmark::State& state) {
   LinkArena arena;

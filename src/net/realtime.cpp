@@ -54,7 +54,7 @@ std::optional<std::string> requestRealtime(int priority) {
 }
 
 std::optional<std::string> lockMemory() {
-  if (::mlockall(MCL_CURRENT | MCL_FUTURE) == 0) return std::nullopt;
+  if (::mlockall(MCL_CURRENT | MCL_FUTURE | MCL_ONFAULT) == 0) return std::nullopt;
   const int e = errno;
   return std::string("mlockall: ") + std::strerror(e) +
          (e == ENOMEM || e == EPERM ? " (needs root, CAP_IPC_LOCK or an RLIMIT_MEMLOCK above the process's size)"

@@ -40,9 +40,13 @@ bool realtimeAllowed();
 /// is, else why not in the system's words (nothing changed then).
 std::optional<std::string> requestRealtime(int priority);
 
-/// mlockall(MCL_CURRENT | MCL_FUTURE): the process's pages, and those it maps
-/// later, stay in memory (no page of a real-time thread's is swapped out and
-/// faulted back in). nullopt when locked, else why not in the system's words.
+/// mlockall(MCL_CURRENT | MCL_FUTURE | MCL_ONFAULT): every page the process
+/// has touched or touches later stays in memory (none of a real-time
+/// thread's is swapped out and faulted back in). On fault, not at once: locking
+/// every mapped page brought serve's RSS from 124 to 412 MB (its libraries'
+/// and stacks' whole mappings), and the frames' memory is faulted in at the
+/// start anyway (keepFrameMemory). nullopt when locked, else why not in the
+/// system's words.
 std::optional<std::string> lockMemory();
 
 /// Whether ZeroMQ's I/O thread runs under SCHED_FIFO (at kIoPriority) when

@@ -932,8 +932,8 @@ std::string serveReport(const ServeSummary& s) {
     << "latency: p50 " << formatNumber(s.latency.p50_ms) << " ms, p99 " << formatNumber(s.latency.p99_ms)
     << " ms, max " << formatNumber(s.latency.max_ms) << " ms (frame received -> commands sent)\n";
   if (s.realtime)
-    o << "real time: SCHED_FIFO " << (s.realtime->sched_fifo ? "granted" : "refused: " + *s.realtime->sched_fifo_refused)
-      << ", memory " << (s.realtime->memory_locked ? "locked" : "not locked: " + *s.realtime->memory_lock_refused) << "\n";
+    o << "real time: " << (s.realtime->sched_fifo ? "SCHED_FIFO granted" : "refused " + *s.realtime->sched_fifo_refused)
+      << "; " << (s.realtime->memory_locked ? "memory locked" : "refused " + *s.realtime->memory_lock_refused) << "\n";
   if (s.send_after_due)
     o << "commands at their due time: " << s.commands_sent << " sent, p50 " << formatNumber(s.send_after_due->p50_ms)
       << " ms, p99 " << formatNumber(s.send_after_due->p99_ms) << " ms, max " << formatNumber(s.send_after_due->max_ms)
