@@ -1,11 +1,12 @@
 #pragma once
 // The robot link's timing (docs/commands/serve.md "Timing"): the threads that
 // move commands (serve's sender, sim's receiver, ZeroMQ's I/O thread) and the
-// frame's work of a paced walk run under SCHED_FIFO when the process may, so
-// that a loaded machine's other work does not delay their wake-ups by a
-// scheduler tick (a lone 100 Hz sleep loop at normal priority overshoots by
-// 3-4 ms at p99 on the shared 2-core machine, under SCHED_FIFO by under 1 ms:
-// bench/net_bench.cpp's BM_Net_pacing_jitter). They only ever wait on a
+// frame's work of a paced walk run under SCHED_FIFO when the process may
+// (serve's only when asked: serve --realtime; sim's always), so that a loaded
+// machine's other work does not delay their wake-ups by a scheduler tick (a
+// lone 100 Hz sleep loop at normal priority overshoots by 3-4 ms at p99 on the
+// shared 2-core machine, under SCHED_FIFO by under 1 ms: bench/net_bench.cpp's
+// BM_Net_pacing_jitter). They only ever wait on a
 // socket or the clock, and do a frame's or a command's work at a time, so
 // they cannot hold a core. Without the privilege (CAP_SYS_NICE or an
 // RLIMIT_RTPRIO) they run as the process does.

@@ -235,8 +235,9 @@ class CaptureSource {
 // waits for a due time on the clock (an absolute clock_nanosleep), not in the
 // socket's poll, whose timeout is whole milliseconds; in the last 2 ms before
 // one it looks at the socket every 0.25 ms, and the last 0.25 ms it spins on
-// the clock (a wake-up a little late still leaves on time). So neither a frame's decoding on
-// the main thread nor the frame's work on the worker delays a command.
+// the clock (a wake-up a little late still leaves on time). So neither a
+// frame's decoding on the main thread nor the frame's work on the worker
+// delays a command.
 // Commands are numbered as they are sent: a command computed but never sent
 // (replaced by a newer frame's, past its time, outside the limits) leaves no
 // gap, so that the robot's commands_lost counts the ones lost on the way.
@@ -249,8 +250,8 @@ class RobotLink {
   /// realtime: the link's thread under SCHED_FIFO (serve --realtime).
   RobotLink(const std::string& endpoint, std::uint64_t session, bool realtime)
       : session_(session),
-        thread_(realtime ? std::optional<int>(kServerLinkPriority) : std::nullopt, InboxLimits{kMaxInbox, kMaxFrames}, [this](Link& link) { return sendDue(link); },
-                {}, "--connect", endpoint) {}
+        thread_(realtime ? std::optional<int>(kServerLinkPriority) : std::nullopt, InboxLimits{kMaxInbox, kMaxFrames},
+                [this](Link& link) { return sendDue(link); }, {}, "--connect", endpoint) {}
 
   /// The next message from the robot, waiting up to timeout_ms; nullopt
   /// early after notify() (the frame's work is done).
@@ -409,8 +410,8 @@ class RobotClock {
 // The frame's worker: one thread for the whole run (BoundedWorker), handed
 // one frame at a time. For a paced robot the frame's work up to its commands
 // runs under SCHED_FIFO with --realtime when the process may (below the
-// link's thread; src/net/realtime.hpp), or else a few nice levels below the thread that sends
-// the commands: on a loaded machine the sender's wake-ups at the due times are
+// link's thread; src/net/realtime.hpp), or else a few nice levels below the
+// thread that sends the commands: on a loaded machine the sender's wake-ups at the due times are
 // what a robot without a buffer feels; the frame's work can take a little
 // longer (a newer frame then waits, or is dropped). What follows the commands
 // (the log's video) runs as the process does. A lockstep run's work is all
@@ -586,11 +587,11 @@ ServeSummary runServe(const RobotDescription& description, const vision::CameraM
   std::uint64_t restarts = 0;
   bool redetect_asked = false;  // by a status client, for the next frame
   // A frame's work (the Pilot, then the log's video) runs on the frame
-  // worker's thread (one for the run, below), so that this one takes the robot's messages meanwhile (the link's thread
-  // sends the commands); the Pilot is touched here only once the frame's
-  // outcome is in, and a new frame's work starts once the video has its
-  // frame. What asks the walk to end, or the Pilot to resume, while it is
-  // waits for it.
+  // worker's thread (one for the run, below), so that this one takes the
+  // robot's messages meanwhile (the link's thread sends the commands); the
+  // Pilot is touched here only once the frame's outcome is in, and a new
+  // frame's work starts once the video has its frame. What asks the walk to
+  // end, or the Pilot to resume, while it is waits for it.
   std::optional<Frame> frame, working;
   std::future<FrameOutcome> outcome;  // the frame's commands
   std::future<void> work;             // the whole of the frame's work
@@ -893,7 +894,8 @@ void describeServe(Archive& a, const ServeSummary& s) {
   a(outputs::maybe("realtime", s.realtime,
                    [](auto& r, const RealtimeGrant& g) {
                      using outputs::field;
-                     r(field("sched_fifo", g.sched_fifo).doc("the thread that sends the commands runs under SCHED_FIFO"));
+                     r(field("sched_fifo", g.sched_fifo)
+                           .doc("the thread that sends the commands runs under SCHED_FIFO"));
                      r(field("sched_fifo_refused", g.sched_fifo_refused)
                            .doc("why not, in the system's words; null when it does"));
                      r(field("memory_locked", g.memory_locked)
