@@ -24,6 +24,9 @@
 //                          started per frame (std::async, serve's before), /1
 //                          a persistent BoundedWorker (serve's frame worker);
 //                          counters p50_us, p99_us of hand-over + result back
+//   Net_first_look         a fresh Pilot's first look at the arena's frame
+//                          (cold, after a blank-frame warm-up, again) and its
+//                          parts: detection, crab steps, gait
 //   Net_log_frame          serve --log's lossless coding of one frame (the
 //                          arena's, 2 grey levels of noise), the candidates
 //                          side by side, CPU of all the process's threads:
@@ -303,8 +306,8 @@ void BM_Net_first_look(benchmark::State& state) {
   }
   state.counters["first_ms"] = first_ms;
   state.counters["again_ms"] = again_ms;
-  // Its two largest parts, each once more on its own: the detection on the
-  // whole frame, and the first segment's plan (10 crab steps) in the world.
+  // Its parts, each once more on its own: the detection on the whole frame,
+  // the first segment's crab steps in the world and their gait.
   Clock::time_point t0 = Clock::now();
   const vision::DetectionResult found = vision::detectObjects(arena.image, vision::defaultPalette(), &arena.camera);
   state.counters["detect_ms"] = ms(Clock::now() - t0);
@@ -312,7 +315,9 @@ void BM_Net_first_look(benchmark::State& state) {
   Scenario w = arena.scenario;
   w.step_r_m = walkStepLength(d, w.step_r_m);
   t0 = Clock::now();
-  const auto steps = loop::segmentSteps(w, net::PilotParams{}.stop_distance_m, 10);
+  const net::PilotParams pilot_params;
+  const auto steps = loop::segmentSteps(w, pilot_params.stop_distance_m,
+                                        static_cast<std::size_t>(pilot_params.replan_every));
   state.counters["steps_ms"] = ms(Clock::now() - t0);
   const WalkPlan plan =
       loop::segmentWalkPlan(steps, loop::SegmentFrame{w.start_W, 0.0}, d.robot.body.com_B_m.head<2>());

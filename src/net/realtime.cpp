@@ -10,11 +10,11 @@
 
 #include <atomic>
 #include <cerrno>
-#include <cstring>
-#include <string>
 #include <cstdint>
 #include <cstdlib>
+#include <cstring>
 #include <limits>
+#include <string>
 #include <algorithm>
 #include <stdexcept>
 #include <thread>

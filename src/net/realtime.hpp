@@ -6,10 +6,10 @@
 // machine's other work does not delay their wake-ups by a scheduler tick (a
 // lone 100 Hz sleep loop at normal priority overshoots by 3-4 ms at p99 on the
 // shared 2-core machine, under SCHED_FIFO by under 1 ms: bench/net_bench.cpp's
-// BM_Net_pacing_jitter). They only ever wait on a
-// socket or the clock, and do a frame's or a command's work at a time, so
-// they cannot hold a core. Without the privilege (CAP_SYS_NICE or an
-// RLIMIT_RTPRIO) they run as the process does.
+// BM_Net_pacing_jitter). They only ever wait on a socket or the clock, and do
+// a frame's or a command's work at a time, so they cannot hold a core.
+// Without the privilege (CAP_SYS_NICE or an RLIMIT_RTPRIO) they run as the
+// process does.
 //
 // Internal to src/net (a plain C++ header; no ZeroMQ here).
 

@@ -57,8 +57,9 @@ class SocketThread {
   static constexpr int kIdleWaitMs = 50;
 
   /// `priority`: the thread's SCHED_FIFO priority (nullopt: it runs as the
-  /// process does). The socket is made here, from socket_args (its flag and endpoint: a
-  /// ParamError if it cannot be bound or connected); the thread starts at once.
+  /// process does). The socket is made here, from socket_args (its flag and
+  /// endpoint: a ParamError if it cannot be bound or connected); the thread
+  /// starts at once.
   template <class... SocketArgs>
   SocketThread(std::optional<int> priority, InboxLimits limits, BeforeWait before_wait, AfterWait after_wait,
                SocketArgs&&... socket_args)

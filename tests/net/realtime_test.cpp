@@ -3,8 +3,9 @@
 // never returns early, a Wakeup ends a socket's wait, a message carries when
 // it was taken off the socket, a frame's bytes handed over without a copy
 // arrive whole, SCHED_FIFO is asked only where it is allowed (a request says
-// why it was refused, as does a memory lock), a spun sleep ends at its time, and a frame's
-// memory, once kept, is neither mapped afresh nor faulted in again. No test
+// why it was refused, as does a memory lock), a spun sleep ends at its time,
+// and a frame's memory, once kept, is neither mapped afresh nor faulted in
+// again. No test
 // times anything (bench/net_bench.cpp does): the bounds are orderings.
 #include <doctest/doctest.h>
 #include <malloc.h>
@@ -144,7 +145,7 @@ TEST_CASE("a real-time request is granted exactly when the process may and says 
     sched_param p{};
     REQUIRE(pthread_getschedparam(pthread_self(), &policy, &p) == 0);
     CHECK(policy == (refused ? SCHED_OTHER : SCHED_FIFO));
-    if (refused) CHECK(refused->find("SCHED_FIFO at priority 30: ") == 0);
+    if (refused) CHECK(refused->find("SCHED_FIFO at priority " + std::to_string(kServerLinkPriority) + ": ") == 0);
     makeThisThreadNormal();
     // A priority SCHED_FIFO does not have: refused whatever the privilege, nothing changed.
     const std::optional<std::string> invalid = requestRealtime(0);

@@ -198,9 +198,10 @@ TEST_CASE("two lockstep runs over ipc walk the short walk to within 2 cm and giv
 // are numbered as sent (no gap for the robot to count as lost). How close to
 // their due times they leave is the machine's load (benchmarks, not here);
 // the log replays byte for byte all the same, and what --realtime was granted
-// is said, each part with the system's reason when refused. 4 s of robot time at 4 frames/s,
-// so that a frame's commands reach 0.5 s beyond it: a loaded machine's
-// second-long frame work still leaves some of them to be sent when due.
+// is said, each part with the system's reason when refused. 4 s of robot time
+// at 4 frames/s, so that a frame's commands reach 0.5 s beyond it: a loaded
+// machine's second-long frame work still leaves some of them to be sent when
+// due.
 TEST_CASE("paced, the server sends each command at its due time, numbered as sent, and its log replays byte for byte") {
   const std::string scenario = kConfig + "short_walk.yaml";
   const auto log = test::freshDir("net_due");
