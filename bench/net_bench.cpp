@@ -17,7 +17,16 @@
 //   Net_pacing_jitter_realtime  its peer: the same loop as the link's threads
 //                          wait (src/net/realtime.hpp: SCHED_FIFO when the
 //                          process may, an absolute clock_nanosleep); skipped
-//                          without the privilege
+//                          without the privilege; /1: the last 0.25 ms spun
+//                          on the clock (serve's sender), /0 slept
+//   Net_frame_handover     handing a frame's work to another thread and its
+//                          result back (the work itself nothing): /0 a thread
+//                          started per frame (std::async, serve's before), /1
+//                          a persistent BoundedWorker (serve's frame worker);
+//                          counters p50_us, p99_us of hand-over + result back
+//   Net_first_look         a fresh Pilot's first look at the arena's frame
+//                          (cold, after a blank-frame warm-up, again) and its
+//                          parts: detection, crab steps, gait
 //   Net_log_frame          serve --log's lossless coding of one frame (the
 //                          arena's, 2 grey levels of noise), the candidates
 //                          side by side, CPU of all the process's threads:
@@ -33,6 +42,8 @@
 #include <chrono>
 #include <cmath>
 #include <filesystem>
+#include <future>
+#include <memory>
 #include <fstream>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/videoio.hpp>
@@ -41,10 +52,14 @@
 
 #include "quadtrack/io/config.hpp"
 #include "quadtrack/loop/ceiling_camera.hpp"
+#include "quadtrack/loop/segment.hpp"
+#include "quadtrack/walk/walk.hpp"
 #include "quadtrack/net/pilot.hpp"
 #include "quadtrack/net/serve.hpp"
 #include "quadtrack/net/transport.hpp"
+#include "quadtrack/vision/detect.hpp"
 #include "quadtrack/vision/vision_config.hpp"
+#include "src/net/bounded_worker.hpp"
 #include "src/net/realtime.hpp"
 
 namespace {
@@ -211,14 +226,18 @@ void BM_Net_pacing_jitter_realtime(benchmark::State& state) {
     state.SkipWithError("SCHED_FIFO is not allowed to this process");
     return;
   }
+  const bool spin = state.range(0) == 1;
   std::vector<double> jitter_ms;
   for (auto _ : state) {
-    std::thread loop([&jitter_ms] {
+    std::thread loop([&jitter_ms, spin] {
       const auto kPeriod = std::chrono::milliseconds(10);
       net::makeThisThreadRealtime(net::kServerLinkPriority);
       Clock::time_point next = Clock::now() + kPeriod, last = Clock::now();
       for (int k = 0; k < 100; ++k) {
-        net::sleepUntil(next);
+        if (spin)
+          net::sleepThenSpinUntil(next, std::chrono::microseconds(250));
+        else
+          net::sleepUntil(next);
         const Clock::time_point now = Clock::now();
         jitter_ms.push_back(std::abs(ms(now - last) - 10.0));
         last = now;
@@ -230,7 +249,84 @@ void BM_Net_pacing_jitter_realtime(benchmark::State& state) {
   state.counters["p99_jitter_ms"] = quantile(jitter_ms, 0.99);
   state.counters["p50_jitter_ms"] = quantile(jitter_ms, 0.5);
 }
-BENCHMARK(BM_Net_pacing_jitter_realtime)->Unit(benchmark::kMillisecond)->Iterations(3);
+BENCHMARK(BM_Net_pacing_jitter_realtime)->Unit(benchmark::kMillisecond)->Iterations(3)->Arg(0)->Arg(1);
+
+void BM_Net_frame_handover(benchmark::State& state) {
+  const bool persistent = state.range(0) == 1;
+  net::BoundedWorker worker(1);
+  std::vector<double> trip_us;
+  int frame = 0;
+  for (auto _ : state) {
+    ++frame;
+    const Clock::time_point t0 = Clock::now();
+    int answer = 0;
+    if (persistent) {
+      auto result = std::make_shared<std::promise<int>>();
+      std::future<int> f = result->get_future();
+      worker.post([result, frame] { result->set_value(frame); });
+      answer = f.get();
+    } else {
+      answer = std::async(std::launch::async, [frame] { return frame; }).get();
+    }
+    trip_us.push_back(1e3 * ms(Clock::now() - t0));
+    benchmark::DoNotOptimize(answer);
+  }
+  state.counters["p50_us"] = quantile(trip_us, 0.5);
+  state.counters["p99_us"] = quantile(trip_us, 0.99);
+}
+BENCHMARK(BM_Net_frame_handover)->Unit(benchmark::kMicrosecond)->Iterations(2000)->Arg(0)->Arg(1);
+
+// The first look (the world's detection on the whole frame, the filter's
+// start, the first plan and its commands) of a fresh Pilot on the arena's
+// frame: first_ms the process's first (run it alone: --benchmark_filter=
+// 'Net_first_look/0' and '/1' in processes of their own), again_ms the same
+// look by a second fresh Pilot right after, and its parts timed apart:
+// detect_ms the whole frame's detection, steps_ms the first segment's crab
+// steps, gait_ms their gait (planGait: the leg order chosen by its planned
+// stability margins, most of the look). /1: a throwaway Pilot first looks
+// at a blank frame of the camera's size (nothing to find), as a warm-up.
+void BM_Net_first_look(benchmark::State& state) {
+  LinkArena arena;
+  const RobotDescription d = io::loadWalkingRobot(kRobotFile);
+  const net::SerialOpenCv serial_opencv;
+  double first_ms = 0.0, again_ms = 0.0;
+  for (auto _ : state) {
+    if (state.range(0) == 1) {
+      net::Pilot warm(d, arena.camera, vision::defaultPalette(), net::PilotParams{});
+      const cv::Mat blank = cv::Mat::zeros(arena.image.size(), arena.image.type());
+      benchmark::DoNotOptimize(warm.onFrame(blank, 1, 0.0, 0.1));
+    }
+    for (double* out : {&first_ms, &again_ms}) {
+      net::Pilot pilot(d, arena.camera, vision::defaultPalette(), net::PilotParams{});
+      const Clock::time_point t0 = Clock::now();
+      const net::FrameOutcome o = pilot.onFrame(arena.image, 1, 0.0, 0.1);
+      *out = ms(Clock::now() - t0);
+      if (o.commands.empty()) state.SkipWithError("the first look gave no commands");
+    }
+  }
+  state.counters["first_ms"] = first_ms;
+  state.counters["again_ms"] = again_ms;
+  // Its parts, each once more on its own: the detection on the whole frame,
+  // the first segment's crab steps in the world and their gait.
+  Clock::time_point t0 = Clock::now();
+  const vision::DetectionResult found = vision::detectObjects(arena.image, vision::defaultPalette(), &arena.camera);
+  state.counters["detect_ms"] = ms(Clock::now() - t0);
+  benchmark::DoNotOptimize(found);
+  Scenario w = arena.scenario;
+  w.step_r_m = walkStepLength(d, w.step_r_m);
+  t0 = Clock::now();
+  const net::PilotParams pilot_params;
+  const auto steps = loop::segmentSteps(w, pilot_params.stop_distance_m,
+                                        static_cast<std::size_t>(pilot_params.replan_every));
+  state.counters["steps_ms"] = ms(Clock::now() - t0);
+  const WalkPlan plan =
+      loop::segmentWalkPlan(steps, loop::SegmentFrame{w.start_W, 0.0}, d.robot.body.com_B_m.head<2>());
+  t0 = Clock::now();
+  const GaitSchedule gait = planGait(d, plan);
+  state.counters["gait_ms"] = ms(Clock::now() - t0);
+  benchmark::DoNotOptimize(gait);
+}
+BENCHMARK(BM_Net_first_look)->Unit(benchmark::kMillisecond)->Iterations(1)->Arg(0)->Arg(1);
 
 void BM_Net_log_frame(benchmark::State& state) {
   LinkArena arena;

@@ -1,19 +1,22 @@
 #pragma once
 // The robot link's timing (docs/commands/serve.md "Timing"): the threads that
 // move commands (serve's sender, sim's receiver, ZeroMQ's I/O thread) and the
-// frame's work of a paced walk run under SCHED_FIFO when the process may, so
-// that a loaded machine's other work does not delay their wake-ups by a
-// scheduler tick (a lone 100 Hz sleep loop at normal priority overshoots by
-// 3-4 ms at p99 on the shared 2-core machine, under SCHED_FIFO by under 1 ms:
-// bench/net_bench.cpp's BM_Net_pacing_jitter). They only ever wait on a
-// socket or the clock, and do a frame's or a command's work at a time, so
-// they cannot hold a core. Without the privilege (CAP_SYS_NICE or an
-// RLIMIT_RTPRIO) they run as the process does.
+// frame's work of a paced walk run under SCHED_FIFO when the process may
+// (serve's only when asked: serve --realtime; sim's always), so that a loaded
+// machine's other work does not delay their wake-ups by a scheduler tick (a
+// lone 100 Hz sleep loop at normal priority overshoots by 3-4 ms at p99 on the
+// shared 2-core machine, under SCHED_FIFO by under 1 ms: bench/net_bench.cpp's
+// BM_Net_pacing_jitter). They only ever wait on a socket or the clock, and do
+// a frame's or a command's work at a time, so they cannot hold a core.
+// Without the privilege (CAP_SYS_NICE or an RLIMIT_RTPRIO) they run as the
+// process does.
 //
 // Internal to src/net (a plain C++ header; no ZeroMQ here).
 
 #include <chrono>
 #include <cstddef>
+#include <optional>
+#include <string>
 
 namespace quadtrack::net {
 
@@ -34,6 +37,25 @@ constexpr int kFrameWorkPriority = 10;
 /// thread of its own (nothing of the caller's changes).
 bool realtimeAllowed();
 
+/// Puts the calling thread under SCHED_FIFO at `priority`: nullopt when it
+/// is, else why not in the system's words (nothing changed then).
+std::optional<std::string> requestRealtime(int priority);
+
+/// mlockall(MCL_CURRENT | MCL_FUTURE | MCL_ONFAULT): every page the process
+/// has touched or touches later stays in memory (none of a real-time
+/// thread's is swapped out and faulted back in). On fault, not at once: locking
+/// every mapped page brought serve's RSS from 124 to 412 MB (its libraries'
+/// and stacks' whole mappings), and the frames' memory is faulted in at the
+/// start anyway (keepFrameMemory). nullopt when locked, else why not in the
+/// system's words.
+std::optional<std::string> lockMemory();
+
+/// Whether ZeroMQ's I/O thread runs under SCHED_FIFO (at kIoPriority) when
+/// the process may: yes unless told otherwise before the process's first
+/// socket is made (it starts then); `serve` asks only with --realtime.
+void setIoThreadRealtime(bool realtime);
+bool ioThreadRealtime();
+
 /// Puts the calling thread under SCHED_FIFO at `priority` when allowed;
 /// false, and nothing changed, otherwise.
 bool makeThisThreadRealtime(int priority);
@@ -45,6 +67,11 @@ void makeThisThreadNormal();
 /// absolute clock_nanosleep: no drift from relative sleeps, and a signal only
 /// shortens the wait (the caller looks at the clock).
 void sleepUntil(std::chrono::steady_clock::time_point t);
+
+/// Sleeps as sleepUntil to `spin` before `t`, then reads the clock until `t`:
+/// a wake-up that comes late by less than `spin` still leaves on time, for
+/// `spin` of CPU (docs/commands/serve.md "Timing": BM_Net_pacing_jitter_realtime).
+void sleepThenSpinUntil(std::chrono::steady_clock::time_point t, std::chrono::steady_clock::duration spin);
 
 /// Makes `frames` blocks of `frame_bytes` (camera frames and their copies)
 /// ready before the first frame, and keeps them: large blocks come from the
