@@ -116,7 +116,11 @@ SplitChoice splitDimension(const StepModel& model, const Work& w, const BoxEnclo
     ++considered;
     StateBox left = box, right = box;
     left.hi[k] = right.lo[k] = splitPoint(box.lo[k], box.hi[k]);
-    const BoxEnclosure el = encloseStep(model, left), er = encloseStep(model, right);
+    BoxEnclosure el = encloseStep(model, left), er = encloseStep(model, right);
+    if (model.affine_form && enclosure.affine_in_trials) {
+      refineWithAffine(model, left, &el, AffineScope::kTrial);
+      refineWithAffine(model, right, &er, AffineScope::kTrial);
+    }
     score[k] = std::min(childScore(el), childScore(er));
     if (choice.dim < 0 || score[k] > best_score || (score[k] == best_score && width > best_width)) {
       choice.dim = d;

@@ -496,8 +496,10 @@ V3 footDifference(const LegParams& leg, const Kin& k, const V3& Q, Interval rho,
 
 }  // namespace enclosure_detail
 
-void refineWithAffine(const StepModel& model, const StateBox& box, BoxEnclosure* e) {
-  if (!e->affine_applies || e->outcome != BoxOutcome::kUndecidedBound) return;
+void refineWithAffine(const StepModel& model, const StateBox& box, BoxEnclosure* e, AffineScope scope) {
+  if (e->outcome != BoxOutcome::kUndecidedBound) return;
+  if (!(scope == AffineScope::kTrial ? e->affine_open : e->affine_applies)) return;
+  e->affine_open = false;
   const V3 c = faceVector(box);
   const std::optional<Interval> rho = regionRho(model, box, c);
   e->affine_applies = false;  // tried
@@ -794,7 +796,15 @@ BoxEnclosure encloseStep(const StepModel& model, const StateBox& box) {
     // The affine form pays where the step moves the joints far (its gain is
     // the stages' compounding, which grows with the step); below, the
     // mean-value form's remainders are already second order.
-    if (last && (out.growth_23 >= kAffineMinStep_rad || damping_seen)) out.affine_applies = true;
+    if (last) {
+      const bool large_step = out.growth_23 >= kAffineMinStep_rad;
+      out.affine_applies = large_step || damping_seen;
+      // Explicit Euler's one stage makes the form cheap (about two
+      // enclosures), so the trial bisections use it too (AffineScope::kTrial);
+      // not RK4's (five) nor the damped law's (docs/verification.md, "The affine form").
+      out.affine_in_trials = large_step && !rk4 && !damping_seen;
+      out.affine_open = !damping_seen;
+    }
   };
   const auto speedLimited = [&](const Stages& st) {
     return rk4 && (tooFast(st.k2) || tooFast(st.k3) || tooFast(st.k4));

@@ -99,6 +99,12 @@ struct BoxEnclosure {
   double growth_23 = 0.0;  // how far B reaches beyond the box in q2, q3 [rad]
   /// The other forms were computed and left the bound open: refineWithAffine may prove it.
   bool affine_applies = false;
+  /// The search tries the form on this box's trial bisections too (explicit
+  /// Euler, the plain inverse, a step that may move q2 or q3 far).
+  bool affine_in_trials = false;
+  /// The other forms were computed, met no damped law and left the bound
+  /// open: a trial half of a box with affine_in_trials (whatever its own step).
+  bool affine_open = false;
   /// Some stage of the box's step may use the damped inverse.
   bool damped = false;
   /// kProved: the form whose bound is ratio_bound (the certificate's hint).
@@ -108,10 +114,17 @@ struct BoxEnclosure {
 /// Encloses the step over the box. Sound: every state of the box in the
 /// region satisfies the claim when the outcome is kProved.
 BoxEnclosure encloseStep(const StepModel& model, const StateBox& box);
+/// Where the search tries the affine form: on every box of the tree that the
+/// other forms leave open where it may pay (affine_applies: a large step, or
+/// the damped law), and on both halves of every trial bisection of a box with
+/// affine_in_trials (affine_open), so that the split chosen is the one that
+/// lets the form prove the halves; the halves are scored alike whatever their
+/// own steps (docs/verification.md, "The affine form").
+enum class AffineScope { kTreeBox, kTrial };
 /// Tries the affine form on a box encloseStep left undecided by its bound
-/// (about five enclosures' work; the search calls it once per box of the
-/// tree, not in its trial bisections), and proves it when the form does.
-void refineWithAffine(const StepModel& model, const StateBox& box, BoxEnclosure* enclosure);
+/// (about five enclosures' work), and proves it when the form does.
+void refineWithAffine(const StepModel& model, const StateBox& box, BoxEnclosure* enclosure,
+                      AffineScope scope = AffineScope::kTreeBox);
 
 // Exposed for the tests of each enclosure against sampled values.
 namespace enclosure_detail {

@@ -357,6 +357,31 @@ TEST_CASE("a patch at a large step is certified with the affine form, and the ch
   checkFails(leg, ctl, replaceLine(r.certificate, leaf_line, "p 0.01"), "below the enclosure", leaf_line);
 }
 
+TEST_CASE("explicit Euler at a large step: the trial bisections use the affine form, and the checker re-checks the tree") {
+  // The +-0.2 rad patch at dt = 0.1 s (steps of tenths of a radian): the
+  // halves of every trial bisection of a large undamped Euler step are tried
+  // with the affine form too (so the split chosen is the one that lets it
+  // prove them), and the leaves it proves re-check.
+  const LegParams leg = patchLeg();
+  ControllerParams ctl = paper::controller();
+  ctl.integrator = Integrator::kEuler;
+  ctl.dt_s = 0.1;
+  const CertifyReport r = certifyLyapunov(leg, ctl, patchRegion(0.0), fastSearch());
+  REQUIRE(r.verdict == Verdict::kCertified);
+  const CertificateCheck check = checkCertificate(leg, ctl, r.certificate);
+  CHECK(check.proved == r.proved);
+  CHECK(check.excluded == r.excluded);
+  CHECK(check.worst_bound == r.worst_proved_bound);
+  // The first leaf the affine form proved, its bound lowered, is refused.
+  std::istringstream in(r.certificate);
+  std::string l;
+  int affine_leaf = 0;
+  for (int n = 1; std::getline(in, l) && affine_leaf == 0; ++n)
+    if (n > 2 && l.size() > 2 && l[0] == 'p' && l.compare(l.size() - 2, 2, " a") == 0) affine_leaf = n;
+  REQUIRE(affine_leaf > 0);
+  checkFails(leg, ctl, replaceLine(r.certificate, affine_leaf, "p 0.05 a"), "below the enclosure", affine_leaf);
+}
+
 namespace {
 // The certificate with every proved leaf's form replaced by `form` (empty: no form).
 std::string withForm(const std::string& text, const std::string& form) {
