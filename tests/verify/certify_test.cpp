@@ -76,6 +76,15 @@ int firstNode(const std::string& certificate, char kind) {
   return 0;
 }
 
+// The checker accepts the report's certificate with the search's counts and worst bound.
+CertificateCheck recheck(const LegParams& leg, const ControllerParams& ctl, const CertifyReport& r) {
+  const CertificateCheck check = checkCertificate(leg, ctl, r.certificate);
+  CHECK(check.proved == r.proved);
+  CHECK(check.excluded == r.excluded);
+  CHECK(check.worst_bound == r.worst_proved_bound);
+  return check;
+}
+
 // The checker rejects the text with a message holding `what`, at line `line`
 // when one is given; on 1 thread and on 2 threads checking batches of 5 leaves
 // (the report does not depend on how the leaves are checked).
@@ -249,10 +258,7 @@ TEST_CASE("a certificate re-checks, and a tampered one fails naming the line") {
   const ControllerParams ctl = paper::controller();
   const CertifyReport r = certifyLyapunov(leg, ctl, patchRegion(0.009), fastSearch());
   REQUIRE(r.verdict == Verdict::kCertified);
-  const CertificateCheck ok = checkCertificate(leg, ctl, r.certificate);
-  CHECK(ok.proved == r.proved);
-  CHECK(ok.excluded == r.excluded);
-  CHECK(ok.worst_bound == r.worst_proved_bound);
+  const CertificateCheck ok = recheck(leg, ctl, r);
   CHECK(ok.region.margin == 0.009);
   CertificateCheckSettings two;  // 2 threads, batches of 5 leaves: the same report
   two.jobs = 2;
@@ -368,10 +374,7 @@ TEST_CASE("explicit Euler at a large step: the trial bisections use the affine f
   ctl.dt_s = 0.1;
   const CertifyReport r = certifyLyapunov(leg, ctl, patchRegion(0.0), fastSearch());
   REQUIRE(r.verdict == Verdict::kCertified);
-  const CertificateCheck check = checkCertificate(leg, ctl, r.certificate);
-  CHECK(check.proved == r.proved);
-  CHECK(check.excluded == r.excluded);
-  CHECK(check.worst_bound == r.worst_proved_bound);
+  recheck(leg, ctl, r);
   // The first leaf the affine form proved, its bound lowered, is refused.
   std::istringstream in(r.certificate);
   std::string l;
