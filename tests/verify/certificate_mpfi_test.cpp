@@ -307,6 +307,22 @@ TEST_CASE("MPFI confirms the leaves that only the affine form proves") {
   recheckAffineLeaves(leg, ctl, region);
 }
 
+TEST_CASE("MPFI confirms the affine leaves of an explicit Euler tree whose trial bisections used the affine form") {
+  // A +-0.2 rad patch around home with explicit Euler at dt = 0.1 s: the
+  // search scores the trial bisections of these steps with the affine form
+  // (docs/verification.md, "The affine form"), so many leaves are its.
+  LegParams leg = paper::leg();
+  leg.q_min_rad = leg.home_rad - Eigen::Vector3d::Constant(0.2);
+  leg.q_max_rad = leg.home_rad + Eigen::Vector3d::Constant(0.2);
+  ControllerParams ctl = paper::controller();
+  ctl.integrator = Integrator::kEuler;
+  ctl.dt_s = 0.1;
+  CertifyRegion region;
+  region.sigma_min_m = 0.01;
+  region.exclude_clamped = true;
+  recheckAffineLeaves(leg, ctl, region);
+}
+
 TEST_CASE("MPFI confirms the leaves that only the affine form of the damped law proves") {
   // certify_test.cpp's damped patch (sigma_min(J) in [0.002, 0.005) on the
   // whole patch, every stage damped): each proved leaf that the mean-value and
