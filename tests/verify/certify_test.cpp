@@ -76,6 +76,15 @@ int firstNode(const std::string& certificate, char kind) {
   return 0;
 }
 
+// The checker accepts the report's certificate with the search's counts and worst bound.
+CertificateCheck recheck(const LegParams& leg, const ControllerParams& ctl, const CertifyReport& r) {
+  const CertificateCheck check = checkCertificate(leg, ctl, r.certificate);
+  CHECK(check.proved == r.proved);
+  CHECK(check.excluded == r.excluded);
+  CHECK(check.worst_bound == r.worst_proved_bound);
+  return check;
+}
+
 // The checker rejects the text with a message holding `what`, at line `line`
 // when one is given; on 1 thread and on 2 threads checking batches of 5 leaves
 // (the report does not depend on how the leaves are checked).
@@ -249,10 +258,7 @@ TEST_CASE("a certificate re-checks, and a tampered one fails naming the line") {
   const ControllerParams ctl = paper::controller();
   const CertifyReport r = certifyLyapunov(leg, ctl, patchRegion(0.009), fastSearch());
   REQUIRE(r.verdict == Verdict::kCertified);
-  const CertificateCheck ok = checkCertificate(leg, ctl, r.certificate);
-  CHECK(ok.proved == r.proved);
-  CHECK(ok.excluded == r.excluded);
-  CHECK(ok.worst_bound == r.worst_proved_bound);
+  const CertificateCheck ok = recheck(leg, ctl, r);
   CHECK(ok.region.margin == 0.009);
   CertificateCheckSettings two;  // 2 threads, batches of 5 leaves: the same report
   two.jobs = 2;
@@ -355,6 +361,28 @@ TEST_CASE("a patch at a large step is certified with the affine form, and the ch
   // A leaf bound lowered below what the affine form gives is refused.
   const int leaf_line = firstNode(r.certificate, 'p');
   checkFails(leg, ctl, replaceLine(r.certificate, leaf_line, "p 0.01"), "below the enclosure", leaf_line);
+}
+
+TEST_CASE("explicit Euler at a large step: the trial bisections use the affine form, and the checker re-checks the tree") {
+  // The +-0.2 rad patch at dt = 0.1 s (steps of tenths of a radian): the
+  // halves of every trial bisection of a large undamped Euler step are tried
+  // with the affine form too (so the split chosen is the one that lets it
+  // prove them), and the leaves it proves re-check.
+  const LegParams leg = patchLeg();
+  ControllerParams ctl = paper::controller();
+  ctl.integrator = Integrator::kEuler;
+  ctl.dt_s = 0.1;
+  const CertifyReport r = certifyLyapunov(leg, ctl, patchRegion(0.0), fastSearch());
+  REQUIRE(r.verdict == Verdict::kCertified);
+  recheck(leg, ctl, r);
+  // The first leaf the affine form proved, its bound lowered, is refused.
+  std::istringstream in(r.certificate);
+  std::string l;
+  int affine_leaf = 0;
+  for (int n = 1; std::getline(in, l) && affine_leaf == 0; ++n)
+    if (n > 2 && l.size() > 2 && l[0] == 'p' && l.compare(l.size() - 2, 2, " a") == 0) affine_leaf = n;
+  REQUIRE(affine_leaf > 0);
+  checkFails(leg, ctl, replaceLine(r.certificate, affine_leaf, "p 0.05 a"), "below the enclosure", affine_leaf);
 }
 
 namespace {
