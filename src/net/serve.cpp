@@ -596,7 +596,7 @@ ServeSummary runServe(const RobotDescription& description, const vision::CameraM
   std::future<FrameOutcome> outcome;  // the frame's commands
   std::future<void> work;             // the whole of the frame's work
   bool outcome_taken = false;
-  bool main_paced = false;  // this thread under SCHED_FIFO (asked) for a paced robot
+  bool main_realtime = false;  // this thread under SCHED_FIFO (--realtime) for a paced robot
   std::optional<StopReason> end_asked;
   bool resume_asked = false;
   // A paced robot's (frames from the robot, its state with a clock): the
@@ -714,10 +714,10 @@ ServeSummary runServe(const RobotDescription& description, const vision::CameraM
       // frame's decoding, its hand-over to the worker, the commands' to the
       // link's thread) runs under SCHED_FIFO too when the process may, at the
       // frame's work's priority (src/net/realtime.hpp).
-      const bool paced = params.realtime && robot_clock.known() && !params.send_at_once && !capture;
-      if (paced != main_paced) {
-        main_paced = paced;
-        if (paced)
+      const bool want_realtime = params.realtime && robot_clock.known() && !params.send_at_once && !capture;
+      if (want_realtime != main_realtime) {
+        main_realtime = want_realtime;
+        if (want_realtime)
           makeThisThreadRealtime(kFrameWorkPriority);
         else
           makeThisThreadNormal();
@@ -777,7 +777,7 @@ ServeSummary runServe(const RobotDescription& description, const vision::CameraM
       outcome_taken = false;
     }
   }
-  if (main_paced) makeThisThreadNormal();  // the log's closing is no part of the link
+  if (main_realtime) makeThisThreadNormal();  // the log's closing is no part of the link
   // The end: the robot told to stand and to stop.
   if (robot && !params.dry_run) {
     robot->clearSchedule();
