@@ -119,6 +119,11 @@ std::pair<std::vector<std::string>, bool> typesOf(const Schema& s) {
   return {types, null};
 }
 
+// A list of exactly one count of items (minItems == maxItems).
+bool fixedCount(const Schema& s) {
+  return s.contains("minItems") && s.contains("maxItems") && s["minItems"] == s["maxItems"];
+}
+
 std::string plural(const Schema& item) {
   const std::vector<std::string> types = typesOf(item).first;
   const std::string t = types.empty() ? "" : types.front();
@@ -139,7 +144,7 @@ std::string typeText(const Schema& s) {
   if (t == "string" && s.contains("enum")) out = "name";
   if (t == "array") {
     const Schema& item = s["items"];
-    const bool fixed = s.contains("minItems") && s.contains("maxItems") && s["minItems"] == s["maxItems"];
+    const bool fixed = fixedCount(s);
     if (fixed && typesOf(item).first == std::vector<std::string>{"array"} && item.contains("maxItems"))
       out = s["maxItems"].dump() + "x" + item["maxItems"].dump() + " matrix";
     else if (fixed && !typesOf(item).first.empty() && typesOf(item).first.front() != "object")
@@ -169,7 +174,7 @@ std::string allowedText(const OutputKey& k) {
   if (s.contains("const")) parts.push_back("always " + s["const"].dump());
   if (const std::string range = rangeText(s); !range.empty()) parts.push_back(range);
   if (s.contains("items")) {
-    const bool fixed = s.contains("minItems") && s.contains("maxItems") && s["minItems"] == s["maxItems"];
+    const bool fixed = fixedCount(s);
     const bool counted_in_type = fixed && typesOf(s["items"]).first != std::vector<std::string>{"object"};
     if (!counted_in_type) {
       if (fixed) parts.push_back(s["maxItems"].dump() + " items");
