@@ -20,6 +20,11 @@ EULER_LEG = dict(leg={"a": [0.02, 0.06, 0.10],
                  controller={"K": [5, 5, 5], "dt": 0.5, "duration": 3.0, "integrator": "euler"})
 
 
+def assert_same_but_time(mine, out):
+    # Python's report and the CLI's JSON of one search: equal but the time taken.
+    assert {k: v for k, v in mine.items() if k != "time"} == {k: v for k, v in out.items() if k != "time"}
+
+
 def test_lyapunov_to_dict_is_what_the_cli_prints():
     leg = qt.Leg.from_yaml(LEG)
     r = qt.verify.lyapunov(leg, exclude_clamped=True, sigma_min=0.01, samples=3000, starts=4)
@@ -132,9 +137,7 @@ def test_rotation_symmetry_keyword_is_the_cli_flag(tmp_path):
               "--sigma-min", 0.04, "--exclude-clamped", "--rotation-symmetry",
               "--max-boxes", 200000, "--time-limit", 30, "--json").json()
     mine = r.to_dict()
-    mine.pop("time", None)
-    out.pop("time", None)
-    assert mine == out
+    assert_same_but_time(mine, out)
     assert mine["rotation_symmetry"] is True
     if r.verdict == "certified":
         assert qt.verify.check_certificate(leg, str(cert)).to_dict()["rotation_symmetry"] is True
@@ -157,9 +160,7 @@ def test_mirror_symmetry_keyword_is_the_cli_flag(tmp_path):
               "--exclude-clamped", "--rotation-symmetry", "--mirror-symmetry", "--max-boxes", 200000,
               "--time-limit", 30, "--json").json()
     mine = r.to_dict()
-    mine.pop("time", None)
-    out.pop("time", None)
-    assert mine == out
+    assert_same_but_time(mine, out)
     assert mine["mirror_symmetry"] is True
     if r.verdict == "certified":
         assert qt.verify.check_certificate(leg, str(cert)).to_dict()["mirror_symmetry"] is True
