@@ -39,7 +39,7 @@ void BM_Walk_paper(benchmark::State& state) {
   setCounters(state, r.duration_s, static_cast<double>(r.control_samples));
   state.counters["max_tracking_error_m"] = r.max_tracking_error_m;
 }
-BENCHMARK(BM_Walk_paper)->Unit(benchmark::kMillisecond)->Iterations(3);
+BENCHMARK(BM_Walk_paper)->Unit(benchmark::kMillisecond);
 
 // Peer: planGait, then every leg through integrateStep with the schedule's
 // hip-frame target, the loop the single-leg tracker (simulateStep) runs.
@@ -73,6 +73,6 @@ void BM_Walk_paper_legByLegTracker(benchmark::State& state) {
   }
   setCounters(state, duration, samples);
 }
-BENCHMARK(BM_Walk_paper_legByLegTracker)->Unit(benchmark::kMillisecond)->Iterations(3);
+BENCHMARK(BM_Walk_paper_legByLegTracker)->Unit(benchmark::kMillisecond);
 
 }  // namespace

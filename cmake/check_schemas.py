@@ -45,7 +45,10 @@ COMMANDS = [
     ("quadtrack plan --scenario tests/data/scenario_saddle.yaml --json", "plan", {}),
     ("quadtrack track --leg examples/config/paper_leg.yaml --json", "track", {}),
     ("quadtrack track --leg tests/data/verify/leg_euler.yaml --r 0.2 --json", "track", {}),
-    ("quadtrack run --no-figures --out r --json", "run", {"r/summary.json": "run"}),
+    # The short walk: a run with a walk has the keys of the paper's (12 s of CPU); the
+    # obstacles' keys come from the run on the image below, without a walk.
+    ("quadtrack run --scenario examples/config/short_walk.yaml --no-figures --out r --json", "run",
+     {"r/summary.json": "run"}),
     ("quadtrack run --scenario examples/config/short_walk.yaml --no-walk --no-figures --out rn --json",
      "run", {"rn/summary.json": "run"}),
     ("quadtrack render --scenario examples/config/paper_scenario.yaml"
@@ -56,8 +59,8 @@ COMMANDS = [
     ("quadtrack detect --image arena.png --camera examples/config/ceiling_camera.yaml --json",
      "detect", {}),
     ("quadtrack detect --image arena.png --palette examples/config/palette.yaml --json", "detect", {}),
-    ("quadtrack run --image arena.png --camera examples/config/ceiling_camera.yaml --no-figures"
-     " --out ri --json", "run",
+    ("quadtrack run --image arena.png --camera examples/config/ceiling_camera.yaml --no-walk"
+     " --no-figures --out ri --json", "run",
      {"ri/summary.json": "run", "ri/detections.json": "detect",
       "ri/detected_scenario.yaml": "scenario"}),
     ("quadtrack calibrate camera --image tests/data/vision/left01.jpg --square 0.025 --json",
@@ -105,7 +108,7 @@ COMMANDS = [
     ("quadtrack verify lyapunov --leg tests/data/verify/leg_patch.yaml --certify --margin 0.0099"
      " --max-boxes 50 --json", "verify-certify", {}),
     ("quadtrack verify lyapunov --leg tests/data/verify/leg_patch.yaml --certify --sigma-min 0.01"
-     " --exclude-clamped --find-max-dt --max-boxes 20000 --samples 2000 --starts 4 --json",
+     " --exclude-clamped --find-max-dt --max-boxes 4000 --samples 2000 --starts 4 --json",
      "verify-certify", {}),
     ("quadtrack verify check-certificate --leg tests/data/verify/leg_patch.yaml"
      " --certificate patch.cert --json", "verify-check-certificate", {}),
@@ -119,7 +122,7 @@ COMMANDS = [
      {"w/world_0000.yaml": "scenario", "w/world_0005.yaml": "scenario"}),
     ("quadtrack tune planner --scenarios w --min-clearance 0.1 --max-evals 20 --out tuned.yaml"
      " --json", "tune-planner", {"tuned.yaml": "planner"}),
-    ("quadtrack tune gait --scenarios w --walk-steps 2 --max-evals 3 --robot examples/config/robot.yaml"
+    ("quadtrack tune gait --scenarios w/world_0000.yaml w/world_0001.yaml --walk-steps 2 --max-evals 3 --robot examples/config/robot.yaml"
      " --out tuned_robot.yaml --json", "tune-gait", {"tuned_robot.yaml": "robot"}),
     ("quadtrack tune controller --leg tests/data/leg_ok.yaml --max-joint-speed 3 --max-evals 10"
      " --directions 2 --out tuned_leg.yaml --json", "tune-controller", {"tuned_leg.yaml": "leg"}),

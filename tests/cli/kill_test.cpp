@@ -1,9 +1,12 @@
-// The kill test (docs/commands/outputs.md): `run`, `tune planner --checkpoint` and `calibrate
-// leg --out` killed with SIGKILL at seeded random instants. After every kill
+// The kill test (docs/commands/outputs.md): `run` with its figures and `tune planner
+// --checkpoint` killed with SIGKILL at seeded random instants, the two cases the
+// output contract's matrix (output_contract_test.cpp) does not kill: its `run`
+// is a quick run without figures, and it kills no journal. After every kill
 // the output holds the earlier result whole or the new one whole (nothing
 // half-written under a final name), and a rerun ends with the result of an
-// uninterrupted run. QUADTRACK_KILL_COUNT sets the kills per command (50; 12
-// under AddressSanitizer, whose processes are slower).
+// uninterrupted run. QUADTRACK_KILL_COUNT sets the kills per command (`run`
+// 20, as the matrix kills each output, and the checkpoint 50; 12 under
+// AddressSanitizer, whose processes are slower).
 
 #include <doctest/doctest.h>
 #include <signal.h>
@@ -26,7 +29,6 @@
 #include "support/test_data.hpp"
 
 namespace fs = std::filesystem;
-using quadtrack::test::kData;
 using quadtrack::test::madeDir;
 using quadtrack::test::cli;
 using quadtrack::test::Snapshot;
@@ -36,14 +38,20 @@ namespace {
 
 constexpr unsigned kSeed = 20261216;
 
-int killCount() {
+int killCount(int release_count) {
   if (const char* env = std::getenv("QUADTRACK_KILL_COUNT")) return std::max(1, std::atoi(env));
 #if defined(__SANITIZE_ADDRESS__)
+  (void)release_count;
   return 12;
 #else
-  return 50;
+  return release_count;
 #endif
 }
+
+// `run` is killed as often as the matrix kills every output; the checkpoint,
+// whose resume is what is checked, more.
+constexpr int kRunKills = 20;
+constexpr int kCheckpointKills = 50;
 
 double secondsOf(const std::vector<std::string>& args) {
   const auto t0 = std::chrono::steady_clock::now();
@@ -78,7 +86,7 @@ std::vector<std::string> strays(const fs::path& dir, const std::string& name) {
 }
 
 // The two runs' uninterrupted results (they must differ), the target left
-// holding the first's; then `args` killed alternately killCount() times into
+// holding the first's; then `args` killed alternately kRunKills times (killCount) into
 // `target` (the shared loop, support/kill_loop.hpp), and a rerun that ends
 // with the uninterrupted result and removes what killed jobs left. Returns
 // the uninterrupted results.
@@ -96,7 +104,7 @@ std::vector<Snapshot> killAlternating(const std::vector<std::vector<std::string>
   REQUIRE(secondsOf(args[0]) > 0.0);  // the target holds result 0 again
   const std::vector<Snapshot>& results = job.results;
   job.seed = kSeed;
-  job.kills = killCount();
+  job.kills = killCount(kRunKills);
   const quadtrack::test::KillCount c = quadtrack::test::killAlternating(job);
   MESSAGE(job.name << ": " << c.killed << " kills survived, " << c.ended << " runs ended before their kill");
   const std::size_t last = 1 - c.holds;
@@ -146,21 +154,6 @@ TEST_CASE("a run killed while gnuplot draws leaves no gnuplot drawing into its s
   CHECK(strays(dir, "R").empty());
 }
 
-TEST_CASE("calibrate leg --out killed at random instants leaves the earlier leg file or the new one") {
-  const fs::path dir = madeDir("kill_calibrate");
-  const std::string m = (dir / "m.csv").string();
-  REQUIRE(cli({"simulate", "measurements", "--leg", kData + "/leg_ok.yaml", "--count", "400",
-               "--noise", "0.0003", "--outliers", "0.05", "--seed", "5", "--out", m})
-              .code == 0);
-  const fs::path out = dir / "leg.yaml";
-  const std::vector<std::vector<std::string>> args = {
-      {"calibrate", "leg", "--measurements", m, "--init", kData + "/leg_ok.yaml", "--out",
-       out.string(), "--loss", "huber"},
-      {"calibrate", "leg", "--measurements", m, "--init", kData + "/leg_ok.yaml", "--out",
-       out.string(), "--loss", "none"}};
-  killAlternating(args, out);
-}
-
 TEST_CASE("tune planner --checkpoint killed at random instants resumes to the uninterrupted result") {
   const fs::path dir = madeDir("kill_tune");
   REQUIRE(cli({"scenarios", "generate", "--count", "6", "--seed", "9", "--out",
@@ -180,8 +173,9 @@ TEST_CASE("tune planner --checkpoint killed at random instants resumes to the un
   int killed = 0, ended = 0;
   // A resumed run has less left to do than the reference's t, so some runs end
   // before their kill (more of them on a loaded machine, where t was long):
-  // runs go on until killCount() kills have landed, up to three times as many.
-  for (int k = 0; k < 3 * killCount() && killed < killCount(); ++k) {
+  // runs go on until that many kills have landed, up to three times as many.
+  const int kills = killCount(kCheckpointKills);
+  for (int k = 0; k < 3 * kills && killed < kills; ++k) {
     int code = 0;
     if (killAfter(job, instant(random), &code)) {
       ++killed;
@@ -199,7 +193,7 @@ TEST_CASE("tune planner --checkpoint killed at random instants resumes to the un
     }
   }
   MESSAGE("tune planner: " << killed << " kills survived, " << ended << " runs ended first");
-  CHECK(killed >= killCount() / 2);
+  CHECK(killed >= kills / 2);
   REQUIRE(quadtrack::test::runQuadtrack(job).code == 0);
   CHECK(snapshot(out) == expected);
 }
