@@ -1,9 +1,14 @@
 // The whole robot walks (docs/commands/walk.md): the paper walk, four legs at 1 kHz,
 // against the same closed loops run leg by leg through the single-leg
-// tracker's integrateStep (no stance bookkeeping, no margin, no recording).
+// tracker's integrateStep (no stance bookkeeping, no margin, no recording); the
+// auto leg order against the way it was chosen before.
 
 #include <benchmark/benchmark.h>
 
+#include <cmath>
+#include <iterator>
+
+#include "leg_order_reference.hpp"
 #include "quadtrack/paper/paper.hpp"
 #include "quadtrack/plan/planner.hpp"
 #include "quadtrack/walk/default_robot.hpp"
@@ -76,3 +81,41 @@ void BM_Walk_paper_legByLegTracker(benchmark::State& state) {
 BENCHMARK(BM_Walk_paper_legByLegTracker)->Unit(benchmark::kMillisecond)->Iterations(3);
 
 }  // namespace
+
+// The auto leg order (docs/commands/walk.md#the-gait, "Order") for the default
+// robot in eight crab directions, 45 degrees apart, against its peer, the
+// order as chosen before it was made cheaper (bench/leg_order_reference.hpp):
+// the same order, which the walk tests check on many robots and directions.
+const double kBenchBetas_rad[] = {0.0, M_PI / 4, M_PI / 2, 3 * M_PI / 4,
+                                  M_PI, -3 * M_PI / 4, -M_PI / 2, -M_PI / 4};
+
+template <typename Choose>
+void chooseEveryDirection(benchmark::State& state, Choose choose) {
+  RobotDescription robot = defaultRobot();
+  robot.gait.sway = state.range(0) != 0;
+  int chosen = 0;
+  for (auto _ : state) {
+    for (double beta : kBenchBetas_rad) {
+      const std::array<int, kWalkLegs> order = choose(robot, beta, 0.02);
+      chosen += order[1];
+      benchmark::DoNotOptimize(chosen);
+    }
+  }
+  state.counters["s_per_choice"] = benchmark::Counter(
+      static_cast<double>(state.iterations()) * std::size(kBenchBetas_rad),
+      benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+}
+
+void BM_ChooseLegOrder_new(benchmark::State& state) {
+  chooseEveryDirection(state, [](const RobotDescription& d, double beta, double r) {
+    return chooseLegOrder(d, beta, r);
+  });
+}
+BENCHMARK(BM_ChooseLegOrder_new)->ArgName("sway")->Arg(1)->Arg(0)->Unit(benchmark::kMillisecond);
+
+void BM_ChooseLegOrder_reference(benchmark::State& state) {
+  chooseEveryDirection(state, [](const RobotDescription& d, double beta, double r) {
+    return reference::chooseLegOrder(d, beta, r);
+  });
+}
+BENCHMARK(BM_ChooseLegOrder_reference)->ArgName("sway")->Arg(1)->Arg(0)->Unit(benchmark::kMillisecond);
