@@ -3,8 +3,9 @@
 // (docs/commands/walk.md#the-gait, "Order"): every one of the six cyclic
 // orders planned in full as a fixed order on the straight trial walk and
 // sampled 400 times a cycle through evaluate() and plannedMargin(). Kept only
-// as the peer of BM_ChooseLegOrder and as the oracle of the test that the
-// library's choice is the same order on many robots and directions.
+// as the peer of BM_ChooseLegOrder and BM_PlanGait_stretch and as the oracle
+// of the tests that the library's choice is the same order, and its gait the
+// same schedule, on many robots and directions.
 
 #include <algorithm>
 #include <array>
@@ -60,6 +61,20 @@ inline std::array<int, kWalkLegs> chooseLegOrder(const RobotDescription& d, doub
     }
   } while (std::next_permutation(rest.begin(), rest.end()));
   return best;
+}
+
+/// planGait of a plan without turns (one stretch: turnSegments) as it was:
+/// the gait walked in the order chosen for its chord.
+inline GaitSchedule planGaitOneStretch(const RobotDescription& d, const WalkPlan& plan) {
+  const double r = plan.steps.empty() || !(plan.steps.front().r_m > 0.0) ? 0.02 : plan.steps.front().r_m;
+  const std::array<int, kWalkLegs> order =
+      reference::chooseLegOrder(d, turnSegments(plan).front().second, r);
+  RobotDescription fixed = d;
+  fixed.gait.order.clear();
+  for (int i : order) fixed.gait.order.push_back(d.robot.legs[i].name);
+  GaitSchedule s = planGait(fixed, plan, /*allow_unstable=*/true);
+  s.order_chosen = true;
+  return s;
 }
 
 }  // namespace quadtrack::reference

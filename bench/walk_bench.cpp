@@ -119,3 +119,29 @@ void BM_ChooseLegOrder_reference(benchmark::State& state) {
   });
 }
 BENCHMARK(BM_ChooseLegOrder_reference)->ArgName("sway")->Arg(1)->Arg(0)->Unit(benchmark::kMillisecond);
+
+// The gait of a ten-step stretch (a replan's segment, the first look's gait in
+// serve: docs/commands/serve.md) east-north-east, as the short walk's
+// first segment goes, against the same planned as before (the order chosen by
+// the peer above): the same schedule, which the walk tests check.
+template <typename Plan>
+void planStretch(benchmark::State& state, Plan plan_gait) {
+  const RobotDescription robot = defaultRobot();
+  const WalkPlan plan = straightWalkPlan(10, 0.02, std::atan2(0.2, 0.1));
+  for (auto _ : state) {
+    const GaitSchedule s = plan_gait(robot, plan);
+    benchmark::DoNotOptimize(s.duration_s);
+  }
+}
+
+void BM_PlanGait_stretch_new(benchmark::State& state) {
+  planStretch(state, [](const RobotDescription& d, const WalkPlan& p) { return planGait(d, p); });
+}
+BENCHMARK(BM_PlanGait_stretch_new)->Unit(benchmark::kMicrosecond);
+
+void BM_PlanGait_stretch_reference(benchmark::State& state) {
+  planStretch(state, [](const RobotDescription& d, const WalkPlan& p) {
+    return reference::planGaitOneStretch(d, p);
+  });
+}
+BENCHMARK(BM_PlanGait_stretch_reference)->Unit(benchmark::kMicrosecond);
