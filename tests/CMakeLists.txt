@@ -246,7 +246,7 @@ add_test(NAME docs_schemas_check_fails_on_a_stale_schema
 # The whole robot walks (docs/commands/walk.md): the core walk library and the robot file.
 quadtrack_test_binary(walk_tests COST 40
   SOURCES walk/stability_test.cpp walk/swing_test.cpp walk/walk_test.cpp walk/robot_file_test.cpp
-          walk/servo_test.cpp walk/stop_test.cpp
+          walk/servo_test.cpp walk/stop_test.cpp walk/leg_order_test.cpp
   LIBS quadtrack::io)
 target_compile_definitions(walk_tests PRIVATE QUADTRACK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <optional>
 #include <set>
@@ -483,35 +484,150 @@ void validate(const RobotDescription& d, bool allow_unstable) {
 
 namespace {
 
+// The CoM's floor point and velocity on body segment `seg` at t.
+void onSegment(const BodySegment& seg, double t, Eigen::Vector2d* c, Eigen::Vector2d* v) {
+  *c = seg.c0_W;
+  *v = Eigen::Vector2d::Zero();
+  const double len = seg.t1_s - seg.t0_s;
+  if (len > 0.0) {
+    const double u = std::clamp((t - seg.t0_s) / len, 0.0, 1.0);
+    if (seg.smooth) {
+      *c = seg.c0_W + smoothStep(u) * (seg.c1_W - seg.c0_W);
+      *v = smoothStepDerivative(u) / len * (seg.c1_W - seg.c0_W);
+    } else {
+      *c = seg.c0_W + u * (seg.c1_W - seg.c0_W);
+      *v = (seg.c1_W - seg.c0_W) / len;
+    }
+  }
+}
+
+// The same on a body path: on the segment holding t, the last one starting at or before it.
+void onPath(const std::vector<BodySegment>& path, double t, Eigen::Vector2d* c, Eigen::Vector2d* v) {
+  auto seg = std::upper_bound(path.begin(), path.end(), t,
+                              [](double x, const BodySegment& b) { return x < b.t0_s; });
+  if (seg != path.begin()) --seg;
+  onSegment(*seg, t, c, v);
+}
+
+// Whether a leg standing on footholds[idx] (the last one landed on at t) is in the air at t.
+bool swinging(const std::vector<Foothold>& f, std::size_t idx, double t) {
+  return t > f[idx].t_lift_s && idx + 1 < f.size();
+}
+
 struct OrderScore {
   double margin_m = -std::numeric_limits<double>::infinity();
   double travel_m = std::numeric_limits<double>::infinity();
 };
 
-// The order's trial (kOrderTrialCycles crab steps straight in beta): its
-// smallest planned margin and the CoM's travel.
-OrderScore orderScore(const RobotDescription& d, const std::array<int, kWalkLegs>& order,
-                      double beta_rad, double r_m) {
-  const WalkPlan trial = straightWalkPlan(kOrderTrialCycles, r_m, beta_rad);
+// The trial walk of chooseLegOrder: kOrderTrialCycles crab steps straight in beta.
+struct OrderTrial {
+  RobotDescription still;
+  WalkPlan plan;
+  double beta_rad = 0.0;
+};
+
+OrderTrial orderTrial(const RobotDescription& d, double beta_rad, double r_m) {
+  requireFinite("beta", beta_rad);
+  requirePositive("steps.r", r_m);
   // Scored as the sway that waits while a leg swings: the order whose CoM
   // travels least then goes round the feet, and with sway_spread each of its
   // four-foot phases joins two triangles that meet (a diagonal order's CoM
   // travels less, but crosses the body in two four-foot phases a cycle).
-  RobotDescription still = d;
-  still.gait.sway_spread = 0.0;
-  const GaitSchedule s = planWithOrders(still, trial, {OrderChange{0, order, beta_rad}});
+  OrderTrial trial{d, straightWalkPlan(kOrderTrialCycles, r_m, beta_rad), beta_rad};
+  trial.still.gait.sway_spread = 0.0;
+  return trial;
+}
+
+// chooseLegOrder's comparison: a larger margin, or one within kOrderTie_m
+// whose CoM travels less. It can only turn false as the score's margin falls
+// and its travel grows.
+bool betterScore(const OrderScore& score, const OrderScore& best) {
+  return score.margin_m > best.margin_m + kOrderTie_m ||
+         (score.margin_m > best.margin_m - kOrderTie_m && score.travel_m < best.travel_m - kOrderTie_m);
+}
+
+// Finite and equal to the bit: a - b is then exactly zero, whatever the signs of zeros.
+bool sameFinite(const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
+  return a.allFinite() && std::memcmp(a.data(), b.data(), sizeof(double) * 2) == 0;
+}
+
+// The order's trial: its smallest planned margin and the CoM's travel over
+// kTrialSamplesPerCycle samples a cycle, each margin plannedMargin(evaluate(s, t))
+// computed from the same numbers by the same functions, so the same doubles
+// (docs/commands/walk.md#the-gait, "Order"), but
+// - the feet in the air are not placed: the margin counts the stance feet only;
+// - the support polygon is built again only where a foot lifts or lands;
+// - a sample whose polygon and (finite) CoM, to the bit, are the last one's has its
+//   margin and adds no travel: the body standing while a leg swings, with sway
+//   half of each slot;
+// - the body segment and the footholds are found by cursors that move on with
+//   t, which grows with k (both lists are in time order, as evaluate()'s
+//   binary searches need too).
+// With `to_beat`, none as soon as the partial score is not betterScore than
+// it: the margin is a running minimum and the travel a sum of non-negative
+// terms, so the whole trial's score cannot be either.
+std::optional<OrderScore> orderScore(const OrderTrial& trial, const std::array<int, kWalkLegs>& order,
+                                     const std::optional<OrderScore>& to_beat = std::nullopt) {
+  // sway_spread = 0: no body_spread path, the CoM is on s.body alone.
+  const GaitSchedule s = planWithOrders(trial.still, trial.plan, {OrderChange{0, order, trial.beta_rad}});
   OrderScore score;
   score.margin_m = std::numeric_limits<double>::infinity();
   score.travel_m = 0.0;
   const int samples = kTrialSamplesPerCycle * std::max(1, s.cycles);
-  Eigen::Vector2d last = evaluate(s, 0.0).com_W.head<2>();
+  std::size_t seg = 0;
+  std::array<std::size_t, kWalkLegs> foothold{};
+  std::array<bool, kWalkLegs> stance{};
+  std::vector<Eigen::Vector2d> feet, hull;
+  bool have_margin = false;  // the last sample's margin holds while its polygon does
+  Eigen::Vector2d last = evaluateBody(s, 0.0).com_W.head<2>();
   for (int k = 0; k <= samples; ++k) {
-    const GaitState g = evaluate(s, s.duration_s * k / samples);
-    score.margin_m = std::min(score.margin_m, plannedMargin(g));
-    score.travel_m += (g.com_W.head<2>() - last).norm();
-    last = g.com_W.head<2>();
+    const double t = std::clamp(s.duration_s * k / samples, 0.0, s.duration_s);
+    while (seg + 1 < s.body.size() && !(t < s.body[seg + 1].t0_s)) ++seg;
+    bool support_changed = k == 0;
+    for (int i = 0; i < kWalkLegs; ++i) {
+      const std::vector<Foothold>& f = s.footholds[i];
+      std::size_t& idx = foothold[i];
+      for (; idx + 1 < f.size() && !(t < f[idx + 1].t_land_s); ++idx) support_changed = true;
+      const bool down = !swinging(f, idx, t);
+      support_changed = support_changed || down != stance[i];
+      stance[i] = down;
+    }
+    if (support_changed) {
+      feet.clear();
+      for (int i = 0; i < kWalkLegs; ++i)
+        if (stance[i]) feet.push_back(s.footholds[i][foothold[i]].p_W.head<2>());
+      hull = supportPolygon(feet);
+      have_margin = false;
+    }
+    Eigen::Vector2d c, v;
+    onSegment(s.body[seg], t, &c, &v);
+    if (have_margin && sameFinite(c, last)) continue;
+    score.margin_m = std::min(score.margin_m, stabilityMargin(hull, c));
+    score.travel_m += (c - last).norm();
+    last = c;
+    have_margin = true;
+    if (to_beat && !betterScore(score, *to_beat)) return std::nullopt;
   }
   return score;
+}
+
+// chooseLegOrder, with the winner's score when it was scored (none: no order
+// had a margin above -inf, and the first is chosen unscored).
+std::pair<std::array<int, kWalkLegs>, std::optional<OrderScore>> bestOrder(const OrderTrial& trial) {
+  std::array<int, kWalkLegs> best{0, 1, 2, 3};
+  std::optional<OrderScore> best_score;
+  std::array<int, 3> rest{1, 2, 3};
+  do {
+    const std::array<int, kWalkLegs> order{0, rest[0], rest[1], rest[2]};
+    const OrderScore to_beat = best_score.value_or(OrderScore{});
+    // None: it cannot beat the best so far.
+    const std::optional<OrderScore> score = orderScore(trial, order, to_beat);
+    if (score && betterScore(*score, to_beat)) {
+      best = order;
+      best_score = score;
+    }
+  } while (std::next_permutation(rest.begin(), rest.end()));
+  return {best, best_score};
 }
 
 // Whether `best` is worth a change from `current` for a new direction: a
@@ -541,7 +657,8 @@ GaitSchedule planGait(const RobotDescription& d, const WalkPlan& plan, bool allo
                                                                           : plan.steps.front().r_m;
   std::vector<OrderChange> changes;
   for (const auto& [step, beta] : turnSegments(plan)) {
-    const std::array<int, kWalkLegs> best = chooseLegOrder(d, beta, r);
+    const OrderTrial trial = orderTrial(d, beta, r);
+    const auto [best, best_score] = bestOrder(trial);
     if (changes.empty()) {
       changes.push_back(OrderChange{0, best, beta});
       continue;
@@ -551,7 +668,8 @@ GaitSchedule planGait(const RobotDescription& d, const WalkPlan& plan, bool allo
     // a leg whose swing moves by m slots stands m quarter cycles longer or
     // shorter once.
     const std::array<int, kWalkLegs>& before = changes.back().order;
-    if (!worthChanging(orderScore(d, before, beta, r), orderScore(d, best, beta, r))) continue;
+    if (!worthChanging(*orderScore(trial, before), best_score ? *best_score : *orderScore(trial, best)))
+      continue;
     std::array<int, kWalkLegs> slot_before{};
     for (int j = 0; j < kWalkLegs; ++j) slot_before[before[j]] = j;
     std::array<int, kWalkLegs> chosen = before;
@@ -634,49 +752,8 @@ WalkPlan straightWalkPlan(int steps, double r_m, double beta_rad) {
 }
 
 std::array<int, kWalkLegs> chooseLegOrder(const RobotDescription& d, double beta_rad, double r_m) {
-  requireFinite("beta", beta_rad);
-  requirePositive("steps.r", r_m);
-  std::array<int, kWalkLegs> best{0, 1, 2, 3};
-  OrderScore best_score;
-  std::array<int, 3> rest{1, 2, 3};
-  do {
-    const std::array<int, kWalkLegs> order{0, rest[0], rest[1], rest[2]};
-    const OrderScore score = orderScore(d, order, beta_rad, r_m);
-    const bool better = score.margin_m > best_score.margin_m + kOrderTie_m ||
-                        (score.margin_m > best_score.margin_m - kOrderTie_m &&
-                         score.travel_m < best_score.travel_m - kOrderTie_m);
-    if (better) {
-      best = order;
-      best_score = score;
-    }
-  } while (std::next_permutation(rest.begin(), rest.end()));
-  return best;
+  return bestOrder(orderTrial(d, beta_rad, r_m)).first;
 }
-
-namespace {
-
-// The CoM's floor point and velocity on a body path at t.
-void onPath(const std::vector<BodySegment>& path, double t, Eigen::Vector2d* c, Eigen::Vector2d* v) {
-  // The body segment holding t: the last one starting at or before it.
-  auto seg = std::upper_bound(path.begin(), path.end(), t,
-                              [](double x, const BodySegment& b) { return x < b.t0_s; });
-  if (seg != path.begin()) --seg;
-  *c = seg->c0_W;
-  *v = Eigen::Vector2d::Zero();
-  const double len = seg->t1_s - seg->t0_s;
-  if (len > 0.0) {
-    const double u = std::clamp((t - seg->t0_s) / len, 0.0, 1.0);
-    if (seg->smooth) {
-      *c = seg->c0_W + smoothStep(u) * (seg->c1_W - seg->c0_W);
-      *v = smoothStepDerivative(u) / len * (seg->c1_W - seg->c0_W);
-    } else {
-      *c = seg->c0_W + u * (seg->c1_W - seg->c0_W);
-      *v = (seg->c1_W - seg->c0_W) / len;
-    }
-  }
-}
-
-}  // namespace
 
 BodyState evaluateBody(const GaitSchedule& s, double t_s) {
   const double t = std::clamp(t_s, 0.0, s.duration_s);
@@ -705,7 +782,7 @@ FootState evaluateFoot(const GaitSchedule& s, int leg, double t_s) {
   const std::size_t idx = it == f.begin() ? 0 : static_cast<std::size_t>(it - f.begin()) - 1;
   FootState foot;
   foot.foothold = static_cast<int>(idx);
-  if (t > f[idx].t_lift_s && idx + 1 < f.size()) {
+  if (swinging(f, idx, t)) {
     const SwingPoint p = swingPoint(f[idx].p_W, f[idx + 1].p_W, s.gait.swing_height_m, s.swing_s,
                                     t - f[idx].t_lift_s);
     foot.p_W = p.p_W;
