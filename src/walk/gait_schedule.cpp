@@ -19,6 +19,7 @@ namespace quadtrack {
 
 namespace {
 
+constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr double kMinDuty = 0.75;  // below it two feet are in the air at once
 // Samples per cycle of the order trials' margin.
 constexpr int kTrialSamplesPerCycle = 400;
@@ -559,7 +560,7 @@ bool sameFinite(const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
 // - the support polygon is built again only where a foot lifts or lands;
 // - a sample whose polygon and (finite) CoM, to the bit, are the last one's has its
 //   margin and adds no travel: the body standing while a leg swings, with sway
-//   half of each slot;
+//   half of each slot, whose samples are passed over at once;
 // - the body segment and the footholds are found by cursors that move on with
 //   t, which grows with k (both lists are in time order, as evaluate()'s
 //   binary searches need too).
@@ -580,8 +581,9 @@ std::optional<OrderScore> orderScore(const OrderTrial& trial, const std::array<i
   std::vector<Eigen::Vector2d> feet, hull;
   bool have_margin = false;  // the last sample's margin holds while its polygon does
   Eigen::Vector2d last = evaluateBody(s, 0.0).com_W.head<2>();
+  const auto sampleTime = [&](int k) { return std::clamp(s.duration_s * k / samples, 0.0, s.duration_s); };
   for (int k = 0; k <= samples; ++k) {
-    const double t = std::clamp(s.duration_s * k / samples, 0.0, s.duration_s);
+    const double t = sampleTime(k);
     while (seg + 1 < s.body.size() && !(t < s.body[seg + 1].t0_s)) ++seg;
     bool support_changed = k == 0;
     for (int i = 0; i < kWalkLegs; ++i) {
@@ -599,14 +601,30 @@ std::optional<OrderScore> orderScore(const OrderTrial& trial, const std::array<i
       hull = supportPolygon(feet);
       have_margin = false;
     }
+    const BodySegment& body = s.body[seg];
     Eigen::Vector2d c, v;
-    onSegment(s.body[seg], t, &c, &v);
-    if (have_margin && sameFinite(c, last)) continue;
-    score.margin_m = std::min(score.margin_m, stabilityMargin(hull, c));
-    score.travel_m += (c - last).norm();
-    last = c;
-    have_margin = true;
-    if (to_beat && !betterScore(score, *to_beat)) return std::nullopt;
+    onSegment(body, t, &c, &v);
+    if (!(have_margin && sameFinite(c, last))) {
+      score.margin_m = std::min(score.margin_m, stabilityMargin(hull, c));
+      score.travel_m += (c - last).norm();
+      last = c;
+      have_margin = true;
+      if (to_beat && !betterScore(score, *to_beat)) return std::nullopt;
+    }
+    // A linear segment whose ends are one finite point c0 puts the CoM at
+    // c0 + u (+0, +0) at every t in it (u >= +0 as t >= t0; c0 itself if it
+    // has no length): the same double. Until the next segment starts, a foot
+    // lands or a stance foot lifts, the samples are then this one again.
+    if (body.smooth || !sameFinite(body.c0_W, body.c1_W)) continue;
+    double until_s = seg + 1 < s.body.size() ? s.body[seg + 1].t0_s : kInf;
+    double lift_s = kInf;
+    for (int i = 0; i < kWalkLegs; ++i) {
+      const std::vector<Foothold>& f = s.footholds[i];
+      if (foothold[i] + 1 == f.size()) continue;
+      until_s = std::min(until_s, f[foothold[i] + 1].t_land_s);
+      if (stance[i]) lift_s = std::min(lift_s, f[foothold[i]].t_lift_s);
+    }
+    while (k < samples && sampleTime(k + 1) < until_s && sampleTime(k + 1) <= lift_s) ++k;
   }
   return score;
 }
