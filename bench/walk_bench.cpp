@@ -80,12 +80,11 @@ void BM_Walk_paper_legByLegTracker(benchmark::State& state) {
 }
 BENCHMARK(BM_Walk_paper_legByLegTracker)->Unit(benchmark::kMillisecond)->Iterations(3);
 
-}  // namespace
-
 // The auto leg order (docs/commands/walk.md#the-gait, "Order") for the default
 // robot in eight crab directions, 45 degrees apart, against its peer, the
 // order as chosen before it was made cheaper (bench/leg_order_reference.hpp):
-// the same order, which the walk tests check on many robots and directions.
+// the same order (checked before timing; the walk tests check it on many
+// robots and directions).
 const double kBenchBetas_rad[] = {0.0, M_PI / 4, M_PI / 2, 3 * M_PI / 4,
                                   M_PI, -3 * M_PI / 4, -M_PI / 2, -M_PI / 4};
 
@@ -93,6 +92,12 @@ template <typename Choose>
 void chooseEveryDirection(benchmark::State& state, Choose choose) {
   RobotDescription robot = defaultRobot();
   robot.gait.sway = state.range(0) != 0;
+  for (double beta : kBenchBetas_rad) {
+    if (chooseLegOrder(robot, beta, 0.02) != reference::chooseLegOrder(robot, beta, 0.02)) {
+      state.SkipWithError("chooseLegOrder and its peer choose different orders");
+      return;
+    }
+  }
   int chosen = 0;
   for (auto _ : state) {
     for (double beta : kBenchBetas_rad) {
@@ -123,11 +128,17 @@ BENCHMARK(BM_ChooseLegOrder_reference)->ArgName("sway")->Arg(1)->Arg(0)->Unit(be
 // The gait of a ten-step stretch (a replan's segment, the first look's gait in
 // serve: docs/commands/serve.md) east-north-east, as the short walk's
 // first segment goes, against the same planned as before (the order chosen by
-// the peer above): the same schedule, which the walk tests check.
+// the peer above): the same schedule (its order, duration and pieces checked
+// before timing; the walk tests check all of it).
 template <typename Plan>
 void planStretch(benchmark::State& state, Plan plan_gait) {
   const RobotDescription robot = defaultRobot();
   const WalkPlan plan = straightWalkPlan(10, 0.02, std::atan2(0.2, 0.1));
+  const GaitSchedule a = planGait(robot, plan), b = reference::planGaitOneStretch(robot, plan);
+  if (a.order != b.order || a.duration_s != b.duration_s || a.body.size() != b.body.size()) {
+    state.SkipWithError("planGait and its peer plan different gaits");
+    return;
+  }
   for (auto _ : state) {
     const GaitSchedule s = plan_gait(robot, plan);
     benchmark::DoNotOptimize(s.duration_s);
@@ -145,3 +156,5 @@ void BM_PlanGait_stretch_reference(benchmark::State& state) {
   });
 }
 BENCHMARK(BM_PlanGait_stretch_reference)->Unit(benchmark::kMicrosecond);
+
+}  // namespace
