@@ -77,12 +77,21 @@ int rank() { return g_rank; }
 int size() { return g_size; }
 
 std::vector<std::vector<double>> allGather(int n, const std::vector<std::vector<double>>& mine) {
+  std::vector<int> owner(static_cast<std::size_t>(std::max(n, 0)));
+  for (int i = 0; i < n; ++i) owner[static_cast<std::size_t>(i)] = i % g_size;
+  return allGather(owner, mine);
+}
+
+std::vector<std::vector<double>> allGather(const std::vector<int>& owner,
+                                           const std::vector<std::vector<double>>& mine) {
   if (g_size == 1 || !g_active) return mine;
 #ifdef QUADTRACK_WITH_MPI
+  const std::size_t n = owner.size();
   // This rank's items, each as [length, values...], in item order.
   std::vector<double> send;
-  for (int i = g_rank; i < n; i += g_size) {
-    const std::vector<double>& v = mine[static_cast<std::size_t>(i)];
+  for (std::size_t i = 0; i < n; ++i) {
+    if (owner[i] != g_rank) continue;
+    const std::vector<double>& v = mine[i];
     send.push_back(static_cast<double>(v.size()));
     send.insert(send.end(), v.begin(), v.end());
   }
@@ -102,15 +111,14 @@ std::vector<std::vector<double>> allGather(int n, const std::vector<std::vector<
                         MPI_DOUBLE, MPI_COMM_WORLD, &request),
         "Iallgatherv");
   waitPolitely(&request, "Iallgatherv");
-  std::vector<std::vector<double>> out(static_cast<std::size_t>(n));
-  for (int r = 0; r < g_size; ++r) {
-    std::size_t at = static_cast<std::size_t>(offsets[static_cast<std::size_t>(r)]);
-    for (int i = r; i < n; i += g_size) {
-      const std::size_t len = static_cast<std::size_t>(all[at++]);
-      out[static_cast<std::size_t>(i)].assign(all.begin() + static_cast<std::ptrdiff_t>(at),
-                                              all.begin() + static_cast<std::ptrdiff_t>(at + len));
-      at += len;
-    }
+  std::vector<std::vector<double>> out(n);
+  std::vector<std::size_t> at(offsets.begin(), offsets.end());
+  for (std::size_t i = 0; i < n; ++i) {
+    std::size_t& a = at[static_cast<std::size_t>(owner[i])];
+    const std::size_t len = static_cast<std::size_t>(all[a++]);
+    out[i].assign(all.begin() + static_cast<std::ptrdiff_t>(a),
+                  all.begin() + static_cast<std::ptrdiff_t>(a + len));
+    a += len;
   }
   return out;
 #else

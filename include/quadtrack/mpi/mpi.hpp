@@ -28,6 +28,9 @@ inline bool owns(int i) { return i % size() == rank(); }
 /// computed (items it does not own: anything, ignored); every rank gets back
 /// every item's payload as its owner computed it, bit for bit.
 std::vector<std::vector<double>> allGather(int n, const std::vector<std::vector<double>>& mine);
+/// The same with item i computed by rank owner[i] (the same table on every rank).
+std::vector<std::vector<double>> allGather(const std::vector<int>& owner,
+                                           const std::vector<std::vector<double>>& mine);
 
 /// Rank 0's `text` on every rank.
 std::string broadcast(const std::string& text);
