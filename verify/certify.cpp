@@ -5,12 +5,16 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <functional>
+#include <memory>
 #include <limits>
 #include <optional>
 #include <stdexcept>
 #include <nlohmann/json.hpp>
 #include <thread>
+#include <type_traits>
+#include <unordered_map>
 
 #include "quadtrack/common/parallel.hpp"
 #include "quadtrack/common/param_error.hpp"
@@ -321,11 +325,19 @@ void requireSigmaReachable(const LegParams& leg, double sigma_min) {
 // boxes over the ranks (mpi::owns), each rank searching its subtrees depth
 // first on its threads, and gathers every subtree in frontier order. The box
 // budget is handed out in rounds (gathered after each) that do not depend on
-// the rank count either; only the deadline does.
+// the rank count either; only the deadline does. Between rounds the deal is
+// rebalanced: while fewer than kMaxPieces pieces are unfinished, each
+// unfinished piece hands off every pending box of its stack but the top one
+// as a piece of its own, dealt to the rank with the fewest unfinished pieces.
+// Which boxes are handed off depends only on the gathered stack sizes, so the
+// pieces (and with them the budget's shares and the report) are the same for
+// any rank count; only who searches a piece depends on it.
 
 constexpr long kFrontierBoxes = 2048;          // boxes enclosed breadth first at most
-constexpr long kRoundBoxes = 32;               // a subtree's boxes in the first round
-                                               // (doubling each round)
+constexpr long kRoundBoxes = 32;               // a piece's boxes in the first round
+                                               // (doubling each round,
+constexpr long kRoundBoxesMax = 1024;          // up to this: no piece outweighs a round)
+constexpr long kMaxPieces = 8192;              // unfinished pieces beyond which none hands off
 constexpr std::size_t kStepBoxes = 4 * kBatch; // boxes of several subtrees enclosed together
 
 UndecidedReason undecidedReason(BoxOutcome o) {
@@ -495,12 +507,14 @@ Frontier searchFrontier(const StepModel& model, const std::array<StateBox, 6>& r
   return f;
 }
 
-// One frontier box's subtree, searched depth first: the search from the root
-// of today's one-process version, restricted to this box.
+// A piece: one frontier box's subtree, or a box handed off by another piece,
+// searched depth first.
 struct Subtree {
-  std::vector<Node> nodes;  // nodes[0]: the frontier box
+  std::vector<Node> nodes;  // nodes[0]: the piece's box
   std::vector<Work> stack;  // top: the box enclosed next
   Tally tally;
+  // Pending nodes handed off (rebalance): node -> the piece that searches it.
+  std::unordered_map<std::int32_t, int> handed_off;
 
   explicit Subtree(const Work& root) : nodes(1) {
     Work w = root;
@@ -563,12 +577,61 @@ bool searchSubtrees(const StepModel& model, int threads, const std::vector<Subtr
 
 // A subtree for mpi::allGather, bit for bit (doubles carry the counts, exact
 // below 2^53): the tally, then with `with_tree` its nodes in preorder, each
-// kind * 256 + detail, a proved leaf followed by its bound.
+// kind * 256 + detail, a proved leaf followed by its bound, a handed-off box
+// (kPending) by the piece that searched it.
 void putBox(std::vector<double>* v, const StateBox& b) {
   v->insert(v->end(), b.lo.begin(), b.lo.end());
   v->insert(v->end(), b.hi.begin(), b.hi.end());
   v->push_back(b.face);
 }
+
+// A pending box with its split order and, when its parent's trial computed
+// it, its enclosure as the trial left it (its bytes: the same binary on every
+// rank), so that the box is searched as it would have been where it was.
+static_assert(std::is_trivially_copyable_v<BoxEnclosure>, "BoxEnclosure travels as its bytes");
+constexpr std::size_t kEnclosureDoubles = (sizeof(BoxEnclosure) + sizeof(double) - 1) / sizeof(double);
+
+void putWork(std::vector<double>* v, const Work& w) {
+  putBox(v, w.box);
+  v->push_back(w.depth);
+  v->insert(v->end(), w.order.begin(), w.order.end());
+  v->push_back(w.known ? 1.0 : 0.0);
+  if (!w.known) return;
+  std::array<double, kEnclosureDoubles> bytes{};
+  std::memcpy(bytes.data(), &*w.known, sizeof(BoxEnclosure));
+  v->insert(v->end(), bytes.begin(), bytes.end());
+}
+
+// Reads back what putBox, putWork and packSubtree wrote.
+struct Unpacker {
+  const std::vector<double>& v;
+  std::size_t at = 0;
+
+  double next() {
+    if (at >= v.size()) throw std::logic_error("certifyLyapunov: a gathered piece is cut short");
+    return v[at++];
+  }
+  long count() { return static_cast<long>(next()); }
+  StateBox box() {
+    StateBox b;
+    for (double& x : b.lo) x = next();
+    for (double& x : b.hi) x = next();
+    b.face = static_cast<int>(next());
+    return b;
+  }
+  Work work() {
+    Work w{0, 0, box(), kNaturalOrder, std::nullopt};
+    w.depth = static_cast<int>(next());
+    for (std::int8_t& d : w.order) d = static_cast<std::int8_t>(next());
+    if (next() == 0.0) return w;
+    if (at + kEnclosureDoubles > v.size()) throw std::logic_error("certifyLyapunov: a gathered box is cut short");
+    BoxEnclosure e;
+    std::memcpy(static_cast<void*>(&e), v.data() + at, sizeof(BoxEnclosure));
+    at += kEnclosureDoubles;
+    w.known = e;
+    return w;
+  }
+};
 
 std::vector<double> packSubtree(const Subtree& s, bool with_tree) {
   const Tally& t = s.tally;
@@ -592,10 +655,17 @@ std::vector<double> packSubtree(const Subtree& s, bool with_tree) {
   if (!with_tree) return v;
   std::vector<std::int32_t> order = {0};
   while (!order.empty()) {
-    const Node& node = s.nodes[static_cast<std::size_t>(order.back())];
+    const std::int32_t id = order.back();
+    const Node& node = s.nodes[static_cast<std::size_t>(id)];
     order.pop_back();
     v.push_back(node.kind * 256.0 + node.detail);
     if (node.kind == kProvedLeaf) v.push_back(node.bound);
+    if (node.kind == kPending) {
+      const auto piece = s.handed_off.find(id);
+      if (piece == s.handed_off.end())
+        throw std::logic_error("certifyLyapunov: a finished piece has a pending box");
+      v.push_back(piece->second);
+    }
     if (node.kind == kSplit) {
       order.push_back(node.first_child + 1);
       order.push_back(node.first_child);
@@ -610,38 +680,26 @@ struct PackedSubtree {
 };
 
 PackedSubtree unpackSubtree(const std::vector<double>& v) {
-  std::size_t at = 0;
-  const auto next = [&] {
-    if (at >= v.size()) throw std::logic_error("certifyLyapunov: a gathered subtree is cut short");
-    return v[at++];
-  };
-  const auto count = [&] { return static_cast<long>(next()); };
-  const auto box = [&] {
-    StateBox b;
-    for (double& x : b.lo) x = next();
-    for (double& x : b.hi) x = next();
-    b.face = static_cast<int>(next());
-    return b;
-  };
+  Unpacker in{v};
   PackedSubtree p;
   Tally& t = p.tally;
-  t.total = count();
-  t.proved = count();
-  t.excluded = count();
-  t.undecided = count();
-  for (long& n : t.excluded_by_reason.counts) n = count();
-  for (long& n : t.undecided_by_reason.counts) n = count();
-  t.worst_proved_bound = next();
-  if (next() != 0.0) t.counterexample_box = box();
-  for (long n = count(); n > 0; --n) {
-    const StateBox b = box();
-    t.listed.emplace_back(b, kUndecidedReasonNames.at(static_cast<std::size_t>(next())).value);
+  t.total = in.count();
+  t.proved = in.count();
+  t.excluded = in.count();
+  t.undecided = in.count();
+  for (long& n : t.excluded_by_reason.counts) n = in.count();
+  for (long& n : t.undecided_by_reason.counts) n = in.count();
+  t.worst_proved_bound = in.next();
+  if (in.next() != 0.0) t.counterexample_box = in.box();
+  for (long n = in.count(); n > 0; --n) {
+    const StateBox b = in.box();
+    t.listed.emplace_back(b, kUndecidedReasonNames.at(static_cast<std::size_t>(in.next())).value);
   }
   for (std::vector<long>* depth : {&t.proved_at_depth, &t.excluded_at_depth}) {
-    depth->resize(static_cast<std::size_t>(count()));
-    for (long& n : *depth) n = count();
+    depth->resize(static_cast<std::size_t>(in.count()));
+    for (long& n : *depth) n = in.count();
   }
-  if (next() != 0.0) p.tree.assign(v.begin() + static_cast<std::ptrdiff_t>(at), v.end());
+  if (in.next() != 0.0) p.tree.assign(v.begin() + static_cast<std::ptrdiff_t>(in.at), v.end());
   return p;
 }
 
@@ -655,6 +713,32 @@ void appendNodeLine(std::string* text, int kind, int detail, double bound) {
   else
     std::snprintf(line, sizeof line, "x %s\n", outcomeName(static_cast<BoxOutcome>(detail)));
   *text += line;
+}
+
+// A piece's lines, each handed-off box replaced by its piece's.
+void appendPiece(std::string* text, const std::vector<PackedSubtree>& pieces, int root) {
+  std::vector<std::pair<std::size_t, std::size_t>> open = {{static_cast<std::size_t>(root), 0}};
+  while (!open.empty()) {
+    const std::size_t piece = open.back().first;
+    std::size_t& i = open.back().second;
+    const std::vector<double>& codes = pieces[piece].tree;
+    if (i >= codes.size()) {
+      open.pop_back();
+      continue;
+    }
+    const int code = static_cast<int>(codes[i++]);
+    const int kind = code / 256;
+    if (kind != kPending) {
+      appendNodeLine(text, kind, code % 256, kind == kProvedLeaf ? codes[i++] : 0.0);
+      continue;
+    }
+    // A piece hands off only to pieces made after it.
+    if (i >= codes.size() || !(codes[i] > static_cast<double>(piece) &&
+                               codes[i] < static_cast<double>(pieces.size())))
+      throw std::logic_error("certifyLyapunov: a handed-off box names no later piece");
+    const std::size_t next = static_cast<std::size_t>(codes[i++]);
+    open.emplace_back(next, 0);
+  }
 }
 
 // The certificate's tree: the frontier's nodes in preorder, each frontier box
@@ -671,12 +755,7 @@ std::string certificateTree(const Frontier& f, const std::vector<PackedSubtree>&
     order.pop_back();
     const int s = subtree_at[static_cast<std::size_t>(n)];
     if (s >= 0) {
-      const std::vector<double>& codes = subtrees[static_cast<std::size_t>(s)].tree;
-      for (std::size_t i = 0; i < codes.size(); ++i) {
-        const int code = static_cast<int>(codes[i]);
-        const int kind = code / 256;
-        appendNodeLine(&text, kind, code % 256, kind == kProvedLeaf ? codes[++i] : 0.0);
-      }
+      appendPiece(&text, subtrees, s);
       continue;
     }
     const Node& node = f.nodes[static_cast<std::size_t>(n)];
@@ -687,6 +766,62 @@ std::string certificateTree(const Frontier& f, const std::vector<PackedSubtree>&
     }
   }
   return text;
+}
+
+// The pieces and who searches them: the same tables on every rank.
+struct Deal {
+  std::vector<int> owner;
+  std::vector<char> finished;
+  std::vector<long> undecided;
+  std::vector<std::unique_ptr<Subtree>> mine;  // null: another rank's piece
+
+  void add(int rank, const Work& root) {
+    owner.push_back(rank);
+    finished.push_back(0);
+    undecided.push_back(0);
+    mine.push_back(rank == mpi::rank() ? std::make_unique<Subtree>(root) : nullptr);
+  }
+};
+
+// The rebalancing between rounds (above): `pending` holds each piece's stack
+// size after the round, as gathered.
+void rebalance(Deal* deal, const std::vector<long>& pending) {
+  const std::size_t pieces = deal->owner.size();
+  std::vector<long> unfinished_on(static_cast<std::size_t>(mpi::size()), 0);
+  long unfinished = 0;
+  for (std::size_t i = 0; i < pieces; ++i) {
+    if (deal->finished[i]) continue;
+    ++unfinished;
+    ++unfinished_on[static_cast<std::size_t>(deal->owner[i])];
+  }
+  std::vector<int> owners;
+  std::vector<std::vector<double>> handed;
+  int next_piece = static_cast<int>(pieces);
+  for (std::size_t i = 0; i < pieces && unfinished < kMaxPieces; ++i) {
+    if (deal->finished[i] || pending[i] < 2) continue;
+    owners.push_back(deal->owner[i]);
+    handed.emplace_back();
+    if (Subtree* s = deal->mine[i].get()) {
+      const std::size_t keep = s->stack.size() - 1;  // the top box stays
+      for (std::size_t k = 0; k < keep; ++k) {
+        putWork(&handed.back(), s->stack[k]);
+        s->handed_off.emplace(s->stack[k].node, next_piece + static_cast<int>(k));
+      }
+      s->stack.erase(s->stack.begin(), s->stack.begin() + static_cast<std::ptrdiff_t>(keep));
+    }
+    next_piece += static_cast<int>(pending[i] - 1);
+    unfinished += pending[i] - 1;
+  }
+  for (const std::vector<double>& boxes : mpi::allGather(owners, handed)) {
+    for (Unpacker in{boxes}; in.at < boxes.size();) {
+      const Work root = in.work();
+      const auto least = std::min_element(unfinished_on.begin(), unfinished_on.end());
+      ++*least;
+      deal->add(static_cast<int>(least - unfinished_on.begin()), root);
+    }
+  }
+  if (deal->owner.size() != static_cast<std::size_t>(next_piece))
+    throw std::logic_error("certifyLyapunov: the pieces handed off are not those gathered");
 }
 
 }  // namespace
@@ -818,31 +953,29 @@ CertifyReport certifyLyapunov(const LegParams& leg, const ControllerParams& cont
   const bool refuted_above = frontier.tally.counterexample_box.has_value();
   const int n = refuted_above ? 0 : static_cast<int>(frontier.pending.size());
 
-  // The subtrees, each on its owner rank, in rounds: the boxes left are shared
-  // among the unfinished subtrees (kRoundBoxes << round each at most), and the
-  // round's outcome, gathered, decides the next on every rank alike.
-  std::vector<std::optional<Subtree>> mine(static_cast<std::size_t>(n));
-  for (int i = 0; i < n; ++i)
-    if (mpi::owns(i)) mine[static_cast<std::size_t>(i)].emplace(frontier.pending[static_cast<std::size_t>(i)]);
-  std::vector<char> finished(static_cast<std::size_t>(n), 0);
-  std::vector<long> undecided(static_cast<std::size_t>(n), 0);
+  // The pieces, each on its owner rank, in rounds: the boxes left are shared
+  // among the unfinished pieces (kRoundBoxes << round each at most, up to
+  // kRoundBoxesMax), and the round's outcome, gathered, decides the next and
+  // the rebalancing on every rank alike.
+  Deal deal;
+  for (int i = 0; i < n; ++i) deal.add(i % mpi::size(), frontier.pending[static_cast<std::size_t>(i)]);
   long boxes_left = search.max_boxes - frontier.tally.total;
   bool refuted = refuted_above, out_of_time = false;
   for (int round = 0; !refuted && !out_of_time && boxes_left > 0; ++round) {
     std::vector<int> active;
-    for (int i = 0; i < n; ++i)
-      if (!finished[static_cast<std::size_t>(i)]) active.push_back(i);
+    for (std::size_t i = 0; i < deal.owner.size(); ++i)
+      if (!deal.finished[i]) active.push_back(static_cast<int>(i));
     if (active.empty()) break;
-    const long cap = kRoundBoxes << std::min(round, 30);
+    const long cap = std::min(kRoundBoxes << std::min(round, 30), kRoundBoxesMax);
     const long share = boxes_left / static_cast<long>(active.size());
     const long extra = boxes_left % static_cast<long>(active.size());
     std::vector<Subtree*> trees;
     std::vector<long> allowance;
     std::vector<int> searched;
     for (std::size_t k = 0; k < active.size(); ++k) {
-      std::optional<Subtree>& s = mine[static_cast<std::size_t>(active[k])];
+      Subtree* s = deal.mine[static_cast<std::size_t>(active[k])].get();
       if (!s) continue;
-      trees.push_back(&*s);
+      trees.push_back(s);
       allowance.push_back(std::min(cap, share + (static_cast<long>(k) < extra ? 1 : 0)));
       searched.push_back(active[k]);
     }
@@ -850,39 +983,42 @@ CertifyReport certifyLyapunov(const LegParams& leg, const ControllerParams& cont
     for (const Subtree* s : trees) before.push_back(s->tally.total);
     const bool in_time = searchSubtrees(model, threads, trees, allowance,
                                         [&] { return elapsed() > search.time_limit_s; });
-    // [boxes enclosed this round, finished, refuted, this rank out of time, undecided]
-    std::vector<std::vector<double>> outcome(static_cast<std::size_t>(n));
+    // [boxes enclosed this round, finished, refuted, this rank out of time, undecided, pending]
+    std::vector<std::vector<double>> outcome(deal.owner.size());
     for (std::size_t t = 0; t < trees.size(); ++t) {
       const Subtree& s = *trees[t];
       outcome[static_cast<std::size_t>(searched[t])] = {
           static_cast<double>(s.tally.total - before[t]), s.finished() ? 1.0 : 0.0,
           s.tally.counterexample_box ? 1.0 : 0.0, in_time ? 0.0 : 1.0,
-          static_cast<double>(s.tally.undecided)};
+          static_cast<double>(s.tally.undecided), static_cast<double>(s.stack.size())};
     }
-    const std::vector<std::vector<double>> all = mpi::allGather(n, outcome);
+    const std::vector<std::vector<double>> all = mpi::allGather(deal.owner, outcome);
+    std::vector<long> pending(deal.owner.size(), 0);
     for (const int i : active) {
       const std::vector<double>& o = all[static_cast<std::size_t>(i)];
       boxes_left -= static_cast<long>(o[0]);
-      finished[static_cast<std::size_t>(i)] = o[1] != 0.0;
+      deal.finished[static_cast<std::size_t>(i)] = o[1] != 0.0;
       refuted = refuted || o[2] != 0.0;
       out_of_time = out_of_time || o[3] != 0.0;
-      undecided[static_cast<std::size_t>(i)] = static_cast<long>(o[4]);
+      deal.undecided[static_cast<std::size_t>(i)] = static_cast<long>(o[4]);
+      pending[static_cast<std::size_t>(i)] = static_cast<long>(o[5]);
     }
+    if (!refuted && !out_of_time && boxes_left > 0) rebalance(&deal, pending);
   }
   bool all_finished = true;
   long undecided_below = 0;
-  for (int i = 0; i < n; ++i) {
-    all_finished = all_finished && finished[static_cast<std::size_t>(i)];
-    undecided_below += undecided[static_cast<std::size_t>(i)];
+  for (std::size_t i = 0; i < deal.owner.size(); ++i) {
+    all_finished = all_finished && deal.finished[i];
+    undecided_below += deal.undecided[i];
   }
   const bool certified = !refuted && all_finished && frontier.tally.undecided == 0 &&
                          undecided_below == 0;
 
-  // Gathered in frontier order: the budget's leftovers are undecided (from
+  // Gathered in the pieces' order: the budget's leftovers are undecided (from
   // the top of each stack: the boxes the search was working on).
-  std::vector<std::vector<double>> packed(static_cast<std::size_t>(n));
-  for (int i = 0; i < n; ++i) {
-    std::optional<Subtree>& s = mine[static_cast<std::size_t>(i)];
+  std::vector<std::vector<double>> packed(deal.owner.size());
+  for (std::size_t i = 0; i < deal.owner.size(); ++i) {
+    std::unique_ptr<Subtree>& s = deal.mine[i];
     if (!s) continue;
     if (!refuted) {
       for (auto it = s->stack.rbegin(); it != s->stack.rend(); ++it) {
@@ -891,12 +1027,12 @@ CertifyReport certifyLyapunov(const LegParams& leg, const ControllerParams& cont
       }
       s->stack.clear();
     }
-    packed[static_cast<std::size_t>(i)] = packSubtree(*s, certified && search.keep_certificate);
+    packed[i] = packSubtree(*s, certified && search.keep_certificate);
     s.reset();
   }
   std::vector<PackedSubtree> subtrees;
   Tally tally = frontier.tally;
-  for (const std::vector<double>& v : mpi::allGather(n, packed)) {
+  for (const std::vector<double>& v : mpi::allGather(deal.owner, packed)) {
     subtrees.push_back(unpackSubtree(v));
     tally.add(subtrees.back().tally);
   }
