@@ -72,10 +72,11 @@ same_on_1_2_4 lyapunov_holds $L --samples 40000 --exclude-clamped --sigma-min 0.
 grep -q '"verdict":"holds"' "$T/lyapunov_holds.one" || { echo "mpi: expected decrease to hold" >&2; exit 1; }
 refused_on 4 $L --samples 20000
 
-# verify lyapunov --certify: the frontier's subtrees over the ranks. The same
-# JSON (but "time") and the same certificate on 1, 2 and 4 ranks, certified
-# (a few thousand boxes), unknown on a spent --max-boxes and refuted; the
-# 4-rank certificate re-checks.
+# verify lyapunov --certify: the frontier's subtrees over the ranks, rebalanced
+# between rounds (the certified run's 384 subtrees hand off boxes as 62 more
+# pieces after the first round). The same JSON (but "time") and the same
+# certificate on 1, 2 and 4 ranks, certified (a few thousand boxes), unknown on
+# a spent --max-boxes and refuted; the 4-rank certificate re-checks.
 V="verify lyapunov --leg tests/data/verify/leg_patch.yaml --certify --sigma-min 0.01 --exclude-clamped --jobs 1 --json"
 certify_on_1_2_4() {
   name=$1
@@ -100,12 +101,16 @@ grep -q '"verdict":"certified"' "$T/certified.one" && [ "$total" -gt 2048 ] ||
 "$Q" verify check-certificate --leg tests/data/verify/leg_patch.yaml --certificate "$T/certified.np4.cert" |
   grep -q "^verify check-certificate: valid: $proved boxes proved" ||
   { echo "mpi: the 4-rank certificate does not re-check" >&2; exit 1; }
-# One box short of the tree: unknown, the same undecided boxes on every rank count.
-certify_on_1_2_4 budget --margin 0.0097 --max-boxes $((total - 1))
-grep -q '"verdict":"unknown"' "$T/budget.one" && [ "$(field total "$T/budget.one")" -eq $((total - 1)) ] ||
-  { echo "mpi: certify: expected unknown after $((total - 1)) boxes" >&2; exit 1; }
-[ ! -e "$T/budget.one.cert" ] && [ ! -e "$T/budget.np4.cert" ] ||
-  { echo "mpi: certify: a certificate written for unknown" >&2; exit 1; }
+# One box short of the tree, and half of it (spent while the pieces handed
+# off between the rounds are being searched on other ranks): unknown, the same
+# undecided boxes on every rank count.
+for budget in $((total - 1)) $((total / 2)); do
+  certify_on_1_2_4 budget --margin 0.0097 --max-boxes $budget
+  grep -q '"verdict":"unknown"' "$T/budget.one" && [ "$(field total "$T/budget.one")" -eq $budget ] ||
+    { echo "mpi: certify: expected unknown after $budget boxes" >&2; exit 1; }
+  [ ! -e "$T/budget.one.cert" ] && [ ! -e "$T/budget.np4.cert" ] ||
+    { echo "mpi: certify: a certificate written for unknown" >&2; exit 1; }
+done
 certify_on_1_2_4 refuted --dt 0.8
 grep -q '"verdict":"refuted"' "$T/refuted.one" || { echo "mpi: certify: expected refuted" >&2; exit 1; }
 # --find-max-dt: a dozen certify runs in turn, then the falsifier's, on 2 ranks as on one.
