@@ -322,7 +322,7 @@ void requireSigmaReachable(const LegParams& leg, double sigma_min) {
 // are enclosed. certifyLyapunov first searches breadth first from the six
 // roots, the same on every rank, until at least CertifySearch::frontier boxes
 // are pending (or kFrontierBoxes are enclosed); it then deals those frontier
-// boxes over the ranks (mpi::owns), each rank searching its subtrees depth
+// boxes over the ranks round-robin, each rank searching its subtrees depth
 // first on its threads, and gathers every subtree in frontier order. The box
 // budget is handed out in rounds (gathered after each) that do not depend on
 // the rank count either; only the deadline does. Between rounds the deal is

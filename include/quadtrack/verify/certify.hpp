@@ -189,7 +189,8 @@ struct CertifyReport {
 /// Throws ParamError for invalid leg, controller, region or search, and
 /// ("sigma_min_m") when no box of the joint space reaches sigma_min. Under
 /// mpirun every rank must call it alike: the frontier's subtrees are split over
-/// the ranks and every rank returns the same report, that of one process
+/// the ranks, in pieces rebalanced between rounds, and every rank returns the
+/// same report, that of one process
 /// unless the time limit ended the search (docs/verification.md, "Over MPI ranks").
 CertifyReport certifyLyapunov(const LegParams& leg, const ControllerParams& controller,
                               const CertifyRegion& region, const CertifySearch& search);
