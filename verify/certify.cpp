@@ -802,6 +802,8 @@ void rebalance(Deal* deal, const std::vector<long>& pending) {
     owners.push_back(deal->owner[i]);
     handed.emplace_back();
     if (Subtree* s = deal->mine[i].get()) {
+      if (s->stack.size() != static_cast<std::size_t>(pending[i]))
+        throw std::logic_error("certifyLyapunov: a piece's stack is not the one gathered");
       const std::size_t keep = s->stack.size() - 1;  // the top box stays
       for (std::size_t k = 0; k < keep; ++k) {
         putWork(&handed.back(), s->stack[k]);
