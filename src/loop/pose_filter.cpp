@@ -38,12 +38,12 @@ void PoseFilter::predict(const Eigen::Vector2d& d_B) {
 
 template <int M>
 bool PoseFilter::update(const Eigen::Matrix<double, M, 1>& y, const Eigen::Matrix<double, M, 3>& H,
-                        const Eigen::Matrix<double, M, M>& R) {
+                        const Eigen::Matrix<double, M, M>& R, int& rejected_on_end) {
   const Eigen::Matrix<double, M, M> S = H * P_ * H.transpose() + R;
   const Eigen::LDLT<Eigen::Matrix<double, M, M>> S_ldlt(S);
   const double gate2 = params_.gate_sigmas * params_.gate_sigmas;
   if (y.dot(S_ldlt.solve(y)) > gate2) {
-    if (++rejected_on_end_ >= params_.reopen_after_rejections) {
+    if (++rejected_on_end >= params_.reopen_after_rejections) {
       // The camera rejected for frames on end: the estimate has drifted from
       // the body (a yaw drift faster than heading_walk follows), not the
       // camera from it. Widen the estimate by its initial uncertainty and take
@@ -54,13 +54,13 @@ bool PoseFilter::update(const Eigen::Matrix<double, M, 1>& y, const Eigen::Matri
       if (y.dot(wide_ldlt.solve(y)) <= gate2) {
         P_ = P_wide;
         ++reopened_;
-        return update<M>(y, H, R);
+        return update<M>(y, H, R, rejected_on_end);
       }
     }
     ++rejected_;
     return false;
   }
-  rejected_on_end_ = 0;
+  rejected_on_end = 0;
   const Eigen::Matrix<double, 3, M> K = S_ldlt.solve(H * P_).transpose();
   x_ += K * y;
   x_(2) = wrapAngle(x_(2));
@@ -74,13 +74,18 @@ bool PoseFilter::updatePosition(const Eigen::Vector2d& z, double sigma_m) {
   Eigen::Matrix<double, 2, 3> H = Eigen::Matrix<double, 2, 3>::Zero();
   H(0, 0) = H(1, 1) = 1.0;
   const Eigen::Matrix2d R = sigma_m * sigma_m * Eigen::Matrix2d::Identity();
-  return update<2>(z - x_.head<2>(), H, R);
+  return update<2>(z - x_.head<2>(), H, R, position_rejected_on_end_);
 }
 
 bool PoseFilter::updatePose(const Eigen::Vector2d& z, double z_heading, double sigma_m, double sigma_h) {
-  const Eigen::Vector3d y(z.x() - x_(0), z.y() - x_(1), wrapAngle(z_heading - x_(2)));
-  const Eigen::Matrix3d R = Eigen::Vector3d(sigma_m * sigma_m, sigma_m * sigma_m, sigma_h * sigma_h).asDiagonal();
-  return update<3>(y, Eigen::Matrix3d::Identity(), R);
+  // Gated apart: a heading the gate refuses (the heading disc half hidden, or
+  // the estimate's heading drifted while the disc was out of sight) leaves the
+  // robot disc's position usable. The noises are independent, so the two
+  // updates in turn are the joint one when both are taken.
+  if (!updatePosition(z, sigma_m)) return false;
+  const Eigen::Matrix<double, 1, 3> H(0.0, 0.0, 1.0);
+  return update<1>(Eigen::Matrix<double, 1, 1>(wrapAngle(z_heading - x_(2))), H,
+                   Eigen::Matrix<double, 1, 1>(sigma_h * sigma_h), heading_rejected_on_end_);
 }
 
 }  // namespace quadtrack::loop

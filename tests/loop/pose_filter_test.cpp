@@ -105,3 +105,16 @@ TEST_CASE("a yaw drift faster than the heading walk reopens the gate after reope
   CHECK(!last);
   CHECK(std::abs(shut.pose()(2) - yaw) > 1.0);
 }
+
+TEST_CASE("a heading outside the gate leaves the position measurement taken") {
+  PoseFilter filter(PoseFilter::Pose(0, 0, 0));
+  const Eigen::Vector2d z(0.002, -0.001);
+  CHECK_FALSE(filter.updatePose(z, 0.5, 0.001, 0.003));  // 0.5 rad against 20 mrad
+  CHECK(filter.rejected() == 1);
+  CHECK(filter.pose()(2) == 0.0);  // no cross-covariance yet: the position does not turn it
+  CHECK((filter.pose().head<2>() - z).norm() < 0.001);
+  // A position outside the gate takes neither: the heading is measured from that disc.
+  PoseFilter far(PoseFilter::Pose(0, 0, 0));
+  CHECK_FALSE(far.updatePose(Eigen::Vector2d(1.0, 0.0), 0.01, 0.001, 0.003));
+  CHECK(far.pose().norm() == 0.0);
+}

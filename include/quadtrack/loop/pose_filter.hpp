@@ -39,7 +39,9 @@ class PoseFilter {
   /// A camera position of the body [m] with its standard deviation. Returns
   /// false (and leaves the estimate) for an outlier.
   bool updatePosition(const Eigen::Vector2d& z_W_m, double sigma_m);
-  /// Position and heading [rad] from a pose marker.
+  /// Position and heading [rad] from a pose marker, gated apart: false when
+  /// either is an outlier (the position taken all the same when only the
+  /// heading was; neither when the position was).
   bool updatePose(const Eigen::Vector2d& z_W_m, double z_heading_rad, double sigma_m,
                   double sigma_heading_rad);
 
@@ -56,13 +58,15 @@ class PoseFilter {
  private:
   template <int M>
   bool update(const Eigen::Matrix<double, M, 1>& innovation, const Eigen::Matrix<double, M, 3>& H,
-              const Eigen::Matrix<double, M, M>& R);
+              const Eigen::Matrix<double, M, M>& R, int& rejected_on_end);
 
   PoseFilterParams params_;
   Pose x_;
   Eigen::Matrix3d P_;
   int rejected_ = 0;
-  int rejected_on_end_ = 0;
+  // Each measurement's rejections on end (reopen_after_rejections).
+  int position_rejected_on_end_ = 0;
+  int heading_rejected_on_end_ = 0;
   int reopened_ = 0;
 };
 
