@@ -31,7 +31,7 @@ void PoseFilter::predict(const Eigen::Vector2d& d_B) {
   const Eigen::Matrix3d F = motionJacobian(x_, d_B);
   x_ = motion(x_, d_B);
   const double sp = params_.odometry_fraction * d_B.norm() + params_.odometry_floor_m;
-  const double sh = params_.heading_walk_rad;
+  const double sh = params_.heading_walk_rad + params_.heading_slip_rad_per_m * d_B.norm();
   P_ = F * P_ * F.transpose();
   P_.diagonal() += Eigen::Vector3d(sp * sp, sp * sp, sh * sh);
 }

@@ -43,8 +43,9 @@ TEST_CASE("with the marker's heading the closed loop ends with a smaller heading
                                          << marker.mean_heading_error_rad << " against "
                                          << motion.mean_heading_error_rad);
   CHECK(marker.final_heading_error_rad < 0.25 * motion.final_heading_error_rad);
-  // 2.5 mrad since the servos are torque- and speed-limited and the feet 3 mm (the body
-  // now yaws up to 0.13 rad on this walk, 0.03 before): still 4x better than motion alone.
+  // 0.2 mrad (2.5 before the heading's walk grew with the displacement), the servos
+  // torque- and speed-limited and the feet 3 mm (the body yaws up to 0.13 rad on this
+  // walk, 0.03 before them).
   CHECK(marker.final_heading_error_rad < 0.003);
   CHECK(marker.mean_heading_error_rad < motion.mean_heading_error_rad);
   CHECK(marker.max_heading_error_rad <= motion.max_heading_error_rad);

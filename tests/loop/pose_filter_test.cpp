@@ -3,12 +3,16 @@
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 #include <random>
 
 #include "quadtrack/common/geometry.hpp"
 #include "quadtrack/common/random.hpp"
+#include "quadtrack/io/files.hpp"
 #include "quadtrack/loop/pose_filter.hpp"
+#include "quadtrack/loop/segment.hpp"
 #include "support/finite_diff.hpp"
+#include "support/test_data.hpp"
 
 using namespace quadtrack;
 using namespace quadtrack::loop;
@@ -104,6 +108,70 @@ TEST_CASE("a yaw drift faster than the heading walk reopens the gate after reope
   }
   CHECK(!last);
   CHECK(std::abs(shut.pose()(2) - yaw) > 1.0);
+}
+
+namespace {
+
+// A lit-arena walk as serve's filter met it (tests/data/loop/README.md): each
+// frame's odometry, the camera's fix and the true pose.
+struct RecordedRun {
+  double max_heading_error_rad = 0.0;
+  double max_position_error_m = 0.0;  // the estimate against the truth
+  double final_position_error_m = 0.0;
+  double final_heading_error_rad = 0.0;
+  int rejected = 0;
+};
+
+RecordedRun runRecordedLitWalk(const PoseFilterParams& params) {
+  const io::NumericCsv csv = io::readNumericCsv(
+      test::kData + "/loop/lit_obstacle_walk_frames.csv",
+      {"t_s", "odometry_x_B_m", "odometry_y_B_m", "seen", "heading_seen", "seen_x_m", "seen_y_m", "seen_sigma_m",
+       "seen_heading_rad", "seen_heading_sigma_rad", "true_x_m", "true_y_m", "true_yaw_rad"});
+  REQUIRE(csv.rows.size() > 100);
+  const std::vector<double>& first = csv.rows.front();
+  PoseFilter filter(PoseFilter::Pose(first[5], first[6], first[8]), params);
+  RecordedRun out;
+  for (std::size_t k = 1; k < csv.rows.size(); ++k) {
+    const std::vector<double>& r = csv.rows[k];
+    filter.predict(Eigen::Vector2d(r[1], r[2]));
+    if (r[3] == 1.0)
+      updateFromCamera(filter, Eigen::Vector2d(r[5], r[6]), r[7],
+                       r[4] == 1.0 ? std::optional<double>(r[8]) : std::nullopt, r[9]);
+    out.final_position_error_m = (filter.pose().head<2>() - Eigen::Vector2d(r[10], r[11])).norm();
+    out.final_heading_error_rad = std::abs(wrapAngle(filter.pose()(2) - r[12]));
+    out.max_position_error_m = std::max(out.max_position_error_m, out.final_position_error_m);
+    out.max_heading_error_rad = std::max(out.max_heading_error_rad, out.final_heading_error_rad);
+  }
+  out.rejected = filter.rejected();
+  return out;
+}
+
+}  // namespace
+
+// The walk of docs/commands/serve.md's lit arena: the robot's body yaws 0.21
+// rad on slipping feet, its heading disc hidden under the obstacle's ball for
+// 20 s; 5 frames per second, so about 1 mrad of yaw and 7 mm of odometry
+// between frames.
+TEST_CASE("on a recorded lit-arena walk at 5 frames per second the heading follows the body's yaw") {
+  const RecordedRun r = runRecordedLitWalk({});
+  CHECK(r.rejected == 0);
+  CHECK(r.final_heading_error_rad < 0.005);
+  CHECK(r.max_position_error_m < 0.005);    // the camera's own error is up to 3.3 mm
+  CHECK(r.final_position_error_m < 0.002);
+  // Under the obstacle's ball the heading comes from motion alone: it lags, and is taken up again.
+  CHECK(r.max_heading_error_rad < 0.12);
+
+  // The heading's walk per prediction alone (enough at 30 frames a second,
+  // where a prediction spans a sixth of the yaw): the estimate's heading falls
+  // behind by more than the gate (5 sigma of the marker's 3 mrad and the
+  // estimate's 1 mrad) and is not taken again.
+  PoseFilterParams per_frame;
+  per_frame.heading_slip_rad_per_m = 0.0;
+  const RecordedRun lagging = runRecordedLitWalk(per_frame);
+  CHECK(lagging.rejected > 50);
+  CHECK(lagging.final_heading_error_rad > 0.1);
+  // Its positions are taken all the same: the gate refused the heading, not the robot's disc.
+  CHECK(lagging.max_position_error_m < 0.005);
 }
 
 TEST_CASE("a heading outside the gate leaves the position measurement taken") {
