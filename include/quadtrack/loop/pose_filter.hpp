@@ -21,7 +21,8 @@ struct PoseFilterParams {
   /// And per metre of the displacement [rad/m]: the body yaws as it walks, so
   /// the yaw between two frames grows with their spacing, not their count (the
   /// lit arena's walk in docs/commands/serve.md: 0.21 rad over 1.8 m of
-  /// odometry, about 1 mrad a frame at 5 frames/s against the 0.2 of the walk).
+  /// odometry, about 1 mrad a frame at 5 frames/s, where heading_walk alone
+  /// left the estimate's lag at the 5-sigma gate).
   double heading_slip_rad_per_m = 0.2;
   double initial_position_sigma_m = 0.005;
   double initial_heading_sigma_rad = 0.02;
