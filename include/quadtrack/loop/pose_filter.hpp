@@ -18,6 +18,12 @@ struct PoseFilterParams {
   double odometry_floor_m = 1e-4;
   /// Heading random walk per prediction [rad] (the body yawing on slipping feet).
   double heading_walk_rad = 2e-4;
+  /// And per metre of the displacement [rad/m]: the body yaws as it walks, so
+  /// the yaw between two frames grows with their spacing, not their count (the
+  /// lit arena's walk in docs/commands/serve.md: 0.21 rad over 1.8 m of
+  /// odometry, about 1 mrad a frame at 5 frames/s, where heading_walk alone
+  /// left the estimate's lag at the 5-sigma gate).
+  double heading_slip_rad_per_m = 0.2;
   double initial_position_sigma_m = 0.005;
   double initial_heading_sigma_rad = 0.02;
   /// Measurements farther than this many standard deviations (Mahalanobis)
@@ -39,7 +45,9 @@ class PoseFilter {
   /// A camera position of the body [m] with its standard deviation. Returns
   /// false (and leaves the estimate) for an outlier.
   bool updatePosition(const Eigen::Vector2d& z_W_m, double sigma_m);
-  /// Position and heading [rad] from a pose marker.
+  /// Position and heading [rad] from a pose marker, gated apart: false when
+  /// either is an outlier (the position taken all the same when only the
+  /// heading was; neither when the position was).
   bool updatePose(const Eigen::Vector2d& z_W_m, double z_heading_rad, double sigma_m,
                   double sigma_heading_rad);
 
@@ -56,13 +64,15 @@ class PoseFilter {
  private:
   template <int M>
   bool update(const Eigen::Matrix<double, M, 1>& innovation, const Eigen::Matrix<double, M, 3>& H,
-              const Eigen::Matrix<double, M, M>& R);
+              const Eigen::Matrix<double, M, M>& R, int& rejected_on_end);
 
   PoseFilterParams params_;
   Pose x_;
   Eigen::Matrix3d P_;
   int rejected_ = 0;
-  int rejected_on_end_ = 0;
+  // Each measurement's rejections on end (reopen_after_rejections).
+  int position_rejected_on_end_ = 0;
+  int heading_rejected_on_end_ = 0;
   int reopened_ = 0;
 };
 
