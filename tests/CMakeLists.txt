@@ -141,7 +141,7 @@ endif()
 if(TARGET quadtrack_net_wire)
   quadtrack_test_binary(net_tests
     SOURCES net/wire_test.cpp net/transport_test.cpp net/latency_test.cpp net/realtime_test.cpp
-            net/socket_thread_test.cpp net/bounded_worker_test.cpp
+            net/socket_thread_test.cpp net/bounded_worker_test.cpp net/frame_worker_test.cpp
     LIBS quadtrack_net_wire quadtrack_core)
 endif()
 if(TARGET quadtrack_net)

@@ -5,6 +5,8 @@
 #include <sched.h>
 #include <sys/eventfd.h>
 #include <sys/mman.h>
+#include <sys/resource.h>
+#include <sys/syscall.h>
 #include <time.h>
 #include <unistd.h>
 
@@ -72,6 +74,44 @@ void makeThisThreadNormal() {
   sched_param p{};
   p.sched_priority = 0;
   pthread_setschedparam(pthread_self(), SCHED_OTHER, &p);
+}
+
+bool ThreadScheduling::setNice(int nice) {
+  const auto tid = static_cast<id_t>(::syscall(SYS_gettid));
+  return ::setpriority(PRIO_PROCESS, tid, std::min(nice, 19)) == 0;
+}
+
+Scheduling ThreadScheduling::become(Scheduling s) {
+  if (!base_nice_) {
+    errno = 0;
+    const int nice = ::getpriority(PRIO_PROCESS, static_cast<id_t>(::syscall(SYS_gettid)));
+    base_nice_ = errno == 0 ? nice : 0;
+  }
+  if (s == Scheduling::kFifo && fifo_refused_) s = Scheduling::kBelowProcess;
+  if (s == current_) return current_;
+  if (s == Scheduling::kFifo) {
+    if (makeThisThreadRealtime(fifo_priority_)) {
+      ++changes_;
+      // Its nice level as the process's, for when it leaves SCHED_FIFO.
+      if (current_ == Scheduling::kBelowProcess && setNice(*base_nice_)) ++changes_;
+      current_ = Scheduling::kFifo;
+      return current_;
+    }
+    fifo_refused_ = true;
+    s = Scheduling::kBelowProcess;
+    if (s == current_) return current_;
+  }
+  if (current_ == Scheduling::kFifo) {
+    makeThisThreadNormal();
+    ++changes_;
+    current_ = Scheduling::kAsProcess;  // its nice level was the process's
+    if (s == current_) return current_;
+  }
+  if (setNice(s == Scheduling::kBelowProcess ? *base_nice_ + kNiceBelowProcess : *base_nice_)) {
+    ++changes_;
+    current_ = s;
+  }
+  return current_;
 }
 
 void sleepUntil(std::chrono::steady_clock::time_point t) {

@@ -63,6 +63,35 @@ bool makeThisThreadRealtime(int priority);
 /// Back to the normal policy (SCHED_OTHER) for the calling thread.
 void makeThisThreadNormal();
 
+/// How a worker thread runs: as the process's threads do, a few nice levels
+/// below them (kNiceBelowProcess), or under SCHED_FIFO.
+enum class Scheduling { kAsProcess, kBelowProcess, kFifo };
+constexpr int kNiceBelowProcess = 5;
+
+/// One thread's scheduling as a state (serve's frame worker,
+/// docs/commands/serve.md "Timing"): the thread's policy or nice level is
+/// changed only when another state is asked for, and SCHED_FIFO once refused
+/// is not asked for again (the thread runs below the process instead). Made
+/// anywhere; become() is called on the thread it schedules, which must run
+/// as the process's threads do at its first call.
+class ThreadScheduling {
+ public:
+  explicit ThreadScheduling(int fifo_priority) : fifo_priority_(fifo_priority) {}
+  /// Asks for `s`; returns what the thread runs as now (best effort: a nice
+  /// level the thread may not take back leaves it below the process).
+  Scheduling become(Scheduling s);
+  /// Changes of policy or nice level made so far (the system calls that took).
+  int changes() const { return changes_; }
+
+ private:
+  bool setNice(int nice);
+  const int fifo_priority_;
+  Scheduling current_ = Scheduling::kAsProcess;
+  bool fifo_refused_ = false;
+  std::optional<int> base_nice_;  // the thread's nice level at the first become()
+  int changes_ = 0;
+};
+
 /// Sleeps until `t` on the monotonic clock (steady_clock's on Linux) with an
 /// absolute clock_nanosleep: no drift from relative sleeps, and a signal only
 /// shortens the wait (the caller looks at the clock).

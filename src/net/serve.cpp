@@ -1,8 +1,6 @@
 #include "quadtrack/net/serve.hpp"
 
-#include <sys/resource.h>
 #include <sys/stat.h>
-#include <sys/syscall.h>
 #include <unistd.h>
 
 #include <cerrno>
@@ -31,6 +29,7 @@
 #include "quadtrack/net/latency.hpp"
 #include "quadtrack/net/transport.hpp"
 #include "src/net/bounded_worker.hpp"
+#include "src/net/frame_worker.hpp"
 #include "src/net/realtime.hpp"
 #include "src/net/socket_thread.hpp"
 #include "src/net/summary_json.hpp"
@@ -407,78 +406,6 @@ class RobotClock {
   double offset_ = 0.0, rate_ = 1.0;
 };
 
-// The frame's worker: one thread for the whole run (BoundedWorker), handed
-// one frame at a time. For a paced robot the frame's work up to its commands
-// runs under SCHED_FIFO with --realtime when the process may (below the
-// link's thread; src/net/realtime.hpp), or else a few nice levels below the
-// thread that sends the commands: on a loaded machine the sender's wake-ups at the due times are
-// what a robot without a buffer feels; the frame's work can take a little
-// longer (a newer frame then waits, or is dropped). What follows the commands
-// (the log's video) runs as the process does. A lockstep run's work is all
-// there is: as the process does. A thread made per frame (as std::async did)
-// cost a clone, a new stack's page faults and the scheduler's placing of a new
-// thread on every frame (docs/commands/serve.md "Timing").
-class FrameWorker {
- public:
-  struct Job {
-    std::promise<FrameOutcome> outcome;  // the frame's commands
-    std::promise<void> done;             // the whole of the frame's work
-  };
-  /// answer: the frame's commands; after: the rest of its work (the log).
-  /// notify: called once the outcome is in and once the work is done.
-  FrameWorker(std::function<FrameOutcome()> answer, std::function<void()> after, std::function<void()> notify)
-      : answer_(std::move(answer)), after_(std::move(after)), notify_(std::move(notify)) {}
-  /// Starts the work on the frame the answer and after functions look at.
-  /// realtime: under SCHED_FIFO up to the commands (serve --realtime).
-  std::shared_ptr<Job> start(bool paced, bool realtime) {
-    auto job = std::make_shared<Job>();
-    worker_.post([this, job, paced, realtime] { run(*job, paced, realtime); });
-    return job;
-  }
-
- private:
-  void run(Job& job, bool paced, bool ask_realtime) {
-    const bool realtime = paced && ask_realtime && makeThisThreadRealtime(kFrameWorkPriority);
-    lowerNice(paced && !realtime);
-    try {
-      job.outcome.set_value(answer_());
-    } catch (...) {
-      job.outcome.set_exception(std::current_exception());
-      job.done.set_value();
-      notify_();
-      return;
-    }
-    notify_();  // before the priority drops: a loaded machine would hold this thread there
-    if (realtime) makeThisThreadNormal();
-    after_();
-    // Back under SCHED_FIFO to wait for the next frame: a thread at normal
-    // priority (nice 15 in the paced walks of the docs) that a frame wakes
-    // waits for a core before it could raise its priority (latency_ms p99
-    // 6-30 ms, against 2-4 ms for a thread started by the main thread, which
-    // inherited its SCHED_FIFO).
-    if (realtime) makeThisThreadRealtime(kFrameWorkPriority);
-    job.done.set_value();
-    notify_();
-  }
-  // Best effort: a thread that may not change its nice level runs as it is.
-  void lowerNice(bool lower) {
-    constexpr int kNiceBelowSender = 5;
-    if (lower == lowered_) return;
-    const auto tid = static_cast<id_t>(::syscall(SYS_gettid));
-    errno = 0;
-    const int nice = ::getpriority(PRIO_PROCESS, tid);
-    if (errno != 0) return;
-    if (lower) base_nice_ = nice;
-    if (::setpriority(PRIO_PROCESS, tid, lower ? std::min(nice + kNiceBelowSender, 19) : base_nice_) == 0)
-      lowered_ = lower;
-  }
-  const std::function<FrameOutcome()> answer_;
-  const std::function<void()> after_, notify_;
-  bool lowered_ = false;  // the worker's
-  int base_nice_ = 0;     // the worker's: its nice level before it was lowered
-  BoundedWorker worker_{1};  // last: its thread sees the members above made
-};
-
 StatusMsg statusOf(const Pilot& pilot, std::uint64_t session, std::uint64_t sequence, double stamp_s) {
   StatusMsg s;
   s.header = Header{session, sequence, stamp_s};
@@ -640,9 +567,10 @@ ServeSummary runServe(const RobotDescription& description, const vision::CameraM
     if (!end_asked) end_asked = r;
   };
   // Made once, after everything its work touches (it ends first).
-  std::optional<FrameWorker> frame_worker;
+  std::optional<FrameWorker<FrameOutcome>> frame_worker;
   if (robot)
-    frame_worker.emplace([&] { return answer(pilot, *working); }, [&] { log.frame(*working); },
+    frame_worker.emplace(params.realtime, [&] { return answer(pilot, *working); },
+                         log.on() ? std::function<void()>([&] { log.frame(*working); }) : nullptr,
                          [&] { robot->notify(); });
 
   for (;;) {
@@ -770,8 +698,8 @@ ServeSummary runServe(const RobotDescription& description, const vision::CameraM
       finishFrame(*working, o);
       working.reset();
     } else {
-      const std::shared_ptr<FrameWorker::Job> job =
-          frame_worker->start(robot_clock.known() && !params.send_at_once, params.realtime);
+      const std::shared_ptr<FrameWorker<FrameOutcome>::Job> job =
+          frame_worker->start(robot_clock.known() && !params.send_at_once);
       outcome = job->outcome.get_future();
       work = job->done.get_future();
       outcome_taken = false;
