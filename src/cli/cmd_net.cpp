@@ -125,6 +125,8 @@ void registerSim(Registry& registry) {
       c->add_option(flagName(&net::SimParams::out_video), o->out_video,
                     "--out's camera.mp4: mpeg4 (4:2:0, small) or png (lossless PNG frames)")
           ->capture_default_str();
+  c->add_flag(flagName(&net::SimParams::realtime), o->p.realtime,
+              "Ask for real time (SCHED_FIFO for the link and the steps, memory locked); --json says what was granted");
   c->callback([o, supersample, out_video, &registry] {
     registry.select([o, supersample, out_video](Streams& s) {
       return runSimCommand(*o, supersample->count() > 0, out_video->count() > 0, s);

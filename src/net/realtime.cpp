@@ -70,6 +70,15 @@ std::atomic<bool> g_io_thread_realtime{true};
 void setIoThreadRealtime(bool realtime) { g_io_thread_realtime = realtime; }
 bool ioThreadRealtime() { return g_io_thread_realtime; }
 
+std::optional<int> frameIoCpu() {
+  cpu_set_t set;
+  CPU_ZERO(&set);
+  if (::sched_getaffinity(0, sizeof set, &set) != 0 || CPU_COUNT(&set) < 2) return std::nullopt;
+  for (int cpu = CPU_SETSIZE - 1; cpu >= 0; --cpu)
+    if (CPU_ISSET(cpu, &set)) return cpu;
+  return std::nullopt;
+}
+
 void makeThisThreadNormal() {
   sched_param p{};
   p.sched_priority = 0;

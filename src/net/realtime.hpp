@@ -56,6 +56,11 @@ std::optional<std::string> lockMemory();
 void setIoThreadRealtime(bool realtime);
 bool ioThreadRealtime();
 
+/// The CPU that the frame connection's ZeroMQ I/O thread is held to under
+/// SCHED_FIFO (src/net/transport.cpp): the last this process may run on;
+/// nullopt when it may run on only one.
+std::optional<int> frameIoCpu();
+
 /// Puts the calling thread under SCHED_FIFO at `priority` when allowed;
 /// false, and nothing changed, otherwise.
 bool makeThisThreadRealtime(int priority);

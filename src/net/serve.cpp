@@ -3,8 +3,6 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
-#include <cerrno>
-
 #include <algorithm>
 #include <array>
 #include <atomic>
@@ -236,7 +234,11 @@ class CaptureSource {
 // one it looks at the socket every 0.25 ms, and the last 0.25 ms it spins on
 // the clock (a wake-up a little late still leaves on time). So neither a
 // frame's decoding on the main thread nor the frame's work on the worker
-// delays a command.
+// delays a command. The robot's frames come over a connection of their own
+// (docs/formats.md "Connections"), on a second thread that queues them in the
+// same inbox, so that no command waits behind a frame's reading; a robot that
+// sends them over the control connection (one written for the wire before
+// the frame connection) is served all the same.
 // Commands are numbered as they are sent: a command computed but never sent
 // (replaced by a newer frame's, past its time, outside the limits) leaves no
 // gap, so that the robot's commands_lost counts the ones lost on the way.
@@ -250,7 +252,10 @@ class RobotLink {
   RobotLink(const std::string& endpoint, std::uint64_t session, bool realtime)
       : session_(session),
         thread_(realtime ? std::optional<int>(kServerLinkPriority) : std::nullopt, InboxLimits{kMaxInbox, kMaxFrames},
-                [this](Link& link) { return sendDue(link); }, {}, "--connect", endpoint) {}
+                [this](Link& link) { return sendDue(link); }, {}, "--connect", endpoint),
+        frames_(realtime ? std::optional<int>(kFrameWorkPriority) : std::nullopt, thread_.inbox(),
+                [this](Link& link) { return helloWhileSilent(link); }, {}, "--connect",
+                frameEndpoint("--connect", endpoint), Link::serverFrames()) {}
 
   /// The next message from the robot, waiting up to timeout_ms; nullopt
   /// early after notify() (the frame's work is done).
@@ -308,6 +313,21 @@ class RobotLink {
   // newest frame, so of the frames only the newest two wait for it (a frame
   // is 3.7 MB at 1280 x 960), and of the rest a thousand (then the oldest go).
   static constexpr std::size_t kMaxInbox = 1000, kMaxFrames = 2;
+  // The frame connection's thread, before each wait: a hello every 0.25 s
+  // while nothing has come over it for 0.25 s (at the start, after the robot
+  // restarted, or from a robot that sends its frames over the control
+  // connection), so that the robot learns where to send its frames; as the
+  // main thread's hello on the control connection.
+  std::optional<int> helloWhileSilent(Link& link) {
+    constexpr auto kSilence = std::chrono::milliseconds(250);
+    const Clock::time_point now = Clock::now();
+    const std::optional<Clock::time_point> heard = link.lastReceived();
+    if ((!heard || now - *heard > kSilence) && (!last_frame_hello_ || now - *last_frame_hello_ >= kSilence)) {
+      link.sendRaw(kHelloKind, "");
+      last_frame_hello_ = now;
+    }
+    return static_cast<int>(kSilence.count());
+  }
   void sendOne(Link& link, JointCommandMsg c) {
     c.header.session = session_;
     c.header.sequence = sequence_ + 1;
@@ -344,7 +364,9 @@ class RobotLink {
   std::deque<Timed> schedule_;                    // the thread's, in stamp order
   std::optional<double> last_sent_stamp_s_;       // the thread's: the latest stamp sent (none yet)
   LatencyHistogram send_after_due_;               // the thread's
-  SocketThread<Link> thread_;                     // last: its thread sees the members above made
+  std::optional<Clock::time_point> last_frame_hello_;  // frames_'s thread's: none sent yet
+  SocketThread<Link> thread_;                     // the control connection: its thread sees the members above made
+  SocketThread<Link> frames_;                     // the frame connection (its inbox thread_'s); stops first
 };
 
 // events.csv's line for a status client's redetect, at the frame it was given before.
@@ -455,7 +477,7 @@ void validate(const ServeParams& p) {
     throw ParamError("--connect", "a frame source: --connect ENDPOINT, --video FILE or --camera-device DEV", "none");
   if (p.dry_run && !p.connect.empty()) throw ParamError("--dry-run", "no robot (--connect) with --dry-run", "--connect");
   if (p.dry_run && sources == 0) throw ParamError("--dry-run", "--video or --camera-device", "neither");
-  if (!p.connect.empty()) validateEndpoint("--connect", p.connect);
+  if (!p.connect.empty()) frameEndpoint("--connect", p.connect);  // the control endpoint's checks too
   if (!p.status.empty()) validateEndpoint("--status", p.status);
   requirePositive("--robot-timeout", p.robot_timeout_s);
   if (p.realtime && p.connect.empty())
@@ -472,11 +494,7 @@ ServeSummary runServe(const RobotDescription& description, const vision::CameraM
   ServeSummary out;
   // Before the first socket (ZeroMQ's I/O thread starts with it).
   setIoThreadRealtime(params.realtime);
-  if (params.realtime) {
-    out.realtime.emplace();
-    out.realtime->memory_lock_refused = lockMemory();
-    out.realtime->memory_locked = !out.realtime->memory_lock_refused;
-  }
+  const std::optional<std::string> memory_lock_refused = params.realtime ? lockMemory() : std::nullopt;
   const SerialOpenCv serial_opencv;
   Pilot pilot(description, camera, palette, params.pilot);
   std::optional<CaptureSource> capture;
@@ -491,10 +509,7 @@ ServeSummary runServe(const RobotDescription& description, const vision::CameraM
     keepFrameMemory(static_cast<std::size_t>(camera.width_px) * static_cast<std::size_t>(camera.height_px) * 3,
                     kFramesInFlight);
     robot.emplace(params.connect, session, params.realtime);
-    if (out.realtime) {
-      out.realtime->sched_fifo_refused = robot->realtimeRefused();
-      out.realtime->sched_fifo = !out.realtime->sched_fifo_refused;
-    }
+    if (params.realtime) out.realtime = RealtimeGrant::of(robot->realtimeRefused(), memory_lock_refused);
   }
   std::optional<Port> status;
   if (!params.status.empty()) status.emplace("--status", params.status);
@@ -819,19 +834,7 @@ void describeServe(Archive& a, const ServeSummary& s) {
   a(field("commands_sent", s.commands_sent)
         .doc("commands handed to the link (a paced robot's are sent each at its due time, fewer than computed: a "
              "newer frame's replace the rest)"));
-  a(outputs::maybe("realtime", s.realtime,
-                   [](auto& r, const RealtimeGrant& g) {
-                     using outputs::field;
-                     r(field("sched_fifo", g.sched_fifo)
-                           .doc("the thread that sends the commands runs under SCHED_FIFO"));
-                     r(field("sched_fifo_refused", g.sched_fifo_refused)
-                           .doc("why not, in the system's words; null when it does"));
-                     r(field("memory_locked", g.memory_locked)
-                           .doc("the process's memory is locked (mlockall, current and future pages)"));
-                     r(field("memory_lock_refused", g.memory_lock_refused)
-                           .doc("why not, in the system's words; null when it is"));
-                   })
-        .doc("what --realtime was granted (docs/commands/serve.md#real-time); null without --realtime"));
+  describeRealtime(a, s.realtime, "the thread that sends the commands runs under SCHED_FIFO");
   describeLatencyOrNull(a, "send_after_due_ms", s.send_after_due,
                         "a paced robot's commands: wall time from a command's due time (its stamp on the robot's "
                         "clock less link.send_lead) to its sending; null when none was sent at its due time (a "
@@ -862,8 +865,7 @@ std::string serveReport(const ServeSummary& s) {
     << "latency: p50 " << formatNumber(s.latency.p50_ms) << " ms, p99 " << formatNumber(s.latency.p99_ms)
     << " ms, max " << formatNumber(s.latency.max_ms) << " ms (frame received -> commands sent)\n";
   if (s.realtime)
-    o << "real time: " << (s.realtime->sched_fifo ? "SCHED_FIFO granted" : "refused " + *s.realtime->sched_fifo_refused)
-      << "; " << (s.realtime->memory_locked ? "memory locked" : "refused " + *s.realtime->memory_lock_refused) << "\n";
+    o << "real time: " << s.realtime->text() << "\n";
   if (s.send_after_due)
     o << "commands at their due time: " << s.commands_sent << " sent, p50 " << formatNumber(s.send_after_due->p50_ms)
       << " ms, p99 " << formatNumber(s.send_after_due->p99_ms) << " ms, max " << formatNumber(s.send_after_due->max_ms)

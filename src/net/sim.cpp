@@ -86,23 +86,32 @@ class Recorder {
   std::ofstream poses_;
 };
 
-// The robot's end of the link: the bound Port on a thread of its own
-// (src/net/socket_thread.hpp), which takes what the server sends off the socket
-// as it arrives, whatever the simulation is doing (a step, the pacing sleep, a
-// frame being drawn), for the simulation to take between two steps; the state
-// and the frames leave from the same thread. A robot's link is this: commands
-// come at their own times, not at the control loop's.
+// The robot's end of the link: the bound Ports on threads of their own
+// (src/net/socket_thread.hpp), which take what the server sends off the
+// sockets as it arrives, whatever the simulation is doing (a step, the pacing
+// sleep, a frame being drawn), for the simulation to take between two steps;
+// the state leaves from the control connection's thread, the frames from the
+// frame connection's (docs/formats.md "Connections"), or from the control
+// one while no server has said hello on the frame connection (a server
+// written for the wire before it). A robot's link is this: commands come at
+// their own times, not at the control loop's.
 class RobotEnd {
  public:
-  explicit RobotEnd(const std::string& endpoint)
-      : thread_(kRobotLinkPriority, InboxLimits{kMaxInbox, 0}, {}, [this](Port& port) { has_peer_ = port.hasPeer(); },
-                "--bind", endpoint) {}
+  /// realtime: the control connection's thread under SCHED_FIFO (sim --realtime).
+  RobotEnd(const std::string& endpoint, bool realtime)
+      : control_(realtime ? std::optional<int>(kRobotLinkPriority) : std::nullopt, InboxLimits{kMaxInbox, 0}, {},
+                 [this](Port& port) { has_peer_ = port.hasPeer(); }, "--bind", endpoint),
+        frames_(std::nullopt, control_.inbox(), {}, [this](Port& port) { has_frame_peer_ = port.hasPeer(); },
+                "--bind", frameEndpoint("--bind", endpoint), Port::robotFrames()) {}
 
   /// The next message that has arrived, waiting up to timeout_ms for one.
-  std::optional<Received> receive(int timeout_ms) { return thread_.receive(timeout_ms); }
+  std::optional<Received> receive(int timeout_ms) { return control_.receive(timeout_ms); }
+  /// Why the control connection's thread is not under SCHED_FIFO (nullopt: it is, or was not asked to be).
+  std::optional<std::string> realtimeRefused() { return control_.realtimeRefused(); }
   void sendToLast(MessageKind kind, std::string bytes) {
     // Handed to ZeroMQ without a copy (a camera frame is 3.7 MB).
-    thread_.post([kind, bytes = std::move(bytes)](Port& port) mutable { port.sendToLast(kind, std::move(bytes)); });
+    SocketThread<Port>& thread = kind == MessageKind::kCameraFrame && has_frame_peer_ ? frames_ : control_;
+    thread.post([kind, bytes = std::move(bytes)](Port& port) mutable { port.sendToLast(kind, std::move(bytes)); });
   }
   bool hasPeer() const { return has_peer_; }
 
@@ -111,8 +120,10 @@ class RobotEnd {
   // them every step, so this fills only if it stalls; then the oldest go
   // (the server's numbering shows them as commands_lost).
   static constexpr std::size_t kMaxInbox = 2000;
-  std::atomic<bool> has_peer_{false};  // the thread's Port's, after each wait
-  SocketThread<Port> thread_;          // last: its thread sees has_peer_ made
+  std::atomic<bool> has_peer_{false};        // control_'s Port's, after each wait
+  std::atomic<bool> has_frame_peer_{false};  // frames_'s Port's, after each wait
+  SocketThread<Port> control_;               // its thread sees the members above made
+  SocketThread<Port> frames_;                // its inbox control_'s; stops first
 };
 
 // The sim's camera on a thread of its own (a BoundedWorker of one task): each
@@ -173,6 +184,10 @@ class CameraThread {
 void validate(const SimParams& p) {
   fields::validate(p, "");
   validate(p.link);
+  frameEndpoint("--bind", p.bind);  // the control endpoint's checks too
+  if (p.realtime && p.lockstep)
+    throw ParamError(fields::keyOf(&SimParams::realtime),
+                     "a paced run: real time is asked for a robot whose clock is the wall clock's", "--lockstep");
   // The range is the lit arena's own declaration (loop::LitArenaParams).
   loop::LitArenaParams lit;
   lit.supersample = p.lit_supersample;
@@ -240,7 +255,10 @@ SimSummary runSim(const RobotDescription& description, const physics::PhysicsPar
   constexpr int kFramesInFlight = 8;
   keepFrameMemory(static_cast<std::size_t>(camera.width_px) * static_cast<std::size_t>(camera.height_px) * 3,
                   kFramesInFlight);
-  RobotEnd port(params.bind);
+  // Before the first socket (ZeroMQ's I/O threads start with it).
+  setIoThreadRealtime(params.realtime);
+  const std::optional<std::string> memory_lock_refused = params.realtime ? lockMemory() : std::nullopt;
+  RobotEnd port(params.bind, params.realtime);
   DecoderLimits limits;
   limits.legs = legs;
   Decoder decoder(limits);
@@ -254,6 +272,7 @@ SimSummary runSim(const RobotDescription& description, const physics::PhysicsPar
   } camera_stops_first{camera_thread};
 
   SimSummary out;
+  if (params.realtime) out.realtime = RealtimeGrant::of(port.realtimeRefused(), memory_lock_refused);
   std::optional<SimEnd> ended;  // none while the run goes on
   const std::uint64_t session = newSession();
   std::uint64_t frame_sequence = 0;  // the frame and state streams' sequence
@@ -323,12 +342,12 @@ SimSummary runSim(const RobotDescription& description, const physics::PhysicsPar
     }
   };
 
-  // A paced robot's steps (its physics, the commands taken up at each) run
-  // under SCHED_FIFO when the process may (src/net/realtime.hpp), so that the
-  // machine's other work does not delay them; only at real time or slower:
-  // faster than real time is a test's or a soak's, whose steps never wait
-  // and would hold a core.
-  const bool step_realtime = !params.lockstep && params.speed <= 1.0 && makeThisThreadRealtime(kSimStepPriority);
+  // With --realtime a paced robot's steps (its physics, the commands taken up
+  // at each) run under SCHED_FIFO when the process may (src/net/realtime.hpp),
+  // so that the machine's other work does not delay them; only at real time
+  // or slower: faster than real time is a test's or a soak's, whose steps
+  // never wait and would hold a core.
+  const bool step_realtime = params.realtime && params.speed <= 1.0 && makeThisThreadRealtime(kSimStepPriority);
   // Lockstep: nothing happens before the server is there (its hello).
   while (params.lockstep && !port.hasPeer() && !(interrupt && interrupt->load())) drain(50);
   while (!ended) {
@@ -501,6 +520,7 @@ void describeSim(Archive& a, const SimSummary& s) {
                         "after the other, stamped one control period apart) - the period / --speed|: small when "
                         "the server sends each at its due time, about a period when it sends a frame's commands "
                         "at once; null in lockstep or without two such commands");
+  describeRealtime(a, s.realtime, "the thread that takes the commands in runs under SCHED_FIFO");
 }
 
 }  // namespace
@@ -526,6 +546,7 @@ std::string simReport(const SimSummary& s) {
     << " commands lost; frame taken -> its commands in: " << statsText(s.frame_to_command)
     << "; command period jitter: " << statsText(s.command_jitter)
     << "; arrival jitter: " << statsText(s.command_arrival_jitter) << "\n";
+  if (s.realtime) o << "real time: " << s.realtime->text() << "\n";
   return o.str();
 }
 

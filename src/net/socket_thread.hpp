@@ -22,6 +22,7 @@
 #include <exception>
 #include <functional>
 #include <future>
+#include <memory>
 #include <mutex>
 #include <optional>
 #include <string>
@@ -43,36 +44,14 @@ struct InboxLimits {
   std::size_t frames = 0;
 };
 
-template <class Socket>
-class SocketThread {
+/// What the link's threads have taken off their sockets, for the owner: one
+/// inbox may be shared by the threads of a link's two connections (control
+/// and frames, net/transport.hpp), so that the owner waits on one queue.
+class Inbox {
  public:
-  /// Run on the thread before each wait on the socket, once the tasks handed
-  /// over are done: the end's own timed work; returns how long the thread may
-  /// wait on the socket (ms), or nullopt to look again at once without waiting.
-  using BeforeWait = std::function<std::optional<int>(Socket&)>;
-  /// Run on the thread after each wait on the socket (a message or not).
-  using AfterWait = std::function<void(Socket&)>;
-  /// How long the thread waits on the socket when no BeforeWait says: the
-  /// bound on noticing stop() with nothing arriving (stop() wakes it anyway).
-  static constexpr int kIdleWaitMs = 50;
-
-  /// `priority`: the thread's SCHED_FIFO priority (nullopt: it runs as the
-  /// process does). The socket is made here, from socket_args (its flag and
-  /// endpoint: a ParamError if it cannot be bound or connected); the thread
-  /// starts at once.
-  template <class... SocketArgs>
-  SocketThread(std::optional<int> priority, InboxLimits limits, BeforeWait before_wait, AfterWait after_wait,
-               SocketArgs&&... socket_args)
-      : socket_(std::forward<SocketArgs>(socket_args)...),
-        priority_(priority),
-        limits_(limits),
-        before_wait_(std::move(before_wait)),
-        after_wait_(std::move(after_wait)) {
-    thread_ = std::thread([this] { run(); });
-  }
-  ~SocketThread() { stop(); }
-  SocketThread(const SocketThread&) = delete;
-  SocketThread& operator=(const SocketThread&) = delete;
+  explicit Inbox(InboxLimits limits) : limits_(limits) {}
+  Inbox(const Inbox&) = delete;
+  Inbox& operator=(const Inbox&) = delete;
 
   /// The next message that has arrived, waiting up to timeout_ms for one;
   /// nullopt early after notify().
@@ -95,6 +74,87 @@ class SocketThread {
     }
     event_.notify_one();
   }
+  /// Frames let go for a newer one before the owner took them (InboxLimits::frames).
+  std::uint64_t framesReplaced() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return frames_replaced_;
+  }
+  /// A socket thread's: queues what it took off its socket.
+  void queue(Received r) {
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      if (countsFrames(r)) {
+        if (frames_queued_ >= limits_.frames) {
+          inbox_.erase(std::find_if(inbox_.begin(), inbox_.end(), isFrame));
+          --frames_queued_;
+          ++frames_replaced_;
+        }
+        ++frames_queued_;
+      }
+      if (inbox_.size() >= limits_.messages) {
+        if (countsFrames(inbox_.front())) --frames_queued_;
+        inbox_.pop_front();
+      }
+      inbox_.push_back(std::move(r));
+    }
+    event_.notify_one();
+  }
+
+ private:
+  static bool isFrame(const Received& r) { return r.kind == kindName(MessageKind::kCameraFrame); }
+  bool countsFrames(const Received& r) const { return limits_.frames > 0 && isFrame(r); }
+  const InboxLimits limits_;
+  std::mutex mutex_;
+  std::condition_variable event_;
+  std::deque<Received> inbox_;
+  std::size_t frames_queued_ = 0;
+  std::uint64_t frames_replaced_ = 0;
+  bool notified_ = false;
+};
+
+template <class Socket>
+class SocketThread {
+ public:
+  /// Run on the thread before each wait on the socket, once the tasks handed
+  /// over are done: the end's own timed work; returns how long the thread may
+  /// wait on the socket (ms), or nullopt to look again at once without waiting.
+  using BeforeWait = std::function<std::optional<int>(Socket&)>;
+  /// Run on the thread after each wait on the socket (a message or not).
+  using AfterWait = std::function<void(Socket&)>;
+  /// How long the thread waits on the socket when no BeforeWait says: the
+  /// bound on noticing stop() with nothing arriving (stop() wakes it anyway).
+  static constexpr int kIdleWaitMs = 50;
+
+  /// `priority`: the thread's SCHED_FIFO priority (nullopt: it runs as the
+  /// process does). The socket is made here, from socket_args (its flag and
+  /// endpoint: a ParamError if it cannot be bound or connected); the thread
+  /// starts at once.
+  template <class... SocketArgs>
+  SocketThread(std::optional<int> priority, InboxLimits limits, BeforeWait before_wait, AfterWait after_wait,
+               SocketArgs&&... socket_args)
+      : SocketThread(priority, std::make_shared<Inbox>(limits), std::move(before_wait), std::move(after_wait),
+                     std::forward<SocketArgs>(socket_args)...) {}
+  /// The same, queueing what arrives in `inbox` (shared with another thread's).
+  template <class... SocketArgs>
+  SocketThread(std::optional<int> priority, std::shared_ptr<Inbox> inbox, BeforeWait before_wait,
+               AfterWait after_wait, SocketArgs&&... socket_args)
+      : socket_(std::forward<SocketArgs>(socket_args)...),
+        priority_(priority),
+        inbox_(std::move(inbox)),
+        before_wait_(std::move(before_wait)),
+        after_wait_(std::move(after_wait)) {
+    thread_ = std::thread([this] { run(); });
+  }
+  ~SocketThread() { stop(); }
+  SocketThread(const SocketThread&) = delete;
+  SocketThread& operator=(const SocketThread&) = delete;
+
+  /// The next message that has arrived (on this thread's socket or another
+  /// sharing its inbox), waiting up to timeout_ms for one; nullopt early
+  /// after notify().
+  std::optional<Received> receive(int timeout_ms) { return inbox_->receive(timeout_ms); }
+  /// Ends the owner's receive() wait early (another of its threads has news).
+  void notify() { inbox_->notify(); }
   /// Why the thread is not under SCHED_FIFO at the priority it was given, in
   /// the system's words; nullopt when it is (or was given none). Waits for the
   /// thread to have asked.
@@ -102,10 +162,9 @@ class SocketThread {
     return call([this](Socket&) { return realtime_refused_; });
   }
   /// Frames let go for a newer one before the owner took them (InboxLimits::frames).
-  std::uint64_t framesReplaced() {
-    std::lock_guard<std::mutex> lock(mutex_);
-    return frames_replaced_;
-  }
+  std::uint64_t framesReplaced() { return inbox_->framesReplaced(); }
+  /// To share with another socket's thread.
+  const std::shared_ptr<Inbox>& inbox() const { return inbox_; }
   /// Runs `task` on the thread, after those handed over before it.
   void post(std::function<void(Socket&)> task) {
     {
@@ -140,24 +199,6 @@ class SocketThread {
   }
 
  private:
-  static bool isFrame(const Received& r) { return r.kind == kindName(MessageKind::kCameraFrame); }
-  bool countsFrames(const Received& r) const { return limits_.frames > 0 && isFrame(r); }
-  void queue(Received r) {
-    std::lock_guard<std::mutex> lock(mutex_);
-    if (countsFrames(r)) {
-      if (frames_queued_ >= limits_.frames) {
-        inbox_.erase(std::find_if(inbox_.begin(), inbox_.end(), isFrame));
-        --frames_queued_;
-        ++frames_replaced_;
-      }
-      ++frames_queued_;
-    }
-    if (inbox_.size() >= limits_.messages) {
-      if (countsFrames(inbox_.front())) --frames_queued_;
-      inbox_.pop_front();
-    }
-    inbox_.push_back(std::move(r));
-  }
   void run() {
     if (priority_) realtime_refused_ = requestRealtime(*priority_);
     while (!stop_) {
@@ -174,8 +215,7 @@ class SocketThread {
         std::optional<Received> r = socket_.receive(wait_ms, wake_.fd());
         if (after_wait_) after_wait_(socket_);
         if (!r) break;
-        queue(std::move(*r));
-        event_.notify_one();
+        inbox_->queue(std::move(*r));
       }
     }
   }
@@ -183,17 +223,12 @@ class SocketThread {
   Socket socket_;  // the thread's
   const std::optional<int> priority_;
   std::optional<std::string> realtime_refused_;  // the thread's
-  const InboxLimits limits_;
+  const std::shared_ptr<Inbox> inbox_;
   const BeforeWait before_wait_;
   const AfterWait after_wait_;
   Wakeup wake_;
-  std::mutex mutex_;
-  std::condition_variable event_;
-  std::deque<Received> inbox_;
-  std::size_t frames_queued_ = 0;
-  std::uint64_t frames_replaced_ = 0;
+  std::mutex mutex_;  // guards tasks_
   std::deque<std::function<void(Socket&)>> tasks_;
-  bool notified_ = false;
   std::atomic<bool> stop_{false};
   std::thread thread_;
 };

@@ -8,6 +8,7 @@
 
 #include "quadtrack/common/output_fields.hpp"
 #include "quadtrack/net/latency.hpp"
+#include "quadtrack/net/realtime_grant.hpp"
 #include "quadtrack/net/wire.hpp"
 
 namespace quadtrack::net {
@@ -39,6 +40,24 @@ void describeLatency(Archive& a, const LatencyStats& s) {
 template <typename Archive>
 void describeLatencyOrNull(Archive& a, const char* key, const std::optional<LatencyStats>& s, const char* doc) {
   a(outputs::maybe(key, s, [](auto& l, const LatencyStats& v) { describeLatency(l, v); }).unit("ms").doc(doc));
+}
+
+/// `realtime`: what --realtime was granted, null without it; `sched_fifo_doc`
+/// says which of the link's threads sched_fifo reports.
+template <typename Archive>
+void describeRealtime(Archive& a, const std::optional<RealtimeGrant>& g, const char* sched_fifo_doc) {
+  a(outputs::maybe("realtime", g,
+                   [sched_fifo_doc](auto& r, const RealtimeGrant& v) {
+                     using outputs::field;
+                     r(field("sched_fifo", v.sched_fifo).doc(sched_fifo_doc));
+                     r(field("sched_fifo_refused", v.sched_fifo_refused)
+                           .doc("why not, in the system's words; null when it does"));
+                     r(field("memory_locked", v.memory_locked)
+                           .doc("the process's memory is locked (mlockall, current and future pages)"));
+                     r(field("memory_lock_refused", v.memory_lock_refused)
+                           .doc("why not, in the system's words; null when it is"));
+                   })
+        .doc("what --realtime was granted (docs/commands/serve.md#real-time); null without --realtime"));
 }
 
 }  // namespace quadtrack::net

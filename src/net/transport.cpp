@@ -14,22 +14,36 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
-// One ZeroMQ context for the process (a context per socket would start I/O
-// threads for each). Its I/O thread moves every command between the sockets
-// and the wire, so it runs under SCHED_FIFO when the process may
-// (src/net/realtime.hpp) unless the process said otherwise before its first
-// socket (serve without --realtime); only then is it asked, as ZeroMQ aborts
-// when the policy it is given cannot be set.
-zmq::context_t& context() {
-  static zmq::context_t ctx = [] {
-    zmq::context_t c(1);
-    if (ioThreadRealtime() && realtimeAllowed()) {
-      c.set(zmq::ctxopt::thread_sched_policy, SCHED_FIFO);
-      c.set(zmq::ctxopt::thread_priority, kIoPriority);
-    }
-    return c;
-  }();
-  return ctx;
+// One ZeroMQ context for each connection of the process (a context per
+// socket would start I/O threads for each; one for both would have a command
+// wait behind a frame's reading, net/transport.hpp's Connection). The I/O
+// threads move every command and frame between the sockets and the wire, so
+// they run under SCHED_FIFO when the process may (src/net/realtime.hpp)
+// unless the process said otherwise before its first socket (serve and sim
+// without --realtime); only then is it asked, as ZeroMQ aborts when the
+// policy it is given cannot be set. Under SCHED_FIFO the frames' I/O thread
+// is also held to one CPU (frameIoCpu): the kernel then wakes a real-time
+// thread that would have waited for that CPU's long system call on another
+// CPU, and on one machine both ends' frame threads share that CPU, so that
+// neither's system calls outlast the socket's buffer.
+zmq::context_t makeContext(Connection connection) {
+  zmq::context_t c(1);
+  if (ioThreadRealtime() && realtimeAllowed()) {
+    c.set(zmq::ctxopt::thread_sched_policy, SCHED_FIFO);
+    c.set(zmq::ctxopt::thread_priority, kIoPriority);
+    if (connection == Connection::kFrames)
+      if (const std::optional<int> cpu = frameIoCpu()) c.set(zmq::ctxopt::thread_affinity_cpu_add, *cpu);
+  }
+  return c;
+}
+
+zmq::context_t& context(Connection connection) {
+  if (connection == Connection::kFrames) {
+    static zmq::context_t frames = makeContext(Connection::kFrames);
+    return frames;
+  }
+  static zmq::context_t control = makeContext(Connection::kControl);
+  return control;
 }
 
 void configure(zmq::socket_t& s, const SocketParams& p) {
@@ -98,6 +112,19 @@ bool sendPartsOwningLast(zmq::socket_t& s, const std::vector<const std::string*>
 
 }  // namespace
 
+std::string frameEndpoint(const std::string& flag, const std::string& endpoint) {
+  validateEndpoint(flag, endpoint);
+  if (endpoint.rfind("ipc://", 0) == 0) return endpoint + ".frames";
+  const std::size_t colon = endpoint.rfind(':');
+  const std::string digits = endpoint.substr(colon + 1);
+  // At most 5 digits before the conversion: a longer number is no port.
+  const long port = digits.size() <= 5 ? std::stol(digits) : 0;
+  if (port < 1 || port > 65534)
+    throw ParamError(flag, "a TCP port from 1 to 65534 (the robot's frames come at the next port)",
+                     "'" + endpoint + "'");
+  return endpoint.substr(0, colon + 1) + std::to_string(port + 1);
+}
+
 void validateEndpoint(const std::string& flag, const std::string& e) {
   const std::string expected = "an endpoint tcp://HOST:PORT or ipc://PATH";
   if (e.rfind("ipc://", 0) == 0) {
@@ -126,8 +153,21 @@ SocketParams Link::serverSide() {
   return p;
 }
 
+SocketParams Port::robotFrames() {
+  SocketParams p;
+  p.connection = Connection::kFrames;
+  return p;
+}
+
+SocketParams Link::serverFrames() {
+  SocketParams p;
+  p.connection = Connection::kFrames;
+  return p;
+}
+
 struct Port::Impl {
-  zmq::socket_t socket{context(), zmq::socket_type::router};
+  explicit Impl(Connection c) : socket(context(c), zmq::socket_type::router) {}
+  zmq::socket_t socket;
   SocketParams params;
   std::string endpoint;
   std::string last_peer;
@@ -135,7 +175,7 @@ struct Port::Impl {
 };
 
 Port::Port(const std::string& flag, const std::string& endpoint, const SocketParams& params)
-    : impl_(std::make_unique<Impl>()) {
+    : impl_(std::make_unique<Impl>(params.connection)) {
   validateEndpoint(flag, endpoint);
   impl_->params = params;
   impl_->endpoint = endpoint;
@@ -211,11 +251,13 @@ int Port::sendToAll(MessageKind kind, const std::string& bytes) {
 }
 
 struct Link::Impl {
-  zmq::socket_t socket{context(), zmq::socket_type::dealer};
+  explicit Impl(Connection c) : socket(context(c), zmq::socket_type::dealer) {}
+  zmq::socket_t socket;
+  std::optional<Clock::time_point> last_received;
 };
 
 Link::Link(const std::string& flag, const std::string& endpoint, const SocketParams& params)
-    : impl_(std::make_unique<Impl>()) {
+    : impl_(std::make_unique<Impl>(params.connection)) {
   validateEndpoint(flag, endpoint);
   configure(impl_->socket, params);
   // Only to a completed connection: nothing queues for a robot that is not there.
@@ -235,6 +277,7 @@ std::optional<Received> Link::receive(int timeout_ms, int wake_fd) {
   std::vector<std::string> parts;
   Clock::time_point arrived;
   if (!receiveParts(impl_->socket, timeout_ms, parts, 2, arrived, wake_fd)) return std::nullopt;
+  impl_->last_received = arrived;
   if (parts.size() != 2) return Received{"", "", arrived};
   return Received{std::move(parts[0]), std::move(parts[1]), arrived};
 }
@@ -244,5 +287,7 @@ bool Link::send(MessageKind kind, const std::string& bytes) { return sendRaw(kin
 bool Link::sendRaw(const std::string& kind, const std::string& bytes) {
   return sendParts(impl_->socket, {&kind, &bytes});
 }
+
+std::optional<Clock::time_point> Link::lastReceived() const { return impl_->last_received; }
 
 }  // namespace quadtrack::net

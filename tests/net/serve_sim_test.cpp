@@ -177,6 +177,7 @@ TEST_CASE("two lockstep runs over ipc walk the short walk to within 2 cm and giv
   // Lockstep: the robot's clock waits for each frame's commands, all sent at once, numbered without a gap.
   CHECK(a.serve["send_after_due_ms"].is_null());
   CHECK(a.serve["realtime"].is_null());  // not asked
+  CHECK(a.sim["realtime"].is_null());
   CHECK(a.sim["commands_lost"] == 0);
   CHECK(a.sim["commands_received"] == a.serve["commands_sent"]);
 
@@ -207,7 +208,7 @@ TEST_CASE("paced, the server sends each command at its due time, numbered as sen
   const auto log = test::freshDir("net_due");
   std::vector<std::string> sim_args = simArgs(scenario, ipc("due"), "0");
   sim_args[std::find(sim_args.begin(), sim_args.end(), "--frame-rate") - sim_args.begin() + 1] = "4";
-  const Proc sim = start(plus(sim_args, {"--speed", "1", "--duration", "4"}), "due_sim");
+  const Proc sim = start(plus(sim_args, {"--speed", "1", "--duration", "4", "--realtime"}), "due_sim");
   const Proc serve =
       start(plus(serveArgs(ipc("due")), {"--log", log.string(), "--robot-timeout", "1", "--realtime"}), "due_serve");
   Walk w;
@@ -229,12 +230,16 @@ TEST_CASE("paced, the server sends each command at its due time, numbered as sen
   CHECK(w.sim["command_arrival_jitter_ms"].is_object());
   // --realtime: each part granted, or refused with the system's reason (whether
   // it is granted is the machine's privilege, not this test's).
-  const nlohmann::json& rt = w.serve["realtime"];
-  REQUIRE(rt.is_object());
-  CHECK(rt["sched_fifo"].get<bool>() == rt["sched_fifo_refused"].is_null());
-  if (rt["sched_fifo_refused"].is_string()) CHECK(rt["sched_fifo_refused"].get<std::string>().find("SCHED_FIFO") == 0);
-  CHECK(rt["memory_locked"].get<bool>() == rt["memory_lock_refused"].is_null());
-  if (rt["memory_lock_refused"].is_string()) CHECK(rt["memory_lock_refused"].get<std::string>().find("mlockall") == 0);
+  for (const nlohmann::json* side : {&w.serve, &w.sim}) {
+    const nlohmann::json& rt = (*side)["realtime"];
+    REQUIRE(rt.is_object());
+    CHECK(rt["sched_fifo"].get<bool>() == rt["sched_fifo_refused"].is_null());
+    if (rt["sched_fifo_refused"].is_string())
+      CHECK(rt["sched_fifo_refused"].get<std::string>().find("SCHED_FIFO") == 0);
+    CHECK(rt["memory_locked"].get<bool>() == rt["memory_lock_refused"].is_null());
+    if (rt["memory_lock_refused"].is_string())
+      CHECK(rt["memory_lock_refused"].get<std::string>().find("mlockall") == 0);
+  }
   const std::string replayed = test::scratchPath("net_due_replayed.csv").string();
   const test::CliOutcome r = test::cli({"replay", log.string(), "--camera", kCamera, "--robot", kRobot, "--commands",
                                         replayed, "--json"});
@@ -450,20 +455,23 @@ TEST_CASE("garbage, oversized and old-version messages are counted and dropped b
     for (int i = 0; i < 4; ++i) old.add_stance(true);
     // Each once, retried until the sim has bound (its setup takes seconds on
     // a loaded machine; ZeroMQ's immediate mode refuses until then).
-    auto sendOnce = [&](const std::string& bytes) {
+    auto sendOnce = [](net::Link& link, const std::string& bytes) {
       for (int k = 0; k < 1200; ++k) {
-        if (client.sendRaw("command", bytes)) return true;
+        if (link.sendRaw("command", bytes)) return true;
         std::this_thread::sleep_for(std::chrono::milliseconds(50));
       }
       return false;
     };
-    REQUIRE(sendOnce("\x0a\xff\xff\xff\xff garbage"));
-    REQUIRE(sendOnce(std::string(100000, 'x')));
-    REQUIRE(sendOnce(old.SerializeAsString()));
+    REQUIRE(sendOnce(client, "\x0a\xff\xff\xff\xff garbage"));
+    REQUIRE(sendOnce(client, std::string(100000, 'x')));
+    REQUIRE(sendOnce(client, old.SerializeAsString()));
+    // And to its frame connection, which the sim reads too.
+    net::Link frames("--connect", net::frameEndpoint("--connect", endpoint), net::Link::serverFrames());
+    REQUIRE(sendOnce(frames, "\x0a\xff\xff garbage on the frame connection"));
     REQUIRE(finish(sim) == 0);
   }
   const nlohmann::json r = jsonOf(sim);
-  CHECK(r["bad_messages"]["malformed"].get<int>() >= 1);
+  CHECK(r["bad_messages"]["malformed"].get<int>() >= 2);
   CHECK(r["bad_messages"]["oversized"] == 1);
   CHECK(r["bad_messages"]["wrong_version"] == 1);
   CHECK(r["commands_received"] == 0);
@@ -472,8 +480,9 @@ TEST_CASE("garbage, oversized and old-version messages are counted and dropped b
   const std::string robot_endpoint = ipc("garbage_robot");
   net::Port robot("--bind", robot_endpoint);
   const Proc serve = start(plus(serveArgs(robot_endpoint), {"--robot-timeout", "1.5"}), "garbage_serve");
-  // The server's hello registers it (a hello is no message).
-  for (int k = 0; k < 100 && !robot.hasPeer(); ++k) REQUIRE(robot.receive(50) == std::nullopt);
+  // The server's hello registers it (a hello is no message); within 30 s
+  // (serve's start took over 5 s on the loaded 2-core machine).
+  for (int k = 0; k < 600 && !robot.hasPeer(); ++k) REQUIRE(robot.receive(50) == std::nullopt);
   REQUIRE(robot.hasPeer());
   wire::RobotState old;
   old.set_version(2);

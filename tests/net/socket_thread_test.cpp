@@ -8,6 +8,7 @@
 #include <doctest/doctest.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <stdexcept>
@@ -96,6 +97,36 @@ TEST_CASE("of the frames only the newest wait, and past the message bound the ol
   std::vector<std::string> got;
   while (const std::optional<Received> r = port.receive(0)) got.push_back(r->bytes);
   CHECK(got == std::vector<std::string>{"m2", "m3", "f2"});
+}
+
+TEST_CASE("two socket threads that share an inbox hand what arrives on either to the one owner") {
+  const std::string control = socketThreadEndpoint("shared");
+  const std::string frames = socketThreadEndpoint("shared-frames");
+  SocketThread<Port> first(std::nullopt, InboxLimits{10, 1}, {}, {}, "--bind", control);
+  SocketThread<Port> second(std::nullopt, first.inbox(), {}, {}, "--bind", frames, Port::robotFrames());
+  Link to_first("--connect", control);
+  Link to_second("--connect", frames, Link::serverFrames());
+  helloFromLink(to_first);
+  helloFromLink(to_second);
+  REQUIRE(to_second.sendRaw(kFrameKind, "f1"));
+  REQUIRE(to_first.sendRaw(kStopKind, "m1"));
+  std::vector<std::string> got;
+  for (int k = 0; k < 2; ++k)
+    if (const std::optional<Received> r = first.receive(10000)) got.push_back(r->bytes);
+  std::sort(got.begin(), got.end());  // two connections: no order between them
+  CHECK(got == std::vector<std::string>{"f1", "m1"});
+  // The frame bound is the shared inbox's: a frame over either replaces the one waiting.
+  REQUIRE(to_second.sendRaw(kFrameKind, "f2"));
+  const std::optional<Received> f2 = first.receive(10000);
+  REQUIRE(f2);
+  CHECK(f2->bytes == "f2");
+  REQUIRE(to_first.sendRaw(kFrameKind, "f3"));
+  REQUIRE(to_second.sendRaw(kFrameKind, "f4"));
+  REQUIRE(within10s([&] { return first.framesReplaced() == 1; }));
+  const std::optional<Received> last = second.receive(0);
+  REQUIRE(last);
+  CHECK((last->bytes == "f3" || last->bytes == "f4"));
+  CHECK_FALSE(first.receive(0));
 }
 
 TEST_CASE("an end's timed work runs on the thread before each wait, at once again when it asks, and notify ends a wait") {

@@ -59,6 +59,16 @@ TEST_CASE("a port answers the link that spoke last, and garbage reaches the deco
   CHECK(robot.drops().malformed == 1);
 }
 
+TEST_CASE("the frame connection's endpoint is the robot's with .frames or the next TCP port") {
+  CHECK(frameEndpoint("--bind", "ipc://walk.ipc") == "ipc://walk.ipc.frames");
+  CHECK(frameEndpoint("--connect", "tcp://127.0.0.1:5555") == "tcp://127.0.0.1:5556");
+  CHECK(frameEndpoint("--connect", "tcp://robot.local:1") == "tcp://robot.local:2");
+  CHECK_THROWS_WITH_AS(frameEndpoint("--bind", "tcp://127.0.0.1:65535"), doctest::Contains("key '--bind'"), ParamError);
+  CHECK_THROWS_WITH_AS(frameEndpoint("--bind", "tcp://127.0.0.1:0"), doctest::Contains("from 1 to 65534"), ParamError);
+  CHECK_THROWS_AS(frameEndpoint("--bind", "tcp://127.0.0.1:0000099999"), ParamError);
+  CHECK_THROWS_AS(frameEndpoint("--connect", "nonsense"), ParamError);
+}
+
 TEST_CASE("an endpoint that cannot be bound or parsed is a ParamError naming the flag") {
   const std::string endpoint = ipcEndpoint("twice");
   Port first("--bind", endpoint);

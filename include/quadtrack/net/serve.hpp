@@ -18,6 +18,7 @@
 #include "quadtrack/io/files.hpp"
 #include "quadtrack/net/latency.hpp"
 #include "quadtrack/net/pilot.hpp"
+#include "quadtrack/net/realtime_grant.hpp"
 #include "quadtrack/net/wire.hpp"
 
 namespace quadtrack::io {
@@ -62,18 +63,6 @@ struct ServeParams {
                "CAP_IPC_LOCK or the rlimits (RLIMIT_RTPRIO, RLIMIT_MEMLOCK); serve --json's realtime says what was "
                "granted"));
   }
-};
-
-/// What serve --realtime got (serve --json's `realtime`).
-struct RealtimeGrant {
-  /// The thread that sends the commands runs under SCHED_FIFO.
-  bool sched_fifo = false;
-  /// Why not, in the system's words; nullopt when it does.
-  std::optional<std::string> sched_fifo_refused;
-  /// The process's memory is locked (mlockall, current and future pages).
-  bool memory_locked = false;
-  /// Why not, in the system's words; nullopt when it is.
-  std::optional<std::string> memory_lock_refused;
 };
 
 /// While one lives, OpenCV runs without its parallel framework: its calls run

@@ -26,6 +26,7 @@
 #include "quadtrack/net/frame_renderer.hpp"
 #include "quadtrack/net/latency.hpp"
 #include "quadtrack/net/link_config.hpp"
+#include "quadtrack/net/realtime_grant.hpp"
 #include "quadtrack/net/wire.hpp"
 #include "quadtrack/physics/model.hpp"
 #include "quadtrack/plan/scenario.hpp"
@@ -76,6 +77,12 @@ struct SimParams {
   /// its cost per frame goes with their number (docs/commands/serve.md).
   double lit_supersample = loop::LitArenaParams{}.supersample;
   VideoCoding out_video = VideoCoding::kMpeg4;  // --out-video
+  /// --realtime: ask for real time (docs/commands/serve.md "Real time"): the
+  /// thread that takes the commands in, ZeroMQ's I/O threads and, at --speed
+  /// 1 or slower, the simulation's steps under SCHED_FIFO, and the process's
+  /// memory locked (mlockall). Without it they run as the process does. What
+  /// was granted is SimSummary::realtime.
+  bool realtime = false;
   loop::CeilingCameraParams camera;
   LinkParams link;
 
@@ -98,6 +105,11 @@ struct SimParams {
           .doc("mujoco renderer: MuJoCo pixels per camera pixel (per side); range as the lit arena's"));
     a(field("out_video", &P::out_video).optional().flag("--out-video")
           .doc("--out's camera.mp4: mpeg4 (4:2:0, small) or png (lossless PNG frames)"));
+    a(field("realtime", &P::realtime).optional().flag("--realtime")
+          .doc("ask for real time: the link's thread, ZeroMQ's I/O threads and (at --speed 1 or slower) the steps "
+               "under SCHED_FIFO, the process's memory locked (mlockall); a paced run only (not --lockstep), and "
+               "root, CAP_SYS_NICE + CAP_IPC_LOCK or the rlimits (RLIMIT_RTPRIO, RLIMIT_MEMLOCK); sim --json's "
+               "realtime says what was granted"));
     a(field("camera", &P::camera).optional().doc("the ceiling camera's noise and markers"));
   }
 };
@@ -106,8 +118,8 @@ struct SimParams {
 constexpr const char* kSimCommand = "quadtrack sim";
 
 /// Throws ParamError keyed by the field ("frame_rate", "speed", "duration",
-/// "camera.noise", "supersample"; the CLI names their flags) for values out of
-/// their domains.
+/// "camera.noise", "supersample", "realtime"; the CLI names their flags) for
+/// values out of their domains, and "--bind" for an endpoint that is none.
 void validate(const SimParams& params);
 
 /// What will not go as asked, one line each (empty when nothing): paced, a
@@ -159,6 +171,8 @@ struct SimSummary {
   /// small; one that sends a frame's commands at once puts them microseconds
   /// apart (about a period off). Empty in lockstep or without two such commands.
   std::optional<LatencyStats> command_arrival_jitter;
+  /// What --realtime got; nullopt without --realtime.
+  std::optional<RealtimeGrant> realtime;
 };
 /// `sim --json` (docs/commands/serve.md#quadtrack-sim).
 nlohmann::json toJson(const SimSummary& summary);

@@ -1,6 +1,9 @@
 #pragma once
 // The transport of the wire format: ZeroMQ (docs/commands/serve.md "Sockets").
-// The robot binds a ROUTER (Port) where the server connects a DEALER (Link);
+// The robot binds a ROUTER (Port) where the server connects a DEALER (Link),
+// twice: at its endpoint for the control connection (commands, state, stop)
+// and at frameEndpoint() for its camera's frames (docs/formats.md
+// "Connections"), each connection with an I/O thread of its own;
 // the server's --status endpoint is a Port too, to which status clients
 // connect DEALERs. A Port answers whoever spoke last (the robot's server) or
 // every peer that said anything in the last `peer_timeout_s` (status
@@ -25,6 +28,19 @@ namespace quadtrack::net {
 /// ipc://PATH (the forms the docs and tests use).
 void validateEndpoint(const std::string& flag, const std::string& endpoint);
 
+/// The frame connection's endpoint beside a robot's `endpoint` (docs/formats.md
+/// "Connections"): ipc://PATH.frames for ipc://PATH, tcp://HOST:(PORT + 1) for
+/// tcp://HOST:PORT. Throws ParamError(flag) as validateEndpoint does, and for
+/// a TCP port of 0 (a port the system picks has no next one) or 65535.
+std::string frameEndpoint(const std::string& flag, const std::string& endpoint);
+
+/// Which of the robot link's connections a socket is. Each has its own
+/// ZeroMQ context, so its own I/O thread: a 3.7 MB camera frame is taken off
+/// (or put on) its socket in system calls of milliseconds that a kernel
+/// without full preemption does not interrupt, and no command may wait behind
+/// one (docs/commands/serve.md "Timing"). Status clients use the control one.
+enum class Connection { kControl, kFrames };
+
 /// One message off a socket: its kind's name and its bytes (not yet decoded).
 /// A message that is not two frames arrives with an empty kind (malformed).
 struct Received {
@@ -42,6 +58,7 @@ struct SocketParams {
   int receive_high_water_mark = 4;
   std::int64_t max_bytes = (64 << 20) + 4096;  // a larger message closes its connection
   double peer_timeout_s = 5.0;               // Port: a peer silent this long is forgotten
+  Connection connection = Connection::kControl;
 };
 
 /// The name a status client sends to register without sending anything else.
@@ -51,6 +68,8 @@ class Port {
  public:
   /// The robot's: frames out (few), commands in (many).
   static SocketParams robotSide();
+  /// The robot's frame connection: frames out, only hellos in.
+  static SocketParams robotFrames();
   /// Binds. Throws ParamError(flag, ...) naming the endpoint when it cannot.
   Port(const std::string& flag, const std::string& endpoint, const SocketParams& params = robotSide());
   ~Port();
@@ -80,6 +99,8 @@ class Link {
  public:
   /// The server's: commands out (many), frames in (few).
   static SocketParams serverSide();
+  /// The server's frame connection: frames in, only hellos out.
+  static SocketParams serverFrames();
   /// Connects (ZeroMQ connects in the background: a peer that is not there
   /// yet, or restarts, is reached when it binds). Throws ParamError(flag, ...)
   /// for an endpoint ZeroMQ refuses.
@@ -95,6 +116,8 @@ class Link {
   bool send(MessageKind kind, const std::string& bytes);
   /// A raw two-frame message (the fault tests send garbage through it).
   bool sendRaw(const std::string& kind, const std::string& bytes);
+  /// When a message last came off the socket; nullopt before the first.
+  std::optional<std::chrono::steady_clock::time_point> lastReceived() const;
 
  private:
   struct Impl;
