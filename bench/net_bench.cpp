@@ -7,6 +7,15 @@
 //                          the p99 of each stage: decode, Pilot, encode + send;
 //                          /1: the server's side under SCHED_FIFO (serve's, for
 //                          a paced robot), /0 at normal priority
+//   Net_command_beside_frames  a command's way from serve's link thread to
+//                          sim's (src/net/socket_thread.hpp) every 5 ms while
+//                          the robot sends a frame every 50 ms: counters p50_ms,
+//                          p99_ms, max_ms of "posted -> taken off the robot's
+//                          socket"; /0 the frames over the control connection
+//                          (the one connection before), /1 over the frame
+//                          connection (docs/formats.md "Connections"); over
+//                          ipc:// as the paced walks; the link's threads under
+//                          SCHED_FIFO when the process may, as with --realtime
 //   Net_bare_round_trip    the peer: ZeroMQ alone, the same bytes out and the
 //                          same command bytes back, no encoding, no Pilot
 //   Net_wire_frame         the wire format's share: encode + decode of the frame
@@ -61,6 +70,7 @@
 #include "quadtrack/vision/vision_config.hpp"
 #include "src/net/bounded_worker.hpp"
 #include "src/net/realtime.hpp"
+#include "src/net/socket_thread.hpp"
 
 namespace {
 
@@ -151,6 +161,58 @@ void BM_Net_frame_to_commands(benchmark::State& state) {
   state.counters["commands_per_frame"] = static_cast<double>(commands) / static_cast<double>(state.iterations());
 }
 BENCHMARK(BM_Net_frame_to_commands)->Unit(benchmark::kMillisecond)->Iterations(200)->Arg(0)->Arg(1);
+
+void BM_Net_command_beside_frames(benchmark::State& state) {
+  using RobotSide = net::SocketThread<net::Port>;
+  using ServerSide = net::SocketThread<net::Link>;
+  const bool two_connections = state.range(0) == 1;
+  LinkArena arena;
+  const std::string frame = encode(arena.frame(1, 0.0));
+  const std::string ep = "ipc://" + (std::filesystem::temp_directory_path() /
+                                     ("quadtrack-bench-" + std::to_string(::getpid()) + "-" +
+                                      std::to_string(state.range(0))))
+                                        .string();
+  const auto fifo = [](int priority) { return net::realtimeAllowed() ? std::optional<int>(priority) : std::nullopt; };
+  RobotSide robot(fifo(net::kRobotLinkPriority), net::InboxLimits{}, {}, {}, "--bind", ep);
+  ServerSide server(fifo(net::kServerLinkPriority), net::InboxLimits{1000, 2}, {}, {}, "--connect", ep);
+  std::optional<RobotSide> robot_frames;
+  std::optional<ServerSide> server_frames;
+  if (two_connections) {
+    robot_frames.emplace(std::nullopt, robot.inbox(), RobotSide::BeforeWait{}, RobotSide::AfterWait{}, "--bind",
+                         net::frameEndpoint("--bind", ep), net::Port::robotFrames());
+    server_frames.emplace(fifo(net::kFrameWorkPriority), server.inbox(), ServerSide::BeforeWait{},
+                          ServerSide::AfterWait{}, "--connect", net::frameEndpoint("--connect", ep),
+                          net::Link::serverFrames());
+  }
+  auto hello = [](ServerSide& s, RobotSide& r) {
+    while (!s.call([](net::Link& l) { return l.sendRaw(net::kHelloKind, ""); }))
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    while (!r.call([](net::Port& p) { return p.hasPeer(); })) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  };
+  hello(server, robot);
+  if (two_connections) hello(*server_frames, *robot_frames);
+  RobotSide& frames_out = two_connections ? *robot_frames : robot;
+  constexpr auto kPeriod = std::chrono::milliseconds(5);
+  constexpr int kCommandsPerFrame = 10;
+  std::vector<double> way_ms;
+  int tick = 0;
+  Clock::time_point next = Clock::now();
+  for (auto _ : state) {
+    next += kPeriod;
+    net::sleepUntil(next);
+    if (tick++ % kCommandsPerFrame == 0)
+      frames_out.post([&frame](net::Port& p) { p.sendToLast(net::MessageKind::kCameraFrame, std::string(frame)); });
+    const Clock::time_point posted = Clock::now();
+    server.post([](net::Link& l) { l.sendRaw("command", std::string(250, 'c')); });
+    if (const std::optional<net::Received> r = robot.receive(1000)) way_ms.push_back(ms(r->arrived - posted));
+    while (server.receive(0)) {
+    }  // the frames that came: the server's main thread would take them
+  }
+  state.counters["p50_ms"] = quantile(way_ms, 0.5);
+  state.counters["p99_ms"] = quantile(way_ms, 0.99);
+  state.counters["max_ms"] = way_ms.empty() ? 0.0 : *std::max_element(way_ms.begin(), way_ms.end());
+}
+BENCHMARK(BM_Net_command_beside_frames)->Unit(benchmark::kMillisecond)->Iterations(200)->Arg(0)->Arg(1);
 
 void BM_Net_bare_round_trip(benchmark::State& state) {
   LinkArena arena;
