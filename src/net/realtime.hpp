@@ -2,7 +2,7 @@
 // The robot link's timing (docs/commands/serve.md "Timing"): the threads that
 // move commands (serve's sender, sim's receiver, ZeroMQ's I/O thread) and the
 // frame's work of a paced walk run under SCHED_FIFO when the process may
-// (serve's only when asked: serve --realtime; sim's always), so that a loaded
+// (only when asked: serve --realtime, sim --realtime), so that a loaded
 // machine's other work does not delay their wake-ups by a scheduler tick (a
 // lone 100 Hz sleep loop at normal priority overshoots by 3-4 ms at p99 on the
 // shared 2-core machine, under SCHED_FIFO by under 1 ms: bench/net_bench.cpp's
@@ -52,7 +52,7 @@ std::optional<std::string> lockMemory();
 
 /// Whether ZeroMQ's I/O thread runs under SCHED_FIFO (at kIoPriority) when
 /// the process may: yes unless told otherwise before the process's first
-/// socket is made (it starts then); `serve` asks only with --realtime.
+/// socket is made (it starts then); serve and sim ask only with --realtime.
 void setIoThreadRealtime(bool realtime);
 bool ioThreadRealtime();
 
