@@ -2,7 +2,7 @@
 // The robot link's timing (docs/commands/serve.md "Timing"): the threads that
 // move commands (serve's sender, sim's receiver, ZeroMQ's I/O thread) and the
 // frame's work of a paced walk run under SCHED_FIFO when the process may
-// (serve's only when asked: serve --realtime; sim's always), so that a loaded
+// (only when asked: serve --realtime, sim --realtime), so that a loaded
 // machine's other work does not delay their wake-ups by a scheduler tick (a
 // lone 100 Hz sleep loop at normal priority overshoots by 3-4 ms at p99 on the
 // shared 2-core machine, under SCHED_FIFO by under 1 ms: bench/net_bench.cpp's
@@ -52,9 +52,14 @@ std::optional<std::string> lockMemory();
 
 /// Whether ZeroMQ's I/O thread runs under SCHED_FIFO (at kIoPriority) when
 /// the process may: yes unless told otherwise before the process's first
-/// socket is made (it starts then); `serve` asks only with --realtime.
+/// socket is made (it starts then); serve and sim ask only with --realtime.
 void setIoThreadRealtime(bool realtime);
 bool ioThreadRealtime();
+
+/// The CPU that the frame connection's ZeroMQ I/O thread is held to under
+/// SCHED_FIFO (src/net/transport.cpp): the last this process may run on;
+/// nullopt when it may run on only one.
+std::optional<int> frameIoCpu();
 
 /// Puts the calling thread under SCHED_FIFO at `priority` when allowed;
 /// false, and nothing changed, otherwise.
@@ -62,6 +67,35 @@ bool makeThisThreadRealtime(int priority);
 
 /// Back to the normal policy (SCHED_OTHER) for the calling thread.
 void makeThisThreadNormal();
+
+/// How a worker thread runs: as the process's threads do, a few nice levels
+/// below them (kNiceBelowProcess), or under SCHED_FIFO.
+enum class Scheduling { kAsProcess, kBelowProcess, kFifo };
+constexpr int kNiceBelowProcess = 5;
+
+/// One thread's scheduling as a state (serve's frame worker,
+/// docs/commands/serve.md "Timing"): the thread's policy or nice level is
+/// changed only when another state is asked for, and SCHED_FIFO once refused
+/// is not asked for again (the thread runs below the process instead). Made
+/// anywhere; become() is called on the thread it schedules, which must run
+/// as the process's threads do at its first call.
+class ThreadScheduling {
+ public:
+  explicit ThreadScheduling(int fifo_priority) : fifo_priority_(fifo_priority) {}
+  /// Asks for `s`; returns what the thread runs as now (best effort: a nice
+  /// level the thread may not take back leaves it below the process).
+  Scheduling become(Scheduling s);
+  /// Changes of policy or nice level made so far (the system calls that took).
+  int changes() const { return changes_; }
+
+ private:
+  bool setNice(int nice);
+  const int fifo_priority_;
+  Scheduling current_ = Scheduling::kAsProcess;
+  bool fifo_refused_ = false;
+  std::optional<int> base_nice_;  // the thread's nice level at the first become()
+  int changes_ = 0;
+};
 
 /// Sleeps until `t` on the monotonic clock (steady_clock's on Linux) with an
 /// absolute clock_nanosleep: no drift from relative sleeps, and a signal only
