@@ -54,6 +54,7 @@ struct SimOpts : Common {
   // The enum fields' flags, read by enumFlag.
   std::string renderer = fields::nameOf(net::SimParams{}.renderer);
   std::string out_video = fields::nameOf(net::SimParams{}.out_video);
+  std::string out;  // --out's text, SimParams::out_dir when given
 };
 
 // sim's run once its flags are parsed: the files read, one runSim, its report.
@@ -66,7 +67,8 @@ int runSimCommand(SimOpts& o, bool supersample_given, bool out_video_given, Stre
                      "no " + flagName(&net::SimParams::lit_supersample) + " with " +
                          flagName(&net::SimParams::renderer) + " " + o.renderer,
                      "it given");
-  if (out_video_given && o.p.out_dir.empty())
+  if (!o.out.empty()) o.p.out_dir = o.out;
+  if (out_video_given && !o.p.out_dir)
     throw ParamError(flagName(&net::SimParams::out_video),
                      "--out DIR with " + flagName(&net::SimParams::out_video), "no --out");
   const RobotDescription d = o.description();
@@ -113,7 +115,7 @@ void registerSim(Registry& registry) {
     f.example.insert(f.example.end(), {"--out", "{out}"});
     f.variant = {"--noise", "2"};
     f.kill_test = true;
-    addOutput(registry, c, "--out", o->p.out_dir, "Folder for camera.mp4 and poses.csv (the true poses)", f);
+    addOutput(registry, c, "--out", o->out, "Folder for camera.mp4 and poses.csv (the true poses)", f);
   }
   c->add_option(flagName(&net::SimParams::renderer), o->renderer,
                 "The camera: mujoco (MuJoCo's lit arena) or synthetic (the vision renderer, far cheaper)")
@@ -155,6 +157,8 @@ void registerServe(Registry& registry) {
     std::string planner;
     net::PilotParams pilot;
     std::vector<int> size;
+    double fps = 0.0;
+    std::string status, log;  // the flags' text: ServeParams's when given
     net::ServeParams p;
   };
   auto o = std::make_shared<Opts>();
@@ -166,8 +170,8 @@ void registerServe(Registry& registry) {
   c->add_flag("--as-fast-as-possible", o->p.as_fast_as_possible, "With --video: no pacing");
   c->add_option("--camera-device", o->p.device, "Frames from a V4L2 camera (/dev/videoN)");
   c->add_option("--camera-size", o->size, "The device's image size W H [px]")->expected(2);
-  c->add_option("--camera-fps", o->p.camera_fps, "The device's frame rate [Hz]");
-  c->add_option("--status", o->p.status, "Endpoint to bind for status clients (status out, stop in)");
+  c->add_option("--camera-fps", o->fps, "The device's frame rate [Hz]");
+  c->add_option("--status", o->status, "Endpoint to bind for status clients (status out, stop in)");
   {
     // A recording of sim's camera, served offline: the video ends, so the
     // walk ends by camera_ended (exit 1) with its log written.
@@ -180,7 +184,7 @@ void registerServe(Registry& registry) {
     f.variant = {"--step", "0.03"};
     f.exit_code = kExitFailure;
     f.kill_test = true;
-    addOutput(registry, c, "--log", o->p.log_dir, "Folder for the log: frames, estimates, commands, events", f);
+    addOutput(registry, c, "--log", o->log, "Folder for the log: frames, estimates, commands, events", f);
   }
   c->add_flag("--dry-run", o->p.dry_run, "No robot: commands only logged (with --video or --camera-device)");
   c->add_option("--robot-timeout", o->p.robot_timeout_s, "Wait this long for a silent robot [s]")->capture_default_str();
@@ -188,11 +192,14 @@ void registerServe(Registry& registry) {
               "Send each frame's commands at once, not each at its due time (a robot that buffers them)");
   c->add_flag(flagName(&net::ServeParams::realtime), o->p.realtime,
               "Ask for real time (SCHED_FIFO for the command sender, memory locked); --json says what was granted");
-  c->callback([o, &registry] {
+  c->callback([o, c, &registry] {
+    if (o->size.size() == 2) o->p.camera_size_px = std::array<int, 2>{o->size[0], o->size[1]};
+    if (c->count("--camera-fps") > 0) o->p.camera_fps = o->fps;
+    if (c->count("--status") > 0) o->p.status = o->status;
+    if (c->count("--log") > 0) o->p.log_dir = o->log;
     registry.select([o](Streams& s) {
       const RobotDescription d = o->description();
       o->p.pilot = pilotParams(*o, o->planner, o->pilot);
-      if (o->size.size() == 2) o->p.camera_width_px = o->size[0], o->p.camera_height_px = o->size[1];
       const vision::CameraModel camera = vision::loadCamera(o->camera);
       const vision::Palette palette = o->loadPalette();
       catchSignals();

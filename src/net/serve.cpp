@@ -72,9 +72,9 @@ struct Frame {
 // written, so a coder slower than the frames would set serve's pace.
 class Log {
  public:
-  Log(const std::string& dir, const std::vector<io::PathArg>& inputs) {
-    if (dir.empty()) return;
-    folder_ = std::make_unique<io::ResultFolder>(io::PathArg{"--log", dir}, kServeCommand, inputs);
+  Log(const std::optional<std::string>& dir, const std::vector<io::PathArg>& inputs) {
+    if (!dir) return;
+    folder_ = std::make_unique<io::ResultFolder>(io::PathArg{"--log", *dir}, kServeCommand, inputs);
     dir_ = folder_->dir();
     frames_.open(io::joinPath(dir_, "frames.csv"));
     frames_ << "sequence,stamp_s,period_s\n";
@@ -192,9 +192,11 @@ class CaptureSource {
         throw ParamError("--camera-device", "a V4L2 camera device", "'" + p.device + "', which does not exist");
       if (!capture_.open(p.device, cv::CAP_V4L2))
         throw ParamError("--camera-device", "a V4L2 camera device OpenCV can open", "'" + p.device + "'");
-      if (p.camera_width_px > 0) capture_.set(cv::CAP_PROP_FRAME_WIDTH, p.camera_width_px);
-      if (p.camera_height_px > 0) capture_.set(cv::CAP_PROP_FRAME_HEIGHT, p.camera_height_px);
-      if (p.camera_fps > 0) capture_.set(cv::CAP_PROP_FPS, p.camera_fps);
+      if (p.camera_size_px) {
+        capture_.set(cv::CAP_PROP_FRAME_WIDTH, (*p.camera_size_px)[0]);
+        capture_.set(cv::CAP_PROP_FRAME_HEIGHT, (*p.camera_size_px)[1]);
+      }
+      if (p.camera_fps) capture_.set(cv::CAP_PROP_FPS, *p.camera_fps);
       fps_ = capture_.get(cv::CAP_PROP_FPS);
       live_ = true;
     }
@@ -478,7 +480,16 @@ void validate(const ServeParams& p) {
   if (p.dry_run && !p.connect.empty()) throw ParamError("--dry-run", "no robot (--connect) with --dry-run", "--connect");
   if (p.dry_run && sources == 0) throw ParamError("--dry-run", "--video or --camera-device", "neither");
   if (!p.connect.empty()) frameEndpoint("--connect", p.connect);  // the control endpoint's checks too
-  if (!p.status.empty()) validateEndpoint("--status", p.status);
+  if (p.status) validateEndpoint("--status", *p.status);
+  if (p.camera_size_px) {
+    const auto [w, h] = *p.camera_size_px;
+    if (w < 1 || h < 1 || static_cast<std::int64_t>(w) * h > vision::kMaxCameraPixels)
+      throw ParamError("--camera-size",
+                       "a width and height of at least 1 px, " + std::to_string(vision::kMaxCameraPixels) +
+                           " pixels at most",
+                       std::to_string(w) + " " + std::to_string(h));
+  }
+  if (p.camera_fps) requirePositive("--camera-fps", *p.camera_fps);
   requirePositive("--robot-timeout", p.robot_timeout_s);
   if (p.realtime && p.connect.empty())
     throw ParamError("realtime", "a robot (--connect): real time is asked for the thread that sends its commands",
@@ -512,7 +523,7 @@ ServeSummary runServe(const RobotDescription& description, const vision::CameraM
     if (params.realtime) out.realtime = RealtimeGrant::of(robot->realtimeRefused(), memory_lock_refused);
   }
   std::optional<Port> status;
-  if (!params.status.empty()) status.emplace("--status", params.status);
+  if (params.status) status.emplace("--status", *params.status);
   DecoderLimits limits;
   limits.legs = description.robot.legs.size();
   Decoder robot_decoder(limits), status_decoder;

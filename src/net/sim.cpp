@@ -39,10 +39,10 @@ constexpr std::size_t kMaxPending = 1000;
 // folder, put in place whole when the run ends (docs/commands/outputs.md).
 class Recorder {
  public:
-  Recorder(const std::string& dir, const std::vector<io::PathArg>& inputs, double fps,
+  Recorder(const std::optional<std::string>& dir, const std::vector<io::PathArg>& inputs, double fps,
            const cv::Size& size, std::size_t legs, VideoCoding coding) {
-    if (dir.empty()) return;
-    folder_ = std::make_unique<io::ResultFolder>(io::PathArg{"--out", dir}, kSimCommand, inputs);
+    if (!dir) return;
+    folder_ = std::make_unique<io::ResultFolder>(io::PathArg{"--out", *dir}, kSimCommand, inputs);
     video_path_ = folder_->file("camera.mp4");
     // PNG frames are an MP4 object type of their own (0x6D), which FFmpeg
     // writes under the 'mp4v' sample entry and reads back losslessly.

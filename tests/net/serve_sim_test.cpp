@@ -558,6 +558,23 @@ TEST_CASE("a camera device that does not exist is exit 2 with one line") {
   test::checkBadInput(test::cli({"serve", "--camera", kCamera}), "--connect");
 }
 
+// What a device is asked for is stated or left to the device (none), never 0.
+TEST_CASE("serve's --camera-size and --camera-fps are a size and a rate before a device is opened") {
+  const std::vector<std::string> device = {"serve", "--camera-device", "/dev/video99", "--dry-run", "--camera", kCamera};
+  const auto with = [&](std::vector<std::string> extra) {
+    std::vector<std::string> args = device;
+    args.insert(args.end(), extra.begin(), extra.end());
+    return test::cli(args);
+  };
+  test::checkBadInput(with({"--camera-size", "0", "480"}),
+                      "quadtrack: key '--camera-size': expected a width and height of at least 1 px, 25000000 "
+                      "pixels at most, found 0 480");
+  test::checkBadInput(with({"--camera-size", "100000", "100000"}), "--camera-size");
+  test::checkBadInput(with({"--camera-fps", "0"}), "quadtrack: key '--camera-fps': expected a finite number > 0, found 0");
+  // Stated and sound: the device is the next thing to fail.
+  test::checkBadInput(with({"--camera-size", "640", "480", "--camera-fps", "30"}), "--camera-device");
+}
+
 // Their values are enums (net::SimRenderer, net::VideoCoding): a name outside
 // the table is refused before any file is read, naming the flag and the names.
 TEST_CASE("sim's --renderer and --out-video take only the names of their tables") {

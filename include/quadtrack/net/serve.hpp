@@ -8,6 +8,7 @@
 // command and event as it goes; replay runs the Pilot on a log offline and
 // writes the same command file byte for byte.
 
+#include <array>
 #include <atomic>
 #include <cstdint>
 #include <nlohmann/json.hpp>
@@ -31,11 +32,13 @@ struct ServeParams {
   std::string connect;  // --connect ENDPOINT: the robot (and its camera unless video/device)
   std::string video;    // --video FILE
   std::string device;   // --camera-device /dev/videoN
-  int camera_width_px = 0, camera_height_px = 0;  // --camera-size (0: the device's)
-  double camera_fps = 0.0;                        // --camera-fps (0: the device's)
+  /// --camera-size W H: the image size asked of the device [px]; none: the device's own.
+  std::optional<std::array<int, 2>> camera_size_px;
+  /// --camera-fps: the frame rate asked of the device [Hz]; none: the device's own.
+  std::optional<double> camera_fps;
   bool as_fast_as_possible = false;               // --video without pacing
-  std::string status;   // --status ENDPOINT ("" for none)
-  std::string log_dir;  // --log DIR ("" for none)
+  std::optional<std::string> status;   // --status ENDPOINT; none: no status publisher
+  std::optional<std::string> log_dir;  // --log DIR; none: no log
   bool dry_run = false; // no robot: commands only logged
   /// --robot-timeout: a robot silent this long is lost (counted once it has
   /// answered, or its endpoint has taken a hello: a robot still starting up

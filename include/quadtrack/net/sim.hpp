@@ -69,7 +69,7 @@ struct SimParams {
   /// run then does differently.
   double lockstep_wait_s = 30.0;
   double settle_s = 0.5;       // standing before the walk's t = 0 [s]
-  std::string out_dir;         // --out: camera.mp4 and poses.csv ("" for none)
+  std::optional<std::string> out_dir;  // --out: camera.mp4 and poses.csv; none: no recording
   /// The run's input files, kept apart from out_dir (docs/commands/outputs.md).
   std::vector<io::PathArg> inputs;
   SimRenderer renderer = SimRenderer::kMujoco;  // --renderer
