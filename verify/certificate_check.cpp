@@ -70,7 +70,9 @@ BoostInterval endsAndExtrema(const BoostInterval& x, bool sine) {
   const double l = x.lower(), u = x.upper();
   if (!(std::abs(l) < 1e6 && std::abs(u) < 1e6 && u - l < 3.0))
     return sine ? boost::numeric::sin(x) : boost::numeric::cos(x);
-  const double fl = sine ? std::sin(l) : std::cos(l), fu = sine ? std::sin(u) : std::cos(u);
+  // A point (the affine form's centres) needs one call.
+  const double fl = sine ? std::sin(l) : std::cos(l);
+  const double fu = u == l ? fl : sine ? std::sin(u) : std::cos(u);
   double lo = down(down(std::min(fl, fu))), hi = up(up(std::max(fl, fu)));
   constexpr double kPi = 3.141592653589793;  // the double nearest pi (3.9e-17 relative below)
   const double phase = sine ? 0.5 : 0.0;

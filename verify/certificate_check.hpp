@@ -244,12 +244,16 @@ V<I> lawRates(const DampingParams& d, const Trig<I>& t, const I& sigma, const V<
 
 // --- the affine form (docs/verification.md, "The affine form") ------------
 // x = x0 + sum_i x_i eps_i + [-err, err], eps_i in [-1, 1] one symbol per box
-// coordinate (q, the face's two free coordinates, rho), the coefficients in I,
-// err a double rounded up: for every state of the box there is one eps with
-// every quantity's exact value in its form.
+// coordinate (q, the face's two free coordinates, rho): for every state of the
+// box there is one eps with every quantity's exact value in its form.
+// The centre and the coefficients are doubles (the search's are intervals):
+// every operation computes them in round-to-nearest and adds a bound of its
+// rounding errors to err, which is rounded up (docs/verification.md,
+// "Checking time"). The values of sin, cos, 1/x, sqrt and sinc and their
+// derivatives at the centre come from I, so a second interval library still
+// gives its own enclosures of them.
 // The next double above x (std::nextafter towards +inf), by one step of its
-// bit pattern instead of the library call: the affine form rounds every
-// coefficient's error up, and the call was a large share of its time.
+// bit pattern instead of the library call.
 inline double stepUp(double x) {
   if (!(x < std::numeric_limits<double>::infinity())) return x;
   if (x == 0.0) return std::numeric_limits<double>::denorm_min();
@@ -264,102 +268,130 @@ inline double upSum(double a, double b) { return stepUp(a + b); }
 inline double upProduct(double a, double b) { return stepUp(a * b); }
 template <class I>
 double magnitude(const I& x) { return std::max(std::abs(x.lower()), std::abs(x.upper())); }
+template <class I>
+double middle(const I& x) { return 0.5 * x.lower() + 0.5 * x.upper(); }
+
+// Rounding bounds (u = 2^-53, round to nearest): a result computed with at most
+// a few roundings from terms of magnitudes summing to S (a sum of at most 13
+// terms, itself computed in floating point) is within kRoundingRel S of the
+// exact one, plus kUnderflow for the absolute error an underflow may add
+// (below DBL_MIN a product is off by at most 2^-1075 each).
+constexpr double kRoundingRel = 0x1p-49;
+constexpr double kUnderflow = std::numeric_limits<double>::min();
+// An upper bound of an exact sum of at most 13 nonnegative terms from their
+// floating-point sum s (relative error at most 12 u).
+inline double sumBound(double s) { return stepUp(s * (1.0 + 0x1p-49)); }
+// An upper bound of the exact value of an expression of sums and products of
+// nonnegative doubles from its floating-point value v, when no chain of its
+// operations rounds more than 40 times: the computed value is at least the
+// exact one times (1 - u)^40, and DBL_MIN (kUnderflow, which the caller adds)
+// covers what underflow loses.
+inline double errorBound(double v) { return stepUp(v * (1.0 + 0x1p-46)); }
 
 template <class I>
 struct Aff {
-  I x0;
-  std::array<I, 6> x;
+  double x0 = 0.0;
+  std::array<double, 6> x{};
   double err = 0.0;
-  Aff() : x0(0.0) { x.fill(I(0.0)); }
-  Aff(double c) : x0(c) { x.fill(I(0.0)); }  // NOLINT(google-explicit-constructor): a constant
-  explicit Aff(const I& c) : x0(c) { x.fill(I(0.0)); }
-  double radius() const {
-    double r = err;
-    for (const I& c : x)
-      if (!exactZero(c)) r = upSum(r, magnitude(c));
-    return r;
+  Aff() = default;
+  Aff(double c) : x0(c) {}  // NOLINT(google-explicit-constructor): a constant
+  explicit Aff(const I& c) {
+    if (c.lower() == c.upper()) {
+      x0 = c.lower();
+    } else {
+      x0 = middle(c);
+      err = stepUp(std::max(c.upper() - x0, x0 - c.lower()));
+    }
   }
+  // sum_i |x_i| as a double (not rounded up: see sumBound).
+  double linear() const {
+    double s = 0.0;
+    for (const double c : x) s += std::abs(c);
+    return s;
+  }
+  double radius() const { return upSum(err, sumBound(linear())); }
   I range() const {
     const double r = radius();
-    return I(stepDown(x0.lower() - r), stepUp(x0.upper() + r));
+    return I(stepDown(x0 - r), stepUp(x0 + r));
   }
 };
-// A coefficient or error that is exactly 0 contributes exactly 0 (the rule of
-// the matrix products above): the sums and products below leave it out rather
-// than add the rounding of 0 (a constant's symbols, the first joint's under the
-// rotation symmetry). Each result is the exact operation's, rounded outward.
+// alpha a + beta b + c0 (alpha, beta, c0 doubles), its rounding in err.
 template <class I>
-I sumOf(const I& a, const I& b) { return exactZero(a) ? b : exactZero(b) ? a : a + b; }
-inline double upSumOf(double a, double b) { return a == 0.0 ? b : b == 0.0 ? a : upSum(a, b); }
-inline double upProductOf(double a, double b) { return a == 0.0 || b == 0.0 ? 0.0 : upProduct(a, b); }
-template <class I>
-Aff<I> operator+(const Aff<I>& a, const Aff<I>& b) {
-  Aff<I> r(sumOf(a.x0, b.x0));
-  for (int i = 0; i < 6; ++i) r.x[i] = sumOf(a.x[i], b.x[i]);
-  r.err = upSumOf(a.err, b.err);
+Aff<I> combine(double alpha, const Aff<I>& a, double beta, const Aff<I>& b, double c0 = 0.0) {
+  Aff<I> r;
+  r.x0 = alpha * a.x0 + beta * b.x0 + c0;
+  for (int i = 0; i < 6; ++i) r.x[i] = alpha * a.x[i] + beta * b.x[i];
+  const double sizes = std::abs(alpha) * (std::abs(a.x0) + a.linear()) +
+                       std::abs(beta) * (std::abs(b.x0) + b.linear()) + std::abs(c0);
+  r.err = errorBound(std::abs(alpha) * a.err + std::abs(beta) * b.err + kRoundingRel * sizes + kUnderflow);
   return r;
 }
+template <class I>
+Aff<I> operator+(const Aff<I>& a, const Aff<I>& b) { return combine(1.0, a, 1.0, b); }
 template <class I>
 Aff<I> operator-(const Aff<I>& a) {
-  Aff<I> r(-a.x0);
-  for (int i = 0; i < 6; ++i) r.x[i] = -a.x[i];
-  r.err = a.err;
+  Aff<I> r = a;
+  r.x0 = -a.x0;
+  for (double& c : r.x) c = -c;
   return r;
 }
 template <class I>
-Aff<I> operator-(const Aff<I>& a, const Aff<I>& b) { return a + (-b); }
+Aff<I> operator-(const Aff<I>& a, const Aff<I>& b) { return combine(1.0, a, -1.0, b); }
 template <class I>
 bool exactZero(const Aff<I>& a) {
-  if (a.err != 0.0 || !exactZero(a.x0)) return false;
-  for (const I& c : a.x)
-    if (!exactZero(c)) return false;
+  if (a.err != 0.0 || a.x0 != 0.0) return false;
+  for (const double c : a.x)
+    if (c != 0.0) return false;
   return true;
 }
+// (a0 + La + ea)(b0 + Lb + eb) = a0 b0 + a0 Lb + b0 La + [a0 eb + b0 ea + (La + ea)(Lb + eb)].
 template <class I>
 Aff<I> operator*(const Aff<I>& a, const Aff<I>& b) {
-  Aff<I> r(a.x0 * b.x0);
-  for (int i = 0; i < 6; ++i) {
-    const bool za = exactZero(a.x[i]), zb = exactZero(b.x[i]);
-    r.x[i] = za && zb ? I(0.0) : za ? a.x0 * b.x[i] : zb ? b.x0 * a.x[i] : a.x0 * b.x[i] + b.x0 * a.x[i];
-  }
-  r.err = upSumOf(upSumOf(upProductOf(magnitude(a.x0), b.err), upProductOf(magnitude(b.x0), a.err)),
-                  upProductOf(a.radius(), b.radius()));
+  Aff<I> r;
+  r.x0 = a.x0 * b.x0;
+  for (int i = 0; i < 6; ++i) r.x[i] = a.x0 * b.x[i] + b.x0 * a.x[i];
+  const double la = a.linear(), lb = b.linear();
+  const double ma = std::abs(a.x0), mb = std::abs(b.x0);
+  const double sizes = ma * (mb + lb) + mb * la;
+  r.err = errorBound(ma * b.err + mb * a.err + (a.err + la) * (b.err + lb) + kRoundingRel * sizes + kUnderflow);
   return r;
 }
 template <class I>
-Aff<I> operator+(const Aff<I>& a, double b) { return a + Aff<I>(b); }
+Aff<I> operator+(const Aff<I>& a, double b) { return combine(1.0, a, 0.0, a, b); }
 template <class I>
-Aff<I> operator-(const Aff<I>& a, double b) { return a - Aff<I>(b); }
+Aff<I> operator-(const Aff<I>& a, double b) { return combine(1.0, a, 0.0, a, -b); }
 template <class I>
-Aff<I> operator*(const Aff<I>& a, double b) { return a * Aff<I>(b); }
+Aff<I> operator*(const Aff<I>& a, double b) { return combine(b, a, 0.0, a); }
 template <class I>
-Aff<I> operator*(double a, const Aff<I>& b) { return Aff<I>(a) * b; }
+Aff<I> operator*(double a, const Aff<I>& b) { return combine(a, b, 0.0, b); }
 template <class I>
 Aff<I>& operator+=(Aff<I>& a, const Aff<I>& b) { return a = a + b; }
-// f(a) = f(m) + f'(m) (a - m) + R, |R| <= f2 (a - m)^2 / 2, f2 >= |f''| over a's range.
+// f(a) at the centre m = a.x0: f(m) + f'(m) (a - m) + R, |R| <= f2 (a - m)^2 / 2
+// with f2 >= |f''| over a's range and |a - m| <= radius(a); fm, dfm: enclosures
+// of f(m), f'(m), used as their midpoints plus their radii.
 template <class I>
-Aff<I> unary(const Aff<I>& a, double m, const I& fm, const I& dfm, double f2) {
-  Aff<I> r(fm + dfm * (a.x0 - I(m)));
-  double dist = upSum(magnitude(a.x0 - I(m)), a.err);
-  for (int i = 0; i < 6; ++i) {
-    if (exactZero(a.x[i])) continue;  // r.x[i] stays exactly 0
-    r.x[i] = dfm * a.x[i];
-    dist = upSum(dist, magnitude(a.x[i]));
-  }
-  r.err = upSumOf(upProductOf(magnitude(dfm), a.err), upProduct(upProduct(0.5, f2), upProduct(dist, dist)));
+Aff<I> unary(const Aff<I>& a, const I& fm, const I& dfm, double f2) {
+  const Aff<I> value(fm);
+  const double d = middle(dfm);
+  const double d_radius = stepUp(std::max(dfm.upper() - d, d - dfm.lower()));
+  Aff<I> r;
+  r.x0 = value.x0;
+  for (int i = 0; i < 6; ++i) r.x[i] = d * a.x[i];
+  const double la = a.linear();
+  const double dist = a.err + la;
+  r.err = errorBound(value.err + magnitude(dfm) * a.err + d_radius * la + 0.5 * f2 * (dist * dist) +
+                     kRoundingRel * (std::abs(d) * la) + kUnderflow);
   return r;
 }
 template <class I>
-double middle(const I& x) { return 0.5 * x.lower() + 0.5 * x.upper(); }
-template <class I>
 Aff<I> sin(const Aff<I>& a) {
-  const double m = middle(a.x0);
-  return unary(a, m, sin(I(m)), cos(I(m)), magnitude(sin(a.range())));
+  const I m(a.x0);
+  return unary(a, sin(m), cos(m), magnitude(sin(a.range())));
 }
 template <class I>
 Aff<I> cos(const Aff<I>& a) {
-  const double m = middle(a.x0);
-  return unary(a, m, cos(I(m)), -sin(I(m)), magnitude(cos(a.range())));
+  const I m(a.x0);
+  return unary(a, cos(m), -sin(m), magnitude(cos(a.range())));
 }
 template <class I>
 Aff<I> square(const Aff<I>& a) { return a * a; }
@@ -367,22 +399,19 @@ Aff<I> square(const Aff<I>& a) { return a * a; }
 template <class I>
 Aff<I> operator/(const Aff<I>& a, const Aff<I>& b) {
   const I range = b.range();
-  if (!(range.lower() > 0.0 || range.upper() < 0.0))
-    return Aff<I>(I(std::numeric_limits<double>::quiet_NaN()));
-  const double m = middle(b.x0);
-  const I inv = I(1.0) / I(m);
+  if (!(range.lower() > 0.0 || range.upper() < 0.0)) return Aff<I>(std::numeric_limits<double>::quiet_NaN());
+  const I inv = I(1.0) / I(b.x0);
   const I low(std::min(std::abs(range.lower()), std::abs(range.upper())));
-  return a * unary(b, m, inv, -(inv * inv), (I(2.0) / (low * low * low)).upper());
+  return a * unary(b, inv, -(inv * inv), (I(2.0) / (low * low * low)).upper());
 }
 // sqrt(b), b > 0: f'' = -1 / (4 b^(3/2)), largest in magnitude at the range's
 // lower end; not finite where that end is not > 0.
 template <class I>
 Aff<I> sqrt(const Aff<I>& b) {
   const I range = b.range();
-  if (!(range.lower() > 0.0)) return Aff<I>(I(std::numeric_limits<double>::quiet_NaN()));
-  const double m = middle(b.x0);
-  const I root = sqrt(I(m)), low(range.lower());
-  return unary(b, m, root, I(0.5) / root, (I(0.25) / (low * sqrt(low))).upper());
+  if (!(range.lower() > 0.0)) return Aff<I>(std::numeric_limits<double>::quiet_NaN());
+  const I root = sqrt(I(b.x0)), low(range.lower());
+  return unary(b, root, I(0.5) / root, (I(0.25) / (low * sqrt(low))).upper());
 }
 // max(0, x) for x's range [l, u], l < 0 < u: with s = u / (u - l) (any s in
 // [0, 1] is sound), s x <= max(0, x) <= s x + max(-s l, (1 - s) u) on [l, u].
@@ -394,7 +423,7 @@ Aff<I> positivePart(const Aff<I>& x) {
   const double s = std::min(1.0, std::max(0.0, range.upper() / (range.upper() - range.lower())));
   const double band = std::max((I(-s) * I(range.lower())).upper(), ((I(1.0) - I(s)) * I(range.upper())).upper());
   const double half = upProduct(0.5, band);
-  Aff<I> r = Aff<I>(I(s)) * x + Aff<I>(I(half));
+  Aff<I> r = combine(s, x, 0.0, x, half);
   r.err = upSum(r.err, half);
   return r;
 }
@@ -402,7 +431,7 @@ Aff<I> positivePart(const Aff<I>& x) {
 // below |m| = 0.5 by its alternating series -m/3 + m^3/30 - m^5/840 (+- m^7/45360).
 template <class I>
 Aff<I> sinc(const Aff<I>& a) {
-  const double m = middle(a.x0);
+  const double m = a.x0;
   const I x(m);
   I d(0.0);
   if (std::abs(m) >= 0.5) {
@@ -413,20 +442,19 @@ Aff<I> sinc(const Aff<I>& a) {
     const double tail = magnitude(square(x2) * x2 * x / I(45360.0));
     d = I(std::nextafter(series.lower() - tail, -1.0), std::nextafter(series.upper() + tail, 1.0));
   }
-  return unary(a, m, sinc(x), d, std::nextafter(1.0 / 3.0, 1.0));
+  return unary(a, sinc(x), d, std::nextafter(1.0 / 3.0, 1.0));
 }
 template <class I>
 bool finiteAll(const I& x) { return !undecided(x); }
 template <class I>
 bool finiteAll(const Aff<I>& a) {
-  if (undecided(a.x0) || !std::isfinite(a.err)) return false;
-  for (const I& c : a.x)
-    if (undecided(c)) return false;
+  if (!std::isfinite(a.x0) || !std::isfinite(a.err)) return false;
+  for (const double c : a.x)
+    if (!std::isfinite(c)) return false;
   return true;
 }
 template <class I>
 I rangeOf(const Aff<I>& a) { return a.range(); }
-
 // The damped law on affine forms (t: the forms, tv: their ranges): sigma =
 // min(|reach|, sigma_min(P)) with the signs of reach and det fixed over the box
 // and one of the two surely the smaller (else false), l2 = max(0, 1 - (sigma /
@@ -555,8 +583,11 @@ I affineDecrease(const Claim<I>& cl, const Coords& lo, const Coords& hi, int fac
   const auto variable = [](const I& range, int i) {
     const double mid = middle(range);
     T a(mid);
-    a.x[i] = I(std::nextafter(std::max(range.upper() - mid, mid - range.lower()),
-                              std::numeric_limits<double>::infinity()));
+    // A coordinate of width 0 (the first joint under the rotation symmetry) is
+    // the constant mid exactly: its symbol stays exactly 0 rather than a
+    // denormal coefficient that every operation would carry (and round).
+    if (range.lower() == range.upper()) return a;
+    a.x[i] = stepUp(std::max(range.upper() - mid, mid - range.lower()));
     return a;
   };
   V<T> Q, c;

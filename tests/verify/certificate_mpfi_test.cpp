@@ -13,6 +13,7 @@
 #include <fstream>
 #include <limits>
 #include <map>
+#include <random>
 #include <sstream>
 #include <string>
 #include <utility>
@@ -337,4 +338,64 @@ TEST_CASE("MPFI confirms the leaves that only the affine form of the damped law 
   region.sigma_min_m = 0.002;
   region.exclude_clamped = true;
   recheckAffineLeaves(leg, ctl, region);
+}
+
+TEST_CASE("the checker's affine form contains products, quotients, sin, cos, sinc, sqrt and the positive part at sampled points") {
+  // Its centre and coefficients are doubles whose rounding errors go to err
+  // (certificate_check.hpp): every form, evaluated at a point's symbols, must
+  // contain the exact value (long double reference), on MPFI's values of the
+  // functions at the centres.
+  using A = checker::Aff<mp::Interval>;
+  const auto variable = [](double lo, double hi, int i) {
+    A a(0.5 * lo + 0.5 * hi);
+    a.x[static_cast<std::size_t>(i)] = checker::stepUp(std::max(hi - a.x0, a.x0 - lo));
+    return a;
+  };
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  constexpr int kBoxes = 200, kPoints = 10;
+  int compared = 0;
+  for (int b = 0; b < kBoxes; ++b) {
+    const double x_lo = 6.0 * unit(rng) - 3.0;
+    const double y_lo = 0.5 + 2.0 * unit(rng);
+    const double x_hi = x_lo + (b % 2 == 0 ? 0.5 : 1e-6) * unit(rng);
+    const double y_hi = y_lo + 0.3 * unit(rng);
+    const A x = variable(x_lo, x_hi, 0), y = variable(y_lo, y_hi, 1);
+    const A third(mp::Interval(1.0) / mp::Interval(3.0));  // an interval constant
+    const std::array<A, 9> forms = {x * y, x / y, sin(x * y), cos(x - y), sinc(x), square(x) - 2.0 * y,
+                                    sqrt(y), positivePart(x - 0.1 * y), third * x + y};
+    for (int p = 0; p < kPoints; ++p) {
+      const double xv = x_lo + (x_hi - x_lo) * unit(rng);
+      const double yv = y_lo + (y_hi - y_lo) * unit(rng);
+      const long double ex = (static_cast<long double>(xv) - x.x0) / x.x[0];
+      const long double ey = (static_cast<long double>(yv) - y.x0) / y.x[1];
+      REQUIRE(std::abs(ex) <= 1.0L);
+      REQUIRE(std::abs(ey) <= 1.0L);
+      const long double X = xv, Y = yv;
+      const std::array<long double, 9> exact = {X * Y, X / Y, std::sin(X * Y), std::cos(X - Y),
+                                                X == 0 ? 1.0L : std::sin(X) / X, X * X - 2 * Y,
+                                                std::sqrt(Y), std::max(0.0L, X - 0.1L * Y), X / 3 + Y};
+      for (std::size_t k = 0; k < forms.size(); ++k) {
+        const A& f = forms[k];
+        const long double at = f.x0 + f.x[0] * ex + f.x[1] * ey;
+        // The long double reference's own error, far below the forms' widths.
+        const long double slack = 1e-15L * (1.0L + std::abs(exact[k]));
+        CHECK(std::abs(at - exact[k]) <= f.err + slack);
+        CHECK(f.range().lower() <= static_cast<double>(exact[k]) + 1e-15);
+        CHECK(f.range().upper() >= static_cast<double>(exact[k]) - 1e-15);
+      }
+      ++compared;
+    }
+  }
+  CHECK(compared == kBoxes * kPoints);
+  // A narrow box's forms are tight: second order in the width plus a few ulps.
+  const A x = variable(0.7, 0.7 + 1e-6, 0), y = variable(1.1, 1.1 + 1e-6, 1);
+  CHECK(sin(x * y).err < 1e-11);
+  CHECK(sinc(x).err < 1e-11);
+  CHECK((x / y).err < 1e-11);
+  CHECK(sqrt(y).err < 1e-11);
+  // A constant stays exact: no symbol, no error.
+  const A two(mp::Interval(2.0));
+  CHECK(two.err == 0.0);
+  CHECK((two * x).x[0] == 2.0 * x.x[0]);
 }
