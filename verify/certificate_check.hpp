@@ -641,13 +641,50 @@ struct LeafCheck {
 // first, and the others after it as without a hint, so the leaf is accepted on
 // the same terms whatever it names (some form's sound bound reaches `wanted`);
 // only the work differs.
+// The states of a box in the region (docs/verification.md, "The region's sigma
+// bound"): slices of q2 and q3 on which sigma_min(J(q)) < S everywhere hold
+// none, so each end of the two is cut by halves of the width (1/2, 1/4, ...,
+// 1/64) wherever the slice is so; a box wholly below S or wholly above is kept.
 template <class I>
-LeafCheck enclose(const Claim<I>& cl, const Coords& lo, const Coords& hi, int face,
+void cutToRegion(const Claim<I>& cl, Coords* lo, Coords* hi) {
+  const double S = cl.region.sigma_min_m;
+  if (!(S > 0.0)) return;
+  const auto sigmaOver = [&](const Coords& l, const Coords& h) {
+    return sigmaMin(cl.leg, trig(cl.leg, V<I>{I(l[0], h[0]), I(l[1], h[1]), I(l[2], h[2])}));
+  };
+  const I sigma = sigmaOver(*lo, *hi);
+  if (sigma.lower() >= S || sigma.upper() < S) return;
+  for (const std::size_t d : {std::size_t{1}, std::size_t{2}}) {
+    for (const bool low_end : {true, false}) {
+      double step = (*hi)[d] - (*lo)[d];
+      for (int k = 0; k < 6; ++k) {
+        step *= 0.5;
+        Coords l = *lo, h = *hi;
+        if (low_end) {
+          h[d] = (*lo)[d] + step;
+        } else {
+          l[d] = (*hi)[d] - step;
+        }
+        if (!(l[d] < h[d]) || !(sigmaOver(l, h).upper() < S)) continue;
+        if (low_end) {
+          (*lo)[d] = h[d];
+        } else {
+          (*hi)[d] = l[d];
+        }
+      }
+    }
+  }
+}
+
+template <class I>
+LeafCheck enclose(const Claim<I>& cl, const Coords& leaf_lo, const Coords& leaf_hi, int face,
                   double wanted = std::numeric_limits<double>::infinity(), bool affine = true,
                   std::optional<ProofForm> first = std::nullopt) {
   const LegParams& leg = cl.leg;
   const ControllerParams& k = cl.controller;
   LeafCheck out;
+  Coords lo = leaf_lo, hi = leaf_hi;
+  cutToRegion(cl, &lo, &hi);
   const V<I> Q = {I(lo[0], hi[0]), I(lo[1], hi[1]), I(lo[2], hi[2])};
   V<I> c;
   std::size_t free = 3;  // the face's free coordinates, in order
@@ -952,6 +989,9 @@ template <class I>
 std::string checkLeaf(const Claim<I>& claim, const CertificateLeaf& leaf) {
   if (leaf.stated == Leaf::kProved) {
     const LeafCheck found = enclose(claim, leaf.lo, leaf.hi, leaf.face, leaf.bound, true, leaf.hint);
+    // No state of the box in the region (sigma_min < S wherever cutToRegion
+    // left it): the claim holds on it whatever the bound.
+    if (found.leaf == Leaf::kSigma && leaf.bound < 1.0 - claim.region.margin) return "";
     if (found.leaf != Leaf::kProved) return "the enclosure does not prove this box";
     if (!(leaf.bound < 1.0 - claim.region.margin) || leaf.bound < found.bound - 1e-9)
       return "leaf bound " + formatNumber(leaf.bound) + " is below the enclosure's " +

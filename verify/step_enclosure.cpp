@@ -23,6 +23,8 @@ constexpr double kBranchSlack = 1e-9;
 constexpr int kMaxGrowths = 6;
 // The affine form is tried on boxes whose step may move q2 or q3 this far [rad].
 constexpr double kAffineMinStep_rad = 0.05;
+// regionBox halves the slice it tries to cut off each end this often.
+constexpr int kShaveSteps = 6;
 
 // The small vector helpers are forced inline: called dozens of times per
 // enclosure, out of line they pass every Interval through memory.
@@ -501,8 +503,9 @@ V3 footDifference(const LegParams& leg, const Kin& k, const V3& Q, Interval rho,
 
 }  // namespace enclosure_detail
 
-void refineWithAffine(const StepModel& model, const StateBox& box, BoxEnclosure* e, AffineScope scope) {
+void refineWithAffine(const StepModel& model, const StateBox& leaf, BoxEnclosure* e, AffineScope scope) {
   if (e->outcome != BoxOutcome::kUndecidedBound) return;
+  const StateBox box = regionBox(model, leaf);
   if (!(scope == AffineScope::kTrial ? e->affine_open : e->affine_applies)) return;
   e->affine_open = false;
   const V3 c = faceVector(box);
@@ -591,8 +594,43 @@ StepModel makeStepModel(const LegParams& leg, const ControllerParams& controller
   return m;
 }
 
-BoxEnclosure encloseStep(const StepModel& model, const StateBox& box) {
+StateBox regionBox(const StepModel& model, const StateBox& box) {
+  const double S = model.sigma_min_m;
+  if (!(S > 0.0)) return box;
+  const LegParams& leg = model.leg;
+  const auto sigmaOver = [&](const StateBox& b) {
+    const V3 Q = {Interval(b.lo[0], b.hi[0]), Interval(b.lo[1], b.hi[1]), Interval(b.lo[2], b.hi[2])};
+    return enclosure_detail::sigmaMin(leg, enclosure_detail::kinematics(leg, Q));
+  };
+  const Interval sigma = sigmaOver(box);
+  if (sigma.lo >= S || sigma.hi < S) return box;
+  // A slice is cut only when sigma_min < S (1 - kBranchSlack) on it: the
+  // checker, which cuts where sigma_min < S, then cuts at least as much.
+  const double below = S * (1.0 - kBranchSlack);
+  StateBox out = box;
+  for (const std::size_t d : {std::size_t{1}, std::size_t{2}}) {
+    for (const bool low_end : {true, false}) {
+      const double width = out.hi[d] - out.lo[d];
+      double step = width;
+      for (int k = 0; k < kShaveSteps; ++k) {
+        step *= 0.5;
+        StateBox slice = out;
+        if (low_end) {
+          slice.hi[d] = out.lo[d] + step;
+        } else {
+          slice.lo[d] = out.hi[d] - step;
+        }
+        if (!(slice.lo[d] < slice.hi[d]) || !(sigmaOver(slice).hi < below)) continue;
+        (low_end ? out.lo[d] : out.hi[d]) = low_end ? slice.hi[d] : slice.lo[d];
+      }
+    }
+  }
+  return out;
+}
+
+BoxEnclosure encloseStep(const StepModel& model, const StateBox& leaf) {
   using namespace enclosure_detail;
+  const StateBox box = regionBox(model, leaf);
   const LegParams& leg = model.leg;
   const ControllerParams& ctl = model.controller;
   BoxEnclosure out;

@@ -111,6 +111,11 @@ struct BoxEnclosure {
   ProofForm proved_by = ProofForm::kMeanValue;
 };
 
+/// The box with slices of q2 and q3 cut off where sigma_min(J(q)) < S on the
+/// whole slice (those states are outside the region): the states of the box in
+/// the region all lie in it (docs/verification.md, "The region's sigma bound").
+/// The box itself where it holds no state with sigma_min < S, or none in the region.
+StateBox regionBox(const StepModel& model, const StateBox& box);
 /// Encloses the step over the box. Sound: every state of the box in the
 /// region satisfies the claim when the outcome is kProved.
 BoxEnclosure encloseStep(const StepModel& model, const StateBox& box);

@@ -275,6 +275,8 @@ TEST_CASE("MPFI does not confirm a box the certificate's claim does not hold on"
   int tampered = 0;
   for (const checker::CertificateLeaf& leaf : s.leaves) {
     if (leaf.stated != checker::Leaf::kProved || tampered >= 20) continue;
+    // A leaf with no state in the region takes any bound: only the others.
+    if (checker::enclose(claim, leaf.lo, leaf.hi, leaf.face).leaf != checker::Leaf::kProved) continue;
     ++tampered;
     checker::CertificateLeaf lower = leaf;  // a bound below what the box allows
     lower.bound = 0.98;

@@ -444,3 +444,49 @@ TEST_CASE("the affine form of a damped step contains integrateStep's decrease an
   MESSAGE("damped affine form: " << damped << " boxes, " << compared << " states compared, " << only_affine
                                  << " boxes proved by it alone");
 }
+
+TEST_CASE("regionBox keeps every state of a box with sigma_min >= S and cuts slices below S off boxes across it") {
+  // Boxes of the paper leg's joint space across sigma_min = 0.01 (the folded
+  // and the stretched elbow): every sampled q of the box with sigma_min(J(q))
+  // >= S must lie in the cut box, and the cuts must shrink some boxes.
+  const LegParams leg = paper::leg();
+  const ControllerParams ctl = paper::controller();
+  const double S = 0.01;
+  const StepModel model = makeStepModel(leg, ctl, 0.02, S, 0.0, true);
+  RandomBox r;
+  int across = 0, cut = 0, kept = 0;
+  for (int b = 0; b < kBoxes * 10 && across < kBoxes; ++b) {
+    StateBox box = r.stateBox(leg, 0.1, -1, 0.0, 0.02, false);
+    // Move the box's q3 next to a singular elbow (theta3 = 0 or -pi).
+    const double w3 = box.hi[2] - box.lo[2];
+    box.lo[2] = (b % 2 == 0 ? -0.15 : -3.1416 + 0.05) + 0.1 * r.unit(r.rng);
+    box.hi[2] = box.lo[2] + w3;
+    const ed::V3 Q = {Interval(box.lo[0], box.hi[0]), Interval(box.lo[1], box.hi[1]), Interval(box.lo[2], box.hi[2])};
+    const Interval sigma = ed::sigmaMin(leg, ed::kinematics(leg, Q));
+    if (!(sigma.lo < S && sigma.hi >= S)) continue;
+    ++across;
+    const StateBox in = regionBox(model, box);
+    bool smaller = false;
+    for (std::size_t d = 0; d < kBoxDims; ++d) {
+      REQUIRE(box.lo[d] <= in.lo[d]);
+      REQUIRE(in.hi[d] <= box.hi[d]);
+      REQUIRE(in.lo[d] <= in.hi[d]);
+      smaller = smaller || in.lo[d] > box.lo[d] || in.hi[d] < box.hi[d];
+    }
+    cut += smaller ? 1 : 0;
+    for (int p = 0; p < kPointsPerBox; ++p) {
+      const RandomBox::State st = r.state(box);
+      if (legKinematics(leg, st.q).sigmaMin() < S) continue;
+      ++kept;
+      for (int i = 0; i < 3; ++i) {
+        const std::size_t d = static_cast<std::size_t>(i);
+        CHECK(in.lo[d] <= st.q(i));
+        CHECK(st.q(i) <= in.hi[d]);
+      }
+    }
+  }
+  CHECK(across == kBoxes);
+  CHECK(cut > kBoxes / 2);
+  CHECK(kept > 500);
+  MESSAGE("regionBox: " << cut << " of " << across << " boxes across sigma_min = S cut, " << kept << " states kept");
+}
