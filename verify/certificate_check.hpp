@@ -649,8 +649,16 @@ template <class I>
 void cutToRegion(const Claim<I>& cl, Coords* lo, Coords* hi) {
   const double S = cl.region.sigma_min_m;
   if (!(S > 0.0)) return;
+  // sigma_min(J) over a box from the three quantities it depends on (the
+  // joint-2 and joint-3 readings only), four interval sines and cosines.
+  const LegParams& leg = cl.leg;
   const auto sigmaOver = [&](const Coords& l, const Coords& h) {
-    return sigmaMin(cl.leg, trig(cl.leg, V<I>{I(l[0], h[0]), I(l[1], h[1]), I(l[2], h[2])}));
+    const I t2 = I(l[1], h[1]) + leg.theta_offset_rad(1), t3 = I(l[2], h[2]) + leg.theta_offset_rad(2);
+    Trig<I> t;
+    t.c3 = cos(t3);
+    t.reach = I(leg.a_m(0)) + (leg.a_m(1) * cos(t2) + leg.a_m(2) * cos(t2 + t3));
+    t.det = -((I(leg.a_m(1)) * leg.a_m(2)) * sin(t3));
+    return sigmaMin(leg, t);
   };
   const I sigma = sigmaOver(*lo, *hi);
   if (sigma.lower() >= S || sigma.upper() < S) return;
