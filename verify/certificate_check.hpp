@@ -641,7 +641,7 @@ struct LeafCheck {
 // first, and the others after it as without a hint, so the leaf is accepted on
 // the same terms whatever it names (some form's sound bound reaches `wanted`);
 // only the work differs.
-// The states of a box in the region (docs/verification.md, "The region's sigma
+// The states of a box in the region (docs/verification.md, "The region's σ
 // bound"): slices of q2 and q3 on which sigma_min(J(q)) < S everywhere hold
 // none, so each end of the two is cut by halves of the width (1/2, 1/4, ...,
 // 1/64) wherever the slice is so; a box wholly below S or wholly above is kept.
@@ -665,6 +665,17 @@ void cutToRegion(const Claim<I>& cl, Coords* lo, Coords* hi) {
   for (const std::size_t d : {std::size_t{1}, std::size_t{2}}) {
     for (const bool low_end : {true, false}) {
       double step = (*hi)[d] - (*lo)[d];
+      // Where the thinnest slice tried is not cut, no wider one is.
+      {
+        Coords l = *lo, h = *hi;
+        const double thin = std::ldexp(step, -6);
+        if (low_end) {
+          h[d] = (*lo)[d] + thin;
+        } else {
+          l[d] = (*hi)[d] - thin;
+        }
+        if (!(l[d] < h[d]) || !(sigmaOver(l, h).upper() < S)) continue;
+      }
       for (int k = 0; k < 6; ++k) {
         step *= 0.5;
         Coords l = *lo, h = *hi;

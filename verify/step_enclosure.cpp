@@ -611,6 +611,16 @@ StateBox regionBox(const StepModel& model, const StateBox& box) {
   for (const std::size_t d : {std::size_t{1}, std::size_t{2}}) {
     for (const bool low_end : {true, false}) {
       const double width = out.hi[d] - out.lo[d];
+      // Every slice tried below holds the thinnest one: where that is not cut,
+      // none is (interval enclosures grow with their argument).
+      StateBox thinnest = out;
+      const double thin = std::ldexp(width, -kShaveSteps);
+      if (low_end) {
+        thinnest.hi[d] = out.lo[d] + thin;
+      } else {
+        thinnest.lo[d] = out.hi[d] - thin;
+      }
+      if (!(thinnest.lo[d] < thinnest.hi[d]) || !(sigmaOver(thinnest).hi < below)) continue;
       double step = width;
       for (int k = 0; k < kShaveSteps; ++k) {
         step *= 0.5;
