@@ -505,9 +505,9 @@ V3 footDifference(const LegParams& leg, const Kin& k, const V3& Q, Interval rho,
 
 void refineWithAffine(const StepModel& model, const StateBox& leaf, BoxEnclosure* e, AffineScope scope) {
   if (e->outcome != BoxOutcome::kUndecidedBound) return;
-  const StateBox box = regionBox(model, leaf);
   if (!(scope == AffineScope::kTrial ? e->affine_open : e->affine_applies)) return;
   e->affine_open = false;
+  const StateBox box = regionBox(model, leaf);
   const V3 c = faceVector(box);
   const std::optional<Interval> rho = regionRho(model, box, c);
   e->affine_applies = false;  // tried
