@@ -596,7 +596,10 @@ StepModel makeStepModel(const LegParams& leg, const ControllerParams& controller
 
 StateBox regionBox(const StepModel& model, const StateBox& box) {
   const double S = model.sigma_min_m;
-  if (!(S > 0.0)) return box;
+  // RK4 only: with explicit Euler the cut made leg_other_euler.yaml's tree at
+  // dt = 0.0405 s `unknown` within 5e5 boxes (97.9 % proved) where the whole
+  // boxes certify it in 493 234 (docs/verification.md, "The region's σ bound").
+  if (!(S > 0.0) || model.controller.integrator != Integrator::kRk4) return box;
   const LegParams& leg = model.leg;
   const auto sigmaOver = [&](const StateBox& b) {
     const V3 Q = {Interval(b.lo[0], b.hi[0]), Interval(b.lo[1], b.hi[1]), Interval(b.lo[2], b.hi[2])};

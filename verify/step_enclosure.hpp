@@ -114,7 +114,8 @@ struct BoxEnclosure {
 /// The box with slices of q2 and q3 cut off where sigma_min(J(q)) < S on the
 /// whole slice (those states are outside the region): the states of the box in
 /// the region all lie in it (docs/verification.md, "The region's σ bound").
-/// The box itself where it holds no state with sigma_min < S, or none in the region.
+/// The box itself where it holds no state with sigma_min < S, or none in the
+/// region, and for explicit Euler (whose search keeps its boxes whole).
 StateBox regionBox(const StepModel& model, const StateBox& box);
 /// Encloses the step over the box. Sound: every state of the box in the
 /// region satisfies the claim when the outcome is kProved.
