@@ -631,16 +631,6 @@ struct LeafCheck {
   double bound = 1.0;
 };
 
-// The claim on one box: q in [lo, hi]_{0..2}, e = rho c with c on face `face`.
-// `wanted`: the bound the certificate states for the box; the mean-value form
-// alone ends the check only when its bound is at most that (else the direct
-// form is intersected with it too, as the search does when the mean-value form
-// alone does not prove the box: the two interval libraries may take different
-// paths on a box whose enclosures are that close).
-// `first`: the form the certificate names for the leaf (a hint): it is tried
-// first, and the others after it as without a hint, so the leaf is accepted on
-// the same terms whatever it names (some form's sound bound reaches `wanted`);
-// only the work differs.
 // The states of a box in the region (docs/verification.md, "The region's σ
 // bound"): slices of q2 and q3 on which sigma_min(J(q)) < S everywhere hold
 // none, so each end of the two is cut by halves of the width (1/2, 1/4, ...,
@@ -695,6 +685,17 @@ void cutToRegion(const Claim<I>& cl, Coords* lo, Coords* hi) {
   }
 }
 
+// The claim on one box: q in [lo, hi]_{0..2}, e = rho c with c on face `face`,
+// enclosed over the box cut to the region (cutToRegion).
+// `wanted`: the bound the certificate states for the box; the mean-value form
+// alone ends the check only when its bound is at most that (else the direct
+// form is intersected with it too, as the search does when the mean-value form
+// alone does not prove the box: the two interval libraries may take different
+// paths on a box whose enclosures are that close).
+// `first`: the form the certificate names for the leaf (a hint): it is tried
+// first, and the others after it as without a hint, so the leaf is accepted on
+// the same terms whatever it names (some form's sound bound reaches `wanted`);
+// only the work differs.
 template <class I>
 LeafCheck enclose(const Claim<I>& cl, const Coords& leaf_lo, const Coords& leaf_hi, int face,
                   double wanted = std::numeric_limits<double>::infinity(), bool affine = true,

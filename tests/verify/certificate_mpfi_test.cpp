@@ -342,7 +342,7 @@ TEST_CASE("MPFI confirms the leaves that only the affine form of the damped law 
   recheckAffineLeaves(leg, ctl, region);
 }
 
-TEST_CASE("the checker's affine form contains products, quotients, sin, cos, sinc, sqrt and the positive part at sampled points") {
+TEST_CASE("the checker's affine form contains the exact value of every operation at sampled points of its box") {
   // Its centre and coefficients are doubles whose rounding errors go to err
   // (certificate_check.hpp): every form, evaluated at a point's symbols, must
   // contain the exact value (long double reference), on MPFI's values of the
