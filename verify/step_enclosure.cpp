@@ -23,6 +23,8 @@ constexpr double kBranchSlack = 1e-9;
 constexpr int kMaxGrowths = 6;
 // The affine form is tried on boxes whose step may move q2 or q3 this far [rad].
 constexpr double kAffineMinStep_rad = 0.05;
+// regionBox halves the slice it tries to cut off each end this often.
+constexpr int kShaveSteps = 6;
 
 // The small vector helpers are forced inline: called dozens of times per
 // enclosure, out of line they pass every Interval through memory.
@@ -501,10 +503,11 @@ V3 footDifference(const LegParams& leg, const Kin& k, const V3& Q, Interval rho,
 
 }  // namespace enclosure_detail
 
-void refineWithAffine(const StepModel& model, const StateBox& box, BoxEnclosure* e, AffineScope scope) {
+void refineWithAffine(const StepModel& model, const StateBox& leaf, BoxEnclosure* e, AffineScope scope) {
   if (e->outcome != BoxOutcome::kUndecidedBound) return;
   if (!(scope == AffineScope::kTrial ? e->affine_open : e->affine_applies)) return;
   e->affine_open = false;
+  const StateBox box = regionBox(model, leaf);
   const V3 c = faceVector(box);
   const std::optional<Interval> rho = regionRho(model, box, c);
   e->affine_applies = false;  // tried
@@ -591,8 +594,56 @@ StepModel makeStepModel(const LegParams& leg, const ControllerParams& controller
   return m;
 }
 
-BoxEnclosure encloseStep(const StepModel& model, const StateBox& box) {
+StateBox regionBox(const StepModel& model, const StateBox& box) {
+  const double S = model.sigma_min_m;
+  // RK4 only: with explicit Euler the cut made leg_other_euler.yaml's tree at
+  // dt = 0.0405 s `unknown` within 5e5 boxes (97.9 % proved) where the whole
+  // boxes certify it in 493 234 (docs/verification.md, "The region's σ bound").
+  if (!(S > 0.0) || model.controller.integrator != Integrator::kRk4) return box;
+  const LegParams& leg = model.leg;
+  const auto sigmaOver = [&](const StateBox& b) {
+    const V3 Q = {Interval(b.lo[0], b.hi[0]), Interval(b.lo[1], b.hi[1]), Interval(b.lo[2], b.hi[2])};
+    return enclosure_detail::sigmaMin(leg, enclosure_detail::kinematics(leg, Q));
+  };
+  const Interval sigma = sigmaOver(box);
+  if (sigma.lo >= S || sigma.hi < S) return box;
+  // A slice is cut only when sigma_min < S (1 - kBranchSlack) on it: the
+  // checker, which cuts where sigma_min < S, then cuts at least as much.
+  const double below = S * (1.0 - kBranchSlack);
+  StateBox out = box;
+  for (const std::size_t d : {std::size_t{1}, std::size_t{2}}) {
+    for (const bool low_end : {true, false}) {
+      const double width = out.hi[d] - out.lo[d];
+      // Every slice tried below holds the thinnest one: where that is not cut,
+      // none is (interval enclosures grow with their argument).
+      StateBox thinnest = out;
+      const double thin = std::ldexp(width, -kShaveSteps);
+      if (low_end) {
+        thinnest.hi[d] = out.lo[d] + thin;
+      } else {
+        thinnest.lo[d] = out.hi[d] - thin;
+      }
+      if (!(thinnest.lo[d] < thinnest.hi[d]) || !(sigmaOver(thinnest).hi < below)) continue;
+      double step = width;
+      for (int k = 0; k < kShaveSteps; ++k) {
+        step *= 0.5;
+        StateBox slice = out;
+        if (low_end) {
+          slice.hi[d] = out.lo[d] + step;
+        } else {
+          slice.lo[d] = out.hi[d] - step;
+        }
+        if (!(slice.lo[d] < slice.hi[d]) || !(sigmaOver(slice).hi < below)) continue;
+        (low_end ? out.lo[d] : out.hi[d]) = low_end ? slice.hi[d] : slice.lo[d];
+      }
+    }
+  }
+  return out;
+}
+
+BoxEnclosure encloseStep(const StepModel& model, const StateBox& leaf) {
   using namespace enclosure_detail;
+  const StateBox box = regionBox(model, leaf);
   const LegParams& leg = model.leg;
   const ControllerParams& ctl = model.controller;
   BoxEnclosure out;
