@@ -108,7 +108,7 @@ int runTuneGait(Streams& s, GaitOpts& o) {
       });
   summary.params = p;
   summary.robot_source = o.robot.empty() ? "built-in" : o.robot;
-  summary.out = o.out;
+  if (!o.out.empty()) summary.out = o.out;
   if (out) {
     out->write(gaittune::tunedRobotYaml(robot_text, o.robot, summary.result.tuned));
     out->commit();

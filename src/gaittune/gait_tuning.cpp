@@ -848,7 +848,7 @@ std::string GaitTuningSummary::fullReport() const {
     os << " at " << num(r.evaluations_per_s, 3) << " per second";
   os << " on " << r.ranks << (r.ranks == 1 ? " rank" : " ranks") << " x " << r.jobs
       << (r.jobs == 1 ? " thread" : " threads") << "\n";
-  if (!out.empty()) os << "wrote " << out << "\n";
+  if (out) os << "wrote " << *out << "\n";
   return os.str();
 }
 
@@ -921,7 +921,7 @@ void describeGaitTuning(Archive& a, const GaitTuningSummary& summary) {
     w(field("held_out", r.holdout));
   }).doc("world names"));
   a(field("robot", summary.robot_source));
-  a(field("out", summary.out).nullUnless(!summary.out.empty()).doc("the tuned robot file written; null: none (no --out)"));
+  a(field("out", summary.out).doc("the tuned robot file written; null: none (no --out)"));
   a(field("warnings", r.warnings));
 }
 

@@ -289,7 +289,7 @@ struct GaitTuningSummary {
   GaitTuningResult result;
   GaitTuningParams params;
   std::string robot_source;  // "built-in: ..." or the file
-  std::string out;           // the tuned robot file written, empty: none
+  std::optional<std::string> out;  // the tuned robot file written; none without --out
 
   std::string briefReport() const;  ///< the first line, without '\n'
   std::string fullReport() const;   ///< every line, each ending in '\n'
