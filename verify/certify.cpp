@@ -122,8 +122,8 @@ SplitChoice splitDimension(const StepModel& model, const Work& w, const BoxEnclo
     left.hi[k] = right.lo[k] = splitPoint(box.lo[k], box.hi[k]);
     BoxEnclosure el = encloseStep(model, left), er = encloseStep(model, right);
     if (model.affine_form && enclosure.affine_in_trials) {
-      refineWithAffine(model, left, &el, AffineScope::kTrial);
-      refineWithAffine(model, right, &er, AffineScope::kTrial);
+      refineWithAffine(model, &el, AffineScope::kTrial);
+      refineWithAffine(model, &er, AffineScope::kTrial);
     }
     score[k] = std::min(childScore(el), childScore(er));
     if (choice.dim < 0 || score[k] > best_score || (score[k] == best_score && width > best_width)) {
@@ -415,7 +415,7 @@ void evaluate(const StepModel& model, int threads, const std::vector<Work>& boxe
     for (std::size_t i = static_cast<std::size_t>(chunk) * kChunk; i < end; ++i) {
       Evaluated& r = (*results)[i];
       r.enclosure = boxes[i].known ? *boxes[i].known : encloseStep(model, boxes[i].box);
-      if (model.affine_form) refineWithAffine(model, boxes[i].box, &r.enclosure);
+      if (model.affine_form) refineWithAffine(model, &r.enclosure);
       if (!isUndecided(r.enclosure.outcome)) continue;
       r.choice = splitDimension(model, boxes[i], r.enclosure);
       r.split = r.choice.dim;

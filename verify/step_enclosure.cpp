@@ -503,11 +503,11 @@ V3 footDifference(const LegParams& leg, const Kin& k, const V3& Q, Interval rho,
 
 }  // namespace enclosure_detail
 
-void refineWithAffine(const StepModel& model, const StateBox& leaf, BoxEnclosure* e, AffineScope scope) {
+void refineWithAffine(const StepModel& model, BoxEnclosure* e, AffineScope scope) {
   if (e->outcome != BoxOutcome::kUndecidedBound) return;
   if (!(scope == AffineScope::kTrial ? e->affine_open : e->affine_applies)) return;
   e->affine_open = false;
-  const StateBox box = regionBox(model, leaf);
+  const StateBox& box = e->region_box;
   const V3 c = faceVector(box);
   const std::optional<Interval> rho = regionRho(model, box, c);
   e->affine_applies = false;  // tried
@@ -643,10 +643,11 @@ StateBox regionBox(const StepModel& model, const StateBox& box) {
 
 BoxEnclosure encloseStep(const StepModel& model, const StateBox& leaf) {
   using namespace enclosure_detail;
-  const StateBox box = regionBox(model, leaf);
+  BoxEnclosure out;
+  out.region_box = regionBox(model, leaf);
+  const StateBox& box = out.region_box;
   const LegParams& leg = model.leg;
   const ControllerParams& ctl = model.controller;
-  BoxEnclosure out;
   const V3 Q = {Interval(box.lo[0], box.hi[0]), Interval(box.lo[1], box.hi[1]),
                 Interval(box.lo[2], box.hi[2])};
   const V3 c = faceVector(box);

@@ -88,6 +88,9 @@ inline bool isUndecided(BoxOutcome o) {
 
 struct BoxEnclosure {
   BoxOutcome outcome = BoxOutcome::kUndecidedBound;
+  /// The part of the box that was enclosed, regionBox(model, box): what
+  /// refineWithAffine encloses too, so that it cuts the box only once.
+  StateBox region_box;
   /// Enclosure of N' / c^T K c - (the decrease beyond the margin, relative);
   /// valid when no exclusion or branch outcome came first.
   iv::Interval decrease;
@@ -127,9 +130,10 @@ BoxEnclosure encloseStep(const StepModel& model, const StateBox& box);
 /// lets the form prove the halves; the halves are scored alike whatever their
 /// own steps (docs/verification.md, "The affine form").
 enum class AffineScope { kTreeBox, kTrial };
-/// Tries the affine form on a box encloseStep left undecided by its bound
-/// (about five enclosures' work), and proves it when the form does.
-void refineWithAffine(const StepModel& model, const StateBox& box, BoxEnclosure* enclosure,
+/// Tries the affine form on the box of an enclosure that encloseStep left
+/// undecided by its bound (over its region_box; about five enclosures' work),
+/// and proves it when the form does.
+void refineWithAffine(const StepModel& model, BoxEnclosure* enclosure,
                       AffineScope scope = AffineScope::kTreeBox);
 
 // Exposed for the tests of each enclosure against sampled values.

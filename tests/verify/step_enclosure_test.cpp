@@ -360,7 +360,7 @@ TEST_CASE("the affine form of the step contains the decrease of integrateStep an
         if (!affine) continue;
         BoxEnclosure e = encloseStep(model, box);
         const bool before = e.outcome == BoxOutcome::kProved;
-        refineWithAffine(model, box, &e);
+        refineWithAffine(model, &e);
         if (!before && e.outcome == BoxOutcome::kProved) ++only_affine;
         for (int p = 0; p < kPointsPerBox; ++p) {
           const RandomBox::State st = r.state(box);
@@ -422,7 +422,7 @@ TEST_CASE("the affine form of a damped step contains integrateStep's decrease an
     BoxEnclosure e = encloseStep(model, box);
     const bool before = e.outcome == BoxOutcome::kProved;
     if (!isExcluded(e.outcome)) CHECK(e.damped);
-    refineWithAffine(model, box, &e);
+    refineWithAffine(model, &e);
     if (!before && e.outcome == BoxOutcome::kProved) ++only_affine;
     RandomBox r;
     for (int s_i = 0; s_i < kPointsPerBox; ++s_i) {
