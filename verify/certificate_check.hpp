@@ -121,6 +121,11 @@ struct Claim {
   ControllerParams controller;
   CertifyRegion region;
   M<I> K, A2, A3, A4, Mw, T, Z;
+  // RK4's cancelling form (cancellingR): R's part at q is sum_{x <= y}
+  // Cq[x][y] H(q)[rho b_x] b_y, b = (k1, k2 - k1, k3 - k1, k4 - k1); Gm[i]
+  // takes the stage curvature Gamma_{i+2} into R; Em[i] = A_{i+2} - I.
+  std::array<std::array<M<I>, 4>, 4> Cq{};
+  std::array<M<I>, 3> Gm{}, Em{};
   // The first joint held at one reading (rotation symmetry): its limits bound no step.
   bool symmetric = false;
 };
@@ -181,6 +186,35 @@ V<I> dJ(const LegParams& leg, const Trig<I>& t, const V<I>& d, const V<I>& b) {
                L3 * t.s23 * (d[1] + d[2]) * b[2];
   return {t.c1 * dn - t.s1 * dm - d[0] * (t.c1 * m + t.s1 * n),
           t.c1 * dm + t.s1 * dn + d[0] * (t.c1 * n - t.s1 * m), dw};
+}
+// d/ds [dJ at q + s g](d, b): the third derivatives of FK contracted with g, d
+// and b, by the product rule on dJ's factors (each one's value and its
+// derivative along g; grouped as the search groups them, so that the two
+// enclosures agree to rounding).
+template <class I>
+V<I> d2J(const LegParams& leg, const Trig<I>& t, const V<I>& g, const V<I>& d, const V<I>& b) {
+  const double L2 = leg.a_m(1), L3 = leg.a_m(2);
+  const I g23 = g[1] + g[2], d23 = d[1] + d[2];
+  // Values.
+  const I u = L2 * t.c2 + L3 * t.c23, reach = I(leg.a_m(0)) + u;
+  const I du2 = -(L2 * t.s2 + L3 * t.s23), du3 = -(L3 * t.s23), lc = L3 * t.c23;
+  const I m = reach * b[0], n = du2 * b[1] + du3 * b[2];
+  const I dm = (du2 * d[1] + du3 * d[2]) * b[0];
+  const I dn = (-(u * d[1]) - lc * d[2]) * b[1] - lc * (d23 * b[2]);
+  // Derivatives along g.
+  const I c1p = -(t.s1 * g[0]), s1p = t.c1 * g[0];
+  const I s2p = t.c2 * g[1], c2p = -(t.s2 * g[1]), s23p = t.c23 * g23, c23p = -(t.s23 * g23);
+  const I up = L2 * c2p + L3 * c23p;  // reach' = u'
+  const I du2p = -(L2 * s2p + L3 * s23p), du3p = -(L3 * s23p), lcp = L3 * c23p;
+  const I mp = up * b[0], np = du2p * b[1] + du3p * b[2];
+  const I dmp = (du2p * d[1] + du3p * d[2]) * b[0];
+  const I dnp = (-(up * d[1]) - lcp * d[2]) * b[1] - lcp * (d23 * b[2]);
+  const I dwp = ((L2 * s2p + L3 * s23p) * d[1] + (L3 * s23p) * d[2]) * b[1] + (L3 * s23p) * (d23 * b[2]);
+  const I xp = (c1p * dn + t.c1 * dnp) - (s1p * dm + t.s1 * dmp) -
+               ((c1p * m + t.c1 * mp) + (s1p * n + t.s1 * np)) * d[0];
+  const I yp = (c1p * dm + t.c1 * dmp) + (s1p * dn + t.s1 * dnp) +
+               ((c1p * n + t.c1 * np) - (s1p * m + t.s1 * mp)) * d[0];
+  return {xp, yp, dwp};
 }
 template <class I>
 bool undecided(const I& x) { return !(std::isfinite(x.lower()) && std::isfinite(x.upper())); }
@@ -800,11 +834,10 @@ LeafCheck enclose(const Claim<I>& cl, const Coords& leaf_lo, const Coords& leaf_
   // every point of the step lies in B = Q + G, G the hull of 0 and the stage
   // displacements (one-sided where a joint moves one way). Each displacement
   // is checked to lie in G before the next stage uses B.
-  V<I> r2, r3, r4, D2, D3, D4, bk2, bk3, bk4, bdelta;
-  Trig<I> tb;
+  V<I> r2, r3, r4, D2, D3, D4, bk2, bk3, bk4, bdelta, G;
+  Trig<I> tb, ts2, ts3, ts4;  // over B and over the stage points Q + D_i
   bool b_ok = false;
   if (plain_at_q) {
-    V<I> G;
     // Euler's one displacement is h rho k1 itself: G is made 1e-12 longer so that
     // rounding the same product in another order cannot put it outside G (which
     // would grow G by a quarter and loosen the bound below the search's).
@@ -821,10 +854,10 @@ LeafCheck enclose(const Claim<I>& cl, const Coords& leaf_lo, const Coords& leaf_
                  H.upper() > G[j].upper() ? H.upper() + pad : G[j].upper());
       }
     };
-    const auto plain = [&](const V<I>& D, const V<I>& eps, V<I>* rate) {
-      const Trig<I> ts = trig(leg, Q + D);
-      if (!(sigmaMin(leg, ts).lower() >= threshold)) return false;
-      *rate = Jinv(ts, law(eps));
+    const auto plain = [&](const V<I>& D, const V<I>& eps, V<I>* rate, Trig<I>* ts) {
+      *ts = trig(leg, Q + D);
+      if (!(sigmaMin(leg, *ts).lower() >= threshold)) return false;
+      *rate = Jinv(*ts, law(eps));
       return finite(*rate);
     };
     bool applies = true;
@@ -834,15 +867,15 @@ LeafCheck enclose(const Claim<I>& cl, const Coords& leaf_lo, const Coords& leaf_
         D2 = (h2 * rho) * k1;
         if (!inG(D2)) { grow(D2); continue; }
         r2 = (-h2) * dJ(leg, tb, I(0.5) * D2, k1);
-        if (!(applies = plain(D2, cl.A2 * c + r2, &bk2))) break;
+        if (!(applies = plain(D2, cl.A2 * c + r2, &bk2, &ts2))) break;
         D3 = (h2 * rho) * bk2;
         if (!inG(D3)) { grow(D3); continue; }
         r3 = (-h2) * (cl.K * r2 + dJ(leg, tb, unit * D3 - D2, bk2));
-        if (!(applies = plain(D3, cl.A3 * c + r3, &bk3))) break;
+        if (!(applies = plain(D3, cl.A3 * c + r3, &bk3, &ts3))) break;
         D4 = (h * rho) * bk3;
         if (!inG(D4)) { grow(D4); continue; }
         r4 = (-h) * (cl.K * r3 + dJ(leg, tb, unit * D4 - D3, bk3));
-        if (!(applies = plain(D4, cl.A4 * c + r4, &bk4))) break;
+        if (!(applies = plain(D4, cl.A4 * c + r4, &bk4, &ts4))) break;
         bdelta = h6 * (k1 + I(2.0) * (bk2 + bk3) + bk4);
       } else {
         bdelta = h * k1;
@@ -888,13 +921,78 @@ LeafCheck enclose(const Claim<I>& cl, const Coords& leaf_lo, const Coords& leaf_
     out.leaf = Leaf::kProved;
     return true;
   };
+  // RK4's cancelling form (docs/verification.md, "The cancelling form"): with
+  // J_i = J(q + D_i), the stage curvatures Gamma_i = (int_0^1 J(q + s D_i) ds -
+  // J_{i-1}) k_{i-1} and Phi_i = (int_0^1 J(q + s rho delta) ds - J_i) k_i,
+  // R = sum Gm[i] Gamma_{i+2} + (h/6) (Phi_1 + 2 Phi_2 + 2 Phi_3 + Phi_4); each
+  // Jacobian difference is dJ at Q (H at q) plus a third-derivative remainder,
+  // and the dJ terms are gathered over b = (k1, k2 - k1, k3 - k1, k4 - k1) into
+  // Cq (makeClaim). Sound for every state of the leaf with no clamp acting and
+  // a fixed target, when the stages above hold (every point in B).
+  const auto meet3 = [](const V<I>& x, const V<I>& y) -> V<I> { return {meet(x[0], y[0]), meet(x[1], y[1]), meet(x[2], y[2])}; };
+  const auto cancellingR = [&]() -> std::optional<V<I>> {
+    const I sixth = I(1.0) / I(6.0), quarter(0.25), halfi(0.5);
+    // int_0^1 (J(q + s v) - J(q + u) - H(q)[s v - u]) k ds, whose integrand is
+    // T(xi)[u + t (s v - u), s v - u] k over t, a point xi of B: the pairs [u, v],
+    // [u, u], [v, v], [v, u] with the weights (1 - t) s, -(1 - t), t s^2, -t s
+    // (integrals 1/4, -1/2, 1/6, -1/4; T symmetric, so [v, u] is enclosed by [u, v]).
+    const auto rest = [&](const V<I>* u, const V<I>& v, const V<I>& kk) {
+      const V<I> vv = sixth * d2J(leg, tb, v, v, kk);
+      if (u == nullptr) return vv;
+      const V<I> uv = d2J(leg, tb, *u, v, kk);
+      return vv - halfi * d2J(leg, tb, *u, *u, kk) + quarter * (uv - uv);
+    };
+    const std::array<I, 3> tau = {h2, h2, h};
+    const std::array<const V<I>*, 3> Ds = {&D2, &D3, &D4}, bks = {&bk2, &bk3, &bk4}, rms = {&r2, &r3, &r4};
+    const std::array<const Trig<I>*, 3> tss = {&ts2, &ts3, &ts4};
+    std::array<V<I>, 4> bb;
+    std::array<V<I>, 3> kn;      // k_2..k_4, narrowed
+    bb[0] = k1;
+    V<I> r_prev;
+    for (int i = 0; i < 3; ++i) {
+      const V<I>& kp = i == 0 ? k1 : kn[i - 1];
+      const V<I>* before = i == 0 ? nullptr : Ds[i - 1];
+      const V<I> arm = i == 0 ? halfi * *Ds[i] : halfi * *Ds[i] - *before;
+      const V<I> gamma = dJ(leg, tq, arm, kp) + rest(before, *Ds[i], kp);
+      const V<I> ri = meet3(-tau[i] * (i == 0 ? gamma : cl.K * r_prev + gamma), *rms[i]);
+      r_prev = ri;
+      // k_i - k1 = J_i^-1 [K (Em c + r_i) - (J_i - J(q)) k1], the last dJ at Q[D_i] k1
+      // plus (1/2) T(B)[D_i, D_i] k1.
+      const V<I> bend = dJ(leg, tq, *Ds[i], k1) + halfi * d2J(leg, tb, *Ds[i], *Ds[i], k1);
+      const V<I> small = Jinv(*tss[i], cl.K * (cl.Em[i] * c + ri) - bend);
+      const V<I> diff = *bks[i] - k1;
+      for (int j = 0; j < 3; ++j) bb[i + 1][j] = undecided(small[j]) ? diff[j] : meet(small[j], diff[j]);
+      kn[i] = meet3(*bks[i], k1 + bb[i + 1]);
+    }
+    V<I> R = {I(0.0), I(0.0), I(0.0)};
+    for (int x = 0; x < 4; ++x)
+      for (int y = x; y < 4; ++y) {
+        bool zero = true;
+        for (const auto& row : cl.Cq[x][y])
+          for (const I& e : row) zero = zero && exactZero(e);
+        if (!zero) R = R + cl.Cq[x][y] * dJ(leg, tq, rho * bb[x], bb[y]);
+      }
+    R = R + cl.Gm[0] * rest(nullptr, D2, k1) + cl.Gm[1] * rest(&D2, D3, kn[0]) + cl.Gm[2] * rest(&D3, D4, kn[1]);
+    const V<I> full = rho * bdelta;
+    R = R + h6 * (rest(nullptr, full, k1) + I(2.0) * (rest(&D2, full, kn[0]) + rest(&D3, full, kn[1])) +
+                  rest(&D4, full, kn[2]));
+    if (!finite(R)) return std::nullopt;
+    return R;
+  };
   const bool b_fast = rk4 && b_ok && (tooFast(bk2) || tooFast(bk3) || tooFast(bk4));
+  std::optional<V<I>> R_cancel;
   if (b_ok && !b_fast) {
     if (clampOf(bdelta)) {
       out.leaf = Leaf::kClamped;
       return out;
     }
-    if (proves(meanValue(bdelta)) && out.bound <= wanted + 1e-9) return out;
+    const V<I> R_mv = meanValue(bdelta);
+    if (proves(R_mv) && out.bound <= wanted + 1e-9) return out;
+    const bool no_clamp = exactZero(blocked[0]) && exactZero(blocked[1]) && exactZero(blocked[2]);
+    if (rk4 && !nu && no_clamp) {
+      R_cancel = cancellingR();
+      if (R_cancel && proves(meet3(R_mv, *R_cancel)) && out.bound <= wanted + 1e-9) return out;
+    }
   }
 
   // The direct form: stage errors c - (FK(q + rho s_i) - FK(q)) / rho, rates by
@@ -928,6 +1026,7 @@ LeafCheck enclose(const Claim<I>& cl, const Coords& leaf_lo, const Coords& leaf_
   V<I> R;
   if (a_ok) R = (nu ? chord(leg, tq, Q, rho, seg) - h * *nu : chord(leg, tq, Q, rho, seg)) - cl.Mw * c;
   if (b_ok) R = a_ok ? both(R, meanValue(delta)) : meanValue(delta);
+  if (R_cancel) R = meet3(R, *R_cancel);
   proves(R);
   if (affine && !affine_tried && (out.leaf != Leaf::kProved || out.bound > wanted + 1e-9)) affineProves();
   return out;
@@ -963,6 +1062,45 @@ Claim<I> makeClaim(const LegParams& leg, const ControllerParams& controller,
                                [&](int k) -> const I& { return cl.K[k][j]; });
   cl.T = lin(lin(lin(Zero, I(2.0), cl.K * cl.Mw), I(-1.0), MtK * cl.Mw), -I(region.margin), cl.K);
   cl.Z = lin(cl.K, I(-1.0), MtK);
+  if (controller.integrator == Integrator::kRk4) {
+    // The cancelling form's coefficients, in closed form: r_2 = -(h/2) Gamma_2,
+    // r_3 = -(h/2) (K r_2 + Gamma_3), r_4 = -h (K r_3 + Gamma_4) and R's share
+    // (h/6) K (2 r_2 + 2 r_3 + r_4) give Gm[2] = -(h^2/6) K, Gm[1] = Gm[2] +
+    // (h^3/12) K^2, Gm[0] = Gm[1] - (h^4/24) K^3.
+    const M<I> K2 = cl.K * cl.K, K3 = K2 * cl.K;
+    cl.Gm[2] = lin(Zero, -(h * h / I(6.0)), cl.K);
+    cl.Gm[1] = lin(cl.Gm[2], h * h * h / I(12.0), K2);
+    cl.Gm[0] = lin(cl.Gm[1], -(h * h * h * h / I(24.0)), K3);
+    cl.Em[0] = lin(Zero, -(h / 2.0), cl.K);
+    cl.Em[1] = lin(Zero, -(h / 2.0), cl.K * cl.A2);
+    cl.Em[2] = lin(Zero, -h, cl.K * cl.A3);
+    // Each Jacobian difference's H(q) term H[a] b with a / rho and b in the basis
+    // (k1, k2 - k1, k3 - k1, k4 - k1): a = D_i / 2 - D_{i-1} for Gamma_i
+    // (D_2 = (h/2) k1, D_3 = (h/2) k2, D_4 = h k3) and a = delta / 2 - D_i for
+    // Phi_i, delta = (h/6) (k1 + 2 k2 + 2 k3 + k4).
+    const I o(1.0), z(0.0), h4 = h / I(4.0), h6i = h / I(6.0), h12 = h / I(12.0), h3 = h / I(3.0);
+    struct Part {
+      M<I> m;
+      std::array<I, 4> a, b;
+    };
+    const std::array<Part, 7> parts = {{
+        {cl.Gm[0], {h4, z, z, z}, {o, z, z, z}},
+        {cl.Gm[1], {-h4, h4, z, z}, {o, o, z, z}},
+        {cl.Gm[2], {z, -(h / 2.0), h / 2.0, z}, {o, z, o, z}},
+        {lin(Zero, h6i, Id), {h / 2.0, h6i, h6i, h12}, {o, z, z, z}},
+        {lin(Zero, h3, Id), {z, h6i, h6i, h12}, {o, o, z, z}},
+        {lin(Zero, h3, Id), {z, -h3, h6i, h12}, {o, z, o, z}},
+        {lin(Zero, h6i, Id), {-(h / 2.0), h6i, -(I(5.0) * h6i), h12}, {o, z, z, o}},
+    }};
+    for (int x = 0; x < 4; ++x)
+      for (int y = x; y < 4; ++y) {
+        cl.Cq[x][y] = Zero;
+        for (const Part& pt : parts) {
+          const I f = x == y ? pt.a[x] * pt.b[x] : pt.a[x] * pt.b[y] + pt.a[y] * pt.b[x];
+          if (!exactZero(f)) cl.Cq[x][y] = lin(cl.Cq[x][y], f, pt.m);
+        }
+      }
+  }
   return cl;
 }
 

@@ -441,6 +441,41 @@ V3 jacobianDerivativeTimes(const LegParams& leg, const Kin& k, const V3& d, cons
           k.c1 * dm + k.s1 * dn + d[0] * (k.c1 * n - k.s1 * m), dO};
 }
 
+namespace {
+// A value over a box and its derivative along a direction g (forward mode),
+// for the third derivatives of FK.
+struct Dual {
+  Interval v, d;
+};
+[[gnu::always_inline]] inline Dual operator+(const Dual& a, const Dual& b) { return {a.v + b.v, a.d + b.d}; }
+[[gnu::always_inline]] inline Dual operator-(const Dual& a, const Dual& b) { return {a.v - b.v, a.d - b.d}; }
+[[gnu::always_inline]] inline Dual operator-(const Dual& a) { return {-a.v, -a.d}; }
+[[gnu::always_inline]] inline Dual operator*(const Dual& a, const Dual& b) { return {a.v * b.v, a.d * b.v + a.v * b.d}; }
+[[gnu::always_inline]] inline Dual operator*(const Dual& a, const Interval& s) { return {a.v * s, a.d * s}; }
+[[gnu::always_inline]] inline Dual operator*(double s, const Dual& a) { return {s * a.v, s * a.d}; }
+}  // namespace
+
+V3 jacobianSecondDerivativeTimes(const LegParams& leg, const Kin& k, const V3& g, const V3& d, const V3& b) {
+  // jacobianDerivativeTimes' formula on values and their derivatives along g.
+  const double L2 = leg.a_m(1), L3 = leg.a_m(2);
+  const Interval g23 = g[1] + g[2];
+  const Dual c1{k.c1, -(k.s1 * g[0])}, s1{k.s1, k.c1 * g[0]};
+  const Dual s2{k.s2, k.c2 * g[1]}, c2{k.c2, -(k.s2 * g[1])};
+  const Dual s23{k.s23, k.c23 * g23}, c23{k.c23, -(k.s23 * g23)};
+  const Dual u = L2 * c2 + L3 * c23;
+  const Dual reach = Dual{Interval(leg.a_m(0)), Interval(0.0)} + u;
+  const Dual du2 = -(L2 * s2 + L3 * s23), du3 = -(L3 * s23);
+  const Interval d23 = d[1] + d[2];
+  const Dual m = reach * b[0];
+  const Dual n = du2 * b[1] + du3 * b[2];
+  const Dual dm = (du2 * d[1] + du3 * d[2]) * b[0];
+  const Dual dn = (-(u * d[1]) - (L3 * c23) * d[2]) * b[1] - (L3 * c23) * (d23 * b[2]);
+  const Dual dO = ((L2 * s2 + L3 * s23) * d[1] + (L3 * s23) * d[2]) * b[1] + (L3 * s23) * (d23 * b[2]);
+  const Dual x = c1 * dn - s1 * dm - (c1 * m + s1 * n) * d[0];
+  const Dual y = c1 * dm + s1 * dn + (c1 * n - s1 * m) * d[0];
+  return {x.d, y.d, dO.d};
+}
+
 // The singular values of J are |reach| and those of P; P's smaller one is
 // 2 |det| / (sqrt(F + 2 |det|) + sqrt(F - 2 |det|)), F = |P|_F^2 =
 // a2^2 + 2 a3^2 + 2 a2 a3 cos(theta3).
@@ -560,6 +595,71 @@ const char* outcomeName(BoxOutcome outcome) {
   return "unknown";
 }
 
+namespace {
+
+// RK4's cancelling form (docs/verification.md, "The cancelling form"). With
+// J_i = J(q_i) at the stage points (d_1 = 0, d_i = rho tau_i k_{i-1}), Jbar_i =
+// int_0^1 J(q + s d_i) ds and Jbar = int_0^1 J(q + s rho delta) ds, the stage
+// errors are eps_i = c - tau_i (K eps_{i-1} + Gamma_i) with Gamma_i = (Jbar_i -
+// J_{i-1}) k_{i-1}, and w = sum_i beta_i (K eps_i + Phi_i) with Phi_i = (Jbar -
+// J_i) k_i, so R = w - M c = sum_i Pg[i] Gamma_{i+2} + sum_i beta_i Phi_i. Every
+// Jacobian difference is H(q)[x - y] plus a third-derivative remainder; the
+// H(q) terms, bilinear in x - y and the rate, both linear combinations of b =
+// (k1, k2 - k1, k3 - k1, k4 - k1), are summed here into C[x][y] H(q)[rho b_x] b_y.
+// The coefficient of H(q)[k1] k1 is O(h^5 K^3) and that of H(q)[k1] (k4 - k1)
+// cancels by H's symmetry: the first-order cancellation of the exact step.
+void cancellingCoefficients(StepModel* m) {
+  const Interval h(m->controller.dt_s);
+  const Interval half = h * 0.5;
+  const M3 I = identity();
+  const std::array<Interval, 3> tau = {half, half, h};  // stages 2..4
+  const std::array<Interval, 4> beta = {h / 6.0, h / 3.0, h / 3.0, h / 6.0};
+  // rc[i][j]: the coefficient of Gamma_{j+2} in r_{i+2} (r_i = -tau_i (K r_{i-1} + Gamma_i)).
+  std::array<std::array<M3, 3>, 3> rc{};
+  for (std::size_t i = 0; i < 3; ++i)
+    for (std::size_t j = 0; j <= i; ++j)
+      rc[i][j] = j == i ? madd(M3{}, I, -tau[i]) : madd(M3{}, mmul(m->K, rc[i - 1][j]), -tau[i]);
+  for (std::size_t j = 0; j < 3; ++j) {
+    m->Pg[j] = M3{};
+    for (std::size_t i = j; i < 3; ++i) m->Pg[j] = madd(m->Pg[j], mmul(m->K, rc[i][j]), beta[i + 1]);
+  }
+  m->E[0] = madd(M3{}, m->K, -half);
+  m->E[1] = madd(M3{}, mmul(m->K, m->A2), -half);
+  m->E[2] = madd(M3{}, mmul(m->K, m->A3), -h);
+  // Each term: matrix, first argument / rho and second argument in the basis b.
+  struct Term {
+    M3 m;
+    std::array<Interval, 4> a, b;
+  };
+  const Interval z(0.0), one(1.0);
+  const Interval sb = beta[0] + beta[1] + beta[2] + beta[3];
+  const std::array<Interval, 4> d_half = {sb * 0.5, beta[1] * 0.5, beta[2] * 0.5, beta[3] * 0.5};  // delta / 2
+  const auto less = [&](std::array<Interval, 4> a, Interval t, std::size_t other) {  // a - t (b_0 + b_other)
+    a[0] = a[0] - t;
+    if (other != 0) a[other] = a[other] - t;
+    return a;
+  };
+  const std::array<Term, 7> terms = {{
+      {m->Pg[0], {tau[0] * 0.5, z, z, z}, {one, z, z, z}},
+      {m->Pg[1], {tau[1] * 0.5 - tau[0], tau[1] * 0.5, z, z}, {one, one, z, z}},
+      {m->Pg[2], {tau[2] * 0.5 - tau[1], -tau[1], tau[2] * 0.5, z}, {one, z, one, z}},
+      {madd(M3{}, I, beta[0]), d_half, {one, z, z, z}},
+      {madd(M3{}, I, beta[1]), less(d_half, tau[0], 0), {one, one, z, z}},
+      {madd(M3{}, I, beta[2]), less(d_half, tau[1], 1), {one, z, one, z}},
+      {madd(M3{}, I, beta[3]), less(d_half, tau[2], 2), {one, z, z, one}},
+  }};
+  for (auto& row : m->C)
+    for (auto& cell : row) cell = M3{};
+  for (const Term& t : terms)
+    for (std::size_t x = 0; x < 4; ++x)
+      for (std::size_t y = x; y < 4; ++y) {
+        const Interval f = x == y ? t.a[x] * t.b[x] : t.a[x] * t.b[y] + t.a[y] * t.b[x];
+        if (!exactZero(f)) m->C[x][y] = madd(m->C[x][y], t.m, f);
+      }
+}
+
+}  // namespace
+
 StepModel makeStepModel(const LegParams& leg, const ControllerParams& controller,
                         double radius_m, double sigma_min_m, double margin, bool exclude_clamped,
                         double target_speed_m_s, double error_min_m) {
@@ -586,6 +686,7 @@ StepModel makeStepModel(const LegParams& leg, const ControllerParams& controller
     m.A4 = madd(I, mmul(m.K, m.A3), -h);
     M3 sum = madd(madd(madd(I, m.A2, 2.0), m.A3, 2.0), m.A4, 1.0);
     m.M = madd(M3{}, mmul(m.K, sum), h / 6.0);
+    cancellingCoefficients(&m);
   }
   const M3 MtK = mmul(transpose(m.M), m.K);
   // T = 2 K M - M^T K M - G K, Z = K - M^T K.
@@ -719,9 +820,9 @@ BoxEnclosure encloseStep(const StepModel& model, const StateBox& leaf) {
   // induction: when every check passes, every point the step evaluates lies in B.
   Stages Bm;
   V3 r2, r3, r4, D2, D3, D4;
-  Kin kb;
+  Kin kb, ks2, ks3, ks4;  // over B and over the stage points q + D_i
+  V3 G;
   if (undamped_at_q) {
-    V3 G;
     {
       const Interval reach = (rk4 ? Interval(0.0, 1.25) : Interval(0.0, 1.0)) * (h * rho);
       for (std::size_t j = 0; j < 3; ++j) G[j] = hull(Interval(0.0), reach * k1[j]);
@@ -740,10 +841,10 @@ BoxEnclosure encloseStep(const StepModel& model, const StateBox& leaf) {
       }
     };
     // The plain inverse at a stage point, or false (the form does not apply).
-    const auto stageRates = [&](const V3& D, const V3& eps, V3* k) {
-      const Kin ks = kinematics(leg, add(Q, D));
-      if (!(sigmaMin(leg, ks).lo >= threshold)) return false;
-      *k = jacobianInverseTimes(ks, law(eps));
+    const auto stageRates = [&](const V3& D, const V3& eps, V3* k, Kin* ks) {
+      *ks = kinematics(leg, add(Q, D));
+      if (!(sigmaMin(leg, *ks).lo >= threshold)) return false;
+      *k = jacobianInverseTimes(*ks, law(eps));
       return finite(*k);
     };
     bool applies = true;
@@ -754,19 +855,19 @@ BoxEnclosure encloseStep(const StepModel& model, const StateBox& leaf) {
         if (!inG(D2)) { growTo(D2); continue; }
         // eps2 = A2 c + r2, r2 = -(h/2) E2, E2 in H(B) (D2 / 2) k1.
         r2 = scale(-half, jacobianDerivativeTimes(leg, kb, scale(0.5, D2), k1));
-        applies = stageRates(D2, add(mul(model.A2, c), r2), &Bm.k2);
+        applies = stageRates(D2, add(mul(model.A2, c), r2), &Bm.k2, &ks2);
         if (!applies) break;
         D3 = scale(half * rho, Bm.k2);
         if (!inG(D3)) { growTo(D3); continue; }
         const V3 seg3 = sub(scale(Interval(0.0, 1.0), D3), D2);
         r3 = scale(-half, add(mul(model.K, r2), jacobianDerivativeTimes(leg, kb, seg3, Bm.k2)));
-        applies = stageRates(D3, add(mul(model.A3, c), r3), &Bm.k3);
+        applies = stageRates(D3, add(mul(model.A3, c), r3), &Bm.k3, &ks3);
         if (!applies) break;
         D4 = scale(h * rho, Bm.k3);
         if (!inG(D4)) { growTo(D4); continue; }
         const V3 seg4 = sub(scale(Interval(0.0, 1.0), D4), D3);
         r4 = scale(-h, add(mul(model.K, r3), jacobianDerivativeTimes(leg, kb, seg4, Bm.k3)));
-        applies = stageRates(D4, add(mul(model.A4, c), r4), &Bm.k4);
+        applies = stageRates(D4, add(mul(model.A4, c), r4), &Bm.k4, &ks4);
         if (!applies) break;
         Bm.delta = scale(h / 6.0, add(add(k1, scale(2.0, add(Bm.k2, Bm.k3))), Bm.k4));
       } else {
@@ -828,6 +929,83 @@ BoxEnclosure encloseStep(const StepModel& model, const StateBox& leaf) {
     }
     return R;
   };
+  const auto meet = [](const V3& a, const V3& b) -> V3 {
+    return {intersect(a[0], b[0]), intersect(a[1], b[1]), intersect(a[2], b[2])};
+  };
+  std::optional<V3> R_mean_value;  // meanValueRemainder(Bm.delta, clampOf(Bm.delta))
+  // RK4's cancelling form (docs/verification.md, "The cancelling form"; the
+  // coefficients in cancellingCoefficients): R = sum C[x][y] H(q)[rho b_x] b_y
+  // plus third-derivative remainders over B, b = (k1, k2 - k1, k3 - k1, k4 - k1)
+  // with k_i - k1 = J(q_i)^-1 [K (E_i c + r_i) - (J(q_i) - J(q)) k1] enclosed
+  // as the small quantity it is. Needs the B stages, a fixed target (nu moves
+  // no stage error but the rates; left to the other forms) and no clamp that may act.
+  const auto cancellingRemainder = [&]() -> std::optional<V3> {
+    const std::array<const V3*, 3> rs = {&r2, &r3, &r4}, Ds = {&D2, &D3, &D4}, ks = {&Bm.k2, &Bm.k3, &Bm.k4};
+    const std::array<const Kin*, 3> kin = {&ks2, &ks3, &ks4};
+    // The remainders. int_0^1 (J(q + s v) - J(q + u) - H(q)[s v - u]) k ds =
+    // int int int T(xi)[u + t (s v - u), s v - u] k du dt ds with xi in B: split
+    // into nonnegative weights times fixed pairs, (1 - t) s [u, v], -(1 - t)
+    // [u, u], t s^2 [v, v], -t s [v, u], each integral of T(xi)[.,.] k against a
+    // nonnegative weight lies in the weight's integral times T(B)[.,.] k (a
+    // box, convex), and T(xi)[v, u] = T(xi)[u, v]: the sum lies in (1/6)
+    // T(B)[v, v] k - (1/2) T(B)[u, u] k + (1/4) (X - X), X = T(B)[u, v] k.
+    const Interval sixth = Interval(1.0) / 6.0, quarter(0.25), halfw(0.5);
+    const auto remainder = [&](const V3* u, const V3& v, const V3& k) {
+      V3 r = scale(sixth, jacobianSecondDerivativeTimes(leg, kb, v, v, k));
+      if (u == nullptr) return r;  // u = 0
+      const V3 X = jacobianSecondDerivativeTimes(leg, kb, *u, v, k);
+      r = sub(r, scale(halfw, jacobianSecondDerivativeTimes(leg, kb, *u, *u, k)));
+      return add(r, scale(quarter, sub(X, X)));
+    };
+    // The stages again at q: r_i = -tau_i (K r_{i-1} + Gamma_i), Gamma_i =
+    // H(q)[D_i / 2 - D_{i-1}] k_{i-1} + remainder, and b_{i-1} = k_i - k1 =
+    // J(q_i)^-1 [K (E_i c + r_i) - (J(q_i) - J(q)) k1] with (J(q_i) - J(q)) k1 =
+    // H(q)[D_i] k1 + int_0^1 (H(q + t D_i) - H(q))[D_i] k1 dt, the last in
+    // (1/2) T(B)[D_i, D_i] k1 (weight t); each intersected with the form above's.
+    const std::array<Interval, 3> tau = {half, half, h};
+    const std::array<const V3*, 3> prev = {nullptr, &D2, &D3};
+    std::array<V3, 4> b;
+    std::array<V3, 3> r_at_q, rate;  // r_i, and k_i = k1 + b_{i-1}
+    b[0] = k1;
+    const V3* rate_prev = &k1;
+    for (std::size_t i = 0; i < 3; ++i) {
+      V3 arm = scale(halfw, *Ds[i]);
+      if (prev[i] != nullptr) arm = sub(arm, *prev[i]);
+      const V3 gamma = add(jacobianDerivativeTimes(leg, kq, arm, *rate_prev), remainder(prev[i], *Ds[i], *rate_prev));
+      const V3 ri = scale(-tau[i], i == 0 ? gamma : add(mul(model.K, r_at_q[i - 1]), gamma));
+      r_at_q[i] = meet(ri, *rs[i]);
+      const V3 bend = add(jacobianDerivativeTimes(leg, kq, *Ds[i], k1),
+                          scale(halfw, jacobianSecondDerivativeTimes(leg, kb, *Ds[i], *Ds[i], k1)));
+      const V3 inner = sub(mul(model.K, add(mul(model.E[i], c), r_at_q[i])), bend);
+      const V3 small = jacobianInverseTimes(*kin[i], inner);
+      const V3 plain = sub(*ks[i], k1);
+      for (std::size_t j = 0; j < 3; ++j) b[i + 1][j] = small[j].isFinite() ? intersect(small[j], plain[j]) : plain[j];
+      rate[i] = meet(*ks[i], add(k1, b[i + 1]));
+      rate_prev = &rate[i];
+    }
+    std::optional<V3> R;
+    const auto accumulate = [&](const V3& x) { R = R ? add(*R, x) : x; };
+    for (std::size_t x = 0; x < 4; ++x) {
+      const V3 rb = scale(rho, b[x]);
+      for (std::size_t y = x; y < 4; ++y) {
+        const M3& C = model.C[x][y];
+        bool zero = true;
+        for (const V3& row : C)
+          for (const Interval& v : row) zero = zero && exactZero(v);
+        if (!zero) accumulate(mul(C, jacobianDerivativeTimes(leg, kq, rb, b[y])));
+      }
+    }
+    const std::array<const V3*, 3> rates_prev = {&k1, &rate[0], &rate[1]};
+    for (std::size_t i = 0; i < 3; ++i) accumulate(mul(model.Pg[i], remainder(prev[i], *Ds[i], *rates_prev[i])));
+    const V3 step = scale(rho, Bm.delta);
+    const Interval h6 = h / 6.0, h3 = h / 3.0;
+    accumulate(scale(h6, remainder(nullptr, step, k1)));
+    accumulate(scale(h3, remainder(&D2, step, rate[0])));
+    accumulate(scale(h3, remainder(&D3, step, rate[1])));
+    accumulate(scale(h6, remainder(&D4, step, rate[2])));
+    if (!R || !finite(*R)) return std::nullopt;
+    return R;
+  };
   // N' = c^T T c + 2 c^T Z R - R^T K R > 0 proves the box; else, after the
   // last try, refineWithAffine may.
   bool damping_seen = !undamped_at_q;  // the direct form below met the damped law
@@ -869,7 +1047,7 @@ BoxEnclosure encloseStep(const StepModel& model, const StateBox& leaf) {
 
   // The mean-value form alone proves most boxes of small steps: the direct
   // form is computed only for the others.
-  std::optional<V3> R_mean_value;  // meanValueRemainder(Bm.delta, clampOf(Bm.delta))
+  std::optional<V3> R_cancelling;  // cancellingRemainder(), where it applies
   if (Bm.ok && !speedLimited(Bm)) {
     const Clamp cl = clampOf(Bm.delta);
     if (cl.excluded) {
@@ -880,6 +1058,14 @@ BoxEnclosure encloseStep(const StepModel& model, const StateBox& leaf) {
     R_mean_value = meanValueRemainder(Bm.delta, cl);
     decide(*R_mean_value, false);
     if (out.outcome == BoxOutcome::kProved) return out;
+    if (model.cancelling_form && rk4 && !nu && !cl.any) {
+      R_cancelling = cancellingRemainder();
+      if (R_cancelling) {
+        R_mean_value = meet(*R_mean_value, *R_cancelling);
+        decide(*R_mean_value, false);
+        if (out.outcome == BoxOutcome::kProved) return out;
+      }
+    }
   }
 
   // A: the stages.
@@ -944,8 +1130,9 @@ BoxEnclosure encloseStep(const StepModel& model, const StateBox& leaf) {
     // Where the direct form does not narrow the step (S.delta is Bm.delta bit
     // for bit, hence the same clamp), the remainder is the one computed above.
     const bool same_delta = std::memcmp(S.delta.data(), Bm.delta.data(), sizeof(V3)) == 0;
-    const V3 Rb = R_mean_value && same_delta ? *R_mean_value : meanValueRemainder(S.delta, cl);
-    R = A.ok ? V3{intersect(R[0], Rb[0]), intersect(R[1], Rb[1]), intersect(R[2], Rb[2])} : Rb;
+    V3 Rb = R_mean_value && same_delta ? *R_mean_value : meanValueRemainder(S.delta, cl);
+    if (R_cancelling && !same_delta) Rb = meet(Rb, *R_cancelling);
+    R = A.ok ? meet(R, Rb) : Rb;
   }
   decide(R, true);
   return out;

@@ -56,9 +56,20 @@ struct StepModel {
   // (the first joint's limits do not bound the reduced state's step).
   bool rotation_symmetric = false;
 
+  // The search tries the cancelling form (RK4, a fixed target) on the boxes
+  // the mean-value form leaves open (docs/verification.md, "The cancelling form").
+  bool cancelling_form = true;
+
   // Derived (makeStepModel): the step's linear part w = M c + R and the forms
   // of N' = c^T T c + 2 c^T Z R - R^T K R = c^T K c - (c - w)^T K (c - w) - G c^T K c.
-  std::array<std::array<iv::Interval, 3>, 3> K{}, A2{}, A3{}, A4{}, M{}, T{}, Z{};
+  using Mat3 = std::array<std::array<iv::Interval, 3>, 3>;
+  Mat3 K{}, A2{}, A3{}, A4{}, M{}, T{}, Z{};
+  // RK4's cancelling form: R = sum_i Pg[i] Gamma_{i+2} + sum_i beta_i Phi_i with
+  // Gamma, Phi the stages' Jacobian differences; its part at q is
+  // sum_{x <= y} C[x][y] H(q)[rho b_x] b_y over b = (k1, k2 - k1, k3 - k1, k4 - k1);
+  // E[i] = A_{i+2} - I (the stage errors' linear part less c).
+  std::array<std::array<Mat3, 4>, 4> C{};
+  std::array<Mat3, 3> Pg{}, E{};
 };
 
 /// error_min_m > 0 when target_speed_m_s > 0 (resolveRegion states it).
@@ -148,6 +159,10 @@ V3 jacobianTimes(const Kin& k, const V3& x);                  // J(q) x
 V3 jacobianInverseTimes(const Kin& k, const V3& v);           // J(q)^-1 v
 V3 jacobianDerivativeTimes(const LegParams& leg, const Kin& k, const V3& d,
                            const V3& b);  // d/dt [J(q + t d) b] at t = 0
+/// d/ds [H(q + s g)[d] b] at s = 0 over a box of q (k = kinematics over it):
+/// the third derivatives of FK contracted with g, d and b.
+V3 jacobianSecondDerivativeTimes(const LegParams& leg, const Kin& k, const V3& g, const V3& d,
+                                 const V3& b);
 iv::Interval sigmaMin(const LegParams& leg, const Kin& k);    // sigma_min(J(q))
 /// The control law's J^+ v at q: the plain inverse where sigma_min(J) is above
 /// the damping threshold, J^T (J J^T + lambda^2 I)^-1 v with the implementation's
