@@ -89,6 +89,9 @@ void BM_CertifyBoxes_2e4(benchmark::State& state) {
   region.exclude_clamped = true;
   region.margin = 0.0099;
   CertifySearch search;
+  // The box set of the figures in docs/benchmarks.md: with RK4's cancelling
+  // form the patch's six roots are proved at once even at G = 0.0099.
+  search.cancelling_form = false;
   search.max_boxes = 20000;
   search.jobs = static_cast<int>(state.range(0));
   CertifyReport report;

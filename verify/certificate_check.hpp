@@ -733,7 +733,7 @@ void cutToRegion(const Claim<I>& cl, Coords* lo, Coords* hi) {
 template <class I>
 LeafCheck enclose(const Claim<I>& cl, const Coords& leaf_lo, const Coords& leaf_hi, int face,
                   double wanted = std::numeric_limits<double>::infinity(), bool affine = true,
-                  std::optional<ProofForm> first = std::nullopt) {
+                  std::optional<ProofForm> first = std::nullopt, bool cancelling = true) {
   const LegParams& leg = cl.leg;
   const ControllerParams& k = cl.controller;
   LeafCheck out;
@@ -989,7 +989,7 @@ LeafCheck enclose(const Claim<I>& cl, const Coords& leaf_lo, const Coords& leaf_
     const V<I> R_mv = meanValue(bdelta);
     if (proves(R_mv) && out.bound <= wanted + 1e-9) return out;
     const bool no_clamp = exactZero(blocked[0]) && exactZero(blocked[1]) && exactZero(blocked[2]);
-    if (rk4 && !nu && no_clamp) {
+    if (cancelling && rk4 && !nu && no_clamp) {
       R_cancel = cancellingR();
       if (R_cancel && proves(meet3(R_mv, *R_cancel)) && out.bound <= wanted + 1e-9) return out;
     }

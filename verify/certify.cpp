@@ -938,6 +938,7 @@ CertifyReport certifyLyapunov(const LegParams& leg, const ControllerParams& cont
                                   region.margin, region.exclude_clamped, region.target_speed_m_s,
                                   *region.error_min_m);
   model.affine_form = search.affine_form;
+  model.cancelling_form = search.cancelling_form;
   if (search.rotation_symmetry) requireRotationSymmetric(controller, region);
   model.rotation_symmetric = search.rotation_symmetry;
   if (search.mirror_symmetry) requireMirrorSymmetric(leg, controller);

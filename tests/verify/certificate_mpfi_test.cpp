@@ -194,6 +194,7 @@ void recheckAffineLeaves(const LegParams& leg, const ControllerParams& ctl, cons
   CertifySearch search;
   search.jobs = 1;
   search.keep_certificate = true;
+  search.cancelling_form = false;  // the tree whose leaves need the affine form
   const CertifyReport r = certifyLyapunov(leg, ctl, region, search);
   REQUIRE(r.verdict == Verdict::kCertified);
   const checker::Claim<mp::Interval> claim = checker::makeClaim<mp::Interval>(leg, ctl, region);
@@ -205,7 +206,7 @@ void recheckAffineLeaves(const LegParams& leg, const ControllerParams& ctl, cons
     ++leaves;
     if (leaf.stated != checker::Leaf::kProved) return;
     const checker::LeafCheck without =
-        checker::enclose(claim, leaf.lo, leaf.hi, leaf.face, leaf.bound, false);
+        checker::enclose(claim, leaf.lo, leaf.hi, leaf.face, leaf.bound, false, std::nullopt, false);
     if (without.leaf == checker::Leaf::kProved && without.bound <= leaf.bound + 1e-9) return;
     ++affine_only;
     CHECK(confirm(claim, leaf) == "");
@@ -292,6 +293,43 @@ TEST_CASE("MPFI does not confirm a box the certificate's claim does not hold on"
     CHECK(confirm(claim, excluded) != "");
   }
   CHECK(tampered == 20);
+}
+
+TEST_CASE("MPFI confirms the leaves that only RK4's cancelling form proves") {
+  // The patch around home at dt = 0.04 s with the rotation symmetry
+  // (certify_test.cpp's cancelling case): each proved leaf that the other
+  // forms without the affine one do not prove is re-checked on MPFI.
+  LegParams leg = paper::leg();
+  leg.q_min_rad = Eigen::Vector3d(-0.2, 0.55, -2.5);
+  leg.q_max_rad = Eigen::Vector3d(0.2, 0.95, -2.1);
+  ControllerParams ctl = paper::controller();
+  ctl.dt_s = 0.04;
+  CertifyRegion region;
+  region.sigma_min_m = 0.01;
+  region.exclude_clamped = true;
+  CertifySearch search;
+  search.jobs = 1;
+  search.keep_certificate = true;
+  search.rotation_symmetry = true;
+  const CertifyReport r = certifyLyapunov(leg, ctl, region, search);
+  REQUIRE(r.verdict == Verdict::kCertified);
+  const checker::Claim<mp::Interval> claim = checker::makeClaim<mp::Interval>(leg, ctl, region);
+  checker::Claim<mp::Interval> held = claim;
+  held.symmetric = true;
+  const checker::CertificateClaim header = checker::readClaim(leg, ctl, r.certificate);
+  constexpr int kCancellingLeaves = 20;
+  int only = 0;
+  checker::walkTree(leg, header, r.certificate, [&](const checker::CertificateLeaf& leaf) {
+    if (only >= kCancellingLeaves || leaf.stated != checker::Leaf::kProved) return;
+    const checker::LeafCheck without =
+        checker::enclose(held, leaf.lo, leaf.hi, leaf.face, leaf.bound, false, std::nullopt, false);
+    if (without.leaf == checker::Leaf::kProved && without.bound <= leaf.bound + 1e-9) return;
+    ++only;
+    const checker::LeafCheck with = checker::enclose(held, leaf.lo, leaf.hi, leaf.face, leaf.bound, false);
+    CHECK(with.leaf == checker::Leaf::kProved);
+    CHECK(with.bound <= leaf.bound + 1e-9);
+  });
+  CHECK(only == kCancellingLeaves);
 }
 
 TEST_CASE("MPFI confirms the leaves that only the affine form proves") {

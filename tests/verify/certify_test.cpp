@@ -50,6 +50,15 @@ CertifySearch fastSearch() {
   return s;
 }
 
+// For the tests of the tree's mechanics (budgets, subtrees, tampering, hints,
+// symmetries): without RK4's cancelling form, which proves the patch's six
+// roots at once (docs/verification.md, "The cancelling form").
+CertifySearch treeSearch() {
+  CertifySearch s = fastSearch();
+  s.cancelling_form = false;
+  return s;
+}
+
 std::string replaceLine(const std::string& text, int line, const std::string& by) {
   std::istringstream in(text);
   std::ostringstream out;
@@ -184,7 +193,7 @@ TEST_CASE("dt well above the falsifier's largest dt is refuted, the certified ma
 }
 
 TEST_CASE("a budget that runs out gives unknown with the proved fraction and the undecided boxes") {
-  CertifySearch tiny = fastSearch();
+  CertifySearch tiny = treeSearch();
   tiny.max_boxes = 30;
   const CertifyReport r = certifyLyapunov(patchLeg(), paper::controller(), patchRegion(0.0099), tiny);
   CHECK(r.verdict == Verdict::kUnknown);
@@ -215,7 +224,7 @@ TEST_CASE("the frontier's subtrees make the tree of one depth-first search from 
   const CertifyRegion region = patchRegion(0.0097);
   std::vector<CertifyReport> reports;
   for (const int frontier : {1, 256, 100000}) {
-    CertifySearch s = fastSearch();
+    CertifySearch s = treeSearch();
     s.frontier = frontier;
     s.jobs = frontier == 256 ? 2 : 1;
     reports.push_back(certifyLyapunov(patchLeg(), paper::controller(), region, s));
@@ -256,7 +265,7 @@ TEST_CASE("the box budget is global over the subtrees: exactly the tree's boxes 
 TEST_CASE("a certificate re-checks, and a tampered one fails naming the line") {
   const LegParams leg = patchLeg();
   const ControllerParams ctl = paper::controller();
-  const CertifyReport r = certifyLyapunov(leg, ctl, patchRegion(0.009), fastSearch());
+  const CertifyReport r = certifyLyapunov(leg, ctl, patchRegion(0.009), treeSearch());
   REQUIRE(r.verdict == Verdict::kCertified);
   const CertificateCheck ok = recheck(leg, ctl, r);
   CHECK(ok.region.margin == 0.009);
@@ -363,6 +372,30 @@ TEST_CASE("a patch at a large step is certified with the affine form, and the ch
   checkFails(leg, ctl, replaceLine(r.certificate, leaf_line, "p 0.01"), "below the enclosure", leaf_line);
 }
 
+TEST_CASE("RK4's cancelling form: a patch certified in fewer boxes, re-checked, and a lowered bound fails") {
+  // The patch around home at dt = 0.04 s with the rotation symmetry: the
+  // cancelling form proves most leaves (678 boxes instead of 3 442 without it).
+  const LegParams leg = patchLeg();
+  ControllerParams ctl = paper::controller();
+  ctl.dt_s = 0.04;
+  CertifySearch search = fastSearch();
+  search.rotation_symmetry = true;
+  const CertifyReport r = certifyLyapunov(leg, ctl, patchRegion(0.0), search);
+  search.cancelling_form = false;
+  const CertifyReport before = certifyLyapunov(leg, ctl, patchRegion(0.0), search);
+  REQUIRE(r.verdict == Verdict::kCertified);
+  REQUIRE(before.verdict == Verdict::kCertified);
+  CHECK(2 * r.total < before.total);
+  MESSAGE("patch at dt = 0.04 s: " << r.total << " boxes with the cancelling form, " << before.total << " without");
+  recheck(leg, ctl, r);
+  const int leaf_line = firstNode(r.certificate, 'p');
+  checkFails(leg, ctl, replaceLine(r.certificate, leaf_line, "p 0.5 m"), "below the enclosure", leaf_line);
+  // The same tree does not prove a longer step.
+  ControllerParams longer = ctl;
+  longer.dt_s = 0.08;
+  checkFails(leg, longer, replaceFirst(r.certificate, "\"dt\":0.04", "\"dt\":0.08"), "enclosure");
+}
+
 TEST_CASE("explicit Euler at a large step: the trial bisections use the affine form, and the checker re-checks the tree") {
   // The +-0.2 rad patch at dt = 0.1 s (steps of tenths of a radian): the
   // halves of every trial bisection of a large undamped Euler step are tried
@@ -403,7 +436,7 @@ TEST_CASE("a leaf's form is a hint: every form named, or none, checks alike, and
   // +-0.01 rad around home at dt = 0.09 s: leaves of all three forms.
   const LegParams leg = largeStepLeg();
   const ControllerParams ctl = largeStepController();
-  const CertifyReport r = certifyLyapunov(leg, ctl, patchRegion(0.0), fastSearch());
+  const CertifyReport r = certifyLyapunov(leg, ctl, patchRegion(0.0), treeSearch());
   REQUIRE(r.verdict == Verdict::kCertified);
   for (const char* form : {"m", "d", "a"})
     CHECK_MESSAGE(r.certificate.find(std::string(" ") + form + "\n") != std::string::npos, form);
@@ -695,7 +728,7 @@ TEST_CASE("the step is equivariant under the rotation about the first joint's ax
 TEST_CASE("--rotation-symmetry: the patch is certified at one first-joint reading and the checker re-checks it") {
   const LegParams leg = patchLeg();
   const ControllerParams ctl = paper::controller();
-  CertifySearch search = fastSearch();
+  CertifySearch search = treeSearch();
   const CertifyReport full = certifyLyapunov(leg, ctl, patchRegion(0.009), search);
   search.rotation_symmetry = true;
   const CertifyReport r = certifyLyapunov(leg, ctl, patchRegion(0.009), search);
@@ -709,9 +742,18 @@ TEST_CASE("--rotation-symmetry: the patch is certified at one first-joint readin
   CHECK(ok.worst_bound == r.worst_proved_bound);
   CHECK(!checkCertificate(leg, ctl, full.certificate).rotation_symmetry);
   // The header's key is what makes the checker hold the first joint: without it the
-  // boxes span the joint's limits again and the tree no longer proves them.
-  const std::string without = replaceFirst(r.certificate, ",\"rotation_symmetry\":true", "");
-  checkFails(leg, ctl, without, "the enclosure does not prove this box");
+  // boxes span the joint's limits again (here +-1.5 rad, the same reading 0) and
+  // the tree no longer proves them (at dt = 0.01 s: at 1 ms RK4's cancelling
+  // form proves even those six roots).
+  LegParams wide = leg;
+  wide.q_min_rad(0) = -1.5;
+  wide.q_max_rad(0) = 1.5;
+  ControllerParams longer = ctl;
+  longer.dt_s = 0.01;
+  const CertifyReport rw = certifyLyapunov(wide, longer, patchRegion(0.0), search);
+  REQUIRE(rw.verdict == Verdict::kCertified);
+  const std::string without = replaceFirst(rw.certificate, ",\"rotation_symmetry\":true", "");
+  checkFails(wide, longer, without, "the enclosure does not prove this box");
   // The symmetry needs a K that commutes with the rotation and a region without clamped states.
   checkFails(leg, ctl, replaceFirst(r.certificate, "\"exclude_clamped\":true", "\"exclude_clamped\":false"),
              "rotation_symmetry without exclude_clamped", 2);
@@ -799,7 +841,7 @@ LegParams symmetricPatchLeg() {
 TEST_CASE("--mirror-symmetry: a symmetric box is certified on its half and the checker re-checks it") {
   const LegParams leg = symmetricPatchLeg();
   const ControllerParams ctl = paper::controller();
-  CertifySearch search = fastSearch();
+  CertifySearch search = treeSearch();
   search.rotation_symmetry = true;
   const CertifyReport full = certifyLyapunov(leg, ctl, patchRegion(0.0), search);
   search.mirror_symmetry = true;

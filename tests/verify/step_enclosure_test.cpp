@@ -144,6 +144,62 @@ TEST_CASE("the second-derivative enclosure contains d/dt J(q + t d) b by finite 
   }
 }
 
+TEST_CASE("the third-derivative enclosure contains d/ds H(q + s g)[d] b by finite differences") {
+  const LegParams leg = paper::leg();
+  RandomBox r;
+  for (int b = 0; b < kBoxes; ++b) {
+    Vector3d lo, hi;
+    const ed::V3 Q = r.qBox(leg, 0.2, &lo, &hi);
+    const Vector3d g = drawVector<3>(r.unit, r.rng) - Vector3d::Constant(0.5);
+    const Vector3d d = drawVector<3>(r.unit, r.rng) - Vector3d::Constant(0.5);
+    const Vector3d bv(2.0 * r.unit(r.rng) - 1.0, 3.0, -1.0);
+    const auto point = [](const Vector3d& v) { return ed::V3{Interval(v(0)), Interval(v(1)), Interval(v(2))}; };
+    const ed::V3 T = ed::jacobianSecondDerivativeTimes(leg, ed::kinematics(leg, Q), point(g), point(d), point(bv));
+    for (int p = 0; p < kPointsPerBox; ++p) {
+      const Vector3d q = r.point(lo, hi);
+      constexpr double t = 1e-5;
+      const auto H = [&](const Vector3d& at) { return ed::jacobianDerivativeTimes(leg, ed::kinematics(leg, point(at)), point(d), point(bv)); };
+      const ed::V3 up = H(q + t * g), down = H(q - t * g);
+      for (std::size_t i = 0; i < 3; ++i) CHECK(inside(T[i], (up[i].mid() - down[i].mid()) / (2.0 * t), 1e-7));
+    }
+  }
+}
+
+TEST_CASE("the cancelling form contains integrateStep's decrease and proves boxes the mean-value form does not") {
+  // RK4 at 20 ms on boxes up to 0.02 rad wide with 1-2 cm errors: the mean-value
+  // form's stage-by-stage remainders do not shrink with the box there.
+  const LegParams leg = paper::leg();
+  ControllerParams ctl = paper::controller();
+  ctl.dt_s = 0.02;
+  const double margin = 0.001;
+  StepModel with = makeStepModel(leg, ctl, 0.02, 0.01, margin, true);
+  StepModel without = with;
+  without.cancelling_form = false;
+  RandomBox r;
+  int compared = 0, only_cancelling = 0, narrower = 0;
+  for (int b = 0; b < kBoxes; ++b) {
+    const StateBox box = r.stateBox(leg, 0.02, b % 6, 0.01, 0.005, false);
+    const BoxEnclosure e = encloseStep(with, box), e0 = encloseStep(without, box);
+    if (e.outcome != BoxOutcome::kProved && e.outcome != BoxOutcome::kUndecidedBound) continue;
+    if (e.outcome == BoxOutcome::kProved && e0.outcome != BoxOutcome::kProved) ++only_cancelling;
+    if (e.decrease.lo > e0.decrease.lo) ++narrower;
+    for (int p = 0; p < kPointsPerBox; ++p) {
+      const RandomBox::State st = r.state(box);
+      const Vector3d ev = st.rho * st.c;
+      if (ev.norm() > 0.02) continue;
+      const LyapunovState s = evaluateState(leg, ctl, st.q, footPosition(leg, st.q) + ev);
+      if (s.clamped) continue;
+      CHECK(inside(e.decrease, 1.0 - s.ratio - margin, 1e-9));
+      if (e.outcome == BoxOutcome::kProved) CHECK(s.ratio <= e.ratio_bound + 1e-9);
+      ++compared;
+    }
+  }
+  CHECK(compared > 1000);
+  CHECK(only_cancelling > 0);
+  MESSAGE("cancelling form: " << compared << " states compared, " << narrower << " boxes narrowed, "
+                              << only_cancelling << " proved with it and not without");
+}
+
 namespace {
 // Encloses the step over random boxes of the leg's joint space (faces, c and
 // rho random too) and checks that every sampled state's decrease, by

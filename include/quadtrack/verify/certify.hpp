@@ -58,6 +58,10 @@ struct CertifySearch {
   // on the boxes the mean-value and direct forms leave open; the claim and the
   // certificate's format do not depend on it.
   bool affine_form = true;
+  // Try RK4's cancelling form (docs/verification.md, "The cancelling form") on
+  // the boxes the mean-value form leaves open, with a fixed target; the claim
+  // and the certificate's format do not depend on it.
+  bool cancelling_form = true;
   // Prove the claim at one reading of the first joint (the midpoint of its
   // limits) for every error, and carry it to every other reading by the
   // rotation about the first joint's axis (docs/verification.md, "Rotational
@@ -88,6 +92,8 @@ struct CertifySearch {
           .doc("boxes pending after the breadth-first start, dealt over the MPI ranks"));
     a(field("affine_form", &P::affine_form).optional()
           .doc("try the affine form of the step on the boxes the other forms leave open"));
+    a(field("cancelling_form", &P::cancelling_form).optional()
+          .doc("try RK4's cancelling form on the boxes the mean-value form leaves open"));
     a(field("rotation_symmetry", &P::rotation_symmetry).optional().flag("--rotation-symmetry")
           .doc("prove at one first-joint reading and carry the proof to the others by the rotation "
                "about its axis (needs K_xx = K_yy, no coupling of x or y to another axis, and "
