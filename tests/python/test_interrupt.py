@@ -98,7 +98,7 @@ def setup():
         full(leaf, depth - 1, (dim + 1) % 5)
     for line in lines[2:]:
         if line.startswith("p "):
-            full(line, 12, 0)
+            full(line, 16, 0)  # the patch's 6 leaves at G = 0.009, each 2^16 leaves
         else:
             out.append(line)
             leaves += not line.startswith("s ")
