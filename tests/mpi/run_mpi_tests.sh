@@ -73,10 +73,10 @@ grep -q '"verdict":"holds"' "$T/lyapunov_holds.one" || { echo "mpi: expected dec
 refused_on 4 $L --samples 20000
 
 # verify lyapunov --certify: the frontier's subtrees over the ranks, rebalanced
-# between rounds (the certified run's 384 subtrees hand off boxes as 62 more
-# pieces after the first round). The same JSON (but "time") and the same
-# certificate on 1, 2 and 4 ranks, certified (a few thousand boxes), unknown on
-# a spent --max-boxes and refuted; the 4-rank certificate re-checks.
+# between rounds. The same JSON (but "time") and the same certificate on 1, 2
+# and 4 ranks, certified (a few thousand boxes at dt = 0.05 s; at the leg
+# file's 1 ms RK4's cancelling form proves the patch in its six roots), unknown
+# on a spent --max-boxes and refuted; the 4-rank certificate re-checks.
 V="verify lyapunov --leg tests/data/verify/leg_patch.yaml --certify --sigma-min 0.01 --exclude-clamped --jobs 1 --json"
 certify_on_1_2_4() {
   name=$1
@@ -92,7 +92,7 @@ certify_on_1_2_4() {
     fi
   done
 }
-certify_on_1_2_4 certified --margin 0.0097
+certify_on_1_2_4 certified --dt 0.05
 field() { grep -o "\"$1\":[0-9]*" "$2" | head -1 | cut -d: -f2; }
 total=$(field total "$T/certified.one")
 proved=$(field proved "$T/certified.one")
@@ -105,7 +105,7 @@ grep -q '"verdict":"certified"' "$T/certified.one" && [ "$total" -gt 2048 ] ||
 # off between the rounds are being searched on other ranks): unknown, the same
 # undecided boxes on every rank count.
 for budget in $((total - 1)) $((total / 2)); do
-  certify_on_1_2_4 budget --margin 0.0097 --max-boxes $budget
+  certify_on_1_2_4 budget --dt 0.05 --max-boxes $budget
   grep -q '"verdict":"unknown"' "$T/budget.one" && [ "$(field total "$T/budget.one")" -eq $budget ] ||
     { echo "mpi: certify: expected unknown after $budget boxes" >&2; exit 1; }
   [ ! -e "$T/budget.one.cert" ] && [ ! -e "$T/budget.np4.cert" ] ||
