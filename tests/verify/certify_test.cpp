@@ -372,7 +372,7 @@ TEST_CASE("a patch at a large step is certified with the affine form, and the ch
   checkFails(leg, ctl, replaceLine(r.certificate, leaf_line, "p 0.01"), "below the enclosure", leaf_line);
 }
 
-TEST_CASE("RK4's cancelling form: a patch certified in fewer boxes, re-checked, and a lowered bound fails") {
+TEST_CASE("RK4's cancelling form: a patch certified in fewer boxes re-checks and a lowered bound fails") {
   // The patch around home at dt = 0.04 s with the rotation symmetry: the
   // cancelling form proves most leaves (678 boxes instead of 3 442 without it).
   const LegParams leg = patchLeg();
