@@ -158,6 +158,32 @@ void BM_Certify_large_step(benchmark::State& state) {
 }
 BENCHMARK(BM_Certify_large_step)->Arg(1)->Arg(0)->Unit(benchmark::kMillisecond)->UseRealTime();
 
+// RK4's cancelling form (arg 1) against the search without it (arg 0, the
+// peer): the patch at dt = 0.04 s with the rotation symmetry, one thread; an
+// error unless certified. The tree's boxes are a counter.
+void BM_Certify_cancelling(benchmark::State& state) {
+  ControllerParams controller = paper::controller();
+  controller.dt_s = 0.04;
+  CertifyRegion region;
+  region.sigma_min_m = 0.01;
+  region.exclude_clamped = true;
+  CertifySearch search;
+  search.jobs = 1;
+  search.rotation_symmetry = true;
+  search.cancelling_form = state.range(0) != 0;
+  CertifyReport report;
+  for (auto _ : state) {
+    report = certifyLyapunov(patchLeg(), controller, region, search);
+    benchmark::DoNotOptimize(report.proved);
+  }
+  if (report.verdict != Verdict::kCertified) {
+    state.SkipWithError((std::string("verdict ") + verdictName(report.verdict)).c_str());
+    return;
+  }
+  state.counters["boxes"] = static_cast<double>(report.total);
+}
+BENCHMARK(BM_Certify_cancelling)->Arg(1)->Arg(0)->Unit(benchmark::kMillisecond)->UseRealTime();
+
 // The peer: the same step at 20000 single states of the patch (evaluateState,
 // the falsifier's evaluation), one thread.
 void BM_CertifyPeer_PointSteps_2e4(benchmark::State& state) {
