@@ -34,8 +34,8 @@ void describeState(Archive& a, const LyapunovState& s) {
   a(field("q_next", s.q_next_rad).unit("rad"));
   a(field("e_next", s.e_next_H).unit("m").doc("p_d + dt pdot_d - FK(q_next)"));
   a(field("vdot_continuous", s.vdot).doc("the continuous law's dV/dt at the state (no clamp)"));
-  a(field("sigma_min", s.sigma_min_m).unit("m").doc("sigma_min(J(q))"));
-  a(field("damping", s.lambda_m).unit("m").doc("damping at q"));
+  a(field("sigma_min", s.sigma_min_m).unit("m/rad").doc("sigma_min(J(q))"));
+  a(field("damping", s.lambda_m).unit("m/rad").doc("damping at q"));
   a(field("clamped", s.clamped).doc("the step clamped a joint"));
   a(field("speed_limited", s.speed_limited).doc("the command at q was scaled to the speed limit"));
   a(field("cause", s.cause));
@@ -98,7 +98,7 @@ void describeNearest(Archive& a, const NearestPoint& p) {
   a(field("q_nearest", p.q_rad).unit("rad"));
   a(field("nearest", p.nearest_H).unit("m").doc("FK(q), hip frame"));
   a(field("distance", p.distance_m).unit("m"));
-  a(field("sigma_min", p.sigma_min_m).unit("m").doc("sigma_min(J(q))"));
+  a(field("sigma_min", p.sigma_min_m).unit("m/rad").doc("sigma_min(J(q))"));
   a(object("solver", [&](auto& o) {
     o(field("name", std::string("ipopt")).choices({"ipopt"}));
     o(field("starts", p.starts));
