@@ -10,6 +10,7 @@
 #include <limits>
 #include <memory>
 #include <numeric>
+#include <optional>
 #include <sstream>
 
 #include "quadtrack/common/format.hpp"
@@ -103,15 +104,15 @@ std::vector<Fixing> undeterminedParameters(const Eigen::MatrixXd& J, Free* free)
     }
     if (cols.empty()) break;
     Eigen::MatrixXd scaled(J.rows(), static_cast<Eigen::Index>(cols.size()));
-    int dead = -1;
+    std::optional<int> dead;  // a parameter that moves no foot position at all
     for (std::size_t c = 0; c < cols.size(); ++c) {
       const double norm = J.col(cols[c]).norm();
       if (!(norm > 0.0)) dead = cols[c];
       scaled.col(static_cast<Eigen::Index>(c)) = J.col(cols[c]) / norm;
     }
-    if (dead >= 0) {  // moves no foot position at all
-      fixings.push_back({dead, {dead}});
-      (*free)[static_cast<std::size_t>(dead)] = false;
+    if (dead) {
+      fixings.push_back({*dead, {*dead}});
+      (*free)[static_cast<std::size_t>(*dead)] = false;
       continue;
     }
     const Eigen::JacobiSVD<Eigen::MatrixXd> svd(scaled, Eigen::ComputeThinV);

@@ -218,15 +218,15 @@ TrackResult simulateStep(const LegParams& leg, const ControllerParams& params,
     result.settle_time_s = 0.0;
   } else {
     // The last sample at or above the threshold; settling is at the next one.
-    long last_above = -1;
-    for (long k = static_cast<long>(samples.size()) - 1; k >= 0; --k) {
-      if (samples[static_cast<std::size_t>(k)].e_H.norm() >= threshold) {
+    // The first sample always is (threshold < e0), so the search finds one.
+    std::size_t last_above = 0;
+    for (std::size_t k = samples.size(); k-- > 0;) {
+      if (samples[k].e_H.norm() >= threshold) {
         last_above = k;
         break;
       }
     }
-    if (last_above + 1 < static_cast<long>(samples.size()))
-      result.settle_time_s = samples[static_cast<std::size_t>(last_above + 1)].t_s;
+    if (last_above + 1 < samples.size()) result.settle_time_s = samples[last_above + 1].t_s;
   }
   result.converged = !std::isnan(result.settle_time_s);
 

@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <optional>
 #include <stdexcept>
 
 #include "quadtrack/common/format.hpp"
@@ -214,12 +215,13 @@ SimState Simulation::state() const {
   }
   for (int c = 0; c < d->ncon; ++c) {
     const mjContact& contact = d->contact[c];
-    int other = -1;
+    // Only contacts with the floor count; `other` is the geom touching it.
+    std::optional<int> other;
     if (contact.geom1 == impl_->floor) other = contact.geom2;
     if (contact.geom2 == impl_->floor) other = contact.geom1;
-    if (other < 0) continue;
+    if (!other) continue;
     for (std::size_t i = 0; i < n; ++i) {
-      if (impl_->legs[i].foot_geom != other) continue;
+      if (impl_->legs[i].foot_geom != *other) continue;
       mjtNum force[6];
       mj_contactForce(m, d, c, force);
       s.in_contact[i] = true;

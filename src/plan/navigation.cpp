@@ -14,6 +14,7 @@
 #include <array>
 #include <cmath>
 #include <limits>
+#include <optional>
 
 #include "quadtrack/common/geometry.hpp"
 #include "src/plan/methods.hpp"
@@ -259,7 +260,7 @@ bool descendGrid(const HarmonicProblem& problem, const Eigen::Vector2d& goal,
   int k = problem.start_cell;
   while (k != problem.goal_cell) {
     const int i = k % g.nx, j = k / g.nx;
-    int best = -1;
+    std::optional<int> best;  // none: no neighbour lies lower (a local minimum)
     double best_u = problem.u[static_cast<std::size_t>(k)];
     for (int dj = -1; dj <= 1; ++dj)
       for (int di = -1; di <= 1; ++di) {
@@ -272,8 +273,8 @@ bool descendGrid(const HarmonicProblem& problem, const Eigen::Vector2d& goal,
           best = nk;
         }
       }
-    if (best < 0) return false;
-    k = best;
+    if (!best) return false;
+    k = *best;
     path->push_back(k == problem.goal_cell ? goal : g.at(k % g.nx, k / g.nx));
   }
   if (path->back() != goal) path->push_back(goal);
