@@ -56,6 +56,25 @@ using BoostInterval = boost::numeric::interval<
     double, boost::numeric::interval_lib::policies<OutwardRounding,
                                                    boost::numeric::interval_lib::checking_base<double>>>;
 
+// The product of two intervals (found by the enclosure's calls as sin and cos
+// below are, ahead of Boost's template), the same bounds as Boost's: Boost
+// picks the two products of its result by the factors' signs, nine cases of
+// branches that the leaves' mixed signs mispredict (a fifth of the checker's
+// time). Rounding to nearest is monotone, so with finite bounds the smallest
+// and largest of the four rounded products are the rounded extreme products
+// Boost picks, moved outward alike (down and up send -0 and +0 to the same
+// double). A factor of zeros only ([0, 0]) gives Boost's exact [0, 0]; a bound
+// that is not finite (an empty interval's are NaN) goes to Boost's own product.
+[[maybe_unused]] BoostInterval operator*(const BoostInterval& x, const BoostInterval& y) {
+  const double xl = x.lower(), xu = x.upper(), yl = y.lower(), yu = y.upper();
+  if (!(std::isfinite(xl) && std::isfinite(xu) && std::isfinite(yl) && std::isfinite(yu)))
+    return boost::numeric::operator*(x, y);
+  if ((xl >= 0.0 && xu <= 0.0) || (yl >= 0.0 && yu <= 0.0)) return BoostInterval(0.0, 0.0);
+  const double p1 = xl * yl, p2 = xl * yu, p3 = xu * yl, p4 = xu * yu;
+  return BoostInterval(down(std::min(std::min(p1, p2), std::min(p3, p4))),
+                       up(std::max(std::max(p1, p2), std::max(p3, p4))));
+}
+
 // sin and cos over an interval of the checker's type (found by the enclosure's
 // calls through the rounding policy's namespace, ahead of Boost's templates):
 // glibc's values at the two ends (at most 1 ulp off on x86-64) moved 2 ulps

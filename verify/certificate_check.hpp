@@ -149,14 +149,19 @@ Trig<I> trig(const LegParams& leg, const V<I>& q) {
   t.det = -((I(L2) * L3) * sin(t3));
   return t;
 }
+// P's smaller singular value, from cos(theta3) and det P (theta3 alone).
 template <class I>
-I sigmaMin(const LegParams& leg, const Trig<I>& t) {
+I planarSigma(const LegParams& leg, const I& c3, const I& det) {
   const I L2(leg.a_m(1)), L3(leg.a_m(2));
-  const I F = L2 * L2 + I(2.0) * L3 * L3 + I(2.0) * L2 * L3 * t.c3;
-  const I d2 = I(2.0) * abs(t.det);
+  const I F = L2 * L2 + I(2.0) * L3 * L3 + I(2.0) * L2 * L3 * c3;
+  const I d2 = I(2.0) * abs(det);
   const I rest = F - d2;
   const I root_rest = rest.upper() <= 0.0 ? I(0.0) : sqrt(I(std::max(0.0, rest.lower()), rest.upper()));
-  const I p = d2 / (sqrt(F + d2) + root_rest);
+  return d2 / (sqrt(F + d2) + root_rest);
+}
+template <class I>
+I sigmaMin(const LegParams& leg, const Trig<I>& t) {
+  const I p = planarSigma(leg, t.c3, t.det);
   const I r = abs(t.reach);
   return I(std::min(r.lower(), std::max(0.0, p.lower())), std::min(r.upper(), p.upper()));
 }
@@ -636,23 +641,28 @@ struct LeafCheck {
 // none, so each end of the two is cut by halves of the width (1/2, 1/4, ...,
 // 1/64) wherever the slice is so; a box wholly below S or wholly above is kept.
 template <class I>
-void cutToRegion(const Claim<I>& cl, Coords* lo, Coords* hi) {
+bool cutToRegion(const Claim<I>& cl, const I& sigma, Coords* lo, Coords* hi) {
   const double S = cl.region.sigma_min_m;
-  if (!(S > 0.0)) return;
-  // sigma_min(J) over a box from the three quantities it depends on (the
-  // joint-2 and joint-3 readings only), four interval sines and cosines.
+  if (!(S > 0.0) || sigma.lower() >= S || sigma.upper() < S) return false;
+  // sigma_min's upper bound is the smaller of |reach|'s and P's (sigmaMin), so
+  // a slice is below S where either is. P depends on theta3 alone: on a slice
+  // of q2 it is the box's, whose upper bound is >= S (the box is not wholly
+  // below S), and only the reach decides; on a slice of q3, theta2 is fixed.
   const LegParams& leg = cl.leg;
-  const auto sigmaOver = [&](const Coords& l, const Coords& h) {
-    const I t2 = I(l[1], h[1]) + leg.theta_offset_rad(1), t3 = I(l[2], h[2]) + leg.theta_offset_rad(2);
-    Trig<I> t;
-    t.c3 = cos(t3);
-    t.reach = I(leg.a_m(0)) + (leg.a_m(1) * cos(t2) + leg.a_m(2) * cos(t2 + t3));
-    t.det = -((I(leg.a_m(1)) * leg.a_m(2)) * sin(t3));
-    return sigmaMin(leg, t);
+  const auto angle = [&](int j, double l, double h) { return I(l, h) + leg.theta_offset_rad(j); };
+  const auto reachBelow = [&](const I& c2, const I& t23) {
+    return abs(I(leg.a_m(0)) + (leg.a_m(1) * c2 + leg.a_m(2) * cos(t23))).upper() < S;
   };
-  const I sigma = sigmaOver(*lo, *hi);
-  if (sigma.lower() >= S || sigma.upper() < S) return;
+  I c2_fixed;
+  const auto below = [&](const Coords& l, const Coords& h, std::size_t d) {
+    const I t2 = angle(1, l[1], h[1]), t3 = angle(2, l[2], h[2]);
+    if (d == 1) return reachBelow(cos(t2), t2 + t3);
+    if (reachBelow(c2_fixed, t2 + t3)) return true;
+    return planarSigma(leg, cos(t3), -((I(leg.a_m(1)) * leg.a_m(2)) * sin(t3))).upper() < S;
+  };
+  bool cut = false;
   for (const std::size_t d : {std::size_t{1}, std::size_t{2}}) {
+    if (d == 2) c2_fixed = cos(angle(1, (*lo)[1], (*hi)[1]));
     for (const bool low_end : {true, false}) {
       double step = (*hi)[d] - (*lo)[d];
       // Where the thinnest slice tried is not cut, no wider one is.
@@ -664,7 +674,7 @@ void cutToRegion(const Claim<I>& cl, Coords* lo, Coords* hi) {
         } else {
           l[d] = (*hi)[d] - thin;
         }
-        if (!(l[d] < h[d]) || !(sigmaOver(l, h).upper() < S)) continue;
+        if (!(l[d] < h[d]) || !below(l, h, d)) continue;
       }
       for (int k = 0; k < 6; ++k) {
         step *= 0.5;
@@ -674,15 +684,17 @@ void cutToRegion(const Claim<I>& cl, Coords* lo, Coords* hi) {
         } else {
           l[d] = (*hi)[d] - step;
         }
-        if (!(l[d] < h[d]) || !(sigmaOver(l, h).upper() < S)) continue;
+        if (!(l[d] < h[d]) || !below(l, h, d)) continue;
         if (low_end) {
           (*lo)[d] = h[d];
         } else {
           (*hi)[d] = l[d];
         }
+        cut = true;
       }
     }
   }
+  return cut;
 }
 
 // The claim on one box: q in [lo, hi]_{0..2}, e = rho c with c on face `face`,
@@ -704,8 +716,6 @@ LeafCheck enclose(const Claim<I>& cl, const Coords& leaf_lo, const Coords& leaf_
   const ControllerParams& k = cl.controller;
   LeafCheck out;
   Coords lo = leaf_lo, hi = leaf_hi;
-  cutToRegion(cl, &lo, &hi);
-  const V<I> Q = {I(lo[0], hi[0]), I(lo[1], hi[1]), I(lo[2], hi[2])};
   V<I> c;
   std::size_t free = 3;  // the face's free coordinates, in order
   for (int i = 0; i < 3; ++i) {
@@ -754,8 +764,17 @@ LeafCheck enclose(const Claim<I>& cl, const Coords& leaf_lo, const Coords& leaf_
   if (moving) nu_value = (I(cl.region.target_speed_m_s) / rho) * u;
   const V<I>* nu = moving ? &nu_value : nullptr;
   const auto law = [&](const V<I>& eps) { return nu ? *nu + cl.K * eps : cl.K * eps; };
-  const Trig<I> tq = trig(leg, Q);
-  const I sigma_q = sigmaMin(leg, tq);
+  // The cut changes q2 and q3 only, so the checks above hold for the cut box;
+  // the leaf's trigonometry stays where the cut leaves the box whole.
+  const auto jointBox = [&] { return V<I>{I(lo[0], hi[0]), I(lo[1], hi[1]), I(lo[2], hi[2])}; };
+  V<I> Q = jointBox();
+  Trig<I> tq = trig(leg, Q);
+  I sigma_q = sigmaMin(leg, tq);
+  if (cutToRegion(cl, sigma_q, &lo, &hi)) {
+    Q = jointBox();
+    tq = trig(leg, Q);
+    sigma_q = sigmaMin(leg, tq);
+  }
   if (cl.region.sigma_min_m > 0.0 && sigma_q.upper() < cl.region.sigma_min_m) {
     out.leaf = Leaf::kSigma;
     return out;
