@@ -219,8 +219,10 @@ inline Interval sinc(Interval a) {
   const double mig = a.containsZero() ? 0.0 : std::min(std::abs(a.lo), std::abs(a.hi));
   if (m > 3.0) return {-0.2173, 1.0};
   double lo = (Interval(1.0) - sqr(Interval(m)) * Interval(nextDown(1.0 / 6.0), nextUp(1.0 / 6.0))).lo;
-  if (m > 0.0) lo = std::max(lo, (sin(Interval(m)) / Interval(m)).lo);
-  const double hi = mig > 0.0 ? std::min(1.0, (sin(Interval(mig)) / Interval(mig)).hi) : 1.0;
+  // Over a point m > 0 the quotient's ends are sin's ends over m: one division
+  // for each bound used gives the interval quotient's bounds (four divisions).
+  if (m > 0.0) lo = std::max(lo, nextDown(sin(Interval(m)).lo / m));
+  const double hi = mig > 0.0 ? std::min(1.0, nextUp(sin(Interval(mig)).hi / mig)) : 1.0;
   return {lo, hi};
 }
 

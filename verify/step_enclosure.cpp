@@ -427,16 +427,17 @@ V3 jacobianInverseTimes(const Kin& k, const V3& v) {
   return {t1 / k.reach, (k.dw3 * t2 - k.du3 * t3) / k.det, (k.du2 * t3 - k.dw2 * t2) / k.det};
 }
 
-V3 jacobianDerivativeTimes(const LegParams& leg, const Kin& k, const V3& d, const V3& b) {
-  const double L2 = leg.a_m(1), L3 = leg.a_m(2);
+V3 jacobianDerivativeTimes(const LegParams&, const Kin& k, const V3& d, const V3& b) {
   const Interval m = k.reach * b[0];
   const Interval n = k.du2 * b[1] + k.du3 * b[2];
   const Interval u = -k.dw2;
   const Interval d23 = d[1] + d[2];
   const Interval dm = (k.du2 * d[1] + k.du3 * d[2]) * b[0];
-  const Interval dn = (-(u * d[1]) - L3 * k.c23 * d[2]) * b[1] - L3 * k.c23 * d23 * b[2];
-  const Interval dO = ((L2 * k.s2 + L3 * k.s23) * d[1] + L3 * k.s23 * d[2]) * b[1] +
-                      L3 * k.s23 * d23 * b[2];
+  // L3 c23 = -dw3, L2 s2 + L3 s23 = -du2 and L3 s23 = -du3 bit for bit (kinematics
+  // negates them, which is exact): the products are not computed again.
+  const Interval l3c23 = -k.dw3, l3s23 = -k.du3;
+  const Interval dn = (-(u * d[1]) - l3c23 * d[2]) * b[1] - l3c23 * d23 * b[2];
+  const Interval dO = ((-k.du2) * d[1] + l3s23 * d[2]) * b[1] + l3s23 * d23 * b[2];
   return {k.c1 * dn - k.s1 * dm - d[0] * (k.c1 * m + k.s1 * n),
           k.c1 * dm + k.s1 * dn + d[0] * (k.c1 * n - k.s1 * m), dO};
 }
@@ -485,13 +486,14 @@ V3 footDifference(const LegParams& leg, const Kin& k, const V3& Q, Interval rho,
   // 2 cos(x + d/2) sin(d/2), and sin(rho s / 2) / rho = (s / 2) sinc(rho s / 2):
   // no term grows as rho -> 0, and the result narrows with the box.
   const double L2 = leg.a_m(1), L3 = leg.a_m(2);
-  const auto halfChord = [&](const Interval& si) { return 0.5 * si * sinc(0.5 * rho * si); };
   const Interval s23 = s[1] + s[2];
   const Interval t1 = Q[0] + leg.theta_offset_rad(0);
   const Interval t2 = Q[1] + leg.theta_offset_rad(1);
   const Interval t23 = t2 + Q[2] + leg.theta_offset_rad(2);
-  const Interval h1 = 0.5 * rho * s[0], h2 = 0.5 * rho * s[1], h23 = 0.5 * rho * s23;
-  const Interval S1 = halfChord(s[0]), S2 = halfChord(s[1]), S23 = halfChord(s23);
+  const Interval half_rho = 0.5 * rho;
+  const Interval h1 = half_rho * s[0], h2 = half_rho * s[1], h23 = half_rho * s23;
+  // sin(rho s / 2) / rho = (s / 2) sinc(h), h = (rho / 2) s
+  const Interval S1 = 0.5 * s[0] * sinc(h1), S2 = 0.5 * s[1] * sinc(h2), S23 = 0.5 * s23 * sinc(h23);
   const Interval m2 = t2 + h2, m23 = t23 + h23, m1 = t1 + h1;
   const iv::SinCos sc2 = iv::sinCos(m2), sc23 = iv::sinCos(m23), sc1 = iv::sinCos(m1),
                    sc1n = iv::sinCos(m1 + h1);
@@ -594,24 +596,51 @@ StepModel makeStepModel(const LegParams& leg, const ControllerParams& controller
   return m;
 }
 
-StateBox regionBox(const StepModel& model, const StateBox& box) {
+namespace {
+
+V3 jointBox(const StateBox& b) {
+  return {Interval(b.lo[0], b.hi[0]), Interval(b.lo[1], b.hi[1]), Interval(b.lo[2], b.hi[2])};
+}
+
+// RK4 only: with explicit Euler the cut made leg_other_euler.yaml's tree at
+// dt = 0.0405 s `unknown` within 5e5 boxes (97.9 % proved) where the whole
+// boxes certify it in 493 234 (docs/verification.md, "The region's σ bound").
+bool cutsRegion(const StepModel& model) {
+  return model.sigma_min_m > 0.0 && model.controller.integrator == Integrator::kRk4;
+}
+
+// regionBox with the box's kinematics (kinematics(leg, jointBox(box))) given.
+StateBox regionCut(const StepModel& model, const StateBox& box, const Kin& kin) {
   const double S = model.sigma_min_m;
-  // RK4 only: with explicit Euler the cut made leg_other_euler.yaml's tree at
-  // dt = 0.0405 s `unknown` within 5e5 boxes (97.9 % proved) where the whole
-  // boxes certify it in 493 234 (docs/verification.md, "The region's σ bound").
-  if (!(S > 0.0) || model.controller.integrator != Integrator::kRk4) return box;
+  if (!cutsRegion(model)) return box;
   const LegParams& leg = model.leg;
-  const auto sigmaOver = [&](const StateBox& b) {
-    const V3 Q = {Interval(b.lo[0], b.hi[0]), Interval(b.lo[1], b.hi[1]), Interval(b.lo[2], b.hi[2])};
-    return enclosure_detail::sigmaMin(leg, enclosure_detail::kinematics(leg, Q));
-  };
-  const Interval sigma = sigmaOver(box);
+  const double L2 = leg.a_m(1), L3 = leg.a_m(2);
+  const Interval sigma = enclosure_detail::sigmaMin(leg, kin);
   if (sigma.lo >= S || sigma.hi < S) return box;
+  // sigmaMin reads the reach (theta2, theta2 + theta3) and P's c3 and det
+  // (theta3): a slice of q2 keeps the box's c3 and det, one of q3 the cos(theta2)
+  // of the box's q2 range; the rest is what kinematics computes over the slice.
+  Kin part = kin;
+  const auto sigmaOver = [&](const StateBox& b, std::size_t d) {
+    const Interval t2 = Interval(b.lo[1], b.hi[1]) + leg.theta_offset_rad(1);
+    const Interval t3 = Interval(b.lo[2], b.hi[2]) + leg.theta_offset_rad(2);
+    if (d == 1) {
+      part.c2 = iv::sinCos(t2).c;
+    } else {
+      const iv::SinCos sc3 = iv::sinCos(t3);
+      part.c3 = sc3.c;
+      part.det = -(Interval(L2) * L3 * sc3.s);
+    }
+    part.c23 = iv::sinCos(t2 + t3).c;
+    part.reach = Interval(leg.a_m(0)) + (L2 * part.c2 + L3 * part.c23);
+    return enclosure_detail::sigmaMin(leg, part);
+  };
   // A slice is cut only when sigma_min < S (1 - kBranchSlack) on it: the
   // checker, which cuts where sigma_min < S, then cuts at least as much.
   const double below = S * (1.0 - kBranchSlack);
   StateBox out = box;
   for (const std::size_t d : {std::size_t{1}, std::size_t{2}}) {
+    if (d == 2) part.c2 = iv::sinCos(Interval(out.lo[1], out.hi[1]) + leg.theta_offset_rad(1)).c;
     for (const bool low_end : {true, false}) {
       const double width = out.hi[d] - out.lo[d];
       // Every slice tried below holds the thinnest one: where that is not cut,
@@ -623,7 +652,7 @@ StateBox regionBox(const StepModel& model, const StateBox& box) {
       } else {
         thinnest.lo[d] = out.hi[d] - thin;
       }
-      if (!(thinnest.lo[d] < thinnest.hi[d]) || !(sigmaOver(thinnest).hi < below)) continue;
+      if (!(thinnest.lo[d] < thinnest.hi[d]) || !(sigmaOver(thinnest, d).hi < below)) continue;
       double step = width;
       for (int k = 0; k < kShaveSteps; ++k) {
         step *= 0.5;
@@ -633,7 +662,7 @@ StateBox regionBox(const StepModel& model, const StateBox& box) {
         } else {
           slice.lo[d] = out.hi[d] - step;
         }
-        if (!(slice.lo[d] < slice.hi[d]) || !(sigmaOver(slice).hi < below)) continue;
+        if (!(slice.lo[d] < slice.hi[d]) || !(sigmaOver(slice, d).hi < below)) continue;
         (low_end ? out.lo[d] : out.hi[d]) = low_end ? slice.hi[d] : slice.lo[d];
       }
     }
@@ -641,15 +670,20 @@ StateBox regionBox(const StepModel& model, const StateBox& box) {
   return out;
 }
 
+}  // namespace
+
+StateBox regionBox(const StepModel& model, const StateBox& box) {
+  if (!cutsRegion(model)) return box;
+  return regionCut(model, box, enclosure_detail::kinematics(model.leg, jointBox(box)));
+}
+
 BoxEnclosure encloseStep(const StepModel& model, const StateBox& leaf) {
   using namespace enclosure_detail;
   BoxEnclosure out;
-  out.region_box = regionBox(model, leaf);
+  out.region_box = leaf;  // cut below (regionBox), after the checks that the cut leaves as they are
   const StateBox& box = out.region_box;
   const LegParams& leg = model.leg;
   const ControllerParams& ctl = model.controller;
-  const V3 Q = {Interval(box.lo[0], box.hi[0]), Interval(box.lo[1], box.hi[1]),
-                Interval(box.lo[2], box.hi[2])};
   const V3 c = faceVector(box);
   // The region: error_min <= |e|_2 = rho |c| <= radius, |u| <= 1, sigma_min(J(q)) >= S;
   // rho is cut to the states of the box in the annulus.
@@ -663,7 +697,13 @@ BoxEnclosure encloseStep(const StepModel& model, const StateBox& leaf) {
   // eps_i = c + tau_i nu - (FK(q + D_i) - FK(q)) / rho (tau = 0, h/2, h/2, h).
   const std::optional<V3> nu = targetVelocityOverRho(model, box, rho);
   const auto law = [&](const V3& eps) { return nu ? add(*nu, mul(model.K, eps)) : mul(model.K, eps); };
-  const Kin kq = kinematics(leg, Q);
+  // The cut changes q2 and q3 only (not c, rho or u); the leaf's kinematics
+  // stay where it leaves the box whole.
+  Kin kq = kinematics(leg, jointBox(leaf));
+  out.region_box = regionCut(model, leaf, kq);
+  if (std::memcmp(&box.lo, &leaf.lo, sizeof box.lo) != 0 || std::memcmp(&box.hi, &leaf.hi, sizeof box.hi) != 0)
+    kq = kinematics(leg, jointBox(box));
+  const V3 Q = jointBox(box);
   const Interval sigma_q = sigmaMin(leg, kq);
   if (model.sigma_min_m > 0.0 && sigma_q.hi < model.sigma_min_m) {
     out.outcome = BoxOutcome::kExcludedSigma;
