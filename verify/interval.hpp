@@ -18,6 +18,9 @@
 #include <cstdint>
 #include <cstring>
 #include <limits>
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 
 namespace quadtrack::verify::iv {
 
@@ -63,30 +66,81 @@ inline Interval entire() {
   return {-std::numeric_limits<double>::infinity(), std::numeric_limits<double>::infinity()};
 }
 
-QT_IV_INLINE Interval operator+(Interval a, Interval b) {
-  return {nextDown(a.lo + b.lo), nextUp(a.hi + b.hi)};
-}
-QT_IV_INLINE Interval operator-(Interval a, Interval b) {
-  return {nextDown(a.lo - b.hi), nextUp(a.hi - b.lo)};
-}
-QT_IV_INLINE Interval operator-(Interval a) { return {-a.hi, -a.lo}; }  // exact
-
-QT_IV_INLINE Interval operator*(Interval a, Interval b) {
+// The operations one end at a time: the definition of + - * below, and their
+// path where a product is NaN (0 * inf) and where SSE2 is not available.
+namespace scalar {
+QT_IV_INLINE Interval add(Interval a, Interval b) { return {nextDown(a.lo + b.lo), nextUp(a.hi + b.hi)}; }
+QT_IV_INLINE Interval sub(Interval a, Interval b) { return {nextDown(a.lo - b.hi), nextUp(a.hi - b.lo)}; }
+QT_IV_INLINE Interval mul(Interval a, Interval b) {
   const double p1 = a.lo * b.lo, p2 = a.lo * b.hi, p3 = a.hi * b.lo, p4 = a.hi * b.hi;
   const double lo = std::min(std::min(p1, p2), std::min(p3, p4));
   const double hi = std::max(std::max(p1, p2), std::max(p3, p4));
   if (std::isnan(lo) || std::isnan(hi)) return entire();  // 0 * inf
   return {nextDown(lo), nextUp(hi)};
 }
-
 /// A by a point: the same bounds, bit for bit, as a * Interval(s) (whose four
 /// products are two pairs of equal ones), in half the products.
-QT_IV_INLINE Interval operator*(Interval a, double s) {
+QT_IV_INLINE Interval mulPoint(Interval a, double s) {
   const double p1 = a.lo * s, p3 = a.hi * s;
   const double lo = std::min(p1, p3), hi = std::max(p1, p3);
   if (std::isnan(lo) || std::isnan(hi)) return entire();  // 0 * inf
   return {nextDown(lo), nextUp(hi)};
 }
+}  // namespace scalar
+
+#if defined(__SSE2__)
+// Both ends in one SSE2 register [lo, hi], bit for bit the scalar operations:
+// nextDown(x) = -nextUp(-x), so [nextDown(lo), nextUp(hi)] is nextUp on both
+// lanes of [-lo, hi] with lo's sign flipped back, and nextUp's steps are
+// branch-free: x + 0 makes -0 +0, the bit pattern moves by +1 (x >= +0) or -1
+// (x < 0; -inf to -max), and +inf and NaN stay. The products' smallest and
+// largest are order-free without a NaN (+0 and -0, which min and max may
+// return either of, step to the same double), so a NaN product takes the
+// scalar path, whose min and max decide it as before.
+namespace sse {
+QT_IV_INLINE __m128d load(Interval a) { return _mm_set_pd(a.hi, a.lo); }
+QT_IV_INLINE Interval outward(__m128d v) {
+  const __m128d flip_lo = _mm_set_pd(0.0, -0.0);
+  const __m128d zero = _mm_setzero_pd();
+  const __m128d x = _mm_xor_pd(v, flip_lo);
+  const __m128d y = _mm_add_pd(x, zero);
+  const __m128i step = _mm_or_si128(_mm_castpd_si128(_mm_cmplt_pd(y, zero)), _mm_set1_epi64x(1));
+  const __m128d up = _mm_castsi128_pd(_mm_add_epi64(_mm_castpd_si128(y), step));
+  const __m128d moves = _mm_cmplt_pd(x, _mm_set1_pd(std::numeric_limits<double>::infinity()));
+  const __m128d r = _mm_xor_pd(_mm_or_pd(_mm_and_pd(moves, up), _mm_andnot_pd(moves, x)), flip_lo);
+  return {_mm_cvtsd_f64(r), _mm_cvtsd_f64(_mm_unpackhi_pd(r, r))};
+}
+// [min of both lanes, max of both lanes] of two NaN-free registers' lanes.
+QT_IV_INLINE __m128d range(__m128d p, __m128d q) {
+  const __m128d mn = _mm_min_pd(p, q), mx = _mm_max_pd(p, q);
+  return _mm_move_sd(_mm_max_pd(mx, _mm_shuffle_pd(mx, mx, 1)), _mm_min_pd(mn, _mm_shuffle_pd(mn, mn, 1)));
+}
+}  // namespace sse
+
+QT_IV_INLINE Interval operator+(Interval a, Interval b) {
+  return sse::outward(_mm_add_pd(sse::load(a), sse::load(b)));
+}
+QT_IV_INLINE Interval operator-(Interval a, Interval b) {
+  return sse::outward(_mm_sub_pd(sse::load(a), _mm_set_pd(b.lo, b.hi)));
+}
+QT_IV_INLINE Interval operator*(Interval a, Interval b) {
+  const __m128d B = sse::load(b);
+  const __m128d p = _mm_mul_pd(_mm_set1_pd(a.lo), B), q = _mm_mul_pd(_mm_set1_pd(a.hi), B);
+  if (__builtin_expect(_mm_movemask_pd(_mm_cmpunord_pd(p, q)) != 0, 0)) return scalar::mul(a, b);
+  return sse::outward(sse::range(p, q));
+}
+QT_IV_INLINE Interval operator*(Interval a, double s) {
+  const __m128d p = _mm_mul_pd(sse::load(a), _mm_set1_pd(s));
+  if (__builtin_expect(_mm_movemask_pd(_mm_cmpunord_pd(p, p)) != 0, 0)) return scalar::mulPoint(a, s);
+  return sse::outward(sse::range(p, p));
+}
+#else
+QT_IV_INLINE Interval operator+(Interval a, Interval b) { return scalar::add(a, b); }
+QT_IV_INLINE Interval operator-(Interval a, Interval b) { return scalar::sub(a, b); }
+QT_IV_INLINE Interval operator*(Interval a, Interval b) { return scalar::mul(a, b); }
+QT_IV_INLINE Interval operator*(Interval a, double s) { return scalar::mulPoint(a, s); }
+#endif
+QT_IV_INLINE Interval operator-(Interval a) { return {-a.hi, -a.lo}; }  // exact
 QT_IV_INLINE Interval operator*(double s, Interval a) {
   // Interval(s) * a: products s * a.lo and s * a.hi, the same values as a.lo * s and a.hi * s.
   return a * s;

@@ -244,3 +244,40 @@ TEST_CASE("sinCos of an interval has the bounds of sin and cos bit for bit") {
     CHECK(same(sc.c, cos(x)));
   }
 }
+
+TEST_CASE("the SSE2 sums differences and products have the scalar operations' bounds bit for bit") {
+  // Both ends in one register must not move a tree: every pair of intervals
+  // made of signed zeros, denormals, the extremes, infinities and NaN (in
+  // either order), and random ones, against the operations one end at a time.
+  namespace iv = quadtrack::verify::iv;
+  const double inf = std::numeric_limits<double>::infinity(), nan = std::numeric_limits<double>::quiet_NaN();
+  const auto same = [](Interval x, Interval y) {
+    return std::memcmp(&x.lo, &y.lo, sizeof x.lo) == 0 && std::memcmp(&x.hi, &y.hi, sizeof x.hi) == 0;
+  };
+  const std::vector<double> values = {0.0,     -0.0,     DBL_TRUE_MIN, -DBL_TRUE_MIN, DBL_MIN, -DBL_MIN,
+                                      1.0,     -1.0,     0.1,          -0.1,          3.0,     -3.0,
+                                      DBL_MAX, -DBL_MAX, inf,          -inf,          nan};
+  std::vector<Interval> cases;
+  for (double l : values)
+    for (double h : values) cases.push_back(Interval(l, h));  // lo > hi too: an empty intersection
+  std::mt19937_64 rng(17);
+  std::uniform_real_distribution<double> unit(-1.0, 1.0);
+  for (int k = 0; k < 300; ++k) {
+    const int exponent = static_cast<int>(60.0 * unit(rng));
+    const double a = std::ldexp(unit(rng), exponent);
+    const double w = std::ldexp(std::abs(unit(rng)), exponent);
+    cases.push_back(Interval(a, a + w));
+  }
+  for (const Interval& x : cases) {
+    for (const Interval& y : cases) {
+      CAPTURE(x.lo);
+      CAPTURE(x.hi);
+      CAPTURE(y.lo);
+      CAPTURE(y.hi);
+      REQUIRE(same(x + y, iv::scalar::add(x, y)));
+      REQUIRE(same(x - y, iv::scalar::sub(x, y)));
+      REQUIRE(same(x * y, iv::scalar::mul(x, y)));
+      REQUIRE(same(x * y.lo, iv::scalar::mulPoint(x, y.lo)));
+    }
+  }
+}
