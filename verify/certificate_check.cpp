@@ -65,10 +65,14 @@ using BoostInterval = boost::numeric::interval<
 // Boost picks, moved outward alike (down and up send -0 and +0 to the same
 // double). A factor of zeros only ([0, 0]) gives Boost's exact [0, 0]; a bound
 // that is not finite (an empty interval's are NaN) goes to Boost's own product.
-[[maybe_unused]] BoostInterval operator*(const BoostInterval& x, const BoostInterval& y) {
+[[gnu::noinline]] BoostInterval boostProduct(const BoostInterval& x, const BoostInterval& y) {
+  return boost::numeric::operator*(x, y);
+}
+[[maybe_unused, gnu::always_inline]] inline BoostInterval operator*(const BoostInterval& x,
+                                                                 const BoostInterval& y) {
   const double xl = x.lower(), xu = x.upper(), yl = y.lower(), yu = y.upper();
   if (!(std::isfinite(xl) && std::isfinite(xu) && std::isfinite(yl) && std::isfinite(yu)))
-    return boost::numeric::operator*(x, y);
+    return boostProduct(x, y);
   if ((xl >= 0.0 && xu <= 0.0) || (yl >= 0.0 && yu <= 0.0)) return BoostInterval(0.0, 0.0);
   const double p1 = xl * yl, p2 = xl * yu, p3 = xu * yl, p4 = xu * yu;
   return BoostInterval(down(std::min(std::min(p1, p2), std::min(p3, p4))),
