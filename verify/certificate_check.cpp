@@ -59,8 +59,8 @@ using BoostInterval = boost::numeric::interval<
 // The product of two intervals (found by the enclosure's calls as sin and cos
 // below are, ahead of Boost's template), the same bounds as Boost's: Boost
 // picks the two products of its result by the factors' signs, nine cases of
-// branches that the leaves' mixed signs mispredict (a fifth of the checker's
-// time). Rounding to nearest is monotone, so with finite bounds the smallest
+// branches on the leaves' mixed signs (a fifth of the checker's time in perf,
+// out of line). Rounding to nearest is monotone, so with finite bounds the smallest
 // and largest of the four rounded products are the rounded extreme products
 // Boost picks, moved outward alike (down and up send -0 and +0 to the same
 // double). A factor of zeros only ([0, 0]) gives Boost's exact [0, 0]; a bound
