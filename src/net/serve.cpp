@@ -530,9 +530,10 @@ ServeSummary runServe(const RobotDescription& description, const vision::CameraM
   Log log(params.log_dir, {{"--video", params.video}});
   LatencyHistogram latency;
   std::uint64_t status_sequence = 0, stop_sequence = 0;
-  // The robot's silence is counted from its last message, or from when its
-  // endpoint first took a hello (ZeroMQ's immediate mode: a robot that has
-  // not bound yet takes none), so that a robot still starting is waited for.
+  // The robot's silence is counted from its last message of any kind (a
+  // robot busy over a frame says hello meanwhile), or from when its endpoint
+  // first took a hello (ZeroMQ's immediate mode: a robot that has not bound
+  // yet takes none), so that a robot still starting is waited for.
   bool contact = false;
   Clock::time_point last_robot = Clock::now(), last_hello = Clock::now() - std::chrono::hours(1);
   Clock::time_point owed_at = Clock::now();  // the last time the server owed the robot an answer
@@ -629,6 +630,11 @@ ServeSummary runServe(const RobotDescription& description, const vision::CameraM
       int wait_ms = capture ? 0 : 20;
       while (auto r = robot->receive(wait_ms)) {
         wait_ms = 0;
+        if (r->kind == kHelloKind) {  // the robot is there (busy: it has nothing else to say)
+          last_robot = r->arrived;
+          contact = true;
+          continue;
+        }
         std::optional<Message> m = robot_decoder.decode(r->kind, r->bytes);
         if (!m) continue;
         last_robot = r->arrived;

@@ -94,13 +94,14 @@ class Recorder {
 // frame connection's (docs/formats.md "Connections"), or from the control
 // one while no server has said hello on the frame connection (a server
 // written for the wire before it). A robot's link is this: commands come at
-// their own times, not at the control loop's.
+// their own times, not at the control loop's. And it says that the robot is
+// there while the robot is busy (helloWhileQuiet).
 class RobotEnd {
  public:
   /// realtime: the control connection's thread under SCHED_FIFO (sim --realtime).
   RobotEnd(const std::string& endpoint, bool realtime)
-      : control_(realtime ? std::optional<int>(kRobotLinkPriority) : std::nullopt, InboxLimits{kMaxInbox, 0}, {},
-                 [this](Port& port) { has_peer_ = port.hasPeer(); }, "--bind", endpoint),
+      : control_(realtime ? std::optional<int>(kRobotLinkPriority) : std::nullopt, InboxLimits{kMaxInbox, 0},
+                 helloWhileQuiet, [this](Port& port) { has_peer_ = port.hasPeer(); }, "--bind", endpoint),
         frames_(std::nullopt, control_.inbox(), {}, [this](Port& port) { has_frame_peer_ = port.hasPeer(); },
                 "--bind", frameEndpoint("--bind", endpoint), Port::robotFrames()) {}
 
@@ -116,6 +117,17 @@ class RobotEnd {
   bool hasPeer() const { return has_peer_; }
 
  private:
+  // The control connection's thread, before each wait: a hello to the server
+  // once nothing has gone to it for 0.25 s (a frame drawn or recorded for
+  // longer, a lockstep robot waiting for its answer), so that a robot busy is
+  // not taken for one lost: the server's --robot-timeout counts from the
+  // robot's last message of any kind (docs/commands/serve.md "Faults").
+  static std::optional<int> helloWhileQuiet(Port& port) {
+    constexpr auto kQuiet = std::chrono::milliseconds(250);
+    const std::optional<Clock::time_point> sent = port.lastSent();
+    if (port.hasPeer() && (!sent || Clock::now() - *sent >= kQuiet)) port.helloToLast();
+    return SocketThread<Port>::kIdleWaitMs;
+  }
   // More than the socket's own queue (Port::robotSide): the simulation takes
   // them every step, so this fills only if it stalls; then the oldest go
   // (the server's numbering shows them as commands_lost).
@@ -403,6 +415,11 @@ SimSummary runSim(const RobotDescription& description, const physics::PhysicsPar
       });
       next_frame = frame_sequence * frame_dt;
       if (params.lockstep) {
+        // The answer is waited for from when the frame has left (drawn,
+        // recorded, sent): a frame drawn or recorded slowly (the lit arena, a
+        // PNG recording, on a loaded machine) does not use up the wait. The
+        // link says hello meanwhile (RobotEnd).
+        camera_thread.wait();
         const Clock::time_point w0 = Clock::now();
         while (!answered && !ended && secondsSince(w0) < params.lockstep_wait_s &&
                !(interrupt && interrupt->load()))

@@ -172,6 +172,7 @@ struct Port::Impl {
   std::string endpoint;
   std::string last_peer;
   std::map<std::string, Clock::time_point> peers;  // heard at
+  std::optional<Clock::time_point> last_sent;      // to last_peer
 };
 
 Port::Port(const std::string& flag, const std::string& endpoint, const SocketParams& params)
@@ -226,14 +227,25 @@ bool Port::hasPeer() const { return !impl_->last_peer.empty(); }
 bool Port::sendToLast(MessageKind kind, const std::string& bytes) {
   if (impl_->last_peer.empty()) return false;
   const std::string name = kindName(kind);
+  impl_->last_sent = Clock::now();
   return sendParts(impl_->socket, {&impl_->last_peer, &name, &bytes});
 }
 
 bool Port::sendToLast(MessageKind kind, std::string&& bytes) {
   if (impl_->last_peer.empty()) return false;
   const std::string name = kindName(kind);
+  impl_->last_sent = Clock::now();
   return sendPartsOwningLast(impl_->socket, {&impl_->last_peer, &name}, std::move(bytes));
 }
+
+bool Port::helloToLast() {
+  if (impl_->last_peer.empty()) return false;
+  const std::string name = kHelloKind, empty;
+  impl_->last_sent = Clock::now();
+  return sendParts(impl_->socket, {&impl_->last_peer, &name, &empty});
+}
+
+std::optional<Clock::time_point> Port::lastSent() const { return impl_->last_sent; }
 
 int Port::sendToAll(MessageKind kind, const std::string& bytes) {
   const std::string name = kindName(kind);

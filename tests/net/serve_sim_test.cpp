@@ -18,7 +18,14 @@
 #include <sstream>
 #include <thread>
 
+#include "quadtrack/io/config.hpp"
+#include "quadtrack/net/frame_renderer.hpp"
+#include "quadtrack/net/link_config.hpp"
+#include "quadtrack/net/sim.hpp"
 #include "quadtrack/net/transport.hpp"
+#include "quadtrack/physics/physics_config.hpp"
+#include "quadtrack/vision/palette.hpp"
+#include "quadtrack/vision/vision_config.hpp"
 #include "support/cli_runner.hpp"
 #include "support/process.hpp"
 
@@ -479,7 +486,7 @@ TEST_CASE("garbage, oversized and old-version messages are counted and dropped b
   // The server: a fake robot that sends only bad messages, then goes silent.
   const std::string robot_endpoint = ipc("garbage_robot");
   net::Port robot("--bind", robot_endpoint);
-  const Proc serve = start(plus(serveArgs(robot_endpoint), {"--robot-timeout", "1.5"}), "garbage_serve");
+  const Proc serve = start(plus(serveArgs(robot_endpoint), {"--robot-timeout", "0.75"}), "garbage_serve");
   // The server's hello registers it (a hello is no message); within 30 s
   // (serve's start took over 5 s on the loaded 2-core machine).
   for (int k = 0; k < 600 && !robot.hasPeer(); ++k) REQUIRE(robot.receive(50) == std::nullopt);
@@ -498,6 +505,60 @@ TEST_CASE("garbage, oversized and old-version messages are counted and dropped b
   CHECK(s["bad_messages"]["malformed"] == 1);
   CHECK(s["bad_messages"]["oversized"] == 1);
   CHECK(s["bad_messages"]["wrong_version"] == 1);
+}
+
+namespace {
+// A camera whose first frame takes `hold` longer to draw: a robot busy over a
+// frame (the lit arena, a PNG recording, on a loaded machine).
+class SlowFirstFrame : public net::FrameRenderer {
+ public:
+  SlowFirstFrame(std::unique_ptr<net::FrameRenderer> camera, std::chrono::milliseconds hold)
+      : camera_(std::move(camera)), hold_(hold) {}
+  cv::Mat render(double t_s, const physics::SimState& state) override {
+    if (!held_) std::this_thread::sleep_for(hold_);
+    held_ = true;
+    return camera_->render(t_s, state);
+  }
+
+ private:
+  std::unique_ptr<net::FrameRenderer> camera_;
+  std::chrono::milliseconds hold_;
+  bool held_ = false;
+};
+}  // namespace
+
+// A robot busy for longer than serve's --robot-timeout is not lost: its link
+// says hello while it has nothing else to say, and the server counts the
+// robot's silence from its last message of any kind (docs/commands/serve.md
+// "Faults"). The sim runs in this process with a camera whose first frame
+// takes twice the server's --robot-timeout (0.6 s) to draw: before, serve
+// ended robot_lost during it. Lockstep, 3 frames; about 2 s of wall time.
+TEST_CASE("a robot busy over a frame for longer than the robot timeout says hello meanwhile and is not lost") {
+  const std::string endpoint = ipc("busy");
+  const Scenario scenario = io::loadScenario(kConfig + "short_walk.yaml");
+  const vision::CameraModel camera = vision::loadCamera(kCamera);
+  const vision::Palette palette = vision::defaultPalette();
+  net::SimParams p;
+  p.bind = endpoint;
+  p.lockstep = true;
+  p.frame_rate_hz = 10;
+  p.duration_s = 0.3;
+  p.renderer = net::SimRenderer::kSynthetic;
+  p.link = net::loadLinkParams(kRobot);
+  SlowFirstFrame renderer(net::syntheticRenderer(camera, palette, scenario, p.camera), std::chrono::milliseconds(1200));
+  const Proc serve = start(plus(serveArgs(endpoint), {"--robot-timeout", "0.6"}), "busy_serve");
+  const net::SimSummary m = net::runSim(io::loadWalkingRobot(kRobot), physics::loadPhysicsParams(kRobot), scenario,
+                                        camera, palette, p, &renderer);
+  kill(serve.pid, SIGINT);  // the sim has ended (or serve took it for lost, then has ended)
+  finish(serve);
+  const nlohmann::json s = jsonOf(serve);
+  INFO(s.dump() << "\n" << net::toJson(m).dump());
+  CHECK(m.ended_by == net::SimEnd::kDuration);  // not by the server's stop
+  CHECK(m.frames == 3);
+  CHECK(m.frames_unanswered == 0);
+  CHECK(s["frames"] == 3);
+  CHECK(m.bad_messages.total() == 0);
+  CHECK(s["bad_messages"]["total"] == 0);  // a hello is no bad message
 }
 
 // sim --out records a 4 s lockstep walk; serve --video --dry-run on its

@@ -40,7 +40,8 @@ struct ServeParams {
   std::optional<std::string> status;   // --status ENDPOINT; none: no status publisher
   std::optional<std::string> log_dir;  // --log DIR; none: no log
   bool dry_run = false; // no robot: commands only logged
-  /// --robot-timeout: a robot silent this long is lost (counted once it has
+  /// --robot-timeout: a robot that sends nothing, not even a hello (which a
+  /// robot busy over a frame says meanwhile), this long is lost (counted once it has
   /// answered, or its endpoint has taken a hello: a robot still starting up
   /// is waited for; and not while the server owes it the answer to a frame:
   /// a lockstep robot waits for it) [s].

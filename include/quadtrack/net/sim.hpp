@@ -63,7 +63,7 @@ struct SimParams {
   double frame_rate_hz = 30.0;
   double speed = 1.0;          // times real time (paced runs)
   double duration_s = 120.0;   // simulated walk time at most [s]
-  /// Lockstep: how long a frame waits for its answer before the robot goes
+  /// Lockstep: how long a frame, once sent, waits for its answer before the robot goes
   /// on holding (the server has gone) [s, wall]; long, because a loaded
   /// machine's server can take seconds, and a frame given up on is one the
   /// run then does differently.

@@ -61,7 +61,10 @@ struct SocketParams {
   Connection connection = Connection::kControl;
 };
 
-/// The name a status client sends to register without sending anything else.
+/// The name a status client sends to register without sending anything else;
+/// the server says it to the robot while the robot is silent, and the robot
+/// to the server while it has nothing else to say (docs/formats.md): a
+/// message of no content that says the sender is there.
 constexpr const char* kHelloKind = "hello";
 
 class Port {
@@ -87,6 +90,10 @@ class Port {
   bool sendToLast(MessageKind kind, std::string&& bytes);
   /// To every peer heard within peer_timeout_s; how many it went to.
   int sendToAll(MessageKind kind, const std::string& bytes);
+  /// A hello to the peer that spoke last; false when there is none.
+  bool helloToLast();
+  /// When a message last went to the last peer (a hello too); nullopt before the first.
+  std::optional<std::chrono::steady_clock::time_point> lastSent() const;
   bool hasPeer() const;
   const std::string& endpoint() const;
 
