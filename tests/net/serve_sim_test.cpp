@@ -5,7 +5,10 @@
 // video check. Every process is bounded: a test kills what outlives its limit.
 #include <doctest/doctest.h>
 #include <net_wire/wire.pb.h>
+#include <arpa/inet.h>
+#include <netinet/in.h>
 #include <signal.h>
+#include <sys/socket.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -613,9 +616,22 @@ TEST_CASE("a camera device that does not exist is exit 2 with one line") {
   const test::CliOutcome r = test::cli({"serve", "--camera-device", "/dev/video99", "--dry-run", "--camera", kCamera});
   test::checkBadInput(r, "--camera-device");
   test::checkBadInput(test::cli({"serve", "--video", "/nonexistent.mp4", "--dry-run", "--camera", kCamera}), "--video");
+  // An endpoint that cannot be bound: a 127.0.0.1 port this test listens on
+  // (the system's pick of a free one).
+  const int held = socket(AF_INET, SOCK_STREAM, 0);
+  REQUIRE(held >= 0);
+  sockaddr_in at{};
+  at.sin_family = AF_INET;
+  at.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  socklen_t at_size = sizeof at;
+  REQUIRE(bind(held, reinterpret_cast<sockaddr*>(&at), sizeof at) == 0);
+  REQUIRE(listen(held, 1) == 0);
+  REQUIRE(getsockname(held, reinterpret_cast<sockaddr*>(&at), &at_size) == 0);
+  const std::string taken = "tcp://127.0.0.1:" + std::to_string(ntohs(at.sin_port));
   test::checkBadInput(test::cli({"sim", "--scenario", kConfig + "short_walk.yaml", "--camera", kCamera, "--renderer",
-                                 "synthetic", "--bind", "tcp://192.0.2.1:5555"}),
+                                 "synthetic", "--bind", taken}),
                       "--bind");
+  close(held);
   test::checkBadInput(test::cli({"serve", "--camera", kCamera}), "--connect");
 }
 

@@ -74,7 +74,9 @@ TEST_CASE("an endpoint that cannot be bound or parsed is a ParamError naming the
   Port first("--bind", endpoint);
   CHECK_THROWS_WITH_AS(Port("--bind", "tcp://127.0.0.1:notaport"), doctest::Contains("key '--bind'"), ParamError);
   CHECK_THROWS_AS(Port("--bind", "udp://127.0.0.1:5555"), ParamError);
-  CHECK_THROWS_WITH_AS(Port("--bind", "tcp://192.0.2.1:5555"), doctest::Contains("can be bound"), ParamError);
+  // Loopback only: an ipc path in a folder that does not exist.
+  CHECK_THROWS_WITH_AS(Port("--bind", ipcEndpoint("no-such-folder") + "/robot.ipc"), doctest::Contains("can be bound"),
+                       ParamError);
   CHECK_THROWS_AS(Link("--connect", "nonsense"), ParamError);
 }
 
