@@ -70,13 +70,35 @@ std::atomic<bool> g_io_thread_realtime{true};
 void setIoThreadRealtime(bool realtime) { g_io_thread_realtime = realtime; }
 bool ioThreadRealtime() { return g_io_thread_realtime; }
 
-std::optional<int> frameIoCpu() {
+namespace {
+// The CPUs the process may run on (its main thread's: a thread of its own
+// may be held to one), lowest first; none when it may run on only one.
+std::vector<int> processCpus() {
   cpu_set_t set;
   CPU_ZERO(&set);
-  if (::sched_getaffinity(0, sizeof set, &set) != 0 || CPU_COUNT(&set) < 2) return std::nullopt;
-  for (int cpu = CPU_SETSIZE - 1; cpu >= 0; --cpu)
-    if (CPU_ISSET(cpu, &set)) return cpu;
-  return std::nullopt;
+  if (::sched_getaffinity(::getpid(), sizeof set, &set) != 0 || CPU_COUNT(&set) < 2) return {};
+  std::vector<int> cpus;
+  for (int cpu = 0; cpu < CPU_SETSIZE; ++cpu)
+    if (CPU_ISSET(cpu, &set)) cpus.push_back(cpu);
+  return cpus;
+}
+}  // namespace
+
+std::optional<int> frameIoCpu() {
+  const std::vector<int> cpus = processCpus();
+  return cpus.empty() ? std::nullopt : std::optional<int>(cpus.back());
+}
+
+std::optional<int> commandCpu() {
+  const std::vector<int> cpus = processCpus();
+  return cpus.empty() ? std::nullopt : std::optional<int>(cpus.front());
+}
+
+bool holdThisThreadTo(int cpu) {
+  cpu_set_t set;
+  CPU_ZERO(&set);
+  CPU_SET(cpu, &set);
+  return pthread_setaffinity_np(pthread_self(), sizeof set, &set) == 0;
 }
 
 void makeThisThreadNormal() {

@@ -61,6 +61,20 @@ bool ioThreadRealtime();
 /// nullopt when it may run on only one.
 std::optional<int> frameIoCpu();
 
+/// The CPU that the control connection's threads are held to under
+/// SCHED_FIFO (its ZeroMQ I/O thread, src/net/transport.cpp; serve's sender
+/// and sim's receiver, src/net/socket_thread.hpp): the first this process may
+/// run on; nullopt when it may run on only one. A command's way is a chain of
+/// wake-ups (the sender's ZeroMQ I/O thread, the receiver's, the receiver):
+/// on one CPU each thread woken by a real-time thread about to wait runs
+/// there next, where the kernel would otherwise place it on the other CPU,
+/// and a thread in the kernel there holds it off (PREEMPT_NONE:
+/// docs/commands/serve.md "Timing").
+std::optional<int> commandCpu();
+
+/// Holds the calling thread to `cpu`; false (nothing changed) when it may not.
+bool holdThisThreadTo(int cpu);
+
 /// Puts the calling thread under SCHED_FIFO at `priority` when allowed;
 /// false, and nothing changed, otherwise.
 bool makeThisThreadRealtime(int priority);

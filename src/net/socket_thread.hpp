@@ -201,6 +201,10 @@ class SocketThread {
  private:
   void run() {
     if (priority_) realtime_refused_ = requestRealtime(*priority_);
+    // Under SCHED_FIFO the control connection's thread shares a CPU with its
+    // ZeroMQ I/O thread (commandCpu: a command's wake-ups on one CPU).
+    if (priority_ && !realtime_refused_ && socket_.connection() == Connection::kControl)
+      if (const std::optional<int> cpu = commandCpu()) holdThisThreadTo(*cpu);
     while (!stop_) {
       wake_.clear();
       std::deque<std::function<void(Socket&)>> tasks;

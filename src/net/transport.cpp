@@ -25,14 +25,17 @@ using Clock = std::chrono::steady_clock;
 // is also held to one CPU (frameIoCpu): the kernel then wakes a real-time
 // thread that would have waited for that CPU's long system call on another
 // CPU, and on one machine both ends' frame threads share that CPU, so that
-// neither's system calls outlast the socket's buffer.
+// neither's system calls outlast the socket's buffer. The control
+// connection's is held to another (commandCpu), with the link's threads that
+// hand it the commands or take them from it: a command's wake-ups stay on
+// one CPU.
 zmq::context_t makeContext(Connection connection) {
   zmq::context_t c(1);
   if (ioThreadRealtime() && realtimeAllowed()) {
     c.set(zmq::ctxopt::thread_sched_policy, SCHED_FIFO);
     c.set(zmq::ctxopt::thread_priority, kIoPriority);
-    if (connection == Connection::kFrames)
-      if (const std::optional<int> cpu = frameIoCpu()) c.set(zmq::ctxopt::thread_affinity_cpu_add, *cpu);
+    const std::optional<int> cpu = connection == Connection::kFrames ? frameIoCpu() : commandCpu();
+    if (cpu) c.set(zmq::ctxopt::thread_affinity_cpu_add, *cpu);
   }
   return c;
 }
@@ -224,6 +227,8 @@ std::optional<Received> Port::receive(int timeout_ms, int wake_fd) {
 
 bool Port::hasPeer() const { return !impl_->last_peer.empty(); }
 
+Connection Port::connection() const { return impl_->params.connection; }
+
 bool Port::sendToLast(MessageKind kind, const std::string& bytes) {
   if (impl_->last_peer.empty()) return false;
   const std::string name = kindName(kind);
@@ -263,8 +268,9 @@ int Port::sendToAll(MessageKind kind, const std::string& bytes) {
 }
 
 struct Link::Impl {
-  explicit Impl(Connection c) : socket(context(c), zmq::socket_type::dealer) {}
+  explicit Impl(Connection c) : socket(context(c), zmq::socket_type::dealer), connection(c) {}
   zmq::socket_t socket;
+  Connection connection;
   std::optional<Clock::time_point> last_received;
 };
 
@@ -301,5 +307,7 @@ bool Link::sendRaw(const std::string& kind, const std::string& bytes) {
 }
 
 std::optional<Clock::time_point> Link::lastReceived() const { return impl_->last_received; }
+
+Connection Link::connection() const { return impl_->connection; }
 
 }  // namespace quadtrack::net

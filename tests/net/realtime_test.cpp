@@ -3,7 +3,8 @@
 // never returns early, a Wakeup ends a socket's wait, a message carries when
 // it was taken off the socket, a frame's bytes handed over without a copy
 // arrive whole, SCHED_FIFO is asked only where it is allowed (a request says
-// why it was refused, as does a memory lock), a spun sleep ends at its time,
+// why it was refused, as does a memory lock), the control connection's
+// real-time thread is held to one CPU, a spun sleep ends at its time,
 // and a frame's memory, once kept, is neither mapped afresh nor faulted in
 // again. No test
 // times anything (bench/net_bench.cpp does): the bounds are orderings.
@@ -20,6 +21,7 @@
 #include <optional>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include "quadtrack/net/transport.hpp"
 #include "src/net/realtime.hpp"
@@ -171,6 +173,42 @@ TEST_CASE("a socket thread without a priority runs as the process does and one w
   const std::optional<std::string> why = invalid.realtimeRefused();
   REQUIRE(why);
   CHECK(why->find("SCHED_FIFO at priority 0: ") == 0);
+}
+
+// Under SCHED_FIFO a command's wake-ups stay on one CPU (commandCpu), the
+// frames' I/O on another (frameIoCpu); a thread that is not real-time is not
+// held anywhere (it would only lose the CPUs it may use).
+TEST_CASE("a control connection's real-time socket thread is held to the command CPU and no other thread is") {
+  const auto cpusOfThisThread = [] {
+    cpu_set_t set;
+    CPU_ZERO(&set);
+    REQUIRE(pthread_getaffinity_np(pthread_self(), sizeof set, &set) == 0);
+    std::vector<int> cpus;
+    for (int cpu = 0; cpu < CPU_SETSIZE; ++cpu)
+      if (CPU_ISSET(cpu, &set)) cpus.push_back(cpu);
+    return cpus;
+  };
+  const std::vector<int> process = cpusOfThisThread();
+  CHECK(commandCpu().has_value() == (process.size() > 1));
+  CHECK(frameIoCpu().has_value() == (process.size() > 1));
+  if (commandCpu()) {
+    CHECK(*commandCpu() == process.front());
+    CHECK(*frameIoCpu() == process.back());
+  }
+  const std::string endpoint = realtimeTestEndpoint("held");
+  SocketThread<Port> control(kRobotLinkPriority, InboxLimits{}, {}, {}, "--bind", endpoint);
+  SocketThread<Port> frames(kRobotLinkPriority, InboxLimits{}, {}, {}, "--bind", endpoint + ".frames",
+                            Port::robotFrames());
+  SocketThread<Port> normal(std::nullopt, InboxLimits{}, {}, {}, "--bind", endpoint + "-normal");
+  const bool fifo = !control.realtimeRefused();
+  CHECK(fifo == realtimeAllowed());
+  const std::vector<int> held = control.call([&](Port&) { return cpusOfThisThread(); });
+  if (fifo && commandCpu())
+    CHECK(held == std::vector<int>{*commandCpu()});
+  else
+    CHECK(held == process);
+  CHECK(frames.call([&](Port&) { return cpusOfThisThread(); }) == process);
+  CHECK(normal.call([&](Port&) { return cpusOfThisThread(); }) == process);
 }
 
 TEST_CASE("locking the memory is granted or refused with the system's reason") {

@@ -96,6 +96,7 @@ class Port {
   std::optional<std::chrono::steady_clock::time_point> lastSent() const;
   bool hasPeer() const;
   const std::string& endpoint() const;
+  Connection connection() const;
 
  private:
   struct Impl;
@@ -125,6 +126,7 @@ class Link {
   bool sendRaw(const std::string& kind, const std::string& bytes);
   /// When a message last came off the socket; nullopt before the first.
   std::optional<std::chrono::steady_clock::time_point> lastReceived() const;
+  Connection connection() const;
 
  private:
   struct Impl;
