@@ -32,8 +32,16 @@ void PoseFilter::predict(const Eigen::Vector2d& d_B) {
   x_ = motion(x_, d_B);
   const double sp = params_.odometry_fraction * d_B.norm() + params_.odometry_floor_m;
   const double sh = params_.heading_walk_rad + params_.heading_slip_rad_per_m * d_B.norm();
+  // What the body left of the last displacement it may make now, with its
+  // slip and yaw (late_share). The two intervals' shares are not independent
+  // (what one leaves the other makes), so adding both overstates the
+  // uncertainty of the two together; the camera's fix between them, 0.1-0.3 mm,
+  // takes the excess back.
+  const double late_m = params_.late_share * last_displacement_m_;
+  const double sp_late = params_.odometry_fraction * late_m, sh_late = params_.heading_slip_rad_per_m * late_m;
+  last_displacement_m_ = d_B.norm();
   P_ = F * P_ * F.transpose();
-  P_.diagonal() += Eigen::Vector3d(sp * sp, sp * sp, sh * sh);
+  P_.diagonal() += Eigen::Vector3d(sp * sp + sp_late * sp_late, sp * sp + sp_late * sp_late, sh * sh + sh_late * sh_late);
 }
 
 template <int M>

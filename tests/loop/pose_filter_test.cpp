@@ -119,12 +119,16 @@ struct RecordedRun {
   double max_position_error_m = 0.0;  // the estimate against the truth
   double final_position_error_m = 0.0;
   double final_heading_error_rad = 0.0;
+  double max_gap_m = 0.0;  // the estimate after each camera fix against that fix
   int rejected = 0;
 };
 
-RecordedRun runRecordedLitWalk(const PoseFilterParams& params) {
+constexpr const char* kLitWalkHalfResolution = "lit_obstacle_walk_frames.csv";
+constexpr const char* kLitWalkDefaultResolution = "lit_obstacle_walk_ss125_frames.csv";
+
+RecordedRun runRecordedLitWalk(const PoseFilterParams& params, const char* file = kLitWalkHalfResolution) {
   const io::NumericCsv csv = io::readNumericCsv(
-      test::kData + "/loop/lit_obstacle_walk_frames.csv",
+      test::kData + "/loop/" + file,
       {"t_s", "odometry_x_B_m", "odometry_y_B_m", "seen", "heading_seen", "seen_x_m", "seen_y_m", "seen_sigma_m",
        "seen_heading_rad", "seen_heading_sigma_rad", "true_x_m", "true_y_m", "true_yaw_rad"});
   REQUIRE(csv.rows.size() > 100);
@@ -134,9 +138,11 @@ RecordedRun runRecordedLitWalk(const PoseFilterParams& params) {
   for (std::size_t k = 1; k < csv.rows.size(); ++k) {
     const std::vector<double>& r = csv.rows[k];
     filter.predict(Eigen::Vector2d(r[1], r[2]));
-    if (r[3] == 1.0)
+    if (r[3] == 1.0) {
       updateFromCamera(filter, Eigen::Vector2d(r[5], r[6]), r[7],
                        r[4] == 1.0 ? std::optional<double>(r[8]) : std::nullopt, r[9]);
+      out.max_gap_m = std::max(out.max_gap_m, (filter.pose().head<2>() - Eigen::Vector2d(r[5], r[6])).norm());
+    }
     out.final_position_error_m = (filter.pose().head<2>() - Eigen::Vector2d(r[10], r[11])).norm();
     out.final_heading_error_rad = std::abs(wrapAngle(filter.pose()(2) - r[12]));
     out.max_position_error_m = std::max(out.max_position_error_m, out.final_position_error_m);
@@ -185,4 +191,26 @@ TEST_CASE("a heading outside the gate leaves the position measurement taken") {
   PoseFilter far(PoseFilter::Pose(0, 0, 0));
   CHECK_FALSE(far.updatePose(Eigen::Vector2d(1.0, 0.0), 0.01, 0.001, 0.003));
   CHECK(far.pose().norm() == 0.0);
+}
+
+// The same world at the default resolution (tests/data/loop/README.md): the
+// robot held its posture for lack of commands (its watchdog) in three frames
+// where the gait shifted the body 17-28 mm, and took the commands up at once
+// at the next, so the odometry said 27 mm and then nothing where the body made
+// nothing and then 16 mm.
+TEST_CASE("on a recorded lit-arena walk whose robot made a shift a frame late every fix is taken") {
+  const RecordedRun r = runRecordedLitWalk({}, kLitWalkDefaultResolution);
+  CHECK(r.rejected == 0);
+  CHECK(r.max_gap_m < 0.001);  // each fix taken (its sigma 0.1-0.3 mm)
+  CHECK(r.max_position_error_m < 0.005);
+  CHECK(r.final_position_error_m < 0.002);
+  CHECK(r.final_heading_error_rad < 0.005);
+
+  // Without the late share each such frame's fix falls outside the gate, and
+  // the estimate stays a shift behind the camera for that frame.
+  PoseFilterParams on_time;
+  on_time.late_share = 0.0;
+  const RecordedRun behind = runRecordedLitWalk(on_time, kLitWalkDefaultResolution);
+  CHECK(behind.rejected == 3);
+  CHECK(behind.max_gap_m > 0.014);
 }

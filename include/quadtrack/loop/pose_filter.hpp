@@ -24,6 +24,13 @@ struct PoseFilterParams {
   /// odometry, about 1 mrad a frame at 5 frames/s, where heading_walk alone
   /// left the estimate's lag at the 5-sigma gate).
   double heading_slip_rad_per_m = 0.2;
+  /// The part of the last prediction's displacement the body may make only in
+  /// this one: a robot that got its commands late holds its posture (its
+  /// watchdog) and then takes them up at once, a frame late. Each prediction
+  /// adds the noise (position and heading) of this share of the displacement
+  /// before it; 1: all of it, a whole frame held (docs/commands/serve.md "A
+  /// frame's commands made a frame late").
+  double late_share = 1.0;
   double initial_position_sigma_m = 0.005;
   double initial_heading_sigma_rad = 0.02;
   /// Measurements farther than this many standard deviations (Mahalanobis)
@@ -40,7 +47,8 @@ class PoseFilter {
 
   PoseFilter(const Pose& initial, const PoseFilterParams& params = {});
 
-  /// Odometry: the body moved by d_B in its own frame.
+  /// Odometry: the body moved by d_B in its own frame (its noise: that of d_B
+  /// and of late_share of the displacement predicted before).
   void predict(const Eigen::Vector2d& d_B_m);
   /// A camera position of the body [m] with its standard deviation. Returns
   /// false (and leaves the estimate) for an outlier.
@@ -74,6 +82,8 @@ class PoseFilter {
   int position_rejected_on_end_ = 0;
   int heading_rejected_on_end_ = 0;
   int reopened_ = 0;
+  // The last prediction's displacement [m] (late_share).
+  double last_displacement_m_ = 0.0;
 };
 
 
