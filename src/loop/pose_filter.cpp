@@ -33,15 +33,17 @@ void PoseFilter::predict(const Eigen::Vector2d& d_B) {
   const double sp = params_.odometry_fraction * d_B.norm() + params_.odometry_floor_m;
   const double sh = params_.heading_walk_rad + params_.heading_slip_rad_per_m * d_B.norm();
   // What the body left of the last displacement it may make now, with its
-  // slip and yaw (late_share). The two intervals' shares are not independent
-  // (what one leaves the other makes), so adding both overstates the
-  // uncertainty of the two together; the camera's fix between them, 0.1-0.3 mm,
-  // takes the excess back.
-  const double late_m = params_.late_share * last_displacement_m_;
-  const double sp_late = params_.odometry_fraction * late_m, sh_late = params_.heading_slip_rad_per_m * late_m;
+  // slip (late_share). The two intervals' shares are not independent (what one
+  // leaves the other makes), so adding both overstates the uncertainty of the
+  // two together; the camera's fix between them (taken at 0.5 mm at least,
+  // kCameraPositionFloor_m) takes the excess back. The heading's noise is not
+  // widened: the yaw of a shift made late (10-11 mrad on the lit walk) is
+  // inside the heading's gate already (kCameraHeadingFloor_rad, 3 mrad).
+  const double sp_late = params_.odometry_fraction * params_.late_share * last_displacement_m_;
   last_displacement_m_ = d_B.norm();
+  const double vp = sp * sp + sp_late * sp_late;
   P_ = F * P_ * F.transpose();
-  P_.diagonal() += Eigen::Vector3d(sp * sp + sp_late * sp_late, sp * sp + sp_late * sp_late, sh * sh + sh_late * sh_late);
+  P_.diagonal() += Eigen::Vector3d(vp, vp, sh * sh);
 }
 
 template <int M>

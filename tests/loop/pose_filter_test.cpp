@@ -201,7 +201,7 @@ TEST_CASE("a heading outside the gate leaves the position measurement taken") {
 TEST_CASE("on a recorded lit-arena walk whose robot made a shift a frame late every fix is taken") {
   const RecordedRun r = runRecordedLitWalk({}, kLitWalkDefaultResolution);
   CHECK(r.rejected == 0);
-  CHECK(r.max_gap_m < 0.001);  // each fix taken (its sigma 0.1-0.3 mm)
+  CHECK(r.max_gap_m < 0.001);  // each fix taken, at 0.5 mm (kCameraPositionFloor_m)
   CHECK(r.max_position_error_m < 0.005);
   CHECK(r.final_position_error_m < 0.002);
   CHECK(r.final_heading_error_rad < 0.005);

@@ -27,9 +27,9 @@ struct PoseFilterParams {
   /// The part of the last prediction's displacement the body may make only in
   /// this one: a robot that got its commands late holds its posture (its
   /// watchdog) and then takes them up at once, a frame late. Each prediction
-  /// adds the noise (position and heading) of this share of the displacement
-  /// before it; 1: all of it, a whole frame held (docs/commands/serve.md "A
-  /// frame's commands made a frame late").
+  /// adds the position noise (odometry_fraction) of this share of the
+  /// displacement before it; 1: all of it, a whole frame held
+  /// (docs/commands/serve.md "A frame's commands made a frame late").
   double late_share = 1.0;
   double initial_position_sigma_m = 0.005;
   double initial_heading_sigma_rad = 0.02;
