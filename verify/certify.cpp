@@ -88,6 +88,23 @@ struct SplitChoice {
   std::optional<BoxEnclosure> left, right;  // the halves' enclosures, when a trial computed them
 };
 
+// With a moving target the annulus' inner edge cuts rho to [error_min / max |c|,
+// ...]: where the lower rho half lies wholly inside the inner ball, a bisection
+// of rho leaves the upper half's region part as the box's, so the trials score
+// it no better than the box and never choose it, and rho stays as wide as
+// [error_min / max |c|, 2 error_min / max |c|) at every depth (nu = v / rho
+// with it). Such a bisection is taken without trials: the next one of rho then
+// narrows it.
+bool innerHalfOutside(const StepModel& model, const StateBox& box) {
+  if (!(model.error_min_m > 0.0)) return false;
+  const double lo = box.lo[kRhoDim], hi = box.hi[kRhoDim];
+  if (!((hi - lo) / model.radius_m >= kMinWidth)) return false;
+  double c2_max = 1.0;
+  for (const std::size_t d : {std::size_t{3}, std::size_t{4}})
+    c2_max += std::max(box.lo[d] * box.lo[d], box.hi[d] * box.hi[d]);
+  return splitPoint(lo, hi) * std::sqrt(c2_max) < model.error_min_m;
+}
+
 // The coordinate to bisect: the one whose halves' enclosures are best (the
 // box whose bisection contributes most to the bound), among those not yet
 // narrower than kMinWidth (q in rad, the face coordinates as they are, rho
@@ -106,6 +123,10 @@ SplitChoice splitDimension(const StepModel& model, const Work& w, const BoxEnclo
       choice.dim = w1 >= w2 ? 1 : 2;
       return choice;
     }
+  }
+  if (innerHalfOutside(model, box)) {
+    choice.dim = kRhoDim;
+    return choice;
   }
   const int tried = w.depth % kFullTrialEvery == 0 ? kBoxDims : kTried;
   std::array<double, kBoxDims> score;
