@@ -803,13 +803,25 @@ LeafCheck enclose(const Claim<I>& cl, const Coords& leaf_lo, const Coords& leaf_
   V<I> r2, r3, r4, D2, D3, D4, bk2, bk3, bk4, bdelta;
   Trig<I> tb;
   bool b_ok = false;
+  // A moving target (docs/verification.md, "A moving target"): the joint
+  // rates rho k_i = J(q_i)^-1 (V u + K (rho A_i c + rho r_i)) hold rho once,
+  // where rho k_i holds it twice (nu = V u / rho); each is met with rho k_i.
+  const auto both3 = [](const V<I>& x, const V<I>& y) -> V<I> {
+    return {meet(x[0], y[0]), meet(x[1], y[1]), meet(x[2], y[2])};
+  };
+  V<I> Vu, p1, bstep;
+  if (moving) {
+    Vu = I(cl.region.target_speed_m_s) * u;
+    p1 = both3(rho * k1, Jinv(tq, Vu + cl.K * (rho * c)));
+  }
   if (plain_at_q) {
     V<I> G;
     // Euler's one displacement is h rho k1 itself: G is made 1e-12 longer so that
     // rounding the same product in another order cannot put it outside G (which
     // would grow G by a quarter and loosen the bound below the search's).
     for (int j = 0; j < 3; ++j)
-      G[j] = hull(I(0.0), (rk4 ? I(0.0, 1.25) : I(0.0, 1.0 + 1e-12)) * (h * rho) * k1[j]);
+      G[j] = moving ? hull(I(0.0), (rk4 ? I(0.0, 1.25) : I(0.0, 1.0 + 1e-12)) * h * p1[j])
+                    : hull(I(0.0), (rk4 ? I(0.0, 1.25) : I(0.0, 1.0 + 1e-12)) * (h * rho) * k1[j]);
     const auto inG = [&](const V<I>& D) {
       return subset(D[0], G[0]) && subset(D[1], G[1]) && subset(D[2], G[2]);
     };
@@ -821,16 +833,41 @@ LeafCheck enclose(const Claim<I>& cl, const Coords& leaf_lo, const Coords& leaf_
                  H.upper() > G[j].upper() ? H.upper() + pad : G[j].upper());
       }
     };
-    const auto plain = [&](const V<I>& D, const V<I>& eps, V<I>* rate) {
+    // With `p`: rho times the rate too, from V u + K (rho A_i c + rho r_i) = rho_ae.
+    const auto plain = [&](const V<I>& D, const V<I>& eps, V<I>* rate, const V<I>* rho_ae = nullptr,
+                           V<I>* p = nullptr) {
       const Trig<I> ts = trig(leg, Q + D);
       if (!(sigmaMin(leg, ts).lower() >= threshold)) return false;
       *rate = Jinv(ts, law(eps));
+      if (p != nullptr) *p = both3(rho * *rate, Jinv(ts, Vu + cl.K * *rho_ae));
       return finite(*rate);
     };
     bool applies = true;
     for (int growth = 0; growth <= 6 && applies && !b_ok; ++growth) {
       tb = trig(leg, Q + G);
-      if (rk4) {
+      if (rk4 && moving) {
+        V<I> p2, p3, p4;
+        D2 = h2 * p1;
+        if (!inG(D2)) { grow(D2); continue; }
+        r2 = (-h2) * dJ(leg, tb, I(0.5) * D2, k1);
+        const V<I> q2 = (-h2) * dJ(leg, tb, I(0.5) * D2, p1);  // rho r2
+        const V<I> e2 = rho * (cl.A2 * c) + q2;
+        if (!(applies = plain(D2, cl.A2 * c + r2, &bk2, &e2, &p2))) break;
+        D3 = h2 * p2;
+        if (!inG(D3)) { grow(D3); continue; }
+        r3 = (-h2) * (cl.K * r2 + dJ(leg, tb, unit * D3 - D2, bk2));
+        const V<I> q3 = (-h2) * (cl.K * q2 + dJ(leg, tb, unit * D3 - D2, p2));
+        const V<I> e3 = rho * (cl.A3 * c) + q3;
+        if (!(applies = plain(D3, cl.A3 * c + r3, &bk3, &e3, &p3))) break;
+        D4 = h * p3;
+        if (!inG(D4)) { grow(D4); continue; }
+        r4 = (-h) * (cl.K * r3 + dJ(leg, tb, unit * D4 - D3, bk3));
+        const V<I> q4 = (-h) * (cl.K * q3 + dJ(leg, tb, unit * D4 - D3, p3));
+        const V<I> e4 = rho * (cl.A4 * c) + q4;
+        if (!(applies = plain(D4, cl.A4 * c + r4, &bk4, &e4, &p4))) break;
+        bdelta = h6 * (k1 + I(2.0) * (bk2 + bk3) + bk4);
+        bstep = both3(rho * bdelta, h6 * (p1 + I(2.0) * (p2 + p3) + p4));
+      } else if (rk4) {
         D2 = (h2 * rho) * k1;
         if (!inG(D2)) { grow(D2); continue; }
         r2 = (-h2) * dJ(leg, tb, I(0.5) * D2, k1);
@@ -846,8 +883,10 @@ LeafCheck enclose(const Claim<I>& cl, const Coords& leaf_lo, const Coords& leaf_
         bdelta = h6 * (k1 + I(2.0) * (bk2 + bk3) + bk4);
       } else {
         bdelta = h * k1;
+        if (moving) bstep = both3(rho * bdelta, h * p1);
       }
-      if (!inG(rho * bdelta)) { grow(rho * bdelta); continue; }
+      const V<I> reached = moving ? bstep : rho * bdelta;
+      if (!inG(reached)) { grow(reached); continue; }
       b_ok = true;
     }
   }
@@ -871,7 +910,10 @@ LeafCheck enclose(const Claim<I>& cl, const Coords& leaf_lo, const Coords& leaf_
     return excluded;
   };
   const auto meanValue = [&](const V<I>& delta) {
-    const V<I> step = rho * seg;
+    V<I> step = rho * seg;
+    if (moving)  // seg is delta, or hull(0, delta) where a clamp may act
+      for (int j = 0; j < 3; ++j)
+        step[j] = meet(step[j], blocked[j].upper() > 0.0 ? hull(I(0.0), bstep[j]) : bstep[j]);
     const V<I> all = unit * step;
     V<I> R = rk4 ? h6 * (cl.K * (I(2.0) * (r2 + r3) + r4) + dJ(leg, tb, I(0.5) * step, k1) +
                       I(2.0) * (dJ(leg, tb, all - D2, bk2) + dJ(leg, tb, all - D3, bk3)) +

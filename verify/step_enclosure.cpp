@@ -81,6 +81,7 @@ M3 identity() {
   return r;
 }
 double mag(const V3& v) { return std::max({v[0].mag(), v[1].mag(), v[2].mag()}); }
+V3 meet(const V3& a, const V3& b) { return {intersect(a[0], b[0]), intersect(a[1], b[1]), intersect(a[2], b[2])}; }
 
 // The box's rho range within the region: |e|_2 = rho |c| in [error_min, radius]
 // cuts rho to [error_min / max |c|, radius / min |c|] (rounded outward, so every
@@ -720,11 +721,27 @@ BoxEnclosure encloseStep(const StepModel& model, const StateBox& leaf) {
   Stages Bm;
   V3 r2, r3, r4, D2, D3, D4;
   Kin kb;
+  // A moving target's joint rates, p_i = rho k_i = J(q_i)^-1 (V u + rho K eps_i)
+  // (docs/verification.md, "A moving target"): rho k_i with k_i holding
+  // nu = (V / rho) u counts rho twice (its range over the box, e.g. a factor 2
+  // at the inner edge, enters the displacements twice over), p_i once.
+  // rho r_i (the stage remainders times rho) and the step rho delta likewise;
+  // each p is intersected with rho k_i, both being enclosures.
+  V3 Vu, p1, pr2, pr3;
+  std::optional<V3> step;  // rho delta, the step in joint space (moving target)
+  if (nu) {
+    Vu = scale(Interval(model.target_speed_m_s), velocityVector(box));
+    p1 = meet(scale(rho, k1), jacobianInverseTimes(kq, add(Vu, scale(rho, mul(model.K, c)))));
+  }
   if (undamped_at_q) {
     V3 G;
     {
       const Interval reach = (rk4 ? Interval(0.0, 1.25) : Interval(0.0, 1.0)) * (h * rho);
       for (std::size_t j = 0; j < 3; ++j) G[j] = hull(Interval(0.0), reach * k1[j]);
+      if (nu) {
+        const Interval reach_p = (rk4 ? Interval(0.0, 1.25) : Interval(0.0, 1.0)) * h;
+        for (std::size_t j = 0; j < 3; ++j) G[j] = hull(Interval(0.0), reach_p * p1[j]);
+      }
     }
     const auto inG = [&](const V3& D) {
       for (std::size_t j = 0; j < 3; ++j)
@@ -740,16 +757,48 @@ BoxEnclosure encloseStep(const StepModel& model, const StateBox& leaf) {
       }
     };
     // The plain inverse at a stage point, or false (the form does not apply).
-    const auto stageRates = [&](const V3& D, const V3& eps, V3* k) {
+    // p (moving target): rho k from V u + K (rho A_i c + rho r_i).
+    const auto stageRates = [&](const V3& D, const V3& eps, V3* k, const V3* Ac = nullptr,
+                                const V3* pr = nullptr, V3* p = nullptr) {
       const Kin ks = kinematics(leg, add(Q, D));
       if (!(sigmaMin(leg, ks).lo >= threshold)) return false;
       *k = jacobianInverseTimes(ks, law(eps));
+      if (p != nullptr)
+        *p = meet(scale(rho, *k),
+                  jacobianInverseTimes(ks, add(Vu, mul(model.K, add(scale(rho, *Ac), *pr)))));
       return finite(*k);
     };
     bool applies = true;
     for (int growth = 0; growth <= kMaxGrowths && applies && !Bm.ok; ++growth) {
       kb = kinematics(leg, add(Q, G));
-      if (rk4) {
+      if (rk4 && nu) {
+        V3 p2, p3, p4;
+        D2 = scale(half, p1);
+        if (!inG(D2)) { growTo(D2); continue; }
+        const V3 A2c = mul(model.A2, c);
+        r2 = scale(-half, jacobianDerivativeTimes(leg, kb, scale(0.5, D2), k1));
+        pr2 = scale(-half, jacobianDerivativeTimes(leg, kb, scale(0.5, D2), p1));
+        applies = stageRates(D2, add(A2c, r2), &Bm.k2, &A2c, &pr2, &p2);
+        if (!applies) break;
+        D3 = scale(half, p2);
+        if (!inG(D3)) { growTo(D3); continue; }
+        const V3 seg3 = sub(scale(Interval(0.0, 1.0), D3), D2);
+        const V3 A3c = mul(model.A3, c);
+        r3 = scale(-half, add(mul(model.K, r2), jacobianDerivativeTimes(leg, kb, seg3, Bm.k2)));
+        pr3 = scale(-half, add(mul(model.K, pr2), jacobianDerivativeTimes(leg, kb, seg3, p2)));
+        applies = stageRates(D3, add(A3c, r3), &Bm.k3, &A3c, &pr3, &p3);
+        if (!applies) break;
+        D4 = scale(h, p3);
+        if (!inG(D4)) { growTo(D4); continue; }
+        const V3 seg4 = sub(scale(Interval(0.0, 1.0), D4), D3);
+        const V3 A4c = mul(model.A4, c);
+        r4 = scale(-h, add(mul(model.K, r3), jacobianDerivativeTimes(leg, kb, seg4, Bm.k3)));
+        const V3 pr4 = scale(-h, add(mul(model.K, pr3), jacobianDerivativeTimes(leg, kb, seg4, p3)));
+        applies = stageRates(D4, add(A4c, r4), &Bm.k4, &A4c, &pr4, &p4);
+        if (!applies) break;
+        Bm.delta = scale(h / 6.0, add(add(k1, scale(2.0, add(Bm.k2, Bm.k3))), Bm.k4));
+        step = meet(scale(rho, Bm.delta), scale(h / 6.0, add(add(p1, scale(2.0, add(p2, p3))), p4)));
+      } else if (rk4) {
         D2 = scale(half * rho, k1);
         if (!inG(D2)) { growTo(D2); continue; }
         // eps2 = A2 c + r2, r2 = -(h/2) E2, E2 in H(B) (D2 / 2) k1.
@@ -771,8 +820,10 @@ BoxEnclosure encloseStep(const StepModel& model, const StateBox& leaf) {
         Bm.delta = scale(h / 6.0, add(add(k1, scale(2.0, add(Bm.k2, Bm.k3))), Bm.k4));
       } else {
         Bm.delta = scale(h, k1);
+        if (nu) step = meet(scale(rho, Bm.delta), scale(h, p1));
       }
-      if (!inG(scale(rho, Bm.delta))) { growTo(scale(rho, Bm.delta)); continue; }
+      const V3 reached = step ? *step : scale(rho, Bm.delta);
+      if (!inG(reached)) { growTo(reached); continue; }
       Bm.ok = true;
     }
   }
@@ -808,7 +859,11 @@ BoxEnclosure encloseStep(const StepModel& model, const StateBox& leaf) {
   // w = (h/6) sum b_i (K eps_i + F_i), F_i in H(B) ([0,1] Dstep - D_i) k_i
   // (F_1 with Dstep / 2); Euler: w = h (K c + F_1).
   const auto meanValueRemainder = [&](const V3& delta, const Clamp& cl) {
-    const V3 Dseg = scale(rho, cl.delta_seg);
+    V3 Dseg = scale(rho, cl.delta_seg);
+    if (step) {
+      for (std::size_t j = 0; j < 3; ++j)
+        Dseg[j] = intersect(Dseg[j], cl.blocked[j].hi > 0.0 ? hull(Interval(0.0), (*step)[j]) : (*step)[j]);
+    }
     const V3 seg_all = scale(Interval(0.0, 1.0), Dseg);
     V3 R;
     const V3 F1 = jacobianDerivativeTimes(leg, kb, scale(0.5, Dseg), k1);
