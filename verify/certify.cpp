@@ -105,6 +105,21 @@ bool innerHalfOutside(const StepModel& model, const StateBox& box) {
   return splitPoint(lo, hi) * std::sqrt(c2_max) < model.error_min_m;
 }
 
+// The same for the region's sigma bound (regionBox): where it cut off a
+// half of the box's q2 or q3 range or more, that half holds no state of the
+// region and a bisection there leaves the other half's region part as the box's.
+// Moving targets only: fixed-target trees are kept as they are.
+std::optional<int> halfCutOff(const StepModel& model, const StateBox& box, const BoxEnclosure& e) {
+  if (!(model.target_speed_m_s > 0.0)) return std::nullopt;
+  for (const int d : {1, 2}) {
+    const std::size_t k = static_cast<std::size_t>(d);
+    if (!(box.hi[k] - box.lo[k] >= kMinWidth)) continue;
+    const double mid = splitPoint(box.lo[k], box.hi[k]);
+    if (e.region_box.lo[k] >= mid || e.region_box.hi[k] <= mid) return d;
+  }
+  return std::nullopt;
+}
+
 // The coordinate to bisect: the one whose halves' enclosures are best (the
 // box whose bisection contributes most to the bound), among those not yet
 // narrower than kMinWidth (q in rad, the face coordinates as they are, rho
@@ -126,6 +141,10 @@ SplitChoice splitDimension(const StepModel& model, const Work& w, const BoxEnclo
   }
   if (innerHalfOutside(model, box)) {
     choice.dim = kRhoDim;
+    return choice;
+  }
+  if (const std::optional<int> d = halfCutOff(model, box, enclosure)) {
+    choice.dim = *d;
     return choice;
   }
   const int tried = w.depth % kFullTrialEvery == 0 ? kBoxDims : kTried;
