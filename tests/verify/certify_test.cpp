@@ -14,6 +14,8 @@
 #include "quadtrack/common/param_error.hpp"
 #include "quadtrack/common/random.hpp"
 #include "quadtrack/paper/paper.hpp"
+#include "quadtrack/walk/default_robot.hpp"
+#include "quadtrack/walk/walk.hpp"
 
 using namespace quadtrack;
 using namespace quadtrack::verify;
@@ -561,6 +563,32 @@ TEST_CASE("a moving target's certificate fails when tampered: a faster target, a
   fails(r.certificate, r.certificate.substr(at, end - at) + ",", "");  // no error_min at all
 }
 
+TEST_CASE("a moving target across sigma_min = S at its inner edge: the patch is certified and re-checks") {
+  // A thin patch at the stretched elbow whose q3 range crosses sigma_min(P) =
+  // S, errors from the default e_min to 6 mm: where the joint rates J^-1 v are
+  // largest and the annulus' inner edge cuts rho. Main before the joint-rate
+  // form and the bisections without trials (docs/verification.md, "A moving
+  // target") left 0.05 % of it open after 60 000 boxes; here 11 944.
+  LegParams leg = paper::leg();
+  leg.q_min_rad = Vector3d(-0.2, -1.2, 0.24);
+  leg.q_max_rad = Vector3d(0.2, -1.195, 0.32);
+  leg.home_rad = Vector3d(0.0, -1.1975, 0.28);
+  const ControllerParams ctl = paper::controller();
+  CertifyRegion region = movingRegion(std::nullopt);
+  region.radius_m = 0.006;
+  CertifySearch search = fastSearch();
+  search.rotation_symmetry = true;
+  search.max_boxes = 30000;
+  const CertifyReport r = certifyLyapunov(leg, ctl, region, search);
+  REQUIRE(r.verdict == Verdict::kCertified);
+  CHECK(*errorMinBound(leg, ctl, region.sigma_min_m, kTargetSpeed_m_s, 0.0) > 0.003);  // the annulus' inner edge
+  CHECK(r.excluded_by_reason.counts[fields::EnumCounts<ExcludedReason>::index(ExcludedReason::kSigma)] > 0);
+  CHECK(r.total < 20000);
+  const CertificateCheck check = checkCertificate(leg, ctl, r.certificate);
+  CHECK(check.proved == r.proved);
+  CHECK(check.worst_bound == r.worst_proved_bound);
+}
+
 TEST_CASE("the falsifier with the same target: holds on the annulus, violated where e_min is too small") {
   // Explicit Euler, for which e_min is a theorem (docs/verification.md): with
   // the computed e_min the falsifier finds no violation; at 1e-5 m it does,
@@ -602,6 +630,46 @@ TEST_CASE("the moving target's step is the walk's: integrateStep on p_d + t v, a
   CHECK(s.q_next_rad == run.samples[1].q_rad);
   CHECK((s.e_next_H - run.samples[1].e_H).norm() < 1e-15);
   CHECK(s.ratio < 1.0);
+}
+
+TEST_CASE("the walk's step is the certified map wherever its target is linear in time over the step") {
+  // Walker::step calls integrateStep with the gait's trajectory; evaluateState
+  // (the certifier's and the falsifier's map) with p_d + t v, v = pdot_d at t_k.
+  // They are one map where the gait's target is linear over the step (a stance
+  // foot on a linear body segment); the quintic swing and the smooth body
+  // segments are not (docs/verification.md, "A moving target").
+  const RobotDescription d = defaultRobot();
+  Walker walker(d, planGait(d, straightWalkPlan(2, 0.02, 1.0)));
+  const double h = d.controller.dt_s;
+  int linear = 0, curved = 0;
+  double worst_curved = 0.0;
+  for (int k = 0; k < 1500 && !walker.finished(); ++k) {
+    const double t = walker.time();
+    const WalkSample before = walker.sample();
+    const Walker::Targets at = walker.targets(t), mid = walker.targets(t + 0.5 * h), end = walker.targets(t + h);
+    walker.step();
+    for (int i = 0; i < kWalkLegs; ++i) {
+      const FootTarget& f = at.feet_H[static_cast<std::size_t>(i)];
+      const auto off = [&](const Walker::Targets& x, double s) {
+        const FootTarget& g = x.feet_H[static_cast<std::size_t>(i)];
+        return std::max((g.p_d_H - (f.p_d_H + s * f.pdot_d_H)).norm(), s * (g.pdot_d_H - f.pdot_d_H).norm());
+      };
+      const LyapunovState s =
+          evaluateState(d.robot.legs[static_cast<std::size_t>(i)].leg, d.controller, before.legs[i].q_rad, f.p_d_H, f.pdot_d_H);
+      const double gap = (s.q_next_rad - walker.sample().legs[i].q_rad).norm();
+      if (std::max(off(mid, 0.5 * h), off(end, h)) <= 1e-15) {
+        CHECK(gap <= 1e-12);
+        ++linear;
+      } else {
+        worst_curved = std::max(worst_curved, gap);
+        ++curved;
+      }
+    }
+  }
+  CHECK(linear > 1000);
+  CHECK(curved > 100);
+  MESSAGE("leg steps with a linear target: " << linear << ", curved: " << curved
+                                             << ", the largest joint gap on a curved one " << worst_curved << " rad");
 }
 
 TEST_CASE("--find-max-dt with a moving target: a dt whose second-order bound leaves no annulus is not a decrease") {
