@@ -743,6 +743,15 @@ LeafCheck enclose(const Claim<I>& cl, const Coords& leaf_lo, const Coords& leaf_
       out.leaf = Leaf::kBall;
       return out;
     }
+    // Only |u_j| <= sqrt(1 - sum of the others' smallest squares) is in the ball.
+    V<I> least;
+    for (int i = 0; i < 3; ++i) least[i] = zero_in(u[i]) ? I(0.0) : square(I(std::min(std::abs(u[i].lower()), std::abs(u[i].upper()))));
+    for (int j = 0; j < 3; ++j) {
+      const I rest = I(1.0) - least[(j + 1) % 3] - least[(j + 2) % 3];
+      if (!(rest.upper() > 0.0)) continue;
+      const double bound = sqrt(I(rest.upper())).upper();
+      u[j] = I(std::max(u[j].lower(), -bound), std::min(u[j].upper(), bound));
+    }
   }
   if (rho_min > std::min(hi[5], rho_max)) {  // below error_min / |c| for every c of the box
     out.leaf = Leaf::kBall;

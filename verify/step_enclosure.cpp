@@ -115,13 +115,35 @@ std::optional<Interval> regionRho(const StepModel& model, const StateBox& box, c
   return Interval(rho_lo, rho_hi);
 }
 
+// The box's u cut to the velocities' ball: |u_j| <= sqrt(1 - sum_{i != j}
+// min |u_i|^2) for every u of the box with |u| <= 1 (a box reaching beyond the
+// ball's surface at a corner of the cube holds u up to sqrt(3) long otherwise).
+// The bound is taken 1e-12 relative wider than its enclosure, so that the
+// checker, which cuts with its own arithmetic, cuts at least as much.
+V3 regionVelocity(const StateBox& box) {
+  V3 u = velocityVector(box);
+  std::array<Interval, 3> mig2;
+  for (std::size_t i = 0; i < 3; ++i) {
+    const double m = u[i].containsZero() ? 0.0 : std::min(std::abs(u[i].lo), std::abs(u[i].hi));
+    mig2[i] = sqr(Interval(m));
+  }
+  for (std::size_t j = 0; j < 3; ++j) {
+    const Interval rest = Interval(1.0) - mig2[(j + 1) % 3] - mig2[(j + 2) % 3];
+    if (!(rest.hi > 0.0)) continue;  // outside the ball: regionRho excludes the box
+    const double bound = iv::nextUp(sqrt(Interval(rest.hi)).hi * (1.0 + 1e-12));
+    if (bound < u[j].hi || -bound > u[j].lo) u[j] = intersect(u[j], Interval(-bound, bound));
+  }
+  return u;
+}
+
 // nu = v / rho = (V / rho) u over the box (rho: regionRho's, > 0 with a moving
-// target since error_min > 0); none for a fixed target, whose forms then have
-// no nu terms at all (not zeros: adding a zero interval still rounds outward).
+// target since error_min > 0; u: regionVelocity's); none for a fixed target,
+// whose forms then have no nu terms at all (not zeros: adding a zero interval
+// still rounds outward).
 std::optional<V3> targetVelocityOverRho(const StepModel& model, const StateBox& box, Interval rho) {
   if (!(model.target_speed_m_s > 0.0)) return std::nullopt;
   const Interval scale = Interval(model.target_speed_m_s) / rho;
-  const V3 u = velocityVector(box);
+  const V3 u = regionVelocity(box);
   return V3{scale * u[0], scale * u[1], scale * u[2]};
 }
 
@@ -730,7 +752,7 @@ BoxEnclosure encloseStep(const StepModel& model, const StateBox& leaf) {
   V3 Vu, p1, pr2, pr3;
   std::optional<V3> step;  // rho delta, the step in joint space (moving target)
   if (nu) {
-    Vu = scale(Interval(model.target_speed_m_s), velocityVector(box));
+    Vu = scale(Interval(model.target_speed_m_s), regionVelocity(box));
     p1 = meet(scale(rho, k1), jacobianInverseTimes(kq, add(Vu, scale(rho, mul(model.K, c)))));
   }
   if (undamped_at_q) {
