@@ -819,11 +819,11 @@ LeafCheck enclose(const Claim<I>& cl, const Coords& leaf_lo, const Coords& leaf_
     return {meet(x[0], y[0]), meet(x[1], y[1]), meet(x[2], y[2])};
   };
   V<I> Vu, p1, bstep;
-  if (moving) {
-    Vu = I(cl.region.target_speed_m_s) * u;
-    p1 = both3(rho * k1, Jinv(tq, Vu + cl.K * (rho * c)));
-  }
   if (plain_at_q) {
+    if (moving) {  // the plain inverse at q, as k1's
+      Vu = I(cl.region.target_speed_m_s) * u;
+      p1 = both3(rho * k1, Jinv(tq, Vu + cl.K * (rho * c)));
+    }
     V<I> G;
     // Euler's one displacement is h rho k1 itself: G is made 1e-12 longer so that
     // rounding the same product in another order cannot put it outside G (which

@@ -749,13 +749,13 @@ BoxEnclosure encloseStep(const StepModel& model, const StateBox& leaf) {
   // at the inner edge, enters the displacements twice over), p_i once.
   // rho r_i (the stage remainders times rho) and the step rho delta likewise;
   // each p is intersected with rho k_i, both being enclosures.
-  V3 Vu, p1, pr2, pr3;
+  V3 Vu, p1;
   std::optional<V3> step;  // rho delta, the step in joint space (moving target)
-  if (nu) {
-    Vu = scale(Interval(model.target_speed_m_s), regionVelocity(box));
-    p1 = meet(scale(rho, k1), jacobianInverseTimes(kq, add(Vu, scale(rho, mul(model.K, c)))));
-  }
   if (undamped_at_q) {
+    if (nu) {  // the plain inverse at q, as k1's
+      Vu = scale(Interval(model.target_speed_m_s), regionVelocity(box));
+      p1 = meet(scale(rho, k1), jacobianInverseTimes(kq, add(Vu, scale(rho, mul(model.K, c)))));
+    }
     V3 G;
     {
       const Interval reach = (rk4 ? Interval(0.0, 1.25) : Interval(0.0, 1.0)) * (h * rho);
@@ -799,7 +799,7 @@ BoxEnclosure encloseStep(const StepModel& model, const StateBox& leaf) {
         if (!inG(D2)) { growTo(D2); continue; }
         const V3 A2c = mul(model.A2, c);
         r2 = scale(-half, jacobianDerivativeTimes(leg, kb, scale(0.5, D2), k1));
-        pr2 = scale(-half, jacobianDerivativeTimes(leg, kb, scale(0.5, D2), p1));
+        const V3 pr2 = scale(-half, jacobianDerivativeTimes(leg, kb, scale(0.5, D2), p1));
         applies = stageRates(D2, add(A2c, r2), &Bm.k2, &A2c, &pr2, &p2);
         if (!applies) break;
         D3 = scale(half, p2);
@@ -807,7 +807,7 @@ BoxEnclosure encloseStep(const StepModel& model, const StateBox& leaf) {
         const V3 seg3 = sub(scale(Interval(0.0, 1.0), D3), D2);
         const V3 A3c = mul(model.A3, c);
         r3 = scale(-half, add(mul(model.K, r2), jacobianDerivativeTimes(leg, kb, seg3, Bm.k2)));
-        pr3 = scale(-half, add(mul(model.K, pr2), jacobianDerivativeTimes(leg, kb, seg3, p2)));
+        const V3 pr3 = scale(-half, add(mul(model.K, pr2), jacobianDerivativeTimes(leg, kb, seg3, p2)));
         applies = stageRates(D3, add(A3c, r3), &Bm.k3, &A3c, &pr3, &p3);
         if (!applies) break;
         D4 = scale(h, p3);
