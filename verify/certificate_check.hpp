@@ -154,14 +154,19 @@ Trig<I> trig(const LegParams& leg, const V<I>& q) {
   t.det = -((I(L2) * L3) * sin(t3));
   return t;
 }
+// P's smaller singular value, from cos(theta3) and det P (theta3 alone).
 template <class I>
-I sigmaMin(const LegParams& leg, const Trig<I>& t) {
+I planarSigma(const LegParams& leg, const I& c3, const I& det) {
   const I L2(leg.a_m(1)), L3(leg.a_m(2));
-  const I F = L2 * L2 + I(2.0) * L3 * L3 + I(2.0) * L2 * L3 * t.c3;
-  const I d2 = I(2.0) * abs(t.det);
+  const I F = L2 * L2 + I(2.0) * L3 * L3 + I(2.0) * L2 * L3 * c3;
+  const I d2 = I(2.0) * abs(det);
   const I rest = F - d2;
   const I root_rest = rest.upper() <= 0.0 ? I(0.0) : sqrt(I(std::max(0.0, rest.lower()), rest.upper()));
-  const I p = d2 / (sqrt(F + d2) + root_rest);
+  return d2 / (sqrt(F + d2) + root_rest);
+}
+template <class I>
+I sigmaMin(const LegParams& leg, const Trig<I>& t) {
+  const I p = planarSigma(leg, t.c3, t.det);
   const I r = abs(t.reach);
   return I(std::min(r.lower(), std::max(0.0, p.lower())), std::min(r.upper(), p.upper()));
 }
@@ -670,23 +675,28 @@ struct LeafCheck {
 // none, so each end of the two is cut by halves of the width (1/2, 1/4, ...,
 // 1/64) wherever the slice is so; a box wholly below S or wholly above is kept.
 template <class I>
-void cutToRegion(const Claim<I>& cl, Coords* lo, Coords* hi) {
+bool cutToRegion(const Claim<I>& cl, const I& sigma, Coords* lo, Coords* hi) {
   const double S = cl.region.sigma_min_m;
-  if (!(S > 0.0)) return;
-  // sigma_min(J) over a box from the three quantities it depends on (the
-  // joint-2 and joint-3 readings only), four interval sines and cosines.
+  if (!(S > 0.0) || sigma.lower() >= S || sigma.upper() < S) return false;
+  // sigma_min's upper bound is the smaller of |reach|'s and P's (sigmaMin), so
+  // a slice is below S where either is. P depends on theta3 alone: on a slice
+  // of q2 it is the box's, whose upper bound is >= S (the box is not wholly
+  // below S), and only the reach decides; on a slice of q3, theta2 is fixed.
   const LegParams& leg = cl.leg;
-  const auto sigmaOver = [&](const Coords& l, const Coords& h) {
-    const I t2 = I(l[1], h[1]) + leg.theta_offset_rad(1), t3 = I(l[2], h[2]) + leg.theta_offset_rad(2);
-    Trig<I> t;
-    t.c3 = cos(t3);
-    t.reach = I(leg.a_m(0)) + (leg.a_m(1) * cos(t2) + leg.a_m(2) * cos(t2 + t3));
-    t.det = -((I(leg.a_m(1)) * leg.a_m(2)) * sin(t3));
-    return sigmaMin(leg, t);
+  const auto angle = [&](int j, double l, double h) { return I(l, h) + leg.theta_offset_rad(j); };
+  const auto reachBelow = [&](const I& c2, const I& t23) {
+    return abs(I(leg.a_m(0)) + (leg.a_m(1) * c2 + leg.a_m(2) * cos(t23))).upper() < S;
   };
-  const I sigma = sigmaOver(*lo, *hi);
-  if (sigma.lower() >= S || sigma.upper() < S) return;
+  I c2_fixed;
+  const auto below = [&](const Coords& l, const Coords& h, std::size_t d) {
+    const I t2 = angle(1, l[1], h[1]), t3 = angle(2, l[2], h[2]);
+    if (d == 1) return reachBelow(cos(t2), t2 + t3);
+    if (reachBelow(c2_fixed, t2 + t3)) return true;
+    return planarSigma(leg, cos(t3), -((I(leg.a_m(1)) * leg.a_m(2)) * sin(t3))).upper() < S;
+  };
+  bool cut = false;
   for (const std::size_t d : {std::size_t{1}, std::size_t{2}}) {
+    if (d == 2) c2_fixed = cos(angle(1, (*lo)[1], (*hi)[1]));
     for (const bool low_end : {true, false}) {
       double step = (*hi)[d] - (*lo)[d];
       // Where the thinnest slice tried is not cut, no wider one is.
@@ -698,7 +708,7 @@ void cutToRegion(const Claim<I>& cl, Coords* lo, Coords* hi) {
         } else {
           l[d] = (*hi)[d] - thin;
         }
-        if (!(l[d] < h[d]) || !(sigmaOver(l, h).upper() < S)) continue;
+        if (!(l[d] < h[d]) || !below(l, h, d)) continue;
       }
       for (int k = 0; k < 6; ++k) {
         step *= 0.5;
@@ -708,15 +718,17 @@ void cutToRegion(const Claim<I>& cl, Coords* lo, Coords* hi) {
         } else {
           l[d] = (*hi)[d] - step;
         }
-        if (!(l[d] < h[d]) || !(sigmaOver(l, h).upper() < S)) continue;
+        if (!(l[d] < h[d]) || !below(l, h, d)) continue;
         if (low_end) {
           (*lo)[d] = h[d];
         } else {
           (*hi)[d] = l[d];
         }
+        cut = true;
       }
     }
   }
+  return cut;
 }
 
 // The claim on one box: q in [lo, hi]_{0..2}, e = rho c with c on face `face`,
@@ -738,8 +750,6 @@ LeafCheck enclose(const Claim<I>& cl, const Coords& leaf_lo, const Coords& leaf_
   const ControllerParams& k = cl.controller;
   LeafCheck out;
   Coords lo = leaf_lo, hi = leaf_hi;
-  cutToRegion(cl, &lo, &hi);
-  const V<I> Q = {I(lo[0], hi[0]), I(lo[1], hi[1]), I(lo[2], hi[2])};
   V<I> c;
   std::size_t free = 3;  // the face's free coordinates, in order
   for (int i = 0; i < 3; ++i) {
@@ -777,6 +787,15 @@ LeafCheck enclose(const Claim<I>& cl, const Coords& leaf_lo, const Coords& leaf_
       out.leaf = Leaf::kBall;
       return out;
     }
+    // Only |u_j| <= sqrt(1 - sum of the others' smallest squares) is in the ball.
+    V<I> least;
+    for (int i = 0; i < 3; ++i) least[i] = zero_in(u[i]) ? I(0.0) : square(I(std::min(std::abs(u[i].lower()), std::abs(u[i].upper()))));
+    for (int j = 0; j < 3; ++j) {
+      const I rest = I(1.0) - least[(j + 1) % 3] - least[(j + 2) % 3];
+      if (!(rest.upper() > 0.0)) continue;
+      const double bound = sqrt(I(rest.upper())).upper();
+      u[j] = I(std::max(u[j].lower(), -bound), std::min(u[j].upper(), bound));
+    }
   }
   if (rho_min > std::min(hi[5], rho_max)) {  // below error_min / |c| for every c of the box
     out.leaf = Leaf::kBall;
@@ -788,8 +807,17 @@ LeafCheck enclose(const Claim<I>& cl, const Coords& leaf_lo, const Coords& leaf_
   if (moving) nu_value = (I(cl.region.target_speed_m_s) / rho) * u;
   const V<I>* nu = moving ? &nu_value : nullptr;
   const auto law = [&](const V<I>& eps) { return nu ? *nu + cl.K * eps : cl.K * eps; };
-  const Trig<I> tq = trig(leg, Q);
-  const I sigma_q = sigmaMin(leg, tq);
+  // The cut changes q2 and q3 only, so the checks above hold for the cut box;
+  // the leaf's trigonometry stays where the cut leaves the box whole.
+  const auto jointBox = [&] { return V<I>{I(lo[0], hi[0]), I(lo[1], hi[1]), I(lo[2], hi[2])}; };
+  V<I> Q = jointBox();
+  Trig<I> tq = trig(leg, Q);
+  I sigma_q = sigmaMin(leg, tq);
+  if (cutToRegion(cl, sigma_q, &lo, &hi)) {
+    Q = jointBox();
+    tq = trig(leg, Q);
+    sigma_q = sigmaMin(leg, tq);
+  }
   if (cl.region.sigma_min_m > 0.0 && sigma_q.upper() < cl.region.sigma_min_m) {
     out.leaf = Leaf::kSigma;
     return out;
@@ -837,12 +865,24 @@ LeafCheck enclose(const Claim<I>& cl, const Coords& leaf_lo, const Coords& leaf_
   V<I> r2, r3, r4, D2, D3, D4, bk2, bk3, bk4, bdelta, G;
   Trig<I> tb, ts2, ts3, ts4;  // over B and over the stage points Q + D_i
   bool b_ok = false;
+  // A moving target (docs/verification.md, "A moving target"): the joint
+  // rates rho k_i = J(q_i)^-1 (V u + K (rho A_i c + rho r_i)) hold rho once,
+  // where rho k_i holds it twice (nu = V u / rho); each is met with rho k_i.
+  const auto both3 = [](const V<I>& x, const V<I>& y) -> V<I> {
+    return {meet(x[0], y[0]), meet(x[1], y[1]), meet(x[2], y[2])};
+  };
+  V<I> Vu, p1, bstep;
   if (plain_at_q) {
+    if (moving) {  // the plain inverse at q, as k1's
+      Vu = I(cl.region.target_speed_m_s) * u;
+      p1 = both3(rho * k1, Jinv(tq, Vu + cl.K * (rho * c)));
+    }
     // Euler's one displacement is h rho k1 itself: G is made 1e-12 longer so that
     // rounding the same product in another order cannot put it outside G (which
     // would grow G by a quarter and loosen the bound below the search's).
     for (int j = 0; j < 3; ++j)
-      G[j] = hull(I(0.0), (rk4 ? I(0.0, 1.25) : I(0.0, 1.0 + 1e-12)) * (h * rho) * k1[j]);
+      G[j] = moving ? hull(I(0.0), (rk4 ? I(0.0, 1.25) : I(0.0, 1.0 + 1e-12)) * h * p1[j])
+                    : hull(I(0.0), (rk4 ? I(0.0, 1.25) : I(0.0, 1.0 + 1e-12)) * (h * rho) * k1[j]);
     const auto inG = [&](const V<I>& D) {
       return subset(D[0], G[0]) && subset(D[1], G[1]) && subset(D[2], G[2]);
     };
@@ -854,16 +894,41 @@ LeafCheck enclose(const Claim<I>& cl, const Coords& leaf_lo, const Coords& leaf_
                  H.upper() > G[j].upper() ? H.upper() + pad : G[j].upper());
       }
     };
-    const auto plain = [&](const V<I>& D, const V<I>& eps, V<I>* rate, Trig<I>* ts) {
+    // With `p`: rho times the rate too, from V u + K (rho A_i c + rho r_i) = rho_ae.
+    const auto plain = [&](const V<I>& D, const V<I>& eps, V<I>* rate, Trig<I>* ts,
+                           const V<I>* rho_ae = nullptr, V<I>* p = nullptr) {
       *ts = trig(leg, Q + D);
       if (!(sigmaMin(leg, *ts).lower() >= threshold)) return false;
       *rate = Jinv(*ts, law(eps));
+      if (p != nullptr) *p = both3(rho * *rate, Jinv(*ts, Vu + cl.K * *rho_ae));
       return finite(*rate);
     };
     bool applies = true;
     for (int growth = 0; growth <= 6 && applies && !b_ok; ++growth) {
       tb = trig(leg, Q + G);
-      if (rk4) {
+      if (rk4 && moving) {
+        V<I> p2, p3, p4;
+        D2 = h2 * p1;
+        if (!inG(D2)) { grow(D2); continue; }
+        r2 = (-h2) * dJ(leg, tb, I(0.5) * D2, k1);
+        const V<I> q2 = (-h2) * dJ(leg, tb, I(0.5) * D2, p1);  // rho r2
+        const V<I> e2 = rho * (cl.A2 * c) + q2;
+        if (!(applies = plain(D2, cl.A2 * c + r2, &bk2, &ts2, &e2, &p2))) break;
+        D3 = h2 * p2;
+        if (!inG(D3)) { grow(D3); continue; }
+        r3 = (-h2) * (cl.K * r2 + dJ(leg, tb, unit * D3 - D2, bk2));
+        const V<I> q3 = (-h2) * (cl.K * q2 + dJ(leg, tb, unit * D3 - D2, p2));
+        const V<I> e3 = rho * (cl.A3 * c) + q3;
+        if (!(applies = plain(D3, cl.A3 * c + r3, &bk3, &ts3, &e3, &p3))) break;
+        D4 = h * p3;
+        if (!inG(D4)) { grow(D4); continue; }
+        r4 = (-h) * (cl.K * r3 + dJ(leg, tb, unit * D4 - D3, bk3));
+        const V<I> q4 = (-h) * (cl.K * q3 + dJ(leg, tb, unit * D4 - D3, p3));
+        const V<I> e4 = rho * (cl.A4 * c) + q4;
+        if (!(applies = plain(D4, cl.A4 * c + r4, &bk4, &ts4, &e4, &p4))) break;
+        bdelta = h6 * (k1 + I(2.0) * (bk2 + bk3) + bk4);
+        bstep = both3(rho * bdelta, h6 * (p1 + I(2.0) * (p2 + p3) + p4));
+      } else if (rk4) {
         D2 = (h2 * rho) * k1;
         if (!inG(D2)) { grow(D2); continue; }
         r2 = (-h2) * dJ(leg, tb, I(0.5) * D2, k1);
@@ -879,8 +944,10 @@ LeafCheck enclose(const Claim<I>& cl, const Coords& leaf_lo, const Coords& leaf_
         bdelta = h6 * (k1 + I(2.0) * (bk2 + bk3) + bk4);
       } else {
         bdelta = h * k1;
+        if (moving) bstep = both3(rho * bdelta, h * p1);
       }
-      if (!inG(rho * bdelta)) { grow(rho * bdelta); continue; }
+      const V<I> reached = moving ? bstep : rho * bdelta;
+      if (!inG(reached)) { grow(reached); continue; }
       b_ok = true;
     }
   }
@@ -904,7 +971,10 @@ LeafCheck enclose(const Claim<I>& cl, const Coords& leaf_lo, const Coords& leaf_
     return excluded;
   };
   const auto meanValue = [&](const V<I>& delta) {
-    const V<I> step = rho * seg;
+    V<I> step = rho * seg;
+    if (moving)  // seg is delta, or hull(0, delta) where a clamp may act
+      for (int j = 0; j < 3; ++j)
+        step[j] = meet(step[j], blocked[j].upper() > 0.0 ? hull(I(0.0), bstep[j]) : bstep[j]);
     const V<I> all = unit * step;
     V<I> R = rk4 ? h6 * (cl.K * (I(2.0) * (r2 + r3) + r4) + dJ(leg, tb, I(0.5) * step, k1) +
                       I(2.0) * (dJ(leg, tb, all - D2, bk2) + dJ(leg, tb, all - D3, bk3)) +

@@ -81,6 +81,7 @@ M3 identity() {
   return r;
 }
 double mag(const V3& v) { return std::max({v[0].mag(), v[1].mag(), v[2].mag()}); }
+V3 meet(const V3& a, const V3& b) { return {intersect(a[0], b[0]), intersect(a[1], b[1]), intersect(a[2], b[2])}; }
 
 // The box's rho range within the region: |e|_2 = rho |c| in [error_min, radius]
 // cuts rho to [error_min / max |c|, radius / min |c|] (rounded outward, so every
@@ -114,13 +115,35 @@ std::optional<Interval> regionRho(const StepModel& model, const StateBox& box, c
   return Interval(rho_lo, rho_hi);
 }
 
+// The box's u cut to the velocities' ball: |u_j| <= sqrt(1 - sum_{i != j}
+// min |u_i|^2) for every u of the box with |u| <= 1 (a box reaching beyond the
+// ball's surface at a corner of the cube holds u up to sqrt(3) long otherwise).
+// The bound is taken 1e-12 relative wider than its enclosure, so that the
+// checker, which cuts with its own arithmetic, cuts at least as much.
+V3 regionVelocity(const StateBox& box) {
+  V3 u = velocityVector(box);
+  std::array<Interval, 3> mig2;
+  for (std::size_t i = 0; i < 3; ++i) {
+    const double m = u[i].containsZero() ? 0.0 : std::min(std::abs(u[i].lo), std::abs(u[i].hi));
+    mig2[i] = sqr(Interval(m));
+  }
+  for (std::size_t j = 0; j < 3; ++j) {
+    const Interval rest = Interval(1.0) - mig2[(j + 1) % 3] - mig2[(j + 2) % 3];
+    if (!(rest.hi > 0.0)) continue;  // outside the ball: regionRho excludes the box
+    const double bound = iv::nextUp(sqrt(Interval(rest.hi)).hi * (1.0 + 1e-12));
+    if (bound < u[j].hi || -bound > u[j].lo) u[j] = intersect(u[j], Interval(-bound, bound));
+  }
+  return u;
+}
+
 // nu = v / rho = (V / rho) u over the box (rho: regionRho's, > 0 with a moving
-// target since error_min > 0); none for a fixed target, whose forms then have
-// no nu terms at all (not zeros: adding a zero interval still rounds outward).
+// target since error_min > 0; u: regionVelocity's); none for a fixed target,
+// whose forms then have no nu terms at all (not zeros: adding a zero interval
+// still rounds outward).
 std::optional<V3> targetVelocityOverRho(const StepModel& model, const StateBox& box, Interval rho) {
   if (!(model.target_speed_m_s > 0.0)) return std::nullopt;
   const Interval scale = Interval(model.target_speed_m_s) / rho;
-  const V3 u = velocityVector(box);
+  const V3 u = regionVelocity(box);
   return V3{scale * u[0], scale * u[1], scale * u[2]};
 }
 
@@ -427,16 +450,17 @@ V3 jacobianInverseTimes(const Kin& k, const V3& v) {
   return {t1 / k.reach, (k.dw3 * t2 - k.du3 * t3) / k.det, (k.du2 * t3 - k.dw2 * t2) / k.det};
 }
 
-V3 jacobianDerivativeTimes(const LegParams& leg, const Kin& k, const V3& d, const V3& b) {
-  const double L2 = leg.a_m(1), L3 = leg.a_m(2);
+V3 jacobianDerivativeTimes(const LegParams&, const Kin& k, const V3& d, const V3& b) {
   const Interval m = k.reach * b[0];
   const Interval n = k.du2 * b[1] + k.du3 * b[2];
   const Interval u = -k.dw2;
   const Interval d23 = d[1] + d[2];
   const Interval dm = (k.du2 * d[1] + k.du3 * d[2]) * b[0];
-  const Interval dn = (-(u * d[1]) - L3 * k.c23 * d[2]) * b[1] - L3 * k.c23 * d23 * b[2];
-  const Interval dO = ((L2 * k.s2 + L3 * k.s23) * d[1] + L3 * k.s23 * d[2]) * b[1] +
-                      L3 * k.s23 * d23 * b[2];
+  // L3 c23 = -dw3, L2 s2 + L3 s23 = -du2 and L3 s23 = -du3 bit for bit (kinematics
+  // negates them, which is exact): the products are not computed again.
+  const Interval l3c23 = -k.dw3, l3s23 = -k.du3;
+  const Interval dn = (-(u * d[1]) - l3c23 * d[2]) * b[1] - l3c23 * d23 * b[2];
+  const Interval dO = ((-k.du2) * d[1] + l3s23 * d[2]) * b[1] + l3s23 * d23 * b[2];
   return {k.c1 * dn - k.s1 * dm - d[0] * (k.c1 * m + k.s1 * n),
           k.c1 * dm + k.s1 * dn + d[0] * (k.c1 * n - k.s1 * m), dO};
 }
@@ -520,13 +544,14 @@ V3 footDifference(const LegParams& leg, const Kin& k, const V3& Q, Interval rho,
   // 2 cos(x + d/2) sin(d/2), and sin(rho s / 2) / rho = (s / 2) sinc(rho s / 2):
   // no term grows as rho -> 0, and the result narrows with the box.
   const double L2 = leg.a_m(1), L3 = leg.a_m(2);
-  const auto halfChord = [&](const Interval& si) { return 0.5 * si * sinc(0.5 * rho * si); };
   const Interval s23 = s[1] + s[2];
   const Interval t1 = Q[0] + leg.theta_offset_rad(0);
   const Interval t2 = Q[1] + leg.theta_offset_rad(1);
   const Interval t23 = t2 + Q[2] + leg.theta_offset_rad(2);
-  const Interval h1 = 0.5 * rho * s[0], h2 = 0.5 * rho * s[1], h23 = 0.5 * rho * s23;
-  const Interval S1 = halfChord(s[0]), S2 = halfChord(s[1]), S23 = halfChord(s23);
+  const Interval half_rho = 0.5 * rho;
+  const Interval h1 = half_rho * s[0], h2 = half_rho * s[1], h23 = half_rho * s23;
+  // sin(rho s / 2) / rho = (s / 2) sinc(h), h = (rho / 2) s
+  const Interval S1 = 0.5 * s[0] * sinc(h1), S2 = 0.5 * s[1] * sinc(h2), S23 = 0.5 * s23 * sinc(h23);
   const Interval m2 = t2 + h2, m23 = t23 + h23, m1 = t1 + h1;
   const iv::SinCos sc2 = iv::sinCos(m2), sc23 = iv::sinCos(m23), sc1 = iv::sinCos(m1),
                    sc1n = iv::sinCos(m1 + h1);
@@ -695,24 +720,51 @@ StepModel makeStepModel(const LegParams& leg, const ControllerParams& controller
   return m;
 }
 
-StateBox regionBox(const StepModel& model, const StateBox& box) {
+namespace {
+
+V3 jointBox(const StateBox& b) {
+  return {Interval(b.lo[0], b.hi[0]), Interval(b.lo[1], b.hi[1]), Interval(b.lo[2], b.hi[2])};
+}
+
+// RK4 only: with explicit Euler the cut made leg_other_euler.yaml's tree at
+// dt = 0.0405 s `unknown` within 5e5 boxes (97.9 % proved) where the whole
+// boxes certify it in 493 234 (docs/verification.md, "The region's σ bound").
+bool cutsRegion(const StepModel& model) {
+  return model.sigma_min_m > 0.0 && model.controller.integrator == Integrator::kRk4;
+}
+
+// regionBox with the box's kinematics (kinematics(leg, jointBox(box))) given.
+StateBox regionCut(const StepModel& model, const StateBox& box, const Kin& kin) {
   const double S = model.sigma_min_m;
-  // RK4 only: with explicit Euler the cut made leg_other_euler.yaml's tree at
-  // dt = 0.0405 s `unknown` within 5e5 boxes (97.9 % proved) where the whole
-  // boxes certify it in 493 234 (docs/verification.md, "The region's σ bound").
-  if (!(S > 0.0) || model.controller.integrator != Integrator::kRk4) return box;
+  if (!cutsRegion(model)) return box;
   const LegParams& leg = model.leg;
-  const auto sigmaOver = [&](const StateBox& b) {
-    const V3 Q = {Interval(b.lo[0], b.hi[0]), Interval(b.lo[1], b.hi[1]), Interval(b.lo[2], b.hi[2])};
-    return enclosure_detail::sigmaMin(leg, enclosure_detail::kinematics(leg, Q));
-  };
-  const Interval sigma = sigmaOver(box);
+  const double L2 = leg.a_m(1), L3 = leg.a_m(2);
+  const Interval sigma = enclosure_detail::sigmaMin(leg, kin);
   if (sigma.lo >= S || sigma.hi < S) return box;
+  // sigmaMin reads the reach (theta2, theta2 + theta3) and P's c3 and det
+  // (theta3): a slice of q2 keeps the box's c3 and det, one of q3 the cos(theta2)
+  // of the box's q2 range; the rest is what kinematics computes over the slice.
+  Kin part = kin;
+  const auto sigmaOver = [&](const StateBox& b, std::size_t d) {
+    const Interval t2 = Interval(b.lo[1], b.hi[1]) + leg.theta_offset_rad(1);
+    const Interval t3 = Interval(b.lo[2], b.hi[2]) + leg.theta_offset_rad(2);
+    if (d == 1) {
+      part.c2 = iv::sinCos(t2).c;
+    } else {
+      const iv::SinCos sc3 = iv::sinCos(t3);
+      part.c3 = sc3.c;
+      part.det = -(Interval(L2) * L3 * sc3.s);
+    }
+    part.c23 = iv::sinCos(t2 + t3).c;
+    part.reach = Interval(leg.a_m(0)) + (L2 * part.c2 + L3 * part.c23);
+    return enclosure_detail::sigmaMin(leg, part);
+  };
   // A slice is cut only when sigma_min < S (1 - kBranchSlack) on it: the
   // checker, which cuts where sigma_min < S, then cuts at least as much.
   const double below = S * (1.0 - kBranchSlack);
   StateBox out = box;
   for (const std::size_t d : {std::size_t{1}, std::size_t{2}}) {
+    if (d == 2) part.c2 = iv::sinCos(Interval(out.lo[1], out.hi[1]) + leg.theta_offset_rad(1)).c;
     for (const bool low_end : {true, false}) {
       const double width = out.hi[d] - out.lo[d];
       // Every slice tried below holds the thinnest one: where that is not cut,
@@ -724,7 +776,7 @@ StateBox regionBox(const StepModel& model, const StateBox& box) {
       } else {
         thinnest.lo[d] = out.hi[d] - thin;
       }
-      if (!(thinnest.lo[d] < thinnest.hi[d]) || !(sigmaOver(thinnest).hi < below)) continue;
+      if (!(thinnest.lo[d] < thinnest.hi[d]) || !(sigmaOver(thinnest, d).hi < below)) continue;
       double step = width;
       for (int k = 0; k < kShaveSteps; ++k) {
         step *= 0.5;
@@ -734,7 +786,7 @@ StateBox regionBox(const StepModel& model, const StateBox& box) {
         } else {
           slice.lo[d] = out.hi[d] - step;
         }
-        if (!(slice.lo[d] < slice.hi[d]) || !(sigmaOver(slice).hi < below)) continue;
+        if (!(slice.lo[d] < slice.hi[d]) || !(sigmaOver(slice, d).hi < below)) continue;
         (low_end ? out.lo[d] : out.hi[d]) = low_end ? slice.hi[d] : slice.lo[d];
       }
     }
@@ -742,15 +794,20 @@ StateBox regionBox(const StepModel& model, const StateBox& box) {
   return out;
 }
 
+}  // namespace
+
+StateBox regionBox(const StepModel& model, const StateBox& box) {
+  if (!cutsRegion(model)) return box;
+  return regionCut(model, box, enclosure_detail::kinematics(model.leg, jointBox(box)));
+}
+
 BoxEnclosure encloseStep(const StepModel& model, const StateBox& leaf) {
   using namespace enclosure_detail;
   BoxEnclosure out;
-  out.region_box = regionBox(model, leaf);
+  out.region_box = leaf;  // cut below (regionBox), after the checks that the cut leaves as they are
   const StateBox& box = out.region_box;
   const LegParams& leg = model.leg;
   const ControllerParams& ctl = model.controller;
-  const V3 Q = {Interval(box.lo[0], box.hi[0]), Interval(box.lo[1], box.hi[1]),
-                Interval(box.lo[2], box.hi[2])};
   const V3 c = faceVector(box);
   // The region: error_min <= |e|_2 = rho |c| <= radius, |u| <= 1, sigma_min(J(q)) >= S;
   // rho is cut to the states of the box in the annulus.
@@ -764,7 +821,13 @@ BoxEnclosure encloseStep(const StepModel& model, const StateBox& leaf) {
   // eps_i = c + tau_i nu - (FK(q + D_i) - FK(q)) / rho (tau = 0, h/2, h/2, h).
   const std::optional<V3> nu = targetVelocityOverRho(model, box, rho);
   const auto law = [&](const V3& eps) { return nu ? add(*nu, mul(model.K, eps)) : mul(model.K, eps); };
-  const Kin kq = kinematics(leg, Q);
+  // The cut changes q2 and q3 only (not c, rho or u); the leaf's kinematics
+  // stay where it leaves the box whole.
+  Kin kq = kinematics(leg, jointBox(leaf));
+  out.region_box = regionCut(model, leaf, kq);
+  if (std::memcmp(&box.lo, &leaf.lo, sizeof box.lo) != 0 || std::memcmp(&box.hi, &leaf.hi, sizeof box.hi) != 0)
+    kq = kinematics(leg, jointBox(box));
+  const V3 Q = jointBox(box);
   const Interval sigma_q = sigmaMin(leg, kq);
   if (model.sigma_min_m > 0.0 && sigma_q.hi < model.sigma_min_m) {
     out.outcome = BoxOutcome::kExcludedSigma;
@@ -822,10 +885,26 @@ BoxEnclosure encloseStep(const StepModel& model, const StateBox& leaf) {
   V3 r2, r3, r4, D2, D3, D4;
   Kin kb, ks2, ks3, ks4;  // over B and over the stage points q + D_i
   V3 G;
+  // A moving target's joint rates, p_i = rho k_i = J(q_i)^-1 (V u + rho K eps_i)
+  // (docs/verification.md, "A moving target"): rho k_i with k_i holding
+  // nu = (V / rho) u counts rho twice (its range over the box, e.g. a factor 2
+  // at the inner edge, enters the displacements twice over), p_i once.
+  // rho r_i (the stage remainders times rho) and the step rho delta likewise;
+  // each p is intersected with rho k_i, both being enclosures.
+  V3 Vu, p1;
+  std::optional<V3> step;  // rho delta, the step in joint space (moving target)
   if (undamped_at_q) {
+    if (nu) {  // the plain inverse at q, as k1's
+      Vu = scale(Interval(model.target_speed_m_s), regionVelocity(box));
+      p1 = meet(scale(rho, k1), jacobianInverseTimes(kq, add(Vu, scale(rho, mul(model.K, c)))));
+    }
     {
       const Interval reach = (rk4 ? Interval(0.0, 1.25) : Interval(0.0, 1.0)) * (h * rho);
       for (std::size_t j = 0; j < 3; ++j) G[j] = hull(Interval(0.0), reach * k1[j]);
+      if (nu) {
+        const Interval reach_p = (rk4 ? Interval(0.0, 1.25) : Interval(0.0, 1.0)) * h;
+        for (std::size_t j = 0; j < 3; ++j) G[j] = hull(Interval(0.0), reach_p * p1[j]);
+      }
     }
     const auto inG = [&](const V3& D) {
       for (std::size_t j = 0; j < 3; ++j)
@@ -841,16 +920,48 @@ BoxEnclosure encloseStep(const StepModel& model, const StateBox& leaf) {
       }
     };
     // The plain inverse at a stage point, or false (the form does not apply).
-    const auto stageRates = [&](const V3& D, const V3& eps, V3* k, Kin* ks) {
+    // p (moving target): rho k from V u + K (rho A_i c + rho r_i).
+    const auto stageRates = [&](const V3& D, const V3& eps, V3* k, Kin* ks, const V3* Ac = nullptr,
+                                const V3* pr = nullptr, V3* p = nullptr) {
       *ks = kinematics(leg, add(Q, D));
       if (!(sigmaMin(leg, *ks).lo >= threshold)) return false;
       *k = jacobianInverseTimes(*ks, law(eps));
+      if (p != nullptr)
+        *p = meet(scale(rho, *k),
+                  jacobianInverseTimes(*ks, add(Vu, mul(model.K, add(scale(rho, *Ac), *pr)))));
       return finite(*k);
     };
     bool applies = true;
     for (int growth = 0; growth <= kMaxGrowths && applies && !Bm.ok; ++growth) {
       kb = kinematics(leg, add(Q, G));
-      if (rk4) {
+      if (rk4 && nu) {
+        V3 p2, p3, p4;
+        D2 = scale(half, p1);
+        if (!inG(D2)) { growTo(D2); continue; }
+        const V3 A2c = mul(model.A2, c);
+        r2 = scale(-half, jacobianDerivativeTimes(leg, kb, scale(0.5, D2), k1));
+        const V3 pr2 = scale(-half, jacobianDerivativeTimes(leg, kb, scale(0.5, D2), p1));
+        applies = stageRates(D2, add(A2c, r2), &Bm.k2, &ks2, &A2c, &pr2, &p2);
+        if (!applies) break;
+        D3 = scale(half, p2);
+        if (!inG(D3)) { growTo(D3); continue; }
+        const V3 seg3 = sub(scale(Interval(0.0, 1.0), D3), D2);
+        const V3 A3c = mul(model.A3, c);
+        r3 = scale(-half, add(mul(model.K, r2), jacobianDerivativeTimes(leg, kb, seg3, Bm.k2)));
+        const V3 pr3 = scale(-half, add(mul(model.K, pr2), jacobianDerivativeTimes(leg, kb, seg3, p2)));
+        applies = stageRates(D3, add(A3c, r3), &Bm.k3, &ks3, &A3c, &pr3, &p3);
+        if (!applies) break;
+        D4 = scale(h, p3);
+        if (!inG(D4)) { growTo(D4); continue; }
+        const V3 seg4 = sub(scale(Interval(0.0, 1.0), D4), D3);
+        const V3 A4c = mul(model.A4, c);
+        r4 = scale(-h, add(mul(model.K, r3), jacobianDerivativeTimes(leg, kb, seg4, Bm.k3)));
+        const V3 pr4 = scale(-h, add(mul(model.K, pr3), jacobianDerivativeTimes(leg, kb, seg4, p3)));
+        applies = stageRates(D4, add(A4c, r4), &Bm.k4, &ks4, &A4c, &pr4, &p4);
+        if (!applies) break;
+        Bm.delta = scale(h / 6.0, add(add(k1, scale(2.0, add(Bm.k2, Bm.k3))), Bm.k4));
+        step = meet(scale(rho, Bm.delta), scale(h / 6.0, add(add(p1, scale(2.0, add(p2, p3))), p4)));
+      } else if (rk4) {
         D2 = scale(half * rho, k1);
         if (!inG(D2)) { growTo(D2); continue; }
         // eps2 = A2 c + r2, r2 = -(h/2) E2, E2 in H(B) (D2 / 2) k1.
@@ -872,8 +983,10 @@ BoxEnclosure encloseStep(const StepModel& model, const StateBox& leaf) {
         Bm.delta = scale(h / 6.0, add(add(k1, scale(2.0, add(Bm.k2, Bm.k3))), Bm.k4));
       } else {
         Bm.delta = scale(h, k1);
+        if (nu) step = meet(scale(rho, Bm.delta), scale(h, p1));
       }
-      if (!inG(scale(rho, Bm.delta))) { growTo(scale(rho, Bm.delta)); continue; }
+      const V3 reached = step ? *step : scale(rho, Bm.delta);
+      if (!inG(reached)) { growTo(reached); continue; }
       Bm.ok = true;
     }
   }
@@ -909,7 +1022,11 @@ BoxEnclosure encloseStep(const StepModel& model, const StateBox& leaf) {
   // w = (h/6) sum b_i (K eps_i + F_i), F_i in H(B) ([0,1] Dstep - D_i) k_i
   // (F_1 with Dstep / 2); Euler: w = h (K c + F_1).
   const auto meanValueRemainder = [&](const V3& delta, const Clamp& cl) {
-    const V3 Dseg = scale(rho, cl.delta_seg);
+    V3 Dseg = scale(rho, cl.delta_seg);
+    if (step) {
+      for (std::size_t j = 0; j < 3; ++j)
+        Dseg[j] = intersect(Dseg[j], cl.blocked[j].hi > 0.0 ? hull(Interval(0.0), (*step)[j]) : (*step)[j]);
+    }
     const V3 seg_all = scale(Interval(0.0, 1.0), Dseg);
     V3 R;
     const V3 F1 = jacobianDerivativeTimes(leg, kb, scale(0.5, Dseg), k1);
@@ -928,9 +1045,6 @@ BoxEnclosure encloseStep(const StepModel& model, const StateBox& leaf) {
       R = sub(R, jacobianTimes(kb, lost));
     }
     return R;
-  };
-  const auto meet = [](const V3& a, const V3& b) -> V3 {
-    return {intersect(a[0], b[0]), intersect(a[1], b[1]), intersect(a[2], b[2])};
   };
   std::optional<V3> R_mean_value;  // meanValueRemainder(Bm.delta, clampOf(Bm.delta))
   // RK4's cancelling form (docs/verification.md, "The cancelling form"; the
