@@ -997,8 +997,10 @@ LeafCheck enclose(const Claim<I>& cl, const Coords& leaf_lo, const Coords& leaf_
   // R = sum Gm[i] Gamma_{i+2} + (h/6) (Phi_1 + 2 Phi_2 + 2 Phi_3 + Phi_4); each
   // Jacobian difference is dJ at Q (H at q) plus a third-derivative remainder,
   // and the dJ terms are gathered over b = (k1, k2 - k1, k3 - k1, k4 - k1) into
-  // Cq (makeClaim). Sound for every state of the leaf with no clamp acting and
-  // a fixed target, when the stages above hold (every point in B).
+  // Cq (makeClaim). Sound for every state of the leaf with no clamp acting,
+  // when the stages above hold (every point in B). A moving target's nu cancels
+  // in every identity used (J_i k_i = nu + K eps_i, sum of the weights h): it is
+  // in the rates only, and rho k1 and the step come from p1 and bstep.
   const auto meet3 = [](const V<I>& x, const V<I>& y) -> V<I> { return {meet(x[0], y[0]), meet(x[1], y[1]), meet(x[2], y[2])}; };
   const auto cancellingR = [&]() -> std::optional<V<I>> {
     const I sixth = I(1.0) / I(6.0), quarter(0.25), halfi(0.5);
@@ -1040,10 +1042,10 @@ LeafCheck enclose(const Claim<I>& cl, const Coords& leaf_lo, const Coords& leaf_
         bool zero = true;
         for (const auto& row : cl.Cq[x][y])
           for (const I& e : row) zero = zero && exactZero(e);
-        if (!zero) R = R + cl.Cq[x][y] * dJ(leg, tq, rho * bb[x], bb[y]);
+        if (!zero) R = R + cl.Cq[x][y] * dJ(leg, tq, x == 0 && moving ? p1 : rho * bb[x], bb[y]);
       }
     R = R + cl.Gm[0] * rest(nullptr, D2, k1) + cl.Gm[1] * rest(&D2, D3, kn[0]) + cl.Gm[2] * rest(&D3, D4, kn[1]);
-    const V<I> full = rho * bdelta;
+    const V<I> full = moving ? bstep : rho * bdelta;
     R = R + h6 * (rest(nullptr, full, k1) + I(2.0) * (rest(&D2, full, kn[0]) + rest(&D3, full, kn[1])) +
                   rest(&D4, full, kn[2]));
     if (!finite(R)) return std::nullopt;
@@ -1059,7 +1061,7 @@ LeafCheck enclose(const Claim<I>& cl, const Coords& leaf_lo, const Coords& leaf_
     const V<I> R_mv = meanValue(bdelta);
     if (proves(R_mv) && out.bound <= wanted + 1e-9) return out;
     const bool no_clamp = exactZero(blocked[0]) && exactZero(blocked[1]) && exactZero(blocked[2]);
-    if (cancelling && rk4 && !nu && no_clamp) {
+    if (cancelling && rk4 && no_clamp) {
       R_cancel = cancellingR();
       if (R_cancel && proves(meet3(R_mv, *R_cancel)) && out.bound <= wanted + 1e-9) return out;
     }

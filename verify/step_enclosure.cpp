@@ -1051,8 +1051,11 @@ BoxEnclosure encloseStep(const StepModel& model, const StateBox& leaf) {
   // coefficients in cancellingCoefficients): R = sum C[x][y] H(q)[rho b_x] b_y
   // plus third-derivative remainders over B, b = (k1, k2 - k1, k3 - k1, k4 - k1)
   // with k_i - k1 = J(q_i)^-1 [K (E_i c + r_i) - (J(q_i) - J(q)) k1] enclosed
-  // as the small quantity it is. Needs the B stages, a fixed target (nu moves
-  // no stage error but the rates; left to the other forms) and no clamp that may act.
+  // as the small quantity it is. Needs the B stages and no clamp that may act.
+  // A moving target's nu cancels in every identity the form uses (J(q_i) k_i =
+  // nu + K eps_i, J(q) k1 = nu + K c, sum_i beta_i nu = h nu; docs/verification.md,
+  // "A moving target"): only the rates carry it, and rho k1 and the step are
+  // taken from p1 and `step`, which count rho once.
   const auto cancellingRemainder = [&]() -> std::optional<V3> {
     const std::array<const V3*, 3> rs = {&r2, &r3, &r4}, Ds = {&D2, &D3, &D4}, ks = {&Bm.k2, &Bm.k3, &Bm.k4};
     const std::array<const Kin*, 3> kin = {&ks2, &ks3, &ks4};
@@ -1100,7 +1103,7 @@ BoxEnclosure encloseStep(const StepModel& model, const StateBox& leaf) {
     std::optional<V3> R;
     const auto accumulate = [&](const V3& x) { R = R ? add(*R, x) : x; };
     for (std::size_t x = 0; x < 4; ++x) {
-      const V3 rb = scale(rho, b[x]);
+      const V3 rb = x == 0 && nu ? p1 : scale(rho, b[x]);
       for (std::size_t y = x; y < 4; ++y) {
         const M3& C = model.C[x][y];
         bool zero = true;
@@ -1111,12 +1114,12 @@ BoxEnclosure encloseStep(const StepModel& model, const StateBox& leaf) {
     }
     const std::array<const V3*, 3> rates_prev = {&k1, &rate[0], &rate[1]};
     for (std::size_t i = 0; i < 3; ++i) accumulate(mul(model.Pg[i], remainder(prev[i], *Ds[i], *rates_prev[i])));
-    const V3 step = scale(rho, Bm.delta);
+    const V3 full = step ? *step : scale(rho, Bm.delta);
     const Interval h6 = h / 6.0, h3 = h / 3.0;
-    accumulate(scale(h6, remainder(nullptr, step, k1)));
-    accumulate(scale(h3, remainder(&D2, step, rate[0])));
-    accumulate(scale(h3, remainder(&D3, step, rate[1])));
-    accumulate(scale(h6, remainder(&D4, step, rate[2])));
+    accumulate(scale(h6, remainder(nullptr, full, k1)));
+    accumulate(scale(h3, remainder(&D2, full, rate[0])));
+    accumulate(scale(h3, remainder(&D3, full, rate[1])));
+    accumulate(scale(h6, remainder(&D4, full, rate[2])));
     if (!R || !finite(*R)) return std::nullopt;
     return R;
   };
@@ -1172,7 +1175,7 @@ BoxEnclosure encloseStep(const StepModel& model, const StateBox& leaf) {
     R_mean_value = meanValueRemainder(Bm.delta, cl);
     decide(*R_mean_value, false);
     if (out.outcome == BoxOutcome::kProved) return out;
-    if (model.cancelling_form && rk4 && !nu && !cl.any) {
+    if (model.cancelling_form && rk4 && !cl.any) {
       R_cancelling = cancellingRemainder();
       if (R_cancelling) {
         R_mean_value = meet(*R_mean_value, *R_cancelling);

@@ -106,7 +106,7 @@ LegParams patchLeg() {  // tests/data/verify/leg_patch.yaml
 }
 
 CertifyReport patchCertificate(const ControllerParams& controller, double margin,
-                               double target_speed = 0.0) {
+                               double target_speed = 0.0, bool cancelling_form = true) {
   CertifyRegion region;
   region.target_speed_m_s = target_speed;
   if (target_speed > 0.0) region.error_min_m = 0.008;  // a wider annulus than the default: a small tree
@@ -116,6 +116,7 @@ CertifyReport patchCertificate(const ControllerParams& controller, double margin
   CertifySearch search;
   search.jobs = 1;
   search.keep_certificate = true;
+  search.cancelling_form = cancelling_form;
   return certifyLyapunov(patchLeg(), controller, region, search);
 }
 
@@ -240,16 +241,20 @@ TEST_CASE("MPFI confirms every box of a patch certificate, RK4 and Euler, as Boo
 }
 
 TEST_CASE("MPFI confirms every box of a moving target's patch certificate") {
-  const CertifyReport r = patchCertificate(paper::controller(), 0.0, 0.1);
-  REQUIRE(r.verdict == Verdict::kCertified);
-  const CertificateCheck boost = checkCertificate(patchLeg(), paper::controller(), r.certificate);
-  const CertificateCheck mpfi =
-      checker::checkCertificateWith<mp::Interval>(patchLeg(), paper::controller(), r.certificate);
-  CHECK(mpfi.region.target_speed_m_s == 0.1);
-  CHECK(mpfi.proved == boost.proved);
-  CHECK(mpfi.excluded == boost.excluded);
-  CHECK(mpfi.proved > 1);
-  CHECK(mpfi.worst_bound == boost.worst_bound);
+  // With RK4's cancelling form (the patch's six roots) and without it (the
+  // other forms' tree of 282 boxes).
+  for (const bool cancelling : {true, false}) {
+    const CertifyReport r = patchCertificate(paper::controller(), 0.0, 0.1, cancelling);
+    REQUIRE(r.verdict == Verdict::kCertified);
+    const CertificateCheck boost = checkCertificate(patchLeg(), paper::controller(), r.certificate);
+    const CertificateCheck mpfi =
+        checker::checkCertificateWith<mp::Interval>(patchLeg(), paper::controller(), r.certificate);
+    CHECK(mpfi.region.target_speed_m_s == 0.1);
+    CHECK(mpfi.proved == boost.proved);
+    CHECK(mpfi.excluded == boost.excluded);
+    CHECK(mpfi.proved > 1);
+    CHECK(mpfi.worst_bound == boost.worst_bound);
+  }
 }
 
 TEST_CASE("MPFI confirms a sample of the paper leg's whole-box certificate") {

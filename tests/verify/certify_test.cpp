@@ -545,7 +545,11 @@ TEST_CASE("errorMinBound: 0 for a fixed target, grows with the speed and dt, non
 TEST_CASE("a moving target: the patch is certified on the annulus, and no sampled state exceeds the bound") {
   const LegParams leg = patchLeg();
   const ControllerParams ctl = paper::controller();
-  const CertifyReport r = certifyLyapunov(leg, ctl, movingRegion(), fastSearch());
+  // Without the cancelling form, which proves the patch's roots at once (the
+  // test below): the tree then bisects the target's velocity.
+  CertifySearch search = fastSearch();
+  search.cancelling_form = false;
+  const CertifyReport r = certifyLyapunov(leg, ctl, movingRegion(), search);
   REQUIRE(r.verdict == Verdict::kCertified);
   const double error_min = kTestErrorMin_m;
   std::mt19937_64 rng(5);
@@ -596,12 +600,32 @@ TEST_CASE("a moving target's certificate fails when tampered: a faster target, a
   fails(r.certificate, r.certificate.substr(at, end - at) + ",", "");  // no error_min at all
 }
 
+TEST_CASE("a moving target with RK4's cancelling form: the patch on its default annulus re-checks and a lowered bound fails") {
+  // nu cancels in the form's identities (docs/verification.md, "A moving
+  // target"): the patch's roots are proved at once where the other forms take
+  // over a thousand boxes to reach the annulus' inner edge.
+  const LegParams leg = patchLeg();
+  const ControllerParams ctl = paper::controller();
+  CertifySearch search = fastSearch();
+  const CertifyReport r = certifyLyapunov(leg, ctl, movingRegion(std::nullopt), search);
+  search.cancelling_form = false;
+  const CertifyReport before = certifyLyapunov(leg, ctl, movingRegion(std::nullopt), search);
+  REQUIRE(r.verdict == Verdict::kCertified);
+  REQUIRE(before.verdict == Verdict::kCertified);
+  CHECK(10 * r.total < before.total);
+  MESSAGE("moving target: " << r.total << " boxes with the cancelling form, " << before.total << " without");
+  recheck(leg, ctl, r);
+  const int leaf_line = firstNode(r.certificate, 'p');
+  checkFails(leg, ctl, replaceLine(r.certificate, leaf_line, "p 0.5 m"), "below the enclosure", leaf_line);
+}
+
 TEST_CASE("a moving target across sigma_min = S at its inner edge: the patch is certified and re-checks") {
   // A thin patch at the stretched elbow whose q3 range crosses sigma_min(P) =
   // S, errors from the default e_min to 6 mm: where the joint rates J^-1 v are
   // largest and the annulus' inner edge cuts rho. Main before the joint-rate
   // form and the bisections without trials (docs/verification.md, "A moving
-  // target") left 0.05 % of it open after 60 000 boxes; here 11 944.
+  // target") left 0.05 % of it open after 60 000 boxes; here 11 944 (without
+  // the cancelling form, which proves it without cutting at the boundary).
   LegParams leg = paper::leg();
   leg.q_min_rad = Vector3d(-0.2, -1.2, 0.24);
   leg.q_max_rad = Vector3d(0.2, -1.195, 0.32);
@@ -611,6 +635,7 @@ TEST_CASE("a moving target across sigma_min = S at its inner edge: the patch is 
   region.radius_m = 0.006;
   CertifySearch search = fastSearch();
   search.rotation_symmetry = true;
+  search.cancelling_form = false;
   search.max_boxes = 30000;
   const CertifyReport r = certifyLyapunov(leg, ctl, region, search);
   REQUIRE(r.verdict == Verdict::kCertified);

@@ -200,6 +200,41 @@ TEST_CASE("the cancelling form contains integrateStep's decrease and proves boxe
                               << only_cancelling << " proved with it and not without");
 }
 
+TEST_CASE("the cancelling form contains integrateStep's decrease with a moving target") {
+  // The same boxes as above with the target moving at up to 0.1 m/s (nu up to
+  // 10 /s against K c's 5 /s): nu cancels in the form's identities and stays
+  // in the rates (docs/verification.md, "A moving target").
+  const LegParams leg = paper::leg();
+  ControllerParams ctl = paper::controller();
+  ctl.dt_s = 0.02;
+  const double margin = 0.001, speed = 0.1, error_min = 0.01;
+  StepModel with = makeStepModel(leg, ctl, 0.02, 0.01, margin, true, speed, error_min);
+  StepModel without = with;
+  without.cancelling_form = false;
+  RandomBox r;
+  int compared = 0, only_cancelling = 0;
+  for (int b = 0; b < kBoxes; ++b) {
+    const StateBox box = r.stateBox(leg, 0.02, b % 6, 0.01, 0.005, true);
+    const BoxEnclosure e = encloseStep(with, box), e0 = encloseStep(without, box);
+    if (e.outcome != BoxOutcome::kProved && e.outcome != BoxOutcome::kUndecidedBound) continue;
+    if (e.outcome == BoxOutcome::kProved && e0.outcome != BoxOutcome::kProved) ++only_cancelling;
+    for (int p = 0; p < kPointsPerBox; ++p) {
+      const RandomBox::State st = r.state(box);
+      const Vector3d ev = st.rho * st.c;
+      if (ev.norm() > 0.02 || ev.norm() < error_min || st.u.norm() > 1.0) continue;  // outside the region
+      const LyapunovState s = evaluateState(leg, ctl, st.q, footPosition(leg, st.q) + ev, speed * st.u);
+      if (s.clamped) continue;
+      CHECK(inside(e.decrease, 1.0 - s.ratio - margin, 1e-9));
+      if (e.outcome == BoxOutcome::kProved) CHECK(s.ratio <= e.ratio_bound + 1e-9);
+      ++compared;
+    }
+  }
+  CHECK(compared > 1000);
+  CHECK(only_cancelling > 0);
+  MESSAGE("cancelling form, moving target: " << compared << " states compared, " << only_cancelling
+                                             << " boxes proved with it and not without");
+}
+
 namespace {
 // Encloses the step over random boxes of the leg's joint space (faces, c and
 // rho random too) and checks that every sampled state's decrease, by
