@@ -242,7 +242,7 @@ TEST_CASE("MPFI confirms every box of a patch certificate, RK4 and Euler, as Boo
 
 TEST_CASE("MPFI confirms every box of a moving target's patch certificate") {
   // With RK4's cancelling form (the patch's six roots) and without it (the
-  // other forms' tree of 282 boxes).
+  // other forms' tree).
   for (const bool cancelling : {true, false}) {
     const CertifyReport r = patchCertificate(paper::controller(), 0.0, 0.1, cancelling);
     REQUIRE(r.verdict == Verdict::kCertified);

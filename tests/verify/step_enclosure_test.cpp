@@ -165,73 +165,60 @@ TEST_CASE("the third-derivative enclosure contains d/ds H(q + s g)[d] b by finit
   }
 }
 
-TEST_CASE("the cancelling form contains integrateStep's decrease and proves boxes the mean-value form does not") {
-  // RK4 at 20 ms on boxes up to 0.02 rad wide with 1-2 cm errors: the mean-value
-  // form's stage-by-stage remainders do not shrink with the box there.
+namespace {
+struct CancellingCounts {
+  int compared = 0, only_cancelling = 0, narrower = 0;
+};
+// RK4 at 20 ms on boxes up to 0.02 rad wide with 1-2 cm errors (the mean-value
+// form's stage-by-stage remainders do not shrink with the box there), the
+// target moving at up to `speed` (u in a sub-box of the cube, |e| >= error_min):
+// every sampled state's decrease lies in the enclosure with the cancelling form.
+CancellingCounts compareCancelling(double speed, double error_min) {
   const LegParams leg = paper::leg();
   ControllerParams ctl = paper::controller();
   ctl.dt_s = 0.02;
   const double margin = 0.001;
-  StepModel with = makeStepModel(leg, ctl, 0.02, 0.01, margin, true);
-  StepModel without = with;
-  without.cancelling_form = false;
-  RandomBox r;
-  int compared = 0, only_cancelling = 0, narrower = 0;
-  for (int b = 0; b < kBoxes; ++b) {
-    const StateBox box = r.stateBox(leg, 0.02, b % 6, 0.01, 0.005, false);
-    const BoxEnclosure e = encloseStep(with, box), e0 = encloseStep(without, box);
-    if (e.outcome != BoxOutcome::kProved && e.outcome != BoxOutcome::kUndecidedBound) continue;
-    if (e.outcome == BoxOutcome::kProved && e0.outcome != BoxOutcome::kProved) ++only_cancelling;
-    if (e.decrease.lo > e0.decrease.lo) ++narrower;
-    for (int p = 0; p < kPointsPerBox; ++p) {
-      const RandomBox::State st = r.state(box);
-      const Vector3d ev = st.rho * st.c;
-      if (ev.norm() > 0.02) continue;
-      const LyapunovState s = evaluateState(leg, ctl, st.q, footPosition(leg, st.q) + ev);
-      if (s.clamped) continue;
-      CHECK(inside(e.decrease, 1.0 - s.ratio - margin, 1e-9));
-      if (e.outcome == BoxOutcome::kProved) CHECK(s.ratio <= e.ratio_bound + 1e-9);
-      ++compared;
-    }
-  }
-  CHECK(compared > 1000);
-  CHECK(only_cancelling > 0);
-  MESSAGE("cancelling form: " << compared << " states compared, " << narrower << " boxes narrowed, "
-                              << only_cancelling << " proved with it and not without");
-}
-
-TEST_CASE("the cancelling form contains integrateStep's decrease with a moving target") {
-  // The same boxes as above with the target moving at up to 0.1 m/s (nu up to
-  // 10 /s against K c's 5 /s): nu cancels in the form's identities and stays
-  // in the rates (docs/verification.md, "A moving target").
-  const LegParams leg = paper::leg();
-  ControllerParams ctl = paper::controller();
-  ctl.dt_s = 0.02;
-  const double margin = 0.001, speed = 0.1, error_min = 0.01;
+  const bool moving = speed > 0.0;
   StepModel with = makeStepModel(leg, ctl, 0.02, 0.01, margin, true, speed, error_min);
   StepModel without = with;
   without.cancelling_form = false;
   RandomBox r;
-  int compared = 0, only_cancelling = 0;
+  CancellingCounts n;
   for (int b = 0; b < kBoxes; ++b) {
-    const StateBox box = r.stateBox(leg, 0.02, b % 6, 0.01, 0.005, true);
+    const StateBox box = r.stateBox(leg, 0.02, b % 6, 0.01, 0.005, moving);
     const BoxEnclosure e = encloseStep(with, box), e0 = encloseStep(without, box);
     if (e.outcome != BoxOutcome::kProved && e.outcome != BoxOutcome::kUndecidedBound) continue;
-    if (e.outcome == BoxOutcome::kProved && e0.outcome != BoxOutcome::kProved) ++only_cancelling;
+    if (e.outcome == BoxOutcome::kProved && e0.outcome != BoxOutcome::kProved) ++n.only_cancelling;
+    if (e.decrease.lo > e0.decrease.lo) ++n.narrower;
     for (int p = 0; p < kPointsPerBox; ++p) {
       const RandomBox::State st = r.state(box);
       const Vector3d ev = st.rho * st.c;
-      if (ev.norm() > 0.02 || ev.norm() < error_min || st.u.norm() > 1.0) continue;  // outside the region
+      if (ev.norm() > 0.02) continue;
+      if (moving && (ev.norm() < error_min || st.u.norm() > 1.0)) continue;  // outside the region
       const LyapunovState s = evaluateState(leg, ctl, st.q, footPosition(leg, st.q) + ev, speed * st.u);
       if (s.clamped) continue;
       CHECK(inside(e.decrease, 1.0 - s.ratio - margin, 1e-9));
       if (e.outcome == BoxOutcome::kProved) CHECK(s.ratio <= e.ratio_bound + 1e-9);
-      ++compared;
+      ++n.compared;
     }
   }
-  CHECK(compared > 1000);
-  CHECK(only_cancelling > 0);
-  MESSAGE("cancelling form, moving target: " << compared << " states compared, " << only_cancelling
+  CHECK(n.compared > 1000);
+  CHECK(n.only_cancelling > 0);
+  return n;
+}
+}  // namespace
+
+TEST_CASE("the cancelling form contains integrateStep's decrease and proves boxes the mean-value form does not") {
+  const CancellingCounts n = compareCancelling(0.0, 0.0);
+  MESSAGE("cancelling form: " << n.compared << " states compared, " << n.narrower << " boxes narrowed, "
+                              << n.only_cancelling << " proved with it and not without");
+}
+
+TEST_CASE("the cancelling form contains integrateStep's decrease with a moving target") {
+  // Up to 0.1 m/s (nu up to 10 /s against K c's 5 /s): nu cancels in the
+  // form's identities and stays in the rates (docs/verification.md, "A moving target").
+  const CancellingCounts n = compareCancelling(0.1, 0.01);
+  MESSAGE("cancelling form, moving target: " << n.compared << " states compared, " << n.only_cancelling
                                              << " boxes proved with it and not without");
 }
 
