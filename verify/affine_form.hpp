@@ -228,3 +228,236 @@ bool isFinite(const Affine<N>& a) {
 }
 
 }  // namespace quadtrack::verify::iv
+
+namespace quadtrack::verify::iv {
+
+/// Second-order forms for the damped law (docs/verification.md, "The
+/// second-order form of the damped law"):
+///   x = x0 + sum_i x_i eps_i + sum_{k <= i <= j < N} x_ij eps_i eps_j + [-err, err],
+/// k = kQuadFirst. Where a product of two first-order forms (Affine above) puts
+/// rad(a) rad(b) into err, this one keeps the products of the two linear parts
+/// in x_ij: the bilinear dependence of the damped law on q and c (J^+(q) K c,
+/// whose variation over the band is of the order of its value) survives, and
+/// only third-order terms go to err. Symbol 0 (the first joint, a point under
+/// the rotation symmetry) stays first order. The coefficients are doubles: each
+/// operation computes them in floating point and adds a bound of its rounding
+/// (kQuadRounding times the sum of the magnitudes of the terms, plus
+/// kQuadUnderflow) to err, itself rounded up (quadUp).
+constexpr int kQuadFirst = 1;
+// At most 15 roundings in a chain to one coefficient (a sum of at most 8
+// products): 16 u of the terms' magnitude; DBL_MIN for what underflow loses.
+constexpr double kQuadRounding = 0x1p-49;
+constexpr double kQuadUnderflow = 0x1p-1022;
+// A sum or product of at most 40 nonnegative doubles computed in floating
+// point, raised past its exact value.
+inline double quadUp(double v) { return nextUp(v * (1.0 + 0x1p-45)); }
+
+template <int N>
+struct Quad {
+  static constexpr int kPairs = (N - kQuadFirst) * (N - kQuadFirst + 1) / 2;
+  double x0 = 0.0;
+  std::array<double, N> x{};
+  std::array<double, kPairs> q{};  // (i, j), kQuadFirst <= i <= j, row by row
+  double err = 0.0;
+
+  Quad() = default;
+  Quad(double c) : x0(c) {}  // NOLINT(google-explicit-constructor): a constant
+  Quad(Interval c) {         // NOLINT(google-explicit-constructor): a constant
+    x0 = c.mid();
+    err = c.lo == c.hi ? 0.0 : nextUp(std::max(c.hi - x0, x0 - c.lo));
+  }
+  static Quad variable(Interval range, int i) {
+    Quad a(range.mid());
+    a.x[static_cast<std::size_t>(i)] = nextUp(std::max(range.hi - a.x0, a.x0 - range.lo));
+    return a;
+  }
+  double linear() const {
+    double r = 0.0;
+    for (const double c : x) r += std::abs(c);
+    return r;
+  }
+  double quadratic() const {
+    double r = 0.0;
+    for (const double c : q) r += std::abs(c);
+    return r;
+  }
+  /// Bounds |x - x0| over the box.
+  double radius() const { return quadUp(err + linear() + quadratic()); }
+  Interval range() const {
+    const double r = radius();
+    return {nextDown(x0 - r), nextUp(x0 + r)};
+  }
+};
+
+template <int N>
+Quad<N> operator+(const Quad<N>& a, const Quad<N>& b) {
+  Quad<N> r;
+  r.x0 = a.x0 + b.x0;
+  double sizes = std::abs(a.x0) + std::abs(b.x0);
+  for (int i = 0; i < N; ++i) r.x[i] = a.x[i] + b.x[i];
+  for (int i = 0; i < Quad<N>::kPairs; ++i) r.q[i] = a.q[i] + b.q[i];
+  sizes += a.linear() + b.linear() + a.quadratic() + b.quadratic();
+  r.err = quadUp(a.err + b.err + kQuadRounding * sizes);
+  return r;
+}
+template <int N>
+Quad<N> operator-(const Quad<N>& a) {
+  Quad<N> r = a;
+  r.x0 = -a.x0;
+  for (double& c : r.x) c = -c;
+  for (double& c : r.q) c = -c;
+  return r;
+}
+template <int N>
+Quad<N> operator-(const Quad<N>& a, const Quad<N>& b) { return a + (-b); }
+/// s a for a double s: one rounding per coefficient.
+template <int N>
+Quad<N> scaled(double s, const Quad<N>& a) {
+  Quad<N> r;
+  r.x0 = s * a.x0;
+  for (int i = 0; i < N; ++i) r.x[i] = s * a.x[i];
+  for (int i = 0; i < Quad<N>::kPairs; ++i) r.q[i] = s * a.q[i];
+  const double size = std::abs(s) * (std::abs(a.x0) + a.linear() + a.quadratic());
+  r.err = quadUp(std::abs(s) * a.err + kQuadRounding * size + kQuadUnderflow);
+  return r;
+}
+/// s a for s in an interval: its midpoint times a, its radius times |a| in err.
+template <int N>
+Quad<N> operator*(Interval s, const Quad<N>& a) {
+  if (s.lo == s.hi) return scaled(s.lo, a);
+  const double m = s.mid();
+  Quad<N> r = scaled(m, a);
+  const double s_radius = nextUp(std::max(s.hi - m, m - s.lo));
+  r.err = quadUp(r.err + s_radius * (std::abs(a.x0) + a.linear() + a.quadratic() + a.err));
+  return r;
+}
+template <int N>
+Quad<N> operator*(const Quad<N>& a, Interval s) { return s * a; }
+template <int N>
+Quad<N> operator*(double s, const Quad<N>& a) { return scaled(s, a); }
+template <int N>
+Quad<N> operator*(const Quad<N>& a, double s) { return scaled(s, a); }
+template <int N>
+Quad<N> operator+(const Quad<N>& a, Interval s) { return a + Quad<N>(s); }
+template <int N>
+Quad<N> operator+(Interval s, const Quad<N>& a) { return a + Quad<N>(s); }
+template <int N>
+Quad<N> operator+(const Quad<N>& a, double s) { return a + Quad<N>(s); }
+template <int N>
+Quad<N> operator+(double s, const Quad<N>& a) { return a + Quad<N>(s); }
+template <int N>
+Quad<N> operator-(const Quad<N>& a, Interval s) { return a + Quad<N>(-s); }
+template <int N>
+Quad<N> operator-(Interval s, const Quad<N>& a) { return (-a) + Quad<N>(s); }
+template <int N>
+Quad<N> operator-(const Quad<N>& a, double s) { return a + Quad<N>(-s); }
+template <int N>
+Quad<N> operator-(double s, const Quad<N>& a) { return (-a) + Quad<N>(s); }
+
+/// a = a0 + La + Qa + Ea (La = La' + La'', La' on the kept symbols), likewise b:
+/// a b = a0 b0 + a0 (Lb + Qb) + b0 (La + Qa) + La' Lb' (kept, in the x_ij)
+///   + [a0 Eb + b0 Ea + (La Lb - La' Lb') + La (Qb + Eb) + (Qa + Ea)(Lb + Qb + Eb)].
+template <int N>
+Quad<N> operator*(const Quad<N>& a, const Quad<N>& b) {
+  constexpr int F = kQuadFirst;
+  Quad<N> r;
+  r.x0 = a.x0 * b.x0;
+  for (int i = 0; i < N; ++i) r.x[i] = a.x0 * b.x[i] + b.x0 * a.x[i];
+  for (int i = F, p = 0; i < N; ++i)
+    for (int j = i; j < N; ++j, ++p) {
+      const double cross = i == j ? a.x[i] * b.x[i] : a.x[i] * b.x[j] + a.x[j] * b.x[i];
+      r.q[p] = a.x0 * b.q[p] + b.x0 * a.q[p] + cross;
+    }
+  double oa = 0.0, ob = 0.0;  // the linear parts outside the kept symbols
+  for (int i = 0; i < F; ++i) oa += std::abs(a.x[i]), ob += std::abs(b.x[i]);
+  const double la = a.linear(), lb = b.linear(), xa = a.quadratic(), xb = b.quadratic();
+  const double ma = std::abs(a.x0), mb = std::abs(b.x0);
+  const double lost = oa * lb + (la - oa) * ob;  // La Lb - La' Lb', bounded (la - oa >= the kept part)
+  const double sizes = ma * (mb + lb + xb) + mb * (la + xa) + la * lb;
+  r.err = quadUp(ma * b.err + mb * a.err + lost + la * (xb + b.err) + (xa + a.err) * (lb + xb + b.err) +
+                 kQuadRounding * sizes + kQuadUnderflow);
+  return r;
+}
+
+/// f(a) by f's first-order expansion at m = a.x0: f(m) + f'(m) (a - m) + R,
+/// |R| <= f2 (a - m)^2 / 2, f2 >= max |f''| over a's range; fm, dfm: enclosures
+/// of f(m), f'(m) (their midpoints the coefficients, their radii in err).
+template <int N>
+Quad<N> applyUnary(const Quad<N>& a, Interval fm, Interval dfm, double f2) {
+  const double d = dfm.mid();
+  const double d_radius = nextUp(std::max(dfm.hi - d, d - dfm.lo));
+  Quad<N> r(fm);
+  for (int i = 0; i < N; ++i) r.x[i] = d * a.x[i];
+  for (int i = 0; i < Quad<N>::kPairs; ++i) r.q[i] = d * a.q[i];
+  const double spread = a.linear() + a.quadratic();
+  const double dist = spread + a.err;
+  r.err = quadUp(r.err + dfm.mag() * a.err + d_radius * spread + 0.5 * f2 * (dist * dist) +
+                 kQuadRounding * (std::abs(d) * spread) + kQuadUnderflow);
+  return r;
+}
+template <int N>
+Quad<N> sin(const Quad<N>& a) {
+  const Interval m(a.x0);
+  return applyUnary(a, sin(m), cos(m), sin(a.range()).mag());
+}
+template <int N>
+Quad<N> cos(const Quad<N>& a) {
+  const Interval m(a.x0);
+  return applyUnary(a, cos(m), -sin(m), cos(a.range()).mag());
+}
+template <int N>
+Quad<N> sqr(const Quad<N>& a) { return a * a; }
+/// 1 / b: f'' = 2 / b^3; the whole line where the range of b holds 0.
+template <int N>
+Quad<N> reciprocal(const Quad<N>& b) {
+  const Interval range = b.range();
+  if (range.containsZero() || !range.isFinite()) return Quad<N>(entire());
+  const Interval inv = Interval(1.0) / Interval(b.x0);
+  const Interval low = Interval(std::min(std::abs(range.lo), std::abs(range.hi)));
+  return applyUnary(b, inv, -(inv * inv), (Interval(2.0) / (low * low * low)).hi);
+}
+template <int N>
+Quad<N> operator/(const Quad<N>& a, const Quad<N>& b) { return a * reciprocal(b); }
+template <int N>
+Quad<N> operator/(const Quad<N>& a, Interval s) { return (Interval(1.0) / s) * a; }
+template <int N>
+Quad<N> operator/(const Quad<N>& a, double s) { return a / Interval(s); }
+/// sqrt(b), b > 0: |f''| = 1 / (4 b^(3/2)), largest at the range's lower end.
+template <int N>
+Quad<N> sqrt(const Quad<N>& b) {
+  const Interval range = b.range();
+  if (!(range.lo > 0.0) || !range.isFinite()) return Quad<N>(entire());
+  const Interval root = sqrt(Interval(b.x0));
+  const Interval low = Interval(range.lo);
+  return applyUnary(b, root, Interval(0.5) / root, (Interval(0.25) / (low * sqrt(low))).hi);
+}
+/// max(0, x) = s x + b / 2 + [-b/2, b/2] on x's range [l, u] (positivePart above).
+template <int N>
+Quad<N> positivePart(const Quad<N>& x) {
+  const Interval range = x.range();
+  if (range.lo >= 0.0) return x;
+  if (range.hi <= 0.0) return Quad<N>(0.0);
+  const double s = std::min(1.0, std::max(0.0, range.hi / (range.hi - range.lo)));
+  const double b = std::max((Interval(-s) * range.lo).hi, ((Interval(1.0) - Interval(s)) * range.hi).hi);
+  const double half = nextUp(0.5 * b);
+  Quad<N> r = scaled(s, x) + Interval(half);
+  r.err = nextUp(r.err + half);
+  return r;
+}
+template <int N>
+Quad<N> sinc(const Quad<N>& a) {
+  return applyUnary(a, sinc(Interval(a.x0)), sincDerivativeAt(a.x0), nextUp(1.0 / 3.0));
+}
+template <int N>
+Interval valueOf(const Quad<N>& a) { return a.range(); }
+template <int N>
+bool isFinite(const Quad<N>& a) {
+  if (!std::isfinite(a.x0) || !std::isfinite(a.err)) return false;
+  for (const double c : a.x)
+    if (!std::isfinite(c)) return false;
+  for (const double c : a.q)
+    if (!std::isfinite(c)) return false;
+  return true;
+}
+
+}  // namespace quadtrack::verify::iv

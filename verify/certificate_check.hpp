@@ -430,19 +430,17 @@ Aff<I> positivePart(const Aff<I>& x) {
 // sinc = int_0^1 cos(x t) dt: |sinc''| <= 1/3; sinc'(m) = (m cos m - sin m) / m^2,
 // below |m| = 0.5 by its alternating series -m/3 + m^3/30 - m^5/840 (+- m^7/45360).
 template <class I>
-Aff<I> sinc(const Aff<I>& a) {
-  const double m = a.x0;
+I sincSlope(double m) {
   const I x(m);
-  I d(0.0);
-  if (std::abs(m) >= 0.5) {
-    d = (x * cos(x) - sin(x)) / square(x);
-  } else {
-    const I x2 = square(x);
-    const I series = x * (I(-1.0) / I(3.0) + x2 * (I(1.0) / I(30.0) - x2 / I(840.0)));
-    const double tail = magnitude(square(x2) * x2 * x / I(45360.0));
-    d = I(std::nextafter(series.lower() - tail, -1.0), std::nextafter(series.upper() + tail, 1.0));
-  }
-  return unary(a, sinc(x), d, std::nextafter(1.0 / 3.0, 1.0));
+  if (std::abs(m) >= 0.5) return (x * cos(x) - sin(x)) / square(x);
+  const I x2 = square(x);
+  const I series = x * (I(-1.0) / I(3.0) + x2 * (I(1.0) / I(30.0) - x2 / I(840.0)));
+  const double tail = magnitude(square(x2) * x2 * x / I(45360.0));
+  return I(std::nextafter(series.lower() - tail, -1.0), std::nextafter(series.upper() + tail, 1.0));
+}
+template <class I>
+Aff<I> sinc(const Aff<I>& a) {
+  return unary(a, sinc(I(a.x0)), sincSlope<I>(a.x0), std::nextafter(1.0 / 3.0, 1.0));
 }
 template <class I>
 bool finiteAll(const I& x) { return !undecided(x); }
@@ -455,16 +453,191 @@ bool finiteAll(const Aff<I>& a) {
 }
 template <class I>
 I rangeOf(const Aff<I>& a) { return a.range(); }
+
+// --- the second-order form of the damped law (docs/verification.md) -------
+// x = x0 + sum_i x_i eps_i + sum_{1 <= i <= j < 6} x_ij eps_i eps_j + [-err, err]:
+// Aff's form plus the products of two symbols other than the first joint's.
+// A product of two forms keeps the products of their linear parts there, so
+// J^+(q) K c keeps its dependence on q and c together; what Aff puts into err
+// for it, |La| |Lb|, is here only the part with the first joint's symbol and
+// the third-order terms. The coefficients are doubles, rounding in err as in
+// Aff (combine's bounds).
+template <class I>
+struct SecondAff {
+  static constexpr int kPairs = 15;  // (i, j), 1 <= i <= j <= 5, row by row
+  double x0 = 0.0;
+  std::array<double, 6> x{};
+  std::array<double, kPairs> xx{};
+  double err = 0.0;
+  SecondAff() = default;
+  SecondAff(double c) : x0(c) {}  // NOLINT(google-explicit-constructor): a constant
+  explicit SecondAff(const I& c) {
+    const Aff<I> a(c);
+    x0 = a.x0;
+    err = a.err;
+  }
+  double linear() const {
+    double s = 0.0;
+    for (const double c : x) s += std::abs(c);
+    return s;
+  }
+  double second() const {
+    double s = 0.0;
+    for (const double c : xx) s += std::abs(c);
+    return s;
+  }
+  // The sums of 21 nonnegative terms: sumBound's 13 terms do not cover them, errorBound's 40 do.
+  double radius() const { return upSum(err, errorBound(linear() + second())); }
+  I range() const {
+    const double r = radius();
+    return I(stepDown(x0 - r), stepUp(x0 + r));
+  }
+};
+template <class I>
+SecondAff<I> combine(double alpha, const SecondAff<I>& a, double beta, const SecondAff<I>& b, double c0 = 0.0) {
+  SecondAff<I> r;
+  r.x0 = alpha * a.x0 + beta * b.x0 + c0;
+  for (int i = 0; i < 6; ++i) r.x[i] = alpha * a.x[i] + beta * b.x[i];
+  for (int i = 0; i < SecondAff<I>::kPairs; ++i) r.xx[i] = alpha * a.xx[i] + beta * b.xx[i];
+  const double sizes = std::abs(alpha) * (std::abs(a.x0) + a.linear() + a.second()) +
+                       std::abs(beta) * (std::abs(b.x0) + b.linear() + b.second()) + std::abs(c0);
+  r.err = errorBound(std::abs(alpha) * a.err + std::abs(beta) * b.err + kRoundingRel * sizes + kUnderflow);
+  return r;
+}
+template <class I>
+SecondAff<I> operator+(const SecondAff<I>& a, const SecondAff<I>& b) { return combine(1.0, a, 1.0, b); }
+template <class I>
+SecondAff<I> operator-(const SecondAff<I>& a) {
+  SecondAff<I> r = a;
+  r.x0 = -a.x0;
+  for (double& c : r.x) c = -c;
+  for (double& c : r.xx) c = -c;
+  return r;
+}
+template <class I>
+SecondAff<I> operator-(const SecondAff<I>& a, const SecondAff<I>& b) { return combine(1.0, a, -1.0, b); }
+template <class I>
+bool exactZero(const SecondAff<I>& a) {
+  if (a.err != 0.0 || a.x0 != 0.0) return false;
+  for (const double c : a.x)
+    if (c != 0.0) return false;
+  for (const double c : a.xx)
+    if (c != 0.0) return false;
+  return true;
+}
+// (a0 + La + Qa + ea)(b0 + Lb + Qb + eb) = a0 b0 + a0 (Lb + Qb) + b0 (La + Qa) + La Lb
+// + [a0 eb + b0 ea + La (Qb + eb) + (Qa + ea)(Lb + Qb + eb)]; of La Lb the products
+// of symbols 1..5 go to the xx, those with symbol 0, |a_0| lb + |b_0| (la - |a_0|), to err.
+template <class I>
+SecondAff<I> operator*(const SecondAff<I>& a, const SecondAff<I>& b) {
+  SecondAff<I> r;
+  r.x0 = a.x0 * b.x0;
+  for (int i = 0; i < 6; ++i) r.x[i] = a.x0 * b.x[i] + b.x0 * a.x[i];
+  int p = 0;
+  for (int i = 1; i < 6; ++i) {
+    r.xx[p] = a.x0 * b.xx[p] + b.x0 * a.xx[p] + a.x[i] * b.x[i];
+    ++p;
+    for (int j = i + 1; j < 6; ++j, ++p) r.xx[p] = a.x0 * b.xx[p] + b.x0 * a.xx[p] + (a.x[i] * b.x[j] + a.x[j] * b.x[i]);
+  }
+  const double la = a.linear(), lb = b.linear(), qa = a.second(), qb = b.second();
+  const double ma = std::abs(a.x0), mb = std::abs(b.x0);
+  const double first = std::abs(a.x[0]) * lb + std::abs(b.x[0]) * (la - std::abs(a.x[0]));
+  const double sizes = ma * (mb + lb + qb) + mb * (la + qa) + la * lb;
+  r.err = errorBound(ma * b.err + mb * a.err + first + la * (qb + b.err) + (qa + a.err) * (lb + qb + b.err) +
+                     kRoundingRel * sizes + kUnderflow);
+  return r;
+}
+template <class I>
+SecondAff<I> operator+(const SecondAff<I>& a, double b) { return combine(1.0, a, 0.0, a, b); }
+template <class I>
+SecondAff<I> operator-(const SecondAff<I>& a, double b) { return combine(1.0, a, 0.0, a, -b); }
+template <class I>
+SecondAff<I> operator*(const SecondAff<I>& a, double b) { return combine(b, a, 0.0, a); }
+template <class I>
+SecondAff<I> operator*(double a, const SecondAff<I>& b) { return combine(a, b, 0.0, b); }
+template <class I>
+SecondAff<I>& operator+=(SecondAff<I>& a, const SecondAff<I>& b) { return a = a + b; }
+// f(a) by the first-order expansion at m = a.x0, as unary for Aff; the second-order
+// part of a - m is carried through f'(m) like the linear one.
+template <class I>
+SecondAff<I> unary(const SecondAff<I>& a, const I& fm, const I& dfm, double f2) {
+  const Aff<I> value(fm);
+  const double d = middle(dfm);
+  const double d_radius = stepUp(std::max(dfm.upper() - d, d - dfm.lower()));
+  SecondAff<I> r;
+  r.x0 = value.x0;
+  for (int i = 0; i < 6; ++i) r.x[i] = d * a.x[i];
+  for (int i = 0; i < SecondAff<I>::kPairs; ++i) r.xx[i] = d * a.xx[i];
+  const double spread = a.linear() + a.second();
+  const double dist = a.err + spread;
+  r.err = errorBound(value.err + magnitude(dfm) * a.err + d_radius * spread + 0.5 * f2 * (dist * dist) +
+                     kRoundingRel * (std::abs(d) * spread) + kUnderflow);
+  return r;
+}
+template <class I>
+SecondAff<I> sin(const SecondAff<I>& a) {
+  const I m(a.x0);
+  return unary(a, sin(m), cos(m), magnitude(sin(a.range())));
+}
+template <class I>
+SecondAff<I> cos(const SecondAff<I>& a) {
+  const I m(a.x0);
+  return unary(a, cos(m), -sin(m), magnitude(cos(a.range())));
+}
+template <class I>
+SecondAff<I> square(const SecondAff<I>& a) { return a * a; }
+template <class I>
+SecondAff<I> operator/(const SecondAff<I>& a, const SecondAff<I>& b) {
+  const I range = b.range();
+  if (!(range.lower() > 0.0 || range.upper() < 0.0))
+    return SecondAff<I>(std::numeric_limits<double>::quiet_NaN());
+  const I inv = I(1.0) / I(b.x0);
+  const I low(std::min(std::abs(range.lower()), std::abs(range.upper())));
+  return a * unary(b, inv, -(inv * inv), (I(2.0) / (low * low * low)).upper());
+}
+template <class I>
+SecondAff<I> sqrt(const SecondAff<I>& b) {
+  const I range = b.range();
+  if (!(range.lower() > 0.0)) return SecondAff<I>(std::numeric_limits<double>::quiet_NaN());
+  const I root = sqrt(I(b.x0)), low(range.lower());
+  return unary(b, root, I(0.5) / root, (I(0.25) / (low * sqrt(low))).upper());
+}
+template <class I>
+SecondAff<I> positivePart(const SecondAff<I>& x) {
+  const I range = x.range();
+  if (range.lower() >= 0.0) return x;
+  if (range.upper() <= 0.0) return SecondAff<I>(0.0);
+  const double s = std::min(1.0, std::max(0.0, range.upper() / (range.upper() - range.lower())));
+  const double band = std::max((I(-s) * I(range.lower())).upper(), ((I(1.0) - I(s)) * I(range.upper())).upper());
+  const double half = upProduct(0.5, band);
+  SecondAff<I> r = combine(s, x, 0.0, x, half);
+  r.err = upSum(r.err, half);
+  return r;
+}
+template <class I>
+SecondAff<I> sinc(const SecondAff<I>& a) {
+  return unary(a, sinc(I(a.x0)), sincSlope<I>(a.x0), std::nextafter(1.0 / 3.0, 1.0));
+}
+template <class I>
+bool finiteAll(const SecondAff<I>& a) {
+  if (!std::isfinite(a.x0) || !std::isfinite(a.err)) return false;
+  for (const double c : a.x)
+    if (!std::isfinite(c)) return false;
+  for (const double c : a.xx)
+    if (!std::isfinite(c)) return false;
+  return true;
+}
+template <class I>
+I rangeOf(const SecondAff<I>& a) { return a.range(); }
 // The damped law on affine forms (t: the forms, tv: their ranges): sigma =
 // min(|reach|, sigma_min(P)) with the signs of reach and det fixed over the box
 // and one of the two surely the smaller (else false), l2 = max(0, 1 - (sigma /
 // threshold)^2) lambda_max^2 widened below 0 by what the implementation's
 // branch slack allows (a box across the threshold: l2 = 0 is the plain inverse,
 // so the one formula covers both branches), J^T (J J^T + l2 I)^-1 v block-wise.
-template <class I>
-bool dampedRates(const LegParams& leg, const DampingParams& d, const Trig<Aff<I>>& t,
-                 const Trig<I>& tv, const V<Aff<I>>& v, V<Aff<I>>* rate) {
-  using T = Aff<I>;
+template <class I, class T>
+bool dampedRates(const LegParams& leg, const DampingParams& d, const Trig<T>& t,
+                 const Trig<I>& tv, const V<T>& v, V<T>* rate) {
   if (zero_in(tv.det) || zero_in(tv.reach)) return false;
   const T adet = tv.det.lower() > 0.0 ? t.det : -t.det;
   const T areach = tv.reach.lower() > 0.0 ? t.reach : -t.reach;
@@ -510,10 +683,9 @@ bool dampedRates(const LegParams& leg, const DampingParams& d, const Trig<Aff<I>
 // fails, or without exclude_clamped a joint may reach a limit).
 // A moving target: nu = v / rho (intervals, constants of the form) joins every
 // stage's law, tau_i nu its error, and w loses h nu.
-template <class I>
-bool affineChord(const Claim<I>& cl, const V<Aff<I>>& Q, const V<Aff<I>>& c, const Aff<I>& rho,
-                 const V<I>* nu, V<Aff<I>>* w) {
-  using T = Aff<I>;
+template <class I, class T>
+bool affineChord(const Claim<I>& cl, const V<T>& Q, const V<T>& c, const T& rho,
+                 const V<I>* nu, V<T>* w) {
   const LegParams& leg = cl.leg;
   const ControllerParams& k = cl.controller;
   const double threshold = k.damping.sigma_threshold_m * (1.0 + 1e-9);
@@ -576,10 +748,10 @@ bool affineChord(const Claim<I>& cl, const V<Aff<I>>& Q, const V<Aff<I>>& c, con
 
 // N' = c^T T c + S, S = 2 c^T Z R - R^T K R with R = w - M c as an affine form
 // over the box (rho: its range cut at the ball); NaN where the form does not apply.
-template <class I>
+// T: Aff<I>, or SecondAff<I> for the second-order form of the damped law.
+template <class I, class T = Aff<I>>
 I affineDecrease(const Claim<I>& cl, const Coords& lo, const Coords& hi, int face, const I& rho,
                  const V<I>& c_iv, const V<I>* nu) {
-  using T = Aff<I>;
   const auto variable = [](const I& range, int i) {
     const double mid = middle(range);
     T a(mid);
@@ -789,7 +961,24 @@ LeafCheck enclose(const Claim<I>& cl, const Coords& leaf_lo, const Coords& leaf_
     out.leaf = Leaf::kProved;
   };
 
+  // The second-order form of the damped law: first where the certificate names
+  // it, else last, after every other form has left the leaf open.
+  bool second_tried = false;
+  const auto secondOrderProves = [&] {
+    second_tried = true;
+    const I n = affineDecrease<I, SecondAff<I>>(cl, lo, hi, face, rho, c, nu);
+    const I v = form(cl.K, c);
+    if (undecided(n) || undecided(v) || !(n.lower() > 0.0) || !(v.lower() > 0.0)) return;
+    const double bound = (I(1.0) - I(cl.region.margin) - I(n.lower()) / I(v.upper())).upper();
+    out.bound = out.leaf == Leaf::kProved ? std::min(out.bound, bound) : bound;
+    out.leaf = Leaf::kProved;
+  };
+
   const bool stated_proved = wanted < std::numeric_limits<double>::infinity();
+  if (affine && stated_proved && first == ProofForm::kSecondOrder) {
+    secondOrderProves();
+    if (out.leaf == Leaf::kProved && out.bound <= wanted + 1e-9) return out;
+  }
   const bool affine_first = first ? *first == ProofForm::kAffine : !plain_at_q;
   if (affine && affine_first && stated_proved) {
     affineProves();
@@ -930,6 +1119,9 @@ LeafCheck enclose(const Claim<I>& cl, const Coords& leaf_lo, const Coords& leaf_
   if (b_ok) R = a_ok ? both(R, meanValue(delta)) : meanValue(delta);
   proves(R);
   if (affine && !affine_tried && (out.leaf != Leaf::kProved || out.bound > wanted + 1e-9)) affineProves();
+  if (affine && !second_tried && stated_proved &&
+      (out.leaf != Leaf::kProved || out.bound > wanted + 1e-9))
+    secondOrderProves();
   return out;
 }
 
@@ -1230,7 +1422,7 @@ void walkTree(const LegParams& leg, const CertificateClaim& claim, std::string_v
         leaf.stated = Leaf::kProved;
         leaf.hint.reset();
         if (!form.empty() && !(leaf.hint = proofFormOf(form)))
-          throw CertificateError(number, "expected a form m, d or a after the bound, found '" +
+          throw CertificateError(number, "expected a form m, d, a or q after the bound, found '" +
                                              std::string(form) + "'");
       } else if (kind == "x") {
         leaf.stated = value == "sigma" ? Leaf::kSigma

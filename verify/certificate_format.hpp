@@ -38,12 +38,12 @@ constexpr const char* kCertificateMagic = "quadtrack-lyapunov-certificate 1";
 
 /// The enclosure that proved a leaf (docs/verification.md, "Certificate"): the
 /// checker tries it first; a leaf is accepted on the same terms whatever it names.
-enum class ProofForm : std::uint8_t { kMeanValue, kDirect, kAffine };
+enum class ProofForm : std::uint8_t { kMeanValue, kDirect, kAffine, kSecondOrder };
 // Its letter in the certificate, in the enumeration's order.
-inline constexpr std::array<std::pair<ProofForm, char>, 3> kProofFormLetters{
-    {{ProofForm::kMeanValue, 'm'}, {ProofForm::kDirect, 'd'}, {ProofForm::kAffine, 'a'}}};
+inline constexpr std::array<std::pair<ProofForm, char>, 4> kProofFormLetters{
+    {{ProofForm::kMeanValue, 'm'}, {ProofForm::kDirect, 'd'}, {ProofForm::kAffine, 'a'}, {ProofForm::kSecondOrder, 'q'}}};
 static_assert(kProofFormLetters[0].first == ProofForm::kMeanValue && kProofFormLetters[1].first == ProofForm::kDirect &&
-              kProofFormLetters[2].first == ProofForm::kAffine);
+              kProofFormLetters[2].first == ProofForm::kAffine && kProofFormLetters[3].first == ProofForm::kSecondOrder);
 inline char proofFormLetter(ProofForm form) { return kProofFormLetters.at(static_cast<std::size_t>(form)).second; }
 /// The form a certificate's word names; none for another word.
 inline std::optional<ProofForm> proofFormOf(std::string_view word) {

@@ -170,6 +170,8 @@ TV<T> jacobianInverseT(const KinT<T>& k, const TV<T>& v) {
 
 template <int N>
 bool finiteT(const iv::Affine<N>& x) { return iv::isFinite(x); }
+template <int N>
+bool finiteT(const iv::Quad<N>& x) { return iv::isFinite(x); }
 template <class T>
 bool finiteT(const TV<T>& v) { return finiteT(v[0]) && finiteT(v[1]) && finiteT(v[2]); }
 
@@ -342,9 +344,9 @@ bool plainStepChord(const StepModel& model, const TV<T>& Q, const TV<T>& c, cons
 
 namespace enclosure_detail {
 
-std::optional<AffineDecrease> affineDecrease(const StepModel& model, const StateBox& box,
-                                             Interval rho) {
-  using A = iv::Affine<kStateDims>;
+template <class A>
+std::optional<AffineDecrease> affineDecreaseWith(const StepModel& model, const StateBox& box,
+                                                 Interval rho) {
   TV<A> Q, c;
   V3 c_iv = faceVector(box);
   for (int i = 0; i < 3; ++i)
@@ -384,6 +386,12 @@ std::optional<AffineDecrease> affineDecrease(const StepModel& model, const State
   if (model.margin != 0.0) whole = whole - quadratic(model.K, c_iv) * Interval(model.margin);
   if (iv::isFinite(whole)) out.n = intersect(out.n, whole.range());
   return out;
+}
+std::optional<AffineDecrease> affineDecrease(const StepModel& model, const StateBox& box, Interval rho) {
+  return affineDecreaseWith<iv::Affine<kStateDims>>(model, box, rho);
+}
+std::optional<AffineDecrease> secondOrderDecrease(const StepModel& model, const StateBox& box, Interval rho) {
+  return affineDecreaseWith<iv::Quad<kStateDims>>(model, box, rho);
 }
 
 }  // namespace enclosure_detail
@@ -512,14 +520,20 @@ void refineWithAffine(const StepModel& model, BoxEnclosure* e, AffineScope scope
   const std::optional<Interval> rho = regionRho(model, box, c);
   e->affine_applies = false;  // tried
   if (!rho) return;
+  // The second-order form where the damped law is part of the region's steps
+  // (sigma_min >= S admits the band S <= sigma < threshold) and the direct form
+  // met it; elsewhere, e.g. where only a box's part below S > threshold meets
+  // it, the first-order form as before, so those trees stay as they were.
+  const bool second_order = e->damped && model.sigma_min_m < model.controller.damping.sigma_threshold_m;
   const std::optional<enclosure_detail::AffineDecrease> affine =
-      enclosure_detail::affineDecrease(model, box, *rho);
+      second_order ? enclosure_detail::secondOrderDecrease(model, box, *rho)
+                   : enclosure_detail::affineDecrease(model, box, *rho);
   if (!affine) return;
   const Interval v = quadratic(model.K, c);
   e->decrease = intersect(e->decrease, affine->n / v);
   if (affine->n.lo > 0.0 && v.lo > 0.0) {
     e->outcome = BoxOutcome::kProved;
-    e->proved_by = ProofForm::kAffine;
+    e->proved_by = second_order ? ProofForm::kSecondOrder : ProofForm::kAffine;
     e->ratio_bound = (Interval(1.0) - Interval(model.margin) - Interval(affine->n.lo) / Interval(v.hi)).hi;
   }
 }

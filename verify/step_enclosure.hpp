@@ -167,6 +167,10 @@ struct AffineDecrease {
   iv::Interval n;
 };
 std::optional<AffineDecrease> affineDecrease(const StepModel& model, const StateBox& box, iv::Interval rho);
+/// The same over second-order forms (iv::Quad, verify/affine_form.hpp): what
+/// refineWithAffine uses where the direct form met the damped law
+/// (docs/verification.md, "The second-order form of the damped law").
+std::optional<AffineDecrease> secondOrderDecrease(const StepModel& model, const StateBox& box, iv::Interval rho);
 }  // namespace enclosure_detail
 
 }  // namespace quadtrack::verify

@@ -423,7 +423,7 @@ TEST_CASE("a leaf's form is a hint: every form named, or none, checks alike, and
                "below the enclosure", leaf_line);
   }
   const int leaf_line = firstNode(r.certificate, 'p'), split_line = firstNode(r.certificate, 's');
-  checkFails(leg, ctl, replaceLine(r.certificate, leaf_line, "p 0.999 z"), "expected a form m, d or a",
+  checkFails(leg, ctl, replaceLine(r.certificate, leaf_line, "p 0.999 z"), "expected a form m, d, a or q",
              leaf_line);
   checkFails(leg, ctl, replaceLine(r.certificate, leaf_line, "p 0.999 a a"), "expected 's D'", leaf_line);
   checkFails(leg, ctl, replaceLine(r.certificate, split_line, "s 3 a"), "expected 's D'", split_line);
@@ -453,6 +453,21 @@ TEST_CASE("a patch of the damped band is certified with the affine form of the d
   CHECK(check.worst_bound == r.worst_proved_bound);
   const int leaf_line = firstNode(r.certificate, 'p');
   checkFails(leg, ctl, replaceLine(r.certificate, leaf_line, "p 0.01"), "below the enclosure", leaf_line);
+  // The second-order form of the damped law proved leaves (766 boxes with the
+  // first-order form alone): the checker's own re-checks them under any name,
+  // and a lowered bound fails under its name.
+  CHECK(r.total < 400);
+  CHECK(r.certificate.find(" q\n") != std::string::npos);
+  for (const std::string form : {"", "a", "q"}) {
+    CAPTURE(form);
+    const std::string text = withForm(r.certificate, form);
+    const CertificateCheck renamed = checkCertificate(leg, ctl, text);
+    CHECK(renamed.proved == check.proved);
+    CHECK(renamed.worst_bound == check.worst_bound);
+  }
+  const std::string named = withForm(r.certificate, "q");
+  const int q_line = firstNode(named, 'p');
+  checkFails(leg, ctl, replaceLine(named, q_line, "p 0.01 q"), "below the enclosure", q_line);
 }
 
 // --- a moving target (docs/verification.md, "A moving target") ---------------

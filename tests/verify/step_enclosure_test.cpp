@@ -395,7 +395,7 @@ TEST_CASE("the affine form of a damped step contains integrateStep's decrease an
   const std::array<Patch, 3> patches = {{{-0.35, -0.105}, {0.3, -3.1416 + 0.06}, {-1.25, -0.86}}};
   std::mt19937_64 rng(23);
   std::uniform_real_distribution<double> unit(0.0, 1.0);
-  int compared = 0, damped = 0, only_affine = 0;
+  int compared = 0, damped = 0, only_affine = 0, only_second = 0;
   for (int b = 0; b < kBoxes; ++b) {
     const Patch& p = patches[static_cast<std::size_t>(b % 3)];
     StateBox box;
@@ -418,6 +418,24 @@ TEST_CASE("the affine form of a damped step contains integrateStep's decrease an
     if (!(sigma.lo >= 0.002 && sigma.hi < ctl.damping.sigma_threshold_m)) continue;
     const std::optional<ed::AffineDecrease> affine = ed::affineDecrease(model, box, Interval(box.lo[5], box.hi[5]));
     if (!affine) continue;
+    const std::optional<ed::AffineDecrease> second =
+        ed::secondOrderDecrease(model, box, Interval(box.lo[5], box.hi[5]));
+    REQUIRE(second);
+    {
+      // The box as the search meets it in the band (rho over the whole radius, 4 times
+      // as wide in c, 2.5 times in q2), where the first-order form's loss of the
+      // q-c products tells; at one q1, as under the rotation symmetry.
+      StateBox wide = box;
+      wide.hi[0] = wide.lo[0];
+      wide.hi[1] = wide.lo[1] + 2.5 * (box.hi[1] - box.lo[1]);
+      for (std::size_t i = 3; i < 5; ++i) wide.hi[i] = std::min(1.0, wide.lo[i] + 4.0 * (box.hi[i] - box.lo[i]));
+      wide.lo[kRhoDim] = 0.0;
+      wide.hi[kRhoDim] = 0.02;
+      const Interval rho(0.0, 0.02);
+      const std::optional<ed::AffineDecrease> a = ed::affineDecrease(model, wide, rho);
+      const std::optional<ed::AffineDecrease> q = ed::secondOrderDecrease(model, wide, rho);
+      if (a && q && q->n.lo > 0.0 && !(a->n.lo > 0.0)) ++only_second;
+    }
     ++damped;
     BoxEnclosure e = encloseStep(model, box);
     const bool before = e.outcome == BoxOutcome::kProved;
@@ -434,6 +452,7 @@ TEST_CASE("the affine form of a damped step contains integrateStep's decrease an
       CHECK(s.lambda_m > 0.0);
       const double v = c.dot(ctl.K * c);
       CHECK(inside(affine->n, (1.0 - s.ratio) * v, 1e-9 * v));
+      CHECK(inside(second->n, (1.0 - s.ratio) * v, 1e-9 * v));
       if (e.outcome == BoxOutcome::kProved) CHECK(s.ratio <= e.ratio_bound + 1e-9);
       ++compared;
     }
@@ -441,8 +460,61 @@ TEST_CASE("the affine form of a damped step contains integrateStep's decrease an
   CHECK(damped > 50);
   CHECK(compared > 500);
   CHECK(only_affine > 0);
+  // The second-order form (refineWithAffine's on these boxes) proves boxes the first-order one does not.
+  CHECK(only_second > 0);
   MESSAGE("damped affine form: " << damped << " boxes, " << compared << " states compared, " << only_affine
-                                 << " boxes proved by it alone");
+                                 << " boxes proved by it alone, " << only_second
+                                 << " by the second-order form and not the first-order one");
+}
+
+TEST_CASE("the second-order form contains the exact value of every operation at sampled points of its box") {
+  // iv::Quad's coefficients are doubles whose rounding goes to err: every form,
+  // evaluated at a point's symbols (x0 + sum x_i e_i + sum x_ij e_i e_j), must
+  // contain the exact value (long double reference). Symbols 1 and 2 keep
+  // their products; symbol 0 (z) is first order only.
+  using Q = iv::Quad<3>;
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  int compared = 0;
+  for (int b = 0; b < 200; ++b) {
+    const double x_lo = 6.0 * unit(rng) - 3.0;
+    const double y_lo = 0.5 + 2.0 * unit(rng);
+    const double z_lo = unit(rng);
+    const double x_hi = x_lo + (b % 2 == 0 ? 0.5 : 1e-6) * unit(rng);
+    const double y_hi = y_lo + 0.3 * unit(rng);
+    const double z_hi = z_lo + 0.1 * unit(rng);
+    const Q x = Q::variable(Interval(x_lo, x_hi), 1), y = Q::variable(Interval(y_lo, y_hi), 2);
+    const Q z = Q::variable(Interval(z_lo, z_hi), 0);
+    const Q third(Interval(1.0) / Interval(3.0));
+    const std::array<Q, 10> forms = {x * y,         x / y,          sin(x * y) * z, cos(x - y),
+                                     sinc(x),       sqr(x) - 2.0 * y, sqrt(y),      positivePart(x - 0.1 * y),
+                                     third * x + y, (x + z) * (y - z)};
+    for (int p = 0; p < 10; ++p) {
+      const long double X = x_lo + (x_hi - x_lo) * unit(rng);
+      const long double Y = y_lo + (y_hi - y_lo) * unit(rng);
+      const long double Z = z_lo + (z_hi - z_lo) * unit(rng);
+      const long double e[3] = {(Z - z.x0) / z.x[0], (X - x.x0) / x.x[1], (Y - y.x0) / y.x[2]};
+      const std::array<long double, 10> exact = {
+          X * Y,  X / Y,        std::sin(X * Y) * Z, std::cos(X - Y), X == 0 ? 1.0L : std::sin(X) / X,
+          X * X - 2 * Y, std::sqrt(Y), std::max(0.0L, X - 0.1L * Y), X / 3 + Y, (X + Z) * (Y - Z)};
+      for (std::size_t k = 0; k < forms.size(); ++k) {
+        const Q& f = forms[k];
+        long double at = f.x0;
+        for (int i = 0; i < 3; ++i) at += f.x[static_cast<std::size_t>(i)] * e[i];
+        for (int i = iv::kQuadFirst, q = 0; i < 3; ++i)
+          for (int j = i; j < 3; ++j, ++q) at += f.q[static_cast<std::size_t>(q)] * e[i] * e[j];
+        CHECK(std::abs(at - exact[k]) <= f.err + 1e-15L * (1.0L + std::abs(exact[k])));
+        CHECK(f.range().lo <= static_cast<double>(exact[k]) + 1e-15);
+        CHECK(f.range().hi >= static_cast<double>(exact[k]) - 1e-15);
+      }
+      ++compared;
+    }
+  }
+  CHECK(compared == 2000);
+  // The product of two symbols is exact: x y keeps x_1 y_2 e_1 e_2, with only rounding in err.
+  const Q x = Q::variable(Interval(0.5, 1.5), 1), y = Q::variable(Interval(1.0, 3.0), 2);
+  CHECK((x * y).err < 1e-12);
+  CHECK((x * y).q[1] == x.x[1] * y.x[2]);
 }
 
 TEST_CASE("regionBox keeps every state of a box with sigma_min >= S and cuts slices below S off boxes across it") {
