@@ -21,6 +21,7 @@
 #include "quadtrack/paper/paper.hpp"
 #include "quadtrack/verify/certify.hpp"
 #include "verify/certificate_check.hpp"
+#include "support/second_order_samples.hpp"
 
 using namespace quadtrack;
 using namespace quadtrack::verify;
@@ -352,29 +353,14 @@ TEST_CASE("the checker's second-order form contains the exact value of every ope
     a.x[static_cast<std::size_t>(i)] = checker::stepUp(std::max(hi - a.x0, a.x0 - lo));
     return a;
   };
-  std::mt19937_64 rng(9);
-  std::uniform_real_distribution<double> unit(0.0, 1.0);
-  int compared = 0;
-  for (int b = 0; b < 200; ++b) {
-    const double x_lo = 6.0 * unit(rng) - 3.0;
-    const double y_lo = 0.5 + 2.0 * unit(rng);
-    const double z_lo = unit(rng);
-    const double x_hi = x_lo + (b % 2 == 0 ? 0.5 : 1e-6) * unit(rng);
-    const double y_hi = y_lo + 0.3 * unit(rng);
-    const double z_hi = z_lo + 0.1 * unit(rng);
-    const A x = variable(x_lo, x_hi, 1), y = variable(y_lo, y_hi, 2), z = variable(z_lo, z_hi, 0);
+  const int compared = quadtrack::testing::sampleSecondOrderBoxes(9, [&](const quadtrack::testing::SecondOrderBox& b) {
+    const A x = variable(b.x_lo, b.x_hi, 1), y = variable(b.y_lo, b.y_hi, 2), z = variable(b.z_lo, b.z_hi, 0);
     const A third(mp::Interval(1.0) / mp::Interval(3.0));
-    const std::array<A, 10> forms = {x * y,         x / y,           sin(x * y) * z, cos(x - y),
-                                     sinc(x),       square(x) - 2.0 * y, sqrt(y),    positivePart(x - 0.1 * y),
+    const std::array<A, 10> forms = {x * y,         x / y,               sin(x * y) * z, cos(x - y),
+                                     sinc(x),       square(x) - 2.0 * y, sqrt(y),        positivePart(x - 0.1 * y),
                                      third * x + y, (x + z) * (y - z)};
-    for (int p = 0; p < 10; ++p) {
-      const long double X = x_lo + (x_hi - x_lo) * unit(rng);
-      const long double Y = y_lo + (y_hi - y_lo) * unit(rng);
-      const long double Z = z_lo + (z_hi - z_lo) * unit(rng);
+    return [=](long double X, long double Y, long double Z, const std::array<long double, 10>& exact) {
       const long double e[6] = {(Z - z.x0) / z.x[0], (X - x.x0) / x.x[1], (Y - y.x0) / y.x[2], 0, 0, 0};
-      const std::array<long double, 10> exact = {
-          X * Y,  X / Y,        std::sin(X * Y) * Z, std::cos(X - Y), X == 0 ? 1.0L : std::sin(X) / X,
-          X * X - 2 * Y, std::sqrt(Y), std::max(0.0L, X - 0.1L * Y), X / 3 + Y, (X + Z) * (Y - Z)};
       for (std::size_t k = 0; k < forms.size(); ++k) {
         const A& f = forms[k];
         long double at = f.x0;
@@ -385,9 +371,8 @@ TEST_CASE("the checker's second-order form contains the exact value of every ope
         CHECK(f.range().lower() <= static_cast<double>(exact[k]) + 1e-15);
         CHECK(f.range().upper() >= static_cast<double>(exact[k]) - 1e-15);
       }
-      ++compared;
-    }
-  }
+    };
+  });
   CHECK(compared == 2000);
   // The product of two symbols is kept: x y's e_1 e_2 coefficient (pair 1 of the row
   // of symbol 1) is x_1 y_2, with only rounding in err.

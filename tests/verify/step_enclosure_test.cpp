@@ -15,6 +15,7 @@
 
 #include "quadtrack/paper/paper.hpp"
 #include "quadtrack/verify/lyapunov.hpp"
+#include "support/second_order_samples.hpp"
 
 using namespace quadtrack;
 using namespace quadtrack::verify;
@@ -473,30 +474,15 @@ TEST_CASE("the second-order form contains the exact value of every operation at 
   // contain the exact value (long double reference). Symbols 1 and 2 keep
   // their products; symbol 0 (z) is first order only.
   using Q = iv::Quad<3>;
-  std::mt19937_64 rng(7);
-  std::uniform_real_distribution<double> unit(0.0, 1.0);
-  int compared = 0;
-  for (int b = 0; b < 200; ++b) {
-    const double x_lo = 6.0 * unit(rng) - 3.0;
-    const double y_lo = 0.5 + 2.0 * unit(rng);
-    const double z_lo = unit(rng);
-    const double x_hi = x_lo + (b % 2 == 0 ? 0.5 : 1e-6) * unit(rng);
-    const double y_hi = y_lo + 0.3 * unit(rng);
-    const double z_hi = z_lo + 0.1 * unit(rng);
-    const Q x = Q::variable(Interval(x_lo, x_hi), 1), y = Q::variable(Interval(y_lo, y_hi), 2);
-    const Q z = Q::variable(Interval(z_lo, z_hi), 0);
+  const int compared = quadtrack::testing::sampleSecondOrderBoxes(7, [](const quadtrack::testing::SecondOrderBox& b) {
+    const Q x = Q::variable(Interval(b.x_lo, b.x_hi), 1), y = Q::variable(Interval(b.y_lo, b.y_hi), 2);
+    const Q z = Q::variable(Interval(b.z_lo, b.z_hi), 0);
     const Q third(Interval(1.0) / Interval(3.0));
-    const std::array<Q, 10> forms = {x * y,         x / y,          sin(x * y) * z, cos(x - y),
-                                     sinc(x),       sqr(x) - 2.0 * y, sqrt(y),      positivePart(x - 0.1 * y),
+    const std::array<Q, 10> forms = {x * y,         x / y,            sin(x * y) * z, cos(x - y),
+                                     sinc(x),       sqr(x) - 2.0 * y, sqrt(y),        positivePart(x - 0.1 * y),
                                      third * x + y, (x + z) * (y - z)};
-    for (int p = 0; p < 10; ++p) {
-      const long double X = x_lo + (x_hi - x_lo) * unit(rng);
-      const long double Y = y_lo + (y_hi - y_lo) * unit(rng);
-      const long double Z = z_lo + (z_hi - z_lo) * unit(rng);
+    return [=](long double X, long double Y, long double Z, const std::array<long double, 10>& exact) {
       const long double e[3] = {(Z - z.x0) / z.x[0], (X - x.x0) / x.x[1], (Y - y.x0) / y.x[2]};
-      const std::array<long double, 10> exact = {
-          X * Y,  X / Y,        std::sin(X * Y) * Z, std::cos(X - Y), X == 0 ? 1.0L : std::sin(X) / X,
-          X * X - 2 * Y, std::sqrt(Y), std::max(0.0L, X - 0.1L * Y), X / 3 + Y, (X + Z) * (Y - Z)};
       for (std::size_t k = 0; k < forms.size(); ++k) {
         const Q& f = forms[k];
         long double at = f.x0;
@@ -507,9 +493,8 @@ TEST_CASE("the second-order form contains the exact value of every operation at 
         CHECK(f.range().lo <= static_cast<double>(exact[k]) + 1e-15);
         CHECK(f.range().hi >= static_cast<double>(exact[k]) - 1e-15);
       }
-      ++compared;
-    }
-  }
+    };
+  });
   CHECK(compared == 2000);
   // The product of two symbols is exact: x y keeps x_1 y_2 e_1 e_2, with only rounding in err.
   const Q x = Q::variable(Interval(0.5, 1.5), 1), y = Q::variable(Interval(1.0, 3.0), 2);
