@@ -227,10 +227,6 @@ bool isFinite(const Affine<N>& a) {
   return true;
 }
 
-}  // namespace quadtrack::verify::iv
-
-namespace quadtrack::verify::iv {
-
 /// Second-order forms for the damped law (docs/verification.md, "The
 /// second-order form of the damped law"):
 ///   x = x0 + sum_i x_i eps_i + sum_{k <= i <= j < N} x_ij eps_i eps_j + [-err, err],
