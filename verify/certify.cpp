@@ -88,6 +88,38 @@ struct SplitChoice {
   std::optional<BoxEnclosure> left, right;  // the halves' enclosures, when a trial computed them
 };
 
+// With a moving target the annulus' inner edge cuts rho to [error_min / max |c|,
+// ...]: where the lower rho half lies wholly inside the inner ball, a bisection
+// of rho leaves the upper half's region part as the box's, so the trials score
+// it no better than the box and never choose it, and rho stays as wide as
+// [error_min / max |c|, 2 error_min / max |c|) at every depth (nu = v / rho
+// with it). Such a bisection is taken without trials: the next one of rho then
+// narrows it.
+bool innerHalfOutside(const StepModel& model, const StateBox& box) {
+  if (!(model.error_min_m > 0.0)) return false;
+  const double lo = box.lo[kRhoDim], hi = box.hi[kRhoDim];
+  if (!((hi - lo) / model.radius_m >= kMinWidth)) return false;
+  double c2_max = 1.0;
+  for (const std::size_t d : {std::size_t{3}, std::size_t{4}})
+    c2_max += std::max(box.lo[d] * box.lo[d], box.hi[d] * box.hi[d]);
+  return splitPoint(lo, hi) * std::sqrt(c2_max) < model.error_min_m;
+}
+
+// The same for the region's sigma bound (regionBox): where it cut off a
+// half of the box's q2 or q3 range or more, that half holds no state of the
+// region and a bisection there leaves the other half's region part as the box's.
+// Moving targets only: fixed-target trees are kept as they are.
+std::optional<int> halfCutOff(const StepModel& model, const StateBox& box, const BoxEnclosure& e) {
+  if (!(model.target_speed_m_s > 0.0)) return std::nullopt;
+  for (const int d : {1, 2}) {
+    const std::size_t k = static_cast<std::size_t>(d);
+    if (!(box.hi[k] - box.lo[k] >= kMinWidth)) continue;
+    const double mid = splitPoint(box.lo[k], box.hi[k]);
+    if (e.region_box.lo[k] >= mid || e.region_box.hi[k] <= mid) return d;
+  }
+  return std::nullopt;
+}
+
 // The coordinate to bisect: the one whose halves' enclosures are best (the
 // box whose bisection contributes most to the bound), among those not yet
 // narrower than kMinWidth (q in rad, the face coordinates as they are, rho
@@ -106,6 +138,14 @@ SplitChoice splitDimension(const StepModel& model, const Work& w, const BoxEnclo
       choice.dim = w1 >= w2 ? 1 : 2;
       return choice;
     }
+  }
+  if (innerHalfOutside(model, box)) {
+    choice.dim = kRhoDim;
+    return choice;
+  }
+  if (const std::optional<int> d = halfCutOff(model, box, enclosure)) {
+    choice.dim = *d;
+    return choice;
   }
   const int tried = w.depth % kFullTrialEvery == 0 ? kBoxDims : kTried;
   std::array<double, kBoxDims> score;
