@@ -104,6 +104,23 @@ void BM_CertifyBoxes_2e4(benchmark::State& state) {
 }
 BENCHMARK(BM_CertifyBoxes_2e4)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
 
+// Certifies once per iteration; the tree's boxes are the counter "boxes", and
+// a verdict other than certified is the benchmark's error (false).
+bool certifyOrSkip(benchmark::State& state, const LegParams& leg, const ControllerParams& controller,
+                   const CertifyRegion& region, const CertifySearch& search) {
+  CertifyReport report;
+  for (auto _ : state) {
+    report = certifyLyapunov(leg, controller, region, search);
+    benchmark::DoNotOptimize(report.proved);
+  }
+  if (report.verdict != Verdict::kCertified) {
+    state.SkipWithError((std::string("verdict ") + verdictName(report.verdict)).c_str());
+    return false;
+  }
+  state.counters["boxes"] = static_cast<double>(report.total);
+  return true;
+}
+
 // The reference case end to end (docs/benchmarks.md, BM_Certify_paper_leg): the paper leg on its whole joint box (sigma_min
 // >= 0.01, |e| <= 2 cm, clamped states excluded, K = 5 I, RK4, dt = 1 ms),
 // `arg` threads, once. An error unless the verdict is certified.
@@ -114,18 +131,9 @@ void BM_Certify_paper_leg(benchmark::State& state) {
   region.exclude_clamped = true;
   CertifySearch search;
   search.jobs = static_cast<int>(state.range(0));
-  CertifyReport report;
-  for (auto _ : state) {
-    report = certifyLyapunov(paper::leg(), paper::controller(), region, search);
-    benchmark::DoNotOptimize(report.proved);
-  }
-  if (report.verdict != Verdict::kCertified) {
-    state.SkipWithError((std::string("verdict ") + verdictName(report.verdict)).c_str());
-    return;
-  }
-  state.counters["boxes"] = static_cast<double>(report.total);
+  if (!certifyOrSkip(state, paper::leg(), paper::controller(), region, search)) return;
   state.counters["boxes_per_second"] = benchmark::Counter(
-      static_cast<double>(report.total), benchmark::Counter::kIsIterationInvariantRate);
+      state.counters["boxes"].value, benchmark::Counter::kIsIterationInvariantRate);
 }
 BENCHMARK(BM_Certify_paper_leg)->Arg(2)->Iterations(1)->Unit(benchmark::kSecond)->UseRealTime();
 
@@ -145,16 +153,7 @@ void BM_Certify_large_step(benchmark::State& state) {
   CertifySearch search;
   search.jobs = 1;
   search.affine_form = state.range(0) != 0;
-  CertifyReport report;
-  for (auto _ : state) {
-    report = certifyLyapunov(leg, controller, region, search);
-    benchmark::DoNotOptimize(report.proved);
-  }
-  if (report.verdict != Verdict::kCertified) {
-    state.SkipWithError((std::string("verdict ") + verdictName(report.verdict)).c_str());
-    return;
-  }
-  state.counters["boxes"] = static_cast<double>(report.total);
+  certifyOrSkip(state, leg, controller, region, search);
 }
 BENCHMARK(BM_Certify_large_step)->Arg(1)->Arg(0)->Unit(benchmark::kMillisecond)->UseRealTime();
 
@@ -171,16 +170,7 @@ void BM_Certify_cancelling(benchmark::State& state) {
   search.jobs = 1;
   search.rotation_symmetry = true;
   search.cancelling_form = state.range(0) != 0;
-  CertifyReport report;
-  for (auto _ : state) {
-    report = certifyLyapunov(patchLeg(), controller, region, search);
-    benchmark::DoNotOptimize(report.proved);
-  }
-  if (report.verdict != Verdict::kCertified) {
-    state.SkipWithError((std::string("verdict ") + verdictName(report.verdict)).c_str());
-    return;
-  }
-  state.counters["boxes"] = static_cast<double>(report.total);
+  certifyOrSkip(state, patchLeg(), controller, region, search);
 }
 BENCHMARK(BM_Certify_cancelling)->Arg(1)->Arg(0)->Unit(benchmark::kMillisecond)->UseRealTime();
 
