@@ -598,7 +598,7 @@ double offlineWorst(const std::string& name, const std::string& coding) {
   return worst;
 }
 
-// The check, on a lossless recording (--out-video png): what serve
+// The offline check (docs/commands/serve.md), on a lossless recording (--out-video png): what serve
 // sees in the video is what the camera drew (0.36 mm at worst, measured).
 TEST_CASE("offline: serve --video on the sim's lossless recording sees the robot within 3 mm of the truth in every frame and stops when the video ends") {
   CHECK(offlineWorst("video_png", "png") < 0.003);
