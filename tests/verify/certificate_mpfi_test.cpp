@@ -305,9 +305,7 @@ TEST_CASE("MPFI confirms the leaves that only RK4's cancelling form proves") {
   // The patch around home at dt = 0.04 s with the rotation symmetry
   // (certify_test.cpp's cancelling case): each proved leaf that the other
   // forms without the affine one do not prove is re-checked on MPFI.
-  LegParams leg = paper::leg();
-  leg.q_min_rad = Eigen::Vector3d(-0.2, 0.55, -2.5);
-  leg.q_max_rad = Eigen::Vector3d(0.2, 0.95, -2.1);
+  const LegParams leg = patchLeg();
   ControllerParams ctl = paper::controller();
   ctl.dt_s = 0.04;
   CertifyRegion region;
